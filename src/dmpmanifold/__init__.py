@@ -1,0 +1,45 @@
+"""dmpmanifold: learn the manifold of task and DMP meta parameters, adapt motions at run time.
+
+The data flow, one sub-package per stage::
+
+    dmp  ->  task  ->  data  ->  analysis  ->  estimators  ->  adaptation  ->  study
+
+Public names are imported lazily so that ``import dmpmanifold`` stays fast and does not
+load PyTorch or MuJoCo until a network or the engine is used.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it
+_EXPORTS: dict[str, str] = {
+    # errors
+    "DmpManifoldError": "dmpmanifold.errors",
+    "ValidationError": "dmpmanifold.errors",
+    "OutOfRangeError": "dmpmanifold.errors",
+    "ModelFileError": "dmpmanifold.errors",
+    # motion core
+    "DMP": "dmpmanifold.dmp.dmp",
+    "Rollout": "dmpmanifold.dmp.rollout",
+    "TDMP": "dmpmanifold.dmp.tdmp",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dmpmanifold' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(list(globals()) + list(_EXPORTS))
+
+
+__all__ = ["__version__", *_EXPORTS]

@@ -1,0 +1,1 @@
+"""dmp stage of dmpmanifold."""

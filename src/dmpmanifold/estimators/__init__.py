@@ -1,0 +1,1 @@
+"""estimators stage of dmpmanifold."""

@@ -1,0 +1,131 @@
+"""What every task->meta map shares: the support it learned, flags, and pickle-free files.
+
+A map is a scikit-learn regressor (``fit(X, y)``, ``predict(X)``, hyper-parameters only in
+``__init__``, learned state in trailing-underscore attributes). On top of that, this mixin
+records the box of the training inputs at ``fit`` so that a caller can ask whether a query
+lies inside what was learned (the run-time adapter turns "no" into a refusal), and gives
+``save``/``load`` through :mod:`dmpmanifold.persistence`.
+
+Subclasses implement ``_get_state() -> (meta, arrays)`` and ``_set_state(meta, arrays)``
+and set ``_format_version``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .._validation import as_float_array
+from ..errors import ModelFileError
+from ..persistence import load_bundle, save_bundle
+
+# kind name in the file -> class; filled by MapEstimatorMixin.__init_subclass__
+_REGISTRY: dict[str, type] = {}
+
+
+class MapEstimatorMixin:
+    """Support bookkeeping and persistence for task->meta regressors.
+
+    Attributes set by ``fit`` (through :meth:`_record_support`)
+    -----------------------------------------------------------
+    n_features_in_ : int
+    input_min_, input_max_ : ndarray of shape (n_features_in_,)
+        Per-input range of the training data.
+    """
+
+    _format_version: ClassVar[int] = 1
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        _REGISTRY[cls.__name__] = cls
+
+    # -- support -----------------------------------------------------------------
+    def _record_support(self, X: np.ndarray) -> None:
+        self.input_min_ = X.min(axis=0)  # (n_features,)
+        self.input_max_ = X.max(axis=0)  # (n_features,)
+
+    def in_support(self, X: Any, rel_tol: float = 1e-6) -> np.ndarray:
+        """Whether each query row lies inside the per-input range seen at ``fit``.
+
+        Parameters
+        ----------
+        X : array_like of shape (n_samples, n_features_in_)
+        rel_tol : float
+            Slack as a fraction of each input's range (guards round-off at the edges).
+
+        Returns
+        -------
+        ndarray of bool, shape (n_samples,)
+        """
+        X = as_float_array(X, "X", ndim=2, last_dim=int(self.n_features_in_))
+        span = self.input_max_ - self.input_min_
+        slack = rel_tol * np.where(span > 0, span, 1.0)
+        inside = (X >= self.input_min_ - slack) & (X <= self.input_max_ + slack)
+        return inside.all(axis=1)
+
+    def predict_with_flags(self, X: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``predict(X)`` and :meth:`in_support` together: ``(y_pred, inside)``."""
+        return self.predict(X), self.in_support(X)  # type: ignore[attr-defined]
+
+    # -- persistence ---------------------------------------------------------------
+    def _get_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        raise NotImplementedError
+
+    def _set_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        raise NotImplementedError
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save the fitted map as a versioned JSON + npz folder (no pickle)."""
+        if not hasattr(self, "n_features_in_"):
+            raise ValueError(f"{type(self).__name__} is not fitted; call fit before save")
+        meta, arrays = self._get_state()
+        meta = {
+            "params": self.get_params(deep=False),  # type: ignore[attr-defined]
+            "n_features_in": int(self.n_features_in_),
+            **meta,
+        }
+        arrays = {"input_min": self.input_min_, "input_max": self.input_max_, **arrays}
+        return save_bundle(path, type(self).__name__, self._format_version, meta, arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "MapEstimatorMixin":
+        """Load a map saved by :meth:`save`; a file of another class or version is refused."""
+        meta, arrays, _ = load_bundle(path, cls.__name__, cls._format_version)
+        return cls._from_bundle(meta, arrays, path)
+
+    @classmethod
+    def _from_bundle(cls, meta: dict[str, Any], arrays: dict[str, np.ndarray], path: Any) -> "MapEstimatorMixin":
+        try:
+            est = cls(**meta["params"])  # type: ignore[call-arg]
+            est.n_features_in_ = int(meta["n_features_in"])
+            est.input_min_ = arrays["input_min"]
+            est.input_max_ = arrays["input_max"]
+            est._set_state(meta, arrays)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelFileError(f"{path}: model fields missing or malformed ({exc!r})") from None
+        return est
+
+
+def load_estimator(path: str | os.PathLike) -> MapEstimatorMixin:
+    """Load any map saved by ``save``, whatever its class."""
+    meta, arrays, kind = load_bundle(path, tuple(_REGISTRY), 0 if not _REGISTRY else _peek_version(path))
+    return _REGISTRY[kind]._from_bundle(meta, arrays, path)  # type: ignore[attr-defined]
+
+
+def _peek_version(path: str | os.PathLike) -> int:
+    import json
+
+    from ..persistence import MODEL_JSON
+
+    try:
+        record = json.loads((Path(path) / MODEL_JSON).read_text())
+        kind = record["kind"]
+        cls = _REGISTRY[kind]
+    except FileNotFoundError:
+        raise ModelFileError(f"{path} is not a dmpmanifold model folder") from None
+    except (json.JSONDecodeError, KeyError, TypeError):
+        raise ModelFileError(f"{path} does not hold a known map kind (known: {sorted(_REGISTRY)})") from None
+    return cls._format_version  # type: ignore[attr-defined]
