@@ -16,7 +16,7 @@ from .. import __version__
 from ..errors import DmpManifoldError
 
 # order = order in --help; each is dmpmanifold.cli.<name>
-SUBCOMMANDS: tuple[str, ...] = ()
+SUBCOMMANDS: tuple[str, ...] = ("simulate", "dataset", "ranges", "fit", "evaluate")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -77,8 +77,8 @@ class MapEstimatorMixin:
     def _set_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
         raise NotImplementedError
 
-    def save(self, path: str | os.PathLike) -> Path:
-        """Save the fitted map as a versioned JSON + npz folder (no pickle)."""
+    def _bundle_parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """Everything :meth:`save` writes: ``(meta, arrays)`` (also embedded by other bundles)."""
         if not hasattr(self, "n_features_in_"):
             raise ValueError(f"{type(self).__name__} is not fitted; call fit before save")
         meta, arrays = self._get_state()
@@ -88,6 +88,11 @@ class MapEstimatorMixin:
             **meta,
         }
         arrays = {"input_min": self.input_min_, "input_max": self.input_max_, **arrays}
+        return meta, arrays
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save the fitted map as a versioned JSON + npz folder (no pickle)."""
+        meta, arrays = self._bundle_parts()
         return save_bundle(path, type(self).__name__, self._format_version, meta, arrays)
 
     @classmethod
@@ -107,6 +112,13 @@ class MapEstimatorMixin:
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{path}: model fields missing or malformed ({exc!r})") from None
         return est
+
+
+def estimator_class(kind: str) -> type:
+    """The registered map class saved under ``kind`` (its class name)."""
+    if kind not in _REGISTRY:
+        raise ModelFileError(f"unknown map kind {kind!r} (known: {sorted(_REGISTRY)})")
+    return _REGISTRY[kind]
 
 
 def load_estimator(path: str | os.PathLike) -> MapEstimatorMixin:

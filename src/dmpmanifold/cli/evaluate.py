@@ -1,0 +1,44 @@
+"""``dmpmanifold evaluate``: errors of a saved map on a test data set."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..task.flight import FLIGHT_MODELS
+from ._common import print_json
+
+
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser("evaluate", help="meta-parameter errors (MAE, MSAE) and re-thrown task errors of a map")
+    p.add_argument("--model", required=True, help="model folder written by `dmpmanifold fit`")
+    p.add_argument("--data", required=True, help="test data set (.csv or .parquet)")
+    p.add_argument("--flight", choices=FLIGHT_MODELS, help="flight model to re-throw with (default: the test file's)")
+    p.add_argument("--no-rethrow", action="store_true", help="meta-parameter errors only")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..data.tables import read_table
+    from ..estimators.evaluation import meta_errors, task_errors
+    from ..estimators.map import TaskMetaMap
+
+    model = TaskMetaMap.load(args.model)
+    table, meta = read_table(args.data, required=tuple(model.inputs) + tuple(model.outputs))
+    report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": meta_errors(model, table)}
+    if not args.no_rethrow:
+        flight = args.flight or meta.get("flight")
+        if flight not in FLIGHT_MODELS:
+            raise ValueError("the test file names no known flight model; pass --flight or --no-rethrow")
+        report["task_errors"] = task_errors(model, table, flight)
+    if args.json:
+        print_json(report)
+        return 0
+    print(f"{model.method} map on {len(table)} test rows")
+    for col, errs in report["meta_errors"].items():
+        print(f"  {col:<10} " + "  ".join(f"{k.upper()} {v:.6g}" for k, v in errs.items()))
+    if "task_errors" in report:
+        te = report["task_errors"]
+        print(f"  re-thrown ({te['flight']}): MSAE_r {100 * te['r_m']['msae']:.4f} %  MAE_alpha {te['alpha_deg']['mae']:.4f} deg")
+    return 0

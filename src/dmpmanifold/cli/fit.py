@@ -1,0 +1,43 @@
+"""``dmpmanifold fit``: learn a task->meta map from a data-set file."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..estimators.map import METHODS
+
+
+def _columns(text: str | None) -> tuple[str, ...] | None:
+    return tuple(c.strip() for c in text.split(",") if c.strip()) if text else None
+
+
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser("fit", help="fit a task->meta map (kernel estimation, network, or a baseline)")
+    p.add_argument("--method", choices=tuple(METHODS), default="kernel", help="estimator (default: kernel)")
+    p.add_argument("--data", required=True, help="training data set (.csv or .parquet)")
+    p.add_argument("--out", required=True, help="model folder to write")
+    p.add_argument("--inputs", help="comma-separated input columns (default by method)")
+    p.add_argument("--outputs", help="comma-separated output columns (default by method)")
+    p.add_argument("--n-kernels", type=int, help="kernel: kernels per input axis (default 3)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (validation split, initialisation)")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..data.tables import read_table
+    from ..estimators.map import DEFAULT_COLUMNS, FALLBACK_COLUMNS, TaskMetaMap, estimator_for
+
+    inputs = _columns(args.inputs) or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[0]
+    outputs = _columns(args.outputs) or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[1]
+    table, meta = read_table(args.data, required=tuple(inputs) + tuple(outputs))
+    params = {"random_state": args.seed}
+    if args.n_kernels is not None:
+        if args.method != "kernel":
+            raise ValueError("--n-kernels applies to --method kernel only")
+        params["n_kernels"] = args.n_kernels
+    model = TaskMetaMap(estimator_for(args.method, **params), inputs, outputs)
+    model.fit(table, info={"data": str(args.data), "data_metadata": meta})
+    path = model.save(args.out)
+    print(f"fitted {args.method} map {','.join(inputs)} -> {','.join(outputs)} on {len(table)} rows; wrote {path}")
+    return 0

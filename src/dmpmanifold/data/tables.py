@@ -1,0 +1,141 @@
+"""Data-set files: CSV or Parquet with units in every column name, and a metadata record.
+
+A CSV starts with one comment line holding the metadata as JSON::
+
+    # dmpmanifold-dataset {"flight": "ballistic", "design": "factorial", ...}
+    R_m,beta_deg,h_m,r_m,alpha_deg,release_time_s,...
+
+Parquet files keep the same record in the schema metadata under ``dmpmanifold``.
+A user's own measured throws need only the columns; the comment line is optional.
+
+Reading validates: required columns present (a column with the right quantity in another
+unit, such as ``beta_rad`` or ``R_mm``, is named in the error), numeric, finite, and
+plausible for its unit (a radius of 600 "metres" is refused as likely millimetres).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+import pandas as pd
+
+from ..errors import ValidationError
+from ..persistence import atomic_write_bytes, atomic_write_text
+from .columns import PARAMETER_COLUMNS
+
+CSV_MAGIC = "# dmpmanifold-dataset "
+
+# Plausible magnitudes per unit suffix: anything beyond is almost surely another unit.
+_PLAUSIBLE = {"_m": 50.0, "_deg": 360.0, "_s": 1e4, "_mps": 100.0, "_rad": 2 * np.pi}
+_QUANTITY = re.compile(r"^(?P<base>[A-Za-z]+?)(?:_(?P<unit>[A-Za-z]+))?$")
+
+
+def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping[str, Any] | None = None) -> Path:
+    """Write ``df`` as CSV or Parquet (by extension) atomically, with ``metadata``."""
+    target = Path(path)
+    meta = dict(metadata or {})
+    suffix = target.suffix.lower()
+    if suffix == ".csv":
+        text = CSV_MAGIC + json.dumps(meta, sort_keys=True) + "\n" + df.to_csv(index=False, float_format="%.17g")
+        return atomic_write_text(target, text)
+    if suffix in (".parquet", ".pq"):
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pandas(df, preserve_index=False)
+        schema_meta = dict(table.schema.metadata or {})
+        schema_meta[b"dmpmanifold"] = json.dumps(meta, sort_keys=True).encode()
+        table = table.replace_schema_metadata(schema_meta)
+        buf = io.BytesIO()
+        pq.write_table(table, buf)
+        return atomic_write_bytes(target, buf.getvalue())
+    raise ValidationError(f"{target}: data files must end in .csv or .parquet, got {suffix or 'no extension'!r}")
+
+
+def read_table(
+    path: str | os.PathLike, required: Iterable[str] = PARAMETER_COLUMNS
+) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Read and validate a data-set file; returns ``(table, metadata)``.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValidationError
+        Unknown format, unreadable content, missing or misnamed columns, non-numeric values,
+        NaN/inf, or values implausible for the unit in the column's name.
+    """
+    source = Path(path)
+    if not source.is_file():
+        raise FileNotFoundError(f"data file {source} does not exist")
+    suffix = source.suffix.lower()
+    meta: dict[str, Any] = {}
+    try:
+        if suffix == ".csv":
+            with source.open("r", encoding="utf-8") as fh:
+                first = fh.readline()
+            if first.startswith(CSV_MAGIC):
+                meta = json.loads(first[len(CSV_MAGIC):])
+            df = pd.read_csv(source, comment="#")
+        elif suffix in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
+
+            table = pq.read_table(source)
+            raw = (table.schema.metadata or {}).get(b"dmpmanifold")
+            meta = json.loads(raw) if raw else {}
+            df = table.to_pandas()
+        else:
+            raise ValidationError(f"{source}: data files must end in .csv or .parquet")
+    except (UnicodeDecodeError, json.JSONDecodeError, pd.errors.ParserError, OSError) as exc:
+        raise ValidationError(f"{source} cannot be read as a data set: {exc}") from None
+    except Exception as exc:  # pyarrow raises its own error types for corrupt files
+        if type(exc).__module__.startswith("pyarrow"):
+            raise ValidationError(f"{source} cannot be read as Parquet: {exc}") from None
+        raise
+    validate_table(df, required, source=str(source))
+    return df, meta
+
+
+def validate_table(df: pd.DataFrame, required: Iterable[str] = PARAMETER_COLUMNS, source: str = "table") -> None:
+    """Check the columns and values of a task/meta table; raise :class:`ValidationError`."""
+    required = list(required)
+    missing = [c for c in required if c not in df.columns]
+    if missing:
+        hints = [_misnamed_hint(c, df.columns) for c in missing]
+        detail = "; ".join(h for h in hints if h)
+        raise ValidationError(
+            f"{source}: missing column(s) {missing}" + (f" ({detail})" if detail else "")
+            + f"; found {list(df.columns)}"
+        )
+    if len(df) == 0:
+        raise ValidationError(f"{source}: has no rows")
+    for col in required:
+        values = pd.to_numeric(df[col], errors="coerce")
+        if values.isna().any():
+            row = int(np.flatnonzero(values.isna().to_numpy())[0])
+            raise ValidationError(f"{source}: column {col} has a missing or non-numeric value at row {row}")
+        arr = values.to_numpy(dtype=float)
+        if not np.all(np.isfinite(arr)):
+            row = int(np.flatnonzero(~np.isfinite(arr))[0])
+            raise ValidationError(f"{source}: column {col} has an infinite value at row {row}")
+        for suffix, limit in _PLAUSIBLE.items():
+            if col.endswith(suffix) and np.max(np.abs(arr)) > limit:
+                raise ValidationError(
+                    f"{source}: column {col} has |value| up to {np.max(np.abs(arr)):g}, implausible in "
+                    f"{suffix[1:]} (limit {limit:g}); is it in another unit?"
+                )
+
+
+def _misnamed_hint(wanted: str, columns: Iterable[str]) -> str:
+    base = wanted.rsplit("_", 1)[0]
+    for col in columns:
+        m = _QUANTITY.match(str(col))
+        if m and m.group("base") == base and str(col) != wanted:
+            return f"{wanted} expected but found {col}: convert it to {wanted.rsplit('_', 1)[1]} and rename it"
+    return ""

@@ -1,0 +1,282 @@
+"""The throwing motion: our typical throw, the TDMP motion to an endpoint, the release.
+
+The typical throw (paper Section 4.1: "a typical trajectory suitable for throwing",
+programmed by hand there; designed here) is an underhand swing in the vertical plane
+through the base axis, from a start low and close to the base to the typical endpoint at
+the centre of the meta-parameter box:
+
+- path: a cubic Bezier curve ``start -> c1 -> c2 -> goal`` that first dips back towards
+  the base (a short wind-up) and then sweeps outward and upward, so that near the end the
+  holder moves out and up at roughly 45 deg, the direction that carries a ball furthest;
+- timing: the path parameter follows the normalised integral of ``u^a (1 - u)^b``
+  (``u = t / tau``, ``a = 30``, ``b = 4``): the arm creeps for most of the 5 s, then
+  accelerates into a short fast swing and stops hard at the endpoint. The speed peaks at
+  ``u = a / (a + b)`` of the time (4.4 s of 5 s), about 0.28 m before the endpoint; a plain
+  minimum-jerk reach would peak half-way, slowly, and drop the ball short of the endpoint.
+  The profile is at rest (zero velocity and acceleration) at both ends, as a DMP needs.
+
+For an endpoint ``(R, beta, h)`` the TDMP transforms the typical throw by the similarity
+transform about the start (rotation taking the typical start->goal vector onto the new one,
+scaled by the ratio of lengths) and refits the DMP. Because that rollout equals
+``start + S (typical_rollout - start)`` exactly, the speed profile of every throw is the
+typical one times the scale of ``S``: all throws release at the same time, and the release
+state of any batch is one matrix product away. :meth:`ThrowingTask.motion` rolls out the real
+TDMP for the trajectories a robot executes; tests check the two agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
+from typing import Mapping
+
+import numpy as np
+
+from .._validation import as_float_array
+from ..data.columns import META_BOX
+from ..errors import OutOfRangeError, ValidationError
+
+
+@dataclass(frozen=True)
+class ThrowConfig:
+    """Fixed meta parameters and the design of the typical throw (all SI).
+
+    Attributes
+    ----------
+    tau_s, K, D : float
+        DMP time constant, stiffness and damping; the paper's 5 s, 150, 24.9.
+    n_basis : int
+        Basis functions per dimension of the DMP.
+    dt_s : float
+        Sample period of trajectories (1 kHz).
+    start_m : tuple
+        Start of every throw: low and close to the base, in front of it.
+    typical_goal_m : tuple
+        Endpoint of the typical throw: the centre of the meta box (R 0.6 m, beta 0, h 0.9 m).
+    control1_m, control2_m : tuple
+        Inner Bezier control points of the typical path (in the x-z plane).
+    profile_a, profile_b : float
+        Exponents of the timing profile ``u^a (1-u)^b``.
+    """
+
+    tau_s: float = 5.0
+    K: float = 150.0
+    D: float = 24.9
+    n_basis: int = 30
+    dt_s: float = 0.001
+    start_m: tuple[float, float, float] = (0.35, 0.0, 0.35)
+    typical_goal_m: tuple[float, float, float] = (0.60, 0.0, 0.90)
+    control1_m: tuple[float, float, float] = (0.20, 0.0, 0.35)
+    control2_m: tuple[float, float, float] = (0.30, 0.0, 0.65)
+    profile_a: float = 30.0
+    profile_b: float = 4.0
+    box: Mapping[str, tuple[float, float]] = field(default_factory=lambda: dict(META_BOX))
+
+    def to_dict(self) -> dict:
+        """JSON-safe record of the configuration."""
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["box"] = {k: list(v) for k, v in dict(self.box).items()}
+        for k in ("start_m", "typical_goal_m", "control1_m", "control2_m"):
+            d[k] = list(d[k])
+        return d
+
+
+def timing_profile(u: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Path fraction ``c(u) = I_u(a + 1, b + 1)``, the regularised incomplete beta function.
+
+    ``dc/du`` is proportional to ``u^a (1 - u)^b``: zero velocity and acceleration at both
+    ends for ``a, b >= 2``, a single speed peak at ``u = a / (a + b)``.
+    """
+    from scipy.special import betainc
+
+    return betainc(a + 1.0, b + 1.0, np.clip(u, 0.0, 1.0))
+
+
+def typical_throw(times_s: np.ndarray, config: ThrowConfig = ThrowConfig()) -> np.ndarray:
+    """Positions of the typical throw at ``times_s``.
+
+    Parameters
+    ----------
+    times_s : ndarray, shape (n_samples,)
+        Times in ``[0, tau]``.
+
+    Returns
+    -------
+    ndarray, shape (n_samples, 3)
+        Cubic Bezier ``B(c) = (1-c)^3 P0 + 3c(1-c)^2 P1 + 3c^2(1-c) P2 + c^3 P3`` at the
+        path fraction ``c = timing_profile(t / tau)``.
+    """
+    t = as_float_array(times_s, "times_s", ndim=1)
+    c = timing_profile(t / config.tau_s, config.profile_a, config.profile_b)[:, None]  # (n, 1)
+    p0, p1, p2, p3 = (np.asarray(p, float) for p in (config.start_m, config.control1_m, config.control2_m, config.typical_goal_m))
+    return (1 - c) ** 3 * p0 + 3 * c * (1 - c) ** 2 * p1 + 3 * c**2 * (1 - c) * p2 + c**3 * p3
+
+
+def endpoint_position(R_m: np.ndarray, beta_rad: np.ndarray, h_m: np.ndarray) -> np.ndarray:
+    """World position of the endpoint: radius R from the base axis, azimuth beta, height h.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+    """
+    return np.stack([R_m * np.cos(beta_rad), R_m * np.sin(beta_rad), h_m], axis=-1)
+
+
+def check_meta(
+    R_m: np.ndarray, beta_rad: np.ndarray, h_m: np.ndarray, box: Mapping[str, tuple[float, float]] | None = META_BOX
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validate meta parameters (finite, same length, inside ``box`` unless it is None); returns 1-D arrays."""
+    R = np.atleast_1d(as_float_array(R_m, "R_m", ndim=(0, 1)))
+    beta = np.atleast_1d(as_float_array(beta_rad, "beta_rad", ndim=(0, 1)))
+    h = np.atleast_1d(as_float_array(h_m, "h_m", ndim=(0, 1)))
+    R, beta, h = np.broadcast_arrays(R, beta, h) if len({R.size, beta.size, h.size} - {1}) <= 1 else (None, None, None)
+    if R is None:
+        raise ValidationError(f"R_m, beta_rad and h_m must have the same length, got {np.size(R_m)}, {np.size(beta_rad)}, {np.size(h_m)}")
+    if box is None:
+        if np.any(R <= 0) or np.any(h <= 0) or np.any(np.abs(beta) >= np.pi / 2):
+            raise OutOfRangeError("R_m and h_m must be > 0 and |beta| < 90 deg", name="R_m/h_m/beta_deg")
+        return np.array(R, float), np.array(beta, float), np.array(h, float)
+    tol = 1e-9
+    for name, values, (lo, hi), scale, unit in (
+        ("R_m", R, box["R_m"], 1.0, "m"),
+        ("beta", beta, box["beta_deg"], np.pi / 180.0, "deg"),
+        ("h_m", h, box["h_m"], 1.0, "m"),
+    ):
+        lo_s, hi_s = lo * scale, hi * scale
+        bad = (values < lo_s - tol) | (values > hi_s + tol)
+        if bad.any():
+            i = int(np.argmax(bad))
+            shown = values[i] / scale
+            raise OutOfRangeError(
+                f"{name if unit == 'm' else 'beta_deg'} = {shown:.6g} {unit} (throw {i}) is outside the "
+                f"meta-parameter box [{lo:g}, {hi:g}] {unit}",
+                name=name if unit == "m" else "beta_deg",
+                allowed=(lo, hi),
+            )
+    return np.array(R, float), np.array(beta, float), np.array(h, float)
+
+
+@dataclass(frozen=True)
+class Release:
+    """Release of a batch of throws at the end effector's peak speed.
+
+    Attributes
+    ----------
+    time_s : ndarray, shape (n,)
+    position_m : ndarray, shape (n, 3)
+    velocity_mps : ndarray, shape (n, 3)
+    """
+
+    time_s: np.ndarray
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+
+
+def peak_speed_state(t_s: np.ndarray, position: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Time, position and velocity at the peak of ``|velocity|``, refined between samples.
+
+    The sampled peak is refined by the vertex of the parabola through the squared speeds of
+    its neighbours; position and velocity there come from cubic Hermite interpolation
+    (position with velocity, velocity with acceleration), so the result does not snap to
+    the 1 ms grid.
+
+    Parameters
+    ----------
+    t_s : ndarray, shape (n_steps,)
+    position, velocity, acceleration : ndarray, shape (n_steps, 3)
+    """
+    speed2 = np.einsum("ij,ij->i", velocity, velocity)  # (n_steps,)
+    k = int(np.argmax(speed2))
+    if k == 0 or k == len(t_s) - 1:
+        return float(t_s[k]), position[k].copy(), velocity[k].copy()
+    y0, y1, y2 = speed2[k - 1 : k + 2]
+    denom = y0 - 2 * y1 + y2
+    delta = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0  # in samples, |delta| <= 0.5
+    j = k if delta >= 0 else k - 1  # interval [j, j+1] holding the peak
+    h = t_s[j + 1] - t_s[j]
+    s = (t_s[k] + delta * (t_s[k + 1] - t_s[k]) - t_s[j]) / h
+    def hermite(y_a, m_a, y_b, m_b):
+        return (2 * s**3 - 3 * s**2 + 1) * y_a + (s**3 - 2 * s**2 + s) * h * m_a + (-2 * s**3 + 3 * s**2) * y_b + (s**3 - s**2) * h * m_b
+    p = hermite(position[j], velocity[j], position[j + 1], velocity[j + 1])
+    v = hermite(velocity[j], acceleration[j], velocity[j + 1], acceleration[j + 1])
+    return float(t_s[j] + s * h), p, v
+
+
+class ThrowingTask:
+    """The throwing task's forward model up to the release: meta parameters -> motion, release.
+
+    Parameters
+    ----------
+    config : ThrowConfig
+        Fixed meta parameters and the typical-throw design.
+    """
+
+    def __init__(self, config: ThrowConfig = ThrowConfig()):
+        self.config = config
+
+    @cached_property
+    def tdmp(self):
+        """The TDMP holding the typical throw (built once)."""
+        from ..dmp.tdmp import TDMP
+
+        c = self.config
+        times = np.arange(0.0, c.tau_s + 0.5 * c.dt_s, c.dt_s)  # (n_steps,)
+        return TDMP(times, typical_throw(times, c), n_basis=c.n_basis, K=c.K, D=c.D, tau=c.tau_s)
+
+    @property
+    def start_m(self) -> np.ndarray:
+        return np.asarray(self.config.start_m, float)
+
+    @cached_property
+    def _typical_release(self) -> tuple[float, np.ndarray, np.ndarray]:
+        roll = self.tdmp.typical_rollout(dt=self.config.dt_s)
+        return peak_speed_state(roll.t, roll.position, roll.velocity, roll.acceleration)
+
+    @cached_property
+    def R_max_m(self) -> float:
+        """Endpoint radius of the fastest release over the meta box (Eq. 6's R_max).
+
+        The paper takes it "over all trials"; we take it over a fine grid of the box so that
+        it is a property of the task, the same for every data set.
+        """
+        box = self.config.box
+        R, beta, h = np.meshgrid(
+            np.linspace(*box["R_m"], 41), np.deg2rad(np.linspace(*box["beta_deg"], 19)), np.linspace(*box["h_m"], 21), indexing="ij"
+        )
+        rel = self.release(R.ravel(), beta.ravel(), h.ravel())
+        speed = np.linalg.norm(rel.velocity_mps, axis=1)
+        return float(R.ravel()[np.argmax(speed)])
+
+    def endpoint(self, R_m, beta_rad, h_m, enforce_box: bool = True) -> np.ndarray:
+        """Endpoints (n, 3) of throws with meta parameters (R [m], beta [rad], h [m])."""
+        R, beta, h = check_meta(R_m, beta_rad, h_m, self.config.box if enforce_box else None)
+        return endpoint_position(R, beta, h)
+
+    def transforms(self, R_m, beta_rad, h_m, enforce_box: bool = True) -> np.ndarray:
+        """The TDMP landmark transforms ``S`` (n, 3, 3) of the throws."""
+        goal = self.endpoint(R_m, beta_rad, h_m, enforce_box)
+        return self.tdmp.transform_matrices(np.broadcast_to(self.start_m, goal.shape), goal)
+
+    def release(self, R_m, beta_rad, h_m, enforce_box: bool = True) -> Release:
+        """Release states at the end effector's peak speed, for a batch, without a rollout.
+
+        Uses ``x(t) = start + S (x_typ(t) - start)`` (exact for the similarity transform), so
+        the release time is the typical one and position/velocity are ``S`` applied to the
+        typical release state.
+        """
+        S = self.transforms(R_m, beta_rad, h_m, enforce_box)  # (n, 3, 3)
+        t_rel, p_typ, v_typ = self._typical_release
+        p = self.start_m + np.einsum("nij,j->ni", S, p_typ - self.start_m)  # (n, 3)
+        v = np.einsum("nij,j->ni", S, v_typ)  # (n, 3)
+        return Release(np.full(S.shape[0], t_rel), p, v)
+
+    def motion(self, R_m, beta_rad, h_m, dt_s: float | None = None, enforce_box: bool = True):
+        """The TDMP motion (a :class:`~dmpmanifold.dmp.rollout.Rollout`, batched) to each endpoint."""
+        goal = self.endpoint(R_m, beta_rad, h_m, enforce_box)
+        return self.tdmp.rollout(np.broadcast_to(self.start_m, goal.shape), goal, dt=dt_s or self.config.dt_s)
+
+
+@lru_cache(maxsize=1)
+def default_task() -> ThrowingTask:
+    """The task with the default :class:`ThrowConfig` (built once per process)."""
+    return ThrowingTask()

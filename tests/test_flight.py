@@ -1,0 +1,97 @@
+"""Flight models against hand-derived physics and a high-accuracy reference."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from dmpmanifold.task.constants import GRAVITY_MPS2, LANDING_HEIGHT_M
+from dmpmanifold.task.flight import (
+    attenuation_factor,
+    ballistic_landing,
+    drag_constant_per_kg,
+    drag_landing,
+)
+
+G = GRAVITY_MPS2
+
+
+def test_ballistic_horizontal_release_hand_derived():
+    # released horizontally at 1 m/s from z = 1.026 m: falls 1.0 m to the landing plane,
+    # t = sqrt(2 * 1.0 / g), x = 1.0 * t.
+    p = np.array([[0.5, 0.0, LANDING_HEIGHT_M + 1.0]])
+    v = np.array([[1.0, 0.0, 0.0]])
+    land = ballistic_landing(p, v)
+    t = np.sqrt(2.0 / G)
+    assert land.time_s[0] == pytest.approx(t, rel=1e-12)
+    np.testing.assert_allclose(land.position_m[0], [0.5 + t, 0.0, LANDING_HEIGHT_M], rtol=1e-12)
+    np.testing.assert_allclose(land.velocity_mps[0], [1.0, 0.0, -G * t], rtol=1e-12)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    z0=st.floats(0.1, 2.0), vx=st.floats(-3, 3), vy=st.floats(-3, 3), vz=st.floats(-2, 3)
+)
+def test_ballistic_lands_on_the_plane_and_conserves_energy(z0, vx, vy, vz):
+    p = np.array([[0.3, -0.2, z0]])
+    v = np.array([[vx, vy, vz]])
+    land = ballistic_landing(p, v)
+    t = land.time_s[0]
+    assert t >= 0
+    z_at_t = z0 + vz * t - 0.5 * G * t * t
+    assert z_at_t == pytest.approx(LANDING_HEIGHT_M, abs=1e-9)
+    e0 = 0.5 * (vx * vx + vy * vy + vz * vz) + G * z0
+    e1 = 0.5 * np.sum(land.velocity_mps[0] ** 2) + G * LANDING_HEIGHT_M
+    assert e1 == pytest.approx(e0, rel=1e-9, abs=1e-9)
+
+
+def test_attenuation_factor_is_eq6():
+    R = np.array([0.5, 0.6, 0.7])
+    beta = np.deg2rad([-45.0, 0.0, 30.0])
+    f = attenuation_factor(R, beta, R_max_m=0.7, c_w_m=0.020)
+    expected = (1 + np.exp(-(0.7 - R) / 0.020)) * (1 + np.cos(beta))
+    np.testing.assert_allclose(f, expected, rtol=1e-15)
+    assert f[2] == pytest.approx(2 * (1 + np.cos(np.deg2rad(30))))
+
+
+def test_attenuation_refuses_beta_beyond_90_deg():
+    with pytest.raises(ValueError, match="beta"):
+        attenuation_factor(np.array([0.6]), np.array([np.pi / 2]), 0.7)
+
+
+def test_drag_matches_high_accuracy_reference():
+    k = drag_constant_per_kg()
+    p0 = np.array([0.45, 0.1, 0.9])
+    v0 = np.array([1.5, 0.3, 1.2])
+
+    def rhs(_, s):
+        v = s[3:]
+        a = -k * np.linalg.norm(v) * v
+        a[2] -= G
+        return np.concatenate([v, a])
+
+    def hit(_, s):
+        return s[2] - LANDING_HEIGHT_M
+
+    hit.terminal, hit.direction = True, -1
+    ref = solve_ivp(rhs, (0, 5), np.concatenate([p0, v0]), events=hit, rtol=1e-12, atol=1e-13)
+    ours = drag_landing(p0[None], v0[None])
+    assert ours.time_s[0] == pytest.approx(ref.t_events[0][0], abs=1e-9)
+    np.testing.assert_allclose(ours.position_m[0], ref.y_events[0][0][:3], atol=1e-8)
+
+
+@pytest.mark.parametrize("speed", [0.5, 1.0, 2.0])
+def test_drag_changes_the_range_well_under_one_percent(speed):
+    d = np.array([np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4)])
+    p = np.array([[0.5, 0.0, 0.8]])
+    v = speed * d[None]
+    r_vac = np.linalg.norm(ballistic_landing(p, v).position_m[0, :2])
+    r_air = np.linalg.norm(drag_landing(p, v).position_m[0, :2])
+    change = (r_vac - r_air) / r_vac
+    assert 0 < change < 0.005
+
+
+def test_release_below_the_floor_is_refused():
+    with pytest.raises(ValueError, match="below the landing plane"):
+        ballistic_landing(np.array([[0, 0, 0.0]]), np.array([[1.0, 0, 0]]))
