@@ -16,7 +16,7 @@ from .. import __version__
 from ..errors import DmpManifoldError
 
 # order = order in --help; each is dmpmanifold.cli.<name>
-SUBCOMMANDS: tuple[str, ...] = ("simulate", "dataset", "ranges", "fit", "evaluate")
+SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "analyze", "fit", "evaluate")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,6 +14,10 @@ import pandas as pd
 
 from .map import TaskMetaMap
 
+# Plans are re-thrown even when a map extrapolates a little outside the meta box; wild ones are
+# clipped to where the motion model is still defined, and counted.
+_PHYSICAL = {"R_m": (0.05, 1.5), "beta_rad": (-np.deg2rad(85.0), np.deg2rad(85.0)), "h_m": (0.05, 2.0)}
+
 
 def _mae(y_true: np.ndarray, y_pred: np.ndarray) -> float:
     return float(np.mean(np.abs(y_true - y_pred)))
@@ -37,32 +41,69 @@ def meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, 
     return {c: column_errors(c, table[c].to_numpy(float), pred[c].to_numpy(float)) for c in model.outputs}
 
 
-def task_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, Any]:
-    """Re-throw the map's plans for the table's targets and compare the landings with them.
+def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, np.ndarray]:
+    """Per test point: scaled/absolute errors of the meta parameters and of the re-thrown landing.
 
-    Returns MSAE of r, MAE of alpha (degrees), and how many planned endpoints fell outside the
-    meta box (they are still thrown: the motion model is defined there).
+    Returns
+    -------
+    dict of ndarray, shape (n,)
+        ``R_se`` |R^ - R| / R, ``beta_ae_deg``, ``r_se`` |r^ - r| / r, ``alpha_ae_deg``,
+        ``outside_box`` (plan outside the meta box), ``clipped`` (plan clipped to re-throw it),
+        ``outside_support`` (target outside the training inputs).
     """
     from ..task.simulate import simulate_throws
-
-    r = table["r_m"].to_numpy(float)
-    alpha = np.deg2rad(table["alpha_deg"].to_numpy(float))
-    h = table["h_m"].to_numpy(float) if "h_m" in model.inputs else None
-    R, beta, h_plan, inside = model.predict_meta(r, alpha, h)
-    res = simulate_throws(R, beta, h_plan, flight=flight, task=task, enforce_box=False)
     from ..task.throw import default_task
 
-    box = (task or default_task()).config.box
+    task = task or default_task()
+    r = table["r_m"].to_numpy(float)
+    alpha = np.deg2rad(table["alpha_deg"].to_numpy(float))
+    h_in = table["h_m"].to_numpy(float) if "h_m" in model.inputs else None
+    R, beta, h, inside = model.predict_meta(r, alpha, h_in)
+    box = task.config.box
     outside = (
         (R < box["R_m"][0]) | (R > box["R_m"][1])
         | (np.rad2deg(beta) < box["beta_deg"][0]) | (np.rad2deg(beta) > box["beta_deg"][1])
-        | (h_plan < box["h_m"][0]) | (h_plan > box["h_m"][1])
+        | (h < box["h_m"][0]) | (h > box["h_m"][1])
     )
+    Rc, bc, hc = (np.clip(x, *_PHYSICAL[k]) for x, k in ((R, "R_m"), (beta, "beta_rad"), (h, "h_m")))
+    clipped = (Rc != R) | (bc != beta) | (hc != h)
+    res = simulate_throws(Rc, bc, hc, flight=flight, task=task, enforce_box=False)
+    out = {
+        "R_se": np.abs(R - table["R_m"].to_numpy(float)) / table["R_m"].to_numpy(float),
+        "beta_ae_deg": np.abs(np.rad2deg(beta) - table["beta_deg"].to_numpy(float)),
+        "r_se": np.abs(res.r - r) / r,
+        "alpha_ae_deg": np.abs(np.rad2deg(res.alpha - alpha)),
+        "outside_box": outside,
+        "clipped": clipped,
+        "outside_support": ~inside,
+    }
+    if "h_m" in model.outputs:
+        out["h_se"] = np.abs(h - table["h_m"].to_numpy(float)) / table["h_m"].to_numpy(float)
+    return out
+
+
+def summarize(points: dict[str, np.ndarray]) -> dict[str, float]:
+    """Means (MSAE/MAE) and SDs of :func:`pointwise_errors`, plus the counts of flagged plans."""
+    out: dict[str, float] = {}
+    for key, values in points.items():
+        if values.dtype == bool:
+            out[f"n_{key}"] = int(values.sum())
+        else:
+            out[key.replace("_se", "_msae").replace("_ae_deg", "_mae_deg")] = float(np.mean(values))
+            out[key.replace("_se", "_msae").replace("_ae_deg", "_mae_deg") + "_sd"] = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    return out
+
+
+def task_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, Any]:
+    """Re-throw the map's plans for the table's targets and compare the landings with them."""
+    pts = pointwise_errors(model, table, flight, task)
+    r = table["r_m"].to_numpy(float)
     return {
-        "r_m": {"msae": _msae(r, res.r), "mae": _mae(r, res.r)},
-        "alpha_deg": {"mae": _mae(np.rad2deg(alpha), np.rad2deg(res.alpha))},
+        "r_m": {"msae": float(pts["r_se"].mean()), "mae": float(np.mean(pts["r_se"] * r))},
+        "alpha_deg": {"mae": float(pts["alpha_ae_deg"].mean())},
         "n": int(len(r)),
-        "n_plans_outside_box": int(outside.sum()),
-        "n_targets_outside_support": int((~inside).sum()),
+        "n_plans_outside_box": int(pts["outside_box"].sum()),
+        "n_plans_clipped": int(pts["clipped"].sum()),
+        "n_targets_outside_support": int(pts["outside_support"].sum()),
         "flight": flight,
     }

@@ -1,0 +1,109 @@
+"""Figures of the study: Fig. 7 (number of kernels), Fig. 8 (data-set size), Table I, the throw."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+METHOD_STYLE = {
+    "kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
+    "dnn": dict(color="tab:orange", marker="s", lw=2.2, label="network (NN)"),
+    "gp": dict(color="tab:green", marker="^", lw=1.2, ls="--", label="Gaussian process"),
+    "kernel_ridge": dict(color="tab:purple", marker="v", lw=1.2, ls="--", label="kernel ridge"),
+    "knn": dict(color="tab:brown", marker="x", lw=1.2, ls="--", label="k nearest neighbours"),
+    "linear": dict(color="tab:gray", marker="d", lw=1.2, ls=":", label="linear extrapolation"),
+}
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_kernels(kernels: dict[str, Any], path: Path) -> Path:
+    """Fig. 7 analogue: errors of R, r (scaled, %) and beta, alpha (deg) vs the number of kernels."""
+    flights = list(kernels)
+    fig, axes = plt.subplots(len(flights), 2, figsize=(10, 3.6 * len(flights)), squeeze=False)
+    for row, flight in enumerate(flights):
+        ks = sorted(int(k) for k in kernels[flight])
+        n = [k**3 for k in ks]
+        s = [kernels[flight][str(k)]["summary"] for k in ks]
+        ax = axes[row, 0]
+        ax.plot(n, [100 * x["R_msae"] for x in s], "o-", label="R (endpoint)")
+        ax.plot(n, [100 * x["r_msae"] for x in s], "s-", label="r (landing, re-thrown)")
+        ax.set(xscale="log", yscale="log", xlabel="number of kernels (k^3)", ylabel="MSAE [%]", title=f"{flight}: radii")
+        ax = axes[row, 1]
+        ax.plot(n, [x["beta_mae_deg"] for x in s], "o-", label="beta (endpoint)")
+        ax.plot(n, [x["alpha_mae_deg"] for x in s], "s-", label="alpha (landing, re-thrown)")
+        ax.set(xscale="log", yscale="log", xlabel="number of kernels (k^3)", ylabel="MAE [deg]", title=f"{flight}: angles")
+        for ax in axes[row]:
+            ax.set_xticks(n, [str(v) for v in n])
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def plot_sizes(sizes: dict[str, Any], path: Path) -> Path:
+    """Fig. 8 analogue: task errors (r %, alpha deg) and meta errors (R %, beta deg) vs data-set size."""
+    flights = list(sizes)
+    fig, axes = plt.subplots(len(flights), 4, figsize=(17, 3.7 * len(flights)), squeeze=False)
+    panels = [("r_msae", 100, "landing r: MSAE [%]"), ("alpha_mae_deg", 1, "landing alpha: MAE [deg]"),
+              ("R_msae", 100, "endpoint R: MSAE [%]"), ("beta_mae_deg", 1, "endpoint beta: MAE [deg]")]
+    for row, flight in enumerate(flights):
+        for col, (key, scale, label) in enumerate(panels):
+            ax = axes[row, col]
+            for method, by_q in sizes[flight].items():
+                qs = sorted(int(q) for q in by_q)
+                ax.plot([q**3 for q in qs], [scale * by_q[str(q)]["summary"][key] for q in qs], **METHOD_STYLE.get(method, {"label": method}))
+            ax.set(xscale="log", yscale="log", xlabel="training tuples", ylabel=label, title=f"{flight}")
+            ax.grid(True, which="both", alpha=0.3)
+        axes[row, 0].legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_table1(table1: dict[str, Any], path: Path) -> Path:
+    """Table I as bars: MSAE_r and MAE_alpha per training source, with SDs."""
+    sources = list(table1)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for ax, key, scale, label in ((axes[0], "r_msae", 100, "MSAE r [%]"), (axes[1], "alpha_mae_deg", 1, "MAE alpha [deg]")):
+        vals = [scale * table1[s]["summary"][key] for s in sources]
+        sds = [scale * table1[s]["summary"][key + "_sd"] for s in sources]
+        ax.bar(sources, vals, yerr=sds, color=["tab:red", "tab:blue", "tab:green"][: len(sources)], capsize=4)
+        ax.set(ylabel=label, title="robot test set")
+        ax.grid(True, axis="y", alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_typical_throw(path: Path, task: Any = None) -> Path:
+    """The typical throw: path in the vertical plane, speed profile and the release at peak speed."""
+    from ..task.throw import default_task
+
+    task = task or default_task()
+    roll = task.tdmp.typical_rollout(dt=task.config.dt_s)
+    t_rel, p_rel, v_rel = task._typical_release
+    speed = np.linalg.norm(roll.velocity, axis=1)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    ax = axes[0]
+    ax.plot(roll.position[:, 0], roll.position[:, 2], lw=2, label="end effector path")
+    ax.plot(*task.start_m[[0, 2]], "ko", label="start")
+    ax.plot(*roll.position[-1, [0, 2]], "ks", label="endpoint (R 0.6 m, h 0.9 m)")
+    ax.plot(p_rel[0], p_rel[2], "r*", ms=12, label="release (peak speed)")
+    ax.arrow(p_rel[0], p_rel[2], 0.08 * v_rel[0], 0.08 * v_rel[2], color="r", head_width=0.015)
+    ax.set(xlabel="x (forward) [m]", ylabel="z (height) [m]", title="typical throw, side view", aspect="equal")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    ax.plot(roll.t, speed, lw=2)
+    ax.axvline(t_rel, color="r", ls="--", label=f"release t = {t_rel:.3f} s, {np.linalg.norm(v_rel):.2f} m/s")
+    ax.set(xlabel="time [s]", ylabel="end-effector speed [m/s]", title="speed profile (tau = 5 s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)

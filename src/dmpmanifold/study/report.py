@@ -1,0 +1,256 @@
+"""The study's report: ``report.md`` (with PNGs beside it), a self-contained ``index.html``,
+``results.json`` (every number in the report) and the data sets used (CSV).
+
+The report is built once as a list of blocks (headings, paragraphs, tables, figures) and
+rendered to both Markdown and HTML, so the two never disagree.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..persistence import atomic_write_text
+from .config import StudyConfig
+from .findings import PAPER
+
+Block = tuple[str, Any]
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.3g} %"
+
+
+def _deg(x: float) -> str:
+    return f"{x:.3g}°"
+
+
+def _yes(b: bool) -> str:
+    return "yes" if b else "no"
+
+
+def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[Block]:
+    from .. import __version__
+
+    b: list[Block] = []
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    b.append(("h1", "dmpmanifold: the paper's study, reproduced"))
+    b.append(("p", f"Cohen, Bar-Shira & Berman, Robotica 39 (2021) 1299–1315, on dmpmanifold {__version__}'s built-in "
+                   f"simulation. Run {now}{' (quick mode: reduced grids, not the full study)' if cfg.quick else ''}; "
+                   f"seed {cfg.seed}; total {results['timings_s']['total']:.0f} s "
+                   f"(cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed)."))
+
+    # -- findings --------------------------------------------------------------------
+    f = results["findings"]
+    b.append(("h2", "The paper's findings, checked"))
+    rows = [
+        ["Kernel map better than the network on small data sets", _yes(f["kernel_better_on_small_data"]["paper"]), _yes(f["kernel_better_on_small_data"]["ours"]),
+         f"task errors averaged over {', '.join(map(str, f['kernel_better_on_small_data']['sizes']))} tuples"],
+        ["Similar errors on large data sets", _yes(True), _yes(f["similar_on_large_data"]["ours"]),
+         f"{f['similar_on_large_data']['size']} tuples, {f['similar_on_large_data']['criterion']}"],
+    ]
+    if "attenuated_harder" in f:
+        rows.append(["Attenuated model harder than ballistic", _yes(True), _yes(f["attenuated_harder"]["ours"]),
+                     f"converged errors at {f['attenuated_harder']['size']} tuples, both methods, r and alpha"])
+    rows.append(["Maps from simulation beat the small robot set (radius)", _yes(True), _yes(f["simulation_maps_beat_robot_map_on_radius"]["ours"]),
+                 f"robot stand-in: {cfg.table1_robot_flight}"])
+    b.append(("table", (["finding", "paper", "ours", "how decided"], rows)))
+
+    # -- the throw ---------------------------------------------------------------------
+    b.append(("h2", "The throw"))
+    b.append(("p", "The typical throw is ours (the paper's was hand-programmed): an underhand swing from low and close "
+                   "to the base, creeping, then fast, stopping hard at the endpoint; the ball leaves the holder at peak "
+                   "speed. Every throw is this shape under the TDMP's similarity transform."))
+    b.append(("figure", ("typical_throw.png", "The typical throw: side view and speed profile with the release.")))
+    ranges = results.get("ranges", {})
+    if ranges:
+        rows = []
+        from ..task.ranges import PAPER_RANGES
+
+        for flight, rec in ranges.items():
+            for key, label in (("speed_mps", "release speed [m/s]"), ("r_m", "landing radius r [m]"), ("alpha_deg", "landing angle alpha [deg]")):
+                paper = PAPER_RANGES.get(flight, {}).get(key)
+                rows.append([flight, label, f"{rec[key][0]:.3g} – {rec[key][1]:.3g}", f"{paper[0]:g} – {paper[1]:g}" if paper else "–"])
+        b.append(("table", (["model", "quantity", "ours (11³ grid over the box)", "paper"], rows)))
+
+    # -- complexity ----------------------------------------------------------------------
+    b.append(("h2", "1. Data complexity: PCA and LLE (paper Section 5.1, Figs. 4–6)"))
+    comp = results["complexity"]
+    rows = []
+    for flight, rec in comp.items():
+        rows.append([flight, str(rec["pca"]["n_components_95"]), str(rec["pca"]["n_components_99"]),
+                     " ".join(f"{100 * c:.1f}" for c in rec["pca"]["cumulative_variance_ratio"]),
+                     "; ".join(f"{k} ← {', '.join(v)}" for k, v in rec["grouping"]["equations"].items())])
+    rows.append(["paper (both)", str(PAPER["pca"]["n95"]), str(PAPER["pca"]["n99"]), "–", "R ← r, alpha, h; beta ← r, alpha, h"])
+    b.append(("table", (["model", "components > 95 %", "components > 99 %", "cumulative variance [%]", "suggested regressions"], rows)))
+    for flight, rec in comp.items():
+        for key, caption in (("explained_variance", "cumulative explained variance (Fig. 4)"),
+                             ("loadings", "weight of each parameter in each component (Fig. 5)"),
+                             ("embeddings", "top-3 PCA and LLE components (Fig. 6)")):
+            rel = Path(rec["files"][key]).relative_to(out) if Path(rec["files"][key]).is_absolute() else Path(rec["files"][key])
+            b.append(("figure", (str(rel), f"{flight}: {caption}")))
+
+    # -- kernels ------------------------------------------------------------------------
+    b.append(("h2", "2. Number of kernels (paper Section 5.2, Fig. 7)"))
+    b.append(("p", f"Kernel map trained on the {cfg.kernels_train_q ** 3}-tuple factorial set, tested on {cfg.test_n} uniform "
+                   "throws; task errors by re-throwing the planned throw."))
+    rows = []
+    for flight, by_k in results["kernels"].items():
+        for k in sorted(by_k, key=int):
+            s = by_k[k]["summary"]
+            rows.append([flight, f"{int(k) ** 3}", _pct(s["R_msae"]), _deg(s["beta_mae_deg"]), _pct(s["r_msae"]), _deg(s["alpha_mae_deg"])])
+    b.append(("table", (["model", "kernels", "MSAE R", "MAE beta", "MSAE r", "MAE alpha"], rows)))
+    pl = f["kernel_plateau"]
+    b.append(("table", (["model", "plateau: paper", "plateau: ours"],
+                        [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
+    b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
+
+    # -- sizes --------------------------------------------------------------------------
+    b.append(("h2", "3. Data-set size (paper Section 5.3, Fig. 8)"))
+    b.append(("p", "Kernel map and baselines on factorial sets, the network (full grid search per size) on uniform sets "
+                   f"of the same size; {cfg.test_n}-throw uniform test set per model."))
+    sizes = results["sizes"]
+    largest = max(int(q) for q in next(iter(sizes.values()))["kernel"])
+    rows = []
+    for flight, by_m in sizes.items():
+        for method, by_q in by_m.items():
+            s = by_q[str(largest)]["summary"]
+            rows.append([flight, method, _pct(s["r_msae"]), _deg(s["alpha_mae_deg"]), _pct(s["R_msae"]), _deg(s["beta_mae_deg"])])
+        conv = PAPER["converged"].get(flight)
+        if conv:
+            rows.append([flight, "paper (converged)", _pct(conv["r_msae"]), _deg(conv["alpha_mae_deg"]), "–", "–"])
+    b.append(("table", ([f"model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta"], rows)))
+    b.append(("figure", ("fig8_sizes.png", "Errors vs data-set size; kernel map and network bold, baselines dashed.")))
+    dnn_rows = [[fl, str(int(q) ** 3), json.dumps(rec.get("best_params", {}))] for fl, by_m in sizes.items() for q, rec in sorted(by_m["dnn"].items(), key=lambda kv: int(kv[0]))]
+    b.append(("table", (["model", "tuples", "network chosen by the grid search"], dnn_rows)))
+
+    # -- table I ------------------------------------------------------------------------
+    b.append(("h2", "4. Training-data source (paper Section 5.4, Table I)"))
+    b.append(("p", f"There is no physical robot here. The stand-in 'robot' is the {cfg.table1_robot_flight} model "
+                   "(attenuated release velocities, air drag in flight): its 45-tuple design trains one map, the "
+                   "ballistic and attenuated simulations (125 factorial tuples each) train the others; all are tested "
+                   "by throwing on the stand-in at its 12-point test set."))
+    rows = []
+    for source, rec in results["table1"].items():
+        s, p = rec["summary"], PAPER["table1"][source]
+        rows.append([f"{source} ({rec['n_train']})", f"{100 * s['r_msae']:.3g} ({s['r_msae_sd']:.2g})", f"{s['alpha_mae_deg']:.3g} ({s['alpha_mae_deg_sd']:.2g})",
+                     f"{100 * p['r_msae']:.3g} ({p['r_sd']:.2g})", f"{p['alpha_mae_deg']:.3g} ({p['alpha_sd']:.2g})"])
+    b.append(("table", (["training set (size)", "ours MSAE r % (SD)", "ours MAE alpha deg (SD)", "paper MSAE r % (SD)", "paper MAE alpha deg (SD)"], rows)))
+    b.append(("figure", ("table1.png", "Table I as bars (robot test set).")))
+
+    # -- statistics -----------------------------------------------------------------------
+    b.append(("h2", "5. Statistics (paper Section 4.6)"))
+    st = results["statistics"]
+    for key, title in (("mixed_r_se", "Mixed ANOVA of the scaled r error: method × model between, size within"),
+                       ("mixed_alpha_ae_deg", "Mixed ANOVA of the alpha error"),
+                       ("rm_r_se", "Repeated-measures ANOVA of the scaled r error over the data source (Table I)"),
+                       ("rm_alpha_ae_deg", "Repeated-measures ANOVA of the alpha error over the data source")):
+        rec = st.get(key, {})
+        if "text" in rec:
+            b.append(("h3", title))
+            b.append(("list", rec["text"]))
+    b.append(("h2", "Files"))
+    b.append(("p", "results.json holds every number above; data/ holds the data sets used (CSV, units in the column names)."))
+    return b
+
+
+def _md_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def render_markdown(blocks: list[Block]) -> str:
+    out = []
+    for kind, val in blocks:
+        if kind in ("h1", "h2", "h3"):
+            out.append("#" * int(kind[1]) + " " + val)
+        elif kind == "p":
+            out.append(val)
+        elif kind == "list":
+            out.append("\n".join(f"- {x}" for x in val))
+        elif kind == "table":
+            out.append(_md_table(*val))
+        elif kind == "figure":
+            out.append(f"![{val[1]}]({val[0]})\n\n*{val[1]}*")
+    return "\n\n".join(out) + "\n"
+
+
+_CSS = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
+table{border-collapse:collapse;margin:1em 0;font-size:0.92em}th,td{border:1px solid #ccc;padding:4px 8px;text-align:left}
+th{background:#f0f3f7}tr:nth-child(even) td{background:#fafafa}figure{margin:1.2em 0}img{max-width:100%;border:1px solid #ddd}
+figcaption{color:#555;font-size:0.9em}h2{border-bottom:2px solid #e3e8ef;padding-bottom:4px;margin-top:2em}"""
+
+
+def render_html(blocks: list[Block], out: Path) -> str:
+    parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>dmpmanifold study report</title>",
+             f"<style>{_CSS}</style></head><body>"]
+    for kind, val in blocks:
+        if kind in ("h1", "h2", "h3"):
+            parts.append(f"<{kind}>{html.escape(val)}</{kind}>")
+        elif kind == "p":
+            parts.append(f"<p>{html.escape(val)}</p>")
+        elif kind == "list":
+            parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in val) + "</ul>")
+        elif kind == "table":
+            header, rows = val
+            parts.append("<table><thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr></thead><tbody>"
+                         + "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
+                         + "</tbody></table>")
+        elif kind == "figure":
+            data = base64.b64encode((out / val[0]).read_bytes()).decode()
+            parts.append(f"<figure><img alt='{html.escape(val[1])}' src='data:image/png;base64,{data}'>"
+                         f"<figcaption>{html.escape(val[1])}</figcaption></figure>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if np.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def write_report(results: dict[str, Any], cfg: StudyConfig, out: Path) -> dict[str, Path]:
+    """Write figures, data sets, ``results.json``, ``report.md`` and ``index.html`` into ``out``."""
+    from . import figures, steps
+    from ..data.tables import write_table
+    from ..task.ranges import task_ranges
+
+    out.mkdir(parents=True, exist_ok=True)
+    results.setdefault("ranges", task_ranges(q=11, flights=tuple(dict.fromkeys(cfg.flights + (cfg.table1_robot_flight,)))))
+    figures.plot_typical_throw(out / "typical_throw.png")
+    figures.plot_kernels(results["kernels"], out / "fig7_kernels.png")
+    figures.plot_sizes(results["sizes"], out / "fig8_sizes.png")
+    figures.plot_table1(results["table1"], out / "table1.png")
+
+    data = out / "data"
+    for flight in cfg.flights:
+        write_table(steps.test_set(cfg, flight), data / f"test_{flight}.csv", {"flight": flight, "design": "uniform", "purpose": "test"})
+        write_table(steps.complexity_set(cfg, flight), data / f"complexity_{flight}.csv", {"flight": flight, "design": "uniform"})
+        for q in cfg.sizes_q:
+            write_table(steps.training_set(cfg, flight, "factorial", q), data / f"train_{flight}_factorial_q{q}.csv", {"flight": flight, "design": "factorial", "q": q})
+            write_table(steps.training_set(cfg, flight, "uniform", q), data / f"train_{flight}_uniform_n{q ** 3}.csv", {"flight": flight, "design": "uniform", "n": q ** 3})
+
+    blocks = build_blocks(results, cfg, out)
+    paths = {
+        "results": atomic_write_text(out / "results.json", json.dumps(_jsonable(results), indent=1, allow_nan=False)),
+        "markdown": atomic_write_text(out / "report.md", render_markdown(blocks)),
+        "html": atomic_write_text(out / "index.html", render_html(blocks, out)),
+    }
+    return paths

@@ -1,0 +1,135 @@
+"""``reproduce``: run the paper's study end to end and write the report."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+from joblib import Parallel, delayed
+from tqdm.auto import tqdm
+
+from .cache import StepCache
+from .config import StudyConfig
+from . import steps
+
+TABLE1_SOURCES: tuple[str, ...] = ("robot", "ballistic", "attenuated")
+
+
+def _run_units(
+    cache: StepCache,
+    name: str,
+    key_fields: tuple[str, ...],
+    cfg: StudyConfig,
+    fn: Callable[..., Any],
+    items: list[tuple],
+    jobs: int,
+    desc: str,
+    progress: bool,
+) -> dict[tuple, Any]:
+    """Run ``fn(cfg_dict, *item)`` for every item not cached yet, in ``jobs`` workers."""
+    cfg_dict = {k: v for k, v in cfg.to_dict().items()}
+    cfg_dict["quick_overrides"] = {}
+    base_key = cfg.fingerprint(*key_fields)
+    results: dict[tuple, Any] = {}
+    todo = []
+    for item in items:
+        key = f"{base_key}-" + "-".join(map(str, item))
+        hit = cache.get(name, key)
+        if hit is not None:
+            results[item] = hit
+            cache.hits += 1
+        else:
+            todo.append((item, key))
+    bar = tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, disable=not progress, leave=True)
+    if todo:
+        runner = Parallel(n_jobs=jobs, return_as="generator")
+        outputs = runner(delayed(fn)(cfg_dict, *item) for item, _ in todo)
+        for (item, key), out in zip(todo, outputs):
+            cache.put(name, key, out)
+            cache.misses += 1
+            results[item] = out
+            bar.update(1)
+    bar.close()
+    return results
+
+
+def run_study(
+    cfg: StudyConfig,
+    out: str | Path,
+    *,
+    jobs: int = 1,
+    fresh: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run every step of the study; returns the results record (also written to ``out``).
+
+    Parameters
+    ----------
+    cfg : StudyConfig
+        The settings (``StudyConfig.from_toml()`` for the shipped defaults).
+    out : path
+        Report folder; the cache lives in ``out/cache``.
+    jobs : int
+        Parallel workers (joblib); -1 for all cores.
+    fresh : bool
+        Ignore cached results.
+    """
+    out = Path(out)
+    cache = StepCache(out / "cache", fresh=fresh)
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    results: dict[str, Any] = {"config": cfg.to_dict()}
+
+    def timed(label: str, t_start: float) -> None:
+        timings[label] = round(time.perf_counter() - t_start, 2)
+
+    t = time.perf_counter()
+    # cheap (seconds) and it writes figures: always run, never cached
+    cfg_dict = dict(cfg.to_dict(), quick_overrides={})
+    results["complexity"] = {
+        f: steps.unit_complexity(cfg_dict, f, str(out / "complexity" / f))
+        for f in tqdm(cfg.flights, desc="1/4 PCA and LLE", disable=not progress)
+    }
+    timed("complexity", t)
+
+    t = time.perf_counter()
+    kern_items = [(f, k) for f in cfg.flights for k in cfg.kernels_k]
+    kern = _run_units(cache, "kernels", ("seed", "test_n", "kernels_train_q"), cfg, steps.unit_kernels,
+                      kern_items, jobs, "2/4 number of kernels", progress)
+    results["kernels"] = {f: {str(k): kern[(f, k)] for k in cfg.kernels_k} for f in cfg.flights}
+    timed("kernels", t)
+
+    t = time.perf_counter()
+    methods = ("kernel", "dnn", *cfg.baselines)
+    size_items = [(f, m, q) for f in cfg.flights for m in methods for q in cfg.sizes_q]
+    # the network grids are the long units: start them first so workers stay busy
+    size_items.sort(key=lambda it: (it[1] != "dnn", -it[2]))
+    sizes = _run_units(cache, "sizes", ("seed", "test_n", "sizes_n_kernels", "dnn_hidden_layers", "dnn_neurons",
+                                        "dnn_learning_rates", "dnn_max_epochs", "dnn_patience"),
+                       cfg, steps.unit_sizes, size_items, jobs, "3/4 data-set size", progress)
+    results["sizes"] = {f: {m: {str(q): sizes[(f, m, q)] for q in cfg.sizes_q} for m in methods} for f in cfg.flights}
+    timed("sizes", t)
+
+    t = time.perf_counter()
+    t1 = _run_units(cache, "table1", ("seed", "table1_robot_flight", "table1_n_kernels", "table1_sim_q", "table1_robot_test_seed"),
+                    cfg, steps.unit_table1, [(s,) for s in TABLE1_SOURCES], jobs, "4/4 training-data source", progress)
+    results["table1"] = {s: t1[(s,)] for s in TABLE1_SOURCES}
+    timed("table1", t)
+
+    t = time.perf_counter()
+    from .findings import study_findings, study_statistics
+
+    results["statistics"] = study_statistics(results, cfg)
+    results["findings"] = study_findings(results, cfg)
+    timed("statistics", t)
+
+    timings["total"] = round(time.perf_counter() - t0, 2)
+    results["timings_s"] = timings
+    results["cache"] = {"hits": cache.hits, "misses": cache.misses}
+
+    from .report import write_report
+
+    write_report(results, cfg, out)
+    return results

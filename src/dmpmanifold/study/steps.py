@@ -1,0 +1,133 @@
+"""The units of work of the study, each a pure function of its settings returning JSON-safe results.
+
+Every unit is a module-level function of plain arguments, so joblib can hand it to another
+process (or a Ray/Dask backend) unchanged, and its result can be cached by its arguments.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..data.dataset import simulate_dataset
+from ..data.designs import robot, robot_test
+from ..estimators.evaluation import pointwise_errors, summarize
+from ..estimators.map import TaskMetaMap, estimator_for
+from .config import StudyConfig
+
+
+def derived_seed(seed: int, *labels: Any) -> int:
+    """A seed for one purpose (``"test", "ballistic"``), stable across runs and machines."""
+    text = "/".join([str(seed), *map(str, labels)])
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:4], "little")
+
+
+def test_set(cfg: StudyConfig, flight: str) -> pd.DataFrame:
+    """The uniform test set of a model (``test_n`` throws)."""
+    df, _ = simulate_dataset("uniform", flight, n=cfg.test_n, seed=derived_seed(cfg.seed, "test", flight))
+    return df
+
+
+def training_set(cfg: StudyConfig, flight: str, design: str, q: int) -> pd.DataFrame:
+    """A training set of ``q^3`` throws: factorial, or uniform with the same count."""
+    if design == "factorial":
+        df, _ = simulate_dataset("factorial", flight, q=q)
+    else:
+        df, _ = simulate_dataset("uniform", flight, n=q**3, seed=derived_seed(cfg.seed, "train", flight, q))
+    return df
+
+
+def make_map(cfg: StudyConfig, method: str, flight: str, n_kernels: int | None = None) -> TaskMetaMap:
+    """A fresh map of ``method`` configured as the study uses it."""
+    seed = derived_seed(cfg.seed, "model", method, flight)
+    if method == "kernel":
+        est = estimator_for("kernel", n_kernels=n_kernels or cfg.sizes_n_kernels.get(flight, max(cfg.sizes_n_kernels.values())), random_state=seed % 2**31)
+    elif method == "dnn":
+        est = estimator_for(
+            "dnn",
+            hidden_layers=tuple(cfg.dnn_hidden_layers),
+            neurons=tuple(cfg.dnn_neurons),
+            learning_rates=tuple(cfg.dnn_learning_rates),
+            max_epochs=cfg.dnn_max_epochs,
+            patience=cfg.dnn_patience,
+            random_state=seed % 2**31,
+        )
+    else:
+        est = estimator_for(method)
+        if "random_state" in est.get_params():
+            est.set_params(random_state=seed % 2**31)
+    return TaskMetaMap(est)
+
+
+def _points_record(points: dict[str, np.ndarray], keep: tuple[str, ...] = ()) -> dict[str, Any]:
+    rec: dict[str, Any] = {"summary": summarize(points)}
+    for key in keep:
+        rec[key] = [float(v) for v in points[key]]
+    return rec
+
+
+def complexity_set(cfg: StudyConfig, flight: str) -> pd.DataFrame:
+    """The uniform data set of the complexity analysis (``complexity_n`` throws)."""
+    df, _ = simulate_dataset("uniform", flight, n=cfg.complexity_n, seed=derived_seed(cfg.seed, "complexity", flight))
+    return df
+
+
+def unit_complexity(cfg_dict: dict[str, Any], flight: str, out_dir: str) -> dict[str, Any]:
+    """PCA/LLE of ``complexity_n`` uniform throws of one model (Section 5.1), figures into ``out_dir``."""
+    from ..analysis import analyze, save_analysis
+
+    cfg = StudyConfig(**cfg_dict)
+    result = analyze(complexity_set(cfg, flight), lle_neighbors=cfg.lle_neighbors, random_state=cfg.seed)
+    paths = save_analysis(result, out_dir, label=flight)
+    rec = result.to_dict()
+    rec["files"] = {k: str(p) for k, p in paths.items()}
+    return rec
+
+
+def unit_kernels(cfg_dict: dict[str, Any], flight: str, k: int) -> dict[str, Any]:
+    """Kernel map with ``k`` kernels per axis on the 125-tuple factorial set (Section 5.2)."""
+    cfg = StudyConfig(**cfg_dict)
+    train = training_set(cfg, flight, "factorial", cfg.kernels_train_q)
+    model = make_map(cfg, "kernel", flight, n_kernels=k).fit(train)
+    return _points_record(pointwise_errors(model, test_set(cfg, flight), flight))
+
+
+def unit_sizes(cfg_dict: dict[str, Any], flight: str, method: str, q: int) -> dict[str, Any]:
+    """One method on a ``q^3`` training set of one model, tested by re-throwing (Section 5.3).
+
+    The kernel map and the baselines learn from factorial sets, the network from uniform ones
+    (each the design the paper found suits it).
+    """
+    cfg = StudyConfig(**cfg_dict)
+    design = "uniform" if method == "dnn" else "factorial"
+    train = training_set(cfg, flight, design, q)
+    model = make_map(cfg, method, flight).fit(train)
+    rec = _points_record(pointwise_errors(model, test_set(cfg, flight), flight), keep=("r_se", "alpha_ae_deg", "R_se", "beta_ae_deg"))
+    rec["n_train"] = int(len(train))
+    rec["design"] = design
+    if method == "dnn":
+        rec["best_params"] = {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in model.estimator.best_params_.items()}
+    return rec
+
+
+def unit_table1(cfg_dict: dict[str, Any], source: str) -> dict[str, Any]:
+    """Table I: a kernel map from one data source, tested on the robot test set (Section 5.4)."""
+    cfg = StudyConfig(**cfg_dict)
+    robot_flight = cfg.table1_robot_flight
+    R, beta, h = robot_test(cfg.table1_robot_test_seed)
+    from ..task.simulate import simulate_throws
+
+    test = simulate_throws(R, beta, h, flight=robot_flight).to_frame()
+    if source == "robot":
+        R, beta, h = robot()
+        train = simulate_throws(R, beta, h, flight=robot_flight).to_frame()
+    else:
+        train, _ = simulate_dataset("factorial", source, q=cfg.table1_sim_q)
+    model = make_map(cfg, "kernel", source, n_kernels=cfg.table1_n_kernels).fit(train)
+    rec = _points_record(pointwise_errors(model, test, robot_flight), keep=("r_se", "alpha_ae_deg"))
+    rec["n_train"] = int(len(train))
+    rec["robot_flight"] = robot_flight
+    return rec

@@ -1,0 +1,142 @@
+"""The throwing task: release at peak speed, flight models wired in, data sets, command line."""
+
+import json
+
+import numpy as np
+import pytest
+
+from dmpmanifold.cli import main
+from dmpmanifold.data.tables import read_table
+from dmpmanifold.errors import OutOfRangeError
+from dmpmanifold.task.flight import attenuation_factor, ballistic_landing
+from dmpmanifold.task.simulate import simulate_throws
+from dmpmanifold.task.throw import default_task, typical_throw
+
+META = (np.array([0.5, 0.6, 0.7, 0.55]), np.deg2rad([-45.0, 0.0, 30.0, 10.0]), np.array([0.4, 0.9, 1.4, 1.1]))
+
+
+@pytest.fixture(scope="module")
+def task():
+    return default_task()
+
+
+def test_typical_throw_starts_low_and_close_and_ends_at_the_box_centre(task):
+    t = np.linspace(0, 5, 5001)
+    p = typical_throw(t)
+    assert np.hypot(*p[0, :2]) < 0.4 and p[0, 2] < 0.4
+    np.testing.assert_allclose(p[-1], [0.6, 0.0, 0.9], atol=1e-12)
+    speed = np.linalg.norm(np.gradient(p, t, axis=0), axis=1)
+    k = int(np.argmax(speed))
+    # speed rises then falls: one peak, late in the motion, at rest at both ends
+    assert 0.8 < t[k] / 5 < 0.95
+    assert speed[0] < 1e-6 and speed[-1] < 1e-3
+    assert np.all(np.diff(speed[: k - 5]) >= -1e-9) and np.all(np.diff(speed[k + 5 :]) <= 1e-9)
+
+
+def test_release_is_at_the_peak_speed_of_the_executed_tdmp_motion(task):
+    R, beta, h = META
+    rel = task.release(R, beta, h)
+    motion = task.motion(R, beta, h)  # the real TDMP refit and rollout
+    speed = np.linalg.norm(motion.velocity, axis=2)  # (n, n_steps)
+    k = np.argmax(speed, axis=1)
+    np.testing.assert_allclose(motion.t[k], rel.time_s, atol=1.0e-3)
+    # the release state is the motion's state at the release time (between samples)
+    for i in range(len(R)):
+        p = np.array([np.interp(rel.time_s[i], motion.t, motion.position[i, :, d]) for d in range(3)])
+        v = np.array([np.interp(rel.time_s[i], motion.t, motion.velocity[i, :, d]) for d in range(3)])
+        np.testing.assert_allclose(rel.position_m[i], p, atol=2e-6)
+        np.testing.assert_allclose(rel.velocity_mps[i], v, atol=2e-4)
+    # the refined peak lies between samples: at least the sampled maximum, and barely above it
+    peak = np.linalg.norm(rel.velocity_mps, axis=1)
+    assert np.all(peak >= speed.max(axis=1) - 1e-9) and np.all(peak - speed.max(axis=1) < 1e-5 * peak)
+
+
+def test_tdmp_motion_ends_at_the_endpoint(task):
+    R, beta, h = META
+    motion = task.motion(R, beta, h)
+    goal = np.stack([R * np.cos(beta), R * np.sin(beta), h], axis=1)
+    np.testing.assert_allclose(motion.position[:, -1], goal, atol=2e-3)
+
+
+def test_ballistic_landing_follows_from_the_release_state():
+    res = simulate_throws(*META, flight="ballistic")
+    again = ballistic_landing(res.release_position, res.release_velocity)
+    np.testing.assert_allclose(res.landing_position, again.position_m, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.r, np.hypot(res.landing_position[:, 0], res.landing_position[:, 1]))
+    np.testing.assert_allclose(res.alpha, np.arctan2(res.landing_position[:, 1], res.landing_position[:, 0]))
+    assert np.all(res.r > res.R)  # the ball flies beyond the endpoint
+
+
+def test_attenuated_release_speed_is_ballistic_times_eq6(task):
+    bal = simulate_throws(*META, flight="ballistic")
+    att = simulate_throws(*META, flight="attenuated")
+    factor = attenuation_factor(META[0], META[1], task.R_max_m)
+    np.testing.assert_allclose(att.release_velocity, bal.release_velocity * factor[:, None], rtol=1e-14)
+    np.testing.assert_array_equal(att.release_position, bal.release_position)
+
+
+def test_r_max_is_the_fastest_endpoint_radius_of_the_box(task):
+    assert task.R_max_m == pytest.approx(0.7)
+
+
+def test_drag_shortens_the_range_by_well_under_one_percent():
+    from dmpmanifold.data.designs import factorial
+
+    R, beta, h = factorial(4)
+    bal = simulate_throws(R, beta, h, flight="ballistic")
+    drag = simulate_throws(R, beta, h, flight="drag")
+    travel_bal = np.linalg.norm(bal.landing_position[:, :2] - bal.release_position[:, :2], axis=1)
+    travel_drag = np.linalg.norm(drag.landing_position[:, :2] - drag.release_position[:, :2], axis=1)
+    change = 1 - travel_drag / travel_bal
+    assert np.all(change > 0) and change.max() < 0.01
+
+
+def test_batch_equals_one_at_a_time():
+    res = simulate_throws(*META)
+    for i in range(len(META[0])):
+        one = simulate_throws(META[0][i : i + 1], META[1][i : i + 1], META[2][i : i + 1])
+        np.testing.assert_allclose(one.landing_position[0], res.landing_position[i], rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("bad,name", [((0.8, 0.0, 0.9), "R_m"), ((0.6, np.deg2rad(50), 0.9), "beta_deg"), ((0.6, 0.0, 0.2), "h_m")])
+def test_outside_the_box_names_the_parameter_and_range(bad, name):
+    with pytest.raises(OutOfRangeError, match=name) as info:
+        simulate_throws([bad[0]], [bad[1]], [bad[2]])
+    assert info.value.name == name
+
+
+def test_nan_meta_is_refused():
+    with pytest.raises(ValueError, match="R_m"):
+        simulate_throws([np.nan], [0.0], [0.9])
+
+
+def test_cli_simulate_json(capsys):
+    assert main(["simulate", "--flight", "ballistic", "--R-m", "0.6", "--beta-deg", "10", "--h-m", "0.9", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert set(rec) >= {"meta", "release", "landing"}
+    assert len(rec["release"]["position_m"]) == 3 and len(rec["release"]["velocity_mps"]) == 3
+    res = simulate_throws([0.6], [np.deg2rad(10)], [0.9])
+    assert rec["landing"]["r_m"] == pytest.approx(res.r[0])
+    assert rec["landing"]["alpha_deg"] == pytest.approx(np.rad2deg(res.alpha[0]))
+
+
+def test_cli_simulate_outside_box_exits_nonzero(capsys):
+    assert main(["simulate", "--R-m", "0.9", "--beta-deg", "0", "--h-m", "0.9"]) == 2
+    assert "R_m" in capsys.readouterr().err
+
+
+def test_cli_dataset_writes_a_valid_file(tmp_path, capsys):
+    out = tmp_path / "d.csv"
+    assert main(["dataset", "--flight", "attenuated", "--design", "factorial", "--q", "3", "--out", str(out)]) == 0
+    df, meta = read_table(out)
+    assert len(df) == 27 and meta["flight"] == "attenuated" and meta["design"] == "factorial"
+    assert main(["dataset", "--design", "uniform", "--n", "10", "--out", str(tmp_path / "u.parquet")]) == 2
+    assert not (tmp_path / "u.parquet").exists()  # seed missing: refused, nothing written
+
+
+def test_cli_ranges_prints_every_model(capsys):
+    assert main(["ranges", "--q", "3", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert set(rec["ours"]) == {"ballistic", "attenuated", "drag", "attenuated_drag"}
+    lo, hi = rec["ours"]["ballistic"]["r_m"]
+    assert 0.5 < lo < hi < 2.0
