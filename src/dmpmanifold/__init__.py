@@ -26,6 +26,33 @@ _EXPORTS: dict[str, str] = {
     "DMP": "dmpmanifold.dmp.dmp",
     "Rollout": "dmpmanifold.dmp.rollout",
     "TDMP": "dmpmanifold.dmp.tdmp",
+    # the throwing task
+    "ThrowConfig": "dmpmanifold.task.throw",
+    "ThrowingTask": "dmpmanifold.task.throw",
+    "ThrowResult": "dmpmanifold.task.simulate",
+    "simulate_throws": "dmpmanifold.task.simulate",
+    "HP6": "dmpmanifold.task.arm",
+    # data
+    "read_table": "dmpmanifold.data.tables",
+    "write_table": "dmpmanifold.data.tables",
+    "simulate_dataset": "dmpmanifold.data.dataset",
+    # analysis
+    "analyze": "dmpmanifold.analysis.manifold",
+    "ManifoldAnalysis": "dmpmanifold.analysis.manifold",
+    "save_analysis": "dmpmanifold.analysis.manifold",
+    # maps
+    "KernelEstimator": "dmpmanifold.estimators.kernel",
+    "DNNEstimator": "dmpmanifold.estimators.dnn",
+    "GaussianProcessBaseline": "dmpmanifold.estimators.baselines",
+    "KernelRidgeBaseline": "dmpmanifold.estimators.baselines",
+    "KNNBaseline": "dmpmanifold.estimators.baselines",
+    "LinearExtrapolationBaseline": "dmpmanifold.estimators.baselines",
+    "TaskMetaMap": "dmpmanifold.estimators.map",
+    # run-time adaptation
+    "Adapter": "dmpmanifold.adaptation.adapter",
+    "Plan": "dmpmanifold.adaptation.adapter",
+    "OutOfManifoldError": "dmpmanifold.errors",
+    "UnreachableError": "dmpmanifold.errors",
 }
 
 

@@ -9,7 +9,9 @@ from __future__ import annotations
 __all__ = [
     "DmpManifoldError",
     "ModelFileError",
+    "OutOfManifoldError",
     "OutOfRangeError",
+    "UnreachableError",
     "ValidationError",
 ]
 
@@ -41,3 +43,31 @@ class OutOfRangeError(ValidationError):
 
 class ModelFileError(DmpManifoldError, ValueError):
     """A saved model/bundle is missing, truncated, edited, or of another format version."""
+
+
+class RefusedTargetError(DmpManifoldError, ValueError):
+    """The run-time adapter refuses a landing target.
+
+    Attributes
+    ----------
+    target : dict
+        The requested target (``r_m``, ``alpha_deg`` and ``h_m`` if given).
+    nearest : dict
+        The nearest target that is supported (from the training data), same keys.
+    reason : str
+        Why the target is refused.
+    """
+
+    def __init__(self, message: str, target: dict | None = None, nearest: dict | None = None, reason: str = ""):
+        super().__init__(message)
+        self.target = dict(target or {})
+        self.nearest = dict(nearest or {})
+        self.reason = reason
+
+
+class OutOfManifoldError(RefusedTargetError):
+    """The target lies outside what the map learned (range, hull) or where it is unsupported."""
+
+
+class UnreachableError(RefusedTargetError):
+    """The planned motion cannot be executed by the arm (reach, joint or speed limits)."""

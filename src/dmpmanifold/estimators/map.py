@@ -81,6 +81,7 @@ class TaskMetaMap:
         if overlap:
             raise ValidationError(f"columns {sorted(overlap)} cannot be both inputs and outputs")
         self.training_info: dict[str, Any] = {}
+        self.training_inputs: np.ndarray | None = None
 
     # -- fitting and prediction on tables ---------------------------------------------
     def fit(self, table: pd.DataFrame, info: dict[str, Any] | None = None) -> "TaskMetaMap":
@@ -89,6 +90,9 @@ class TaskMetaMap:
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
         self.estimator.fit(X, y)
+        # kept so that a run-time adapter can tell a target inside the data's hull from one
+        # inside its bounding box only
+        self.training_inputs = X.copy()  # (n, n_in)
         self.training_info = dict(info or {}, n_rows=int(len(table)))
         return self
 
@@ -126,13 +130,28 @@ class TaskMetaMap:
         if missing:
             raise ValidationError(f"this {self.method} map needs {', '.join(missing)} as input (pass h_m)")
         X = np.stack(np.broadcast_arrays(*[given[c] for c in self.inputs]), axis=1)  # (n, n_in)
-        y, inside = self.estimator.predict_with_flags(X)
-        y = np.asarray(y).reshape(len(X), -1)
+        y, inside = self.predict_array(X)
         col = {name: y[:, j] for j, name in enumerate(self.outputs)}
         col.update({k: X[:, j] for j, k in enumerate(self.inputs)})
         if "h_m" not in col:
             raise ValidationError("the map neither takes nor predicts h_m")
         return col["R_m"], np.deg2rad(col["beta_deg"]), col["h_m"], inside
+
+    def predict_array(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Outputs (n, n_out) and in-range flags (n,) for checked inputs (n, n_in) in table units.
+
+        One row goes through the estimator's lean ``predict_one`` when it has one: the run-time
+        path, where scikit-learn's input validation would cost more than the prediction.
+        """
+        est = self.estimator
+        if len(X) == 1 and hasattr(est, "predict_one"):
+            y = np.asarray(est.predict_one(X[0]), float).reshape(1, -1)
+        else:
+            y = np.asarray(est.predict(X), float).reshape(len(X), -1)
+        span = est.input_max_ - est.input_min_
+        slack = 1e-6 * np.where(span > 0, span, 1.0)
+        inside = np.all((X >= est.input_min_ - slack) & (X <= est.input_max_ + slack), axis=1)
+        return y, inside
 
     # -- files ------------------------------------------------------------------------
     def _parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -146,7 +165,10 @@ class TaskMetaMap:
             "training_info": self.training_info,
             "estimator": est_meta,
         }
-        return meta, {f"estimator/{k}": v for k, v in est_arrays.items()}
+        arrays = {f"estimator/{k}": v for k, v in est_arrays.items()}
+        if self.training_inputs is not None:
+            arrays["support/inputs"] = self.training_inputs
+        return meta, arrays
 
     def save(self, path: str | os.PathLike) -> Path:
         """Save as a versioned JSON + npz folder (kind ``TaskMetaMap``)."""
@@ -171,6 +193,7 @@ class TaskMetaMap:
             est = est_cls._from_bundle(meta["estimator"], est_arrays, path)
             m = cls(est, meta["inputs"], meta["outputs"])
             m.training_info = dict(meta.get("training_info", {}))
+            m.training_inputs = arrays.get("support/inputs")
         except (KeyError, TypeError) as exc:
             raise ModelFileError(f"{path}: map fields missing or malformed ({exc!r})") from None
         return m

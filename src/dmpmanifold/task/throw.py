@@ -264,10 +264,13 @@ class ThrowingTask:
         the release time is the typical one and position/velocity are ``S`` applied to the
         typical release state.
         """
-        S = self.transforms(R_m, beta_rad, h_m, enforce_box)  # (n, 3, 3)
+        return self.release_from_transforms(self.transforms(R_m, beta_rad, h_m, enforce_box))
+
+    def release_from_transforms(self, S: np.ndarray) -> Release:
+        """Release states for TDMP transforms ``S`` (n, 3, 3) already computed."""
         t_rel, p_typ, v_typ = self._typical_release
-        p = self.start_m + np.einsum("nij,j->ni", S, p_typ - self.start_m)  # (n, 3)
-        v = np.einsum("nij,j->ni", S, v_typ)  # (n, 3)
+        p = self.start_m + S @ (p_typ - self.start_m)  # (n, 3)
+        v = S @ v_typ  # (n, 3)
         return Release(np.full(S.shape[0], t_rel), p, v)
 
     def motion(self, R_m, beta_rad, h_m, dt_s: float | None = None, enforce_box: bool = True):

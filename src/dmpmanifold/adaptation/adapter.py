@@ -1,0 +1,413 @@
+"""Run-time adaptation (paper Section 3.1): landing target -> meta -> shape parameters -> motion.
+
+``Adapter.plan(r, alpha, h)``:
+
+1. checks the target: finite, inside the range and the convex hull of the map's training
+   targets (else :class:`~dmpmanifold.errors.OutOfManifoldError`, with the nearest supported
+   target);
+2. asks the learned map for the meta parameters (the endpoint R, beta, h) and checks they lie
+   in the meta box the arm was verified over (else OutOfManifoldError: the map extrapolates);
+3. optionally refines (R, beta) by Newton steps through the fast forward model, so that the
+   plan lands on the target to the simulator's precision;
+4. gets the shape parameters by the TDMP refit of the typical throw (``W' = S W``, which the
+   regression on the transformed trajectory equals exactly — tests check it) and the motion
+   (``x0 + S (x_typ(t) - x0)``, the DMP rollout of those weights, by linearity);
+5. predicts where the ball lands with the adapter's flight model and refuses plans whose
+   predicted landing misses the target by more than a tolerance (the map is unsupported there);
+6. for endpoints outside the verified box (``allow_extrapolation=True``), or when asked,
+   checks the arm can follow the motion (else :class:`~dmpmanifold.errors.UnreachableError`).
+
+The joint trajectory is computed on first access (analytic IK over every sample, milliseconds).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_float_array
+from ..dmp.rollout import Rollout
+from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
+from ..estimators.map import TaskMetaMap
+from ..persistence import load_bundle, save_bundle
+from ..task.flight import attenuation_factor, check_flight, land
+from ..task.throw import ThrowConfig, ThrowingTask, default_task
+from .support import TrainingSupport
+
+FORMAT_VERSION = 1
+DEFAULT_LANDING_TOL = {"r_rel": 0.02, "alpha_deg": 1.0}
+
+
+@dataclass
+class Plan:
+    """A planned throw for one landing target (SI units, radians).
+
+    Attributes
+    ----------
+    target : dict
+        ``r_m``, ``alpha_rad`` (and ``h_m`` if given).
+    R_m, beta_rad, h_m : float
+        Meta parameters: the endpoint of the throw.
+    weights : ndarray, shape (3, n_basis)
+        Shape parameters of the DMP (TDMP refit).
+    trajectory : Rollout
+        Cartesian motion of the ball holder: ``t`` (n_steps,), ``position``, ``velocity``,
+        ``acceleration`` (n_steps, 3).
+    release_time_s : float
+    release_position_m, release_velocity_mps : ndarray, shape (3,)
+    predicted_r_m, predicted_alpha_rad : float
+        Where the forward model says the ball lands.
+    predicted_landing_m : ndarray, shape (3,)
+    flight : str
+        Flight model of the prediction.
+    extrapolated : bool
+        True if a check was waived by ``allow_extrapolation``; ``reasons`` says which.
+    refine_iterations : int
+        Newton steps taken (0 unless refinement was asked for).
+    """
+
+    target: dict[str, float]
+    R_m: float
+    beta_rad: float
+    h_m: float
+    weights: np.ndarray
+    trajectory: Rollout
+    release_time_s: float
+    release_position_m: np.ndarray
+    release_velocity_mps: np.ndarray
+    predicted_r_m: float
+    predicted_alpha_rad: float
+    predicted_landing_m: np.ndarray
+    flight: str
+    extrapolated: bool = False
+    reasons: list[str] = field(default_factory=list)
+    refine_iterations: int = 0
+    _arm: Any = None
+
+    @cached_property
+    def joint_trajectory(self):
+        """Joint angles/velocities of the HP6 along :attr:`trajectory` (computed on first use)."""
+        from ..task.arm import joint_trajectory
+
+        return joint_trajectory(self.trajectory.t, self.trajectory.position, arm=self._arm)
+
+    def meta(self) -> dict[str, float]:
+        return {"R_m": self.R_m, "beta_deg": float(np.rad2deg(self.beta_rad)), "h_m": self.h_m}
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe summary (no trajectories)."""
+        return {
+            "target": {"r_m": self.target["r_m"], "alpha_deg": float(np.rad2deg(self.target["alpha_rad"])),
+                       **({"h_m": self.target["h_m"]} if "h_m" in self.target else {})},
+            "meta": self.meta(),
+            "release": {"time_s": self.release_time_s, "position_m": self.release_position_m.tolist(),
+                        "velocity_mps": self.release_velocity_mps.tolist()},
+            "predicted_landing": {"r_m": self.predicted_r_m, "alpha_deg": float(np.rad2deg(self.predicted_alpha_rad)),
+                                  "position_m": self.predicted_landing_m.tolist(), "flight": self.flight},
+            "extrapolated": self.extrapolated,
+            "reasons": list(self.reasons),
+            "refine_iterations": self.refine_iterations,
+            "n_basis": int(self.weights.shape[1]),
+            "duration_s": float(self.trajectory.t[-1]),
+        }
+
+
+@dataclass
+class PlanBatch:
+    """Plans for many targets (arrays over targets); trajectories on demand.
+
+    Attributes
+    ----------
+    R_m, beta_rad, h_m : ndarray, shape (n,)
+    weights : ndarray, shape (n, 3, n_basis)
+    transforms : ndarray, shape (n, 3, 3)
+    release_time_s : ndarray, shape (n,)
+    release_position_m, release_velocity_mps, predicted_landing_m : ndarray, shape (n, 3)
+    predicted_r_m, predicted_alpha_rad : ndarray, shape (n,)
+    refused : ndarray of bool, shape (n,)
+        Targets a single ``plan`` would refuse (only with ``on_refusal="flag"``).
+    reasons : list of str
+        Per target, why it is refused or flagged ("" if fine).
+    """
+
+    R_m: np.ndarray
+    beta_rad: np.ndarray
+    h_m: np.ndarray
+    weights: np.ndarray
+    transforms: np.ndarray
+    release_time_s: np.ndarray
+    release_position_m: np.ndarray
+    release_velocity_mps: np.ndarray
+    predicted_r_m: np.ndarray
+    predicted_alpha_rad: np.ndarray
+    predicted_landing_m: np.ndarray
+    refused: np.ndarray
+    reasons: list[str]
+    _adapter: "Adapter | None" = None
+
+    def __len__(self) -> int:
+        return int(self.R_m.shape[0])
+
+    def trajectories(self, index: Any = slice(None)) -> Rollout:
+        """Cartesian motions of the selected plans: arrays (n_sel, n_steps, 3)."""
+        return self._adapter._motions(self.transforms[index])
+
+
+class Adapter:
+    """Plans throws for landing targets from a learned task->meta map.
+
+    Parameters
+    ----------
+    model : TaskMetaMap
+        The learned map (it carries its training targets, which define the support).
+    task : ThrowingTask, optional
+        Typical throw and fixed meta parameters (default task if omitted).
+    flight : str, optional
+        Flight model for the predicted landing; default: the flight of the map's training
+        data, else ``"ballistic"``.
+    landing_tol : dict, optional
+        A plan whose predicted landing misses the target by more than ``r_rel`` (relative)
+        or ``alpha_deg`` is refused as unsupported. Default 2 % / 1 deg.
+    """
+
+    def __init__(self, model: TaskMetaMap, task: ThrowingTask | None = None, flight: str | None = None,
+                 landing_tol: dict[str, float] | None = None):
+        self.model = model
+        self.task = task or default_task()
+        info_flight = (model.training_info.get("data_metadata") or {}).get("flight") or model.training_info.get("flight")
+        self.flight = check_flight(flight or (info_flight if info_flight in ("ballistic", "attenuated", "drag", "attenuated_drag") else "ballistic"))
+        self.landing_tol = dict(DEFAULT_LANDING_TOL, **(landing_tol or {}))
+        if model.training_inputs is None:
+            raise ValidationError("the map carries no training inputs; fit it with TaskMetaMap.fit before adapting")
+        self.support = TrainingSupport(model.training_inputs, model.inputs)
+        self._needs_h = "h_m" in model.inputs
+        tdmp = self.task.tdmp
+        self._W = tdmp.typical_weights  # (3, n_basis)
+        self._start = self.task.start_m  # (3,)
+        self._typ = tdmp.typical_rollout(dt=self.task.config.dt_s)
+        # position (about the start), velocity and acceleration of the typical rollout stacked
+        # and transposed: S @ this is one well-shaped product for the whole motion
+        self._typ_stack_T = np.ascontiguousarray(
+            np.concatenate([self._typ.position - tdmp.typical_start, self._typ.velocity, self._typ.acceleration]).T
+        )  # (3, 3 * n_steps)
+        self._R_max = self.task.R_max_m
+        box = self.task.config.box
+        self._box = np.array([box["R_m"], np.deg2rad(box["beta_deg"]), box["h_m"]])  # (3, 2)
+
+    # -------------------------------------------------------------- forward model
+    def _land(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, S: np.ndarray | None = None):
+        if S is None:
+            S = self.task.transforms(R, beta, h, enforce_box=False)
+        rel = self.task.release_from_transforms(S)
+        v = rel.velocity_mps
+        if self.flight in ("attenuated", "attenuated_drag"):
+            v = v * attenuation_factor(R, beta, self._R_max)[:, None]
+        q = land(self.flight, rel.position_m, v).position_m
+        return rel, v, q
+
+    def _refine(self, r: np.ndarray, a: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, steps: int):
+        """Newton steps on (R, beta) per target, Jacobian by central differences (vectorised)."""
+        eps = np.array([1e-5, 1e-5])
+        for _ in range(steps):
+            Rs = np.concatenate([R, R + eps[0], R - eps[0], R, R])
+            bs = np.concatenate([beta, beta, beta, beta + eps[1], beta - eps[1]])
+            hs = np.tile(h, 5)
+            _, _, q = self._land(Rs, bs, hs)
+            rr, aa = np.hypot(q[:, 0], q[:, 1]).reshape(5, -1), np.arctan2(q[:, 1], q[:, 0]).reshape(5, -1)
+            J = np.empty((len(R), 2, 2))
+            J[:, 0, 0] = (rr[1] - rr[2]) / (2 * eps[0])
+            J[:, 1, 0] = (aa[1] - aa[2]) / (2 * eps[0])
+            J[:, 0, 1] = (rr[3] - rr[4]) / (2 * eps[1])
+            J[:, 1, 1] = (aa[3] - aa[4]) / (2 * eps[1])
+            res = np.stack([r - rr[0], a - aa[0]], axis=1)  # (n, 2)
+            step = np.linalg.solve(J, res[:, :, None])[:, :, 0]
+            R, beta = R + step[:, 0], beta + step[:, 1]
+        return R, beta
+
+    # -------------------------------------------------------------- planning
+    def _targets(self, r_m: Any, alpha_rad: Any, h_m: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+        r = np.atleast_1d(as_float_array(r_m, "r_m", ndim=(0, 1)))
+        a = np.atleast_1d(as_float_array(alpha_rad, "alpha_rad", ndim=(0, 1)))
+        if self._needs_h and h_m is None:
+            raise ValidationError("this map takes the endpoint height as input: pass h_m")
+        h = None if h_m is None else np.atleast_1d(as_float_array(h_m, "h_m", ndim=(0, 1)))
+        cols = {"r_m": r, "alpha_deg": np.rad2deg(a)}
+        if h is not None:
+            cols["h_m"] = h
+        try:
+            X = np.stack(np.broadcast_arrays(*[cols[c] for c in self.model.inputs]), axis=1)  # (n, n_in)
+        except ValueError:
+            raise ValidationError(f"r_m, alpha_rad and h_m must have the same length") from None
+        if np.any(r <= 0):
+            raise ValidationError("r_m must be > 0")
+        return r, a, h, X
+
+    def _checks(self, X: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, r: np.ndarray, a: np.ndarray,
+                q: np.ndarray) -> list[str]:
+        """Per target, the reasons a plan is not supported ('' if none)."""
+        in_range = self.support.in_range(X)
+        in_hull = self.support.in_hull(X)
+        meta = np.stack([R, beta, h], axis=1)
+        in_box = np.all((meta >= self._box[:, 0] - 1e-9) & (meta <= self._box[:, 1] + 1e-9), axis=1)
+        r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
+        miss_r = np.abs(r_hat - r) / r > self.landing_tol["r_rel"]
+        miss_a = np.rad2deg(np.abs(a_hat - a)) > self.landing_tol["alpha_deg"]
+        reasons = []
+        for i in range(len(X)):
+            why = []
+            if not in_range[i]:
+                bad = [f"{n} {X[i, j]:.4g} outside [{self.support.low[j]:.4g}, {self.support.high[j]:.4g}]"
+                       for j, n in enumerate(self.support.names) if not (self.support.low[j] - 1e-9 <= X[i, j] <= self.support.high[j] + 1e-9)]
+                why.append("outside the training range: " + "; ".join(bad))
+            elif not in_hull[i]:
+                why.append("outside the convex hull of the training targets")
+            if not in_box[i]:
+                why.append(f"the map's endpoint (R {R[i]:.4f} m, beta {np.rad2deg(beta[i]):.3f} deg, h {h[i]:.4f} m) "
+                           "lies outside the meta-parameter box")
+            if miss_r[i] or miss_a[i]:
+                why.append(f"the planned throw is predicted to land at r {r_hat[i]:.4f} m, alpha "
+                           f"{np.rad2deg(a_hat[i]):.3f} deg, beyond the tolerance "
+                           f"({100 * self.landing_tol['r_rel']:g} %, {self.landing_tol['alpha_deg']:g} deg)")
+            reasons.append("; ".join(why))
+        return reasons
+
+    def _nearest(self, X: np.ndarray) -> dict[str, float]:
+        nearest = self.support.nearest(X[:1])[0]
+        return {n: float(v) for n, v in zip(self.model.inputs, nearest)}
+
+    def _motions(self, S: np.ndarray) -> Rollout:
+        """TDMP motions for transforms S (n, 3, 3): ``x0 + S (x_typ - x0_typ)``, S v_typ, S a_typ."""
+        n_steps = self._typ.t.shape[0]
+        out = np.matmul(S, self._typ_stack_T).transpose(0, 2, 1)  # (n, 3 * n_steps, 3), a view
+        pos = out[:, :n_steps] + self._start
+        return Rollout(self._typ.t, pos, out[:, n_steps : 2 * n_steps], out[:, 2 * n_steps :])
+
+    def plan_many(self, r_m: Any, alpha_rad: Any, h_m: Any = None, *, allow_extrapolation: bool = False,
+                  refine: int = 0, on_refusal: str = "raise") -> PlanBatch:
+        """Plan a batch of targets (vectorised); see :meth:`plan`.
+
+        Parameters
+        ----------
+        on_refusal : {"raise", "flag"}
+            ``"raise"``: any refused target raises (naming it); ``"flag"``: return every plan
+            and mark the refused ones in :attr:`PlanBatch.refused`.
+        """
+        if on_refusal not in ("raise", "flag"):
+            raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
+        r, a, h_in, X = self._targets(r_m, alpha_rad, h_m)
+        R, beta, h, _ = self.model.predict_meta(r, a, h_in)
+        R, beta, h = (np.asarray(v, float).copy() for v in (R, beta, h))
+        if refine:
+            R, beta = self._refine(r, a, R, beta, h, int(refine))
+        meta_ok = (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
+        if not meta_ok.all():
+            i = int(np.argmax(~meta_ok))
+            raise OutOfManifoldError(
+                f"the map answers target {i} with an impossible endpoint (R {R[i]:.3g} m, h {h[i]:.3g} m, "
+                f"beta {np.rad2deg(beta[i]):.3g} deg)", target=self._target_dict(r, a, h_in, i),
+                nearest=self._nearest(X[i : i + 1]), reason="impossible endpoint")
+        S = self.task.transforms(R, beta, h, enforce_box=False)  # (n, 3, 3)
+        rel, v, q = self._land(R, beta, h, S)
+        reasons = self._checks(X, R, beta, h, r, a, q)
+        refused = np.array([bool(w) for w in reasons])
+        if refused.any() and not allow_extrapolation and on_refusal == "raise":
+            i = int(np.argmax(refused))
+            raise OutOfManifoldError(
+                f"target {i} (r {r[i]:.4g} m, alpha {np.rad2deg(a[i]):.4g} deg"
+                + (f", h {h_in[i]:.4g} m" if h_in is not None else "")
+                + f") refused: {reasons[i]}; nearest supported target: {self._nearest(X[i : i + 1])}"
+                + (f" ({int(refused.sum())} of {len(r)} targets refused)" if len(r) > 1 else ""),
+                target=self._target_dict(r, a, h_in, i), nearest=self._nearest(X[i : i + 1]), reason=reasons[i])
+        W = np.matmul(S, self._W)  # (n, 3, n_basis): the TDMP refit, exactly
+        return PlanBatch(
+            R_m=R, beta_rad=beta, h_m=h, weights=W, transforms=S, release_time_s=rel.time_s,
+            release_position_m=rel.position_m, release_velocity_mps=v,
+            predicted_r_m=np.hypot(q[:, 0], q[:, 1]), predicted_alpha_rad=np.arctan2(q[:, 1], q[:, 0]),
+            predicted_landing_m=q, refused=refused, reasons=reasons, _adapter=self,
+        )
+
+    @staticmethod
+    def _target_dict(r, a, h, i) -> dict[str, float]:
+        d = {"r_m": float(r[i]), "alpha_deg": float(np.rad2deg(a[i]))}
+        if h is not None:
+            d["h_m"] = float(h[i])
+        return d
+
+    def plan(self, r_m: float, alpha_rad: float, h_m: float | None = None, *, allow_extrapolation: bool = False,
+             refine: int = 0, check_arm: bool | None = None) -> Plan:
+        """Plan one throw to land at radius ``r_m`` [m], azimuth ``alpha_rad`` [rad].
+
+        Parameters
+        ----------
+        h_m : float, optional
+            Endpoint height [m]: required when the map takes it as input (kernel map).
+        allow_extrapolation : bool
+            Return a flagged plan instead of raising OutOfManifoldError.
+        refine : int
+            Newton steps through the forward model (0 = the map's answer as is).
+        check_arm : bool, optional
+            Check reach, joint and speed limits along the motion. Default: only for endpoints
+            outside the meta box (inside, the typical throw is verified for the whole box).
+
+        Raises
+        ------
+        OutOfManifoldError, UnreachableError, ValidationError
+        """
+        batch = self.plan_many(r_m, alpha_rad, h_m, allow_extrapolation=allow_extrapolation, refine=refine)
+        if len(batch) != 1:
+            raise ValidationError("plan takes one target; use plan_many for several")
+        motion = self._motions(batch.transforms)[0]
+        reasons = [batch.reasons[0]] if batch.reasons[0] else []
+        outside_box = "outside the meta-parameter box" in batch.reasons[0]
+        target = {"r_m": float(np.atleast_1d(r_m)[0]), "alpha_rad": float(np.atleast_1d(alpha_rad)[0])}
+        if h_m is not None:
+            target["h_m"] = float(np.atleast_1d(h_m)[0])
+        plan = Plan(
+            target=target, R_m=float(batch.R_m[0]), beta_rad=float(batch.beta_rad[0]), h_m=float(batch.h_m[0]),
+            weights=batch.weights[0], trajectory=motion, release_time_s=float(batch.release_time_s[0]),
+            release_position_m=batch.release_position_m[0], release_velocity_mps=batch.release_velocity_mps[0],
+            predicted_r_m=float(batch.predicted_r_m[0]), predicted_alpha_rad=float(batch.predicted_alpha_rad[0]),
+            predicted_landing_m=batch.predicted_landing_m[0], flight=self.flight,
+            extrapolated=bool(reasons), reasons=reasons, refine_iterations=int(refine),
+        )
+        if check_arm or (check_arm is None and outside_box):
+            from ..task.arm import check_trajectory
+
+            report = check_trajectory(motion.t, motion.position)
+            if not bool(report.ok):
+                raise UnreachableError(
+                    f"the arm cannot execute the throw for target (r {target['r_m']:.4g} m, alpha "
+                    f"{np.rad2deg(target['alpha_rad']):.4g} deg): {report.reason}",
+                    target={"r_m": target["r_m"], "alpha_deg": float(np.rad2deg(target["alpha_rad"]))},
+                    nearest={}, reason=str(report.reason))
+        return plan
+
+    # -------------------------------------------------------------- files
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save map, task settings and adapter settings as one versioned bundle (no pickle)."""
+        map_meta, map_arrays = self.model._parts()
+        meta = {"map": map_meta, "task": self.task.config.to_dict(), "flight": self.flight, "landing_tol": self.landing_tol}
+        return save_bundle(path, "Adapter", FORMAT_VERSION, meta, {f"map/{k}": v for k, v in map_arrays.items()})
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Adapter":
+        """Load an adapter bundle, or build an adapter around a map folder written by ``fit``."""
+        meta, arrays, kind = load_bundle(path, ("Adapter", "TaskMetaMap"), FORMAT_VERSION)
+        if kind == "TaskMetaMap":
+            return cls(TaskMetaMap._from_parts(meta, arrays, path))
+        try:
+            model = TaskMetaMap._from_parts(meta["map"], {k[4:]: v for k, v in arrays.items() if k.startswith("map/")}, path)
+            cfg = dict(meta["task"])
+            cfg["box"] = {k: tuple(v) for k, v in cfg["box"].items()}
+            for k in ("start_m", "typical_goal_m", "control1_m", "control2_m"):
+                cfg[k] = tuple(cfg[k])
+            config = ThrowConfig(**cfg)
+        except (KeyError, TypeError) as exc:
+            raise ModelFileError(f"{path}: adapter fields missing or malformed ({exc!r})") from None
+        task = default_task() if config == ThrowConfig() else ThrowingTask(config)
+        return cls(model, task, meta["flight"], meta.get("landing_tol"))

@@ -1,0 +1,55 @@
+"""Where a task->meta map is supported: the range and the convex hull of its training inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import Delaunay, QhullError
+
+
+class TrainingSupport:
+    """Range and hull of the training inputs of a map, in standardised coordinates.
+
+    Parameters
+    ----------
+    inputs : ndarray, shape (n_train, n_in)
+        The training inputs (table units, e.g. r_m, alpha_deg, h_m).
+    names : sequence of str
+        Their column names.
+    range_slack : float
+        Fraction of each input's range accepted beyond the training extremes (round-off).
+    """
+
+    def __init__(self, inputs: np.ndarray, names: tuple[str, ...], range_slack: float = 1e-6):
+        self.inputs = np.asarray(inputs, float)  # (n_train, n_in)
+        self.names = tuple(names)
+        self.low = self.inputs.min(axis=0)
+        self.high = self.inputs.max(axis=0)
+        span = self.high - self.low
+        self.scale = np.where(span > 0, span, 1.0)
+        self.slack = range_slack
+        z = (self.inputs - self.low) / self.scale
+        try:
+            self._hull = Delaunay(z) if len(z) > z.shape[1] else None
+        except QhullError:  # degenerate (e.g. a flat factorial in one input)
+            self._hull = None
+
+    def _z(self, X: np.ndarray) -> np.ndarray:
+        return (X - self.low) / self.scale
+
+    def in_range(self, X: np.ndarray) -> np.ndarray:
+        """(n,) bool: inside the per-input training range."""
+        z = self._z(X)
+        return np.all((z >= -self.slack) & (z <= 1 + self.slack), axis=1)
+
+    def in_hull(self, X: np.ndarray) -> np.ndarray:
+        """(n,) bool: inside the convex hull of the training inputs (range only if degenerate)."""
+        if self._hull is None:
+            return self.in_range(X)
+        z = np.clip(self._z(X), -self.slack, 1 + self.slack)  # clip so points on the faces count
+        return self._hull.find_simplex(z, tol=1e-9) >= 0
+
+    def nearest(self, X: np.ndarray) -> np.ndarray:
+        """(n, n_in): the training input nearest to each query (standardised distance)."""
+        z, zt = self._z(X), self._z(self.inputs)
+        d2 = ((z[:, None, :] - zt[None, :, :]) ** 2).sum(axis=2)  # (n, n_train)
+        return self.inputs[np.argmin(d2, axis=1)]

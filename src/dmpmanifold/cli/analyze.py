@@ -1,0 +1,59 @@
+"""``dmpmanifold analyze``: PCA/LLE analysis of a data set, with summary.json and Figs. 4-6."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data, save_analysis
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``analyze`` sub-command to ``subparsers``."""
+    p = subparsers.add_parser(
+        "analyze",
+        help="PCA/LLE analysis of a task/meta data set (complexity, regression groups, figures)",
+        description=(
+            "Standardise the parameters of a data set, run PCA and LLE, estimate the intrinsic "
+            "dimension and the dispersion of the embeddings, suggest which inputs feed which "
+            "output's regression, and write summary.json, embedding.csv and three PNG figures."
+        ),
+    )
+    p.add_argument("--data", required=True, type=Path, help="CSV (# comments allowed) or Parquet file")
+    p.add_argument("--out", required=True, type=Path, help="folder for summary.json, embedding.csv and figures")
+    p.add_argument("--columns", help="comma-separated columns (default: R_m,beta_deg,h_m,r_m,alpha_deg present, else all numeric)")
+    p.add_argument("--outputs", help="comma-separated outputs of the regressions (default: R_m,beta_deg present)")
+    p.add_argument("--inputs", help="comma-separated inputs of the regressions (default: r_m,alpha_deg,h_m present)")
+    p.add_argument("--lle-neighbors", type=int, default=DEFAULT_LLE_NEIGHBORS, help=f"LLE/local-PCA neighbours (default {DEFAULT_LLE_NEIGHBORS})")
+    p.add_argument("--lle-components", type=int, default=None, help="LLE dimension (default: PCA components for 95 %%)")
+    p.add_argument("--seed", type=int, default=0, help="random state of the LLE eigen-solver (default 0)")
+    p.add_argument("--label", help="name shown in figure titles, e.g. ballistic (default: the file's 'flight' metadata)")
+    p.add_argument("--color-by", help="column colouring the Fig. 6 scatter (default R_m if analysed)")
+    p.add_argument("--json", action="store_true", help="print summary.json's content instead of the text report")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the analysis described by ``args``; returns the exit status."""
+    columns = [c.strip() for c in args.columns.split(",")] if args.columns else None
+    table, meta = read_data(args.data, columns)
+    label = args.label or (str(meta["flight"]) if meta.get("flight") else None)
+    result = analyze(
+        table,
+        columns=columns,
+        lle_neighbors=args.lle_neighbors,
+        random_state=args.seed,
+        n_components_lle=args.lle_components,
+        outputs=args.outputs,
+        inputs=args.inputs,
+    )
+    paths = save_analysis(result, args.out, label=label, color_by=args.color_by)
+    if args.json:
+        print(paths["summary"].read_text(), end="")
+    else:
+        print(result.describe(label))
+        print()
+        print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
