@@ -53,6 +53,13 @@ _EXPORTS: dict[str, str] = {
     "Plan": "dmpmanifold.adaptation.adapter",
     "OutOfManifoldError": "dmpmanifold.errors",
     "UnreachableError": "dmpmanifold.errors",
+    # the overhead camera
+    "detect_ball": "dmpmanifold.vision.detect",
+    "load_image": "dmpmanifold.vision.detect",
+    "Calibration": "dmpmanifold.vision.calibration",
+    "DetectionError": "dmpmanifold.vision.detect",
+    "NoBallError": "dmpmanifold.vision.detect",
+    "MultipleBallsError": "dmpmanifold.vision.detect",
 }
 
 

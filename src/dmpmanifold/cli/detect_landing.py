@@ -1,0 +1,131 @@
+"""``dmpmanifold detect-landing``: find the ball in an overhead image, report where it landed.
+
+Examples::
+
+    dmpmanifold detect-landing --calibrate marks.csv --camera-position-m 1.25 0 3 --out cal.json
+    dmpmanifold detect-landing frame.png --calibration cal.json --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ._common import print_json
+
+
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "detect-landing",
+        help="find the red ball in an overhead image of the mat; with a calibration, its landing (r, alpha)",
+        description=(
+            "Find the red ball on the green mat by colour (band-pass of the green and red planes, "
+            "elliptical dilation, connected components) and print its sub-pixel centroid; with "
+            "--calibration also the floor contact point and landing radius/angle, corrected for "
+            "the ball's parallax. --calibrate POINTS.csv (columns u_px,v_px,x_m,y_m) --out CAL.json "
+            "fits and writes a calibration file."
+        ),
+    )
+    p.add_argument("image", nargs="?", metavar="IMAGE", help="image file (PNG, JPEG, ...)")
+    p.add_argument("--calibration", metavar="CAL.json", help="calibration file (pixel -> floor homography)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument("--no-parallax", action="store_true",
+                   help="skip the ball-height parallax correction (needed if the calibration has no camera position)")
+    p.add_argument("--ball-radius-m", type=float, default=None, help="ball radius [m] (default 0.026)")
+    det = p.add_argument_group("detector")
+    det.add_argument("--green-band", type=int, nargs=2, metavar=("LO", "HI"), default=(2, 100),
+                     help="green values kept, inclusive (default 2 100)")
+    det.add_argument("--red-band", type=int, nargs=2, metavar=("LO", "HI"), default=(150, 255),
+                     help="red values kept, inclusive (default 150 255)")
+    det.add_argument("--dilate-px", type=int, default=2, help="radius of the elliptical dilation [px] (default 2)")
+    det.add_argument("--min-area-px", type=float, default=20.0, help="smallest plausible ball blob [px] (default 20)")
+    det.add_argument("--max-area-px", type=float, default=5000.0, help="largest plausible ball blob [px] (default 5000)")
+    cal = p.add_argument_group("making a calibration")
+    cal.add_argument("--calibrate", metavar="POINTS.csv", help="fit a calibration to marks: CSV with u_px,v_px,x_m,y_m")
+    cal.add_argument("--out", metavar="CAL.json", help="where --calibrate writes the calibration")
+    cal.add_argument("--camera-position-m", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                     help="camera centre [m], stored for the parallax correction")
+    cal.add_argument("--camera-matrix-px", type=float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
+                     help="intrinsics [px]: recover the camera centre from the homography instead")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    # imported here so that building the parser (every dmpmanifold call) does not load OpenCV
+    import numpy as np
+
+    from ..errors import ValidationError
+    from ..task.constants import BALL_RADIUS_M
+    from ..vision.calibration import Calibration
+    from ..vision.detect import detect_ball, load_image
+
+    if args.calibrate is None and args.image is None:
+        raise ValidationError("give an IMAGE, or --calibrate POINTS.csv --out CAL.json")
+    for flag in ("out", "camera_position_m", "camera_matrix_px"):
+        if getattr(args, flag) is not None and args.calibrate is None:
+            raise ValidationError(f"--{flag.replace('_', '-')} is only used with --calibrate")
+    if args.calibrate is not None and args.calibration is not None:
+        raise ValidationError("use either --calibrate (make a calibration) or --calibration (use one), not both")
+    ball_radius = BALL_RADIUS_M if args.ball_radius_m is None else args.ball_radius_m
+
+    calibration = None
+    if args.calibrate is not None:
+        if args.out is None:
+            raise ValidationError("--calibrate needs --out CAL.json")
+        K = None
+        if args.camera_matrix_px is not None:
+            fx, fy, cx, cy = args.camera_matrix_px
+            K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+        calibration = Calibration.from_csv(args.calibrate, camera_position_m=args.camera_position_m, camera_matrix=K)
+        calibration.save(args.out)
+        summary = {
+            "calibration": str(args.out),
+            "points": len(calibration.points_px),
+            "reprojection_rms_px": calibration.reprojection_rms_px,
+            "floor_rms_m": calibration.floor_rms_m,
+            "camera_position_m": calibration.camera_position_m,
+        }
+        if args.image is None:
+            if args.json:
+                print_json(summary)
+            else:
+                cam = summary["camera_position_m"]
+                print(f"wrote {args.out}: {summary['points']} points, reprojection RMS "
+                      f"{summary['reprojection_rms_px']:.3f} px ({1000 * summary['floor_rms_m']:.2f} mm on the floor), "
+                      f"camera position {'unknown' if cam is None else np.round(cam, 4).tolist()} m")
+            return 0
+    elif args.calibration is not None:
+        calibration = Calibration.load(args.calibration)
+
+    image = load_image(args.image)
+    det = detect_ball(
+        image, green_band=tuple(args.green_band), red_band=tuple(args.red_band), dilate_px=args.dilate_px,
+        min_area_px=args.min_area_px, max_area_px=args.max_area_px,
+    )
+    record: dict = {
+        "image": str(args.image),
+        "pixel": [det.u, det.v],
+        "area_px": det.area_px,
+        "bbox_px": list(det.bbox),
+    }
+    if calibration is not None:
+        parallax = not args.no_parallax
+        x, y = calibration.contact_point(det.pixel, ball_radius_m=ball_radius, parallax=parallax)
+        record["landing"] = {
+            "r_m": math.hypot(x, y),
+            "alpha_deg": math.degrees(math.atan2(y, x)),
+            "x_m": float(x),
+            "y_m": float(y),
+            "parallax_corrected": parallax,
+        }
+    if args.json:
+        print_json(record)
+    else:
+        print(f"ball at pixel (u, v) = ({det.u:.2f}, {det.v:.2f}), area {det.area_px} px")
+        if "landing" in record:
+            ld = record["landing"]
+            note = "" if ld["parallax_corrected"] else " (no parallax correction)"
+            print(f"landing: r = {ld['r_m']:.4f} m, alpha = {ld['alpha_deg']:.3f} deg "
+                  f"(x = {ld['x_m']:.4f} m, y = {ld['y_m']:.4f} m){note}")
+    return 0
