@@ -16,7 +16,7 @@ from .. import __version__
 from ..errors import DmpManifoldError
 
 # order = order in --help; each is dmpmanifold.cli.<name>
-SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "analyze", "fit", "evaluate", "detect_landing")
+SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "analyze", "fit", "evaluate", "adapt", "detect_landing")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,150 @@
+"""Run-time adaptation: closed loop, refusals, refinement, bundles, exports, command line."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from dmpmanifold.adaptation.adapter import Adapter
+from dmpmanifold.adaptation.export import JOINT_NAMES_ROS, plan_joint_message
+from dmpmanifold.cli import main
+from dmpmanifold.data.dataset import simulate_dataset
+from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError
+from dmpmanifold.estimators.map import TaskMetaMap
+from dmpmanifold.task.simulate import simulate_throws
+
+
+@pytest.fixture(scope="module")
+def adapter():
+    train, meta = simulate_dataset("factorial", "ballistic", q=5)
+    model = TaskMetaMap("kernel").fit(train, info={"data_metadata": meta})
+    return Adapter(model)
+
+
+@pytest.fixture(scope="module")
+def targets():
+    test, _ = simulate_dataset("uniform", "ballistic", n=60, seed=7)
+    inner = test[(test.R_m.between(0.52, 0.68)) & (test.beta_deg.abs() < 40) & test.h_m.between(0.45, 1.35)]
+    return inner.r_m.to_numpy(), np.deg2rad(inner.alpha_deg.to_numpy()), inner.h_m.to_numpy()
+
+
+def test_closed_loop_lands_near_the_targets(adapter, targets):
+    r, a, h = targets
+    batch = adapter.plan_many(r, a, h)
+    again = simulate_throws(batch.R_m, batch.beta_rad, batch.h_m, flight="ballistic")
+    assert np.mean(np.abs(again.r - r) / r) < 0.005
+    assert np.rad2deg(np.mean(np.abs(again.alpha - a))) < 0.4
+    # the plan's own prediction is that re-simulation
+    np.testing.assert_allclose(batch.predicted_r_m, again.r, rtol=1e-12)
+
+
+def test_refinement_lands_on_the_target_to_simulator_precision(adapter, targets):
+    r, a, h = targets
+    batch = adapter.plan_many(r, a, h, refine=3)
+    again = simulate_throws(batch.R_m, batch.beta_rad, batch.h_m, flight="ballistic")
+    assert np.max(np.abs(again.r - r) / r) < 1e-7
+    assert np.max(np.abs(again.alpha - a)) < 1e-7
+    # deterministic
+    np.testing.assert_array_equal(adapter.plan_many(r, a, h, refine=3).R_m, batch.R_m)
+
+
+def test_plan_holds_the_tdmp_motion_and_shape_parameters(adapter):
+    plan = adapter.plan(0.9, np.deg2rad(10), 0.9)
+    task = adapter.task
+    goal = task.endpoint(plan.R_m, plan.beta_rad, plan.h_m)[0]
+    np.testing.assert_allclose(plan.weights, task.tdmp.fit_weights(task.start_m, goal), rtol=1e-9, atol=1e-9)
+    full = task.tdmp.rollout(task.start_m, goal)
+    np.testing.assert_allclose(plan.trajectory.position, full.position, atol=1e-9)
+    np.testing.assert_allclose(plan.trajectory.acceleration, full.acceleration, atol=1e-7)
+    assert plan.trajectory.position.shape == (5001, 3)
+    np.testing.assert_allclose(plan.trajectory.position[-1], goal, atol=2e-3)
+    jt = plan.joint_trajectory
+    assert jt.q.shape == (5001, 6) and bool(np.all(jt.ik_ok))
+
+
+def test_plan_many_equals_a_loop_of_plans(adapter, targets):
+    r, a, h = (x[:5] for x in targets)
+    batch = adapter.plan_many(r, a, h)
+    for i in range(5):
+        p = adapter.plan(r[i], a[i], h[i])
+        assert p.R_m == pytest.approx(batch.R_m[i], abs=1e-12)
+        np.testing.assert_allclose(p.trajectory.position, batch.trajectories([i]).position[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("target", [(3.0, 0.0, 0.9), (0.9, np.deg2rad(85), 0.9), (0.9, 0.0, 2.5)])
+def test_targets_outside_the_learned_region_are_refused_with_the_nearest(adapter, target):
+    with pytest.raises(OutOfManifoldError) as info:
+        adapter.plan(*target)
+    err = info.value
+    assert err.reason and set(err.nearest) == {"r_m", "alpha_deg", "h_m"}
+    assert err.target["r_m"] == pytest.approx(target[0])
+
+
+def test_unreachable_landing_inside_the_hull_is_refused(adapter):
+    # r = 1.0 m at h = 0.9 m is inside the range of the data but needs an endpoint beyond R 0.7 m
+    with pytest.raises(OutOfManifoldError, match="outside the meta-parameter box"):
+        adapter.plan(1.0, np.deg2rad(10), 0.9)
+
+
+def test_allow_extrapolation_returns_a_flagged_plan(adapter):
+    plan = adapter.plan(1.0, np.deg2rad(10), 0.9, allow_extrapolation=True)
+    assert plan.extrapolated and plan.reasons and plan.R_m > 0.7
+
+
+def test_arm_check_refuses_a_motion_the_arm_cannot_follow(adapter):
+    with pytest.raises(UnreachableError, match="arm cannot execute"):
+        adapter.plan(3.0, 0.0, 1.4, allow_extrapolation=True)
+
+
+@pytest.mark.parametrize("bad", [(np.nan, 0.1, 0.9), (0.9, np.inf, 0.9), (0.9, 0.1, np.nan)])
+def test_nan_is_refused(adapter, bad):
+    with pytest.raises(ValueError):
+        adapter.plan(*bad)
+
+
+def test_kernel_map_needs_h(adapter):
+    with pytest.raises(ValueError, match="h_m"):
+        adapter.plan(0.9, 0.1)
+
+
+def test_bundle_round_trip_plans_the_same(adapter, tmp_path):
+    path = adapter.save(tmp_path / "adapter")
+    back = Adapter.load(path)
+    a, b = adapter.plan(0.9, 0.1, 0.8), back.plan(0.9, 0.1, 0.8)
+    assert a.R_m == b.R_m and a.beta_rad == b.beta_rad
+    np.testing.assert_array_equal(a.trajectory.position, b.trajectory.position)
+    (path / "model.json").write_text((path / "model.json").read_text().replace('"ballistic"', '"drag"'))
+    with pytest.raises(ModelFileError, match="checksum"):
+        Adapter.load(path)
+
+
+def test_joint_trajectory_message(adapter):
+    msg = plan_joint_message(adapter.plan(0.9, 0.1, 0.8), stride=10)
+    assert msg["joint_names"] == list(JOINT_NAMES_ROS)
+    assert len(msg["points"]) == 501
+    last = msg["points"][-1]["time_from_start"]
+    assert last == {"sec": 5, "nanosec": 0}
+    assert all(len(p["positions"]) == 6 and len(p["velocities"]) == 6 for p in msg["points"])
+
+
+def test_cli_adapt_writes_outputs_and_refuses_cleanly(adapter, tmp_path, capsys):
+    model = adapter.model.save(tmp_path / "map")
+    csv, js, yml, png = (tmp_path / n for n in ("t.csv", "j.json", "j.yaml", "t.png"))
+    assert main(["adapt", "--model", str(model), "--r-m", "0.9", "--alpha-deg", "10", "--h-m", "0.9", "--json",
+                 "--trajectory", str(csv), "--joint-trajectory", str(js), "--plot", str(png)]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["predicted_landing"]["r_m"] == pytest.approx(0.9, rel=0.01)
+    header = csv.read_text().splitlines()[0]
+    assert header.startswith("t_s,x_m,y_m,z_m")
+    assert len(json.loads(js.read_text())["points"]) == 5001
+    assert png.stat().st_size > 10_000
+    assert main(["adapt", "--model", str(model), "--r-m", "0.9", "--alpha-deg", "10", "--h-m", "0.9",
+                 "--joint-trajectory", str(yml), "--stride", "50"]) == 0
+    assert yaml.safe_load(yml.read_text())["joint_names"] == list(JOINT_NAMES_ROS)
+    capsys.readouterr()
+    out2 = tmp_path / "refused.csv"
+    assert main(["adapt", "--model", str(model), "--r-m", "3.0", "--alpha-deg", "0", "--h-m", "0.9",
+                 "--trajectory", str(out2)]) == 2
+    assert "refused" in capsys.readouterr().err
+    assert not out2.exists()
