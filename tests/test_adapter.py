@@ -22,6 +22,18 @@ def adapter():
     return Adapter(model)
 
 
+def _landing(R, beta_deg, h):
+    res = simulate_throws([R], [np.deg2rad(beta_deg)], [h])
+    return float(res.r[0]), float(res.alpha[0]), h
+
+
+# a target the map learned: where the throw to (R 0.62 m, beta 8 deg, h 0.9 m) lands
+T0 = _landing(0.62, 8.0, 0.9)
+T1 = _landing(0.55, -20.0, 0.8)
+# reachable-looking radius at this height but needing R beyond 0.7 m
+FAR = (_landing(0.7, 10.0, 0.9)[0] * 1.08, np.deg2rad(10.0), 0.9)
+
+
 @pytest.fixture(scope="module")
 def targets():
     test, _ = simulate_dataset("uniform", "ballistic", n=60, seed=7)
@@ -50,7 +62,7 @@ def test_refinement_lands_on_the_target_to_simulator_precision(adapter, targets)
 
 
 def test_plan_holds_the_tdmp_motion_and_shape_parameters(adapter):
-    plan = adapter.plan(0.9, np.deg2rad(10), 0.9)
+    plan = adapter.plan(*T0)
     task = adapter.task
     goal = task.endpoint(plan.R_m, plan.beta_rad, plan.h_m)[0]
     np.testing.assert_allclose(plan.weights, task.tdmp.fit_weights(task.start_m, goal), rtol=1e-9, atol=1e-9)
@@ -82,13 +94,13 @@ def test_targets_outside_the_learned_region_are_refused_with_the_nearest(adapter
 
 
 def test_unreachable_landing_inside_the_hull_is_refused(adapter):
-    # r = 1.0 m at h = 0.9 m is inside the range of the data but needs an endpoint beyond R 0.7 m
+    # a landing radius the data covers at other heights, but at h = 0.9 m it needs R beyond 0.7 m
     with pytest.raises(OutOfManifoldError, match="outside the meta-parameter box"):
-        adapter.plan(1.0, np.deg2rad(10), 0.9)
+        adapter.plan(*FAR)
 
 
 def test_allow_extrapolation_returns_a_flagged_plan(adapter):
-    plan = adapter.plan(1.0, np.deg2rad(10), 0.9, allow_extrapolation=True)
+    plan = adapter.plan(*FAR, allow_extrapolation=True)
     assert plan.extrapolated and plan.reasons and plan.R_m > 0.7
 
 
@@ -111,7 +123,7 @@ def test_kernel_map_needs_h(adapter):
 def test_bundle_round_trip_plans_the_same(adapter, tmp_path):
     path = adapter.save(tmp_path / "adapter")
     back = Adapter.load(path)
-    a, b = adapter.plan(0.9, 0.1, 0.8), back.plan(0.9, 0.1, 0.8)
+    a, b = adapter.plan(*T1), back.plan(*T1)
     assert a.R_m == b.R_m and a.beta_rad == b.beta_rad
     np.testing.assert_array_equal(a.trajectory.position, b.trajectory.position)
     (path / "model.json").write_text((path / "model.json").read_text().replace('"ballistic"', '"drag"'))
@@ -120,7 +132,7 @@ def test_bundle_round_trip_plans_the_same(adapter, tmp_path):
 
 
 def test_joint_trajectory_message(adapter):
-    msg = plan_joint_message(adapter.plan(0.9, 0.1, 0.8), stride=10)
+    msg = plan_joint_message(adapter.plan(*T1), stride=10)
     assert msg["joint_names"] == list(JOINT_NAMES_ROS)
     assert len(msg["points"]) == 501
     last = msg["points"][-1]["time_from_start"]
@@ -131,16 +143,17 @@ def test_joint_trajectory_message(adapter):
 def test_cli_adapt_writes_outputs_and_refuses_cleanly(adapter, tmp_path, capsys):
     model = adapter.model.save(tmp_path / "map")
     csv, js, yml, png = (tmp_path / n for n in ("t.csv", "j.json", "j.yaml", "t.png"))
-    assert main(["adapt", "--model", str(model), "--r-m", "0.9", "--alpha-deg", "10", "--h-m", "0.9", "--json",
+    r, a, h = T0
+    args = ["--r-m", str(r), "--alpha-deg", str(np.rad2deg(a)), "--h-m", str(h)]
+    assert main(["adapt", "--model", str(model), *args, "--json",
                  "--trajectory", str(csv), "--joint-trajectory", str(js), "--plot", str(png)]) == 0
     rec = json.loads(capsys.readouterr().out)
-    assert rec["predicted_landing"]["r_m"] == pytest.approx(0.9, rel=0.01)
+    assert rec["predicted_landing"]["r_m"] == pytest.approx(r, rel=0.01)
     header = csv.read_text().splitlines()[0]
     assert header.startswith("t_s,x_m,y_m,z_m")
     assert len(json.loads(js.read_text())["points"]) == 5001
     assert png.stat().st_size > 10_000
-    assert main(["adapt", "--model", str(model), "--r-m", "0.9", "--alpha-deg", "10", "--h-m", "0.9",
-                 "--joint-trajectory", str(yml), "--stride", "50"]) == 0
+    assert main(["adapt", "--model", str(model), *args, "--joint-trajectory", str(yml), "--stride", "50"]) == 0
     assert yaml.safe_load(yml.read_text())["joint_names"] == list(JOINT_NAMES_ROS)
     capsys.readouterr()
     out2 = tmp_path / "refused.csv"

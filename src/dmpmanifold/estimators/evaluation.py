@@ -14,9 +14,10 @@ import pandas as pd
 
 from .map import TaskMetaMap
 
-# Plans are re-thrown even when a map extrapolates a little outside the meta box; wild ones are
-# clipped to where the motion model is still defined, and counted.
-_PHYSICAL = {"R_m": (0.05, 1.5), "beta_rad": (-np.deg2rad(85.0), np.deg2rad(85.0)), "h_m": (0.05, 2.0)}
+# Plans are re-thrown even when a map extrapolates a little outside the meta box; beyond 10 % of
+# the box's range they are clipped (and counted): further out the arm was never verified and
+# Eq. 6's exponential in R explodes past R_max.
+_CLIP_MARGIN = 0.10
 
 
 def _mae(y_true: np.ndarray, y_pred: np.ndarray) -> float:
@@ -65,7 +66,13 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
         | (np.rad2deg(beta) < box["beta_deg"][0]) | (np.rad2deg(beta) > box["beta_deg"][1])
         | (h < box["h_m"][0]) | (h > box["h_m"][1])
     )
-    Rc, bc, hc = (np.clip(x, *_PHYSICAL[k]) for x, k in ((R, "R_m"), (beta, "beta_rad"), (h, "h_m")))
+    def clip(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        pad = _CLIP_MARGIN * (hi - lo)
+        return np.clip(x, lo - pad, hi + pad)
+
+    Rc = clip(R, *box["R_m"])
+    bc = clip(beta, *np.deg2rad(box["beta_deg"]))
+    hc = clip(h, *box["h_m"])
     clipped = (Rc != R) | (bc != beta) | (hc != h)
     res = simulate_throws(Rc, bc, hc, flight=flight, task=task, enforce_box=False)
     out = {

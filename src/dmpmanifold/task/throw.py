@@ -1,19 +1,28 @@
 """The throwing motion: our typical throw, the TDMP motion to an endpoint, the release.
 
 The typical throw (paper Section 4.1: "a typical trajectory suitable for throwing",
-programmed by hand there; designed here) is an underhand swing in the vertical plane
-through the base axis, from a start low and close to the base to the typical endpoint at
-the centre of the meta-parameter box:
+programmed by hand there and never given; designed here) is a swing in the vertical plane
+through the base axis, from a start low and close to the base (0.52 m out, 0.29 m up) to the
+typical endpoint at the centre of the meta-parameter box (R 0.6 m, beta 0, h 0.9 m):
 
-- path: a cubic Bezier curve ``start -> c1 -> c2 -> goal`` that first dips back towards
-  the base (a short wind-up) and then sweeps outward and upward, so that near the end the
-  holder moves out and up at roughly 45 deg, the direction that carries a ball furthest;
+- path: a cubic Bezier curve ``start -> c1 -> c2 -> goal`` that first moves out and then
+  rises steeply, bending back towards the goal;
 - timing: the path parameter follows the normalised integral of ``u^a (1 - u)^b``
-  (``u = t / tau``, ``a = 30``, ``b = 4``): the arm creeps for most of the 5 s, then
-  accelerates into a short fast swing and stops hard at the endpoint. The speed peaks at
-  ``u = a / (a + b)`` of the time (4.4 s of 5 s), about 0.28 m before the endpoint; a plain
-  minimum-jerk reach would peak half-way, slowly, and drop the ball short of the endpoint.
-  The profile is at rest (zero velocity and acceleration) at both ends, as a DMP needs.
+  (``u = t / tau``, ``a = 17.5``, ``b = 2.8``): the arm creeps for most of the 5 s, then
+  swings fast and stops at the endpoint. The speed peaks at 4.24 s, at (0.59, 0, 0.65) m, so
+  the ball leaves the holder well before the endpoint. The profile is at rest (zero velocity
+  and acceleration) at both ends, as a DMP needs.
+
+Why this shape: it is the widest-landing design we found that the arm can execute over the
+whole box. Every throw is the typical one under a similarity transform, so speeds scale with
+``|goal - start|`` by a factor of up to ~5 between the nearest and the farthest endpoints;
+the farthest corner (R 0.7 m, beta 45 deg, h 1.4 m) must stay within the HP6's L and U
+joint-speed limits (84 % of them here), and the ball-holder path must stay at least ~0.45 m
+from the base axis while low (closer, the wrist centre meets the L axis). Designs releasing at
+30-60 deg elevation all violated one of the two in our search (``docs``/README), so the
+typical release is steep (nearly vertical, 0.88 m/s): the landing spread comes from the
+rotation of the swing by the TDMP transform and from the release height, r 0.42-0.83 m and
+alpha +-69 deg (ballistic) over the box.
 
 For an endpoint ``(R, beta, h)`` the TDMP transforms the typical throw by the similarity
 transform about the start (rotation taking the typical start->goal vector onto the new one,
@@ -64,12 +73,12 @@ class ThrowConfig:
     D: float = 24.9
     n_basis: int = 30
     dt_s: float = 0.001
-    start_m: tuple[float, float, float] = (0.35, 0.0, 0.35)
+    start_m: tuple[float, float, float] = (0.52, 0.0, 0.29)
     typical_goal_m: tuple[float, float, float] = (0.60, 0.0, 0.90)
-    control1_m: tuple[float, float, float] = (0.20, 0.0, 0.35)
-    control2_m: tuple[float, float, float] = (0.30, 0.0, 0.65)
-    profile_a: float = 30.0
-    profile_b: float = 4.0
+    control1_m: tuple[float, float, float] = (0.62, 0.0, 0.35)
+    control2_m: tuple[float, float, float] = (0.57, 0.0, 0.87)
+    profile_a: float = 17.5
+    profile_b: float = 2.8
     box: Mapping[str, tuple[float, float]] = field(default_factory=lambda: dict(META_BOX))
 
     def to_dict(self) -> dict:
