@@ -21,12 +21,12 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..data.tables import read_table
-    from ..estimators.evaluation import meta_errors, task_errors
+    from ..estimators.evaluation import map_meta_errors, task_errors
     from ..estimators.map import TaskMetaMap
 
     model = TaskMetaMap.load(args.model)
     table, meta = read_table(args.data, required=tuple(model.inputs) + tuple(model.outputs))
-    report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": meta_errors(model, table)}
+    report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
     if not args.no_rethrow:
         flight = args.flight or meta.get("flight")
         if flight not in FLIGHT_MODELS:

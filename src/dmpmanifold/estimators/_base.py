@@ -40,7 +40,8 @@ class MapEstimatorMixin:
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        _REGISTRY[cls.__name__] = cls
+        if not cls.__name__.startswith("_"):  # private helpers are never files of their own
+            _REGISTRY[cls.__name__] = cls
 
     # -- support -----------------------------------------------------------------
     def _record_support(self, X: np.ndarray) -> None:
@@ -83,7 +84,7 @@ class MapEstimatorMixin:
             raise ValueError(f"{type(self).__name__} is not fitted; call fit before save")
         meta, arrays = self._get_state()
         meta = {
-            "params": self.get_params(deep=False),  # type: ignore[attr-defined]
+            "params": _json_params(self.get_params(deep=False)),  # type: ignore[attr-defined]
             "n_features_in": int(self.n_features_in_),
             **meta,
         }
@@ -112,6 +113,23 @@ class MapEstimatorMixin:
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{path}: model fields missing or malformed ({exc!r})") from None
         return est
+
+
+def _json_params(params: dict[str, Any]) -> dict[str, Any]:
+    """Hyper-parameters as JSON values (tuples and numpy scalars/arrays become lists/numbers)."""
+
+    def conv(v: Any) -> Any:
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+        if isinstance(v, np.generic):
+            return v.item()
+        if isinstance(v, (list, tuple)):
+            return [conv(x) for x in v]
+        if isinstance(v, dict):
+            return {str(k): conv(x) for k, x in v.items()}
+        return v
+
+    return {k: conv(v) for k, v in params.items()}
 
 
 def estimator_class(kind: str) -> type:

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from .map import TaskMetaMap
+from .metrics import meta_errors
 
 # Plans are re-thrown even when a map extrapolates a little outside the meta box; beyond 10 % of
 # the box's range they are clipped (and counted): further out the arm was never verified and
@@ -20,26 +21,14 @@ from .map import TaskMetaMap
 _CLIP_MARGIN = 0.10
 
 
-def _mae(y_true: np.ndarray, y_pred: np.ndarray) -> float:
-    return float(np.mean(np.abs(y_true - y_pred)))
+def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, float]]:
+    """Per-output errors of the predicted meta parameters against the table's true ones.
 
-
-def _msae(y_true: np.ndarray, y_pred: np.ndarray) -> float:
-    return float(np.mean(np.abs(y_true - y_pred) / np.abs(y_true)))
-
-
-def column_errors(name: str, y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
-    """MAE always; MSAE too for lengths (``*_m``). Angles in the column's unit (degrees)."""
-    out = {"mae": _mae(y_true, y_pred)}
-    if name.endswith("_m"):
-        out["msae"] = _msae(y_true, y_pred)
-    return out
-
-
-def meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, float]]:
-    """Per-output errors of the predicted meta parameters against the table's true ones."""
+    MAE (Eq. 7) for every output, MSAE (Eq. 8) too for lengths, by :func:`metrics.meta_errors`.
+    """
     pred = model.predict_table(table)
-    return {c: column_errors(c, table[c].to_numpy(float), pred[c].to_numpy(float)) for c in model.outputs}
+    cols = list(model.outputs)
+    return meta_errors(table[cols].to_numpy(float), pred[cols].to_numpy(float), cols)
 
 
 def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, np.ndarray]:
@@ -106,7 +95,7 @@ def task_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any 
     pts = pointwise_errors(model, table, flight, task)
     r = table["r_m"].to_numpy(float)
     return {
-        "r_m": {"msae": float(pts["r_se"].mean()), "mae": float(np.mean(pts["r_se"] * r))},
+        "r_m": {"msae": float(pts["r_se"].mean()), "mae": float(np.mean(pts["r_se"] * r))},  # |r^ - r|
         "alpha_deg": {"mae": float(pts["alpha_ae_deg"].mean())},
         "n": int(len(r)),
         "n_plans_outside_box": int(pts["outside_box"].sum()),

@@ -1,0 +1,893 @@
+"""Feed-forward ReLU networks for the task->meta map, grid-searched all at once.
+
+The paper (Sec. 3.2.2, 4.4.3, 5.3) learns the map with ReLU networks trained on the mean
+absolute error with Adam (batch 32, at most 1000 epochs, early stop after 10 epochs without
+validation gain on a random 20 % split) and picks hidden layers x neurons x learning rate by
+a grid search on the validation MAE. :class:`DNNEstimator` does exactly that, but trains every
+grid member *side by side* instead of one after the other.
+
+How the grid is stacked
+-----------------------
+Members are grouped by width (one :class:`_Stack` per distinct number of neurons), so no
+weight or multiply is spent on padded neurons. Inside a stack the members are sorted deepest
+first; hidden layer ``l`` is one batched matmul over the first ``n_l`` members (those deeper
+than ``l``), and each member leaves for the output layer right after its own last hidden layer.
+Nothing is padded, nothing needs a mask, and every member is exactly the network it would be
+alone. Forward and backward passes are written out by hand (a ReLU MLP with an L1 loss has a
+five-line gradient) and Adam is applied to one flat buffer per stack holding every member's
+parameters, with a per-element learning rate. Why not autograd or ``torch.func.vmap``: at
+these sizes (batch 32, width <= 64) the run time is dominated by the number of tensor
+operations per step, not by arithmetic; the hand-written pass needs about five operations per
+layer per stack into preallocated buffers, whereas autograd (and vmap over
+``functional_call``) adds graph bookkeeping and per-parameter optimiser work to each step.
+A member that stops early is removed from its stack (the stack is rebuilt without it), so the
+cost of a step shrinks as the grid converges.
+
+Every member draws its initial weights from its own ``torch.Generator`` seeded from
+``(random_state, depth, width)``; the validation split and the mini-batch order come from a
+generator seeded with ``random_state`` alone. A grid of one therefore trains exactly the
+network that the same configuration is inside the full grid.
+
+Prediction needs no torch: the selected network is kept as NumPy arrays and evaluated with a
+handful of matmuls.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import numbers
+import time
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils import check_random_state
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ..errors import ValidationError
+from ._base import MapEstimatorMixin
+
+__all__ = ["DNNEstimator"]
+
+# Adam constants (Kingma & Ba defaults, as in torch.optim.Adam)
+_BETA1 = 0.9
+_BETA2 = 0.999
+_EPS = 1e-8
+
+_DTYPES = {"float32": torch.float32, "float64": torch.float64}
+
+# threshold_backward(grad, x, 0) is ReLU's backward (grad where x > 0, else 0) in one kernel
+# writing into a preallocated buffer; torch.where / a boolean multiply are several times slower
+_relu_backward = torch.ops.aten.threshold_backward.grad_input
+
+# Adam in one pass over memory (the kernel behind torch.optim.Adam(fused=True)); the unfused
+# fallback below does the same arithmetic in eight passes, which is ~3x slower at our sizes
+_fused_adam = getattr(torch, "_fused_adam_", None)
+
+
+# ----------------------------------------------------------------------------------------------
+# seeds, data order and initial weights (module level so a test can rebuild one member alone)
+# ----------------------------------------------------------------------------------------------
+def _member_seed(base_seed: int, depth: int, width: int) -> int:
+    """Seed of a member's initial weights: a function of the architecture, not of grid position."""
+    # SeedSequence only mixes the integers into a well-spread seed; the draws are torch's
+    return int(np.random.SeedSequence([base_seed, depth, width]).generate_state(1, np.uint64)[0] >> 1)
+
+
+def _init_member(n_in: int, n_out: int, depth: int, width: int, seed: int) -> list[torch.Tensor]:
+    """Initial weights of one network, each layer as an augmented matrix (last row = bias).
+
+    Hidden layers: He-uniform weights (suited to ReLU), zero biases. Output layer (linear):
+    Glorot-uniform weights, zero bias. Drawn in float64 so that float32 and float64 fits start
+    from the same point up to rounding.
+
+    Returns
+    -------
+    list of Tensor
+        ``depth`` hidden matrices of shape (fan_in + 1, width), then the output matrix of
+        shape (width + 1, n_out).
+    """
+    gen = torch.Generator().manual_seed(seed)
+    mats = []
+    fans = [n_in] + [width] * depth
+    for layer in range(depth + 1):
+        fan_in = fans[layer]
+        fan_out = width if layer < depth else n_out
+        bound = math.sqrt(6.0 / fan_in) if layer < depth else math.sqrt(6.0 / (fan_in + fan_out))
+        w = (torch.rand(fan_in, fan_out, generator=gen, dtype=torch.float64) * 2.0 - 1.0) * bound
+        mats.append(torch.cat([w, torch.zeros(1, fan_out, dtype=torch.float64)], dim=0))
+    return mats
+
+
+class _DataOrder:
+    """The seeded validation split and the per-epoch shuffles of the training rows."""
+
+    def __init__(self, n_samples: int, validation_fraction: float, base_seed: int):
+        self._gen = torch.Generator().manual_seed(base_seed)
+        n_val = int(math.ceil(validation_fraction * n_samples))
+        perm = torch.randperm(n_samples, generator=self._gen)
+        self.val_idx = perm[:n_val]
+        self.train_idx = perm[n_val:]
+
+    def epoch(self) -> torch.Tensor:
+        """Positions into ``train_idx`` in this epoch's order."""
+        return torch.randperm(len(self.train_idx), generator=self._gen)
+
+
+def _batches(n: int, batch_size: int) -> list[tuple[int, int]]:
+    return [(s, min(s + batch_size, n)) for s in range(0, n, batch_size)]
+
+
+@dataclass(frozen=True)
+class _Member:
+    index: int  # position in the grid (cv_results_ row)
+    depth: int
+    width: int
+    lr: float
+    seed: int
+
+
+# ----------------------------------------------------------------------------------------------
+# the stacked trainer
+# ----------------------------------------------------------------------------------------------
+class _Plan:
+    """Preallocated activations and gradients of one stack for one batch size."""
+
+    def __init__(self, stack: "_Stack", batch: int):
+        s = stack
+        kw = dict(dtype=s.dtype, device=s.device)
+        self.batch = batch
+        self.x = torch.ones(batch, s.n_in + 1, **kw)  # last column stays 1 (bias input)
+        self.x_in = self.x.expand(s.n_rows[0], batch, s.n_in + 1)  # shared by every member
+        self.y = torch.empty(batch, s.n_out, **kw)
+        # h[l]: (n_l, batch, width + 1), post-ReLU activations with a trailing column of ones
+        self.h = [torch.ones(n, batch, s.width + 1, **kw) for n in s.n_rows]
+        self.h_act = [h[..., : s.width] for h in self.h]
+        self.z = [torch.empty(n, batch, s.width, **kw) for n in s.n_rows]
+        self.dh = [torch.empty(n, batch, s.width, **kw) for n in s.n_rows]
+        self.dz = [torch.empty(n, batch, s.width, **kw) for n in s.n_rows]
+        self.out = torch.empty(s.n_members, batch, s.n_out, **kw)
+        self.dout = torch.empty_like(self.out)
+        # inputs of layer l as seen by its n_l members, and their transposes for dW
+        self.layer_in = [self.x_in] + [self.h[l - 1][: s.n_rows[l]] for l in range(1, s.depth)]
+        self.layer_in_t = [a.transpose(1, 2) for a in self.layer_in]
+        self.exits = [
+            (l, r0, r1, self.h[l][r0:r1], self.h[l][r0:r1].transpose(1, 2), self.out[r0:r1], self.dout[r0:r1])
+            for (l, r0, r1) in s.exits
+        ]
+        # dL/d(out) of the weighted L1 loss averaged over the batch: sign(e) * w / batch
+        self.grad_scale = (s.out_weights / batch).to(**kw)
+
+
+class _Stack:
+    """Grid members trained side by side; rows are sorted deepest first.
+
+    Members may differ in width: the stack is as wide as its widest member and a narrower
+    member's extra neurons have zero weights and biases. They stay exactly zero (a neuron with
+    zero input weights has pre-activation 0, ReLU'(0) = 0, so every gradient touching it is
+    0 and Adam leaves a weight with zero gradient at 0), so a member computes exactly the
+    network it would be alone.
+
+    Parameters
+    ----------
+    members : list of _Member
+    params : list of list of Tensor
+        Per member (same order as ``members``): its ``depth + 1`` augmented matrices at their
+        true size (see :func:`_init_member`).
+    moments : list of (list of Tensor, list of Tensor), optional
+        Per member, Adam's first and second moments in the same layout (zeros if None).
+    step : int
+        Adam steps already taken (the bias correction continues from there).
+    """
+
+    def __init__(
+        self,
+        members: Sequence[_Member],
+        params: Sequence[Sequence[torch.Tensor]],
+        moments: Sequence[tuple[Sequence[torch.Tensor], Sequence[torch.Tensor]]] | None,
+        *,
+        n_in: int,
+        n_out: int,
+        out_weights: torch.Tensor,
+        batch_sizes: set[int],
+        x_val: torch.Tensor,
+        y_val: torch.Tensor,
+        dtype: torch.dtype,
+        device: torch.device,
+        step: int = 0,
+    ):
+        order = sorted(range(len(members)), key=lambda i: (-members[i].depth, members[i].index))
+        self.members = [members[i] for i in order]
+        self.n_members = len(self.members)
+        self.width = max(m.width for m in self.members)
+        self.depth = self.members[0].depth  # deepest member
+        self.n_in, self.n_out = n_in, n_out
+        self.dtype, self.device = dtype, device
+        self.out_weights = out_weights
+        self.step_count = step
+        depths = [m.depth for m in self.members]
+        # n_rows[l]: members deeper than l, i.e. those that compute hidden layer l
+        self.n_rows = [sum(d > l for d in depths) for l in range(self.depth)]
+        # members of depth l + 1 leave after hidden layer l: rows [n_rows[l + 1], n_rows[l])
+        bounds = self.n_rows + [0]
+        self.exits = [(l, bounds[l + 1], bounds[l]) for l in range(self.depth) if bounds[l + 1] < bounds[l]]
+
+        H = self.width
+        self._shapes = [(n, (n_in if l == 0 else H) + 1, H) for l, n in enumerate(self.n_rows)]
+        self._shapes.append((self.n_members, H + 1, n_out))
+        sizes = [math.prod(s) for s in self._shapes]
+        self._offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        n_par = int(self._offsets[-1])
+        kw = dict(dtype=dtype, device=device)
+        # one flat buffer each for parameters, gradients and Adam's moments; zeros = padding
+        self.theta = torch.zeros(n_par, **kw)
+        self.grad = torch.zeros(n_par, **kw)
+        self.m = torch.zeros(n_par, **kw)
+        self.v = torch.zeros(n_par, **kw)
+        self.lr = torch.empty(n_par, **kw)
+        self._denom = torch.empty(n_par, **kw)
+        self.W = self._views(self.theta)
+        self.gW = self._views(self.grad)
+        # backward needs W without its bias row, transposed: (n_l, width, fan_in)
+        self.W_t = [w[:, :-1, :].transpose(1, 2) for w in self.W]
+        for r, mem in enumerate(self.members):
+            sources = [params[order[r]]]
+            if moments is not None:
+                sources += list(moments[order[r]])
+            for buf, src in zip((self.theta, self.m, self.v), sources):
+                for target, mat in zip(self._member_views(self._views(buf), r), src):
+                    self._pad_into(target, mat, mem.width)
+            for target in self._member_views(self._views(self.lr), r):
+                target.fill_(mem.lr)
+        self._adam_groups = self._group_by_lr() if _fused_adam is not None else []
+        self.plans = {b: _Plan(self, b) for b in batch_sizes}
+        self.val_plan = _Plan(self, len(x_val))
+        self.val_plan.x[:, :n_in].copy_(x_val)
+        self.val_plan.y.copy_(y_val)
+
+    # -- layout ---------------------------------------------------------------------------
+    def _views(self, flat: torch.Tensor) -> list[torch.Tensor]:
+        """Per-layer views (hidden layers, then the output layer) into a flat buffer."""
+        o = self._offsets
+        return [flat[o[i] : o[i + 1]].view(shape) for i, shape in enumerate(self._shapes)]
+
+    def _member_views(self, views: list[torch.Tensor], row: int) -> list[torch.Tensor]:
+        """A member's padded augmented matrices: (fan_in_pad + 1, fan_out_pad) each."""
+        depth = self.members[row].depth
+        return [views[l][row] for l in range(depth)] + [views[-1][row]]
+
+    @staticmethod
+    def _pad_into(target: torch.Tensor, mat: torch.Tensor, width: int) -> None:
+        # mat: (fan_in + 1, fan_out) true size, bias in its last row; target is wider/taller
+        fan_in, fan_out = mat.shape[0] - 1, mat.shape[1]
+        target[:fan_in, :fan_out].copy_(mat[:fan_in])
+        target[-1, :fan_out].copy_(mat[-1])
+
+    @staticmethod
+    def _unpad(view: torch.Tensor, fan_in: int, fan_out: int) -> torch.Tensor:
+        return torch.cat([view[:fan_in, :fan_out], view[-1:, :fan_out]], dim=0)
+
+    def _true_sizes(self, row: int) -> list[tuple[int, int]]:
+        mem = self.members[row]
+        fans = [self.n_in] + [mem.width] * mem.depth
+        return [(fans[l], mem.width) for l in range(mem.depth)] + [(mem.width, self.n_out)]
+
+    def _group_by_lr(self) -> list[tuple[Any, ...]]:
+        """Per learning rate: the members' parameter, gradient and moment chunks (for fused Adam)."""
+        bufs = [self._views(b) for b in (self.theta, self.grad, self.m, self.v)]
+        groups: dict[float, list[list[torch.Tensor]]] = {}
+        for r, mem in enumerate(self.members):
+            lists = groups.setdefault(mem.lr, [[], [], [], []])
+            for k in range(4):
+                lists[k].extend(self._member_views(bufs[k], r))
+        self._step_t = torch.zeros((), dtype=torch.float32, device=self.device)
+        return [(lr, *lists, [self._step_t] * len(lists[0])) for lr, lists in groups.items()]
+
+    def member_state(self, row: int) -> tuple[list[torch.Tensor], ...]:
+        """A member's parameters and Adam moments at their true size (copies)."""
+        sizes = self._true_sizes(row)
+        return tuple(
+            [self._unpad(v, fi, fo) for v, (fi, fo) in zip(self._member_views(self._views(buf), row), sizes)]
+            for buf in (self.theta, self.m, self.v)
+        )
+
+    def member_params_numpy(self, row: int) -> list[np.ndarray]:
+        """A member's augmented matrices (true size) as float64 arrays."""
+        sizes = self._true_sizes(row)
+        return [
+            self._unpad(v, fi, fo).cpu().numpy().astype(np.float64)
+            for v, (fi, fo) in zip(self._member_views(self.W, row), sizes)
+        ]
+
+    # -- passes -----------------------------------------------------------------------------
+    def _forward(self, p: _Plan) -> None:
+        for l in range(self.depth):
+            torch.bmm(p.layer_in[l], self.W[l], out=p.z[l])
+            torch.clamp_min(p.z[l], 0.0, out=p.h_act[l])
+        wo = self.W[-1]
+        for (l, r0, r1, h, _, out, _) in p.exits:
+            torch.bmm(h, wo[r0:r1], out=out)
+
+    def train_step(self, xb: torch.Tensor, yb: torch.Tensor) -> None:
+        """One Adam step of every member on the mini-batch ``(xb, yb)``."""
+        p = self.plans[len(xb)]
+        p.x[:, : self.n_in].copy_(xb)
+        p.y.copy_(yb)
+        self._forward(p)
+        # weighted L1 loss: dL/dout = sign(out - y) * w / batch (sign(0) = 0 as in autograd)
+        torch.sub(p.out, p.y, out=p.dout)
+        p.dout.sign_()
+        p.dout.mul_(p.grad_scale)
+
+        gwo = self.gW[-1]
+        wo_t = self.W_t[-1]
+        for (l, r0, r1, _, h_t, _, dout) in p.exits:
+            torch.bmm(h_t, dout, out=gwo[r0:r1])
+            torch.bmm(dout, wo_t[r0:r1], out=p.dh[l][r0:r1])
+        for l in range(self.depth - 1, -1, -1):
+            _relu_backward(p.dh[l], p.z[l], 0.0, grad_input=p.dz[l])
+            torch.bmm(p.layer_in_t[l], p.dz[l], out=self.gW[l])
+            if l > 0:
+                # rows below n_rows[l] of dh[l-1] were written by the exits of layer l-1
+                torch.bmm(p.dz[l], self.W_t[l], out=p.dh[l - 1][: self.n_rows[l]])
+        self._adam()
+
+    def _adam(self) -> None:
+        self.step_count += 1
+        if self._adam_groups:
+            self._step_t.fill_(self.step_count)
+            for lr, params, grads, ms, vs, steps in self._adam_groups:
+                _fused_adam(
+                    params, grads, ms, vs, [], steps,
+                    lr=lr, beta1=_BETA1, beta2=_BETA2, weight_decay=0.0, eps=_EPS, amsgrad=False, maximize=False,
+                )
+            return
+        # same arithmetic as torch.optim.Adam (single-tensor path) with a per-element lr
+        t = self.step_count
+        bc1 = 1.0 - _BETA1**t
+        bc2_sqrt = math.sqrt(1.0 - _BETA2**t)
+        g, d = self.grad, self._denom
+        self.m.lerp_(g, 1.0 - _BETA1)
+        self.v.mul_(_BETA2).addcmul_(g, g, value=1.0 - _BETA2)
+        torch.sqrt(self.v, out=d)
+        d.div_(bc2_sqrt).add_(_EPS)
+        torch.div(self.m, d, out=d)
+        self.theta.addcmul_(d, self.lr, value=-1.0 / bc1)
+
+    def validation_mae(self) -> np.ndarray:
+        """Per-member, per-output MAE on the validation rows (scaled units), shape (n_members, n_out)."""
+        p = self.val_plan
+        self._forward(p)
+        torch.sub(p.out, p.y, out=p.dout)
+        return p.dout.abs_().mean(dim=1).cpu().numpy().astype(np.float64)
+
+
+def _group_members(members: Sequence[_Member]) -> list[list[_Member]]:
+    """One stack per width: no padding. (Merging narrow widths into one padded stack halves
+    the operations per step but did not measurably speed up the grid: the narrow stacks run
+    longest and the padding costs as much as the saved calls.)"""
+    widths = dict.fromkeys(m.width for m in members)
+    return [[m for m in members if m.width == w] for w in widths]
+
+
+@dataclass
+class _GridResult:
+    """What training the grid leaves behind, indexed by grid position."""
+
+    best_loss: np.ndarray  # (G,) least validation loss (scaled, weighted); inf if never finite
+    best_mae: np.ndarray  # (G, n_out) per-output validation MAE at that epoch (scaled units)
+    best_epoch: np.ndarray  # (G,) 1-based epoch of best_loss
+    n_epochs: np.ndarray  # (G,) epochs run
+    curves: np.ndarray  # (G, max_epochs) validation loss per epoch, NaN once stopped
+    best_weights: dict[int, list[np.ndarray]]  # member -> augmented matrices at best_epoch
+
+
+def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: int, cfg: dict[str, Any]) -> _GridResult:
+    """Train every grid member side by side, each with its own early stopping.
+
+    Parameters
+    ----------
+    Xs, Ys : ndarray of shape (n, n_in), (n, n_out)
+        Standardised inputs and outputs (all rows; ``order`` says which are validation).
+    order : _DataOrder
+        Split and batch order.
+    base_seed : int
+    cfg : dict
+        Checked hyper-parameters (see ``DNNEstimator._check_params``).
+    """
+    n_in, n_out = Xs.shape[1], Ys.shape[1]
+    dtype, device = cfg["dtype"], cfg["device"]
+    Xt = torch.as_tensor(Xs, dtype=dtype, device=device)
+    Yt = torch.as_tensor(Ys, dtype=dtype, device=device)
+    tr, va = order.train_idx.to(device), order.val_idx.to(device)
+    x_tr, y_tr = Xt[tr], Yt[tr]  # (n_train, n_in), (n_train, n_out)
+    batches = _batches(len(tr), cfg["batch_size"])
+    weights = cfg["weights"]  # (n_out,), sums to 1
+    stack_kw: dict[str, Any] = dict(
+        n_in=n_in,
+        n_out=n_out,
+        out_weights=torch.as_tensor(weights, dtype=torch.float64),
+        batch_sizes={e - s for s, e in batches},
+        x_val=Xt[va],
+        y_val=Yt[va],
+        dtype=dtype,
+        device=device,
+    )
+    members = [_Member(i, d, w, lr, _member_seed(base_seed, d, w)) for i, (d, w, lr) in enumerate(cfg["grid"])]
+    # members differing only in learning rate start from the same weights (same seed)
+    inits = {(m.depth, m.width): _init_member(n_in, n_out, m.depth, m.width, m.seed) for m in members}
+    G, max_epochs, patience, tol = len(members), cfg["max_epochs"], cfg["patience"], cfg["tol"]
+    res = _GridResult(
+        best_loss=np.full(G, np.inf),
+        best_mae=np.full((G, n_out), np.nan),
+        best_epoch=np.zeros(G, dtype=np.int64),
+        n_epochs=np.zeros(G, dtype=np.int64),
+        curves=np.full((G, max_epochs), np.nan),
+        best_weights={},
+    )
+    wait = np.zeros(G, dtype=np.int64)
+    # every stack sees the same shuffles; drawn up front so that stacks can run in any order
+    perms = [order.epoch().to(device) for _ in range(max_epochs)]
+
+    def train_stack(group: list[_Member]) -> None:
+        st = _Stack(group, [inits[(m.depth, m.width)] for m in group], None, **stack_kw)
+        for epoch in range(1, max_epochs + 1):
+            xe, ye = x_tr[perms[epoch - 1]], y_tr[perms[epoch - 1]]
+            for s, e in batches:
+                st.train_step(xe[s:e], ye[s:e])
+            mae = st.validation_mae()  # (n_members, n_out)
+            loss = mae @ weights  # (n_members,)
+            stopped = set()
+            for row, mem in enumerate(st.members):
+                i = mem.index  # members are disjoint between stacks: no two threads write i
+                res.n_epochs[i] = epoch
+                res.curves[i, epoch - 1] = loss[row]
+                if np.isfinite(loss[row]) and loss[row] < res.best_loss[i] - tol:
+                    res.best_loss[i], res.best_mae[i], res.best_epoch[i] = loss[row], mae[row], epoch
+                    res.best_weights[i] = st.member_params_numpy(row)
+                    wait[i] = 0
+                else:
+                    wait[i] += 1
+                # a diverged member (NaN/inf) cannot recover: stop it at once
+                if wait[i] >= patience or not np.isfinite(loss[row]):
+                    stopped.add(row)
+            if len(stopped) == st.n_members:
+                return
+            if stopped:
+                # rebuild without the stopped members so that later steps cost less
+                keep = [r for r in range(st.n_members) if r not in stopped]
+                states = [st.member_state(r) for r in keep]
+                st = _Stack(
+                    [st.members[r] for r in keep],
+                    [p for p, _, _ in states],
+                    [(m, v) for _, m, v in states],
+                    step=st.step_count,
+                    **stack_kw,
+                )
+
+    with torch.no_grad():
+        for group in _group_members(members):
+            train_stack(group)
+    return res
+
+
+# ----------------------------------------------------------------------------------------------
+# hyper-parameter checks
+# ----------------------------------------------------------------------------------------------
+def _int_grid(value: Any, name: str) -> tuple[int, ...]:
+    values = [value] if isinstance(value, numbers.Number) else value
+    try:
+        values = list(values)
+    except TypeError:
+        raise ValidationError(f"{name} must be an integer >= 1 or a sequence of them, got {value!r}") from None
+    if not values:
+        raise ValidationError(f"{name} must not be empty")
+    out = []
+    for v in values:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral) or int(v) < 1:
+            raise ValidationError(f"{name} must hold integers >= 1, got {v!r}")
+        out.append(int(v))
+    return tuple(dict.fromkeys(out))
+
+
+def _float_grid(value: Any, name: str) -> tuple[float, ...]:
+    values = [value] if isinstance(value, numbers.Number) else value
+    try:
+        values = list(values)
+    except TypeError:
+        raise ValidationError(f"{name} must be a number > 0 or a sequence of them, got {value!r}") from None
+    if not values:
+        raise ValidationError(f"{name} must not be empty")
+    out = []
+    for v in values:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) or not (math.isfinite(v) and v > 0):
+            raise ValidationError(f"{name} must hold finite numbers > 0, got {v!r}")
+        out.append(float(v))
+    return tuple(dict.fromkeys(out))
+
+
+def _check_int(value: Any, name: str, minimum: int) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or int(value) < minimum:
+        raise ValidationError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (tuple, list)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+# ----------------------------------------------------------------------------------------------
+# the estimator
+# ----------------------------------------------------------------------------------------------
+class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
+    """Task->meta map by ReLU networks, the paper's grid search trained in one pass.
+
+    Every combination of ``hidden_layers`` x ``neurons`` x ``learning_rates`` is trained
+    (Adam, weighted L1 loss, mini-batches, early stopping on a seeded validation split) and
+    the member with the least validation loss is kept, with its weights at its best epoch.
+    The selected network is *not* refitted on all data: like the paper, the validation rows
+    serve model selection only.
+
+    Parameters
+    ----------
+    hidden_layers : int or sequence of int, default (3, 5, 7, 8)
+        Numbers of hidden layers to try.
+    neurons : int or sequence of int, default (10, 20, 32, 64)
+        Neurons per hidden layer to try (every hidden layer of a network has the same width).
+    learning_rates : float or sequence of float, default (0.01, 0.001, 0.0005)
+        Adam learning rates to try.
+    batch_size : int, default 32
+        Mini-batch size (the last batch of an epoch may be smaller).
+    max_epochs : int, default 1000
+        Upper bound on the epochs of every member.
+    patience : int, default 10
+        A member stops after this many epochs in a row without validation gain.
+    tol : float, default 0.0
+        A gain means a validation loss below the member's best so far minus ``tol`` (scaled
+        units). 0 is the paper's (and Keras's) rule: any decrease counts.
+    validation_fraction : float, default 0.2
+        Share of the rows set aside (``ceil(fraction * n)`` rows, chosen at random) for early
+        stopping and selection.
+    output_weights : array_like of shape (n_outputs,), optional
+        Relative importance of each output in the loss, e.g. the PCA-based importance of the
+        paper; normalised to sum 1. Default: equal weights.
+    random_state : int, RandomState or None, default 0
+        Seeds the validation split, the batch order and every member's initial weights.
+    device : str, default "cpu"
+        Torch device used for training (prediction always runs in NumPy).
+    dtype : {"float32", "float64"}, default "float32"
+        Training precision. The kept weights are stored as float64 either way.
+    n_threads : int or None, default 1
+        Torch intra-op threads while training (restored afterwards); None leaves torch's
+        setting. One thread is the default because every operation here is small: on a
+        shared two-core machine two threads made a fit 10-30x *slower* (OpenMP workers
+        waiting for each other) and never more than ~1.3x faster. Results do not depend on it.
+
+    Attributes
+    ----------
+    best_params_ : dict
+        ``{"hidden_layers": int, "neurons": int, "learning_rate": float}`` of the kept network.
+    best_index_ : int
+        Its row in ``cv_results_``.
+    best_val_mae_ : float
+        Its validation loss: the ``output_weights``-weighted mean over outputs of the MAE on
+        standardised outputs, at its best epoch. This is the selection criterion; it is unit
+        free, so outputs in metres and radians can be averaged.
+    cv_results_ : dict of ndarray
+        One entry per grid member (usable as ``pandas.DataFrame(cv_results_)``): ``params``,
+        ``param_hidden_layers``, ``param_neurons``, ``param_learning_rate``, ``val_mae``
+        (selection criterion), ``val_mae_output_<k>`` (MAE of output k in the caller's units,
+        Eq. 7 of the paper), ``best_epoch``, ``n_epochs`` (epochs run), ``stopped_early``,
+        ``rank_val_mae``.
+    validation_curves_ : ndarray of shape (n_members, n_epochs_max)
+        Validation loss after every epoch of every member, NaN after it stopped.
+    coefs_, intercepts_ : list of ndarray
+        Weights (fan_in, fan_out) and biases (fan_out,) of the kept network, layer by layer.
+    n_outputs_ : int
+    x_mean_, x_scale_ : ndarray of shape (n_features_in_,)
+    y_mean_, y_scale_ : ndarray of shape (n_outputs_,)
+        Standardisation applied inside (outputs are returned in the caller's units).
+    output_weights_ : ndarray of shape (n_outputs_,)
+        The normalised loss weights used.
+    fit_time_ : float
+        Seconds spent in training (all members).
+    n_features_in_, input_min_, input_max_
+        See :class:`~dmpmanifold.estimators._base.MapEstimatorMixin`.
+    """
+
+    _format_version = 1
+
+    def __init__(
+        self,
+        hidden_layers: int | Sequence[int] = (3, 5, 7, 8),
+        neurons: int | Sequence[int] = (10, 20, 32, 64),
+        learning_rates: float | Sequence[float] = (0.01, 0.001, 0.0005),
+        batch_size: int = 32,
+        max_epochs: int = 1000,
+        patience: int = 10,
+        tol: float = 0.0,
+        validation_fraction: float = 0.2,
+        output_weights: Any = None,
+        random_state: Any = 0,
+        device: str = "cpu",
+        dtype: str = "float32",
+        n_threads: int | None = 1,
+    ):
+        self.hidden_layers = hidden_layers
+        self.neurons = neurons
+        self.learning_rates = learning_rates
+        self.batch_size = batch_size
+        self.max_epochs = max_epochs
+        self.patience = patience
+        self.tol = tol
+        self.validation_fraction = validation_fraction
+        self.output_weights = output_weights
+        self.random_state = random_state
+        self.device = device
+        self.dtype = dtype
+        self.n_threads = n_threads
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = True
+        return tags
+
+    # -- checks -------------------------------------------------------------------------------
+    def _grid(self) -> list[tuple[int, int, float]]:
+        layers = _int_grid(self.hidden_layers, "hidden_layers")
+        widths = _int_grid(self.neurons, "neurons")
+        rates = _float_grid(self.learning_rates, "learning_rates")
+        return list(itertools.product(layers, widths, rates))
+
+    def _check_params(self, n_out: int) -> dict[str, Any]:
+        grid = self._grid()
+        batch_size = _check_int(self.batch_size, "batch_size", 1)
+        max_epochs = _check_int(self.max_epochs, "max_epochs", 1)
+        patience = _check_int(self.patience, "patience", 1)
+        try:
+            tol = float(self.tol)
+        except (TypeError, ValueError):
+            raise ValidationError(f"tol must be a number >= 0, got {self.tol!r}") from None
+        if not (math.isfinite(tol) and tol >= 0):
+            raise ValidationError(f"tol must be a finite number >= 0, got {self.tol!r}")
+        frac = self.validation_fraction
+        if isinstance(frac, bool) or not isinstance(frac, numbers.Real) or not (0.0 < frac < 1.0):
+            raise ValidationError(f"validation_fraction must be a number in (0, 1), got {frac!r}")
+        if self.n_threads is not None:
+            _check_int(self.n_threads, "n_threads", 1)
+        if self.dtype not in _DTYPES:
+            raise ValidationError(f"dtype must be one of {sorted(_DTYPES)}, got {self.dtype!r}")
+        try:
+            device = torch.device(self.device)
+        except (RuntimeError, TypeError):
+            raise ValidationError(f"device must name a torch device such as 'cpu', got {self.device!r}") from None
+        if self.output_weights is None:
+            weights = np.full(n_out, 1.0 / n_out)
+        else:
+            try:
+                weights = np.asarray(self.output_weights, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValidationError(f"output_weights must be numeric, got {self.output_weights!r}") from None
+            if weights.shape != (n_out,):
+                raise ValidationError(f"output_weights must have shape ({n_out},) (one per output), got {weights.shape}")
+            if not np.all(np.isfinite(weights)) or np.any(weights < 0) or weights.sum() <= 0:
+                raise ValidationError(f"output_weights must be finite, >= 0 and not all zero, got {weights.tolist()}")
+            weights = weights / weights.sum()
+        return dict(
+            grid=grid,
+            batch_size=batch_size,
+            max_epochs=max_epochs,
+            patience=patience,
+            tol=tol,
+            fraction=float(frac),
+            dtype=_DTYPES[self.dtype],
+            device=device,
+            weights=weights,
+        )
+
+    def _base_seed(self) -> int:
+        if isinstance(self.random_state, numbers.Integral) and not isinstance(self.random_state, bool):
+            return int(self.random_state)
+        return int(check_random_state(self.random_state).randint(0, 2**31 - 1))
+
+    # -- fit ----------------------------------------------------------------------------------
+    def fit(self, X: Any, y: Any) -> "DNNEstimator":
+        """Train every grid member and keep the one with the least validation loss.
+
+        Parameters
+        ----------
+        X : array_like of shape (n_samples, n_features)
+            Task parameters, e.g. ``(r, alpha)`` (or ``(r, alpha, h)``).
+        y : array_like of shape (n_samples,) or (n_samples, n_outputs)
+            Meta parameters, e.g. ``(R, beta, h)``.
+
+        Returns
+        -------
+        self
+        """
+        try:
+            X, y = validate_data(
+                self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_min_samples=2
+            )
+        except ValueError as exc:
+            raise ValidationError(str(exc)) from None
+        y_1d = y.ndim == 1
+        Y = y.reshape(-1, 1) if y_1d else y  # (n, n_out)
+        n, n_in = X.shape
+        n_out = Y.shape[1]
+        cfg = self._check_params(n_out)
+        base_seed = self._base_seed()
+
+        x_mean, x_scale = X.mean(axis=0), X.std(axis=0)
+        y_mean, y_scale = Y.mean(axis=0), Y.std(axis=0)
+        # a constant column carries no information; scale 1 keeps it finite
+        x_scale = np.where(x_scale > 0, x_scale, 1.0)
+        y_scale = np.where(y_scale > 0, y_scale, 1.0)
+        Xs = (X - x_mean) / x_scale  # (n, n_in)
+        Ys = (Y - y_mean) / y_scale  # (n, n_out)
+
+        order = _DataOrder(n, cfg["fraction"], base_seed)
+        if len(order.train_idx) == 0:
+            raise ValidationError(
+                f"X has {n} rows: too few for validation_fraction={cfg['fraction']} (no training rows left)"
+            )
+        t0 = time.perf_counter()
+        threads_before = torch.get_num_threads()
+        if self.n_threads is not None:
+            torch.set_num_threads(int(self.n_threads))
+        try:
+            res = _train_grid(Xs, Ys, order, base_seed, cfg)
+        finally:
+            torch.set_num_threads(threads_before)
+        self.fit_time_ = time.perf_counter() - t0
+        best_loss, best_weights = res.best_loss, res.best_weights
+
+        if not best_weights:
+            raise ValidationError("every grid member diverged (non-finite validation loss); lower learning_rates")
+        best = int(np.argmin(best_loss))  # ties: the first in grid order
+        weights = cfg["weights"]
+        mats = best_weights[best]
+        self.coefs_ = [m[:-1].copy() for m in mats]  # (fan_in, fan_out)
+        self.intercepts_ = [m[-1].copy() for m in mats]  # (fan_out,)
+        self.n_outputs_ = n_out
+        self._y_1d = bool(y_1d)
+        self.x_mean_, self.x_scale_ = x_mean, x_scale
+        self.y_mean_, self.y_scale_ = y_mean, y_scale
+        self.output_weights_ = weights
+        self.best_index_ = best
+        d, w, lr = cfg["grid"][best]
+        self.best_params_ = {"hidden_layers": d, "neurons": w, "learning_rate": lr}
+        self.best_val_mae_ = float(best_loss[best])
+        self.validation_curves_ = res.curves[:, : int(res.n_epochs.max())]
+        self.cv_results_ = self._results_table(
+            cfg["grid"], best_loss, res.best_mae * y_scale, res.best_epoch, res.n_epochs, cfg["max_epochs"]
+        )
+        self._record_support(X)
+        return self
+
+    @staticmethod
+    def _results_table(grid, loss, mae_units, best_epoch, n_epochs, max_epochs) -> dict[str, Any]:
+        rank = np.empty(len(grid), dtype=np.int64)
+        rank[np.argsort(loss, kind="stable")] = np.arange(1, len(grid) + 1)
+        table: dict[str, Any] = {
+            "params": [{"hidden_layers": d, "neurons": w, "learning_rate": lr} for d, w, lr in grid],
+            "param_hidden_layers": np.array([g[0] for g in grid], dtype=np.int64),
+            "param_neurons": np.array([g[1] for g in grid], dtype=np.int64),
+            "param_learning_rate": np.array([g[2] for g in grid], dtype=np.float64),
+            "val_mae": np.asarray(loss, dtype=np.float64),
+        }
+        for k in range(mae_units.shape[1]):
+            table[f"val_mae_output_{k}"] = mae_units[:, k].astype(np.float64)
+        table["best_epoch"] = np.asarray(best_epoch, dtype=np.int64)
+        table["n_epochs"] = np.asarray(n_epochs, dtype=np.int64)
+        table["stopped_early"] = np.asarray(n_epochs, dtype=np.int64) < max_epochs
+        table["rank_val_mae"] = rank
+        return table
+
+    # -- predict ------------------------------------------------------------------------------
+    def predict(self, X: Any) -> np.ndarray:
+        """Meta parameters for task parameters ``X``, in the units of the ``y`` given to fit.
+
+        Parameters
+        ----------
+        X : array_like of shape (n_samples, n_features_in_)
+
+        Returns
+        -------
+        ndarray of shape (n_samples, n_outputs_), or (n_samples,) if fit saw a 1-D ``y``
+        """
+        check_is_fitted(self, "coefs_")
+        try:
+            X = validate_data(self, X, reset=False, dtype=np.float64)
+        except ValueError as exc:
+            raise ValidationError(str(exc)) from None
+        return self._forward_numpy(X)
+
+    def _forward_numpy(self, X: np.ndarray) -> np.ndarray:
+        h = (X - self.x_mean_) / self.x_scale_  # (n, n_in)
+        last = len(self.coefs_) - 1
+        for k, (w, b) in enumerate(zip(self.coefs_, self.intercepts_)):
+            h = h @ w + b
+            if k < last:
+                np.maximum(h, 0.0, out=h)
+        y = h * self.y_scale_ + self.y_mean_  # (n, n_out)
+        return y[:, 0] if self._y_1d else y
+
+    # -- persistence --------------------------------------------------------------------------
+    def _get_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        params = {k: _jsonable(v) for k, v in self.get_params(deep=False).items()}
+        if not isinstance(params["random_state"], (int, type(None))):
+            params["random_state"] = None  # a RandomState object cannot go into JSON
+        table = {k: v for k, v in self.cv_results_.items() if k != "params"}
+        meta = {
+            # overrides the base's raw get_params(): tuples/arrays are not all JSON-able
+            "params": params,
+            "n_outputs": int(self.n_outputs_),
+            "y_1d": bool(self._y_1d),
+            "n_layers": len(self.coefs_),
+            "best_index": int(self.best_index_),
+            "best_params": self.best_params_,
+            "best_val_mae": float(self.best_val_mae_),
+            "cv_params": self.cv_results_["params"],
+            "cv_columns": sorted(table),
+            "fit_time": float(self.fit_time_),
+        }
+        if hasattr(self, "feature_names_in_"):
+            meta["feature_names_in"] = [str(f) for f in self.feature_names_in_]
+        arrays = {
+            "x_mean": self.x_mean_,
+            "x_scale": self.x_scale_,
+            "y_mean": self.y_mean_,
+            "y_scale": self.y_scale_,
+            "output_weights": self.output_weights_,
+            "validation_curves": self.validation_curves_,
+        }
+        for k, (w, b) in enumerate(zip(self.coefs_, self.intercepts_)):
+            arrays[f"coef_{k}"] = w
+            arrays[f"intercept_{k}"] = b
+        for col, values in table.items():
+            arrays[f"cv_{col}"] = np.asarray(values)
+        return meta, arrays
+
+    def _set_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        # JSON gave lists back for the tuple hyper-parameters
+        for name in ("hidden_layers", "neurons", "learning_rates"):
+            value = getattr(self, name)
+            if isinstance(value, list):
+                setattr(self, name, tuple(value))
+        n_layers = int(meta["n_layers"])
+        self.coefs_ = [np.asarray(arrays[f"coef_{k}"], dtype=np.float64) for k in range(n_layers)]
+        self.intercepts_ = [np.asarray(arrays[f"intercept_{k}"], dtype=np.float64) for k in range(n_layers)]
+        self.n_outputs_ = int(meta["n_outputs"])
+        self._y_1d = bool(meta["y_1d"])
+        self.x_mean_, self.x_scale_ = arrays["x_mean"], arrays["x_scale"]
+        self.y_mean_, self.y_scale_ = arrays["y_mean"], arrays["y_scale"]
+        self.output_weights_ = arrays["output_weights"]
+        self.validation_curves_ = arrays["validation_curves"]
+        self.best_index_ = int(meta["best_index"])
+        self.best_params_ = dict(meta["best_params"])
+        self.best_val_mae_ = float(meta["best_val_mae"])
+        self.fit_time_ = float(meta["fit_time"])
+        self.cv_results_ = {"params": [dict(p) for p in meta["cv_params"]]}
+        for col in meta["cv_columns"]:
+            self.cv_results_[col] = arrays[f"cv_{col}"]
+        if "feature_names_in" in meta:
+            self.feature_names_in_ = np.asarray(meta["feature_names_in"], dtype=object)
+        # shapes must chain: n_in -> ... -> n_outputs
+        fan = self.n_features_in_
+        for w, b in zip(self.coefs_, self.intercepts_):
+            if w.ndim != 2 or w.shape[0] != fan or b.shape != (w.shape[1],):
+                raise ValueError("network weights do not chain")
+            fan = w.shape[1]
+        if fan != self.n_outputs_:
+            raise ValueError("network output size differs from n_outputs")
