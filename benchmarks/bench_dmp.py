@@ -1,0 +1,176 @@
+"""Benchmark of the motion core against movement_primitives 0.9.1 (run: python benchmarks/bench_dmp.py).
+
+Same 3-D demo (minimum-jerk reach with a rising arc, 5 s at 1 kHz), 30 basis functions,
+K = 150, D = 24.9, tau = 5 s, roll-out at 1 kHz. Medians of repeats after warm-ups, with
+time.perf_counter. The machine has 2 cores shared with other work: timings are noisy, compare
+ratios within one run only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from typing import Callable
+
+import numpy as np
+
+from dmpmanifold.dmp import DMP, TDMP, minimum_jerk_arc
+from dmpmanifold.dmp import operator as dmp_operator
+
+K, D, TAU, N_BASIS, DT = 150.0, 24.9, 5.0, 30, 0.001
+
+
+def median_time(fn: Callable[[], object], repeats: int, warmups: int = 2, setup: Callable[[], None] | None = None) -> float:
+    """Median wall time [s] of ``fn`` over ``repeats`` calls (``setup`` runs untimed before each)."""
+    for _ in range(warmups):
+        if setup is not None:
+            setup()
+        fn()
+    times = []
+    for _ in range(repeats):
+        if setup is not None:
+            setup()
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def rms_mm(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=-1)))) * 1e3
+
+
+def ms(seconds: float) -> str:
+    return f"{seconds * 1e3:9.3f} ms"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--chunk", type=int, default=50, help="roll-outs per batch chunk")
+    args = parser.parse_args()
+    R = args.repeats
+
+    t, y = minimum_jerk_arc(duration=TAU, dt=DT)
+    print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores (shared: noisy timings)")
+    print(f"demo: {y.shape[0]} samples x {y.shape[1]} dims, {TAU} s at {1 / DT:.0f} Hz; n_basis={N_BASIS}, K={K}, D={D}")
+
+    # ------------------------------------------------------------------ ours
+    def ours_fit_rollout(method: str = "trajectory"):
+        d = DMP(3, N_BASIS, K, D, tau=TAU, method=method).fit(t, y)
+        return d.rollout(dt=DT)
+
+    cold = median_time(ours_fit_rollout, R, setup=dmp_operator._cached.cache_clear)
+    ours_fit_rollout()  # leave the operator cached
+    warm = median_time(ours_fit_rollout, max(R, 20))
+    build = median_time(
+        lambda: dmp_operator.build_rollout_operator(
+            DT, TAU, K, D, DMP(3).eps, DMP(3).centres, DMP(3).widths
+        ),
+        R,
+    )
+    warm_forcing = median_time(lambda: ours_fit_rollout("forcing"), max(R, 20))
+    err_traj = rms_mm(ours_fit_rollout("trajectory").position, y)
+    err_forc = rms_mm(ours_fit_rollout("forcing").position, y)
+
+    # ------------------------------------------------------------------ peer
+    peer_rows = []
+    try:
+        from movement_primitives.dmp import DMP as MPDMP
+        from movement_primitives.dmp import _dmp as mp_dmp
+
+        have_peer = True
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        have_peer = False
+        print(f"movement_primitives not importable ({exc}): peer rows skipped")
+    if have_peer:
+        import movement_primitives
+
+        cython = [k for k in mp_dmp.DMP_STEP_FUNCTIONS if k.endswith("cython")]
+        print(
+            f"movement_primitives {movement_primitives.__version__}: Cython step functions "
+            f"{'present: ' + ', '.join(cython) if cython else 'ABSENT (pure Python only)'}"
+        )
+
+        def make_peer():
+            m = MPDMP(n_dims=3, execution_time=TAU, dt=DT, n_weights_per_dim=N_BASIS, smooth_scaling=True, int_dt=DT)
+            m.alpha_y = np.full(3, D)
+            m.beta_y = np.full(3, K / D)
+            return m
+
+        peer = make_peer()
+        imitate = median_time(lambda: make_peer().imitate(t, y), R)
+        peer.imitate(t, y)
+        for step in ("euler-cython", "rk4-cython", "euler", "rk4"):
+            if step not in mp_dmp.DMP_STEP_FUNCTIONS:
+                continue
+            reps = R if "cython" in step else max(3, R // 2)
+            run = median_time(lambda: peer.open_loop(step_function=step), reps, warmups=1)
+            _, p = peer.open_loop(step_function=step)
+            peer_rows.append((step, imitate, run, rms_mm(p, y)))
+
+    print("\n== one fit + roll-out of the demo (1 kHz, 5 s, position+velocity+acceleration for ours)")
+    print(f"ours cold  (builds operator)   {ms(cold)}   [operator build alone {ms(build)}]")
+    print(f"ours warm  (operator cached)   {ms(warm)}   trajectory fit")
+    print(f"ours warm  method='forcing'    {ms(warm_forcing)}")
+    for step, imi, run, _ in peer_rows:
+        tot = imi + run
+        print(
+            f"peer {step:<13s} imitate {ms(imi)} + open_loop {ms(run)} = {ms(tot)}   "
+            f"ratio peer/ours: cold {tot / cold:7.1f}x, warm {tot / warm:7.1f}x"
+        )
+
+    print("\n== accuracy: RMS position error of the reproduced demo")
+    print(f"ours method='trajectory' (default) {err_traj:.5f} mm")
+    print(f"ours method='forcing'              {err_forc:.5f} mm")
+    for step, _, _, err in peer_rows:
+        print(f"peer {step:<13s}                 {err:.5f} mm   (peer/ours {err / err_traj:.0f}x)")
+    print("requirement: <= 0.02 mm  ->", "met" if err_traj <= 0.02 else "NOT MET")
+
+    # ------------------------------------------------------------------ TDMP adaptation
+    tdmp = TDMP(t, y, n_basis=N_BASIS, K=K, D=D, tau=TAU)
+    rng = np.random.default_rng(0)
+    start1, goal1 = np.array([0.35, -0.1, 0.25]), np.array([0.8, 0.35, 0.55])
+    tdmp.rollout(start1, goal1)
+    adapt = median_time(lambda: tdmp.rollout(start1, goal1, dt=DT), max(R, 50), warmups=5)
+    refit = median_time(lambda: tdmp.fit_weights(start1, goal1), max(R, 50), warmups=5)
+    print("\n== TDMP adaptation to one new goal (transform + refit + exact roll-out, warm)")
+    print(f"ours refit only {ms(refit)}, refit + roll-out {ms(adapt)}")
+    for step, imi, run, _ in peer_rows:
+        tot = imi + run
+        flag = "goal >= 300x: met" if tot / adapt >= 300 else "goal >= 300x: NOT met"
+        print(f"  vs peer {step:<13s} imitate+open_loop {ms(tot)}: {tot / adapt:8.1f}x  ({flag})")
+
+    # ------------------------------------------------------------------ batches
+    print(f"\n== batch roll-outs (1 kHz, 5 s, position+velocity+acceleration), chunks of {args.chunk}")
+    dmp = DMP(3, N_BASIS, K, D, tau=TAU).fit(t, y)
+    for n_total in (1000, 10_000):
+        starts = y[0] + rng.uniform(-0.1, 0.1, (n_total, 3))
+        goals = y[-1] + rng.uniform(-0.3, 0.3, (n_total, 3))
+
+        def run_dmp():
+            for i in range(0, n_total, args.chunk):
+                dmp.rollout(starts[i : i + args.chunk], goals[i : i + args.chunk], dt=DT)
+
+        def run_tdmp():
+            for i in range(0, n_total, args.chunk):
+                tdmp.rollout(starts[i : i + args.chunk], goals[i : i + args.chunk], dt=DT)
+
+        def run_fast():
+            for i in range(0, n_total, args.chunk):
+                tdmp.rollout_fast(starts[i : i + args.chunk], goals[i : i + args.chunk], dt=DT)
+
+        reps = 3 if n_total <= 1000 else 1
+        for label, fn in (("DMP.rollout", run_dmp), ("TDMP.rollout (refit)", run_tdmp), ("TDMP.rollout_fast", run_fast)):
+            sec = median_time(fn, reps, warmups=1)
+            rate = n_total / sec
+            print(
+                f"{n_total:6d} x {label:<21s} {sec:7.3f} s  {rate:9.0f} roll-outs/s  "
+                f"({'>= 10,000/s: met' if rate >= 10_000 else '>= 10,000/s: NOT met'})"
+            )
+
+
+if __name__ == "__main__":
+    main()

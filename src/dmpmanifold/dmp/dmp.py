@@ -1,0 +1,574 @@
+"""Dynamic movement primitive, Hoffmann et al. 2009 form (paper Eq. 1-2) with time constant tau.
+
+    tau dv/dt = K (g - x) - D v - K (g - x0) s + K f(s)
+    tau dx/dt = v
+    tau ds/dt = -eps s
+    f(s) = s sum_i psi_i(s) w_i / sum_i psi_i(s),     psi_i(s) = exp(-b_i (s - c_i)^2)
+
+``v`` is the tau-scaled velocity: the physical velocity is ``v / tau`` and the physical
+acceleration ``(dv/dt) / tau``; :class:`~dmpmanifold.dmp.rollout.Rollout` reports physical ones.
+
+The numerics are pure functions (:func:`forcing_targets`, :func:`least_squares_solver`,
+:func:`trajectory_solver`, ...) plus the roll-out operator of :mod:`dmpmanifold.dmp.operator`;
+:class:`DMP` only holds the configuration (meta parameters K, D, eps, tau, the basis) apart
+from what a fit learns (the shape parameters ``weights_`` and the demo's ``start_``, ``goal_``).
+
+Time scaling: the equations only see ``t / tau``, so weights learned from a demo of duration
+T (fitted with tau = T) replay the same path in any other tau, stretched in time.
+"""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from .._validation import as_float_array, nonnegative_float, positive_float, positive_int
+from ..errors import ModelFileError, ValidationError
+from ..persistence import load_bundle, save_bundle
+from .basis import DEFAULT_EPS, DEFAULT_OVERLAP, basis_centres, basis_widths, forcing_features, phase
+from .operator import (
+    DEFAULT_OVERSAMPLE,
+    RolloutOperator,
+    apply_operator,
+    apply_operator_shared_weights,
+    rollout_operator,
+    stack_parameters,
+)
+from .rollout import Rollout
+
+__all__ = [
+    "DMP",
+    "DEFAULT_TAU",
+    "FIT_METHODS",
+    "check_times",
+    "demo_derivatives",
+    "forcing_targets",
+    "least_squares_solver",
+    "trajectory_solver",
+    "trajectory_residual",
+]
+
+#: the paper's time constant [s]; used by an unfitted DMP created without tau.
+DEFAULT_TAU: float = 5.0
+FIT_METHODS: tuple[str, ...] = ("trajectory", "forcing")
+FitMethod = Literal["trajectory", "forcing"]
+
+_KIND = "DMP"
+_FORMAT_VERSION = 1
+# relative deviation of sample spacing still accepted as uniform by method="trajectory"
+_UNIFORM_RTOL = 1e-6
+
+
+# --------------------------------------------------------------------------- pure functions
+
+
+def check_times(times: Any, n_samples: int | None = None, *, name: str = "times") -> np.ndarray:
+    """Validate sample times: 1-D, finite, strictly increasing (and ``n_samples`` long).
+
+    Returns
+    -------
+    ndarray, shape (n_samples,)
+    """
+    t = as_float_array(times, name, ndim=1, min_len=2)
+    if n_samples is not None and t.shape[0] != n_samples:
+        raise ValidationError(f"{name} has {t.shape[0]} samples, positions has {n_samples}")
+    if np.any(np.diff(t) <= 0.0):
+        raise ValidationError(f"{name} must be strictly increasing")
+    return t
+
+
+def demo_derivatives(times: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity and acceleration of a demo by second-order finite differences.
+
+    ``np.gradient`` with ``edge_order=2`` (central inside, one-sided 2nd order at the ends),
+    valid for non-uniform times; the acceleration differentiates the velocity again.
+
+    Returns
+    -------
+    velocities, accelerations : ndarray, shape (n_samples, n_dims)
+    """
+    vel = np.gradient(positions, times, axis=0, edge_order=2)
+    acc = np.gradient(vel, times, axis=0, edge_order=2)
+    return vel, acc
+
+
+def forcing_targets(
+    s: np.ndarray,
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    accelerations: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    tau: float,
+    K: float,
+    D: float,
+) -> np.ndarray:
+    """Forcing term the demo requires, solved from Eq. 1 with ``v = tau dx/dt``:
+
+        f = (tau^2 d2x/dt2 + D tau dx/dt) / K - (g - x) + (g - x0) s
+
+    Parameters
+    ----------
+    s : ndarray, shape (n_samples,)
+        Phase at the sample times.
+    positions, velocities, accelerations : ndarray, shape (..., n_samples, n_dims)
+        Physical (SI) demo quantities.
+    start, goal : ndarray, shape (..., n_dims)
+
+    Returns
+    -------
+    ndarray, shape (..., n_samples, n_dims)
+    """
+    start = np.asarray(start)[..., None, :]
+    goal = np.asarray(goal)[..., None, :]
+    return (
+        (tau**2 * accelerations + D * tau * velocities) / K
+        - (goal - positions)
+        + (goal - start) * s[:, None]
+    )
+
+
+def least_squares_solver(design: np.ndarray, ridge: float = 0.0) -> np.ndarray:
+    """Matrix ``L`` with ``w = L @ y`` minimising ``|design w - y|^2 + ridge |w|^2``.
+
+    ``ridge = 0`` uses the SVD pseudo-inverse; otherwise the regularised normal equations
+    ``L = (M^T M + ridge I)^-1 M^T``.
+
+    Parameters
+    ----------
+    design : ndarray, shape (n_samples, n_basis)
+
+    Returns
+    -------
+    ndarray, shape (n_basis, n_samples)
+    """
+    if ridge == 0.0:
+        return np.linalg.pinv(design)
+    gram = design.T @ design + ridge * np.eye(design.shape[1])
+    return np.linalg.solve(gram, design.T)
+
+
+def trajectory_solver(op: RolloutOperator, ridge: float = 0.0) -> np.ndarray:
+    """Solver of the ``"trajectory"`` fit: least squares of rolled-out positions.
+
+    ``position_d = P_x0 x0_d + P_g g_d + P_w w_d`` (operator columns), so for a demo ``y_d``
+    sampled on the operator's grid ``w_d = L (y_d - P_x0 x0_d - P_g g_d)``.
+
+    Returns
+    -------
+    ndarray, shape (n_basis, n_steps)
+        ``L`` of :func:`least_squares_solver` on ``P_w``.
+    """
+    return least_squares_solver(np.asarray(op.P_pos[:, 2:]), ridge)
+
+
+@lru_cache(maxsize=16)
+def _cached_trajectory_solver(op: RolloutOperator, ridge: float) -> np.ndarray:
+    # Operators come from an LRU cache and hash by identity, so they are a sound key; the
+    # SVD behind the pseudo-inverse is most of a warm fit's cost otherwise.
+    L = trajectory_solver(op, ridge)
+    L.setflags(write=False)
+    return L
+
+
+def trajectory_residual(op: RolloutOperator, positions: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """``y - P_x0 x0 - P_g g``: the part of the demo the weights must produce.
+
+    Computed as ``(y - x0) - P_g (g - x0)``, equal because ``P_x0 + P_g = 1`` at every
+    sample (to ~1e-14): it never forms the large image of a constant offset, so the fit is
+    translation invariant to round-off.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (..., n_steps, n_dims)
+    start, goal : ndarray, shape (..., n_dims)
+
+    Returns
+    -------
+    ndarray, shape (..., n_steps, n_dims)
+    """
+    x0 = np.asarray(start)[..., None, :]
+    pg = op.P_pos[:, 1, None]  # (n_steps, 1)
+    return (positions - x0) - pg * (np.asarray(goal)[..., None, :] - x0)
+
+
+# --------------------------------------------------------------------------- the class
+
+
+class DMP:
+    """A discrete DMP in the Hoffmann 2009 form (paper Eq. 1-2).
+
+    Parameters
+    ----------
+    n_dims : int
+        Number of position dimensions.
+    n_basis : int
+        Number of basis functions (shape parameters per dimension).
+    K : float
+        Stiffness of ``tau dv/dt = K (g - x) - D v - K (g - x0) s + K f(s)``.
+    D : float
+        Damping (K = 150, D = 24.9 in the paper: slightly over-damped, D > 2 sqrt(K) = 24.5).
+    tau : float, optional
+        Time constant (movement duration) used by :meth:`rollout` [s]. None: the duration of
+        the demo given to :meth:`fit` (the paper's demos last 5 s = the paper's tau); before
+        any fit, :data:`DEFAULT_TAU` = 5 s. A fit always learns at the demo's own time scale,
+        so setting tau replays the demo's path faster or slower.
+    eps : float, optional
+        Phase constant of ``tau ds/dt = -eps s``; default ``ln 100`` so that ``s(tau) = 0.01``.
+    ridge : float
+        Ridge penalty on the squared weights (0: plain least squares).
+    overlap : float
+        Value in (0, 1) that a basis function takes at its neighbour's centre; sets the widths
+        ``b_i = -ln(overlap) / (c_{i+1} - c_i)^2`` (see :mod:`dmpmanifold.dmp.basis`).
+    method : {"trajectory", "forcing"}
+        Default fit method. ``"trajectory"`` (default) regresses the *rolled-out positions*
+        onto the demo through the exact roll-out operator, needs no derivatives, and
+        reproduces the 5 s / 1 kHz test demo to ~0.002 mm RMS; it needs uniformly sampled
+        times. ``"forcing"`` is the classic regression of the forcing term computed from the
+        demo's position, velocity and acceleration (~0.004 mm RMS on the same demo); it
+        accepts any strictly increasing times.
+    oversample : int
+        Fine steps per output step in the roll-out operator (1 suffices at 1 kHz).
+
+    Attributes
+    ----------
+    weights_ : ndarray, shape (n_dims, n_basis)
+        Shape parameters (zeros until :meth:`fit` or assignment).
+    start_, goal_ : ndarray, shape (n_dims,) or None
+        First and last demo sample (the default meta parameters x0, g of :meth:`rollout`).
+    demo_duration_ : float or None
+        Duration of the fitted demo [s].
+    """
+
+    def __init__(
+        self,
+        n_dims: int,
+        n_basis: int = 30,
+        K: float = 150.0,
+        D: float = 24.9,
+        tau: float | None = None,
+        eps: float | None = None,
+        ridge: float = 0.0,
+        *,
+        overlap: float = DEFAULT_OVERLAP,
+        method: FitMethod = "trajectory",
+        oversample: int = DEFAULT_OVERSAMPLE,
+    ) -> None:
+        self._n_dims = positive_int(n_dims, "n_dims")
+        self._n_basis = positive_int(n_basis, "n_basis")
+        self._K = positive_float(K, "K")
+        self._D = positive_float(D, "D")
+        self._tau = None if tau is None else positive_float(tau, "tau")
+        self._eps = DEFAULT_EPS if eps is None else positive_float(eps, "eps")
+        self._ridge = nonnegative_float(ridge, "ridge")
+        self._overlap = positive_float(overlap, "overlap")
+        if self._overlap >= 1.0:
+            raise ValidationError(f"overlap must lie in (0, 1), got {overlap!r}")
+        self._method = _check_method(method)
+        self._oversample = positive_int(oversample, "oversample")
+        self._centres = basis_centres(self._n_basis, self._eps)  # (n_basis,)
+        self._widths = basis_widths(self._centres, self._overlap)  # (n_basis,)
+        self._centres.setflags(write=False)
+        self._widths.setflags(write=False)
+        self.weights_ = np.zeros((self._n_dims, self._n_basis))  # (n_dims, n_basis)
+        self.start_: np.ndarray | None = None
+        self.goal_: np.ndarray | None = None
+        self.demo_duration_: float | None = None
+
+    # ---------------------------------------------------------------- configuration
+
+    n_dims = property(lambda self: self._n_dims, doc="Number of position dimensions.")
+    n_basis = property(lambda self: self._n_basis, doc="Basis functions per dimension.")
+    K = property(lambda self: self._K, doc="Stiffness K.")
+    D = property(lambda self: self._D, doc="Damping D.")
+    eps = property(lambda self: self._eps, doc="Phase constant eps of tau ds/dt = -eps s.")
+    ridge = property(lambda self: self._ridge, doc="Ridge penalty of the fit.")
+    overlap = property(lambda self: self._overlap, doc="Basis overlap at the neighbour's centre.")
+    method = property(lambda self: self._method, doc="Default fit method.")
+    oversample = property(lambda self: self._oversample, doc="Operator oversampling factor.")
+    centres = property(lambda self: self._centres, doc="Basis centres c_i in phase, shape (n_basis,).")
+    widths = property(lambda self: self._widths, doc="Basis widths b_i, shape (n_basis,).")
+
+    @property
+    def tau(self) -> float:
+        """Time constant used by :meth:`rollout` [s] (see the class docstring for the default)."""
+        if self._tau is not None:
+            return self._tau
+        return self.demo_duration_ if self.demo_duration_ is not None else DEFAULT_TAU
+
+    @tau.setter
+    def tau(self, value: float | None) -> None:
+        self._tau = None if value is None else positive_float(value, "tau")
+
+    @property
+    def is_fitted(self) -> bool:
+        return self.start_ is not None
+
+    @property
+    def meta_parameters(self) -> dict[str, Any]:
+        """Meta parameters: x0 (``start``), g (``goal``), tau, K, D, eps."""
+        return {
+            "start": None if self.start_ is None else self.start_.copy(),
+            "goal": None if self.goal_ is None else self.goal_.copy(),
+            "tau": self.tau,
+            "K": self._K,
+            "D": self._D,
+            "eps": self._eps,
+        }
+
+    @property
+    def shape_parameters(self) -> np.ndarray:
+        """The weights w, shape (n_dims, n_basis) (a copy)."""
+        return self.weights_.copy()
+
+    def __repr__(self) -> str:
+        return (
+            f"DMP(n_dims={self._n_dims}, n_basis={self._n_basis}, K={self._K}, D={self._D}, "
+            f"tau={self._tau}, eps={self._eps:.6g}, ridge={self._ridge}, method={self._method!r})"
+        )
+
+    # ---------------------------------------------------------------- numerics
+
+    def phase(self, t: np.ndarray | float, tau: float | None = None) -> np.ndarray:
+        """Phase ``s(t) = exp(-eps t / tau)``."""
+        return phase(t, self.tau if tau is None else positive_float(tau, "tau"), self._eps)
+
+    def forcing(self, s: np.ndarray | float, weights: np.ndarray | None = None) -> np.ndarray:
+        """Forcing term ``f(s) = phi(s) @ w`` (Eq. 2), shape (n, n_dims)."""
+        w = self.weights_ if weights is None else self._check_weights(weights, batch=False)
+        return forcing_features(np.atleast_1d(np.asarray(s, dtype=float)), self._centres, self._widths) @ w.T
+
+    def rollout_operator(self, dt: float = 0.001, tau: float | None = None, t_end: float | None = None) -> RolloutOperator:
+        """The cached linear roll-out operator for this configuration.
+
+        ``position[:, d] = P_pos @ [x0_d, g_d, w_d1 .. w_dn]`` (likewise velocity and
+        acceleration); see :mod:`dmpmanifold.dmp.operator`.
+
+        Parameters
+        ----------
+        dt : float
+            Sample period [s].
+        tau : float, optional
+            Time constant [s]; default :attr:`tau`.
+        t_end : float, optional
+            Last sample time [s]; default tau.
+        """
+        tau = self.tau if tau is None else positive_float(tau, "tau")
+        return rollout_operator(
+            dt, tau, self._K, self._D, self._eps, self._centres, self._widths,
+            t_end=t_end, oversample=self._oversample,
+        )
+
+    def fit(
+        self,
+        times: Any,
+        positions: Any,
+        velocities: Any = None,
+        accelerations: Any = None,
+        *,
+        method: FitMethod | None = None,
+    ) -> "DMP":
+        """Learn the weights from one demonstration.
+
+        Sets ``start_ = positions[0]``, ``goal_ = positions[-1]``, ``demo_duration_ =
+        times[-1] - times[0]`` and ``weights_``, learned with tau = the demo duration and the
+        time measured from ``times[0]``.
+
+        Parameters
+        ----------
+        times : array_like, shape (n_samples,)
+            Strictly increasing sample times [s] (uniform for ``method="trajectory"``).
+        positions : array_like, shape (n_samples, n_dims)
+            Demo positions; ``n_samples >= n_basis``.
+        velocities, accelerations : array_like, shape (n_samples, n_dims), optional
+            Physical derivatives, used by ``method="forcing"`` only (validated, then ignored
+            by ``"trajectory"``); computed by :func:`demo_derivatives` when omitted.
+        method : {"trajectory", "forcing"}, optional
+            Overrides the configured :attr:`method`.
+
+        Returns
+        -------
+        DMP
+            ``self``.
+        """
+        method = self._method if method is None else _check_method(method)
+        y = as_float_array(positions, "positions", ndim=2, last_dim=self._n_dims)
+        n = y.shape[0]
+        if n < self._n_basis:
+            raise ValidationError(
+                f"positions has {n} samples, fewer than n_basis={self._n_basis}: the weights are under-determined"
+            )
+        t = check_times(times, n)
+        t = t - t[0]
+        duration = float(t[-1])
+        vel = acc = None
+        if velocities is not None:
+            vel = as_float_array(velocities, "velocities", ndim=2, last_dim=self._n_dims)
+            if vel.shape[0] != n:
+                raise ValidationError(f"velocities has {vel.shape[0]} samples, positions has {n}")
+        if accelerations is not None:
+            acc = as_float_array(accelerations, "accelerations", ndim=2, last_dim=self._n_dims)
+            if acc.shape[0] != n:
+                raise ValidationError(f"accelerations has {acc.shape[0]} samples, positions has {n}")
+        x0, g = y[0].copy(), y[-1].copy()
+
+        if method == "trajectory":
+            op = self._demo_operator(t)
+            L = self._cached_solver(op)
+            weights = (L @ trajectory_residual(op, y, x0, g)).T  # (n_dims, n_basis)
+        else:
+            if vel is None:
+                vel = np.gradient(y, t, axis=0, edge_order=2)
+            if acc is None:  # same 2nd-order differences as demo_derivatives
+                acc = np.gradient(vel, t, axis=0, edge_order=2)
+            s = phase(t, duration, self._eps)
+            F = forcing_targets(s, y, vel, acc, x0, g, duration, self._K, self._D)  # (n, n_dims)
+            design = forcing_features(s, self._centres, self._widths)  # (n, n_basis)
+            weights = (least_squares_solver(design, self._ridge) @ F).T
+        self.weights_ = np.ascontiguousarray(weights)
+        self.start_, self.goal_, self.demo_duration_ = x0, g, duration
+        return self
+
+    def _demo_operator(self, t: np.ndarray) -> RolloutOperator:
+        """Operator sampled exactly at the (uniform) demo times, with tau = demo duration."""
+        duration = float(t[-1])
+        dt = duration / (t.shape[0] - 1)
+        if np.max(np.abs(np.diff(t) - dt)) > _UNIFORM_RTOL * dt:
+            raise ValidationError(
+                "times must be uniformly sampled for method='trajectory' "
+                "(resample the demo, or use method='forcing')"
+            )
+        op = rollout_operator(
+            dt, duration, self._K, self._D, self._eps, self._centres, self._widths,
+            t_end=duration, oversample=self._oversample,
+        )
+        if op.n_steps != t.shape[0]:  # pragma: no cover - guarded by time_grid's tolerance
+            raise ValidationError(f"times: cannot build a {t.shape[0]}-sample grid from dt={dt!r}")
+        return op
+
+    def _cached_solver(self, op: RolloutOperator) -> np.ndarray:
+        return _cached_trajectory_solver(op, self._ridge)
+
+    def rollout(
+        self,
+        start: Any = None,
+        goal: Any = None,
+        dt: float = 0.001,
+        tau: float | None = None,
+        weights: Any = None,
+        *,
+        t_end: float | None = None,
+    ) -> Rollout:
+        """Roll the DMP out, exactly (see :mod:`dmpmanifold.dmp.operator`), from rest at ``start``.
+
+        Parameters
+        ----------
+        start, goal : array_like, shape (n_dims,) or (n_batch, n_dims), optional
+            Meta parameters x0 and g [m]; default the fitted ``start_``/``goal_``. A single
+            one broadcasts against a batch of the other.
+        dt : float
+            Sample period [s].
+        tau : float, optional
+            Time constant [s]; default :attr:`tau`.
+        weights : array_like, shape (n_dims, n_basis) or (n_batch, n_dims, n_basis), optional
+            Shape parameters; default ``weights_``.
+        t_end : float, optional
+            Last sample time [s]; default tau (the motion settles on g afterwards).
+
+        Returns
+        -------
+        Rollout
+            ``t`` (n_steps,); ``position``, ``velocity``, ``acceleration`` of shape
+            (n_steps, n_dims), or (n_batch, n_steps, n_dims) if any input is batched.
+        """
+        x0 = self._meta_point(start, self.start_, "start")
+        g = self._meta_point(goal, self.goal_, "goal")
+        w = self.weights_ if weights is None else self._check_weights(weights, batch=True)
+        try:
+            theta = stack_parameters(x0, g, w)  # (..., n_dims, 2 + n_basis)
+        except ValueError:
+            raise ValidationError(
+                f"batch sizes of start {x0.shape}, goal {g.shape} and weights {w.shape} do not broadcast"
+            ) from None
+        op = self.rollout_operator(dt, tau, t_end)
+        if theta.ndim == 3 and w.ndim == 2:  # many start/goal pairs, one shape: share P_w w
+            return apply_operator_shared_weights(op, x0, g, w)
+        return apply_operator(op, theta)
+
+    def _meta_point(self, value: Any, default: np.ndarray | None, name: str) -> np.ndarray:
+        if value is None:
+            if default is None:
+                raise ValidationError(f"{name} is required: the DMP has not been fitted")
+            return default
+        return as_float_array(value, name, ndim=(1, 2), last_dim=self._n_dims)
+
+    def _check_weights(self, weights: Any, *, batch: bool) -> np.ndarray:
+        w = as_float_array(weights, "weights", ndim=(2, 3) if batch else 2, last_dim=self._n_basis)
+        if w.shape[-2] != self._n_dims:
+            raise ValidationError(f"weights must have shape (..., {self._n_dims}, {self._n_basis}), got {w.shape}")
+        return w
+
+    # ---------------------------------------------------------------- persistence
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save configuration and learned parameters (kind "DMP", format_version 1)."""
+        meta = {
+            "n_dims": self._n_dims,
+            "n_basis": self._n_basis,
+            "K": self._K,
+            "D": self._D,
+            "tau": self._tau,
+            "eps": self._eps,
+            "ridge": self._ridge,
+            "overlap": self._overlap,
+            "method": self._method,
+            "oversample": self._oversample,
+            "demo_duration": self.demo_duration_,
+            "fitted": self.is_fitted,
+            "units": {"position": "m", "time": "s"},
+        }
+        arrays = {"weights": self.weights_, "centres": self._centres, "widths": self._widths}
+        if self.is_fitted:
+            arrays["start"] = self.start_
+            arrays["goal"] = self.goal_
+        return save_bundle(path, _KIND, _FORMAT_VERSION, meta, arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "DMP":
+        """Load a DMP saved by :meth:`save`.
+
+        Raises
+        ------
+        ModelFileError
+            Missing, edited or truncated folder, another kind or format version, or
+            inconsistent contents.
+        """
+        meta, arrays, _ = load_bundle(path, _KIND, _FORMAT_VERSION)
+        try:
+            dmp = cls(
+                meta["n_dims"], meta["n_basis"], meta["K"], meta["D"], meta["tau"], meta["eps"],
+                meta["ridge"], overlap=meta["overlap"], method=meta["method"], oversample=meta["oversample"],
+            )
+            weights = arrays["weights"]
+            if weights.shape != (dmp.n_dims, dmp.n_basis):
+                raise ModelFileError(f"{path}: weights have shape {weights.shape}")
+            if not (np.array_equal(arrays["centres"], dmp.centres) and np.array_equal(arrays["widths"], dmp.widths)):
+                raise ModelFileError(f"{path}: the stored basis does not match its configuration")
+            dmp.weights_ = np.array(weights, dtype=np.float64)
+            if meta["fitted"]:
+                dmp.start_ = np.array(arrays["start"], dtype=np.float64)
+                dmp.goal_ = np.array(arrays["goal"], dtype=np.float64)
+                dmp.demo_duration_ = float(meta["demo_duration"])
+        except (KeyError, TypeError, ValidationError) as exc:
+            raise ModelFileError(f"{path}: inconsistent DMP file ({exc})") from None
+        return dmp
+
+
+def _check_method(method: Any) -> str:
+    if method not in FIT_METHODS:
+        raise ValidationError(f"method must be one of {FIT_METHODS}, got {method!r}")
+    return str(method)

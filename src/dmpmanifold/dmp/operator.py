@@ -1,0 +1,447 @@
+"""The DMP roll-out as a precomputed linear operator.
+
+For fixed ``(tau, K, D, eps, basis, dt)`` the DMP (Hoffmann et al. 2009 form of paper Eq. 1-2)
+
+    tau dv/dt = K (g - x) - D v - K (g - x0) s + K f(s)
+    tau dx/dt = v,        tau ds/dt = -eps s,        f(s) = phi(s) @ w
+
+is linear in ``theta_d = [x0_d, g_d, w_d1 .. w_dn]`` for every dimension ``d``: rewriting the
+input terms, ``u(t) = K s(t) x0 + K (1 - s(t)) g + K phi(s(t)) @ w`` drives the 2-state LTI system
+``z = [x, v]``, ``dz/dt = A z + B u`` with
+
+    A = [[0, 1], [-K, -D]] / tau,     B = [0, 1]^T / tau,     z(0) = [x0, 0].
+
+So a whole sampled trajectory is ``P @ theta_d`` with fixed matrices ``P_pos, P_vel, P_acc`` of
+shape ``(n_steps, 2 + n_basis)``; a batch of roll-outs is one matrix product.
+
+How the matrices are made (exactly, not by Euler steps):
+
+1. every column's input ``u_c(t)`` is sampled on a grid ``oversample`` times finer than ``dt``;
+2. the LTI system is discretised exactly under a first-order hold on the input (input linear
+   between fine samples) with one block matrix exponential (``scipy.linalg.expm``):
+   ``z_{k+1} = Ad z_k + (G0 - G1) u_k + G1 u_{k+1}``;
+3. that recursion runs for all columns at once as two IIR filters (``scipy.signal.lfilter``,
+   C speed) instead of a Python time loop;
+4. the acceleration comes from the ODE right-hand side evaluated at the exact states, not
+   from finite differences.
+
+The only approximation is the hold: the error is O(h^2) in the fine step h = dt / oversample,
+about 1e-10 m relative to solve_ivp(rtol=1e-10) for the 5 s, 1 kHz case (tests state the bound).
+
+The x0 and g columns of ``P_pos`` sum to one at every sample (a DMP started at its goal with
+zero weights stays there), up to round-off.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import math
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+
+from .._validation import positive_float, positive_int
+from ..errors import ValidationError
+from .basis import forcing_features, phase
+from .rollout import Rollout
+
+__all__ = [
+    "RolloutOperator",
+    "DEFAULT_OVERSAMPLE",
+    "time_grid",
+    "hermite_discretisation",
+    "build_rollout_operator",
+    "rollout_operator",
+    "stack_parameters",
+    "apply_operator",
+    "apply_operator_shared_weights",
+]
+
+#: fine steps per output step; the cubic hold is accurate to ~1e-12 m at 1 kHz without any.
+DEFAULT_OVERSAMPLE: int = 1
+
+
+@dataclass(frozen=True, eq=False)
+class RolloutOperator:
+    """Matrices mapping ``theta = [x0, g, w_1..w_n]`` of one dimension to a sampled motion.
+
+    ``position[:, d] = P_pos @ theta_d`` etc. The arrays are read-only because instances are
+    shared through a cache.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_steps,)
+        Sample times [s].
+    PW : ndarray, shape (2 + n_basis, 3 * n_steps)
+        ``[P_pos.T | P_vel.T | P_acc.T]`` side by side, C-contiguous: a roll-out of any batch
+        is then a single GEMM ``theta (n_rows, n_cols) @ PW`` that streams the operator once
+        (the operator, 3.8 MB at 1 kHz over 5 s, does not fit in L2; reading it is the cost).
+    tau, K, D, eps, dt : float
+        The configuration the operator was built for.
+    """
+
+    t: np.ndarray
+    PW: np.ndarray
+    tau: float
+    K: float
+    D: float
+    eps: float
+    dt: float
+
+    @property
+    def P_pos(self) -> np.ndarray:
+        """Position operator, shape (n_steps, 2 + n_basis) [m per unit of theta]."""
+        return self.PW[:, : self.n_steps].T
+
+    @property
+    def P_vel(self) -> np.ndarray:
+        """Physical velocity dx/dt (= v / tau) operator, shape (n_steps, 2 + n_basis)."""
+        return self.PW[:, self.n_steps : 2 * self.n_steps].T
+
+    @property
+    def P_acc(self) -> np.ndarray:
+        """Physical acceleration ((dv/dt) / tau, from the ODE right-hand side), (n_steps, 2 + n_basis)."""
+        return self.PW[:, 2 * self.n_steps :].T
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def n_columns(self) -> int:
+        """``2 + n_basis``."""
+        return int(self.PW.shape[0])
+
+    @property
+    def n_basis(self) -> int:
+        return self.n_columns - 2
+
+
+def time_grid(dt: float, t_end: float) -> np.ndarray:
+    """Sample times ``k dt`` for ``k = 0 .. floor(t_end / dt)`` (t_end included when it is a
+    multiple of dt up to 1e-9 relative).
+
+    Returns
+    -------
+    ndarray, shape (n_steps,)
+    """
+    dt = positive_float(dt, "dt")
+    t_end = positive_float(t_end, "t_end")
+    n = int(np.floor(t_end / dt * (1.0 + 1e-12) + 1e-9))
+    if n < 1:
+        raise ValidationError(f"dt ({dt!r} s) must not exceed t_end ({t_end!r} s)")
+    return dt * np.arange(n + 1, dtype=np.float64)
+
+
+def hermite_discretisation(
+    A: np.ndarray, B: np.ndarray, h: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Exact discretisation of ``dz/dt = A z + B u`` under a cubic Hermite hold on ``u``.
+
+    Between samples ``u`` is the cubic matching ``u_k, u'_k, u_{k+1}, u'_{k+1}``; then exactly
+
+        z_{k+1} = Ad z_k + Ga u_k + Gb h u'_k + Gc u_{k+1} + Gd h u'_{k+1}.
+
+    With ``r = (t - t_k) / h`` and ``Gam_j = int_0^1 e^{A h (1 - r)} B h r^j dr``, the Hermite
+    basis gives ``Ga = Gam0 - 3 Gam2 + 2 Gam3``, ``Gb = Gam1 - 2 Gam2 + Gam3``,
+    ``Gc = 3 Gam2 - 2 Gam3``, ``Gd = Gam3 - Gam2``. ``Ad = e^{A h}`` and ``Gam_j / j!`` are the
+    top blocks of one matrix exponential of the system augmented by a chain of integrators.
+
+    Returns
+    -------
+    Ad : ndarray, shape (n, n)
+    Ga, Gb, Gc, Gd : ndarray, shape (n, m)
+    """
+    n, m = B.shape
+    M = np.zeros((n + 4 * m, n + 4 * m))
+    M[:n, :n] = A * h
+    M[:n, n : n + m] = B * h
+    for j in range(3):  # w_j' = w_{j+1} in normalised time r
+        M[n + j * m : n + (j + 1) * m, n + (j + 1) * m : n + (j + 2) * m] = np.eye(m)
+    E = scipy.linalg.expm(M)
+    gam = [E[:n, n + j * m : n + (j + 1) * m] * math.factorial(j) for j in range(4)]
+    Ga = gam[0] - 3.0 * gam[2] + 2.0 * gam[3]
+    Gb = gam[1] - 2.0 * gam[2] + gam[3]
+    Gc = 3.0 * gam[2] - 2.0 * gam[3]
+    Gd = gam[3] - gam[2]
+    return E[:n, :n], Ga, Gb, Gc, Gd
+
+
+def _schur_basis(Ad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``Ad = Q T Q^H`` with T upper triangular (complex only for an underdamped pair)."""
+    T, Q = scipy.linalg.schur(Ad, output="real")
+    if T[1, 0] != 0.0:
+        T, Q = scipy.linalg.rsf2csf(T, Q)
+    return T, Q
+
+
+def _triangular_response(T: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Solve ``y_j = T y_{j-1} + q_j`` (``y_{-1} = 0``, T 2x2 upper triangular) along axis 0.
+
+    Two first-order ``lfilter`` passes (C loops) over all columns at once. Why not the
+    2nd-order transfer function of the original ``Ad``: its denominator has two poles within
+    1e-3 of 1, and the direct form then loses ~1e-9 to round-off over 2e4 steps; first-order
+    filters in an orthonormal (Schur) basis lose ~1e-13, and cope with critically damped
+    (defective) or underdamped (complex) gains alike.
+
+    Parameters
+    ----------
+    T : ndarray, shape (2, 2)
+    q1, q2 : ndarray, shape (n, n_cols)
+
+    Returns
+    -------
+    y1, y2 : ndarray, shape (n, n_cols)
+    """
+    y2 = scipy.signal.lfilter([1.0], [1.0, -T[1, 1]], q2, axis=0)
+    r1 = q1.copy() if q1.dtype == y2.dtype else q1.astype(y2.dtype)
+    r1[1:] += T[0, 1] * y2[:-1]
+    y1 = scipy.signal.lfilter([1.0], [1.0, -T[0, 0]], r1, axis=0)
+    return y1, y2
+
+
+def build_rollout_operator(
+    dt: float,
+    tau: float,
+    K: float,
+    D: float,
+    eps: float,
+    centres: np.ndarray,
+    widths: np.ndarray,
+    *,
+    t_end: float | None = None,
+    oversample: int = DEFAULT_OVERSAMPLE,
+) -> RolloutOperator:
+    """Build the linear roll-out operator (uncached; see :func:`rollout_operator`).
+
+    Parameters
+    ----------
+    dt : float
+        Output sample period [s].
+    tau : float
+        Time constant [s] of ``tau dx/dt = v``.
+    K, D : float
+        Stiffness and damping of Eq. 1 (tau-scaled: ``tau dv/dt = K (g - x) - D v ...``).
+    eps : float
+        Phase constant of ``tau ds/dt = -eps s``.
+    centres, widths : ndarray, shape (n_basis,)
+        Basis of ``psi_i(s) = exp(-b_i (s - c_i)^2)``.
+    t_end : float, optional
+        Last sample time [s]; default ``tau``. Later times are fine: the phase keeps decaying
+        and the system settles on the goal.
+    oversample : int
+        Fine steps per output step (1 is enough at 1 kHz; raise it for coarse ``dt``).
+
+    Returns
+    -------
+    RolloutOperator
+    """
+    dt = positive_float(dt, "dt")
+    tau = positive_float(tau, "tau")
+    K = positive_float(K, "K")
+    D = positive_float(D, "D")
+    eps = positive_float(eps, "eps")
+    oversample = positive_int(oversample, "oversample")
+    t_end = tau if t_end is None else positive_float(t_end, "t_end")
+    centres = np.asarray(centres, dtype=np.float64)
+    widths = np.asarray(widths, dtype=np.float64)
+
+    t = time_grid(dt, t_end)  # (n_steps,)
+    n_steps = t.shape[0]
+    h = dt / oversample
+    n_fine = (n_steps - 1) * oversample + 1
+    t_fine = h * np.arange(n_fine)  # (n_fine,)
+    s = phase(t_fine, tau, eps)  # (n_fine,)
+    ds_dt = -eps / tau * s
+
+    # Input of each parameter column, u = sum_c u_c theta_c, and its time derivative
+    # (the cubic hold needs both): x0 -> K s, g -> K (1 - s), w_i -> K phi_i(s).
+    n_cols = 2 + centres.shape[0]
+    U = np.empty((n_fine, n_cols))  # (n_fine, n_cols)
+    dU = np.empty((n_fine, n_cols))  # d/dt, (n_fine, n_cols)
+    phi, dphi_ds = forcing_features(s, centres, widths, derivative=True)
+    U[:, 0] = K * s
+    U[:, 1] = -K * np.expm1(-eps * t_fine / tau)  # K (1 - s), exact near t = 0
+    U[:, 2:] = K * phi
+    dU[:, 0] = K * ds_dt
+    dU[:, 1] = -K * ds_dt
+    dU[:, 2:] = K * dphi_ds * ds_dt[:, None]
+    dU *= h  # the hold works in normalised time
+
+    A = np.array([[0.0, 1.0], [-K, -D]]) / tau
+    B = np.array([[0.0], [1.0]]) / tau
+    Ad, Ga, Gb, Gc, Gd = hermite_discretisation(A, B, h)
+
+    # Work in the Schur basis of Ad: z = Q y, y_{k+1} = T y_k + Q^H (hold terms).
+    T, Q = _schur_basis(Ad)
+    G = Q.conj().T @ np.hstack([Ga, Gb, Gc, Gd])  # (2, 4): rows are Schur states
+    q = []
+    for i in range(2):
+        # q_0 is the initial state (only the x0 column starts away from 0: x(0) = x0, v(0) = 0);
+        # q_{k+1} is the hold's contribution over step k.
+        qi = np.empty((n_fine, n_cols), dtype=G.dtype)  # (n_fine, n_cols)
+        qi[0] = 0.0
+        qi[0, 0] = Q.conj()[0, i]
+        qi[1:] = G[i, 0] * U[:-1] + G[i, 1] * dU[:-1] + G[i, 2] * U[1:] + G[i, 3] * dU[1:]
+        q.append(qi)
+    y1, y2 = _triangular_response(T, q[0], q[1])
+    y1, y2 = y1[::oversample], y2[::oversample]  # (n_steps, n_cols)
+    x = Q[0, 0] * y1 + Q[0, 1] * y2
+    v = Q[1, 0] * y1 + Q[1, 1] * y2  # tau-scaled velocity
+    x, v = (x.real.copy(), v.real.copy()) if np.iscomplexobj(x) else (x, v)
+    x[0] = 0.0  # the initial state is known exactly; do not keep the basis change's round-off
+    x[0, 0] = 1.0
+    v[0] = 0.0
+    U_out = U[::oversample]  # (n_steps, n_cols)
+
+    acc = (U_out - K * x - D * v) / tau**2  # ODE right-hand side at exact states
+    # Stored transposed and side by side, (n_cols, 3 n_steps): applying it is one well-shaped
+    # GEMM theta (n_rows, n_cols) @ PW, several times faster than P @ theta.T.
+    PW = np.ascontiguousarray(np.hstack([x.T, (v / tau).T, acc.T]))
+    for arr in (t, PW):
+        arr.setflags(write=False)
+    return RolloutOperator(t, PW, tau, K, D, eps, dt)
+
+
+@lru_cache(maxsize=32)
+def _cached(
+    dt: float,
+    tau: float,
+    K: float,
+    D: float,
+    eps: float,
+    centres: tuple[float, ...],
+    widths: tuple[float, ...],
+    t_end: float,
+    oversample: int,
+) -> RolloutOperator:
+    return build_rollout_operator(
+        dt, tau, K, D, eps, np.array(centres), np.array(widths), t_end=t_end, oversample=oversample
+    )
+
+
+def rollout_operator(
+    dt: float,
+    tau: float,
+    K: float,
+    D: float,
+    eps: float,
+    centres: np.ndarray,
+    widths: np.ndarray,
+    *,
+    t_end: float | None = None,
+    oversample: int = DEFAULT_OVERSAMPLE,
+) -> RolloutOperator:
+    """Cached :func:`build_rollout_operator`, keyed by every argument (32 most recent kept).
+
+    The returned arrays are read-only and shared: copy before modifying.
+    """
+    dt = positive_float(dt, "dt")
+    tau = positive_float(tau, "tau")
+    t_end = tau if t_end is None else positive_float(t_end, "t_end")
+    return _cached(
+        dt,
+        tau,
+        positive_float(K, "K"),
+        positive_float(D, "D"),
+        positive_float(eps, "eps"),
+        tuple(np.asarray(centres, dtype=np.float64).ravel().tolist()),
+        tuple(np.asarray(widths, dtype=np.float64).ravel().tolist()),
+        t_end,
+        positive_int(oversample, "oversample"),
+    )
+
+
+def stack_parameters(start: np.ndarray, goal: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Stack ``theta = [x0, g, w]`` per dimension, broadcasting batch axes.
+
+    Parameters
+    ----------
+    start, goal : ndarray, shape (n_dims,) or (n_batch, n_dims)
+    weights : ndarray, shape (n_dims, n_basis) or (n_batch, n_dims, n_basis)
+
+    Returns
+    -------
+    ndarray, shape (n_dims, 2 + n_basis) or (n_batch, n_dims, 2 + n_basis)
+    """
+    batch = np.broadcast_shapes(start.shape[:-1], goal.shape[:-1], weights.shape[:-2])
+    n_dims, n_basis = weights.shape[-2:]
+    theta = np.empty(batch + (n_dims, 2 + n_basis))
+    theta[..., 0] = start
+    theta[..., 1] = goal
+    theta[..., 2:] = weights
+    return theta
+
+
+def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
+    """Roll out ``theta`` (from :func:`stack_parameters`) through ``op``: one batched GEMM for all three quantities.
+
+    Parameters
+    ----------
+    op : RolloutOperator
+    theta : ndarray, shape (n_dims, n_cols) or (n_batch, n_dims, n_cols)
+
+    Returns
+    -------
+    Rollout
+        Arrays (n_steps, n_dims) or (n_batch, n_steps, n_dims).
+    """
+    if theta.shape[-1] != op.n_columns:
+        raise ValidationError(
+            f"theta has {theta.shape[-1]} columns, the operator expects {op.n_columns} (2 + n_basis)"
+        )
+    lead = theta.shape[:-2]
+    n_dims, n_cols = theta.shape[-2:]
+    flat = theta.reshape(-1, n_cols)  # (n_batch * n_dims, n_cols)
+    out = (flat @ op.PW).reshape(lead + (n_dims, 3, op.n_steps))
+    return _split(op, out)
+
+
+def _split(op: RolloutOperator, out: np.ndarray) -> Rollout:
+    """(..., n_dims, 3, n_steps) -> Rollout of transposed views (..., n_steps, n_dims), no copy."""
+    return Rollout(
+        op.t,
+        out[..., 0, :].swapaxes(-1, -2),
+        out[..., 1, :].swapaxes(-1, -2),
+        out[..., 2, :].swapaxes(-1, -2),
+    )
+
+
+def apply_operator_shared_weights(
+    op: RolloutOperator, start: np.ndarray, goal: np.ndarray, weights: np.ndarray
+) -> Rollout:
+    """Roll out a batch of start/goal pairs that share one set of weights.
+
+    Same result as :func:`apply_operator` on the stacked parameters, cheaper: the weights'
+    part ``P_w w_d`` is common to every member, so it is computed once and enters as
+    ``n_dims`` extra operator rows; each member then needs ``2 + n_dims`` products per sample
+    instead of ``2 + n_basis`` (memory-bound rather than compute-bound).
+
+    Parameters
+    ----------
+    op : RolloutOperator
+    start, goal : ndarray, shape (n_batch, n_dims) (either may also be (n_dims,))
+    weights : ndarray, shape (n_dims, n_basis)
+
+    Returns
+    -------
+    Rollout
+        Arrays (n_batch, n_steps, n_dims).
+    """
+    n_dims, n_basis = weights.shape
+    if n_basis + 2 != op.n_columns:
+        raise ValidationError(f"weights have {n_basis} basis functions, the operator expects {op.n_basis}")
+    x0, g = np.broadcast_arrays(np.atleast_2d(start), np.atleast_2d(goal))  # (n_batch, n_dims)
+    n_batch = x0.shape[0]
+    A = np.empty((2 + n_dims, op.PW.shape[1]))  # (2 + n_dims, 3 n_steps)
+    A[:2] = op.PW[:2]
+    A[2:] = weights @ op.PW[2:]  # the shared part P_w w_d, one row per dimension
+    M = np.zeros((n_batch, n_dims, 2 + n_dims))
+    M[..., 0] = x0
+    M[..., 1] = g
+    M[:, np.arange(n_dims), 2 + np.arange(n_dims)] = 1.0  # pick this dimension's shared row
+    out = (M.reshape(n_batch * n_dims, 2 + n_dims) @ A).reshape(n_batch, n_dims, 3, op.n_steps)
+    return _split(op, out)

@@ -1,0 +1,439 @@
+"""Tight DMP (TDMP, the paper's ref. 38): keep a typical trajectory, refit it per start/goal.
+
+For a new start x0' and goal g' the typical trajectory ``Y`` (start y0, goal yg) is mapped by
+a linear transform ``S`` fixed by the landmarks and translated to the new start,
+
+    Y' = x0' + (Y - y0) S^T,        with S (yg - y0) = g' - x0',
+
+and the shape parameters are found by linear regression to ``Y'`` (the solver is fixed, so a
+refit is a matrix product), then the DMP rolls out from x0' to g'.
+
+Transforms (``transform=``):
+
+* ``"similarity"`` (default): ``S = (|b| / |a|) R`` with ``a = yg - y0``, ``b = g' - x0'`` and
+  R the minimal rotation taking a onto b (a rotation in the plane of a and b, identity on its
+  orthogonal complement; exact for parallel vectors, a half turn about a fixed perpendicular
+  for anti-parallel ones). In 1-D, R = sign(a b): the path is mirrored when the goal lies on
+  the other side of the start. ``b = 0`` gives ``S = 0`` (the motion stays at the start).
+* ``"per_axis"``: ``S = diag(b_d / a_d)``; an axis along which the typical trajectory ends
+  where it started keeps scale 1 and must not be asked to move (``goal`` is refused).
+
+Fact (exact by linearity, tested): the regression is linear in ``(Y', x0', g')`` and the
+transformed targets are ``S`` times the typical ones, so the refitted weights are
+``W' = S W`` and the roll-out equals ``x0' + S (typical_rollout - y0)`` -- also for velocity and
+acceleration (times ``S``). :meth:`TDMP.rollout_fast` uses this for large batches.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from .._validation import as_float_array
+from ..errors import ModelFileError, ValidationError
+from ..persistence import load_bundle, save_bundle
+from .basis import DEFAULT_OVERLAP, forcing_features, phase
+from .dmp import DMP, FitMethod, check_times, demo_derivatives, least_squares_solver
+from .operator import DEFAULT_OVERSAMPLE, apply_operator, stack_parameters
+from .rollout import Rollout
+
+__all__ = ["TDMP", "TRANSFORMS", "similarity_transforms", "per_axis_transforms"]
+
+TRANSFORMS: tuple[str, ...] = ("similarity", "per_axis")
+Transform = Literal["similarity", "per_axis"]
+
+_KIND = "TDMP"
+_FORMAT_VERSION = 1
+# below this |v - (u.v) u| the two directions count as parallel / anti-parallel
+_PARALLEL_TOL = 1e-12
+
+
+def _unit_perpendicular(u: np.ndarray) -> np.ndarray:
+    """A unit vector orthogonal to each row of ``u`` (n_dims >= 2), chosen deterministically.
+
+    Gram-Schmidt of the coordinate axis along which ``u`` is smallest, so the projection
+    never cancels badly.
+
+    Parameters
+    ----------
+    u : ndarray, shape (n, n_dims), unit rows
+
+    Returns
+    -------
+    ndarray, shape (n, n_dims)
+    """
+    k = np.argmin(np.abs(u), axis=1)  # (n,)
+    e = np.zeros_like(u)
+    e[np.arange(u.shape[0]), k] = 1.0
+    p = e - np.sum(e * u, axis=1, keepdims=True) * u
+    return p / np.linalg.norm(p, axis=1, keepdims=True)
+
+
+def similarity_transforms(typical: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """``S = (|b| / |a|) R``, R the minimal rotation taking ``a = typical`` onto ``b = new``.
+
+    With unit vectors ``u = a / |a|``, ``v = b / |b|``, ``c = u . v`` and ``w`` the unit vector
+    of ``v - c u`` (so ``v = c u + sin(theta) w``, ``sin(theta) = |v - c u|``)::
+
+        R = I + (c - 1) (u u^T + w w^T) + sin(theta) (w u^T - u w^T)
+
+    which maps u to ``c u + sin(theta) w = v`` to round-off and is orthogonal to round-off for
+    every angle (``w`` is re-orthogonalised against ``u``). When ``sin(theta) < 1e-12``
+    (parallel or anti-parallel) ``w`` is any fixed perpendicular of ``u``; for anti-parallel
+    vectors R is then the half turn about it. In 1-D, ``S = b / a``.
+
+    Parameters
+    ----------
+    typical : ndarray, shape (n_dims,)
+        ``a``, the typical displacement goal - start (non-zero).
+    new : ndarray, shape (n_batch, n_dims)
+        ``b``, the new displacements.
+
+    Returns
+    -------
+    ndarray, shape (n_batch, n_dims, n_dims)
+    """
+    a = np.asarray(typical, dtype=np.float64)
+    b = np.asarray(new, dtype=np.float64)
+    n_batch, n_dims = b.shape
+    a_norm = float(np.linalg.norm(a))
+    if n_dims == 1:
+        return (b / a[0])[:, :, None]  # (n_batch, 1, 1)
+    b_norm = np.sqrt(np.einsum("bi,bi->b", b, b))  # (n_batch,)
+    scale = b_norm / a_norm
+    u = a / a_norm  # (n_dims,)
+    v = b / np.where(b_norm > 0.0, b_norm, 1.0)[:, None]  # (n_batch, n_dims); b = 0 gives v = 0
+    c = v @ u  # (n_batch,)
+    w = v - c[:, None] * u
+    w -= (w @ u)[:, None] * u  # second pass: w orthogonal to u to round-off
+    sin = np.sqrt(np.einsum("bi,bi->b", w, w))
+    degenerate = sin < _PARALLEL_TOL
+    if np.any(degenerate):
+        perp = _unit_perpendicular(u[None, :])[0]
+        w[degenerate] = perp
+        sin[degenerate] = 0.0
+        c[degenerate] = np.where(c[degenerate] >= 0.0, 1.0, -1.0)  # exactly +-1
+    w[~degenerate] /= sin[~degenerate, None]
+    uu = np.outer(u, u)  # (n_dims, n_dims)
+    ww = w[:, :, None] * w[:, None, :]  # (n_batch, n_dims, n_dims)
+    wu = w[:, :, None] * u[None, None, :]
+    R = np.eye(n_dims) + (c - 1.0)[:, None, None] * (uu + ww) + sin[:, None, None] * (wu - wu.transpose(0, 2, 1))
+    return scale[:, None, None] * R
+
+
+def per_axis_transforms(typical: np.ndarray, new: np.ndarray, *, tol: float = 1e-9) -> np.ndarray:
+    """``S = diag(b_d / a_d)``; axes with ``|a_d| <= tol |a|`` keep scale 1.
+
+    Raises
+    ------
+    ValidationError
+        When such an axis is asked to move (``|b_d| > tol |a|``): the typical trajectory gives
+        no displacement to scale there (naming ``goal``).
+
+    Returns
+    -------
+    ndarray, shape (n_batch, n_dims, n_dims)
+    """
+    a = np.asarray(typical, dtype=np.float64)
+    b = np.asarray(new, dtype=np.float64)
+    ref = tol * float(np.linalg.norm(a))
+    flat = np.abs(a) <= ref  # (n_dims,)
+    if np.any(np.abs(b[:, flat]) > ref):
+        axes = np.flatnonzero(flat).tolist()
+        raise ValidationError(
+            f"goal must equal start along axis/axes {axes} for transform='per_axis': "
+            "the typical trajectory does not move along them (use transform='similarity')"
+        )
+    ratio = np.where(flat, 1.0, b / np.where(flat, 1.0, a))  # (n_batch, n_dims)
+    S = np.zeros(b.shape + (b.shape[1],))
+    idx = np.arange(b.shape[1])
+    S[:, idx, idx] = ratio
+    return S
+
+
+class TDMP:
+    """Tight DMP: a typical trajectory plus a fixed regression, refit for each start/goal.
+
+    Parameters
+    ----------
+    times : array_like, shape (n_samples,)
+        Strictly increasing sample times of the typical trajectory [s] (uniform for the
+        default ``method="trajectory"``).
+    typical_positions : array_like, shape (n_samples, n_dims)
+        The typical trajectory [m]; its first/last samples are the typical start/goal and
+        must differ.
+    transform : {"similarity", "per_axis"}
+        How landmarks map the typical trajectory (see the module docstring).
+    n_basis, K, D, tau, eps, ridge, overlap, method, oversample
+        As for :class:`~dmpmanifold.dmp.dmp.DMP`. ``tau=None``: the typical duration.
+
+    Attributes
+    ----------
+    dmp : DMP
+        The DMP fitted to the typical trajectory (its weights are the typical ``W``).
+    """
+
+    def __init__(
+        self,
+        times: Any,
+        typical_positions: Any,
+        transform: Transform = "similarity",
+        n_basis: int = 30,
+        K: float = 150.0,
+        D: float = 24.9,
+        tau: float | None = None,
+        *,
+        eps: float | None = None,
+        ridge: float = 0.0,
+        overlap: float = DEFAULT_OVERLAP,
+        method: FitMethod = "trajectory",
+        oversample: int = DEFAULT_OVERSAMPLE,
+    ) -> None:
+        if transform not in TRANSFORMS:
+            raise ValidationError(f"transform must be one of {TRANSFORMS}, got {transform!r}")
+        y = as_float_array(typical_positions, "typical_positions", ndim=2, min_len=2)
+        t = check_times(times, y.shape[0])
+        self._transform = str(transform)
+        self.dmp = DMP(
+            y.shape[1], n_basis, K, D, tau, eps, ridge, overlap=overlap, method=method, oversample=oversample
+        )
+        try:
+            self.dmp.fit(t, y)
+        except ValidationError as exc:
+            raise ValidationError(str(exc).replace("positions", "typical_positions", 1)) from None
+        self._times = t - t[0]  # (n_samples,)
+        self._typical = y.copy()  # (n_samples, n_dims)
+        self._delta = y[-1] - y[0]  # (n_dims,)
+        # relative to the start, transposed: the refit works on (n_dims, n_samples) rows,
+        # which keeps every product a well-shaped GEMM.
+        self._centred_T = np.ascontiguousarray((y - y[0]).T)  # (n_dims, n_samples)
+        if not np.linalg.norm(self._delta) > 0.0:
+            raise ValidationError("typical_positions must end away from where it starts (goal == start)")
+        for arr in (self._times, self._typical, self._delta, self._centred_T):
+            arr.setflags(write=False)
+        self._prepare_regression()
+        self._typical_rollouts: dict[tuple[float, float, float | None], tuple[Rollout, np.ndarray, np.ndarray]] = {}
+
+    def _prepare_regression(self) -> None:
+        """Precompute the fixed linear map from a transformed trajectory to weights."""
+        dmp, t, y = self.dmp, self._times, self._typical
+        duration = float(t[-1])
+        if dmp.method == "trajectory":
+            op = dmp._demo_operator(t)
+            L = dmp._cached_solver(op)  # (n_basis, n_samples)
+            self._LT = np.ascontiguousarray(L.T)  # (n_samples, n_basis)
+            self._L_g = L @ np.asarray(op.P_pos[:, 1])  # (n_basis,): image of the goal column
+        else:
+            s = phase(t, duration, dmp.eps)
+            L = least_squares_solver(forcing_features(s, dmp.centres, dmp.widths), dmp.ridge)
+            vel, acc = demo_derivatives(t, y)
+            # Differentiation is linear, so the transformed trajectory's derivatives are
+            # S times the typical ones: keep these instead of re-differencing every refit.
+            self._LT = np.ascontiguousarray(L.T)  # (n_samples, n_basis)
+            self._phase = s
+            self._vel_T = np.ascontiguousarray(vel.T)  # (n_dims, n_samples)
+            self._acc_T = np.ascontiguousarray(acc.T)
+
+    # ---------------------------------------------------------------- properties
+
+    transform = property(lambda self: self._transform, doc="Landmark transform kind.")
+    times = property(lambda self: self._times, doc="Typical sample times from 0 [s], (n_samples,).")
+    typical_positions = property(lambda self: self._typical, doc="Typical trajectory, (n_samples, n_dims).")
+    n_dims = property(lambda self: self.dmp.n_dims)
+    tau = property(lambda self: self.dmp.tau, doc="Execution time constant [s].")
+
+    @property
+    def typical_start(self) -> np.ndarray:
+        return self._typical[0].copy()
+
+    @property
+    def typical_goal(self) -> np.ndarray:
+        return self._typical[-1].copy()
+
+    @property
+    def typical_weights(self) -> np.ndarray:
+        """Weights fitted to the typical trajectory, (n_dims, n_basis)."""
+        return self.dmp.weights_.copy()
+
+    # ---------------------------------------------------------------- run time
+
+    def _landmarks(self, start: Any, goal: Any) -> tuple[np.ndarray, np.ndarray, bool]:
+        x0 = as_float_array(start, "start", ndim=(1, 2), last_dim=self.n_dims)
+        g = as_float_array(goal, "goal", ndim=(1, 2), last_dim=self.n_dims)
+        batch = x0.ndim == 2 or g.ndim == 2
+        try:
+            x0b, gb = np.broadcast_arrays(np.atleast_2d(x0), np.atleast_2d(g))
+        except ValueError:
+            raise ValidationError(f"batch sizes of start {x0.shape} and goal {g.shape} do not match") from None
+        return np.array(x0b), np.array(gb), batch
+
+    def _transforms(self, x0: np.ndarray, g: np.ndarray) -> np.ndarray:
+        b = g - x0  # (n_batch, n_dims)
+        if self._transform == "similarity":
+            return similarity_transforms(self._delta, b)
+        return per_axis_transforms(self._delta, b)
+
+    def transform_matrices(self, start: Any, goal: Any) -> np.ndarray:
+        """The landmark transforms S with ``S (typical_goal - typical_start) = goal - start``.
+
+        Parameters
+        ----------
+        start, goal : array_like, shape (n_dims,) or (n_batch, n_dims)
+
+        Returns
+        -------
+        ndarray, shape (n_dims, n_dims) or (n_batch, n_dims, n_dims)
+        """
+        x0, g, batch = self._landmarks(start, goal)
+        S = self._transforms(x0, g)
+        return S if batch else S[0]
+
+    def transformed_trajectory(self, start: Any, goal: Any) -> np.ndarray:
+        """``Y' = start + (Y - y0) S^T``, shape (n_samples, n_dims) or (n_batch, n_samples, n_dims)."""
+        x0, g, batch = self._landmarks(start, goal)
+        Yp = self._transformed_T(x0, self._transforms(x0, g)).transpose(0, 2, 1)
+        return Yp if batch else Yp[0]
+
+    def fit_weights(self, start: Any, goal: Any) -> np.ndarray:
+        """Refit: regress the shape parameters on the transformed typical trajectory.
+
+        Returns
+        -------
+        ndarray, shape (n_dims, n_basis) or (n_batch, n_dims, n_basis)
+            Equal to ``S @ typical_weights`` to round-off (a property, not a shortcut taken).
+        """
+        x0, g, batch = self._landmarks(start, goal)
+        W = self._refit(x0, g, self._transforms(x0, g))
+        return W if batch else W[0]
+
+    def _transformed_T(self, x0: np.ndarray, S: np.ndarray) -> np.ndarray:
+        """``Y'^T = x0' + S (Y - y0)^T``, shape (n_batch, n_dims, n_samples)."""
+        return x0[:, :, None] + S @ self._centred_T
+
+    def _refit(self, x0: np.ndarray, g: np.ndarray, S: np.ndarray) -> np.ndarray:
+        # The transformed trajectory relative to its start, Y' - x0' = (Y - y0) S^T, is
+        # formed directly: the regression below is translation invariant, and skipping the
+        # offset avoids cancelling the (large) image of x0' under L.
+        RT = S @ self._centred_T  # (n_batch, n_dims, n_samples)
+        dg = S @ self._delta  # transformed typical goal - start, = g - x0 to round-off
+        if self.dmp.method == "trajectory":
+            # w_d = L (y'_d - P_x0 x0'_d - P_g g'_d) = L (y'_d - x0'_d) - (L P_g)(g'_d - x0'_d)
+            # because P_x0 + P_g = 1 at every sample.
+            W = np.matmul(RT, self._LT)  # (n_batch, n_dims, n_basis)
+            W -= dg[:, :, None] * self._L_g
+            return W
+        dmp = self.dmp
+        tau = float(self._times[-1])
+        # forcing_targets of the transformed trajectory, written in the transposed layout:
+        # f = (tau^2 a' + D tau v') / K - (g' - y') + (g' - x0') s
+        FT = (
+            (tau**2 * (S @ self._acc_T) + dmp.D * tau * (S @ self._vel_T)) / dmp.K
+            - (dg[:, :, None] - RT)
+            + dg[:, :, None] * self._phase
+        )  # (n_batch, n_dims, n_samples)
+        return np.matmul(FT, self._LT)  # (n_batch, n_dims, n_basis)
+
+    def rollout(
+        self, start: Any, goal: Any, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None
+    ) -> Rollout:
+        """Refit the weights for ``start``/``goal`` and roll out exactly.
+
+        Parameters
+        ----------
+        start, goal : array_like, shape (n_dims,) or (n_batch, n_dims)
+        dt : float
+            Sample period [s].
+        tau : float, optional
+            Time constant [s]; default :attr:`tau`.
+        t_end : float, optional
+            Last sample time [s]; default tau.
+
+        Returns
+        -------
+        Rollout
+            Arrays (n_steps, n_dims) or (n_batch, n_steps, n_dims).
+        """
+        x0, g, batch = self._landmarks(start, goal)
+        W = self._refit(x0, g, self._transforms(x0, g))
+        op = self.dmp.rollout_operator(dt, tau, t_end)
+        r = apply_operator(op, stack_parameters(x0, g, W))
+        return r if batch else r[0]
+
+    def _typical_entry(self, dt: float, tau: float | None, t_end: float | None) -> tuple[Rollout, np.ndarray, np.ndarray]:
+        """Cached typical roll-out and its fast-path operator rows."""
+        key = (float(dt), self.tau if tau is None else float(tau), None if t_end is None else float(t_end))
+        entry = self._typical_rollouts.get(key)
+        if entry is None:
+            r = self.dmp.rollout(self._typical[0], self._typical[-1], dt, tau, t_end=t_end)
+            r = Rollout(r.t, np.ascontiguousarray(r.position), np.ascontiguousarray(r.velocity),
+                        np.ascontiguousarray(r.acceleration))
+            # rows [(x - y0)^T; 1] for the position (the 1 carries the new start) and
+            # [v^T], [a^T]: a member's motion is then one small-K product, see rollout_fast
+            A_pos = np.vstack([(r.position - self._typical[0]).T, np.ones((1, r.n_steps))])  # (n_dims + 1, n_steps)
+            A_der = np.ascontiguousarray(np.stack([r.velocity.T, r.acceleration.T]))  # (2, n_dims, n_steps)
+            for arr in (r.position, r.velocity, r.acceleration, A_pos, A_der):
+                arr.setflags(write=False)
+            entry = (r, A_pos, A_der)
+            self._typical_rollouts[key] = entry
+        return entry
+
+    def typical_rollout(self, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None) -> Rollout:
+        """Roll-out of the typical weights from the typical start to the typical goal (cached, read-only)."""
+        return self._typical_entry(dt, tau, t_end)[0]
+
+    def rollout_fast(
+        self, start: Any, goal: Any, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None
+    ) -> Rollout:
+        """``start + S (typical_rollout - typical_start)``: equal to :meth:`rollout` (linearity).
+
+        Velocity and acceleration are ``S`` times the typical ones. Skips the refit and costs
+        ``n_dims + 1`` products per sample and dimension (memory-bound); meant for large
+        batches (the throwing data sets).
+        """
+        x0, g, batch = self._landmarks(start, goal)
+        S = self._transforms(x0, g)  # (n_batch, n_dims, n_dims)
+        typ, A_pos, A_der = self._typical_entry(dt, tau, t_end)
+        n_batch, n_dims = x0.shape
+        n_steps = typ.n_steps
+        M = np.concatenate([S, x0[:, :, None]], axis=2).reshape(n_batch * n_dims, n_dims + 1)
+        pos = (M @ A_pos).reshape(n_batch, n_dims, n_steps).swapaxes(1, 2)  # (n_batch, n_steps, n_dims)
+        der = np.matmul(S.reshape(n_batch * n_dims, n_dims)[None], A_der)  # (2, n_batch * n_dims, n_steps)
+        der = der.reshape(2, n_batch, n_dims, n_steps).swapaxes(-1, -2)
+        r = Rollout(typ.t, pos, der[0], der[1])
+        return r if batch else r[0]
+
+    # ---------------------------------------------------------------- persistence
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save the typical trajectory and configuration (kind "TDMP", format_version 1)."""
+        d = self.dmp
+        meta = {
+            "transform": self._transform,
+            "n_basis": d.n_basis,
+            "K": d.K,
+            "D": d.D,
+            "tau": d._tau,
+            "eps": d.eps,
+            "ridge": d.ridge,
+            "overlap": d.overlap,
+            "method": d.method,
+            "oversample": d.oversample,
+            "units": {"position": "m", "time": "s"},
+        }
+        return save_bundle(path, _KIND, _FORMAT_VERSION, meta, {"times": self._times, "typical_positions": self._typical})
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "TDMP":
+        """Load a TDMP saved by :meth:`save` (refits the typical weights)."""
+        meta, arrays, _ = load_bundle(path, _KIND, _FORMAT_VERSION)
+        try:
+            return cls(
+                arrays["times"], arrays["typical_positions"], meta["transform"], meta["n_basis"],
+                meta["K"], meta["D"], meta["tau"], eps=meta["eps"], ridge=meta["ridge"],
+                overlap=meta["overlap"], method=meta["method"], oversample=meta["oversample"],
+            )
+        except (KeyError, TypeError, ValidationError) as exc:
+            raise ModelFileError(f"{path}: inconsistent TDMP file ({exc})") from None
