@@ -91,7 +91,8 @@ def main() -> None:
         cython = [k for k in mp_dmp.DMP_STEP_FUNCTIONS if k.endswith("cython")]
         print(
             f"movement_primitives {movement_primitives.__version__}: Cython step functions "
-            f"{'present: ' + ', '.join(cython) if cython else 'ABSENT (pure Python only)'}"
+            f"{'present: ' + ', '.join(cython) if cython else 'ABSENT (pure Python only)'}; "
+            f"open_loop default step function: {mp_dmp.DEFAULT_DMP_STEP_FUNCTION}"
         )
 
         def make_peer():
@@ -136,40 +137,56 @@ def main() -> None:
     tdmp.rollout(start1, goal1)
     adapt = median_time(lambda: tdmp.rollout(start1, goal1, dt=DT), max(R, 50), warmups=5)
     refit = median_time(lambda: tdmp.fit_weights(start1, goal1), max(R, 50), warmups=5)
+    fast1 = median_time(lambda: tdmp.rollout_fast(start1, goal1, dt=DT), max(R, 50), warmups=5)
     print("\n== TDMP adaptation to one new goal (transform + refit + exact roll-out, warm)")
-    print(f"ours refit only {ms(refit)}, refit + roll-out {ms(adapt)}")
+    print(f"ours refit only {ms(refit)}, refit + roll-out {ms(adapt)}; fast path (no refit) {ms(fast1)}")
+    print("  (memory-bound: the refit solver and the operator, ~5 MB of float64, are read once per adaptation)")
     for step, imi, run, _ in peer_rows:
         tot = imi + run
         flag = "goal >= 300x: met" if tot / adapt >= 300 else "goal >= 300x: NOT met"
-        print(f"  vs peer {step:<13s} imitate+open_loop {ms(tot)}: {tot / adapt:8.1f}x  ({flag})")
+        print(f"  vs peer {step:<13s} imitate+open_loop {ms(tot)}: {tot / adapt:8.1f}x  ({flag}); fast path {tot / fast1:8.0f}x")
 
     # ------------------------------------------------------------------ batches
-    print(f"\n== batch roll-outs (1 kHz, 5 s, position+velocity+acceleration), chunks of {args.chunk}")
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - ships with scikit-learn
+        threadpool_limits = None
     dmp = DMP(3, N_BASIS, K, D, tau=TAU).fit(t, y)
-    for n_total in (1000, 10_000):
-        starts = y[0] + rng.uniform(-0.1, 0.1, (n_total, 3))
-        goals = y[-1] + rng.uniform(-0.3, 0.3, (n_total, 3))
+    # Two BLAS settings: the default threads, and one thread. On a shared, loaded machine a
+    # threaded GEMM can stall whole time slices waiting for its second thread; one thread
+    # shows the throughput that does not depend on what the neighbours run.
+    settings = [("default BLAS threads", None)]
+    if threadpool_limits is not None:
+        settings.append(("1 BLAS thread", 1))
+    for label_threads, limit in settings:
+        print(f"\n== batch roll-outs (1 kHz, 5 s, position+velocity+acceleration), chunks of {args.chunk}, {label_threads}")
+        for n_total in (1000, 10_000):
+            starts = y[0] + rng.uniform(-0.1, 0.1, (n_total, 3))
+            goals = y[-1] + rng.uniform(-0.3, 0.3, (n_total, 3))
 
-        def run_dmp():
-            for i in range(0, n_total, args.chunk):
-                dmp.rollout(starts[i : i + args.chunk], goals[i : i + args.chunk], dt=DT)
+            def chunked(fn: Callable, n_total: int = n_total, starts: np.ndarray = starts, goals: np.ndarray = goals):
+                def run() -> None:
+                    for i in range(0, n_total, args.chunk):
+                        fn(starts[i : i + args.chunk], goals[i : i + args.chunk], dt=DT)
 
-        def run_tdmp():
-            for i in range(0, n_total, args.chunk):
-                tdmp.rollout(starts[i : i + args.chunk], goals[i : i + args.chunk], dt=DT)
+                return run
 
-        def run_fast():
-            for i in range(0, n_total, args.chunk):
-                tdmp.rollout_fast(starts[i : i + args.chunk], goals[i : i + args.chunk], dt=DT)
-
-        reps = 3 if n_total <= 1000 else 1
-        for label, fn in (("DMP.rollout", run_dmp), ("TDMP.rollout (refit)", run_tdmp), ("TDMP.rollout_fast", run_fast)):
-            sec = median_time(fn, reps, warmups=1)
-            rate = n_total / sec
-            print(
-                f"{n_total:6d} x {label:<21s} {sec:7.3f} s  {rate:9.0f} roll-outs/s  "
-                f"({'>= 10,000/s: met' if rate >= 10_000 else '>= 10,000/s: NOT met'})"
-            )
+            reps = 5 if n_total <= 1000 else 1
+            for label, fn in (
+                ("DMP.rollout", dmp.rollout),
+                ("TDMP.rollout (refit)", tdmp.rollout),
+                ("TDMP.rollout_fast", tdmp.rollout_fast),
+            ):
+                if limit is None:
+                    sec = median_time(chunked(fn), reps, warmups=1)
+                else:
+                    with threadpool_limits(limits=limit, user_api="blas"):
+                        sec = median_time(chunked(fn), reps, warmups=1)
+                rate = n_total / sec
+                print(
+                    f"{n_total:6d} x {label:<21s} {sec:7.3f} s  {rate:9.0f} roll-outs/s  "
+                    f"({'>= 10,000/s: met' if rate >= 10_000 else '>= 10,000/s: NOT met'})"
+                )
 
 
 if __name__ == "__main__":

@@ -452,3 +452,24 @@ def test_cached_operator_shared_across_instances(demo):
     assert a.rollout_operator() is b.rollout_operator()
     c = basis_centres(30)
     assert rollout_operator(0.001, 5.0, 150.0, 24.9, DEFAULT_EPS, c, basis_widths(c)) is a.rollout_operator()
+
+
+@pytest.mark.parametrize("method", ["trajectory", "forcing"])
+def test_ridge_shrinks_the_weights(demo, method):
+    t, y, _, _ = demo
+    plain = DMP(3, method=method).fit(t, y)
+    ridged = DMP(3, method=method, ridge=1e-3).fit(t, y)
+    assert np.linalg.norm(ridged.weights_) < 0.8 * np.linalg.norm(plain.weights_)
+    assert rms(ridged.rollout().position - y) < 1.0 * MM  # still close, less exact
+
+
+def test_oversampling_changes_nothing_at_1khz_and_helps_coarse_steps():
+    c = basis_centres(30)
+    b = basis_widths(c)
+    th = np.r_[0.1, 0.6, np.linspace(-1.0, 1.0, 30)]
+    one = build_rollout_operator(0.001, 5.0, 150.0, 24.9, DEFAULT_EPS, c, b, oversample=1)
+    four = build_rollout_operator(0.001, 5.0, 150.0, 24.9, DEFAULT_EPS, c, b, oversample=4)
+    np.testing.assert_allclose(one.P_pos @ th, four.P_pos @ th, atol=1e-12)
+    # a 20 ms step is still within 1e-9 m of the fine result with the cubic hold (6e-11 measured)
+    coarse = build_rollout_operator(0.02, 5.0, 150.0, 24.9, DEFAULT_EPS, c, b)
+    np.testing.assert_allclose(coarse.P_pos @ th, (one.P_pos @ th)[::20], atol=1e-9)

@@ -277,7 +277,7 @@ class Adapter:
         return reasons
 
     def _nearest(self, X: np.ndarray) -> dict[str, float]:
-        nearest = self.support.nearest(X[:1])[0]
+        nearest = self.support.nearest(X[:1], keep=("h_m",))[0]
         return {n: float(v) for n, v in zip(self.model.inputs, nearest)}
 
     def _motions(self, S: np.ndarray) -> Rollout:

@@ -48,8 +48,13 @@ class TrainingSupport:
         z = np.clip(self._z(X), -self.slack, 1 + self.slack)  # clip so points on the faces count
         return self._hull.find_simplex(z, tol=1e-9) >= 0
 
-    def nearest(self, X: np.ndarray) -> np.ndarray:
-        """(n, n_in): the training input nearest to each query (standardised distance)."""
+    def nearest(self, X: np.ndarray, keep: tuple[str, ...] = ()) -> np.ndarray:
+        """(n, n_in): the training input nearest to each query (standardised distance).
+
+        Inputs named in ``keep`` (e.g. the user's chosen height) weigh 100 times more, so
+        the suggestion changes them only if no training target shares them.
+        """
+        w = np.array([100.0 if n in keep else 1.0 for n in self.names])
         z, zt = self._z(X), self._z(self.inputs)
-        d2 = ((z[:, None, :] - zt[None, :, :]) ** 2).sum(axis=2)  # (n, n_train)
+        d2 = (w * (z[:, None, :] - zt[None, :, :]) ** 2).sum(axis=2)  # (n, n_train)
         return self.inputs[np.argmin(d2, axis=1)]

@@ -16,17 +16,19 @@ shape ``(n_steps, 2 + n_basis)``; a batch of roll-outs is one matrix product.
 
 How the matrices are made (exactly, not by Euler steps):
 
-1. every column's input ``u_c(t)`` is sampled on a grid ``oversample`` times finer than ``dt``;
-2. the LTI system is discretised exactly under a first-order hold on the input (input linear
-   between fine samples) with one block matrix exponential (``scipy.linalg.expm``):
-   ``z_{k+1} = Ad z_k + (G0 - G1) u_k + G1 u_{k+1}``;
-3. that recursion runs for all columns at once as two IIR filters (``scipy.signal.lfilter``,
-   C speed) instead of a Python time loop;
+1. every column's input ``u_c(t)`` and its time derivative are sampled (analytically) at the
+   output times, or ``oversample`` times finer;
+2. the LTI system is discretised exactly under a cubic Hermite hold on the input (the cubic
+   through ``u_k, u'_k, u_{k+1}, u'_{k+1}``) with one block matrix exponential
+   (``scipy.linalg.expm``): ``z_{k+1} = Ad z_k + Ga u_k + Gb h u'_k + Gc u_{k+1} + Gd h u'_{k+1}``;
+3. that recursion runs for all columns at once as first-order IIR filters in the Schur basis
+   of ``Ad`` (``scipy.signal.lfilter``, C speed) instead of a Python time loop;
 4. the acceleration comes from the ODE right-hand side evaluated at the exact states, not
    from finite differences.
 
-The only approximation is the hold: the error is O(h^2) in the fine step h = dt / oversample,
-about 1e-10 m relative to solve_ivp(rtol=1e-10) for the 5 s, 1 kHz case (tests state the bound).
+The only approximation is the hold, O(h^4) in the step h: at 1 kHz the position agrees with
+solve_ivp(DOP853, rtol=1e-12) to ~3e-12 m on the 5 s case (tests state the bounds). Building
+the 5 s / 1 kHz / 30-basis operator takes ~10 ms.
 
 The x0 and g columns of ``P_pos`` sum to one at every sample (a DMP started at its goal with
 zero weights stays there), up to round-off.
@@ -34,10 +36,9 @@ zero weights stays there), up to round-off.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
-
-import math
 
 import numpy as np
 import scipy.linalg
@@ -75,16 +76,16 @@ class RolloutOperator:
     ----------
     t : ndarray, shape (n_steps,)
         Sample times [s].
-    PW : ndarray, shape (2 + n_basis, 3 * n_steps)
-        ``[P_pos.T | P_vel.T | P_acc.T]`` side by side, C-contiguous: a roll-out of any batch
-        is then a single GEMM ``theta (n_rows, n_cols) @ PW`` that streams the operator once
-        (the operator, 3.8 MB at 1 kHz over 5 s, does not fit in L2; reading it is the cost).
+    PT : ndarray, shape (3, 2 + n_basis, n_steps)
+        ``[P_pos.T, P_vel.T, P_acc.T]``, C-contiguous: a roll-out is one GEMM per quantity,
+        ``theta (n_rows, n_cols) @ PT[k]``, which streams the operator (3.8 MB at 1 kHz over
+        5 s, more than L2: reading it is most of a single roll-out's cost).
     tau, K, D, eps, dt : float
         The configuration the operator was built for.
     """
 
     t: np.ndarray
-    PW: np.ndarray
+    PT: np.ndarray
     tau: float
     K: float
     D: float
@@ -94,17 +95,17 @@ class RolloutOperator:
     @property
     def P_pos(self) -> np.ndarray:
         """Position operator, shape (n_steps, 2 + n_basis) [m per unit of theta]."""
-        return self.PW[:, : self.n_steps].T
+        return self.PT[0].T
 
     @property
     def P_vel(self) -> np.ndarray:
         """Physical velocity dx/dt (= v / tau) operator, shape (n_steps, 2 + n_basis)."""
-        return self.PW[:, self.n_steps : 2 * self.n_steps].T
+        return self.PT[1].T
 
     @property
     def P_acc(self) -> np.ndarray:
         """Physical acceleration ((dv/dt) / tau, from the ODE right-hand side), (n_steps, 2 + n_basis)."""
-        return self.PW[:, 2 * self.n_steps :].T
+        return self.PT[2].T
 
     @property
     def n_steps(self) -> int:
@@ -113,7 +114,7 @@ class RolloutOperator:
     @property
     def n_columns(self) -> int:
         """``2 + n_basis``."""
-        return int(self.PW.shape[0])
+        return int(self.PT.shape[1])
 
     @property
     def n_basis(self) -> int:
@@ -298,15 +299,17 @@ def build_rollout_operator(
     U_out = U[::oversample]  # (n_steps, n_cols)
 
     acc = (U_out - K * x - D * v) / tau**2  # ODE right-hand side at exact states
-    # Stored transposed and side by side, (n_cols, 3 n_steps): applying it is one well-shaped
-    # GEMM theta (n_rows, n_cols) @ PW, several times faster than P @ theta.T.
-    PW = np.ascontiguousarray(np.hstack([x.T, (v / tau).T, acc.T]))
-    for arr in (t, PW):
+    # Stored transposed, (3, n_cols, n_steps): applying it is a well-shaped GEMM per quantity,
+    # theta (n_rows, n_cols) @ PT[k], several times faster than P @ theta.T. One GEMM per
+    # quantity rather than one over all three keeps a single roll-out below OpenBLAS's
+    # threading threshold: on a loaded machine a threaded small GEMM can stall for ms.
+    PT = np.ascontiguousarray(np.stack([x.T, (v / tau).T, acc.T]))
+    for arr in (t, PT):
         arr.setflags(write=False)
-    return RolloutOperator(t, PW, tau, K, D, eps, dt)
+    return RolloutOperator(t, PT, tau, K, D, eps, dt)
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=16)
 def _cached(
     dt: float,
     tau: float,
@@ -335,7 +338,8 @@ def rollout_operator(
     t_end: float | None = None,
     oversample: int = DEFAULT_OVERSAMPLE,
 ) -> RolloutOperator:
-    """Cached :func:`build_rollout_operator`, keyed by every argument (32 most recent kept).
+    """Cached :func:`build_rollout_operator`, keyed by every argument (16 most recent kept;
+    one is ~3.8 MB for 5 s at 1 kHz with 30 basis functions).
 
     The returned arrays are read-only and shared: copy before modifying.
     """
@@ -396,18 +400,14 @@ def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
     lead = theta.shape[:-2]
     n_dims, n_cols = theta.shape[-2:]
     flat = theta.reshape(-1, n_cols)  # (n_batch * n_dims, n_cols)
-    out = (flat @ op.PW).reshape(lead + (n_dims, 3, op.n_steps))
-    return _split(op, out)
+    out = np.matmul(flat[None], op.PT)  # (3, n_batch * n_dims, n_steps), a GEMM per quantity
+    return _split(op, out.reshape((3,) + lead + (n_dims, op.n_steps)))
 
 
 def _split(op: RolloutOperator, out: np.ndarray) -> Rollout:
-    """(..., n_dims, 3, n_steps) -> Rollout of transposed views (..., n_steps, n_dims), no copy."""
-    return Rollout(
-        op.t,
-        out[..., 0, :].swapaxes(-1, -2),
-        out[..., 1, :].swapaxes(-1, -2),
-        out[..., 2, :].swapaxes(-1, -2),
-    )
+    """(3, ..., n_dims, n_steps) -> Rollout of transposed views (..., n_steps, n_dims), no copy."""
+    out = out.swapaxes(-1, -2)
+    return Rollout(op.t, out[0], out[1], out[2])
 
 
 def apply_operator_shared_weights(
@@ -436,12 +436,12 @@ def apply_operator_shared_weights(
         raise ValidationError(f"weights have {n_basis} basis functions, the operator expects {op.n_basis}")
     x0, g = np.broadcast_arrays(np.atleast_2d(start), np.atleast_2d(goal))  # (n_batch, n_dims)
     n_batch = x0.shape[0]
-    A = np.empty((2 + n_dims, op.PW.shape[1]))  # (2 + n_dims, 3 n_steps)
-    A[:2] = op.PW[:2]
-    A[2:] = weights @ op.PW[2:]  # the shared part P_w w_d, one row per dimension
+    A = np.empty((3, 2 + n_dims, op.n_steps))  # (3, 2 + n_dims, n_steps)
+    A[:, :2] = op.PT[:, :2]
+    A[:, 2:] = np.matmul(weights[None], op.PT[:, 2:])  # the shared part P_w w_d, a row per dimension
     M = np.zeros((n_batch, n_dims, 2 + n_dims))
     M[..., 0] = x0
     M[..., 1] = g
     M[:, np.arange(n_dims), 2 + np.arange(n_dims)] = 1.0  # pick this dimension's shared row
-    out = (M.reshape(n_batch * n_dims, 2 + n_dims) @ A).reshape(n_batch, n_dims, 3, op.n_steps)
-    return _split(op, out)
+    out = np.matmul(M.reshape(n_batch * n_dims, 2 + n_dims)[None], A)  # (3, n_batch * n_dims, n_steps)
+    return _split(op, out.reshape(3, n_batch, n_dims, op.n_steps))

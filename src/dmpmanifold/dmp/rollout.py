@@ -17,6 +17,9 @@ class Rollout:
     ``acceleration = d^2x/dt^2`` [m/s^2], i.e. the DMP's tau-scaled velocity ``v`` divided
     by ``tau`` and ``dv/dt`` divided by ``tau``.
 
+    The arrays are usually transposed views of one product (not C-contiguous); call
+    ``np.ascontiguousarray`` where a C layout matters.
+
     Attributes
     ----------
     t : ndarray, shape (n_steps,)

@@ -26,6 +26,7 @@ acceleration (times ``S``). :meth:`TDMP.rollout_fast` uses this for large batche
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Any, Literal
@@ -37,7 +38,7 @@ from ..errors import ModelFileError, ValidationError
 from ..persistence import load_bundle, save_bundle
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
 from .dmp import DMP, FitMethod, check_times, demo_derivatives, least_squares_solver
-from .operator import DEFAULT_OVERSAMPLE, apply_operator, stack_parameters
+from .operator import DEFAULT_OVERSAMPLE, apply_operator
 from .rollout import Rollout
 
 __all__ = ["TDMP", "TRANSFORMS", "similarity_transforms", "per_axis_transforms"]
@@ -122,6 +123,37 @@ def similarity_transforms(typical: np.ndarray, new: np.ndarray) -> np.ndarray:
     wu = w[:, :, None] * u[None, None, :]
     R = np.eye(n_dims) + (c - 1.0)[:, None, None] * (uu + ww) + sin[:, None, None] * (wu - wu.transpose(0, 2, 1))
     return scale[:, None, None] * R
+
+
+def _similarity_one(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`similarity_transforms` for one vector pair (n_dims >= 2), in scalar arithmetic.
+
+    The same formula, written with Python floats: for one pair (the run-time case) the
+    dozens of tiny NumPy calls of the batched version cost more than the arithmetic.
+    """
+    av, bv = a.tolist(), b.tolist()
+    a_norm = math.sqrt(sum(x * x for x in av))
+    b_norm = math.sqrt(sum(x * x for x in bv))
+    if b_norm == 0.0:
+        return np.zeros((len(av), len(av)))
+    u = [x / a_norm for x in av]
+    v = [x / b_norm for x in bv]
+    c = sum(x * y for x, y in zip(u, v))
+    w = [y - c * x for x, y in zip(u, v)]
+    cw = sum(x * y for x, y in zip(u, w))
+    w = [y - cw * x for x, y in zip(u, w)]
+    sin = math.sqrt(sum(x * x for x in w))
+    if sin < _PARALLEL_TOL:  # rare: reuse the batched branch
+        return similarity_transforms(a, b[None])[0]
+    w = [x / sin for x in w]
+    k = b_norm / a_norm
+    cm1 = c - 1.0
+    n = len(av)
+    S = [
+        [k * ((i == j) + cm1 * (u[i] * u[j] + w[i] * w[j]) + sin * (w[i] * u[j] - u[i] * w[j])) for j in range(n)]
+        for i in range(n)
+    ]
+    return np.array(S)
 
 
 def per_axis_transforms(typical: np.ndarray, new: np.ndarray, *, tol: float = 1e-9) -> np.ndarray:
@@ -261,6 +293,12 @@ class TDMP:
     # ---------------------------------------------------------------- run time
 
     def _landmarks(self, start: Any, goal: Any) -> tuple[np.ndarray, np.ndarray, bool]:
+        # Fast path for one start/goal pair (the run-time case); anything unusual goes
+        # through the full checks, which name the offending argument.
+        if isinstance(start, np.ndarray) and isinstance(goal, np.ndarray) and start.shape == goal.shape == (self.n_dims,):
+            pair = np.array((start, goal), dtype=np.float64)  # (2, n_dims)
+            if np.isfinite(pair).all():
+                return pair[:1], pair[1:], False
         x0 = as_float_array(start, "start", ndim=(1, 2), last_dim=self.n_dims)
         g = as_float_array(goal, "goal", ndim=(1, 2), last_dim=self.n_dims)
         batch = x0.ndim == 2 or g.ndim == 2
@@ -273,6 +311,8 @@ class TDMP:
     def _transforms(self, x0: np.ndarray, g: np.ndarray) -> np.ndarray:
         b = g - x0  # (n_batch, n_dims)
         if self._transform == "similarity":
+            if b.shape[0] == 1 and self.n_dims > 1:
+                return _similarity_one(self._delta, b[0])[None]
             return similarity_transforms(self._delta, b)
         return per_axis_transforms(self._delta, b)
 
@@ -359,7 +399,8 @@ class TDMP:
         x0, g, batch = self._landmarks(start, goal)
         W = self._refit(x0, g, self._transforms(x0, g))
         op = self.dmp.rollout_operator(dt, tau, t_end)
-        r = apply_operator(op, stack_parameters(x0, g, W))
+        theta = np.concatenate((x0[:, :, None], g[:, :, None], W), axis=2)  # (n_batch, n_dims, 2 + n_basis)
+        r = apply_operator(op, theta)
         return r if batch else r[0]
 
     def _typical_entry(self, dt: float, tau: float | None, t_end: float | None) -> tuple[Rollout, np.ndarray, np.ndarray]:
