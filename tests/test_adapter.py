@@ -7,7 +7,8 @@ import pytest
 import yaml
 
 from dmpmanifold.adaptation.adapter import Adapter
-from dmpmanifold.adaptation.export import JOINT_NAMES_ROS, plan_joint_message
+from dmpmanifold.adaptation.export import plan_joint_message
+from dmpmanifold.engine.robot import ROS_JOINT_NAMES
 from dmpmanifold.cli import main
 from dmpmanifold.data.dataset import simulate_dataset
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError
@@ -133,7 +134,7 @@ def test_bundle_round_trip_plans_the_same(adapter, tmp_path):
 
 def test_joint_trajectory_message(adapter):
     msg = plan_joint_message(adapter.plan(*T1), stride=10)
-    assert msg["joint_names"] == list(JOINT_NAMES_ROS)
+    assert msg["joint_names"] == list(ROS_JOINT_NAMES)
     assert len(msg["points"]) == 501
     last = msg["points"][-1]["time_from_start"]
     assert last == {"sec": 5, "nanosec": 0}
@@ -154,7 +155,7 @@ def test_cli_adapt_writes_outputs_and_refuses_cleanly(adapter, tmp_path, capsys)
     assert len(json.loads(js.read_text())["points"]) == 5001
     assert png.stat().st_size > 10_000
     assert main(["adapt", "--model", str(model), *args, "--joint-trajectory", str(yml), "--stride", "50"]) == 0
-    assert yaml.safe_load(yml.read_text())["joint_names"] == list(JOINT_NAMES_ROS)
+    assert yaml.safe_load(yml.read_text())["joint_names"] == list(ROS_JOINT_NAMES)
     capsys.readouterr()
     out2 = tmp_path / "refused.csv"
     assert main(["adapt", "--model", str(model), "--r-m", "3.0", "--alpha-deg", "0", "--h-m", "0.9",

@@ -150,3 +150,13 @@ def test_the_arm_can_follow_every_throw_of_the_box(task):
     motion = task.motion(R, beta, h, dt_s=0.002)
     report = check_trajectory(motion.t, motion.position, max_speed_ratio=0.95)
     assert np.all(report.ok), report.reason
+
+
+def test_mujoco_flight_lands_where_the_drag_model_says(task):
+    R, beta, h = np.array([0.6, 0.55]), np.deg2rad([0.0, 20.0]), np.array([0.9, 1.2])
+    engine = simulate_throws(R, beta, h, flight="mujoco")
+    drag = simulate_throws(R, beta, h, flight="drag")
+    assert engine.flight == "mujoco"
+    # the servo lag and MuJoCo's 1 ms flight steps explain the difference: millimetres
+    np.testing.assert_allclose(engine.r, drag.r, atol=5e-3)
+    np.testing.assert_allclose(engine.alpha, drag.alpha, atol=np.deg2rad(0.5))

@@ -35,7 +35,7 @@ from ..dmp.rollout import Rollout
 from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 from ..estimators.map import TaskMetaMap
 from ..persistence import load_bundle, save_bundle
-from ..task.flight import attenuation_factor, check_flight, land
+from ..task.flight import ENGINE_FLIGHT, FLIGHT_MODELS, attenuation_factor, check_flight, land
 from ..task.throw import ThrowConfig, ThrowingTask, default_task
 from .support import TrainingSupport
 
@@ -169,7 +169,7 @@ class Adapter:
         Typical throw and fixed meta parameters (default task if omitted).
     flight : str, optional
         Flight model for the predicted landing; default: the flight of the map's training
-        data, else ``"ballistic"``.
+        data (``"drag"`` for engine data), else ``"ballistic"``.
     landing_tol : dict, optional
         A plan whose predicted landing misses the target by more than ``r_rel`` (relative)
         or ``alpha_deg`` is refused as unsupported. Default 2 % / 1 deg.
@@ -180,7 +180,10 @@ class Adapter:
         self.model = model
         self.task = task or default_task()
         info_flight = (model.training_info.get("data_metadata") or {}).get("flight") or model.training_info.get("flight")
-        self.flight = check_flight(flight or (info_flight if info_flight in ("ballistic", "attenuated", "drag", "attenuated_drag") else "ballistic"))
+        if flight is None:
+            # a map learned from engine throws predicts with air drag, the fast model closest to it
+            flight = info_flight if info_flight in FLIGHT_MODELS else ("drag" if info_flight == ENGINE_FLIGHT else "ballistic")
+        self.flight = check_flight(flight)
         self.landing_tol = dict(DEFAULT_LANDING_TOL, **(landing_tol or {}))
         if model.training_inputs is None:
             raise ValidationError("the map carries no training inputs; fit it with TaskMetaMap.fit before adapting")

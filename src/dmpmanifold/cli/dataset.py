@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..data.designs import DESIGNS
-from ..task.flight import FLIGHT_MODELS
+from ..task.flight import THROW_MODELS as FLIGHT_MODELS
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -16,6 +16,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--n", type=int, help="uniform: number of tuples")
     p.add_argument("--seed", type=int, help="uniform/robot_test: random seed")
     p.add_argument("--out", required=True, help="output file, .csv or .parquet")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes for --flight mujoco (default 1)")
     p.set_defaults(func=run)
     return p
 
@@ -24,7 +25,7 @@ def run(args: argparse.Namespace) -> int:
     from ..data.dataset import simulate_dataset
     from ..data.tables import write_table
 
-    df, meta = simulate_dataset(args.design, flight=args.flight, q=args.q, n=args.n, seed=args.seed)
+    df, meta = simulate_dataset(args.design, flight=args.flight, q=args.q, n=args.n, seed=args.seed, n_jobs=args.jobs)
     path = write_table(df, args.out, meta)
     print(f"wrote {len(df)} throws ({args.design}, {args.flight}) to {path}")
     return 0

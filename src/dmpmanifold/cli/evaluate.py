@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..task.flight import FLIGHT_MODELS
+from ..task.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from ..task.flight import FLIGHT_MODELS
+from ..task.flight import THROW_MODELS as FLIGHT_MODELS
 
 
 def _ints(text: str) -> tuple[int, ...]:

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from ..task.flight import FLIGHT_MODELS
+from ..task.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
 
 

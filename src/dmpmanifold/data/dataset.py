@@ -18,6 +18,7 @@ def simulate_dataset(
     n: int | None = None,
     seed: int | None = None,
     task=None,
+    n_jobs: int = 1,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Simulate the throws of a design; returns ``(table, metadata)`` ready for ``write_table``."""
     from ..task.simulate import simulate_throws
@@ -25,7 +26,7 @@ def simulate_dataset(
 
     task = task or default_task()
     R, beta, h = make_design(design, q=q, n=n, seed=seed, box=task.config.box)
-    res = simulate_throws(R, beta, h, flight=flight, task=task)
+    res = simulate_throws(R, beta, h, flight=flight, task=task, n_jobs=n_jobs)
     meta = {
         "flight": flight,
         "design": design,

@@ -38,8 +38,10 @@ import itertools
 import math
 import numbers
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Sequence
+from functools import partial
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 import torch
@@ -80,9 +82,10 @@ def _member_seed(base_seed: int, depth: int, width: int) -> int:
 def _init_member(n_in: int, n_out: int, depth: int, width: int, seed: int) -> list[torch.Tensor]:
     """Initial weights of one network, each layer as an augmented matrix (last row = bias).
 
-    Hidden layers: He-uniform weights (suited to ReLU), zero biases. Output layer (linear):
-    Glorot-uniform weights, zero bias. Drawn in float64 so that float32 and float64 fits start
-    from the same point up to rounding.
+    Glorot-uniform weights, U(-b, b) with b = sqrt(6 / (fan_in + fan_out)), and zero biases:
+    Keras's default, so most likely the paper's. (He-uniform, the usual ReLU choice, was tried:
+    on the benchmark its selected network had a 1.6x larger validation MAE.) Drawn in float64
+    so that float32 and float64 fits start from the same point up to rounding.
 
     Returns
     -------
@@ -96,7 +99,7 @@ def _init_member(n_in: int, n_out: int, depth: int, width: int, seed: int) -> li
     for layer in range(depth + 1):
         fan_in = fans[layer]
         fan_out = width if layer < depth else n_out
-        bound = math.sqrt(6.0 / fan_in) if layer < depth else math.sqrt(6.0 / (fan_in + fan_out))
+        bound = math.sqrt(6.0 / (fan_in + fan_out))
         w = (torch.rand(fan_in, fan_out, generator=gen, dtype=torch.float64) * 2.0 - 1.0) * bound
         mats.append(torch.cat([w, torch.zeros(1, fan_out, dtype=torch.float64)], dim=0))
     return mats
@@ -133,33 +136,63 @@ class _Member:
 # ----------------------------------------------------------------------------------------------
 # the stacked trainer
 # ----------------------------------------------------------------------------------------------
-class _Plan:
-    """Preallocated activations and gradients of one stack for one batch size."""
+class _Buffers:
+    """Activations and their gradients of one stack for one batch size, preallocated."""
 
     def __init__(self, stack: "_Stack", batch: int):
-        s = stack
-        kw = dict(dtype=s.dtype, device=s.device)
-        self.batch = batch
-        self.x = torch.ones(batch, s.n_in + 1, **kw)  # last column stays 1 (bias input)
-        self.x_in = self.x.expand(s.n_rows[0], batch, s.n_in + 1)  # shared by every member
-        self.y = torch.empty(batch, s.n_out, **kw)
-        # h[l]: (n_l, batch, width + 1), post-ReLU activations with a trailing column of ones
-        self.h = [torch.ones(n, batch, s.width + 1, **kw) for n in s.n_rows]
-        self.h_act = [h[..., : s.width] for h in self.h]
-        self.z = [torch.empty(n, batch, s.width, **kw) for n in s.n_rows]
-        self.dh = [torch.empty(n, batch, s.width, **kw) for n in s.n_rows]
-        self.dz = [torch.empty(n, batch, s.width, **kw) for n in s.n_rows]
-        self.out = torch.empty(s.n_members, batch, s.n_out, **kw)
+        kw = dict(dtype=stack.dtype, device=stack.device)
+        H = stack.width
+        # h[l]: (n_l, batch, H + 1), post-ReLU activations with a trailing column of ones
+        self.h = [torch.ones(n, batch, H + 1, **kw) for n in stack.n_rows]
+        self.z = [torch.empty(n, batch, H, **kw) for n in stack.n_rows]
+        self.dh = [torch.empty(n, batch, H, **kw) for n in stack.n_rows]
+        self.dz = [torch.empty(n, batch, H, **kw) for n in stack.n_rows]
+        self.out = torch.empty(stack.n_members, batch, stack.n_out, **kw)
         self.dout = torch.empty_like(self.out)
-        # inputs of layer l as seen by its n_l members, and their transposes for dW
-        self.layer_in = [self.x_in] + [self.h[l - 1][: s.n_rows[l]] for l in range(1, s.depth)]
-        self.layer_in_t = [a.transpose(1, 2) for a in self.layer_in]
-        self.exits = [
-            (l, r0, r1, self.h[l][r0:r1], self.h[l][r0:r1].transpose(1, 2), self.out[r0:r1], self.dout[r0:r1])
-            for (l, r0, r1) in s.exits
-        ]
-        # dL/d(out) of the weighted L1 loss averaged over the batch: sign(e) * w / batch
-        self.grad_scale = (s.out_weights / batch).to(**kw)
+
+
+def _step_calls(s: "_Stack", b: _Buffers, x: torch.Tensor, y: torch.Tensor) -> tuple[list, list]:
+    """The forward pass, and forward + backward pass, on fixed inputs as lists of bound calls.
+
+    A step is a fixed sequence of tensor operations on fixed buffers, so it is bound once
+    (``functools.partial``) and then run as a bare loop: a narrow stack's step is ~60
+    operations of a few microseconds each, and Python bookkeeping would add as much again.
+
+    Parameters
+    ----------
+    x : Tensor of shape (batch, n_in + 1)
+        Inputs with a trailing column of ones (the bias input); a view that is refilled.
+    y : Tensor of shape (batch, n_out)
+    """
+    H = s.width
+    batch = x.shape[0]
+    x_in = x.expand(s.n_rows[0], batch, x.shape[1])  # the same rows for every member
+    h, z, dh, dz, out, dout = b.h, b.z, b.dh, b.dz, b.out, b.dout
+    layer_in = [x_in] + [h[l - 1][: s.n_rows[l]] for l in range(1, s.depth)]  # inputs of layer l
+    W, W_t, gW = s.W, s.W_t, s.gW
+
+    fwd = []
+    for l in range(s.depth):
+        fwd.append(partial(torch.bmm, layer_in[l], W[l], out=z[l]))
+        fwd.append(partial(torch.clamp_min, z[l], 0.0, out=h[l][..., :H]))
+    for l, r0, r1 in s.exits:  # members of depth l + 1 read out after layer l
+        fwd.append(partial(torch.bmm, h[l][r0:r1], W[-1][r0:r1], out=out[r0:r1]))
+
+    # weighted L1 loss averaged over the batch: dL/dout = sign(out - y) * w / batch
+    # (sign(0) = 0, as autograd's abs)
+    grad_scale = (s.out_weights / batch).to(dtype=s.dtype, device=s.device)
+    bwd = [partial(torch.sub, out, y, out=dout), dout.sign_, partial(dout.mul_, grad_scale)]
+    for l, r0, r1 in s.exits:
+        bwd.append(partial(torch.bmm, h[l][r0:r1].transpose(1, 2), dout[r0:r1], out=gW[-1][r0:r1]))
+        bwd.append(partial(torch.bmm, dout[r0:r1], W_t[-1][r0:r1], out=dh[l][r0:r1]))
+    for l in range(s.depth - 1, -1, -1):
+        # ReLU backward: dz = dh where z > 0, else 0
+        bwd.append(partial(_relu_backward, dh[l], z[l], 0.0, grad_input=dz[l]))
+        bwd.append(partial(torch.bmm, layer_in[l].transpose(1, 2), dz[l], out=gW[l]))
+        if l > 0:
+            # rows from n_rows[l] on of dh[l-1] were written by the exits after layer l-1
+            bwd.append(partial(torch.bmm, dz[l], W_t[l], out=dh[l - 1][: s.n_rows[l]]))
+    return fwd, fwd + bwd
 
 
 class _Stack:
@@ -242,10 +275,10 @@ class _Stack:
                     self._pad_into(target, mat, mem.width)
             for target in self._member_views(self._views(self.lr), r):
                 target.fill_(mem.lr)
-        self._adam_groups = self._group_by_lr() if _fused_adam is not None else []
+        self._step_t = torch.zeros((), dtype=torch.float32, device=device)  # fused Adam reads it
         self.plans = {b: _Plan(self, b) for b in batch_sizes}
         self.val_plan = _Plan(self, len(x_val))
-        self.val_plan.x[:, :n_in].copy_(x_val)
+        self.val_plan.x_head.copy_(x_val)
         self.val_plan.y.copy_(y_val)
 
     # -- layout ---------------------------------------------------------------------------
@@ -275,16 +308,9 @@ class _Stack:
         fans = [self.n_in] + [mem.width] * mem.depth
         return [(fans[l], mem.width) for l in range(mem.depth)] + [(mem.width, self.n_out)]
 
-    def _group_by_lr(self) -> list[tuple[Any, ...]]:
-        """Per learning rate: the members' parameter, gradient and moment chunks (for fused Adam)."""
-        bufs = [self._views(b) for b in (self.theta, self.grad, self.m, self.v)]
-        groups: dict[float, list[list[torch.Tensor]]] = {}
-        for r, mem in enumerate(self.members):
-            lists = groups.setdefault(mem.lr, [[], [], [], []])
-            for k in range(4):
-                lists[k].extend(self._member_views(bufs[k], r))
-        self._step_t = torch.zeros((), dtype=torch.float32, device=self.device)
-        return [(lr, *lists, [self._step_t] * len(lists[0])) for lr, lists in groups.items()]
+    def row_size(self, row: int) -> int:
+        """Number of (padded) parameters of a member in this stack."""
+        return sum(v.numel() for v in self._member_views(self.W, row))
 
     def member_state(self, row: int) -> tuple[list[torch.Tensor], ...]:
         """A member's parameters and Adam moments at their true size (copies)."""
@@ -303,50 +329,33 @@ class _Stack:
         ]
 
     # -- passes -----------------------------------------------------------------------------
-    def _forward(self, p: _Plan) -> None:
-        for l in range(self.depth):
-            torch.bmm(p.layer_in[l], self.W[l], out=p.z[l])
-            torch.clamp_min(p.z[l], 0.0, out=p.h_act[l])
-        wo = self.W[-1]
-        for (l, r0, r1, h, _, out, _) in p.exits:
-            torch.bmm(h, wo[r0:r1], out=out)
-
     def train_step(self, xb: torch.Tensor, yb: torch.Tensor) -> None:
         """One Adam step of every member on the mini-batch ``(xb, yb)``."""
         p = self.plans[len(xb)]
-        p.x[:, : self.n_in].copy_(xb)
+        p.x_head.copy_(xb)
         p.y.copy_(yb)
-        self._forward(p)
-        # weighted L1 loss: dL/dout = sign(out - y) * w / batch (sign(0) = 0 as in autograd)
-        torch.sub(p.out, p.y, out=p.dout)
-        p.dout.sign_()
-        p.dout.mul_(p.grad_scale)
-
-        gwo = self.gW[-1]
-        wo_t = self.W_t[-1]
-        for (l, r0, r1, _, h_t, _, dout) in p.exits:
-            torch.bmm(h_t, dout, out=gwo[r0:r1])
-            torch.bmm(dout, wo_t[r0:r1], out=p.dh[l][r0:r1])
-        for l in range(self.depth - 1, -1, -1):
-            _relu_backward(p.dh[l], p.z[l], 0.0, grad_input=p.dz[l])
-            torch.bmm(p.layer_in_t[l], p.dz[l], out=self.gW[l])
-            if l > 0:
-                # rows below n_rows[l] of dh[l-1] were written by the exits of layer l-1
-                torch.bmm(p.dz[l], self.W_t[l], out=p.dh[l - 1][: self.n_rows[l]])
+        for call in p.train_calls:
+            call()
         self._adam()
 
     def _adam(self) -> None:
         self.step_count += 1
-        if self._adam_groups:
-            self._step_t.fill_(self.step_count)
-            for lr, params, grads, ms, vs, steps in self._adam_groups:
-                _fused_adam(
-                    params, grads, ms, vs, [], steps,
-                    lr=lr, beta1=_BETA1, beta2=_BETA2, weight_decay=0.0, eps=_EPS, amsgrad=False, maximize=False,
-                )
+        t = self.step_count
+        if _fused_adam is not None:
+            # Adam's step direction -m_hat / (sqrt(v_hat) + eps) for the whole buffer in one
+            # kernel call (lr = 1 on a zeroed scratch), then scaled by each member's own lr.
+            # The fused kernel takes one lr per call; a call per member and layer instead
+            # costs ~2 us per tensor, which dominates the narrow stacks.
+            self._step_t.fill_(t)
+            d = self._denom
+            d.zero_()
+            _fused_adam(
+                [d], [self.grad], [self.m], [self.v], [], [self._step_t],
+                lr=1.0, beta1=_BETA1, beta2=_BETA2, weight_decay=0.0, eps=_EPS, amsgrad=False, maximize=False,
+            )
+            self.theta.addcmul_(d, self.lr)
             return
         # same arithmetic as torch.optim.Adam (single-tensor path) with a per-element lr
-        t = self.step_count
         bc1 = 1.0 - _BETA1**t
         bc2_sqrt = math.sqrt(1.0 - _BETA2**t)
         g, d = self.grad, self._denom
@@ -360,7 +369,8 @@ class _Stack:
     def validation_mae(self) -> np.ndarray:
         """Per-member, per-output MAE on the validation rows (scaled units), shape (n_members, n_out)."""
         p = self.val_plan
-        self._forward(p)
+        for call in p.forward_calls:
+            call()
         torch.sub(p.out, p.y, out=p.dout)
         return p.dout.abs_().mean(dim=1).cpu().numpy().astype(np.float64)
 
@@ -434,15 +444,17 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
 
     def train_stack(group: list[_Member]) -> None:
         st = _Stack(group, [inits[(m.depth, m.width)] for m in group], None, **stack_kw)
+        done: set[int] = set()  # rows of st that have stopped but are still computed
         for epoch in range(1, max_epochs + 1):
             xe, ye = x_tr[perms[epoch - 1]], y_tr[perms[epoch - 1]]
             for s, e in batches:
                 st.train_step(xe[s:e], ye[s:e])
             mae = st.validation_mae()  # (n_members, n_out)
             loss = mae @ weights  # (n_members,)
-            stopped = set()
             for row, mem in enumerate(st.members):
-                i = mem.index  # members are disjoint between stacks: no two threads write i
+                if row in done:
+                    continue
+                i = mem.index
                 res.n_epochs[i] = epoch
                 res.curves[i, epoch - 1] = loss[row]
                 if np.isfinite(loss[row]) and loss[row] < res.best_loss[i] - tol:
@@ -453,12 +465,15 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
                     wait[i] += 1
                 # a diverged member (NaN/inf) cannot recover: stop it at once
                 if wait[i] >= patience or not np.isfinite(loss[row]):
-                    stopped.add(row)
-            if len(stopped) == st.n_members:
+                    done.add(row)
+            if len(done) == st.n_members:
                 return
-            if stopped:
-                # rebuild without the stopped members so that later steps cost less
-                keep = [r for r in range(st.n_members) if r not in stopped]
+            # Drop stopped members once they hold a quarter of the stack's weights: a rebuild
+            # costs about two epochs of a narrow stack, whose step time hardly depends on how
+            # many members it holds, while a wide stack's step time is proportional to them.
+            # Until then a stopped member keeps training unseen (rows are independent).
+            if done and sum(st.row_size(r) for r in done) >= 0.25 * st.theta.numel():
+                keep = [r for r in range(st.n_members) if r not in done]
                 states = [st.member_state(r) for r in keep]
                 st = _Stack(
                     [st.members[r] for r in keep],
@@ -467,6 +482,7 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
                     step=st.step_count,
                     **stack_kw,
                 )
+                done = set()
 
     with torch.no_grad():
         for group in _group_members(members):
@@ -513,6 +529,32 @@ def _check_int(value: Any, name: str, minimum: int) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or int(value) < minimum:
         raise ValidationError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
+
+
+def _flush_denormal_is_on() -> bool:
+    # torch has a setter but no getter; with flushing on, a subnormal literal reads back as 0
+    return bool(torch.tensor([1e-320], dtype=torch.float64)[0] == 0)
+
+
+@contextmanager
+def _torch_cpu_settings(n_threads: int | None) -> Iterator[None]:
+    """Thread count and denormal flushing for a fit; the caller's settings come back after.
+
+    Flushing matters: Adam's moments of a weight whose gradient stays 0 (a dead ReLU) decay
+    geometrically into subnormal floats, and arithmetic on those is ~5x slower on x86; the
+    optimiser step of a stack was measured at 66 us with them and 14 us flushed. Values that
+    small (< 1e-38 in float32) do not change any weight.
+    """
+    threads = torch.get_num_threads()
+    flushing = _flush_denormal_is_on()
+    if n_threads is not None:
+        torch.set_num_threads(int(n_threads))
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(flushing)
+        torch.set_num_threads(threads)
 
 
 def _jsonable(value: Any) -> Any:
@@ -742,13 +784,8 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
                 f"X has {n} rows: too few for validation_fraction={cfg['fraction']} (no training rows left)"
             )
         t0 = time.perf_counter()
-        threads_before = torch.get_num_threads()
-        if self.n_threads is not None:
-            torch.set_num_threads(int(self.n_threads))
-        try:
+        with _torch_cpu_settings(self.n_threads):
             res = _train_grid(Xs, Ys, order, base_seed, cfg)
-        finally:
-            torch.set_num_threads(threads_before)
         self.fit_time_ = time.perf_counter() - t0
         best_loss, best_weights = res.best_loss, res.best_weights
 

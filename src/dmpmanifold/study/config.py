@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ValidationError
-from ..task.flight import FLIGHT_MODELS
+from ..task.flight import FLIGHT_MODELS, THROW_MODELS
 
 
 @dataclass(frozen=True)
@@ -37,7 +37,7 @@ class StudyConfig:
     dnn_learning_rates: tuple[float, ...] = (0.01, 0.001, 0.0005)
     dnn_max_epochs: int = 1000
     dnn_patience: int = 10
-    table1_robot_flight: str = "attenuated_drag"
+    table1_robot_flight: str = "mujoco"
     table1_n_kernels: int = 3
     table1_sim_q: int = 5
     table1_robot_test_seed: int = 12
@@ -48,7 +48,7 @@ class StudyConfig:
         for f in self.flights:
             if f not in FLIGHT_MODELS:
                 raise ValidationError(f"flights: {f!r} is not a flight model ({', '.join(FLIGHT_MODELS)})")
-        if self.table1_robot_flight not in FLIGHT_MODELS + ("mujoco",):
+        if self.table1_robot_flight not in THROW_MODELS:
             raise ValidationError(f"table1.robot_flight: unknown flight model {self.table1_robot_flight!r}")
         if any(q < 2 for q in self.sizes_q) or self.kernels_train_q < 2:
             raise ValidationError("sizes.q and kernels.train_q need at least 2 values per axis")

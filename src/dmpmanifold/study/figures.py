@@ -91,15 +91,25 @@ def plot_typical_throw(path: Path, task: Any = None) -> Path:
     t_rel, p_rel, v_rel = task._typical_release
     speed = np.linalg.norm(roll.velocity, axis=1)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    from ..task.flight import ballistic_landing
+
+    landing = ballistic_landing(p_rel[None], v_rel[None])
+    s = np.linspace(0.0, landing.time_s[0], 100)
+    flight = p_rel + v_rel * s[:, None]
+    flight[:, 2] -= 0.5 * 9.80665 * s**2
     ax = axes[0]
-    ax.plot(roll.position[:, 0], roll.position[:, 2], lw=2, label="end effector path")
+    ax.plot(roll.position[:, 0], roll.position[:, 2], lw=2, label="ball holder path")
+    ax.plot(flight[:, 0], flight[:, 2], "--", color="tab:red", label="ball flight (ballistic)")
     ax.plot(*task.start_m[[0, 2]], "ko", label="start")
     ax.plot(*roll.position[-1, [0, 2]], "ks", label="endpoint (R 0.6 m, h 0.9 m)")
     ax.plot(p_rel[0], p_rel[2], "r*", ms=12, label="release (peak speed)")
-    ax.arrow(p_rel[0], p_rel[2], 0.08 * v_rel[0], 0.08 * v_rel[2], color="r", head_width=0.015)
-    ax.set(xlabel="x (forward) [m]", ylabel="z (height) [m]", title="typical throw, side view", aspect="equal")
+    ax.axvline(0.0, color="gray", lw=6, alpha=0.4)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.text(0.02, 0.02, "robot base axis", rotation=90, fontsize=8, color="gray", va="bottom")
+    ax.set(xlabel="x (forward) [m]", ylabel="z (height) [m]", title="typical throw, side view", xlim=(-0.05, 1.0), ylim=(-0.02, 1.4))
+    ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="upper right")
     ax = axes[1]
     ax.plot(roll.t, speed, lw=2)
     ax.axvline(t_rel, color="r", ls="--", label=f"release t = {t_rel:.3f} s, {np.linalg.norm(v_rel):.2f} m/s")

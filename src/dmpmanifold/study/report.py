@@ -64,9 +64,12 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
 
     # -- the throw ---------------------------------------------------------------------
     b.append(("h2", "The throw"))
-    b.append(("p", "The typical throw is ours (the paper's was hand-programmed): an underhand swing from low and close "
-                   "to the base, creeping, then fast, stopping hard at the endpoint; the ball leaves the holder at peak "
-                   "speed. Every throw is this shape under the TDMP's similarity transform."))
+    b.append(("p", "The typical throw is ours (the paper's was hand-programmed and is not given): a swing from low and "
+                   "close to the base up to the centre of the meta box, creeping for most of the 5 s and then fast; the "
+                   "ball leaves the holder at peak speed. Every throw is this shape under the TDMP's similarity "
+                   "transform. It is the widest-landing design we found that the HP6 can follow over the whole box "
+                   "within its joint-speed limits, and it releases steeply, so our landings spread less than the "
+                   "paper's (table below)."))
     b.append(("figure", ("typical_throw.png", "The typical throw: side view and speed profile with the release.")))
     ranges = results.get("ranges", {})
     if ranges:
@@ -132,10 +135,16 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
 
     # -- table I ------------------------------------------------------------------------
     b.append(("h2", "4. Training-data source (paper Section 5.4, Table I)"))
-    b.append(("p", f"There is no physical robot here. The stand-in 'robot' is the {cfg.table1_robot_flight} model "
-                   "(attenuated release velocities, air drag in flight): its 45-tuple design trains one map, the "
-                   "ballistic and attenuated simulations (125 factorial tuples each) train the others; all are tested "
-                   "by throwing on the stand-in at its 12-point test set."))
+    if cfg.table1_robot_flight == "mujoco":
+        robot_text = ("There is no physical robot here. The 'robot' is the HP6 in the MuJoCo physics engine: "
+                      "position-controlled joints tracking the planned motion, the ball released from the holder "
+                      "at peak speed, MuJoCo's air drag and a sticky floor contact.")
+    else:
+        robot_text = (f"There is no physical robot here. The stand-in 'robot' is the {cfg.table1_robot_flight} "
+                      "model.")
+    b.append(("p", robot_text + " Its 45-tuple design trains one map, the ballistic and attenuated simulations "
+                   "(125 factorial tuples each) train the others; all are tested by throwing on the robot at its "
+                   "12-point test set."))
     rows = []
     for source, rec in results["table1"].items():
         s, p = rec["summary"], PAPER["table1"][source]

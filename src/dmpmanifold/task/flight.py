@@ -38,7 +38,13 @@ from .constants import (
 )
 
 FLIGHT_MODELS: tuple[str, ...] = ("ballistic", "attenuated", "drag", "attenuated_drag")
-"""Names accepted wherever a flight model is chosen (``mujoco`` is added by the engine)."""
+"""Flight models of release states (this module)."""
+
+ENGINE_FLIGHT: str = "mujoco"
+"""The physics-engine robot (:mod:`dmpmanifold.engine`): the whole throw, not only the flight."""
+
+THROW_MODELS: tuple[str, ...] = FLIGHT_MODELS + (ENGINE_FLIGHT,)
+"""Names accepted wherever a throw is simulated (``simulate_throws``, the CLI, the study)."""
 
 
 @dataclass(frozen=True)
@@ -60,10 +66,10 @@ class Landing:
     velocity_mps: np.ndarray
 
 
-def check_flight(flight: str) -> str:
+def check_flight(flight: str, allowed: tuple[str, ...] = FLIGHT_MODELS) -> str:
     """Return ``flight`` if it names a known model, else raise naming the choices."""
-    if flight not in FLIGHT_MODELS:
-        raise ValidationError(f"flight must be one of {', '.join(FLIGHT_MODELS)}; got {flight!r}")
+    if flight not in allowed:
+        raise ValidationError(f"flight must be one of {', '.join(allowed)}; got {flight!r}")
     return flight
 
 

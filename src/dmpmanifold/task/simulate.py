@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ..data.columns import ALL_COLUMNS
-from .flight import attenuation_factor, check_flight, land
+from .flight import ENGINE_FLIGHT, THROW_MODELS, attenuation_factor, check_flight, land
 from .throw import ThrowingTask, check_meta, default_task
 
 
@@ -67,6 +67,7 @@ def simulate_throws(
     flight: str = "ballistic",
     task: ThrowingTask | None = None,
     enforce_box: bool = True,
+    n_jobs: int = 1,
 ) -> ThrowResult:
     """Throw a batch of balls: endpoint meta parameters -> landing task parameters.
 
@@ -78,14 +79,17 @@ def simulate_throws(
         Endpoint azimuth [rad] (0 = straight ahead, +x; positive counter-clockwise from above).
     h : array_like, shape (n,)
         Endpoint height above the floor [m].
-    flight : {"ballistic", "attenuated", "drag", "attenuated_drag"}
-        Flight model (see :mod:`dmpmanifold.task.flight`).
+    flight : {"ballistic", "attenuated", "drag", "attenuated_drag", "mujoco"}
+        Flight model (see :mod:`dmpmanifold.task.flight`); ``"mujoco"`` runs the whole throw on
+        the physics-engine HP6 (:mod:`dmpmanifold.engine`; ~0.2 s per throw).
     task : ThrowingTask, optional
         The task (typical throw and fixed meta parameters); the default task if omitted.
     enforce_box : bool
         Refuse meta parameters outside the task's box (default). Evaluations that re-execute
         a map's slightly-outside predictions pass False; the motion model is defined there,
         but the arm check over the box no longer vouches for it.
+    n_jobs : int
+        Worker processes for ``"mujoco"`` (joblib); the other models are vectorised.
 
     Returns
     -------
@@ -96,9 +100,13 @@ def simulate_throws(
     OutOfRangeError
         A meta parameter lies outside the task's meta-parameter box.
     """
-    check_flight(flight)
+    check_flight(flight, THROW_MODELS)
     task = task or default_task()
     R, beta, h = check_meta(R, beta, h, task.config.box if enforce_box else None)
+    if flight == ENGINE_FLIGHT:
+        from ..engine.sim import simulate_engine_throws
+
+        return simulate_engine_throws(R, beta, h, task=task, n_jobs=n_jobs, enforce_box=enforce_box).to_throw_result()
     rel = task.release(R, beta, h, enforce_box=False)  # checked above
     v = rel.velocity_mps
     if flight in ("attenuated", "attenuated_drag"):

@@ -1,0 +1,330 @@
+"""The MuJoCo engine: the HP6 cell from the DH table, servoing, release, drag flight, sticking, export.
+
+Measured on the default task's central throw (R = 0.6 m, beta = 0, h = 0.9 m), 1 ms steps:
+tool tracking error 0.68 mm max, engine landing radius 0.65 mm (0.11 %) short of the drag
+model (0.69 mm of it from the servo's lag at release, +0.04 mm from the flight integration),
+the ball at rest 0.03 mm from its first contact, ~0.12 s of MuJoCo per throw. The bounds
+asserted below are a few times those numbers, so that a redesigned typical throw still
+passes if it is sane.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+# MuJoCo fixes its GL backend at first import: choose the head-less one before anything imports it
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+
+from dmpmanifold import simulate_throws  # noqa: E402
+from dmpmanifold.engine import (  # noqa: E402
+    DEFAULT_GAINS,
+    FileExportRobot,
+    MujocoRobot,
+    hp6_mjcf,
+    joint_trajectory_message,
+    simulate_engine_throw,
+    simulate_engine_throws,
+)
+from dmpmanifold.engine.mjcf import BALL_CONTACT, BASE_MASS_KG, MJCF_JOINT_NAMES, SERVO_FREQUENCY_HZ  # noqa: E402
+from dmpmanifold.engine.sim import EngineThrow, _engine  # noqa: E402
+from dmpmanifold.errors import UnreachableError, ValidationError  # noqa: E402
+from dmpmanifold.task.arm import DEFAULT_HP6, HP6, forward_kinematics, inverse_kinematics, joint_trajectory, throw_orientation  # noqa: E402
+from dmpmanifold.task.constants import AIR_DENSITY_KGPM3, BALL_RADIUS_M, SPHERE_DRAG_COEFFICIENT  # noqa: E402
+from dmpmanifold.task.flight import drag_landing  # noqa: E402
+from dmpmanifold.task.throw import ThrowConfig, ThrowingTask, default_task  # noqa: E402
+
+CENTRAL = (0.6, 0.0, 0.9)
+
+
+@pytest.fixture(scope="module")
+def engine() -> EngineThrow:
+    # the cached engine simulate_engine_throw uses: tests share one compiled model
+    return _engine(DEFAULT_HP6, None, 0.001, BALL_CONTACT, (800, 600))
+
+
+@pytest.fixture(scope="module")
+def central():
+    return simulate_engine_throw(*CENTRAL, record=True)
+
+
+# ----------------------------------------------------------------------------- the model
+
+
+def test_mjcf_compiles_with_the_expected_structure() -> None:
+    model = mujoco.MjModel.from_xml_string(hp6_mjcf())
+    assert (model.nq, model.nv, model.nu) == (6 + 7, 6 + 6, 12)  # six hinges + the free ball; PD pairs
+    assert [model.joint(i).name for i in range(6)] == list(MJCF_JOINT_NAMES)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert model.opt.timestep == pytest.approx(0.001)
+    total = float(model.body_mass.sum()) + BASE_MASS_KG
+    assert 120.0 < total < 140.0  # ~130 kg HP6 incl. holder and ball
+    assert model.body("ball").mass[0] == pytest.approx(0.09)
+    assert model.geom("ball").size[0] == pytest.approx(BALL_RADIUS_M)
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "overhead") >= 0
+    # the joint ranges are the arm's limits, and so are the position actuators' control ranges
+    np.testing.assert_allclose(model.jnt_range[:6, 0], DEFAULT_HP6.dh_lower_limits, atol=1e-9)
+    np.testing.assert_allclose(model.actuator_ctrlrange[:6, 1], DEFAULT_HP6.dh_upper_limits, atol=1e-9)
+    # no camera, no mat: still compiles (a lighter model for batch work)
+    bare = mujoco.MjModel.from_xml_string(hp6_mjcf(with_camera=False, mat=False))
+    assert bare.ncam == 0 and bare.ngeom < model.ngeom
+
+
+@pytest.mark.parametrize(
+    "arm",
+    [DEFAULT_HP6, HP6(a1=0.16, a2=0.6, a3=0.14, d4=-0.6, d6=-0.1, base_height=0.5, tool_offset=0.08)],
+    ids=["hp6", "modified"],
+)
+def test_tool_site_equals_arm_forward_kinematics(arm: HP6) -> None:
+    model = mujoco.MjModel.from_xml_string(hp6_mjcf(arm, with_camera=False, mat=False))
+    data = mujoco.MjData(model)
+    tool = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tool")
+    flange = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "flange")
+    rng = np.random.default_rng(7)
+    q = rng.uniform(arm.dh_lower_limits, arm.dh_upper_limits, size=(200, 6))
+    fk_tool, fk_flange = forward_kinematics(q, arm=arm), forward_kinematics(q, arm=arm, frame="flange")
+    for i in range(len(q)):
+        data.qpos[:6] = q[i]
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(data.site_xpos[tool], fk_tool[i, :3, 3], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(data.site_xmat[tool].reshape(3, 3), fk_tool[i, :3, :3], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(data.site_xpos[flange], fk_flange[i, :3, 3], atol=1e-9, rtol=0)
+
+
+def test_default_gains_give_the_documented_servo_bandwidth() -> None:
+    model = mujoco.MjModel.from_xml_string(hp6_mjcf(with_camera=False, mat=False))
+    data = mujoco.MjData(model)
+    p = np.array([0.55, 0.0, 0.7])
+    q, ok = inverse_kinematics(p, throw_orientation(p))
+    assert ok
+    data.qpos[:6] = q
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    inertia = np.diag(full)[:6]  # armature included
+    w = np.sqrt(np.asarray(DEFAULT_GAINS.kp) / inertia)
+    zeta = np.asarray(DEFAULT_GAINS.kv) / (2.0 * inertia * w)
+    np.testing.assert_allclose(w / (2 * math.pi), SERVO_FREQUENCY_HZ, rtol=0.03)
+    np.testing.assert_allclose(zeta, 1.0, rtol=0.03)
+
+
+def test_ellipsoid_drag_is_the_quadratic_law_of_the_flight_model(engine: EngineThrow) -> None:
+    m, d = engine.model, engine.data
+    area = math.pi * BALL_RADIUS_M**2
+    for speed in (0.5, 1.0, 2.0, 4.0):
+        mujoco.mj_resetData(m, d)
+        d.eq_active[engine._hold] = 0
+        d.qpos[engine._bq : engine._bq + 3] = (1.0, 0.0, 1.0)
+        d.qvel[engine._bd : engine._bd + 3] = (speed * 0.6, 0.0, speed * 0.8)
+        mujoco.mj_forward(m, d)
+        force = d.qfrc_fluid[engine._bd : engine._bd + 3]
+        quad = 0.5 * AIR_DENSITY_KGPM3 * SPHERE_DRAG_COEFFICIENT * area * speed**2
+        stokes = 6 * math.pi * 1.8e-5 * BALL_RADIUS_M * speed  # MuJoCo's viscous term
+        np.testing.assert_allclose(-force @ np.array([0.6, 0.0, 0.8]), quad + stokes, rtol=1e-6)
+        assert np.linalg.norm(np.cross(force, [0.6, 0.0, 0.8])) < 1e-12  # opposite to the velocity
+        assert stokes / quad < 0.03  # the extra term is small at throwing speeds
+
+
+@pytest.mark.parametrize(
+    "p0, v0",
+    [((0.59, 0.0, 0.65), (0.02, 0.0, 0.88)), ((0.6, 0.1, 1.2), (1.0, 0.3, 0.6)), ((0.8, 0.0, 1.0), (2.0, 0.0, 1.5))],
+)
+def test_engine_flight_matches_the_drag_model_from_the_same_state(engine: EngineThrow, p0, v0) -> None:
+    out = engine.fly(p0, v0)
+    ref = drag_landing(np.array([p0]), np.array([v0]))
+    # MuJoCo's 1 ms semi-implicit Euler lowers the ball by g dt t / 2 (~2 mm after 0.45 s):
+    # it lands ~0.6 ms early, i.e. |v_xy| * 0.6 ms short; RK4 in the drag model is exact here.
+    dt_expected = 9.80665 * 0.001 * ref.time_s[0] / 2 / abs(ref.velocity_mps[0, 2])
+    assert ref.time_s[0] - out["flight_time_s"] == pytest.approx(dt_expected, rel=0.35)
+    short = np.hypot(*v0[:2]) * dt_expected
+    assert np.linalg.norm(out["landing_position_m"][:2] - ref.position_m[0, :2]) < short + 3e-4
+
+
+# ----------------------------------------------------------------------------- the throw
+
+
+def test_engine_throw_tracks_the_plan(central) -> None:
+    tr = central.trajectory
+    # the servo starts on the plan and lags it by well under a millimetre at ~0.9 m/s
+    assert central.tracking_error_max_m < 3e-3
+    assert central.tracking_error_at_release_m < 2e-3
+    assert np.all(central.joint_error_max_rad < 5e-3)
+    assert not central.joint_limit_hit and np.all(central.joint_limit_margin_rad > 0.1)
+    assert np.all(central.speed_ratio < 1.0)
+    assert central.planned_ok
+    np.testing.assert_allclose(tr.tool_planned[-1], [0.6, 0.0, 0.9], atol=2e-3)  # the DMP ends near its goal
+    assert np.linalg.norm(tr.tool_position[-1] - tr.tool_planned[-1]) < 1e-3
+    # the release is the simulated holder's state: close to, but not exactly, the plan
+    assert np.linalg.norm(central.release_position_m - central.planned_release_position_m) < 2e-3
+    assert np.linalg.norm(central.release_velocity_mps - central.planned_release_velocity_mps) < 0.02
+    assert central.weld_offset_m < 1e-4  # the weld held the ball in the cup
+
+
+def test_engine_landing_agrees_with_the_drag_model(central) -> None:
+    task = default_task()
+    drag = simulate_throws([CENTRAL[0]], [CENTRAL[1]], [CENTRAL[2]], flight="drag", task=task)
+    ballistic = simulate_throws([CENTRAL[0]], [CENTRAL[1]], [CENTRAL[2]], flight="ballistic", task=task)
+    land = central.landing_position_m
+    # measured: |dr| ~ 0.1 mm (0.02 %); allowed: 1 % of r and 5 mm
+    assert abs(central.r_m - drag.r[0]) < min(0.01 * drag.r[0], 5e-3)
+    assert abs(central.alpha_rad - drag.alpha[0]) < 1e-3
+    assert abs(central.flight_time_s - drag.flight_time[0]) < 5e-3
+    # Where the difference comes from: the drag model flown from the engine's release state
+    # (tracking error) lands within the integrator's ~1 mm of the engine; ballistic vs drag
+    # is the air itself (< 1 % at these speeds).
+    from_engine_release = drag_landing(central.release_position_m[None], central.release_velocity_mps[None])
+    assert np.linalg.norm(land[:2] - from_engine_release.position_m[0, :2]) < 1.5e-3
+    assert abs(ballistic.r[0] - drag.r[0]) < 0.01 * drag.r[0]
+
+
+def test_ball_sticks_where_it_lands(central, engine: EngineThrow) -> None:
+    assert central.settled and central.settle_time_s < 0.5
+    assert central.slide_m < 5e-3 and central.rebound_m < 1e-3
+    assert abs(central.rest_r_m - central.r_m) < 5e-3
+    assert central.rest_position_m[2] == pytest.approx(BALL_RADIUS_M, abs=1e-3)  # a slight sink only
+    # a fast, flat arrival (2 m/s forward, 4.5 m/s down) still stops within a few mm
+    out = engine.fly((0.8, 0.0, 1.0), (2.0, 0.0, -1.0))
+    assert out["settled"] and out["slide_m"] < 6e-3 and out["rebound_m"] < 1e-3
+
+
+def test_one_throw_takes_well_under_a_second(central) -> None:
+    again = simulate_engine_throw(*CENTRAL)  # warm: the model is compiled once per process
+    assert again.compute_time_s < 1.0
+    np.testing.assert_allclose(again.landing_position_m, central.landing_position_m, atol=1e-12)  # deterministic
+
+
+def test_engine_peak_speed_release_is_near_the_planned_one(central) -> None:
+    res = simulate_engine_throw(*CENTRAL, release="engine_peak_speed")
+    assert abs(res.release_time_s - central.release_time_s) < 0.02
+    assert np.linalg.norm(res.landing_position_m - central.landing_position_m) < 2e-3
+
+
+def test_release_jitter_is_seeded(central) -> None:
+    a = simulate_engine_throw(*CENTRAL, release_jitter_s=0.005, seed=3)
+    b = simulate_engine_throw(*CENTRAL, release_jitter_s=0.005, seed=3)
+    c = simulate_engine_throw(*CENTRAL, release_jitter_s=0.005, seed=4)
+    assert a.release_time_s == b.release_time_s != c.release_time_s
+    assert a.release_time_s != central.release_time_s
+
+
+def test_unreachable_throw_raises_with_the_reason() -> None:
+    # a wind-up close to the base at mid height, where the elbow cannot fold far enough
+    task = ThrowingTask(ThrowConfig(start_m=(0.35, 0.0, 0.35), control1_m=(0.2, 0.0, 0.35), control2_m=(0.3, 0.0, 0.65)))
+    with pytest.raises(UnreachableError, match="IK failed"):
+        simulate_engine_throw(*CENTRAL, task=task)
+    batch = simulate_engine_throws([0.6], [0.0], [0.9], task=task, on_unreachable="nan")
+    assert not batch.ok[0] and np.isnan(batch.r[0]) and "IK failed" in batch.reason[0]
+
+
+def test_joint_limit_hit_is_reported(engine: EngineThrow) -> None:
+    arm = engine.arm
+    t = np.arange(0.0, 1.5005, 0.001)
+    q = np.tile(arm.q0, (t.size, 1))
+    q[:, 4] = arm.q0[4] + (arm.dh_upper_limits[4] + 0.2 - arm.q0[4]) * np.clip(t / 1.0, 0.0, 1.0)  # B past its stop
+    out = engine.run(t, q, np.gradient(q, t, axis=0), 0.5)
+    assert out["joint_limit_hit"] and out["joint_limit_margin_rad"][4] <= 0.0
+    assert np.all(out["joint_limit_margin_rad"][[0, 1, 2, 3, 5]] > 0.5)
+
+
+def test_batch_in_parallel_equals_one_at_a_time(central) -> None:
+    R, beta, h = [0.6, 0.5, 0.7], [0.0, 0.2, -0.3], [0.9, 0.6, 1.3]
+    serial = simulate_engine_throws(R, beta, h)
+    parallel = simulate_engine_throws(R, beta, h, n_jobs=2)
+    np.testing.assert_array_equal(serial.landing_position, parallel.landing_position)
+    np.testing.assert_allclose(serial.landing_position[0], central.landing_position_m, atol=1e-12)
+    thr = serial.to_throw_result()
+    assert thr.flight == "mujoco" and len(thr) == 3
+    np.testing.assert_allclose(thr.r, np.hypot(thr.landing_position[:, 0], thr.landing_position[:, 1]))
+    assert thr.to_frame().shape[0] == 3
+
+
+# ----------------------------------------------------------------------------- robots
+
+
+def _planned(task=None):
+    task = task or default_task()
+    roll = task.motion(*CENTRAL)
+    return joint_trajectory(roll.t, roll.position[0])
+
+
+def test_file_export_robot_writes_a_ros_trajectory(tmp_path) -> None:
+    traj = _planned()
+    res = FileExportRobot(tmp_path / "throw.json", stride=10).execute(traj)
+    msg = json.loads((tmp_path / "throw.json").read_text())
+    assert msg["joint_names"] == ["joint_s", "joint_l", "joint_u", "joint_r", "joint_b", "joint_t"]
+    pts = msg["points"]
+    assert len(pts) == res.details["n_points"] == (traj.times.size - 1) // 10 + 1
+    first, last = pts[0], pts[-1]
+    # controller convention: 0 at the mastering pose, so q_c = q_dh - q0 (all signs +1)
+    np.testing.assert_allclose(first["positions"], traj.q[0] - DEFAULT_HP6.q0, atol=1e-12)
+    np.testing.assert_allclose(last["velocities"], traj.qdot[-1], atol=1e-12)
+    assert last["time_from_start"] == {"sec": 5, "nanosec": 0}
+    assert pts[1]["time_from_start"] == {"sec": 0, "nanosec": 10_000_000}
+    assert all(0 <= p["time_from_start"]["nanosec"] < 1_000_000_000 for p in pts)
+    np.testing.assert_allclose(res.final_configuration, traj.q[-1])
+    assert sorted(os.listdir(tmp_path)) == ["throw.json"]  # atomic: no temporary left behind
+
+    import yaml
+
+    FileExportRobot(tmp_path / "throw.yaml", stride=100).execute(traj)
+    ymsg = yaml.safe_load((tmp_path / "throw.yaml").read_text())
+    assert ymsg["joint_names"] == msg["joint_names"] and len(ymsg["points"]) == 51
+    np.testing.assert_allclose(ymsg["points"][-1]["positions"], pts[-1]["positions"])
+
+
+def test_message_refuses_bad_trajectories(tmp_path) -> None:
+    traj = _planned()
+    bad = type(traj)(traj.times, traj.q.copy(), traj.qdot, traj.ik_ok)
+    bad.q[10] = np.nan
+    with pytest.raises(ValidationError, match="NaN"):
+        joint_trajectory_message(bad)
+    batch = type(traj)(traj.times, traj.q[None], traj.qdot[None], traj.ik_ok[None])
+    with pytest.raises(ValidationError, match="one trajectory"):
+        joint_trajectory_message(batch)
+    with pytest.raises(ValidationError):
+        joint_trajectory_message(traj, stride=0)
+    with pytest.raises(ValidationError, match=".json"):
+        FileExportRobot(tmp_path / "throw.txt")
+    with pytest.raises(ValidationError, match="no trajectory"):
+        FileExportRobot(tmp_path / "t.json").final_configuration()
+
+
+def test_mujoco_robot_reports_the_landing_and_final_configuration(central) -> None:
+    robot = MujocoRobot()
+    res = robot.execute(_planned())
+    np.testing.assert_allclose(res.landing_position_m, central.rest_position_m, atol=1e-3)
+    assert res.r_m == pytest.approx(central.rest_r_m, abs=1e-3)
+    np.testing.assert_allclose(robot.final_configuration(), central.trajectory.q_planned[-1], atol=2e-3)
+    np.testing.assert_allclose(res.final_configuration_controller(), res.final_configuration - DEFAULT_HP6.q0)
+
+
+# ----------------------------------------------------------------------------- camera
+
+
+def test_rendered_landing_is_found_by_the_vision_code_within_5mm() -> None:
+    vision = pytest.importorskip("dmpmanifold.vision")
+    from dmpmanifold.vision.synthetic import RenderingUnavailableError
+
+    try:
+        res = simulate_engine_throw(*CENTRAL, render=True)
+    except RenderingUnavailableError as exc:
+        pytest.skip(f"off-screen rendering unavailable: {exc}")
+    img, cam = res.image_bgr, res.camera
+    assert img.shape == (600, 800, 3) and img.dtype == np.uint8
+    fx = res.camera_matrix[0, 0]
+    assert fx == pytest.approx(300.0 / math.tan(math.radians(20.0)))  # from fovy = 40 deg, 600 px high
+    # the camera's exact model puts the resting ball where the detector sees it ...
+    det = vision.detect_ball(img)
+    truth_px = cam.project(res.rest_position_m)
+    assert np.hypot(det.u - truth_px[0], det.v - truth_px[1]) < 1.0
+    # ... and calibrating from the mat's fiducials maps it back to the floor within 5 mm
+    px, floor = vision.mat_marker_pixels(cam)
+    cal = vision.Calibration.from_points(px, floor, camera_position_m=cam.position_m)
+    xy = cal.contact_point(det.pixel)
+    assert np.linalg.norm(xy - res.rest_position_m[:2]) < 5e-3
