@@ -242,7 +242,11 @@ def write_report(results: dict[str, Any], cfg: StudyConfig, out: Path) -> dict[s
     from ..task.ranges import task_ranges
 
     out.mkdir(parents=True, exist_ok=True)
-    results.setdefault("ranges", task_ranges(q=11, flights=tuple(dict.fromkeys(cfg.flights + (cfg.table1_robot_flight,)))))
+    from ..task.flight import FLIGHT_MODELS
+
+    # the engine throws ~5 per second: its spread is Table I's business, not an 11^3 grid's
+    fast = tuple(f for f in dict.fromkeys(cfg.flights + (cfg.table1_robot_flight,)) if f in FLIGHT_MODELS)
+    results.setdefault("ranges", task_ranges(q=11, flights=fast))
     figures.plot_typical_throw(out / "typical_throw.png")
     figures.plot_kernels(results["kernels"], out / "fig7_kernels.png")
     figures.plot_sizes(results["sizes"], out / "fig8_sizes.png")
