@@ -36,7 +36,7 @@ from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, Valid
 from ..estimators.map import TaskMetaMap
 from ..persistence import load_bundle, save_bundle
 from ..task.flight import ENGINE_FLIGHT, FLIGHT_MODELS, attenuation_factor, check_flight, land
-from ..task.throw import ThrowConfig, ThrowingTask, default_task
+from ..task.throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from .support import TrainingSupport
 
 FORMAT_VERSION = 1
@@ -185,6 +185,9 @@ class Adapter:
             flight = info_flight if info_flight in FLIGHT_MODELS else ("drag" if info_flight == ENGINE_FLIGHT else "ballistic")
         self.flight = check_flight(flight)
         self.landing_tol = dict(DEFAULT_LANDING_TOL, **(landing_tol or {}))
+        missing = {"R_m", "beta_deg", "h_m"} - set(model.inputs + model.outputs)
+        if missing:
+            raise ValidationError(f"the map must give the endpoint: {sorted(missing)} neither input nor output")
         if model.training_inputs is None:
             raise ValidationError("the map carries no training inputs; fit it with TaskMetaMap.fit before adapting")
         self.support = TrainingSupport(model.training_inputs, model.inputs)
@@ -205,7 +208,7 @@ class Adapter:
     # -------------------------------------------------------------- forward model
     def _land(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, S: np.ndarray | None = None):
         if S is None:
-            S = self.task.transforms(R, beta, h, enforce_box=False)
+            S = self.task.transforms_to(endpoint_position(R, beta, h))
         rel = self.task.release_from_transforms(S)
         v = rel.velocity_mps
         if self.flight in ("attenuated", "attenuated_drag"):
@@ -303,8 +306,10 @@ class Adapter:
         if on_refusal not in ("raise", "flag"):
             raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
         r, a, h_in, X = self._targets(r_m, alpha_rad, h_m)
-        R, beta, h, _ = self.model.predict_meta(r, a, h_in)
-        R, beta, h = (np.asarray(v, float).copy() for v in (R, beta, h))
+        y, _ = self.model.predict_array(X)  # X was checked by _targets
+        col = dict(zip(self.model.outputs, y.T))
+        col.update(zip(self.model.inputs, X.T))
+        R, beta, h = col["R_m"].copy(), np.deg2rad(col["beta_deg"]), col["h_m"].copy()
         if refine:
             R, beta = self._refine(r, a, R, beta, h, int(refine))
         meta_ok = (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
@@ -314,7 +319,7 @@ class Adapter:
                 f"the map answers target {i} with an impossible endpoint (R {R[i]:.3g} m, h {h[i]:.3g} m, "
                 f"beta {np.rad2deg(beta[i]):.3g} deg)", target=self._target_dict(r, a, h_in, i),
                 nearest=self._nearest(X[i : i + 1]), reason="impossible endpoint")
-        S = self.task.transforms(R, beta, h, enforce_box=False)  # (n, 3, 3)
+        S = self.task.transforms_to(endpoint_position(R, beta, h))  # (n, 3, 3)
         rel, v, q = self._land(R, beta, h, S)
         reasons = self._checks(X, R, beta, h, r, a, q)
         refused = np.array([bool(w) for w in reasons])

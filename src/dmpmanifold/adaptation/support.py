@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import Delaunay, QhullError
+from scipy.spatial import ConvexHull, QhullError
 
 
 class TrainingSupport:
@@ -28,10 +28,11 @@ class TrainingSupport:
         self.scale = np.where(span > 0, span, 1.0)
         self.slack = range_slack
         z = (self.inputs - self.low) / self.scale
+        # facets as half-spaces a.z + b <= 0: the inside test is one small product per query
         try:
-            self._hull = Delaunay(z) if len(z) > z.shape[1] else None
+            self._facets = ConvexHull(z).equations if len(z) > z.shape[1] else None  # (n_facets, n_in + 1)
         except QhullError:  # degenerate (e.g. a flat factorial in one input)
-            self._hull = None
+            self._facets = None
 
     def _z(self, X: np.ndarray) -> np.ndarray:
         return (X - self.low) / self.scale
@@ -43,10 +44,10 @@ class TrainingSupport:
 
     def in_hull(self, X: np.ndarray) -> np.ndarray:
         """(n,) bool: inside the convex hull of the training inputs (range only if degenerate)."""
-        if self._hull is None:
+        if self._facets is None:
             return self.in_range(X)
-        z = np.clip(self._z(X), -self.slack, 1 + self.slack)  # clip so points on the faces count
-        return self._hull.find_simplex(z, tol=1e-9) >= 0
+        z = self._z(X)
+        return np.max(z @ self._facets[:, :-1].T + self._facets[:, -1], axis=1) <= 1e-9 + self.slack
 
     def nearest(self, X: np.ndarray, keep: tuple[str, ...] = ()) -> np.ndarray:
         """(n, n_in): the training input nearest to each query (standardised distance).

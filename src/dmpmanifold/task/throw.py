@@ -264,7 +264,21 @@ class ThrowingTask:
     def transforms(self, R_m, beta_rad, h_m, enforce_box: bool = True) -> np.ndarray:
         """The TDMP landmark transforms ``S`` (n, 3, 3) of the throws."""
         goal = self.endpoint(R_m, beta_rad, h_m, enforce_box)
-        return self.tdmp.transform_matrices(np.broadcast_to(self.start_m, goal.shape), goal)
+        return self.transforms_to(goal)
+
+    def transforms_to(self, goal_m: np.ndarray) -> np.ndarray:
+        """Transforms ``S`` (n, 3, 3) for checked endpoints ``goal_m`` (n, 3): the run-time path."""
+        return self._transform_fn(self._typical_delta, goal_m - self.start_m)
+
+    @cached_property
+    def _typical_delta(self) -> np.ndarray:
+        return self.tdmp.typical_goal - self.tdmp.typical_start  # (3,)
+
+    @cached_property
+    def _transform_fn(self):
+        from ..dmp.tdmp import per_axis_transforms, similarity_transforms
+
+        return similarity_transforms if self.tdmp.transform == "similarity" else per_axis_transforms
 
     def release(self, R_m, beta_rad, h_m, enforce_box: bool = True) -> Release:
         """Release states at the end effector's peak speed, for a batch, without a rollout.
