@@ -132,8 +132,20 @@ def _json_params(params: dict[str, Any]) -> dict[str, Any]:
     return {k: conv(v) for k, v in params.items()}
 
 
+def _import_known_kinds() -> None:
+    """Import the modules of every known map class, so that their classes register."""
+    import importlib
+
+    from .map import METHODS
+
+    for module, _ in set(METHODS.values()):
+        importlib.import_module(module)
+
+
 def estimator_class(kind: str) -> type:
     """The registered map class saved under ``kind`` (its class name)."""
+    if kind not in _REGISTRY:
+        _import_known_kinds()
     if kind not in _REGISTRY:
         raise ModelFileError(f"unknown map kind {kind!r} (known: {sorted(_REGISTRY)})")
     return _REGISTRY[kind]
@@ -141,7 +153,8 @@ def estimator_class(kind: str) -> type:
 
 def load_estimator(path: str | os.PathLike) -> MapEstimatorMixin:
     """Load any map saved by ``save``, whatever its class."""
-    meta, arrays, kind = load_bundle(path, tuple(_REGISTRY), 0 if not _REGISTRY else _peek_version(path))
+    version = _peek_version(path)  # imports the class's module if needed
+    meta, arrays, kind = load_bundle(path, tuple(_REGISTRY), version)
     return _REGISTRY[kind]._from_bundle(meta, arrays, path)  # type: ignore[attr-defined]
 
 
@@ -153,9 +166,9 @@ def _peek_version(path: str | os.PathLike) -> int:
     try:
         record = json.loads((Path(path) / MODEL_JSON).read_text())
         kind = record["kind"]
-        cls = _REGISTRY[kind]
+        cls = estimator_class(kind)
     except FileNotFoundError:
         raise ModelFileError(f"{path} is not a dmpmanifold model folder") from None
-    except (json.JSONDecodeError, KeyError, TypeError):
+    except (json.JSONDecodeError, KeyError, TypeError, ModelFileError):
         raise ModelFileError(f"{path} does not hold a known map kind (known: {sorted(_REGISTRY)})") from None
     return cls._format_version  # type: ignore[attr-defined]

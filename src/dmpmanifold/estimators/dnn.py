@@ -3,33 +3,43 @@
 The paper (Sec. 3.2.2, 4.4.3, 5.3) learns the map with ReLU networks trained on the mean
 absolute error with Adam (batch 32, at most 1000 epochs, early stop after 10 epochs without
 validation gain on a random 20 % split) and picks hidden layers x neurons x learning rate by
-a grid search on the validation MAE. :class:`DNNEstimator` does exactly that, but trains every
-grid member *side by side* instead of one after the other.
+a grid search on the validation MAE. :class:`DNNEstimator` does that, but trains every grid
+member *side by side* instead of one after the other.
 
 How the grid is stacked
 -----------------------
-Members are grouped by width (one :class:`_Stack` per distinct number of neurons), so no
-weight or multiply is spent on padded neurons. Inside a stack the members are sorted deepest
-first; hidden layer ``l`` is one batched matmul over the first ``n_l`` members (those deeper
-than ``l``), and each member leaves for the output layer right after its own last hidden layer.
-Nothing is padded, nothing needs a mask, and every member is exactly the network it would be
-alone. Forward and backward passes are written out by hand (a ReLU MLP with an L1 loss has a
-five-line gradient) and Adam is applied to one flat buffer per stack holding every member's
-parameters, with a per-element learning rate. Why not autograd or ``torch.func.vmap``: at
-these sizes (batch 32, width <= 64) the run time is dominated by the number of tensor
-operations per step, not by arithmetic; the hand-written pass needs about five operations per
-layer per stack into preallocated buffers, whereas autograd (and vmap over
-``functional_call``) adds graph bookkeeping and per-parameter optimiser work to each step.
-A member that stops early is removed from its stack (the stack is rebuilt without it), so the
-cost of a step shrinks as the grid converges.
+One :class:`_Stack` per distinct width in the grid. Inside a stack the members are sorted
+deepest first; hidden layer ``l`` is one ``torch.bmm`` over the first ``n_l`` members (those
+deeper than ``l``), and each member goes to the output layer right after its own last hidden
+layer. So no depth is padded and no layer is an identity stand-in: every member computes
+exactly its own network, with its own learning rate (a per-element lr buffer) and its own
+early stopping. A stopped member is dropped from its stack (the stack is rebuilt from the
+survivors' weights and Adam moments), so steps get cheaper as the grid converges.
+
+The forward and backward passes are written out (an MLP with ReLU and an L1 loss has a short
+closed-form gradient) into preallocated buffers and bound once as a list of calls; biases ride
+along as a trailing column of ones, so each layer costs one matmul forward and two backward.
+Adam runs on one flat buffer per stack that holds every member's parameters. Why not
+autograd + ``torch.optim`` or ``torch.func.vmap`` over ``functional_call``: at these sizes
+(batch 32, width <= 64, one CPU thread) a step is bound by the *number* of tensor operations,
+~2-3 us each, not by arithmetic. The hand-written step is ~5 operations per layer per stack
+plus 4 for Adam; autograd adds graph construction and its own backward operations, vmap adds
+batching-rule dispatch on top, and a per-parameter optimiser adds work per tensor.
+
+Measured with ``benchmarks/bench_grid_search.py`` (48 networks, 500 tuples, one thread, a
+shared two-core machine): 2.4-2.8 s for the grid against 17.5 s for scikit-learn's
+MLPRegressor fitted one after the other (6-7x), selecting a network with a 0.6x validation
+MAE. What is left is mostly the per-operation cost (~60 operations per step of a stack) and
+the one member that trains longest (510 epochs there) in its own stack.
 
 Every member draws its initial weights from its own ``torch.Generator`` seeded from
 ``(random_state, depth, width)``; the validation split and the mini-batch order come from a
-generator seeded with ``random_state`` alone. A grid of one therefore trains exactly the
-network that the same configuration is inside the full grid.
+generator seeded with ``random_state`` alone and are the same for every member. A grid of one
+therefore trains the same network as the same configuration inside the full grid, up to the
+rounding of batched matmuls of another batch count (a test checks 1e-10 agreement in float64).
 
 Prediction needs no torch: the selected network is kept as NumPy arrays and evaluated with a
-handful of matmuls.
+handful of matmuls (about 10-30 us for one query).
 """
 
 from __future__ import annotations
@@ -47,7 +57,8 @@ import numpy as np
 import torch
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils import check_random_state
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.validation import validate_data
 
 from ..errors import ValidationError
 from ._base import MapEstimatorMixin
@@ -225,6 +236,8 @@ class _Stack:
         n_in: int,
         n_out: int,
         out_weights: torch.Tensor,
+        x_train: torch.Tensor,
+        y_train: torch.Tensor,
         batch_sizes: set[int],
         x_val: torch.Tensor,
         y_val: torch.Tensor,
@@ -261,7 +274,7 @@ class _Stack:
         self.m = torch.zeros(n_par, **kw)
         self.v = torch.zeros(n_par, **kw)
         self.lr = torch.empty(n_par, **kw)
-        self._denom = torch.empty(n_par, **kw)
+        self._scratch = torch.empty(n_par, **kw)  # Adam's step direction
         self.W = self._views(self.theta)
         self.gW = self._views(self.grad)
         # backward needs W without its bias row, transposed: (n_l, width, fan_in)
@@ -272,14 +285,21 @@ class _Stack:
                 sources += list(moments[order[r]])
             for buf, src in zip((self.theta, self.m, self.v), sources):
                 for target, mat in zip(self._member_views(self._views(buf), r), src):
-                    self._pad_into(target, mat, mem.width)
+                    self._pad_into(target, mat)
             for target in self._member_views(self._views(self.lr), r):
                 target.fill_(mem.lr)
         self._step_t = torch.zeros((), dtype=torch.float32, device=device)  # fused Adam reads it
-        self.plans = {b: _Plan(self, b) for b in batch_sizes}
-        self.val_plan = _Plan(self, len(x_val))
-        self.val_plan.x_head.copy_(x_val)
-        self.val_plan.y.copy_(y_val)
+        # one set of buffers and bound calls per batch size (a full and a last, smaller batch);
+        # each step gathers its rows into the batch buffers, so the calls never change
+        self._x_train, self._y_train = x_train, y_train
+        self._plans = {}
+        for size in batch_sizes:
+            x = torch.empty(size, n_in + 1, **kw)
+            y = torch.empty(size, n_out, **kw)
+            self._plans[size] = (x, y, _step_calls(self, _Buffers(self, size), x, y)[1])
+        self._val_buffers = _Buffers(self, len(x_val))
+        self._val_calls = _step_calls(self, self._val_buffers, x_val, y_val)[0]
+        self._y_val = y_val
 
     # -- layout ---------------------------------------------------------------------------
     def _views(self, flat: torch.Tensor) -> list[torch.Tensor]:
@@ -293,7 +313,7 @@ class _Stack:
         return [views[l][row] for l in range(depth)] + [views[-1][row]]
 
     @staticmethod
-    def _pad_into(target: torch.Tensor, mat: torch.Tensor, width: int) -> None:
+    def _pad_into(target: torch.Tensor, mat: torch.Tensor) -> None:
         # mat: (fan_in + 1, fan_out) true size, bias in its last row; target is wider/taller
         fan_in, fan_out = mat.shape[0] - 1, mat.shape[1]
         target[:fan_in, :fan_out].copy_(mat[:fan_in])
@@ -308,10 +328,6 @@ class _Stack:
         fans = [self.n_in] + [mem.width] * mem.depth
         return [(fans[l], mem.width) for l in range(mem.depth)] + [(mem.width, self.n_out)]
 
-    def row_size(self, row: int) -> int:
-        """Number of (padded) parameters of a member in this stack."""
-        return sum(v.numel() for v in self._member_views(self.W, row))
-
     def member_state(self, row: int) -> tuple[list[torch.Tensor], ...]:
         """A member's parameters and Adam moments at their true size (copies)."""
         sizes = self._true_sizes(row)
@@ -320,23 +336,23 @@ class _Stack:
             for buf in (self.theta, self.m, self.v)
         )
 
-    def member_params_numpy(self, row: int) -> list[np.ndarray]:
-        """A member's augmented matrices (true size) as float64 arrays."""
-        sizes = self._true_sizes(row)
-        return [
-            self._unpad(v, fi, fo).cpu().numpy().astype(np.float64)
-            for v, (fi, fo) in zip(self._member_views(self.W, row), sizes)
-        ]
+    def member_snapshot(self, row: int) -> list[torch.Tensor]:
+        """Copies of a member's augmented matrices at their true size."""
+        views = self._member_views(self.W, row)
+        if self.members[row].width == self.width:  # nothing padded: a plain copy
+            return [v.clone() for v in views]
+        return [self._unpad(v, fi, fo) for v, (fi, fo) in zip(views, self._true_sizes(row))]
 
     # -- passes -----------------------------------------------------------------------------
-    def train_step(self, xb: torch.Tensor, yb: torch.Tensor) -> None:
-        """One Adam step of every member on the mini-batch ``(xb, yb)``."""
-        p = self.plans[len(xb)]
-        p.x_head.copy_(xb)
-        p.y.copy_(yb)
-        for call in p.train_calls:
-            call()
-        self._adam()
+    def train_epoch(self, batches: Sequence[torch.Tensor]) -> None:
+        """One epoch of Adam steps of every member; ``batches`` holds each step's training rows."""
+        for rows in batches:
+            x, y, calls = self._plans[len(rows)]
+            torch.index_select(self._x_train, 0, rows, out=x)
+            torch.index_select(self._y_train, 0, rows, out=y)
+            for call in calls:
+                call()
+            self._adam()
 
     def _adam(self) -> None:
         self.step_count += 1
@@ -344,10 +360,11 @@ class _Stack:
         if _fused_adam is not None:
             # Adam's step direction -m_hat / (sqrt(v_hat) + eps) for the whole buffer in one
             # kernel call (lr = 1 on a zeroed scratch), then scaled by each member's own lr.
-            # The fused kernel takes one lr per call; a call per member and layer instead
-            # costs ~2 us per tensor, which dominates the narrow stacks.
+            # The kernel takes one lr per call; grouping the members' chunks by lr instead
+            # means ~80 tensors per call at ~2 us each, which dominated the narrow stacks.
+            # A weight with zero gradient gets a zero step: the padding stays exactly 0.
             self._step_t.fill_(t)
-            d = self._denom
+            d = self._scratch
             d.zero_()
             _fused_adam(
                 [d], [self.grad], [self.m], [self.v], [], [self._step_t],
@@ -358,7 +375,7 @@ class _Stack:
         # same arithmetic as torch.optim.Adam (single-tensor path) with a per-element lr
         bc1 = 1.0 - _BETA1**t
         bc2_sqrt = math.sqrt(1.0 - _BETA2**t)
-        g, d = self.grad, self._denom
+        g, d = self.grad, self._scratch
         self.m.lerp_(g, 1.0 - _BETA1)
         self.v.mul_(_BETA2).addcmul_(g, g, value=1.0 - _BETA2)
         torch.sqrt(self.v, out=d)
@@ -368,11 +385,10 @@ class _Stack:
 
     def validation_mae(self) -> np.ndarray:
         """Per-member, per-output MAE on the validation rows (scaled units), shape (n_members, n_out)."""
-        p = self.val_plan
-        for call in p.forward_calls:
+        for call in self._val_calls:
             call()
-        torch.sub(p.out, p.y, out=p.dout)
-        return p.dout.abs_().mean(dim=1).cpu().numpy().astype(np.float64)
+        err = self._val_buffers.out.sub_(self._y_val).abs_()  # (n_members, n_val, n_out)
+        return err.mean(dim=1).cpu().numpy().astype(np.float64)
 
 
 def _group_members(members: Sequence[_Member]) -> list[list[_Member]]:
@@ -392,7 +408,7 @@ class _GridResult:
     best_epoch: np.ndarray  # (G,) 1-based epoch of best_loss
     n_epochs: np.ndarray  # (G,) epochs run
     curves: np.ndarray  # (G, max_epochs) validation loss per epoch, NaN once stopped
-    best_weights: dict[int, list[np.ndarray]]  # member -> augmented matrices at best_epoch
+    best_weights: dict[int, list[torch.Tensor]]  # member -> augmented matrices at best_epoch
 
 
 def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: int, cfg: dict[str, Any]) -> _GridResult:
@@ -413,15 +429,18 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
     Xt = torch.as_tensor(Xs, dtype=dtype, device=device)
     Yt = torch.as_tensor(Ys, dtype=dtype, device=device)
     tr, va = order.train_idx.to(device), order.val_idx.to(device)
-    x_tr, y_tr = Xt[tr], Yt[tr]  # (n_train, n_in), (n_train, n_out)
+    ones = torch.ones(len(Xt), 1, dtype=dtype, device=device)
+    Xa = torch.cat([Xt, ones], dim=1)  # (n, n_in + 1): inputs with the bias input 1
     batches = _batches(len(tr), cfg["batch_size"])
     weights = cfg["weights"]  # (n_out,), sums to 1
     stack_kw: dict[str, Any] = dict(
         n_in=n_in,
         n_out=n_out,
         out_weights=torch.as_tensor(weights, dtype=torch.float64),
-        batch_sizes={e - s for s, e in batches},
-        x_val=Xt[va],
+        x_train=Xa[tr],
+        y_train=Yt[tr],
+        batch_sizes={e - b for b, e in batches},
+        x_val=Xa[va],
         y_val=Yt[va],
         dtype=dtype,
         device=device,
@@ -439,41 +458,41 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
         best_weights={},
     )
     wait = np.zeros(G, dtype=np.int64)
-    # every stack sees the same shuffles; drawn up front so that stacks can run in any order
-    perms = [order.epoch().to(device) for _ in range(max_epochs)]
+    # every stack sees the same shuffles: drawn in order, on demand, kept for the next stacks
+    epoch_batches: list[list[torch.Tensor]] = []
+
+    def batches_of(epoch: int) -> list[torch.Tensor]:
+        while len(epoch_batches) < epoch:
+            perm = order.epoch().to(device)
+            epoch_batches.append([perm[b:e] for b, e in batches])
+        return epoch_batches[epoch - 1]
 
     def train_stack(group: list[_Member]) -> None:
         st = _Stack(group, [inits[(m.depth, m.width)] for m in group], None, **stack_kw)
-        done: set[int] = set()  # rows of st that have stopped but are still computed
         for epoch in range(1, max_epochs + 1):
-            xe, ye = x_tr[perms[epoch - 1]], y_tr[perms[epoch - 1]]
-            for s, e in batches:
-                st.train_step(xe[s:e], ye[s:e])
+            st.train_epoch(batches_of(epoch))
             mae = st.validation_mae()  # (n_members, n_out)
             loss = mae @ weights  # (n_members,)
+            stopped = set()
             for row, mem in enumerate(st.members):
-                if row in done:
-                    continue
                 i = mem.index
                 res.n_epochs[i] = epoch
                 res.curves[i, epoch - 1] = loss[row]
                 if np.isfinite(loss[row]) and loss[row] < res.best_loss[i] - tol:
                     res.best_loss[i], res.best_mae[i], res.best_epoch[i] = loss[row], mae[row], epoch
-                    res.best_weights[i] = st.member_params_numpy(row)
+                    res.best_weights[i] = st.member_snapshot(row)
                     wait[i] = 0
                 else:
                     wait[i] += 1
                 # a diverged member (NaN/inf) cannot recover: stop it at once
                 if wait[i] >= patience or not np.isfinite(loss[row]):
-                    done.add(row)
-            if len(done) == st.n_members:
+                    stopped.add(row)
+            if len(stopped) == st.n_members:
                 return
-            # Drop stopped members once they hold a quarter of the stack's weights: a rebuild
-            # costs about two epochs of a narrow stack, whose step time hardly depends on how
-            # many members it holds, while a wide stack's step time is proportional to them.
-            # Until then a stopped member keeps training unseen (rows are independent).
-            if done and sum(st.row_size(r) for r in done) >= 0.25 * st.theta.numel():
-                keep = [r for r in range(st.n_members) if r not in done]
+            if stopped:
+                # rebuild without the stopped members (costs ~2 ms, about one epoch of a narrow
+                # stack); a wide stack's step time is proportional to the members it holds
+                keep = [r for r in range(st.n_members) if r not in stopped]
                 states = [st.member_state(r) for r in keep]
                 st = _Stack(
                     [st.members[r] for r in keep],
@@ -482,7 +501,6 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
                     step=st.step_count,
                     **stack_kw,
                 )
-                done = set()
 
     with torch.no_grad():
         for group in _group_members(members):
@@ -576,8 +594,15 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
     Every combination of ``hidden_layers`` x ``neurons`` x ``learning_rates`` is trained
     (Adam, weighted L1 loss, mini-batches, early stopping on a seeded validation split) and
     the member with the least validation loss is kept, with its weights at its best epoch.
-    The selected network is *not* refitted on all data: like the paper, the validation rows
-    serve model selection only.
+    The kept network is *not* refitted on all rows: the paper does not mention a refit, and
+    the validation rows serve early stopping and selection only.
+
+    Inputs and outputs are standardised inside (mean and standard deviation of all rows passed
+    to ``fit``); predictions come back in the caller's units. Same data and ``random_state``
+    give a bitwise identical model on the same machine and torch build.
+
+    Typical use: ``X`` = task parameters ``(r, alpha)``, ``y`` = meta parameters
+    ``(R, beta, h)``, as in the paper; or ``X = (r, alpha, h)``, ``y = (R, beta)``.
 
     Parameters
     ----------
@@ -611,8 +636,10 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
     n_threads : int or None, default 1
         Torch intra-op threads while training (restored afterwards); None leaves torch's
         setting. One thread is the default because every operation here is small: on a
-        shared two-core machine two threads made a fit 10-30x *slower* (OpenMP workers
-        waiting for each other) and never more than ~1.3x faster. Results do not depend on it.
+        shared two-core machine two threads made a fit 15-20x *slower* (OpenMP workers
+        waiting for each other) and were never more than ~1.3x faster. The fit also flushes
+        subnormal floats to zero while it runs (see ``_torch_cpu_settings``). Results do not
+        depend on either.
 
     Attributes
     ----------
@@ -721,7 +748,9 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
             except (TypeError, ValueError):
                 raise ValidationError(f"output_weights must be numeric, got {self.output_weights!r}") from None
             if weights.shape != (n_out,):
-                raise ValidationError(f"output_weights must have shape ({n_out},) (one per output), got {weights.shape}")
+                raise ValidationError(
+                    f"output_weights must have shape ({n_out},) (one per output), got {weights.shape}"
+                )
             if not np.all(np.isfinite(weights)) or np.any(weights < 0) or weights.sum() <= 0:
                 raise ValidationError(f"output_weights must be finite, >= 0 and not all zero, got {weights.tolist()}")
             weights = weights / weights.sum()
@@ -793,7 +822,7 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
             raise ValidationError("every grid member diverged (non-finite validation loss); lower learning_rates")
         best = int(np.argmin(best_loss))  # ties: the first in grid order
         weights = cfg["weights"]
-        mats = best_weights[best]
+        mats = [m.cpu().numpy().astype(np.float64) for m in best_weights[best]]
         self.coefs_ = [m[:-1].copy() for m in mats]  # (fan_in, fan_out)
         self.intercepts_ = [m[-1].copy() for m in mats]  # (fan_out,)
         self.n_outputs_ = n_out
@@ -843,11 +872,23 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         -------
         ndarray of shape (n_samples, n_outputs_), or (n_samples,) if fit saw a 1-D ``y``
         """
-        check_is_fitted(self, "coefs_")
-        try:
-            X = validate_data(self, X, reset=False, dtype=np.float64)
-        except ValueError as exc:
-            raise ValidationError(str(exc)) from None
+        if not hasattr(self, "coefs_"):
+            raise NotFittedError(f"This {type(self).__name__} instance is not fitted yet; call fit first")
+        if type(X) is np.ndarray and X.ndim == 2 and X.dtype == np.float64 and not hasattr(self, "feature_names_in_"):
+            # the run-time path (one query per throw): the same checks as validate_data below,
+            # without its general conversion machinery, which costs ~10x the network itself
+            if X.shape[1] != self.n_features_in_:
+                raise ValidationError(
+                    f"X has {X.shape[1]} features, but {type(self).__name__} is expecting "
+                    f"{self.n_features_in_} features as input"
+                )
+            if not np.isfinite(X).all():
+                raise ValidationError("Input X contains NaN or infinity")
+        else:
+            try:
+                X = validate_data(self, X, reset=False, dtype=np.float64)
+            except ValueError as exc:
+                raise ValidationError(str(exc)) from None
         return self._forward_numpy(X)
 
     def _forward_numpy(self, X: np.ndarray) -> np.ndarray:
@@ -867,7 +908,7 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
             params["random_state"] = None  # a RandomState object cannot go into JSON
         table = {k: v for k, v in self.cv_results_.items() if k != "params"}
         meta = {
-            # overrides the base's raw get_params(): tuples/arrays are not all JSON-able
+            # replaces the base's JSON-converted get_params() (same, plus RandomState -> None)
             "params": params,
             "n_outputs": int(self.n_outputs_),
             "y_1d": bool(self._y_1d),

@@ -1,0 +1,166 @@
+"""The paper's network grid search: DNNEstimator (all members stacked) vs MLPRegressor one by one.
+
+Grid (paper Sec. 4.4.3 / 5.3): hidden layers {3, 5, 7, 8} x neurons {10, 20, 32, 64} x learning
+rate {0.01, 0.001, 0.0005} = 48 networks, Adam, batch 32, <= 1000 epochs, early stop after 10
+epochs without validation gain on a random 20 %, 500 tuples of a smooth synthetic task->meta map
+shaped like the throw: (r in [0.6, 1.6] m, alpha in [-0.8, 0.8] rad) -> (R, beta, h).
+
+Both sides get the same standardised data and run on one thread. Differences that remain:
+- loss: DNNEstimator minimises the MAE (the paper's); MLPRegressor only has the squared error;
+- stopping: DNNEstimator stops after ``patience`` epochs without any decrease of the validation
+  MAE (the paper's / Keras's rule, tol = 0); MLPRegressor after n_iter_no_change + 1 epochs
+  without a gain of ``tol`` = 1e-4 in validation R^2;
+- split: each uses its own seeded 20 % split. "Validation MAE" below is, for each side, the mean
+  over outputs of the MAE of standardised outputs on its own validation rows, for the member that
+  minimises it (the paper's selection rule); MLPRegressor's split is recovered from its seed and
+  checked against its recorded best validation R^2. A common held-out test set (5000 fresh
+  tuples) compares the two selected networks on equal terms.
+
+Usage::
+
+    python benchmarks/bench_grid_search.py            # the full 48-network grid
+    python benchmarks/bench_grid_search.py --quick    # 2 x 2 x 2 grid, a quick estimate
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+import timeit
+import warnings
+
+import numpy as np
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.metrics import r2_score
+from sklearn.model_selection import train_test_split
+from sklearn.neural_network import MLPRegressor
+from threadpoolctl import threadpool_limits
+
+from dmpmanifold.estimators.dnn import DNNEstimator
+
+FULL_GRID = dict(hidden_layers=(3, 5, 7, 8), neurons=(10, 20, 32, 64), learning_rates=(0.01, 0.001, 0.0005))
+QUICK_GRID = dict(hidden_layers=(3, 5), neurons=(10, 32), learning_rates=(0.01, 0.001))
+
+
+def synthetic_throws(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Smooth nonlinear stand-in for simulated throws: X (n, 2) = (r, alpha), Y (n, 3) = (R, beta, h)."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(0.6, 1.6, n)  # landing radius, m
+    a = rng.uniform(-0.8, 0.8, n)  # landing angle, rad
+    u = r - 0.6
+    R = 0.5 + 0.2 * np.sqrt(u) * (1 - 0.15 * a**2)  # endpoint radius, m, in [0.5, 0.7]
+    beta = a * (1 - 0.12 * u) + 0.05 * np.sin(3 * a) * u  # endpoint angle, rad
+    h = 0.4 + 0.9 * u**2 * np.cos(a) + 0.1 * np.tanh(4 * (r - 1.1))  # endpoint height, m
+    return np.column_stack([r, a]), np.column_stack([R, beta, h])
+
+
+def sklearn_validation_rows(model: MLPRegressor, n: int, n_in: int, n_out: int, seed: int) -> np.ndarray:
+    """Indices of the rows MLPRegressor held out, by replaying its random draws (weights, then split)."""
+    rs = np.random.RandomState(seed)
+    units = [n_in, *model.hidden_layer_sizes, n_out]
+    for fan_in, fan_out in zip(units[:-1], units[1:]):
+        rs.uniform(size=(fan_in, fan_out))
+        rs.uniform(size=fan_out)
+    _, val = train_test_split(np.arange(n), random_state=rs, test_size=model.validation_fraction)
+    return val
+
+
+def run_sklearn(Xs: np.ndarray, Ys: np.ndarray, grid: dict, seed: int) -> tuple[float, list[dict]]:
+    rows = []
+    t0 = time.perf_counter()
+    for depth, width, lr in itertools.product(grid["hidden_layers"], grid["neurons"], grid["learning_rates"]):
+        model = MLPRegressor(
+            hidden_layer_sizes=(width,) * depth,
+            solver="adam",
+            learning_rate_init=lr,
+            batch_size=32,
+            max_iter=1000,
+            early_stopping=True,
+            validation_fraction=0.2,
+            n_iter_no_change=10,
+            random_state=seed,
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            model.fit(Xs, Ys)
+        rows.append({"params": (depth, width, lr), "model": model, "n_iter": model.n_iter_})
+    elapsed = time.perf_counter() - t0
+    for row in rows:  # outside the timed loop
+        model = row["model"]
+        val = sklearn_validation_rows(model, len(Xs), Xs.shape[1], Ys.shape[1], seed)
+        pred = model.predict(Xs[val])
+        r2 = r2_score(Ys[val], pred)
+        if not np.isclose(r2, model.best_validation_score_, rtol=1e-9, atol=1e-12):
+            raise RuntimeError("could not recover MLPRegressor's validation split; its MAE would be wrong")
+        row["val_mae"] = float(np.abs(pred - Ys[val]).mean())
+    return elapsed, rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="2 x 2 x 2 grid instead of the paper's 4 x 4 x 3")
+    ap.add_argument("--n", type=int, default=500, help="training tuples (default 500)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-sklearn", action="store_true", help="time DNNEstimator only")
+    args = ap.parse_args()
+
+    grid = QUICK_GRID if args.quick else FULL_GRID
+    n_members = len(list(itertools.product(*grid.values())))
+    X, Y = synthetic_throws(args.n, args.seed)
+    X_test, Y_test = synthetic_throws(5000, args.seed + 1)
+    print(f"grid: {n_members} networks {grid}; {args.n} tuples; 1 thread each side")
+
+    # -- ours -------------------------------------------------------------------------------
+    est = DNNEstimator(**grid, random_state=args.seed, n_threads=1)
+    c0, t0 = time.process_time(), time.perf_counter()
+    est.fit(X, Y)
+    ours_wall, ours_cpu = time.perf_counter() - t0, time.process_time() - c0
+    ours_test = np.abs(est.predict(X_test) - Y_test).mean(axis=0)
+    epochs = est.cv_results_["n_epochs"]
+    print(f"\nDNNEstimator (stacked): {ours_wall:.2f} s wall, {ours_cpu:.2f} s CPU")
+    print(f"  epochs per member: min {epochs.min()}, median {int(np.median(epochs))}, max {epochs.max()}, "
+          f"total {epochs.sum()}")
+    print(f"  best {est.best_params_}: validation MAE (standardised) {est.best_val_mae_:.5f}")
+    print(f"  test MAE R {ours_test[0] * 1e3:.2f} mm, beta {np.degrees(ours_test[1]):.3f} deg, "
+          f"h {ours_test[2] * 1e3:.2f} mm")
+
+    # -- run-time query cost ----------------------------------------------------------------
+    one = X_test[:1]
+    n_rep = 2000
+    t_predict = min(timeit.repeat(lambda: est.predict(one), number=n_rep, repeat=3)) / n_rep
+    t_forward = min(timeit.repeat(lambda: est._forward_numpy(one), number=n_rep, repeat=3)) / n_rep
+    print(f"  one query: predict {t_predict * 1e6:.1f} us (input checks included), "
+          f"network alone {t_forward * 1e6:.1f} us")
+
+    if args.no_sklearn:
+        return
+
+    # -- scikit-learn, one network after the other -------------------------------------------
+    x_mean, x_std = X.mean(axis=0), X.std(axis=0)
+    y_mean, y_std = Y.mean(axis=0), Y.std(axis=0)
+    Xs, Ys = (X - x_mean) / x_std, (Y - y_mean) / y_std  # the standardisation DNNEstimator applies
+    with threadpool_limits(limits=1):
+        c0 = time.process_time()
+        skl_wall, rows = run_sklearn(Xs, Ys, grid, args.seed)
+        skl_cpu = time.process_time() - c0
+    best = min(rows, key=lambda r: r["val_mae"])
+    skl_test = np.abs(best["model"].predict((X_test - x_mean) / x_std) * y_std + y_mean - Y_test).mean(axis=0)
+    iters = np.array([r["n_iter"] for r in rows])
+    depth, width, lr = best["params"]
+    print(f"\nMLPRegressor (sequential): {skl_wall:.2f} s wall, {skl_cpu:.2f} s CPU (incl. split check)")
+    print(f"  epochs per member: min {iters.min()}, median {int(np.median(iters))}, max {iters.max()}, "
+          f"total {iters.sum()}")
+    print(f"  best {{'hidden_layers': {depth}, 'neurons': {width}, 'learning_rate': {lr}}}: "
+          f"validation MAE (standardised) {best['val_mae']:.5f}")
+    print(f"  test MAE R {skl_test[0] * 1e3:.2f} mm, beta {np.degrees(skl_test[1]):.3f} deg, "
+          f"h {skl_test[2] * 1e3:.2f} mm")
+
+    print(f"\nspeed-up (wall): {skl_wall / ours_wall:.1f}x  (goal >= 10x)")
+    print(f"best validation MAE: ours {est.best_val_mae_:.5f} vs sklearn {best['val_mae']:.5f}  "
+          f"(ratio {est.best_val_mae_ / best['val_mae']:.2f}, goal <= 1)")
+    print(f"test MAE ours / sklearn per output (R, beta, h): {np.round(ours_test / skl_test, 2).tolist()}")
+
+
+if __name__ == "__main__":
+    main()
