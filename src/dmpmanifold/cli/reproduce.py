@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--sizes", type=_ints, help="comma-separated q values (q^3 training tuples), e.g. 2,3,5")
     p.add_argument("--kernels", type=_ints, help="comma-separated kernels per axis, e.g. 2,3,4")
     p.add_argument("--seed", type=int, help="seed of every random draw (default from the config: 0)")
-    p.add_argument("--jobs", type=int, default=1, help="parallel workers through joblib; -1 = all cores (default 1)")
+    p.add_argument("--jobs", type=int, default=-1, help="parallel workers through joblib (default -1: every core)")
     p.add_argument("--fresh", action="store_true", help="ignore cached results and recompute everything")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)

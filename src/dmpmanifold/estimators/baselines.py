@@ -17,10 +17,13 @@ and after ``load``, so a round trip reproduces predictions exactly.
 
 from __future__ import annotations
 
+import warnings
+
 from numbers import Integral
 from typing import Any, Sequence
 
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
 from scipy.linalg import solve_triangular
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -245,7 +248,11 @@ class GaussianProcessBaseline(_ScaledMap):
         for j in range(Y.shape[1]):
             start = self._kernel(1.0, np.ones(d), 1e-5, tuple(self.length_scale_bounds), tuple(self.noise_level_bounds), (1e-3, 1e3))
             gp = GaussianProcessRegressor(start, normalize_y=True, n_restarts_optimizer=self.n_restarts_optimizer, random_state=int(seeds[j]))
-            gp.fit(Z, Y[:, j])
+            with warnings.catch_warnings():
+                # simulated throws are noise-free: the noise level sits at its lower bound and
+                # L-BFGS stops on a flat likelihood; both are expected, not a user's problem
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                gp.fit(Z, Y[:, j])
             # rebuild with the fitted values, bounds fixed: what save/load reproduces exactly
             k = gp.kernel_
             kernels.append(self._kernel(float(k.k1.k1.constant_value), np.atleast_1d(np.asarray(k.k1.k2.length_scale, dtype=np.float64)), float(k.k2.noise_level)))
