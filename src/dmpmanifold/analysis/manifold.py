@@ -36,6 +36,7 @@ from sklearn.manifold import LocallyLinearEmbedding
 from sklearn.neighbors import NearestNeighbors
 from sklearn.preprocessing import StandardScaler
 
+from .._json import to_jsonable
 from .._validation import positive_int
 from ..data.columns import PARAMETER_COLUMNS
 from ..errors import ValidationError
@@ -320,7 +321,7 @@ class ManifoldAnalysis:
             "format_version": SUMMARY_VERSION,
             "columns": cols,
             "n_samples": self.n_samples,
-            "settings": _jsonable(self.settings),
+            "settings": to_jsonable(self.settings),
             "standardisation": {"mean": _floats(self.mean), "scale": _floats(self.scale)},
             "pca": {
                 "components": comps,
@@ -349,14 +350,14 @@ class ManifoldAnalysis:
                 "fraction_by_dimension": {str(d): f for d, f in self.local_dimension_fractions().items()},
             },
             "dispersion": {"pca": self.pca_dispersion.to_dict(), "lle": self.lle_dispersion.to_dict()},
-            "complexity": _jsonable(self.complexity()),
+            "complexity": to_jsonable(self.complexity()),
             "grouping": {
                 "coupling": {a: dict(zip(cols, _floats(row))) for a, row in zip(cols, self.coupling)},
                 "groups": [list(g) for g in self.groups],
                 "outputs": list(self.outputs),
                 "inputs": list(self.inputs),
                 "equations": {k: list(v) for k, v in self.equations.items()},
-                "details": _jsonable(self.equation_details),
+                "details": to_jsonable(self.equation_details),
             },
         }
 
@@ -888,19 +889,3 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 def _floats(a: np.ndarray) -> list[float]:
     return [float(v) for v in np.asarray(a, dtype=np.float64).ravel()]
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return [_jsonable(v) for v in obj.tolist()]
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.floating, float)):
-        return float(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj

@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .._json import to_jsonable
 from .._validation import as_float_array
 from ..errors import ModelFileError
 from ..persistence import load_bundle, save_bundle
@@ -84,7 +85,7 @@ class MapEstimatorMixin:
             raise ValueError(f"{type(self).__name__} is not fitted; call fit before save")
         meta, arrays = self._get_state()
         meta = {
-            "params": _json_params(self.get_params(deep=False)),  # type: ignore[attr-defined]
+            "params": to_jsonable(self.get_params(deep=False)),  # type: ignore[attr-defined]
             "n_features_in": int(self.n_features_in_),
             **meta,
         }
@@ -113,23 +114,6 @@ class MapEstimatorMixin:
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{path}: model fields missing or malformed ({exc!r})") from None
         return est
-
-
-def _json_params(params: dict[str, Any]) -> dict[str, Any]:
-    """Hyper-parameters as JSON values (tuples and numpy scalars/arrays become lists/numbers)."""
-
-    def conv(v: Any) -> Any:
-        if isinstance(v, np.ndarray):
-            return v.tolist()
-        if isinstance(v, np.generic):
-            return v.item()
-        if isinstance(v, (list, tuple)):
-            return [conv(x) for x in v]
-        if isinstance(v, dict):
-            return {str(k): conv(x) for k, x in v.items()}
-        return v
-
-    return {k: conv(v) for k, v in params.items()}
 
 
 def _import_known_kinds() -> None:

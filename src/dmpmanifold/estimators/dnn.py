@@ -60,6 +60,7 @@ from sklearn.utils import check_random_state
 from sklearn.exceptions import NotFittedError
 from sklearn.utils.validation import validate_data
 
+from .._json import to_jsonable
 from ..errors import ValidationError
 from ._base import MapEstimatorMixin
 
@@ -575,16 +576,6 @@ def _torch_cpu_settings(n_threads: int | None) -> Iterator[None]:
         torch.set_num_threads(threads)
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (tuple, list)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
 # ----------------------------------------------------------------------------------------------
 # the estimator
 # ----------------------------------------------------------------------------------------------
@@ -903,7 +894,7 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
 
     # -- persistence --------------------------------------------------------------------------
     def _get_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        params = {k: _jsonable(v) for k, v in self.get_params(deep=False).items()}
+        params = {k: to_jsonable(v) for k, v in self.get_params(deep=False).items()}
         if not isinstance(params["random_state"], (int, type(None))):
             params["random_state"] = None  # a RandomState object cannot go into JSON
         table = {k: v for k, v in self.cv_results_.items() if k != "params"}

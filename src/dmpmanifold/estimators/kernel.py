@@ -36,6 +36,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
+from .._json import to_jsonable
 from ..errors import ValidationError
 from ._base import MapEstimatorMixin
 
@@ -149,29 +150,9 @@ def _predict_design(W: Sequence[np.ndarray], theta: np.ndarray) -> np.ndarray:
     return out
 
 
-def _json_safe(value: Any) -> Any:
-    """Hyper-parameters as JSON (tuples/arrays -> lists); refuse what JSON cannot hold."""
-    if isinstance(value, (bool, str)) or value is None:
-        return value
-    if isinstance(value, Integral):
-        return int(value)
-    if isinstance(value, Real):
-        return float(value)
-    if isinstance(value, np.ndarray):
-        return _json_safe(value.tolist())
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    raise ValidationError(
-        f"cannot save a hyper-parameter of type {type(value).__name__} ({value!r}) without pickle; "
-        "pass plain numbers/lists (e.g. an int random_state)"
-    )
-
-
 def json_safe_params(est: BaseEstimator) -> dict[str, Any]:
     """``est.get_params(deep=False)`` made JSON-serialisable (used by every map's save)."""
-    return {k: _json_safe(v) for k, v in est.get_params(deep=False).items()}
+    return to_jsonable(est.get_params(deep=False), strict=True)
 
 
 @dataclass(frozen=True)

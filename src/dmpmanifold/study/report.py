@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._json import to_jsonable
 from ..persistence import atomic_write_text
 from .config import StudyConfig
 from .findings import PAPER
@@ -220,21 +221,6 @@ def render_html(blocks: list[Block], out: Path) -> str:
     return "\n".join(parts)
 
 
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if np.isfinite(v) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
 def write_report(results: dict[str, Any], cfg: StudyConfig, out: Path) -> dict[str, Path]:
     """Write figures, data sets, ``results.json``, ``report.md`` and ``index.html`` into ``out``."""
     from . import figures, steps
@@ -262,7 +248,7 @@ def write_report(results: dict[str, Any], cfg: StudyConfig, out: Path) -> dict[s
 
     blocks = build_blocks(results, cfg, out)
     paths = {
-        "results": atomic_write_text(out / "results.json", json.dumps(_jsonable(results), indent=1, allow_nan=False)),
+        "results": atomic_write_text(out / "results.json", json.dumps(to_jsonable(results, nonfinite_to_none=True), indent=1, allow_nan=False)),
         "markdown": atomic_write_text(out / "report.md", render_markdown(blocks)),
         "html": atomic_write_text(out / "index.html", render_html(blocks, out)),
     }
