@@ -28,10 +28,12 @@ def test_typical_throw_starts_low_and_close_and_ends_at_the_box_centre(task):
     np.testing.assert_allclose(p[-1], [0.6, 0.0, 0.9], atol=1e-12)
     speed = np.linalg.norm(np.gradient(p, t, axis=0), axis=1)
     k = int(np.argmax(speed))
-    # speed rises then falls: one peak, late in the motion, at rest at both ends
-    assert 0.75 < t[k] / 5 < 0.95
+    # speed rises then falls: one peak, at rest at both ends
+    assert 0.3 < t[k] / 5 < 0.8
     assert speed[0] < 1e-6 and speed[-1] < 1e-3
-    assert np.all(np.diff(speed[: k - 5]) >= -1e-9) and np.all(np.diff(speed[k + 5 :]) <= 1e-9)
+    # rising up to the release, then (after the follow-through back to the endpoint) at rest
+    assert np.all(np.diff(speed[: k - 5]) >= -1e-9)
+    assert np.all(speed[t > 4.2] < 0.1 * speed[k])
 
 
 def test_release_is_at_the_peak_speed_of_the_executed_tdmp_motion(task):
@@ -65,6 +67,17 @@ def test_ballistic_landing_follows_from_the_release_state():
     np.testing.assert_allclose(res.landing_position, again.position_m, rtol=0, atol=1e-12)
     np.testing.assert_allclose(res.r, np.hypot(res.landing_position[:, 0], res.landing_position[:, 1]))
     np.testing.assert_allclose(res.alpha, np.arctan2(res.landing_position[:, 1], res.landing_position[:, 0]))
+    assert np.all(res.r > res.R)  # a throw: the ball flies beyond the endpoint
+
+
+def test_the_release_points_outward_and_up_over_the_box():
+    from dmpmanifold.data.designs import factorial
+
+    res = simulate_throws(*factorial(5))
+    v, p = res.release_velocity, res.release_position
+    radial = np.einsum("ni,ni->n", v[:, :2], p[:, :2] / np.linalg.norm(p[:, :2], axis=1, keepdims=True))
+    elevation = np.rad2deg(np.arctan2(v[:, 2], np.linalg.norm(v[:, :2], axis=1)))
+    assert np.all(radial > 0.1) and np.all((elevation > 10) & (elevation < 70))
 
 
 def test_attenuated_release_speed_is_ballistic_times_eq6(task):

@@ -35,6 +35,7 @@ from ..dmp.rollout import Rollout
 from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 from ..estimators.map import TaskMetaMap
 from ..persistence import load_bundle, save_bundle
+from ..task.constants import LANDING_HEIGHT_M
 from ..task.flight import ENGINE_FLIGHT, FLIGHT_MODELS, attenuation_factor, check_flight, land
 from ..task.throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from .support import TrainingSupport
@@ -213,7 +214,11 @@ class Adapter:
         v = rel.velocity_mps
         if self.flight in ("attenuated", "attenuated_drag"):
             v = v * attenuation_factor(R, beta, self._R_max)[:, None]
-        q = land(self.flight, rel.position_m, v).position_m
+        # a wild endpoint can put the release under the floor: no landing (NaN), refused later
+        q = np.full_like(v, np.nan)
+        flies = rel.position_m[:, 2] >= LANDING_HEIGHT_M
+        if flies.any():
+            q[flies] = land(self.flight, rel.position_m[flies], v[flies]).position_m
         return rel, v, q
 
     def _refine(self, r: np.ndarray, a: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, steps: int):
@@ -261,8 +266,9 @@ class Adapter:
         meta = np.stack([R, beta, h], axis=1)
         in_box = np.all((meta >= self._box[:, 0] - 1e-9) & (meta <= self._box[:, 1] + 1e-9), axis=1)
         r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
-        miss_r = np.abs(r_hat - r) / r > self.landing_tol["r_rel"]
-        miss_a = np.rad2deg(np.abs(a_hat - a)) > self.landing_tol["alpha_deg"]
+        no_flight = np.isnan(r_hat)
+        miss_r = ~no_flight & (np.abs(r_hat - r) / r > self.landing_tol["r_rel"])
+        miss_a = ~no_flight & (np.rad2deg(np.abs(a_hat - a)) > self.landing_tol["alpha_deg"])
         reasons = []
         for i in range(len(X)):
             why = []
@@ -275,6 +281,8 @@ class Adapter:
             if not in_box[i]:
                 why.append(f"the map's endpoint (R {R[i]:.4f} m, beta {np.rad2deg(beta[i]):.3f} deg, h {h[i]:.4f} m) "
                            "lies outside the meta-parameter box")
+            if no_flight[i]:
+                why.append("the planned release point lies below the floor")
             if miss_r[i] or miss_a[i]:
                 why.append(f"the planned throw is predicted to land at r {r_hat[i]:.4f} m, alpha "
                            f"{np.rad2deg(a_hat[i]):.3f} deg, beyond the tolerance "

@@ -106,7 +106,7 @@ def plot_typical_throw(path: Path, task: Any = None) -> Path:
     ax.axvline(0.0, color="gray", lw=6, alpha=0.4)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.text(0.02, 0.02, "robot base axis", rotation=90, fontsize=8, color="gray", va="bottom")
-    ax.set(xlabel="x (forward) [m]", ylabel="z (height) [m]", title="typical throw, side view", xlim=(-0.05, 1.0), ylim=(-0.02, 1.4))
+    ax.set(xlabel="x (forward) [m]", ylabel="z (height) [m]", title="typical throw, side view", xlim=(-0.05, 1.7), ylim=(-0.02, 1.2))
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="upper right")

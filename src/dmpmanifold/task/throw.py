@@ -2,27 +2,29 @@
 
 The typical throw (paper Section 4.1: "a typical trajectory suitable for throwing",
 programmed by hand there and never given; designed here) is a swing in the vertical plane
-through the base axis, from a start low and close to the base (0.52 m out, 0.29 m up) to the
+through the base axis, from a start low and close to the base (0.457 m out, 0.18 m up) to the
 typical endpoint at the centre of the meta-parameter box (R 0.6 m, beta 0, h 0.9 m):
 
-- path: a cubic Bezier curve ``start -> c1 -> c2 -> goal`` that first moves out and then
-  rises steeply, bending back towards the goal;
+- path: a cubic Bezier curve ``start -> c1 -> c2 -> goal`` that swings far out and up first
+  (the ball leaves the holder there, moving outward at 52 deg elevation, 0.84 m from the base
+  axis) and then brings the holder back in and up to the endpoint;
 - timing: the path parameter follows the normalised integral of ``u^a (1 - u)^b``
-  (``u = t / tau``, ``a = 17.5``, ``b = 2.8``): the arm creeps for most of the 5 s, then
-  swings fast and stops at the endpoint. The speed peaks at 4.24 s, at (0.59, 0, 0.65) m, so
-  the ball leaves the holder well before the endpoint. The profile is at rest (zero velocity
-  and acceleration) at both ends, as a DMP needs.
+  (``u = t / tau``, ``a = 17.77``, ``b = 10.47``): the arm creeps, swings, and slows down to
+  the endpoint; the speed peaks at 2.76 s (0.96 m/s; a second, lower hump at 3.1 s is the
+  follow-through back to the endpoint). The profile is at rest (zero velocity
+  and acceleration) at both ends, as a DMP needs, and smooth enough for 30 basis functions
+  (the DMP reproduces it to 0.3 um).
 
-Why this shape: it is the widest-landing design we found that the arm can execute over the
-whole box. Every throw is the typical one under a similarity transform, so speeds scale with
-``|goal - start|`` by a factor of up to ~5 between the nearest and the farthest endpoints;
-the farthest corner (R 0.7 m, beta 45 deg, h 1.4 m) must stay within the HP6's L and U
-joint-speed limits (84 % of them here), and the ball-holder path must stay at least ~0.45 m
-from the base axis while low (closer, the wrist centre meets the L axis). Designs releasing at
-30-60 deg elevation all violated one of the two in our search (``docs``/README), so the
-typical release is steep (nearly vertical, 0.88 m/s): the landing spread comes from the
-rotation of the swing by the TDMP transform and from the release height, r 0.42-0.83 m and
-alpha +-69 deg (ballistic) over the box.
+Why this shape: it is the widest-landing outward throw a search found (differential evolution
+then Nelder-Mead over the start, the control points and the profile) that the arm can follow
+over the whole box. Every throw is the typical one under a similarity transform, so speeds
+scale with ``|goal - start|``, by up to ~6x between the nearest and the farthest endpoint; the
+farthest (R 0.7 m, beta 45 deg, h 1.4 m) must stay inside the HP6's joint-speed limits (U is
+the binding joint, at 91 %), and the path must stay >= ~0.45 m from the base axis while low.
+Over the box the ball lands 0.62-1.60 m from the base and always beyond the endpoint, at
+alpha within +-26 deg: the minimal rotation of the transform keeps the outward swing pointing
+ahead whatever the azimuth (a near-vertical release spreads alpha to +-69 deg but drops the
+ball at the endpoint). The paper's physical mat covered 0.8-1.6 m and +-27 deg.
 
 For an endpoint ``(R, beta, h)`` the TDMP transforms the typical throw by the similarity
 transform about the start (rotation taking the typical start->goal vector onto the new one,
@@ -73,12 +75,12 @@ class ThrowConfig:
     D: float = 24.9
     n_basis: int = 30
     dt_s: float = 0.001
-    start_m: tuple[float, float, float] = (0.52, 0.0, 0.29)
+    start_m: tuple[float, float, float] = (0.457, 0.0, 0.180)
     typical_goal_m: tuple[float, float, float] = (0.60, 0.0, 0.90)
-    control1_m: tuple[float, float, float] = (0.62, 0.0, 0.35)
-    control2_m: tuple[float, float, float] = (0.57, 0.0, 0.87)
-    profile_a: float = 17.5
-    profile_b: float = 2.8
+    control1_m: tuple[float, float, float] = (1.363, 0.0, 0.535)
+    control2_m: tuple[float, float, float] = (0.630, 0.0, 1.091)
+    profile_a: float = 17.77
+    profile_b: float = 10.47
     box: Mapping[str, tuple[float, float]] = field(default_factory=lambda: dict(META_BOX))
 
     def to_dict(self) -> dict:
