@@ -60,7 +60,10 @@ def run(args: argparse.Namespace) -> int:
     results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
     f = results["findings"]
     print(f"report written to {args.out}/index.html and {args.out}/report.md ({results['timings_s']['total']:.0f} s)")
+    from ..study.findings import holds_text
+
     for key, rec in f.items():
-        if isinstance(rec, dict) and "ours" in rec and isinstance(rec["ours"], bool):
-            print(f"  {key.replace('_', ' ')}: paper {'yes' if rec['paper'] else 'no'}, ours {'yes' if rec['ours'] else 'no'}")
+        if isinstance(rec, dict) and "holds" in rec:
+            print(f"  {key.replace('_', ' ')}: paper {'yes' if rec['paper'] else 'no'}, "
+                  f"ours {'yes' if rec['ours'] else 'no'} ({holds_text(rec['holds'])})")
     return 0

@@ -59,6 +59,15 @@ def study_statistics(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any
     return out
 
 
+def _all(holds: dict[str, dict[str, bool]]) -> bool:
+    return all(bool(v) for case in holds.values() for v in case.values())
+
+
+def holds_text(holds: dict[str, dict[str, bool]]) -> str:
+    """``{"ballistic": {"r": True, "alpha": False}}`` -> ``"ballistic: r yes, alpha no"``."""
+    return "; ".join(f"{case}: " + ", ".join(f"{q} {'yes' if v else 'no'}" for q, v in by.items()) for case, by in holds.items())
+
+
 def _mean_task(rec: dict[str, Any]) -> tuple[float, float]:
     s = rec["summary"]
     return s["r_msae"], s["alpha_mae_deg"]
@@ -76,33 +85,35 @@ def study_findings(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
         k = np.mean([_mean_task(sizes[flight]["kernel"][str(q)]) for q in small], axis=0)
         d = np.mean([_mean_task(sizes[flight]["dnn"][str(q)]) for q in small], axis=0)
         small_rows[flight] = {"kernel": k.tolist(), "dnn": d.tolist()}
-    better_small = all(v["kernel"][0] < v["dnn"][0] and v["kernel"][1] < v["dnn"][1] for v in small_rows.values())
+    holds = {fl: {"r": v["kernel"][0] < v["dnn"][0], "alpha": v["kernel"][1] < v["dnn"][1]} for fl, v in small_rows.items()}
     f["kernel_better_on_small_data"] = {
-        "paper": True, "ours": bool(better_small), "sizes": [q**3 for q in small],
+        "paper": True, "ours": _all(holds), "holds": holds, "sizes": [q**3 for q in small],
         "mean_errors_r_msae_alpha_deg": small_rows,
     }
 
-    large_rows, similar = {}, True
+    large_rows, holds = {}, {}
     for flight in sizes:
         k = _mean_task(sizes[flight]["kernel"][str(large)])
         d = _mean_task(sizes[flight]["dnn"][str(large)])
         large_rows[flight] = {"kernel": list(k), "dnn": list(d)}
-        similar &= all(abs(np.log(max(a, 1e-12) / max(b, 1e-12))) < np.log(2.0) for a, b in zip(k, d))
+        within = [abs(np.log(max(a, 1e-12) / max(b, 1e-12))) < np.log(2.0) for a, b in zip(k, d)]
+        holds[flight] = {"r": within[0], "alpha": within[1]}
     f["similar_on_large_data"] = {
-        "paper": True, "ours": bool(similar), "size": large**3, "criterion": "errors within a factor of 2",
-        "errors_r_msae_alpha_deg": large_rows,
+        "paper": True, "ours": _all(holds), "holds": holds, "size": large**3,
+        "criterion": "errors within a factor of 2", "errors_r_msae_alpha_deg": large_rows,
     }
 
     if {"ballistic", "attenuated"} <= set(sizes):
-        harder = all(
-            _mean_task(sizes["attenuated"][m][str(large)])[i] > _mean_task(sizes["ballistic"][m][str(large)])[i]
-            for m in ("kernel", "dnn") for i in (0, 1)
-        )
-        f["attenuated_harder"] = {"paper": True, "ours": bool(harder), "size": large**3}
+        holds = {
+            m: {q: _mean_task(sizes["attenuated"][m][str(large)])[i] > _mean_task(sizes["ballistic"][m][str(large)])[i]
+                for i, q in enumerate(("r", "alpha"))}
+            for m in ("kernel", "dnn")
+        }
+        f["attenuated_harder"] = {"paper": True, "ours": _all(holds), "holds": holds, "size": large**3}
 
     t1 = results["table1"]
-    sim_better = all(t1[s]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"] for s in ("ballistic", "attenuated"))
-    f["simulation_maps_beat_robot_map_on_radius"] = {"paper": True, "ours": bool(sim_better)}
+    holds = {s: {"r": t1[s]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"]} for s in ("ballistic", "attenuated")}
+    f["simulation_maps_beat_robot_map_on_radius"] = {"paper": True, "ours": _all(holds), "holds": holds}
 
     plateau = {}
     for flight, by_k in results["kernels"].items():

@@ -50,27 +50,29 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     # -- findings --------------------------------------------------------------------
     f = results["findings"]
     b.append(("h2", "The paper's findings, checked"))
-    rows = [
-        ["Kernel map better than the network on small data sets", _yes(f["kernel_better_on_small_data"]["paper"]), _yes(f["kernel_better_on_small_data"]["ours"]),
-         f"task errors averaged over {', '.join(map(str, f['kernel_better_on_small_data']['sizes']))} tuples"],
-        ["Similar errors on large data sets", _yes(True), _yes(f["similar_on_large_data"]["ours"]),
-         f"{f['similar_on_large_data']['size']} tuples, {f['similar_on_large_data']['criterion']}"],
-    ]
-    if "attenuated_harder" in f:
-        rows.append(["Attenuated model harder than ballistic", _yes(True), _yes(f["attenuated_harder"]["ours"]),
-                     f"converged errors at {f['attenuated_harder']['size']} tuples, both methods, r and alpha"])
-    rows.append(["Maps from simulation beat the small robot set (radius)", _yes(True), _yes(f["simulation_maps_beat_robot_map_on_radius"]["ours"]),
-                 f"robot stand-in: {cfg.table1_robot_flight}"])
+    from .findings import holds_text
+
+    labels = {
+        "kernel_better_on_small_data": ("Kernel map better than the network on small data sets",
+                                        f"task errors averaged over {', '.join(map(str, f['kernel_better_on_small_data']['sizes']))} tuples"),
+        "similar_on_large_data": ("Similar errors on large data sets",
+                                  f"{f['similar_on_large_data']['size']} tuples, {f['similar_on_large_data']['criterion']}"),
+        "attenuated_harder": ("Attenuated model harder than ballistic", "converged errors, per method"),
+        "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
+                                                     f"Table I, robot: {cfg.table1_robot_flight}"),
+    }
+    rows = [[label, _yes(f[key]["paper"]), ("yes" if f[key]["ours"] else "no") + " (" + holds_text(f[key]["holds"]) + ")", how]
+            for key, (label, how) in labels.items() if key in f]
     b.append(("table", (["finding", "paper", "ours", "how decided"], rows)))
 
     # -- the throw ---------------------------------------------------------------------
     b.append(("h2", "The throw"))
-    b.append(("p", "The typical throw is ours (the paper's was hand-programmed and is not given): a swing from low and "
-                   "close to the base up to the centre of the meta box, creeping for most of the 5 s and then fast; the "
-                   "ball leaves the holder at peak speed. Every throw is this shape under the TDMP's similarity "
-                   "transform. It is the widest-landing design we found that the HP6 can follow over the whole box "
-                   "within its joint-speed limits, and it releases steeply, so our landings spread less than the "
-                   "paper's (table below)."))
+    b.append(("p", "The typical throw is ours (the paper's was hand-programmed and is not given): from low and close to "
+                   "the base the holder swings far out and up, the ball leaves it at peak speed moving outward, and the arm "
+                   "follows through to the endpoint. Every throw is this shape under the TDMP's similarity transform; the "
+                   "HP6 can follow all of them over the meta box within its joint limits and speeds. The ball always lands "
+                   "beyond the endpoint; the landing angles spread less than the paper's because the transform's minimal "
+                   "rotation keeps the swing pointing ahead (table below)."))
     b.append(("figure", ("typical_throw.png", "The typical throw: side view and speed profile with the release.")))
     ranges = results.get("ranges", {})
     if ranges:
