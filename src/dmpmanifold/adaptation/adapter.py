@@ -30,7 +30,6 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_float_array
 from ..dmp.rollout import Rollout
 from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 from ..estimators.map import TaskMetaMap
@@ -159,6 +158,19 @@ class PlanBatch:
         return self._adapter._motions(self.transforms[index])
 
 
+def _target_array(value: Any, name: str) -> np.ndarray:
+    """A scalar or 1-D finite float target as a 1-D array (the lean check of the run-time path)."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValidationError(f"{name} must be numeric, got {value!r}") from None
+    if arr.ndim > 1:
+        raise ValidationError(f"{name} must be a number or a 1-D array, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValidationError(f"{name} contains NaN or infinite values")
+    return arr.reshape(-1)
+
+
 class Adapter:
     """Plans throws for landing targets from a learned task->meta map.
 
@@ -186,6 +198,7 @@ class Adapter:
             flight = info_flight if info_flight in FLIGHT_MODELS else ("drag" if info_flight == ENGINE_FLIGHT else "ballistic")
         self.flight = check_flight(flight)
         self.landing_tol = dict(DEFAULT_LANDING_TOL, **(landing_tol or {}))
+        self._alpha_tol_rad = float(np.deg2rad(self.landing_tol["alpha_deg"]))
         missing = {"R_m", "beta_deg", "h_m"} - set(model.inputs + model.outputs)
         if missing:
             raise ValidationError(f"the map must give the endpoint: {sorted(missing)} neither input nor output")
@@ -198,10 +211,13 @@ class Adapter:
         self._start = self.task.start_m  # (3,)
         self._typ = tdmp.typical_rollout(dt=self.task.config.dt_s)
         # position (about the start), velocity and acceleration of the typical rollout stacked
-        # and transposed: S @ this is one well-shaped product for the whole motion
-        self._typ_stack_T = np.ascontiguousarray(
-            np.concatenate([self._typ.position - tdmp.typical_start, self._typ.velocity, self._typ.acceleration]).T
-        )  # (3, 3 * n_steps)
+        # and transposed, with a fourth row that adds the start to the positions only:
+        # [S | x0] @ this is the whole motion in one product and one allocation
+        n_steps = self._typ.t.shape[0]
+        stack = np.concatenate([self._typ.position - tdmp.typical_start, self._typ.velocity, self._typ.acceleration]).T
+        ones = np.zeros((1, 3 * n_steps))
+        ones[0, :n_steps] = 1.0
+        self._typ_stack_T = np.ascontiguousarray(np.vstack([stack, ones]))  # (4, 3 * n_steps)
         self._R_max = self.task.R_max_m
         box = self.task.config.box
         self._box = np.array([box["R_m"], np.deg2rad(box["beta_deg"]), box["h_m"]])  # (3, 2)
@@ -218,7 +234,7 @@ class Adapter:
         q = np.full_like(v, np.nan)
         flies = rel.position_m[:, 2] >= LANDING_HEIGHT_M
         if flies.any():
-            q[flies] = land(self.flight, rel.position_m[flies], v[flies]).position_m
+            q[flies] = land(self.flight, rel.position_m[flies], v[flies], checked=True).position_m
         return rel, v, q
 
     def _refine(self, r: np.ndarray, a: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, steps: int):
@@ -242,35 +258,34 @@ class Adapter:
 
     # -------------------------------------------------------------- planning
     def _targets(self, r_m: Any, alpha_rad: Any, h_m: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-        r = np.atleast_1d(as_float_array(r_m, "r_m", ndim=(0, 1)))
-        a = np.atleast_1d(as_float_array(alpha_rad, "alpha_rad", ndim=(0, 1)))
         if self._needs_h and h_m is None:
             raise ValidationError("this map takes the endpoint height as input: pass h_m")
-        h = None if h_m is None else np.atleast_1d(as_float_array(h_m, "h_m", ndim=(0, 1)))
-        cols = {"r_m": r, "alpha_deg": np.rad2deg(a)}
-        if h is not None:
-            cols["h_m"] = h
+        r, a = _target_array(r_m, "r_m"), _target_array(alpha_rad, "alpha_rad")
+        h = None if h_m is None else _target_array(h_m, "h_m")
         try:
-            X = np.stack(np.broadcast_arrays(*[cols[c] for c in self.model.inputs]), axis=1)  # (n, n_in)
+            r, a, *hh = np.broadcast_arrays(r, a, *([] if h is None else [h]))
         except ValueError:
-            raise ValidationError(f"r_m, alpha_rad and h_m must have the same length") from None
+            raise ValidationError("r_m, alpha_rad and h_m must have the same length") from None
+        h = hh[0] if hh else None
+        cols = {"r_m": r, "alpha_deg": np.rad2deg(a), "h_m": h}
+        X = np.column_stack([cols[c] for c in self.model.inputs])  # (n, n_in)
         if np.any(r <= 0):
             raise ValidationError("r_m must be > 0")
         return r, a, h, X
 
-    def _checks(self, X: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, r: np.ndarray, a: np.ndarray,
-                q: np.ndarray) -> list[str]:
-        """Per target, the reasons a plan is not supported ('' if none)."""
-        in_range = self.support.in_range(X)
+    def _checks(self, X: np.ndarray, in_range: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray,
+                r: np.ndarray, a: np.ndarray, r_hat: np.ndarray, a_hat: np.ndarray) -> list[str]:
+        """Per target, the reasons a plan is not supported ('' if none); ``r_hat, a_hat`` predicted."""
         in_hull = self.support.in_hull(X)
-        meta = np.stack([R, beta, h], axis=1)
-        in_box = np.all((meta >= self._box[:, 0] - 1e-9) & (meta <= self._box[:, 1] + 1e-9), axis=1)
-        r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
+        (R0, R1), (b0, b1), (h0, h1) = self._box + np.array([-1e-9, 1e-9])
+        in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
         no_flight = np.isnan(r_hat)
-        miss_r = ~no_flight & (np.abs(r_hat - r) / r > self.landing_tol["r_rel"])
-        miss_a = ~no_flight & (np.rad2deg(np.abs(a_hat - a)) > self.landing_tol["alpha_deg"])
-        reasons = []
-        for i in range(len(X)):
+        # written as "not within" so that NaN (no flight) compares False without a warning
+        miss = ~no_flight & ~((np.abs(r_hat - r) <= self.landing_tol["r_rel"] * r)
+                              & (np.abs(a_hat - a) <= self._alpha_tol_rad))
+        ok = in_range & in_hull & in_box & ~no_flight & ~miss
+        reasons = [""] * len(X)
+        for i in np.flatnonzero(~ok):  # words only for the refused
             why = []
             if not in_range[i]:
                 bad = [f"{n} {X[i, j]:.4g} outside [{self.support.low[j]:.4g}, {self.support.high[j]:.4g}]"
@@ -283,11 +298,11 @@ class Adapter:
                            "lies outside the meta-parameter box")
             if no_flight[i]:
                 why.append("the planned release point lies below the floor")
-            if miss_r[i] or miss_a[i]:
+            if miss[i]:
                 why.append(f"the planned throw is predicted to land at r {r_hat[i]:.4f} m, alpha "
                            f"{np.rad2deg(a_hat[i]):.3f} deg, beyond the tolerance "
                            f"({100 * self.landing_tol['r_rel']:g} %, {self.landing_tol['alpha_deg']:g} deg)")
-            reasons.append("; ".join(why))
+            reasons[i] = "; ".join(why)
         return reasons
 
     def _nearest(self, X: np.ndarray) -> dict[str, float]:
@@ -297,9 +312,9 @@ class Adapter:
     def _motions(self, S: np.ndarray) -> Rollout:
         """TDMP motions for transforms S (n, 3, 3): ``x0 + S (x_typ - x0_typ)``, S v_typ, S a_typ."""
         n_steps = self._typ.t.shape[0]
-        out = np.matmul(S, self._typ_stack_T).transpose(0, 2, 1)  # (n, 3 * n_steps, 3), a view
-        pos = out[:, :n_steps] + self._start
-        return Rollout(self._typ.t, pos, out[:, n_steps : 2 * n_steps], out[:, 2 * n_steps :])
+        S_x0 = np.concatenate([S, np.broadcast_to(self._start[:, None], (S.shape[0], 3, 1))], axis=2)  # (n, 3, 4)
+        out = np.matmul(S_x0, self._typ_stack_T).transpose(0, 2, 1)  # (n, 3 * n_steps, 3), a view
+        return Rollout(self._typ.t, out[:, :n_steps], out[:, n_steps : 2 * n_steps], out[:, 2 * n_steps :])
 
     def plan_many(self, r_m: Any, alpha_rad: Any, h_m: Any = None, *, allow_extrapolation: bool = False,
                   refine: int = 0, on_refusal: str = "raise") -> PlanBatch:
@@ -314,7 +329,7 @@ class Adapter:
         if on_refusal not in ("raise", "flag"):
             raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
         r, a, h_in, X = self._targets(r_m, alpha_rad, h_m)
-        y, _ = self.model.predict_array(X)  # X was checked by _targets
+        y, in_range = self.model.predict_array(X)  # X was checked by _targets
         col = dict(zip(self.model.outputs, y.T))
         col.update(zip(self.model.inputs, X.T))
         R, beta, h = col["R_m"].copy(), np.deg2rad(col["beta_deg"]), col["h_m"].copy()
@@ -329,7 +344,8 @@ class Adapter:
                 nearest=self._nearest(X[i : i + 1]), reason="impossible endpoint")
         S = self.task.transforms_to(endpoint_position(R, beta, h))  # (n, 3, 3)
         rel, v, q = self._land(R, beta, h, S)
-        reasons = self._checks(X, R, beta, h, r, a, q)
+        r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
+        reasons = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat)
         refused = np.array([bool(w) for w in reasons])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
             i = int(np.argmax(refused))
@@ -343,7 +359,7 @@ class Adapter:
         return PlanBatch(
             R_m=R, beta_rad=beta, h_m=h, weights=W, transforms=S, release_time_s=rel.time_s,
             release_position_m=rel.position_m, release_velocity_mps=v,
-            predicted_r_m=np.hypot(q[:, 0], q[:, 1]), predicted_alpha_rad=np.arctan2(q[:, 1], q[:, 0]),
+            predicted_r_m=r_hat, predicted_alpha_rad=a_hat,
             predicted_landing_m=q, refused=refused, reasons=reasons, _adapter=self,
         )
 

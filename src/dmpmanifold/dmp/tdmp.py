@@ -73,6 +73,39 @@ def _unit_perpendicular(u: np.ndarray) -> np.ndarray:
     return p / np.linalg.norm(p, axis=1, keepdims=True)
 
 
+def _similarity_one_3d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`similarity_transforms` for one 3-D displacement, in scalar arithmetic.
+
+    The run-time adapter plans one throw at a time; for a single 3-vector the vectorised
+    code is all call overhead. Same formula, same degenerate-case handling (tests compare).
+    """
+    ax, ay, az = (float(x) for x in a)
+    bx, by, bz = (float(x) for x in b)
+    a_norm = math.sqrt(ax * ax + ay * ay + az * az)
+    b_norm = math.sqrt(bx * bx + by * by + bz * bz)
+    ux, uy, uz = ax / a_norm, ay / a_norm, az / a_norm
+    if b_norm > 0.0:
+        vx, vy, vz = bx / b_norm, by / b_norm, bz / b_norm
+    else:
+        vx = vy = vz = 0.0
+    c = vx * ux + vy * uy + vz * uz
+    wx, wy, wz = vx - c * ux, vy - c * uy, vz - c * uz
+    d = wx * ux + wy * uy + wz * uz  # second pass: w orthogonal to u to round-off
+    wx, wy, wz = wx - d * ux, wy - d * uy, wz - d * uz
+    sin = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if sin < _PARALLEL_TOL:
+        wx, wy, wz = _unit_perpendicular(np.array([[ux, uy, uz]]))[0]
+        sin, c = 0.0, (1.0 if c >= 0.0 else -1.0)
+    else:
+        wx, wy, wz = wx / sin, wy / sin, wz / sin
+    u, w = (ux, uy, uz), (wx, wy, wz)
+    k = b_norm / a_norm
+    return np.array([
+        [k * ((i == j) + (c - 1.0) * (u[i] * u[j] + w[i] * w[j]) + sin * (w[i] * u[j] - u[i] * w[j])) for j in range(3)]
+        for i in range(3)
+    ])  # (3, 3)
+
+
 def similarity_transforms(typical: np.ndarray, new: np.ndarray) -> np.ndarray:
     """``S = (|b| / |a|) R``, R the minimal rotation taking ``a = typical`` onto ``b = new``.
 
@@ -100,6 +133,8 @@ def similarity_transforms(typical: np.ndarray, new: np.ndarray) -> np.ndarray:
     a = np.asarray(typical, dtype=np.float64)
     b = np.asarray(new, dtype=np.float64)
     n_batch, n_dims = b.shape
+    if n_batch == 1 and n_dims == 3:
+        return _similarity_one_3d(a, b[0])[None]
     a_norm = float(np.linalg.norm(a))
     if n_dims == 1:
         return (b / a[0])[:, :, None]  # (n_batch, 1, 1)

@@ -15,10 +15,10 @@ import pandas as pd
 from .map import TaskMetaMap
 from .metrics import meta_errors
 
-# Plans are re-thrown even when a map extrapolates a little outside the meta box; beyond 10 % of
-# the box's range they are clipped (and counted): further out the arm was never verified and
-# Eq. 6's exponential in R explodes past R_max.
-_CLIP_MARGIN = 0.10
+# A plan outside the meta box is clipped to it before it is re-thrown (and counted): the arm is
+# verified on the box only, and Eq. 6 holds for R <= R_max (its exponential explodes past it:
+# 2 cm beyond R_max nearly doubles the speed).
+_CLIP_MARGIN = 0.0
 
 
 def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, float]]:

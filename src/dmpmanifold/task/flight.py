@@ -103,7 +103,11 @@ def ballistic_landing(
         Release states.
     """
     p, v = _release_arrays(position_m, velocity_mps, z_land_m)
-    g = positive_float(gravity_mps2, "gravity_mps2")
+    return _ballistic(p, v, positive_float(gravity_mps2, "gravity_mps2"), z_land_m)
+
+
+def _ballistic(p: np.ndarray, v: np.ndarray, g: float = GRAVITY_MPS2, z_land_m: float = LANDING_HEIGHT_M) -> Landing:
+    """Eq. 5 for checked release states (n, 3): the arithmetic of :func:`ballistic_landing`."""
     vz = v[:, 2]
     t = (vz + np.sqrt(vz * vz + 2.0 * g * (p[:, 2] - z_land_m))) / g  # (n,)
     land = p + v * t[:, None]
@@ -227,9 +231,15 @@ def _hermite_root(y0: np.ndarray, m0: np.ndarray, y1: np.ndarray, m1: np.ndarray
     return s
 
 
-def land(flight: str, position_m: np.ndarray, velocity_mps: np.ndarray) -> Landing:
-    """Land release states with the flight dynamics of ``flight`` (velocity profiles applied before)."""
+def land(flight: str, position_m: np.ndarray, velocity_mps: np.ndarray, *, checked: bool = False) -> Landing:
+    """Land release states with the flight dynamics of ``flight`` (velocity profiles applied before).
+
+    ``checked=True`` says the caller already has finite (n, 3) float arrays above the landing
+    plane (the run-time adapter), skipping the input checks of the vacuum model.
+    """
     check_flight(flight)
     if flight in ("drag", "attenuated_drag"):
         return drag_landing(position_m, velocity_mps)
+    if checked:
+        return _ballistic(position_m, velocity_mps)
     return ballistic_landing(position_m, velocity_mps)
