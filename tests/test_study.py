@@ -107,3 +107,19 @@ def test_html_renders_in_headless_chromium(report, tmp_path):
         check=True, capture_output=True, timeout=120,
     )
     assert shot.stat().st_size > 50_000  # a page with figures, not a blank one
+
+
+def test_measured_robot_data_replace_the_simulated_sets(report, tmp_path):
+    measured = tmp_path / "measured_test.csv"
+    assert main(["dataset", "--flight", "attenuated_drag", "--design", "robot_test", "--seed", "3", "--out", str(measured)]) == 0
+    out = report.parent / "with_measured"
+    shutil.copytree(report, out)  # reuse the cached steps; only Table I is recomputed
+    assert main(["reproduce", "--quick", "--out", str(out), "--no-progress", "--robot-test", str(measured)]) == 0
+    res = json.loads((out / "results.json").read_text())
+    for source in ("robot", "ballistic", "attenuated"):
+        assert res["table1"][source]["measured_data"] and res["table1"][source]["n_test"] == 12
+    assert res["cache"]["misses"] == 3  # the three Table I units, nothing else
+    assert "Measured data replace" in (out / "report.md").read_text()
+    bad = tmp_path / "bad.csv"
+    bad.write_text("r_m,alpha_deg\n1.0,5\n")
+    assert main(["reproduce", "--quick", "--out", str(out), "--no-progress", "--robot-test", str(bad)]) == 2

@@ -32,6 +32,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--sizes", type=_ints, help="comma-separated q values (q^3 training tuples), e.g. 2,3,5")
     p.add_argument("--kernels", type=_ints, help="comma-separated kernels per axis, e.g. 2,3,4")
     p.add_argument("--seed", type=int, help="seed of every random draw (default from the config: 0)")
+    p.add_argument("--robot-train", help="measured robot throws (CSV/Parquet with unit columns) to train Table I's robot map")
+    p.add_argument("--robot-test", help="measured robot throws to test Table I's maps on (instead of the engine's 12)")
     p.add_argument("--jobs", type=int, default=-1, help="parallel workers through joblib (default -1: every core)")
     p.add_argument("--fresh", action="store_true", help="ignore cached results and recompute everything")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -55,6 +57,12 @@ def run(args: argparse.Namespace) -> int:
         over["kernels_k"] = args.kernels
     if args.seed is not None:
         over["seed"] = args.seed
+    for flag, key in ((args.robot_train, "table1_robot_train_csv"), (args.robot_test, "table1_robot_test_csv")):
+        if flag:
+            from ..data.tables import read_table
+
+            read_table(flag)  # a bad file is refused before the study starts
+            over[key] = str(flag)
     if over:
         cfg = replace(cfg, **over)
     results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)

@@ -41,6 +41,8 @@ class StudyConfig:
     table1_n_kernels: int = 3
     table1_sim_q: int = 5
     table1_robot_test_seed: int = 12
+    table1_robot_train_csv: str | None = None
+    table1_robot_test_csv: str | None = None
     quick: bool = False
     quick_overrides: dict[str, Any] = field(default_factory=dict)
 

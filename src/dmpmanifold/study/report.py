@@ -145,9 +145,13 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     else:
         robot_text = (f"There is no physical robot here. The stand-in 'robot' is the {cfg.table1_robot_flight} "
                       "model.")
-    b.append(("p", robot_text + " Its 45-tuple design trains one map, the ballistic and attenuated simulations "
+    if cfg.table1_robot_train_csv or cfg.table1_robot_test_csv:
+        robot_text += (f" Measured data replace the robot's simulated sets: training {cfg.table1_robot_train_csv or '(simulated)'}, "
+                       f"test {cfg.table1_robot_test_csv or '(simulated)'}; plans are still re-thrown on "
+                       f"{cfg.table1_robot_flight} to score them.")
+    b.append(("p", robot_text + " The robot's set trains one map, the ballistic and attenuated simulations "
                    "(125 factorial tuples each) train the others; all are tested by throwing on the robot at its "
-                   "12-point test set."))
+                   "test targets."))
     rows = []
     for source, rec in results["table1"].items():
         s, p = rec["summary"], PAPER["table1"][source]

@@ -55,6 +55,17 @@ def _run_units(
     return results
 
 
+def _files_digest(*paths: str | None) -> str:
+    """Short hash of the bytes of the given files (measured data sets), '' if none."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for p in paths:
+        if p:
+            h.update(Path(p).read_bytes())
+    return h.hexdigest()[:12] if any(paths) else "none"
+
+
 def run_study(
     cfg: StudyConfig,
     out: str | Path,
@@ -113,9 +124,11 @@ def run_study(
     timed("sizes", t)
 
     t = time.perf_counter()
-    t1 = _run_units(cache, "table1", ("seed", "table1_robot_flight", "table1_n_kernels", "table1_sim_q", "table1_robot_test_seed"),
-                    cfg, steps.unit_table1, [(s,) for s in TABLE1_SOURCES], jobs, "4/4 training-data source", progress)
-    results["table1"] = {s: t1[(s,)] for s in TABLE1_SOURCES}
+    digest = _files_digest(cfg.table1_robot_train_csv, cfg.table1_robot_test_csv)
+    t1 = _run_units(cache, "table1", ("seed", "table1_robot_flight", "table1_n_kernels", "table1_sim_q", "table1_robot_test_seed",
+                                      "table1_robot_train_csv", "table1_robot_test_csv"),
+                    cfg, steps.unit_table1, [(s, digest) for s in TABLE1_SOURCES], jobs, "4/4 training-data source", progress)
+    results["table1"] = {s: t1[(s, digest)] for s in TABLE1_SOURCES}
     timed("table1", t)
 
     t = time.perf_counter()

@@ -113,15 +113,27 @@ def unit_sizes(cfg_dict: dict[str, Any], flight: str, method: str, q: int) -> di
     return rec
 
 
-def unit_table1(cfg_dict: dict[str, Any], source: str) -> dict[str, Any]:
-    """Table I: a kernel map from one data source, tested on the robot test set (Section 5.4)."""
-    cfg = StudyConfig(**cfg_dict)
-    robot_flight = cfg.table1_robot_flight
-    R, beta, h = robot_test(cfg.table1_robot_test_seed)
+def unit_table1(cfg_dict: dict[str, Any], source: str, data_digest: str = "") -> dict[str, Any]:
+    """Table I: a kernel map from one data source, tested on the robot test set (Section 5.4).
+
+    The robot's sets are simulated on ``table1_robot_flight`` unless the config names measured
+    ones (``table1_robot_train_csv`` / ``table1_robot_test_csv``, data-set files with unit
+    columns). Plans are re-thrown on ``table1_robot_flight``: with measured test targets that is
+    the best executor we have here, and the report says so. ``data_digest`` only keys the cache.
+    """
+    from ..data.tables import read_table
     from ..task.simulate import simulate_throws
 
-    test = simulate_throws(R, beta, h, flight=robot_flight).to_frame()
-    if source == "robot":
+    cfg = StudyConfig(**cfg_dict)
+    robot_flight = cfg.table1_robot_flight
+    if cfg.table1_robot_test_csv:
+        test, _ = read_table(cfg.table1_robot_test_csv)
+    else:
+        R, beta, h = robot_test(cfg.table1_robot_test_seed)
+        test = simulate_throws(R, beta, h, flight=robot_flight).to_frame()
+    if source == "robot" and cfg.table1_robot_train_csv:
+        train, _ = read_table(cfg.table1_robot_train_csv)
+    elif source == "robot":
         R, beta, h = robot()
         train = simulate_throws(R, beta, h, flight=robot_flight).to_frame()
     else:
@@ -129,5 +141,7 @@ def unit_table1(cfg_dict: dict[str, Any], source: str) -> dict[str, Any]:
     model = make_map(cfg, "kernel", source, n_kernels=cfg.table1_n_kernels).fit(train)
     rec = _points_record(pointwise_errors(model, test, robot_flight), keep=("r_se", "alpha_ae_deg"))
     rec["n_train"] = int(len(train))
+    rec["n_test"] = int(len(test))
+    rec["measured_data"] = bool(cfg.table1_robot_test_csv or (source == "robot" and cfg.table1_robot_train_csv))
     rec["robot_flight"] = robot_flight
     return rec
