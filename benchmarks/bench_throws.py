@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 
 from dmpmanifold.data.designs import uniform
 from dmpmanifold.task.simulate import simulate_throws

@@ -1,6 +1,5 @@
 """Data-set designs and validated files."""
 
-import json
 
 import numpy as np
 import pandas as pd

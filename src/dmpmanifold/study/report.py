@@ -14,7 +14,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from .._json import to_jsonable
 from ..persistence import atomic_write_text
@@ -131,7 +130,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         conv = PAPER["converged"].get(flight)
         if conv:
             rows.append([flight, "paper (converged)", _pct(conv["r_msae"]), _deg(conv["alpha_mae_deg"]), "–", "–"])
-    b.append(("table", ([f"model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta"], rows)))
+    b.append(("table", (["model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta"], rows)))
     b.append(("figure", ("fig8_sizes.png", "Errors vs data-set size; kernel map and network bold, baselines dashed.")))
     dnn_rows = [[fl, str(int(q) ** 3), json.dumps(rec.get("best_params", {}))] for fl, by_m in sizes.items() for q, rec in sorted(by_m["dnn"].items(), key=lambda kv: int(kv[0]))]
     b.append(("table", (["model", "tuples", "network chosen by the grid search"], dnn_rows)))
