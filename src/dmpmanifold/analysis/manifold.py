@@ -622,7 +622,6 @@ def analyze(
             f"(max(lle_neighbors + 1, n_columns + 1))"
         )
     x = _column_matrix(df, chosen)  # (n, D)
-    x.shape[0]
 
     scaler = StandardScaler().fit(x)
     z = scaler.transform(x)  # (n, D), zero mean, unit population variance
