@@ -20,7 +20,8 @@ GOALS = {"ballistic": (0.002, 0.1), "attenuated": (0.01, 0.3)}
 
 def main() -> None:
     methods = [("kernel k=3", "kernel", {"n_kernels": 3}), ("kernel k=4", "kernel", {"n_kernels": 4}),
-               ("kernel k=5", "kernel", {"n_kernels": 5}), ("gp", "gp", {}), ("kernel_ridge", "kernel_ridge", {}),
+               ("kernel k=5", "kernel", {"n_kernels": 5}), ("kernel k=3, analysis groups", "kernel", "analysis"),
+               ("gp", "gp", {}), ("kernel_ridge", "kernel_ridge", {}),
                ("knn", "knn", {}), ("linear", "linear", {})]
     if "--dnn" in sys.argv:
         methods.append(("dnn (grid, r,alpha,h->R,beta)", "dnn", {}))
@@ -31,6 +32,11 @@ def main() -> None:
         print(f"\n{flight}: train 125 factorial, test 125 uniform (goal for the kernel map: r {100 * goal_r:g} %, alpha {goal_a:g} deg)")
         print(f"{'method':<32}{'fit s':>8}{'R %':>9}{'beta deg':>10}{'r %':>9}{'alpha deg':>11}{'outside box':>13}")
         for label, method, params in methods:
+            if params == "analysis":
+                from dmpmanifold.analysis import analyze
+
+                groups = analyze(train).input_groups(("r_m", "alpha_deg", "h_m"), ("R_m", "beta_deg"))
+                params = {"n_kernels": 3, "input_groups": groups}
             est = estimator_for(method, **params)
             inputs = ("r_m", "alpha_deg", "h_m")
             model = TaskMetaMap(est, inputs, ("R_m", "beta_deg"))

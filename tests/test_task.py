@@ -173,3 +173,18 @@ def test_mujoco_flight_lands_where_the_drag_model_says(task):
     # the servo lag and MuJoCo's 1 ms flight steps explain the difference: millimetres
     np.testing.assert_allclose(engine.r, drag.r, atol=5e-3)
     np.testing.assert_allclose(engine.alpha, drag.alpha, atol=np.deg2rad(0.5))
+
+
+def test_cli_fit_kernel_follows_the_analysis_grouping_by_default(tmp_path, capsys):
+    from dmpmanifold.estimators.map import TaskMetaMap
+
+    data = tmp_path / "train.csv"
+    assert main(["dataset", "--design", "factorial", "--q", "4", "--out", str(data)]) == 0
+    assert main(["fit", "--method", "kernel", "--data", str(data), "--out", str(tmp_path / "m")]) == 0
+    assert "input groups from the analysis" in capsys.readouterr().out
+    model = TaskMetaMap.load(tmp_path / "m")
+    eq = model.training_info["equations"]
+    assert "r_m" in eq["R_m"] and "alpha_deg" in eq["beta_deg"]
+    assert model.estimator.input_groups == [[model.inputs.index(c) for c in eq[o]] for o in model.outputs]
+    assert main(["fit", "--method", "kernel", "--input-groups", "all", "--data", str(data), "--out", str(tmp_path / "m2")]) == 0
+    assert TaskMetaMap.load(tmp_path / "m2").estimator.input_groups is None

@@ -19,6 +19,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--inputs", help="comma-separated input columns (default by method)")
     p.add_argument("--outputs", help="comma-separated output columns (default by method)")
     p.add_argument("--n-kernels", type=int, help="kernel: kernels per input axis (default 3)")
+    p.add_argument("--input-groups", choices=("analysis", "all"), default="analysis",
+                   help="kernel: which inputs feed which output: the PCA grouping of the training data "
+                        "(default) or every input for every output (the paper's Eq. 9)")
     p.add_argument("--seed", type=int, default=0, help="random seed (validation split, initialisation)")
     p.set_defaults(func=run)
     return p
@@ -36,8 +39,28 @@ def run(args: argparse.Namespace) -> int:
         if args.method != "kernel":
             raise ValueError("--n-kernels applies to --method kernel only")
         params["n_kernels"] = args.n_kernels
+    info = {"data": str(args.data), "data_metadata": meta}
+    if args.method == "kernel" and args.input_groups == "analysis":
+        params["input_groups"], info["equations"] = _analysis_groups(table, inputs, outputs)
     model = TaskMetaMap(estimator_for(args.method, **params), inputs, outputs)
-    model.fit(table, info={"data": str(args.data), "data_metadata": meta})
+    model.fit(table, info=info)
     path = model.save(args.out)
     print(f"fitted {args.method} map {','.join(inputs)} -> {','.join(outputs)} on {len(table)} rows; wrote {path}")
     return 0
+
+
+def _analysis_groups(table, inputs, outputs):
+    """The kernel map's input groups from the PCA grouping of the training table (paper 3.3)."""
+    from ..analysis import analyze
+    from ..errors import ValidationError
+
+    try:
+        result = analyze(table, columns=list(dict.fromkeys(list(outputs) + list(inputs))),
+                         inputs=list(inputs), outputs=list(outputs))
+        groups = result.input_groups(inputs, outputs)
+    except ValidationError as exc:
+        print(f"analysis grouping unavailable ({exc}); every input feeds every output")
+        return None, None
+    equations = {o: [inputs[j] for j in g] for o, g in zip(outputs, groups)}
+    print("input groups from the analysis: " + "; ".join(f"{o} <- {', '.join(v)}" for o, v in equations.items()))
+    return groups, equations
