@@ -21,7 +21,19 @@ METHOD_STYLE = {
 }
 
 
+def _plain_log_ticks(ax) -> None:
+    """Log axes labelled 0.2, 1, 5 rather than 2x10^-1: read at a glance."""
+    from matplotlib.ticker import FuncFormatter
+
+    fmt = FuncFormatter(lambda v, _: f"{v:g}")
+    ax.yaxis.set_major_formatter(fmt)
+    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+
+
 def _save(fig, path: Path) -> Path:
+    for ax in fig.axes:
+        if ax.get_yscale() == "log":
+            _plain_log_ticks(ax)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
