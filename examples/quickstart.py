@@ -24,13 +24,13 @@ model = dm.TaskMetaMap("kernel").fit(train, info={"data_metadata": meta})
 
 # 3. run time: a landing target -> a throw (or a clear refusal)
 adapter = dm.Adapter(model)
-plan = adapter.plan(r_m=0.70, alpha_rad=np.deg2rad(5.0), h_m=0.9)
-print(f"target r 0.70 m, alpha 5 deg -> endpoint R {plan.R_m:.4f} m, beta {np.rad2deg(plan.beta_rad):.3f} deg; "
+plan = adapter.plan(r_m=1.05, alpha_rad=np.deg2rad(3.0), h_m=0.9)
+print(f"target r 1.05 m, alpha 3 deg -> endpoint R {plan.R_m:.4f} m, beta {np.rad2deg(plan.beta_rad):.3f} deg; "
       f"predicted landing r {plan.predicted_r_m:.4f} m, alpha {np.rad2deg(plan.predicted_alpha_rad):.3f} deg")
 try:
-    adapter.plan(r_m=1.5, alpha_rad=0.0, h_m=0.9)
+    adapter.plan(r_m=2.5, alpha_rad=0.0, h_m=0.9)
 except dm.OutOfManifoldError as exc:
-    print(f"r 1.5 m is refused: {exc.reason}; nearest supported target {exc.nearest}")
+    print(f"r 2.5 m is refused: {exc.reason}; nearest supported target {exc.nearest}")
 
 # 4. what a robot driver takes
 write_trajectory_csv(plan.trajectory, out / "throw.csv")
