@@ -35,7 +35,7 @@ from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, Valid
 from ..estimators.map import TaskMetaMap
 from ..persistence import load_bundle, save_bundle
 from ..task.constants import LANDING_HEIGHT_M
-from ..task.flight import ENGINE_FLIGHT, FLIGHT_MODELS, attenuation_factor, check_flight, land
+from ..task.flight import ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, release_velocity
 from ..task.throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from .support import TrainingSupport
 
@@ -131,6 +131,8 @@ class PlanBatch:
     predicted_r_m, predicted_alpha_rad : ndarray, shape (n,)
     refused : ndarray of bool, shape (n,)
         Targets a single ``plan`` would refuse (only with ``on_refusal="flag"``).
+    outside_box : ndarray of bool, shape (n,)
+        Plans whose endpoint lies outside the meta box the arm was verified over.
     reasons : list of str
         Per target, why it is refused or flagged ("" if fine).
     """
@@ -147,6 +149,7 @@ class PlanBatch:
     predicted_alpha_rad: np.ndarray
     predicted_landing_m: np.ndarray
     refused: np.ndarray
+    outside_box: np.ndarray
     reasons: list[str]
     _adapter: "Adapter | None" = None
 
@@ -156,19 +159,6 @@ class PlanBatch:
     def trajectories(self, index: Any = slice(None)) -> Rollout:
         """Cartesian motions of the selected plans: arrays (n_sel, n_steps, 3)."""
         return self._adapter._motions(self.transforms[index])
-
-
-def _target_array(value: Any, name: str) -> np.ndarray:
-    """A scalar or 1-D finite float target as a 1-D array (the lean check of the run-time path)."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValidationError(f"{name} must be numeric, got {value!r}") from None
-    if arr.ndim > 1:
-        raise ValidationError(f"{name} must be a number or a 1-D array, got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValidationError(f"{name} contains NaN or infinite values")
-    return arr.reshape(-1)
 
 
 class Adapter:
@@ -205,7 +195,6 @@ class Adapter:
         if model.training_inputs is None:
             raise ValidationError("the map carries no training inputs; fit it with TaskMetaMap.fit before adapting")
         self.support = TrainingSupport(model.training_inputs, model.inputs)
-        self._needs_h = "h_m" in model.inputs
         tdmp = self.task.tdmp
         self._W = tdmp.typical_weights  # (3, n_basis)
         self._start = self.task.start_m  # (3,)
@@ -227,9 +216,7 @@ class Adapter:
         if S is None:
             S = self.task.transforms_to(endpoint_position(R, beta, h))
         rel = self.task.release_from_transforms(S)
-        v = rel.velocity_mps
-        if self.flight in ("attenuated", "attenuated_drag"):
-            v = v * attenuation_factor(R, beta, self._R_max)[:, None]
+        v = release_velocity(self.flight, rel.velocity_mps, R, beta, self._R_max)
         # a wild endpoint can put the release under the floor: no landing (NaN), refused later
         q = np.full_like(v, np.nan)
         flies = rel.position_m[:, 2] >= LANDING_HEIGHT_M
@@ -257,25 +244,10 @@ class Adapter:
         return R, beta
 
     # -------------------------------------------------------------- planning
-    def _targets(self, r_m: Any, alpha_rad: Any, h_m: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-        if self._needs_h and h_m is None:
-            raise ValidationError("this map takes the endpoint height as input: pass h_m")
-        r, a = _target_array(r_m, "r_m"), _target_array(alpha_rad, "alpha_rad")
-        h = None if h_m is None else _target_array(h_m, "h_m")
-        try:
-            r, a, *hh = np.broadcast_arrays(r, a, *([] if h is None else [h]))
-        except ValueError:
-            raise ValidationError("r_m, alpha_rad and h_m must have the same length") from None
-        h = hh[0] if hh else None
-        cols = {"r_m": r, "alpha_deg": np.rad2deg(a), "h_m": h}
-        X = np.column_stack([cols[c] for c in self.model.inputs])  # (n, n_in)
-        if np.any(r <= 0):
-            raise ValidationError("r_m must be > 0")
-        return r, a, h, X
-
     def _checks(self, X: np.ndarray, in_range: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray,
-                r: np.ndarray, a: np.ndarray, r_hat: np.ndarray, a_hat: np.ndarray) -> list[str]:
-        """Per target, the reasons a plan is not supported ('' if none); ``r_hat, a_hat`` predicted."""
+                r: np.ndarray, a: np.ndarray, r_hat: np.ndarray, a_hat: np.ndarray) -> tuple[list[str], np.ndarray]:
+        """Per target, the reasons a plan is not supported ('' if none), and whether its endpoint
+        lies in the meta box; ``r_hat, a_hat`` are the predicted landings."""
         in_hull = self.support.in_hull(X)
         (R0, R1), (b0, b1), (h0, h1) = self._box + np.array([-1e-9, 1e-9])
         in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
@@ -303,7 +275,7 @@ class Adapter:
                            f"{np.rad2deg(a_hat[i]):.3f} deg, beyond the tolerance "
                            f"({100 * self.landing_tol['r_rel']:g} %, {self.landing_tol['alpha_deg']:g} deg)")
             reasons[i] = "; ".join(why)
-        return reasons
+        return reasons, in_box
 
     def _nearest(self, X: np.ndarray) -> dict[str, float]:
         nearest = self.support.nearest(X[:1], keep=("h_m",))[0]
@@ -328,11 +300,9 @@ class Adapter:
         """
         if on_refusal not in ("raise", "flag"):
             raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
-        r, a, h_in, X = self._targets(r_m, alpha_rad, h_m)
-        y, in_range = self.model.predict_array(X)  # X was checked by _targets
-        col = dict(zip(self.model.outputs, y.T))
-        col.update(zip(self.model.inputs, X.T))
-        R, beta, h = col["R_m"].copy(), np.deg2rad(col["beta_deg"]), col["h_m"].copy()
+        X, r, a, h_in = self.model.target_inputs(r_m, alpha_rad, h_m)
+        y, in_range = self.model.predict_array(X)
+        R, beta, h = self.model.endpoint_of(X, y)
         if refine:
             R, beta = self._refine(r, a, R, beta, h, int(refine))
         meta_ok = (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
@@ -345,7 +315,7 @@ class Adapter:
         S = self.task.transforms_to(endpoint_position(R, beta, h))  # (n, 3, 3)
         rel, v, q = self._land(R, beta, h, S)
         r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
-        reasons = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat)
+        reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat)
         refused = np.array([bool(w) for w in reasons])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
             i = int(np.argmax(refused))
@@ -360,7 +330,7 @@ class Adapter:
             R_m=R, beta_rad=beta, h_m=h, weights=W, transforms=S, release_time_s=rel.time_s,
             release_position_m=rel.position_m, release_velocity_mps=v,
             predicted_r_m=r_hat, predicted_alpha_rad=a_hat,
-            predicted_landing_m=q, refused=refused, reasons=reasons, _adapter=self,
+            predicted_landing_m=q, refused=refused, outside_box=~in_box, reasons=reasons, _adapter=self,
         )
 
     @staticmethod
@@ -395,7 +365,6 @@ class Adapter:
             raise ValidationError("plan takes one target; use plan_many for several")
         motion = self._motions(batch.transforms)[0]
         reasons = [batch.reasons[0]] if batch.reasons[0] else []
-        outside_box = "outside the meta-parameter box" in batch.reasons[0]
         target = {"r_m": float(np.atleast_1d(r_m)[0]), "alpha_rad": float(np.atleast_1d(alpha_rad)[0])}
         if h_m is not None:
             target["h_m"] = float(np.atleast_1d(h_m)[0])
@@ -407,7 +376,7 @@ class Adapter:
             predicted_landing_m=batch.predicted_landing_m[0], flight=self.flight,
             extrapolated=bool(reasons), reasons=reasons, refine_iterations=int(refine),
         )
-        if check_arm or (check_arm is None and outside_box):
+        if check_arm or (check_arm is None and bool(batch.outside_box[0])):
             from ..task.arm import check_trajectory
 
             report = check_trajectory(motion.t, motion.position)

@@ -15,10 +15,6 @@ import pandas as pd
 from .map import TaskMetaMap
 from .metrics import meta_errors
 
-# A plan outside the meta box is clipped to it before it is re-thrown (and counted): the arm is
-# verified on the box only, and Eq. 6 holds for R <= R_max (its exponential explodes past it:
-# 2 cm beyond R_max nearly doubles the speed).
-_CLIP_MARGIN = 0.0
 
 
 def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, float]]:
@@ -38,8 +34,9 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
     -------
     dict of ndarray, shape (n,)
         ``R_se`` |R^ - R| / R, ``beta_ae_deg``, ``r_se`` |r^ - r| / r, ``alpha_ae_deg``,
-        ``outside_box`` (plan outside the meta box), ``clipped`` (plan clipped to re-throw it),
-        ``outside_support`` (target outside the training inputs).
+        ``outside_box`` (plan outside the meta box: it is clipped to the box to re-throw it,
+        because the arm is verified on the box only and Eq. 6 holds for R <= R_max, its
+        exponential explodes past it), ``outside_support`` (target outside the training inputs).
     """
     from ..task.simulate import simulate_throws
     from ..task.throw import default_task
@@ -55,22 +52,14 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
         | (np.rad2deg(beta) < box["beta_deg"][0]) | (np.rad2deg(beta) > box["beta_deg"][1])
         | (h < box["h_m"][0]) | (h > box["h_m"][1])
     )
-    def clip(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
-        pad = _CLIP_MARGIN * (hi - lo)
-        return np.clip(x, lo - pad, hi + pad)
-
-    Rc = clip(R, *box["R_m"])
-    bc = clip(beta, *np.deg2rad(box["beta_deg"]))
-    hc = clip(h, *box["h_m"])
-    clipped = (Rc != R) | (bc != beta) | (hc != h)
-    res = simulate_throws(Rc, bc, hc, flight=flight, task=task, enforce_box=False)
+    res = simulate_throws(np.clip(R, *box["R_m"]), np.clip(beta, *np.deg2rad(box["beta_deg"])), np.clip(h, *box["h_m"]),
+                          flight=flight, task=task)
     out = {
         "R_se": np.abs(R - table["R_m"].to_numpy(float)) / table["R_m"].to_numpy(float),
         "beta_ae_deg": np.abs(np.rad2deg(beta) - table["beta_deg"].to_numpy(float)),
         "r_se": np.abs(res.r - r) / r,
         "alpha_ae_deg": np.abs(np.rad2deg(res.alpha - alpha)),
         "outside_box": outside,
-        "clipped": clipped,
         "outside_support": ~inside,
     }
     if "h_m" in model.outputs:
@@ -85,8 +74,9 @@ def summarize(points: dict[str, np.ndarray]) -> dict[str, float]:
         if values.dtype == bool:
             out[f"n_{key}"] = int(values.sum())
         else:
-            out[key.replace("_se", "_msae").replace("_ae_deg", "_mae_deg")] = float(np.mean(values))
-            out[key.replace("_se", "_msae").replace("_ae_deg", "_mae_deg") + "_sd"] = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+            name = key.replace("_se", "_msae").replace("_ae_deg", "_mae_deg")
+            out[name] = float(np.mean(values))
+            out[name + "_sd"] = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
     return out
 
 
@@ -98,8 +88,7 @@ def task_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any 
         "r_m": {"msae": float(pts["r_se"].mean()), "mae": float(np.mean(pts["r_se"] * r))},  # |r^ - r|
         "alpha_deg": {"mae": float(pts["alpha_ae_deg"].mean())},
         "n": int(len(r)),
-        "n_plans_outside_box": int(pts["outside_box"].sum()),
-        "n_plans_clipped": int(pts["clipped"].sum()),
+        "n_plans_outside_box": int(pts["outside_box"].sum()),  # clipped to the box to re-throw
         "n_targets_outside_support": int(pts["outside_support"].sum()),
         "flight": flight,
     }

@@ -20,7 +20,6 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
-from .._validation import as_float_array
 from ..errors import ModelFileError, ValidationError
 from ..persistence import load_bundle, save_bundle
 
@@ -56,6 +55,19 @@ def _method_of(estimator: Any) -> str:
         if type(estimator).__name__ == name:
             return method
     return type(estimator).__name__
+
+
+def _target_array(value: Any, name: str) -> np.ndarray:
+    """A scalar or 1-D finite float target as a 1-D array (lean: this is the run-time path)."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValidationError(f"{name} must be numeric, got {value!r}") from None
+    if arr.ndim > 1:
+        raise ValidationError(f"{name} must be a number or a 1-D array, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValidationError(f"{name} contains NaN or infinite values")
+    return arr.reshape(-1)
 
 
 class TaskMetaMap:
@@ -121,21 +133,46 @@ class TaskMetaMap:
         R_m, beta_rad, h_m : ndarray, shape (n,)
         in_support : ndarray of bool, shape (n,)
         """
-        r = np.atleast_1d(as_float_array(r_m, "r_m", ndim=(0, 1)))
-        a = np.atleast_1d(as_float_array(alpha_rad, "alpha_rad", ndim=(0, 1)))
-        given = {"r_m": r, "alpha_deg": np.rad2deg(a)}
-        if h_m is not None:
-            given["h_m"] = np.atleast_1d(as_float_array(h_m, "h_m", ndim=(0, 1)))
-        missing = [c for c in self.inputs if c not in given]
-        if missing:
-            raise ValidationError(f"this {self.method} map needs {', '.join(missing)} as input (pass h_m)")
-        X = np.stack(np.broadcast_arrays(*[given[c] for c in self.inputs]), axis=1)  # (n, n_in)
+        X, _, _, _ = self.target_inputs(r_m, alpha_rad, h_m)
         y, inside = self.predict_array(X)
-        col = {name: y[:, j] for j, name in enumerate(self.outputs)}
-        col.update({k: X[:, j] for j, k in enumerate(self.inputs)})
+        R, beta, h = self.endpoint_of(X, y)
+        return R, beta, h, inside
+
+    def target_inputs(self, r_m: Any, alpha_rad: Any, h_m: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Check landing targets and lay them out as this map's input rows.
+
+        Returns
+        -------
+        X : ndarray, shape (n, n_in)
+            Input rows in table units (``alpha_deg`` in degrees).
+        r_m, alpha_rad : ndarray, shape (n,)
+            The targets, broadcast against each other.
+        h_m : ndarray, shape (n,), or None
+        """
+        r, a = _target_array(r_m, "r_m"), _target_array(alpha_rad, "alpha_rad")
+        h = None if h_m is None else _target_array(h_m, "h_m")
+        if h is None and "h_m" in self.inputs:
+            raise ValidationError(f"this {self.method} map takes the endpoint height as input: pass h_m")
+        try:
+            r, a, *hh = np.broadcast_arrays(r, a, *([] if h is None else [h]))
+        except ValueError:
+            raise ValidationError("r_m, alpha_rad and h_m must have the same length") from None
+        if np.any(r <= 0):
+            raise ValidationError("r_m must be > 0")
+        h = hh[0] if hh else None
+        cols = {"r_m": r, "alpha_deg": np.rad2deg(a), "h_m": h}
+        missing = [c for c in self.inputs if c not in cols]
+        if missing:
+            raise ValidationError(f"the map's inputs {missing} are not landing targets (r_m, alpha_deg, h_m)")
+        return np.column_stack([cols[c] for c in self.inputs]), r, a, h
+
+    def endpoint_of(self, X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The endpoint (R [m], beta [rad], h [m]) of each row from its inputs and predictions."""
+        col = dict(zip(self.outputs, y.T))
+        col.update(zip(self.inputs, X.T))
         if "h_m" not in col:
             raise ValidationError("the map neither takes nor predicts h_m")
-        return col["R_m"], np.deg2rad(col["beta_deg"]), col["h_m"], inside
+        return np.array(col["R_m"], float), np.deg2rad(col["beta_deg"]), np.array(col["h_m"], float)
 
     def predict_array(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Outputs (n, n_out) and in-range flags (n,) for checked inputs (n, n_in) in table units.

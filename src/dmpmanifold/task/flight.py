@@ -231,6 +231,22 @@ def _hermite_root(y0: np.ndarray, m0: np.ndarray, y1: np.ndarray, m1: np.ndarray
     return s
 
 
+def release_velocity(flight: str, velocity_mps: np.ndarray, R_m: np.ndarray, beta_rad: np.ndarray,
+                     R_max_m: float) -> np.ndarray:
+    """The ball's release velocity under ``flight``'s velocity profile (Eq. 6 for attenuated models).
+
+    Parameters
+    ----------
+    velocity_mps : ndarray, shape (n, 3)
+        The holder's velocity at release (the kinematic, ballistic one).
+    R_m, beta_rad : ndarray, shape (n,)
+        Endpoint radius and azimuth of each throw.
+    """
+    if flight in ("attenuated", "attenuated_drag"):
+        return velocity_mps * attenuation_factor(R_m, beta_rad, R_max_m)[:, None]
+    return velocity_mps
+
+
 def land(flight: str, position_m: np.ndarray, velocity_mps: np.ndarray, *, checked: bool = False) -> Landing:
     """Land release states with the flight dynamics of ``flight`` (velocity profiles applied before).
 

@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 
 from ..data.columns import ALL_COLUMNS
-from .flight import ENGINE_FLIGHT, THROW_MODELS, attenuation_factor, check_flight, land
-from .throw import ThrowingTask, check_meta, default_task
+from .flight import ENGINE_FLIGHT, THROW_MODELS, check_flight, land, release_velocity
+from .throw import ThrowingTask, check_meta, default_task, endpoint_position
 
 
 @dataclass(frozen=True)
@@ -85,9 +85,8 @@ def simulate_throws(
     task : ThrowingTask, optional
         The task (typical throw and fixed meta parameters); the default task if omitted.
     enforce_box : bool
-        Refuse meta parameters outside the task's box (default). Evaluations that re-execute
-        a map's slightly-outside predictions pass False; the motion model is defined there,
-        but the arm check over the box no longer vouches for it.
+        Refuse meta parameters outside the task's box (default). False simulates them: the
+        motion model is defined there, but the arm check over the box no longer vouches for it.
     n_jobs : int
         Worker processes for ``"mujoco"`` (joblib); the other models are vectorised.
 
@@ -107,10 +106,8 @@ def simulate_throws(
         from ..engine.sim import simulate_engine_throws
 
         return simulate_engine_throws(R, beta, h, task=task, n_jobs=n_jobs, enforce_box=enforce_box).to_throw_result()
-    rel = task.release(R, beta, h, enforce_box=False)  # checked above
-    v = rel.velocity_mps
-    if flight in ("attenuated", "attenuated_drag"):
-        v = v * attenuation_factor(R, beta, task.R_max_m)[:, None]
+    rel = task.release_from_transforms(task.transforms_to(endpoint_position(R, beta, h)))
+    v = release_velocity(flight, rel.velocity_mps, R, beta, task.R_max_m)
     landing = land(flight, rel.position_m, v)
     q = landing.position_m
     return ThrowResult(

@@ -140,31 +140,29 @@ def check_meta(
     R = np.atleast_1d(as_float_array(R_m, "R_m", ndim=(0, 1)))
     beta = np.atleast_1d(as_float_array(beta_rad, "beta_rad", ndim=(0, 1)))
     h = np.atleast_1d(as_float_array(h_m, "h_m", ndim=(0, 1)))
-    R, beta, h = np.broadcast_arrays(R, beta, h) if len({R.size, beta.size, h.size} - {1}) <= 1 else (None, None, None)
-    if R is None:
-        raise ValidationError(f"R_m, beta_rad and h_m must have the same length, got {np.size(R_m)}, {np.size(beta_rad)}, {np.size(h_m)}")
+    try:
+        R, beta, h = (np.array(x, float) for x in np.broadcast_arrays(R, beta, h))
+    except ValueError:
+        raise ValidationError(
+            f"R_m, beta_rad and h_m must have the same length, got {R.size}, {beta.size}, {h.size}"
+        ) from None
     if box is None:
         if np.any(R <= 0) or np.any(h <= 0) or np.any(np.abs(beta) >= np.pi / 2):
             raise OutOfRangeError("R_m and h_m must be > 0 and |beta| < 90 deg", name="R_m/h_m/beta_deg")
-        return np.array(R, float), np.array(beta, float), np.array(h, float)
+        return R, beta, h
     tol = 1e-9
-    for name, values, (lo, hi), scale, unit in (
-        ("R_m", R, box["R_m"], 1.0, "m"),
-        ("beta", beta, box["beta_deg"], np.pi / 180.0, "deg"),
-        ("h_m", h, box["h_m"], 1.0, "m"),
-    ):
-        lo_s, hi_s = lo * scale, hi * scale
-        bad = (values < lo_s - tol) | (values > hi_s + tol)
+    # (name shown, values in the shown unit, unit)
+    for name, shown, unit in (("R_m", R, "m"), ("beta_deg", np.rad2deg(beta), "deg"), ("h_m", h, "m")):
+        lo, hi = box[name]
+        bad = (shown < lo - tol) | (shown > hi + tol)
         if bad.any():
             i = int(np.argmax(bad))
-            shown = values[i] / scale
             raise OutOfRangeError(
-                f"{name if unit == 'm' else 'beta_deg'} = {shown:.6g} {unit} (throw {i}) is outside the "
-                f"meta-parameter box [{lo:g}, {hi:g}] {unit}",
-                name=name if unit == "m" else "beta_deg",
+                f"{name} = {shown[i]:.6g} {unit} (throw {i}) is outside the meta-parameter box [{lo:g}, {hi:g}] {unit}",
+                name=name,
                 allowed=(lo, hi),
             )
-    return np.array(R, float), np.array(beta, float), np.array(h, float)
+    return R, beta, h
 
 
 @dataclass(frozen=True)
@@ -269,18 +267,18 @@ class ThrowingTask:
         return self.transforms_to(goal)
 
     def transforms_to(self, goal_m: np.ndarray) -> np.ndarray:
-        """Transforms ``S`` (n, 3, 3) for checked endpoints ``goal_m`` (n, 3): the run-time path."""
-        return self._transform_fn(self._typical_delta, goal_m - self.start_m)
+        """Similarity transforms ``S`` (n, 3, 3) for checked endpoints ``goal_m`` (n, 3).
+
+        The task's TDMP uses the similarity transform, the one under which every throw
+        releases at the typical release time (the release model relies on it).
+        """
+        from ..dmp.tdmp import similarity_transforms
+
+        return similarity_transforms(self._typical_delta, goal_m - self.start_m)
 
     @cached_property
     def _typical_delta(self) -> np.ndarray:
         return self.tdmp.typical_goal - self.tdmp.typical_start  # (3,)
-
-    @cached_property
-    def _transform_fn(self):
-        from ..dmp.tdmp import per_axis_transforms, similarity_transforms
-
-        return similarity_transforms if self.tdmp.transform == "similarity" else per_axis_transforms
 
     def release(self, R_m, beta_rad, h_m, enforce_box: bool = True) -> Release:
         """Release states at the end effector's peak speed, for a batch, without a rollout.
