@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..persistence import atomic_write_text
 
@@ -36,23 +36,18 @@ class StepCache:
         return self.folder / f"{name}-{key}.json"
 
     def get(self, name: str, key: str) -> Any | None:
+        """The cached result, or None (counted as a hit when found)."""
         p = self.path(name, key)
         if self.fresh or not p.is_file():
             return None
         try:
-            return json.loads(p.read_text())
+            value = json.loads(p.read_text())
         except json.JSONDecodeError:
             return None  # a foreign or damaged file: recompute it
+        self.hits += 1
+        return value
 
     def put(self, name: str, key: str, value: Any) -> None:
+        """Store a freshly computed result (counted as a miss)."""
         atomic_write_text(self.path(name, key), json.dumps(value, allow_nan=False))
-
-    def get_or_compute(self, name: str, key: str, compute: Callable[[], Any]) -> Any:
-        cached = self.get(name, key)
-        if cached is not None:
-            self.hits += 1
-            return cached
         self.misses += 1
-        value = compute()
-        self.put(name, key, value)
-        return value

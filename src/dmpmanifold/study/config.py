@@ -113,11 +113,21 @@ class StudyConfig:
         d.pop("quick_overrides")
         return json.loads(json.dumps(d))
 
+    def worker_dict(self) -> dict[str, Any]:
+        """The settings as plain values for ``StudyConfig(**d)`` in a worker process."""
+        return dict(self.to_dict(), quick_overrides={})
+
     def fingerprint(self, *keys: str) -> str:
-        """Hash of the named settings (all if none) and the package version: a cache key."""
+        """Hash of the named settings (all if none), the package version and the throw design.
+
+        The typical throw (the default :class:`~dmpmanifold.task.throw.ThrowConfig`) shapes
+        every simulated number, so a changed design must not reuse cached results.
+        """
         from .. import __version__
+        from ..task.throw import ThrowConfig
 
         d = self.to_dict()
         chosen = {k: d[k] for k in keys} if keys else d
         chosen["__version__"] = __version__
+        chosen["__task__"] = ThrowConfig().to_dict()
         return hashlib.sha256(json.dumps(chosen, sort_keys=True).encode()).hexdigest()[:16]

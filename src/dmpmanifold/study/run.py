@@ -28,8 +28,7 @@ def _run_units(
     progress: bool,
 ) -> dict[tuple, Any]:
     """Run ``fn(cfg_dict, *item)`` for every item not cached yet, in ``jobs`` workers."""
-    cfg_dict = {k: v for k, v in cfg.to_dict().items()}
-    cfg_dict["quick_overrides"] = {}
+    cfg_dict = cfg.worker_dict()
     base_key = cfg.fingerprint(*key_fields)
     results: dict[tuple, Any] = {}
     todo = []
@@ -38,7 +37,6 @@ def _run_units(
         hit = cache.get(name, key)
         if hit is not None:
             results[item] = hit
-            cache.hits += 1
         else:
             todo.append((item, key))
     bar = tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, disable=not progress, leave=True)
@@ -47,7 +45,6 @@ def _run_units(
         outputs = runner(delayed(fn)(cfg_dict, *item) for item, _ in todo)
         for (item, key), out in zip(todo, outputs):
             cache.put(name, key, out)
-            cache.misses += 1
             results[item] = out
             bar.update(1)
     bar.close()
@@ -97,9 +94,8 @@ def run_study(
 
     t = time.perf_counter()
     # cheap (seconds) and it writes figures: always run, never cached
-    cfg_dict = dict(cfg.to_dict(), quick_overrides={})
     results["complexity"] = {
-        f: steps.unit_complexity(cfg_dict, f, str(out / "complexity" / f))
+        f: steps.unit_complexity(cfg.worker_dict(), f, str(out / "complexity" / f))
         for f in tqdm(cfg.flights, desc="1/4 PCA and LLE", disable=not progress)
     }
     timed("complexity", t)

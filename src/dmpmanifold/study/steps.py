@@ -13,7 +13,6 @@ import numpy as np
 import pandas as pd
 
 from ..data.dataset import simulate_dataset
-from ..data.designs import robot, robot_test
 from ..estimators.evaluation import pointwise_errors, summarize
 from ..estimators.map import TaskMetaMap, estimator_for
 from .config import StudyConfig
@@ -42,9 +41,9 @@ def training_set(cfg: StudyConfig, flight: str, design: str, q: int) -> pd.DataF
 
 def make_map(cfg: StudyConfig, method: str, flight: str, n_kernels: int | None = None) -> TaskMetaMap:
     """A fresh map of ``method`` configured as the study uses it."""
-    seed = derived_seed(cfg.seed, "model", method, flight)
+    seed = derived_seed(cfg.seed, "model", method, flight) % 2**31  # estimators take int32 seeds
     if method == "kernel":
-        est = estimator_for("kernel", n_kernels=n_kernels or cfg.sizes_n_kernels.get(flight, max(cfg.sizes_n_kernels.values())), random_state=seed % 2**31)
+        est = estimator_for("kernel", n_kernels=n_kernels or cfg.sizes_n_kernels.get(flight, max(cfg.sizes_n_kernels.values())), random_state=seed)
     elif method == "dnn":
         est = estimator_for(
             "dnn",
@@ -53,12 +52,12 @@ def make_map(cfg: StudyConfig, method: str, flight: str, n_kernels: int | None =
             learning_rates=tuple(cfg.dnn_learning_rates),
             max_epochs=cfg.dnn_max_epochs,
             patience=cfg.dnn_patience,
-            random_state=seed % 2**31,
+            random_state=seed,
         )
     else:
         est = estimator_for(method)
         if "random_state" in est.get_params():
-            est.set_params(random_state=seed % 2**31)
+            est.set_params(random_state=seed)
     return TaskMetaMap(est)
 
 
@@ -122,20 +121,17 @@ def unit_table1(cfg_dict: dict[str, Any], source: str, data_digest: str = "") ->
     the best executor we have here, and the report says so. ``data_digest`` only keys the cache.
     """
     from ..data.tables import read_table
-    from ..task.simulate import simulate_throws
 
     cfg = StudyConfig(**cfg_dict)
     robot_flight = cfg.table1_robot_flight
     if cfg.table1_robot_test_csv:
         test, _ = read_table(cfg.table1_robot_test_csv)
     else:
-        R, beta, h = robot_test(cfg.table1_robot_test_seed)
-        test = simulate_throws(R, beta, h, flight=robot_flight).to_frame()
+        test, _ = simulate_dataset("robot_test", robot_flight, seed=cfg.table1_robot_test_seed)
     if source == "robot" and cfg.table1_robot_train_csv:
         train, _ = read_table(cfg.table1_robot_train_csv)
     elif source == "robot":
-        R, beta, h = robot()
-        train = simulate_throws(R, beta, h, flight=robot_flight).to_frame()
+        train, _ = simulate_dataset("robot", robot_flight)
     else:
         train, _ = simulate_dataset("factorial", source, q=cfg.table1_sim_q)
     model = make_map(cfg, "kernel", source, n_kernels=cfg.table1_n_kernels).fit(train)
