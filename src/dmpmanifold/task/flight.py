@@ -191,7 +191,8 @@ def drag_landing(
     for _ in range(n_steps):
         if not active.any():
             break
-        s0 = state[active]
+        act = np.flatnonzero(active)  # (n_active,)
+        s0 = state[act]
         d0 = _drag_derivative(s0, k, g)
         k2 = _drag_derivative(s0 + 0.5 * h * d0, k, g)
         k3 = _drag_derivative(s0 + 0.5 * h * k2, k, g)
@@ -201,12 +202,12 @@ def drag_landing(
         if crossed.any():
             d1 = _drag_derivative(s1[crossed], k, g)
             tau = _hermite_root(s0[crossed, 2] - z_land_m, d0[crossed, 2] * h, s1[crossed, 2] - z_land_m, d1[:, 2] * h)
-            idx = np.flatnonzero(active)[crossed]
+            idx = act[crossed]
             t_land[idx] = t + tau * h
             land_state[idx] = _hermite_eval(s0[crossed], d0[crossed] * h, s1[crossed], d1 * h, tau)
             land_state[idx, 2] = z_land_m
-        state[active] = s1
-        active[np.flatnonzero(active)[crossed]] = False
+        state[act] = s1
+        active[act[crossed]] = False
         t += h
     if active.any():
         raise ValidationError(f"{int(active.sum())} throw(s) did not land within max_time_s = {max_time_s} s")
