@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from dmpmanifold.adaptation.adapter import Adapter
-from dmpmanifold.data.dataset import simulate_dataset
-from dmpmanifold.estimators.map import TaskMetaMap
-from dmpmanifold.task.simulate import simulate_throws
+from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.map import TaskMetaMap
+from dmpmanifold.tasks.throw.simulate import simulate_throws
 
 
 def median_time(fn, repeats: int, warmups: int = 3) -> float:

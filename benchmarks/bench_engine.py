@@ -29,10 +29,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
 import numpy as np  # noqa: E402
 
 from dmpmanifold import simulate_throws  # noqa: E402
-from dmpmanifold.engine import simulate_engine_throw, simulate_engine_throws  # noqa: E402
-from dmpmanifold.task.constants import GRAVITY_MPS2  # noqa: E402
-from dmpmanifold.task.flight import drag_landing  # noqa: E402
-from dmpmanifold.task.throw import default_task  # noqa: E402
+from dmpmanifold.tasks.throw.engine import simulate_engine_throw, simulate_engine_throws  # noqa: E402
+from dmpmanifold.tasks.throw.constants import GRAVITY_MPS2  # noqa: E402
+from dmpmanifold.tasks.throw.flight import drag_landing  # noqa: E402
+from dmpmanifold.tasks.throw.throw import default_task  # noqa: E402
 
 ENDPOINTS = [  # (R [m], beta [deg], h [m])
     (0.6, 0.0, 0.9),

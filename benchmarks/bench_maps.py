@@ -28,16 +28,16 @@ import warnings
 
 import numpy as np
 
-from dmpmanifold.adaptation.adapter import Adapter
-from dmpmanifold.data.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
 from dmpmanifold.errors import OutOfManifoldError
-from dmpmanifold.estimators.evaluation import pointwise_errors, summarize
+from dmpmanifold.tasks.throw.evaluation import pointwise_errors, summarize
 from dmpmanifold.estimators.kernel import DEFAULT_MAP_PARAMS
-from dmpmanifold.estimators.map import METHODS, TaskMetaMap, estimator_for
-from dmpmanifold.estimators.selection import analysis_groups as selection_groups
-from dmpmanifold.estimators.selection import fit_default_map
-from dmpmanifold.task.simulate import simulate_throws
-from dmpmanifold.task.throw import default_task
+from dmpmanifold.tasks.throw.map import METHODS, TaskMetaMap, estimator_for
+from dmpmanifold.tasks.throw.selection import analysis_groups as selection_groups
+from dmpmanifold.tasks.throw.selection import fit_default_map
+from dmpmanifold.tasks.throw.simulate import simulate_throws
+from dmpmanifold.tasks.throw.throw import default_task
 
 GOALS = {"ballistic": (0.002, 0.1), "attenuated": (0.01, 0.3)}
 INPUTS, OUTPUTS = ("r_m", "alpha_deg", "h_m"), ("R_m", "beta_deg")

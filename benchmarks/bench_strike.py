@@ -33,9 +33,9 @@ from typing import Any
 import numpy as np
 
 from dmpmanifold.core import TaskAdapter, TaskMap, evaluate_task_map
-from dmpmanifold.data.dataset import simulate_dataset
-from dmpmanifold.estimators.evaluation import pointwise_errors, summarize
-from dmpmanifold.estimators.selection import analysis_groups, fit_default_map
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.evaluation import pointwise_errors, summarize
+from dmpmanifold.tasks.throw.selection import analysis_groups, fit_default_map
 from dmpmanifold.errors import OutOfManifoldError
 from dmpmanifold.tasks.strike import StrikeTask, simulate_strike_dataset, strike_outcome
 from dmpmanifold.tasks.strike.ranges import strike_ranges

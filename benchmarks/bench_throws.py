@@ -8,9 +8,9 @@ from __future__ import annotations
 import time
 
 
-from dmpmanifold.data.designs import uniform
-from dmpmanifold.task.simulate import simulate_throws
-from dmpmanifold.task.throw import default_task
+from dmpmanifold.tasks.throw.designs import uniform
+from dmpmanifold.tasks.throw.simulate import simulate_throws
+from dmpmanifold.tasks.throw.throw import default_task
 
 
 def best_of(fn, repeats: int) -> float:

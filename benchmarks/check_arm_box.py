@@ -23,9 +23,9 @@ import time
 
 import numpy as np
 
-from dmpmanifold.task.flight import attenuation_factor
-from dmpmanifold.task.ranges import arm_box_check, task_ranges
-from dmpmanifold.task.throw import default_task
+from dmpmanifold.tasks.throw.flight import attenuation_factor
+from dmpmanifold.tasks.throw.ranges import arm_box_check, task_ranges
+from dmpmanifold.tasks.throw.throw import default_task
 
 
 def eq6_sensitivity(rel_error: float = 0.01) -> dict[str, float]:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import dmpmanifold as dm
-from dmpmanifold.adaptation.export import plan_joint_message, write_joint_trajectory, write_trajectory_csv
+from dmpmanifold.tasks.throw.adaptation.export import plan_joint_message, write_joint_trajectory, write_trajectory_csv
 
 out = Path("quickstart_out")
 out.mkdir(exist_ok=True)

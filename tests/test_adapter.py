@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 import yaml
 
-from dmpmanifold.adaptation.adapter import Adapter
-from dmpmanifold.adaptation.export import plan_joint_message
-from dmpmanifold.engine.robot import ROS_JOINT_NAMES
+from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
+from dmpmanifold.tasks.throw.adaptation.export import plan_joint_message
+from dmpmanifold.tasks.throw.engine.robot import ROS_JOINT_NAMES
 from dmpmanifold.cli import main
-from dmpmanifold.data.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError
-from dmpmanifold.estimators.map import TaskMetaMap
-from dmpmanifold.task.simulate import simulate_throws
+from dmpmanifold.tasks.throw.map import TaskMetaMap
+from dmpmanifold.tasks.throw.simulate import simulate_throws
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dmpmanifold.tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS
 from dmpmanifold.analysis import analyze, minimum_rows, save_analysis
 from dmpmanifold.analysis import figures
 from dmpmanifold.analysis.manifold import _uniformity
@@ -21,6 +22,9 @@ from dmpmanifold.errors import ValidationError
 # --------------------------------------------------------------------------------------------
 # synthetic data sets
 # --------------------------------------------------------------------------------------------
+
+THROW_ROLES = dict(columns=PARAMETER_COLUMNS, outputs=MAP_OUTPUTS, inputs=MAP_INPUTS)
+
 def curved_sheet(n: int = 800, span: int = 3, seed: int = 2) -> pd.DataFrame:
     """A 2-D sheet bent through 3/4 of a cylinder, linearly spread over 5 columns.
 
@@ -73,7 +77,7 @@ def throw_table(n: int = 1000, seed: int = 5) -> pd.DataFrame:
 
 @pytest.fixture(scope="module")
 def throw_result():
-    return analyze(throw_table())
+    return analyze(throw_table(), **THROW_ROLES)
 
 
 # --------------------------------------------------------------------------------------------
@@ -152,7 +156,7 @@ def test_throw_table_gives_the_papers_equations(throw_result):
 
 
 def test_throw_table_of_paper_size_gives_same_equations():
-    res = analyze(throw_table(n=125, seed=11))
+    res = analyze(throw_table(n=125, seed=11), **THROW_ROLES)
     assert res.equations == {"R_m": ["r_m", "h_m"], "beta_deg": ["alpha_deg", "h_m"]}
 
 
@@ -263,7 +267,10 @@ def test_lle_dimension_and_plot_embedding():
 
 def test_default_columns_and_numeric_fallback():
     df = throw_table(n=200).assign(note="x", release_time_s=0.5 + np.arange(200) * 1e-3)
-    assert analyze(df).columns == ("R_m", "beta_deg", "h_m", "r_m", "alpha_deg")
+    # the analysis knows no task: every numeric column by default, the throw's roles when given
+    assert analyze(df).columns == ("R_m", "beta_deg", "h_m", "r_m", "alpha_deg", "release_time_s")
+    assert analyze(df).equations == {}
+    assert analyze(df, **THROW_ROLES).columns == ("R_m", "beta_deg", "h_m", "r_m", "alpha_deg")
     generic = block_table(n=200).assign(name="k")
     assert analyze(generic).columns == ("a1", "a2", "a3", "b1", "b2", "b3", "c")
     assert analyze(df, columns="R_m, r_m ,h_m").columns == ("R_m", "r_m", "h_m")
@@ -279,7 +286,7 @@ def test_default_columns_and_numeric_fallback():
         (lambda d: d.assign(h_m=0.9), {}, "h_m is constant"),
         (lambda d: d.assign(r_m=d.r_m.where(d.index != 7)), {}, "r_m has 1 NaN"),
         (lambda d: d.assign(r_m=d.r_m.replace(d.r_m.iloc[3], np.inf)), {}, "r_m has 1 NaN or infinite"),
-        (lambda d: d.assign(beta_deg=d.beta_deg.astype(str)), {}, "beta_deg is not numeric"),
+        (lambda d: d.assign(beta_deg=d.beta_deg.astype(str)), {"columns": list(PARAMETER_COLUMNS)}, "beta_deg is not numeric"),
         (lambda d: d, {"columns": ["R_m", "zeta"]}, "unknown column"),
         (lambda d: d, {"columns": ["R_m", "R_m"]}, "more than once"),
         (lambda d: d, {"columns": ["R_m"]}, "at least 2"),

@@ -17,15 +17,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dmpmanifold as dm
-from dmpmanifold.adaptation.adapter import MAX_REFINE_STEPS, Adapter
+from dmpmanifold.tasks.throw.adaptation.adapter import MAX_REFINE_STEPS, Adapter
 from dmpmanifold.dmp import DMP, TDMP
 from dmpmanifold.errors import DmpManifoldError, OutOfManifoldError, RefusedTargetError, ValidationError
 from dmpmanifold.estimators.dnn import DNNEstimator
-from dmpmanifold.estimators.map import TaskMetaMap
+from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.robots.hp6 import joint_trajectory
-from dmpmanifold.task.flight import land
-from dmpmanifold.task.holder import HOLDER_ORIENTATION
-from dmpmanifold.task.throw import ThrowConfig, ThrowingTask
+from dmpmanifold.tasks.throw.flight import land
+from dmpmanifold.tasks.throw.holder import HOLDER_ORIENTATION
+from dmpmanifold.tasks.throw.throw import ThrowConfig, ThrowingTask
 
 
 @pytest.fixture(scope="module")
@@ -273,7 +273,7 @@ def test_plan_with_a_custom_typical_throw_always_checks_the_arm(adapter, monkeyp
     checked on every plan, inside the box too."""
     import dmpmanifold.robots.hp6 as arm
     from dmpmanifold.errors import UnreachableError
-    from dmpmanifold.task.throw import ThrowingTask
+    from dmpmanifold.tasks.throw.throw import ThrowingTask
 
     custom = Adapter(adapter.model, task=ThrowingTask(ThrowConfig(control1_m=(1.363, 0.0, 0.6))))
     assert adapter._verified and not custom._verified

@@ -18,13 +18,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import dmpmanifold.data.dataset as ds
+import dmpmanifold.tasks.throw.dataset as ds
 from conftest import _FullFile, copy_fitted_throw_folder, dmpmanifold_command
 from dmpmanifold import persistence
 from dmpmanifold.cli import main
-from dmpmanifold.data.tables import POSITIVE_COLUMNS, validate_table, write_table
+from dmpmanifold.data.tables import validate_table, write_table
+from dmpmanifold.tasks.throw.columns import PARAMETER_COLUMNS, POSITIVE_COLUMNS
 from dmpmanifold.errors import ValidationError
-from dmpmanifold.estimators.map import TaskMetaMap
+from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.study.cache import StepCache
 
 ADAPT = ["adapt", "--model", "model", "--r-m", "1.05", "--alpha-deg", "3", "--h-m", "0.9"]
@@ -348,7 +349,7 @@ def test_validate_table_refuses_every_non_positive_length(col, row, value):
     table = pd.DataFrame({"R_m": [0.6] * 5, "beta_deg": [0.0] * 5, "h_m": [0.9] * 5, "r_m": [1.0] * 5, "alpha_deg": [1.0] * 5})
     table.loc[row, col] = value
     if 0 < value <= 50:
-        validate_table(table)
+        validate_table(table, PARAMETER_COLUMNS, positive=POSITIVE_COLUMNS)
     else:
         with pytest.raises(ValidationError, match=col):
-            validate_table(table)
+            validate_table(table, PARAMETER_COLUMNS, positive=POSITIVE_COLUMNS)

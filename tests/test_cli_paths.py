@@ -11,8 +11,8 @@ import pytest
 from conftest import copy_fitted_throw_folder
 from dmpmanifold.cli import main
 from dmpmanifold.data.tables import read_table
-from dmpmanifold.estimators.map import TaskMetaMap
-from dmpmanifold.vision.calibration import Calibration
+from dmpmanifold.tasks.throw.map import TaskMetaMap
+from dmpmanifold.tasks.throw.vision.calibration import Calibration
 
 
 @pytest.fixture(scope="module")

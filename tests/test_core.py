@@ -32,7 +32,7 @@ from dmpmanifold.core import task as task_module
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 
 SRC = Path(__file__).resolve().parent.parent / "src"
-THROWING = ("dmpmanifold.task", "dmpmanifold.engine", "dmpmanifold.vision", "dmpmanifold.study")
+THROWING = ("dmpmanifold.tasks.throw", "dmpmanifold.tasks.throw.engine", "dmpmanifold.tasks.throw.vision", "dmpmanifold.study")
 
 
 # ------------------------------------------------------------------------------- spaces

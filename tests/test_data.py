@@ -5,7 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dmpmanifold.data.designs import factorial, make_design, robot, robot_test, uniform
+from dmpmanifold.tasks.throw.designs import factorial, make_design, robot, robot_test, uniform
+from dmpmanifold.tasks.throw.columns import PARAMETER_COLUMNS, POSITIVE_COLUMNS
 from dmpmanifold.data.tables import read_table, write_table
 from dmpmanifold.errors import ValidationError
 
@@ -61,7 +62,7 @@ def _table(n=5):
 def test_round_trip_keeps_values_and_metadata(tmp_path, suffix):
     df = _table()
     path = write_table(df, tmp_path / f"d{suffix}", {"flight": "ballistic", "seed": 1})
-    back, meta = read_table(path)
+    back, meta = read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
     pd.testing.assert_frame_equal(back, df)
     assert meta == {"flight": "ballistic", "seed": 1}
 
@@ -70,7 +71,7 @@ def test_missing_column_and_wrong_unit_are_named(tmp_path):
     df = _table().rename(columns={"beta_deg": "beta_rad"})
     path = write_table(df, tmp_path / "d.csv")
     with pytest.raises(ValidationError, match="beta_deg expected but found beta_rad"):
-        read_table(path)
+        read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
 
 
 def test_nan_is_refused_with_its_row(tmp_path):
@@ -78,7 +79,7 @@ def test_nan_is_refused_with_its_row(tmp_path):
     df.loc[3, "r_m"] = np.nan
     path = write_table(df, tmp_path / "d.csv")
     with pytest.raises(ValidationError, match="r_m .* row 3"):
-        read_table(path)
+        read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
 
 
 def test_millimetres_in_a_metre_column_are_refused(tmp_path):
@@ -86,13 +87,13 @@ def test_millimetres_in_a_metre_column_are_refused(tmp_path):
     df["R_m"] *= 1000
     path = write_table(df, tmp_path / "d.csv")
     with pytest.raises(ValidationError, match="R_m .* another unit"):
-        read_table(path)
+        read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
 
 
 def test_a_users_plain_csv_without_metadata_is_accepted(tmp_path):
     path = tmp_path / "measured.csv"
     _table().to_csv(path, index=False)
-    df, meta = read_table(path)
+    df, meta = read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
     assert len(df) == 5 and meta == {}
 
 
@@ -100,7 +101,7 @@ def test_corrupt_parquet_is_a_clear_error(tmp_path):
     path = tmp_path / "d.parquet"
     path.write_bytes(b"PAR1 this is not parquet")
     with pytest.raises(ValidationError, match="cannot be read"):
-        read_table(path)
+        read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
 
 
 def test_write_refuses_unknown_extension(tmp_path):

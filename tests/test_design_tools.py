@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from dmpmanifold import simulate_throws
-from dmpmanifold.data.designs import factorial
-from dmpmanifold.task.throw import ThrowConfig
+from dmpmanifold.tasks.throw.designs import factorial
+from dmpmanifold.tasks.throw.throw import ThrowConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 

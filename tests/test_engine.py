@@ -23,7 +23,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
 from dmpmanifold import simulate_throws  # noqa: E402
-from dmpmanifold.engine import (  # noqa: E402
+from dmpmanifold.tasks.throw.engine import (  # noqa: E402
     DEFAULT_GAINS,
     FileExportRobot,
     MujocoRobot,
@@ -32,14 +32,14 @@ from dmpmanifold.engine import (  # noqa: E402
     simulate_engine_throw,
     simulate_engine_throws,
 )
-from dmpmanifold.engine.mjcf import BALL_CONTACT, BASE_MASS_KG, MJCF_JOINT_NAMES, SERVO_FREQUENCY_HZ  # noqa: E402
-from dmpmanifold.engine.sim import EngineThrow, _engine  # noqa: E402
+from dmpmanifold.tasks.throw.engine.mjcf import BALL_CONTACT, BASE_MASS_KG, MJCF_JOINT_NAMES, SERVO_FREQUENCY_HZ  # noqa: E402
+from dmpmanifold.tasks.throw.engine.sim import EngineThrow, _engine  # noqa: E402
 from dmpmanifold.errors import UnreachableError, ValidationError  # noqa: E402
 from dmpmanifold.robots.hp6 import DEFAULT_HP6, HP6, forward_kinematics, inverse_kinematics, joint_trajectory  # noqa: E402
-from dmpmanifold.task.holder import HOLDER_ORIENTATION, throw_orientation  # noqa: E402
-from dmpmanifold.task.constants import AIR_DENSITY_KGPM3, BALL_RADIUS_M, SPHERE_DRAG_COEFFICIENT  # noqa: E402
-from dmpmanifold.task.flight import drag_landing  # noqa: E402
-from dmpmanifold.task.throw import ThrowConfig, ThrowingTask, default_task  # noqa: E402
+from dmpmanifold.tasks.throw.holder import HOLDER_ORIENTATION, throw_orientation  # noqa: E402
+from dmpmanifold.tasks.throw.constants import AIR_DENSITY_KGPM3, BALL_RADIUS_M, SPHERE_DRAG_COEFFICIENT  # noqa: E402
+from dmpmanifold.tasks.throw.flight import drag_landing  # noqa: E402
+from dmpmanifold.tasks.throw.throw import ThrowConfig, ThrowingTask, default_task  # noqa: E402
 
 CENTRAL = (0.6, 0.0, 0.9)
 
@@ -325,8 +325,8 @@ def test_robot_and_simulate_throws_report_the_same_landing_where_the_ball_slides
 
 
 def test_rendered_landing_is_found_by_the_vision_code_within_5mm() -> None:
-    vision = pytest.importorskip("dmpmanifold.vision")
-    from dmpmanifold.vision.camera import RenderingUnavailableError
+    vision = pytest.importorskip("dmpmanifold.tasks.throw.vision")
+    from dmpmanifold.tasks.throw.vision.camera import RenderingUnavailableError
 
     try:
         res = simulate_engine_throw(*CENTRAL, render=True)

@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from dmpmanifold.task.constants import GRAVITY_MPS2, LANDING_HEIGHT_M
-from dmpmanifold.task.flight import (
+from dmpmanifold.tasks.throw.constants import GRAVITY_MPS2, LANDING_HEIGHT_M
+from dmpmanifold.tasks.throw.flight import (
     attenuation_factor,
     ballistic_landing,
     drag_constant_per_kg,

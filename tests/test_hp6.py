@@ -1,5 +1,5 @@
 """Tests of the Motoman HP6 robot model (dmpmanifold.robots.hp6), with the throw's holder law
-(dmpmanifold.task.holder) as the orientation where a test needs one."""
+(dmpmanifold.tasks.throw.holder) as the orientation where a test needs one."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from dmpmanifold.errors import ValidationError
 from dmpmanifold.robots import hp6 as A
-from dmpmanifold.task import holder as H
+from dmpmanifold.tasks.throw import holder as H
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 L = H.HOLDER_ORIENTATION  # the throw's orientation law
@@ -258,7 +258,7 @@ def test_whole_meta_box_reachable_with_margins():
 
 
 def test_fixed_orientations_fail_the_box():
-    # Why the approach tilts with height (dmpmanifold.task.holder's docstring): a horizontal approach puts the
+    # Why the approach tilts with height (dmpmanifold.tasks.throw.holder's docstring): a horizontal approach puts the
     # wrist through straight inside the box, a 45 deg tilt runs B into its stop.
     grid = box_grid(5, 3, 41)
     flat = A.reach_check(grid, H.HolderOrientation(elevation_slope_deg_per_m=0.0))
@@ -420,14 +420,14 @@ def test_robot_model_imports_no_task_engine_vision_or_study():
                          env={"PYTHONPATH": str(SRC), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr[-2000:]
     mods = [m for m in out.stdout.splitlines() if m.startswith("dmpmanifold")]
-    bad = ("dmpmanifold.task", "dmpmanifold.engine", "dmpmanifold.vision", "dmpmanifold.study", "dmpmanifold.tasks",
+    bad = ("dmpmanifold.tasks.throw", "dmpmanifold.tasks.throw.engine", "dmpmanifold.tasks.throw.vision", "dmpmanifold.study", "dmpmanifold.tasks",
            "dmpmanifold.core", "dmpmanifold.cli")
     assert [m for m in mods if m.startswith(bad)] == []
     assert "dmpmanifold.robots.hp6" in mods
 
 
 # IK of throw points with the holder law, recorded with the throwing package's own HP6 model
-# (dmpmanifold.task.arm, before the robot model moved to robots/): the throw's numbers must not move.
+# (dmpmanifold.tasks.throw.arm, before the robot model moved to robots/): the throw's numbers must not move.
 _REFERENCE_IK = [
     ([0.6184808436607272, -0.4604265724722594, 0.1532655811170531],
      [-0.6399380843203231, -0.8637300149677232, -0.9133759844133498, 0.0, 1.015276572290861, 0.0]),
@@ -455,7 +455,7 @@ def test_throw_ik_through_the_robot_model_equals_the_recorded_reference():
     assert ok.all()
     np.testing.assert_allclose(q, [qq for _, qq in _REFERENCE_IK], rtol=0, atol=1e-14)
     np.testing.assert_array_equal(q, A.inverse_kinematics(p, H.throw_orientation(p))[0])  # law == its rotations
-    from dmpmanifold.task.throw import default_task
+    from dmpmanifold.tasks.throw.throw import default_task
 
     roll = default_task().motion(np.array([0.5, 0.6, 0.7]), np.radians([-45.0, 8.0, 45.0]), np.array([0.4, 0.9, 1.4]))
     traj = A.joint_trajectory(roll.t, roll.position, L)

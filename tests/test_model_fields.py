@@ -31,10 +31,10 @@ import dmpmanifold as dm
 from dmpmanifold.dmp import DMP, TDMP
 from dmpmanifold.errors import ModelFileError, RefusedTargetError, ValidationError
 from dmpmanifold.estimators.dnn import DNNEstimator
-from dmpmanifold.estimators.map import TaskMetaMap
-from dmpmanifold.adaptation.adapter import DEFAULT_LANDING_TOL
+from dmpmanifold.tasks.throw.map import TaskMetaMap
+from dmpmanifold.tasks.throw.adaptation.adapter import DEFAULT_LANDING_TOL
 from dmpmanifold.persistence import ARRAYS_NPZ, MODEL_JSON, _canonical, _digest
-from dmpmanifold.task.throw import ThrowConfig
+from dmpmanifold.tasks.throw.throw import ThrowConfig
 
 DELETE = object()
 # one value of every JSON type, and numbers at the edges

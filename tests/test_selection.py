@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dmpmanifold.data.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
 from dmpmanifold.errors import ValidationError
-from dmpmanifold.estimators.evaluation import pointwise_errors
+from dmpmanifold.tasks.throw.evaluation import pointwise_errors
 from dmpmanifold.estimators.kernel import KernelEstimator
-from dmpmanifold.estimators.selection import default_candidates, select_map, task_cv_errors
+from dmpmanifold.tasks.throw.selection import default_candidates, select_map, task_cv_errors
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +26,7 @@ def test_task_cv_errors_are_out_of_fold_rethrows(ballistic):
                           ("R_m", "beta_deg"), folds)
     assert 0 < r < 0.02 and 0 < a < 1.0
     # the same number by hand: fit per fold, pointwise_errors on the held-out throws
-    from dmpmanifold.estimators.map import TaskMetaMap
+    from dmpmanifold.tasks.throw.map import TaskMetaMap
 
     r_se, a_ae = [], []
     for tr, va in folds:
@@ -78,7 +78,7 @@ def test_select_map_bad_arguments(ballistic, kwargs, match):
 
 
 def test_level_folds_hold_out_each_interior_level(ballistic):
-    from dmpmanifold.estimators.selection import level_folds
+    from dmpmanifold.tasks.throw.selection import level_folds
 
     folds = level_folds(ballistic, ("R_m", "beta_deg"))
     assert len(folds) == 4  # q = 4: two interior levels of R, two of beta

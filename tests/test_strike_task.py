@@ -244,7 +244,7 @@ def test_import_loads_no_study_engine_or_vision():
                          env={"PYTHONPATH": str(SRC), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr[-2000:]
     mods = out.stdout.splitlines()
-    assert [m for m in mods if m.startswith(("dmpmanifold.study", "dmpmanifold.engine", "dmpmanifold.vision"))] == []
+    assert [m for m in mods if m.startswith(("dmpmanifold.study", "dmpmanifold.tasks.throw.engine", "dmpmanifold.tasks.throw.vision"))] == []
     # the HP6 comes from robots/: nothing of the throwing package is loaded
-    assert [m for m in mods if m == "dmpmanifold.task" or m.startswith("dmpmanifold.task.")] == []
+    assert [m for m in mods if m == "dmpmanifold.tasks.throw" or m.startswith("dmpmanifold.tasks.throw.")] == []
     assert "dmpmanifold.robots.hp6" in mods

@@ -13,13 +13,13 @@ import pytest
 
 from dmpmanifold import simulate_throws
 from dmpmanifold.cli import main
-from dmpmanifold.data.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
 from dmpmanifold.data.tables import read_table
-from dmpmanifold.estimators.map import TaskMetaMap, estimator_for
-from dmpmanifold.study.steps import derived_seed
-from dmpmanifold.task.throw import default_task
+from dmpmanifold.tasks.throw.map import TaskMetaMap, estimator_for
+from dmpmanifold.tasks.throw.study.steps import derived_seed
+from dmpmanifold.tasks.throw.throw import default_task
 from dmpmanifold.errors import ValidationError
-from dmpmanifold.study.config import StudyConfig
+from dmpmanifold.tasks.throw.study.config import StudyConfig
 
 
 @pytest.fixture(scope="module")
@@ -212,7 +212,7 @@ def test_arm_check_fails_when_a_joint_is_too_slow():
     from dataclasses import replace
 
     from dmpmanifold.robots.hp6 import DEFAULT_HP6
-    from dmpmanifold.task.ranges import arm_box_check
+    from dmpmanifold.tasks.throw.ranges import arm_box_check
 
     speeds = list(DEFAULT_HP6.speed_limits_deg_s)
     speeds[2] *= 0.8

@@ -8,9 +8,9 @@ import pytest
 from dmpmanifold.cli import main
 from dmpmanifold.data.tables import read_table
 from dmpmanifold.errors import OutOfRangeError
-from dmpmanifold.task.flight import attenuation_factor, ballistic_landing
-from dmpmanifold.task.simulate import simulate_throws
-from dmpmanifold.task.throw import default_task, typical_throw
+from dmpmanifold.tasks.throw.flight import attenuation_factor, ballistic_landing
+from dmpmanifold.tasks.throw.simulate import simulate_throws
+from dmpmanifold.tasks.throw.throw import default_task, typical_throw
 
 META = (np.array([0.5, 0.6, 0.7, 0.55]), np.deg2rad([-45.0, 0.0, 30.0, 10.0]), np.array([0.4, 0.9, 1.4, 1.1]))
 
@@ -71,7 +71,7 @@ def test_ballistic_landing_follows_from_the_release_state():
 
 
 def test_the_release_points_outward_and_up_over_the_box():
-    from dmpmanifold.data.designs import factorial
+    from dmpmanifold.tasks.throw.designs import factorial
 
     res = simulate_throws(*factorial(5))
     v, p = res.release_velocity, res.release_position
@@ -93,7 +93,7 @@ def test_r_max_is_the_fastest_endpoint_radius_of_the_box(task):
 
 
 def test_drag_shortens_the_range_by_well_under_one_percent():
-    from dmpmanifold.data.designs import factorial
+    from dmpmanifold.tasks.throw.designs import factorial
 
     R, beta, h = factorial(4)
     bal = simulate_throws(R, beta, h, flight="ballistic")
@@ -156,9 +156,9 @@ def test_cli_ranges_prints_every_model(capsys):
 
 
 def test_the_arm_can_follow_every_throw_of_the_box(task):
-    from dmpmanifold.data.designs import factorial
+    from dmpmanifold.tasks.throw.designs import factorial
     from dmpmanifold.robots.hp6 import check_trajectory
-    from dmpmanifold.task.holder import HOLDER_ORIENTATION
+    from dmpmanifold.tasks.throw.holder import HOLDER_ORIENTATION
 
     R, beta, h = factorial(3)  # corners, edge and face centres
     motion = task.motion(R, beta, h, dt_s=0.002)
@@ -177,7 +177,7 @@ def test_mujoco_flight_lands_where_the_drag_model_says(task):
 
 
 def test_cli_fit_kernel_chooses_inputs_by_validation_by_default(tmp_path, capsys):
-    from dmpmanifold.estimators.map import TaskMetaMap
+    from dmpmanifold.tasks.throw.map import TaskMetaMap
 
     data = tmp_path / "train.csv"
     assert main(["dataset", "--design", "factorial", "--q", "4", "--out", str(data)]) == 0

@@ -17,9 +17,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import dmpmanifold.vision.detect as detect
+import dmpmanifold.tasks.throw.vision.detect as detect
 from dmpmanifold.errors import DmpManifoldError, ModelFileError, ValidationError
-from dmpmanifold.vision import (
+from dmpmanifold.tasks.throw.vision import (
     Calibration,
     CalibrationError,
     CalibrationFileError,
@@ -433,7 +433,7 @@ def test_points_csv(tmp_path, camera: PinholeCamera) -> None:
 def mujoco_scene():
     # no pytest.importorskip("mujoco") here: importing mujoco before MUJOCO_GL is chosen would
     # select the GLFW backend, which needs a display; MujocoTestScene picks EGL/OSMesa first
-    from dmpmanifold.vision import MujocoTestScene
+    from dmpmanifold.tasks.throw.vision import MujocoTestScene
 
     try:
         scene = MujocoTestScene()

@@ -17,7 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
-from dmpmanifold.study.findings import PAPER
+from dmpmanifold.tasks.throw.study.findings import PAPER
 
 
 def pct(x: float) -> str:

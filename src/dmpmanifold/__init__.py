@@ -26,15 +26,15 @@ _EXPORTS: dict[str, str] = {
     "Rollout": "dmpmanifold.dmp.rollout",
     "TDMP": "dmpmanifold.dmp.tdmp",
     # the throwing task
-    "ThrowConfig": "dmpmanifold.task.throw",
-    "ThrowingTask": "dmpmanifold.task.throw",
-    "ThrowResult": "dmpmanifold.task.simulate",
-    "simulate_throws": "dmpmanifold.task.simulate",
+    "ThrowConfig": "dmpmanifold.tasks.throw.throw",
+    "ThrowingTask": "dmpmanifold.tasks.throw.throw",
+    "ThrowResult": "dmpmanifold.tasks.throw.simulate",
+    "simulate_throws": "dmpmanifold.tasks.throw.simulate",
     "HP6": "dmpmanifold.robots.hp6",
     # data
     "read_table": "dmpmanifold.data.tables",
     "write_table": "dmpmanifold.data.tables",
-    "simulate_dataset": "dmpmanifold.data.dataset",
+    "simulate_dataset": "dmpmanifold.tasks.throw.dataset",
     # analysis
     "analyze": "dmpmanifold.analysis.manifold",
     "ManifoldAnalysis": "dmpmanifold.analysis.manifold",
@@ -46,10 +46,10 @@ _EXPORTS: dict[str, str] = {
     "KernelRidgeBaseline": "dmpmanifold.estimators.baselines",
     "KNNBaseline": "dmpmanifold.estimators.baselines",
     "LinearExtrapolationBaseline": "dmpmanifold.estimators.baselines",
-    "TaskMetaMap": "dmpmanifold.estimators.map",
+    "TaskMetaMap": "dmpmanifold.tasks.throw.map",
     # run-time adaptation
-    "Adapter": "dmpmanifold.adaptation.adapter",
-    "Plan": "dmpmanifold.adaptation.adapter",
+    "Adapter": "dmpmanifold.tasks.throw.adaptation.adapter",
+    "Plan": "dmpmanifold.tasks.throw.adaptation.adapter",
     "OutOfManifoldError": "dmpmanifold.errors",
     "UnreachableError": "dmpmanifold.errors",
     # the generic core (any task: spaces, the Task protocol, task files, map, adapter)
@@ -63,12 +63,12 @@ _EXPORTS: dict[str, str] = {
     "TaskAdapter": "dmpmanifold.core.adapter",
     "GMRBaseline": "dmpmanifold.estimators.baselines",
     # the overhead camera
-    "detect_ball": "dmpmanifold.vision.detect",
-    "load_image": "dmpmanifold.vision.detect",
-    "Calibration": "dmpmanifold.vision.calibration",
-    "DetectionError": "dmpmanifold.vision.detect",
-    "NoBallError": "dmpmanifold.vision.detect",
-    "MultipleBallsError": "dmpmanifold.vision.detect",
+    "detect_ball": "dmpmanifold.tasks.throw.vision.detect",
+    "load_image": "dmpmanifold.tasks.throw.vision.detect",
+    "Calibration": "dmpmanifold.tasks.throw.vision.calibration",
+    "DetectionError": "dmpmanifold.tasks.throw.vision.detect",
+    "NoBallError": "dmpmanifold.tasks.throw.vision.detect",
+    "MultipleBallsError": "dmpmanifold.tasks.throw.vision.detect",
 }
 
 

@@ -1,6 +1,6 @@
 """Public names of a package imported on first use (PEP 562 module ``__getattr__``).
 
-Why: ``import dmpmanifold`` (or ``dmpmanifold.vision``) should not load PyTorch, MuJoCo or
+Why: ``import dmpmanifold`` (or ``dmpmanifold.tasks.throw.vision``) should not load PyTorch, MuJoCo or
 OpenCV until something that needs them is used.
 """
 

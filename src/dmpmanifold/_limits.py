@@ -2,7 +2,7 @@
 
 A typo such as ``dt = 1e-12`` or ``n_basis = 10**9`` would otherwise ask for terabytes and
 end in a MemoryError (or minutes of swapping). The limits live in this light module so that
-modules which only validate configurations (:class:`~dmpmanifold.task.throw.ThrowConfig`)
+modules which only validate configurations (:class:`~dmpmanifold.tasks.throw.throw.ThrowConfig`)
 need not import the numerics; :mod:`dmpmanifold.dmp.basis` and
 :mod:`dmpmanifold.dmp.operator` re-export them.
 

@@ -1,6 +1,6 @@
 """Search for the typical throw: differential evolution, then Nelder-Mead (seeded).
 
-The typical throw (``dmpmanifold.task.throw.ThrowConfig``) is a cubic Bezier path in the
+The typical throw (``dmpmanifold.tasks.throw.throw.ThrowConfig``) is a cubic Bezier path in the
 vertical plane through the base axis, ``start -> c1 -> c2 -> goal`` (goal fixed at the box
 centre, R 0.6 m, h 0.9 m), timed by the profile ``u^a (1 - u)^b``. This script searches the
 eight free numbers (start x, z; c1 x, z; c2 x, z; a; b) for the throw whose landings spread
@@ -44,12 +44,12 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import differential_evolution, minimize
 
-from dmpmanifold.data.designs import factorial
+from dmpmanifold.tasks.throw.designs import factorial
 from dmpmanifold.dmp.tdmp import similarity_transforms
 from dmpmanifold.robots.hp6 import check_trajectory
-from dmpmanifold.task.flight import ballistic_landing
-from dmpmanifold.task.holder import HOLDER_ORIENTATION
-from dmpmanifold.task.throw import ThrowConfig, endpoint_position, typical_throw
+from dmpmanifold.tasks.throw.flight import ballistic_landing
+from dmpmanifold.tasks.throw.holder import HOLDER_ORIENTATION
+from dmpmanifold.tasks.throw.throw import ThrowConfig, endpoint_position, typical_throw
 
 #          start x, start z, c1 x, c1 z, c2 x, c2 z,    a,    b
 BOUNDS = [(0.35, 0.60), (0.10, 0.40), (0.6, 1.6), (0.0, 1.2), (0.3, 1.4), (0.5, 1.5), (2.0, 30.0), (2.0, 30.0)]
@@ -131,8 +131,8 @@ class Scorer:
 
 def verify(c: ThrowConfig) -> dict:
     """The design on the real task: DMP fit, 1 kHz motion, IK at every sample."""
-    from dmpmanifold.task.ranges import arm_box_check, task_ranges
-    from dmpmanifold.task.throw import ThrowingTask
+    from dmpmanifold.tasks.throw.ranges import arm_box_check, task_ranges
+    from dmpmanifold.tasks.throw.throw import ThrowingTask
 
     task = ThrowingTask(c)
     return {"arm": arm_box_check(q=3, task=task), "ballistic": task_ranges(q=5, flights=("ballistic",), task=task)["ballistic"]}

@@ -14,10 +14,8 @@ from typing import Any
 
 from .manifold import (
     DEFAULT_COUPLING_THRESHOLD,
-    DEFAULT_INPUTS,
     DEFAULT_LLE_NEIGHBORS,
     DEFAULT_N_BINS,
-    DEFAULT_OUTPUTS,
     Dispersion,
     ManifoldAnalysis,
     analyze,
@@ -37,10 +35,8 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "DEFAULT_COUPLING_THRESHOLD",
-    "DEFAULT_INPUTS",
     "DEFAULT_LLE_NEIGHBORS",
     "DEFAULT_N_BINS",
-    "DEFAULT_OUTPUTS",
     "Dispersion",
     "ManifoldAnalysis",
     "analyze",

@@ -22,7 +22,7 @@ import mpl_toolkits.mplot3d  # noqa: F401  (registers the "3d" projection)
 
 from ..errors import ValidationError
 from ..persistence import atomic_write_bytes
-from .manifold import DEFAULT_OUTPUTS, ManifoldAnalysis
+from .manifold import ManifoldAnalysis
 
 __all__ = [
     "FIGURE_FILES",
@@ -134,10 +134,9 @@ def plot_loadings(result: ManifoldAnalysis, label: str | None = None) -> Figure:
 
 
 def _default_color(result: ManifoldAnalysis) -> str:
-    for c in DEFAULT_OUTPUTS:
-        if c in result.columns:
-            return c
-    return result.columns[0]
+    # colour by the first map output (a meta parameter): the manifold is its graph
+    outputs = list(getattr(result, "outputs", ()) or ())
+    return outputs[0] if outputs else result.columns[0]
 
 
 def plot_embeddings(result: ManifoldAnalysis, label: str | None = None, color_by: str | None = None) -> Figure:

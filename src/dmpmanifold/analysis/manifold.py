@@ -39,17 +39,14 @@ from sklearn.preprocessing import StandardScaler
 
 from .._json import to_jsonable
 from .._validation import positive_int
-from ..data.columns import PARAMETER_COLUMNS
 from ..data.tables import read_table, validate_table
 from ..errors import ValidationError
 from ..persistence import atomic_write_text, check_output_folder, make_parents, make_temp_folder, remove_created
 
 __all__ = [
     "DEFAULT_COUPLING_THRESHOLD",
-    "DEFAULT_INPUTS",
     "DEFAULT_LLE_NEIGHBORS",
     "DEFAULT_N_BINS",
-    "DEFAULT_OUTPUTS",
     "Dispersion",
     "ManifoldAnalysis",
     "analyze",
@@ -61,9 +58,6 @@ __all__ = [
 SUMMARY_FORMAT = "dmpmanifold-analysis"
 SUMMARY_VERSION = 1
 
-# The map the paper learns: task (r, alpha) plus the free meta parameter h -> meta (R, beta).
-DEFAULT_OUTPUTS: tuple[str, ...] = ("R_m", "beta_deg")
-DEFAULT_INPUTS: tuple[str, ...] = ("r_m", "alpha_deg", "h_m")
 
 # 12 neighbours: standard LLE needs k > d (the neighbours must span the d-dimensional
 # tangent patch) and the local PCA estimate needs k + 1 > D points to see all D column
@@ -412,18 +406,19 @@ def minimum_rows(n_columns: int, lle_neighbors: int = DEFAULT_LLE_NEIGHBORS) -> 
     return max(int(lle_neighbors) + 1, int(n_columns) + 1)
 
 
-def read_data(path: str | os.PathLike, columns: Sequence[str] | None = None) -> tuple[pd.DataFrame, dict[str, Any]]:
+def read_data(path: str | os.PathLike, columns: Sequence[str] | None = None,
+              positive: Sequence[str] = ()) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Read a CSV (``#`` comments skipped) or Parquet data file; returns ``(table, metadata)``.
 
     Uses :func:`dmpmanifold.data.tables.read_table`, and validates with
-    :func:`~dmpmanifold.data.tables.validate_table` the requested ``columns``, or else the
-    paper's parameter columns the file has: the analysis standardises, so units do not change
+    :func:`~dmpmanifold.data.tables.validate_table` the requested ``columns``, or else every
+    numeric column (``positive`` names lengths that must be > 0): the analysis standardises, so units do not change
     its answer, but a table that cannot mean what it says (a negative radius, booleans,
     millimetres in a ``_m`` column) is refused here as everywhere else.
     """
     df, meta = read_table(path, required=())
-    required = tuple(columns) if columns else tuple(c for c in PARAMETER_COLUMNS if c in df.columns)
-    validate_table(df, required, source=str(path))
+    required = tuple(columns) if columns else tuple(str(c) for c in df.columns if _is_numeric(df[c]))
+    validate_table(df, required, source=str(path), positive=positive)
     return pd.DataFrame(df), dict(meta)
 
 
@@ -463,11 +458,7 @@ def _select_columns(df: pd.DataFrame, columns: Sequence[str] | None) -> list[str
             raise ValidationError(f"unknown column(s) {unknown}; the table has {available}")
         chosen = list(columns)
     else:
-        paper = [c for c in PARAMETER_COLUMNS if c in available]
-        if len(paper) >= 2:
-            chosen = paper
-        else:
-            chosen = [str(c) for c in df.columns if _is_numeric(df[c])]
+        chosen = [str(c) for c in df.columns if _is_numeric(df[c])]
     if len(chosen) < 2:
         raise ValidationError(
             f"the analysis needs at least 2 numeric columns, got {chosen or 'none'} (table has {available})"
@@ -505,16 +496,16 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
 def _resolve_roles(
     columns: Sequence[str], outputs: Sequence[str] | None, inputs: Sequence[str] | None
 ) -> tuple[list[str], list[str]]:
-    def pick(given: Sequence[str] | None, default: Sequence[str], what: str) -> list[str]:
+    def pick(given: Sequence[str] | None, what: str) -> list[str]:
         if given is None:
-            return [c for c in default if c in columns]
+            return []
         missing = [c for c in given if c not in columns]
         if missing:
             raise ValidationError(f"{what} {missing} are not among the analysed columns {list(columns)}")
         return list(given)
 
-    outs = pick(outputs, DEFAULT_OUTPUTS, "outputs")
-    ins = pick(inputs, DEFAULT_INPUTS, "inputs")
+    outs = pick(outputs, "outputs")
+    ins = pick(inputs, "inputs")
     both = sorted(set(outs) & set(ins))
     if both:
         raise ValidationError(f"{both} cannot be both an output and an input of the regressions")
@@ -543,8 +534,7 @@ def analyze(
     table : DataFrame, mapping or path
         One row per sample (throw). A path is read with :func:`read_data`.
     columns : sequence of str or comma-separated str, optional
-        Parameters to analyse. Default: those of ``R_m, beta_deg, h_m, r_m, alpha_deg`` that
-        the table has (if at least two), otherwise every numeric column.
+        Parameters to analyse. Default: every numeric column.
     lle_neighbors : int
         k of LLE and of the local-PCA neighbourhoods (default 12: see
         ``DEFAULT_LLE_NEIGHBORS``). Must exceed the LLE dimension.
@@ -554,8 +544,8 @@ def analyze(
         LLE dimension. Default: the number of principal components for 95 % of the variance
         (the linear dimension bounds the nonlinear one, Section 4.4.1).
     outputs, inputs : sequence of str, optional
-        Roles for the regression suggestion. Default outputs ``R_m, beta_deg`` and inputs
-        ``r_m, alpha_deg, h_m`` (those present); with none present no equations are made.
+        Roles for the regression suggestion (a task's meta parameters as outputs, its task
+        parameters as inputs). Without both no equations are made.
     coupling_threshold : float in (0, 1)
         Average |cosine| above which parameters are grouped (default 0.5).
     n_bins : int

@@ -35,7 +35,7 @@ PLOT_SUFFIXES: tuple[str, ...] = (".png", ".pdf", ".svg")
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..adaptation.adapter import Adapter
+    from ..tasks.throw.adaptation.adapter import Adapter
     from ..persistence import check_output_file
 
     if args.target is not None or (args.r_m is None and args.alpha_deg is None):
@@ -61,15 +61,15 @@ def run(args: argparse.Namespace) -> int:
         return _refused(exc, args.json)
     with StagedOutputs() as out:
         if args.joint_trajectory:
-            from ..adaptation.export import plan_joint_message, write_joint_trajectory
+            from ..tasks.throw.adaptation.export import plan_joint_message, write_joint_trajectory
 
             write_joint_trajectory(plan_joint_message(plan, stride=args.stride), out.stage(args.joint_trajectory))
         if args.trajectory:
-            from ..adaptation.export import write_trajectory_csv
+            from ..tasks.throw.adaptation.export import write_trajectory_csv
 
             write_trajectory_csv(plan.trajectory, out.stage(args.trajectory))
         if args.plot:
-            from ..adaptation.plot import plot_plan
+            from ..tasks.throw.adaptation.plot import plot_plan
 
             plot_plan(plan, out.stage(args.plot))
     rec = plan.to_dict()

@@ -7,8 +7,10 @@ import sys
 from pathlib import Path
 
 from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data, save_analysis
+from ..core.file_task import load_task as resolve_task
 from ..errors import ValidationError
 from ..persistence import check_output_folder
+from ..tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS, POSITIVE_COLUMNS
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -22,8 +24,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
             "output's regression, and write summary.json, embedding.csv and three PNG figures."
         ),
     )
-    p.add_argument("--task", type=Path, help="task file (TOML): analyse its meta and task parameters "
-                   "(outputs = meta, inputs = task; see docs/your_own_task.md)")
+    p.add_argument("--task", help="a task file (TOML) or a registered task's name (e.g. strike): analyse its "
+                   "meta and task parameters (outputs = meta, inputs = task; see docs/your_own_task.md)")
     p.add_argument("--data", required=True, type=Path, help="CSV (# comments allowed) or Parquet file")
     p.add_argument("--out", required=True, type=Path, help="folder for summary.json, embedding.csv and figures")
     p.add_argument("--columns", help="comma-separated columns (default: R_m,beta_deg,h_m,r_m,alpha_deg present, else all numeric)")
@@ -42,12 +44,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run the analysis described by ``args``; returns the exit status."""
     columns = [c.strip() for c in args.columns.split(",")] if args.columns else None
-    task = None
-    if args.task is not None:
-        from ..core.file_task import FileTask
-
-        task = FileTask.from_toml(args.task)
-        # the task file says which columns are which; explicit flags still win
+    task = resolve_task(args.task) if args.task is not None else None
+    if task is not None:
+        # the task says which columns are which; explicit flags still win
         columns = columns or [*task.meta_space.names, *task.task_space.names]
         args.outputs = args.outputs or ",".join(task.meta_space.names)
         args.inputs = args.inputs or ",".join(task.task_space.names)
@@ -55,8 +54,17 @@ def run(args: argparse.Namespace) -> int:
     check_output_folder(args.out, "--out")
     if args.color_by is not None and columns is not None and args.color_by not in columns:
         raise ValidationError(f"--color-by {args.color_by!r} is not one of the analysed columns {columns}")
-    table, meta = read_data(args.data, columns)
-    if task is not None:
+    table, meta = read_data(args.data, columns, positive=POSITIVE_COLUMNS if task is None else ())
+    if task is None:
+        # no task named: a throwing table is read with the paper's roles (Eq. 9), any other
+        # table by all its numeric columns
+        if columns is None:
+            paper = [c for c in PARAMETER_COLUMNS if c in table.columns]
+            columns = paper if len(paper) >= 2 else None
+        present = columns or [str(c) for c in table.columns]
+        args.outputs = args.outputs or ",".join(c for c in MAP_OUTPUTS if c in present) or None
+        args.inputs = args.inputs or ",".join(c for c in MAP_INPUTS if c in present) or None
+    else:
         task.check_data(table, str(args.data))
         task.meta_space.check(table, str(args.data), bounds=True)
         task.task_space.check(table, str(args.data), bounds=True)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from ..data.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size
+from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size
 from ..errors import ValidationError
-from ..task.flight import THROW_MODELS as FLIGHT_MODELS
+from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import check_jobs
 
 
@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..data.dataset import simulate_dataset
+    from ..tasks.throw.dataset import simulate_dataset
     from ..data.tables import TABLE_SUFFIXES, write_table
     from ..persistence import check_output_file
 

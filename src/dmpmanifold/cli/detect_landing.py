@@ -56,10 +56,10 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..errors import ValidationError
-    from ..task.constants import BALL_RADIUS_M
-    from ..vision.calibration import Calibration
+    from ..tasks.throw.constants import BALL_RADIUS_M
+    from ..tasks.throw.vision.calibration import Calibration
     from ..persistence import check_output_file
-    from ..vision.detect import MAX_DILATE_PX, detect_ball, load_image
+    from ..tasks.throw.vision.detect import MAX_DILATE_PX, detect_ball, load_image
 
     if args.calibrate is None and args.image is None:
         raise ValidationError("give an IMAGE, or --calibrate POINTS.csv --out CAL.json")

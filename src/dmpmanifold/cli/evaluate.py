@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..task.flight import THROW_MODELS as FLIGHT_MODELS
+from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
 
 
@@ -21,15 +21,16 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..data.tables import read_table
-    from ..estimators.evaluation import map_meta_errors, task_errors
-    from ..estimators.map import TaskMetaMap
+    from ..tasks.throw.evaluation import map_meta_errors, task_errors
+    from ..tasks.throw.map import TaskMetaMap
+    from ..tasks.throw.columns import POSITIVE_COLUMNS
 
     from ..core.task_map import is_task_model
 
     if is_task_model(args.model):
         return _run_task(args)
     model = TaskMetaMap.load(args.model)
-    table, meta = read_table(args.data, required=tuple(model.inputs) + tuple(model.outputs))
+    table, meta = read_table(args.data, required=tuple(model.inputs) + tuple(model.outputs), positive=POSITIVE_COLUMNS)
     report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
     if not args.no_rethrow:
         flight = args.flight or meta.get("flight")

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from ..errors import ValidationError
-from ..estimators.map import METHODS
+from ..estimators.methods import METHODS
 
 
 def _columns(text: str | None) -> tuple[str, ...] | None:
@@ -34,7 +34,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..data.tables import read_table
-    from ..estimators.map import DEFAULT_COLUMNS, FALLBACK_COLUMNS, TaskMetaMap, estimator_for
+    from ..tasks.throw.map import DEFAULT_COLUMNS, FALLBACK_COLUMNS, TaskMetaMap, estimator_for
+    from ..tasks.throw.columns import POSITIVE_COLUMNS
     from ..persistence import check_bundle_target
 
     _refuse_data_as_out(args.data, args.out)
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
     inputs = _columns(args.inputs) or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[0]
     outputs = _columns(args.outputs) or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[1]
-    table, meta = read_table(args.data, required=tuple(inputs) + tuple(outputs))
+    table, meta = read_table(args.data, required=tuple(inputs) + tuple(outputs), positive=POSITIVE_COLUMNS)
     params = {"random_state": args.seed}
     if args.n_kernels is not None:
         if args.method != "kernel":
@@ -96,8 +97,8 @@ def _refuse_data_as_out(data: str, out: str) -> None:
 
 
 def _default_map(table, meta, inputs, outputs, info, seed):
-    """:func:`~dmpmanifold.estimators.selection.fit_default_map`, saying what it chose."""
-    from ..estimators.selection import fit_default_map
+    """:func:`~dmpmanifold.tasks.throw.selection.fit_default_map`, saying what it chose."""
+    from ..tasks.throw.selection import fit_default_map
 
     groups, info["equations"] = _analysis_groups(table, inputs, outputs, label="candidate input groups")
     flight = meta.get("flight") if isinstance(meta, dict) else None
@@ -109,7 +110,7 @@ def _default_map(table, meta, inputs, outputs, info, seed):
 
 def _analysis_groups(table, inputs, outputs, label="input groups from the analysis"):
     """The PCA grouping of the training table and its equations, said on stdout (None if unavailable)."""
-    from ..estimators.selection import analysis_groups
+    from ..tasks.throw.selection import analysis_groups
 
     try:
         groups = analysis_groups(table, inputs, outputs)

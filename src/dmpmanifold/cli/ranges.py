@@ -19,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..task.ranges import PAPER_RANGES, task_ranges
+    from ..tasks.throw.ranges import PAPER_RANGES, task_ranges
 
     check_int_range(args.q, "--q", 2, MAX_RANGES_Q, f"{MAX_RANGES_Q}^3 throws per flight model")
     ours = task_ranges(q=args.q)

@@ -1,6 +1,6 @@
 """``dmpmanifold reproduce``: the paper's whole study in one command, written as a report.
 
-Without ``--task`` (or with ``--task throw``) it is the throw's study (:mod:`dmpmanifold.study.run`).
+Without ``--task`` (or with ``--task throw``) it is the throw's study (:mod:`dmpmanifold.tasks.throw.study.run`).
 ``--task NAME`` runs the generic task study (:mod:`dmpmanifold.study.task_study`) on a built-in
 task: a package ``dmpmanifold.tasks.NAME`` that registers the task, has a forward model, and
 exposes its data simulator as ``simulate_NAME_dataset`` (or the task object has a
@@ -18,7 +18,7 @@ import pkgutil
 from dataclasses import replace
 from typing import Any, Callable
 
-from ..task.flight import THROW_MODELS as FLIGHT_MODELS
+from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import check_jobs
 
 
@@ -161,8 +161,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_throw(args: argparse.Namespace) -> int:
     from ..persistence import check_output_folder
-    from ..study.config import StudyConfig
-    from ..study.run import run_study
+    from ..tasks.throw.study.config import StudyConfig
+    from ..tasks.throw.study.run import run_study
 
     check_jobs(args.jobs)
     check_output_folder(args.out, "--out")
@@ -181,15 +181,16 @@ def _run_throw(args: argparse.Namespace) -> int:
     for flag, key in ((args.robot_train, "table1_robot_train_csv"), (args.robot_test, "table1_robot_test_csv")):
         if flag:
             from ..data.tables import read_table
+            from ..tasks.throw.columns import PARAMETER_COLUMNS, POSITIVE_COLUMNS
 
-            read_table(flag)  # a bad file is refused before the study starts
+            read_table(flag, PARAMETER_COLUMNS, POSITIVE_COLUMNS)  # a bad file is refused before the study starts
             over[key] = str(flag)
     if over:
         cfg = replace(cfg, **over)
     results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
     f = results["findings"]
     print(f"report written to {args.out}/index.html and {args.out}/report.md ({results['timings_s']['total']:.0f} s)")
-    from ..study.findings import holds_text
+    from ..tasks.throw.study.findings import holds_text
 
     for key, rec in f.items():
         if isinstance(rec, dict) and "holds" in rec:

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from ..task.flight import THROW_MODELS as FLIGHT_MODELS
+from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
 
 
@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def throw_record(res, i: int = 0) -> dict:
-    """The JSON record of throw ``i`` of a :class:`~dmpmanifold.task.simulate.ThrowResult`."""
+    """The JSON record of throw ``i`` of a :class:`~dmpmanifold.tasks.throw.simulate.ThrowResult`."""
     return {
         "flight": res.flight,
         "meta": {"R_m": res.R[i], "beta_deg": float(np.rad2deg(res.beta[i])), "h_m": res.h[i]},
@@ -42,7 +42,7 @@ def throw_record(res, i: int = 0) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..task.simulate import simulate_throws
+    from ..tasks.throw.simulate import simulate_throws
 
     res = simulate_throws([args.R_m], [np.deg2rad(args.beta_deg)], [args.h_m], flight=args.flight)
     rec = throw_record(res)

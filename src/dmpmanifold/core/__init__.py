@@ -6,7 +6,7 @@ start/goal),
 :mod:`~.file_task` (a task from a TOML file and a CSV), :mod:`~.task_map` (the learned map,
 saved with its task), :mod:`~.adapter` (target -> motion), :mod:`~.evaluation` (errors) and
 :mod:`~.motion_io` (motion CSV). Nothing here imports a task package (the throw lives in
-``dmpmanifold.task``); a test checks it.
+``dmpmanifold.tasks.throw``); a test checks it.
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..adaptation.support import TrainingSupport
+from .support import TrainingSupport
 from ..dmp import TDMP
 from ..dmp.rollout import Rollout
 from ..errors import OutOfManifoldError, UnreachableError, ValidationError

@@ -36,7 +36,7 @@ import pandas as pd
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
 from .spaces import ParameterSpace, unit_of
-from .task import Task, Typical
+from .task import Task, Typical, get_task
 
 __all__ = ["FileTask", "read_typical_csv", "TIME_COLUMN"]
 
@@ -243,3 +243,20 @@ def _check_dmp(d: dict[str, Any]) -> dict[str, Any]:
     if "transform" in d and d["transform"] not in ("similarity", "per_axis"):
         raise ValidationError(f"[dmp] transform must be 'similarity' or 'per_axis', got {d['transform']!r}")
     return d
+
+
+def load_task(spec: str | os.PathLike) -> Task:
+    """A task from a task file (``*.toml`` or any existing file) or by its registered name.
+
+    ``dmpmanifold fit --task strike`` and ``--task my_task.toml`` both come through here.
+
+    Raises
+    ------
+    ValidationError
+        Neither a task file nor a registered task (the error names the known tasks).
+    """
+    text = os.fspath(spec)
+    path = Path(text)
+    if path.suffix.lower() == ".toml" or path.is_file():
+        return FileTask.from_toml(path)
+    return get_task(text)

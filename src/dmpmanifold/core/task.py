@@ -188,6 +188,18 @@ class Task(ABC):
     def has_feasible(self) -> bool:
         return type(self).feasible is not Task.feasible
 
+    def check_data(self, table: Any, source: str = "data") -> None:
+        """Refuse a data table that lacks one of this task's parameters (naming it).
+
+        A table may hold more columns (a simulator's release or rest state); a task that
+        wants to refuse those (:class:`~dmpmanifold.core.file_task.FileTask`) overrides this.
+        """
+        names = (*self.meta_space.names, *self.task_space.names)
+        missing = [n for n in names if n not in table.columns]
+        if missing:
+            raise ValidationError(f"{source}: missing column(s) {missing} that the task {self.name!r} declares; "
+                                  f"found {[str(c) for c in table.columns]}")
+
     def to_record(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         """How a model bundle refers to this task: by registered name (``get_task`` rebuilds it).
 

@@ -20,7 +20,7 @@ from sklearn.base import clone
 from ..errors import ModelFileError, ValidationError
 from ..estimators._base import MapEstimatorMixin, estimator_class
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
-from ..estimators.map import METHODS, estimator_for
+from ..estimators.methods import METHODS, estimator_for
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, load_bundle, save_bundle
 from .file_task import FileTask
 from .task import Task, get_task

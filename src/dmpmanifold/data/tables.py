@@ -29,7 +29,6 @@ import pandas as pd
 
 from ..errors import ValidationError
 from ..persistence import atomic_write_bytes, atomic_write_text
-from .columns import PARAMETER_COLUMNS
 
 CSV_MAGIC = "# dmpmanifold-dataset "
 TABLE_SUFFIXES: tuple[str, ...] = (".csv", ".parquet", ".pq")
@@ -38,8 +37,6 @@ PLAUSIBLE_MAX: dict[str, float] = {"_m": 50.0, "_deg": 360.0, "_s": 1e4, "_mps":
 """Largest plausible |value| per unit suffix: a throw happens within a few metres of the robot,
 so 50 "metres" is almost surely millimetres (and 400 "degrees" radians times something)."""
 
-POSITIVE_COLUMNS: tuple[str, ...] = ("R_m", "h_m", "r_m")
-"""Lengths that are > 0 by construction: endpoint radius and height, landing radius."""
 _QUANTITY = re.compile(r"^(?P<base>[A-Za-z]+?)(?:_(?P<unit>[A-Za-z]+))?$")
 
 
@@ -66,9 +63,11 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping[str
 
 
 def read_table(
-    path: str | os.PathLike, required: Iterable[str] = PARAMETER_COLUMNS
+    path: str | os.PathLike, required: Iterable[str] = (), positive: Iterable[str] = ()
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Read and validate a data-set file; returns ``(table, metadata)``.
+
+    ``required`` and ``positive`` are checked by :func:`validate_table`.
 
     Raises
     ------
@@ -110,21 +109,24 @@ def read_table(
         raise ValidationError(
             f"{source}: the dataset metadata must be a JSON object ({{...}}), got {type(meta).__name__}"
         )
-    validate_table(df, required, source=str(source))
+    validate_table(df, required, source=str(source), positive=positive)
     return df, meta
 
 
-def validate_table(df: pd.DataFrame, required: Iterable[str] = PARAMETER_COLUMNS, source: str = "table") -> None:
+def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str = "table",
+                   positive: Iterable[str] = ()) -> None:
     """Check the columns and values of a task/meta table; raise :class:`ValidationError`.
 
     The one check of a table's meaning, for files (:func:`read_table`) and for tables passed
     in memory alike: every ``required`` column present, numeric and not boolean, finite,
-    within :data:`PLAUSIBLE_MAX` for its unit suffix, and > 0 if in :data:`POSITIVE_COLUMNS`.
+    within :data:`PLAUSIBLE_MAX` for its unit suffix, and > 0 if named in ``positive`` (a task's
+    lengths that are positive by construction, such as the throw's radii).
     The error names the column and the first offending row.
     """
     if not isinstance(df, pd.DataFrame):
         raise ValidationError(f"{source}: expected a pandas DataFrame, got {type(df).__name__}")
     required = list(required)
+    positive = frozenset(positive)
     missing = [c for c in required if c not in df.columns]
     if missing:
         hints = [_misnamed_hint(c, df.columns) for c in missing]
@@ -163,7 +165,7 @@ def validate_table(df: pd.DataFrame, required: Iterable[str] = PARAMETER_COLUMNS
                     f"{source}: column {col} has |value| up to {np.max(np.abs(arr)):g}, implausible in "
                     f"{suffix[1:]} (limit {limit:g}); is it in another unit?"
                 )
-        if col in POSITIVE_COLUMNS and np.any(arr <= 0):
+        if col in positive and np.any(arr <= 0):
             row = int(np.flatnonzero(arr <= 0)[0])
             raise ValidationError(f"{source}: column {col} must be > 0 (a length), got {arr[row]:g} at row {row}")
 

@@ -151,7 +151,7 @@ def _import_known_kinds() -> None:
     """Import the modules of every known map class, so that their classes register."""
     import importlib
 
-    from .map import METHODS
+    from .methods import METHODS
 
     for module, _ in set(METHODS.values()):
         importlib.import_module(module)

@@ -263,7 +263,7 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
     (the unit value clipped to [-0.5, 1.5], half a range beyond the training outputs;
     :math:`\rho = 0`: no warp). ``"validate"`` tries 0 and ``output_warp_rates`` per output,
     scored on :math:`y` itself; a list fixes one rate per output (the default map of
-    :func:`dmpmanifold.estimators.selection.select_map` chooses the radius' rate by the
+    :func:`dmpmanifold.tasks.throw.selection.select_map` chooses the radius' rate by the
     cross-validated *re-thrown* landing error instead, which sees what a score on R cannot:
     a millimetre of R near R_max moves the landing by centimetres).
 

@@ -1,6 +1,6 @@
 """Error measures of the paper: MAE (Eq. 7) for angles, MSAE (Eq. 8) for radii and heights.
 
-Column names carry their unit (:mod:`dmpmanifold.data.columns`), and :func:`meta_errors`
+Column names carry their unit (:mod:`dmpmanifold.tasks.throw.columns`), and :func:`meta_errors`
 chooses the measure from it:
 
 ========================  ==============================================================

@@ -3,7 +3,7 @@
 A task uses it (the throw, the strike); it knows no task. The tool's orientation along a
 motion is the task's choice and is passed in: rotation matrices, or an
 :class:`OrientationLaw` ``law(positions, arm) -> rotations`` (the throw's holder law is
-:class:`dmpmanifold.task.holder.HolderOrientation`; the strike task keeps the flange facing
+:class:`dmpmanifold.tasks.throw.holder.HolderOrientation`; the strike task keeps the flange facing
 down, a :class:`FixedOrientation`). This module imports numpy and the package's generic
 modules only.
 
@@ -66,7 +66,7 @@ orientation: an array of rotations, or a law evaluated on the (checked) position
 chunk by chunk for large batches. :class:`FixedOrientation` is the constant law;
 :func:`mastering_flange_rotation` (facing down), :func:`rot_z` and :func:`rot_y` are the
 pieces task laws are built from. Why the throw tilts its holder with height (a fixed
-orientation cannot serve its box) is in :mod:`dmpmanifold.task.holder`.
+orientation cannot serve its box) is in :mod:`dmpmanifold.tasks.throw.holder`.
 
 IK branch
 ---------
@@ -708,7 +708,7 @@ def reach_check(
         Ball-centre positions in the world frame [m].
     orientation : array_like, shape (..., 3, 3), or OrientationLaw
         Tool orientations, or the law giving them for the points (the throw's:
-        :data:`dmpmanifold.task.holder.HOLDER_ORIENTATION`).
+        :data:`dmpmanifold.tasks.throw.holder.HOLDER_ORIENTATION`).
     arm : HP6, optional
         Robot model.
     min_limit_margin : float

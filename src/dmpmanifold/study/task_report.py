@@ -1,7 +1,7 @@
 """The report of a task study (:mod:`.task_study`): figures, ``results.json``, ``report.md``, ``index.html``.
 
-Blocks are rendered by the throw report's :func:`~dmpmanifold.study.report.render_markdown`
-and :func:`~dmpmanifold.study.report.render_html`, so both formats say the same. Nothing is
+Blocks are rendered by :func:`~dmpmanifold.study.render.render_markdown`
+and :func:`~dmpmanifold.study.render.render_html`, so both formats say the same. Nothing is
 computed here: every number comes from the results record.
 """
 
@@ -18,7 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..persistence import atomic_write_text
-from .report import Block, render_html, render_markdown
+from .render import Block, render_html, render_markdown
 
 __all__ = ["build_task_blocks", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
 

@@ -1,6 +1,6 @@
 """The paper's study (Sections 4-5) for any core :class:`~dmpmanifold.core.task.Task`.
 
-What the throw's study (:mod:`dmpmanifold.study.run`) does for the throw, this does for a task
+What the throw's study (:mod:`dmpmanifold.tasks.throw.study.run`) does for the throw, this does for a task
 that has a forward model (meta -> task) and a data simulator:
 
 1. **complexity**: PCA and LLE of a uniform set over the meta box (Figs. 4-6);
@@ -54,7 +54,7 @@ from ..core.spaces import ParameterSpace
 from ..core.task import Task
 from ..core.task_map import TaskMap
 from ..errors import ValidationError
-from ..estimators.map import estimator_for
+from ..estimators.methods import estimator_for
 from ..persistence import atomic_write_text
 from .cache import StepCache
 from .settings import Check, TomlSettings, boolean, int_in, ints_in, positive_floats, table

@@ -1,1 +1,0 @@
-"""adaptation stage of dmpmanifold."""

@@ -1,1 +1,0 @@
-"""task stage of dmpmanifold."""

@@ -1,0 +1,551 @@
+"""Run-time adaptation (paper Section 3.1): landing target -> meta -> shape parameters -> motion.
+
+``Adapter.plan(r, alpha, h)``:
+
+1. checks the target: finite, inside the range and the convex hull of the map's training
+   targets (else :class:`~dmpmanifold.errors.OutOfManifoldError`, with the nearest supported
+   target);
+2. asks the learned map for the meta parameters (the endpoint R, beta, h) and checks they lie
+   in the meta box the arm was verified over (else OutOfManifoldError: the map extrapolates);
+3. optionally refines (R, beta) by Newton steps through the fast forward model, so that the
+   plan lands on the target to the simulator's precision;
+4. gets the shape parameters by the TDMP refit of the typical throw (``W' = S W``, which the
+   regression on the transformed trajectory equals exactly — tests check it) and the motion
+   (``x0 + S (x_typ(t) - x0)``, the DMP rollout of those weights, by linearity);
+5. predicts where the ball lands with the adapter's flight model and refuses plans whose
+   predicted landing misses the target by more than a tolerance (the map is unsupported there);
+6. for endpoints outside the verified box (``allow_extrapolation=True``), or when asked,
+   checks the arm can follow the motion (else :class:`~dmpmanifold.errors.UnreachableError`).
+
+The joint trajectory is computed on first access (analytic IK over every sample, milliseconds).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...._validation import ModelFields, positive_float, positive_int
+from ....dmp.operator import check_rollout_size
+from ....dmp.rollout import Rollout
+from ....errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
+from ..map import TaskMetaMap
+from ....persistence import load_bundle, save_bundle
+from ....robots import hp6
+from ..constants import LANDING_HEIGHT_M
+from ..flight import ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, release_velocity
+from ..holder import HOLDER_ORIENTATION
+from ..throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
+from ....core.support import TrainingSupport
+
+FORMAT_VERSION = 1
+#: the landing tolerance a plan must meet; also the widest accepted (a looser one would let
+#: the adapter vouch for throws its map does not support).
+DEFAULT_LANDING_TOL = {"r_rel": 0.02, "alpha_deg": 1.0}
+#: most Newton steps of ``refine`` (3 reach the simulator's precision in the tests).
+MAX_REFINE_STEPS: int = 20
+#: how far beyond the training range ``allow_extrapolation`` may plan, as a fraction of each
+#: input's training span; farther targets are refused in every mode (the map's answer there
+#: is meaningless and its arithmetic may overflow).
+MAX_EXTRAPOLATION: float = 10.0
+
+
+def _geometry(config: ThrowConfig) -> dict[str, Any]:
+    d = config.to_dict()
+    d.pop("box")
+    return d
+
+
+# the design of the typical throw the arm check covers (benchmarks/check_arm_box.py)
+_VERIFIED_GEOMETRY = _geometry(ThrowConfig())
+
+
+def _solve_or_nan(J: np.ndarray, b: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.solve(J, b)
+    except np.linalg.LinAlgError:
+        return np.full_like(b, np.nan)
+
+
+def check_landing_tol(landing_tol: Any, name: str = "landing_tol") -> dict[str, float]:
+    """The landing tolerance with defaults filled in; each part in (0, its default].
+
+    Raises
+    ------
+    ValidationError
+        Unknown keys, non-numbers, or a tolerance wider than :data:`DEFAULT_LANDING_TOL`.
+    """
+    if landing_tol is None:
+        return dict(DEFAULT_LANDING_TOL)
+    if not isinstance(landing_tol, dict):
+        raise ValidationError(f"{name} must be a dict with keys {sorted(DEFAULT_LANDING_TOL)}, got {landing_tol!r}")
+    unknown = sorted(set(landing_tol) - set(DEFAULT_LANDING_TOL), key=str)
+    if unknown:
+        raise ValidationError(f"{name} has unknown key(s) {unknown}; known: {sorted(DEFAULT_LANDING_TOL)}")
+    out = dict(DEFAULT_LANDING_TOL)
+    for key, value in landing_tol.items():
+        out[key] = positive_float(value, f"{name}.{key}", maximum=DEFAULT_LANDING_TOL[key])
+    return out
+
+
+@dataclass
+class Plan:
+    """A planned throw for one landing target (SI units, radians).
+
+    Attributes
+    ----------
+    target : dict
+        ``r_m``, ``alpha_rad`` (and ``h_m`` if given).
+    R_m, beta_rad, h_m : float
+        Meta parameters: the endpoint of the throw.
+    weights : ndarray, shape (3, n_basis)
+        Shape parameters of the DMP (TDMP refit).
+    trajectory : Rollout
+        Cartesian motion of the ball holder: ``t`` (n_steps,), ``position``, ``velocity``,
+        ``acceleration`` (n_steps, 3).
+    release_time_s : float
+    release_position_m, release_velocity_mps : ndarray, shape (3,)
+    predicted_r_m, predicted_alpha_rad : float
+        Where the forward model says the ball lands.
+    predicted_landing_m : ndarray, shape (3,)
+    flight : str
+        Flight model of the prediction.
+    extrapolated : bool
+        True if a check was waived by ``allow_extrapolation``; ``reasons`` says which.
+    refine_iterations : int
+        Newton steps taken (0 unless refinement was asked for).
+    """
+
+    target: dict[str, float]
+    R_m: float
+    beta_rad: float
+    h_m: float
+    weights: np.ndarray
+    trajectory: Rollout
+    release_time_s: float
+    release_position_m: np.ndarray
+    release_velocity_mps: np.ndarray
+    predicted_r_m: float
+    predicted_alpha_rad: float
+    predicted_landing_m: np.ndarray
+    flight: str
+    extrapolated: bool = False
+    reasons: list[str] = field(default_factory=list)
+    refine_iterations: int = 0
+    _arm: Any = None
+
+    @cached_property
+    def joint_trajectory(self):
+        """Joint angles/velocities of the HP6 along :attr:`trajectory` (computed on first use)."""
+        return hp6.joint_trajectory(self.trajectory.t, self.trajectory.position, HOLDER_ORIENTATION, arm=self._arm)
+
+    def meta(self) -> dict[str, float]:
+        return {"R_m": self.R_m, "beta_deg": float(np.rad2deg(self.beta_rad)), "h_m": self.h_m}
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe summary (no trajectories)."""
+        return {
+            "target": {"r_m": self.target["r_m"], "alpha_deg": float(np.rad2deg(self.target["alpha_rad"])),
+                       **({"h_m": self.target["h_m"]} if "h_m" in self.target else {})},
+            "meta": self.meta(),
+            "release": {"time_s": self.release_time_s, "position_m": self.release_position_m.tolist(),
+                        "velocity_mps": self.release_velocity_mps.tolist()},
+            "predicted_landing": {"r_m": self.predicted_r_m, "alpha_deg": float(np.rad2deg(self.predicted_alpha_rad)),
+                                  "position_m": self.predicted_landing_m.tolist(), "flight": self.flight},
+            "extrapolated": self.extrapolated,
+            "reasons": list(self.reasons),
+            "refine_iterations": self.refine_iterations,
+            "n_basis": int(self.weights.shape[1]),
+            "duration_s": float(self.trajectory.t[-1]),
+        }
+
+
+@dataclass
+class PlanBatch:
+    """Plans for many targets (arrays over targets); trajectories on demand.
+
+    Attributes
+    ----------
+    R_m, beta_rad, h_m : ndarray, shape (n,)
+    weights : ndarray, shape (n, 3, n_basis)
+    transforms : ndarray, shape (n, 3, 3)
+    release_time_s : ndarray, shape (n,)
+    release_position_m, release_velocity_mps, predicted_landing_m : ndarray, shape (n, 3)
+    predicted_r_m, predicted_alpha_rad : ndarray, shape (n,)
+    refused : ndarray of bool, shape (n,)
+        Targets a single ``plan`` would refuse (only with ``on_refusal="flag"``).
+    outside_box : ndarray of bool, shape (n,)
+        Plans whose endpoint lies outside the meta box the arm was verified over.
+    reasons : list of str
+        Per target, why it is refused or flagged ("" if fine).
+    """
+
+    R_m: np.ndarray
+    beta_rad: np.ndarray
+    h_m: np.ndarray
+    weights: np.ndarray
+    transforms: np.ndarray
+    release_time_s: np.ndarray
+    release_position_m: np.ndarray
+    release_velocity_mps: np.ndarray
+    predicted_r_m: np.ndarray
+    predicted_alpha_rad: np.ndarray
+    predicted_landing_m: np.ndarray
+    refused: np.ndarray
+    outside_box: np.ndarray
+    reasons: list[str]
+    _adapter: "Adapter | None" = None
+
+    def __len__(self) -> int:
+        return int(self.R_m.shape[0])
+
+    def trajectories(self, index: Any = slice(None)) -> Rollout:
+        """Cartesian motions of the selected plans: arrays (n_sel, n_steps, 3)."""
+        return self._adapter._motions(self.transforms[index])
+
+
+class Adapter:
+    """Plans throws for landing targets from a learned task->meta map.
+
+    Parameters
+    ----------
+    model : TaskMetaMap
+        The learned map (it carries its training targets, which define the support).
+    task : ThrowingTask, optional
+        Typical throw and fixed meta parameters (default task if omitted).
+    flight : str, optional
+        Flight model for the predicted landing; default: the flight of the map's training
+        data (``"drag"`` for engine data), else ``"ballistic"``.
+    landing_tol : dict, optional
+        A plan whose predicted landing misses the target by more than ``r_rel`` (relative)
+        or ``alpha_deg`` is refused as unsupported. Default 2 % / 1 deg, which is also the
+        widest accepted: a tighter tolerance is fine, a looser one is refused.
+
+    Raises
+    ------
+    ValidationError
+        ``model`` is not a fitted :class:`TaskMetaMap` whose inputs are the landing target
+        and whose inputs and outputs give the endpoint; ``task``, ``flight`` or
+        ``landing_tol`` is malformed.
+
+    Notes
+    -----
+    The arm was verified over the meta box for the shipped typical throw only
+    (``benchmarks/check_arm_box.py``); a task with another typical throw gets every plan's
+    motion checked (``check_arm`` defaults to True for it). A task's box cannot be wider
+    than :data:`~dmpmanifold.tasks.throw.columns.META_BOX` (:class:`ThrowConfig` refuses it).
+    """
+
+    def __init__(self, model: TaskMetaMap, task: ThrowingTask | None = None, flight: str | None = None,
+                 landing_tol: dict[str, float] | None = None):
+        if not isinstance(model, TaskMetaMap):
+            raise ValidationError(
+                f"model must be a TaskMetaMap (TaskMetaMap(...).fit(table) or TaskMetaMap.load(path)), "
+                f"got {type(model).__name__}"
+            )
+        if task is not None and not isinstance(task, ThrowingTask):
+            raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
+        if flight is not None and not isinstance(flight, str):
+            raise ValidationError(f"flight must be a flight model name such as 'ballistic', got {flight!r}")
+        self.model = model
+        self.task = task or default_task()
+        info = model.training_info if isinstance(model.training_info, dict) else {}
+        data_meta = info.get("data_metadata")
+        info_flight = (data_meta.get("flight") if isinstance(data_meta, dict) else None) or info.get("flight")
+        if flight is None:
+            # a map learned from engine throws predicts with air drag, the fast model closest to it
+            flight = info_flight if info_flight in FLIGHT_MODELS else ("drag" if info_flight == ENGINE_FLIGHT else "ballistic")
+        self.flight = check_flight(flight)
+        self.landing_tol = check_landing_tol(landing_tol)
+        # the arm check over the box covers the shipped typical throw only: any other design
+        # gets its motion checked on every plan
+        self._verified = _geometry(self.task.config) == _VERIFIED_GEOMETRY
+        self._alpha_tol_rad = float(np.deg2rad(self.landing_tol["alpha_deg"]))
+        targets = {"r_m", "alpha_deg", "h_m"}
+        if not set(model.inputs) <= targets or not {"r_m", "alpha_deg"} <= set(model.inputs):
+            raise ValidationError(
+                f"the map's inputs must be the landing target r_m, alpha_deg (and h_m), got {list(model.inputs)}")
+        missing = {"R_m", "beta_deg", "h_m"} - set(model.inputs + model.outputs)
+        if missing:
+            raise ValidationError(f"the map must give the endpoint: {sorted(missing)} neither input nor output")
+        if model.training_inputs is None:
+            raise ValidationError("the map carries no training inputs; fit it with TaskMetaMap.fit before adapting")
+        self.support = TrainingSupport(model.training_inputs, model.inputs)
+        # the support's range test, z in [-slack, 1 + slack], as bounds on the inputs
+        self._range_lo = self.support.low - self.support.slack * self.support.scale
+        self._range_hi = self.support.high + self.support.slack * self.support.scale
+        tdmp = self.task.tdmp
+        self._W = tdmp.typical_weights  # (3, n_basis)
+        self._start = self.task.start_m  # (3,)
+        self._typ = tdmp.typical_rollout(dt=self.task.config.dt_s)
+        # position (about the start), velocity and acceleration of the typical rollout stacked
+        # and transposed, with a fourth row that adds the start to the positions only:
+        # [S | x0] @ this is the whole motion in one product and one allocation
+        n_steps = self._typ.t.shape[0]
+        stack = np.concatenate([self._typ.position - tdmp.typical_start, self._typ.velocity, self._typ.acceleration]).T
+        ones = np.zeros((1, 3 * n_steps))
+        ones[0, :n_steps] = 1.0
+        self._typ_stack_T = np.ascontiguousarray(np.vstack([stack, ones]))  # (4, 3 * n_steps)
+        self._R_max = self.task.R_max_m
+        box = self.task.config.box
+        self._box = np.array([box["R_m"], np.deg2rad(box["beta_deg"]), box["h_m"]])  # (3, 2)
+
+    # -------------------------------------------------------------- forward model
+    def _land(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, S: np.ndarray | None = None):
+        if S is None:
+            S = self.task.transforms_to(endpoint_position(R, beta, h))
+        rel = self.task.release_from_transforms(S)
+        v = release_velocity(self.flight, rel.velocity_mps, R, beta, self._R_max)
+        # a wild endpoint can put the release under the floor: no landing (NaN), refused later
+        q = np.full_like(v, np.nan)
+        flies = rel.position_m[:, 2] >= LANDING_HEIGHT_M
+        if flies.any():
+            q[flies] = land(self.flight, rel.position_m[flies], v[flies], checked=True).position_m
+        return rel, v, q
+
+    def _refine(self, r: np.ndarray, a: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, steps: int):
+        """Newton steps on (R, beta) per target, Jacobian by central differences (vectorised)."""
+        eps = np.array([1e-5, 1e-5])
+        for _ in range(steps):
+            Rs = np.concatenate([R, R + eps[0], R - eps[0], R, R])
+            bs = np.concatenate([beta, beta, beta, beta + eps[1], beta - eps[1]])
+            hs = np.tile(h, 5)
+            _, _, q = self._land(Rs, bs, hs)
+            rr, aa = np.hypot(q[:, 0], q[:, 1]).reshape(5, -1), np.arctan2(q[:, 1], q[:, 0]).reshape(5, -1)
+            J = np.empty((len(R), 2, 2))
+            J[:, 0, 0] = (rr[1] - rr[2]) / (2 * eps[0])
+            J[:, 1, 0] = (aa[1] - aa[2]) / (2 * eps[0])
+            J[:, 0, 1] = (rr[3] - rr[4]) / (2 * eps[1])
+            J[:, 1, 1] = (aa[3] - aa[4]) / (2 * eps[1])
+            res = np.stack([r - rr[0], a - aa[0]], axis=1)  # (n, 2)
+            try:
+                step = np.linalg.solve(J, res[:, :, None])[:, :, 0]
+            except np.linalg.LinAlgError:  # a singular (or NaN) Jacobian: that target gets NaN,
+                step = np.array([_solve_or_nan(Jk, rk) for Jk, rk in zip(J, res)])  # refused later
+            R, beta = R + step[:, 0], beta + step[:, 1]
+        return R, beta
+
+    # -------------------------------------------------------------- planning
+    def _checks(self, X: np.ndarray, in_range: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray,
+                r: np.ndarray, a: np.ndarray, r_hat: np.ndarray, a_hat: np.ndarray) -> tuple[list[str], np.ndarray]:
+        """Per target, the reasons a plan is not supported ('' if none), and whether its endpoint
+        lies in the meta box; ``r_hat, a_hat`` are the predicted landings."""
+        in_hull = self.support.in_hull(X)
+        (R0, R1), (b0, b1), (h0, h1) = self._box + np.array([-1e-9, 1e-9])
+        in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
+        no_flight = np.isnan(r_hat)
+        # written as "not within" so that NaN (no flight) compares False without a warning
+        miss = ~no_flight & ~((np.abs(r_hat - r) <= self.landing_tol["r_rel"] * r)
+                              & (np.abs(a_hat - a) <= self._alpha_tol_rad))
+        ok = in_range & in_hull & in_box & ~no_flight & ~miss
+        reasons = [""] * len(X)
+        for i in np.flatnonzero(~ok):  # words only for the refused
+            why = []
+            if not in_range[i]:
+                why.append(self._range_reason(X[i]))
+            elif not in_hull[i]:
+                why.append("outside the convex hull of the training targets")
+            if not in_box[i]:
+                why.append(f"the map's endpoint (R {R[i]:.4f} m, beta {np.rad2deg(beta[i]):.3f} deg, h {h[i]:.4f} m) "
+                           "lies outside the meta-parameter box")
+            if no_flight[i]:
+                why.append("the planned release point lies below the floor")
+            if miss[i]:
+                why.append(f"the planned throw is predicted to land at r {r_hat[i]:.4f} m, alpha "
+                           f"{np.rad2deg(a_hat[i]):.3f} deg, beyond the tolerance "
+                           f"({100 * self.landing_tol['r_rel']:g} %, {self.landing_tol['alpha_deg']:g} deg)")
+            reasons[i] = "; ".join(why)
+        return reasons, in_box
+
+    def _range_reason(self, x: np.ndarray) -> str:
+        sup = self.support
+        bad = [f"{n} {x[j]:.4g} outside [{sup.low[j]:.4g}, {sup.high[j]:.4g}]"
+               for j, n in enumerate(sup.names) if not (sup.low[j] - 1e-9 <= x[j] <= sup.high[j] + 1e-9)]
+        return "outside the training range: " + "; ".join(bad)
+
+    def _nearest(self, X: np.ndarray) -> dict[str, float]:
+        nearest = self.support.nearest(X[:1], keep=("h_m",))[0]
+        return {n: float(v) for n, v in zip(self.model.inputs, nearest)}
+
+    def _motions(self, S: np.ndarray) -> Rollout:
+        """TDMP motions for transforms S (n, 3, 3): ``x0 + S (x_typ - x0_typ)``, S v_typ, S a_typ."""
+        n_steps = self._typ.t.shape[0]
+        if S.shape[0] > 1:  # one plan's motion is small; a batch may not be
+            check_rollout_size(3 * S.shape[0], n_steps)
+        S_x0 = np.concatenate([S, np.broadcast_to(self._start[:, None], (S.shape[0], 3, 1))], axis=2)  # (n, 3, 4)
+        out = np.matmul(S_x0, self._typ_stack_T).transpose(0, 2, 1)  # (n, 3 * n_steps, 3), a view
+        return Rollout(self._typ.t, out[:, :n_steps], out[:, n_steps : 2 * n_steps], out[:, 2 * n_steps :])
+
+    def plan_many(self, r_m: Any, alpha_rad: Any, h_m: Any = None, *, allow_extrapolation: bool = False,
+                  refine: int = 0, on_refusal: str = "raise") -> PlanBatch:
+        """Plan a batch of targets (vectorised); see :meth:`plan`.
+
+        Parameters
+        ----------
+        on_refusal : {"raise", "flag"}
+            ``"raise"``: any refused target raises (naming it); ``"flag"``: return every plan
+            and mark the refused ones in :attr:`PlanBatch.refused`.
+        """
+        if on_refusal not in ("raise", "flag"):
+            raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
+        if type(refine) is not int or not 0 <= refine <= MAX_REFINE_STEPS:
+            refine = positive_int(refine, "refine", minimum=0, maximum=MAX_REFINE_STEPS)
+        X, r, a, h_in = self.model.target_inputs(r_m, alpha_rad, h_m)
+        # the range check comes before any arithmetic of the map: a target far outside it
+        # (r 1e308) would overflow there and be reported as something else
+        # (bounds in table units, so no division: nothing can overflow on the common path)
+        in_range = np.all((X >= self._range_lo) & (X <= self._range_hi), axis=1)
+        if not in_range.all():
+            with np.errstate(over="ignore"):  # r 1e300 over a narrow span: inf, refused as far
+                z = self.support._z(X)
+            far = ~np.all((z >= -MAX_EXTRAPOLATION) & (z <= 1 + MAX_EXTRAPOLATION), axis=1)
+            if far.any() or (not allow_extrapolation and on_refusal == "raise"):
+                i = int(np.argmax(far)) if far.any() else int(np.argmax(~in_range))
+                reason = self._range_reason(X[i]) + (
+                    f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} training spans)" if far[i] else "")
+                raise OutOfManifoldError(
+                    f"target {i} (r {r[i]:.4g} m, alpha {np.rad2deg(a[i]):.4g} deg"
+                    + (f", h {h_in[i]:.4g} m" if h_in is not None else "")
+                    + f") refused: {reason}; nearest supported target: {self._nearest(X[i : i + 1])}",
+                    target=self._target_dict(r, a, h_in, i), nearest=self._nearest(X[i : i + 1]), reason=reason)
+        y, _ = self.model.predict_array(X, flags=False)
+        R, beta, h = self.model.endpoint_of(X, y)
+        if refine:
+            with np.errstate(all="ignore"):  # a step that leaves the flight gives NaN, refused below
+                R, beta = self._refine(r, a, R, beta, h, refine)
+        # NaN fails every comparison; isfinite(R + h) also catches an infinite R or h
+        meta_ok = np.isfinite(R + h) & (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
+        if not meta_ok.all():
+            i = int(np.argmax(~meta_ok))
+            raise OutOfManifoldError(
+                f"the map answers target {i} with an impossible endpoint (R {R[i]:.3g} m, h {h[i]:.3g} m, "
+                f"beta {np.rad2deg(beta[i]):.3g} deg)", target=self._target_dict(r, a, h_in, i),
+                nearest=self._nearest(X[i : i + 1]), reason="impossible endpoint")
+        S = self.task.transforms_to(endpoint_position(R, beta, h))  # (n, 3, 3)
+        rel, v, q = self._land(R, beta, h, S)
+        r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
+        reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat)
+        refused = np.array([bool(w) for w in reasons])
+        if refused.any() and not allow_extrapolation and on_refusal == "raise":
+            i = int(np.argmax(refused))
+            raise OutOfManifoldError(
+                f"target {i} (r {r[i]:.4g} m, alpha {np.rad2deg(a[i]):.4g} deg"
+                + (f", h {h_in[i]:.4g} m" if h_in is not None else "")
+                + f") refused: {reasons[i]}; nearest supported target: {self._nearest(X[i : i + 1])}"
+                + (f" ({int(refused.sum())} of {len(r)} targets refused)" if len(r) > 1 else ""),
+                target=self._target_dict(r, a, h_in, i), nearest=self._nearest(X[i : i + 1]), reason=reasons[i])
+        W = np.matmul(S, self._W)  # (n, 3, n_basis): the TDMP refit, exactly
+        return PlanBatch(
+            R_m=R, beta_rad=beta, h_m=h, weights=W, transforms=S, release_time_s=rel.time_s,
+            release_position_m=rel.position_m, release_velocity_mps=v,
+            predicted_r_m=r_hat, predicted_alpha_rad=a_hat,
+            predicted_landing_m=q, refused=refused, outside_box=~in_box, reasons=reasons, _adapter=self,
+        )
+
+    @staticmethod
+    def _target_dict(r, a, h, i) -> dict[str, float]:
+        d = {"r_m": float(r[i]), "alpha_deg": float(np.rad2deg(a[i]))}
+        if h is not None:
+            d["h_m"] = float(h[i])
+        return d
+
+    def plan(self, r_m: float, alpha_rad: float, h_m: float | None = None, *, allow_extrapolation: bool = False,
+             refine: int = 0, check_arm: bool | None = None) -> Plan:
+        """Plan one throw to land at radius ``r_m`` [m], azimuth ``alpha_rad`` [rad].
+
+        Parameters
+        ----------
+        h_m : float, optional
+            Endpoint height [m]: required when the map takes it as input (kernel map).
+        allow_extrapolation : bool
+            Return a flagged plan instead of raising OutOfManifoldError.
+        refine : int
+            Newton steps through the forward model (0 = the map's answer as is).
+        check_arm : bool, optional
+            Check reach, joint and speed limits along the motion. Default: only for endpoints
+            outside the meta box (inside, the typical throw is verified for the whole box),
+            and always for a task whose typical throw is not the shipped one.
+
+        Raises
+        ------
+        OutOfManifoldError, UnreachableError, ValidationError
+        """
+        batch = self.plan_many(r_m, alpha_rad, h_m, allow_extrapolation=allow_extrapolation, refine=refine)
+        if len(batch) != 1:
+            raise ValidationError("plan takes one target; use plan_many for several")
+        motion = self._motions(batch.transforms)[0]
+        reasons = [batch.reasons[0]] if batch.reasons[0] else []
+        target = {"r_m": float(np.atleast_1d(r_m)[0]), "alpha_rad": float(np.atleast_1d(alpha_rad)[0])}
+        if h_m is not None:
+            target["h_m"] = float(np.atleast_1d(h_m)[0])
+        plan = Plan(
+            target=target, R_m=float(batch.R_m[0]), beta_rad=float(batch.beta_rad[0]), h_m=float(batch.h_m[0]),
+            weights=batch.weights[0], trajectory=motion, release_time_s=float(batch.release_time_s[0]),
+            release_position_m=batch.release_position_m[0], release_velocity_mps=batch.release_velocity_mps[0],
+            predicted_r_m=float(batch.predicted_r_m[0]), predicted_alpha_rad=float(batch.predicted_alpha_rad[0]),
+            predicted_landing_m=batch.predicted_landing_m[0], flight=self.flight,
+            extrapolated=bool(reasons), reasons=reasons, refine_iterations=int(refine),
+        )
+        if check_arm or (check_arm is None and (bool(batch.outside_box[0]) or not self._verified)):
+            report = hp6.check_trajectory(motion.t, motion.position, HOLDER_ORIENTATION)
+            if not bool(report.ok):
+                raise UnreachableError(
+                    f"the arm cannot execute the throw for target (r {target['r_m']:.4g} m, alpha "
+                    f"{np.rad2deg(target['alpha_rad']):.4g} deg): {report.reason}",
+                    target={"r_m": target["r_m"], "alpha_deg": float(np.rad2deg(target["alpha_rad"]))},
+                    nearest={}, reason=str(report.reason))
+        return plan
+
+    # -------------------------------------------------------------- files
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save map, task settings and adapter settings as one versioned bundle (no pickle)."""
+        map_meta, map_arrays = self.model._parts()
+        meta = {"map": map_meta, "task": self.task.config.to_dict(), "flight": self.flight, "landing_tol": self.landing_tol}
+        return save_bundle(path, "Adapter", FORMAT_VERSION, meta, {f"map/{k}": v for k, v in map_arrays.items()})
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Adapter":
+        """Load an adapter bundle, or build an adapter around a map folder written by ``fit``.
+
+        Every field is checked against what :meth:`save` writes: the map's (see
+        :meth:`TaskMetaMap._from_parts`), the task configuration (by :class:`ThrowConfig`:
+        types, sizes, a box inside the verified one), the flight model and a landing
+        tolerance no wider than :data:`DEFAULT_LANDING_TOL`.
+
+        Raises
+        ------
+        ModelFileError
+            Naming the file and the first field that is missing or malformed.
+        """
+        meta, arrays, kind = load_bundle(path, ("Adapter", "TaskMetaMap"), FORMAT_VERSION)
+        if kind == "TaskMetaMap":
+            return cls._checked(path, TaskMetaMap._from_parts(meta, arrays, path))
+        f = ModelFields(meta, path)
+        model = TaskMetaMap._from_parts(
+            f.get("map"), {k[4:]: v for k, v in arrays.items() if k.startswith("map/")}, path, prefix="map.")
+        t = f.sub("task")
+        cfg = {name: t.get(name) for name in ThrowConfig.__dataclass_fields__}
+        try:
+            config = ThrowConfig(**cfg)
+        except ValidationError as exc:
+            raise ModelFileError(f"{path}: field task.{exc}") from None
+        flight = f.choice("flight", FLIGHT_MODELS)
+        tol = f.get("landing_tol")
+        try:
+            tol = check_landing_tol(tol, "landing_tol")
+        except ValidationError as exc:
+            raise ModelFileError(f"{path}: field {exc}") from None
+        task = default_task() if config == ThrowConfig() else ThrowingTask(config)
+        return cls._checked(path, model, task, flight, tol)
+
+    @classmethod
+    def _checked(cls, path: Any, *args: Any) -> "Adapter":
+        try:
+            return cls(*args)
+        except ValidationError as exc:
+            raise ModelFileError(f"{path}: the map cannot drive an adapter ({exc})") from None

@@ -1,0 +1,108 @@
+"""Errors of a task->meta map: meta parameters against truth, and task parameters by re-throwing.
+
+Paper Section 4.5: radii by the mean scaled absolute error (MSAE, Eq. 8), angles by the mean
+absolute error (MAE, Eq. 7). The task error needs one more execution: the planned throw (the
+map's meta parameters) is simulated again and its landing compared with the target.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ...data.tables import validate_table
+from ...errors import ValidationError
+from ...estimators.metrics import meta_errors
+from .columns import POSITIVE_COLUMNS
+from .map import TaskMetaMap
+
+
+def _check(model: Any, table: Any, columns: Any) -> None:
+    """The same checks a data file gets, for a table handed over in Python."""
+    if not isinstance(model, TaskMetaMap):
+        raise ValidationError(f"model must be a TaskMetaMap, got {type(model).__name__}")
+    if not isinstance(table, pd.DataFrame):
+        raise ValidationError(f"table must be a pandas DataFrame, got {type(table).__name__}")
+    validate_table(table, list(dict.fromkeys(columns)), source="table", positive=POSITIVE_COLUMNS)
+
+
+def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, float]]:
+    """Per-output errors of the predicted meta parameters against the table's true ones.
+
+    MAE (Eq. 7) for every output, MSAE (Eq. 8) too for lengths, by :func:`metrics.meta_errors`.
+    """
+    _check(model, table, list(getattr(model, "inputs", ())) + list(getattr(model, "outputs", ())))
+    pred = model.predict_table(table)
+    cols = list(model.outputs)
+    return meta_errors(table[cols].to_numpy(float), pred[cols].to_numpy(float), cols)
+
+
+def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, np.ndarray]:
+    """Per test point: scaled/absolute errors of the meta parameters and of the re-thrown landing.
+
+    Returns
+    -------
+    dict of ndarray, shape (n,)
+        ``R_se`` |R^ - R| / R, ``beta_ae_deg``, ``r_se`` |r^ - r| / r, ``alpha_ae_deg``,
+        ``outside_box`` (plan outside the meta box: it is clipped to the box to re-throw it,
+        because the arm is verified on the box only and Eq. 6 holds for R <= R_max, its
+        exponential explodes past it), ``outside_support`` (target outside the training inputs).
+    """
+    from .simulate import simulate_throws
+    from .throw import default_task
+
+    _check(model, table, ["r_m", "alpha_deg", "R_m", "beta_deg"] + list(getattr(model, "inputs", ()))
+           + list(getattr(model, "outputs", ())))
+    task = task or default_task()
+    r = table["r_m"].to_numpy(float)
+    alpha = np.deg2rad(table["alpha_deg"].to_numpy(float))
+    h_in = table["h_m"].to_numpy(float) if "h_m" in model.inputs else None
+    R, beta, h, inside = model.predict_meta(r, alpha, h_in)
+    box = task.config.box
+    outside = (
+        (R < box["R_m"][0]) | (R > box["R_m"][1])
+        | (np.rad2deg(beta) < box["beta_deg"][0]) | (np.rad2deg(beta) > box["beta_deg"][1])
+        | (h < box["h_m"][0]) | (h > box["h_m"][1])
+    )
+    res = simulate_throws(np.clip(R, *box["R_m"]), np.clip(beta, *np.deg2rad(box["beta_deg"])), np.clip(h, *box["h_m"]),
+                          flight=flight, task=task)
+    out = {
+        "R_se": np.abs(R - table["R_m"].to_numpy(float)) / table["R_m"].to_numpy(float),
+        "beta_ae_deg": np.abs(np.rad2deg(beta) - table["beta_deg"].to_numpy(float)),
+        "r_se": np.abs(res.r - r) / r,
+        "alpha_ae_deg": np.abs(np.rad2deg(res.alpha - alpha)),
+        "outside_box": outside,
+        "outside_support": ~inside,
+    }
+    if "h_m" in model.outputs:
+        out["h_se"] = np.abs(h - table["h_m"].to_numpy(float)) / table["h_m"].to_numpy(float)
+    return out
+
+
+def summarize(points: dict[str, np.ndarray]) -> dict[str, float]:
+    """Means (MSAE/MAE) and SDs of :func:`pointwise_errors`, plus the counts of flagged plans."""
+    out: dict[str, float] = {}
+    for key, values in points.items():
+        if values.dtype == bool:
+            out[f"n_{key}"] = int(values.sum())
+        else:
+            name = key.replace("_se", "_msae").replace("_ae_deg", "_mae_deg")
+            out[name] = float(np.mean(values))
+            out[name + "_sd"] = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    return out
+
+
+def task_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, Any]:
+    """Re-throw the map's plans for the table's targets and compare the landings with them."""
+    pts = pointwise_errors(model, table, flight, task)
+    r = table["r_m"].to_numpy(float)
+    return {
+        "r_m": {"msae": float(pts["r_se"].mean()), "mae": float(np.mean(pts["r_se"] * r))},  # |r^ - r|
+        "alpha_deg": {"mae": float(pts["alpha_ae_deg"].mean())},
+        "n": int(len(r)),
+        "n_plans_outside_box": int(pts["outside_box"].sum()),  # clipped to the box to re-throw
+        "n_targets_outside_support": int(pts["outside_support"].sum()),
+        "flight": flight,
+    }

@@ -1,0 +1,331 @@
+"""A task->meta map on named table columns: which estimator, which inputs, which outputs.
+
+The estimators work on plain arrays. :class:`TaskMetaMap` binds one to column names with
+units (``r_m, alpha_deg, h_m -> R_m, beta_deg``), fits it from a data-set table, predicts
+tables, and gives the SI/radian API the run-time adapter calls:
+``predict_meta(r_m, alpha_rad, h_m) -> (R_m, beta_rad, h_m)``.
+
+Defaults follow the paper: the kernel map is Eq. 9's ``gamma_R(r, alpha, h)`` and
+``gamma_beta(r, alpha, h)`` (h is given by the user, as the endpoint height is chosen on the
+robot); the network maps ``(r, alpha) -> (R, beta, h)``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..._validation import ModelFields, model_array
+from ...data.tables import validate_table
+from ...errors import ModelFileError, ValidationError
+from ...persistence import load_bundle, save_bundle
+from ...estimators._base import MapEstimatorMixin, estimator_class
+from ...estimators.methods import METHODS, estimator_for, method_of
+from .columns import POSITIVE_COLUMNS
+
+DEFAULT_COLUMNS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "kernel": (("r_m", "alpha_deg", "h_m"), ("R_m", "beta_deg")),
+    "dnn": (("r_m", "alpha_deg"), ("R_m", "beta_deg", "h_m")),
+}
+FALLBACK_COLUMNS = (("r_m", "alpha_deg", "h_m"), ("R_m", "beta_deg"))
+
+FORMAT_VERSION = 1
+#: largest |alpha_rad| accepted at all: its conversion to degrees stays finite (a target
+#: beyond the training range is refused as such; this only keeps the arithmetic sound).
+MAX_ALPHA_RAD: float = 1e300
+#: most input or output columns of a map.
+MAX_COLUMNS: int = 64
+
+
+def _target_array(value: Any, name: str, max_abs: float = np.inf) -> np.ndarray:
+    """A scalar or 1-D finite float target as a 1-D array (lean: this is the run-time path)."""
+    if type(value) is float:  # the common case, one throw: skip the dtype inspection
+        arr = np.asarray(value)
+    else:
+        try:
+            arr = np.asarray(value)
+        except (TypeError, ValueError):
+            raise ValidationError(f"{name} must be a real number or a 1-D array of them, got {value!r}") from None
+        # refuse what a cast would accept: "1.05", True, 1+0j
+        if arr.dtype.kind not in "iuf":
+            raise ValidationError(f"{name} must be a real number or a 1-D array of them, got {value!r}")
+        arr = arr.astype(np.float64, copy=False)
+    if arr.ndim > 1:
+        raise ValidationError(f"{name} must be a number or a 1-D array, got shape {arr.shape}")
+    if not (np.abs(arr) < max_abs).all():  # one comparison also catches NaN (and inf)
+        if not np.isfinite(arr).all():
+            raise ValidationError(f"{name} contains NaN or infinite values")
+        raise ValidationError(f"{name} has |value| above {max_abs:.0e}: its conversion to degrees overflows")
+    return arr.reshape(-1)
+
+
+class TaskMetaMap:
+    """An estimator bound to input/output columns of task/meta tables.
+
+    Parameters
+    ----------
+    estimator : regressor
+        A :class:`~dmpmanifold.estimators._base.MapEstimatorMixin` regressor, or a method name.
+    inputs, outputs : sequence of str, optional
+        Column names (with units). Defaults depend on the method (see module docstring).
+    """
+
+    def __init__(self, estimator: Any = "kernel", inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None):
+        if isinstance(estimator, str):
+            estimator = estimator_for(estimator)
+        if not isinstance(estimator, MapEstimatorMixin):
+            raise ValidationError(
+                f"estimator must be a method name ({', '.join(METHODS)}) or a dmpmanifold map estimator, "
+                f"got {type(estimator).__name__}"
+            )
+        self.estimator = estimator
+        self.method = method_of(estimator)
+        default_in, default_out = DEFAULT_COLUMNS.get(self.method, FALLBACK_COLUMNS)
+        self.inputs = _column_names(default_in if inputs is None else inputs, "inputs")
+        self.outputs = _column_names(default_out if outputs is None else outputs, "outputs")
+        overlap = set(self.inputs) & set(self.outputs)
+        if overlap:
+            raise ValidationError(f"columns {sorted(overlap)} cannot be both inputs and outputs")
+        self.training_info: dict[str, Any] = {}
+        self.training_inputs: np.ndarray | None = None
+
+    # -- fitting and prediction on tables ---------------------------------------------
+    def fit(self, table: pd.DataFrame, info: dict[str, Any] | None = None) -> "TaskMetaMap":
+        """Fit on a data-set table (must hold the input and output columns).
+
+        The table gets the checks ``dmpmanifold fit`` gives a data file (numeric, finite,
+        plausible for the unit in each column's name: millimetres in an ``_m`` column are
+        refused).
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+        info : dict, optional
+            Recorded with the model (``data_metadata``: the data set's metadata record).
+
+        Raises
+        ------
+        ValidationError
+        """
+        if not isinstance(table, pd.DataFrame):
+            raise ValidationError(
+                f"table must be a pandas DataFrame with columns {list(self.inputs + self.outputs)}, "
+                f"got {type(table).__name__}"
+            )
+        if info is not None and not isinstance(info, dict):
+            raise ValidationError(f"info must be a dict or None, got {type(info).__name__}")
+        if info and info.get("data_metadata") is not None and not isinstance(info["data_metadata"], dict):
+            raise ValidationError(f"info['data_metadata'] must be a dict (a JSON object), got {info['data_metadata']!r}")
+        self._check_columns(table, self.inputs + self.outputs)
+        validate_table(table, self.inputs + self.outputs, source="table", positive=POSITIVE_COLUMNS)
+        X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
+        y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
+        self.estimator.fit(X, y)
+        # kept so that a run-time adapter can tell a target inside the data's hull from one
+        # inside its bounding box only
+        self.training_inputs = X.copy()  # (n, n_in)
+        self.training_info = dict(info or {}, n_rows=int(len(table)))
+        return self
+
+    def predict_table(self, table: pd.DataFrame) -> pd.DataFrame:
+        """Predicted outputs for each row of ``table``, with a boolean ``in_support`` column."""
+        if not isinstance(table, pd.DataFrame):
+            raise ValidationError(f"table must be a pandas DataFrame with columns {list(self.inputs)}, got {type(table).__name__}")
+        self._check_columns(table, self.inputs)
+        X = table[list(self.inputs)].to_numpy(float)
+        y, inside = self.estimator.predict_with_flags(X)
+        out = pd.DataFrame(np.asarray(y).reshape(len(X), -1), columns=list(self.outputs), index=table.index)
+        out["in_support"] = inside
+        return out
+
+    # -- the SI API of the run-time adapter ----------------------------------------------
+    def predict_meta(self, r_m: Any, alpha_rad: Any, h_m: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Meta parameters for landing targets, in SI and radians.
+
+        Parameters
+        ----------
+        r_m, alpha_rad : array_like, shape (n,)
+            Target landing radius [m] and azimuth [rad].
+        h_m : array_like, shape (n,), optional
+            Endpoint height [m], needed when it is a map input (kernel map).
+
+        Returns
+        -------
+        R_m, beta_rad, h_m : ndarray, shape (n,)
+        in_support : ndarray of bool, shape (n,)
+        """
+        X, _, _, _ = self.target_inputs(r_m, alpha_rad, h_m)
+        y, inside = self.predict_array(X)
+        R, beta, h = self.endpoint_of(X, y)
+        return R, beta, h, inside
+
+    def target_inputs(self, r_m: Any, alpha_rad: Any, h_m: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Check landing targets and lay them out as this map's input rows.
+
+        Returns
+        -------
+        X : ndarray, shape (n, n_in)
+            Input rows in table units (``alpha_deg`` in degrees).
+        r_m, alpha_rad : ndarray, shape (n,)
+            The targets, broadcast against each other.
+        h_m : ndarray, shape (n,), or None
+        """
+        r, a = _target_array(r_m, "r_m"), _target_array(alpha_rad, "alpha_rad", MAX_ALPHA_RAD)
+        h = None if h_m is None else _target_array(h_m, "h_m")
+        if h is None and "h_m" in self.inputs:
+            raise ValidationError(f"this {self.method} map takes the endpoint height as input: pass h_m")
+        try:
+            r, a, *hh = np.broadcast_arrays(r, a, *([] if h is None else [h]))
+        except ValueError:
+            raise ValidationError("r_m, alpha_rad and h_m must have the same length") from None
+        if np.any(r <= 0):
+            raise ValidationError("r_m must be > 0")
+        h = hh[0] if hh else None
+        cols = {"r_m": r, "alpha_deg": np.rad2deg(a), "h_m": h}
+        missing = [c for c in self.inputs if c not in cols]
+        if missing:
+            raise ValidationError(f"the map's inputs {missing} are not landing targets (r_m, alpha_deg, h_m)")
+        return np.column_stack([cols[c] for c in self.inputs]), r, a, h
+
+    def endpoint_of(self, X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The endpoint (R [m], beta [rad], h [m]) of each row from its inputs and predictions."""
+        col = dict(zip(self.outputs, y.T))
+        col.update(zip(self.inputs, X.T))
+        if "h_m" not in col:
+            raise ValidationError("the map neither takes nor predicts h_m")
+        return np.array(col["R_m"], float), np.deg2rad(col["beta_deg"]), np.array(col["h_m"], float)
+
+    def predict_array(self, X: np.ndarray, flags: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """Outputs (n, n_out) and in-range flags (n,) for checked inputs (n, n_in) in table units.
+
+        One row goes through the estimator's lean ``predict_one`` when it has one: the run-time
+        path, where scikit-learn's input validation would cost more than the prediction.
+        ``flags=False`` skips the in-range flags (returned as None) for a caller that checked
+        the range itself.
+        """
+        est = self.estimator
+        if len(X) == 1 and hasattr(est, "predict_one"):
+            y = np.asarray(est.predict_one(X[0]), float).reshape(1, -1)
+        else:
+            y = np.asarray(est.predict(X), float).reshape(len(X), -1)
+        if not flags:  # the caller has checked the range itself (the run-time adapter)
+            return y, None
+        span = est.input_max_ - est.input_min_
+        slack = 1e-6 * np.where(span > 0, span, 1.0)
+        inside = np.all((X >= est.input_min_ - slack) & (X <= est.input_max_ + slack), axis=1)
+        return y, inside
+
+    # -- files ------------------------------------------------------------------------
+    def _parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        est_meta, est_arrays = self.estimator._bundle_parts()
+        meta = {
+            "method": self.method,
+            "estimator_kind": type(self.estimator).__name__,
+            "estimator_format_version": self.estimator._format_version,
+            "inputs": list(self.inputs),
+            "outputs": list(self.outputs),
+            "training_info": self.training_info,
+            "estimator": est_meta,
+        }
+        arrays = {f"estimator/{k}": v for k, v in est_arrays.items()}
+        if self.training_inputs is not None:
+            arrays["support/inputs"] = self.training_inputs
+        return meta, arrays
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save as a versioned JSON + npz folder (kind ``TaskMetaMap``)."""
+        meta, arrays = self._parts()
+        return save_bundle(path, "TaskMetaMap", FORMAT_VERSION, meta, arrays)
+
+    @classmethod
+    def _from_parts(cls, meta: Any, arrays: dict[str, np.ndarray], path: Any, prefix: str = "") -> "TaskMetaMap":
+        """Rebuild a map from its bundle parts, checking every field (``prefix``: where the
+        record sits inside an enclosing bundle, for the messages)."""
+        f = ModelFields(meta, path, prefix)
+        kind = f.get("estimator_kind")
+        if not isinstance(kind, str):
+            raise f.fail("estimator_kind", f"must be a map class name, got {kind!r}")
+        version = f.int("estimator_format_version", 1, 10_000)
+        inputs = f.names("inputs", max_len=MAX_COLUMNS)
+        outputs = f.names("outputs", max_len=MAX_COLUMNS)
+        if set(inputs) & set(outputs):
+            raise f.fail("outputs", f"repeats input column(s) {sorted(set(inputs) & set(outputs))}")
+        info = f.sub("training_info")
+        data_meta = info.get("data_metadata", None)
+        if data_meta is not None and not isinstance(data_meta, dict):
+            raise info.fail("data_metadata", f"must be a record (JSON object) or null, got {data_meta!r}")
+        for key in ("flight", "data"):
+            if info.get(key, None) is not None and not isinstance(info.get(key), str):
+                raise info.fail(key, f"must be a string, got {info.get(key)!r}")
+        n_rows = info.int("n_rows", 1, 10**12) if info.has("n_rows") else None
+        est_meta = f.get("estimator")
+        module, _ = METHODS.get(f.get("method"), (None, None)) if isinstance(f.get("method"), str) else (None, None)
+        if module:
+            importlib.import_module(module)  # registers the class
+        try:
+            est_cls = estimator_class(kind)
+        except ModelFileError as exc:
+            raise f.fail("estimator_kind", str(exc)) from None
+        if est_cls._format_version != version:
+            raise f.fail("estimator_format_version", f"is {version}; this version reads {kind} format_version "
+                                                     f"{est_cls._format_version} only")
+        est_arrays = {k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith("estimator/")}
+        if not isinstance(est_meta, dict):
+            raise f.fail("estimator", f"must be a record (JSON object), got {type(est_meta).__name__}")
+        est = est_cls._from_bundle(est_meta, est_arrays, path)
+        if est.n_features_in_ != len(inputs):
+            raise f.fail("inputs", f"names {len(inputs)} column(s), the estimator takes {est.n_features_in_}")
+        n_out = getattr(est, "n_outputs_", None)
+        if n_out is not None and n_out != len(outputs):
+            raise f.fail("outputs", f"names {len(outputs)} column(s), the estimator gives {n_out}")
+        try:
+            m = cls(est, inputs, outputs)
+        except ValidationError as exc:
+            raise ModelFileError(f"{path}: inconsistent map ({exc})") from None
+        if f.get("method") != m.method:
+            raise f.fail("method", f"is {f.get('method')!r}, but the estimator is a {m.method!r}")
+        m.training_info = dict(info.record)
+        support = model_array(arrays, "support/inputs", path, (None, len(inputs)), optional=True)
+        if support is not None:
+            n = support.shape[0]
+            if n < 1 or (n_rows is not None and n != n_rows):
+                raise ModelFileError(f"{path}: array 'support/inputs' has {n} rows, training_info.n_rows says {n_rows}")
+            # the support is the estimator's training inputs (both recorded by fit from the same
+            # rows): their ranges agree, so neither can be widened alone
+            span = est.input_max_ - est.input_min_
+            slack = 1e-9 * np.where(span > 0, span, 1.0)
+            if not (np.all(np.abs(support.min(axis=0) - est.input_min_) <= slack)
+                    and np.all(np.abs(support.max(axis=0) - est.input_max_) <= slack)):
+                raise ModelFileError(
+                    f"{path}: array 'support/inputs' and the estimator's input_min/input_max disagree "
+                    "(the training range was edited)")
+        m.training_inputs = support
+        return m
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "TaskMetaMap":
+        """Load a map saved by :meth:`save`."""
+        meta, arrays, _ = load_bundle(path, "TaskMetaMap", FORMAT_VERSION)
+        return cls._from_parts(meta, arrays, path)
+
+    def _check_columns(self, table: pd.DataFrame, cols: Sequence[str]) -> None:
+        missing = [c for c in cols if c not in table.columns]
+        if missing:
+            raise ValidationError(f"table lacks column(s) {missing} needed by this map; it has {list(table.columns)}")
+
+
+def _column_names(names: Any, what: str) -> tuple[str, ...]:
+    """Column names as a tuple of distinct non-empty strings (a bare string is refused: it
+    would be read as its characters)."""
+    if isinstance(names, str) or not isinstance(names, (list, tuple)):
+        raise ValidationError(f"{what} must be a list of column names, got {names!r}")
+    if not 1 <= len(names) <= MAX_COLUMNS or not all(isinstance(c, str) and c for c in names):
+        raise ValidationError(f"{what} must be 1..{MAX_COLUMNS} non-empty column names, got {list(names)!r}")
+    if len(set(names)) != len(names):
+        raise ValidationError(f"{what} repeats a column: {list(names)}")
+    return tuple(names)

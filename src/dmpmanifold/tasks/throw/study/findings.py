@@ -1,0 +1,127 @@
+"""From the study's raw results to the paper's comparisons: statistics, findings, paper vs ours."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .config import StudyConfig
+
+# The paper's results (Sections 5.1-5.4 and Table I; docs/constants.md), quoted for the side-by-side tables.
+PAPER = {
+    "pca": {"n95": 3, "n99": 4},
+    "kernel_plateau_kernels": {"ballistic": 27, "attenuated": 64},
+    "data_plateau_tuples": {"kernel": {"ballistic": 30, "attenuated": 64}, "dnn": {"ballistic": 500, "attenuated": 500}},
+    "converged": {"ballistic": {"r_msae": 0.03, "alpha_mae_deg": 1.0}, "attenuated": {"r_msae": 0.12, "alpha_mae_deg": 2.0}},
+    "table1": {
+        "robot": {"n": 45, "r_msae": 0.32, "r_sd": 0.07, "alpha_mae_deg": 4.00, "alpha_sd": 2.72},
+        "ballistic": {"n": 125, "r_msae": 0.03, "r_sd": 0.00, "alpha_mae_deg": 0.09, "alpha_sd": 0.05},
+        "attenuated": {"n": 125, "r_msae": 0.02, "r_sd": 0.01, "alpha_mae_deg": 2.41, "alpha_sd": 0.46},
+    },
+}
+
+
+def sizes_long_table(results: dict[str, Any], methods: tuple[str, ...] = ("kernel", "dnn")) -> pd.DataFrame:
+    """Per-point errors of the data-set-size step in long form (one row per point and size)."""
+    rows = []
+    for flight, by_method in results["sizes"].items():
+        for method in methods:
+            for q, rec in by_method[method].items():
+                for i, (r_se, a_ae) in enumerate(zip(rec["r_se"], rec["alpha_ae_deg"])):
+                    rows.append({"model": flight, "method": method, "size": int(q) ** 3, "point": f"{flight}-{method}-{i}",
+                                 "r_se": r_se, "alpha_ae_deg": a_ae})
+    return pd.DataFrame(rows)
+
+
+def study_statistics(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
+    """The paper's mixed ANOVA (Section 5.3) and repeated-measures ANOVA (Section 5.4)."""
+    from ....study.statistics import anova_records, format_anova, mixed_anova, pairwise, rm_anova
+
+    out: dict[str, Any] = {}
+    long = sizes_long_table(results)
+    for dv in ("r_se", "alpha_ae_deg"):
+        if long["model"].nunique() < 2 or long["size"].nunique() < 2:
+            out[f"mixed_{dv}"] = {"skipped": "needs two models and two sizes"}
+            continue
+        tab = mixed_anova(long, dv=dv, within="size", between=["method", "model"], subject="point")
+        out[f"mixed_{dv}"] = {"table": anova_records(tab), "text": format_anova(tab, label=True)}
+    rows = []
+    for source, rec in results["table1"].items():
+        for i, (r_se, a_ae) in enumerate(zip(rec["r_se"], rec["alpha_ae_deg"])):
+            rows.append({"source": source, "point": i, "r_se": r_se, "alpha_ae_deg": a_ae})
+    t1 = pd.DataFrame(rows)
+    for dv in ("r_se", "alpha_ae_deg"):
+        tab = rm_anova(t1, dv=dv, within="source", subject="point")
+        pw = pairwise(t1, dv=dv, within="source", subject="point")
+        out[f"rm_{dv}"] = {"table": anova_records(tab), "text": format_anova(tab, label=True), "pairwise": anova_records(pw)}
+    return out
+
+
+def _all(holds: dict[str, dict[str, bool]]) -> bool:
+    return all(bool(v) for case in holds.values() for v in case.values())
+
+
+def holds_text(holds: dict[str, dict[str, bool]]) -> str:
+    """``{"ballistic": {"r": True, "alpha": False}}`` -> ``"ballistic: r yes, alpha no"``."""
+    return "; ".join(f"{case}: " + ", ".join(f"{q} {'yes' if v else 'no'}" for q, v in by.items()) for case, by in holds.items())
+
+
+def _mean_task(rec: dict[str, Any]) -> tuple[float, float]:
+    s = rec["summary"]
+    return s["r_msae"], s["alpha_mae_deg"]
+
+
+def study_findings(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
+    """Whether each of the paper's findings holds here, with the numbers that decide it."""
+    sizes = results["sizes"]
+    qs = sorted(int(q) for q in next(iter(sizes.values()))["kernel"])
+    small, large = qs[: max(1, min(3, len(qs) - 1))], qs[-1]
+    f: dict[str, Any] = {}
+
+    small_rows = {}
+    for flight in sizes:
+        k = np.mean([_mean_task(sizes[flight]["kernel"][str(q)]) for q in small], axis=0)
+        d = np.mean([_mean_task(sizes[flight]["dnn"][str(q)]) for q in small], axis=0)
+        small_rows[flight] = {"kernel": k.tolist(), "dnn": d.tolist()}
+    holds = {fl: {"r": v["kernel"][0] < v["dnn"][0], "alpha": v["kernel"][1] < v["dnn"][1]} for fl, v in small_rows.items()}
+    f["kernel_better_on_small_data"] = {
+        "paper": True, "ours": _all(holds), "holds": holds, "sizes": [q**3 for q in small],
+        "mean_errors_r_msae_alpha_deg": small_rows,
+    }
+
+    large_rows, holds = {}, {}
+    for flight in sizes:
+        k = _mean_task(sizes[flight]["kernel"][str(large)])
+        d = _mean_task(sizes[flight]["dnn"][str(large)])
+        large_rows[flight] = {"kernel": list(k), "dnn": list(d)}
+        within = [abs(np.log(max(a, 1e-12) / max(b, 1e-12))) < np.log(2.0) for a, b in zip(k, d)]
+        holds[flight] = {"r": within[0], "alpha": within[1]}
+    f["similar_on_large_data"] = {
+        "paper": True, "ours": _all(holds), "holds": holds, "size": large**3,
+        "criterion": "errors within a factor of 2", "errors_r_msae_alpha_deg": large_rows,
+    }
+
+    if {"ballistic", "attenuated"} <= set(sizes):
+        holds = {
+            m: {q: _mean_task(sizes["attenuated"][m][str(large)])[i] > _mean_task(sizes["ballistic"][m][str(large)])[i]
+                for i, q in enumerate(("r", "alpha"))}
+            for m in ("kernel", "dnn")
+        }
+        f["attenuated_harder"] = {"paper": True, "ours": _all(holds), "holds": holds, "size": large**3}
+
+    t1 = results["table1"]
+    holds = {s: {"r": t1[s]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"]} for s in ("ballistic", "attenuated")}
+    f["simulation_maps_beat_robot_map_on_radius"] = {"paper": True, "ours": _all(holds), "holds": holds}
+
+    plateau = {}
+    for flight, by_k in results["kernels"].items():
+        ks = sorted(int(k) for k in by_k)
+        r_err = np.array([by_k[str(k)]["summary"]["r_msae"] for k in ks])
+        best = r_err.min()
+        first = next(k for k, e in zip(ks, r_err) if e <= 1.1 * best + 1e-12)
+        plateau[flight] = {"k_per_axis": first, "kernels": first**3}
+    f["kernel_plateau"] = {"paper": PAPER["kernel_plateau_kernels"], "ours": plateau,
+                           "criterion": "fewest kernels within 10 % of the best MSAE_r"}
+    return f

@@ -1,0 +1,228 @@
+"""The study's report: ``report.md`` (with PNGs beside it), a self-contained ``index.html``,
+``results.json`` (every number in the report) and the data sets used (CSV).
+
+The report is built once as a list of blocks (headings, paragraphs, tables, figures) and
+rendered to both Markdown and HTML, so the two never disagree.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+from pathlib import Path
+from typing import Any
+
+
+from ...._json import to_jsonable
+from ....persistence import atomic_write_text
+from ....study.render import Block, render_html, render_markdown
+from .config import StudyConfig
+from .findings import PAPER
+
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.3g} %"
+
+
+def _deg(x: float) -> str:
+    return f"{x:.3g}°"
+
+
+def _yes(b: bool) -> str:
+    return "yes" if b else "no"
+
+
+def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[Block]:
+    from .... import __version__
+
+    b: list[Block] = []
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    b.append(("h1", "dmpmanifold: the paper's study, reproduced"))
+    b.append(("p", f"Cohen, Bar-Shira & Berman, Robotica 39 (2021) 1299–1315, on dmpmanifold {__version__}'s built-in "
+                   f"simulation. Run {now}{' (quick mode: reduced grids, not the full study)' if cfg.quick else ''}; "
+                   f"seed {cfg.seed}; total {results['timings_s']['total']:.0f} s "
+                   f"(cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed)."))
+
+    # -- findings --------------------------------------------------------------------
+    f = results["findings"]
+    b.append(("h2", "The paper's findings, checked"))
+    from .findings import holds_text
+
+    labels = {
+        "kernel_better_on_small_data": ("Kernel map better than the network on small data sets",
+                                        f"task errors averaged over {', '.join(map(str, f['kernel_better_on_small_data']['sizes']))} tuples"),
+        "similar_on_large_data": ("Similar errors on large data sets",
+                                  f"{f['similar_on_large_data']['size']} tuples, {f['similar_on_large_data']['criterion']}"),
+        "attenuated_harder": ("Attenuated model harder than ballistic", "converged errors, per method"),
+        "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
+                                                     f"Table I, robot: {cfg.table1_robot_flight}"),
+    }
+    rows = [[label, _yes(f[key]["paper"]), ("yes" if f[key]["ours"] else "no") + " (" + holds_text(f[key]["holds"]) + ")", how]
+            for key, (label, how) in labels.items() if key in f]
+    b.append(("table", (["finding", "paper", "ours", "how decided"], rows)))
+
+    # -- the throw ---------------------------------------------------------------------
+    b.append(("h2", "The throw"))
+    b.append(("p", "The typical throw is ours (the paper's was hand-programmed and is not given): from low and close to "
+                   "the base the holder swings far out and up, the ball leaves it at peak speed moving outward, and the arm "
+                   "follows through to the endpoint. Every throw is this shape under the TDMP's similarity transform."))
+    tt = results.get("typical_throw")
+    if tt:
+        b.append(("p", f"Typical throw (endpoint R {tt['endpoint_meta']['R_m']:.2f} m, h {tt['endpoint_meta']['h_m']:.2f} m): "
+                       f"release {tt['release_time_s']:.2f} s into the motion at {tt['release_speed_mps']:.2f} m/s."))
+    b.append(("figure", ("typical_throw.png", "The typical throw: side view and speed profile with the release.")))
+    arm = results.get("arm_check")
+    if arm:
+        grid = f"a {arm['q']}³ factorial grid of the meta box ({arm['n']} throws, every sample of the 5 s motion checked by inverse kinematics)"
+        if arm["all_ok"]:
+            verdict = f"Checked in this run on {grid}: the HP6 can follow all {arm['n']} within its joint limits and speeds."
+        else:
+            verdict = (f"Checked in this run on {grid}: the HP6 can follow {arm['n_ok']} of {arm['n']}; "
+                       f"failures: {'; '.join(arm['reasons'])}.")
+        fast = arm["fastest"]
+        verdict += (" Smallest joint-limit margins: " + ", ".join(f"{k} {v:.0f}°" for k, v in arm["min_limit_margin_deg"].items())
+                    + f". Fastest joint: {fast['joint']} at {100 * fast['speed_ratio']:.0f} % of its speed limit "
+                    f"(R {fast['R_m']:.2f} m, beta {fast['beta_deg']:+.0f}°, h {fast['h_m']:.2f} m).")
+        b.append(("p", verdict))
+    ranges = results.get("ranges", {})
+    if ranges:
+        from ..ranges import PAPER_RANGES
+
+        sentences = []
+        for flight, rec in ranges.items():
+            lo, c = rec["beyond_endpoint_m"][0], rec["closest_landing"]
+            where = f"R {c['R_m']:.2f} m, beta {c['beta_deg']:+.0f}°, h {c['h_m']:.2f} m"
+            if lo > 0:
+                sentences.append(f"{flight}: every ball lands beyond its endpoint, by at least {100 * lo:.1f} cm (at {where})")
+            else:
+                sentences.append(f"{flight}: some balls land short of their endpoint, by up to {-100 * lo:.1f} cm (at {where})")
+        q = next(iter(ranges.values()))["q"]
+        b.append(("p", f"Over a {q}³ grid of the box, measured in this run: " + "; ".join(sentences) + "."))
+        rows = []
+        for flight, rec in ranges.items():
+            for key, label in (("speed_mps", "release speed [m/s]"), ("r_m", "landing radius r [m]"), ("alpha_deg", "landing angle alpha [deg]")):
+                paper = PAPER_RANGES.get(flight, {}).get(key)
+                rows.append([flight, label, f"{rec[key][0]:.3g} – {rec[key][1]:.3g}", f"{paper[0]:g} – {paper[1]:g}" if paper else "–"])
+        b.append(("table", (["model", "quantity", f"ours ({q}³ grid over the box)", "paper"], rows)))
+
+    # -- complexity ----------------------------------------------------------------------
+    b.append(("h2", "1. Data complexity: PCA and LLE (paper Section 5.1, Figs. 4–6)"))
+    comp = results["complexity"]
+    rows = []
+    for flight, rec in comp.items():
+        rows.append([flight, str(rec["pca"]["n_components_95"]), str(rec["pca"]["n_components_99"]),
+                     " ".join(f"{100 * c:.1f}" for c in rec["pca"]["cumulative_variance_ratio"]),
+                     "; ".join(f"{k} ← {', '.join(v)}" for k, v in rec["grouping"]["equations"].items())])
+    rows.append(["paper (both)", str(PAPER["pca"]["n95"]), str(PAPER["pca"]["n99"]), "–", "R ← r, alpha, h; beta ← r, alpha, h"])
+    b.append(("table", (["model", "components > 95 %", "components > 99 %", "cumulative variance [%]", "suggested regressions"], rows)))
+    for flight, rec in comp.items():
+        for key, caption in (("explained_variance", "cumulative explained variance (Fig. 4)"),
+                             ("loadings", "weight of each parameter in each component (Fig. 5)"),
+                             ("embeddings", "top-3 PCA and LLE components (Fig. 6)")):
+            b.append(("figure", (rec["files"][key], f"{flight}: {caption}")))
+
+    # -- kernels ------------------------------------------------------------------------
+    b.append(("h2", "2. Number of kernels (paper Section 5.2, Fig. 7)"))
+    b.append(("p", f"Kernel map trained on the {cfg.kernels_train_q ** 3}-tuple factorial set, tested on {cfg.test_n} uniform "
+                   "throws; task errors by re-throwing the planned throw."))
+    rows = []
+    for flight, by_k in results["kernels"].items():
+        for k in sorted(by_k, key=int):
+            s = by_k[k]["summary"]
+            rows.append([flight, f"{int(k) ** 3}", _pct(s["R_msae"]), _deg(s["beta_mae_deg"]), _pct(s["r_msae"]), _deg(s["alpha_mae_deg"])])
+    b.append(("table", (["model", "kernels", "MSAE R", "MAE beta", "MSAE r", "MAE alpha"], rows)))
+    pl = f["kernel_plateau"]
+    b.append(("table", (["model", "plateau: paper", "plateau: ours"],
+                        [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
+    b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
+
+    # -- sizes --------------------------------------------------------------------------
+    b.append(("h2", "3. Data-set size (paper Section 5.3, Fig. 8)"))
+    b.append(("p", "Kernel map and baselines on factorial sets, the network (full grid search per size) on uniform sets "
+                   f"of the same size; {cfg.test_n}-throw uniform test set per model."))
+    sizes = results["sizes"]
+    largest = max(int(q) for q in next(iter(sizes.values()))["kernel"])
+    rows = []
+    for flight, by_m in sizes.items():
+        for method, by_q in by_m.items():
+            s = by_q[str(largest)]["summary"]
+            rows.append([flight, method, _pct(s["r_msae"]), _deg(s["alpha_mae_deg"]), _pct(s["R_msae"]), _deg(s["beta_mae_deg"])])
+        conv = PAPER["converged"].get(flight)
+        if conv:
+            rows.append([flight, "paper (converged)", _pct(conv["r_msae"]), _deg(conv["alpha_mae_deg"]), "–", "–"])
+    b.append(("table", (["model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta"], rows)))
+    b.append(("figure", ("fig8_sizes.png", "Errors vs data-set size; kernel map and network bold, baselines dashed.")))
+    dnn_rows = [[fl, str(int(q) ** 3), json.dumps(rec.get("best_params", {}))] for fl, by_m in sizes.items() for q, rec in sorted(by_m["dnn"].items(), key=lambda kv: int(kv[0]))]
+    b.append(("table", (["model", "tuples", "network chosen by the grid search"], dnn_rows)))
+
+    # -- table I ------------------------------------------------------------------------
+    b.append(("h2", "4. Training-data source (paper Section 5.4, Table I)"))
+    if cfg.table1_robot_flight == "mujoco":
+        robot_text = ("There is no physical robot here. The 'robot' is the HP6 in the MuJoCo physics engine: "
+                      "position-controlled joints tracking the planned motion, the ball released from the holder "
+                      "at peak speed, MuJoCo's air drag and a sticky floor contact.")
+    else:
+        robot_text = (f"There is no physical robot here. The stand-in 'robot' is the {cfg.table1_robot_flight} "
+                      "model.")
+    if cfg.table1_robot_train_csv or cfg.table1_robot_test_csv:
+        robot_text += (f" Measured data replace the robot's simulated sets: training {cfg.table1_robot_train_csv or '(simulated)'}, "
+                       f"test {cfg.table1_robot_test_csv or '(simulated)'}; plans are still re-thrown on "
+                       f"{cfg.table1_robot_flight} to score them.")
+    b.append(("p", robot_text + " The robot's set trains one map, the ballistic and attenuated simulations "
+                   "(125 factorial tuples each) train the others; all are tested by throwing on the robot at its "
+                   "test targets."))
+    rows = []
+    for source, rec in results["table1"].items():
+        s, p = rec["summary"], PAPER["table1"][source]
+        # ours: mean and SD both in % (r_msae_sd is a fraction like r_msae); the paper's SD is
+        # quoted as printed there (its "32 (0.07)" reads as a % mean with a fractional SD)
+        rows.append([f"{source} ({rec['n_train']})", f"{100 * s['r_msae']:.3g} ({100 * s['r_msae_sd']:.2g})", f"{s['alpha_mae_deg']:.3g} ({s['alpha_mae_deg_sd']:.2g})",
+                     f"{100 * p['r_msae']:.3g} ({p['r_sd']:.2g})", f"{p['alpha_mae_deg']:.3g} ({p['alpha_sd']:.2g})"])
+    b.append(("table", (["training set (size)", "ours MSAE r % (SD, %)", "ours MAE alpha deg (SD, deg)",
+                         "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)"], rows)))
+    b.append(("figure", ("table1.png", "Table I as bars (robot test set).")))
+
+    # -- statistics -----------------------------------------------------------------------
+    b.append(("h2", "5. Statistics (paper Section 4.6)"))
+    st = results["statistics"]
+    for key, title in (("mixed_r_se", "Mixed ANOVA of the scaled r error: method × model between, size within"),
+                       ("mixed_alpha_ae_deg", "Mixed ANOVA of the alpha error"),
+                       ("rm_r_se", "Repeated-measures ANOVA of the scaled r error over the data source (Table I)"),
+                       ("rm_alpha_ae_deg", "Repeated-measures ANOVA of the alpha error over the data source")):
+        rec = st.get(key, {})
+        if "text" in rec:
+            b.append(("h3", title))
+            b.append(("list", rec["text"]))
+    b.append(("h2", "Files"))
+    sets = results.get("data_sets", [])
+    b.append(("p", f"results.json holds every number above; data/ holds the {len(sets)} data sets this run used "
+                   "(CSV, units in the column names): " + ", ".join(sets) + "."))
+    return b
+
+
+def write_report(results: dict[str, Any], cfg: StudyConfig, out: Path, *, typical_throw: dict[str, Any] | None = None) -> dict[str, Path]:
+    """Render what the run computed: figures, ``results.json``, ``report.md`` and ``index.html``.
+
+    Nothing is simulated or measured here: ``results`` (and ``typical_throw``, the data of
+    the typical-throw figure, :func:`~dmpmanifold.tasks.throw.study.steps.typical_throw_data`) hold it
+    all, and the data sets are already in ``out/data`` (written by the run).
+    """
+    from . import figures
+
+    out.mkdir(parents=True, exist_ok=True)
+    if typical_throw is not None:
+        figures.plot_typical_throw(typical_throw, out / "typical_throw.png")
+    figures.plot_kernels(results["kernels"], out / "fig7_kernels.png")
+    figures.plot_sizes(results["sizes"], out / "fig8_sizes.png")
+    figures.plot_table1(results["table1"], out / "table1.png")
+
+    blocks = build_blocks(results, cfg, out)
+    if typical_throw is None:  # no data for the figure: do not link one
+        blocks = [blk for blk in blocks if not (blk[0] == "figure" and blk[1][0] == "typical_throw.png")]
+    paths = {
+        "results": atomic_write_text(out / "results.json", json.dumps(to_jsonable(results, nonfinite_to_none=True), indent=1, allow_nan=False)),
+        "markdown": atomic_write_text(out / "report.md", render_markdown(blocks)),
+        "html": atomic_write_text(out / "index.html", render_html(blocks, out)),
+    }
+    return paths
