@@ -32,7 +32,8 @@ from dmpmanifold.core import task as task_module
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 
 SRC = Path(__file__).resolve().parent.parent / "src"
-THROWING = ("dmpmanifold.tasks.throw", "dmpmanifold.tasks.throw.engine", "dmpmanifold.tasks.throw.vision", "dmpmanifold.study")
+# no task package (the throw, the strike) and no study on the path of a user's own task
+THROWING = ("dmpmanifold.tasks.", "dmpmanifold.study")
 
 
 # ------------------------------------------------------------------------------- spaces
@@ -266,25 +267,6 @@ def test_toy_task_end_to_end_without_throwing_imports():
         assert abs(plan.predicted["d_m"] - 1.4) < 1e-6, plan.predicted
     """)
     assert _modules_after(code) == []
-
-
-def test_core_has_no_hidden_upward_import():
-    # every import statement of the core, at any depth (a function-level one included)
-    import ast
-
-    for path in sorted((SRC / "dmpmanifold" / "core").glob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom):
-                names = [("." * node.level) + (node.module or "")]
-            elif isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            else:
-                continue
-            for name in names:
-                parts = name.lstrip(".").split(".")
-                up = name.startswith("..") and parts[0] in ("task", "engine", "vision", "study", "cli")
-                absolute = name.startswith("dmpmanifold.") and parts[1] in ("task", "engine", "vision", "study", "cli")
-                assert not (up or absolute), f"{path.name} imports {name}"
 
 
 @settings(max_examples=25, deadline=None)

@@ -1,8 +1,9 @@
 """dmpmanifold: learn the manifold of task and DMP meta parameters, adapt motions at run time.
 
-The data flow, one sub-package per stage::
+The layout is the data flow: a generic core that knows no task, then the robot, then one
+package per task (imports only go down)::
 
-    dmp  ->  task  ->  data  ->  analysis  ->  estimators  ->  adaptation  ->  study
+    dmp -> data -> analysis -> estimators -> core -> study  |  robots  |  tasks/throw, tasks/strike
 
 Public names are imported lazily so that ``import dmpmanifold`` stays fast and does not
 load PyTorch or MuJoCo until a network or the engine is used.
@@ -61,6 +62,16 @@ _EXPORTS: dict[str, str] = {
     "FileTask": "dmpmanifold.core.file_task",
     "TaskMap": "dmpmanifold.core.task_map",
     "TaskAdapter": "dmpmanifold.core.adapter",
+    "Executor": "dmpmanifold.core.executor",
+    "ForwardExecutor": "dmpmanifold.core.executor",
+    "execute_table": "dmpmanifold.core.executor",
+    "load_task": "dmpmanifold.core.file_task",
+    # the built-in tasks as core Tasks, and the throw's executors
+    "ThrowTask": "dmpmanifold.tasks.throw.task",
+    "StrikeTask": "dmpmanifold.tasks.strike.task",
+    "FlightExecutor": "dmpmanifold.tasks.throw.executors",
+    "MujocoThrowCell": "dmpmanifold.tasks.throw.executors",
+    "executor_for": "dmpmanifold.tasks.throw.executors",
     "GMRBaseline": "dmpmanifold.estimators.baselines",
     # the overhead camera
     "detect_ball": "dmpmanifold.tasks.throw.vision.detect",

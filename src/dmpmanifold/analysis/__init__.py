@@ -21,8 +21,8 @@ from .manifold import (
     analyze,
     minimum_rows,
     read_data,
-    save_analysis,
 )
+from .output import save_analysis
 
 _FIGURES = ("plot_explained_variance", "plot_loadings", "plot_embeddings", "save_figures", "display_name")
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import os
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -41,7 +40,6 @@ from .._json import to_jsonable
 from .._validation import positive_int
 from ..data.tables import read_table, validate_table
 from ..errors import ValidationError
-from ..persistence import atomic_write_text, check_output_folder, make_parents, make_temp_folder, remove_created
 
 __all__ = [
     "DEFAULT_COUPLING_THRESHOLD",
@@ -52,7 +50,6 @@ __all__ = [
     "analyze",
     "minimum_rows",
     "read_data",
-    "save_analysis",
 ]
 
 SUMMARY_FORMAT = "dmpmanifold-analysis"
@@ -807,71 +804,6 @@ def _uniformity(v: np.ndarray, n_bins: int) -> float:
 # --------------------------------------------------------------------------------------------
 # saving
 # --------------------------------------------------------------------------------------------
-SUMMARY_JSON = "summary.json"
-POINTS_CSV = "embedding.csv"
-
-
-def save_analysis(
-    result: ManifoldAnalysis,
-    out_dir: str | os.PathLike,
-    label: str | None = None,
-    *,
-    color_by: str | None = None,
-) -> dict[str, Path]:
-    """Write ``summary.json``, ``embedding.csv`` (per-row coordinates) and the three figures.
-
-    Nothing is created until every argument is checked, and the files are written into a
-    temporary folder beside ``out_dir`` first: a new ``out_dir`` appears complete (one
-    rename) or not at all; into an existing ``out_dir`` each file is moved complete, and a
-    failure while writing (a full disk) leaves it untouched.
-
-    Returns
-    -------
-    dict of str to Path
-        ``"summary"``, ``"points"``, ``"explained_variance"``, ``"loadings"``, ``"embeddings"``.
-    """
-    import json
-
-    from .figures import save_figures
-
-    if color_by is not None and color_by not in result.columns:
-        raise ValidationError(f"color_by {color_by!r} is not one of the analysed columns {list(result.columns)}")
-    out = check_output_folder(out_dir, "analysis folder")
-    made = make_parents(out.parent)
-    tmp = None
-    try:
-        tmp = make_temp_folder(out)
-        paths = {"summary": tmp / SUMMARY_JSON, "points": tmp / POINTS_CSV}
-        paths.update(save_figures(result, tmp, label=label, color_by=color_by))
-        record = result.to_dict()
-        record["label"] = label
-        record["files"] = {k: p.name for k, p in paths.items()}
-        atomic_write_text(paths["points"], _points_frame(result).to_csv(index=False, float_format="%.10g"))
-        atomic_write_text(paths["summary"], json.dumps(record, indent=2, allow_nan=False) + "\n")
-        if out.is_dir():
-            for p in paths.values():
-                os.replace(p, out / p.name)
-            tmp.rmdir()
-        else:
-            os.rename(tmp, out)
-    except BaseException:
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
-        remove_created(made)
-        raise
-    return {k: out / p.name for k, p in paths.items()}
-
-
-def _points_frame(result: ManifoldAnalysis) -> pd.DataFrame:
-    cols: dict[str, np.ndarray] = {name: result.values[:, j] for j, name in enumerate(result.columns)}
-    cols.update({f"PC{k + 1}": result.pca_scores[:, k] for k in range(result.pca_scores.shape[1])})
-    cols.update({f"LLE{k + 1}": result.lle_embedding[:, k] for k in range(result.lle_n_components)})
-    if result.lle_plot_is_extra:
-        cols.update({f"LLE_plot{k + 1}": result.lle_plot_embedding[:, k] for k in range(result.lle_plot_embedding.shape[1])})
-    cols["local_dimension"] = result.local_dimensions
-    return pd.DataFrame(cols)
-
-
 # --------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------

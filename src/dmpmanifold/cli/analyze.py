@@ -6,11 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data, save_analysis
-from ..core.file_task import load_task as resolve_task
+from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data
+from ..analysis.output import save_analysis
 from ..errors import ValidationError
 from ..persistence import check_output_folder
 from ..tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS, POSITIVE_COLUMNS
+from .fit import resolve_task
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -24,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
             "output's regression, and write summary.json, embedding.csv and three PNG figures."
         ),
     )
-    p.add_argument("--task", help="a task file (TOML) or a registered task's name (e.g. strike): analyse its "
+    p.add_argument("--task", help="a task file (TOML) or a registered task's name (throw, strike): analyse its "
                    "meta and task parameters (outputs = meta, inputs = task; see docs/your_own_task.md)")
     p.add_argument("--data", required=True, type=Path, help="CSV (# comments allowed) or Parquet file")
     p.add_argument("--out", required=True, type=Path, help="folder for summary.json, embedding.csv and figures")

@@ -1,4 +1,8 @@
-"""``dmpmanifold dataset``: simulate a data set of throws and write it as CSV or Parquet."""
+"""``dmpmanifold dataset``: simulate a data set of throws and write it as CSV or Parquet.
+
+``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`),
+``--jobs`` is its number of worker processes; its name goes into the file's metadata.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +16,7 @@ from ._common import check_jobs
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("dataset", help="simulate a task/meta data set (factorial, uniform or robot design)")
-    p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model (default: ballistic)")
+    p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model or executor (default: ballistic; mujoco: the simulated cell)")
     p.add_argument("--design", choices=DESIGNS, required=True, help="data-set design over the meta box")
     p.add_argument("--q", type=int, help="factorial: values per axis (q^3 tuples)")
     p.add_argument("--n", type=int, help="uniform: number of tuples")
@@ -25,6 +29,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.dataset import simulate_dataset
+    from ..tasks.throw.executors import executor_for
     from ..data.tables import TABLE_SUFFIXES, write_table
     from ..persistence import check_output_file
 
@@ -36,7 +41,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValidationError(f"--n {args.n:,} is above the limit of {MAX_DESIGN_TUPLES:,} tuples")
     check_output_file(args.out, "--out", suffixes=TABLE_SUFFIXES)
 
-    df, meta = simulate_dataset(args.design, flight=args.flight, q=args.q, n=args.n, seed=args.seed, n_jobs=args.jobs)
+    executor = executor_for(args.flight, n_jobs=args.jobs)
+    df, meta = simulate_dataset(args.design, q=args.q, n=args.n, seed=args.seed, executor=executor)
     path = write_table(df, args.out, meta)
-    print(f"wrote {len(df)} throws ({args.design}, {args.flight}) to {path}")
+    failed = f", {meta['n_failed']} failed throw(s) dropped" if meta.get("n_failed") else ""
+    print(f"wrote {len(df)} throws ({args.design}, {executor.name}{failed}) to {path}")
     return 0

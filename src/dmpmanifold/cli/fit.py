@@ -6,6 +6,8 @@ import argparse
 import os
 from pathlib import Path
 
+from ..core.file_task import FileTask, load_task
+from ..core.task import Task, available_tasks
 from ..errors import ValidationError
 from ..estimators.methods import METHODS
 
@@ -17,7 +19,8 @@ def _columns(text: str | None) -> tuple[str, ...] | None:
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("fit", help="fit a task->meta map (kernel estimation, network, or a baseline)")
     p.add_argument("--method", choices=tuple(METHODS), default="kernel", help="estimator (default: kernel)")
-    p.add_argument("--task", help="task file (TOML): learn its task -> meta map from --data (see docs/your_own_task.md)")
+    p.add_argument("--task", help="a task file (TOML) or a registered task's name (throw, strike): learn its "
+                   "task -> meta map from --data (see docs/your_own_task.md)")
     p.add_argument("--data", required=True, help="training data set (.csv or .parquet)")
     p.add_argument("--out", required=True, help="model folder to write")
     p.add_argument("--inputs", help="comma-separated input columns (default by method)")
@@ -64,21 +67,42 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def resolve_task(spec: str) -> Task:
+    """The task of ``--task``: a task file (``*.toml`` or an existing file) or a registered name.
+
+    Raises
+    ------
+    ValidationError
+        Neither: one line naming the spec and the known tasks.
+    """
+    path = Path(spec)
+    # the test load_task makes: a .toml or an existing file is a task file, anything else a name
+    if path.suffix.lower() != ".toml" and not path.is_file() and spec not in available_tasks():
+        raise ValidationError(f"--task {spec!r} is neither a task file (.toml) nor a registered task; "
+                              f"known tasks: {', '.join(available_tasks()) or 'none'}")
+    return load_task(spec)
+
+
 def _fit_task(args: argparse.Namespace) -> int:
-    """``fit --task``: the generic map of a task file, saved with the task embedded."""
-    from ..core.file_task import FileTask
+    """``fit --task``: the generic map of a task (file or registered name), saved with the task.
+
+    A file task is embedded in the model whole; a registered task by its name, so that
+    ``adapt`` and ``evaluate`` rebuild it with :func:`~dmpmanifold.core.task.get_task`.
+    """
     from ..core.task_map import TaskMap
     from ..data.tables import read_table
 
     for flag, value in (("--inputs", args.inputs), ("--outputs", args.outputs), ("--n-kernels", args.n_kernels)):
         if value is not None:
-            raise ValidationError(f"{flag} does not apply with --task: the task file names the inputs and outputs")
+            raise ValidationError(f"{flag} does not apply with --task: the task names the inputs and outputs")
     if args.input_groups != "auto":
         raise ValidationError("--input-groups does not apply with --task (the kernel map chooses its groups by validation)")
-    task = FileTask.from_toml(args.task)
+    task = resolve_task(args.task)
     table, meta = read_table(args.data, required=())
+    is_file = isinstance(task, FileTask)
+    info = {"data": str(args.data), ("task_file" if is_file else "task"): str(args.task), "data_metadata": meta}
     model = TaskMap(task, args.method, random_state=args.seed)
-    model.fit(table, info={"data": str(args.data), "task_file": str(args.task), "data_metadata": meta}, source=str(args.data))
+    model.fit(table, info=info, source=str(args.data))
     path = model.save(args.out)
     print(f"fitted {args.method} map of task {task.name!r} {','.join(model.inputs)} -> {','.join(model.outputs)} "
           f"on {len(table)} rows; wrote {path}")

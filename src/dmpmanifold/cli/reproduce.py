@@ -89,13 +89,15 @@ def _simulator_of(name: str, module: Any, task: Any) -> Callable[..., Any] | Non
 
 
 def studyable_tasks() -> list[str]:
-    """What ``--task`` accepts: the throw and the built-in tasks with a data simulator."""
-    names = [THROW]
+    """What ``--task`` accepts: the throw (the paper's study), the built-in tasks and every registered one.
+
+    A registered task is studied if it has a forward model (checked when it is chosen).
+    """
+    from ..core.task import available_tasks
+
     for name in _builtin_task_packages():
-        module = importlib.import_module(f"..tasks.{name}", __package__)
-        if callable(getattr(module, f"simulate_{name}_dataset", None)):
-            names.append(name)
-    return names
+        importlib.import_module(f"..tasks.{name}", __package__)  # registers the built-in tasks
+    return [THROW, *sorted(set(available_tasks()) - {THROW})]
 
 
 def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
@@ -104,6 +106,7 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
 
     from ..core.task import get_task
     from ..errors import ValidationError
+    from ..study.task_study import executor_simulator
 
     choices = ", ".join(studyable_tasks())
     module = None
@@ -115,9 +118,9 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
         raise ValidationError(f"--task: unknown task {name!r}; available: {choices}") from None
     if not task.has_forward:
         raise ValidationError(f"--task: task {name!r} has no forward model, so it cannot be studied; available: {choices}")
-    simulator = _simulator_of(name, module, task)
-    if simulator is None:
-        raise ValidationError(f"--task: task {name!r} has no data simulator; available: {choices}")
+    # a task package's own (batched) simulator, else a design over the meta box run by the
+    # task's forward model: any registered task with a forward model can be studied
+    simulator = _simulator_of(name, module, task) or executor_simulator(task)
     own = resources.files(module.__name__).joinpath("study.toml") if module is not None else None
     if own is not None and own.is_file():
         return task, simulator, own.read_text(encoding="utf-8"), f"{name}/study.toml"

@@ -1,4 +1,8 @@
-"""``dmpmanifold simulate``: one throw from its endpoint meta parameters."""
+"""``dmpmanifold simulate``: one throw from its endpoint meta parameters.
+
+``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`):
+an analytic flight model or ``mujoco``, the simulated cell.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +16,7 @@ from ._common import print_json
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="simulate one throw: endpoint (R, beta, h) -> landing (r, alpha)")
-    p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model (default: ballistic)")
+    p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model or executor (default: ballistic; mujoco: the simulated cell)")
     p.add_argument("--R-m", type=float, required=True, help="endpoint radius from the base axis [m]")
     p.add_argument("--beta-deg", type=float, required=True, help="endpoint azimuth [deg], 0 = straight ahead")
     p.add_argument("--h-m", type=float, required=True, help="endpoint height above the floor [m]")
@@ -42,9 +46,12 @@ def throw_record(res, i: int = 0) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    # imported here, not at the top: the parser must come up without loading the task code
+    from ..tasks.throw.executors import executor_for
     from ..tasks.throw.simulate import simulate_throws
 
-    res = simulate_throws([args.R_m], [np.deg2rad(args.beta_deg)], [args.h_m], flight=args.flight)
+    executor = executor_for(args.flight)
+    res = simulate_throws([args.R_m], [np.deg2rad(args.beta_deg)], [args.h_m], executor=executor)
     rec = throw_record(res)
     if args.json:
         print_json(rec)

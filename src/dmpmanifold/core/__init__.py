@@ -5,26 +5,31 @@
 start/goal),
 :mod:`~.file_task` (a task from a TOML file and a CSV), :mod:`~.task_map` (the learned map,
 saved with its task), :mod:`~.adapter` (target -> motion), :mod:`~.evaluation` (errors) and
-:mod:`~.motion_io` (motion CSV). Nothing here imports a task package (the throw lives in
+:mod:`~.motion_io` (motion CSV) and :mod:`~.executor` (what runs meta parameters and measures
+the outcome: the task's forward model, a simulated cell, a robot). Nothing here imports a task package (the throw lives in
 ``dmpmanifold.tasks.throw``); a test checks it.
 """
 
 from __future__ import annotations
 
-from .adapter import TaskAdapter, TaskPlan
-from .evaluation import evaluate_task_map, parameter_errors
-from .file_task import FileTask, read_typical_csv
-from .landmarks import LANDMARK_RULES, CylindricalRule, GoalRule, make_rule
-from .motion_io import write_motion_csv
-from .spaces import UNITS, Parameter, ParameterSpace, unit_of
-from .task import ENTRY_POINT_GROUP, Landmarks, Task, Typical, available_tasks, get_task, register_task
-from .task_map import TaskMap, is_task_model
+from .._lazy import lazy_exports
 
-__all__ = [
-    "UNITS", "Parameter", "ParameterSpace", "unit_of",
-    "Task", "Typical", "Landmarks", "register_task", "get_task", "available_tasks", "ENTRY_POINT_GROUP",
-    "LANDMARK_RULES", "GoalRule", "CylindricalRule", "make_rule",
-    "FileTask", "read_typical_csv",
-    "TaskMap", "is_task_model", "TaskAdapter", "TaskPlan",
-    "evaluate_task_map", "parameter_errors", "write_motion_csv",
-]
+# public name -> submodule; imported on first use, so a task package that only registers
+# itself (``from dmpmanifold.core.task import register_task``) does not load the map,
+# scikit-learn or SciPy's signal module
+_EXPORTS: dict[str, str] = {
+    **dict.fromkeys(("UNITS", "Parameter", "ParameterSpace", "unit_of"), "spaces"),
+    **dict.fromkeys(("Task", "Typical", "Landmarks", "register_task", "get_task", "available_tasks",
+                     "ENTRY_POINT_GROUP"), "task"),
+    **dict.fromkeys(("LANDMARK_RULES", "GoalRule", "CylindricalRule", "make_rule"), "landmarks"),
+    **dict.fromkeys(("FileTask", "read_typical_csv", "load_task"), "file_task"),
+    **dict.fromkeys(("TaskMap", "is_task_model"), "task_map"),
+    **dict.fromkeys(("TaskAdapter", "TaskPlan"), "adapter"),
+    **dict.fromkeys(("evaluate_task_map", "parameter_errors"), "evaluation"),
+    "write_motion_csv": "motion_io",
+    **dict.fromkeys(("Executor", "ForwardExecutor", "execute_table"), "executor"),
+}
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+
+__all__ = list(_EXPORTS)

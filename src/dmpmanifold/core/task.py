@@ -200,13 +200,26 @@ class Task(ABC):
             raise ValidationError(f"{source}: missing column(s) {missing} that the task {self.name!r} declares; "
                                   f"found {[str(c) for c in table.columns]}")
 
+    def options(self) -> dict[str, Any]:
+        """The keyword arguments that rebuild this task: ``get_task(self.name, **self.options())``.
+
+        Saved in a model bundle beside the name, so a task built with options (the throw with
+        another flight model) comes back as it was fitted, not as its default. Values must be
+        JSON scalars (str, int, float, bool). Default: no options.
+        """
+        return {}
+
     def to_record(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        """How a model bundle refers to this task: by registered name (``get_task`` rebuilds it).
+        """How a model bundle refers to this task: by registered name and :meth:`options`.
 
         A task that can be embedded whole (:class:`~dmpmanifold.core.file_task.FileTask`)
         overrides this.
         """
-        return {"source": "registered", "name": self.name}, {}
+        options = self.options()
+        if not isinstance(options, dict) or not all(
+                isinstance(k, str) and isinstance(v, (str, int, float, bool)) for k, v in options.items()):
+            raise ValidationError(f"task {self.name!r}: options() must map names to JSON scalars, got {options!r}")
+        return {"source": "registered", "name": self.name, "options": dict(options)}, {}
 
 
 _FACTORIES: dict[str, Callable[[], Task]] = {}

@@ -169,8 +169,14 @@ class TaskMap:
             if task_rec.get("source") == "file":
                 task = FileTask.from_record(task_rec, task_arrays, path)
             elif task_rec.get("source") == "registered":
+                options = task_rec.get("options", {})
+                if not isinstance(options, dict) or not all(
+                        isinstance(k, str) and isinstance(v, (str, int, float, bool)) for k, v in options.items()):
+                    raise ModelFileError(f"{path}: field 'task.options' must map names to JSON scalars, got {options!r}")
                 try:
-                    task = get_task(task_rec["name"])
+                    task = get_task(task_rec["name"], **options)
+                except TypeError as exc:  # options the task's factory does not take
+                    raise ModelFileError(f"{path}: task {task_rec['name']!r} cannot be rebuilt with {options} ({exc})") from None
                 except ValidationError as exc:
                     raise ModelFileError(f"{path}: {exc}") from None
             else:

@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import base64
 import html
+import json
 from pathlib import Path
 from typing import Any
+
+from .._json import to_jsonable
 
 Block = tuple[str, Any]
 
@@ -64,3 +67,8 @@ def render_html(blocks: list[Block], out: Path) -> str:
                          f"<figcaption>{html.escape(val[1])}</figcaption></figure>")
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def results_json(results: dict[str, Any]) -> str:
+    """``results.json``'s text (NaN as null)."""
+    return json.dumps(to_jsonable(results, nonfinite_to_none=True), indent=1, allow_nan=False)

@@ -18,7 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..persistence import atomic_write_text
-from .render import Block, render_html, render_markdown
+from .render import Block, render_html, render_markdown, results_json
 
 __all__ = ["build_task_blocks", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
 
@@ -215,8 +215,6 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
 
 def write_task_report(results: dict[str, Any], cfg: Any, out: Path) -> dict[str, Path]:
     """Figures, ``results.json``, ``report.md`` and ``index.html`` of a task study into ``out``."""
-    from .task_study import results_json
-
     out.mkdir(parents=True, exist_ok=True)
     plot_task_kernels(results, out / "fig7_kernels.png")
     plot_task_sizes(results, out / "fig8_sizes.png")

@@ -48,18 +48,21 @@ import pandas as pd
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
-from .._json import to_jsonable
+
 from ..core.evaluation import parameter_errors
+from ..core.executor import Executor, execute_table
 from ..core.spaces import ParameterSpace
 from ..core.task import Task
 from ..core.task_map import TaskMap
 from ..errors import ValidationError
+from ..data.designs import make_meta_design
 from ..estimators.methods import estimator_for
 from ..persistence import atomic_write_text
 from .cache import StepCache
+from .render import results_json
 from .settings import Check, TomlSettings, boolean, int_in, ints_in, positive_floats, table
 
-__all__ = ["DataSimulator", "TaskStudyConfig", "run_task_study", "derived_seed", "point_errors", "task_outcomes",
+__all__ = ["DataSimulator", "executor_simulator", "TaskStudyConfig", "run_task_study", "derived_seed", "point_errors", "task_outcomes",
            "training_set", "test_set", "complexity_set", "make_map"]
 
 
@@ -73,6 +76,20 @@ class DataSimulator(Protocol):
     """
 
     def __call__(self, design: str, *, q: int | None = None, n: int | None = None, seed: int = 0) -> pd.DataFrame: ...
+
+
+def executor_simulator(task: Task, executor: Executor | None = None) -> DataSimulator:
+    """The data simulator of any task: a design over its meta box (:mod:`dmpmanifold.data.designs`)
+    run by ``executor`` (default: the task's own forward model).
+
+    A task package may ship a faster, batched simulator; this one needs nothing but the task.
+    """
+
+    def simulate(design: str, *, q: int | None = None, n: int | None = None, seed: int = 0) -> pd.DataFrame:
+        meta = make_meta_design(task.meta_space.low, task.meta_space.high, design, q=5 if q is None else q, n=n, seed=seed)
+        return execute_table(task, meta, executor, seed=seed)
+
+    return simulate
 
 
 # ------------------------------------------------------------------------------------------
@@ -458,7 +475,7 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
     timings["total"] = round(time.perf_counter() - t0, 2)
     results["timings_s"] = timings
     results["cache"] = {"hits": cache.hits, "misses": cache.misses}
-    from .task_report import write_task_report
+    from .task_report import write_task_report  # loads matplotlib: only when a report is written
 
     write_task_report(results, cfg, out)
     return results
@@ -583,11 +600,6 @@ def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
         plateau[n] = {"k_per_axis": first, "kernels": first ** len(task.task_space)}
     f["kernel_plateau"] = {"ours": plateau, "criterion": "fewest kernels within 10 % of the best task error"}
     return f
-
-
-def results_json(results: dict[str, Any]) -> str:
-    """``results.json``'s text (NaN as null)."""
-    return json.dumps(to_jsonable(results, nonfinite_to_none=True), indent=1, allow_nan=False)
 
 
 def write_results(results: dict[str, Any], out: Path) -> Path:

@@ -6,12 +6,15 @@
 ``dmpmanifold.tasks`` names it too) and :mod:`.data` simulates data sets. It imports the core,
 the DMP, dmpmanifold's errors and validation, and the HP6 robot model of
 ``dmpmanifold.robots.hp6`` (with the task's own orientation law: the flange facing down); no
-throwing package, study, engine or vision.
+throwing package, study or vision. :mod:`.cell` is the engine version (MuJoCo:
+:class:`~dmpmanifold.tasks.strike.cell.MujocoStrikeCell`, an executor); its names are
+imported lazily, so ``import dmpmanifold.tasks.strike`` does not load MuJoCo.
 See docs/strike_task.md.
 """
 
 from __future__ import annotations
 
+from ..._lazy import lazy_exports
 from ...core.task import register_task
 from ...errors import ValidationError
 from .data import simulate_strike_dataset, strike_design
@@ -35,7 +38,18 @@ try:
 except ValidationError:
     pass  # already registered in this process (the package re-imported, or the user's own "strike")
 
+# the MuJoCo cell, imported on first use
+_LAZY: dict[str, str] = {
+    "MujocoStrikeCell": "dmpmanifold.tasks.strike.cell",
+    "StrikeRun": "dmpmanifold.tasks.strike.cell",
+    "strike_cell_mjcf": "dmpmanifold.tasks.strike.cell",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY)
+
 __all__ = [
+    "MujocoStrikeCell",
+    "StrikeRun",
+    "strike_cell_mjcf",
     "StrikeParams",
     "StrikeResult",
     "StrikeTask",

@@ -13,6 +13,8 @@ import numpy as np
 import pandas as pd
 
 from ..._validation import positive_int
+from ...core.executor import Executor, execute_table
+from ...data.designs import MAX_DESIGN_ROWS, make_meta_design
 from ...errors import ValidationError
 from .task import StrikeTask
 
@@ -21,7 +23,7 @@ __all__ = ["DESIGNS", "strike_design", "simulate_strike_dataset"]
 DESIGNS: tuple[str, ...] = ("factorial", "uniform")
 
 #: largest design accepted (as the throw's data sets: 10^6 strikes)
-MAX_STRIKES = 1_000_000
+MAX_STRIKES = MAX_DESIGN_ROWS
 
 
 def _levels(q: int | tuple[int, int]) -> tuple[int, int]:
@@ -47,24 +49,13 @@ def strike_design(task: StrikeTask, design: Literal["factorial", "uniform"] = "f
     """
     if not isinstance(task, StrikeTask):
         raise ValidationError(f"task must be a StrikeTask, got {type(task).__name__}")
-    lo, hi = task.meta_space.low, task.meta_space.high
-    if design == "factorial":
-        q_tau, q_psi = _levels(q)
-        tau, psi = np.meshgrid(np.linspace(lo[0], hi[0], q_tau), np.linspace(lo[1], hi[1], q_psi), indexing="ij")
-        return np.column_stack([tau.ravel(), psi.ravel()])  # (q_tau q_psi, 2)
-    if design == "uniform":
-        if n is None:
-            raise ValidationError("n is required for design='uniform' (the number of strikes)")
-        n = positive_int(n, "n", minimum=1, maximum=MAX_STRIKES)
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValidationError(f"seed must be a non-negative integer, got {seed!r}")
-        rng = np.random.default_rng(int(seed))
-        return lo + (hi - lo) * rng.random((n, 2))  # (n, 2)
-    raise ValidationError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
+    levels = _levels(q) if design == "factorial" else q  # names the axis of a bad level count
+    return make_meta_design(task.meta_space.low, task.meta_space.high, design, q=levels, n=n, seed=seed)
 
 
 def simulate_strike_dataset(design: Literal["factorial", "uniform"] = "factorial", *, q: int | tuple[int, int] = 5,
-                            n: int | None = None, seed: int = 0, task: StrikeTask | None = None) -> pd.DataFrame:
+                            n: int | None = None, seed: int = 0, task: StrikeTask | None = None,
+                            executor: Executor | None = None) -> pd.DataFrame:
     """Simulate strikes over a design: ``tau_s, psi_deg`` -> the rest point's ``d_m, phi_deg``.
 
     Each row is one strike through :meth:`StrikeTask.outcomes` (the DMP's contact velocity
@@ -81,6 +72,11 @@ def simulate_strike_dataset(design: Literal["factorial", "uniform"] = "factorial
         Seed of the uniform design.
     task : StrikeTask, optional
         Default ``StrikeTask()``.
+    executor : Executor, optional
+        What runs the strikes. Default: the task's analytic physics, batched. Another
+        executor (the MuJoCo cell, :class:`~dmpmanifold.tasks.strike.cell.MujocoStrikeCell`,
+        or a robot's driver) runs each row with ``seed``; strikes without an outcome are
+        dropped and counted in ``df.attrs["n_failed"]``.
 
     Returns
     -------
@@ -94,6 +90,8 @@ def simulate_strike_dataset(design: Literal["factorial", "uniform"] = "factorial
     """
     task = StrikeTask() if task is None else task
     meta = strike_design(task, design, q=q, n=n, seed=seed)  # (n, 2) table units
+    if executor is not None:
+        return execute_table(task, meta, executor, seed=seed)
     out = task.outcomes(task.meta_space.to_si(meta))  # (n, 2) SI
     if not np.all(np.isfinite(out)):
         i = int(np.flatnonzero(~np.all(np.isfinite(out), axis=1))[0])

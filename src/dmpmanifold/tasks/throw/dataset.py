@@ -1,13 +1,25 @@
-"""Build a task/meta data set: a design over the meta box, simulated by a flight model."""
+"""Build a task/meta data set: a design over the meta box, thrown by a throw executor.
+
+The design (:mod:`.designs`) says which endpoints to throw; the executor (:mod:`.executors`,
+named by a flight name or given as an object) throws them. The executor's name is the
+``flight`` of the table's metadata, so a data set says what produced it.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from ... import __version__
+from ...errors import ValidationError
 from .designs import make_design
+from .executors import ThrowExecutor, resolve_executor
+from .simulate import simulate_throws
+from .throw import ThrowingTask, default_task
+
+__all__ = ["simulate_dataset"]
 
 
 def simulate_dataset(
@@ -17,23 +29,59 @@ def simulate_dataset(
     q: int | None = None,
     n: int | None = None,
     seed: int | None = None,
-    task=None,
+    task: ThrowingTask | None = None,
     n_jobs: int = 1,
+    executor: ThrowExecutor | None = None,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Simulate the throws of a design; returns ``(table, metadata)`` ready for ``write_table``."""
-    from .simulate import simulate_throws
-    from .throw import default_task
+    """Throw the endpoints of a design; returns ``(table, metadata)`` ready for ``write_table``.
 
+    Parameters
+    ----------
+    design : str
+        A design of :mod:`.designs` (``"factorial"``, ``"uniform"``, ``"robot"``, ``"robot_test"``).
+    flight : str
+        Name of the executor (:func:`~.executors.executor_for`); ignored when ``executor`` is given.
+    q, n, seed
+        The design's size and seed (``seed`` draws the design's endpoints, not the executor's noise).
+    task : ThrowingTask, optional
+        The task; the default task if omitted.
+    n_jobs : int
+        Worker processes for ``"mujoco"``; with ``executor``, set them on the executor.
+    executor : ThrowExecutor, optional
+        What throws the balls, instead of ``flight``.
+
+    Returns
+    -------
+    table : DataFrame
+        One row per throw with an outcome (:data:`~.columns.ALL_COLUMNS`); throws without
+        one (NaN landing) are dropped and counted in ``table.attrs["n_failed"]``.
+    metadata : dict
+        ``flight`` (the executor's name), the design and its size, ``n`` (rows of the table),
+        the package version and the task; ``n_failed`` when some throws had no outcome.
+    """
+    executor = resolve_executor(flight, executor, n_jobs=n_jobs)
+    if task is not None and not isinstance(task, ThrowingTask):
+        raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
     task = task or default_task()
     R, beta, h = make_design(design, q=q, n=n, seed=seed, box=task.config.box)
-    res = simulate_throws(R, beta, h, flight=flight, task=task, n_jobs=n_jobs)
-    meta = {
-        "flight": flight,
+    res = simulate_throws(R, beta, h, task=task, executor=executor)
+    df = res.to_frame()
+    ok = np.asarray(res.ok, dtype=bool)  # (n,)
+    n_failed = int((~ok).sum())
+    if n_failed:
+        df = df[ok].reset_index(drop=True)
+    meta: dict[str, Any] = {
+        "flight": executor.name,
         "design": design,
         "q": q,
-        "n": int(len(res)),
+        "n": int(len(df)),
         "seed": seed,
         "package_version": __version__,
         "task": task.config.to_dict(),
     }
-    return res.to_frame(), meta
+    if n_failed:
+        # only then: the metadata of complete data sets stays as it always was
+        meta["n_failed"] = n_failed
+    df.attrs["n_failed"] = n_failed
+    df.attrs["executor"] = executor.name
+    return df, meta

@@ -4,6 +4,10 @@
 * :mod:`.sim` -- engine throws: plan, servo the arm, release, fly with drag, land and stick.
 * :mod:`.robot` -- the :class:`Robot` interface, the MuJoCo robot and a ROS-style file export.
 
+The engine is given to the code that needs throws as an executor,
+:class:`dmpmanifold.tasks.throw.executors.MujocoThrowCell` (``--flight mujoco``); nothing here
+imports that code.
+
 Names are imported lazily: ``import dmpmanifold.tasks.throw.engine`` does not load MuJoCo.
 """
 

@@ -1,43 +1,25 @@
 """MJCF of the throwing cell: the HP6 built from its DH table, the ball holder, ball, mat, camera.
 
-Kinematic chain from the DH table
----------------------------------
-Standard DH: ``T_{i-1,i} = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)`` and joint ``i`` turns
-about ``z_{i-1}``. Body ``link{i}`` (the link that joint ``i`` moves) therefore sits at DH
-frame ``i-1`` and carries its hinge at the body origin about local ``z``; the *fixed* rest of
-row ``i``, ``Rz(offset_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``, is the pose of ``link{i+1}`` in
-``link{i}``: position ``Rz(offset_i) (a_i, 0, d_i)``, orientation ``Rz(offset_i) Rx(alpha_i)``.
-So MuJoCo's ``qpos`` of the six hinges *is* the DH joint vector of :mod:`dmpmanifold.robots.hp6`
-(the theta offsets, all 0 for the HP6, are folded into the child poses), ``link1`` stands at
-``T_world_0 = Tz(base_height)``, and the flange (DH frame 6) is the body ``holder`` fixed to
-``link6`` at row 6's transform. The tool site ``tool`` (the ball centre in the cup) lies
-``tool_offset`` along the flange ``z``. ``mj_kinematics`` reproduces
-:func:`~dmpmanifold.robots.hp6.forward_kinematics` to round-off (tested to 1e-9 m).
+Kinematic chain
+---------------
+The chain is the DH table of :mod:`dmpmanifold.robots.hp6_mjcf` (``qpos`` of the six hinges
+*is* the DH joint vector); the flange (DH frame 6) is the body ``holder`` fixed to ``link6``.
+The tool site ``tool`` (the ball centre in the cup) lies ``tool_offset`` along the flange
+``z``. ``mj_kinematics`` reproduces :func:`~dmpmanifold.robots.hp6.forward_kinematics` to
+round-off (tested to 1e-9 m).
 
-Masses and inertias (approximations)
-------------------------------------
-The HP6 weighs about 130 kg (spec sheet, from memory; not verified). We put 40 kg in the fixed
-pedestal (it does not move, so it does not matter to the dynamics) and split the rest over the
-moving links roughly by their size: S turret 35 kg, L upper arm 25 kg, U elbow housing 15 kg,
-R forearm 10 kg, B wrist 4 kg, T flange 1.5 kg, plus 0.3 kg of ball holder (total 130.8 kg).
-Each link is one or two solid cylinders along its capsules (see ``LINK_SEGMENTS``); its
-``<inertial>`` (mass, centre of mass, full inertia tensor) is computed from those cylinders
-with the parallel-axis theorem, so it is explicit in the MJCF rather than left to MuJoCo.
-Gearbox/rotor inertia reflected to the joints is modelled by ``armature`` (``ARMATURE``;
-guessed orders of magnitude, not data). The real controller compensates gravity; we model that
-with ``gravcomp="1"`` on every arm body (the ball is not compensated: its weight loads the arm).
-
-Servo (``ServoGains``)
-----------------------
-Per joint a ``<position>`` actuator (stiffness ``kp``, ``ctrl`` = planned angle, control range
-= the joint range) and a ``<velocity>`` actuator (damping ``kv``, ``ctrl`` = planned joint
-velocity): together the torque ``kp (q_des - q) + kv (qdot_des - qdot)``, a PD servo with
-velocity feed-forward on top of the gravity compensation. The default gains put each joint's
-closed loop at about 12 Hz, critically damped, for the joint-space inertia at a typical throw
-pose: ``kp = I w^2``, ``kv = 2 I w`` with ``w = 2 pi 12 rad/s`` (``I`` from ``mj_fullM``,
-armature included, rounded; test_engine checks the implied frequencies). That is a stiff but
-not ideal servo, so the arm lags the plan by millimetres at throwing speed (measured and
-reported by :mod:`.sim`), like a real one.
+Arm, inertias and servo
+-----------------------
+The arm is the generic model of :mod:`dmpmanifold.robots.hp6_mjcf` (DH chain, link
+inertias, armature, gravity compensation, PD servos with velocity feed-forward); this module
+fixes the ball holder to its flange (:class:`~dmpmanifold.robots.hp6_mjcf.FlangeTool`) and
+adds the ball, floor, mat and camera (:class:`~dmpmanifold.robots.hp6_mjcf.MjcfScene`). The
+holder weighs 0.3 kg (arm + holder 130.8 kg with the 40 kg pedestal); the ball is not
+gravity compensated: its weight loads the arm. The default gains (12 Hz, critically damped,
+designed at a mid-swing throwing pose with holder and ball) make a stiff but not ideal
+servo, so the arm lags the plan by millimetres at throwing speed (measured and reported by
+:mod:`.sim`), like a real one. The arm's names (``ServoGains``, ``DEFAULT_GAINS``,
+``LINK_SEGMENTS``, ``MJCF_JOINT_NAMES``, ...) stay importable from here.
 
 Ball, air and contacts
 ----------------------
@@ -86,13 +68,36 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
 from ...._validation import as_float_array, positive_float, positive_int
 from ....errors import ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6, forward_kinematics
+from ....robots.hp6_mjcf import (
+    ARM_RGBA,
+    ARMATURE,
+    BASE_MASS_KG,
+    DEFAULT_GAINS,
+    FLANGE_SITE,  # noqa: F401 (re-exported)
+    LINK_MASSES_KG,
+    LINK_SEGMENTS,
+    MJCF_JOINT_NAMES,
+    SERVO_FREQUENCY_HZ,  # noqa: F401 (re-exported)
+    TOOL_SITE,
+    FlangeTool,
+    MjcfScene,
+    ServoGains,
+    _SERVO_INERTIA,  # noqa: F401 (re-exported: older code reads the design inertias from here)
+    arm_chain_xml,
+    fmt_float,
+    fmt_vec,
+    hp6_cell_mjcf,
+    inertial_xml,
+    link_inertial,
+    rotation_to_quat,
+    tool_sites_xml,
+)
 from ..constants import AIR_DENSITY_KGPM3, BALL_MASS_KG, BALL_RADIUS_M, GRAVITY_MPS2, SPHERE_DRAG_COEFFICIENT
 from ..mat import BALL_BGR, FIDUCIAL_BGR, LINE_BGR, MAT_BGR, MatLayout
 from ..vision.camera import OVERHEAD_FOVY_DEG, OVERHEAD_HEIGHT_M
@@ -111,89 +116,27 @@ __all__ = [
     "ServoGains",
     "DEFAULT_GAINS",
     "hp6_mjcf",
+    "holder_tool",
     "link_inertial",
     "rotation_to_quat",
 ]
 
-# Names the simulator looks up in the compiled model.
-MJCF_JOINT_NAMES: tuple[str, ...] = ("joint_s", "joint_l", "joint_u", "joint_r", "joint_b", "joint_t")
+# Names the simulator looks up in the compiled model (the arm's joints, TOOL_SITE and
+# FLANGE_SITE come from robots.hp6_mjcf).
 CAMERA_NAME = "overhead"
-TOOL_SITE = "tool"
-FLANGE_SITE = "flange"
 BALL_BODY = "ball"
 BALL_GEOM = "ball"
 BALL_SITE = "ball_centre"
 BALL_JOINT = "ball_free"
 HOLD_EQUALITY = "hold"
 FLOOR_GEOM = "floor"
+HOLDER_BODY = "holder"
 
 AIR_VISCOSITY_PAS: float = 1.8e-5
 """Dynamic viscosity of air at 20 degC [Pa s]."""
 
-BASE_MASS_KG: float = 40.0
-"""Fixed pedestal (not simulated: it does not move)."""
-
 HOLDER_MASS_KG: float = 0.3
 """Ball holder (cup) on the flange."""
-
-# (p0, p1, radius, mass) per cylinder, in the frame of body link{i} (after its hinge rotation),
-# lengths in metres. Shapes follow the DH geometry: link i spans from its origin to the next
-# joint at (a_i, 0, d_i); the S turret and the B wrist housing are cylinders about the joint axis.
-LINK_SEGMENTS: dict[str, tuple[tuple[tuple[float, float, float], tuple[float, float, float], float, float], ...]] = {
-    "link1": (((0.0, 0.0, -0.20), (0.0, 0.0, -0.02), 0.12, 25.0), ((0.0, 0.0, 0.0), ("a1", 0.0, 0.0), 0.09, 10.0)),
-    "link2": (((0.0, 0.0, 0.0), ("a2", 0.0, 0.0), 0.075, 25.0),),
-    "link3": (((0.0, 0.0, 0.0), ("a3", 0.0, 0.0), 0.08, 15.0),),
-    "link4": (((0.0, 0.0, 0.0), (0.0, 0.0, "d4"), 0.06, 10.0),),
-    "link5": (((0.0, 0.0, -0.05), (0.0, 0.0, 0.05), 0.05, 4.0),),
-    "link6": (((0.0, 0.0, 0.0), (0.0, 0.0, "d6"), 0.04, 1.5),),
-}
-LINK_MASSES_KG: dict[str, float] = {k: sum(s[3] for s in v) for k, v in LINK_SEGMENTS.items()}
-"""Moving-link masses [kg]: 35, 25, 15, 10, 4, 1.5 (approximations, see the module docstring)."""
-
-ARMATURE: tuple[float, ...] = (1.0, 1.0, 0.5, 0.05, 0.05, 0.02)
-"""Reflected rotor inertia per joint [kg m^2] (orders of magnitude for a 6 kg-payload arm)."""
-
-
-@dataclass(frozen=True)
-class ServoGains:
-    """PD servo gains per joint (S, L, U, R, B, T).
-
-    Attributes
-    ----------
-    kp : tuple of 6 float
-        Position stiffness [N m / rad].
-    kv : tuple of 6 float
-        Velocity gain [N m s / rad] (acts on ``qdot_des - qdot``: velocity feed-forward).
-    """
-
-    kp: tuple[float, ...]
-    kv: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        for name in ("kp", "kv"):
-            arr = np.asarray(getattr(self, name), dtype=float)
-            if arr.shape != (6,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-                raise ValidationError(f"{name} must hold 6 finite gains >= 0, got {getattr(self, name)!r}")
-            object.__setattr__(self, name, tuple(float(x) for x in arr))
-
-    @classmethod
-    def from_bandwidth(cls, inertia: Sequence[float], frequency_hz: float, damping_ratio: float = 1.0) -> "ServoGains":
-        """``kp = I w^2``, ``kv = 2 zeta I w`` for joint inertias ``I`` [kg m^2] and ``w = 2 pi f``."""
-        i = as_float_array(inertia, "inertia", ndim=1, last_dim=6)
-        w = 2.0 * math.pi * positive_float(frequency_hz, "frequency_hz")
-        z = positive_float(damping_ratio, "damping_ratio")
-        return cls(tuple(i * w * w), tuple(2.0 * z * i * w))
-
-
-# Joint-space inertia diag(M) (armature included) of this model at a mid-swing pose of the
-# throws (ball at (0.55, 0, 0.7) m, throwing orientation), rounded [kg m^2]. Over the swing S
-# ranges 3.5-6.4 and L 10-21 kg m^2 (L grows as the arm stretches), U/R/B/T hardly change.
-_SERVO_INERTIA = (3.5, 11.6, 4.8, 0.080, 0.064, 0.021)
-SERVO_FREQUENCY_HZ: float = 12.0
-"""Closed-loop natural frequency the default gains are designed for [Hz]."""
-
-DEFAULT_GAINS = ServoGains.from_bandwidth(_SERVO_INERTIA, SERVO_FREQUENCY_HZ, 1.0)
-"""Critically damped PD at 12 Hz per joint (see the module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -210,111 +153,15 @@ BALL_CONTACT = BallContact()
 """The soft, sticky clay-gel ball (module docstring)."""
 
 
-# ----------------------------------------------------------------------------- geometry helpers
-
-
-def _rot_x(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rot_z(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def rotation_to_quat(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``(w, x, y, z)`` (MuJoCo order, ``w >= 0``) of a rotation matrix (3, 3)."""
-    r = np.asarray(rotation, dtype=float)
-    # Build from the largest of the four diagonal combinations: the others lose precision.
-    tr = np.trace(r)
-    cand = np.array([tr, r[0, 0], r[1, 1], r[2, 2]])
-    k = int(np.argmax(cand))
-    if k == 0:
-        s = 2.0 * math.sqrt(max(1.0 + tr, 0.0))
-        q = np.array([0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s])
-    elif k == 1:
-        s = 2.0 * math.sqrt(max(1.0 + r[0, 0] - r[1, 1] - r[2, 2], 0.0))
-        q = np.array([(r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s])
-    elif k == 2:
-        s = 2.0 * math.sqrt(max(1.0 - r[0, 0] + r[1, 1] - r[2, 2], 0.0))
-        q = np.array([(r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s])
-    else:
-        s = 2.0 * math.sqrt(max(1.0 - r[0, 0] - r[1, 1] + r[2, 2], 0.0))
-        q = np.array([(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s])
-    q /= np.linalg.norm(q)
-    return -q if q[0] < 0 else q
-
-
-def _resolve(point: tuple, arm: HP6) -> np.ndarray:
-    # Segment ends may name a DH length ("a2", "d4") so the links follow a modified arm.
-    return np.array([getattr(arm, c) if isinstance(c, str) else float(c) for c in point])
-
-
-def _cylinder_inertia(p0: np.ndarray, p1: np.ndarray, radius: float, mass: float) -> np.ndarray:
-    """Inertia tensor (3, 3) of a solid cylinder about its own centre, axis p0 -> p1."""
-    axis = p1 - p0
-    length = float(np.linalg.norm(axis))
-    u = axis / length
-    i_axial = 0.5 * mass * radius**2
-    i_perp = mass * (3.0 * radius**2 + length**2) / 12.0
-    return i_perp * (np.eye(3) - np.outer(u, u)) + i_axial * np.outer(u, u)
-
-
-def link_inertial(segments: Sequence[tuple], arm: HP6 | None = None) -> tuple[float, np.ndarray, np.ndarray]:
-    """Mass, centre of mass (3,) and inertia tensor (3, 3) about it of a link's cylinders.
-
-    Parameters
-    ----------
-    segments : sequence of (p0, p1, radius, mass)
-        Solid cylinders in the body frame [m, kg] (entries of :data:`LINK_SEGMENTS`).
-    arm : HP6, optional
-        Supplies DH lengths named in the segment ends.
-    """
-    arm = arm or DEFAULT_HP6
-    ends = [(_resolve(p0, arm), _resolve(p1, arm), float(r), float(m)) for p0, p1, r, m in segments]
-    mass = sum(m for *_, m in ends)
-    com = sum(m * 0.5 * (a + b) for a, b, _, m in ends) / mass
-    inertia = np.zeros((3, 3))
-    for a, b, r, m in ends:
-        d = 0.5 * (a + b) - com
-        inertia += _cylinder_inertia(a, b, r, m) + m * (d @ d * np.eye(3) - np.outer(d, d))
-    return mass, com, inertia
-
-
 # ----------------------------------------------------------------------------- MJCF pieces
 
-
-def _f(x: float) -> str:
-    # 12 significant digits: the FK test compares to 1e-9 m, so the MJCF must not round more.
-    return f"{x:.12g}"
-
-
-def _vec(v: Sequence[float]) -> str:
-    return " ".join(_f(float(x)) for x in v)
-
-
-def _inertial_xml(segments: Sequence[tuple], arm: HP6) -> str:
-    mass, com, i = link_inertial(segments, arm)
-    full = (i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2])
-    return f'<inertial pos="{_vec(com)}" mass="{_f(mass)}" fullinertia="{_vec(full)}"/>'
-
-
-_ARM_RGBA = "0.58 0.66 0.80 1"  # light blue-grey: far from the detector's red band
+_f, _vec = fmt_float, fmt_vec
+_ARM_RGBA = ARM_RGBA
 _HOLDER_RGBA = "0.22 0.22 0.24 1"
 
 
-def _link_geoms(name: str, arm: HP6) -> list[str]:
-    out = []
-    for k, (p0, p1, r, _m) in enumerate(LINK_SEGMENTS[name]):
-        a, b = _resolve(p0, arm), _resolve(p1, arm)
-        if np.linalg.norm(b - a) < 1e-6:
-            continue
-        out.append(
-            f'<geom name="{name}_g{k}" type="capsule" fromto="{_vec(a)} {_vec(b)}" size="{_f(r)}" '
-            f'rgba="{_ARM_RGBA}" contype="0" conaffinity="0" mass="0"/>'
-        )
-    return out
+def _inertial_xml(segments, arm: HP6) -> str:
+    return inertial_xml(segments, arm)
 
 
 def _holder_xml(arm: HP6, tool_offset: float) -> list[str]:
@@ -347,59 +194,20 @@ def _holder_xml(arm: HP6, tool_offset: float) -> list[str]:
             f'<geom name="holder_strut{k // 2}" type="capsule" fromto="{_vec((x, y, bottom - 0.003))} '
             f'{_vec((x, y, ring_z))}" size="0.003" {attrs}/>'
         )
-    g.append(f'<site name="{FLANGE_SITE}" pos="0 0 0" size="0.005" rgba="0 0 1 0"/>')
-    g.append(f'<site name="{TOOL_SITE}" pos="0 0 {_f(tool_offset)}" size="0.005" rgba="0 1 0 0"/>')
+    g.extend(tool_sites_xml(tool_offset))
     return g
+
+
+def holder_tool(arm: HP6 | None = None) -> FlangeTool:
+    """The ball holder as the arm's flange tool: 0.3 kg, the cup's geoms, the ``flange`` and ``tool`` sites."""
+    arm = arm or DEFAULT_HP6
+    segments = (((0.0, 0.0, 0.0), (0.0, 0.0, max(arm.tool_offset - BALL_RADIUS_M, 0.01)), 0.03, HOLDER_MASS_KG),)
+    return FlangeTool(name=HOLDER_BODY, inertial_segments=segments, xml=tuple(_holder_xml(arm, arm.tool_offset)))
 
 
 def _chain_xml(arm: HP6, gains: ServoGains) -> tuple[str, str]:
     """Nested bodies link1..link6 + holder, and the actuator block."""
-    dh = arm.dh_table  # (6, 4): theta offset, d, a, alpha
-    lo, hi = arm.dh_lower_limits, arm.dh_upper_limits
-    # Pose of link{i+1} in link{i}: the fixed part of DH row i (0-based), offset folded in.
-    child_pos, child_quat = [], []
-    for off, d, a, alpha in dh:
-        rz = _rot_z(off)
-        child_pos.append(rz @ np.array([a, 0.0, d]))
-        child_quat.append(rotation_to_quat(rz @ _rot_x(alpha)))
-
-    opening: list[str] = []
-    closing: list[str] = []
-    indent = "    "
-    for i in range(6):
-        name = f"link{i + 1}"
-        if i == 0:
-            pos, quat = np.array([0.0, 0.0, arm.base_height]), np.array([1.0, 0.0, 0.0, 0.0])
-        else:
-            pos, quat = child_pos[i - 1], child_quat[i - 1]
-        pad = indent * (i + 2)
-        opening.append(f'{pad}<body name="{name}" pos="{_vec(pos)}" quat="{_vec(quat)}" gravcomp="1">')
-        opening.append(
-            f'{pad}  <joint name="{MJCF_JOINT_NAMES[i]}" type="hinge" axis="0 0 1" limited="true" '
-            f'range="{_f(lo[i])} {_f(hi[i])}" armature="{_f(ARMATURE[i])}"/>'
-        )
-        opening.append(f"{pad}  {_inertial_xml(LINK_SEGMENTS[name], arm)}")
-        opening.extend(f"{pad}  {g}" for g in _link_geoms(name, arm))
-        closing.insert(0, f"{pad}</body>")
-    pad = indent * 8
-    hold_inertial = _inertial_xml(
-        [((0.0, 0.0, 0.0), (0.0, 0.0, max(arm.tool_offset - BALL_RADIUS_M, 0.01)), 0.03, HOLDER_MASS_KG)], arm
-    )
-    holder = [f'{pad}<body name="holder" pos="{_vec(child_pos[5])}" quat="{_vec(child_quat[5])}" gravcomp="1">']
-    holder.append(f"{pad}  {hold_inertial}")
-    holder.extend(f"{pad}  {g}" for g in _holder_xml(arm, arm.tool_offset))
-    holder.append(f"{pad}</body>")
-    bodies = "\n".join(opening + holder + closing)
-
-    acts = []
-    for i, jn in enumerate(MJCF_JOINT_NAMES):
-        acts.append(
-            f'    <position name="pos_{jn[-1]}" joint="{jn}" kp="{_f(gains.kp[i])}" ctrllimited="true" '
-            f'ctrlrange="{_f(lo[i])} {_f(hi[i])}"/>'
-        )
-    for i, jn in enumerate(MJCF_JOINT_NAMES):
-        acts.append(f'    <velocity name="vel_{jn[-1]}" joint="{jn}" kv="{_f(gains.kv[i])}"/>')
-    return bodies, "\n".join(acts)
+    return arm_chain_xml(arm, gains, holder_tool(arm))
 
 
 def _mat_xml() -> list[str]:
@@ -512,7 +320,6 @@ def hp6_mjcf(
         # MuJoCo clamps time constants below 2 dt, which would silently stiffen the ball
         raise ValidationError(f"contact.solref time constant must be >= 2 timestep_s = {2 * dt} s")
 
-    bodies, actuators = _chain_xml(arm, gains)
     rb, mb = BALL_RADIUS_M, BALL_MASS_KG
     ball_rgba = " ".join(f"{c / 255.0:.3f}" for c in BALL_BGR[::-1]) + " 1"  # the vision code's red
     # Ball at the tool site of the reference pose (q = 0), oriented like the tool: the weld is
@@ -521,11 +328,8 @@ def hp6_mjcf(
     ball_pos, ball_quat = tool0[:3, 3], rotation_to_quat(tool0[:3, :3])
     blunt = 0.5 * SPHERE_DRAG_COEFFICIENT  # MuJoCo's blunt drag has no factor 1/2
     sr, si, fr = contact.solref, contact.solimp, contact.friction
-    world: list[str] = [
-        f'<geom name="{FLOOR_GEOM}" type="plane" size="6 6 0.1" rgba="0.37 0.39 0.39 1" contype="1" conaffinity="1"/>',
-        '<geom name="pedestal" type="cylinder" fromto="0 0 0 0 0 %s" size="0.13" rgba="%s" contype="0" conaffinity="0"/>'
-        % (_f(max(arm.base_height - 0.2, 0.01)), _ARM_RGBA),
-    ]
+    floor = (f'<geom name="{FLOOR_GEOM}" type="plane" size="6 6 0.1" rgba="0.37 0.39 0.39 1" contype="1" conaffinity="1"/>',)
+    world: list[str] = []
     if mat:
         world.extend(_mat_xml())
     if camera_target_xy_m is None:
@@ -539,20 +343,15 @@ def hp6_mjcf(
         )
         # xyaxes: image right = -y, image up = +x (far end of the mat at the top of the image)
         world.append(f'<camera name="{CAMERA_NAME}" pos="{_vec((cx, cy, hz))}" xyaxes="0 -1 0 1 0 0" fovy="{_f(fovy)}"/>')
-    world_xml = "\n    ".join(world)
-    return f"""<mujoco model="hp6_throwing_cell">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(dt)}" integrator="implicitfast" gravity="0 0 {_f(-GRAVITY_MPS2)}"
-          density="{_f(AIR_DENSITY_KGPM3)}" viscosity="{_f(AIR_VISCOSITY_PAS)}" cone="elliptic" impratio="10"/>
-  <visual>
+    option = (f'\n          density="{_f(AIR_DENSITY_KGPM3)}" viscosity="{_f(AIR_VISCOSITY_PAS)}" '
+              'cone="elliptic" impratio="10"')
+    visual = f"""  <visual>
     <global offwidth="{ow}" offheight="{oh}"/>
     <quality offsamples="8" shadowsize="2048"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.35 0.35 0.35" specular="0.05 0.05 0.05"/>
   </visual>
-  <worldbody>
-    {world_xml}
-{bodies}
-    <body name="{BALL_BODY}" pos="{_vec(ball_pos)}" quat="{_vec(ball_quat)}">
+"""
+    ball = f"""    <body name="{BALL_BODY}" pos="{_vec(ball_pos)}" quat="{_vec(ball_quat)}">
       <freejoint name="{BALL_JOINT}"/>
       <geom name="{BALL_GEOM}" type="sphere" size="{_f(rb)}" mass="{_f(mb)}" rgba="{ball_rgba}"
             contype="1" conaffinity="1" priority="1" condim="{contact.condim}" friction="{_vec(fr)}"
@@ -560,12 +359,8 @@ def hp6_mjcf(
             fluidshape="ellipsoid" fluidcoef="{_f(blunt)} 0.25 1.5 1.0 1.0"/>
       <site name="{BALL_SITE}" pos="0 0 0" size="0.004" rgba="1 1 1 0"/>
     </body>
-  </worldbody>
-  <equality>
-    <weld name="{HOLD_EQUALITY}" site1="{BALL_SITE}" site2="{TOOL_SITE}" solref="0.002 1"/>
-  </equality>
-  <actuator>
-{actuators}
-  </actuator>
-</mujoco>
 """
+    weld = f'    <weld name="{HOLD_EQUALITY}" site1="{BALL_SITE}" site2="{TOOL_SITE}" solref="0.002 1"/>\n'
+    scene = MjcfScene(model_name="hp6_throwing_cell", option_attrs=option, visual_xml=visual, floor_xml=floor,
+                      world_xml=tuple(world), bodies_xml=ball, equality_xml=weld)
+    return hp6_cell_mjcf(arm, tool=holder_tool(arm), scene=scene, gains=gains, timestep_s=dt, gravity_mps2=GRAVITY_MPS2)

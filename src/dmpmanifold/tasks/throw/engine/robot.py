@@ -11,6 +11,12 @@ landing point came from the overhead camera. :class:`Robot` is that contract:
 * :class:`FileExportRobot` writes it as a ROS ``trajectory_msgs/JointTrajectory`` message
   (JSON or YAML) for a driver to send; it cannot know the landing (the camera does).
 
+:class:`Robot` executes one *joint trajectory*; the throw's executors
+(:mod:`dmpmanifold.tasks.throw.executors`) execute *meta parameters* and are what data sets and
+``simulate_throws`` are given. A robot driver becomes one by planning the throw (the task's
+motion and the arm's IK) and calling :meth:`Robot.execute` in a
+:class:`~dmpmanifold.tasks.throw.executors.ThrowExecutor` subclass.
+
 The message (:func:`joint_trajectory_message`)
 -------------------------------------------------
 ::
@@ -57,6 +63,7 @@ from ....persistence import atomic_write_text
 from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, forward_kinematics, to_controller
 from ..throw import peak_speed_state
 from .mjcf import MJCF_JOINT_NAMES
+from .sim import EngineThrow
 
 __all__ = [
     "FileExportRobot",
@@ -229,8 +236,6 @@ class MujocoRobot(Robot):
     """
 
     def __init__(self, *, release_time_s: float | None = None, render: bool = False, **engine_kwargs: Any) -> None:
-        from .sim import EngineThrow
-
         self._engine = EngineThrow(**engine_kwargs)
         self._release = None if release_time_s is None else float(release_time_s)
         self._render = bool(render)

@@ -47,6 +47,14 @@ drag model is exact), and (iii) drag: the same quadratic law plus MuJoCo's Stoke
 bench_engine's endpoints the landing radii differ by 0.0-1.9 mm (<= 0.5 %), nearly all from
 (i); ballistic vs drag differ by <= 0.6 mm.
 
+As an executor
+--------------
+This module is the engine; :class:`~dmpmanifold.tasks.throw.executors.MujocoThrowCell` is the
+executor that wraps :func:`simulate_engine_throws` for the code that needs throws (data sets,
+``simulate_throws(..., flight="mujoco")``, :func:`~dmpmanifold.core.executor.execute_table`).
+The engine depends only on the throw's task model and its result record
+(:class:`~dmpmanifold.tasks.throw.results.ThrowResult`), never on the code that uses it.
+
 Cost: ~0.12-0.15 s of MuJoCo per throw (5 s of motion + ~0.7 s of flight and settling at
 1 ms; ~20 us per step), +0.13 s for an 800 x 600 render (CPU OpenGL).
 """
@@ -67,8 +75,10 @@ from ...._validation import as_float_array, positive_float
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_trajectory, forward_kinematics, joint_limit_margin
 from ..constants import BALL_RADIUS_M
+from ..flight import ENGINE_FLIGHT
 from ..holder import HOLDER_ORIENTATION
 from ..vision.camera import OVERHEAD_SIZE_PX, RenderingUnavailableError, camera_from_mujoco
+from ..results import ThrowResult
 from ..throw import ThrowingTask, check_meta, default_task, peak_speed_state
 from .mjcf import (
     BALL_BODY,
@@ -933,18 +943,17 @@ class EngineBatchResult:
     def __len__(self) -> int:
         return int(self.R.shape[0])
 
-    def to_throw_result(self):
-        """The batch as a :class:`~dmpmanifold.tasks.throw.simulate.ThrowResult` with ``flight="mujoco"``.
+    def to_throw_result(self) -> ThrowResult:
+        """The batch as a :class:`~dmpmanifold.tasks.throw.results.ThrowResult` with ``flight="mujoco"``.
 
-        Landing = first contact (the same definition as the kinematic flight models).
+        Landing = first contact (the same definition as the kinematic flight models); a throw
+        that was not simulated (``ok = False``) is NaN there too.
         """
-        from ..simulate import ThrowResult
-
         return ThrowResult(
             R=self.R, beta=self.beta, h=self.h, r=self.r, alpha=self.alpha,
             release_time=self.release_time, release_position=self.release_position,
             release_velocity=self.release_velocity, landing_position=self.landing_position,
-            flight_time=self.flight_time, flight="mujoco",
+            flight_time=self.flight_time, flight=ENGINE_FLIGHT,
         )
 
 

@@ -1,0 +1,324 @@
+"""The throw's executors: what turns endpoint meta parameters (R, beta, h) into thrown balls.
+
+The throwing task says what its parameters mean; how a throw is *produced* is an executor
+given to the code that needs throws (:func:`~.simulate.simulate_throws`,
+:func:`~.dataset.simulate_dataset`, or the generic :func:`~dmpmanifold.core.executor.execute_table`):
+
+* :class:`FlightExecutor` -- the planned release state flown by an analytic flight model of
+  :mod:`.flight` (``"ballistic"``, ``"attenuated"``, ``"drag"``, ``"attenuated_drag"``);
+  vectorised, no randomness.
+* :class:`MujocoThrowCell` -- the whole throw executed by the simulated HP6 in MuJoCo
+  (:func:`.engine.sim.simulate_engine_throws`: plan, servo, release, fly, land), with the
+  engine's options (release mode, release-time jitter, worker processes, ...).
+* your own: subclass :class:`ThrowExecutor` and implement :meth:`ThrowExecutor.throw_batch`
+  (a driver of the real arm and its camera, a flight model with a calibrated offset).
+
+Every throw executor is a :class:`~dmpmanifold.core.executor.Executor`: ``execute(task,
+meta_si, seed=...)`` returns the landing ``(r_m, alpha_rad)`` rows, NaN where a throw has
+no outcome, and :meth:`ThrowExecutor.throws` returns the full :class:`~.results.ThrowResult`
+(release and landing states) that the throw's data sets are made of.
+
+:func:`executor_for` maps a flight name as written on the command line (``--flight mujoco``)
+to an executor; it is the one place that knows which name means which executor.
+
+Importing this module does not load MuJoCo (the engine imports it when it first runs).
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from typing import Any, Literal
+
+import numpy as np
+
+from ...core.executor import Executor
+from ...core.task import Task
+from ...errors import ValidationError
+from .columns import META_COLUMNS, TASK_COLUMNS
+from .engine.sim import RELEASE_MODES, EngineBatchResult, simulate_engine_throws
+from .flight import ENGINE_FLIGHT, FLIGHT_MODELS, THROW_MODELS, check_flight, land, release_velocity
+from .results import ThrowResult
+from .throw import ThrowingTask, check_meta, default_task, endpoint_position
+
+__all__ = [
+    "EXECUTOR_NAMES",
+    "ThrowExecutor",
+    "FlightExecutor",
+    "MujocoThrowCell",
+    "executor_for",
+]
+
+EXECUTOR_NAMES: tuple[str, ...] = THROW_MODELS
+"""The names :func:`executor_for` knows: the flight models of :mod:`.flight`, then the engine."""
+
+# attributes under which a generic task may carry the throw's own model (the typical throw)
+_THROWING_ATTRS: tuple[str, ...] = ("throwing_task", "throwing")
+
+
+class ThrowExecutor(Executor):
+    """A way of producing throws: endpoint meta parameters -> a :class:`~.results.ThrowResult`.
+
+    Subclasses set ``name`` (it goes into data sets' metadata as their ``flight``) and
+    implement :meth:`throw_batch`; :meth:`throws` checks the inputs before calling it, and
+    :meth:`execute` adapts it to the generic :class:`~dmpmanifold.core.executor.Executor`.
+    """
+
+    name: str = "throw"
+
+    @abstractmethod
+    def throw_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
+                    enforce_box: bool, seed: int | None) -> ThrowResult:
+        """Throw checked meta parameters; the full outcome, NaN in a throw that has none.
+
+        Parameters
+        ----------
+        R, beta, h : ndarray, shape (n,)
+            Endpoint radius [m], azimuth [rad], height [m]: finite, 1-D, same length, inside
+            the task's box when ``enforce_box``.
+        task : ThrowingTask
+            The task whose typical throw is adapted.
+        enforce_box : bool
+            Whether the caller holds the meta parameters to the task's box (an engine that
+            checks again needs to know).
+        seed : int or None
+            Seed of every random draw of the execution; None: the executor's own default.
+        """
+
+    def throws(self, R: Any, beta: Any, h: Any, task: ThrowingTask | None = None, *,
+               enforce_box: bool = True, seed: int | None = None) -> ThrowResult:
+        """Throw a batch: endpoint (R [m], beta [rad], h [m]), each shape (n,), -> :class:`ThrowResult`.
+
+        Raises
+        ------
+        ValidationError
+            ``task`` is not a :class:`ThrowingTask`, or a meta parameter is malformed.
+        OutOfRangeError
+            A meta parameter lies outside the task's box (with ``enforce_box``).
+        """
+        task = _checked_throwing_task(task)
+        R, beta, h = check_meta(R, beta, h, task.config.box if enforce_box else None)
+        return self.throw_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed)
+
+    def execute(self, task: Task | ThrowingTask, meta_si: np.ndarray, *, seed: int = 0) -> np.ndarray:
+        """Throw each row of ``meta_si`` ((n, m), SI) of ``task``; landing rows ((n, k), SI), NaN if none.
+
+        ``task`` is a generic :class:`~dmpmanifold.core.task.Task` whose meta space holds
+        ``R_m, beta_deg, h_m`` and whose task space holds ``r_m, alpha_deg`` (in any order;
+        the columns are matched by name), or a :class:`ThrowingTask` (columns ``(R, beta, h)``
+        in, ``(r, alpha)`` out). A generic task thrown with its own :class:`ThrowingTask`
+        carries it as ``throwing`` (as :class:`~.task.ThrowTask` does) or ``throwing_task``; without
+        one, the default task's typical throw is used.
+        """
+        throwing, meta_idx, task_idx = _throw_layout(task)
+        arr = np.asarray(meta_si, dtype=np.float64)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != len(meta_idx):
+            raise ValidationError(f"meta parameters of the throw must have shape (n, {len(meta_idx)}), "
+                                  f"got {np.shape(meta_si)}")
+        res = self._throws_to_execute(arr[:, meta_idx[0]], arr[:, meta_idx[1]], arr[:, meta_idx[2]], throwing, seed)
+        landing = np.column_stack([res.r, res.alpha])  # (n, 2): r [m], alpha [rad]
+        out = np.full((arr.shape[0], len(task_idx)), np.nan)  # (n, k) SI, in the task space's order
+        for j, col in enumerate(task_idx):
+            out[:, col] = landing[:, j]
+        out[~np.all(np.isfinite(landing), axis=1)] = np.nan
+        return out
+
+    def _throws_to_execute(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, task: ThrowingTask,
+                           seed: int) -> ThrowResult:
+        """The throws behind :meth:`execute` (an executor whose :meth:`throws` may raise on a failed throw
+        overrides this to report it as NaN instead)."""
+        return self.throws(R, beta, h, task, seed=seed)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(name={self.name!r})"
+
+
+class FlightExecutor(ThrowExecutor):
+    """The planned release state flown by an analytic flight model (vectorised, no randomness).
+
+    Parameters
+    ----------
+    flight : {"ballistic", "attenuated", "drag", "attenuated_drag"}
+        The model of :mod:`.flight`: Eq. 5 in vacuum, Eq. 6's attenuated release speeds, and
+        either with quadratic air drag.
+    """
+
+    def __init__(self, flight: str = "ballistic") -> None:
+        if not isinstance(flight, str):
+            raise ValidationError(f"flight must be a string, one of {', '.join(FLIGHT_MODELS)}; got {flight!r}")
+        self.flight = check_flight(flight, FLIGHT_MODELS)
+        self.name = self.flight
+
+    def throw_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
+                    enforce_box: bool = True, seed: int | None = None) -> ThrowResult:
+        rel = task.release_from_transforms(task.transforms_to(endpoint_position(R, beta, h)))
+        v = release_velocity(self.flight, rel.velocity_mps, R, beta, task.R_max_m)  # (n, 3)
+        landing = land(self.flight, rel.position_m, v)
+        q = landing.position_m  # (n, 3)
+        return ThrowResult(
+            R=R, beta=beta, h=h,
+            r=np.hypot(q[:, 0], q[:, 1]), alpha=np.arctan2(q[:, 1], q[:, 0]),
+            release_time=rel.time_s, release_position=rel.position_m, release_velocity=v,
+            landing_position=q, flight_time=landing.time_s, flight=self.flight,
+        )
+
+    def __repr__(self) -> str:
+        return f"FlightExecutor({self.flight!r})"
+
+
+class MujocoThrowCell(ThrowExecutor):
+    """The throwing cell in MuJoCo: each throw planned, servoed by the simulated HP6, released, flown, landed.
+
+    ~0.15 s of MuJoCo per throw (:mod:`.engine.sim`); landing = first contact, as for the
+    flight models. Options left at None take the engine's defaults.
+
+    Parameters
+    ----------
+    n_jobs : int
+        Worker processes (joblib); results do not depend on it.
+    release : {"peak_speed", "engine_peak_speed"}
+        Release at the planned peak-speed time (default) or at the simulated one.
+    release_jitter_s : float
+        Standard deviation of a random error of the release instant [s] (0: none).
+    seed : int
+        Default seed of that error (throw ``i`` draws from ``default_rng([seed, i])``);
+        :meth:`execute`'s ``seed`` overrides it.
+    on_unreachable : {"raise", "nan"}
+        What :meth:`throws` does with a throw the IK cannot follow: raise
+        :class:`~dmpmanifold.errors.UnreachableError` (default) or return NaN.
+        :meth:`execute` always returns NaN for it (the executor contract).
+    **engine_options
+        Further keywords of :func:`~.engine.sim.simulate_engine_throws` (``arm``, ``gains``,
+        ``timestep_s``, ``contact``, ``settle_s``).
+    """
+
+    name = ENGINE_FLIGHT
+    _ENGINE_OPTIONS: tuple[str, ...] = ("arm", "gains", "timestep_s", "contact", "settle_s")
+
+    def __init__(self, *, n_jobs: int = 1, release: Literal["peak_speed", "engine_peak_speed"] = "peak_speed",
+                 release_jitter_s: float = 0.0, seed: int = 0, on_unreachable: Literal["raise", "nan"] = "raise",
+                 **engine_options: Any) -> None:
+        if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
+            raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
+        if release not in RELEASE_MODES:
+            raise ValidationError(f"release must be one of {', '.join(RELEASE_MODES)}; got {release!r}")
+        jitter = float(release_jitter_s) if isinstance(release_jitter_s, (int, float, np.integer, np.floating)) \
+            and not isinstance(release_jitter_s, bool) else np.nan
+        if not (np.isfinite(jitter) and jitter >= 0):
+            raise ValidationError(f"release_jitter_s must be a finite number >= 0 [s], got {release_jitter_s!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise ValidationError(f"seed must be an integer, got {seed!r}")
+        if on_unreachable not in ("raise", "nan"):
+            raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
+        unknown = sorted(set(engine_options) - set(self._ENGINE_OPTIONS))
+        if unknown:
+            raise ValidationError(f"unknown engine option(s) {unknown}; MujocoThrowCell takes n_jobs, release, "
+                                  f"release_jitter_s, seed, on_unreachable, {', '.join(self._ENGINE_OPTIONS)}")
+        self.n_jobs = int(n_jobs)
+        self.release = release
+        self.release_jitter_s = jitter
+        self.seed = int(seed)
+        self.on_unreachable = on_unreachable
+        self.engine_options = dict(engine_options)
+
+    def engine_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
+                     enforce_box: bool = True, seed: int | None = None,
+                     on_unreachable: Literal["raise", "nan"] | None = None) -> EngineBatchResult:
+        """The engine's own record of the throws (rest points, tracking errors, reasons), unchecked inputs."""
+        return simulate_engine_throws(
+            R, beta, h, task=task, n_jobs=self.n_jobs, release=self.release,
+            release_jitter_s=self.release_jitter_s, seed=self.seed if seed is None else seed,
+            enforce_box=enforce_box, on_unreachable=on_unreachable or self.on_unreachable, **self.engine_options,
+        )
+
+    def throw_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
+                    enforce_box: bool = True, seed: int | None = None) -> ThrowResult:
+        return self.engine_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed).to_throw_result()
+
+    def _throws_to_execute(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, task: ThrowingTask,
+                           seed: int) -> ThrowResult:
+        # the executor contract: a throw the arm cannot follow is a NaN row, not an exception
+        R, beta, h = check_meta(R, beta, h, task.config.box)
+        return self.engine_batch(R, beta, h, task=task, seed=seed, on_unreachable="nan").to_throw_result()
+
+    def __repr__(self) -> str:
+        opts = {"n_jobs": self.n_jobs, "release": self.release, "release_jitter_s": self.release_jitter_s,
+                "seed": self.seed, "on_unreachable": self.on_unreachable, **self.engine_options}
+        return "MujocoThrowCell(" + ", ".join(f"{k}={v!r}" for k, v in opts.items()) + ")"
+
+
+def executor_for(flight: str, *, n_jobs: int = 1, **options: Any) -> ThrowExecutor:
+    """The executor a flight name stands for (as on the command line: ``--flight mujoco``).
+
+    Parameters
+    ----------
+    flight : str
+        One of :data:`EXECUTOR_NAMES`: a flight model of :mod:`.flight` gives a
+        :class:`FlightExecutor`, ``"mujoco"`` a :class:`MujocoThrowCell`.
+    n_jobs : int
+        Worker processes for an executor that throws one ball at a time (the engine); the
+        vectorised flight models have no use for it and ignore it.
+    **options
+        The executor's options (:class:`MujocoThrowCell`'s ``release``, ``release_jitter_s``,
+        ``seed``, ...); a flight model takes none.
+
+    Raises
+    ------
+    ValidationError
+        ``flight`` names no executor (the message lists the choices), or an option does not
+        belong to it.
+    """
+    if not isinstance(flight, str):
+        raise ValidationError(f"flight must be one of {', '.join(EXECUTOR_NAMES)}; got {flight!r}")
+    check_flight(flight, EXECUTOR_NAMES)
+    if flight == ENGINE_FLIGHT:
+        return MujocoThrowCell(n_jobs=n_jobs, **options)
+    if options:
+        raise ValidationError(f"the flight model {flight!r} takes no options, got {sorted(options)}")
+    return FlightExecutor(flight)
+
+
+def resolve_executor(flight: str, executor: ThrowExecutor | None, *, n_jobs: int = 1) -> ThrowExecutor:
+    """The executor of a call that takes either a flight name or an executor (not both).
+
+    ``flight`` is ignored when it is the default ``"ballistic"`` or the executor's own name;
+    another name beside an executor, or ``n_jobs`` beside one (it is the executor's option),
+    is refused rather than silently dropped.
+    """
+    if executor is None:
+        return executor_for(flight, n_jobs=n_jobs)
+    if not isinstance(executor, ThrowExecutor):
+        raise ValidationError(f"executor must be a ThrowExecutor (FlightExecutor, MujocoThrowCell or a subclass "
+                              f"of ThrowExecutor), got {type(executor).__name__}")
+    if flight not in ("ballistic", executor.name):
+        raise ValidationError(f"give a flight name or an executor, not both: flight={flight!r} "
+                              f"with executor {executor.name!r}")
+    if n_jobs != 1:
+        raise ValidationError(f"n_jobs={n_jobs!r} with an executor: worker processes are the executor's option "
+                              "(MujocoThrowCell(n_jobs=...))")
+    return executor
+
+
+def _checked_throwing_task(task: Any) -> ThrowingTask:
+    if task is not None and not isinstance(task, ThrowingTask):
+        raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
+    return task or default_task()
+
+
+def _throw_layout(task: Any) -> tuple[ThrowingTask, tuple[int, int, int], tuple[int, int]]:
+    """The ThrowingTask to throw with, the SI columns of (R, beta, h) and those of (r, alpha)."""
+    if isinstance(task, ThrowingTask):
+        return task, (0, 1, 2), (0, 1)
+    if not isinstance(task, Task):
+        raise ValidationError(f"task must be a Task or a ThrowingTask, got {type(task).__name__}")
+    meta_names, task_names = tuple(task.meta_space.names), tuple(task.task_space.names)
+    if sorted(meta_names) != sorted(META_COLUMNS) or sorted(task_names) != sorted(TASK_COLUMNS):
+        raise ValidationError(
+            f"task {task.name!r} is not a throw: a throw executor needs meta parameters {list(META_COLUMNS)} and "
+            f"task parameters {list(TASK_COLUMNS)}, got {list(meta_names)} and {list(task_names)}"
+        )
+    throwing = next((v for a in _THROWING_ATTRS if isinstance(v := getattr(task, a, None), ThrowingTask)), None)
+    return (throwing or default_task(),
+            tuple(meta_names.index(c) for c in META_COLUMNS),  # type: ignore[return-value]
+            tuple(task_names.index(c) for c in TASK_COLUMNS))

@@ -1,0 +1,308 @@
+"""The throw's executors: flight models, the MuJoCo cell and a user's own, given to the code that needs throws."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pandas.testing as pdt
+import pytest
+
+from dmpmanifold.core.executor import Executor, ForwardExecutor, execute_table
+from dmpmanifold.core.spaces import ParameterSpace
+from dmpmanifold.core.task import Task
+from dmpmanifold.errors import OutOfRangeError, ValidationError
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.executors import (
+    EXECUTOR_NAMES,
+    FlightExecutor,
+    MujocoThrowCell,
+    ThrowExecutor,
+    executor_for,
+)
+from dmpmanifold.tasks.throw.flight import FLIGHT_MODELS
+from dmpmanifold.tasks.throw.results import ThrowResult
+from dmpmanifold.tasks.throw.simulate import simulate_throws
+from dmpmanifold.tasks.throw.throw import ThrowingTask, default_task
+
+THROW_PKG = Path(__file__).resolve().parent.parent / "src" / "dmpmanifold" / "tasks" / "throw"
+
+# three endpoints inside the box: (R [m], beta [rad], h [m]) each (3,)
+META = (np.array([0.55, 0.6, 0.68]), np.deg2rad([-30.0, 0.0, 20.0]), np.array([0.5, 0.9, 1.3]))
+
+
+class OffsetBallistic(FlightExecutor):
+    """A user's executor: ballistic flight, every ball landing 5 cm farther out."""
+
+    OFFSET_M = 0.05
+
+    def __init__(self) -> None:
+        super().__init__("ballistic")
+        self.name = "ballistic+5cm"
+
+    def throw_batch(self, R, beta, h, *, task, enforce_box=True, seed=None):
+        res = super().throw_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed)
+        return ThrowResult(**{**res.__dict__, "r": res.r + self.OFFSET_M, "flight": self.name})
+
+
+class LosesPositiveAzimuths(FlightExecutor):
+    """A user's executor whose throws to beta > 0 never land (a robot that faults there)."""
+
+    def __init__(self) -> None:
+        super().__init__("ballistic")
+        self.name = "faulty"
+
+    def throw_batch(self, R, beta, h, *, task, enforce_box=True, seed=None):
+        res = super().throw_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed)
+        lost = beta > 1e-12  # (n,)
+        r, alpha = res.r.copy(), res.alpha.copy()
+        r[lost] = np.nan
+        alpha[lost] = np.nan
+        return ThrowResult(**{**res.__dict__, "r": r, "alpha": alpha, "flight": self.name})
+
+
+class ShuffledThrow(Task):
+    """A generic task over the throw's parameters, declared in another column order."""
+
+    name = "shuffled-throw"
+
+    def __init__(self) -> None:
+        self.meta_space = ParameterSpace({"h_m": (0.4, 1.4), "R_m": (0.5, 0.7), "beta_deg": (-45.0, 45.0)})
+        self.task_space = ParameterSpace({"alpha_deg": (-90.0, 90.0), "r_m": (0.0, 5.0)})
+
+    def landmarks(self, meta_si):
+        return np.zeros(3), np.ones(3)
+
+
+class NotAThrow(ShuffledThrow):
+    name = "not-a-throw"
+
+    def __init__(self) -> None:
+        self.meta_space = ParameterSpace({"tau_s": (0.5, 1.0), "psi_deg": (-10.0, 10.0)})
+        self.task_space = ParameterSpace({"d_m": (0.0, 1.0), "phi_deg": (-10.0, 10.0)})
+
+
+# ----------------------------------------------------------------------------- flight models
+
+
+@pytest.mark.parametrize("flight", FLIGHT_MODELS)
+def test_flight_executor_gives_the_table_of_its_flight_name(flight):
+    by_name, meta_name = simulate_dataset("factorial", flight, q=3)
+    by_exec, meta_exec = simulate_dataset("factorial", q=3, executor=FlightExecutor(flight))
+    pdt.assert_frame_equal(by_name, by_exec, check_exact=True)
+    assert meta_name == meta_exec and meta_exec["flight"] == flight
+    assert by_exec.attrs["n_failed"] == 0 and len(by_exec) == 27
+
+
+@pytest.mark.parametrize("flight", FLIGHT_MODELS)
+def test_flight_executor_is_what_simulate_throws_does_for_the_name(flight):
+    a = simulate_throws(*META, flight=flight)
+    b = FlightExecutor(flight).throws(*META)
+    c = simulate_throws(*META, executor=executor_for(flight))
+    for res in (b, c):
+        assert res.flight == flight
+        pdt.assert_frame_equal(a.to_frame(), res.to_frame(), check_exact=True)
+
+
+def test_flight_executors_differ_from_each_other():
+    # the names are not all mapped to one model: attenuated throws farther, drag shorter
+    r = {f: FlightExecutor(f).throws(*META).r for f in FLIGHT_MODELS}
+    assert np.all(r["attenuated"] > r["ballistic"] + 0.05)
+    assert np.all(r["drag"] < r["ballistic"]) and np.all(r["ballistic"] - r["drag"] < 0.01)
+
+
+# ----------------------------------------------------------------------------- the generic Executor
+
+
+def test_execute_is_the_landing_of_simulate_throws():
+    ex = FlightExecutor("drag")
+    assert isinstance(ex, Executor) and isinstance(ex, ThrowExecutor)
+    out = ex.execute(default_task(), np.column_stack(META))  # (3, 2) SI
+    res = simulate_throws(*META, flight="drag")
+    np.testing.assert_array_equal(out, np.column_stack([res.r, res.alpha]))
+
+
+def test_execute_matches_columns_of_a_generic_task_by_name():
+    task = ShuffledThrow()
+    R, beta, h = META
+    out = FlightExecutor("ballistic").execute(task, np.column_stack([h, R, beta]))  # (3, 2): alpha, r
+    res = simulate_throws(R, beta, h)
+    np.testing.assert_array_equal(out, np.column_stack([res.alpha, res.r]))
+
+
+def test_execute_table_of_throw_task_equals_its_forward_model():
+    ThrowTask = pytest.importorskip("dmpmanifold.tasks.throw.task").ThrowTask
+    meta = pd.DataFrame({"R_m": META[0], "beta_deg": np.rad2deg(META[1]), "h_m": META[2]})
+    for flight in ("ballistic", "drag"):
+        task = ThrowTask(flight)
+        thrown = execute_table(task, meta, FlightExecutor(flight))
+        forward = execute_table(task, meta, ForwardExecutor())
+        assert thrown.attrs["executor"] == flight and forward.attrs["executor"] == "forward"
+        pdt.assert_frame_equal(thrown, forward, check_exact=True)
+        assert thrown.attrs["n_failed"] == 0
+
+
+def test_execute_refuses_a_task_that_is_not_a_throw():
+    with pytest.raises(ValidationError, match=r"not-a-throw.*R_m.*r_m"):
+        FlightExecutor().execute(NotAThrow(), np.zeros((1, 2)))
+    with pytest.raises(ValidationError, match=r"Task or a ThrowingTask"):
+        FlightExecutor().execute("throw", np.zeros((1, 3)))
+    with pytest.raises(ValidationError, match=r"shape \(n, 3\)"):
+        FlightExecutor().execute(default_task(), np.zeros((2, 2)))
+
+
+def test_execute_holds_throws_to_the_box():
+    with pytest.raises(OutOfRangeError, match="R_m"):
+        FlightExecutor().execute(default_task(), [[0.9, 0.0, 0.9]])
+
+
+# ----------------------------------------------------------------------------- names and bad input
+
+
+def test_executor_for_maps_every_name():
+    for flight in FLIGHT_MODELS:
+        ex = executor_for(flight, n_jobs=4)  # the vectorised models have no use for workers
+        assert type(ex) is FlightExecutor and ex.name == flight
+    cell = executor_for("mujoco", n_jobs=2, release_jitter_s=0.001, seed=3)
+    assert type(cell) is MujocoThrowCell and cell.name == "mujoco"
+    assert (cell.n_jobs, cell.release_jitter_s, cell.seed) == (2, 0.001, 3)
+    assert set(EXECUTOR_NAMES) == {*FLIGHT_MODELS, "mujoco"}
+
+
+def test_executor_for_refuses_an_unknown_name_listing_the_choices():
+    with pytest.raises(ValidationError) as err:
+        executor_for("nonsense")
+    msg = str(err.value)
+    assert "'nonsense'" in msg and all(name in msg for name in EXECUTOR_NAMES)
+    with pytest.raises(ValidationError, match="flight must be one of"):
+        executor_for(None)
+    with pytest.raises(ValidationError, match="flight must be one of"):
+        FlightExecutor("mujoco")  # the engine is not a flight model
+
+
+def test_executor_options_are_checked_when_made():
+    with pytest.raises(ValidationError, match="takes no options"):
+        executor_for("drag", release="peak_speed")
+    with pytest.raises(ValidationError, match="n_jobs"):
+        MujocoThrowCell(n_jobs=0)
+    with pytest.raises(ValidationError, match="release must be one of"):
+        MujocoThrowCell(release="late")
+    with pytest.raises(ValidationError, match="release_jitter_s"):
+        MujocoThrowCell(release_jitter_s=-1.0)
+    with pytest.raises(ValidationError, match="unknown engine option"):
+        MujocoThrowCell(render=True)
+
+
+def test_flight_name_and_executor_together_are_refused_unless_they_agree():
+    with pytest.raises(ValidationError, match="not both"):
+        simulate_dataset("factorial", "drag", q=3, executor=FlightExecutor("ballistic"))
+    with pytest.raises(ValidationError, match="n_jobs"):
+        simulate_dataset("factorial", q=3, n_jobs=2, executor=FlightExecutor("ballistic"))
+    with pytest.raises(ValidationError, match="executor must be a ThrowExecutor"):
+        simulate_throws(*META, executor="drag")
+    with pytest.raises(ValidationError, match="task must be a ThrowingTask"):
+        simulate_dataset("factorial", q=3, task="default")
+    same, _ = simulate_dataset("factorial", "drag", q=3, executor=FlightExecutor("drag"))
+    assert len(same) == 27
+
+
+# ----------------------------------------------------------------------------- a user's executor
+
+
+def test_user_executor_is_used_and_named_in_the_metadata():
+    base, _ = simulate_dataset("factorial", "ballistic", q=3)
+    df, meta = simulate_dataset("factorial", q=3, executor=OffsetBallistic())
+    assert meta["flight"] == "ballistic+5cm" and df.attrs["executor"] == "ballistic+5cm"
+    np.testing.assert_allclose(df["r_m"], base["r_m"] + OffsetBallistic.OFFSET_M, rtol=0, atol=1e-15)
+    pdt.assert_frame_equal(df.drop(columns="r_m"), base.drop(columns="r_m"), check_exact=True)
+    res = simulate_throws(*META, executor=OffsetBallistic())
+    assert res.flight == "ballistic+5cm"
+
+
+def test_user_executor_runs_a_throw_task_table():
+    ThrowTask = pytest.importorskip("dmpmanifold.tasks.throw.task").ThrowTask
+    meta = pd.DataFrame({"R_m": META[0], "beta_deg": np.rad2deg(META[1]), "h_m": META[2]})
+    base = execute_table(ThrowTask(), meta)
+    df = execute_table(ThrowTask(), meta, OffsetBallistic())
+    np.testing.assert_allclose(df["r_m"], base["r_m"] + 0.05, rtol=0, atol=1e-12)
+    assert df.attrs["executor"] == "ballistic+5cm"
+
+
+def test_failed_throws_come_back_as_nan_and_are_counted():
+    ex = LosesPositiveAzimuths()
+    out = ex.execute(default_task(), np.column_stack(META))  # (3, 2); META's third throw is at +20 deg
+    assert np.all(np.isfinite(out[:2])) and np.all(np.isnan(out[2]))
+
+    df, meta = simulate_dataset("factorial", q=3, executor=ex)  # beta in {-45, 0, 45} deg: 9 of 27 lost
+    assert len(df) == 18 and meta["n"] == 18 and meta["n_failed"] == 9 and df.attrs["n_failed"] == 9
+    assert np.all(df["beta_deg"] <= 0) and np.all(np.isfinite(df[["r_m", "alpha_deg"]].to_numpy()))
+
+    table = pd.DataFrame({"R_m": META[0], "beta_deg": np.rad2deg(META[1]), "h_m": META[2]})
+    kept = execute_table(ShuffledThrow(), table, ex)
+    allrows = execute_table(ShuffledThrow(), table, ex, drop_failed=False)
+    assert len(kept) == 2 and kept.attrs["n_failed"] == 1
+    assert allrows[["r_m", "alpha_deg"]].iloc[2].isna().all() and allrows.attrs["n_failed"] == 1
+
+
+def test_complete_data_sets_have_no_failure_key():
+    # the metadata of a data set without failures is what it always was
+    _, meta = simulate_dataset("uniform", "drag", n=5, seed=1)
+    assert "n_failed" not in meta and meta["n"] == 5
+
+
+# ----------------------------------------------------------------------------- the engine cell
+
+
+def test_mujoco_cell_is_simulate_throws_mujoco():
+    pytest.importorskip("mujoco")
+    R, beta, h = (a[:2] for a in META)
+    cell = MujocoThrowCell()
+    by_name = simulate_throws(R, beta, h, flight="mujoco")
+    by_cell = cell.throws(R, beta, h)
+    assert by_cell.flight == "mujoco"
+    pdt.assert_frame_equal(by_name.to_frame(), by_cell.to_frame(), check_exact=True)
+    out = cell.execute(default_task(), np.column_stack([R, beta, h]))
+    np.testing.assert_array_equal(out, np.column_stack([by_cell.r, by_cell.alpha]))
+
+
+# ----------------------------------------------------------------------------- layering
+
+
+def _string_constants(path: Path) -> set[str]:
+    return {n.value for n in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+            if isinstance(n, ast.Constant) and isinstance(n.value, str)}
+
+
+def test_callers_know_no_executor_by_name():
+    for name in ("simulate.py", "dataset.py"):
+        path = THROW_PKG / name
+        assert "mujoco" not in _string_constants(path), name
+        assert "ENGINE_FLIGHT" not in path.read_text(encoding="utf-8"), name
+
+
+def _imported_modules(path: Path) -> set[str]:
+    """Every module ``path`` imports, module-level and inside functions (relative names as written)."""
+    out = set()
+    for n in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(n, ast.ImportFrom):
+            out.add("." * n.level + (n.module or ""))
+        elif isinstance(n, ast.Import):
+            out.update(a.name for a in n.names)
+    return out
+
+
+def test_engine_imports_nothing_that_uses_it():
+    for name in ("sim.py", "robot.py"):
+        mods = _imported_modules(THROW_PKG / "engine" / name)
+        assert not {"..simulate", "..executors", "..dataset"} & mods, (name, mods)
+
+
+def test_importing_simulate_loads_neither_mujoco_nor_torch():
+    code = ("import sys, dmpmanifold.tasks.throw.simulate, dmpmanifold.tasks.throw.executors;"
+            "print(sorted(m for m in ('mujoco', 'torch') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
