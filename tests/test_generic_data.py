@@ -122,3 +122,27 @@ def test_execute_table_refuses_what_it_cannot_run():
 
     with pytest.raises(ValidationError, match="no forward model"):
         ForwardExecutor().execute(NoForward(), np.zeros((1, 2)))
+
+
+def test_a_registered_task_without_a_simulator_is_studied_by_name(tmp_path, monkeypatch):
+    # `reproduce --task NAME` for a task that brings only a forward model: a design over its
+    # meta box, run by ForwardExecutor (study.task_study.executor_simulator)
+    import json
+
+    from dmpmanifold.cli import main
+    from dmpmanifold.core import register_task
+
+    class Bend(Slide):
+        name = "bend"
+
+        def forward(self, meta_si):
+            x, a = np.asarray(meta_si, float)
+            return np.array([x * (1.5 + 0.3 * x), a * (1.0 + 0.5 * x)])
+
+    register_task("bend", Bend, replace=True)
+    monkeypatch.chdir(tmp_path)
+    assert main(["reproduce", "--task", "bend", "--quick", "--out", "report", "--no-progress"]) == 0
+    results = json.loads((tmp_path / "report" / "results.json").read_text())
+    assert results["task"]["name"] == "bend" and results["task"]["meta"] and results["task"]["task"]
+    assert results["kernels"] and results["sizes"]  # the study's steps ran on the task's own physics
+    assert (tmp_path / "report" / "index.html").is_file() and (tmp_path / "report" / "report.md").is_file()
