@@ -26,6 +26,12 @@ _EXPORTS: dict[str, str] = {
     "DMP": "dmpmanifold.dmp.dmp",
     "Rollout": "dmpmanifold.dmp.rollout",
     "TDMP": "dmpmanifold.dmp.tdmp",
+    "PoseDMP": "dmpmanifold.dmp.pose",
+    "PoseRollout": "dmpmanifold.dmp.pose",
+    "OrientationDMP": "dmpmanifold.dmp.orientation",
+    "OnlineDMP": "dmpmanifold.dmp.online",
+    "sphere_avoidance": "dmpmanifold.dmp.coupling",
+    "point_obstacle_avoidance": "dmpmanifold.dmp.coupling",
     # the throwing task
     "ThrowConfig": "dmpmanifold.tasks.throw.throw",
     "ThrowingTask": "dmpmanifold.tasks.throw.throw",

@@ -22,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--h-m", type=float, help="endpoint height [m] (required by maps that take it, e.g. kernel)")
     p.add_argument("--refine", type=int, default=0, help="Newton steps through the forward model (default 0)")
     p.add_argument("--allow-extrapolation", action="store_true", help="plan outside the learned region (flagged)")
-    p.add_argument("--trajectory", help="write the Cartesian trajectory CSV here")
+    p.add_argument("--trajectory", help="write the Cartesian trajectory CSV here (a task with an orientation track "
+                                        "adds qw_nd..qz_nd and wx_radps..wz_radps)")
     p.add_argument("--joint-trajectory", help="write the ROS JointTrajectory here (.json or .yaml)")
     p.add_argument("--stride", type=int, default=1, help="keep every n-th sample in --joint-trajectory (default 1)")
     p.add_argument("--plot", help="write a picture of the throw here (.png, .pdf or .svg)")
@@ -137,6 +138,9 @@ def _run_task(args: argparse.Namespace) -> int:
     print("meta:    " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["meta"].items()))
     if rec["predicted"] is not None:
         print("predicted: " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["predicted"].items()))
+    if "goal_orientation" in rec:  # a pose task: the orientation it ends in, turned by the landmark rotation
+        print("goal orientation: " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["goal_orientation"].items())
+              + f" (turned {rec['landmark_rotation_deg']:.3f} deg from the typical)")
     return 0
 
 

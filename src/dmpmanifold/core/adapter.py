@@ -9,6 +9,22 @@ constant tau); refits the typical trajectory's DMP for them (TDMP) and rolls it 
 ``[0, tau]`` (the same path in time ``t tau_typ / tau``: velocities scale by
 ``tau_typ / tau``); predicts the outcome with the forward model and checks feasibility when the
 task has them (an infeasible motion is an :class:`~dmpmanifold.errors.UnreachableError`).
+
+Pose. When the typical trajectory carries an orientation track ``q(t)`` (unit quaternions,
+:class:`~dmpmanifold.core.task.Typical`), the TDMP's landmark transform applies to the pose:
+the positions are mapped by the similarity ``S = k R`` exactly as without orientation (the
+same numbers), and the orientation is turned by the same rotation,
+
+    q'(t) = q_R ⊗ q(t),        q_R = the quaternion of R = S / det(S)^(1/3),
+
+so a tool axis ``a`` seen in the world, ``R(q'(t)) a = R R(q(t)) a``, turns with the path.
+An :class:`~dmpmanifold.dmp.orientation.OrientationDMP` with the position DMP's K, D, eps,
+basis and tau (one phase ``s = exp(-eps t / tau)``) is refitted to ``q'(t)`` and rolled out on
+the position's time grid; the plan's motion is then a :class:`~dmpmanifold.dmp.pose.PoseRollout`.
+The orientation DMP is equivariant under a constant world rotation (its error
+``2 log(g ⊗ q̄)`` and ``omega`` both turn by R), so the refitted weights are ``R W`` and the
+roll-out is ``q_R ⊗`` the typical one to round-off (tested) -- the orientation analogue of the
+TDMP's ``W' = S W``.
 """
 
 from __future__ import annotations
@@ -20,9 +36,12 @@ import numpy as np
 
 from .support import TrainingSupport
 from ..dmp import TDMP
+from ..dmp.orientation import OrientationDMP
+from ..dmp.pose import PoseRollout, landmark_rotation
+from ..dmp.quaternion import rotate_track
 from ..dmp.rollout import Rollout
 from ..errors import OutOfManifoldError, UnreachableError, ValidationError
-from .task import Landmarks
+from .task import ORIENTATION_COLUMNS, Landmarks
 from .task_map import TaskMap
 
 __all__ = ["TaskAdapter", "TaskPlan"]
@@ -45,8 +64,11 @@ class TaskPlan:
         The landmarks (SI).
     weights : ndarray, shape (D, n_basis)
         The refitted DMP weights.
-    motion : Rollout
-        t [s], position, velocity, acceleration (SI), (T, D).
+    motion : Rollout or PoseRollout
+        t [s], position, velocity, acceleration (SI), (T, D). A
+        :class:`~dmpmanifold.dmp.pose.PoseRollout` when the typical trajectory carries an
+        orientation: also ``orientation`` (T, 4) unit quaternions w, x, y, z,
+        ``angular_velocity`` [rad/s] and ``angular_acceleration`` [rad/s^2] (T, 3), world frame.
     predicted : dict or None
         The forward model's outcome (table units), None without a forward model.
     refine_steps : int
@@ -59,6 +81,13 @@ class TaskPlan:
     tau_s : float
         The motion's time constant = its duration [s] (the typical duration unless the task's
         landmarks set it).
+    start_orientation, goal_orientation : ndarray, shape (4,), or None
+        The orientation DMP's landmarks ``q_R ⊗ q_typ(0)``, ``q_R ⊗ q_typ(end)`` (w, x, y, z);
+        None without an orientation track.
+    orientation_weights : ndarray, shape (3, n_basis), or None
+        The refitted orientation DMP weights (``R W_typ`` to round-off).
+    landmark_rotation_q : ndarray, shape (4,), or None
+        ``q_R``, the rotation of the TDMP's similarity transform (w >= 0).
     """
 
     target: dict[str, float]
@@ -67,17 +96,31 @@ class TaskPlan:
     start: np.ndarray
     goal: np.ndarray
     weights: np.ndarray
-    motion: Rollout
+    motion: Rollout | PoseRollout
     predicted: dict[str, float] | None = None
     refine_steps: int = 0
     feasible: bool | None = None
     reason: str = ""
     axes: tuple[str, ...] = field(default=())
     tau_s: float | None = None
+    start_orientation: np.ndarray | None = None
+    goal_orientation: np.ndarray | None = None
+    orientation_weights: np.ndarray | None = None
+    landmark_rotation_q: np.ndarray | None = None
+
+    @property
+    def has_orientation(self) -> bool:
+        """Whether the motion is a pose (the typical trajectory carries an orientation track)."""
+        return self.goal_orientation is not None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (no sampled arrays beyond the landmarks)."""
-        return {
+        """JSON-ready summary (no sampled arrays beyond the landmarks).
+
+        With an orientation track also ``start_orientation``, ``goal_orientation`` and
+        ``landmark_rotation`` as ``{qw_nd: .., qx_nd: .., qy_nd: .., qz_nd: ..}``, and
+        ``landmark_rotation_deg`` (its angle); without one the keys are as before.
+        """
+        d = {
             "target": dict(self.target),
             "meta": dict(self.meta),
             "start": {a: float(v) for a, v in zip(self.axes, self.start)},
@@ -91,6 +134,18 @@ class TaskPlan:
             "tau_s": None if self.tau_s is None else float(self.tau_s),
             "weights_shape": list(self.weights.shape),
         }
+        if self.has_orientation:
+            d["start_orientation"] = _quaternion_record(self.start_orientation)
+            d["goal_orientation"] = _quaternion_record(self.goal_orientation)
+            d["landmark_rotation"] = _quaternion_record(self.landmark_rotation_q)
+            w = min(1.0, abs(float(self.landmark_rotation_q[0])))
+            d["landmark_rotation_deg"] = float(np.rad2deg(2.0 * np.arccos(w)))
+        return d
+
+
+def _quaternion_record(q: np.ndarray) -> dict[str, float]:
+    """``{qw_nd: w, qx_nd: x, qy_nd: y, qz_nd: z}`` of a quaternion (4,), for JSON."""
+    return {c: float(v) for c, v in zip(ORIENTATION_COLUMNS, q)}
 
 
 class TaskAdapter:
@@ -114,6 +169,14 @@ class TaskAdapter:
         if not (np.isfinite(self.dt) and 0 < self.dt <= typ.duration):
             raise ValidationError(f"dt must be in (0, {typ.duration:g}] s, got {dt!r}")
         self.tdmp = TDMP(typ.times, typ.positions, **dict(self.task.dmp_params))
+        # the typical orientation track, or None: a task without one pays nothing in plan()
+        self._typical_q: np.ndarray | None = getattr(typ, "orientation", None)
+        if self._typical_q is not None:
+            if self.tdmp.transform != "similarity":
+                raise ValidationError(f"task {self.task.name!r}: an orientation track needs transform='similarity' "
+                                      f"(got {self.tdmp.transform!r}: a per-axis scale has no rotation to turn it by)")
+            # fitted once so that a track the orientation DMP cannot take is refused here, not at plan()
+            self._new_orientation_dmp().fit(typ.times, self._typical_q)
         self.support = TrainingSupport(task_map.train_inputs_, self.task.task_space.names)
         ms = self.task.meta_space
         self._meta_low_si, self._meta_high_si = ms.low * ms.factors, ms.high * ms.factors
@@ -181,6 +244,29 @@ class TaskAdapter:
             taken += 1
         return best, taken
 
+    # ------------------------------------------------------------------ orientation
+    def _new_orientation_dmp(self) -> OrientationDMP:
+        """An orientation DMP in step with the position DMP: the same K, D, eps, basis and ridge."""
+        d = self.tdmp.dmp
+        return OrientationDMP(d.n_basis, d.K, d.D, None, d.eps, d.ridge, overlap=d.overlap)
+
+    def _pose(self, motion: Rollout, start: np.ndarray, goal: np.ndarray,
+              tau: float) -> tuple[PoseRollout, OrientationDMP, np.ndarray]:
+        """Turn the typical orientation with the landmark rotation, refit, roll out on ``motion.t``.
+
+        Returns the pose motion, the refitted orientation DMP and ``q_R`` (4,).
+        """
+        S = self.tdmp.transform_matrices(start, goal)  # (3, 3), the S the positions were mapped by
+        q_R = landmark_rotation(S)  # (4,)
+        track = rotate_track(q_R, self._typical_q)  # (T, 4): q'(t) = q_R ⊗ q(t)
+        odmp = self._new_orientation_dmp().fit(self.task.typical.times, track)
+        rot = odmp.rollout(dt=self.dt, tau=tau)
+        if rot.t.shape != motion.t.shape or not np.array_equal(rot.t, motion.t):  # pragma: no cover - one time_grid
+            raise ValidationError("position and orientation time grids differ")
+        pose = PoseRollout(motion.t, motion.position, motion.velocity, motion.acceleration,
+                           rot.orientation, rot.angular_velocity, rot.angular_acceleration)
+        return pose, odmp, q_R
+
     # ------------------------------------------------------------------ planning
     def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int = 0, **named: Any) -> TaskPlan:
         """Plan a motion for a target given by name, ``plan(d_m=1.2, phi_deg=20)`` or ``plan({...})``.
@@ -225,6 +311,10 @@ class TaskAdapter:
         # built per distinct tau (1-3 ms at ~500 samples) and memoised by the DMP
         weights = self.tdmp.fit_weights(start, goal)
         motion = self.tdmp.rollout(start, goal, dt=self.dt, tau=tau)
+        pose_fields: tuple[Any, ...] = ()
+        if self._typical_q is not None:
+            motion, odmp, q_R = self._pose(motion, start, goal, tau)
+            pose_fields = (odmp.start_, odmp.goal_, odmp.weights_, q_R)
         predicted = None
         if self.task.has_forward:
             predicted = ts.as_dict(ts.from_si(self._forward_si(meta_si)))
@@ -237,4 +327,5 @@ class TaskAdapter:
                 raise UnreachableError(f"the planned motion is not feasible: {reason}", target=target_d,
                                        nearest={}, reason=str(reason))
         return TaskPlan(target_d, ms.as_dict(ms.from_si(meta_si)), meta_si, start, goal, weights, motion,
-                        predicted, steps, feasible, str(reason), tuple(self.task.typical.axes), float(tau))
+                        predicted, steps, feasible, str(reason), tuple(self.task.typical.axes), float(tau),
+                        *pose_fields)

@@ -4,6 +4,7 @@
 
     name = "reach2d"
     typical = "typical.csv"     # columns t_s, then one per axis: x_m, y_m (and z_m, ... if 3-D)
+                                # (+ qw_nd, qx_nd, qy_nd, qz_nd: an orientation track, 3-D only)
     landmarks = "goal"          # meta parameters goal_<axis> are the goal's coordinates
     [meta]
     goal_x_m = [0.8, 1.2]       # bounds
@@ -17,6 +18,11 @@ nor task parameters, e.g. a trial number: without it such a column is refused, b
 parameter the file forgot is the likelier cause); ``[dmp]`` with ``n_basis`` (default 30) and
 ``transform`` (``"similarity"``, default, or ``"per_axis"``); ``landmarks`` may be a table
 (see :mod:`dmpmanifold.core.landmarks`). Paths are relative to the task file.
+
+The typical CSV may carry the tool's orientation: the four columns ``qw_nd, qx_nd, qy_nd,
+qz_nd`` (a unit quaternion, scalar first; all four or none) beside 3-D position axes
+``x_m, y_m, z_m``. The adapter then plans a pose (:class:`~dmpmanifold.core.adapter.TaskAdapter`);
+it needs ``transform = "similarity"`` (a per-axis scale has no rotation to turn it by).
 
 A file task has no forward model and no feasibility check: the map is learned from measured
 tuples only. :meth:`FileTask.to_record` embeds the whole definition and the typical trajectory
@@ -36,7 +42,7 @@ import pandas as pd
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
 from .spaces import ParameterSpace, unit_of
-from .task import Task, Typical, get_task
+from .task import ORIENTATION_COLUMNS, Task, Typical, get_task
 
 __all__ = ["FileTask", "read_typical_csv", "TIME_COLUMN"]
 
@@ -49,11 +55,16 @@ _MAX_TYPICAL_ROWS = 1_000_000
 def read_typical_csv(path: str | os.PathLike) -> Typical:
     """Read a typical trajectory: column ``t_s``, then one column per axis with a unit suffix.
 
+    Optionally the orientation columns ``qw_nd, qx_nd, qy_nd, qz_nd`` (unit quaternions, scalar
+    first, all four or none), which need the position axes ``x_m, y_m, z_m``.
+
     Raises
     ------
     ValidationError
         Missing or unreadable file, no ``t_s``, no axis column, an axis without a unit
-        suffix, non-numeric/NaN values, fewer than 2 rows, or time not strictly increasing.
+        suffix, non-numeric/NaN values, fewer than 2 rows, or time not strictly increasing;
+        one to three of the four orientation columns, a non-unit quaternion, or an
+        orientation with other than 3-D x, y, z axes.
     """
     p = Path(path)
     if not p.is_file():
@@ -66,7 +77,12 @@ def read_typical_csv(path: str | os.PathLike) -> Typical:
     df.columns = cols
     if TIME_COLUMN not in cols:
         raise ValidationError(f"typical trajectory {p}: no time column {TIME_COLUMN!r}; found {cols}")
-    axes = tuple(c for c in cols if c != TIME_COLUMN)
+    has_q = [c for c in ORIENTATION_COLUMNS if c in cols]
+    if has_q and len(has_q) < len(ORIENTATION_COLUMNS):
+        missing = [c for c in ORIENTATION_COLUMNS if c not in cols]
+        raise ValidationError(f"typical trajectory {p}: an orientation needs all four columns "
+                              f"{', '.join(ORIENTATION_COLUMNS)}; missing {', '.join(missing)}")
+    axes = tuple(c for c in cols if c != TIME_COLUMN and c not in ORIENTATION_COLUMNS)
     if not axes:
         raise ValidationError(f"typical trajectory {p}: no axis columns beside {TIME_COLUMN}")
     if len(df) > _MAX_TYPICAL_ROWS:
@@ -84,8 +100,9 @@ def read_typical_csv(path: str | os.PathLike) -> Typical:
         row = int(np.flatnonzero(~(np.diff(t) > 0))[0]) + 1
         raise ValidationError(f"typical trajectory {p}: time {TIME_COLUMN} must increase strictly (it does not at row {row})")
     pos = np.column_stack([values[a] * u.to_si_factor for a, u in zip(axes, units)])
+    quat = np.column_stack([values[c] for c in ORIENTATION_COLUMNS]) if has_q else None  # (T, 4) or None
     try:
-        return Typical(t, pos, axes)
+        return Typical(t, pos, axes, quat)
     except ValidationError as exc:
         raise ValidationError(f"typical trajectory {p}: {str(exc).removeprefix('typical trajectory: ')}") from None
 
@@ -120,6 +137,9 @@ class FileTask(Task):
         self.description = str(description)
         self.ignore_columns = tuple(str(c) for c in ignore_columns)
         self.dmp_params = _check_dmp(dict(dmp_params or {}))
+        if typical.has_orientation and self.dmp_params.get("transform", "similarity") != "similarity":
+            raise ValidationError("[dmp] transform = 'per_axis' cannot carry the typical orientation track "
+                                  "(a per-axis scale has no rotation to turn it by); use 'similarity'")
         self.rule: LandmarkRule = make_rule(landmarks, meta_space, typical.axes, typical.start, typical.goal)
 
     def landmarks(self, meta_si: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -204,17 +224,33 @@ class FileTask(Task):
             "dmp": dict(self.dmp_params),
             "ignore_columns": list(self.ignore_columns),
         }
-        return rec, {"typical_times": np.asarray(self.typical.times), "typical_positions": np.asarray(self.typical.positions)}
+        arrays = {"typical_times": np.asarray(self.typical.times), "typical_positions": np.asarray(self.typical.positions)}
+        if self.typical.has_orientation:
+            # only when present: a bundle of a task without orientation is byte-for-byte as before
+            rec["orientation"] = list(ORIENTATION_COLUMNS)
+            arrays["typical_orientation"] = np.asarray(self.typical.orientation)
+        return rec, arrays
 
     @classmethod
     def from_record(cls, record: Mapping[str, Any], arrays: Mapping[str, np.ndarray], where: Any = "model") -> "FileTask":
-        """Rebuild from :meth:`to_record`'s output; a malformed record is a ModelFileError."""
+        """Rebuild from :meth:`to_record`'s output; a malformed record is a ModelFileError.
+
+        The orientation track is validated as a task file's is (unit quaternions, 3-D axes):
+        an edited bundle with a non-unit quaternion is refused naming the sample.
+        """
         try:
             landmarks = dict(record["landmarks"])
             if set(landmarks) == {"rule"}:
                 landmarks = landmarks["rule"]
+            with_q = "orientation" in record
+            if with_q != ("typical_orientation" in arrays):
+                raise ValueError("the record and the arrays disagree on whether the typical trajectory has an "
+                                 "orientation track (field 'orientation', array 'typical_orientation')")
+            if with_q and list(record["orientation"]) != list(ORIENTATION_COLUMNS):
+                raise ValueError(f"field 'orientation' must be {list(ORIENTATION_COLUMNS)}, got {record['orientation']!r}")
+            quat = np.asarray(arrays["typical_orientation"], float) if with_q else None
             typical = Typical(np.asarray(arrays["typical_times"], float), np.asarray(arrays["typical_positions"], float),
-                              tuple(record["axes"]))
+                              tuple(record["axes"]), quat)
             return cls(record["name"], ParameterSpace.from_record(record["meta"]), ParameterSpace.from_record(record["task"]), typical,
                        landmarks, record.get("dmp", {}), tuple(record.get("ignore_columns", ())),
                        record.get("description", ""))

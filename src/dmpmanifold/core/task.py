@@ -27,14 +27,23 @@ import numpy as np
 from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
 
-__all__ = ["Typical", "Landmarks", "Task", "ENTRY_POINT_GROUP", "register_task", "get_task", "available_tasks"]
+__all__ = ["Typical", "Landmarks", "Task", "ENTRY_POINT_GROUP", "ORIENTATION_COLUMNS", "register_task", "get_task",
+           "available_tasks"]
 
 ENTRY_POINT_GROUP = "dmpmanifold.tasks"
+
+#: the columns of an orientation track in a typical-trajectory or motion CSV: a unit
+#: quaternion, scalar first (w, x, y, z), unitless
+ORIENTATION_COLUMNS: tuple[str, str, str, str] = ("qw_nd", "qx_nd", "qy_nd", "qz_nd")
 
 
 @dataclass(frozen=True, eq=False)
 class Typical:
     """A typical trajectory: times from 0 [s] and positions in SI, one column per axis.
+
+    Optionally with the tool's orientation along it (a pose trajectory): then the adapter
+    turns the orientation with the TDMP's landmark rotation, ``q'(t) = q_R ⊗ q(t)``, and
+    refits an orientation DMP to it (:class:`~dmpmanifold.core.adapter.TaskAdapter`).
 
     Parameters
     ----------
@@ -44,11 +53,19 @@ class Typical:
         SI / radians (an axis ``q_deg`` of a file is stored in radians).
     axes : tuple of str
         One name per column with its unit suffix, as in the file (``x_m``, ``y_m``).
+    orientation : array_like, shape (T, 4), optional
+        Unit quaternions ``w, x, y, z`` (world frame), one per sample; needs 3-D Cartesian
+        positions (axes x, y, z with length units, in that order). Each is accepted within
+        ``| |q| - 1 | <= 1e-6`` (:data:`~dmpmanifold.dmp.quaternion.UNIT_NORM_TOL`) and stored
+        renormalised and sign-continuous (``q`` and ``-q`` are one orientation; a track that
+        flips sign midway is the same track). The track must stay within a half turn of its
+        last orientation (an orientation DMP's short-way error is discontinuous beyond it).
     """
 
     times: np.ndarray
     positions: np.ndarray
     axes: tuple[str, ...] = field(default=())
+    orientation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.times, dtype=np.float64)
@@ -70,11 +87,18 @@ class Typical:
         if not np.linalg.norm(y[-1] - y[0]) > 0:
             raise ValidationError("typical trajectory: it must end away from where it starts (goal == start)")
         t = t - t[0]
-        for arr in (t, y):
+        q = None if self.orientation is None else _check_orientation(self.orientation, t, axes)
+        for arr in (t, y) if q is None else (t, y, q):
             arr.setflags(write=False)
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "positions", y)
         object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "orientation", q)
+
+    @property
+    def has_orientation(self) -> bool:
+        """Whether the trajectory carries an orientation track."""
+        return self.orientation is not None
 
     @property
     def start(self) -> np.ndarray:
@@ -91,6 +115,48 @@ class Typical:
     @property
     def duration(self) -> float:
         return float(self.times[-1])
+
+
+def _check_orientation(value: Any, t: np.ndarray, axes: tuple[str, ...]) -> np.ndarray:
+    """The orientation track of a :class:`Typical`, validated; (T, 4) renormalised, sign-continuous.
+
+    Each problem is one message naming it (the sample, the norm, the axes).
+    """
+    # imported here: ``from dmpmanifold.core.task import register_task`` (how a task package
+    # registers itself) must not load the DMP package
+    from ..dmp.quaternion import UNIT_NORM_TOL, sign_continuous
+
+    n = t.shape[0]
+    try:
+        q = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValidationError("typical trajectory: orientation must be numbers (unit quaternions w, x, y, z)") from None
+    if q.shape != (n, 4):
+        raise ValidationError(f"typical trajectory: orientation must be ({n}, 4) unit quaternions w, x, y, z "
+                              f"(one per sample), got shape {q.shape}")
+    # the rotation of a TDMP acts on Cartesian positions only: a joint or 2-D trajectory has none
+    bases = [a[: -len(unit_of(a).suffix)] for a in axes]
+    if len(axes) != 3 or bases != ["x", "y", "z"] or any(unit_of(a).kind != "length" for a in axes):
+        raise ValidationError("typical trajectory: an orientation track needs 3-D position axes x, y, z "
+                              f"(x_m, y_m, z_m, in this order), got {', '.join(axes)}")
+    finite = np.isfinite(q).all(axis=1)  # (T,)
+    if not finite.all():
+        k = int(np.flatnonzero(~finite)[0])
+        raise ValidationError(f"typical trajectory: orientation at sample {k} is not finite (NaN or infinity)")
+    norm = np.linalg.norm(q, axis=1)  # (T,)
+    bad = np.abs(norm - 1.0) > UNIT_NORM_TOL
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ValidationError(f"typical trajectory: orientation at sample {k} is not a unit quaternion "
+                              f"(|q| = {norm[k]:.6g}, allowed 1 +- {UNIT_NORM_TOL:.0e}; "
+                              f"{int(bad.sum())} sample(s) off)")
+    q = sign_continuous(q / norm[:, None])  # (T, 4)
+    # past a half turn from the goal the short-way error jumps: no orientation DMP fits that
+    far = np.flatnonzero(q @ q[-1] <= 0.0)
+    if far.size:
+        raise ValidationError(f"typical trajectory: the orientation is more than a half turn (pi rad) from its "
+                              f"last orientation at sample {int(far[0])} (t = {t[far[0]]:.4g} s); split the motion")
+    return np.ascontiguousarray(q)
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,7 +247,12 @@ class Task(ABC):
         return type(self).forward is not Task.forward
 
     def feasible(self, motion: Any) -> tuple[bool, str]:
-        """Whether a planned motion (a :class:`~dmpmanifold.dmp.Rollout`) can be executed, and why not."""
+        """Whether a planned motion can be executed, and why not.
+
+        The motion is a :class:`~dmpmanifold.dmp.Rollout`, or a
+        :class:`~dmpmanifold.dmp.pose.PoseRollout` (with ``orientation`` and
+        ``angular_velocity``) when the typical trajectory carries an orientation track.
+        """
         return True, ""
 
     @property

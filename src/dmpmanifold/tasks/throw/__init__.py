@@ -26,10 +26,18 @@ def _throw_task(**options: Any):
     return ThrowTask(**options)
 
 
-try:
-    register_task("throw", _throw_task)
-except ValidationError:
-    pass  # already registered in this process (the package re-imported, or the user's own "throw")
+def _throw_member(**options: Any):
+    """A member of the throw's library of typical throws (:mod:`.members`), by its options."""
+    from .members import throw_member
+
+    return throw_member(**options)
+
+
+for _name, _factory in (("throw", _throw_task), ("throw_member", _throw_member)):
+    try:
+        register_task(_name, _factory)
+    except ValidationError:
+        pass  # already registered in this process (the package re-imported, or the user's own task)
 
 _EXPORTS: dict[str, str] = dict.fromkeys(("ThrowTask", "simulate_throw_task_dataset", "throw_task_design"),
                                          "dmpmanifold.tasks.throw.task")

@@ -1,0 +1,106 @@
+"""Cost of one online DMP step, ours against movement_primitives 0.9.1 (run: python benchmarks/bench_online_dmp.py).
+
+Same demo as bench_dmp.py (3-D minimum-jerk reach with an arc, 5 s at 1 kHz), 30 basis
+functions, K = 150, D = 24.9 (movement_primitives: alpha_y = D, beta_y = K / D,
+smooth_scaling=True, which is the Hoffmann form of our DMP), tau = 5 s, control period 1 ms.
+A "step" is one control cycle from a given state to the next:
+
+* ours "exact": online_step with the cubic-hold exact discretisation (the operator's
+  recursion; forcing features at both ends of the step, their derivatives, the goal filter);
+* ours "euler": semi-implicit Euler, one forcing evaluation;
+* movement_primitives DMP.step with each of its step functions ("euler" and "rk4" in Python,
+  "euler-cython" and "rk4-cython" compiled; its Euler sub-steps at int_dt = 1 ms, so one
+  sub-step per cycle; no goal filter);
+* with one obstacle: ours + sphere_avoidance (Park 2008) / point_obstacle_avoidance (Hoffmann
+  2009), theirs + CouplingTermObstacleAvoidance3D (Hoffmann 2009, point obstacle).
+
+Reported: median per-step cost over whole 5 s roll-outs (5,000 steps, wall time / steps), and
+each roll-out's max position deviation from our exact operator roll-out. The machine has 2
+shared cores: timings are noisy, compare within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numpy as np
+
+from dmpmanifold.dmp import DMP, minimum_jerk_arc
+from dmpmanifold.dmp.coupling import point_obstacle_avoidance, sphere_avoidance
+from dmpmanifold.dmp.online import OnlineDMP
+
+K, D, TAU, N_BASIS, DT = 150.0, 24.9, 5.0, 30, 0.001
+N_STEPS = int(round(TAU / DT))
+
+
+def per_step_us(run, repeats: int) -> tuple[float, np.ndarray]:
+    run()  # warm-up (caches, imports)
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = run()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)) / N_STEPS * 1e6, out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    t, y = minimum_jerk_arc(duration=TAU, dt=DT)
+    dmp = DMP(3, N_BASIS, K, D, tau=TAU).fit(t, y)
+    exact = dmp.rollout(dt=DT).position  # (5001, 3)
+    obstacle = exact[2500] + np.array([0.0, 0.0, 0.01])
+    print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores (shared: noisy timings)")
+    print(f"{N_STEPS} steps of {DT * 1e3:g} ms, n_basis={N_BASIS}, K={K}, D={D}, tau={TAU} s\n")
+    print(f"{'stepper':58s} {'us/step':>9s} {'max |x - exact| [m]':>20s}")
+
+    def ours(integrator: str, couplings=()):
+        def run():
+            return OnlineDMP(dmp, integrator=integrator, couplings=couplings).run(DT, n_steps=N_STEPS).position
+        return run
+
+    rows = [
+        ("ours exact (cubic hold), no coupling", ours("exact")),
+        ("ours euler (semi-implicit), no coupling", ours("euler")),
+        ("ours exact + sphere_avoidance (Park 2008)", ours("exact", [sphere_avoidance(obstacle, 0.03, 0.01)])),
+        ("ours exact + point_obstacle_avoidance (Hoffmann 2009)", ours("exact", [point_obstacle_avoidance(obstacle)])),
+    ]
+    try:
+        from movement_primitives.dmp import DMP as MPDMP, CouplingTermObstacleAvoidance3D
+
+        peer = MPDMP(3, execution_time=TAU, dt=DT, n_weights_per_dim=N_BASIS, int_dt=DT,
+                     smooth_scaling=True, alpha_y=D, beta_y=K / D)
+        peer.imitate(t, y)
+        peer.configure(start_y=y[0], goal_y=y[-1])
+
+        def theirs(step_function: str, coupling=None):
+            def run():
+                peer.reset()
+                out = np.empty((N_STEPS + 1, 3))
+                out[0] = yk = y[0].copy()
+                ydk = np.zeros(3)
+                for k in range(N_STEPS):
+                    yk, ydk = peer.step(yk, ydk, coupling_term=coupling, step_function=step_function)
+                    out[k + 1] = yk
+                return out
+            return run
+
+        for fn in ("euler-cython", "rk4-cython", "euler", "rk4"):
+            rows.append((f"movement_primitives step '{fn}'", theirs(fn)))
+        rows.append(("movement_primitives 'rk4' + ObstacleAvoidance3D (Hoffmann)",
+                     theirs("rk4", CouplingTermObstacleAvoidance3D(obstacle))))
+    except ImportError as exc:  # pragma: no cover
+        print(f"(movement_primitives not available: {exc})")
+
+    for name, run in rows:
+        us, pos = per_step_us(run, args.repeats)
+        print(f"{name:58s} {us:9.1f} {np.abs(pos - exact).max():20.3e}")
+    print("\n(with an obstacle the deviation is the detour, not an error)")
+
+
+if __name__ == "__main__":
+    main()

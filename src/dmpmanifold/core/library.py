@@ -1,0 +1,618 @@
+"""A library of typical trajectories for one task, and the run-time choice of a member.
+
+The paper (Section 3): "the task requirement space can be divided into several instances of
+such typical trajectories". A :class:`TaskLibrary` holds named *members*; each member is a
+fitted :class:`~dmpmanifold.core.task_map.TaskMap` of its own :class:`~dmpmanifold.core.task.Task`
+(its own typical motion, meta box and learned map). The members share the task parameters
+(same names, same order, same units), so one target can be asked of any of them; together
+they cover more of the task space than any one typical trajectory can.
+
+:class:`LibraryAdapter` plans a target with the member whose learned support (range and
+convex hull of its training targets, :class:`~dmpmanifold.core.support.TrainingSupport`, as
+:class:`~dmpmanifold.core.adapter.TaskAdapter` refuses outside of) holds it, and reports
+which member it used and why (:class:`LibraryPlan`). A target no member supports is refused
+with :class:`~dmpmanifold.errors.OutOfManifoldError` naming the nearest supported target over
+all members (and that member, ``.member``).
+
+Files (no pickle)::
+
+    library/
+      library.json        {"format": "dmpmanifold", "kind": "TaskLibrary", "format_version": 1,
+                           "package_version": ..., "task_parameters": [...],
+                           "members": [{"name", "folder", "model_sha256"}, ...], "sha256": ...}
+      members/<name>/     each member's TaskMap bundle (model.json + arrays.npz)
+
+``sha256`` covers the index itself (canonical JSON without the field), ``model_sha256`` each
+member's ``model.json`` (whose own checksum covers its arrays), so an edited index, a member
+folder swapped for another model, or a truncated member is a
+:class:`~dmpmanifold.errors.ModelFileError`. The folder is written beside the target and
+swapped in whole, so the path holds the old or the new library at every moment.
+
+Nothing here knows a task: the throw's members live in ``dmpmanifold.tasks.throw.members``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Literal, Mapping
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import ConvexHull, QhullError
+
+from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
+from ..persistence import (
+    MAX_MODEL_JSON_BYTES,
+    MODEL_JSON,
+    _fsync_path,
+    _replace,
+    atomic_write_text,
+    make_parents,
+    make_temp_folder,
+    remove_created,
+)
+from .adapter import TaskAdapter, TaskPlan
+from .task import Task
+from .task_map import TaskMap
+
+__all__ = ["TaskLibrary", "LibraryAdapter", "LibraryPlan", "KIND", "INDEX_JSON", "MEMBER_COLUMN", "RULES",
+           "is_task_library"]
+
+KIND = "TaskLibrary"
+INDEX_JSON = "library.json"
+MEMBERS_FOLDER = "members"
+MEMBER_COLUMN = "member"
+"""Column of a data table that names the member a row was simulated/measured with."""
+RULES: tuple[str, ...] = ("margin", "error")
+_FORMAT_VERSION = 1
+#: a member name is also a folder name: letters, digits, '_' and '-', at most 64 characters
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
+#: margins closer than this count as equal (then the library's order decides)
+_TIE = 1e-9
+
+
+def _check_name(name: Any) -> str:
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ValidationError(f"member name must be 1-64 letters, digits, '_' or '-' (starting with a letter or "
+                              f"digit), got {name!r}")
+    return name
+
+
+def _check_tasks(tasks: Mapping[str, Task], what: str) -> dict[str, Task]:
+    """``{name: task}`` in order, all sharing the first member's task parameters."""
+    if not isinstance(tasks, Mapping) or not tasks:
+        raise ValidationError(f"{what} must be a non-empty mapping member name -> {what.split()[0]}")
+    out: dict[str, Task] = {}
+    first: tuple[str, ...] | None = None
+    for name, task in tasks.items():
+        _check_name(name)
+        if not isinstance(task, Task):
+            raise ValidationError(f"member {name!r}: expected a Task, got {type(task).__name__}")
+        names = task.task_space.names
+        if first is None:
+            first = names
+        elif names != first:
+            raise ValidationError(f"member {name!r}: task parameters {list(names)} differ from the first member's "
+                                  f"{list(first)}; the members of a library share them (same names, same order)")
+        out[name] = task
+    return out
+
+
+def is_task_library(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a folder holding a :class:`TaskLibrary` index (False for anything else)."""
+    p = Path(path) / INDEX_JSON
+    try:
+        if p.is_symlink() or p.stat().st_size > MAX_MODEL_JSON_BYTES:
+            return False
+        record = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
+        return False
+    return isinstance(record, dict) and record.get("format") == "dmpmanifold" and record.get("kind") == KIND
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _canonical(record: Mapping[str, Any]) -> str:
+    return json.dumps(record, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+class TaskLibrary:
+    """Named members, each a :class:`TaskMap` of its own task; the members share the task parameters.
+
+    Parameters
+    ----------
+    tasks : mapping of str to Task
+        ``{member name: task}``; the order is the library's order (it breaks ties at run time).
+        Names are folder names (letters, digits, ``_``, ``-``; at most 64 characters).
+    estimator : str or estimator, default="kernel"
+        Each member's map estimator (:class:`TaskMap`'s ``estimator``).
+    random_state : int, default=0
+
+    Attributes
+    ----------
+    maps_ : dict of str to TaskMap
+        The fitted member maps, in the library's order.
+
+    Examples
+    --------
+    >>> lib = TaskLibrary({"left": left_task, "right": right_task}).fit({"left": t_l, "right": t_r})
+    >>> LibraryAdapter(lib).plan(x_m=0.3).member
+    'right'
+    """
+
+    def __init__(self, tasks: Mapping[str, Task], estimator: Any = "kernel", random_state: int = 0) -> None:
+        self.tasks = _check_tasks(tasks, "tasks")
+        self.estimator = estimator
+        self.random_state = random_state
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def from_maps(cls, maps: Mapping[str, TaskMap]) -> "TaskLibrary":
+        """A library of already fitted maps ``{member name: TaskMap}`` (kept as given, not copied)."""
+        if not isinstance(maps, Mapping) or not maps:
+            raise ValidationError("maps must be a non-empty mapping member name -> fitted TaskMap")
+        for name, m in maps.items():
+            if not isinstance(m, TaskMap) or not hasattr(m, "estimator_"):
+                got = "an unfitted TaskMap" if isinstance(m, TaskMap) else type(m).__name__
+                raise ValidationError(f"member {name!r}: expected a fitted TaskMap, got {got}")
+        obj = cls({name: m.task for name, m in maps.items()})
+        obj.maps_ = dict(maps)
+        return obj
+
+    def fit(self, tables: "Mapping[str, pd.DataFrame] | pd.DataFrame",
+            info: Mapping[str, Any] | None = None) -> "TaskLibrary":
+        """Fit every member's map on its own table.
+
+        Parameters
+        ----------
+        tables : mapping of str to DataFrame, or DataFrame
+            ``{member name: table}`` (each as :meth:`TaskMap.fit` takes it), or one table with
+            a :data:`MEMBER_COLUMN` column naming each row's member (the rows of each member
+            are its table; the column itself is dropped).
+        info : mapping, optional
+            Recorded in every member map's ``info_`` (with ``member`` added).
+
+        Raises
+        ------
+        ValidationError
+            A member without a table, a table for an unknown member, or a member's table
+            that :meth:`TaskMap.fit` refuses (the message names the member).
+        """
+        if isinstance(tables, pd.DataFrame):
+            if MEMBER_COLUMN not in tables.columns:
+                raise ValidationError(f"a single table needs a {MEMBER_COLUMN!r} column naming each row's member; "
+                                      f"found {[str(c) for c in tables.columns]}")
+            col = tables[MEMBER_COLUMN]
+            unknown = sorted({str(v) for v in col.unique()} - set(self.tasks))
+            if unknown:
+                raise ValidationError(f"column {MEMBER_COLUMN!r} names unknown member(s) {unknown}; "
+                                      f"members: {list(self.tasks)}")
+            tables = {name: tables[col == name].drop(columns=[MEMBER_COLUMN]).reset_index(drop=True)
+                      for name in self.tasks}
+        if not isinstance(tables, Mapping):
+            raise ValidationError(f"tables must be a mapping member name -> DataFrame or one DataFrame, "
+                                  f"got {type(tables).__name__}")
+        missing = [n for n in self.tasks if n not in tables]
+        extra = sorted(set(tables) - set(self.tasks))
+        if missing or extra:
+            raise ValidationError(f"tables must hold exactly the members {list(self.tasks)}; "
+                                  f"missing {missing}, unknown {extra}")
+        maps: dict[str, TaskMap] = {}
+        for name, task in self.tasks.items():
+            table = tables[name]
+            if not isinstance(table, pd.DataFrame):
+                raise ValidationError(f"member {name!r}: table must be a DataFrame, got {type(table).__name__}")
+            tm = TaskMap(task, self.estimator, self.random_state)
+            tm.fit(table, info={**dict(info or {}), "member": name}, source=f"member {name!r}")
+            maps[name] = tm
+        self.maps_ = maps
+        return self
+
+    # ------------------------------------------------------------------ access
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "maps_"):
+            raise ValidationError("this TaskLibrary is not fitted; call fit first")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Member names in the library's order."""
+        return tuple(self.tasks)
+
+    @property
+    def task_names(self) -> tuple[str, ...]:
+        """The task parameters the members share."""
+        return next(iter(self.tasks.values())).task_space.names
+
+    def __len__(self) -> int:
+        return len(self.tasks)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.tasks)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.tasks
+
+    def __getitem__(self, name: str) -> TaskMap:
+        """The fitted map of member ``name``."""
+        self._check_fitted()
+        if name not in self.maps_:
+            raise ValidationError(f"unknown member {name!r}; members: {list(self.tasks)}")
+        return self.maps_[name]
+
+    def support_box(self) -> dict[str, tuple[float, float]]:
+        """``{task parameter: (low, high)}``: the range of all members' training targets together."""
+        self._check_fitted()
+        X = np.vstack([m.train_inputs_ for m in self.maps_.values()])  # (n_all, k)
+        return {n: (float(lo), float(hi)) for n, lo, hi in zip(self.task_names, X.min(axis=0), X.max(axis=0))}
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | os.PathLike, *, force: bool = False) -> Path:
+        """Write the library folder (module docstring): each member's bundle and the index.
+
+        An existing library folder (:func:`is_task_library`) or an empty folder is replaced
+        whole; anything else is refused unless ``force``.
+
+        Raises
+        ------
+        ValidationError
+            Not fitted; ``path`` holds something that is not a library; a member's task
+            cannot be recorded (:meth:`Task.to_record`).
+        """
+        self._check_fitted()
+        target = Path(path)
+        if str(path) in ("", ".", ".."):
+            raise ValidationError(f"library path {str(path)!r} is the working folder; give a new folder name")
+        if (target.exists() or target.is_symlink()) and not force:
+            empty = target.is_dir() and not target.is_symlink() and not os.listdir(target)
+            if not (empty or (target.is_dir() and not target.is_symlink() and is_task_library(target))):
+                raise ValidationError(f"{target} exists and is not a dmpmanifold task library; refusing to replace "
+                                      "it: choose another path or remove it yourself")
+        # a member whose task cannot be recorded fails here, before anything is written
+        for name, m in self.maps_.items():
+            try:
+                m.task.to_record()
+            except ValidationError as exc:
+                raise ValidationError(f"member {name!r}: {exc}") from None
+        made = make_parents(target.parent)
+        tmp = None
+        try:
+            tmp = make_temp_folder(target)
+            members = []
+            for name, m in self.maps_.items():
+                folder = f"{MEMBERS_FOLDER}/{name}"
+                m.save(tmp / MEMBERS_FOLDER / name)
+                digest = _sha256((tmp / folder / MODEL_JSON).read_bytes())
+                members.append({"name": name, "folder": folder, "model_sha256": digest})
+            body = {"format": "dmpmanifold", "kind": KIND, "format_version": _FORMAT_VERSION,
+                    "package_version": _package_version(), "task_parameters": list(self.task_names),
+                    "members": members}
+            record = {**body, "sha256": _sha256(_canonical(body).encode("utf-8"))}
+            atomic_write_text(tmp / INDEX_JSON, json.dumps(record, indent=2, allow_nan=False) + "\n")
+            _fsync_path(tmp, directory=True)
+            _replace(tmp, target)
+        except BaseException:
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)
+            remove_created(made)
+            raise
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "TaskLibrary":
+        """Load a folder written by :meth:`save`; anything else is a ModelFileError naming the problem."""
+        root = Path(path)
+        index = root / INDEX_JSON
+        if not root.is_dir():
+            raise ModelFileError(f"{root}: not a task library folder (no such folder)")
+        if index.is_symlink() or not index.is_file():
+            raise ModelFileError(f"{root}: not a task library (no {INDEX_JSON})")
+        if index.stat().st_size > MAX_MODEL_JSON_BYTES:
+            raise ModelFileError(f"{index}: larger than a library index ({MAX_MODEL_JSON_BYTES} bytes)")
+        try:
+            record = json.loads(index.read_text(encoding="utf-8"))
+        except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+            raise ModelFileError(f"{index}: not JSON ({exc})") from None
+        if not isinstance(record, dict) or record.get("format") != "dmpmanifold" or record.get("kind") != KIND:
+            raise ModelFileError(f"{index}: not a dmpmanifold task library index")
+        if record.get("format_version") != _FORMAT_VERSION:
+            raise ModelFileError(f"{index}: format_version {record.get('format_version')!r} is not {_FORMAT_VERSION}")
+        body = {k: v for k, v in record.items() if k != "sha256"}
+        try:
+            digest = _sha256(_canonical(body).encode("utf-8"))
+        except ValueError as exc:  # NaN written into the index
+            raise ModelFileError(f"{index}: malformed ({exc})") from None
+        if record.get("sha256") != digest:
+            raise ModelFileError(f"{index}: checksum mismatch (the index was edited or damaged)")
+        members = record.get("members")
+        names = record.get("task_parameters")
+        if not isinstance(members, list) or not members or not isinstance(names, list):
+            raise ModelFileError(f"{index}: fields 'members' and 'task_parameters' must be non-empty lists")
+        maps: dict[str, TaskMap] = {}
+        for entry in members:
+            if not isinstance(entry, dict) or set(entry) != {"name", "folder", "model_sha256"}:
+                raise ModelFileError(f"{index}: a member entry must hold name, folder, model_sha256; got {entry!r}")
+            name = entry["name"]
+            if not isinstance(name, str) or not _NAME.fullmatch(name) or name in maps:
+                raise ModelFileError(f"{index}: bad or repeated member name {name!r}")
+            # the folder is fixed by the name: an index cannot point outside the library
+            if entry["folder"] != f"{MEMBERS_FOLDER}/{name}":
+                raise ModelFileError(f"{index}: member {name!r} must live in {MEMBERS_FOLDER}/{name}, "
+                                     f"not {entry['folder']!r}")
+            folder = root / MEMBERS_FOLDER / name
+            mj = folder / MODEL_JSON
+            if folder.is_symlink() or mj.is_symlink() or not mj.is_file():
+                raise ModelFileError(f"{root}: member {name!r} has no model in {MEMBERS_FOLDER}/{name}")
+            if mj.stat().st_size > MAX_MODEL_JSON_BYTES or _sha256(mj.read_bytes()) != entry["model_sha256"]:
+                raise ModelFileError(f"{root}: member {name!r}'s model is not the one the index records "
+                                     "(replaced, edited or damaged)")
+            try:
+                tm = TaskMap.load(folder)
+            except ValidationError as exc:
+                raise ModelFileError(f"{root}: member {name!r}: {exc}") from None
+            if list(tm.task.task_space.names) != names:
+                raise ModelFileError(f"{root}: member {name!r} has task parameters {list(tm.task.task_space.names)}, "
+                                     f"the index {names}")
+            maps[name] = tm
+        return cls.from_maps(maps)
+
+
+def _package_version() -> str:
+    from .. import __version__
+
+    return __version__
+
+
+# ---------------------------------------------------------------------------------------------
+# run time
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class LibraryPlan:
+    """A plan of a library: the member used, why, and that member's :class:`TaskPlan`.
+
+    Attributes
+    ----------
+    member : str
+        The member that planned the motion.
+    why : dict
+        The choice, with the rule's numbers: ``rule`` (``"margin"`` or ``"error"``),
+        ``candidates`` (``{member: {"margin": m, "error": e or None}}`` of every member whose
+        support holds the target, in the order tried), ``score`` (the chosen member's number
+        under the rule), ``skipped`` (``{member: reason}`` of candidates tried first whose
+        motion the task's feasibility check refused).
+    plan : TaskPlan
+    """
+
+    member: str
+    why: dict[str, Any]
+    plan: TaskPlan = field(repr=False)
+
+    # the member's plan, read through
+    @property
+    def target(self) -> dict[str, float]:
+        return self.plan.target
+
+    @property
+    def meta(self) -> dict[str, float]:
+        return self.plan.meta
+
+    @property
+    def motion(self):
+        return self.plan.motion
+
+    @property
+    def predicted(self) -> dict[str, float] | None:
+        return self.plan.predicted
+
+    def to_dict(self) -> dict[str, Any]:
+        """The member's :meth:`TaskPlan.to_dict` with ``member`` and ``why`` beside ``meta``."""
+        d = self.plan.to_dict()
+        return {"member": self.member, "why": json.loads(json.dumps(self.why)), **d}
+
+
+class _MemberSupport:
+    """A member's support with its normalised margin to the edge (standardised coordinates)."""
+
+    def __init__(self, adapter: TaskAdapter) -> None:
+        self.support = s = adapter.support
+        z = (s.inputs - s.low) / s.scale  # (n_train, k) in [0, 1]
+        try:
+            self.facets = ConvexHull(z).equations if len(z) > z.shape[1] else None  # (n_facets, k + 1), unit normals
+        except QhullError:  # degenerate: the support is its range (as TrainingSupport decides)
+            self.facets = None
+
+    def holds(self, X: np.ndarray) -> bool:
+        return bool(self.support.in_range(X)[0] and self.support.in_hull(X)[0])
+
+    def margin(self, x: np.ndarray) -> float:
+        """Distance of ``x`` to the support's edge, in units of the member's training span per input.
+
+        The smaller of the distance to the nearest face of the range box and (when the hull
+        is not degenerate) to the nearest facet of the hull (Qhull's facet normals are unit
+        vectors, so ``-(a . z + b)`` is that distance). 0 on the edge, 0.5 at most (a box's centre).
+        """
+        z = (x - self.support.low) / self.support.scale  # (k,)
+        m = float(np.min(np.minimum(z, 1.0 - z)))
+        if self.facets is not None:
+            m = min(m, float(-np.max(self.facets[:, :-1] @ z + self.facets[:, -1])))
+        return max(m, 0.0)
+
+
+class LibraryAdapter:
+    """Plans targets with the member of a :class:`TaskLibrary` whose support holds them.
+
+    The choice rule
+    ---------------
+    ``rule="margin"`` (default): among the members whose support (range and convex hull of
+    the training targets) holds the target, the one with the largest *normalised margin*:
+    the distance from the target to the edge of the member's support measured in units of
+    that member's training span per task parameter (:meth:`_MemberSupport.margin`). Why:
+
+    - it needs nothing but the support, so it works for every task, with or without a
+      forward model, and costs one small matrix product per member;
+    - a learned map is least accurate at the edge of its data (a kernel map's boundary bias,
+      a network's extrapolation): the member that holds the target deepest interpolates it
+      best, in the member's own coordinates, which are the coordinates its map was fitted in;
+    - it is far from the edge where the member's typical motion is least deformed, so the
+      task's feasibility (joint-speed reserve at the box corners) is also best there.
+
+    ``rule="error"`` (tasks with a forward model): the member whose predicted outcome
+    ``forward(map(target))`` is closest to the target, the distance scaled per task
+    parameter by the span of all members' training targets together (the same scale for
+    every member, so the errors compare). It costs one forward-model call per candidate and
+    ranks by the map's error where the margin only guesses it; the benchmark
+    (``benchmarks/check_throw_library.py``) measures both.
+
+    Either way the rule is deterministic: candidates are ranked by the rule's number, numbers
+    within ``1e-9`` count as equal and then the library's order decides. If the task's
+    feasibility check refuses the motion of the first candidate, the next is tried (the
+    refusals are reported in ``why["skipped"]``); if all are refused, the first refusal is
+    raised, naming the others.
+
+    Parameters
+    ----------
+    library : TaskLibrary
+        Fitted.
+    dt : float, optional
+        Sample period of the motions [s]; default each member's typical mean period.
+    rule : {"margin", "error"}
+
+    Attributes
+    ----------
+    adapters : dict of str to TaskAdapter
+        One per member.
+    """
+
+    def __init__(self, library: TaskLibrary, dt: float | None = None,
+                 rule: Literal["margin", "error"] = "margin") -> None:
+        if not isinstance(library, TaskLibrary) or not hasattr(library, "maps_"):
+            raise ValidationError("LibraryAdapter needs a fitted TaskLibrary")
+        if rule not in RULES:
+            raise ValidationError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
+        if rule == "error":
+            lacking = [n for n, m in library.maps_.items() if not m.task.has_forward]
+            if lacking:
+                raise ValidationError(f"rule='error' needs a forward model, which member(s) {lacking} lack")
+        self.library = library
+        self.rule = rule
+        self.adapters = {name: TaskAdapter(m, dt=dt) for name, m in library.maps_.items()}
+        self._supports = {name: _MemberSupport(a) for name, a in self.adapters.items()}
+        self.space = next(iter(library.maps_.values())).task.task_space  # names shared by every member
+        box = library.support_box()
+        # one scale for every member: the span of all training targets per task parameter
+        span = np.array([hi - lo for lo, hi in box.values()])
+        self._common_scale = np.where(span > 0, span, 1.0)  # (k,) table units
+
+    # ------------------------------------------------------------------ checks
+    def _target(self, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
+        if target is not None and not isinstance(target, Mapping):
+            raise ValidationError(f"target must be a mapping name -> value, got {type(target).__name__}")
+        both = sorted(set(target or {}) & set(named))
+        if both:
+            raise ValidationError(f"target parameter(s) {both} given twice")
+        return self.space.values_from_mapping({**(target or {}), **named})
+
+    def _predicted_error(self, name: str, x: np.ndarray) -> float:
+        """``|forward(map(x)) - x|`` scaled by the library's span per task parameter (table units)."""
+        a = self.adapters[name]
+        ms, ts = a.task.meta_space, a.task.task_space
+        meta_si = ms.to_si(a.task_map.predict(x[None, :]))[0]
+        y = ts.from_si(a._forward_si(meta_si)[None, :])[0]
+        return float(np.linalg.norm((y - x) / self._common_scale))
+
+    def candidates(self, target: Mapping[str, Any] | None = None, /, **named: Any) -> dict[str, dict[str, Any]]:
+        """``{member: {"margin", "error"}}`` of the members whose support holds the target, best first.
+
+        ``error`` is None under ``rule="margin"`` (it is not computed: it costs a forward call).
+        """
+        return self._ranked(self._target(target, named))
+
+    def _ranked(self, x: np.ndarray) -> dict[str, dict[str, Any]]:
+        X = x[None, :]
+        found = []
+        for i, (name, sup) in enumerate(self._supports.items()):
+            if sup.holds(X):
+                err = self._predicted_error(name, x) if self.rule == "error" else None
+                found.append((name, i, sup.margin(x), err))
+        if self.rule == "error":
+            found.sort(key=lambda c: (round(c[3] / _TIE), c[1]))
+        else:
+            found.sort(key=lambda c: (-round(c[2] / _TIE), c[1]))
+        return {name: {"margin": m, "error": e} for name, _, m, e in found}
+
+    def nearest(self, x: np.ndarray) -> tuple[str, dict[str, float]]:
+        """The member and its training target nearest to ``x`` ((k,), table units) over all members.
+
+        Each member proposes its nearest training target (as its own adapter would); the
+        proposals are compared in the library's common scale, ties going to the library's order.
+        """
+        best, best_d, best_name = None, np.inf, ""
+        for name, sup in self._supports.items():
+            p = sup.support.nearest(x[None, :])[0]  # (k,)
+            d = float(np.sum(((p - x) / self._common_scale) ** 2))
+            if d < best_d - _TIE:
+                best, best_d, best_name = p, d, name
+        return best_name, self.space.as_dict(best)
+
+    # ------------------------------------------------------------------ planning
+    def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int = 0, **named: Any) -> LibraryPlan:
+        """Plan a target with the member chosen by the rule (class docstring).
+
+        Parameters
+        ----------
+        target : mapping, optional
+            ``{task parameter: value}`` in table units.
+        refine : int, default=0
+            Gauss-Newton steps through the member's forward model (:meth:`TaskAdapter.plan`).
+        **named
+            Task parameters by keyword (merged with ``target``).
+
+        Returns
+        -------
+        LibraryPlan
+            ``.member``, ``.why`` and the member's ``.plan``.
+
+        Raises
+        ------
+        ValidationError
+            Unknown, missing or non-finite target parameters; a bad ``refine``.
+        OutOfManifoldError
+            No member's support holds the target: ``.nearest`` is the nearest supported target
+            over all members, ``.member`` the member it belongs to.
+        UnreachableError
+            Every candidate's motion is refused by the task's feasibility check.
+        """
+        x = self._target(target, named)
+        ranked = self._ranked(x)
+        if not ranked:
+            member, nearest = self.nearest(x)
+            near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
+            reason = "no member's learned support (range and convex hull of its training targets) holds the target"
+            exc = OutOfManifoldError(f"target outside the library's support: {reason}; nearest supported target: "
+                                     f"{near} (member {member!r})", target=self.space.as_dict(x), nearest=nearest,
+                                     reason=reason)
+            exc.member = member  # type: ignore[attr-defined]
+            raise exc
+        skipped: dict[str, str] = {}
+        first: UnreachableError | None = None
+        for name, score in ranked.items():
+            try:
+                plan = self.adapters[name].plan(self.space.as_dict(x), refine=refine)
+            except UnreachableError as exc:
+                first = first or exc
+                skipped[name] = exc.reason or str(exc)
+                continue
+            why = {"rule": self.rule, "score": score["error" if self.rule == "error" else "margin"],
+                   "candidates": ranked, "skipped": skipped}
+            return LibraryPlan(name, why, plan)
+        assert first is not None
+        raise UnreachableError(f"every member whose support holds the target refuses its motion: "
+                               + "; ".join(f"{n}: {r}" for n, r in skipped.items()),
+                               target=first.target, nearest={}, reason=first.reason)

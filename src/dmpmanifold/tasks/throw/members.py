@@ -1,0 +1,338 @@
+"""The throw's library of typical throws (paper Section 3): members aimed at azimuths, near and far.
+
+One typical throw cannot reach the paper's region: the similarity transform keeps its outward
+swing pointing ahead, so over the meta box (beta +-45 deg) its balls land within +-26 deg, and
+its speed profile spans r 0.62-1.60 m. The paper's robot reached r 0.5-1.8 m, alpha +-72 deg
+(ballistic). A :class:`~dmpmanifold.core.library.TaskLibrary` of members covers it:
+
+- **aims**: a member's typical throw and meta box are the local ones turned about the base
+  (S) axis by its aim ``aim_deg``: the typical path ``Rz(aim) p(t)``, beta in
+  ``[aim + lo, aim + hi]`` of the local box. The HP6 is symmetric about its S axis (the
+  holder law faces along the point's azimuth; only joint S's own +-170 deg limit is not
+  symmetric), the similarity transform commutes with the turn (``S' = Rz S Rz^T``) and so
+  does ballistic or drag flight: a member's landings are the local ones with alpha
+  ``+ aim``, r unchanged, and its joint speeds the local ones. The arm is checked anyway, on
+  the member's own motions (:func:`member_arm_check`).
+- **variants** (:data:`VARIANTS`): ``"mid"`` is the shipped typical throw
+  (:class:`~dmpmanifold.tasks.throw.throw.ThrowConfig`); ``"near"`` and ``"far"`` are
+  typical throws of their own (Bezier path and speed profile), found by the search of
+  ``tools/design/search_typical_throw.py`` under other objectives (docs/throw_library.md):
+  ``near`` lands as short as the arm allows (a lob), ``far`` as long (a flat, fast throw).
+
+The members (:data:`MEMBERS`) are the variants at the aims of :data:`AIMS_DEG`. Each is a
+:class:`ThrowMember` (a :class:`~dmpmanifold.tasks.throw.task.ThrowTask` in the turned
+frame), registered as the task ``"throw_member"`` so a saved member rebuilds from its options
+(``get_task("throw_member", member="far_l57")``) -- a ``ThrowTask`` with its own
+configuration cannot be recorded, a member can. :func:`throw_library` simulates each member's
+factorial data and fits its map.
+
+Attenuated flight (Eq. 6) is not rotation-invariant: its speed factor falls with the
+endpoint's azimuth ``beta``; a member applies it with the azimuth relative to its aim (the
+local beta), i.e. the attenuation measured on the paper's robot is taken to belong to the
+throw, not to the room. The library's coverage is measured for ballistic flight.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
+from types import MappingProxyType
+from typing import Any, Literal, Mapping
+
+import numpy as np
+import pandas as pd
+
+from ..._validation import as_float_array, positive_float
+from ...core.library import MEMBER_COLUMN, TaskLibrary
+from ...core.spaces import ParameterSpace
+from ...core.task import Landmarks, Task, Typical
+from ...dmp.rollout import Rollout
+from ...errors import ValidationError
+from .columns import META_COLUMNS, TASK_COLUMNS
+from .task import DEFAULT_FLIGHT, ThrowTask, throw_task_design
+from .throw import ThrowConfig, check_meta, endpoint_position
+
+__all__ = [
+    "MemberSpec",
+    "VARIANTS",
+    "AIMS_DEG",
+    "MEMBERS",
+    "ThrowMember",
+    "throw_member",
+    "member_design",
+    "simulate_member_dataset",
+    "member_arm_check",
+    "throw_library",
+]
+
+
+VARIANTS: Mapping[str, ThrowConfig] = MappingProxyType({
+    # the shipped typical throw (r 0.62-1.60 m, alpha +-26 deg over the box)
+    "mid": ThrowConfig(),
+    # a lob: starts close to its endpoint and rises almost straight up, released at 2.46 s;
+    # the short start->goal vector turns far with beta, so it lands within +-80 deg at
+    # r 0.40-1.02 m (0.40-0.83 m at every alpha within +-72 deg)
+    "near": ThrowConfig(start_m=(0.471, 0.0, 0.239), control1_m=(1.065, 0.0, 0.609), control2_m=(0.452, 0.0, 1.168),
+                        profile_a=24.725, profile_b=23.394),
+    # a flat, early throw: the path dips low and out (control 1 at 0.03 m up) and the ball
+    # leaves at 0.6 s moving outward; r 0.71-1.87 m, alpha +-26 deg over the box
+    "far": ThrowConfig(start_m=(0.600, 0.0, 0.162), control1_m=(1.056, 0.0, 0.027), control2_m=(1.288, 0.0, 0.882),
+                       profile_a=2.097, profile_b=15.686),
+})
+"""The local typical throws (in the x-z plane, aim 0) by variant name; each has the full
+meta box (:data:`~dmpmanifold.tasks.throw.columns.META_BOX`), over which the HP6 follows it
+(:func:`member_arm_check`). ``near`` and ``far`` come from the search of
+``tools/design/search_typical_throw.py`` with other objectives (docs/throw_library.md)."""
+
+NEAR_AIMS_DEG: tuple[float, ...] = (-36.0, 36.0)
+"""Azimuths the lob is turned to [deg]: its short radii reach alpha ~+-40 deg about its aim
+over the box, so two aims cover alpha +-72 deg (and overlap about alpha 0)."""
+
+AIMS_DEG: tuple[float, ...] = (-57.0, -28.5, 0.0, 28.5, 57.0)
+"""Azimuths the far throw is turned to [deg]: it lands over its whole radial band within
+~+-20 deg of its aim (the band narrows beyond), so aims 28.5 deg apart overlap by ~11 deg
+and +-57 reaches +-77 deg."""
+
+
+@dataclass(frozen=True)
+class MemberSpec:
+    """One member: a local typical throw (variant) turned by ``aim_deg`` about the base axis."""
+
+    variant: str
+    aim_deg: float
+
+
+def _member_name(variant: str, aim_deg: float) -> str:
+    side = "c" if aim_deg == 0 else ("l" if aim_deg > 0 else "r")
+    return f"{variant}_{side}{abs(aim_deg):g}".replace(".", "p")
+
+
+MEMBERS: Mapping[str, MemberSpec] = MappingProxyType({
+    **{_member_name("near", a): MemberSpec("near", a) for a in NEAR_AIMS_DEG},
+    **{_member_name("far", a): MemberSpec("far", a) for a in AIMS_DEG},
+})
+"""The library's members by name (``"far_l28p5"``: the far throw aimed 28.5 deg left, anticlockwise);
+the lob turned +-36 deg covers the short radii."""
+
+
+def _rot_z(angle_rad: float) -> np.ndarray:
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class ThrowMember(ThrowTask):
+    """A member of the throw's library: a local throw task turned about the base axis by its aim.
+
+    Meta ``(R_m, beta_deg, h_m)`` and task ``(r_m, alpha_deg)`` parameters are in the world
+    frame (beta, alpha from +x, anticlockwise seen from above), so every member answers the
+    same targets. Internally ``beta_local = beta - aim`` and ``alpha = alpha_local + aim``.
+
+    Parameters
+    ----------
+    member : str
+        A name of :data:`MEMBERS`.
+    flight : str
+        Flight model (as :class:`ThrowTask`).
+    max_speed_ratio : float
+        As :class:`ThrowTask`.
+
+    Attributes
+    ----------
+    member : str
+    spec : MemberSpec
+    aim_rad : float
+    throwing : ThrowingTask
+        The *local* throw (aim 0): its release and landings, turned by the aim, are the member's.
+    """
+
+    name = "throw_member"
+
+    def __init__(self, member: str = "near_l36", flight: str = DEFAULT_FLIGHT, max_speed_ratio: float = 1.0) -> None:
+        if not isinstance(member, str) or member not in MEMBERS:
+            raise ValidationError(f"unknown throw member {member!r}; members: {', '.join(MEMBERS)}")
+        spec = MEMBERS[member]
+        super().__init__(flight=flight, config=VARIANTS[spec.variant], max_speed_ratio=max_speed_ratio)
+        self.member, self.spec = member, spec
+        self.aim_deg = float(spec.aim_deg)
+        self.aim_rad = float(np.deg2rad(spec.aim_deg))
+        self._Rz = _rot_z(self.aim_rad)  # (3, 3)
+        local_meta, local_task = self.meta_space, self.task_space
+        # world boxes: the azimuths shifted by the aim (the other parameters are invariant)
+        self.meta_space = ParameterSpace({n: self._shift(n, (local_meta[n].low, local_meta[n].high)) for n in META_COLUMNS})
+        self.task_space = ParameterSpace({n: self._shift(n, (local_task[n].low, local_task[n].high)) for n in TASK_COLUMNS})
+        self.local_typical = self.typical
+        self.typical = Typical(self.typical.times, self.typical.positions @ self._Rz.T, self.typical.axes)
+
+    def _shift(self, name: str, bounds: tuple[float, float]) -> tuple[float, float]:
+        lo, hi = bounds
+        return (lo + self.aim_deg, hi + self.aim_deg) if name in ("beta_deg", "alpha_deg") else (lo, hi)
+
+    @property
+    def world_box(self) -> dict[str, tuple[float, float]]:
+        """The member's meta box in the world frame ``{R_m, beta_deg, h_m: (lo, hi)}`` (table units)."""
+        return {n: (float(self.meta_space[n].low), float(self.meta_space[n].high)) for n in META_COLUMNS}
+
+    # ------------------------------------------------------------------ frames
+    def to_local(self, meta_si: Any) -> np.ndarray:
+        """World meta ``(R_m, beta_rad, h_m)`` (3,) or (n, 3) -> the local throw's, (n, 3)."""
+        m = np.array(np.atleast_2d(as_float_array(meta_si, "meta_si", ndim=(1, 2), last_dim=3, max_abs=1e6)))
+        m[:, 1] -= self.aim_rad
+        return m
+
+    def landmarks(self, meta_si: np.ndarray) -> Landmarks:
+        """Start: the member's typical start; goal ``(R cos beta, R sin beta, h)`` (world beta)."""
+        m = self.to_local(meta_si)
+        R, _, h = check_meta(m[:, 0], m[:, 1], m[:, 2], box=None)  # the local throw must make sense
+        beta = m[0, 1] + self.aim_rad
+        return Landmarks(self.typical.start, endpoint_position(R[0], beta, h[0]))
+
+    def outcomes(self, meta_si: Any) -> np.ndarray:
+        """``(r_m, alpha_rad)`` (n, 2) of world meta (n, 3): the local outcomes turned by the aim."""
+        out = ThrowTask.outcomes(self, self.to_local(meta_si))  # (n, 2)
+        out[:, 1] += self.aim_rad
+        return out
+
+    @cached_property
+    def tdmp(self):
+        """The TDMP of the member's (turned) typical throw, as the core adapter builds it."""
+        from ...dmp.tdmp import TDMP
+
+        return TDMP(self.typical.times, self.typical.positions, **dict(self.dmp_params))
+
+    def rollout(self, meta_si: Any, dt: float | None = None) -> Rollout:
+        """The DMP motion (world frame) of meta parameters ``(R_m, beta_rad, h_m)`` (SI)."""
+        marks = self.landmarks(meta_si)
+        period = self.config.dt_s if dt is None else positive_float(dt, "dt", maximum=1.0)
+        return self.tdmp.rollout(marks.start, marks.goal, dt=period)
+
+    def motion(self, R_m: Any, beta_rad: Any, h_m: Any, dt_s: float | None = None) -> Rollout:
+        """Batched world motions to endpoints ``(R, beta, h)`` (n,) each (SI), inside the world box."""
+        lo = {n: b for n, b in self.world_box.items()}
+        R, beta_l, h = check_meta(R_m, np.asarray(beta_rad, float) - self.aim_rad, h_m,
+                                  box={"R_m": lo["R_m"], "h_m": lo["h_m"],
+                                       "beta_deg": tuple(b - self.aim_deg for b in lo["beta_deg"])})
+        goal = endpoint_position(R, beta_l + self.aim_rad, h)  # (n, 3)
+        return self.tdmp.rollout(np.broadcast_to(self.typical.start, goal.shape), goal, dt=dt_s or self.config.dt_s)
+
+    # ------------------------------------------------------------------ records
+    def options(self) -> dict[str, Any]:
+        """``{"member", "flight", "max_speed_ratio"}``: ``get_task("throw_member", **options)`` rebuilds it."""
+        return {"member": self.member, **super().options()}
+
+    def to_record(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """By registered name ``"throw_member"`` and options (the member's configuration is its name's)."""
+        return Task.to_record(self)
+
+
+def throw_member(member: str = "near_l36", flight: str = DEFAULT_FLIGHT, max_speed_ratio: float = 1.0) -> ThrowMember:
+    """The factory registered as ``"throw_member"``: ``ThrowMember(member, flight, max_speed_ratio)``."""
+    return ThrowMember(member, flight=flight, max_speed_ratio=max_speed_ratio)
+
+
+
+# ------------------------------------------------------------------ data and checks
+class _ArmView:
+    """What :func:`~dmpmanifold.tasks.throw.ranges.arm_box_check` reads of a task: the box and the motions."""
+
+    def __init__(self, task: ThrowMember) -> None:
+        self.config = _BoxOnly(task.world_box, task.config.dt_s)
+        self.motion = task.motion
+
+
+@dataclass(frozen=True)
+class _BoxOnly:
+    box: Mapping[str, tuple[float, float]]
+    dt_s: float
+
+
+def member_arm_check(task: ThrowMember, q: int = 6) -> dict[str, Any]:
+    """The single throw's HP6 check (:func:`~dmpmanifold.tasks.throw.ranges.arm_box_check`) over
+    a ``q^3`` factorial of the member's world box, on the member's own (turned) TDMP motions."""
+    from .ranges import arm_box_check
+
+    if not isinstance(task, ThrowMember):
+        raise ValidationError(f"task must be a ThrowMember, got {type(task).__name__}")
+    return arm_box_check(q=q, task=_ArmView(task))
+
+
+def member_design(task: ThrowMember, design: Literal["factorial", "uniform"] = "factorial", *,
+                  q: int | tuple[int, int, int] = 5, n: int | None = None, seed: int = 0) -> np.ndarray:
+    """World meta parameters (table units, (n, 3): R_m, beta_deg, h_m) of a design over a member's box.
+
+    As :func:`~dmpmanifold.tasks.throw.task.throw_task_design` (whose uniform draws are taken
+    in the local box and turned by the aim, so the same seed gives the same throws as the
+    single throw's, turned).
+    """
+    if not isinstance(task, ThrowMember):
+        raise ValidationError(f"task must be a ThrowMember, got {type(task).__name__}")
+    if design == "uniform":
+        meta = throw_task_design(task, "uniform", q=q, n=n, seed=seed)  # drawn in task.config.box (local)
+        meta[:, 1] += task.aim_deg
+        return meta
+    return throw_task_design(task, design, q=q, n=n, seed=seed)  # the factorial reads the world meta_space
+
+
+def simulate_member_dataset(task: ThrowMember, design: Literal["factorial", "uniform"] = "factorial", *,
+                            q: int | tuple[int, int, int] = 5, n: int | None = None, seed: int = 0,
+                            member_column: bool = False) -> pd.DataFrame:
+    """Throws of a member over a design: ``R_m, beta_deg, h_m -> r_m, alpha_deg`` (world frame).
+
+    Parameters
+    ----------
+    member_column : bool
+        Add the column :data:`~dmpmanifold.core.library.MEMBER_COLUMN` naming the member (a
+        library's single table).
+
+    Raises
+    ------
+    ValidationError
+        As :func:`~dmpmanifold.tasks.throw.task.simulate_throw_task_dataset`.
+    """
+    meta = member_design(task, design, q=q, n=n, seed=seed)  # (n, 3) table units
+    out = task.outcomes(task.meta_space.to_si(meta))  # (n, 2) SI
+    if not np.all(np.isfinite(out)):
+        i = int(np.flatnonzero(~np.all(np.isfinite(out), axis=1))[0])
+        raise ValidationError(f"member {task.member!r}: throw {i} (R_m={meta[i, 0]:g}, beta_deg={meta[i, 1]:g}, "
+                              f"h_m={meta[i, 2]:g}) is released below the landing plane")
+    landing = task.task_space.from_si(out)  # (n, 2)
+    df = pd.DataFrame({"R_m": meta[:, 0], "beta_deg": meta[:, 1], "h_m": meta[:, 2],
+                       "r_m": landing[:, 0], "alpha_deg": landing[:, 1]})
+    if member_column:
+        df.insert(0, MEMBER_COLUMN, task.member)
+    return df
+
+
+@lru_cache(maxsize=8)
+def _member_task(member: str, flight: str) -> ThrowMember:
+    return ThrowMember(member, flight=flight)
+
+
+def throw_library(flight: str = DEFAULT_FLIGHT, q: int | tuple[int, int, int] = 7, *,
+                  members: tuple[str, ...] | None = None, estimator: Any = "kernel",
+                  random_state: int = 0) -> TaskLibrary:
+    """The throw's library: each member's factorial data (``q`` per axis) simulated and its map fitted.
+
+    Parameters
+    ----------
+    flight : str
+        Flight model of the data and of the members' forward models.
+    q : int or (int, int, int)
+        Factorial levels per meta axis (``q^3`` throws per member).
+    members : tuple of str, optional
+        Names of :data:`MEMBERS` to include (default all, in :data:`MEMBERS`' order).
+    estimator, random_state
+        As :class:`~dmpmanifold.core.task_map.TaskMap`.
+
+    Returns
+    -------
+    TaskLibrary
+        Fitted.
+    """
+    names = tuple(MEMBERS) if members is None else tuple(members)
+    unknown = [m for m in names if m not in MEMBERS]
+    if unknown or not names:
+        raise ValidationError(f"unknown throw member(s) {unknown or 'none given'}; members: {', '.join(MEMBERS)}")
+    tasks = {m: _member_task(m, flight) for m in names}
+    tables = {m: simulate_member_dataset(t, "factorial", q=q) for m, t in tasks.items()}
+    return TaskLibrary(tasks, estimator=estimator, random_state=random_state).fit(
+        tables, info={"flight": flight, "design": "factorial", "q": q if isinstance(q, int) else list(q)})

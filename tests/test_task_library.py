@@ -1,0 +1,169 @@
+"""The generic task library (core/library.py) on a toy task defined here: two members covering
+two overlapping halves of a 2-D task space."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dmpmanifold.core.library import MEMBER_COLUMN, LibraryAdapter, TaskLibrary, is_task_library
+from dmpmanifold.core.spaces import ParameterSpace
+from dmpmanifold.core.task import Task, Typical, register_task
+from dmpmanifold.errors import ModelFileError, OutOfManifoldError, ValidationError
+
+# the left member covers x in [0, 1.2], the right one [0.8, 2.0]; y in [0, 1] for both
+HALVES = {"left": (0.0, 1.2), "right": (0.8, 2.0)}
+
+
+class HalfTask(Task):
+    """A 2-D reach: meta (gx_m, gy_m) is the goal, the outcome (x_m, y_m) a mild warp of it."""
+
+    name = "toy_half"
+
+    def __init__(self, side: str = "left") -> None:
+        if side not in HALVES:
+            raise ValidationError(f"side must be one of {sorted(HALVES)}, got {side!r}")
+        self.side = side
+        lo, hi = HALVES[side]
+        self.meta_space = ParameterSpace({"gx_m": (lo, hi), "gy_m": (0.0, 1.0)})
+        self.task_space = ParameterSpace({"x_m": (lo, hi + 0.1), "y_m": (0.0, 1.1)})
+        t = np.linspace(0.0, 1.0, 101)
+        s = 3 * t**2 - 2 * t**3
+        self.typical = Typical(t, np.column_stack([0.5 * s, 0.2 + 0.6 * s]), ("x_m", "y_m"))
+
+    def landmarks(self, meta_si):
+        return np.zeros(2), np.asarray(meta_si, float)
+
+    def forward(self, meta_si):
+        g = np.asarray(meta_si, float)
+        return np.array([g[0] + 0.05 * g[1] ** 2, g[1] + 0.05 * g[0]])
+
+    def options(self):
+        return {"side": self.side}
+
+
+register_task("toy_half", HalfTask, replace=True)
+
+
+def _table(task: HalfTask, n: int = 7) -> pd.DataFrame:
+    lo, hi = task.meta_space.low, task.meta_space.high
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n), indexing="ij")
+    meta = np.column_stack([gx.ravel(), gy.ravel()])
+    out = np.array([task.forward(m) for m in meta])
+    return pd.DataFrame({"gx_m": meta[:, 0], "gy_m": meta[:, 1], "x_m": out[:, 0], "y_m": out[:, 1]})
+
+
+@pytest.fixture(scope="module")
+def library() -> TaskLibrary:
+    tasks = {side: HalfTask(side) for side in HALVES}
+    return TaskLibrary(tasks).fit({side: _table(t) for side, t in tasks.items()})
+
+
+def test_the_member_whose_support_holds_the_target_is_chosen(library):
+    ad = LibraryAdapter(library)
+    assert ad.plan(x_m=0.3, y_m=0.5).member == "left"
+    assert ad.plan(x_m=1.7, y_m=0.5).member == "right"
+    # both hold x = 0.9: the left one holds it deeper (margin 0.25 of its span vs ~0.08)
+    p = ad.plan(x_m=0.9, y_m=0.5)
+    assert p.member == "left" and list(p.why["candidates"]) == ["left", "right"]
+    assert p.why["rule"] == "margin" and p.why["score"] == pytest.approx(p.why["candidates"]["left"]["margin"])
+    assert p.why["candidates"]["left"]["margin"] > p.why["candidates"]["right"]["margin"] > 0
+    d = p.to_dict()
+    assert d["member"] == "left" and "meta" in d and set(d["meta"]) == {"gx_m", "gy_m"}
+    json.dumps(d)  # JSON-ready
+    # the member's own plan, unchanged
+    np.testing.assert_array_equal(p.plan.meta_si, TaskMapPlan(library["left"], x_m=0.9, y_m=0.5))
+
+
+def TaskMapPlan(task_map, **target):
+    from dmpmanifold.core.adapter import TaskAdapter
+
+    return TaskAdapter(task_map).plan(**target).meta_si
+
+
+def test_error_rule_is_deterministic_and_closes_the_loop(library):
+    ad = LibraryAdapter(library, rule="error")
+    a, b = ad.plan(x_m=0.95, y_m=0.4), ad.plan(x_m=0.95, y_m=0.4)
+    assert a.member == b.member and a.why == b.why
+    errs = [c["error"] for c in a.why["candidates"].values()]
+    assert errs == sorted(errs)
+
+
+def test_refusal_names_the_nearest_supported_target_over_all_members(library):
+    ad = LibraryAdapter(library)
+    with pytest.raises(OutOfManifoldError) as e:
+        ad.plan(x_m=2.6, y_m=0.5)
+    assert e.value.member == "right"
+    # the right member's training target at the far edge, level with the target (y 0.5)
+    assert e.value.nearest == pytest.approx({"x_m": 2.0125, "y_m": 0.6})
+    assert "nearest supported target" in str(e.value) and "right" in str(e.value)
+    with pytest.raises(OutOfManifoldError) as e:
+        ad.plan(x_m=-0.7, y_m=0.5)
+    assert e.value.member == "left" and e.value.nearest["x_m"] == pytest.approx(0.0, abs=0.06)
+    with pytest.raises(ValidationError, match="unknown parameter"):
+        ad.plan(x_m=0.5, y_m=0.5, z_m=1.0)
+
+
+def test_save_load_round_trip_gives_identical_plans(library, tmp_path):
+    path = library.save(tmp_path / "lib")
+    assert is_task_library(path)
+    back = TaskLibrary.load(path)
+    assert back.names == library.names
+    a, b = LibraryAdapter(library), LibraryAdapter(back)
+    for target in ({"x_m": 0.3, "y_m": 0.2}, {"x_m": 0.9, "y_m": 0.5}, {"x_m": 1.8, "y_m": 0.9}):
+        pa, pb = a.plan(**target), b.plan(**target)
+        assert pa.member == pb.member and pa.why == pb.why
+        np.testing.assert_array_equal(pa.plan.meta_si, pb.plan.meta_si)
+        np.testing.assert_array_equal(pa.motion.position, pb.motion.position)
+    library.save(path)  # a library folder is replaced
+
+
+def test_tampered_or_swapped_files_are_refused(library, tmp_path):
+    path = library.save(tmp_path / "lib")
+    index = path / "library.json"
+    good = index.read_text()
+    rec = json.loads(good)
+    rec["members"] = rec["members"][::-1]
+    index.write_text(json.dumps(rec))
+    with pytest.raises(ModelFileError, match="checksum"):
+        TaskLibrary.load(path)
+    rec = json.loads(good)
+    rec["members"][0]["folder"] = "../elsewhere"
+    index.write_text(json.dumps(rec))
+    with pytest.raises(ModelFileError):
+        TaskLibrary.load(path)
+    index.write_text(good)
+    # a member's model swapped for the other member's
+    left, right = path / "members" / "left" / "model.json", path / "members" / "right" / "model.json"
+    left.write_bytes(right.read_bytes())
+    with pytest.raises(ModelFileError, match="not the one the index records"):
+        TaskLibrary.load(path)
+    index.write_text("{not json")
+    with pytest.raises(ModelFileError):
+        TaskLibrary.load(path)
+    with pytest.raises(ModelFileError):
+        TaskLibrary.load(tmp_path / "nothing")
+
+
+def test_one_table_with_a_member_column_and_bad_inputs(library, tmp_path):
+    tasks = {side: HalfTask(side) for side in HALVES}
+    table = pd.concat([_table(t).assign(**{MEMBER_COLUMN: s}) for s, t in tasks.items()], ignore_index=True)
+    lib = TaskLibrary(tasks).fit(table)
+    np.testing.assert_allclose(lib["right"].train_inputs_, library["right"].train_inputs_)
+    with pytest.raises(ValidationError, match="unknown member"):
+        TaskLibrary(tasks).fit(table.assign(**{MEMBER_COLUMN: "middle"}))
+    with pytest.raises(ValidationError, match="missing"):
+        TaskLibrary(tasks).fit({"left": _table(tasks["left"])})
+    with pytest.raises(ValidationError, match="member name"):
+        TaskLibrary({"../x": tasks["left"]})
+    with pytest.raises(ValidationError, match="needs a fitted"):
+        LibraryAdapter(TaskLibrary(tasks))
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep")
+    with pytest.raises(ValidationError, match="refusing to replace"):
+        library.save(foreign)
+    assert (foreign / "notes.txt").read_text() == "keep"

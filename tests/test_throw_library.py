@@ -1,0 +1,75 @@
+"""The throw's library (tasks/throw/members.py): the arm, the paper's corners, closed-loop landings.
+
+What is asserted (measured with q = 7 here; benchmarks/check_throw_library.py prints the same):
+today's single throw map closes interior targets within 1.3 % / 0.5 deg unrefined; the
+library closes alpha +-60 deg r 1.2 m and the far corners (1.8 m, +-72 deg) within 2 % /
+0.5 deg unrefined and its interior targets within 3.5 % / 1 deg (the lob members are the
+least accurate); the near corners (0.5 m, +-72 deg) are supported but land 4.2-4.4 % /
+0.8-1.2 deg off, asserted below 5 % / 1.5 deg -- outside today's tolerance (docs/throw_library.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dmpmanifold.core.library import LibraryAdapter, TaskLibrary
+from dmpmanifold.core.task import get_task
+from dmpmanifold.tasks.throw.members import MEMBERS, ThrowMember, member_arm_check, throw_library
+
+CORNERS = [(0.5, 72.0), (0.5, -72.0), (1.8, 72.0), (1.8, -72.0)]
+
+
+@pytest.fixture(scope="module")
+def adapter() -> LibraryAdapter:
+    return LibraryAdapter(throw_library("ballistic", q=7))
+
+
+def _landing_error(ad: LibraryAdapter, r: float, alpha: float, refine: int = 0) -> tuple[str, float, float]:
+    p = ad.plan(r_m=r, alpha_deg=alpha, refine=refine)
+    y = ad.library[p.member].task.forward(p.plan.meta_si)
+    return p.member, 100 * (y[0] - r) / r, float(np.rad2deg(y[1]) - alpha)
+
+
+@pytest.mark.parametrize("member", list(MEMBERS))
+def test_every_member_passes_the_hp6_box_check(member):
+    rep = member_arm_check(ThrowMember(member), q=3)  # the 27 corners, edge centres and centre of its box
+    assert rep["all_ok"], rep["reasons"]
+    assert rep["fastest"]["speed_ratio"] <= 0.96
+
+
+def test_the_union_covers_the_paper_corners_and_60_deg(adapter):
+    for r, a in CORNERS + [(1.2, 60.0), (1.2, -60.0)]:
+        assert adapter.candidates(r_m=r, alpha_deg=a), (r, a)
+    rr, aa = np.meshgrid(np.linspace(0.5, 1.8, 14), np.linspace(-72, 72, 25), indexing="ij")
+    held = [bool(adapter._ranked(np.array([r, a]))) for r, a in zip(rr.ravel(), aa.ravel())]
+    assert np.mean(held) == 1.0
+
+
+def test_rethrown_landings_at_the_required_targets(adapter):
+    for r, a in [(1.2, 60.0), (1.2, -60.0), (1.8, 72.0), (1.8, -72.0)]:
+        member, er, ea = _landing_error(adapter, r, a)
+        assert member.startswith("far") and abs(er) < 2.0 and abs(ea) < 0.5, (r, a, member, er, ea)
+        # one Gauss-Newton step through the member's forward model does not make it worse
+        _, er1, ea1 = _landing_error(adapter, r, a, refine=1)
+        assert abs(er1) <= abs(er) + 1e-9 and abs(er1) < 1.5
+    for r, a in [(0.5, 72.0), (0.5, -72.0)]:
+        member, er, ea = _landing_error(adapter, r, a)
+        assert member.startswith("near") and abs(er) < 5.0 and abs(ea) < 1.5, (r, a, member, er, ea)
+
+
+def test_rethrown_landings_at_interior_targets(adapter):
+    for r, a in [(1.0, 0.0), (0.8, 30.0), (1.5, -40.0), (0.6, 10.0), (1.4, 45.0), (0.7, -55.0), (1.65, 20.0)]:
+        member, er, ea = _landing_error(adapter, r, a)
+        assert abs(er) < 3.5 and abs(ea) < 1.0, (r, a, member, er, ea)
+
+
+def test_a_throw_library_saves_and_loads(tmp_path):
+    lib = throw_library("ballistic", q=4, members=("near_l36", "far_c0"))
+    back = TaskLibrary.load(lib.save(tmp_path / "throws"))
+    assert back.names == ("near_l36", "far_c0")
+    assert isinstance(back["far_c0"].task, ThrowMember) and back["far_c0"].task.aim_deg == 0.0
+    a, b = LibraryAdapter(lib).plan(r_m=1.0, alpha_deg=5.0), LibraryAdapter(back).plan(r_m=1.0, alpha_deg=5.0)
+    assert a.member == b.member
+    np.testing.assert_array_equal(a.plan.meta_si, b.plan.meta_si)
+    assert get_task("throw_member", member="far_l57").task_space.low[1] > 30.0
