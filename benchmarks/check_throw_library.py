@@ -78,7 +78,7 @@ def plan_cost(adapter, target: dict, n: int = 30) -> float:
 
 def figure(library, path: Path) -> None:
     """Top view of the mat: each member's landing points' hull (x, y), the paper's region outlined."""
-    fig = Figure(figsize=(7.0, 6.2), dpi=120, layout="constrained")
+    fig = Figure(figsize=(8.6, 6.2), dpi=120, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive"]
@@ -103,7 +103,7 @@ def figure(library, path: Path) -> None:
     ax.set_xlabel("x [m] (mat, top view; base axis at the origin)")
     ax.set_ylabel("y [m]")
     ax.set_title("Ballistic landing regions of the throw's library members")
-    ax.legend(loc="lower left", fontsize=7)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7)  # beside the mat, not over it
     ax.grid(True, linewidth=0.3)
     import io
 

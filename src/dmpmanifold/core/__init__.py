@@ -20,7 +20,7 @@ from .._lazy import lazy_exports
 _EXPORTS: dict[str, str] = {
     **dict.fromkeys(("UNITS", "Parameter", "ParameterSpace", "unit_of"), "spaces"),
     **dict.fromkeys(("Task", "Typical", "Landmarks", "register_task", "get_task", "available_tasks",
-                     "ENTRY_POINT_GROUP"), "task"),
+                     "ENTRY_POINT_GROUP", "ORIENTATION_COLUMNS"), "task"),
     **dict.fromkeys(("LANDMARK_RULES", "GoalRule", "CylindricalRule", "make_rule"), "landmarks"),
     **dict.fromkeys(("FileTask", "read_typical_csv", "load_task"), "file_task"),
     **dict.fromkeys(("TaskMap", "is_task_model"), "task_map"),
@@ -28,6 +28,7 @@ _EXPORTS: dict[str, str] = {
     **dict.fromkeys(("evaluate_task_map", "parameter_errors"), "evaluation"),
     "write_motion_csv": "motion_io",
     **dict.fromkeys(("Executor", "ForwardExecutor", "execute_table"), "executor"),
+    **dict.fromkeys(("TaskLibrary", "LibraryAdapter", "LibraryPlan", "is_task_library"), "library"),
 }
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

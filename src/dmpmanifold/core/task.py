@@ -150,7 +150,10 @@ def _check_orientation(value: Any, t: np.ndarray, axes: tuple[str, ...]) -> np.n
         raise ValidationError(f"typical trajectory: orientation at sample {k} is not a unit quaternion "
                               f"(|q| = {norm[k]:.6g}, allowed 1 +- {UNIT_NORM_TOL:.0e}; "
                               f"{int(bad.sum())} sample(s) off)")
-    q = sign_continuous(q / norm[:, None])  # (T, 4)
+    # a sample already unit to round-off is kept as it is: renormalising is then idempotent, so
+    # a track saved in a model bundle and loaded back is the same bits (and so are the plans)
+    scale = np.where(np.abs(norm - 1.0) > 4.0 * np.finfo(np.float64).eps, norm, 1.0)  # (T,)
+    q = sign_continuous(q / scale[:, None])  # (T, 4)
     # past a half turn from the goal the short-way error jumps: no orientation DMP fits that
     far = np.flatnonzero(q @ q[-1] <= 0.0)
     if far.size:
