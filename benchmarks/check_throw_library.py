@@ -37,6 +37,9 @@ from dmpmanifold.core.adapter import TaskAdapter
 from dmpmanifold.core.library import LibraryAdapter
 from dmpmanifold.core.task_map import TaskMap
 from dmpmanifold.persistence import atomic_write_bytes
+from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
+from dmpmanifold.tasks.throw.dataset import simulate_dataset
+from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.tasks.throw.members import MEMBERS, member_arm_check, simulate_member_dataset, throw_library
 from dmpmanifold.tasks.throw.task import ThrowTask, simulate_throw_task_dataset
 
@@ -63,6 +66,23 @@ def closed_loop(adapter: LibraryAdapter, r: float, alpha: float, refine: int) ->
     return {"r_m": r, "alpha_deg": alpha, "member": p.member, "score": p.why["score"],
             "err_r_pct": float(100 * (y[0] - r) / r), "err_alpha_deg": float(np.rad2deg(y[1]) - alpha),
             "n_candidates": len(p.why["candidates"])}
+
+
+def throw_adapter_cost() -> float:
+    """Today's single-primitive plan(): the throw's own Adapter and kernel map (125 throws, as in
+    bench_adapter.py), at r 1.0 m, alpha 10 deg, h 0.9 m; median [us]. It maps (r, alpha, h) -> (R, beta) and
+    uses the S W identity; the library plans through the generic TaskAdapter (refit + roll-out)."""
+    train, meta = simulate_dataset("factorial", "ballistic", q=5)
+    adapter = Adapter(TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}))
+    # the single throw reaches alpha <= 26 deg only: plan one of its own interior targets
+    r, a = 1.0, np.deg2rad(10.0)
+    adapter.plan(r, a, 0.9)
+    ts = []
+    for _ in range(200):
+        t0 = time.perf_counter()
+        adapter.plan(r, a, 0.9)
+        ts.append(time.perf_counter() - t0)
+    return float(1e6 * np.median(ts))
 
 
 def plan_cost(adapter, target: dict, n: int = 30) -> float:
@@ -149,6 +169,8 @@ def main() -> None:
     out["plan_us"] = {"target": target, "member": chosen,
                       "single_member_TaskAdapter": plan_cost(margin.adapters[chosen], target),
                       "LibraryAdapter_margin": plan_cost(margin, target),
+                      "LibraryAdapter_margin_refine1": plan_cost(margin, {**target, "refine": 1}),
+                      "throw_Adapter": throw_adapter_cost(),
                       "LibraryAdapter_error": plan_cost(error, target),
                       "choice_only_margin": float(1e6 * np.median([_time(lambda: margin.candidates(**target))
                                                                    for _ in range(200)])),
@@ -200,9 +222,11 @@ def _print(out: dict) -> None:
           f"{100 * c['fraction']:.2f} % supported" + (f"; missed {c['n_missed']}, e.g. {c['missed'][:5]}" if c["n_missed"] else ""))
     p = out["plan_us"]
     print(f"plan() cost at r {p['target']['r_m']} m, alpha {p['target']['alpha_deg']} deg (member {p['member']}), median: "
-          f"TaskAdapter {p['single_member_TaskAdapter']:.0f} us, LibraryAdapter(margin) {p['LibraryAdapter_margin']:.0f} us, "
+          f"TaskAdapter {p['single_member_TaskAdapter']:.0f} us, LibraryAdapter(margin) {p['LibraryAdapter_margin']:.0f} us "
+          f"({p['LibraryAdapter_margin_refine1']:.0f} us with refine 1, the library's default), "
           f"LibraryAdapter(error) {p['LibraryAdapter_error']:.0f} us; the choice alone {p['choice_only_margin']:.0f} us "
-          f"over {p['n_members']} members")
+          f"over {p['n_members']} members; today's throw Adapter.plan {p['throw_Adapter']:.0f} us "
+          f"(ratio library/throw {p['LibraryAdapter_margin'] / p['throw_Adapter']:.1f}x)")
     for key, rec in out["closed_loop"].items():
         print(f"closed loop ({key}): target -> member, landing error r [%], alpha [deg]")
         for group in ("required", "interior"):

@@ -146,3 +146,36 @@ def test_a_registered_task_without_a_simulator_is_studied_by_name(tmp_path, monk
     assert results["task"]["name"] == "bend" and results["task"]["meta"] and results["task"]["task"]
     assert results["kernels"] and results["sizes"]  # the study's steps ran on the task's own physics
     assert (tmp_path / "report" / "index.html").is_file() and (tmp_path / "report" / "report.md").is_file()
+
+
+def test_a_task_verified_over_its_box_is_not_checked_per_plan_inside_it():
+    # box_verified: the feasibility was checked ahead of time over the whole meta box, so
+    # plan() skips the per-motion check there -- and only there
+    from dmpmanifold.core import TaskAdapter, TaskMap
+
+    calls = []
+
+    class Checked(Slide):
+        verified = False
+        dmp_params = {"n_basis": 10}
+
+        def feasible(self, motion):
+            calls.append(1)
+            return True, ""
+
+        @property
+        def box_verified(self):
+            return self.verified
+
+    task = Checked()
+    table = execute_table(task, factorial_design(task.meta_space.low, task.meta_space.high, 5))
+    adapter = TaskAdapter(TaskMap(task).fit(table))
+    adapter.plan(d_m=1.0, b_deg=10.0)
+    assert len(calls) == 1
+    task.verified = True
+    plan = adapter.plan(d_m=1.0, b_deg=10.0)
+    assert len(calls) == 1 and plan.feasible and "checked ahead" in plan.reason
+    # meta parameters outside the box are checked whatever the task says of its box
+    adapter.task_map.predict = lambda x: np.array([[1.05, 10.0]])  # x_m = 1.05 > its bound 1.0
+    plan = adapter.plan(d_m=1.0, b_deg=10.0)
+    assert len(calls) == 2 and plan.meta["x_m"] == pytest.approx(1.05)

@@ -1,11 +1,11 @@
 """The throw's library (tasks/throw/members.py): the arm, the paper's corners, closed-loop landings.
 
 What is asserted (measured with q = 7 here; benchmarks/check_throw_library.py prints the same):
-today's single throw map closes interior targets within 1.3 % / 0.5 deg unrefined; the
-library closes alpha +-60 deg r 1.2 m and the far corners (1.8 m, +-72 deg) within 2 % /
-0.5 deg unrefined and its interior targets within 3.5 % / 1 deg (the lob members are the
-least accurate); the near corners (0.5 m, +-72 deg) are supported but land 4.2-4.4 % /
-0.8-1.2 deg off, asserted below 5 % / 1.5 deg -- outside today's tolerance (docs/throw_library.md).
+today's single throw map closes interior targets within 1.32 % / 0.46 deg unrefined (the
+tolerance); with the library's default refine (LIBRARY_REFINE = 1 Gauss-Newton step) every
+required target -- alpha +-60 deg r 1.2 m and the paper's four corners -- lands within it
+(measured 1.13 % / 0.08 deg at worst), and so do the interior targets; unrefined the corners
+land within 2.5 % / 0.2 deg (docs/throw_library.md).
 """
 
 from __future__ import annotations
@@ -15,9 +15,11 @@ import pytest
 
 from dmpmanifold.core.library import LibraryAdapter, TaskLibrary
 from dmpmanifold.core.task import get_task
-from dmpmanifold.tasks.throw.members import MEMBERS, ThrowMember, member_arm_check, throw_library
+from dmpmanifold.tasks.throw.members import LIBRARY_REFINE, MEMBERS, ThrowMember, member_arm_check, throw_library
 
 CORNERS = [(0.5, 72.0), (0.5, -72.0), (1.8, 72.0), (1.8, -72.0)]
+REQUIRED = [(1.2, 60.0), (1.2, -60.0)] + CORNERS
+TOL_R_PCT, TOL_ALPHA_DEG = 1.32, 0.46  # today's single throw map on its interior targets, unrefined
 
 
 @pytest.fixture(scope="module")
@@ -47,21 +49,23 @@ def test_the_union_covers_the_paper_corners_and_60_deg(adapter):
 
 
 def test_rethrown_landings_at_the_required_targets(adapter):
-    for r, a in [(1.2, 60.0), (1.2, -60.0), (1.8, 72.0), (1.8, -72.0)]:
-        member, er, ea = _landing_error(adapter, r, a)
-        assert member.startswith("far") and abs(er) < 2.0 and abs(ea) < 0.5, (r, a, member, er, ea)
-        # one Gauss-Newton step through the member's forward model does not make it worse
-        _, er1, ea1 = _landing_error(adapter, r, a, refine=1)
-        assert abs(er1) <= abs(er) + 1e-9 and abs(er1) < 1.5
-    for r, a in [(0.5, 72.0), (0.5, -72.0)]:
-        member, er, ea = _landing_error(adapter, r, a)
-        assert member.startswith("near") and abs(er) < 5.0 and abs(ea) < 1.5, (r, a, member, er, ea)
+    for r, a in REQUIRED:
+        member, er, ea = _landing_error(adapter, r, a, refine=LIBRARY_REFINE)
+        assert abs(er) < TOL_R_PCT and abs(ea) < TOL_ALPHA_DEG, (r, a, member, er, ea)
+        assert member.startswith("near" if r < 1.0 else "far"), (r, a, member)
+        # unrefined: the edge of each member's data, within 2.5 % / 0.2 deg
+        _, er0, ea0 = _landing_error(adapter, r, a)
+        assert abs(er0) < 2.5 and abs(ea0) < 0.2, (r, a, er0, ea0)
+    # the lob aimed at the near corner holds it on its centre line
+    assert adapter.plan(r_m=0.5, alpha_deg=72.0).member == "near_l72"
 
 
 def test_rethrown_landings_at_interior_targets(adapter):
-    for r, a in [(1.0, 0.0), (0.8, 30.0), (1.5, -40.0), (0.6, 10.0), (1.4, 45.0), (0.7, -55.0), (1.65, 20.0)]:
-        member, er, ea = _landing_error(adapter, r, a)
-        assert abs(er) < 3.5 and abs(ea) < 1.0, (r, a, member, er, ea)
+    for r, a in [(1.0, 0.0), (0.8, 30.0), (1.5, -40.0), (0.6, 10.0), (1.4, 45.0), (0.7, -55.0), (1.65, 20.0),
+                 (0.9, -15.0)]:
+        member, er, ea = _landing_error(adapter, r, a, refine=LIBRARY_REFINE)
+        assert abs(er) < TOL_R_PCT and abs(ea) < TOL_ALPHA_DEG, (r, a, member, er, ea)
+        assert adapter.candidates(r_m=r, alpha_deg=a)[member]["surrounded"]
 
 
 def test_a_throw_library_saves_and_loads(tmp_path):

@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="task models (`fit --task`): one task parameter in its file unit, e.g. --target d_m=1.3; "
                         "repeat for each parameter")
     p.add_argument("--h-m", type=float, help="endpoint height [m] (required by maps that take it, e.g. kernel)")
-    p.add_argument("--refine", type=int, default=0, help="Newton steps through the forward model (default 0)")
+    p.add_argument("--refine", type=int, default=None,
+                   help="Newton steps through the forward model (default 0; a library of typical throws: 1)")
     p.add_argument("--allow-extrapolation", action="store_true", help="plan outside the learned region (flagged)")
     p.add_argument("--trajectory", help="write the Cartesian trajectory CSV here (a task with an orientation track "
                                         "adds qw_nd..qz_nd and wx_radps..wz_radps)")
@@ -36,9 +37,12 @@ PLOT_SUFFIXES: tuple[str, ...] = (".png", ".pdf", ".svg")
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..core.library import is_task_library
     from ..tasks.throw.adaptation.adapter import Adapter
     from ..persistence import check_output_file
 
+    if is_task_library(args.model):
+        return _run_library(args)
     if args.target is not None or (args.r_m is None and args.alpha_deg is None):
         return _run_task(args)
     missing = [flag for flag, v in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg)) if v is None]
@@ -54,9 +58,10 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         check_output_file(args.plot, "--plot", suffixes=PLOT_SUFFIXES)
     check_int_range(args.stride, "--stride", 1, 1_000_000)
+    refine = 0 if args.refine is None else args.refine  # the adapter names its own limit
     adapter = Adapter.load(args.model)
     try:
-        plan = adapter.plan(args.r_m, np.deg2rad(args.alpha_deg), args.h_m, refine=args.refine,
+        plan = adapter.plan(args.r_m, np.deg2rad(args.alpha_deg), args.h_m, refine=refine,
                             allow_extrapolation=args.allow_extrapolation)
     except RefusedTargetError as exc:
         return _refused(exc, args.json)
@@ -122,10 +127,10 @@ def _run_task(args: argparse.Namespace) -> int:
     targets = _parse_targets(args.target)
     if args.trajectory is not None:
         check_output_file(args.trajectory, "--trajectory", suffixes=(".csv",))
-    check_int_range(args.refine, "--refine", 0, 50)
+    refine = check_int_range(0 if args.refine is None else args.refine, "--refine", 0, 50)
     adapter = TaskAdapter(TaskMap.load(args.model))
     try:
-        plan = adapter.plan(targets, refine=args.refine)
+        plan = adapter.plan(targets, refine=refine)
     except RefusedTargetError as exc:
         return _refused(exc, args.json)
     if args.trajectory:
@@ -141,6 +146,54 @@ def _run_task(args: argparse.Namespace) -> int:
     if "goal_orientation" in rec:  # a pose task: the orientation it ends in, turned by the landmark rotation
         print("goal orientation: " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["goal_orientation"].items())
               + f" (turned {rec['landmark_rotation_deg']:.3f} deg from the typical)")
+    return 0
+
+
+def _run_library(args: argparse.Namespace) -> int:
+    """``adapt`` with a library of typical trajectories (``fit --library``): the member whose
+    support holds the target plans it, and the output names the member and why."""
+    from ..core.library import LibraryAdapter, TaskLibrary
+    from ..core.motion_io import write_motion_csv
+    from ..persistence import check_output_file
+
+    for flag, value in (("--h-m", args.h_m), ("--joint-trajectory", args.joint_trajectory), ("--plot", args.plot)):
+        if value is not None:
+            raise ValidationError(f"{flag} does not apply to a library model: each member's map gives every meta "
+                                  "parameter; use --trajectory for the motion")
+    if args.allow_extrapolation:
+        raise ValidationError("--allow-extrapolation does not apply to a library model: a target no member holds "
+                              "is refused with the nearest supported one")
+    if args.target is not None:
+        if args.r_m is not None or args.alpha_deg is not None:
+            raise ValidationError("give the target either as --target NAME=VALUE or as --r-m/--alpha-deg, not both")
+        targets = _parse_targets(args.target)
+    else:
+        missing = [flag for flag, v in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg)) if v is None]
+        if missing:
+            raise ValidationError(f"a throw library needs {', '.join(missing)} (or --target NAME=VALUE)")
+        targets = {"r_m": args.r_m, "alpha_deg": args.alpha_deg}
+    if args.trajectory is not None:
+        check_output_file(args.trajectory, "--trajectory", suffixes=(".csv",))
+    library = TaskLibrary.load(args.model)
+    # one Newton step through the member's forward model closes the map's residual at the
+    # region's corners (docs/throw_library.md); without a forward model there is nothing to step
+    default_refine = 1 if all(library[name].task.has_forward for name in library.names) else 0
+    refine = check_int_range(default_refine if args.refine is None else args.refine, "--refine", 0, 50)
+    try:
+        lplan = LibraryAdapter(library).plan(targets, refine=refine)
+    except RefusedTargetError as exc:
+        return _refused(exc, args.json)
+    if args.trajectory:
+        write_motion_csv(lplan.plan.motion, lplan.plan.axes, args.trajectory)
+    rec = lplan.to_dict()
+    if args.json:
+        print_json(rec)
+        return 0
+    print(f"member:  {lplan.member}")
+    print("target:  " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["target"].items()))
+    print("meta:    " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["meta"].items()))
+    if rec.get("predicted") is not None:
+        print("predicted: " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["predicted"].items()))
     return 0
 
 

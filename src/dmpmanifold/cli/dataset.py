@@ -2,6 +2,13 @@
 
 ``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`),
 ``--jobs`` is its number of worker processes; its name goes into the file's metadata.
+
+``--member NAME|all`` (``--library`` = ``--member all``) throws the members of the throw's
+library (:mod:`dmpmanifold.tasks.throw.members`) instead of the paper's single typical throw:
+each member's design over its own (turned) box, one table with a ``member`` column naming the
+member of each row (``dmpmanifold fit`` then fits a library). The default stays the single
+throw (``--member single``): the paper's original study and every command chained on its
+data (``fit`` -> ``adapt``/``evaluate``) expect one map.
 """
 
 from __future__ import annotations
@@ -13,37 +20,77 @@ from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import check_jobs
 
+SINGLE = "single"
+"""``--member`` value of the paper's single typical throw (the default)."""
+MEMBER_DESIGNS: tuple[str, ...] = ("factorial", "uniform")
+
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("dataset", help="simulate a task/meta data set (factorial, uniform or robot design)")
     p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model or executor (default: ballistic; mujoco: the simulated cell)")
     p.add_argument("--design", choices=DESIGNS, required=True, help="data-set design over the meta box")
-    p.add_argument("--q", type=int, help="factorial: values per axis (q^3 tuples)")
-    p.add_argument("--n", type=int, help="uniform: number of tuples")
+    p.add_argument("--q", type=int, help="factorial: values per axis (q^3 tuples; per member with --member)")
+    p.add_argument("--n", type=int, help="uniform: number of tuples (per member with --member)")
     p.add_argument("--seed", type=int, help="uniform/robot_test: random seed")
     p.add_argument("--out", required=True, help="output file, .csv or .parquet")
     p.add_argument("--jobs", type=int, default=1, help="worker processes for --flight mujoco (default 1)")
+    p.add_argument("--member", default=None, metavar="NAME|all|single",
+                   help="throw a member of the throw's library (e.g. far_c0), every member (all; a 'member' "
+                        "column names each row's), or the paper's single typical throw (single, the default)")
+    p.add_argument("--library", action="store_true", help="the whole library: the same as --member all")
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..tasks.throw.dataset import simulate_dataset
-    from ..tasks.throw.executors import executor_for
     from ..data.tables import TABLE_SUFFIXES, write_table
     from ..persistence import check_output_file
 
     check_jobs(args.jobs)
+    if args.library and args.member not in (None, "all"):
+        raise ValidationError(f"--library is --member all; it contradicts --member {args.member}")
+    member = "all" if args.library else (args.member or SINGLE)
     # refuse a bad size or output path before minutes of simulation, not after
     if args.design == "factorial" and args.q is not None:
         factorial_size(args.q)
     if args.design == "uniform" and args.n is not None and args.n > MAX_DESIGN_TUPLES:
         raise ValidationError(f"--n {args.n:,} is above the limit of {MAX_DESIGN_TUPLES:,} tuples")
+    if member != SINGLE:
+        return _run_members(args, member)
     check_output_file(args.out, "--out", suffixes=TABLE_SUFFIXES)
+
+    from ..tasks.throw.dataset import simulate_dataset
+    from ..tasks.throw.executors import executor_for
 
     executor = executor_for(args.flight, n_jobs=args.jobs)
     df, meta = simulate_dataset(args.design, q=args.q, n=args.n, seed=args.seed, executor=executor)
     path = write_table(df, args.out, meta)
     failed = f", {meta['n_failed']} failed throw(s) dropped" if meta.get("n_failed") else ""
     print(f"wrote {len(df)} throws ({args.design}, {executor.name}{failed}) to {path}")
+    return 0
+
+
+def _run_members(args: argparse.Namespace, member: str) -> int:
+    """``--member NAME|all``: the members' throws under an analytic flight model, one table."""
+    from ..data.tables import TABLE_SUFFIXES, write_table
+    from ..persistence import check_output_file
+    from ..tasks.throw.members import library_dataset, member_names
+    from ..tasks.throw.task import TASK_FLIGHTS
+
+    names = member_names(member)
+    if args.flight not in TASK_FLIGHTS:
+        raise ValidationError(f"--member throws with an analytic flight model ({', '.join(TASK_FLIGHTS)}), "
+                              f"not --flight {args.flight}")
+    if args.design not in MEMBER_DESIGNS:
+        raise ValidationError(f"--member takes --design {' or '.join(MEMBER_DESIGNS)}, not {args.design}")
+    if args.design == "factorial" and args.q is None:
+        raise ValidationError("--design factorial needs --q (values per axis)")
+    if args.design == "uniform" and args.n is None:
+        raise ValidationError("--design uniform needs --n (throws per member)")
+    if args.seed is not None and args.seed < 0:
+        raise ValidationError(f"--seed must be a non-negative integer, got {args.seed}")
+    check_output_file(args.out, "--out", suffixes=TABLE_SUFFIXES)
+    df, meta = library_dataset(names, args.flight, args.design, q=args.q or 2, n=args.n, seed=args.seed or 0)
+    path = write_table(df, args.out, meta)
+    print(f"wrote {len(df)} throws of {len(names)} member(s) ({args.design}, {args.flight}) to {path}")
     return 0

@@ -1,4 +1,10 @@
-"""``dmpmanifold fit``: learn a task->meta map from a data-set file."""
+"""``dmpmanifold fit``: learn a task->meta map from a data-set file.
+
+A table with a ``member`` column (``dmpmanifold dataset --member ...``), or ``--library``,
+fits the throw's library instead (:class:`~dmpmanifold.core.library.TaskLibrary`: one map
+per member, of the member's own task ``throw_member``), saved as a library folder
+(:meth:`~dmpmanifold.core.library.TaskLibrary.save`).
+"""
 
 from __future__ import annotations
 
@@ -31,6 +37,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "Eq. 9 (every input for every output) and the PCA grouping of the training data "
                         "(auto, default), the PCA grouping itself (analysis) or Eq. 9 (all)")
     p.add_argument("--seed", type=int, default=0, help="random seed (validation split, initialisation)")
+    p.add_argument("--library", action="store_true",
+                   help="fit the throw's library (one map per member) from a table with a 'member' column; "
+                        "implied by such a column")
     p.set_defaults(func=run)
     return p
 
@@ -42,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
     from ..persistence import check_bundle_target
 
     _refuse_data_as_out(args.data, args.out)
+    if args.library or _has_member_column(args.data):
+        return _fit_library(args)
     check_bundle_target(args.out)  # refuse a foreign target before fitting, not after
     if args.task is not None:
         return _fit_task(args)
@@ -106,6 +117,62 @@ def _fit_task(args: argparse.Namespace) -> int:
     path = model.save(args.out)
     print(f"fitted {args.method} map of task {task.name!r} {','.join(model.inputs)} -> {','.join(model.outputs)} "
           f"on {len(table)} rows; wrote {path}")
+    return 0
+
+
+def _has_member_column(data: str) -> bool:
+    """Whether the data-set file's header names a ``member`` column (False if it cannot be read)."""
+    from ..core.library import MEMBER_COLUMN
+    from ..data.tables import read_table
+
+    try:
+        table, _ = read_table(data, required=())
+    except (ValidationError, OSError, ValueError):
+        return False  # the ordinary fit reads it again and says what is wrong
+    return MEMBER_COLUMN in table.columns
+
+
+def _fit_library(args: argparse.Namespace) -> int:
+    """``fit`` of a table with a ``member`` column: the throw's library, one map per member.
+
+    Each member's map is the generic :class:`~dmpmanifold.core.task_map.TaskMap` of its
+    :class:`~dmpmanifold.tasks.throw.members.ThrowMember` (flight from the file's metadata),
+    so the saved library rebuilds its members by name.
+    """
+    from ..core.library import MEMBER_COLUMN, TaskLibrary, is_task_library
+    from ..data.tables import read_table
+    from ..tasks.throw.members import MEMBERS, ThrowMember
+    from ..tasks.throw.task import DEFAULT_FLIGHT, TASK_FLIGHTS
+
+    for flag, value in (("--inputs", args.inputs), ("--outputs", args.outputs), ("--n-kernels", args.n_kernels),
+                        ("--task", args.task)):
+        if value is not None:
+            raise ValidationError(f"{flag} does not apply to a library fit: each member's task names its inputs "
+                                  "and outputs")
+    if args.input_groups != "auto":
+        raise ValidationError("--input-groups does not apply to a library fit")
+    out = Path(args.out)
+    if out.exists() and not (out.is_dir() and (is_task_library(out) or not any(out.iterdir()))):
+        raise ValidationError(f"--out {args.out} exists and is not a task library; choose another path or remove it")
+    table, meta = read_table(args.data, required=())  # the member column is text: checked here
+    if MEMBER_COLUMN not in table.columns:
+        raise ValidationError(f"--library needs a {MEMBER_COLUMN!r} column naming each row's member "
+                              f"(dmpmanifold dataset --member all); {args.data} has {list(table.columns)}")
+    names = list(dict.fromkeys(str(v) for v in table[MEMBER_COLUMN]))  # in the file's order
+    unknown = [n for n in names if n not in MEMBERS]
+    if unknown:
+        raise ValidationError(f"column {MEMBER_COLUMN!r} names unknown throw member(s) {unknown}; "
+                              f"members: {', '.join(MEMBERS)}")
+    flight = meta.get("flight", DEFAULT_FLIGHT) if isinstance(meta, dict) else DEFAULT_FLIGHT
+    if flight not in TASK_FLIGHTS:
+        raise ValidationError(f"{args.data}: flight {flight!r} of the data is not an analytic model "
+                              f"({', '.join(TASK_FLIGHTS)}); a member's forward model needs one")
+    library = TaskLibrary({n: ThrowMember(n, flight=flight) for n in names}, estimator=args.method,
+                          random_state=args.seed)
+    library.fit(table, info={"data": str(args.data), "data_metadata": meta})
+    path = library.save(args.out)
+    print(f"fitted {args.method} library of {len(names)} member(s) ({', '.join(names)}) on {len(table)} rows; "
+          f"wrote {path}")
     return 0
 
 

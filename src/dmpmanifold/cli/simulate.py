@@ -2,6 +2,10 @@
 
 ``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`):
 an analytic flight model or ``mujoco``, the simulated cell.
+
+``--member NAME`` throws a member of the throw's library (:mod:`dmpmanifold.tasks.throw.members`)
+instead: its own typical throw turned by its aim, world-frame endpoint and landing, under an
+analytic flight model (the member's forward model, as ``adapt`` re-throws its plans).
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--beta-deg", type=float, required=True, help="endpoint azimuth [deg], 0 = straight ahead")
     p.add_argument("--h-m", type=float, required=True, help="endpoint height above the floor [m]")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument("--member", metavar="NAME", help="throw this member of the throw's library (e.g. far_l57) "
+                   "instead of the paper's single typical throw")
     p.set_defaults(func=run)
     return p
 
@@ -50,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.executors import executor_for
     from ..tasks.throw.simulate import simulate_throws
 
+    if args.member is not None:
+        return _run_member(args)
     executor = executor_for(args.flight)
     res = simulate_throws([args.R_m], [np.deg2rad(args.beta_deg)], [args.h_m], executor=executor)
     rec = throw_record(res)
@@ -63,4 +71,43 @@ def run(args: argparse.Namespace) -> int:
               f"speed {rel['speed_mps']:.4f} m/s")
         print(f"landing:      r = {landing['r_m']:.4f} m, alpha = {landing['alpha_deg']:.3f} deg "
               f"after {landing['flight_time_s']:.4f} s of flight")
+    return 0
+
+
+def _run_member(args: argparse.Namespace) -> int:
+    """``simulate --member NAME``: the member's motion to the endpoint (inside its box) and its throw."""
+    from ..errors import ValidationError
+    from ..tasks.throw.members import ThrowMember, member_names
+    from ..tasks.throw.task import TASK_FLIGHTS
+
+    (name,) = member_names(args.member)
+    if args.flight not in TASK_FLIGHTS:
+        raise ValidationError(f"--member throws with an analytic flight model ({', '.join(TASK_FLIGHTS)}), "
+                              f"not --flight {args.flight}")
+    task = ThrowMember(name, flight=args.flight)
+    meta_si = np.array([args.R_m, np.deg2rad(args.beta_deg), args.h_m])  # (3,) SI
+    box = task.world_box
+    for flag, key, v in (("--R-m", "R_m", args.R_m), ("--beta-deg", "beta_deg", args.beta_deg), ("--h-m", "h_m", args.h_m)):
+        lo, hi = box[key]
+        if not np.isfinite(v) or not lo - 1e-9 <= v <= hi + 1e-9:
+            raise ValidationError(f"{flag} {v:g} is outside member {name!r}'s box {lo:g} .. {hi:g}")
+    motion = task.motion([args.R_m], [meta_si[1]], [args.h_m])  # checks the box, as adapt's plans
+    shot = task.throw(meta_si)
+    rel, landing = shot["release"], shot["landing"]
+    rec = {"member": name, "flight": args.flight, "aim_deg": task.aim_deg,
+           "meta": {"R_m": args.R_m, "beta_deg": args.beta_deg, "h_m": args.h_m},
+           "motion": {"duration_s": float(motion.t[-1] - motion.t[0]), "n_samples": int(motion.t.shape[-1]),
+                      "endpoint_m": np.asarray(motion.position)[..., -1, :].reshape(3)},
+           "release": rel,
+           "landing": {"r_m": landing["r_m"], "alpha_deg": float(np.rad2deg(landing["alpha_rad"])),
+                       "position_m": landing["position_m"], "flight_time_s": landing["flight_time_s"]}}
+    if args.json:
+        print_json(rec)
+        return 0
+    print(f"member:       {name} (aim {task.aim_deg:+g} deg), flight model: {args.flight}")
+    print(f"endpoint:     R = {args.R_m:.4f} m, beta = {args.beta_deg:.3f} deg, h = {args.h_m:.4f} m")
+    print(f"release:      t = {rel['time_s']:.4f} s at {np.round(rel['position_m'], 4).tolist()} m, "
+          f"speed {rel['speed_mps']:.4f} m/s")
+    print(f"landing:      r = {rec['landing']['r_m']:.4f} m, alpha = {rec['landing']['alpha_deg']:.3f} deg "
+          f"after {landing['flight_time_s']:.4f} s of flight")
     return 0

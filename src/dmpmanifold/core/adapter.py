@@ -320,7 +320,10 @@ class TaskAdapter:
             predicted = ts.as_dict(ts.from_si(self._forward_si(meta_si)))
         feasible, reason = None, ""
         target_d = ts.as_dict(x)
-        if self.task.has_feasible:
+        in_box = bool(np.all((meta_si >= self._meta_low_si) & (meta_si <= self._meta_high_si)))
+        if self.task.has_feasible and self.task.box_verified and in_box:
+            feasible, reason = True, "inside the meta box the task checked ahead of time"
+        elif self.task.has_feasible:
             feasible, reason = self.task.feasible(motion)
             feasible = bool(feasible)
             if not feasible:

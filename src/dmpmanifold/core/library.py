@@ -44,7 +44,7 @@ from typing import Any, Iterator, Literal, Mapping
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial import ConvexHull, Delaunay, QhullError
 
 from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 from ..persistence import (
@@ -75,6 +75,10 @@ _FORMAT_VERSION = 1
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
 #: margins closer than this count as equal (then the library's order decides)
 _TIE = 1e-9
+#: a target is *surrounded* by a member's data when the Delaunay cell of the training targets
+#: holding it has no edge longer than this many times the 90th percentile of the cells'
+#: longest edges (standardised coordinates): a cell bridging a gap of the data is not data
+SURROUND_FACTOR = 2.0
 
 
 def _check_name(name: Any) -> str:
@@ -383,7 +387,7 @@ class LibraryPlan:
         The member that planned the motion.
     why : dict
         The choice, with the rule's numbers: ``rule`` (``"margin"`` or ``"error"``),
-        ``candidates`` (``{member: {"margin": m, "error": e or None}}`` of every member whose
+        ``candidates`` (``{member: {"margin": m, "error": e or None, "surrounded": bool}}`` of every member whose
         support holds the target, in the order tried), ``score`` (the chosen member's number
         under the rule), ``skipped`` (``{member: reason}`` of candidates tried first whose
         motion the task's feasibility check refused).
@@ -428,8 +432,38 @@ class _MemberSupport:
         except QhullError:  # degenerate: the support is its range (as TrainingSupport decides)
             self.facets = None
 
+        # the data's own cells: the hull also holds targets in concave gaps of a non-convex
+        # landing region, where the member's map extrapolates (the lob's short radii at wide
+        # azimuths); a cell whose longest edge is far above the typical one spans such a gap
+        self.cells, self.cell_ok = None, None
+        if z.shape[1] >= 2 and len(z) > z.shape[1]:
+            try:
+                tri = Delaunay(z)
+            except QhullError:
+                tri = None
+            if tri is not None and len(tri.simplices):
+                pts = z[tri.simplices]  # (n_cells, k + 1, k)
+                edges = np.linalg.norm(pts[:, :, None, :] - pts[:, None, :, :], axis=-1)  # (n_cells, k+1, k+1)
+                longest = edges.reshape(len(pts), -1).max(axis=1)  # (n_cells,)
+                self.cells = tri
+                self.cell_ok = longest <= SURROUND_FACTOR * float(np.percentile(longest, 90))
+
     def holds(self, X: np.ndarray) -> bool:
         return bool(self.support.in_range(X)[0] and self.support.in_hull(X)[0])
+
+    def surrounded(self, x: np.ndarray) -> bool:
+        """Whether the member's training targets surround ``x`` ((k,), table units) closely.
+
+        True when the Delaunay cell of the training targets holding ``x`` is no longer than
+        :data:`SURROUND_FACTOR` times the typical cell (90th percentile of the cells' longest
+        edges); True as well for one task parameter or a degenerate triangulation (then the
+        range and hull are the whole test).
+        """
+        if self.cells is None:
+            return True
+        z = (x - self.support.low) / self.support.scale  # (k,)
+        cell = int(self.cells.find_simplex(z[None, :])[0])
+        return bool(cell >= 0 and self.cell_ok[cell])
 
     def margin(self, x: np.ndarray) -> float:
         """Distance of ``x`` to the support's edge, in units of the member's training span per input.
@@ -469,6 +503,11 @@ class LibraryAdapter:
     every member, so the errors compare). It costs one forward-model call per candidate and
     ranks by the map's error where the margin only guesses it; the benchmark
     (``benchmarks/check_throw_library.py``) measures both.
+
+    Either way, members whose training targets *surround* the target
+    (:meth:`_MemberSupport.surrounded`: the Delaunay cell of the data holding it is no longer
+    than :data:`SURROUND_FACTOR` times a typical cell) come before members whose hull holds it
+    only across a gap of the data (a non-convex landing region), whatever their number.
 
     Either way the rule is deterministic: candidates are ranked by the rule's number, numbers
     within ``1e-9`` count as equal and then the library's order decides. If the task's
@@ -540,12 +579,14 @@ class LibraryAdapter:
         for i, (name, sup) in enumerate(self._supports.items()):
             if sup.holds(X):
                 err = self._predicted_error(name, x) if self.rule == "error" else None
-                found.append((name, i, sup.margin(x), err))
+                found.append((name, i, sup.margin(x), err, sup.surrounded(x)))
+        # members whose data surround the target first (a hull bridging a gap of the data
+        # holds targets the member barely reaches), then by the rule's number
         if self.rule == "error":
-            found.sort(key=lambda c: (round(c[3] / _TIE), c[1]))
+            found.sort(key=lambda c: (not c[4], round(c[3] / _TIE), c[1]))
         else:
-            found.sort(key=lambda c: (-round(c[2] / _TIE), c[1]))
-        return {name: {"margin": m, "error": e} for name, _, m, e in found}
+            found.sort(key=lambda c: (not c[4], -round(c[2] / _TIE), c[1]))
+        return {name: {"margin": m, "error": e, "surrounded": s} for name, _, m, e, s in found}
 
     def nearest(self, x: np.ndarray) -> tuple[str, dict[str, float]]:
         """The member and its training target nearest to ``x`` ((k,), table units) over all members.

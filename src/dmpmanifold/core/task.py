@@ -262,6 +262,18 @@ class Task(ABC):
     def has_feasible(self) -> bool:
         return type(self).feasible is not Task.feasible
 
+    @property
+    def box_verified(self) -> bool:
+        """Whether :meth:`feasible` was checked ahead of time over the whole meta box.
+
+        A task returns True only when a box check backs it (the throw's
+        ``benchmarks/check_arm_box.py``, its members' ``member_arm_check``, each run by a
+        test): the adapter then skips the per-plan motion check for meta parameters inside
+        the box, as the paper's run time does, and still checks any plan that leaves it.
+        Default False: every plan is checked.
+        """
+        return False
+
     def check_data(self, table: Any, source: str = "data") -> None:
         """Refuse a data table that lacks one of this task's parameters (naming it).
 

@@ -57,12 +57,18 @@ __all__ = [
     "VARIANTS",
     "AIMS_DEG",
     "MEMBERS",
+    "LIBRARY_REFINE",
     "ThrowMember",
     "throw_member",
     "member_design",
     "simulate_member_dataset",
     "member_arm_check",
     "throw_library",
+    "PAPER_REGION",
+    "member_names",
+    "library_dataset",
+    "library_coverage",
+    "member_ranges",
 ]
 
 
@@ -84,9 +90,18 @@ meta box (:data:`~dmpmanifold.tasks.throw.columns.META_BOX`), over which the HP6
 (:func:`member_arm_check`). ``near`` and ``far`` come from the search of
 ``tools/design/search_typical_throw.py`` with other objectives (docs/throw_library.md)."""
 
-NEAR_AIMS_DEG: tuple[float, ...] = (-36.0, 36.0)
+NEAR_AIMS_DEG: tuple[float, ...] = (-72.0, -36.0, 36.0, 72.0)
 """Azimuths the lob is turned to [deg]: its short radii reach alpha ~+-40 deg about its aim
-over the box, so two aims cover alpha +-72 deg (and overlap about alpha 0)."""
+over the box, so +-36 cover alpha +-72 deg (and overlap about alpha 0); but its landing
+region is not convex, so the paper's near corners (0.5 m, +-72 deg) lie in a gap of the
++-36 members' data (re-thrown 4.2-4.4 % off). The +-72 members hold them on their centre
+line (docs/throw_library.md)."""
+
+LIBRARY_REFINE: int = 1
+"""Gauss-Newton steps the library's plans take by default (``adapt``, the benchmark, the
+study): unrefined, the kernel maps land the paper's corners 1.7-2.3 % off (the edge of each
+member's data); one step through the member's forward model brings every required target
+within today's interior tolerance (1.13 % / 0.08 deg at worst, docs/throw_library.md)."""
 
 AIMS_DEG: tuple[float, ...] = (-57.0, -28.5, 0.0, 28.5, 57.0)
 """Azimuths the far throw is turned to [deg]: it lands over its whole radial band within
@@ -112,7 +127,7 @@ MEMBERS: Mapping[str, MemberSpec] = MappingProxyType({
     **{_member_name("far", a): MemberSpec("far", a) for a in AIMS_DEG},
 })
 """The library's members by name (``"far_l28p5"``: the far throw aimed 28.5 deg left, anticlockwise);
-the lob turned +-36 deg covers the short radii."""
+the lob turned +-36 and +-72 deg covers the short radii."""
 
 
 def _rot_z(angle_rad: float) -> np.ndarray:
@@ -162,6 +177,13 @@ class ThrowMember(ThrowTask):
         self.task_space = ParameterSpace({n: self._shift(n, (local_task[n].low, local_task[n].high)) for n in TASK_COLUMNS})
         self.local_typical = self.typical
         self.typical = Typical(self.typical.times, self.typical.positions @ self._Rz.T, self.typical.axes)
+
+    @property
+    def box_verified(self) -> bool:
+        """True at full speed: each member's typical throw is followed by the HP6 over its whole
+        box ahead of time (:func:`member_arm_check`, run for every member by
+        ``tests/test_throw_library.py`` and ``benchmarks/check_throw_library.py``)."""
+        return self.arm is None and self.max_speed_ratio == 1.0
 
     def _shift(self, name: str, bounds: tuple[float, float]) -> tuple[float, float]:
         lo, hi = bounds
@@ -213,6 +235,36 @@ class ThrowMember(ThrowTask):
                                        "beta_deg": tuple(b - self.aim_deg for b in lo["beta_deg"])})
         goal = endpoint_position(R, beta_l + self.aim_rad, h)  # (n, 3)
         return self.tdmp.rollout(np.broadcast_to(self.typical.start, goal.shape), goal, dt=dt_s or self.config.dt_s)
+
+    def throw(self, meta_si: Any) -> dict[str, Any]:
+        """One throw of world meta ``(R_m, beta_rad, h_m)`` (3,): its release and landing, world frame.
+
+        The local throw's release (:meth:`ThrowTask.outcomes`' rule) and flight, turned by the
+        aim: ``release`` (``time_s``, ``position_m`` (3,), ``velocity_mps`` (3,), ``speed_mps``)
+        and ``landing`` (``r_m``, ``alpha_rad``, ``position_m`` (3,), ``flight_time_s``).
+
+        Raises
+        ------
+        ValidationError
+            The ball is released below the landing plane.
+        """
+        from .constants import LANDING_HEIGHT_M
+        from .flight import land, release_velocity
+
+        m = self.to_local(meta_si)  # (1, 3)
+        R, beta, h = self._check_meta(m)
+        tt = self.throwing
+        rel = tt.release_from_transforms(tt.transforms_to(endpoint_position(R, beta, h)))
+        v = release_velocity(self.flight, rel.velocity_mps, R, beta, tt.R_max_m)  # (1, 3) local
+        if rel.position_m[0, 2] < LANDING_HEIGHT_M:
+            raise ValidationError(f"member {self.member!r}: the ball is released below the landing plane")
+        landing = land(self.flight, rel.position_m, v, checked=True)
+        Rz = self._Rz
+        q = Rz @ landing.position_m[0]  # (3,) world
+        return {"release": {"time_s": float(rel.time_s[0]), "position_m": Rz @ rel.position_m[0],
+                            "velocity_mps": Rz @ v[0], "speed_mps": float(np.linalg.norm(v[0]))},
+                "landing": {"r_m": float(np.hypot(q[0], q[1])), "alpha_rad": float(np.arctan2(q[1], q[0])),
+                            "position_m": q, "flight_time_s": float(landing.time_s[0])}}
 
     # ------------------------------------------------------------------ records
     def options(self) -> dict[str, Any]:
@@ -336,3 +388,92 @@ def throw_library(flight: str = DEFAULT_FLIGHT, q: int | tuple[int, int, int] = 
     tables = {m: simulate_member_dataset(t, "factorial", q=q) for m, t in tasks.items()}
     return TaskLibrary(tasks, estimator=estimator, random_state=random_state).fit(
         tables, info={"flight": flight, "design": "factorial", "q": q if isinstance(q, int) else list(q)})
+
+
+# ------------------------------------------------------------------ command-line helpers
+PAPER_REGION: Mapping[str, tuple[float, float]] = MappingProxyType({"r_m": (0.5, 1.8), "alpha_deg": (-72.0, 72.0)})
+"""The paper's ballistic landing region (Section 4.3): the region the library is to cover."""
+
+
+def member_names(spec: str | None) -> tuple[str, ...]:
+    """Members named by a ``--member`` value: ``"all"`` (every member, in order) or one name.
+
+    Raises
+    ------
+    ValidationError
+        An unknown name: one line naming the members.
+    """
+    if spec == "all":
+        return tuple(MEMBERS)
+    if not isinstance(spec, str) or spec not in MEMBERS:
+        raise ValidationError(f"unknown throw member {spec!r}; members: {', '.join(MEMBERS)} (or all)")
+    return (spec,)
+
+
+def library_dataset(members: tuple[str, ...], flight: str = DEFAULT_FLIGHT,
+                    design: Literal["factorial", "uniform"] = "factorial", *, q: int | tuple[int, int, int] = 7,
+                    n: int | None = None, seed: int = 0) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """One table of the members' throws with a :data:`~dmpmanifold.core.library.MEMBER_COLUMN` column.
+
+    Each member throws the same design over its own box (a uniform design: the same ``seed``
+    for every member, i.e. the same local throws turned by each aim).
+
+    Returns
+    -------
+    table : DataFrame
+        ``member, R_m, beta_deg, h_m, r_m, alpha_deg``, the members one after the other.
+    metadata : dict
+        ``flight``, ``design``, ``q``/``n``/``seed``, ``task`` (``"throw_member"``), ``members``,
+        ``n`` (rows).
+    """
+    from ... import __version__
+
+    tables = [simulate_member_dataset(_member_task(m, flight), design, q=q, n=n, seed=seed, member_column=True)
+              for m in members]
+    df = pd.concat(tables, ignore_index=True)
+    meta = {"flight": flight, "design": design, "q": q if design == "factorial" else None,
+            "n": int(len(df)), "seed": seed if design == "uniform" else None, "package_version": __version__,
+            "task": "throw_member", "members": list(members)}
+    return df, meta
+
+
+def library_coverage(library: TaskLibrary, n_r: int = 53, n_alpha: int = 97,
+                     region: Mapping[str, tuple[float, float]] = PAPER_REGION) -> dict[str, Any]:
+    """Fraction of an ``n_r x n_alpha`` grid over ``region`` (r_m, alpha_deg) that some member supports.
+
+    A member supports a target when its learned support (range and convex hull of its
+    training targets) holds it, as :class:`~dmpmanifold.core.library.LibraryAdapter` decides.
+
+    Returns
+    -------
+    dict
+        ``region``, ``grid`` [n_r, n_alpha], ``fraction`` (union), ``per_member``
+        ``{name: fraction}``, ``n_missed`` and up to 10 ``missed`` targets ``[r_m, alpha_deg]``.
+    """
+    from ...core.support import TrainingSupport
+
+    rr, aa = np.meshgrid(np.linspace(*region["r_m"], n_r), np.linspace(*region["alpha_deg"], n_alpha), indexing="ij")
+    X = np.column_stack([rr.ravel(), aa.ravel()])  # (n_r n_alpha, 2) table units
+    held = {}
+    for name in library:
+        m = library[name]
+        sup = TrainingSupport(m.train_inputs_, tuple(m.task.task_space.names))
+        held[name] = sup.in_range(X) & sup.in_hull(X)  # (n,)
+    union = np.logical_or.reduce(list(held.values()))
+    miss = X[~union]
+    return {"region": {k: list(v) for k, v in region.items()}, "grid": [n_r, n_alpha], "fraction": float(union.mean()),
+            "per_member": {k: float(v.mean()) for k, v in held.items()}, "n_missed": int(len(miss)),
+            "missed": miss[:10].tolist()}
+
+
+def member_ranges(member: str, flight: str = DEFAULT_FLIGHT, q: int = 11, arm_q: int = 3) -> dict[str, Any]:
+    """A member's world box, its landing ranges over a ``q^3`` factorial and its HP6 check (``arm_q^3``)."""
+    task = _member_task(member, flight)
+    data = simulate_member_dataset(task, "factorial", q=q)
+    arm = member_arm_check(task, q=arm_q)
+    return {"variant": task.spec.variant, "aim_deg": task.aim_deg, "box": task.world_box,
+            "r_m": [float(data.r_m.min()), float(data.r_m.max())],
+            "alpha_deg": [float(data.alpha_deg.min()), float(data.alpha_deg.max())],
+            "r_minus_R_min_m": float((data.r_m - data.R_m).min()),
+            "arm": {"q": arm_q, "n_ok": int(arm["n_ok"]), "n": int(arm["n"]), "all_ok": bool(arm["all_ok"]),
+                    "fastest": arm["fastest"], "min_limit_margin_deg": float(min(arm["min_limit_margin_deg"].values()))}}

@@ -196,6 +196,13 @@ class ThrowTask(Task):
         period = self.config.dt_s if dt is None else positive_float(dt, "dt", maximum=1.0)
         return self.throwing.tdmp.rollout(marks.start, marks.goal, dt=period)
 
+    @property
+    def box_verified(self) -> bool:
+        """True for the shipped typical throw on the default arm at full speed: every endpoint of
+        the box was followed by the HP6 ahead of time (``benchmarks/check_arm_box.py``; a test runs
+        the check), so a plan inside the box needs no per-plan motion check."""
+        return self.config == ThrowConfig() and self.arm is None and self.max_speed_ratio == 1.0
+
     def options(self) -> dict[str, Any]:
         """``{"flight": ..., "max_speed_ratio": ...}``: a model bundle rebuilds this task with them."""
         return {"flight": self.flight, "max_speed_ratio": float(self.max_speed_ratio)}

@@ -19,6 +19,9 @@ from ....study.render import Block, render_html, render_markdown
 from .config import StudyConfig
 from .findings import PAPER
 
+#: the paper's ballistic ranges (Section 4.3), beside the library's coverage
+PAPER_RANGES_BALLISTIC = {"r_m": (0.5, 1.8), "alpha_deg": (-72.0, 72.0)}
+
 
 
 def _pct(x: float) -> str:
@@ -182,6 +185,37 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("table", (["training set (size)", "ours MSAE r % (SD, %)", "ours MAE alpha deg (SD, deg)",
                          "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)"], rows)))
     b.append(("figure", ("table1.png", "Table I as bars (robot test set).")))
+
+    # -- the library of typical throws ------------------------------------------------------
+    lib = results.get("library")
+    if lib:
+        cov = lib["coverage"]
+        reg = lib["paper_region"]
+        b.append(("h2", "The library of typical throws (paper Section 3)"))
+        b.append(("p", f"One typical throw lands within a part of the paper's ballistic region; the library's "
+                       f"{len(lib['members'])} members (the throw turned to several aims, a lob and a far throw; "
+                       f"docs/throw_library.md) are each fitted on a {lib['q_train']}^3 factorial of their own box. "
+                       f"Their learned supports together hold {_pct(cov['fraction'])} of the paper's region "
+                       f"r {reg['r_m'][0]:g}–{reg['r_m'][1]:g} m × alpha {reg['alpha_deg'][0]:+g}..{reg['alpha_deg'][1]:+g}° "
+                       f"({cov['grid'][0]}×{cov['grid'][1]} grid, ballistic flight)."))
+        paper = PAPER_RANGES_BALLISTIC
+        b.append(("table", (["", "r [m]", "alpha [deg]", "covered"],
+                            [["paper's ranges (ballistic)", f"{paper['r_m'][0]:g} .. {paper['r_m'][1]:g}",
+                              f"{paper['alpha_deg'][0]:+g} .. {paper['alpha_deg'][1]:+g}", ""],
+                             ["library (union of supports)", f"{reg['r_m'][0]:g} .. {reg['r_m'][1]:g}",
+                              f"{reg['alpha_deg'][0]:+g} .. {reg['alpha_deg'][1]:+g}", _pct(cov["fraction"])]])))
+        b.append(("p", f"Map errors per member: each member's own uniform test set, planned by its map "
+                       f"({lib['refine']} Gauss-Newton step(s) through its forward model) and re-thrown."))
+        rows = []
+        for name, m in lib["members"].items():
+            if m["n_scored"]:
+                rows.append([name, f"{m['aim_deg']:+g}", f"{m['n_scored']}/{m['n_test']}", _pct(m["r_mae_frac"]),
+                             _pct(m["r_max_frac"]), _deg(m["alpha_mae_deg"]), _deg(m["alpha_max_deg"]),
+                             _pct(cov["per_member"][name])])
+            else:
+                rows.append([name, f"{m['aim_deg']:+g}", f"0/{m['n_test']}", "-", "-", "-", "-", _pct(cov["per_member"][name])])
+        b.append(("table", (["member", "aim [deg]", "scored", "MAE r", "max r", "MAE alpha", "max alpha",
+                             "share of the region"], rows)))
 
     # -- statistics -----------------------------------------------------------------------
     b.append(("h2", "5. Statistics (paper Section 4.6)"))

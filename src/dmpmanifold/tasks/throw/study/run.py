@@ -148,6 +148,15 @@ def run_study(
     timed("throw_box_and_data", t)
 
     t = time.perf_counter()
+    # the library of typical throws (issue 13): coverage of the paper's region, map errors per member
+    from ..members import LIBRARY_REFINE
+
+    lib_item = (5, 20, LIBRARY_REFINE) if cfg.quick else (7, cfg.test_n, LIBRARY_REFINE)
+    results["library"] = _run_units(cache, "library", ("seed",), cfg, steps.unit_library, [lib_item], 1,
+                                    "library of throws", progress)[lib_item]
+    timed("library", t)
+
+    t = time.perf_counter()
     from .findings import study_findings, study_statistics
 
     results["statistics"] = study_statistics(results, cfg)

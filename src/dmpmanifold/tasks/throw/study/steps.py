@@ -220,3 +220,45 @@ def typical_throw_data(task: Any = None) -> dict[str, Any]:
         "release_time_s": float(rel.time_s[0]), "release_position_m": p_rel, "release_velocity_mps": v_rel,
         "flight_m": flight,
     }
+
+
+def unit_library(cfg_dict: dict[str, Any], q_train: int, n_test: int, refine: int) -> dict[str, Any]:
+    """The throw's library (issue 13), ballistic: coverage of the paper's region and per-member map errors.
+
+    Each member (:data:`~dmpmanifold.tasks.throw.members.MEMBERS`) is fitted on its ``q_train^3``
+    factorial; the union's coverage of r 0.5-1.8 m x alpha +-72 deg is the fraction of a
+    53 x 97 grid some member's support holds. A member's map errors: its own uniform test set
+    (``n_test`` throws over its box, seed derived from the study's), each landing planned by
+    the member's own adapter (``refine`` Gauss-Newton steps) and re-thrown through its forward
+    model; absolute errors in r [m and fraction of r] and alpha [deg].
+    """
+    from ....core.adapter import TaskAdapter
+    from ..members import PAPER_REGION, library_coverage, simulate_member_dataset, throw_library
+
+    cfg = StudyConfig(**cfg_dict)
+    lib = throw_library("ballistic", q=q_train)
+    members: dict[str, Any] = {}
+    for name in lib:
+        m = lib[name]
+        task, adapter = m.task, TaskAdapter(m)
+        test = simulate_member_dataset(task, "uniform", n=n_test, seed=derived_seed(cfg.seed, "library", name) % 2**31)
+        r_err, a_err, refused = [], [], 0
+        for r, a in zip(test.r_m, test.alpha_deg):
+            try:
+                plan = adapter.plan(r_m=float(r), alpha_deg=float(a), refine=refine)
+            except Exception:  # noqa: BLE001 - a target outside the member's support: counted, not scored
+                refused += 1
+                continue
+            y = task.forward(plan.meta_si)  # (2,) SI
+            r_err.append(abs(float(y[0]) - r) / r)
+            a_err.append(abs(float(np.rad2deg(y[1])) - a))
+        re, ae = np.array(r_err), np.array(a_err)
+        members[name] = {"aim_deg": float(task.aim_deg), "variant": task.spec.variant, "n_test": int(n_test),
+                         "n_scored": int(len(re)), "n_refused": int(refused),
+                         "r_mae_frac": float(re.mean()) if len(re) else None,
+                         "r_max_frac": float(re.max()) if len(re) else None,
+                         "alpha_mae_deg": float(ae.mean()) if len(ae) else None,
+                         "alpha_max_deg": float(ae.max()) if len(ae) else None}
+    cov = library_coverage(lib)
+    return {"flight": "ballistic", "q_train": int(q_train), "refine": int(refine), "coverage": cov,
+            "paper_region": {k: list(v) for k, v in PAPER_REGION.items()}, "members": members}

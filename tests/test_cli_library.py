@@ -1,0 +1,94 @@
+"""The command line on the throw's library: dataset --member -> fit (a library) -> ranges --library -> simulate --member.
+
+Runs the real console script from a temporary folder with relative paths (as a user would).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from dmpmanifold.core.library import TaskLibrary, is_task_library
+from dmpmanifold.tasks.throw.members import MEMBERS, ThrowMember
+
+SCRIPT = Path(sys.executable).parent / "dmpmanifold"
+
+
+def _run(cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(SCRIPT), *args], cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("cli_library")
+
+
+def test_dataset_fit_ranges_simulate(folder):
+    p = _run(folder, "dataset", "--design", "factorial", "--q", "4", "--member", "all", "--out", "lib.csv")
+    assert p.returncode == 0, p.stderr
+    header = (folder / "lib.csv").read_text().splitlines()[1]
+    assert header.split(",")[0] == "member"
+    p = _run(folder, "fit", "--data", "lib.csv", "--out", "libmodel")
+    assert p.returncode == 0, p.stderr
+    assert is_task_library(folder / "libmodel")
+    lib = TaskLibrary.load(folder / "libmodel")
+    assert lib.names == tuple(MEMBERS) and isinstance(lib["far_c0"].task, ThrowMember)
+
+    p = _run(folder, "ranges", "--library", "--q", "5", "--train-q", "5", "--arm-q", "2", "--json")
+    assert p.returncode == 0, p.stderr
+    rec = json.loads(p.stdout)
+    assert set(rec["members"]) == set(MEMBERS) and rec["coverage"]["fraction"] == 1.0
+    assert all(m["arm"]["all_ok"] for m in rec["members"].values())
+
+    p = _run(folder, "simulate", "--member", "far_l57", "--R-m", "0.6", "--beta-deg", "60", "--h-m", "0.6", "--json")
+    assert p.returncode == 0, p.stderr
+    shot = json.loads(p.stdout)
+    y = ThrowMember("far_l57").forward([0.6, 60 * 3.141592653589793 / 180, 0.6])
+    assert shot["member"] == "far_l57" and abs(shot["landing"]["r_m"] - y[0]) < 1e-9
+
+
+def test_a_single_member_data_set_and_the_single_default(folder):
+    p = _run(folder, "dataset", "--design", "uniform", "--n", "30", "--seed", "3", "--member", "far_c0", "--out", "c0.csv")
+    assert p.returncode == 0, p.stderr
+    assert (folder / "c0.csv").read_text().splitlines()[2].startswith("far_c0,")
+    p = _run(folder, "dataset", "--design", "factorial", "--q", "2", "--out", "single.csv")
+    assert p.returncode == 0, p.stderr
+    assert "member" not in (folder / "single.csv").read_text().splitlines()[1]
+
+
+@pytest.mark.parametrize("args", [
+    ("dataset", "--design", "factorial", "--q", "3", "--member", "far_x9", "--out", "bad.csv"),
+    ("simulate", "--member", "far_x9", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.6"),
+])
+def test_a_bad_member_is_one_line_naming_the_members(folder, args):
+    p = _run(folder, *args)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "far_x9" in lines[0] and all(m in lines[0] for m in MEMBERS)
+    assert not (folder / "bad.csv").exists()
+
+
+def test_adapt_plans_with_the_member_that_holds_the_target(folder):
+    # after test_dataset_fit_ranges_simulate wrote libmodel (q = 4 per member)
+    if not (folder / "libmodel").exists():
+        assert _run(folder, "dataset", "--design", "factorial", "--q", "4", "--member", "all", "--out", "lib.csv").returncode == 0
+        assert _run(folder, "fit", "--data", "lib.csv", "--out", "libmodel").returncode == 0
+    p = _run(folder, "adapt", "--model", "libmodel", "--r-m", "1.2", "--alpha-deg", "60", "--json", "--trajectory", "t.csv")
+    assert p.returncode == 0, p.stderr
+    rec = json.loads(p.stdout)
+    assert rec["member"] == "far_l57" and set(rec["meta"]) == {"R_m", "beta_deg", "h_m"} and rec["why"]["rule"] == "margin"
+    # the re-thrown endpoint lands on the target (the library's default refine step)
+    beta = rec["meta"]["beta_deg"] * 3.141592653589793 / 180
+    r, alpha = ThrowMember("far_l57").forward([rec["meta"]["R_m"], beta, rec["meta"]["h_m"]])
+    assert abs(r - 1.2) / 1.2 < 0.0132 and abs(alpha * 180 / 3.141592653589793 - 60) < 0.46
+    assert (folder / "t.csv").read_text().startswith("t_s,x_m,y_m,z_m")
+    # a target no member holds: exit 2, the nearest supported target and its member
+    p = _run(folder, "adapt", "--model", "libmodel", "--r-m", "2.5", "--alpha-deg", "0", "--json")
+    assert p.returncode == 2 and json.loads(p.stdout)["nearest_supported"]
+    # what a library does not take is one line
+    p = _run(folder, "adapt", "--model", "libmodel", "--r-m", "1.2", "--alpha-deg", "0", "--h-m", "0.9")
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "--h-m does not apply to a library" in p.stderr
