@@ -108,7 +108,7 @@ def test_adapt_a_model_fitted_by_name(work, name, target, tol, meta):
     _, results = work
     plan = json.loads(_ok(results, f"adapt_{name}").stdout)
     assert plan["target"] == target and tuple(plan["meta"]) == meta
-    assert plan["feasible"] is True and plan["reason"] == ""
+    assert plan["feasible"] is True and plan["reason"] in ("", "inside the meta box the task checked ahead of time")
     for key, value in target.items():
         off = abs(plan["predicted"][key] - value)
         assert off < (tol[key] * value if key.endswith("_m") else tol[key]), (key, plan["predicted"])

@@ -17,6 +17,7 @@ import importlib
 import os
 import signal
 import sys
+import threading
 from typing import Sequence
 
 from .. import __version__
@@ -65,7 +66,15 @@ def _on_sigterm(signum: int, frame: object) -> None:
 
 
 def _kill_workers() -> None:
-    """Shut down joblib's process pool (if one was started) killing its workers."""
+    """Shut down joblib's process pool (if one was started) killing its workers.
+
+    Called only on the way out after an interrupt: the pool's helper threads (loky's
+    executor manager, its queue feeder) find their pipes broken as the workers die and would
+    print their tracebacks over the command's one line, so their reports are silenced first;
+    the exit status (130 / 143) and that line say what happened.
+    """
+    threading.excepthook = lambda args: None
+    sys.unraisablehook = lambda unraisable: None
     loky = sys.modules.get("joblib.externals.loky.reusable_executor")
     executor = getattr(loky, "_executor", None) if loky is not None else None
     if executor is not None:
