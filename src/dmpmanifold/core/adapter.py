@@ -310,7 +310,9 @@ class TaskAdapter:
         # the weights do not depend on tau (the DMP sees t / tau); the roll-out operator is
         # built per distinct tau (1-3 ms at ~500 samples) and memoised by the DMP
         weights = self.tdmp.fit_weights(start, goal)
-        motion = self.tdmp.rollout(start, goal, dt=self.dt, tau=tau)
+        # start + S (typical roll-out - start): equal to refitting and rolling out (the TDMP is
+        # linear; tests compare the two to 1e-9) and skips a second refit and the operator product
+        motion = self.tdmp.rollout_fast(start, goal, dt=self.dt, tau=tau)
         pose_fields: tuple[Any, ...] = ()
         if self._typical_q is not None:
             motion, odmp, q_R = self._pose(motion, start, goal, tau)
