@@ -29,13 +29,14 @@ from .dmp import DMP, MAX_COORDINATE, FitMethod
 from .operator import DEFAULT_OVERSAMPLE
 from .orientation import OrientationDMP, OrientationRollout
 from .quaternion import check_quaternions, from_matrix, rotate_track
+from .rollout import Rollout
 from .tdmp import similarity_transforms
 
 __all__ = ["PoseDMP", "PoseRollout", "transform_pose", "landmark_rotation"]
 
 
 @dataclass(frozen=True, eq=False)
-class PoseRollout:
+class PoseRollout(Rollout):
     """A sampled pose motion, single or batched (physical units, world frame).
 
     Attributes
@@ -50,21 +51,16 @@ class PoseRollout:
         [rad/s], [rad/s^2].
     """
 
-    t: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
     orientation: np.ndarray
     angular_velocity: np.ndarray
     angular_acceleration: np.ndarray
 
-    @property
-    def is_batch(self) -> bool:
-        return self.position.ndim == 3
-
-    @property
-    def n_steps(self) -> int:
-        return int(self.t.shape[0])
+    def __getitem__(self, index: int | slice) -> "PoseRollout":
+        """Select batch member(s), orientation included (see :meth:`Rollout.__getitem__`)."""
+        if not self.is_batch:
+            raise TypeError("only a batched PoseRollout can be indexed")
+        return PoseRollout(self.t, self.position[index], self.velocity[index], self.acceleration[index],
+                           self.orientation[index], self.angular_velocity[index], self.angular_acceleration[index])
 
 
 def landmark_rotation(S: np.ndarray) -> np.ndarray:
