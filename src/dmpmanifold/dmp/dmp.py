@@ -62,6 +62,7 @@ from .rollout import Rollout
 __all__ = [
     "DMP",
     "DEFAULT_TAU",
+    "PrimitiveGains",
     "FIT_METHODS",
     "MAX_COORDINATE",
     "MAX_DIMS",
@@ -227,7 +228,59 @@ def trajectory_residual(op: RolloutOperator, positions: np.ndarray, start: np.nd
 # --------------------------------------------------------------------------- the class
 
 
-class DMP:
+class PrimitiveGains:
+    """What every primitive of this package shares: gains, phase, basis and time constant.
+
+    The position :class:`DMP` and the :class:`~dmpmanifold.dmp.orientation.OrientationDMP`
+    both take ``n_basis, K, D, tau, eps, ridge, overlap`` and derive the basis centres and
+    widths from them (:mod:`.basis`); keeping one definition keeps the two in step (the pose
+    DMP relies on it: one phase, one basis).
+    """
+
+    def _init_gains(self, n_basis: int, K: float, D: float, tau: float | None, eps: float | None,
+                    ridge: float, overlap: float) -> None:
+        self._n_basis = positive_int(n_basis, "n_basis", maximum=MAX_BASIS_FUNCTIONS)
+        self._K = positive_float(K, "K")
+        self._D = positive_float(D, "D")
+        self._tau = None if tau is None else positive_float(tau, "tau")
+        self._eps = DEFAULT_EPS if eps is None else positive_float(eps, "eps")
+        self._ridge = nonnegative_float(ridge, "ridge")
+        self._overlap = _check_overlap(positive_float(overlap, "overlap"), "overlap")
+        self._centres = basis_centres(self._n_basis, self._eps)  # (n_basis,)
+        self._widths = basis_widths(self._centres, self._overlap)  # (n_basis,)
+        self._centres.setflags(write=False)
+        self._widths.setflags(write=False)
+        self.start_: np.ndarray | None = None
+        self.goal_: np.ndarray | None = None
+        self.demo_duration_: float | None = None
+
+    n_basis = property(lambda self: self._n_basis, doc="Basis functions per dimension.")
+    K = property(lambda self: self._K, doc="Stiffness K.")
+    D = property(lambda self: self._D, doc="Damping D.")
+    eps = property(lambda self: self._eps, doc="Phase constant eps of tau ds/dt = -eps s.")
+    ridge = property(lambda self: self._ridge, doc="Ridge penalty of the fit.")
+    overlap = property(lambda self: self._overlap, doc="Basis overlap at the neighbour's centre.")
+    centres = property(lambda self: self._centres, doc="Basis centres c_i in phase, shape (n_basis,).")
+    widths = property(lambda self: self._widths, doc="Basis widths b_i, shape (n_basis,).")
+
+    @property
+    def tau(self) -> float:
+        """Time constant of the roll-out [s]: as given, else the fitted demo's duration, else
+        :data:`DEFAULT_TAU`."""
+        if self._tau is not None:
+            return self._tau
+        return self.demo_duration_ if self.demo_duration_ is not None else DEFAULT_TAU
+
+    @tau.setter
+    def tau(self, value: float | None) -> None:
+        self._tau = None if value is None else positive_float(value, "tau")
+
+    @property
+    def is_fitted(self) -> bool:
+        return self.start_ is not None
+
+
+class DMP(PrimitiveGains):
     """A discrete DMP in the Hoffmann 2009 form (paper Eq. 1-2).
 
     Parameters
@@ -300,52 +353,16 @@ class DMP:
         oversample: int = DEFAULT_OVERSAMPLE,
     ) -> None:
         self._n_dims = positive_int(n_dims, "n_dims", maximum=MAX_DIMS)
-        self._n_basis = positive_int(n_basis, "n_basis", maximum=MAX_BASIS_FUNCTIONS)
-        self._K = positive_float(K, "K")
-        self._D = positive_float(D, "D")
-        self._tau = None if tau is None else positive_float(tau, "tau")
-        self._eps = DEFAULT_EPS if eps is None else positive_float(eps, "eps")
-        self._ridge = nonnegative_float(ridge, "ridge")
-        self._overlap = _check_overlap(positive_float(overlap, "overlap"), "overlap")
+        self._init_gains(n_basis, K, D, tau, eps, ridge, overlap)
         self._method = _check_method(method)
         self._oversample = positive_int(oversample, "oversample", maximum=MAX_OVERSAMPLE)
-        self._centres = basis_centres(self._n_basis, self._eps)  # (n_basis,)
-        self._widths = basis_widths(self._centres, self._overlap)  # (n_basis,)
-        self._centres.setflags(write=False)
-        self._widths.setflags(write=False)
         self.weights_ = np.zeros((self._n_dims, self._n_basis))  # (n_dims, n_basis)
-        self.start_: np.ndarray | None = None
-        self.goal_: np.ndarray | None = None
-        self.demo_duration_: float | None = None
 
     # ---------------------------------------------------------------- configuration
 
     n_dims = property(lambda self: self._n_dims, doc="Number of position dimensions.")
-    n_basis = property(lambda self: self._n_basis, doc="Basis functions per dimension.")
-    K = property(lambda self: self._K, doc="Stiffness K.")
-    D = property(lambda self: self._D, doc="Damping D.")
-    eps = property(lambda self: self._eps, doc="Phase constant eps of tau ds/dt = -eps s.")
-    ridge = property(lambda self: self._ridge, doc="Ridge penalty of the fit.")
-    overlap = property(lambda self: self._overlap, doc="Basis overlap at the neighbour's centre.")
     method = property(lambda self: self._method, doc="Default fit method.")
     oversample = property(lambda self: self._oversample, doc="Operator oversampling factor.")
-    centres = property(lambda self: self._centres, doc="Basis centres c_i in phase, shape (n_basis,).")
-    widths = property(lambda self: self._widths, doc="Basis widths b_i, shape (n_basis,).")
-
-    @property
-    def tau(self) -> float:
-        """Time constant used by :meth:`rollout` [s] (see the class docstring for the default)."""
-        if self._tau is not None:
-            return self._tau
-        return self.demo_duration_ if self.demo_duration_ is not None else DEFAULT_TAU
-
-    @tau.setter
-    def tau(self, value: float | None) -> None:
-        self._tau = None if value is None else positive_float(value, "tau")
-
-    @property
-    def is_fitted(self) -> bool:
-        return self.start_ is not None
 
     @property
     def meta_parameters(self) -> dict[str, Any]:

@@ -47,10 +47,10 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_float_array, nonnegative_float, positive_float, positive_int
+from .._validation import as_float_array, positive_float
 from ..errors import ValidationError
-from .basis import DEFAULT_EPS, DEFAULT_OVERLAP, MAX_BASIS_FUNCTIONS, basis_centres, basis_widths, forcing_features, phase
-from .dmp import DEFAULT_TAU, MAX_COORDINATE, check_times, least_squares_solver
+from .basis import DEFAULT_OVERLAP, forcing_features, phase
+from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, least_squares_solver
 from .operator import MAX_ROLLOUT_SAMPLES, time_grid
 from .quaternion import (
     angular_velocity,
@@ -323,7 +323,7 @@ def integrate_orientation(
 # --------------------------------------------------------------------------- the class
 
 
-class OrientationDMP:
+class OrientationDMP(PrimitiveGains):
     """Orientation DMP on unit quaternions (Ude et al. 2014, Hoffmann 2009 gains form).
 
     Parameters
@@ -369,48 +369,8 @@ class OrientationDMP:
         *,
         overlap: float = DEFAULT_OVERLAP,
     ) -> None:
-        self._n_basis = positive_int(n_basis, "n_basis", maximum=MAX_BASIS_FUNCTIONS)
-        self._K = positive_float(K, "K")
-        self._D = positive_float(D, "D")
-        self._tau = None if tau is None else positive_float(tau, "tau")
-        self._eps = DEFAULT_EPS if eps is None else positive_float(eps, "eps")
-        self._ridge = nonnegative_float(ridge, "ridge")
-        overlap = positive_float(overlap, "overlap")
-        if overlap >= 1.0:
-            raise ValidationError(f"overlap must lie in (0, 1), got {overlap!r}")
-        self._overlap = overlap
-        self._centres = basis_centres(self._n_basis, self._eps)  # (n_basis,)
-        self._widths = basis_widths(self._centres, self._overlap)  # (n_basis,)
-        self._centres.setflags(write=False)
-        self._widths.setflags(write=False)
+        self._init_gains(n_basis, K, D, tau, eps, ridge, overlap)
         self.weights_ = np.zeros((3, self._n_basis))  # (3, n_basis)
-        self.start_: np.ndarray | None = None
-        self.goal_: np.ndarray | None = None
-        self.demo_duration_: float | None = None
-
-    n_basis = property(lambda self: self._n_basis, doc="Basis functions per axis.")
-    K = property(lambda self: self._K, doc="Stiffness K.")
-    D = property(lambda self: self._D, doc="Damping D.")
-    eps = property(lambda self: self._eps, doc="Phase constant eps.")
-    ridge = property(lambda self: self._ridge, doc="Ridge penalty of the fit.")
-    overlap = property(lambda self: self._overlap, doc="Basis overlap.")
-    centres = property(lambda self: self._centres, doc="Basis centres in phase, (n_basis,).")
-    widths = property(lambda self: self._widths, doc="Basis widths, (n_basis,).")
-
-    @property
-    def tau(self) -> float:
-        """Time constant of :meth:`rollout` [s]."""
-        if self._tau is not None:
-            return self._tau
-        return self.demo_duration_ if self.demo_duration_ is not None else DEFAULT_TAU
-
-    @tau.setter
-    def tau(self, value: float | None) -> None:
-        self._tau = None if value is None else positive_float(value, "tau")
-
-    @property
-    def is_fitted(self) -> bool:
-        return self.start_ is not None
 
     def fit(self, times: Any, quaternions: Any) -> "OrientationDMP":
         """Learn the weights from one demonstrated orientation track.
