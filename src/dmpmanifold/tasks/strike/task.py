@@ -72,7 +72,7 @@ from ...core.task import Landmarks, Task, Typical
 from ...dmp import TDMP
 from ...dmp.rollout import Rollout
 from ...errors import ValidationError
-from ...robots.hp6 import HP6, FixedOrientation, check_trajectory, mastering_flange_rotation
+from ...robots.hp6 import HP6, FixedOrientation, check_trajectory, mastering_flange_rotation, rot_z
 from .constants import PUCK_START_M, PUCK_THICKNESS_M, STRIKER_RADIUS_M, TABLE_HEIGHT_M
 from .physics import StrikeParams, strike_outcome, task_parameters
 
@@ -187,14 +187,6 @@ def contact_state(t: np.ndarray, position: np.ndarray, velocity: np.ndarray, puc
             velocity[i - 1] + w * (velocity[i] - velocity[i - 1]))
 
 
-def _rot_z(psi: np.ndarray) -> np.ndarray:
-    """Rotations about the vertical, (n,) -> (n, 3, 3)."""
-    c, s = np.cos(psi), np.sin(psi)
-    R = np.zeros(psi.shape + (3, 3))
-    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
-    return R
-
-
 class StrikeTask(Task):
     """The HP6 strikes a puck so that it slides to a target (module docstring).
 
@@ -276,7 +268,7 @@ class StrikeTask(Task):
         height: the rotation is about a vertical axis).
         """
         tau, psi = self._check_meta(meta_si)[0]
-        R = _rot_z(np.array(psi))  # (3, 3)
+        R = rot_z(np.array(psi))  # (3, 3)
         p0 = np.array([self.puck_m[0], self.puck_m[1], 0.0])
         start = p0 + R @ (self.typical.start - p0)
         goal = p0 + R @ (self.typical.goal - p0)
@@ -285,7 +277,7 @@ class StrikeTask(Task):
     def contact_velocity(self, meta_si: Any) -> np.ndarray:
         """Tool velocity at the contact [m/s], (n, 3): ``Rz(psi) v_c tau_typ / tau``."""
         m = self._check_meta(meta_si)
-        return (_rot_z(m[:, 1]) @ self.contact_velocity_typ_mps) * (self.tau_typ_s / m[:, 0])[:, None]  # (n, 3)
+        return (rot_z(m[:, 1]) @ self.contact_velocity_typ_mps) * (self.tau_typ_s / m[:, 0])[:, None]  # (n, 3)
 
     def outcomes(self, meta_si: Any) -> np.ndarray:
         """Task parameters ``(d_m, phi_rad)`` (SI), (n, 2), of a batch of meta parameters (n, 2) SI.

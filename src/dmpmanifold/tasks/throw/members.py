@@ -48,6 +48,7 @@ from ...core.spaces import ParameterSpace
 from ...core.task import Landmarks, Task, Typical
 from ...dmp.rollout import Rollout
 from ...errors import ValidationError
+from ...robots.hp6 import rot_z
 from .columns import META_COLUMNS, TASK_COLUMNS
 from .task import DEFAULT_FLIGHT, ThrowTask, throw_task_design
 from .throw import ThrowConfig, check_meta, endpoint_position
@@ -130,11 +131,6 @@ MEMBERS: Mapping[str, MemberSpec] = MappingProxyType({
 the lob turned +-36 and +-72 deg covers the short radii."""
 
 
-def _rot_z(angle_rad: float) -> np.ndarray:
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 class ThrowMember(ThrowTask):
     """A member of the throw's library: a local throw task turned about the base axis by its aim.
 
@@ -170,7 +166,7 @@ class ThrowMember(ThrowTask):
         self.member, self.spec = member, spec
         self.aim_deg = float(spec.aim_deg)
         self.aim_rad = float(np.deg2rad(spec.aim_deg))
-        self._Rz = _rot_z(self.aim_rad)  # (3, 3)
+        self._Rz = rot_z(self.aim_rad)  # (3, 3)
         local_meta, local_task = self.meta_space, self.task_space
         # world boxes: the azimuths shifted by the aim (the other parameters are invariant)
         self.meta_space = ParameterSpace({n: self._shift(n, (local_meta[n].low, local_meta[n].high)) for n in META_COLUMNS})
