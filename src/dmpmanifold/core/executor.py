@@ -44,7 +44,7 @@ class Executor(ABC):
 
 
 class ForwardExecutor(Executor):
-    """The task's own forward model (``task.forward``), row by row: no noise, no seed."""
+    """The task's own forward model (``task.outcomes``, batched where the task has it): no noise, no seed."""
 
     name = "forward"
 
@@ -52,12 +52,7 @@ class ForwardExecutor(Executor):
         if not task.has_forward:
             raise ValidationError(f"task {task.name!r} has no forward model: give its data an executor "
                                   "(a simulated cell or a robot) or measured tuples")
-        meta_si = meta_matrix(task, meta_si)
-        out = np.full((meta_si.shape[0], len(task.task_space)), np.nan)  # (n, k) SI
-        for i, row in enumerate(meta_si):
-            reached = task.forward(row)
-            if reached is not None:
-                out[i] = np.asarray(reached, dtype=np.float64).reshape(len(task.task_space))
+        out = np.asarray(task.outcomes(meta_matrix(task, meta_si)), dtype=np.float64)  # (n, k) SI
         return out
 
 

@@ -244,6 +244,18 @@ class Task(ABC):
         """The task outcome ((k,), SI) of meta parameters ``meta_si``; None: no forward model."""
         return None
 
+    def outcomes(self, meta_si: np.ndarray) -> np.ndarray:
+        """The outcomes ((n, k), SI) of a batch of meta parameters ((n, m), SI); NaN rows where
+        :meth:`forward` has none. Row by row here; a task with a batched forward model (the
+        throw, the strike) overrides it, and data sets and studies call this one."""
+        meta_si = np.asarray(meta_si, dtype=np.float64)
+        out = np.full((meta_si.shape[0], len(self.task_space)), np.nan)  # (n, k) SI
+        for i, row in enumerate(meta_si):
+            reached = self.forward(row)
+            if reached is not None:
+                out[i] = np.asarray(reached, dtype=np.float64).reshape(len(self.task_space))
+        return out
+
     @property
     def has_forward(self) -> bool:
         """Whether :meth:`forward` is implemented."""

@@ -246,9 +246,9 @@ def task_outcomes(task: Task, meta_table: np.ndarray) -> tuple[np.ndarray, int]:
     ms, ts = task.meta_space, task.task_space
     clipped = np.clip(meta_table, ms.low, ms.high)
     n_clipped = int(np.count_nonzero(np.any(clipped != meta_table, axis=1)))
-    reached = np.array([np.asarray(task.forward(m), float).reshape(-1) for m in ms.to_si(clipped)])  # (n, k) SI
+    reached = np.asarray(task.outcomes(ms.to_si(clipped)), dtype=np.float64)  # (n, k) SI
     if reached.shape != (len(clipped), len(ts)):
-        raise ValidationError(f"task {task.name!r}: forward returned shape {reached.shape[1:]}, expected ({len(ts)},)")
+        raise ValidationError(f"task {task.name!r}: outcomes returned shape {reached.shape}, expected ({len(clipped)}, {len(ts)})")
     if not np.all(np.isfinite(reached)):
         i = int(np.flatnonzero(~np.all(np.isfinite(reached), axis=1))[0])
         raise ValidationError(f"task {task.name!r}: the forward model has no outcome for {ms.as_dict(clipped[i])}")
