@@ -119,6 +119,7 @@ from ..errors import ValidationError
 __all__ = [
     "HP6",
     "DEFAULT_HP6",
+    "check_arm",
     "JOINT_NAMES",
     "IKSolution",
     "JointTrajectory",
@@ -283,7 +284,8 @@ DEFAULT_HP6 = HP6()
 # ----------------------------------------------------------------------------- helpers
 
 
-def _arm(arm: HP6 | None) -> HP6:
+def check_arm(arm: HP6 | None) -> HP6:
+    """``arm``, or :data:`DEFAULT_HP6` for None; anything but an :class:`HP6` is refused by name."""
     if arm is None:
         return DEFAULT_HP6
     if not isinstance(arm, HP6):
@@ -398,7 +400,7 @@ def link_frames(q: Any, *, arm: HP6 | None = None) -> np.ndarray:
         Index 0 is DH frame 0 (on the S axis at the L-axis height), 1..6 the link frames
         (6 = flange), 7 the tool (ball centre).
     """
-    arm = _arm(arm)
+    arm = check_arm(arm)
     q = _check_q(q)
     batch = q.shape[:-1]
     frames = np.empty(batch + (8, 4, 4))
@@ -484,7 +486,7 @@ def mastering_flange_rotation(arm: HP6 | None = None) -> np.ndarray:
     The natural reference for orientation laws: a pitch of it about the world y axis is what
     joints L, U and B produce with R = T = 0, a yaw about z is joint S.
     """
-    arm = _arm(arm)
+    arm = check_arm(arm)
     return forward_kinematics(arm.q0, arm=arm)[:3, :3]
 
 
@@ -618,7 +620,7 @@ def inverse_kinematics(
         ``q`` (..., 6) DH angles [rad] (NaN where unreachable) and ``ok`` (...) bool.
         Joint limits are not applied here (see :func:`joint_limit_margin`).
     """
-    arm = _arm(arm)
+    arm = check_arm(arm)
     p, rot, ref = _prepare_pose(position, rotation, q_ref, arm)
     cands, ok = _ik_candidates(p, rot, ref, arm)
     pick = _flip_cost(cands[1], ref, arm) < _flip_cost(cands[0], ref, arm)  # (...)
@@ -632,13 +634,13 @@ def inverse_kinematics(
 
 def to_controller(q: Any, *, arm: HP6 | None = None) -> np.ndarray:
     """DH angles -> controller (pendant) angles ``s * (q - q0)`` [rad], shape (..., 6)."""
-    arm = _arm(arm)
+    arm = check_arm(arm)
     return arm.signs * (_check_q(q) - arm.q0)
 
 
 def from_controller(q_controller: Any, *, arm: HP6 | None = None) -> np.ndarray:
     """Controller angles -> DH angles ``q0 + s * q_c`` [rad], shape (..., 6)."""
-    arm = _arm(arm)
+    arm = check_arm(arm)
     return arm.q0 + arm.signs * _check_q(q_controller, "q_controller")
 
 
@@ -656,7 +658,7 @@ def joint_limit_margin(q: Any, *, arm: HP6 | None = None) -> np.ndarray:
     -------
     numpy.ndarray, shape (..., 6)
     """
-    arm = _arm(arm)
+    arm = check_arm(arm)
     qc = arm.signs * (as_float_array(q, "q", last_dim=6, allow_nonfinite=True) - arm.q0)
     return np.minimum(qc - arm.lower_limits, arm.upper_limits - qc)
 
@@ -718,7 +720,7 @@ def reach_check(
     -------
     PointReach
     """
-    arm = _arm(arm)
+    arm = check_arm(arm)
     p = as_float_array(points, "points", last_dim=3, max_abs=MAX_MAGNITUDE)
     rot = _orientation(orientation, p, arm)
     q, ik_ok = inverse_kinematics(p, rot, arm=arm)
@@ -844,7 +846,7 @@ def joint_trajectory(
     -------
     JointTrajectory
     """
-    arm = _arm(arm)
+    arm = check_arm(arm)
     t, p = _check_times_positions(times, positions)
     rot = _orientation(orientation, p, arm)
     lead = p.shape[:-1]  # (*B, n_steps)
@@ -962,7 +964,7 @@ def check_trajectory(
     -------
     ReachabilityReport
     """
-    arm = _arm(arm)
+    arm = check_arm(arm)
     t, p = _check_times_positions(times, positions)
     single = p.ndim == 2
     p = p[None] if single else p  # (n_batch, n_steps, 3)

@@ -55,7 +55,7 @@ import numpy as np
 
 from .._validation import as_float_array, positive_float
 from ..errors import ValidationError
-from .hp6 import DEFAULT_HP6, HP6
+from .hp6 import DEFAULT_HP6, HP6, check_arm
 
 __all__ = [
     "ARMATURE",
@@ -449,9 +449,7 @@ def hp6_cell_mjcf(
     str
         The MJCF document; ``mujoco.MjModel.from_xml_string`` compiles it.
     """
-    arm = arm or DEFAULT_HP6
-    if not isinstance(arm, HP6):
-        raise ValidationError(f"arm must be an HP6 instance, got {type(arm).__name__}")
+    arm = check_arm(arm)
     if tool is not None and not isinstance(tool, FlangeTool):
         raise ValidationError(f"tool must be a FlangeTool, got {type(tool).__name__}")
     if scene is not None and not isinstance(scene, MjcfScene):

@@ -73,7 +73,7 @@ import numpy as np
 
 from ...._validation import as_float_array, positive_float, positive_int
 from ....errors import ValidationError
-from ....robots.hp6 import DEFAULT_HP6, HP6, forward_kinematics
+from ....robots.hp6 import DEFAULT_HP6, HP6, check_arm, forward_kinematics
 from ....robots.hp6_mjcf import (
     ARM_RGBA,
     ARMATURE,
@@ -306,9 +306,7 @@ def hp6_mjcf(
     str
         The MJCF document; ``mujoco.MjModel.from_xml_string`` compiles it.
     """
-    arm = arm or DEFAULT_HP6
-    if not isinstance(arm, HP6):
-        raise ValidationError(f"arm must be an HP6 instance, got {type(arm).__name__}")
+    arm = check_arm(arm)
     gains = gains or DEFAULT_GAINS
     dt = positive_float(timestep_s, "timestep_s")
     hz = positive_float(camera_height_m, "camera_height_m")

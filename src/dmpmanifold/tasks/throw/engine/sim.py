@@ -73,7 +73,7 @@ import numpy as np
 
 from ...._validation import as_float_array, positive_float
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
-from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_trajectory, forward_kinematics, joint_limit_margin
+from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_arm, check_trajectory, forward_kinematics, joint_limit_margin
 from ..constants import BALL_RADIUS_M
 from ..flight import ENGINE_FLIGHT
 from ..holder import HOLDER_ORIENTATION
@@ -800,14 +800,6 @@ def _execute(plan: _Plan, engine: EngineThrow, *, release: str, release_jitter_s
     )
 
 
-def _check_arm(arm: HP6 | None) -> HP6:
-    if arm is None:
-        return DEFAULT_HP6
-    if not isinstance(arm, HP6):
-        raise ValidationError(f"arm must be an HP6 instance, got {type(arm).__name__}")
-    return arm
-
-
 def _check_release(release: str) -> str:
     if release not in RELEASE_MODES:
         raise ValidationError(f"release must be one of {', '.join(RELEASE_MODES)}; got {release!r}")
@@ -885,7 +877,7 @@ def simulate_engine_throw(
     jitter = float(release_jitter_s)
     if not (np.isfinite(jitter) and jitter >= 0):
         raise ValidationError(f"release_jitter_s must be a finite number >= 0, got {release_jitter_s!r}")
-    engine = _engine(_check_arm(arm), gains, float(timestep_s), contact, tuple(int(v) for v in image_size_px))
+    engine = _engine(check_arm(arm), gains, float(timestep_s), contact, tuple(int(v) for v in image_size_px))
     plan = _plan(task, R_, b_, h_, engine.arm)[0]
     return _execute(plan, engine, release=release, release_jitter_s=jitter, rng=np.random.default_rng([0 if seed is None else seed, 0]),
                     settle_s=settle_s, render=render, record=record)
@@ -1035,7 +1027,7 @@ def simulate_engine_throws(
     if not (np.isfinite(jitter) and jitter >= 0):
         raise ValidationError(f"release_jitter_s must be a finite number >= 0, got {release_jitter_s!r}")
     options = dict(
-        arm=_check_arm(arm), gains=gains, timestep_s=float(timestep_s), contact=contact, image_size_px=tuple(int(v) for v in image_size_px),
+        arm=check_arm(arm), gains=gains, timestep_s=float(timestep_s), contact=contact, image_size_px=tuple(int(v) for v in image_size_px),
         release=release, release_jitter_s=jitter, seed=int(seed), settle_s=float(settle_s), render=bool(render),
         on_unreachable=on_unreachable, plan_chunk=25,
     )
