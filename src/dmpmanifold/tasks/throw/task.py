@@ -132,6 +132,8 @@ class ThrowTask(Task):
             raise ValidationError(f"arm must be an HP6, got {type(arm).__name__}")
         self.arm = arm
         self.max_speed_ratio = positive_float(max_speed_ratio, "max_speed_ratio", maximum=1e3)
+        # fixed from here on, and asked on every plan (box_verified): compare the configuration once
+        self._shipped = self.config == ThrowConfig() and self.arm is None and self.max_speed_ratio == 1.0
         c = self.config
         self.meta_space = ParameterSpace({name: c.box[name] for name in META_COLUMNS})
         # the same samples as ThrowingTask.tdmp, so the core adapter's TDMP is the throw's
@@ -201,7 +203,7 @@ class ThrowTask(Task):
         """True for the shipped typical throw on the default arm at full speed: every endpoint of
         the box was followed by the HP6 ahead of time (``benchmarks/check_arm_box.py``; a test runs
         the check), so a plan inside the box needs no per-plan motion check."""
-        return self.config == ThrowConfig() and self.arm is None and self.max_speed_ratio == 1.0
+        return self._shipped
 
     def options(self) -> dict[str, Any]:
         """``{"flight": ..., "max_speed_ratio": ...}``: a model bundle rebuilds this task with them."""
