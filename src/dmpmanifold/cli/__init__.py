@@ -17,7 +17,6 @@ import importlib
 import os
 import signal
 import sys
-import threading
 from typing import Sequence
 
 from .. import __version__
@@ -61,6 +60,10 @@ def os_error_text(exc: OSError) -> str:
     return f"{' -> '.join(paths)}: {reason}" if paths else reason
 
 
+_POOL_KILLED = False
+"""Set when an interrupt killed joblib's process pool (see :func:`console_main`)."""
+
+
 def _on_sigterm(signum: int, frame: object) -> None:
     raise Terminated()
 
@@ -68,16 +71,17 @@ def _on_sigterm(signum: int, frame: object) -> None:
 def _kill_workers() -> None:
     """Shut down joblib's process pool (if one was started) killing its workers.
 
-    Called only on the way out after an interrupt: the pool's helper threads (loky's
-    executor manager, its queue feeder) find their pipes broken as the workers die and would
-    print their tracebacks over the command's one line, so their reports are silenced first;
-    the exit status (130 / 143) and that line say what happened.
+    Called only on the way out after an interrupt. Killing the pool also kills loky's
+    resource tracker; the console script then leaves without the interpreter's exit handlers
+    (:func:`console_main`), because those would unregister the pool's semaphores with a
+    tracker that is gone, and loky would start a new one that prints a KeyError traceback for
+    each over the command's one line.
     """
-    threading.excepthook = lambda args: None
-    sys.unraisablehook = lambda unraisable: None
+    global _POOL_KILLED
     loky = sys.modules.get("joblib.externals.loky.reusable_executor")
     executor = getattr(loky, "_executor", None) if loky is not None else None
     if executor is not None:
+        _POOL_KILLED = True
         try:
             executor.shutdown(wait=False, kill_workers=True)
         except Exception:  # noqa: BLE001 - best effort while exiting; the exit status says what happened
@@ -154,5 +158,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+def console_main() -> None:
+    """The ``dmpmanifold`` console script: :func:`main`, then exit with its status.
+
+    After an interrupt that killed a worker pool the process ends with ``os._exit``: the
+    files are written or removed, the line printed and the workers gone, and the exit
+    handlers left to run would only restart loky's resource tracker (see
+    :func:`_kill_workers`). Called in-process, :func:`main` returns normally.
+    """
+    status = main()
+    if _POOL_KILLED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console_main()
