@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -249,12 +249,14 @@ def test_distance_scales_as_speed_squared(v, k, psi, e, mu, M):
 
 @settings(max_examples=60, deadline=None)
 @given(speeds, angles, coords, coords, restitutions)
+@example(v=1.0, psi=-math.pi, x=0.0, y=1.0, e=0.0)  # found by hypothesis: atan2 says pi, the model -pi
 def test_direction_is_preserved(v, psi, x, y, e):
     p = StrikeParams(restitution=e, table_x_m=None, table_y_m=None)
     res = strike_outcome([[x, y]], [[v * math.cos(psi), v * math.sin(psi), 0.3]], p)
     assert math.cos(res.direction_rad[0] - psi) == pytest.approx(1.0, abs=1e-12)
     step = res.rest_point_m[0] - [x, y]
-    assert math.atan2(step[1], step[0]) == pytest.approx(res.direction_rad[0], abs=1e-9)
+    # the same direction: equal angles modulo 2 pi (pi and -pi are one direction)
+    assert abs(math.remainder(math.atan2(step[1], step[0]) - res.direction_rad[0], 2 * math.pi)) <= 1e-9
     assert np.hypot(*step) == pytest.approx(res.slide_distance_m[0], rel=1e-9, abs=1e-15)
 
 
