@@ -84,7 +84,7 @@ def fitted_throw_folder(tmp_path_factory):
     old = os.getcwd()
     os.chdir(d)
     try:
-        assert main(["dataset", "--design", "factorial", "--q", "5", "--out", "train.csv"]) == 0
+        assert main(["dataset", "--member", "single", "--design", "factorial", "--q", "5", "--out", "train.csv"]) == 0
         assert main(["fit", "--data", "train.csv", "--out", "model"]) == 0
     finally:
         os.chdir(old)

@@ -162,8 +162,8 @@ def test_ctrl_c_during_dataset_is_one_line_and_writes_nothing(cwd, capsys, monke
         raise KeyboardInterrupt
 
     monkeypatch.setattr(ds, "simulate_dataset", interrupted)
-    refused(["dataset", "--design", "uniform", "--n", "50", "--seed", "0", "--out", "u.csv"], cwd, capsys,
-            status=130, match="interrupted")
+    refused(["dataset", "--member", "single", "--design", "uniform", "--n", "50", "--seed", "0", "--out", "u.csv"],
+            cwd, capsys, status=130, match="interrupted")
 
 
 def _children(pid):

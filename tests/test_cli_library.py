@@ -38,7 +38,7 @@ def test_dataset_fit_ranges_simulate(folder):
     lib = TaskLibrary.load(folder / "libmodel")
     assert lib.names == tuple(MEMBERS) and isinstance(lib["far_c0"].task, ThrowMember)
 
-    p = _run(folder, "ranges", "--library", "--q", "5", "--train-q", "5", "--arm-q", "2", "--json")
+    p = _run(folder, "ranges", "--q", "5", "--train-q", "5", "--arm-q", "2", "--json")  # the library by default
     assert p.returncode == 0, p.stderr
     rec = json.loads(p.stdout)
     assert set(rec["members"]) == set(MEMBERS) and rec["coverage"]["fraction"] == 1.0
@@ -51,13 +51,22 @@ def test_dataset_fit_ranges_simulate(folder):
     assert shot["member"] == "far_l57" and abs(shot["landing"]["r_m"] - y[0]) < 1e-9
 
 
-def test_a_single_member_data_set_and_the_single_default(folder):
+def test_the_library_is_the_default_and_single_or_one_member_are_selectable(folder):
+    p = _run(folder, "dataset", "--design", "factorial", "--q", "2", "--out", "default.csv")
+    assert p.returncode == 0, p.stderr
+    rows = (folder / "default.csv").read_text().splitlines()
+    assert rows[1].startswith("member,") and len(rows) == 2 + 9 * 8  # a 'member' column, 2^3 throws per member
+    assert {r.split(",")[0] for r in rows[2:]} == set(MEMBERS)
     p = _run(folder, "dataset", "--design", "uniform", "--n", "30", "--seed", "3", "--member", "far_c0", "--out", "c0.csv")
     assert p.returncode == 0, p.stderr
     assert (folder / "c0.csv").read_text().splitlines()[2].startswith("far_c0,")
-    p = _run(folder, "dataset", "--design", "factorial", "--q", "2", "--out", "single.csv")
+    p = _run(folder, "dataset", "--member", "single", "--design", "factorial", "--q", "2", "--out", "single.csv")
     assert p.returncode == 0, p.stderr
     assert "member" not in (folder / "single.csv").read_text().splitlines()[1]
+    # the robot designs and the MuJoCo cell exist for the paper's single throw: the default follows
+    p = _run(folder, "dataset", "--design", "robot", "--out", "robot.csv")
+    assert p.returncode == 0 and "single typical throw" in p.stdout, p.stderr
+    assert "member" not in (folder / "robot.csv").read_text().splitlines()[1]
 
 
 @pytest.mark.parametrize("args", [

@@ -34,7 +34,7 @@ def _mode(p):
 
 
 def test_dataset_relative_out_csv_and_parquet(in_work):
-    assert main(["dataset", "--design", "uniform", "--n", "20", "--seed", "1", "--out", "sets/u.parquet"]) == 0
+    assert main(["dataset", "--member", "single", "--design", "uniform", "--n", "20", "--seed", "1", "--out", "sets/u.parquet"]) == 0
     df, meta = read_table(in_work / "sets" / "u.parquet")
     assert len(df) == 20 and meta["design"] == "uniform"
     assert main(["dataset", "--design", "robot", "--out", "robot.csv"]) == 0

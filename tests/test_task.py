@@ -140,7 +140,7 @@ def test_cli_simulate_outside_box_exits_nonzero(capsys):
 
 def test_cli_dataset_writes_a_valid_file(tmp_path, capsys):
     out = tmp_path / "d.csv"
-    assert main(["dataset", "--flight", "attenuated", "--design", "factorial", "--q", "3", "--out", str(out)]) == 0
+    assert main(["dataset", "--member", "single", "--flight", "attenuated", "--design", "factorial", "--q", "3", "--out", str(out)]) == 0
     df, meta = read_table(out)
     assert len(df) == 27 and meta["flight"] == "attenuated" and meta["design"] == "factorial"
     assert main(["dataset", "--design", "uniform", "--n", "10", "--out", str(tmp_path / "u.parquet")]) == 2
@@ -148,7 +148,7 @@ def test_cli_dataset_writes_a_valid_file(tmp_path, capsys):
 
 
 def test_cli_ranges_prints_every_model(capsys):
-    assert main(["ranges", "--q", "3", "--json"]) == 0
+    assert main(["ranges", "--member", "single", "--q", "3", "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
     assert set(rec["ours"]) == {"ballistic", "attenuated", "drag", "attenuated_drag"}
     lo, hi = rec["ours"]["ballistic"]["r_m"]
@@ -180,7 +180,7 @@ def test_cli_fit_kernel_chooses_inputs_by_validation_by_default(tmp_path, capsys
     from dmpmanifold.tasks.throw.map import TaskMetaMap
 
     data = tmp_path / "train.csv"
-    assert main(["dataset", "--design", "factorial", "--q", "4", "--out", str(data)]) == 0
+    assert main(["dataset", "--member", "single", "--design", "factorial", "--q", "4", "--out", str(data)]) == 0
     assert main(["fit", "--method", "kernel", "--data", str(data), "--out", str(tmp_path / "m")]) == 0
     out = capsys.readouterr().out
     assert "candidate input groups" in out and "default map:" in out

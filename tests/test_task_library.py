@@ -167,3 +167,57 @@ def test_one_table_with_a_member_column_and_bad_inputs(library, tmp_path):
     with pytest.raises(ValidationError, match="refusing to replace"):
         library.save(foreign)
     assert (foreign / "notes.txt").read_text() == "keep"
+
+
+def test_every_members_support_test_and_margin_at_once_agree_with_each_member(library):
+    """The stacked test equals each member's own range-and-hull test; the margin is the distance
+    to the nearest face of the range box or hull facet, in the member's standardised units."""
+    from scipy.spatial import ConvexHull
+
+    ad = LibraryAdapter(library)
+    rng = np.random.default_rng(4)
+    X = np.column_stack([rng.uniform(-0.3, 2.4, 400), rng.uniform(-0.2, 1.3, 400)])  # (400, 2), inside and out
+    X[:8] = [[0.0, 0.0], [1.2, 1.0], [0.8, 0.5], [2.0125, 0.6], [0.9, 0.5], [1.0, 0.0], [0.5, 1.1], [1.6, 1.15]]
+    for x in X:
+        holds, margins = ad._stack.holds_and_margins(x)
+        for i, name in enumerate(ad._names):
+            sup = ad.adapters[name].support
+            assert holds[i] == bool(sup.in_range(x[None])[0] and sup.in_hull(x[None])[0]), (name, x)
+            z = (x - sup.low) / sup.scale
+            hull = ConvexHull((sup.inputs - sup.low) / sup.scale)
+            # distance to each facet's line, by its two vertices (not Qhull's equations)
+            d_facets = []
+            for a, b in hull.points[hull.simplices]:
+                n = np.array([b[1] - a[1], a[0] - b[0]]) / np.linalg.norm(b - a)
+                centre = hull.points[hull.vertices].mean(axis=0)
+                n = n if n @ (centre - a) < 0 else -n  # outward
+                d_facets.append(-(n @ (z - a)))
+            expected = max(0.0, min(np.min(np.minimum(z, 1 - z)), min(d_facets)))
+            assert margins[i] == pytest.approx(expected, abs=1e-12), (name, x)
+
+
+def test_a_refine_step_evaluates_its_differences_in_one_batched_forward_call(library):
+    """The refined plan's meta parameters land on the target (Gauss-Newton through the forward
+    model), its prediction is the forward model at them, and each step is one batched call."""
+    ad = LibraryAdapter(library)
+    task = library["left"].task
+    calls = []
+    original = type(task).outcomes
+
+    def counting(self, meta_si):
+        calls.append(np.asarray(meta_si).shape)
+        return original(self, meta_si)
+
+    type(task).outcomes = counting
+    try:
+        p = ad.plan(x_m=0.4, y_m=0.6, refine=3)
+    finally:
+        type(task).outcomes = original
+    assert p.member == "left"
+    steps = p.plan.refine_steps
+    assert 1 <= steps <= 3
+    # each step: the point and its 2 x 2 central differences in one call; then the last point
+    assert calls[:steps] == [(5, 2)] * steps and set(calls[steps:]) <= {(1, 2), (5, 2)}
+    y = task.forward(p.plan.meta_si)
+    assert p.plan.predicted == {"x_m": pytest.approx(y[0], abs=0), "y_m": pytest.approx(y[1], abs=0)}
+    assert y == pytest.approx([0.4, 0.6], abs=1e-10)

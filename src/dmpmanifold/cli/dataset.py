@@ -3,12 +3,15 @@
 ``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`),
 ``--jobs`` is its number of worker processes; its name goes into the file's metadata.
 
-``--member NAME|all`` (``--library`` = ``--member all``) throws the members of the throw's
-library (:mod:`dmpmanifold.tasks.throw.members`) instead of the paper's single typical throw:
-each member's design over its own (turned) box, one table with a ``member`` column naming the
-member of each row (``dmpmanifold fit`` then fits a library). The default stays the single
-throw (``--member single``): the paper's original study and every command chained on its
-data (``fit`` -> ``adapt``/``evaluate``) expect one map.
+By default the throw's library of typical throws (:mod:`dmpmanifold.tasks.throw.members`) is
+thrown: each member's design over its own (turned) box, one table with a ``member`` column
+naming the member of each row (``dmpmanifold fit`` then fits a library, whose union reaches the
+paper's whole landing region). ``--member NAME`` throws one member; ``--member single`` the
+paper's single typical throw, the data of the paper's original study (one map, chained
+``fit`` -> ``adapt --h-m``/``evaluate``). The library is thrown by the analytic flight models
+over factorial or uniform designs; an executor (``--flight mujoco``) and the paper's robot
+designs (``robot``, ``robot_test``) throw the single typical throw, the one the paper's robot
+threw, and the output line says so.
 """
 
 from __future__ import annotations
@@ -21,8 +24,19 @@ from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import check_jobs
 
 SINGLE = "single"
-"""``--member`` value of the paper's single typical throw (the default)."""
+"""``--member`` value of the paper's single typical throw."""
 MEMBER_DESIGNS: tuple[str, ...] = ("factorial", "uniform")
+
+
+def default_member(flight: str, design: str) -> str:
+    """``all`` (the library) where it can be thrown: an analytic flight model and a member design.
+
+    Otherwise :data:`SINGLE`: the executors (the MuJoCo cell) and the robot designs exist for
+    the paper's single typical throw.
+    """
+    from ..tasks.throw.task import TASK_FLIGHTS
+
+    return "all" if flight in TASK_FLIGHTS and design in MEMBER_DESIGNS else SINGLE
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -35,8 +49,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output file, .csv or .parquet")
     p.add_argument("--jobs", type=int, default=1, help="worker processes for --flight mujoco (default 1)")
     p.add_argument("--member", default=None, metavar="NAME|all|single",
-                   help="throw a member of the throw's library (e.g. far_c0), every member (all; a 'member' "
-                        "column names each row's), or the paper's single typical throw (single, the default)")
+                   help="every member of the throw's library (all, the default for analytic flight models with a "
+                        "factorial or uniform design; a 'member' column names each row's), one member (e.g. far_c0), "
+                        "or the paper's single typical throw (single; the only one for --flight mujoco and the robot designs)")
     p.add_argument("--library", action="store_true", help="the whole library: the same as --member all")
     p.set_defaults(func=run)
     return p
@@ -49,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     check_jobs(args.jobs)
     if args.library and args.member not in (None, "all"):
         raise ValidationError(f"--library is --member all; it contradicts --member {args.member}")
-    member = "all" if args.library else (args.member or SINGLE)
+    member = "all" if args.library else (args.member or default_member(args.flight, args.design))
     # refuse a bad size or output path before minutes of simulation, not after
     if args.design == "factorial" and args.q is not None:
         factorial_size(args.q)
@@ -66,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     df, meta = simulate_dataset(args.design, q=args.q, n=args.n, seed=args.seed, executor=executor)
     path = write_table(df, args.out, meta)
     failed = f", {meta['n_failed']} failed throw(s) dropped" if meta.get("n_failed") else ""
-    print(f"wrote {len(df)} throws ({args.design}, {executor.name}{failed}) to {path}")
+    print(f"wrote {len(df)} throws of the paper's single typical throw ({args.design}, {executor.name}{failed}) to {path}")
     return 0
 
 
@@ -87,6 +102,8 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
         raise ValidationError("--design factorial needs --q (values per axis)")
     if args.design == "uniform" and args.n is None:
         raise ValidationError("--design uniform needs --n (throws per member)")
+    if args.design == "uniform" and args.seed is None:
+        raise ValidationError("--design uniform needs --seed (the random draw of each member's throws)")
     if args.seed is not None and args.seed < 0:
         raise ValidationError(f"--seed must be a non-negative integer, got {args.seed}")
     check_output_file(args.out, "--out", suffixes=TABLE_SUFFIXES)

@@ -1,31 +1,36 @@
-"""``dmpmanifold ranges``: release speeds and landing ranges per flight model, beside the paper's.
+"""``dmpmanifold ranges``: where the throws land, beside the paper's ranges.
 
-``--library`` reports the throw's library instead (:mod:`dmpmanifold.tasks.throw.members`):
-each member's box, landing ranges and HP6 check, and the union's coverage of the paper's
-ballistic region (r 0.5-1.8 m, alpha +-72 deg) by the members' learned supports.
+By default the throw's library (:mod:`dmpmanifold.tasks.throw.members`): each member's box,
+landing ranges and HP6 check, and the union's coverage of the paper's ballistic region
+(r 0.5-1.8 m, alpha +-72 deg) by the members' learned supports. ``--member single``: the
+paper's single typical throw, release speeds and landing ranges per flight model.
 """
 
 from __future__ import annotations
 
 import argparse
 
+from ..errors import ValidationError
 from ._common import check_int_range, print_json
 
 MAX_RANGES_Q: int = 51
 """Largest grid of ``ranges`` (51^3 = 132,651 throws per flight model, about a minute)."""
 MAX_ARM_Q: int = 11
-"""Largest arm-check grid of ``ranges --library`` (11^3 motions per member)."""
+"""Largest arm-check grid of ``ranges`` for the library (11^3 motions per member)."""
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("ranges", help="print release-speed and landing ranges over the meta box per flight model")
+    p = sub.add_parser("ranges", help="print the landing ranges of the throw's library (or of the single throw "
+                                      "per flight model) beside the paper's")
     p.add_argument("--q", type=int, default=11, help="values per axis of the factorial grid (default 11)")
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--library", action="store_true",
-                   help="the throw's library: each member's ranges and HP6 check, the union's coverage of the paper's region")
+    p.add_argument("--member", choices=("all", "single"), default="all",
+                   help="all (default): the library, each member's ranges and HP6 check and the union's coverage of "
+                        "the paper's region; single: the paper's single typical throw per flight model")
+    p.add_argument("--library", action="store_true", help="the library: the same as --member all")
     p.add_argument("--train-q", type=int, default=7,
-                   help="--library: factorial levels of each member's training data for the coverage (default 7)")
-    p.add_argument("--arm-q", type=int, default=3, help="--library: arm-check grid per axis of each member's box (default 3)")
+                   help="library: factorial levels of each member's training data for the coverage (default 7)")
+    p.add_argument("--arm-q", type=int, default=3, help="library: arm-check grid per axis of each member's box (default 3)")
     p.set_defaults(func=run)
     return p
 
@@ -34,7 +39,9 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.ranges import PAPER_RANGES, task_ranges
 
     check_int_range(args.q, "--q", 2, MAX_RANGES_Q, f"{MAX_RANGES_Q}^3 throws per flight model")
-    if args.library:
+    if args.library and args.member == "single":
+        raise ValidationError("--library is --member all; it contradicts --member single")
+    if args.member == "all":
         return _run_library(args)
     ours = task_ranges(q=args.q)
     if args.json:
@@ -51,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_library(args: argparse.Namespace) -> int:
-    """``ranges --library``: the members (ballistic flight, as the paper's region) and the union's coverage."""
+    """``ranges`` (the library): the members (ballistic flight, as the paper's region) and the union's coverage."""
     from ..tasks.throw.members import MEMBERS, PAPER_REGION, library_coverage, member_ranges, throw_library
 
     check_int_range(args.train_q, "--train-q", 2, 15, "15^3 training throws per member")

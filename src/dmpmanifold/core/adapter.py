@@ -179,7 +179,9 @@ class TaskAdapter:
             self._new_orientation_dmp().fit(typ.times, self._typical_q)
         self.support = TrainingSupport(task_map.train_inputs_, self.task.task_space.names)
         ms = self.task.meta_space
-        self._meta_low_si, self._meta_high_si = ms.low * ms.factors, ms.high * ms.factors
+        self._meta_factors = np.asarray(ms.factors, dtype=np.float64)  # (m,) table units -> SI
+        self._meta_low_si, self._meta_high_si = ms.low * self._meta_factors, ms.high * self._meta_factors
+        self._typical_weights = self.tdmp.typical_weights  # (D, n_basis)
 
     # ------------------------------------------------------------------ checks
     def _target(self, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
@@ -217,32 +219,57 @@ class TaskAdapter:
                                   f"expected {len(self.task.task_space)} finite values")
         return y
 
-    def _refine(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> tuple[np.ndarray, int]:
-        """Gauss-Newton on the forward model, in coordinates scaled by the boxes (m and rad mix)."""
+    def _forward_many_si(self, meta_si: np.ndarray) -> np.ndarray:
+        """Outcomes ((n, k), SI) of meta parameters ((n, m), SI) in one :meth:`Task.outcomes` call.
+
+        A refine step's centre and its central differences go through the task's batched
+        forward model at once (one call instead of ``2 m + 1``); every row must have an outcome.
+        """
+        out = np.asarray(self.task.outcomes(np.asarray(meta_si, dtype=np.float64)), dtype=np.float64)
+        k = len(self.task.task_space)
+        if out.shape != (len(meta_si), k) or not np.all(np.isfinite(out)):
+            bad = int(np.argmax(~np.isfinite(out).all(axis=1))) if out.shape == (len(meta_si), k) else 0
+            raise ValidationError(f"task {self.task.name!r}: forward model returned {out[bad] if out.ndim == 2 else out!r} "
+                                  f"for meta {meta_si[bad]!r}, expected {k} finite values")
+        return out
+
+    def _refine(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> tuple[np.ndarray, int, np.ndarray]:
+        """Gauss-Newton on the forward model, in coordinates scaled by the boxes (m and rad mix).
+
+        Each step evaluates the point and its ``2 m`` central differences (``h = 1e-6`` box
+        widths) in one batched forward call. Returns the best point met, the steps taken and
+        the best point's outcome (SI), so the plan need not call the forward model again.
+        """
         ts = self.task.task_space
         t_scale = (ts.high - ts.low) * ts.factors
         m_scale = self._meta_high_si - self._meta_low_si
+        n_m = len(meta_si)
+        h = 1e-6
+        # rows: the point, then +h and -h along each scaled meta coordinate
+        offsets = np.zeros((2 * n_m + 1, n_m))  # (2m + 1, m)
+        offsets[1 : n_m + 1] = np.diag(h * m_scale)
+        offsets[n_m + 1 :] = -np.diag(h * m_scale)
         m = meta_si.copy()
-        best, best_err = m.copy(), np.inf
+        best, best_err, best_y = m.copy(), np.inf, None
         taken = 0
         for it in range(steps + 1):
-            r = (target_si - self._forward_si(m)) / t_scale
+            if it == steps:  # the last point needs its outcome only
+                Y = self._forward_many_si(m[None, :])  # (1, k)
+            else:
+                Y = self._forward_many_si(m + offsets)  # (2m + 1, k)
+            r = (target_si - Y[0]) / t_scale
             err = float(np.linalg.norm(r))
             if err < best_err:
-                best, best_err = m.copy(), err
+                best, best_err, best_y = m.copy(), err, Y[0].copy()
             if it == steps or err < 1e-12:
                 break
-            h = 1e-6
-            J = np.empty((len(r), len(m)))
-            for j in range(len(m)):
-                dm = np.zeros_like(m)
-                dm[j] = h * m_scale[j]
-                # derivative in the scaled meta coordinate (dm is h box widths)
-                J[:, j] = (self._forward_si(m + dm) - self._forward_si(m - dm)) / (2 * h) / t_scale
+            # derivative in the scaled meta coordinate (the offsets are h box widths)
+            J = ((Y[1 : n_m + 1] - Y[n_m + 1 :]) / (2 * h) / t_scale).T  # (k, m)
             step = np.linalg.lstsq(J, r, rcond=None)[0]  # in scaled meta coordinates
             m = np.clip(m + step * m_scale, self._meta_low_si, self._meta_high_si)
             taken += 1
-        return best, taken
+        assert best_y is not None
+        return best, taken, best_y
 
     # ------------------------------------------------------------------ orientation
     def _new_orientation_dmp(self) -> OrientationDMP:
@@ -296,11 +323,11 @@ class TaskAdapter:
             raise ValidationError(f"refine needs a forward model, which task {self.task.name!r} does not have")
         self._refuse_outside(x)
         ms, ts = self.task.meta_space, self.task.task_space
-        meta = self.task_map.predict(x[None, :])[0]  # table units
-        meta_si = ms.to_si(meta[None, :])[0]
-        steps = 0
+        meta = self.task_map.predict_row(x)  # (m,) table units
+        meta_si = meta * self._meta_factors  # (m,) SI
+        steps, outcome_si = 0, None
         if refine:
-            meta_si, steps = self._refine(meta_si, ts.to_si(x[None, :])[0], int(refine))
+            meta_si, steps, outcome_si = self._refine(meta_si, ts.to_si(x[None, :])[0], int(refine))
         marks = Landmarks.of(self.task.landmarks(meta_si), self.task.name)
         start, goal = marks.start, marks.goal
         tau = self.tdmp.tau if marks.tau_s is None else marks.tau_s
@@ -309,7 +336,9 @@ class TaskAdapter:
                                   f"dt = {self.dt:g} s")
         # the weights do not depend on tau (the DMP sees t / tau); the roll-out operator is
         # built per distinct tau (1-3 ms at ~500 samples) and memoised by the DMP
-        weights = self.tdmp.fit_weights(start, goal)
+        # W' = S W_typ: what the refit gives, to round-off (fit_weights' documented property,
+        # tested), for one 3x3 product instead of a regression over the typical samples
+        weights = self.tdmp.transform_matrices(start, goal) @ self._typical_weights  # (D, n_basis)
         # start + S (typical roll-out - start): equal to refitting and rolling out (the TDMP is
         # linear; tests compare the two to 1e-9) and skips a second refit and the operator product
         motion = self.tdmp.rollout_fast(start, goal, dt=self.dt, tau=tau)
@@ -319,7 +348,8 @@ class TaskAdapter:
             pose_fields = (odmp.start_, odmp.goal_, odmp.weights_, q_R)
         predicted = None
         if self.task.has_forward:
-            predicted = ts.as_dict(ts.from_si(self._forward_si(meta_si)))
+            y_si = self._forward_si(meta_si) if outcome_si is None else outcome_si
+            predicted = ts.as_dict(ts.from_si(y_si[None, :])[0])
         feasible, reason = None, ""
         target_d = ts.as_dict(x)
         in_box = bool(np.all((meta_si >= self._meta_low_si) & (meta_si <= self._meta_high_si)))

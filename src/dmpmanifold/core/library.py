@@ -44,7 +44,7 @@ from typing import Any, Iterator, Literal, Mapping
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import ConvexHull, Delaunay, QhullError
+from scipy.spatial import Delaunay, QhullError
 
 from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 from ..persistence import (
@@ -58,6 +58,7 @@ from ..persistence import (
     remove_created,
 )
 from .adapter import TaskAdapter, TaskPlan
+from .support import TrainingSupport
 from .task import Task
 from .task_map import TaskMap
 
@@ -422,15 +423,11 @@ class LibraryPlan:
 
 
 class _MemberSupport:
-    """A member's support with its normalised margin to the edge (standardised coordinates)."""
+    """A member's support and the cells of its training targets (standardised coordinates)."""
 
     def __init__(self, adapter: TaskAdapter) -> None:
         self.support = s = adapter.support
         z = (s.inputs - s.low) / s.scale  # (n_train, k) in [0, 1]
-        try:
-            self.facets = ConvexHull(z).equations if len(z) > z.shape[1] else None  # (n_facets, k + 1), unit normals
-        except QhullError:  # degenerate: the support is its range (as TrainingSupport decides)
-            self.facets = None
 
         # the data's own cells: the hull also holds targets in concave gaps of a non-convex
         # landing region, where the member's map extrapolates (the lob's short radii at wide
@@ -448,9 +445,6 @@ class _MemberSupport:
                 self.cells = tri
                 self.cell_ok = longest <= SURROUND_FACTOR * float(np.percentile(longest, 90))
 
-    def holds(self, X: np.ndarray) -> bool:
-        return bool(self.support.in_range(X)[0] and self.support.in_hull(X)[0])
-
     def surrounded(self, x: np.ndarray) -> bool:
         """Whether the member's training targets surround ``x`` ((k,), table units) closely.
 
@@ -465,18 +459,49 @@ class _MemberSupport:
         cell = int(self.cells.find_simplex(z[None, :])[0])
         return bool(cell >= 0 and self.cell_ok[cell])
 
-    def margin(self, x: np.ndarray) -> float:
-        """Distance of ``x`` to the support's edge, in units of the member's training span per input.
 
-        The smaller of the distance to the nearest face of the range box and (when the hull
-        is not degenerate) to the nearest facet of the hull (Qhull's facet normals are unit
-        vectors, so ``-(a . z + b)`` is that distance). 0 on the edge, 0.5 at most (a box's centre).
-        """
-        z = (x - self.support.low) / self.support.scale  # (k,)
-        m = float(np.min(np.minimum(z, 1.0 - z)))
-        if self.facets is not None:
-            m = min(m, float(-np.max(self.facets[:, :-1] @ z + self.facets[:, -1])))
-        return max(m, 0.0)
+class _SupportStack:
+    """Every member's support test and margin at once: one pass over the stacked ranges and facets.
+
+    In each member's standardised coordinates ``z = (x - low) / span`` (its training targets
+    span ``[0, 1]`` per task parameter), the member holds ``x`` when ``z`` is in its range
+    (with the support's slack) and in its hull (every half-space ``a . z + b <= 1e-9 + slack``,
+    as :meth:`TrainingSupport.in_hull`; the range alone when the hull is degenerate). Its
+    *margin* is the distance to the support's edge in those units,
+
+        margin = max(0, min(min_i min(z_i, 1 - z_i), -max_f (a_f . z + b_f))),
+
+    the nearest face of the range box or facet of the hull (Qhull's facet normals are unit
+    vectors, so ``-(a . z + b)`` is the distance to the facet): 0 on the edge, 0.5 at most.
+    All members are evaluated in a few array operations, not a Python loop per member.
+    """
+
+    def __init__(self, supports: list[TrainingSupport]) -> None:
+        self.low = np.array([s.low for s in supports])  # (n_members, k)
+        self.scale = np.array([s.scale for s in supports])  # (n_members, k)
+        self.slack = np.array([s.slack for s in supports])  # (n_members,)
+        facets = [s._facets for s in supports]
+        self.has_hull = np.array([f is not None for f in facets])  # (n_members,)
+        hulls = [f for f in facets if f is not None]
+        if hulls:
+            self.normals = np.concatenate([f[:, :-1] for f in hulls])  # (n_facets, k)
+            self.offsets = np.concatenate([f[:, -1] for f in hulls])  # (n_facets,)
+            owners = np.flatnonzero(self.has_hull)
+            self.owner = np.concatenate([np.full(len(f), i) for i, f in zip(owners, hulls)])  # (n_facets,)
+            self.starts = np.cumsum([0] + [len(f) for f in hulls[:-1]])  # first facet of each hull
+
+    def holds_and_margins(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Whether each member's support holds ``x`` ((k,), table units), and its margin (>= 0)."""
+        z = (x - self.low) / self.scale  # (n_members, k)
+        holds = np.all((z >= -self.slack[:, None]) & (z <= 1 + self.slack[:, None]), axis=1)
+        margin = np.min(np.minimum(z, 1.0 - z), axis=1)  # (n_members,)
+        if self.has_hull.any():
+            values = np.einsum("fk,fk->f", z[self.owner], self.normals) + self.offsets  # (n_facets,)
+            worst = np.maximum.reduceat(values, self.starts)  # (n_members with a hull,)
+            hull = self.has_hull
+            holds[hull] &= worst <= 1e-9 + self.slack[hull]
+            margin[hull] = np.minimum(margin[hull], -worst)
+        return holds, np.maximum(margin, 0.0)
 
 
 class LibraryAdapter:
@@ -487,7 +512,7 @@ class LibraryAdapter:
     ``rule="margin"`` (default): among the members whose support (range and convex hull of
     the training targets) holds the target, the one with the largest *normalised margin*:
     the distance from the target to the edge of the member's support measured in units of
-    that member's training span per task parameter (:meth:`_MemberSupport.margin`). Why:
+    that member's training span per task parameter (:class:`_SupportStack`). Why:
 
     - it needs nothing but the support, so it works for every task, with or without a
       forward model, and costs one small matrix product per member;
@@ -543,6 +568,8 @@ class LibraryAdapter:
         self.rule = rule
         self.adapters = {name: TaskAdapter(m, dt=dt) for name, m in library.maps_.items()}
         self._supports = {name: _MemberSupport(a) for name, a in self.adapters.items()}
+        self._names = tuple(self._supports)
+        self._stack = _SupportStack([s.support for s in self._supports.values()])
         self.space = next(iter(library.maps_.values())).task.task_space  # names shared by every member
         box = library.support_box()
         # one scale for every member: the span of all training targets per task parameter
@@ -562,7 +589,7 @@ class LibraryAdapter:
         """``|forward(map(x)) - x|`` scaled by the library's span per task parameter (table units)."""
         a = self.adapters[name]
         ms, ts = a.task.meta_space, a.task.task_space
-        meta_si = ms.to_si(a.task_map.predict(x[None, :]))[0]
+        meta_si = ms.to_si(a.task_map.predict_row(x)[None, :])[0]
         y = ts.from_si(a._forward_si(meta_si)[None, :])[0]
         return float(np.linalg.norm((y - x) / self._common_scale))
 
@@ -574,12 +601,12 @@ class LibraryAdapter:
         return self._ranked(self._target(target, named))
 
     def _ranked(self, x: np.ndarray) -> dict[str, dict[str, Any]]:
-        X = x[None, :]
+        holds, margins = self._stack.holds_and_margins(x)  # (n_members,) each
         found = []
-        for i, (name, sup) in enumerate(self._supports.items()):
-            if sup.holds(X):
-                err = self._predicted_error(name, x) if self.rule == "error" else None
-                found.append((name, i, sup.margin(x), err, sup.surrounded(x)))
+        for i in np.flatnonzero(holds):
+            name = self._names[i]
+            err = self._predicted_error(name, x) if self.rule == "error" else None
+            found.append((name, int(i), float(margins[i]), err, self._supports[name].surrounded(x)))
         # members whose data surround the target first (a hull bridging a gap of the data
         # holds targets the member barely reaches), then by the rule's number
         if self.rule == "error":

@@ -155,21 +155,27 @@ class ParameterSpace:
         if dup:
             raise ValidationError(f"parameter(s) {dup} appear more than once")
         self.parameters: tuple[Parameter, ...] = tuple(params)
+        # derived once: a plan converts units several times, and each Parameter.unit parses
+        # the name's suffix again (the space is not changed after construction)
+        self._names = tuple(p.name for p in self.parameters)
+        self._low = np.array([p.low for p in self.parameters])
+        self._high = np.array([p.high for p in self.parameters])
+        self._factors = np.array([p.unit.to_si_factor for p in self.parameters])
 
     # ----------------------------------------------------------------- description
     @property
     def names(self) -> tuple[str, ...]:
-        return tuple(p.name for p in self.parameters)
+        return self._names
 
     @property
     def low(self) -> np.ndarray:
         """Lower bounds in the names' units, (d,)."""
-        return np.array([p.low for p in self.parameters])
+        return self._low.copy()
 
     @property
     def high(self) -> np.ndarray:
         """Upper bounds in the names' units, (d,)."""
-        return np.array([p.high for p in self.parameters])
+        return self._high.copy()
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -178,7 +184,7 @@ class ParameterSpace:
     @property
     def factors(self) -> np.ndarray:
         """Table unit -> SI factor per parameter, (d,)."""
-        return np.array([p.unit.to_si_factor for p in self.parameters])
+        return self._factors.copy()
 
     def __len__(self) -> int:
         return len(self.parameters)
@@ -214,14 +220,14 @@ class ParameterSpace:
 
     def to_si(self, values: Any) -> np.ndarray:
         """Table-unit values (DataFrame by name, mapping, or array in :attr:`names` order) -> SI, (n, d)."""
-        return self._matrix(values, "values") * self.factors
+        return self._matrix(values, "values") * self._factors
 
     def from_si(self, values_si: Any) -> np.ndarray:
         """SI array (n, d) or (d,) -> the names' units, same shape."""
         arr = np.asarray(values_si, dtype=np.float64)
         if arr.shape[-1:] != (len(self),):
             raise ValidationError(f"SI values must end in {len(self)} columns, got shape {arr.shape}")
-        return arr / self.factors
+        return arr / self._factors
 
     def contains(self, values: Any) -> np.ndarray:
         """(n,) bool: each row (table units) inside the box."""
@@ -231,7 +237,7 @@ class ParameterSpace:
     def as_dict(self, row: Any) -> dict[str, float]:
         """One row (names' units, (d,)) as ``{name: value}``."""
         r = np.asarray(row, dtype=np.float64).reshape(-1)
-        return {n: float(v) for n, v in zip(self.names, r)}
+        return {n: float(v) for n, v in zip(self._names, r)}
 
     def values_from_mapping(self, values: Mapping[str, Any], what: str = "target") -> np.ndarray:
         """``{name: value}`` holding every parameter exactly once -> (d,) in the names' units.

@@ -131,6 +131,18 @@ class TaskMap:
         Y = np.asarray(self.estimator_.predict(A), dtype=np.float64)
         return Y.reshape(len(A), -1)
 
+    def predict_row(self, x: np.ndarray) -> np.ndarray:
+        """Meta parameters (table units, (m,)) of one checked row of task parameters ((k,), table units).
+
+        The run-time path of :class:`~dmpmanifold.core.adapter.TaskAdapter`: an estimator with
+        a lean ``predict_one`` (the kernel map) skips scikit-learn's input validation, which
+        costs more than the prediction itself; the numbers are :meth:`predict`'s.
+        """
+        est = self.estimator_
+        if hasattr(est, "predict_one"):
+            return np.asarray(est.predict_one(x), dtype=np.float64).reshape(-1)
+        return np.asarray(est.predict(x[None, :]), dtype=np.float64).reshape(-1)
+
     def predict_meta(self, target: Mapping[str, float] | None = None, /, **named: float) -> dict[str, float]:
         """``{meta name: value}`` (table units) for one target given by name."""
         values = dict(target or {}, **named)

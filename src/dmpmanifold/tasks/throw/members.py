@@ -200,7 +200,7 @@ class ThrowMember(ThrowTask):
     def landmarks(self, meta_si: np.ndarray) -> Landmarks:
         """Start: the member's typical start; goal ``(R cos beta, R sin beta, h)`` (world beta)."""
         m = self.to_local(meta_si)
-        R, _, h = check_meta(m[:, 0], m[:, 1], m[:, 2], box=None)  # the local throw must make sense
+        R, _, h = self._check_meta(m)  # the local throw must make sense
         beta = m[0, 1] + self.aim_rad
         return Landmarks(self.typical.start, endpoint_position(R[0], beta, h[0]))
 

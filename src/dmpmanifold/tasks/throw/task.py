@@ -64,7 +64,7 @@ from ...dmp.rollout import Rollout
 from ...errors import ValidationError
 from ...robots.hp6 import HP6, check_trajectory
 from .columns import META_COLUMNS, TASK_COLUMNS
-from .constants import LANDING_HEIGHT_M
+from .constants import LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
 from .designs import MAX_DESIGN_TUPLES, uniform
 from .flight import FLIGHT_MODELS, check_flight, land, release_velocity
 from .holder import HOLDER_ORIENTATION
@@ -147,6 +147,17 @@ class ThrowTask(Task):
     # ------------------------------------------------------------------ the Task interface
     def _check_meta(self, meta_si: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(R, beta, h)`` (n,) each, SI, of meta parameters (3,) or (n, 3): R, h > 0, |beta| < 90 deg."""
+        # the run-time path (an adapter's forward call, a refine step's batch): a float64 array
+        # of sensible throws passes with comparisons only; anything else, or a bad value, takes
+        # the full checks below, which name the problem
+        if (isinstance(meta_si, np.ndarray) and meta_si.dtype == np.float64 and meta_si.ndim in (1, 2)
+                and meta_si.shape[-1] == 3 and meta_si.size):
+            m = meta_si.reshape(-1, 3)  # (n, 3)
+            R, beta, h = m[:, 0], m[:, 1], m[:, 2]
+            # also False for NaN
+            if ((R > 0) & (R <= MAX_TASK_MAGNITUDE) & (h > 0) & (h <= MAX_TASK_MAGNITUDE)
+                    & (np.abs(beta) < np.pi / 2)).all():
+                return R.copy(), beta.copy(), h.copy()
         m = np.atleast_2d(as_float_array(meta_si, "meta_si", ndim=(1, 2), last_dim=3, max_abs=1e6))  # (n, 3)
         # the motion model is defined outside the box too (an adapter's refinement, a map's
         # slightly extrapolated answer); only a throw that makes no sense is refused
