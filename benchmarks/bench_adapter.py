@@ -116,6 +116,32 @@ def peer_comparison(adapter: Adapter, r0: float, a0: float, h0: float, t_plan: f
           f"peer (S W) vs peer (imitate) {rms_mm(p_sw, p_learn):.2e} mm RMS")
 
 
+def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int = 10) -> None:
+    """plan() against the limit: allocating and writing an output of the plan's size, same run.
+
+    The plan's output is the 5 s, 1 kHz motion: position, velocity, acceleration, 3 x 5001 x 3
+    float64 (360 KB). The limit is ``np.empty`` of that size plus one write over it, the least
+    any call returning such a motion must do. ``runs`` medians (500 calls each) give the spread.
+    """
+    n_values = 3 * adapter._typ.t.shape[0] * 3
+
+    def alloc_write() -> None:
+        out = np.empty(n_values)
+        out.fill(1.0)
+
+    plans, limits = [], []
+    for _ in range(runs):  # interleaved, so that both see the same machine load
+        plans.append(median_time(lambda: adapter.plan(r0, a0, h0), 500))
+        limits.append(median_time(alloc_write, 500))
+    plans_us, limits_us = 1e6 * np.array(plans), 1e6 * np.array(limits)
+    ratios = plans_us / limits_us
+    print(f"plan() vs allocate + write {n_values * 8 / 1e3:.0f} KB, {runs} runs of 500 calls (median per run):")
+    print(f"  plan()        {plans_us.min():7.1f} .. {plans_us.max():7.1f} us (median {np.median(plans_us):.1f})")
+    print(f"  alloc + write {limits_us.min():7.1f} .. {limits_us.max():7.1f} us (median {np.median(limits_us):.1f})")
+    print(f"  ratio         {ratios.min():7.1f} .. {ratios.max():7.1f} x (median {np.median(ratios):.1f}; goal <= 3x: "
+          f"{'met' if np.median(ratios) <= 3 else 'MISSED'})")
+
+
 def main() -> None:
     train, meta = simulate_dataset("factorial", "ballistic", q=5)
     test, _ = simulate_dataset("uniform", "ballistic", n=125, seed=1)
@@ -126,6 +152,7 @@ def main() -> None:
     r0, a0, h0 = r[ok][0], a[ok][0], h[ok][0]
 
     t_plan = median_time(lambda: adapter.plan(r0, a0, h0), 500)
+    plan_vs_limit(adapter, r0, a0, h0)
     t_refine = median_time(lambda: adapter.plan(r0, a0, h0, refine=3), 200)
     t_joints = median_time(lambda: adapter.plan(r0, a0, h0).joint_trajectory, 20)
     print(f"plan() Cartesian (map + S W + 5001 x 3 pos/vel/acc): {t_plan * 1e3:.3f} ms median "

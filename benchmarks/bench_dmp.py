@@ -22,6 +22,18 @@ from dmpmanifold.dmp import operator as dmp_operator
 K, D, TAU, N_BASIS, DT = 150.0, 24.9, 5.0, 30, 0.001
 
 
+def all_times(fn: Callable[[], object], repeats: int, warmups: int = 2) -> np.ndarray:
+    """Wall times [s] of ``repeats`` calls of ``fn`` after ``warmups``."""
+    for _ in range(warmups):
+        fn()
+    times = np.empty(repeats)
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times[i] = time.perf_counter() - t0
+    return times
+
+
 def median_time(fn: Callable[[], object], repeats: int, warmups: int = 2, setup: Callable[[], None] | None = None) -> float:
     """Median wall time [s] of ``fn`` over ``repeats`` calls (``setup`` runs untimed before each)."""
     for _ in range(warmups):
@@ -77,6 +89,7 @@ def main() -> None:
 
     # ------------------------------------------------------------------ peer
     peer_rows = []
+    peer_fastest_rows: list[tuple[str, float, float]] = []
     try:
         from movement_primitives.dmp import DMP as MPDMP
         from movement_primitives.dmp import _dmp as mp_dmp
@@ -102,13 +115,17 @@ def main() -> None:
             return m
 
         peer = make_peer()
-        imitate = median_time(lambda: make_peer().imitate(t, y), R)
+        imitate_runs = all_times(lambda: make_peer().imitate(t, y), R)
+        imitate = float(np.median(imitate_runs))
         peer.imitate(t, y)
         for step in ("euler-cython", "rk4-cython", "euler", "rk4"):
             if step not in mp_dmp.DMP_STEP_FUNCTIONS:
                 continue
             reps = R if "cython" in step else max(3, R // 2)
-            run = median_time(lambda: peer.open_loop(step_function=step), reps, warmups=1)
+            run_times = all_times(lambda: peer.open_loop(step_function=step), reps, warmups=1)
+            run = float(np.median(run_times))
+            if "cython" in step:  # the peer's compiled steppers: its fastest runs
+                peer_fastest_rows.append((step, float(imitate_runs.min()), float(run_times.min())))
             _, p = peer.open_loop(step_function=step)
             peer_rows.append((step, imitate, run, rms_mm(p, y)))
 
@@ -122,6 +139,30 @@ def main() -> None:
             f"peer {step:<13s} imitate {ms(imi)} + open_loop {ms(run)} = {ms(tot)}   "
             f"ratio peer/ours: cold {tot / cold:7.1f}x, warm {tot / warm:7.1f}x"
         )
+
+    # the goal: >= 300x against the peer's FASTEST run, ours at its median (stable, not lucky)
+    ours_runs = all_times(ours_fit_rollout, 200, warmups=20)
+    op = DMP(3, N_BASIS, K, D, tau=TAU).fit(t, y).rollout_operator(DT)
+    solver = DMP(3, N_BASIS, K, D, tau=TAU)._cached_solver(op)
+    out_values = 3 * t.shape[0] * 3
+
+    def floor() -> None:  # what any fit + roll-out through these matrices must move
+        op.PT.sum()  # read the operator (3 x 32 x 5001 float64)
+        solver.sum()  # read the solver (30 x 5001)
+        np.empty(out_values).fill(0.0)  # allocate and write the output
+
+    floor_runs = all_times(floor, 200, warmups=20)
+    print(f"\n== one explicit fit + roll-out (warm), {len(ours_runs)} runs: ours median {ms(np.median(ours_runs))} "
+          f"(min {np.min(ours_runs) * 1e3:.3f}, 90th pct {np.percentile(ours_runs, 90) * 1e3:.3f} ms)")
+    print(f"memory floor: read operator {op.PT.nbytes / 1e6:.2f} MB + solver {solver.nbytes / 1e6:.2f} MB, write "
+          f"{out_values * 8 / 1e3:.0f} KB: median {ms(np.median(floor_runs))}; ours / floor "
+          f"{np.median(ours_runs) / np.median(floor_runs):.2f}x")
+    if peer_rows:
+        peer_fastest = min(imi_min + run_min for _, imi_min, run_min in peer_fastest_rows)
+        step = min(peer_fastest_rows, key=lambda r: r[1] + r[2])[0]
+        ratio = peer_fastest / float(np.median(ours_runs))
+        print(f"peer fastest run ({step}, fastest imitate + fastest open_loop): {ms(peer_fastest)}; "
+              f"peer fastest / ours median = {ratio:.0f}x (goal >= 300x: {'met' if ratio >= 300 else 'MISSED'})")
 
     print("\n== accuracy: RMS position error of the reproduced demo")
     print(f"ours method='trajectory' (default) {err_traj:.5f} mm")

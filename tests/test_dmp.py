@@ -473,3 +473,141 @@ def test_oversampling_changes_nothing_at_1khz_and_helps_coarse_steps():
     # a 20 ms step is still within 1e-9 m of the fine result with the cubic hold (6e-11 measured)
     coarse = build_rollout_operator(0.02, 5.0, 150.0, 24.9, DEFAULT_EPS, c, b)
     np.testing.assert_allclose(coarse.P_pos @ th, (one.P_pos @ th)[::20], atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- fields, dtype, out=
+
+
+def _batch_goals(fitted, n=7, seed=0):
+    rng = np.random.default_rng(seed)
+    return fitted.goal_ + rng.uniform(-0.3, 0.3, (n, 3))
+
+
+def _close(a, b, rtol):
+    # round-off of a differently ordered GEMM (float64) or the float32 result: relative to the scale
+    scale = float(np.abs(b).max())
+    assert float(np.abs(a - b).max()) <= rtol * scale
+
+
+@pytest.mark.parametrize("field", ["position", "velocity", "acceleration"])
+def test_fields_give_the_default_numbers(fitted, field):
+    goals = _batch_goals(fitted)
+    ref = getattr(fitted.rollout(goal=goals), field)
+    r = fitted.rollout(goal=goals, fields=(field,))
+    others = [f for f in ("position", "velocity", "acceleration") if f != field]
+    assert all(getattr(r, f) is None for f in others)
+    got = getattr(r, field)
+    assert got.shape == ref.shape and got.dtype == np.float64 and got.flags.c_contiguous
+    _close(got, ref, 8 * np.finfo(np.float64).eps)
+    np.testing.assert_array_equal(r.t, fitted.rollout().t)
+
+
+def test_float32_rollout_is_the_default_rounded_to_float32(fitted):
+    goals = _batch_goals(fitted)
+    ref = fitted.rollout(goal=goals)
+    r = fitted.rollout(goal=goals, fields=("acceleration", "position"), dtype=np.float32)
+    assert r.position.dtype == np.float32 and r.acceleration.dtype == np.float32 and r.velocity is None
+    _close(r.position, ref.position, 1e-6)
+    _close(r.acceleration, ref.acceleration, 1e-6)
+    # a micrometre-scale check on the metre-sized motion: float32 is fine for positions
+    assert float(np.abs(r.position - ref.position).max()) < 1e-6
+
+
+def test_fields_with_per_member_weights_and_single_rollout(fitted):
+    rng = np.random.default_rng(1)
+    goals = _batch_goals(fitted, n=4)
+    W = fitted.weights_ + rng.normal(0.0, 5.0, (4, 3, fitted.n_basis))
+    ref = fitted.rollout(goal=goals, weights=W)
+    r = fitted.rollout(goal=goals, weights=W, fields=("velocity",))
+    _close(r.velocity, ref.velocity, 8 * np.finfo(np.float64).eps)
+    one = fitted.rollout(fields=["position"])  # unbatched: (n_steps, n_dims)
+    assert one.position.shape == fitted.rollout().position.shape and not one.is_batch
+    _close(one.position, fitted.rollout().position, 8 * np.finfo(np.float64).eps)
+
+
+def test_out_is_written_in_place_and_returned(fitted):
+    goals = _batch_goals(fitted)
+    n_steps = fitted.rollout().n_steps
+    pos = np.full((len(goals), n_steps, 3), np.nan, dtype=np.float32)
+    acc = np.full((len(goals), n_steps, 3), np.nan, dtype=np.float32)
+    r = fitted.rollout(goal=goals, fields=("position", "acceleration"), out=(pos, acc))
+    assert r.position is pos and r.acceleration is acc and r.velocity is None
+    ref = fitted.rollout(goal=goals)
+    _close(pos, ref.position, 1e-6)
+    _close(acc, ref.acceleration, 1e-6)
+    # a single field takes a bare array; reusing the buffer overwrites it
+    r2 = fitted.rollout(goal=goals[::-1], fields=("position",), out=pos)
+    assert r2.position is pos
+    _close(pos, ref.position[::-1], 1e-6)
+    # the batch member of a fields-only roll-out keeps None for the rest
+    assert r[2].velocity is None and r[2].position.shape == (n_steps, 3) and len(r) == len(goals)
+
+
+@pytest.mark.parametrize(
+    "make_out, match",
+    [
+        (lambda s: np.empty(s[:-1] + (2,)), "shape"),
+        (lambda s: np.empty(s, dtype=np.int64), "dtype"),
+        (lambda s: np.empty(s, dtype=np.float16), "dtype"),
+        (lambda s: np.empty(s[:1] + s[2:] + s[1:2]).swapaxes(1, 2), "C-contiguous"),
+        (lambda s: np.broadcast_to(np.empty(s[1:]), s), "C-contiguous|read-only"),
+        (lambda s: [np.empty(s), np.empty(s)], "one array per requested field"),
+        (lambda s: [list(s)], "numpy array"),
+    ],
+)
+def test_bad_out_is_refused_with_a_clear_message(fitted, make_out, match):
+    goals = _batch_goals(fitted, n=3)
+    shape = (3, fitted.rollout().n_steps, 3)
+    with pytest.raises(ValidationError, match=match):
+        fitted.rollout(goal=goals, fields=("position",), out=make_out(shape))
+
+
+def test_out_refuses_a_dtype_other_than_asked_and_overlapping_buffers(fitted):
+    goals = _batch_goals(fitted, n=3)
+    shape = (3, fitted.rollout().n_steps, 3)
+    with pytest.raises(ValidationError, match="computed in float32"):
+        fitted.rollout(goal=goals, fields=("position",), dtype=np.float32, out=np.empty(shape))
+    buf = np.empty(shape)
+    with pytest.raises(ValidationError, match="overlap"):
+        fitted.rollout(goal=goals, fields=("position", "velocity"), out=(buf, buf))
+    ro = np.empty(shape)
+    ro.setflags(write=False)
+    with pytest.raises(ValidationError, match="read-only"):
+        fitted.rollout(goal=goals, fields=("position",), out=ro)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"fields": ("position", "jerk")}, "unknown"),
+        ({"fields": ()}, "at least one"),
+        ({"fields": ("position", "position")}, "twice"),
+        ({"fields": 3}, "tuple of names"),
+        ({"dtype": np.int32}, "dtype must be"),
+        ({"dtype": "complex128"}, "dtype must be"),
+    ],
+)
+def test_bad_fields_and_dtype_are_refused(fitted, kwargs, match):
+    with pytest.raises(ValidationError, match=match):
+        fitted.rollout(**kwargs)
+
+
+def test_default_rollout_is_unchanged_by_the_new_options(fitted):
+    # the historical call keeps its layout (transposed views of one product), all three fields
+    r = fitted.rollout(goal=_batch_goals(fitted))
+    assert r.position is not None and r.velocity is not None and r.acceleration is not None
+    assert r.position.dtype == np.float64 and not r.position.flags.c_contiguous
+
+
+@pytest.mark.parametrize("n_dims", [1, 3])
+def test_fit_leaves_the_demo_untouched(n_dims):
+    t = np.linspace(0.0, 1.0, 201)
+    y = np.column_stack([np.sin(t + d) for d in range(n_dims)])
+    before = y.copy()
+    DMP(n_dims, n_basis=10).fit(t, y)
+    np.testing.assert_array_equal(y, before)
+
+
+def test_fields_refuse_batches_that_do_not_broadcast(fitted):
+    with pytest.raises(ValidationError, match="do not broadcast"):
+        fitted.rollout(start=np.zeros((2, 3)), goal=np.ones((3, 3)), fields=("position",))

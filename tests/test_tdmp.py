@@ -268,3 +268,29 @@ def test_save_load_round_trip(tmp_path, tdmp):
     (path / "model.json").write_text(json.dumps(record))
     with pytest.raises(ModelFileError):
         TDMP.load(path)
+
+
+def test_rollout_fast_fields_dtype_out_give_the_default_numbers():
+    from dmpmanifold.dmp import TDMP, minimum_jerk_arc
+
+    t, y = minimum_jerk_arc(duration=2.0, dt=0.002)
+    tdmp = TDMP(t, y, n_basis=20)
+    rng = np.random.default_rng(3)
+    starts = y[0] + rng.uniform(-0.1, 0.1, (5, 3))
+    goals = y[-1] + rng.uniform(-0.3, 0.3, (5, 3))
+    ref = tdmp.rollout_fast(starts, goals)
+    r = tdmp.rollout_fast(starts, goals, fields=("acceleration", "position"))
+    assert r.velocity is None and r.position.flags.c_contiguous
+    for name in ("position", "acceleration"):
+        got, want = getattr(r, name), getattr(ref, name)
+        assert got.shape == want.shape
+        assert np.abs(got - want).max() <= 8 * np.finfo(float).eps * np.abs(want).max()
+    buf = np.empty(ref.velocity.shape, np.float32)
+    r32 = tdmp.rollout_fast(starts, goals, fields=("velocity",), out=buf)
+    assert r32.velocity is buf
+    assert np.abs(buf - ref.velocity).max() <= 1e-6 * np.abs(ref.velocity).max()
+    one = tdmp.rollout_fast(starts[0], goals[0], fields=("position",))
+    assert one.position.shape == ref.position.shape[1:]
+    assert np.abs(one.position - ref.position[0]).max() <= 8 * np.finfo(float).eps * np.abs(ref.position).max()
+    with pytest.raises(ValidationError, match="shape"):
+        tdmp.rollout_fast(starts, goals, fields=("position",), out=np.empty((5, 3, 3)))

@@ -53,7 +53,9 @@ from .operator import (
     MAX_ROLLOUT_SAMPLES,
     RolloutOperator,
     apply_operator,
+    apply_operator_fields,
     apply_operator_shared_weights,
+    check_rollout_fields,
     rollout_operator,
     stack_parameters,
 )
@@ -195,6 +197,23 @@ def trajectory_solver(op: RolloutOperator, ridge: float = 0.0) -> np.ndarray:
     return least_squares_solver(np.asarray(op.P_pos[:, 2:]), ridge)
 
 
+@lru_cache(maxsize=64)
+def _basis(n_basis: int, eps: float, overlap: float) -> tuple[np.ndarray, np.ndarray]:
+    """Read-only centres and widths, shape (n_basis,) each, shared by DMPs of one configuration."""
+    centres = basis_centres(n_basis, eps)
+    widths = basis_widths(centres, overlap)
+    centres.setflags(write=False)
+    widths.setflags(write=False)
+    return centres, widths
+
+
+# (dt, duration, K, D, eps, oversample, id(centres), id(widths)) -> (centres, widths, operator):
+# the demo operator of a fit without re-hashing the basis (the module cache's key is the
+# whole basis as a tuple); the arrays are kept in the value, so an id is never reused while
+# its entry lives, and a hit is confirmed by identity.
+_DEMO_OPERATORS: dict[tuple, tuple[np.ndarray, np.ndarray, RolloutOperator]] = {}
+
+
 @lru_cache(maxsize=16)
 def _cached_trajectory_solver(op: RolloutOperator, ridge: float) -> np.ndarray:
     # Operators come from an LRU cache and hash by identity, so they are a sound key; the
@@ -202,6 +221,18 @@ def _cached_trajectory_solver(op: RolloutOperator, ridge: float) -> np.ndarray:
     L = trajectory_solver(op, ridge)
     L.setflags(write=False)
     return L
+
+
+def _residual_T(op: RolloutOperator, y: np.ndarray, x0: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """:func:`trajectory_residual` of one demo, laid out (n_dims, n_steps): the same arithmetic,
+    element by element, but every loop runs along time (the (n_steps, 3) layout makes numpy
+    loop 3 values at a time: ~75 us against ~16 us for the 5 s / 1 kHz demo)."""
+    # one transposing copy first (always a copy: it is modified in place below, and for one
+    # dimension y.T is already contiguous); arithmetic on the strided view y.T is ~2x slower
+    r = y.T.copy(order="C")  # (n_dims, n_steps)
+    r -= x0[:, None]
+    r -= np.multiply.outer(g - x0, op.PT[0, 1])
+    return r
 
 
 def trajectory_residual(op: RolloutOperator, positions: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -246,10 +277,9 @@ class PrimitiveGains:
         self._eps = DEFAULT_EPS if eps is None else positive_float(eps, "eps")
         self._ridge = nonnegative_float(ridge, "ridge")
         self._overlap = _check_overlap(positive_float(overlap, "overlap"), "overlap")
-        self._centres = basis_centres(self._n_basis, self._eps)  # (n_basis,)
-        self._widths = basis_widths(self._centres, self._overlap)  # (n_basis,)
-        self._centres.setflags(write=False)
-        self._widths.setflags(write=False)
+        # shared read-only arrays per configuration: a fresh DMP costs no basis arithmetic,
+        # and the operator memo below can key on their identity
+        self._centres, self._widths = _basis(self._n_basis, self._eps, self._overlap)  # (n_basis,) each
         self.start_: np.ndarray | None = None
         self.goal_: np.ndarray | None = None
         self.demo_duration_: float | None = None
@@ -488,7 +518,12 @@ class DMP(PrimitiveGains):
             raise ValidationError(
                 f"positions has {n} samples, fewer than n_basis={self._n_basis}: the weights are under-determined"
             )
-        t = check_times(times, n)
+        t = as_float_array(times, "times", ndim=1, min_len=2, max_abs=MAX_COORDINATE)
+        if t.shape[0] != n:
+            raise ValidationError(f"times has {t.shape[0]} samples, positions has {n}")
+        steps = np.diff(t)  # (n - 1,), the checks of check_times and the uniformity test share it
+        if np.any(steps <= 0.0):
+            raise ValidationError("times must be strictly increasing")
         t = t - t[0]
         duration = float(t[-1])
         vel = acc = None
@@ -503,9 +538,9 @@ class DMP(PrimitiveGains):
         x0, g = y[0].copy(), y[-1].copy()
 
         if method == "trajectory":
-            op = self._demo_operator(t)
+            op = self._demo_operator(t, steps)
             L = self._cached_solver(op)
-            weights = (L @ trajectory_residual(op, y, x0, g)).T  # (n_dims, n_basis)
+            weights = (L @ _residual_T(op, y, x0, g).T).T  # (n_dims, n_basis)
         else:
             if vel is None:
                 vel = np.gradient(y, t, axis=0, edge_order=2)
@@ -524,19 +559,27 @@ class DMP(PrimitiveGains):
         self.start_, self.goal_, self.demo_duration_ = x0, g, duration
         return self
 
-    def _demo_operator(self, t: np.ndarray) -> RolloutOperator:
+    def _demo_operator(self, t: np.ndarray, steps: np.ndarray | None = None) -> RolloutOperator:
         """Operator sampled exactly at the (uniform) demo times, with tau = demo duration."""
         duration = float(t[-1])
         dt = duration / (t.shape[0] - 1)
-        if np.max(np.abs(np.diff(t) - dt)) > _UNIFORM_RTOL * dt:
+        steps = np.diff(t) if steps is None else steps
+        if np.max(np.abs(steps - dt)) > _UNIFORM_RTOL * dt:
             raise ValidationError(
                 "times must be uniformly sampled for method='trajectory' "
                 "(resample the demo, or use method='forcing')"
             )
+        key = (dt, duration, self._K, self._D, self._eps, self._oversample, id(self._centres), id(self._widths))
+        hit = _DEMO_OPERATORS.get(key)
+        if hit is not None and hit[0] is self._centres and hit[1] is self._widths:
+            return hit[2]
         op = rollout_operator(
             dt, duration, self._K, self._D, self._eps, self._centres, self._widths,
             t_end=duration, oversample=self._oversample,
         )
+        if len(_DEMO_OPERATORS) >= 16:
+            _DEMO_OPERATORS.clear()
+        _DEMO_OPERATORS[key] = (self._centres, self._widths, op)
         if op.n_steps != t.shape[0]:  # pragma: no cover - guarded by time_grid's tolerance
             raise ValidationError(f"times: cannot build a {t.shape[0]}-sample grid from dt={dt!r}")
         return op
@@ -553,8 +596,16 @@ class DMP(PrimitiveGains):
         weights: Any = None,
         *,
         t_end: float | None = None,
+        fields: Any = None,
+        dtype: Any = None,
+        out: Any = None,
     ) -> Rollout:
         """Roll the DMP out, exactly (see :mod:`dmpmanifold.dmp.operator`), from rest at ``start``.
+
+        A caller pays only for what it uses: ``fields`` computes only the quantities named,
+        ``dtype=np.float32`` halves the memory written, and ``out=`` writes into the caller's
+        arrays (no allocation, and no first touch of fresh memory, which is slow on virtual
+        machines). Without any of the three the result is the historical one, bit for bit.
 
         Parameters
         ----------
@@ -569,16 +620,46 @@ class DMP(PrimitiveGains):
             Shape parameters; default ``weights_``.
         t_end : float, optional
             Last sample time [s]; default tau (the motion settles on g afterwards).
+        fields : sequence of str, optional
+            Subset of ``("position", "velocity", "acceleration")`` to compute; the others are
+            None in the result. Default: all three.
+        dtype : numpy.float64 or numpy.float32, optional
+            Type the roll-out is computed and returned in; default float64 (or that of ``out``).
+        out : ndarray or sequence of ndarray, optional
+            One array per field (in the order of ``fields``; a bare array when one field is
+            asked for): shape of the result, ``dtype``, C-contiguous and writeable. Written in
+            place; the result holds these very arrays.
 
         Returns
         -------
         Rollout
             ``t`` (n_steps,); ``position``, ``velocity``, ``acceleration`` of shape
-            (n_steps, n_dims), or (n_batch, n_steps, n_dims) if any input is batched.
+            (n_steps, n_dims), or (n_batch, n_steps, n_dims) if any input is batched. With
+            ``fields``, ``dtype`` or ``out`` the arrays are C-contiguous.
+
+        Raises
+        ------
+        ValidationError
+            Bad meta parameters or weights; unknown ``fields``; a ``dtype`` other than
+            float64/float32; an ``out`` of the wrong number, shape, dtype or layout.
         """
         x0 = self._meta_point(start, self.start_, "start")
         g = self._meta_point(goal, self.goal_, "goal")
         w = self.weights_ if weights is None else self._check_weights(weights, batch=True)
+        if fields is not None or dtype is not None or out is not None:
+            idx = (0, 1, 2) if fields is None else check_rollout_fields(fields)
+            try:  # the parameters are never stacked on this path: only their batch shapes matter
+                np.broadcast_shapes(x0.shape[:-1], g.shape[:-1], w.shape[:-2])
+            except ValueError:
+                raise ValidationError(
+                    f"batch sizes of start {x0.shape}, goal {g.shape} and weights {w.shape} do not broadcast"
+                ) from None
+            op = self.rollout_operator(dt, tau, t_end)
+            _, _, arrays = apply_operator_fields(op, x0, g, w, idx, dtype, out)
+            quantities: list[np.ndarray | None] = [None, None, None]
+            for k, arr in zip(idx, arrays):
+                quantities[k] = arr
+            return Rollout(op.t, *quantities)
         try:
             theta = stack_parameters(x0, g, w)  # (..., n_dims, 2 + n_basis)
         except ValueError:

@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -63,8 +64,19 @@ __all__ = [
     "stack_parameters",
     "apply_operator",
     "apply_operator_shared_weights",
+    "apply_operator_fields",
+    "prepare_field_outputs",
+    "write_member_products",
     "check_rollout_size",
+    "check_rollout_fields",
+    "ROLLOUT_FIELDS",
+    "ROLLOUT_DTYPES",
 ]
+
+#: the quantities a roll-out can return, in the order of :class:`~dmpmanifold.dmp.rollout.Rollout`.
+ROLLOUT_FIELDS: tuple[str, ...] = ("position", "velocity", "acceleration")
+#: the float types a roll-out can be computed in (float32 halves memory traffic; ~1e-7 relative).
+ROLLOUT_DTYPES: tuple[type, ...] = (np.float64, np.float32)
 
 #: fine steps per output step; the cubic hold is accurate to ~1e-12 m at 1 kHz without any.
 DEFAULT_OVERSAMPLE: int = 1
@@ -458,6 +470,207 @@ def check_rollout_size(n_rows: int, n_steps: int) -> None:
     check_size(3 * n_rows * n_steps, MAX_ROLLOUT_VALUES,
                f"roll-out values, 3 x {n_rows:,} trajectories x {n_steps:,} samples (MAX_ROLLOUT_VALUES)",
                "roll out in smaller batches")
+
+
+def check_rollout_fields(fields: Any) -> tuple[int, ...]:
+    """Indices into :data:`ROLLOUT_FIELDS` of the requested ``fields`` (names, in the order given).
+
+    Raises
+    ------
+    ValidationError
+        Not a non-empty sequence of distinct names from :data:`ROLLOUT_FIELDS`.
+    """
+    if isinstance(fields, str):
+        fields = (fields,)
+    try:
+        names = tuple(fields)
+    except TypeError:
+        raise ValidationError(f"fields must be a tuple of names from {ROLLOUT_FIELDS}, got {fields!r}") from None
+    if not names:
+        raise ValidationError(f"fields must name at least one of {ROLLOUT_FIELDS}")
+    unknown = [n for n in names if n not in ROLLOUT_FIELDS]
+    if unknown:
+        raise ValidationError(f"fields: unknown name(s) {unknown}; known: {ROLLOUT_FIELDS}")
+    if len(set(names)) != len(names):
+        raise ValidationError(f"fields names a quantity twice: {names}")
+    return tuple(ROLLOUT_FIELDS.index(n) for n in names)
+
+
+def _check_dtype(dtype: Any) -> np.dtype:
+    try:
+        dt = np.dtype(dtype)
+    except TypeError:
+        dt = None
+    if dt is None or dt.type not in ROLLOUT_DTYPES:
+        raise ValidationError(f"dtype must be numpy.float64 or numpy.float32, got {dtype!r}")
+    return dt
+
+
+def _check_out(out: Any, fields: tuple[int, ...], shape: tuple[int, ...], dtype: Any) -> tuple[list[np.ndarray], np.dtype]:
+    """The caller's ``out`` buffers (one per field) after the checks, and the dtype they fix."""
+    names = [ROLLOUT_FIELDS[k] for k in fields]
+    bufs = list(out) if isinstance(out, (tuple, list)) else [out]
+    if len(bufs) != len(fields):
+        raise ValidationError(
+            f"out must hold one array per requested field ({len(fields)}: {names}), got {len(bufs)}")
+    want = None if dtype is None else _check_dtype(dtype)
+    for name, b in zip(names, bufs):
+        if not isinstance(b, np.ndarray):
+            raise ValidationError(f"out for {name!r} must be a numpy array, got {type(b).__name__}")
+        if b.shape != shape:
+            raise ValidationError(f"out for {name!r} has shape {b.shape}, the roll-out needs {shape}")
+        if b.dtype.type not in ROLLOUT_DTYPES:
+            raise ValidationError(f"out for {name!r} has dtype {b.dtype}, expected float64 or float32")
+        want = b.dtype if want is None else want
+        if b.dtype != want:
+            raise ValidationError(f"out for {name!r} has dtype {b.dtype}, the roll-out is computed in {want}")
+        if not b.flags.c_contiguous:
+            raise ValidationError(f"out for {name!r} must be C-contiguous (np.empty({shape}) or np.ascontiguousarray)")
+        if not b.flags.writeable:
+            raise ValidationError(f"out for {name!r} is read-only")
+    for i in range(len(bufs)):
+        for j in range(i):
+            if np.may_share_memory(bufs[i], bufs[j]):  # exact for C-contiguous arrays
+                raise ValidationError(f"out arrays for {names[j]!r} and {names[i]!r} overlap")
+    return bufs, want
+
+
+def apply_operator_fields(
+    op: RolloutOperator,
+    start: np.ndarray,
+    goal: np.ndarray,
+    weights: np.ndarray,
+    fields: tuple[int, ...],
+    dtype: Any = None,
+    out: Any = None,
+) -> tuple[tuple[int, ...], np.ndarray | None, list[np.ndarray]]:
+    """Roll out only the requested quantities, in ``dtype``, into C-contiguous (or the caller's) arrays.
+
+    The same linear map as :func:`apply_operator`, ``quantity[..., t, d] = P[t] @ theta_d``,
+    written straight into arrays laid out as the result, ``(n_batch, n_steps, n_dims)``, so
+    that nothing is allocated (or first touched) but what the caller keeps:
+
+    * one weights for many start/goal pairs: ``out.reshape(n_batch, n_steps * n_dims) =
+      [x0, g, 1] @ E`` with ``E[(d), (t, j)] = P_x0[t] delta_dj``, ``E[(n_dims + d), (t, j)] =
+      P_g[t] delta_dj`` and ``E[(2 n_dims), (t, j)] = (P_w w^T)[t, j]``: one GEMM with
+      ``2 n_dims + 1`` inner products per value (memory-bound);
+    * per-member weights: ``out[b] = P @ theta_b^T``, a GEMM per member.
+
+    Parameters
+    ----------
+    op : RolloutOperator
+    start, goal : ndarray, shape (n_dims,) or (n_batch, n_dims)
+    weights : ndarray, shape (n_dims, n_basis) or (n_batch, n_dims, n_basis)
+    fields : tuple of int
+        Indices into :data:`ROLLOUT_FIELDS` (:func:`check_rollout_fields`).
+    dtype : numpy.float64 or numpy.float32, optional
+        Default: the dtype of ``out``, else float64. float32 computes in float32 (the operator
+        rounded to float32: ~1e-7 relative, far below a millimetre on a metre-sized motion).
+    out : ndarray or sequence of ndarray, optional
+        One C-contiguous, writeable array per field, of the result's shape and ``dtype``;
+        written in place and returned.
+
+    Returns
+    -------
+    fields : tuple of int
+    batch_shape : tuple
+        ``(n_batch,)`` or ``()``.
+    arrays : list of ndarray
+        One per field, shape (n_batch, n_steps, n_dims) or (n_steps, n_dims).
+    """
+    n_dims, n_basis = weights.shape[-2:]
+    if n_basis + 2 != op.n_columns:
+        raise ValidationError(f"weights have {n_basis} basis functions, the operator expects {op.n_basis}")
+    batch = np.broadcast_shapes(start.shape[:-1], goal.shape[:-1], weights.shape[:-2])
+    n_batch = int(np.prod(batch, dtype=np.int64)) if batch else 1
+    n_steps = op.n_steps
+    shape = batch + (n_steps, n_dims)
+    arrays, dt = prepare_field_outputs(out, fields, shape, dtype, n_batch * n_dims, n_steps)
+    x0 = np.broadcast_to(start, batch + (n_dims,)).reshape(n_batch, n_dims)
+    g = np.broadcast_to(goal, batch + (n_dims,)).reshape(n_batch, n_dims)
+    shared = weights.ndim == 2
+    if shared:
+        theta_bound = (np.abs(x0) + np.abs(g)).max(initial=0.0) + np.abs(weights).sum(axis=1).max(initial=0.0)
+        # [x0, g, 1] per member (n_batch, 2 n_dims + 1)
+        M = np.empty((n_batch, 2 * n_dims + 1), dtype=dt)
+        M[:, :n_dims] = x0
+        M[:, n_dims : 2 * n_dims] = g
+        M[:, 2 * n_dims] = 1.0
+        eye = np.eye(n_dims)
+        for k, arr in zip(fields, arrays):
+            E = np.empty((2 * n_dims + 1, n_steps, n_dims))  # (2 n_dims + 1, n_steps, n_dims)
+            E[:n_dims] = op.PT[k, 0][None, :, None] * eye[:, None, :]
+            E[n_dims : 2 * n_dims] = op.PT[k, 1][None, :, None] * eye[:, None, :]
+            E[2 * n_dims] = (weights @ op.PT[k, 2:]).T  # the shared part P_w w^T (n_steps, n_dims)
+            np.matmul(M, E.reshape(2 * n_dims + 1, n_steps * n_dims).astype(dt, copy=False),
+                      out=arr.reshape(n_batch, n_steps * n_dims))
+    else:
+        w = np.broadcast_to(weights, batch + (n_dims, n_basis)).reshape(n_batch, n_dims, n_basis)
+        theta = np.empty((n_batch, 2 + n_basis, n_dims), dtype=dt)  # theta_b^T per member
+        theta[:, 0] = x0
+        theta[:, 1] = g
+        theta[:, 2:] = w.swapaxes(1, 2)
+        theta_bound = float(np.abs(theta).sum(axis=1).max(initial=0.0))
+        for k, arr in zip(fields, arrays):
+            P = op.PT[k].T.astype(dt)  # (n_steps, n_cols), C-contiguous copy
+            np.matmul(P[None], theta, out=arr.reshape(n_batch, n_steps, n_dims))
+    # float32 overflows at 3.4e38: the same bound argument, scaled to the type
+    safe = _SAFE_BOUND if dt == np.float64 else 1e36
+    if float(theta_bound) * op.max_abs >= safe:
+        for arr in arrays:
+            if not np.isfinite(arr).all():
+                raise ValidationError("the roll-out overflows: start, goal or weights are too large for this operator"
+                                      + (" in float32" if dt == np.float32 else ""))
+    return fields, batch, arrays
+
+
+def prepare_field_outputs(out: Any, fields: tuple[int, ...], shape: tuple[int, ...], dtype: Any,
+                          n_trajectories: int, n_steps: int) -> tuple[list[np.ndarray], np.dtype]:
+    """The arrays a fields-only roll-out writes: the caller's ``out`` (checked) or new ones.
+
+    Parameters
+    ----------
+    shape : tuple
+        The result's shape per field, ``(..., n_steps, n_dims)``.
+    n_trajectories, n_steps : int
+        Batch x dims, and samples: for the allocation limit.
+
+    Returns
+    -------
+    arrays : list of ndarray
+        One C-contiguous array of ``shape`` per field.
+    dtype : numpy.dtype
+    """
+    if out is not None:
+        return _check_out(out, fields, shape, dtype)
+    dt = _check_dtype(np.float64 if dtype is None else dtype)
+    # the limit is on what is allocated: MAX_ROLLOUT_VALUES float64 values' worth of bytes
+    check_size(len(fields) * n_trajectories * n_steps * dt.itemsize // 8, MAX_ROLLOUT_VALUES,
+               f"roll-out values ({len(fields)} field(s) x {n_trajectories:,} trajectories x {n_steps:,} "
+               f"samples, in {dt.itemsize}-byte units of 8) (MAX_ROLLOUT_VALUES)",
+               "roll out in smaller batches, fewer fields, float32, or into out= buffers")
+    return [np.empty(shape, dtype=dt) for _ in fields], dt
+
+
+def write_member_products(coeff: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+    """``out[b, t, i] = sum_j coeff[b, i, j] rows[j, t]`` as one GEMM into ``out``'s own layout.
+
+    ``out.reshape(n_batch, n_steps * n_dims) = coeff.reshape(n_batch, n_dims * m) @ E`` with
+    ``E[(i, j), (t, k)] = rows[j, t] delta_ik``: no temporary of the output's size, and the
+    output is written once, in place (memory-bound for small ``m``).
+
+    Parameters
+    ----------
+    coeff : ndarray, shape (n_batch, n_dims, m)
+    rows : ndarray, shape (m, n_steps)
+    out : ndarray, shape (n_batch, n_steps, n_dims), C-contiguous; its dtype is the compute type
+    """
+    n_batch, n_dims, m = coeff.shape
+    n_steps = rows.shape[1]
+    E = rows[None, :, :, None] * np.eye(n_dims)[:, None, None, :]  # (n_dims, m, n_steps, n_dims)
+    np.matmul(coeff.reshape(n_batch, n_dims * m).astype(out.dtype, copy=False),
+              E.reshape(n_dims * m, n_steps * n_dims).astype(out.dtype, copy=False),
+              out=out.reshape(n_batch, n_steps * n_dims))
 
 
 #: a bound on |roll-out| below this proves every value finite (float64 overflows at 1.8e308)

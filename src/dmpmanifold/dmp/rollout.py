@@ -18,7 +18,9 @@ class Rollout:
     by ``tau`` and ``dv/dt`` divided by ``tau``.
 
     The arrays are usually transposed views of one product (not C-contiguous); call
-    ``np.ascontiguousarray`` where a C layout matters.
+    ``np.ascontiguousarray`` where a C layout matters. A roll-out asked for some ``fields``
+    only (``DMP.rollout(..., fields=("position",))``) holds C-contiguous arrays for those
+    and ``None`` for the others.
 
     Attributes
     ----------
@@ -27,17 +29,24 @@ class Rollout:
     position : ndarray, shape (n_steps, n_dims) or (n_batch, n_steps, n_dims)
     velocity : ndarray, same shape as ``position``
     acceleration : ndarray, same shape as ``position``
+        Each may be None when the roll-out was asked for other fields only.
     """
 
     t: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
+    position: np.ndarray | None
+    velocity: np.ndarray | None
+    acceleration: np.ndarray | None
+
+    def _first(self) -> np.ndarray:
+        for a in (self.position, self.velocity, self.acceleration):
+            if a is not None:
+                return a
+        raise ValueError("a Rollout needs at least one of position, velocity, acceleration")
 
     @property
     def is_batch(self) -> bool:
         """True when the arrays carry a leading batch axis."""
-        return self.position.ndim == 3
+        return self._first().ndim == 3
 
     @property
     def n_steps(self) -> int:
@@ -53,9 +62,10 @@ class Rollout:
         """Select batch member(s): ``batch[i]`` is the single roll-out ``i``."""
         if not self.is_batch:
             raise TypeError("only a batched Rollout can be indexed")
-        return Rollout(self.t, self.position[index], self.velocity[index], self.acceleration[index])
+        pick = [None if a is None else a[index] for a in (self.position, self.velocity, self.acceleration)]
+        return Rollout(self.t, *pick)
 
     def __len__(self) -> int:
         if not self.is_batch:
             raise TypeError("a single Rollout has no length; use n_steps")
-        return int(self.position.shape[0])
+        return int(self._first().shape[0])

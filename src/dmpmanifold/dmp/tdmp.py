@@ -48,7 +48,15 @@ from .dmp import (
     least_squares_solver,
     read_config,
 )
-from .operator import DEFAULT_OVERSAMPLE, MAX_ROLLOUT_SAMPLES, apply_operator, check_rollout_size
+from .operator import (
+    DEFAULT_OVERSAMPLE,
+    MAX_ROLLOUT_SAMPLES,
+    apply_operator,
+    check_rollout_fields,
+    check_rollout_size,
+    prepare_field_outputs,
+    write_member_products,
+)
 from .rollout import Rollout
 
 __all__ = ["TDMP", "TRANSFORMS", "similarity_transforms", "per_axis_transforms"]
@@ -481,19 +489,37 @@ class TDMP:
         return self._typical_entry(dt, tau, t_end)[0]
 
     def rollout_fast(
-        self, start: Any, goal: Any, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None
+        self, start: Any, goal: Any, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None,
+        fields: Any = None, dtype: Any = None, out: Any = None,
     ) -> Rollout:
         """``start + S (typical_rollout - typical_start)``: equal to :meth:`rollout` (linearity).
 
         Velocity and acceleration are ``S`` times the typical ones. Skips the refit and costs
         ``n_dims + 1`` products per sample and dimension (memory-bound); meant for large
         batches (the throwing data sets).
+
+        ``fields``, ``dtype`` and ``out`` are those of :meth:`DMP.rollout`: only the named
+        quantities, in float64 or float32, into C-contiguous (or the caller's) arrays of the
+        result's shape; without them the result is the historical one, bit for bit.
         """
         x0, g, batch = self._landmarks(start, goal)
         S = self._transforms(x0, g)  # (n_batch, n_dims, n_dims)
         typ, A_pos, A_der = self._typical_entry(dt, tau, t_end)
         n_batch, n_dims = x0.shape
         n_steps = typ.n_steps
+        if fields is not None or dtype is not None or out is not None:
+            idx = (0, 1, 2) if fields is None else check_rollout_fields(fields)
+            shape = ((n_batch,) if batch else ()) + (n_steps, n_dims)
+            arrays, _ = prepare_field_outputs(out, idx, shape, dtype, n_batch * n_dims, n_steps)
+            quantities: list[np.ndarray | None] = [None, None, None]
+            for k, arr in zip(idx, arrays):
+                target = arr.reshape(n_batch, n_steps, n_dims)
+                if k == 0:  # [S | x0] against [(x - y0)^T; 1]
+                    write_member_products(np.concatenate([S, x0[:, :, None]], axis=2), A_pos, target)
+                else:
+                    write_member_products(S, A_der[k - 1], target)
+                quantities[k] = arr
+            return Rollout(typ.t, *quantities)
         check_rollout_size(n_batch * n_dims, n_steps)
         M = np.concatenate([S, x0[:, :, None]], axis=2).reshape(n_batch * n_dims, n_dims + 1)
         pos = (M @ A_pos).reshape(n_batch, n_dims, n_steps).swapaxes(1, 2)  # (n_batch, n_steps, n_dims)

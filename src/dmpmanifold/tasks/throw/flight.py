@@ -9,8 +9,9 @@ Every model maps release states to landing states for a batch of throws at once.
     (the paper's correction for the real robot moving faster than planned), then ballistic.
 ``drag``
     Quadratic air drag ``F = -0.5 rho C_d A |v| v`` with the ball's constants; integrated
-    with fixed-step RK4 (1 ms) vectorised over throws, the floor crossing located on the
-    step's cubic Hermite interpolant. At release speeds below 2 m/s drag shortens the range
+    with RK4 vectorised over throws, 24 steps per flight (each throw its own step), the floor
+    crossing located on the step's cubic Hermite interpolant (< 1e-9 m from a tight
+    solve_ivp, see :func:`drag_landing`). At release speeds below 2 m/s drag shortens the range
     by well under 1 % (tests show it).
 ``attenuated_drag``
     Eq. 6 velocities with drag flight: the stand-in for a physical robot until an engine
@@ -44,7 +45,10 @@ FLIGHT_MODELS: tuple[str, ...] = ("ballistic", "attenuated", "drag", "attenuated
 ENGINE_FLIGHT: str = "mujoco"
 """The physics-engine robot (:mod:`dmpmanifold.tasks.throw.engine`): the whole throw, not only the flight."""
 
-THROW_MODELS: tuple[str, ...] = FLIGHT_MODELS + (ENGINE_FLIGHT,)
+CELL_FLIGHT: str = "cell"
+"""The robot cell (:mod:`dmpmanifold.tasks.throw.cell`): controller, contact release, variation, camera."""
+
+THROW_MODELS: tuple[str, ...] = FLIGHT_MODELS + (ENGINE_FLIGHT, CELL_FLIGHT)
 """Names accepted wherever a throw is simulated (``simulate_throws``, the CLI, the study)."""
 
 
@@ -159,12 +163,27 @@ def drag_constant_per_kg(
 
 
 def _drag_derivative(state: np.ndarray, k_per_kg: float, g: float) -> np.ndarray:
-    # state: (n, 6) = position, velocity
+    # state: (n, 6) = position, velocity (kept for callers of the 6-state form)
     v = state[:, 3:]
     speed = np.linalg.norm(v, axis=1, keepdims=True)
     acc = -k_per_kg * speed * v
     acc[:, 2] -= g
     return np.concatenate([v, acc], axis=1)
+
+
+#: RK4 steps per (vacuum) flight time in :func:`drag_landing`: 24 steps keep the landing
+#: within 1e-9 m of solve_ivp(rtol=1e-12) over the meta box (tests and bench_throws.py).
+DRAG_STEPS_PER_FLIGHT: int = 24
+#: largest RK4 step of :func:`drag_landing` [s] (long flights take more steps, not longer ones).
+DRAG_MAX_STEP_S: float = 0.05
+
+
+def _drag_acc(vx: np.ndarray, vy: np.ndarray, vz: np.ndarray, k: float,
+              g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``a = -g e_z - k |v| v`` for velocity components of shape (n,)."""
+    c = np.sqrt(vx * vx + vy * vy + vz * vz)
+    c *= -k
+    return c * vx, c * vy, c * vz - g
 
 
 def drag_landing(
@@ -173,51 +192,102 @@ def drag_landing(
     k_per_kg: float | None = None,
     gravity_mps2: float = GRAVITY_MPS2,
     z_land_m: float = LANDING_HEIGHT_M,
-    dt_s: float = 1e-3,
+    dt_s: float | None = None,
     max_time_s: float = 10.0,
 ) -> Landing:
     """Land a batch of balls under gravity and quadratic air drag.
 
-    ``dv/dt = -g e_z - (k/m) |v| v``, integrated by classical RK4 with step ``dt_s`` for all
-    throws at once; a throw stops at the step where ``z`` crosses ``z_land_m``, and the
-    crossing time is the root of the cubic Hermite interpolant of ``z`` over that step
-    (local error O(dt^4), far below a millimetre at 1 ms).
+    ``dx/dt = v``, ``dv/dt = -g e_z - (k/m) |v| v``, integrated by classical RK4 for all
+    throws at once, each throw with its own step ``h_i = T_i / DRAG_STEPS_PER_FLIGHT``
+    (``T_i`` its vacuum flight time, Eq. 5), at most ``DRAG_MAX_STEP_S`` (or ``dt_s``). The
+    acceleration depends on ``v`` only, so RK4's position update is exactly
+    ``x1 = x0 + h v0 + h^2 (a1 + a2 + a3) / 6`` (the 6-state RK4, with 3 of its 6 rows
+    closed-form). A throw stops at the step where ``z`` crosses ``z_land_m``; the crossing
+    time is the root of the cubic Hermite interpolant of ``z`` over that step, and the
+    landing position and velocity are the Hermite interpolants at that time.
+
+    Accuracy: the drag acceleration is small (~0.1 m/s^2 at 3 m/s) and smooth, so RK4 and the
+    Hermite interpolant (exact for the gravity parabola) err by O(h^4) of the drag part only:
+    <1e-9 m on the landing over the meta box at 24 steps per flight, against
+    ``solve_ivp(DOP853, rtol=1e-12)`` (tests check 1e-5 m = 0.01 mm over random throws and
+    the box corners; ``benchmarks/bench_throws.py`` prints the error).
+
+    Parameters
+    ----------
+    position_m, velocity_mps : ndarray, shape (n, 3)
+        Release states.
+    k_per_kg : float, optional
+        ``k/m`` [1/m]; default the ball's, :func:`drag_constant_per_kg`.
+    dt_s : float, optional
+        Largest step [s]; default :data:`DRAG_MAX_STEP_S`.
+    max_time_s : float
+        A throw still in the air after this flight time is refused.
+
+    Raises
+    ------
+    ValidationError
+        Bad release states, or a throw that has not landed within ``max_time_s``.
     """
     p, v = _release_arrays(position_m, velocity_mps, z_land_m)
     k = drag_constant_per_kg() if k_per_kg is None else float(k_per_kg)
     g = positive_float(gravity_mps2, "gravity_mps2")
-    h = positive_float(dt_s, "dt_s")
+    h_max = DRAG_MAX_STEP_S if dt_s is None else positive_float(dt_s, "dt_s")
+    max_time_s = positive_float(max_time_s, "max_time_s")
     n = p.shape[0]
-    state = np.concatenate([p, v], axis=1)  # (n, 6)
     t_land = np.full(n, np.nan)
-    land_state = np.zeros((n, 6))
-    active = np.ones(n, dtype=bool)
-    t = 0.0
-    n_steps = int(np.ceil(max_time_s / h))
-    for _ in range(n_steps):
-        if not active.any():
-            break
-        act = np.flatnonzero(active)  # (n_active,)
-        s0 = state[act]
-        d0 = _drag_derivative(s0, k, g)
-        k2 = _drag_derivative(s0 + 0.5 * h * d0, k, g)
-        k3 = _drag_derivative(s0 + 0.5 * h * k2, k, g)
-        k4 = _drag_derivative(s0 + h * k3, k, g)
-        s1 = s0 + (h / 6.0) * (d0 + 2.0 * k2 + 2.0 * k3 + k4)
-        crossed = s1[:, 2] <= z_land_m
+    land_p = np.zeros((n, 3))
+    land_v = np.zeros((n, 3))
+    # each throw's own step: its vacuum flight time over a fixed count (a zero flight time,
+    # release on the plane moving down, still gets a step: it lands at once)
+    vz0 = v[:, 2]
+    t_vac = (vz0 + np.sqrt(vz0 * vz0 + 2.0 * g * (p[:, 2] - z_land_m))) / g  # (n,)
+    h = np.clip(t_vac / DRAG_STEPS_PER_FLIGHT, 1e-6, h_max)  # (n,)
+    idx = np.arange(n)
+    # structure of arrays: each component a contiguous (n_active,) array
+    x, y, z = (np.ascontiguousarray(p[:, j]) for j in range(3))
+    vx, vy, vz = (np.ascontiguousarray(v[:, j]) for j in range(3))
+    hh, h6 = 0.5 * h, h / 6.0
+    t = np.zeros(n)
+    while idx.size:
+        a1x, a1y, a1z = _drag_acc(vx, vy, vz, k, g)
+        a2x, a2y, a2z = _drag_acc(vx + hh * a1x, vy + hh * a1y, vz + hh * a1z, k, g)
+        a3x, a3y, a3z = _drag_acc(vx + hh * a2x, vy + hh * a2y, vz + hh * a2z, k, g)
+        a4x, a4y, a4z = _drag_acc(vx + h * a3x, vy + h * a3y, vz + h * a3z, k, g)
+        hq = h * h6  # h^2 / 6
+        x1 = x + h * vx + hq * (a1x + a2x + a3x)
+        y1 = y + h * vy + hq * (a1y + a2y + a3y)
+        z1 = z + h * vz + hq * (a1z + a2z + a3z)
+        vx1 = vx + h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
+        vy1 = vy + h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
+        vz1 = vz + h6 * (a1z + 2.0 * (a2z + a3z) + a4z)
+        crossed = z1 <= z_land_m
         if crossed.any():
-            d1 = _drag_derivative(s1[crossed], k, g)
-            tau = _hermite_root(s0[crossed, 2] - z_land_m, d0[crossed, 2] * h, s1[crossed, 2] - z_land_m, d1[:, 2] * h)
-            idx = act[crossed]
-            t_land[idx] = t + tau * h
-            land_state[idx] = _hermite_eval(s0[crossed], d0[crossed] * h, s1[crossed], d1 * h, tau)
-            land_state[idx, 2] = z_land_m
-        state[act] = s1
-        active[act[crossed]] = False
-        t += h
-    if active.any():
-        raise ValidationError(f"{int(active.sum())} throw(s) did not land within max_time_s = {max_time_s} s")
-    return Landing(t_land, land_state[:, :3], land_state[:, 3:])
+            c = np.flatnonzero(crossed)
+            hc = h[c]
+            e1 = _drag_acc(vx1[c], vy1[c], vz1[c], k, g)
+            P0 = np.stack([x[c], y[c], z[c]])  # (3, n_c)
+            P1 = np.stack([x1[c], y1[c], z1[c]])
+            V0 = np.stack([vx[c], vy[c], vz[c]])
+            V1 = np.stack([vx1[c], vy1[c], vz1[c]])
+            A0 = np.stack([a1x[c], a1y[c], a1z[c]])
+            A1 = np.stack(e1)
+            s = _hermite_root(P0[2] - z_land_m, V0[2] * hc, P1[2] - z_land_m, V1[2] * hc)  # (n_c,)
+            j = idx[c]
+            t_land[j] = t[c] + s * hc
+            land_p[j] = _hermite_eval(P0.T, (V0 * hc).T, P1.T, (V1 * hc).T, s)
+            land_p[j, 2] = z_land_m
+            land_v[j] = _hermite_eval(V0.T, (A0 * hc).T, V1.T, (A1 * hc).T, s)
+            keep = ~crossed
+            idx, h, hh, h6, t = idx[keep], h[keep], hh[keep], h6[keep], t[keep]
+            x, y, z, vx, vy, vz = (q[keep] for q in (x1, y1, z1, vx1, vy1, vz1))
+        else:
+            x, y, z, vx, vy, vz = x1, y1, z1, vx1, vy1, vz1
+        t = t + h
+        if idx.size and t.min() > max_time_s:
+            break
+    if idx.size:
+        raise ValidationError(f"{int(idx.size)} throw(s) did not land within max_time_s = {max_time_s} s")
+    return Landing(t_land, land_p, land_v)
 
 
 def _hermite_eval(y0: np.ndarray, m0: np.ndarray, y1: np.ndarray, m1: np.ndarray, s: np.ndarray) -> np.ndarray:
