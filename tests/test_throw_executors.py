@@ -170,7 +170,7 @@ def test_executor_for_maps_every_name():
     cell = executor_for("mujoco", n_jobs=2, release_jitter_s=0.001, seed=3)
     assert type(cell) is MujocoThrowCell and cell.name == "mujoco"
     assert (cell.n_jobs, cell.release_jitter_s, cell.seed) == (2, 0.001, 3)
-    assert set(EXECUTOR_NAMES) == {*FLIGHT_MODELS, "mujoco"}
+    assert set(EXECUTOR_NAMES) == {*FLIGHT_MODELS, "mujoco", "cell"}
 
 
 def test_executor_for_refuses_an_unknown_name_listing_the_choices():

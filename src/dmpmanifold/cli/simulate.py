@@ -1,7 +1,9 @@
 """``dmpmanifold simulate``: one throw from its endpoint meta parameters.
 
 ``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`):
-an analytic flight model or ``mujoco``, the simulated cell.
+an analytic flight model, ``mujoco`` (the ideal simulated cell) or ``cell`` (the robot cell
+that errs like a real one). ``--trials N --seed S`` throws the endpoint N times and prints each
+trial's release and landing beside the plan's.
 
 ``--member NAME`` throws a member of the throw's library (:mod:`dmpmanifold.tasks.throw.members`)
 instead: its own typical throw turned by its aim, world-frame endpoint and landing, under an
@@ -25,6 +27,10 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--beta-deg", type=float, required=True, help="endpoint azimuth [deg], 0 = straight ahead")
     p.add_argument("--h-m", type=float, required=True, help="endpoint height above the floor [m]")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument("--trials", type=int, default=None, metavar="N",
+                   help="throw the endpoint N times (an executor with throw-to-throw variation, e.g. cell, gives N "
+                        "different throws) and print each trial beside the plan's release and ballistic landing")
+    p.add_argument("--seed", type=int, default=0, help="seed of the executor's random draws (default 0)")
     p.add_argument("--member", metavar="NAME", help="throw this member of the throw's library (e.g. far_l57) "
                    "instead of the paper's single typical throw")
     p.set_defaults(func=run)
@@ -58,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.member is not None:
         return _run_member(args)
+    if args.trials is not None:
+        return _run_trials(args)
     executor = executor_for(args.flight)
     res = simulate_throws([args.R_m], [np.deg2rad(args.beta_deg)], [args.h_m], executor=executor)
     rec = throw_record(res)
@@ -71,6 +79,38 @@ def run(args: argparse.Namespace) -> int:
               f"speed {rel['speed_mps']:.4f} m/s")
         print(f"landing:      r = {landing['r_m']:.4f} m, alpha = {landing['alpha_deg']:.3f} deg "
               f"after {landing['flight_time_s']:.4f} s of flight")
+    return 0
+
+
+def _run_trials(args: argparse.Namespace) -> int:
+    """``simulate --trials N``: N throws to one endpoint, each beside the plan (peak-speed release, ballistic flight)."""
+    from ..errors import ValidationError
+    from ..tasks.throw.executors import executor_for
+    from ..tasks.throw.simulate import simulate_throws
+
+    if args.trials < 1 or args.trials > 10_000:
+        raise ValidationError(f"--trials must be 1 .. 10000, got {args.trials}")
+    n = int(args.trials)
+    R, beta, h = np.full(n, args.R_m), np.full(n, np.deg2rad(args.beta_deg)), np.full(n, args.h_m)
+    plan = throw_record(simulate_throws(R[:1], beta[:1], h[:1], executor=executor_for("ballistic")))
+    res = simulate_throws(R, beta, h, executor=executor_for(args.flight), seed=int(args.seed))
+    trials = []
+    for i in range(n):
+        rec = throw_record(res, i)
+        trials.append({"trial": i, "release": rec["release"], "landing": rec["landing"]})
+    out = {"flight": res.flight, "seed": int(args.seed), "meta": plan["meta"],
+           "plan": {"release": plan["release"], "landing": plan["landing"], "flight": "ballistic"}, "trials": trials}
+    if args.json:
+        print_json(out)
+        return 0
+    p_rel, p_land = plan["release"], plan["landing"]
+    print(f"executor: {res.flight}, seed {args.seed}; endpoint R = {args.R_m:.4f} m, beta = {args.beta_deg:.3f} deg, "
+          f"h = {args.h_m:.4f} m")
+    print(f"{'':>6} {'t_rel [s]':>10} {'speed [m/s]':>12} {'r [m]':>8} {'alpha [deg]':>12}")
+    print(f"{'plan':>6} {p_rel['time_s']:10.4f} {p_rel['speed_mps']:12.4f} {p_land['r_m']:8.4f} {p_land['alpha_deg']:12.3f}")
+    for t in trials:
+        rel, land = t["release"], t["landing"]
+        print(f"{t['trial']:>6} {rel['time_s']:10.4f} {rel['speed_mps']:12.4f} {land['r_m']:8.4f} {land['alpha_deg']:12.3f}")
     return 0
 
 

@@ -10,6 +10,9 @@ given to the code that needs throws (:func:`~.simulate.simulate_throws`,
 * :class:`MujocoThrowCell` -- the whole throw executed by the simulated HP6 in MuJoCo
   (:func:`.engine.sim.simulate_engine_throws`: plan, servo, release, fly, land), with the
   engine's options (release mode, release-time jitter, worker processes, ...).
+* :class:`RobotCellExecutor` -- the robot cell of :mod:`.cell` (``"cell"``): the plan through a
+  controller model, release by contact, seeded throw-to-throw variation, landing read by the
+  camera; a cell that errs like a real one.
 * your own: subclass :class:`ThrowExecutor` and implement :meth:`ThrowExecutor.throw_batch`
   (a driver of the real arm and its camera, a flight model with a calibrated offset).
 
@@ -35,8 +38,10 @@ from ...core.executor import Executor
 from ...core.task import Task
 from ...errors import ValidationError
 from .columns import META_COLUMNS, TASK_COLUMNS
+from .cell.parameters import DEFAULT_PARAMETERS, CellParameters
+from .cell.sim import CellBatchResult, simulate_cell_throws
 from .engine.sim import RELEASE_MODES, EngineBatchResult, simulate_engine_throws
-from .flight import ENGINE_FLIGHT, FLIGHT_MODELS, THROW_MODELS, check_flight, land, release_velocity
+from .flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, THROW_MODELS, check_flight, land, release_velocity
 from .results import ThrowResult
 from .throw import ThrowingTask, check_meta, default_task, endpoint_position
 
@@ -45,6 +50,7 @@ __all__ = [
     "ThrowExecutor",
     "FlightExecutor",
     "MujocoThrowCell",
+    "RobotCellExecutor",
     "executor_for",
 ]
 
@@ -248,6 +254,61 @@ class MujocoThrowCell(ThrowExecutor):
         return "MujocoThrowCell(" + ", ".join(f"{k}={v!r}" for k, v in opts.items()) + ")"
 
 
+class RobotCellExecutor(ThrowExecutor):
+    """The robot cell (:mod:`.cell`): controller, contact release, variation, camera; ``--flight cell``.
+
+    Parameters
+    ----------
+    n_jobs : int
+        Worker processes (joblib); results do not depend on it.
+    seed : int
+        Default seed of the throws' variation (throw ``i`` draws from ``default_rng([seed, i])``);
+        :meth:`execute`'s / :meth:`throws`' ``seed`` overrides it.
+    params : CellParameters
+        The cell's parameters (default: docs/robot_cell.md's table).
+    camera : bool
+        Landing read by the camera from rendered frames (default) or the true rest point.
+    on_unreachable : {"raise", "nan"}
+        A throw the IK cannot follow raises in :meth:`throws` (default) or is NaN.
+    """
+
+    name = CELL_FLIGHT
+
+    def __init__(self, *, n_jobs: int = 1, seed: int = 0, params: CellParameters = DEFAULT_PARAMETERS,
+                 camera: bool = True, on_unreachable: Literal["raise", "nan"] = "raise") -> None:
+        if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
+            raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise ValidationError(f"seed must be an integer, got {seed!r}")
+        if not isinstance(params, CellParameters):
+            raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
+        if on_unreachable not in ("raise", "nan"):
+            raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
+        self.n_jobs, self.seed, self.params = int(n_jobs), int(seed), params
+        self.camera, self.on_unreachable = bool(camera), on_unreachable
+
+    def cell_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
+                   enforce_box: bool = True, seed: int | None = None,
+                   on_unreachable: Literal["raise", "nan"] | None = None) -> CellBatchResult:
+        """The cell's own record of the throws (release instants, holder state, camera reading)."""
+        return simulate_cell_throws(R, beta, h, task, params=self.params, n_jobs=self.n_jobs,
+                                    seed=self.seed if seed is None else seed, camera=self.camera,
+                                    enforce_box=enforce_box, on_unreachable=on_unreachable or self.on_unreachable)
+
+    def throw_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
+                    enforce_box: bool = True, seed: int | None = None) -> ThrowResult:
+        return self.cell_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed).to_throw_result()
+
+    def _throws_to_execute(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, task: ThrowingTask,
+                           seed: int) -> ThrowResult:
+        R, beta, h = check_meta(R, beta, h, task.config.box)
+        return self.cell_batch(R, beta, h, task=task, seed=seed, on_unreachable="nan").to_throw_result()
+
+    def __repr__(self) -> str:
+        return (f"RobotCellExecutor(n_jobs={self.n_jobs!r}, seed={self.seed!r}, camera={self.camera!r}, "
+                f"on_unreachable={self.on_unreachable!r})")
+
+
 def executor_for(flight: str, *, n_jobs: int = 1, **options: Any) -> ThrowExecutor:
     """The executor a flight name stands for (as on the command line: ``--flight mujoco``).
 
@@ -274,6 +335,8 @@ def executor_for(flight: str, *, n_jobs: int = 1, **options: Any) -> ThrowExecut
     check_flight(flight, EXECUTOR_NAMES)
     if flight == ENGINE_FLIGHT:
         return MujocoThrowCell(n_jobs=n_jobs, **options)
+    if flight == CELL_FLIGHT:
+        return RobotCellExecutor(n_jobs=n_jobs, **options)
     if options:
         raise ValidationError(f"the flight model {flight!r} takes no options, got {sorted(options)}")
     return FlightExecutor(flight)

@@ -165,6 +165,11 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         robot_text = ("There is no physical robot here. The 'robot' is the HP6 in the MuJoCo physics engine: "
                       "position-controlled joints tracking the planned motion, the ball released from the holder "
                       "at peak speed, MuJoCo's air drag and a sticky floor contact.")
+    elif cfg.table1_robot_flight == "cell":
+        robot_text = ("There is no physical robot here. The 'robot' is the robot cell of docs/robot_cell.md: the "
+                      "plan streamed to a controller model (link sampling, interpolation, limits, servo delay), "
+                      "the ball released by contact from a tilted cup, seeded variation of ball and holder, and "
+                      "the landing read by the camera pipeline from rendered frames.")
     else:
         robot_text = (f"There is no physical robot here. The stand-in 'robot' is the {cfg.table1_robot_flight} "
                       "model.")

@@ -1,0 +1,237 @@
+"""Every parameter of the robot cell, with its source or its assumed range.
+
+:class:`CellParameters` holds the values one cell uses; :data:`PARAMETER_TABLE` says for each
+field where the value comes from (``source``: a manual, a datasheet, the paper, the repo's
+own documented constants) or that it is an ``assumption`` and over which range it could
+plausibly lie (``low`` .. ``high``, the range the sensitivity benchmark sweeps).
+:func:`parameter_table_markdown` prints it (docs/robot_cell.md carries that print-out).
+
+Nothing here is fitted to the paper's Table I. The one derived value, the holder's mounting
+tilt, is set by the paper's own procedure (the ball goes at the typical throw's peak speed),
+computed from the plan's kinematics (:func:`~.release.mount_tilt_for`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from ....errors import ValidationError
+from ..constants import BALL_MASS_KG, BALL_RADIUS_M
+
+__all__ = [
+    "DEFAULT_PARAMETERS",
+    "PARAMETER_TABLE",
+    "CellParameters",
+    "ParameterInfo",
+    "assumed_parameters",
+    "parameter_table_markdown",
+]
+
+
+@dataclass(frozen=True)
+class CellParameters:
+    """Parameters of the robot cell (SI units; see :data:`PARAMETER_TABLE` for sources).
+
+    Attributes
+    ----------
+    link_period_s : float
+        Period at which the plan is sampled and sent to the controller over the serial link [s].
+    interpolation_period_s : float
+        The controller's interpolation period (its reference is updated this often) [s].
+    smoothing_s : float
+        Length of the controller's moving-average acceleration/deceleration filter [s] (0: none).
+    servo_delay_s : float
+        Delay from the controller's interpolated reference to the servo amplifiers [s].
+    accel_time_s : float
+        Time a joint takes to reach its rated speed at its acceleration limit [s]:
+        ``a_max = v_max / accel_time_s`` per joint.
+    speed_scale : float
+        Joint speed limits as a fraction of the datasheet speeds (1: the rated speeds).
+    servo_frequency_hz : float
+        Closed-loop bandwidth of the joint servos [Hz] (gains scale from the engine's 12 Hz design).
+    joint_friction_nm : tuple of 6 float
+        Coulomb friction per joint S..T (MuJoCo ``frictionloss``) [N m].
+    joint_damping_nms : tuple of 6 float
+        Viscous friction per joint [N m s/rad].
+    rim_angle_deg : float
+        Angle between the cup's axis and the normal at its rim contact [deg]: the ball stays
+        while the force the cup must exert lies within this cone.
+    mount_tilt_deg : float or None
+        Tilt of the cup's axis from the tool axis about the wrist's pitch axis [deg]; None:
+        set by the paper's procedure (:func:`~.release.mount_tilt_for`).
+    holder_friction : float
+        Sliding friction coefficient ball-holder [-].
+    holder_restitution : float
+        Coefficient of restitution ball-holder [-] (sets the contact's damping ratio).
+    ball_mass_kg, ball_radius_m : float
+        Nominal ball mass [kg] and radius [m].
+    ball_mass_tolerance, ball_radius_tolerance_m : float
+        Throw-to-throw variation: uniform within +- this fraction of the mass [-], +- this
+        radius [m].
+    holder_friction_sd : float
+        Throw-to-throw standard deviation of the holder friction [-].
+    servo_noise_rad : float
+        Standard deviation of white noise on each joint's interpolated reference [rad].
+    """
+
+    link_period_s: float = 0.025
+    interpolation_period_s: float = 0.004
+    smoothing_s: float = 0.05
+    servo_delay_s: float = 0.008
+    accel_time_s: float = 0.25
+    speed_scale: float = 1.0
+    servo_frequency_hz: float = 12.0
+    joint_friction_nm: tuple[float, ...] = (20.0, 20.0, 10.0, 2.0, 2.0, 1.0)
+    joint_damping_nms: tuple[float, ...] = (10.0, 10.0, 5.0, 0.5, 0.5, 0.2)
+    rim_angle_deg: float = 35.0
+    mount_tilt_deg: float | None = None
+    holder_friction: float = 0.8
+    holder_restitution: float = 0.1
+    ball_mass_kg: float = BALL_MASS_KG
+    ball_radius_m: float = BALL_RADIUS_M
+    ball_mass_tolerance: float = 0.05
+    ball_radius_tolerance_m: float = 0.0005
+    holder_friction_sd: float = 0.1
+    servo_noise_rad: float = 2e-5
+
+    def __post_init__(self) -> None:
+        def pos(name: str, allow_zero: bool = False) -> None:
+            v = getattr(self, name)
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
+            if not ok:
+                raise ValidationError(f"CellParameters.{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
+            object.__setattr__(self, name, float(v))
+
+        for name in ("link_period_s", "interpolation_period_s", "accel_time_s", "speed_scale", "servo_frequency_hz",
+                     "rim_angle_deg", "ball_mass_kg", "ball_radius_m"):
+            pos(name)
+        for name in ("smoothing_s", "servo_delay_s", "holder_friction", "holder_restitution", "ball_mass_tolerance",
+                     "ball_radius_tolerance_m", "holder_friction_sd", "servo_noise_rad"):
+            pos(name, allow_zero=True)
+        for name in ("joint_friction_nm", "joint_damping_nms"):
+            v = tuple(getattr(self, name))
+            if len(v) != 6 or not all(isinstance(x, (int, float)) and math.isfinite(x) and x >= 0 for x in v):
+                raise ValidationError(f"CellParameters.{name} must hold 6 finite numbers >= 0, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, tuple(float(x) for x in v))
+        if self.mount_tilt_deg is not None and not (isinstance(self.mount_tilt_deg, (int, float)) and math.isfinite(self.mount_tilt_deg)):
+            raise ValidationError(f"CellParameters.mount_tilt_deg must be a finite number or None, got {self.mount_tilt_deg!r}")
+        if not 5.0 <= self.rim_angle_deg <= 80.0:
+            raise ValidationError(f"CellParameters.rim_angle_deg must lie in 5 .. 80 deg, got {self.rim_angle_deg}")
+        if self.holder_restitution >= 1.0:
+            raise ValidationError(f"CellParameters.holder_restitution must be < 1, got {self.holder_restitution}")
+        if self.interpolation_period_s < 0.001 - 1e-12 or abs(self.interpolation_period_s / 0.001 - round(self.interpolation_period_s / 0.001)) > 1e-6:
+            raise ValidationError("CellParameters.interpolation_period_s must be a whole number of 1 ms engine steps, "
+                                  f"got {self.interpolation_period_s}")
+        if self.link_period_s < self.interpolation_period_s:
+            raise ValidationError(f"CellParameters.link_period_s ({self.link_period_s} s) must be >= the interpolation "
+                                  f"period ({self.interpolation_period_s} s)")
+        if self.ball_mass_tolerance >= 0.5 or self.ball_radius_tolerance_m >= 0.25 * self.ball_radius_m:
+            raise ValidationError("ball tolerances must stay below 50 % of the mass and 25 % of the radius")
+
+    def with_(self, **changes: Any) -> CellParameters:
+        """A copy with some fields changed (checked again)."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise ValidationError(f"unknown cell parameter(s) {unknown}; known: {', '.join(f.name for f in fields(self))}")
+        return replace(self, **changes)
+
+    def without_variation(self) -> CellParameters:
+        """The same cell with every throw-to-throw variation switched off (a deterministic cell)."""
+        return self.with_(ball_mass_tolerance=0.0, ball_radius_tolerance_m=0.0, holder_friction_sd=0.0, servo_noise_rad=0.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe record."""
+        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v) for f in fields(self)}
+
+
+DEFAULT_PARAMETERS = CellParameters()
+"""The cell as documented in docs/robot_cell.md."""
+
+
+@dataclass(frozen=True)
+class ParameterInfo:
+    """Where one parameter's value comes from.
+
+    Attributes
+    ----------
+    name, unit : str
+    kind : str
+        ``"source"`` (documented value) or ``"assumption"``.
+    source : str
+        The document, or why the assumed value is plausible.
+    low, high : float or None
+        Plausible range of an assumption (what the sensitivity sweep covers); None for a
+        sourced value or a vector parameter that is scaled instead (``scale_low`` .. ``scale_high``).
+    """
+
+    name: str
+    unit: str
+    kind: str
+    source: str
+    low: float | None = None
+    high: float | None = None
+
+
+PARAMETER_TABLE: tuple[ParameterInfo, ...] = (
+    ParameterInfo("link_period_s", "s", "assumption",
+                  "paper: motion streamed to the NX100 over MotoCom (serial/Ethernet host link); its command rate is "
+                  "not given. Host-link motion commands run at tens of ms", 0.010, 0.080),
+    ParameterInfo("interpolation_period_s", "s", "assumption",
+                  "industrial controllers interpolate at a few ms; not stated for the NX100 in our sources", 0.001, 0.012),
+    ParameterInfo("smoothing_s", "s", "assumption",
+                  "acceleration/deceleration filter of the controller's interpolator (moving average); 0 = none",
+                  0.0, 0.15),
+    ParameterInfo("servo_delay_s", "s", "assumption", "reference-to-amplifier latency of a digital servo", 0.002, 0.020),
+    ParameterInfo("accel_time_s", "s", "assumption",
+                  "time to rated joint speed; manipulator acceleration limits are not published on the HP6 datasheet",
+                  0.10, 0.50),
+    ParameterInfo("speed_scale", "-", "source",
+                  "joint speed limits = the HP6 spec-sheet speeds of docs/constants.md (S 170, L 170, U 175, R 340, "
+                  "B 340, T 520 deg/s; from memory, not verified) x this scale"),
+    ParameterInfo("servo_frequency_hz", "Hz", "assumption",
+                  "the engine's servo design (robots/hp6_mjcf.py: 12 Hz, critically damped, on the model's inertias)",
+                  6.0, 20.0),
+    ParameterInfo("joint_friction_nm", "N m", "assumption",
+                  "Coulomb friction of harmonic/RV gear joints: a few % of rated torque; swept as a scale 0..2", 0.0, 2.0),
+    ParameterInfo("joint_damping_nms", "N m s/rad", "assumption", "viscous joint friction; swept as a scale 0..3", 0.0, 3.0),
+    ParameterInfo("rim_angle_deg", "deg", "assumption",
+                  "a shallow cup (ball sits on a ring 0.82 r below its centre); the paper gives no holder drawing",
+                  25.0, 50.0),
+    ParameterInfo("mount_tilt_deg", "deg", "source",
+                  "derived by the paper's procedure (4.1: the holder set so the ball leaves at the peak speed), "
+                  "on the typical throw's plan"),
+    ParameterInfo("holder_friction", "-", "assumption",
+                  "rubber-like soft ball on metal/plastic, handbook range of dry friction 0.5-1.2", 0.5, 1.2),
+    ParameterInfo("holder_restitution", "-", "assumption",
+                  "clay/gel ball: hardly bounces (paper 4.1: it stays where it lands)", 0.02, 0.4),
+    ParameterInfo("ball_mass_kg", "kg", "source", "paper 4.1 (90 g; docs/constants.md)"),
+    ParameterInfo("ball_radius_m", "m", "source", "paper 4.1 (26 mm; docs/constants.md)"),
+    ParameterInfo("ball_mass_tolerance", "-", "assumption", "hand-made clay balls: +- a few % of the mass", 0.0, 0.10),
+    ParameterInfo("ball_radius_tolerance_m", "m", "assumption", "hand-made clay balls: +- about a millimetre", 0.0, 0.0015),
+    ParameterInfo("holder_friction_sd", "-", "assumption", "surface state from throw to throw (dust, clay residue)", 0.0, 0.2),
+    ParameterInfo("servo_noise_rad", "rad", "assumption",
+                  "encoder quantisation and servo jitter: order of the 17-bit encoder step (5e-5 rad)", 0.0, 2e-4),
+)
+"""Source or assumed range of every :class:`CellParameters` field (same order)."""
+
+
+def assumed_parameters() -> tuple[ParameterInfo, ...]:
+    """The assumptions with a range (what the sensitivity table sweeps)."""
+    return tuple(p for p in PARAMETER_TABLE if p.kind == "assumption" and p.low is not None)
+
+
+def parameter_table_markdown(params: CellParameters = DEFAULT_PARAMETERS) -> str:
+    """The parameter table as Markdown: name, value, unit, sourced/assumed, range, source or reason."""
+    rows = ["| parameter | value | unit | kind | range | source / reason |", "|---|---|---|---|---|---|"]
+    for info in PARAMETER_TABLE:
+        v = getattr(params, info.name)
+        value = "derived" if v is None else (", ".join(f"{x:g}" for x in v) if isinstance(v, tuple) else f"{v:g}")
+        rng = "" if info.low is None else (f"x{info.low:g} .. x{info.high:g}" if isinstance(v, tuple) else f"{info.low:g} .. {info.high:g}")
+        rows.append(f"| `{info.name}` | {value} | {info.unit} | {info.kind} | {rng} | {info.source} |")
+    return "\n".join(rows)
+
+
+if {f.name for f in fields(CellParameters)} != {p.name for p in PARAMETER_TABLE}:  # pragma: no cover - a coding error
+    raise RuntimeError("PARAMETER_TABLE must describe every CellParameters field")
