@@ -53,6 +53,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "factorial or uniform design; a 'member' column names each row's), one member (e.g. far_c0), "
                         "or the paper's single typical throw (single; the only one for --flight mujoco and the robot designs)")
     p.add_argument("--library", action="store_true", help="the whole library: the same as --member all")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the --flight mujoco throws on this running Dask scheduler's workers (needs the "
+                        "dask extra; same bytes as a local run); --jobs is then the cluster's")
     p.set_defaults(func=run)
     return p
 
@@ -70,15 +73,22 @@ def run(args: argparse.Namespace) -> int:
         factorial_size(args.q)
     if args.design == "uniform" and args.n is not None and args.n > MAX_DESIGN_TUPLES:
         raise ValidationError(f"--n {args.n:,} is above the limit of {MAX_DESIGN_TUPLES:,} tuples")
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler is not None and (member != SINGLE or args.flight != "mujoco"):
+        # the analytic flight models are vectorised in this process: nothing to send
+        raise ValidationError("--scheduler sends MuJoCo throws to a cluster; it needs --flight mujoco "
+                              "(and the single throw, not --member/--library)")
     if member != SINGLE:
         return _run_members(args, member)
     check_output_file(args.out, "--out", suffixes=TABLE_SUFFIXES)
 
+    from .._distributed import use_scheduler
     from ..tasks.throw.dataset import simulate_dataset
     from ..tasks.throw.executors import executor_for
 
     executor = executor_for(args.flight, n_jobs=args.jobs)
-    df, meta = simulate_dataset(args.design, q=args.q, n=args.n, seed=args.seed, executor=executor)
+    with use_scheduler(scheduler):  # connects (or fails, exit 2) before any throw
+        df, meta = simulate_dataset(args.design, q=args.q, n=args.n, seed=args.seed, executor=executor)
     path = write_table(df, args.out, meta)
     failed = f", {meta['n_failed']} failed throw(s) dropped" if meta.get("n_failed") else ""
     print(f"wrote {len(df)} throws of the paper's single typical throw ({args.design}, {executor.name}{failed}) to {path}")

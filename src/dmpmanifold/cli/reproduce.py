@@ -56,6 +56,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--robot-test", help="measured robot throws to test Table I's maps on (instead of the engine's 12)")
     p.add_argument("--jobs", type=int, default=-1, help="parallel workers through joblib (default -1: every core)")
     p.add_argument("--fresh", action="store_true", help="ignore cached results and recompute everything")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the study's units on this running Dask scheduler's workers (needs the dask extra; "
+                        "same results as a local run, same cache)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
     return p
@@ -146,7 +149,11 @@ def _run_task(args: argparse.Namespace) -> int:
             if value is not None}
     if over:
         cfg = replace(cfg, **over)
-    results = run_task_study(task, simulator, cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
+    from .._distributed import use_scheduler
+
+    with use_scheduler(getattr(args, "scheduler", None)):  # connects (or fails, exit 2) before any unit
+        results = run_task_study(task, simulator, cfg, args.out, jobs=args.jobs, fresh=args.fresh,
+                                 progress=not args.no_progress)
     print(f"report written to {args.out}/index.html and {args.out}/report.md ({results['timings_s']['total']:.1f} s; "
           f"cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed)")
     for key, rec in results["findings"].items():
@@ -190,7 +197,10 @@ def _run_throw(args: argparse.Namespace) -> int:
             over[key] = str(flag)
     if over:
         cfg = replace(cfg, **over)
-    results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
+    from .._distributed import use_scheduler
+
+    with use_scheduler(getattr(args, "scheduler", None)):  # connects (or fails, exit 2) before any unit
+        results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
     f = results["findings"]
     print(f"report written to {args.out}/index.html and {args.out}/report.md ({results['timings_s']['total']:.0f} s)")
     from ..tasks.throw.study.findings import holds_text

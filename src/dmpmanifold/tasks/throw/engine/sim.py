@@ -71,6 +71,7 @@ from typing import Any, Literal, Sequence
 
 import numpy as np
 
+from ...._distributed import cluster_threads, task_chunks
 from ...._validation import as_float_array, positive_float
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_arm, check_trajectory, forward_kinematics, joint_limit_margin
@@ -949,13 +950,34 @@ class EngineBatchResult:
         )
 
 
+ENGINE_TASK_THROWS: int = 32
+"""Most throws in one cluster task: ~4 s of MuJoCo at ~0.13 s a throw (seconds, not milliseconds)."""
+
+
 def _run_chunk(
     task: ThrowingTask, R: np.ndarray, beta: np.ndarray, h: np.ndarray, index: np.ndarray, options: dict[str, Any]
 ) -> list[EngineResult | str]:
-    """Worker: plan and execute a chunk of throws with one engine (built once per process)."""
+    """Worker: plan and execute a chunk of throws with one engine (built once per process).
+
+    BLAS runs on one thread here: its rounding depends on its thread count (the plans differ in
+    the last bits between 1 and 2 threads), and worker processes (loky, Dask) run on one, so a
+    throw gives the same bytes in this process, in a local worker and on a cluster.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _run_chunk_1thread(task, R, beta, h, index, options)
+
+
+def _run_chunk_1thread(
+    task: ThrowingTask, R: np.ndarray, beta: np.ndarray, h: np.ndarray, index: np.ndarray, options: dict[str, Any]
+) -> list[EngineResult | str]:
     engine = _engine(options["arm"], options["gains"], options["timestep_s"], options["contact"], options["image_size_px"])
     out: list[EngineResult | str] = []
-    for lo in range(0, len(R), options["plan_chunk"]):  # bounded memory: plans of ~25 throws at a time
+    # one throw planned at a time: a plan of a batch differs from the plans of its throws in the last
+    # bits (1e-13 rad), so planning throw by throw keeps every result independent of the chunking
+    # (local jobs, cluster tasks); it is also faster (11-17 ms a throw against 29-36 ms in batches of 25)
+    for lo in range(0, len(R), options["plan_chunk"]):
         sl = slice(lo, lo + options["plan_chunk"])
         for i, plan in zip(index[sl], _plan(task, R[sl], beta[sl], h[sl], engine.arm)):
             rng = np.random.default_rng([options["seed"], int(i)])  # independent of the chunking
@@ -1001,7 +1023,10 @@ def simulate_engine_throws(
         The task; default :func:`~dmpmanifold.tasks.throw.throw.default_task`.
     n_jobs : int
         Worker processes (joblib ``loky``); each builds the MuJoCo model once and runs a
-        contiguous share of the throws. 1 runs in this process.
+        contiguous share of the throws. 1 runs in this process. Inside
+        :func:`dmpmanifold._distributed.use_scheduler` (``--scheduler``) the throws go to the
+        Dask cluster instead, in tasks of at most :data:`ENGINE_TASK_THROWS`, and ``n_jobs``
+        is not used; the results are the same bytes either way.
     release, arm, gains, timestep_s, contact, settle_s, render, image_size_px, release_jitter_s, enforce_box
         As in :func:`simulate_engine_throw` (the random release error of throw ``i`` is drawn
         from ``default_rng([seed, i])``, so results do not depend on ``n_jobs``).
@@ -1029,10 +1054,19 @@ def simulate_engine_throws(
     options = dict(
         arm=check_arm(arm), gains=gains, timestep_s=float(timestep_s), contact=contact, image_size_px=tuple(int(v) for v in image_size_px),
         release=release, release_jitter_s=jitter, seed=int(seed), settle_s=float(settle_s), render=bool(render),
-        on_unreachable=on_unreachable, plan_chunk=25,
+        on_unreachable=on_unreachable, plan_chunk=1,
     )
     index = np.arange(n)
-    if n_jobs == 1 or n <= 1:
+    cluster = cluster_threads()  # inside use_scheduler(): the Dask cluster's worker threads
+    if cluster and n > 1:
+        from joblib import Parallel, delayed
+
+        # joblib's active backend is Dask: tasks of <= ENGINE_TASK_THROWS throws (seconds each,
+        # not milliseconds), ``task`` scattered to the workers once by joblib's Dask backend
+        parts = [np.asarray(c) for c in task_chunks(n, cluster, ENGINE_TASK_THROWS)]
+        chunks = Parallel(n_jobs=-1)(delayed(_run_chunk)(task, R_[p], b_[p], h_[p], p, options) for p in parts)
+        flat = [x for chunk in chunks for x in chunk]
+    elif n_jobs == 1 or n <= 1:
         flat = _run_chunk(task, R_, b_, h_, index, options)
     else:
         from joblib import Parallel, cpu_count, delayed

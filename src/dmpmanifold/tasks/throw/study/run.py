@@ -19,6 +19,19 @@ from . import steps
 TABLE1_SOURCES: tuple[str, ...] = ("robot", "ballistic", "attenuated")
 
 
+def _call_unit(fn: Callable[..., Any], cfg_dict: dict[str, Any], *item: Any) -> Any:
+    """``fn(cfg_dict, *item)`` with BLAS on one thread.
+
+    BLAS rounds differently on one thread and on several, and worker processes (loky, Dask)
+    run it on one; so does this, so a unit gives the same numbers in this process (--jobs 1),
+    in a local worker and on a cluster (--scheduler).
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return fn(cfg_dict, *item)
+
+
 def _run_units(
     cache: StepCache,
     name: str,
@@ -45,7 +58,9 @@ def _run_units(
     bar = tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, disable=not progress, leave=True)
     if todo:
         runner = Parallel(n_jobs=jobs, return_as="generator")
-        outputs = runner(delayed(fn)(cfg_dict, *item) for item, _ in todo)
+        # inside dmpmanifold._distributed.use_scheduler() joblib's backend is Dask: the same
+        # units run on the cluster's workers, results come back in this order and are cached
+        outputs = runner(delayed(_call_unit)(fn, cfg_dict, *item) for item, _ in todo)
         for (item, key), out in zip(todo, outputs):
             cache.put(name, key, out)
             results[item] = out
@@ -75,6 +90,11 @@ def run_study(
 ) -> dict[str, Any]:
     """Run every step of the study; returns the results record (also written to ``out``).
 
+    BLAS runs on one thread throughout, in this process as in the workers (see
+    :func:`_call_unit`): what this process computes and caches before a unit runs here (the
+    typical throw's roll-out, say) then has the bits a worker computes, so ``--jobs 1``, local
+    workers and a cluster give identical results.
+
     Parameters
     ----------
     cfg : StudyConfig
@@ -86,6 +106,14 @@ def run_study(
     fresh : bool
         Ignore cached results.
     """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _run_study(cfg, out, jobs=jobs, fresh=fresh, progress=progress)
+
+
+def _run_study(cfg: StudyConfig, out: str | Path, *, jobs: int, fresh: bool, progress: bool) -> dict[str, Any]:
+    """The steps of :func:`run_study` (BLAS already on one thread)."""
     out = Path(out)
     cache = StepCache(out / "cache", fresh=fresh)
     t0 = time.perf_counter()

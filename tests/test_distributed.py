@@ -1,0 +1,127 @@
+"""``--scheduler tcp://HOST:PORT``: the same data and study results on a Dask cluster as locally.
+
+The cluster is a ``distributed.LocalCluster`` started here (two worker processes, one thread
+each, on this machine); the commands reach it only through its address, as a remote one.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import distributed  # in the test extra: a machine set up with the README's command has it
+import pytest
+
+from dmpmanifold import _distributed
+from dmpmanifold._distributed import SchedulerError, task_chunks, use_scheduler
+from dmpmanifold.cli import main
+
+DIFF_TOOL = Path(__file__).resolve().parent.parent / "tools" / "diff_results.py"
+# a study small enough to run three times here: one flight, one size, one kernel count
+STUDY = ["reproduce", "--quick", "--flight", "ballistic", "--sizes", "2", "--kernels", "2", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as c:
+        yield c
+
+
+def _diff(a: Path, b: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(DIFF_TOOL), str(a / "results.json"), str(b / "results.json")],
+                          capture_output=True, text=True)
+
+
+def test_mujoco_dataset_on_the_cluster_is_byte_identical_to_a_local_one(cluster, tmp_path):
+    common = ["dataset", "--flight", "mujoco", "--design", "uniform", "--n", "6", "--seed", "3"]
+    assert main([*common, "--out", str(tmp_path / "local.csv")]) == 0
+    assert main([*common, "--out", str(tmp_path / "cluster.csv"), "--scheduler", cluster.scheduler_address]) == 0
+    local = (tmp_path / "local.csv").read_bytes()
+    assert local.count(b"\n") == 6 + 2  # metadata line, header, 6 throws: the throws really ran
+    assert (tmp_path / "cluster.csv").read_bytes() == local
+
+
+def test_the_cluster_ran_the_throws_in_tasks_of_several_throws(cluster):
+    from dmpmanifold.tasks.throw.engine.sim import simulate_engine_throws
+
+    with use_scheduler(cluster.scheduler_address) as client:
+        assert _distributed.cluster_threads() == 2
+        with distributed.get_task_stream(client) as stream:
+            batch = simulate_engine_throws([0.55, 0.6, 0.65, 0.68], [0.1, -0.2, 0.3, 0.0], [0.7, 0.9, 1.1, 0.8])
+    assert _distributed.cluster_threads() == 0  # the cluster is left behind with the block
+    assert batch.ok.all() and len(batch) == 4
+    workers = set(cluster.scheduler_info["workers"])
+    ran = [t for t in stream.data if t["worker"] in workers]
+    assert len(ran) == 2  # 4 throws on 2 worker threads: 2 tasks of 2 throws, not 4 of one
+
+
+def test_task_chunks_cover_every_item_once_and_keep_tasks_long():
+    for n, workers, cap in ((1, 2, 32), (6, 2, 32), (100, 2, 32), (1000, 64, 32), (7, 10, 3)):
+        chunks = task_chunks(n, workers, cap)
+        flat = [i for c in chunks for i in c]
+        assert flat == list(range(n))
+        assert max(len(c) for c in chunks) <= cap
+        assert len(chunks) >= min(n, workers)  # every worker gets a task when there are enough items
+        assert max(len(c) for c in chunks) - min(len(c) for c in chunks) <= 1  # no straggler task
+    assert task_chunks(0, 2, 32) == []
+
+
+def _command(*args: str) -> None:
+    """``dmpmanifold ARGS`` in its own process, as a user runs it (this process's caches, filled
+    by earlier tests without BLAS pinned to one thread, must not stand in for a fresh run's)."""
+    p = subprocess.run([str(Path(sys.executable).parent / "dmpmanifold"), *args], capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+
+
+@pytest.mark.slow
+def test_reproduce_on_the_cluster_gives_the_local_results_and_resumes_from_the_cache(cluster, tmp_path):
+    local, remote = tmp_path / "local", tmp_path / "cluster"
+    _command(*STUDY, "--out", str(local))
+    _command(*STUDY, "--out", str(remote), "--scheduler", cluster.scheduler_address)
+    diff = _diff(local, remote)
+    assert diff.returncode == 0, diff.stdout[-2000:]
+    n_units = json.loads((remote / "results.json").read_text())["cache"]["misses"]
+    assert n_units >= 5
+
+    # an interrupted cluster run: the units after Table I never finished (their cache files are gone)
+    lost = [p for p in (remote / "cache").iterdir() if p.name.startswith(("kernels-", "sizes-"))]
+    assert lost
+    for p in lost:
+        p.unlink()
+    _command(*STUDY, "--out", str(remote), "--scheduler", cluster.scheduler_address)
+    cache = json.loads((remote / "results.json").read_text())["cache"]
+    assert cache == {"hits": n_units - len(lost), "misses": len(lost)}
+    diff = _diff(local, remote)
+    assert diff.returncode == 0, diff.stdout[-2000:]
+
+
+def test_an_unreachable_scheduler_fails_fast_with_exit_2_before_any_work(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(_distributed, "CONNECT_TIMEOUT_S", 1.0)
+    out = tmp_path / "d.csv"
+    code = main(["dataset", "--flight", "mujoco", "--design", "uniform", "--n", "4", "--seed", "0",
+                 "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+    code = main([*STUDY, "--out", str(tmp_path / "r"), "--scheduler", "tcp://127.0.0.1:9"])
+    assert code == 2 and not (tmp_path / "r" / "cache").exists()
+
+
+def test_a_malformed_address_or_a_flight_without_work_to_send_is_refused(tmp_path, capsys):
+    assert main(["dataset", "--flight", "mujoco", "--design", "uniform", "--n", "4", "--seed", "0",
+                 "--out", str(tmp_path / "d.csv"), "--scheduler", "localhost"]) == 2
+    assert "tcp://HOST:8786" in capsys.readouterr().err
+    assert main(["dataset", "--design", "uniform", "--n", "4", "--seed", "0",
+                 "--out", str(tmp_path / "d.csv"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    assert "needs --flight mujoco" in capsys.readouterr().err
+
+
+def test_without_distributed_the_error_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(SchedulerError, match=r'pip install -e "\.\[dask\]"'):
+        with use_scheduler("tcp://127.0.0.1:9"):
+            pass
