@@ -24,7 +24,7 @@ PKG = SRC / "dmpmanifold"
 # rank of each top-level part of the package: an import may only go to a lower or equal rank
 # (equal: inside the same part). robots/ knows only the foundation; tasks sit above all of
 # the generic parts and the command line above the tasks.
-FOUNDATION = ("errors", "_json", "_validation", "_limits", "_lazy", "persistence")
+FOUNDATION = ("errors", "_json", "_validation", "_limits", "_lazy", "persistence", "_distributed")
 RANK: dict[str, int] = {
     **{name: 0 for name in FOUNDATION},
     "dmp": 1,
@@ -36,6 +36,7 @@ RANK: dict[str, int] = {
     "study": 6,
     "tasks": 7,
     "cli": 8,
+    "app": 8,
 }
 GENERIC = tuple(name for name, rank in RANK.items() if rank < RANK["tasks"])
 
