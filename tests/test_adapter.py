@@ -11,7 +11,7 @@ from dmpmanifold.tasks.throw.adaptation.export import plan_joint_message
 from dmpmanifold.tasks.throw.engine.robot import ROS_JOINT_NAMES
 from dmpmanifold.cli import main
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
-from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError
+from dmpmanifold.errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError
 from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.tasks.throw.simulate import simulate_throws
 
@@ -94,6 +94,24 @@ def test_targets_outside_the_learned_region_are_refused_with_the_nearest(adapter
     assert err.target["r_m"] == pytest.approx(target[0])
 
 
+def test_the_nearest_supported_target_of_a_refusal_plans(adapter):
+    """A refusal's suggestion is a target the adapter accepts (a training target on the edge of
+    the data can itself be refused: its endpoint a little outside the box, or a miss)."""
+    rng = np.random.default_rng(0)
+    refused = 0
+    for r, a in zip(rng.uniform(0.4, 1.9, 60), rng.uniform(-40, 40, 60)):
+        try:
+            adapter.plan(r, np.deg2rad(a), 0.9)
+        except RefusedTargetError as exc:
+            refused += 1
+            n = exc.nearest
+            adapter.plan(n["r_m"], np.deg2rad(n["alpha_deg"]), n["h_m"])  # must not raise
+            assert n["h_m"] == pytest.approx(0.9)  # the user's height kept: training targets share it
+    assert refused > 20
+    # some training targets are refused themselves, so the suggestion really is filtered
+    assert 0 < int(adapter._accepted_training().sum()) < len(adapter.support.inputs)
+
+
 def test_unreachable_landing_inside_the_hull_is_refused(adapter):
     # a landing radius the data covers at other heights, but at h = 0.9 m it needs R beyond 0.7 m
     with pytest.raises(OutOfManifoldError, match="outside the meta-parameter box"):
@@ -162,3 +180,19 @@ def test_cli_adapt_writes_outputs_and_refuses_cleanly(adapter, tmp_path, capsys)
                  "--trajectory", str(out2)]) == 2
     assert "refused" in capsys.readouterr().err
     assert not out2.exists()
+
+
+def test_one_target_is_judged_as_in_a_batch(adapter, targets):
+    # plan() takes a scalar path through the checks: same flags and words as the batch's
+    r, a, h = (x[:4] for x in targets)
+    r = np.append(r, [FAR[0], 3.0])
+    a = np.append(a, [FAR[1], 0.0])
+    h = np.append(h, [FAR[2], 0.9])
+    batch = adapter.plan_many(r, a, h, on_refusal="flag")
+    assert batch.refused[-2:].all() and not batch.refused[:4].any()
+    for i in range(len(r)):
+        one = adapter.plan_many(r[i], a[i], h[i], on_refusal="flag")
+        assert bool(one.refused[0]) == bool(batch.refused[i])
+        assert bool(one.outside_box[0]) == bool(batch.outside_box[i])
+        assert one.reasons[0] == batch.reasons[i]
+        np.testing.assert_allclose(one.predicted_landing_m[0], batch.predicted_landing_m[i], atol=1e-12)

@@ -176,6 +176,6 @@ def test_a_task_verified_over_its_box_is_not_checked_per_plan_inside_it():
     plan = adapter.plan(d_m=1.0, b_deg=10.0)
     assert len(calls) == 1 and plan.feasible and "checked ahead" in plan.reason
     # meta parameters outside the box are checked whatever the task says of its box
-    adapter.task_map.predict = lambda x: np.array([[1.05, 10.0]])  # x_m = 1.05 > its bound 1.0
+    adapter.task_map.predict_row = lambda x: np.array([1.05, 10.0])  # x_m = 1.05 > its bound 1.0
     plan = adapter.plan(d_m=1.0, b_deg=10.0)
     assert len(calls) == 2 and plan.meta["x_m"] == pytest.approx(1.05)

@@ -49,17 +49,20 @@ class TrainingSupport:
         z = self._z(X)
         return np.max(z @ self._facets[:, :-1].T + self._facets[:, -1], axis=1) <= 1e-9 + self.slack
 
-    def nearest(self, X: np.ndarray, keep: tuple[str, ...] = ()) -> np.ndarray:
+    def nearest(self, X: np.ndarray, keep: tuple[str, ...] = (), among: np.ndarray | None = None) -> np.ndarray:
         """(n, n_in): the training input nearest to each query (standardised distance).
 
         Inputs named in ``keep`` (e.g. the user's chosen height) weigh 100 times more, so
-        the suggestion changes them only if no training target shares them.
+        the suggestion changes them only if no training target shares them. ``among``
+        ((n_train,) bool) restricts the answer to those training inputs (e.g. the ones an
+        adapter accepts), in the same standardised coordinates.
         """
         w = np.array([100.0 if n in keep else 1.0 for n in self.names])
         # A query more than one span outside (r 1e308) is moved to one span outside: its
         # squares would overflow, and so far out that one axis would outweigh the kept ones.
         with np.errstate(over="ignore", invalid="ignore"):
             z = np.clip(self._z(X), -1.0, 2.0)
-        zt = self._z(self.inputs)
-        d2 = (w * (z[:, None, :] - zt[None, :, :]) ** 2).sum(axis=2)  # (n, n_train)
-        return self.inputs[np.argmin(d2, axis=1)]
+        pool = self.inputs if among is None else self.inputs[np.asarray(among, dtype=bool)]
+        zt = self._z(pool)
+        d2 = (w * (z[:, None, :] - zt[None, :, :]) ** 2).sum(axis=2)  # (n, n_pool)
+        return pool[np.argmin(d2, axis=1)]

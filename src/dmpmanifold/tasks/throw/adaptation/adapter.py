@@ -22,6 +22,7 @@ The joint trajectory is computed on first access (analytic IK over every sample,
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -33,12 +34,12 @@ import numpy as np
 from ...._validation import ModelFields, positive_float, positive_int
 from ....dmp.operator import check_rollout_size
 from ....dmp.rollout import Rollout
-from ....errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
+from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError, ValidationError
 from ..map import TaskMetaMap
 from ....persistence import load_bundle, save_bundle
 from ....robots import hp6
 from ..constants import LANDING_HEIGHT_M
-from ..flight import ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, release_velocity
+from ..flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, release_velocity
 from ..holder import HOLDER_ORIENTATION
 from ..throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from ....core.support import TrainingSupport
@@ -258,8 +259,10 @@ class Adapter:
         data_meta = info.get("data_metadata")
         info_flight = (data_meta.get("flight") if isinstance(data_meta, dict) else None) or info.get("flight")
         if flight is None:
-            # a map learned from engine throws predicts with air drag, the fast model closest to it
-            flight = info_flight if info_flight in FLIGHT_MODELS else ("drag" if info_flight == ENGINE_FLIGHT else "ballistic")
+            # a map learned from a simulated cell's throws (the ideal engine, the cell that errs)
+            # predicts with air drag, the fast model closest to their physics
+            physical = info_flight in (ENGINE_FLIGHT, CELL_FLIGHT)
+            flight = info_flight if info_flight in FLIGHT_MODELS else ("drag" if physical else "ballistic")
         self.flight = check_flight(flight)
         self.landing_tol = check_landing_tol(landing_tol)
         # the arm check over the box covers the shipped typical throw only: any other design
@@ -276,6 +279,7 @@ class Adapter:
         if model.training_inputs is None:
             raise ValidationError("the map carries no training inputs; fit it with TaskMetaMap.fit before adapting")
         self.support = TrainingSupport(model.training_inputs, model.inputs)
+        self._accepted: np.ndarray | bool | None = None  # see _accepted_training
         # the support's range test, z in [-slack, 1 + slack], as bounds on the inputs
         self._range_lo = self.support.low - self.support.slack * self.support.scale
         self._range_hi = self.support.high + self.support.slack * self.support.scale
@@ -294,6 +298,9 @@ class Adapter:
         self._R_max = self.task.R_max_m
         box = self.task.config.box
         self._box = np.array([box["R_m"], np.deg2rad(box["beta_deg"]), box["h_m"]])  # (3, 2)
+        # the box test's bounds, widened by 1e-9 against round-off, as Python floats: a single
+        # plan compares scalars instead of paying a dozen ufunc calls on length-1 arrays
+        self._box_bounds = tuple(float(b) for b in (self._box + np.array([-1e-9, 1e-9])).ravel())
 
     # -------------------------------------------------------------- forward model
     def _land(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, S: np.ndarray | None = None):
@@ -302,8 +309,10 @@ class Adapter:
         rel = self.task.release_from_transforms(S)
         v = release_velocity(self.flight, rel.velocity_mps, R, beta, self._R_max)
         # a wild endpoint can put the release under the floor: no landing (NaN), refused later
-        q = np.full_like(v, np.nan)
         flies = rel.position_m[:, 2] >= LANDING_HEIGHT_M
+        if flies.all():  # the common case: no masking (each throw lands independently of the others)
+            return rel, v, land(self.flight, rel.position_m, v, checked=True).position_m
+        q = np.full_like(v, np.nan)
         if flies.any():
             q[flies] = land(self.flight, rel.position_m[flies], v[flies], checked=True).position_m
         return rel, v, q
@@ -336,13 +345,25 @@ class Adapter:
         """Per target, the reasons a plan is not supported ('' if none), and whether its endpoint
         lies in the meta box; ``r_hat, a_hat`` are the predicted landings."""
         in_hull = self.support.in_hull(X)
-        (R0, R1), (b0, b1), (h0, h1) = self._box + np.array([-1e-9, 1e-9])
-        in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
-        no_flight = np.isnan(r_hat)
-        # written as "not within" so that NaN (no flight) compares False without a warning
-        miss = ~no_flight & ~((np.abs(r_hat - r) <= self.landing_tol["r_rel"] * r)
-                              & (np.abs(a_hat - a) <= self._alpha_tol_rad))
-        ok = in_range & in_hull & in_box & ~no_flight & ~miss
+        R0, R1, b0, b1, h0, h1 = self._box_bounds
+        if len(X) == 1:  # one plan: the same tests on Python floats (identical IEEE comparisons)
+            Rf, bf, hf, rh, ah = float(R[0]), float(beta[0]), float(h[0]), float(r_hat[0]), float(a_hat[0])
+            box1 = R0 <= Rf <= R1 and b0 <= bf <= b1 and h0 <= hf <= h1
+            fly1 = not math.isnan(rh)
+            miss1 = fly1 and not (abs(rh - float(r[0])) <= self.landing_tol["r_rel"] * float(r[0])
+                                  and abs(ah - float(a[0])) <= self._alpha_tol_rad)
+            in_box = np.array([box1])
+            if bool(in_range[0]) and bool(in_hull[0]) and box1 and fly1 and not miss1:
+                return [""], in_box
+            no_flight, miss = np.array([not fly1]), np.array([miss1])
+            ok = np.array([False])
+        else:
+            in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
+            no_flight = np.isnan(r_hat)
+            # written as "not within" so that NaN (no flight) compares False without a warning
+            miss = ~no_flight & ~((np.abs(r_hat - r) <= self.landing_tol["r_rel"] * r)
+                                  & (np.abs(a_hat - a) <= self._alpha_tol_rad))
+            ok = in_range & in_hull & in_box & ~no_flight & ~miss
         reasons = [""] * len(X)
         for i in np.flatnonzero(~ok):  # words only for the refused
             why = []
@@ -369,15 +390,46 @@ class Adapter:
         return "outside the training range: " + "; ".join(bad)
 
     def _nearest(self, X: np.ndarray) -> dict[str, float]:
-        nearest = self.support.nearest(X[:1], keep=("h_m",))[0]
+        """The nearest training target this adapter accepts (same height preferred).
+
+        A training target on the edge of the data can itself be refused (the map's endpoint
+        a little outside the meta box, or a landing beyond the tolerance), so the suggestion
+        is drawn from the training targets that plan; all of them if none does.
+        """
+        ok = self._accepted_training()
+        among = ok if ok is not None and ok.any() else None
+        nearest = self.support.nearest(X[:1], keep=("h_m",), among=among)[0]
         return {n: float(v) for n, v in zip(self.model.inputs, nearest)}
+
+    def _accepted_training(self) -> np.ndarray | None:
+        """(n_train,) bool: which training targets :meth:`plan_many` accepts; computed once.
+
+        None when the map's inputs do not name both r_m and alpha_deg (a target cannot be
+        rebuilt from them) or while it is being computed (a refusal raised inside that
+        computation falls back to every training target instead of recursing).
+        """
+        cached = self._accepted
+        if cached is not None:
+            return None if cached is False else cached
+        cols = dict(zip(self.model.inputs, self.support.inputs.T))
+        if "r_m" not in cols or "alpha_deg" not in cols:
+            return None
+        self._accepted = False  # re-entrancy guard, see the docstring
+        try:
+            batch = self.plan_many(cols["r_m"], np.deg2rad(cols["alpha_deg"]), cols.get("h_m"), on_refusal="flag")
+        except RefusedTargetError:
+            return None
+        self._accepted = ~np.asarray(batch.refused, dtype=bool)
+        return self._accepted
 
     def _motions(self, S: np.ndarray) -> Rollout:
         """TDMP motions for transforms S (n, 3, 3): ``x0 + S (x_typ - x0_typ)``, S v_typ, S a_typ."""
         n_steps = self._typ.t.shape[0]
         if S.shape[0] > 1:  # one plan's motion is small; a batch may not be
             check_rollout_size(3 * S.shape[0], n_steps)
-        S_x0 = np.concatenate([S, np.broadcast_to(self._start[:, None], (S.shape[0], 3, 1))], axis=2)  # (n, 3, 4)
+        S_x0 = np.empty((S.shape[0], 3, 4))  # (n, 3, 4) = [S | x0]
+        S_x0[:, :, :3] = S
+        S_x0[:, :, 3] = self._start
         out = np.matmul(S_x0, self._typ_stack_T).transpose(0, 2, 1)  # (n, 3 * n_steps, 3), a view
         return Rollout(self._typ.t, out[:, :n_steps], out[:, n_steps : 2 * n_steps], out[:, 2 * n_steps :])
 
@@ -419,7 +471,11 @@ class Adapter:
             with np.errstate(all="ignore"):  # a step that leaves the flight gives NaN, refused below
                 R, beta = self._refine(r, a, R, beta, h, refine)
         # NaN fails every comparison; isfinite(R + h) also catches an infinite R or h
-        meta_ok = np.isfinite(R + h) & (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
+        if len(R) == 1:  # the same test on Python floats (NaN fails every comparison)
+            R1, h1, b1 = float(R[0]), float(h[0]), float(beta[0])
+            meta_ok = np.array([math.isfinite(R1 + h1) and R1 > 0 and h1 > 0 and abs(b1) < np.pi / 2])
+        else:
+            meta_ok = np.isfinite(R + h) & (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
         if not meta_ok.all():
             i = int(np.argmax(~meta_ok))
             raise OutOfManifoldError(
@@ -430,7 +486,7 @@ class Adapter:
         rel, v, q = self._land(R, beta, h, S)
         r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
         reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat)
-        refused = np.array([bool(w) for w in reasons])
+        refused = np.array([bool(w) for w in reasons]) if len(reasons) != 1 else np.array([bool(reasons[0])])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
             i = int(np.argmax(refused))
             raise OutOfManifoldError(
@@ -480,9 +536,10 @@ class Adapter:
             raise ValidationError("plan takes one target; use plan_many for several")
         motion = self._motions(batch.transforms)[0]
         reasons = [batch.reasons[0]] if batch.reasons[0] else []
-        target = {"r_m": float(np.atleast_1d(r_m)[0]), "alpha_rad": float(np.atleast_1d(alpha_rad)[0])}
+        # the checked target as plan_many read it (the same floats as np.atleast_1d(r_m)[0])
+        target = {"r_m": float(np.ravel(r_m)[0]), "alpha_rad": float(np.ravel(alpha_rad)[0])}
         if h_m is not None:
-            target["h_m"] = float(np.atleast_1d(h_m)[0])
+            target["h_m"] = float(np.ravel(h_m)[0])
         plan = Plan(
             target=target, R_m=float(batch.R_m[0]), beta_rad=float(batch.beta_rad[0]), h_m=float(batch.h_m[0]),
             weights=batch.weights[0], trajectory=motion, release_time_s=float(batch.release_time_s[0]),
