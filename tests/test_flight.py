@@ -64,21 +64,10 @@ def test_drag_matches_high_accuracy_reference():
     k = drag_constant_per_kg()
     p0 = np.array([0.45, 0.1, 0.9])
     v0 = np.array([1.5, 0.3, 1.2])
-
-    def rhs(_, s):
-        v = s[3:]
-        a = -k * np.linalg.norm(v) * v
-        a[2] -= G
-        return np.concatenate([v, a])
-
-    def hit(_, s):
-        return s[2] - LANDING_HEIGHT_M
-
-    hit.terminal, hit.direction = True, -1
-    ref = solve_ivp(rhs, (0, 5), np.concatenate([p0, v0]), events=hit, rtol=1e-12, atol=1e-13)
+    t_ref, p_ref, _ = _tight_drag_landing(p0, v0, k)
     ours = drag_landing(p0[None], v0[None])
-    assert ours.time_s[0] == pytest.approx(ref.t_events[0][0], abs=1e-9)
-    np.testing.assert_allclose(ours.position_m[0], ref.y_events[0][0][:3], atol=1e-8)
+    assert ours.time_s[0] == pytest.approx(t_ref, abs=1e-9)
+    np.testing.assert_allclose(ours.position_m[0], p_ref, atol=1e-8)
 
 
 @pytest.mark.parametrize("speed", [0.5, 1.0, 2.0])

@@ -60,8 +60,9 @@ def test_rest_point_agrees_with_the_analytic_forward_model(task, runs) -> None:
         # short by the arm's finite effective mass, long by the servo's overspeed: -5.9 .. -2.7 % measured
         assert -0.065 < rel < -0.015, (m, rel)
         assert abs(math.degrees(run.phi_rad - phi_f)) < 0.85
-        # the shorter slide pulls the bearing towards the puck's (on the x axis), never past it
-        assert abs(run.phi_rad) <= abs(phi_f) + 1e-9
+        # the shorter slide pulls the bearing towards the puck's (on the x axis), never past it;
+        # a straight strike (phi_f = 0) rests at MuJoCo's round-off of the axis, 4e-9 rad seen
+        assert abs(run.phi_rad) <= abs(phi_f) + 1e-7
 
 
 def test_the_puck_rests_after_one_contact_and_slides_by_coulomb(task, cell, runs) -> None:
