@@ -189,11 +189,12 @@ def test_a_library_reports_the_member_and_why_as_library_adapter(library_model, 
         assert rec.joints is not None and rec.arm_poses_m.shape[1:] == (9, 3)
     assert {"far_c0", "near_l36"} >= {P.plan_target(library_model, t).member
                                       for t in ({"r_m": 1.2, "alpha_deg": 0.0}, {"r_m": 0.6, "alpha_deg": 60.0})}
-    # the library's download is adapt's --trajectory file
+    # the library's downloads are adapt's --trajectory and --joint-trajectory files
     rec = P.plan_target(library_model, {"r_m": 1.2, "alpha_deg": 0.0})
     assert main(["adapt", "--model", str(library_folder), "--r-m", "1.2", "--alpha-deg", "0.0",
-                 "--trajectory", str(tmp_path / "lib.csv")]) == 0
-    assert P.plan_downloads(rec) == {"trajectory": (tmp_path / "lib.csv").read_bytes()}
+                 "--trajectory", str(tmp_path / "lib.csv"), "--joint-trajectory", str(tmp_path / "lib.json")]) == 0
+    files = P.plan_downloads(rec, ("trajectory", "joint_json"))
+    assert files == {"trajectory": (tmp_path / "lib.csv").read_bytes(), "joint_json": (tmp_path / "lib.json").read_bytes()}
 
 
 def test_a_target_no_member_holds_names_the_nearest_and_its_member(library_model):

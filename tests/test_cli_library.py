@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dmpmanifold.core.library import TaskLibrary, is_task_library
@@ -101,3 +102,32 @@ def test_adapt_plans_with_the_member_that_holds_the_target(folder):
     # what a library does not take is one line
     p = _run(folder, "adapt", "--model", "libmodel", "--r-m", "1.2", "--alpha-deg", "0", "--h-m", "0.9")
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "--h-m does not apply to a library" in p.stderr
+
+
+def test_adapt_writes_the_members_joint_trajectory_on_the_hp6(folder):
+    """A library plan's motion exported as the single throw's is: the HP6's joints along it with
+    the holder law, in the controller's convention, ending where the arm reaches the endpoint."""
+    from dmpmanifold.robots import hp6
+
+    p = _run(folder, "adapt", "--model", "libmodel", "--r-m", "1.2", "--alpha-deg", "60", "--json",
+             "--trajectory", "t60.csv", "--joint-trajectory", "j60.json", "--stride", "10")
+    assert p.returncode == 0, p.stderr
+    rec = json.loads(p.stdout)
+    msg = json.loads((folder / "j60.json").read_text())
+    points = msg["points"]
+    assert len(msg["joint_names"]) == 6 and len(points) == 501  # 5001 samples, every 10th
+    # the last point's joints put the ball holder at the motion's last position (the plan's goal)
+    rows = (folder / "t60.csv").read_text().splitlines()
+    last = np.array([float(v) for v in rows[-1].split(",")[1:4]])
+    assert np.allclose(last, [rec["goal"][a] for a in ("x_m", "y_m", "z_m")], atol=1e-9)
+    # forward kinematics of the exported joints (controller convention -> DH) reach the goal
+    q_dh = hp6.from_controller(np.array(points[-1]["positions"]))
+    tool = hp6.forward_kinematics(q_dh)
+    position = tool[:3, 3]  # (4, 4) world transform of the tool (ball centre)
+    assert np.allclose(position, last, atol=1e-6)
+
+
+def test_adapt_refuses_joint_trajectory_outputs_that_collide(folder):
+    p = _run(folder, "adapt", "--model", "libmodel", "--r-m", "1.2", "--alpha-deg", "60",
+             "--trajectory", "same.csv", "--joint-trajectory", "same.csv")
+    assert p.returncode == 2 and not (folder / "same.csv").exists()

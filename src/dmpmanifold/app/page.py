@@ -173,13 +173,13 @@ with right:
             st.caption(f"feasibility: {record.note}")
 
     st.subheader("downloads")
-    st.caption("the files `dmpmanifold adapt` writes: `--trajectory` (Cartesian CSV) and, for a throw map, "
-               "`--joint-trajectory` (ROS JointTrajectory)")
+    st.caption("the files `dmpmanifold adapt` writes: `--trajectory` (Cartesian CSV) and, for the throw's "
+               "maps, `--joint-trajectory` (ROS JointTrajectory)")
     d1, d2, d3 = st.columns(3)
     d1.download_button("trajectory.csv", key="dl_csv", mime="text/csv",
                        data=lambda: planning.plan_downloads(record, ("trajectory",))["trajectory"],
                        file_name=planning.DOWNLOAD_NAMES["trajectory"])
-    if record.kind == "throw":
+    if record.kind == "throw" or record.exports_joints:
         d2.download_button("joint_trajectory.json", key="dl_json", mime="application/json",
                            data=lambda: planning.plan_downloads(record, ("joint_json",))["joint_json"],
                            file_name=planning.DOWNLOAD_NAMES["joint_json"])
@@ -187,7 +187,7 @@ with right:
                            data=lambda: planning.plan_downloads(record, ("joint_yaml",))["joint_yaml"],
                            file_name=planning.DOWNLOAD_NAMES["joint_yaml"])
     else:
-        d2.caption("`adapt` writes no joint trajectory for a library or task model")
+        d2.caption("`adapt` writes no joint trajectory for this model (not the throw's arm)")
     with st.expander("the plan as `dmpmanifold adapt --json` prints it"):
         st.json(record.summary)
 

@@ -43,7 +43,12 @@ from ..errors import RefusedTargetError, ValidationError
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON
 from ..robots import hp6
 from ..tasks.throw.adaptation.adapter import Adapter, Plan
-from ..tasks.throw.adaptation.export import plan_joint_message, write_joint_trajectory, write_trajectory_csv
+from ..tasks.throw.adaptation.export import (
+    motion_joint_message,
+    plan_joint_message,
+    write_joint_trajectory,
+    write_trajectory_csv,
+)
 from ..tasks.throw.constants import GRAVITY_MPS2
 from ..tasks.throw.flight import drag_constant_per_kg, land
 from ..tasks.throw.holder import HOLDER_ORIENTATION
@@ -202,6 +207,9 @@ class PlanRecord:
     arm_pose_times_s : ndarray, shape (n_poses,), or None
     plan : Plan or LibraryPlan or TaskPlan
         The adapter's own plan (the downloads are written from it).
+    joint_arm : HP6 or None
+        For a plan of the throw's library: the member's arm, whose JointTrajectory
+        ``dmpmanifold adapt --joint-trajectory`` writes (``exports_joints`` True).
     """
 
     kind: Kind
@@ -228,6 +236,8 @@ class PlanRecord:
     joints: dict[str, Any] | None = None
     arm_poses_m: np.ndarray | None = None
     arm_pose_times_s: np.ndarray | None = None
+    exports_joints: bool = False
+    joint_arm: Any = field(default=None, repr=False)
 
 
 @dataclass
@@ -559,6 +569,8 @@ def _library_record(adapter: LibraryAdapter, lplan: LibraryPlan, target: dict[st
     rec.kind, rec.plan, rec.member, rec.why = "library", lplan, lplan.member, lplan.why
     rec.summary = lplan.to_dict()
     task = adapter.library[lplan.member].task
+    if isinstance(task, ThrowMember):  # adapt --joint-trajectory exports the member's motion on its arm
+        rec.exports_joints, rec.joint_arm = True, task.arm
     if on_floor and isinstance(task, ThrowMember):
         # the member's own throw of the plan's meta parameters: release and landing, world frame
         try:
@@ -590,8 +602,9 @@ def plan_downloads(record: PlanRecord, keys: tuple[str, ...] | None = None, stri
     Written by the same writers ``adapt`` calls (into a temporary folder, then read back), so
     they are the command's files byte for byte: for a throw map the Cartesian trajectory CSV
     (``--trajectory``) and the ROS JointTrajectory as JSON and YAML (``--joint-trajectory``,
-    every ``stride``-th sample); for a library or a task map the motion CSV (``adapt`` writes
-    no joint trajectory for those). ``keys`` picks files (default all): the YAML of a 5 s
+    every ``stride``-th sample); for the throw's library the same two (the member's motion on
+    its arm); for another library or a task map the motion CSV (``adapt`` writes no joint
+    trajectory for those). ``keys`` picks files (default all): the YAML of a 5 s
     throw at 1 kHz takes seconds to write, so the page makes each file when it is asked for.
     """
     want = set(DOWNLOAD_NAMES) if keys is None else set(keys)
@@ -610,9 +623,15 @@ def plan_downloads(record: PlanRecord, keys: tuple[str, ...] | None = None, stri
                 message = plan_joint_message(plan, stride=stride)
                 for key in joint:
                     write_joint_trajectory(message, folder / DOWNLOAD_NAMES[key])
-        elif "trajectory" in want:
+        else:
             plan = record.plan.plan if isinstance(record.plan, LibraryPlan) else record.plan
-            write_motion_csv(plan.motion, plan.axes, folder / DOWNLOAD_NAMES["trajectory"])
+            if "trajectory" in want:
+                write_motion_csv(plan.motion, plan.axes, folder / DOWNLOAD_NAMES["trajectory"])
+            joint = [k for k in ("joint_json", "joint_yaml") if k in want] if record.exports_joints else []
+            if joint:
+                message = motion_joint_message(plan.motion, arm=record.joint_arm, stride=stride)
+                for key in joint:
+                    write_joint_trajectory(message, folder / DOWNLOAD_NAMES[key])
         for key, name in DOWNLOAD_NAMES.items():
             f = folder / name
             if f.exists():

@@ -156,10 +156,11 @@ def _run_library(args: argparse.Namespace) -> int:
     from ..core.motion_io import write_motion_csv
     from ..persistence import check_output_file
 
-    for flag, value in (("--h-m", args.h_m), ("--joint-trajectory", args.joint_trajectory), ("--plot", args.plot)):
-        if value is not None:
-            raise ValidationError(f"{flag} does not apply to a library model: each member's map gives every meta "
-                                  "parameter; use --trajectory for the motion")
+    if args.h_m is not None:
+        raise ValidationError("--h-m does not apply to a library model: each member's map gives every meta "
+                              "parameter, the endpoint height too")
+    if args.plot is not None:
+        raise ValidationError("--plot does not apply to a library model; use --trajectory for the motion")
     if args.allow_extrapolation:
         raise ValidationError("--allow-extrapolation does not apply to a library model: a target no member holds "
                               "is refused with the nearest supported one")
@@ -172,9 +173,16 @@ def _run_library(args: argparse.Namespace) -> int:
         if missing:
             raise ValidationError(f"a throw library needs {', '.join(missing)} (or --target NAME=VALUE)")
         targets = {"r_m": args.r_m, "alpha_deg": args.alpha_deg}
+    check_distinct_outputs(trajectory=args.trajectory, joint_trajectory=args.joint_trajectory)
     if args.trajectory is not None:
         check_output_file(args.trajectory, "--trajectory", suffixes=(".csv",))
+    if args.joint_trajectory is not None:
+        check_output_file(args.joint_trajectory, "--joint-trajectory", suffixes=(".json", ".yaml", ".yml"))
+    check_int_range(args.stride, "--stride", 1, 1_000_000)
     library = TaskLibrary.load(args.model)
+    if args.joint_trajectory is not None and not _is_throw_library(library):
+        raise ValidationError("--joint-trajectory needs a library of the throw's members (the HP6 and its ball "
+                              "holder); use --trajectory for this library's motion")
     # one Newton step through the member's forward model closes the map's residual at the
     # region's corners (docs/throw_library.md); without a forward model there is nothing to step
     default_refine = 1 if all(library[name].task.has_forward for name in library.names) else 0
@@ -183,8 +191,15 @@ def _run_library(args: argparse.Namespace) -> int:
         lplan = LibraryAdapter(library).plan(targets, refine=refine)
     except RefusedTargetError as exc:
         return _refused(exc, args.json)
-    if args.trajectory:
-        write_motion_csv(lplan.plan.motion, lplan.plan.axes, args.trajectory)
+    with StagedOutputs() as out:  # all written or none
+        if args.joint_trajectory:
+            from ..tasks.throw.adaptation.export import motion_joint_message, write_joint_trajectory
+
+            arm = library[lplan.member].task.arm
+            write_joint_trajectory(motion_joint_message(lplan.plan.motion, arm=arm, stride=args.stride),
+                                   out.stage(args.joint_trajectory))
+        if args.trajectory:
+            write_motion_csv(lplan.plan.motion, lplan.plan.axes, out.stage(args.trajectory))
     rec = lplan.to_dict()
     if args.json:
         print_json(rec)
@@ -195,6 +210,13 @@ def _run_library(args: argparse.Namespace) -> int:
     if rec.get("predicted") is not None:
         print("predicted: " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["predicted"].items()))
     return 0
+
+
+def _is_throw_library(library) -> bool:
+    """Whether every member is a member of the throw's library (the HP6 with its ball holder)."""
+    from ..tasks.throw.members import ThrowMember
+
+    return all(isinstance(library[name].task, ThrowMember) for name in library.names)
 
 
 def _refused(exc: RefusedTargetError, as_json: bool) -> int:

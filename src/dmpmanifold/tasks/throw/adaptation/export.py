@@ -50,3 +50,19 @@ def plan_joint_message(plan: Any, *, stride: int = 1) -> dict[str, Any]:
     from ..engine.robot import joint_trajectory_message
 
     return joint_trajectory_message(plan.joint_trajectory, stride, arm=plan._arm)
+
+
+def motion_joint_message(motion: Any, *, arm: Any = None, stride: int = 1) -> dict[str, Any]:
+    """The JointTrajectory message of any throw motion (``t``, ``position`` (T, 3) [m]).
+
+    The HP6's joints along the motion with the ball holder's orientation law, as a
+    :class:`~dmpmanifold.tasks.throw.adaptation.adapter.Plan` computes them: the motion of a
+    plan of the throw's library (a member's turned typical throw) is exported like the single
+    throw's.
+    """
+    from ....robots import hp6
+    from ..engine.robot import joint_trajectory_message
+    from ..holder import HOLDER_ORIENTATION
+
+    traj = hp6.joint_trajectory(motion.t, motion.position, HOLDER_ORIENTATION, arm=arm)
+    return joint_trajectory_message(traj, stride, arm=arm)
