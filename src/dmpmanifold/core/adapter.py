@@ -41,10 +41,11 @@ from ..dmp.pose import PoseRollout, landmark_rotation
 from ..dmp.quaternion import rotate_track
 from ..dmp.rollout import Rollout
 from ..errors import OutOfManifoldError, UnreachableError, ValidationError
+from .spaces import ParameterSpace
 from .task import ORIENTATION_COLUMNS, Landmarks
 from .task_map import TaskMap
 
-__all__ = ["TaskAdapter", "TaskPlan"]
+__all__ = ["TaskAdapter", "TaskPlan", "target_values"]
 
 _MAX_REFINE = 50
 
@@ -148,6 +149,22 @@ def _quaternion_record(q: np.ndarray) -> dict[str, float]:
     return {c: float(v) for c, v in zip(ORIENTATION_COLUMNS, q)}
 
 
+def target_values(space: ParameterSpace, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
+    """A target given as a mapping and/or by keyword -> its values (k,) in ``space``'s order (table units).
+
+    Raises
+    ------
+    ValidationError
+        ``target`` is not a mapping, a parameter is given twice, or unknown, missing or not finite.
+    """
+    if target is not None and not isinstance(target, Mapping):
+        raise ValidationError(f"target must be a mapping name -> value, got {type(target).__name__}")
+    both = sorted(set(target or {}) & set(named))
+    if both:
+        raise ValidationError(f"target parameter(s) {both} given twice")
+    return space.values_from_mapping({**(target or {}), **named})
+
+
 class TaskAdapter:
     """Plans motions from task targets with a fitted :class:`TaskMap`.
 
@@ -185,12 +202,7 @@ class TaskAdapter:
 
     # ------------------------------------------------------------------ checks
     def _target(self, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
-        if target is not None and not isinstance(target, Mapping):
-            raise ValidationError(f"target must be a mapping name -> value, got {type(target).__name__}")
-        both = sorted(set(target or {}) & set(named))
-        if both:
-            raise ValidationError(f"target parameter(s) {both} given twice")
-        return self.task.task_space.values_from_mapping({**(target or {}), **named})
+        return target_values(self.task.task_space, target, named)
 
     def _refuse_outside(self, x: np.ndarray) -> None:
         X = x[None, :]
@@ -227,10 +239,14 @@ class TaskAdapter:
         """
         out = np.asarray(self.task.outcomes(np.asarray(meta_si, dtype=np.float64)), dtype=np.float64)
         k = len(self.task.task_space)
-        if out.shape != (len(meta_si), k) or not np.all(np.isfinite(out)):
-            bad = int(np.argmax(~np.isfinite(out).all(axis=1))) if out.shape == (len(meta_si), k) else 0
-            raise ValidationError(f"task {self.task.name!r}: forward model returned {out[bad] if out.ndim == 2 else out!r} "
-                                  f"for meta {meta_si[bad]!r}, expected {k} finite values")
+        if out.shape != (len(meta_si), k):
+            raise ValidationError(f"task {self.task.name!r}: outcomes returned shape {out.shape}, expected "
+                                  f"({len(meta_si)}, {k})")
+        bad = ~np.isfinite(out).all(axis=1)  # (n,)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValidationError(f"task {self.task.name!r}: forward model returned {out[i]!r} for meta "
+                                  f"{meta_si[i]!r}, expected {k} finite values")
         return out
 
     def _refine(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> tuple[np.ndarray, int, np.ndarray]:

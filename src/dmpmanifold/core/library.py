@@ -57,7 +57,7 @@ from ..persistence import (
     make_temp_folder,
     remove_created,
 )
-from .adapter import TaskAdapter, TaskPlan
+from .adapter import TaskAdapter, TaskPlan, target_values
 from .support import TrainingSupport
 from .task import Task
 from .task_map import TaskMap
@@ -480,7 +480,7 @@ class _SupportStack:
         self.low = np.array([s.low for s in supports])  # (n_members, k)
         self.scale = np.array([s.scale for s in supports])  # (n_members, k)
         self.slack = np.array([s.slack for s in supports])  # (n_members,)
-        facets = [s._facets for s in supports]
+        facets = [s.facets for s in supports]
         self.has_hull = np.array([f is not None for f in facets])  # (n_members,)
         hulls = [f for f in facets if f is not None]
         if hulls:
@@ -578,12 +578,7 @@ class LibraryAdapter:
 
     # ------------------------------------------------------------------ checks
     def _target(self, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
-        if target is not None and not isinstance(target, Mapping):
-            raise ValidationError(f"target must be a mapping name -> value, got {type(target).__name__}")
-        both = sorted(set(target or {}) & set(named))
-        if both:
-            raise ValidationError(f"target parameter(s) {both} given twice")
-        return self.space.values_from_mapping({**(target or {}), **named})
+        return target_values(self.space, target, named)
 
     def _predicted_error(self, name: str, x: np.ndarray) -> float:
         """``|forward(map(x)) - x|`` scaled by the library's span per task parameter (table units)."""

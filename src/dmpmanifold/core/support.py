@@ -34,6 +34,12 @@ class TrainingSupport:
         except QhullError:  # degenerate (e.g. a flat factorial in one input)
             self._facets = None
 
+    @property
+    def facets(self) -> np.ndarray | None:
+        """The hull's half-spaces ``a . z + b <= 0`` in standardised coordinates, (n_facets, n_in + 1),
+        unit normals; None when the hull is degenerate (the range is the whole test)."""
+        return self._facets
+
     def _z(self, X: np.ndarray) -> np.ndarray:
         return (X - self.low) / self.scale
 
