@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ...._yaml import safe_dump_text
 from ....errors import ValidationError
 from ....persistence import atomic_write_text
 
@@ -39,9 +40,7 @@ def write_joint_trajectory(message: dict[str, Any], path: str | os.PathLike) -> 
     if suffix == ".json":
         return atomic_write_text(target, json.dumps(message, indent=1) + "\n")
     if suffix in (".yaml", ".yml"):
-        import yaml
-
-        return atomic_write_text(target, yaml.safe_dump(message, sort_keys=False))
+        return atomic_write_text(target, safe_dump_text(message, sort_keys=False))
     raise ValidationError(f"{target}: a joint trajectory is written as .json or .yaml, got {suffix or 'no extension'!r}")
 
 

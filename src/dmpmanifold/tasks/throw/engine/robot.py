@@ -57,6 +57,7 @@ from typing import Any
 
 import numpy as np
 
+from ...._yaml import safe_dump_text
 from ...._validation import positive_int
 from ....errors import ValidationError
 from ....persistence import atomic_write_text
@@ -300,9 +301,7 @@ class FileExportRobot(Robot):
         if self._format == "json":
             text = json.dumps(msg, indent=1) + "\n"
         else:
-            import yaml
-
-            text = yaml.safe_dump(msg, sort_keys=False, default_flow_style=None)
+            text = safe_dump_text(msg, sort_keys=False, default_flow_style=None)
         atomic_write_text(self.path, text)
         self._final = np.asarray(joint_trajectory.q, float)[-1].copy()
         return RobotResult(
