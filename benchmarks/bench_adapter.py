@@ -1,6 +1,9 @@
 """Run-time adaptation speed and closed-loop accuracy (issue 8), against movement_primitives.
 
-Run: python benchmarks/bench_adapter.py
+Run: python benchmarks/bench_adapter.py [--limit-only]
+- plan() against the least work of its output (allocating and writing 360 KB) and against
+  the motion product alone (issue 15), 10 interleaved runs with their spread;
+  ``--limit-only`` prints this part only;
 - one plan() (map, target and box checks, the TDMP's weights by the S·W identity, the 5 s
   trajectory at 1 kHz as ``start + S (typical - start)``, release and predicted landing;
   Cartesian): goal <= 0.2 ms median;
@@ -14,7 +17,9 @@ Run: python benchmarks/bench_adapter.py
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import Any
 
 import numpy as np
 
@@ -116,12 +121,36 @@ def peer_comparison(adapter: Adapter, r0: float, a0: float, h0: float, t_plan: f
           f"peer (S W) vs peer (imitate) {rms_mm(p_sw, p_learn):.2e} mm RMS")
 
 
+def _product_candidates(adapter: Adapter, r0: float, a0: float, h0: float) -> dict[str, Any]:
+    """The motion product of one plan alone, each way NumPy offers, on plan()'s operands.
+
+    ``[S | x0]`` (3, K) times the stored typical motion (K, 3 n_steps): BLAS through
+    ``matmul`` (what plan() calls), NumPy's own loops through ``einsum``, and one BLAS
+    matrix-vector product per output row into one array. Each allocates its output once.
+    """
+    plan = adapter.plan(r0, a0, h0)
+    S = adapter.task.transform_one(plan.R_m, plan.beta_rad, plan.h_m)
+    S_x0 = np.array(adapter._pick_S_x0(S + adapter._start_floats)).reshape(3, -1)  # as plan() builds it
+    T = adapter._typ_stack_T  # (K, 3 n_steps)
+
+    def gemv_rows() -> np.ndarray:
+        out = np.empty((3, T.shape[1]))
+        for i in range(3):
+            np.dot(S_x0[i], T, out=out[i])
+        return out
+
+    return {"matmul": lambda: np.matmul(S_x0, T), "einsum": lambda: np.einsum("ij,jk->ik", S_x0, T),
+            "gemv rows": gemv_rows}
+
+
 def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int = 10) -> None:
     """plan() against the limit: allocating and writing an output of the plan's size, same run.
 
     The plan's output is the 5 s, 1 kHz motion: position, velocity, acceleration, 3 x 5001 x 3
     float64 (360 KB). The limit is ``np.empty`` of that size plus one write over it, the least
-    any call returning such a motion must do. ``runs`` medians (500 calls each) give the spread.
+    any call returning such a motion must do. The floor within NumPy is the motion product
+    alone (``[S | x0] @ typical``, the best of the ways in :func:`_product_candidates`): what
+    plan() cannot do without. ``runs`` medians (500 calls each), interleaved, give the spread.
     """
     n_values = 3 * adapter._typ.t.shape[0] * 3
 
@@ -129,20 +158,38 @@ def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int =
         out = np.empty(n_values)
         out.fill(1.0)
 
-    plans, limits = [], []
-    for _ in range(runs):  # interleaved, so that both see the same machine load
+    candidates = _product_candidates(adapter, r0, a0, h0)
+    plans, limits, products = [], [], {name: [] for name in candidates}
+    for _ in range(runs):  # interleaved, so that all see the same machine load
         plans.append(median_time(lambda: adapter.plan(r0, a0, h0), 500))
         limits.append(median_time(alloc_write, 500))
+        for name, fn in candidates.items():
+            products[name].append(median_time(fn, 500))
     plans_us, limits_us = 1e6 * np.array(plans), 1e6 * np.array(limits)
+    prod_us = {name: 1e6 * np.array(v) for name, v in products.items()}
+    floor_us = np.min(np.stack(list(prod_us.values())), axis=0)  # the best product of each run
     ratios = plans_us / limits_us
     print(f"plan() vs allocate + write {n_values * 8 / 1e3:.0f} KB, {runs} runs of 500 calls (median per run):")
     print(f"  plan()        {plans_us.min():7.1f} .. {plans_us.max():7.1f} us (median {np.median(plans_us):.1f})")
     print(f"  alloc + write {limits_us.min():7.1f} .. {limits_us.max():7.1f} us (median {np.median(limits_us):.1f})")
     print(f"  ratio         {ratios.min():7.1f} .. {ratios.max():7.1f} x (median {np.median(ratios):.1f}; goal <= 3x: "
           f"{'met' if np.median(ratios) <= 3 else 'MISSED'})")
+    K, width = adapter._typ_stack_T.shape
+    for name, v in prod_us.items():
+        print(f"  product alone, {name + ':':10s} {v.min():7.1f} .. {v.max():7.1f} us (median {np.median(v):.1f}) "
+              f"[(3, {K}) @ ({K}, {width})]")
+    to_floor = plans_us / floor_us
+    floor_ratio = floor_us / limits_us
+    print(f"  product floor (best of the above per run) / alloc + write: {floor_ratio.min():.1f} .. {floor_ratio.max():.1f} x "
+          f"(median {np.median(floor_ratio):.1f})")
+    print(f"  plan() / product floor: {to_floor.min():.2f} .. {to_floor.max():.2f} x (median {np.median(to_floor):.2f}); "
+          f"plan() less the floor {np.median(plans_us - floor_us):.1f} us median")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--limit-only", action="store_true", help="only plan() against its limits (issue 15)")
+    args = parser.parse_args(argv)
     train, meta = simulate_dataset("factorial", "ballistic", q=5)
     test, _ = simulate_dataset("uniform", "ballistic", n=125, seed=1)
     adapter = Adapter(TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}))
@@ -153,6 +200,8 @@ def main() -> None:
 
     t_plan = median_time(lambda: adapter.plan(r0, a0, h0), 500)
     plan_vs_limit(adapter, r0, a0, h0)
+    if args.limit_only:
+        return
     t_refine = median_time(lambda: adapter.plan(r0, a0, h0, refine=3), 200)
     t_joints = median_time(lambda: adapter.plan(r0, a0, h0).joint_trajectory, 20)
     print(f"plan() Cartesian (map + S W + 5001 x 3 pos/vel/acc): {t_plan * 1e3:.3f} ms median "

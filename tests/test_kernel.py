@@ -682,7 +682,9 @@ def test_output_warp_by_validation_only_where_it_helps():
     est = KernelEstimator(output_warp="validate", output_warp_rates=(1.0, -1.0)).fit(X, y)
     plain = KernelEstimator().fit(X, y)
     assert est.output_warps_[1] == 0.0 or est.validation_mse_[1] < plain.validation_mse_[1]
-    assert np.all(est.validation_mse_ <= plain.validation_mse_)
+    # never worse; an output left unwarped is scored by the same fit up to the BLAS's summation
+    # order (4.3006438094e-05 against 4.3006438092e-05 seen on an AMD EPYC's OpenBLAS kernels)
+    assert np.all(est.validation_mse_ <= plain.validation_mse_ * (1 + 1e-9))
 
 
 def test_constant_output_never_warped():

@@ -33,6 +33,11 @@ class TrainingSupport:
             self._facets = ConvexHull(z).equations if len(z) > z.shape[1] else None  # (n_facets, n_in + 1)
         except QhullError:  # degenerate (e.g. a flat factorial in one input)
             self._facets = None
+        # the same half-spaces on raw inputs, [a / scale | b - (a / scale) . low], so that one
+        # query costs one product (equal to the standardised test to round-off)
+        if self._facets is not None:
+            a_raw = self._facets[:, :-1] / self.scale
+            self._facets_raw = np.ascontiguousarray(np.column_stack([a_raw, self._facets[:, -1] - a_raw @ self.low]))
 
     @property
     def facets(self) -> np.ndarray | None:
@@ -54,6 +59,24 @@ class TrainingSupport:
             return self.in_range(X)
         z = self._z(X)
         return np.max(z @ self._facets[:, :-1].T + self._facets[:, -1], axis=1) <= 1e-9 + self.slack
+
+    def hull_excess(self, x: list[float]) -> float:
+        """How far one query lies outside what :meth:`in_hull` accepts (<= 0: inside).
+
+        The largest ``a . z + b`` over the hull's facets less the tolerance of
+        :meth:`in_hull` (over the range's bounds when the hull is degenerate), in standardised
+        units; equal to that test to round-off, for a caller that decides near the boundary
+        with the vectorised one.
+
+        Parameters
+        ----------
+        x : list of float, length n_in
+            One finite query (table units).
+        """
+        if self._facets is None:
+            z = [(v - lo) / s for v, lo, s in zip(x, self.low.tolist(), self.scale.tolist())]
+            return max(max(-v - self.slack, v - 1.0 - self.slack) for v in z)
+        return float((self._facets_raw @ np.array(x + [1.0])).max()) - (1e-9 + self.slack)
 
     def nearest(self, X: np.ndarray, keep: tuple[str, ...] = (), among: np.ndarray | None = None) -> np.ndarray:
         """(n, n_in): the training input nearest to each query (standardised distance).

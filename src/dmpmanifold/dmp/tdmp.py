@@ -91,17 +91,23 @@ def _unit_perpendicular(u: np.ndarray) -> np.ndarray:
     return p / np.linalg.norm(p, axis=1, keepdims=True)
 
 
-def _similarity_one_3d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """:func:`similarity_transforms` for one 3-D displacement, in scalar arithmetic.
+def _similarity_one_3d_floats(ax: float, ay: float, az: float, bx: float, by: float,
+                              bz: float) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """:func:`similarity_transforms` for one 3-D pair ``a``, ``b`` given as Python floats.
 
-    The run-time adapter plans one throw at a time; for a single 3-vector the vectorised
-    code is all call overhead. Same formula, same degenerate-case handling (tests compare).
+    Returns the 9 entries of S row by row, as floats: the run-time adapter plans one throw at
+    a time and keeps working on scalars (a 3 x 3 array would be unpacked again at once).
+    Same formula, same degenerate-case handling as the batched code (tests compare).
     """
-    ax, ay, az = (float(x) for x in a)
-    bx, by, bz = (float(x) for x in b)
     a_norm = math.sqrt(ax * ax + ay * ay + az * az)
+    return _similarity_unit_floats(ax / a_norm, ay / a_norm, az / a_norm, a_norm, bx, by, bz)
+
+
+def _similarity_unit_floats(ux: float, uy: float, uz: float, a_norm: float, bx: float, by: float,
+                            bz: float) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """:func:`_similarity_one_3d_floats` with ``a`` given as its unit vector and norm (a caller
+    with a fixed ``a`` computes them once; the results are the same floats)."""
     b_norm = math.sqrt(bx * bx + by * by + bz * bz)
-    ux, uy, uz = ax / a_norm, ay / a_norm, az / a_norm
     if b_norm > 0.0:
         vx, vy, vz = bx / b_norm, by / b_norm, bz / b_norm
     else:
@@ -112,16 +118,31 @@ def _similarity_one_3d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     wx, wy, wz = wx - d * ux, wy - d * uy, wz - d * uz
     sin = math.sqrt(wx * wx + wy * wy + wz * wz)
     if sin < _PARALLEL_TOL:
-        wx, wy, wz = _unit_perpendicular(np.array([[ux, uy, uz]]))[0]
+        wx, wy, wz = (float(x) for x in _unit_perpendicular(np.array([[ux, uy, uz]]))[0])
         sin, c = 0.0, (1.0 if c >= 0.0 else -1.0)
     else:
         wx, wy, wz = wx / sin, wy / sin, wz / sin
-    u, w = (ux, uy, uz), (wx, wy, wz)
     k = b_norm / a_norm
-    return np.array([
-        [k * ((i == j) + (c - 1.0) * (u[i] * u[j] + w[i] * w[j]) + sin * (w[i] * u[j] - u[i] * w[j])) for j in range(3)]
-        for i in range(3)
-    ])  # (3, 3)
+    cm1 = c - 1.0
+    # S_ij = k (delta_ij + (c - 1)(u_i u_j + w_i w_j) + sin (w_i u_j - u_i w_j)): the symmetric
+    # part once per pair, the antisymmetric one once with its sign (IEEE products commute and
+    # x - y = -(y - x), so these are the batched code's floats; its zero diagonal adds nothing)
+    xy, xz, yz = ux * uy + wx * wy, ux * uz + wx * wz, uy * uz + wy * wz
+    axy, axz, ayz = sin * (wx * uy - ux * wy), sin * (wx * uz - ux * wz), sin * (wy * uz - uy * wz)
+    return (k * (1.0 + cm1 * (ux * ux + wx * wx)), k * (cm1 * xy + axy), k * (cm1 * xz + axz),
+            k * (cm1 * xy - axy), k * (1.0 + cm1 * (uy * uy + wy * wy)), k * (cm1 * yz + ayz),
+            k * (cm1 * xz - axz), k * (cm1 * yz - ayz), k * (1.0 + cm1 * (uz * uz + wz * wz)))
+
+
+def _similarity_one_3d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`similarity_transforms` for one 3-D displacement, in scalar arithmetic.
+
+    The run-time adapter plans one throw at a time; for a single 3-vector the vectorised
+    code is all call overhead. Same formula, same degenerate-case handling (tests compare).
+    """
+    ax, ay, az = (float(x) for x in a)
+    bx, by, bz = (float(x) for x in b)
+    return np.array(_similarity_one_3d_floats(ax, ay, az, bx, by, bz)).reshape(3, 3)  # (3, 3)
 
 
 def similarity_transforms(typical: np.ndarray, new: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ Two facts keep the implementation cheap and exact:
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from numbers import Integral, Real
 from typing import Any, Sequence
@@ -72,6 +73,10 @@ _POWER = {"mae": 1, "mse": 2}
 _MAX_KERNELS = 2**21
 # Rows per block when a (rows x kernels) design is built; bounds memory, not a loop per sample.
 _BLOCK_ELEMENTS = 2**20
+# Above this many kernels per output, predict_floats hands over to the vectorised predict_one:
+# scalar arithmetic pays per kernel (measured, 2 outputs of 3 inputs: 27 = 3^3, written out,
+# 3x faster than predict_one; 64 = 4^3 in the general loops 1.35x slower).
+_MAX_FLOAT_KERNELS = 27
 
 
 # --------------------------------------------------------------------------------------
@@ -793,6 +798,114 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         idx = np.flatnonzero(ow != 0.0)
         self._out_inv = (idx, ow[idx], self.y_min_[idx], self.y_span_[idx]) if idx.size else None
         self._out_inv_one = tuple((int(i), float(ow[i]), float(self.y_min_[i]), float(self.y_span_[i])) for i in idx)
+        self._float_plan = self._make_float_plan(plan)
+
+    def _make_float_plan(self, plan: list[_Group]) -> tuple[tuple[Any, ...], ...] | None:
+        """Everything :meth:`predict_floats` needs as Python floats, per output; None when a
+        group has too many kernels for scalar arithmetic to be the cheaper way."""
+        if any(g.theta[0].size > _MAX_FLOAT_KERNELS for g in plan):
+            return None
+        lo, inv_span = self._lo.tolist(), self._inv_span.tolist()
+        outs = []
+        for g in plan:
+            cols = tuple(int(c) for c in g.cols)
+            warps = {(pos, a): (col, lo_w, hi_w, lam, inv_g) for pos, a, col, lo_w, hi_w, lam, inv_g in (g.warp or ())}
+            for pos, j in enumerate(g.out_idx.tolist()):
+                # per axis: (input column, its offset and 1/span, 1/sigma, warp or None)
+                axes = tuple((col, lo[col], inv_span[col], float(g.inv_sigma[pos, a, 0]), warps.get((pos, a)))
+                             for a, col in enumerate(cols))
+                outs.append((j, axes, tuple(g.centers.tolist()), g.k, tuple(g.theta[pos].ravel().tolist())))
+        return tuple(outs)
+
+    def predict_floats(self, x: Sequence[float]) -> list[float]:
+        """Eq. 3 for one query given as Python floats, in scalar arithmetic (the run-time path).
+
+        The same arithmetic as :meth:`predict_one` (equal to round-off; tests compare) without
+        a NumPy call: for a query of a few inputs and a few dozen kernels, each of the dozen
+        small array operations of the vectorised code costs more than its arithmetic. Maps
+        with more than 27 kernels per output go through :meth:`predict_one`.
+
+        Parameters
+        ----------
+        x : sequence of float, length n_features_in_
+            One finite query in table units.
+
+        Returns
+        -------
+        list of float, length n_outputs_
+
+        Raises
+        ------
+        ValidationError
+            Wrong length, or a NaN / infinite value.
+        """
+        try:
+            plan = self._float_plan
+        except AttributeError:
+            check_is_fitted(self, "theta_")
+            raise
+        if len(x) != len(self._lo) or not all(math.isfinite(v) for v in x):
+            if len(x) != len(self._lo):
+                raise ValidationError(f"x must hold {len(self._lo)} numbers, got {len(x)}")
+            raise ValidationError("x contains NaN or infinite value(s)")
+        if plan is None:
+            return self.predict_one(np.asarray(x, dtype=np.float64)).tolist()
+        out = [0.0] * self.n_outputs_
+        exp = math.exp
+        for j, axes, centers, k, theta in plan:
+            ws = []
+            for col, lo, inv_span, inv_sigma, warp in axes:
+                xc = x[col]
+                if warp is None:
+                    u = (xc - lo) * inv_span
+                    if not -_U_CLIP <= u <= _U_CLIP:  # rare: compared first, clipped only then
+                        u = min(max(u, -_U_CLIP), _U_CLIP)
+                else:  # the output's warped coordinate on this axis (see _Group.warp)
+                    _, lo_w, hi_w, lam, inv_g = warp
+                    t = math.log(min(max(xc, lo_w), hi_w) / lo_w)
+                    u = (t if lam == 0.0 else math.expm1(lam * t) / lam) * inv_g
+                if k == 3:  # the default map's count, written out (a third cheaper than the loops)
+                    c0, c1, c2 = centers
+                    d0, d1, d2 = (u - c0) * inv_sigma, (u - c1) * inv_sigma, (u - c2) * inv_sigma
+                    e0, e1, e2 = -0.5 * d0 * d0, -0.5 * d1 * d1, -0.5 * d2 * d2
+                    top = e0 if e0 >= e1 else e1  # max(e0, e1, e2) without the call
+                    if e2 > top:
+                        top = e2
+                    w0, w1, w2 = exp(e0 - top), exp(e1 - top), exp(e2 - top)
+                    total = w0 + w1 + w2
+                    ws.append((w0 / total, w1 / total, w2 / total))
+                    continue
+                e = [(u - c) * inv_sigma for c in centers]
+                e = [-0.5 * v * v for v in e]
+                top = max(e)
+                w = [exp(v - top) for v in e]
+                total = 0.0
+                for v in w:
+                    total += v
+                ws.append([v / total for v in w])
+            # contract Theta with the per-axis vectors, last axis first (as _one_group does)
+            if k == 3 and len(ws) == 3:  # Eq. 9 with 3 kernels, written out (the same sums)
+                (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = ws
+                t = theta
+                out[j] = (((t[0] * c0 + t[1] * c1 + t[2] * c2) * b0 + (t[3] * c0 + t[4] * c1 + t[5] * c2) * b1
+                           + (t[6] * c0 + t[7] * c1 + t[8] * c2) * b2) * a0
+                          + ((t[9] * c0 + t[10] * c1 + t[11] * c2) * b0 + (t[12] * c0 + t[13] * c1 + t[14] * c2) * b1
+                             + (t[15] * c0 + t[16] * c1 + t[17] * c2) * b2) * a1
+                          + ((t[18] * c0 + t[19] * c1 + t[20] * c2) * b0 + (t[21] * c0 + t[22] * c1 + t[23] * c2) * b1
+                             + (t[24] * c0 + t[25] * c1 + t[26] * c2) * b2) * a2)
+                continue
+            vals = theta
+            for w in reversed(ws):
+                it = iter(vals)
+                if k == 3:
+                    w0, w1, w2 = w
+                    vals = [a * w0 + b * w1 + c * w2 for a, b, c in zip(it, it, it)]
+                else:
+                    vals = [sum(map(operator.mul, row, w)) for row in zip(*[it] * k)]
+            out[j] = vals[0]
+        for i, lam, lo, span in self._out_inv_one:  # the output warp, undone (see _out_inverse)
+            out[i] = lo + span * min(max(math.log(max(out[i], 1e-300)) / lam, -0.5), 1.5)
+        return out
 
     def _predict_unit(self, U: np.ndarray, X: np.ndarray) -> np.ndarray:
         """Eq. 3 for unit-scaled rows ``U`` of the inputs ``X``: (n, F) -> (n, n_outputs_)."""

@@ -22,6 +22,7 @@ Landing is where the ball's centre reaches ``z = LANDING_HEIGHT_M`` (ball touchi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,6 +121,16 @@ def _ballistic(p: np.ndarray, v: np.ndarray, g: float = GRAVITY_MPS2, z_land_m: 
     vel = v.copy()
     vel[:, 2] = vz - g * t
     return Landing(t, land, vel)
+
+
+def _ballistic_one(p: tuple[float, float, float], v: tuple[float, float, float], g: float = GRAVITY_MPS2,
+                   z_land_m: float = LANDING_HEIGHT_M) -> tuple[float, float, float]:
+    """Landing position of one checked release state (Python floats): :func:`_ballistic`'s
+    arithmetic without NumPy, for the run-time adapter's single throw."""
+    px, py, pz = p
+    vx, vy, vz = v
+    t = (vz + math.sqrt(vz * vz + 2.0 * g * (pz - z_land_m))) / g
+    return px + vx * t, py + vy * t, z_land_m
 
 
 def attenuation_factor(
@@ -322,6 +333,30 @@ def release_velocity(flight: str, velocity_mps: np.ndarray, R_m: np.ndarray, bet
     if flight in ("attenuated", "attenuated_drag"):
         return velocity_mps * attenuation_factor(R_m, beta_rad, R_max_m)[:, None]
     return velocity_mps
+
+
+def land_one(flight: str, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
+             R_m: float, beta_rad: float, R_max_m: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """One throw's ball release velocity and landing position under ``flight``, as floats.
+
+    :func:`release_velocity` then :func:`land` for one checked throw: the holder's release
+    state lies above the landing plane, ``|beta| < 90 deg`` and ``R_m`` is inside the meta
+    box (so Eq. 6's factor is finite). The vacuum models run on Python floats; the drag
+    models go through :func:`drag_landing`.
+
+    Returns
+    -------
+    velocity_mps, landing_m : tuple of 3 floats
+    """
+    vx, vy, vz = velocity_mps
+    if flight in ("attenuated", "attenuated_drag"):
+        f = (1.0 + math.exp(-(R_max_m - R_m) / ATTENUATION_WIDTH_M)) * (1.0 + math.cos(beta_rad))
+        vx, vy, vz = vx * f, vy * f, vz * f
+    if flight in ("drag", "attenuated_drag"):
+        q = drag_landing(np.array([position_m]), np.array([[vx, vy, vz]])).position_m[0]
+        return (vx, vy, vz), (float(q[0]), float(q[1]), float(q[2]))
+    check_flight(flight)
+    return (vx, vy, vz), _ballistic_one(position_m, (vx, vy, vz))
 
 
 def land(flight: str, position_m: np.ndarray, velocity_mps: np.ndarray, *, checked: bool = False) -> Landing:

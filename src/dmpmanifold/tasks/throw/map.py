@@ -13,6 +13,7 @@ robot); the network maps ``(r, alpha) -> (R, beta, h)``.
 from __future__ import annotations
 
 import importlib
+import math
 import os
 from pathlib import Path
 from typing import Any, Sequence
@@ -40,6 +41,10 @@ FORMAT_VERSION = 1
 MAX_ALPHA_RAD: float = 1e300
 #: most input or output columns of a map.
 MAX_COLUMNS: int = 64
+# ints below this magnitude convert to float64 exactly (and the same way NumPy converts them)
+_EXACT_INT = 2**53
+_RAD2DEG = 180.0 / math.pi  # the factor of np.rad2deg (equal results, tests check)
+_DEG2RAD = math.pi / 180.0  # the factor of np.deg2rad
 
 
 def _target_array(value: Any, name: str, max_abs: float = np.inf) -> np.ndarray:
@@ -62,6 +67,19 @@ def _target_array(value: Any, name: str, max_abs: float = np.inf) -> np.ndarray:
             raise ValidationError(f"{name} contains NaN or infinite values")
         raise ValidationError(f"{name} has |value| above {max_abs:.0e}: its conversion to degrees overflows")
     return arr.reshape(-1)
+
+
+def _target_float(value: Any, max_abs: float = math.inf) -> float | None:
+    """``value`` as a float when it is a plain number :func:`_target_array` accepts as is (a
+    float, or an int of at most 2^53, with |value| < max_abs), else None: the caller then
+    takes the checked path, which names what is wrong."""
+    if isinstance(value, float):  # also NumPy's float64 scalar
+        v = float(value)
+    elif type(value) is int and -_EXACT_INT < value < _EXACT_INT:
+        v = float(value)
+    else:
+        return None
+    return v if abs(v) < max_abs else None  # False for NaN
 
 
 class TaskMetaMap:
@@ -191,6 +209,51 @@ class TaskMetaMap:
         if missing:
             raise ValidationError(f"the map's inputs {missing} are not landing targets (r_m, alpha_deg, h_m)")
         return np.column_stack([cols[c] for c in self.inputs]), r, a, h
+
+    def target_row(self, r_m: Any, alpha_rad: Any, h_m: Any = None) -> list[float] | None:
+        """One landing target as this map's input row of Python floats (table units), for the
+        run-time path of a single plan; None unless the target is plain numbers that
+        :meth:`target_inputs` accepts unchanged (then its checks and messages apply).
+
+        Parameters
+        ----------
+        r_m, alpha_rad, h_m : float
+            Landing radius [m], azimuth [rad] and endpoint height [m] (None if not given).
+
+        Returns
+        -------
+        list of float, length n_in, or None
+        """
+        r = _target_float(r_m)
+        a = _target_float(alpha_rad, MAX_ALPHA_RAD)
+        if r is None or a is None or not r > 0.0:
+            return None
+        if h_m is None:
+            if "h_m" in self.inputs:
+                return None
+            h = None
+        else:
+            h = _target_float(h_m)
+            if h is None:
+                return None
+        cols = {"r_m": r, "alpha_deg": a * _RAD2DEG, "h_m": h}
+        row = [cols.get(c) for c in self.inputs]
+        return None if None in row else row
+
+    def endpoint_one(self, x: Sequence[float]) -> tuple[float, float, float]:
+        """The endpoint (R [m], beta [rad], h [m]) of one checked input row (finite floats in
+        table units) as Python floats: the run-time path of one target, equal to
+        :meth:`endpoint_of` of :meth:`predict_array` to round-off (tests compare)."""
+        est = self.estimator
+        if hasattr(est, "predict_floats"):  # the kernel map: no NumPy call at all
+            y = est.predict_floats(x)
+        else:
+            y = self.predict_array(np.array([x], dtype=np.float64), flags=False)[0][0].tolist()
+        col = dict(zip(self.outputs, y))
+        col.update(zip(self.inputs, x))
+        if "h_m" not in col:
+            raise ValidationError("the map neither takes nor predicts h_m")
+        return float(col["R_m"]), float(col["beta_deg"]) * _DEG2RAD, float(col["h_m"])
 
     def endpoint_of(self, X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The endpoint (R [m], beta [rad], h [m]) of each row from its inputs and predictions."""

@@ -37,6 +37,7 @@ TDMP for the trajectories a robot executes; tests check the two agree.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from typing import Mapping
@@ -347,6 +348,41 @@ class ThrowingTask:
     @cached_property
     def _typical_delta(self) -> np.ndarray:
         return self.tdmp.typical_goal - self.tdmp.typical_start  # (3,)
+
+    def transform_one(self, R_m: float, beta_rad: float, h_m: float) -> tuple[float, ...]:
+        """The TDMP transform ``S`` of one checked endpoint, as 9 floats row by row.
+
+        ``transforms_to(endpoint_position(R, beta, h))[0]`` in scalar arithmetic (the same
+        operations; tests compare): the run-time adapter's path for one throw.
+        """
+        ux, uy, uz, a_norm, sx, sy, sz, similarity = self._typical_unit
+        return similarity(ux, uy, uz, a_norm, R_m * math.cos(beta_rad) - sx, R_m * math.sin(beta_rad) - sy, h_m - sz)
+
+    @cached_property
+    def _typical_unit(self) -> tuple:
+        """Unit vector and norm of the typical displacement, the start, and the scalar transform."""
+        from ...dmp.tdmp import _similarity_unit_floats
+
+        ax, ay, az = self._typical_delta.tolist()
+        a_norm = math.sqrt(ax * ax + ay * ay + az * az)  # as _similarity_one_3d_floats computes them
+        return (ax / a_norm, ay / a_norm, az / a_norm, a_norm, *self.start_m.tolist(), _similarity_unit_floats)
+
+    def release_one(self, S: tuple[float, ...]) -> tuple[float, tuple[float, float, float], tuple[float, float, float]]:
+        """Release time, position and velocity of one throw from its transform ``S`` (9 floats,
+        :meth:`transform_one`): :meth:`release_from_transforms` in scalar arithmetic."""
+        sx, sy, sz, dx, dy, dz, vx, vy, vz, t_rel = self._typical_floats
+        s00, s01, s02, s10, s11, s12, s20, s21, s22 = S
+        p = (sx + (s00 * dx + s01 * dy + s02 * dz), sy + (s10 * dx + s11 * dy + s12 * dz),
+             sz + (s20 * dx + s21 * dy + s22 * dz))
+        v = (s00 * vx + s01 * vy + s02 * vz, s10 * vx + s11 * vy + s12 * vz, s20 * vx + s21 * vy + s22 * vz)
+        return t_rel, p, v
+
+    @cached_property
+    def _typical_floats(self) -> tuple[float, ...]:
+        """Start (3), typical release position about the start (3), velocity (3) and time, as
+        floats for :meth:`release_one`."""
+        t_rel, p_typ, v_typ = self._typical_release
+        return (*self.start_m.tolist(), *(p_typ - self.start_m).tolist(), *v_typ.tolist(), float(t_rel))
 
     def release(self, R_m, beta_rad, h_m, enforce_box: bool = True) -> Release:
         """Release states at the end effector's peak speed, for a batch, without a rollout.

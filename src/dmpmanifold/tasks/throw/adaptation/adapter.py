@@ -23,6 +23,7 @@ The joint trajectory is computed on first access (analytic IK over every sample,
 from __future__ import annotations
 
 import math
+import operator
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -39,7 +40,7 @@ from ..map import TaskMetaMap
 from ....persistence import load_bundle, save_bundle
 from ....robots import hp6
 from ..constants import LANDING_HEIGHT_M
-from ..flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, release_velocity
+from ..flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, land_one, release_velocity
 from ..holder import HOLDER_ORIENTATION
 from ..throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from ....core.support import TrainingSupport
@@ -54,6 +55,10 @@ MAX_REFINE_STEPS: int = 20
 #: input's training span; farther targets are refused in every mode (the map's answer there
 #: is meaningless and its arithmetic may overflow).
 MAX_EXTRAPOLATION: float = 10.0
+# margin by which the scalar path of plan() must pass each check (standardised units for the
+# hull, m and rad otherwise): far above the two paths' round-off difference (~1e-15), far
+# below any tolerance; a target within it of a bound is decided by plan_many
+_EDGE: float = 1e-12
 
 
 def _geometry(config: ThrowConfig) -> dict[str, Any]:
@@ -288,13 +293,21 @@ class Adapter:
         self._start = self.task.start_m  # (3,)
         self._typ = tdmp.typical_rollout(dt=self.task.config.dt_s)
         # position (about the start), velocity and acceleration of the typical rollout stacked
-        # and transposed, with a fourth row that adds the start to the positions only:
-        # [S | x0] @ this is the whole motion in one product and one allocation
+        # and transposed, with a last row that adds the start to the positions only:
+        # [S | x0] @ this is the whole motion in one product and one allocation. A coordinate
+        # the typical motion never leaves (y of the shipped throw: it swings in the x-z plane)
+        # is a row of exact zeros, dropped with its column of S: the product is memory-bound
+        # and every row read costs (measured, K 4 -> 3: ~15 % faster); 0 * s adds nothing.
         n_steps = self._typ.t.shape[0]
         stack = np.concatenate([self._typ.position - tdmp.typical_start, self._typ.velocity, self._typ.acceleration]).T
+        self._moving = tuple(int(i) for i in np.flatnonzero(np.any(stack != 0.0, axis=1)))  # coordinates kept
         ones = np.zeros((1, 3 * n_steps))
         ones[0, :n_steps] = 1.0
-        self._typ_stack_T = np.ascontiguousarray(np.vstack([stack, ones]))  # (4, 3 * n_steps)
+        self._typ_stack_T = np.ascontiguousarray(np.vstack([stack[list(self._moving)], ones]))  # (K, 3 * n_steps)
+        self._start_floats = tuple(self._start.tolist())
+        # [S | x0] (3, K) picked from the 12 floats S (row by row) + x0 in one C call
+        self._pick_S_x0 = operator.itemgetter(*(k for i in range(3) for k in [3 * i + j for j in self._moving] + [9 + i]))
+        self._range_bounds = tuple(zip(self._range_lo.tolist(), self._range_hi.tolist()))
         self._R_max = self.task.R_max_m
         box = self.task.config.box
         self._box = np.array([box["R_m"], np.deg2rad(box["beta_deg"]), box["h_m"]])  # (3, 2)
@@ -427,9 +440,10 @@ class Adapter:
         n_steps = self._typ.t.shape[0]
         if S.shape[0] > 1:  # one plan's motion is small; a batch may not be
             check_rollout_size(3 * S.shape[0], n_steps)
-        S_x0 = np.empty((S.shape[0], 3, 4))  # (n, 3, 4) = [S | x0]
-        S_x0[:, :, :3] = S
-        S_x0[:, :, 3] = self._start
+        K = len(self._moving) + 1
+        S_x0 = np.empty((S.shape[0], 3, K))  # (n, 3, K) = [S (moving columns) | x0]
+        S_x0[:, :, :-1] = S[:, :, self._moving]
+        S_x0[:, :, -1] = self._start
         out = np.matmul(S_x0, self._typ_stack_T).transpose(0, 2, 1)  # (n, 3 * n_steps, 3), a view
         return Rollout(self._typ.t, out[:, :n_steps], out[:, n_steps : 2 * n_steps], out[:, 2 * n_steps :])
 
@@ -530,7 +544,87 @@ class Adapter:
         Raises
         ------
         OutOfManifoldError, UnreachableError, ValidationError
+
+        Notes
+        -----
+        A plain target (numbers) that every check accepts with room to spare is planned on
+        Python floats (:meth:`_plan_scalar`); any other (arrays, refinement, a refusal, a
+        check within round-off of its bound) goes through :meth:`plan_many`, which decides
+        and words the refusals. Both give the same plan to round-off (tests compare).
         """
+        plan = None
+        if type(refine) is int and refine == 0:
+            plan = self._plan_scalar(r_m, alpha_rad, h_m)
+        if plan is None:
+            return self._plan_batched(r_m, alpha_rad, h_m, allow_extrapolation=allow_extrapolation, refine=refine,
+                                      check_arm=check_arm)
+        # the scalar path accepts endpoints inside the meta box only: the arm check is the
+        # caller's wish or the unverified typical throw's
+        if check_arm or (check_arm is None and not self._verified):
+            self._check_arm(plan)
+        return plan
+
+    def _plan_scalar(self, r_m: Any, alpha_rad: Any, h_m: Any) -> Plan | None:
+        """:meth:`plan` for one target in scalar arithmetic, or None to leave it to plan_many.
+
+        Each check of plan_many on the same numbers, in the same order; every test but the
+        range's (whose inputs are bit for bit plan_many's) must pass by more than
+        ``_EDGE``, so that a round-off difference between the two paths cannot accept what
+        plan_many would refuse.
+        """
+        x = self.model.target_row(r_m, alpha_rad, h_m)  # (n_in,) floats, table units
+        if x is None:  # not plain numbers, or a bad one: plan_many's checks name it
+            return None
+        for v, (lo, hi) in zip(x, self._range_bounds):
+            if not lo <= v <= hi:
+                return None
+        if not self.support.hull_excess(x) < -_EDGE:
+            return None
+        R, beta, h = self.model.endpoint_one(x)
+        R0, R1, b0, b1, h0, h1 = self._box_bounds
+        # inside the box (NaN fails) implies the endpoint plan_many's impossibility test wants
+        if not (R0 + _EDGE < R < R1 - _EDGE and b0 + _EDGE < beta < b1 - _EDGE and h0 + _EDGE < h < h1 - _EDGE):
+            return None
+        S = self.task.transform_one(R, beta, h)  # (9,) floats, row by row
+        t_rel, p, v_holder = self.task.release_one(S)
+        if not p[2] > LANDING_HEIGHT_M + _EDGE:
+            return None
+        v, q = land_one(self.flight, p, v_holder, R, beta, self._R_max)
+        r, a = float(r_m), float(alpha_rad)
+        r_hat, a_hat = math.hypot(q[0], q[1]), math.atan2(q[1], q[0])
+        if not (abs(r_hat - r) < self.landing_tol["r_rel"] * r - _EDGE and abs(a_hat - a) < self._alpha_tol_rad - _EDGE):
+            return None
+        motion = self._motion_one(np.array(self._pick_S_x0(S + self._start_floats)).reshape(3, -1))
+        states = np.array([p, v, q])  # (3, 3): release position, ball velocity, landing
+        target = {"r_m": r, "alpha_rad": a}
+        if h_m is not None:
+            target["h_m"] = float(h_m)
+        return Plan(
+            target=target, R_m=R, beta_rad=beta, h_m=h, weights=np.array(S).reshape(3, 3) @ self._W,
+            trajectory=motion, release_time_s=t_rel, release_position_m=states[0], release_velocity_mps=states[1],
+            predicted_r_m=r_hat, predicted_alpha_rad=a_hat, predicted_landing_m=states[2], flight=self.flight,
+        )
+
+    def _motion_one(self, S_x0: np.ndarray) -> Rollout:
+        """One plan's motion from ``[S | x0]`` (3, K): the product of :meth:`_motions`, unbatched."""
+        n_steps = self._typ.t.shape[0]
+        out = np.matmul(S_x0, self._typ_stack_T).T  # (3 * n_steps, 3), a view
+        return Rollout(self._typ.t, out[:n_steps], out[n_steps : 2 * n_steps], out[2 * n_steps :])
+
+    def _check_arm(self, plan: Plan) -> None:
+        """Refuse a plan whose motion the arm cannot follow (reach, joint and speed limits)."""
+        motion, target = plan.trajectory, plan.target
+        report = hp6.check_trajectory(motion.t, motion.position, HOLDER_ORIENTATION)
+        if not bool(report.ok):
+            raise UnreachableError(
+                f"the arm cannot execute the throw for target (r {target['r_m']:.4g} m, alpha "
+                f"{np.rad2deg(target['alpha_rad']):.4g} deg): {report.reason}",
+                target={"r_m": target["r_m"], "alpha_deg": float(np.rad2deg(target["alpha_rad"]))},
+                nearest={}, reason=str(report.reason))
+
+    def _plan_batched(self, r_m: Any, alpha_rad: Any, h_m: Any = None, *, allow_extrapolation: bool = False,
+                      refine: int = 0, check_arm: bool | None = None) -> Plan:
+        """:meth:`plan` through :meth:`plan_many` (the reference the scalar path is tested against)."""
         batch = self.plan_many(r_m, alpha_rad, h_m, allow_extrapolation=allow_extrapolation, refine=refine)
         if len(batch) != 1:
             raise ValidationError("plan takes one target; use plan_many for several")
@@ -549,13 +643,7 @@ class Adapter:
             extrapolated=bool(reasons), reasons=reasons, refine_iterations=int(refine),
         )
         if check_arm or (check_arm is None and (bool(batch.outside_box[0]) or not self._verified)):
-            report = hp6.check_trajectory(motion.t, motion.position, HOLDER_ORIENTATION)
-            if not bool(report.ok):
-                raise UnreachableError(
-                    f"the arm cannot execute the throw for target (r {target['r_m']:.4g} m, alpha "
-                    f"{np.rad2deg(target['alpha_rad']):.4g} deg): {report.reason}",
-                    target={"r_m": target["r_m"], "alpha_deg": float(np.rad2deg(target["alpha_rad"]))},
-                    nearest={}, reason=str(report.reason))
+            self._check_arm(plan)
         return plan
 
     # -------------------------------------------------------------- files
