@@ -4,6 +4,12 @@ Same 3-D demo (minimum-jerk reach with a rising arc, 5 s at 1 kHz), 30 basis fun
 K = 150, D = 24.9, tau = 5 s, roll-out at 1 kHz. Medians of repeats after warm-ups, with
 time.perf_counter. The machine has 2 cores shared with other work: timings are noisy, compare
 ratios within one run only.
+
+The goal of one explicit fit + roll-out (>= 300x the peer) is measured in ``--rounds``
+interleaved rounds: each round times ours (median of ``--ours-runs`` calls) and then the
+peer's compiled steppers (fastest imitate + fastest open_loop of ``--repeats`` calls each),
+so both sides of a round's ratio see the same machine load; the spread over the rounds is
+printed. ``--goal-only`` stops after that section.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from typing import Callable
 import numpy as np
 
 from dmpmanifold.dmp import DMP, TDMP, minimum_jerk_arc
+from dmpmanifold.dmp import dmp as dmp_module
 from dmpmanifold.dmp import operator as dmp_operator
 
 K, D, TAU, N_BASIS, DT = 150.0, 24.9, 5.0, 30, 0.001
@@ -62,6 +69,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--chunk", type=int, default=50, help="roll-outs per batch chunk")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the fit + roll-out goal")
+    parser.add_argument("--ours-runs", type=int, default=200, help="our fit + roll-out calls per round")
+    parser.add_argument("--goal-only", action="store_true", help="stop after the fit + roll-out goal")
     args = parser.parse_args()
     R = args.repeats
 
@@ -74,7 +84,8 @@ def main() -> None:
         d = DMP(3, N_BASIS, K, D, tau=TAU, method=method).fit(t, y)
         return d.rollout(dt=DT)
 
-    cold = median_time(ours_fit_rollout, R, setup=dmp_operator._cached.cache_clear)
+    # cold: every operator and solver cache emptied first (the fit builds its operator and SVD)
+    cold = median_time(ours_fit_rollout, R, setup=dmp_module._clear_operator_caches)
     ours_fit_rollout()  # leave the operator cached
     warm = median_time(ours_fit_rollout, max(R, 20))
     build = median_time(
@@ -119,7 +130,7 @@ def main() -> None:
         imitate = float(np.median(imitate_runs))
         peer.imitate(t, y)
         for step in ("euler-cython", "rk4-cython", "euler", "rk4"):
-            if step not in mp_dmp.DMP_STEP_FUNCTIONS:
+            if step not in mp_dmp.DMP_STEP_FUNCTIONS or (args.goal_only and "cython" not in step):
                 continue
             reps = R if "cython" in step else max(3, R // 2)
             run_times = all_times(lambda: peer.open_loop(step_function=step), reps, warmups=1)
@@ -130,7 +141,7 @@ def main() -> None:
             peer_rows.append((step, imitate, run, rms_mm(p, y)))
 
     print("\n== one fit + roll-out of the demo (1 kHz, 5 s, position+velocity+acceleration for ours)")
-    print(f"ours cold  (builds operator)   {ms(cold)}   [operator build alone {ms(build)}]")
+    print(f"ours cold  (operator + SVD)    {ms(cold)}   [operator build alone {ms(build)}]")
     print(f"ours warm  (operator cached)   {ms(warm)}   trajectory fit")
     print(f"ours warm  method='forcing'    {ms(warm_forcing)}")
     for step, imi, run, _ in peer_rows:
@@ -141,7 +152,7 @@ def main() -> None:
         )
 
     # the goal: >= 300x against the peer's FASTEST run, ours at its median (stable, not lucky)
-    ours_runs = all_times(ours_fit_rollout, 200, warmups=20)
+    ours_runs = all_times(ours_fit_rollout, args.ours_runs, warmups=20)
     op = DMP(3, N_BASIS, K, D, tau=TAU).fit(t, y).rollout_operator(DT)
     solver = DMP(3, N_BASIS, K, D, tau=TAU)._cached_solver(op)
     out_values = 3 * t.shape[0] * 3
@@ -163,6 +174,28 @@ def main() -> None:
         ratio = peer_fastest / float(np.median(ours_runs))
         print(f"peer fastest run ({step}, fastest imitate + fastest open_loop): {ms(peer_fastest)}; "
               f"peer fastest / ours median = {ratio:.0f}x (goal >= 300x: {'met' if ratio >= 300 else 'MISSED'})")
+    if peer_fastest_rows and args.rounds > 0:
+        steps = [row[0] for row in peer_fastest_rows]  # the peer's compiled steppers
+        print(f"\n== the goal in {args.rounds} interleaved rounds: ours median of {args.ours_runs} calls, then the peer's "
+              f"fastest imitate + fastest open_loop ({', '.join(steps)}) of {R} calls each")
+        ratios = []
+        for k in range(args.rounds):
+            ours_k = all_times(ours_fit_rollout, args.ours_runs, warmups=20)
+            imitate_k = all_times(lambda: make_peer().imitate(t, y), R, warmups=1)
+            peer.imitate(t, y)
+            run_k = {st: all_times(lambda st=st: peer.open_loop(step_function=st), R, warmups=1) for st in steps}
+            best = min(steps, key=lambda st: float(run_k[st].min()))
+            peer_k = float(imitate_k.min() + run_k[best].min())
+            ours_med = float(np.median(ours_k))
+            ratios.append(peer_k / ours_med)
+            print(f"round {k + 1}: ours median {ms(ours_med)} (min {np.min(ours_k) * 1e3:.3f}, 90th pct "
+                  f"{np.percentile(ours_k, 90) * 1e3:.3f} ms); peer fastest {ms(peer_k)} ({best}); "
+                  f"ratio {ratios[-1]:6.0f}x")
+        r = np.array(ratios)
+        print(f"ratio peer fastest / ours median over {len(r)} rounds: min {r.min():.0f}x, median {np.median(r):.0f}x, "
+              f"max {r.max():.0f}x (goal >= 300x in every round: {'met' if r.min() >= 300 else 'MISSED'})")
+    if args.goal_only:
+        return
 
     print("\n== accuracy: RMS position error of the reproduced demo")
     print(f"ours method='trajectory' (default) {err_traj:.5f} mm")

@@ -158,6 +158,72 @@ def check_size(n: int, limit: int, what: str, hint: str = "") -> None:
 
 
 # --------------------------------------------------------------------------------------------
+# fast paths of the checks above (same errors: any doubt falls back to the full check)
+# --------------------------------------------------------------------------------------------
+# OpenBLAS runs a dot product on several threads above 10,000 values; on a loaded machine such
+# a call can wait a whole time slice for its second thread, so the sums go in smaller chunks.
+_DOT_CHUNK = 8192
+
+
+def finite_within(arr: np.ndarray, max_abs: float = math.inf) -> bool:
+    """Whether a float64 array is proven finite with every ``|value| <= max_abs``, in one pass.
+
+    The sum of squares (BLAS dot products, memory speed) is finite and at most
+    ``max_abs**2 / 2`` only if every value is finite (NaN and inf propagate) and no
+    ``|value|`` exceeds ``max_abs``; the factor 1/2 absorbs the sum's round-off.
+
+    Returns
+    -------
+    bool
+        True proves both properties. False proves nothing (a large but valid array, another
+        dtype or layout): the caller then runs the full checks, which word the error.
+    """
+    if arr.dtype != np.float64 or not arr.flags.c_contiguous:
+        return False
+    flat = arr.reshape(-1)  # a view: the array is C-contiguous
+    total = 0.0
+    with np.errstate(over="ignore"):  # an overflow only means "no proof": the full checks follow
+        for i in range(0, flat.shape[0], _DOT_CHUNK):
+            part = flat[i : i + _DOT_CHUNK]
+            total += float(np.dot(part, part))
+    return math.isfinite(total) and total <= 0.5 * max_abs * max_abs
+
+
+def as_float_array_fast(
+    value: Any,
+    name: str,
+    *,
+    ndim: int | tuple[int, ...] | None = None,
+    last_dim: int | None = None,
+    min_len: int | None = None,
+    max_abs: float | None = None,
+) -> np.ndarray:
+    """:func:`as_float_array` of finite values, with one pass over them instead of two.
+
+    A C-contiguous float64 ``numpy.ndarray`` of an allowed shape that :func:`finite_within`
+    proves finite and bounded is returned as it is (as :func:`as_float_array` would return
+    it); any other input, or any doubt, goes through :func:`as_float_array` itself, so the
+    result and the errors are exactly its own.
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        allowed = None if ndim is None else ((ndim,) if isinstance(ndim, int) else tuple(ndim))
+        shape = value.shape
+        if ((allowed is None or value.ndim in allowed)
+                and (last_dim is None or (value.ndim > 0 and shape[-1] == last_dim))
+                and (min_len is None or (value.ndim > 0 and shape[0] >= min_len))
+                and finite_within(value, math.inf if max_abs is None else max_abs)):
+            return value
+    return as_float_array(value, name, ndim=ndim, last_dim=last_dim, min_len=min_len, max_abs=max_abs)
+
+
+def positive_float_fast(value: Any, name: str) -> float:
+    """:func:`positive_float` without its checks' overhead for a plain finite positive float."""
+    if type(value) is float and 0.0 < value < math.inf:
+        return value
+    return positive_float(value, name)
+
+
+# --------------------------------------------------------------------------------------------
 # model files
 # --------------------------------------------------------------------------------------------
 _MISSING = object()

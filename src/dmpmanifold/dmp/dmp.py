@@ -19,6 +19,7 @@ T (fitted with tau = T) replay the same path in any other tau, stretched in time
 
 from __future__ import annotations
 
+import math
 import os
 from functools import lru_cache
 from pathlib import Path
@@ -29,10 +30,12 @@ import numpy as np
 from .._validation import (
     ModelFields,
     as_float_array,
+    as_float_array_fast,
     check_size,
     model_array,
     nonnegative_float,
     positive_float,
+    positive_float_fast,
     positive_int,
 )
 from ..errors import ModelFileError, ValidationError
@@ -48,10 +51,12 @@ from .basis import (
     phase,
 )
 from .operator import (
+    _MATVEC_MAX_ROWS,
     DEFAULT_OVERSAMPLE,
     MAX_OPERATOR_ENTRIES,
     MAX_ROLLOUT_SAMPLES,
     RolloutOperator,
+    _cached as _operator_cache,
     apply_operator,
     apply_operator_fields,
     apply_operator_shared_weights,
@@ -207,11 +212,21 @@ def _basis(n_basis: int, eps: float, overlap: float) -> tuple[np.ndarray, np.nda
     return centres, widths
 
 
-# (dt, duration, K, D, eps, oversample, id(centres), id(widths)) -> (centres, widths, operator):
-# the demo operator of a fit without re-hashing the basis (the module cache's key is the
-# whole basis as a tuple); the arrays are kept in the value, so an id is never reused while
-# its entry lives, and a hit is confirmed by identity.
-_DEMO_OPERATORS: dict[tuple, tuple[np.ndarray, np.ndarray, RolloutOperator]] = {}
+# (dt, tau, t_end, K, D, eps, oversample, id(centres), id(widths)) -> (centres, widths, operator):
+# the operators of fits and roll-outs without re-hashing the basis (the module cache's key is
+# the whole basis as a tuple: ~20 us a call); the arrays are kept in the value, so an id is
+# never reused while its entry lives, and a hit is confirmed by identity. Shared by all DMPs,
+# so a fresh DMP of a known configuration finds its operators at once.
+_OPERATORS: dict[tuple, tuple[np.ndarray, np.ndarray, RolloutOperator]] = {}
+_OPERATORS_MAX = 16
+_FLOATS = (float, np.float64)
+
+
+def _clear_operator_caches() -> None:
+    """Forget every cached operator and solver (for benchmarks of a cold start)."""
+    _OPERATORS.clear()
+    _cached_trajectory_solver.cache_clear()
+    _operator_cache.cache_clear()
 
 
 @lru_cache(maxsize=16)
@@ -221,18 +236,6 @@ def _cached_trajectory_solver(op: RolloutOperator, ridge: float) -> np.ndarray:
     L = trajectory_solver(op, ridge)
     L.setflags(write=False)
     return L
-
-
-def _residual_T(op: RolloutOperator, y: np.ndarray, x0: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """:func:`trajectory_residual` of one demo, laid out (n_dims, n_steps): the same arithmetic,
-    element by element, but every loop runs along time (the (n_steps, 3) layout makes numpy
-    loop 3 values at a time: ~75 us against ~16 us for the 5 s / 1 kHz demo)."""
-    # one transposing copy first (always a copy: it is modified in place below, and for one
-    # dimension y.T is already contiguous); arithmetic on the strided view y.T is ~2x slower
-    r = y.T.copy(order="C")  # (n_dims, n_steps)
-    r -= x0[:, None]
-    r -= np.multiply.outer(g - x0, op.PT[0, 1])
-    return r
 
 
 def trajectory_residual(op: RolloutOperator, positions: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -270,13 +273,14 @@ class PrimitiveGains:
 
     def _init_gains(self, n_basis: int, K: float, D: float, tau: float | None, eps: float | None,
                     ridge: float, overlap: float) -> None:
+        # the *_fast checks skip the general checks' overhead for plain floats (same errors)
         self._n_basis = positive_int(n_basis, "n_basis", maximum=MAX_BASIS_FUNCTIONS)
-        self._K = positive_float(K, "K")
-        self._D = positive_float(D, "D")
-        self._tau = None if tau is None else positive_float(tau, "tau")
-        self._eps = DEFAULT_EPS if eps is None else positive_float(eps, "eps")
-        self._ridge = nonnegative_float(ridge, "ridge")
-        self._overlap = _check_overlap(positive_float(overlap, "overlap"), "overlap")
+        self._K = positive_float_fast(K, "K")
+        self._D = positive_float_fast(D, "D")
+        self._tau = None if tau is None else positive_float_fast(tau, "tau")
+        self._eps = DEFAULT_EPS if eps is None else positive_float_fast(eps, "eps")
+        self._ridge = ridge if type(ridge) is float and 0.0 <= ridge < math.inf else nonnegative_float(ridge, "ridge")
+        self._overlap = _check_overlap(positive_float_fast(overlap, "overlap"), "overlap")
         # shared read-only arrays per configuration: a fresh DMP costs no basis arithmetic,
         # and the operator memo below can key on their identity
         self._centres, self._widths = _basis(self._n_basis, self._eps, self._overlap)  # (n_basis,) each
@@ -458,22 +462,9 @@ class DMP(PrimitiveGains):
             Last sample time [s]; default tau.
         """
         tau = self.tau if tau is None else tau
-        # Per-instance memo in front of the module cache: the module cache's key hashes the
-        # whole basis, which costs more than a warm roll-out's bookkeeping should.
-        key = (dt, tau, t_end)
-        memo = self.__dict__.setdefault("_operator_memo", {})
-        try:
-            return memo[key]
-        except (KeyError, TypeError):
-            pass
-        op = rollout_operator(
-            dt, positive_float(tau, "tau"), self._K, self._D, self._eps, self._centres, self._widths,
-            t_end=t_end, oversample=self._oversample,
-        )
-        if len(memo) >= 8:
-            memo.clear()
-        memo[key] = op
-        return op
+        # A memo in front of the module cache: the module cache's key hashes the whole basis,
+        # which costs more than a warm roll-out's bookkeeping should.
+        return self._memo_operator(dt, tau, t_end)
 
     def fit(
         self,
@@ -508,24 +499,27 @@ class DMP(PrimitiveGains):
             ``self``.
         """
         method = self._method if method is None else _check_method(method)
-        y = as_float_array(positions, "positions", ndim=2, last_dim=self._n_dims, max_abs=MAX_COORDINATE)
+        # the value checks in one pass each when the inputs are float64 arrays already
+        y = as_float_array_fast(positions, "positions", ndim=2, last_dim=self._n_dims, max_abs=MAX_COORDINATE)
         n = y.shape[0]
         check_size(n, MAX_ROLLOUT_SAMPLES, "demo samples (MAX_ROLLOUT_SAMPLES)")
-        check_size(n * (2 + self._n_basis), MAX_OPERATOR_ENTRIES,
-                   f"fit design entries, {n:,} samples x {2 + self._n_basis} columns (MAX_OPERATOR_ENTRIES)",
-                   "resample the demo or use fewer basis functions")
+        if n * (2 + self._n_basis) > MAX_OPERATOR_ENTRIES:  # the message is formatted only when needed
+            check_size(n * (2 + self._n_basis), MAX_OPERATOR_ENTRIES,
+                       f"fit design entries, {n:,} samples x {2 + self._n_basis} columns (MAX_OPERATOR_ENTRIES)",
+                       "resample the demo or use fewer basis functions")
         if n < self._n_basis:
             raise ValidationError(
                 f"positions has {n} samples, fewer than n_basis={self._n_basis}: the weights are under-determined"
             )
-        t = as_float_array(times, "times", ndim=1, min_len=2, max_abs=MAX_COORDINATE)
+        t = as_float_array_fast(times, "times", ndim=1, min_len=2, max_abs=MAX_COORDINATE)
         if t.shape[0] != n:
             raise ValidationError(f"times has {t.shape[0]} samples, positions has {n}")
-        steps = np.diff(t)  # (n - 1,), the checks of check_times and the uniformity test share it
-        if np.any(steps <= 0.0):
+        steps = t[1:] - t[:-1]  # (n - 1,): np.diff's values, without its overhead
+        # the smallest and largest step serve the monotonicity check and the uniformity test
+        step_min, step_max = float(steps.min()), float(steps.max())
+        if not step_min > 0.0:
             raise ValidationError("times must be strictly increasing")
-        t = t - t[0]
-        duration = float(t[-1])
+        duration = float(t[-1] - t[0])  # the value of (t - t[0])[-1]
         vel = acc = None
         if velocities is not None:
             vel = as_float_array(velocities, "velocities", ndim=2, last_dim=self._n_dims, max_abs=MAX_COORDINATE)
@@ -538,10 +532,24 @@ class DMP(PrimitiveGains):
         x0, g = y[0].copy(), y[-1].copy()
 
         if method == "trajectory":
-            op = self._demo_operator(t, steps)
+            op = self._uniform_demo_operator(duration, n, step_min, step_max)
             L = self._cached_solver(op)
-            weights = (L @ _residual_T(op, y, x0, g).T).T  # (n_dims, n_basis)
+            # trajectory_residual laid out (n_dims, n): every loop runs along time (the (n, 3)
+            # layout makes numpy loop 3 values at a time, ~4x slower), and the transposing
+            # copy and the subtraction of x0 are one pass
+            r = np.empty((self._n_dims, n))  # (n_dims, n), a contiguous row per dimension
+            np.subtract(y.T, x0[:, None], out=r)
+            r -= np.multiply.outer(g - x0, op.PT[0, 1])
+            if self._n_dims <= _MATVEC_MAX_ROWS:
+                # a matrix-vector product per dimension: ~2x faster than the skinny GEMM
+                # (30 x n) @ (n x 3), whose OpenBLAS edge kernels run far below memory speed
+                weights = np.empty((self._n_dims, self._n_basis))  # (n_dims, n_basis)
+                for d in range(self._n_dims):
+                    np.dot(L, r[d], out=weights[d])
+            else:
+                weights = (L @ r.T).T  # (n_dims, n_basis)
         else:
+            t = t - t[0]
             if vel is None:
                 vel = np.gradient(y, t, axis=0, edge_order=2)
             if acc is None:  # same 2nd-order differences as demo_derivatives
@@ -550,7 +558,8 @@ class DMP(PrimitiveGains):
             F = forcing_targets(s, y, vel, acc, x0, g, duration, self._K, self._D)  # (n, n_dims)
             design = forcing_features(s, self._centres, self._widths)  # (n, n_basis)
             weights = (least_squares_solver(design, self._ridge) @ F).T
-        if not (np.all(np.isfinite(weights)) and np.all(np.abs(weights) <= MAX_COORDINATE)):
+        # one reduction: NaN propagates through max, so the comparison also refuses it
+        if not float(np.abs(weights).max()) <= MAX_COORDINATE:
             raise ValidationError(
                 "the fitted weights are not finite: the demo's derivatives or scale overflow "
                 "(samples too close in time, or positions too large)"
@@ -560,28 +569,43 @@ class DMP(PrimitiveGains):
         return self
 
     def _demo_operator(self, t: np.ndarray, steps: np.ndarray | None = None) -> RolloutOperator:
-        """Operator sampled exactly at the (uniform) demo times, with tau = demo duration."""
-        duration = float(t[-1])
-        dt = duration / (t.shape[0] - 1)
+        """Operator sampled exactly at the (uniform) demo times ``t`` (from 0), with tau = demo duration."""
         steps = np.diff(t) if steps is None else steps
-        if np.max(np.abs(steps - dt)) > _UNIFORM_RTOL * dt:
+        return self._uniform_demo_operator(float(t[-1]), t.shape[0], float(steps.min()), float(steps.max()))
+
+    def _uniform_demo_operator(self, duration: float, n: int, step_min: float, step_max: float) -> RolloutOperator:
+        """:meth:`_demo_operator` from the demo's duration, sample count and extreme steps."""
+        dt = duration / (n - 1)
+        # = max |step - dt| over the steps, exactly: rounding is monotonic, so the extreme
+        # differences are those of the extreme steps
+        if max(step_max - dt, dt - step_min) > _UNIFORM_RTOL * dt:
             raise ValidationError(
                 "times must be uniformly sampled for method='trajectory' "
                 "(resample the demo, or use method='forcing')"
             )
-        key = (dt, duration, self._K, self._D, self._eps, self._oversample, id(self._centres), id(self._widths))
-        hit = _DEMO_OPERATORS.get(key)
-        if hit is not None and hit[0] is self._centres and hit[1] is self._widths:
-            return hit[2]
+        op = self._memo_operator(dt, duration, duration)
+        if op.n_steps != n:  # pragma: no cover - guarded by time_grid's tolerance
+            raise ValidationError(f"times: cannot build a {n}-sample grid from dt={dt!r}")
+        return op
+
+    def _memo_operator(self, dt: Any, tau: Any, t_end: Any) -> RolloutOperator:
+        """The cached operator of this configuration, looked up by the basis arrays' identity."""
+        # only floats are looked up: True == 1.0 would otherwise find a float's entry and skip
+        # the check that refuses booleans
+        plain = type(dt) in _FLOATS and type(tau) in _FLOATS and (t_end is None or type(t_end) in _FLOATS)
+        key = (dt, tau, t_end, self._K, self._D, self._eps, self._oversample, id(self._centres), id(self._widths))
+        if plain:
+            hit = _OPERATORS.get(key)
+            if hit is not None and hit[0] is self._centres and hit[1] is self._widths:
+                return hit[2]
         op = rollout_operator(
-            dt, duration, self._K, self._D, self._eps, self._centres, self._widths,
-            t_end=duration, oversample=self._oversample,
+            dt, positive_float(tau, "tau"), self._K, self._D, self._eps, self._centres, self._widths,
+            t_end=t_end, oversample=self._oversample,
         )
-        if len(_DEMO_OPERATORS) >= 16:
-            _DEMO_OPERATORS.clear()
-        _DEMO_OPERATORS[key] = (self._centres, self._widths, op)
-        if op.n_steps != t.shape[0]:  # pragma: no cover - guarded by time_grid's tolerance
-            raise ValidationError(f"times: cannot build a {t.shape[0]}-sample grid from dt={dt!r}")
+        if plain:
+            if len(_OPERATORS) >= _OPERATORS_MAX:
+                _OPERATORS.clear()
+            _OPERATORS[key] = (self._centres, self._widths, op)
         return op
 
     def _cached_solver(self, op: RolloutOperator) -> np.ndarray:

@@ -65,6 +65,7 @@ __all__ = [
     "apply_operator",
     "apply_operator_shared_weights",
     "apply_operator_fields",
+    "matvec_rows",
     "prepare_field_outputs",
     "write_member_products",
     "check_rollout_size",
@@ -97,7 +98,8 @@ class RolloutOperator:
     PT : ndarray, shape (3, 2 + n_basis, n_steps)
         ``[P_pos.T, P_vel.T, P_acc.T]``, C-contiguous: a roll-out is one GEMM per quantity,
         ``theta (n_rows, n_cols) @ PT[k]``, which streams the operator (3.8 MB at 1 kHz over
-        5 s, more than L2: reading it is most of a single roll-out's cost).
+        5 s, more than L2: reading it is most of a single roll-out's cost); up to three rows,
+        one matrix-vector product per row (:func:`matvec_rows`).
     tau, K, D, eps, dt : float
         The configuration the operator was built for.
     max_abs : float
@@ -429,8 +431,11 @@ def stack_parameters(start: np.ndarray, goal: np.ndarray, weights: np.ndarray) -
     -------
     ndarray, shape (n_dims, 2 + n_basis) or (n_batch, n_dims, 2 + n_basis)
     """
-    batch = np.broadcast_shapes(start.shape[:-1], goal.shape[:-1], weights.shape[:-2])
     n_dims, n_basis = weights.shape[-2:]
+    if start.ndim == 1 and goal.ndim == 1 and weights.ndim == 2:
+        batch: tuple[int, ...] = ()  # one roll-out: nothing to broadcast (broadcast_shapes costs ~5 us)
+    else:
+        batch = np.broadcast_shapes(start.shape[:-1], goal.shape[:-1], weights.shape[:-2])
     theta = np.empty(batch + (n_dims, 2 + n_basis))
     theta[..., 0] = start
     theta[..., 1] = goal
@@ -440,6 +445,9 @@ def stack_parameters(start: np.ndarray, goal: np.ndarray, weights: np.ndarray) -
 
 def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
     """Roll out ``theta`` (from :func:`stack_parameters`) through ``op``: one batched GEMM for all three quantities.
+
+    A single roll-out of up to three dimensions is instead one matrix-vector product per
+    dimension and quantity (:func:`matvec_rows`: faster, and never threaded).
 
     Parameters
     ----------
@@ -459,9 +467,46 @@ def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
     n_dims, n_cols = theta.shape[-2:]
     flat = theta.reshape(-1, n_cols)  # (n_batch * n_dims, n_cols)
     check_rollout_size(flat.shape[0], op.n_steps)
-    out = np.matmul(flat[None], op.PT)  # (3, n_batch * n_dims, n_steps), a GEMM per quantity
+    if flat.shape[0] <= _MATVEC_MAX_ROWS:
+        out = matvec_rows(flat, op.PT)  # (3, n_dims, n_steps)
+    else:
+        out = np.matmul(flat[None], op.PT)  # (3, n_batch * n_dims, n_steps), a GEMM per quantity
     _check_finite(out, float(np.abs(flat).sum(axis=1).max(initial=0.0)) * op.max_abs)
     return _split(op, out.reshape((3,) + lead + (n_dims, op.n_steps)))
+
+
+#: up to this many trajectories a roll-out is one matrix-vector product per trajectory and
+#: quantity rather than a GEMM per quantity (measured with OpenBLAS 0.3.31 on Haswell kernels,
+#: (3 x 32) @ (32 x 5001): 3 products 140 us, one GEMM 187 us; 4 rows: the GEMM is faster, but
+#: it goes multi-threaded there).
+_MATVEC_MAX_ROWS = 3
+
+
+def matvec_rows(rows: np.ndarray, stack: np.ndarray) -> np.ndarray:
+    """``out[k] = rows @ stack[k]`` for each matrix of ``stack``, one matrix-vector product per row.
+
+    Why not one GEMM per matrix: for a few rows OpenBLAS's GEMM runs its edge kernels, a few
+    GFLOP/s (8 GB/s of operator read), while a matrix-vector product streams the matrix near
+    memory speed and stays on the calling thread (a threaded small product on a loaded
+    machine can stall for milliseconds). Each product sums in another order than the GEMM:
+    the result agrees with it to a few ulps.
+
+    Parameters
+    ----------
+    rows : ndarray, shape (n_rows, n_cols)
+    stack : ndarray, shape (n_mats, n_cols, n_out), C-contiguous
+
+    Returns
+    -------
+    ndarray, shape (n_mats, n_rows, n_out)
+    """
+    rows = np.asarray(rows, dtype=np.float64)  # np.dot into a float64 out needs float64 operands
+    out = np.empty((stack.shape[0], rows.shape[0], stack.shape[2]))
+    for k in range(stack.shape[0]):
+        mat = stack[k]  # (n_cols, n_out), contiguous
+        for i in range(rows.shape[0]):
+            np.dot(rows[i], mat, out=out[k, i])
+    return out
 
 
 def check_rollout_size(n_rows: int, n_steps: int) -> None:
