@@ -45,6 +45,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from .._blas import matmul_rows_into
 from .._limits import MAX_BASIS_FUNCTIONS, MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES
 from .._validation import check_size, positive_float, positive_int
 from ..errors import ValidationError
@@ -647,8 +648,8 @@ def apply_operator_fields(
             E[:n_dims] = op.PT[k, 0][None, :, None] * eye[:, None, :]
             E[n_dims : 2 * n_dims] = op.PT[k, 1][None, :, None] * eye[:, None, :]
             E[2 * n_dims] = (weights @ op.PT[k, 2:]).T  # the shared part P_w w^T (n_steps, n_dims)
-            np.matmul(M, E.reshape(2 * n_dims + 1, n_steps * n_dims).astype(dt, copy=False),
-                      out=arr.reshape(n_batch, n_steps * n_dims))
+            matmul_rows_into(M, E.reshape(2 * n_dims + 1, n_steps * n_dims).astype(dt, copy=False),
+                             arr.reshape(n_batch, n_steps * n_dims))
     else:
         w = np.broadcast_to(weights, batch + (n_dims, n_basis)).reshape(n_batch, n_dims, n_basis)
         theta = np.empty((n_batch, 2 + n_basis, n_dims), dtype=dt)  # theta_b^T per member
@@ -713,9 +714,9 @@ def write_member_products(coeff: np.ndarray, rows: np.ndarray, out: np.ndarray) 
     n_batch, n_dims, m = coeff.shape
     n_steps = rows.shape[1]
     E = rows[None, :, :, None] * np.eye(n_dims)[:, None, None, :]  # (n_dims, m, n_steps, n_dims)
-    np.matmul(coeff.reshape(n_batch, n_dims * m).astype(out.dtype, copy=False),
-              E.reshape(n_dims * m, n_steps * n_dims).astype(out.dtype, copy=False),
-              out=out.reshape(n_batch, n_steps * n_dims))
+    matmul_rows_into(coeff.reshape(n_batch, n_dims * m).astype(out.dtype, copy=False),
+                     E.reshape(n_dims * m, n_steps * n_dims).astype(out.dtype, copy=False),
+                     out.reshape(n_batch, n_steps * n_dims))
 
 
 #: a bound on |roll-out| below this proves every value finite (float64 overflows at 1.8e308)

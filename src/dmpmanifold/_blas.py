@@ -1,0 +1,83 @@
+"""A tall, short-inner product written once into a large output: row blocks in cache, one BLAS thread each.
+
+OpenBLAS's GEMM for ``out = A @ B`` with ``A`` (n, k), k of a few, first zeroes ``out`` (beta = 0)
+and then reads and writes it again: three passes over an output that can be hundreds of MB,
+at 2.4 GB/s measured on a 600 MB float32 output (AMD EPYC, OpenBLAS 0.3.31, two threads).
+Computed in blocks of rows that fit the L2 cache, those passes happen in cache and memory sees
+one write. Each block is too small for BLAS threading to pay (16-row blocks with two BLAS
+threads ran 10x slower than one big call), so the blocks run with one BLAS thread each, split
+over as many Python threads as the BLAS was allowed (NumPy releases the GIL in matmul):
+0.139 s against 0.24-0.28 s for one call on the same warm 600 MB output (2 cores). Every
+value is the same product of the same row and column as one big call: the split is over
+rows only.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+from threadpoolctl import ThreadpoolController
+
+#: outputs smaller than this go to one np.matmul (blocking pays for outputs far beyond cache)
+MIN_BLOCKED_BYTES: int = 32 << 20
+#: bytes of output per block (about one core's L2 cache)
+BLOCK_BYTES: int = 512 << 10
+
+_controller: ThreadpoolController | None = None
+_controller_lock = threading.Lock()
+
+
+def _blas() -> ThreadpoolController:
+    global _controller
+    with _controller_lock:  # the controller scans the loaded libraries once
+        if _controller is None:
+            _controller = ThreadpoolController()
+        return _controller
+
+
+def blas_threads() -> int:
+    """The number of threads the BLAS may use now (1 when no BLAS is found)."""
+    counts = [lib.num_threads for lib in _blas().lib_controllers if lib.user_api == "blas"]
+    return max(counts, default=1)
+
+
+def matmul_rows_into(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """``out[...] = A @ B`` for a tall ``A`` (n, k) and a wide ``B`` (k, m), written block of rows by block.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, k)
+    B : ndarray, shape (k, m)
+    out : ndarray, shape (n, m), C-contiguous, of A's and B's dtype
+    """
+    n = A.shape[0]
+    row_bytes = out.shape[1] * out.itemsize
+    workers = blas_threads() if out.nbytes >= MIN_BLOCKED_BYTES else 1
+    rows = max(1, BLOCK_BYTES // max(row_bytes, 1))
+    if out.nbytes < MIN_BLOCKED_BYTES or n < 4 * rows:
+        np.matmul(A, B, out=out)
+        return
+    # contiguous shares of whole blocks, one per worker thread
+    starts = np.linspace(0, n // rows, workers + 1).astype(int) * rows
+    starts[-1] = n
+    errors: list[BaseException] = []
+
+    def work(lo: int, hi: int) -> None:
+        try:
+            for i in range(lo, hi, rows):
+                j = min(i + rows, hi)
+                np.matmul(A[i:j], B, out=out[i:j])
+        except BaseException as exc:  # re-raised in the caller's thread
+            errors.append(exc)
+
+    with _blas().limit(limits=1, user_api="blas"):
+        threads = [threading.Thread(target=work, args=(int(lo), int(hi)))
+                   for lo, hi in zip(starts[1:-1], starts[2:])]
+        for t in threads:
+            t.start()
+        work(int(starts[0]), int(starts[1]))
+        for t in threads:
+            t.join()
+    if errors:
+        raise errors[0]

@@ -1,0 +1,68 @@
+"""The blocked product behind large roll-outs: the same values as one matmul, any thread count."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import dmpmanifold._blas as blas
+from dmpmanifold.dmp import DMP, minimum_jerk_arc
+
+
+@pytest.fixture
+def small_blocks(monkeypatch):
+    # block outputs of a few hundred KB in rows of a few KB, so tests exercise the blocked path
+    monkeypatch.setattr(blas, "MIN_BLOCKED_BYTES", 1)
+    monkeypatch.setattr(blas, "BLOCK_BYTES", 8 << 10)
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(1, 400), k=st.integers(1, 12), m=st.integers(1, 3000),
+       dtype=st.sampled_from([np.float32, np.float64]), seed=st.integers(0, 2**31 - 1))
+def test_equals_one_matmul_to_round_off(n, k, m, dtype, seed):
+    old = blas.MIN_BLOCKED_BYTES, blas.BLOCK_BYTES
+    blas.MIN_BLOCKED_BYTES, blas.BLOCK_BYTES = 1, 8 << 10
+    try:
+        rng = np.random.default_rng(seed)
+        A = rng.standard_normal((n, k)).astype(dtype)
+        B = rng.standard_normal((k, m)).astype(dtype)
+        out = np.full((n, m), np.nan, dtype)
+        blas.matmul_rows_into(A, B, out)
+    finally:
+        blas.MIN_BLOCKED_BYTES, blas.BLOCK_BYTES = old
+    ref = A.astype(np.float64) @ B.astype(np.float64)
+    bound = 4 * k * np.finfo(dtype).eps * (np.abs(A).astype(np.float64) @ np.abs(B).astype(np.float64))
+    assert np.all(np.abs(out - ref) <= bound)  # every value written (NaN fails), each a k-term sum
+
+
+def test_same_values_whatever_the_number_of_threads(small_blocks, monkeypatch):
+    rng = np.random.default_rng(3)
+    A, B = rng.standard_normal((1000, 7)), rng.standard_normal((7, 500))
+    results = []
+    for threads in (1, 2, 3):
+        monkeypatch.setattr(blas, "blas_threads", lambda threads=threads: threads)
+        out = np.empty((1000, 500))
+        blas.matmul_rows_into(A, B, out)
+        results.append(out)
+    assert np.array_equal(results[0], results[1]) and np.array_equal(results[0], results[2])
+
+
+def test_blas_thread_count_restored_after_an_error(small_blocks):
+    before = blas.blas_threads()
+    A, B = np.ones((1000, 3)), np.ones((3, 500))
+    with pytest.raises(ValueError):  # an output one column short: raised in a worker, re-raised here
+        blas.matmul_rows_into(A, B, np.empty((1000, 499)))
+    assert blas.blas_threads() == before
+
+
+def test_large_float32_rollout_equals_the_unblocked_one(monkeypatch):
+    t, y = minimum_jerk_arc(duration=2.0, dt=0.001)
+    dmp = DMP(3, n_basis=20).fit(t, y)
+    goals = y[-1] + np.random.default_rng(0).uniform(-0.3, 0.3, (1500, 3))  # 36 MB of float32
+    blocked = dmp.rollout(goal=goals, fields=("position",), dtype=np.float32).position
+    monkeypatch.setattr(blas, "MIN_BLOCKED_BYTES", 1 << 62)
+    one_call = dmp.rollout(goal=goals, fields=("position",), dtype=np.float32).position
+    scale = float(np.abs(one_call).max())
+    assert np.abs(blocked.astype(np.float64) - one_call).max() <= 2 * np.finfo(np.float32).eps * scale
