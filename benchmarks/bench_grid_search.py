@@ -20,6 +20,7 @@ Usage::
 
     python benchmarks/bench_grid_search.py            # the full 48-network grid
     python benchmarks/bench_grid_search.py --quick    # 2 x 2 x 2 grid, a quick estimate
+    python benchmarks/bench_grid_search.py --rounds 3 # alternate the sides 3 times, print the spread
 """
 
 from __future__ import annotations
@@ -97,11 +98,20 @@ def run_sklearn(Xs: np.ndarray, Ys: np.ndarray, grid: dict, seed: int) -> tuple[
     return elapsed, rows
 
 
+def run_ours(X: np.ndarray, Y: np.ndarray, grid: dict, seed: int) -> tuple[float, float, DNNEstimator]:
+    est = DNNEstimator(**grid, random_state=seed, n_threads=1)
+    c0, t0 = time.process_time(), time.perf_counter()
+    est.fit(X, Y)
+    return time.perf_counter() - t0, time.process_time() - c0, est
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 x 2 x 2 grid instead of the paper's 4 x 4 x 3")
     ap.add_argument("--n", type=int, default=500, help="training tuples (default 500)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="alternate the two sides this many times and print the spread of the speed-up (default 1)")
     ap.add_argument("--no-sklearn", action="store_true", help="time DNNEstimator only")
     args = ap.parse_args()
 
@@ -111,63 +121,75 @@ def main() -> None:
     X_test, Y_test = synthetic_throws(5000, args.seed + 1)
     print(f"grid: {n_members} networks {grid}; {args.n} synthetic tuples (a smooth stand-in map, not "
           f"simulated throws; see synthetic_throws); 1 thread each side")
-
-    # -- ours -------------------------------------------------------------------------------
-    est = DNNEstimator(**grid, random_state=args.seed, n_threads=1)
-    c0, t0 = time.process_time(), time.perf_counter()
-    est.fit(X, Y)
-    ours_wall, ours_cpu = time.perf_counter() - t0, time.process_time() - c0
-    ours_test = np.abs(est.predict(X_test) - Y_test).mean(axis=0)
-    epochs = est.cv_results_["n_epochs"]
-    print(f"\nDNNEstimator (stacked): {ours_wall:.2f} s wall, {ours_cpu:.2f} s CPU")
-    print(f"  epochs per member: min {epochs.min()}, median {int(np.median(epochs))}, max {epochs.max()}, "
-          f"total {epochs.sum()}")
-    print(f"  best {est.best_params_}: validation MAE (standardised) {est.best_val_mae_:.5f}")
-    print(f"  test MAE R {ours_test[0] * 1e3:.2f} mm, beta {np.degrees(ours_test[1]):.3f} deg, "
-          f"h {ours_test[2] * 1e3:.2f} mm")
-
-    # -- run-time query cost ----------------------------------------------------------------
-    one = X_test[:1]
-    n_rep = 2000
-    t_predict = min(timeit.repeat(lambda: est.predict(one), number=n_rep, repeat=3)) / n_rep
-    t_forward = min(timeit.repeat(lambda: est._forward_numpy(one), number=n_rep, repeat=3)) / n_rep
-    print(f"  one query: predict {t_predict * 1e6:.1f} us (input checks included), "
-          f"network alone {t_forward * 1e6:.1f} us")
-
-    if args.no_sklearn:
-        return
-
-    # -- scikit-learn, one network after the other -------------------------------------------
     x_mean, x_std = X.mean(axis=0), X.std(axis=0)
     y_mean, y_std = Y.mean(axis=0), Y.std(axis=0)
     Xs, Ys = (X - x_mean) / x_std, (Y - y_mean) / y_std  # the standardisation DNNEstimator applies
-    with threadpool_limits(limits=1):
-        c0 = time.process_time()
-        skl_wall, rows = run_sklearn(Xs, Ys, grid, args.seed)
-        skl_cpu = time.process_time() - c0
-    best = min(rows, key=lambda r: r["val_mae"])
-    skl_test = np.abs(best["model"].predict((X_test - x_mean) / x_std) * y_std + y_mean - Y_test).mean(axis=0)
-    iters = np.array([r["n_iter"] for r in rows])
-    depth, width, lr = best["params"]
-    print(f"\nMLPRegressor (sequential): {skl_wall:.2f} s wall, {skl_cpu:.2f} s CPU (incl. split check)")
-    print(f"  epochs per member: min {iters.min()}, median {int(np.median(iters))}, max {iters.max()}, "
-          f"total {iters.sum()}")
-    print(f"  best {{'hidden_layers': {depth}, 'neurons': {width}, 'learning_rate': {lr}}}: "
-          f"validation MAE (standardised) {best['val_mae']:.5f}")
-    print(f"  test MAE R {skl_test[0] * 1e3:.2f} mm, beta {np.degrees(skl_test[1]):.3f} deg, "
-          f"h {skl_test[2] * 1e3:.2f} mm")
 
-    print(f"\nspeed-up (wall): {skl_wall / ours_wall:.1f}x  (goal >= 10x)")
-    # The two validation MAEs are on different 20 % splits (each side's own): not comparable,
-    # printed for the record. The comparison is on the common held-out set.
-    ours_test_std = float(np.mean(ours_test / y_std))
-    skl_test_std = float(np.mean(skl_test / y_std))
-    print(f"best validation MAE (each on its own split, not comparable): ours {est.best_val_mae_:.5f}, "
-          f"sklearn {best['val_mae']:.5f}")
-    print(f"common held-out test set (5000 fresh synthetic tuples), MAE of standardised outputs, mean over R, beta, h: "
-          f"ours {ours_test_std:.5f} vs sklearn {skl_test_std:.5f} (ratio {ours_test_std / skl_test_std:.2f}; "
-          f"{'ours better' if ours_test_std < skl_test_std else 'sklearn better'})")
-    print(f"test MAE ours / sklearn per output (R, beta, h): {np.round(ours_test / skl_test, 2).tolist()}")
+    rounds = []
+    for rnd in range(1, max(1, args.rounds) + 1):
+        if args.rounds > 1:
+            print(f"\n=== round {rnd} of {args.rounds} ===")
+        # -- ours ---------------------------------------------------------------------------
+        ours_wall, ours_cpu, est = run_ours(X, Y, grid, args.seed)
+        ours_test = np.abs(est.predict(X_test) - Y_test).mean(axis=0)
+        epochs = est.cv_results_["n_epochs"]
+        print(f"\nDNNEstimator (stacked): {ours_wall:.2f} s wall, {ours_cpu:.2f} s CPU")
+        print(f"  epochs per member: min {epochs.min()}, median {int(np.median(epochs))}, max {epochs.max()}, "
+              f"total {epochs.sum()}")
+        print(f"  best {est.best_params_}: validation MAE (standardised) {est.best_val_mae_:.5f}")
+        print(f"  test MAE R {ours_test[0] * 1e3:.2f} mm, beta {np.degrees(ours_test[1]):.3f} deg, "
+              f"h {ours_test[2] * 1e3:.2f} mm")
+        if rnd == 1:  # run-time query cost
+            one = X_test[:1]
+            n_rep = 2000
+            t_predict = min(timeit.repeat(lambda: est.predict(one), number=n_rep, repeat=3)) / n_rep
+            t_forward = min(timeit.repeat(lambda: est._forward_numpy(one), number=n_rep, repeat=3)) / n_rep
+            print(f"  one query: predict {t_predict * 1e6:.1f} us (input checks included), "
+                  f"network alone {t_forward * 1e6:.1f} us")
+        if args.no_sklearn:
+            continue
+
+        # -- scikit-learn, one network after the other ---------------------------------------
+        with threadpool_limits(limits=1):
+            c0 = time.process_time()
+            skl_wall, rows = run_sklearn(Xs, Ys, grid, args.seed)
+            skl_cpu = time.process_time() - c0
+        best = min(rows, key=lambda r: r["val_mae"])
+        skl_test = np.abs(best["model"].predict((X_test - x_mean) / x_std) * y_std + y_mean - Y_test).mean(axis=0)
+        iters = np.array([r["n_iter"] for r in rows])
+        depth, width, lr = best["params"]
+        print(f"\nMLPRegressor (sequential): {skl_wall:.2f} s wall, {skl_cpu:.2f} s CPU (incl. split check)")
+        print(f"  epochs per member: min {iters.min()}, median {int(np.median(iters))}, max {iters.max()}, "
+              f"total {iters.sum()}")
+        print(f"  best {{'hidden_layers': {depth}, 'neurons': {width}, 'learning_rate': {lr}}}: "
+              f"validation MAE (standardised) {best['val_mae']:.5f}")
+        print(f"  test MAE R {skl_test[0] * 1e3:.2f} mm, beta {np.degrees(skl_test[1]):.3f} deg, "
+              f"h {skl_test[2] * 1e3:.2f} mm")
+
+        print(f"\nspeed-up (wall): {skl_wall / ours_wall:.1f}x  (goal >= 10x)")
+        # The two validation MAEs are on different 20 % splits (each side's own): not comparable,
+        # printed for the record. The comparison is on the common held-out set.
+        ours_test_std = float(np.mean(ours_test / y_std))
+        skl_test_std = float(np.mean(skl_test / y_std))
+        print(f"best validation MAE (each on its own split, not comparable): ours {est.best_val_mae_:.5f}, "
+              f"sklearn {best['val_mae']:.5f}")
+        print(f"common held-out test set (5000 fresh synthetic tuples), MAE of standardised outputs, mean over R, "
+              f"beta, h: ours {ours_test_std:.5f} vs sklearn {skl_test_std:.5f} (ratio {ours_test_std / skl_test_std:.2f}; "
+              f"{'ours better' if ours_test_std < skl_test_std else 'sklearn better'})")
+        print(f"test MAE ours / sklearn per output (R, beta, h): {np.round(ours_test / skl_test, 2).tolist()}")
+        rounds.append((ours_wall, skl_wall, ours_test_std, skl_test_std))
+
+    if len(rounds) > 1:
+        r = np.array(rounds)  # (rounds, 4)
+        speed = r[:, 1] / r[:, 0]
+        print(f"\n=== {len(rounds)} rounds, alternating ===")
+        for k, (o, s_, ot, st) in enumerate(rounds, 1):
+            print(f"  round {k}: ours {o:.2f} s, sklearn {s_:.2f} s, speed-up {s_ / o:.1f}x; "
+                  f"held-out MAE ours {ot:.5f}, sklearn {st:.5f}")
+        print(f"  speed-up min {speed.min():.1f}x, median {np.median(speed):.1f}x, max {speed.max():.1f}x "
+              f"(goal >= 10x met in {int((speed >= 10).sum())} of {len(speed)} rounds)")
+        print(f"  ours wall min {r[:, 0].min():.2f} / max {r[:, 0].max():.2f} s; "
+              f"sklearn wall min {r[:, 1].min():.2f} / max {r[:, 1].max():.2f} s")
 
 
 if __name__ == "__main__":

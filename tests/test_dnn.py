@@ -171,32 +171,74 @@ def test_mixed_width_stack_pads_exactly():
     """A stack may hold members of different widths; the padding must not change them."""
     n_in, n_out, n = 2, 3, 48
     gen = torch.Generator().manual_seed(0)
-    x = torch.cat([torch.randn(n, n_in, generator=gen, dtype=torch.float64), torch.ones(n, 1)], dim=1)
+    x = torch.cat([torch.randn(n, n_in, generator=gen, dtype=torch.float64), torch.ones(n, 1, dtype=torch.float64)], dim=1)
     y = torch.randn(n, n_out, generator=gen, dtype=torch.float64)
     members = [dnn._Member(0, 2, 5, 0.01, 11), dnn._Member(1, 3, 9, 0.003, 12)]
-    kw = dict(
-        n_in=n_in, n_out=n_out, out_weights=torch.full((n_out,), 1 / n_out, dtype=torch.float64),
-        x_train=x[:32], y_train=y[:32], batch_sizes={16}, x_val=x[32:], y_val=y[32:],
-        dtype=torch.float64, device=torch.device("cpu"),
-    )
     inits = [dnn._init_member(n_in, n_out, m.depth, m.width, m.seed) for m in members]
-    mixed = dnn._Stack(members, inits, None, **kw)
-    alone = [dnn._Stack([m], [p], None, **kw) for m, p in zip(members, inits)]
+    stack = lambda mems, params, width: dnn._Stack.start(  # noqa: E731
+        mems, params, width, n_in, n_out, torch.float64, torch.device("cpu"))
+    kw = dict(x_train=x[:32], y_train=y[:32], batches=[(0, 16), (16, 32)], x_val=x[32:], y_val=y[32:],
+              out_weights=np.full(n_out, 1 / n_out))
+    # both members in one stack 9 wide, each alone at its own width, and the wide one padded to 12
+    mixed = dnn._Grid([stack(members, inits, 9)], **kw)
+    alone = dnn._Grid([stack([m], [p], m.width) for m, p in zip(members, inits)], **kw)
+    padded = dnn._Grid([stack(members[1:], inits[1:], 12)], **kw)
     for epoch in range(15):
         perm = torch.randperm(32, generator=gen)
-        for st in [mixed, *alone]:
-            st.train_epoch([perm[:16], perm[16:]])
-    mae_mixed = mixed.validation_mae()
-    for st in alone:
-        row = [m.index for m in mixed.members].index(st.members[0].index)
-        np.testing.assert_allclose(mae_mixed[row], st.validation_mae()[0], rtol=1e-12)
-        for a, b in zip(mixed.member_snapshot(row), st.member_snapshot(0)):
-            np.testing.assert_allclose(a.numpy(), b.numpy(), rtol=1e-12, atol=1e-15)
+        for grid in (mixed, alone, padded):
+            grid.train_epoch(perm)
+    mae_mixed, = mixed.validation_mae()
+    mae_alone = alone.validation_mae()
+    # equal up to rounding: MKL rounds a batched product of 2 matrices differently from 1
+    # (~1e-12 here, in float64), which is not the padding's doing
+    for st, mae in zip(alone.stacks, mae_alone):
+        row = [m.index for m in mixed.stacks[0].members].index(st.members[0].index)
+        np.testing.assert_allclose(mae_mixed[row], mae[0], rtol=1e-9)
+        for a, b in zip(mixed.stacks[0].member_snapshot(row), st.member_snapshot(0)):
+            np.testing.assert_allclose(a.numpy(), b.numpy(), rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(padded.validation_mae()[0][0], mae_alone[1][0], rtol=1e-9)
     # and the padding is still exactly zero
-    assert mixed.width == 9
-    narrow_row = [m.width for m in mixed.members].index(5)
-    w_hidden = mixed.W[1][narrow_row]  # (9 + 1, 9)
+    st = mixed.stacks[0]
+    assert st.width == 9
+    narrow_row = [m.width for m in st.members].index(5)
+    w_hidden = st.W[1][narrow_row]  # (9 + 1, 9)
     assert torch.count_nonzero(w_hidden[5:9]) == 0 and torch.count_nonzero(w_hidden[:, 5:]) == 0
+    assert torch.count_nonzero(padded.stacks[0].W[2][0][9:12]) == 0
+
+
+def test_stack_without_a_member_keeps_the_others_state():
+    """Dropping stopped members carries the others' weights, moments and best weights over."""
+    n_in, n_out, n = 2, 3, 48
+    gen = torch.Generator().manual_seed(1)
+    x = torch.cat([torch.randn(n, n_in, generator=gen, dtype=torch.float64), torch.ones(n, 1, dtype=torch.float64)], dim=1)
+    y = torch.randn(n, n_out, generator=gen, dtype=torch.float64)
+    members = [dnn._Member(i, d, 8, lr, 20 + i) for i, (d, lr) in enumerate([(3, 0.01), (2, 0.003), (3, 0.002), (1, 0.01)])]
+    inits = [dnn._init_member(n_in, n_out, m.depth, m.width, m.seed) for m in members]
+    kw = dict(x_train=x[:32], y_train=y[:32], batches=[(0, 16), (16, 32)], x_val=x[32:], y_val=y[32:],
+              out_weights=np.full(n_out, 1 / n_out))
+    start = lambda mems: dnn._Stack.start(  # noqa: E731
+        mems, [inits[m.index] for m in mems], 8, n_in, n_out, torch.float64, torch.device("cpu"))
+    shrinking = dnn._Grid([start(members)], **kw)
+    kept = [members[1], members[2]]
+    reference = dnn._Grid([start(kept)], **kw)
+    perms = [torch.randperm(32, generator=gen) for _ in range(10)]
+    for epoch, perm in enumerate(perms):
+        for grid in (shrinking, reference):
+            grid.train_epoch(perm)
+            grid.stacks[0].keep_best(np.ones(grid.stacks[0].n_members, dtype=bool) if epoch == 4 else
+                                     np.zeros(grid.stacks[0].n_members, dtype=bool))
+        if epoch == 5:
+            # rows are sorted deepest first: the depth-3 member 0 and the depth-1 member 3
+            rows = [r for r, m in enumerate(shrinking.stacks[0].members) if m.index in (0, 3)]
+            shrinking.drop(0, rows)
+    assert [m.index for m in shrinking.stacks[0].members] == [m.index for m in reference.stacks[0].members]
+    np.testing.assert_allclose(shrinking.validation_mae()[0], reference.validation_mae()[0], rtol=1e-12)
+    a, b = shrinking.stacks[0], reference.stacks[0]
+    for r in range(2):
+        for u, w in zip(a.member_best(r) + a.member_snapshot(r), b.member_best(r) + b.member_snapshot(r)):
+            np.testing.assert_allclose(u.numpy(), w.numpy(), rtol=1e-12, atol=1e-15)
+    # the best weights are those of epoch 5 (index 4), not the current ones
+    assert not np.allclose(a.member_best(0)[0].numpy(), a.member_snapshot(0)[0].numpy())
 
 
 # -------------------------------------------------------------------------------------------

@@ -8,29 +8,35 @@ member *side by side* instead of one after the other.
 
 How the grid is stacked
 -----------------------
-One :class:`_Stack` per distinct width in the grid. Inside a stack the members are sorted
-deepest first; hidden layer ``l`` is one ``torch.bmm`` over the first ``n_l`` members (those
-deeper than ``l``), and each member goes to the output layer right after its own last hidden
-layer. So no depth is padded and no layer is an identity stand-in: every member computes
-exactly its own network, with its own learning rate (a per-element lr buffer) and its own
-early stopping. A stopped member is dropped from its stack (the stack is rebuilt from the
-survivors' weights and Adam moments), so steps get cheaper as the grid converges.
+One :class:`_Stack` per distinct width in the grid (widths below 16 padded to a multiple of 4,
+see :func:`_stack_width`). Inside a stack the members are sorted deepest first; hidden layer
+``l`` is one ``torch.bmm`` over the first ``n_l`` members (those deeper than ``l``), and each
+member goes to the output layer right after its own last hidden layer. So no depth is padded
+and no layer is an identity stand-in: every member computes exactly its own network (padded
+neurons stay exactly zero), with its own learning rate (a per-element lr buffer) and its own
+early stopping. A stopped member is dropped from its stack (the survivors' weights, Adam
+moments and best weights are carried over by one ``index_select`` per layer), so steps get
+cheaper as the grid converges.
 
-The forward and backward passes are written out (an MLP with ReLU and an L1 loss has a short
-closed-form gradient) into preallocated buffers and bound once as a list of calls; biases ride
-along as a trailing column of ones, so each layer costs one matmul forward and two backward.
-Adam runs on one flat buffer per stack that holds every member's parameters. Why not
-autograd + ``torch.optim`` or ``torch.func.vmap`` over ``functional_call``: at these sizes
-(batch 32, width <= 64, one CPU thread) a step is bound by the *number* of tensor operations,
-~2-3 us each, not by arithmetic. The hand-written step is ~5 operations per layer per stack
-plus 4 for Adam; autograd adds graph construction and its own backward operations, vmap adds
-batching-rule dispatch on top, and a per-parameter optimiser adds work per tensor.
+All stacks train in lockstep (:class:`_Grid`): an epoch's shuffled rows are gathered once,
+the L1 loss gradient is three operations over every member's outputs, and one multi-tensor
+fused Adam call steps every stack; the whole epoch is one flat list of bound calls. The
+forward and backward passes are written out (an MLP with ReLU and an L1 loss has a short
+closed-form gradient) into preallocated buffers; biases ride along as a trailing column of
+ones, so each layer costs one matmul forward and two backward. Training runs under
+``torch.inference_mode`` (no autograd bookkeeping, ~30 % less per operation than no_grad).
+Why not autograd + ``torch.optim`` or ``torch.func.vmap`` over ``functional_call``: at these
+sizes (batch 32, width <= 64, one CPU thread) a narrow stack's step is bound by the *number*
+of tensor operations, ~2-4 us each, and a wide one's by memory traffic, not by arithmetic.
+The hand-written step is ~5 operations per layer per stack; autograd adds graph construction
+and its own backward operations, vmap adds batching-rule dispatch on top, and a per-parameter
+optimiser adds work per tensor.
 
-Measured with ``benchmarks/bench_grid_search.py`` (48 networks, 500 tuples, one thread, a
-shared two-core machine): 2.4-2.8 s for the grid against 17.5 s for scikit-learn's
-MLPRegressor fitted one after the other (6-7x), selecting a network with a 0.6x validation
-MAE. What is left is mostly the per-operation cost (~60 operations per step of a stack) and
-the one member that trains longest (510 epochs there) in its own stack.
+Measured with ``benchmarks/bench_grid_search.py --rounds 3`` (48 networks, 500 tuples, one
+thread, a shared two-core AMD EPYC): see docs/performance.md. What is left is the matrix
+products themselves (~65 % of the time; a 64-wide stack's are memory bound in place, ~2x
+slower than the same products hot in cache), Adam (~10 %) and the per-operation cost of the
+narrow stacks, whose members train longest (~450 epochs for the slowest one).
 
 Every member draws its initial weights from its own ``torch.Generator`` seeded from
 ``(random_state, depth, width)``; the validation split and the mini-batch order come from a
@@ -86,7 +92,7 @@ _MAX_WEIGHT = 1e12
 
 # threshold_backward(grad, x, 0) is ReLU's backward (grad where x > 0, else 0) in one kernel
 # writing into a preallocated buffer; torch.where / a boolean multiply are several times slower
-_relu_backward = torch.ops.aten.threshold_backward.grad_input
+_relu_backward = torch.ops.aten.threshold_backward.grad_input._op
 
 # Adam in one pass over memory (the kernel behind torch.optim.Adam(fused=True)); the unfused
 # fallback below does the same arithmetic in eight passes, which is ~3x slower at our sizes
@@ -159,55 +165,86 @@ class _Member:
 # ----------------------------------------------------------------------------------------------
 # the stacked trainer
 # ----------------------------------------------------------------------------------------------
+def _stack_width(width: int) -> int:
+    """Width a stack holding members up to ``width`` neurons wide is padded to.
+
+    MKL's small matrix products are markedly slower when the layer width is not a multiple of
+    4: one layer (forward and backward) of 12 members cost 63 us at width 10 and 38 us at
+    width 12 on the benchmark machine, and widths 6, 9-11, 13 and 14 were all slower than the
+    next multiple of 4. From 16 neurons on the extra arithmetic outweighs that (20 -> 24
+    measured slower), so wider layers are left alone. The padding is exact (see _Stack).
+    """
+    return width if width >= 16 else 4 * math.ceil(width / 4)
+
+
 class _Buffers:
-    """Activations and their gradients of one stack for one batch size, preallocated."""
+    """Activations and their gradients of one stack for one batch size, preallocated.
 
-    def __init__(self, stack: "_Stack", batch: int):
+    Kept small because a wide stack's step is memory bound: the pre-activation gradient
+    ``dz`` is only needed inside its layer, so one buffer serves every layer; a forward-only
+    pass (validation) needs no ``z`` per layer either and alternates two activation buffers.
+    """
+
+    def __init__(self, stack: "_Stack", batch: int, backward: bool = True):
         kw = dict(dtype=stack.dtype, device=stack.device)
-        H = stack.width
+        H, n = stack.width, stack.n_rows
         # h[l]: (n_l, batch, H + 1), post-ReLU activations with a trailing column of ones
-        self.h = [torch.ones(n, batch, H + 1, **kw) for n in stack.n_rows]
-        self.z = [torch.empty(n, batch, H, **kw) for n in stack.n_rows]
-        self.dh = [torch.empty(n, batch, H, **kw) for n in stack.n_rows]
-        self.dz = [torch.empty(n, batch, H, **kw) for n in stack.n_rows]
-        self.out = torch.empty(stack.n_members, batch, stack.n_out, **kw)
-        self.dout = torch.empty_like(self.out)
+        if backward:
+            self.h = [torch.ones(n_l, batch, H + 1, **kw) for n_l in n]
+            self.z = [torch.empty(n_l, batch, H, **kw) for n_l in n]
+            self.dh = [torch.empty(n_l, batch, H, **kw) for n_l in n]
+            dz = torch.empty(n[0], batch, H, **kw)
+            self.dz = [dz[:n_l] for n_l in n]
+        else:
+            pair = [torch.ones(n[0], batch, H + 1, **kw) for _ in range(2)]
+            z = torch.empty(n[0], batch, H, **kw)
+            self.h = [pair[l % 2][:n_l] for l, n_l in enumerate(n)]
+            self.z = [z[:n_l] for n_l in n]
+            self.dh, self.dz = [], []
 
 
-def _step_calls(s: "_Stack", b: _Buffers, x: torch.Tensor, y: torch.Tensor) -> tuple[list, list]:
-    """The forward pass, and forward + backward pass, on fixed inputs as lists of bound calls.
+def _pass_calls(
+    s: "_Stack", b: _Buffers, x: torch.Tensor, out: torch.Tensor, dout: torch.Tensor | None = None
+) -> tuple[list, list]:
+    """A stack's forward pass and, given ``dout``, its backward pass as lists of bound calls.
 
     A step is a fixed sequence of tensor operations on fixed buffers, so it is bound once
-    (``functools.partial``) and then run as a bare loop: a narrow stack's step is ~60
-    operations of a few microseconds each, and Python bookkeeping would add as much again.
+    (``functools.partial``) and then run as a bare loop: an operation costs a few microseconds
+    here, and Python bookkeeping around each would add as much again. Only the first forward
+    call and the last backward call read ``x`` (the first layer's input and weight gradient).
 
     Parameters
     ----------
     x : Tensor of shape (batch, n_in + 1)
-        Inputs with a trailing column of ones (the bias input); a view that is refilled.
-    y : Tensor of shape (batch, n_out)
+        Inputs with a trailing column of ones (the bias input).
+    out : Tensor of shape (n_members, batch, n_out)
+        Where the forward pass writes the outputs.
+    dout : Tensor of shape (n_members, batch, n_out), optional
+        Gradient of the loss with respect to ``out``, written before the backward calls run.
     """
     H = s.width
     batch = x.shape[0]
     x_in = x.expand(s.n_rows[0], batch, x.shape[1])  # the same rows for every member
-    h, z, dh, dz, out, dout = b.h, b.z, b.dh, b.dz, b.out, b.dout
+    h, z, dh, dz = b.h, b.z, b.dh, b.dz
     layer_in = [x_in] + [h[l - 1][: s.n_rows[l]] for l in range(1, s.depth)]  # inputs of layer l
     W, W_t, gW = s.W, s.W_t, s.gW
+    V, gV = s.W[-1], s.gW[-1]  # output layer, stored transposed: (n_members, n_out, H + 1)
+    exits = {l: (r0, r1) for l, r0, r1 in s.exits}
 
     fwd = []
     for l in range(s.depth):
         fwd.append(partial(torch.bmm, layer_in[l], W[l], out=z[l]))
         fwd.append(partial(torch.clamp_min, z[l], 0.0, out=h[l][..., :H]))
-    for l, r0, r1 in s.exits:  # members of depth l + 1 read out after layer l
-        fwd.append(partial(torch.bmm, h[l][r0:r1], W[-1][r0:r1], out=out[r0:r1]))
-
-    # weighted L1 loss averaged over the batch: dL/dout = sign(out - y) * w / batch
-    # (sign(0) = 0, as autograd's abs)
-    grad_scale = (s.out_weights / batch).to(dtype=s.dtype, device=s.device)
-    bwd = [partial(torch.sub, out, y, out=dout), dout.sign_, partial(dout.mul_, grad_scale)]
+        if l in exits:  # members of depth l + 1 read out now, while h[l] is at hand
+            r0, r1 = exits[l]
+            fwd.append(partial(torch.bmm, h[l][r0:r1], V[r0:r1].transpose(1, 2), out=out[r0:r1]))
+    if dout is None:
+        return fwd, []
+    bwd = []
     for l, r0, r1 in s.exits:
-        bwd.append(partial(torch.bmm, h[l][r0:r1].transpose(1, 2), dout[r0:r1], out=gW[-1][r0:r1]))
-        bwd.append(partial(torch.bmm, dout[r0:r1], W_t[-1][r0:r1], out=dh[l][r0:r1]))
+        # the output layer's gradient, transposed like its weights: dout^T h
+        bwd.append(partial(torch.bmm, dout[r0:r1].transpose(1, 2), h[l][r0:r1], out=gV[r0:r1]))
+        bwd.append(partial(torch.bmm, dout[r0:r1], V[r0:r1, :, :H], out=dh[l][r0:r1]))
     for l in range(s.depth - 1, -1, -1):
         # ReLU backward: dz = dh where z > 0, else 0
         bwd.append(partial(_relu_backward, dh[l], z[l], 0.0, grad_input=dz[l]))
@@ -215,57 +252,61 @@ def _step_calls(s: "_Stack", b: _Buffers, x: torch.Tensor, y: torch.Tensor) -> t
         if l > 0:
             # rows from n_rows[l] on of dh[l-1] were written by the exits after layer l-1
             bwd.append(partial(torch.bmm, dz[l], W_t[l], out=dh[l - 1][: s.n_rows[l]]))
-    return fwd, fwd + bwd
+    return fwd, bwd
+
+
+def _pad_into(target: torch.Tensor, mat: torch.Tensor) -> None:
+    # mat: (fan_in + 1, fan_out) true size, bias in its last row; target is wider/taller
+    fan_in, fan_out = mat.shape[0] - 1, mat.shape[1]
+    target[:fan_in, :fan_out].copy_(mat[:fan_in])
+    target[-1, :fan_out].copy_(mat[-1])
+
+
+def _unpad(view: torch.Tensor, fan_in: int, fan_out: int) -> torch.Tensor:
+    return torch.cat([view[:fan_in, :fan_out], view[-1:, :fan_out]], dim=0)
 
 
 class _Stack:
-    """Grid members trained side by side; rows are sorted deepest first.
+    """Grid members trained side by side, in one flat buffer of parameters; rows deepest first.
 
-    Members may differ in width: the stack is as wide as its widest member and a narrower
-    member's extra neurons have zero weights and biases. They stay exactly zero (a neuron with
-    zero input weights has pre-activation 0, ReLU'(0) = 0, so every gradient touching it is
-    0 and Adam leaves a weight with zero gradient at 0), so a member computes exactly the
-    network it would be alone.
+    Hidden layer ``l`` is one ``torch.bmm`` over the first ``n_rows[l]`` members (those
+    deeper than ``l``), and each member goes to the output layer right after its own last
+    hidden layer, so no depth is padded. Members may differ in width: the stack is
+    ``width`` wide and a narrower member's extra neurons have zero weights and biases. They
+    stay exactly zero (a neuron with zero input weights has pre-activation 0, ReLU'(0) = 0, so
+    every gradient touching it is 0, and Adam leaves a weight with zero gradient at 0), so a
+    member computes exactly the network it would be alone.
+
+    Build one with :meth:`start` (initial weights) or :meth:`without` (drop stopped members).
 
     Parameters
     ----------
-    members : list of _Member
-    params : list of list of Tensor
-        Per member (same order as ``members``): its ``depth + 1`` augmented matrices at their
-        true size (see :func:`_init_member`).
-    moments : list of (list of Tensor, list of Tensor), optional
-        Per member, Adam's first and second moments in the same layout (zeros if None).
-    step : int
-        Adam steps already taken (the bias correction continues from there).
+    members : sequence of _Member
+    width : int
+        Padded width, at least every member's width.
+    n_in, n_out : int
+    dtype, device
+        Torch dtype and device of every buffer.
     """
 
     def __init__(
         self,
         members: Sequence[_Member],
-        params: Sequence[Sequence[torch.Tensor]],
-        moments: Sequence[tuple[Sequence[torch.Tensor], Sequence[torch.Tensor]]] | None,
-        *,
+        width: int,
         n_in: int,
         n_out: int,
-        out_weights: torch.Tensor,
-        x_train: torch.Tensor,
-        y_train: torch.Tensor,
-        batch_sizes: set[int],
-        x_val: torch.Tensor,
-        y_val: torch.Tensor,
         dtype: torch.dtype,
         device: torch.device,
-        step: int = 0,
     ):
-        order = sorted(range(len(members)), key=lambda i: (-members[i].depth, members[i].index))
-        self.members = [members[i] for i in order]
+        self.members = sorted(members, key=lambda m: (-m.depth, m.index))
         self.n_members = len(self.members)
-        self.width = max(m.width for m in self.members)
+        if width < max(m.width for m in self.members):
+            raise ValueError("a stack must be at least as wide as its widest member")
+        self.width = width
         self.depth = self.members[0].depth  # deepest member
         self.n_in, self.n_out = n_in, n_out
         self.dtype, self.device = dtype, device
-        self.out_weights = out_weights
-        self.step_count = step
+        self.index = np.array([m.index for m in self.members], dtype=np.int64)  # grid position of each row
         depths = [m.depth for m in self.members]
         # n_rows[l]: members deeper than l, i.e. those that compute hidden layer l
         self.n_rows = [sum(d > l for d in depths) for l in range(self.depth)]
@@ -273,45 +314,71 @@ class _Stack:
         bounds = self.n_rows + [0]
         self.exits = [(l, bounds[l + 1], bounds[l]) for l in range(self.depth) if bounds[l + 1] < bounds[l]]
 
-        H = self.width
+        H = width
         self._shapes = [(n, (n_in if l == 0 else H) + 1, H) for l, n in enumerate(self.n_rows)]
-        self._shapes.append((self.n_members, H + 1, n_out))
+        # the output layer transposed, (n_out, H + 1) per member: with n_out (3) as the
+        # product's inner rather than outer size its three products are 1.6-3x faster in MKL
+        self._shapes.append((self.n_members, n_out, H + 1))
         sizes = [math.prod(s) for s in self._shapes]
         self._offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
         n_par = int(self._offsets[-1])
         kw = dict(dtype=dtype, device=device)
-        # one flat buffer each for parameters, gradients and Adam's moments; zeros = padding
-        self.theta = torch.zeros(n_par, **kw)
-        self.grad = torch.zeros(n_par, **kw)
-        self.m = torch.zeros(n_par, **kw)
-        self.v = torch.zeros(n_par, **kw)
-        self.lr = torch.empty(n_par, **kw)
-        self._scratch = torch.empty(n_par, **kw)  # Adam's step direction
+        # flat buffers: parameters, the same divided by their learning rate (what Adam steps,
+        # see _Grid._adam_calls), gradients, Adam's moments, each element's learning rate, and
+        # every member's weights at its best epoch so far; zeros = padding
+        self.theta, self.phi, self.grad, self.m, self.v, self.lr, self.best = (torch.zeros(n_par, **kw) for _ in range(7))
         self.W = self._views(self.theta)
         self.gW = self._views(self.grad)
-        # backward needs W without its bias row, transposed: (n_l, width, fan_in)
-        self.W_t = [w[:, :-1, :].transpose(1, 2) for w in self.W]
-        for r, mem in enumerate(self.members):
-            sources = [params[order[r]]]
-            if moments is not None:
-                sources += list(moments[order[r]])
-            for buf, src in zip((self.theta, self.m, self.v), sources):
-                for target, mat in zip(self._member_views(self._views(buf), r), src):
-                    self._pad_into(target, mat)
-            for target in self._member_views(self._views(self.lr), r):
+        self._best_views = self._views(self.best)
+        # backward needs the hidden W without their bias row, transposed: (n_l, width, fan_in)
+        self.W_t = [w[:, :-1, :].transpose(1, 2) for w in self.W[:-1]]
+
+    @classmethod
+    def start(
+        cls,
+        members: Sequence[_Member],
+        params: Sequence[Sequence[torch.Tensor]],
+        width: int,
+        n_in: int,
+        n_out: int,
+        dtype: torch.dtype,
+        device: torch.device,
+    ) -> "_Stack":
+        """A stack at its members' initial weights.
+
+        Parameters
+        ----------
+        params : sequence of list of Tensor
+            Per member (same order as ``members``), its ``depth + 1`` augmented matrices at
+            their true size (see :func:`_init_member`).
+        """
+        st = cls(members, width, n_in, n_out, dtype, device)
+        init = {m.index: p for m, p in zip(members, params)}
+        lr_views = st._views(st.lr)
+        for r, mem in enumerate(st.members):
+            for target, mat in zip(st._member_views(st.W, r), init[mem.index]):
+                _pad_into(target, mat.to(dtype=dtype, device=device))
+            for target in st._member_views(lr_views, r):
                 target.fill_(mem.lr)
-        self._step_t = torch.zeros((), dtype=torch.float32, device=device)  # fused Adam reads it
-        # one set of buffers and bound calls per batch size (a full and a last, smaller batch);
-        # each step gathers its rows into the batch buffers, so the calls never change
-        self._x_train, self._y_train = x_train, y_train
-        self._plans = {}
-        for size in batch_sizes:
-            x = torch.empty(size, n_in + 1, **kw)
-            y = torch.empty(size, n_out, **kw)
-            self._plans[size] = (x, y, _step_calls(self, _Buffers(self, size), x, y)[1])
-        self._val_buffers = _Buffers(self, len(x_val))
-        self._val_calls = _step_calls(self, self._val_buffers, x_val, y_val)[0]
-        self._y_val = y_val
+        torch.div(st.theta, st.lr, out=st.phi)  # every element belongs to a member: lr > 0
+        st.best.copy_(st.theta)
+        return st
+
+    def without(self, rows: Sequence[int]) -> "_Stack":
+        """This stack minus ``rows``: the others keep their weights, moments and best weights."""
+        gone = set(int(r) for r in rows)
+        keep = [r for r in range(self.n_members) if r not in gone]
+        new = _Stack([self.members[r] for r in keep], self.width, self.n_in, self.n_out, self.dtype, self.device)
+        # rows stay sorted deepest first, so a layer's kept rows are the kept r below its n_rows
+        layers = list(range(new.depth)) + [len(self._shapes) - 1]
+        rows_of = [torch.tensor([r for r in keep if r < self._shapes[l][0]], dtype=torch.long, device=self.device)
+                   for l in layers]
+        for buf_old, buf_new in ((self.theta, new.theta), (self.phi, new.phi), (self.m, new.m), (self.v, new.v),
+                                 (self.lr, new.lr), (self.best, new.best)):
+            old_views, new_views = self._views(buf_old), new._views(buf_new)
+            for l_new, (l_old, idx) in enumerate(zip(layers, rows_of)):
+                torch.index_select(old_views[l_old], 0, idx, out=new_views[l_new])
+        return new
 
     # -- layout ---------------------------------------------------------------------------
     def _views(self, flat: torch.Tensor) -> list[torch.Tensor]:
@@ -322,93 +389,193 @@ class _Stack:
     def _member_views(self, views: list[torch.Tensor], row: int) -> list[torch.Tensor]:
         """A member's padded augmented matrices: (fan_in_pad + 1, fan_out_pad) each."""
         depth = self.members[row].depth
-        return [views[l][row] for l in range(depth)] + [views[-1][row]]
-
-    @staticmethod
-    def _pad_into(target: torch.Tensor, mat: torch.Tensor) -> None:
-        # mat: (fan_in + 1, fan_out) true size, bias in its last row; target is wider/taller
-        fan_in, fan_out = mat.shape[0] - 1, mat.shape[1]
-        target[:fan_in, :fan_out].copy_(mat[:fan_in])
-        target[-1, :fan_out].copy_(mat[-1])
-
-    @staticmethod
-    def _unpad(view: torch.Tensor, fan_in: int, fan_out: int) -> torch.Tensor:
-        return torch.cat([view[:fan_in, :fan_out], view[-1:, :fan_out]], dim=0)
+        return [views[l][row] for l in range(depth)] + [views[-1][row].T]
 
     def _true_sizes(self, row: int) -> list[tuple[int, int]]:
         mem = self.members[row]
         fans = [self.n_in] + [mem.width] * mem.depth
         return [(fans[l], mem.width) for l in range(mem.depth)] + [(mem.width, self.n_out)]
 
-    def member_state(self, row: int) -> tuple[list[torch.Tensor], ...]:
-        """A member's parameters and Adam moments at their true size (copies)."""
-        sizes = self._true_sizes(row)
-        return tuple(
-            [self._unpad(v, fi, fo) for v, (fi, fo) in zip(self._member_views(self._views(buf), row), sizes)]
-            for buf in (self.theta, self.m, self.v)
-        )
-
     def member_snapshot(self, row: int) -> list[torch.Tensor]:
-        """Copies of a member's augmented matrices at their true size."""
+        """Copies of a member's current augmented matrices at their true size."""
         views = self._member_views(self.W, row)
-        if self.members[row].width == self.width:  # nothing padded: a plain copy
-            return [v.clone() for v in views]
-        return [self._unpad(v, fi, fo) for v, (fi, fo) in zip(views, self._true_sizes(row))]
+        return [_unpad(v, fi, fo) for v, (fi, fo) in zip(views, self._true_sizes(row))]
+
+    def member_best(self, row: int) -> list[torch.Tensor]:
+        """Copies of a member's augmented matrices at its best epoch, at their true size."""
+        views = self._member_views(self._best_views, row)
+        return [_unpad(v, fi, fo) for v, (fi, fo) in zip(views, self._true_sizes(row))]
+
+    def keep_best(self, improved: np.ndarray) -> None:
+        """Copy the current weights of the rows flagged in ``improved`` (n_members,) into ``best``."""
+        if improved.all():
+            self.best.copy_(self.theta)
+        elif improved.any():
+            # one masked copy per layer rather than one per member and matrix
+            mask = torch.from_numpy(np.ascontiguousarray(improved)).to(self.device).view(-1, 1, 1)
+            for w, best in zip(self.W, self._best_views):
+                torch.where(mask[: w.shape[0]], w, best, out=best)
+
+
+class _Grid:
+    """Every stack of a grid search trained in lockstep, one step of all of them at a time.
+
+    An epoch's shuffled training rows are gathered once for all stacks, the loss gradient is
+    one set of operations over the outputs of every member, and one multi-tensor fused Adam
+    call updates every stack: per step, only the layers cost operations per stack. The whole
+    epoch is bound once into a flat list of calls, rebound when a stack loses members.
+
+    Parameters
+    ----------
+    stacks : list of _Stack
+    x_train : Tensor of shape (n_train, n_in + 1)
+        Training inputs with a trailing column of ones.
+    y_train : Tensor of shape (n_train, n_out)
+    batches : list of (int, int)
+        Start and end of each step's rows within an epoch's order.
+    x_val : Tensor of shape (n_val, n_in + 1)
+    y_val : Tensor of shape (n_val, n_out)
+    out_weights : ndarray of shape (n_out,)
+        Loss weight of each output, summing to 1.
+    """
+
+    def __init__(
+        self,
+        stacks: Sequence[_Stack],
+        *,
+        x_train: torch.Tensor,
+        y_train: torch.Tensor,
+        batches: Sequence[tuple[int, int]],
+        x_val: torch.Tensor,
+        y_val: torch.Tensor,
+        out_weights: np.ndarray,
+    ):
+        self.stacks = list(stacks)
+        dtype, device = x_train.dtype, x_train.device
+        kw = dict(dtype=dtype, device=device)
+        n_out = y_train.shape[1]
+        self._x_train, self._y_train = x_train, y_train
+        self._X, self._Y = torch.empty_like(x_train), torch.empty_like(y_train)  # this epoch's rows, in order
+        self._batches = list(batches)
+        # every member's outputs in one buffer per batch size (a stack keeps its first rows when
+        # it shrinks; the rows of stopped members are computed on but never read)
+        self._base = list(np.cumsum([0] + [st.n_members for st in self.stacks])[:-1])
+        n_total = sum(st.n_members for st in self.stacks)
+        sizes = sorted({e - b for b, e in self._batches})
+        self._out = {s: torch.zeros(n_total, s, n_out, **kw) for s in sizes}
+        self._dout = {s: torch.zeros(n_total, s, n_out, **kw) for s in sizes}
+        # weighted L1 loss averaged over the batch: dL/dout = sign(out - y) * w / batch
+        # (sign(0) = 0, as autograd's abs)
+        self._grad_scale = {s: torch.as_tensor(out_weights / s, **kw) for s in sizes}
+        self._x_val = x_val
+        self._y_val = y_val.cpu().numpy().astype(np.float64)  # (n_val, n_out)
+        self._out_val = torch.zeros(n_total, len(x_val), n_out, **kw)
+        self._step_t = torch.zeros((), dtype=torch.float32, device=device)  # fused Adam reads it
+        self._one = torch.ones((), dtype=torch.float32, device=device)  # add_(1.0) is 3x slower
+        self._t = 0  # Adam steps taken (the unfused fallback's bias correction)
+        self._calls = [self._bind(i) for i in range(len(self.stacks))]
+        self._plan: list | None = None
+
+    # -- binding ----------------------------------------------------------------------------
+    def _bind(self, i: int) -> tuple[list[tuple[list, list]], list]:
+        """Stack ``i``'s forward and backward calls for every step of an epoch, and its validation."""
+        st, r0 = self.stacks[i], self._base[i]
+        rows = slice(r0, r0 + st.n_members)
+        per_size = {}
+        for size in self._out:
+            buf = _Buffers(st, size)
+            fwd, bwd = _pass_calls(st, buf, self._X[:size], self._out[size][rows], self._dout[size][rows])
+            per_size[size] = (buf, fwd, bwd)
+        steps = []
+        for b, e in self._batches:
+            # the step's rows are a view of the epoch's gathered rows: only the two calls that
+            # read the input differ between steps of one batch size
+            buf, fwd, bwd = per_size[e - b]
+            x_in = self._X[b:e].expand(st.n_rows[0], e - b, self._X.shape[1])
+            first = partial(torch.bmm, x_in, st.W[0], out=buf.z[0])
+            last = partial(torch.bmm, x_in.transpose(1, 2), buf.dz[0], out=st.gW[0])
+            steps.append(([first] + fwd[1:], bwd[:-1] + [last]))
+        val, _ = _pass_calls(st, _Buffers(st, len(self._x_val), backward=False), self._x_val, self._out_val[rows])
+        return steps, val
+
+    def _adam_calls(self) -> list:
+        if _fused_adam is None:
+            return [self._adam_unfused]
+        # Adam with a learning rate per member, in one kernel call for every stack: the kernel
+        # takes a single lr, so it steps phi = theta / lr with lr = 1 (phi -= m_hat / (sqrt(v_hat)
+        # + eps)), and theta = lr * phi follows, which is theta -= lr * m_hat / (...) up to
+        # rounding. That is 10 passes over the parameters per step instead of 12 for a step
+        # direction in a zeroed buffer scaled into theta, and a wide stack's step is memory
+        # bound; grouping the members' chunks by lr instead means ~80 tensors per call at
+        # ~2 us each. A weight with zero gradient gets a zero step: padding stays 0.
+        phi = [st.phi for st in self.stacks]
+        calls = [
+            partial(self._step_t.add_, self._one),
+            partial(
+                _fused_adam, phi, [st.grad for st in self.stacks], [st.m for st in self.stacks],
+                [st.v for st in self.stacks], [], [self._step_t] * len(phi),
+                lr=1.0, beta1=_BETA1, beta2=_BETA2, weight_decay=0.0, eps=_EPS, amsgrad=False, maximize=False,
+            ),
+        ]
+        return calls + [partial(torch.mul, st.phi, st.lr, out=st.theta) for st in self.stacks]
+
+    def _adam_unfused(self) -> None:
+        # same arithmetic as torch.optim.Adam (single-tensor path) with a per-element lr
+        self._t += 1
+        bc1 = 1.0 - _BETA1**self._t
+        bc2_sqrt = math.sqrt(1.0 - _BETA2**self._t)
+        for st in self.stacks:
+            g = st.grad
+            st.m.lerp_(g, 1.0 - _BETA1)
+            st.v.mul_(_BETA2).addcmul_(g, g, value=1.0 - _BETA2)
+            denom = torch.sqrt(st.v).div_(bc2_sqrt).add_(_EPS)
+            st.phi.addcdiv_(st.m, denom, value=-1.0 / bc1)
+            torch.mul(st.phi, st.lr, out=st.theta)
+
+    def _epoch_plan(self) -> list:
+        adam = self._adam_calls()
+        plan: list = []
+        for k, (b, e) in enumerate(self._batches):
+            out, dout = self._out[e - b], self._dout[e - b]
+            for steps, _ in self._calls:
+                plan += steps[k][0]
+            plan += [partial(torch.sub, out, self._Y[b:e], out=dout), dout.sign_, partial(dout.mul_, self._grad_scale[e - b])]
+            for steps, _ in self._calls:
+                plan += steps[k][1]
+            plan += adam
+        return plan
 
     # -- passes -----------------------------------------------------------------------------
-    def train_epoch(self, batches: Sequence[torch.Tensor]) -> None:
-        """One epoch of Adam steps of every member; ``batches`` holds each step's training rows."""
-        for rows in batches:
-            x, y, calls = self._plans[len(rows)]
-            torch.index_select(self._x_train, 0, rows, out=x)
-            torch.index_select(self._y_train, 0, rows, out=y)
-            for call in calls:
-                call()
-            self._adam()
-
-    def _adam(self) -> None:
-        self.step_count += 1
-        t = self.step_count
-        if _fused_adam is not None:
-            # Adam's step direction -m_hat / (sqrt(v_hat) + eps) for the whole buffer in one
-            # kernel call (lr = 1 on a zeroed scratch), then scaled by each member's own lr.
-            # The kernel takes one lr per call; grouping the members' chunks by lr instead
-            # means ~80 tensors per call at ~2 us each, which dominated the narrow stacks.
-            # A weight with zero gradient gets a zero step: the padding stays exactly 0.
-            self._step_t.fill_(t)
-            d = self._scratch
-            d.zero_()
-            _fused_adam(
-                [d], [self.grad], [self.m], [self.v], [], [self._step_t],
-                lr=1.0, beta1=_BETA1, beta2=_BETA2, weight_decay=0.0, eps=_EPS, amsgrad=False, maximize=False,
-            )
-            self.theta.addcmul_(d, self.lr)
-            return
-        # same arithmetic as torch.optim.Adam (single-tensor path) with a per-element lr
-        bc1 = 1.0 - _BETA1**t
-        bc2_sqrt = math.sqrt(1.0 - _BETA2**t)
-        g, d = self.grad, self._scratch
-        self.m.lerp_(g, 1.0 - _BETA1)
-        self.v.mul_(_BETA2).addcmul_(g, g, value=1.0 - _BETA2)
-        torch.sqrt(self.v, out=d)
-        d.div_(bc2_sqrt).add_(_EPS)
-        torch.div(self.m, d, out=d)
-        self.theta.addcmul_(d, self.lr, value=-1.0 / bc1)
-
-    def validation_mae(self) -> np.ndarray:
-        """Per-member, per-output MAE on the validation rows (scaled units), shape (n_members, n_out)."""
-        for call in self._val_calls:
+    def train_epoch(self, perm: torch.Tensor) -> None:
+        """One epoch of Adam steps of every member; ``perm`` orders the training rows."""
+        if self._plan is None:
+            self._plan = self._epoch_plan()
+        torch.index_select(self._x_train, 0, perm, out=self._X)
+        torch.index_select(self._y_train, 0, perm, out=self._Y)
+        for call in self._plan:
             call()
-        err = self._val_buffers.out.sub_(self._y_val).abs_()  # (n_members, n_val, n_out)
-        return err.mean(dim=1).cpu().numpy().astype(np.float64)
 
+    def validation_mae(self) -> list[np.ndarray]:
+        """Per stack, per-member, per-output MAE on the validation rows, each (n_members, n_out)."""
+        for _, val in self._calls:
+            for call in val:
+                call()
+        out = self._out_val.cpu().numpy()  # (n_total, n_val, n_out)
+        maes = []
+        for st, r0 in zip(self.stacks, self._base):
+            err = out[r0 : r0 + st.n_members].astype(np.float64) - self._y_val  # (n_members, n_val, n_out)
+            maes.append(np.abs(err, out=err).mean(axis=1))
+        return maes
 
-def _group_members(members: Sequence[_Member]) -> list[list[_Member]]:
-    """One stack per width: no padding. (Merging narrow widths into one padded stack halves
-    the operations per step but did not measurably speed up the grid: the narrow stacks run
-    longest and the padding costs as much as the saved calls.)"""
-    widths = dict.fromkeys(m.width for m in members)
-    return [[m for m in members if m.width == w] for w in widths]
+    def drop(self, i: int, rows: Sequence[int]) -> None:
+        """Take ``rows`` out of stack ``i`` (the stack goes when none is left)."""
+        st = self.stacks[i]
+        if len(rows) == st.n_members:
+            del self.stacks[i], self._base[i], self._calls[i]
+        else:
+            self.stacks[i] = st.without(rows)
+            self._calls[i] = self._bind(i)
+        self._plan = None
 
 
 @dataclass
@@ -443,23 +610,23 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
     tr, va = order.train_idx.to(device), order.val_idx.to(device)
     ones = torch.ones(len(Xt), 1, dtype=dtype, device=device)
     Xa = torch.cat([Xt, ones], dim=1)  # (n, n_in + 1): inputs with the bias input 1
-    batches = _batches(len(tr), cfg["batch_size"])
     weights = cfg["weights"]  # (n_out,), sums to 1
-    stack_kw: dict[str, Any] = dict(
-        n_in=n_in,
-        n_out=n_out,
-        out_weights=torch.as_tensor(weights, dtype=torch.float64),
-        x_train=Xa[tr],
-        y_train=Yt[tr],
-        batch_sizes={e - b for b, e in batches},
-        x_val=Xa[va],
-        y_val=Yt[va],
-        dtype=dtype,
-        device=device,
-    )
     members = [_Member(i, d, w, lr, _member_seed(base_seed, d, w)) for i, (d, w, lr) in enumerate(cfg["grid"])]
     # members differing only in learning rate start from the same weights (same seed)
     inits = {(m.depth, m.width): _init_member(n_in, n_out, m.depth, m.width, m.seed) for m in members}
+    # one stack per (padded) width: merging widths saves operations per step but pads the
+    # narrow members, which run longest, to the cost of the wide ones
+    groups: dict[int, list[_Member]] = {}
+    for m in members:
+        groups.setdefault(_stack_width(m.width), []).append(m)
+    stacks = [
+        _Stack.start(group, [inits[(m.depth, m.width)] for m in group], width, n_in, n_out, dtype, device)
+        for width, group in groups.items()
+    ]
+    grid = _Grid(
+        stacks, x_train=Xa[tr], y_train=Yt[tr], batches=_batches(len(tr), cfg["batch_size"]),
+        x_val=Xa[va], y_val=Yt[va], out_weights=weights,
+    )
     G, max_epochs, patience, tol = len(members), cfg["max_epochs"], cfg["patience"], cfg["tol"]
     res = _GridResult(
         best_loss=np.full(G, np.inf),
@@ -470,53 +637,34 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
         best_weights={},
     )
     wait = np.zeros(G, dtype=np.int64)
-    # every stack sees the same shuffles: drawn in order, on demand, kept for the next stacks
-    epoch_batches: list[list[torch.Tensor]] = []
-
-    def batches_of(epoch: int) -> list[torch.Tensor]:
-        while len(epoch_batches) < epoch:
-            perm = order.epoch().to(device)
-            epoch_batches.append([perm[b:e] for b, e in batches])
-        return epoch_batches[epoch - 1]
-
-    def train_stack(group: list[_Member]) -> None:
-        st = _Stack(group, [inits[(m.depth, m.width)] for m in group], None, **stack_kw)
-        for epoch in range(1, max_epochs + 1):
-            st.train_epoch(batches_of(epoch))
-            mae = st.validation_mae()  # (n_members, n_out)
+    for epoch in range(1, max_epochs + 1):
+        grid.train_epoch(order.epoch().to(device))
+        # backwards, so that a stack dropped from the grid does not shift the ones still to come
+        for i, mae in reversed(list(enumerate(grid.validation_mae()))):
+            st = grid.stacks[i]
+            idx = st.index
             loss = mae @ weights  # (n_members,)
-            stopped = set()
-            for row, mem in enumerate(st.members):
-                i = mem.index
-                res.n_epochs[i] = epoch
-                res.curves[i, epoch - 1] = loss[row]
-                if np.isfinite(loss[row]) and loss[row] < res.best_loss[i] - tol:
-                    res.best_loss[i], res.best_mae[i], res.best_epoch[i] = loss[row], mae[row], epoch
-                    res.best_weights[i] = st.member_snapshot(row)
-                    wait[i] = 0
-                else:
-                    wait[i] += 1
-                # a diverged member (NaN/inf) cannot recover: stop it at once
-                if wait[i] >= patience or not np.isfinite(loss[row]):
-                    stopped.add(row)
-            if len(stopped) == st.n_members:
-                return
-            if stopped:
-                # rebuild without the stopped members (costs ~2 ms, about one epoch of a narrow
-                # stack); a wide stack's step time is proportional to the members it holds
-                keep = [r for r in range(st.n_members) if r not in stopped]
-                states = [st.member_state(r) for r in keep]
-                st = _Stack(
-                    [st.members[r] for r in keep],
-                    [p for p, _, _ in states],
-                    [(m, v) for _, m, v in states],
-                    step=st.step_count,
-                    **stack_kw,
-                )
-
-    with torch.no_grad():
-        for group in _group_members(members):
-            train_stack(group)
+            res.n_epochs[idx] = epoch
+            res.curves[idx, epoch - 1] = loss
+            finite = np.isfinite(loss)
+            improved = finite & (loss < res.best_loss[idx] - tol)
+            better = idx[improved]
+            res.best_loss[better], res.best_mae[better], res.best_epoch[better] = loss[improved], mae[improved], epoch
+            wait[idx] = np.where(improved, 0, wait[idx] + 1)
+            st.keep_best(improved)
+            # a diverged member (NaN/inf) cannot recover: stop it at once
+            stopped = np.flatnonzero((wait[idx] >= patience) | ~finite)
+            for r in stopped:
+                if np.isfinite(res.best_loss[idx[r]]):
+                    res.best_weights[int(idx[r])] = st.member_best(int(r))
+            if len(stopped):
+                grid.drop(i, stopped)
+        if not grid.stacks:
+            break
+    for st in grid.stacks:  # still running at max_epochs
+        for r in range(st.n_members):
+            if np.isfinite(res.best_loss[st.index[r]]):
+                res.best_weights[int(st.index[r])] = st.member_best(r)
     return res
 
 
@@ -840,7 +988,9 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
                 f"X has {n} rows: too few for validation_fraction={cfg['fraction']} (no training rows left)"
             )
         t0 = time.perf_counter()
-        with _torch_cpu_settings(self.n_threads):
+        # inference mode: no autograd bookkeeping at all, which makes each of the many small
+        # tensor operations of a step ~30 % cheaper than under no_grad
+        with _torch_cpu_settings(self.n_threads), torch.inference_mode():
             res = _train_grid(Xs, Ys, order, base_seed, cfg)
         self.fit_time_ = time.perf_counter() - t0
         best_loss, best_weights = res.best_loss, res.best_weights
