@@ -629,7 +629,9 @@ class DMP(PrimitiveGains):
         A caller pays only for what it uses: ``fields`` computes only the quantities named,
         ``dtype=np.float32`` halves the memory written, and ``out=`` writes into the caller's
         arrays (no allocation, and no first touch of fresh memory, which is slow on virtual
-        machines). Without any of the three the result is the historical one, bit for bit.
+        machines). Without any of the three the result is the full float64 roll-out
+        (a single one computed by matrix-vector products: within a few ulps of the motion's scale
+        of the batched product).
 
         Parameters
         ----------

@@ -521,7 +521,8 @@ class TDMP:
 
         ``fields``, ``dtype`` and ``out`` are those of :meth:`DMP.rollout`: only the named
         quantities, in float64 or float32, into C-contiguous (or the caller's) arrays of the
-        result's shape; without them the result is the historical one, bit for bit.
+        result's shape; without them the result is the full float64 roll-out, as
+        :meth:`DMP.rollout` gives it.
         """
         x0, g, batch = self._landmarks(start, goal)
         S = self._transforms(x0, g)  # (n_batch, n_dims, n_dims)
