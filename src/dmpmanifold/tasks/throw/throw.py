@@ -44,6 +44,7 @@ from typing import Mapping
 
 import numpy as np
 
+from ...dmp.tdmp import TDMP, _similarity_unit_floats, similarity_transforms
 from ..._validation import as_float_array, check_size, positive_float, positive_int, real_float
 from .columns import META_BOX
 from ..._limits import MAX_BASIS_FUNCTIONS, MAX_OPERATOR_ENTRIES
@@ -295,8 +296,6 @@ class ThrowingTask:
     @cached_property
     def tdmp(self):
         """The TDMP holding the typical throw (built once)."""
-        from ...dmp.tdmp import TDMP
-
         c = self.config
         times = np.arange(0.0, c.tau_s + 0.5 * c.dt_s, c.dt_s)  # (n_steps,)
         return TDMP(times, typical_throw(times, c), n_basis=c.n_basis, K=c.K, D=c.D, tau=c.tau_s)
@@ -341,8 +340,6 @@ class ThrowingTask:
         The task's TDMP uses the similarity transform, the one under which every throw
         releases at the typical release time (the release model relies on it).
         """
-        from ...dmp.tdmp import similarity_transforms
-
         return similarity_transforms(self._typical_delta, goal_m - self.start_m)
 
     @cached_property
@@ -361,8 +358,6 @@ class ThrowingTask:
     @cached_property
     def _typical_unit(self) -> tuple:
         """Unit vector and norm of the typical displacement, the start, and the scalar transform."""
-        from ...dmp.tdmp import _similarity_unit_floats
-
         ax, ay, az = self._typical_delta.tolist()
         a_norm = math.sqrt(ax * ax + ay * ay + az * az)  # as _similarity_one_3d_floats computes them
         return (ax / a_norm, ay / a_norm, az / a_norm, a_norm, *self.start_m.tolist(), _similarity_unit_floats)
