@@ -91,8 +91,11 @@ MAX_INPUT_ABS: float = 1e100
 _MAX_WEIGHT = 1e12
 
 # threshold_backward(grad, x, 0) is ReLU's backward (grad where x > 0, else 0) in one kernel
-# writing into a preallocated buffer; torch.where / a boolean multiply are several times slower
-_relu_backward = torch.ops.aten.threshold_backward.grad_input._op
+# writing into a preallocated buffer; torch.where / a boolean multiply are several times slower.
+# The overload's raw ``_op`` skips the dispatcher's Python wrapper (~40 % of the call); it is
+# private, so a torch without it gets the public overload, which computes the same.
+_relu_backward = getattr(torch.ops.aten.threshold_backward.grad_input, "_op",
+                         torch.ops.aten.threshold_backward.grad_input)
 
 # Adam in one pass over memory (the kernel behind torch.optim.Adam(fused=True)); the unfused
 # fallback below does the same arithmetic in eight passes, which is ~3x slower at our sizes
