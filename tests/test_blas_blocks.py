@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from threadpoolctl import threadpool_limits
 
 import dmpmanifold._blas as blas
 from dmpmanifold.dmp import DMP, minimum_jerk_arc
+from dmpmanifold.dmp.dmp import least_squares_solver
 
 
 @pytest.fixture
@@ -66,3 +68,13 @@ def test_large_float32_rollout_equals_the_unblocked_one(monkeypatch):
     one_call = dmp.rollout(goal=goals, fields=("position",), dtype=np.float32).position
     scale = float(np.abs(one_call).max())
     assert np.abs(blocked.astype(np.float64) - one_call).max() <= 2 * np.finfo(np.float32).eps * scale
+
+
+def test_fit_solver_is_the_same_whatever_the_blas_thread_count():
+    design = np.random.default_rng(4).standard_normal((5001, 30))
+    with threadpool_limits(limits=2, user_api="blas"):
+        two = least_squares_solver(design)
+        assert blas.blas_threads() <= 2  # restored after the solver's own single thread
+    with threadpool_limits(limits=1, user_api="blas"):
+        one = least_squares_solver(design)
+    assert np.array_equal(one, two)

@@ -459,8 +459,11 @@ def test_throw_ik_through_the_robot_model_equals_the_recorded_reference():
 
     roll = default_task().motion(np.array([0.5, 0.6, 0.7]), np.radians([-45.0, 8.0, 45.0]), np.array([0.4, 0.9, 1.4]))
     traj = A.joint_trajectory(roll.t, roll.position, L)
+    # the motion itself is the typical throw's fit: ill-conditioned (cond ~2e5), so summing
+    # L r in another order moves it by ~1e-13 m (2026-12-23, matrix-vector products); 1e-12 rad
+    # still catches any change of the kinematics or the motion
     for b, k, qq in _REFERENCE_THROW:
-        np.testing.assert_allclose(traj.q[b, k], qq, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(traj.q[b, k], qq, rtol=0, atol=1e-12)
 
 
 def test_fixed_orientation_is_a_law_like_its_rotations():

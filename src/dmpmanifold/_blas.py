@@ -15,6 +15,7 @@ rows only.
 from __future__ import annotations
 
 import threading
+from typing import Any
 
 import numpy as np
 from threadpoolctl import ThreadpoolController
@@ -40,6 +41,17 @@ def blas_threads() -> int:
     """The number of threads the BLAS may use now (1 when no BLAS is found)."""
     counts = [lib.num_threads for lib in _blas().lib_controllers if lib.user_api == "blas"]
     return max(counts, default=1)
+
+
+def single_thread() -> Any:
+    """A context in which the BLAS runs on one thread.
+
+    For factorisations whose last bits would otherwise depend on the thread count (LAPACK's
+    SVD splits its inner products across threads: a DMP's fit solver differed at round-off
+    between 1 and 2 OpenBLAS threads on an AMD EPYC), so that the same inputs give the same
+    numbers in a study worker pinned to one thread and in a user's process.
+    """
+    return _blas().limit(limits=1, user_api="blas")
 
 
 def matmul_rows_into(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:

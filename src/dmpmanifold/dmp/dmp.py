@@ -27,6 +27,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._blas import single_thread
 from .._validation import (
     ModelFields,
     as_float_array,
@@ -182,10 +183,11 @@ def least_squares_solver(design: np.ndarray, ridge: float = 0.0) -> np.ndarray:
     -------
     ndarray, shape (n_basis, n_samples)
     """
-    if ridge == 0.0:
-        return np.linalg.pinv(design)
-    gram = design.T @ design + ridge * np.eye(design.shape[1])
-    return np.linalg.solve(gram, design.T)
+    with single_thread():  # the same solver, to the last bit, whatever the BLAS's thread count
+        if ridge == 0.0:
+            return np.linalg.pinv(design)
+        gram = design.T @ design + ridge * np.eye(design.shape[1])
+        return np.linalg.solve(gram, design.T)
 
 
 def trajectory_solver(op: RolloutOperator, ridge: float = 0.0) -> np.ndarray:
