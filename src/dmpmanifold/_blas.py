@@ -64,12 +64,11 @@ def matmul_rows_into(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
     out : ndarray, shape (n, m), C-contiguous, of A's and B's dtype
     """
     n = A.shape[0]
-    row_bytes = out.shape[1] * out.itemsize
-    workers = blas_threads() if out.nbytes >= MIN_BLOCKED_BYTES else 1
-    rows = max(1, BLOCK_BYTES // max(row_bytes, 1))
+    rows = max(1, BLOCK_BYTES // max(out.shape[1] * out.itemsize, 1))
     if out.nbytes < MIN_BLOCKED_BYTES or n < 4 * rows:
         np.matmul(A, B, out=out)
         return
+    workers = blas_threads()
     # contiguous shares of whole blocks, one per worker thread
     starts = np.linspace(0, n // rows, workers + 1).astype(int) * rows
     starts[-1] = n

@@ -448,7 +448,7 @@ def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
     """Roll out ``theta`` (from :func:`stack_parameters`) through ``op``: one batched GEMM for all three quantities.
 
     A single roll-out of up to three dimensions is instead one matrix-vector product per
-    dimension and quantity (:func:`matvec_rows`: faster, and never threaded).
+    dimension and quantity (:func:`matvec_rows`: faster for so few rows).
 
     Parameters
     ----------
@@ -488,9 +488,10 @@ def matvec_rows(rows: np.ndarray, stack: np.ndarray) -> np.ndarray:
 
     Why not one GEMM per matrix: for a few rows OpenBLAS's GEMM runs its edge kernels, a few
     GFLOP/s (8 GB/s of operator read), while a matrix-vector product streams the matrix near
-    memory speed and stays on the calling thread (a threaded small product on a loaded
-    machine can stall for milliseconds). Each product sums in another order than the GEMM:
-    the result agrees with it to a few ulps.
+    memory speed (padding the rows to 4 makes the GEMM fast only by threading it, and a
+    threaded small product on a loaded machine can stall for milliseconds). Each product sums
+    in another order than the GEMM: the result agrees with it to a few ulps, and it was the
+    same on 1 and 2 OpenBLAS threads where checked (2026-12-23).
 
     Parameters
     ----------

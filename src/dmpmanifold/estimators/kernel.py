@@ -844,9 +844,9 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         except AttributeError:
             check_is_fitted(self, "theta_")
             raise
-        if len(x) != len(self._lo) or not all(math.isfinite(v) for v in x):
-            if len(x) != len(self._lo):
-                raise ValidationError(f"x must hold {len(self._lo)} numbers, got {len(x)}")
+        if len(x) != len(self._lo):
+            raise ValidationError(f"x must hold {len(self._lo)} numbers, got {len(x)}")
+        if not all(math.isfinite(v) for v in x):
             raise ValidationError("x contains NaN or infinite value(s)")
         if plan is None:
             return self.predict_one(np.asarray(x, dtype=np.float64)).tolist()
