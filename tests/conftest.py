@@ -1,5 +1,6 @@
 import errno
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -57,20 +58,46 @@ def dmpmanifold_command() -> list[str]:
     return [str(exe)] if exe.is_file() else [sys.executable, "-m", "dmpmanifold"]
 
 
+def _once_per_run(tmp_path_factory, name: str, make) -> Path:
+    """``make(folder)`` once for the whole test run; returns the folder.
+
+    Under pytest-xdist each worker process has its own session, so a session fixture would
+    be built once per worker: the first worker builds it in the run's shared temporary folder
+    (behind a file lock) and the others wait for it and reuse it. Without xdist: a new folder.
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        folder = tmp_path_factory.mktemp(name)
+        make(folder)
+        return folder
+    from filelock import FileLock
+
+    shared = tmp_path_factory.getbasetemp().parent  # the same for every worker of this run
+    folder, done = shared / name, shared / f"{name}.done"
+    with FileLock(str(shared / f"{name}.lock")):
+        if not done.exists():
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir()
+            make(folder)
+            done.touch()
+    return folder
+
+
 @pytest.fixture(scope="session")
 def quick_report(tmp_path_factory):
     """``dmpmanifold reproduce --quick --out report`` as the README has it: a subprocess in a
     fresh working folder with the relative output folder. Returns the report folder
-    (shared by the tests that read a quick report; copy it before changing it). Runs under
-    umask 022, so everything in it must be readable by others (0644 files, 0755 folders)."""
-    cwd = tmp_path_factory.mktemp("readme")
-    proc = subprocess.run(
-        dmpmanifold_command() + ["reproduce", "--quick", "--out", "report", "--no-progress"],
-        cwd=cwd, capture_output=True, text=True, timeout=1200, preexec_fn=lambda: os.umask(0o022),
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "report written to report/index.html" in proc.stdout
-    return cwd / "report"
+    (shared by the tests that read a quick report, across xdist workers too; copy it before
+    changing it). Runs under umask 022, so everything in it must be readable by others
+    (0644 files, 0755 folders)."""
+    def make(cwd: Path) -> None:
+        proc = subprocess.run(
+            dmpmanifold_command() + ["reproduce", "--quick", "--out", "report", "--no-progress"],
+            cwd=cwd, capture_output=True, text=True, timeout=1200, preexec_fn=lambda: os.umask(0o022),
+        )
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        assert "report written to report/index.html" in proc.stdout
+
+    return _once_per_run(tmp_path_factory, "readme", make) / "report"
 
 
 @pytest.fixture(scope="session")
@@ -93,8 +120,6 @@ def fitted_throw_folder(tmp_path_factory):
 
 def copy_fitted_throw_folder(src: Path, dst: Path) -> Path:
     """``train.csv`` and ``model`` of :func:`fitted_throw_folder` copied into ``dst`` (returned)."""
-    import shutil
-
     dst.mkdir(parents=True, exist_ok=True)
     shutil.copy2(src / "train.csv", dst / "train.csv")
     shutil.copytree(src / "model", dst / "model")

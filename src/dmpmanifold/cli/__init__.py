@@ -20,6 +20,7 @@ import sys
 from typing import Sequence
 
 from .. import __version__
+from .._interrupt import Terminated, install as install_signal_handlers, interrupted
 from ..errors import DmpManifoldError
 
 # order = order in --help; each is dmpmanifold.cli.<name>
@@ -28,10 +29,6 @@ SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "a
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT
 EXIT_TERMINATED = 143  # 128 + SIGTERM
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM turned into an exception, so that it unwinds like Ctrl-C (cleanup runs)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -62,10 +59,6 @@ def os_error_text(exc: OSError) -> str:
 
 _POOL_KILLED = False
 """Set when an interrupt killed joblib's process pool (see :func:`console_main`)."""
-
-
-def _on_sigterm(signum: int, frame: object) -> None:
-    raise Terminated()
 
 
 def _kill_workers() -> None:
@@ -120,11 +113,9 @@ def _one_line(text: str) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
     prog = "dmpmanifold"
-    previous = None
-    try:
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    except ValueError:  # not the main thread (e.g. called from a worker thread): keep the default
-        previous = None
+    # the handlers record the signal too: an interrupt raised inside a __del__ or a GC callback
+    # is swallowed by the interpreter, and the recorded one still ends the command (130 / 143)
+    restore_signal_handlers = install_signal_handlers()
     try:
         parser = build_parser()
         try:
@@ -135,7 +126,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return 1
         prog = f"dmpmanifold {args.command}"
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        swallowed = interrupted()
+        if swallowed is not None:
+            raise swallowed()
+        return status
     except (DmpManifoldError, ValueError) as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USER_ERROR
@@ -154,8 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        restore_signal_handlers()
 
 
 def console_main() -> None:

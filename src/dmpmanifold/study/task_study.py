@@ -49,6 +49,7 @@ from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
 
+from .._interrupt import raise_if_interrupted
 from ..core.evaluation import parameter_errors
 from ..core.executor import Executor, execute_table
 from ..core.spaces import ParameterSpace
@@ -385,6 +386,7 @@ class _Units:
                 self.cache.put(name, key, out)
                 results[item] = out
                 bar.update(1)
+                raise_if_interrupted()  # a Ctrl-C swallowed in a __del__ stops here (dmpmanifold._interrupt)
         bar.close()
         return results
 

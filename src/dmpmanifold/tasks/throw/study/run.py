@@ -11,6 +11,7 @@ import numpy as np
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
+from ...._interrupt import raise_if_interrupted
 from ...._json import to_jsonable
 from ....study.cache import StepCache
 from .config import StudyConfig
@@ -65,6 +66,7 @@ def _run_units(
             cache.put(name, key, out)
             results[item] = out
             bar.update(1)
+            raise_if_interrupted()  # a Ctrl-C swallowed in a __del__ stops here (dmpmanifold._interrupt)
     bar.close()
     return results
 
