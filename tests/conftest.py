@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from filelock import FileLock
 
 # MuJoCo fixes its GL backend at first import: headless rendering needs EGL chosen first.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -69,8 +70,6 @@ def _once_per_run(tmp_path_factory, name: str, make) -> Path:
         folder = tmp_path_factory.mktemp(name)
         make(folder)
         return folder
-    from filelock import FileLock
-
     shared = tmp_path_factory.getbasetemp().parent  # the same for every worker of this run
     folder, done = shared / name, shared / f"{name}.done"
     with FileLock(str(shared / f"{name}.lock")):
