@@ -70,3 +70,25 @@ def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, 
     assert not (tmp_path / "r" / "index.html").exists()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_a_mujoco_data_set_stops_after_the_throw_whose_interrupt_was_swallowed(tmp_path, monkeypatch, capsys):
+    import dmpmanifold.tasks.throw.engine.sim as sim
+
+    calls = []
+    real = sim._execute
+
+    def execute(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            _SignalInDel(signal.SIGINT)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sim, "_execute", execute)
+    monkeypatch.chdir(tmp_path)
+    code = main(["dataset", "--member", "single", "--flight", "mujoco", "--design", "factorial", "--q", "2",
+                 "--out", "d.csv", "--jobs", "1"])
+    assert code == 130
+    assert capsys.readouterr().err.strip().endswith("dmpmanifold dataset: interrupted")
+    assert len(calls) == 1, "the data set went on after the interrupt"
+    assert not (tmp_path / "d.csv").exists()

@@ -71,6 +71,7 @@ from typing import Any, Literal, Sequence
 
 import numpy as np
 
+from ...._interrupt import raise_if_interrupted
 from ...._distributed import cluster_threads, task_chunks
 from ...._validation import as_float_array, positive_float
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
@@ -990,6 +991,7 @@ def _run_chunk_1thread(
                 if options["on_unreachable"] == "raise":
                     raise
                 out.append(str(exc))
+            raise_if_interrupted()  # a Ctrl-C swallowed in a MuJoCo or torch __del__ stops here
     return out
 
 
