@@ -20,6 +20,17 @@ from dmpmanifold.cli import main
 pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 
 
+@pytest.fixture
+def kills(monkeypatch):
+    """The CLI's worker kill, recorded instead of done: in-process, a real kill would take this
+    test process's own joblib pool (and loky's resource tracker) with it, and a later test in
+    the process would meet a relaunched tracker; tests/test_cli_bad_inputs.py checks the kill
+    in a subprocess."""
+    calls = []
+    monkeypatch.setattr(cli, "_kill_workers", lambda: calls.append(True))
+    return calls
+
+
 class _SignalInDel:
     """Sends ``sig`` to this process from its ``__del__``: the handler's exception is ignored."""
 
@@ -43,10 +54,13 @@ def test_a_signal_swallowed_in_a_del_is_recorded_and_raised_again(sig, exc):
     finally:
         restore()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert _interrupt.interrupted() is None  # forgotten: a later library call runs normally
+    _interrupt.raise_if_interrupted()
 
 
 @pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
-def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, monkeypatch, capsys, sig, status, word):
+def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, monkeypatch, capsys, kills, sig, status,
+                                                                     word):
     calls = []
     real = steps.unit_kernels
 
@@ -57,10 +71,6 @@ def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, 
         return real(*args, **kwargs)
 
     monkeypatch.setattr(steps, "unit_kernels", unit)
-    # in-process, a real kill would take this test process's own joblib pool (and loky's
-    # resource tracker) with it; tests/test_cli_bad_inputs.py checks the kill in a subprocess
-    kills = []
-    monkeypatch.setattr(cli, "_kill_workers", lambda: kills.append(True))
     monkeypatch.chdir(tmp_path)
     code = main(["reproduce", "--quick", "--out", "r", "--jobs", "1", "--no-progress"])
     assert code == status
@@ -70,9 +80,10 @@ def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, 
     assert not (tmp_path / "r" / "index.html").exists()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert _interrupt.interrupted() is None
 
 
-def test_a_mujoco_data_set_stops_after_the_throw_whose_interrupt_was_swallowed(tmp_path, monkeypatch, capsys):
+def test_a_mujoco_data_set_stops_after_the_throw_whose_interrupt_was_swallowed(tmp_path, monkeypatch, capsys, kills):
     import dmpmanifold.tasks.throw.engine.sim as sim
 
     calls = []
@@ -92,3 +103,4 @@ def test_a_mujoco_data_set_stops_after_the_throw_whose_interrupt_was_swallowed(t
     assert capsys.readouterr().err.strip().endswith("dmpmanifold dataset: interrupted")
     assert len(calls) == 1, "the data set went on after the interrupt"
     assert not (tmp_path / "d.csv").exists()
+    assert kills == [True]

@@ -35,7 +35,8 @@ def _on_sigterm(signum: int, frame: FrameType | None) -> None:
 
 
 def install() -> Callable[[], None]:
-    """Install the recording SIGINT and SIGTERM handlers; returns a function restoring the old ones.
+    """Install the recording SIGINT and SIGTERM handlers; returns a function restoring the old
+    ones and forgetting the recorded signals.
 
     Outside the main thread (``signal`` refuses there) nothing is installed and the returned
     function does nothing.
@@ -50,6 +51,8 @@ def install() -> Callable[[], None]:
     def restore() -> None:
         signal.signal(signal.SIGINT, old_int)
         signal.signal(signal.SIGTERM, old_term)
+        # a later direct library call (not through the CLI) must not meet this command's signal
+        _PENDING.clear()
 
     return restore
 
