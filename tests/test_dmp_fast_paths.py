@@ -7,7 +7,7 @@ import pytest
 
 from dmpmanifold._validation import as_float_array, as_float_array_fast, finite_within, positive_float_fast
 from dmpmanifold.dmp import DMP, TDMP, minimum_jerk_arc
-from dmpmanifold.dmp.dmp import MAX_COORDINATE
+from dmpmanifold.dmp.dmp import MAX_COORDINATE, _residual_rows, trajectory_residual
 from dmpmanifold.dmp.operator import apply_operator, matvec_rows, stack_parameters
 from dmpmanifold.errors import ValidationError
 
@@ -105,6 +105,17 @@ def test_default_roll_out_agrees_with_the_stacked_gemm(demo):
     for k, q in enumerate((r.position, r.velocity, r.acceleration)):
         assert q.shape == (op.n_steps, 3) and not q.flags.c_contiguous  # the historical layout
         assert float(np.abs(q.T - ref[k]).max()) <= 8 * EPS * float(np.abs(ref[k]).max())
+
+
+@pytest.mark.parametrize("shift", [0.0, 100.0])
+def test_the_fits_residual_is_the_documented_trajectory_residual(demo, shift):
+    t, y = demo
+    y = y + shift
+    d = DMP(3, 30, 150.0, 24.9, tau=5.0)
+    op = d._demo_operator(t - t[0])
+    rows = _residual_rows(op, y, y[0], y[-1])
+    assert rows.shape == (3, len(t)) and rows.flags.c_contiguous
+    assert np.array_equal(rows, trajectory_residual(op, y, y[0], y[-1]).T)  # the same floats
 
 
 @pytest.mark.parametrize("shift", [0.0, 100.0])

@@ -261,6 +261,19 @@ def trajectory_residual(op: RolloutOperator, positions: np.ndarray, start: np.nd
     return (positions - x0) - pg * (np.asarray(goal)[..., None, :] - x0)
 
 
+def _residual_rows(op: RolloutOperator, y: np.ndarray, x0: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """:func:`trajectory_residual` of one demo ``y`` (n_steps, n_dims), laid out (n_dims, n_steps).
+
+    The same floats, element by element; every loop runs along time (the (n_steps, 3) layout
+    makes numpy loop 3 values at a time, ~4x slower), and the transposing copy and the
+    subtraction of ``x0`` are one pass.
+    """
+    r = np.empty((y.shape[1], y.shape[0]))  # a contiguous row per dimension
+    np.subtract(y.T, x0[:, None], out=r)
+    r -= np.multiply.outer(g - x0, op.PT[0, 1])
+    return r
+
+
 # --------------------------------------------------------------------------- the class
 
 
@@ -536,12 +549,7 @@ class DMP(PrimitiveGains):
         if method == "trajectory":
             op = self._uniform_demo_operator(duration, n, step_min, step_max)
             L = self._cached_solver(op)
-            # trajectory_residual laid out (n_dims, n): every loop runs along time (the (n, 3)
-            # layout makes numpy loop 3 values at a time, ~4x slower), and the transposing
-            # copy and the subtraction of x0 are one pass
-            r = np.empty((self._n_dims, n))  # (n_dims, n), a contiguous row per dimension
-            np.subtract(y.T, x0[:, None], out=r)
-            r -= np.multiply.outer(g - x0, op.PT[0, 1])
+            r = _residual_rows(op, y, x0, g)  # (n_dims, n)
             if self._n_dims <= _MATVEC_MAX_ROWS:
                 # a matrix-vector product per dimension: ~2x faster than the skinny GEMM
                 # (30 x n) @ (n x 3), whose OpenBLAS edge kernels run far below memory speed
