@@ -199,11 +199,15 @@ def test_mixed_width_stack_pads_exactly():
     np.testing.assert_allclose(padded.validation_mae()[0][0], mae_alone[1][0], rtol=1e-9)
     # and the padding is still exactly zero
     st = mixed.stacks[0]
-    assert st.width == 9
     narrow_row = [m.width for m in st.members].index(5)
     w_hidden = st.W[1][narrow_row]  # (9 + 1, 9)
     assert torch.count_nonzero(w_hidden[5:9]) == 0 and torch.count_nonzero(w_hidden[:, 5:]) == 0
     assert torch.count_nonzero(padded.stacks[0].W[2][0][9:12]) == 0
+
+
+def test_narrow_stacks_are_padded_to_a_multiple_of_4_and_wide_ones_left_alone():
+    assert [dnn._stack_width(w) for w in (1, 4, 5, 9, 10, 12, 13, 15)] == [4, 4, 8, 12, 12, 12, 16, 16]
+    assert [dnn._stack_width(w) for w in (16, 20, 32, 64)] == [16, 20, 32, 64]
 
 
 def test_stack_without_a_member_keeps_the_others_state():

@@ -415,7 +415,7 @@ class _Stack:
             self.best.copy_(self.theta)
         elif improved.any():
             # one masked copy per layer rather than one per member and matrix
-            mask = torch.from_numpy(np.ascontiguousarray(improved)).to(self.device).view(-1, 1, 1)
+            mask = torch.from_numpy(improved).to(self.device).view(-1, 1, 1)
             for w, best in zip(self.W, self._best_views):
                 torch.where(mask[: w.shape[0]], w, best, out=best)
 
@@ -639,7 +639,13 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
         curves=np.full((G, max_epochs), np.nan),
         best_weights={},
     )
-    wait = np.zeros(G, dtype=np.int64)
+
+    def keep_members(st: _Stack, rows: Sequence[int]) -> None:
+        # the best weights of members that ever had a finite validation loss
+        for r in rows:
+            if np.isfinite(res.best_loss[st.index[r]]):
+                res.best_weights[int(st.index[r])] = st.member_best(int(r))
+
     for epoch in range(1, max_epochs + 1):
         grid.train_epoch(order.epoch().to(device))
         # backwards, so that a stack dropped from the grid does not shift the ones still to come
@@ -653,21 +659,17 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
             improved = finite & (loss < res.best_loss[idx] - tol)
             better = idx[improved]
             res.best_loss[better], res.best_mae[better], res.best_epoch[better] = loss[improved], mae[improved], epoch
-            wait[idx] = np.where(improved, 0, wait[idx] + 1)
             st.keep_best(improved)
-            # a diverged member (NaN/inf) cannot recover: stop it at once
-            stopped = np.flatnonzero((wait[idx] >= patience) | ~finite)
-            for r in stopped:
-                if np.isfinite(res.best_loss[idx[r]]):
-                    res.best_weights[int(idx[r])] = st.member_best(int(r))
+            # epochs since the last gain (best_epoch starts at 0); a diverged member (NaN/inf)
+            # cannot recover: stop it at once
+            stopped = np.flatnonzero((epoch - res.best_epoch[idx] >= patience) | ~finite)
+            keep_members(st, stopped)
             if len(stopped):
                 grid.drop(i, stopped)
         if not grid.stacks:
             break
     for st in grid.stacks:  # still running at max_epochs
-        for r in range(st.n_members):
-            if np.isfinite(res.best_loss[st.index[r]]):
-                res.best_weights[int(st.index[r])] = st.member_best(r)
+        keep_members(st, range(st.n_members))
     return res
 
 
