@@ -198,10 +198,10 @@ def main(argv: list[str] | None = None) -> None:
     ok = ~batch.refused
     r0, a0, h0 = r[ok][0], a[ok][0], h[ok][0]
 
-    t_plan = median_time(lambda: adapter.plan(r0, a0, h0), 500)
     plan_vs_limit(adapter, r0, a0, h0)
     if args.limit_only:
         return
+    t_plan = median_time(lambda: adapter.plan(r0, a0, h0), 500)
     t_refine = median_time(lambda: adapter.plan(r0, a0, h0, refine=3), 200)
     t_joints = median_time(lambda: adapter.plan(r0, a0, h0).joint_trajectory, 20)
     print(f"plan() Cartesian (map + S W + 5001 x 3 pos/vel/acc): {t_plan * 1e3:.3f} ms median "

@@ -103,16 +103,20 @@ def test_training_targets_on_the_edge_decide_like_plan_many(model, monkeypatch):
     r, a, h = X[:, 0], np.deg2rad(X[:, 1]), X[:, 2]
     batch = adapter.plan_many(r, a, h, on_refusal="flag")
     assert batch.refused.any() and not batch.refused.all()
+    spy = Spy(adapter)
+    monkeypatch.setattr(adapter, "_plan_batched", spy)
     for i in range(len(r)):
         args = (float(r[i]), float(a[i]), float(h[i]))
+        calls = spy.calls
         if batch.refused[i]:
-            with pytest.raises(Exception) as fast:
+            # the scalar path does not word refusals: plan_many does, so they are its own
+            with pytest.raises(ValueError):
                 adapter.plan(*args)
-            with pytest.raises(Exception) as ref:
-                adapter._plan_batched(*args)
-            assert type(fast.value) is type(ref.value) and str(fast.value) == str(ref.value)
+            assert spy.calls == calls + 1
         else:
-            _assert_same_plan(adapter.plan(*args), adapter._plan_batched(*args))
+            p = adapter.plan(*args)
+            assert spy.calls == calls  # accepted on the scalar path
+            _assert_same_plan(p, spy._orig(*args))
 
 
 def test_a_target_at_a_bound_goes_to_plan_many(model, monkeypatch):
@@ -140,27 +144,34 @@ def test_a_target_at_a_bound_goes_to_plan_many(model, monkeypatch):
     ((3.0, 0.0, 0.9), {}), ((0.9, np.deg2rad(85), 0.9), {}), ((0.9, 0.0, 2.5), {}), ((1e300, 0.0, 0.9), {}),
     ((1.0, 0.1, 0.9), {"refine": -1}), ((1.0, 0.1, 0.9), {"refine": 1.5}), ((1.0, 0.1, 0.9), {"refine": 99}),
 ])
-def test_refusals_are_those_of_plan_many(model, args, kwargs):
+def test_refusals_are_those_of_plan_many(model, args, kwargs, monkeypatch):
     adapter = Adapter(model)
-    with pytest.raises(Exception) as fast:
+    spy = Spy(adapter)
+    monkeypatch.setattr(adapter, "_plan_batched", spy)
+    with pytest.raises(ValueError):  # ValidationError and OutOfManifoldError both are
         adapter.plan(*args, **kwargs)
-    with pytest.raises(Exception) as ref:
-        adapter._plan_batched(*args, **kwargs)
-    assert type(fast.value) is type(ref.value)
-    assert str(fast.value) == str(ref.value)
-    assert isinstance(fast.value, ValueError)  # ValidationError and OutOfManifoldError both are
+    # the scalar path let it through to plan_many, which words the refusal
+    assert spy.calls == 1
 
 
 def test_numbers_of_other_types_plan_the_same(model, data):
     adapter = Adapter(model)
     r, a, h, _, _ = _accepted(adapter, *_targets(data[2]))
     ref = adapter._plan_batched(float(r[0]), float(a[0]), float(h[0]))
-    for conv in (np.float64, np.float32, lambda v: np.array([v]), lambda v: [v], lambda v: np.array(v)):
-        args = tuple(conv(v) for v in (r[0], a[0], h[0]))
-        p = adapter.plan(*args)
-        _assert_same_plan(p, adapter._plan_batched(*args))
-        if conv is np.float64:
-            _assert_same_plan(p, ref)
+    spy = Spy(adapter)
+    adapter._plan_batched = spy
+    try:
+        for conv in (np.float64, np.float32, lambda v: np.array([v]), lambda v: [v], lambda v: np.array(v)):
+            args = tuple(conv(v) for v in (r[0], a[0], h[0]))
+            calls = spy.calls
+            p = adapter.plan(*args)
+            # np.float64 is a float and takes the scalar path; the others go to plan_many
+            assert spy.calls == calls + (conv is not np.float64)
+            _assert_same_plan(p, spy._orig(*args))
+            if conv is np.float64:
+                _assert_same_plan(p, ref)
+    finally:
+        del adapter._plan_batched
     # whole numbers (ints) are plain numbers too
     spy = Spy(adapter)
     adapter._plan_batched = spy
@@ -194,18 +205,21 @@ def test_check_arm_on_the_scalar_path(model, data, monkeypatch):
     assert seen == [p]
 
 
-def test_a_map_without_scalar_prediction(data):
+def test_a_map_without_scalar_prediction(data, monkeypatch):
     train, meta, test = data
     adapter = Adapter(TaskMetaMap("gp").fit(train, info={"data_metadata": meta}))
     assert not hasattr(adapter.model.estimator, "predict_floats")
     r, a, h, _, _ = _accepted(adapter, *_targets(test))
     assert len(r) > 5
+    spy = Spy(adapter)
+    monkeypatch.setattr(adapter, "_plan_batched", spy)
     for k in range(5):
         args = (float(r[k]), float(a[k]), float(h[k]))
-        _assert_same_plan(adapter.plan(*args), adapter._plan_batched(*args))
+        _assert_same_plan(adapter.plan(*args), spy._orig(*args))
+    assert spy.calls == 0  # the scalar path, with the map's own predict
 
 
-def test_a_typical_throw_out_of_the_plane_keeps_every_row(model, data):
+def test_a_typical_throw_out_of_the_plane_keeps_every_row(model, data, monkeypatch):
     """The shipped throw never leaves y = 0 (its row is dropped from the product); another
     design's is kept, and the motion is still the TDMP's."""
     assert Adapter(model)._moving == (0, 2)
@@ -214,8 +228,11 @@ def test_a_typical_throw_out_of_the_plane_keeps_every_row(model, data):
     assert adapter._moving == (0, 1, 2)
     r, a, h, _, _ = _accepted(adapter, *_targets(data[2]))
     args = (float(r[0]), float(a[0]), float(h[0]))
+    spy = Spy(adapter)
+    monkeypatch.setattr(adapter, "_plan_batched", spy)
     p = adapter.plan(*args, check_arm=False)
-    _assert_same_plan(p, adapter._plan_batched(*args, check_arm=False))
+    assert spy.calls == 0
+    _assert_same_plan(p, spy._orig(*args, check_arm=False))
     full = task.motion(p.R_m, p.beta_rad, p.h_m)[0]
     assert np.ptp(full.position[:, 1]) > 1e-3  # it really leaves the plane
     np.testing.assert_allclose(p.trajectory.position, full.position, atol=1e-9)
