@@ -5,6 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+#: the convex-hull test's allowance for the round-off of a facet's a . z + b (standardised units)
+_HULL_ROUNDOFF = 1e-9
+
 
 class TrainingSupport:
     """Range and hull of the training inputs of a map, in standardised coordinates.
@@ -58,7 +61,7 @@ class TrainingSupport:
         if self._facets is None:
             return self.in_range(X)
         z = self._z(X)
-        return np.max(z @ self._facets[:, :-1].T + self._facets[:, -1], axis=1) <= 1e-9 + self.slack
+        return np.max(z @ self._facets[:, :-1].T + self._facets[:, -1], axis=1) <= _HULL_ROUNDOFF + self.slack
 
     def hull_excess(self, x: list[float]) -> float:
         """How far one query lies outside what :meth:`in_hull` accepts (<= 0: inside).
@@ -76,7 +79,7 @@ class TrainingSupport:
         if self._facets is None:
             z = [(v - lo) / s for v, lo, s in zip(x, self.low.tolist(), self.scale.tolist())]
             return max(max(-v - self.slack, v - 1.0 - self.slack) for v in z)
-        return float((self._facets_raw @ np.array(x + [1.0])).max()) - (1e-9 + self.slack)
+        return float((self._facets_raw @ np.array(x + [1.0])).max()) - (_HULL_ROUNDOFF + self.slack)
 
     def nearest(self, X: np.ndarray, keep: tuple[str, ...] = (), among: np.ndarray | None = None) -> np.ndarray:
         """(n, n_in): the training input nearest to each query (standardised distance).

@@ -809,7 +809,8 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         outs = []
         for g in plan:
             cols = tuple(int(c) for c in g.cols)
-            warps = {(pos, a): (col, lo_w, hi_w, lam, inv_g) for pos, a, col, lo_w, hi_w, lam, inv_g in (g.warp or ())}
+            # the warp's own column is the axis's (cols[a]): not kept twice
+            warps = {(pos, a): (lo_w, hi_w, lam, inv_g) for pos, a, _, lo_w, hi_w, lam, inv_g in (g.warp or ())}
             for pos, j in enumerate(g.out_idx.tolist()):
                 # per axis: (input column, its offset and 1/span, 1/sigma, warp or None)
                 axes = tuple((col, lo[col], inv_span[col], float(g.inv_sigma[pos, a, 0]), warps.get((pos, a)))
@@ -861,7 +862,7 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
                     if not -_U_CLIP <= u <= _U_CLIP:  # rare: compared first, clipped only then
                         u = min(max(u, -_U_CLIP), _U_CLIP)
                 else:  # the output's warped coordinate on this axis (see _Group.warp)
-                    _, lo_w, hi_w, lam, inv_g = warp
+                    lo_w, hi_w, lam, inv_g = warp
                     t = math.log(min(max(xc, lo_w), hi_w) / lo_w)
                     u = (t if lam == 0.0 else math.expm1(lam * t) / lam) * inv_g
                 if k == 3:  # the default map's count, written out (a third cheaper than the loops)

@@ -352,15 +352,16 @@ class ThrowingTask:
         ``transforms_to(endpoint_position(R, beta, h))[0]`` in scalar arithmetic (the same
         operations; tests compare): the run-time adapter's path for one throw.
         """
-        ux, uy, uz, a_norm, sx, sy, sz, similarity = self._typical_unit
-        return similarity(ux, uy, uz, a_norm, R_m * math.cos(beta_rad) - sx, R_m * math.sin(beta_rad) - sy, h_m - sz)
+        ux, uy, uz, a_norm, sx, sy, sz = self._typical_unit
+        return _similarity_unit_floats(ux, uy, uz, a_norm, R_m * math.cos(beta_rad) - sx, R_m * math.sin(beta_rad) - sy,
+                                       h_m - sz)
 
     @cached_property
     def _typical_unit(self) -> tuple:
-        """Unit vector and norm of the typical displacement, the start, and the scalar transform."""
+        """Unit vector and norm of the typical displacement, and the start, as floats."""
         ax, ay, az = self._typical_delta.tolist()
         a_norm = math.sqrt(ax * ax + ay * ay + az * az)  # as _similarity_one_3d_floats computes them
-        return (ax / a_norm, ay / a_norm, az / a_norm, a_norm, *self.start_m.tolist(), _similarity_unit_floats)
+        return (ax / a_norm, ay / a_norm, az / a_norm, a_norm, *self.start_m.tolist())
 
     def release_one(self, S: tuple[float, ...]) -> tuple[float, tuple[float, float, float], tuple[float, float, float]]:
         """Release time, position and velocity of one throw from its transform ``S`` (9 floats,
