@@ -359,24 +359,12 @@ class Adapter:
         lies in the meta box; ``r_hat, a_hat`` are the predicted landings."""
         in_hull = self.support.in_hull(X)
         R0, R1, b0, b1, h0, h1 = self._box_bounds
-        if len(X) == 1:  # one plan: the same tests on Python floats (identical IEEE comparisons)
-            Rf, bf, hf, rh, ah = float(R[0]), float(beta[0]), float(h[0]), float(r_hat[0]), float(a_hat[0])
-            box1 = R0 <= Rf <= R1 and b0 <= bf <= b1 and h0 <= hf <= h1
-            fly1 = not math.isnan(rh)
-            miss1 = fly1 and not (abs(rh - float(r[0])) <= self.landing_tol["r_rel"] * float(r[0])
-                                  and abs(ah - float(a[0])) <= self._alpha_tol_rad)
-            in_box = np.array([box1])
-            if bool(in_range[0]) and bool(in_hull[0]) and box1 and fly1 and not miss1:
-                return [""], in_box
-            no_flight, miss = np.array([not fly1]), np.array([miss1])
-            ok = np.array([False])
-        else:
-            in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
-            no_flight = np.isnan(r_hat)
-            # written as "not within" so that NaN (no flight) compares False without a warning
-            miss = ~no_flight & ~((np.abs(r_hat - r) <= self.landing_tol["r_rel"] * r)
-                                  & (np.abs(a_hat - a) <= self._alpha_tol_rad))
-            ok = in_range & in_hull & in_box & ~no_flight & ~miss
+        in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
+        no_flight = np.isnan(r_hat)
+        # written as "not within" so that NaN (no flight) compares False without a warning
+        miss = ~no_flight & ~((np.abs(r_hat - r) <= self.landing_tol["r_rel"] * r)
+                              & (np.abs(a_hat - a) <= self._alpha_tol_rad))
+        ok = in_range & in_hull & in_box & ~no_flight & ~miss
         reasons = [""] * len(X)
         for i in np.flatnonzero(~ok):  # words only for the refused
             why = []
@@ -485,11 +473,7 @@ class Adapter:
             with np.errstate(all="ignore"):  # a step that leaves the flight gives NaN, refused below
                 R, beta = self._refine(r, a, R, beta, h, refine)
         # NaN fails every comparison; isfinite(R + h) also catches an infinite R or h
-        if len(R) == 1:  # the same test on Python floats (NaN fails every comparison)
-            R1, h1, b1 = float(R[0]), float(h[0]), float(beta[0])
-            meta_ok = np.array([math.isfinite(R1 + h1) and R1 > 0 and h1 > 0 and abs(b1) < np.pi / 2])
-        else:
-            meta_ok = np.isfinite(R + h) & (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
+        meta_ok = np.isfinite(R + h) & (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
         if not meta_ok.all():
             i = int(np.argmax(~meta_ok))
             raise OutOfManifoldError(
@@ -500,7 +484,7 @@ class Adapter:
         rel, v, q = self._land(R, beta, h, S)
         r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
         reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat)
-        refused = np.array([bool(w) for w in reasons]) if len(reasons) != 1 else np.array([bool(reasons[0])])
+        refused = np.array([bool(w) for w in reasons])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
             i = int(np.argmax(refused))
             raise OutOfManifoldError(
