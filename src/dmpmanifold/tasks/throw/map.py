@@ -228,14 +228,9 @@ class TaskMetaMap:
         a = _target_float(alpha_rad, MAX_ALPHA_RAD)
         if r is None or a is None or not r > 0.0:
             return None
-        if h_m is None:
-            if "h_m" in self.inputs:
-                return None
-            h = None
-        else:
-            h = _target_float(h_m)
-            if h is None:
-                return None
+        h = None if h_m is None else _target_float(h_m)
+        if h is None and h_m is not None:  # given but not a plain number (a missing one: below)
+            return None
         cols = {"r_m": r, "alpha_deg": a * _RAD2DEG, "h_m": h}
         row = [cols.get(c) for c in self.inputs]
         return None if None in row else row
