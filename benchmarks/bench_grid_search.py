@@ -30,6 +30,7 @@ import itertools
 import time
 import timeit
 import warnings
+from typing import Any
 
 import numpy as np
 from sklearn.exceptions import ConvergenceWarning
@@ -125,28 +126,36 @@ def main() -> None:
     y_mean, y_std = Y.mean(axis=0), Y.std(axis=0)
     Xs, Ys = (X - x_mean) / x_std, (Y - y_mean) / y_std  # the standardisation DNNEstimator applies
 
-    rounds = []
+    rounds = []  # per round: ours wall [s], sklearn wall [s] or NaN, held-out MAE ours, sklearn or NaN
+    first: dict[str, Any] = {}  # round 1's results: later rounds print their timings and are checked against it
     for rnd in range(1, max(1, args.rounds) + 1):
         if args.rounds > 1:
             print(f"\n=== round {rnd} of {args.rounds} ===")
         # -- ours ---------------------------------------------------------------------------
         ours_wall, ours_cpu, est = run_ours(X, Y, grid, args.seed)
         ours_test = np.abs(est.predict(X_test) - Y_test).mean(axis=0)
+        ours_test_std = float(np.mean(ours_test / y_std))
         epochs = est.cv_results_["n_epochs"]
         print(f"\nDNNEstimator (stacked): {ours_wall:.2f} s wall, {ours_cpu:.2f} s CPU")
-        print(f"  epochs per member: min {epochs.min()}, median {int(np.median(epochs))}, max {epochs.max()}, "
-              f"total {epochs.sum()}")
-        print(f"  best {est.best_params_}: validation MAE (standardised) {est.best_val_mae_:.5f}")
-        print(f"  test MAE R {ours_test[0] * 1e3:.2f} mm, beta {np.degrees(ours_test[1]):.3f} deg, "
-              f"h {ours_test[2] * 1e3:.2f} mm")
-        if rnd == 1:  # run-time query cost
-            one = X_test[:1]
+        if rnd == 1:
+            first["ours"] = (est.cv_results_["val_mae"], ours_test)
+            print(f"  epochs per member: min {epochs.min()}, median {int(np.median(epochs))}, max {epochs.max()}, "
+                  f"total {epochs.sum()}")
+            print(f"  best {est.best_params_}: validation MAE (standardised) {est.best_val_mae_:.5f}")
+            print(f"  test MAE R {ours_test[0] * 1e3:.2f} mm, beta {np.degrees(ours_test[1]):.3f} deg, "
+                  f"h {ours_test[2] * 1e3:.2f} mm")
+            one = X_test[:1]  # run-time query cost
             n_rep = 2000
             t_predict = min(timeit.repeat(lambda: est.predict(one), number=n_rep, repeat=3)) / n_rep
             t_forward = min(timeit.repeat(lambda: est._forward_numpy(one), number=n_rep, repeat=3)) / n_rep
             print(f"  one query: predict {t_predict * 1e6:.1f} us (input checks included), "
                   f"network alone {t_forward * 1e6:.1f} us")
+        else:
+            same = all(np.array_equal(a, b) for a, b in zip(first["ours"], (est.cv_results_["val_mae"], ours_test)))
+            print(f"  same networks as round 1 (every validation MAE and the held-out MAE bit for bit): "
+                  f"{'yes' if same else 'NO'}")
         if args.no_sklearn:
+            rounds.append((ours_wall, np.nan, ours_test_std, np.nan))
             continue
 
         # -- scikit-learn, one network after the other ---------------------------------------
@@ -156,41 +165,48 @@ def main() -> None:
             skl_cpu = time.process_time() - c0
         best = min(rows, key=lambda r: r["val_mae"])
         skl_test = np.abs(best["model"].predict((X_test - x_mean) / x_std) * y_std + y_mean - Y_test).mean(axis=0)
-        iters = np.array([r["n_iter"] for r in rows])
-        depth, width, lr = best["params"]
-        print(f"\nMLPRegressor (sequential): {skl_wall:.2f} s wall, {skl_cpu:.2f} s CPU (incl. split check)")
-        print(f"  epochs per member: min {iters.min()}, median {int(np.median(iters))}, max {iters.max()}, "
-              f"total {iters.sum()}")
-        print(f"  best {{'hidden_layers': {depth}, 'neurons': {width}, 'learning_rate': {lr}}}: "
-              f"validation MAE (standardised) {best['val_mae']:.5f}")
-        print(f"  test MAE R {skl_test[0] * 1e3:.2f} mm, beta {np.degrees(skl_test[1]):.3f} deg, "
-              f"h {skl_test[2] * 1e3:.2f} mm")
-
-        print(f"\nspeed-up (wall): {skl_wall / ours_wall:.1f}x  (goal >= 10x)")
-        # The two validation MAEs are on different 20 % splits (each side's own): not comparable,
-        # printed for the record. The comparison is on the common held-out set.
-        ours_test_std = float(np.mean(ours_test / y_std))
         skl_test_std = float(np.mean(skl_test / y_std))
-        print(f"best validation MAE (each on its own split, not comparable): ours {est.best_val_mae_:.5f}, "
-              f"sklearn {best['val_mae']:.5f}")
-        print(f"common held-out test set (5000 fresh synthetic tuples), MAE of standardised outputs, mean over R, "
-              f"beta, h: ours {ours_test_std:.5f} vs sklearn {skl_test_std:.5f} (ratio {ours_test_std / skl_test_std:.2f}; "
-              f"{'ours better' if ours_test_std < skl_test_std else 'sklearn better'})")
-        print(f"test MAE ours / sklearn per output (R, beta, h): {np.round(ours_test / skl_test, 2).tolist()}")
+        print(f"\nMLPRegressor (sequential): {skl_wall:.2f} s wall, {skl_cpu:.2f} s CPU (incl. split check)")
+        if rnd == 1:
+            first["sklearn"] = (np.array([r["val_mae"] for r in rows]), skl_test)
+            iters = np.array([r["n_iter"] for r in rows])
+            depth, width, lr = best["params"]
+            print(f"  epochs per member: min {iters.min()}, median {int(np.median(iters))}, max {iters.max()}, "
+                  f"total {iters.sum()}")
+            print(f"  best {{'hidden_layers': {depth}, 'neurons': {width}, 'learning_rate': {lr}}}: "
+                  f"validation MAE (standardised) {best['val_mae']:.5f}")
+            print(f"  test MAE R {skl_test[0] * 1e3:.2f} mm, beta {np.degrees(skl_test[1]):.3f} deg, "
+                  f"h {skl_test[2] * 1e3:.2f} mm")
+            # The two validation MAEs are on different 20 % splits (each side's own): not
+            # comparable, printed for the record. The comparison is on the common held-out set.
+            print(f"best validation MAE (each on its own split, not comparable): ours {est.best_val_mae_:.5f}, "
+                  f"sklearn {best['val_mae']:.5f}")
+            print(f"common held-out test set (5000 fresh synthetic tuples), MAE of standardised outputs, mean over "
+                  f"R, beta, h: ours {ours_test_std:.5f} vs sklearn {skl_test_std:.5f} (ratio "
+                  f"{ours_test_std / skl_test_std:.2f}; {'ours better' if ours_test_std < skl_test_std else 'sklearn better'})")
+            print(f"test MAE ours / sklearn per output (R, beta, h): {np.round(ours_test / skl_test, 2).tolist()}")
+        else:
+            same = all(np.array_equal(a, b) for a, b in
+                       zip(first["sklearn"], (np.array([r["val_mae"] for r in rows]), skl_test)))
+            print(f"  same networks as round 1 (sklearn's validation MAEs and held-out MAE bit for bit): "
+                  f"{'yes' if same else 'NO'}")
+        print(f"speed-up (wall): {skl_wall / ours_wall:.1f}x  (goal >= 10x)")
         rounds.append((ours_wall, skl_wall, ours_test_std, skl_test_std))
 
     if len(rounds) > 1:
         r = np.array(rounds)  # (rounds, 4)
-        speed = r[:, 1] / r[:, 0]
-        print(f"\n=== {len(rounds)} rounds, alternating ===")
+        print(f"\n=== {len(rounds)} rounds{'' if args.no_sklearn else ', alternating'} ===")
         for k, (o, s_, ot, st) in enumerate(rounds, 1):
-            print(f"  round {k}: ours {o:.2f} s, sklearn {s_:.2f} s, speed-up {s_ / o:.1f}x; "
-                  f"held-out MAE ours {ot:.5f}, sklearn {st:.5f}")
-        print(f"  speed-up min {speed.min():.1f}x, median {np.median(speed):.1f}x, max {speed.max():.1f}x "
-              f"(goal >= 10x met in {int((speed >= 10).sum())} of {len(speed)} rounds)")
-        print(f"  ours wall min {r[:, 0].min():.2f} / max {r[:, 0].max():.2f} s; "
-              f"sklearn wall min {r[:, 1].min():.2f} / max {r[:, 1].max():.2f} s")
-
+            line = f"  round {k}: ours {o:.2f} s"
+            if not args.no_sklearn:
+                line += f", sklearn {s_:.2f} s, speed-up {s_ / o:.1f}x; held-out MAE ours {ot:.5f}, sklearn {st:.5f}"
+            print(line)
+        print(f"  ours wall min {r[:, 0].min():.2f} / median {np.median(r[:, 0]):.2f} / max {r[:, 0].max():.2f} s")
+        if not args.no_sklearn:
+            speed = r[:, 1] / r[:, 0]
+            print(f"  sklearn wall min {r[:, 1].min():.2f} / max {r[:, 1].max():.2f} s")
+            print(f"  speed-up min {speed.min():.1f}x, median {np.median(speed):.1f}x, max {speed.max():.1f}x "
+                  f"(goal >= 10x met in {int((speed >= 10).sum())} of {len(speed)} rounds)")
 
 if __name__ == "__main__":
     main()
