@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,6 +43,9 @@ from .constants import (
 
 FLIGHT_MODELS: tuple[str, ...] = ("ballistic", "attenuated", "drag", "attenuated_drag")
 """Flight models of release states (this module)."""
+
+ATTENUATED_FLIGHTS: tuple[str, ...] = ("attenuated", "attenuated_drag")
+"""The flight models whose release speed carries Eq. 6's factor (:func:`attenuation_factor`)."""
 
 ENGINE_FLIGHT: str = "mujoco"
 """The physics-engine robot (:mod:`dmpmanifold.tasks.throw.engine`): the whole throw, not only the flight."""
@@ -159,7 +163,13 @@ def attenuation_factor(
         raise ValidationError(
             f"R_m = {float(np.max(R)):.4g} m lies too far beyond R_max = {R_max_m:.4g} m: Eq. 6's factor overflows"
         )
-    return (1.0 + np.exp(-(R_max_m - R) / c_w)) * (1.0 + np.cos(beta))
+    return _eq6_factor(R, beta, R_max_m, c_w, np.exp, np.cos)
+
+
+def _eq6_factor(R_m: Any, beta_rad: Any, R_max_m: float, c_w_m: float, exp: Any, cos: Any) -> Any:
+    """Eq. 6's factor on checked arguments, with ``exp``/``cos`` of NumPy (arrays) or of
+    :mod:`math` (one throw's Python floats, see :func:`land_one`): the formula written once."""
+    return (1.0 + exp(-(R_max_m - R_m) / c_w_m)) * (1.0 + cos(beta_rad))
 
 
 def drag_constant_per_kg(
@@ -330,7 +340,7 @@ def release_velocity(flight: str, velocity_mps: np.ndarray, R_m: np.ndarray, bet
     R_m, beta_rad : ndarray, shape (n,)
         Endpoint radius and azimuth of each throw.
     """
-    if flight in ("attenuated", "attenuated_drag"):
+    if flight in ATTENUATED_FLIGHTS:
         return velocity_mps * attenuation_factor(R_m, beta_rad, R_max_m)[:, None]
     return velocity_mps
 
@@ -349,8 +359,8 @@ def land_one(flight: str, position_m: tuple[float, float, float], velocity_mps: 
     velocity_mps, landing_m : tuple of 3 floats
     """
     vx, vy, vz = velocity_mps
-    if flight in ("attenuated", "attenuated_drag"):
-        f = (1.0 + math.exp(-(R_max_m - R_m) / ATTENUATION_WIDTH_M)) * (1.0 + math.cos(beta_rad))
+    if flight in ATTENUATED_FLIGHTS:
+        f = _eq6_factor(R_m, beta_rad, R_max_m, ATTENUATION_WIDTH_M, math.exp, math.cos)
         vx, vy, vz = vx * f, vy * f, vz * f
     if flight in ("drag", "attenuated_drag"):
         q = drag_landing(np.array([position_m]), np.array([[vx, vy, vz]])).position_m[0]
