@@ -205,6 +205,8 @@ class TaskAdapter:
         return target_values(self.task.task_space, target, named)
 
     def _refuse_outside(self, x: np.ndarray) -> None:
+        if self.support.surely_inside(x.tolist()):  # the common case, in scalar arithmetic
+            return
         X = x[None, :]
         space = self.task.task_space
         reason = ""

@@ -42,6 +42,27 @@ class TrainingSupport:
             a_raw = self._facets[:, :-1] / self.scale
             self._facets_raw = np.ascontiguousarray(np.column_stack([a_raw, self._facets[:, -1] - a_raw @ self.low]))
 
+        self._range_floats = tuple(zip(self.low.tolist(), self.scale.tolist()))  # for surely_inside
+
+    def surely_inside(self, x: list[float], margin: float = 1e-9) -> bool:
+        """True when :meth:`in_range` and :meth:`in_hull` both accept one query, decided on
+        Python floats (the run-time path of one plan; a NumPy test on a (1, n) array costs
+        more than its arithmetic).
+
+        The range test is :meth:`in_range`'s arithmetic; the hull must hold the query by more
+        than ``margin`` (:meth:`hull_excess` equals :meth:`in_hull`'s test only to round-off).
+        False says nothing: the caller asks the vectorised tests, which also word a refusal.
+
+        Parameters
+        ----------
+        x : list of float, length n_in
+            One finite query (table units).
+        """
+        for v, (lo, s) in zip(x, self._range_floats):
+            if not -self.slack <= (v - lo) / s <= 1.0 + self.slack:
+                return False
+        return self.hull_excess(x) < -margin
+
     @property
     def facets(self) -> np.ndarray | None:
         """The hull's half-spaces ``a . z + b <= 0`` in standardised coordinates, (n_facets, n_in + 1),

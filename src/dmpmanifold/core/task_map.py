@@ -135,10 +135,13 @@ class TaskMap:
         """Meta parameters (table units, (m,)) of one checked row of task parameters ((k,), table units).
 
         The run-time path of :class:`~dmpmanifold.core.adapter.TaskAdapter`: an estimator with
-        a lean ``predict_one`` (the kernel map) skips scikit-learn's input validation, which
-        costs more than the prediction itself; the numbers are :meth:`predict`'s.
+        a lean ``predict_floats`` or ``predict_one`` (the kernel map: scalar arithmetic, or
+        NumPy without scikit-learn's input validation, which costs more than the prediction
+        itself) uses it; the numbers are :meth:`predict`'s, to round-off.
         """
         est = self.estimator_
+        if hasattr(est, "predict_floats"):
+            return np.array(est.predict_floats(x.tolist()), dtype=np.float64)
         if hasattr(est, "predict_one"):
             return np.asarray(est.predict_one(x), dtype=np.float64).reshape(-1)
         return np.asarray(est.predict(x[None, :]), dtype=np.float64).reshape(-1)

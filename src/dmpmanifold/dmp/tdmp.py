@@ -321,7 +321,8 @@ class TDMP:
         for arr in (self._times, self._typical, self._delta, self._centred_T):
             arr.setflags(write=False)
         self._prepare_regression()
-        self._typical_rollouts: dict[tuple[float, float, float | None], tuple[Rollout, np.ndarray, np.ndarray]] = {}
+        self._typical_rollouts: dict[tuple[float, float, float | None],
+                                     tuple[Rollout, np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def _prepare_regression(self) -> None:
         """Precompute the fixed linear map from a transformed trajectory to weights."""
@@ -487,8 +488,9 @@ class TDMP:
         r = apply_operator(op, theta)
         return r if batch else r[0]
 
-    def _typical_entry(self, dt: float, tau: float | None, t_end: float | None) -> tuple[Rollout, np.ndarray, np.ndarray]:
-        """Cached typical roll-out and its fast-path operator rows."""
+    def _typical_entry(self, dt: float, tau: float | None,
+                       t_end: float | None) -> tuple[Rollout, np.ndarray, np.ndarray, np.ndarray]:
+        """Cached typical roll-out, its fast-path operator rows and the three side by side."""
         key = (float(dt), self.tau if tau is None else float(tau), None if t_end is None else float(t_end))
         entry = self._typical_rollouts.get(key)
         if entry is None:
@@ -499,9 +501,14 @@ class TDMP:
             # [v^T], [a^T]: a member's motion is then one small-K product, see rollout_fast
             A_pos = np.vstack([(r.position - self._typical[0]).T, np.ones((1, r.n_steps))])  # (n_dims + 1, n_steps)
             A_der = np.ascontiguousarray(np.stack([r.velocity.T, r.acceleration.T]))  # (2, n_dims, n_steps)
-            for arr in (r.position, r.velocity, r.acceleration, A_pos, A_der):
+            # [A_pos | A_der, with a zero row against the start]: one motion is one product
+            # [S | x0] @ this and one allocation (rollout_fast); x0 * 0 adds nothing
+            zeros = np.zeros((1, r.n_steps))
+            A_all = np.ascontiguousarray(np.hstack([A_pos, np.vstack([A_der[0], zeros]),
+                                                    np.vstack([A_der[1], zeros])]))  # (n_dims + 1, 3 n_steps)
+            for arr in (r.position, r.velocity, r.acceleration, A_pos, A_der, A_all):
                 arr.setflags(write=False)
-            entry = (r, A_pos, A_der)
+            entry = (r, A_pos, A_der, A_all)
             self._typical_rollouts[key] = entry
         return entry
 
@@ -526,7 +533,7 @@ class TDMP:
         """
         x0, g, batch = self._landmarks(start, goal)
         S = self._transforms(x0, g)  # (n_batch, n_dims, n_dims)
-        typ, A_pos, A_der = self._typical_entry(dt, tau, t_end)
+        typ, A_pos, A_der, A_all = self._typical_entry(dt, tau, t_end)
         n_batch, n_dims = x0.shape
         n_steps = typ.n_steps
         if fields is not None or dtype is not None or out is not None:
@@ -542,6 +549,9 @@ class TDMP:
                     write_member_products(S, A_der[k - 1], target)
                 quantities[k] = arr
             return Rollout(typ.t, *quantities)
+        if not batch:  # one motion (the run-time case): one product, one allocation
+            out = np.concatenate([S[0], x0.T], axis=1) @ A_all  # (n_dims, 3 n_steps)
+            return Rollout(typ.t, out[:, :n_steps].T, out[:, n_steps : 2 * n_steps].T, out[:, 2 * n_steps :].T)
         check_rollout_size(n_batch * n_dims, n_steps)
         M = np.concatenate([S, x0[:, :, None]], axis=2).reshape(n_batch * n_dims, n_dims + 1)
         pos = (M @ A_pos).reshape(n_batch, n_dims, n_steps).swapaxes(1, 2)  # (n_batch, n_steps, n_dims)

@@ -34,6 +34,7 @@ throw, not to the room. The library's coverage is measured for ballistic flight.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from types import MappingProxyType
@@ -50,7 +51,7 @@ from ...dmp.rollout import Rollout
 from ...errors import ValidationError
 from ...robots.hp6 import rot_z
 from .columns import META_COLUMNS, TASK_COLUMNS
-from .task import DEFAULT_FLIGHT, ThrowTask, throw_task_design
+from .task import DEFAULT_FLIGHT, ThrowTask, _sensible_throw, throw_task_design
 from .throw import ThrowConfig, check_meta, endpoint_position
 
 __all__ = [
@@ -199,6 +200,11 @@ class ThrowMember(ThrowTask):
 
     def landmarks(self, meta_si: np.ndarray) -> Landmarks:
         """Start: the member's typical start; goal ``(R cos beta, R sin beta, h)`` (world beta)."""
+        one = _sensible_throw(meta_si, self.aim_rad)  # the run-time case, on floats
+        if one is not None:
+            R, beta_local, h = one
+            beta = beta_local + self.aim_rad
+            return Landmarks(self.typical.start, np.array([R * math.cos(beta), R * math.sin(beta), h]))
         m = self.to_local(meta_si)
         R, _, h = self._check_meta(m)  # the local throw must make sense
         beta = m[0, 1] + self.aim_rad
@@ -209,6 +215,16 @@ class ThrowMember(ThrowTask):
         out = ThrowTask.outcomes(self, self.to_local(meta_si))  # (n, 2)
         out[:, 1] += self.aim_rad
         return out
+
+    def forward(self, meta_si: Any) -> np.ndarray:
+        """``(r_m, alpha_rad)`` of one world throw: the local throw's outcome turned by the aim,
+        in scalar arithmetic as :meth:`ThrowTask.forward` (equal to :meth:`outcomes` to round-off)."""
+        one = _sensible_throw(meta_si, self.aim_rad)
+        y = None if one is None else self._forward_one(*one)
+        if y is None:
+            return self.outcomes(meta_si)[0]
+        y[1] += self.aim_rad
+        return y
 
     @cached_property
     def tdmp(self):

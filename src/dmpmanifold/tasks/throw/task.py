@@ -50,6 +50,7 @@ Nothing here imports the strike package or the MuJoCo engine.
 from __future__ import annotations
 
 import json
+import math
 from types import MappingProxyType
 from typing import Any, Literal
 
@@ -64,9 +65,9 @@ from ...dmp.rollout import Rollout
 from ...errors import ValidationError
 from ...robots.hp6 import HP6, check_trajectory
 from .columns import META_COLUMNS, TASK_COLUMNS
-from .constants import LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
+from .constants import ATTENUATION_WIDTH_M, LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
 from .designs import MAX_DESIGN_TUPLES, uniform
-from .flight import FLIGHT_MODELS, check_flight, land, release_velocity
+from .flight import ATTENUATED_FLIGHTS, FLIGHT_MODELS, check_flight, land, land_one, release_velocity
 from .holder import HOLDER_ORIENTATION
 from .ranges import task_ranges
 from .throw import ThrowConfig, ThrowingTask, check_meta, default_task, endpoint_position, typical_throw
@@ -91,8 +92,22 @@ DESIGNS: tuple[str, ...] = ("factorial", "uniform")
 
 #: values per meta axis of the grid the task box is measured on (odd: beta = 0 is on it)
 _BOX_Q = 11
+_HALF_PI = math.pi / 2  # np.pi / 2, the bound of _check_meta's azimuth test
 #: the task box is the grid's range widened by this fraction of its span on both sides
 _BOX_PAD = 0.005
+
+
+def _sensible_throw(meta_si: Any, aim_rad: float = 0.0) -> tuple[float, float, float] | None:
+    """``(R, beta - aim_rad, h)`` as floats of one throw given as a float64 array (3,) that
+    :meth:`ThrowTask._check_meta` accepts as it is (R, h in (0, MAX_TASK_MAGNITUDE],
+    |beta - aim_rad| < 90 deg; NaN fails); None for anything else, which the array path
+    checks and names."""
+    if isinstance(meta_si, np.ndarray) and meta_si.dtype == np.float64 and meta_si.shape == (3,):
+        R, beta, h = meta_si.tolist()
+        beta -= aim_rad  # a member's local azimuth, as ThrowMember.to_local subtracts it
+        if 0.0 < R <= MAX_TASK_MAGNITUDE and 0.0 < h <= MAX_TASK_MAGNITUDE and abs(beta) < _HALF_PI:
+            return R, beta, h
+    return None
 
 
 class ThrowTask(Task):
@@ -186,8 +201,31 @@ class ThrowTask(Task):
         return np.column_stack([np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])])  # (n, 2)
 
     def forward(self, meta_si: np.ndarray) -> np.ndarray:
-        """``(r_m, alpha_rad)`` of one throw ``(R_m, beta_rad, h_m)`` (:meth:`outcomes`)."""
+        """``(r_m, alpha_rad)`` of one throw ``(R_m, beta_rad, h_m)`` (:meth:`outcomes`).
+
+        One throw (the core adapter's predicted outcome of every plan) is computed in scalar
+        arithmetic, as the throw's own run-time adapter does: the same operations as
+        :meth:`outcomes`, equal to its row to round-off (tests compare), without the dozens of
+        NumPy calls on length-1 arrays that cost more than the arithmetic.
+        """
+        one = _sensible_throw(meta_si)
+        if one is not None:
+            y = self._forward_one(*one)
+            if y is not None:
+                return y
         return self.outcomes(meta_si)[0]
+
+    def _forward_one(self, R: float, beta: float, h: float) -> np.ndarray | None:
+        """:meth:`outcomes` of one checked throw in Python floats; None where Eq. 6's factor
+        would overflow (left to :meth:`outcomes`, which names the problem)."""
+        tt = self.throwing
+        if self.flight in ATTENUATED_FLIGHTS and (R - tt.R_max_m) / ATTENUATION_WIDTH_M > 700.0:
+            return None
+        _, p, v_holder = tt.release_one(tt.transform_one(R, beta, h))
+        if not p[2] >= LANDING_HEIGHT_M:  # released below the landing plane: no outcome
+            return np.array([np.nan, np.nan])
+        _, q = land_one(self.flight, p, v_holder, R, beta, tt.R_max_m)
+        return np.array([math.hypot(q[0], q[1]), math.atan2(q[1], q[0])])
 
     def feasible(self, motion: Any) -> tuple[bool, str]:
         """The HP6 follows the motion with the holder law: reach, joint limits, joint speeds.
