@@ -271,8 +271,8 @@ class TaskAdapter:
         best, best_err, best_y = m.copy(), np.inf, None
         taken = 0
         for it in range(steps + 1):
-            if it == steps:  # the last point needs its outcome only
-                Y = self._forward_many_si(m[None, :])  # (1, k)
+            if it == steps:  # the last point needs its outcome only: the one-throw forward call
+                Y = self._forward_si(m)[None, :]  # (1, k)
             else:
                 Y = self._forward_many_si(m + offsets)  # (2m + 1, k)
             r = (target_si - Y[0]) / t_scale
