@@ -245,6 +245,35 @@ def test_stack_without_a_member_keeps_the_others_state():
     assert not np.allclose(a.member_best(0)[0].numpy(), a.member_snapshot(0)[0].numpy())
 
 
+def test_keep_best_with_a_mixed_mask_copies_exactly_the_flagged_members():
+    """Members improve on different epochs: each keeps the weights of its own last gain, in every
+    layer, including the deep layers that only the deeper members of the stack have."""
+    n_in, n_out, n = 2, 3, 48
+    gen = torch.Generator().manual_seed(2)
+    x = torch.cat([torch.randn(n, n_in, generator=gen, dtype=torch.float64), torch.ones(n, 1, dtype=torch.float64)], dim=1)
+    y = torch.randn(n, n_out, generator=gen, dtype=torch.float64)
+    members = [dnn._Member(i, d, 8, 0.01, 30 + i) for i, d in enumerate([3, 2, 1])]
+    inits = [dnn._init_member(n_in, n_out, m.depth, m.width, m.seed) for m in members]
+    st = dnn._Stack.start(members, inits, 8, n_in, n_out, torch.float64, torch.device("cpu"))
+    grid = dnn._Grid([st], x_train=x[:32], y_train=y[:32], batches=[(0, 16), (16, 32)], x_val=x[32:],
+                     y_val=y[32:], out_weights=np.full(n_out, 1 / n_out))
+    assert [m.depth for m in st.members] == [3, 2, 1]  # deepest first: layer 2 holds row 0 only
+    flags = {2: [True, False, True], 4: [False, True, False]}  # epoch -> improved per row
+    expected: dict[int, list[torch.Tensor]] = {}
+    for epoch in range(6):
+        grid.train_epoch(torch.randperm(32, generator=gen))
+        improved = np.array(flags.get(epoch, [False, False, False]))
+        st.keep_best(improved)
+        for row in np.flatnonzero(improved):
+            expected[int(row)] = st.member_snapshot(int(row))
+    for row in range(3):
+        best, now = st.member_best(row), st.member_snapshot(row)
+        assert len(best) == members[row].depth + 1
+        for b, e in zip(best, expected[row]):
+            torch.testing.assert_close(b, e, rtol=0, atol=0)
+        assert not all(torch.equal(b, c) for b, c in zip(best, now))  # trained on since
+
+
 # -------------------------------------------------------------------------------------------
 # early stopping
 # -------------------------------------------------------------------------------------------
