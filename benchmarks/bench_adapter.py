@@ -8,6 +8,7 @@ Run: python benchmarks/bench_adapter.py [--limit-only]
   trajectory at 1 kHz as ``start + S (typical - start)``, release and predicted landing;
   Cartesian): goal <= 0.2 ms median;
 - with the joint trajectory (IK over every sample), and with 3 Newton refinement steps;
+- the same through the drag flight (landing by RK4), plain and with 3 refinement steps;
 - plan_many for 10,000 targets (targets/s), with and without materialised trajectories;
 - the peer, like with like (see peer_comparison): movement_primitives learning the transformed
   throw and integrating it vs our fit + roll-out; and both using W' = S W;
@@ -207,6 +208,12 @@ def main(argv: list[str] | None = None) -> None:
     print(f"plan() Cartesian (map + S W + 5001 x 3 pos/vel/acc): {t_plan * 1e3:.3f} ms median "
           f"(goal <= 0.2 ms: {'met' if t_plan <= 2e-4 else 'MISSED'})")
     print(f"plan(refine=3):                                      {t_refine * 1e3:.3f} ms median")
+    # the drag flight: the adapter's default for maps learned from engine or cell throws
+    drag = Adapter(adapter.model, flight="drag")
+    t_drag = median_time(lambda: drag.plan(r0, a0, h0), 200)
+    t_drag_refine = median_time(lambda: drag.plan(r0, a0, h0, refine=3), 50)
+    print(f"plan() with the drag flight (one RK4 flight):        {t_drag * 1e3:.3f} ms median; "
+          f"with refine=3 {t_drag_refine * 1e3:.3f} ms")
     print(f"plan() + joint trajectory (IK, 5001 samples):        {t_joints * 1e3:.3f} ms median")
 
     rng = np.random.default_rng(0)

@@ -183,15 +183,41 @@ def test_numbers_of_other_types_plan_the_same(model, data):
     _assert_same_plan(p, adapter._plan_batched(1.0, 0.0, 0.9))
 
 
-def test_extrapolation_and_refinement_take_plan_many(model, data, monkeypatch):
+def test_extrapolation_takes_plan_many(model, monkeypatch):
     adapter = Adapter(model)
-    r, a, h, _, _ = _accepted(adapter, *_targets(data[2]))
     spy = Spy(adapter)
     monkeypatch.setattr(adapter, "_plan_batched", spy)
-    p = adapter.plan(float(r[0]), float(a[0]), float(h[0]), refine=2)
-    assert spy.calls == 1 and p.refine_iterations == 2
     far = adapter.plan(1.9, 0.0, 0.9, allow_extrapolation=True, check_arm=False)
-    assert spy.calls == 2 and far.extrapolated and far.reasons
+    assert spy.calls == 1 and far.extrapolated and far.reasons
+
+
+@pytest.mark.parametrize("flight", FLIGHT_MODELS)
+def test_refined_scalar_plans_equal_plan_many_for_every_flight(flight, monkeypatch):
+    """refine's Newton steps on floats (the 2 x 2 step by Cramer's rule, not LAPACK) converge
+    to plan_many's endpoint; a target whose batched refinement fails fails the same way."""
+    train, meta = simulate_dataset("factorial", flight, q=5)
+    test, _ = simulate_dataset("uniform", flight, n=30, seed=11)
+    adapter = Adapter(TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}), flight=flight)
+    r, a, h, _, _ = _accepted(adapter, *_targets(test))
+    spy = Spy(adapter)
+    monkeypatch.setattr(adapter, "_plan_batched", spy)
+    scalar = 0
+    for k in range(len(r)):
+        args = (float(r[k]), float(a[k]), float(h[k]))
+        try:
+            ref = spy._orig(*args, refine=3)
+        except ValueError as exc:  # plan_many refuses (or cannot land a step): so does plan()
+            with pytest.raises(type(exc)):
+                adapter.plan(*args, refine=3)
+            continue
+        calls = spy.calls
+        p = adapter.plan(*args, refine=3)
+        scalar += spy.calls == calls
+        assert p.refine_iterations == 3
+        _assert_same_plan(p, ref, rtol=1e-10, atol=1e-10)
+        # converged: the planned throw lands on the target
+        assert abs(p.predicted_r_m - args[0]) < 1e-9 and abs(p.predicted_alpha_rad - args[1]) < 1e-9
+    assert scalar >= len(r) // 2  # the refined plans of accepted targets take the scalar path
 
 
 def test_check_arm_on_the_scalar_path(model, data, monkeypatch):

@@ -7,11 +7,14 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from dmpmanifold.tasks.throw.constants import GRAVITY_MPS2, LANDING_HEIGHT_M
+from dmpmanifold.errors import ValidationError
 from dmpmanifold.tasks.throw.flight import (
+    _drag_landing_one,
     attenuation_factor,
     ballistic_landing,
     drag_constant_per_kg,
     drag_landing,
+    land_one,
 )
 
 G = GRAVITY_MPS2
@@ -176,3 +179,28 @@ def test_drag_landing_refuses_a_flight_longer_than_max_time():
 def test_drag_landing_of_no_throws_is_empty():
     land = drag_landing(np.zeros((0, 3)), np.zeros((0, 3)))
     assert land.position_m.shape == (0, 3) and land.time_s.shape == (0,)
+
+
+def test_one_throw_on_floats_lands_where_the_batched_integrator_lands_bit_for_bit():
+    """The run-time path of one drag throw (Python floats) repeats the batched RK4 steps, the
+    crossing root and the interpolant operation for operation."""
+    rng = np.random.default_rng(4)
+    n = 400
+    p = np.column_stack([rng.uniform(-1, 1, n), rng.uniform(-1, 1, n), rng.uniform(LANDING_HEIGHT_M, 1.5, n)])
+    v = np.column_stack([rng.uniform(-3, 3, n), rng.uniform(-3, 3, n), rng.uniform(-3, 6, n)])
+    p[:3, 2] = LANDING_HEIGHT_M  # on the plane, moving down, level and up
+    v[:3, 2] = [-1.0, 0.0, 1.0]
+    batch = drag_landing(p, v).position_m
+    k = drag_constant_per_kg()
+    one = np.array([_drag_landing_one(tuple(pi), tuple(vi), k) for pi, vi in zip(p.tolist(), v.tolist())])
+    np.testing.assert_array_equal(one, batch)
+    # land_one's drag models take that path
+    _, q = land_one("drag", tuple(p[5]), tuple(v[5]), 0.6, 0.0, 0.7)
+    np.testing.assert_array_equal(q, batch[5])
+
+
+def test_one_throw_still_in_the_air_or_too_fast_is_refused_by_name():
+    with pytest.raises(ValidationError, match="did not land within max_time_s"):
+        _drag_landing_one((0.0, 0.0, 1.0), (0.0, 0.0, 200.0), drag_constant_per_kg(), max_time_s=0.5)
+    with pytest.raises(ValidationError, match="release velocity"):  # beyond the supported magnitude
+        land_one("drag", (0.0, 0.0, 1.0), (1e7, 0.0, 0.0), 0.6, 0.0, 0.7)

@@ -183,13 +183,7 @@ def drag_constant_per_kg(
     return 0.5 * air_density_kgpm3 * drag_coefficient * area / mass_kg
 
 
-def _drag_derivative(state: np.ndarray, k_per_kg: float, g: float) -> np.ndarray:
-    # state: (n, 6) = position, velocity (kept for callers of the 6-state form)
-    v = state[:, 3:]
-    speed = np.linalg.norm(v, axis=1, keepdims=True)
-    acc = -k_per_kg * speed * v
-    acc[:, 2] -= g
-    return np.concatenate([v, acc], axis=1)
+_DRAG_K_PER_KG: float = drag_constant_per_kg()  # the ball's, as drag_landing's default
 
 
 #: RK4 steps per (vacuum) flight time in :func:`drag_landing`: 24 steps keep the landing
@@ -199,12 +193,67 @@ DRAG_STEPS_PER_FLIGHT: int = 24
 DRAG_MAX_STEP_S: float = 0.05
 
 
-def _drag_acc(vx: np.ndarray, vy: np.ndarray, vz: np.ndarray, k: float,
-              g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``a = -g e_z - k |v| v`` for velocity components of shape (n,)."""
-    c = np.sqrt(vx * vx + vy * vy + vz * vz)
-    c *= -k
+def _drag_acc(vx: Any, vy: Any, vz: Any, k: float, g: float, sqrt: Any = np.sqrt) -> tuple[Any, Any, Any]:
+    """``a = -g e_z - k |v| v`` for velocity components of shape (n,), or floats with
+    ``sqrt=math.sqrt`` (both correctly rounded: the same floats)."""
+    c = sqrt(vx * vx + vy * vy + vz * vz)
+    c = c * -k
     return c * vx, c * vy, c * vz - g
+
+
+def _rk4_drag_step(x: Any, y: Any, z: Any, vx: Any, vy: Any, vz: Any, h: Any, hh: Any, h6: Any, k: float, g: float,
+                   sqrt: Any = np.sqrt) -> tuple[tuple[Any, ...], tuple[Any, Any, Any]]:
+    """One classical RK4 step of :func:`drag_landing` for arrays (n,) or one throw's floats.
+
+    The acceleration depends on ``v`` only, so the position update is exactly
+    ``x1 = x0 + h v0 + h^2 (a1 + a2 + a3) / 6``. ``hh = h / 2``, ``h6 = h / 6``. Returns the
+    new state ``(x, y, z, vx, vy, vz)`` and the first stage's acceleration.
+    """
+    a1x, a1y, a1z = _drag_acc(vx, vy, vz, k, g, sqrt)
+    a2x, a2y, a2z = _drag_acc(vx + hh * a1x, vy + hh * a1y, vz + hh * a1z, k, g, sqrt)
+    a3x, a3y, a3z = _drag_acc(vx + hh * a2x, vy + hh * a2y, vz + hh * a2z, k, g, sqrt)
+    a4x, a4y, a4z = _drag_acc(vx + h * a3x, vy + h * a3y, vz + h * a3z, k, g, sqrt)
+    hq = h * h6  # h^2 / 6
+    state = (x + h * vx + hq * (a1x + a2x + a3x), y + h * vy + hq * (a1y + a2y + a3y),
+             z + h * vz + hq * (a1z + a2z + a3z), vx + h6 * (a1x + 2.0 * (a2x + a3x) + a4x),
+             vy + h6 * (a1y + 2.0 * (a2y + a3y) + a4y), vz + h6 * (a1z + 2.0 * (a2z + a3z) + a4z))
+    return state, (a1x, a1y, a1z)
+
+
+def _drag_step_s(vz0: Any, z0: Any, g: float, z_land_m: float, h_max: float, sqrt: Any = np.sqrt,
+                 clip: Any = np.clip) -> Any:
+    """Each throw's RK4 step: its vacuum flight time (Eq. 5) over DRAG_STEPS_PER_FLIGHT, in
+    [1e-6 s, h_max] (a zero flight time, release on the plane moving down, still gets a step)."""
+    t_vac = (vz0 + sqrt(vz0 * vz0 + 2.0 * g * (z0 - z_land_m))) / g
+    return clip(t_vac / DRAG_STEPS_PER_FLIGHT, 1e-6, h_max)
+
+
+def _clip_float(x: float, lo: float, hi: float) -> float:
+    return min(max(x, lo), hi)  # np.clip's order: the lower bound first
+
+
+def _drag_landing_one(position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
+                      k: float, g: float = GRAVITY_MPS2, z_land_m: float = LANDING_HEIGHT_M,
+                      h_max: float = DRAG_MAX_STEP_S, max_time_s: float = 10.0) -> tuple[float, float, float]:
+    """:func:`drag_landing`'s landing position of one checked release state on Python floats.
+
+    The same steps, crossing root and interpolant as the batched integrator, operation for
+    operation (tests compare the floats): one throw in NumPy pays ~60 array calls per step.
+    """
+    x, y, z = position_m
+    vx, vy, vz = velocity_mps
+    h = _drag_step_s(vz, z, g, z_land_m, h_max, math.sqrt, _clip_float)
+    hh, h6 = 0.5 * h, h / 6.0
+    t = 0.0
+    while True:
+        (x1, y1, z1, vx1, vy1, vz1), _ = _rk4_drag_step(x, y, z, vx, vy, vz, h, hh, h6, k, g, math.sqrt)
+        if z1 <= z_land_m:
+            s = _hermite_root_one(z - z_land_m, vz * h, z1 - z_land_m, vz1 * h)
+            return _hermite_eval(x, vx * h, x1, vx1 * h, s), _hermite_eval(y, vy * h, y1, vy1 * h, s), z_land_m
+        x, y, z, vx, vy, vz = x1, y1, z1, vx1, vy1, vz1
+        t = t + h
+        if t > max_time_s:
+            raise ValidationError(f"1 throw(s) did not land within max_time_s = {max_time_s} s")
 
 
 def drag_landing(
@@ -260,9 +309,7 @@ def drag_landing(
     land_v = np.zeros((n, 3))
     # each throw's own step: its vacuum flight time over a fixed count (a zero flight time,
     # release on the plane moving down, still gets a step: it lands at once)
-    vz0 = v[:, 2]
-    t_vac = (vz0 + np.sqrt(vz0 * vz0 + 2.0 * g * (p[:, 2] - z_land_m))) / g  # (n,)
-    h = np.clip(t_vac / DRAG_STEPS_PER_FLIGHT, 1e-6, h_max)  # (n,)
+    h = _drag_step_s(v[:, 2], p[:, 2], g, z_land_m, h_max)  # (n,)
     idx = np.arange(n)
     # structure of arrays: each component a contiguous (n_active,) array
     x, y, z = (np.ascontiguousarray(p[:, j]) for j in range(3))
@@ -270,17 +317,7 @@ def drag_landing(
     hh, h6 = 0.5 * h, h / 6.0
     t = np.zeros(n)
     while idx.size:
-        a1x, a1y, a1z = _drag_acc(vx, vy, vz, k, g)
-        a2x, a2y, a2z = _drag_acc(vx + hh * a1x, vy + hh * a1y, vz + hh * a1z, k, g)
-        a3x, a3y, a3z = _drag_acc(vx + hh * a2x, vy + hh * a2y, vz + hh * a2z, k, g)
-        a4x, a4y, a4z = _drag_acc(vx + h * a3x, vy + h * a3y, vz + h * a3z, k, g)
-        hq = h * h6  # h^2 / 6
-        x1 = x + h * vx + hq * (a1x + a2x + a3x)
-        y1 = y + h * vy + hq * (a1y + a2y + a3y)
-        z1 = z + h * vz + hq * (a1z + a2z + a3z)
-        vx1 = vx + h6 * (a1x + 2.0 * (a2x + a3x) + a4x)
-        vy1 = vy + h6 * (a1y + 2.0 * (a2y + a3y) + a4y)
-        vz1 = vz + h6 * (a1z + 2.0 * (a2z + a3z) + a4z)
+        (x1, y1, z1, vx1, vy1, vz1), (a1x, a1y, a1z) = _rk4_drag_step(x, y, z, vx, vy, vz, h, hh, h6, k, g)
         crossed = z1 <= z_land_m
         if crossed.any():
             c = np.flatnonzero(crossed)
@@ -311,21 +348,42 @@ def drag_landing(
     return Landing(t_land, land_p, land_v)
 
 
-def _hermite_eval(y0: np.ndarray, m0: np.ndarray, y1: np.ndarray, m1: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Cubic Hermite interpolant on [0, 1] (slopes already multiplied by the step)."""
-    s = s[:, None] if y0.ndim == 2 else s
+def _hermite_eval(y0: Any, m0: Any, y1: Any, m1: Any, s: Any) -> Any:
+    """Cubic Hermite interpolant on [0, 1] (slopes already multiplied by the step): arrays
+    (n,) or (n, k) with ``s`` (n,), or floats."""
+    s = s[:, None] if np.ndim(y0) == 2 else s
     s2, s3 = s * s, s * s * s
     return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * m1
+
+
+def _hermite_slope(y0: Any, m0: Any, y1: Any, m1: Any, s: Any) -> Any:
+    """d/ds of :func:`_hermite_eval` (arrays or floats)."""
+    s2 = s * s
+    return (6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * m0 + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * m1
+
+
+#: Newton iterations of the crossing root, from the secant. A tangent crossing (a release on
+#: the plane with no vertical speed) converges only linearly at first, halving the distance
+#: per step: 8 steps left the crossing time 4e-9 s off for a release one ulp above the plane
+#: (3e-12 s with 12; to round-off with 20, which the usual crossing reaches in a few).
+_ROOT_ITERATIONS = 20
 
 
 def _hermite_root(y0: np.ndarray, m0: np.ndarray, y1: np.ndarray, m1: np.ndarray) -> np.ndarray:
     """Root in [0, 1] of the cubic Hermite interpolant with y0 > 0 >= y1 (Newton from the secant)."""
     s = np.clip(y0 / np.where(y0 - y1 > 0, y0 - y1, 1.0), 0.0, 1.0)
-    for _ in range(8):
-        f = _hermite_eval(y0, m0, y1, m1, s)
-        s2 = s * s
-        df = (6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * m0 + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * m1
+    for _ in range(_ROOT_ITERATIONS):
+        f, df = _hermite_eval(y0, m0, y1, m1, s), _hermite_slope(y0, m0, y1, m1, s)
         s = np.clip(s - f / np.where(np.abs(df) > 1e-300, df, 1e-300), 0.0, 1.0)
+    return s
+
+
+def _hermite_root_one(y0: float, m0: float, y1: float, m1: float) -> float:
+    """:func:`_hermite_root` of one crossing on floats (the same operations)."""
+    s = _clip_float(y0 / (y0 - y1 if y0 - y1 > 0 else 1.0), 0.0, 1.0)
+    for _ in range(_ROOT_ITERATIONS):
+        f, df = _hermite_eval(y0, m0, y1, m1, s), _hermite_slope(y0, m0, y1, m1, s)
+        s = _clip_float(s - f / (df if abs(df) > 1e-300 else 1e-300), 0.0, 1.0)
     return s
 
 
@@ -351,8 +409,9 @@ def land_one(flight: str, position_m: tuple[float, float, float], velocity_mps: 
 
     :func:`release_velocity` then :func:`land` for one checked throw: the holder's release
     state lies above the landing plane, ``|beta| < 90 deg`` and ``R_m`` is inside the meta
-    box (so Eq. 6's factor is finite). The vacuum models run on Python floats; the drag
-    models go through :func:`drag_landing`.
+    box (so Eq. 6's factor is finite). Every model runs on Python floats (the drag models
+    through :func:`_drag_landing_one`, the batched integrator's arithmetic); a release state
+    beyond the supported magnitude goes to :func:`drag_landing`, which refuses it by name.
 
     Returns
     -------
@@ -363,7 +422,9 @@ def land_one(flight: str, position_m: tuple[float, float, float], velocity_mps: 
         f = _eq6_factor(R_m, beta_rad, R_max_m, ATTENUATION_WIDTH_M, math.exp, math.cos)
         vx, vy, vz = vx * f, vy * f, vz * f
     if flight in ("drag", "attenuated_drag"):
-        q = drag_landing(np.array([position_m]), np.array([[vx, vy, vz]])).position_m[0]
+        if max(abs(c) for c in (*position_m, vx, vy, vz)) <= MAX_TASK_MAGNITUDE:  # also False for NaN
+            return (vx, vy, vz), _drag_landing_one(position_m, (vx, vy, vz), _DRAG_K_PER_KG)
+        q = drag_landing(np.array([position_m]), np.array([[vx, vy, vz]])).position_m[0]  # refuses it by name
         return (vx, vy, vz), (float(q[0]), float(q[1]), float(q[2]))
     check_flight(flight)
     return (vx, vy, vz), _ballistic_one(position_m, (vx, vy, vz))

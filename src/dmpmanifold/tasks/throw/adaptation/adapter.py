@@ -39,8 +39,9 @@ from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, U
 from ..map import TaskMetaMap
 from ....persistence import load_bundle, save_bundle
 from ....robots import hp6
-from ..constants import LANDING_HEIGHT_M
-from ..flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, land_one, release_velocity
+from ..constants import ATTENUATION_WIDTH_M, LANDING_HEIGHT_M
+from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, land_one,
+                      release_velocity)
 from ..holder import HOLDER_ORIENTATION
 from ..throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from ....core.support import TrainingSupport
@@ -59,6 +60,9 @@ MAX_EXTRAPOLATION: float = 10.0
 # hull, m and rad otherwise): far above the two paths' round-off difference (~1e-15), far
 # below any tolerance; a target within it of a bound is decided by plan_many
 _EDGE: float = 1e-12
+#: ``refine``'s central-difference step in R [m] and beta [rad]
+_REFINE_STEP: float = 1e-5
+_HALF_PI = math.pi / 2  # np.pi / 2, the azimuth bound of the landing models
 
 
 def _geometry(config: ThrowConfig) -> dict[str, Any]:
@@ -332,7 +336,7 @@ class Adapter:
 
     def _refine(self, r: np.ndarray, a: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, steps: int):
         """Newton steps on (R, beta) per target, Jacobian by central differences (vectorised)."""
-        eps = np.array([1e-5, 1e-5])
+        eps = np.array([_REFINE_STEP, _REFINE_STEP])
         for _ in range(steps):
             Rs = np.concatenate([R, R + eps[0], R - eps[0], R, R])
             bs = np.concatenate([beta, beta, beta, beta + eps[1], beta - eps[1]])
@@ -532,13 +536,13 @@ class Adapter:
         Notes
         -----
         A plain target (numbers) that every check accepts with room to spare is planned on
-        Python floats (:meth:`_plan_scalar`); any other (arrays, refinement, a refusal, a
-        check within round-off of its bound) goes through :meth:`plan_many`, which decides
-        and words the refusals. Both give the same plan to round-off (tests compare).
+        Python floats (:meth:`_plan_scalar`, refinement included); any other (arrays, a
+        refusal, a check within round-off of its bound) goes through :meth:`plan_many`, which
+        decides and words the refusals. Both give the same plan to round-off (tests compare).
         """
         plan = None
-        if type(refine) is int and refine == 0:
-            plan = self._plan_scalar(r_m, alpha_rad, h_m)
+        if type(refine) is int and 0 <= refine <= MAX_REFINE_STEPS:
+            plan = self._plan_scalar(r_m, alpha_rad, h_m, refine)
         if plan is None:
             return self._plan_batched(r_m, alpha_rad, h_m, allow_extrapolation=allow_extrapolation, refine=refine,
                                       check_arm=check_arm)
@@ -548,7 +552,44 @@ class Adapter:
             self._check_arm(plan)
         return plan
 
-    def _plan_scalar(self, r_m: Any, alpha_rad: Any, h_m: Any) -> Plan | None:
+    def _landing_floats(self, R: float, beta: float, h: float) -> tuple[float, float] | None:
+        """Predicted landing ``(r, alpha)`` of one endpoint on floats (:meth:`_land`'s arithmetic);
+        None for an endpoint :meth:`_land` would not land or would refuse (left to the batched
+        path, which decides and words it)."""
+        if not (R > 0.0 and abs(beta) < _HALF_PI) or (self.flight in ATTENUATED_FLIGHTS
+                                                      and (R - self._R_max) / ATTENUATION_WIDTH_M > 700.0):
+            return None
+        _, p, v_holder = self.task.release_one(self.task.transform_one(R, beta, h))
+        if not p[2] >= LANDING_HEIGHT_M:
+            return None
+        try:
+            _, q = land_one(self.flight, p, v_holder, R, beta, self._R_max)
+        except ValidationError:  # a drag flight still in the air after 10 s, or a wild speed
+            return None
+        return math.hypot(q[0], q[1]), math.atan2(q[1], q[0])
+
+    def _refine_floats(self, r: float, a: float, R: float, beta: float, h: float,
+                       steps: int) -> tuple[float, float] | None:
+        """:meth:`_refine` for one target on floats (the same Newton steps and differences; the
+        2 x 2 step by Cramer's rule); None where a step leaves what :meth:`_landing_floats`
+        lands or the Jacobian is singular."""
+        e = _REFINE_STEP
+        for _ in range(steps):
+            pts = [self._landing_floats(Rk, bk, h) for Rk, bk in
+                   ((R, beta), (R + e, beta), (R - e, beta), (R, beta + e), (R, beta - e))]
+            if None in pts:
+                return None
+            (r0, a0), (r1, a1), (r2, a2), (r3, a3), (r4, a4) = pts
+            j00, j10 = (r1 - r2) / (2 * e), (a1 - a2) / (2 * e)
+            j01, j11 = (r3 - r4) / (2 * e), (a3 - a4) / (2 * e)
+            dr, da = r - r0, a - a0
+            det = j00 * j11 - j01 * j10
+            if not (math.isfinite(det) and det != 0.0):
+                return None
+            R, beta = R + (j11 * dr - j01 * da) / det, beta + (j00 * da - j10 * dr) / det
+        return R, beta
+
+    def _plan_scalar(self, r_m: Any, alpha_rad: Any, h_m: Any, refine: int = 0) -> Plan | None:
         """:meth:`plan` for one target in scalar arithmetic, or None to leave it to plan_many.
 
         Each check of plan_many on the same numbers, in the same order; every test but the
@@ -565,6 +606,11 @@ class Adapter:
         if not self.support.hull_excess(x) < -_EDGE:
             return None
         R, beta, h = self.model.endpoint_one(x)
+        if refine:
+            refined = self._refine_floats(float(r_m), float(alpha_rad), R, beta, h, refine)
+            if refined is None:
+                return None
+            R, beta = refined
         R0, R1, b0, b1, h0, h1 = self._box_bounds
         # inside the box (NaN fails) implies the endpoint plan_many's impossibility test wants
         if not (R0 + _EDGE < R < R1 - _EDGE and b0 + _EDGE < beta < b1 - _EDGE and h0 + _EDGE < h < h1 - _EDGE):
@@ -587,6 +633,7 @@ class Adapter:
             target=target, R_m=R, beta_rad=beta, h_m=h, weights=np.array(S).reshape(3, 3) @ self._W,
             trajectory=motion, release_time_s=t_rel, release_position_m=states[0], release_velocity_mps=states[1],
             predicted_r_m=r_hat, predicted_alpha_rad=a_hat, predicted_landing_m=states[2], flight=self.flight,
+            refine_iterations=refine,
         )
 
     def _motion_one(self, S_x0: np.ndarray) -> Rollout:
