@@ -62,6 +62,41 @@ def test_refinement_lands_on_the_target_to_simulator_precision(adapter, targets)
     np.testing.assert_array_equal(adapter.plan_many(r, a, h, refine=3).R_m, batch.R_m)
 
 
+def test_refinement_that_wanders_off_the_flight_refuses_that_target_only():
+    """Attenuated + drag: a Newton step far beyond R_max (Eq. 6's factor explodes) gives a throw
+    that never lands. That target keeps its last endpoint and is checked like any other; the
+    batch plans, each refusal with its own reason (it used to raise for the whole batch)."""
+    train, meta = simulate_dataset("factorial", "attenuated_drag", q=5)
+    test, _ = simulate_dataset("uniform", "attenuated_drag", n=60, seed=1)
+    ad = Adapter(TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}))
+    r, a, h = test.r_m.to_numpy(), np.deg2rad(test.alpha_deg.to_numpy()), test.h_m.to_numpy()
+    plain = ad.plan_many(r, a, h, on_refusal="flag")
+    refined = ad.plan_many(r, a, h, on_refusal="flag", refine=3)
+    assert refined.refused.sum() < plain.refused.sum()  # refinement still helps the others
+    assert all(refined.reasons[i] for i in np.flatnonzero(refined.refused))
+    ok = ~refined.refused
+    again = simulate_throws(refined.R_m[ok], refined.beta_rad[ok], refined.h_m[ok], flight="attenuated_drag")
+    err = np.abs(again.r - r[ok]) / r[ok]
+    assert np.max(err) < ad.landing_tol["r_rel"] and np.median(err) < 1e-9  # Eq. 6 is steep: most converge
+
+
+def test_endpoints_without_a_landing_get_nan_each_not_an_error():
+    """What a refine step may reach: |beta| >= 90 deg, NaN, R so far out that Eq. 6 overflows or
+    that the ball outruns the drag integrator. Each is its own NaN row; the sane one lands."""
+    train, meta = simulate_dataset("factorial", "attenuated_drag", q=3)
+    ad = Adapter(TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}))
+    R = np.array([0.6, 0.6, np.nan, 20.0, 1.0])
+    beta = np.array([0.0, 1.6, 0.0, 0.0, 0.0])
+    h = np.full(5, 0.9)
+    rel, v, q = ad._land(R, beta, h)
+    assert np.isfinite(q[0]).all()
+    assert np.isnan(q[1:]).all()
+    reasons, _ = ad._checks(np.zeros((5, 3)), np.ones(5, bool), R, beta, h, np.ones(5), np.zeros(5),
+                            np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0]),
+                            rel.position_m[:, 2] < 0.026)
+    assert "does not land" in reasons[4]
+
+
 def test_plan_holds_the_tdmp_motion_and_shape_parameters(adapter):
     plan = adapter.plan(*T0)
     task = adapter.task

@@ -264,6 +264,7 @@ def drag_landing(
     z_land_m: float = LANDING_HEIGHT_M,
     dt_s: float | None = None,
     max_time_s: float = 10.0,
+    in_air: str = "raise",
 ) -> Landing:
     """Land a batch of balls under gravity and quadratic air drag.
 
@@ -292,12 +293,18 @@ def drag_landing(
         Largest step [s]; default :data:`DRAG_MAX_STEP_S`.
     max_time_s : float
         A throw still in the air after this flight time is refused.
+    in_air : {"raise", "nan"}
+        What a throw still in the air after ``max_time_s`` gets: a ValidationError, or NaN
+        time, position and velocity (a caller that refuses such throws one by one).
 
     Raises
     ------
     ValidationError
-        Bad release states, or a throw that has not landed within ``max_time_s``.
+        Bad release states, or (``in_air="raise"``) a throw that has not landed within
+        ``max_time_s``.
     """
+    if in_air not in ("raise", "nan"):
+        raise ValidationError(f"in_air must be 'raise' or 'nan', got {in_air!r}")
     p, v = _release_arrays(position_m, velocity_mps, z_land_m)
     k = drag_constant_per_kg() if k_per_kg is None else float(k_per_kg)
     g = positive_float(gravity_mps2, "gravity_mps2")
@@ -344,7 +351,9 @@ def drag_landing(
         if idx.size and t.min() > max_time_s:
             break
     if idx.size:
-        raise ValidationError(f"{int(idx.size)} throw(s) did not land within max_time_s = {max_time_s} s")
+        if in_air == "raise":
+            raise ValidationError(f"{int(idx.size)} throw(s) did not land within max_time_s = {max_time_s} s")
+        land_p[idx] = land_v[idx] = np.nan
     return Landing(t_land, land_p, land_v)
 
 
@@ -430,15 +439,17 @@ def land_one(flight: str, position_m: tuple[float, float, float], velocity_mps: 
     return (vx, vy, vz), _ballistic_one(position_m, (vx, vy, vz))
 
 
-def land(flight: str, position_m: np.ndarray, velocity_mps: np.ndarray, *, checked: bool = False) -> Landing:
+def land(flight: str, position_m: np.ndarray, velocity_mps: np.ndarray, *, checked: bool = False,
+         in_air: str = "raise") -> Landing:
     """Land release states with the flight dynamics of ``flight`` (velocity profiles applied before).
 
     ``checked=True`` says the caller already has finite (n, 3) float arrays above the landing
-    plane (the run-time adapter), skipping the input checks of the vacuum model.
+    plane (the run-time adapter), skipping the input checks of the vacuum model. ``in_air``
+    is :func:`drag_landing`'s (a vacuum throw above the plane always lands).
     """
     check_flight(flight)
     if flight in ("drag", "attenuated_drag"):
-        return drag_landing(position_m, velocity_mps)
+        return drag_landing(position_m, velocity_mps, in_air=in_air)
     if checked:
         return _ballistic(position_m, velocity_mps)
     return ballistic_landing(position_m, velocity_mps)

@@ -39,7 +39,7 @@ from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, U
 from ..map import TaskMetaMap
 from ....persistence import load_bundle, save_bundle
 from ....robots import hp6
-from ..constants import ATTENUATION_WIDTH_M, LANDING_HEIGHT_M
+from ..constants import ATTENUATION_WIDTH_M, LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
 from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, land_one,
                       release_velocity)
 from ..holder import HOLDER_ORIENTATION
@@ -321,21 +321,37 @@ class Adapter:
 
     # -------------------------------------------------------------- forward model
     def _land(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, S: np.ndarray | None = None):
+        """Release states, ball velocities and landings ((n, 3) each) of endpoints; NaN where a
+        throw has no landing, each throw on its own (a refine step may wander anywhere):
+        released under the floor, an endpoint the velocity profile does not take (NaN,
+        |beta| >= 90 deg, Eq. 6's factor overflowing), a release speed beyond the supported
+        magnitude, or a drag flight still in the air after 10 s."""
         if S is None:
             S = self.task.transforms_to(endpoint_position(R, beta, h))
         rel = self.task.release_from_transforms(S)
-        v = release_velocity(self.flight, rel.velocity_mps, R, beta, self._R_max)
-        # a wild endpoint can put the release under the floor: no landing (NaN), refused later
-        flies = rel.position_m[:, 2] >= LANDING_HEIGHT_M
-        if flies.all():  # the common case: no masking (each throw lands independently of the others)
-            return rel, v, land(self.flight, rel.position_m, v, checked=True).position_m
+        profiled = np.isfinite(R) & np.isfinite(beta) & (np.abs(beta) < np.pi / 2)  # NaN compares False
+        if self.flight in ATTENUATED_FLIGHTS:
+            with np.errstate(invalid="ignore"):
+                profiled &= (R - self._R_max) / ATTENUATION_WIDTH_M <= 700.0  # exp overflows at ~709.8
+        if profiled.all():  # the common case: no masking (each throw lands independently of the others)
+            v = release_velocity(self.flight, rel.velocity_mps, R, beta, self._R_max)
+        else:
+            v = np.full_like(rel.velocity_mps, np.nan)
+            v[profiled] = release_velocity(self.flight, rel.velocity_mps[profiled], R[profiled], beta[profiled],
+                                           self._R_max)
+        flies = (rel.position_m[:, 2] >= LANDING_HEIGHT_M) & np.all(np.abs(v) <= MAX_TASK_MAGNITUDE, axis=1)
+        if flies.all():
+            return rel, v, land(self.flight, rel.position_m, v, checked=True, in_air="nan").position_m
         q = np.full_like(v, np.nan)
         if flies.any():
-            q[flies] = land(self.flight, rel.position_m[flies], v[flies], checked=True).position_m
+            q[flies] = land(self.flight, rel.position_m[flies], v[flies], checked=True, in_air="nan").position_m
         return rel, v, q
 
     def _refine(self, r: np.ndarray, a: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray, steps: int):
-        """Newton steps on (R, beta) per target, Jacobian by central differences (vectorised)."""
+        """Newton steps on (R, beta) per target, Jacobian by central differences (vectorised).
+
+        A target whose step cannot be taken (a difference point without a landing, a singular
+        Jacobian) keeps its last endpoint: its plan is then checked like any other."""
         eps = np.array([_REFINE_STEP, _REFINE_STEP])
         for _ in range(steps):
             Rs = np.concatenate([R, R + eps[0], R - eps[0], R, R])
@@ -351,16 +367,19 @@ class Adapter:
             res = np.stack([r - rr[0], a - aa[0]], axis=1)  # (n, 2)
             try:
                 step = np.linalg.solve(J, res[:, :, None])[:, :, 0]
-            except np.linalg.LinAlgError:  # a singular (or NaN) Jacobian: that target gets NaN,
-                step = np.array([_solve_or_nan(Jk, rk) for Jk, rk in zip(J, res)])  # refused later
+            except np.linalg.LinAlgError:  # a singular (or NaN) Jacobian: that target's step is NaN
+                step = np.array([_solve_or_nan(Jk, rk) for Jk, rk in zip(J, res)])
+            step[~np.isfinite(step).all(axis=1)] = 0.0  # ... and it stays where it is
             R, beta = R + step[:, 0], beta + step[:, 1]
         return R, beta
 
     # -------------------------------------------------------------- planning
     def _checks(self, X: np.ndarray, in_range: np.ndarray, R: np.ndarray, beta: np.ndarray, h: np.ndarray,
-                r: np.ndarray, a: np.ndarray, r_hat: np.ndarray, a_hat: np.ndarray) -> tuple[list[str], np.ndarray]:
+                r: np.ndarray, a: np.ndarray, r_hat: np.ndarray, a_hat: np.ndarray,
+                below_floor: np.ndarray) -> tuple[list[str], np.ndarray]:
         """Per target, the reasons a plan is not supported ('' if none), and whether its endpoint
-        lies in the meta box; ``r_hat, a_hat`` are the predicted landings."""
+        lies in the meta box; ``r_hat, a_hat`` are the predicted landings (NaN: none),
+        ``below_floor`` whether the release lies under the landing plane."""
         in_hull = self.support.in_hull(X)
         R0, R1, b0, b1, h0, h1 = self._box_bounds
         in_box = (R >= R0) & (R <= R1) & (beta >= b0) & (beta <= b1) & (h >= h0) & (h <= h1)
@@ -380,7 +399,9 @@ class Adapter:
                 why.append(f"the map's endpoint (R {R[i]:.4f} m, beta {np.rad2deg(beta[i]):.3f} deg, h {h[i]:.4f} m) "
                            "lies outside the meta-parameter box")
             if no_flight[i]:
-                why.append("the planned release point lies below the floor")
+                why.append("the planned release point lies below the floor" if below_floor[i] else
+                           "the planned throw does not land (a release speed beyond what the flight models take, "
+                           "or still in the air after 10 s)")
             if miss[i]:
                 why.append(f"the planned throw is predicted to land at r {r_hat[i]:.4f} m, alpha "
                            f"{np.rad2deg(a_hat[i]):.3f} deg, beyond the tolerance "
@@ -487,7 +508,8 @@ class Adapter:
         S = self.task.transforms_to(endpoint_position(R, beta, h))  # (n, 3, 3)
         rel, v, q = self._land(R, beta, h, S)
         r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
-        reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat)
+        reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat,
+                                       rel.position_m[:, 2] < LANDING_HEIGHT_M)
         refused = np.array([bool(w) for w in reasons])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
             i = int(np.argmax(refused))
