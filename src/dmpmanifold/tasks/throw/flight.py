@@ -371,16 +371,32 @@ def _hermite_slope(y0: Any, m0: Any, y1: Any, m1: Any, s: Any) -> Any:
     return (6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * m0 + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * m1
 
 
-#: Newton iterations of the crossing root, from the secant. A tangent crossing (a release on
-#: the plane with no vertical speed) converges only linearly at first, halving the distance
-#: per step: 8 steps left the crossing time 4e-9 s off for a release one ulp above the plane
-#: (3e-12 s with 12; to round-off with 20, which the usual crossing reaches in a few).
-_ROOT_ITERATIONS = 20
+#: Newton iterations of the crossing root, from the quadratic start (:func:`_quadratic_disc`)
+_ROOT_ITERATIONS = 8
+
+
+def _quadratic_disc(y0: Any, m0: Any, y1: Any, m1: Any) -> Any:
+    """Discriminant ``m0^2 - 4 c y0`` of the interpolant's quadratic part ``y0 + m0 s + c s^2``
+    (arrays or floats), whose smaller positive root ``2 y0 / (sqrt(disc) - m0)`` starts the
+    crossing root's Newton steps.
+
+    A ballistic crossing is a parabola, which the Hermite interpolant holds exactly, so that
+    start is the root but for the drag's small cubic part: Newton needs a step or two. From
+    the secant instead, a tangent crossing (a release on the plane with no vertical speed)
+    converges only linearly at first: 8 steps left its time 4e-9 s off.
+    """
+    c = 3 * (y1 - y0) - 2 * m0 - m1
+    return m0 * m0 - 4 * c * y0
 
 
 def _hermite_root(y0: np.ndarray, m0: np.ndarray, y1: np.ndarray, m1: np.ndarray) -> np.ndarray:
-    """Root in [0, 1] of the cubic Hermite interpolant with y0 > 0 >= y1 (Newton from the secant)."""
-    s = np.clip(y0 / np.where(y0 - y1 > 0, y0 - y1, 1.0), 0.0, 1.0)
+    """Root in [0, 1] of the cubic Hermite interpolant with y0 > 0 >= y1 (Newton from the
+    quadratic start, or from the secant where that has no positive finite root)."""
+    disc = _quadratic_disc(y0, m0, y1, m1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        quad = 2 * y0 / (np.sqrt(disc) - m0)  # NaN for disc < 0
+    secant = y0 / np.where(y0 - y1 > 0, y0 - y1, 1.0)
+    s = np.clip(np.where(np.isfinite(quad) & (quad > 0), quad, secant), 0.0, 1.0)
     for _ in range(_ROOT_ITERATIONS):
         f, df = _hermite_eval(y0, m0, y1, m1, s), _hermite_slope(y0, m0, y1, m1, s)
         s = np.clip(s - f / np.where(np.abs(df) > 1e-300, df, 1e-300), 0.0, 1.0)
@@ -389,7 +405,11 @@ def _hermite_root(y0: np.ndarray, m0: np.ndarray, y1: np.ndarray, m1: np.ndarray
 
 def _hermite_root_one(y0: float, m0: float, y1: float, m1: float) -> float:
     """:func:`_hermite_root` of one crossing on floats (the same operations)."""
-    s = _clip_float(y0 / (y0 - y1 if y0 - y1 > 0 else 1.0), 0.0, 1.0)
+    disc = _quadratic_disc(y0, m0, y1, m1)
+    den = math.sqrt(disc) - m0 if disc >= 0 else 0.0
+    quad = 2 * y0 / den if den != 0.0 else math.inf
+    s = quad if math.isfinite(quad) and quad > 0 else y0 / (y0 - y1 if y0 - y1 > 0 else 1.0)
+    s = _clip_float(s, 0.0, 1.0)
     for _ in range(_ROOT_ITERATIONS):
         f, df = _hermite_eval(y0, m0, y1, m1, s), _hermite_slope(y0, m0, y1, m1, s)
         s = _clip_float(s - f / (df if abs(df) > 1e-300 else 1e-300), 0.0, 1.0)

@@ -323,17 +323,18 @@ class Adapter:
     def _land(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, S: np.ndarray | None = None):
         """Release states, ball velocities and landings ((n, 3) each) of endpoints; NaN where a
         throw has no landing, each throw on its own (a refine step may wander anywhere):
-        released under the floor, an endpoint the velocity profile does not take (NaN,
-        |beta| >= 90 deg, Eq. 6's factor overflowing), a release speed beyond the supported
+        released under the floor, an endpoint Eq. 6's velocity profile does not take (NaN,
+        |beta| >= 90 deg, its factor overflowing), a release speed beyond the supported
         magnitude, or a drag flight still in the air after 10 s."""
         if S is None:
             S = self.task.transforms_to(endpoint_position(R, beta, h))
         rel = self.task.release_from_transforms(S)
-        profiled = np.isfinite(R) & np.isfinite(beta) & (np.abs(beta) < np.pi / 2)  # NaN compares False
-        if self.flight in ATTENUATED_FLIGHTS:
+        profiled = None  # the vacuum and drag flights take every release velocity as it is
+        if self.flight in ATTENUATED_FLIGHTS:  # Eq. 6: |beta| < 90 deg, no overflow (NaN compares False)
             with np.errstate(invalid="ignore"):
-                profiled &= (R - self._R_max) / ATTENUATION_WIDTH_M <= 700.0  # exp overflows at ~709.8
-        if profiled.all():  # the common case: no masking (each throw lands independently of the others)
+                profiled = ((np.abs(beta) < np.pi / 2) & (np.abs(R) <= MAX_TASK_MAGNITUDE)
+                            & ((R - self._R_max) / ATTENUATION_WIDTH_M <= 700.0))  # exp overflows at ~709.8
+        if profiled is None or profiled.all():  # the common case: no masking
             v = release_velocity(self.flight, rel.velocity_mps, R, beta, self._R_max)
         else:
             v = np.full_like(rel.velocity_mps, np.nan)
