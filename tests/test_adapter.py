@@ -97,6 +97,26 @@ def test_endpoints_without_a_landing_get_nan_each_not_an_error():
     assert "does not land" in reasons[4]
 
 
+def test_flagged_batch_marks_an_impossible_endpoint_instead_of_raising(adapter):
+    """An extrapolated target whose map answer is no throw at all (beta 170 deg): with
+    on_refusal="flag" it is flagged (NaN thrown, the map's answer kept) among planned ones;
+    with "raise" the batch still raises naming the first."""
+    X = adapter.support.inputs
+    lo, span = X.min(axis=0), np.ptp(X, axis=0)
+    T = lo + np.array([[0.5, 0.5, 0.5], [0.5, 5.0, 0.5], [0.3, 0.6, 0.4]]) * span  # alpha 238 deg: beta 170
+    r, a, h = T[:, 0], np.deg2rad(T[:, 1]), T[:, 2]
+    batch = adapter.plan_many(r, a, h, on_refusal="flag", allow_extrapolation=True)
+    assert batch.refused.tolist() == [False, True, False]
+    assert batch.reasons[1].startswith("the map answers an impossible endpoint")
+    assert np.isnan(batch.weights[1]).all() and np.isnan(batch.predicted_landing_m[1]).all()
+    assert np.isfinite(batch.R_m[1]) and not (abs(batch.beta_rad[1]) < np.pi / 2 and batch.h_m[1] > 0 and batch.R_m[1] > 0)
+    for k in (0, 2):  # the others are the plans of a batch without it
+        alone = adapter.plan_many(r[k : k + 1], a[k : k + 1], h[k : k + 1], on_refusal="flag", allow_extrapolation=True)
+        np.testing.assert_allclose(batch.weights[k], alone.weights[0], rtol=1e-12, atol=1e-15)
+    with pytest.raises(OutOfManifoldError, match="target 1 with an impossible endpoint"):
+        adapter.plan_many(r, a, h, allow_extrapolation=True)
+
+
 def test_plan_holds_the_tdmp_motion_and_shape_parameters(adapter):
     plan = adapter.plan(*T0)
     task = adapter.task

@@ -671,14 +671,11 @@ def support_grid(model: LoadedModel, h_m: float | None = None, spacing_m: float 
         # outside the range or hull a plan is refused before the map is asked: only the rest is planned
         # (a far target would make plan_many raise even when it only flags)
         inside = adapter.support.in_range(X) & adapter.support.in_hull(X)
-        if inside.any():
-            try:
-                with np.errstate(all="ignore"):
-                    batch = adapter.plan_many(r[inside], np.deg2rad(a_deg[inside]), None if h is None else h[inside],
-                                              on_refusal="flag")
-                supported[inside] = ~batch.refused
-            except RefusedTargetError:  # an impossible endpoint somewhere: shade the support itself
-                supported = inside
+        if inside.any():  # a refusal there, an impossible endpoint of the map included, is flagged
+            with np.errstate(all="ignore"):
+                batch = adapter.plan_many(r[inside], np.deg2rad(a_deg[inside]), None if h is None else h[inside],
+                                          on_refusal="flag")
+            supported[inside] = ~batch.refused
     elif model.kind == "library" and model.on_floor:
         X = np.column_stack([r, a_deg])  # (n, 2) table units
         lib: TaskLibrary = model.adapter.library

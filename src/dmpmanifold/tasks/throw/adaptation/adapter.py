@@ -410,6 +410,10 @@ class Adapter:
             reasons[i] = "; ".join(why)
         return reasons, in_box
 
+    @staticmethod
+    def _endpoint_words(R: np.ndarray, beta: np.ndarray, h: np.ndarray, i: int) -> str:
+        return f"R {R[i]:.3g} m, h {h[i]:.3g} m, beta {np.rad2deg(beta[i]):.3g} deg"
+
     def _range_reason(self, x: np.ndarray) -> str:
         sup = self.support
         bad = [f"{n} {x[j]:.4g} outside [{sup.low[j]:.4g}, {sup.high[j]:.4g}]"
@@ -469,7 +473,11 @@ class Adapter:
         ----------
         on_refusal : {"raise", "flag"}
             ``"raise"``: any refused target raises (naming it); ``"flag"``: return every plan
-            and mark the refused ones in :attr:`PlanBatch.refused`.
+            and mark the refused ones in :attr:`PlanBatch.refused` with their reasons. A
+            target the map answers with an impossible endpoint (R or h not positive, |beta|
+            >= 90 deg) is flagged too, with NaN for everything thrown (transform, weights,
+            release, landing) beside the map's answer; one beyond the extrapolation limit
+            raises in either mode (the map's arithmetic cannot be trusted there).
         """
         if on_refusal not in ("raise", "flag"):
             raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
@@ -500,17 +508,23 @@ class Adapter:
                 R, beta = self._refine(r, a, R, beta, h, refine)
         # NaN fails every comparison; isfinite(R + h) also catches an infinite R or h
         meta_ok = np.isfinite(R + h) & (R > 0) & (h > 0) & (np.abs(beta) < np.pi / 2)
+        R_t, beta_t, h_t = R, beta, h  # the endpoints thrown: the map's, NaN where it is impossible
         if not meta_ok.all():
             i = int(np.argmax(~meta_ok))
-            raise OutOfManifoldError(
-                f"the map answers target {i} with an impossible endpoint (R {R[i]:.3g} m, h {h[i]:.3g} m, "
-                f"beta {np.rad2deg(beta[i]):.3g} deg)", target=self._target_dict(r, a, h_in, i),
-                nearest=self._nearest(X[i : i + 1]), reason="impossible endpoint")
-        S = self.task.transforms_to(endpoint_position(R, beta, h))  # (n, 3, 3)
-        rel, v, q = self._land(R, beta, h, S)
+            if on_refusal == "raise":
+                raise OutOfManifoldError(
+                    f"the map answers target {i} with an impossible endpoint ({self._endpoint_words(R, beta, h, i)})",
+                    target=self._target_dict(r, a, h_in, i), nearest=self._nearest(X[i : i + 1]),
+                    reason="impossible endpoint")
+            # flagged: nothing is thrown there (its plan is all NaN), the map's answer is reported
+            R_t, beta_t, h_t = (np.where(meta_ok, q, np.nan) for q in (R, beta, h))
+        S = self.task.transforms_to(endpoint_position(R_t, beta_t, h_t))  # (n, 3, 3)
+        rel, v, q = self._land(R_t, beta_t, h_t, S)
         r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
         reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat,
                                        rel.position_m[:, 2] < LANDING_HEIGHT_M)
+        for i in np.flatnonzero(~meta_ok):
+            reasons[i] = f"the map answers an impossible endpoint ({self._endpoint_words(R, beta, h, i)})"
         refused = np.array([bool(w) for w in reasons])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
             i = int(np.argmax(refused))
