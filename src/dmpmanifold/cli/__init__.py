@@ -20,7 +20,7 @@ import sys
 from typing import Sequence
 
 from .. import __version__
-from .._interrupt import Terminated, install as install_signal_handlers, interrupted
+from .._interrupt import Terminated, install as install_signal_handlers, raise_if_interrupted
 from ..errors import DmpManifoldError
 
 # order = order in --help; each is dmpmanifold.cli.<name>
@@ -127,9 +127,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         prog = f"dmpmanifold {args.command}"
         status = int(args.func(args) or 0)
-        swallowed = interrupted()
-        if swallowed is not None:
-            raise swallowed()
+        raise_if_interrupted()  # one swallowed on the way (a __del__, a GC callback) ends it here
         return status
     except (DmpManifoldError, ValueError) as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
