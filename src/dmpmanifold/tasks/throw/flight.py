@@ -159,11 +159,22 @@ def attenuation_factor(
     R_max_m = real_float(R_max_m, "R_max_m", minimum=-MAX_TASK_MAGNITUDE, maximum=MAX_TASK_MAGNITUDE)
     if np.any(np.abs(beta) >= np.pi / 2):
         raise ValidationError("Eq. 6 needs -90 deg < beta < 90 deg")
-    if R.size and float(np.max(R) - R_max_m) / c_w > 700.0:  # exp overflows at ~709.8
+    if R.size and float(np.max(R) - R_max_m) / c_w > _EQ6_MAX_EXPONENT:
         raise ValidationError(
             f"R_m = {float(np.max(R)):.4g} m lies too far beyond R_max = {R_max_m:.4g} m: Eq. 6's factor overflows"
         )
     return _eq6_factor(R, beta, R_max_m, c_w, np.exp, np.cos)
+
+
+#: largest ``(R - R_max) / c_w`` Eq. 6's factor is computed for: exp overflows float64 at ~709.8
+_EQ6_MAX_EXPONENT = 700.0
+
+
+def eq6_defined(R_m: Any, beta_rad: Any, R_max_m: float, c_w_m: float = ATTENUATION_WIDTH_M) -> Any:
+    """Where :func:`attenuation_factor` takes a throw (else it raises): ``|beta| < 90 deg`` and
+    ``R`` at most ``700 c_w`` beyond ``R_max``; elementwise for arrays, a bool for floats (NaN:
+    False). For a caller that refuses such throws one by one instead."""
+    return (abs(beta_rad) < np.pi / 2) & ((R_m - R_max_m) / c_w_m <= _EQ6_MAX_EXPONENT)
 
 
 def _eq6_factor(R_m: Any, beta_rad: Any, R_max_m: float, c_w_m: float, exp: Any, cos: Any) -> Any:
@@ -436,11 +447,12 @@ def land_one(flight: str, position_m: tuple[float, float, float], velocity_mps: 
              R_m: float, beta_rad: float, R_max_m: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """One throw's ball release velocity and landing position under ``flight``, as floats.
 
-    :func:`release_velocity` then :func:`land` for one checked throw: the holder's release
-    state lies above the landing plane, ``|beta| < 90 deg`` and ``R_m`` is inside the meta
-    box (so Eq. 6's factor is finite). Every model runs on Python floats (the drag models
-    through :func:`_drag_landing_one`, the batched integrator's arithmetic); a release state
-    beyond the supported magnitude goes to :func:`drag_landing`, which refuses it by name.
+    :func:`release_velocity` then :func:`land` for one throw; a release under the landing
+    plane has no landing (NaN), as the batched callers mask it. Every model runs on Python floats (the drag models through
+    :func:`_drag_landing_one`, the batched integrator's arithmetic). What the batched functions
+    refuse is refused by them, by name (ValidationError): a throw outside Eq. 6's domain
+    (:func:`eq6_defined`) by :func:`attenuation_factor`, a release state beyond the supported
+    magnitude by :func:`drag_landing`, as is a ball still in the air after 10 s.
 
     Returns
     -------
@@ -448,8 +460,12 @@ def land_one(flight: str, position_m: tuple[float, float, float], velocity_mps: 
     """
     vx, vy, vz = velocity_mps
     if flight in ATTENUATED_FLIGHTS:
+        if not eq6_defined(R_m, beta_rad, R_max_m):
+            attenuation_factor(np.array([R_m]), np.array([beta_rad]), R_max_m)  # refuses it by name
         f = _eq6_factor(R_m, beta_rad, R_max_m, ATTENUATION_WIDTH_M, math.exp, math.cos)
         vx, vy, vz = vx * f, vy * f, vz * f
+    if not position_m[2] >= LANDING_HEIGHT_M:  # released under the plane: no landing (NaN), as
+        return (vx, vy, vz), (math.nan, math.nan, math.nan)  # the batched callers mask it
     if flight in ("drag", "attenuated_drag"):
         if max(abs(c) for c in (*position_m, vx, vy, vz)) <= MAX_TASK_MAGNITUDE:  # also False for NaN
             return (vx, vy, vz), _drag_landing_one(position_m, (vx, vy, vz), _DRAG_K_PER_KG)

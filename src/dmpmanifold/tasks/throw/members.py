@@ -220,9 +220,9 @@ class ThrowMember(ThrowTask):
         """``(r_m, alpha_rad)`` of one world throw: the local throw's outcome turned by the aim,
         in scalar arithmetic as :meth:`ThrowTask.forward` (equal to :meth:`outcomes` to round-off)."""
         one = _sensible_throw(meta_si, self.aim_rad)
-        y = None if one is None else self._forward_one(*one)
-        if y is None:
+        if one is None:
             return self.outcomes(meta_si)[0]
+        y = self._forward_one(*one)
         y[1] += self.aim_rad
         return y
 

@@ -65,9 +65,9 @@ from ...dmp.rollout import Rollout
 from ...errors import ValidationError
 from ...robots.hp6 import HP6, check_trajectory
 from .columns import META_COLUMNS, TASK_COLUMNS
-from .constants import ATTENUATION_WIDTH_M, LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
+from .constants import LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
 from .designs import MAX_DESIGN_TUPLES, uniform
-from .flight import ATTENUATED_FLIGHTS, FLIGHT_MODELS, check_flight, land, land_one, release_velocity
+from .flight import FLIGHT_MODELS, check_flight, land, land_one, release_velocity
 from .holder import HOLDER_ORIENTATION
 from .ranges import task_ranges
 from .throw import ThrowConfig, ThrowingTask, check_meta, default_task, endpoint_position, typical_throw
@@ -209,22 +209,14 @@ class ThrowTask(Task):
         NumPy calls on length-1 arrays that cost more than the arithmetic.
         """
         one = _sensible_throw(meta_si)
-        if one is not None:
-            y = self._forward_one(*one)
-            if y is not None:
-                return y
-        return self.outcomes(meta_si)[0]
+        return self.outcomes(meta_si)[0] if one is None else self._forward_one(*one)
 
-    def _forward_one(self, R: float, beta: float, h: float) -> np.ndarray | None:
-        """:meth:`outcomes` of one checked throw in Python floats; None where Eq. 6's factor
-        would overflow (left to :meth:`outcomes`, which names the problem)."""
+    def _forward_one(self, R: float, beta: float, h: float) -> np.ndarray:
+        """:meth:`outcomes` of one sensible throw in Python floats (a throw the flight refuses,
+        :func:`~dmpmanifold.tasks.throw.flight.land_one` refuses by the batched check's name)."""
         tt = self.throwing
-        if self.flight in ATTENUATED_FLIGHTS and (R - tt.R_max_m) / ATTENUATION_WIDTH_M > 700.0:
-            return None
         _, p, v_holder = tt.release_one(tt.transform_one(R, beta, h))
-        if not p[2] >= LANDING_HEIGHT_M:  # released below the landing plane: no outcome
-            return np.array([np.nan, np.nan])
-        _, q = land_one(self.flight, p, v_holder, R, beta, tt.R_max_m)
+        _, q = land_one(self.flight, p, v_holder, R, beta, tt.R_max_m)  # NaN: released below the plane
         return np.array([math.hypot(q[0], q[1]), math.atan2(q[1], q[0])])
 
     def feasible(self, motion: Any) -> tuple[bool, str]:

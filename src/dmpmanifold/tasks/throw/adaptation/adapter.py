@@ -39,9 +39,9 @@ from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, U
 from ..map import TaskMetaMap
 from ....persistence import load_bundle, save_bundle
 from ....robots import hp6
-from ..constants import ATTENUATION_WIDTH_M, LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
-from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, land, land_one,
-                      release_velocity)
+from ..constants import LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
+from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, eq6_defined, land,
+                      land_one, release_velocity)
 from ..holder import HOLDER_ORIENTATION
 from ..throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from ....core.support import TrainingSupport
@@ -62,7 +62,6 @@ MAX_EXTRAPOLATION: float = 10.0
 _EDGE: float = 1e-12
 #: ``refine``'s central-difference step in R [m] and beta [rad]
 _REFINE_STEP: float = 1e-5
-_HALF_PI = math.pi / 2  # np.pi / 2, the azimuth bound of the landing models
 
 
 def _geometry(config: ThrowConfig) -> dict[str, Any]:
@@ -330,10 +329,8 @@ class Adapter:
             S = self.task.transforms_to(endpoint_position(R, beta, h))
         rel = self.task.release_from_transforms(S)
         profiled = None  # the vacuum and drag flights take every release velocity as it is
-        if self.flight in ATTENUATED_FLIGHTS:  # Eq. 6: |beta| < 90 deg, no overflow (NaN compares False)
-            with np.errstate(invalid="ignore"):
-                profiled = ((np.abs(beta) < np.pi / 2) & (np.abs(R) <= MAX_TASK_MAGNITUDE)
-                            & ((R - self._R_max) / ATTENUATION_WIDTH_M <= 700.0))  # exp overflows at ~709.8
+        if self.flight in ATTENUATED_FLIGHTS:  # what attenuation_factor takes (it checks |R| too)
+            profiled = eq6_defined(R, beta, self._R_max) & (np.abs(R) <= MAX_TASK_MAGNITUDE)
         if profiled is None or profiled.all():  # the common case: no masking
             v = release_velocity(self.flight, rel.velocity_mps, R, beta, self._R_max)
         else:
@@ -353,18 +350,18 @@ class Adapter:
 
         A target whose step cannot be taken (a difference point without a landing, a singular
         Jacobian) keeps its last endpoint: its plan is then checked like any other."""
-        eps = np.array([_REFINE_STEP, _REFINE_STEP])
+        e = _REFINE_STEP  # in R [m] and beta [rad] alike
         for _ in range(steps):
-            Rs = np.concatenate([R, R + eps[0], R - eps[0], R, R])
-            bs = np.concatenate([beta, beta, beta, beta + eps[1], beta - eps[1]])
+            Rs = np.concatenate([R, R + e, R - e, R, R])
+            bs = np.concatenate([beta, beta, beta, beta + e, beta - e])
             hs = np.tile(h, 5)
             _, _, q = self._land(Rs, bs, hs)
             rr, aa = np.hypot(q[:, 0], q[:, 1]).reshape(5, -1), np.arctan2(q[:, 1], q[:, 0]).reshape(5, -1)
             J = np.empty((len(R), 2, 2))
-            J[:, 0, 0] = (rr[1] - rr[2]) / (2 * eps[0])
-            J[:, 1, 0] = (aa[1] - aa[2]) / (2 * eps[0])
-            J[:, 0, 1] = (rr[3] - rr[4]) / (2 * eps[1])
-            J[:, 1, 1] = (aa[3] - aa[4]) / (2 * eps[1])
+            J[:, 0, 0] = (rr[1] - rr[2]) / (2 * e)
+            J[:, 1, 0] = (aa[1] - aa[2]) / (2 * e)
+            J[:, 0, 1] = (rr[3] - rr[4]) / (2 * e)
+            J[:, 1, 1] = (aa[3] - aa[4]) / (2 * e)
             res = np.stack([r - rr[0], a - aa[0]], axis=1)  # (n, 2)
             try:
                 step = np.linalg.solve(J, res[:, :, None])[:, :, 0]
@@ -591,17 +588,14 @@ class Adapter:
 
     def _landing_floats(self, R: float, beta: float, h: float) -> tuple[float, float] | None:
         """Predicted landing ``(r, alpha)`` of one endpoint on floats (:meth:`_land`'s arithmetic);
-        None for an endpoint :meth:`_land` would not land or would refuse (left to the batched
-        path, which decides and words it)."""
-        if not (R > 0.0 and abs(beta) < _HALF_PI) or (self.flight in ATTENUATED_FLIGHTS
-                                                      and (R - self._R_max) / ATTENUATION_WIDTH_M > 700.0):
-            return None
+        None for an endpoint :meth:`_land` would not land (left to the batched path, which
+        decides and words it)."""
         _, p, v_holder = self.task.release_one(self.task.transform_one(R, beta, h))
         if not p[2] >= LANDING_HEIGHT_M:
             return None
         try:
             _, q = land_one(self.flight, p, v_holder, R, beta, self._R_max)
-        except ValidationError:  # a drag flight still in the air after 10 s, or a wild speed
+        except ValidationError:  # outside Eq. 6's domain, a wild speed, still in the air after 10 s
             return None
         return math.hypot(q[0], q[1]), math.atan2(q[1], q[0])
 
