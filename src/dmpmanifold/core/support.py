@@ -98,7 +98,7 @@ class TrainingSupport:
             One finite query (table units).
         """
         if self._facets is None:
-            z = [(v - lo) / s for v, lo, s in zip(x, self.low.tolist(), self.scale.tolist())]
+            z = [(v - lo) / s for v, (lo, s) in zip(x, self._range_floats)]
             return max(max(-v - self.slack, v - 1.0 - self.slack) for v in z)
         return float((self._facets_raw @ np.array(x + [1.0])).max()) - (_HULL_ROUNDOFF + self.slack)
 
