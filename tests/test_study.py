@@ -283,3 +283,19 @@ def test_study_summary_prints_the_runs_numbers(report):
     pca = res["complexity"]["attenuated"]["pca"]
     assert f"attenuated {pca['n_components_95']} / {pca['n_components_99']}" in out
     assert res["statistics"]["mixed_r_se"]["text"][0] in out
+
+
+def test_a_study_worker_holds_pytorch_from_its_first_unit():
+    # loky measures a worker's memory after its first unit and replaces a worker that grows 300 MB
+    # beyond it ("A worker stopped ... memory leak", once in every full study when PyTorch came
+    # with a later network unit): every unit therefore loads it, and the first unit's memory has it
+    from joblib.externals.loky import get_reusable_executor
+
+    from dmpmanifold.tasks.throw.study.run import _call_unit
+
+    executor = get_reusable_executor(max_workers=1, reuse=False)  # a fresh worker process
+    try:
+        seen = executor.submit(_call_unit, lambda cfg: "torch" in sys.modules, {}).result(timeout=120)
+    finally:
+        executor.shutdown(wait=True)
+    assert seen is True

@@ -26,8 +26,17 @@ def _call_unit(fn: Callable[..., Any], cfg_dict: dict[str, Any], *item: Any) -> 
     BLAS rounds differently on one thread and on several, and worker processes (loky, Dask)
     run it on one; so does this, so a unit gives the same numbers in this process (--jobs 1),
     in a local worker and on a cluster (--scheduler).
+
+    The network module (PyTorch, ~190 MB of memory) is loaded before every unit, not by the
+    first network unit: loky measures a worker's memory after its first unit and replaces a
+    worker that grows 300 MB beyond that, warning of a memory leak. A worker whose first unit
+    was a kernel map grew past it in every full study (PyTorch, then a 1,000-tuple GP), was
+    replaced, and its successor loaded everything again. Loaded once per process, it costs
+    nothing after the first unit.
     """
     from threadpoolctl import threadpool_limits
+
+    from ....estimators import dnn  # noqa: F401 (loaded for its memory, see above)
 
     with threadpool_limits(limits=1):
         return fn(cfg_dict, *item)
