@@ -40,7 +40,7 @@ from dmpmanifold.persistence import atomic_write_bytes
 from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
 from dmpmanifold.tasks.throw.map import TaskMetaMap
-from dmpmanifold.tasks.throw.members import MEMBERS, member_arm_check, simulate_member_dataset, throw_library
+from dmpmanifold.tasks.throw.members import member_arm_check, simulate_member_dataset, throw_library
 from dmpmanifold.tasks.throw.task import ThrowTask, simulate_throw_task_dataset
 
 PAPER_R_M, PAPER_ALPHA_DEG = (0.5, 1.8), (-72.0, 72.0)

@@ -6,7 +6,6 @@ tests make exactly that happen and check that the recorded signal ends the comma
 (143), between two study units rather than after the whole study.
 """
 
-import os
 import signal
 
 import pytest

@@ -27,7 +27,7 @@ from dmpmanifold.tasks.throw.executors import (
 from dmpmanifold.tasks.throw.flight import FLIGHT_MODELS
 from dmpmanifold.tasks.throw.results import ThrowResult
 from dmpmanifold.tasks.throw.simulate import simulate_throws
-from dmpmanifold.tasks.throw.throw import ThrowingTask, default_task
+from dmpmanifold.tasks.throw.throw import default_task
 
 THROW_PKG = Path(__file__).resolve().parent.parent / "src" / "dmpmanifold" / "tasks" / "throw"
 

@@ -676,6 +676,6 @@ class LibraryAdapter:
                    "candidates": ranked, "skipped": skipped}
             return LibraryPlan(name, why, plan)
         assert first is not None
-        raise UnreachableError(f"every member whose support holds the target refuses its motion: "
+        raise UnreachableError("every member whose support holds the target refuses its motion: "
                                + "; ".join(f"{n}: {r}" for n, r in skipped.items()),
                                target=first.target, nearest={}, reason=first.reason)
