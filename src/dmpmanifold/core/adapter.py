@@ -295,13 +295,12 @@ class TaskAdapter:
         d = self.tdmp.dmp
         return OrientationDMP(d.n_basis, d.K, d.D, None, d.eps, d.ridge, overlap=d.overlap)
 
-    def _pose(self, motion: Rollout, start: np.ndarray, goal: np.ndarray,
-              tau: float) -> tuple[PoseRollout, OrientationDMP, np.ndarray]:
+    def _pose(self, motion: Rollout, S: np.ndarray, tau: float) -> tuple[PoseRollout, OrientationDMP, np.ndarray]:
         """Turn the typical orientation with the landmark rotation, refit, roll out on ``motion.t``.
 
-        Returns the pose motion, the refitted orientation DMP and ``q_R`` (4,).
+        ``S`` (3, 3) is the landmark transform the positions were mapped by. Returns the pose
+        motion, the refitted orientation DMP and ``q_R`` (4,).
         """
-        S = self.tdmp.transform_matrices(start, goal)  # (3, 3), the S the positions were mapped by
         q_R = landmark_rotation(S)  # (4,)
         track = rotate_track(q_R, self._typical_q)  # (T, 4): q'(t) = q_R ⊗ q(t)
         odmp = self._new_orientation_dmp().fit(self.task.typical.times, track)
@@ -356,13 +355,14 @@ class TaskAdapter:
         # built per distinct tau (1-3 ms at ~500 samples) and memoised by the DMP
         # W' = S W_typ: what the refit gives, to round-off (fit_weights' documented property,
         # tested), for one 3x3 product instead of a regression over the typical samples
-        weights = self.tdmp.transform_matrices(start, goal) @ self._typical_weights  # (D, n_basis)
+        S = self.tdmp.transform_matrices(start, goal)  # (D, D)
+        weights = S @ self._typical_weights  # (D, n_basis)
         # start + S (typical roll-out - start): equal to refitting and rolling out (the TDMP is
         # linear; tests compare the two to 1e-9) and skips a second refit and the operator product
         motion = self.tdmp.rollout_fast(start, goal, dt=self.dt, tau=tau)
         pose_fields: tuple[Any, ...] = ()
         if self._typical_q is not None:
-            motion, odmp, q_R = self._pose(motion, start, goal, tau)
+            motion, odmp, q_R = self._pose(motion, S, tau)
             pose_fields = (odmp.start_, odmp.goal_, odmp.weights_, q_R)
         predicted = None
         if self.task.has_forward:

@@ -387,9 +387,9 @@ class TDMP:
     def _transforms(self, x0: np.ndarray, g: np.ndarray) -> np.ndarray:
         b = g - x0  # (n_batch, n_dims)
         if self._transform == "similarity":
-            if b.shape[0] == 1 and self.n_dims > 1:
+            if b.shape[0] == 1 and self.n_dims not in (1, 3):
                 S = _similarity_one(self._delta, b[0])[None]
-            else:
+            else:  # one 3-D pair goes to _similarity_one_3d: the same floats in 5 us, not 12
                 S = similarity_transforms(self._delta, b)
         else:
             S = per_axis_transforms(self._delta, b)
