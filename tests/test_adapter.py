@@ -2,6 +2,8 @@
 
 import json
 
+import warnings
+
 import numpy as np
 import pytest
 import yaml
@@ -115,6 +117,34 @@ def test_flagged_batch_marks_an_impossible_endpoint_instead_of_raising(adapter):
         np.testing.assert_allclose(batch.weights[k], alone.weights[0], rtol=1e-12, atol=1e-15)
     with pytest.raises(OutOfManifoldError, match="target 1 with an impossible endpoint"):
         adapter.plan_many(r, a, h, allow_extrapolation=True)
+
+
+@pytest.mark.parametrize("refine", [0, 2])
+@pytest.mark.parametrize("column, far_value", [(0, 1e308), (1, -1e5)], ids=["r 1e308 m", "alpha -1e5 deg"])
+def test_flagged_batch_flags_a_target_beyond_the_extrapolation_limit(adapter, refine, column, far_value):
+    """One wild value (a sensor glitch) in a flagged batch refuses that target, not the batch:
+    nothing is computed from it (the map is not asked: NaN throughout, no warning), the other
+    plans are those of the batch without it; "raise" still raises naming it."""
+    X = adapter.support.inputs
+    lo, span = X.min(axis=0), np.ptp(X, axis=0)
+    T = lo + np.array([[0.5, 0.5, 0.5], [0.5, 0.5, 0.5], [0.3, 0.6, 0.4]]) * span
+    T[1, column] = far_value  # far beyond 10 training spans
+    r, a, h = T[:, 0], np.deg2rad(T[:, 1]), T[:, 2]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow or invalid-value warning from the far row
+        batch = adapter.plan_many(r, a, h, on_refusal="flag", refine=refine)
+    assert batch.refused.tolist() == [False, True, False]
+    assert batch.reasons[1].startswith(f"outside the training range: {('r_m', 'alpha_deg')[column]}")
+    assert "beyond the extrapolation limit of 10 training spans" in batch.reasons[1]
+    for field in (batch.R_m, batch.beta_rad, batch.h_m, batch.weights, batch.transforms, batch.release_velocity_mps,
+                  batch.predicted_landing_m):
+        assert np.isnan(field[1]).all()
+    alone = adapter.plan_many(r[[0, 2]], a[[0, 2]], h[[0, 2]], on_refusal="flag", refine=refine)
+    np.testing.assert_allclose(batch.weights[[0, 2]], alone.weights, rtol=1e-12, atol=1e-15)
+    assert not batch.refused[[0, 2]].any()
+    for extrapolate in (False, True):
+        with pytest.raises(OutOfManifoldError, match="target 1 .*beyond the extrapolation limit"):
+            adapter.plan_many(r, a, h, allow_extrapolation=extrapolate)
 
 
 def test_plan_holds_the_tdmp_motion_and_shape_parameters(adapter):

@@ -199,7 +199,7 @@ OUT_OF_RANGE = [
      "beyond the extrapolation limit"),
     ("plan alpha 1e200", lambda f: f["adapter"].plan(1.05, 1e200, 0.9), "outside the training range: alpha_deg"),
     ("plan h -1e308", lambda f: f["adapter"].plan(1.05, 0.05, -1e308, allow_extrapolation=True), "h_m"),
-    ("plan_many flag r 1e308", lambda f: f["adapter"].plan_many([1.05, 1e308], [0.0, 0.0], [0.9, 0.9], on_refusal="flag"),
+    ("plan_many r 1e308", lambda f: f["adapter"].plan_many([1.05, 1e308], [0.0, 0.0], [0.9, 0.9], allow_extrapolation=True),
      "target 1 .*beyond the extrapolation limit"),
 ]
 

@@ -668,8 +668,8 @@ def support_grid(model: LoadedModel, h_m: float | None = None, spacing_m: float 
         if model.takes_height:
             h = np.full(len(x), float(model.default_target["h_m"] if h_m is None else h_m))
         X = np.column_stack([r, a_deg] + ([h] if h is not None else []))  # (n, k) table units
-        # outside the range or hull a plan is refused before the map is asked: only the rest is planned
-        # (a far target would make plan_many raise even when it only flags)
+        # outside the range or hull a plan is refused whatever the map says: only the rest is
+        # planned (most of the floor grid lies outside; plan_many would flag it all the same)
         inside = adapter.support.in_range(X) & adapter.support.in_hull(X)
         if inside.any():  # a refusal there, an impossible endpoint of the map included, is flagged
             with np.errstate(all="ignore"):

@@ -53,8 +53,9 @@ DEFAULT_LANDING_TOL = {"r_rel": 0.02, "alpha_deg": 1.0}
 #: most Newton steps of ``refine`` (3 reach the simulator's precision in the tests).
 MAX_REFINE_STEPS: int = 20
 #: how far beyond the training range ``allow_extrapolation`` may plan, as a fraction of each
-#: input's training span; farther targets are refused in every mode (the map's answer there
-#: is meaningless and its arithmetic may overflow).
+#: input's training span; farther targets are refused in every mode, raised or (plan_many's
+#: on_refusal="flag") flagged without asking the map (its answer there is meaningless and its
+#: arithmetic may overflow).
 MAX_EXTRAPOLATION: float = 10.0
 # margin by which the scalar path of plan() must pass each check (standardised units for the
 # hull, m and rad otherwise): far above the two paths' round-off difference (~1e-15), far
@@ -473,8 +474,11 @@ class Adapter:
             and mark the refused ones in :attr:`PlanBatch.refused` with their reasons. A
             target the map answers with an impossible endpoint (R or h not positive, |beta|
             >= 90 deg) is flagged too, with NaN for everything thrown (transform, weights,
-            release, landing) beside the map's answer; one beyond the extrapolation limit
-            raises in either mode (the map's arithmetic cannot be trusted there).
+            release, landing) beside the map's answer. A target beyond the extrapolation
+            limit (:data:`MAX_EXTRAPOLATION`) raises with ``"raise"`` whatever
+            ``allow_extrapolation`` says, and is flagged with ``"flag"``: the map is not asked
+            there (its arithmetic cannot be trusted and may overflow), so its plan is NaN
+            throughout, the map's answer included.
         """
         if on_refusal not in ("raise", "flag"):
             raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
@@ -485,11 +489,12 @@ class Adapter:
         # (r 1e308) would overflow there and be reported as something else
         # (bounds in table units, so no division: nothing can overflow on the common path)
         in_range = np.all((X >= self._range_lo) & (X <= self._range_hi), axis=1)
+        far = np.zeros(len(X), dtype=bool)
         if not in_range.all():
             with np.errstate(over="ignore"):  # r 1e300 over a narrow span: inf, refused as far
                 z = self.support._z(X)
             far = ~np.all((z >= -MAX_EXTRAPOLATION) & (z <= 1 + MAX_EXTRAPOLATION), axis=1)
-            if far.any() or (not allow_extrapolation and on_refusal == "raise"):
+            if on_refusal == "raise" and (far.any() or not allow_extrapolation):
                 i = int(np.argmax(far)) if far.any() else int(np.argmax(~in_range))
                 reason = self._range_reason(X[i]) + (
                     f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} training spans)" if far[i] else "")
@@ -498,8 +503,13 @@ class Adapter:
                     + (f", h {h_in[i]:.4g} m" if h_in is not None else "")
                     + f") refused: {reason}; nearest supported target: {self._nearest(X[i : i + 1])}",
                     target=self._target_dict(r, a, h_in, i), nearest=self._nearest(X[i : i + 1]), reason=reason)
-        y, _ = self.model.predict_array(X, flags=False)
-        R, beta, h = self.model.endpoint_of(X, y)
+        X_map = X
+        if far.any():  # flagged: the map is not asked there; the range's middle stands in (shapes)
+            X_map = np.where(far[:, None], 0.5 * (self._range_lo + self._range_hi), X)
+        y, _ = self.model.predict_array(X_map, flags=False)
+        R, beta, h = self.model.endpoint_of(X_map, y)
+        if far.any():
+            R, beta, h = (np.where(far, np.nan, q) for q in (R, beta, h))
         if refine:
             with np.errstate(all="ignore"):  # a step that leaves the flight gives NaN, refused below
                 R, beta = self._refine(r, a, R, beta, h, refine)
@@ -518,10 +528,12 @@ class Adapter:
         S = self.task.transforms_to(endpoint_position(R_t, beta_t, h_t))  # (n, 3, 3)
         rel, v, q = self._land(R_t, beta_t, h_t, S)
         r_hat, a_hat = np.hypot(q[:, 0], q[:, 1]), np.arctan2(q[:, 1], q[:, 0])
-        reasons, in_box = self._checks(X, in_range, R, beta, h, r, a, r_hat, a_hat,
+        reasons, in_box = self._checks(X_map, in_range, R, beta, h, r, a, r_hat, a_hat,
                                        rel.position_m[:, 2] < LANDING_HEIGHT_M)
         for i in np.flatnonzero(~meta_ok):
-            reasons[i] = f"the map answers an impossible endpoint ({self._endpoint_words(R, beta, h, i)})"
+            reasons[i] = (self._range_reason(X[i]) + f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} "
+                          "training spans)" if far[i] else
+                          f"the map answers an impossible endpoint ({self._endpoint_words(R, beta, h, i)})")
         refused = np.array([bool(w) for w in reasons])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
             i = int(np.argmax(refused))
