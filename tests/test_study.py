@@ -299,3 +299,32 @@ def test_a_study_worker_holds_pytorch_from_its_first_unit():
     finally:
         executor.shutdown(wait=True)
     assert seen is True
+
+
+def test_a_finished_unit_is_cached_while_an_earlier_one_still_runs(tmp_path):
+    # an interrupted run resumes from the cache: a unit finished behind a long one must already be
+    # in it (results used to be taken, and cached, in submission order)
+    from dmpmanifold.study.cache import StepCache
+    from dmpmanifold.tasks.throw.study.run import _run_units
+
+    cache = StepCache(tmp_path / "cache")
+    folder = str(cache.folder)
+
+    def unit(cfg_dict, which):
+        import glob
+        import time
+
+        if which == "fast":
+            return {"which": which}
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline:  # the long unit: runs until the short one is cached
+            if glob.glob(f"{folder}/probe-*-fast.json"):
+                return {"which": which, "saw_fast_cached": True}
+            time.sleep(0.05)
+        return {"which": which, "saw_fast_cached": False}
+
+    out = _run_units(cache, "probe", ("seed",), StudyConfig(), unit, [("slow",), ("fast",)], 2, "probe", False)
+    assert out[("fast",)] == {"which": "fast"}
+    assert out[("slow",)] == {"which": "slow", "saw_fast_cached": True}
+    again = _run_units(cache, "probe", ("seed",), StudyConfig(), unit, [("slow",), ("fast",)], 2, "probe", False)
+    assert again == out  # both from the cache now

@@ -348,6 +348,11 @@ def task_fingerprint(task: Task, simulator: DataSimulator) -> str:
     return h.hexdigest()[:16]
 
 
+def _indexed(k: int, fn: Callable[..., dict[str, Any]], *args: Any) -> tuple[int, dict[str, Any]]:
+    """``(k, fn(*args))``: which unit a result finishing out of order is."""
+    return k, fn(*args)
+
+
 class _Units:
     """Run units through the cache: hits are read back, misses computed (in ``jobs`` workers) and stored."""
 
@@ -380,9 +385,13 @@ class _Units:
         if todo:
             # a worker pool only pays off for the long units (the network grids); the kernel
             # units take milliseconds and would spend more on sending the task to a process
-            runner = Parallel(n_jobs=jobs if len(todo) > 1 else 1, return_as="generator")
-            outputs = runner(delayed(fn)(cfg_dict, self.task, self.simulator, *item) for item, _ in todo)
-            for (item, key), out in zip(todo, outputs):
+            # in the order they finish: each unit is cached as soon as it is done, so an
+            # interrupted run keeps every finished one (results are keyed by item)
+            runner = Parallel(n_jobs=jobs if len(todo) > 1 else 1, return_as="generator_unordered")
+            outputs = runner(delayed(_indexed)(k, fn, cfg_dict, self.task, self.simulator, *item)
+                             for k, (item, _) in enumerate(todo))
+            for k, out in outputs:
+                item, key = todo[k]
                 self.cache.put(name, key, out)
                 results[item] = out
                 bar.update(1)

@@ -42,6 +42,11 @@ def _call_unit(fn: Callable[..., Any], cfg_dict: dict[str, Any], *item: Any) -> 
         return fn(cfg_dict, *item)
 
 
+def _indexed_unit(k: int, fn: Callable[..., Any], cfg_dict: dict[str, Any], *item: Any) -> tuple[int, Any]:
+    """``(k, _call_unit(fn, cfg_dict, *item))``: which unit a result finishing out of order is."""
+    return k, _call_unit(fn, cfg_dict, *item)
+
+
 def _run_units(
     cache: StepCache,
     name: str,
@@ -67,11 +72,15 @@ def _run_units(
             todo.append((item, key))
     bar = tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, disable=not progress, leave=True)
     if todo:
-        runner = Parallel(n_jobs=jobs, return_as="generator")
-        # inside dmpmanifold._distributed.use_scheduler() joblib's backend is Dask: the same
-        # units run on the cluster's workers, results come back in this order and are cached
-        outputs = runner(delayed(_call_unit)(fn, cfg_dict, *item) for item, _ in todo)
-        for (item, key), out in zip(todo, outputs):
+        # in the order they finish: a unit is cached as soon as it is done, so an interrupted
+        # run keeps every finished unit, not only those before the longest one still running
+        # (the results are keyed by item; the order they arrive in changes nothing). Inside
+        # dmpmanifold._distributed.use_scheduler() joblib's backend is Dask: the same units run
+        # on the cluster's workers.
+        runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
+        outputs = runner(delayed(_indexed_unit)(k, fn, cfg_dict, *item) for k, (item, _) in enumerate(todo))
+        for k, out in outputs:
+            item, key = todo[k]
             cache.put(name, key, out)
             results[item] = out
             bar.update(1)
