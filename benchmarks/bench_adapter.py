@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
+from dmpmanifold.dmp.rollout import Rollout
+from dmpmanifold.tasks.throw.adaptation.adapter import Adapter, Plan
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
 from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.tasks.throw.simulate import simulate_throws
@@ -144,6 +145,35 @@ def _product_candidates(adapter: Adapter, r0: float, a0: float, h0: float) -> di
             "gemv rows": gemv_rows}
 
 
+def _objects_alone(adapter: Adapter, r0: float, a0: float, h0: float):
+    """A call that builds only the Python objects plan() returns, from values computed once.
+
+    The same objects as the scalar path of plan() (``Adapter._plan_scalar``): a fresh
+    (3, 3 n_steps) motion buffer (allocated, not written) seen as a Rollout of three views, the
+    (3, 3) release/velocity/landing array, the weights ``S W`` and the Plan. No range, hull,
+    map, transform or flight arithmetic and no product: what any implementation returning
+    today's Plan pays on top of computing it.
+    """
+    plan = adapter.plan(r0, a0, h0)
+    S = adapter.task.transform_one(plan.R_m, plan.beta_rad, plan.h_m)
+    p, v, q = (tuple(map(float, x)) for x in (plan.release_position_m, plan.release_velocity_mps,
+                                               plan.predicted_landing_m))
+    t, W, n_steps = adapter._typ.t, adapter._W, adapter._typ.t.shape[0]
+    R, beta, h, t_rel = plan.R_m, plan.beta_rad, plan.h_m, plan.release_time_s
+    r_hat, a_hat, flight = plan.predicted_r_m, plan.predicted_alpha_rad, plan.flight
+
+    def build() -> Plan:
+        out = np.empty((3, 3 * n_steps)).T  # (3 n_steps, 3) views, as _motion_one's product gives
+        motion = Rollout(t, out[:n_steps], out[n_steps : 2 * n_steps], out[2 * n_steps :])
+        states = np.array([p, v, q])
+        return Plan(target={"r_m": r0, "alpha_rad": a0, "h_m": h0}, R_m=R, beta_rad=beta, h_m=h,
+                    weights=np.array(S).reshape(3, 3) @ W, trajectory=motion, release_time_s=t_rel,
+                    release_position_m=states[0], release_velocity_mps=states[1], predicted_r_m=r_hat,
+                    predicted_alpha_rad=a_hat, predicted_landing_m=states[2], flight=flight)
+
+    return build
+
+
 def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int = 10) -> None:
     """plan() against the limit: allocating and writing an output of the plan's size, same run.
 
@@ -160,12 +190,14 @@ def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int =
         out.fill(1.0)
 
     candidates = _product_candidates(adapter, r0, a0, h0)
-    plans, limits, products = [], [], {name: [] for name in candidates}
+    objects = _objects_alone(adapter, r0, a0, h0)
+    plans, limits, products, objs = [], [], {name: [] for name in candidates}, []
     for _ in range(runs):  # interleaved, so that all see the same machine load
         plans.append(median_time(lambda: adapter.plan(r0, a0, h0), 500))
         limits.append(median_time(alloc_write, 500))
         for name, fn in candidates.items():
             products[name].append(median_time(fn, 500))
+        objs.append(median_time(objects, 500))
     plans_us, limits_us = 1e6 * np.array(plans), 1e6 * np.array(limits)
     prod_us = {name: 1e6 * np.array(v) for name, v in products.items()}
     floor_us = np.min(np.stack(list(prod_us.values())), axis=0)  # the best product of each run
@@ -185,6 +217,12 @@ def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int =
           f"(median {np.median(floor_ratio):.1f})")
     print(f"  plan() / product floor: {to_floor.min():.2f} .. {to_floor.max():.2f} x (median {np.median(to_floor):.2f}); "
           f"plan() less the floor {np.median(plans_us - floor_us):.1f} us median")
+    objs_us = 1e6 * np.array(objs)
+    obj_ratio, both = objs_us / limits_us, (floor_us + objs_us) / limits_us
+    print(f"  the returned objects alone (Rollout of 3 views, state arrays, S W, Plan; nothing computed): "
+          f"{objs_us.min():.1f} .. {objs_us.max():.1f} us = {obj_ratio.min():.2f} .. {obj_ratio.max():.2f} x alloc + write")
+    print(f"  product floor + those objects: {both.min():.1f} .. {both.max():.1f} x alloc + write (median "
+          f"{np.median(both):.1f}): what plan() costs with NumPy's product even if every other step were free")
 
 
 def main(argv: list[str] | None = None) -> None:
