@@ -1,8 +1,9 @@
 """Run-time adaptation speed and closed-loop accuracy (issue 8), against movement_primitives.
 
 Run: python benchmarks/bench_adapter.py [--limit-only]
-- plan() against the least work of its output (allocating and writing 360 KB) and against
-  the motion product alone (issue 15), 10 interleaved runs with their spread;
+- plan() against the least work of its output (allocating and writing 360 KB), against
+  the motion product alone and against the bare objects it returns (issue 15), 10
+  interleaved runs with their spread;
   ``--limit-only`` prints this part only;
 - one plan() (map, target and box checks, the TDMP's weights by the S·W identity, the 5 s
   trajectory at 1 kHz as ``start + S (typical - start)``, release and predicted landing;
