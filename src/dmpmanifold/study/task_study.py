@@ -349,7 +349,14 @@ def task_fingerprint(task: Task, simulator: DataSimulator) -> str:
 
 
 def _indexed(k: int, fn: Callable[..., dict[str, Any]], *args: Any) -> tuple[int, dict[str, Any]]:
-    """``(k, fn(*args))``: which unit a result finishing out of order is."""
+    """``(k, fn(*args))``: which unit a result finishing out of order is.
+
+    The network module (PyTorch, ~190 MB) is loaded before every unit rather than by the first
+    network unit: loky measures a worker's memory after its first unit and replaces one that
+    grows 300 MB beyond that, warning of a memory leak (see the throw study's ``_call_unit``).
+    """
+    from ..estimators import dnn  # noqa: F401 (loaded for its memory, see above)
+
     return k, fn(*args)
 
 
