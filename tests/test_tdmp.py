@@ -208,6 +208,27 @@ def test_fast_path_equals_refit_rollout(tdmp, tdmp_forcing):
     assert single.position.shape == (5001, 3)
 
 
+@pytest.mark.parametrize("which", ["tdmp", "tdmp_forcing", "tdmp_axis"])
+def test_adapt_gives_the_transform_weights_and_motion_of_one_pair(request, which):
+    # one S for all three: the same arrays as the three separate calls, bit for bit
+    model = request.getfixturevalue(which)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        start = rng.uniform(-0.5, 0.5, 3)
+        goal = start + rng.uniform(-1.0, 1.0, 3)
+        S, weights, motion = model.adapt(start, goal, dt=0.002, tau=0.8 * model.tau)
+        np.testing.assert_array_equal(S, model.transform_matrices(start, goal))
+        np.testing.assert_array_equal(weights, model.transform_matrices(start, goal) @ model.typical_weights)
+        alone = model.rollout_fast(start, goal, dt=0.002, tau=0.8 * model.tau)
+        for name in ("t", "position", "velocity", "acceleration"):
+            np.testing.assert_array_equal(getattr(motion, name), getattr(alone, name))
+        np.testing.assert_allclose(weights, model.fit_weights(start, goal), rtol=0, atol=1e-9 * np.abs(weights).max())
+    with pytest.raises(ValidationError, match="one start and one goal"):
+        model.adapt(np.zeros((2, 3)), np.ones((2, 3)))
+    with pytest.raises(ValidationError, match="goal"):
+        model.adapt(np.zeros(3), np.full(3, np.nan))
+
+
 def test_typical_landmarks_reproduce_the_typical_trajectory(tdmp, demo):
     _, y = demo
     r = tdmp.rollout(y[0], y[-1])

@@ -198,7 +198,6 @@ class TaskAdapter:
         ms = self.task.meta_space
         self._meta_factors = np.asarray(ms.factors, dtype=np.float64)  # (m,) table units -> SI
         self._meta_low_si, self._meta_high_si = ms.low * self._meta_factors, ms.high * self._meta_factors
-        self._typical_weights = self.tdmp.typical_weights  # (D, n_basis)
 
     # ------------------------------------------------------------------ checks
     def _target(self, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
@@ -354,12 +353,10 @@ class TaskAdapter:
         # the weights do not depend on tau (the DMP sees t / tau); the roll-out operator is
         # built per distinct tau (1-3 ms at ~500 samples) and memoised by the DMP
         # W' = S W_typ: what the refit gives, to round-off (fit_weights' documented property,
-        # tested), for one 3x3 product instead of a regression over the typical samples
-        S = self.tdmp.transform_matrices(start, goal)  # (D, D)
-        weights = S @ self._typical_weights  # (D, n_basis)
-        # start + S (typical roll-out - start): equal to refitting and rolling out (the TDMP is
-        # linear; tests compare the two to 1e-9) and skips a second refit and the operator product
-        motion = self.tdmp.rollout_fast(start, goal, dt=self.dt, tau=tau)
+        # tested), for one 3x3 product instead of a regression over the typical samples; the
+        # motion start + S (typical roll-out - start): equal to refitting and rolling out (the
+        # TDMP is linear; tests compare the two to 1e-9); one S for both and the pose
+        S, weights, motion = self.tdmp.adapt(start, goal, dt=self.dt, tau=tau)  # (D, D), (D, n_basis), Rollout
         pose_fields: tuple[Any, ...] = ()
         if self._typical_q is not None:
             motion, odmp, q_R = self._pose(motion, S, tau)

@@ -550,8 +550,7 @@ class TDMP:
                 quantities[k] = arr
             return Rollout(typ.t, *quantities)
         if not batch:  # one motion (the run-time case): one product, one allocation
-            out = np.concatenate([S[0], x0.T], axis=1) @ A_all  # (n_dims, 3 n_steps)
-            return Rollout(typ.t, out[:, :n_steps].T, out[:, n_steps : 2 * n_steps].T, out[:, 2 * n_steps :].T)
+            return self._rollout_one(x0, S[0], typ, A_all)
         check_rollout_size(n_batch * n_dims, n_steps)
         M = np.concatenate([S, x0[:, :, None]], axis=2).reshape(n_batch * n_dims, n_dims + 1)
         pos = (M @ A_pos).reshape(n_batch, n_dims, n_steps).swapaxes(1, 2)  # (n_batch, n_steps, n_dims)
@@ -559,6 +558,48 @@ class TDMP:
         der = der.reshape(2, n_batch, n_dims, n_steps).swapaxes(-1, -2)
         r = Rollout(typ.t, pos, der[0], der[1])
         return r if batch else r[0]
+
+    @staticmethod
+    def _rollout_one(x0: np.ndarray, S: np.ndarray, typ: Rollout, A_all: np.ndarray) -> Rollout:
+        """One motion ``start + S (typical - typical_start)``: ``[S | x0] @ A_all``, one allocation.
+
+        ``x0`` (1, n_dims), ``S`` (n_dims, n_dims); ``typ`` and ``A_all`` from ``_typical_entry``.
+        """
+        n_steps = typ.n_steps
+        out = np.concatenate([S, x0.T], axis=1) @ A_all  # (n_dims, 3 n_steps)
+        return Rollout(typ.t, out[:, :n_steps].T, out[:, n_steps : 2 * n_steps].T, out[:, 2 * n_steps :].T)
+
+    def adapt(self, start: Any, goal: Any, dt: float = 0.001,
+              tau: float | None = None) -> tuple[np.ndarray, np.ndarray, Rollout]:
+        """One new start and goal: the transform, the refit weights and the motion, from one ``S``.
+
+        ``S`` with ``S (typical_goal - typical_start) = goal - start``, ``W' = S W_typ`` (what
+        :meth:`fit_weights` gives, to round-off) and ``start + S (typical_rollout -
+        typical_start)`` (:meth:`rollout_fast`): the same arrays as :meth:`transform_matrices`,
+        ``S @ typical_weights`` and :meth:`rollout_fast` give, for a caller that needs all
+        three (a run-time adapter), without computing ``S`` three times.
+
+        Parameters
+        ----------
+        start, goal : array_like, shape (n_dims,)
+            One pair; batches go to :meth:`rollout_fast`.
+        dt, tau : float
+            As :meth:`rollout_fast`.
+
+        Returns
+        -------
+        S : ndarray, shape (n_dims, n_dims)
+        weights : ndarray, shape (n_dims, n_basis)
+        motion : Rollout
+            Position, velocity and acceleration, each (n_steps, n_dims).
+        """
+        x0, g, batch = self._landmarks(start, goal)
+        if batch:
+            raise ValidationError(f"adapt takes one start and one goal of shape ({self.n_dims},); "
+                                  "rollout_fast takes batches")
+        S = self._transforms(x0, g)[0]  # (n_dims, n_dims)
+        typ, _, _, A_all = self._typical_entry(dt, tau, None)
+        return S, S @ self.dmp.weights_, self._rollout_one(x0, S, typ, A_all)
 
     # ---------------------------------------------------------------- persistence
 
