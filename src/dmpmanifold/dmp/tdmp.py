@@ -577,7 +577,7 @@ class TDMP:
         :meth:`fit_weights` gives, to round-off) and ``start + S (typical_rollout -
         typical_start)`` (:meth:`rollout_fast`): the same arrays as :meth:`transform_matrices`,
         ``S @ typical_weights`` and :meth:`rollout_fast` give, for a caller that needs all
-        three (a run-time adapter), without computing ``S`` three times.
+        three (a run-time adapter), computing ``S`` once rather than once per call.
 
         Parameters
         ----------
