@@ -285,26 +285,24 @@ def test_study_summary_prints_the_runs_numbers(report):
     assert res["statistics"]["mixed_r_se"]["text"][0] in out
 
 
-@pytest.mark.parametrize("study", ["throw", "generic"])
-def test_a_study_worker_holds_pytorch_from_its_first_unit(study):
+def test_a_study_worker_holds_pytorch_from_its_first_unit():
     # loky measures a worker's memory after its first unit and replaces a worker that grows 300 MB
     # beyond it ("A worker stopped ... memory leak", once in every full study when PyTorch came
-    # with a later network unit): every unit therefore loads it, and the first unit's memory has it
+    # with a later network unit): every unit of either study (dmpmanifold.study.units) therefore
+    # loads it, and the first unit's memory has it
     from joblib.externals.loky import get_reusable_executor
 
-    from dmpmanifold.study.task_study import _indexed
-    from dmpmanifold.tasks.throw.study.run import _call_unit
+    from dmpmanifold.study.units import _indexed
 
     def probe(*_):
         return "torch" in sys.modules
 
     executor = get_reusable_executor(max_workers=1, reuse=False)  # a fresh worker process
     try:
-        call = (_call_unit, probe, {}) if study == "throw" else (_indexed, 0, probe)
-        seen = executor.submit(*call).result(timeout=120)
+        seen = executor.submit(_indexed, 0, probe).result(timeout=120)
     finally:
         executor.shutdown(wait=True)
-    assert seen == (True if study == "throw" else (0, True))
+    assert seen == (0, True)
 
 
 def test_a_finished_unit_is_cached_while_an_earlier_one_still_runs(tmp_path):

@@ -45,11 +45,8 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
-from tqdm.auto import tqdm
 
 
-from .._interrupt import raise_if_interrupted
 from ..core.evaluation import parameter_errors
 from ..core.executor import Executor, execute_table
 from ..core.spaces import ParameterSpace
@@ -60,6 +57,7 @@ from ..data.designs import make_meta_design
 from ..estimators.methods import estimator_for
 from ..persistence import atomic_write_text
 from .cache import StepCache
+from .units import run_units
 from .render import results_json
 from .settings import Check, TomlSettings, boolean, int_in, ints_in, positive_floats, table
 
@@ -348,18 +346,6 @@ def task_fingerprint(task: Task, simulator: DataSimulator) -> str:
     return h.hexdigest()[:16]
 
 
-def _indexed(k: int, fn: Callable[..., dict[str, Any]], *args: Any) -> tuple[int, dict[str, Any]]:
-    """``(k, fn(*args))``: which unit a result finishing out of order is.
-
-    The network module (PyTorch, ~190 MB) is loaded before every unit rather than by the first
-    network unit: loky measures a worker's memory after its first unit and replaces one that
-    grows 300 MB beyond that, warning of a memory leak (see the throw study's ``_call_unit``).
-    """
-    from ..estimators import dnn  # noqa: F401 (loaded for its memory, see above)
-
-    return k, fn(*args)
-
-
 class _Units:
     """Run units through the cache: hits are read back, misses computed (in ``jobs`` workers) and stored."""
 
@@ -379,32 +365,11 @@ class _Units:
     def run(self, name: str, fields: tuple[str, ...], fn: Callable[..., dict[str, Any]], items: list[tuple],
             jobs: int, desc: str) -> dict[tuple, dict[str, Any]]:
         cfg_dict = dict(self.cfg.to_dict(), quick_overrides={})
-        results: dict[tuple, dict[str, Any]] = {}
-        todo = []
-        for item in items:
-            key = self.key(fields, *item)
-            hit = self.cache.get(name, key)
-            if hit is not None:
-                results[item] = hit
-            else:
-                todo.append((item, key))
-        bar = tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, disable=not self.progress, leave=True)
-        if todo:
-            # a worker pool only pays off for the long units (the network grids); the kernel
-            # units take milliseconds and would spend more on sending the task to a process
-            # in the order they finish: each unit is cached as soon as it is done, so an
-            # interrupted run keeps every finished one (results are keyed by item)
-            runner = Parallel(n_jobs=jobs if len(todo) > 1 else 1, return_as="generator_unordered")
-            outputs = runner(delayed(_indexed)(k, fn, cfg_dict, self.task, self.simulator, *item)
-                             for k, (item, _) in enumerate(todo))
-            for k, out in outputs:
-                item, key = todo[k]
-                self.cache.put(name, key, out)
-                results[item] = out
-                bar.update(1)
-                raise_if_interrupted()  # a Ctrl-C swallowed in a __del__ stops here (dmpmanifold._interrupt)
-        bar.close()
-        return results
+        keys = {item: self.key(fields, *item) for item in items}
+        # a worker pool only pays off for the long units (the network grids); a lone kernel
+        # unit takes milliseconds and would spend more on sending the task to a process
+        return run_units(self.cache, name, keys, fn, (cfg_dict, self.task, self.simulator), jobs, desc,
+                         self.progress, pool_for_one=False)
 
 
 def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, out: str | os.PathLike, *,

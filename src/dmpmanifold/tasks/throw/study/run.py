@@ -8,12 +8,11 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
-from ...._interrupt import raise_if_interrupted
 from ...._json import to_jsonable
 from ....study.cache import StepCache
+from ....study.units import run_units
 from .config import StudyConfig
 from . import steps
 
@@ -26,25 +25,11 @@ def _call_unit(fn: Callable[..., Any], cfg_dict: dict[str, Any], *item: Any) -> 
     BLAS rounds differently on one thread and on several, and worker processes (loky, Dask)
     run it on one; so does this, so a unit gives the same numbers in this process (--jobs 1),
     in a local worker and on a cluster (--scheduler).
-
-    The network module (PyTorch, ~190 MB of memory) is loaded before every unit, not by the
-    first network unit: loky measures a worker's memory after its first unit and replaces a
-    worker that grows 300 MB beyond that, warning of a memory leak. A worker whose first unit
-    was a kernel map grew past it in every full study (PyTorch, then a 1,000-tuple GP), was
-    replaced, and its successor loaded everything again. Loaded once per process, it costs
-    nothing after the first unit.
     """
     from threadpoolctl import threadpool_limits
 
-    from ....estimators import dnn  # noqa: F401 (loaded for its memory, see above)
-
     with threadpool_limits(limits=1):
         return fn(cfg_dict, *item)
-
-
-def _indexed_unit(k: int, fn: Callable[..., Any], cfg_dict: dict[str, Any], *item: Any) -> tuple[int, Any]:
-    """``(k, _call_unit(fn, cfg_dict, *item))``: which unit a result finishing out of order is."""
-    return k, _call_unit(fn, cfg_dict, *item)
 
 
 def _run_units(
@@ -59,34 +44,11 @@ def _run_units(
     progress: bool,
 ) -> dict[tuple, Any]:
     """Run ``fn(cfg_dict, *item)`` for every item not cached yet, in ``jobs`` workers."""
-    cfg_dict = cfg.worker_dict()
     base_key = cfg.fingerprint(*key_fields)
-    results: dict[tuple, Any] = {}
-    todo = []
-    for item in items:
-        key = f"{base_key}-" + "-".join(map(str, item))
-        hit = cache.get(name, key)
-        if hit is not None:
-            results[item] = hit
-        else:
-            todo.append((item, key))
-    bar = tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, disable=not progress, leave=True)
-    if todo:
-        # in the order they finish: a unit is cached as soon as it is done, so an interrupted
-        # run keeps every finished unit, not only those before the longest one still running
-        # (the results are keyed by item; the order they arrive in changes nothing). Inside
-        # dmpmanifold._distributed.use_scheduler() joblib's backend is Dask: the same units run
-        # on the cluster's workers.
-        runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        outputs = runner(delayed(_indexed_unit)(k, fn, cfg_dict, *item) for k, (item, _) in enumerate(todo))
-        for k, out in outputs:
-            item, key = todo[k]
-            cache.put(name, key, out)
-            results[item] = out
-            bar.update(1)
-            raise_if_interrupted()  # a Ctrl-C swallowed in a __del__ stops here (dmpmanifold._interrupt)
-    bar.close()
-    return results
+    keys = {item: f"{base_key}-" + "-".join(map(str, item)) for item in items}
+    # inside dmpmanifold._distributed.use_scheduler() joblib's backend is Dask: the same units
+    # run on the cluster's workers
+    return run_units(cache, name, keys, _call_unit, (fn, cfg.worker_dict()), jobs, desc, progress)
 
 
 def _files_digest(*paths: str | None) -> str:
