@@ -412,11 +412,13 @@ class Adapter:
     def _endpoint_words(R: np.ndarray, beta: np.ndarray, h: np.ndarray, i: int) -> str:
         return f"R {R[i]:.3g} m, h {h[i]:.3g} m, beta {np.rad2deg(beta[i]):.3g} deg"
 
-    def _range_reason(self, x: np.ndarray) -> str:
+    def _range_reason(self, x: np.ndarray, far: bool = False) -> str:
+        """Why ``x`` is outside the training range; ``far``: beyond the extrapolation limit too."""
         sup = self.support
         bad = [f"{n} {x[j]:.4g} outside [{sup.low[j]:.4g}, {sup.high[j]:.4g}]"
                for j, n in enumerate(sup.names) if not (sup.low[j] - 1e-9 <= x[j] <= sup.high[j] + 1e-9)]
-        return "outside the training range: " + "; ".join(bad)
+        limit = f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} training spans)" if far else ""
+        return "outside the training range: " + "; ".join(bad) + limit
 
     def _nearest(self, X: np.ndarray) -> dict[str, float]:
         """The nearest training target this adapter accepts (same height preferred).
@@ -496,8 +498,7 @@ class Adapter:
             far = ~np.all((z >= -MAX_EXTRAPOLATION) & (z <= 1 + MAX_EXTRAPOLATION), axis=1)
             if on_refusal == "raise" and (far.any() or not allow_extrapolation):
                 i = int(np.argmax(far)) if far.any() else int(np.argmax(~in_range))
-                reason = self._range_reason(X[i]) + (
-                    f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} training spans)" if far[i] else "")
+                reason = self._range_reason(X[i], far[i])
                 raise OutOfManifoldError(
                     f"target {i} (r {r[i]:.4g} m, alpha {np.rad2deg(a[i]):.4g} deg"
                     + (f", h {h_in[i]:.4g} m" if h_in is not None else "")
@@ -531,8 +532,7 @@ class Adapter:
         reasons, in_box = self._checks(X_map, in_range, R, beta, h, r, a, r_hat, a_hat,
                                        rel.position_m[:, 2] < LANDING_HEIGHT_M)
         for i in np.flatnonzero(~meta_ok):
-            reasons[i] = (self._range_reason(X[i]) + f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} "
-                          "training spans)" if far[i] else
+            reasons[i] = (self._range_reason(X[i], True) if far[i] else
                           f"the map answers an impossible endpoint ({self._endpoint_words(R, beta, h, i)})")
         refused = np.array([bool(w) for w in reasons])
         if refused.any() and not allow_extrapolation and on_refusal == "raise":
