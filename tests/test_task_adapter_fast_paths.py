@@ -90,8 +90,6 @@ def test_surely_inside_implies_both_vectorised_tests(support, z):
     X = np.array([x])
     if support.surely_inside(x):
         assert support.in_range(X)[0] and support.in_hull(X)[0]
-    if not (support.in_range(X)[0] and support.in_hull(X)[0]):
-        assert not support.surely_inside(x)
 
 
 def test_surely_inside_accepts_the_interior_and_defers_at_the_boundary(support):
