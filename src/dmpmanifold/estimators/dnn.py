@@ -33,10 +33,13 @@ and its own backward operations, vmap adds batching-rule dispatch on top, and a 
 optimiser adds work per tensor.
 
 Measured with ``benchmarks/bench_grid_search.py --rounds 3`` (48 networks, 500 tuples, one
-thread, a shared two-core AMD EPYC): see docs/performance.md. What is left is the matrix
-products themselves (~65 % of the time; a 64-wide stack's are memory bound in place, ~2x
-slower than the same products hot in cache), Adam (~10 %) and the per-operation cost of the
-narrow stacks, whose members train longest (~450 epochs for the slowest one).
+thread, a shared two-core AMD EPYC): see docs/performance.md. What is left (``--profile``, an
+epoch of the whole grid at its start) is the matrix products themselves (~70 % of the time,
+only 1.1-1.3x slower in place than the same calls hot in cache: bound by the kernels, not by
+memory), ReLU (~15 %) and Adam (~13 %). Per width, an epoch does its product arithmetic at
+~6 % (10 neurons), ~18 % (20), 20-31 % (32) and ~45 % (64) of this core's large-GEMM rate: the
+narrow stacks, whose members train longest (~450 epochs for the slowest one), are bound by
+the cost per small product, not by arithmetic.
 
 Every member draws its initial weights from its own ``torch.Generator`` seeded from
 ``(random_state, depth, width)``; the validation split and the mini-batch order come from a
@@ -183,7 +186,7 @@ def _stack_width(width: int) -> int:
 class _Buffers:
     """Activations and their gradients of one stack for one batch size, preallocated.
 
-    Kept small because a wide stack's step is memory bound: the pre-activation gradient
+    Kept small so that a wide stack's step stays in cache: the pre-activation gradient
     ``dz`` is only needed inside its layer, so one buffer serves every layer; a forward-only
     pass (validation) needs no ``z`` per layer either and alternates two activation buffers.
     """
@@ -593,8 +596,8 @@ class _GridResult:
     best_weights: dict[int, list[torch.Tensor]]  # member -> augmented matrices at best_epoch
 
 
-def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: int, cfg: dict[str, Any]) -> _GridResult:
-    """Train every grid member side by side, each with its own early stopping.
+def _start_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: int, cfg: dict[str, Any]) -> _Grid:
+    """Every grid member at its initial weights, stacked and bound for training.
 
     Parameters
     ----------
@@ -626,11 +629,18 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
         _Stack.start(group, [inits[(m.depth, m.width)] for m in group], width, n_in, n_out, dtype, device)
         for width, group in groups.items()
     ]
-    grid = _Grid(
+    return _Grid(
         stacks, x_train=Xa[tr], y_train=Yt[tr], batches=_batches(len(tr), cfg["batch_size"]),
         x_val=Xa[va], y_val=Yt[va], out_weights=weights,
     )
-    G, max_epochs, patience, tol = len(members), cfg["max_epochs"], cfg["patience"], cfg["tol"]
+
+
+def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: int, cfg: dict[str, Any]) -> _GridResult:
+    """Train every grid member side by side, each with its own early stopping (arguments as
+    :func:`_start_grid`)."""
+    grid = _start_grid(Xs, Ys, order, base_seed, cfg)
+    n_out, weights, device = Ys.shape[1], cfg["weights"], cfg["device"]
+    G, max_epochs, patience, tol = len(cfg["grid"]), cfg["max_epochs"], cfg["patience"], cfg["tol"]
     res = _GridResult(
         best_loss=np.full(G, np.inf),
         best_mae=np.full((G, n_out), np.nan),
