@@ -151,9 +151,9 @@ def profile_epochs(Xs: np.ndarray, Ys: np.ndarray, grid: dict, seed: int, n_epoc
     """Where an epoch of the grid goes: each call in place and hot, by kind; each width alone.
 
     Reaches into DNNEstimator's private trainer (``_start_grid``, ``_Grid._plan``), on purpose:
-    the public fit has no per-operation clock. The grid is at its start (every member training),
-    where most of a fit's time goes. "Hot" runs each call 20 times back to back, its operands in
-    cache. The per-width lines train each width's members as a grid of their own and divide the
+    the public fit has no per-operation clock (``_run_epoch`` is ``train_epoch`` with a clock
+    around each call). The grid is at its start, every member training: the fit's costliest
+    epochs. "Hot" runs each call 20 times back to back, its operands in cache. The per-width lines train each width's members as a grid of their own and divide the
     epoch's product arithmetic (see product_flops) by its time.
     """
     kinds = {"bmm": "matrix products", "clamp_min": "ReLU", "threshold_backward": "ReLU",
@@ -246,7 +246,7 @@ def main() -> None:
                     help="alternate the two sides this many times and print the spread of the speed-up (default 1)")
     ap.add_argument("--no-sklearn", action="store_true", help="time DNNEstimator only")
     ap.add_argument("--profile", action="store_true",
-                    help="first time the grid's first epochs call by call, in place and hot (see the module text)")
+                    help="before the rounds, time the grid's first epochs call by call, in place and hot (see the module text)")
     args = ap.parse_args()
 
     grid = QUICK_GRID if args.quick else FULL_GRID
