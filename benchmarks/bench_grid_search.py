@@ -153,7 +153,9 @@ def profile_epochs(Xs: np.ndarray, Ys: np.ndarray, grid: dict, seed: int, n_epoc
     Reaches into DNNEstimator's private trainer (``_start_grid``, ``_Grid._plan``), on purpose:
     the public fit has no per-operation clock (``_run_epoch`` is ``train_epoch`` with a clock
     around each call). The grid is at its start, every member training: the fit's costliest
-    epochs. "Hot" runs each call 20 times back to back, its operands in cache. The per-width lines train each width's members as a grid of their own and divide the
+    epochs. "Hot" runs each call 20 times back to back, its operands in cache. In place, each
+    call also pays its own clock reading (~0.26 us on the benchmark machine, ~0.7 ms of an epoch
+    of 2,769 calls), so the in-place / hot ratios lean high. The per-width lines train each width's members as a grid of their own and divide the
     epoch's product arithmetic (see product_flops) by its time.
     """
     kinds = {"bmm": "matrix products", "clamp_min": "ReLU", "threshold_backward": "ReLU",
