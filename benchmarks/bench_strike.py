@@ -76,7 +76,16 @@ def closed_loop(task: StrikeTask, model: TaskMap, test, refine: int) -> dict[str
         d, phi = resimulate(task, plan.motion)
         d_err.append(abs(d - d_m) / d_m)
         phi_err.append(abs(phi - phi_deg))
-    return {"refine": refine, "planned": len(d_err), "refused": refused,
+    # the same target again: its tau's roll-out operator is cached (dmp.operator keeps the 16 latest),
+    # so this is a plan without building one
+    d0, phi0 = (float(v) for v in test[["d_m", "phi_deg"]].to_numpy()[0])
+    adapter.plan(d_m=d0, phi_deg=phi0, refine=refine)
+    again = []
+    for _ in range(20):
+        t0 = time.perf_counter()
+        adapter.plan(d_m=d0, phi_deg=phi0, refine=refine)
+        again.append(time.perf_counter() - t0)
+    return {"refine": refine, "planned": len(d_err), "refused": refused, "plan_again_ms_median": 1e3 * float(np.median(again)),
             "d_mean_relative_error": float(np.mean(d_err)), "d_max_relative_error": float(np.max(d_err)),
             "phi_mae_deg": float(np.mean(phi_err)), "phi_max_deg": float(np.max(phi_err)),
             "plan_ms_median": 1e3 * float(np.median(t_plan))}
@@ -122,15 +131,16 @@ def main() -> None:
     th = res["throw"]
     print(f"test: 125 uniform strikes (seed 1); throw (ballistic default map, 125 uniform throws, same run): "
           f"r {100 * th['r_mean_relative_error']:.3f} %, alpha {th['alpha_mae_deg']:.3f} deg")
-    print("| training set | fit [s] | tau MSAE | psi MAE | d MSAE (forward) | phi MAE (forward) | closed loop: refused, d MSAE, phi MAE | refine 4: d MSAE (max), phi MAE | plan [ms] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| training set | fit [s] | tau MSAE | psi MAE | d MSAE (forward) | phi MAE (forward) | closed loop: refused, d MSAE, phi MAE | refine 4: d MSAE (max), phi MAE | plan [ms]: refine 0 / 4 | the same target again [ms] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for label, m in res["maps"].items():
         c0, c4 = m["closed_loop"]
         print(f"| {label} | {m['fit_s']:.2f} | {100 * m['meta']['tau_mean_relative_error']:.3f} % | {m['meta']['psi_mae_deg']:.3f}° | "
               f"{100 * m['forward']['d_mean_relative_error']:.3f} % | {m['forward']['phi_mae_deg']:.3f}° | "
               f"{c0['refused']}, {100 * c0['d_mean_relative_error']:.3f} %, {c0['phi_mae_deg']:.3f}° | "
               f"{100 * c4['d_mean_relative_error']:.4f} % ({100 * c4['d_max_relative_error']:.4f} %), {c4['phi_mae_deg']:.4f}° | "
-              f"{c0['plan_ms_median']:.1f} / {c4['plan_ms_median']:.1f} |")
+              f"{c0['plan_ms_median']:.1f} / {c4['plan_ms_median']:.1f} | "
+              f"{c0['plan_again_ms_median']:.1f} / {c4['plan_again_ms_median']:.1f} |")
     print(f"({time.perf_counter() - t0:.1f} s)")
 
 

@@ -13,7 +13,7 @@ from dmpmanifold.tasks.throw.adaptation.export import plan_joint_message
 from dmpmanifold.tasks.throw.engine.robot import ROS_JOINT_NAMES
 from dmpmanifold.cli import main
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
-from dmpmanifold.errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError
+from dmpmanifold.errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError, ValidationError
 from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.tasks.throw.simulate import simulate_throws
 
@@ -209,8 +209,42 @@ def test_allow_extrapolation_returns_a_flagged_plan(adapter):
 
 
 def test_arm_check_refuses_a_motion_the_arm_cannot_follow(adapter):
-    with pytest.raises(UnreachableError, match="arm cannot execute"):
+    with pytest.raises(UnreachableError, match="arm cannot execute") as err:
         adapter.plan(3.0, 0.0, 1.4, allow_extrapolation=True)
+    # the refusal carries what the README says: the target (its height too) and a supported
+    # target that plans
+    assert err.value.target == pytest.approx({"r_m": 3.0, "alpha_deg": 0.0, "h_m": 1.4})
+    assert set(err.value.nearest) == {"r_m", "alpha_deg", "h_m"}
+    near = err.value.nearest
+    assert not adapter.plan(near["r_m"], np.deg2rad(near["alpha_deg"]), near["h_m"]).extrapolated
+
+
+@pytest.mark.parametrize("flag", ["no", "False", 0, 1, None, np.array([True])])
+def test_a_flag_that_waives_a_check_must_be_a_bool(adapter, flag):
+    # "no" is truthy: read from a config file as a string it would switch the refusal off
+    with pytest.raises(ValidationError, match="allow_extrapolation must be True or False"):
+        adapter.plan(*FAR, allow_extrapolation=flag)
+    with pytest.raises(ValidationError, match="allow_extrapolation must be True or False"):
+        adapter.plan_many([FAR[0]], [FAR[1]], [FAR[2]], allow_extrapolation=flag)
+    if flag is not None:
+        with pytest.raises(ValidationError, match="check_arm must be True, False or None"):
+            adapter.plan(*FAR, allow_extrapolation=True, check_arm=flag)
+    assert adapter.plan(*FAR, allow_extrapolation=np.bool_(True)).extrapolated
+
+
+def test_an_empty_batch_is_refused_by_name(adapter):
+    for on_refusal in ("raise", "flag"):
+        with pytest.raises(ValidationError, match="no targets: r_m is empty"):
+            adapter.plan_many([], [], [], on_refusal=on_refusal)
+
+
+def test_one_plan_of_a_batch_by_integer_index(adapter, targets):
+    batch = adapter.plan_many(*(t[:2] for t in targets))
+    for i in (1, np.int64(0), -1):
+        one = batch.trajectories(i)
+        assert one.position.shape == (batch.trajectories().n_steps, 3)
+        np.testing.assert_array_equal(one.position, batch.trajectories([int(i)]).position[0])
+        np.testing.assert_array_equal(one.acceleration, batch.trajectories().acceleration[int(i)])
 
 
 @pytest.mark.parametrize("bad", [(np.nan, 0.1, 0.9), (0.9, np.inf, 0.9), (0.9, 0.1, np.nan)])

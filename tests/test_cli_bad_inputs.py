@@ -353,3 +353,81 @@ def test_validate_table_refuses_every_non_positive_length(col, row, value):
     else:
         with pytest.raises(ValidationError, match=col):
             validate_table(table, PARAMETER_COLUMNS, positive=POSITIVE_COLUMNS)
+
+
+# ----------------------------------------------------------------------------- command line itself
+
+def test_no_command_is_a_usage_error_with_the_help(capsys):
+    assert main([]) == 2  # as `dmpmanifold nope`: a usage error, not 1
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("usage: dmpmanifold") and "evaluate" in err
+    assert err.rstrip().splitlines()[-1] == "dmpmanifold: error: a command is required (see dmpmanifold --help)"
+    assert main(["nope"]) == 2
+
+
+def test_a_closed_stdout_pipe_ends_quietly_with_141():
+    # the reader is gone before the command writes (`... | head -1` at its worst)
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        p = subprocess.run([*dmpmanifold_command(), "simulate", "--R-m", "0.6", "--beta-deg", "10", "--h-m", "0.9",
+                            "--json"], stdout=w, stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(w)
+    assert p.returncode == 141, p.stderr  # 128 + SIGPIPE, the shell's convention
+    assert p.stderr == ""  # no "Broken pipe" error line, no "Exception ignored" from the final flush
+
+
+def test_a_broken_pipe_in_process_is_not_an_error_line(capsys, monkeypatch):
+    class Closed:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(sys, "stdout", Closed())
+    assert main(["simulate", "--R-m", "0.6", "--beta-deg", "10", "--h-m", "0.9", "--json"]) == 141
+    monkeypatch.undo()
+    assert capsys.readouterr().err == ""
+
+
+# ----------------------------------------------------------------------------- simulate's seed
+
+SIMULATE = ["simulate", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.8"]
+
+
+@pytest.mark.parametrize("extra", [[], ["--trials", "2"], ["--flight", "cell"], ["--flight", "cell", "--trials", "2"]],
+                         ids=["single", "trials", "cell", "cell-trials"])
+def test_simulate_refuses_a_negative_seed_naming_the_flag(cwd, capsys, extra):
+    refused(SIMULATE + extra + ["--seed", "-1"], cwd, capsys,
+            match="--seed must be a non-negative integer, got -1")
+
+
+def test_simulate_refuses_trials_for_a_member(cwd, capsys):
+    err = refused(["simulate", "--member", "far_c0", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.6",
+                   "--trials", "3"], cwd, capsys, match="--trials does not apply to --member")
+    assert "the same throw every time" in err
+
+
+def test_simulate_seed_reaches_the_cell_without_trials(cwd, capsys):
+    def landing(*extra):
+        assert main(SIMULATE + ["--flight", "cell", "--json", *extra]) == 0
+        rec = json.loads(capsys.readouterr().out)
+        return rec["trials"][0]["landing"]["r_m"] if "trials" in rec else rec["landing"]["r_m"]
+
+    default, seed0, seed5 = landing(), landing("--seed", "0"), landing("--seed", "5")
+    assert default == seed0  # the default seed is 0: its numbers are kept
+    assert seed5 != seed0  # the seed reaches the cell's throw-to-throw variation
+    # the single throw is trial 0 of --trials with the same seed (throw i draws from [seed, i])
+    assert landing("--seed", "5", "--trials", "1") == seed5
+    assert landing("--seed", "0", "--trials", "1") == seed0
+
+
+# ----------------------------------------------------------------------------- evaluate's --model
+
+def test_evaluate_names_a_missing_model_as_missing(cwd, capsys):
+    refused(["evaluate", "--model", "nonexist", "--data", "train.csv"], cwd, capsys,
+            match="--model nonexist does not exist")
+    refused(["evaluate", "--model", "train.csv", "--data", "train.csv"], cwd, capsys,
+            match="--model train.csv is not a folder")

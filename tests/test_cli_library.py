@@ -131,3 +131,76 @@ def test_adapt_refuses_joint_trajectory_outputs_that_collide(folder):
     p = _run(folder, "adapt", "--model", "libmodel", "--r-m", "1.2", "--alpha-deg", "60",
              "--trajectory", "same.csv", "--joint-trajectory", "same.csv")
     assert p.returncode == 2 and not (folder / "same.csv").exists()
+
+
+@pytest.fixture(scope="module")
+def small_library(folder) -> Path:
+    """A q = 2 library (8 throws per member) and its data: lib2.csv, lib2/."""
+    p = _run(folder, "dataset", "--design", "factorial", "--q", "2", "--out", "lib2.csv")
+    assert p.returncode == 0, p.stderr
+    p = _run(folder, "fit", "--data", "lib2.csv", "--out", "lib2")
+    assert p.returncode == 0, p.stderr
+    return folder / "lib2"
+
+
+def test_evaluate_refuses_a_library_naming_a_member_folder_that_works(folder, small_library):
+    p = _run(folder, "evaluate", "--model", "lib2", "--data", "lib2.csv")
+    assert p.returncode == 2 and p.stdout == ""
+    line = p.stderr.strip()
+    assert "\n" not in line and "model.json" not in line
+    assert line.startswith("dmpmanifold evaluate: error: lib2 is a library model (9 members); evaluate takes one "
+                           "map: --model lib2/members/NAME"), line
+    assert all(m in line for m in MEMBERS)
+    # the suggestion works with the same data: the member's own rows are scored
+    p = _run(folder, "evaluate", "--model", "lib2/members/far_c0", "--data", "lib2.csv", "--json")
+    assert p.returncode == 0, p.stderr
+    rec = json.loads(p.stdout)
+    assert rec["member"] == "far_c0" and rec["n"] == 8
+    assert rec["meta_errors"]["R_m"]["mae"] < 0.01 and rec["task_errors"]["r_m"]["mae"] < 0.01
+    p = _run(folder, "evaluate", "--model", "lib2/members/far_c0", "--data", "lib2.csv")
+    assert p.returncode == 0 and p.stdout.startswith("task 'throw_member' map of member 'far_c0' on 8 test rows")
+    # data without that member's rows
+    p = _run(folder, "dataset", "--member", "far_l57", "--design", "factorial", "--q", "2", "--out", "l57.csv")
+    assert p.returncode == 0, p.stderr
+    p = _run(folder, "evaluate", "--model", "lib2/members/far_c0", "--data", "l57.csv")
+    assert p.returncode == 2 and "has no rows of member 'far_c0'" in p.stderr and p.stderr.count("\n") == 1
+
+
+_INDEX_DAMAGE = {
+    "truncated": (lambda good: good[:300], "L/library.json is not valid JSON"),
+    "empty": (lambda good: "", "L/library.json is empty; the file is truncated or edited"),
+    "unclosed": (lambda good: '{"format":"dmpmanifold"', "L/library.json is not valid JSON"),
+    "missing": (None, "L looks like a library (members/ is there) but library.json is missing"),
+    "foreign": (lambda good: '{"format": "dmpmanifold", "kind": "TaskMap"}',
+                "L/library.json: not a dmpmanifold task library index"),
+}
+
+
+@pytest.mark.parametrize("damage", list(_INDEX_DAMAGE), ids=list(_INDEX_DAMAGE))
+def test_a_damaged_or_missing_library_index_is_named(folder, small_library, tmp_path, damage):
+    import shutil
+
+    from dmpmanifold.app.planning import load_model
+    from dmpmanifold.errors import ModelFileError
+
+    edit, message = _INDEX_DAMAGE[damage]
+    lib = tmp_path / "L"
+    shutil.copytree(small_library, lib)
+    index = lib / "library.json"
+    if edit is None:
+        index.unlink()
+    else:
+        index.write_text(edit(index.read_text()))
+    for args in (("adapt", "--model", "L", "--r-m", "1.2", "--alpha-deg", "60"),
+                 ("evaluate", "--model", "L", "--data", str(folder / "lib2.csv"))):
+        p = _run(tmp_path, *args)
+        assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+        assert "model.json" not in p.stderr and message in p.stderr, p.stderr
+    with pytest.raises(ModelFileError, match="library") as e:  # what `app --model L` loads with
+        load_model(lib)
+    assert message in str(e.value).replace(f"{tmp_path}/", "")
+    with pytest.raises(ModelFileError):
+        TaskLibrary.load(lib)
+    # a single model's folder stays one, a folder without library.json or members/ is no library
+    assert not is_task_library(small_library / "members" / "far_c0")
+    assert not is_task_library(tmp_path / "nothing") and not is_task_library(folder / "lib2.csv")

@@ -282,3 +282,12 @@ def test_every_supported_target_ends_at_its_goal(flick_map, d, phi):
     np.testing.assert_allclose(plan.motion.position[-1], plan.goal, atol=1e-4)
     np.testing.assert_allclose(plan.motion.velocity[-1], 0.0, atol=0.05)
     np.testing.assert_allclose(plan.weights, adapter.tdmp.fit_weights(plan.start, plan.goal))
+
+
+def test_a_nearly_closed_typical_trajectory_is_refused():
+    # its end is 2e-16 from its start: the landmark transform would blow the motion up by 1e15
+    t = np.linspace(0.0, 1.0, 201)
+    loop = np.column_stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t) - 1.0])
+    with pytest.raises(ValidationError, match="must end away from where it starts"):
+        Typical(t, loop, ("x_m", "y_m"))
+    Typical(t, loop + np.column_stack([0.01 * t, 0 * t]), ("x_m", "y_m"))  # 1 cm open is fine

@@ -50,6 +50,24 @@ def test_design_dispatch_names_missing_arguments():
         make_design("latin")
 
 
+@pytest.mark.parametrize("design, kwargs, unused", [
+    ("robot", {"seed": 3}, "seed"), ("uniform", {"q": 5, "n": 3, "seed": 1}, "q"),
+    ("factorial", {"q": 2, "seed": 7}, "seed"), ("robot_test", {"n": 4}, "n"),
+])
+def test_an_argument_the_design_does_not_use_is_refused(design, kwargs, unused):
+    # ignored, it would be recorded in the data file's metadata as if it had drawn the data
+    with pytest.raises(ValidationError, match=f"design '{design}' does not use {unused}"):
+        make_design(design, **kwargs)
+
+
+def test_the_robot_test_set_records_the_seed_it_was_drawn_with():
+    from dmpmanifold.tasks.throw.dataset import simulate_dataset
+
+    df, meta = simulate_dataset("robot_test", "ballistic")
+    again, meta12 = simulate_dataset("robot_test", "ballistic", seed=12)
+    assert meta["seed"] == meta12["seed"] == 12 and df.equals(again)
+
+
 def _table(n=5):
     rng = np.random.default_rng(0)
     return pd.DataFrame({

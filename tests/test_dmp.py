@@ -611,3 +611,81 @@ def test_fit_leaves_the_demo_untouched(n_dims):
 def test_fields_refuse_batches_that_do_not_broadcast(fitted):
     with pytest.raises(ValidationError, match="do not broadcast"):
         fitted.rollout(start=np.zeros((2, 3)), goal=np.ones((3, 3)), fields=("position",))
+
+
+# ------------------------------------------------------------- input-validation fixes
+
+
+def _sine_demo(n: int = 5001) -> np.ndarray:
+    return np.c_[np.sin(np.linspace(0.0, 1.0, n)), np.linspace(0.0, 1.0, n)]  # (n, 2)
+
+
+def test_absolute_timestamps_and_float32_times_fit_like_times_from_zero():
+    # uniform to the precision of their dtype: 1.7e9 s in float64 has a spacing of 2.4e-7 s
+    # (2.4e-4 of a 1 ms step), float32 near 5 s one of 4.8e-7 s
+    y = _sine_demo()
+    ref = DMP(2).fit(np.arange(5001) * 0.001, y)
+    for t in (1.7e9 + np.arange(5001) * 0.001, np.linspace(0, 5, 5001, dtype=np.float32)):
+        d = DMP(2).fit(t, y)
+        assert d.demo_duration_ == 5.0  # dt = duration / (n - 1), from t - t[0] in float64
+        np.testing.assert_array_equal(d.weights_, ref.weights_)  # only duration and n enter the fit
+
+
+def test_uniformity_refusal_names_the_float_precision_when_it_is_the_cause():
+    y = _sine_demo()
+    # float32 near 1000 s is resolved to 6e-5 s, 6 % of the step: too coarse to show uniformity
+    coarse = np.linspace(1000.0, 1005.0, 5001).astype(np.float32)
+    with pytest.raises(ValidationError, match=r"uniformly sampled.*float precision.*float64 and from 0"):
+        DMP(2).fit(coarse, y)
+    DMP(2, method="forcing").fit(coarse, y)  # the forcing fit takes any increasing times
+    # a genuine change of rate gets no such hint
+    jump = np.r_[np.arange(2500) * 0.001, 2.5 + np.arange(2501) * 0.0011]
+    with pytest.raises(ValidationError, match=r"uniformly sampled for method='trajectory': a step differs") as err:
+        DMP(2).fit(jump, y)
+    assert "float precision" not in str(err.value)
+
+
+@pytest.mark.parametrize("kwargs, name", [({"K": 10**400}, "K"), ({"tau": 10**400}, "tau"),
+                                          ({"D": -(10**400)}, "D"), ({"K": 10**5000}, "K")])
+def test_huge_python_ints_are_refused_not_overflowed(kwargs, name):
+    with pytest.raises(ValidationError, match=rf"{name} must be a finite number.*too large for a float"):
+        DMP(1, **kwargs)
+
+
+def test_huge_python_ints_in_a_demo_are_refused():
+    t = np.arange(50.0)
+    with pytest.raises(ValidationError, match=r"positions holds 1000.*too large for a float"):
+        DMP(1, n_basis=10).fit(t, [[10**400]] * 50)
+    with pytest.raises(ValidationError, match=r"times holds 1000.*too large for a float"):
+        DMP(1, n_basis=10).fit([0.0] * 49 + [10**400], np.zeros((50, 1)))
+    # exact Python ints that fit a float still work, as before
+    d = DMP(1, n_basis=10).fit(list(range(50)), [[k] for k in range(50)])
+    np.testing.assert_array_equal(d.weights_, DMP(1, n_basis=10).fit(t, t[:, None]).weights_)
+
+
+@pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")
+def test_out_refuses_array_subclasses_that_change_the_products(fitted):
+    ref = fitted.rollout(fields=["position"]).position
+    with pytest.raises(ValidationError, match=r"out for 'position' must be a plain numpy.ndarray.*MaskedArray"):
+        fitted.rollout(fields=["position"], out=np.ma.zeros(ref.shape))
+    # np.matrix already received the plain array's numbers: it stays accepted
+    m = np.matrix(np.zeros(ref.shape))
+    assert fitted.rollout(fields=["position"], out=m).position is m
+    np.testing.assert_array_equal(np.asarray(m), ref)
+
+
+def test_save_refuses_what_load_would_refuse(tmp_path):
+    d = DMP(2, n_basis=10)
+    d.weights_ = np.zeros((3, 10))
+    with pytest.raises(ValidationError, match=r"array 'weights' has shape \(3, 10\), expected \(2, 10\).*not saved"):
+        d.save(tmp_path / "m")
+    assert not (tmp_path / "m").exists()  # nothing written
+    d.weights_ = np.zeros((2, 10))
+    d.start_ = np.zeros(2)  # "fitted" without goal_ and demo_duration_
+    with pytest.raises(ValidationError, match="demo_duration.*not saved"):
+        d.save(tmp_path / "m")
+    assert not (tmp_path / "m").exists()
+    d.goal_, d.demo_duration_ = np.ones(2), 1.0
+    d.save(tmp_path / "m")
+    back = DMP.load(tmp_path / "m")
+    np.testing.assert_array_equal(back.goal_, d.goal_)

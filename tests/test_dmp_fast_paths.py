@@ -179,3 +179,31 @@ def test_tdmp_still_reproduces_its_demo(demo):
     tdmp = TDMP(t, y, n_basis=30, K=150.0, D=24.9, tau=5.0)
     r = tdmp.rollout(y[0], y[-1], dt=0.001)
     assert float(np.abs(r.position - y).max()) < 2e-5
+
+
+def test_uniformity_tolerance_widens_only_by_the_rounding_of_the_times():
+    from dmpmanifold.dmp.dmp import _time_precision, _uniform_step
+
+    eps32, eps64 = float(np.finfo(np.float32).eps), float(np.finfo(np.float64).eps)
+    t32 = np.linspace(0.0, 5.0, 11, dtype=np.float32)
+    assert _time_precision(t32, t32.astype(np.float64)) == 4 * eps32 * 5.0
+    assert _time_precision(list(1e3 + np.arange(3.0)), 1e3 + np.arange(3.0)) == 4 * eps64 * 1002.0
+    dt = 1e-3
+    # without an allowance: the old test, 1e-6 relative
+    assert _uniform_step(1.0, 1001, dt * (1 - 0.9e-6), dt * (1 + 0.9e-6)) == 1.0 / 1000
+    with pytest.raises(ValidationError, match="uniformly sampled"):
+        _uniform_step(1.0, 1001, dt, dt * (1 + 2e-6))
+    assert _uniform_step(1.0, 1001, dt, dt * (1 + 2e-6), precision=1.5e-9) == 1.0 / 1000
+    # the allowance is capped at 1 % of the step
+    with pytest.raises(ValidationError, match="float precision"):
+        _uniform_step(1.0, 1001, dt, dt * 1.02, precision=1.0)
+
+
+def test_warm_typical_rollout_cache_still_refuses_what_the_cold_path_refuses(demo):
+    t, y = demo
+    tdmp = TDMP(t, y, n_basis=30)
+    first = tdmp.typical_rollout(0.001, 5.0)
+    assert tdmp.typical_rollout(0.001, 5.0) is first  # a plain float finds the entry
+    for kwargs in ({"tau": "5.0"}, {"tau": True}, {"dt": None}, {"dt": "0.001"}):
+        with pytest.raises(ValidationError, match=f"{next(iter(kwargs))} must be a real number"):
+            tdmp.typical_rollout(**kwargs)

@@ -1,4 +1,4 @@
-"""The first-use examples of the DMP docs run as written (a doc example that fails is a bug)."""
+"""The first-use examples of the docs run as written (a doc example that fails is a bug)."""
 
 from __future__ import annotations
 
@@ -7,14 +7,18 @@ from pathlib import Path
 
 import pytest
 
+from dmpmanifold.core import task as task_module
+
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 
-@pytest.mark.parametrize("doc", ["pose_dmp.md", "online_dmp.md"])
+@pytest.mark.parametrize("doc", ["pose_dmp.md", "online_dmp.md", "your_own_task.md"])
 def test_python_blocks_run(doc, tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", (DOCS / doc).read_text(encoding="utf-8"), re.S)
     assert blocks, f"{doc} has no python example"
     monkeypatch.chdir(tmp_path)  # an example that writes files writes them here
+    # an example that registers its task must not leave it registered for other tests
+    monkeypatch.setattr(task_module, "_FACTORIES", dict(task_module._FACTORIES))
     namespace: dict = {}
     for block in blocks:  # blocks build on each other, as a reader runs them
         exec(compile(block, f"{doc}:example", "exec"), namespace)

@@ -24,7 +24,8 @@ PKG = SRC / "dmpmanifold"
 # rank of each top-level part of the package: an import may only go to a lower or equal rank
 # (equal: inside the same part). robots/ knows only the foundation; tasks sit above all of
 # the generic parts and the command line above the tasks.
-FOUNDATION = ("errors", "_interrupt", "_json", "_yaml", "_blas", "_validation", "_limits", "_lazy", "persistence", "_distributed")
+FOUNDATION = ("errors", "_interrupt", "_json", "_yaml", "_blas", "_validation", "_limits", "_lazy", "_frozen", "persistence",
+              "_distributed")
 RANK: dict[str, int] = {
     **{name: 0 for name in FOUNDATION},
     "dmp": 1,

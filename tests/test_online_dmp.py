@@ -274,3 +274,77 @@ def test_sphere_avoidance_bad_arguments():
 def test_goal_filter_bound_refuses_underdamped_gains():
     with pytest.raises(ValidationError):
         goal_filter_acceleration_bound(0.1, 5.0, 150.0, 10.0, 10.0)
+
+
+# ------------------------------------------------------------- input-validation fixes
+
+
+def test_radii_must_be_one_or_one_per_obstacle():
+    centres = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]
+    with pytest.raises(ValidationError, match=r"radii has 3 values for 2 obstacle\(s\)"):
+        sphere_avoidance(centres, [0.1, 0.2, 0.3])
+    with pytest.raises(ValidationError, match=r"radii has 3 values for 2 obstacle\(s\)"):
+        sphere_clearance([[0.0, 0.0, 0.5]], centres, [0.1, 0.2, 0.3])
+    # one radius, a length-1 list or one per obstacle: as before
+    for radii in (0.1, [0.1], [0.1, 0.1]):
+        np.testing.assert_array_equal(sphere_avoidance(centres, radii).radii, [0.1, 0.1])
+        np.testing.assert_allclose(sphere_clearance([[0.0, 0.0, 0.5]], centres, radii), [0.4])
+
+
+def test_online_dmp_refuses_what_is_not_a_dmp():
+    with pytest.raises(ValidationError, match=r"dmp must be a fitted dmpmanifold.DMP, got NoneType"):
+        OnlineDMP(None)
+    with pytest.raises(ValidationError, match="got dict"):
+        online_parameters({"K": 150.0})
+
+
+def test_a_single_coupling_is_one_term(arc_dmp):
+    avoid = sphere_avoidance([0.55, 0.0, 0.55], 0.05, 0.01)
+    single = OnlineDMP(arc_dmp, couplings=avoid)
+    assert single.couplings == (avoid,)
+    listed = OnlineDMP(arc_dmp, couplings=[avoid])
+    np.testing.assert_array_equal(single.run(0.01, n_steps=100).position, listed.run(0.01, n_steps=100).position)
+    assert listed.set_couplings(avoid) is listed.state and listed.couplings == (avoid,)
+    with pytest.raises(ValidationError, match="couplings must be a callable .* or an iterable of them, got 3"):
+        OnlineDMP(arc_dmp, couplings=3)
+
+
+def test_run_checks_the_goal_schedule_before_stepping(arc_dmp):
+    online = OnlineDMP(arc_dmp)
+    with pytest.raises(ValidationError, match=r"goals must be a dict \{step: goal\}.*got list"):
+        online.run(0.01, n_steps=10, goals=[[5.0, 5.0, 5.0]])
+    with pytest.raises(ValidationError, match=r"goals: step 50 is outside this run of n_steps = 10 \(steps 0..9\)"):
+        online.run(0.01, n_steps=10, goals={50: [5.0, 5.0, 5.0]})
+    with pytest.raises(ValidationError, match="goals: step -1 is outside"):
+        online.run(0.01, n_steps=10, goals={-1: [5.0, 5.0, 5.0]})
+    with pytest.raises(ValidationError, match="goals: key '3' must be an integer step index"):
+        online.run(0.01, n_steps=10, goals={"3": [5.0, 5.0, 5.0]})
+    with pytest.raises(ValidationError, match=r"goals\[9\] must have last dimension 3"):
+        online.run(0.01, n_steps=10, goals={2: [5.0, 5.0, 5.0], 9: [5.0, 5.0]})
+    assert online.state.t == 0.0  # no step was taken by the refused runs
+    # a valid schedule: the same motion as set_goal by hand
+    moved = online.run(0.01, n_steps=10, goals={np.int64(3): [0.6, 0.3, 0.5]})
+    by_hand = OnlineDMP(arc_dmp)
+    positions = [by_hand.state.position]
+    for k in range(10):
+        if k == 3:
+            by_hand.set_goal([0.6, 0.3, 0.5])
+        positions.append(by_hand.step(0.01).position)
+    np.testing.assert_array_equal(moved.position, np.array(positions))
+
+
+def test_diverging_euler_is_refused_long_before_it_overflows(arc_dmp):
+    # dt = 10 s at tau = 5 s: used to return positions of 2.4e209 m without an error
+    with pytest.raises(ValidationError, match=r"online step diverged at t = \d+ s \(dt = 10 s too large for euler\?\)"):
+        OnlineDMP(arc_dmp, integrator="euler").run(10.0, n_steps=50)
+    # stable Euler steps are never checked against the bound: a coarse but stable dt runs on
+    r = OnlineDMP(arc_dmp, integrator="euler").run(0.2, n_steps=100)
+    assert np.abs(r.position).max() < 2.0
+    # the exact integrator is stable for any dt
+    r = OnlineDMP(arc_dmp).run(10.0, n_steps=50)
+    np.testing.assert_allclose(r.position[-1], arc_dmp.goal_, atol=1e-9)
+
+
+def test_goal_filter_bound_refuses_a_non_number_delta():
+    with pytest.raises(ValidationError, match="delta must be a real number"):
+        goal_filter_acceleration_bound("0.1", 5.0, 150.0, 24.9, 10.0)

@@ -336,3 +336,23 @@ def test_passing_a_half_turn_from_the_goal_agrees_with_an_independent_integratio
     # measured 2.4e-9 rad, 7.9e-9 rad/s (the crossing is located to 1e-13 in the step)
     assert Q.angular_distance(qi, r.orientation).max() < 1e-7
     assert np.abs(wi - r.angular_velocity).max() < 1e-6
+
+
+# ------------------------------------------------------------- input-validation fixes
+
+
+def test_transform_pose_refuses_a_nearly_closed_path(demo):
+    t, y, q = demo
+    closed = y.copy()
+    closed[-1] = closed[0] + 1e-12  # 1e-12 m against a 0.58 m reach: round-off, not a direction
+    with pytest.raises(ValidationError, match=r"positions must end away from where it starts.*start-to-goal vector"):
+        transform_pose(closed, q, y[0], y[-1])
+    with pytest.raises(ValidationError, match="must end away from where it starts"):
+        PoseDMP().fit_transformed(t, closed, q, y[0], y[-1])
+
+
+def test_pose_fit_takes_absolute_timestamps(demo, pose):
+    t, y, q = demo
+    shifted = dm.PoseDMP(n_basis=30, K=150.0, D=24.9, tau=5.0).fit(1.7e9 + t, y, q)
+    np.testing.assert_array_equal(shifted.position_dmp.weights_, pose.position_dmp.weights_)
+    assert shifted.position_dmp.demo_duration_ == pose.position_dmp.demo_duration_

@@ -201,3 +201,22 @@ def test_cli_fit_kernel_chooses_inputs_by_validation_by_default(tmp_path, capsys
     assert m1.estimator.input_groups == [[m1.inputs.index(c) for c in eq[o]] for o in m1.outputs]
     assert main(["fit", "--method", "kernel", "--input-groups", "all", "--data", str(data), "--out", str(tmp_path / "m2")]) == 0
     assert TaskMetaMap.load(tmp_path / "m2").estimator.input_groups is None
+
+
+def test_a_task_box_cannot_be_widened_after_its_check():
+    # the box is checked against the verified one when the configuration is made; assigning
+    # into it later would skip that check (and the default task is shared by the process)
+    import pickle
+
+    from dmpmanifold.tasks.throw.columns import META_BOX
+    from dmpmanifold.tasks.throw.throw import ThrowConfig, default_task
+
+    cfg = ThrowConfig()
+    for box in (cfg.box, default_task().config.box, META_BOX):
+        with pytest.raises(TypeError):
+            box["R_m"] = (0.5, 0.9)
+    assert default_task().config.box["R_m"] == (0.5, 0.7)
+    narrow = ThrowConfig(box={"R_m": (0.55, 0.65), "beta_deg": (-30, 30), "h_m": (0.5, 1.2)})
+    assert narrow.box == {"R_m": (0.55, 0.65), "beta_deg": (-30.0, 30.0), "h_m": (0.5, 1.2)}
+    # configurations travel to worker processes
+    assert pickle.loads(pickle.dumps(narrow)) == narrow and hash(narrow) == hash(pickle.loads(pickle.dumps(narrow)))

@@ -315,3 +315,61 @@ def test_rollout_fast_fields_dtype_out_give_the_default_numbers():
     assert np.abs(one.position - ref.position[0]).max() <= 8 * np.finfo(float).eps * np.abs(ref.position).max()
     with pytest.raises(ValidationError, match="shape"):
         tdmp.rollout_fast(starts, goals, fields=("position",), out=np.empty((5, 3, 3)))
+
+
+# ------------------------------------------------------------- input-validation fixes
+
+
+def test_nearly_closed_typical_trajectory_is_refused():
+    # goal - start = [-2.4e-16, 0] of a 2 m circle: the transform would scale it by ~1e15
+    t = np.linspace(0, 1, 201)
+    circle = np.c_[np.sin(2 * np.pi * t), np.cos(2 * np.pi * t) - 1]
+    for transform in ("similarity", "per_axis"):
+        with pytest.raises(ValidationError, match=r"typical_positions must end away from where it starts.*"
+                                                  r"1e-09 x the path's extent \(2 m\).*start-to-goal vector"):
+            TDMP(t, circle, transform, n_basis=5)
+    with pytest.raises(ValidationError, match="must end away from where it starts"):
+        TDMP(t, np.ones((201, 2)), n_basis=5)  # constant
+    # open by a little more than the tolerance: accepted, as before
+    opened = circle.copy()
+    opened[-1, 0] += 1e-8
+    assert TDMP(t, opened, n_basis=5).rollout_fast([0, 0], [0.1, 0]).position.shape == (1001, 2)
+
+
+@pytest.mark.parametrize("bad", [{"dt": None}, {"dt": 1j}, {"dt": "0.001"}, {"tau": "abc"}, {"tau": "1"},
+                                 {"tau": True}, {"tau": np.bool_(True)}, {"dt": -0.001}])
+def test_fast_paths_refuse_bad_dt_and_tau_warm_or_cold(demo, bad):
+    t, y = demo
+    tdmp = TDMP(t, y, n_basis=10)
+    name = next(iter(bad))
+    start, goal = np.array([0.1, 0.2, 0.3]), np.array([0.5, 0.1, 0.9])
+    for warm in (False, True):
+        if warm:  # the cached entry of the default dt, tau (and tau=1, dt=0.001)
+            tdmp.typical_rollout()
+            tdmp.typical_rollout(0.001, 1.0)
+        for call in (lambda: tdmp.rollout_fast(start, goal, **bad), lambda: tdmp.adapt(start, goal, **bad),
+                     lambda: tdmp.typical_rollout(**bad)):
+            with pytest.raises(ValidationError, match=rf"{name} must be"):
+                call()
+    with pytest.raises(ValidationError, match="t_end must be"):
+        tdmp.rollout_fast(start, goal, t_end="5")
+    # numpy floats and ints are still real numbers, and find the float's cache entry
+    assert tdmp.typical_rollout(np.float64(0.001), 1) is tdmp.typical_rollout(0.001, 1.0)
+
+
+def test_absolute_or_float32_times_give_the_same_tdmp(demo, tmp_path):
+    t, y = demo
+    ref = TDMP(t, y, n_basis=10)
+    for times in (1.7e9 + t, t.astype(np.float32)):
+        tdmp = TDMP(times, y, n_basis=10)
+        np.testing.assert_array_equal(tdmp.typical_weights, ref.typical_weights)
+        np.testing.assert_array_equal(tdmp.times, ref.times)  # the uniform grid they stand for
+        r = tdmp.rollout_fast([0.1, 0.2, 0.3], [0.5, 0.1, 0.9])
+        np.testing.assert_array_equal(r.position, ref.rollout_fast([0.1, 0.2, 0.3], [0.5, 0.1, 0.9]).position)
+        tdmp.save(tmp_path / "m")  # and the saved copy loads
+        np.testing.assert_array_equal(TDMP.load(tmp_path / "m").typical_weights, ref.typical_weights)
+
+
+def test_rollout_fast_refuses_a_masked_out(tdmp):
+    with pytest.raises(ValidationError, match=r"out for 'position' must be a plain numpy.ndarray.*MaskedArray"):
+        tdmp.rollout_fast([0.1, 0.2, 0.3], [0.5, 0.1, 0.9], fields=("position",), out=np.ma.zeros((5001, 3)))

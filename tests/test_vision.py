@@ -550,10 +550,41 @@ def test_cli_errors(tmp_path, capsys, cli_main, camera: PinholeCamera, marks_csv
     # a calibration without the camera centre: refuse to silently skip the parallax correction
     nocam = tmp_path / "nocam.json"
     assert cli_main(["detect-landing", "--calibrate", str(marks_csv), "--out", str(nocam)]) == 0
-    capsys.readouterr()
-    _assert_exit_2(cli_main, capsys, ["detect-landing", str(one), "--calibration", str(nocam)], "camera_position_m")
+    out = capsys.readouterr().out
+    assert "camera position unknown (no --camera-position-m or --camera-matrix-px given): detect with --no-parallax" \
+        in out and "unknown m" not in out
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(one), "--calibration", str(nocam)],
+                   f"--calibration {nocam} has no camera position, needed for the ball's parallax correction: "
+                   "recalibrate with --camera-position-m or --camera-matrix-px, or pass --no-parallax")
     assert cli_main(["detect-landing", str(one), "--calibration", str(nocam), "--no-parallax", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["landing"]["parallax_corrected"] is False
+
+
+def test_cli_calibrate_with_an_image_writes_the_calibration_only_if_all_worked(tmp_path, capsys, cli_main,
+                                                                              camera: PinholeCamera, marks_csv) -> None:
+    one = _png(tmp_path, "one.png", render_synthetic((1.2, 0.1), camera).image)
+    none = _png(tmp_path, "none.png", render_synthetic(None, camera).image)
+    cal = tmp_path / "c5.json"
+    # no camera position and no --no-parallax: refused before anything is written
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(one), "--calibrate", str(marks_csv), "--out", str(cal)],
+                   "gives no camera position, needed for the ball's parallax correction: add --camera-position-m "
+                   "X Y Z or --camera-matrix-px FX FY CX CY, or pass --no-parallax")
+    assert not cal.exists()
+    x, y, z = camera.position_m
+    cam = ["--camera-position-m", str(x), str(y), str(z)]
+    # an image without a ball: the command fails, and the calibration is not left behind either
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(none), "--calibrate", str(marks_csv), "--out", str(cal),
+                                      *cam], "no ball")
+    assert not cal.exists()
+    assert cli_main(["detect-landing", str(one), "--calibrate", str(marks_csv), "--out", str(cal), *cam,
+                     "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["landing"]["parallax_corrected"] is True
+    assert Calibration.load(cal).camera_position_m == pytest.approx(camera.position_m)
+    nocam = tmp_path / "c6.json"
+    assert cli_main(["detect-landing", str(one), "--calibrate", str(marks_csv), "--out", str(nocam),
+                     "--no-parallax", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["landing"]["parallax_corrected"] is False
+    assert Calibration.load(nocam).camera_position_m is None
 
 
 @pytest.mark.parametrize("ext", [".png", ".jpg", ".bmp"])

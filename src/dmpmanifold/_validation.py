@@ -28,8 +28,25 @@ _REAL_KINDS = "iuf"
 
 
 def _describe(value: Any, limit: int = 60) -> str:
-    text = repr(value)
+    try:
+        text = repr(value)
+    except ValueError:  # an int of more than sys.get_int_max_str_digits() digits has no repr
+        return f"an {type(value).__name__} of {value.bit_length():,} bits" if isinstance(value, int) else type(value).__name__
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _too_large(name: str, value: Any, *, array: bool = False) -> ValidationError:
+    """The error for a real number beyond float64 (a Python int such as ``10**400``)."""
+    what = f"{name} holds {_describe(value)}" if array else f"{name} must be a finite number, got {_describe(value)}"
+    return ValidationError(f"{what} (too large for a float, |value| > {np.finfo(np.float64).max:.3g})")
+
+
+def _fits_float(value: Any) -> bool:
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
 
 
 def _is_real_scalar(value: Any) -> bool:
@@ -91,7 +108,10 @@ def as_float_array(
         else:
             what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}.get(kind, f"dtype {raw.dtype}")
             raise ValidationError(f"{name} must be real numbers, got {what}: {_describe(value)}")
-    arr = raw.astype(np.float64, copy=False)
+    try:
+        arr = raw.astype(np.float64, copy=False)
+    except OverflowError:  # an object array holding a Python int beyond float64 (10**400)
+        raise _too_large(name, next((v for v in raw.flat if not _fits_float(v)), "a number"), array=True) from None
     if ndim is not None:
         allowed = (ndim,) if isinstance(ndim, int) else tuple(ndim)
         if arr.ndim not in allowed:
@@ -121,7 +141,10 @@ def real_float(value: Any, name: str, *, minimum: float | None = None, maximum: 
     want = " and ".join(w for w in (lo, hi) if w) or "finite"
     if not _is_real_scalar(value):
         raise ValidationError(f"{name} must be a real number ({want}), got {_describe(value)}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # a Python int beyond float64: float() raises instead of giving inf
+        raise _too_large(name, value) from None
     if not math.isfinite(x):
         raise ValidationError(f"{name} must be a finite number, got {value!r}")
     if minimum is not None and (x < minimum or (exclusive_minimum and x == minimum)):
@@ -149,6 +172,20 @@ def positive_int(value: Any, name: str, minimum: int = 1, maximum: int | None = 
     if int(value) < minimum or (maximum is not None and int(value) > maximum):
         raise ValidationError(f"{name} must be an integer {span}, got {value!r}")
     return int(value)
+
+
+def check_bool(value: Any, name: str, *, allow_none: bool = False) -> bool | None:
+    """Return ``value`` as a bool (or None, with ``allow_none``), or raise naming ``name``.
+
+    A flag read from a file or an environment variable arrives as a string, and ``"no"`` is
+    truthy: an option that waives a safety check must not be switched on by one.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if allow_none and value is None:
+        return None
+    raise ValidationError(f"{name} must be True{', False or None' if allow_none else ' or False'}, "
+                          f"got {_describe(value)}")
 
 
 def check_size(n: int, limit: int, what: str, hint: str = "") -> None:

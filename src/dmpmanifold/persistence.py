@@ -83,6 +83,75 @@ def _digest(meta_text: str, npz_bytes: bytes) -> str:
     return h.hexdigest()
 
 
+#: deepest nesting of a user's record (``info``) accepted for a model file: JSON decoders
+#: recurse per level, so a deeper record could be written but not read back.
+MAX_RECORD_DEPTH: int = 64
+
+
+def json_record(value: Any, name: str, *, max_depth: int = MAX_RECORD_DEPTH) -> Any:
+    """``value`` as plain JSON values that :func:`save_bundle` can write, or raise naming the path.
+
+    A user's record (a map's ``info``) is checked when it is handed over rather than when the
+    model is saved, so that ``fit`` refuses what ``save`` could not write, and the refusal
+    names the offending entry instead of surfacing as a ``json`` error at save time.
+
+    Parameters
+    ----------
+    value : Any
+        The record: dicts with string keys, lists or tuples (written as lists), strings,
+        booleans, None and finite real numbers (NumPy scalars are converted to Python ones).
+    name : str
+        The argument's name (``"info"``), the root of the key paths in the messages.
+    max_depth : int
+        Deepest nesting accepted (:data:`MAX_RECORD_DEPTH`).
+
+    Returns
+    -------
+    Any
+        A copy of ``value`` made of ``dict``, ``list``, ``str``, ``bool``, ``int``, ``float``
+        and ``None`` only, equal in value.
+
+    Raises
+    ------
+    ValidationError
+        A non-string key, NaN or infinity, an array or another object, or nesting deeper
+        than ``max_depth``; the message names the entry (``info['data_metadata']['q']``).
+    """
+
+    def conv(v: Any, where: str, depth: int) -> Any:
+        if v is None or isinstance(v, (str, bool)):
+            return v
+        if isinstance(v, np.bool_):
+            return bool(v)
+        if isinstance(v, (int, np.integer)):
+            return int(v)
+        if isinstance(v, (float, np.floating)):
+            x = float(v)
+            if not math.isfinite(x):  # JSON has no NaN/inf: save_bundle writes allow_nan=False
+                raise ValidationError(f"{where} must be a finite number (JSON has no NaN or infinity), got {v!r}")
+            return x
+        if depth >= max_depth:
+            raise ValidationError(f"{where} is nested more than {max_depth} levels deep")
+        if isinstance(v, Mapping):
+            out = {}
+            for k, x in v.items():
+                # JSON keys are strings: json would turn 1 into "1" (read back as another key)
+                # and cannot sort keys of mixed types at all
+                if not isinstance(k, str):
+                    raise ValidationError(f"{where} has key {k!r} of type {type(k).__name__}; keys must be strings")
+                out[k] = conv(x, f"{where}[{k!r}]", depth + 1)
+            return out
+        if isinstance(v, (list, tuple)):
+            return [conv(x, f"{where}[{i}]", depth + 1) for i, x in enumerate(v)]
+        hint = " (convert it with .tolist())" if isinstance(v, np.ndarray) else ""
+        raise ValidationError(
+            f"{where} holds a value of type {type(v).__name__}, which a model file cannot hold{hint}; use dicts with "
+            "string keys, lists, strings, booleans, None and finite numbers"
+        )
+
+    return conv(value, name, 0)
+
+
 def _canonical(meta: Mapping[str, Any]) -> str:
     return json.dumps(meta, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
@@ -515,6 +584,8 @@ def load_bundle(
     kinds = (kind,) if isinstance(kind, str) else tuple(kind)
     json_path = folder / MODEL_JSON
     npz_path = folder / ARRAYS_NPZ
+    if not folder.exists():
+        raise ModelFileError(f"model folder {folder} does not exist")
     if not folder.is_dir():
         raise ModelFileError(f"{folder} is not a dmpmanifold model folder (expected a folder with {MODEL_JSON})")
     json_bytes = _bounded_file(folder, MODEL_JSON, MAX_MODEL_JSON_BYTES)

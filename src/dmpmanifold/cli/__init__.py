@@ -3,11 +3,12 @@
 Each sub-command module defines ``register(subparsers) -> argparse.ArgumentParser`` and sets
 ``func`` on its parser; ``func(args) -> int`` returns the exit status.
 
-Exit statuses: 0 done; 1 no command given; 2 an error the user can act on, printed as one
-line (:class:`~dmpmanifold.errors.DmpManifoldError`, ``ValueError``, an ``OSError`` naming
-the path and the system's reason, ``MemoryError``); 130 interrupted (Ctrl-C, SIGINT); 143
-terminated (SIGTERM). On an interrupt the joblib worker processes are killed, not left to
-time out.
+Exit statuses: 0 done; 2 an error the user can act on, printed as one line
+(:class:`~dmpmanifold.errors.DmpManifoldError`, ``ValueError``, an ``OSError`` naming the
+path and the system's reason, ``MemoryError``), or no command given (the help, then that
+line, on stderr); 130 interrupted (Ctrl-C, SIGINT); 141 the output pipe was closed (``... |
+head -1``: nothing printed, as a command killed by SIGPIPE); 143 terminated (SIGTERM). On an
+interrupt the joblib worker processes are killed, not left to time out.
 """
 
 from __future__ import annotations
@@ -29,6 +30,10 @@ SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "a
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT
 EXIT_TERMINATED = 143  # 128 + SIGTERM
+# 128 + SIGPIPE: the status a shell shows for a command that wrote into a closed pipe
+# (`dmpmanifold adapt ... --json | head -1`); Python ignores SIGPIPE, so the write raises
+# BrokenPipeError instead, and main() ends quietly with the status SIGPIPE would have given
+EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -110,6 +115,21 @@ def _one_line(text: str) -> str:
     return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
 
 
+def _stdout_to_devnull() -> None:
+    """Point the stdout file descriptor at /dev/null after a broken pipe (the recipe of Python's
+    ``signal`` docs): what is still buffered then goes nowhere, and the interpreter's final
+    flush does not raise BrokenPipeError again (an "Exception ignored" message, status 120)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stdout (in-process, captured)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+    finally:
+        os.close(devnull)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
     prog = "dmpmanifold"
@@ -122,13 +142,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help, --version, or a usage error (already printed, one line)
             return exc.code if isinstance(exc.code, int) else EXIT_USER_ERROR
-        if not getattr(args, "func", None):
-            parser.print_help()
-            return 1
+        if not getattr(args, "func", None):  # a usage error: the help (what there is to run), then one line
+            parser.print_help(sys.stderr)
+            print(f"{prog}: error: a command is required (see {prog} --help)", file=sys.stderr)
+            return EXIT_USER_ERROR
         prog = f"dmpmanifold {args.command}"
         status = int(args.func(args) or 0)
         raise_if_interrupted()  # one swallowed on the way (a __del__, a GC callback) ends it here
+        sys.stdout.flush()  # a closed pipe shows here (below), not in the interpreter's last flush
         return status
+    except BrokenPipeError:  # the reader went away (`| head -1`): no message, see EXIT_BROKEN_PIPE
+        _stdout_to_devnull()
+        return EXIT_BROKEN_PIPE
     except (DmpManifoldError, ValueError) as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USER_ERROR

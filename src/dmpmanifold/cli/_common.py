@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 from .._json import to_jsonable
 from ..errors import ValidationError
-from ..persistence import make_parents, remove_created
+from ..data.tables import CSV_MAGIC
+from ..persistence import check_output_file, make_parents, remove_created
 
 MAX_JOBS: int = 4 * (os.cpu_count() or 1)
 """Most parallel workers a command accepts (four per core; -1 means one per core)."""
@@ -85,3 +86,57 @@ def check_distinct_outputs(**flags: str | None) -> None:
         if p in seen:
             raise ValidationError(f"--{seen[p]} and --{flag} name the same file {value}")
         seen[p] = flag.replace("_", "-")
+
+
+# what marks a file as one dmpmanifold wrote, by kind of output (read from its first and last
+# 4 KB): only such a file, or an empty one, is replaced (README: "your own files ... are refused")
+def _ours_table(head: bytes, tail: bytes, path: Path) -> bool:
+    if path.suffix.lower() == ".csv":
+        return head.startswith(CSV_MAGIC.encode())
+    try:  # Parquet: the metadata record sits in the schema
+        import pyarrow.parquet as pq
+
+        return b"dmpmanifold" in (pq.read_schema(path).metadata or {})
+    except Exception:  # not a Parquet file at all
+        return False
+
+
+_OURS = {
+    "data table": _ours_table,
+    "motion CSV": lambda head, tail, path: head.startswith(b"t_s,"),
+    "joint trajectory": lambda head, tail, path: b"joint_names" in head,
+    "figure": lambda head, tail, path: b"matplotlib" in (head + tail).lower(),  # PDFs name it at the end
+}
+
+
+def check_file_output(path: str | os.PathLike, flag: str, kind: str, *, suffixes: tuple[str, ...],
+                      inputs: Mapping[str, str | os.PathLike] | None = None) -> Path:
+    """Refuse, before any work, an output file the command must not write.
+
+    On top of :func:`~dmpmanifold.persistence.check_output_file` (extension, a folder, an
+    unwritable parent): the path must not be one of the command's ``inputs`` or lie inside an
+    input folder (``adapt --trajectory MODEL/model.json`` would destroy the model it reads),
+    and an existing non-empty file is replaced only if it is a ``kind`` dmpmanifold wrote.
+
+    Parameters
+    ----------
+    kind : {"data table", "motion CSV", "joint trajectory", "figure"}
+    inputs : mapping of flag to path, optional
+        Files and folders the command reads, by the flag that names them.
+    """
+    target = check_output_file(path, flag, suffixes=suffixes)
+    where = target.resolve()
+    for src_flag, src in (inputs or {}).items():
+        s = Path(src).resolve()
+        if where == s or s in where.parents:
+            raise ValidationError(f"{flag} {path} is {'inside ' if where != s else ''}{src_flag} {src}, which this "
+                                  "command reads; write it elsewhere")
+    if target.is_file() and target.stat().st_size > 0:
+        with open(target, "rb") as f:
+            head = f.read(4096)
+            f.seek(max(0, target.stat().st_size - 4096))
+            tail = f.read()
+        if not _OURS[kind](head, tail, target):
+            raise ValidationError(f"{flag} {path} exists and is not a {kind} dmpmanifold wrote; it is not replaced "
+                                  "(remove it or choose another name)")
+    return target

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 from ..errors import RefusedTargetError, ValidationError
-from ._common import StagedOutputs, check_distinct_outputs, check_int_range, print_json
+from ._common import StagedOutputs, check_distinct_outputs, check_file_output, check_int_range, print_json
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -39,7 +39,6 @@ PLOT_SUFFIXES: tuple[str, ...] = (".png", ".pdf", ".svg")
 def run(args: argparse.Namespace) -> int:
     from ..core.library import is_task_library
     from ..tasks.throw.adaptation.adapter import Adapter
-    from ..persistence import check_output_file
 
     if is_task_library(args.model):
         return _run_library(args)
@@ -52,11 +51,12 @@ def run(args: argparse.Namespace) -> int:
     # every output is checked before any work, and all are written or none
     check_distinct_outputs(trajectory=args.trajectory, joint_trajectory=args.joint_trajectory, plot=args.plot)
     if args.trajectory is not None:
-        check_output_file(args.trajectory, "--trajectory", suffixes=(".csv",))
+        check_file_output(args.trajectory, "--trajectory", "motion CSV", suffixes=(".csv",), inputs={"--model": args.model})
     if args.joint_trajectory is not None:
-        check_output_file(args.joint_trajectory, "--joint-trajectory", suffixes=(".json", ".yaml", ".yml"))
+        check_file_output(args.joint_trajectory, "--joint-trajectory", "joint trajectory",
+                          suffixes=(".json", ".yaml", ".yml"), inputs={"--model": args.model})
     if args.plot is not None:
-        check_output_file(args.plot, "--plot", suffixes=PLOT_SUFFIXES)
+        check_file_output(args.plot, "--plot", "figure", suffixes=PLOT_SUFFIXES, inputs={"--model": args.model})
     check_int_range(args.stride, "--stride", 1, 1_000_000)
     refine = 0 if args.refine is None else args.refine  # the adapter names its own limit
     adapter = Adapter.load(args.model)
@@ -116,7 +116,6 @@ def _run_task(args: argparse.Namespace) -> int:
     from ..core.adapter import TaskAdapter
     from ..core.motion_io import write_motion_csv
     from ..core.task_map import TaskMap
-    from ..persistence import check_output_file
 
     for flag, value in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg), ("--h-m", args.h_m),
                         ("--joint-trajectory", args.joint_trajectory), ("--plot", args.plot)):
@@ -126,7 +125,7 @@ def _run_task(args: argparse.Namespace) -> int:
         raise ValidationError("--allow-extrapolation applies to throw models only")
     targets = _parse_targets(args.target)
     if args.trajectory is not None:
-        check_output_file(args.trajectory, "--trajectory", suffixes=(".csv",))
+        check_file_output(args.trajectory, "--trajectory", "motion CSV", suffixes=(".csv",), inputs={"--model": args.model})
     refine = check_int_range(0 if args.refine is None else args.refine, "--refine", 0, 50)
     adapter = TaskAdapter(TaskMap.load(args.model))
     try:
@@ -154,7 +153,6 @@ def _run_library(args: argparse.Namespace) -> int:
     support holds the target plans it, and the output names the member and why."""
     from ..core.library import LibraryAdapter, TaskLibrary
     from ..core.motion_io import write_motion_csv
-    from ..persistence import check_output_file
 
     if args.h_m is not None:
         raise ValidationError("--h-m does not apply to a library model: each member's map gives every meta "
@@ -175,9 +173,10 @@ def _run_library(args: argparse.Namespace) -> int:
         targets = {"r_m": args.r_m, "alpha_deg": args.alpha_deg}
     check_distinct_outputs(trajectory=args.trajectory, joint_trajectory=args.joint_trajectory)
     if args.trajectory is not None:
-        check_output_file(args.trajectory, "--trajectory", suffixes=(".csv",))
+        check_file_output(args.trajectory, "--trajectory", "motion CSV", suffixes=(".csv",), inputs={"--model": args.model})
     if args.joint_trajectory is not None:
-        check_output_file(args.joint_trajectory, "--joint-trajectory", suffixes=(".json", ".yaml", ".yml"))
+        check_file_output(args.joint_trajectory, "--joint-trajectory", "joint trajectory",
+                          suffixes=(".json", ".yaml", ".yml"), inputs={"--model": args.model})
     check_int_range(args.stride, "--stride", 1, 1_000_000)
     library = TaskLibrary.load(args.model)
     if args.joint_trajectory is not None and not _is_throw_library(library):

@@ -21,7 +21,7 @@ import argparse
 from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
-from ._common import check_jobs
+from ._common import check_file_output, check_jobs
 
 SINGLE = "single"
 """``--member`` value of the paper's single typical throw."""
@@ -62,7 +62,6 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..data.tables import TABLE_SUFFIXES, write_table
-    from ..persistence import check_output_file
 
     check_jobs(args.jobs)
     if args.library and args.member not in (None, "all"):
@@ -80,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
                               "(and the single throw, not --member/--library)")
     if member != SINGLE:
         return _run_members(args, member)
-    check_output_file(args.out, "--out", suffixes=TABLE_SUFFIXES)
+    check_file_output(args.out, "--out", "data table", suffixes=TABLE_SUFFIXES)
 
     from .._distributed import use_scheduler
     from ..tasks.throw.dataset import simulate_dataset
@@ -98,7 +97,6 @@ def run(args: argparse.Namespace) -> int:
 def _run_members(args: argparse.Namespace, member: str) -> int:
     """``--member NAME|all``: the members' throws under an analytic flight model, one table."""
     from ..data.tables import TABLE_SUFFIXES, write_table
-    from ..persistence import check_output_file
     from ..tasks.throw.members import library_dataset, member_names
     from ..tasks.throw.task import TASK_FLIGHTS
 
@@ -116,7 +114,7 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
         raise ValidationError("--design uniform needs --seed (the random draw of each member's throws)")
     if args.seed is not None and args.seed < 0:
         raise ValidationError(f"--seed must be a non-negative integer, got {args.seed}")
-    check_output_file(args.out, "--out", suffixes=TABLE_SUFFIXES)
+    check_file_output(args.out, "--out", "data table", suffixes=TABLE_SUFFIXES)
     df, meta = library_dataset(names, args.flight, args.design, q=args.q or 2, n=args.n, seed=args.seed or 0)
     path = write_table(df, args.out, meta)
     print(f"wrote {len(df)} throws of {len(names)} member(s) ({args.design}, {args.flight}) to {path}")

@@ -73,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
     if args.dilate_px > MAX_DILATE_PX or args.dilate_px < 0:
         raise ValidationError(f"--dilate-px must be in 0 .. {MAX_DILATE_PX}, got {args.dilate_px}")
     calibration = None
+    summary = None
     if args.calibrate is not None:
         if args.out is None:
             raise ValidationError("--calibrate needs --out CAL.json")
@@ -81,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
         if args.camera_matrix_px is not None:
             fx, fy, cx, cy = args.camera_matrix_px
             K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+        # fitted here, written only once everything asked of this command has worked (below)
         calibration = Calibration.from_csv(args.calibrate, camera_position_m=args.camera_position_m, camera_matrix=K)
-        calibration.save(args.out)
         summary = {
             "calibration": str(args.out),
             "points": len(calibration.points_px),
@@ -91,16 +92,31 @@ def run(args: argparse.Namespace) -> int:
             "camera_position_m": calibration.camera_position_m,
         }
         if args.image is None:
+            calibration.save(args.out)
             if args.json:
                 print_json(summary)
             else:
                 cam = summary["camera_position_m"]
+                where = (f"camera position {np.round(cam, 4).tolist()} m" if cam is not None else
+                         "camera position unknown (no --camera-position-m or --camera-matrix-px given): "
+                         "detect with --no-parallax")
                 print(f"wrote {args.out}: {summary['points']} points, reprojection RMS "
                       f"{summary['reprojection_rms_px']:.3f} px ({1000 * summary['floor_rms_m']:.2f} mm on the floor), "
-                      f"camera position {'unknown' if cam is None else np.round(cam, 4).tolist()} m")
+                      f"{where}")
             return 0
     elif args.calibration is not None:
         calibration = Calibration.load(args.calibration)
+    parallax = not args.no_parallax
+    if calibration is not None and parallax and calibration.camera_position_m is None:
+        # checked before any work (and before --out is written); the library's own message names
+        # its Python argument, not the flags
+        what, fix = ((f"--calibrate {args.calibrate} gives", "add --camera-position-m X Y Z or --camera-matrix-px FX FY CX CY")
+                     if args.calibrate is not None else
+                     (f"--calibration {args.calibration} has", "recalibrate with --camera-position-m or --camera-matrix-px"))
+        raise ValidationError(
+            f"{what} no camera position, needed for the ball's parallax correction: {fix}, or pass "
+            f"--no-parallax (error up to ~{1000 * BALL_RADIUS_M / 3:.0f} mm per metre off the camera's nadir for a "
+            "camera 3 m up)")
 
     image = load_image(args.image)
     det = detect_ball(
@@ -114,7 +130,6 @@ def run(args: argparse.Namespace) -> int:
         "bbox_px": list(det.bbox),
     }
     if calibration is not None:
-        parallax = not args.no_parallax
         x, y = calibration.contact_point(det.pixel, ball_radius_m=ball_radius, parallax=parallax)
         record["landing"] = {
             "r_m": math.hypot(x, y),
@@ -123,6 +138,8 @@ def run(args: argparse.Namespace) -> int:
             "y_m": float(y),
             "parallax_corrected": parallax,
         }
+    if summary is not None:  # --calibrate with an IMAGE: the calibration is kept now that the image worked
+        calibration.save(args.out)
     if args.json:
         print_json(record)
     else:

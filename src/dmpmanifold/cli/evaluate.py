@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
+from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="meta-parameter errors (MAE, MSAE) and re-thrown task errors of a map")
-    p.add_argument("--model", required=True, help="model folder written by `dmpmanifold fit`")
+    p.add_argument("--model", required=True,
+                   help="model folder written by `dmpmanifold fit`: one map (a library's member is "
+                        "LIBRARY/members/NAME, scored on the test rows of that member)")
     p.add_argument("--data", required=True, help="test data set (.csv or .parquet)")
     p.add_argument("--flight", choices=FLIGHT_MODELS, help="throw models: flight model to re-throw with (default: the test file's)")
     p.add_argument("--no-rethrow", action="store_true", help="meta-parameter errors only")
@@ -27,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..core.task_map import is_task_model
 
+    _check_model_folder(args.model)
     if is_task_model(args.model):
         return _run_task(args)
     model = TaskMetaMap.load(args.model)
@@ -49,9 +54,30 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_model_folder(model: str) -> None:
+    """A missing path or a file is named as such; a library is refused naming its members' folders.
+
+    A library is not evaluated whole: each member is one map, evaluated on its own rows
+    (:func:`_run_task` selects them by the data's member column).
+    """
+    from ..core.library import MEMBERS_FOLDER, TaskLibrary, is_task_library
+
+    p = Path(model)
+    if not p.exists():
+        raise ValidationError(f"--model {model} does not exist (a model is the folder `dmpmanifold fit` writes)")
+    if not p.is_dir():
+        raise ValidationError(f"--model {model} is not a folder (a model is the folder `dmpmanifold fit` writes)")
+    if is_task_library(p):  # a damaged index raises naming it
+        names = TaskLibrary.load(p).names  # every member checked loadable before it is suggested
+        raise ValidationError(f"{model} is a library model ({len(names)} members); evaluate takes one map: "
+                              f"--model {p / MEMBERS_FOLDER / 'NAME'} (NAME one of {', '.join(names)}; "
+                              "it is scored on the rows of that member)")
+
+
 def _run_task(args: argparse.Namespace) -> int:
     """Errors of a task model (``fit --task``) in the task's units; task errors if it has a forward model."""
     from ..core.evaluation import evaluate_task_map
+    from ..core.library import MEMBER_COLUMN
     from ..core.task_map import TaskMap
     from ..data.tables import read_table
 
@@ -59,11 +85,22 @@ def _run_task(args: argparse.Namespace) -> int:
         raise ValueError("--flight applies to throw models only")
     model = TaskMap.load(args.model)
     table, _ = read_table(args.data, required=())
-    report = {"model": str(args.model), **evaluate_task_map(model, table, source=str(args.data))}
+    member = model.info_.get("member")  # a library member's map (`fit` on library data)
+    if not isinstance(member, str) or MEMBER_COLUMN not in table.columns:
+        member = None
+    else:  # library data: this member's rows (the others are other throws, outside its box)
+        rows = table[MEMBER_COLUMN].astype(str) == member
+        if not rows.any():
+            found = ", ".join(dict.fromkeys(table[MEMBER_COLUMN].astype(str)))
+            raise ValidationError(f"--data {args.data} has no rows of member {member!r} (column {MEMBER_COLUMN!r} "
+                                  f"names {found})")
+        table = table.loc[rows].drop(columns=MEMBER_COLUMN).reset_index(drop=True)
+    report = {"model": str(args.model), **({"member": member} if member else {}),
+              **evaluate_task_map(model, table, source=str(args.data))}
     if args.json:
         print_json(report)
         return 0
-    print(f"task {report['task']!r} map on {report['n']} test rows")
+    print(f"task {report['task']!r} map" + (f" of member {member!r}" if member else "") + f" on {report['n']} test rows")
     for section in ("meta_errors", "task_errors"):
         for col, errs in report.get(section, {}).items():
             rel = errs.get("mean_relative_error")

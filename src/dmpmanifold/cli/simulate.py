@@ -2,12 +2,15 @@
 
 ``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`):
 an analytic flight model, ``mujoco`` (the ideal simulated cell) or ``cell`` (the robot cell
-that errs like a real one). ``--trials N --seed S`` throws the endpoint N times and prints each
+that errs like a real one). ``--seed S`` seeds the executor's random draws (the cell's
+throw-to-throw variation; throw ``i`` draws from ``default_rng([S, i])``, so the single throw is
+trial 0 of ``--trials N --seed S``). ``--trials N`` throws the endpoint N times and prints each
 trial's release and landing beside the plan's.
 
 ``--member NAME`` throws a member of the throw's library (:mod:`dmpmanifold.tasks.throw.members`)
 instead: its own typical throw turned by its aim, world-frame endpoint and landing, under an
-analytic flight model (the member's forward model, as ``adapt`` re-throws its plans).
+analytic flight model (the member's forward model, as ``adapt`` re-throws its plans); that
+throw is the same every time, so ``--trials`` does not apply to it (refused).
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, default=None, metavar="N",
                    help="throw the endpoint N times (an executor with throw-to-throw variation, e.g. cell, gives N "
                         "different throws) and print each trial beside the plan's release and ballistic landing")
-    p.add_argument("--seed", type=int, default=0, help="seed of the executor's random draws (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the executor's random draws, a non-negative "
+                   "integer (default 0; the cell's throw-to-throw variation, with or without --trials)")
     p.add_argument("--member", metavar="NAME", help="throw this member of the throw's library (e.g. far_l57) "
                    "instead of the paper's single typical throw")
     p.set_defaults(func=run)
@@ -62,12 +66,22 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.executors import executor_for
     from ..tasks.throw.simulate import simulate_throws
 
+    from ..errors import ValidationError
+
+    if args.seed < 0:  # named as typed: the library's own check would say "seed"
+        raise ValidationError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.member is not None:
+        if args.trials is not None:
+            raise ValidationError("--trials does not apply to --member: a member throws with an analytic flight "
+                                  "model, the same throw every time (--trials is for an executor that varies, "
+                                  "e.g. --flight cell)")
         return _run_member(args)
     if args.trials is not None:
         return _run_trials(args)
     executor = executor_for(args.flight)
-    res = simulate_throws([args.R_m], [np.deg2rad(args.beta_deg)], [args.h_m], executor=executor)
+    # the seed reaches the executor as with --trials: the same seed gives trial 0's throw
+    res = simulate_throws([args.R_m], [np.deg2rad(args.beta_deg)], [args.h_m], executor=executor,
+                          seed=int(args.seed))
     rec = throw_record(res)
     if args.json:
         print_json(rec)

@@ -47,6 +47,7 @@ import pandas as pd
 from scipy.spatial import Delaunay, QhullError
 
 from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
+from .._validation import check_bool
 from ..persistence import (
     MAX_MODEL_JSON_BYTES,
     MODEL_JSON,
@@ -110,15 +111,64 @@ def _check_tasks(tasks: Mapping[str, Task], what: str) -> dict[str, Task]:
 
 
 def is_task_library(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a folder holding a :class:`TaskLibrary` index (False for anything else)."""
-    p = Path(path) / INDEX_JSON
+    """Whether ``path`` is a folder holding a :class:`TaskLibrary` index.
+
+    False for anything that is not a library: no such folder, a single model folder (one
+    with ``model.json``), a folder with neither ``library.json`` nor ``members/``.
+
+    Raises
+    ------
+    ModelFileError
+        The folder looks like a library (``library.json`` is there, or ``members/`` without a
+        ``model.json``) but its index is missing, empty, not JSON or not a library index: the
+        message names that problem, not a missing ``model.json`` as a single model's loader
+        would (:func:`_read_index`).
+    """
+    root = Path(path)
     try:
-        if p.is_symlink() or p.stat().st_size > MAX_MODEL_JSON_BYTES:
+        if not root.is_dir():
             return False
-        record = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
+        index = root / INDEX_JSON
+        has_index = index.exists() or index.is_symlink()
+        if (root / MODEL_JSON).exists() or (root / MODEL_JSON).is_symlink():
+            # a single model's folder: a stray library.json does not make it a library
+            try:
+                _read_index(root)
+            except (ModelFileError, OSError):
+                return False
+            return True
+        if not has_index and not (root / MEMBERS_FOLDER).is_dir():
+            return False
+    except OSError:
         return False
-    return isinstance(record, dict) and record.get("format") == "dmpmanifold" and record.get("kind") == KIND
+    _read_index(root)  # a damaged index of what looks like a library: raise naming the problem
+    return True
+
+
+def _read_index(root: Path) -> dict[str, Any]:
+    """The parsed ``library.json`` of ``root`` (a folder): a dmpmanifold TaskLibrary index, or a
+    ModelFileError naming what is wrong with it (missing, a link, too large, empty, not JSON,
+    another kind of file). The fields and the checksum are :meth:`TaskLibrary.load`'s."""
+    index = root / INDEX_JSON
+    if index.is_symlink():
+        raise ModelFileError(f"{index} is a symbolic link; a library index must be a file in the folder")
+    if not index.is_file():
+        if (root / MEMBERS_FOLDER).is_dir():
+            raise ModelFileError(f"{root} looks like a library ({MEMBERS_FOLDER}/ is there) but {INDEX_JSON} "
+                                 "is missing")
+        raise ModelFileError(f"{root}: not a task library (no {INDEX_JSON})")
+    size = index.stat().st_size
+    if size > MAX_MODEL_JSON_BYTES:
+        raise ModelFileError(f"{index}: larger than a library index ({MAX_MODEL_JSON_BYTES} bytes)")
+    if size == 0:
+        raise ModelFileError(f"{index} is empty; the file is truncated or edited")
+    try:
+        record = json.loads(index.read_text(encoding="utf-8"))
+    except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+        raise ModelFileError(f"{index} is not valid JSON ({exc}); the file is truncated or edited") from None
+    if not isinstance(record, dict) or record.get("format") != "dmpmanifold" or record.get("kind") != KIND:
+        raise ModelFileError(f"{index}: not a dmpmanifold task library index")
+    return record
 
 
 def _sha256(data: bytes) -> str:
@@ -272,6 +322,7 @@ class TaskLibrary:
             cannot be recorded (:meth:`Task.to_record`).
         """
         self._check_fitted()
+        force = check_bool(force, "force")  # "no" would be truthy and replace a folder
         target = Path(path)
         if str(path) in ("", ".", ".."):
             raise ValidationError(f"library path {str(path)!r} is the working folder; give a new folder name")
@@ -317,16 +368,7 @@ class TaskLibrary:
         index = root / INDEX_JSON
         if not root.is_dir():
             raise ModelFileError(f"{root}: not a task library folder (no such folder)")
-        if index.is_symlink() or not index.is_file():
-            raise ModelFileError(f"{root}: not a task library (no {INDEX_JSON})")
-        if index.stat().st_size > MAX_MODEL_JSON_BYTES:
-            raise ModelFileError(f"{index}: larger than a library index ({MAX_MODEL_JSON_BYTES} bytes)")
-        try:
-            record = json.loads(index.read_text(encoding="utf-8"))
-        except (ValueError, UnicodeDecodeError, RecursionError) as exc:
-            raise ModelFileError(f"{index}: not JSON ({exc})") from None
-        if not isinstance(record, dict) or record.get("format") != "dmpmanifold" or record.get("kind") != KIND:
-            raise ModelFileError(f"{index}: not a dmpmanifold task library index")
+        record = _read_index(root)
         if record.get("format_version") != _FORMAT_VERSION:
             raise ModelFileError(f"{index}: format_version {record.get('format_version')!r} is not {_FORMAT_VERSION}")
         body = {k: v for k, v in record.items() if k != "sha256"}

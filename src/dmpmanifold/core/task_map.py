@@ -17,11 +17,12 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
+from .._validation import as_float_array
 from ..errors import ModelFileError, ValidationError
 from ..estimators._base import MapEstimatorMixin, estimator_class
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
 from ..estimators.methods import METHODS, estimator_for
-from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, load_bundle, save_bundle
+from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, json_record, load_bundle, save_bundle
 from .file_task import FileTask
 from .task import Task, get_task
 
@@ -94,11 +95,25 @@ class TaskMap:
     def fit(self, table: pd.DataFrame, info: Mapping[str, Any] | None = None, source: str = "data") -> "TaskMap":
         """Fit on a table holding every meta and task parameter (table units, within their bounds).
 
+        Parameters
+        ----------
+        table : pandas.DataFrame
+        info : mapping, optional
+            Recorded with the model; what a model file can hold (dicts with string keys,
+            lists, strings, booleans, None and finite numbers; NumPy scalars are converted).
+        source : str
+            Named in errors (a file name).
+
         Raises
         ------
         ValidationError
-            A missing column, booleans, NaN, a value out of its declared bounds, or too few rows.
+            A missing column, booleans, NaN, a value out of its declared bounds, too few rows,
+            or an ``info`` a model file cannot hold (the message names the entry).
         """
+        if info is not None and not isinstance(info, Mapping):
+            raise ValidationError(f"info must be a mapping or None, got {type(info).__name__}")
+        # checked now rather than at save, where NaN would fail inside json with no key named
+        info = json_record(dict(info or {}), "info")
         check = getattr(self.task, "check_data", None)
         if check is not None:
             check(table, source)
@@ -120,14 +135,28 @@ class TaskMap:
             raise ValidationError("this TaskMap is not fitted; call fit first")
 
     def predict(self, X: Any) -> np.ndarray:
-        """Meta parameters (table units, (n, m)) for task parameters (table, mapping or array (n, k))."""
+        """Meta parameters (table units, (n, m)) for task parameters (table, mapping or array (n, k)).
+
+        Raises
+        ------
+        ValidationError
+            Not fitted; no rows; a malformed table; an array that is not finite real numbers
+            with one column per task parameter.
+        """
         self._check_fitted()
         if isinstance(X, pd.DataFrame):
             A = self.task.task_space.check(X, "X")
         elif isinstance(X, Mapping):
             A = self.task.task_space.values_from_mapping(X)[None, :]
         else:
-            A = np.atleast_2d(np.asarray(X, dtype=np.float64))
+            # checked here: scikit-learn's messages ("Found array with 0 sample(s)", "could not
+            # convert string to float") name neither the argument nor the task's parameters
+            k = len(self.task.task_space)
+            A = np.atleast_2d(as_float_array(X, "X", ndim=(1, 2)))
+            if A.size == 0:
+                raise ValidationError(f"no targets: X is empty (shape {np.shape(X)})")
+            if A.shape[1] != k:
+                raise ValidationError(f"X must have {k} columns ({', '.join(self.inputs)}), got shape {A.shape}")
         Y = np.asarray(self.estimator_.predict(A), dtype=np.float64)
         return Y.reshape(len(A), -1)
 

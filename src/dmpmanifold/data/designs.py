@@ -19,11 +19,39 @@ import numpy as np
 from .._validation import positive_int
 from ..errors import ValidationError
 
-__all__ = ["DESIGNS", "MAX_DESIGN_ROWS", "factorial_design", "uniform_design", "make_meta_design"]
+__all__ = ["DESIGNS", "MAX_DESIGN_ROWS", "check_seed", "factorial_design", "uniform_design", "make_meta_design"]
 
 DESIGNS: tuple[str, ...] = ("factorial", "uniform")
 #: most rows of one design (as the throw's data sets: 10^6 executions)
 MAX_DESIGN_ROWS: int = 1_000_000
+
+
+def check_seed(seed: Any, name: str = "seed") -> int:
+    """``seed`` as a Python int for ``numpy.random.default_rng``, or a ValidationError naming ``name``.
+
+    The one check of a user's seed (designs, data sets, simulated throws): NumPy's own errors
+    ("expected non-negative integer", "SeedSequence expects int") name no argument, and
+    ``1.5`` or ``"1"`` must not be cast silently into another stream.
+
+    Parameters
+    ----------
+    seed : int
+        A non-negative integer (Python or NumPy; not a bool).
+    name : str
+        The argument's name, shown in the error.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ValidationError
+        ``seed`` is not an integer, is a boolean, or is negative.
+    """
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValidationError(f"{name} must be a non-negative integer, got {seed!r}")
+    return int(seed)
 
 
 def _box(low: Any, high: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -71,9 +99,7 @@ def uniform_design(low: Any, high: Any, n: int, seed: int) -> np.ndarray:
     """
     lo, hi = _box(low, high)
     n = positive_int(n, "n", minimum=1, maximum=MAX_DESIGN_ROWS)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValidationError(f"seed must be a non-negative integer, got {seed!r}")
-    rng = np.random.default_rng(int(seed))
+    rng = np.random.default_rng(check_seed(seed))
     return lo + (hi - lo) * rng.random((n, lo.size))  # (n, m)
 
 

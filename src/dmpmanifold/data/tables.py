@@ -41,12 +41,41 @@ _QUANTITY = re.compile(r"^(?P<base>[A-Za-z]+?)(?:_(?P<unit>[A-Za-z]+))?$")
 
 
 def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping[str, Any] | None = None) -> Path:
-    """Write ``df`` as CSV or Parquet (by extension) atomically, with ``metadata``."""
+    """Write ``df`` as CSV or Parquet (by extension) atomically, with ``metadata``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table (a NumPy array has no column names, hence no units: wrap it in a DataFrame).
+    path : path-like
+        Target file, ending in ``.csv``, ``.parquet`` or ``.pq``.
+    metadata : mapping, optional
+        The metadata record (JSON-serialisable).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ValidationError
+        ``df`` is not a DataFrame, ``metadata`` is not a JSON-serialisable mapping, or the
+        extension is unknown.
+    """
+    # checked first: an array would fail deep inside as "no attribute 'to_csv'"
+    if not isinstance(df, pd.DataFrame):
+        raise ValidationError(f"df must be a pandas DataFrame (columns named with units), got {type(df).__name__}")
+    if metadata is not None and not isinstance(metadata, Mapping):
+        raise ValidationError(f"metadata must be a mapping (a JSON object) or None, got {type(metadata).__name__}")
     target = Path(path)
     meta = dict(metadata or {})
+    try:
+        meta_text = json.dumps(meta, sort_keys=True)
+    except (TypeError, ValueError) as exc:  # an array, a non-string key beside string ones, ...
+        raise ValidationError(f"metadata cannot be written as JSON: {exc}") from None
     suffix = target.suffix.lower()
     if suffix == ".csv":
-        text = CSV_MAGIC + json.dumps(meta, sort_keys=True) + "\n" + df.to_csv(index=False, float_format="%.17g")
+        text = CSV_MAGIC + meta_text + "\n" + df.to_csv(index=False, float_format="%.17g")
         return atomic_write_text(target, text)
     if suffix in (".parquet", ".pq"):
         import pyarrow as pa
@@ -54,7 +83,7 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping[str
 
         table = pa.Table.from_pandas(df, preserve_index=False)
         schema_meta = dict(table.schema.metadata or {})
-        schema_meta[b"dmpmanifold"] = json.dumps(meta, sort_keys=True).encode()
+        schema_meta[b"dmpmanifold"] = meta_text.encode()
         table = table.replace_schema_metadata(schema_meta)
         buf = io.BytesIO()
         pq.write_table(table, buf)
@@ -72,13 +101,18 @@ def read_table(
     Raises
     ------
     FileNotFoundError
-        No such file.
+        No such file, or the path is a folder or another non-regular file (said so).
     ValidationError
         Unknown format, unreadable content, missing or misnamed columns, non-numeric values,
         NaN/inf, or values implausible for the unit in the column's name.
     """
     source = Path(path)
     if not source.is_file():
+        # the type stays FileNotFoundError (callers catch it), the message says what is there
+        if source.is_dir():
+            raise FileNotFoundError(f"data file {source} is a folder, not a file")
+        if source.exists():
+            raise FileNotFoundError(f"data file {source} is not a regular file")
         raise FileNotFoundError(f"data file {source} does not exist")
     suffix = source.suffix.lower()
     meta: dict[str, Any] = {}

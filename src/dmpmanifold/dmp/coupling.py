@@ -71,6 +71,16 @@ def _obstacles(centres: Any, name: str = "centres") -> np.ndarray:
     return c
 
 
+def _radii(radii: Any, n_obstacles: int, *, max_abs: float | None = None) -> np.ndarray:
+    """One radius per obstacle, shape (n_obstacles,), from one radius or one per obstacle."""
+    r = as_float_array(radii, "radii", ndim=(0, 1), max_abs=max_abs)
+    if r.ndim == 1 and r.shape[0] not in (1, n_obstacles):
+        raise ValidationError(
+            f"radii has {r.shape[0]} values for {n_obstacles} obstacle(s): give one radius, or one per obstacle"
+        )
+    return np.broadcast_to(r, (n_obstacles,))
+
+
 def hoffmann_steering(position: np.ndarray, velocity: np.ndarray, obstacles: np.ndarray,
                       gamma: float, beta: float) -> np.ndarray:
     """Hoffmann et al. (2009) steering acceleration, summed over point obstacles.
@@ -201,7 +211,7 @@ def sphere_avoidance(centres: Any, radii: Any, clearance: float = 0.0, *, streng
         ``(OnlineState) -> (3,)`` [m/s^2].
     """
     c = _obstacles(centres)
-    r = np.broadcast_to(as_float_array(radii, "radii", ndim=(0, 1), max_abs=1e6), (c.shape[0],)).astype(np.float64)
+    r = _radii(radii, c.shape[0], max_abs=1e6).astype(np.float64)
     if np.any(r <= 0.0):
         raise ValidationError("radii must be > 0")
     inflated = r + nonnegative_float(clearance, "clearance", maximum=1e6)
@@ -233,7 +243,7 @@ def sphere_clearance(positions: Any, centres: Any, radii: Any) -> np.ndarray:
     """
     x = as_float_array(positions, "positions", ndim=2, last_dim=3)
     c = _obstacles(centres)
-    r = np.broadcast_to(as_float_array(radii, "radii", ndim=(0, 1)), (c.shape[0],))
+    r = _radii(radii, c.shape[0])
     d = np.linalg.norm(x[:, None, :] - c[None], axis=2) - r[None]  # (n_samples, n_obstacles)
     return d.min(axis=1)
 

@@ -98,6 +98,16 @@ _KIND = "DMP"
 _FORMAT_VERSION = 1
 # relative deviation of sample spacing still accepted as uniform by method="trajectory"
 _UNIFORM_RTOL = 1e-6
+# ... plus this many float spacings (eps of the times' dtype x max |t|): each step is the
+# difference of two rounded times, so absolute timestamps (1.7e9 s in float64, spacing
+# 2.4e-7 s) or float32 times (spacing 4.8e-7 s at 5 s) of a uniform demo vary by up to about
+# one such spacing from step to step
+_UNIFORM_EPS_STEPS = 4.0
+# ... but at most this fraction of the step: times stored more coarsely than that (float32
+# at 1000 s has a spacing of 6e-5 s, 6 % of a 1 ms step) cannot show that the demo was
+# sampled uniformly, and would let real jitter through
+_UNIFORM_MAX_ROUNDING = 1e-2
+_EPS64 = float(np.finfo(np.float64).eps)
 
 
 # --------------------------------------------------------------------------- pure functions
@@ -118,6 +128,24 @@ def check_times(times: Any, n_samples: int | None = None, *, name: str = "times"
     return t
 
 
+def _time_precision(times: Any, t: np.ndarray) -> float:
+    """How far a step of uniformly sampled ``times`` can stray from their mean step by rounding [s].
+
+    ``_UNIFORM_EPS_STEPS`` float spacings at the largest ``|t|``, with the machine epsilon of
+    the dtype ``times`` arrived in (float64 for lists and integer arrays).
+
+    Parameters
+    ----------
+    times : array_like
+        The sample times as the caller gave them (only their dtype is read).
+    t : ndarray, shape (n_samples,)
+        The same times as float64, increasing (:func:`check_times`).
+    """
+    dtype = getattr(times, "dtype", None)
+    eps = float(np.finfo(dtype).eps) if isinstance(dtype, np.dtype) and dtype.kind == "f" else _EPS64
+    return _UNIFORM_EPS_STEPS * eps * max(abs(float(t[0])), abs(float(t[-1])))
+
+
 def demo_derivatives(times: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Velocity and acceleration of a demo by second-order finite differences.
 
@@ -131,6 +159,50 @@ def demo_derivatives(times: np.ndarray, positions: np.ndarray) -> tuple[np.ndarr
     vel = np.gradient(positions, times, axis=0, edge_order=2)
     acc = np.gradient(vel, times, axis=0, edge_order=2)
     return vel, acc
+
+
+def _uniform_step(duration: float, n: int, step_min: float, step_max: float, precision: float = 0.0) -> float:
+    """The step ``duration / (n - 1)`` of uniformly sampled times, or raise if they are not.
+
+    Accepted: every step within ``1e-6 dt + min(precision, 0.01 dt)`` of ``dt``
+    (``precision`` from :func:`_time_precision`: the rounding of the stored times).
+
+    Parameters
+    ----------
+    duration : float
+        ``t[-1] - t[0]`` in float64 [s].
+    n : int
+        Number of samples.
+    step_min, step_max : float
+        Smallest and largest step [s].
+    precision : float
+        Rounding allowance [s], default 0.
+
+    Returns
+    -------
+    float
+        ``dt`` [s].
+
+    Raises
+    ------
+    ValidationError
+        Steps farther from ``dt``; the message says when the times' float precision is the
+        cause.
+    """
+    dt = duration / (n - 1)
+    # = max |step - dt| over the steps, exactly: rounding is monotonic, so the extreme
+    # differences are those of the extreme steps
+    deviation = max(step_max - dt, dt - step_min)
+    if deviation > _UNIFORM_RTOL * dt + min(precision, _UNIFORM_MAX_ROUNDING * dt):
+        hint = ""
+        if precision >= _UNIFORM_RTOL * dt:  # rounding of the stored times matters at this dt
+            hint = (f"; the times are stored only to about {precision / _UNIFORM_EPS_STEPS:.2g} s (float precision "
+                    "at their magnitude): store them in float64 and from 0 (times - times[0])")
+        raise ValidationError(
+            f"times must be uniformly sampled for method='trajectory': a step differs from the mean step "
+            f"{dt:.6g} s by {deviation:.3g} s{hint} (resample the demo, or use method='forcing')"
+        )
+    return dt
 
 
 def forcing_targets(
@@ -547,7 +619,7 @@ class DMP(PrimitiveGains):
         x0, g = y[0].copy(), y[-1].copy()
 
         if method == "trajectory":
-            op = self._uniform_demo_operator(duration, n, step_min, step_max)
+            op = self._uniform_demo_operator(duration, n, step_min, step_max, _time_precision(times, t))
             L = self._cached_solver(op)
             r = _residual_rows(op, y, x0, g)  # (n_dims, n)
             if self._n_dims <= _MATVEC_MAX_ROWS:
@@ -583,16 +655,14 @@ class DMP(PrimitiveGains):
         steps = np.diff(t) if steps is None else steps
         return self._uniform_demo_operator(float(t[-1]), t.shape[0], float(steps.min()), float(steps.max()))
 
-    def _uniform_demo_operator(self, duration: float, n: int, step_min: float, step_max: float) -> RolloutOperator:
-        """:meth:`_demo_operator` from the demo's duration, sample count and extreme steps."""
-        dt = duration / (n - 1)
-        # = max |step - dt| over the steps, exactly: rounding is monotonic, so the extreme
-        # differences are those of the extreme steps
-        if max(step_max - dt, dt - step_min) > _UNIFORM_RTOL * dt:
-            raise ValidationError(
-                "times must be uniformly sampled for method='trajectory' "
-                "(resample the demo, or use method='forcing')"
-            )
+    def _uniform_demo_operator(self, duration: float, n: int, step_min: float, step_max: float,
+                               precision: float = 0.0) -> RolloutOperator:
+        """:meth:`_demo_operator` from the demo's duration, sample count and extreme steps.
+
+        ``precision`` [s] (:func:`_time_precision`) widens the uniformity tolerance by the
+        rounding of the times; the operator's ``dt`` is ``duration / (n - 1)`` either way.
+        """
+        dt = _uniform_step(duration, n, step_min, step_max, precision)
         op = self._memo_operator(dt, duration, duration)
         if op.n_steps != n:  # pragma: no cover - guarded by time_grid's tolerance
             raise ValidationError(f"times: cannot build a {n}-sample grid from dt={dt!r}")
@@ -724,7 +794,15 @@ class DMP(PrimitiveGains):
     # ---------------------------------------------------------------- persistence
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Save configuration and learned parameters (kind "DMP", format_version 1)."""
+        """Save configuration and learned parameters (kind "DMP", format_version 1).
+
+        Raises
+        ------
+        ValidationError
+            The learned attributes (``weights_``, ``start_``, ``goal_``,
+            ``demo_duration_``, all assignable) do not fit the configuration, so that
+            :meth:`load` would refuse the folder; nothing is written.
+        """
         meta = {
             "n_dims": self._n_dims,
             "n_basis": self._n_basis,
@@ -744,6 +822,14 @@ class DMP(PrimitiveGains):
         if self.is_fitted:
             arrays["start"] = self.start_
             arrays["goal"] = self.goal_
+        # load's own checks, before anything is written: a folder that save wrote must load
+        try:
+            type(self)._from_bundle(meta, arrays, path)
+        except ModelFileError as exc:
+            raise ValidationError(
+                f"{exc}: not saved, DMP.load would refuse it (weights_, start_, goal_ and demo_duration_ must "
+                f"match n_dims={self._n_dims} and n_basis={self._n_basis})"
+            ) from None
         return save_bundle(path, _KIND, _FORMAT_VERSION, meta, arrays)
 
     @classmethod
@@ -757,6 +843,14 @@ class DMP(PrimitiveGains):
             inconsistent contents.
         """
         meta, arrays, _ = load_bundle(path, _KIND, _FORMAT_VERSION)
+        return cls._from_bundle(meta, arrays, path)
+
+    @classmethod
+    def _from_bundle(cls, meta: Any, arrays: Any, path: Any) -> "DMP":
+        """The DMP of a bundle's ``meta`` and ``arrays``, every field checked (ModelFileError).
+
+        Shared by :meth:`load` and :meth:`save` (which refuses what load would refuse).
+        """
         f = ModelFields(meta, path)
         n_dims = f.int("n_dims", 1, MAX_DIMS)
         config = read_config(f)

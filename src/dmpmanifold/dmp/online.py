@@ -62,11 +62,11 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any, Callable, Iterable, Literal, Sequence
+from typing import Any, Callable, Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
-from .._validation import as_float_array, positive_float, positive_int, real_float
+from .._validation import _describe, as_float_array, positive_float, positive_int, real_float
 from ..errors import ValidationError
 from .basis import forcing_features
 from .operator import MAX_ROLLOUT_SAMPLES, hermite_discretisation
@@ -95,6 +95,12 @@ Integrator = Literal["exact", "euler"]
 _MAX_COORDINATE = 1e150
 #: a coupling acceleration above this [m/s^2] is refused (it would overflow the state soon).
 _MAX_COUPLING = 1e100
+#: an unstable Euler step whose position strays from the start by more than this many times
+#: the motion's reach (weights plus goal distance) has diverged: it grows geometrically, and
+#: would otherwise run on to 1e200 before the non-finite check saw it.
+_MAX_GROWTH = 1e6
+#: what online_parameters reads of a DMP.
+_DMP_ATTRIBUTES: tuple[str, ...] = ("n_dims", "K", "D", "eps", "tau", "centres", "widths", "weights_")
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,6 +202,11 @@ def online_parameters(
     weights : array_like, shape (n_dims, n_basis), optional
         Default ``dmp.weights_``.
     """
+    missing = [a for a in _DMP_ATTRIBUTES if not hasattr(dmp, a)]
+    if missing:
+        raise ValidationError(
+            f"dmp must be a fitted dmpmanifold.DMP, got {type(dmp).__name__} (it has no {', '.join(missing)})"
+        )
     if integrator not in INTEGRATORS:
         raise ValidationError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
     a_g = real_float(alpha_g, "alpha_g", minimum=0.0, exclusive_minimum=True) if not _is_inf(alpha_g) else math.inf
@@ -317,6 +328,33 @@ def filter_goal(goal_filtered: np.ndarray, goal: np.ndarray, dt: float, tau: flo
 
 
 @lru_cache(maxsize=64)
+def _euler_unstable(dt: float, tau: float, K: float, D: float) -> bool:
+    """Whether a semi-implicit Euler step of ``dt`` amplifies the free motion (spectral radius > 1).
+
+    The step maps ``(x, xd)`` by ``[[1 - dt^2 k, dt (1 - dt c)], [-dt k, 1 - dt c]]`` with
+    ``k = K / tau^2``, ``c = D / tau`` (the inputs only add a bounded forcing).
+    """
+    k, c = K / tau**2, D / tau
+    with np.errstate(over="ignore", invalid="ignore"):
+        M = np.array([[1.0 - dt * dt * k, dt * (1.0 - dt * c)], [-dt * k, 1.0 - dt * c]])
+    if not np.isfinite(M).all():
+        return True
+    return float(np.max(np.abs(np.linalg.eigvals(M)))) > 1.0
+
+
+def _diverged(p: OnlineParameters, state: OnlineState, x1: np.ndarray, g1: np.ndarray) -> bool:
+    """Whether ``x1`` strays from the start by more than ``_MAX_GROWTH`` times the motion's reach.
+
+    The reach: ``max_d sum_i |w_di|`` (a bound on the forcing term's displacement, the demo's
+    shape) plus the distances from the start to the target and to the filtered goals.
+    """
+    x0 = state.start
+    reach = (float(np.abs(p.weights).sum(axis=1).max(initial=0.0)) + float(np.abs(state.goal - x0).max())
+             + float(np.abs(state.goal_filtered - x0).max()) + float(np.abs(g1 - x0).max()))
+    return not float(np.abs(x1 - x0).max()) <= _MAX_GROWTH * reach
+
+
+@lru_cache(maxsize=64)
 def _hold_matrices(dt: float, tau: float, K: float, D: float) -> tuple[np.ndarray, ...]:
     # The same discretisation as the roll-out operator (oversample = 1); cached because a
     # control loop steps with one dt (a 6x6 expm costs ~50 us, more than the step itself).
@@ -351,8 +389,9 @@ def online_step(
     Raises
     ------
     ValidationError
-        ``dt`` not a positive finite number, or a coupling returning a wrong shape or a
-        non-finite value.
+        ``dt`` not a positive finite number, a coupling returning a wrong shape or a
+        non-finite value, or a diverged step: non-finite, or (an unstable Euler step) a
+        position more than 1e6 times the motion's reach from the start.
     """
     if not (type(dt) is float and 0.0 < dt < math.inf):  # fast path for the usual float
         dt = positive_float(dt, "dt")
@@ -390,7 +429,10 @@ def online_step(
         Z = Ad @ np.stack([x, tau * xd]) + G @ U + np.outer(G[:, 0] + G[:, 2], tau**2 * c)  # (2, n_dims)
         x1 = Z[0]
         xd1 = Z[1] / tau
-    if not (np.all(np.isfinite(x1)) and np.all(np.isfinite(xd1))):
+    # an unstable Euler step (dt too large) grows geometrically: refused once far beyond
+    # anything the motion can reach, not only once it overflows (stable steps never are)
+    if not (np.all(np.isfinite(x1)) and np.all(np.isfinite(xd1))) or (
+            p.integrator == "euler" and _euler_unstable(dt, tau, K, p.D) and _diverged(p, state, x1, g1)):
         raise ValidationError(f"the online step diverged at t = {state.t + dt:g} s (dt = {dt:g} s too large for euler?)")
     new = OnlineState(state.t + dt, s1, x1, xd1, state.acceleration, state.start, g, g1, c)
     return _with_coupling(p, new, couplings, u1_free)
@@ -445,7 +487,7 @@ def goal_filter_acceleration_bound(delta: float, tau: float, K: float, D: float,
     else:
         t_star = math.log(p2 / p1) / (p1 - p2)
         h_max = gain * (math.exp(p1 * t_star) - math.exp(p2 * t_star)) / (p1 - p2)
-    return abs(float(delta)) * alpha_g / tau * h_max
+    return abs(real_float(delta, "delta")) * alpha_g / tau * h_max
 
 
 # --------------------------------------------------------------------------- the class
@@ -467,9 +509,10 @@ class OnlineDMP:
         Goal-system rate (default :data:`DEFAULT_ALPHA_G`; ``math.inf``: the goal jumps).
     integrator : {"exact", "euler"}
         See the module docstring.
-    couplings : iterable of callables, optional
+    couplings : callable or iterable of callables, optional
         Acceleration coupling terms ``(OnlineState) -> (n_dims,)`` [m/s^2], summed into
-        ``d2x/dt2`` (e.g. :func:`dmpmanifold.dmp.coupling.sphere_avoidance`).
+        ``d2x/dt2`` (e.g. :func:`dmpmanifold.dmp.coupling.sphere_avoidance`); a single
+        callable is one term.
 
     Examples
     --------
@@ -490,7 +533,7 @@ class OnlineDMP:
         tau: float | None = None,
         alpha_g: float = DEFAULT_ALPHA_G,
         integrator: Integrator = "exact",
-        couplings: Iterable[Coupling] | None = None,
+        couplings: Coupling | Iterable[Coupling] | None = None,
     ) -> None:
         self._params = online_parameters(dmp, tau=tau, alpha_g=alpha_g, integrator=integrator)
         self._couplings = self._check_couplings(couplings)
@@ -501,8 +544,17 @@ class OnlineDMP:
             self.reset(start, goal)
 
     @staticmethod
-    def _check_couplings(couplings: Iterable[Coupling] | None) -> tuple[Coupling, ...]:
-        out = tuple(couplings or ())
+    def _check_couplings(couplings: Coupling | Iterable[Coupling] | None) -> tuple[Coupling, ...]:
+        if couplings is None:
+            return ()
+        if callable(couplings):  # one term, as sphere_avoidance(...) returns it
+            return (couplings,)
+        try:
+            out = tuple(couplings)
+        except TypeError:
+            raise ValidationError(
+                f"couplings must be a callable (state) -> acceleration or an iterable of them, got {_describe(couplings)}"
+            ) from None
         for i, fn in enumerate(out):
             if not callable(fn):
                 raise ValidationError(f"coupling {i} must be callable (state) -> acceleration, got {fn!r}")
@@ -532,8 +584,8 @@ class OnlineDMP:
         self._state = retarget(self._params, self.state, goal)
         return self._state
 
-    def set_couplings(self, couplings: Iterable[Coupling] | None) -> OnlineState:
-        """Replace the coupling terms (re-evaluated at the current state)."""
+    def set_couplings(self, couplings: Coupling | Iterable[Coupling] | None) -> OnlineState:
+        """Replace the coupling terms (a callable or an iterable of them; re-evaluated at the current state)."""
         self._couplings = self._check_couplings(couplings)
         self._state = _with_coupling(self._params, self.state, self._couplings)
         return self._state
@@ -562,7 +614,8 @@ class OnlineDMP:
         until : float, optional
             Instead of ``n_steps``: step until ``t >= until - dt / 2`` [s] (absolute time).
         goals : dict of int to array_like, optional
-            ``{k: goal}``: :meth:`set_goal` before step ``k`` (0-based).
+            ``{k: goal}``: :meth:`set_goal` before step ``k`` (0-based, ``k < n_steps``); the
+            goals are checked before the first step.
 
         Returns
         -------
@@ -580,7 +633,7 @@ class OnlineDMP:
                 raise ValidationError(f"until = {until!r} s at dt = {dt!r} s asks for more than {MAX_ROLLOUT_SAMPLES:,} steps")
             n_steps = max(0, int(math.floor(ratio + 0.5)))
         n = positive_int(n_steps, "n_steps", minimum=0, maximum=MAX_ROLLOUT_SAMPLES)
-        goals = dict(goals or {})
+        goals = self._check_goals(goals, n)
         d = self._params.n_dims
         t = np.empty(n + 1)  # (n_steps + 1,)
         out = np.empty((3, n + 1, d))  # position, velocity, acceleration
@@ -592,6 +645,27 @@ class OnlineDMP:
             st = self.step(dt)
             t[k + 1], out[0, k + 1], out[1, k + 1], out[2, k + 1] = st.t, st.position, st.velocity, st.acceleration
         return Rollout(t, out[0], out[1], out[2])
+
+    def _check_goals(self, goals: Any, n: int) -> dict[int, np.ndarray]:
+        """``{step: goal}`` checked against a run of ``n`` steps (nothing is stepped on a bad one)."""
+        if goals is None:
+            return {}
+        d = self._params.n_dims
+        if not isinstance(goals, Mapping):
+            raise ValidationError(
+                f"goals must be a dict {{step: goal}} of 0-based step indices to goals of shape ({d},), "
+                f"got {type(goals).__name__}"
+            )
+        checked: dict[int, np.ndarray] = {}
+        for k, goal in goals.items():
+            if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)):
+                raise ValidationError(f"goals: key {_describe(k)} must be an integer step index (0-based)")
+            if not 0 <= k < n:
+                # set before step k: a goal at k >= n_steps (or k < 0) would never be set
+                steps = f"steps 0..{n - 1}" if n else "no steps"
+                raise ValidationError(f"goals: step {int(k)} is outside this run of n_steps = {n} ({steps})")
+            checked[int(k)] = _point(goal, f"goals[{int(k)}]", d)
+        return checked
 
     def __repr__(self) -> str:
         p = self._params

@@ -553,6 +553,12 @@ def _check_dtype(dtype: Any) -> np.dtype:
     return dt
 
 
+#: the array types ``out=`` accepts: plain arrays, and the subclasses checked to receive the
+#: plain array's numbers (a memmap writes a roll-out straight to a file; np.matrix worked
+#: before this check existed and gives the same values, so it stays accepted).
+_OUT_TYPES: tuple[type, ...] = (np.ndarray, np.memmap, np.matrix)
+
+
 def _check_out(out: Any, fields: tuple[int, ...], shape: tuple[int, ...], dtype: Any) -> tuple[list[np.ndarray], np.dtype]:
     """The caller's ``out`` buffers (one per field) after the checks, and the dtype they fix."""
     names = [ROLLOUT_FIELDS[k] for k in fields]
@@ -564,6 +570,13 @@ def _check_out(out: Any, fields: tuple[int, ...], shape: tuple[int, ...], dtype:
     for name, b in zip(names, bufs):
         if not isinstance(b, np.ndarray):
             raise ValidationError(f"out for {name!r} must be a numpy array, got {type(b).__name__}")
+        if type(b) not in _OUT_TYPES:
+            # a subclass may redefine the products written into it (a MaskedArray's matmul
+            # broadcasts its mask and fails deep inside): only the layouts checked to give
+            # the plain array's numbers are taken
+            raise ValidationError(
+                f"out for {name!r} must be a plain numpy.ndarray (or numpy.memmap), got the subclass "
+                f"{type(b).__module__}.{type(b).__name__} (pass np.empty({shape}) and convert afterwards)")
         if b.shape != shape:
             raise ValidationError(f"out for {name!r} has shape {b.shape}, the roll-out needs {shape}")
         if b.dtype.type not in ROLLOUT_DTYPES:

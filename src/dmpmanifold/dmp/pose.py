@@ -30,7 +30,7 @@ from .operator import DEFAULT_OVERSAMPLE
 from .orientation import OrientationDMP, OrientationRollout
 from .quaternion import check_quaternions, from_matrix, rotate_track
 from .rollout import Rollout
-from .tdmp import similarity_transforms
+from .tdmp import _start_to_goal, similarity_transforms
 
 __all__ = ["PoseDMP", "PoseRollout", "transform_pose", "landmark_rotation"]
 
@@ -101,6 +101,12 @@ def transform_pose(
     quaternions : ndarray, shape (n, 4)
     q_R : ndarray, shape (4,)
         The landmark rotation applied to the orientation.
+
+    Raises
+    ------
+    ValidationError
+        Bad shapes or values, or ``positions`` that end where they start (to 1e-9 of their
+        extent: the transform needs a start-to-goal vector).
     """
     y = as_float_array(positions, "positions", ndim=2, last_dim=3, min_len=2, max_abs=MAX_COORDINATE)
     q = check_quaternions(quaternions, "quaternions", ndim=2)
@@ -108,9 +114,7 @@ def transform_pose(
         raise ValidationError(f"quaternions has {q.shape[0]} samples, positions has {y.shape[0]}")
     x0 = as_float_array(start_position, "start_position", ndim=1, last_dim=3, max_abs=MAX_COORDINATE)
     g = as_float_array(goal_position, "goal_position", ndim=1, last_dim=3, max_abs=MAX_COORDINATE)
-    a = y[-1] - y[0]
-    if not np.linalg.norm(a) > 0.0:
-        raise ValidationError("positions must end away from where they start (goal == start)")
+    a = _start_to_goal(y, "positions")  # (3,); refuses a (nearly) closed path, as TDMP does
     S = similarity_transforms(a, (g - x0)[None, :])[0]  # (3, 3)
     q_R = landmark_rotation(S)  # (4,)
     return x0 + (y - y[0]) @ S.T, rotate_track(q_R, q), q_R

@@ -33,7 +33,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .._validation import ModelFields, as_float_array, model_array
+from .._validation import ModelFields, as_float_array, model_array, positive_float_fast
 from ..errors import ModelFileError, ValidationError
 from ..persistence import load_bundle, save_bundle
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
@@ -43,6 +43,7 @@ from .dmp import (
     MAX_DIMS,
     UNITS,
     FitMethod,
+    _uniform_step,
     check_times,
     demo_derivatives,
     least_squares_solver,
@@ -68,6 +69,34 @@ _KIND = "TDMP"
 _FORMAT_VERSION = 1
 # below this |v - (u.v) u| the two directions count as parallel / anti-parallel
 _PARALLEL_TOL = 1e-12
+# |end - start| at or below this fraction of the path's extent counts as a closed path: the
+# transform divides by it, so a round-off residue (2e-16 m of a closed circle) would scale
+# the motion by ~1e15
+_CLOSED_RTOL = 1e-9
+
+
+def _start_to_goal(y: np.ndarray, name: str) -> np.ndarray:
+    """``y[-1] - y[0]`` of a path ``y`` (n_samples, n_dims), refused when (nearly) closed.
+
+    Raises
+    ------
+    ValidationError
+        ``|y[-1] - y[0]| <= 1e-9`` times the path's extent (its largest distance from
+        ``y[0]``), naming ``name``: the landmark transform maps this vector onto
+        ``goal - start`` and needs a direction and a length to do so.
+    """
+    delta = y[-1] - y[0]  # (n_dims,)
+    centred = y - y[0]
+    extent = math.sqrt(float(np.max(np.einsum("ij,ij->i", centred, centred))))
+    reach = float(np.linalg.norm(delta))
+    if not reach > _CLOSED_RTOL * extent:  # also refuses a constant path (0 > 0)
+        raise ValidationError(
+            f"{name} must end away from where it starts (goal == start): |end - start| = {reach:.3g} m is at most "
+            f"{_CLOSED_RTOL:g} x the path's extent ({extent:.3g} m), and the landmark transform maps that "
+            "start-to-goal vector onto goal - start, so it needs a non-zero one (open a closed path, "
+            "or use a DMP)"
+        )
+    return delta
 
 
 def _unit_perpendicular(u: np.ndarray) -> np.ndarray:
@@ -270,7 +299,7 @@ class TDMP:
         default ``method="trajectory"``).
     typical_positions : array_like, shape (n_samples, n_dims)
         The typical trajectory [m]; its first/last samples are the typical start/goal and
-        must differ.
+        must differ by more than 1e-9 times the path's extent (a closed path is refused).
     transform : {"similarity", "per_axis"}
         How landmarks map the typical trajectory (see the module docstring).
     n_basis, K, D, tau, eps, ridge, overlap, method, oversample
@@ -307,17 +336,26 @@ class TDMP:
             y.shape[1], n_basis, K, D, tau, eps, ridge, overlap=overlap, method=method, oversample=oversample
         )
         try:
-            self.dmp.fit(t, y)
+            # the times as given: their dtype sets the uniformity tolerance of the fit
+            self.dmp.fit(times, y)
         except ValidationError as exc:
             raise ValidationError(str(exc).replace("positions", "typical_positions", 1)) from None
         self._times = t - t[0]  # (n_samples,)
+        if self.dmp.method == "trajectory":
+            steps = self._times[1:] - self._times[:-1]
+            try:
+                _uniform_step(float(self._times[-1]), t.shape[0], float(steps.min()), float(steps.max()))
+            except ValidationError:
+                # uniform only to the float precision of the times given (absolute timestamps,
+                # float32), which the fit accepted: keep the grid they stand for, with the
+                # fit's duration as its last time, so the regression and a saved copy see
+                # uniform times
+                self._times = np.linspace(0.0, float(self._times[-1]), t.shape[0])
         self._typical = y.copy()  # (n_samples, n_dims)
-        self._delta = y[-1] - y[0]  # (n_dims,)
+        self._delta = _start_to_goal(y, "typical_positions")  # (n_dims,)
         # relative to the start, transposed: the refit works on (n_dims, n_samples) rows,
         # which keeps every product a well-shaped GEMM.
         self._centred_T = np.ascontiguousarray((y - y[0]).T)  # (n_dims, n_samples)
-        if not np.linalg.norm(self._delta) > 0.0:
-            raise ValidationError("typical_positions must end away from where it starts (goal == start)")
         for arr in (self._times, self._typical, self._delta, self._centred_T):
             arr.setflags(write=False)
         self._prepare_regression()
@@ -347,7 +385,9 @@ class TDMP:
     # ---------------------------------------------------------------- properties
 
     transform = property(lambda self: self._transform, doc="Landmark transform kind.")
-    times = property(lambda self: self._times, doc="Typical sample times from 0 [s], (n_samples,).")
+    times = property(lambda self: self._times, doc=(
+        "Typical sample times from 0 [s], (n_samples,); for times uniform only to their float precision "
+        "(absolute timestamps, float32) and method='trajectory', the uniform grid they stand for."))
     typical_positions = property(lambda self: self._typical, doc="Typical trajectory, (n_samples, n_dims).")
     n_dims = property(lambda self: self.dmp.n_dims)
     tau = property(lambda self: self.dmp.tau, doc="Execution time constant [s].")
@@ -491,7 +531,12 @@ class TDMP:
     def _typical_entry(self, dt: float, tau: float | None,
                        t_end: float | None) -> tuple[Rollout, np.ndarray, np.ndarray, np.ndarray]:
         """Cached typical roll-out, its fast-path operator rows and the three side by side."""
-        key = (float(dt), self.tau if tau is None else float(tau), None if t_end is None else float(t_end))
+        # the checks of DMP.rollout before the cache is consulted: float() would take "1" or
+        # True and raise a bare TypeError for None (a plain float costs one type test)
+        dt = positive_float_fast(dt, "dt")
+        tau = self.tau if tau is None else positive_float_fast(tau, "tau")
+        t_end = None if t_end is None else positive_float_fast(t_end, "t_end")
+        key = (dt, tau, t_end)
         entry = self._typical_rollouts.get(key)
         if entry is None:
             r = self.dmp.rollout(self._typical[0], self._typical[-1], dt, tau, t_end=t_end)

@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.validation import check_is_fitted
 
 from .._json import to_jsonable
 from .._validation import ModelFields, as_float_array, model_array
@@ -63,7 +65,16 @@ class MapEstimatorMixin:
         Returns
         -------
         ndarray of bool, shape (n_samples,)
+
+        Raises
+        ------
+        sklearn.exceptions.NotFittedError
+            The map is not fitted (there is no support yet).
+        ValidationError
+            ``X`` is not a 2-D array of finite real numbers with ``n_features_in_`` columns.
         """
+        # scikit-learn's error for an unfitted estimator, not an AttributeError on the range
+        check_is_fitted(self, ("n_features_in_", "input_min_", "input_max_"))
         X = as_float_array(X, "X", ndim=2, last_dim=int(self.n_features_in_))
         span = self.input_max_ - self.input_min_
         slack = rel_tol * np.where(span > 0, span, 1.0)
@@ -84,7 +95,8 @@ class MapEstimatorMixin:
     def _bundle_parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         """Everything :meth:`save` writes: ``(meta, arrays)`` (also embedded by other bundles)."""
         if not hasattr(self, "n_features_in_"):
-            raise ValueError(f"{type(self).__name__} is not fitted; call fit before save")
+            # NotFittedError is a ValueError too: callers catching ValueError keep working
+            raise NotFittedError(f"{type(self).__name__} is not fitted; call fit before save")
         meta, arrays = self._get_state()
         meta = {
             "params": to_jsonable(self.get_params(deep=False)),  # type: ignore[attr-defined]
@@ -95,7 +107,13 @@ class MapEstimatorMixin:
         return meta, arrays
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Save the fitted map as a versioned JSON + npz folder (no pickle)."""
+        """Save the fitted map as a versioned JSON + npz folder (no pickle).
+
+        Raises
+        ------
+        sklearn.exceptions.NotFittedError
+            The map is not fitted (nothing is written).
+        """
         meta, arrays = self._bundle_parts()
         return save_bundle(path, type(self).__name__, self._format_version, meta, arrays)
 

@@ -42,6 +42,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
 from .._json import to_jsonable
+from .._validation import as_float_array
 from ..errors import ValidationError
 from . import _fields
 from ._base import MapEstimatorMixin
@@ -838,16 +839,21 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         Raises
         ------
         ValidationError
-            Wrong length, or a NaN / infinite value.
+            Not a sequence of real numbers, wrong length, or a NaN / infinite value.
         """
         try:
             plan = self._float_plan
         except AttributeError:
             check_is_fitted(self, "theta_")
             raise
-        if len(x) != len(self._lo):
-            raise ValidationError(f"x must hold {len(self._lo)} numbers, got {len(x)}")
-        if not all(math.isfinite(v) for v in x):
+        try:
+            n = len(x)
+            finite = all(math.isfinite(v) for v in x)
+        except TypeError:  # not a sequence, or an entry that is not a real number ("a", 1j)
+            raise ValidationError(f"x must be a sequence of {len(self._lo)} real numbers, got {x!r}") from None
+        if n != len(self._lo):
+            raise ValidationError(f"x must hold {len(self._lo)} numbers, got {n}")
+        if not finite:
             raise ValidationError("x contains NaN or infinite value(s)")
         if plan is None:
             return self.predict_one(np.asarray(x, dtype=np.float64)).tolist()
@@ -972,13 +978,24 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         Returns
         -------
         ndarray of shape (n_outputs_,)
+
+        Raises
+        ------
+        sklearn.exceptions.NotFittedError
+            The map is not fitted.
+        ValidationError
+            ``x`` is not real numbers (strings, booleans, complex numbers are refused rather
+            than cast), has the wrong shape, or holds NaN / infinite values.
         """
         try:
             plan = self._plan
         except AttributeError:
             check_is_fitted(self, "theta_")
             raise
-        x = np.asarray(x, dtype=np.float64)
+        if type(x) is not np.ndarray or x.dtype != np.float64:
+            # the run-time path hands over a float64 row; anything else is checked, so that
+            # "a" is refused naming x rather than by np.asarray's bare ValueError
+            x = as_float_array(x, "x", allow_nonfinite=True)
         if x.shape != self._lo.shape:
             raise ValidationError(f"x must have shape ({self._lo.shape[0]},), got {x.shape}")
         if not np.isfinite(x).all():

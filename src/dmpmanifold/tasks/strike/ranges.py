@@ -61,7 +61,10 @@ def strike_box_check(task: StrikeTask | None = None, q: int = 11) -> dict[str, A
     margin_a, speed_a, gap_a = np.array(margin), np.array(speed), np.array(gap)  # (n, 6), (n, 6), (n,)
     j = int(np.argmax(speed_a.max(axis=0)))
     i = int(np.argmax(speed_a[:, j]))
-    k = int(np.nanargmin(gap_a))
+    # the gap hardly depends on psi (psi turns the strike about the vertical), so several
+    # strikes tie within round-off: report the tie nearest psi = 0, not whichever round-off picks
+    tied = np.flatnonzero(gap_a <= np.nanmin(gap_a) + 1e-7)  # 0.1 um
+    k = int(tied[np.argmin(np.abs(meta[tied, 1]))])
     at = lambda r: {"tau_s": float(meta[r, 0]), "psi_deg": float(meta[r, 1])}  # noqa: E731
     return {
         "q": int(q), "n": int(len(meta)), "n_ok": int(np.sum(ok)), "all_ok": bool(np.all(ok)),

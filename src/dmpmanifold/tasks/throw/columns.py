@@ -7,6 +7,10 @@ Angles are degrees in files and tables (people read them); the Python API takes 
 
 from __future__ import annotations
 
+from typing import Mapping
+
+from ..._frozen import FrozenMapping
+
 META_COLUMNS: tuple[str, ...] = ("R_m", "beta_deg", "h_m")
 TASK_COLUMNS: tuple[str, ...] = ("r_m", "alpha_deg")
 PARAMETER_COLUMNS: tuple[str, ...] = META_COLUMNS + TASK_COLUMNS
@@ -31,8 +35,10 @@ MAP_INPUTS: tuple[str, ...] = ("r_m", "alpha_deg", "h_m")
 
 # The paper's meta-parameter box (Section 4.2; docs/constants.md): beta in [-45, 45] deg, R in [0.5, 0.7] m,
 # h in [0.4, 1.4] m (the paper's "40-140 mm" read as 0.4-1.4 m, as used on its robot).
-META_BOX: dict[str, tuple[float, float]] = {
+# Read-only: a task's box is checked against it, so widening it in place would widen what counts
+# as verified.
+META_BOX: Mapping[str, tuple[float, float]] = FrozenMapping({
     "R_m": (0.5, 0.7),
     "beta_deg": (-45.0, 45.0),
     "h_m": (0.4, 1.4),
-}
+})

@@ -13,8 +13,9 @@ import numpy as np
 import pandas as pd
 
 from ... import __version__
+from ...data.designs import check_seed
 from ...errors import ValidationError
-from .designs import make_design
+from .designs import ROBOT_TEST_SEED, make_design
 from .executors import ThrowExecutor, resolve_executor
 from .simulate import simulate_throws
 from .throw import ThrowingTask, default_task
@@ -58,12 +59,22 @@ def simulate_dataset(
     metadata : dict
         ``flight`` (the executor's name), the design and its size, ``n`` (rows of the table),
         the package version and the task; ``n_failed`` when some throws had no outcome.
+
+    Raises
+    ------
+    ValidationError
+        An unknown design or flight, a bad ``q`` or ``n``, or a ``seed`` that is not a
+        non-negative integer.
     """
+    if seed is not None:  # else NumPy's SeedSequence errors, which name no argument
+        seed = check_seed(seed)
     executor = resolve_executor(flight, executor, n_jobs=n_jobs)
     if task is not None and not isinstance(task, ThrowingTask):
         raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
     task = task or default_task()
     R, beta, h = make_design(design, q=q, n=n, seed=seed, box=task.config.box)
+    if design == "robot_test" and seed is None:
+        seed = ROBOT_TEST_SEED  # recorded as drawn, not as null
     res = simulate_throws(R, beta, h, task=task, executor=executor)
     df = res.to_frame()
     ok = np.asarray(res.ok, dtype=bool)  # (n,)

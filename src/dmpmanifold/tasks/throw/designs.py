@@ -94,7 +94,11 @@ def robot() -> Meta:
     return R.ravel(), beta.ravel(), h.ravel()
 
 
-def robot_test(seed: int = 12, n: int = 12) -> Meta:
+ROBOT_TEST_SEED: int = 12
+"""Seed of :func:`robot_test` when none is given."""
+
+
+def robot_test(seed: int = ROBOT_TEST_SEED, n: int = 12) -> Meta:
     """A 12-tuple test set over the robot design's range (R 0.5-0.7 m, beta +-10 deg, h 0.4-1.4 m)."""
     return uniform(n, seed, ROBOT_BOX)
 
@@ -107,7 +111,17 @@ def make_design(
     seed: int | None = None,
     box: Mapping[str, tuple[float, float]] | None = None,
 ) -> Meta:
-    """Dispatch by name: ``factorial`` needs ``q``; ``uniform`` needs ``n`` and ``seed``."""
+    """Dispatch by name: ``factorial`` needs ``q``; ``uniform`` needs ``n`` and ``seed``;
+    ``robot`` takes nothing; ``robot_test`` an optional ``seed`` (default 12).
+
+    An argument the design does not use is refused rather than ignored: a data file would
+    otherwise record a seed that drew nothing.
+    """
+    takes = {"factorial": ("q",), "uniform": ("n", "seed"), "robot": (), "robot_test": ("seed",)}
+    unused = [k for k, v in (("q", q), ("n", n), ("seed", seed)) if v is not None and k not in takes.get(design, ("q", "n", "seed"))]
+    if unused:
+        uses = ", ".join(takes[design]) or "nothing (it is fixed)"
+        raise ValidationError(f"design {design!r} does not use {', '.join(unused)}: it takes {uses}")
     if design == "factorial":
         if q is None:
             raise ValidationError("design 'factorial' needs q (values per axis)")
@@ -119,5 +133,5 @@ def make_design(
     if design == "robot":
         return robot()
     if design == "robot_test":
-        return robot_test(12 if seed is None else seed)
+        return robot_test(ROBOT_TEST_SEED if seed is None else seed)
     raise ValidationError(f"design must be one of {', '.join(DESIGNS)}; got {design!r}")

@@ -20,14 +20,15 @@ from typing import Any, Sequence
 
 import numpy as np
 import pandas as pd
+from sklearn.exceptions import NotFittedError
 
 from ..._validation import ModelFields, model_array
 from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
-from ...persistence import load_bundle, save_bundle
+from ...persistence import json_record, load_bundle, save_bundle
 from ...estimators._base import MapEstimatorMixin, estimator_class
 from ...estimators.methods import METHODS, estimator_for, method_of
-from .columns import POSITIVE_COLUMNS
+from .columns import META_BOX, POSITIVE_COLUMNS
 
 DEFAULT_COLUMNS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "kernel": (("r_m", "alpha_deg", "h_m"), ("R_m", "beta_deg")),
@@ -82,6 +83,27 @@ def _target_float(value: Any, max_abs: float = math.inf) -> float | None:
     return v if abs(v) < max_abs else None  # False for NaN
 
 
+def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
+    """Refuse training endpoints outside :data:`META_BOX`, the box the arm was verified over.
+
+    No throw the arm can make has them, so such rows are not this throw's data: most often a
+    library data set (its members' endpoints reach beta +-117 deg in their own frames) whose
+    ``member`` column was dropped, or a typing slip. ``fit --task throw`` refuses them too.
+    """
+    for name in (c for c in columns if c in META_BOX):
+        lo, hi = META_BOX[name]
+        v = table[name].to_numpy(float)  # (n,)
+        out = np.flatnonzero((v < lo) | (v > hi))
+        if len(out):
+            i = int(out[0])
+            hint = ("; if these are library data, keep their member column (each member is fitted in its own box)"
+                    if "member" not in table else "")
+            raise ValidationError(
+                f"column {name} = {v[i]:.6g} at row {i} is outside [{lo:g}, {hi:g}], the meta box the arm was "
+                f"verified over ({len(out)} row(s) outside){hint}"
+            )
+
+
 class TaskMetaMap:
     """An estimator bound to input/output columns of task/meta tables.
 
@@ -124,11 +146,15 @@ class TaskMetaMap:
         ----------
         table : pandas.DataFrame
         info : dict, optional
-            Recorded with the model (``data_metadata``: the data set's metadata record).
+            Recorded with the model (``data_metadata``: the data set's metadata record). It
+            must be what a model file can hold: dicts with string keys, lists, strings,
+            booleans, None and finite numbers (NumPy scalars are stored as Python numbers).
 
         Raises
         ------
         ValidationError
+            A missing, non-numeric, non-finite or implausible column, or an ``info`` that a
+            model file cannot hold (the message names the entry).
         """
         if not isinstance(table, pd.DataFrame):
             raise ValidationError(
@@ -139,8 +165,12 @@ class TaskMetaMap:
             raise ValidationError(f"info must be a dict or None, got {type(info).__name__}")
         if info and info.get("data_metadata") is not None and not isinstance(info["data_metadata"], dict):
             raise ValidationError(f"info['data_metadata'] must be a dict (a JSON object), got {info['data_metadata']!r}")
+        # checked here, not at save: a model that fits must also save, and the error should
+        # name the entry of info rather than come out of json.dumps later
+        info = json_record(info, "info")
         self._check_columns(table, self.inputs + self.outputs)
         validate_table(table, self.inputs + self.outputs, source="table", positive=POSITIVE_COLUMNS)
+        _check_in_meta_box(table, self.inputs + self.outputs)
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
         self.estimator.fit(X, y)
@@ -151,10 +181,32 @@ class TaskMetaMap:
         return self
 
     def predict_table(self, table: pd.DataFrame) -> pd.DataFrame:
-        """Predicted outputs for each row of ``table``, with a boolean ``in_support`` column."""
+        """Predicted outputs for each row of ``table``, with a boolean ``in_support`` column.
+
+        The input columns get the checks :meth:`fit` gives them (present, numeric, finite,
+        plausible for the unit in the name, positive lengths).
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            At least one row, holding the map's input columns.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The output columns and ``in_support``, on ``table``'s index.
+
+        Raises
+        ------
+        ValidationError
+            Not a DataFrame, no rows, or a malformed input column (named, with the row).
+        """
         if not isinstance(table, pd.DataFrame):
             raise ValidationError(f"table must be a pandas DataFrame with columns {list(self.inputs)}, got {type(table).__name__}")
         self._check_columns(table, self.inputs)
+        if len(table) == 0:  # else scikit-learn's "Found array with 0 sample(s)" from deep inside
+            raise ValidationError("no targets: table is empty (0 rows)")
+        validate_table(table, self.inputs, source="table", positive=POSITIVE_COLUMNS)
         X = table[list(self.inputs)].to_numpy(float)
         y, inside = self.estimator.predict_with_flags(X)
         out = pd.DataFrame(np.asarray(y).reshape(len(X), -1), columns=list(self.outputs), index=table.index)
@@ -201,6 +253,10 @@ class TaskMetaMap:
             r, a, *hh = np.broadcast_arrays(r, a, *([] if h is None else [h]))
         except ValueError:
             raise ValidationError("r_m, alpha_rad and h_m must have the same length") from None
+        if r.size == 0:  # else scikit-learn's "Found array with 0 sample(s)" from deep inside
+            empty = next(name for name, v in (("r_m", r_m), ("alpha_rad", alpha_rad), ("h_m", h_m))
+                         if v is not None and np.size(v) == 0)
+            raise ValidationError(f"no targets: {empty} is empty")
         if np.any(r <= 0):
             raise ValidationError("r_m must be > 0")
         h = hh[0] if hh else None
@@ -267,6 +323,8 @@ class TaskMetaMap:
         the range itself.
         """
         est = self.estimator
+        if len(X) == 0:
+            raise ValidationError("no targets: X has 0 rows")
         if len(X) == 1 and hasattr(est, "predict_one"):
             y = np.asarray(est.predict_one(X[0]), float).reshape(1, -1)
         else:
@@ -280,6 +338,9 @@ class TaskMetaMap:
 
     # -- files ------------------------------------------------------------------------
     def _parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        if not hasattr(self.estimator, "n_features_in_"):
+            # NotFittedError, as the estimator itself raises (a ValueError too, as before)
+            raise NotFittedError("this TaskMetaMap is not fitted; call fit before save")
         est_meta, est_arrays = self.estimator._bundle_parts()
         meta = {
             "method": self.method,
@@ -296,7 +357,13 @@ class TaskMetaMap:
         return meta, arrays
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Save as a versioned JSON + npz folder (kind ``TaskMetaMap``)."""
+        """Save as a versioned JSON + npz folder (kind ``TaskMetaMap``).
+
+        Raises
+        ------
+        sklearn.exceptions.NotFittedError
+            The map is not fitted (nothing is written).
+        """
         meta, arrays = self._parts()
         return save_bundle(path, "TaskMetaMap", FORMAT_VERSION, meta, arrays)
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...data.designs import check_seed
 from .executors import ThrowExecutor, resolve_executor
 from .results import ThrowResult
 from .throw import ThrowingTask
@@ -67,9 +68,12 @@ def simulate_throws(
     Raises
     ------
     ValidationError
-        Unknown flight name, a ``task`` that is not a ThrowingTask, malformed meta parameters.
+        Unknown flight name, a ``task`` that is not a ThrowingTask, malformed meta parameters,
+        a ``seed`` that is not a non-negative integer.
     OutOfRangeError
         A meta parameter lies outside the task's meta-parameter box.
     """
+    if seed is not None:  # a negative seed would fail deep in the executor's default_rng([seed, i])
+        seed = check_seed(seed)
     executor = resolve_executor(flight, executor, n_jobs=n_jobs)
     return executor.throws(R, beta, h, task, enforce_box=enforce_box, seed=seed)

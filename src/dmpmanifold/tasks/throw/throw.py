@@ -38,13 +38,14 @@ TDMP for the trajectories a robot executes; tests check the two agree.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from typing import Mapping
 
 import numpy as np
 
 from ...dmp.tdmp import TDMP, _similarity_unit_floats, similarity_transforms
+from ..._frozen import FrozenMapping
 from ..._validation import as_float_array, check_size, positive_float, positive_int, real_float
 from .columns import META_BOX
 from ..._limits import MAX_BASIS_FUNCTIONS, MAX_OPERATOR_ENTRIES
@@ -95,7 +96,7 @@ class ThrowConfig:
     control2_m: tuple[float, float, float] = (0.630, 0.0, 1.091)
     profile_a: float = 17.77
     profile_b: float = 10.47
-    box: Mapping[str, tuple[float, float]] = field(default_factory=lambda: dict(META_BOX))
+    box: Mapping[str, tuple[float, float]] = META_BOX
 
     def __post_init__(self) -> None:
         # Checked here so that a configuration read from a file (an adapter bundle) gets the
@@ -125,7 +126,9 @@ class ThrowConfig:
         lo, hi = PROFILE_EXPONENT_RANGE
         put("profile_a", real_float(self.profile_a, "profile_a", minimum=lo, maximum=hi))
         put("profile_b", real_float(self.profile_b, "profile_b", minimum=lo, maximum=hi))
-        put("box", _checked_box(self.box))
+        # read-only, like the other fields: assigning into a plain dict here would widen the
+        # box after its check (and the default task is shared by the whole process)
+        put("box", FrozenMapping(_checked_box(self.box)))
 
     def to_dict(self) -> dict:
         """JSON-safe record of the configuration."""

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ...._validation import ModelFields, positive_float, positive_int
+from ...._validation import ModelFields, check_bool, positive_float, positive_int
 from ....dmp.operator import check_rollout_size
 from ....dmp.rollout import Rollout
 from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError, ValidationError
@@ -215,7 +215,14 @@ class PlanBatch:
         return int(self.R_m.shape[0])
 
     def trajectories(self, index: Any = slice(None)) -> Rollout:
-        """Cartesian motions of the selected plans: arrays (n_sel, n_steps, 3)."""
+        """Cartesian motions of the selected plans.
+
+        ``index`` selects plans as a NumPy index along the batch: a slice, a list of
+        positions or a boolean mask gives arrays of shape (n_sel, n_steps, 3); an integer
+        gives that one plan's motion, arrays of shape (n_steps, 3) (as ``Plan.trajectory``).
+        """
+        if isinstance(index, (int, np.integer)) and not isinstance(index, (bool, np.bool_)):
+            return self._adapter._motions(self.transforms[index][None])[0]
         return self._adapter._motions(self.transforms[index])
 
 
@@ -484,6 +491,8 @@ class Adapter:
         """
         if on_refusal not in ("raise", "flag"):
             raise ValidationError(f"on_refusal must be 'raise' or 'flag', got {on_refusal!r}")
+        if allow_extrapolation is not False and allow_extrapolation is not True:
+            allow_extrapolation = check_bool(allow_extrapolation, "allow_extrapolation")
         if type(refine) is not int or not 0 <= refine <= MAX_REFINE_STEPS:
             refine = positive_int(refine, "refine", minimum=0, maximum=MAX_REFINE_STEPS)
         X, r, a, h_in = self.model.target_inputs(r_m, alpha_rad, h_m)
@@ -586,6 +595,11 @@ class Adapter:
         refusal, a check within round-off of its bound) goes through :meth:`plan_many`, which
         decides and words the refusals. Both give the same plan to round-off (tests compare).
         """
+        # a flag that waives a check is refused unless it is a bool: "no" is truthy
+        if allow_extrapolation is not False and allow_extrapolation is not True:
+            allow_extrapolation = check_bool(allow_extrapolation, "allow_extrapolation")
+        if check_arm is not None and check_arm is not False and check_arm is not True:
+            check_arm = check_bool(check_arm, "check_arm", allow_none=True)
         plan = None
         if type(refine) is int and 0 <= refine <= MAX_REFINE_STEPS:
             plan = self._plan_scalar(r_m, alpha_rad, h_m, refine)
@@ -690,11 +704,14 @@ class Adapter:
         motion, target = plan.trajectory, plan.target
         report = hp6.check_trajectory(motion.t, motion.position, HOLDER_ORIENTATION)
         if not bool(report.ok):
+            h = target.get("h_m")
+            X, r, a, h_in = self.model.target_inputs(target["r_m"], target["alpha_rad"], h)
+            nearest = self._nearest(X)
             raise UnreachableError(
                 f"the arm cannot execute the throw for target (r {target['r_m']:.4g} m, alpha "
-                f"{np.rad2deg(target['alpha_rad']):.4g} deg): {report.reason}",
-                target={"r_m": target["r_m"], "alpha_deg": float(np.rad2deg(target["alpha_rad"]))},
-                nearest={}, reason=str(report.reason))
+                f"{np.rad2deg(target['alpha_rad']):.4g} deg" + ("" if h is None else f", h {h:.4g} m")
+                + f"): {report.reason}; nearest supported target: {nearest}",
+                target=self._target_dict(r, a, h_in, 0), nearest=nearest, reason=str(report.reason))
 
     def _plan_batched(self, r_m: Any, alpha_rad: Any, h_m: Any = None, *, allow_extrapolation: bool = False,
                       refine: int = 0, check_arm: bool | None = None) -> Plan:
