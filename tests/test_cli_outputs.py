@@ -5,10 +5,10 @@ Run from a working folder with relative paths, as a user types them.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
+from conftest import copy_fitted_throw_folder
 
 from dmpmanifold.cli import main
 
@@ -16,17 +16,9 @@ THROW = ["--r-m", "1.0", "--alpha-deg", "3", "--h-m", "0.9"]
 
 
 @pytest.fixture(scope="module")
-def folder(tmp_path_factory):
-    """A working folder with a single-throw data set and its model."""
-    root = tmp_path_factory.mktemp("outputs")
-    cwd = os.getcwd()
-    os.chdir(root)
-    try:
-        assert main(["dataset", "--design", "factorial", "--q", "3", "--member", "single", "--out", "single.csv"]) == 0
-        assert main(["fit", "--data", "single.csv", "--out", "model"]) == 0
-    finally:
-        os.chdir(cwd)
-    return root
+def folder(fitted_throw_folder, tmp_path_factory):
+    """A working folder with a single-throw data set (train.csv) and its model."""
+    return copy_fitted_throw_folder(fitted_throw_folder, tmp_path_factory.mktemp("outputs"))
 
 
 def _err(capsys) -> str:
@@ -40,9 +32,9 @@ def test_a_file_the_user_wrote_is_not_replaced(folder, monkeypatch, capsys):
         assert main(["adapt", "--model", "model", *THROW, flag, name]) == 2
         assert "exists and is not a" in _err(capsys) and Path(name).read_text() == "my,precious\n1,2\n"
     # the training data is not a motion CSV
-    before = Path("single.csv").read_bytes()
-    assert main(["adapt", "--model", "model", *THROW, "--trajectory", "single.csv"]) == 2
-    assert Path("single.csv").read_bytes() == before
+    before = Path("train.csv").read_bytes()
+    assert main(["adapt", "--model", "model", *THROW, "--trajectory", "train.csv"]) == 2
+    assert Path("train.csv").read_bytes() == before
     Path("mine.csv").write_text("a,b\n1,2\n")
     assert main(["dataset", "--design", "factorial", "--q", "2", "--out", "mine.csv"]) == 2
     assert "not a data table dmpmanifold wrote" in _err(capsys) and Path("mine.csv").read_text() == "a,b\n1,2\n"
@@ -68,6 +60,6 @@ def test_its_own_outputs_and_empty_files_are_replaced(folder, monkeypatch, capsy
         Path(name).touch()  # empty: nothing to lose
         assert main(["adapt", "--model", "model", *THROW, "--plot", name]) == 0
         assert main(["adapt", "--model", "model", *THROW, "--plot", name]) == 0
-    assert main(["dataset", "--design", "factorial", "--q", "2", "--member", "single", "--out", "single.csv"]) == 0
+    assert main(["dataset", "--design", "factorial", "--q", "2", "--member", "single", "--out", "train.csv"]) == 0
     assert main(["dataset", "--design", "factorial", "--q", "2", "--member", "single", "--out", "s.parquet"]) == 0
     assert main(["dataset", "--design", "factorial", "--q", "2", "--member", "single", "--out", "s.parquet"]) == 0
