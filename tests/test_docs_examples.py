@@ -17,8 +17,9 @@ def test_python_blocks_run(doc, tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", (DOCS / doc).read_text(encoding="utf-8"), re.S)
     assert blocks, f"{doc} has no python example"
     monkeypatch.chdir(tmp_path)  # an example that writes files writes them here
-    # an example that registers its task must not leave it registered for other tests
-    monkeypatch.setattr(task_module, "_FACTORIES", dict(task_module._FACTORIES))
+    # the registry of a fresh session (other tests register tasks of the same name), and an
+    # example that registers its task leaves nothing behind for other tests
+    monkeypatch.setattr(task_module, "_FACTORIES", {})
     namespace: dict = {}
     for block in blocks:  # blocks build on each other, as a reader runs them
         exec(compile(block, f"{doc}:example", "exec"), namespace)
