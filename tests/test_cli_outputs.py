@@ -63,3 +63,18 @@ def test_its_own_outputs_and_empty_files_are_replaced(folder, monkeypatch, capsy
     assert main(["dataset", "--design", "factorial", "--q", "2", "--member", "single", "--out", "train.csv"]) == 0
     assert main(["dataset", "--design", "factorial", "--q", "2", "--member", "single", "--out", "s.parquet"]) == 0
     assert main(["dataset", "--design", "factorial", "--q", "2", "--member", "single", "--out", "s.parquet"]) == 0
+
+
+def test_an_option_that_would_be_ignored_is_refused(folder, monkeypatch, capsys):
+    monkeypatch.chdir(folder)
+    assert main(["adapt", "--model", "model", *THROW, "--stride", "2"]) == 2
+    assert "--stride thins --joint-trajectory" in _err(capsys)
+    assert main(["ranges", "--member", "single", "--train-q", "5"]) == 2
+    assert "--train-q applies to the library" in _err(capsys)
+
+
+def test_evaluate_prints_relative_errors_in_percent_and_absolute_ones_with_their_unit(folder, monkeypatch, capsys):
+    monkeypatch.chdir(folder)
+    assert main(["evaluate", "--model", "model", "--data", "train.csv", "--no-rethrow"]) == 0
+    out = capsys.readouterr().out
+    assert "R_m        MSAE " in out and " %  MAE " in out and out.count(" m\n") >= 1 and " deg" in out

@@ -195,6 +195,10 @@ def test_executor_options_are_checked_when_made():
         MujocoThrowCell(release_jitter_s=-1.0)
     with pytest.raises(ValidationError, match="unknown engine option"):
         MujocoThrowCell(render=True)
+    # a negative seed is refused when the executor is made, not at its first throw in NumPy's words
+    for make in (lambda: MujocoThrowCell(seed=-1), lambda: executor_for("cell", seed=-1)):
+        with pytest.raises(ValidationError, match="seed must be a non-negative integer, got -1"):
+            make()
 
 
 def test_flight_name_and_executor_together_are_refused_unless_they_agree():

@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--trajectory", help="write the Cartesian trajectory CSV here (a task with an orientation track "
                                         "adds qw_nd..qz_nd and wx_radps..wz_radps)")
     p.add_argument("--joint-trajectory", help="write the ROS JointTrajectory here (.json or .yaml)")
-    p.add_argument("--stride", type=int, default=1, help="keep every n-th sample in --joint-trajectory (default 1)")
+    p.add_argument("--stride", type=int, default=None, help="keep every n-th sample in --joint-trajectory (default 1)")
     p.add_argument("--plot", help="write a picture of the throw here (.png, .pdf or .svg)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
@@ -40,6 +40,9 @@ def run(args: argparse.Namespace) -> int:
     from ..core.library import is_task_library
     from ..tasks.throw.adaptation.adapter import Adapter
 
+    if args.stride is not None and args.joint_trajectory is None:  # else it would be ignored without a word
+        raise ValidationError("--stride thins --joint-trajectory; it needs --joint-trajectory")
+    args.stride = 1 if args.stride is None else args.stride
     if is_task_library(args.model):
         return _run_library(args)
     if args.target is not None or (args.r_m is None and args.alpha_deg is None):

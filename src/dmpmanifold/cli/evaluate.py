@@ -47,7 +47,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"{model.method} map on {len(table)} test rows")
     for col, errs in report["meta_errors"].items():
-        print(f"  {col:<10} " + "  ".join(f"{k.upper()} {v:.6g}" for k, v in errs.items()))
+        # MSAE is relative (a fraction in the JSON, printed in %), MAE in the column's unit, as
+        # the re-thrown line below
+        unit = col.rsplit("_", 1)[-1]
+        print(f"  {col:<10} " + "  ".join(f"MSAE {100 * v:.4f} %" if k == "msae" else f"{k.upper()} {v:.6g} {unit}"
+                                          for k, v in errs.items()))
     if "task_errors" in report:
         te = report["task_errors"]
         print(f"  re-thrown ({te['flight']}): MSAE_r {100 * te['r_m']['msae']:.4f} %  MAE_alpha {te['alpha_deg']['mae']:.4f} deg")

@@ -28,9 +28,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="all (default): the library, each member's ranges and HP6 check and the union's coverage of "
                         "the paper's region; single: the paper's single typical throw per flight model")
     p.add_argument("--library", action="store_true", help="the library: the same as --member all")
-    p.add_argument("--train-q", type=int, default=7,
+    p.add_argument("--train-q", type=int, default=None,
                    help="library: factorial levels of each member's training data for the coverage (default 7)")
-    p.add_argument("--arm-q", type=int, default=3, help="library: arm-check grid per axis of each member's box (default 3)")
+    p.add_argument("--arm-q", type=int, default=None, help="library: arm-check grid per axis of each member's box (default 3)")
     p.set_defaults(func=run)
     return p
 
@@ -43,6 +43,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValidationError("--library is --member all; it contradicts --member single")
     if args.member == "all":
         return _run_library(args)
+    # given but unused would read as if they had shaped the result
+    unused = [flag for flag, v in (("--train-q", args.train_q), ("--arm-q", args.arm_q)) if v is not None]
+    if unused:
+        verb = "apply" if len(unused) > 1 else "applies"
+        raise ValidationError(f"{' and '.join(unused)} {verb} to the library (--member all), not to --member single")
     ours = task_ranges(q=args.q)
     if args.json:
         print_json({"ours": ours, "paper": PAPER_RANGES})
@@ -61,6 +66,8 @@ def _run_library(args: argparse.Namespace) -> int:
     """``ranges`` (the library): the members (ballistic flight, as the paper's region) and the union's coverage."""
     from ..tasks.throw.members import MEMBERS, PAPER_REGION, library_coverage, member_ranges, throw_library
 
+    args.train_q = 7 if args.train_q is None else args.train_q
+    args.arm_q = 3 if args.arm_q is None else args.arm_q
     check_int_range(args.train_q, "--train-q", 2, 15, "15^3 training throws per member")
     check_int_range(args.arm_q, "--arm-q", 2, MAX_ARM_Q, f"{MAX_ARM_Q}^3 motions per member")
     members = {m: member_ranges(m, "ballistic", q=args.q, arm_q=args.arm_q) for m in MEMBERS}

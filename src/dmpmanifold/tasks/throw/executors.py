@@ -36,6 +36,7 @@ import numpy as np
 
 from ...core.executor import Executor
 from ...core.task import Task
+from ...data.designs import check_seed
 from ...errors import ValidationError
 from .columns import META_COLUMNS, TASK_COLUMNS
 from .cell.parameters import DEFAULT_PARAMETERS, CellParameters
@@ -213,8 +214,7 @@ class MujocoThrowCell(ThrowExecutor):
             and not isinstance(release_jitter_s, bool) else np.nan
         if not (np.isfinite(jitter) and jitter >= 0):
             raise ValidationError(f"release_jitter_s must be a finite number >= 0 [s], got {release_jitter_s!r}")
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-            raise ValidationError(f"seed must be an integer, got {seed!r}")
+        check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
         if on_unreachable not in ("raise", "nan"):
             raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
         unknown = sorted(set(engine_options) - set(self._ENGINE_OPTIONS))
@@ -278,8 +278,7 @@ class RobotCellExecutor(ThrowExecutor):
                  camera: bool = True, on_unreachable: Literal["raise", "nan"] = "raise") -> None:
         if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
             raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-            raise ValidationError(f"seed must be an integer, got {seed!r}")
+        check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
         if not isinstance(params, CellParameters):
             raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
         if on_unreachable not in ("raise", "nan"):

@@ -62,6 +62,7 @@ from ...core.landmarks import CylindricalRule
 from ...core.spaces import ParameterSpace
 from ...core.task import Landmarks, Task, Typical
 from ...dmp.rollout import Rollout
+from ...data.designs import check_seed
 from ...errors import ValidationError
 from ...robots.hp6 import HP6, check_trajectory
 from .columns import META_COLUMNS, TASK_COLUMNS
@@ -334,9 +335,7 @@ def throw_task_design(task: ThrowTask, design: Literal["factorial", "uniform"] =
         if n is None:
             raise ValidationError("n is required for design='uniform' (the number of throws)")
         n = positive_int(n, "n", minimum=1, maximum=MAX_DESIGN_TUPLES)
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValidationError(f"seed must be a non-negative integer, got {seed!r}")
-        R, beta, h = uniform(n, int(seed), dict(task.config.box))
+        R, beta, h = uniform(n, check_seed(seed), dict(task.config.box))
         return np.column_stack([R, np.rad2deg(beta), h])  # (n, 3)
     raise ValidationError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
 

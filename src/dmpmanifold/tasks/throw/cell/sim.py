@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from ....data.designs import check_seed
 from ....errors import UnreachableError, ValidationError
 from ....robots.hp6 import (
     DEFAULT_HP6,
@@ -578,8 +579,7 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
         raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
         raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ValidationError(f"seed must be an integer, got {seed!r}")
+    check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
     if not isinstance(params, CellParameters):
         raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
     task = task or default_task()
