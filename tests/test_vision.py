@@ -422,6 +422,10 @@ def test_points_csv(tmp_path, camera: PinholeCamera) -> None:
     (tmp_path / "text.csv").write_text("u_px,v_px,x_m,y_m\n1,2,3,abc\n")
     with pytest.raises(CalibrationError, match="line 2"):
         read_points_csv(tmp_path / "text.csv")
+    # floor points in millimetres in metre columns
+    (tmp_path / "mm.csv").write_text("u_px,v_px,x_m,y_m\n1,2,0.8,0.1\n3,4,2000,100\n")
+    with pytest.raises(CalibrationError, match=r"line 3: floor point \(2000, 100\) m .*implausible in m"):
+        read_points_csv(tmp_path / "mm.csv")
 
 
 # ---------------------------------------------------------------------------------------------

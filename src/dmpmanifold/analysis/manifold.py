@@ -472,7 +472,10 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
     for j, name in enumerate(columns):
         series = df[lookup[name]]
         if not _is_numeric(series):
-            raise ValidationError(f"column {name} is not numeric (dtype {series.dtype})")
+            # name the first offending value and its row (0-based among the data rows), as fit does
+            bad = np.flatnonzero(pd.to_numeric(series, errors="coerce").isna().to_numpy() & series.notna().to_numpy())
+            where = f": {series.iloc[int(bad[0])]!r} at row {int(bad[0])}" if len(bad) else ""
+            raise ValidationError(f"column {name} is not numeric (dtype {series.dtype}){where}")
         col = series.to_numpy(dtype=np.float64)
         bad = ~np.isfinite(col)
         if bad.any():

@@ -47,6 +47,7 @@ import cv2
 import numpy as np
 
 from ...._validation import as_float_array, positive_float
+from ....data.tables import PLAUSIBLE_MAX
 from ....errors import ModelFileError, ValidationError
 from ....persistence import atomic_write_text
 from ..constants import BALL_RADIUS_M
@@ -416,6 +417,10 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
                 raise CalibrationError(f"{str(p)!r} line {line_no}: non-numeric value in {[row.get(c) for c in POINT_COLUMNS]}") from None
             if not all(math.isfinite(v) for v in vals):
                 raise CalibrationError(f"{str(p)!r} line {line_no}: NaN or infinite value")
+            far = max(abs(vals[2]), abs(vals[3]))
+            if far > PLAUSIBLE_MAX["_m"]:  # the mat lies within metres of the robot: likely mm
+                raise CalibrationError(f"{str(p)!r} line {line_no}: floor point ({vals[2]:g}, {vals[3]:g}) m is "
+                                       f"{far:g} m out, implausible in m (millimetres?); x_m and y_m are metres")
             rows.append(vals)
     arr = np.asarray(rows, dtype=np.float64).reshape(-1, 4)
     return arr[:, :2], arr[:, 2:]
