@@ -277,6 +277,6 @@ def test_fit_refuses_endpoints_outside_the_verified_meta_box():
     train, _ = dm.simulate_dataset("factorial", "ballistic", q=3)
     bad = train.copy()
     bad.loc[5, "beta_deg"] = 100.0
-    with pytest.raises(ValidationError, match=r"column beta_deg = 100 at row 5 is outside \[-45, 45\]"):
+    with pytest.raises(ValidationError, match=r"column beta_deg = 100 at row 5 is outside its bounds \[-45, 45\], the meta box"):
         dm.TaskMetaMap("kernel").fit(bad)
     dm.TaskMetaMap("kernel").fit(train)  # the box's own edges are inside

@@ -131,10 +131,11 @@ def check_file_output(path: str | os.PathLike, flag: str, kind: str, *, suffixes
         if where == s or s in where.parents:
             raise ValidationError(f"{flag} {path} is {'inside ' if where != s else ''}{src_flag} {src}, which this "
                                   "command reads; write it elsewhere")
-    if target.is_file() and target.stat().st_size > 0:
+    size = target.stat().st_size if target.is_file() else 0
+    if size > 0:
         with open(target, "rb") as f:
             head = f.read(4096)
-            f.seek(max(0, target.stat().st_size - 4096))
+            f.seek(max(0, size - 4096))
             tail = f.read()
         if not _OURS[kind](head, tail, target):
             raise ValidationError(f"{flag} {path} exists and is not a {kind} dmpmanifold wrote; it is not replaced "

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 
 from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size
+from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import check_file_output, check_jobs
@@ -112,8 +113,8 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
         raise ValidationError("--design uniform needs --n (throws per member)")
     if args.design == "uniform" and args.seed is None:
         raise ValidationError("--design uniform needs --seed (the random draw of each member's throws)")
-    if args.seed is not None and args.seed < 0:
-        raise ValidationError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
     check_file_output(args.out, "--out", "data table", suffixes=TABLE_SUFFIXES)
     df, meta = library_dataset(names, args.flight, args.design, q=args.q or 2, n=args.n, seed=args.seed or 0)
     path = write_table(df, args.out, meta)

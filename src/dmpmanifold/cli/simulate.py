@@ -19,6 +19,8 @@ import argparse
 
 import numpy as np
 
+from ..data.designs import check_seed
+from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
 
@@ -66,10 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.executors import executor_for
     from ..tasks.throw.simulate import simulate_throws
 
-    from ..errors import ValidationError
-
-    if args.seed < 0:  # named as typed: the library's own check would say "seed"
-        raise ValidationError(f"--seed must be a non-negative integer, got {args.seed}")
+    check_seed(args.seed, "--seed")  # named as typed: the library's own check would say "seed"
     if args.member is not None:
         if args.trials is not None:
             raise ValidationError("--trials does not apply to --member: a member throws with an analytic flight "
@@ -98,7 +97,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_trials(args: argparse.Namespace) -> int:
     """``simulate --trials N``: N throws to one endpoint, each beside the plan (peak-speed release, ballistic flight)."""
-    from ..errors import ValidationError
     from ..tasks.throw.executors import executor_for
     from ..tasks.throw.simulate import simulate_throws
 
@@ -130,7 +128,6 @@ def _run_trials(args: argparse.Namespace) -> int:
 
 def _run_member(args: argparse.Namespace) -> int:
     """``simulate --member NAME``: the member's motion to the endpoint (inside its box) and its throw."""
-    from ..errors import ValidationError
     from ..tasks.throw.members import ThrowMember, member_names
     from ..tasks.throw.task import TASK_FLIGHTS
 

@@ -24,7 +24,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..dmp.tdmp import _start_to_goal
+from ..dmp.tdmp import start_to_goal
 from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
 
@@ -85,7 +85,7 @@ class Typical:
             raise ValidationError(f"typical trajectory: {len(axes)} axis names for {y.shape[1]} columns")
         for a in axes:
             unit_of(a, "typical trajectory axis")
-        _start_to_goal(y, "typical trajectory")  # refuses a (nearly) closed one, as TDMP does
+        start_to_goal(y, "typical trajectory")  # refuses a (nearly) closed one, as TDMP does
         t = t - t[0]
         q = None if self.orientation is None else _check_orientation(self.orientation, t, axes)
         for arr in (t, y) if q is None else (t, y, q):

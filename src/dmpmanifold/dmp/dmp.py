@@ -142,7 +142,9 @@ def _time_precision(times: Any, t: np.ndarray) -> float:
         The same times as float64, increasing (:func:`check_times`).
     """
     dtype = getattr(times, "dtype", None)
-    eps = float(np.finfo(dtype).eps) if isinstance(dtype, np.dtype) and dtype.kind == "f" else _EPS64
+    # float64 (and lists, integers) without a finfo lookup: this runs on every fit
+    narrow = isinstance(dtype, np.dtype) and dtype.kind == "f" and dtype.itemsize < 8
+    eps = float(np.finfo(dtype).eps) if narrow else _EPS64
     return _UNIFORM_EPS_STEPS * eps * max(abs(float(t[0])), abs(float(t[-1])))
 
 

@@ -30,7 +30,7 @@ from .operator import DEFAULT_OVERSAMPLE
 from .orientation import OrientationDMP, OrientationRollout
 from .quaternion import check_quaternions, from_matrix, rotate_track
 from .rollout import Rollout
-from .tdmp import _start_to_goal, similarity_transforms
+from .tdmp import start_to_goal, similarity_transforms
 
 __all__ = ["PoseDMP", "PoseRollout", "transform_pose", "landmark_rotation"]
 
@@ -114,7 +114,7 @@ def transform_pose(
         raise ValidationError(f"quaternions has {q.shape[0]} samples, positions has {y.shape[0]}")
     x0 = as_float_array(start_position, "start_position", ndim=1, last_dim=3, max_abs=MAX_COORDINATE)
     g = as_float_array(goal_position, "goal_position", ndim=1, last_dim=3, max_abs=MAX_COORDINATE)
-    a = _start_to_goal(y, "positions")  # (3,); refuses a (nearly) closed path, as TDMP does
+    a = start_to_goal(y, "positions")  # (3,); refuses a (nearly) closed path, as TDMP does
     S = similarity_transforms(a, (g - x0)[None, :])[0]  # (3, 3)
     q_R = landmark_rotation(S)  # (4,)
     return x0 + (y - y[0]) @ S.T, rotate_track(q_R, q), q_R

@@ -60,7 +60,7 @@ from .operator import (
 )
 from .rollout import Rollout
 
-__all__ = ["TDMP", "TRANSFORMS", "similarity_transforms", "per_axis_transforms"]
+__all__ = ["TDMP", "TRANSFORMS", "similarity_transforms", "per_axis_transforms", "start_to_goal"]
 
 TRANSFORMS: tuple[str, ...] = ("similarity", "per_axis")
 Transform = Literal["similarity", "per_axis"]
@@ -75,7 +75,7 @@ _PARALLEL_TOL = 1e-12
 _CLOSED_RTOL = 1e-9
 
 
-def _start_to_goal(y: np.ndarray, name: str) -> np.ndarray:
+def start_to_goal(y: np.ndarray, name: str) -> np.ndarray:
     """``y[-1] - y[0]`` of a path ``y`` (n_samples, n_dims), refused when (nearly) closed.
 
     Raises
@@ -352,7 +352,7 @@ class TDMP:
                 # uniform times
                 self._times = np.linspace(0.0, float(self._times[-1]), t.shape[0])
         self._typical = y.copy()  # (n_samples, n_dims)
-        self._delta = _start_to_goal(y, "typical_positions")  # (n_dims,)
+        self._delta = start_to_goal(y, "typical_positions")  # (n_dims,)
         # relative to the start, transposed: the refit works on (n_dims, n_samples) rows,
         # which keeps every product a well-shaped GEMM.
         self._centred_T = np.ascontiguousarray((y - y[0]).T)  # (n_dims, n_samples)

@@ -23,6 +23,7 @@ import pandas as pd
 from sklearn.exceptions import NotFittedError
 
 from ..._validation import ModelFields, model_array
+from ...core.spaces import ParameterSpace
 from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
 from ...persistence import json_record, load_bundle, save_bundle
@@ -88,20 +89,18 @@ def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
 
     No throw the arm can make has them, so such rows are not this throw's data: most often a
     library data set (its members' endpoints reach beta +-117 deg in their own frames) whose
-    ``member`` column was dropped, or a typing slip. ``fit --task throw`` refuses them too.
+    ``member`` column was dropped, or a typing slip. The check is the one ``fit --task throw``
+    makes (:meth:`ParameterSpace.check` with bounds), over the meta columns this map uses.
     """
-    for name in (c for c in columns if c in META_BOX):
-        lo, hi = META_BOX[name]
-        v = table[name].to_numpy(float)  # (n,)
-        out = np.flatnonzero((v < lo) | (v > hi))
-        if len(out):
-            i = int(out[0])
-            hint = ("; if these are library data, keep their member column (each member is fitted in its own box)"
-                    if "member" not in table else "")
-            raise ValidationError(
-                f"column {name} = {v[i]:.6g} at row {i} is outside [{lo:g}, {hi:g}], the meta box the arm was "
-                f"verified over ({len(out)} row(s) outside){hint}"
-            )
+    box = {name: META_BOX[name] for name in columns if name in META_BOX}
+    if not box:
+        return
+    try:
+        ParameterSpace(box).check(table, "table", bounds=True)
+    except ValidationError as exc:
+        hint = ("; if these are library data, keep their member column (each member is fitted in its own box)"
+                if "member" not in table else "")
+        raise ValidationError(f"{exc}, the meta box the arm was verified over{hint}") from None
 
 
 class TaskMetaMap:
