@@ -108,6 +108,40 @@ NON_REAL = [
     ("dnn predict str", lambda f: f["dnn"].predict(np.array([["1.0", "0.1"]])), "X must be real"),
     ("ThrowConfig dt str", lambda f: ThrowConfig(dt_s="fast"), "dt_s must be a real"),
     ("ThrowConfig start str", lambda f: ThrowConfig(start_m=("0.4", 0.0, 0.2)), r"start_m\[0\] must be a real"),
+    # a bool among numbers: np.asarray makes [True, 0.5] the floats [1.0, 0.5]
+    ("DMP fit positions bool among numbers", lambda f: DMP(1, 3).fit([0, 1, 2, 3], [[0.0], [True], [2.0], [3.0]]),
+     r"positions must be real numbers, got a bool \(True\) at \[1, 0\]"),
+    ("DMP fit times bool among numbers", lambda f: DMP(1, 3).fit([0, True, 2, 3], [[0.0], [1.0], [2.0], [3.0]]),
+     r"times must be real numbers, got a bool \(True\) at \[1\]"),
+    ("DMP fit velocities bool among numbers", lambda f: DMP(1, 3).fit([0, 1, 2, 3], [[0.0], [1.0], [2.0], [3.0]],
+                                                                       [[0.0], [1.0], [1.0], [False]], method="forcing"),
+     r"velocities must be real numbers, got a bool \(False\) at \[3, 0\]"),
+    ("rollout goal bool among numbers", lambda f: f["dmp"].rollout(START, [1.0, True, 0.5]),
+     r"goal must be real numbers, got a bool \(True\) at \[1\]"),
+    ("rollout start numpy bool among numbers", lambda f: f["dmp"].rollout((0.0, np.False_, 0.0), GOAL),
+     r"start must be real numbers, got a bool \(np.False_\) at \[1\]"),
+    ("phase bool among numbers", lambda f: f["dmp"].phase([0.0, True]), "t must be real numbers, got a bool"),
+    ("TDMP times bool among numbers", lambda f: TDMP([0, True, 2], [[0.0], [1.0], [2.0]], n_basis=2),
+     "times must be real numbers, got a bool"),
+    ("TDMP fast goal bool among numbers", lambda f: f["tdmp"].rollout_fast(START, [1.0, True, 0.5]),
+     r"goal must be real numbers, got a bool \(True\) at \[1\]"),
+    ("TDMP fast goal batch with a bool", lambda f: f["tdmp"].rollout_fast(START, [[1.0, 2.0, 0.5], [1.0, 2.0, False]]),
+     r"goal must be real numbers, got a bool \(False\) at \[1, 2\]"),
+    ("PoseDMP positions bool among numbers",
+     lambda f: dm.PoseDMP(n_basis=3).fit([0, 1, 2, 3], [[0, 0, 0]] * 3 + [[1.0, True, 0]], [[1.0, 0, 0, 0]] * 4),
+     r"positions must be real numbers, got a bool \(True\) at \[3, 1\]"),
+    ("simulate R bool among numbers", lambda f: dm.simulate_throws([0.6, True], [0.1, 0.1], [0.9, 0.9]),
+     "R_m must be real numbers, got a bool"),
+    ("predict_meta r bool among numbers", lambda f: f["adapter"].model.predict_meta([1.05, True], [0.0, 0.0], [0.9, 0.9]),
+     r"r_m must be real numbers, got a bool \(True\) at \[1\]"),
+    ("plan_many h bool among numbers", lambda f: f["adapter"].plan_many([1.05, 1.0], [0.0, 0.0], [0.9, False]),
+     "h_m must be real numbers, got a bool"),
+    ("kernel predict_one bool among numbers", lambda f: f["adapter"].model.estimator.predict_one([1.0, True, 0.5]),
+     "x must be real numbers, got a bool"),
+    ("kernel predict_floats bool", lambda f: f["adapter"].model.estimator.predict_floats([True, 0.5, 0.5]),
+     "x must be a sequence of 3 real numbers, got a bool"),
+    ("kernel predict_floats bool array", lambda f: f["adapter"].model.estimator.predict_floats(np.ones(3, bool)),
+     "x must be a sequence of 3 real numbers, got a bool"),
 ]
 
 NON_FINITE = [
@@ -254,6 +288,50 @@ def test_plan_is_finite_or_refused(adapter, r, a, h, extrapolate, refine):
     assert np.isfinite(p.trajectory.position).all()
     if not extrapolate:
         assert not p.extrapolated
+
+
+_numbers = st.one_of(st.floats(-1e6, 1e6), st.integers(-10**6, 10**6), st.floats(-1e6, 1e6).map(np.float64),
+                    st.integers(-1000, 1000).map(np.int64), st.floats(-1e3, 1e3, width=32).map(np.float32))
+
+
+@settings(max_examples=80, deadline=None)
+@given(rows=st.integers(1, 5), cols=st.integers(2, 4), nested=st.booleans(), as_tuple=st.booleans(), data=st.data())
+def test_a_bool_anywhere_among_numbers_is_refused(rows, cols, nested, as_tuple, data):
+    # Property: lists (tuples, nested or not) of numbers convert exactly as np.asarray does;
+    # the same list with any one entry a bool is refused on every path, naming where
+    from dmpmanifold._validation import as_float_array, as_float_array_fast
+
+    values = data.draw(st.lists(_numbers, min_size=rows * cols, max_size=rows * cols))
+    box = tuple if as_tuple else list
+
+    def shaped(vals):
+        return box(box(vals[i * cols:(i + 1) * cols]) for i in range(rows)) if nested else box(vals)
+
+    good = shaped(values)
+    for convert in (as_float_array, as_float_array_fast):
+        assert convert(good, "y").tobytes() == np.asarray(good, dtype=np.float64).tobytes()
+    k = data.draw(st.integers(0, len(values) - 1))
+    flag = data.draw(st.sampled_from([True, False, np.True_, np.False_]))
+    bad = shaped(values[:k] + [flag] + values[k + 1:])
+    where = f"{k // cols}, {k % cols}" if nested else f"{k}"
+    for convert in (as_float_array, as_float_array_fast):
+        with pytest.raises(ValidationError, match=rf"^y must be real numbers, got a bool \(.*\) at \[{where}\]"):
+            convert(bad, "y")
+
+
+def test_bool_refusal_leaves_arrays_on_the_dtype_test():
+    # float arrays cannot hold a bool and bool arrays are refused by dtype: no walk over
+    # them; a bool array inside a list is found all the same
+    from dmpmanifold._validation import as_float_array, as_float_array_fast
+
+    x = np.linspace(0.0, 1.0, 7)
+    assert as_float_array_fast(x, "y") is x
+    np.testing.assert_array_equal(as_float_array([x, x], "y"), np.stack([x, x]))
+    refused(lambda: as_float_array(np.ones(3, bool), "y"), r"^y must be real numbers, got booleans")
+    refused(lambda: as_float_array([np.ones(2, bool), np.zeros(2)], "y"), r"^y must be real numbers, got a bool .* at \[0, 0\]")
+    refused(lambda: as_float_array([np.array(True), 0.5], "y"), r"^y must be real numbers, got a bool .* at \[0\]")
+    for ok in ([np.float64(1.0), np.int32(3), 2], (1, 2.5), [[1, 2], [3, 4]], range(3), 7, np.float32(0.5), []):
+        np.testing.assert_array_equal(as_float_array(ok, "y"), np.asarray(ok, dtype=np.float64))
 
 
 @settings(max_examples=40, deadline=None)

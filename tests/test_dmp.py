@@ -645,6 +645,80 @@ def test_uniformity_refusal_names_the_float_precision_when_it_is_the_cause():
     assert "float precision" not in str(err.value)
 
 
+def _forcing_error(t: np.ndarray, y: np.ndarray, ref: np.ndarray, n_basis: int = 30) -> float:
+    """max |w - ref| / max |ref| of a forcing fit to ``(t, y)``."""
+    w = DMP(y.shape[1], n_basis, method="forcing").fit(t, y).weights_
+    return float(np.abs(w - ref).max() / np.abs(ref).max())
+
+
+def test_forcing_fit_of_absolute_timestamps_equals_the_fit_from_zero():
+    # the forcing fit differentiates the times: stored at 1.7e9 s their steps jitter by the
+    # float spacing 2.4e-7 s (2.4e-4 of a step), which gave weights 8e-8 (largest) to 5e-4
+    # (some weight) off the same demo timed from 0; float32 times from 0: 1e-6
+    t0, y = minimum_jerk_arc()
+    ref = DMP(3, method="forcing").fit(t0, y).weights_
+    for t in (1.7e9 + t0, 1.7e9 + 0.123456789 + t0, t0.astype(np.float32)):
+        assert _forcing_error(t, y, ref) <= 1e-12
+    # with given derivatives only the phase sees the times: it is the one of the grid too
+    _, _, v, a = minimum_jerk_arc(return_derivatives=True)
+    exact = DMP(3, method="forcing").fit(t0, y, v, a).weights_
+    np.testing.assert_allclose(DMP(3, method="forcing").fit(1.7e9 + t0, y, v, a).weights_, exact,
+                               rtol=0, atol=1e-12 * np.abs(exact).max())
+
+
+_SHORT_DEMO = minimum_jerk_arc(duration=2.0, dt=0.002)  # 1001 samples: quick fits
+_SHORT_REF = DMP(3, 30, method="forcing").fit(*_SHORT_DEMO).weights_
+
+
+@settings(max_examples=40, deadline=None)
+@given(offset=st.one_of(st.floats(-4e9, 4e9), st.sampled_from([1.7e9, -1.7e9, 3.9e9, 1e-300, -1.0, -2.0])))
+def test_forcing_fit_is_invariant_to_shifting_the_times(offset):
+    # Property: shifting uniform times by any offset leaves the forcing weights those of the
+    # times from 0 to the round-off of the fit itself (measured <= 5e-11 of the largest
+    # weight: a last-bit change of the times moves the twice-differenced demo by ~1e-13).
+    # Before the snap to the grid the error grew as the offset's float spacing over the step
+    # (eps |offset| / dt): 2e-9 at 2.6e5 s, 6e-8 at 4.4e6 s, 1.4e-5 at 2.6e9 s.
+    t0, y = _SHORT_DEMO
+    assert _forcing_error(t0 + offset, y, _SHORT_REF) <= 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(steps=arrays(np.float64, st.integers(1, 40), elements=st.floats(1e-6, 1e3)), uniform=st.booleans())
+def test_times_from_zero_in_float64_are_used_as_they_are(steps, uniform):
+    # Property: float64 times that start at 0 (uniform or not) are never replaced by a grid,
+    # so the fits of such demos are what they always were, to the bit
+    from dmpmanifold.dmp.dmp import demo_times_from_zero
+
+    if uniform:
+        steps = np.full_like(steps, steps[0])
+    t = np.r_[0.0, np.cumsum(steps)]
+    d = t[1:] - t[:-1]
+    if not d.min() > 0.0:  # a step lost to rounding next to a huge time: not a valid demo
+        return
+    out = demo_times_from_zero(t, t, float(d.min()), float(d.max()))
+    assert out.tobytes() == (t - t[0]).tobytes() and out is not t
+
+
+def test_absolute_times_snap_to_the_grid_only_when_uniform_to_their_precision():
+    from dmpmanifold.dmp.dmp import demo_times_from_zero
+
+    def times_from_zero(times):
+        t = np.asarray(times, dtype=np.float64)  # as fit converts them; the dtype is read off times
+        d = t[1:] - t[:-1]
+        return demo_times_from_zero(times, t, float(d.min()), float(d.max()))
+
+    grid = np.linspace(0.0, 5.0, 5001)
+    t = 1.7e9 + np.arange(5001) * 0.001  # steps 1 ms +- 2.4e-7 s: rounding alone
+    np.testing.assert_array_equal(times_from_zero(t), grid)
+    np.testing.assert_array_equal(times_from_zero(grid.astype(np.float32)), grid)  # 4.8e-7 s near 5 s
+    # real jitter (1e-5 s, 40 float spacings) is the demo's: kept, measured from t[0]
+    jitter = t + np.random.default_rng(0).uniform(-1e-5, 1e-5, t.shape)
+    np.testing.assert_array_equal(times_from_zero(jitter), jitter - jitter[0])
+    # a change of rate likewise
+    jump = 1.7e9 + np.r_[np.arange(2500) * 0.001, 2.5 + np.arange(2501) * 0.0011]
+    np.testing.assert_array_equal(times_from_zero(jump), jump - jump[0])
+
+
 @pytest.mark.parametrize("kwargs, name", [({"K": 10**400}, "K"), ({"tau": 10**400}, "tau"),
                                           ({"D": -(10**400)}, "D"), ({"K": 10**5000}, "K")])
 def test_huge_python_ints_are_refused_not_overflowed(kwargs, name):

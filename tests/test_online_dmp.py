@@ -247,6 +247,17 @@ def test_bad_coupling_refused(arc_dmp, bad):
         online.set_couplings([bad])
 
 
+def test_coupling_returning_a_bool_among_numbers_is_refused(arc_dmp):
+    # np.asarray([True, 0.0, 0.0]) is a float array: only the list shows the bool
+    for bad in ([True, 0.0, 0.0], (0.0, 0.0, np.False_)):
+        with pytest.raises(ValidationError, match=r"^coupling 0's acceleration must be real numbers, got a bool"):
+            OnlineDMP(arc_dmp, couplings=[lambda s, bad=bad: bad])
+    # a list of numbers is a real acceleration, as an array is
+    listed = OnlineDMP(arc_dmp, couplings=[lambda s: [0.0, 0.0, 0.0]]).step(0.001)
+    plain = OnlineDMP(arc_dmp).step(0.001)
+    np.testing.assert_array_equal(listed.position, plain.position)
+
+
 def test_coupling_refused_at_a_later_step(arc_dmp):
     def late(state):
         return np.zeros(3) if state.t < 0.0025 else np.full(3, np.nan)

@@ -356,3 +356,13 @@ def test_pose_fit_takes_absolute_timestamps(demo, pose):
     shifted = dm.PoseDMP(n_basis=30, K=150.0, D=24.9, tau=5.0).fit(1.7e9 + t, y, q)
     np.testing.assert_array_equal(shifted.position_dmp.weights_, pose.position_dmp.weights_)
     assert shifted.position_dmp.demo_duration_ == pose.position_dmp.demo_duration_
+    # the orientation part differentiates the times (omega, d omega/dt): it works on the grid
+    # that the timestamps round from, not on their 2.4e-7 s rounding (which put the weights
+    # 9e-8 of the largest off)
+    w_ref = pose.orientation_dmp.weights_
+    scale = np.abs(w_ref).max()
+    np.testing.assert_allclose(shifted.orientation_dmp.weights_, w_ref, rtol=0, atol=1e-12 * scale)
+    for times in (1.7e9 + 0.123456789 + t, t.astype(np.float32)):
+        o = dm.OrientationDMP(30, 150.0, 24.9, 5.0).fit(times, q)
+        np.testing.assert_allclose(o.weights_, w_ref, rtol=0, atol=1e-12 * scale)
+        assert o.demo_duration_ == pytest.approx(5.0, abs=1e-6)

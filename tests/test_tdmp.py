@@ -370,6 +370,25 @@ def test_absolute_or_float32_times_give_the_same_tdmp(demo, tmp_path):
         np.testing.assert_array_equal(TDMP.load(tmp_path / "m").typical_weights, ref.typical_weights)
 
 
+def test_absolute_or_float32_times_give_the_same_forcing_tdmp(demo, tdmp_forcing, tmp_path):
+    # the forcing fit and its refits differentiate the times: absolute timestamps (spacing
+    # 2.4e-7 s at 1.7e9 s) and float32 ones stand for the grid they round from, as they do
+    # for the trajectory fit; before, their rounding put the weights 3e-8 (of the largest) off
+    t, y = demo
+    ref = tdmp_forcing
+    start, goal = [0.1, 0.2, 0.3], [0.5, 0.1, 0.9]
+    scale = np.abs(ref.typical_weights).max()
+    for times in (1.7e9 + t, 1.7e9 + 0.123456789 + t, t.astype(np.float32)):
+        model = TDMP(times, y, method="forcing")
+        np.testing.assert_allclose(model.times, ref.times, rtol=0, atol=1e-15 * t[-1])
+        np.testing.assert_allclose(model.typical_weights, ref.typical_weights, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(model.fit_weights(start, goal), ref.fit_weights(start, goal), rtol=0, atol=1e-12 * scale)
+        # the refit differentiates the grid the fit used: the identity transform is a no-op
+        np.testing.assert_allclose(model.fit_weights(y[0], y[-1]), model.typical_weights, rtol=0, atol=1e-12 * scale)
+        model.save(tmp_path / "m")
+        np.testing.assert_array_equal(TDMP.load(tmp_path / "m").typical_weights, model.typical_weights)
+
+
 def test_rollout_fast_refuses_a_masked_out(tdmp):
     with pytest.raises(ValidationError, match=r"out for 'position' must be a plain numpy.ndarray.*MaskedArray"):
         tdmp.rollout_fast([0.1, 0.2, 0.3], [0.5, 0.1, 0.9], fields=("position",), out=np.ma.zeros((5001, 3)))

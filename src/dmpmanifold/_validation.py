@@ -5,7 +5,8 @@ Two families:
 * argument checks (:func:`as_float_array`, :func:`positive_float`, :func:`positive_int`, ...)
   raise :class:`~dmpmanifold.errors.ValidationError` naming the argument. They refuse what
   ``float()`` or ``np.asarray(x, float)`` would silently cast: strings (``"1.0"``), complex
-  numbers, booleans and objects that are not real numbers;
+  numbers, booleans (also one among numbers, ``[True, 0.5]``, which NumPy makes
+  ``[1.0, 0.5]``) and objects that are not real numbers;
 * model-file checks (:class:`ModelFields`, :func:`model_array`) raise
   :class:`~dmpmanifold.errors.ModelFileError` naming the field of ``model.json`` or the array
   of ``arrays.npz``: the checksum of a model folder guards against damage, not intent, so a
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from itertools import chain
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -25,6 +27,10 @@ from .errors import ModelFileError, ValidationError
 #: dtype kinds accepted as real numbers: signed/unsigned integers and floats (not bool,
 #: complex, strings, bytes, objects, datetimes).
 _REAL_KINDS = "iuf"
+_LIST_TYPES = frozenset((list, tuple))
+# the usual items of a list of numbers: a set test, where issubclass(k, numbers.Number) goes
+# through the ABC machinery
+_PLAIN_NUMBERS = frozenset((float, int, np.float64, np.float32, np.int64, np.int32))
 
 
 def _describe(value: Any, limit: int = 60) -> str:
@@ -57,6 +63,84 @@ def _is_real_scalar(value: Any) -> bool:
     return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in _REAL_KINDS
 
 
+def _first_bool(value: Any, where: tuple[int, ...] = ()) -> tuple[tuple[int, ...], Any] | None:
+    """Index and value of the first bool in a nested list/tuple (the error path: plain Python)."""
+    if isinstance(value, (bool, np.bool_)):
+        return where, value
+    if isinstance(value, np.ndarray) and value.dtype.kind in "bO":
+        for idx, v in np.ndenumerate(value):
+            if isinstance(v, (bool, np.bool_)):
+                return where + tuple(int(i) for i in idx), v
+        return None
+    if isinstance(value, (list, tuple)) or (hasattr(value, "dtype") and hasattr(value, "__len__")):
+        for i, item in enumerate(value):
+            found = _first_bool(item, where + (i,))
+            if found is not None:
+                return found
+    return None
+
+
+def _level(value: list | tuple, depth: int) -> Iterable[Any]:
+    """The items ``depth`` levels down a nested list, as an iterator (nothing is copied)."""
+    items: Iterable[Any] = value
+    for _ in range(depth):
+        items = chain.from_iterable(items)
+    return items
+
+
+def _holds_bool(value: list | tuple) -> bool:
+    """Whether a (nested) list or tuple holds a bool or a boolean array.
+
+    ``np.asarray([True, 0.5])`` is ``[1.0, 0.5]``: NumPy promotes a bool among numbers, so
+    the dtype of the result cannot tell (an all-bool list does give a bool array). Called
+    after that conversion succeeded, so every level holds rows only or numbers (and arrays)
+    only. The usual case, lists of rows of numbers, is walked one level at a time in C
+    (``set(map(type, ...))`` over ``chain``), at about half the cost of the conversion.
+    """
+    depth = 0
+    while True:
+        kinds = set(map(type, _level(value, depth)))
+        if bool in kinds or np.bool_ in kinds:
+            return True
+        if kinds and kinds <= _LIST_TYPES:  # rows: look at their items next
+            depth += 1
+            continue
+        if kinds <= _PLAIN_NUMBERS or all(issubclass(k, numbers.Number) for k in kinds):  # numbers only
+            return False
+        break
+    # arrays (or list subclasses) among the items: ask each its dtype
+    for item in _level(value, depth):
+        if isinstance(item, (list, tuple)):
+            if _holds_bool(item):
+                return True
+        elif isinstance(getattr(item, "dtype", None), np.dtype) and not isinstance(item, np.generic):
+            kind = item.dtype.kind  # an array or a pandas Series inside the list
+            if kind == "b" or (kind == "O" and any(isinstance(v, (bool, np.bool_)) for v in np.asarray(item).flat)):
+                return True
+    return False
+
+
+def refuse_bools(value: Any, name: str) -> None:
+    """Refuse a list or tuple that holds a bool among numbers, naming ``name``.
+
+    A bool where a number belongs (a position, goal, time or target) is almost surely a
+    mistake, and ``np.asarray`` would silently make it 1.0 or 0.0, as ``float(True)`` does
+    for a scalar (which :func:`real_float` refuses). Arrays need no walk: a bool array has
+    dtype bool (refused by the dtype checks), and a float array cannot hold one.
+
+    Raises
+    ------
+    ValidationError
+        Saying where the first bool is, e.g. ``"positions must be real numbers, got a bool
+        (True) at [0, 1]"``.
+    """
+    if isinstance(value, (list, tuple)) and _holds_bool(value):
+        found = _first_bool(value)
+        where, v = found if found is not None else ((), True)
+        at = f" at [{', '.join(map(str, where))}]" if where else ""
+        raise ValidationError(f"{name} must be real numbers, got a bool ({v!r}){at}: {_describe(value)}")
+
+
 def check_real_dtype(arr: np.ndarray, name: str) -> None:
     """Refuse an array that holds anything but real numbers (strings, booleans, complex...)."""
     kind = arr.dtype.kind
@@ -82,7 +166,8 @@ def as_float_array(
     ----------
     value : array_like
         The user's input: real numbers (ints or floats); strings, complex numbers, booleans
-        and other objects are refused rather than cast.
+        (a bool array, or a bool anywhere in a list or tuple: :func:`refuse_bools`) and other
+        objects are refused rather than cast.
     name : str
         The argument's name as the user wrote it (shown in the error).
     ndim : int or tuple of int, optional
@@ -108,6 +193,9 @@ def as_float_array(
         else:
             what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}.get(kind, f"dtype {raw.dtype}")
             raise ValidationError(f"{name} must be real numbers, got {what}: {_describe(value)}")
+    elif type(value) is not np.ndarray:
+        # [True, 0.5] converts to [1.0, 0.5]: only the list itself shows the bool
+        refuse_bools(value, name)
     try:
         arr = raw.astype(np.float64, copy=False)
     except OverflowError:  # an object array holding a Python int beyond float64 (10**400)

@@ -78,6 +78,7 @@ __all__ = [
     "read_config",
     "check_times",
     "demo_derivatives",
+    "demo_times_from_zero",
     "forcing_targets",
     "least_squares_solver",
     "trajectory_solver",
@@ -205,6 +206,52 @@ def _uniform_step(duration: float, n: int, step_min: float, step_max: float, pre
             f"{dt:.6g} s by {deviation:.3g} s{hint} (resample the demo, or use method='forcing')"
         )
     return dt
+
+
+def demo_times_from_zero(times: Any, t: np.ndarray, step_min: float, step_max: float) -> np.ndarray:
+    """The demo's sample times from 0 [s], as the derivative-based fits use them.
+
+    ``t - t[0]``, except for times that are stored more coarsely than float64 times from 0
+    would be (absolute timestamps such as 1.7e9 s, float32) and uniform to that precision,
+    the test of :func:`_uniform_step` that ``method="trajectory"`` makes: those stand for the
+    uniform grid ``np.linspace(0, t[-1] - t[0], n)``, which is returned instead. Their
+    steps differ from the true step by up to one float spacing (2.4e-7 s at 1.7e9 s, 2.4e-4
+    of a 1 ms step), and the finite differences divide by the steps: the velocities and
+    accelerations, hence the forcing weights, would carry that rounding (~1e-4 relative per
+    sample; at 1.7e9 s and 1 kHz the weights were 8e-8 of the largest off, a small one 5e-4
+    of itself) instead of the round-off of the same demo timed from 0. The grid's own
+    duration is off by at most one spacing, which the fit does not feel: the forcing targets
+    (``tau^2 a + D tau v``) and the phase ``s(t / tau)`` are invariant under scaling time,
+    and tau is the demo's duration.
+
+    Float64 times from 0 (and any other times at least as finely stored) are never snapped:
+    ``t - t[0]`` of them is what the fits always used, to the bit.
+
+    Parameters
+    ----------
+    times : array_like
+        The sample times as the caller gave them (only their dtype is read).
+    t : ndarray, shape (n_samples,)
+        The same times as float64, strictly increasing.
+    step_min, step_max : float
+        Smallest and largest of ``t[1:] - t[:-1]`` [s].
+
+    Returns
+    -------
+    ndarray, shape (n_samples,)
+        Times from 0 [s], a new array.
+    """
+    n = t.shape[0]
+    duration = float(t[-1] - t[0])
+    precision = _time_precision(times, t)
+    # the rounding of float64 times from 0 (t[0] = 0, so max |t| = duration): times stored no
+    # more coarsely keep their own values, rounding cannot have moved them off a grid
+    if precision > _UNIFORM_EPS_STEPS * _EPS64 * duration:
+        dt = duration / (n - 1)
+        deviation = max(step_max - dt, dt - step_min)  # as in _uniform_step
+        if deviation <= _UNIFORM_RTOL * dt + min(precision, _UNIFORM_MAX_ROUNDING * dt):
+            return np.linspace(0.0, duration, n)
+    return t - t[0]
 
 
 def forcing_targets(
@@ -573,7 +620,11 @@ class DMP(PrimitiveGains):
         Parameters
         ----------
         times : array_like, shape (n_samples,)
-            Strictly increasing sample times [s] (uniform for ``method="trajectory"``).
+            Strictly increasing sample times [s] (uniform for ``method="trajectory"``). Times
+            uniform only to their float precision (absolute timestamps such as 1.7e9 s, float32)
+            stand for the uniform grid they round from, with both methods: ``"forcing"``
+            differentiates that grid (:func:`demo_times_from_zero`), so the weights are those
+            of the same demo timed from 0, to round-off.
         positions : array_like, shape (n_samples, n_dims)
             Demo positions; ``n_samples >= n_basis``.
         velocities, accelerations : array_like, shape (n_samples, n_dims), optional
@@ -633,7 +684,9 @@ class DMP(PrimitiveGains):
             else:
                 weights = (L @ r.T).T  # (n_dims, n_basis)
         else:
-            t = t - t[0]
+            # t - t[0], or the uniform grid that absolute timestamps (or float32 times) round
+            # from: their rounding would enter the finite differences below
+            t = demo_times_from_zero(times, t, step_min, step_max)
             if vel is None:
                 vel = np.gradient(y, t, axis=0, edge_order=2)
             if acc is None:  # same 2nd-order differences as demo_derivatives

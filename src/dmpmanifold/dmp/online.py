@@ -66,7 +66,7 @@ from typing import Any, Callable, Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
-from .._validation import _describe, as_float_array, positive_float, positive_int, real_float
+from .._validation import _describe, as_float_array, positive_float, positive_int, real_float, refuse_bools
 from ..errors import ValidationError
 from .basis import forcing_features
 from .operator import MAX_ROLLOUT_SAMPLES, hermite_discretisation
@@ -253,6 +253,8 @@ def _coupling_sum(couplings: Sequence[Coupling], state: OnlineState) -> np.ndarr
         except ValidationError:
             raise
         c = np.asarray(raw)
+        if type(raw) is not np.ndarray and c.dtype.kind in "iuf":
+            refuse_bools(raw, f"coupling {i}'s acceleration")  # [True, 0.0, 0.0] converts to floats
         if c.shape != (state.n_dims,) or c.dtype.kind not in "iuf":
             raise ValidationError(
                 f"coupling {i} must return a real acceleration of shape ({state.n_dims},), got "

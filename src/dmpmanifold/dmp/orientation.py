@@ -50,7 +50,7 @@ import numpy as np
 from .._validation import as_float_array, positive_float
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
-from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, least_squares_solver
+from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
 from .operator import MAX_ROLLOUT_SAMPLES, time_grid
 from .quaternion import (
     angular_velocity,
@@ -384,7 +384,9 @@ class OrientationDMP(PrimitiveGains):
         Parameters
         ----------
         times : array_like, shape (n_samples,)
-            Strictly increasing sample times [s] (any spacing).
+            Strictly increasing sample times [s] (any spacing). Times uniform only to their
+            float precision (absolute timestamps, float32) are differentiated on the uniform
+            grid they stand for (:func:`~dmpmanifold.dmp.dmp.demo_times_from_zero`).
         quaternions : array_like, shape (n_samples, 4)
             Unit quaternions ``w, x, y, z``; ``n_samples >= max(n_basis, 3)``.
 
@@ -409,7 +411,10 @@ class OrientationDMP(PrimitiveGains):
                 "the weights are under-determined"
             )
         t = check_times(times, n)
-        t = t - t[0]
+        # t - t[0], or the uniform grid that absolute timestamps (or float32 times) round from:
+        # their rounding would enter the finite differences of omega and d omega/dt
+        steps = t[1:] - t[:-1]
+        t = demo_times_from_zero(times, t, float(steps.min()), float(steps.max()))
         duration = float(t[-1])
         q = sign_continuous(q)  # (n, 4)
         q0, g = q[0].copy(), q[-1].copy()

@@ -46,6 +46,7 @@ from .dmp import (
     _uniform_step,
     check_times,
     demo_derivatives,
+    demo_times_from_zero,
     least_squares_solver,
     read_config,
 )
@@ -340,8 +341,14 @@ class TDMP:
             self.dmp.fit(times, y)
         except ValidationError as exc:
             raise ValidationError(str(exc).replace("positions", "typical_positions", 1)) from None
-        self._times = t - t[0]  # (n_samples,)
-        if self.dmp.method == "trajectory":
+        if self.dmp.method == "forcing":
+            # the times the forcing fit of self.dmp used (t - t[0], or the uniform grid that
+            # absolute timestamps or float32 times round from): the refits then differentiate
+            # the same grid, and an identity transform gives back the typical weights
+            steps = t[1:] - t[:-1]
+            self._times = demo_times_from_zero(times, t, float(steps.min()), float(steps.max()))
+        else:
+            self._times = t - t[0]  # (n_samples,)
             steps = self._times[1:] - self._times[:-1]
             try:
                 _uniform_step(float(self._times[-1]), t.shape[0], float(steps.min()), float(steps.max()))
@@ -387,7 +394,7 @@ class TDMP:
     transform = property(lambda self: self._transform, doc="Landmark transform kind.")
     times = property(lambda self: self._times, doc=(
         "Typical sample times from 0 [s], (n_samples,); for times uniform only to their float precision "
-        "(absolute timestamps, float32) and method='trajectory', the uniform grid they stand for."))
+        "(absolute timestamps, float32), the uniform grid they stand for."))
     typical_positions = property(lambda self: self._typical, doc="Typical trajectory, (n_samples, n_dims).")
     n_dims = property(lambda self: self.dmp.n_dims)
     tau = property(lambda self: self.dmp.tau, doc="Execution time constant [s].")

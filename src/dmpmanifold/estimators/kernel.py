@@ -78,6 +78,9 @@ _BLOCK_ELEMENTS = 2**20
 # scalar arithmetic pays per kernel (measured, 2 outputs of 3 inputs: 27 = 3^3, written out,
 # 3x faster than predict_one; 64 = 4^3 in the general loops 1.35x slower).
 _MAX_FLOAT_KERNELS = 27
+# what predict_floats refuses among a query's numbers (as_float_array refuses them on the
+# other paths): float(True) is 1.0, so a bool would pass its arithmetic unnoticed
+_BOOL_TYPES = frozenset((bool, np.bool_))
 
 
 # --------------------------------------------------------------------------------------
@@ -853,6 +856,8 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
             raise ValidationError(f"x must be a sequence of {len(self._lo)} real numbers, got {x!r}") from None
         if n != len(self._lo):
             raise ValidationError(f"x must hold {len(self._lo)} numbers, got {n}")
+        if not _BOOL_TYPES.isdisjoint(map(type, x)):  # math.isfinite(True) is True: a bool is no query
+            raise ValidationError(f"x must be a sequence of {len(self._lo)} real numbers, got a bool: {x!r}")
         if not finite:
             raise ValidationError("x contains NaN or infinite value(s)")
         if plan is None:

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from sklearn.exceptions import NotFittedError
 
-from ..._validation import ModelFields, model_array
+from ..._validation import ModelFields, model_array, refuse_bools
 from ...core.spaces import ParameterSpace
 from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
@@ -61,6 +61,7 @@ def _target_array(value: Any, name: str, max_abs: float = np.inf) -> np.ndarray:
         # refuse what a cast would accept: "1.05", True, 1+0j
         if arr.dtype.kind not in "iuf":
             raise ValidationError(f"{name} must be a real number or a 1-D array of them, got {value!r}")
+        refuse_bools(value, name)  # [True, 0.5] converts to float: only the list shows the bool
         arr = arr.astype(np.float64, copy=False)
     if arr.ndim > 1:
         raise ValidationError(f"{name} must be a number or a 1-D array, got shape {arr.shape}")
