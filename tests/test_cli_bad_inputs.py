@@ -431,3 +431,49 @@ def test_evaluate_names_a_missing_model_as_missing(cwd, capsys):
             match="--model nonexist does not exist")
     refused(["evaluate", "--model", "train.csv", "--data", "train.csv"], cwd, capsys,
             match="--model train.csv is not a folder")
+
+
+def test_evaluate_refuses_library_data_for_a_single_throw_map(cwd, capsys):
+    # no member is the paper's single typical throw: the single map scored on a member's rows gave
+    # numbers (R off by 0.2 m) that meant nothing, without a word
+    assert main(["dataset", "--member", "far_c0", "--design", "factorial", "--q", "2", "--out", "lib.csv"]) == 0
+    assert main(["fit", "--task", "throw", "--data", "train.csv", "--out", "task_model"]) == 0
+    capsys.readouterr()
+    for model in ("model", "task_model"):  # the throw's own map and its map as a core task
+        err = refused(["evaluate", "--model", model, "--data", "lib.csv"], cwd, capsys)
+        assert err == (f"dmpmanifold evaluate: error: --data lib.csv is library data (column 'member' names members "
+                       f"far_c0) and --model {model} is not a library member's map: each member is a typical motion "
+                       "of its own, and its rows test its own map only; evaluate --model LIBRARY/members/NAME on these "
+                       f"data (scored on the rows of member NAME), or {model} on single-throw data (dmpmanifold "
+                       "dataset --member single)"), err
+
+
+# ----------------------------------------------------------------------------- fit's training rows
+
+def test_fit_refuses_training_rows_that_span_no_region(cwd, capsys):
+    # 10 copies of one throw: the map "fitted" and missed R by half a metre on real targets
+    lines = (cwd / "train.csv").read_text().splitlines()
+    (cwd / "same.csv").write_text("\n".join(lines[:2] + [lines[7]] * 10) + "\n")
+    r_m = pd.read_csv(cwd / "same.csv", comment="#")["r_m"].iloc[0]
+    tail = (f"input column r_m has the same value {r_m:g} in every row: the inputs span no region, so the map would "
+            "support no target (its support is the hull of the training inputs); use training data that vary r_m")
+    for argv, source in ((["fit", "--data", "same.csv", "--out", "m"], "table"),
+                         (["fit", "--method", "linear", "--data", "same.csv", "--out", "m"], "table"),
+                         (["fit", "--task", "throw", "--data", "same.csv", "--out", "m"], "same.csv")):
+        err = refused(argv, cwd, capsys)
+        assert err.endswith(f"dmpmanifold fit: error: {source}: {tail}"), err
+
+
+# ----------------------------------------------------------------------------- dataset's design arguments
+
+@pytest.mark.parametrize("member", ["single", "far_c0", "all"])
+@pytest.mark.parametrize("args, unused", [
+    (["--design", "factorial", "--q", "2", "--seed", "7"], "design 'factorial' does not use seed: it takes q"),
+    (["--design", "factorial", "--q", "2", "--n", "5"], "design 'factorial' does not use n: it takes q"),
+    (["--design", "uniform", "--n", "5", "--seed", "1", "--q", "3"], "design 'uniform' does not use q: it takes n, seed"),
+], ids=["factorial-seed", "factorial-n", "uniform-q"])
+def test_dataset_refuses_an_argument_the_design_does_not_use(cwd, capsys, member, args, unused):
+    # the library's designs (--member) as the single throw's: a seed the factorial ignores would be
+    # taken for the draw of the data
+    err = refused(["dataset", "--member", member, *args, "--out", "x.csv"], cwd, capsys)
+    assert err == f"dmpmanifold dataset: error: {unused}", err

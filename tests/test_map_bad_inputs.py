@@ -280,3 +280,35 @@ def test_fit_refuses_endpoints_outside_the_verified_meta_box():
     with pytest.raises(ValidationError, match=r"column beta_deg = 100 at row 5 is outside its bounds \[-45, 45\], the meta box"):
         dm.TaskMetaMap("kernel").fit(bad)
     dm.TaskMetaMap("kernel").fit(train)  # the box's own edges are inside
+
+
+# ------------------------------------------------------------------ training inputs that span no region
+def test_fit_refuses_inputs_that_span_no_region(data):
+    # 10 copies of one throw used to fit a "map" whose R was off by half a metre on real data;
+    # its support (the hull of the training inputs) is one point: no target is inside it
+    train, _ = data
+    same = pd.concat([train.iloc[[4]]] * 10, ignore_index=True)
+    with pytest.raises(ValidationError, match=r"^table: input column r_m has the same value [\d.]+ in every row: "
+                                              r"the inputs span no region, .*; use training data that vary r_m$"):
+        TaskMetaMap("kernel").fit(same)
+    # one height only: a column with zero spread, named
+    flat_h = train[train["h_m"] == train["h_m"].min()]
+    with pytest.raises(ValidationError, match="input column h_m has the same value 0.4 in every row"):
+        TaskMetaMap("kernel").fit(flat_h)
+    TaskMetaMap("kernel", inputs=("r_m", "alpha_deg")).fit(flat_h)  # without h as an input it is a map
+
+
+def test_task_map_fit_refuses_task_parameters_that_span_no_region(task_map):
+    _, table = task_map
+    same = pd.concat([table.iloc[[3]]] * 10, ignore_index=True)  # enough rows (6), one point
+    with pytest.raises(ValidationError, match=r"^data: input column d_m has the same value [\d.]+ in every row"):
+        TaskMap(_Line(), "linear").fit(same)
+    # every row on one line of (d_m, e_m): each column varies, the rows span no area
+    line = table.assign(e_m=0.5 * table["d_m"] + 0.5)
+    with pytest.raises(ValidationError, match=r"^lined.csv: the rows' inputs \(d_m, e_m\) all lie in one line: they "
+                                              r"span no region of the 2 inputs, .*\(at least 3\)$"):
+        TaskMap(_Line(), "linear").fit(line, source="lined.csv")
+    # a library member's map names the member
+    lib = dm.core.TaskLibrary({"a": _Line(), "b": _Line()}, estimator="linear")
+    with pytest.raises(ValidationError, match="^member 'b': input column d_m has the same value"):
+        lib.fit({"a": table, "b": same})

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size
+from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size, refuse_unused_design_args
 from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
@@ -107,6 +107,9 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
                               f"not --flight {args.flight}")
     if args.design not in MEMBER_DESIGNS:
         raise ValidationError(f"--member takes --design {' or '.join(MEMBER_DESIGNS)}, not {args.design}")
+    # as make_design refuses them for the single throw: an ignored --seed (or --n, --q) would be
+    # recorded as if it had drawn the data
+    refuse_unused_design_args(args.design, q=args.q, n=args.n, seed=args.seed)
     if args.design == "factorial" and args.q is None:
         raise ValidationError("--design factorial needs --q (values per axis)")
     if args.design == "uniform" and args.n is None:

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -36,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
         return _run_task(args)
     model = TaskMetaMap.load(args.model)
     table, meta = read_table(args.data, required=tuple(model.inputs) + tuple(model.outputs), positive=POSITIVE_COLUMNS)
+    _refuse_library_data(args, table, "single-throw data (dmpmanifold dataset --member single)")
     report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
     if not args.no_rethrow:
         flight = args.flight or meta.get("flight")
@@ -78,6 +83,26 @@ def _check_model_folder(model: str) -> None:
                               "it is scored on the rows of that member)")
 
 
+def _refuse_library_data(args: argparse.Namespace, table: pd.DataFrame, own_data: str) -> None:
+    """Refuse library data (a ``member`` column) for a map that is no library member's.
+
+    Each member is a typical motion of its own (its own path, meta box and frame; none is the
+    paper's single typical throw), so its rows test its own map only: scored by another map
+    they give numbers that mean nothing (a single-throw map on a library's rows: R off by
+    0.25 m, beta by 31 deg), and mixed members cannot be sorted out. A member's map
+    (``--model LIBRARY/members/NAME``) is scored on its own rows (:func:`_run_task`).
+    """
+    from ..core.library import MEMBER_COLUMN, MEMBERS_FOLDER
+
+    if MEMBER_COLUMN not in table.columns:
+        return
+    found = ", ".join(dict.fromkeys(table[MEMBER_COLUMN].astype(str)))
+    raise ValidationError(f"--data {args.data} is library data (column {MEMBER_COLUMN!r} names members {found}) and "
+                          f"--model {args.model} is not a library member's map: each member is a typical motion of "
+                          f"its own, and its rows test its own map only; evaluate --model LIBRARY/{MEMBERS_FOLDER}/NAME "
+                          f"on these data (scored on the rows of member NAME), or {args.model} on {own_data}")
+
+
 def _run_task(args: argparse.Namespace) -> int:
     """Errors of a task model (``fit --task``) in the task's units; task errors if it has a forward model."""
     from ..core.evaluation import evaluate_task_map
@@ -90,8 +115,12 @@ def _run_task(args: argparse.Namespace) -> int:
     model = TaskMap.load(args.model)
     table, _ = read_table(args.data, required=())
     member = model.info_.get("member")  # a library member's map (`fit` on library data)
-    if not isinstance(member, str) or MEMBER_COLUMN not in table.columns:
+    if MEMBER_COLUMN not in table.columns:
         member = None
+    elif not isinstance(member, str):
+        own = ("single-throw data (dmpmanifold dataset --member single)" if model.task.name == "throw"
+               else f"data of its task {model.task.name!r}")
+        _refuse_library_data(args, table, own)
     else:  # library data: this member's rows (the others are other throws, outside its box)
         rows = table[MEMBER_COLUMN].astype(str) == member
         if not rows.any():

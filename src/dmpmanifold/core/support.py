@@ -2,11 +2,70 @@
 
 from __future__ import annotations
 
+import math
+from typing import Sequence
+
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from ..errors import ValidationError
+
 #: the convex-hull test's allowance for the round-off of a facet's a . z + b (standardised units)
 _HULL_ROUNDOFF = 1e-9
+#: least spread (RMS, in units of each input's training range) of training inputs across their
+#: thinnest direction: thinner, their hull is flat to within the range test's slack (1e-6)
+MIN_REGION_THICKNESS: float = 1e-6
+
+
+def _hyperplane(d: int) -> str:
+    return {1: "point", 2: "line", 3: "plane"}.get(d, f"{d - 1}-dimensional hyperplane")
+
+
+def check_spans_region(X: np.ndarray, names: Sequence[str], source: str = "table") -> None:
+    """Refuse training inputs that span no region of the input space.
+
+    A map supports the targets inside the range and hull of its training inputs
+    (:class:`TrainingSupport`); inputs that do not span a region (a column with one value,
+    e.g. the same row repeated, or every row in one plane) support no target, and a map
+    fitted on them predicts far off everywhere (10 identical throws: R off by about half a
+    metre on real targets). Both :class:`~dmpmanifold.tasks.throw.map.TaskMetaMap` and
+    :class:`~dmpmanifold.core.task_map.TaskMap` call this at ``fit``.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, d)
+        Finite training inputs (table units).
+    names : sequence of str, length d
+        Their column names, for the message.
+    source : str
+        Named in the message (a file or table).
+
+    Raises
+    ------
+    ValidationError
+        A column with the same value in every row (named, with the value), or rows that lie
+        in one hyperplane of the inputs (thinner than :data:`MIN_REGION_THICKNESS`).
+    """
+    X = np.asarray(X, dtype=np.float64)
+    d = X.shape[1]
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    why = "so the map would support no target (its support is the hull of the training inputs)"
+    same = np.flatnonzero(hi == lo)
+    if same.size:
+        name = names[int(same[0])]
+        raise ValidationError(f"{source}: input column {name} has the same value {lo[same[0]]:g} in every row: the "
+                              f"inputs span no region, {why}; use training data that vary {name}")
+    z = (X - lo) / (hi - lo)  # (n, d), each column spanning [0, 1]
+    z -= z.mean(axis=0)
+    # the spread across the thinnest direction, from the d x d covariance: one pass over the
+    # rows (an SVD of all n rows costs 20x more on 10^6 of them), and its round-off (~1e-8
+    # here) is far below the threshold
+    thinnest = math.sqrt(max(float(np.linalg.eigvalsh(z.T @ z / len(z))[0]), 0.0))
+    if thinnest <= MIN_REGION_THICKNESS:
+        plane = _hyperplane(d)
+        raise ValidationError(f"{source}: the rows' inputs ({', '.join(names)}) all lie in one {plane}: they span "
+                              f"no region of the {d} inputs, {why}; a map of {d} inputs needs rows that do not all "
+                              f"lie in one {plane} (at least {d + 1})")
 
 
 class TrainingSupport:

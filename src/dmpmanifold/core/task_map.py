@@ -24,6 +24,7 @@ from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
 from ..estimators.methods import METHODS, estimator_for
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, json_record, load_bundle, save_bundle
 from .file_task import FileTask
+from .support import check_spans_region
 from .task import Task, get_task
 
 __all__ = ["TaskMap", "KIND", "is_task_model"]
@@ -108,7 +109,9 @@ class TaskMap:
         ------
         ValidationError
             A missing column, booleans, NaN, a value out of its declared bounds, too few rows,
-            or an ``info`` a model file cannot hold (the message names the entry).
+            task parameters that span no region (a column with one value, or every row in
+            one plane: :func:`~dmpmanifold.core.support.check_spans_region`), or an ``info``
+            a model file cannot hold (the message names the entry).
         """
         if info is not None and not isinstance(info, Mapping):
             raise ValidationError(f"info must be a mapping or None, got {type(info).__name__}")
@@ -122,6 +125,9 @@ class TaskMap:
         if len(X) < 2 * (X.shape[1] + 1):
             raise ValidationError(f"{source}: {len(X)} rows are too few to learn a map of {X.shape[1]} inputs "
                                   f"(need at least {2 * (X.shape[1] + 1)})")
+        # rows can be many and still one point (the same trial repeated): the support adapt
+        # plans in must be a region
+        check_spans_region(X, self.task.task_space.names, source)
         est = self._make_estimator()
         est.fit(X, Y)
         self.estimator_ = est

@@ -103,6 +103,32 @@ def robot_test(seed: int = ROBOT_TEST_SEED, n: int = 12) -> Meta:
     return uniform(n, seed, ROBOT_BOX)
 
 
+#: the arguments each design draws with (any other is refused, not ignored)
+DESIGN_ARGS: dict[str, tuple[str, ...]] = {"factorial": ("q",), "uniform": ("n", "seed"), "robot": (),
+                                           "robot_test": ("seed",)}
+
+
+def refuse_unused_design_args(design: str, *, q: int | None = None, n: int | None = None,
+                              seed: int | None = None) -> None:
+    """Refuse an argument (not None) that ``design`` does not use: ignored, it would be recorded
+    in the data file's metadata as if it had drawn the data (a seed that drew nothing).
+
+    The one check of the single throw's :func:`make_design` and of ``dataset --member`` (the
+    library's designs: their functions default ``q`` and ``seed``, so only the command line
+    knows what was given). An unknown design passes: its dispatch names it.
+
+    Raises
+    ------
+    ValidationError
+        ``design '<name>' does not use <args>: it takes <its args>``.
+    """
+    takes = DESIGN_ARGS.get(design, ("q", "n", "seed"))
+    unused = [k for k, v in (("q", q), ("n", n), ("seed", seed)) if v is not None and k not in takes]
+    if unused:
+        uses = ", ".join(takes) or "nothing (it is fixed)"
+        raise ValidationError(f"design {design!r} does not use {', '.join(unused)}: it takes {uses}")
+
+
 def make_design(
     design: str,
     *,
@@ -114,14 +140,9 @@ def make_design(
     """Dispatch by name: ``factorial`` needs ``q``; ``uniform`` needs ``n`` and ``seed``;
     ``robot`` takes nothing; ``robot_test`` an optional ``seed`` (default 12).
 
-    An argument the design does not use is refused rather than ignored: a data file would
-    otherwise record a seed that drew nothing.
+    An argument the design does not use is refused (:func:`refuse_unused_design_args`).
     """
-    takes = {"factorial": ("q",), "uniform": ("n", "seed"), "robot": (), "robot_test": ("seed",)}
-    unused = [k for k, v in (("q", q), ("n", n), ("seed", seed)) if v is not None and k not in takes.get(design, ("q", "n", "seed"))]
-    if unused:
-        uses = ", ".join(takes[design]) or "nothing (it is fixed)"
-        raise ValidationError(f"design {design!r} does not use {', '.join(unused)}: it takes {uses}")
+    refuse_unused_design_args(design, q=q, n=n, seed=seed)
     if design == "factorial":
         if q is None:
             raise ValidationError("design 'factorial' needs q (values per axis)")

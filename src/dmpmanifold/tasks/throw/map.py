@@ -24,6 +24,7 @@ from sklearn.exceptions import NotFittedError
 
 from ..._validation import ModelFields, model_array
 from ...core.spaces import ParameterSpace
+from ...core.support import check_spans_region
 from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
 from ...persistence import json_record, load_bundle, save_bundle
@@ -152,8 +153,10 @@ class TaskMetaMap:
         Raises
         ------
         ValidationError
-            A missing, non-numeric, non-finite or implausible column, or an ``info`` that a
-            model file cannot hold (the message names the entry).
+            A missing, non-numeric, non-finite or implausible column, input rows that span
+            no region (:func:`~dmpmanifold.core.support.check_spans_region`: a column with
+            one value, or every row in one plane), or an ``info`` that a model file cannot
+            hold (the message names the entry).
         """
         if not isinstance(table, pd.DataFrame):
             raise ValidationError(
@@ -172,6 +175,7 @@ class TaskMetaMap:
         _check_in_meta_box(table, self.inputs + self.outputs)
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
+        check_spans_region(X, self.inputs)  # the support adapt plans in must be a region
         self.estimator.fit(X, y)
         # kept so that a run-time adapter can tell a target inside the data's hull from one
         # inside its bounding box only
