@@ -179,6 +179,30 @@ def test_targets_outside_the_learned_region_are_refused_with_the_nearest(adapter
     assert err.target["r_m"] == pytest.approx(target[0])
 
 
+def test_a_target_just_outside_the_range_reads_apart_from_the_bound(adapter):
+    """The reason shows the value and the bound it broke with the digits that tell them apart
+    (4 significant digits once printed both as 0.6163); a clear miss keeps the short form."""
+    sup = adapter.support
+    lo, span = float(sup.low[0]), float(sup.high[0] - sup.low[0])
+    r = lo - 2 * sup.slack * span  # outside the range test, but equal to the bound in 4 digits
+    assert f"{r:.4g}" == f"{lo:.4g}"
+    alpha, h = np.deg2rad(float(sup.low[1] + sup.high[1]) / 2), float(sup.low[2] + sup.high[2]) / 2
+    with pytest.raises(OutOfManifoldError) as info:
+        adapter.plan(r, alpha, h)
+    reason = info.value.reason
+    shown = reason.split("r_m ", 1)[1].split(";")[0]
+    value, bounds = shown.split(" outside ")
+    low_text, high_text = bounds.strip("[]").split(", ")
+    assert value != low_text  # the bug: "r_m 0.6163 outside [0.6163, 1.601]"
+    # the fewest digits that differ (>= 4): close to the numbers, and ordered as they are
+    assert float(value) == pytest.approx(r, rel=1e-5) and float(low_text) == pytest.approx(lo, rel=1e-5)
+    assert float(value) < float(low_text) <= lo  # as printed, the value is visibly below the bound
+    assert len(value.replace(".", "").lstrip("0")) > 4  # it took more than the usual 4 digits
+    with pytest.raises(OutOfManifoldError) as info:
+        adapter.plan(3.0, alpha, h)
+    assert f"r_m 3 outside [{lo:.4g}, {float(sup.high[0]):.4g}]" in info.value.reason  # far off: 4 digits, as before
+
+
 def test_the_nearest_supported_target_of_a_refusal_plans(adapter):
     """A refusal's suggestion is a target the adapter accepts (a training target on the edge of
     the data can itself be refused: its endpoint a little outside the box, or a miss)."""

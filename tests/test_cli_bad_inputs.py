@@ -111,6 +111,10 @@ def test_path_is_a_folder_or_a_foreign_file(cwd, capsys, argv, ext):
         refused(argv + ["notes.txt"], cwd, capsys)
     if argv[0] == "fit":  # and a folder of the user's own files is never replaced
         refused(argv + ["adir"], cwd, capsys, match="not a dmpmanifold model folder")
+    if argv[0] in ("analyze", "reproduce"):  # nor written into
+        kind = "an analysis folder" if argv[0] == "analyze" else "a report folder"
+        refused(argv + ["adir"], cwd, capsys, match=f"--out adir is not {kind}")
+        refused(argv + ["."], cwd, capsys, match=f"--out . is not {kind}")
     assert (cwd / "notes.txt").read_text() == "mine" and (cwd / "adir" / "mine.txt").read_text() == "mine"
 
 

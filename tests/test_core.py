@@ -28,6 +28,7 @@ from dmpmanifold.core import (
     get_task,
     register_task,
 )
+from dmpmanifold._validation import distinct_numbers
 from dmpmanifold.core import task as task_module
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
 
@@ -182,6 +183,42 @@ def test_toy_task_plan_refine_and_refusal(flick_map):
     assert any(np.allclose(list(info.value.nearest.values()), row) for row in X)
     with pytest.raises(ValidationError, match="missing parameter"):
         adapter.plan(d_m=1.4)
+
+
+def test_a_target_just_outside_the_learned_range_reads_apart_from_the_bound(flick_map):
+    adapter = TaskAdapter(flick_map)
+    sup = adapter.support
+    hi, span = float(sup.high[0]), float(sup.high[0] - sup.low[0])
+    d = hi + 3 * sup.slack * span  # refused, yet equal to the bound in :g's 6 digits
+    assert f"{d:g}" == f"{hi:g}"
+    with pytest.raises(OutOfManifoldError) as info:
+        adapter.plan(d_m=d, phi_deg=float(sup.low[1] + sup.high[1]) / 2)
+    v, lo_t, hi_t = distinct_numbers(d, sup.low[0], hi)
+    assert info.value.reason == f"d_m = {v} is outside the learned range [{lo_t}, {hi_t}]"
+    assert v != hi_t and float(v) > float(hi_t)
+
+
+def test_distinct_numbers_adds_digits_only_where_values_would_read_alike():
+    # far apart: the requested precision, as :g or :.4g would print them
+    assert distinct_numbers(2.0, 0.9, 1.8) == ("2", "0.9", "1.8")
+    assert distinct_numbers(3.0, 0.61630315, 1.60057716, digits=4) == ("3", "0.6163", "1.601")
+    # just outside: the fewest digits at which the value and its bound differ
+    assert distinct_numbers(0.70360001, 0.7036, 0.9, digits=4) == ("0.70360001", "0.7036", "0.9")
+    assert distinct_numbers(1.8 + 2e-9, 0.9, 1.8) == ("1.800000002", "0.9", "1.8")
+    # equal values may read alike (a degenerate range), any two doubles that differ never do
+    assert distinct_numbers(0.9, 0.9, 0.9) == ("0.9", "0.9", "0.9")
+    a = 0.1 + 0.2
+    texts = distinct_numbers(a, 0.3, digits=4)
+    assert texts[0] != texts[1] and float(texts[0]) == a and float(texts[1]) == 0.3
+    assert distinct_numbers(float("nan"), float("nan"), 1.0) == ("nan", "nan", "1")
+
+
+def test_space_check_shows_a_value_just_outside_its_bounds_apart_from_them():
+    space = ParameterSpace({"d_m": [0.9, 1.8], "phi_deg": [10, 45]})
+    table = pd.DataFrame({"d_m": [1.0, 1.8 + 1e-7], "phi_deg": [20.0, 20.0]})
+    with pytest.raises(ValidationError) as info:
+        space.check(table, "t.csv", bounds=True)
+    assert str(info.value) == "t.csv: column d_m = 1.8000001 at row 1 is outside its bounds [0.9, 1.8]"
 
 
 def test_toy_task_infeasible_motion_is_refused():

@@ -250,8 +250,25 @@ def test_detect_ball_validates_input(camera: PinholeCamera) -> None:
         detect_ball(image, green_band=(100, 2))
     with pytest.raises(ValidationError, match="min_area_px"):
         detect_ball(image, min_area_px=50, max_area_px=10)
-    # the paper's upper red bound of 300 means "no upper bound" on 8-bit data
-    assert detect_ball(image, red_band=(150, 300)).pixel == detect_ball(image).pixel
+    # the full 8-bit range is a band; the paper's red bound of 300 is written 255
+    assert detect_ball(image, red_band=(150, 255)).pixel == detect_ball(image).pixel
+    assert detect.check_band((0, 255), "green_band") == (0, 255) and detect.check_band([7, 7], "red_band") == (7, 7)
+
+
+@pytest.mark.parametrize("band,why", [
+    ((0, 300), "high 300 is outside 0 .. 255 (for no upper bound give 255)"),
+    ((150, 256), "high 256 is outside 0 .. 255 (for no upper bound give 255)"),
+    ((-1, 100), "low -1 is outside 0 .. 255"),
+    ((100, 2), "low 100 > high 2"),
+    ((300, 200), "low 300 is outside 0 .. 255; low 300 > high 200"),
+])
+@pytest.mark.parametrize("name", ["green_band", "red_band"])
+def test_a_band_outside_the_images_values_is_refused(camera: PinholeCamera, band, why, name) -> None:
+    image = render_synthetic((1.0, 0.0), camera).image
+    with pytest.raises(ValidationError) as exc:
+        detect_ball(image, **{name: band})
+    assert str(exc.value) == (f"{name} must be (low, high) with 0 <= low <= high <= 255, the values of a uint8 image, "
+                              f"got {band}: {why}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -562,6 +579,25 @@ def test_cli_errors(tmp_path, capsys, cli_main, camera: PinholeCamera, marks_csv
                    "recalibrate with --camera-position-m or --camera-matrix-px, or pass --no-parallax")
     assert cli_main(["detect-landing", str(one), "--calibration", str(nocam), "--no-parallax", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["landing"]["parallax_corrected"] is False
+
+
+def test_cli_refuses_a_band_outside_0_255_by_its_flag(tmp_path, capsys, cli_main, camera: PinholeCamera, marks_csv,
+                                                     monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    _png(tmp_path, "one.png", render_synthetic((1.2, 0.1), camera).image)
+    _assert_exit_2(cli_main, capsys, ["detect-landing", "one.png", "--green-band", "0", "300"],
+                   "--green-band must be (low, high) with 0 <= low <= high <= 255, the values of a uint8 image, "
+                   "got (0, 300): high 300 is outside 0 .. 255 (for no upper bound give 255)")
+    _assert_exit_2(cli_main, capsys, ["detect-landing", "one.png", "--red-band", "200", "150"],
+                   "--red-band must be (low, high) with 0 <= low <= high <= 255, the values of a uint8 image, "
+                   "got (200, 150): low 200 > high 150")
+    # refused before the calibration is fitted or written
+    cal = "cal.json"
+    _assert_exit_2(cli_main, capsys, ["detect-landing", "one.png", "--calibrate", "marks.csv", "--out", cal,
+                                      "--no-parallax", "--red-band", "150", "300"], "--red-band")
+    assert not (tmp_path / cal).exists()
+    assert cli_main(["detect-landing", "one.png", "--green-band", "0", "100", "--red-band", "150", "255", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["pixel"]
 
 
 def test_cli_calibrate_with_an_image_writes_the_calibration_only_if_all_worked(tmp_path, capsys, cli_main,

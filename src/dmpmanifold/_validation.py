@@ -194,6 +194,36 @@ def check_size(n: int, limit: int, what: str, hint: str = "") -> None:
         raise ValidationError(f"{what}: {n:,} asked, the limit is {limit:,}" + (f" ({hint})" if hint else ""))
 
 
+def distinct_numbers(*values: float, digits: int = 6) -> tuple[str, ...]:
+    """``values`` as ``%g`` text with one number of significant digits, the fewest from ``digits``
+    up to 17 at which every two values that differ read differently.
+
+    For a message that sets a value beside the bounds it broke: with a fixed precision a value
+    just outside reads like the bound (``r_m 0.7036 outside [0.7036, 0.7036]``); here it gets
+    the digits that show the difference (``r_m 0.70360001 outside [0.7036, 0.7036001]``), and
+    values far apart keep the short form (``digits``: 6 is ``:g``). 17 digits tell any two
+    doubles apart.
+
+    Examples
+    --------
+    >>> distinct_numbers(0.70360001, 0.7036, 0.7036001, digits=4)
+    ('0.70360001', '0.7036', '0.7036001')
+    >>> distinct_numbers(1.5, 0.0, 1.0)
+    ('1.5', '0', '1')
+    """
+    xs = [float(v) for v in values]
+
+    def same(a: float, b: float) -> bool:
+        return a == b or (math.isnan(a) and math.isnan(b))
+
+    pairs = [(i, j) for i in range(len(xs)) for j in range(i + 1, len(xs)) if not same(xs[i], xs[j])]
+    for d in range(max(1, int(digits)), 17):
+        texts = [f"{x:.{d}g}" for x in xs]
+        if all(texts[i] != texts[j] for i, j in pairs):
+            return tuple(texts)
+    return tuple(f"{x:.17g}" for x in xs)
+
+
 # --------------------------------------------------------------------------------------------
 # fast paths of the checks above (same errors: any doubt falls back to the full check)
 # --------------------------------------------------------------------------------------------

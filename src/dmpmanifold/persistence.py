@@ -22,6 +22,9 @@ Writing never destroys a user's files and never leaves half a model:
   old model aside, then the new one in (a crash between the two renames leaves the old
   model at the hidden aside name).
 - :func:`atomic_write_bytes` writes a temporary file and renames it over the target.
+- :func:`check_output_folder` with ``ours`` lets a command write its files into an existing
+  folder only if it is empty or carries the mark of its kind (an analysis's ``summary.json``,
+  a study report's mark), never into a folder of the user's own files.
 - Everything written honours the process umask (``mkstemp``/``mkdtemp`` would give
   0600/0700, unreadable to a robot controller or web server running as another user).
 
@@ -47,7 +50,7 @@ import tempfile
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
@@ -219,15 +222,69 @@ def check_output_file(path: str | os.PathLike, what: str = "output", suffixes: I
     return target
 
 
-def check_output_folder(path: str | os.PathLike, what: str = "output folder") -> Path:
-    """Refuse an output-folder path that is a file or whose parent cannot hold a folder."""
+def check_output_folder(
+    path: str | os.PathLike,
+    what: str = "output folder",
+    *,
+    ours: Callable[[Path], bool] | None = None,
+    kind: str = "",
+) -> Path:
+    """Refuse an output-folder path that is a file or whose parent cannot hold a folder.
+
+    With ``ours``, an existing folder is also refused unless it is empty or ``ours(folder)``
+    says dmpmanifold wrote it (the mark a kind of output folder carries). A command writes
+    its own files into such a folder beside whatever is there, so without this a user's
+    folder (``--out ~``, or a ``report`` folder of their own notes) would be mixed with
+    outputs and its same-named files (``report.md``, ``summary.json``) replaced.
+
+    Parameters
+    ----------
+    ours : callable, optional
+        ``ours(folder) -> bool``: whether the existing, non-empty ``folder`` is one
+        dmpmanifold wrote.
+    kind : str
+        What such a folder is and what marks it, for the message, e.g. ``"an analysis folder
+        (one holds the summary.json analyze writes)"``.
+
+    Raises
+    ------
+    ValidationError
+        Naming the folder, what it is not, its first entries (the files in the way) and
+        what to do.
+    """
     target = Path(path)
     if target.exists() and not target.is_dir():
         raise ValidationError(f"{what} {target} exists and is not a folder")
     _check_parent(target, what)
     if target.is_dir() and not os.access(target, os.W_OK):
         raise ValidationError(f"{what} {target} is not writable")
+    if ours is not None and target.is_dir():
+        try:
+            names = sorted(os.listdir(target))
+        except OSError as exc:
+            raise ValidationError(f"{what} {target} cannot be listed ({exc.strerror})") from None
+        if names and not ours(target):
+            shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+            raise ValidationError(
+                f"{what} {target} is not {kind} and holds other files ({shown}), so nothing is written into it: "
+                "give a new or empty folder, or move those files out"
+            )
     return target
+
+
+def read_small_json(path: str | os.PathLike, limit: int = 2**20) -> Any:
+    """The JSON value in the regular file ``path`` of at most ``limit`` bytes, else None.
+
+    For recognising a record dmpmanifold wrote (a folder's mark, a cache entry): a missing,
+    oversized, undecodable or malformed file is simply not one, never an error.
+    """
+    p = Path(path)
+    try:
+        if not p.is_file() or p.stat().st_size > limit:
+            return None
+        return json.loads(p.read_bytes().decode("utf-8"))
+    except (ValueError, UnicodeDecodeError, RecursionError, OSError):
+        return None
 
 
 def _check_parent(target: Path, what: str) -> None:

@@ -11,13 +11,35 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ValidationError
-from ..persistence import atomic_write_text, check_output_folder, make_parents, make_temp_folder, remove_created
-from .manifold import ManifoldAnalysis
+from ..persistence import (atomic_write_text, check_output_folder, make_parents, make_temp_folder, read_small_json,
+                           remove_created)
+from .manifold import SUMMARY_FORMAT, ManifoldAnalysis
 
-__all__ = ["POINTS_CSV", "SUMMARY_JSON", "save_analysis"]
+__all__ = ["POINTS_CSV", "SUMMARY_JSON", "check_analysis_folder", "is_analysis_folder", "save_analysis"]
 
 SUMMARY_JSON = "summary.json"
 POINTS_CSV = "embedding.csv"
+
+
+def is_analysis_folder(folder: str | os.PathLike) -> bool:
+    """Whether ``folder`` holds the ``summary.json`` of an analysis (what marks one dmpmanifold wrote).
+
+    :func:`save_analysis` moves ``summary.json`` in first (or the whole folder at once), so
+    any folder it wrote into carries it.
+    """
+    record = read_small_json(Path(folder) / SUMMARY_JSON, limit=64 * 2**20)
+    return isinstance(record, dict) and record.get("format") == SUMMARY_FORMAT
+
+
+def check_analysis_folder(path: str | os.PathLike, what: str = "analysis folder") -> Path:
+    """Refuse, before any work, a folder :func:`save_analysis` must not write into.
+
+    Accepted: a new path, an empty folder, or an analysis folder written before
+    (:func:`is_analysis_folder`; its files are replaced). Anything else -- a folder of the
+    user's own files -- is refused, naming it and its files.
+    """
+    return check_output_folder(path, what, ours=is_analysis_folder,
+                               kind=f"an analysis folder (one holds the {SUMMARY_JSON} analyze writes)")
 
 
 def save_analysis(
@@ -29,6 +51,7 @@ def save_analysis(
 ) -> dict[str, Path]:
     """Write ``summary.json``, ``embedding.csv`` (per-row coordinates) and the three figures.
 
+    ``out_dir`` must be new, empty or an analysis folder (:func:`check_analysis_folder`).
     Nothing is created until every argument is checked, and the files are written into a
     temporary folder beside ``out_dir`` first: a new ``out_dir`` appears complete (one
     rename) or not at all; into an existing ``out_dir`` each file is moved complete, and a
@@ -44,7 +67,7 @@ def save_analysis(
 
     if color_by is not None and color_by not in result.columns:
         raise ValidationError(f"color_by {color_by!r} is not one of the analysed columns {list(result.columns)}")
-    out = check_output_folder(out_dir, "analysis folder")
+    out = check_analysis_folder(out_dir)
     made = make_parents(out.parent)
     tmp = None
     try:
@@ -57,6 +80,8 @@ def save_analysis(
         atomic_write_text(paths["points"], _points_frame(result).to_csv(index=False, float_format="%.10g"))
         atomic_write_text(paths["summary"], json.dumps(record, indent=2, allow_nan=False) + "\n")
         if out.is_dir():
+            # summary.json first: it marks the folder as an analysis (is_analysis_folder), so one
+            # interrupted between two moves is still recognised as ours
             for p in paths.values():
                 os.replace(p, out / p.name)
             tmp.rmdir()

@@ -7,9 +7,8 @@ import sys
 from pathlib import Path
 
 from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data
-from ..analysis.output import save_analysis
+from ..analysis.output import check_analysis_folder, save_analysis
 from ..errors import ValidationError
-from ..persistence import check_output_folder
 from ..tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS, POSITIVE_COLUMNS
 from .fit import resolve_task
 
@@ -28,7 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--task", help="a task file (TOML) or a registered task's name (throw, strike): analyse its "
                    "meta and task parameters (outputs = meta, inputs = task; see docs/your_own_task.md)")
     p.add_argument("--data", required=True, type=Path, help="CSV (# comments allowed) or Parquet file")
-    p.add_argument("--out", required=True, type=Path, help="folder for summary.json, embedding.csv and figures")
+    p.add_argument("--out", required=True, type=Path, help="folder for summary.json, embedding.csv and figures: new, empty or "
+                   "one analyze wrote")
     p.add_argument("--columns", help="comma-separated columns (default: R_m,beta_deg,h_m,r_m,alpha_deg present, else all numeric)")
     p.add_argument("--outputs", help="comma-separated outputs of the regressions (default: R_m,beta_deg present)")
     p.add_argument("--inputs", help="comma-separated inputs of the regressions (default: r_m,alpha_deg,h_m present)")
@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         args.outputs = args.outputs or ",".join(task.meta_space.names)
         args.inputs = args.inputs or ",".join(task.task_space.names)
     # refuse a bad --out or --color-by before the analysis runs and before anything is created
-    check_output_folder(args.out, "--out")
+    check_analysis_folder(args.out, "--out")  # new, empty or an analysis folder: never a folder of the user's files
     if args.color_by is not None and columns is not None and args.color_by not in columns:
         raise ValidationError(f"--color-by {args.color_by!r} is not one of the analysed columns {columns}")
     table, meta = read_data(args.data, columns, positive=POSITIVE_COLUMNS if task is None else ())

@@ -34,9 +34,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--ball-radius-m", type=float, default=None, help="ball radius [m] (default 0.026)")
     det = p.add_argument_group("detector")
     det.add_argument("--green-band", type=int, nargs=2, metavar=("LO", "HI"), default=(2, 100),
-                     help="green values kept, inclusive (default 2 100)")
+                     help="green values kept, inclusive, within 0 .. 255 (default 2 100)")
     det.add_argument("--red-band", type=int, nargs=2, metavar=("LO", "HI"), default=(150, 255),
-                     help="red values kept, inclusive (default 150 255)")
+                     help="red values kept, inclusive, within 0 .. 255 (default 150 255)")
     det.add_argument("--dilate-px", type=int, default=2, help="radius of the elliptical dilation [px] (default 2)")
     det.add_argument("--min-area-px", type=float, default=20.0, help="smallest plausible ball blob [px] (default 20)")
     det.add_argument("--max-area-px", type=float, default=5000.0, help="largest plausible ball blob [px] (default 5000)")
@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.constants import BALL_RADIUS_M
     from ..tasks.throw.vision.calibration import Calibration
     from ..persistence import check_output_file
-    from ..tasks.throw.vision.detect import MAX_DILATE_PX, detect_ball, load_image
+    from ..tasks.throw.vision.detect import MAX_DILATE_PX, check_band, detect_ball, load_image
 
     if args.calibrate is None and args.image is None:
         raise ValidationError("give an IMAGE, or --calibrate POINTS.csv --out CAL.json")
@@ -72,6 +72,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.dilate_px > MAX_DILATE_PX or args.dilate_px < 0:
         raise ValidationError(f"--dilate-px must be in 0 .. {MAX_DILATE_PX}, got {args.dilate_px}")
+    # by their flags and before any work (a calibration is written only if the detection works);
+    # detect-landing reads 8-bit images (load_image), so a band lies within 0 .. 255
+    for flag, band in (("--green-band", args.green_band), ("--red-band", args.red_band)):
+        check_band(band, flag, np.uint8)
     calibration = None
     summary = None
     if args.calibrate is not None:

@@ -45,7 +45,8 @@ def _flights(text: str) -> tuple[str, ...]:
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run the paper's study end to end and write a report")
     p.add_argument("--task", help="the task to study: throw (the default) or a built-in task such as strike")
-    p.add_argument("--out", default="report", help="report folder (default: report)")
+    p.add_argument("--out", default="report", help="report folder: new, empty or one reproduce wrote, which it "
+                   "resumes in (default: report)")
     p.add_argument("--config", help="study settings (TOML); default: the shipped default.toml")
     p.add_argument("--quick", action="store_true", help="reduced grids and sets: a smoke run of every step (< 2 min)")
     p.add_argument("--flight", type=_flights, help="comma-separated flight models to study (default: ballistic,attenuated)")
@@ -133,14 +134,14 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
 
 def _run_task(args: argparse.Namespace) -> int:
     from ..errors import ValidationError
-    from ..persistence import check_output_folder
+    from ..study.report_folder import check_report_folder
     from ..study.task_study import TaskStudyConfig, run_task_study
 
     given = [flag for attr, flag in _THROW_ONLY if getattr(args, attr) is not None]
     if given:
         raise ValidationError(f"{', '.join(given)} only apply to the throw's study, not to --task {args.task}")
     check_jobs(args.jobs)
-    check_output_folder(args.out, "--out")
+    check_report_folder(args.out, "--out")  # before any work: new, empty or a report folder
     task, simulator, text, source = _resolve_task(args.task)
     cfg = TaskStudyConfig.from_toml(args.config) if args.config else TaskStudyConfig.from_toml_text(text, source)
     if args.quick:
@@ -170,12 +171,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_throw(args: argparse.Namespace) -> int:
-    from ..persistence import check_output_folder
+    from ..study.report_folder import check_report_folder
     from ..tasks.throw.study.config import StudyConfig
     from ..tasks.throw.study.run import run_study
 
     check_jobs(args.jobs)
-    check_output_folder(args.out, "--out")
+    check_report_folder(args.out, "--out")  # before any work: new, empty or a report folder
     cfg = StudyConfig.from_toml(args.config)
     if args.quick:
         cfg = cfg.with_quick()

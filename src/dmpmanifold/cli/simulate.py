@@ -19,6 +19,7 @@ import argparse
 
 import numpy as np
 
+from .._validation import distinct_numbers
 from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
@@ -141,7 +142,8 @@ def _run_member(args: argparse.Namespace) -> int:
     for flag, key, v in (("--R-m", "R_m", args.R_m), ("--beta-deg", "beta_deg", args.beta_deg), ("--h-m", "h_m", args.h_m)):
         lo, hi = box[key]
         if not np.isfinite(v) or not lo - 1e-9 <= v <= hi + 1e-9:
-            raise ValidationError(f"{flag} {v:g} is outside member {name!r}'s box {lo:g} .. {hi:g}")
+            shown, lo_t, hi_t = distinct_numbers(v, lo, hi)  # :g, or the digits that differ
+            raise ValidationError(f"{flag} {shown} is outside member {name!r}'s box {lo_t} .. {hi_t}")
     motion = task.motion([args.R_m], [meta_si[1]], [args.h_m])  # checks the box, as adapt's plans
     shot = task.throw(meta_si)
     rel, landing = shot["release"], shot["landing"]

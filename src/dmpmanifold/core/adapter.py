@@ -34,6 +34,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .._validation import distinct_numbers
 from .support import TrainingSupport
 from ..dmp import TDMP
 from ..dmp.orientation import OrientationDMP
@@ -212,8 +213,8 @@ class TaskAdapter:
         if not self.support.in_range(X)[0]:
             z = (x - self.support.low) / self.support.scale
             j = int(np.argmax(np.maximum(-z, z - 1)))
-            reason = (f"{space.names[j]} = {x[j]:g} is outside the learned range "
-                      f"[{self.support.low[j]:g}, {self.support.high[j]:g}]")
+            v, lo, hi = distinct_numbers(x[j], self.support.low[j], self.support.high[j])  # :g, or the digits that differ
+            reason = f"{space.names[j]} = {v} is outside the learned range [{lo}, {hi}]"
         elif not self.support.in_hull(X)[0]:
             reason = "the target is outside the convex hull of the training targets"
         if reason:

@@ -26,6 +26,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from .._validation import distinct_numbers
 from ..errors import ValidationError
 
 __all__ = ["UNITS", "Unit", "unit_of", "Parameter", "ParameterSpace"]
@@ -309,9 +310,8 @@ class ParameterSpace:
                 out_of = ~p.contains(v)
                 if out_of.any():
                     row = int(np.flatnonzero(out_of)[0])
-                    raise ValidationError(
-                        f"{source}: column {p.name} = {v[row]:g} at row {row} is outside its bounds [{p.low:g}, {p.high:g}]"
-                    )
+                    shown, lo, hi = distinct_numbers(v[row], p.low, p.high)  # :g, or the digits that differ
+                    raise ValidationError(f"{source}: column {p.name} = {shown} at row {row} is outside its bounds [{lo}, {hi}]")
             out[:, j] = v
         return out
 

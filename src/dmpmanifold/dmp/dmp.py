@@ -33,6 +33,7 @@ from .._validation import (
     as_float_array,
     as_float_array_fast,
     check_size,
+    distinct_numbers,
     model_array,
     nonnegative_float,
     positive_float,
@@ -531,7 +532,8 @@ class DMP(PrimitiveGains):
         w = self.weights_ if weights is None else self._check_weights(weights, batch=False)
         s = np.atleast_1d(as_float_array(s, "s", ndim=(0, 1)))
         if s.size and not (np.all(s >= 0.0) and np.all(s <= MAX_PHASE)):
-            raise ValidationError(f"s must lie in [0, {MAX_PHASE:g}] (a phase), got values in [{s.min():g}, {s.max():g}]")
+            top, lo, hi = distinct_numbers(MAX_PHASE, s.min(), s.max())  # :g, or the digits that differ
+            raise ValidationError(f"s must lie in [0, {top}] (a phase), got values in [{lo}, {hi}]")
         check_size(s.size * self._n_basis, MAX_OPERATOR_ENTRIES, "forcing features (MAX_OPERATOR_ENTRIES)")
         return forcing_features(s, self._centres, self._widths) @ w.T
 

@@ -14,14 +14,29 @@ overwrites it). Writes are atomic: a killed run leaves complete files or none.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Any
 
-from ..persistence import atomic_write_text
+from ..persistence import atomic_write_text, read_small_json
 
 CACHE_FORMAT = 1
 MAX_CACHE_FILE_BYTES: int = 64 * 2**20
 """Largest cache file read (64 MiB; a unit's record is kilobytes)."""
+
+
+def read_cache_record(path: str | os.PathLike) -> dict[str, Any] | None:
+    """The envelope in ``path`` if it is a cache record :meth:`StepCache.put` wrote, else None."""
+    record = read_small_json(path, limit=MAX_CACHE_FILE_BYTES)
+    if (
+        isinstance(record, dict)
+        and record.get("cache_format") == CACHE_FORMAT
+        and isinstance(record.get("name"), str)
+        and isinstance(record.get("key"), str)
+        and isinstance(record.get("value"), dict)
+    ):
+        return record
+    return None
 
 
 class StepCache:
@@ -48,21 +63,10 @@ class StepCache:
     def get(self, name: str, key: str) -> Any | None:
         """The cached result, or None for a miss (counted as a hit when found)."""
         p = self.path(name, key)
-        if self.fresh or not p.is_file():
+        if self.fresh:
             return None
-        try:
-            if p.stat().st_size > MAX_CACHE_FILE_BYTES:
-                return None
-            record = json.loads(p.read_bytes().decode("utf-8"))
-        except (ValueError, UnicodeDecodeError, RecursionError, OSError):
-            return None  # a foreign or damaged file: recompute it
-        if not (
-            isinstance(record, dict)
-            and record.get("cache_format") == CACHE_FORMAT
-            and record.get("name") == name
-            and record.get("key") == key
-            and isinstance(record.get("value"), dict)
-        ):
+        record = read_cache_record(p)  # None: a foreign or damaged file, recomputed
+        if record is None or record["name"] != name or record["key"] != key:
             return None
         self.hits += 1
         return record["value"]

@@ -57,6 +57,7 @@ from ..data.designs import make_meta_design
 from ..estimators.methods import estimator_for
 from ..persistence import atomic_write_text
 from .cache import StepCache
+from .report_folder import check_report_folder, mark_report_folder
 from .units import run_units
 from .render import results_json
 from .settings import Check, TomlSettings, boolean, int_in, ints_in, positive_floats, table
@@ -384,7 +385,8 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
         The task's data simulator.
     cfg : TaskStudyConfig
     out : path
-        Report folder; the cache lives in ``out/cache``.
+        Report folder: new, empty or one a study wrote (:func:`~dmpmanifold.study.report_folder.check_report_folder`);
+        the cache lives in ``out/cache``.
     jobs : int
         Workers (joblib) of the data-set-size step; -1 for all cores.
     fresh : bool
@@ -393,8 +395,8 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
     Raises
     ------
     ValidationError
-        A task without a forward model, settings the task cannot run with, or a simulator
-        that does not return the task's columns.
+        A task without a forward model, settings the task cannot run with, a simulator
+        that does not return the task's columns, or ``out`` a folder of other files.
     """
     if not isinstance(task, Task):
         raise ValidationError(f"task must be a Task, got {type(task).__name__}")
@@ -405,7 +407,8 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
     if not isinstance(cfg, TaskStudyConfig):
         raise ValidationError(f"cfg must be a TaskStudyConfig, got {type(cfg).__name__}")
     cfg.check_for(task)
-    out = Path(out)
+    out = check_report_folder(out)
+    mark_report_folder(out)  # first: a run interrupted from here on resumes in this folder
     t0 = time.perf_counter()
     cache = StepCache(out / "cache", fresh=fresh)
     units = _Units(cache, cfg, task, simulator, task_fingerprint(task, simulator), progress)

@@ -46,7 +46,7 @@ import numpy as np
 
 from ...dmp.tdmp import TDMP, _similarity_unit_floats, similarity_transforms
 from ..._frozen import FrozenMapping
-from ..._validation import as_float_array, check_size, positive_float, positive_int, real_float
+from ..._validation import as_float_array, check_size, distinct_numbers, positive_float, positive_int, real_float
 from .columns import META_BOX
 from ..._limits import MAX_BASIS_FUNCTIONS, MAX_OPERATOR_ENTRIES
 from ...errors import OutOfRangeError, ValidationError
@@ -152,8 +152,9 @@ def _checked_box(box: object) -> dict[str, tuple[float, float]]:
         lo = real_float(pair[0], f"box.{name}[0]")
         hi = real_float(pair[1], f"box.{name}[1]")
         if not (vlo <= lo < hi <= vhi):
+            lo_t, hi_t, vlo_t, vhi_t = distinct_numbers(lo, hi, vlo, vhi)  # :g, or the digits that tell them apart
             raise ValidationError(
-                f"box.{name} = [{lo:g}, {hi:g}] must be a non-empty interval inside [{vlo:g}, {vhi:g}], "
+                f"box.{name} = [{lo_t}, {hi_t}] must be a non-empty interval inside [{vlo_t}, {vhi_t}], "
                 "the box the arm was verified over"
             )
         out[name] = (lo, hi)
@@ -228,8 +229,9 @@ def check_meta(
         bad = (shown < lo - tol) | (shown > hi + tol)
         if bad.any():
             i = int(np.argmax(bad))
+            v, lo_t, hi_t = distinct_numbers(shown[i], lo, hi)  # 6 digits, or the digits that differ
             raise OutOfRangeError(
-                f"{name} = {shown[i]:.6g} {unit} (throw {i}) is outside the meta-parameter box [{lo:g}, {hi:g}] {unit}",
+                f"{name} = {v} {unit} (throw {i}) is outside the meta-parameter box [{lo_t}, {hi_t}] {unit}",
                 name=name,
                 allowed=(lo, hi),
             )

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ...._validation import ModelFields, check_bool, positive_float, positive_int
+from ...._validation import ModelFields, check_bool, distinct_numbers, positive_float, positive_int
 from ....dmp.operator import check_rollout_size
 from ....dmp.rollout import Rollout
 from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError, ValidationError
@@ -422,8 +422,12 @@ class Adapter:
     def _range_reason(self, x: np.ndarray, far: bool = False) -> str:
         """Why ``x`` is outside the training range; ``far``: beyond the extrapolation limit too."""
         sup = self.support
-        bad = [f"{n} {x[j]:.4g} outside [{sup.low[j]:.4g}, {sup.high[j]:.4g}]"
-               for j, n in enumerate(sup.names) if not (sup.low[j] - 1e-9 <= x[j] <= sup.high[j] + 1e-9)]
+        bad = []
+        for j, n in enumerate(sup.names):
+            if not (sup.low[j] - 1e-9 <= x[j] <= sup.high[j] + 1e-9):
+                # 4 digits, more where the value would read like its bound (r_m 0.6163 outside [0.6163, ...])
+                v, lo, hi = distinct_numbers(x[j], sup.low[j], sup.high[j], digits=4)
+                bad.append(f"{n} {v} outside [{lo}, {hi}]")
         limit = f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} training spans)" if far else ""
         return "outside the training range: " + "; ".join(bad) + limit
 

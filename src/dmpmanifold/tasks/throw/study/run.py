@@ -12,6 +12,7 @@ from tqdm.auto import tqdm
 
 from ...._json import to_jsonable
 from ....study.cache import StepCache
+from ....study.report_folder import check_report_folder, mark_report_folder
 from ....study.units import run_units
 from .config import StudyConfig
 from . import steps
@@ -82,7 +83,8 @@ def run_study(
     cfg : StudyConfig
         The settings (``StudyConfig.from_toml()`` for the shipped defaults).
     out : path
-        Report folder; the cache lives in ``out/cache``.
+        Report folder: new, empty or one a study wrote (:func:`~dmpmanifold.study.report_folder.check_report_folder`;
+        a folder of other files is refused); the cache lives in ``out/cache``.
     jobs : int
         Parallel workers (joblib); -1 for all cores.
     fresh : bool
@@ -96,7 +98,8 @@ def run_study(
 
 def _run_study(cfg: StudyConfig, out: str | Path, *, jobs: int, fresh: bool, progress: bool) -> dict[str, Any]:
     """The steps of :func:`run_study` (BLAS already on one thread)."""
-    out = Path(out)
+    out = check_report_folder(out)
+    mark_report_folder(out)  # first: a run interrupted from here on resumes in this folder
     cache = StepCache(out / "cache", fresh=fresh)
     t0 = time.perf_counter()
     timings: dict[str, float] = {}

@@ -45,6 +45,7 @@ __all__ = [
     "ImageFileError",
     "MultipleBallsError",
     "NoBallError",
+    "check_band",
     "detect_ball",
     "load_image",
 ]
@@ -218,14 +219,32 @@ def load_image(path: str | os.PathLike) -> np.ndarray:
     return image
 
 
-def _band(value: object, name: str) -> tuple[int, int]:
+def check_band(value: object, name: str, dtype: np.dtype | type = np.uint8) -> tuple[int, int]:
+    """``(low, high)`` of an inclusive band of channel values, checked against the image's value range.
+
+    A bound outside ``0 .. max`` of ``dtype`` (255 for uint8) is refused rather than clipped:
+    ``(0, 300)`` would silently mean ``(0, 255)``, and a band the image cannot hold is a
+    mistake (the paper's red bound of 300 is written 255 here).
+
+    Raises
+    ------
+    ValidationError
+        Not a pair of integers, ``low > high``, or a bound outside the value range; the
+        message names ``name`` (``green_band``, or the flag ``--green-band``) and the range.
+    """
     try:
         lo, hi = (int(x) for x in value)  # type: ignore[union-attr]
     except (TypeError, ValueError):
         raise ValidationError(f"{name} must be a pair of integers (low, high), got {value!r}") from None
-    if not 0 <= lo <= hi:
-        raise ValidationError(f"{name} must satisfy 0 <= low <= high, got {(lo, hi)}")
-    return lo, min(hi, 255)  # the paper's 300 on 8-bit data means "no upper bound"
+    top = int(np.iinfo(dtype).max)
+    if not 0 <= lo <= hi <= top:
+        why = [f"{which} {v} is outside 0 .. {top}" for which, v in (("low", lo), ("high", hi)) if not 0 <= v <= top]
+        if lo > hi:
+            why.append(f"low {lo} > high {hi}")
+        hint = f" (for no upper bound give {top})" if hi > top else ""
+        raise ValidationError(f"{name} must be (low, high) with 0 <= low <= high <= {top}, the values of a "
+                              f"{np.dtype(dtype).name} image, got ({lo}, {hi}): {'; '.join(why)}{hint}")
+    return lo, hi
 
 
 def _check_image(image_bgr: object) -> np.ndarray:
@@ -267,9 +286,10 @@ def detect_ball(
     image_bgr : ndarray, shape (H, W, 3), uint8
         OpenCV BGR image.
     green_band : (int, int)
-        Inclusive range of the green channel kept (low green = not the mat).
+        Inclusive range of the green channel kept (low green = not the mat):
+        ``0 <= low <= high <= 255``.
     red_band : (int, int)
-        Inclusive range of the red channel kept (high red). An upper bound > 255 means 255.
+        Inclusive range of the red channel kept (high red), within ``0 .. 255`` as well.
     dilate_px : int
         Radius of the elliptical structuring element [px] (its size is ``2 * dilate_px + 1``);
         0 disables the dilation.
@@ -299,8 +319,8 @@ def detect_ball(
         Malformed image or parameters.
     """
     img = _check_image(image_bgr)
-    g_lo, g_hi = _band(green_band, "green_band")
-    r_lo, r_hi = _band(red_band, "red_band")
+    g_lo, g_hi = check_band(green_band, "green_band", img.dtype)
+    r_lo, r_hi = check_band(red_band, "red_band", img.dtype)
     if isinstance(dilate_px, bool) or not isinstance(dilate_px, (int, np.integer)) or dilate_px < 0:
         raise ValidationError(f"dilate_px must be a non-negative integer, got {dilate_px!r}")
     if dilate_px > MAX_DILATE_PX:

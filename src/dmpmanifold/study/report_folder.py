@@ -1,0 +1,62 @@
+"""What marks a study's report folder: ``reproduce`` resumes in its own folder and writes into no other.
+
+A study writes its report, figures, ``data/``, ``complexity/`` and ``cache/`` into the folder
+it is given, beside whatever is there. So an existing folder is written into only if it is
+empty or a report folder written before (:func:`is_report_folder`): one holding the
+:data:`REPORT_MARK` file a study writes before anything else (an interrupted run's folder
+has it too, so the run resumes from its cache), or -- a report from before the mark -- a
+``cache/`` holding the study's cache records.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from ..persistence import atomic_write_text, check_output_folder, read_small_json
+from .cache import read_cache_record
+
+__all__ = ["REPORT_MARK", "check_report_folder", "is_report_folder", "mark_report_folder"]
+
+REPORT_MARK = ".dmpmanifold-report"
+"""Name of the mark file in a report folder (JSON: ``{"format": "dmpmanifold-report", ...}``)."""
+
+_MARK_FORMAT = "dmpmanifold-report"
+_MARK_VERSION = 1
+# a report from before the mark is recognised by its cache: one good record among the first
+# files is enough (a few may be damaged, which the study recomputes), and reading is bounded
+_LEGACY_CACHE_PROBES = 32
+
+
+def is_report_folder(folder: str | os.PathLike) -> bool:
+    """Whether ``folder`` is a study's report folder (its mark, or a cache of study records)."""
+    folder = Path(folder)
+    record = read_small_json(folder / REPORT_MARK, limit=2**16)
+    if isinstance(record, dict) and record.get("format") == _MARK_FORMAT:
+        return True
+    cache = folder / "cache"
+    try:
+        entries = sorted(cache.iterdir()) if cache.is_dir() else []
+    except OSError:
+        return False
+    probes = [p for p in entries if p.suffix == ".json"][:_LEGACY_CACHE_PROBES]
+    return any(read_cache_record(p) is not None for p in probes)
+
+
+def check_report_folder(path: str | os.PathLike, what: str = "report folder") -> Path:
+    """Refuse, before any work, a folder a study must not write its report into.
+
+    Accepted: a new path, an empty folder, or a report folder written before
+    (:func:`is_report_folder`; the run resumes from its cache). A folder of the user's own
+    files is refused, naming it and its files.
+    """
+    return check_output_folder(path, what, ours=is_report_folder,
+                               kind=f"a report folder (one holds the {REPORT_MARK} mark reproduce writes first)")
+
+
+def mark_report_folder(folder: str | os.PathLike) -> Path:
+    """Create ``folder`` if needed and write its mark; call before the study writes anything else."""
+    text = json.dumps({"format": _MARK_FORMAT, "format_version": _MARK_VERSION,
+                       "written_by": "dmpmanifold reproduce"}) + "\n"
+    return atomic_write_text(Path(folder) / REPORT_MARK, text)
