@@ -84,7 +84,7 @@ def main() -> None:
     server.set_models([single, library])
     for index, model in enumerate((single, library)):
         at = AppTest.from_file(str(server.PAGE), default_timeout=120)
-        at.session_state["task"] = model.label
+        at.session_state["task"] = index  # the selector holds the model's place
         at.run()
         show(f"page script rerun, task {index} (all figures built)", median_s(lambda: at.run(), 5, warmups=1), adapt[0])
 

@@ -43,7 +43,7 @@ def models(fitted_throw_folder, tmp_path_factory):
 
 def _run(index: int, models) -> AppTest:
     at = AppTest.from_file(str(server.PAGE), default_timeout=120)
-    at.session_state["task"] = models[index].label
+    at.session_state["task"] = index  # the selector holds the model's place, not its label
     at.run()
     assert not at.exception, at.exception
     return at
@@ -91,8 +91,119 @@ def test_the_address_opens_a_task_at_a_target(models):
     at.query_params["r_m"] = "1.3"
     at.query_params["alpha_deg"] = "10"
     at.run()
-    assert at.selectbox(key="task").value == models[1].label
+    assert at.selectbox(key="task").value == 1 and at.selectbox(key="task").options[1] == models[1].label
     assert [n.value for n in at.number_input] == [1.3, 10.0]
     rec = P.plan_target(models[1], {"r_m": 1.3, "alpha_deg": 10.0})
     assert isinstance(rec, P.PlanRecord) and any(rec.member in s.value for s in at.success)
     assert np.isfinite(rec.predicted["r_m"])
+
+
+@pytest.fixture()
+def serving():
+    """Serve other models for one test, then the module's again. The page's caches are keyed
+    by a model's place (a server's models never change): emptied on each change."""
+    import streamlit as st
+
+    before = list(server._MODELS)  # not server.models(): that would train the built-in models
+    st.cache_resource.clear()
+    yield server.set_models
+    server.set_models(before)
+    st.cache_resource.clear()
+
+
+@pytest.fixture(scope="module")
+def same_named_folders(fitted_throw_folder, tmp_path_factory) -> list:
+    """``a/model`` (the kernel map) and ``b/model`` (a linear map) of the same data: the
+    README's ``--out model`` twice."""
+    from dmpmanifold.cli import main
+
+    d = tmp_path_factory.mktemp("same_name")
+    data = str(fitted_throw_folder / "train.csv")
+    assert main(["fit", "--method", "kernel", "--data", data, "--out", str(d / "a" / "model")]) == 0
+    assert main(["fit", "--method", "linear", "--data", data, "--out", str(d / "b" / "model")]) == 0
+    return [d / "a" / "model", d / "b" / "model"]
+
+
+def test_two_folders_of_one_name_are_told_apart_and_each_plans_with_its_own_model(same_named_folders, serving):
+    loaded = P.load_models(same_named_folders)
+    assert loaded[0].label.startswith("a/model: ") and loaded[1].label.startswith("b/model: ")
+    serving(loaded)
+    at = AppTest.from_file(str(server.PAGE), default_timeout=120)
+    at.run()
+    assert at.selectbox(key="task").options == [m.label for m in loaded]
+    at.selectbox(key="task").select_index(1).run()
+    assert not at.exception and not at.error
+    assert at.sidebar.caption[0].value == f"model: {loaded[1].source}"
+    own = P.plan_target(loaded[1], loaded[1].default_target)
+    other = P.plan_target(loaded[0], loaded[1].default_target)
+    assert isinstance(own, P.PlanRecord) and own.meta != getattr(other, "meta", None)  # the two maps differ here
+    shown = _metrics(at)
+    for k, v in own.meta.items():  # the linear map's plan, not the kernel map's
+        assert shown[k] == f"{v:.4f}"
+
+
+@pytest.fixture(scope="module")
+def centre_refused_folder(tmp_path_factory):
+    """A map without the endpoint height whose centre target misses the landing tolerance
+    (fitted on the q = 4 factorial: its plan of the centre lands 2.7 % long)."""
+    from dmpmanifold.cli import main
+
+    d = tmp_path_factory.mktemp("centre_refused")
+    assert main(["dataset", "--flight", "ballistic", "--design", "factorial", "--q", "4", "--member", "single",
+                 "--out", str(d / "single.csv")]) == 0
+    assert main(["fit", "--data", str(d / "single.csv"), "--inputs", "r_m,alpha_deg",
+                 "--outputs", "R_m,beta_deg,h_m", "--out", str(d / "map2d")]) == 0
+    return d / "map2d"
+
+
+def test_the_page_opens_on_a_target_that_plans_when_the_centre_is_refused(centre_refused_folder, serving):
+    model = P.load_model(centre_refused_folder)
+    s = model.adapter.support
+    centre = {n: float(v) for n, v in zip(model.target_names, 0.5 * (s.low + s.high))}
+    assert isinstance(P.plan_target(model, centre), P.Refusal)  # what the page opened on before
+    serving([model])
+    at = AppTest.from_file(str(server.PAGE), default_timeout=120)
+    at.run()
+    assert not at.exception and not at.error
+    assert [n.value for n in at.number_input] == [model.default_target[n] for n in model.target_names]
+    rec = P.plan_target(model, model.default_target)
+    assert isinstance(rec, P.PlanRecord)
+    shown = _metrics(at)
+    for k, v in rec.meta.items():
+        assert shown[k] == f"{v:.4f}"
+
+
+@pytest.mark.parametrize("task", ["-1", "-3", "3", "99", "x"])
+def test_a_task_number_outside_the_selector_opens_the_first_task(models, task):
+    at = AppTest.from_file(str(server.PAGE), default_timeout=120)
+    at.query_params["task"] = task
+    at.run()
+    assert not at.exception
+    assert at.selectbox(key="task").value == 0  # -1 is no task number (not Python's "last one")
+
+
+def test_a_huge_typed_height_reads_short_and_the_floor_grids_kept_are_bounded(models):
+    from streamlit.runtime.caching.cache_resource_api import _resource_caches
+
+    assert models[0].takes_height
+    at = AppTest.from_file(str(server.PAGE), default_timeout=120)
+    at.query_params["h_m"] = "1e300"
+    at.run()
+    assert not at.exception
+    floor = [c.value for c in at.caption if c.value.startswith("shaded: supported targets")]
+    assert len(floor) == 1 and floor[0].endswith(", at h = 1e+300 m") and len(floor[0]) < 150
+    # the page's grid cache (Streamlit's registry; "global" caches are filed under None)
+    grids = [c for c in _resource_caches._function_caches.get(None, {}).values() if c.display_name.endswith("._grid")]
+    assert len(grids) == 1
+    bound = grids[0].max_entries
+    one = P.support_grid(models[0], h_m=1e300)
+    grid_bytes = sum(a.nbytes for a in (one.x_m, one.y_m, one.r_m, one.alpha_deg, one.supported))
+    assert bound < float("inf") and bound * grid_bytes < 32e6  # every typed height no longer stays for good
+
+
+def test_only_a_model_with_a_floor_says_to_click_it(models):
+    for index in range(3):
+        text = " ".join(m.value for m in _run(index, models).sidebar.markdown)
+        assert ("Click the floor" in text) == models[index].on_floor
+        if not models[index].on_floor:
+            assert "alpha = atan2" not in text and "Type the target" in text

@@ -293,3 +293,159 @@ def test_dmpmanifold_app_refuses_a_port_in_use(capsys):
         assert main(["app", "--port", str(port)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"127.0.0.1:{port}" in err
+
+
+def test_folders_of_one_name_are_named_by_the_end_of_their_path_that_differs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert P.model_names(["a/model", "b/model", "lib"]) == ["a/model", "b/model", "lib"]
+    assert P.model_names(["x/y/model", "z/y/model"]) == ["x/y/model", "z/y/model"]
+    # a bare name beside a longer path: the bare one's parent folder tells it apart
+    assert P.model_names(["model", "x/model"]) == [f"{tmp_path.name}/model", "x/model"]
+    assert P.model_names(["model"]) == ["model"]  # one folder: its last part, as before
+    assert P.model_names(["a/model", "a/../a/model"]) == ["model", "model"]  # one folder twice
+
+
+def test_load_models_labels_every_entry_differently(fitted_throw_folder, tmp_path):
+    import shutil
+
+    for sub in ("a", "b"):
+        shutil.copytree(fitted_throw_folder / "model", tmp_path / sub / "model")
+    loaded = P.load_models([tmp_path / "a" / "model", tmp_path / "b" / "model", tmp_path / "a" / "model"])
+    labels = [m.label for m in loaded]
+    assert labels[0].startswith("a/model: throw map (") and labels[1].startswith("b/model: throw map (")
+    assert labels[2] == labels[0] + " (2)"  # the same folder twice is still two entries
+    assert [m.source for m in loaded] == [str(tmp_path / s / "model") for s in ("a", "b", "a")]
+
+
+def test_the_opening_target_search_is_bounded_and_keeps_the_centre_when_nothing_plans(throw_model, monkeypatch):
+    tried: list[dict] = []
+    monkeypatch.setattr(P, "_plans_quietly", lambda model, x: tried.append(x) or False)
+    s = throw_model.adapter.support
+    first = {n: float(v) for n, v in zip(throw_model.target_names, 0.5 * (s.low + s.high))}
+    got = P._opening_target(throw_model, first, s.inputs, 0.5 * (s.low + s.high), P._support_scale(s))
+    assert got == first  # the page shows the centre's refusal: the truth about such a model
+    assert len(tried) == P._MAX_OPENING_TRIES < len(s.inputs)
+    # after the centre, the training targets nearest to it, each once
+    d = [np.linalg.norm((np.array(list(t.values())) - 0.5 * (s.low + s.high)) / P._support_scale(s)) for t in tried[1:]]
+    assert d == sorted(d) and len({tuple(t.values()) for t in tried}) == len(tried)
+    assert all(any(np.array_equal(list(t.values()), row) for row in s.inputs) for t in tried[1:])
+
+
+def test_every_opening_target_plans(throw_model, library_model):
+    for model in (throw_model, library_model):
+        assert isinstance(P.plan_target(model, model.default_target), P.PlanRecord)
+
+
+@pytest.fixture(scope="module")
+def strike_model() -> P.LoadedModel:
+    from dmpmanifold.core.task import get_task
+    from dmpmanifold.core.task_map import TaskMap
+    from dmpmanifold.tasks.strike.data import simulate_strike_dataset
+
+    task_map = TaskMap(get_task("strike"), "kernel").fit(simulate_strike_dataset("factorial", q=(7, 3)))
+    return P.model_from_task_map(task_map, "strike", "test")
+
+
+def test_a_flat_motion_is_drawn_flat_in_a_readable_box(strike_model):
+    from dmpmanifold.app import figures as F
+
+    rec = P.plan_target(strike_model, {**strike_model.default_target, "phi_deg": 0.0})
+    assert isinstance(rec, P.PlanRecord) and rec.axes == ("x_m", "y_m", "z_m")
+    extent = np.ptp(rec.position, axis=0)
+    assert extent[0] > 0.1 and extent[1] < 1e-9 and extent[2] < 1e-9  # along x only: no depth of its own
+    scene = F.motion_figure(rec).layout.scene
+    assert scene.aspectmode == "manual"
+    widths = np.array([np.diff(ax.range)[0] for ax in (scene.xaxis, scene.yaxis, scene.zaxis)])
+    pad = 1 + 2 * F._SCENE_PAD
+    np.testing.assert_allclose(widths, np.array([1.0, F.MIN_AXIS_FRACTION, F.MIN_AXIS_FRACTION]) * extent[0] * pad)
+    # true proportions: the box's sides are the ranges' lengths, a metre as long on every axis;
+    # its diagonal fixed (it fills the frame about as Plotly's default cube does)
+    ratio = np.array([scene.aspectratio.x, scene.aspectratio.y, scene.aspectratio.z])
+    np.testing.assert_allclose(ratio, widths * F._SCENE_DIAGONAL / np.linalg.norm(widths))
+    # an invisible trace at the box's corners: Plotly scales an axis by one over the *data's*
+    # extent, and the strike's z has 1e-16 m of it (the curve vanished, scaled by 1e15)
+    fig = F.motion_figure(rec)
+    corners = [t for t in fig.data if t.name == F._BOX_TRACE]
+    assert len(corners) == 1 and corners[0].showlegend is False and corners[0].hoverinfo == "skip"
+    for k, (ax, a) in enumerate(zip((scene.xaxis, scene.yaxis, scene.zaxis), "xyz")):
+        assert list(getattr(corners[0], a)) == list(ax.range)
+    assert fig.layout.showlegend is False  # one curve: no legend for it
+    # the motion lies in the box, centred where it has no extent
+    for k, ax in enumerate((scene.xaxis, scene.yaxis, scene.zaxis)):
+        assert ax.range[0] < rec.position[:, k].min() <= rec.position[:, k].max() < ax.range[1]
+        if extent[k] < 1e-9:
+            assert np.mean(ax.range) == pytest.approx(rec.position[0, k], abs=1e-12)
+
+
+def test_the_scene_box_keeps_extents_above_the_minimum_and_raises_the_rest():
+    from dmpmanifold.app import figures as F
+
+    # a pour3d-like motion: 0.45 m along x, 1.5 cm in y, 6 cm in z
+    t = np.linspace(0, 1, 50)
+    p = np.column_stack([0.45 * t, 0.015 * np.sin(np.pi * t), 0.3 + 0.06 * t**2])
+    box = F.scene_box(p, min_fraction=0.1, pad=0.0)
+    widths = [box[f"{a}axis"]["range"][1] - box[f"{a}axis"]["range"][0] for a in "xyz"]
+    assert widths == pytest.approx([0.45, 0.045, 0.06])  # y raised to 10 % of x; z has more of its own
+    r = np.array([1.0, 0.1, 0.06 / 0.45])
+    assert [box["aspectratio"][a] for a in "xyz"] == pytest.approx(r * F._SCENE_DIAGONAL / np.linalg.norm(r))
+    # a motion at rest, NaN rows (breaks in a drawn line) ignored: a finite box around it
+    rest = F.scene_box(np.array([[1.0, 2.0, 3.0], [np.nan, 0.0, 0.0], [1.0, 2.0, 3.0]]))
+    for a, c in zip("xyz", (1.0, 2.0, 3.0)):
+        lo, hi = rest[f"{a}axis"]["range"]
+        assert lo < c < hi and np.isfinite([lo, hi]).all()
+
+
+def test_the_throw_3d_view_holds_every_drawn_point(throw_model):
+    from dmpmanifold.app import figures as F
+
+    rec = P.plan_target(throw_model, _inside(throw_model))
+    fig = F.throw_3d_figure(rec, P.mat_marks())
+    scene = fig.layout.scene
+    pts = F._scene_points(fig)
+    for k, ax in enumerate((scene.xaxis, scene.yaxis, scene.zaxis)):
+        assert ax.range[0] < np.nanmin(pts[:, k]) and np.nanmax(pts[:, k]) < ax.range[1]
+    assert scene.camera.eye.x == -1.2 and scene.xaxis.title.text == "x [m]"
+
+
+@pytest.mark.parametrize("host, url", [("127.0.0.1", "http://127.0.0.1:8765"), ("0.0.0.0", "http://0.0.0.0:8765"),
+                                       ("::1", "http://[::1]:8765"), ("::", "http://[::]:8765"),
+                                       ("localhost", "http://localhost:8765")])
+def test_the_page_address_puts_an_ipv6_host_in_brackets(host, url):
+    from dmpmanifold.app.server import page_url
+
+    assert page_url(host, 8765) == url
+
+
+def test_dmpmanifold_app_prints_an_ipv6_address_a_browser_opens(fitted_throw_folder, monkeypatch, capsys):
+    from dmpmanifold.app import server
+
+    served = []
+    monkeypatch.setattr(server, "check_port_free", lambda host, port: None)  # a machine may have no IPv6
+    monkeypatch.setattr(server, "serve", lambda loaded, host, port: served.append((host, port)))
+    assert main(["app", "--model", str(fitted_throw_folder / "model"), "--host", "::1", "--port", "8765"]) == 0
+    assert served == [("::1", 8765)]
+    assert "at http://[::1]:8765 (Ctrl-C stops)" in capsys.readouterr().err
+
+
+def test_the_server_shows_no_traceback_in_the_browser():
+    pytest.importorskip("streamlit")
+    from streamlit import config
+    from streamlit.elements import exception as st_exception
+    from streamlit.proto.Exception_pb2 import Exception as ExceptionProto
+
+    from dmpmanifold.app.server import streamlit_flags
+
+    value = streamlit_flags("127.0.0.1", 8501)["client.showErrorDetails"]
+    assert value in {o.value for o in config.ShowErrorDetailsConfigOptions}  # a value this Streamlit accepts
+    # what Streamlit sends the browser of an uncaught exception under that value
+    old = config.get_option("client.showErrorDetails")
+    config.set_option("client.showErrorDetails", value)
+    try:
+        try:
+            raise RuntimeError("/srv/secret/path.py went wrong")
+        except RuntimeError as exc:
+            proto = ExceptionProto()
+            st_exception.marshall(proto, exc, apply_show_error_details=True)
+    finally:
+        config.set_option("client.showErrorDetails", old)
+    assert not proto.stack_trace and "/srv/secret" not in proto.message

@@ -16,7 +16,8 @@ from plotly.subplots import make_subplots
 
 from .planning import FLOOR_VIEW_M, PlanRecord, Refusal, SupportGrid
 
-__all__ = ["floor_figure", "throw_3d_figure", "speed_figure", "joints_figure", "motion_figure", "GRID_TRACE"]
+__all__ = ["floor_figure", "throw_3d_figure", "speed_figure", "joints_figure", "motion_figure", "GRID_TRACE",
+           "scene_box", "MIN_AXIS_FRACTION"]
 
 #: index of the clickable grid among the floor figure's traces
 GRID_TRACE = 0
@@ -24,6 +25,15 @@ _SUPPORTED = "rgba(30, 100, 220, 0.40)"
 _UNSUPPORTED = "rgba(120, 120, 120, 0.06)"
 _MAT_FILL = "rgba(70, 150, 45, 0.20)"  # the mat's green plastic (tasks/throw/mat.py MAT_BGR)
 _MARK = "rgba(40, 40, 40, 0.55)"
+#: the shortest axis of a 3-D view, as a fraction of the longest (see :func:`scene_box`)
+MIN_AXIS_FRACTION = 0.3
+#: room around the drawn points in a 3-D view, as a fraction of each axis's range
+_SCENE_PAD = 0.05
+#: diagonal of a 3-D view's box in Plotly's scene units: a little less than the unit cube's
+#: sqrt(3) (a throw's box, 2.5 x 2.6 x 1.2 m, drawn that large cut its z title off at the frame's edge)
+_SCENE_DIAGONAL = 1.5
+#: name of the invisible trace at a 3-D view's corners (see :func:`_set_scene`)
+_BOX_TRACE = "scene box"
 
 
 def floor_figure(grid: SupportGrid, marks: dict[str, Any], record: PlanRecord | Refusal | None = None,
@@ -102,6 +112,68 @@ def _xy(target: dict[str, float]) -> tuple[float, float]:
     return r * np.cos(a), r * np.sin(a)
 
 
+def scene_box(points: np.ndarray, min_fraction: float = MIN_AXIS_FRACTION, pad: float = _SCENE_PAD
+              ) -> dict[str, Any]:
+    """Axis ranges and aspect ratio of a 3-D scene holding ``points`` ``(N, 3)`` (NaN ignored).
+
+    Each axis spans the points' extent, but at least ``min_fraction`` of the largest extent,
+    centred on the points, plus ``pad`` of itself on each side. The aspect ratio is the ranges'
+    (a unit is as long on every axis), scaled so the box's diagonal is :data:`_SCENE_DIAGONAL`:
+    a long thin box fills the frame about as Plotly's default cube does instead of being drawn
+    small, at any camera angle.
+
+    With Plotly's ``aspectmode="data"`` (the box sized by the data alone) a strike at psi 0,
+    which moves along x only, collapsed into a band, and a pour3d motion (0.45 m in x, 0.015 m
+    in y) ran out of the frame. Here a flat motion is a flat curve in a box of readable depth.
+
+    Returns
+    -------
+    dict
+        ``{"xaxis": {"range": [lo, hi]}, "yaxis": ..., "zaxis": ..., "aspectmode": "manual",
+        "aspectratio": {"x": ..., "y": ..., "z": ...}}``, to merge into ``layout.scene``.
+    """
+    p = np.asarray(points, float).reshape(-1, 3)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if not len(p):
+        p = np.zeros((1, 3))
+    lo, hi = p.min(axis=0), p.max(axis=0)  # (3,)
+    extent = hi - lo
+    largest = float(extent.max()) if extent.max() > 0 else 1.0  # a motion at rest: a unit box around it
+    span = np.maximum(extent, min_fraction * largest) * (1.0 + 2.0 * pad)  # (3,)
+    centre = 0.5 * (lo + hi)
+    ratio = span * (_SCENE_DIAGONAL / np.linalg.norm(span))
+    box: dict[str, Any] = {f"{a}axis": {"range": [float(c - w / 2), float(c + w / 2)]}
+                           for a, c, w in zip("xyz", centre, span)}
+    box["aspectmode"] = "manual"
+    box["aspectratio"] = {a: float(r) for a, r in zip("xyz", ratio)}
+    return box
+
+
+def _scene_points(fig: go.Figure) -> np.ndarray:
+    """Every point the figure's 3-D traces draw, ``(N, 3)``."""
+    parts = [np.column_stack([np.asarray(t.x, float), np.asarray(t.y, float), np.asarray(t.z, float)])
+             for t in fig.data if t.type == "scatter3d" and t.name != _BOX_TRACE]
+    return np.concatenate(parts) if parts else np.zeros((0, 3))
+
+
+def _set_scene(fig: go.Figure, titles: tuple[str, str, str], **scene: Any) -> None:
+    """Axis titles and :func:`scene_box` of the figure's own points.
+
+    Plus an invisible trace at two opposite corners of the box: Plotly scales each axis by
+    one over the extent of the traces' data (not of the axis range) unless that extent is
+    exactly zero, so a strike's z, constant but for 1e-16 m of rounding, was scaled by 1e15
+    and the curve vanished in WebGL's single precision. With the corners the data's extent is
+    the box's.
+    """
+    box = scene_box(_scene_points(fig))
+    for a, title in zip("xyz", titles):
+        box[f"{a}axis"]["title"] = title
+    corners = {a: box[f"{a}axis"]["range"] for a in "xyz"}
+    fig.add_trace(go.Scatter3d(**corners, mode="markers", name=_BOX_TRACE, showlegend=False, hoverinfo="skip",
+                               marker={"size": 1, "color": "rgba(0,0,0,0)"}))
+    fig.update_layout(scene={**box, **scene})
+
+
 def throw_3d_figure(record: PlanRecord, marks: dict[str, Any] | None = None, height_px: int = 560) -> go.Figure:
     """The arm's motion in 3-D (stick figures over time, the release pose bold), the ball
     holder's path, the ball's flight from the release to the floor, and the landing."""
@@ -134,9 +206,8 @@ def throw_3d_figure(record: PlanRecord, marks: dict[str, Any] | None = None, hei
         fig.add_trace(go.Scatter3d(x=[q[0]], y=[q[1]], z=[q[2]], mode="markers", name="predicted landing",
                                    marker={"size": 5, "color": "#111", "symbol": "diamond"}))
     fig.update_layout(height=height_px, margin={"l": 0, "r": 0, "t": 10, "b": 0},
-                      legend={"orientation": "h", "y": 1.0, "x": 0},
-                      scene={"aspectmode": "data", "xaxis_title": "x [m]", "yaxis_title": "y [m]",
-                             "zaxis_title": "z [m]", "camera": {"eye": {"x": -1.2, "y": -1.6, "z": 0.9}}})
+                      legend={"orientation": "h", "y": 1.0, "x": 0})
+    _set_scene(fig, ("x [m]", "y [m]", "z [m]"), camera={"eye": {"x": -1.2, "y": -1.6, "z": 0.9}})
     return fig
 
 
@@ -188,9 +259,8 @@ def motion_figure(record: PlanRecord, height_px: int = 420) -> go.Figure:
     if p.shape[1] == 3:
         fig = go.Figure(go.Scatter3d(x=p[:, 0], y=p[:, 1], z=p[:, 2], mode="lines", line={"width": 5},
                                      name="motion"))
-        fig.update_layout(height=height_px, margin={"l": 0, "r": 0, "t": 10, "b": 0},
-                          scene={"aspectmode": "data", "xaxis_title": record.axes[0], "yaxis_title": record.axes[1],
-                                 "zaxis_title": record.axes[2]})
+        fig.update_layout(height=height_px, margin={"l": 0, "r": 0, "t": 10, "b": 0}, showlegend=False)
+        _set_scene(fig, (record.axes[0], record.axes[1], record.axes[2]))
         return fig
     fig = go.Figure([go.Scatter(x=t, y=p[:, k], mode="lines", name=a) for k, a in enumerate(record.axes)])
     fig.update_layout(height=height_px, xaxis_title="t [s]", yaxis_title="position (SI)",

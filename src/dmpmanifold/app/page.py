@@ -9,6 +9,9 @@ Elements the end-to-end test waits for carry keys (CSS classes ``st-key-<key>``)
 (the plan's numbers), ``refusal`` (reason and nearest target), ``throw3d`` (the 3-D view),
 ``floor`` (the top view). The address may name the task and target of a first visit:
 ``?task=1&r_m=1.3&alpha_deg=30`` (task by its 0-based place in the selector).
+
+The selector's value is the model's place in :data:`MODELS`, not its label: two folders may
+read alike, and a lookup by text would plan every one of them with the first.
 """
 
 from __future__ import annotations
@@ -24,7 +27,12 @@ MODELS = server.models()
 LABELS = [m.label for m in MODELS]
 
 
-@st.cache_resource(show_spinner=False)
+#: floor grids kept (~0.5 MB each): one per (model, typed endpoint height), so without a bound
+#: every height anyone types would stay in the server's memory until it stops
+GRID_CACHE_ENTRIES = 16
+
+
+@st.cache_resource(show_spinner=False, max_entries=GRID_CACHE_ENTRIES)
 def _grid(index: int, h_m: float | None) -> planning.SupportGrid:
     # one grid per (model, endpoint height): the shading is the same for every visitor
     return planning.support_grid(MODELS[index], h_m=h_m)
@@ -69,18 +77,22 @@ def _from_link(index: int) -> dict:
 # ---------------------------------------------------------------------------------- the task
 st.sidebar.title("dmpmanifold planner")
 first_visit = "task" not in st.session_state
-if first_visit:  # ?task=N (0-based, in the selector's order) opens that task
+if first_visit:  # ?task=N (0-based, in the selector's order) opens that task; any other N the first
     try:
-        st.session_state["task"] = LABELS[int(st.query_params.get("task", 0))]
-    except (ValueError, IndexError):
-        pass
-choice = st.sidebar.selectbox("task", LABELS, key="task")
-index = LABELS.index(choice)
+        asked = int(st.query_params.get("task", 0))
+    except ValueError:
+        asked = 0
+    # a negative N would index from the end (?task=-1 the last task): out of range like N >= len
+    st.session_state["task"] = asked if 0 <= asked < len(MODELS) else 0
+index = st.sidebar.selectbox("task", range(len(MODELS)), format_func=LABELS.__getitem__, key="task")
 model = MODELS[index]
 st.sidebar.caption(f"model: {model.source}")
-st.sidebar.markdown(
-    "Click the floor (the shaded region is what the model supports) or type the target. "
-    "Units: metres, degrees; alpha = atan2(y, x) from the robot base.")
+if model.on_floor:  # a task model has no floor to click, and its parameters are not r and alpha
+    st.sidebar.markdown(
+        "Click the floor (the shaded region is what the model supports) or type the target. "
+        "Units: metres, degrees; alpha = atan2(y, x) from the robot base.")
+else:
+    st.sidebar.markdown("Type the target: one number per task parameter, in the units its name ends with.")
 for name, value in {**model.default_target, **(_from_link(index) if first_visit else {})}.items():
     st.session_state.setdefault(_key(index, name), float(value))
 
@@ -122,7 +134,8 @@ if model.on_floor:
                         config={"displayModeBar": False, "scrollZoom": False}, width="stretch")
         st.caption(f"shaded: supported targets ({100 * grid.fraction:.1f} % of the grid; a click plans the "
                    f"nearest grid point, {planning.GRID_SPACING_M * 100:.0f} cm apart)"
-                   + (f", at h = {target['h_m']:.3f} m" if model.takes_height else ""))
+                   # 4 significant digits: a typed h of 1e300 is "1e+300", not 300 digits
+                   + (f", at h = {target['h_m']:.4g} m" if model.takes_height else ""))
 
 # ---------------------------------------------------------------------------------- the answer
 with right:

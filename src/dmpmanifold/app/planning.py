@@ -30,7 +30,7 @@ import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Mapping
+from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
@@ -57,8 +57,9 @@ from ..tasks.throw.members import LIBRARY_REFINE, ThrowMember
 
 __all__ = [
     "Kind", "LoadedModel", "PlanRecord", "Refusal", "SupportGrid", "FLOOR_VIEW_M", "GRID_SPACING_M",
-    "load_model", "default_models", "plan_target", "plan_downloads", "support_grid", "mat_marks",
-    "flight_path", "DOWNLOAD_NAMES", "model_from_adapter", "model_from_library", "model_from_task_map",
+    "load_model", "load_models", "model_names", "default_models", "plan_target", "plan_downloads",
+    "support_grid", "mat_marks", "flight_path", "DOWNLOAD_NAMES", "model_from_adapter", "model_from_library",
+    "model_from_task_map",
 ]
 
 Kind = Literal["throw", "library", "task"]
@@ -97,8 +98,9 @@ class LoadedModel:
     target_names : tuple of str
         Task parameters of a target, table units (``r_m``, ``alpha_deg``, ``h_m`` for a kernel map).
     default_target : dict
-        A supported target to open the page with (the centre of the training targets' range,
-        or the nearest training target to it).
+        The target the page opens with: one that plans (the centre of the training targets'
+        range, else the training target nearest to it that plans, see :func:`_opening_target`);
+        the centre, refused, only when none of the targets tried plans.
     refine : int
         Newton steps each plan takes (``dmpmanifold adapt``'s default for this kind).
     on_floor : bool
@@ -288,16 +290,55 @@ def _centre_target(support: TrainingSupport, names: tuple[str, ...]) -> dict[str
     return {n: float(v) for n, v in zip(names, x)}
 
 
+#: most targets :func:`_opening_target` plans before it gives up (a plan takes ~10 ms: this
+#: bounds what a model whose data is refused nearly everywhere adds to the start-up)
+_MAX_OPENING_TRIES = 25
+
+
+def _opening_target(model: LoadedModel, first: dict[str, float], inputs: np.ndarray, centre: np.ndarray,
+                    scale: np.ndarray) -> dict[str, float]:
+    """A target to open the page with that plans.
+
+    ``first`` (the centre of the training targets' range, or the nearest training target to
+    it) if it plans, else the training targets (``inputs``, ``(n, k)`` table units) nearest to
+    ``centre`` first, distances in units of the range's span ``scale``; at most
+    :data:`_MAX_OPENING_TRIES` plans in all. The centre can be refused at a corner of the meta
+    box or by the landing tolerance (``fit --inputs r_m,alpha_deg --outputs R_m,beta_deg,h_m``
+    on the q = 4 factorial lands its centre 2.7 % long); the page would then open on a refusal. If nothing tried
+    plans, ``first``: the page shows its refusal, which is the truth about the model.
+    """
+    if _plans_quietly(model, first):
+        return first
+    x0 = np.array([first[n] for n in model.target_names])
+    order = np.argsort(np.linalg.norm((inputs - centre) / scale, axis=1), kind="stable")
+    tried = 1
+    seen: set[tuple[float, ...]] = {tuple(x0.tolist())}
+    for i in order:
+        key = tuple(inputs[i].tolist())
+        if key in seen:  # a design repeats its targets (replicates): planning one again says nothing new
+            continue
+        if tried >= _MAX_OPENING_TRIES:
+            break
+        seen.add(key)
+        tried += 1
+        cand = {n: float(v) for n, v in zip(model.target_names, inputs[i])}
+        if _plans_quietly(model, cand):
+            return cand
+    return first
+
+
+def _support_scale(support: TrainingSupport) -> np.ndarray:
+    return np.where(support.high > support.low, support.high - support.low, 1.0)
+
+
 def model_from_adapter(adapter: Adapter, label: str, source: str) -> LoadedModel:
     """A :class:`LoadedModel` of a throw :class:`Adapter`."""
     names = tuple(adapter.model.inputs)
-    target = _centre_target(adapter.support, names)
-    # the centre's plan may still miss the tolerance at a corner of the box: fall back to a training target
-    try:
-        _plan_throw(adapter, target)
-    except RefusedTargetError:
-        target = {n: float(v) for n, v in zip(names, adapter.model.training_inputs[len(adapter.model.training_inputs) // 2])}
-    return LoadedModel(label, "throw", source, adapter, names, target, refine=0, on_floor=True)
+    s = adapter.support
+    model = LoadedModel(label, "throw", source, adapter, names, _centre_target(s, names), refine=0, on_floor=True)
+    model.default_target = _opening_target(model, model.default_target, s.inputs, 0.5 * (s.low + s.high),
+                                           _support_scale(s))
+    return model
 
 
 def model_from_library(library: TaskLibrary, label: str, source: str) -> LoadedModel:
@@ -315,20 +356,31 @@ def model_from_library(library: TaskLibrary, label: str, source: str) -> LoadedM
         first = library[library.names[0]]
         target = _centre_target(TrainingSupport(first.train_inputs_, names), names)
     on_floor = names == ("r_m", "alpha_deg") and all(isinstance(library[n].task, ThrowMember) for n in library.names)
-    return LoadedModel(label, "library", source, adapter, names, target, refine=refine, on_floor=on_floor)
+    model = LoadedModel(label, "library", source, adapter, names, target, refine=refine, on_floor=on_floor)
+    inputs = np.concatenate([np.asarray(library[n].train_inputs_, float) for n in library.names])
+    lo, hi = np.array([box[n][0] for n in names]), np.array([box[n][1] for n in names])
+    model.default_target = _opening_target(model, target, inputs, 0.5 * (lo + hi), np.where(hi > lo, hi - lo, 1.0))
+    return model
 
 
 def model_from_task_map(task_map: TaskMap, label: str, source: str) -> LoadedModel:
     """A :class:`LoadedModel` of a generic :class:`TaskMap` (``fit --task``)."""
     adapter = TaskAdapter(task_map)
     names = tuple(task_map.inputs)
-    target = _centre_target(adapter.support, names)
-    return LoadedModel(label, "task", source, adapter, names, target, refine=0, on_floor=False)
+    s = adapter.support
+    model = LoadedModel(label, "task", source, adapter, names, _centre_target(s, names), refine=0, on_floor=False)
+    model.default_target = _opening_target(model, model.default_target, s.inputs, 0.5 * (s.low + s.high),
+                                           _support_scale(s))
+    return model
 
 
-def load_model(path: str | os.PathLike, label: str | None = None) -> LoadedModel:
+def load_model(path: str | os.PathLike, label: str | None = None, name: str | None = None) -> LoadedModel:
     """Load a model folder as ``dmpmanifold adapt`` would: a library folder, a generic task
     map, or a throw map folder / adapter bundle.
+
+    ``label`` is the selector's entry (default: ``name``, then what the model is); ``name``
+    the folder as the label names it (default its last part; :func:`load_models` passes the
+    part of the path that tells several folders apart).
 
     Raises
     ------
@@ -342,16 +394,51 @@ def load_model(path: str | os.PathLike, label: str | None = None) -> LoadedModel
         raise ValidationError(f"--model {path}: no such model folder")
     if not p.is_dir():
         raise ValidationError(f"--model {path}: not a folder (a model is the folder `dmpmanifold fit` writes)")
+    name = p.name if name is None else name
     if is_task_library(p):
         library = TaskLibrary.load(p)
         throws = all(isinstance(library[n].task, ThrowMember) for n in library.names)
         what = "typical throws" if throws else "typical motions"
-        return model_from_library(library, label or f"{p.name}: library of {len(library)} {what}", str(p))
+        return model_from_library(library, label or f"{name}: library of {len(library)} {what}", str(p))
     if _model_kind(p) == "TaskMap":
         task_map = TaskMap.load(p)
-        return model_from_task_map(task_map, label or f"{p.name}: task {task_map.task.name}", str(p))
+        return model_from_task_map(task_map, label or f"{name}: task {task_map.task.name}", str(p))
     adapter = Adapter.load(p)
-    return model_from_adapter(adapter, label or f"{p.name}: throw map ({', '.join(adapter.model.inputs)})", str(p))
+    return model_from_adapter(adapter, label or f"{name}: throw map ({', '.join(adapter.model.inputs)})", str(p))
+
+
+def model_names(paths: Sequence[str | os.PathLike]) -> list[str]:
+    """For each folder, the shortest end of its path that no other folder's path ends with.
+
+    The README fits every model with ``--out model``, so ``--model a/model --model b/model``
+    is the usual case: named by their last part alone both would read ``model``. Compared as
+    absolute paths (``os.path.abspath``: symbolic links are not followed, the name is the path
+    the user typed), so ``model`` beside ``x/model`` reads ``<cwd's name>/model``. The same
+    folder given twice keeps one name (:func:`load_models` numbers the second entry).
+    """
+    parts = [Path(os.path.abspath(os.fspath(p))).parts for p in paths]
+    names = []
+    for i, own in enumerate(parts):
+        others = [q for j, q in enumerate(parts) if j != i and q != own]
+        k = 1
+        while k < len(own) and any(q[-k:] == own[-k:] for q in others):
+            k += 1
+        names.append(os.path.join(*own[-k:]))
+    return names
+
+
+def load_models(paths: Sequence[str | os.PathLike]) -> list[LoadedModel]:
+    """Load every folder (:func:`load_model`), each labelled by the end of its path that tells
+    it apart from the others (:func:`model_names`), so that no two selector entries read alike.
+    A label that still repeats (the same folder twice) gets `` (2)``, `` (3)``... The page
+    selects by place, not by label, so even then each entry plans with its own model."""
+    loaded = [load_model(p, name=n) for p, n in zip(paths, model_names(paths))]
+    seen: dict[str, int] = {}
+    for m in loaded:
+        seen[m.label] = seen.get(m.label, 0) + 1
+        if seen[m.label] > 1:
+            m.label = f"{m.label} ({seen[m.label]})"
+    return loaded
 
 
 def default_models(seed: int = 0) -> list[LoadedModel]:
@@ -436,12 +523,29 @@ def plan_target(model: LoadedModel, target: Mapping[str, Any], grid: SupportGrid
     return refusal
 
 
-def _plan(model: LoadedModel, x: dict[str, float]) -> PlanRecord:
+def _adapter_plan(model: LoadedModel, x: dict[str, float]) -> Any:
+    """The adapter's own plan of ``x`` (``Plan``, ``LibraryPlan`` or ``TaskPlan``), as ``adapt`` makes it."""
     if model.kind == "throw":
-        return _throw_record(_plan_throw(model.adapter, x), x)
+        return _plan_throw(model.adapter, x)
+    return model.adapter.plan(x, refine=model.refine)
+
+
+def _plan(model: LoadedModel, x: dict[str, float]) -> PlanRecord:
+    plan = _adapter_plan(model, x)
+    if model.kind == "throw":
+        return _throw_record(plan, x)
     if model.kind == "library":
-        return _library_record(model.adapter, model.adapter.plan(x, refine=model.refine), x, model.on_floor)
-    return _task_record(model.adapter.plan(x, refine=model.refine), x)
+        return _library_record(model.adapter, plan, x, model.on_floor)
+    return _task_record(plan, x)
+
+
+def _plans_quietly(model: LoadedModel, x: dict[str, float]) -> bool:
+    """Whether the adapter plans ``x`` (its plan only: none of the record's IK and drawings)."""
+    try:
+        _adapter_plan(model, x)
+    except RefusedTargetError:
+        return False
+    return True
 
 
 def _plans(model: LoadedModel, x: dict[str, float]) -> bool:

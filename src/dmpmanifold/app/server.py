@@ -17,12 +17,19 @@ from typing import Sequence
 from ..errors import ValidationError
 from .planning import LoadedModel
 
-__all__ = ["INSTALL_HINT", "check_installed", "check_port_free", "models", "set_models", "serve", "PAGE"]
+__all__ = ["INSTALL_HINT", "check_installed", "check_port_free", "models", "set_models", "serve", "PAGE",
+           "page_url", "streamlit_flags", "ERROR_DETAILS"]
 
 INSTALL_HINT = "install the app extra: pip install -e '.[app]'"
 PAGE: Path = Path(__file__).with_name("page.py")
 #: a page run by ``streamlit run page.py`` (without the command) loads these folders (os.pathsep-separated)
 MODELS_ENV = "DMPMANIFOLD_APP_MODELS"
+
+#: what the browser shows of an exception the page script did not catch (Streamlit's
+#: ``client.showErrorDetails``; its default "full" sends the message and the whole traceback,
+#: with the server's paths). "type": the exception's class and Streamlit's generic sentence;
+#: the message and the traceback go to the server's log only
+ERROR_DETAILS = "type"
 
 _MODELS: list[LoadedModel] = []
 
@@ -69,28 +76,38 @@ def models() -> list[LoadedModel]:
     """The models set by :func:`set_models`; if none were (a bare ``streamlit run page.py``),
     the folders named by ``DMPMANIFOLD_APP_MODELS``, else the built-in default models."""
     if not _MODELS:
-        from .planning import default_models, load_model
+        from .planning import default_models, load_models
 
         folders = [p for p in os.environ.get(MODELS_ENV, "").split(os.pathsep) if p]
-        set_models([load_model(p) for p in folders] if folders else default_models())
+        set_models(load_models(folders) if folders else default_models())
     return _MODELS
 
 
-def serve(loaded: Sequence[LoadedModel], host: str = "127.0.0.1", port: int = 8501) -> None:
-    """Serve the page at ``http://host:port`` until interrupted (blocks).
+def page_url(host: str, port: int) -> str:
+    """The page's address: ``http://host:port``, an IPv6 host in brackets (``http://[::1]:8765``,
+    RFC 3986; ``http://::1:8765`` is no address a browser opens)."""
+    return f"http://[{host}]:{port}" if ":" in host and not host.startswith("[") else f"http://{host}:{port}"
 
-    Streamlit's own options are set here, not read from the user's config: headless (no
-    browser opened on the server), no usage statistics, no file watcher (the page is part of
-    the installed package, not a script being edited).
-    """
+
+def streamlit_flags(host: str, port: int) -> dict[str, object]:
+    """Streamlit's options for :func:`serve`, set here, not read from the user's config:
+    headless (no browser opened on the server), no usage statistics, no file watcher (the page
+    is part of the installed package, not a script being edited), and no traceback in the
+    browser (:data:`ERROR_DETAILS`)."""
+    return {"server.address": host, "server.port": int(port), "server.headless": True,
+            "browser.gatherUsageStats": False, "server.fileWatcherType": "none", "server.runOnSave": False,
+            "global.developmentMode": False, "client.toolbarMode": "minimal",
+            "client.showErrorDetails": ERROR_DETAILS}
+
+
+def serve(loaded: Sequence[LoadedModel], host: str = "127.0.0.1", port: int = 8501) -> None:
+    """Serve the page at :func:`page_url` until interrupted (blocks), with :func:`streamlit_flags`."""
     check_installed()
     from streamlit import config as st_config
     from streamlit.web import bootstrap
 
     set_models(loaded)
-    flags = {"server.address": host, "server.port": int(port), "server.headless": True,
-             "browser.gatherUsageStats": False, "server.fileWatcherType": "none", "server.runOnSave": False,
-             "global.developmentMode": False, "client.toolbarMode": "minimal"}
+    flags = streamlit_flags(host, port)
     st_config._main_script_path = str(PAGE)  # as `streamlit run` sets it before loading the options
     bootstrap.load_config_options(flag_options=flags)
     bootstrap.run(str(PAGE), False, [], flags)

@@ -36,16 +36,16 @@ def run(args: argparse.Namespace) -> int:
     check_int_range(args.port, "--port", 1, 65535)
     check_installed()  # before any work: the page cannot be served without the app extra
     check_port_free(args.host, args.port)
-    from ..app.planning import default_models, load_model
-    from ..app.server import serve
+    from ..app.planning import default_models, load_models
+    from ..app.server import page_url, serve
 
-    if args.model:
-        loaded = [load_model(path) for path in args.model]
+    if args.model:  # labelled by what tells their paths apart (a/model, b/model)
+        loaded = load_models(args.model)
     else:
         print("dmpmanifold app: training the built-in models (the throw's kernel map and library) ...",
               file=sys.stderr, flush=True)
         loaded = default_models()
-    print(f"dmpmanifold app: serving {len(loaded)} model(s) at http://{args.host}:{args.port} (Ctrl-C stops)",
+    print(f"dmpmanifold app: serving {len(loaded)} model(s) at {page_url(args.host, args.port)} (Ctrl-C stops)",
           file=sys.stderr, flush=True)
     serve(loaded, args.host, args.port)
     return 0
