@@ -414,6 +414,65 @@ def test_simulate_refuses_trials_for_a_member(cwd, capsys):
     assert "the same throw every time" in err
 
 
+MEMBERS_LISTED = "near_r72, near_r36, near_l36, near_l72, far_r57, far_r28p5, far_c0, far_l28p5, far_l57"
+
+
+def test_simulate_refuses_member_all_saying_why(cwd, capsys):
+    # it was "too many values to unpack (expected 1)"
+    err = refused(["simulate", "--member", "all", "--R-m", "0.6", "--beta-deg", "10", "--h-m", "0.9"], cwd, capsys)
+    assert err == ("dmpmanifold simulate: error: --member all does not apply to simulate: it throws one endpoint with "
+                   "one typical throw; name one member (e.g. far_c0) or single (the paper's single typical throw, the "
+                   "default); dmpmanifold ranges reports every member"), err
+
+
+@pytest.mark.parametrize("command, accepted", [
+    (["simulate", "--R-m", "0.6", "--beta-deg", "10", "--h-m", "0.9"], "single"),
+    (["dataset", "--design", "factorial", "--q", "2", "--out", "x.csv"], "all, single"),
+])
+def test_an_unknown_member_lists_what_the_command_takes(cwd, capsys, command, accepted):
+    err = refused([*command, "--member", "bogus"], cwd, capsys)
+    assert err == (f"dmpmanifold {command[0]}: error: --member: unknown throw member 'bogus'; members: "
+                   f"{MEMBERS_LISTED} (or {accepted})"), err
+
+
+def test_simulate_member_single_is_the_single_throw(cwd, capsys):
+    # the value dataset --member takes for the paper's single throw, refused by simulate before
+    for extra in ([], ["--trials", "2"], ["--flight", "drag"]):
+        assert main(SIMULATE + ["--json", *extra]) == 0
+        plain = json.loads(capsys.readouterr().out)
+        assert main(SIMULATE + ["--json", "--member", "single", *extra]) == 0
+        assert json.loads(capsys.readouterr().out) == plain
+        assert "member" not in plain and plain["flight"] == (extra[1] if extra[:1] == ["--flight"] else "ballistic")
+
+
+# ----------------------------------------------------------------------------- dataset's --cell-seed
+
+@pytest.mark.parametrize("args, flight", [
+    ([], "ballistic"),
+    (["--flight", "mujoco"], "mujoco"),
+    (["--flight", "drag", "--member", "far_c0"], "drag"),
+    (["--library"], "ballistic"),
+])
+def test_dataset_refuses_cell_seed_for_a_flight_without_noise(cwd, capsys, args, flight):
+    # as an unused design argument: recorded, it would claim a noise no throw drew
+    err = refused(["dataset", "--design", "factorial", "--q", "2", "--cell-seed", "1", *args, "--out", "x.csv"],
+                  cwd, capsys)
+    assert err == (f"dmpmanifold dataset: error: --flight {flight} does not use --cell-seed: only --flight cell "
+                   "draws throw-to-throw noise"), err
+
+
+def test_dataset_refuses_a_negative_cell_seed_before_any_throw(cwd, capsys):
+    refused(["dataset", "--flight", "cell", "--design", "robot", "--cell-seed", "-1", "--out", "x.csv"], cwd, capsys,
+            match="dmpmanifold dataset: error: --cell-seed must be a non-negative integer, got -1")
+
+
+def test_dataset_help_says_jobs_and_cell_seed_serve_the_cell(capsys):
+    assert main(["dataset", "--help"]) == 0
+    text = "".join(capsys.readouterr().out.split())  # argparse wraps at spaces and hyphens alike
+    assert "workerprocessesfor--flightmujocoorcell" in text
+    assert "--cell-seedN--flightcell:seedofthecell'sthrow-to-throwvariation" in text
+
+
 def test_simulate_seed_reaches_the_cell_without_trials(cwd, capsys):
     def landing(*extra):
         assert main(SIMULATE + ["--flight", "cell", "--json", *extra]) == 0

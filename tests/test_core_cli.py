@@ -119,7 +119,8 @@ BAD_TASKS = [
     (lambda t: _edit(t, 'landmarks = "goal"', 'landmarks = "polar"'), "unknown landmark rule 'polar'"),
     (lambda t: _edit(t, "d_m = [0.9, 1.8]", "dist = [0.9, 1.8]"), "'dist' has no unit suffix"),
     (lambda t: _edit(t, "goal_y_m = [0.3, 0.7]", "goal_y_m = [0.7, 0.3]"), "low < high"),
-    (lambda t: _edit(t, '"typical.csv"', '"nowhere.csv"'), "nowhere.csv does not exist"),
+    (lambda t: _edit(t, '"typical.csv"', '"nowhere.csv"'),
+     "typical = 'nowhere.csv' does not exist (nowhere.csv; paths in a task file are relative to the task file)"),
     (lambda t: _edit(t, "goal_y_m = [0.3, 0.7]", "goal_z_m = [0.3, 0.7]"), "goal_z_m names axis 'z_m'"),
     (lambda t: _edit(t, "phi_deg = [10.0, 45.0]\n", ""), "column(s) ['phi_deg'] are in neither"),
     (lambda t: _edit(t, "d_m = [0.9, 1.8]", "d_m = [0.9, 1.8]\nh_m = [0, 1]"), "missing column(s) ['h_m']"),
@@ -136,6 +137,59 @@ def test_wrong_task_file_is_one_line_exit_2(work, capsys, edit, match, command):
     assert main([command, "--task", "task.toml", "--data", "measured.csv", *out]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and match in err, err
+    assert not (work / "model").exists() and not (work / "an").exists()
+
+
+@pytest.mark.parametrize("written, shown", [(".", "sub"), ("..", "sub/.."), ("traj", "sub/traj")])
+def test_a_typical_that_is_a_folder_is_named_as_written(work, capsys, written, shown):
+    # typical = "." of sub/task.toml read "typical trajectory sub does not exist": sub exists,
+    # it is the folder, and its name looked like a garbled message
+    (work / "sub" / "traj").mkdir(parents=True)
+    (work / "sub" / "task.toml").write_text(_edit(TASK_TOML, '"typical.csv"', f'"{written}"'))
+    assert main(["fit", "--task", "sub/task.toml", "--data", "measured.csv", "--out", "model"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"dmpmanifold fit: error: task file sub/task.toml: typical = '{written}' is a folder, not a CSV "
+                   f"file ({shown}; paths in a task file are relative to the task file)"), err
+    assert not (work / "model").exists()
+
+
+def test_read_typical_csv_says_a_folder_is_a_folder(tmp_path):
+    from dmpmanifold.errors import ValidationError
+    from dmpmanifold.core import read_typical_csv
+
+    with pytest.raises(ValidationError) as exc:
+        read_typical_csv(tmp_path)
+    assert str(exc.value) == f"typical trajectory {tmp_path} is a folder, not a CSV file"
+    with pytest.raises(ValidationError) as exc:
+        read_typical_csv(tmp_path / "none.csv")
+    assert str(exc.value) == f"typical trajectory {tmp_path / 'none.csv'} does not exist"
+
+
+@pytest.mark.parametrize("header, shown, where", [
+    ("t_s,x_m,x_m", "x_m", "2 and 3"),  # pandas would make the second x_m.1
+    ("t_s,x_m, x_m", "x_m", "2 and 3"),  # the same name once spaces are stripped, as the reader strips them
+    ("t_s,t_s,x_m", "t_s", "1 and 2"),
+])
+def test_a_typical_header_naming_a_column_twice_is_refused_as_written(work, capsys, header, shown, where):
+    (work / "typical.csv").write_text(f"{header}\n0,0,0\n1,1,1\n")
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--out", "model"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"dmpmanifold fit: error: task file task.toml: typical trajectory typical.csv: column {shown} "
+                   f"appears 2 times in the header (positions {where}); name each column once"), err
+
+
+@pytest.mark.parametrize("command", ["fit", "analyze"])
+def test_measured_data_naming_a_column_twice_is_refused_as_written(work, capsys, command):
+    # the error named ['d_m.1'], a column pandas made up: the file says d_m twice
+    df = pd.read_csv("measured.csv")
+    df.insert(4, "d_m", df["d_m"], allow_duplicates=True)
+    df.to_csv("measured.csv", index=False)
+    assert "d_m.1" not in Path("measured.csv").read_text()
+    out = ["--out", "model"] if command == "fit" else ["--out", "an"]
+    assert main([command, "--task", "task.toml", "--data", "measured.csv", *out]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"dmpmanifold {command}: error: measured.csv: column d_m appears 2 times in the header "
+                   "(positions 3 and 5); name each column once"), err
     assert not (work / "model").exists() and not (work / "an").exists()
 
 

@@ -115,6 +115,35 @@ def test_a_users_plain_csv_without_metadata_is_accepted(tmp_path):
     assert len(df) == 5 and meta == {}
 
 
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_header_naming_a_column_twice_is_refused_as_written(tmp_path, suffix):
+    # pandas renames the second d_m of a CSV d_m.1 and the later error named that; pyarrow's
+    # reader failed on a Parquet file in a multi-line message of its own
+    df = _table()
+    df.insert(len(df.columns), "R_m", df["R_m"], allow_duplicates=True)
+    path = tmp_path / f"d{suffix}"
+    if suffix == ".csv":
+        df.to_csv(path, index=False)
+    else:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        pq.write_table(pa.Table.from_arrays([pa.array(df.iloc[:, i]) for i in range(df.shape[1])],
+                                            names=list(df.columns)), path)
+    with pytest.raises(ValidationError) as exc:
+        read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
+    assert str(exc.value) == (f"{path}: column R_m appears 2 times in the header (positions 1 and "
+                              f"{df.shape[1]}); name each column once")
+
+
+def test_a_column_pandas_would_name_like_a_renamed_one_is_kept(tmp_path):
+    # d_m.1 written by the user (beside d_m) is a name of its own, not a repeated d_m
+    path = tmp_path / "d.csv"
+    _table().assign(**{"R_m.1": 1.0}).to_csv(path, index=False)
+    df, _ = read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
+    assert "R_m.1" in df.columns and len(df) == 5
+
+
 def test_corrupt_parquet_is_a_clear_error(tmp_path):
     path = tmp_path / "d.parquet"
     path.write_bytes(b"PAR1 this is not parquet")

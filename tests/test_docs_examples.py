@@ -12,7 +12,8 @@ from dmpmanifold.core import task as task_module
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 
-@pytest.mark.parametrize("doc", ["pose_dmp.md", "online_dmp.md", "your_own_task.md"])
+# robot_cell.md's example throws the MuJoCo cell three times (camera off, ~4 s)
+@pytest.mark.parametrize("doc", ["pose_dmp.md", "online_dmp.md", "your_own_task.md", "robot_cell.md"])
 def test_python_blocks_run(doc, tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", (DOCS / doc).read_text(encoding="utf-8"), re.S)
     assert blocks, f"{doc} has no python example"

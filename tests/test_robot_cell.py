@@ -135,3 +135,100 @@ def test_cli_simulate_cell_trials_json(capsys):
         assert set(t["landing"]) >= {"r_m", "alpha_deg"}
         assert 0.3 < t["landing"]["r_m"] < 2.5
     assert out["trials"][0]["landing"]["r_m"] != out["trials"][1]["landing"]["r_m"]  # two different throws
+
+
+# ----------------------------------------------------------------------------- the Python API's rough edges
+
+def test_the_cell_package_exports_its_public_names_without_loading_mujoco():
+    # docs/robot_cell.md names them; `from dmpmanifold.tasks.throw.cell import CellParameters` failed
+    import subprocess
+    import sys
+
+    import dmpmanifold.tasks.throw.cell as cell
+    from dmpmanifold.tasks.throw.cell import sim
+    from dmpmanifold.tasks.throw import executors
+
+    assert cell.CellParameters is CellParameters and cell.simulate_cell_throws is simulate_cell_throws
+    assert cell.simulate_cell_throw is simulate_cell_throw and cell.CellBatchResult is sim.CellBatchResult
+    assert cell.RobotCellExecutor is executors.RobotCellExecutor and cell.DEFAULT_PARAMETERS is DEFAULT_PARAMETERS
+    assert set(cell.__all__) <= set(dir(cell))
+    code = ("import sys; from dmpmanifold.tasks.throw.cell import CellParameters; CellParameters(); "
+            "print(sorted(m for m in ('mujoco', 'cv2') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"  # importing the package still loads neither
+
+
+def test_cell_parameters_take_numpy_reals_and_refuse_what_is_no_number():
+    p = CellParameters(servo_noise_rad=np.float32(1e-5), link_period_s=np.float64(0.02), smoothing_s=np.int64(0),
+                       joint_friction_nm=np.array([20, 20, 10, 2, 2, 1]), mount_tilt_deg=np.float32(140.0))
+    assert p.servo_noise_rad == float(np.float32(1e-5)) and type(p.servo_noise_rad) is float
+    assert p.link_period_s == 0.02 and p.smoothing_s == 0.0 and p.mount_tilt_deg == 140.0
+    assert p.joint_friction_nm == (20.0, 20.0, 10.0, 2.0, 2.0, 1.0) and hash(p)  # tuples: still hashable
+    assert CellParameters() == DEFAULT_PARAMETERS  # the defaults unchanged
+    cases = [
+        (dict(servo_noise_rad=True), "CellParameters.servo_noise_rad must be a real number (>= 0), got True"),
+        (dict(servo_noise_rad="1e-5"), "CellParameters.servo_noise_rad must be a real number (>= 0), got '1e-5'"),
+        (dict(servo_noise_rad=-1e-5), "CellParameters.servo_noise_rad must be >= 0, got -1e-05"),
+        (dict(link_period_s=np.float32(0)), "CellParameters.link_period_s must be > 0, got np.float32(0.0)"),
+        (dict(ball_mass_kg=float("nan")), "CellParameters.ball_mass_kg must be a finite number, got nan"),
+        (dict(joint_friction_nm=(1, 2, 3)),
+         "CellParameters.joint_friction_nm must hold 6 finite numbers >= 0 (joints S..T), got (1, 2, 3)"),
+        (dict(joint_damping_nms=(1, 1, 1, 1, 1, True)),
+         "CellParameters.joint_damping_nms must be real numbers, got a bool (True) at [5]: (1, 1, 1, 1, 1, True)"),
+        (dict(mount_tilt_deg="140"), "CellParameters.mount_tilt_deg must be a real number (finite), got '140'"),
+    ]
+    for kwargs, message in cases:
+        with pytest.raises(ValidationError) as exc:
+            CellParameters(**kwargs)
+        assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(settle_s=float("nan")), "settle_s must be a finite number, got nan"),
+    (dict(settle_s=-1), "settle_s must be > 0, got -1"),
+    (dict(settle_s=0.0), "settle_s must be > 0, got 0.0"),
+    (dict(camera="no"), "camera must be True or False, got 'no'"),
+    (dict(enforce_box="no"), "enforce_box must be True or False, got 'no'"),
+    (dict(params={"servo_noise_rad": 0}), "params must be CellParameters, got dict"),
+], ids=["settle-nan", "settle-negative", "settle-zero", "camera", "enforce_box", "params"])
+def test_cell_throw_arguments_are_checked_before_any_throw(monkeypatch, kwargs, message):
+    # settle_s=nan ran ~1 s and failed in int() ("cannot convert float NaN to integer"); -1 passed
+    from dmpmanifold.tasks.throw.cell import sim
+
+    def no_throw(*args, **kw):
+        raise AssertionError("a throw ran before the arguments were checked")
+
+    monkeypatch.setattr(sim, "_run_chunk", no_throw)
+    monkeypatch.setattr(sim, "_execute", no_throw)
+    monkeypatch.setattr(sim, "calibrated_mount_tilt_deg", no_throw)
+    with pytest.raises(ValidationError) as exc:
+        sim.simulate_cell_throws([0.6], [0.0], [0.9], **kwargs)
+    assert str(exc.value) == message
+    if "enforce_box" not in kwargs:
+        with pytest.raises(ValidationError) as exc:
+            sim.simulate_cell_throw(0.6, 0.0, 0.9, **kwargs)
+        assert str(exc.value) == message
+    with pytest.raises(ValidationError, match="index must be an integer >= 0, got -1"):
+        sim.simulate_cell_throw(0.6, 0.0, 0.9, index=-1)
+
+
+def test_cli_dataset_cell_seed_draws_other_noise_and_is_recorded(tmp_path, monkeypatch, capsys):
+    # the cell's noise was always seed 0: two data sets of one design were the same throws
+    import pandas as pd
+
+    from dmpmanifold.data.tables import read_table
+
+    monkeypatch.chdir(tmp_path)
+    design = ["dataset", "--flight", "cell", "--design", "uniform", "--n", "2", "--seed", "4"]
+    assert main([*design, "--out", "default.csv"]) == 0
+    assert main([*design, "--cell-seed", "0", "--out", "zero.csv"]) == 0
+    assert main([*design, "--cell-seed", "3", "--out", "three.csv"]) == 0
+    out = capsys.readouterr().out
+    assert "(uniform, cell seed 3) to three.csv" in out and "(uniform, cell seed 0) to default.csv" in out
+    (d0, m0), (z, mz), (d3, m3) = (read_table(f) for f in ("default.csv", "zero.csv", "three.csv"))
+    assert (m0["cell_seed"], mz["cell_seed"], m3["cell_seed"]) == (0, 0, 3)
+    assert m0["seed"] == m3["seed"] == 4  # --seed stays the design's
+    pd.testing.assert_frame_equal(d0, z)  # the default is seed 0: existing data keep their numbers
+    design_cols = ["R_m", "beta_deg", "h_m"]
+    pd.testing.assert_frame_equal(d0[design_cols], d3[design_cols])  # the same endpoints
+    assert not np.array_equal(d0["r_m"].to_numpy(), d3["r_m"].to_numpy())  # thrown with other noise

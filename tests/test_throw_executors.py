@@ -201,6 +201,47 @@ def test_executor_options_are_checked_when_made():
             make()
 
 
+def test_a_data_set_records_what_else_made_its_throws():
+    # the cell's noise seed goes into the file beside the design's seed; a flight model adds nothing
+    from dmpmanifold.tasks.throw.executors import RobotCellExecutor
+
+    assert FlightExecutor("drag").dataset_metadata() == {} and MujocoThrowCell().dataset_metadata() == {}
+    assert RobotCellExecutor(seed=5).dataset_metadata() == {"cell_seed": 5}
+    # the engine draws only a release-time jitter, and records its seed only then
+    assert MujocoThrowCell(seed=3).dataset_metadata() == {}
+    assert MujocoThrowCell(release_jitter_s=0.002, seed=3).dataset_metadata() == {"release_jitter_s": 0.002,
+                                                                                 "jitter_seed": 3}
+    assert executor_for("cell").dataset_metadata() == {"cell_seed": 0}  # the default seed, recorded too
+    _, meta = simulate_dataset("factorial", "drag", q=2)
+    assert set(meta) == {"flight", "design", "q", "n", "seed", "package_version", "task"}
+
+    class Recorded(OffsetBallistic):
+        def dataset_metadata(self):
+            return {"offset_m": 0.05}
+
+    _, meta = simulate_dataset("factorial", q=2, executor=Recorded())
+    assert meta["offset_m"] == 0.05 and meta["flight"] == "ballistic+5cm"
+
+
+@pytest.mark.parametrize("record", [{"seed": 3}, {"flight": "mine"}, ["cell_seed", 1]], ids=["seed", "flight", "list"])
+def test_an_executor_record_that_would_overwrite_the_data_sets_is_refused_before_throwing(record):
+    thrown = []
+
+    class Clashing(OffsetBallistic):
+        def throw_batch(self, *args, **kwargs):
+            thrown.append(1)
+            return super().throw_batch(*args, **kwargs)
+
+        def dataset_metadata(self):
+            return record
+
+    with pytest.raises(ValidationError) as exc:
+        simulate_dataset("factorial", q=2, executor=Clashing())
+    assert str(exc.value) == ("Clashing.dataset_metadata() must return a dict whose keys are not the data set's own "
+                              "(flight, design, q, n, seed, package_version, task, n_failed), got " + repr(record))
+    assert not thrown
+
+
 def test_flight_name_and_executor_together_are_refused_unless_they_agree():
     with pytest.raises(ValidationError, match="not both"):
         simulate_dataset("factorial", "drag", q=3, executor=FlightExecutor("ballistic"))

@@ -1,7 +1,11 @@
 """``dmpmanifold dataset``: simulate a data set of throws and write it as CSV or Parquet.
 
 ``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`),
-``--jobs`` is its number of worker processes; its name goes into the file's metadata.
+``--jobs`` is its number of worker processes (``mujoco``, ``cell``); its name goes into the
+file's metadata. ``--seed`` draws the design's endpoints (``uniform``, ``robot_test``);
+``--cell-seed`` seeds the robot cell's throw-to-throw variation (``--flight cell`` only, the
+one executor here that draws noise; default 0, recorded as ``cell_seed``): throw ``i`` draws
+from ``default_rng([cell_seed, i])``, as ``simulate --flight cell --seed`` does for its trials.
 
 By default the throw's library of typical throws (:mod:`dmpmanifold.tasks.throw.members`) is
 thrown: each member's design over its own (turned) box, one table with a ``member`` column
@@ -21,7 +25,7 @@ import argparse
 from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size, refuse_unused_design_args
 from ..data.designs import check_seed
 from ..errors import ValidationError
-from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
+from ..tasks.throw.flight import CELL_FLIGHT, THROW_MODELS as FLIGHT_MODELS
 from ._common import check_file_output, check_jobs
 
 SINGLE = "single"
@@ -48,7 +52,12 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--n", type=int, help="uniform: number of tuples (per member with --member)")
     p.add_argument("--seed", type=int, help="uniform/robot_test: random seed")
     p.add_argument("--out", required=True, help="output file, .csv or .parquet")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes for --flight mujoco (default 1)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes for --flight mujoco or cell (default 1; "
+                   "results do not depend on it)")
+    p.add_argument("--cell-seed", type=int, default=None, metavar="N",
+                   help="--flight cell: seed of the cell's throw-to-throw variation, a non-negative integer (default "
+                        "0; throw i draws from default_rng([N, i]), as simulate --flight cell --seed N); recorded as "
+                        "cell_seed in the file's metadata. --seed draws the design, not this noise")
     p.add_argument("--member", default=None, metavar="NAME|all|single",
                    help="every member of the throw's library (all, the default for analytic flight models with a "
                         "factorial or uniform design; a 'member' column names each row's), one member (e.g. far_c0), "
@@ -65,6 +74,13 @@ def run(args: argparse.Namespace) -> int:
     from ..data.tables import TABLE_SUFFIXES, write_table
 
     check_jobs(args.jobs)
+    cell_seed = getattr(args, "cell_seed", None)
+    if cell_seed is not None:
+        if args.flight != CELL_FLIGHT:
+            # as an unused design argument: recorded, it would claim to have drawn noise that no throw drew
+            raise ValidationError(f"--flight {args.flight} does not use --cell-seed: only --flight cell draws "
+                                  "throw-to-throw noise")
+        check_seed(cell_seed, "--cell-seed")
     if args.library and args.member not in (None, "all"):
         raise ValidationError(f"--library is --member all; it contradicts --member {args.member}")
     member = "all" if args.library else (args.member or default_member(args.flight, args.design))
@@ -86,12 +102,16 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.dataset import simulate_dataset
     from ..tasks.throw.executors import executor_for
 
-    executor = executor_for(args.flight, n_jobs=args.jobs)
+    # the cell's noise seed only where --flight cell is thrown (refused above for any other flight)
+    options = {"seed": 0 if cell_seed is None else int(cell_seed)} if args.flight == CELL_FLIGHT else {}
+    executor = executor_for(args.flight, n_jobs=args.jobs, **options)
     with use_scheduler(scheduler):  # connects (or fails, exit 2) before any throw
         df, meta = simulate_dataset(args.design, q=args.q, n=args.n, seed=args.seed, executor=executor)
     path = write_table(df, args.out, meta)
     failed = f", {meta['n_failed']} failed throw(s) dropped" if meta.get("n_failed") else ""
-    print(f"wrote {len(df)} throws of the paper's single typical throw ({args.design}, {executor.name}{failed}) to {path}")
+    noise = f" seed {meta['cell_seed']}" if "cell_seed" in meta else ""
+    print(f"wrote {len(df)} throws of the paper's single typical throw ({args.design}, {executor.name}{noise}{failed}) "
+          f"to {path}")
     return 0
 
 
@@ -101,7 +121,7 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
     from ..tasks.throw.members import library_dataset, member_names
     from ..tasks.throw.task import TASK_FLIGHTS
 
-    names = member_names(member)
+    names = member_names(member, also=("all", SINGLE), flag="--member")
     if args.flight not in TASK_FLIGHTS:
         raise ValidationError(f"--member throws with an analytic flight model ({', '.join(TASK_FLIGHTS)}), "
                               f"not --flight {args.flight}")

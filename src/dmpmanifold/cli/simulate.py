@@ -4,13 +4,19 @@
 an analytic flight model, ``mujoco`` (the ideal simulated cell) or ``cell`` (the robot cell
 that errs like a real one). ``--seed S`` seeds the executor's random draws (the cell's
 throw-to-throw variation; throw ``i`` draws from ``default_rng([S, i])``, so the single throw is
-trial 0 of ``--trials N --seed S``). ``--trials N`` throws the endpoint N times and prints each
-trial's release and landing beside the plan's.
+trial 0 of ``--trials N --seed S``; ``dataset --flight cell --cell-seed S`` seeds a data set's
+throws so, its own ``--seed`` being the design's). ``--trials N`` throws the endpoint N times
+and prints each trial's release and landing beside the plan's.
 
 ``--member NAME`` throws a member of the throw's library (:mod:`dmpmanifold.tasks.throw.members`)
 instead: its own typical throw turned by its aim, world-frame endpoint and landing, under an
 analytic flight model (the member's forward model, as ``adapt`` re-throws its plans); that
-throw is the same every time, so ``--trials`` does not apply to it (refused).
+throw is the same every time, so ``--trials`` does not apply to it (refused). ``--member
+single`` is the paper's single typical throw, what ``simulate`` throws without ``--member``
+(the value ``dataset --member`` takes for it). ``--member all`` is refused: ``simulate``
+throws one endpoint with one typical throw, and each member's typical throw makes a different
+motion of the same endpoint (and many members' boxes do not hold it); ``dmpmanifold ranges``
+reports every member.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import print_json
+from .dataset import SINGLE  # one spelling of the single throw's --member value for both commands
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -38,8 +45,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "different throws) and print each trial beside the plan's release and ballistic landing")
     p.add_argument("--seed", type=int, default=0, help="seed of the executor's random draws, a non-negative "
                    "integer (default 0; the cell's throw-to-throw variation, with or without --trials)")
-    p.add_argument("--member", metavar="NAME", help="throw this member of the throw's library (e.g. far_l57) "
-                   "instead of the paper's single typical throw")
+    p.add_argument("--member", metavar="NAME|single", help="throw this member of the throw's library (e.g. far_l57) "
+                   "instead of the paper's single typical throw; single: that throw (the default)")
     p.set_defaults(func=run)
     return p
 
@@ -70,6 +77,14 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.simulate import simulate_throws
 
     check_seed(args.seed, "--seed")  # named as typed: the library's own check would say "seed"
+    if args.member == "all":
+        # one endpoint means a different motion for each member, and many members' boxes do
+        # not hold it: there is no one throw "all" could stand for
+        raise ValidationError("--member all does not apply to simulate: it throws one endpoint with one typical "
+                              "throw; name one member (e.g. far_c0) or single (the paper's single typical throw, "
+                              "the default); dmpmanifold ranges reports every member")
+    if args.member == SINGLE:
+        args.member = None  # the paper's single typical throw: what simulate throws without --member
     if args.member is not None:
         if args.trials is not None:
             raise ValidationError("--trials does not apply to --member: a member throws with an analytic flight "
@@ -132,7 +147,8 @@ def _run_member(args: argparse.Namespace) -> int:
     from ..tasks.throw.members import ThrowMember, member_names
     from ..tasks.throw.task import TASK_FLIGHTS
 
-    (name,) = member_names(args.member)
+    # "all" and "single" are resolved by run(): what is left names one member
+    (name,) = member_names(args.member, also=(SINGLE,), flag="--member")
     if args.flight not in TASK_FLIGHTS:
         raise ValidationError(f"--member throws with an analytic flight model ({', '.join(TASK_FLIGHTS)}), "
                               f"not --flight {args.flight}")

@@ -39,6 +39,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
+from ..data.tables import csv_header, refuse_duplicate_columns
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
 from .spaces import ParameterSpace, unit_of
@@ -68,9 +69,11 @@ def read_typical_csv(path: str | os.PathLike) -> Typical:
     """
     p = Path(path)
     if not p.is_file():
-        raise ValidationError(f"typical trajectory {p} does not exist")
+        raise ValidationError(f"typical trajectory {p} {_not_a_file(p)}")
     try:
         df = pd.read_csv(p, comment="#")
+        # pandas renames a repeated header name (x_m, x_m -> x_m, x_m.1): refuse it as written
+        refuse_duplicate_columns([str(c).strip() for c in csv_header(p, df.columns)], f"typical trajectory {p}")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
         raise ValidationError(f"typical trajectory {p} cannot be read as CSV: {exc}") from None
     cols = [str(c).strip() for c in df.columns]
@@ -105,6 +108,15 @@ def read_typical_csv(path: str | os.PathLike) -> Typical:
         return Typical(t, pos, axes, quat)
     except ValidationError as exc:
         raise ValidationError(f"typical trajectory {p}: {str(exc).removeprefix('typical trajectory: ')}") from None
+
+
+def _not_a_file(path: Path) -> str:
+    """What is at ``path`` instead of a typical trajectory's CSV file, for the error."""
+    if path.is_dir():
+        return "is a folder, not a CSV file"
+    if path.exists():
+        return "is not a regular file (a CSV file is needed)"
+    return "does not exist"
 
 
 class FileTask(Task):
@@ -201,7 +213,12 @@ class FileTask(Task):
             raise ValidationError("typical must be the path of a CSV file")
         meta = _space(doc["meta"], "meta")
         task = _space(doc["task"], "task")
-        typical = read_typical_csv(base / doc["typical"])
+        where = base / doc["typical"]
+        if not where.is_file():
+            # the path as written first: Path("v") / "." is "v", which read like a garbled message
+            raise ValidationError(f"typical = {doc['typical']!r} {_not_a_file(where)} ({where}; paths in a task "
+                                  "file are relative to the task file)")
+        typical = read_typical_csv(where)
         ignore = doc.get("ignore_columns", [])
         if not isinstance(ignore, list) or not all(isinstance(c, str) for c in ignore):
             raise ValidationError("ignore_columns must be a list of column names")

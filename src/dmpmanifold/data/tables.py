@@ -123,9 +123,15 @@ def read_table(
             if first.startswith(CSV_MAGIC):
                 meta = json.loads(first[len(CSV_MAGIC):])
             df = pd.read_csv(source, comment="#")
+            # pandas renames a repeated header name (d_m, d_m -> d_m, d_m.1), and the error
+            # would then name a column the user never wrote
+            refuse_duplicate_columns(csv_header(source, df.columns), str(source))
         elif suffix in (".parquet", ".pq"):
             import pyarrow.parquet as pq
 
+            # from the schema, before reading: pyarrow's reader fails on a repeated name with
+            # a multi-line "Multiple matches for FieldRef.Name(d_m)"
+            refuse_duplicate_columns(pq.read_schema(source).names, str(source))
             table = pq.read_table(source)
             raw = (table.schema.metadata or {}).get(b"dmpmanifold")
             meta = json.loads(raw) if raw else {}
@@ -145,6 +151,62 @@ def read_table(
         )
     validate_table(df, required, source=str(source), positive=positive)
     return df, meta
+
+
+# a name pandas made of a repeated header name: "d_m.1" for the second "d_m"
+_MANGLED = re.compile(r"^(?P<base>.*)\.(?P<k>[0-9]+)$")
+
+
+def csv_header(path: str | os.PathLike, parsed: Iterable[Any]) -> list[str]:
+    """The header names of a CSV as written, given the columns ``pd.read_csv(path, comment="#")`` made.
+
+    ``read_csv`` renames a repeated name (``d_m, d_m`` -> ``d_m, d_m.1``) and cannot be told
+    not to. Only when a parsed name looks renamed (``X.k`` beside ``X``) is the header line read
+    again as a row of text (same parser, same comment handling), so an ordinary file costs no
+    second read.
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+    parsed : iterable
+        The columns of the DataFrame read from it.
+
+    Returns
+    -------
+    list of str
+        The names in the file's order.
+    """
+    names = [str(c) for c in parsed]
+    present = set(names)
+    if not any((m := _MANGLED.match(c)) and m.group("base") in present for c in names):
+        return names
+    row = pd.read_csv(path, comment="#", header=None, nrows=1, dtype=str, keep_default_na=False, na_filter=False)
+    return [str(v) for v in row.iloc[0].tolist()] if len(row) else names
+
+
+def refuse_duplicate_columns(names: Iterable[Any], source: str) -> None:
+    """Refuse a header that names a column more than once, naming it as written.
+
+    A repeated name is ambiguous (which of the two is the measurement?), and readers rename or
+    reject it in their own words. Empty names are left to the reader (pandas calls them
+    ``Unnamed: k``; the column checks then name them).
+
+    Raises
+    ------
+    ValidationError
+        ``"<source>: column d_m appears 2 times in the header (positions 3 and 5); name each
+        column once"``.
+    """
+    seen: dict[str, list[int]] = {}
+    for i, name in enumerate(names, start=1):
+        if str(name).strip():
+            seen.setdefault(str(name), []).append(i)
+    for name, where in seen.items():
+        if len(where) > 1:
+            positions = ", ".join(map(str, where[:-1])) + f" and {where[-1]}"
+            raise ValidationError(f"{source}: column {name} appears {len(where)} times in the header (positions "
+                                  f"{positions}); name each column once")
 
 
 def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str = "table",

@@ -22,6 +22,9 @@ from .throw import ThrowingTask, default_task
 
 __all__ = ["simulate_dataset"]
 
+# the metadata fields simulate_dataset writes itself (an executor's own record may not reuse them)
+_OWN_METADATA: tuple[str, ...] = ("flight", "design", "q", "n", "seed", "package_version", "task", "n_failed")
+
 
 def simulate_dataset(
     design: str,
@@ -43,7 +46,8 @@ def simulate_dataset(
     flight : str
         Name of the executor (:func:`~.executors.executor_for`); ignored when ``executor`` is given.
     q, n, seed
-        The design's size and seed (``seed`` draws the design's endpoints, not the executor's noise).
+        The design's size and seed (``seed`` draws the design's endpoints, not the executor's
+        noise: that is the executor's own seed, e.g. ``executor_for("cell", seed=...)``).
     task : ThrowingTask, optional
         The task; the default task if omitted.
     n_jobs : int
@@ -58,17 +62,26 @@ def simulate_dataset(
         one (NaN landing) are dropped and counted in ``table.attrs["n_failed"]``.
     metadata : dict
         ``flight`` (the executor's name), the design and its size, ``n`` (rows of the table),
-        the package version and the task; ``n_failed`` when some throws had no outcome.
+        the package version and the task; the executor's own record
+        (:meth:`~.executors.ThrowExecutor.dataset_metadata`: ``cell_seed`` for the robot
+        cell); ``n_failed`` when some throws had no outcome.
 
     Raises
     ------
     ValidationError
-        An unknown design or flight, a bad ``q`` or ``n``, or a ``seed`` that is not a
-        non-negative integer.
+        An unknown design or flight, a bad ``q`` or ``n``, a ``seed`` that is not a
+        non-negative integer, or an executor whose ``dataset_metadata()`` is no dict or
+        reuses a field of the data set's own.
     """
     if seed is not None:  # else NumPy's SeedSequence errors, which name no argument
         seed = check_seed(seed)
     executor = resolve_executor(flight, executor, n_jobs=n_jobs)
+    # asked before any throw: a user's executor must not overwrite what the data set records of
+    # itself, and finding that out after minutes of throws would waste them
+    extra = executor.dataset_metadata()
+    if not isinstance(extra, dict) or set(extra) & set(_OWN_METADATA):
+        raise ValidationError(f"{type(executor).__name__}.dataset_metadata() must return a dict whose keys are not "
+                              f"the data set's own ({', '.join(_OWN_METADATA)}), got {extra!r}")
     if task is not None and not isinstance(task, ThrowingTask):
         raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
     task = task or default_task()
@@ -90,6 +103,7 @@ def simulate_dataset(
         "package_version": __version__,
         "task": task.config.to_dict(),
     }
+    meta.update(extra)  # what else made these throws (the robot cell's noise seed)
     if n_failed:
         # only then: the metadata of complete data sets stays as it always was
         meta["n_failed"] = n_failed

@@ -34,6 +34,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..._validation import check_bool
 from ...core.executor import Executor
 from ...core.task import Task
 from ...data.designs import check_seed
@@ -105,6 +106,21 @@ class ThrowExecutor(Executor):
         task = _checked_throwing_task(task)
         R, beta, h = check_meta(R, beta, h, task.config.box if enforce_box else None)
         return self.throw_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed)
+
+    def dataset_metadata(self) -> dict[str, Any]:
+        """What of this executor a data set it threw must record beside its ``flight`` (JSON-safe).
+
+        :func:`~.dataset.simulate_dataset` adds it to the data file's metadata. An executor
+        whose throws depend on more than its name (a seed of throw-to-throw noise) says so
+        here, so two files of the same design tell their noise apart; the default is nothing.
+
+        Returns
+        -------
+        dict
+            Metadata fields; keys must not clash with the data set's own (``flight``,
+            ``design``, ``q``, ``n``, ``seed``, ...).
+        """
+        return {}
 
     def execute(self, task: Task | ThrowingTask, meta_si: np.ndarray, *, seed: int = 0) -> np.ndarray:
         """Throw each row of ``meta_si`` ((n, m), SI) of ``task``; landing rows ((n, k), SI), NaN if none.
@@ -228,6 +244,16 @@ class MujocoThrowCell(ThrowExecutor):
         self.on_unreachable = on_unreachable
         self.engine_options = dict(engine_options)
 
+    def dataset_metadata(self) -> dict[str, Any]:
+        """``release_jitter_s`` and its seed (``jitter_seed``) when the release instant is drawn; else nothing.
+
+        Without jitter the engine draws nothing, so its data sets record only their ``flight``
+        (as they always have).
+        """
+        if self.release_jitter_s == 0:
+            return {}
+        return {"release_jitter_s": self.release_jitter_s, "jitter_seed": self.seed}
+
     def engine_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
                      enforce_box: bool = True, seed: int | None = None,
                      on_unreachable: Literal["raise", "nan"] | None = None) -> EngineBatchResult:
@@ -284,7 +310,11 @@ class RobotCellExecutor(ThrowExecutor):
         if on_unreachable not in ("raise", "nan"):
             raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
         self.n_jobs, self.seed, self.params = int(n_jobs), int(seed), params
-        self.camera, self.on_unreachable = bool(camera), on_unreachable
+        self.camera, self.on_unreachable = bool(check_bool(camera, "camera")), on_unreachable  # "no" is truthy
+
+    def dataset_metadata(self) -> dict[str, Any]:
+        """``{"cell_seed": seed}``: the seed of the throws' variation (a data set's ``seed`` is its design's)."""
+        return {"cell_seed": self.seed}
 
     def cell_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
                    enforce_box: bool = True, seed: int | None = None,
@@ -315,13 +345,15 @@ def executor_for(flight: str, *, n_jobs: int = 1, **options: Any) -> ThrowExecut
     ----------
     flight : str
         One of :data:`EXECUTOR_NAMES`: a flight model of :mod:`.flight` gives a
-        :class:`FlightExecutor`, ``"mujoco"`` a :class:`MujocoThrowCell`.
+        :class:`FlightExecutor`, ``"mujoco"`` a :class:`MujocoThrowCell`, ``"cell"`` a
+        :class:`RobotCellExecutor`.
     n_jobs : int
-        Worker processes for an executor that throws one ball at a time (the engine); the
-        vectorised flight models have no use for it and ignore it.
+        Worker processes for an executor that throws one ball at a time (the engine, the
+        robot cell); the vectorised flight models have no use for it and ignore it.
     **options
         The executor's options (:class:`MujocoThrowCell`'s ``release``, ``release_jitter_s``,
-        ``seed``, ...); a flight model takes none.
+        ``seed``, ...; :class:`RobotCellExecutor`'s ``seed``, ``params``, ``camera``, ...);
+        a flight model takes none.
 
     Raises
     ------

@@ -407,18 +407,32 @@ PAPER_REGION: Mapping[str, tuple[float, float]] = MappingProxyType({"r_m": (0.5,
 """The paper's ballistic landing region (Section 4.3): the region the library is to cover."""
 
 
-def member_names(spec: str | None) -> tuple[str, ...]:
+def member_names(spec: str | None, *, also: tuple[str, ...] = ("all",), flag: str | None = None) -> tuple[str, ...]:
     """Members named by a ``--member`` value: ``"all"`` (every member, in order) or one name.
+
+    Parameters
+    ----------
+    spec : str
+        ``"all"`` or a name of :data:`MEMBERS`.
+    also : tuple of str
+        The other values the caller's ``--member`` takes, listed after the members in the
+        error (``dataset`` takes ``all`` and ``single``, ``simulate`` only ``single``): the
+        message must offer what the command accepts, not what this function does. ``"all"``
+        is resolved here only when it is listed.
+    flag : str, optional
+        The command-line flag the value came from (``"--member"``), named first in the error.
 
     Raises
     ------
     ValidationError
-        An unknown name: one line naming the members.
+        An unknown name: one line naming the members and ``also``.
     """
-    if spec == "all":
+    if spec == "all" and "all" in also:
         return tuple(MEMBERS)
     if not isinstance(spec, str) or spec not in MEMBERS:
-        raise ValidationError(f"unknown throw member {spec!r}; members: {', '.join(MEMBERS)} (or all)")
+        others = f" (or {', '.join(also)})" if also else ""
+        where = f"{flag}: " if flag else ""
+        raise ValidationError(f"{where}unknown throw member {spec!r}; members: {', '.join(MEMBERS)}{others}")
     return (spec,)
 
 

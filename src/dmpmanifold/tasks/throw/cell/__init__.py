@@ -15,5 +15,25 @@ millimetres and releases at the planned instant), this cell's deviations come fr
 
 The executor is :class:`~dmpmanifold.tasks.throw.executors.RobotCellExecutor`
 (``executor_for("cell")``). docs/robot_cell.md describes the mechanisms and the measurements.
-Importing this package loads neither MuJoCo nor OpenCV.
+
+The package's public names are importable from it (``from dmpmanifold.tasks.throw.cell import
+CellParameters, simulate_cell_throws``), each loaded from its module on first use (PEP 562), so
+importing this package loads neither MuJoCo nor OpenCV (nor the engine's code).
 """
+
+from __future__ import annotations
+
+from ...._lazy import lazy_exports
+
+# public name -> module defining it: the names docs/robot_cell.md uses, where a user looks first
+_EXPORTS: dict[str, str] = {
+    **dict.fromkeys(("CellParameters", "DEFAULT_PARAMETERS", "PARAMETER_TABLE", "parameter_table_markdown"),
+                    "parameters"),
+    **dict.fromkeys(("simulate_cell_throws", "simulate_cell_throw", "CellBatchResult", "CellResult",
+                     "calibrated_mount_tilt_deg"), "sim"),
+    "RobotCellExecutor": "dmpmanifold.tasks.throw.executors",
+}
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+
+__all__ = list(_EXPORTS)

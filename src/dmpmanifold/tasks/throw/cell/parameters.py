@@ -13,10 +13,12 @@ computed from the plan's kinematics (:func:`~.release.mount_tilt_for`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+import numpy as np
+
+from ...._validation import as_float_array, nonnegative_float, positive_float, real_float
 from ....errors import ValidationError
 from ..constants import BALL_MASS_KG, BALL_RADIUS_M
 
@@ -97,26 +99,22 @@ class CellParameters:
     servo_noise_rad: float = 2e-5
 
     def __post_init__(self) -> None:
-        def pos(name: str, allow_zero: bool = False) -> None:
-            v = getattr(self, name)
-            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
-            if not ok:
-                raise ValidationError(f"CellParameters.{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
-            object.__setattr__(self, name, float(v))
-
+        # the project's scalar checks: a NumPy real (np.float32(1e-5), a value read from an
+        # array) is a number like any other, a bool or a string ("0.1") is not
         for name in ("link_period_s", "interpolation_period_s", "accel_time_s", "speed_scale", "servo_frequency_hz",
                      "rim_angle_deg", "ball_mass_kg", "ball_radius_m"):
-            pos(name)
+            object.__setattr__(self, name, positive_float(getattr(self, name), f"CellParameters.{name}"))
         for name in ("smoothing_s", "servo_delay_s", "holder_friction", "holder_restitution", "ball_mass_tolerance",
                      "ball_radius_tolerance_m", "holder_friction_sd", "servo_noise_rad"):
-            pos(name, allow_zero=True)
+            object.__setattr__(self, name, nonnegative_float(getattr(self, name), f"CellParameters.{name}"))
         for name in ("joint_friction_nm", "joint_damping_nms"):
-            v = tuple(getattr(self, name))
-            if len(v) != 6 or not all(isinstance(x, (int, float)) and math.isfinite(x) and x >= 0 for x in v):
-                raise ValidationError(f"CellParameters.{name} must hold 6 finite numbers >= 0, got {getattr(self, name)!r}")
-            object.__setattr__(self, name, tuple(float(x) for x in v))
-        if self.mount_tilt_deg is not None and not (isinstance(self.mount_tilt_deg, (int, float)) and math.isfinite(self.mount_tilt_deg)):
-            raise ValidationError(f"CellParameters.mount_tilt_deg must be a finite number or None, got {self.mount_tilt_deg!r}")
+            raw = getattr(self, name)
+            v = as_float_array(raw, f"CellParameters.{name}", ndim=1)  # refuses strings, bools, NaN
+            if v.shape != (6,) or not np.all(v >= 0):
+                raise ValidationError(f"CellParameters.{name} must hold 6 finite numbers >= 0 (joints S..T), got {raw!r}")
+            object.__setattr__(self, name, tuple(float(x) for x in v))  # a tuple: the parameters stay hashable
+        if self.mount_tilt_deg is not None:  # None: set by the paper's procedure
+            object.__setattr__(self, "mount_tilt_deg", real_float(self.mount_tilt_deg, "CellParameters.mount_tilt_deg"))
         if not 5.0 <= self.rim_angle_deg <= 80.0:
             raise ValidationError(f"CellParameters.rim_angle_deg must lie in 5 .. 80 deg, got {self.rim_angle_deg}")
         if self.holder_restitution >= 1.0:

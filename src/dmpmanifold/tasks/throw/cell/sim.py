@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from ...._validation import check_bool, positive_float, positive_int
 from ....data.designs import check_seed
 from ....errors import UnreachableError, ValidationError
 from ....robots.hp6 import (
@@ -454,14 +455,23 @@ def simulate_cell_throw(R: float, beta: float, h: float, task: ThrowingTask | No
                         camera: bool = True, arm: HP6 | None = None, settle_s: float = 1.0) -> CellResult:
     """One throw of the robot cell to endpoint (R [m], beta [rad], h [m]); draws from ``default_rng([seed, index])``.
 
+    Parameters are those of :func:`simulate_cell_throws` (one throw: scalars), and ``index``
+    (an integer >= 0), the throw's place in a batch seeded ``seed``.
+
     Raises
     ------
+    ValidationError
+        A malformed argument, named, before the throw (``settle_s``, ``camera``, ``seed``,
+        ``index``, ``params``, meta parameters).
     UnreachableError
         The IK cannot follow the planned motion.
     EngineError
         The simulation diverged, or the ball did not leave the cup or did not land.
     """
-    task = task or default_task()
+    seed = check_seed(seed)
+    index = positive_int(index, "index", minimum=0)
+    camera, settle_s = _check_throw_options(params, camera, settle_s)
+    task = _checked_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box)
     if R_.size != 1:
         raise ValidationError("simulate_cell_throw takes one throw; use simulate_cell_throws for a batch")
@@ -469,6 +479,25 @@ def simulate_cell_throw(R: float, beta: float, h: float, task: ThrowingTask | No
     cell = _cell(_resolved(params, arm), arm, OVERHEAD_SIZE_PX)
     plan = _plan(task, R_, b_, h_, cell.arm, cell.mount_tilt_rad, math.radians(params.rim_angle_deg))[0]
     return _execute(plan, cell, throw_rng(seed, index), camera=camera, settle_s=settle_s)
+
+
+def _check_throw_options(params: Any, camera: Any, settle_s: Any) -> tuple[bool, float]:
+    """``camera`` and ``settle_s`` checked (and ``params``' type), before a trial throw or a plan.
+
+    ``settle_s`` reaches the engine's step count only after the holder's calibration and the
+    plan: unchecked, NaN ran ~1 s and failed in ``int()`` ("cannot convert float NaN to
+    integer"), and -1 was taken as no settling at all. ``camera="no"`` would be truthy.
+    """
+    if not isinstance(params, CellParameters):
+        raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
+    return bool(check_bool(camera, "camera")), positive_float(settle_s, "settle_s")
+
+
+def _checked_task(task: Any) -> ThrowingTask:
+    """``task``, or the default task for None; anything else refused by name (not an AttributeError)."""
+    if task is not None and not isinstance(task, ThrowingTask):
+        raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
+    return task or default_task()
 
 
 @dataclass(frozen=True, eq=False)
@@ -569,24 +598,41 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
         Seed of the throws' variation and servo noise.
     camera : bool
         Read the landing with the camera (else the true rest point).
-    arm, settle_s, enforce_box
-        As in the engine.
+    arm : HP6, optional
+        The arm (default: :data:`~dmpmanifold.robots.hp6.DEFAULT_HP6`).
+    settle_s : float
+        Time the ball may take to come to rest after landing [s], > 0 (as in the engine).
+    enforce_box : bool
+        Refuse endpoints outside the task's box (default).
     on_unreachable : {"raise", "nan"}
         An unreachable throw raises, or is NaN with its reason. A throw whose ball did not
         leave the cup, did not land or was not found by the camera is always NaN with its reason.
+
+    Returns
+    -------
+    CellBatchResult
+
+    Raises
+    ------
+    ValidationError
+        A malformed argument, named, before any throw: ``settle_s`` not a finite number > 0,
+        ``camera`` or ``enforce_box`` not a bool, a negative ``seed``, ``params`` not
+        :class:`~.parameters.CellParameters`, bad meta parameters.
+    UnreachableError
+        With ``on_unreachable="raise"``: the IK cannot follow a planned motion.
     """
     if on_unreachable not in ("raise", "nan"):
         raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
         raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
     check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
-    if not isinstance(params, CellParameters):
-        raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
-    task = task or default_task()
+    camera, settle_s = _check_throw_options(params, camera, settle_s)
+    enforce_box = bool(check_bool(enforce_box, "enforce_box"))  # it waives the box check: "no" must not
+    task = _checked_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     n = R_.size
     arm = check_arm(arm)
-    options = dict(params=_resolved(params, arm), arm=arm, seed=int(seed), camera=bool(camera), settle_s=float(settle_s),
+    options = dict(params=_resolved(params, arm), arm=arm, seed=int(seed), camera=camera, settle_s=settle_s,
                    on_unreachable=on_unreachable)
     index = np.arange(n)
     if n_jobs == 1 or n <= 1:
