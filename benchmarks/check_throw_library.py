@@ -7,14 +7,22 @@ Prints (docs/throw_library.md quotes it):
    data) and the HP6 check over the box (the single throw's ``arm_box_check`` on a q^3
    factorial of the member's own turned motions: reach, limits, speeds at every sample);
 2. the union's coverage of the paper's region: the fraction of a dense (r, alpha) grid over
-   r 0.5-1.8 m x alpha +-72 deg that some member's support (range and hull) holds;
+   r 0.5-1.8 m x alpha +-72 deg that some member's support (range and hull) holds, and the
+   fraction ``plan()`` accepts (a member's plan within the outcome tolerance,
+   ``LibraryAdapter.supports``) with refine 1 and unrefined;
 3. the plan() cost of ``LibraryAdapter`` vs the single member's ``TaskAdapter`` (same target,
    same run, median of repeated calls);
 4. closed-loop errors: each target planned (refine 0 and 1, both choice rules), the chosen
    meta parameters re-thrown through the member's forward model, the landing compared with the
    target -- at alpha +-60 deg r 1.2 m, the paper's four corners and interior targets; beside
-   them, today's single throw map on its own interior targets (the tolerance to meet);
-5. the figure docs/figures/throw_library_coverage.png (top view of the mat: each member's
+   them, today's single throw map on its own interior targets (the tolerance to meet). The
+   errors are the maps' (``allow_miss=True``: a plan missing the outcome tolerance is scored);
+   each row also says what ``plan()`` does with the target (the member, or refused);
+5. the outcome tolerance over a sample of supported targets (uniform over the library's
+   support box, kept where some member's support holds them, seed 0): how many plans of the
+   first candidate miss 2 % / 1 deg, and of those how many another member plans within it and
+   how many are refused (refine 0 and 1, margin rule);
+6. the figure docs/figures/throw_library_coverage.png (top view of the mat: each member's
    landing region, the paper's region outlined).
 
 Run: ``python benchmarks/check_throw_library.py [--q 7] [--arm-q 6] [--json]`` (~1-2 min on 2 cores).
@@ -36,6 +44,7 @@ from scipy.spatial import ConvexHull
 from dmpmanifold.core.adapter import TaskAdapter
 from dmpmanifold.core.library import LibraryAdapter
 from dmpmanifold.core.task_map import TaskMap
+from dmpmanifold.errors import RefusedTargetError
 from dmpmanifold.persistence import atomic_write_bytes
 from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
@@ -51,21 +60,66 @@ FIGURE = Path(__file__).resolve().parent.parent / "docs" / "figures" / "throw_li
 
 
 def coverage(adapter: LibraryAdapter, n_r: int = 53, n_alpha: int = 97) -> dict:
-    """Fraction of an (r, alpha) grid over the paper's region that some member supports."""
+    """Fraction of an (r, alpha) grid over the paper's region that some member supports, and
+    the fraction some member plans within the outcome tolerance (refine 0 and 1)."""
     rr, aa = np.meshgrid(np.linspace(*PAPER_R_M, n_r), np.linspace(*PAPER_ALPHA_DEG, n_alpha), indexing="ij")
     ok = np.array([bool(adapter._ranked(np.array([r, a]))) for r, a in zip(rr.ravel(), aa.ravel())])
     miss = [(float(r), float(a)) for r, a, o in zip(rr.ravel(), aa.ravel(), ok) if not o]
-    return {"grid": [n_r, n_alpha], "fraction": float(ok.mean()), "missed": miss[:10], "n_missed": len(miss)}
+    X = np.column_stack([rr.ravel(), aa.ravel()])
+    planned = {f"refine{k}": float(adapter.supports(X, refine=k).mean()) for k in (0, 1)}
+    return {"grid": [n_r, n_alpha], "fraction": float(ok.mean()), "missed": miss[:10], "n_missed": len(miss),
+            "fraction_planned": planned}
 
 
 def closed_loop(adapter: LibraryAdapter, r: float, alpha: float, refine: int) -> dict:
-    """Plan, re-throw the plan's meta through the chosen member's forward model, compare."""
-    p = adapter.plan(r_m=r, alpha_deg=alpha, refine=refine)
+    """Plan, re-throw the plan's meta through the chosen member's forward model, compare.
+
+    The error is the first candidate's (``allow_miss=True``: the map's accuracy, missed
+    tolerance or not); ``planned_by`` is what ``plan()`` does with the target: the member whose
+    plan meets the outcome tolerance, or None (refused).
+    """
+    p = adapter.plan(r_m=r, alpha_deg=alpha, refine=refine, allow_miss=True)
     task = adapter.library[p.member].task
     y = task.forward(p.plan.meta_si)  # (2,) SI: r_m, alpha_rad
     return {"r_m": r, "alpha_deg": alpha, "member": p.member, "score": p.why["score"],
             "err_r_pct": float(100 * (y[0] - r) / r), "err_alpha_deg": float(np.rad2deg(y[1]) - alpha),
-            "n_candidates": len(p.why["candidates"])}
+            "n_candidates": len(p.why["candidates"]), "flagged": p.plan.flagged,
+            "planned_by": p.member if not p.plan.flagged else _checked_member(adapter, r, alpha, refine)}
+
+
+def _checked_member(adapter: LibraryAdapter, r: float, alpha: float, refine: int) -> str | None:
+    """The member ``plan()`` plans the target with, or None when it is refused."""
+    try:
+        return adapter.plan(r_m=r, alpha_deg=alpha, refine=refine).member
+    except RefusedTargetError:
+        return None
+
+
+def tolerance_audit(adapter: LibraryAdapter, n: int = 300, refine: int = 1, seed: int = 0) -> dict:
+    """Of ``n`` supported targets (uniform over the library's support box, kept where a member's
+    support holds them), how many first-candidate plans miss the outcome tolerance, how many of
+    those another member plans within it, how many are refused; the worst misses."""
+    rng = np.random.default_rng(seed)
+    (r0, r1), (a0, a1) = adapter.library.support_box().values()
+    missed, moved, refused, worst_r, worst_a = 0, 0, 0, 0.0, 0.0
+    n_done = 0
+    while n_done < n:
+        r, a = float(rng.uniform(r0, r1)), float(rng.uniform(a0, a1))
+        if not adapter.candidates(r_m=r, alpha_deg=a):
+            continue
+        n_done += 1
+        p = adapter.plan(r_m=r, alpha_deg=a, refine=refine, allow_miss=True)
+        y = adapter.library[p.member].task.forward(p.plan.meta_si)
+        worst_r = max(worst_r, float(100 * abs(y[0] - r) / r))
+        worst_a = max(worst_a, float(abs(np.rad2deg(y[1]) - a)))
+        if p.plan.flagged:
+            missed += 1
+            if _checked_member(adapter, r, a, refine) is None:
+                refused += 1
+            else:
+                moved += 1
+    return {"n": n, "refine": refine, "seed": seed, "missed": missed, "moved": moved, "refused": refused,
+            "worst_first_candidate_err_r_pct": worst_r, "worst_first_candidate_err_alpha_deg": worst_a}
 
 
 def throw_adapter_cost() -> float:
@@ -183,6 +237,7 @@ def main() -> None:
                 "required": [closed_loop(ad, r, a, refine) for r, a in REQUIRED],
                 "interior": [closed_loop(ad, r, a, refine) for r, a in INTERIOR]}
     out["closed_loop"] = loops
+    out["tolerance_audit"] = [tolerance_audit(margin, refine=k) for k in (0, 1)]
     single_task = ThrowTask()
     single = TaskAdapter(TaskMap(single_task).fit(simulate_throw_task_dataset(q=args.q, task=single_task)))
     srows = []
@@ -198,6 +253,13 @@ def main() -> None:
         print(json.dumps(out, indent=1, default=float))
         return
     _print(out)
+
+
+def _checked_words(row: dict) -> str:
+    """What plan() does with a closed-loop target whose first candidate missed the tolerance."""
+    if not row["flagged"]:
+        return ""
+    return " [plan(): refused]" if row["planned_by"] is None else f" [plan(): {row['planned_by']}]"
 
 
 def _time(fn) -> float:
@@ -219,7 +281,9 @@ def _print(out: dict) -> None:
               f"{f['joint'] + ' ' + format(100 * f['speed_ratio'], '.1f') + ' %':>24s} {m['min_limit_margin_deg']:9.1f} deg")
     c = out["coverage"]
     print(f"coverage of the paper's region (r 0.5-1.8 m x alpha +-72 deg, {c['grid'][0]}x{c['grid'][1]} grid): "
-          f"{100 * c['fraction']:.2f} % supported" + (f"; missed {c['n_missed']}, e.g. {c['missed'][:5]}" if c["n_missed"] else ""))
+          f"{100 * c['fraction']:.2f} % supported" + (f"; missed {c['n_missed']}, e.g. {c['missed'][:5]}" if c["n_missed"] else "")
+          + f"; planned within the outcome tolerance: {100 * c['fraction_planned']['refine1']:.2f} % with refine 1, "
+          f"{100 * c['fraction_planned']['refine0']:.2f} % unrefined")
     p = out["plan_us"]
     print(f"plan() cost at r {p['target']['r_m']} m, alpha {p['target']['alpha_deg']} deg (member {p['member']}), median: "
           f"TaskAdapter {p['single_member_TaskAdapter']:.0f} us, LibraryAdapter(margin) {p['LibraryAdapter_margin']:.0f} us "
@@ -232,9 +296,14 @@ def _print(out: dict) -> None:
         for group in ("required", "interior"):
             rows = rec[group]
             print(f"  {group}: " + "; ".join(f"({x['r_m']}, {x['alpha_deg']:+.0f}) {x['member']} {x['err_r_pct']:+.2f} % "
-                                             f"{x['err_alpha_deg']:+.2f}" for x in rows))
+                                             f"{x['err_alpha_deg']:+.2f}" + _checked_words(x) for x in rows))
             print(f"    max |err r| {max(abs(x['err_r_pct']) for x in rows):.2f} %, max |err alpha| "
                   f"{max(abs(x['err_alpha_deg']) for x in rows):.2f} deg")
+    for t in out["tolerance_audit"]:
+        print(f"outcome tolerance (2 %, 1 deg), {t['n']} supported targets, refine {t['refine']}: the first candidate "
+              f"misses for {t['missed']} (worst {t['worst_first_candidate_err_r_pct']:.2f} % / "
+              f"{t['worst_first_candidate_err_alpha_deg']:.2f} deg); {t['moved']} planned by another member, "
+              f"{t['refused']} refused")
     s = out["single_today_interior"]
     print("today's single throw map (same q), interior targets: " + "; ".join(
         f"({x['r_m']}, {x['alpha_deg']:+.0f}) {x['err_r_pct']:+.2f} % {x['err_alpha_deg']:+.2f}" for x in s))

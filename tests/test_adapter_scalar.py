@@ -14,7 +14,7 @@ import pytest
 
 from dmpmanifold.core.support import TrainingSupport
 from dmpmanifold.dmp.tdmp import _similarity_one_3d_floats, similarity_transforms
-from dmpmanifold.errors import ValidationError
+from dmpmanifold.errors import OutOfManifoldError, ValidationError
 from dmpmanifold.estimators.kernel import KernelEstimator
 from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
@@ -279,9 +279,32 @@ def test_target_row_is_the_checked_input_row(model):
     X, r, a, h = model.target_inputs(1.1, 0.2, 0.9)
     assert model.target_row(1.1, 0.2, 0.9) == X[0].tolist()
     assert model.target_row(1, 0, 1) == model.target_inputs(1, 0, 1)[0][0].tolist()
-    for bad in [(np.nan, 0.2, 0.9), (1.1, 1e300, 0.9), (0.0, 0.2, 0.9), (1.1, 0.2, None), (1.1, 0.2, np.inf),
+    for bad in [(np.nan, 0.2, 0.9), (1.1, 1e307, 0.9), (0.0, 0.2, 0.9), (1.1, 0.2, None), (1.1, 0.2, np.inf),
                 (True, 0.2, 0.9), (np.float32(1.1), 0.2, 0.9), (np.array([1.1]), 0.2, 0.9), (2**60, 0.2, 0.9)]:
         assert model.target_row(*bad) is None, bad
+
+
+def test_every_finite_number_of_degrees_reaches_the_range_check(model):
+    """MAX_ALPHA_RAD is the first azimuth in radians whose degrees overflow: below it every value
+    converts, and every finite number of degrees lies below it once in radians -- so a target
+    typed in degrees (``adapt --alpha-deg 1e308``) is refused as out of range, in degrees, and
+    only a radian value that has no degrees at all is refused naming alpha_rad."""
+    from dmpmanifold.tasks.throw.map import MAX_ALPHA_RAD
+
+    biggest = np.finfo(np.float64).max
+    with np.errstate(over="raise"):
+        assert np.deg2rad(biggest) < MAX_ALPHA_RAD and np.isfinite(np.rad2deg(np.nextafter(MAX_ALPHA_RAD, 0)))
+    with np.errstate(over="ignore"):
+        assert np.isinf(np.rad2deg(MAX_ALPHA_RAD))
+    for deg in (1e301, 1e308, biggest, -biggest):
+        row = model.target_row(1.1, float(np.deg2rad(deg)), 0.9)
+        assert row is not None and row[1] == pytest.approx(deg, rel=1e-15)
+        with pytest.raises(OutOfManifoldError, match="alpha_deg .* outside") as info:
+            Adapter(model).plan(1.1, float(np.deg2rad(deg)), 0.9)
+        assert "alpha_rad" not in str(info.value)
+    with pytest.raises(ValidationError, match=r"alpha_rad has \|value\| 1e\+307, at least 3.138e\+306: its "
+                                              "conversion to degrees overflows"):
+        model.target_inputs(1.1, 1e307, 0.9)
 
 
 @pytest.mark.parametrize("b", [(0.3, 0.2, 0.7), (0.143, 0.0, 0.72), (-0.143, 0.0, -0.72), (0.0, 0.0, 0.0),

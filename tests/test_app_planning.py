@@ -205,6 +205,21 @@ def test_a_target_no_member_holds_names_the_nearest_and_its_member(library_model
     assert isinstance(again, P.PlanRecord) and again.member == rec.member
 
 
+def test_a_library_plan_missing_the_outcome_tolerance_is_a_refusal_or_a_warning(library_model):
+    # inside near_l36's support, but its refined plan lands beyond 2 % / 1 deg (the q = 4 maps are coarse)
+    target = {"r_m": 0.9708243919473799, "alpha_deg": 87.63862534182438}
+    assert library_model.adapter.candidates(target)
+    rec = P.plan_target(library_model, target)
+    assert isinstance(rec, P.Refusal) and rec.error == "OutOfManifoldError" and rec.member == "near_l36"
+    assert "beyond the task's tolerance: alpha_deg predicted " in rec.reason and "tolerance 1 deg" in rec.message
+    assert isinstance(P.plan_target(library_model, rec.suggestion), P.PlanRecord)
+    # the same plan with the check waived carries its flag to the page, which shows it as a warning
+    lplan = library_model.adapter.plan(target, refine=library_model.refine, allow_miss=True)
+    flagged = P._library_record(library_model.adapter, lplan, target, True)
+    assert flagged.flags == list(lplan.plan.flags) == [rec.reason.split("refuses it: ", 1)[1]]
+    assert flagged.summary["flags"] == flagged.flags
+
+
 @pytest.mark.parametrize("which", ["throw", "library"])
 def test_the_shaded_floor_is_what_a_click_gets(which, throw_model, library_model):
     model = throw_model if which == "throw" else library_model

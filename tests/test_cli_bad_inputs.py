@@ -396,6 +396,39 @@ def test_a_broken_pipe_in_process_is_not_an_error_line(capsys, monkeypatch):
     assert capsys.readouterr().err == ""
 
 
+# ----------------------------------------------------------------------------- numbers as typed
+# a value is refused in the unit and by the flag the user typed, not by the radians the command
+# converted it to (alpha_rad, beta_rad)
+@pytest.mark.parametrize("argv, match", [
+    (["adapt", "--model", "model", "--r-m", "1.1", "--alpha-deg", "inf", "--h-m", "0.9"],
+     "--alpha-deg must be a finite number, got inf"),
+    (["adapt", "--model", "model", "--r-m", "1.1", "--alpha-deg", "nan", "--h-m", "0.9"],
+     "--alpha-deg must be a finite number, got nan"),
+    (["adapt", "--model", "model", "--r-m", "1.1", "--alpha-deg", "3", "--h-m", "inf"],
+     "--h-m must be a finite number, got inf"),
+    (["adapt", "--model", "model", "--r-m", "nan", "--alpha-deg", "3", "--h-m", "0.9"],
+     "--r-m must be a finite number, got nan"),
+    (["simulate", "--R-m", "0.6", "--beta-deg", "inf", "--h-m", "0.9"], "--beta-deg must be a finite number, got inf"),
+    (["simulate", "--flight", "cell", "--R-m", "0.6", "--beta-deg", "inf", "--h-m", "0.9"],
+     "--beta-deg must be a finite number, got inf"),
+    (["simulate", "--flight", "cell", "--trials", "2", "--R-m", "0.6", "--beta-deg", "nan", "--h-m", "0.9"],
+     "--beta-deg must be a finite number, got nan"),
+    (["simulate", "--member", "far_c0", "--R-m", "inf", "--beta-deg", "0", "--h-m", "0.6"],
+     "--R-m must be a finite number, got inf"),
+], ids=["alpha-inf", "alpha-nan", "h-inf", "r-nan", "beta-inf", "cell-beta-inf", "trials-beta-nan", "member-R-inf"])
+def test_a_number_that_is_not_finite_is_refused_by_its_flag(cwd, capsys, argv, match):
+    err = refused(argv, cwd, capsys, match=match)
+    assert "_rad" not in err, err
+
+
+@pytest.mark.parametrize("alpha", ["1e301", "1e308", "1.7976931348623157e308", "-1e308"])
+def test_a_huge_azimuth_in_degrees_is_refused_as_out_of_range_in_degrees(cwd, capsys, alpha):
+    # 1e308 deg is 1.7e306 rad: it used to be refused as "alpha_rad has |value| above 1e+300"
+    err = refused(["adapt", "--model", "model", "--r-m", "1.1", f"--alpha-deg={alpha}", "--h-m", "0.9"], cwd, capsys,
+                  match="refused: outside the training range: alpha_deg ")
+    assert "_rad" not in err and "overflow" not in err, err
+
+
 # ----------------------------------------------------------------------------- simulate's seed
 
 SIMULATE = ["simulate", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.8"]

@@ -9,9 +9,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from dmpmanifold.core.adapter import TaskAdapter
 from dmpmanifold.core.library import MEMBER_COLUMN, LibraryAdapter, TaskLibrary, is_task_library
 from dmpmanifold.core.spaces import ParameterSpace
-from dmpmanifold.core.task import Task, Typical, register_task
+from dmpmanifold.core.task import OutcomeTolerance, Task, Typical, register_task
+from dmpmanifold.core.task_map import TaskMap
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, ValidationError
 
 # the left member covers x in [0, 1.2], the right one [0.8, 2.0]; y in [0, 1] for both
@@ -221,3 +223,179 @@ def test_a_refine_step_evaluates_its_differences_in_one_batched_forward_call(lib
     y = task.forward(p.plan.meta_si)
     assert p.plan.predicted == {"x_m": pytest.approx(y[0], abs=0), "y_m": pytest.approx(y[1], abs=0)}
     assert y == pytest.approx([0.4, 0.6], abs=1e-10)
+
+
+# ----------------------------------------------------------------------------- outcome tolerance
+class BiasedHalfTask(HalfTask):
+    """HalfTask whose forward model lands 0.05 m long in x where the goal's gx < 0.1 or > 0.9:
+    fitted on HalfTask's data, its map's plans miss there. No outcome tolerance: a user task as
+    it was written before the check existed."""
+
+    name = "toy_half_biased"
+
+    def forward(self, meta_si):
+        y = super().forward(meta_si)
+        gx = float(np.asarray(meta_si, float)[0])
+        return y + np.array([0.05 if (gx < 0.1 or gx > 0.9) else 0.0, 0.0])
+
+
+class StrictHalfTask(BiasedHalfTask):
+    """BiasedHalfTask declaring an outcome tolerance: 0.01 m in x, 5 % in y."""
+
+    name = "toy_half_strict"
+    outcome_tolerance = OutcomeTolerance(absolute={"x_m": 0.01}, relative={"y_m": 0.05})
+
+
+def _fitted(task: HalfTask) -> TaskMap:
+    return TaskMap(task).fit(_table(HalfTask(task.side)))  # the unbiased data: the map misses where biased
+
+
+def test_a_task_without_a_tolerance_plans_a_miss_as_before():
+    plan = TaskAdapter(_fitted(BiasedHalfTask("left"))).plan(x_m=0.05, y_m=0.5)
+    assert plan.predicted["x_m"] - 0.05 == pytest.approx(0.05, abs=0.02)  # lands ~5 cm long: planned anyway
+    assert plan.flags == () and not plan.flagged and "flags" not in plan.to_dict()
+    # the same numbers as the task that declares a tolerance planned with the check waived
+    strict = TaskAdapter(_fitted(StrictHalfTask("left"))).plan(x_m=0.05, y_m=0.5, allow_miss=True)
+    np.testing.assert_array_equal(strict.meta_si, plan.meta_si)
+    np.testing.assert_array_equal(strict.motion.position, plan.motion.position)
+    assert strict.predicted == plan.predicted
+
+
+def test_a_declared_tolerance_refuses_a_miss_naming_parameter_prediction_target_and_tolerance():
+    ad = TaskAdapter(_fitted(StrictHalfTask("left")))
+    with pytest.raises(OutOfManifoldError) as info:
+        ad.plan(x_m=0.05, y_m=0.5)
+    exc = info.value
+    predicted = exc.predicted["x_m"]
+    shown = f"{predicted:g}"
+    assert str(exc).startswith("target not supported: the plan's predicted outcome misses the target beyond the "
+                               f"task's tolerance: x_m predicted {shown} for the target 0.05 (off by ")
+    assert f"{abs(predicted - 0.05):.3g} m, tolerance 0.01 m)" in str(exc) and "y_m" not in exc.reason
+    assert "nearest supported target: x_m=" in str(exc) and exc.target == {"x_m": 0.05, "y_m": 0.5}
+    # the nearest training target (gx 0) misses too; the suggestion is the nearest that plans (gx 0.2)
+    assert exc.nearest == pytest.approx({"x_m": 0.2 + 0.05 * 0.25, "y_m": 0.5 + 0.05 * 0.2})
+    assert not ad.plan(exc.nearest).flagged
+    # a target the map plans within the tolerance: no flag, no refusal
+    assert not ad.plan(x_m=0.5, y_m=0.5).flagged
+    # waived: the same plan, flagged with the refusal's reason
+    flagged = ad.plan(x_m=0.05, y_m=0.5, allow_miss=True)
+    assert flagged.flagged and flagged.flags == (exc.reason,) and flagged.to_dict()["flags"] == [exc.reason]
+    assert flagged.predicted == exc.predicted
+    with pytest.raises(ValidationError, match="allow_miss must be True or False"):
+        ad.plan(x_m=0.05, y_m=0.5, allow_miss="no")  # truthy, and would waive the check
+
+
+def test_a_relative_tolerance_is_a_fraction_of_the_target():
+    class Tight(HalfTask):
+        name = "toy_half_tight"
+        outcome_tolerance = OutcomeTolerance(relative={"y_m": 1e-9})  # the map cannot meet this anywhere
+
+    with pytest.raises(OutOfManifoldError, match=r"y_m predicted .* for the target 0.5 \(off by .* %, "
+                                                 r"tolerance 1e-07 %\)") as info:
+        TaskAdapter(_fitted(Tight("left"))).plan(x_m=0.5, y_m=0.5)
+    assert info.value.nearest_meets is False  # no training target meets it: the nearest is named anyway
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({}, "name at least one task parameter"),
+    ({"absolute": {"x_m": 0.1}, "relative": {"x_m": 0.1}}, "both as absolute and as relative"),
+    ({"absolute": {"x_m": 0.0}}, r"absolute\['x_m'\] must be a finite number > 0"),
+    ({"relative": {"x_m": -0.1}}, "must be a finite number > 0"),
+    ({"absolute": {"x_m": float("nan")}}, "must be a finite number > 0"),
+    ({"absolute": {"x_m": True}}, "must be a finite number > 0"),
+    ({"absolute": {"x_m": "0.1"}}, "must be a finite number > 0"),
+    ({"absolute": {"x": 0.1}}, "no unit suffix"),
+    ({"absolute": [("x_m", 0.1)]}, "must be a mapping"),
+])
+def test_a_malformed_tolerance_is_refused(kwargs, match):
+    with pytest.raises(ValidationError, match=match):
+        OutcomeTolerance(**kwargs)
+
+
+def test_a_tolerance_the_adapter_cannot_check_is_refused_when_the_adapter_is_built():
+    class Unknown(HalfTask):
+        name = "toy_half_unknown"
+        outcome_tolerance = OutcomeTolerance(absolute={"z_m": 0.1})
+
+    class NoForward(HalfTask):
+        name = "toy_half_noforward"
+        forward = Task.forward
+        outcome_tolerance = OutcomeTolerance(absolute={"x_m": 0.1})
+
+    class NotATolerance(HalfTask):
+        name = "toy_half_dict"
+        outcome_tolerance = {"x_m": 0.1}
+
+    for cls, match in ((Unknown, r"names \['z_m'\], which are not among its task parameters"),
+                       (NoForward, "declares an outcome tolerance but has no forward model"),
+                       (NotATolerance, "outcome_tolerance must be an OutcomeTolerance or None, got dict")):
+        task_map = TaskMap(cls("left")).fit(_table(HalfTask("left")))
+        with pytest.raises(ValidationError, match=match):
+            TaskAdapter(task_map)
+
+
+@pytest.fixture(scope="module")
+def strict_library() -> TaskLibrary:
+    """The left member misses where gx < 0.1 or > 0.9 and says so (a tolerance); the right one plans."""
+    return TaskLibrary.from_maps({"left": _fitted(StrictHalfTask("left")), "right": _fitted(HalfTask("right"))})
+
+
+def test_a_library_hands_a_missed_target_to_the_next_candidate(strict_library):
+    ad = LibraryAdapter(strict_library)
+    p = ad.plan(x_m=0.95, y_m=0.5)  # both hold it, the left one deeper; its plan misses x by ~5 cm
+    assert list(p.why["candidates"]) == ["left", "right"] and p.member == "right"
+    assert list(p.why["skipped"]) == ["left"] and "x_m predicted" in p.why["skipped"]["left"]
+    assert not p.plan.flagged
+    np.testing.assert_array_equal(p.plan.meta_si, TaskMapPlan(strict_library["right"], x_m=0.95, y_m=0.5))
+    # waived: the first candidate's plan, flagged, as the library chose before the check
+    waived = ad.plan(x_m=0.95, y_m=0.5, allow_miss=True)
+    assert waived.member == "left" and waived.plan.flagged and waived.why["skipped"] == {}
+    assert waived.to_dict()["flags"] == list(waived.plan.flags)
+    # where the left one plans within its tolerance it is still the choice
+    assert ad.plan(x_m=0.5, y_m=0.5).member == "left"
+
+
+def test_a_library_refuses_a_target_every_candidate_misses_with_a_nearest_that_plans(strict_library):
+    ad = LibraryAdapter(strict_library)
+    with pytest.raises(OutOfManifoldError) as info:
+        ad.plan(x_m=0.05, y_m=0.5)  # only the left member holds it, and its plan misses
+    exc = info.value
+    assert str(exc).startswith("target not supported: the only member whose support holds the target, 'left', "
+                               "refuses it: the plan's predicted outcome misses the target beyond the task's "
+                               "tolerance: x_m predicted ")
+    assert str(exc).endswith("(member 'left')") and exc.member == "left"
+    assert exc.nearest == pytest.approx({"x_m": 0.2125, "y_m": 0.51})
+    assert ad.plan(exc.nearest).member == "left"
+
+
+def test_the_library_names_a_real_nearest_target_for_a_huge_one(library):
+    ad = LibraryAdapter(library)
+    for x in (1e308, -1e308, 1e200):
+        with pytest.raises(OutOfManifoldError) as info:
+            ad.plan(x_m=x, y_m=0.5)
+        exc = info.value
+        # (the squared distances overflowed to inf: no member was nearer, the nearest was NaN)
+        assert exc.member == ("right" if x > 0 else "left"), x
+        assert all(np.isfinite(v) for v in exc.nearest.values()) and "nan" not in str(exc)
+
+
+@pytest.mark.parametrize("refine", [0, 1, 3])
+def test_supports_is_what_plan_accepts(strict_library, refine):
+    """LibraryAdapter.supports (vectorised per member: the map, the Gauss-Newton steps and the
+    forward model on arrays) says for many targets what plan() does with each."""
+    ad = LibraryAdapter(strict_library)
+    xx, yy = np.meshgrid(np.linspace(-0.1, 2.2, 24), np.linspace(-0.1, 1.2, 14), indexing="ij")
+    X = np.column_stack([xx.ravel(), yy.ravel()])
+    got = ad.supports(X, refine)
+    planned = []
+    for x, y in X:
+        try:
+            ad.plan(x_m=float(x), y_m=float(y), refine=refine)
+            planned.append(True)
+        except OutOfManifoldError:
+            planned.append(False)
+    np.testing.assert_array_equal(got, planned)
+    assert got.any() and not got.all()
+    # some targets a member's support holds are refused all the same: their plans miss the tolerance
+    held = np.array([bool(ad.candidates(x_m=float(x), y_m=float(y))) for x, y in X])
+    assert (held & ~got).any()

@@ -149,6 +149,9 @@ with right:
             why = record.why or {}
             st.success(f"member used: **{record.member}** (rule {why.get('rule')}, score {why.get('score', float('nan')):.3f}; "
                        f"candidates: {', '.join(why.get('candidates', {}))})")
+            # a candidate ranked first that refused the target (infeasible, or its plan missed)
+            for name, reason in (why.get("skipped") or {}).items():
+                st.caption(f"skipped {name}: {reason}")
         st.subheader("endpoint meta parameters")
         cols = st.columns(max(1, len(record.meta)))
         for col, (k, v) in zip(cols, record.meta.items()):

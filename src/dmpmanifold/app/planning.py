@@ -179,7 +179,10 @@ class PlanRecord:
     member, why : str or None, dict or None
         For a library: the member that planned it and the choice's numbers.
     flags : list of str
-        Checks a throw plan waived (empty for a plan inside the support).
+        Checks the plan waived (a throw plan's ``reasons``, a task or library plan's
+        ``TaskPlan.flags``); empty for a plan every check accepted. The page plans as
+        ``adapt`` does, waiving nothing, so a plan that misses a check is a :class:`Refusal`
+        instead (a library's missed outcome tolerance included).
     note : str
         A task plan's word on its feasibility check (``TaskPlan.reason``, e.g. that the box
         was checked ahead of time).
@@ -308,12 +311,17 @@ def model_from_library(library: TaskLibrary, label: str, source: str) -> LoadedM
     # forward model closes the map's residual at the region's corners (docs/throw_library.md)
     refine = LIBRARY_REFINE if all(library[n].task.has_forward for n in library.names) else 0
     # the centre of all members' targets (r 1.13 m, alpha 0 for the throw's library) if a member
-    # holds it, else the first member's centre
+    # holds it, else the first member's centre; if that is refused all the same (a plan missing
+    # the outcome tolerance), the target the refusal names, which plans
     box = library.support_box()
     target = {n: 0.5 * (lo + hi) for n, (lo, hi) in box.items()}
     if not adapter.candidates(target):
         first = library[library.names[0]]
         target = _centre_target(TrainingSupport(first.train_inputs_, names), names)
+    try:
+        adapter.plan(target, refine=refine)
+    except RefusedTargetError as exc:
+        target = dict(exc.nearest) or target
     on_floor = names == ("r_m", "alpha_deg") and all(isinstance(library[n].task, ThrowMember) for n in library.names)
     return LoadedModel(label, "library", source, adapter, names, target, refine=refine, on_floor=on_floor)
 
@@ -588,10 +596,11 @@ def _library_record(adapter: LibraryAdapter, lplan: LibraryPlan, target: dict[st
 
 def _task_record(plan: Any, target: dict[str, float]) -> PlanRecord:
     m = plan.motion
+    # a waived check (TaskPlan.flags, allow_miss) is shown as a warning, as a throw plan's are
     return PlanRecord(kind="task", target=target, meta=dict(plan.meta), summary=plan.to_dict(),
                       predicted=None if plan.predicted is None else dict(plan.predicted),
                       t=m.t, position=m.position, velocity=m.velocity, axes=tuple(plan.axes),
-                      speed=np.linalg.norm(m.velocity, axis=1), plan=plan,
+                      speed=np.linalg.norm(m.velocity, axis=1), plan=plan, flags=list(plan.flags),
                       note=plan.reason or "")
 
 
@@ -656,8 +665,11 @@ def support_grid(model: LoadedModel, h_m: float | None = None, spacing_m: float 
     ``on_refusal="flag"``, at the endpoint height ``h_m`` for a map that takes it), so the
     shading is exactly what a click would be refused or planned with. Library: a target is
     supported where some member's learned support (range and convex hull of its training
-    targets) holds it, the test :class:`~dmpmanifold.core.library.LibraryAdapter` chooses by.
-    A task model has no floor: every point unsupported.
+    targets) holds it and that member's plan (at the model's refine) lands within the task's
+    outcome tolerance (:meth:`LibraryAdapter.supports
+    <dmpmanifold.core.library.LibraryAdapter.supports>`, vectorised per member): what a click's
+    :meth:`~dmpmanifold.core.library.LibraryAdapter.plan` accepts. A task model has no floor:
+    every point unsupported.
     """
     x, y = _floor_grid(spacing_m)
     r, a_deg = np.hypot(x, y), np.rad2deg(np.arctan2(y, x))
@@ -678,11 +690,9 @@ def support_grid(model: LoadedModel, h_m: float | None = None, spacing_m: float 
             supported[inside] = ~batch.refused
     elif model.kind == "library" and model.on_floor:
         X = np.column_stack([r, a_deg])  # (n, 2) table units
-        lib: TaskLibrary = model.adapter.library
-        for name in lib.names:
-            m = lib[name]
-            s = TrainingSupport(m.train_inputs_, tuple(m.task.task_space.names))
-            supported |= s.in_range(X) & s.in_hull(X)
+        # a member's support alone is not what a click gets: a plan missing the throw's outcome
+        # tolerance is refused (and the next member tried), so the shading plans too
+        supported = model.adapter.supports(X, model.refine)
     return SupportGrid(x, y, r, a_deg, supported)
 
 

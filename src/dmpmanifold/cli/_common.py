@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any, Mapping
@@ -25,6 +26,20 @@ def check_jobs(n: int, flag: str = "--jobs") -> int:
     if n == -1 or 1 <= n <= MAX_JOBS:
         return n
     raise ValidationError(f"{flag} must be -1 (every core) or 1 .. {MAX_JOBS} (4 per core here), got {n}")
+
+
+def check_finite_flags(**flags: float | None) -> None:
+    """Refuse a NaN or infinite number option by its flag (``--alpha-deg inf``), before any conversion.
+
+    Keyword names are the flags with ``_`` for ``-`` (``alpha_deg`` is ``--alpha-deg``); None
+    (not given) passes. The library checks its own arguments too, but it sees them after the
+    command converted them (degrees to radians) and would name its own argument (``alpha_rad``),
+    not what the user typed.
+    """
+    for name, value in flags.items():
+        if value is not None and not math.isfinite(value):
+            flag = "--" + name.replace("_", "-")
+            raise ValidationError(f"{flag} must be a finite number, got {value}")
 
 
 def check_int_range(n: int | None, flag: str, lo: int, hi: int, why: str = "") -> int | None:

@@ -8,7 +8,8 @@ import sys
 import numpy as np
 
 from ..errors import RefusedTargetError, ValidationError
-from ._common import StagedOutputs, check_distinct_outputs, check_file_output, check_int_range, print_json
+from ._common import (StagedOutputs, check_distinct_outputs, check_file_output, check_finite_flags, check_int_range,
+                      print_json)
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -50,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
     missing = [flag for flag, v in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg)) if v is None]
     if missing:
         raise ValidationError(f"the following arguments are required for a throw model: {', '.join(missing)} (see dmpmanifold adapt --help)")
+    # named as typed: the adapter sees alpha in radians and would name alpha_rad
+    check_finite_flags(r_m=args.r_m, alpha_deg=args.alpha_deg, h_m=args.h_m)
 
     # every output is checked before any work, and all are written or none
     check_distinct_outputs(trajectory=args.trajectory, joint_trajectory=args.joint_trajectory, plot=args.plot)
@@ -173,6 +176,7 @@ def _run_library(args: argparse.Namespace) -> int:
         missing = [flag for flag, v in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg)) if v is None]
         if missing:
             raise ValidationError(f"a throw library needs {', '.join(missing)} (or --target NAME=VALUE)")
+        check_finite_flags(r_m=args.r_m, alpha_deg=args.alpha_deg)  # named as typed, as for a throw model
         targets = {"r_m": args.r_m, "alpha_deg": args.alpha_deg}
     check_distinct_outputs(trajectory=args.trajectory, joint_trajectory=args.joint_trajectory)
     if args.trajectory is not None:

@@ -23,7 +23,7 @@ from .._validation import distinct_numbers
 from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
-from ._common import print_json
+from ._common import check_finite_flags, print_json
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -70,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.simulate import simulate_throws
 
     check_seed(args.seed, "--seed")  # named as typed: the library's own check would say "seed"
+    # named as typed, before --beta-deg becomes radians (the library would name beta_rad)
+    check_finite_flags(R_m=args.R_m, beta_deg=args.beta_deg, h_m=args.h_m)
     if args.member is not None:
         if args.trials is not None:
             raise ValidationError("--trials does not apply to --member: a member throws with an analytic flight "

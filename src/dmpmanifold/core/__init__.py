@@ -19,8 +19,8 @@ from .._lazy import lazy_exports
 # scikit-learn or SciPy's signal module
 _EXPORTS: dict[str, str] = {
     **dict.fromkeys(("UNITS", "Parameter", "ParameterSpace", "unit_of"), "spaces"),
-    **dict.fromkeys(("Task", "Typical", "Landmarks", "register_task", "get_task", "available_tasks",
-                     "ENTRY_POINT_GROUP", "ORIENTATION_COLUMNS"), "task"),
+    **dict.fromkeys(("Task", "Typical", "Landmarks", "OutcomeTolerance", "register_task", "get_task",
+                     "available_tasks", "ENTRY_POINT_GROUP", "ORIENTATION_COLUMNS"), "task"),
     **dict.fromkeys(("LANDMARK_RULES", "GoalRule", "CylindricalRule", "make_rule"), "landmarks"),
     **dict.fromkeys(("FileTask", "read_typical_csv", "load_task"), "file_task"),
     **dict.fromkeys(("TaskMap", "is_task_model"), "task_map"),

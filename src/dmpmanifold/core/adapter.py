@@ -10,6 +10,17 @@ constant tau); refits the typical trajectory's DMP for them (TDMP) and rolls it 
 ``tau_typ / tau``); predicts the outcome with the forward model and checks feasibility when the
 task has them (an infeasible motion is an :class:`~dmpmanifold.errors.UnreachableError`).
 
+Outcome tolerance. A task that declares one (:attr:`Task.outcome_tolerance
+<dmpmanifold.core.task.Task.outcome_tolerance>`, an
+:class:`~dmpmanifold.core.task.OutcomeTolerance`; the throw's is the single-throw adapter's
+2 % / 1 deg) has every plan's predicted outcome compared with the target: a plan that misses
+by more is refused with :class:`~dmpmanifold.errors.OutOfManifoldError` (the map is not
+supported there, even inside the hull of its data), naming each parameter missed, its
+predicted value, the target and the tolerance, and the nearest training target whose own plan
+meets the tolerance. ``plan(..., allow_miss=True)`` returns such a plan flagged instead
+(:attr:`TaskPlan.flags`), for evaluations that must score every target. A task without a
+tolerance is planned as before.
+
 Pose. When the typical trajectory carries an orientation track ``q(t)`` (unit quaternions,
 :class:`~dmpmanifold.core.task.Typical`), the TDMP's landmark transform applies to the pose:
 the positions are mapped by the similarity ``S = k R`` exactly as without orientation (the
@@ -34,7 +45,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .._validation import distinct_numbers
+from .._validation import check_bool, distinct_numbers
 from .support import TrainingSupport
 from ..dmp import TDMP
 from ..dmp.orientation import OrientationDMP
@@ -42,13 +53,19 @@ from ..dmp.pose import PoseRollout, landmark_rotation
 from ..dmp.quaternion import rotate_track
 from ..dmp.rollout import Rollout
 from ..errors import OutOfManifoldError, UnreachableError, ValidationError
-from .spaces import ParameterSpace
-from .task import ORIENTATION_COLUMNS, Landmarks
+from .spaces import ParameterSpace, unit_of
+from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance
 from .task_map import TaskMap
 
-__all__ = ["TaskAdapter", "TaskPlan", "target_values"]
+__all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine"]
 
 _MAX_REFINE = 50
+#: most training targets, nearest first, whose own plan a refusal tries for one that meets the
+#: outcome tolerance before it names the nearest anyway. Each try is a prediction and a forward
+#: call (0.05-0.3 ms), remembered per adapter and refine: at the edge of a coarse map's data
+#: the first that meets can be the 45th nearest (a lob's corner, unrefined), so the bound is
+#: about the data set's size, not a handful
+_NEAREST_TRIES = 2000
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +107,9 @@ class TaskPlan:
         The refitted orientation DMP weights (``R W_typ`` to round-off).
     landmark_rotation_q : ndarray, shape (4,), or None
         ``q_R``, the rotation of the TDMP's similarity transform (w >= 0).
+    flags : tuple of str
+        Checks waived for this plan, each the refusal it would have been: the predicted outcome
+        missing the task's tolerance, with ``plan(..., allow_miss=True)``. Empty otherwise.
     """
 
     target: dict[str, float]
@@ -109,6 +129,12 @@ class TaskPlan:
     goal_orientation: np.ndarray | None = None
     orientation_weights: np.ndarray | None = None
     landmark_rotation_q: np.ndarray | None = None
+    flags: tuple[str, ...] = ()
+
+    @property
+    def flagged(self) -> bool:
+        """Whether a check was waived for this plan (:attr:`flags`)."""
+        return bool(self.flags)
 
     @property
     def has_orientation(self) -> bool:
@@ -120,7 +146,8 @@ class TaskPlan:
 
         With an orientation track also ``start_orientation``, ``goal_orientation`` and
         ``landmark_rotation`` as ``{qw_nd: .., qx_nd: .., qy_nd: .., qz_nd: ..}``, and
-        ``landmark_rotation_deg`` (its angle); without one the keys are as before.
+        ``landmark_rotation_deg`` (its angle); without one the keys are as before. A flagged
+        plan (:attr:`flags`) also has ``flags``, the list of waived checks' reasons.
         """
         d = {
             "target": dict(self.target),
@@ -142,12 +169,45 @@ class TaskPlan:
             d["landmark_rotation"] = _quaternion_record(self.landmark_rotation_q)
             w = min(1.0, abs(float(self.landmark_rotation_q[0])))
             d["landmark_rotation_deg"] = float(np.rad2deg(2.0 * np.arccos(w)))
+        if self.flags:  # only then: an unflagged plan's record keeps the keys it always had
+            d["flags"] = list(self.flags)
         return d
 
 
 def _quaternion_record(q: np.ndarray) -> dict[str, float]:
     """``{qw_nd: w, qx_nd: x, qy_nd: y, qz_nd: z}`` of a quaternion (4,), for JSON."""
     return {c: float(v) for c, v in zip(ORIENTATION_COLUMNS, q)}
+
+
+def _min_norm_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``lstsq(J[i], r[i])`` for a stack of Jacobians (n, k, m) and residuals (n, k): (n, m).
+
+    With no more task than meta parameters (k <= m) and J of full row rank, the least-squares
+    step is the minimum-norm one, ``J^T (J J^T)^-1 r``: a k x k solve per row instead of an SVD
+    (the throw: 2 x 2). Anything else (k > m, a singular J J^T) takes the pseudo-inverse,
+    which is lstsq's answer in every case.
+    """
+    k, m = J.shape[1:]
+    if k <= m:
+        Jt = np.swapaxes(J, 1, 2)  # (n, m, k)
+        try:
+            return (Jt @ np.linalg.solve(J @ Jt, r[:, :, None]))[:, :, 0]
+        except np.linalg.LinAlgError:
+            pass
+    return (np.linalg.pinv(J) @ r[:, :, None])[:, :, 0]
+
+
+def check_refine(refine: Any) -> int:
+    """``refine`` as an int in 0 .. 50 (Gauss-Newton steps of :meth:`TaskAdapter.plan`).
+
+    Raises
+    ------
+    ValidationError
+        Not an integer (a bool is refused: ``True`` would read as one step), or out of range.
+    """
+    if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or not 0 <= refine <= _MAX_REFINE:
+        raise ValidationError(f"refine must be an integer in 0 .. {_MAX_REFINE}, got {refine!r}")
+    return int(refine)
 
 
 def target_values(space: ParameterSpace, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
@@ -199,12 +259,48 @@ class TaskAdapter:
         ms = self.task.meta_space
         self._meta_factors = np.asarray(ms.factors, dtype=np.float64)  # (m,) table units -> SI
         self._meta_low_si, self._meta_high_si = ms.low * self._meta_factors, ms.high * self._meta_factors
+        self._tolerance = self._check_tolerance()
+        # refine -> (n_train,) whether each training target's own plan meets the tolerance
+        # (-1: not asked yet); filled only by refusals, for their nearest supported target
+        self._meets: dict[int, np.ndarray] = {}
+
+    def _check_tolerance(self) -> tuple[tuple[int, str, float, bool], ...]:
+        """The task's outcome tolerance as rows ``(index, name, tolerance, relative)`` in the task
+        space's order; ``()`` for a task without one (then plan() checks nothing).
+
+        Raises
+        ------
+        ValidationError
+            ``outcome_tolerance`` is not an :class:`OutcomeTolerance` or None, names a
+            parameter the task does not have, or the task has no forward model to predict with.
+        """
+        tol = getattr(self.task, "outcome_tolerance", None)
+        if tol is None:
+            return ()
+        name = self.task.name
+        if not isinstance(tol, OutcomeTolerance):
+            raise ValidationError(f"task {name!r}: outcome_tolerance must be an OutcomeTolerance or None, "
+                                  f"got {type(tol).__name__}")
+        if not self.task.has_forward:
+            raise ValidationError(f"task {name!r} declares an outcome tolerance but has no forward model to "
+                                  "predict a plan's outcome with")
+        names = self.task.task_space.names
+        unknown = [n for n in tol.names if n not in names]
+        if unknown:
+            raise ValidationError(f"task {name!r}: its outcome tolerance names {unknown}, which are not among its "
+                                  f"task parameters {list(names)}")
+        rows = [(names.index(n), n, v, False) for n, v in tol.absolute.items()]
+        rows += [(names.index(n), n, v, True) for n, v in tol.relative.items()]
+        return tuple(sorted(rows))
 
     # ------------------------------------------------------------------ checks
     def _target(self, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
         return target_values(self.task.task_space, target, named)
 
-    def _refuse_outside(self, x: np.ndarray) -> None:
+    def _refuse_outside(self, x: np.ndarray, refine: int = 0) -> None:
+        """Refuse ``x`` ((k,), table units) outside the learned support, naming the nearest
+        supported target (for a task with an outcome tolerance, one whose plan with ``refine``
+        steps meets it)."""
         if self.support.surely_inside(x.tolist()):  # the common case, in scalar arithmetic
             return
         X = x[None, :]
@@ -218,11 +314,64 @@ class TaskAdapter:
         elif not self.support.in_hull(X)[0]:
             reason = "the target is outside the convex hull of the training targets"
         if reason:
-            nearest = space.as_dict(self.support.nearest(X)[0])
+            # a training target on the edge of the data can miss the outcome tolerance itself:
+            # suggest one that plans, as the single throw's Adapter does
+            nearest = space.as_dict(self._nearest_meeting(x, refine)[0] if self._tolerance
+                                    else self.support.nearest(X)[0])
             target = space.as_dict(x)
             near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
             raise OutOfManifoldError(f"target outside the learned support: {reason}; nearest supported target: {near}",
                                      target=target, nearest=nearest, reason=reason)
+
+    def _misses(self, x: list[float], y: list[float]) -> list[str]:
+        """Each task parameter whose predicted outcome ``y`` misses the target ``x`` beyond the
+        tolerance, in words; both in table units, Python floats (one plan: no NumPy call)."""
+        out = []
+        for j, name, tol, relative in self._tolerance:
+            miss = abs(y[j] - x[j])
+            limit = tol * abs(x[j]) if relative else tol
+            if miss <= limit:  # the outcome is finite (the forward model's is checked)
+                continue
+            unit = unit_of(name).suffix[1:]
+            p, t = distinct_numbers(y[j], x[j])  # :g, or the digits that tell them apart
+            off = f"{100 * miss / abs(x[j]):.3g} %" if relative and x[j] != 0 else f"{miss:.3g} {unit}"
+            allowed = f"{100 * tol:g} %" if relative else f"{tol:g} {unit}"
+            out.append(f"{name} predicted {p} for the target {t} (off by {off}, tolerance {allowed})")
+        return out
+
+    def _meets_tolerance(self, x: np.ndarray, refine: int) -> bool:
+        """Whether the plan of target ``x`` ((k,), table units) with ``refine`` steps has a
+        predicted outcome within the tolerance (plan()'s arithmetic, without the motion)."""
+        ts = self.task.task_space
+        try:
+            meta_si = self.task_map.predict_row(x) * self._meta_factors
+            if refine:
+                _, _, y_si = self._refine(meta_si, ts.to_si(x[None, :])[0], refine)
+            else:
+                y_si = self._forward_si(meta_si)
+        except ValidationError:  # no outcome there (a throw released under the floor): not supported
+            return False
+        return not self._misses(x.tolist(), ts.from_si(y_si[None, :])[0].tolist())
+
+    def _nearest_meeting(self, x: np.ndarray, refine: int) -> tuple[np.ndarray, bool]:
+        """The training target nearest to ``x`` (standardised distance) whose own plan meets the
+        tolerance -- a suggestion the user can plan -- and True; or the nearest training target
+        and False when none of the :data:`_NEAREST_TRIES` nearest does. At the edge of the data
+        the nearest training target can itself miss."""
+        sup = self.support
+        # TrainingSupport.nearest's distance, its clip included: a query far outside (r 1e308)
+        # is moved to one span outside, so that no square overflows
+        with np.errstate(over="ignore", invalid="ignore"):
+            z = np.clip(sup._z(x[None, :]), -1.0, 2.0)  # (1, k)
+        d2 = ((sup._z(sup.inputs) - z) ** 2).sum(axis=1)  # (n_train,)
+        order = np.argsort(d2, kind="stable")  # ties: the first, as np.argmin
+        known = self._meets.setdefault(int(refine), np.full(len(sup.inputs), -1, dtype=np.int8))
+        for i in order[:_NEAREST_TRIES]:
+            if known[i] < 0:
+                known[i] = self._meets_tolerance(sup.inputs[i], refine)
+            if known[i]:
+                return sup.inputs[i], True
+        return sup.inputs[order[0]], False
 
     # ------------------------------------------------------------------ forward model
     def _forward_si(self, meta_si: np.ndarray) -> np.ndarray:
@@ -289,6 +438,72 @@ class TaskAdapter:
         assert best_y is not None
         return best, taken, best_y
 
+    def outcomes_within_tolerance(self, X: np.ndarray, refine: int = 0) -> np.ndarray:
+        """(n,) bool: whether the plan of each target ((n, k), table units) with ``refine``
+        Gauss-Newton steps predicts an outcome within the task's outcome tolerance.
+
+        All True for a task without a tolerance. The support is not tested (ask
+        :attr:`support`); a target whose outcome the forward model cannot give (NaN: a throw
+        released under the floor), for which :meth:`plan` raises, is False. Vectorised: the
+        map on all rows at once, each refine step's points and differences in one batched
+        :meth:`Task.outcomes` call -- :meth:`plan`'s arithmetic on arrays, equal to it to
+        round-off (a target within round-off of the tolerance may be judged either way). For
+        maps of many targets, e.g. the app's floor shading.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))  # (n, k)
+        if not self._tolerance or len(X) == 0:
+            return np.ones(len(X), dtype=bool)
+        ts = self.task.task_space
+        meta_si = self.task_map.predict(X) * self._meta_factors  # (n, m) SI
+        target_si = ts.to_si(X)  # (n, k)
+        try:
+            with np.errstate(all="ignore"):  # a row without an outcome is NaN: refused below
+                Y = ts.from_si(self._refine_many(meta_si, target_si, int(refine)))  # (n, k) table units
+        except ValidationError:  # the batch holds a point the task refuses outright: row by row
+            return np.array([self._meets_tolerance(x, int(refine)) for x in X], dtype=bool)
+        with np.errstate(invalid="ignore"):
+            miss = np.abs(Y - X)  # (n, k)
+            ok = np.all(np.isfinite(Y), axis=1)
+            for j, _, tol, relative in self._tolerance:
+                ok &= miss[:, j] <= (tol * np.abs(X[:, j]) if relative else tol)
+        return ok
+
+    def _refine_many(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> np.ndarray:
+        """:meth:`_refine` for many rows at once ((n, m), (n, k) SI): the outcome (n, k) of each
+        row's best point. The same steps -- central differences of ``1e-6`` box widths, the
+        least-squares step (lstsq's minimum-norm solution, :func:`_min_norm_steps`), the clip to
+        the meta box, the best point met -- with NaN rows where an outcome is missing."""
+        ts = self.task.task_space
+        t_scale = (ts.high - ts.low) * ts.factors  # (k,)
+        m_scale = self._meta_high_si - self._meta_low_si  # (m,)
+        n, n_m = meta_si.shape
+        k = target_si.shape[1]
+        h = 1e-6
+        offsets = np.zeros((2 * n_m + 1, n_m))  # (2m + 1, m)
+        offsets[1 : n_m + 1] = np.diag(h * m_scale)
+        offsets[n_m + 1 :] = -np.diag(h * m_scale)
+        m = meta_si.copy()
+        best_err, best_y = np.full(n, np.inf), np.full((n, k), np.nan)
+        lost = np.zeros(n, dtype=bool)  # a row with a missing outcome: plan() raises there
+        for it in range(steps + 1):
+            pts = (m[:, None, :] + offsets[None] if it < steps else m[:, None, :]).reshape(-1, n_m)
+            Y = np.asarray(self.task.outcomes(pts), dtype=np.float64).reshape(n, -1, k)  # (n, 2m + 1 or 1, k)
+            lost |= ~np.isfinite(Y).all(axis=(1, 2))
+            r = (target_si - Y[:, 0]) / t_scale  # (n, k)
+            err = np.linalg.norm(r, axis=1)  # (n,); NaN never improves
+            better = err < best_err
+            best_err[better], best_y[better] = err[better], Y[better, 0]
+            if it == steps:
+                break
+            J = np.swapaxes((Y[:, 1 : n_m + 1] - Y[:, n_m + 1 :]) / (2 * h) / t_scale, 1, 2)  # (n, k, m)
+            fine = np.isfinite(J).all(axis=(1, 2)) & np.isfinite(r).all(axis=1) & (err >= 1e-12)
+            step = np.zeros_like(m)
+            if fine.any():
+                step[fine] = _min_norm_steps(J[fine], r[fine])
+            m = np.clip(m + step * m_scale, self._meta_low_si, self._meta_high_si)
+        best_y[lost] = np.nan
+        return best_y
+
     # ------------------------------------------------------------------ orientation
     def _new_orientation_dmp(self) -> OrientationDMP:
         """An orientation DMP in step with the position DMP: the same K, D, eps, basis and ridge."""
@@ -312,7 +527,8 @@ class TaskAdapter:
         return pose, odmp, q_R
 
     # ------------------------------------------------------------------ planning
-    def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int = 0, **named: Any) -> TaskPlan:
+    def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int = 0, allow_miss: bool = False,
+             **named: Any) -> TaskPlan:
         """Plan a motion for a target given by name, ``plan(d_m=1.2, phi_deg=20)`` or ``plan({...})``.
 
         Parameters
@@ -321,6 +537,10 @@ class TaskAdapter:
             ``{task parameter: value}`` in table units.
         refine : int, default=0
             Gauss-Newton steps through the forward model (tasks with one only), 0 .. 50.
+        allow_miss : bool, default=False
+            Return a plan whose predicted outcome misses the task's outcome tolerance, flagged
+            (:attr:`TaskPlan.flags`), instead of raising: for an evaluation of the map that must
+            score every target. The support and feasibility checks apply either way.
         **named
             Task parameters by keyword (merged with ``target``).
 
@@ -329,22 +549,48 @@ class TaskAdapter:
         ValidationError
             Unknown, missing or non-finite target parameters; ``refine`` without a forward model.
         OutOfManifoldError
-            The target is outside the learned support (``.reason``, ``.nearest``).
+            The target is outside the learned support (``.reason``, ``.nearest``), or the plan's
+            predicted outcome misses it beyond the task's :attr:`~dmpmanifold.core.task.Task.outcome_tolerance`
+            (``.reason`` names each parameter missed; ``.nearest`` is the nearest training
+            target whose plan meets the tolerance; ``.predicted`` the plan's outcome).
         UnreachableError
             The task's feasibility check refuses the motion.
         """
         x = self._target(target, named)
-        if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or not 0 <= refine <= _MAX_REFINE:
-            raise ValidationError(f"refine must be an integer in 0 .. {_MAX_REFINE}, got {refine!r}")
+        check_refine(refine)
         if refine and not self.task.has_forward:
             raise ValidationError(f"refine needs a forward model, which task {self.task.name!r} does not have")
-        self._refuse_outside(x)
+        # a flag that waives a check is refused unless it is a bool: "no" is truthy
+        if allow_miss is not False and allow_miss is not True:
+            allow_miss = check_bool(allow_miss, "allow_miss")
+        self._refuse_outside(x, int(refine))
         ms, ts = self.task.meta_space, self.task.task_space
         meta = self.task_map.predict_row(x)  # (m,) table units
         meta_si = meta * self._meta_factors  # (m,) SI
         steps, outcome_si = 0, None
         if refine:
             meta_si, steps, outcome_si = self._refine(meta_si, ts.to_si(x[None, :])[0], int(refine))
+        # the outcome before the motion: a plan refused for missing the target costs no roll-out
+        predicted, flags = None, ()
+        if self.task.has_forward:
+            y_si = self._forward_si(meta_si) if outcome_si is None else outcome_si
+            y = ts.from_si(y_si[None, :])[0]  # (k,) table units
+            predicted = ts.as_dict(y)
+            misses = self._misses(x.tolist(), y.tolist()) if self._tolerance else None
+            if misses:
+                reason = ("the plan's predicted outcome misses the target beyond the task's tolerance: "
+                          + " and ".join(misses))
+                if not allow_miss:
+                    row, meets = self._nearest_meeting(x, int(refine))
+                    nearest = ts.as_dict(row)
+                    near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
+                    exc = OutOfManifoldError(f"target not supported: {reason}; nearest supported target: {near}",
+                                             target=ts.as_dict(x), nearest=nearest, reason=reason)
+                    exc.predicted = predicted  # type: ignore[attr-defined]
+                    # whether .nearest itself plans (False: none of the training targets tried did)
+                    exc.nearest_meets = meets  # type: ignore[attr-defined]
+                    raise exc
+                flags = (reason,)
         marks = Landmarks.of(self.task.landmarks(meta_si), self.task.name)
         start, goal = marks.start, marks.goal
         tau = self.tdmp.tau if marks.tau_s is None else marks.tau_s
@@ -362,10 +608,6 @@ class TaskAdapter:
         if self._typical_q is not None:
             motion, odmp, q_R = self._pose(motion, S, tau)
             pose_fields = (odmp.start_, odmp.goal_, odmp.weights_, q_R)
-        predicted = None
-        if self.task.has_forward:
-            y_si = self._forward_si(meta_si) if outcome_si is None else outcome_si
-            predicted = ts.as_dict(ts.from_si(y_si[None, :])[0])
         feasible, reason = None, ""
         target_d = ts.as_dict(x)
         in_box = bool(np.all((meta_si >= self._meta_low_si) & (meta_si <= self._meta_high_si)))
@@ -379,4 +621,4 @@ class TaskAdapter:
                                        nearest={}, reason=str(reason))
         return TaskPlan(target_d, ms.as_dict(ms.from_si(meta_si)), meta_si, start, goal, weights, motion,
                         predicted, steps, feasible, str(reason), tuple(self.task.typical.axes), float(tau),
-                        *pose_fields)
+                        *pose_fields, flags=flags)

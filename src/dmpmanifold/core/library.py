@@ -12,7 +12,10 @@ convex hull of its training targets, :class:`~dmpmanifold.core.support.TrainingS
 :class:`~dmpmanifold.core.adapter.TaskAdapter` refuses outside of) holds it, and reports
 which member it used and why (:class:`LibraryPlan`). A target no member supports is refused
 with :class:`~dmpmanifold.errors.OutOfManifoldError` naming the nearest supported target over
-all members (and that member, ``.member``).
+all members (and that member, ``.member``). A member that refuses the target all the same --
+its motion infeasible, or (a task with an outcome tolerance, the throw) its plan's predicted
+outcome missing the target -- hands it to the next candidate; when every candidate refuses, so
+does the library.
 
 Files (no pickle)::
 
@@ -46,7 +49,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import Delaunay, QhullError
 
-from ..errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
+from ..errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError, ValidationError
 from .._validation import check_bool
 from ..persistence import (
     MAX_MODEL_JSON_BYTES,
@@ -58,7 +61,7 @@ from ..persistence import (
     make_temp_folder,
     remove_created,
 )
-from .adapter import TaskAdapter, TaskPlan, target_values
+from .adapter import TaskAdapter, TaskPlan, check_refine, target_values
 from .support import TrainingSupport
 from .task import Task
 from .task_map import TaskMap
@@ -432,8 +435,9 @@ class LibraryPlan:
         The choice, with the rule's numbers: ``rule`` (``"margin"`` or ``"error"``),
         ``candidates`` (``{member: {"margin": m, "error": e or None, "surrounded": bool}}`` of every member whose
         support holds the target, in the order tried), ``score`` (the chosen member's number
-        under the rule), ``skipped`` (``{member: reason}`` of candidates tried first whose
-        motion the task's feasibility check refused).
+        under the rule), ``skipped`` (``{member: reason}`` of candidates tried first that
+        refused the target: the task's feasibility check refused the motion, or the plan's
+        predicted outcome missed the task's outcome tolerance).
     plan : TaskPlan
     """
 
@@ -577,10 +581,16 @@ class LibraryAdapter:
     only across a gap of the data (a non-convex landing region), whatever their number.
 
     Either way the rule is deterministic: candidates are ranked by the rule's number, numbers
-    within ``1e-9`` count as equal and then the library's order decides. If the task's
-    feasibility check refuses the motion of the first candidate, the next is tried (the
-    refusals are reported in ``why["skipped"]``); if all are refused, the first refusal is
-    raised, naming the others.
+    within ``1e-9`` count as equal and then the library's order decides. If the first
+    candidate refuses the target -- the task's feasibility check refuses its motion
+    (:class:`~dmpmanifold.errors.UnreachableError`), or its plan's predicted outcome misses
+    the target beyond the task's :attr:`~dmpmanifold.core.task.Task.outcome_tolerance`
+    (:class:`~dmpmanifold.errors.OutOfManifoldError`; the throw's members: 2 % in r, 1 deg in
+    alpha, the single throw's tolerance) -- the next is tried (the refusals are reported in
+    ``why["skipped"]``). If all refuse, the library refuses, naming every member's reason: an
+    :class:`~dmpmanifold.errors.OutOfManifoldError` when a member missed the outcome (with the
+    nearest target such a member plans, ``.nearest``, and that member, ``.member``), else the
+    :class:`~dmpmanifold.errors.UnreachableError` of the first.
 
     Parameters
     ----------
@@ -617,6 +627,10 @@ class LibraryAdapter:
         # one scale for every member: the span of all training targets per task parameter
         span = np.array([hi - lo for lo, hi in box.values()])
         self._common_scale = np.where(span > 0, span, 1.0)  # (k,) table units
+        # a query is compared with the members' proposals no farther out than one span beyond
+        # all their targets: (1e308 - p)**2 overflows, and every distance would tie at inf
+        self._near_low = np.array([lo for lo, _ in box.values()]) - self._common_scale  # (k,)
+        self._near_high = np.array([hi for _, hi in box.values()]) + self._common_scale  # (k,)
 
     # ------------------------------------------------------------------ checks
     def _target(self, target: Mapping[str, Any] | None, named: Mapping[str, Any]) -> np.ndarray:
@@ -652,22 +666,48 @@ class LibraryAdapter:
             found.sort(key=lambda c: (not c[4], -round(c[2] / _TIE), c[1]))
         return {name: {"margin": m, "error": e, "surrounded": s} for name, _, m, e, s in found}
 
-    def nearest(self, x: np.ndarray) -> tuple[str, dict[str, float]]:
+    def nearest(self, x: np.ndarray, refine: int = 0) -> tuple[str, dict[str, float]]:
         """The member and its training target nearest to ``x`` ((k,), table units) over all members.
 
-        Each member proposes its nearest training target (as its own adapter would); the
-        proposals are compared in the library's common scale, ties going to the library's order.
+        Each member proposes its nearest training target (as its own adapter would: for a task
+        with an outcome tolerance, the nearest whose plan with ``refine`` steps meets it); the
+        proposals are compared in the library's common scale, ties going to the library's order,
+        and one that plans beats any that does not.
         """
-        best, best_d, best_name = None, np.inf, ""
+        best, best_key, best_name = None, (True, np.inf), ""
+        xc = np.clip(x, self._near_low, self._near_high)  # (k,): finite distances for any finite x
         for name, sup in self._supports.items():
-            p = sup.support.nearest(x[None, :])[0]  # (k,)
-            d = float(np.sum(((p - x) / self._common_scale) ** 2))
-            if d < best_d - _TIE:
-                best, best_d, best_name = p, d, name
+            adapter = self.adapters[name]
+            if adapter._tolerance:
+                p, meets = adapter._nearest_meeting(x, int(refine))  # (k,), bool
+            else:
+                p, meets = sup.support.nearest(x[None, :])[0], True
+            d = float(np.sum(((p - xc) / self._common_scale) ** 2))
+            key = (not meets, d)
+            if key[0] < best_key[0] or (key[0] == best_key[0] and d < best_key[1] - _TIE):
+                best, best_key, best_name = p, key, name
         return best_name, self.space.as_dict(best)
 
+    def supports(self, X: np.ndarray, refine: int = 0) -> np.ndarray:
+        """(n,) bool: whether some member both holds each target ((n, k), table units) in its
+        support and plans it with ``refine`` steps within its task's outcome tolerance.
+
+        What :meth:`plan` accepts, short of the feasibility check (which a task whose box was
+        verified ahead of time skips inside it, :attr:`Task.box_verified`): vectorised per
+        member (:meth:`TaskAdapter.outcomes_within_tolerance`, equal to the plans to round-off),
+        for maps of many targets such as the app's floor shading.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))  # (n, k)
+        out = np.zeros(len(X), dtype=bool)
+        for name, sup in self._supports.items():
+            held = sup.support.in_range(X) & sup.support.in_hull(X) & ~out  # (n,): not yet supported
+            if held.any():
+                out[held] = self.adapters[name].outcomes_within_tolerance(X[held], check_refine(refine))
+        return out
+
     # ------------------------------------------------------------------ planning
-    def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int = 0, **named: Any) -> LibraryPlan:
+    def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int = 0, allow_miss: bool = False,
+             **named: Any) -> LibraryPlan:
         """Plan a target with the member chosen by the rule (class docstring).
 
         Parameters
@@ -676,6 +716,10 @@ class LibraryAdapter:
             ``{task parameter: value}`` in table units.
         refine : int, default=0
             Gauss-Newton steps through the member's forward model (:meth:`TaskAdapter.plan`).
+        allow_miss : bool, default=False
+            Passed to each member's :meth:`TaskAdapter.plan`: the first candidate's plan is
+            returned flagged (``plan.flags``) even if its predicted outcome misses the task's
+            tolerance -- the choice as it was before the check, for evaluations of the maps.
         **named
             Task parameters by keyword (merged with ``target``).
 
@@ -690,14 +734,17 @@ class LibraryAdapter:
             Unknown, missing or non-finite target parameters; a bad ``refine``.
         OutOfManifoldError
             No member's support holds the target: ``.nearest`` is the nearest supported target
-            over all members, ``.member`` the member it belongs to.
+            over all members, ``.member`` the member it belongs to. Or every candidate refuses
+            it and one of them because its plan's predicted outcome misses the target beyond
+            the task's tolerance: ``.nearest`` is the nearest target such a member plans.
         UnreachableError
             Every candidate's motion is refused by the task's feasibility check.
         """
         x = self._target(target, named)
+        refine = check_refine(refine)  # before any member plans, or a refusal names a nearest with it
         ranked = self._ranked(x)
         if not ranked:
-            member, nearest = self.nearest(x)
+            member, nearest = self.nearest(x, refine)
             near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
             reason = "no member's learned support (range and convex hull of its training targets) holds the target"
             exc = OutOfManifoldError(f"target outside the library's support: {reason}; nearest supported target: "
@@ -706,18 +753,50 @@ class LibraryAdapter:
             exc.member = member  # type: ignore[attr-defined]
             raise exc
         skipped: dict[str, str] = {}
-        first: UnreachableError | None = None
+        refusals: list[tuple[str, RefusedTargetError]] = []
         for name, score in ranked.items():
             try:
-                plan = self.adapters[name].plan(self.space.as_dict(x), refine=refine)
-            except UnreachableError as exc:
-                first = first or exc
+                plan = self.adapters[name].plan(self.space.as_dict(x), refine=refine, allow_miss=allow_miss)
+            except (UnreachableError, OutOfManifoldError) as exc:
+                # the member refuses what its support holds (an infeasible motion, a predicted
+                # outcome off the target): the next candidate may plan it
+                refusals.append((name, exc))
                 skipped[name] = exc.reason or str(exc)
                 continue
             why = {"rule": self.rule, "score": score["error" if self.rule == "error" else "margin"],
                    "candidates": ranked, "skipped": skipped}
             return LibraryPlan(name, why, plan)
-        assert first is not None
-        raise UnreachableError("every member whose support holds the target refuses its motion: "
-                               + "; ".join(f"{n}: {r}" for n, r in skipped.items()),
-                               target=first.target, nearest={}, reason=first.reason)
+        raise self._every_member_refuses(x, refusals)
+
+    def _every_member_refuses(self, x: np.ndarray, refusals: list[tuple[str, RefusedTargetError]]
+                              ) -> RefusedTargetError:
+        """The library's refusal when every candidate refused ``x``, naming each member's reason.
+
+        Only infeasible motions: the first :class:`UnreachableError`, as before. A member that
+        missed the outcome makes it an :class:`OutOfManifoldError` (the maps do not support the
+        target) whose ``.nearest`` is the nearest, in the library's common scale, of those
+        members' suggestions (each a training target the member plans within the tolerance;
+        a member that found none only if no member did), ``.member`` its member.
+        """
+        first = refusals[0][1]
+        words = "; ".join(f"{n}: {e.reason or e}" for n, e in refusals)
+        missed = [(n, e) for n, e in refusals if isinstance(e, OutOfManifoldError)]
+        # a suggestion that plans beats a nearer one that does not
+        planned = [(n, e) for n, e in missed if getattr(e, "nearest_meets", True)]
+        missed = planned or missed
+        if not missed:
+            return UnreachableError(f"every member whose support holds the target refuses its motion: {words}",
+                                    target=first.target, nearest={}, reason=first.reason)
+        xc = np.clip(x, self._near_low, self._near_high)
+        dist = [float(np.sum(((self.space.values_from_mapping(e.nearest) - xc) / self._common_scale) ** 2))
+                for _, e in missed]
+        member, best = missed[int(np.argmin(dist))]
+        near = ", ".join(f"{k}={v:.6g}" for k, v in best.nearest.items())
+        if len(refusals) == 1:
+            reason = f"the only member whose support holds the target, {member!r}, refuses it: {best.reason}"
+        else:
+            reason = f"every member whose support holds the target refuses it: {words}"
+        exc = OutOfManifoldError(f"target not supported: {reason}; nearest supported target: {near} "
+                                 f"(member {member!r})", target=first.target, nearest=dict(best.nearest), reason=reason)
+        exc.member = member  # type: ignore[attr-defined]
+        return exc

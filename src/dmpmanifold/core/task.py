@@ -4,7 +4,9 @@ A :class:`Task` gives the meta parameter space (what the DMP is adapted by), the
 parameter space (the requirement at run time), a typical trajectory, and the rule that turns
 meta parameters into the DMP's start and goal -- and, for a task whose meta parameters include
 the motion's duration, its time constant tau (:class:`Landmarks`). A forward model (meta -> task) and a
-feasibility check of a motion are optional; the adapter uses them when present.
+feasibility check of a motion are optional; the adapter uses them when present. So is an
+outcome tolerance (:class:`OutcomeTolerance`, needs the forward model): the adapter then refuses
+a plan whose predicted outcome misses the target by more.
 
 Tasks are found by name: :func:`register_task` in the process, or a third-party package's
 entry point in the group ``dmpmanifold.tasks`` (the entry point loads a factory: a ``Task``
@@ -17,6 +19,7 @@ subclass or any callable returning a ``Task``)::
 from __future__ import annotations
 
 import importlib.metadata
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -28,8 +31,8 @@ from ..dmp.tdmp import start_to_goal
 from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
 
-__all__ = ["Typical", "Landmarks", "Task", "ENTRY_POINT_GROUP", "ORIENTATION_COLUMNS", "register_task", "get_task",
-           "available_tasks"]
+__all__ = ["Typical", "Landmarks", "OutcomeTolerance", "Task", "ENTRY_POINT_GROUP", "ORIENTATION_COLUMNS",
+           "register_task", "get_task", "available_tasks"]
 
 ENTRY_POINT_GROUP = "dmpmanifold.tasks"
 
@@ -210,6 +213,85 @@ class Landmarks:
                               f"got {type(value).__name__}")
 
 
+def _tolerance_values(value: Any, kind: str) -> MappingProxyType:
+    """``{task parameter: tolerance}`` of one kind, each a finite number > 0 (read-only copy)."""
+    if not isinstance(value, Mapping):
+        raise ValidationError(f"outcome tolerance: {kind} must be a mapping task parameter -> number, "
+                              f"got {type(value).__name__}")
+    out: dict[str, float] = {}
+    for name, v in value.items():
+        unit_of(name, "outcome tolerance: task parameter")
+        # a bool is an int to Python: True would read as a tolerance of 1
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                or not (math.isfinite(float(v)) and float(v) > 0):
+            raise ValidationError(f"outcome tolerance: {kind}[{name!r}] must be a finite number > 0, got {v!r}")
+        out[name] = float(v)
+    return MappingProxyType(out)
+
+
+@dataclass(frozen=True, eq=False)
+class OutcomeTolerance:
+    """How far a plan's predicted outcome may miss its target, per task parameter.
+
+    A task declares one as :attr:`Task.outcome_tolerance` when its forward model is accurate
+    enough to vouch for a plan: the adapter (:meth:`~dmpmanifold.core.adapter.TaskAdapter.plan`)
+    then compares the plan's predicted outcome with the target and refuses a plan that misses
+    by more (:class:`~dmpmanifold.errors.OutOfManifoldError`): the map is not supported there,
+    even inside the range and hull of its training targets. A parameter is missed when
+
+        |predicted - target| > absolute[name]            (table units), or
+        |predicted - target| > relative[name] * |target|
+
+    compared as given (no wrap of angles: a task whose outcome angle can cross +-180 deg
+    compares the raw difference). Parameters named in neither are not checked.
+
+    Parameters
+    ----------
+    absolute : mapping of str to float, optional
+        ``{task parameter: largest miss}`` in the parameter's table unit (``{"alpha_deg": 1.0}``).
+    relative : mapping of str to float, optional
+        ``{task parameter: largest miss as a fraction of |target|}`` (``{"r_m": 0.02}``: 2 %).
+
+    Raises
+    ------
+    ValidationError
+        No parameter at all, a parameter in both, a name without a unit suffix, or a
+        tolerance that is not a finite number > 0.
+
+    Examples
+    --------
+    >>> tol = OutcomeTolerance(absolute={"alpha_deg": 1.0}, relative={"r_m": 0.02})
+    >>> tol.describe()
+    'r_m 2 %, alpha_deg 1 deg'
+    """
+
+    absolute: Mapping[str, float] = field(default_factory=dict)
+    relative: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        absolute = _tolerance_values(self.absolute, "absolute")
+        relative = _tolerance_values(self.relative, "relative")
+        both = sorted(set(absolute) & set(relative))
+        if both:
+            raise ValidationError(f"outcome tolerance: {both} given both as absolute and as relative; give one each")
+        if not absolute and not relative:
+            raise ValidationError("outcome tolerance: name at least one task parameter (absolute or relative); "
+                                  "a task without a tolerance declares outcome_tolerance = None")
+        object.__setattr__(self, "absolute", absolute)
+        object.__setattr__(self, "relative", relative)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The task parameters checked."""
+        return (*self.absolute, *self.relative)
+
+    def describe(self) -> str:
+        """The tolerance in words, ``"r_m 2 %, alpha_deg 1 deg"`` (relative ones as percentages)."""
+        parts = [f"{n} {100 * v:g} %" for n, v in self.relative.items()]
+        parts += [f"{n} {v:g} {unit_of(n).suffix[1:]}" for n, v in self.absolute.items()]
+        return ", ".join(parts)
+
+
 class Task(ABC):
     """A task the method can learn and adapt (subclass it, or write a task file).
 
@@ -223,6 +305,10 @@ class Task(ABC):
     typical : Typical
     dmp_params : dict
         Keyword arguments for :class:`~dmpmanifold.dmp.TDMP` (``n_basis``, ``transform``...).
+    outcome_tolerance : OutcomeTolerance or None
+        Optional (default None: no check, as before). With a forward model, how far a plan's
+        predicted outcome may miss the target before the adapter refuses the plan
+        (:class:`OutcomeTolerance`); the throw declares 2 % in r and 1 deg in alpha.
     """
 
     name: str
@@ -231,6 +317,8 @@ class Task(ABC):
     typical: Typical
     # read-only: a class-level default must not be shared mutable state between tasks
     dmp_params: Mapping[str, Any] = MappingProxyType({})
+    # None: a task that does not declare one keeps working unchanged (no outcome check)
+    outcome_tolerance: OutcomeTolerance | None = None
 
     @abstractmethod
     def landmarks(self, meta_si: np.ndarray) -> "Landmarks | tuple[np.ndarray, np.ndarray]":

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from types import MappingProxyType
+from typing import Mapping
+
 from ..._limits import MAX_PHYSICAL_MAGNITUDE
 
 GRAVITY_MPS2: float = 9.80665
@@ -32,3 +35,15 @@ ATTENUATION_WIDTH_M: float = 0.020
 MAX_TASK_MAGNITUDE: float = MAX_PHYSICAL_MAGNITUDE
 """Largest |position| [m], |speed| [m/s], |time| [s] or meta parameter the task functions accept
 (``_limits.MAX_PHYSICAL_MAGNITUDE``)."""
+
+DEFAULT_LANDING_TOL: Mapping[str, float] = MappingProxyType({"r_rel": 0.02, "alpha_deg": 1.0})
+"""How far a plan's predicted landing may miss its target: ``r_rel`` of the target radius
+(2 %) and ``alpha_deg`` in azimuth (1 deg).
+
+The one constant behind both run-time paths: the single throw's
+:class:`~dmpmanifold.tasks.throw.adaptation.adapter.Adapter` (its default ``landing_tol``, also
+the widest it accepts) and the throw's core task
+(:attr:`~dmpmanifold.tasks.throw.task.ThrowTask.outcome_tolerance`, which the generic adapter and
+the library of typical throws check), so the two refuse the same misses. Read-only: a shared
+constant edited in place would loosen every adapter at once.
+"""

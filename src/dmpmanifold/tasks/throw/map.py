@@ -39,9 +39,12 @@ DEFAULT_COLUMNS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 FALLBACK_COLUMNS = (("r_m", "alpha_deg", "h_m"), ("R_m", "beta_deg"))
 
 FORMAT_VERSION = 1
-#: largest |alpha_rad| accepted at all: its conversion to degrees stays finite (a target
-#: beyond the training range is refused as such; this only keeps the arithmetic sound).
-MAX_ALPHA_RAD: float = 1e300
+#: the smallest |alpha_rad| refused outright: the first float whose conversion to degrees
+#: overflows. Below it every value converts to finite degrees, and every finite number of
+#: degrees converted to radians lies below it, so a target typed in degrees (``adapt
+#: --alpha-deg 1e308``) reaches the range check and is refused as out of range in the unit
+#: it was typed in; only a radian value that has no degrees is refused here, naming alpha_rad.
+MAX_ALPHA_RAD: float = float(np.nextafter(np.deg2rad(np.finfo(np.float64).max), np.inf))
 #: most input or output columns of a map.
 MAX_COLUMNS: int = 64
 # ints below this magnitude convert to float64 exactly (and the same way NumPy converts them)
@@ -69,7 +72,8 @@ def _target_array(value: Any, name: str, max_abs: float = np.inf) -> np.ndarray:
     if not (np.abs(arr) < max_abs).all():  # one comparison also catches NaN (and inf)
         if not np.isfinite(arr).all():
             raise ValidationError(f"{name} contains NaN or infinite values")
-        raise ValidationError(f"{name} has |value| above {max_abs:.0e}: its conversion to degrees overflows")
+        raise ValidationError(f"{name} has |value| {np.max(np.abs(arr)):.4g}, at least {max_abs:.4g}: "
+                              "its conversion to degrees overflows")
     return arr.reshape(-1)
 
 

@@ -37,6 +37,13 @@ the attenuated models), the flight (Eq. 5 in closed form, or RK4 with air drag) 
 plane, then ``r = |q_xy|``, ``alpha = atan2(q_y, q_x)`` of the landing point ``q``. The
 physics-engine robot (``"mujoco"``) is not a forward model here: it takes ~0.2 s a throw.
 
+Outcome tolerance (:attr:`ThrowTask.outcome_tolerance`)
+-------------------------------------------------------
+A plan whose predicted landing misses the target by more than 2 % of r or 1 deg of alpha is
+refused by the generic adapter (and a library then tries its next member): the single
+throw's :class:`~dmpmanifold.tasks.throw.adaptation.adapter.Adapter` tolerance, the same
+constant (:data:`~dmpmanifold.tasks.throw.constants.DEFAULT_LANDING_TOL`).
+
 Feasibility (:meth:`ThrowTask.feasible`)
 ----------------------------------------
 The HP6 follows the motion: analytic IK at every sample
@@ -60,13 +67,13 @@ import pandas as pd
 from ..._validation import as_float_array, positive_float, positive_int
 from ...core.landmarks import CylindricalRule
 from ...core.spaces import ParameterSpace
-from ...core.task import Landmarks, Task, Typical
+from ...core.task import Landmarks, OutcomeTolerance, Task, Typical
 from ...dmp.rollout import Rollout
 from ...data.designs import check_seed
 from ...errors import ValidationError
 from ...robots.hp6 import HP6, check_trajectory
 from .columns import META_COLUMNS, TASK_COLUMNS
-from .constants import LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
+from .constants import DEFAULT_LANDING_TOL, LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
 from .designs import MAX_DESIGN_TUPLES, uniform
 from .flight import FLIGHT_MODELS, check_flight, land, land_one, release_velocity
 from .holder import HOLDER_ORIENTATION
@@ -75,6 +82,7 @@ from .throw import ThrowConfig, ThrowingTask, check_meta, default_task, endpoint
 
 __all__ = [
     "ThrowTask",
+    "THROW_OUTCOME_TOLERANCE",
     "DESIGNS",
     "DEFAULT_FLIGHT",
     "TASK_FLIGHTS",
@@ -90,6 +98,11 @@ TASK_FLIGHTS: tuple[str, ...] = FLIGHT_MODELS
 """Flight models a :class:`ThrowTask` accepts: the fast ones (no physics engine)."""
 
 DESIGNS: tuple[str, ...] = ("factorial", "uniform")
+
+THROW_OUTCOME_TOLERANCE: OutcomeTolerance = OutcomeTolerance(
+    relative={"r_m": DEFAULT_LANDING_TOL["r_rel"]}, absolute={"alpha_deg": DEFAULT_LANDING_TOL["alpha_deg"]})
+"""The landing tolerance of a throw plan in the task's parameters (2 % of r_m, 1 deg of alpha_deg):
+the single throw's ``Adapter`` default, built from the same constant so the two cannot drift."""
 
 #: values per meta axis of the grid the task box is measured on (odd: beta = 0 is on it)
 _BOX_Q = 11
@@ -133,6 +146,10 @@ class ThrowTask(Task):
     """
 
     name = "throw"
+    # the generic adapter refuses a plan whose predicted landing misses by more, as the single
+    # throw's Adapter does (its landing_tol): a member's map near the edge of its data can
+    # answer a target inside its hull with a throw that lands 5 % short
+    outcome_tolerance = THROW_OUTCOME_TOLERANCE
 
     def __init__(self, flight: str = DEFAULT_FLIGHT, config: ThrowConfig | None = None, arm: HP6 | None = None,
                  max_speed_ratio: float = 1.0) -> None:

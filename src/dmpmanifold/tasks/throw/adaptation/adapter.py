@@ -39,7 +39,7 @@ from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, U
 from ..map import TaskMetaMap
 from ....persistence import load_bundle, save_bundle
 from ....robots import hp6
-from ..constants import LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
+from ..constants import DEFAULT_LANDING_TOL, LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
 from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, eq6_defined, land,
                       land_one, release_velocity)
 from ..holder import HOLDER_ORIENTATION
@@ -47,9 +47,10 @@ from ..throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
 from ....core.support import TrainingSupport
 
 FORMAT_VERSION = 1
-#: the landing tolerance a plan must meet; also the widest accepted (a looser one would let
-#: the adapter vouch for throws its map does not support).
-DEFAULT_LANDING_TOL = {"r_rel": 0.02, "alpha_deg": 1.0}
+# DEFAULT_LANDING_TOL (imported above, and importable from here as before): the landing
+# tolerance a plan must meet; also the widest accepted (a looser one would let the adapter
+# vouch for throws its map does not support). It lives in ..constants because the throw's core
+# task declares the same one to the generic adapter (ThrowTask.outcome_tolerance).
 #: most Newton steps of ``refine`` (3 reach the simulator's precision in the tests).
 MAX_REFINE_STEPS: int = 20
 #: how far beyond the training range ``allow_extrapolation`` may plan, as a fraction of each

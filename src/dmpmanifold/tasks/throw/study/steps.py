@@ -230,7 +230,9 @@ def unit_library(cfg_dict: dict[str, Any], q_train: int, n_test: int, refine: in
     53 x 97 grid some member's support holds. A member's map errors: its own uniform test set
     (``n_test`` throws over its box, seed derived from the study's), each landing planned by
     the member's own adapter (``refine`` Gauss-Newton steps) and re-thrown through its forward
-    model; absolute errors in r [m and fraction of r] and alpha [deg].
+    model; absolute errors in r [m and fraction of r] and alpha [deg]. Plans whose predicted
+    landing misses the throw's outcome tolerance are scored, not refused (``allow_miss``): the
+    errors are the map's over every supported test target.
     """
     from ....core.adapter import TaskAdapter
     from ..members import PAPER_REGION, library_coverage, simulate_member_dataset, throw_library
@@ -245,7 +247,9 @@ def unit_library(cfg_dict: dict[str, Any], q_train: int, n_test: int, refine: in
         r_err, a_err, refused = [], [], 0
         for r, a in zip(test.r_m, test.alpha_deg):
             try:
-                plan = adapter.plan(r_m=float(r), alpha_deg=float(a), refine=refine)
+                # allow_miss: the map's error is what is measured, so a plan whose predicted
+                # landing misses the tolerance (which plan() refuses at run time) is scored too
+                plan = adapter.plan(r_m=float(r), alpha_deg=float(a), refine=refine, allow_miss=True)
             except Exception:  # noqa: BLE001 - a target outside the member's support: counted, not scored
                 refused += 1
                 continue
