@@ -272,6 +272,8 @@ def test_a_declared_tolerance_refuses_a_miss_naming_parameter_prediction_target_
                                f"task's tolerance: x_m predicted {shown} for the target 0.05 (off by ")
     assert f"{abs(predicted - 0.05):.3g} m, tolerance 0.01 m)" in str(exc) and "y_m" not in exc.reason
     assert "nearest supported target: x_m=" in str(exc) and exc.target == {"x_m": 0.05, "y_m": 0.5}
+    # unrefined, the refusal names the remedy a forward model offers
+    assert "(planned with refine=0: refine steps through the forward model may close the miss)" in exc.reason
     # the nearest training target (gx 0) misses too; the suggestion is the nearest that plans (gx 0.2)
     assert exc.nearest == pytest.approx({"x_m": 0.2 + 0.05 * 0.25, "y_m": 0.5 + 0.05 * 0.2})
     assert not ad.plan(exc.nearest).flagged

@@ -580,6 +580,10 @@ class TaskAdapter:
             if misses:
                 reason = ("the plan's predicted outcome misses the target beyond the task's tolerance: "
                           + " and ".join(misses))
+                if not refine:
+                    # the map's own residual: Gauss-Newton steps through the forward model close
+                    # most such misses (the CLI plans a library with one)
+                    reason += " (planned with refine=0: refine steps through the forward model may close the miss)"
                 if not allow_miss:
                     row, meets = self._nearest_meeting(x, int(refine))
                     nearest = ts.as_dict(row)
