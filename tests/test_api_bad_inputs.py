@@ -369,3 +369,111 @@ def test_plan_with_a_custom_typical_throw_always_checks_the_arm(adapter, monkeyp
     except UnreachableError:
         pass  # raised by the very check this test wants to see run
     assert calls
+
+
+# ------------------------------------------------------------------ conversions that cast silently
+# Typical's tracks, Task.outcomes, the throw executors' meta_si, the cell's release functions and
+# the designs' boxes: a bool among numbers, or a string, used to become 1.0 / the number it spells
+from dmpmanifold.core.task import Typical  # noqa: E402
+from dmpmanifold.data.designs import factorial_design, make_meta_design, uniform_design  # noqa: E402
+
+def _typical_args():
+    t = np.linspace(0.0, 1.0, 5)
+    return t, np.column_stack([t, 0.5 * t, 0.2 * t]), ("x_m", "y_m", "z_m"), np.tile([1.0, 0.0, 0.0, 0.0], (5, 1))
+
+
+def _with(rows, i, j, v):
+    out = [list(r) for r in rows]
+    out[i][j] = v
+    return out
+
+
+def _toy_task():
+    from dmpmanifold.core.spaces import ParameterSpace
+    from dmpmanifold.core.task import Task
+
+    class Toy(Task):
+        name = "toy-bad-inputs"
+        meta_space = ParameterSpace({"goal_x_m": [0.0, 1.0], "goal_y_m": [0.0, 1.0]})
+        task_space = ParameterSpace({"d_m": [0.0, 2.0]})
+        typical = Typical(np.linspace(0.0, 1.0, 11), np.column_stack([np.linspace(0, 1, 11), np.zeros(11)]), ("x_m", "y_m"))
+
+        def landmarks(self, meta_si):
+            return self.typical.start, meta_si
+
+        def forward(self, meta_si):
+            return np.array([float(np.hypot(*meta_si))])
+
+    return Toy()
+
+
+CAST_SILENTLY = [
+    ("Typical orientation bool", lambda: (lambda t, p, a, q: Typical(t, p, a, _with(q, 1, 0, True)))(*_typical_args()),
+     r"^typical trajectory: orientation must be real numbers, got a bool \(True\) at \[1, 0\]"),
+    ("Typical orientation str", lambda: (lambda t, p, a, q: Typical(t, p, a, q.astype(str)))(*_typical_args()),
+     r"^typical trajectory: orientation must be real numbers, got strings"),
+    ("Typical times bool", lambda: (lambda t, p, a, q: Typical([False, *t[1:]], p, a))(*_typical_args()),
+     r"^typical trajectory: times must be real numbers, got a bool \(False\) at \[0\]"),
+    ("Typical positions str", lambda: (lambda t, p, a, q: Typical(t, p.astype(str), a))(*_typical_args()),
+     r"^typical trajectory: positions must be real numbers, got strings"),
+    ("Task.outcomes bool", lambda: _toy_task().outcomes([[True, 0.5]]),
+     r"^meta_si must be real numbers, got a bool \(True\) at \[0, 0\]"),
+    ("Task.outcomes str", lambda: _toy_task().outcomes([["1.0", "0.5"]]), r"^meta_si must be real numbers, got strings"),
+    ("Task.outcomes shape", lambda: _toy_task().outcomes(np.ones((2, 3))), r"^meta_si must have last dimension 2, got shape \(2, 3\)"),
+    ("Task.outcomes 1-D", lambda: _toy_task().outcomes(np.ones(2)), r"^meta_si must have 2 dimension\(s\), got shape \(2,\)"),
+    ("execute h bool", lambda: dm.executor_for("ballistic").execute(ThrowingTask(), [[0.6, 0.1, True]]),
+     r"^meta_si must be real numbers, got a bool \(True\) at \[0, 2\]"),
+    ("execute R str", lambda: dm.executor_for("ballistic").execute(ThrowingTask(), [["0.6", 0.1, 0.9]]),
+     r"^meta_si must be real numbers, got strings"),
+    ("execute beta bool 1-D", lambda: dm.executor_for("ballistic").execute(ThrowingTask(), [0.6, False, 0.9]),
+     r"^meta_si must be real numbers, got a bool \(False\) at \[1\]"),
+    ("factorial low bool", lambda: factorial_design([True, 0.0], [2.0, 1.0], 2), r"^low must be real numbers, got a bool \(True\) at \[0\]"),
+    ("factorial high str", lambda: factorial_design([0.0, 0.0], ["2.0", 1.0], 2), r"^high must be real numbers, got strings"),
+    ("uniform low str", lambda: uniform_design("0.5", 1.0, 3, 0), r"^low must be real numbers, got strings"),
+    ("make_meta_design low bool", lambda: make_meta_design([0.0, False], [1.0, 1.0], "uniform", n=2),
+     r"^low must be real numbers, got a bool \(False\) at \[1\]"),
+]
+
+
+@pytest.mark.parametrize("call, match", [c[1:] for c in CAST_SILENTLY], ids=[c[0] for c in CAST_SILENTLY])
+def test_no_silent_cast(call, match):
+    refused(call, match)
+
+
+def test_release_functions_refuse_casts():
+    from dmpmanifold.tasks.throw.cell import release as rel
+
+    n = 50
+    t, p = np.linspace(0.0, 1.0, n), np.zeros((n, 3))
+    refused(lambda: rel.rotate([True, 0.0, 0.0], 0.3), r"^axis must be real numbers, got a bool \(True\) at \[0\]")
+    refused(lambda: rel.rotate([1.0, 0.0, 0.0], "0.3"), r"^angle must be a real number \(finite\), got '0.3'")
+    refused(lambda: rel.rotate([0.0, 0.0, 0.0], 0.3), r"^axis must be a finite nonzero 3-vector")
+    refused(lambda: rel.rotate([np.nan, 0.0, 1.0], 0.3), r"^axis must be a finite nonzero 3-vector")
+    refused(lambda: rel.rotate([1.0, 0.0], 0.3), r"^axis must have last dimension 3")
+    refused(lambda: rel.cup_axis_tool(True), r"^mount_tilt_rad must be a real number \(finite\), got True")
+    refused(lambda: rel.mount_tilt_for(ThrowingTask(), "0.5"), r"^rim_angle_rad must be a real number \(finite\), got '0.5'")
+    refused(lambda: rel.quasi_static_release_time([True, *t[1:]], p, p, 0.3, 0.5),
+            r"^times must be real numbers, got a bool \(True\) at \[0\]")
+    refused(lambda: rel.quasi_static_release_time(t, p.astype(str), p, 0.3, 0.5), r"^position must be real numbers, got strings")
+    refused(lambda: rel.quasi_static_release_time(t, p, p.tolist()[:-1], 0.3, 0.5),
+            r"^times \(50,\), position and acceleration \(50, 3\) must match, got position \(50, 3\) and acceleration \(49, 3\)")
+    refused(lambda: rel.quasi_static_release_time(t, p, p, "0.3", 0.5), r"^mount_tilt_rad must be a real number")
+    refused(lambda: rel.quasi_static_release_time(t, p, p, 0.3, True), r"^rim_angle_rad must be a real number")
+    refused(lambda: rel.quasi_static_release_time(t, p, p, 0.3, 0.5, after_s=np.nan), r"^after_s must be a finite number")
+    # valid input: the same numbers as before (a list, an int and a float64 array agree)
+    r = rel.rotate(np.array([0.0, 1.0, 0.0]), 0.3)
+    assert np.array_equal(r, rel.rotate([0, 1, 0], np.float64(0.3)))
+    assert rel.cup_axis_tool(0.25).tolist() == rel.cup_axis_tool(np.float64(0.25)).tolist()
+
+
+def test_valid_inputs_unchanged_by_the_checks():
+    """Lists, ints and float64 arrays give the numbers they gave before the checks."""
+    t, p, a, q = _typical_args()
+    typ = Typical(t.tolist(), p.tolist(), a, q.tolist())
+    assert np.array_equal(typ.times, t) and np.array_equal(typ.positions, p) and np.array_equal(typ.orientation, q)
+    toy = _toy_task()
+    np.testing.assert_array_equal(toy.outcomes([[0.3, 0.4]]), [[0.5]])
+    assert toy.outcomes(np.array([[np.nan, 0.4]])).shape == (1, 1)  # NaN rows still go to forward()
+    ex = dm.executor_for("ballistic")
+    assert np.array_equal(ex.execute(ThrowingTask(), [[0.6, 0.1, 1]]), ex.execute(ThrowingTask(), np.array([[0.6, 0.1, 1.0]])))
+    assert np.array_equal(factorial_design([0, 0], [1, 2], 3), factorial_design(np.zeros(2), np.array([1.0, 2.0]), 3))

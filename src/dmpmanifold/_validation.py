@@ -38,6 +38,8 @@ def _describe(value: Any, limit: int = 60) -> str:
         text = repr(value)
     except ValueError:  # an int of more than sys.get_int_max_str_digits() digits has no repr
         return f"an {type(value).__name__} of {value.bit_length():,} bits" if isinstance(value, int) else type(value).__name__
+    if isinstance(value, np.ndarray):  # a 2-D array's repr has a line per row: errors are one line
+        text = " ".join(text.split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
@@ -369,6 +371,13 @@ def as_float_array_fast(
                 and finite_within(value, math.inf if max_abs is None else max_abs)):
             return value
     return as_float_array(value, name, ndim=ndim, last_dim=last_dim, min_len=min_len, max_abs=max_abs)
+
+
+def real_float_fast(value: Any, name: str) -> float:
+    """:func:`real_float` (finite, no range) without its checks' overhead for a plain finite float."""
+    if type(value) is float and -math.inf < value < math.inf:
+        return value
+    return real_float(value, name)
 
 
 def positive_float_fast(value: Any, name: str) -> float:

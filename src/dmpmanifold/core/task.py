@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from .._validation import as_float_array
 from ..dmp.tdmp import start_to_goal
 from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
@@ -72,8 +73,10 @@ class Typical:
     orientation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        t = np.asarray(self.times, dtype=np.float64)
-        y = np.asarray(self.positions, dtype=np.float64)
+        # strings and bools (also one among numbers, [True, 0.5]) are refused, not cast; NaN is
+        # left to the message below
+        t = as_float_array(self.times, "typical trajectory: times", allow_nonfinite=True)
+        y = as_float_array(self.positions, "typical trajectory: positions", allow_nonfinite=True)
         if t.ndim != 1 or t.shape[0] < 2:
             raise ValidationError(f"typical trajectory: times must be a 1-D array of >= 2 samples, got shape {t.shape}")
         if y.ndim != 2 or y.shape[0] != t.shape[0] or y.shape[1] < 1:
@@ -130,10 +133,9 @@ def _check_orientation(value: Any, t: np.ndarray, axes: tuple[str, ...]) -> np.n
     from ..dmp.quaternion import UNIT_NORM_TOL, sign_continuous
 
     n = t.shape[0]
-    try:
-        q = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValidationError("typical trajectory: orientation must be numbers (unit quaternions w, x, y, z)") from None
+    # strings and bools (also one among numbers) are refused, not cast; a non-finite sample gets
+    # its own message below
+    q = as_float_array(value, "typical trajectory: orientation", allow_nonfinite=True)
     if q.shape != (n, 4):
         raise ValidationError(f"typical trajectory: orientation must be ({n}, 4) unit quaternions w, x, y, z "
                               f"(one per sample), got shape {q.shape}")
@@ -336,7 +338,10 @@ class Task(ABC):
         """The outcomes ((n, k), SI) of a batch of meta parameters ((n, m), SI); NaN rows where
         :meth:`forward` has none. Row by row here; a task with a batched forward model (the
         throw, the strike) overrides it, and data sets and studies call this one."""
-        meta_si = np.asarray(meta_si, dtype=np.float64)
+        # strings, bools (also one among numbers) and a wrong shape are refused by name; a NaN
+        # row goes to forward() as before (a finiteness check would double this call's cost)
+        meta_si = as_float_array(meta_si, "meta_si", ndim=2, last_dim=len(self.meta_space),
+                                 allow_nonfinite=True)  # (n, m) SI
         out = np.full((meta_si.shape[0], len(self.task_space)), np.nan)  # (n, k) SI
         for i, row in enumerate(meta_si):
             reached = self.forward(row)

@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._validation import positive_int
+from .._validation import as_float_array, positive_int
 from ..errors import ValidationError
 
 __all__ = ["DESIGNS", "MAX_DESIGN_ROWS", "check_seed", "factorial_design", "uniform_design", "make_meta_design"]
@@ -55,8 +55,10 @@ def check_seed(seed: Any, name: str = "seed") -> int:
 
 
 def _box(low: Any, high: Any) -> tuple[np.ndarray, np.ndarray]:
-    lo = np.atleast_1d(np.asarray(low, dtype=np.float64))
-    hi = np.atleast_1d(np.asarray(high, dtype=np.float64))
+    # strings and bools (also one among numbers, [True, 0.5]) are refused, not cast; the shape
+    # and finiteness are checked below, with the box's own message
+    lo = np.atleast_1d(as_float_array(low, "low", allow_nonfinite=True))
+    hi = np.atleast_1d(as_float_array(high, "high", allow_nonfinite=True))
     if lo.ndim != 1 or lo.shape != hi.shape or lo.size == 0:
         raise ValidationError(f"a box needs low and high of one equal length, got shapes {lo.shape} and {hi.shape}")
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):

@@ -34,7 +34,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..._validation import check_bool
+from ..._validation import as_float_array, check_bool
 from ...core.executor import Executor
 from ...core.task import Task
 from ...data.designs import check_seed
@@ -133,7 +133,9 @@ class ThrowExecutor(Executor):
         one, the default task's typical throw is used.
         """
         throwing, meta_idx, task_idx = _throw_layout(task)
-        arr = np.asarray(meta_si, dtype=np.float64)
+        # strings and bools (also one among numbers, [0.6, 0.1, True]) are refused, not cast; NaN
+        # is left to the throws, which name its column (R_m, beta_rad, h_m)
+        arr = as_float_array(meta_si, "meta_si", allow_nonfinite=True)
         if arr.ndim == 1:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != len(meta_idx):

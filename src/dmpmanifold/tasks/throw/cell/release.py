@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ...._validation import as_float_array, real_float_fast
 from ....errors import ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6
 from ..constants import GRAVITY_MPS2
@@ -37,8 +38,12 @@ __all__ = ["cup_axis_tool", "mount_tilt_for", "pitch_axis_tool", "quasi_static_r
 
 def rotate(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation matrix (3, 3) about a unit ``axis`` by ``angle`` [rad] (Rodrigues)."""
-    a = np.asarray(axis, dtype=float)
-    a = a / np.linalg.norm(a)
+    a = as_float_array(axis, "axis", ndim=1, last_dim=3, allow_nonfinite=True)
+    angle = real_float_fast(angle, "angle")
+    norm = np.linalg.norm(a)
+    if not 0.0 < norm < math.inf:  # also NaN
+        raise ValidationError(f"axis must be a finite nonzero 3-vector, got {a.tolist()}")
+    a = a / norm
     k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
     return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
 
@@ -57,6 +62,7 @@ def pitch_axis_tool(arm: HP6 = DEFAULT_HP6) -> np.ndarray:
 
 def cup_axis_tool(mount_tilt_rad: float, arm: HP6 = DEFAULT_HP6) -> np.ndarray:
     """The cup's axis ``m`` in the tool frame (3,): the tool ``z`` turned by the tilt about the pitch axis."""
+    mount_tilt_rad = real_float_fast(mount_tilt_rad, "mount_tilt_rad")
     return rotate(pitch_axis_tool(arm), mount_tilt_rad) @ np.array([0.0, 0.0, 1.0])
 
 
@@ -76,6 +82,7 @@ def mount_tilt_for(task: ThrowingTask, rim_angle_rad: float, arm: HP6 = DEFAULT_
     is ``phi = psi(t_peak) + theta``, measured on the plan of the box centre's throw (the
     typical goal).
     """
+    rim_angle_rad = real_float_fast(rim_angle_rad, "rim_angle_rad")
     box = task.config.box
     R = 0.5 * (box["R_m"][0] + box["R_m"][1])
     beta = math.radians(0.5 * (box["beta_deg"][0] + box["beta_deg"][1]))
@@ -88,7 +95,14 @@ def mount_tilt_for(task: ThrowingTask, rim_angle_rad: float, arm: HP6 = DEFAULT_
     f_plane = f - (f @ axis) * axis
     ez = np.array([0.0, 0.0, 1.0])
     psi = math.atan2(float(np.cross(ez, f_plane) @ axis), float(ez @ f_plane))
-    return psi + float(rim_angle_rad)
+    return psi + rim_angle_rad
+
+
+def _floats(value: object, name: str, ndim: int | None = None) -> np.ndarray:
+    """``as_float_array(value, name, ndim=ndim, allow_nonfinite=True)``; a float64 array as it is, at once."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and (ndim is None or value.ndim == ndim):
+        return value
+    return as_float_array(value, name, ndim=ndim, allow_nonfinite=True)
 
 
 def quasi_static_release_time(times: np.ndarray, position: np.ndarray, acceleration: np.ndarray, mount_tilt_rad: float,
@@ -98,10 +112,18 @@ def quasi_static_release_time(times: np.ndarray, position: np.ndarray, accelerat
     The prediction of the quasi-static picture for one path (shape (n,) times, (n, 3) ball
     positions and accelerations), to set beside the release the contact simulation finds.
     """
-    t = np.asarray(times, dtype=float)
-    if t.ndim != 1 or np.shape(position) != (t.shape[0], 3) or np.shape(acceleration) != (t.shape[0], 3):
-        raise ValidationError("times (n,), position and acceleration (n, 3) must match")
-    f = _specific_force_tool(np.asarray(position, float), np.asarray(acceleration, float), arm)  # (n, 3)
+    # strings and bools (also one among numbers) are refused by name (a float64 array costs a
+    # type test); NaN is not checked here, as before
+    t = _floats(times, "times", ndim=1)
+    position = _floats(position, "position")
+    acceleration = _floats(acceleration, "acceleration")
+    if position.shape != (t.shape[0], 3) or acceleration.shape != (t.shape[0], 3):
+        raise ValidationError(f"times ({t.shape[0]},), position and acceleration ({t.shape[0]}, 3) must match, "
+                              f"got position {position.shape} and acceleration {acceleration.shape}")
+    mount_tilt_rad = real_float_fast(mount_tilt_rad, "mount_tilt_rad")
+    rim_angle_rad = real_float_fast(rim_angle_rad, "rim_angle_rad")
+    after_s = real_float_fast(after_s, "after_s")
+    f = _specific_force_tool(position, acceleration, arm)  # (n, 3)
     m = cup_axis_tool(mount_tilt_rad, arm)
     ang = np.arccos(np.clip(f @ m / np.linalg.norm(f, axis=1), -1.0, 1.0))  # (n,)
     out = np.flatnonzero((t >= after_s) & (ang > rim_angle_rad))
