@@ -359,11 +359,7 @@ class TaskAdapter:
         and False when none of the :data:`_NEAREST_TRIES` nearest does. At the edge of the data
         the nearest training target can itself miss."""
         sup = self.support
-        # TrainingSupport.nearest's distance, its clip included: a query far outside (r 1e308)
-        # is moved to one span outside, so that no square overflows
-        with np.errstate(over="ignore", invalid="ignore"):
-            z = np.clip(sup._z(x[None, :]), -1.0, 2.0)  # (1, k)
-        d2 = ((sup._z(sup.inputs) - z) ** 2).sum(axis=1)  # (n_train,)
+        d2 = sup.distances2(x[None, :])[0]  # (n_train,), TrainingSupport.nearest's distance
         order = np.argsort(d2, kind="stable")  # ties: the first, as np.argmin
         known = self._meets.setdefault(int(refine), np.full(len(sup.inputs), -1, dtype=np.int8))
         for i in order[:_NEAREST_TRIES]:

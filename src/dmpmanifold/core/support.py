@@ -169,12 +169,18 @@ class TrainingSupport:
         ((n_train,) bool) restricts the answer to those training inputs (e.g. the ones an
         adapter accepts), in the same standardised coordinates.
         """
+        pool = self.inputs if among is None else self.inputs[np.asarray(among, dtype=bool)]
+        return pool[np.argmin(self.distances2(X, pool, keep), axis=1)]
+
+    def distances2(self, X: np.ndarray, pool: np.ndarray | None = None, keep: tuple[str, ...] = ()) -> np.ndarray:
+        """(n, n_pool): the squared standardised distance of each query to each of ``pool``
+        (default: the training inputs), the distance :meth:`nearest` ranks by (``keep`` as there).
+        """
+        pool = self.inputs if pool is None else pool
         w = np.array([100.0 if n in keep else 1.0 for n in self.names])
         # A query more than one span outside (r 1e308) is moved to one span outside: its
         # squares would overflow, and so far out that one axis would outweigh the kept ones.
         with np.errstate(over="ignore", invalid="ignore"):
             z = np.clip(self._z(X), -1.0, 2.0)
-        pool = self.inputs if among is None else self.inputs[np.asarray(among, dtype=bool)]
         zt = self._z(pool)
-        d2 = (w * (z[:, None, :] - zt[None, :, :]) ** 2).sum(axis=2)  # (n, n_pool)
-        return pool[np.argmin(d2, axis=1)]
+        return (w * (z[:, None, :] - zt[None, :, :]) ** 2).sum(axis=2)  # (n, n_pool)
