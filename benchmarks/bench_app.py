@@ -68,7 +68,7 @@ def main() -> None:
     far = {**single.default_target, "r_m": 2.2}
     show("refused click with its suggestion (single map)", median_s(lambda: P.plan_target(single, far, grid), 10))
     show("floor shading, single map (14,048 points; in-hull ones planned)", median_s(lambda: P.support_grid(single), 10))
-    show("floor shading, library (hull tests, 9 members)", median_s(lambda: P.support_grid(library), 10))
+    show("floor shading, library (9 members; held points planned to the tolerance)", median_s(lambda: P.support_grid(library), 10))
 
     rec = P.plan_target(single, single.default_target)
     for key in P.DOWNLOAD_NAMES:
