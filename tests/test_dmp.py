@@ -637,7 +637,10 @@ def test_uniformity_refusal_names_the_float_precision_when_it_is_the_cause():
     coarse = np.linspace(1000.0, 1005.0, 5001).astype(np.float32)
     with pytest.raises(ValidationError, match=r"uniformly sampled.*float precision.*float64 and from 0"):
         DMP(2).fit(coarse, y)
-    DMP(2, method="forcing").fit(coarse, y)  # the forcing fit takes any increasing times
+    from dmpmanifold.errors import TimePrecisionWarning
+
+    with pytest.warns(TimePrecisionWarning, match="stored only to about"):  # ... carrying their rounding
+        DMP(2, method="forcing").fit(coarse, y)  # the forcing fit takes any increasing times
     # a genuine change of rate gets no such hint
     jump = np.r_[np.arange(2500) * 0.001, 2.5 + np.arange(2501) * 0.0011]
     with pytest.raises(ValidationError, match=r"uniformly sampled for method='trajectory': a step differs") as err:
@@ -717,6 +720,43 @@ def test_absolute_times_snap_to_the_grid_only_when_uniform_to_their_precision():
     # a change of rate likewise
     jump = 1.7e9 + np.r_[np.arange(2500) * 0.001, 2.5 + np.arange(2501) * 0.0011]
     np.testing.assert_array_equal(times_from_zero(jump), jump - jump[0])
+
+
+def test_forcing_fit_warns_when_the_rounding_of_the_times_enters_the_weights():
+    # float32 times at 1000 s are stored to 6e-5 s, 6 % of a 1 ms step: too coarse to show the
+    # demo uniform (no grid to snap to), so the finite differences carry their rounding; the
+    # weights were 9e-4 of the largest (one 2.6 % of itself) off the fit timed from 0, silently
+    import warnings
+
+    from dmpmanifold.errors import TimePrecisionWarning
+
+    t0, y, v, a = minimum_jerk_arc(return_derivatives=True)
+    t32 = (1000.0 + np.arange(5001) * 1e-3).astype(np.float32)
+    ref = DMP(3, method="forcing").fit(t0, y).weights_
+    with pytest.warns(TimePrecisionWarning, match=r"^times \(float32, 1000 s to 1005 s\) are stored only to about "
+                                                  r"0.00012 s, 0.12 of their smallest step 0.000977 s \(more than "
+                                                  r"0.001\): .*pass the times from 0 in float64") as record:
+        w = DMP(3, method="forcing").fit(t32, y).weights_
+    assert len(record) == 1 and record[0].filename == __file__  # at the caller's line
+    assert np.abs(w - ref).max() > 5e-4 * np.abs(ref).max()  # the imprecision it warns of
+    with pytest.warns(TimePrecisionWarning):  # one derivative differentiated still sees the times
+        DMP(3, method="forcing").fit(t32, y, v)
+    # the same path, for an orientation track
+    from dmpmanifold.dmp.orientation import OrientationDMP
+
+    ang = np.linspace(0.0, 1.0, t32.size)
+    q = np.column_stack([np.cos(ang / 2), np.sin(ang / 2), np.zeros_like(ang), np.zeros_like(ang)])
+    with pytest.warns(TimePrecisionWarning, match=r"^times \(float32, 1000 s to 1005 s\)"):
+        OrientationDMP().fit(t32, q)
+    # silent where the times are precise enough, or snapped to their grid, or not differentiated
+    rng = np.random.default_rng(0)
+    jitter = t0 + rng.uniform(-1e-5, 1e-5, t0.shape)  # 1.7e9 s: rounding 3.8e-4 of a step
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for t in (t0, t0.astype(np.float32), 1.7e9 + t0, 1.7e9 + jitter, (100.0 + t0).astype(np.float32)):
+            DMP(3, method="forcing").fit(t, y)
+        DMP(3, method="forcing").fit(t32, y, v, a)  # given both derivatives only the phase sees the times
+        OrientationDMP().fit(t0, q)
 
 
 @pytest.mark.parametrize("kwargs, name", [({"K": 10**400}, "K"), ({"tau": 10**400}, "tau"),

@@ -67,6 +67,29 @@ def test_check_estimator_passes_with_every_selection_on():
                                     warp_powers=(0.0,), output_warp_rates=(1.0,), max_sweeps=1))
 
 
+def test_fit_refuses_an_input_column_with_one_value():
+    # each input's kernels are spaced and sized by its training range: 10 copies of one row
+    # fitted, then predicted 0.3 at the row, 0.07 half a unit off it and ~0 one unit off
+    X = np.tile([[1.0, 20.0, 0.5]], (10, 1))
+    Y = np.tile([[0.3, -0.2]], (10, 1))
+    with pytest.raises(ValidationError, match=r"^X: input column X\[:, 0\] has the same value 1 in every row: each "
+                                              r"input's kernels are spaced and sized by its training range, zero "
+                                              r"here, .*; use training data that vary X\[:, 0\]$"):
+        KernelEstimator().fit(X, Y)
+    # one such column among varying ones is refused too, by its name: it fed every kernel (0.998
+    # at its value, 0.237 half a unit off), and a scikit-learn user gets the ValueError
+    r = np.linspace(0.5, 1.5, 20)
+    df = pd.DataFrame({"r_m": r, "h_m": 0.4})
+    with pytest.raises(ValueError, match=r"^X: input column h_m has the same value 0.4 in every row"):
+        KernelEstimator(sigma=1.0).fit(df, np.sin(r))
+    # a constant column that feeds no output is harmless: the map of the other, to the bit
+    ref = KernelEstimator(sigma=1.0).fit(df[["r_m"]], np.sin(r))
+    est = KernelEstimator(sigma=1.0, input_groups=[[0]]).fit(df, np.sin(r))
+    q = np.linspace(0.4, 1.6, 7)
+    np.testing.assert_array_equal(est.predict(pd.DataFrame({"r_m": q, "h_m": 0.4})),
+                                  ref.predict(pd.DataFrame({"r_m": q})))
+
+
 def test_pipeline_and_grid_search():
     X = factorial(4)
     Y = smooth(X)

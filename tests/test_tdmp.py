@@ -389,6 +389,19 @@ def test_absolute_or_float32_times_give_the_same_forcing_tdmp(demo, tdmp_forcing
         np.testing.assert_array_equal(TDMP.load(tmp_path / "m").typical_weights, model.typical_weights)
 
 
+def test_forcing_tdmp_warns_once_of_times_too_coarse_for_its_fit(demo, tdmp_forcing):
+    # float32 times at 1000 s: no grid to snap to, so the fit and every refit carry their
+    # rounding (6 % of a step); the construction warns once, the refits add nothing
+    from dmpmanifold.errors import TimePrecisionWarning
+
+    t, y = demo
+    with pytest.warns(TimePrecisionWarning, match=r"^times \(float32, 1000 s to 1005 s\) are stored only") as record:
+        model = TDMP((1000.0 + t).astype(np.float32), y, method="forcing")
+    assert len(record) == 1
+    scale = np.abs(tdmp_forcing.typical_weights).max()
+    assert np.abs(model.typical_weights - tdmp_forcing.typical_weights).max() > 5e-4 * scale
+
+
 def test_rollout_fast_refuses_a_masked_out(tdmp):
     with pytest.raises(ValidationError, match=r"out for 'position' must be a plain numpy.ndarray.*MaskedArray"):
         tdmp.rollout_fast([0.1, 0.2, 0.3], [0.5, 0.1, 0.9], fields=("position",), out=np.ma.zeros((5001, 3)))

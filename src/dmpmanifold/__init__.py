@@ -22,6 +22,7 @@ _EXPORTS: dict[str, str] = {
     "ValidationError": "dmpmanifold.errors",
     "OutOfRangeError": "dmpmanifold.errors",
     "ModelFileError": "dmpmanifold.errors",
+    "TimePrecisionWarning": "dmpmanifold.errors",
     # motion core
     "DMP": "dmpmanifold.dmp.dmp",
     "Rollout": "dmpmanifold.dmp.rollout",

@@ -284,6 +284,45 @@ def check_size(n: int, limit: int, what: str, hint: str = "") -> None:
         raise ValidationError(f"{what}: {n:,} asked, the limit is {limit:,}" + (f" ({hint})" if hint else ""))
 
 
+def check_columns_vary(X: np.ndarray, names: Sequence[str], source: str, why: str) -> tuple[np.ndarray, np.ndarray]:
+    """Refuse training inputs with a column that has the same value in every row.
+
+    Such a column has no spread: a map can learn nothing along it, and a scale taken from
+    its range is zero. Shared by the maps (:func:`~dmpmanifold.core.support.check_spans_region`)
+    and the estimators, which sit below them (imports only go down); each says in ``why``
+    what the column breaks for it.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, d)
+        Finite training inputs.
+    names : sequence of str, length d
+        The columns' names, for the message.
+    source : str
+        What holds ``X`` (a table, a file, ``"X"``), the message's first word.
+    why : str
+        The consequence, for the message.
+
+    Returns
+    -------
+    lo, hi : ndarray, shape (d,)
+        The columns' minima and maxima (the check computes them anyway).
+
+    Raises
+    ------
+    ValidationError
+        ``"{source}: input column {name} has the same value {value:g} in every row: {why};
+        use training data that vary {name}"``, for the first such column.
+    """
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    same = np.flatnonzero(hi == lo)
+    if same.size:
+        c = int(same[0])
+        raise ValidationError(f"{source}: input column {names[c]} has the same value {lo[c]:g} in every row: "
+                              f"{why}; use training data that vary {names[c]}")
+    return lo, hi
+
+
 def distinct_numbers(*values: float, digits: int = 6) -> tuple[str, ...]:
     """``values`` as ``%g`` text with one number of significant digits, the fewest from ``digits``
     up to 17 at which every two values that differ read differently.

@@ -11,6 +11,7 @@ __all__ = [
     "ModelFileError",
     "OutOfManifoldError",
     "OutOfRangeError",
+    "TimePrecisionWarning",
     "UnreachableError",
     "ValidationError",
 ]
@@ -22,6 +23,15 @@ class DmpManifoldError(Exception):
 
 class ValidationError(DmpManifoldError, ValueError):
     """An argument, a table column or a file field is malformed (NaN, shape, unit, sign)."""
+
+
+class TimePrecisionWarning(UserWarning):
+    """Sample times are stored too coarsely for a fit that differentiates them.
+
+    The result is computed, but carries the rounding of the times (see
+    :func:`~dmpmanifold.dmp.dmp.demo_times_from_zero`); turn it into an error with
+    ``warnings.simplefilter("error", TimePrecisionWarning)``.
+    """
 
 
 class OutOfRangeError(ValidationError):

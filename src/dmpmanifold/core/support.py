@@ -8,6 +8,7 @@ from typing import Sequence
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from .._validation import check_columns_vary
 from ..errors import ValidationError
 
 #: the convex-hull test's allowance for the round-off of a facet's a . z + b (standardised units)
@@ -48,13 +49,8 @@ def check_spans_region(X: np.ndarray, names: Sequence[str], source: str = "table
     """
     X = np.asarray(X, dtype=np.float64)
     d = X.shape[1]
-    lo, hi = X.min(axis=0), X.max(axis=0)
     why = "so the map would support no target (its support is the hull of the training inputs)"
-    same = np.flatnonzero(hi == lo)
-    if same.size:
-        name = names[int(same[0])]
-        raise ValidationError(f"{source}: input column {name} has the same value {lo[same[0]]:g} in every row: the "
-                              f"inputs span no region, {why}; use training data that vary {name}")
+    lo, hi = check_columns_vary(X, names, source, f"the inputs span no region, {why}")
     z = (X - lo) / (hi - lo)  # (n, d), each column spanning [0, 1]
     z -= z.mean(axis=0)
     # the spread across the thinnest direction, from the d x d covariance: one pass over the

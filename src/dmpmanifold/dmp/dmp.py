@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal
@@ -40,7 +41,7 @@ from .._validation import (
     positive_float_fast,
     positive_int,
 )
-from ..errors import ModelFileError, ValidationError
+from ..errors import ModelFileError, TimePrecisionWarning, ValidationError
 from ..persistence import load_bundle, save_bundle
 from .basis import (
     DEFAULT_EPS,
@@ -109,6 +110,9 @@ _UNIFORM_EPS_STEPS = 4.0
 # at 1000 s has a spacing of 6e-5 s, 6 % of a 1 ms step) cannot show that the demo was
 # sampled uniformly, and would let real jitter through
 _UNIFORM_MAX_ROUNDING = 1e-2
+# a derivative-based fit warns when times it differentiates as they are (no grid) are stored
+# more coarsely than this fraction of their smallest step (why: demo_times_from_zero)
+_ROUNDING_WARN = 1e-3
 _EPS64 = float(np.finfo(np.float64).eps)
 
 
@@ -209,7 +213,8 @@ def _uniform_step(duration: float, n: int, step_min: float, step_max: float, pre
     return dt
 
 
-def demo_times_from_zero(times: Any, t: np.ndarray, step_min: float, step_max: float) -> np.ndarray:
+def demo_times_from_zero(times: Any, t: np.ndarray, step_min: float, step_max: float, *,
+                         stacklevel: int | None = None) -> np.ndarray:
     """The demo's sample times from 0 [s], as the derivative-based fits use them.
 
     ``t - t[0]``, except for times that are stored more coarsely than float64 times from 0
@@ -228,6 +233,23 @@ def demo_times_from_zero(times: Any, t: np.ndarray, step_min: float, step_max: f
     Float64 times from 0 (and any other times at least as finely stored) are never snapped:
     ``t - t[0]`` of them is what the fits always used, to the bit.
 
+    Times that are not snapped but stored coarsely (non-uniform ones, or ones too coarse to
+    show that they are uniform, e.g. float32 at 1000 s: spacing 6e-5 s, 6 % of a 1 ms step)
+    are differentiated as they are, and their rounding enters the weights. With
+    ``stacklevel`` this function then warns (:class:`~dmpmanifold.errors.TimePrecisionWarning`)
+    when that rounding, ``eps * max |t|`` (``eps`` of the times' dtype: the float spacing at
+    their magnitude, to a factor 2), exceeds 1e-3 of the smallest step. Why that bound: a step
+    is the difference of two rounded times, so it is off by up to that fraction of itself; the
+    velocities carry the relative error and the accelerations its difference quotient.
+    Measured on the 5 s, 1 kHz arc (:func:`~dmpmanifold.dmp.demos.minimum_jerk_arc`), with
+    1e-5 s to 1e-4 s of timing jitter: below the bound (float32 from 0, 6e-4; float64 at
+    1.7e9 s, 3.8e-4) the weights moved by 6e-4 to 9e-3 of the largest and the roll-out by 1e-6
+    to 1e-5 m, within the fit's own reproduction error of that demo (1.8e-5 m); at 3e-3
+    (float32 at 20 s) by 8e-6 to 1.4e-4 m; at 0.12 (float32 at 1000 s) by 0.75 to 5 mm. Below
+    the bound are float64 epoch timestamps (1.7e9 s) up to 2.6 kHz and float32 times from 0
+    up to 8 s at 1 kHz. Times stored no more coarsely than float64 from 0 never warn (they are
+    as precise as times can be passed). The warning changes no number.
+
     Parameters
     ----------
     times : array_like
@@ -236,6 +258,10 @@ def demo_times_from_zero(times: Any, t: np.ndarray, step_min: float, step_max: f
         The same times as float64, strictly increasing.
     step_min, step_max : float
         Smallest and largest of ``t[1:] - t[:-1]`` [s].
+    stacklevel : int, optional
+        Warn as above, attributing the warning this many frames above the caller (1: the
+        caller itself, as for :func:`warnings.warn`); None (default): never warn (for callers
+        that do not differentiate the times, or that have warned already).
 
     Returns
     -------
@@ -252,6 +278,18 @@ def demo_times_from_zero(times: Any, t: np.ndarray, step_min: float, step_max: f
         deviation = max(step_max - dt, dt - step_min)  # as in _uniform_step
         if deviation <= _UNIFORM_RTOL * dt + min(precision, _UNIFORM_MAX_ROUNDING * dt):
             return np.linspace(0.0, duration, n)
+        rounding = precision / _UNIFORM_EPS_STEPS
+        if stacklevel is not None and rounding > _ROUNDING_WARN * step_min:
+            dtype = getattr(times, "dtype", None)  # the dtype whose eps _time_precision used
+            narrow = isinstance(dtype, np.dtype) and dtype.kind == "f" and dtype.itemsize < 8
+            kind = dtype.name if narrow else "float64"
+            warnings.warn(
+                f"times ({kind}, {t[0]:.10g} s to {t[-1]:.10g} s) are stored only to about {rounding:.2g} s, "
+                f"{rounding / step_min:.2g} of their smallest step {step_min:.3g} s (more than {_ROUNDING_WARN:g}): "
+                "the finite-difference velocities and accelerations, hence the fitted weights, carry that rounding; "
+                "pass the times from 0 in float64 (times - times[0], taken while they are still precise)",
+                TimePrecisionWarning, stacklevel=stacklevel + 1,
+            )
     return t - t[0]
 
 
@@ -626,7 +664,9 @@ class DMP(PrimitiveGains):
             uniform only to their float precision (absolute timestamps such as 1.7e9 s, float32)
             stand for the uniform grid they round from, with both methods: ``"forcing"``
             differentiates that grid (:func:`demo_times_from_zero`), so the weights are those
-            of the same demo timed from 0, to round-off.
+            of the same demo timed from 0, to round-off. Times that ``"forcing"`` must
+            differentiate as they are, stored more coarsely than 1e-3 of their smallest step
+            (float32 at 1000 s), warn: their rounding enters the weights.
         positions : array_like, shape (n_samples, n_dims)
             Demo positions; ``n_samples >= n_basis``.
         velocities, accelerations : array_like, shape (n_samples, n_dims), optional
@@ -639,6 +679,12 @@ class DMP(PrimitiveGains):
         -------
         DMP
             ``self``.
+
+        Warns
+        -----
+        TimePrecisionWarning
+            ``method="forcing"`` differentiates times whose rounding exceeds 1e-3 of their
+            smallest step (:func:`demo_times_from_zero`); not when both derivatives are given.
         """
         method = self._method if method is None else _check_method(method)
         # the value checks in one pass each when the inputs are float64 arrays already
@@ -688,7 +734,9 @@ class DMP(PrimitiveGains):
         else:
             # t - t[0], or the uniform grid that absolute timestamps (or float32 times) round
             # from: their rounding would enter the finite differences below
-            t = demo_times_from_zero(times, t, step_min, step_max)
+            # given both derivatives, only the phase sees the times: their rounding is harmless
+            t = demo_times_from_zero(times, t, step_min, step_max,
+                                     stacklevel=2 if vel is None or acc is None else None)
             if vel is None:
                 vel = np.gradient(y, t, axis=0, edge_order=2)
             if acc is None:  # same 2nd-order differences as demo_derivatives

@@ -400,6 +400,12 @@ class OrientationDMP(PrimitiveGains):
         ValidationError
             Non-unit, NaN or wrongly shaped quaternions, bad times, too few samples, or a
             demo that passes more than a half turn from its goal.
+
+        Warns
+        -----
+        TimePrecisionWarning
+            The times are stored more coarsely than 1e-3 of their smallest step and not
+            uniform to their precision (float32 at 1000 s): their rounding enters the weights.
         """
         q = check_quaternions(quaternions, "quaternions", ndim=2)
         n = q.shape[0]
@@ -414,7 +420,7 @@ class OrientationDMP(PrimitiveGains):
         # t - t[0], or the uniform grid that absolute timestamps (or float32 times) round from:
         # their rounding would enter the finite differences of omega and d omega/dt
         steps = t[1:] - t[:-1]
-        t = demo_times_from_zero(times, t, float(steps.min()), float(steps.max()))
+        t = demo_times_from_zero(times, t, float(steps.min()), float(steps.max()), stacklevel=2)
         duration = float(t[-1])
         q = sign_continuous(q)  # (n, 4)
         q0, g = q[0].copy(), q[-1].copy()

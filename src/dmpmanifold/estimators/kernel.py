@@ -42,7 +42,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
 from .._json import to_jsonable
-from .._validation import as_float_array
+from .._validation import as_float_array, check_columns_vary
 from ..errors import ValidationError
 from . import _fields
 from ._base import MapEstimatorMixin
@@ -587,6 +587,13 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         Returns
         -------
         self
+
+        Raises
+        ------
+        ValidationError
+            Besides bad hyper-parameters: an input column that feeds an output (every column,
+            unless ``input_groups`` leaves it out) has the same value in every row (10 copies
+            of one row): the kernels of an input are spaced and sized by its training range.
         """
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, ensure_min_samples=2, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
@@ -607,6 +614,16 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
                             f"output {j}: n_kernels**len(group) = {k}**{len(g)} kernels exceeds {_MAX_KERNELS}; "
                             "use fewer kernels or smaller input_groups"
                         )
+        # Every input that feeds a kernel is measured in units of its training range: a column
+        # with one value has none, and its kernels' width would be one unit of whatever the
+        # column is in (10 identical rows: 0.3 at the row, 0.07 half a unit off, ~0 one unit off)
+        used = sorted({c for cands in group_cands for g in cands for c in g})
+        names = getattr(self, "feature_names_in_", None)
+        names = [f"X[:, {c}]" for c in range(n_features)] if names is None else [str(v) for v in names]
+        check_columns_vary(X if len(used) == n_features else X[:, used], [names[c] for c in used], "X",
+                           "each input's kernels are spaced and sized by its training range, zero here, so the "
+                           "map along it is undefined (off that value its predictions depend on the column's units; "
+                           "a column meant to be constant belongs out of X or of input_groups)")
         with np.errstate(over="ignore"):
             span = X.max(axis=0) - X.min(axis=0)
         if not np.all(np.isfinite(span)):
