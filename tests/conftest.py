@@ -17,11 +17,10 @@ from dmpmanifold import cli, persistence  # noqa: E402 - after MUJOCO_GL is chos
 @pytest.fixture(autouse=True)
 def _no_worker_kill_in_process(monkeypatch):
     """An interrupted command run in-process (``main([...])``) must not do the console
-    script's worker kill: it SIGKILLs every child of the process, which in a test worker are
-    the test process's own joblib pool and the loky and multiprocessing resource trackers, and
-    a later test then meets a relaunched tracker ("resource_tracker: process died
-    unexpectedly"). tests/test_interrupt.py records the call instead; the real kill is
-    checked in a subprocess (tests/test_cli_bad_inputs.py)."""
+    script's worker kill: it terminates the process's joblib pool and SIGKILLs its other
+    children, which in a test worker are the test process's own pool and whatever else a test
+    started. tests/test_interrupt.py records the call instead; the real kill is checked in a
+    subprocess (tests/test_interrupt.py, tests/test_cli_bad_inputs.py)."""
     monkeypatch.setattr(cli, "_kill_workers", lambda: None)
 
 

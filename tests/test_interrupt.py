@@ -3,10 +3,20 @@
 Python raises ``KeyboardInterrupt`` wherever the main thread is; inside a ``__del__`` or a
 garbage-collector callback the interpreter prints "Exception ignored" and goes on. These
 tests make exactly that happen and check that the recorded signal ends the command with 130
-(143), between two study units rather than after the whole study.
+(143), between two study units rather than after the whole study. The last tests interrupt a
+real command in a subprocess while its worker pool is idle: the pool's workers, named
+semaphores and memmapping folders must all be gone after it.
 """
 
+import glob
+import os
+import shutil
 import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
 
 import pytest
 
@@ -22,9 +32,8 @@ pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptio
 @pytest.fixture
 def kills(monkeypatch):
     """The CLI's worker kill, recorded instead of done: in-process, a real kill would take this
-    test process's own joblib pool (and loky's resource tracker) with it, and a later test in
-    the process would meet a relaunched tracker; tests/test_cli_bad_inputs.py checks the kill
-    in a subprocess."""
+    test process's own joblib pool with it; the tests at the end of this file and
+    tests/test_cli_bad_inputs.py check the kill in a subprocess."""
     calls = []
     monkeypatch.setattr(cli, "_kill_workers", lambda: calls.append(True))
     return calls
@@ -103,3 +112,127 @@ def test_a_mujoco_data_set_stops_after_the_throw_whose_interrupt_was_swallowed(t
     assert len(calls) == 1, "the data set went on after the interrupt"
     assert not (tmp_path / "d.csv").exists()
     assert kills == [True]
+
+
+# a joblib pool left idle, as between two steps of a study (the parent busy, the workers
+# waiting), then a real command run by the console script's entry point; "ready" once the
+# data set's first throw runs, so that the test's SIGINT is a Ctrl-C in the middle of the work
+_IDLE_POOL_THEN_COMMAND = """
+import sys
+from joblib import Parallel, delayed
+Parallel(n_jobs=2)(delayed(abs)(-i) for i in range(4))
+import dmpmanifold.cli as cli
+import dmpmanifold.tasks.throw.engine.sim as sim
+execute = sim._execute
+def announce(*args, **kwargs):
+    print("ready", flush=True)
+    return execute(*args, **kwargs)
+sim._execute = announce
+sys.argv = ["dmpmanifold", *sys.argv[1:]]
+cli.console_main()
+"""
+
+
+def _descendants(pid: int) -> set[int]:
+    parents = {}
+    for name in os.listdir("/proc"):
+        if name.isdigit():
+            try:
+                parents[int(name)] = int(Path(f"/proc/{name}/stat").read_bytes().rsplit(b")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+    found, todo = set(), [pid]
+    while todo:
+        parent = todo.pop()
+        kids = {p for p, pp in parents.items() if pp == parent}
+        found |= kids
+        todo.extend(kids)
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_bytes().rsplit(b")", 1)[1].split()[0] != b"Z"
+    except (OSError, IndexError):
+        return False
+
+
+def _pool_entries(pid: int) -> list[str]:
+    """The named semaphores and memmapping folders of process ``pid``'s joblib pool (their
+    names carry the pid of the process that made them)."""
+    roots = {"/dev/shm", tempfile.gettempdir(), *filter(None, [os.environ.get("JOBLIB_TEMP_FOLDER")])}
+    return sorted(glob.glob(f"/dev/shm/sem.loky-{pid}-*")
+                  + [e for r in roots for e in glob.glob(os.path.join(r, f"joblib_memmapping_folder_{pid}_*"))])
+
+
+def _interrupt_with_an_idle_pool(folder: Path, sig: int, prelude: str = ""):
+    """Run :data:`_IDLE_POOL_THEN_COMMAND` (``prelude`` first), send ``sig`` during its data set;
+    returns its pid, status, stderr, seconds to exit, children and pool entries before."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", prelude + _IDLE_POOL_THEN_COMMAND, "dataset", "--member", "single", "--flight", "mujoco",
+         "--design", "factorial", "--q", "4", "--out", "d.csv", "--jobs", "1"],
+        cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready", proc.stderr.read()
+        children = _descendants(proc.pid)
+        before = _pool_entries(proc.pid)
+        assert len(children) >= 3 and any("sem.loky" in e for e in before), (children, before)
+        proc.send_signal(sig)
+        started = time.monotonic()
+        _, err = proc.communicate(timeout=30)
+        return proc.pid, proc.returncode, err, time.monotonic() - started, children, before
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def _assert_nothing_outlives(pid: int, children: set[int], before: list[str]) -> None:
+    # the resource trackers finish their clean-up just after the command: give them a moment
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and (any(_alive(p) for p in children) or _pool_entries(pid)):
+        time.sleep(0.2)
+    assert not [p for p in children if _alive(p)], "worker processes outlived the command"
+    left = _pool_entries(pid)
+    for entry in left:  # not to fill /dev/shm run after run while this fails
+        if os.path.isdir(entry):
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            os.unlink(entry)
+    assert left == [], f"left behind (of {before})"
+
+
+_LINUX_SHM = pytest.mark.skipif(not sys.platform.startswith("linux") or not os.path.isdir("/dev/shm"),
+                                reason="reads /proc and /dev/shm")
+
+
+@_LINUX_SHM
+@pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+                         ids=["SIGINT", "SIGTERM"])
+def test_an_interrupt_with_an_idle_pool_leaves_no_semaphores_folders_or_workers(tmp_path, sig, status, word):
+    # the interrupt never passes through joblib here, so none of joblib's own clean-up runs:
+    # the console script's kill is all there is, and it must let the pool's entries be removed
+    pid, code, err, took, children, before = _interrupt_with_an_idle_pool(tmp_path, sig)
+    assert code == status, err
+    assert err.strip() == f"dmpmanifold dataset: {word}", err
+    assert took < 10, f"the command took {took:.1f} s to exit after the interrupt"
+    assert not (tmp_path / "d.csv").exists()
+    _assert_nothing_outlives(pid, children, before)
+
+
+# joblib's pool shutdown made to hang, and the console script's deadline for it cut to 1 s
+_WEDGED_POOL = """
+import time, joblib.executor, dmpmanifold.cli
+joblib.executor.MemmappingExecutor.terminate = lambda self, kill_workers=False: time.sleep(600)
+dmpmanifold.cli._POOL_SHUTDOWN_TIMEOUT_S = 1.0
+"""
+
+
+@_LINUX_SHM
+def test_an_interrupt_whose_pool_shutdown_hangs_still_exits_promptly_and_kills_the_workers(tmp_path):
+    pid, code, err, took, children, before = _interrupt_with_an_idle_pool(tmp_path, signal.SIGINT, _WEDGED_POOL)
+    assert code == 130, err
+    # then the resource trackers remove the pool's entries, and say so (warnings after the line)
+    assert err.strip().splitlines()[0] == "dmpmanifold dataset: interrupted", err
+    assert took < 8, f"the command took {took:.1f} s to exit after the interrupt"
+    _assert_nothing_outlives(pid, children, before)

@@ -18,7 +18,8 @@ import importlib
 import os
 import signal
 import sys
-from typing import Sequence
+import threading
+from typing import Callable, Collection, Sequence
 
 from .. import __version__
 from .._interrupt import Terminated, install as install_signal_handlers, raise_if_interrupted
@@ -62,41 +63,76 @@ def os_error_text(exc: OSError) -> str:
     return f"{' -> '.join(paths)}: {reason}" if paths else reason
 
 
-_POOL_KILLED = False
-"""Set when an interrupt killed joblib's process pool (see :func:`console_main`)."""
+_POOL_STUCK = False
+"""Set when an interrupt's pool shutdown missed its deadline (see :func:`console_main`)."""
+
+_POOL_SHUTDOWN_TIMEOUT_S = 5.0
+"""How long :func:`_kill_workers` waits for joblib's own pool shutdown before SIGKILLing."""
 
 
 def _kill_workers() -> None:
     """Shut down joblib's process pool (if one was started) killing its workers.
 
-    Called only on the way out after an interrupt. Killing the pool also kills loky's
-    resource tracker; the console script then leaves without the interpreter's exit handlers
-    (:func:`console_main`), because those would unregister the pool's semaphores with a
-    tracker that is gone, and loky would start a new one that prints a KeyError traceback for
-    each over the command's one line.
+    Called only on the way out after an interrupt. An interrupt inside a parallel step has
+    already made joblib terminate the pool; one that comes while the pool sits idle between
+    two steps has not, and the pool's named semaphores (``/dev/shm/sem.loky-*``) and
+    memmapping folders would outlive the command. So the pool is terminated here as joblib
+    does it: the workers killed, then those entries removed. Children still running after
+    that are SIGKILLed, except the loky and multiprocessing resource trackers: they exit by
+    themselves once this process is gone, after removing whatever is still registered with
+    them, and the exit handlers (:func:`console_main`) unregister with them what they remove.
     """
-    global _POOL_KILLED
+    global _POOL_STUCK
     loky = sys.modules.get("joblib.externals.loky.reusable_executor")
     executor = getattr(loky, "_executor", None) if loky is not None else None
-    if executor is not None:
-        _POOL_KILLED = True
+    if executor is None:
+        return
+    # a second Ctrl-C must not abandon the clean-up halfway; we exit with the first one's status
+    for sig in (signal.SIGINT, signal.SIGTERM):
         try:
-            executor.shutdown(wait=False, kill_workers=True)
-        except Exception:  # noqa: BLE001 - best effort while exiting; the exit status says what happened
+            signal.signal(sig, signal.SIG_IGN)
+        except ValueError:  # not the main thread
             pass
-        # workers busy in native code can miss the shutdown: make sure none outlives us
-        _kill_children()
+    # joblib's MemmappingExecutor.terminate also removes the memmapping folders
+    stop = getattr(executor, "terminate", None) or executor.shutdown
+    # in a thread with a deadline: a wedged pool must not keep the command from exiting
+    stopper = threading.Thread(target=_best_effort, args=(stop,), kwargs={"kill_workers": True}, daemon=True)
+    stopper.start()
+    stopper.join(_POOL_SHUTDOWN_TIMEOUT_S)
+    _POOL_STUCK = stopper.is_alive()
+    # workers that missed the shutdown (all of them, past the deadline): none outlives us
+    _kill_children(spare=_resource_trackers())
 
 
-def _kill_children() -> None:
-    """SIGKILL what is left of our own child processes (Linux /proc; elsewhere nothing)."""
+def _best_effort(func: Callable[..., object], **kwargs: object) -> None:
+    try:
+        func(**kwargs)
+    except Exception:  # noqa: BLE001 - best effort while exiting; the exit status says what happened
+        pass
+
+
+def _resource_trackers() -> set[int]:
+    """PIDs of the loky and multiprocessing resource trackers this process started, as the
+    libraries know them (only those already imported)."""
+    pids = set()
+    for module in ("joblib.externals.loky.backend.resource_tracker", "multiprocessing.resource_tracker"):
+        tracker = getattr(sys.modules.get(module), "_resource_tracker", None)
+        pid = getattr(tracker, "_pid", None)
+        if isinstance(pid, int):
+            pids.add(pid)
+    return pids
+
+
+def _kill_children(spare: Collection[int] = ()) -> None:
+    """SIGKILL what is left of our own child processes but ``spare`` (Linux /proc; elsewhere
+    nothing)."""
     me = os.getpid()
     try:
         entries = os.listdir("/proc")
     except OSError:
         return
     for name in entries:
-        if not name.isdigit():
+        if not name.isdigit() or int(name) in spare:
             continue
         try:
             with open(f"/proc/{name}/stat", "rb") as fh:
@@ -178,13 +214,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 def console_main() -> None:
     """The ``dmpmanifold`` console script: :func:`main`, then exit with its status.
 
-    After an interrupt that killed a worker pool the process ends with ``os._exit``: the
-    files are written or removed, the line printed and the workers gone, and the exit
-    handlers left to run would only restart loky's resource tracker (see
-    :func:`_kill_workers`). Called in-process, :func:`main` returns normally.
+    The exit handlers run also after an interrupt: joblib leaves some of its memmapping
+    folders to them, and the resource trackers are alive to hear them unregistered. Only when
+    the interrupt's pool shutdown missed its deadline (:func:`_kill_workers`) does the process
+    end with ``os._exit``, as those handlers would wait on that pool; the trackers then remove
+    what is left. Called in-process, :func:`main` returns normally.
     """
     status = main()
-    if _POOL_KILLED:
+    if status in (EXIT_INTERRUPTED, EXIT_TERMINATED):
+        # leaving already: a repeated Ctrl-C would only break the exit handlers' clean-up
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if _POOL_STUCK:
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(status)
