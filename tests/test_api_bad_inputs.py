@@ -374,8 +374,24 @@ def test_plan_with_a_custom_typical_throw_always_checks_the_arm(adapter, monkeyp
 # ------------------------------------------------------------------ conversions that cast silently
 # Typical's tracks, Task.outcomes, the throw executors' meta_si, the cell's release functions and
 # the designs' boxes: a bool among numbers, or a string, used to become 1.0 / the number it spells
-from dmpmanifold.core.task import Typical  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from dmpmanifold.core.executor import execute_table, meta_matrix  # noqa: E402
+from dmpmanifold.core.landmarks import CylindricalRule, GoalRule  # noqa: E402
+from dmpmanifold.core.spaces import ParameterSpace  # noqa: E402
+from dmpmanifold.core.task import Landmarks, Typical  # noqa: E402
 from dmpmanifold.data.designs import factorial_design, make_meta_design, uniform_design  # noqa: E402
+
+AXES = ("x_m", "y_m", "z_m")
+
+
+def _goal_space():
+    return ParameterSpace({"goal_y_m": [0, 1], "speed_mps": [0, 1]})
+
+
+def _cyl_space():
+    return ParameterSpace({"R_m": [0.1, 2], "beta_rad": [-3.2, 3.2], "h_m": [0, 2]})
+
 
 def _typical_args():
     t = np.linspace(0.0, 1.0, 5)
@@ -427,6 +443,32 @@ CAST_SILENTLY = [
      r"^meta_si must be real numbers, got strings"),
     ("execute beta bool 1-D", lambda: dm.executor_for("ballistic").execute(ThrowingTask(), [0.6, False, 0.9]),
      r"^meta_si must be real numbers, got a bool \(False\) at \[1\]"),
+    ("meta_matrix bool", lambda: meta_matrix(_toy_task(), [[0.3, True]]),
+     r"^meta_si must be real numbers, got a bool \(True\) at \[0, 1\]: \[\[0.3, True\]\]$"),
+    ("meta_matrix str 1-D", lambda: meta_matrix(_toy_task(), ["0.3", "0.4"]), r"^meta_si must be real numbers, got strings"),
+    ("execute_table bool", lambda: execute_table(_toy_task(), [[0.3, 0.4], [True, 0.4]]),
+     r"^meta must be real numbers, got a bool \(True\) at \[1, 0\]"),
+    ("execute_table str", lambda: execute_table(_toy_task(), np.array([["0.3", "0.4"]])), r"^meta must be real numbers, got strings"),
+    ("execute_table column bool", lambda: execute_table(_toy_task(), pd.DataFrame({"goal_x_m": [0.3], "goal_y_m": [True]})),
+     r"^meta column 'goal_y_m' must be real numbers, got booleans"),
+    ("execute_table column str", lambda: execute_table(_toy_task(), pd.DataFrame({"goal_x_m": ["0.3"], "goal_y_m": [0.4]})),
+     r"^meta column 'goal_x_m' must be real numbers, got dtype object"),
+    ("GoalRule typical_start bool", lambda: GoalRule(_goal_space(), AXES, [0.0, True, 0.0], [1.0, 2.0, 3.0]),
+     r"^landmark rule 'goal': typical_start must be real numbers, got a bool \(True\) at \[1\]"),
+    ("GoalRule typical_goal str", lambda: GoalRule(_goal_space(), AXES, np.zeros(3), ["1.0", "2.0", "3.0"]),
+     r"^landmark rule 'goal': typical_goal must be real numbers, got strings"),
+    ("GoalRule typical_goal shape", lambda: GoalRule(_goal_space(), AXES, np.zeros(3), [1.0, 2.0]),
+     r"^landmark rule 'goal': typical_goal must have shape \(3,\), one value per typical axis \(x_m, y_m, z_m\), "
+     r"got shape \(2,\)$"),
+    ("CylindricalRule typical_goal inf", lambda: CylindricalRule(_cyl_space(), AXES, np.zeros(3), [1.0, 2.0, np.inf],
+                                                                  radius="R_m", azimuth="beta_rad"),
+     r"^landmark rule 'cylindrical': typical_goal contains 1 NaN or infinite value\(s\)$"),
+    ("CylindricalRule typical_start bool", lambda: CylindricalRule(_cyl_space(), AXES, [True, 0, 0], [1, 2, 3],
+                                                                    radius="R_m", azimuth="beta_rad"),
+     r"^landmark rule 'cylindrical': typical_start must be real numbers, got a bool \(True\) at \[0\]"),
+    ("Landmarks start bool", lambda: Landmarks([0.0, True, 0.0], [1.0, 2.0, 3.0]),
+     r"^landmarks: start must be real numbers, got a bool \(True\) at \[1\]"),
+    ("Landmarks goal str", lambda: Landmarks([0.0, 1.0], ["1.0", "2.0"]), r"^landmarks: goal must be real numbers, got strings"),
     ("factorial low bool", lambda: factorial_design([True, 0.0], [2.0, 1.0], 2), r"^low must be real numbers, got a bool \(True\) at \[0\]"),
     ("factorial high str", lambda: factorial_design([0.0, 0.0], ["2.0", 1.0], 2), r"^high must be real numbers, got strings"),
     ("uniform low str", lambda: uniform_design("0.5", 1.0, 3, 0), r"^low must be real numbers, got strings"),
@@ -477,3 +519,19 @@ def test_valid_inputs_unchanged_by_the_checks():
     ex = dm.executor_for("ballistic")
     assert np.array_equal(ex.execute(ThrowingTask(), [[0.6, 0.1, 1]]), ex.execute(ThrowingTask(), np.array([[0.6, 0.1, 1.0]])))
     assert np.array_equal(factorial_design([0, 0], [1, 2], 3), factorial_design(np.zeros(2), np.array([1.0, 2.0]), 3))
+    # the generic executor's input: a list of ints, a float64 array and a table give one result
+    meta = np.array([[0.3, 0.4], [1.0, 0.0]])
+    table = execute_table(toy, meta)
+    assert table["d_m"].tolist() == [0.5, 1.0]
+    pd.testing.assert_frame_equal(execute_table(toy, [[0.3, 0.4], [1, 0]]), table)
+    pd.testing.assert_frame_equal(execute_table(toy, pd.DataFrame(meta, columns=["goal_x_m", "goal_y_m"])), table)
+    pd.testing.assert_frame_equal(execute_table(toy, pd.DataFrame({"goal_x_m": [0.3, 1.0], "goal_y_m": [0.4, 0]})), table)
+    assert np.array_equal(meta_matrix(toy, [0.3, 0.4]), [[0.3, 0.4]]) and meta_matrix(toy, meta) is meta
+    # the landmark rules and Landmarks: ints and lists as float64 arrays
+    rule = GoalRule(_goal_space(), AXES, [0, 0, 0], [1, 2, 3])
+    s, g = rule.landmarks(np.array([0.5, 0.7]))
+    assert s.tolist() == [0.0, 0.0, 0.0] and g.tolist() == [1.0, 0.5, 3.0] and g.dtype == np.float64
+    cyl = CylindricalRule(_cyl_space(), AXES, [0.4, 0, 0.2], np.array([0.6, 0.1, 0.9]), radius="R_m", azimuth="beta_rad")
+    assert cyl.landmarks(np.array([1.0, 0.0, 0.5]))[1].tolist() == [1.0, 0.0, 0.9]
+    marks = Landmarks([0, 1], np.array([[2.0, 3.0]]))  # as before: any shape of D values
+    assert marks.start.tolist() == [0.0, 1.0] and marks.goal.tolist() == [2.0, 3.0] and marks.start.dtype == np.float64

@@ -434,11 +434,40 @@ def test_a_huge_azimuth_in_degrees_is_refused_as_out_of_range_in_degrees(cwd, ca
 SIMULATE = ["simulate", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.8"]
 
 
-@pytest.mark.parametrize("extra", [[], ["--trials", "2"], ["--flight", "cell"], ["--flight", "cell", "--trials", "2"]],
-                         ids=["single", "trials", "cell", "cell-trials"])
+@pytest.mark.parametrize("extra", [["--flight", "cell"], ["--flight", "cell", "--trials", "2"]],
+                         ids=["cell", "cell-trials"])
 def test_simulate_refuses_a_negative_seed_naming_the_flag(cwd, capsys, extra):
     refused(SIMULATE + extra + ["--seed", "-1"], cwd, capsys,
             match="--seed must be a non-negative integer, got -1")
+
+
+@pytest.mark.parametrize("flight", ["ballistic", "attenuated", "drag", "attenuated_drag", "mujoco"])
+@pytest.mark.parametrize("trials", [[], ["--trials", "2"]], ids=["one", "trials"])
+def test_simulate_refuses_a_seed_for_a_flight_that_draws_no_noise(cwd, capsys, flight, trials):
+    # it was accepted and, with --trials, recorded as the throws' "seed" though no throw drew from it
+    for seed in ("0", "5", "-1"):
+        err = refused(SIMULATE + ["--flight", flight, *trials, "--seed", seed], cwd, capsys)
+        assert err == (f"dmpmanifold simulate: error: --flight {flight} draws no noise, so it does not use --seed: "
+                       "only --flight cell draws throw-to-throw noise"), err
+
+
+def test_simulate_refuses_a_seed_for_a_member(cwd, capsys):
+    err = refused(["simulate", "--member", "far_c0", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.6", "--seed", "4"],
+                  cwd, capsys)
+    assert err == ("dmpmanifold simulate: error: --member far_c0 draws no noise, so it does not use --seed: a member "
+                   "throws with an analytic flight model, the same throw every time"), err
+
+
+def test_simulate_without_seed_records_seed_0_as_before(cwd, capsys):
+    assert main(SIMULATE + ["--trials", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["seed"] == 0 and out["flight"] == "ballistic" and len(out["trials"]) == 2
+    assert main(SIMULATE + ["--trials", "1"]) == 0
+    assert "executor: ballistic, seed 0;" in capsys.readouterr().out
+    assert main(["simulate", "--help"]) == 0
+    text = "".join(capsys.readouterr().out.split())  # argparse wraps at spaces and hyphens alike
+    assert "--seedN--flightcell:seedofthecell'sthrow-to-throwvariation" in text
+    assert "refusedfortheotherflightsand--member,whichdrawnonoise" in text
 
 
 def test_simulate_refuses_trials_for_a_member(cwd, capsys):

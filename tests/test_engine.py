@@ -245,6 +245,33 @@ def test_batch_in_parallel_equals_one_at_a_time(central) -> None:
     assert thr.to_frame().shape[0] == 3
 
 
+@pytest.mark.parametrize("settle_s, message", [
+    (float("nan"), "settle_s must be a finite number, got nan"),
+    (-1, "settle_s must be > 0, got -1"),
+    (0.0, "settle_s must be > 0, got 0.0"),
+    (True, "settle_s must be a real number (> 0), got True"),
+    ("1.0", "settle_s must be a real number (> 0), got '1.0'"),
+], ids=["nan", "negative", "zero", "bool", "str"])
+def test_batch_settle_s_is_checked_before_any_throw(monkeypatch, settle_s, message) -> None:
+    # it was float()-cast (True ran as 1 s, "1.0" as 1.0) and checked by each throw's engine.run,
+    # after the workers started, the engine was built and the throw was planned
+    from dmpmanifold.tasks.throw.engine import sim
+
+    def no_throw(*args, **kw):
+        raise AssertionError("a throw ran before settle_s was checked")
+
+    monkeypatch.setattr(sim, "_run_chunk", no_throw)
+    with pytest.raises(ValidationError) as exc:
+        sim.simulate_engine_throws([0.6, 0.5], [0.0, 0.2], [0.9, 0.6], settle_s=settle_s)
+    assert str(exc.value) == message
+
+
+def test_batch_settle_s_as_an_int_gives_the_same_throw(central) -> None:
+    one = simulate_engine_throws([0.6], [0.0], [0.9], settle_s=1)
+    np.testing.assert_array_equal(one.landing_position[0], central.landing_position_m)
+    np.testing.assert_array_equal(one.rest_position, simulate_engine_throws([0.6], [0.0], [0.9]).rest_position)
+
+
 # ----------------------------------------------------------------------------- robots
 
 

@@ -271,6 +271,33 @@ def test_a_band_outside_the_images_values_is_refused(camera: PinholeCamera, band
                               f"got {band}: {why}")
 
 
+@pytest.mark.parametrize("band,why", [
+    ((2.7, 100), "low 2.7 is not an integer"),
+    ((2, 99.5), "high 99.5 is not an integer"),
+    ((True, 100), "low True is a bool"),
+    ((2, np.True_), "high True is a bool"),
+    (("2", "100"), "low '2' is not an integer"),
+    ((np.float64(2.5), 100), "low 2.5 is not an integer"),
+    ((float("inf"), 100), "low inf is not an integer"),  # was an OverflowError from int()
+    ((float("nan"), 100), "low nan is not an integer"),
+])
+def test_a_band_bound_that_is_not_an_integer_is_refused_not_truncated(band, why) -> None:
+    # int() made 2.7 a 2 and True a 1: the band kept other pixels than the ones asked for
+    with pytest.raises(ValidationError) as exc:
+        detect.check_band(band, "green_band")
+    assert str(exc.value) == f"green_band must be a pair of integers (low, high), got {band!r}: {why}"
+
+
+def test_an_integral_band_bound_is_taken_as_its_integer(camera: PinholeCamera) -> None:
+    assert detect.check_band((2.0, np.float64(100.0)), "green_band") == (2, 100)
+    assert detect.check_band(np.array([150.0, 255.0]), "red_band") == (150, 255)
+    assert detect.check_band((np.uint8(2), np.int64(100)), "green_band") == (2, 100)
+    assert all(type(v) is int for v in detect.check_band(np.array([2, 100]), "green_band"))
+    image = render_synthetic((1.0, 0.0), camera).image
+    a, b = detect_ball(image, green_band=(2.0, 100.0)), detect_ball(image, green_band=(2, 100))
+    assert a.pixel == b.pixel and a.area_px == b.area_px
+
+
 # ---------------------------------------------------------------------------------------------
 # image files
 # ---------------------------------------------------------------------------------------------
@@ -591,6 +618,9 @@ def test_cli_refuses_a_band_outside_0_255_by_its_flag(tmp_path, capsys, cli_main
     _assert_exit_2(cli_main, capsys, ["detect-landing", "one.png", "--red-band", "200", "150"],
                    "--red-band must be (low, high) with 0 <= low <= high <= 255, the values of a uint8 image, "
                    "got (200, 150): low 200 > high 150")
+    # a bound is an integer on the command line too (argparse's int refuses the rest by the flag)
+    _assert_exit_2(cli_main, capsys, ["detect-landing", "one.png", "--green-band", "2.7", "100"],
+                   "argument --green-band: invalid int value: '2.7'")
     # refused before the calibration is fitted or written
     cal = "cal.json"
     _assert_exit_2(cli_main, capsys, ["detect-landing", "one.png", "--calibrate", "marks.csv", "--out", cal,

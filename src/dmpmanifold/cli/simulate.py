@@ -2,11 +2,12 @@
 
 ``--flight`` names the throw executor (:func:`~dmpmanifold.tasks.throw.executors.executor_for`):
 an analytic flight model, ``mujoco`` (the ideal simulated cell) or ``cell`` (the robot cell
-that errs like a real one). ``--seed S`` seeds the executor's random draws (the cell's
-throw-to-throw variation; throw ``i`` draws from ``default_rng([S, i])``, so the single throw is
-trial 0 of ``--trials N --seed S``; ``dataset --flight cell --cell-seed S`` seeds a data set's
-throws so, its own ``--seed`` being the design's). ``--trials N`` throws the endpoint N times
-and prints each trial's release and landing beside the plan's.
+that errs like a real one). ``--seed S`` seeds the cell's throw-to-throw variation (throw ``i``
+draws from ``default_rng([S, i])``, so the single throw is trial 0 of ``--trials N --seed S``;
+``dataset --flight cell --cell-seed S`` seeds a data set's throws so, its own ``--seed`` being
+the design's); default 0. It is refused for any other flight and for ``--member``: they draw no
+noise, and a seed given would claim a draw no throw made. ``--trials N`` throws the endpoint N
+times and prints each trial's release and landing beside the plan's.
 
 ``--member NAME`` throws a member of the throw's library (:mod:`dmpmanifold.tasks.throw.members`)
 instead: its own typical throw turned by its aim, world-frame endpoint and landing, under an
@@ -28,6 +29,7 @@ import numpy as np
 from .._validation import distinct_numbers
 from ..data.designs import check_seed
 from ..errors import ValidationError
+from ..tasks.throw.flight import CELL_FLIGHT
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._common import check_finite_flags, print_json
 from .dataset import SINGLE  # one spelling of the single throw's --member value for both commands
@@ -43,8 +45,10 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, default=None, metavar="N",
                    help="throw the endpoint N times (an executor with throw-to-throw variation, e.g. cell, gives N "
                         "different throws) and print each trial beside the plan's release and ballistic landing")
-    p.add_argument("--seed", type=int, default=0, help="seed of the executor's random draws, a non-negative "
-                   "integer (default 0; the cell's throw-to-throw variation, with or without --trials)")
+    p.add_argument("--seed", type=int, default=None, metavar="N",
+                   help="--flight cell: seed of the cell's throw-to-throw variation, a non-negative integer (default "
+                        "0; throw i draws from default_rng([N, i]), with or without --trials); refused for the other "
+                        "flights and --member, which draw no noise")
     p.add_argument("--member", metavar="NAME|single", help="throw this member of the throw's library (e.g. far_l57) "
                    "instead of the paper's single typical throw; single: that throw (the default)")
     p.set_defaults(func=run)
@@ -76,7 +80,6 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.executors import executor_for
     from ..tasks.throw.simulate import simulate_throws
 
-    check_seed(args.seed, "--seed")  # named as typed: the library's own check would say "seed"
     # named as typed, before --beta-deg becomes radians (the library would name beta_rad)
     check_finite_flags(R_m=args.R_m, beta_deg=args.beta_deg, h_m=args.h_m)
     if args.member == "all":
@@ -87,6 +90,16 @@ def run(args: argparse.Namespace) -> int:
                               "the default); dmpmanifold ranges reports every member")
     if args.member == SINGLE:
         args.member = None  # the paper's single typical throw: what simulate throws without --member
+    if args.seed is not None:
+        # as dataset --cell-seed: a seed no throw drew from would read as noise that was drawn
+        if args.member is not None:
+            raise ValidationError(f"--member {args.member} draws no noise, so it does not use --seed: a member "
+                                  "throws with an analytic flight model, the same throw every time")
+        if args.flight != CELL_FLIGHT:
+            raise ValidationError(f"--flight {args.flight} draws no noise, so it does not use --seed: only "
+                                  f"--flight {CELL_FLIGHT} draws throw-to-throw noise")
+        check_seed(args.seed, "--seed")  # named as typed: the library's own check would say "seed"
+    args.seed = 0 if args.seed is None else int(args.seed)  # the cell's default; recorded as before
     if args.member is not None:
         if args.trials is not None:
             raise ValidationError("--trials does not apply to --member: a member throws with an analytic flight "

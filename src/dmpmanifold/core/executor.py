@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .._validation import as_float_array
 from ..errors import ValidationError
 from .task import Task
 
@@ -56,10 +57,15 @@ class ForwardExecutor(Executor):
         return out
 
 
-def meta_matrix(task: Task, meta_si: Any) -> np.ndarray:
+def meta_matrix(task: Task, meta_si: Any, name: str = "meta_si") -> np.ndarray:
     """``meta_si`` as a finite float array (n, m) for ``task`` (one row may come as (m,)); an
-    executor's first check of its input, refusing a wrong shape or NaN by name."""
-    arr = np.asarray(meta_si, dtype=np.float64)
+    executor's first check of its input, refusing a wrong shape or NaN by name.
+
+    Strings, booleans (also one among numbers, ``[0.6, 0.1, True]``) and complex numbers are
+    refused as ``name`` (the caller's argument), not cast.
+    """
+    # NaN is left to the message below, which names the task
+    arr = as_float_array(meta_si, name, allow_nonfinite=True)
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != len(task.meta_space):
@@ -89,8 +95,14 @@ def execute_table(task: Task, meta: Any, executor: Executor | None = None, *, se
     if not isinstance(executor, Executor):
         raise ValidationError(f"executor must be an Executor, got {type(executor).__name__}")
     ms, ts = task.meta_space, task.task_space
-    values = meta[list(ms.names)].to_numpy(dtype=np.float64) if isinstance(meta, pd.DataFrame) else np.asarray(meta, float)
-    meta_si = ms.to_si(meta_matrix(task, values))  # (n, m) SI
+    values = meta
+    if isinstance(meta, pd.DataFrame):
+        values = meta[list(ms.names)].to_numpy()
+        if values.dtype.kind not in "iuf":
+            # a column of bools or of numeric strings, which to_numpy(dtype=float) would cast: named
+            for c in ms.names:
+                as_float_array(meta[c].to_numpy(), f"meta column {c!r}", allow_nonfinite=True)
+    meta_si = ms.to_si(meta_matrix(task, values, "meta"))  # (n, m) SI
     reached = np.asarray(executor.execute(task, meta_si, seed=seed), dtype=np.float64)  # (n, k) SI
     if reached.shape != (meta_si.shape[0], len(ts)):
         raise ValidationError(f"executor {executor.name!r} returned shape {reached.shape}, "

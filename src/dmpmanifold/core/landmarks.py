@@ -24,6 +24,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .._validation import as_float_array
 from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
 
@@ -36,6 +37,15 @@ class LandmarkRule:
     """Base: ``landmarks(meta_si) -> (start, goal)`` and a JSON record."""
 
     rule: str = ""
+
+    def _typical_point(self, value: Any, name: str, axes: tuple[str, ...]) -> np.ndarray:
+        """``typical_start``/``typical_goal`` as a finite float array (D,), one value per axis (a copy)."""
+        # strings and bools (also one among numbers) are refused, not cast
+        arr = as_float_array(value, f"landmark rule {self.rule!r}: {name}")
+        if arr.shape != (len(axes),):
+            raise ValidationError(f"landmark rule {self.rule!r}: {name} must have shape ({len(axes)},), one value "
+                                  f"per typical axis ({', '.join(axes)}), got shape {arr.shape}")
+        return arr.copy()
 
     def landmarks(self, meta_si: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -60,8 +70,8 @@ class GoalRule(LandmarkRule):
 
     def __init__(self, meta_space: ParameterSpace, axes: tuple[str, ...], typical_start: np.ndarray,
                  typical_goal: np.ndarray) -> None:
-        self._start = np.asarray(typical_start, float).copy()
-        self._goal = np.asarray(typical_goal, float).copy()
+        self._start = self._typical_point(typical_start, "typical_start", axes)
+        self._goal = self._typical_point(typical_goal, "typical_goal", axes)
         self._pairs: list[tuple[int, int]] = []  # (meta index, axis index)
         for j, name in enumerate(meta_space.names):
             if not name.startswith("goal_"):
@@ -112,8 +122,8 @@ class CylindricalRule(LandmarkRule):
         names = meta_space.names
         self._idx = (names.index(radius), names.index(azimuth), None if height is None else names.index(height))
         self._names = {"radius": radius, "azimuth": azimuth, "height": height, "start": start}
-        self._start = np.asarray(typical_start, float).copy()
-        self._goal = np.asarray(typical_goal, float).copy()
+        self._start = self._typical_point(typical_start, "typical_start", axes)
+        self._goal = self._typical_point(typical_goal, "typical_goal", axes)
         self._typical_azimuth = float(np.arctan2(self._goal[1], self._goal[0]))
 
     def landmarks(self, meta_si: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -190,8 +190,10 @@ class Landmarks:
     tau_s: float | None = None
 
     def __post_init__(self) -> None:
-        start = np.asarray(self.start, dtype=np.float64).reshape(-1)
-        goal = np.asarray(self.goal, dtype=np.float64).reshape(-1)
+        # strings and bools (also one among numbers) are refused, not cast; NaN is left to the
+        # TDMP, which refuses it by name (a finiteness check here would cost each plan ~10 us)
+        start = as_float_array(self.start, "landmarks: start", allow_nonfinite=True).reshape(-1)
+        goal = as_float_array(self.goal, "landmarks: goal", allow_nonfinite=True).reshape(-1)
         if start.shape != goal.shape:
             raise ValidationError(f"landmarks: start {start.shape} and goal {goal.shape} must have the same shape")
         tau = self.tau_s

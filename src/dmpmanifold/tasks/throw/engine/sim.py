@@ -1041,12 +1041,21 @@ def simulate_engine_throws(
     Returns
     -------
     EngineBatchResult
+
+    Raises
+    ------
+    ValidationError
+        A malformed argument, named; ``settle_s`` not a finite number > 0 is refused before
+        any throw.
     """
     release = _check_release(release)
     if on_unreachable not in ("raise", "nan"):
         raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
         raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
+    # once, before any throw (as simulate_cell_throws): each throw's engine.run checks it only
+    # once workers, engine and plan are up, and float() would take True as 1 s and "1.0" as 1.0
+    settle_s = positive_float(settle_s, "settle_s")
     task = task or default_task()
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     n = R_.size
@@ -1055,7 +1064,7 @@ def simulate_engine_throws(
         raise ValidationError(f"release_jitter_s must be a finite number >= 0, got {release_jitter_s!r}")
     options = dict(
         arm=check_arm(arm), gains=gains, timestep_s=float(timestep_s), contact=contact, image_size_px=tuple(int(v) for v in image_size_px),
-        release=release, release_jitter_s=jitter, seed=int(seed), settle_s=float(settle_s), render=bool(render),
+        release=release, release_jitter_s=jitter, seed=int(seed), settle_s=settle_s, render=bool(render),
         on_unreachable=on_unreachable, plan_chunk=1,
     )
     index = np.arange(n)

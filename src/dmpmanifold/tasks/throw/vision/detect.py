@@ -229,13 +229,29 @@ def check_band(value: object, name: str, dtype: np.dtype | type = np.uint8) -> t
     Raises
     ------
     ValidationError
-        Not a pair of integers, ``low > high``, or a bound outside the value range; the
-        message names ``name`` (``green_band``, or the flag ``--green-band``) and the range.
+        Not a pair of integers (a float is taken only when integral, ``2.0``; a bool or a
+        string never), ``low > high``, or a bound outside the value range; the message names
+        ``name`` (``green_band``, or the flag ``--green-band``) and the range.
     """
     try:
-        lo, hi = (int(x) for x in value)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        raise ValidationError(f"{name} must be a pair of integers (low, high), got {value!r}") from None
+        pair = tuple(value)  # type: ignore[arg-type]
+    except TypeError:
+        pair = ()
+    if len(pair) != 2:
+        raise ValidationError(f"{name} must be a pair of integers (low, high), got {value!r}")
+    bounds = []
+    for which, x in zip(("low", "high"), pair):
+        # int() would make 2.7 a 2 and True a 1: only an integer, or a float equal to one, is a bound
+        if isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_)):
+            bounds.append(int(x))
+        elif isinstance(x, (float, np.floating)) and float(x).is_integer():
+            bounds.append(int(x))
+        else:
+            what = "a bool" if isinstance(x, (bool, np.bool_)) else "not an integer"
+            shown = repr(x.item() if isinstance(x, np.generic) else x)
+            raise ValidationError(f"{name} must be a pair of integers (low, high), got {value!r}: "
+                                  f"{which} {shown} is {what}")
+    lo, hi = bounds
     top = int(np.iinfo(dtype).max)
     if not 0 <= lo <= hi <= top:
         why = [f"{which} {v} is outside 0 .. {top}" for which, v in (("low", lo), ("high", hi)) if not 0 <= v <= top]
