@@ -76,13 +76,12 @@ def test_the_member_whose_support_holds_the_target_is_chosen(library):
     d = p.to_dict()
     assert d["member"] == "left" and "meta" in d and set(d["meta"]) == {"gx_m", "gy_m"}
     json.dumps(d)  # JSON-ready
-    # the member's own plan, unchanged
-    np.testing.assert_array_equal(p.plan.meta_si, TaskMapPlan(library["left"], x_m=0.9, y_m=0.5))
+    # the member's own plan, unchanged (at the library's default: one refine step, the toy has a forward model)
+    assert p.plan.refine_steps == 1
+    np.testing.assert_array_equal(p.plan.meta_si, TaskMapPlan(library["left"], x_m=0.9, y_m=0.5, refine=1))
 
 
 def TaskMapPlan(task_map, **target):
-    from dmpmanifold.core.adapter import TaskAdapter
-
     return TaskAdapter(task_map).plan(**target).meta_si
 
 
@@ -348,7 +347,7 @@ def test_a_library_hands_a_missed_target_to_the_next_candidate(strict_library):
     assert list(p.why["candidates"]) == ["left", "right"] and p.member == "right"
     assert list(p.why["skipped"]) == ["left"] and "x_m predicted" in p.why["skipped"]["left"]
     assert not p.plan.flagged
-    np.testing.assert_array_equal(p.plan.meta_si, TaskMapPlan(strict_library["right"], x_m=0.95, y_m=0.5))
+    np.testing.assert_array_equal(p.plan.meta_si, TaskMapPlan(strict_library["right"], x_m=0.95, y_m=0.5, refine=1))
     # waived: the first candidate's plan, flagged, as the library chose before the check
     waived = ad.plan(x_m=0.95, y_m=0.5, allow_miss=True)
     assert waived.member == "left" and waived.plan.flagged and waived.why["skipped"] == {}
@@ -401,3 +400,84 @@ def test_supports_is_what_plan_accepts(strict_library, refine):
     # some targets a member's support holds are refused all the same: their plans miss the tolerance
     held = np.array([bool(ad.candidates(x_m=float(x), y_m=float(y))) for x, y in X])
     assert (held & ~got).any()
+
+
+class WallHalfTask(HalfTask):
+    """HalfTask with a wall at gy = 0.8: a goal beyond it stops there, so its outcome depends on
+    gx alone -- a refine step's Jacobian has rank 1 (both task parameters move with gx only)."""
+
+    name = "toy_half_wall"
+    outcome_tolerance = OutcomeTolerance(absolute={"x_m": 1e-5, "y_m": 5e-4})
+
+    def forward(self, meta_si):
+        g = np.asarray(meta_si, float)
+        return super().forward(np.array([g[0], min(g[1], 0.8)]))
+
+
+def test_the_batched_tolerance_check_steps_as_plan_where_the_jacobian_is_rank_deficient():
+    """outcomes_within_tolerance (the floor shading's, LibraryAdapter.supports') takes plan()'s
+    least-squares step also where the Jacobian is rank-deficient: the minimum-norm one, which
+    moves gx onto a target on the wall. (A solve of the normal equations there gave an
+    arbitrary step, and the batch refused targets that plan() accepts.)"""
+    task = WallHalfTask("left")
+    ad = TaskAdapter(TaskMap(task).fit(_table(HalfTask("left"))))
+    # targets on the wall, just inside the data's hull: reachable with any gy >= 0.8
+    X = np.array([task.forward(np.array([gx, 0.9])) for gx in np.linspace(0.02, 1.18, 40)])
+    X[:, 1] -= 1e-6
+    meta = ad.task_map.predict(X)  # (n, 2) the map's goals: beyond the wall
+    assert np.all(meta[:, 1] > 0.8 + 1e-5)
+    planned = [not ad.plan(x_m=x, y_m=y, refine=1).flagged for x, y in X]  # a miss would raise
+    assert all(planned)
+    one_by_one = [bool(ad.outcomes_within_tolerance(x[None, :], 1)[0]) for x in X]
+    assert one_by_one == planned
+    np.testing.assert_array_equal(ad.outcomes_within_tolerance(X, 1), planned)
+    # unrefined most miss: the step is what plans them
+    assert ad.outcomes_within_tolerance(X, 0).mean() < 0.5
+
+
+def test_lstsq_steps_are_lstsq_row_by_row_rank_deficient_rows_too():
+    from dmpmanifold.core.adapter import _lstsq_steps
+
+    rng = np.random.default_rng(3)
+    J = rng.normal(size=(60, 2, 3))
+    J[:20, :, 1:] = 0.0  # rank 1: both rows move with the first column only
+    J[20:30, 1] = 0.3 * J[20:30, 0]  # proportional rows, to round-off
+    J[30:35] = 0.0
+    r = rng.normal(size=(60, 2))
+    want = np.array([np.linalg.lstsq(j, v, rcond=None)[0] for j, v in zip(J, r)])
+    np.testing.assert_allclose(_lstsq_steps(J, r), want, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(_lstsq_steps(J[:1], r[:1]), want[:1], rtol=0, atol=0)
+
+
+def test_a_library_plans_with_one_refine_step_by_default_when_every_member_has_a_forward_model(strict_library):
+    """LibraryAdapter's default refine is dmpmanifold adapt's and the app's: one Gauss-Newton
+    step when every member's task has a forward model (unrefined, a plan that misses the
+    outcome tolerance is refused more often), for plan, supports and nearest alike; else 0."""
+    ad = LibraryAdapter(strict_library)
+    assert ad.default_refine == 1
+    with pytest.raises(OutOfManifoldError, match="planned with refine=0"):
+        ad.plan(x_m=0.1, y_m=0.5, refine=0)  # the left member's map misses it unrefined
+    p = ad.plan(x_m=0.1, y_m=0.5)
+    assert p.member == "left" and p.plan.refine_steps == 1 and not p.plan.flagged
+    np.testing.assert_array_equal(p.plan.meta_si, ad.plan(x_m=0.1, y_m=0.5, refine=1).plan.meta_si)
+    xx, yy = np.meshgrid(np.linspace(-0.1, 2.2, 24), np.linspace(-0.1, 1.2, 14), indexing="ij")
+    X = np.column_stack([xx.ravel(), yy.ravel()])
+    np.testing.assert_array_equal(ad.supports(X), ad.supports(X, 1))
+    assert (ad.supports(X) & ~ad.supports(X, 0)).any()
+    for x in (np.array([-0.5, 0.5]), np.array([0.05, 0.5])):
+        assert ad.nearest(x) == ad.nearest(x, 1)
+    for bad in (True, -1, 1.0, "1"):
+        with pytest.raises(ValidationError, match="refine must be an integer"):
+            ad.plan(x_m=0.1, y_m=0.5, refine=bad)
+
+    class Unmodelled(HalfTask):
+        name = "toy_half_unmodelled"
+        forward = Task.forward
+
+    bare = LibraryAdapter(TaskLibrary.from_maps({"left": TaskMap(Unmodelled("left")).fit(_table(HalfTask("left"))),
+                                                 "right": _fitted(HalfTask("right"))}))
+    assert bare.default_refine == 0  # one member has no forward model to step through
+    q = bare.plan(x_m=0.3, y_m=0.5)
+    assert q.member == "left" and q.plan.refine_steps == 0 and q.plan.predicted is None
+    with pytest.raises(ValidationError, match="refine needs a forward model"):
+        bare.plan(x_m=0.3, y_m=0.5, refine=1)

@@ -62,12 +62,16 @@ def test_rethrown_landings_at_the_required_targets(adapter):
         assert abs(er0) < 2.5 and abs(ea0) < 0.2, (r, a, er0, ea0)
         if r < 1.0:  # the near corners miss 2 % unrefined, on every member that holds them: refused
             with pytest.raises(OutOfManifoldError, match="beyond the task's tolerance") as info:
-                adapter.plan(r_m=r, alpha_deg=a)
+                adapter.plan(r_m=r, alpha_deg=a, refine=0)
             assert "r_m predicted" in str(info.value) and "tolerance 2 %" in str(info.value)
             assert info.value.member.startswith("near")
-            assert not adapter.plan(info.value.nearest).plan.flagged  # the suggestion plans, unrefined too
+            assert not adapter.plan(info.value.nearest, refine=0).plan.flagged  # the suggestion plans, unrefined too
         else:
-            assert not adapter.plan(r_m=r, alpha_deg=a).plan.flagged
+            assert not adapter.plan(r_m=r, alpha_deg=a, refine=0).plan.flagged
+        # the library's default (every member has a forward model): one refine step, and the
+        # target plans, the near corners too
+        p = adapter.plan(r_m=r, alpha_deg=a)
+        assert p.plan.refine_steps == LIBRARY_REFINE and not p.plan.flagged and p.member == member, (r, a)
     # the lob aimed at the near corner holds it on its centre line
     assert adapter.plan(r_m=0.5, alpha_deg=72.0, refine=LIBRARY_REFINE).member == "near_l72"
 
@@ -93,7 +97,7 @@ def test_a_throw_library_saves_and_loads(tmp_path):
     refusals = []
     for ad in (LibraryAdapter(lib), LibraryAdapter(back)):  # a refusal is the same too
         with pytest.raises(OutOfManifoldError) as info:
-            ad.plan(r_m=1.0, alpha_deg=5.0)
+            ad.plan(r_m=1.0, alpha_deg=5.0, refine=0)
         refusals.append((str(info.value), info.value.nearest, info.value.member))
     assert refusals[0] == refusals[1]
     assert get_task("throw_member", member="far_l57").task_space.low[1] > 30.0

@@ -11,8 +11,8 @@ the same calls, so the numbers and the files are the command's):
   or an adapter bundle, planned by :meth:`Adapter.plan <dmpmanifold.tasks.throw.adaptation.adapter.Adapter.plan>`
   with ``refine=0`` (``adapt``'s default);
 - ``"library"``: a library folder (:func:`~dmpmanifold.core.library.is_task_library`) fitted on
-  member-column data, planned by :class:`~dmpmanifold.core.library.LibraryAdapter` with
-  ``adapt``'s default refine (1 when every member has a forward model, else 0); the plan names
+  member-column data, planned by :class:`~dmpmanifold.core.library.LibraryAdapter` with its
+  default refine, as ``adapt`` (1 when every member has a forward model, else 0); the plan names
   the member used and why;
 - ``"task"``: a generic :class:`~dmpmanifold.core.task_map.TaskMap` (``fit --task``), planned
   by :class:`~dmpmanifold.core.adapter.TaskAdapter` with ``refine=0``.
@@ -53,7 +53,7 @@ from ..tasks.throw.constants import GRAVITY_MPS2
 from ..tasks.throw.flight import drag_constant_per_kg, land
 from ..tasks.throw.holder import HOLDER_ORIENTATION
 from ..tasks.throw.mat import MatLayout
-from ..tasks.throw.members import LIBRARY_REFINE, ThrowMember
+from ..tasks.throw.members import ThrowMember
 
 __all__ = [
     "Kind", "LoadedModel", "PlanRecord", "Refusal", "SupportGrid", "FLOOR_VIEW_M", "GRID_SPACING_M",
@@ -348,9 +348,6 @@ def model_from_library(library: TaskLibrary, label: str, source: str) -> LoadedM
     """A :class:`LoadedModel` of a fitted :class:`TaskLibrary`."""
     adapter = LibraryAdapter(library)
     names = tuple(adapter.space.names)
-    # ``dmpmanifold adapt``'s default for a library: one Newton step through the member's
-    # forward model closes the map's residual at the region's corners (docs/throw_library.md)
-    refine = LIBRARY_REFINE if all(library[n].task.has_forward for n in library.names) else 0
     # the centre of all members' targets (r 1.13 m, alpha 0 for the throw's library) if a member
     # holds it, else the first member's centre; _opening_target moves off it if it is refused
     box = library.support_box()
@@ -359,7 +356,10 @@ def model_from_library(library: TaskLibrary, label: str, source: str) -> LoadedM
         first = library[library.names[0]]
         target = _centre_target(TrainingSupport(first.train_inputs_, names), names)
     on_floor = names == ("r_m", "alpha_deg") and all(isinstance(library[n].task, ThrowMember) for n in library.names)
-    model = LoadedModel(label, "library", source, adapter, names, target, refine=refine, on_floor=on_floor)
+    # the library's default, as ``dmpmanifold adapt`` plans it: one Newton step through the
+    # member's forward model when every member has one (docs/throw_library.md)
+    model = LoadedModel(label, "library", source, adapter, names, target, refine=adapter.default_refine,
+                        on_floor=on_floor)
     inputs = np.concatenate([np.asarray(library[n].train_inputs_, float) for n in library.names])
     lo, hi = np.array([box[n][0] for n in names]), np.array([box[n][1] for n in names])
     model.default_target = _opening_target(model, target, inputs, 0.5 * (lo + hi), np.where(hi > lo, hi - lo, 1.0))

@@ -22,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         "repeat for each parameter")
     p.add_argument("--h-m", type=float, help="endpoint height [m] (required by maps that take it, e.g. kernel)")
     p.add_argument("--refine", type=int, default=None,
-                   help="Newton steps through the forward model (default 0; a library of typical throws: 1)")
+                   help="Newton steps through the forward model (default 0; a library: 1 when every member "
+                        "has a forward model)")
     p.add_argument("--allow-extrapolation", action="store_true", help="plan outside the learned region (flagged)")
     p.add_argument("--trajectory", help="write the Cartesian trajectory CSV here (a task with an orientation track "
                                         "adds qw_nd..qz_nd and wx_radps..wz_radps)")
@@ -189,10 +190,9 @@ def _run_library(args: argparse.Namespace) -> int:
     if args.joint_trajectory is not None and not _is_throw_library(library):
         raise ValidationError("--joint-trajectory needs a library of the throw's members (the HP6 and its ball "
                               "holder); use --trajectory for this library's motion")
-    # one Newton step through the member's forward model closes the map's residual at the
-    # region's corners (docs/throw_library.md); without a forward model there is nothing to step
-    default_refine = 1 if all(library[name].task.has_forward for name in library.names) else 0
-    refine = check_int_range(default_refine if args.refine is None else args.refine, "--refine", 0, 50)
+    # no --refine: the library's own default, one Newton step through the member's forward
+    # model when every member has one (LibraryAdapter.default_refine)
+    refine = None if args.refine is None else check_int_range(args.refine, "--refine", 0, 50)
     try:
         lplan = LibraryAdapter(library).plan(targets, refine=refine)
     except RefusedTargetError as exc:

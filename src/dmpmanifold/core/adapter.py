@@ -41,7 +41,8 @@ TDMP's ``W' = S W``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from functools import partial
+from typing import Any, Callable, Mapping, NamedTuple
 
 import numpy as np
 
@@ -60,6 +61,8 @@ from .task_map import TaskMap
 __all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine"]
 
 _MAX_REFINE = 50
+#: the step of a refine step's central differences, in meta box widths
+_H = 1e-6
 #: most training targets, nearest first, whose own plan a refusal tries for one that meets the
 #: outcome tolerance before it names the nearest anyway. Each try is a prediction and a forward
 #: call (0.05-0.3 ms), remembered per adapter and refine: at the edge of a coarse map's data
@@ -179,22 +182,95 @@ def _quaternion_record(q: np.ndarray) -> dict[str, float]:
     return {c: float(v) for c, v in zip(ORIENTATION_COLUMNS, q)}
 
 
-def _min_norm_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """``lstsq(J[i], r[i])`` for a stack of Jacobians (n, k, m) and residuals (n, k): (n, m).
+def _lstsq_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``np.linalg.lstsq(J[i], r[i], rcond=None)[0]`` for a stack of Jacobians (n, k, m) and
+    residuals (n, k): (n, m).
 
-    With no more task than meta parameters (k <= m) and J of full row rank, the least-squares
-    step is the minimum-norm one, ``J^T (J J^T)^-1 r``: a k x k solve per row instead of an SVD
-    (the throw: 2 x 2). Anything else (k > m, a singular J J^T) takes the pseudo-inverse,
-    which is lstsq's answer in every case.
+    lstsq itself for one row (its LAPACK call costs less than the batched SVD's NumPy calls);
+    for a stack, which lstsq does not take, the SVD with lstsq's cut-off (singular values at
+    most ``eps max(k, m)`` times the largest count as zero). Not the normal equations
+    ``J^T (J J^T)^-1 r``: where J is rank-deficient (every task parameter moves with one meta
+    parameter only, say), ``J J^T`` is singular only to round-off -- its LU meets no exact
+    zero in about half such cases -- and its solve returns a step of any length and direction
+    where lstsq returns the minimum-norm one; and ``J J^T`` squares J's condition, which
+    lstsq's SVD does not.
     """
-    k, m = J.shape[1:]
-    if k <= m:
-        Jt = np.swapaxes(J, 1, 2)  # (n, m, k)
-        try:
-            return (Jt @ np.linalg.solve(J @ Jt, r[:, :, None]))[:, :, 0]
-        except np.linalg.LinAlgError:
-            pass
-    return (np.linalg.pinv(J) @ r[:, :, None])[:, :, 0]
+    if len(J) == 1:
+        return np.linalg.lstsq(J[0], r[0], rcond=None)[0][None, :]
+    U, s, Vt = np.linalg.svd(J, full_matrices=False)  # (n, k, p), (n, p), (n, p, m); p = min(k, m)
+    cut = np.finfo(np.float64).eps * max(J.shape[1:]) * s[:, :1]  # (n, 1); s is descending
+    s_inv = np.divide(1.0, s, out=np.zeros_like(s), where=s > cut)  # (n, p)
+    Ur = (np.swapaxes(U, 1, 2) @ r[:, :, None])[:, :, 0]  # (n, p)
+    return (np.swapaxes(Vt, 1, 2) @ (s_inv * Ur)[:, :, None])[:, :, 0]
+
+
+class _RefineBox(NamedTuple):
+    """The scales and bounds of an adapter's Gauss-Newton steps (SI), built once per adapter."""
+
+    t_scale: np.ndarray  #: (k,) the task box's widths
+    m_scale: np.ndarray  #: (m,) the meta box's widths
+    low: np.ndarray  #: (m,) the meta box, each point is clipped to
+    high: np.ndarray  #: (m,)
+    offsets: np.ndarray  #: (2m + 1, m) a point, then +h and -h along each meta axis, h = 1e-6 box widths
+
+
+def _refine_box(t_scale: np.ndarray, low: np.ndarray, high: np.ndarray) -> _RefineBox:
+    """:class:`_RefineBox` of a task box's widths ``t_scale`` (k,) and a meta box ``[low, high]`` (m,)."""
+    m_scale = high - low
+    step = np.diag(_H * m_scale)  # (m, m)
+    return _RefineBox(t_scale, m_scale, low, high, np.vstack([np.zeros(len(low)), step, -step]))
+
+
+def _gauss_newton(outcomes: Callable[[np.ndarray], np.ndarray], last: Callable[[np.ndarray], np.ndarray],
+                  meta_si: np.ndarray, target_si: np.ndarray, steps: int, box: _RefineBox
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss-Newton steps from meta parameters ``meta_si`` (n, m) towards targets ``target_si``
+    (n, k), SI, in coordinates scaled by the boxes (m and rad mix), each point clipped to the
+    meta box.
+
+    Each step evaluates every row's point and its ``2 m`` central differences (``h = 1e-6``
+    box widths) in one ``outcomes`` call ((p, m) -> (p, k)); the points after the last step
+    need their outcomes only, from ``last`` (one row can take the task's one-throw forward
+    call). A row stops stepping once it meets its target (scaled error < 1e-12) or an outcome
+    is not finite; the steps end when every row has stopped. Returns each row's best point met
+    (n, m), the steps it took (n,) and the best point's outcome (n, k): NaN for a row with a
+    non-finite outcome anywhere.
+    """
+    n, n_m = meta_si.shape
+    at, best, best_err = meta_si, meta_si, np.full(n, np.inf)
+    best_y = np.full(target_si.shape, np.nan)
+    taken, lost = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=bool)
+    for it in range(steps + 1):
+        if it == steps:
+            Y = last(at)[:, None, :]  # (n, 1, k)
+        else:
+            Y = outcomes((at[:, None, :] + box.offsets).reshape(-1, n_m)).reshape(n, 2 * n_m + 1, -1)
+        lost |= ~np.isfinite(Y).all(axis=(1, 2))
+        r = (target_si - Y[:, 0]) / box.t_scale  # (n, k)
+        err = np.linalg.norm(r, axis=1)  # (n,); NaN never improves
+        better = err < best_err
+        if better.all():  # the first point (unless an outcome is missing), one row's better point
+            best, best_err, best_y = at, err, Y[:, 0]
+        elif better.any():
+            best, best_err = np.where(better[:, None], at, best), np.where(better, err, best_err)
+            best_y = np.where(better[:, None], Y[:, 0], best_y)
+        if it == steps:
+            break
+        # derivative in the scaled meta coordinate (the offsets are h box widths)
+        J = np.swapaxes((Y[:, 1 : n_m + 1] - Y[:, n_m + 1 :]) / (2 * _H) / box.t_scale, 1, 2)  # (n, k, m)
+        go = ~lost & (err >= 1e-12)  # J is finite where the outcomes are
+        if go.all():
+            step = _lstsq_steps(J, r)  # (n, m) in scaled meta coordinates
+        elif go.any():
+            step = np.zeros_like(at)
+            step[go] = _lstsq_steps(J[go], r[go])
+        else:
+            break
+        at = np.clip(at + step * box.m_scale, box.low, box.high)
+        taken += go
+    if lost.any():  # (not in place: best_y may be a view of the task's outcomes)
+        best_y = np.where(lost[:, None], np.nan, best_y)
+    return best, taken, best_y
 
 
 def check_refine(refine: Any) -> int:
@@ -260,6 +336,8 @@ class TaskAdapter:
         self._meta_factors = np.asarray(ms.factors, dtype=np.float64)  # (m,) table units -> SI
         self._meta_low_si, self._meta_high_si = ms.low * self._meta_factors, ms.high * self._meta_factors
         self._tolerance = self._check_tolerance()
+        ts = self.task.task_space
+        self._refine_box = _refine_box((ts.high - ts.low) * ts.factors, self._meta_low_si, self._meta_high_si)
         # refine -> (n_train,) whether each training target's own plan meets the tolerance
         # (-1: not asked yet); filled only by refusals, for their nearest supported target
         self._meets: dict[int, np.ndarray] = {}
@@ -378,17 +456,21 @@ class TaskAdapter:
                                   f"expected {len(self.task.task_space)} finite values")
         return y
 
-    def _forward_many_si(self, meta_si: np.ndarray) -> np.ndarray:
-        """Outcomes ((n, k), SI) of meta parameters ((n, m), SI) in one :meth:`Task.outcomes` call.
+    def _forward_many_si(self, meta_si: np.ndarray, allow_missing: bool = False) -> np.ndarray:
+        """Outcomes ((n, k), SI) of meta parameters ((n, m) float64 SI, built by the caller from
+        checked values) in one :meth:`Task.outcomes` call.
 
         A refine step's centre and its central differences go through the task's batched
-        forward model at once (one call instead of ``2 m + 1``); every row must have an outcome.
+        forward model at once (one call instead of ``2 m + 1``); every row must have an outcome,
+        unless ``allow_missing`` (then a row without one stays NaN).
         """
-        out = np.asarray(self.task.outcomes(np.asarray(meta_si, dtype=np.float64)), dtype=np.float64)
+        out = np.asarray(self.task.outcomes(meta_si), dtype=np.float64)
         k = len(self.task.task_space)
         if out.shape != (len(meta_si), k):
             raise ValidationError(f"task {self.task.name!r}: outcomes returned shape {out.shape}, expected "
                                   f"({len(meta_si)}, {k})")
+        if allow_missing:
+            return out
         bad = ~np.isfinite(out).all(axis=1)  # (n,)
         if bad.any():
             i = int(np.argmax(bad))
@@ -397,42 +479,19 @@ class TaskAdapter:
         return out
 
     def _refine(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> tuple[np.ndarray, int, np.ndarray]:
-        """Gauss-Newton on the forward model, in coordinates scaled by the boxes (m and rad mix).
+        """:func:`_gauss_newton` for one target ((m,), (k,) SI): the best point met, the steps
+        taken and the best point's outcome (SI), so the plan need not call the forward model
+        again. A missing outcome raises (:meth:`_forward_many_si`); the last point's outcome is
+        the task's one-throw forward call."""
+        best, taken, y = _gauss_newton(self._forward_many_si, lambda at: self._forward_si(at[0])[None, :],
+                                       meta_si[None, :], target_si[None, :], steps, self._refine_box)
+        return best[0], int(taken[0]), y[0]
 
-        Each step evaluates the point and its ``2 m`` central differences (``h = 1e-6`` box
-        widths) in one batched forward call. Returns the best point met, the steps taken and
-        the best point's outcome (SI), so the plan need not call the forward model again.
-        """
-        ts = self.task.task_space
-        t_scale = (ts.high - ts.low) * ts.factors
-        m_scale = self._meta_high_si - self._meta_low_si
-        n_m = len(meta_si)
-        h = 1e-6
-        # rows: the point, then +h and -h along each scaled meta coordinate
-        offsets = np.zeros((2 * n_m + 1, n_m))  # (2m + 1, m)
-        offsets[1 : n_m + 1] = np.diag(h * m_scale)
-        offsets[n_m + 1 :] = -np.diag(h * m_scale)
-        m = meta_si.copy()
-        best, best_err, best_y = m.copy(), np.inf, None
-        taken = 0
-        for it in range(steps + 1):
-            if it == steps:  # the last point needs its outcome only: the one-throw forward call
-                Y = self._forward_si(m)[None, :]  # (1, k)
-            else:
-                Y = self._forward_many_si(m + offsets)  # (2m + 1, k)
-            r = (target_si - Y[0]) / t_scale
-            err = float(np.linalg.norm(r))
-            if err < best_err:
-                best, best_err, best_y = m.copy(), err, Y[0].copy()
-            if it == steps or err < 1e-12:
-                break
-            # derivative in the scaled meta coordinate (the offsets are h box widths)
-            J = ((Y[1 : n_m + 1] - Y[n_m + 1 :]) / (2 * h) / t_scale).T  # (k, m)
-            step = np.linalg.lstsq(J, r, rcond=None)[0]  # in scaled meta coordinates
-            m = np.clip(m + step * m_scale, self._meta_low_si, self._meta_high_si)
-            taken += 1
-        assert best_y is not None
-        return best, taken, best_y
+    def _refine_many(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> np.ndarray:
+        """:meth:`_refine` for many rows at once ((n, m), (n, k) SI), the same steps: the outcome
+        (n, k) of each row's best point, NaN rows where an outcome is missing."""
+        outcomes = partial(self._forward_many_si, allow_missing=True)
+        return _gauss_newton(outcomes, outcomes, meta_si, target_si, steps, self._refine_box)[2]
 
     def outcomes_within_tolerance(self, X: np.ndarray, refine: int = 0) -> np.ndarray:
         """(n,) bool: whether the plan of each target ((n, k), table units) with ``refine``
@@ -463,42 +522,6 @@ class TaskAdapter:
             for j, _, tol, relative in self._tolerance:
                 ok &= miss[:, j] <= (tol * np.abs(X[:, j]) if relative else tol)
         return ok
-
-    def _refine_many(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> np.ndarray:
-        """:meth:`_refine` for many rows at once ((n, m), (n, k) SI): the outcome (n, k) of each
-        row's best point. The same steps -- central differences of ``1e-6`` box widths, the
-        least-squares step (lstsq's minimum-norm solution, :func:`_min_norm_steps`), the clip to
-        the meta box, the best point met -- with NaN rows where an outcome is missing."""
-        ts = self.task.task_space
-        t_scale = (ts.high - ts.low) * ts.factors  # (k,)
-        m_scale = self._meta_high_si - self._meta_low_si  # (m,)
-        n, n_m = meta_si.shape
-        k = target_si.shape[1]
-        h = 1e-6
-        offsets = np.zeros((2 * n_m + 1, n_m))  # (2m + 1, m)
-        offsets[1 : n_m + 1] = np.diag(h * m_scale)
-        offsets[n_m + 1 :] = -np.diag(h * m_scale)
-        m = meta_si.copy()
-        best_err, best_y = np.full(n, np.inf), np.full((n, k), np.nan)
-        lost = np.zeros(n, dtype=bool)  # a row with a missing outcome: plan() raises there
-        for it in range(steps + 1):
-            pts = (m[:, None, :] + offsets[None] if it < steps else m[:, None, :]).reshape(-1, n_m)
-            Y = np.asarray(self.task.outcomes(pts), dtype=np.float64).reshape(n, -1, k)  # (n, 2m + 1 or 1, k)
-            lost |= ~np.isfinite(Y).all(axis=(1, 2))
-            r = (target_si - Y[:, 0]) / t_scale  # (n, k)
-            err = np.linalg.norm(r, axis=1)  # (n,); NaN never improves
-            better = err < best_err
-            best_err[better], best_y[better] = err[better], Y[better, 0]
-            if it == steps:
-                break
-            J = np.swapaxes((Y[:, 1 : n_m + 1] - Y[:, n_m + 1 :]) / (2 * h) / t_scale, 1, 2)  # (n, k, m)
-            fine = np.isfinite(J).all(axis=(1, 2)) & np.isfinite(r).all(axis=1) & (err >= 1e-12)
-            step = np.zeros_like(m)
-            if fine.any():
-                step[fine] = _min_norm_steps(J[fine], r[fine])
-            m = np.clip(m + step * m_scale, self._meta_low_si, self._meta_high_si)
-        best_y[lost] = np.nan
-        return best_y
 
     # ------------------------------------------------------------------ orientation
     def _new_orientation_dmp(self) -> OrientationDMP:

@@ -67,7 +67,7 @@ from .task import Task
 from .task_map import TaskMap
 
 __all__ = ["TaskLibrary", "LibraryAdapter", "LibraryPlan", "KIND", "INDEX_JSON", "MEMBER_COLUMN", "RULES",
-           "is_task_library"]
+           "FORWARD_REFINE", "is_task_library"]
 
 KIND = "TaskLibrary"
 INDEX_JSON = "library.json"
@@ -75,6 +75,11 @@ MEMBERS_FOLDER = "members"
 MEMBER_COLUMN = "member"
 """Column of a data table that names the member a row was simulated/measured with."""
 RULES: tuple[str, ...] = ("margin", "error")
+FORWARD_REFINE = 1
+"""Gauss-Newton steps :meth:`LibraryAdapter.plan` takes by default when every member's task has
+a forward model (:attr:`LibraryAdapter.default_refine`): a map is least accurate at the edge of
+its data, and a plan whose outcome misses a task's tolerance is refused (the throw's library:
+unrefined, ~30 % of its supported targets; with one step ~8 %, docs/throw_library.md)."""
 _FORMAT_VERSION = 1
 #: a member name is also a folder name: letters, digits, '_' and '-', at most 64 characters
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
@@ -604,6 +609,10 @@ class LibraryAdapter:
     ----------
     adapters : dict of str to TaskAdapter
         One per member.
+    default_refine : int
+        The Gauss-Newton steps of ``refine=None`` (the default of :meth:`plan`,
+        :meth:`supports` and :meth:`nearest`): :data:`FORWARD_REFINE` when every member's
+        task has a forward model (which the steps and the outcome tolerance's check need), else 0.
     """
 
     def __init__(self, library: TaskLibrary, dt: float | None = None,
@@ -619,6 +628,7 @@ class LibraryAdapter:
         self.library = library
         self.rule = rule
         self.adapters = {name: TaskAdapter(m, dt=dt) for name, m in library.maps_.items()}
+        self.default_refine = FORWARD_REFINE if all(a.task.has_forward for a in self.adapters.values()) else 0
         self._supports = {name: _MemberSupport(a) for name, a in self.adapters.items()}
         self._names = tuple(self._supports)
         self._stack = _SupportStack([s.support for s in self._supports.values()])
@@ -666,20 +676,27 @@ class LibraryAdapter:
             found.sort(key=lambda c: (not c[4], -round(c[2] / _TIE), c[1]))
         return {name: {"margin": m, "error": e, "surrounded": s} for name, _, m, e, s in found}
 
-    def nearest(self, x: np.ndarray, refine: int = 0) -> tuple[str, dict[str, float]]:
+    def _refine(self, refine: int | None) -> int:
+        """``refine`` checked (:func:`~dmpmanifold.core.adapter.check_refine`); None is
+        :attr:`default_refine`."""
+        return self.default_refine if refine is None else check_refine(refine)
+
+    def nearest(self, x: np.ndarray, refine: int | None = None) -> tuple[str, dict[str, float]]:
         """The member and its training target nearest to ``x`` ((k,), table units) over all members.
 
         Each member proposes its nearest training target (as its own adapter would: for a task
-        with an outcome tolerance, the nearest whose plan with ``refine`` steps meets it); the
-        proposals are compared in the library's common scale, ties going to the library's order,
-        and one that plans beats any that does not.
+        with an outcome tolerance, the nearest whose plan with ``refine`` steps meets it;
+        None: :attr:`default_refine`, as :meth:`plan`); the proposals are compared in the
+        library's common scale, ties going to the library's order, and one that plans beats
+        any that does not.
         """
+        refine = self._refine(refine)
         best, best_key, best_name = None, (True, np.inf), ""
         xc = np.clip(x, self._near_low, self._near_high)  # (k,): finite distances for any finite x
         for name, sup in self._supports.items():
             adapter = self.adapters[name]
             if adapter._tolerance:
-                p, meets = adapter._nearest_meeting(x, int(refine))  # (k,), bool
+                p, meets = adapter._nearest_meeting(x, refine)  # (k,), bool
             else:
                 p, meets = sup.support.nearest(x[None, :])[0], True
             d = float(np.sum(((p - xc) / self._common_scale) ** 2))
@@ -688,34 +705,40 @@ class LibraryAdapter:
                 best, best_key, best_name = p, key, name
         return best_name, self.space.as_dict(best)
 
-    def supports(self, X: np.ndarray, refine: int = 0) -> np.ndarray:
+    def supports(self, X: np.ndarray, refine: int | None = None) -> np.ndarray:
         """(n,) bool: whether some member both holds each target ((n, k), table units) in its
-        support and plans it with ``refine`` steps within its task's outcome tolerance.
+        support and plans it with ``refine`` steps within its task's outcome tolerance (None:
+        :attr:`default_refine`, as :meth:`plan`).
 
         What :meth:`plan` accepts, short of the feasibility check (which a task whose box was
         verified ahead of time skips inside it, :attr:`Task.box_verified`): vectorised per
         member (:meth:`TaskAdapter.outcomes_within_tolerance`, equal to the plans to round-off),
         for maps of many targets such as the app's floor shading.
         """
+        refine = self._refine(refine)
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))  # (n, k)
         out = np.zeros(len(X), dtype=bool)
         for name, sup in self._supports.items():
             held = sup.support.in_range(X) & sup.support.in_hull(X) & ~out  # (n,): not yet supported
             if held.any():
-                out[held] = self.adapters[name].outcomes_within_tolerance(X[held], check_refine(refine))
+                out[held] = self.adapters[name].outcomes_within_tolerance(X[held], refine)
         return out
 
     # ------------------------------------------------------------------ planning
-    def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int = 0, allow_miss: bool = False,
-             **named: Any) -> LibraryPlan:
+    def plan(self, target: Mapping[str, Any] | None = None, /, *, refine: int | None = None,
+             allow_miss: bool = False, **named: Any) -> LibraryPlan:
         """Plan a target with the member chosen by the rule (class docstring).
 
         Parameters
         ----------
         target : mapping, optional
             ``{task parameter: value}`` in table units.
-        refine : int, default=0
-            Gauss-Newton steps through the member's forward model (:meth:`TaskAdapter.plan`).
+        refine : int or None, default=None
+            Gauss-Newton steps through the member's forward model (:meth:`TaskAdapter.plan`),
+            0 .. 50. None: :attr:`default_refine`, one step when every member's task has a
+            forward model (a plan that misses the task's outcome tolerance is refused, and the
+            step closes most of a map's misses at the edge of its data), else 0 -- what
+            ``dmpmanifold adapt`` and the app plan a library with.
         allow_miss : bool, default=False
             Passed to each member's :meth:`TaskAdapter.plan`: the first candidate's plan is
             returned flagged (``plan.flags``) even if its predicted outcome misses the task's
@@ -741,7 +764,7 @@ class LibraryAdapter:
             Every candidate's motion is refused by the task's feasibility check.
         """
         x = self._target(target, named)
-        refine = check_refine(refine)  # before any member plans, or a refusal names a nearest with it
+        refine = self._refine(refine)  # before any member plans, or a refusal names a nearest with it
         ranked = self._ranked(x)
         if not ranked:
             member, nearest = self.nearest(x, refine)

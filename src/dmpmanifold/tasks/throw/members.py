@@ -100,10 +100,12 @@ region is not convex, so the paper's near corners (0.5 m, +-72 deg) lie in a gap
 line (docs/throw_library.md)."""
 
 LIBRARY_REFINE: int = 1
-"""Gauss-Newton steps the library's plans take by default (``adapt``, the benchmark, the
-study): unrefined, the kernel maps land the paper's corners 1.7-2.3 % off (the edge of each
-member's data); one step through the member's forward model brings every required target
-within today's interior tolerance (1.13 % / 0.08 deg at worst, docs/throw_library.md)."""
+"""Gauss-Newton steps the library's plans take in the study and the benchmark (``adapt`` and
+the app take :attr:`LibraryAdapter.default_refine <dmpmanifold.core.library.LibraryAdapter.default_refine>`,
+the same one step for members with a forward model): unrefined, the kernel maps land the
+paper's corners 1.7-2.3 % off (the edge of each member's data); one step through the member's
+forward model brings every required target within today's interior tolerance (1.13 % /
+0.08 deg at worst, docs/throw_library.md)."""
 
 AIMS_DEG: tuple[float, ...] = (-57.0, -28.5, 0.0, 28.5, 57.0)
 """Azimuths the far throw is turned to [deg]: it lands over its whole radial band within
