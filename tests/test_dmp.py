@@ -746,8 +746,9 @@ def test_forcing_fit_warns_when_the_rounding_of_the_times_enters_the_weights():
 
     ang = np.linspace(0.0, 1.0, t32.size)
     q = np.column_stack([np.cos(ang / 2), np.sin(ang / 2), np.zeros_like(ang), np.zeros_like(ang)])
-    with pytest.warns(TimePrecisionWarning, match=r"^times \(float32, 1000 s to 1005 s\)"):
+    with pytest.warns(TimePrecisionWarning, match=r"^times \(float32, 1000 s to 1005 s\)") as record:
         OrientationDMP().fit(t32, q)
+    assert len(record) == 1 and record[0].filename == __file__
     # silent where the times are precise enough, or snapped to their grid, or not differentiated
     rng = np.random.default_rng(0)
     jitter = t0 + rng.uniform(-1e-5, 1e-5, t0.shape)  # 1.7e9 s: rounding 3.8e-4 of a step

@@ -272,6 +272,66 @@ def test_batch_settle_s_as_an_int_gives_the_same_throw(central) -> None:
     np.testing.assert_array_equal(one.rest_position, simulate_engine_throws([0.6], [0.0], [0.9]).rest_position)
 
 
+_OPTION_ERRORS = [
+    ("seed", 1.5, "seed must be a non-negative integer, got 1.5"),
+    ("seed", True, "seed must be a non-negative integer, got True"),
+    ("seed", "1", "seed must be a non-negative integer, got '1'"),
+    ("seed", -1, "seed must be a non-negative integer, got -1"),
+    ("timestep_s", True, "timestep_s must be a real number (> 0), got True"),
+    ("timestep_s", "0.001", "timestep_s must be a real number (> 0), got '0.001'"),
+    ("timestep_s", float("nan"), "timestep_s must be a finite number, got nan"),
+    ("image_size_px", (640.7, 480), "image_size_px[0] must be an integer >= 1, got 640.7"),
+    ("image_size_px", ("640", "480"), "image_size_px[0] must be an integer >= 1, got '640'"),
+    ("image_size_px", (800, 0), "image_size_px[1] must be an integer >= 1, got 0"),
+    ("image_size_px", (800, 600, 3), "image_size_px must be (width, height) in pixels, got (800, 600, 3)"),
+    ("release_jitter_s", True, "release_jitter_s must be a real number (>= 0), got True"),
+    ("release_jitter_s", "0.01", "release_jitter_s must be a real number (>= 0), got '0.01'"),
+    ("render", "no", "render must be True or False, got 'no'"),
+    ("enforce_box", 0, "enforce_box must be True or False, got 0"),
+]
+_OPTION_IDS = [f"{k}={v!r}" for k, v, _ in _OPTION_ERRORS]
+
+
+@pytest.mark.parametrize("key, value, message", _OPTION_ERRORS, ids=_OPTION_IDS)
+def test_batch_options_are_checked_by_name_before_any_throw(monkeypatch, key, value, message) -> None:
+    # they were cast (int(seed): 1.5, True and "1" ran as stream 1; float(): True as a 1 s step,
+    # "0.001" as 0.001; int(): 640.7 as 640 px) or failed only at the first throw (seed -1, in
+    # NumPy's words "expected non-negative integer")
+    from dmpmanifold.tasks.throw.engine import sim
+
+    def no_throw(*args, **kw):
+        raise AssertionError(f"a throw ran before {key} was checked")
+
+    monkeypatch.setattr(sim, "_run_chunk", no_throw)
+    with pytest.raises(ValidationError) as exc:
+        sim.simulate_engine_throws([0.6, 0.5], [0.0, 0.2], [0.9, 0.6], **{key: value})
+    assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("key, value, message", _OPTION_ERRORS + [("record", "no", "record must be True or False, got 'no'")],
+                         ids=_OPTION_IDS + ["record='no'"])
+def test_single_throw_options_are_checked_by_name_before_the_engine_is_built(monkeypatch, key, value, message) -> None:
+    # as in the batch: a seed of 1.5 failed after the engine and the plan, as "seed must be integer"
+    from dmpmanifold.tasks.throw.engine import sim
+
+    def no_engine(*args, **kw):
+        raise AssertionError(f"the engine was built before {key} was checked")
+
+    monkeypatch.setattr(sim, "_engine", no_engine)
+    with pytest.raises(ValidationError) as exc:
+        sim.simulate_engine_throw(*CENTRAL, **{key: value})
+    assert str(exc.value) == message
+
+
+def test_numpy_scalars_as_options_give_the_same_throw() -> None:
+    # the checks return the plain numbers the casts did: same engine (cached), same stream
+    single = simulate_engine_throw(*CENTRAL, release_jitter_s=np.float64(0.005), seed=np.int64(3),
+                                   timestep_s=np.float64(0.001), image_size_px=np.array([800, 600]))
+    batch = simulate_engine_throws([0.6], [0.0], [0.9], release_jitter_s=0.005, seed=3)
+    assert single.release_time_s == batch.release_time[0]
+    np.testing.assert_array_equal(single.rest_position_m, batch.rest_position[0])
+
+
 # ----------------------------------------------------------------------------- robots
 
 

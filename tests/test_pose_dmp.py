@@ -366,3 +366,25 @@ def test_pose_fit_takes_absolute_timestamps(demo, pose):
         o = dm.OrientationDMP(30, 150.0, 24.9, 5.0).fit(times, q)
         np.testing.assert_allclose(o.weights_, w_ref, rtol=0, atol=1e-12 * scale)
         assert o.demo_duration_ == pytest.approx(5.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("how", ["fit", "fit_transformed"])
+def test_pose_fit_warns_once_at_the_callers_line_of_times_too_coarse(demo, how):
+    # float32 times at 1000 s (rounding 0.12 of a step) enter both parts' weights: one warning,
+    # at this line; it came twice, from the orientation and the position fit's lines in pose.py
+    import warnings
+
+    from dmpmanifold.errors import TimePrecisionWarning
+
+    t, y, q = demo
+    t32 = (1000.0 + np.arange(t.size) * 1e-3).astype(np.float32)
+    args = (t32, y, q) if how == "fit" else (t32, y, q, y[0], y[-1])
+    with pytest.warns(TimePrecisionWarning, match=r"^times \(float32, 1000 s to 1005 s\) are stored only") as record:
+        pose = getattr(PoseDMP(method="forcing"), how)(*args)
+    assert [(w.category, w.filename) for w in record] == [(TimePrecisionWarning, __file__)]
+    # the position fit, now silent, still differentiates the times as given: its weights are
+    # those of a DMP's own (warning) fit
+    y_fit = y if how == "fit" else transform_pose(y, q, y[0], y[-1])[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TimePrecisionWarning)
+        np.testing.assert_array_equal(pose.position_dmp.weights_, dm.DMP(3, method="forcing").fit(t32, y_fit).weights_)

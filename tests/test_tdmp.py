@@ -397,7 +397,8 @@ def test_forcing_tdmp_warns_once_of_times_too_coarse_for_its_fit(demo, tdmp_forc
     t, y = demo
     with pytest.warns(TimePrecisionWarning, match=r"^times \(float32, 1000 s to 1005 s\) are stored only") as record:
         model = TDMP((1000.0 + t).astype(np.float32), y, method="forcing")
-    assert len(record) == 1
+    # at the line that built the TDMP (it named the fit's line inside tdmp.py)
+    assert len(record) == 1 and record[0].filename == __file__
     scale = np.abs(tdmp_forcing.typical_weights).max()
     assert np.abs(model.typical_weights - tdmp_forcing.typical_weights).max() > 5e-4 * scale
 

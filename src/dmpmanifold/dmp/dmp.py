@@ -686,6 +686,17 @@ class DMP(PrimitiveGains):
             ``method="forcing"`` differentiates times whose rounding exceeds 1e-3 of their
             smallest step (:func:`demo_times_from_zero`); not when both derivatives are given.
         """
+        return self._fit(times, positions, velocities, accelerations, method=method, stacklevel=3)
+
+    def _fit(self, times: Any, positions: Any, velocities: Any = None, accelerations: Any = None, *,
+             method: FitMethod | None = None, stacklevel: int | None) -> "DMP":
+        """:meth:`fit`, whose TimePrecisionWarning goes ``stacklevel`` frames up (as for
+        :func:`warnings.warn` called here; None: no warning).
+
+        The public entry points (``fit``, ``TDMP(...)``) pass 3, their caller: the warning
+        then names the user's line, not one inside the package, and a caller that has warned
+        of the same times already passes None.
+        """
         method = self._method if method is None else _check_method(method)
         # the value checks in one pass each when the inputs are float64 arrays already
         y = as_float_array_fast(positions, "positions", ndim=2, last_dim=self._n_dims, max_abs=MAX_COORDINATE)
@@ -736,7 +747,7 @@ class DMP(PrimitiveGains):
             # from: their rounding would enter the finite differences below
             # given both derivatives, only the phase sees the times: their rounding is harmless
             t = demo_times_from_zero(times, t, step_min, step_max,
-                                     stacklevel=2 if vel is None or acc is None else None)
+                                     stacklevel=stacklevel if vel is None or acc is None else None)
             if vel is None:
                 vel = np.gradient(y, t, axis=0, edge_order=2)
             if acc is None:  # same 2nd-order differences as demo_derivatives

@@ -407,6 +407,11 @@ class OrientationDMP(PrimitiveGains):
             The times are stored more coarsely than 1e-3 of their smallest step and not
             uniform to their precision (float32 at 1000 s): their rounding enters the weights.
         """
+        return self._fit(times, quaternions, stacklevel=3)
+
+    def _fit(self, times: Any, quaternions: Any, *, stacklevel: int) -> "OrientationDMP":
+        """:meth:`fit`, whose TimePrecisionWarning goes ``stacklevel`` frames up (as for
+        :func:`warnings.warn` called here): 3 from ``fit`` names the user's line."""
         q = check_quaternions(quaternions, "quaternions", ndim=2)
         n = q.shape[0]
         if n > MAX_ROLLOUT_SAMPLES:
@@ -420,7 +425,7 @@ class OrientationDMP(PrimitiveGains):
         # t - t[0], or the uniform grid that absolute timestamps (or float32 times) round from:
         # their rounding would enter the finite differences of omega and d omega/dt
         steps = t[1:] - t[:-1]
-        t = demo_times_from_zero(times, t, float(steps.min()), float(steps.max()), stacklevel=2)
+        t = demo_times_from_zero(times, t, float(steps.min()), float(steps.max()), stacklevel=stacklevel)
         duration = float(t[-1])
         q = sign_continuous(q)  # (n, 4)
         q0, g = q[0].copy(), q[-1].copy()

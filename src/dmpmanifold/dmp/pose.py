@@ -207,7 +207,19 @@ class PoseDMP:
         ------
         ValidationError
             Wrong shapes, a sample-count mismatch, bad times, non-unit or NaN quaternions.
+
+        Warns
+        -----
+        TimePrecisionWarning
+            Once, as :meth:`OrientationDMP.fit <dmpmanifold.dmp.orientation.OrientationDMP.fit>`:
+            the times are stored more coarsely than 1e-3 of their smallest step and not
+            uniform to their precision (float32 at 1000 s).
         """
+        return self._fit(t, positions, quaternions, stacklevel=3)
+
+    def _fit(self, t: Any, positions: Any, quaternions: Any, *, stacklevel: int) -> "PoseDMP":
+        """:meth:`fit`, whose TimePrecisionWarning goes ``stacklevel`` frames up (as for
+        :func:`warnings.warn` called here): 3 from ``fit`` or ``fit_transformed``."""
         y = as_float_array(positions, "positions", ndim=2, last_dim=3, max_abs=MAX_COORDINATE)
         q = check_quaternions(quaternions, "quaternions", ndim=2)
         if q.shape[0] != y.shape[0]:
@@ -215,8 +227,10 @@ class PoseDMP:
         # orientation first: it validates t as well, and a failure leaves neither part changed
         orientation = OrientationDMP(self.n_basis, self.K, self.D, self.orientation_dmp._tau, self.eps,
                                      self.orientation_dmp.ridge, overlap=self.orientation_dmp.overlap)
-        orientation.fit(t, q)
-        self.position_dmp.fit(t, y)
+        # one warning: the orientation fit always differentiates the times, and the position fit
+        # would tell of the same times in the same words
+        orientation._fit(t, q, stacklevel=stacklevel + 1)
+        self.position_dmp._fit(t, y, stacklevel=None)
         self.orientation_dmp = orientation
         return self
 
@@ -229,7 +243,7 @@ class PoseDMP:
         :meth:`rollout` without arguments runs the adapted motion.
         """
         y, q, _ = transform_pose(positions, quaternions, start_position, goal_position)
-        return self.fit(t, y, q)
+        return self._fit(t, y, q, stacklevel=3)
 
     def rollout(
         self,

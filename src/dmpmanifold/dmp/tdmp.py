@@ -337,8 +337,9 @@ class TDMP:
             y.shape[1], n_basis, K, D, tau, eps, ridge, overlap=overlap, method=method, oversample=oversample
         )
         try:
-            # the times as given: their dtype sets the uniformity tolerance of the fit
-            self.dmp.fit(times, y)
+            # the times as given: their dtype sets the uniformity tolerance of the fit; a
+            # TimePrecisionWarning names the line that called TDMP(...)
+            self.dmp._fit(times, y, stacklevel=3)
         except ValidationError as exc:
             raise ValidationError(str(exc).replace("positions", "typical_positions", 1)) from None
         if self.dmp.method == "forcing":

@@ -73,7 +73,8 @@ import numpy as np
 
 from ...._interrupt import raise_if_interrupted
 from ...._distributed import cluster_threads, task_chunks
-from ...._validation import as_float_array, positive_float
+from ...._validation import as_float_array, check_bool, nonnegative_float, positive_float, positive_int
+from ....data.designs import check_seed
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_arm, check_trajectory, forward_kinematics, joint_limit_margin
 from ..constants import BALL_RADIUS_M
@@ -118,6 +119,16 @@ _ENGINE_PEAK_WINDOW_S = 0.3  # the simulated peak is searched this far either si
 
 class EngineError(DmpManifoldError, RuntimeError):
     """The engine simulation failed (diverged, or the ball never landed)."""
+
+
+def _check_image_size(image_size_px: Any) -> tuple[int, int]:
+    """``image_size_px`` as (width, height), two integers >= 1, or a ValidationError naming it.
+
+    ``int()`` took 640.7 as 640 and "640" as 640, and three sizes failed in an unpacking.
+    """
+    if isinstance(image_size_px, (str, bytes)) or not hasattr(image_size_px, "__len__") or len(image_size_px) != 2:
+        raise ValidationError(f"image_size_px must be (width, height) in pixels, got {image_size_px!r}")
+    return positive_int(image_size_px[0], "image_size_px[0]"), positive_int(image_size_px[1], "image_size_px[1]")
 
 
 def _import_mujoco() -> Any:
@@ -326,10 +337,7 @@ class EngineThrow:
     ) -> None:
         mujoco = self._mj = _import_mujoco()
         self.arm = arm or DEFAULT_HP6
-        w, h = (int(v) for v in image_size_px)
-        if w < 1 or h < 1:
-            raise ValidationError(f"image_size_px must be positive, got {image_size_px!r}")
-        self.image_size_px = (w, h)
+        w, h = self.image_size_px = _check_image_size(image_size_px)
         self.xml = hp6_mjcf(
             self.arm, gains=gains, timestep_s=timestep_s, contact=contact,
             offscreen_size_px=(max(w, 1280), max(h, 960)),
@@ -856,7 +864,7 @@ def simulate_engine_throw(
     release_jitter_s : float
         Standard deviation of a random error of the release instant [s] (0: none).
     seed : int, optional
-        Seed of that random error.
+        Seed of that random error, a non-negative integer (None: 0).
     enforce_box : bool
         Refuse meta parameters outside the task's box.
 
@@ -866,23 +874,48 @@ def simulate_engine_throw(
 
     Raises
     ------
+    ValidationError
+        A malformed argument, named, before the engine is built: ``timestep_s`` or
+        ``settle_s`` not a finite number > 0, ``release_jitter_s`` not one >= 0,
+        ``image_size_px`` not two integers >= 1, a negative or non-integer ``seed``,
+        ``render``, ``record`` or ``enforce_box`` not a bool, bad meta parameters.
     UnreachableError
         The IK cannot follow the planned motion.
     EngineError
         The simulation diverged or the ball did not land.
     """
     release = _check_release(release)
+    opts = _check_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
+                          release_jitter_s=release_jitter_s, seed=0 if seed is None else seed, render=render)
+    record = bool(check_bool(record, "record"))
+    enforce_box = bool(check_bool(enforce_box, "enforce_box"))
     task = task or default_task()
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     if R_.size != 1:
         raise ValidationError("simulate_engine_throw takes one throw; use simulate_engine_throws for a batch")
-    jitter = float(release_jitter_s)
-    if not (np.isfinite(jitter) and jitter >= 0):
-        raise ValidationError(f"release_jitter_s must be a finite number >= 0, got {release_jitter_s!r}")
-    engine = _engine(check_arm(arm), gains, float(timestep_s), contact, tuple(int(v) for v in image_size_px))
+    engine = _engine(check_arm(arm), gains, opts["timestep_s"], contact, opts["image_size_px"])
     plan = _plan(task, R_, b_, h_, engine.arm)[0]
-    return _execute(plan, engine, release=release, release_jitter_s=jitter, rng=np.random.default_rng([0 if seed is None else seed, 0]),
-                    settle_s=settle_s, render=render, record=record)
+    return _execute(plan, engine, release=release, release_jitter_s=opts["release_jitter_s"],
+                    rng=np.random.default_rng([opts["seed"], 0]), settle_s=opts["settle_s"], render=opts["render"],
+                    record=record)
+
+
+def _check_options(*, timestep_s: Any, settle_s: Any, image_size_px: Any, release_jitter_s: Any, seed: Any,
+                   render: Any) -> dict[str, Any]:
+    """The engine options of a throw or a batch, each checked by name before any throw.
+
+    Unchecked, they were cast (``int(seed)`` took 1.5 and True as stream 1, ``float()`` took
+    "0.001" and True as steps) or failed only once workers, engine and plan were up (a
+    negative seed in NumPy's words, "expected non-negative integer").
+    """
+    return dict(
+        timestep_s=positive_float(timestep_s, "timestep_s"),
+        settle_s=positive_float(settle_s, "settle_s"),
+        image_size_px=_check_image_size(image_size_px),
+        release_jitter_s=nonnegative_float(release_jitter_s, "release_jitter_s"),
+        seed=check_seed(seed),
+        render=bool(check_bool(render, "render")),
+    )
 
 
 # ----------------------------------------------------------------------------- batches
@@ -1033,7 +1066,7 @@ def simulate_engine_throws(
         As in :func:`simulate_engine_throw` (the random release error of throw ``i`` is drawn
         from ``default_rng([seed, i])``, so results do not depend on ``n_jobs``).
     seed : int
-        Seed of the release-time errors.
+        Seed of the release-time errors, a non-negative integer.
     on_unreachable : {"raise", "nan"}
         An unreachable throw raises :class:`~dmpmanifold.errors.UnreachableError`, or is
         returned as NaN with ``ok = False`` and the reason.
@@ -1045,28 +1078,25 @@ def simulate_engine_throws(
     Raises
     ------
     ValidationError
-        A malformed argument, named; ``settle_s`` not a finite number > 0 is refused before
-        any throw.
+        A malformed argument, named, before any throw: as in :func:`simulate_engine_throw`
+        (``timestep_s``, ``settle_s``, ``release_jitter_s``, ``image_size_px``, ``seed``,
+        ``render``, ``enforce_box``), ``n_jobs``, ``release``, ``on_unreachable``.
     """
     release = _check_release(release)
     if on_unreachable not in ("raise", "nan"):
         raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
         raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
-    # once, before any throw (as simulate_cell_throws): each throw's engine.run checks it only
-    # once workers, engine and plan are up, and float() would take True as 1 s and "1.0" as 1.0
-    settle_s = positive_float(settle_s, "settle_s")
+    # once, before any throw (as simulate_cell_throws): each throw's engine.run checks settle_s
+    # only once workers, engine and plan are up
+    options = _check_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
+                             release_jitter_s=release_jitter_s, seed=seed, render=render)
+    enforce_box = bool(check_bool(enforce_box, "enforce_box"))  # False waives the box check: no 0 or "" may
     task = task or default_task()
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     n = R_.size
-    jitter = float(release_jitter_s)
-    if not (np.isfinite(jitter) and jitter >= 0):
-        raise ValidationError(f"release_jitter_s must be a finite number >= 0, got {release_jitter_s!r}")
-    options = dict(
-        arm=check_arm(arm), gains=gains, timestep_s=float(timestep_s), contact=contact, image_size_px=tuple(int(v) for v in image_size_px),
-        release=release, release_jitter_s=jitter, seed=int(seed), settle_s=settle_s, render=bool(render),
-        on_unreachable=on_unreachable, plan_chunk=1,
-    )
+    options.update(arm=check_arm(arm), gains=gains, contact=contact, release=release, on_unreachable=on_unreachable,
+                   plan_chunk=1)
     index = np.arange(n)
     cluster = cluster_threads()  # inside use_scheduler(): the Dask cluster's worker threads
     if cluster and n > 1:
