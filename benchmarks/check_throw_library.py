@@ -222,10 +222,12 @@ def main() -> None:
     chosen = margin.plan(**target).member
     out["plan_us"] = {"target": target, "member": chosen,
                       "single_member_TaskAdapter": plan_cost(margin.adapters[chosen], target),
-                      "LibraryAdapter_margin": plan_cost(margin, target),
+                      # unrefined, like the member's own TaskAdapter.plan above (the library's
+                      # default takes one refine step, timed on the next line)
+                      "LibraryAdapter_margin": plan_cost(margin, {**target, "refine": 0}),
                       "LibraryAdapter_margin_refine1": plan_cost(margin, {**target, "refine": 1}),
                       "throw_Adapter": throw_adapter_cost(),
-                      "LibraryAdapter_error": plan_cost(error, target),
+                      "LibraryAdapter_error": plan_cost(error, {**target, "refine": 0}),
                       "choice_only_margin": float(1e6 * np.median([_time(lambda: margin.candidates(**target))
                                                                    for _ in range(200)])),
                       "n_members": len(lib)}
@@ -286,9 +288,9 @@ def _print(out: dict) -> None:
           f"{100 * c['fraction_planned']['refine0']:.2f} % unrefined")
     p = out["plan_us"]
     print(f"plan() cost at r {p['target']['r_m']} m, alpha {p['target']['alpha_deg']} deg (member {p['member']}), median: "
-          f"TaskAdapter {p['single_member_TaskAdapter']:.0f} us, LibraryAdapter(margin) {p['LibraryAdapter_margin']:.0f} us "
+          f"TaskAdapter {p['single_member_TaskAdapter']:.0f} us, LibraryAdapter(margin) unrefined {p['LibraryAdapter_margin']:.0f} us "
           f"({p['LibraryAdapter_margin_refine1']:.0f} us with refine 1, the library's default), "
-          f"LibraryAdapter(error) {p['LibraryAdapter_error']:.0f} us; the choice alone {p['choice_only_margin']:.0f} us "
+          f"LibraryAdapter(error) unrefined {p['LibraryAdapter_error']:.0f} us; the choice alone {p['choice_only_margin']:.0f} us "
           f"over {p['n_members']} members; today's throw Adapter.plan {p['throw_Adapter']:.0f} us "
           f"(ratio library/throw {p['LibraryAdapter_margin'] / p['throw_Adapter']:.1f}x)")
     for key, rec in out["closed_loop"].items():
