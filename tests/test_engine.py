@@ -323,6 +323,26 @@ def test_single_throw_options_are_checked_by_name_before_the_engine_is_built(mon
     assert str(exc.value) == message
 
 
+@pytest.mark.parametrize("task, name", [("default", "str"), (5, "int"), (0, "int")], ids=["str", "int", "falsy"])
+def test_a_non_task_is_refused_by_name_before_any_throw(monkeypatch, task, name) -> None:
+    # ``task or default_task()`` failed in check_meta ("'str' object has no attribute 'config'")
+    # and took 0 as the default task; the cell refused both by name
+    from dmpmanifold.tasks.throw.engine import sim
+
+    def no_throw(*args, **kw):
+        raise AssertionError("a throw ran before task was checked")
+
+    monkeypatch.setattr(sim, "_engine", no_throw)
+    monkeypatch.setattr(sim, "_run_chunk", no_throw)
+    message = f"task must be a ThrowingTask or None, got {name}"
+    with pytest.raises(ValidationError) as exc:
+        sim.simulate_engine_throw(*CENTRAL, task)
+    assert str(exc.value) == message
+    with pytest.raises(ValidationError) as exc:
+        sim.simulate_engine_throws([0.6, 0.5], [0.0, 0.2], [0.9, 0.6], task)
+    assert str(exc.value) == message
+
+
 def test_numpy_scalars_as_options_give_the_same_throw() -> None:
     # the checks return the plain numbers the casts did: same engine (cached), same stream
     single = simulate_engine_throw(*CENTRAL, release_jitter_s=np.float64(0.005), seed=np.int64(3),

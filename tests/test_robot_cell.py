@@ -212,6 +212,61 @@ def test_cell_throw_arguments_are_checked_before_any_throw(monkeypatch, kwargs, 
         sim.simulate_cell_throw(0.6, 0.0, 0.9, index=-1)
 
 
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(image_size_px=(640.7, 480)), "image_size_px[0] must be an integer >= 1, got 640.7"),
+    (dict(image_size_px=("640", 480)), "image_size_px[0] must be an integer >= 1, got '640'"),
+    (dict(image_size_px=(True, 480)), "image_size_px[0] must be an integer >= 1, got True"),
+    (dict(image_size_px=(640, 0)), "image_size_px[1] must be an integer >= 1, got 0"),
+    (dict(image_size_px=(640, 480, 3)), "image_size_px must be (width, height) in pixels, got (640, 480, 3)"),
+    (dict(task="default"), "task must be a ThrowingTask or None, got str"),
+], ids=["float", "str", "bool", "zero", "three", "task"])
+def test_cell_is_checked_as_the_engine_before_mujoco_is_loaded(monkeypatch, kwargs, message):
+    # int() took 640.7 and "640" as 640 and True as 1 px, (640, 480, 3) failed in an unpacking,
+    # and a non-task failed in mount_tilt_for ("'str' object has no attribute 'config'")
+    from dmpmanifold.tasks.throw.cell import sim
+
+    def no_mujoco(*args, **kw):
+        raise AssertionError("MuJoCo was loaded before the arguments were checked")
+
+    monkeypatch.setattr(sim, "_import_mujoco", no_mujoco)
+    with pytest.raises(ValidationError) as exc:
+        sim.CellThrow(**kwargs)
+    assert str(exc.value) == message
+    if "task" in kwargs:
+        for run in (lambda: sim.simulate_cell_throw(*TYPICAL, kwargs["task"]),
+                    lambda: sim.simulate_cell_throws([0.6], [0.0], [0.9], kwargs["task"])):
+            with pytest.raises(ValidationError) as exc:
+                run()
+            assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(settle_s=float("nan")), "settle_s must be a finite number, got nan"),
+    (dict(settle_s=-1.0), "settle_s must be > 0, got -1.0"),
+    (dict(max_flight_s=float("nan")), "max_flight_s must be a finite number, got nan"),
+    (dict(camera="no"), "camera must be True or False, got 'no'"),
+], ids=["settle-nan", "settle-negative", "flight-nan", "camera"])
+def test_a_cell_throw_checks_its_options_before_it_runs(monkeypatch, kwargs, message):
+    # as EngineThrow.run: settle_s=nan ran the throw and failed in int() ("cannot convert float
+    # NaN to integer"), -1 ran with no settling, camera="no" rendered and read the landing
+    from dmpmanifold.tasks.throw.cell import sim
+    from dmpmanifold.tasks.throw.cell.variation import draw_variation, throw_rng
+
+    params = sim._resolved(DEFAULT_PARAMETERS, DEFAULT_HP6)
+    cell = sim._cell(params, DEFAULT_HP6, sim.OVERHEAD_SIZE_PX)
+    rng = throw_rng(0, 0)
+    var = draw_variation(params, rng)
+
+    def no_throw(*args, **kw):
+        raise AssertionError("the throw ran before its options were checked")
+
+    monkeypatch.setattr(sim, "controller_reference", no_throw)
+    t = np.linspace(0.0, 1.0, 11)
+    with pytest.raises(ValidationError) as exc:
+        cell.throw(t, np.zeros((11, 6)), var, rng, **kwargs)
+    assert str(exc.value) == message
+
+
 def test_cli_dataset_cell_seed_draws_other_noise_and_is_recorded(tmp_path, monkeypatch, capsys):
     # the cell's noise was always seed 0: two data sets of one design were the same throws
     import pandas as pd

@@ -195,6 +195,13 @@ def test_executor_options_are_checked_when_made():
         MujocoThrowCell(release_jitter_s=-1.0)
     with pytest.raises(ValidationError, match="unknown engine option"):
         MujocoThrowCell(render=True)
+    # n_jobs and seed are stored as int() after their checks: no float or bool may reach the cast
+    for make in (MujocoThrowCell, lambda **kw: executor_for("cell", **kw)):
+        for value in (1.5, True):
+            with pytest.raises(ValidationError, match=f"n_jobs must be a non-zero integer, got {value}"):
+                make(n_jobs=value)
+            with pytest.raises(ValidationError, match=f"seed must be a non-negative integer, got {value}"):
+                make(seed=value)
     # a negative seed is refused when the executor is made, not at its first throw in NumPy's words
     for make in (lambda: MujocoThrowCell(seed=-1), lambda: executor_for("cell", seed=-1)):
         with pytest.raises(ValidationError, match="seed must be a non-negative integer, got -1"):

@@ -45,7 +45,7 @@ from .cell.sim import CellBatchResult, simulate_cell_throws
 from .engine.sim import RELEASE_MODES, EngineBatchResult, simulate_engine_throws
 from .flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, THROW_MODELS, check_flight, land, release_velocity
 from .results import ThrowResult
-from .throw import ThrowingTask, check_meta, default_task, endpoint_position
+from .throw import ThrowingTask, check_meta, check_task, default_task, endpoint_position
 
 __all__ = [
     "EXECUTOR_NAMES",
@@ -103,7 +103,7 @@ class ThrowExecutor(Executor):
         OutOfRangeError
             A meta parameter lies outside the task's box (with ``enforce_box``).
         """
-        task = _checked_throwing_task(task)
+        task = check_task(task)
         R, beta, h = check_meta(R, beta, h, task.config.box if enforce_box else None)
         return self.throw_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed)
 
@@ -394,12 +394,6 @@ def resolve_executor(flight: str, executor: ThrowExecutor | None, *, n_jobs: int
         raise ValidationError(f"n_jobs={n_jobs!r} with an executor: worker processes are the executor's option "
                               "(MujocoThrowCell(n_jobs=...))")
     return executor
-
-
-def _checked_throwing_task(task: Any) -> ThrowingTask:
-    if task is not None and not isinstance(task, ThrowingTask):
-        raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
-    return task or default_task()
 
 
 def _throw_layout(task: Any) -> tuple[ThrowingTask, tuple[int, int, int], tuple[int, int]]:

@@ -411,3 +411,14 @@ class ThrowingTask:
 def default_task() -> ThrowingTask:
     """The task with the default :class:`ThrowConfig` (built once per process)."""
     return ThrowingTask()
+
+
+def check_task(task: object) -> ThrowingTask:
+    """``task``, or :func:`default_task` for None; anything else a ValidationError naming ``task``.
+
+    ``task or default_task()`` failed deep inside on a non-task ("'str' object has no attribute
+    'config'") and took a falsy one (0, "") silently as the default task.
+    """
+    if task is not None and not isinstance(task, ThrowingTask):
+        raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
+    return task or default_task()

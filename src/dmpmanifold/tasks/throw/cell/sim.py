@@ -56,11 +56,11 @@ from ..engine.mjcf import (
     MJCF_JOINT_NAMES,
     TOOL_SITE,
 )
-from ..engine.sim import EngineError, EngineThrow, _import_mujoco
+from ..engine.sim import EngineError, EngineThrow, _import_mujoco, check_image_size
 from ..flight import CELL_FLIGHT
 from ..holder import HOLDER_ORIENTATION
 from ..results import ThrowResult
-from ..throw import ThrowingTask, check_meta, default_task
+from ..throw import ThrowingTask, check_meta, check_task, default_task
 from ..vision.camera import OVERHEAD_SIZE_PX, RenderingUnavailableError
 from .controller import controller_reference
 from .model import RING_PREFIX, cell_mjcf, seat_offset_m
@@ -162,20 +162,27 @@ class CellThrow(EngineThrow):
     task : ThrowingTask, optional
         Sets the mounting tilt when ``params.mount_tilt_deg`` is None (:func:`~.release.mount_tilt_for`).
     image_size_px : (int, int)
+        (width, height) of the rendered image, two integers >= 1.
+
+    Raises
+    ------
+    ValidationError
+        ``params`` not :class:`~.parameters.CellParameters`, ``task`` not a ThrowingTask or
+        None, ``image_size_px`` not two integers >= 1, before MuJoCo is loaded.
     """
 
     def __init__(self, params: CellParameters = DEFAULT_PARAMETERS, arm: HP6 | None = None, *,
                  task: ThrowingTask | None = None, image_size_px: tuple[int, int] = OVERHEAD_SIZE_PX) -> None:
         if not isinstance(params, CellParameters):
             raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
+        w, h = check_image_size(image_size_px)
+        task = check_task(task)
         mujoco = self._mj = _import_mujoco()
         self.params = params
         self.arm = check_arm(arm)
-        task = task or default_task()
         theta = math.radians(params.rim_angle_deg)
         self.mount_tilt_rad = (math.radians(params.mount_tilt_deg) if params.mount_tilt_deg is not None
                                else mount_tilt_for(task, theta, self.arm))
-        w, h = (int(v) for v in image_size_px)
         self.image_size_px = (w, h)
         self.xml = cell_mjcf(params, self.arm, self.mount_tilt_rad, offscreen_size_px=(max(w, 1280), max(h, 960)))
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -247,6 +254,11 @@ class CellThrow(EngineThrow):
     def throw(self, times: np.ndarray, q: np.ndarray, variation: ThrowVariation, rng: np.random.Generator | None, *,
               settle_s: float = 1.0, max_flight_s: float = 3.0, camera: bool = True) -> dict[str, Any]:
         """Execute a planned joint trajectory (times (n,), q (n, 6)); the engine part of :class:`CellResult`."""
+        # checked here as EngineThrow.run checks them: unchecked, settle_s=nan ran the throw and
+        # failed in the flight's int() ("cannot convert float NaN to integer"), camera="no" was truthy
+        settle_s = positive_float(settle_s, "settle_s")
+        max_flight_s = positive_float(max_flight_s, "max_flight_s")
+        camera = bool(check_bool(camera, "camera"))
         mujoco, m, d = self._mj, self.model, self.data
         wall0 = time.perf_counter()
         ref = controller_reference(times, q, self.params, self.arm, rng)
@@ -462,7 +474,7 @@ def simulate_cell_throw(R: float, beta: float, h: float, task: ThrowingTask | No
     ------
     ValidationError
         A malformed argument, named, before the throw (``settle_s``, ``camera``, ``seed``,
-        ``index``, ``params``, meta parameters).
+        ``index``, ``params``, ``task``, meta parameters).
     UnreachableError
         The IK cannot follow the planned motion.
     EngineError
@@ -471,7 +483,7 @@ def simulate_cell_throw(R: float, beta: float, h: float, task: ThrowingTask | No
     seed = check_seed(seed)
     index = positive_int(index, "index", minimum=0)
     camera, settle_s = _check_throw_options(params, camera, settle_s)
-    task = _checked_task(task)
+    task = check_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box)
     if R_.size != 1:
         raise ValidationError("simulate_cell_throw takes one throw; use simulate_cell_throws for a batch")
@@ -491,13 +503,6 @@ def _check_throw_options(params: Any, camera: Any, settle_s: Any) -> tuple[bool,
     if not isinstance(params, CellParameters):
         raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
     return bool(check_bool(camera, "camera")), positive_float(settle_s, "settle_s")
-
-
-def _checked_task(task: Any) -> ThrowingTask:
-    """``task``, or the default task for None; anything else refused by name (not an AttributeError)."""
-    if task is not None and not isinstance(task, ThrowingTask):
-        raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
-    return task or default_task()
 
 
 @dataclass(frozen=True, eq=False)
@@ -617,7 +622,7 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
     ValidationError
         A malformed argument, named, before any throw: ``settle_s`` not a finite number > 0,
         ``camera`` or ``enforce_box`` not a bool, a negative ``seed``, ``params`` not
-        :class:`~.parameters.CellParameters`, bad meta parameters.
+        :class:`~.parameters.CellParameters`, ``task`` not a ThrowingTask or None, bad meta parameters.
     UnreachableError
         With ``on_unreachable="raise"``: the IK cannot follow a planned motion.
     """
@@ -625,14 +630,14 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
         raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
         raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
-    check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
+    seed = check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
     camera, settle_s = _check_throw_options(params, camera, settle_s)
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))  # it waives the box check: "no" must not
-    task = _checked_task(task)
+    task = check_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     n = R_.size
     arm = check_arm(arm)
-    options = dict(params=_resolved(params, arm), arm=arm, seed=int(seed), camera=camera, settle_s=settle_s,
+    options = dict(params=_resolved(params, arm), arm=arm, seed=seed, camera=camera, settle_s=settle_s,
                    on_unreachable=on_unreachable)
     index = np.arange(n)
     if n_jobs == 1 or n <= 1:

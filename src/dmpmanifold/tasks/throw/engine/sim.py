@@ -82,7 +82,7 @@ from ..flight import ENGINE_FLIGHT
 from ..holder import HOLDER_ORIENTATION
 from ..vision.camera import OVERHEAD_SIZE_PX, RenderingUnavailableError, camera_from_mujoco
 from ..results import ThrowResult
-from ..throw import ThrowingTask, check_meta, default_task, peak_speed_state
+from ..throw import ThrowingTask, check_meta, check_task, peak_speed_state
 from .mjcf import (
     BALL_BODY,
     BALL_CONTACT,
@@ -121,7 +121,7 @@ class EngineError(DmpManifoldError, RuntimeError):
     """The engine simulation failed (diverged, or the ball never landed)."""
 
 
-def _check_image_size(image_size_px: Any) -> tuple[int, int]:
+def check_image_size(image_size_px: Any) -> tuple[int, int]:
     """``image_size_px`` as (width, height), two integers >= 1, or a ValidationError naming it.
 
     ``int()`` took 640.7 as 640 and "640" as 640, and three sizes failed in an unpacking.
@@ -337,7 +337,7 @@ class EngineThrow:
     ) -> None:
         mujoco = self._mj = _import_mujoco()
         self.arm = arm or DEFAULT_HP6
-        w, h = self.image_size_px = _check_image_size(image_size_px)
+        w, h = self.image_size_px = check_image_size(image_size_px)
         self.xml = hp6_mjcf(
             self.arm, gains=gains, timestep_s=timestep_s, contact=contact,
             offscreen_size_px=(max(w, 1280), max(h, 960)),
@@ -878,7 +878,8 @@ def simulate_engine_throw(
         A malformed argument, named, before the engine is built: ``timestep_s`` or
         ``settle_s`` not a finite number > 0, ``release_jitter_s`` not one >= 0,
         ``image_size_px`` not two integers >= 1, a negative or non-integer ``seed``,
-        ``render``, ``record`` or ``enforce_box`` not a bool, bad meta parameters.
+        ``render``, ``record`` or ``enforce_box`` not a bool, ``task`` not a ThrowingTask or
+        None, bad meta parameters.
     UnreachableError
         The IK cannot follow the planned motion.
     EngineError
@@ -889,7 +890,7 @@ def simulate_engine_throw(
                           release_jitter_s=release_jitter_s, seed=0 if seed is None else seed, render=render)
     record = bool(check_bool(record, "record"))
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))
-    task = task or default_task()
+    task = check_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     if R_.size != 1:
         raise ValidationError("simulate_engine_throw takes one throw; use simulate_engine_throws for a batch")
@@ -911,7 +912,7 @@ def _check_options(*, timestep_s: Any, settle_s: Any, image_size_px: Any, releas
     return dict(
         timestep_s=positive_float(timestep_s, "timestep_s"),
         settle_s=positive_float(settle_s, "settle_s"),
-        image_size_px=_check_image_size(image_size_px),
+        image_size_px=check_image_size(image_size_px),
         release_jitter_s=nonnegative_float(release_jitter_s, "release_jitter_s"),
         seed=check_seed(seed),
         render=bool(check_bool(render, "render")),
@@ -1080,7 +1081,7 @@ def simulate_engine_throws(
     ValidationError
         A malformed argument, named, before any throw: as in :func:`simulate_engine_throw`
         (``timestep_s``, ``settle_s``, ``release_jitter_s``, ``image_size_px``, ``seed``,
-        ``render``, ``enforce_box``), ``n_jobs``, ``release``, ``on_unreachable``.
+        ``render``, ``enforce_box``, ``task``), ``n_jobs``, ``release``, ``on_unreachable``.
     """
     release = _check_release(release)
     if on_unreachable not in ("raise", "nan"):
@@ -1092,7 +1093,7 @@ def simulate_engine_throws(
     options = _check_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
                              release_jitter_s=release_jitter_s, seed=seed, render=render)
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))  # False waives the box check: no 0 or "" may
-    task = task or default_task()
+    task = check_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     n = R_.size
     options.update(arm=check_arm(arm), gains=gains, contact=contact, release=release, on_unreachable=on_unreachable,
