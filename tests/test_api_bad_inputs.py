@@ -25,6 +25,8 @@ from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.robots.hp6 import joint_trajectory
 from dmpmanifold.tasks.throw.flight import land
 from dmpmanifold.tasks.throw.holder import HOLDER_ORIENTATION
+from dmpmanifold.tasks.throw import ranges as throw_ranges
+from dmpmanifold.tasks.throw.study import steps as study_steps
 from dmpmanifold.tasks.throw.throw import ThrowConfig, ThrowingTask
 
 
@@ -212,6 +214,17 @@ WRONG_TYPE = [
     ("plan refine True", lambda f: f["adapter"].plan(1.05, 0.05, 0.9, refine=True), "refine must be an integer"),
     ("ThrowingTask(dict)", lambda f: ThrowingTask({"dt_s": 0.001}), "config must be a ThrowConfig"),
     ("simulate task str", lambda f: dm.simulate_throws([0.6], [0.1], [0.9], task="default"), "task must be a ThrowingTask"),
+    # 'task or default_task()' took a falsy non-task as the default task and failed on a truthy one
+    # deep inside ("'str' object has no attribute 'config'")
+    ("Adapter task 0", lambda f: Adapter(f["adapter"].model, task=0), "task must be a ThrowingTask or None, got int"),
+    ("simulate_dataset task str", lambda f: dm.simulate_dataset("factorial", "ballistic", q=2, task="default"),
+     "task must be a ThrowingTask or None, got str"),
+    ("simulate_dataset task 0", lambda f: dm.simulate_dataset("factorial", "ballistic", q=2, task=0),
+     "task must be a ThrowingTask or None, got int"),
+    ("arm_box_check task str", lambda f: throw_ranges.arm_box_check(q=2, task="default"),
+     "task must be a ThrowingTask or None, got str"),
+    ("typical_throw_data task str", lambda f: study_steps.typical_throw_data(task="default"),
+     "task must be a ThrowingTask or None, got str"),
     ("dnn fit str", lambda f: DNNEstimator().fit(np.array([["1.0"], ["2.0"]]), np.ones(2)), "X must be real"),
     ("ThrowConfig box wider", lambda f: ThrowConfig(box={"R_m": (0.4, 0.7), "beta_deg": (-45, 45), "h_m": (0.4, 1.4)}),
      "box.R_m .* inside"),

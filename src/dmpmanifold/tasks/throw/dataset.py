@@ -18,7 +18,7 @@ from ...errors import ValidationError
 from .designs import ROBOT_TEST_SEED, make_design
 from .executors import ThrowExecutor, resolve_executor
 from .simulate import simulate_throws
-from .throw import ThrowingTask, default_task
+from .throw import ThrowingTask, check_task
 
 __all__ = ["simulate_dataset"]
 
@@ -84,7 +84,7 @@ def simulate_dataset(
                               f"the data set's own ({', '.join(_OWN_METADATA)}), got {extra!r}")
     if task is not None and not isinstance(task, ThrowingTask):
         raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
-    task = task or default_task()
+    task = check_task(task)
     R, beta, h = make_design(design, q=q, n=n, seed=seed, box=task.config.box)
     if design == "robot_test" and seed is None:
         seed = ROBOT_TEST_SEED  # recorded as drawn, not as null

@@ -51,11 +51,11 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
         exponential explodes past it), ``outside_support`` (target outside the training inputs).
     """
     from .simulate import simulate_throws
-    from .throw import default_task
+    from .throw import check_task
 
     _check(model, table, ["r_m", "alpha_deg", "R_m", "beta_deg"] + list(getattr(model, "inputs", ()))
            + list(getattr(model, "outputs", ())))
-    task = task or default_task()
+    task = check_task(task)
     r = table["r_m"].to_numpy(float)
     alpha = np.deg2rad(table["alpha_deg"].to_numpy(float))
     h_in = table["h_m"].to_numpy(float) if "h_m" in model.inputs else None

@@ -90,9 +90,9 @@ def arm_box_check(q: int = 6, task=None, arm=None, chunk: int = 24) -> dict[str,
         ``max_speed_ratio`` per joint name (over the grid), ``fastest``: the joint nearest its
         speed limit, its ratio and the meta parameters of that throw.
     """
-    from .throw import default_task
+    from .throw import check_task
 
-    task = task or default_task()
+    task = check_task(task)
     R, beta, h = factorial(int(q), task.config.box)
     ok, margin, speed, reasons = [], [], [], []
     for s in range(0, R.size, chunk):

@@ -45,7 +45,7 @@ from ...analysis import analyze
 from ...errors import ValidationError
 from .flight import FLIGHT_MODELS, check_flight
 from .simulate import simulate_throws
-from .throw import default_task
+from .throw import check_task
 from ...estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
 from .map import TaskMetaMap
 
@@ -88,7 +88,7 @@ def task_cv_errors(make: Callable[[], Any], table: pd.DataFrame, flight: str, in
                    outputs: Sequence[str], folds: Sequence[tuple[np.ndarray, np.ndarray]], task: Any = None) -> tuple[float, float]:
     """Out-of-fold re-thrown errors of one candidate: (r MSAE, alpha MAE in degrees), pooled
     over every held-out row of every fold (a row may be held out by several folds, or none)."""
-    task = task or default_task()
+    task = check_task(task)
     box = task.config.box
     r_se, a_ae = [], []
     r_all = table["r_m"].to_numpy(float)

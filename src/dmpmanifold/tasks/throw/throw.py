@@ -421,4 +421,4 @@ def check_task(task: object) -> ThrowingTask:
     """
     if task is not None and not isinstance(task, ThrowingTask):
         raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
-    return task or default_task()
+    return task if task is not None else default_task()

@@ -43,7 +43,7 @@ from ..constants import DEFAULT_LANDING_TOL, LANDING_HEIGHT_M, MAX_TASK_MAGNITUD
 from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, check_flight, eq6_defined, land,
                       land_one, release_velocity)
 from ..holder import HOLDER_ORIENTATION
-from ..throw import ThrowConfig, ThrowingTask, default_task, endpoint_position
+from ..throw import ThrowConfig, ThrowingTask, check_task, default_task, endpoint_position
 from ....core.support import TrainingSupport
 
 FORMAT_VERSION = 1
@@ -271,7 +271,7 @@ class Adapter:
         if flight is not None and not isinstance(flight, str):
             raise ValidationError(f"flight must be a flight model name such as 'ballistic', got {flight!r}")
         self.model = model
-        self.task = task or default_task()
+        self.task = check_task(task)
         info = model.training_info if isinstance(model.training_info, dict) else {}
         data_meta = info.get("data_metadata")
         info_flight = (data_meta.get("flight") if isinstance(data_meta, dict) else None) or info.get("flight")

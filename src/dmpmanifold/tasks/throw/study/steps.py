@@ -202,9 +202,9 @@ def typical_throw_data(task: Any = None) -> dict[str, Any]:
     """
     from ..constants import GRAVITY_MPS2
     from ..flight import ballistic_landing
-    from ..throw import default_task
+    from ..throw import check_task
 
-    task = task or default_task()
+    task = check_task(task)
     goal = np.asarray(task.config.typical_goal_m, float)
     meta = {"R_m": float(np.hypot(goal[0], goal[1])), "beta_rad": float(np.arctan2(goal[1], goal[0])), "h_m": float(goal[2])}
     roll = task.tdmp.typical_rollout(dt=task.config.dt_s)
