@@ -25,7 +25,6 @@ from dmpmanifold.tasks.throw.map import TaskMetaMap
 from dmpmanifold.robots.hp6 import joint_trajectory
 from dmpmanifold.tasks.throw.flight import land
 from dmpmanifold.tasks.throw.holder import HOLDER_ORIENTATION
-from dmpmanifold.tasks.throw import ranges as throw_ranges
 from dmpmanifold.tasks.throw.study import steps as study_steps
 from dmpmanifold.tasks.throw.throw import ThrowConfig, ThrowingTask
 
@@ -221,8 +220,6 @@ WRONG_TYPE = [
      "task must be a ThrowingTask or None, got str"),
     ("simulate_dataset task 0", lambda f: dm.simulate_dataset("factorial", "ballistic", q=2, task=0),
      "task must be a ThrowingTask or None, got int"),
-    ("arm_box_check task str", lambda f: throw_ranges.arm_box_check(q=2, task="default"),
-     "task must be a ThrowingTask or None, got str"),
     ("typical_throw_data task str", lambda f: study_steps.typical_throw_data(task="default"),
      "task must be a ThrowingTask or None, got str"),
     ("dnn fit str", lambda f: DNNEstimator().fit(np.array([["1.0"], ["2.0"]]), np.ones(2)), "X must be real"),

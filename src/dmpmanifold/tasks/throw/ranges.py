@@ -90,9 +90,10 @@ def arm_box_check(q: int = 6, task=None, arm=None, chunk: int = 24) -> dict[str,
         ``max_speed_ratio`` per joint name (over the grid), ``fastest``: the joint nearest its
         speed limit, its ratio and the meta parameters of that throw.
     """
-    from .throw import check_task
+    from .throw import default_task
 
-    task = check_task(task)
+    # duck-typed: a library member passes a view of its box and motions (members._ArmView)
+    task = default_task() if task is None else task
     R, beta, h = factorial(int(q), task.config.box)
     ok, margin, speed, reasons = [], [], [], []
     for s in range(0, R.size, chunk):
