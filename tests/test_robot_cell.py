@@ -287,3 +287,38 @@ def test_cli_dataset_cell_seed_draws_other_noise_and_is_recorded(tmp_path, monke
     design_cols = ["R_m", "beta_deg", "h_m"]
     pd.testing.assert_frame_equal(d0[design_cols], d3[design_cols])  # the same endpoints
     assert not np.array_equal(d0["r_m"].to_numpy(), d3["r_m"].to_numpy())  # thrown with other noise
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(tolerance_s=-1), "tolerance_s must be > 0, got -1"),
+    (dict(tolerance_s="0.1"), "tolerance_s must be a real number (> 0), got '0.1'"),
+    (dict(tolerance_s=float("nan")), "tolerance_s must be a finite number, got nan"),
+    (dict(tolerance_s=True), "tolerance_s must be a real number (> 0), got True"),
+    (dict(params="x"), "params must be CellParameters, got str"),
+    (dict(params=[1]), "params must be CellParameters, got list"),
+    (dict(arm="x"), "arm must be an HP6 instance, got str"),
+], ids=["tol-negative", "tol-str", "tol-nan", "tol-bool", "params-str", "params-list", "arm"])
+def test_calibration_arguments_are_checked_before_any_trial_throw(monkeypatch, kwargs, message):
+    # a bad tolerance_s ran the trial throws (and NaN or -1 ran all ~30), params="x" failed in an
+    # AttributeError and params=[1] in lru_cache's "unhashable type"
+    from dmpmanifold.tasks.throw.cell import sim
+
+    def no_throw(*args, **kw):
+        raise AssertionError("a trial throw ran before the arguments were checked")
+
+    monkeypatch.setattr(sim, "simulate_cell_throw", no_throw)
+    args = {"params": DEFAULT_PARAMETERS, **kwargs}
+    with pytest.raises(ValidationError) as exc:
+        sim.calibrated_mount_tilt_deg(args.pop("params"), **args)
+    assert str(exc.value) == message
+
+
+def test_calibration_is_cached_behind_its_checks(monkeypatch):
+    from dmpmanifold.tasks.throw.cell import sim
+
+    assert hasattr(sim._calibrated_mount_tilt_deg, "cache_info")  # ~10 trial throws: still once per parameter set
+    calls = []
+    monkeypatch.setattr(sim, "_calibrated_mount_tilt_deg", lambda *a: calls.append(a) or 140.0)
+    params = DEFAULT_PARAMETERS.with_(mount_tilt_deg=None)
+    assert sim.calibrated_mount_tilt_deg(params, tolerance_s=np.float64(0.001)) == 140.0
+    assert calls == [(params, sim.DEFAULT_HP6, 0.001)] and type(calls[0][2]) is float  # checked values reach the cache

@@ -358,3 +358,41 @@ def test_importing_simulate_loads_neither_mujoco_nor_torch():
             "print(sorted(m for m in ('mujoco', 'torch') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(release_jitter_s=-1.0), "release_jitter_s must be >= 0, got -1.0"),
+    (dict(release_jitter_s="0.01"), "release_jitter_s must be a real number (>= 0), got '0.01'"),
+    (dict(release_jitter_s=float("nan")), "release_jitter_s must be a finite number, got nan"),
+    (dict(timestep_s=-1), "timestep_s must be > 0, got -1"),
+    (dict(timestep_s="0.001"), "timestep_s must be a real number (> 0), got '0.001'"),
+    (dict(settle_s=float("nan")), "settle_s must be a finite number, got nan"),
+    (dict(settle_s=True), "settle_s must be a real number (> 0), got True"),
+    (dict(arm="x"), "arm must be an HP6 instance, got str"),
+], ids=["jitter-negative", "jitter-str", "jitter-nan", "timestep-negative", "timestep-str", "settle-nan",
+        "settle-bool", "arm"])
+def test_mujoco_cell_checks_engine_options_when_made_in_the_engines_words(monkeypatch, kwargs, message):
+    # release_jitter_s had its own wording ("a finite number >= 0 [s]"); timestep_s, settle_s and
+    # arm were taken as given and refused only when throws ran
+    from dmpmanifold.tasks.throw.engine import sim
+
+    def no_throw(*args, **kw):
+        raise AssertionError("a throw ran")
+
+    monkeypatch.setattr(sim, "_run_chunk", no_throw)
+    with pytest.raises(ValidationError) as exc:
+        MujocoThrowCell(**kwargs)
+    assert str(exc.value) == message
+    if set(kwargs) & {"release_jitter_s", "timestep_s", "settle_s"}:  # the engine says the same
+        with pytest.raises(ValidationError) as exc:
+            sim.simulate_engine_throws([0.6], [0.0], [0.9], **kwargs)
+        assert str(exc.value) == message
+
+
+def test_mujoco_cell_keeps_valid_engine_options_as_given():
+    cell = MujocoThrowCell(release_jitter_s=np.float64(0.002), seed=np.int64(3), timestep_s=0.002, settle_s=0.5)
+    assert (type(cell.release_jitter_s), cell.release_jitter_s, type(cell.seed), cell.seed) == (float, 0.002, int, 3)
+    assert cell.engine_options == {"timestep_s": 0.002, "settle_s": 0.5}
+    assert repr(MujocoThrowCell(release_jitter_s=0.001, timestep_s=0.002)) == (
+        "MujocoThrowCell(n_jobs=1, release='peak_speed', release_jitter_s=0.001, seed=0, on_unreachable='raise', "
+        "timestep_s=0.002)")

@@ -39,10 +39,11 @@ from ...core.executor import Executor
 from ...core.task import Task
 from ...data.designs import check_seed
 from ...errors import ValidationError
+from ...robots.hp6 import check_arm
 from .columns import META_COLUMNS, TASK_COLUMNS
 from .cell.parameters import DEFAULT_PARAMETERS, CellParameters
-from .cell.sim import CellBatchResult, simulate_cell_throws
-from .engine.sim import RELEASE_MODES, EngineBatchResult, simulate_engine_throws
+from .cell.sim import CellBatchResult, check_cell_params, simulate_cell_throws
+from .engine.sim import RELEASE_MODES, EngineBatchResult, check_engine_options, simulate_engine_throws
 from .flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, THROW_MODELS, check_flight, land, release_velocity
 from .results import ThrowResult
 from .throw import ThrowingTask, check_meta, check_task, default_task, endpoint_position
@@ -228,11 +229,12 @@ class MujocoThrowCell(ThrowExecutor):
             raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
         if release not in RELEASE_MODES:
             raise ValidationError(f"release must be one of {', '.join(RELEASE_MODES)}; got {release!r}")
-        jitter = float(release_jitter_s) if isinstance(release_jitter_s, (int, float, np.integer, np.floating)) \
-            and not isinstance(release_jitter_s, bool) else np.nan
-        if not (np.isfinite(jitter) and jitter >= 0):
-            raise ValidationError(f"release_jitter_s must be a finite number >= 0 [s], got {release_jitter_s!r}")
-        check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
+        # the engine's own checks, now rather than at the first throw (a negative seed or timestep_s
+        # failed only once workers were up, a seed in NumPy's words), in the engine's words
+        given = {k: engine_options[k] for k in ("timestep_s", "settle_s") if k in engine_options}
+        checked = check_engine_options(**given, release_jitter_s=release_jitter_s, seed=seed)
+        if "arm" in engine_options:
+            check_arm(engine_options["arm"])
         if on_unreachable not in ("raise", "nan"):
             raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
         unknown = sorted(set(engine_options) - set(self._ENGINE_OPTIONS))
@@ -241,8 +243,8 @@ class MujocoThrowCell(ThrowExecutor):
                                   f"release_jitter_s, seed, on_unreachable, {', '.join(self._ENGINE_OPTIONS)}")
         self.n_jobs = int(n_jobs)
         self.release = release
-        self.release_jitter_s = jitter
-        self.seed = int(seed)
+        self.release_jitter_s = checked["release_jitter_s"]
+        self.seed = checked["seed"]
         self.on_unreachable = on_unreachable
         self.engine_options = dict(engine_options)
 
@@ -307,8 +309,7 @@ class RobotCellExecutor(ThrowExecutor):
         if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
             raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
         check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
-        if not isinstance(params, CellParameters):
-            raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
+        check_cell_params(params)
         if on_unreachable not in ("raise", "nan"):
             raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
         self.n_jobs, self.seed, self.params = int(n_jobs), int(seed), params

@@ -152,6 +152,13 @@ class CellResult:
         return float(np.linalg.norm(self.release_velocity_mps) / np.linalg.norm(self.planned_release_velocity_mps))
 
 
+def check_cell_params(params: Any) -> CellParameters:
+    """``params`` if it is :class:`~.parameters.CellParameters`, else a ValidationError naming it."""
+    if not isinstance(params, CellParameters):
+        raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
+    return params
+
+
 class CellThrow(EngineThrow):
     """A compiled robot cell (module docstring); build once, throw many.
 
@@ -173,8 +180,7 @@ class CellThrow(EngineThrow):
 
     def __init__(self, params: CellParameters = DEFAULT_PARAMETERS, arm: HP6 | None = None, *,
                  task: ThrowingTask | None = None, image_size_px: tuple[int, int] = OVERHEAD_SIZE_PX) -> None:
-        if not isinstance(params, CellParameters):
-            raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
+        check_cell_params(params)
         w, h = check_image_size(image_size_px)
         task = check_task(task)
         mujoco = self._mj = _import_mujoco()
@@ -374,7 +380,6 @@ def _plan(task: ThrowingTask, R: np.ndarray, beta: np.ndarray, h: np.ndarray, ar
     return out
 
 
-@lru_cache(maxsize=32)
 def calibrated_mount_tilt_deg(params: CellParameters, arm: HP6 | None = None, *, tolerance_s: float = 0.002) -> float:
     """The mounting tilt [deg] at which the cell's typical throw releases at the planned peak-speed instant.
 
@@ -385,8 +390,22 @@ def calibrated_mount_tilt_deg(params: CellParameters, arm: HP6 | None = None, *,
     starts from the quasi-static tilt (:func:`~.release.mount_tilt_for`), where the ball only
     starts to tip at the peak and leaves later. A larger tilt releases earlier. Nothing of
     Table I enters. Cached per parameter set (~4-10 trial throws).
+
+    Raises
+    ------
+    ValidationError
+        ``params`` not CellParameters, ``arm`` not an HP6 or None, ``tolerance_s`` not a
+        finite number > 0, before any trial throw.
     """
-    arm = check_arm(arm)
+    # checked here, not in the cached function: that runs only on a cache miss (an unhashable
+    # params failed in lru_cache's words, a bad tolerance_s was used after the trial throws)
+    check_cell_params(params)
+    return _calibrated_mount_tilt_deg(params, check_arm(arm), positive_float(tolerance_s, "tolerance_s"))
+
+
+@lru_cache(maxsize=32)
+def _calibrated_mount_tilt_deg(params: CellParameters, arm: HP6, tolerance_s: float) -> float:
+    """:func:`calibrated_mount_tilt_deg` of checked arguments, cached."""
     task = default_task()
     quiet = params.without_variation()
     box = task.config.box
@@ -500,8 +519,7 @@ def _check_throw_options(params: Any, camera: Any, settle_s: Any) -> tuple[bool,
     plan: unchecked, NaN ran ~1 s and failed in ``int()`` ("cannot convert float NaN to
     integer"), and -1 was taken as no settling at all. ``camera="no"`` would be truthy.
     """
-    if not isinstance(params, CellParameters):
-        raise ValidationError(f"params must be CellParameters, got {type(params).__name__}")
+    check_cell_params(params)
     return bool(check_bool(camera, "camera")), positive_float(settle_s, "settle_s")
 
 

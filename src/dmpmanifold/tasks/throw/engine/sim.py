@@ -886,8 +886,8 @@ def simulate_engine_throw(
         The simulation diverged or the ball did not land.
     """
     release = _check_release(release)
-    opts = _check_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
-                          release_jitter_s=release_jitter_s, seed=0 if seed is None else seed, render=render)
+    opts = check_engine_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
+                                release_jitter_s=release_jitter_s, seed=0 if seed is None else seed, render=render)
     record = bool(check_bool(record, "record"))
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))
     task = check_task(task)
@@ -901,22 +901,30 @@ def simulate_engine_throw(
                     record=record)
 
 
-def _check_options(*, timestep_s: Any, settle_s: Any, image_size_px: Any, release_jitter_s: Any, seed: Any,
-                   render: Any) -> dict[str, Any]:
-    """The engine options of a throw or a batch, each checked by name before any throw.
+_OPTION_CHECKS: dict[str, Any] = {
+    "timestep_s": lambda v: positive_float(v, "timestep_s"),
+    "settle_s": lambda v: positive_float(v, "settle_s"),
+    "image_size_px": check_image_size,
+    "release_jitter_s": lambda v: nonnegative_float(v, "release_jitter_s"),
+    "seed": check_seed,
+    "render": lambda v: bool(check_bool(v, "render")),
+}
+
+
+def check_engine_options(**options: Any) -> dict[str, Any]:
+    """The engine options given (``timestep_s``, ``settle_s``, ``image_size_px``,
+    ``release_jitter_s``, ``seed``, ``render``), each checked by name, in the order given.
 
     Unchecked, they were cast (``int(seed)`` took 1.5 and True as stream 1, ``float()`` took
     "0.001" and True as steps) or failed only once workers, engine and plan were up (a
-    negative seed in NumPy's words, "expected non-negative integer").
+    negative seed in NumPy's words, "expected non-negative integer"). Only the options given
+    are checked, so an executor that leaves some to the engine's defaults
+    (:class:`~..executors.MujocoThrowCell`) checks the rest with these words when it is made.
     """
-    return dict(
-        timestep_s=positive_float(timestep_s, "timestep_s"),
-        settle_s=positive_float(settle_s, "settle_s"),
-        image_size_px=check_image_size(image_size_px),
-        release_jitter_s=nonnegative_float(release_jitter_s, "release_jitter_s"),
-        seed=check_seed(seed),
-        render=bool(check_bool(render, "render")),
-    )
+    unknown = sorted(set(options) - set(_OPTION_CHECKS))
+    if unknown:  # a caller's slip, not a user's: the user-facing functions name their keywords
+        raise TypeError(f"check_engine_options got unknown option(s) {unknown}")
+    return {name: _OPTION_CHECKS[name](value) for name, value in options.items()}
 
 
 # ----------------------------------------------------------------------------- batches
@@ -1090,8 +1098,8 @@ def simulate_engine_throws(
         raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
     # once, before any throw (as simulate_cell_throws): each throw's engine.run checks settle_s
     # only once workers, engine and plan are up
-    options = _check_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
-                             release_jitter_s=release_jitter_s, seed=seed, render=render)
+    options = check_engine_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
+                                   release_jitter_s=release_jitter_s, seed=seed, render=render)
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))  # False waives the box check: no 0 or "" may
     task = check_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
