@@ -518,6 +518,31 @@ def test_release_functions_refuse_casts():
     assert rel.cup_axis_tool(0.25).tolist() == rel.cup_axis_tool(np.float64(0.25)).tolist()
 
 
+def test_task_outcomes_refuses_nonfinite_meta_by_row_and_task():
+    """The public Task.outcomes names a NaN/inf row and the task (it used to hand NaN to the
+    user's forward(), which answered [[nan]])."""
+    toy = _toy_task()
+    refused(lambda: toy.outcomes(np.array([[0.3, 0.4], [np.nan, 0.4]])),
+            r"^task 'toy-bad-inputs': meta_si row 1 holds NaN or infinity \(goal_x_m=nan, goal_y_m=0.4\); "
+            r"meta parameters must be finite$")
+    refused(lambda: toy.outcomes([[0.3, 0.4], [0.1, float("inf")]]),
+            r"^task 'toy-bad-inputs': meta_si row 1 holds NaN or infinity \(goal_x_m=0.1, goal_y_m=inf\)")
+
+
+def test_checked_outcomes_is_the_public_path_without_the_recheck():
+    """The library's own callers (a refine step, the forward executor) skip the re-check: the
+    same numbers as the public call for checked input, and a task's own outcomes is called."""
+    from dmpmanifold.core.task import checked_outcomes
+    from dmpmanifold.tasks.throw.task import ThrowTask
+
+    toy = _toy_task()
+    meta = np.array([[0.3, 0.4], [1.0, 0.0]])
+    np.testing.assert_array_equal(checked_outcomes(toy, meta), toy.outcomes(meta))
+    throw = ThrowTask()
+    m = np.array([[0.6, 0.1, 1.0]])
+    np.testing.assert_array_equal(checked_outcomes(throw, m), throw.outcomes(m))
+
+
 def test_valid_inputs_unchanged_by_the_checks():
     """Lists, ints and float64 arrays give the numbers they gave before the checks."""
     t, p, a, q = _typical_args()
@@ -525,7 +550,6 @@ def test_valid_inputs_unchanged_by_the_checks():
     assert np.array_equal(typ.times, t) and np.array_equal(typ.positions, p) and np.array_equal(typ.orientation, q)
     toy = _toy_task()
     np.testing.assert_array_equal(toy.outcomes([[0.3, 0.4]]), [[0.5]])
-    assert toy.outcomes(np.array([[np.nan, 0.4]])).shape == (1, 1)  # NaN rows still go to forward()
     ex = dm.executor_for("ballistic")
     assert np.array_equal(ex.execute(ThrowingTask(), [[0.6, 0.1, 1]]), ex.execute(ThrowingTask(), np.array([[0.6, 0.1, 1.0]])))
     assert np.array_equal(factorial_design([0, 0], [1, 2], 3), factorial_design(np.zeros(2), np.array([1.0, 2.0]), 3))

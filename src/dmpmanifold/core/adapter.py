@@ -55,7 +55,7 @@ from ..dmp.quaternion import rotate_track
 from ..dmp.rollout import Rollout
 from ..errors import OutOfManifoldError, UnreachableError, ValidationError
 from .spaces import ParameterSpace, unit_of
-from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance
+from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance, checked_outcomes
 from .task_map import TaskMap
 
 __all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine"]
@@ -464,7 +464,8 @@ class TaskAdapter:
         forward model at once (one call instead of ``2 m + 1``); every row must have an outcome,
         unless ``allow_missing`` (then a row without one stays NaN).
         """
-        out = np.asarray(self.task.outcomes(meta_si), dtype=np.float64)
+        # the rows come from the map of a checked target (and clipped steps): not re-checked
+        out = np.asarray(checked_outcomes(self.task, meta_si), dtype=np.float64)
         k = len(self.task.task_space)
         if out.shape != (len(meta_si), k):
             raise ValidationError(f"task {self.task.name!r}: outcomes returned shape {out.shape}, expected "

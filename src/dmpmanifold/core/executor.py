@@ -22,7 +22,7 @@ import pandas as pd
 
 from .._validation import as_float_array
 from ..errors import ValidationError
-from .task import Task
+from .task import Task, checked_outcomes
 
 __all__ = ["Executor", "ForwardExecutor", "execute_table", "meta_matrix"]
 
@@ -53,7 +53,8 @@ class ForwardExecutor(Executor):
         if not task.has_forward:
             raise ValidationError(f"task {task.name!r} has no forward model: give its data an executor "
                                   "(a simulated cell or a robot) or measured tuples")
-        out = np.asarray(task.outcomes(meta_matrix(task, meta_si)), dtype=np.float64)  # (n, k) SI
+        # meta_matrix refuses NaN by name (naming the task): no second check in outcomes
+        out = np.asarray(checked_outcomes(task, meta_matrix(task, meta_si)), dtype=np.float64)  # (n, k) SI
         return out
 
 

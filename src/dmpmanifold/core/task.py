@@ -296,6 +296,18 @@ class OutcomeTolerance:
         return ", ".join(parts)
 
 
+def checked_outcomes(task: Any, meta_si: np.ndarray) -> np.ndarray:
+    """``task.outcomes(meta_si)`` for the library's own callers, whose ``meta_si`` ((n, m)
+    float64 SI) they built from checked values (a refine step's points, an executor's checked
+    matrix): the row-by-row :meth:`Task.outcomes` skips its re-check of the input there (a
+    refine step calls it on 2 m + 1 rows, several times per plan). A task that overrides
+    ``outcomes`` (the throw's and the strike's batched ones, a duck-typed task) is called as
+    it is: its checks are its own."""
+    if getattr(type(task), "outcomes", None) is Task.outcomes:
+        return task._forward_rows(meta_si)
+    return task.outcomes(meta_si)
+
+
 class Task(ABC):
     """A task the method can learn and adapt (subclass it, or write a task file).
 
@@ -339,11 +351,29 @@ class Task(ABC):
     def outcomes(self, meta_si: np.ndarray) -> np.ndarray:
         """The outcomes ((n, k), SI) of a batch of meta parameters ((n, m), SI); NaN rows where
         :meth:`forward` has none. Row by row here; a task with a batched forward model (the
-        throw, the strike) overrides it, and data sets and studies call this one."""
-        # strings, bools (also one among numbers) and a wrong shape are refused by name; a NaN
-        # row goes to forward() as before (a finiteness check would double this call's cost)
+        throw, the strike) overrides it, and data sets and studies call this one.
+
+        Raises
+        ------
+        ValidationError
+            ``meta_si`` is not real numbers (strings, bools), not of shape (n, m), or a row
+            holds NaN or infinity (named: a user's forward model would get it and answer
+            garbage or fail in its own words).
+        """
         meta_si = as_float_array(meta_si, "meta_si", ndim=2, last_dim=len(self.meta_space),
                                  allow_nonfinite=True)  # (n, m) SI
+        # NaN/inf refused here, not by as_float_array, so the error names the row and the task;
+        # ~3 us a call, which the library's own refine steps skip (checked_outcomes)
+        if not np.isfinite(meta_si).all():
+            i = int(np.flatnonzero(~np.isfinite(meta_si).all(axis=1))[0])
+            values = ", ".join(f"{n}={v!r}" for n, v in zip(self.meta_space.names, meta_si[i].tolist()))
+            raise ValidationError(f"task {self.name!r}: meta_si row {i} holds NaN or infinity ({values}); "
+                                  "meta parameters must be finite")
+        return self._forward_rows(meta_si)
+
+    def _forward_rows(self, meta_si: np.ndarray) -> np.ndarray:
+        """:meth:`outcomes` of a checked (n, m) float64 SI array, without the checks (one loop
+        for the public method and the library's own callers, :func:`checked_outcomes`)."""
         out = np.full((meta_si.shape[0], len(self.task_space)), np.nan)  # (n, k) SI
         for i, row in enumerate(meta_si):
             reached = self.forward(row)
