@@ -86,11 +86,14 @@ class TrainingSupport:
         self.scale = np.where(span > 0, span, 1.0)
         self.slack = range_slack
         z = (self.inputs - self.low) / self.scale
-        # facets as half-spaces a.z + b <= 0: the inside test is one small product per query
-        try:
-            self._facets = ConvexHull(z).equations if len(z) > z.shape[1] else None  # (n_facets, n_in + 1)
-        except QhullError:  # degenerate (e.g. a flat factorial in one input)
-            self._facets = None
+        # facets as half-spaces a.z + b <= 0: the inside test is one small product per query.
+        # With one input the hull is the range (Qhull takes no 1-D data: "Need at least 2-D data")
+        self._facets = None
+        if z.shape[1] >= 2 and len(z) > z.shape[1]:
+            try:
+                self._facets = ConvexHull(z).equations  # (n_facets, n_in + 1)
+            except QhullError:  # degenerate (e.g. a flat factorial in one input)
+                pass
         # the same half-spaces on raw inputs, [a / scale | b - (a / scale) . low], so that one
         # query costs one product (equal to the standardised test to round-off)
         if self._facets is not None:
