@@ -213,8 +213,9 @@ WRONG_TYPE = [
     ("plan refine True", lambda f: f["adapter"].plan(1.05, 0.05, 0.9, refine=True), "refine must be an integer"),
     ("ThrowingTask(dict)", lambda f: ThrowingTask({"dt_s": 0.001}), "config must be a ThrowConfig"),
     ("simulate task str", lambda f: dm.simulate_throws([0.6], [0.1], [0.9], task="default"), "task must be a ThrowingTask"),
-    # 'task or default_task()' took a falsy non-task as the default task and failed on a truthy one
-    # deep inside ("'str' object has no attribute 'config'")
+    # one throw.check_task: Adapter and simulate_dataset refused these already with their own copy
+    # of it (guards of the shared one); typical_throw_data's 'task or default_task()' failed deep
+    # inside ("'str' object has no attribute 'config'")
     ("Adapter task 0", lambda f: Adapter(f["adapter"].model, task=0), "task must be a ThrowingTask or None, got int"),
     ("simulate_dataset task str", lambda f: dm.simulate_dataset("factorial", "ballistic", q=2, task="default"),
      "task must be a ThrowingTask or None, got str"),

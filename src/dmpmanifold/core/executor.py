@@ -22,7 +22,7 @@ import pandas as pd
 
 from .._validation import as_float_array
 from ..errors import ValidationError
-from .task import Task, checked_outcomes
+from .task import Task, checked_outcomes, refuse_nonfinite_rows
 
 __all__ = ["Executor", "ForwardExecutor", "execute_table", "meta_matrix"]
 
@@ -65,15 +65,14 @@ def meta_matrix(task: Task, meta_si: Any, name: str = "meta_si") -> np.ndarray:
     Strings, booleans (also one among numbers, ``[0.6, 0.1, True]``) and complex numbers are
     refused as ``name`` (the caller's argument), not cast.
     """
-    # NaN is left to the message below, which names the task
+    # NaN is left to refuse_nonfinite_rows, whose message names the task and the row
     arr = as_float_array(meta_si, name, allow_nonfinite=True)
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != len(task.meta_space):
         raise ValidationError(f"meta parameters of {task.name!r} must have shape (n, {len(task.meta_space)}) "
                               f"({', '.join(task.meta_space.names)}), got {np.shape(meta_si)}")
-    if not np.all(np.isfinite(arr)):
-        raise ValidationError(f"meta parameters of {task.name!r} hold NaN or infinity")
+    refuse_nonfinite_rows(task, arr, name)
     return arr
 
 

@@ -676,7 +676,7 @@ class LibraryAdapter:
             found.sort(key=lambda c: (not c[4], -round(c[2] / _TIE), c[1]))
         return {name: {"margin": m, "error": e, "surrounded": s} for name, _, m, e, s in found}
 
-    def _refine(self, refine: int | None) -> int:
+    def _refine_steps(self, refine: int | None) -> int:
         """``refine`` checked (:func:`~dmpmanifold.core.adapter.check_refine`); None is
         :attr:`default_refine`."""
         return self.default_refine if refine is None else check_refine(refine)
@@ -690,7 +690,7 @@ class LibraryAdapter:
         library's common scale, ties going to the library's order, and one that plans beats
         any that does not.
         """
-        refine = self._refine(refine)
+        refine = self._refine_steps(refine)
         best, best_key, best_name = None, (True, np.inf), ""
         xc = np.clip(x, self._near_low, self._near_high)  # (k,): finite distances for any finite x
         for name, sup in self._supports.items():
@@ -715,7 +715,7 @@ class LibraryAdapter:
         member (:meth:`TaskAdapter.outcomes_within_tolerance`, equal to the plans to round-off),
         for maps of many targets such as the app's floor shading.
         """
-        refine = self._refine(refine)
+        refine = self._refine_steps(refine)
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))  # (n, k)
         out = np.zeros(len(X), dtype=bool)
         for name, sup in self._supports.items():
@@ -764,7 +764,7 @@ class LibraryAdapter:
             Every candidate's motion is refused by the task's feasibility check.
         """
         x = self._target(target, named)
-        refine = self._refine(refine)  # before any member plans, or a refusal names a nearest with it
+        refine = self._refine_steps(refine)  # before any member plans, or a refusal names a nearest with it
         ranked = self._ranked(x)
         if not ranked:
             member, nearest = self.nearest(x, refine)

@@ -296,6 +296,16 @@ class OutcomeTolerance:
         return ", ".join(parts)
 
 
+def refuse_nonfinite_rows(task: Any, meta_si: np.ndarray, name: str = "meta_si") -> None:
+    """Refuse a NaN or infinite row of ``meta_si`` ((n, m) float) naming the task, the argument
+    ``name``, the row and its values (not left to as_float_array, whose message names neither)."""
+    if not np.isfinite(meta_si).all():
+        i = int(np.flatnonzero(~np.isfinite(meta_si).all(axis=1))[0])
+        values = ", ".join(f"{n}={v!r}" for n, v in zip(task.meta_space.names, meta_si[i].tolist()))
+        raise ValidationError(f"task {task.name!r}: {name} row {i} holds NaN or infinity ({values}); "
+                              "meta parameters must be finite")
+
+
 def checked_outcomes(task: Any, meta_si: np.ndarray) -> np.ndarray:
     """``task.outcomes(meta_si)`` for the library's own callers, whose ``meta_si`` ((n, m)
     float64 SI) they built from checked values (a refine step's points, an executor's checked
@@ -362,13 +372,8 @@ class Task(ABC):
         """
         meta_si = as_float_array(meta_si, "meta_si", ndim=2, last_dim=len(self.meta_space),
                                  allow_nonfinite=True)  # (n, m) SI
-        # NaN/inf refused here, not by as_float_array, so the error names the row and the task;
         # ~3 us a call, which the library's own refine steps skip (checked_outcomes)
-        if not np.isfinite(meta_si).all():
-            i = int(np.flatnonzero(~np.isfinite(meta_si).all(axis=1))[0])
-            values = ", ".join(f"{n}={v!r}" for n, v in zip(self.meta_space.names, meta_si[i].tolist()))
-            raise ValidationError(f"task {self.name!r}: meta_si row {i} holds NaN or infinity ({values}); "
-                                  "meta parameters must be finite")
+        refuse_nonfinite_rows(self, meta_si)
         return self._forward_rows(meta_si)
 
     def _forward_rows(self, meta_si: np.ndarray) -> np.ndarray:

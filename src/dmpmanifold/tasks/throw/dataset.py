@@ -82,8 +82,6 @@ def simulate_dataset(
     if not isinstance(extra, dict) or set(extra) & set(_OWN_METADATA):
         raise ValidationError(f"{type(executor).__name__}.dataset_metadata() must return a dict whose keys are not "
                               f"the data set's own ({', '.join(_OWN_METADATA)}), got {extra!r}")
-    if task is not None and not isinstance(task, ThrowingTask):
-        raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
     task = check_task(task)
     R, beta, h = make_design(design, q=q, n=n, seed=seed, box=task.config.box)
     if design == "robot_test" and seed is None:

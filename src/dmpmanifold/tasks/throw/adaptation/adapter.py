@@ -266,12 +266,11 @@ class Adapter:
                 f"model must be a TaskMetaMap (TaskMetaMap(...).fit(table) or TaskMetaMap.load(path)), "
                 f"got {type(model).__name__}"
             )
-        if task is not None and not isinstance(task, ThrowingTask):
-            raise ValidationError(f"task must be a ThrowingTask or None, got {type(task).__name__}")
+        task = check_task(task)
         if flight is not None and not isinstance(flight, str):
             raise ValidationError(f"flight must be a flight model name such as 'ballistic', got {flight!r}")
         self.model = model
-        self.task = check_task(task)
+        self.task = task
         info = model.training_info if isinstance(model.training_info, dict) else {}
         data_meta = info.get("data_metadata")
         info_flight = (data_meta.get("flight") if isinstance(data_meta, dict) else None) or info.get("flight")
