@@ -58,9 +58,10 @@ class ForwardExecutor(Executor):
         return out
 
 
-def meta_matrix(task: Task, meta_si: Any, name: str = "meta_si") -> np.ndarray:
+def meta_matrix(task: Task, meta_si: Any, name: str = "meta_si", *, si: bool = True) -> np.ndarray:
     """``meta_si`` as a finite float array (n, m) for ``task`` (one row may come as (m,)); an
-    executor's first check of its input, refusing a wrong shape or NaN by name.
+    executor's first check of its input, refusing a wrong shape or NaN by name. ``si`` False:
+    the values are a table's, in its units (the NaN message then uses the table's names).
 
     Strings, booleans (also one among numbers, ``[0.6, 0.1, True]``) and complex numbers are
     refused as ``name`` (the caller's argument), not cast.
@@ -72,7 +73,7 @@ def meta_matrix(task: Task, meta_si: Any, name: str = "meta_si") -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != len(task.meta_space):
         raise ValidationError(f"meta parameters of {task.name!r} must have shape (n, {len(task.meta_space)}) "
                               f"({', '.join(task.meta_space.names)}), got {np.shape(meta_si)}")
-    refuse_nonfinite_rows(task, arr, name)
+    refuse_nonfinite_rows(task, arr, name, si=si)
     return arr
 
 
@@ -102,7 +103,7 @@ def execute_table(task: Task, meta: Any, executor: Executor | None = None, *, se
             # a column of bools or of numeric strings, which to_numpy(dtype=float) would cast: named
             for c in ms.names:
                 as_float_array(meta[c].to_numpy(), f"meta column {c!r}", allow_nonfinite=True)
-    meta_si = ms.to_si(meta_matrix(task, values, "meta"))  # (n, m) SI
+    meta_si = ms.to_si(meta_matrix(task, values, "meta", si=False))  # (n, m) SI
     reached = np.asarray(executor.execute(task, meta_si, seed=seed), dtype=np.float64)  # (n, k) SI
     if reached.shape != (meta_si.shape[0], len(ts)):
         raise ValidationError(f"executor {executor.name!r} returned shape {reached.shape}, "

@@ -40,6 +40,12 @@ class Unit:
     kind: str
     to_si_factor: float
     metric: str  # "relative" (Eq. 8 + MAE) or "mae" (Eq. 7)
+    si_suffix: str = ""  # the suffix of the same value in SI; "" for a unit that is SI already
+
+    def si_name(self, name: str) -> str:
+        """``name`` (ending in this suffix) with the suffix of its SI value: ``beta_deg`` ->
+        ``beta_rad``; a name already in SI is returned as it is."""
+        return name[: -len(self.suffix)] + self.si_suffix if self.si_suffix else name
 
 
 UNITS: dict[str, Unit] = {
@@ -47,7 +53,7 @@ UNITS: dict[str, Unit] = {
     "_s": Unit("_s", "time", 1.0, "relative"),
     "_mps": Unit("_mps", "speed", 1.0, "relative"),
     "_rad": Unit("_rad", "angle", 1.0, "mae"),
-    "_deg": Unit("_deg", "angle", math.pi / 180.0, "mae"),
+    "_deg": Unit("_deg", "angle", math.pi / 180.0, "mae", si_suffix="_rad"),
     "_nd": Unit("_nd", "unitless", 1.0, "mae"),
 }
 """Known unit suffixes (see the module table)."""
@@ -167,6 +173,11 @@ class ParameterSpace:
     @property
     def names(self) -> tuple[str, ...]:
         return self._names
+
+    @property
+    def si_names(self) -> tuple[str, ...]:
+        """The names of the values in SI (what ``to_si`` returns): ``beta_deg`` is ``beta_rad``."""
+        return tuple(p.unit.si_name(p.name) for p in self.parameters)
 
     @property
     def low(self) -> np.ndarray:

@@ -296,12 +296,16 @@ class OutcomeTolerance:
         return ", ".join(parts)
 
 
-def refuse_nonfinite_rows(task: Any, meta_si: np.ndarray, name: str = "meta_si") -> None:
+def refuse_nonfinite_rows(task: Any, meta_si: np.ndarray, name: str = "meta_si", *, si: bool = True) -> None:
     """Refuse a NaN or infinite row of ``meta_si`` ((n, m) float) naming the task, the argument
-    ``name``, the row and its values (not left to as_float_array, whose message names neither)."""
+    ``name``, the row and its values (not left to as_float_array, whose message names neither).
+
+    The values are labelled with the meta space's SI names (``beta_rad``), or with its table
+    names (``beta_deg``) when ``si`` is False (a table's values, not yet converted)."""
     if not np.isfinite(meta_si).all():
         i = int(np.flatnonzero(~np.isfinite(meta_si).all(axis=1))[0])
-        values = ", ".join(f"{n}={v!r}" for n, v in zip(task.meta_space.names, meta_si[i].tolist()))
+        names = task.meta_space.si_names if si else task.meta_space.names
+        values = ", ".join(f"{n}={v!r}" for n, v in zip(names, meta_si[i].tolist()))
         raise ValidationError(f"task {task.name!r}: {name} row {i} holds NaN or infinity ({values}); "
                               "meta parameters must be finite")
 
