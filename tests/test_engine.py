@@ -32,7 +32,13 @@ from dmpmanifold.tasks.throw.engine import (  # noqa: E402
     simulate_engine_throw,
     simulate_engine_throws,
 )
-from dmpmanifold.tasks.throw.engine.mjcf import BALL_CONTACT, BASE_MASS_KG, MJCF_JOINT_NAMES, SERVO_FREQUENCY_HZ  # noqa: E402
+from dmpmanifold.tasks.throw.engine.mjcf import (  # noqa: E402
+    BALL_CONTACT,
+    BASE_MASS_KG,
+    MJCF_JOINT_NAMES,
+    SERVO_FREQUENCY_HZ,
+    BallContact,
+)
 from dmpmanifold.tasks.throw.engine.sim import EngineThrow, _engine  # noqa: E402
 from dmpmanifold.errors import UnreachableError, ValidationError  # noqa: E402
 from dmpmanifold.robots.hp6 import DEFAULT_HP6, HP6, forward_kinematics, inverse_kinematics, joint_trajectory  # noqa: E402
@@ -288,6 +294,15 @@ _OPTION_ERRORS = [
     ("release_jitter_s", "0.01", "release_jitter_s must be a real number (>= 0), got '0.01'"),
     ("render", "no", "render must be True or False, got 'no'"),
     ("enforce_box", 0, "enforce_box must be True or False, got 0"),
+    ("release", "late", "release must be one of peak_speed, engine_peak_speed; got 'late'"),
+    # gains and contact were checked only when the engine model was built: a list failed in the
+    # engine cache ("unhashable type: 'list'"), 0 ran as the default gains, a string failed as
+    # "'str' object has no attribute 'solref'"
+    ("gains", [1.0] * 6, "gains must be a ServoGains, got list"),
+    ("gains", 0, "gains must be a ServoGains, got int"),
+    ("contact", "soft", "contact must be a BallContact, got str"),
+    ("contact", BallContact(solref=(0.001, 2.0)), "contact.solref time constant must be >= 2 timestep_s = 0.002 s"),
+    ("timestep_s", 0.004, "contact.solref time constant must be >= 2 timestep_s = 0.008 s"),
 ]
 _OPTION_IDS = [f"{k}={v!r}" for k, v, _ in _OPTION_ERRORS]
 
@@ -341,6 +356,66 @@ def test_a_non_task_is_refused_by_name_before_any_throw(monkeypatch, task, name)
     with pytest.raises(ValidationError) as exc:
         sim.simulate_engine_throws([0.6, 0.5], [0.0, 0.2], [0.9, 0.6], task)
     assert str(exc.value) == message
+
+
+_SHARED_ERRORS = [
+    ("n_jobs", True, "n_jobs must be a non-zero integer, got True"),
+    ("n_jobs", np.bool_(True), "n_jobs must be a non-zero integer, got np.True_"),
+    ("n_jobs", 2.0, "n_jobs must be a non-zero integer, got 2.0"),
+    ("n_jobs", "2", "n_jobs must be a non-zero integer, got '2'"),
+    ("n_jobs", 0, "n_jobs must be a non-zero integer, got 0"),
+    ("on_unreachable", "skip", "on_unreachable must be 'raise' or 'nan', got 'skip'"),
+    ("on_unreachable", None, "on_unreachable must be 'raise' or 'nan', got None"),
+]
+
+
+@pytest.mark.parametrize("key, value, message", _SHARED_ERRORS, ids=[f"{k}={v!r}" for k, v, _ in _SHARED_ERRORS])
+def test_n_jobs_and_on_unreachable_have_one_check_for_engine_cell_and_executors(monkeypatch, key, value, message):
+    # four copies of these checks (the engine's and the cell's batches, MujocoThrowCell,
+    # RobotCellExecutor) are now the engine's check_engine_options, which the others call
+    from dmpmanifold.tasks.throw.cell import sim as cell_sim
+    from dmpmanifold.tasks.throw.engine import sim
+    from dmpmanifold.tasks.throw.engine.sim import check_engine_options
+    from dmpmanifold.tasks.throw.executors import MujocoThrowCell, RobotCellExecutor
+
+    def no_throw(*args, **kw):
+        raise AssertionError(f"a throw ran before {key} was checked")
+
+    monkeypatch.setattr(sim, "_run_chunk", no_throw)
+    monkeypatch.setattr(cell_sim, "_run_chunk", no_throw)
+    for run in (lambda: check_engine_options(**{key: value}),
+                lambda: sim.simulate_engine_throws([0.6, 0.5], [0.0, 0.2], [0.9, 0.6], **{key: value}),
+                lambda: cell_sim.simulate_cell_throws([0.6, 0.5], [0.0, 0.2], [0.9, 0.6], **{key: value}),
+                lambda: MujocoThrowCell(**{key: value}),
+                lambda: RobotCellExecutor(**{key: value})):
+        with pytest.raises(ValidationError) as exc:
+            run()
+        assert str(exc.value) == message
+
+
+def test_check_engine_options_returns_the_values_the_batches_use() -> None:
+    # n_jobs as the int the batch compares and splits by; the others as given
+    from dmpmanifold.tasks.throw.engine.mjcf import DEFAULT_GAINS
+    from dmpmanifold.tasks.throw.engine.sim import check_engine_options
+
+    out = check_engine_options(n_jobs=np.int64(-1), release="engine_peak_speed", on_unreachable="nan",
+                               gains=DEFAULT_GAINS, contact=BALL_CONTACT, timestep_s=0.001)
+    assert out == {"n_jobs": -1, "release": "engine_peak_speed", "on_unreachable": "nan", "gains": DEFAULT_GAINS,
+                   "contact": BALL_CONTACT, "timestep_s": 0.001}
+    assert type(out["n_jobs"]) is int and out["gains"] is DEFAULT_GAINS and out["contact"] is BALL_CONTACT
+    assert check_engine_options(gains=None) == {"gains": None}  # None: the default gains, left to the build
+    with pytest.raises(TypeError, match="unknown option"):
+        check_engine_options(arm=None)
+
+
+def test_hp6_mjcf_takes_only_none_for_the_default_gains() -> None:
+    # ``gains or DEFAULT_GAINS`` took 0 and "" for the default gains
+    for bad, name in ((0, "int"), ("", "str")):
+        with pytest.raises(ValidationError, match=f"^gains must be a ServoGains, got {name}$"):
+            hp6_mjcf(gains=bad)
+    assert hp6_mjcf(gains=None) == hp6_mjcf(gains=DEFAULT_GAINS) == hp6_mjcf()
+    with pytest.raises(ValidationError, match="^contact must be a BallContact, got dict$"):
+        hp6_mjcf(contact={"solref": (0.005, 2.0)})
 
 
 def test_numpy_scalars_as_options_give_the_same_throw() -> None:

@@ -208,6 +208,28 @@ def test_executor_options_are_checked_when_made():
             make()
 
 
+@pytest.mark.parametrize("options, message", [
+    (dict(gains=[1.0] * 6), "gains must be a ServoGains, got list"),
+    (dict(gains=0), "gains must be a ServoGains, got int"),
+    (dict(contact="soft"), "contact must be a BallContact, got str"),
+    (dict(contact="soft", timestep_s=0.002), "contact must be a BallContact, got str"),
+    (dict(timestep_s=0.004), "contact.solref time constant must be >= 2 timestep_s = 0.008 s"),
+], ids=["gains-list", "gains-falsy", "contact-str", "contact-str-timestep", "timestep-vs-default-contact"])
+def test_mujoco_cell_checks_gains_and_contact_when_made(options, message):
+    # they were checked only when the first throw built the engine model (a list of gains failed
+    # there as "unhashable type: 'list'", after the workers had started; 0 ran as the default gains)
+    from dmpmanifold.tasks.throw.engine.mjcf import DEFAULT_GAINS, BallContact
+
+    with pytest.raises(ValidationError) as exc:
+        MujocoThrowCell(**options)
+    assert str(exc.value) == message
+    # valid ones are kept as given (the engine gets them as before; repr shows them)
+    soft = BallContact(solref=(0.01, 2.0))
+    cell = MujocoThrowCell(gains=DEFAULT_GAINS, contact=soft, timestep_s=0.004)
+    assert cell.engine_options == {"gains": DEFAULT_GAINS, "contact": soft, "timestep_s": 0.004}
+    assert cell.engine_options["contact"] is soft
+
+
 def test_a_data_set_records_what_else_made_its_throws():
     # the cell's noise seed goes into the file beside the design's seed; a flight model adds nothing
     from dmpmanifold.tasks.throw.executors import RobotCellExecutor

@@ -36,14 +36,13 @@ import numpy as np
 
 from ..._validation import as_float_array, check_bool
 from ...core.executor import Executor
-from ...core.task import Task
-from ...data.designs import check_seed
+from ...core.task import Task, refuse_nonfinite_rows
 from ...errors import ValidationError
 from ...robots.hp6 import check_arm
 from .columns import META_COLUMNS, TASK_COLUMNS
 from .cell.parameters import DEFAULT_PARAMETERS, CellParameters
 from .cell.sim import CellBatchResult, check_cell_params, simulate_cell_throws
-from .engine.sim import RELEASE_MODES, EngineBatchResult, check_engine_options, simulate_engine_throws
+from .engine.sim import EngineBatchResult, check_engine_options, simulate_engine_throws
 from .flight import CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MODELS, THROW_MODELS, check_flight, land, release_velocity
 from .results import ThrowResult
 from .throw import ThrowingTask, check_meta, check_task, default_task, endpoint_position
@@ -134,14 +133,18 @@ class ThrowExecutor(Executor):
         one, the default task's typical throw is used.
         """
         throwing, meta_idx, task_idx = _throw_layout(task)
-        # strings and bools (also one among numbers, [0.6, 0.1, True]) are refused, not cast; NaN
-        # is left to the throws, which name its column (R_m, beta_rad, h_m)
+        # strings and bools (also one among numbers, [0.6, 0.1, True]) are refused, not cast
         arr = as_float_array(meta_si, "meta_si", allow_nonfinite=True)
         if arr.ndim == 1:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != len(meta_idx):
             raise ValidationError(f"meta parameters of the throw must have shape (n, {len(meta_idx)}), "
                                   f"got {np.shape(meta_si)}")
+        if isinstance(task, Task):
+            # NaN in a core task's meta_si in the core's words (the task, the row, its values), as
+            # every other executor's meta_matrix refuses it; a ThrowingTask has no meta space,
+            # and its NaN is left to the throws, which name the column (R_m, beta_rad, h_m)
+            refuse_nonfinite_rows(task, arr, "meta_si")
         res = self._throws_to_execute(arr[:, meta_idx[0]], arr[:, meta_idx[1]], arr[:, meta_idx[2]], throwing, seed)
         landing = np.column_stack([res.r, res.alpha])  # (n, 2): r [m], alpha [rad]
         out = np.full((arr.shape[0], len(task_idx)), np.nan)  # (n, k) SI, in the task space's order
@@ -217,6 +220,12 @@ class MujocoThrowCell(ThrowExecutor):
     **engine_options
         Further keywords of :func:`~.engine.sim.simulate_engine_throws` (``arm``, ``gains``,
         ``timestep_s``, ``contact``, ``settle_s``).
+
+    Raises
+    ------
+    ValidationError
+        When the executor is made, not at its first throw: an option the engine would refuse,
+        in the engine's words (:func:`~.engine.sim.check_engine_options`), or an unknown one.
     """
 
     name = ENGINE_FLIGHT
@@ -225,23 +234,20 @@ class MujocoThrowCell(ThrowExecutor):
     def __init__(self, *, n_jobs: int = 1, release: Literal["peak_speed", "engine_peak_speed"] = "peak_speed",
                  release_jitter_s: float = 0.0, seed: int = 0, on_unreachable: Literal["raise", "nan"] = "raise",
                  **engine_options: Any) -> None:
-        if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
-            raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
-        if release not in RELEASE_MODES:
-            raise ValidationError(f"release must be one of {', '.join(RELEASE_MODES)}; got {release!r}")
         # the engine's own checks, now rather than at the first throw (a negative seed or timestep_s
-        # failed only once workers were up, a seed in NumPy's words), in the engine's words
-        given = {k: engine_options[k] for k in ("timestep_s", "settle_s") if k in engine_options}
-        checked = check_engine_options(**given, release_jitter_s=release_jitter_s, seed=seed)
+        # failed only once workers were up, a seed in NumPy's words; gains and contact when the
+        # engine model was built), in the engine's words
+        given = {k: engine_options[k] for k in ("timestep_s", "settle_s", "gains", "contact") if k in engine_options}
+        checked = check_engine_options(n_jobs=n_jobs, release=release, **given, release_jitter_s=release_jitter_s,
+                                       seed=seed)
         if "arm" in engine_options:
             check_arm(engine_options["arm"])
-        if on_unreachable not in ("raise", "nan"):
-            raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
+        check_engine_options(on_unreachable=on_unreachable)
         unknown = sorted(set(engine_options) - set(self._ENGINE_OPTIONS))
         if unknown:
             raise ValidationError(f"unknown engine option(s) {unknown}; MujocoThrowCell takes n_jobs, release, "
                                   f"release_jitter_s, seed, on_unreachable, {', '.join(self._ENGINE_OPTIONS)}")
-        self.n_jobs = int(n_jobs)
+        self.n_jobs = checked["n_jobs"]
         self.release = release
         self.release_jitter_s = checked["release_jitter_s"]
         self.seed = checked["seed"]
@@ -306,13 +312,12 @@ class RobotCellExecutor(ThrowExecutor):
 
     def __init__(self, *, n_jobs: int = 1, seed: int = 0, params: CellParameters = DEFAULT_PARAMETERS,
                  camera: bool = True, on_unreachable: Literal["raise", "nan"] = "raise") -> None:
-        if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
-            raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
-        check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
+        # the checks of the cell's batch (the engine's), when the executor is made: a negative seed
+        # would fail only at the first throw, in NumPy's words
+        checked = check_engine_options(n_jobs=n_jobs, seed=seed)
         check_cell_params(params)
-        if on_unreachable not in ("raise", "nan"):
-            raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
-        self.n_jobs, self.seed, self.params = int(n_jobs), int(seed), params
+        check_engine_options(on_unreachable=on_unreachable)
+        self.n_jobs, self.seed, self.params = checked["n_jobs"], checked["seed"], params
         self.camera, self.on_unreachable = bool(check_bool(camera, "camera")), on_unreachable  # "no" is truthy
 
     def dataset_metadata(self) -> dict[str, Any]:

@@ -56,7 +56,7 @@ from ..engine.mjcf import (
     MJCF_JOINT_NAMES,
     TOOL_SITE,
 )
-from ..engine.sim import EngineError, EngineThrow, _import_mujoco, check_image_size
+from ..engine.sim import EngineError, EngineThrow, _import_mujoco, check_engine_options, check_image_size
 from ..flight import CELL_FLIGHT
 from ..holder import HOLDER_ORIENTATION
 from ..results import ThrowResult
@@ -638,17 +638,18 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
     Raises
     ------
     ValidationError
-        A malformed argument, named, before any throw: ``settle_s`` not a finite number > 0,
-        ``camera`` or ``enforce_box`` not a bool, a negative ``seed``, ``params`` not
-        :class:`~.parameters.CellParameters`, ``task`` not a ThrowingTask or None, bad meta parameters.
+        A malformed argument, named, before any throw: ``on_unreachable`` not "raise" or
+        "nan", ``n_jobs`` not a non-zero integer, a negative or non-integer ``seed``,
+        ``settle_s`` not a finite number > 0, ``camera`` or ``enforce_box`` not a bool,
+        ``params`` not :class:`~.parameters.CellParameters`, ``task`` not a ThrowingTask or
+        None, bad meta parameters.
     UnreachableError
         With ``on_unreachable="raise"``: the IK cannot follow a planned motion.
     """
-    if on_unreachable not in ("raise", "nan"):
-        raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
-    if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
-        raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
-    seed = check_seed(seed)  # negative seeds would fail only at the first throw, in NumPy's words
+    # the engine's checks of the options the two batches share (one check each, the same words);
+    # a negative seed would fail only at the first throw, in NumPy's words
+    shared = check_engine_options(on_unreachable=on_unreachable, n_jobs=n_jobs, seed=seed)
+    on_unreachable, n_jobs, seed = shared["on_unreachable"], shared["n_jobs"], shared["seed"]
     camera, settle_s = _check_throw_options(params, camera, settle_s)
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))  # it waives the box check: "no" must not
     task = check_task(task)

@@ -68,6 +68,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -115,6 +116,8 @@ __all__ = [
     "MJCF_JOINT_NAMES",
     "ServoGains",
     "DEFAULT_GAINS",
+    "check_contact",
+    "check_gains",
     "hp6_mjcf",
     "holder_tool",
     "link_inertial",
@@ -151,6 +154,35 @@ class BallContact:
 
 BALL_CONTACT = BallContact()
 """The soft, sticky clay-gel ball (module docstring)."""
+
+
+def check_gains(gains: Any) -> ServoGains | None:
+    """``gains`` as given (a :class:`ServoGains`, or None for :data:`DEFAULT_GAINS`), or a
+    ValidationError naming it.
+
+    The engine's one check of the option, made before any throw
+    (:func:`~.sim.check_engine_options`) and again by :func:`hp6_mjcf`: left to the model
+    build, a list failed in the engine cache as "unhashable type" (after the workers had
+    started) and a falsy value (0, ``""``) was taken for the default gains.
+    """
+    if gains is not None and not isinstance(gains, ServoGains):
+        raise ValidationError(f"gains must be a ServoGains, got {type(gains).__name__}")
+    return gains
+
+
+def check_contact(contact: Any, timestep_s: float | None = None) -> BallContact:
+    """``contact`` as given (a :class:`BallContact`), or a ValidationError naming it.
+
+    With ``timestep_s`` (a checked engine step [s]) its ``solref`` time constant must also be
+    at least two steps: MuJoCo clamps a shorter one, which would silently stiffen the ball.
+    :func:`~.sim.check_engine_options` makes this check before any throw, :func:`hp6_mjcf`
+    again; a non-BallContact failed only there, as "object has no attribute 'solref'".
+    """
+    if not isinstance(contact, BallContact):
+        raise ValidationError(f"contact must be a BallContact, got {type(contact).__name__}")
+    if timestep_s is not None and contact.solref[0] < 2.0 * timestep_s:
+        raise ValidationError(f"contact.solref time constant must be >= 2 timestep_s = {2 * timestep_s} s")
+    return contact
 
 
 # ----------------------------------------------------------------------------- MJCF pieces
@@ -305,18 +337,23 @@ def hp6_mjcf(
     -------
     str
         The MJCF document; ``mujoco.MjModel.from_xml_string`` compiles it.
+
+    Raises
+    ------
+    ValidationError
+        A malformed argument, named: ``gains`` not a ServoGains or None (:func:`check_gains`),
+        ``contact`` not a BallContact or its time constant below two steps (:func:`check_contact`).
     """
     arm = check_arm(arm)
-    gains = gains or DEFAULT_GAINS
+    # None, not any falsy value, means the default gains (0 or "" was taken for them)
+    gains = DEFAULT_GAINS if check_gains(gains) is None else gains
     dt = positive_float(timestep_s, "timestep_s")
     hz = positive_float(camera_height_m, "camera_height_m")
     fovy = positive_float(camera_fovy_deg, "camera_fovy_deg")
     if fovy >= 180.0:
         raise ValidationError(f"camera_fovy_deg must be < 180, got {fovy}")
     ow, oh = (positive_int(v, "offscreen_size_px") for v in offscreen_size_px)
-    if contact.solref[0] < 2.0 * dt:
-        # MuJoCo clamps time constants below 2 dt, which would silently stiffen the ball
-        raise ValidationError(f"contact.solref time constant must be >= 2 timestep_s = {2 * dt} s")
+    contact = check_contact(contact, dt)
 
     rb, mb = BALL_RADIUS_M, BALL_MASS_KG
     ball_rgba = " ".join(f"{c / 255.0:.3f}" for c in BALL_BGR[::-1]) + " 1"  # the vision code's red

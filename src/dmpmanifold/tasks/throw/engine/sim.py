@@ -94,6 +94,8 @@ from .mjcf import (
     TOOL_SITE,
     BallContact,
     ServoGains,
+    check_contact,
+    check_gains,
     hp6_mjcf,
 )
 
@@ -111,6 +113,9 @@ __all__ = [
 RELEASE_MODES: tuple[str, ...] = ("peak_speed", "engine_peak_speed")
 """``peak_speed``: at the planned peak-speed time (default); ``engine_peak_speed``: at the
 peak of the simulated tool speed."""
+
+DEFAULT_TIMESTEP_S: float = 0.001
+"""The engine step of :func:`simulate_engine_throw` and :func:`simulate_engine_throws` [s]."""
 
 _REST_SPEED_MPS = 1e-3  # "at rest": linear speed and surface speed of the spin below this
 _REST_HOLD_S = 0.02  # ... for this long
@@ -810,10 +815,39 @@ def _execute(plan: _Plan, engine: EngineThrow, *, release: str, release_jitter_s
     )
 
 
-def _check_release(release: str) -> str:
+def _check_release(release: Any) -> str:
     if release not in RELEASE_MODES:
         raise ValidationError(f"release must be one of {', '.join(RELEASE_MODES)}; got {release!r}")
     return release
+
+
+ON_UNREACHABLE: tuple[str, ...] = ("raise", "nan")
+"""What a batch does with a throw the IK cannot follow: raise, or return it as NaN."""
+
+
+def check_on_unreachable(on_unreachable: Any) -> str:
+    """``on_unreachable`` as given (``"raise"`` or ``"nan"``), or a ValidationError naming it.
+
+    The one check of the option for the engine's and the cell's batches and their executors
+    (four copies of it before).
+    """
+    if on_unreachable not in ON_UNREACHABLE:
+        raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
+    return on_unreachable
+
+
+def check_n_jobs(n_jobs: Any) -> int:
+    """``n_jobs`` as an int, non-zero (< 0: one worker per CPU), or a ValidationError naming it.
+
+    The one check of the option for the engine's and the cell's batches and their executors.
+    Its type test is :func:`~dmpmanifold._validation.positive_int`'s, the engine's integer
+    check: a bool (True would run as 1 worker), a float (1.5, even 2.0) or a string is no
+    worker count. ``n_jobs`` is only ever compared and used as ``int(n_jobs)``, so an integer
+    gives the same throws as before.
+    """
+    if isinstance(n_jobs, (bool, np.bool_)) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
+        raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
+    return int(n_jobs)
 
 
 def simulate_engine_throw(
@@ -825,7 +859,7 @@ def simulate_engine_throw(
     release: Literal["peak_speed", "engine_peak_speed"] = "peak_speed",
     arm: HP6 | None = None,
     gains: ServoGains | None = None,
-    timestep_s: float = 0.001,
+    timestep_s: float = DEFAULT_TIMESTEP_S,
     contact: BallContact = BALL_CONTACT,
     settle_s: float = 1.0,
     render: bool = False,
@@ -878,53 +912,89 @@ def simulate_engine_throw(
         A malformed argument, named, before the engine is built: ``timestep_s`` or
         ``settle_s`` not a finite number > 0, ``release_jitter_s`` not one >= 0,
         ``image_size_px`` not two integers >= 1, a negative or non-integer ``seed``,
-        ``render``, ``record`` or ``enforce_box`` not a bool, ``task`` not a ThrowingTask or
-        None, bad meta parameters.
+        ``render``, ``record`` or ``enforce_box`` not a bool, ``release`` not a release mode,
+        ``gains`` not a ServoGains or None, ``contact`` not a BallContact or its ``solref``
+        time constant below two steps, ``task`` not a ThrowingTask or None, bad meta parameters.
     UnreachableError
         The IK cannot follow the planned motion.
     EngineError
         The simulation diverged or the ball did not land.
     """
-    release = _check_release(release)
-    opts = check_engine_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
-                                release_jitter_s=release_jitter_s, seed=0 if seed is None else seed, render=render)
+    opts = check_engine_options(release=release, timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
+                                release_jitter_s=release_jitter_s, seed=0 if seed is None else seed, render=render,
+                                gains=gains, contact=contact)
     record = bool(check_bool(record, "record"))
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))
     task = check_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     if R_.size != 1:
         raise ValidationError("simulate_engine_throw takes one throw; use simulate_engine_throws for a batch")
-    engine = _engine(check_arm(arm), gains, opts["timestep_s"], contact, opts["image_size_px"])
+    engine = _engine(check_arm(arm), opts["gains"], opts["timestep_s"], opts["contact"], opts["image_size_px"])
     plan = _plan(task, R_, b_, h_, engine.arm)[0]
-    return _execute(plan, engine, release=release, release_jitter_s=opts["release_jitter_s"],
+    return _execute(plan, engine, release=opts["release"], release_jitter_s=opts["release_jitter_s"],
                     rng=np.random.default_rng([opts["seed"], 0]), settle_s=opts["settle_s"], render=opts["render"],
                     record=record)
 
 
 _OPTION_CHECKS: dict[str, Any] = {
+    "n_jobs": check_n_jobs,
+    "release": _check_release,
+    "on_unreachable": check_on_unreachable,
     "timestep_s": lambda v: positive_float(v, "timestep_s"),
     "settle_s": lambda v: positive_float(v, "settle_s"),
     "image_size_px": check_image_size,
     "release_jitter_s": lambda v: nonnegative_float(v, "release_jitter_s"),
     "seed": check_seed,
     "render": lambda v: bool(check_bool(v, "render")),
+    "gains": check_gains,
+    "contact": check_contact,  # its time constant against timestep_s: check_engine_options
 }
 
 
 def check_engine_options(**options: Any) -> dict[str, Any]:
-    """The engine options given (``timestep_s``, ``settle_s``, ``image_size_px``,
-    ``release_jitter_s``, ``seed``, ``render``), each checked by name, in the order given.
+    """The engine options given, each checked by name, in the order given; the checked values.
+
+    The options: ``n_jobs``, ``release``, ``on_unreachable``, ``timestep_s``, ``settle_s``,
+    ``image_size_px``, ``release_jitter_s``, ``seed``, ``render``, ``gains``, ``contact``. This
+    is the one check of each of them for the engine's batch and single throw, the cell's batch
+    (``n_jobs``, ``on_unreachable``, ``seed``) and the executors of both
+    (:class:`~..executors.MujocoThrowCell`, :class:`~..executors.RobotCellExecutor`).
 
     Unchecked, they were cast (``int(seed)`` took 1.5 and True as stream 1, ``float()`` took
     "0.001" and True as steps) or failed only once workers, engine and plan were up (a
-    negative seed in NumPy's words, "expected non-negative integer"). Only the options given
-    are checked, so an executor that leaves some to the engine's defaults
-    (:class:`~..executors.MujocoThrowCell`) checks the rest with these words when it is made.
+    negative seed in NumPy's words, "expected non-negative integer"; ``gains`` and ``contact``
+    when the engine model was built). Only the options given are checked, so an executor that
+    leaves some to the engine's defaults checks the rest with these words when it is made.
+
+    Parameters
+    ----------
+    **options
+        The options to check, by name. With ``contact`` or ``timestep_s``, the contact's
+        ``solref`` time constant is also checked against the step (the engine's defaults,
+        :data:`~.mjcf.BALL_CONTACT` and :data:`DEFAULT_TIMESTEP_S`, for the one not given).
+
+    Returns
+    -------
+    dict
+        The checked values under the names given (``n_jobs`` as an int, ``seed`` as an int,
+        ``timestep_s`` as a float, ...).
+
+    Raises
+    ------
+    ValidationError
+        A malformed option, named.
+    TypeError
+        An option this function does not know (a caller's slip).
     """
     unknown = sorted(set(options) - set(_OPTION_CHECKS))
     if unknown:  # a caller's slip, not a user's: the user-facing functions name their keywords
         raise TypeError(f"check_engine_options got unknown option(s) {unknown}")
-    return {name: _OPTION_CHECKS[name](value) for name, value in options.items()}
+    checked = {name: _OPTION_CHECKS[name](value) for name, value in options.items()}
+    if "contact" in checked or "timestep_s" in checked:
+        # the one pair that depends on each other (MuJoCo clamps a time constant below 2 steps);
+        # the one not given is the engine's default, as it will be when the engine is built
+        check_contact(checked.get("contact", BALL_CONTACT), checked.get("timestep_s", DEFAULT_TIMESTEP_S))
+    return checked
 
 
 # ----------------------------------------------------------------------------- batches
@@ -1047,7 +1117,7 @@ def simulate_engine_throws(
     release: Literal["peak_speed", "engine_peak_speed"] = "peak_speed",
     arm: HP6 | None = None,
     gains: ServoGains | None = None,
-    timestep_s: float = 0.001,
+    timestep_s: float = DEFAULT_TIMESTEP_S,
     contact: BallContact = BALL_CONTACT,
     settle_s: float = 1.0,
     render: bool = False,
@@ -1089,23 +1159,21 @@ def simulate_engine_throws(
     ValidationError
         A malformed argument, named, before any throw: as in :func:`simulate_engine_throw`
         (``timestep_s``, ``settle_s``, ``release_jitter_s``, ``image_size_px``, ``seed``,
-        ``render``, ``enforce_box``, ``task``), ``n_jobs``, ``release``, ``on_unreachable``.
+        ``render``, ``enforce_box``, ``release``, ``gains``, ``contact``, ``task``),
+        ``n_jobs``, ``on_unreachable``.
     """
-    release = _check_release(release)
-    if on_unreachable not in ("raise", "nan"):
-        raise ValidationError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
-    if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
-        raise ValidationError(f"n_jobs must be a non-zero integer, got {n_jobs!r}")
     # once, before any throw (as simulate_cell_throws): each throw's engine.run checks settle_s
-    # only once workers, engine and plan are up
-    options = check_engine_options(timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
-                                   release_jitter_s=release_jitter_s, seed=seed, render=render)
+    # only once workers, engine and plan are up, and the engine build gains and contact
+    options = check_engine_options(release=release, on_unreachable=on_unreachable, n_jobs=n_jobs,
+                                   timestep_s=timestep_s, settle_s=settle_s, image_size_px=image_size_px,
+                                   release_jitter_s=release_jitter_s, seed=seed, render=render,
+                                   gains=gains, contact=contact)
+    n_jobs = options.pop("n_jobs")  # the workers' options are the throws' only
     enforce_box = bool(check_bool(enforce_box, "enforce_box"))  # False waives the box check: no 0 or "" may
     task = check_task(task)
     R_, b_, h_ = check_meta(R, beta, h, task.config.box if enforce_box else None)
     n = R_.size
-    options.update(arm=check_arm(arm), gains=gains, contact=contact, release=release, on_unreachable=on_unreachable,
-                   plan_chunk=1)
+    options.update(arm=check_arm(arm), plan_chunk=1)
     index = np.arange(n)
     cluster = cluster_threads()  # inside use_scheduler(): the Dask cluster's worker threads
     if cluster and n > 1:
