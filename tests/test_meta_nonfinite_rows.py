@@ -40,13 +40,13 @@ THROW_ONE = np.array([0.6, np.inf, 0.9])
 def test_throw_task_names_the_task_the_row_and_its_values(call):
     task = ThrowTask()
     if call == "outcomes":
-        args, row, values = (THROW_ROWS,), 1, "R_m=0.6, beta_deg=nan, h_m=0.9"
+        args, row, values = (THROW_ROWS,), 1, "R_m=0.6, beta_rad=nan, h_m=0.9"
     else:
-        args, row, values = (THROW_ONE,), 0, "R_m=0.6, beta_deg=inf, h_m=0.9"
+        args, row, values = (THROW_ONE,), 0, "R_m=0.6, beta_rad=inf, h_m=0.9"
     with pytest.raises(ValidationError, match=_message("throw", row, values)):
         getattr(task, call)(*args)
     # a list takes the same path
-    with pytest.raises(ValidationError, match=_message("throw", 1, "R_m=0.6, beta_deg=nan, h_m=0.9")):
+    with pytest.raises(ValidationError, match=_message("throw", 1, "R_m=0.6, beta_rad=nan, h_m=0.9")):
         task.outcomes(THROW_ROWS.tolist())
 
 
@@ -75,9 +75,9 @@ def test_throw_task_keeps_its_other_refusals():
 
 def test_a_throw_library_member_names_itself():
     member = ThrowMember()
-    with pytest.raises(ValidationError, match=_message(member.name, 1, "R_m=0.6, beta_deg=nan, h_m=0.9")):
+    with pytest.raises(ValidationError, match=_message(member.name, 1, "R_m=0.6, beta_rad=nan, h_m=0.9")):
         member.outcomes(THROW_ROWS)
-    with pytest.raises(ValidationError, match=_message(member.name, 0, "R_m=0.6, beta_deg=inf, h_m=0.9")):
+    with pytest.raises(ValidationError, match=_message(member.name, 0, "R_m=0.6, beta_rad=inf, h_m=0.9")):
         member.landmarks(THROW_ONE)
     # to_local copies: the caller's array is not turned by the aim
     world = np.array([[0.6, 0.1, 0.9]])
@@ -98,7 +98,7 @@ def test_throw_executors_name_a_core_tasks_row(make, monkeypatch):
 
     monkeypatch.setattr(sim, "_run_chunk", no_throw)
     monkeypatch.setattr(cell_sim, "_run_chunk", no_throw)
-    with pytest.raises(ValidationError, match=_message("throw", 1, "R_m=0.6, beta_deg=nan, h_m=0.9")):
+    with pytest.raises(ValidationError, match=_message("throw", 1, "R_m=0.6, beta_rad=nan, h_m=0.9")):
         make().execute(ThrowTask(), THROW_ROWS)
     # a ThrowingTask has no meta space: its NaN is still named by its column
     with pytest.raises(ValidationError, match=r"^beta_rad contains 1 NaN or infinite value\(s\)$"):
@@ -112,9 +112,9 @@ STRIKE_ROWS = np.array([[0.5, 0.1], [np.nan, 0.1]])
 def test_strike_task_names_the_task_the_row_and_its_values(call):
     task = StrikeTask()
     if call in ("outcomes", "contact_velocity"):
-        args, row, values = (STRIKE_ROWS,), 1, "tau_s=nan, psi_deg=0.1"
+        args, row, values = (STRIKE_ROWS,), 1, "tau_s=nan, psi_rad=0.1"
     else:
-        args, row, values = (np.array([0.5, -np.inf]),), 0, "tau_s=0.5, psi_deg=-inf"
+        args, row, values = (np.array([0.5, -np.inf]),), 0, "tau_s=0.5, psi_rad=-inf"
     with pytest.raises(ValidationError, match=_message("strike", row, values)):
         getattr(task, call)(*args)
 
