@@ -322,6 +322,48 @@ def test_pose_transform_rotates_orientation_with_the_path(demo):
     assert np.sqrt(np.mean(np.sum((r.position - y2) ** 2, axis=1))) < 2e-5
 
 
+@pytest.mark.parametrize("off", [0.0, 1e-9, 5e-7])
+def test_pose_fit_checks_the_quaternions_once_and_fits_orientation_dmps_weights(demo, monkeypatch, off):
+    """PoseDMP.fit checked (and renormalised) the quaternions, then OrientationDMP's fit did
+    it again: the second q / |q| moved them by an ulp, which the finite differences of omega
+    amplify -- the weights differed from OrientationDMP().fit's on the same input by 3e-12
+    (a unit demo) to 1.4e-9 (norms off by 1e-9, well within the accepted 1e-6). Now one
+    check, and the orientation part is OrientationDMP's bit for bit."""
+    from dmpmanifold.dmp import orientation as orientation_module
+    from dmpmanifold.dmp import pose as pose_module
+
+    t, y, q = demo
+    q = q * (1.0 + off * np.random.default_rng(4).uniform(-1.0, 1.0, size=(len(q), 1)))  # norms off 1 by up to off
+    calls = []
+
+    def counted(value, name, **kwargs):
+        calls.append(name)
+        return Q.check_quaternions(value, name, **kwargs)
+
+    monkeypatch.setattr(pose_module, "check_quaternions", counted)
+    monkeypatch.setattr(orientation_module, "check_quaternions", counted)
+    pose = PoseDMP(30, K, D, TAU).fit(t, y, q)
+    assert calls == ["quaternions"]
+    ref = OrientationDMP(30, K, D, TAU).fit(t, q)
+    assert np.array_equal(pose.orientation_dmp.weights_, ref.weights_)
+    assert np.array_equal(pose.orientation_dmp.start_, ref.start_)
+    assert np.array_equal(pose.orientation_dmp.goal_, ref.goal_)
+    assert pose.orientation_dmp.demo_duration_ == ref.demo_duration_
+    np.testing.assert_array_equal(pose.rollout(dt=0.01).orientation, ref.rollout(dt=0.01).orientation)
+    # the transformed fit too: its orientation part is OrientationDMP's fit to the turned track
+    start, goal = y[0] + np.array([0.1, 0.0, 0.0]), 1.2 * y[-1]
+    _, q2, _ = transform_pose(y, q, start, goal)
+    moved = PoseDMP(30, K, D, TAU).fit_transformed(t, y, q, start, goal)
+    assert np.array_equal(moved.orientation_dmp.weights_, OrientationDMP(30, K, D, TAU).fit(t, q2).weights_)
+    # and the check still refuses for both parts at once, leaving the pose as it was
+    before = pose.orientation_dmp
+    with pytest.raises(ValidationError, match=r"quaternions must be unit quaternions"):
+        pose.fit(t, y, 2.0 * q)
+    with pytest.raises(ValidationError, match=r"quaternions must be real numbers, got booleans"):
+        pose.fit(t, y, np.ones(q.shape, dtype=bool))
+    assert pose.orientation_dmp is before
+
+
 def test_passing_a_half_turn_from_the_goal_agrees_with_an_independent_integration():
     # weights that push a start 2.8 rad from the goal on past pi: the short-way error jumps
     d = OrientationDMP(30, K, D, TAU)

@@ -152,6 +152,79 @@ def check_real_dtype(arr: np.ndarray, name: str) -> None:
     raise ValidationError(f"{name} must be real numbers, got {what}")
 
 
+_TEXT_TYPES = (str, bytes)
+
+
+def _cast_description(arr: np.ndarray) -> str | None:
+    """What ``arr`` holds that a float conversion would cast rather than refuse (booleans,
+    strings, bytes), or None. An object array is looked into: it may mix them with numbers."""
+    kind = arr.dtype.kind
+    if kind in "bUS":
+        return {"b": "booleans", "U": "strings", "S": "bytes"}[kind]
+    if kind == "O":
+        for v in arr.flat:
+            if isinstance(v, (bool, np.bool_)):
+                return f"a bool ({v!r})"
+            if isinstance(v, _TEXT_TYPES):
+                return f"a string ({v!r})"
+    return None
+
+
+def refuse_casts(value: Any, name: str) -> None:
+    """Refuse booleans and strings in ``value`` before scikit-learn's input validation.
+
+    ``check_array(X, dtype=np.float64)`` casts what this library refuses everywhere else:
+    ``True`` becomes 1.0 (a bool array, a DataFrame's bool column, a bool in a list) and
+    ``"0.5"`` becomes 0.5 (a string array, or strings in an object array). Everything else
+    is left to scikit-learn, whose own errors and dtype handling its estimator checks
+    expect: an object array of numbers is numbers (``check_dtype_object``; one holding a
+    dict must still raise its TypeError), complex data its "Complex data not supported",
+    sparse matrices its refusal.
+
+    Parameters
+    ----------
+    value : array_like or DataFrame or Series
+        A fit or predict argument as the user gave it.
+    name : str
+        The argument's name (``"X"``, ``"y"``), shown in the error.
+
+    Raises
+    ------
+    ValidationError
+        E.g. ``"X must be real numbers, got booleans"``, ``"X: column 'h' holds booleans,
+        not numbers"`` or ``"y must be real numbers, got a string ('1.0')"``.
+    """
+    columns = getattr(value, "columns", None)
+    dtypes = getattr(value, "dtypes", None)
+    if columns is not None and dtypes is not None:  # a DataFrame: each column has its dtype
+        for column, dtype in zip(columns, dtypes):
+            kind = getattr(dtype, "kind", None)  # also pandas' nullable "boolean" ("b"), "string" ("O")
+            what = "booleans" if kind == "b" else None
+            if what is None and kind in ("O", "U", "S"):  # object / string columns: look at the values
+                what = _cast_description(np.asarray(value[column]))
+            if what is not None:
+                raise ValidationError(f"{name}: column {column!r} holds {what}, not numbers")
+        return
+    if isinstance(value, np.ndarray):
+        raw = value
+    elif hasattr(value, "tocsr"):  # a sparse matrix: scikit-learn refuses or handles it
+        return
+    elif isinstance(value, (list, tuple)) or hasattr(value, "__array__"):  # lists, a Series, array-likes
+        try:
+            raw = np.asarray(value)
+        except (TypeError, ValueError):  # ragged nesting and the like: scikit-learn says so
+            return
+    else:
+        return
+    what = _cast_description(raw)
+    if what is not None:
+        # a list as given; anything else (a Series prints a line per row) as its array
+        shown = value if isinstance(value, (list, tuple)) else raw
+        raise ValidationError(f"{name} must be real numbers, got {what}: {_describe(shown)}")
+    if isinstance(value, (list, tuple)):
+        refuse_bools(value, name)  # [True, 0.5] converts to [1.0, 0.5]: only the list shows it
+
+
 def as_float_array(
     value: Any,
     name: str,

@@ -46,7 +46,7 @@ from typing import Any, Callable, Mapping, NamedTuple
 
 import numpy as np
 
-from .._validation import check_bool, distinct_numbers
+from .._validation import as_float_array, check_bool, distinct_numbers
 from .support import TrainingSupport
 from ..dmp import TDMP
 from ..dmp.orientation import OrientationDMP
@@ -58,7 +58,7 @@ from .spaces import ParameterSpace, unit_of
 from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance, checked_outcomes
 from .task_map import TaskMap
 
-__all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine"]
+__all__ = ["TaskAdapter", "TaskPlan", "target_values", "target_rows", "check_refine"]
 
 _MAX_REFINE = 50
 #: the step of a refine step's central differences, in meta box widths
@@ -302,6 +302,32 @@ def target_values(space: ParameterSpace, target: Mapping[str, Any] | None, named
     return space.values_from_mapping({**(target or {}), **named})
 
 
+def target_rows(space: ParameterSpace, X: Any, name: str = "X") -> np.ndarray:
+    """Many targets, rows of ``space``'s parameters in its order (table units) -> (n, k) float64.
+
+    The array counterpart of :func:`target_values`, for the vectorised checks
+    (:meth:`TaskAdapter.outcomes_within_tolerance`,
+    :meth:`~dmpmanifold.core.library.LibraryAdapter.supports`): each value must be a real,
+    finite number, as for one target of :meth:`TaskAdapter.plan`. One row may be given as a
+    (k,) vector; (0, k) is no targets. A DataFrame is read by column name
+    (:meth:`ParameterSpace.check <dmpmanifold.core.spaces.ParameterSpace.check>`), not by
+    position.
+
+    Raises
+    ------
+    ValidationError
+        Booleans (``np.asarray`` makes True 1.0), strings, complex numbers or other objects;
+        NaN or infinity; more than two dimensions, or not one column per task parameter --
+        each naming ``name`` (and the parameters).
+    """
+    if hasattr(X, "columns") and hasattr(X, "dtypes"):  # a DataFrame: by name, its columns checked
+        return space.check(X, name)
+    A = np.atleast_2d(as_float_array(X, name, ndim=(1, 2)))  # (n, k)
+    if A.shape[1] != len(space):
+        raise ValidationError(f"{name} must have {len(space)} columns ({', '.join(space.names)}), got shape {A.shape}")
+    return A
+
+
 class TaskAdapter:
     """Plans motions from task targets with a fitted :class:`TaskMap`.
 
@@ -505,8 +531,29 @@ class TaskAdapter:
         :meth:`Task.outcomes` call -- :meth:`plan`'s arithmetic on arrays, equal to it to
         round-off (a target within round-off of the tolerance may be judged either way). For
         maps of many targets, e.g. the app's floor shading.
+
+        Parameters
+        ----------
+        X : array_like, shape (n, k) or (k,), or DataFrame
+            Targets in the task space's order (:func:`target_rows`); a DataFrame by column name.
+        refine : int, default=0
+            Gauss-Newton steps, 0 .. 50 (:func:`check_refine`).
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+
+        Raises
+        ------
+        ValidationError
+            ``X`` is not real, finite numbers with one column per task parameter (booleans
+            and strings are refused, not cast), or a bad ``refine`` -- checked also for a
+            task without a tolerance, so a bad call fails whatever the task.
         """
-        X = np.atleast_2d(np.asarray(X, dtype=np.float64))  # (n, k)
+        # plan()'s checks on arrays: np.asarray(X, float) made True 1.0 and "0.5" 0.5, and a
+        # task without a tolerance answered True for any shape
+        X = target_rows(self.task.task_space, X)  # (n, k)
+        refine = check_refine(refine)
         if not self._tolerance or len(X) == 0:
             return np.ones(len(X), dtype=bool)
         ts = self.task.task_space
@@ -514,9 +561,9 @@ class TaskAdapter:
         target_si = ts.to_si(X)  # (n, k)
         try:
             with np.errstate(all="ignore"):  # a row without an outcome is NaN: refused below
-                Y = ts.from_si(self._refine_many(meta_si, target_si, int(refine)))  # (n, k) table units
+                Y = ts.from_si(self._refine_many(meta_si, target_si, refine))  # (n, k) table units
         except ValidationError:  # the batch holds a point the task refuses outright: row by row
-            return np.array([self._meets_tolerance(x, int(refine)) for x in X], dtype=bool)
+            return np.array([self._meets_tolerance(x, refine) for x in X], dtype=bool)
         with np.errstate(invalid="ignore"):
             miss = np.abs(Y - X)  # (n, k)
             ok = np.all(np.isfinite(Y), axis=1)

@@ -61,7 +61,7 @@ from ..persistence import (
     make_temp_folder,
     remove_created,
 )
-from .adapter import TaskAdapter, TaskPlan, check_refine, target_values
+from .adapter import TaskAdapter, TaskPlan, check_refine, target_rows, target_values
 from .support import TrainingSupport
 from .task import Task
 from .task_map import TaskMap
@@ -714,9 +714,17 @@ class LibraryAdapter:
         verified ahead of time skips inside it, :attr:`Task.box_verified`): vectorised per
         member (:meth:`TaskAdapter.outcomes_within_tolerance`, equal to the plans to round-off),
         for maps of many targets such as the app's floor shading.
+
+        Raises
+        ------
+        ValidationError
+            A bad ``refine``; ``X`` not real, finite numbers with one column per task
+            parameter (:func:`~dmpmanifold.core.adapter.target_rows`: booleans and strings are
+            refused, not cast).
         """
         refine = self._refine_steps(refine)
-        X = np.atleast_2d(np.asarray(X, dtype=np.float64))  # (n, k)
+        # checked as plan() checks one target: np.asarray(X, float) cast True to 1.0
+        X = target_rows(self.space, X)  # (n, k)
         out = np.zeros(len(X), dtype=bool)
         for name, sup in self._supports.items():
             held = sup.support.in_range(X) & sup.support.in_hull(X) & ~out  # (n,): not yet supported

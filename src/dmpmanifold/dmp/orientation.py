@@ -409,10 +409,18 @@ class OrientationDMP(PrimitiveGains):
         """
         return self._fit(times, quaternions, stacklevel=3)
 
-    def _fit(self, times: Any, quaternions: Any, *, stacklevel: int) -> "OrientationDMP":
+    def _fit(self, times: Any, quaternions: Any, *, stacklevel: int, checked: bool = False) -> "OrientationDMP":
         """:meth:`fit`, whose TimePrecisionWarning goes ``stacklevel`` frames up (as for
-        :func:`warnings.warn` called here): 3 from ``fit`` names the user's line."""
-        q = check_quaternions(quaternions, "quaternions", ndim=2)
+        :func:`warnings.warn` called here): 3 from ``fit`` names the user's line.
+
+        ``checked``: ``quaternions`` is already :func:`check_quaternions`' result (float64
+        (n, 4), renormalised), as :class:`~dmpmanifold.dmp.pose.PoseDMP` hands it over. Not
+        checked again: a second ``q / |q|`` moves the components by an ulp, which the finite
+        differences of omega and d omega/dt amplify (PoseDMP's weights differed from
+        ``OrientationDMP().fit``'s on the same input by 3e-12 for a unit demo, 1.4e-9 for
+        norms off 1 by 1e-9).
+        """
+        q = quaternions if checked else check_quaternions(quaternions, "quaternions", ndim=2)
         n = q.shape[0]
         if n > MAX_ROLLOUT_SAMPLES:
             raise ValidationError(f"quaternions has {n:,} samples, the limit is {MAX_ROLLOUT_SAMPLES:,}")

@@ -228,8 +228,9 @@ class PoseDMP:
         orientation = OrientationDMP(self.n_basis, self.K, self.D, self.orientation_dmp._tau, self.eps,
                                      self.orientation_dmp.ridge, overlap=self.orientation_dmp.overlap)
         # one warning: the orientation fit always differentiates the times, and the position fit
-        # would tell of the same times in the same words
-        orientation._fit(t, q, stacklevel=stacklevel + 1)
+        # would tell of the same times in the same words. q is checked (and renormalised) once,
+        # above: the weights are then OrientationDMP().fit's on the same input, bit for bit
+        orientation._fit(t, q, stacklevel=stacklevel + 1, checked=True)
         self.position_dmp._fit(t, y, stacklevel=None)
         self.orientation_dmp = orientation
         return self

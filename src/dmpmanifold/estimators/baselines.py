@@ -41,6 +41,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
+from .._validation import refuse_casts
 from ..errors import ValidationError
 from . import _fields
 from ._base import MapEstimatorMixin
@@ -125,7 +126,16 @@ class _ScaledMap(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         Returns
         -------
         self
+
+        Raises
+        ------
+        ValidationError
+            ``X`` or ``y`` holds booleans or strings (a bool array or DataFrame column, a bool
+            in a list, ``"0.5"``), which scikit-learn's validation would cast to numbers.
         """
+        # scikit-learn's check_array casts True to 1.0 and "0.5" to 0.5: refused first
+        refuse_casts(X, "X")
+        refuse_casts(y, "y")
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, ensure_min_samples=2, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         self._check_params()
@@ -153,8 +163,14 @@ class _ScaledMap(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         Returns
         -------
         ndarray of shape (n_samples,) if ``y`` was 1-D at fit, else (n_samples, n_outputs_)
+
+        Raises
+        ------
+        ValidationError
+            ``X`` holds booleans or strings (refused, not cast).
         """
         check_is_fitted(self, "x_mean_")
+        refuse_casts(X, "X")  # check_array would cast booleans and strings (as in fit)
         X = validate_data(self, X, reset=False, dtype=np.float64)
         out = self._predict_z(self._z(X))
         return out[:, 0] if self.y_1d_ else out
@@ -327,6 +343,7 @@ class GaussianProcessBaseline(_ScaledMap):
         if not return_std:
             return super().predict(X)
         check_is_fitted(self, "x_mean_")
+        refuse_casts(X, "X")  # check_array would cast booleans and strings (as in fit)
         X = validate_data(self, X, reset=False, dtype=np.float64)
         mean, std = self._predict_z(self._z(X), return_std=True)
         return (mean[:, 0], std[:, 0]) if self.y_1d_ else (mean, std)

@@ -42,7 +42,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
 from .._json import to_jsonable
-from .._validation import as_float_array, check_columns_vary
+from .._validation import as_float_array, check_columns_vary, refuse_casts
 from ..errors import ValidationError
 from . import _fields
 from ._base import MapEstimatorMixin
@@ -594,7 +594,12 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
             Besides bad hyper-parameters: an input column that feeds an output (every column,
             unless ``input_groups`` leaves it out) has the same value in every row (10 copies
             of one row): the kernels of an input are spaced and sized by its training range.
+            ``X`` or ``y`` holds booleans or strings (a bool array or DataFrame column, a bool
+            in a list, ``"0.5"``), which scikit-learn's validation would cast to numbers.
         """
+        # scikit-learn's check_array casts True to 1.0 and "0.5" to 0.5: refused first
+        refuse_casts(X, "X")
+        refuse_casts(y, "y")
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, ensure_min_samples=2, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         self.y_1d_ = y.ndim == 1
@@ -981,8 +986,15 @@ class KernelEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         Returns
         -------
         ndarray of shape (n_samples,) if ``y`` was 1-D at fit, else (n_samples, n_outputs_)
+
+        Raises
+        ------
+        ValidationError
+            ``X`` holds booleans or strings (refused, not cast: :func:`refuse_casts
+            <dmpmanifold._validation.refuse_casts>`).
         """
         check_is_fitted(self, "theta_")
+        refuse_casts(X, "X")  # check_array would cast booleans and strings (as in fit)
         X = validate_data(self, X, reset=False, dtype=np.float64)
         # clipped far outside the range: there only the edge kernel is left (class Notes),
         # and the squares below stay finite for any finite input
