@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
@@ -259,22 +258,13 @@ def test_output_shapes_follow_y():
     assert KernelEstimator().fit(X, y).predict_one(X_TEST[0]).shape == (2,)
 
 
-def test_predict_one_matches_and_is_fast():
+def test_predict_one_matches_predict():
+    # its speed (and the fit's) is measured in benchmarks/bench_maps_synthetic.py: a time bound
+    # here failed under load (the fit took 5.5 s against ~0.3 s quiet, on 2 cores at load 6-9)
     X = uniform(1000, seed=0)
-    y = smooth(X)
-    t0 = time.perf_counter()
-    est = KernelEstimator(n_kernels=7).fit(X, y)  # 343 kernels per output
-    fit_s = time.perf_counter() - t0
-    assert fit_s < 5.0, fit_s  # ~0.2-0.3 s measured on 2 shared cores
+    est = KernelEstimator(n_kernels=7).fit(X, smooth(X))  # 343 kernels per output
     for x in X_TEST[:20]:
         np.testing.assert_allclose(est.predict_one(x), est.predict(x[None])[0], rtol=1e-12, atol=1e-14)
-    x = X_TEST[0]
-    times = []
-    for _ in range(300):
-        t0 = time.perf_counter()
-        est.predict_one(x)
-        times.append(time.perf_counter() - t0)
-    assert np.median(times) < 5e-4, np.median(times)  # ~15 us measured; loose for loaded CI
 
 
 # ---------------------------------------------------------------------------------------
