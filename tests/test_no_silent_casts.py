@@ -4,9 +4,10 @@
   ``LibraryAdapter.supports`` check their targets as ``plan`` checks one
   (:func:`~dmpmanifold.core.adapter.target_rows`): ``np.asarray(X, float)`` made True 1.0 and
   ``"0.5"`` 0.5, and a task without a tolerance answered True for any shape.
-* The maps' ``fit``/``predict`` refuse booleans and strings before scikit-learn's
-  ``check_array``, which casts them (:func:`~dmpmanifold._validation.refuse_casts`);
-  ``check_estimator`` still passes (tests/test_kernel.py, tests/test_baselines.py).
+* The maps' ``fit``/``predict`` (kernel, network, baselines) refuse booleans and strings
+  before scikit-learn's ``check_array``, which casts them
+  (:func:`~dmpmanifold._validation.refuse_casts`); ``check_estimator`` still passes
+  (tests/test_kernel.py, tests/test_dnn.py, tests/test_baselines.py).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from dmpmanifold.core.task import OutcomeTolerance, Task, Typical
 from dmpmanifold.core.task_map import TaskMap
 from dmpmanifold.errors import ValidationError
 from dmpmanifold.estimators.baselines import KNNBaseline, LinearExtrapolationBaseline
+from dmpmanifold.estimators.dnn import DNNEstimator
 from dmpmanifold.estimators.kernel import KernelEstimator
 
 
@@ -147,6 +149,9 @@ MAPS = [
     pytest.param(lambda: KernelEstimator(), id="kernel"),
     pytest.param(lambda: KNNBaseline(neighbors_grid=(1, 3), cv=3), id="knn"),
     pytest.param(lambda: LinearExtrapolationBaseline(), id="taylor"),
+    # its own check looked at arrays only: a bool in a list or a DataFrame's column got through
+    pytest.param(lambda: DNNEstimator(hidden_layers=(1,), neurons=(4,), learning_rates=(0.01,), max_epochs=3,
+                                      random_state=0), id="network"),
 ]
 
 

@@ -71,7 +71,7 @@ from sklearn.exceptions import NotFittedError
 from sklearn.utils.validation import validate_data
 
 from .._json import to_jsonable
-from .._validation import ModelFields, check_real_dtype, model_array
+from .._validation import ModelFields, model_array, refuse_casts
 from ..errors import ModelFileError, ValidationError
 from ._base import MapEstimatorMixin
 
@@ -724,21 +724,6 @@ def _float_grid(value: Any, name: str) -> tuple[float, ...]:
     return tuple(dict.fromkeys(out))
 
 
-def _refuse_cast(value: Any, name: str) -> None:
-    """Refuse what scikit-learn's conversion would cast silently: strings ("1.0") and booleans.
-
-    Complex numbers and other objects are left to it: it refuses them with the messages its
-    estimator checks expect.
-    """
-    if not isinstance(value, np.ndarray):
-        return
-    kind = value.dtype.kind
-    if kind in "USb":
-        check_real_dtype(value, name)
-    if kind == "O" and any(isinstance(v, (str, bytes, bool, np.bool_)) for v in value.flat):
-        raise ValidationError(f"{name} must be real numbers, got strings or booleans among its objects")
-
-
 def _check_int(value: Any, name: str, minimum: int) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or int(value) < minimum:
         raise ValidationError(f"{name} must be an integer >= {minimum}, got {value!r}")
@@ -974,8 +959,10 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         -------
         self
         """
+        # scikit-learn's check_array casts True to 1.0 and "0.5" to 0.5, also in a list or a
+        # DataFrame column (this estimator's own copy of the check looked at arrays only)
         for name, value in (("X", X), ("y", y)):
-            _refuse_cast(value, name)
+            refuse_casts(value, name)
         try:
             X, y = validate_data(
                 self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_min_samples=2
@@ -1077,7 +1064,7 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
             if not (np.abs(X) <= MAX_INPUT_ABS).all():  # also False for NaN
                 raise ValidationError(f"X contains NaN, infinity or |value| > {MAX_INPUT_ABS:.0e}")
         else:
-            _refuse_cast(X, "X")
+            refuse_casts(X, "X")
             try:
                 X = validate_data(self, X, reset=False, dtype=np.float64)
             except ValueError as exc:
