@@ -108,6 +108,24 @@ def test_library_supports_checks_its_targets_as_plan_does(library_adapter, X, ma
         library_adapter.supports(X)
 
 
+@pytest.mark.parametrize("x, match", [
+    ([0.5, True], r"x must be real numbers, got a bool \(True\) at \[1\]"),
+    (np.array(["0.5", "0.5"]), r"x must be real numbers, got strings"),
+    ([0.5, np.nan], r"x .*NaN"),
+    ([0.5, 0.5, 0.5], r"x must have 2 columns \(x_m, y_m\), got shape \(1, 3\)"),
+    ([[0.5, 0.5], [0.2, 0.2]], r"x must be one target \(x_m, y_m\), got shape \(2, 2\)"),
+])
+def test_library_nearest_checks_its_target(library_adapter, x, match):
+    # it took a bare array: True as 1.0, and a wrong length failed in NumPy's broadcasting words
+    with pytest.raises(ValidationError, match=match):
+        library_adapter.nearest(x)
+
+
+def test_library_nearest_of_a_valid_target_is_unchanged(library_adapter):
+    member, near = library_adapter.nearest(np.array([1.5, 0.5]))
+    assert member == "strict" and set(near) == {"x_m", "y_m"} and near["x_m"] <= 1.1
+
+
 @pytest.mark.parametrize("kind", ["strict", "plain"])
 @pytest.mark.parametrize("refine", [True, -1, 51, 1.0, "1"])
 def test_outcomes_within_tolerance_checks_refine_as_plan_does(adapters, kind, refine):

@@ -689,7 +689,19 @@ class LibraryAdapter:
         None: :attr:`default_refine`, as :meth:`plan`); the proposals are compared in the
         library's common scale, ties going to the library's order, and one that plans beats
         any that does not.
+
+        Raises
+        ------
+        ValidationError
+            ``x`` not one target of real, finite numbers, one per task parameter
+            (:func:`~dmpmanifold.core.adapter.target_rows`); a bad ``refine``.
         """
+        # checked as supports() checks its rows: a bare array here took True as 1.0 and gave
+        # NumPy's broadcasting error for a wrong length
+        X = target_rows(self.space, x, "x")  # (1, k)
+        if X.shape[0] != 1:
+            raise ValidationError(f"x must be one target ({', '.join(self.space.names)}), got shape {np.shape(x)}")
+        x = X[0]
         refine = self._refine_steps(refine)
         best, best_key, best_name = None, (True, np.inf), ""
         xc = np.clip(x, self._near_low, self._near_high)  # (k,): finite distances for any finite x
