@@ -5,7 +5,8 @@ garbage-collector callback the interpreter prints "Exception ignored" and goes o
 tests make exactly that happen and check that the recorded signal ends the command with 130
 (143), between two study units rather than after the whole study. The last tests interrupt a
 real command in a subprocess while its worker pool is idle: the pool's workers, named
-semaphores and memmapping folders must all be gone after it.
+semaphores and memmapping folders must all be gone after it. Further signals while the command
+leaves (a second Ctrl-C, a SIGTERM after it) change nothing: one line, the first one's status.
 """
 
 import glob
@@ -15,6 +16,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -25,7 +27,8 @@ import dmpmanifold.tasks.throw.study.steps as steps
 from dmpmanifold import _interrupt
 from dmpmanifold.cli import main
 
-# the swallowed exception is the point: pytest's report of it is expected
+# the swallowed exception is the point: should pytest report one (dmpmanifold._interrupt drops
+# its own from sys.unraisablehook while installed), that is expected
 pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 
 
@@ -64,6 +67,81 @@ def test_a_signal_swallowed_in_a_del_is_recorded_and_raised_again(sig, exc):
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert _interrupt.interrupted() is None  # forgotten: a later library call runs normally
     _interrupt.raise_if_interrupted()
+
+
+@pytest.mark.parametrize("sig,exc", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, _interrupt.Terminated)])
+def test_the_first_signal_ignores_the_next_ones_before_it_raises(sig, exc):
+    # a second signal while the first one's exception unwinds would start a new one in a
+    # finally block, an except clause or an exit handler: a traceback instead of 130 / 143
+    restore = _interrupt.install()
+    try:
+        with pytest.raises(exc):
+            signal.raise_signal(sig)
+            sum(range(10))
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+        for again in (signal.SIGINT, signal.SIGTERM, sig):
+            signal.raise_signal(again)  # ignored: nothing raised
+            sum(range(10))
+        assert _interrupt.interrupted() is exc
+    finally:
+        restore()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+@pytest.mark.skipif(not hasattr(signal, "pthread_kill"), reason="needs pthread_sigmask and pthread_kill")
+def test_a_sigterm_just_after_the_ctrl_c_is_not_reported_as_a_race(monkeypatch):
+    # both come in before the first handler runs (here: both sent to the main thread while it
+    # blocks them, so that no other thread takes one early); the SIGINT handler ignores
+    # SIGTERM, and CPython then reports the pending one "ignored due to race condition"
+    # through sys.unraisablehook: a traceback printed over the command's line
+    reports = []
+    monkeypatch.setattr(sys, "unraisablehook", reports.append)
+    restore = _interrupt.install()
+    both = {signal.SIGINT, signal.SIGTERM}
+    try:
+        with pytest.raises(KeyboardInterrupt) as first:
+            signal.pthread_sigmask(signal.SIG_BLOCK, both)
+            try:
+                signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+                signal.pthread_kill(threading.main_thread().ident, signal.SIGTERM)
+            finally:
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, both)
+        # the first handler raised and left the SIGTERM pending; pthread_sigmask checks the
+        # pending signals (as the interpreter does soon after): the SIGTERM is handled here
+        signal.pthread_sigmask(signal.SIG_BLOCK, ())
+    finally:
+        restore()
+    assert first.type is KeyboardInterrupt
+    assert [str(r.exc_value) for r in reports] == []
+    assert _interrupt.interrupted() is None
+
+
+def test_after_a_swallowed_interrupt_a_further_ctrl_c_raises_again():
+    # the swallowed one is not unwinding anything: the command goes on to the next unit, and
+    # a Ctrl-C meanwhile must still stop it; raising the recorded one ignores the signals again
+    restore = _interrupt.install()
+    try:
+        _SignalInDel(signal.SIGINT)
+        assert _interrupt.interrupted() is KeyboardInterrupt
+        assert signal.getsignal(signal.SIGINT) is _interrupt._on_sigint
+        with pytest.raises(KeyboardInterrupt):
+            signal.raise_signal(signal.SIGINT)
+            sum(range(10))
+        _SignalInDel(signal.SIGINT)  # ignored now: not even swallowed
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        restore()
+        restore = _interrupt.install()
+        _SignalInDel(signal.SIGTERM)
+        with pytest.raises(_interrupt.Terminated):
+            _interrupt.raise_if_interrupted()
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+    finally:
+        restore()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 
 @pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
@@ -114,13 +192,10 @@ def test_a_mujoco_data_set_stops_after_the_throw_whose_interrupt_was_swallowed(t
     assert kills == [True]
 
 
-# a joblib pool left idle, as between two steps of a study (the parent busy, the workers
-# waiting), then a real command run by the console script's entry point; "ready" once the
-# data set's first throw runs, so that the test's SIGINT is a Ctrl-C in the middle of the work
-_IDLE_POOL_THEN_COMMAND = """
+# a real command run by the console script's entry point; "ready" once the data set's first
+# throw runs, so that the test's SIGINT is a Ctrl-C in the middle of the work
+_ANNOUNCED_COMMAND = """
 import sys
-from joblib import Parallel, delayed
-Parallel(n_jobs=2)(delayed(abs)(-i) for i in range(4))
 import dmpmanifold.cli as cli
 import dmpmanifold.tasks.throw.engine.sim as sim
 execute = sim._execute
@@ -131,6 +206,12 @@ sim._execute = announce
 sys.argv = ["dmpmanifold", *sys.argv[1:]]
 cli.console_main()
 """
+# the same after a joblib pool left idle, as between two steps of a study (the parent busy,
+# the workers waiting)
+_IDLE_POOL_THEN_COMMAND = """
+from joblib import Parallel, delayed
+Parallel(n_jobs=2)(delayed(abs)(-i) for i in range(4))
+""" + _ANNOUNCED_COMMAND
 
 
 def _descendants(pid: int) -> set[int]:
@@ -236,3 +317,98 @@ def test_an_interrupt_whose_pool_shutdown_hangs_still_exits_promptly_and_kills_t
     assert err.strip().splitlines()[0] == "dmpmanifold dataset: interrupted", err
     assert took < 8, f"the command took {took:.1f} s to exit after the interrupt"
     _assert_nothing_outlives(pid, children, before)
+
+
+# the interrupt's one line and the exit handlers made slow, each announced on stdout, so that
+# the test's further signals land there: where they used to end in a traceback (the raising
+# handler still installed while the line is written, when no pool was started: a Ctrl-C there
+# escaped main()) or kill the process (SIGTERM back to its default once main() returned: the
+# exit handlers cut short, status -15)
+_SLOW_MESSAGE_AND_EXIT = """
+import atexit, sys, time
+class _SlowMessage:
+    def __init__(self, stream):
+        self.stream = stream
+    def write(self, text):
+        if text.startswith("dmpmanifold "):
+            print("message", flush=True)
+            time.sleep(0.5)
+        return self.stream.write(text)
+    def __getattr__(self, name):
+        return getattr(self.stream, name)
+sys.stderr = _SlowMessage(sys.stderr)
+def _slow_exit():
+    print("exiting", flush=True)
+    time.sleep(0.5)
+atexit.register(_slow_exit)
+"""
+
+
+@_LINUX_SHM
+@pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+                         ids=["SIGINT", "SIGTERM"])
+def test_further_signals_while_the_command_leaves_change_nothing(tmp_path, sig, status, word):
+    # no pool (--jobs 1, none left idle): nothing but the handlers kept a second signal out
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _SLOW_MESSAGE_AND_EXIT + _ANNOUNCED_COMMAND, "dataset", "--member", "single", "--flight",
+         "mujoco", "--design", "factorial", "--q", "4", "--out", "d.csv", "--jobs", "1"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready", proc.stderr.read()
+        children = _descendants(proc.pid)
+        proc.send_signal(sig)
+        for point in ("message", "exiting"):
+            line = proc.stdout.readline().strip()
+            if line != point:  # the process is gone (a traceback, a kill): the asserts below say so
+                break
+            for again in (signal.SIGINT, signal.SIGTERM, signal.SIGINT):
+                proc.send_signal(again)
+                time.sleep(0.02)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == status, err
+    assert err.strip() == f"dmpmanifold dataset: {word}", err
+    assert not (tmp_path / "d.csv").exists()
+    _assert_nothing_outlives(proc.pid, children, [])
+
+
+# a Ctrl-C landing in a weakref callback (as when the GC runs WeakKeyDictionary's): Python
+# swallows its KeyboardInterrupt and prints "Exception ignored in: <function ...>" with the
+# traceback, which used to come before the command's own line
+_CTRL_C_IN_A_WEAKREF_CALLBACK = """
+import os, signal, sys, weakref
+import dmpmanifold.cli as cli
+import dmpmanifold.tasks.throw.engine.sim as sim
+class _Key:
+    pass
+def _callback(ref):
+    os.kill(os.getpid(), signal.SIGINT)
+    sum(range(10))  # bytecodes after the signal: the handler runs here, inside the callback
+_refs, _calls, execute = [], [], sim._execute
+def first_interrupted(*args, **kwargs):
+    _calls.append(1)
+    if len(_calls) == 1:
+        key = _Key()
+        _refs.append(weakref.ref(key, _callback))
+        del key  # the callback runs here
+    print("throw", flush=True)
+    return execute(*args, **kwargs)
+sim._execute = first_interrupted
+sys.argv = ["dmpmanifold", *sys.argv[1:]]
+cli.console_main()
+"""
+
+
+def test_a_ctrl_c_swallowed_in_a_weakref_callback_prints_only_the_commands_line(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-c", _CTRL_C_IN_A_WEAKREF_CALLBACK, "dataset", "--member", "single", "--flight", "mujoco",
+         "--design", "factorial", "--q", "4", "--out", "d.csv", "--jobs", "1"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.strip() == "dmpmanifold dataset: interrupted", proc.stderr
+    assert proc.stdout.split() == ["throw"], "the data set went on after the interrupt"
+    assert not (tmp_path / "d.csv").exists()

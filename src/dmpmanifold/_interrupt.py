@@ -1,4 +1,4 @@
-"""Ctrl-C and SIGTERM that cannot be lost.
+"""Ctrl-C and SIGTERM that cannot be lost, and that a second one cannot turn into a traceback.
 
 Python turns SIGINT into ``KeyboardInterrupt`` wherever the main thread happens to be. When
 that is a ``__del__`` method or a weakref / garbage-collector callback (torch, loky and
@@ -7,13 +7,24 @@ on: a long study would then run to its end and exit 0 after the user pressed Ctr
 command line's handlers also *record* the signal (:func:`install`), long loops call
 :func:`raise_if_interrupted` between their units, and the command line checks
 :func:`interrupted` once more after the command returned.
+
+A handler that raises may run again while the first exception unwinds (a user pressing
+Ctrl-C twice, a SIGTERM after the Ctrl-C): that second exception would start in a
+``finally`` block, an ``except`` clause or an exit handler and end in a traceback. So each
+raise first sets SIGINT and SIGTERM to ignored (:func:`ignore_signals`): from the first
+signal on, the command is leaving, with the first signal's status. Only when the exception
+was swallowed (the interpreter hands it to :data:`sys.unraisablehook`) are the raising
+handlers installed again, so that a further Ctrl-C still stops a command that went on; and
+the interpreter's "Exception ignored in: <function WeakKeyDictionary...>" report of it is not
+printed over the command's own one line (the recorded signal ends the command all the same).
 """
 
 from __future__ import annotations
 
 import signal
+import sys
 from types import FrameType
-from typing import Callable
+from typing import Any, Callable
 
 
 class Terminated(KeyboardInterrupt):
@@ -24,19 +35,70 @@ _PENDING: list[type[KeyboardInterrupt]] = []
 """The signals received since :func:`install` (as the exception each raises)."""
 
 
+def ignore_signals() -> None:
+    """Set SIGINT and SIGTERM to ignored (outside the main thread, where ``signal`` refuses,
+    nothing): called before an interrupt is raised, so that no second one lands in its
+    clean-up."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, signal.SIG_IGN)
+        except ValueError:  # not the main thread
+            return
+
+
+def _arm() -> None:
+    try:
+        signal.signal(signal.SIGINT, _on_sigint)
+    except ValueError:  # not the main thread
+        return
+    signal.signal(signal.SIGTERM, _on_sigterm)
+
+
+_OURS = "_dmpmanifold_signal"
+"""Attribute marking an exception raised for a recorded signal (told apart in
+:data:`sys.unraisablehook` from one a library raised itself)."""
+
+
+_RACE_REPORTS = {f"Signal {int(sig)} ignored due to race condition": sig for sig in (signal.SIGINT, signal.SIGTERM)}
+"""CPython's words (an OSError handed to :data:`sys.unraisablehook`) for a signal that came in
+while its Python handler was still installed and was handled after that had been set to
+ignored: a SIGTERM a moment after the Ctrl-C, both before the first one's handler ran."""
+
+
+def _ignored_race(unraisable: Any) -> bool:
+    exc = unraisable.exc_value
+    sig = _RACE_REPORTS.get(str(exc)) if isinstance(exc, OSError) and unraisable.object is None else None
+    return sig is not None and signal.getsignal(sig) == signal.SIG_IGN
+
+
+def _raise(exc: type[KeyboardInterrupt]) -> None:
+    error = exc()
+    setattr(error, _OURS, True)
+    raise error
+
+
+def _leave(exc: type[KeyboardInterrupt]) -> None:
+    # ignored first: a signal arriving before that line runs this handler nested, whose
+    # exception then unwinds in place of ours; one arriving after it is dropped by the kernel
+    ignore_signals()
+    _PENDING.append(exc)
+    _raise(exc)
+
+
 def _on_sigint(signum: int, frame: FrameType | None) -> None:
-    _PENDING.append(KeyboardInterrupt)
-    raise KeyboardInterrupt()
+    _leave(KeyboardInterrupt)
 
 
 def _on_sigterm(signum: int, frame: FrameType | None) -> None:
-    _PENDING.append(Terminated)
-    raise Terminated()
+    _leave(Terminated)
 
 
-def install() -> Callable[[], None]:
-    """Install the recording SIGINT and SIGTERM handlers; returns a function restoring the old
-    ones and forgetting the recorded signals.
+def install() -> Callable[..., None]:
+    """Install the recording SIGINT and SIGTERM handlers (and a :data:`sys.unraisablehook`
+    that tells a swallowed interrupt of theirs); returns ``restore(ignore=False)``, which puts
+    the old handlers and hook back (with ``ignore=True``: sets both signals to ignored and
+    keeps the hook, for a process that is leaving after an interrupt) and forgets the recorded
+    signals.
 
     Outside the main thread (``signal`` refuses there) nothing is installed and the returned
     function does nothing.
@@ -45,12 +107,34 @@ def install() -> Callable[[], None]:
     try:
         old_int = signal.signal(signal.SIGINT, _on_sigint)
     except ValueError:  # not the main thread
-        return lambda: None
+        return lambda ignore=False: None
     old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    old_hook = sys.unraisablehook
 
-    def restore() -> None:
-        signal.signal(signal.SIGINT, old_int)
-        signal.signal(signal.SIGTERM, old_term)
+    def on_unraisable(unraisable: Any) -> None:
+        # the interpreter swallowed an exception in a __del__ / weakref / GC callback. If it
+        # was our interrupt, it is not on its way out (it is raised again at the next
+        # raise_if_interrupted), so a further Ctrl-C must be able to stop the command; and its
+        # "Exception ignored in ..." traceback would only precede the command's own line
+        if getattr(unraisable.exc_value, _OURS, False) and _PENDING:
+            _arm()
+            return
+        if _ignored_race(unraisable):  # ignored on purpose: no traceback for it
+            return
+        old_hook(unraisable)
+
+    sys.unraisablehook = on_unraisable
+
+    def restore(ignore: bool = False) -> None:
+        if ignore:
+            # the hook stays: a signal that came in just before could still be reported as
+            # "ignored due to race condition" on the way out
+            ignore_signals()
+        else:
+            signal.signal(signal.SIGINT, old_int)
+            signal.signal(signal.SIGTERM, old_term)
+            if sys.unraisablehook is on_unraisable:  # not if someone installed theirs since
+                sys.unraisablehook = old_hook
         # a later direct library call (not through the CLI) must not meet this command's signal
         _PENDING.clear()
 
@@ -63,7 +147,9 @@ def interrupted() -> type[KeyboardInterrupt] | None:
 
 
 def raise_if_interrupted() -> None:
-    """Raise the recorded interrupt, if one came and its exception was swallowed on the way."""
+    """Raise the recorded interrupt, if one came and its exception was swallowed on the way
+    (the signals ignored first, as by the handlers)."""
     exc = interrupted()
     if exc is not None:
-        raise exc()
+        ignore_signals()
+        _raise(exc)

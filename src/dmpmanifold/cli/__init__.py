@@ -8,7 +8,8 @@ Exit statuses: 0 done; 2 an error the user can act on, printed as one line
 path and the system's reason, ``MemoryError``), or no command given (the help, then that
 line, on stderr); 130 interrupted (Ctrl-C, SIGINT); 141 the output pipe was closed (``... |
 head -1``: nothing printed, as a command killed by SIGPIPE); 143 terminated (SIGTERM). On an
-interrupt the joblib worker processes are killed, not left to time out.
+interrupt the joblib worker processes are killed, not left to time out; further Ctrl-Cs or a
+SIGTERM after it change nothing (the first signal's one line and status).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import threading
 from typing import Callable, Collection, Sequence
 
 from .. import __version__
-from .._interrupt import Terminated, install as install_signal_handlers, raise_if_interrupted
+from .._interrupt import Terminated, ignore_signals, install as install_signal_handlers, raise_if_interrupted
 from ..errors import DmpManifoldError
 
 # order = order in --help; each is dmpmanifold.cli.<name>
@@ -73,9 +74,10 @@ _POOL_SHUTDOWN_TIMEOUT_S = 5.0
 def _kill_workers() -> None:
     """Shut down joblib's process pool (if one was started) killing its workers.
 
-    Called only on the way out after an interrupt. An interrupt inside a parallel step has
-    already made joblib terminate the pool; one that comes while the pool sits idle between
-    two steps has not, and the pool's named semaphores (``/dev/shm/sem.loky-*``) and
+    Called only on the way out after an interrupt, with SIGINT and SIGTERM already ignored (a
+    second Ctrl-C must not abandon the clean-up halfway). An interrupt inside a parallel step
+    has already made joblib terminate the pool; one that comes while the pool sits idle
+    between two steps has not, and the pool's named semaphores (``/dev/shm/sem.loky-*``) and
     memmapping folders would outlive the command. So the pool is terminated here as joblib
     does it: the workers killed, then those entries removed. Children still running after
     that are SIGKILLed, except the loky and multiprocessing resource trackers: they exit by
@@ -87,12 +89,6 @@ def _kill_workers() -> None:
     executor = getattr(loky, "_executor", None) if loky is not None else None
     if executor is None:
         return
-    # a second Ctrl-C must not abandon the clean-up halfway; we exit with the first one's status
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            signal.signal(sig, signal.SIG_IGN)
-        except ValueError:  # not the main thread
-            pass
     # joblib's MemmappingExecutor.terminate also removes the memmapping folders
     stop = getattr(executor, "terminate", None) or executor.shutdown
     # in a thread with a deadline: a wedged pool must not keep the command from exiting
@@ -167,11 +163,24 @@ def _stdout_to_devnull() -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (see the module docstring)."""
-    prog = "dmpmanifold"
+    """Run the command line; returns the exit status (see the module docstring).
+
+    The signal handlers are those of :mod:`dmpmanifold._interrupt` while it runs, the old ones
+    again when it returns.
+    """
     # the handlers record the signal too: an interrupt raised inside a __del__ or a GC callback
     # is swallowed by the interpreter, and the recorded one still ends the command (130 / 143)
     restore_signal_handlers = install_signal_handlers()
+    try:
+        return _run(argv)
+    finally:
+        restore_signal_handlers()
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    """:func:`main` inside the handlers it installs. After an interrupt SIGINT and SIGTERM are
+    left ignored (the caller puts its handlers back or leaves)."""
+    prog = "dmpmanifold"
     try:
         parser = build_parser()
         try:
@@ -200,15 +209,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prog}: error: out of memory; ask for a smaller size", file=sys.stderr)
         return EXIT_USER_ERROR
     except Terminated:
+        # already ignored when our handler raised it; not when a library raised it itself
+        ignore_signals()
         _kill_workers()
         print(f"{prog}: terminated", file=sys.stderr)
         return EXIT_TERMINATED
     except KeyboardInterrupt:
+        ignore_signals()  # as above: no second one in the clean-up or the exit handlers
         _kill_workers()
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    finally:
-        restore_signal_handlers()
 
 
 def console_main() -> None:
@@ -220,10 +230,13 @@ def console_main() -> None:
     end with ``os._exit``, as those handlers would wait on that pool; the trackers then remove
     what is left. Called in-process, :func:`main` returns normally.
     """
-    status = main()
-    if status in (EXIT_INTERRUPTED, EXIT_TERMINATED):
-        # leaving already: a repeated Ctrl-C would only break the exit handlers' clean-up
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    restore_signal_handlers = install_signal_handlers()
+    status = _run(None)
+    # after an interrupt SIGINT and SIGTERM stay ignored (since the first signal): leaving
+    # already, a repeated Ctrl-C would only break the exit handlers' clean-up. main() would
+    # put the old handlers back first, and a Ctrl-C between that and ignoring them again
+    # ended in a traceback (a SIGTERM there killed the process before its exit handlers)
+    restore_signal_handlers(ignore=status in (EXIT_INTERRUPTED, EXIT_TERMINATED))
     if _POOL_STUCK:
         sys.stdout.flush()
         sys.stderr.flush()
