@@ -232,6 +232,11 @@ def test_the_gaussian_process_refuses_booleans_with_its_standard_deviation_too()
     assert mean.shape == std.shape == (2, 2)
     with pytest.raises(ValidationError, match=r"X must be real numbers, got booleans"):
         est.predict(X_FIT[:2] > 0.5, return_std=True)
+    # "no" is truthy: it returned (mean, std) where the caller asked for the mean alone
+    for flag in ("no", 1, None):
+        with pytest.raises(ValidationError, match=r"return_std must be True or False"):
+            est.predict(X_FIT[:2], return_std=flag)
+    np.testing.assert_array_equal(est.predict(X_FIT[:2], return_std=np.False_), mean)
 
 
 @pytest.mark.parametrize("make", MAPS)

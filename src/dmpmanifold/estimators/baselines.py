@@ -41,7 +41,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
-from .._validation import refuse_casts
+from .._validation import check_bool, refuse_casts
 from ..errors import ValidationError
 from . import _fields
 from ._base import MapEstimatorMixin
@@ -339,8 +339,14 @@ class GaussianProcessBaseline(_ScaledMap):
         -------
         mean : ndarray of shape (n_samples,) or (n_samples, n_outputs_)
         std : ndarray of the same shape, only if ``return_std``
+
+        Raises
+        ------
+        ValidationError
+            ``return_std`` not a bool (``"no"`` would be truthy and return a tuple); ``X``
+            holding booleans or strings (refused, not cast).
         """
-        if not return_std:
+        if not check_bool(return_std, "return_std"):
             return super().predict(X)
         check_is_fitted(self, "x_mean_")
         refuse_casts(X, "X")  # check_array would cast booleans and strings (as in fit)
