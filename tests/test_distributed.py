@@ -7,6 +7,8 @@ each, on this machine); the commands reach it only through its address, as a rem
 from __future__ import annotations
 
 import json
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -19,8 +21,40 @@ from dmpmanifold._distributed import SchedulerError, task_chunks, use_scheduler
 from dmpmanifold.cli import main
 
 DIFF_TOOL = Path(__file__).resolve().parent.parent / "tools" / "diff_results.py"
-# a study small enough to run three times here: one flight, one size, one kernel count
+# a small study: one flight, one size, one kernel count (refused here before any work)
 STUDY = ["reproduce", "--quick", "--flight", "ballistic", "--sizes", "2", "--kernels", "2", "--no-progress"]
+# the study run three times here, as a settings file (`--config`), smaller still: every step and
+# every kind of unit of the study (kernel counts; sizes with kernel map, network grid and
+# baselines; Table I's three sources; the throw box; the library), 10 units, on small sets. Table I's robot throws on a
+# kinematic model: on the MuJoCo engine (the default) its three units were 20 of a run's 34 s, and
+# the engine on the cluster is the data-set test's (above). `--quick` (in the command) keeps the
+# throw box's and the library's quick grids; this file has no [quick] table of its own.
+STUDY_TOML = """\
+seed = 0
+flights = ["ballistic"]
+test_n = 40
+[complexity]
+n = 100
+lle_neighbors = 12
+[kernels]
+k = [2]
+train_q = 3
+[sizes]
+q = [2]
+n_kernels = { ballistic = 3 }
+baselines = ["knn", "linear"]
+[dnn]
+hidden_layers = [3]
+neurons = [10, 32]
+learning_rates = [0.01]
+max_epochs = 150
+patience = 10
+[table1]
+robot_flight = "attenuated_drag"
+n_kernels = 2
+sim_q = 3
+robot_test_seed = 12
+"""
 
 
 @pytest.fixture(scope="module")
@@ -68,34 +102,71 @@ def test_task_chunks_cover_every_item_once_and_keep_tasks_long():
     assert task_chunks(0, 2, 32) == []
 
 
-def _command(*args: str) -> None:
+def _start(*args: str) -> subprocess.Popen:
     """``dmpmanifold ARGS`` in its own process, as a user runs it (this process's caches, filled
     by earlier tests without BLAS pinned to one thread, must not stand in for a fresh run's)."""
-    p = subprocess.run([str(Path(sys.executable).parent / "dmpmanifold"), *args], capture_output=True, text=True,
-                       timeout=600)
-    assert p.returncode == 0, p.stderr[-2000:]
+    return subprocess.Popen([str(Path(sys.executable).parent / "dmpmanifold"), *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _finish(p: subprocess.Popen) -> None:
+    """Wait for a command of :func:`_start`; it must succeed."""
+    try:
+        _, err = p.communicate(timeout=600)
+    finally:
+        if p.poll() is None:  # timed out, or the test stopped here: the command goes too
+            p.kill()
+            p.communicate()
+    assert p.returncode == 0, err[-2000:]
+
+
+def _on_the_cluster(cluster, *args: str) -> int:
+    """``dmpmanifold ARGS`` (a study with ``--scheduler``) to its end; returns how many study units
+    the cluster's workers ran meanwhile (joblib's Dask tasks ``batch_of__indexed_N_calls-...``)."""
+    with distributed.Client(cluster.scheduler_address) as client, distributed.get_task_stream(client) as stream:
+        _finish(_start(*args))
+    workers = set(cluster.scheduler_info["workers"])
+    calls = [re.match(r"batch_of__indexed_(\d+)_calls-", str(t["key"])) for t in stream.data if t["worker"] in workers]
+    return sum(int(m.group(1)) for m in calls if m)
 
 
 @pytest.mark.slow
 def test_reproduce_on_the_cluster_gives_the_local_results_and_resumes_from_the_cache(cluster, tmp_path):
     local, remote = tmp_path / "local", tmp_path / "cluster"
-    _command(*STUDY, "--out", str(local))
-    _command(*STUDY, "--out", str(remote), "--scheduler", cluster.scheduler_address)
-    diff = _diff(local, remote)
-    assert diff.returncode == 0, diff.stdout[-2000:]
-    n_units = json.loads((remote / "results.json").read_text())["cache"]["misses"]
-    assert n_units >= 5
+    config = tmp_path / "study.toml"
+    config.write_text(STUDY_TOML)
+    study = ["reproduce", "--quick", "--config", str(config), "--no-progress"]
+    # the local reference runs alongside the cluster runs, on one core: --jobs 1 computes its
+    # units in its own process, with the numbers of local workers (run_study pins BLAS to one
+    # thread for that) and without starting a pool of them
+    reference = _start(*study, "--jobs", "1", "--out", str(local))
+    try:
+        ran = _on_the_cluster(cluster, *study, "--out", str(remote), "--scheduler", cluster.scheduler_address)
+        first = tmp_path / "first"
+        first.mkdir()
+        shutil.copy2(remote / "results.json", first / "results.json")
+        n_units = json.loads((first / "results.json").read_text())["cache"]["misses"]
+        assert n_units == 10
+        assert ran == n_units, ran  # the units were the cluster's work
 
-    # an interrupted cluster run: the units after Table I never finished (their cache files are gone)
-    lost = [p for p in (remote / "cache").iterdir() if p.name.startswith(("kernels-", "sizes-"))]
-    assert lost
-    for p in lost:
-        p.unlink()
-    _command(*STUDY, "--out", str(remote), "--scheduler", cluster.scheduler_address)
-    cache = json.loads((remote / "results.json").read_text())["cache"]
-    assert cache == {"hits": n_units - len(lost), "misses": len(lost)}
-    diff = _diff(local, remote)
-    assert diff.returncode == 0, diff.stdout[-2000:]
+        # an interrupted cluster run: the units of the kernel and size steps never finished (their
+        # cache files are gone)
+        lost = [p for p in (remote / "cache").iterdir() if p.name.startswith(("kernels-", "sizes-"))]
+        assert len(lost) == 5
+        for p in lost:
+            p.unlink()
+        ran = _on_the_cluster(cluster, *study, "--out", str(remote), "--scheduler", cluster.scheduler_address)
+        cache = json.loads((remote / "results.json").read_text())["cache"]
+        assert cache == {"hits": n_units - len(lost), "misses": len(lost)}
+        assert ran == len(lost), ran  # only the lost ones, and on the cluster
+    except BaseException:
+        reference.kill()
+        reference.communicate()
+        raise
+    _finish(reference)
+    for cluster_run in (first, remote):  # the whole run, and the resumed one
+        diff = _diff(local, cluster_run)
+        assert diff.returncode == 0, diff.stdout[-2000:]
 
 
 def test_an_unreachable_scheduler_fails_fast_with_exit_2_before_any_work(tmp_path, capsys, monkeypatch):
