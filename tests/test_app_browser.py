@@ -84,7 +84,11 @@ def app(fitted_throw_folder, tmp_path_factory):
 @pytest.fixture(scope="module")
 def browser():
     opts = webdriver.ChromeOptions()
-    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1600,1800",
+    # 1280 x 1000: the wide layout keeps the floor and the answer side by side; SwiftShader draws
+    # every frame of the page's WebGL in software, and at 1600 x 1800 (2.25 times the pixels) the
+    # test took twice as long (measured: 144 s against 67-70 s on a loaded machine, the 3-D
+    # scene's first frame most of it)
+    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1280,1000",
                 # WebGL (Plotly's 3-D scene and the floor's grid) in software
                 "--use-angle=swiftshader", "--enable-unsafe-swiftshader"):
         opts.add_argument(arg)
