@@ -19,34 +19,18 @@ import pytest
 from dmpmanifold._validation import refuse_casts
 from dmpmanifold.core.adapter import TaskAdapter, target_rows
 from dmpmanifold.core.library import LibraryAdapter, TaskLibrary
-from dmpmanifold.core.spaces import ParameterSpace
-from dmpmanifold.core.task import OutcomeTolerance, Task, Typical
+from dmpmanifold.core.task import OutcomeTolerance
 from dmpmanifold.core.task_map import TaskMap
 from dmpmanifold.errors import ValidationError
 from dmpmanifold.estimators.baselines import KNNBaseline, LinearExtrapolationBaseline
 from dmpmanifold.estimators.dnn import DNNEstimator
 from dmpmanifold.estimators.kernel import KernelEstimator
+from toy_tasks import WarpedReach
 
 
 # ----------------------------------------------------------------------------- adapter
-class Reach(Task):
-    """A 2-D reach: meta (gx_m, gy_m) is the goal, the outcome (x_m, y_m) a mild warp of it."""
-
+class Reach(WarpedReach):
     name = "toy_cast_reach"
-
-    def __init__(self) -> None:
-        self.meta_space = ParameterSpace({"gx_m": (0.0, 1.0), "gy_m": (0.0, 1.0)})
-        self.task_space = ParameterSpace({"x_m": (0.0, 1.1), "y_m": (0.0, 1.1)})
-        t = np.linspace(0.0, 1.0, 101)
-        s = 3 * t**2 - 2 * t**3
-        self.typical = Typical(t, np.column_stack([0.5 * s, 0.2 + 0.6 * s]), ("x_m", "y_m"))
-
-    def landmarks(self, meta_si):
-        return np.zeros(2), np.asarray(meta_si, float)
-
-    def forward(self, meta_si):
-        g = np.asarray(meta_si, float)
-        return np.array([g[0] + 0.05 * g[1] ** 2, g[1] + 0.05 * g[0]])
 
 
 class StrictReach(Reach):

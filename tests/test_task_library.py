@@ -11,17 +11,17 @@ import pytest
 
 from dmpmanifold.core.adapter import TaskAdapter
 from dmpmanifold.core.library import MEMBER_COLUMN, LibraryAdapter, TaskLibrary, is_task_library
-from dmpmanifold.core.spaces import ParameterSpace
-from dmpmanifold.core.task import OutcomeTolerance, Task, Typical, register_task
+from dmpmanifold.core.task import OutcomeTolerance, Task, register_task
 from dmpmanifold.core.task_map import TaskMap
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, ValidationError
+from toy_tasks import WarpedReach
 
 # the left member covers x in [0, 1.2], the right one [0.8, 2.0]; y in [0, 1] for both
 HALVES = {"left": (0.0, 1.2), "right": (0.8, 2.0)}
 
 
-class HalfTask(Task):
-    """A 2-D reach: meta (gx_m, gy_m) is the goal, the outcome (x_m, y_m) a mild warp of it."""
+class HalfTask(WarpedReach):
+    """The warped reach over one half of the goals' x range (``side``)."""
 
     name = "toy_half"
 
@@ -29,19 +29,7 @@ class HalfTask(Task):
         if side not in HALVES:
             raise ValidationError(f"side must be one of {sorted(HALVES)}, got {side!r}")
         self.side = side
-        lo, hi = HALVES[side]
-        self.meta_space = ParameterSpace({"gx_m": (lo, hi), "gy_m": (0.0, 1.0)})
-        self.task_space = ParameterSpace({"x_m": (lo, hi + 0.1), "y_m": (0.0, 1.1)})
-        t = np.linspace(0.0, 1.0, 101)
-        s = 3 * t**2 - 2 * t**3
-        self.typical = Typical(t, np.column_stack([0.5 * s, 0.2 + 0.6 * s]), ("x_m", "y_m"))
-
-    def landmarks(self, meta_si):
-        return np.zeros(2), np.asarray(meta_si, float)
-
-    def forward(self, meta_si):
-        g = np.asarray(meta_si, float)
-        return np.array([g[0] + 0.05 * g[1] ** 2, g[1] + 0.05 * g[0]])
+        super().__init__(HALVES[side])
 
     def options(self):
         return {"side": self.side}
