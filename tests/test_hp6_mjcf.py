@@ -61,6 +61,16 @@ def test_bad_hooks_are_refused() -> None:
         hp6_cell_mjcf(arm="hp6")  # type: ignore[arg-type]
 
 
+def test_only_none_means_the_default_gains() -> None:
+    # arm_chain_xml took ``gains or DEFAULT_GAINS``: 0 and "" built the default servos
+    for bad, name in ((0, "int"), ("", "str"), ([1.0] * 6, "list")):
+        with pytest.raises(ValidationError, match=f"^gains must be a ServoGains, got {name}$"):
+            arm_chain_xml(gains=bad)  # type: ignore[arg-type]
+        with pytest.raises(ValidationError, match=f"^gains must be a ServoGains, got {name}$"):
+            hp6_cell_mjcf(gains=bad)  # type: ignore[arg-type]
+    assert arm_chain_xml(gains=None) == arm_chain_xml(gains=DEFAULT_GAINS) == arm_chain_xml()
+
+
 def test_the_throwing_cell_is_built_from_the_generic_arm_unchanged() -> None:
     from dmpmanifold.tasks.throw.engine.mjcf import holder_tool, hp6_mjcf
 

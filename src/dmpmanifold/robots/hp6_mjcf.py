@@ -50,6 +50,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -73,6 +74,7 @@ __all__ = [
     "ServoGains",
     "TOOL_SITE",
     "arm_chain_xml",
+    "check_gains",
     "fmt_float",
     "fmt_vec",
     "hp6_cell_mjcf",
@@ -144,6 +146,19 @@ class ServoGains:
         w = 2.0 * math.pi * positive_float(frequency_hz, "frequency_hz")
         z = positive_float(damping_ratio, "damping_ratio")
         return cls(tuple(i * w * w), tuple(2.0 * z * i * w))
+
+
+def check_gains(gains: Any) -> ServoGains | None:
+    """``gains`` as given (a :class:`ServoGains`, or None for :data:`DEFAULT_GAINS`), or a
+    ValidationError naming it.
+
+    The one check of the option, for the MJCF builders here and the throw's engine (which
+    checks it before any throw): a list failed in the engine cache as "unhashable type" after
+    the workers had started, and a falsy value (0, ``""``) was taken for the default gains.
+    """
+    if gains is not None and not isinstance(gains, ServoGains):
+        raise ValidationError(f"gains must be a ServoGains, got {type(gains).__name__}")
+    return gains
 
 
 # Joint-space inertia diag(M) (armature included) of the throwing cell at a mid-swing pose of
@@ -363,7 +378,8 @@ def arm_chain_xml(arm: HP6 | None = None, gains: ServoGains | None = None, tool:
         The body tree (indented for a ``<worldbody>`` child) and the twelve actuators.
     """
     arm = arm or DEFAULT_HP6
-    gains = gains or DEFAULT_GAINS
+    # None, not any falsy value, means the default gains (0 or "" was taken for them)
+    gains = DEFAULT_GAINS if check_gains(gains) is None else gains
     tool = tool or FlangeTool(xml=tuple(tool_sites_xml(arm.tool_offset)))
     dh = arm.dh_table  # (6, 4): theta offset, d, a, alpha
     lo, hi = arm.dh_lower_limits, arm.dh_upper_limits
@@ -454,8 +470,7 @@ def hp6_cell_mjcf(
         raise ValidationError(f"tool must be a FlangeTool, got {type(tool).__name__}")
     if scene is not None and not isinstance(scene, MjcfScene):
         raise ValidationError(f"scene must be an MjcfScene, got {type(scene).__name__}")
-    if gains is not None and not isinstance(gains, ServoGains):
-        raise ValidationError(f"gains must be a ServoGains, got {type(gains).__name__}")
+    check_gains(gains)
     scene = scene or MjcfScene()
     dt = positive_float(timestep_s, "timestep_s")
     g = positive_float(gravity_mps2, "gravity_mps2")

@@ -91,6 +91,7 @@ from ....robots.hp6_mjcf import (
     ServoGains,
     _SERVO_INERTIA,  # noqa: F401 (re-exported: older code reads the design inertias from here)
     arm_chain_xml,
+    check_gains,
     fmt_float,
     fmt_vec,
     hp6_cell_mjcf,
@@ -154,20 +155,6 @@ class BallContact:
 
 BALL_CONTACT = BallContact()
 """The soft, sticky clay-gel ball (module docstring)."""
-
-
-def check_gains(gains: Any) -> ServoGains | None:
-    """``gains`` as given (a :class:`ServoGains`, or None for :data:`DEFAULT_GAINS`), or a
-    ValidationError naming it.
-
-    The engine's one check of the option, made before any throw
-    (:func:`~.sim.check_engine_options`) and again by :func:`hp6_mjcf`: left to the model
-    build, a list failed in the engine cache as "unhashable type" (after the workers had
-    started) and a falsy value (0, ``""``) was taken for the default gains.
-    """
-    if gains is not None and not isinstance(gains, ServoGains):
-        raise ValidationError(f"gains must be a ServoGains, got {type(gains).__name__}")
-    return gains
 
 
 def check_contact(contact: Any, timestep_s: float | None = None) -> BallContact:
