@@ -2,7 +2,7 @@
 
 * The vectorised tolerance check (``TaskAdapter.outcomes_within_tolerance``) and
   ``LibraryAdapter.supports`` check their targets as ``plan`` checks one
-  (:func:`~dmpmanifold.core.adapter.target_rows`): ``np.asarray(X, float)`` made True 1.0 and
+  (:meth:`ParameterSpace.rows <dmpmanifold.core.spaces.ParameterSpace.rows>`): ``np.asarray(X, float)`` made True 1.0 and
   ``"0.5"`` 0.5, and a task without a tolerance answered True for any shape.
 * The maps' ``fit``/``predict`` (kernel, network, baselines) refuse booleans and strings
   before scikit-learn's ``check_array``, which casts them
@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 from dmpmanifold._validation import refuse_casts
-from dmpmanifold.core.adapter import TaskAdapter, target_rows
+from dmpmanifold.core.adapter import TaskAdapter
 from dmpmanifold.core.library import LibraryAdapter, TaskLibrary
 from dmpmanifold.core.task import OutcomeTolerance
 from dmpmanifold.core.task_map import TaskMap
@@ -133,14 +133,14 @@ def test_the_tolerance_check_of_valid_targets_is_unchanged(adapters, library_ada
     np.testing.assert_array_equal(library_adapter.supports(TARGETS.tolist()), library_adapter.supports(TARGETS))
 
 
-def test_target_rows_is_the_array_counterpart_of_target_values():
+def test_space_rows_is_the_array_counterpart_of_target_values():
     space = Reach().task_space
     A = np.array([[0.1, 0.2], [0.3, 0.4]])
-    out = target_rows(space, A)
+    out = space.rows(A)
     assert out.dtype == np.float64 and np.array_equal(out, A)
-    assert np.array_equal(target_rows(space, [1, 2]), [[1.0, 2.0]])  # ints are numbers
+    assert np.array_equal(space.rows([1, 2]), [[1.0, 2.0]])  # ints are numbers
     with pytest.raises(ValidationError, match=r"targets must be real numbers, got booleans"):
-        target_rows(space, np.ones((2, 2), dtype=bool), "targets")
+        space.rows(np.ones((2, 2), dtype=bool), "targets")
 
 
 # ----------------------------------------------------------------------------- maps

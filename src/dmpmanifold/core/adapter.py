@@ -46,7 +46,7 @@ from typing import Any, Callable, Mapping, NamedTuple
 
 import numpy as np
 
-from .._validation import as_float_array, check_bool, distinct_numbers
+from .._validation import check_bool, distinct_numbers
 from .support import TrainingSupport
 from ..dmp import TDMP
 from ..dmp.orientation import OrientationDMP
@@ -58,7 +58,7 @@ from .spaces import ParameterSpace, unit_of
 from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance, checked_outcomes
 from .task_map import TaskMap
 
-__all__ = ["TaskAdapter", "TaskPlan", "target_values", "target_rows", "check_refine"]
+__all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine"]
 
 _MAX_REFINE = 50
 #: the step of a refine step's central differences, in meta box widths
@@ -302,32 +302,6 @@ def target_values(space: ParameterSpace, target: Mapping[str, Any] | None, named
     return space.values_from_mapping({**(target or {}), **named})
 
 
-def target_rows(space: ParameterSpace, X: Any, name: str = "X") -> np.ndarray:
-    """Many targets, rows of ``space``'s parameters in its order (table units) -> (n, k) float64.
-
-    The array counterpart of :func:`target_values`, for the vectorised checks
-    (:meth:`TaskAdapter.outcomes_within_tolerance`,
-    :meth:`~dmpmanifold.core.library.LibraryAdapter.supports`): each value must be a real,
-    finite number, as for one target of :meth:`TaskAdapter.plan`. One row may be given as a
-    (k,) vector; (0, k) is no targets. A DataFrame is read by column name
-    (:meth:`ParameterSpace.check <dmpmanifold.core.spaces.ParameterSpace.check>`), not by
-    position.
-
-    Raises
-    ------
-    ValidationError
-        Booleans (``np.asarray`` makes True 1.0), strings, complex numbers or other objects;
-        NaN or infinity; more than two dimensions, or not one column per task parameter --
-        each naming ``name`` (and the parameters).
-    """
-    if hasattr(X, "columns") and hasattr(X, "dtypes"):  # a DataFrame: by name, its columns checked
-        return space.check(X, name)
-    A = np.atleast_2d(as_float_array(X, name, ndim=(1, 2)))  # (n, k)
-    if A.shape[1] != len(space):
-        raise ValidationError(f"{name} must have {len(space)} columns ({', '.join(space.names)}), got shape {A.shape}")
-    return A
-
-
 class TaskAdapter:
     """Plans motions from task targets with a fitted :class:`TaskMap`.
 
@@ -535,7 +509,7 @@ class TaskAdapter:
         Parameters
         ----------
         X : array_like, shape (n, k) or (k,), or DataFrame
-            Targets in the task space's order (:func:`target_rows`); a DataFrame by column name.
+            Targets in the task space's order (:meth:`ParameterSpace.rows`); a DataFrame by column name.
         refine : int, default=0
             Gauss-Newton steps, 0 .. 50 (:func:`check_refine`).
 
@@ -552,7 +526,7 @@ class TaskAdapter:
         """
         # plan()'s checks on arrays: np.asarray(X, float) made True 1.0 and "0.5" 0.5, and a
         # task without a tolerance answered True for any shape
-        X = target_rows(self.task.task_space, X)  # (n, k)
+        X = self.task.task_space.rows(X)  # (n, k)
         refine = check_refine(refine)
         if not self._tolerance or len(X) == 0:
             return np.ones(len(X), dtype=bool)

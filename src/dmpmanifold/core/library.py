@@ -61,7 +61,7 @@ from ..persistence import (
     make_temp_folder,
     remove_created,
 )
-from .adapter import TaskAdapter, TaskPlan, check_refine, target_rows, target_values
+from .adapter import TaskAdapter, TaskPlan, check_refine, target_values
 from .support import TrainingSupport
 from .task import Task
 from .task_map import TaskMap
@@ -694,11 +694,11 @@ class LibraryAdapter:
         ------
         ValidationError
             ``x`` not one target of real, finite numbers, one per task parameter
-            (:func:`~dmpmanifold.core.adapter.target_rows`); a bad ``refine``.
+            (:meth:`ParameterSpace.rows`); a bad ``refine``.
         """
         # checked as supports() checks its rows: a bare array here took True as 1.0 and gave
         # NumPy's broadcasting error for a wrong length
-        X = target_rows(self.space, x, "x")  # (1, k)
+        X = self.space.rows(x, "x")  # (1, k)
         if X.shape[0] != 1:
             raise ValidationError(f"x must be one target ({', '.join(self.space.names)}), got shape {np.shape(x)}")
         x = X[0]
@@ -731,12 +731,12 @@ class LibraryAdapter:
         ------
         ValidationError
             A bad ``refine``; ``X`` not real, finite numbers with one column per task
-            parameter (:func:`~dmpmanifold.core.adapter.target_rows`: booleans and strings are
+            parameter (:meth:`ParameterSpace.rows`: booleans and strings are
             refused, not cast).
         """
         refine = self._refine_steps(refine)
         # checked as plan() checks one target: np.asarray(X, float) cast True to 1.0
-        X = target_rows(self.space, X)  # (n, k)
+        X = self.space.rows(X)  # (n, k)
         out = np.zeros(len(X), dtype=bool)
         for name, sup in self._supports.items():
             held = sup.support.in_range(X) & sup.support.in_hull(X) & ~out  # (n,): not yet supported

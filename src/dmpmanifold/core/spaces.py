@@ -26,7 +26,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from .._validation import distinct_numbers
+from .._validation import as_float_array, distinct_numbers
 from ..errors import ValidationError
 
 __all__ = ["UNITS", "Unit", "unit_of", "Parameter", "ParameterSpace"]
@@ -218,7 +218,30 @@ class ParameterSpace:
         return isinstance(other, ParameterSpace) and self.parameters == other.parameters
 
     # ----------------------------------------------------------------- values
+    def rows(self, values: Any, name: str = "X") -> np.ndarray:
+        """Rows of this space's parameters (table units) from a caller, checked -> (n, d) float64.
+
+        Each value must be a real, finite number: booleans (which ``np.asarray(X, float)``
+        makes 1.0), strings, complex numbers and other objects are refused, not cast. One
+        row may be given as a (d,) vector; (0, d) is no rows. A DataFrame is read by column
+        name (:meth:`check`), not by position.
+
+        Raises
+        ------
+        ValidationError
+            A value that is not a real, finite number; more than two dimensions; not one
+            column per parameter -- each naming ``name`` (and the parameters).
+        """
+        if isinstance(values, pd.DataFrame):  # by name, its columns checked
+            return self.check(values, name)
+        A = np.atleast_2d(as_float_array(values, name, ndim=(1, 2)))  # (n, d)
+        if A.shape[1] != len(self):
+            raise ValidationError(f"{name} must have {len(self)} columns ({', '.join(self.names)}), got shape {A.shape}")
+        return A
+
     def _matrix(self, values: Any, what: str) -> np.ndarray:
+        # the lean conversion for values the library has checked or built itself (to_si,
+        # contains on a plan's path); a caller's rows go through rows()
         if isinstance(values, pd.DataFrame):
             return self.check(values, source=what)
         if isinstance(values, Mapping):

@@ -17,7 +17,6 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
-from .._validation import as_float_array
 from ..errors import ModelFileError, ValidationError
 from ..estimators._base import MapEstimatorMixin, estimator_class
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
@@ -150,19 +149,14 @@ class TaskMap:
             with one column per task parameter.
         """
         self._check_fitted()
-        if isinstance(X, pd.DataFrame):
-            A = self.task.task_space.check(X, "X")
-        elif isinstance(X, Mapping):
+        if isinstance(X, Mapping):
             A = self.task.task_space.values_from_mapping(X)[None, :]
         else:
             # checked here: scikit-learn's messages ("Found array with 0 sample(s)", "could not
             # convert string to float") name neither the argument nor the task's parameters
-            k = len(self.task.task_space)
-            A = np.atleast_2d(as_float_array(X, "X", ndim=(1, 2)))
+            A = self.task.task_space.rows(X, "X")  # (n, k); a DataFrame by name
             if A.size == 0:
                 raise ValidationError(f"no targets: X is empty (shape {np.shape(X)})")
-            if A.shape[1] != k:
-                raise ValidationError(f"X must have {k} columns ({', '.join(self.inputs)}), got shape {A.shape}")
         Y = np.asarray(self.estimator_.predict(A), dtype=np.float64)
         return Y.reshape(len(A), -1)
 
