@@ -139,6 +139,7 @@ def test_space_rows_is_the_array_counterpart_of_target_values():
     out = space.rows(A)
     assert out.dtype == np.float64 and np.array_equal(out, A)
     assert np.array_equal(space.rows([1, 2]), [[1.0, 2.0]])  # ints are numbers
+    assert space.rows([]).shape == space.rows(np.empty((0, 2))).shape == (0, 2)  # no rows, either way
     with pytest.raises(ValidationError, match=r"targets must be real numbers, got booleans"):
         space.rows(np.ones((2, 2), dtype=bool), "targets")
 

@@ -223,7 +223,7 @@ class ParameterSpace:
 
         Each value must be a real, finite number: booleans (which ``np.asarray(X, float)``
         makes 1.0), strings, complex numbers and other objects are refused, not cast. One
-        row may be given as a (d,) vector; (0, d) is no rows. A DataFrame is read by column
+        row may be given as a (d,) vector; (0, d) and ``[]`` are no rows. A DataFrame is read by column
         name (:meth:`check`), not by position.
 
         Raises
@@ -234,7 +234,9 @@ class ParameterSpace:
         """
         if isinstance(values, pd.DataFrame):  # by name, its columns checked
             return self.check(values, name)
-        A = np.atleast_2d(as_float_array(values, name, ndim=(1, 2)))  # (n, d)
+        A = as_float_array(values, name, ndim=(1, 2))
+        # [] is no rows, as (0, d) is (atleast_2d would make it one row of no columns)
+        A = np.empty((0, len(self))) if A.size == 0 and A.ndim == 1 else np.atleast_2d(A)  # (n, d)
         if A.shape[1] != len(self):
             raise ValidationError(f"{name} must have {len(self)} columns ({', '.join(self.names)}), got shape {A.shape}")
         return A
