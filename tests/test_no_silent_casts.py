@@ -105,9 +105,14 @@ def test_library_nearest_checks_its_target(library_adapter, x, match):
         library_adapter.nearest(x)
 
 
-def test_library_nearest_of_a_valid_target_is_unchanged(library_adapter):
+def test_library_nearest_of_a_valid_target_is_a_training_target_it_plans(library_adapter):
+    # the check in front must not change the answer: still a training target the library plans
     member, near = library_adapter.nearest(np.array([1.5, 0.5]))
-    assert member == "strict" and set(near) == {"x_m", "y_m"} and near["x_m"] <= 1.1
+    point = [near["x_m"], near["y_m"]]
+    assert member == "strict"
+    assert np.isclose(library_adapter.adapters["strict"].support.inputs, point).all(axis=1).any()
+    assert library_adapter.supports([point]).tolist() == [True]
+    assert library_adapter.nearest([1.5, 0.5]) == (member, near)  # a list as the array
 
 
 @pytest.mark.parametrize("kind", ["strict", "plain"])

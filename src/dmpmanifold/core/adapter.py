@@ -526,11 +526,11 @@ class TaskAdapter:
         """
         # plan()'s checks on arrays: np.asarray(X, float) made True 1.0 and "0.5" 0.5, and a
         # task without a tolerance answered True for any shape
-        X = self.task.task_space.rows(X)  # (n, k)
+        ts = self.task.task_space
+        X = ts.rows(X)  # (n, k)
         refine = check_refine(refine)
         if not self._tolerance or len(X) == 0:
             return np.ones(len(X), dtype=bool)
-        ts = self.task.task_space
         meta_si = self.task_map.predict(X) * self._meta_factors  # (n, m) SI
         target_si = ts.to_si(X)  # (n, k)
         try:

@@ -310,6 +310,21 @@ def refuse_nonfinite_rows(task: Any, meta_si: np.ndarray, name: str = "meta_si",
                               "meta parameters must be finite")
 
 
+def meta_rows(task: Any, meta_si: Any, name: str = "meta_si", *, max_abs: float = 1e6) -> np.ndarray:
+    """A task's meta parameters from a caller, (m,) or (n, m) SI, as a checked float array
+    (n, m): real numbers (strings and bools refused, not cast), one column per meta
+    parameter, NaN and infinity refused in :func:`refuse_nonfinite_rows`' words (the task, the
+    row, its values), then ``|value| <= max_abs`` in :func:`as_float_array`'s.
+
+    The check of a task's own batched ``outcomes`` (the throw's, the strike's)."""
+    m = np.atleast_2d(as_float_array(meta_si, name, ndim=(1, 2), last_dim=len(task.meta_space),
+                                     allow_nonfinite=True))  # (n, m)
+    refuse_nonfinite_rows(task, m, name)
+    if not (np.abs(m) <= max_abs).all():  # then the size bound, in as_float_array's words
+        as_float_array(m, name, max_abs=max_abs)
+    return m
+
+
 def checked_outcomes(task: Any, meta_si: np.ndarray) -> np.ndarray:
     """``task.outcomes(meta_si)`` for the library's own callers, whose ``meta_si`` ((n, m)
     float64 SI) they built from checked values (a refine step's points, an executor's checked

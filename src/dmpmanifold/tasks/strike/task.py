@@ -68,7 +68,7 @@ import numpy as np
 
 from ..._validation import as_float_array, positive_float, positive_int, real_float
 from ...core.spaces import ParameterSpace
-from ...core.task import Landmarks, Task, Typical, refuse_nonfinite_rows
+from ...core.task import Landmarks, Task, Typical, meta_rows
 from ...dmp import TDMP
 from ...dmp.rollout import Rollout
 from ...errors import ValidationError
@@ -255,12 +255,9 @@ class StrikeTask(Task):
 
     # ------------------------------------------------------------------ the Task interface
     def _check_meta(self, meta_si: Any) -> np.ndarray:
-        m2 = np.atleast_2d(as_float_array(meta_si, "meta_si", ndim=(1, 2), last_dim=2, allow_nonfinite=True))
         # NaN and infinity in the core's words (the task, the row, its values), as Task.outcomes
         # and the executors' meta_matrix refuse them, not as "meta_si contains 1 NaN ..."
-        refuse_nonfinite_rows(self, m2, "meta_si")
-        if not (np.abs(m2) <= 1e6).all():  # then the size bound, in as_float_array's words
-            as_float_array(m2, "meta_si", max_abs=1e6)
+        m2 = meta_rows(self, meta_si)  # (n, 2)
         if np.any(m2[:, 0] <= 0):
             raise ValidationError(f"meta_si: tau_s must be > 0 s, got {m2[:, 0].min():g}")
         return m2

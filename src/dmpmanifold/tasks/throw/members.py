@@ -46,12 +46,12 @@ import pandas as pd
 from ..._validation import positive_float
 from ...core.library import MEMBER_COLUMN, TaskLibrary
 from ...core.spaces import ParameterSpace
-from ...core.task import Landmarks, Task, Typical
+from ...core.task import Landmarks, Task, Typical, meta_rows
 from ...dmp.rollout import Rollout
 from ...errors import ValidationError
 from ...robots.hp6 import rot_z
 from .columns import META_COLUMNS, TASK_COLUMNS
-from .task import DEFAULT_FLIGHT, ThrowTask, _meta_rows, _sensible_throw, throw_task_design
+from .task import DEFAULT_FLIGHT, ThrowTask, _sensible_throw, throw_task_design
 from .throw import ThrowConfig, check_meta, endpoint_position
 
 __all__ = [
@@ -196,7 +196,7 @@ class ThrowMember(ThrowTask):
     # ------------------------------------------------------------------ frames
     def to_local(self, meta_si: Any) -> np.ndarray:
         """World meta ``(R_m, beta_rad, h_m)`` (3,) or (n, 3) -> the local throw's, (n, 3)."""
-        m = np.array(_meta_rows(self, meta_si))  # a copy: the caller's array is not shifted
+        m = np.array(meta_rows(self, meta_si))  # a copy: the caller's array is not shifted
         m[:, 1] -= self.aim_rad
         return m
 

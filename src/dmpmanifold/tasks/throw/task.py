@@ -64,10 +64,10 @@ from typing import Any, Literal
 import numpy as np
 import pandas as pd
 
-from ..._validation import as_float_array, positive_float, positive_int
+from ..._validation import positive_float, positive_int
 from ...core.landmarks import CylindricalRule
 from ...core.spaces import ParameterSpace
-from ...core.task import Landmarks, OutcomeTolerance, Task, Typical, refuse_nonfinite_rows
+from ...core.task import Landmarks, OutcomeTolerance, Task, Typical, meta_rows
 from ...dmp.rollout import Rollout
 from ...data.designs import check_seed
 from ...errors import ValidationError
@@ -122,21 +122,6 @@ def _sensible_throw(meta_si: Any, aim_rad: float = 0.0) -> tuple[float, float, f
         if 0.0 < R <= MAX_TASK_MAGNITUDE and 0.0 < h <= MAX_TASK_MAGNITUDE and abs(beta) < _HALF_PI:
             return R, beta, h
     return None
-
-
-def _meta_rows(task: Task, meta_si: Any) -> np.ndarray:
-    """``meta_si`` (3,) or (n, 3) of ``task`` as a finite float array (n, 3), SI, |values| <= 1e6.
-
-    NaN and infinity are refused in the core's words (the task, the row, its values), as
-    :meth:`Task.outcomes <dmpmanifold.core.task.Task.outcomes>` and the executors'
-    :func:`~dmpmanifold.core.executor.meta_matrix` refuse them, not as "meta_si contains 1 NaN
-    or infinite value(s)"; a wrong shape, strings, booleans and huge values as before.
-    """
-    m = np.atleast_2d(as_float_array(meta_si, "meta_si", ndim=(1, 2), last_dim=3, allow_nonfinite=True))  # (n, 3)
-    refuse_nonfinite_rows(task, m, "meta_si")
-    if not (np.abs(m) <= 1e6).all():  # then the size bound, in as_float_array's words
-        as_float_array(m, "meta_si", max_abs=1e6)
-    return m
 
 
 class ThrowTask(Task):
@@ -206,7 +191,7 @@ class ThrowTask(Task):
             if ((R > 0) & (R <= MAX_TASK_MAGNITUDE) & (h > 0) & (h <= MAX_TASK_MAGNITUDE)
                     & (np.abs(beta) < np.pi / 2)).all():
                 return R.copy(), beta.copy(), h.copy()
-        m = _meta_rows(self, meta_si)  # (n, 3)
+        m = meta_rows(self, meta_si)  # (n, 3); NaN named by row, as Task.outcomes
         # the motion model is defined outside the box too (an adapter's refinement, a map's
         # slightly extrapolated answer); only a throw that makes no sense is refused
         return check_meta(m[:, 0], m[:, 1], m[:, 2], box=None)
