@@ -68,6 +68,24 @@ def _diff(a: Path, b: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True)
 
 
+def _has_torch() -> bool:
+    return "torch" in sys.modules
+
+
+def test_every_worker_imports_pytorch_before_its_first_task():
+    # a worker unpickling a task while its running task imported torch met the partly
+    # initialised module and died ("partially initialized module 'torch' has no attribute 'jit'")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as c:
+        with distributed.Client(c.scheduler_address) as probe:
+            assert not any(probe.run(_has_torch).values())  # a fresh worker has not
+        with use_scheduler(c.scheduler_address) as client:
+            assert all(client.run(_has_torch).values())
+            c.scale(2)  # and one that joins later
+            client.wait_for_workers(2, timeout=60)
+            ran = client.run(_has_torch)
+            assert len(ran) == 2 and all(ran.values()), ran
+
+
 def test_mujoco_dataset_on_the_cluster_is_byte_identical_to_a_local_one(cluster, tmp_path):
     common = ["dataset", "--flight", "mujoco", "--design", "uniform", "--n", "6", "--seed", "3"]
     assert main([*common, "--out", str(tmp_path / "local.csv")]) == 0

@@ -89,6 +89,11 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
             f"the Dask scheduler at {address} has no worker after {timeout_s:g} s; start one with "
             f"`dask worker {address}`"
         ) from None
+    # PyTorch imported on every worker (and every one that joins later) before any task: two
+    # threads of a worker importing it at once killed the worker (dmpmanifold._dask_preload)
+    from ._dask_preload import PreloadModules
+
+    client.register_plugin(PreloadModules())
     return client
 
 
