@@ -13,7 +13,7 @@ from dmpmanifold.core.adapter import TaskAdapter
 from dmpmanifold.core.library import MEMBER_COLUMN, LibraryAdapter, TaskLibrary, is_task_library
 from dmpmanifold.core.task import OutcomeTolerance, Task, register_task
 from dmpmanifold.core.task_map import TaskMap
-from dmpmanifold.errors import ModelFileError, OutOfManifoldError, ValidationError
+from dmpmanifold.errors import ModelFileError, OutOfManifoldError, OutOfRangeError, ValidationError
 from toy_tasks import WarpedReach
 
 # the left member covers x in [0, 1.2], the right one [0.8, 2.0]; y in [0, 1] for both
@@ -469,3 +469,59 @@ def test_a_library_plans_with_one_refine_step_by_default_when_every_member_has_a
     assert q.member == "left" and q.plan.refine_steps == 0 and q.plan.predicted is None
     with pytest.raises(ValidationError, match="refine needs a forward model"):
         bare.plan(x_m=0.3, y_m=0.5, refine=1)
+
+
+# ----------------------------------------------------------------------------- a map answer the task cannot throw
+class DomainHalfTask(HalfTask):
+    """The left HalfTask whose forward model is defined for goals gx <= 0.9 only (a physical
+    limit, as the throw's |beta| < 90 deg): beyond it, ``refuses`` says how -- an
+    :class:`OutOfRangeError` in the task's words, or no outcome (NaN). Fitted on HalfTask's data
+    up to gx = 1.2, its map answers goals past the limit for targets its support holds."""
+
+    name = "toy_half_domain"
+    outcome_tolerance = OutcomeTolerance(absolute={"x_m": 0.02, "y_m": 0.02})
+    refuses = "raise"
+
+    def forward(self, meta_si):
+        g = np.asarray(meta_si, float)
+        if g[0] > 0.9:
+            if self.refuses == "raise":
+                raise OutOfRangeError("gx_m must be <= 0.9 m (the toy's reach)", name="gx_m")
+            return np.full(2, np.nan)
+        return super().forward(g)
+
+
+class NaNHalfTask(DomainHalfTask):
+    name = "toy_half_nan"
+    refuses = "nan"
+
+
+@pytest.mark.parametrize("cls, reason", [
+    (DomainHalfTask, "as outside its domain: gx_m must be <= 0.9 m (the toy's reach)"),
+    (NaNHalfTask, "the task's forward model gives no outcome for"),
+], ids=["raises", "nan"])
+@pytest.mark.parametrize("refine", [0, 1])
+def test_a_held_target_whose_map_answer_the_task_cannot_throw_is_refused_not_an_error(cls, reason, refine):
+    """A sparse map can answer meta parameters outside the task's domain for a target its
+    support holds (a 2-level throw library's near member answered h_m = -0.59 m at r = 1 m,
+    60 deg). plan() used to let the task's OutOfRangeError (or the forward model's NaN, as a
+    ValidationError) escape: `dmpmanifold adapt` said "error: R_m and h_m must be > 0 and
+    |beta| < 90 deg" about the user's r and alpha, and a library did not try its next member.
+    Now it is a refusal naming the map's answer, with a nearest target that plans."""
+    ad = TaskAdapter(TaskMap(cls("left")).fit(_table(HalfTask("left"))))
+    assert ad.task_map.predict(np.array([[0.97, 0.5]]))[0, 0] > 0.9  # held, and the map answers past the limit
+    with pytest.raises(OutOfManifoldError) as info:
+        ad.plan(x_m=0.97, y_m=0.5, refine=refine)
+    exc = info.value
+    assert str(exc).startswith("target not supported: ") and reason in exc.reason
+    assert "the map's meta parameters for it (gx_m=" in exc.reason and exc.target == {"x_m": 0.97, "y_m": 0.5}
+    assert not ad.plan(exc.nearest, refine=refine).flagged  # the suggestion plans
+    # what supports() and the floor shading say of it: not supported, as plan() says
+    assert not ad.outcomes_within_tolerance(np.array([[0.97, 0.5]]), refine)[0]
+    # a library hands it to the member that plans it
+    lib = LibraryAdapter(TaskLibrary.from_maps({"left": ad.task_map, "right": _fitted(HalfTask("right"))}))
+    p = lib.plan(x_m=0.97, y_m=0.5, refine=refine)
+    assert p.member == "right" and list(p.why["skipped"]) == ["left"] and reason in p.why["skipped"]["left"]
+    # and a target only this member holds: the library's refusal names it, not an error
+    with pytest.raises(OutOfManifoldError, match="the only member whose support holds the target, 'left'"):
+        LibraryAdapter(TaskLibrary.from_maps({"left": ad.task_map})).plan(x_m=0.97, y_m=0.5, refine=refine)

@@ -53,7 +53,7 @@ from ..dmp.orientation import OrientationDMP
 from ..dmp.pose import PoseRollout, landmark_rotation
 from ..dmp.quaternion import rotate_track
 from ..dmp.rollout import Rollout
-from ..errors import OutOfManifoldError, UnreachableError, ValidationError
+from ..errors import OutOfManifoldError, OutOfRangeError, UnreachableError, ValidationError
 from .spaces import ParameterSpace, unit_of
 from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance, checked_outcomes
 from .task_map import TaskMap
@@ -175,6 +175,12 @@ class TaskPlan:
         if self.flags:  # only then: an unflagged plan's record keeps the keys it always had
             d["flags"] = list(self.flags)
         return d
+
+
+class _NoOutcome(ValidationError):
+    """The task's forward model gave no finite outcome for meta parameters the library built
+    (a map's prediction, a refine step's point): for a target the support holds, a refusal of
+    the target (:meth:`TaskAdapter.plan`), not a malformed argument."""
 
 
 def _quaternion_record(q: np.ndarray) -> dict[str, float]:
@@ -394,12 +400,36 @@ class TaskAdapter:
         if reason:
             # a training target on the edge of the data can miss the outcome tolerance itself:
             # suggest one that plans, as the single throw's Adapter does
-            nearest = space.as_dict(self._nearest_meeting(x, refine)[0] if self._tolerance
-                                    else self.support.nearest(X)[0])
+            nearest = self._nearest_supported(x, refine)
             target = space.as_dict(x)
             near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
             raise OutOfManifoldError(f"target outside the learned support: {reason}; nearest supported target: {near}",
                                      target=target, nearest=nearest, reason=reason)
+
+    def _nearest_supported(self, x: np.ndarray, refine: int) -> dict[str, float]:
+        """The nearest target to ``x`` ((k,), table units) a refusal suggests: for a task with
+        an outcome tolerance the nearest training target whose plan with ``refine`` steps meets
+        it (:meth:`_nearest_meeting`), else the nearest training target."""
+        row = self._nearest_meeting(x, refine)[0] if self._tolerance else self.support.nearest(x[None, :])[0]
+        return self.task.task_space.as_dict(row)
+
+    def _refuse_no_outcome(self, x: np.ndarray, meta_si: np.ndarray, refine: int, exc: ValidationError, *,
+                           in_refine: bool) -> OutOfManifoldError:
+        """The refusal of a target the support holds whose map prediction ``meta_si`` ((m,) SI)
+        has no outcome: the task refuses it as outside its domain (``exc`` an
+        :class:`OutOfRangeError`, its words quoted) or its forward model gives none there."""
+        ms = self.task.meta_space
+        meta = ", ".join(f"{k}={v:.6g}" for k, v in ms.as_dict(ms.from_si(meta_si[None, :])[0]).items())
+        where = (f"the map's meta parameters for it ({meta}) or a refine step's point from them" if in_refine
+                 else f"the map's meta parameters for it ({meta})")
+        if isinstance(exc, OutOfRangeError):
+            reason = f"the task refuses {where} as outside its domain: {exc}"
+        else:
+            reason = f"the task's forward model gives no outcome for {where}"
+        nearest = self._nearest_supported(x, refine)
+        near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
+        return OutOfManifoldError(f"target not supported: {reason}; nearest supported target: {near}",
+                                  target=self.task.task_space.as_dict(x), nearest=nearest, reason=reason)
 
     def _misses(self, x: list[float], y: list[float]) -> list[str]:
         """Each task parameter whose predicted outcome ``y`` misses the target ``x`` beyond the
@@ -451,9 +481,12 @@ class TaskAdapter:
     def _forward_si(self, meta_si: np.ndarray) -> np.ndarray:
         out = self.task.forward(np.asarray(meta_si, dtype=np.float64))
         y = np.asarray(out, dtype=np.float64).reshape(-1)
-        if y.shape != (len(self.task.task_space),) or not np.all(np.isfinite(y)):
+        if y.shape != (len(self.task.task_space),):
             raise ValidationError(f"task {self.task.name!r}: forward model returned {out!r}, "
                                   f"expected {len(self.task.task_space)} finite values")
+        if not np.all(np.isfinite(y)):
+            raise _NoOutcome(f"task {self.task.name!r}: forward model returned {out!r}, "
+                             f"expected {len(self.task.task_space)} finite values")
         return y
 
     def _forward_many_si(self, meta_si: np.ndarray, allow_missing: bool = False) -> np.ndarray:
@@ -475,8 +508,8 @@ class TaskAdapter:
         bad = ~np.isfinite(out).all(axis=1)  # (n,)
         if bad.any():
             i = int(np.argmax(bad))
-            raise ValidationError(f"task {self.task.name!r}: forward model returned {out[i]!r} for meta "
-                                  f"{meta_si[i]!r}, expected {k} finite values")
+            raise _NoOutcome(f"task {self.task.name!r}: forward model returned {out[i]!r} for meta "
+                             f"{meta_si[i]!r}, expected {k} finite values")
         return out
 
     def _refine(self, meta_si: np.ndarray, target_si: np.ndarray, steps: int) -> tuple[np.ndarray, int, np.ndarray]:
@@ -609,12 +642,18 @@ class TaskAdapter:
         meta = self.task_map.predict_row(x)  # (m,) table units
         meta_si = meta * self._meta_factors  # (m,) SI
         steps, outcome_si = 0, None
-        if refine:
-            meta_si, steps, outcome_si = self._refine(meta_si, ts.to_si(x[None, :])[0], int(refine))
         # the outcome before the motion: a plan refused for missing the target costs no roll-out
         predicted, flags = None, ()
         if self.task.has_forward:
-            y_si = self._forward_si(meta_si) if outcome_si is None else outcome_si
+            try:
+                if refine:
+                    meta_si, steps, outcome_si = self._refine(meta_si, ts.to_si(x[None, :])[0], int(refine))
+                y_si = self._forward_si(meta_si) if outcome_si is None else outcome_si
+            except (OutOfRangeError, _NoOutcome) as exc:
+                # a target the support holds whose map answer (a sparse map's, between its
+                # data) the task cannot throw: refused like a miss, so a library tries its next
+                # member, rather than an error that blames the caller's input
+                raise self._refuse_no_outcome(x, meta_si, int(refine), exc, in_refine=bool(refine)) from None
             y = ts.from_si(y_si[None, :])[0]  # (k,) table units
             predicted = ts.as_dict(y)
             misses = self._misses(x.tolist(), y.tolist()) if self._tolerance else None
