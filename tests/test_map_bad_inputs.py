@@ -91,6 +91,15 @@ def test_task_map_predict_refuses(task_map, X, match):
         task_map[0].predict(X)
 
 
+@pytest.mark.parametrize("table", [None, "train.csv", [1.0, 2.0], {"d_m": [1.0]}, (pd.DataFrame(), {})],
+                         ids=["None", "path", "list", "dict", "tuple"])
+def test_task_map_fit_refuses_what_is_not_a_dataframe(table):
+    # the task's own column check came first and failed as "'tuple' object has no attribute
+    # 'columns'": the (table, info) pair the throw's simulate_dataset returns, passed whole
+    with pytest.raises(ValidationError, match=f"^data: expected a pandas DataFrame, got {type(table).__name__}$"):
+        TaskMap(_Line(), "linear").fit(table)
+
+
 def test_task_map_predict_numbers_unchanged(task_map):
     m, table = task_map
     X = table[["d_m", "e_m"]].to_numpy()[:5]

@@ -112,6 +112,8 @@ class TaskMap:
             one plane: :func:`~dmpmanifold.core.support.check_spans_region`), or an ``info``
             a model file cannot hold (the message names the entry).
         """
+        if not isinstance(table, pd.DataFrame):  # before the task's own check, which reads table.columns
+            raise ValidationError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
         if info is not None and not isinstance(info, Mapping):
             raise ValidationError(f"info must be a mapping or None, got {type(info).__name__}")
         # checked now rather than at save, where NaN would fail inside json with no key named
