@@ -525,3 +525,27 @@ def test_a_held_target_whose_map_answer_the_task_cannot_throw_is_refused_not_an_
     # and a target only this member holds: the library's refusal names it, not an error
     with pytest.raises(OutOfManifoldError, match="the only member whose support holds the target, 'left'"):
         LibraryAdapter(TaskLibrary.from_maps({"left": ad.task_map})).plan(x_m=0.97, y_m=0.5, refine=refine)
+
+
+@pytest.mark.parametrize("cls", [DomainHalfTask, NaNHalfTask], ids=["raises", "nan"])
+def test_evaluation_scores_the_rows_with_an_outcome_and_lists_the_others(cls):
+    """evaluate_task_map (`dmpmanifold evaluate`) re-throws each row's predicted meta
+    parameters: a row the task cannot throw used to fail the whole evaluation (the throw's
+    "R_m and h_m must be > 0 and |beta| < 90 deg"); now it is listed, and the task errors are
+    those of the other rows."""
+    from dmpmanifold.core.evaluation import evaluate_task_map, parameter_errors
+
+    task = cls("left")
+    task_map = TaskMap(task).fit(_table(HalfTask("left")))
+    test = _table(HalfTask("left"), n=6)  # goals up to gx = 1.2: the map answers past 0.9 for some rows
+    rep = evaluate_task_map(task_map, test)
+    X = test[["x_m", "y_m"]].to_numpy()
+    P = task_map.predict(X)
+    beyond = np.flatnonzero(P[:, 0] > 0.9)
+    assert 0 < len(beyond) < len(test) and rep["rows_without_outcome"] == beyond.tolist()
+    ok = P[:, 0] <= 0.9
+    reached = np.array([HalfTask("left").forward(m) for m in P[ok]])
+    assert rep["task_errors"] == parameter_errors(task.task_space, X[ok], reached)
+    assert rep["n"] == len(test) and rep["meta_errors"] == parameter_errors(task.meta_space, test[["gx_m", "gy_m"]].to_numpy(), P)
+    # a map whose every answer has an outcome lists none
+    assert evaluate_task_map(TaskMap(HalfTask("left")).fit(_table(HalfTask("left"))), test)["rows_without_outcome"] == []

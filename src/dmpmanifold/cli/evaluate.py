@@ -138,4 +138,9 @@ def _run_task(args: argparse.Namespace) -> int:
         for col, errs in report.get(section, {}).items():
             rel = errs.get("mean_relative_error")
             print(f"  {col:<12} MAE {errs['mae']:.6g} {errs['unit']}" + (f"  mean relative error {100 * rel:.4f} %" if rel is not None else ""))
+    missing = report.get("rows_without_outcome", [])
+    if missing:
+        shown = ", ".join(map(str, missing[:10])) + (", ..." if len(missing) > 10 else "")
+        print(f"  {len(missing)} of {report['n']} rows have no outcome and are not in the task errors (the map's "
+              f"meta parameters for them are outside the task's domain, or its forward model gives none): rows {shown}")
     return 0

@@ -3,7 +3,9 @@
 Angles and unitless values: MAE (paper Eq. 7) in the parameter's unit. Lengths, times and
 speeds: the mean relative error ``mean(|y - y_hat| / |y|)`` (Eq. 8, a fraction; None when a
 true value is 0) and the MAE. With a forward model the task parameters reached by the
-predicted meta parameters are scored the same way against the table's targets.
+predicted meta parameters are scored the same way against the table's targets, over the rows
+that have an outcome: a map's answer the task refuses as outside its domain, or for which its
+forward model gives none, is listed in ``rows_without_outcome`` instead.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..errors import OutOfRangeError
 from .spaces import ParameterSpace
 from .task_map import TaskMap
 
@@ -31,8 +34,30 @@ def parameter_errors(space: ParameterSpace, y_true: np.ndarray, y_pred: np.ndarr
     return out
 
 
+def _outcomes(task: Any, meta_si: np.ndarray) -> np.ndarray:
+    """The task's outcomes ((n, k), SI) of meta parameters ((n, m), SI), one forward call a
+    row; NaN rows where the task refuses a row as outside its domain (:class:`OutOfRangeError`,
+    the throw's |beta| < 90 deg) or its forward model gives no (finite) outcome."""
+    out = np.full((len(meta_si), len(task.task_space)), np.nan)  # (n, k) SI
+    for i, m in enumerate(meta_si):
+        try:
+            y = task.forward(m)
+        except OutOfRangeError:
+            continue
+        if y is not None:
+            out[i] = np.asarray(y, dtype=np.float64).reshape(len(task.task_space))
+    return out
+
+
 def evaluate_task_map(task_map: TaskMap, table: pd.DataFrame, source: str = "data") -> dict[str, Any]:
-    """Errors of ``task_map`` on ``table`` (every meta and task column): meta, and task if forward."""
+    """Errors of ``task_map`` on ``table`` (every meta and task column): meta, and task if forward.
+
+    With a forward model, ``task_errors`` scores the rows whose predicted meta parameters have
+    an outcome, and ``rows_without_outcome`` lists the others (0-based positions in ``table``):
+    a sparse map can answer meta parameters the task cannot throw (a 2-level throw library's
+    members answered h_m < 0 for most uniform test targets), which used to fail the whole
+    evaluation with the task's error about values the user never gave.
+    """
     task = task_map.task
     X = task.task_space.check(table, source)
     Y = task.meta_space.check(table, source)
@@ -41,6 +66,9 @@ def evaluate_task_map(task_map: TaskMap, table: pd.DataFrame, source: str = "dat
                               "meta_errors": parameter_errors(task.meta_space, Y, P)}
     if task.has_forward:
         ms, ts = task.meta_space, task.task_space
-        reached = np.array([ts.from_si(np.asarray(task.forward(m), float).reshape(-1)) for m in ms.to_si(P)])
-        report["task_errors"] = parameter_errors(ts, X, reached)
+        with np.errstate(invalid="ignore"):
+            reached = ts.from_si(_outcomes(task, ms.to_si(P)))  # (n, k) table units, NaN rows
+        ok = np.isfinite(reached).all(axis=1)  # (n,)
+        report["task_errors"] = parameter_errors(ts, X[ok], reached[ok]) if ok.any() else {}
+        report["rows_without_outcome"] = np.flatnonzero(~ok).tolist()
     return report
