@@ -247,6 +247,10 @@ BAD_CONFIGS = {
     "[sizes]\nq = 5\n": "sizes.q",
     '[sizes]\nq = ["a"]\n': "sizes.q",
     "[sizes]\nq = [1, 3]\n": "sizes.q",
+    # a value twice (the strike's study refused it; the throw's ran its units twice or merged them)
+    "[sizes]\nq = [3, 3]\n": "sizes.q names a value twice",
+    "[kernels]\nk = [2, 2]\n": "kernels.k names a value twice",
+    "[dnn]\nneurons = [10, 10]\n": "dnn.neurons names a value twice",
     "test_n = -5\n": "test_n",
     'flights = ["ballistic", "moon"]\n': "flights",
     "seed = 1.5\n": "seed",

@@ -332,3 +332,32 @@ def test_a_finished_unit_is_cached_while_an_earlier_one_still_runs(tmp_path):
     assert out[("slow",)] == {"which": "slow", "saw_fast_cached": True}
     again = _run_units(cache, "probe", ("seed",), StudyConfig(), unit, [("slow",), ("fast",)], 2, "probe", False)
     assert again == out  # both from the cache now
+
+
+def test_a_study_of_one_size_leaves_the_size_findings_unchecked(report, tmp_path):
+    """With one data-set size (`--sizes 3`, or sizes.q = [3]) the small sets and the largest are
+    that one size: the two findings comparing them judged the same numbers twice (and could
+    say "kernel better on small data: no" beside "similar on large data: yes" for one size).
+    They are now "not checked", in the results, the report and the command's lines."""
+    from dmpmanifold.tasks.throw.study.findings import study_findings
+    from dmpmanifold.tasks.throw.study.report import build_blocks
+
+    res = json.loads((report / "results.json").read_text())
+    cfg = StudyConfig.from_toml().with_quick()
+    assert study_findings(res, cfg) == res["findings"]  # several sizes: the run's findings, unchanged
+    one = json.loads(json.dumps(res))
+    q = sorted(one["sizes"]["ballistic"]["kernel"], key=int)[1]
+    for by_method in one["sizes"].values():
+        for method, by_q in by_method.items():
+            by_method[method] = {q: by_q[q]}
+    f = study_findings(one, cfg)
+    why = "needs at least two data-set sizes (sizes.q)"
+    assert f["not_checked"] == {"kernel_better_on_small_data": why, "similar_on_large_data": why}
+    assert "kernel_better_on_small_data" not in f and "similar_on_large_data" not in f
+    assert f["simulation_maps_beat_robot_map_on_radius"] == res["findings"]["simulation_maps_beat_robot_map_on_radius"]
+    assert f["attenuated_harder"]["size"] == int(q) ** 3
+    one["findings"] = f
+    table = next(body for kind, body in build_blocks(one, cfg, tmp_path) if kind == "table" and body[0][0] == "finding")
+    rows = {row[0]: row[2:] for row in table[1]}
+    assert rows["Kernel map better than the network on small data sets"] == ["not checked", why]
+    assert rows["Similar errors on large data sets"] == ["not checked", why]

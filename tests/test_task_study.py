@@ -203,3 +203,26 @@ TOY = textwrap.dedent('''
 def test_the_study_runs_a_toy_task_without_any_task_package():
     proc = subprocess.run([sys.executable, "-c", TOY], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0 and proc.stdout.strip().endswith("ok"), proc.stderr[-2000:]
+
+
+def test_a_study_of_one_size_leaves_the_size_findings_unchecked(quick_run):
+    """As the throw's study: with one data-set size the two findings that compare small and
+    large sets are "not checked" (they judged that one size twice), in the results and the report."""
+    from dmpmanifold.core import get_task
+    from dmpmanifold.study.task_report import build_task_blocks
+    from dmpmanifold.study.task_study import task_findings
+
+    cwd, _ = quick_run
+    res = json.loads((cwd / "report" / "results.json").read_text())
+    task = get_task("strike")
+    assert task_findings(res, task) == res["findings"]  # several sizes: the run's findings, unchanged
+    q = sorted(res["sizes"]["kernel"], key=int)[0]
+    res["sizes"] = {method: {q: by_q[q]} for method, by_q in res["sizes"].items()}
+    f = task_findings(res, task)
+    why = "needs at least two data-set sizes (sizes.q)"
+    assert f["not_checked"] == {"kernel_better_on_small_data": why, "similar_on_large_data": why}
+    assert set(f) == {"not_checked", "kernel_plateau"} and f["kernel_plateau"] == res["findings"]["kernel_plateau"]
+    res["findings"] = f
+    cfg = TaskStudyConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in res["config"].items()})
+    table = next(body for kind, body in build_task_blocks(res, cfg) if kind == "table" and body[0][0] == "finding")
+    assert [row[2:] for row in table[1]] == [["not checked", why], ["not checked", why]]

@@ -40,16 +40,19 @@ def main() -> None:
     pca = {fl: (r["pca"]["n_components_95"], r["pca"]["n_components_99"]) for fl, r in res["complexity"].items()}
     print(f"| PCA: components for > 95 % / > 99 % of the variance | {PAPER['pca']['n95']} / {PAPER['pca']['n99']} | "
           + ", ".join(f"{fl} {a} / {b}" for fl, (a, b) in pca.items()) + " |")
-    small = f["kernel_better_on_small_data"]
-    cells = [f"{fl} r {pct(v['kernel'][0])} vs {pct(v['dnn'][0])}, alpha {deg(v['kernel'][1])} vs {deg(v['dnn'][1])}"
-             for fl, v in small["mean_errors_r_msae_alpha_deg"].items()]
-    print(f"| kernel map better than the network on small sets ({', '.join(map(str, small['sizes']))} tuples; kernel vs network) | yes | "
-          f"{'yes' if small['ours'] else 'no'}: " + "; ".join(cells) + " |")
-    large = f["similar_on_large_data"]
-    cells = [f"{fl} r {pct(v['kernel'][0])} vs {pct(v['dnn'][0])}, alpha {deg(v['kernel'][1])} vs {deg(v['dnn'][1])}"
-             for fl, v in large["errors_r_msae_alpha_deg"].items()]
-    holds = "; ".join(f"{fl}: " + ", ".join(f"{q} {'yes' if ok else 'no'}" for q, ok in by.items()) for fl, by in large["holds"].items())
-    print(f"| similar on large sets ({large['size']} tuples, {large['criterion']}) | yes | {holds}: " + "; ".join(cells) + " |")
+    for key, why in f.get("not_checked", {}).items():  # a study of one data-set size
+        print(f"| {key.replace('_', ' ')} | yes | not checked: {why} |")
+    if "kernel_better_on_small_data" in f:
+        small = f["kernel_better_on_small_data"]
+        cells = [f"{fl} r {pct(v['kernel'][0])} vs {pct(v['dnn'][0])}, alpha {deg(v['kernel'][1])} vs {deg(v['dnn'][1])}"
+                 for fl, v in small["mean_errors_r_msae_alpha_deg"].items()]
+        print(f"| kernel map better than the network on small sets ({', '.join(map(str, small['sizes']))} tuples; kernel vs network) | yes | "
+              f"{'yes' if small['ours'] else 'no'}: " + "; ".join(cells) + " |")
+        large = f["similar_on_large_data"]
+        cells = [f"{fl} r {pct(v['kernel'][0])} vs {pct(v['dnn'][0])}, alpha {deg(v['kernel'][1])} vs {deg(v['dnn'][1])}"
+                 for fl, v in large["errors_r_msae_alpha_deg"].items()]
+        holds = "; ".join(f"{fl}: " + ", ".join(f"{q} {'yes' if ok else 'no'}" for q, ok in by.items()) for fl, by in large["holds"].items())
+        print(f"| similar on large sets ({large['size']} tuples, {large['criterion']}) | yes | {holds}: " + "; ".join(cells) + " |")
     if "attenuated_harder" in f:
         h = f["attenuated_harder"]
         print(f"| attenuated harder than ballistic ({h['size']} tuples) | yes | "

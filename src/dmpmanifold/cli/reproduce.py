@@ -161,7 +161,13 @@ def _run_task(args: argparse.Namespace) -> int:
         if "holds" in rec:
             print(f"  {key.replace('_', ' ')}: paper yes, ours {'yes' if rec['ours'] else 'no'} ("
                   + ", ".join(f"{n} {'yes' if v else 'no'}" for n, v in rec["holds"].items()) + ")")
+    _print_not_checked(results["findings"])
     return 0
+
+
+def _print_not_checked(findings: dict[str, Any]) -> None:
+    for key, why in findings.get("not_checked", {}).items():
+        print(f"  {key.replace('_', ' ')}: not checked, {why}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -210,4 +216,5 @@ def _run_throw(args: argparse.Namespace) -> int:
         if isinstance(rec, dict) and "holds" in rec:
             print(f"  {key.replace('_', ' ')}: paper {'yes' if rec['paper'] else 'no'}, "
                   f"ours {'yes' if rec['ours'] else 'no'} ({holds_text(rec['holds'])})")
+    _print_not_checked(f)
     return 0

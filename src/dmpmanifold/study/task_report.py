@@ -130,6 +130,9 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
     rows = []
     for key, label in (("kernel_better_on_small_data", "Kernel map better than the network on small data sets"),
                        ("similar_on_large_data", "Similar errors on large data sets")):
+        if key not in f:  # a study of one data-set size
+            rows.append([label, "yes", "not checked", f.get("not_checked", {}).get(key, "")])
+            continue
         rec = f[key]
         how = (f"task errors averaged over {', '.join(map(str, rec['sizes']))} rows" if "sizes" in rec
                else f"{rec['size']} rows, {rec['criterion']}")

@@ -560,12 +560,35 @@ def _mean_task_error(task: Task, rec: dict[str, Any]) -> dict[str, float]:
     return out
 
 
+SIZE_FINDINGS = ("kernel_better_on_small_data", "similar_on_large_data")
+"""The findings that compare data-set sizes (both studies'), under ``"not_checked"`` with
+:data:`NEEDS_TWO_SIZES` in a study of one size."""
+
+NEEDS_TWO_SIZES = "needs at least two data-set sizes (sizes.q)"
+
+
 def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
     """The paper's comparisons, measured here: kernel vs network on small and large sets, the kernel plateau."""
     sizes = results["sizes"]
     qs = sorted(int(q) for q in sizes["kernel"])
     small, large = qs[: max(1, min(3, len(qs) - 1))], qs[-1]
     f: dict[str, Any] = {}
+    if len(qs) < 2:  # small and large would be the one size, judged twice (as in the throw's study)
+        f["not_checked"] = {key: NEEDS_TWO_SIZES for key in SIZE_FINDINGS}
+    else:
+        _size_findings(f, task, sizes, small, large)
+    plateau = {}
+    ks = sorted(int(k) for k in results["kernels"])
+    for n in task.task_space.names:
+        err = [_mean_task_error(task, results["kernels"][str(k)])[n] for k in ks]
+        first = next(k for k, e in zip(ks, err) if e <= 1.1 * min(err) + 1e-12)
+        plateau[n] = {"k_per_axis": first, "kernels": first ** len(task.task_space)}
+    f["kernel_plateau"] = {"ours": plateau, "criterion": "fewest kernels within 10 % of the best task error"}
+    return f
+
+
+def _size_findings(f: dict[str, Any], task: Task, sizes: dict[str, Any], small: list[int], large: int) -> None:
+    """Kernel vs network on the small sets and on the largest set: ``f``'s two size findings."""
     mean_small = {m: {n: float(np.mean([_mean_task_error(task, sizes[m][str(q)])[n] for q in small]))
                       for n in task.task_space.names} for m in ("kernel", "dnn")}
     f["kernel_better_on_small_data"] = {
@@ -578,14 +601,6 @@ def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
                   for n in task.task_space.names}, "errors": big}
     for rec in (f["kernel_better_on_small_data"], f["similar_on_large_data"]):
         rec["ours"] = all(rec["holds"].values())
-    plateau = {}
-    ks = sorted(int(k) for k in results["kernels"])
-    for n in task.task_space.names:
-        err = [_mean_task_error(task, results["kernels"][str(k)])[n] for k in ks]
-        first = next(k for k, e in zip(ks, err) if e <= 1.1 * min(err) + 1e-12)
-        plateau[n] = {"k_per_axis": first, "kernels": first ** len(task.task_space)}
-    f["kernel_plateau"] = {"ours": plateau, "criterion": "fewest kernels within 10 % of the best task error"}
-    return f
 
 
 def write_results(results: dict[str, Any], out: Path) -> Path:

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from .config import StudyConfig
+from ....study.task_study import NEEDS_TWO_SIZES, SIZE_FINDINGS
 
 # The paper's results (Sections 5.1-5.4 and Table I; docs/constants.md), quoted for the side-by-side tables.
 PAPER = {
@@ -79,7 +80,17 @@ def study_findings(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
     qs = sorted(int(q) for q in next(iter(sizes.values()))["kernel"])
     small, large = qs[: max(1, min(3, len(qs) - 1))], qs[-1]
     f: dict[str, Any] = {}
+    if len(qs) < 2:
+        # small and large would be the one size: the two findings would judge the same numbers
+        # twice, and could contradict each other
+        f["not_checked"] = {key: NEEDS_TWO_SIZES for key in SIZE_FINDINGS}
+    else:
+        _size_findings(f, sizes, small, large)
+    _flight_and_table1_findings(f, results, sizes, large)
+    return f
 
+
+def _size_findings(f: dict[str, Any], sizes: dict[str, Any], small: list[int], large: int) -> None:
     small_rows = {}
     for flight in sizes:
         k = np.mean([_mean_task(sizes[flight]["kernel"][str(q)]) for q in small], axis=0)
@@ -103,6 +114,8 @@ def study_findings(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
         "criterion": "errors within a factor of 2", "errors_r_msae_alpha_deg": large_rows,
     }
 
+
+def _flight_and_table1_findings(f: dict[str, Any], results: dict[str, Any], sizes: dict[str, Any], large: int) -> None:
     if {"ballistic", "attenuated"} <= set(sizes):
         holds = {
             m: {q: _mean_task(sizes["attenuated"][m][str(large)])[i] > _mean_task(sizes["ballistic"][m][str(large)])[i]
@@ -124,4 +137,3 @@ def study_findings(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
         plateau[flight] = {"k_per_axis": first, "kernels": first**3}
     f["kernel_plateau"] = {"paper": PAPER["kernel_plateau_kernels"], "ours": plateau,
                            "criterion": "fewest kernels within 10 % of the best MSAE_r"}
-    return f

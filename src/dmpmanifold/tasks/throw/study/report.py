@@ -54,15 +54,17 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
 
     labels = {
         "kernel_better_on_small_data": ("Kernel map better than the network on small data sets",
-                                        f"task errors averaged over {', '.join(map(str, f['kernel_better_on_small_data']['sizes']))} tuples"),
+                                        lambda rec: f"task errors averaged over {', '.join(map(str, rec['sizes']))} tuples"),
         "similar_on_large_data": ("Similar errors on large data sets",
-                                  f"{f['similar_on_large_data']['size']} tuples, {f['similar_on_large_data']['criterion']}"),
-        "attenuated_harder": ("Attenuated model harder than ballistic", "converged errors, per method"),
+                                  lambda rec: f"{rec['size']} tuples, {rec['criterion']}"),
+        "attenuated_harder": ("Attenuated model harder than ballistic", lambda rec: "converged errors, per method"),
         "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
-                                                     f"Table I, robot: {cfg.table1_robot_flight}"),
+                                                     lambda rec: f"Table I, robot: {cfg.table1_robot_flight}"),
     }
-    rows = [[label, _yes(f[key]["paper"]), ("yes" if f[key]["ours"] else "no") + " (" + holds_text(f[key]["holds"]) + ")", how]
-            for key, (label, how) in labels.items() if key in f]
+    not_checked = f.get("not_checked", {})
+    rows = [[label, _yes(f[key]["paper"]), ("yes" if f[key]["ours"] else "no") + " (" + holds_text(f[key]["holds"]) + ")",
+             how(f[key])] if key in f else [label, "yes", "not checked", not_checked[key]]
+            for key, (label, how) in labels.items() if key in f or key in not_checked]
     b.append(("table", (["finding", "paper", "ours", "how decided"], rows)))
 
     # -- the throw ---------------------------------------------------------------------
