@@ -626,7 +626,9 @@ class TaskAdapter:
             The target is outside the learned support (``.reason``, ``.nearest``), or the plan's
             predicted outcome misses it beyond the task's :attr:`~dmpmanifold.core.task.Task.outcome_tolerance`
             (``.reason`` names each parameter missed; ``.nearest`` is the nearest training
-            target whose plan meets the tolerance; ``.predicted`` the plan's outcome).
+            target whose plan meets the tolerance; ``.predicted`` the plan's outcome). Or the
+            task has no outcome for the map's meta parameters (it refuses them as outside its
+            domain, or its forward model gives none): ``.reason`` names them.
         UnreachableError
             The task's feasibility check refuses the motion.
         """
