@@ -549,3 +549,34 @@ def test_evaluation_scores_the_rows_with_an_outcome_and_lists_the_others(cls):
     assert rep["n"] == len(test) and rep["meta_errors"] == parameter_errors(task.meta_space, test[["gx_m", "gy_m"]].to_numpy(), P)
     # a map whose every answer has an outcome lists none
     assert evaluate_task_map(TaskMap(HalfTask("left")).fit(_table(HalfTask("left"))), test)["rows_without_outcome"] == []
+
+
+class UntoleratedNaNHalfTask(NaNHalfTask):
+    """NaNHalfTask with no outcome tolerance: a user task that declares none."""
+
+    name = "toy_half_nan_untolerated"
+    outcome_tolerance = None
+
+
+def test_supports_says_what_plan_accepts_also_for_a_task_without_a_tolerance():
+    """outcomes_within_tolerance (supports(), the app's floor shading) answered True for every
+    target of a task without a tolerance, without the forward model; plan() refuses a target
+    whose map answer has no outcome, so the shading said "plans" where a click was refused."""
+    ad = TaskAdapter(TaskMap(UntoleratedNaNHalfTask("left")).fit(_table(HalfTask("left"))))
+    xx, yy = np.meshgrid(np.linspace(0.0, 1.3, 14), np.linspace(0.0, 1.1, 12), indexing="ij")
+    X = np.column_stack([xx.ravel(), yy.ravel()])
+    held = ad.support.in_range(X) & ad.support.in_hull(X)
+    for refine in (0, 1):
+        planned = []
+        for x, y in X:
+            try:
+                ad.plan(x_m=float(x), y_m=float(y), refine=refine)
+                planned.append(True)
+            except OutOfManifoldError:
+                planned.append(False)
+        got = ad.outcomes_within_tolerance(X, refine) & held
+        np.testing.assert_array_equal(got, planned)
+        assert (held & ~got).any()  # some held targets have no outcome: refused, and shaded so
+    # a task without a forward model: every target, as before
+    bare = type("Bare", (HalfTask,), {"name": "toy_half_bare", "forward": Task.forward})
+    assert TaskAdapter(TaskMap(bare("left")).fit(_table(HalfTask("left")))).outcomes_within_tolerance(X).all()

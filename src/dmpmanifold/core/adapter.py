@@ -531,9 +531,11 @@ class TaskAdapter:
         """(n,) bool: whether the plan of each target ((n, k), table units) with ``refine``
         Gauss-Newton steps predicts an outcome within the task's outcome tolerance.
 
-        All True for a task without a tolerance. The support is not tested (ask
+        All True for a task without a forward model. For one without a tolerance, whether the
+        forward model gives the plan an outcome (plan() refuses one it does not, as it refuses a
+        miss). The support is not tested (ask
         :attr:`support`); a target whose outcome the forward model cannot give (NaN: a throw
-        released under the floor), for which :meth:`plan` raises, is False. Vectorised: the
+        released under the floor), which :meth:`plan` refuses, is False. Vectorised: the
         map on all rows at once, each refine step's points and differences in one batched
         :meth:`Task.outcomes` call -- :meth:`plan`'s arithmetic on arrays, equal to it to
         round-off (a target within round-off of the tolerance may be judged either way). For
@@ -562,7 +564,7 @@ class TaskAdapter:
         ts = self.task.task_space
         X = ts.rows(X)  # (n, k)
         refine = check_refine(refine)
-        if not self._tolerance or len(X) == 0:
+        if not self.task.has_forward or len(X) == 0:
             return np.ones(len(X), dtype=bool)
         meta_si = self.task_map.predict(X) * self._meta_factors  # (n, m) SI
         target_si = ts.to_si(X)  # (n, k)
