@@ -307,6 +307,36 @@ _OPTION_ERRORS = [
 _OPTION_IDS = [f"{k}={v!r}" for k, v, _ in _OPTION_ERRORS]
 
 
+_BAD_CONTACTS = [
+    # MuJoCo took NaN, a negative damping ratio or a 3-number solref with a warning on stderr
+    # ("mixed solref format, replacing with default") and threw with its default contact; a
+    # list failed in the engine cache ("unhashable type: 'list'")
+    ({"solref": (float("nan"), 2.0)}, "BallContact.solref contains 1 NaN or infinite value(s)"),
+    ({"solref": (0.005, -2.0)}, "solref must be a time constant [s] and a damping ratio, both > 0"),
+    ({"solref": (0.005,)}, "solref must hold 2 numbers, got 1"),
+    ({"solref": ("0.005", 2.0)}, "BallContact.solref must be real numbers, got strings"),
+    ({"solimp": (0.99, 0.95, 0.001)}, "solimp must be (dmin, dmax, width[, midpoint, power]) with 0 < dmin <= dmax < 1"),
+    ({"solimp": (0.95, 0.99)}, "solimp must hold 3 or 5 numbers, got 2"),
+    ({"friction": (1.5, -0.1, 0.02)}, "friction (sliding, torsional, rolling) must be >= 0"),
+    ({"condim": 5}, "condim must be 1, 3, 4 or 6 (MuJoCo's contact dimensions), got 5"),
+    ({"condim": True}, "condim must be 1, 3, 4 or 6"),
+]
+
+
+@pytest.mark.parametrize("fields, message", _BAD_CONTACTS, ids=[next(iter(f)) + "=" + repr(next(iter(f.values()))) for f, _ in _BAD_CONTACTS])
+def test_a_ball_contact_is_checked_when_made(fields, message) -> None:
+    with pytest.raises(ValidationError) as exc:
+        BallContact(**fields)
+    assert message in str(exc.value)
+
+
+def test_a_ball_contact_keeps_its_numbers_as_tuples_of_floats() -> None:
+    c = BallContact(solref=[0.01, 2], solimp=np.array([0.9, 0.95, 0.001, 0.5, 2]), condim=np.int64(4))
+    assert c.solref == (0.01, 2.0) and c.solimp == (0.9, 0.95, 0.001, 0.5, 2.0) and c.condim == 4
+    assert hash(c) == hash(BallContact(solref=(0.01, 2.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0), condim=4))
+    assert BallContact() == BALL_CONTACT and BallContact().solref == (0.005, 2.0)
+
+
 @pytest.mark.parametrize("key, value, message", _OPTION_ERRORS, ids=_OPTION_IDS)
 def test_batch_options_are_checked_by_name_before_any_throw(monkeypatch, key, value, message) -> None:
     # they were cast (int(seed): 1.5, True and "1" ran as stream 1; float(): True as a 1 s step,

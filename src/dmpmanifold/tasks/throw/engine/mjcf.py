@@ -145,12 +145,50 @@ HOLDER_MASS_KG: float = 0.3
 
 @dataclass(frozen=True)
 class BallContact:
-    """Contact parameters of the ball (MuJoCo units: solref (s, -), friction (-, m, m))."""
+    """Contact parameters of the ball (MuJoCo units: solref (s, -), friction (-, m, m)).
+
+    Checked when made (a ValidationError names the field): ``solref`` a time constant [s] and a
+    damping ratio, both > 0 (MuJoCo's standard form; the engine checks the time constant
+    against its step); ``solimp`` ``(dmin, dmax, width)`` or with ``midpoint, power``, with
+    ``0 < dmin <= dmax < 1``, ``width > 0``, ``0 < midpoint < 1``, ``power >= 1``; ``friction``
+    sliding, torsional and rolling coefficients, finite and >= 0; ``condim`` 1, 3, 4 or 6.
+    A bad value used to reach MuJoCo's XML parser (NaN, a wrong count, condim 5) or to change
+    the contact without a word (a negative damping ratio). The values are kept as tuples of
+    floats (a contact is hashable and equal to one made from the same numbers).
+    """
 
     solref: tuple[float, float] = (0.005, 2.0)
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
     friction: tuple[float, float, float] = (1.5, 0.02, 0.02)
     condim: int = 6
+
+    def __post_init__(self) -> None:
+        solref = _contact_numbers(self.solref, "solref", (2,))
+        if not all(v > 0 for v in solref):
+            raise ValidationError(f"BallContact: solref must be a time constant [s] and a damping ratio, both > 0, "
+                                  f"got {solref}")
+        solimp = _contact_numbers(self.solimp, "solimp", (3, 5))
+        dmin, dmax, width = solimp[:3]
+        if not (0 < dmin <= dmax < 1 and width > 0) or (len(solimp) == 5 and not (0 < solimp[3] < 1 and solimp[4] >= 1)):
+            raise ValidationError("BallContact: solimp must be (dmin, dmax, width[, midpoint, power]) with "
+                                  f"0 < dmin <= dmax < 1, width > 0, 0 < midpoint < 1 and power >= 1, got {solimp}")
+        friction = _contact_numbers(self.friction, "friction", (3,))
+        if not all(v >= 0 for v in friction):
+            raise ValidationError(f"BallContact: friction (sliding, torsional, rolling) must be >= 0, got {friction}")
+        condim = self.condim
+        if isinstance(condim, bool) or not isinstance(condim, (int, np.integer)) or condim not in (1, 3, 4, 6):
+            raise ValidationError(f"BallContact: condim must be 1, 3, 4 or 6 (MuJoCo's contact dimensions), got {condim!r}")
+        for name, value in (("solref", solref), ("solimp", solimp), ("friction", friction), ("condim", int(condim))):
+            object.__setattr__(self, name, value)
+
+
+def _contact_numbers(value: Any, name: str, sizes: tuple[int, ...]) -> tuple[float, ...]:
+    """``value`` as a tuple of finite floats of one of ``sizes`` entries, or a ValidationError."""
+    what = " or ".join(map(str, sizes))
+    arr = as_float_array(value, f"BallContact.{name}", ndim=1)  # real numbers (no bools or strings), finite
+    if len(arr) not in sizes:
+        raise ValidationError(f"BallContact: {name} must hold {what} numbers, got {len(arr)}")
+    return tuple(float(v) for v in arr)
 
 
 BALL_CONTACT = BallContact()
