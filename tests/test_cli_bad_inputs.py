@@ -606,3 +606,25 @@ def test_dataset_refuses_an_argument_the_design_does_not_use(cwd, capsys, member
     # taken for the draw of the data
     err = refused(["dataset", "--member", member, *args, "--out", "x.csv"], cwd, capsys)
     assert err == f"dmpmanifold dataset: error: {unused}", err
+
+
+@pytest.mark.parametrize("extra, match", [
+    # NumPy's "Seed must be between 0 and 2**32 - 1" came after the analysis, naming no flag
+    (["--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+    (["--seed", str(2**32)], f"--seed must be at most 2**32 - 1 = {2**32 - 1}, got {2**32}"),
+    (["--task", "throw", "--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+])
+def test_fit_checks_its_seed_before_any_work(cwd, capsys, extra, match):
+    refused(["fit", "--data", "train.csv", "--out", "m", *extra], cwd, capsys, match=match)
+    assert "analysis" not in capsys.readouterr().out  # refused before the grouping ran
+
+
+def test_fit_with_analysis_groups_refuses_when_the_analysis_cannot_run(cwd, capsys):
+    """`--input-groups analysis` asks for the PCA grouping: it used to fall back to Eq. 9 with a
+    line on stdout and save that map as if asked for (auto still falls back)."""
+    head = (cwd / "train.csv").read_text().splitlines()
+    (cwd / "eight.csv").write_text("\n".join(head[:2 + 8]) + "\n")  # the magic line, the header, 8 rows
+    refused(["fit", "--data", "eight.csv", "--out", "m", "--input-groups", "analysis"], cwd, capsys,
+            match="--input-groups analysis: the PCA grouping of the training data is unavailable (too few rows: 8")
+    assert main(["fit", "--data", "eight.csv", "--out", "m"]) == 0  # auto: Eq. 9, said on stdout
+    assert "analysis grouping unavailable" in capsys.readouterr().out

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..core.file_task import FileTask, load_task
 from ..core.task import Task, available_tasks
+from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..estimators.methods import METHODS
 
@@ -35,7 +36,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--input-groups", choices=("auto", "analysis", "all"), default="auto",
                    help="kernel: which inputs feed which output: chosen by 5-fold validation among the paper's "
                         "Eq. 9 (every input for every output) and the PCA grouping of the training data "
-                        "(auto, default), the PCA grouping itself (analysis) or Eq. 9 (all)")
+                        "(auto, default), the PCA grouping itself (analysis; refused when the analysis cannot "
+                        "run on the data, e.g. too few rows) or Eq. 9 (all)")
     p.add_argument("--seed", type=int, default=0, help="random seed (validation split, initialisation)")
     p.add_argument("--library", action="store_true",
                    help="fit the throw's library (one map per member) from a table with a 'member' column; "
@@ -51,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from ..persistence import check_bundle_target
 
     _refuse_data_as_out(args.data, args.out)
+    _check_seed(args.seed)  # before any work: NumPy's own error came after the analysis, naming no flag
     if args.library or _has_member_column(args.data):
         return _fit_library(args)
     check_bundle_target(args.out)  # refuse a foreign target before fitting, not after
@@ -70,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         model = _default_map(table, meta, inputs, outputs, info, args.seed)
     else:
         if args.method == "kernel" and args.input_groups == "analysis":
-            params["input_groups"], info["equations"] = _analysis_groups(table, inputs, outputs)
+            params["input_groups"], info["equations"] = _analysis_groups(table, inputs, outputs, required=True)
         model = TaskMetaMap(estimator_for(args.method, **params), inputs, outputs)
         model.fit(table, info=info)
     path = model.save(args.out)
@@ -199,13 +202,26 @@ def _default_map(table, meta, inputs, outputs, info, seed):
     return model
 
 
-def _analysis_groups(table, inputs, outputs, label="input groups from the analysis"):
-    """The PCA grouping of the training table and its equations, said on stdout (None if unavailable)."""
+def _check_seed(seed: int) -> None:
+    """``--seed``: what the maps' estimators take (scikit-learn, NumPy's legacy seeds: 0 .. 2**32 - 1)."""
+    if check_seed(seed, "--seed") > _MAX_SEED:
+        raise ValidationError(f"--seed must be at most 2**32 - 1 = {_MAX_SEED}, got {seed}")
+
+
+_MAX_SEED = 2**32 - 1
+
+
+def _analysis_groups(table, inputs, outputs, label="input groups from the analysis", required=False):
+    """The PCA grouping of the training table and its equations, said on stdout (None if
+    unavailable; ``required``, as for ``--input-groups analysis``: a ValidationError)."""
     from ..tasks.throw.selection import analysis_groups
 
     try:
         groups = analysis_groups(table, inputs, outputs)
     except ValidationError as exc:
+        if required:
+            raise ValidationError(f"--input-groups analysis: the PCA grouping of the training data is unavailable "
+                                  f"({exc}); use --input-groups auto (which then takes Eq. 9) or all") from None
         print(f"analysis grouping unavailable ({exc}); every input feeds every output")
         return None, None
     equations = {o: [inputs[j] for j in g] for o, g in zip(outputs, groups)}
