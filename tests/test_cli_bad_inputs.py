@@ -608,14 +608,17 @@ def test_dataset_refuses_an_argument_the_design_does_not_use(cwd, capsys, member
     assert err == f"dmpmanifold dataset: error: {unused}", err
 
 
-@pytest.mark.parametrize("extra, match", [
-    # NumPy's "Seed must be between 0 and 2**32 - 1" came after the analysis, naming no flag
-    (["--seed", "-1"], "--seed must be a non-negative integer, got -1"),
-    (["--seed", str(2**32)], f"--seed must be at most 2**32 - 1 = {2**32 - 1}, got {2**32}"),
-    (["--task", "throw", "--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+@pytest.mark.parametrize("command, extra, match", [
+    # fit: NumPy's "Seed must be between 0 and 2**32 - 1" came after the analysis, naming no flag
+    ("fit", ["--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+    ("fit", ["--seed", str(2**32)], f"--seed must be at most 2**32 - 1 = {2**32 - 1}, got {2**32}"),
+    ("fit", ["--task", "throw", "--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+    # analyze: "random_state must be an integer >= 0", and scikit-learn's LLE message for 2**32
+    ("analyze", ["--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+    ("analyze", ["--seed", str(2**32)], f"--seed must be at most 2**32 - 1 = {2**32 - 1}, got {2**32}"),
 ])
-def test_fit_checks_its_seed_before_any_work(cwd, capsys, extra, match):
-    refused(["fit", "--data", "train.csv", "--out", "m", *extra], cwd, capsys, match=match)
+def test_fit_and_analyze_check_their_seed_before_any_work(cwd, capsys, command, extra, match):
+    refused([command, "--data", "train.csv", "--out", "m", *extra], cwd, capsys, match=match)
     assert "analysis" not in capsys.readouterr().out  # refused before the grouping ran
 
 

@@ -10,6 +10,7 @@ from typing import Any, Mapping
 
 from .._json import to_jsonable
 from ..errors import ValidationError
+from ..data.designs import check_seed
 from ..data.tables import CSV_MAGIC
 from ..persistence import check_output_file, make_parents, remove_created
 
@@ -26,6 +27,22 @@ def check_jobs(n: int, flag: str = "--jobs") -> int:
     if n == -1 or 1 <= n <= MAX_JOBS:
         return n
     raise ValidationError(f"{flag} must be -1 (every core) or 1 .. {MAX_JOBS} (4 per core here), got {n}")
+
+
+MAX_ESTIMATOR_SEED = 2**32 - 1
+"""The largest seed scikit-learn's estimators and NumPy's legacy ``RandomState`` take."""
+
+
+def check_estimator_seed(seed: int, flag: str = "--seed") -> int:
+    """A command's seed for scikit-learn (a map's fit, LLE): 0 .. 2**32 - 1, named as typed.
+
+    Checked before any work: scikit-learn's own error ("The 'random_state' parameter of
+    LocallyLinearEmbedding must be an int in the range [0, 4294967295] ...") came after the
+    data were read and names its parameter, not the flag.
+    """
+    if check_seed(seed, flag) > MAX_ESTIMATOR_SEED:
+        raise ValidationError(f"{flag} must be at most 2**32 - 1 = {MAX_ESTIMATOR_SEED}, got {seed}")
+    return int(seed)
 
 
 def check_finite_flags(**flags: float | None) -> None:

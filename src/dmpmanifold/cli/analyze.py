@@ -10,6 +10,7 @@ from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data
 from ..analysis.output import check_analysis_folder, save_analysis
 from ..errors import ValidationError
 from ..tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS, POSITIVE_COLUMNS
+from ._common import check_estimator_seed
 from .fit import resolve_task
 
 
@@ -51,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         columns = columns or [*task.meta_space.names, *task.task_space.names]
         args.outputs = args.outputs or ",".join(task.meta_space.names)
         args.inputs = args.inputs or ",".join(task.task_space.names)
-    # refuse a bad --out or --color-by before the analysis runs and before anything is created
+    # refuse a bad --out, --seed or --color-by before the analysis runs and before anything is created
+    check_estimator_seed(args.seed)
     check_analysis_folder(args.out, "--out")  # new, empty or an analysis folder: never a folder of the user's files
     if args.color_by is not None and columns is not None and args.color_by not in columns:
         raise ValidationError(f"--color-by {args.color_by!r} is not one of the analysed columns {columns}")

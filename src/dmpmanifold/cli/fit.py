@@ -14,9 +14,9 @@ from pathlib import Path
 
 from ..core.file_task import FileTask, load_task
 from ..core.task import Task, available_tasks
-from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..estimators.methods import METHODS
+from ._common import check_estimator_seed
 
 
 def _columns(text: str | None) -> tuple[str, ...] | None:
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from ..persistence import check_bundle_target
 
     _refuse_data_as_out(args.data, args.out)
-    _check_seed(args.seed)  # before any work: NumPy's own error came after the analysis, naming no flag
+    check_estimator_seed(args.seed)  # before any work: NumPy's own error came after the analysis, naming no flag
     if args.library or _has_member_column(args.data):
         return _fit_library(args)
     check_bundle_target(args.out)  # refuse a foreign target before fitting, not after
@@ -200,15 +200,6 @@ def _default_map(table, meta, inputs, outputs, info, seed):
     if report is not None:
         print(f"default map: {report['chosen']} (cross-validated re-thrown landing error, {report['fold_kind']} folds)")
     return model
-
-
-def _check_seed(seed: int) -> None:
-    """``--seed``: what the maps' estimators take (scikit-learn, NumPy's legacy seeds: 0 .. 2**32 - 1)."""
-    if check_seed(seed, "--seed") > _MAX_SEED:
-        raise ValidationError(f"--seed must be at most 2**32 - 1 = {_MAX_SEED}, got {seed}")
-
-
-_MAX_SEED = 2**32 - 1
 
 
 def _analysis_groups(table, inputs, outputs, label="input groups from the analysis", required=False):
