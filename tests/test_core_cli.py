@@ -100,6 +100,11 @@ def test_task_file_end_to_end(work, capsys):
     (["--target", "d_m=nan", "--target", "phi_deg=20"], "d_m must be finite"),
     (["--target", "d_m1.3"], "expected NAME=VALUE"),
     (["--r-m", "1.0", "--target", "d_m=1.3"], "--r-m applies to throw models only"),
+    # it said "a task model takes --target NAME=VALUE" to a user who gave the targets that way
+    (["--target", "d_m=1.3", "--target", "phi_deg=20", "--plot", "p.png"],
+     "--plot applies to throw models only (the HP6's throw); a task model writes its motion with --trajectory FILE.csv"),
+    (["--target", "d_m=1.3", "--target", "phi_deg=20", "--joint-trajectory", "j.json"],
+     "--joint-trajectory applies to throw models only (the HP6's throw)"),
     ([], "give the target with --target"),
 ])
 def test_adapt_bad_targets(work, capsys, argv_tail, match):

@@ -124,10 +124,13 @@ def _run_task(args: argparse.Namespace) -> int:
     from ..core.motion_io import write_motion_csv
     from ..core.task_map import TaskMap
 
-    for flag, value in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg), ("--h-m", args.h_m),
-                        ("--joint-trajectory", args.joint_trajectory), ("--plot", args.plot)):
+    for flag, value in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg), ("--h-m", args.h_m)):
         if value is not None:
             raise ValidationError(f"{flag} applies to throw models only; a task model takes --target NAME=VALUE")
+    for flag, value in (("--joint-trajectory", args.joint_trajectory), ("--plot", args.plot)):
+        if value is not None:  # both are of the HP6's throw; a task's motion is --trajectory
+            raise ValidationError(f"{flag} applies to throw models only (the HP6's throw); a task model writes its "
+                                  "motion with --trajectory FILE.csv")
     if args.allow_extrapolation:
         raise ValidationError("--allow-extrapolation applies to throw models only")
     targets = _parse_targets(args.target)
