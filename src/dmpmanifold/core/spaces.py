@@ -122,17 +122,26 @@ class Parameter:
         return self.unit.kind
 
     def to_si(self, value: Any) -> np.ndarray:
-        """Values in the name's unit -> SI / radians."""
-        return np.asarray(value, dtype=np.float64) * self.unit.to_si_factor
+        """Values in the name's unit -> SI / radians (real numbers: a bool or a string is refused)."""
+        return _reals(value, self.name) * self.unit.to_si_factor
 
     def from_si(self, value: Any) -> np.ndarray:
-        """SI / radians -> values in the name's unit."""
-        return np.asarray(value, dtype=np.float64) / self.unit.to_si_factor
+        """SI / radians -> values in the name's unit (real numbers, as :meth:`to_si`)."""
+        return _reals(value, self.name) / self.unit.to_si_factor
 
     def contains(self, value: Any) -> np.ndarray:
-        """Whether each value (name's unit) lies in ``[low, high]``."""
-        v = np.asarray(value, dtype=np.float64)
+        """Whether each value (name's unit) lies in ``[low, high]`` (real numbers, as :meth:`to_si`)."""
+        v = _reals(value, self.name)
         return (v >= self.low) & (v <= self.high)
+
+
+def _reals(values: Any, name: str) -> np.ndarray:
+    """``values`` as a float64 array: as given when it is one (what the library builds, on a
+    plan's path), else checked for real numbers (:func:`as_float_array`: a bool or a string is
+    refused, not cast as ``np.asarray(values, float)`` did); NaN passes (an outcome may be missing)."""
+    if type(values) is np.ndarray and values.dtype == np.float64:
+        return values
+    return as_float_array(values, name, allow_nonfinite=True)
 
 
 class ParameterSpace:
@@ -242,13 +251,15 @@ class ParameterSpace:
         return A
 
     def _matrix(self, values: Any, what: str) -> np.ndarray:
-        # the lean conversion for values the library has checked or built itself (to_si,
-        # contains on a plan's path); a caller's rows go through rows()
+        # lean for what the library builds itself (a float64 array: to_si and contains on a
+        # plan's path); anything else -- a caller's list -- is checked for real numbers, as
+        # np.asarray(values, float) made True 1.0 and "0.5" 0.5 (NaN passes, as it did: an
+        # outcome may be missing). A caller's rows to plan go through rows()
         if isinstance(values, pd.DataFrame):
             return self.check(values, source=what)
         if isinstance(values, Mapping):
             return self.values_from_mapping(values, what)[None, :]
-        arr = np.asarray(values, dtype=np.float64)
+        arr = _reals(values, what)
         if arr.ndim == 1:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != len(self):
