@@ -368,6 +368,19 @@ def test_the_library_names_a_real_nearest_target_for_a_huge_one(library):
         assert all(np.isfinite(v) for v in exc.nearest.values()) and "nan" not in str(exc)
 
 
+def _planned(adapter, X, refine):
+    """(n,) bool: whether ``adapter.plan`` (a task's or a library's) plans each (x_m, y_m) row of
+    ``X`` with ``refine`` steps, or refuses it (OutOfManifoldError); any other error fails the test."""
+    planned = []
+    for x, y in X:
+        try:
+            adapter.plan(x_m=float(x), y_m=float(y), refine=refine)
+            planned.append(True)
+        except OutOfManifoldError:
+            planned.append(False)
+    return np.array(planned)
+
+
 @pytest.mark.parametrize("refine", [0, 1, 3])
 def test_supports_is_what_plan_accepts(strict_library, refine):
     """LibraryAdapter.supports (vectorised per member: the map, the Gauss-Newton steps and the
@@ -376,14 +389,7 @@ def test_supports_is_what_plan_accepts(strict_library, refine):
     xx, yy = np.meshgrid(np.linspace(-0.1, 2.2, 24), np.linspace(-0.1, 1.2, 14), indexing="ij")
     X = np.column_stack([xx.ravel(), yy.ravel()])
     got = ad.supports(X, refine)
-    planned = []
-    for x, y in X:
-        try:
-            ad.plan(x_m=float(x), y_m=float(y), refine=refine)
-            planned.append(True)
-        except OutOfManifoldError:
-            planned.append(False)
-    np.testing.assert_array_equal(got, planned)
+    np.testing.assert_array_equal(got, _planned(ad, X, refine))
     assert got.any() and not got.all()
     # some targets a member's support holds are refused all the same: their plans miss the tolerance
     held = np.array([bool(ad.candidates(x_m=float(x), y_m=float(y))) for x, y in X])
@@ -567,15 +573,8 @@ def test_supports_says_what_plan_accepts_also_for_a_task_without_a_tolerance():
     X = np.column_stack([xx.ravel(), yy.ravel()])
     held = ad.support.in_range(X) & ad.support.in_hull(X)
     for refine in (0, 1):
-        planned = []
-        for x, y in X:
-            try:
-                ad.plan(x_m=float(x), y_m=float(y), refine=refine)
-                planned.append(True)
-            except OutOfManifoldError:
-                planned.append(False)
         got = ad.outcomes_within_tolerance(X, refine) & held
-        np.testing.assert_array_equal(got, planned)
+        np.testing.assert_array_equal(got, _planned(ad, X, refine))
         assert (held & ~got).any()  # some held targets have no outcome: refused, and shaded so
     # a task without a forward model: every target, as before
     bare = type("Bare", (HalfTask,), {"name": "toy_half_bare", "forward": Task.forward})
