@@ -58,7 +58,7 @@ from .spaces import ParameterSpace, unit_of
 from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance, checked_outcomes
 from .task_map import TaskMap
 
-__all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine"]
+__all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine", "named_values"]
 
 _MAX_REFINE = 50
 #: the step of a refine step's central differences, in meta box widths
@@ -181,6 +181,12 @@ class _NoOutcome(ValidationError):
     """The task's forward model gave no finite outcome for meta parameters the library built
     (a map's prediction, a refine step's point): for a target the support holds, a refusal of
     the target (:meth:`TaskAdapter.plan`), not a malformed argument."""
+
+
+def named_values(values: Mapping[str, float]) -> str:
+    """``{name: value}`` as ``"name=value, ..."`` (6 significant digits): the targets and meta
+    parameters a refusal names (this module's and the library's)."""
+    return ", ".join(f"{k}={v:.6g}" for k, v in values.items())
 
 
 def _quaternion_record(q: np.ndarray) -> dict[str, float]:
@@ -402,7 +408,7 @@ class TaskAdapter:
             # suggest one that plans, as the single throw's Adapter does
             nearest = self._nearest_supported(x, refine)
             target = space.as_dict(x)
-            near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
+            near = named_values(nearest)
             raise OutOfManifoldError(f"target outside the learned support: {reason}; nearest supported target: {near}",
                                      target=target, nearest=nearest, reason=reason)
 
@@ -413,21 +419,21 @@ class TaskAdapter:
         row = self._nearest_meeting(x, refine)[0] if self._tolerance else self.support.nearest(x[None, :])[0]
         return self.task.task_space.as_dict(row)
 
-    def _refuse_no_outcome(self, x: np.ndarray, meta_si: np.ndarray, refine: int, exc: ValidationError, *,
-                           in_refine: bool) -> OutOfManifoldError:
+    def _refuse_no_outcome(self, x: np.ndarray, meta_si: np.ndarray, refine: int,
+                           exc: ValidationError) -> OutOfManifoldError:
         """The refusal of a target the support holds whose map prediction ``meta_si`` ((m,) SI)
-        has no outcome: the task refuses it as outside its domain (``exc`` an
-        :class:`OutOfRangeError`, its words quoted) or its forward model gives none there."""
+        has no outcome (or, with ``refine`` steps, a step's point from it has none): the task
+        refuses it as outside its domain (``exc`` an :class:`OutOfRangeError`, its words
+        quoted) or its forward model gives none there."""
         ms = self.task.meta_space
-        meta = ", ".join(f"{k}={v:.6g}" for k, v in ms.as_dict(ms.from_si(meta_si[None, :])[0]).items())
-        where = (f"the map's meta parameters for it ({meta}) or a refine step's point from them" if in_refine
-                 else f"the map's meta parameters for it ({meta})")
+        meta = named_values(ms.as_dict(ms.from_si(meta_si[None, :])[0]))
+        where = f"the map's meta parameters for it ({meta})" + (" or a refine step's point from them" if refine else "")
         if isinstance(exc, OutOfRangeError):
             reason = f"the task refuses {where} as outside its domain: {exc}"
         else:
             reason = f"the task's forward model gives no outcome for {where}"
         nearest = self._nearest_supported(x, refine)
-        near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
+        near = named_values(nearest)
         return OutOfManifoldError(f"target not supported: {reason}; nearest supported target: {near}",
                                   target=self.task.task_space.as_dict(x), nearest=nearest, reason=reason)
 
@@ -657,7 +663,7 @@ class TaskAdapter:
                 # a target the support holds whose map answer (a sparse map's, between its
                 # data) the task cannot throw: refused like a miss, so a library tries its next
                 # member, rather than an error that blames the caller's input
-                raise self._refuse_no_outcome(x, meta_si, int(refine), exc, in_refine=bool(refine)) from None
+                raise self._refuse_no_outcome(x, meta_si, int(refine), exc) from None
             y = ts.from_si(y_si[None, :])[0]  # (k,) table units
             predicted = ts.as_dict(y)
             misses = self._misses(x.tolist(), y.tolist()) if self._tolerance else None
@@ -671,7 +677,7 @@ class TaskAdapter:
                 if not allow_miss:
                     row, meets = self._nearest_meeting(x, int(refine))
                     nearest = ts.as_dict(row)
-                    near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
+                    near = named_values(nearest)
                     exc = OutOfManifoldError(f"target not supported: {reason}; nearest supported target: {near}",
                                              target=ts.as_dict(x), nearest=nearest, reason=reason)
                     exc.predicted = predicted  # type: ignore[attr-defined]

@@ -66,8 +66,7 @@ def evaluate_task_map(task_map: TaskMap, table: pd.DataFrame, source: str = "dat
                               "meta_errors": parameter_errors(task.meta_space, Y, P)}
     if task.has_forward:
         ms, ts = task.meta_space, task.task_space
-        with np.errstate(invalid="ignore"):
-            reached = ts.from_si(_outcomes(task, ms.to_si(P)))  # (n, k) table units, NaN rows
+        reached = ts.from_si(_outcomes(task, ms.to_si(P)))  # (n, k) table units, NaN rows
         ok = np.isfinite(reached).all(axis=1)  # (n,)
         report["task_errors"] = parameter_errors(ts, X[ok], reached[ok]) if ok.any() else {}
         report["rows_without_outcome"] = np.flatnonzero(~ok).tolist()

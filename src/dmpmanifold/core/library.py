@@ -61,7 +61,7 @@ from ..persistence import (
     make_temp_folder,
     remove_created,
 )
-from .adapter import TaskAdapter, TaskPlan, check_refine, target_values
+from .adapter import TaskAdapter, TaskPlan, check_refine, named_values, target_values
 from .support import TrainingSupport
 from .task import Task
 from .task_map import TaskMap
@@ -788,7 +788,7 @@ class LibraryAdapter:
         ranked = self._ranked(x)
         if not ranked:
             member, nearest = self.nearest(x, refine)
-            near = ", ".join(f"{k}={v:.6g}" for k, v in nearest.items())
+            near = named_values(nearest)
             reason = "no member's learned support (range and convex hull of its training targets) holds the target"
             exc = OutOfManifoldError(f"target outside the library's support: {reason}; nearest supported target: "
                                      f"{near} (member {member!r})", target=self.space.as_dict(x), nearest=nearest,
@@ -834,7 +834,7 @@ class LibraryAdapter:
         dist = [float(np.sum(((self.space.values_from_mapping(e.nearest) - xc) / self._common_scale) ** 2))
                 for _, e in missed]
         member, best = missed[int(np.argmin(dist))]
-        near = ", ".join(f"{k}={v:.6g}" for k, v in best.nearest.items())
+        near = named_values(best.nearest)
         if len(refusals) == 1:
             reason = f"the only member whose support holds the target, {member!r}, refuses it: {best.reason}"
         else:

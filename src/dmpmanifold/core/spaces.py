@@ -246,7 +246,11 @@ class ParameterSpace:
         A = as_float_array(values, name, ndim=(1, 2))
         # [] is no rows, as (0, d) is (atleast_2d would make it one row of no columns)
         A = np.empty((0, len(self))) if A.size == 0 and A.ndim == 1 else np.atleast_2d(A)  # (n, d)
-        if A.shape[1] != len(self):
+        return self._one_column_each(A, name)
+
+    def _one_column_each(self, A: np.ndarray, name: str) -> np.ndarray:
+        """``A`` if it is (n, d), one column per parameter; else a ValidationError naming ``name``."""
+        if A.ndim != 2 or A.shape[1] != len(self):
             raise ValidationError(f"{name} must have {len(self)} columns ({', '.join(self.names)}), got shape {A.shape}")
         return A
 
@@ -260,11 +264,7 @@ class ParameterSpace:
         if isinstance(values, Mapping):
             return self.values_from_mapping(values, what)[None, :]
         arr = _reals(values, what)
-        if arr.ndim == 1:
-            arr = arr[None, :]
-        if arr.ndim != 2 or arr.shape[1] != len(self):
-            raise ValidationError(f"{what} must have {len(self)} columns ({', '.join(self.names)}), got shape {arr.shape}")
-        return arr
+        return self._one_column_each(arr[None, :] if arr.ndim == 1 else arr, what)
 
     def to_si(self, values: Any) -> np.ndarray:
         """Table-unit values (DataFrame by name, mapping, or array in :attr:`names` order) -> SI, (n, d)."""

@@ -86,7 +86,7 @@ def study_findings(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
         f["not_checked"] = {key: NEEDS_TWO_SIZES for key in SIZE_FINDINGS}
     else:
         _size_findings(f, sizes, small, large)
-    _flight_and_table1_findings(f, results, sizes, large)
+    _flight_and_table1_findings(f, results, large)
     return f
 
 
@@ -115,7 +115,8 @@ def _size_findings(f: dict[str, Any], sizes: dict[str, Any], small: list[int], l
     }
 
 
-def _flight_and_table1_findings(f: dict[str, Any], results: dict[str, Any], sizes: dict[str, Any], large: int) -> None:
+def _flight_and_table1_findings(f: dict[str, Any], results: dict[str, Any], large: int) -> None:
+    sizes = results["sizes"]
     if {"ballistic", "attenuated"} <= set(sizes):
         holds = {
             m: {q: _mean_task(sizes["attenuated"][m][str(large)])[i] > _mean_task(sizes["ballistic"][m][str(large)])[i]
