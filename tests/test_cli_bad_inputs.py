@@ -66,11 +66,15 @@ def _tree(folder):
     return sorted(str(p.relative_to(folder)) for p in Path(folder).rglob("*"))
 
 
-def refused(argv, folder, capsys, status=2, match=None):
-    """Run ``argv``; assert exit ``status``, one stderr line (matching), nothing written."""
+def refused(argv, folder, capsys, status=2, match=None, quiet=False):
+    """Run ``argv``; assert exit ``status``, one stderr line (matching), nothing written, and
+    (``quiet``) nothing on stdout: refused before any work that reports."""
     before = _tree(folder)
     rc = main(argv)
-    err = capsys.readouterr().err.strip()
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    if quiet:
+        assert captured.out == "", captured.out
     assert rc == status, err
     assert "\n" not in err and "Traceback" not in err and err.startswith("dmpmanifold "), err
     if match:
@@ -618,8 +622,8 @@ def test_dataset_refuses_an_argument_the_design_does_not_use(cwd, capsys, member
     ("analyze", ["--seed", str(2**32)], f"--seed must be at most 2**32 - 1 = {2**32 - 1}, got {2**32}"),
 ])
 def test_fit_and_analyze_check_their_seed_before_any_work(cwd, capsys, command, extra, match):
-    refused([command, "--data", "train.csv", "--out", "m", *extra], cwd, capsys, match=match)
-    assert "analysis" not in capsys.readouterr().out  # refused before the grouping ran
+    # refused before any work (fit printed its "candidate input groups" line first)
+    refused([command, "--data", "train.csv", "--out", "m", *extra], cwd, capsys, match=match, quiet=True)
 
 
 def test_fit_with_analysis_groups_refuses_when_the_analysis_cannot_run(cwd, capsys):
