@@ -336,9 +336,9 @@ def test_a_finished_unit_is_cached_while_an_earlier_one_still_runs(tmp_path):
 
 def test_a_study_of_one_size_leaves_the_size_findings_unchecked(report, tmp_path):
     """With one data-set size (`--sizes 3`, or sizes.q = [3]) the small sets and the largest are
-    that one size: the two findings comparing them judged the same numbers twice (and could
-    say "kernel better on small data: no" beside "similar on large data: yes" for one size).
-    They are now "not checked", in the results, the report and the command's lines."""
+    that one size: the two findings comparing them judged the same numbers as both "small"
+    and "large" data, and the report printed both verdicts as measured findings. They are now
+    "not checked", in the results and the report (the command prints it too)."""
     from dmpmanifold.tasks.throw.study.findings import study_findings
     from dmpmanifold.tasks.throw.study.report import build_blocks
 
