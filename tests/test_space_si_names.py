@@ -58,14 +58,15 @@ def test_nonfinite_table_row_is_labelled_with_the_tables_names():
 
 @pytest.mark.parametrize("bad, what", [([[True, 10.0]], "a bool"), ([["0.5", 10.0]], "strings"), ([[1 + 2j, 1.0]], "complex")])
 def test_to_si_and_contains_refuse_what_is_not_a_real_number(bad, what):
-    """np.asarray(values, float) made True 1.0 and "0.5" 0.5 in ParameterSpace.to_si / contains
-    and in each Parameter's to_si / from_si / contains."""
+    """np.asarray(values, float) made True 1.0 and "0.5" 0.5 in ParameterSpace.to_si / contains /
+    from_si and in each Parameter's to_si / from_si / contains."""
     space = ParameterSpace({"d_m": (0.5, 2.0), "phi_deg": (-30.0, 30.0)})
-    for convert in (space.to_si, space.contains, space.parameters[1].to_si, space.parameters[1].contains,
-                    space.parameters[1].from_si):
+    for convert in (space.to_si, space.contains, space.from_si, space.parameters[1].to_si,
+                    space.parameters[1].contains, space.parameters[1].from_si):
         with pytest.raises(ValidationError, match=what):
             convert(bad)
     # real numbers as before: lists, ints, NaN (a missing outcome), and float arrays as given
     np.testing.assert_array_equal(space.to_si([1.0, 10]), [[1.0, np.deg2rad(10.0)]])
     np.testing.assert_array_equal(space.contains([[1.0, 10.0], [3.0, 0.0], [np.nan, 0.0]]), [True, False, False])
     assert space.parameters[1].to_si(10) == np.deg2rad(10.0)
+    np.testing.assert_array_equal(space.from_si([[1.0, np.deg2rad(10.0)], [np.nan, 0]]), [[1.0, 10.0], [np.nan, 0.0]])

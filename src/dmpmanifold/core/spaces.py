@@ -271,8 +271,8 @@ class ParameterSpace:
         return self._matrix(values, "values") * self._factors
 
     def from_si(self, values_si: Any) -> np.ndarray:
-        """SI array (n, d) or (d,) -> the names' units, same shape."""
-        arr = np.asarray(values_si, dtype=np.float64)
+        """SI array (n, d) or (d,) -> the names' units, same shape (real numbers, as :meth:`to_si`)."""
+        arr = _reals(values_si, "SI values")
         if arr.shape[-1:] != (len(self),):
             raise ValidationError(f"SI values must end in {len(self)} columns, got shape {arr.shape}")
         return arr / self._factors
