@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import re
+import warnings
 
 import numpy as np
 import pytest
@@ -23,7 +25,7 @@ from dmpmanifold.dmp.online import (
     online_parameters,
     online_step,
 )
-from dmpmanifold.errors import ValidationError
+from dmpmanifold.errors import CoarseStepWarning, ValidationError
 
 TAU = 5.0
 
@@ -346,7 +348,8 @@ def test_run_checks_the_goal_schedule_before_stepping(arc_dmp):
 
 def test_diverging_euler_is_refused_long_before_it_overflows(arc_dmp):
     # dt = 10 s at tau = 5 s: used to return positions of 2.4e209 m without an error
-    with pytest.raises(ValidationError, match=r"online step diverged at t = \d+ s \(dt = 10 s too large for euler\?\)"):
+    with pytest.raises(ValidationError, match=r"online step diverged at t = \d+ s \(dt = 10 s too large for euler\?\)"), \
+            pytest.warns(CoarseStepWarning, match="unstable"):
         OnlineDMP(arc_dmp, integrator="euler").run(10.0, n_steps=50)
     # stable Euler steps are never checked against the bound: a coarse but stable dt runs on
     r = OnlineDMP(arc_dmp, integrator="euler").run(0.2, n_steps=100)
@@ -354,6 +357,26 @@ def test_diverging_euler_is_refused_long_before_it_overflows(arc_dmp):
     # the exact integrator is stable for any dt
     r = OnlineDMP(arc_dmp).run(10.0, n_steps=50)
     np.testing.assert_allclose(r.position[-1], arc_dmp.goal_, atol=1e-9)
+
+
+def test_an_unstable_euler_step_warns_with_the_longest_stable_period(arc_dmp):
+    """dt = 0.5 s at tau = 5 s (K = 150, D = 24.9) amplifies Euler's free motion 2.6-fold a
+    step: the roll-out reached 103 m for a 0.58 m reach, below the divergence bound, silently."""
+    with pytest.warns(CoarseStepWarning) as caught:
+        r = OnlineDMP(arc_dmp, integrator="euler").run(0.5, n_steps=10)
+    assert np.abs(r.position).max() > 50.0  # what the warning is about
+    message = str(caught[0].message)
+    assert message.startswith("dt = 0.5 s makes the semi-implicit Euler step unstable for K = 150, D = 24.9, tau = 5 s")
+    assert caught[0].filename == __file__  # the caller's line, not the library's
+    limit = float(re.search(r"or dt < ([0-9.]+) s$", message).group(1))
+    assert 0.3 < limit < 0.5
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CoarseStepWarning)
+        OnlineDMP(arc_dmp, integrator="euler").run(0.99 * limit, n_steps=10)  # stable: no warning
+        OnlineDMP(arc_dmp).run(0.5, n_steps=10)  # the exact integrator is stable for any dt
+    with pytest.warns(CoarseStepWarning, match=r"^dt = 0\.4 s"):  # online_step itself, called directly
+        online = OnlineDMP(arc_dmp, integrator="euler")
+        online_step(online.params, online.state, 0.4)
 
 
 def test_goal_filter_bound_refuses_a_non_number_delta():

@@ -23,6 +23,7 @@ _EXPORTS: dict[str, str] = {
     "OutOfRangeError": "dmpmanifold.errors",
     "ModelFileError": "dmpmanifold.errors",
     "TimePrecisionWarning": "dmpmanifold.errors",
+    "CoarseStepWarning": "dmpmanifold.errors",
     # motion core
     "DMP": "dmpmanifold.dmp.dmp",
     "Rollout": "dmpmanifold.dmp.rollout",

@@ -7,6 +7,7 @@ bad input also derive from :class:`ValueError`, so ``except ValueError`` keeps w
 from __future__ import annotations
 
 __all__ = [
+    "CoarseStepWarning",
     "DmpManifoldError",
     "ModelFileError",
     "OutOfManifoldError",
@@ -31,6 +32,16 @@ class TimePrecisionWarning(UserWarning):
     The result is computed, but carries the rounding of the times (see
     :func:`~dmpmanifold.dmp.dmp.demo_times_from_zero`); turn it into an error with
     ``warnings.simplefilter("error", TimePrecisionWarning)``.
+    """
+
+
+class CoarseStepWarning(UserWarning):
+    """An online DMP's control period is too long for its integrator.
+
+    Raised for a semi-implicit Euler step that amplifies the free motion
+    (:func:`~dmpmanifold.dmp.online.online_step`): the step is computed, but the motion
+    oscillates with a growing amplitude; the message gives the longest stable period. Turn
+    it into an error with ``warnings.simplefilter("error", CoarseStepWarning)``.
     """
 
 

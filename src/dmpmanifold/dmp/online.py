@@ -60,6 +60,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Callable, Iterable, Literal, Mapping, Sequence
@@ -67,7 +69,7 @@ from typing import Any, Callable, Iterable, Literal, Mapping, Sequence
 import numpy as np
 
 from .._validation import _describe, as_float_array, positive_float, positive_int, real_float, refuse_bools
-from ..errors import ValidationError
+from ..errors import CoarseStepWarning, ValidationError
 from .basis import forcing_features
 from .operator import MAX_ROLLOUT_SAMPLES, hermite_discretisation
 from .rollout import Rollout
@@ -344,6 +346,36 @@ def _euler_unstable(dt: float, tau: float, K: float, D: float) -> bool:
     return float(np.max(np.abs(np.linalg.eigvals(M)))) > 1.0
 
 
+def _spectral_radius(dt: float, tau: float, K: float, D: float) -> float:
+    k, c = K / tau**2, D / tau
+    M = np.array([[1.0 - dt * dt * k, dt * (1.0 - dt * c)], [-dt * k, 1.0 - dt * c]])
+    return float(np.max(np.abs(np.linalg.eigvals(M))))
+
+
+@lru_cache(maxsize=64)
+def _unstable_euler_message(dt: float, tau: float, K: float, D: float) -> str:
+    """What :class:`CoarseStepWarning` says of an unstable Euler step, with the longest stable period."""
+    stable, unstable = 0.0, dt  # bisection on the period: stable at 0, unstable at dt
+    for _ in range(40):
+        mid = 0.5 * (stable + unstable)
+        stable, unstable = (stable, mid) if _euler_unstable(mid, tau, K, D) else (mid, unstable)
+    with np.errstate(over="ignore", invalid="ignore"):
+        growth = _spectral_radius(dt, tau, K, D) if np.isfinite(dt * dt * K / tau**2) else math.inf
+    return (f"dt = {dt:g} s makes the semi-implicit Euler step unstable for K = {K:g}, D = {D:g}, tau = {tau:g} s: "
+            f"it amplifies the free motion {growth:.3g}-fold a step, so the motion oscillates with a growing "
+            f"amplitude (refused only once it diverges far beyond the motion's reach); use integrator='exact' "
+            f"(stable for any dt) or dt < {stable:.3g} s")
+
+
+def _caller_level() -> int:
+    """The ``stacklevel`` of the first frame outside this module (online_step called directly,
+    or through OnlineDMP.step or run): the warning names the user's line."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_code.co_filename == __file__:
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def _diverged(p: OnlineParameters, state: OnlineState, x1: np.ndarray, g1: np.ndarray) -> bool:
     """Whether ``x1`` strays from the start by more than ``_MAX_GROWTH`` times the motion's reach.
 
@@ -394,6 +426,12 @@ def online_step(
         ``dt`` not a positive finite number, a coupling returning a wrong shape or a
         non-finite value, or a diverged step: non-finite, or (an unstable Euler step) a
         position more than 1e6 times the motion's reach from the start.
+
+    Warns
+    -----
+    CoarseStepWarning
+        An Euler step of ``dt`` that amplifies the free motion (spectral radius of the step
+        above 1): the motion grows each step long before it diverges.
     """
     if not (type(dt) is float and 0.0 < dt < math.inf):  # fast path for the usual float
         dt = positive_float(dt, "dt")
@@ -406,6 +444,8 @@ def online_step(
     c = state.coupling
     x, xd = state.position, state.velocity
     if p.integrator == "euler":
+        if _euler_unstable(dt, tau, K, p.D):
+            warnings.warn(_unstable_euler_message(dt, tau, K, p.D), CoarseStepWarning, stacklevel=_caller_level())
         phi1 = forcing_features(np.array([s1]), p.centres, p.widths)[0]  # (n_basis,)
         xd1 = xd + dt * state.acceleration
         x1 = x + dt * xd1
