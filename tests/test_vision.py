@@ -202,6 +202,19 @@ def test_no_ball(camera: PinholeCamera) -> None:
     assert isinstance(info.value, DmpManifoldError) and isinstance(info.value, ValueError)
 
 
+def test_a_grey_image_is_said_to_be_grey(camera: PinholeCamera) -> None:
+    """A grey frame (a mono camera, a file saved grey) only said "no pixel has green in 2-100
+    and red in 150-255", as for a colour frame without the ball."""
+    frame = render_synthetic((1.25, 0.0), camera)
+    grey = cv2.cvtColor(cv2.cvtColor(frame.image, cv2.COLOR_BGR2GRAY), cv2.COLOR_GRAY2BGR)
+    with pytest.raises(NoBallError, match=r"no pixel has green .*; the image is grey .*needs a colour image"):
+        detect_ball(grey)
+    without_ball = render_synthetic(None, camera, noise_sigma=8.0, seed=1).image
+    with pytest.raises(NoBallError) as info:
+        detect_ball(without_ball)
+    assert "grey" not in str(info.value)
+
+
 @pytest.mark.parametrize("n", [2, 3])
 def test_several_balls(n: int, camera: PinholeCamera) -> None:
     balls = np.array([[0.8, -0.5], [1.7, 0.6], [1.2, 0.9]])[:n]

@@ -412,8 +412,12 @@ def detect_ball(
                 f"no ball found: {len(rejected)} red blob(s) of implausible size or shape: {listed}{more}",
                 rejected,
             )
+        # a grey image (a mono camera, or a colour file saved grey) can hold no red ball at all
+        grey = np.array_equal(red, green) and np.array_equal(green, blue)
         raise NoBallError(
-            f"no ball found: no pixel has green in {g_lo}-{g_hi} and red in {r_lo}-{r_hi}", []
+            f"no ball found: no pixel has green in {g_lo}-{g_hi} and red in {r_lo}-{r_hi}"
+            + ("; the image is grey (its red, green and blue are equal everywhere): the detector needs a colour image"
+               if grey else ""), []
         )
     if len(accepted) > 1:
         cands = sorted((c for c, _ in accepted), key=lambda c: -c.area_px)
