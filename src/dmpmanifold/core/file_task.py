@@ -190,7 +190,9 @@ class FileTask(Task):
         if not p.is_file():
             raise ValidationError(f"task file {p} does not exist")
         try:
-            doc = tomllib.loads(p.read_text(encoding="utf-8"))
+            # utf-8-sig: Windows editors (Notepad) save UTF-8 with a byte-order mark, which
+            # tomllib reads as an "Invalid statement (at line 1, column 1)"
+            doc = tomllib.loads(p.read_text(encoding="utf-8-sig"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ValidationError(f"task file {p} is not valid TOML: {exc}") from None
         try:
@@ -205,7 +207,7 @@ class FileTask(Task):
             raise ValidationError(f"unknown key(s) {unknown}; allowed: {sorted(_KEYS)}")
         for key in ("name", "typical", "meta", "task"):
             if key not in doc:
-                raise ValidationError(f"missing key {key!r}")
+                raise ValidationError(f"missing key {key!r}{_inside_section(doc, key)}")
         for key in ("meta", "task"):
             if not isinstance(doc[key], Mapping):
                 raise ValidationError(f"[{key}] must be a table of name = [low, high]")
@@ -219,6 +221,7 @@ class FileTask(Task):
             raise ValidationError(f"typical = {doc['typical']!r} {_not_a_file(where)} ({where}; paths in a task "
                                   "file are relative to the task file)")
         typical = read_typical_csv(where)
+        _check_dmp_fits(typical, doc.get("dmp", {}), where)
         ignore = doc.get("ignore_columns", [])
         if not isinstance(ignore, list) or not all(isinstance(c, str) for c in ignore):
             raise ValidationError("ignore_columns must be a list of column names")
@@ -275,16 +278,69 @@ class FileTask(Task):
             raise ModelFileError(f"{where}: the embedded task is malformed ({exc})") from None
 
 
+def _inside_section(doc: Mapping[str, Any], key: str) -> str:
+    """Why a top-level ``key`` is missing when a section holds it, for the error ("" if none does)."""
+    for section in ("meta", "task", "dmp"):
+        if isinstance(doc.get(section), Mapping) and key in doc[section]:
+            return _AFTER_SECTION.format(key=key, section=section)
+    return ""
+
+
+# TOML puts every key after a [section] header into that section: a top-level key written at
+# the end of the file (ignore_columns below [task], say) becomes a parameter of the section
+_AFTER_SECTION = (" ({key} is read as part of [{section}] because it comes after the [{section}] header; "
+                  "write the top-level keys before the first [section])")
+
+
 def _space(table: Mapping[str, Any], section: str) -> ParameterSpace:
     if not table:
         raise ValidationError(f"[{section}] declares no parameter")
     for name, bounds in table.items():
+        if name in _KEYS:
+            raise ValidationError(f"[{section}] {name} = {bounds!r} is not a parameter"
+                                  + _AFTER_SECTION.format(key=name, section=section))
         if not isinstance(bounds, list) or len(bounds) != 2:
             raise ValidationError(f"[{section}] {name}: bounds must be [low, high], got {bounds!r}")
     try:
         return ParameterSpace(dict(table))
     except ValidationError as exc:
         raise ValidationError(f"[{section}] {exc}") from None
+
+
+def _check_dmp_fits(typical: Typical, dmp: dict[str, Any], where: Path) -> None:
+    """Refuse a typical trajectory the adapter's DMP cannot be fitted to, naming the file.
+
+    ``fit`` never builds the DMP, ``adapt`` does (:class:`~dmpmanifold.core.adapter.TaskAdapter`):
+    without this check a task file whose times are not uniformly sampled (a robot log with
+    jitter, 30 Hz times rounded to milliseconds), or with fewer samples than ``n_basis``, gave
+    a model that ``adapt`` could never use, refused there naming neither file, and with advice
+    (``method='forcing'``) a task file cannot follow. Built as the adapter builds it, so the
+    two cannot disagree; a bad ``[dmp]`` table is left to the FileTask's own check.
+    """
+    from ..dmp.tdmp import TDMP
+
+    try:
+        params = _check_dmp(dict(dmp))
+    except (TypeError, ValueError):  # not a table, or a bad key: the FileTask's own check names it
+        return
+    try:
+        TDMP(typical.times, typical.positions, **params)
+    except ValidationError as exc:
+        uneven = _uneven_step(typical.times) if str(exc).startswith("times must be uniformly sampled") else ""
+        reason = uneven or str(exc).replace(", or use method='forcing')", ")")
+        raise ValidationError(f"typical trajectory {where}: the DMP cannot be fitted to it: {reason}") from None
+
+
+def _uneven_step(t: np.ndarray) -> str:
+    """Where the sample step of ``t`` strays most from the mean step, for the error ("" if nowhere)."""
+    steps = np.diff(t)
+    dt = float(t[-1] - t[0]) / (len(t) - 1)
+    i = int(np.argmax(np.abs(steps - dt)))
+    if abs(steps[i] - dt) <= 1e-6 * dt:
+        return ""
+    return (f"{TIME_COLUMN} is not uniformly sampled (a constant step, which the fit needs): the step from row "
+            f"{i} to row {i + 1} ({t[i]:.9g} -> {t[i + 1]:.9g} s) is {steps[i]:.6g} s, the mean step {dt:.6g} s; "
+            "resample the trajectory onto a uniform time grid")
 
 
 def _check_dmp(d: dict[str, Any]) -> dict[str, Any]:

@@ -1,0 +1,91 @@
+"""A user's own task from files, probed with odd but plausible content: each test is a bug a new
+user met (a traceback, a message that did not name the problem, or bad input accepted)."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dmpmanifold.cli import main
+from dmpmanifold.core import FileTask
+from dmpmanifold.errors import ValidationError
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "reach2d"
+TASK_TOML = (EXAMPLE / "task.toml").read_text()
+
+
+@pytest.fixture
+def work(tmp_path, monkeypatch):
+    for name in ("task.toml", "typical.csv", "measured.csv", "test.csv"):
+        shutil.copy(EXAMPLE / name, tmp_path / name)
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def _one_line_error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def _typical_at(times: np.ndarray, path: Path) -> None:
+    """A smooth reach from (0.2, 0.1) to (1.0, 0.5) sampled at ``times`` (written to 3 decimals)."""
+    s = (times - times[0]) / (times[-1] - times[0])
+    s = 10 * s**3 - 15 * s**4 + 6 * s**5
+    pd.DataFrame({"t_s": times, "x_m": 0.2 + 0.8 * s, "y_m": 0.1 + 0.4 * s}).to_csv(path, index=False, float_format="%.3f")
+
+
+# ---------------------------------------------------------------- the DMP must fit the typical
+def test_a_typical_sampled_unevenly_is_refused_by_fit_naming_the_file_and_row(work, capsys):
+    # 30 Hz times rounded to milliseconds (0.033, 0.067, ...): fit wrote a model, and adapt then
+    # failed with "times must be uniformly sampled for method='trajectory' ... or use
+    # method='forcing'", naming neither file and suggesting what a task file cannot set
+    _typical_at(np.round(np.arange(61) / 30, 3), work / "typical.csv")
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 2
+    err = _one_line_error(capsys)
+    assert err.startswith("dmpmanifold fit: error: task file task.toml: typical trajectory typical.csv: the DMP "
+                          "cannot be fitted to it: t_s is not uniformly sampled"), err
+    assert "the step from row 13 to row 14 (0.433 -> 0.467 s) is 0.034 s" in err and "forcing" not in err, err
+    assert not (work / "model").exists()
+
+
+def test_a_typical_with_fewer_samples_than_basis_functions_is_refused_by_fit(work, capsys):
+    (work / "task.toml").write_text(TASK_TOML + "[dmp]\nn_basis = 500\n")
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 2
+    err = _one_line_error(capsys)
+    assert "typical trajectory typical.csv: the DMP cannot be fitted to it: typical_positions has 201 samples, " \
+           "fewer than n_basis=500" in err, err
+    assert not (work / "model").exists()
+
+
+def test_a_uniform_typical_from_a_later_start_time_still_loads(work):
+    # what the check must not refuse: uniform times written to 3 decimals, starting at 5 s
+    _typical_at(5.0 + np.arange(201) / 100, work / "typical.csv")
+    assert FileTask.from_toml("task.toml").typical.duration == pytest.approx(2.0)
+
+
+# ---------------------------------------------------------------- TOML as editors write it
+def test_a_task_file_saved_with_a_byte_order_mark_is_read(work):
+    # Windows Notepad's "UTF-8": tomllib said "Invalid statement (at line 1, column 1)"
+    (work / "task.toml").write_bytes(b"\xef\xbb\xbf" + TASK_TOML.replace("\n", "\r\n").encode())
+    assert FileTask.from_toml("task.toml").task_space.names == ("d_m", "phi_deg")
+
+
+@pytest.mark.parametrize("tail, section", [('ignore_columns = ["trial_nd"]', "task"),
+                                           ('description = "a reach"', "task")])
+def test_a_top_level_key_written_after_a_section_says_so(work, tail, section):
+    # TOML reads it into [task]: the error was "[task] ignore_columns: bounds must be [low, high]"
+    (work / "task.toml").write_text(TASK_TOML + tail + "\n")
+    key = tail.split(" ")[0]
+    with pytest.raises(ValidationError, match=rf"{key} is read as part of \[{section}\] because it comes after "
+                                              rf"the \[{section}\] header; write the top-level keys before"):
+        FileTask.from_toml("task.toml")
+
+
+def test_a_required_key_written_inside_a_section_says_so(work):
+    text = TASK_TOML.replace('typical = "typical.csv"     # columns t_s, then one per axis: x_m, y_m (and z_m, ... if 3-D)\n', "")
+    (work / "task.toml").write_text(text + 'typical = "typical.csv"\n')
+    with pytest.raises(ValidationError, match=r"missing key 'typical' \(typical is read as part of \[task\]"):
+        FileTask.from_toml("task.toml")
