@@ -89,3 +89,40 @@ def test_a_required_key_written_inside_a_section_says_so(work):
     (work / "task.toml").write_text(text + 'typical = "typical.csv"\n')
     with pytest.raises(ValidationError, match=r"missing key 'typical' \(typical is read as part of \[task\]"):
         FileTask.from_toml("task.toml")
+
+
+# ---------------------------------------------------------------- evaluate reads its data as fit does
+@pytest.fixture
+def linear_model(work):
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 0
+    return work / "model"
+
+
+@pytest.mark.parametrize("change, match", [
+    # millimetres in a metre column: scored silently, the map extrapolating 0.1 m off
+    (lambda df: df.assign(d_m=df.d_m.where(df.index != 2, 1300.0)), "column d_m = 1300 at row 2 is outside its bounds"),
+    (lambda df: df.assign(goal_x_m=df.goal_x_m.where(df.index != 5, 5.0)), "column goal_x_m = 5 at row 5 is outside"),
+    # a column the task does not declare: fit refuses it, evaluate scored the file anyway
+    (lambda df: df.assign(phi_rad=np.deg2rad(df.phi_deg)), "column(s) ['phi_rad'] are in neither [meta] nor [task]"),
+])
+def test_evaluate_refuses_test_data_fit_would_refuse(linear_model, capsys, change, match):
+    capsys.readouterr()
+    change(pd.read_csv("test.csv")).to_csv("test.csv", index=False)
+    assert main(["evaluate", "--model", "model", "--data", "test.csv"]) == 2
+    err = _one_line_error(capsys)
+    assert err.startswith("dmpmanifold evaluate: error: test.csv: ") and match in err, err
+
+
+# ---------------------------------------------------------------- a column named 'member' of the user's own
+def test_a_file_tasks_own_member_column_is_not_a_throw_library(work, capsys):
+    # fit said "--task does not apply to a library fit", evaluate "is library data ... members alice"
+    (work / "task.toml").write_text('ignore_columns = ["member"]\n' + TASK_TOML)
+    for name in ("measured.csv", "test.csv"):
+        pd.read_csv(name).assign(member="alice").to_csv(name, index=False)
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 0
+    assert main(["evaluate", "--model", "model", "--data", "test.csv"]) == 0
+    assert "map on 30 test rows" in capsys.readouterr().out
+    # not ignored: refused by the task, naming the column, as any undeclared one
+    (work / "task.toml").write_text(TASK_TOML)
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model2"]) == 2
+    assert "column(s) ['member'] are in neither [meta] nor [task]" in _one_line_error(capsys)

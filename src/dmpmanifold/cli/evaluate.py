@@ -106,6 +106,7 @@ def _refuse_library_data(args: argparse.Namespace, table: pd.DataFrame, own_data
 def _run_task(args: argparse.Namespace) -> int:
     """Errors of a task model (``fit --task``) in the task's units; task errors if it has a forward model."""
     from ..core.evaluation import evaluate_task_map
+    from ..core.file_task import FileTask
     from ..core.library import MEMBER_COLUMN
     from ..core.task_map import TaskMap
     from ..data.tables import read_table
@@ -115,7 +116,9 @@ def _run_task(args: argparse.Namespace) -> int:
     model = TaskMap.load(args.model)
     table, _ = read_table(args.data, required=())
     member = model.info_.get("member")  # a library member's map (`fit` on library data)
-    if MEMBER_COLUMN not in table.columns:
+    # a file task is never a library member: a column of its data named 'member' is its own
+    # (in its ignore_columns, else refused by its check_data), not a library's
+    if MEMBER_COLUMN not in table.columns or isinstance(model.task, FileTask):
         member = None
     elif not isinstance(member, str):
         own = ("single-throw data (dmpmanifold dataset --member single)" if model.task.name == "throw"

@@ -54,7 +54,9 @@ def run(args: argparse.Namespace) -> int:
 
     _refuse_data_as_out(args.data, args.out)
     check_estimator_seed(args.seed)  # before any work: NumPy's own error came after the analysis, naming no flag
-    if args.library or _has_member_column(args.data):
+    # a task file's data may have a column named 'member' of its own (in its ignore_columns):
+    # it is no throw library, and was refused with "--task does not apply to a library fit"
+    if args.library or (_has_member_column(args.data) and not _names_task_file(args.task)):
         return _fit_library(args)
     check_bundle_target(args.out)  # refuse a foreign target before fitting, not after
     if args.task is not None:
@@ -121,6 +123,11 @@ def _fit_task(args: argparse.Namespace) -> int:
     print(f"fitted {args.method} map of task {task.name!r} {','.join(model.inputs)} -> {','.join(model.outputs)} "
           f"on {len(table)} rows; wrote {path}")
     return 0
+
+
+def _names_task_file(spec: str | None) -> bool:
+    """Whether ``--task`` names a task file (the test :func:`load_task` makes), not a registered task."""
+    return spec is not None and (Path(spec).suffix.lower() == ".toml" or Path(spec).is_file())
 
 
 def _has_member_column(data: str) -> bool:
