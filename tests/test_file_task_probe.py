@@ -126,3 +126,25 @@ def test_a_file_tasks_own_member_column_is_not_a_throw_library(work, capsys):
     (work / "task.toml").write_text(TASK_TOML)
     assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model2"]) == 2
     assert "column(s) ['member'] are in neither [meta] nor [task]" in _one_line_error(capsys)
+
+
+# ---------------------------------------------------------------- a data header the task does not match
+@pytest.mark.parametrize("rewrite, hint", [
+    (lambda text: text.replace(",", ";"), "(the header is one column: is the file separated by ';'? a data CSV is "
+                                          "comma-separated)"),
+    (lambda text: text.replace("phi_deg", "phi_rad", 1), "(phi_rad is phi in another unit: convert it to deg and "
+                                                         "name it phi_deg)"),
+    (lambda text: text.replace(",d_m", ", d_m", 1), "(' d_m' has spaces around its name)"),
+])
+def test_a_data_header_that_misses_a_parameter_says_why(work, capsys, rewrite, hint):
+    # the error listed what was found and left the user to spot the cause
+    Path("measured.csv").write_text(rewrite(Path("measured.csv").read_text()))
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 2
+    err = _one_line_error(capsys)
+    assert "measured.csv: missing column(s)" in err and err.endswith(hint), err
+
+
+def test_a_typo_is_not_called_another_unit(work, capsys):
+    Path("measured.csv").write_text(Path("measured.csv").read_text().replace("phi_deg", "phi_dge", 1))
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 2
+    assert _one_line_error(capsys).endswith("found ['goal_x_m', 'goal_y_m', 'd_m', 'phi_dge']")

@@ -32,6 +32,7 @@ in a model bundle, so a fitted model needs no task file at run time.
 from __future__ import annotations
 
 import os
+import re
 import tomllib
 from pathlib import Path
 from typing import Any, Mapping
@@ -170,7 +171,7 @@ class FileTask(Task):
         missing = [n for n in (*self.meta_space.names, *self.task_space.names) if n not in table.columns]
         if missing:
             raise ValidationError(f"{source}: missing column(s) {missing} that the task {self.name!r} declares; "
-                                  f"found {[str(c) for c in table.columns]}")
+                                  f"found {[str(c) for c in table.columns]}{_missing_hint(missing, table.columns)}")
         extra = [str(c) for c in table.columns if str(c) not in declared and str(c) not in self.ignore_columns]
         if extra:
             raise ValidationError(f"{source}: column(s) {extra} are in neither [meta] nor [task] of task {self.name!r}; "
@@ -276,6 +277,32 @@ class FileTask(Task):
                        record.get("description", ""))
         except (KeyError, TypeError, ValueError, ValidationError) as exc:
             raise ModelFileError(f"{where}: the embedded task is malformed ({exc})") from None
+
+
+def _missing_hint(missing: list[str], columns: Any) -> str:
+    """The likely cause of declared columns missing from a data table, for the error ("" if none seen).
+
+    The plain "found [...]" list left the user to spot a semicolon-separated file (one column
+    'a_m;b_m'), spaces around a name (' d_m', which the typical CSV's reader strips but the
+    data's does not) or a parameter in another unit (phi_rad for phi_deg).
+    """
+    found = [str(c) for c in columns]
+    if len(found) == 1 and (sep := next((c for c in ";\t|" if c in found[0]), None)):
+        return f" (the header is one column: is the file separated by {sep!r}? a data CSV is comma-separated)"
+    hints = []
+    for name in missing:
+        base, unit = name[: -len(unit_of(name).suffix)], unit_of(name).suffix
+        for col in found:
+            if col.strip() == name:
+                hints.append(f"{col!r} has spaces around its name")
+            elif _UNIT_SUFFIX.sub("", col) == base and col != name:
+                hints.append(f"{col} is {base} in another unit: convert it to {unit[1:]} and name it {name}")
+    return f" ({'; '.join(hints)})" if hints else ""
+
+
+# a unit suffix, ours or one a measured file plausibly carries instead (R_mm, t_ms): a typo
+# such as phi_dge is not "phi in another unit"
+_UNIT_SUFFIX = re.compile(r"_(m|s|mps|rad|deg|nd|mm|cm|km|ms|us|min|h|in|ft|kmh)$")
 
 
 def _inside_section(doc: Mapping[str, Any], key: str) -> str:
