@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from ..data.tables import csv_header, refuse_duplicate_columns
+from ..dmp.tdmp import TDMP
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
 from .spaces import ParameterSpace, unit_of
@@ -344,8 +345,6 @@ def _check_dmp_fits(typical: Typical, dmp: dict[str, Any], where: Path) -> None:
     (``method='forcing'``) a task file cannot follow. Built as the adapter builds it, so the
     two cannot disagree; a bad ``[dmp]`` table is left to the FileTask's own check.
     """
-    from ..dmp.tdmp import TDMP
-
     try:
         params = _check_dmp(dict(dmp))
     except (TypeError, ValueError):  # not a table, or a bad key: the FileTask's own check names it
