@@ -148,3 +148,21 @@ def test_a_typo_is_not_called_another_unit(work, capsys):
     Path("measured.csv").write_text(Path("measured.csv").read_text().replace("phi_deg", "phi_dge", 1))
     assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 2
     assert _one_line_error(capsys).endswith("found ['goal_x_m', 'goal_y_m', 'd_m', 'phi_dge']")
+
+
+# ---------------------------------------------------------------- landmark rules and axis units
+def test_a_cylindrical_rule_over_angle_axes_is_refused(tmp_path):
+    """The rule checked only that the axes start with x, y, z: over x_deg, y_deg, z_deg axes
+    the goal (R cos az, R sin az, h) put a radius in metres into degrees."""
+    pour = EXAMPLE.parent / "pour3d"
+    typical = pd.read_csv(pour / "typical.csv")[["t_s", "x_m", "y_m", "z_m"]]
+    typical.columns = ["t_s", "x_deg", "y_deg", "z_deg"]
+    typical.to_csv(tmp_path / "typical.csv", index=False)
+    toml = (pour / "task.toml").read_text()
+    (tmp_path / "task.toml").write_text(toml)
+    with pytest.raises(ValidationError, match=r"'cylindrical' needs typical axes that are lengths \(x_m, y_m, z_m\), "
+                                              r"got x_deg, y_deg, z_deg"):
+        FileTask.from_toml(tmp_path / "task.toml")
+    typical.columns = ["t_s", "x_m", "y_m", "z_m"]  # the same motion in metres loads
+    typical.to_csv(tmp_path / "typical.csv", index=False)
+    assert FileTask.from_toml(tmp_path / "task.toml").name == "pour3d"

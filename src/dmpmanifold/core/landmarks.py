@@ -109,6 +109,12 @@ class CylindricalRule(LandmarkRule):
                  start: str = "fixed") -> None:
         if len(axes) != 3 or [a.split("_")[0] for a in axes] != ["x", "y", "z"]:
             raise ValidationError(f"landmark rule 'cylindrical' needs typical axes x, y, z (in that order), got {', '.join(axes)}")
+        # the goal is (R cos az, R sin az, h) in the axes' units: angle axes (x_deg) would take
+        # a radius in metres as degrees
+        not_lengths = [a for a in axes if unit_of(a).kind != "length"]
+        if not_lengths:
+            raise ValidationError(f"landmark rule 'cylindrical' needs typical axes that are lengths (x_m, y_m, z_m), "
+                                  f"got {', '.join(not_lengths)}")
         for role, name, kind in (("radius", radius, "length"), ("azimuth", azimuth, "angle"), ("height", height, "length")):
             if name is None:
                 continue
