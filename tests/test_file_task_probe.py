@@ -166,3 +166,24 @@ def test_a_cylindrical_rule_over_angle_axes_is_refused(tmp_path):
     typical.columns = ["t_s", "x_m", "y_m", "z_m"]  # the same motion in metres loads
     typical.to_csv(tmp_path / "typical.csv", index=False)
     assert FileTask.from_toml(tmp_path / "task.toml").name == "pour3d"
+
+
+# ---------------------------------------------------------------- a trailing comma on every line
+def test_a_trailing_comma_on_every_line_is_read_and_an_unnamed_column_with_values_is_named(work, capsys):
+    """A comma at the end of every line (as spreadsheets export) made a column pandas calls
+    'Unnamed: 4': fit refused the data with "column(s) ['Unnamed: 4'] are in neither [meta] nor
+    [task]" and the typical with "axis name 'Unnamed: 3' must be letters, ...", names the files
+    do not hold."""
+    for name in ("measured.csv", "typical.csv"):
+        lines = (work / name).read_text().splitlines()
+        (work / name).write_text("".join(line + ",\n" for line in lines))
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model"]) == 0
+    assert "wrote model" in capsys.readouterr().out
+    lines = (work / "measured.csv").read_text().splitlines()
+    lines[3] += "7"  # a value under the unnamed column: which quantity is it?
+    (work / "measured.csv").write_text("\n".join(lines) + "\n")
+    assert main(["fit", "--task", "task.toml", "--data", "measured.csv", "--method", "linear", "--out", "model2"]) == 2
+    err = _one_line_error(capsys)
+    assert err.endswith("measured.csv: column 5 has values but no name in the header; name it (with its unit, "
+                        "as the other columns)"), err
+    assert "Unnamed" not in err and not (work / "model2").exists()

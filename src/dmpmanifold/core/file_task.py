@@ -40,7 +40,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from ..data.tables import csv_header, refuse_duplicate_columns
+from ..data.tables import csv_header, drop_unnamed_empty_columns, refuse_duplicate_columns
 from ..dmp.tdmp import TDMP
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
@@ -74,8 +74,11 @@ def read_typical_csv(path: str | os.PathLike) -> Typical:
         raise ValidationError(f"typical trajectory {p} {_not_a_file(p)}")
     try:
         df = pd.read_csv(p, comment="#")
-        # pandas renames a repeated header name (x_m, x_m -> x_m, x_m.1): refuse it as written
-        refuse_duplicate_columns([str(c).strip() for c in csv_header(p, df.columns)], f"typical trajectory {p}")
+        # pandas renames a repeated header name (x_m, x_m -> x_m, x_m.1): refuse it as written;
+        # and names an empty one (a trailing comma) 'Unnamed: k'
+        header = [str(c).strip() for c in csv_header(p, df.columns)]
+        refuse_duplicate_columns(header, f"typical trajectory {p}")
+        df = drop_unnamed_empty_columns(df, header, f"typical trajectory {p}")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
         raise ValidationError(f"typical trajectory {p} cannot be read as CSV: {exc}") from None
     cols = [str(c).strip() for c in df.columns]

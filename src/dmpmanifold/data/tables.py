@@ -123,9 +123,11 @@ def read_table(
             if first.startswith(CSV_MAGIC):
                 meta = json.loads(first[len(CSV_MAGIC):])
             df = pd.read_csv(source, comment="#")
-            # pandas renames a repeated header name (d_m, d_m -> d_m, d_m.1), and the error
-            # would then name a column the user never wrote
-            refuse_duplicate_columns(csv_header(source, df.columns), str(source))
+            # pandas renames a repeated header name (d_m, d_m -> d_m, d_m.1) and names an empty
+            # one 'Unnamed: k': the errors would then name columns the user never wrote
+            header = csv_header(source, df.columns)
+            refuse_duplicate_columns(header, str(source))
+            df = drop_unnamed_empty_columns(df, header, str(source))
         elif suffix in (".parquet", ".pq"):
             import pyarrow.parquet as pq
 
@@ -179,10 +181,36 @@ def csv_header(path: str | os.PathLike, parsed: Iterable[Any]) -> list[str]:
     """
     names = [str(c) for c in parsed]
     present = set(names)
-    if not any((m := _MANGLED.match(c)) and m.group("base") in present for c in names):
+    if not any(((m := _MANGLED.match(c)) and m.group("base") in present) or _UNNAMED.match(c) for c in names):
         return names
     row = pd.read_csv(path, comment="#", header=None, nrows=1, dtype=str, keep_default_na=False, na_filter=False)
     return [str(v) for v in row.iloc[0].tolist()] if len(row) else names
+
+
+def drop_unnamed_empty_columns(df: pd.DataFrame, header: list[str], source: str) -> pd.DataFrame:
+    """``df`` without the columns that have neither a name nor a value (a trailing comma).
+
+    ``header`` is the names as written (:func:`csv_header`). A comma at the end of every line,
+    as spreadsheets export, makes a column pandas calls ``Unnamed: k``, which the errors then
+    named although the file holds no such name; it carries nothing, so it is dropped.
+
+    Raises
+    ------
+    ValidationError
+        A column without a name that holds values (which quantity is it?).
+    """
+    unnamed = [i for i, name in enumerate(header) if not str(name).strip()]
+    if not unnamed or len(header) != df.shape[1]:
+        return df
+    with_values = [i + 1 for i in unnamed if df.iloc[:, i].notna().any()]
+    if with_values:
+        raise ValidationError(f"{source}: column {with_values[0]} has values but no name in the header; name it "
+                              "(with its unit, as the other columns)")
+    return df.drop(columns=[df.columns[i] for i in unnamed])
+
+
+# what pandas names a column whose header cell is empty
+_UNNAMED = re.compile(r"^Unnamed: [0-9]+$")
 
 
 def refuse_duplicate_columns(names: Iterable[Any], source: str) -> None:
