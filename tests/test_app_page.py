@@ -207,3 +207,36 @@ def test_only_a_model_with_a_floor_says_to_click_it(models):
         assert ("Click the floor" in text) == models[index].on_floor
         if not models[index].on_floor:
             assert "alpha = atan2" not in text and "Type the target" in text
+
+
+@pytest.mark.parametrize("value", ["nan", "1e400", "abc"])
+def test_an_address_value_that_is_no_finite_number_is_named_and_the_default_opens(models, value):
+    # ?r_m=nan put a NaN in the input: the browser showed an empty box ("-NaN cannot be parsed")
+    # and the page opened on "must be finite" with no floor; ?r_m=abc was dropped without a word
+    at = AppTest.from_file(str(server.PAGE), default_timeout=120)
+    at.query_params["r_m"] = value
+    at.run()
+    assert not at.exception and not at.error
+    assert at.number_input[0].value == models[0].default_target["r_m"]
+    notes = [w.value for w in at.sidebar.warning]
+    assert len(notes) == 1 and f"r_m='{value}' is not a finite number" in notes[0]
+
+
+def test_an_address_name_that_is_no_parameter_of_the_task_is_named(models):
+    at = AppTest.from_file(str(server.PAGE), default_timeout=120)
+    at.query_params["task"] = "7"
+    at.query_params["r"] = "1.3"  # r_m misspelt
+    at.run()
+    assert not at.exception and at.selectbox(key="task").value == 0
+    notes = " ".join(w.value for w in at.sidebar.warning)
+    assert "task=7 names no task (0 .. 2)" in notes and "'r' is not a parameter of this task" in notes
+
+
+def test_a_malformed_typed_target_is_said_and_the_floor_stays_to_click(models):
+    at = _run(0, models)
+    at.number_input[0].set_value(0.0).run()  # r 0: the adapter's ValidationError, not a refusal
+    assert not at.exception
+    assert [e.value for e in at.error] == ["r_m must be > 0"]
+    # the floor is still drawn (before, the page stopped above it: no click could set a target)
+    assert any(c.value.startswith("shaded: supported targets") for c in at.caption)
+    assert not at.metric  # and no plan

@@ -63,27 +63,56 @@ def _number_input(index: int, name: str, container) -> float:
     return container.number_input(label, key=_key(index, name), step=step, format=fmt)
 
 
-def _from_link(index: int) -> dict:
-    """A first visit's target from the address (``?task=1&r_m=1.3&alpha_deg=30``), where it names one."""
-    out = {}
-    for name in MODELS[index].target_names:
+def _from_link(index: int) -> tuple[dict, list[str]]:
+    """A first visit's target from the address (``?task=1&r_m=1.3&alpha_deg=30``), where it names
+    one, and what the address says that the page cannot use (shown, not dropped without a word).
+
+    A value that is not a finite number is skipped like a missing one: the input would hold a
+    NaN or an infinity the browser cannot show (an empty box, "-NaN cannot be parsed" in the
+    console) and the page would open on an error instead of the model's default target.
+    """
+    names = MODELS[index].target_names
+    out, notes = {}, []
+    for name in names:
+        if name not in st.query_params:
+            continue
+        text = st.query_params[name]
         try:
-            out[name] = float(st.query_params[name])
-        except (KeyError, ValueError):
-            pass
-    return out
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if np.isfinite(value):
+            out[name] = value
+        else:
+            notes.append(f"{name}={text!r} is not a finite number: {name} opens at the model's default")
+    for name in st.query_params:  # a misspelt name (``?r=1.3``) would otherwise be ignored silently
+        if name != "task" and name not in names:
+            notes.append(f"{name!r} is not a parameter of this task (its target: {', '.join(names)})")
+    return out, notes
+
+
+def _task_from_link() -> tuple[int, str | None]:
+    """``?task=N`` (0-based, in the selector's order): N, or 0 and why when N names no task."""
+    if "task" not in st.query_params:
+        return 0, None
+    text = st.query_params["task"]
+    try:
+        asked = int(text)
+    except ValueError:
+        return 0, f"task={text!r} is not a task number: opened the first task"
+    # a negative N would index from the end (?task=-1 the last task): out of range like N >= len
+    if 0 <= asked < len(MODELS):
+        return asked, None
+    return 0, f"task={asked} names no task (0 .. {len(MODELS) - 1}): opened the first task"
 
 
 # ---------------------------------------------------------------------------------- the task
 st.sidebar.title("dmpmanifold planner")
 first_visit = "task" not in st.session_state
+link_notes: list[str] = []  # what the address of a first visit says that the page cannot use
 if first_visit:  # ?task=N (0-based, in the selector's order) opens that task; any other N the first
-    try:
-        asked = int(st.query_params.get("task", 0))
-    except ValueError:
-        asked = 0
-    # a negative N would index from the end (?task=-1 the last task): out of range like N >= len
-    st.session_state["task"] = asked if 0 <= asked < len(MODELS) else 0
+    st.session_state["task"], task_note = _task_from_link()
+    link_notes += [task_note] if task_note else []
 index = st.sidebar.selectbox("task", range(len(MODELS)), format_func=LABELS.__getitem__, key="task")
 model = MODELS[index]
 st.sidebar.caption(f"model: {model.source}")
@@ -93,8 +122,11 @@ if model.on_floor:  # a task model has no floor to click, and its parameters are
         "Units: metres, degrees; alpha = atan2(y, x) from the robot base.")
 else:
     st.sidebar.markdown("Type the target: one number per task parameter, in the units its name ends with.")
-for name, value in {**model.default_target, **(_from_link(index) if first_visit else {})}.items():
+linked, target_notes = _from_link(index) if first_visit else ({}, [])
+for name, value in {**model.default_target, **linked}.items():
     st.session_state.setdefault(_key(index, name), float(value))
+for note in link_notes + target_notes:
+    st.sidebar.warning(f"address: {note}")
 
 # a new click on the floor (the chart's selection) becomes the typed target
 chart_key = f"floor_{index}"
@@ -120,11 +152,11 @@ left, right = st.columns([1.05, 1.0], gap="medium")
 inputs = left.columns(len(model.target_names))
 target = {name: _number_input(index, name, col) for name, col in zip(model.target_names, inputs)}
 grid = _grid(index, target.get("h_m")) if model.on_floor else None
+problem = None  # a malformed typed target (r 0, a NaN): said where the plan would be
 try:
     record = planning.plan_target(model, target, grid)
-except ValueError as exc:  # a malformed typed target: say so where the plan would be
-    right.error(str(exc))
-    st.stop()
+except ValueError as exc:
+    record, problem = None, str(exc)
 
 # ---------------------------------------------------------------------------------- the floor
 if model.on_floor:
@@ -138,6 +170,9 @@ if model.on_floor:
                    + (f", at h = {target['h_m']:.4g} m" if model.takes_height else ""))
 
 # ---------------------------------------------------------------------------------- the answer
+if problem is not None:  # after the floor: a click on it is a way out of a malformed target
+    right.error(problem)
+    st.stop()
 with right:
     if isinstance(record, planning.Refusal):
         with st.container(key="refusal"):
