@@ -240,3 +240,20 @@ def test_a_malformed_typed_target_is_said_and_the_floor_stays_to_click(models):
     # the floor is still drawn (before, the page stopped above it: no click could set a target)
     assert any(c.value.startswith("shaded: supported targets") for c in at.caption)
     assert not at.metric  # and no plan
+
+
+def test_a_task_chosen_again_keeps_its_typed_target(models):
+    at = _run(0, models)
+    at.number_input[0].set_value(1.2).run()
+    at.selectbox(key="task").select_index(2).run()  # another task: the throw's inputs are not drawn
+    assert not at.exception
+    at.selectbox(key="task").select_index(0).run()
+    assert not at.exception
+    # before, Streamlit had deleted the inputs' state with the widgets: the default came back
+    assert at.number_input[0].value == 1.2
+    rec = P.plan_target(models[0], {**models[0].default_target, "r_m": 1.2})
+    shown = _metrics(at)
+    if isinstance(rec, P.PlanRecord):
+        assert shown["R_m"] == f"{rec.meta['R_m']:.4f}"
+    else:
+        assert at.error and rec.reason[:40] in at.error[0].value

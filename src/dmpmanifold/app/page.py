@@ -47,6 +47,12 @@ def _key(index: int, name: str) -> str:
     return f"target_{index}_{name}"
 
 
+def _kept(index: int, name: str) -> str:
+    """Where a task's last target value is kept while another task is shown: Streamlit deletes a
+    widget's state (``_key``) on every rerun that does not draw the widget."""
+    return f"kept_{index}_{name}"
+
+
 def _set_target(index: int, target: dict) -> None:
     """Callback: put a target into the number inputs (runs before the rerun draws them)."""
     for name, value in target.items():
@@ -124,7 +130,8 @@ else:
     st.sidebar.markdown("Type the target: one number per task parameter, in the units its name ends with.")
 linked, target_notes = _from_link(index) if first_visit else ({}, [])
 for name, value in {**model.default_target, **linked}.items():
-    st.session_state.setdefault(_key(index, name), float(value))
+    # back on a task shown before: its last target, not the default again
+    st.session_state.setdefault(_key(index, name), st.session_state.get(_kept(index, name), float(value)))
 for note in link_notes + target_notes:
     st.sidebar.warning(f"address: {note}")
 
@@ -151,6 +158,8 @@ st.title("Plan a throw" if model.on_floor else "Plan a motion")
 left, right = st.columns([1.05, 1.0], gap="medium")
 inputs = left.columns(len(model.target_names))
 target = {name: _number_input(index, name, col) for name, col in zip(model.target_names, inputs)}
+for name, value in target.items():
+    st.session_state[_kept(index, name)] = value
 grid = _grid(index, target.get("h_m")) if model.on_floor else None
 problem = None  # a malformed typed target (r 0, a NaN): said where the plan would be
 try:
