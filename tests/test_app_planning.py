@@ -220,9 +220,23 @@ def test_a_library_plan_missing_the_outcome_tolerance_is_a_refusal_or_a_warning(
     assert flagged.summary["flags"] == flagged.flags
 
 
-@pytest.mark.parametrize("which", ["throw", "library"])
-def test_the_shaded_floor_is_what_a_click_gets(which, throw_model, library_model):
-    model = throw_model if which == "throw" else library_model
+@pytest.fixture(scope="module")
+def reordered_throw_model(fitted_throw_folder, tmp_path_factory) -> P.LoadedModel:
+    """The throw map with its inputs in another order (``fit --inputs alpha_deg,r_m,h_m``)."""
+    out = tmp_path_factory.mktemp("reordered") / "model"
+    assert main(["fit", "--data", str(fitted_throw_folder / "train.csv"), "--inputs", "alpha_deg,r_m,h_m",
+                 "--outputs", "beta_deg,R_m", "--out", str(out)]) == 0
+    model = P.load_model(out)
+    assert model.target_names == ("alpha_deg", "r_m", "h_m")
+    return model
+
+
+@pytest.mark.parametrize("which", ["throw", "library", "reordered"])
+def test_the_shaded_floor_is_what_a_click_gets(which, request):
+    # "reordered": the grid's columns were stacked r, alpha, h whatever the map's order, so a map
+    # taking alpha_deg first shaded nothing (every point's alpha read as r) though targets plan
+    model = request.getfixturevalue({"throw": "throw_model", "library": "library_model",
+                                      "reordered": "reordered_throw_model"}[which])
     grid = P.support_grid(model)
     assert grid.supported.any() and not grid.supported.all()
     np.testing.assert_allclose(np.hypot(grid.x_m, grid.y_m), grid.r_m)

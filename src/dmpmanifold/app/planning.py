@@ -778,7 +778,10 @@ def support_grid(model: LoadedModel, h_m: float | None = None, spacing_m: float 
         h = None
         if model.takes_height:
             h = np.full(len(x), float(model.default_target["h_m"] if h_m is None else h_m))
-        X = np.column_stack([r, a_deg] + ([h] if h is not None else []))  # (n, k) table units
+        # the support's columns are the map's inputs in the map's order (fit --inputs
+        # alpha_deg,r_m,h_m is a map too): each column by its name, not by its place
+        columns = {"r_m": r, "alpha_deg": a_deg, "h_m": h}
+        X = np.column_stack([columns[n] for n in adapter.model.inputs])  # (n, k) table units
         # outside the range or hull a plan is refused whatever the map says: only the rest is
         # planned (most of the floor grid lies outside; plan_many would flag it all the same)
         inside = adapter.support.in_range(X) & adapter.support.in_hull(X)
