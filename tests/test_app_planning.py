@@ -297,10 +297,24 @@ def test_the_figures_carry_the_plan(throw_model):
     assert lower == list(DEFAULT_HP6.lower_limits_deg)
 
 
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def test_dmpmanifold_app_refuses_a_bad_model_before_any_server(tmp_path, capsys):
-    assert main(["app", "--model", str(tmp_path / "nope"), "--port", "1"]) == 2
+    # a free port, not 1: the port is checked first, and a user other than root may not bind 1
+    port = str(_free_port())
+    assert main(["app", "--model", str(tmp_path / "nope"), "--port", port]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no such model folder" in err
+    # "" is Path("."): the error named a folder "." the user never typed (--model "$UNSET")
+    assert main(["app", "--model", "", "--port", port]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--model '': an empty path" in err
     assert main(["app", "--port", "70000"]) == 2
     assert "--port must be in 1 .. 65535" in capsys.readouterr().err
 
@@ -445,14 +459,18 @@ def test_the_page_address_puts_an_ipv6_host_in_brackets(host, url):
     assert page_url(host, 8765) == url
 
 
-def test_dmpmanifold_app_prints_an_ipv6_address_a_browser_opens(fitted_throw_folder, monkeypatch, capsys):
+@pytest.mark.parametrize("typed", ["::1", "[::1]"])
+def test_dmpmanifold_app_prints_an_ipv6_address_a_browser_opens(fitted_throw_folder, monkeypatch, capsys, typed):
+    # "[::1]" as the printed address writes it: before, it went to getaddrinfo and bind as typed
+    # ("--host [::1]: Name or service not known")
     from dmpmanifold.app import server
 
-    served = []
-    monkeypatch.setattr(server, "check_port_free", lambda host, port: None)  # a machine may have no IPv6
+    served, checked = [], []
+    # a machine may have no IPv6
+    monkeypatch.setattr(server, "check_port_free", lambda host, port: checked.append(host))
     monkeypatch.setattr(server, "serve", lambda loaded, host, port: served.append((host, port)))
-    assert main(["app", "--model", str(fitted_throw_folder / "model"), "--host", "::1", "--port", "8765"]) == 0
-    assert served == [("::1", 8765)]
+    assert main(["app", "--model", str(fitted_throw_folder / "model"), "--host", typed, "--port", "8765"]) == 0
+    assert checked == ["::1"] and served == [("::1", 8765)]
     assert "at http://[::1]:8765 (Ctrl-C stops)" in capsys.readouterr().err
 
 

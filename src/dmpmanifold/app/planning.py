@@ -392,6 +392,8 @@ def load_model(path: str | os.PathLike, label: str | None = None, name: str | No
     ModelFileError
         The folder holds no model, or a malformed one (the loader names the field).
     """
+    if not os.fspath(path):  # Path("") is the current folder: its error would name "." (--model "$UNSET")
+        raise ValidationError("--model '': an empty path (no model folder named)")
     p = Path(path)
     if not p.exists():
         raise ValidationError(f"--model {path}: no such model folder")

@@ -30,12 +30,19 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
+def bare_host(host: str) -> str:
+    """``host`` without the brackets of an IPv6 address as a URL writes it (``[::1]`` -> ``::1``):
+    the address printed has them, so a user may type them back, but no resolver or bind takes them."""
+    return host[1:-1] if len(host) > 2 and host.startswith("[") and host.endswith("]") else host
+
+
 def run(args: argparse.Namespace) -> int:
     from ..app.server import check_installed, check_port_free
 
     check_int_range(args.port, "--port", 1, 65535)
     check_installed()  # before any work: the page cannot be served without the app extra
-    check_port_free(args.host, args.port)
+    host = bare_host(args.host)
+    check_port_free(host, args.port)
     from ..app.planning import default_models, load_models
     from ..app.server import page_url, serve
 
@@ -45,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         print("dmpmanifold app: training the built-in models (the throw's kernel map and library) ...",
               file=sys.stderr, flush=True)
         loaded = default_models()
-    print(f"dmpmanifold app: serving {len(loaded)} model(s) at {page_url(args.host, args.port)} (Ctrl-C stops)",
+    print(f"dmpmanifold app: serving {len(loaded)} model(s) at {page_url(host, args.port)} (Ctrl-C stops)",
           file=sys.stderr, flush=True)
-    serve(loaded, args.host, args.port)
+    serve(loaded, host, args.port)
     return 0
