@@ -147,7 +147,11 @@ def test_a_refused_nearest_falls_back_to_the_nearest_shaded_point_that_plans(thr
 
 
 @pytest.mark.parametrize("bad, match", [({"r_m": None}, "needs r_m"), ({"r_m": "x"}, "must be a number"),
-                                        ({"r_m": float("nan")}, "finite")])
+                                        ({"r_m": float("nan")}, "finite"),
+                                        # an OverflowError and a silent 1.0 before
+                                        ({"r_m": 10**400}, "must be finite, got an integer of 401 digits"),
+                                        ({"r_m": True}, "must be a number, got True"),
+                                        ({"r_m": np.True_}, "must be a number, got")])
 def test_a_malformed_target_is_a_validation_error(throw_model, bad, match):
     with pytest.raises(ValidationError, match=match):
         P.plan_target(throw_model, {**throw_model.default_target, **bad})

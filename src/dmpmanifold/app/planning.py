@@ -489,8 +489,13 @@ def _check_target(model: LoadedModel, target: Mapping[str, Any]) -> dict[str, fl
         raise ValidationError(f"the target needs {', '.join(missing)}")
     out = {}
     for n in model.target_names:
+        if isinstance(target[n], (bool, np.bool_)):  # float(True) is 1.0: a flag is no distance
+            raise ValidationError(f"target {n} must be a number, got {target[n]!r}")
         try:
             v = float(target[n])
+        except OverflowError:  # an int past float's range (10**400): as float("1e400") would read
+            raise ValidationError(f"target {n} must be finite, got an integer of {len(str(abs(target[n])))} "
+                                  "digits") from None
         except (TypeError, ValueError):
             raise ValidationError(f"target {n} must be a number, got {target[n]!r}") from None
         if not np.isfinite(v):
