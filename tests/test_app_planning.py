@@ -147,7 +147,11 @@ def test_a_refused_nearest_falls_back_to_the_nearest_shaded_point_that_plans(thr
 
 
 @pytest.mark.parametrize("bad, match", [({"r_m": None}, "needs r_m"), ({"r_m": "x"}, "must be a number"),
-                                        ({"r_m": float("nan")}, "finite")])
+                                        ({"r_m": float("nan")}, "finite"),
+                                        # an OverflowError and a silent 1.0 before
+                                        ({"r_m": 10**400}, "must be finite, got an integer of 401 digits"),
+                                        ({"r_m": True}, "must be a number, got True"),
+                                        ({"r_m": np.True_}, "must be a number, got")])
 def test_a_malformed_target_is_a_validation_error(throw_model, bad, match):
     with pytest.raises(ValidationError, match=match):
         P.plan_target(throw_model, {**throw_model.default_target, **bad})
@@ -220,9 +224,23 @@ def test_a_library_plan_missing_the_outcome_tolerance_is_a_refusal_or_a_warning(
     assert flagged.summary["flags"] == flagged.flags
 
 
-@pytest.mark.parametrize("which", ["throw", "library"])
-def test_the_shaded_floor_is_what_a_click_gets(which, throw_model, library_model):
-    model = throw_model if which == "throw" else library_model
+@pytest.fixture(scope="module")
+def reordered_throw_model(fitted_throw_folder, tmp_path_factory) -> P.LoadedModel:
+    """The throw map with its inputs in another order (``fit --inputs alpha_deg,r_m,h_m``)."""
+    out = tmp_path_factory.mktemp("reordered") / "model"
+    assert main(["fit", "--data", str(fitted_throw_folder / "train.csv"), "--inputs", "alpha_deg,r_m,h_m",
+                 "--outputs", "beta_deg,R_m", "--out", str(out)]) == 0
+    model = P.load_model(out)
+    assert model.target_names == ("alpha_deg", "r_m", "h_m")
+    return model
+
+
+@pytest.mark.parametrize("which", ["throw", "library", "reordered"])
+def test_the_shaded_floor_is_what_a_click_gets(which, request):
+    # "reordered": the grid's columns were stacked r, alpha, h whatever the map's order, so a map
+    # taking alpha_deg first shaded nothing (every point's alpha read as r) though targets plan
+    model = request.getfixturevalue({"throw": "throw_model", "library": "library_model",
+                                      "reordered": "reordered_throw_model"}[which])
     grid = P.support_grid(model)
     assert grid.supported.any() and not grid.supported.all()
     np.testing.assert_allclose(np.hypot(grid.x_m, grid.y_m), grid.r_m)
@@ -283,10 +301,24 @@ def test_the_figures_carry_the_plan(throw_model):
     assert lower == list(DEFAULT_HP6.lower_limits_deg)
 
 
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def test_dmpmanifold_app_refuses_a_bad_model_before_any_server(tmp_path, capsys):
-    assert main(["app", "--model", str(tmp_path / "nope"), "--port", "1"]) == 2
+    # a free port, not 1: the port is checked first, and a user other than root may not bind 1
+    port = str(_free_port())
+    assert main(["app", "--model", str(tmp_path / "nope"), "--port", port]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no such model folder" in err
+    # "" is Path("."): the error named a folder "." the user never typed (--model "$UNSET")
+    assert main(["app", "--model", "", "--port", port]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--model '': an empty path" in err
     assert main(["app", "--port", "70000"]) == 2
     assert "--port must be in 1 .. 65535" in capsys.readouterr().err
 
@@ -431,14 +463,18 @@ def test_the_page_address_puts_an_ipv6_host_in_brackets(host, url):
     assert page_url(host, 8765) == url
 
 
-def test_dmpmanifold_app_prints_an_ipv6_address_a_browser_opens(fitted_throw_folder, monkeypatch, capsys):
+@pytest.mark.parametrize("typed", ["::1", "[::1]"])
+def test_dmpmanifold_app_prints_an_ipv6_address_a_browser_opens(fitted_throw_folder, monkeypatch, capsys, typed):
+    # "[::1]" as the printed address writes it: before, it went to getaddrinfo and bind as typed
+    # ("--host [::1]: Name or service not known")
     from dmpmanifold.app import server
 
-    served = []
-    monkeypatch.setattr(server, "check_port_free", lambda host, port: None)  # a machine may have no IPv6
+    served, checked = [], []
+    # a machine may have no IPv6
+    monkeypatch.setattr(server, "check_port_free", lambda host, port: checked.append(host))
     monkeypatch.setattr(server, "serve", lambda loaded, host, port: served.append((host, port)))
-    assert main(["app", "--model", str(fitted_throw_folder / "model"), "--host", "::1", "--port", "8765"]) == 0
-    assert served == [("::1", 8765)]
+    assert main(["app", "--model", str(fitted_throw_folder / "model"), "--host", typed, "--port", "8765"]) == 0
+    assert checked == ["::1"] and served == [("::1", 8765)]
     assert "at http://[::1]:8765 (Ctrl-C stops)" in capsys.readouterr().err
 
 

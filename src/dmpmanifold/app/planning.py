@@ -392,6 +392,8 @@ def load_model(path: str | os.PathLike, label: str | None = None, name: str | No
     ModelFileError
         The folder holds no model, or a malformed one (the loader names the field).
     """
+    if not os.fspath(path):  # Path("") is the current folder: its error would name "." (--model "$UNSET")
+        raise ValidationError("--model '': an empty path (no model folder named)")
     p = Path(path)
     if not p.exists():
         raise ValidationError(f"--model {path}: no such model folder")
@@ -487,8 +489,13 @@ def _check_target(model: LoadedModel, target: Mapping[str, Any]) -> dict[str, fl
         raise ValidationError(f"the target needs {', '.join(missing)}")
     out = {}
     for n in model.target_names:
+        if isinstance(target[n], (bool, np.bool_)):  # float(True) is 1.0: a flag is no distance
+            raise ValidationError(f"target {n} must be a number, got {target[n]!r}")
         try:
             v = float(target[n])
+        except OverflowError:  # an int past float's range (10**400): as float("1e400") would read
+            raise ValidationError(f"target {n} must be finite, got an integer of {len(str(abs(target[n])))} "
+                                  "digits") from None
         except (TypeError, ValueError):
             raise ValidationError(f"target {n} must be a number, got {target[n]!r}") from None
         if not np.isfinite(v):
@@ -778,7 +785,10 @@ def support_grid(model: LoadedModel, h_m: float | None = None, spacing_m: float 
         h = None
         if model.takes_height:
             h = np.full(len(x), float(model.default_target["h_m"] if h_m is None else h_m))
-        X = np.column_stack([r, a_deg] + ([h] if h is not None else []))  # (n, k) table units
+        # the support's columns are the map's inputs in the map's order (fit --inputs
+        # alpha_deg,r_m,h_m is a map too): each column by its name, not by its place
+        columns = {"r_m": r, "alpha_deg": a_deg, "h_m": h}
+        X = np.column_stack([columns[n] for n in adapter.model.inputs])  # (n, k) table units
         # outside the range or hull a plan is refused whatever the map says: only the rest is
         # planned (most of the floor grid lies outside; plan_many would flag it all the same)
         inside = adapter.support.in_range(X) & adapter.support.in_hull(X)
