@@ -635,3 +635,25 @@ def test_fit_with_analysis_groups_refuses_when_the_analysis_cannot_run(cwd, caps
             match="--input-groups analysis: the PCA grouping of the training data is unavailable (too few rows: 8")
     assert main(["fit", "--data", "eight.csv", "--out", "m"]) == 0  # auto: Eq. 9, said on stdout
     assert "analysis grouping unavailable" in capsys.readouterr().out
+
+
+def test_a_map_without_the_whole_endpoint_fits_with_a_note_and_evaluate_says_what_it_cannot(cwd, capsys):
+    """``fit --outputs R_m`` (beta_deg neither input nor output) ended in a traceback,
+    ``KeyError: 'beta_deg'``, from the default map's re-thrown selection; ``evaluate`` of such a
+    map (fitted with --method linear) the same."""
+    assert main(["fit", "--data", "train.csv", "--inputs", "r_m,h_m", "--outputs", "R_m", "--out", "partial"]) == 0
+    out = capsys.readouterr().out
+    assert "fitted kernel map r_m,h_m -> R_m on 125 rows; wrote partial" in out
+    assert "note: the map gives no beta_deg (neither input nor output), so it plans no throw" in out
+    assert main(["fit", "--data", "train.csv", "--outputs", "R_m", "--method", "linear", "--out", "partial2"]) == 0
+    capsys.readouterr()
+    refused(["evaluate", "--model", "partial2", "--data", "train.csv"], cwd, capsys,
+            match="partial2: the map gives no beta_deg (neither input nor output), so its plans cannot be re-thrown; "
+                  "pass --no-rethrow for its meta errors")
+    assert main(["evaluate", "--model", "partial2", "--data", "train.csv", "--no-rethrow", "--json"]) == 0
+    assert set(json.loads(capsys.readouterr().out)["meta_errors"]) == {"R_m"}
+    model = TaskMetaMap.load(cwd / "partial2")
+    assert model.endpoint_missing == ("beta_deg",)
+    with pytest.raises(ValidationError, match=r"the map gives no beta_deg \(neither input nor output\): it predicts "
+                                              r"R_m only, not a throw's endpoint \(R_m, beta_deg, h_m\)"):
+        model.predict_meta([1.0], [0.1], [0.9])

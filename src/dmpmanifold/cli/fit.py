@@ -15,7 +15,7 @@ from pathlib import Path
 from ..core.file_task import FileTask, load_task
 from ..core.task import Task, available_tasks
 from ..errors import ValidationError
-from ..estimators.methods import METHODS
+from ..estimators.methods import METHOD_SUMMARIES, METHODS
 from ._common import check_estimator_seed
 
 
@@ -25,7 +25,8 @@ def _columns(text: str | None) -> tuple[str, ...] | None:
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("fit", help="fit a task->meta map (kernel estimation, network, or a baseline)")
-    p.add_argument("--method", choices=tuple(METHODS), default="kernel", help="estimator (default: kernel)")
+    p.add_argument("--method", choices=tuple(METHODS), default="kernel",
+                   help="estimator (default: kernel): " + "; ".join(f"{m}: {d}" for m, d in METHOD_SUMMARIES.items()))
     p.add_argument("--task", help="a task file (TOML) or a registered task's name (throw, strike): learn its "
                    "task -> meta map from --data (see docs/your_own_task.md)")
     p.add_argument("--data", required=True, help="training data set (.csv or .parquet)")
@@ -80,6 +81,9 @@ def run(args: argparse.Namespace) -> int:
         model.fit(table, info=info)
     path = model.save(args.out)
     print(f"fitted {args.method} map {','.join(inputs)} -> {','.join(outputs)} on {len(table)} rows; wrote {path}")
+    if model.endpoint_missing:  # fitted as asked, but a user would expect to adapt with it
+        print(f"note: the map gives no {', '.join(model.endpoint_missing)} (neither input nor output), so it plans no "
+              "throw: adapt refuses it, and evaluate needs --no-rethrow")
     return 0
 
 

@@ -21,6 +21,18 @@ METHODS: dict[str, tuple[str, str]] = {
     "gmr": ("dmpmanifold.estimators.baselines", "GMRBaseline"),
 }
 
+#: what each method is, for the command line's help
+METHOD_SUMMARIES: dict[str, str] = {
+    "kernel": "the paper's Gaussian kernel estimation (Eqs. 3-4)",
+    "dnn": "the paper's network",
+    "gp": "Gaussian-process regression",
+    "kernel_ridge": "kernel ridge regression",
+    "knn": "k nearest neighbours",
+    "linear": "linear extrapolation: a first-order Taylor expansion at one nominal training row (the "
+              "baseline the paper's introduction argues holds only near it), not a least-squares plane",
+    "gmr": "Gaussian mixture regression",
+}
+
 
 def estimator_for(method: str, **params: Any):
     """A fresh estimator for ``method`` (``kernel``, ``dnn``, ``gp``, ``kernel_ridge``, ``knn``, ``linear``, ``gmr``)."""

@@ -39,6 +39,9 @@ DEFAULT_COLUMNS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 FALLBACK_COLUMNS = (("r_m", "alpha_deg", "h_m"), ("R_m", "beta_deg"))
 
 FORMAT_VERSION = 1
+#: the throw's endpoint (the DMP's meta parameters): a map plans throws only when each is
+#: one of its inputs or outputs
+ENDPOINT_COLUMNS: tuple[str, ...] = ("R_m", "beta_deg", "h_m")
 #: the smallest |alpha_rad| refused outright: the first float whose conversion to degrees
 #: overflows. Below it every value converts to finite degrees, and every finite number of
 #: degrees converted to radians lies below it, so a target typed in degrees (``adapt
@@ -310,16 +313,32 @@ class TaskMetaMap:
             y = self.predict_array(np.array([x], dtype=np.float64), flags=False)[0][0].tolist()
         col = dict(zip(self.outputs, y))
         col.update(zip(self.inputs, x))
-        if "h_m" not in col:
-            raise ValidationError("the map neither takes nor predicts h_m")
-        return float(col["R_m"]), float(col["beta_deg"]) * _DEG2RAD, float(col["h_m"])
+        try:  # checked only on failure: this is the run-time path of one target
+            return float(col["R_m"]), float(col["beta_deg"]) * _DEG2RAD, float(col["h_m"])
+        except KeyError:
+            self._check_endpoint()
+            raise
+
+    @property
+    def endpoint_missing(self) -> tuple[str, ...]:
+        """The endpoint's columns (:data:`ENDPOINT_COLUMNS`) the map neither takes nor predicts:
+        empty for a map that plans throws (``fit --outputs R_m`` makes one that does not)."""
+        given = set(self.inputs) | set(self.outputs)
+        return tuple(c for c in ENDPOINT_COLUMNS if c not in given)
+
+    def _check_endpoint(self) -> None:
+        # endpoint_of's and endpoint_one's column lookups failed with KeyError: 'beta_deg'
+        if self.endpoint_missing:
+            raise ValidationError(f"the map gives no {', '.join(self.endpoint_missing)} (neither input nor output): "
+                                  f"it predicts {', '.join(self.outputs)} only, not a throw's endpoint "
+                                  f"({', '.join(ENDPOINT_COLUMNS)})")
 
     def endpoint_of(self, X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The endpoint (R [m], beta [rad], h [m]) of each row from its inputs and predictions."""
         col = dict(zip(self.outputs, y.T))
         col.update(zip(self.inputs, X.T))
-        if "h_m" not in col:
-            raise ValidationError("the map neither takes nor predicts h_m")
+        if any(c not in col for c in ENDPOINT_COLUMNS):
+            self._check_endpoint()
         return np.array(col["R_m"], float), np.deg2rad(col["beta_deg"]), np.array(col["h_m"], float)
 
     def predict_array(self, X: np.ndarray, flags: bool = True) -> tuple[np.ndarray, np.ndarray | None]:

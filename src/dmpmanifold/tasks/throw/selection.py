@@ -47,7 +47,7 @@ from .flight import FLIGHT_MODELS, check_flight
 from .simulate import simulate_throws
 from .throw import check_task
 from ...estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
-from .map import TaskMetaMap
+from .map import ENDPOINT_COLUMNS, TaskMetaMap
 
 __all__ = ["analysis_groups", "default_candidates", "fit_default_map", "level_folds", "select_map", "task_cv_errors"]
 
@@ -200,7 +200,8 @@ def fit_default_map(table: pd.DataFrame, inputs: Sequence[str] = ("r_m", "alpha_
     e.g. :func:`analysis_groups`; sigmas and warps by k-fold validation). With a simulator for
     the data's ``flight`` model, :func:`select_map` then picks its radius warp by the
     re-thrown landing error of held-out throws; measured data (no ``flight``, nothing to
-    re-throw with) keep the kernel map's own validation.
+    re-throw with), and a map that does not give the whole endpoint (``outputs=("R_m",)``:
+    nothing to re-throw either), keep the kernel map's own validation.
 
     Returns
     -------
@@ -210,7 +211,8 @@ def fit_default_map(table: pd.DataFrame, inputs: Sequence[str] = ("r_m", "alpha_
         :func:`select_map`'s report, None when there was no simulator to select with.
     """
     candidates = [groups] if groups is not None else None
-    if flight in FLIGHT_MODELS and {"r_m", "alpha_deg"} <= set(table.columns) and len(table) >= 10:
+    whole_endpoint = set(ENDPOINT_COLUMNS) <= set(inputs) | set(outputs)
+    if flight in FLIGHT_MODELS and {"r_m", "alpha_deg"} <= set(table.columns) and len(table) >= 10 and whole_endpoint:
         return select_map(table, flight, default_candidates(outputs, candidates, random_state=random_state),
                           inputs=inputs, outputs=outputs, random_state=random_state, info=info)
     model = TaskMetaMap(KernelEstimator(**DEFAULT_MAP_PARAMS, group_candidates=candidates, random_state=random_state),
