@@ -29,10 +29,16 @@ from typing import Any, Iterator
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
-           "CONNECT_TIMEOUT_S", "EXTRA"]
+           "CONNECT_TIMEOUT_S", "EXTRA", "REMOTE_SCHEMES"]
 
 EXTRA = "dask"
 """The optional extra that installs ``distributed``."""
+
+REMOTE_SCHEMES: tuple[str, ...] = ("tcp", "tls", "ws", "wss")
+"""Address schemes of ``distributed``'s own network comms, whose addresses are ``HOST:PORT``."""
+
+TLS_SCHEMES: tuple[str, ...] = ("tls", "wss")
+"""The schemes of :data:`REMOTE_SCHEMES` that need TLS certificates."""
 
 CONNECT_TIMEOUT_S: float = 5.0
 """How long to wait for the scheduler before giving up [s]: a few seconds, before any work."""
@@ -74,13 +80,12 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     """
     distributed = _import_distributed()
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
-    if not isinstance(address, str) or "://" not in address or not address.split("://", 1)[1]:
-        raise SchedulerError(f"--scheduler must be a Dask scheduler address such as tcp://HOST:8786, got {address!r}")
+    _check_address(address)
     try:
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s ({reason})") from None
+    except Exception as exc:  # noqa: BLE001 (a comm backend's own failure, e.g. ucx's TypeError, is named too)
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
+                             f"({_first_line(exc)})") from None
     try:
         client.wait_for_workers(1, timeout=timeout_s)
     except (TimeoutError, OSError):
@@ -95,6 +100,65 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
 
     client.register_plugin(PreloadModules())
     return client
+
+
+def _first_line(exc: BaseException) -> str:
+    """An exception's first line of text (its type's name when it has none), for a one-line message."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _check_address(address: Any) -> None:
+    """Refuse an address ``distributed.Client`` could not connect to, naming what is wrong.
+
+    Checked here, before any ``Client`` exists: one that fails while parsing its address is left
+    half-built, and its ``__del__`` waited 10 s at exit and printed a TimeoutError traceback
+    after the command's own line.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import get_backend
+
+    example = "a Dask scheduler address such as tcp://HOST:8786"
+    if not isinstance(address, str) or "://" not in address:
+        raise SchedulerError(f"--scheduler must be {example}, got {address!r}")
+    scheme, location = parse_address(address, strict=True)
+    if scheme not in REMOTE_SCHEMES:
+        try:
+            get_backend(scheme)  # a scheme a plug-in registers (an entry point) is taken as it is
+        except ValueError:
+            raise SchedulerError(f"--scheduler must be {example}: unknown scheme {scheme!r} in {address!r} "
+                                 f"(use {', '.join(s + '://' for s in REMOTE_SCHEMES)})") from None
+        if scheme == "inproc" and not _in_this_process(location):
+            # an in-process cluster's address: only the process that started it can reach it
+            raise SchedulerError(f"--scheduler must be {example}: {address!r} is no scheduler of this process")
+        return
+    try:
+        host, port = parse_host_port(location)
+    except ValueError as exc:
+        raise SchedulerError(f"--scheduler must be {example}: {_first_line(exc)} in {address!r}") from None
+    if not host or not 0 < int(port) < 65536:
+        raise SchedulerError(f"--scheduler must be {example}: {address!r} has no host or a port outside 1-65535")
+    if scheme in TLS_SCHEMES and _client_tls_context() is None:
+        # a Client without one fails inside its comm, after the constructor's point of no return (see above)
+        raise SchedulerError(f"--scheduler {address} needs the client's TLS certificates in Dask's configuration "
+                             "(distributed.comm.tls.ca-file, .client.cert, .client.key)")
+
+
+def _in_this_process(location: str) -> bool:
+    """Whether ``inproc://location`` is a listener (an in-process cluster's scheduler) of this process."""
+    from distributed.comm.inproc import global_manager
+
+    try:
+        return global_manager.get_listener_for(location) is not None
+    except ValueError:  # malformed, or another process's (its pid)
+        return False
+
+
+def _client_tls_context() -> Any:
+    """The SSL context a ``distributed.Client`` would use (from Dask's configuration); None without one."""
+    from distributed.security import Security
+
+    return Security().get_connection_args("client").get("ssl_context")
 
 
 @contextmanager

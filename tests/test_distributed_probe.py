@@ -1,0 +1,51 @@
+"""``--scheduler`` as a new user meets it: a mistyped address, a worker without the package, a
+cluster of one worker thread.
+
+The clusters here are in-process ``LocalCluster``s (threads, no worker processes): each test
+takes a second or two, and what they check does not depend on worker processes.
+"""
+
+from __future__ import annotations
+
+import distributed
+import pytest
+
+from dmpmanifold._distributed import SchedulerError, connect, use_scheduler
+from dmpmanifold.cli import main
+
+DATASET = ["dataset", "--flight", "mujoco", "--design", "uniform", "--n", "2", "--seed", "0"]
+
+
+@pytest.fixture()
+def no_client(monkeypatch):
+    """A ``distributed.Client`` built here fails the test: the address must be refused before one exists
+    (a Client that fails on its address is left half-built; its ``__del__`` waits 10 s at exit and
+    prints a traceback after the command's line)."""
+    def refuse(*args, **kwargs):
+        raise AssertionError(f"distributed.Client{args} was built for a malformed address")
+
+    monkeypatch.setattr(distributed, "Client", refuse)
+
+
+@pytest.mark.parametrize("address, named", [
+    ("http://127.0.0.1:8786", "unknown scheme 'http'"),
+    (" tcp://127.0.0.1:8786", "unknown scheme ' tcp'"),
+    ("tcp://127.0.0.1", "missing port number"),
+    ("tcp://127.0.0.1:99999", "port outside 1-65535"),
+    ("tcp://:8786", "no host"),
+    ("inproc://x", "no scheduler of this process"),
+    ("inproc://192.0.2.2/1/1", "no scheduler of this process"),
+    ("tls://127.0.0.1:8786", "TLS certificates"),
+])
+def test_a_malformed_address_is_refused_by_name_before_any_client(no_client, address, named):
+    with pytest.raises(SchedulerError, match="tcp://HOST:8786|TLS certificates") as err:
+        connect(address, timeout_s=1.0)
+    assert named in str(err.value) and "cannot reach" not in str(err.value)
+
+
+def test_the_command_refuses_an_http_address_in_one_line_with_exit_2(no_client, tmp_path, capsys):
+    out = tmp_path / "d.csv"
+    assert main([*DATASET, "--out", str(out), "--scheduler", "http://127.0.0.1:8786"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "unknown scheme 'http'" in err, err
+    assert not out.exists()
