@@ -10,6 +10,7 @@ from __future__ import annotations
 import distributed
 import pytest
 
+from dmpmanifold import _dask_preload
 from dmpmanifold._distributed import SchedulerError, connect, use_scheduler
 from dmpmanifold.cli import main
 
@@ -49,3 +50,23 @@ def test_the_command_refuses_an_http_address_in_one_line_with_exit_2(no_client, 
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "unknown scheme 'http'" in err, err
     assert not out.exists()
+
+
+@pytest.fixture()
+def in_process_cluster():
+    """One worker of one thread in this process (the shape of one ``dask worker --nthreads 1``)."""
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0") as c:
+        yield c
+
+
+def _unimportable():
+    raise ModuleNotFoundError("No module named 'dmpmanifold'")
+
+
+def test_a_worker_without_the_package_is_named_with_the_install_command(in_process_cluster, monkeypatch):
+    # the worker unpickles the preload plugin first: where dmpmanifold is missing, that import fails
+    monkeypatch.setattr(_dask_preload.PreloadModules, "__reduce__", lambda self: (_unimportable, ()))
+    with pytest.raises(SchedulerError, match=r"cannot load dmpmanifold \(.*No module named 'dmpmanifold'.*\); "
+                                             r'install the same version on every worker: pip install -e "\.\[dask\]"'):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            pass

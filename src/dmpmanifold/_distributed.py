@@ -76,7 +76,7 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     ------
     SchedulerError
         ``distributed`` is not installed, the address is malformed, nothing answers there
-        within ``timeout_s``, or the scheduler has no worker.
+        within ``timeout_s``, the scheduler has no worker, or a worker cannot load this package.
     """
     distributed = _import_distributed()
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
@@ -98,7 +98,14 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     # threads of a worker importing it at once killed the worker (dmpmanifold._dask_preload)
     from ._dask_preload import PreloadModules
 
-    client.register_plugin(PreloadModules())
+    try:
+        client.register_plugin(PreloadModules())
+    except Exception as exc:  # noqa: BLE001 (the worker's error comes back as a bare Exception with its text)
+        # the plugin is the first thing a worker unpickles of this package: a worker without it fails here
+        client.close()
+        raise SchedulerError(
+            f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
+            f"the same version on every worker: pip install -e \".[{EXTRA}]\"") from None
     return client
 
 
