@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import distributed
 import pytest
+from joblib import Parallel, delayed
 
-from dmpmanifold import _dask_preload
+from dmpmanifold import _dask_preload, _distributed
 from dmpmanifold._distributed import SchedulerError, connect, use_scheduler
 from dmpmanifold.cli import main
 
@@ -70,3 +71,21 @@ def test_a_worker_without_the_package_is_named_with_the_install_command(in_proce
                                              r'install the same version on every worker: pip install -e "\.\[dask\]"'):
         with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
             pass
+
+
+def _on_a_worker() -> bool:
+    try:
+        distributed.get_worker()
+    except ValueError:  # not in a Dask worker: joblib ran it in the calling thread
+        return False
+    return True
+
+
+def test_a_cluster_of_one_worker_thread_gets_the_work(in_process_cluster):
+    # joblib runs a call it counts one worker for in the caller, one item after another
+    with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+        assert _distributed.cluster_threads() == 1
+        # as the MuJoCo runner calls it, and as the study's units do
+        assert Parallel(n_jobs=-1)(delayed(_on_a_worker)() for _ in range(3)) == [True] * 3
+        units = Parallel(n_jobs=1, return_as="generator_unordered")(delayed(_on_a_worker)() for _ in range(2))
+        assert list(units) == [True, True]

@@ -187,7 +187,7 @@ def use_scheduler(address: str | None, timeout_s: float | None = None) -> Iterat
 
     try:
         wait = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
-        with parallel_config(backend="dask", client=client, wait_for_workers_timeout=wait):
+        with parallel_config(backend=_cluster_backend(client, wait)):
             _ACTIVE.append(client)
             try:
                 yield client
@@ -195,6 +195,23 @@ def use_scheduler(address: str | None, timeout_s: float | None = None) -> Iterat
                 _ACTIVE.pop()
     finally:
         client.close()
+
+
+def _cluster_backend(client: Any, wait_s: float) -> Any:
+    """joblib's Dask backend on ``client``, that sends the work to the cluster even with one worker thread.
+
+    joblib runs a call whose backend counts one worker in this process, one item after another
+    (``Parallel.__call__``: ``n_jobs == 1``), and the Dask backend counts the cluster's threads:
+    on a cluster of one single-threaded worker every throw and unit ran here, none on the cluster.
+    Counting at least two makes joblib dispatch; Dask queues the tasks for the one thread.
+    """
+    from joblib._dask import DaskDistributedBackend  # joblib's own class behind backend="dask"
+
+    class ClusterBackend(DaskDistributedBackend):
+        def effective_n_jobs(self, n_jobs: int) -> int:
+            return max(2, int(super().effective_n_jobs(n_jobs)))
+
+    return ClusterBackend(client=client, wait_for_workers_timeout=wait_s)
 
 
 def cluster_threads() -> int:
