@@ -1,11 +1,16 @@
 """``--scheduler`` as a new user meets it: a mistyped address, a worker without the package, a
-cluster of one worker thread.
+cluster of one worker thread, a scheduler or workers lost during the run.
 
 The clusters here are in-process ``LocalCluster``s (threads, no worker processes): each test
 takes a second or two, and what they check does not depend on worker processes.
 """
 
 from __future__ import annotations
+
+import logging
+import threading
+import time
+from types import SimpleNamespace
 
 import distributed
 import pytest
@@ -89,3 +94,45 @@ def test_a_cluster_of_one_worker_thread_gets_the_work(in_process_cluster):
         assert Parallel(n_jobs=-1)(delayed(_on_a_worker)() for _ in range(3)) == [True] * 3
         units = Parallel(n_jobs=1, return_as="generator_unordered")(delayed(_on_a_worker)() for _ in range(2))
         assert list(units) == [True, True]
+
+
+def _slow(i: int) -> int:
+    time.sleep(1.0)
+    return i
+
+
+class _Records(logging.Handler):
+    def __init__(self) -> None:
+        super().__init__()
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+
+
+def test_a_scheduler_lost_mid_run_is_one_line_that_says_so():
+    client_log = logging.getLogger("distributed.client")
+    logged = _Records()
+    client_log.addHandler(logged)
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0")
+    try:
+        with pytest.raises(SchedulerError, match=r"lost the Dask scheduler at inproc://\S+ during the run \(.*"
+                                                 r"scheduler-connection-lost.*\); run the same command again"):
+            with use_scheduler(cluster.scheduler_address, timeout_s=10):
+                threading.Timer(0.5, cluster.close).start()  # the scheduler goes while its tasks run
+                Parallel(n_jobs=-1)(delayed(_slow)(i) for i in range(4))
+    finally:
+        cluster.close()
+        client_log.removeHandler(logged)
+    # nor a traceback of the client's failed reconnect ahead of that line (distributed logs it to stderr)
+    assert not [r for r in logged.records if r.exc_info], [r.getMessage() for r in logged.records]
+
+
+def test_a_task_that_ended_its_workers_is_named(in_process_cluster):
+    # what joblib raises when a task killed every worker it was given (a crash, the memory limit)
+    with pytest.raises(SchedulerError, match=r"a task ended the workers it ran on at the Dask scheduler .*"
+                                             r"'batch_of__run_chunk_1_calls-0' on 4 workers, the last "
+                                             r"tcp://10.0.0.7:4321.*; run the same command again"):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            last = SimpleNamespace(address="tcp://10.0.0.7:4321")  # the scheduler's record of the worker
+            raise distributed.KilledWorker("batch_of__run_chunk_1_calls-0", last, 3)

@@ -22,6 +22,8 @@ Needs the ``dask`` extra: ``pip install -e ".[dask]"`` (brings ``distributed``).
 
 from __future__ import annotations
 
+import asyncio
+import logging
 import math
 from contextlib import contextmanager
 from typing import Any, Iterator
@@ -185,16 +187,54 @@ def use_scheduler(address: str | None, timeout_s: float | None = None) -> Iterat
     client = connect(address, timeout_s)
     from joblib import parallel_config
 
+    quiet = _NoConnectionTracebacks()
+    logging.getLogger("distributed.client").addFilter(quiet)
     try:
         wait = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
         with parallel_config(backend=_cluster_backend(client, wait)):
             _ACTIVE.append(client)
             try:
                 yield client
+            except _lost_errors() as exc:
+                raise SchedulerError(_lost_message(address, exc)) from None
             finally:
                 _ACTIVE.pop()
     finally:
         client.close()
+        logging.getLogger("distributed.client").removeFilter(quiet)
+
+
+class _NoConnectionTracebacks(logging.Filter):
+    """Drops the client's error logs that carry a lost connection's traceback (its reconnect
+    failing: a CommClosedError, then a CancelledError): the run then ends in the one line of
+    :func:`_lost_message`, which the 30-line log printed ahead of it said no more clearly."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (record.levelno >= logging.ERROR and isinstance(exc, (asyncio.CancelledError, OSError)))
+
+
+def _lost_errors() -> tuple[type[BaseException], ...]:
+    """What joblib raises from a Dask task the cluster could not finish: the scheduler went away
+    (the task cancelled, the comm closed), or the task ended every worker it was given."""
+    from distributed import KilledWorker
+    from distributed.client import FutureCancelledError
+    from distributed.comm.core import CommClosedError
+
+    return FutureCancelledError, CommClosedError, KilledWorker
+
+
+def _lost_message(address: str, exc: BaseException) -> str:
+    """One line for an error of :func:`_lost_errors`; what finished stays (a study's cache), so rerunning resumes."""
+    from distributed import KilledWorker
+
+    if isinstance(exc, KilledWorker):  # its own text is five sentences; the facts fit in one
+        last = getattr(exc.last_worker, "address", exc.last_worker)
+        what = (f"a task ended the workers it ran on at the Dask scheduler at {address} ({exc.task!r} on "
+                f"{exc.allowed_failures + 1} workers, the last {last}: see the workers' logs)")
+    else:
+        what = f"lost the Dask scheduler at {address} during the run ({_first_line(exc)})"
+    return f"{what}; run the same command again (reproduce resumes from its cache)"
 
 
 def _cluster_backend(client: Any, wait_s: float) -> Any:
