@@ -7,7 +7,9 @@ takes a second or two, and what they check does not depend on worker processes.
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import socket
 import threading
 import time
 from types import SimpleNamespace
@@ -136,3 +138,57 @@ def test_a_task_that_ended_its_workers_is_named(in_process_cluster):
         with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
             last = SimpleNamespace(address="tcp://10.0.0.7:4321")  # the scheduler's record of the worker
             raise distributed.KilledWorker("batch_of__run_chunk_1_calls-0", last, 3)
+
+
+@pytest.fixture()
+def not_a_scheduler():
+    """A TCP server that accepts and then says ``reply`` (None: nothing) and waits: a dashboard, a proxy."""
+    servers: list[socket.socket] = []
+
+    def start(reply: bytes | None) -> str:
+        server = socket.create_server(("127.0.0.1", 0))
+        servers.append(server)
+
+        def serve() -> None:
+            with contextlib.suppress(OSError):
+                conn, _ = server.accept()
+                servers.append(conn)
+                if reply is not None:
+                    conn.sendall(reply)
+
+        threading.Thread(target=serve, daemon=True).start()
+        return f"tcp://127.0.0.1:{server.getsockname()[1]}"
+
+    yield start
+    for s in servers:
+        s.close()
+
+
+def _connect_within(address: str, seconds: float) -> BaseException | None:
+    """What ``connect(address, timeout_s=1)`` raised, failing the test if it is still waiting after ``seconds``."""
+    raised: list[BaseException] = []
+
+    def attempt() -> None:
+        try:
+            connect(address, timeout_s=1.0).close()
+        except BaseException as exc:  # noqa: BLE001 (handed to the test)
+            raised.append(exc)
+
+    thread = threading.Thread(target=attempt, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), f"connect({address!r}) still waiting after {seconds} s"
+    return raised[0] if raised else None
+
+
+def test_a_server_that_never_answers_is_refused_within_the_timeout(not_a_scheduler):
+    # the dashboard's port (8787) given for the scheduler's: it accepts and waits for an HTTP request
+    err = _connect_within(not_a_scheduler(None), 15.0)
+    assert isinstance(err, SchedulerError) and "does not answer as a Dask scheduler" in str(err), err
+    assert "dashboard" in str(err) and "8786" in str(err)
+
+
+def test_a_server_of_another_protocol_is_named_not_out_of_memory(not_a_scheduler):
+    # its first bytes, read as a Dask frame's length, asked for exabytes: a MemoryError
+    err = _connect_within(not_a_scheduler(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n"), 15.0)
+    assert isinstance(err, SchedulerError) and "is no Dask scheduler" in str(err), err

@@ -83,6 +83,7 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     distributed = _import_distributed()
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
     _check_address(address)
+    _check_handshake(address, timeout_s)
     try:
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
     except Exception as exc:  # noqa: BLE001 (a comm backend's own failure, e.g. ucx's TypeError, is named too)
@@ -109,6 +110,38 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
             f"the same version on every worker: pip install -e \".[{EXTRA}]\"") from None
     return client
+
+
+def _check_handshake(address: str, timeout_s: float) -> None:
+    """Open and close one comm to ``address`` as ``distributed.Client`` does, within ``timeout_s`` (+1 s).
+
+    ``distributed.comm.connect`` waits for the peer's handshake with no timeout: a server that
+    accepts and never answers (the dashboard's port, 8787, given for the scheduler's) made the
+    Client wait forever; one that answers another protocol made it allocate what the answer's
+    first bytes said (an HTTP proxy's: 3 EiB), a MemoryError the command called "out of memory".
+    Run in a thread of its own, so that a caller inside an event loop (a notebook) can call it.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed.comm import connect as open_comm
+
+    async def handshake() -> None:
+        comm = await asyncio.wait_for(open_comm(address, timeout=timeout_s), timeout_s + 1.0)
+        await comm.close()
+
+    with ThreadPoolExecutor(1, thread_name_prefix="dmpmanifold-handshake") as pool:
+        try:
+            pool.submit(asyncio.run, handshake()).result()
+        except asyncio.TimeoutError:  # connected, and no answer
+            raise SchedulerError(f"the server at {address} does not answer as a Dask scheduler within "
+                                 f"{timeout_s + 1.0:g} s (is it the dashboard's port? give the scheduler's "
+                                 "address as `dask scheduler` prints it, port 8786 by default)") from None
+        except OSError as exc:  # nothing listens there, or the connection failed
+            raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
+                                 f"({_first_line(exc)})") from None
+        except Exception as exc:  # noqa: BLE001 (what another protocol's bytes, read as Dask's, raise)
+            raise SchedulerError(f"the server at {address} is no Dask scheduler: its answer is no Dask message "
+                                 f"({type(exc).__name__}: {_first_line(exc)})") from None
 
 
 def _first_line(exc: BaseException) -> str:
