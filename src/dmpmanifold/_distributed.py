@@ -22,6 +22,8 @@ Needs the ``dask`` extra: ``pip install -e ".[dask]"`` (brings ``distributed``).
 
 from __future__ import annotations
 
+import asyncio
+import logging
 import math
 from contextlib import contextmanager
 from typing import Any, Iterator
@@ -29,10 +31,16 @@ from typing import Any, Iterator
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
-           "CONNECT_TIMEOUT_S", "EXTRA"]
+           "CONNECT_TIMEOUT_S", "EXTRA", "REMOTE_SCHEMES"]
 
 EXTRA = "dask"
 """The optional extra that installs ``distributed``."""
+
+REMOTE_SCHEMES: tuple[str, ...] = ("tcp", "tls", "ws", "wss")
+"""Address schemes of ``distributed``'s own network comms, whose addresses are ``HOST:PORT``."""
+
+TLS_SCHEMES: tuple[str, ...] = ("tls", "wss")
+"""The schemes of :data:`REMOTE_SCHEMES` that need TLS certificates."""
 
 CONNECT_TIMEOUT_S: float = 5.0
 """How long to wait for the scheduler before giving up [s]: a few seconds, before any work."""
@@ -70,17 +78,17 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     ------
     SchedulerError
         ``distributed`` is not installed, the address is malformed, nothing answers there
-        within ``timeout_s``, or the scheduler has no worker.
+        within ``timeout_s``, the scheduler has no worker, or a worker cannot load this package.
     """
     distributed = _import_distributed()
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
-    if not isinstance(address, str) or "://" not in address or not address.split("://", 1)[1]:
-        raise SchedulerError(f"--scheduler must be a Dask scheduler address such as tcp://HOST:8786, got {address!r}")
+    _check_address(address)
+    _check_handshake(address, timeout_s)
     try:
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s ({reason})") from None
+    except Exception as exc:  # noqa: BLE001 (a comm backend's own failure, e.g. ucx's TypeError, is named too)
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
+                             f"({_first_line(exc)})") from None
     try:
         client.wait_for_workers(1, timeout=timeout_s)
     except (TimeoutError, OSError):
@@ -93,8 +101,106 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     # threads of a worker importing it at once killed the worker (dmpmanifold._dask_preload)
     from ._dask_preload import PreloadModules
 
-    client.register_plugin(PreloadModules())
+    try:
+        client.register_plugin(PreloadModules())
+    except Exception as exc:  # noqa: BLE001 (the worker's error comes back as a bare Exception with its text)
+        # the plugin is the first thing a worker unpickles of this package: a worker without it fails here
+        client.close()
+        raise SchedulerError(
+            f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
+            f"the same version on every worker: pip install -e \".[{EXTRA}]\"") from None
     return client
+
+
+def _check_handshake(address: str, timeout_s: float) -> None:
+    """Open and close one comm to ``address`` as ``distributed.Client`` does, within ``timeout_s`` (+1 s).
+
+    ``distributed.comm.connect`` waits for the peer's handshake with no timeout: a server that
+    accepts and never answers (the dashboard's port, 8787, given for the scheduler's) made the
+    Client wait forever; one that answers another protocol made it allocate what the answer's
+    first bytes said (an HTTP proxy's: 3 EiB), a MemoryError the command called "out of memory".
+    Run in a thread of its own, so that a caller inside an event loop (a notebook) can call it.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed.comm import connect as open_comm
+
+    async def handshake() -> None:
+        comm = await asyncio.wait_for(open_comm(address, timeout=timeout_s), timeout_s + 1.0)
+        await comm.close()
+
+    with ThreadPoolExecutor(1, thread_name_prefix="dmpmanifold-handshake") as pool:
+        try:
+            pool.submit(asyncio.run, handshake()).result()
+        except asyncio.TimeoutError:  # connected, and no answer
+            raise SchedulerError(f"the server at {address} does not answer as a Dask scheduler within "
+                                 f"{timeout_s + 1.0:g} s (is it the dashboard's port? give the scheduler's "
+                                 "address as `dask scheduler` prints it, port 8786 by default)") from None
+        except OSError as exc:  # nothing listens there, or the connection failed
+            raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
+                                 f"({_first_line(exc)})") from None
+        except Exception as exc:  # noqa: BLE001 (what another protocol's bytes, read as Dask's, raise)
+            raise SchedulerError(f"the server at {address} is no Dask scheduler: its answer is no Dask message "
+                                 f"({type(exc).__name__}: {_first_line(exc)})") from None
+
+
+def _first_line(exc: BaseException) -> str:
+    """An exception's first line of text (its type's name when it has none), for a one-line message."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _check_address(address: Any) -> None:
+    """Refuse an address ``distributed.Client`` could not connect to, naming what is wrong.
+
+    Checked here, before any ``Client`` exists: one that fails while parsing its address is left
+    half-built, and its ``__del__`` waited 10 s at exit and printed a TimeoutError traceback
+    after the command's own line.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import get_backend
+
+    example = "a Dask scheduler address such as tcp://HOST:8786"
+    if not isinstance(address, str) or "://" not in address:
+        raise SchedulerError(f"--scheduler must be {example}, got {address!r}")
+    scheme, location = parse_address(address, strict=True)
+    if scheme not in REMOTE_SCHEMES:
+        try:
+            get_backend(scheme)  # a scheme a plug-in registers (an entry point) is taken as it is
+        except ValueError:
+            raise SchedulerError(f"--scheduler must be {example}: unknown scheme {scheme!r} in {address!r} "
+                                 f"(use {', '.join(s + '://' for s in REMOTE_SCHEMES)})") from None
+        if scheme == "inproc" and not _in_this_process(location):
+            # an in-process cluster's address: only the process that started it can reach it
+            raise SchedulerError(f"--scheduler must be {example}: {address!r} is no scheduler of this process")
+        return
+    try:
+        host, port = parse_host_port(location)
+    except ValueError as exc:
+        raise SchedulerError(f"--scheduler must be {example}: {_first_line(exc)} in {address!r}") from None
+    if not host or not 0 < int(port) < 65536:
+        raise SchedulerError(f"--scheduler must be {example}: {address!r} has no host or a port outside 1-65535")
+    if scheme in TLS_SCHEMES and _client_tls_context() is None:
+        # a Client without one fails inside its comm, after the constructor's point of no return (see above)
+        raise SchedulerError(f"--scheduler {address} needs the client's TLS certificates in Dask's configuration "
+                             "(distributed.comm.tls.ca-file, .client.cert, .client.key)")
+
+
+def _in_this_process(location: str) -> bool:
+    """Whether ``inproc://location`` is a listener (an in-process cluster's scheduler) of this process."""
+    from distributed.comm.inproc import global_manager
+
+    try:
+        return global_manager.get_listener_for(location) is not None
+    except ValueError:  # malformed, or another process's (its pid)
+        return False
+
+
+def _client_tls_context() -> Any:
+    """The SSL context a ``distributed.Client`` would use (from Dask's configuration); None without one."""
+    from distributed.security import Security
+
+    return Security().get_connection_args("client").get("ssl_context")
 
 
 @contextmanager
@@ -114,16 +220,71 @@ def use_scheduler(address: str | None, timeout_s: float | None = None) -> Iterat
     client = connect(address, timeout_s)
     from joblib import parallel_config
 
+    quiet = _NoConnectionTracebacks()
+    logging.getLogger("distributed.client").addFilter(quiet)
     try:
         wait = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
-        with parallel_config(backend="dask", client=client, wait_for_workers_timeout=wait):
+        with parallel_config(backend=_cluster_backend(client, wait)):
             _ACTIVE.append(client)
             try:
                 yield client
+            except _lost_errors() as exc:
+                raise SchedulerError(_lost_message(address, exc)) from None
             finally:
                 _ACTIVE.pop()
     finally:
         client.close()
+        logging.getLogger("distributed.client").removeFilter(quiet)
+
+
+class _NoConnectionTracebacks(logging.Filter):
+    """Drops the client's error logs that carry a lost connection's traceback (its reconnect
+    failing: a CommClosedError, then a CancelledError): the run then ends in the one line of
+    :func:`_lost_message`, which the 30-line log printed ahead of it said no more clearly."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (record.levelno >= logging.ERROR and isinstance(exc, (asyncio.CancelledError, OSError)))
+
+
+def _lost_errors() -> tuple[type[BaseException], ...]:
+    """What joblib raises from a Dask task the cluster could not finish: the scheduler went away
+    (the task cancelled, the comm closed), or the task ended every worker it was given."""
+    from distributed import KilledWorker
+    from distributed.client import FutureCancelledError
+    from distributed.comm.core import CommClosedError
+
+    return FutureCancelledError, CommClosedError, KilledWorker
+
+
+def _lost_message(address: str, exc: BaseException) -> str:
+    """One line for an error of :func:`_lost_errors`; what finished stays (a study's cache), so rerunning resumes."""
+    from distributed import KilledWorker
+
+    if isinstance(exc, KilledWorker):  # its own text is five sentences; the facts fit in one
+        last = getattr(exc.last_worker, "address", exc.last_worker)
+        what = (f"a task ended the workers it ran on at the Dask scheduler at {address} ({exc.task!r} on "
+                f"{exc.allowed_failures + 1} workers, the last {last}: see the workers' logs)")
+    else:
+        what = f"lost the Dask scheduler at {address} during the run ({_first_line(exc)})"
+    return f"{what}; run the same command again (reproduce resumes from its cache)"
+
+
+def _cluster_backend(client: Any, wait_s: float) -> Any:
+    """joblib's Dask backend on ``client``, that sends the work to the cluster even with one worker thread.
+
+    joblib runs a call whose backend counts one worker in this process, one item after another
+    (``Parallel.__call__``: ``n_jobs == 1``), and the Dask backend counts the cluster's threads:
+    on a cluster of one single-threaded worker every throw and unit ran here, none on the cluster.
+    Counting at least two makes joblib dispatch; Dask queues the tasks for the one thread.
+    """
+    from joblib._dask import DaskDistributedBackend  # joblib's own class behind backend="dask"
+
+    class ClusterBackend(DaskDistributedBackend):
+        def effective_n_jobs(self, n_jobs: int) -> int:
+            return max(2, int(super().effective_n_jobs(n_jobs)))
+
+    return ClusterBackend(client=client, wait_for_workers_timeout=wait_s)
 
 
 def cluster_threads() -> int:

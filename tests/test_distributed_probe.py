@@ -1,0 +1,194 @@
+"""``--scheduler`` as a new user meets it: a mistyped address, a worker without the package, a
+cluster of one worker thread, a scheduler or workers lost during the run.
+
+The clusters here are in-process ``LocalCluster``s (threads, no worker processes): each test
+takes a second or two, and what they check does not depend on worker processes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import socket
+import threading
+import time
+from types import SimpleNamespace
+
+import distributed
+import pytest
+from joblib import Parallel, delayed
+
+from dmpmanifold import _dask_preload, _distributed
+from dmpmanifold._distributed import SchedulerError, connect, use_scheduler
+from dmpmanifold.cli import main
+
+DATASET = ["dataset", "--flight", "mujoco", "--design", "uniform", "--n", "2", "--seed", "0"]
+
+
+@pytest.fixture()
+def no_client(monkeypatch):
+    """A ``distributed.Client`` built here fails the test: the address must be refused before one exists
+    (a Client that fails on its address is left half-built; its ``__del__`` waits 10 s at exit and
+    prints a traceback after the command's line)."""
+    def refuse(*args, **kwargs):
+        raise AssertionError(f"distributed.Client{args} was built for a malformed address")
+
+    monkeypatch.setattr(distributed, "Client", refuse)
+
+
+@pytest.mark.parametrize("address, named", [
+    ("http://127.0.0.1:8786", "unknown scheme 'http'"),
+    (" tcp://127.0.0.1:8786", "unknown scheme ' tcp'"),
+    ("tcp://127.0.0.1", "missing port number"),
+    ("tcp://127.0.0.1:99999", "port outside 1-65535"),
+    ("tcp://:8786", "no host"),
+    ("inproc://x", "no scheduler of this process"),
+    ("inproc://192.0.2.2/1/1", "no scheduler of this process"),
+    ("tls://127.0.0.1:8786", "TLS certificates"),
+])
+def test_a_malformed_address_is_refused_by_name_before_any_client(no_client, address, named):
+    with pytest.raises(SchedulerError, match="tcp://HOST:8786|TLS certificates") as err:
+        connect(address, timeout_s=1.0)
+    assert named in str(err.value) and "cannot reach" not in str(err.value)
+
+
+def test_the_command_refuses_an_http_address_in_one_line_with_exit_2(no_client, tmp_path, capsys):
+    out = tmp_path / "d.csv"
+    assert main([*DATASET, "--out", str(out), "--scheduler", "http://127.0.0.1:8786"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "unknown scheme 'http'" in err, err
+    assert not out.exists()
+
+
+@pytest.fixture()
+def in_process_cluster():
+    """One worker of one thread in this process (the shape of one ``dask worker --nthreads 1``)."""
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0") as c:
+        yield c
+
+
+def _unimportable():
+    raise ModuleNotFoundError("No module named 'dmpmanifold'")
+
+
+def test_a_worker_without_the_package_is_named_with_the_install_command(in_process_cluster, monkeypatch):
+    # the worker unpickles the preload plugin first: where dmpmanifold is missing, that import fails
+    monkeypatch.setattr(_dask_preload.PreloadModules, "__reduce__", lambda self: (_unimportable, ()))
+    with pytest.raises(SchedulerError, match=r"cannot load dmpmanifold \(.*No module named 'dmpmanifold'.*\); "
+                                             r'install the same version on every worker: pip install -e "\.\[dask\]"'):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            pass
+
+
+def _on_a_worker() -> bool:
+    try:
+        distributed.get_worker()
+    except ValueError:  # not in a Dask worker: joblib ran it in the calling thread
+        return False
+    return True
+
+
+def test_a_cluster_of_one_worker_thread_gets_the_work(in_process_cluster):
+    # joblib runs a call it counts one worker for in the caller, one item after another
+    with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+        assert _distributed.cluster_threads() == 1
+        # as the MuJoCo runner calls it, and as the study's units do
+        assert Parallel(n_jobs=-1)(delayed(_on_a_worker)() for _ in range(3)) == [True] * 3
+        units = Parallel(n_jobs=1, return_as="generator_unordered")(delayed(_on_a_worker)() for _ in range(2))
+        assert list(units) == [True, True]
+
+
+def _slow(i: int) -> int:
+    time.sleep(1.0)
+    return i
+
+
+class _Records(logging.Handler):
+    def __init__(self) -> None:
+        super().__init__()
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+
+
+def test_a_scheduler_lost_mid_run_is_one_line_that_says_so():
+    client_log = logging.getLogger("distributed.client")
+    logged = _Records()
+    client_log.addHandler(logged)
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0")
+    try:
+        with pytest.raises(SchedulerError, match=r"lost the Dask scheduler at inproc://\S+ during the run \(.*"
+                                                 r"scheduler-connection-lost.*\); run the same command again"):
+            with use_scheduler(cluster.scheduler_address, timeout_s=10):
+                threading.Timer(0.5, cluster.close).start()  # the scheduler goes while its tasks run
+                Parallel(n_jobs=-1)(delayed(_slow)(i) for i in range(4))
+    finally:
+        cluster.close()
+        client_log.removeHandler(logged)
+    # nor a traceback of the client's failed reconnect ahead of that line (distributed logs it to stderr)
+    assert not [r for r in logged.records if r.exc_info], [r.getMessage() for r in logged.records]
+
+
+def test_a_task_that_ended_its_workers_is_named(in_process_cluster):
+    # what joblib raises when a task killed every worker it was given (a crash, the memory limit)
+    with pytest.raises(SchedulerError, match=r"a task ended the workers it ran on at the Dask scheduler .*"
+                                             r"'batch_of__run_chunk_1_calls-0' on 4 workers, the last "
+                                             r"tcp://10.0.0.7:4321.*; run the same command again"):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            last = SimpleNamespace(address="tcp://10.0.0.7:4321")  # the scheduler's record of the worker
+            raise distributed.KilledWorker("batch_of__run_chunk_1_calls-0", last, 3)
+
+
+@pytest.fixture()
+def not_a_scheduler():
+    """A TCP server that accepts and then says ``reply`` (None: nothing) and waits: a dashboard, a proxy."""
+    servers: list[socket.socket] = []
+
+    def start(reply: bytes | None) -> str:
+        server = socket.create_server(("127.0.0.1", 0))
+        servers.append(server)
+
+        def serve() -> None:
+            with contextlib.suppress(OSError):
+                conn, _ = server.accept()
+                servers.append(conn)
+                if reply is not None:
+                    conn.sendall(reply)
+
+        threading.Thread(target=serve, daemon=True).start()
+        return f"tcp://127.0.0.1:{server.getsockname()[1]}"
+
+    yield start
+    for s in servers:
+        s.close()
+
+
+def _connect_within(address: str, seconds: float) -> BaseException | None:
+    """What ``connect(address, timeout_s=1)`` raised, failing the test if it is still waiting after ``seconds``."""
+    raised: list[BaseException] = []
+
+    def attempt() -> None:
+        try:
+            connect(address, timeout_s=1.0).close()
+        except BaseException as exc:  # noqa: BLE001 (handed to the test)
+            raised.append(exc)
+
+    thread = threading.Thread(target=attempt, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), f"connect({address!r}) still waiting after {seconds} s"
+    return raised[0] if raised else None
+
+
+def test_a_server_that_never_answers_is_refused_within_the_timeout(not_a_scheduler):
+    # the dashboard's port (8787) given for the scheduler's: it accepts and waits for an HTTP request
+    err = _connect_within(not_a_scheduler(None), 15.0)
+    assert isinstance(err, SchedulerError) and "does not answer as a Dask scheduler" in str(err), err
+    assert "dashboard" in str(err) and "8786" in str(err)
+
+
+def test_a_server_of_another_protocol_is_named_not_out_of_memory(not_a_scheduler):
+    # its first bytes, read as a Dask frame's length, asked for exabytes: a MemoryError
+    err = _connect_within(not_a_scheduler(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n"), 15.0)
+    assert isinstance(err, SchedulerError) and "is no Dask scheduler" in str(err), err
