@@ -267,7 +267,7 @@ def _lost_message(address: str, exc: BaseException) -> str:
                 f"{exc.allowed_failures + 1} workers, the last {last}: see the workers' logs)")
     else:
         what = f"lost the Dask scheduler at {address} during the run ({_first_line(exc)})"
-    return f"{what}; run the same command again (reproduce resumes from its cache)"
+    return f"{what}; run the same command again (reproduce resumes from its cache, dataset starts over)"
 
 
 def _cluster_backend(client: Any, wait_s: float) -> Any:
