@@ -424,16 +424,7 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
         timings[label] = round(time.perf_counter() - t, 2)
 
     t = time.perf_counter()
-    comp_dir = out / "complexity" / task.name
-    rec = cache.get("task_complexity", units.key(("seed", "complexity_n", "complexity_lle_neighbors"), task.name))
-    if rec is not None and not all((out / p).is_file() for p in rec.get("files", {}).values()):
-        rec = None  # figures deleted since: draw them again
-    if rec is None:
-        rec = unit_complexity(dict(cfg.to_dict(), quick_overrides={}), task, simulator, str(comp_dir))
-        # figure paths relative to the report folder, so report.md's links resolve wherever it is opened
-        rec["files"] = {k: Path(os.path.relpath(Path(p).absolute(), out.absolute())).as_posix() for k, p in rec["files"].items()}
-        cache.put("task_complexity", units.key(("seed", "complexity_n", "complexity_lle_neighbors"), task.name), rec)
-    results["complexity"] = rec
+    results["complexity"] = _complexity_step(out, cfg, task, simulator, units, cache)
     lap("complexity", t)
 
     t = time.perf_counter()
@@ -465,6 +456,41 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
 
     write_task_report(results, cfg, out)
     return results
+
+
+def _complexity_step(out: Path, cfg: TaskStudyConfig, task: Task, simulator: DataSimulator, units: _Units,
+                     cache: StepCache) -> dict[str, Any]:
+    """The complexity unit through the cache, its figures in ``out/complexity/<task>`` those of its numbers."""
+    key = units.key(("seed", "complexity_n", "complexity_lle_neighbors"), task.name)
+    rec = cache.get("task_complexity", key)
+    if rec is not None and not _complexity_files_match(out, rec):
+        cache.hits -= 1  # not reused after all: the unit is computed (and counted) again below
+        rec = None
+    if rec is None:
+        rec = unit_complexity(dict(cfg.to_dict(), quick_overrides={}), task, simulator, str(out / "complexity" / task.name))
+        # figure paths relative to the report folder, so report.md's links resolve wherever it is opened
+        rec["files"] = {k: Path(os.path.relpath(Path(p).absolute(), out.absolute())).as_posix() for k, p in rec["files"].items()}
+        cache.put("task_complexity", key, rec)
+    return rec
+
+
+def _complexity_files_match(out: Path, rec: dict[str, Any]) -> bool:
+    """Whether the complexity folder still holds the files of the cached record ``rec``.
+
+    The folder has one fixed name per task, so a run of other complexity settings in the same
+    report folder redraws it; a cached record of the earlier settings would then be reported
+    beside the other run's figures. Its summary.json (written with the figures) tells them apart.
+    """
+    files = rec.get("files", {})
+    if not files or not all((out / p).is_file() for p in files.values()):
+        return False  # figures deleted since: draw them again
+    try:
+        written = json.loads((out / files["summary"]).read_text(encoding="utf-8"))
+    except (KeyError, OSError, ValueError):
+        return False
+    drop = ("files", "label")
+    return isinstance(written, dict) and ({k: v for k, v in written.items() if k not in drop}
+                                          == {k: v for k, v in rec.items() if k not in drop})
 
 
 def _write_data_sets(cfg: TaskStudyConfig, task: Task, simulator: DataSimulator, folder: Path) -> list[str]:

@@ -1,0 +1,47 @@
+"""The generic task study as a new user meets it: odd but valid settings, reruns in one folder."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+
+from dmpmanifold.study.task_report import build_task_blocks
+from dmpmanifold.study.task_study import TaskStudyConfig, executor_simulator, run_task_study
+from toy_tasks import WarpedReach
+
+# the smallest study that runs every step: seconds, not minutes
+TINY = TaskStudyConfig(test_n=12, complexity_n=30, complexity_lle_neighbors=6, kernels_k=(2, 3), kernels_train_q=3,
+                       sizes_q=(3, 4), sizes_n_kernels=2, dnn_hidden_layers=(1,), dnn_neurons=(4,),
+                       dnn_learning_rates=(0.01,), dnn_max_epochs=5, dnn_patience=2)
+
+
+def _run(cfg: TaskStudyConfig, out: Path) -> dict:
+    task = WarpedReach()
+    return run_task_study(task, executor_simulator(task), cfg, out, progress=False)
+
+
+def _paragraphs(res: dict, cfg: TaskStudyConfig) -> list[str]:
+    return [body for kind, body in build_task_blocks(res, cfg) if kind == "p"]
+
+
+def test_complexity_figures_are_those_of_the_reported_numbers(tmp_path, monkeypatch):
+    """A run of other complexity settings redraws out/complexity/<task>; going back to the first
+    settings must not reuse their cached numbers beside the other run's figures."""
+    import dmpmanifold.study.task_report as task_report
+
+    monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})  # Figs. 7-8: not what is tested
+    out = tmp_path / "r"
+    other = replace(TINY, complexity_n=45)
+    _run(TINY, out)
+    _run(other, out)
+    res = _run(TINY, out)
+    summary = json.loads((out / res["complexity"]["files"]["summary"]).read_text())
+    assert res["complexity"]["n_samples"] == summary["n_samples"] == 30
+    assert summary["pca"] == res["complexity"]["pca"]
+    # the stale record was not reused: it is counted once, as computed
+    n_units = 1 + len(TINY.kernels_k) + 2 * len(TINY.sizes_q)
+    assert res["cache"] == {"hits": n_units - 1, "misses": 1}
+    again = _run(TINY, out)  # and now it is the folder's own: reused
+    assert again["cache"] == {"hits": n_units, "misses": 0}
