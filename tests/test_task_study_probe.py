@@ -6,7 +6,6 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-
 from dmpmanifold.study.task_report import build_task_blocks
 from dmpmanifold.study.task_study import TaskStudyConfig, executor_simulator, run_task_study
 from toy_tasks import WarpedReach
@@ -45,3 +44,18 @@ def test_complexity_figures_are_those_of_the_reported_numbers(tmp_path, monkeypa
     assert res["cache"] == {"hits": n_units - 1, "misses": 1}
     again = _run(TINY, out)  # and now it is the folder's own: reused
     assert again["cache"] == {"hits": n_units, "misses": 0}
+
+
+def test_one_kernel_count_claims_no_plateau(tmp_path, monkeypatch):
+    """With one kernel count the plateau would be that count, found by comparing it with itself."""
+    import dmpmanifold.study.task_report as task_report
+
+    monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})  # the blocks are checked below
+    cfg = replace(TINY, kernels_k=(3,))
+    res = _run(cfg, tmp_path / "r")
+    f = res["findings"]
+    assert "kernel_plateau" not in f
+    assert f["not_checked"]["kernel_plateau"] == "needs at least two kernel counts (kernels.k)"
+    text = [p for p in _paragraphs(res, cfg) if p.startswith("Plateau")]
+    assert text == ["Plateau: not checked, needs at least two kernel counts (kernels.k)."]
+    assert not any("1 kernels" in p or "9 kernels (k = 3)" in p for p in _paragraphs(res, cfg))

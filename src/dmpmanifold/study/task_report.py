@@ -103,6 +103,15 @@ def plot_task_sizes(results: dict[str, Any], path: Path) -> Path:
     return _save(fig, path)
 
 
+def _plateau_text(findings: dict[str, Any]) -> str:
+    """The kernel plateau's sentence, or why it was not looked for (a study of one kernel count)."""
+    if "kernel_plateau" not in findings:
+        return f"Plateau: not checked, {findings.get('not_checked', {}).get('kernel_plateau', 'not in the results')}."
+    pl = findings["kernel_plateau"]
+    return ("Plateau (" + pl["criterion"] + "): "
+            + "; ".join(f"{n}: {v['kernels']} kernels (k = {v['k_per_axis']})" for n, v in pl["ours"].items()) + ".")
+
+
 def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
     """The report as blocks (headings, paragraphs, tables, figures)."""
     from .. import __version__
@@ -165,9 +174,7 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
         rows.append([k, str(rec["kernels"])] + [_fmt(results, "meta", n, rec["meta_errors"][n]) for n in meta]
                     + [_fmt(results, "task", n, rec["task_errors"][n]) for n in task])
     b.append(("table", (["k per axis", "kernels"] + [f"meta {n}" for n in meta] + [f"task {n}" for n in task], rows)))
-    pl = f["kernel_plateau"]["ours"]
-    b.append(("p", "Plateau (" + f["kernel_plateau"]["criterion"] + "): "
-                   + "; ".join(f"{n}: {v['kernels']} kernels (k = {v['k_per_axis']})" for n, v in pl.items()) + "."))
+    b.append(("p", _plateau_text(f)))
     b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
 
     b.append(("h2", "3. Data-set size: kernel map vs network (paper Section 5.3, Fig. 8)"))

@@ -592,6 +592,8 @@ SIZE_FINDINGS = ("kernel_better_on_small_data", "similar_on_large_data")
 
 NEEDS_TWO_SIZES = "needs at least two data-set sizes (sizes.q)"
 
+NEEDS_TWO_KERNEL_COUNTS = "needs at least two kernel counts (kernels.k)"
+
 
 def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
     """The paper's comparisons, measured here: kernel vs network on small and large sets, the kernel plateau."""
@@ -603,14 +605,23 @@ def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
         f["not_checked"] = {key: NEEDS_TWO_SIZES for key in SIZE_FINDINGS}
     else:
         _size_findings(f, task, sizes, small, large)
-    plateau = {}
     ks = sorted(int(k) for k in results["kernels"])
+    if len(ks) < 2:  # one count is its own best: a plateau found in it would be no measurement
+        f.setdefault("not_checked", {})["kernel_plateau"] = NEEDS_TWO_KERNEL_COUNTS
+    else:
+        f["kernel_plateau"] = {"ours": _kernel_plateau(task, results["kernels"], ks),
+                               "criterion": "fewest kernels within 10 % of the best task error"}
+    return f
+
+
+def _kernel_plateau(task: Task, kernels: dict[str, Any], ks: list[int]) -> dict[str, dict[str, int]]:
+    """Per task parameter, the fewest kernels per axis within 10 % of the best task error."""
+    plateau = {}
     for n in task.task_space.names:
-        err = [_mean_task_error(task, results["kernels"][str(k)])[n] for k in ks]
+        err = [_mean_task_error(task, kernels[str(k)])[n] for k in ks]
         first = next(k for k, e in zip(ks, err) if e <= 1.1 * min(err) + 1e-12)
         plateau[n] = {"k_per_axis": first, "kernels": first ** len(task.task_space)}
-    f["kernel_plateau"] = {"ours": plateau, "criterion": "fewest kernels within 10 % of the best task error"}
-    return f
+    return plateau
 
 
 def _size_findings(f: dict[str, Any], task: Task, sizes: dict[str, Any], small: list[int], large: int) -> None:
