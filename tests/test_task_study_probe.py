@@ -6,6 +6,9 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+import pytest
+
+from dmpmanifold.errors import ValidationError
 from dmpmanifold.study.task_report import build_task_blocks
 from dmpmanifold.study.task_study import TaskStudyConfig, executor_simulator, run_task_study
 from toy_tasks import WarpedReach
@@ -59,3 +62,19 @@ def test_one_kernel_count_claims_no_plateau(tmp_path, monkeypatch):
     text = [p for p in _paragraphs(res, cfg) if p.startswith("Plateau")]
     assert text == ["Plateau: not checked, needs at least two kernel counts (kernels.k)."]
     assert not any("1 kernels" in p or "9 kernels (k = 3)" in p for p in _paragraphs(res, cfg))
+
+
+def test_too_small_a_complexity_set_is_refused_by_name_before_any_work(tmp_path):
+    """4 columns need 5 rows in the analysis; the study used to start and fail in it, naming no setting."""
+    cfg = replace(TINY, complexity_n=4, complexity_lle_neighbors=2)
+    out = tmp_path / "r"
+    with pytest.raises(ValidationError, match=r"complexity\.n = 4 .*complexity\.lle_neighbors = 2.* at least 5"):
+        _run(cfg, out)
+    assert not out.exists()
+
+
+def test_an_lle_neighbourhood_the_data_refuse_names_the_settings(tmp_path):
+    """The LLE dimension is found in the data (2 components here), so this one is refused in the step."""
+    cfg = replace(TINY, complexity_lle_neighbors=2)
+    with pytest.raises(ValidationError, match=r"complexity step \(complexity\.n = 30, complexity\.lle_neighbors = 2\)"):
+        _run(cfg, tmp_path / "r")

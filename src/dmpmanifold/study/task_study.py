@@ -160,6 +160,16 @@ class TaskStudyConfig(TomlSettings):
                                   f"({self.complexity_lle_neighbors})")
         self.check_quick()
 
+    def _check_complexity_rows(self, n_columns: int) -> None:
+        """The complexity set must be large enough for the analysis of every meta and task column."""
+        from ..analysis import minimum_rows
+
+        need = minimum_rows(n_columns, self.complexity_lle_neighbors)
+        if self.complexity_n < need:
+            raise ValidationError(f"complexity.n = {self.complexity_n} is too few rows for the analysis of {n_columns} "
+                                  f"columns with complexity.lle_neighbors = {self.complexity_lle_neighbors}: it needs "
+                                  f"at least {need}")
+
     @classmethod
     def from_toml(cls, path: str | os.PathLike) -> "TaskStudyConfig":
         """Read a study file."""
@@ -175,6 +185,7 @@ class TaskStudyConfig(TomlSettings):
             larger than the complexity set allows, or a design beyond 10^6 rows.
         """
         m, k = len(task.meta_space), len(task.task_space)
+        self._check_complexity_rows(m + k)
         need = 2 * (k + 1)  # TaskMap.fit's minimum
         for name, qs in (("kernels.train_q", (self.kernels_train_q,)), ("sizes.q", self.sizes_q)):
             for q in qs:
@@ -316,8 +327,14 @@ def unit_complexity(cfg_dict: dict[str, Any], task: Task, simulator: DataSimulat
     cfg = TaskStudyConfig(**cfg_dict)
     data = complexity_set(cfg, task, simulator)
     columns = list(task.meta_space.names) + list(task.task_space.names)
-    result = analyze(data, columns=columns, lle_neighbors=cfg.complexity_lle_neighbors, random_state=cfg.seed,
-                     outputs=list(task.meta_space.names), inputs=list(task.task_space.names))
+    try:
+        result = analyze(data, columns=columns, lle_neighbors=cfg.complexity_lle_neighbors, random_state=cfg.seed,
+                         outputs=list(task.meta_space.names), inputs=list(task.task_space.names))
+    except ValidationError as exc:
+        # what the analysis refuses only once it has the data (the LLE dimension is the number
+        # of principal components it finds): say which step and which settings it was
+        raise ValidationError(f"complexity step (complexity.n = {cfg.complexity_n}, complexity.lle_neighbors = "
+                              f"{cfg.complexity_lle_neighbors}): {exc}") from None
     paths = save_analysis(result, out_dir, label=task.name)
     rec = result.to_dict()
     rec["files"] = {k: str(p) for k, p in paths.items()}
