@@ -78,3 +78,18 @@ def test_an_lle_neighbourhood_the_data_refuse_names_the_settings(tmp_path):
     cfg = replace(TINY, complexity_lle_neighbors=2)
     with pytest.raises(ValidationError, match=r"complexity step \(complexity\.n = 30, complexity\.lle_neighbors = 2\)"):
         _run(cfg, tmp_path / "r")
+
+
+def test_quick_with_settings_that_have_no_quick_table_is_refused(tmp_path, monkeypatch, capsys):
+    """--quick on a --config file without [quick] ran the full study and labelled it quick mode."""
+    from dmpmanifold.cli import main
+
+    with pytest.raises(ValidationError, match=r"--quick: .*no \[quick\] table"):
+        TaskStudyConfig.from_toml_text("seed = 1\n").with_quick()
+    assert TaskStudyConfig.from_toml_text("[quick]\ntest_n = 20\n").with_quick().test_n == 20
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "full.toml").write_text("seed = 1\n[sizes]\nq = [3, 4]\n")
+    assert main(["reproduce", "--task", "strike", "--quick", "--config", "full.toml", "--out", "r"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "[quick]" in err
+    assert not (tmp_path / "r").exists()  # refused before any work
