@@ -160,6 +160,32 @@ class TaskStudyConfig(TomlSettings):
                                   f"({self.complexity_lle_neighbors})")
         self.check_quick()
 
+    def _check_complexity_rows(self, n_columns: int) -> None:
+        """The complexity set must be large enough for the analysis of every meta and task column."""
+        from ..analysis import minimum_rows
+
+        need = minimum_rows(n_columns, self.complexity_lle_neighbors)
+        if self.complexity_n < need:
+            raise ValidationError(f"complexity.n = {self.complexity_n} is too few rows for the analysis of {n_columns} "
+                                  f"columns with complexity.lle_neighbors = {self.complexity_lle_neighbors}: it needs "
+                                  f"at least {need}")
+
+    def with_quick(self) -> "TaskStudyConfig":
+        """The reduced study of ``--quick``; settings without a ``[quick]`` table are refused.
+
+        Without one nothing is reduced: the full study would run, minutes long, and its report
+        would say "quick mode: reduced grids".
+
+        Raises
+        ------
+        ValidationError
+            No ``[quick]`` table, or one that gives invalid settings.
+        """
+        if not self.quick and not self.quick_overrides:
+            raise ValidationError("--quick: these study settings have no [quick] table, so nothing would be reduced; "
+                                  "add one (the task's shipped study.toml has an example) or leave out --quick")
+        return super().with_quick()
+
     @classmethod
     def from_toml(cls, path: str | os.PathLike) -> "TaskStudyConfig":
         """Read a study file."""
@@ -175,6 +201,7 @@ class TaskStudyConfig(TomlSettings):
             larger than the complexity set allows, or a design beyond 10^6 rows.
         """
         m, k = len(task.meta_space), len(task.task_space)
+        self._check_complexity_rows(m + k)
         need = 2 * (k + 1)  # TaskMap.fit's minimum
         for name, qs in (("kernels.train_q", (self.kernels_train_q,)), ("sizes.q", self.sizes_q)):
             for q in qs:
@@ -316,8 +343,14 @@ def unit_complexity(cfg_dict: dict[str, Any], task: Task, simulator: DataSimulat
     cfg = TaskStudyConfig(**cfg_dict)
     data = complexity_set(cfg, task, simulator)
     columns = list(task.meta_space.names) + list(task.task_space.names)
-    result = analyze(data, columns=columns, lle_neighbors=cfg.complexity_lle_neighbors, random_state=cfg.seed,
-                     outputs=list(task.meta_space.names), inputs=list(task.task_space.names))
+    try:
+        result = analyze(data, columns=columns, lle_neighbors=cfg.complexity_lle_neighbors, random_state=cfg.seed,
+                         outputs=list(task.meta_space.names), inputs=list(task.task_space.names))
+    except ValidationError as exc:
+        # what the analysis refuses only once it has the data (the LLE dimension is the number
+        # of principal components it finds): say which step and which settings it was
+        raise ValidationError(f"complexity step (complexity.n = {cfg.complexity_n}, complexity.lle_neighbors = "
+                              f"{cfg.complexity_lle_neighbors}): {exc}") from None
     paths = save_analysis(result, out_dir, label=task.name)
     rec = result.to_dict()
     rec["files"] = {k: str(p) for k, p in paths.items()}
@@ -424,16 +457,7 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
         timings[label] = round(time.perf_counter() - t, 2)
 
     t = time.perf_counter()
-    comp_dir = out / "complexity" / task.name
-    rec = cache.get("task_complexity", units.key(("seed", "complexity_n", "complexity_lle_neighbors"), task.name))
-    if rec is not None and not all((out / p).is_file() for p in rec.get("files", {}).values()):
-        rec = None  # figures deleted since: draw them again
-    if rec is None:
-        rec = unit_complexity(dict(cfg.to_dict(), quick_overrides={}), task, simulator, str(comp_dir))
-        # figure paths relative to the report folder, so report.md's links resolve wherever it is opened
-        rec["files"] = {k: Path(os.path.relpath(Path(p).absolute(), out.absolute())).as_posix() for k, p in rec["files"].items()}
-        cache.put("task_complexity", units.key(("seed", "complexity_n", "complexity_lle_neighbors"), task.name), rec)
-    results["complexity"] = rec
+    results["complexity"] = _complexity_step(out, cfg, task, simulator, units, cache)
     lap("complexity", t)
 
     t = time.perf_counter()
@@ -465,6 +489,41 @@ def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, o
 
     write_task_report(results, cfg, out)
     return results
+
+
+def _complexity_step(out: Path, cfg: TaskStudyConfig, task: Task, simulator: DataSimulator, units: _Units,
+                     cache: StepCache) -> dict[str, Any]:
+    """The complexity unit through the cache, its figures in ``out/complexity/<task>`` those of its numbers."""
+    key = units.key(("seed", "complexity_n", "complexity_lle_neighbors"), task.name)
+    rec = cache.get("task_complexity", key)
+    if rec is not None and not _complexity_files_match(out, rec):
+        cache.hits -= 1  # not reused after all: the unit is computed (and counted) again below
+        rec = None
+    if rec is None:
+        rec = unit_complexity(dict(cfg.to_dict(), quick_overrides={}), task, simulator, str(out / "complexity" / task.name))
+        # figure paths relative to the report folder, so report.md's links resolve wherever it is opened
+        rec["files"] = {k: Path(os.path.relpath(Path(p).absolute(), out.absolute())).as_posix() for k, p in rec["files"].items()}
+        cache.put("task_complexity", key, rec)
+    return rec
+
+
+def _complexity_files_match(out: Path, rec: dict[str, Any]) -> bool:
+    """Whether the complexity folder still holds the files of the cached record ``rec``.
+
+    The folder has one fixed name per task, so a run of other complexity settings in the same
+    report folder redraws it; a cached record of the earlier settings would then be reported
+    beside the other run's figures. Its summary.json (written with the figures) tells them apart.
+    """
+    files = rec.get("files", {})
+    if not files or not all((out / p).is_file() for p in files.values()):
+        return False  # figures deleted since: draw them again
+    try:
+        written = json.loads((out / files["summary"]).read_text(encoding="utf-8"))
+    except (KeyError, OSError, ValueError):
+        return False
+    drop = ("files", "label")
+    return isinstance(written, dict) and ({k: v for k, v in written.items() if k not in drop}
+                                          == {k: v for k, v in rec.items() if k not in drop})
 
 
 def _write_data_sets(cfg: TaskStudyConfig, task: Task, simulator: DataSimulator, folder: Path) -> list[str]:
@@ -566,6 +625,8 @@ SIZE_FINDINGS = ("kernel_better_on_small_data", "similar_on_large_data")
 
 NEEDS_TWO_SIZES = "needs at least two data-set sizes (sizes.q)"
 
+NEEDS_TWO_KERNEL_COUNTS = "needs at least two kernel counts (kernels.k)"
+
 
 def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
     """The paper's comparisons, measured here: kernel vs network on small and large sets, the kernel plateau."""
@@ -577,14 +638,23 @@ def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
         f["not_checked"] = {key: NEEDS_TWO_SIZES for key in SIZE_FINDINGS}
     else:
         _size_findings(f, task, sizes, small, large)
-    plateau = {}
     ks = sorted(int(k) for k in results["kernels"])
+    if len(ks) < 2:  # one count is its own best: a plateau found in it would be no measurement
+        f.setdefault("not_checked", {})["kernel_plateau"] = NEEDS_TWO_KERNEL_COUNTS
+    else:
+        f["kernel_plateau"] = {"ours": _kernel_plateau(task, results["kernels"], ks),
+                               "criterion": "fewest kernels within 10 % of the best task error"}
+    return f
+
+
+def _kernel_plateau(task: Task, kernels: dict[str, Any], ks: list[int]) -> dict[str, dict[str, int]]:
+    """Per task parameter, the fewest kernels per axis within 10 % of the best task error."""
+    plateau = {}
     for n in task.task_space.names:
-        err = [_mean_task_error(task, results["kernels"][str(k)])[n] for k in ks]
+        err = [_mean_task_error(task, kernels[str(k)])[n] for k in ks]
         first = next(k for k, e in zip(ks, err) if e <= 1.1 * min(err) + 1e-12)
         plateau[n] = {"k_per_axis": first, "kernels": first ** len(task.task_space)}
-    f["kernel_plateau"] = {"ours": plateau, "criterion": "fewest kernels within 10 % of the best task error"}
-    return f
+    return plateau
 
 
 def _size_findings(f: dict[str, Any], task: Task, sizes: dict[str, Any], small: list[int], large: int) -> None:
