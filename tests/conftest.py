@@ -133,3 +133,11 @@ def copy_fitted_throw_folder(src: Path, dst: Path) -> Path:
     shutil.copy2(src / "train.csv", dst / "train.csv")
     shutil.copytree(src / "model", dst / "model")
     return dst
+
+
+def example_work_folder(example: Path, tmp_path: Path, monkeypatch) -> Path:
+    """``tmp_path`` holding an example task's files (``examples/<name>``), made the working folder."""
+    for name in ("task.toml", "typical.csv", "measured.csv", "test.csv"):
+        shutil.copy(example / name, tmp_path / name)
+    monkeypatch.chdir(tmp_path)
+    return tmp_path

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import example_work_folder
 from dmpmanifold.cli import main
 from dmpmanifold.core import FileTask, TaskMap
 
@@ -19,10 +20,7 @@ TASK_TOML = (EXAMPLE / "task.toml").read_text()
 
 @pytest.fixture
 def work(tmp_path, monkeypatch):
-    for name in ("task.toml", "typical.csv", "measured.csv", "test.csv"):
-        shutil.copy(EXAMPLE / name, tmp_path / name)
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
+    return example_work_folder(EXAMPLE, tmp_path, monkeypatch)
 
 
 def _json(capsys):

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import example_work_folder
 from dmpmanifold.cli import main
 from dmpmanifold.core import FileTask, TaskAdapter, TaskMap, Typical, write_motion_csv
 from dmpmanifold.core.task import ORIENTATION_COLUMNS
@@ -59,10 +60,7 @@ def pour():
 
 @pytest.fixture
 def work(tmp_path, monkeypatch):
-    for name in ("task.toml", "typical.csv", "measured.csv", "test.csv"):
-        shutil.copy(EXAMPLE / name, tmp_path / name)
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
+    return example_work_folder(EXAMPLE, tmp_path, monkeypatch)
 
 
 def _deg(p: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -1,13 +1,13 @@
 """A user's own task from files, probed with odd but plausible content: each test is a bug a new
 user met (a traceback, a message that did not name the problem, or bad input accepted)."""
 
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import example_work_folder
 from dmpmanifold.cli import main
 from dmpmanifold.core import FileTask
 from dmpmanifold.errors import ValidationError
@@ -18,10 +18,7 @@ TASK_TOML = (EXAMPLE / "task.toml").read_text()
 
 @pytest.fixture
 def work(tmp_path, monkeypatch):
-    for name in ("task.toml", "typical.csv", "measured.csv", "test.csv"):
-        shutil.copy(EXAMPLE / name, tmp_path / name)
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
+    return example_work_folder(EXAMPLE, tmp_path, monkeypatch)
 
 
 def _one_line_error(capsys) -> str:

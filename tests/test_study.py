@@ -361,3 +361,31 @@ def test_a_study_of_one_size_leaves_the_size_findings_unchecked(report, tmp_path
     rows = {row[0]: row[2:] for row in table[1]}
     assert rows["Kernel map better than the network on small data sets"] == ["not checked", why]
     assert rows["Similar errors on large data sets"] == ["not checked", why]
+
+
+def test_a_study_of_one_kernel_count_claims_no_plateau(report, tmp_path):
+    """With one kernel count (`--kernels 3`) the plateau ("fewest kernels within 10 % of the best
+    MSAE_r") compared that count with itself, and the report printed it beside the paper's."""
+    from dmpmanifold.tasks.throw.study.findings import study_findings
+    from dmpmanifold.tasks.throw.study.report import build_blocks
+
+    res = json.loads((report / "results.json").read_text())
+    cfg = StudyConfig.from_toml().with_quick()
+    one = json.loads(json.dumps(res))
+    for flight, by_k in one["kernels"].items():
+        k = sorted(by_k, key=int)[0]
+        one["kernels"][flight] = {k: by_k[k]}
+    f = study_findings(one, cfg)
+    assert "kernel_plateau" not in f
+    assert f["not_checked"] == {"kernel_plateau": "needs at least two kernel counts (kernels.k)"}
+    one["findings"] = f
+    blocks = build_blocks(one, cfg, tmp_path)
+    assert ("p", "Plateau: not checked, needs at least two kernel counts (kernels.k).") in blocks
+    assert not any(kind == "table" and body[0][:2] == ["model", "plateau: paper"] for kind, body in blocks)
+
+
+def test_quick_with_throw_settings_that_have_no_quick_table_is_refused():
+    """--quick with a --config file without [quick] ran the full throw study and labelled it quick."""
+    with pytest.raises(ValidationError, match=r"--quick: these study settings have no \[quick\] table"):
+        StudyConfig.from_toml_text("seed = 1\n").with_quick()
+    assert StudyConfig.from_toml().with_quick().quick

@@ -131,6 +131,13 @@ def test_unknown_task_and_throw_only_flags_refused(tmp_path, monkeypatch, capsys
     assert main(["reproduce", "--task", "juggle", "--quick", "--out", "r"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "unknown task 'juggle'" in err and "throw" in err and "strike" in err
+    assert "task file" not in err
+    # a task file only said "unknown task"
+    (tmp_path / "mine.toml").write_text("name = 'mine'\n")
+    assert main(["reproduce", "--task", "mine.toml", "--quick", "--out", "r"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("(a task file has no forward model to simulate the study's data sets with; fit, evaluate and "
+                        "adapt take it)"), err
     for flags in (["--flight", "ballistic"], ["--robot-train", "x.csv"], ["--robot-test", "x.csv"]):
         assert main(["reproduce", "--task", "strike", "--quick", "--out", "r", *flags]) == 2
         err = capsys.readouterr().err.strip()

@@ -63,11 +63,15 @@ def main() -> None:
             by_q = by_m[method]
             cells.append(f"{fl} " + ", ".join(f"{int(q) ** 3}: {pct(by_q[q]['summary']['r_msae'])}" for q in sorted(by_q, key=int)))
         print(f"| {method}: MSAE r by training-set size | – | " + "; ".join(cells) + " |")
-    pl = f["kernel_plateau"]
-    kern = "; ".join(
-        f"{fl} {pl['ours'][fl]['kernels']} (" + ", ".join(f"{int(k) ** 3}: {pct(r['summary']['r_msae'])}" for k, r in sorted(res['kernels'][fl].items(), key=lambda kv: int(kv[0]))) + ")"
-        for fl in pl["ours"])
-    print(f"| kernels needed ({pl['criterion']}) | {' / '.join(str(v) for v in pl['paper'].values())} | {kern} |")
+    pl = f.get("kernel_plateau")
+    if pl is None:  # a study of one kernel count
+        print(f"| kernels needed | {' / '.join(str(v) for v in PAPER['kernel_plateau_kernels'].values())} | not checked, "
+              f"{f['not_checked']['kernel_plateau']} |")
+    else:
+        kern = "; ".join(
+            f"{fl} {pl['ours'][fl]['kernels']} (" + ", ".join(f"{int(k) ** 3}: {pct(r['summary']['r_msae'])}" for k, r in sorted(res['kernels'][fl].items(), key=lambda kv: int(kv[0]))) + ")"
+            for fl in pl["ours"])
+        print(f"| kernels needed ({pl['criterion']}) | {' / '.join(str(v) for v in pl['paper'].values())} | {kern} |")
     for fl, conv in PAPER["converged"].items():
         if fl in res["sizes"]:
             q = max(res["sizes"][fl]["kernel"], key=int)

@@ -14,6 +14,7 @@ import argparse
 import functools
 import importlib
 import inspect
+import os
 import pkgutil
 from dataclasses import replace
 from typing import Any, Callable
@@ -47,10 +48,12 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--task", help="the task to study: throw (the default) or a built-in task such as strike")
     p.add_argument("--out", default="report", help="report folder: new, empty or one reproduce wrote, which it "
                    "resumes in (default: report)")
-    p.add_argument("--config", help="study settings (TOML); default: the shipped default.toml")
+    p.add_argument("--config", help="study settings (TOML); default: the shipped ones (the throw's default.toml, "
+                   "a --task's own study.toml)")
     p.add_argument("--quick", action="store_true", help="reduced grids and sets: a smoke run of every step (< 2 min)")
     p.add_argument("--flight", type=_flights, help="comma-separated flight models to study (default: ballistic,attenuated)")
-    p.add_argument("--sizes", type=_ints, help="comma-separated q values (q^3 training tuples), e.g. 2,3,5")
+    p.add_argument("--sizes", type=_ints, help="comma-separated q values (q^d training tuples for d meta parameters: "
+                   "q^3 for the throw, q^2 for the strike), e.g. 2,3,5")
     p.add_argument("--kernels", type=_ints, help="comma-separated kernels per axis, e.g. 2,3,4")
     p.add_argument("--seed", type=int, help="seed of every random draw (default from the config: 0)")
     p.add_argument("--robot-train", help="measured robot throws (CSV/Parquet with unit columns) to train Table I's robot map")
@@ -119,7 +122,11 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
     try:
         task = get_task(name)
     except ValidationError:
-        raise ValidationError(f"--task: unknown task {name!r}; available: {choices}") from None
+        # a task file (docs/your_own_task.md) is a map to fit from measured data: it has no
+        # simulator to draw the study's data sets from
+        hint = (" (a task file has no forward model to simulate the study's data sets with; fit, evaluate and "
+                "adapt take it)" if name.lower().endswith(".toml") or os.path.isfile(name) else "")
+        raise ValidationError(f"--task: unknown task {name!r}; available: {choices}{hint}") from None
     if not task.has_forward:
         raise ValidationError(f"--task: task {name!r} has no forward model, so it cannot be studied; available: {choices}")
     # a task package's own (batched) simulator, else a design over the meta box run by the

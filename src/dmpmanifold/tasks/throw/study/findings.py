@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from .config import StudyConfig
-from ....study.task_study import NEEDS_TWO_SIZES, SIZE_FINDINGS
+from ....study.task_study import NEEDS_TWO_KERNEL_COUNTS, NEEDS_TWO_SIZES, SIZE_FINDINGS
 
 # The paper's results (Sections 5.1-5.4 and Table I; docs/constants.md), quoted for the side-by-side tables.
 PAPER = {
@@ -82,7 +82,7 @@ def study_findings(results: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
     f: dict[str, Any] = {}
     if len(qs) < 2:
         # small and large would be the one size: the two findings would judge the same numbers
-        # twice, and could contradict each other
+        # as both small and large data
         f["not_checked"] = {key: NEEDS_TWO_SIZES for key in SIZE_FINDINGS}
     else:
         _size_findings(f, sizes, small, large)
@@ -129,8 +129,16 @@ def _flight_and_table1_findings(f: dict[str, Any], results: dict[str, Any], larg
     holds = {s: {"r": t1[s]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"]} for s in ("ballistic", "attenuated")}
     f["simulation_maps_beat_robot_map_on_radius"] = {"paper": True, "ours": _all(holds), "holds": holds}
 
+    _kernel_plateau(f, results["kernels"])
+
+
+def _kernel_plateau(f: dict[str, Any], kernels: dict[str, Any]) -> None:
+    """Per flight model, the fewest kernels within 10 % of the best MSAE_r (not checked for one count)."""
+    if any(len(by_k) < 2 for by_k in kernels.values()):  # one count is its own best: no measurement
+        f.setdefault("not_checked", {})["kernel_plateau"] = NEEDS_TWO_KERNEL_COUNTS
+        return
     plateau = {}
-    for flight, by_k in results["kernels"].items():
+    for flight, by_k in kernels.items():
         ks = sorted(int(k) for k in by_k)
         r_err = np.array([by_k[str(k)]["summary"]["r_msae"] for k in ks])
         best = r_err.min()

@@ -137,9 +137,12 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
             s = by_k[k]["summary"]
             rows.append([flight, f"{int(k) ** 3}", _pct(s["R_msae"]), _deg(s["beta_mae_deg"]), _pct(s["r_msae"]), _deg(s["alpha_mae_deg"])])
     b.append(("table", (["model", "kernels", "MSAE R", "MAE beta", "MSAE r", "MAE alpha"], rows)))
-    pl = f["kernel_plateau"]
-    b.append(("table", (["model", "plateau: paper", "plateau: ours"],
-                        [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
+    if "kernel_plateau" in f:
+        pl = f["kernel_plateau"]
+        b.append(("table", (["model", "plateau: paper", "plateau: ours"],
+                            [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
+    else:  # a study of one kernel count
+        b.append(("p", f"Plateau: not checked, {not_checked['kernel_plateau']}."))
     b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
 
     # -- sizes --------------------------------------------------------------------------
