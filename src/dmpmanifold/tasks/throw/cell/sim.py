@@ -306,6 +306,11 @@ class CellThrow(EngineThrow):
                 if k <= n:
                     record_step(k)
                 if self._touching():
+                    if k >= k_max:
+                        # checked here too: the limit below is skipped while the ball touches the
+                        # cup, so a ball that stayed seated (a slow or late arm) looped for ever
+                        raise EngineError(f"the ball did not leave the cup: still in it {_MAX_HOLD_S:g} s after the "
+                                          f"controller's reference ended (t = {d.time:.3f} s)")
                     touched, cand = True, None
                     continue
                 if touched and cand is None:

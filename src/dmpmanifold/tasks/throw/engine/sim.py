@@ -419,7 +419,12 @@ class EngineThrow:
             raise EngineError(f"the simulation diverged at t = {d.time:.4f} s")
         bad = int(self._mj.mjtWarning.mjWARN_BADQACC)
         if d.warning[bad].number > 0:
-            raise EngineError(f"MuJoCo reported a bad acceleration (reset) at t = {d.warning[bad].time:.4f} s")
+            # MjWarningStat holds the count and the last DOF (lastinfo), no time: reading a .time
+            # raised AttributeError in place of this message; d.time is no help either, MuJoCo's
+            # reset set it back to 0
+            raise EngineError(f"MuJoCo reported a bad acceleration at DOF {int(d.warning[bad].lastinfo)} and reset "
+                              "the simulation: it is unstable (a parameter far from the model's, e.g. a heavy "
+                              "ball, large servo noise or stiff servo gains)")
 
     # ------------------------------------------------------------------ arm-only pass
 
