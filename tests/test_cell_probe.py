@@ -11,6 +11,7 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from dmpmanifold.errors import ValidationError
 from dmpmanifold.tasks.throw.cell.parameters import CellParameters
 from dmpmanifold.tasks.throw.cell.sim import DEFAULT_MOUNT_TILT_DEG, simulate_cell_throws
 
@@ -52,3 +53,11 @@ def test_an_unstable_simulation_is_named_not_an_attribute_error():
     assert not batch.ok[0]
     assert batch.reason[0].startswith("EngineError: MuJoCo reported a bad acceleration")
     assert "unstable" in batch.reason[0]
+
+
+@pytest.mark.parametrize("delay_s", [1.0, 8.0])  # 8: milliseconds typed as seconds
+def test_a_servo_delay_beyond_the_reference_is_refused(delay_s):
+    # the reference runs ~1 s past the plan's end; a longer delay cut the delayed motion short
+    with pytest.raises(ValidationError, match=r"servo_delay_s must be < 1 s .*8 ms is 0.008"):
+        CellParameters(servo_delay_s=delay_s)
+    assert CellParameters(servo_delay_s=0.5).servo_delay_s == 0.5

@@ -32,6 +32,10 @@ __all__ = [
 ]
 
 
+_MAX_SERVO_DELAY_S = 1.0
+"""Upper bound of ``servo_delay_s`` [s]: the controller's reference extends 1 s (plus its filter) past the plan."""
+
+
 @dataclass(frozen=True)
 class CellParameters:
     """Parameters of the robot cell (SI units; see :data:`PARAMETER_TABLE` for sources).
@@ -45,7 +49,7 @@ class CellParameters:
     smoothing_s : float
         Length of the controller's moving-average acceleration/deceleration filter [s] (0: none).
     servo_delay_s : float
-        Delay from the controller's interpolated reference to the servo amplifiers [s].
+        Delay from the controller's interpolated reference to the servo amplifiers [s], < 1 s.
     accel_time_s : float
         Time a joint takes to reach its rated speed at its acceleration limit [s]:
         ``a_max = v_max / accel_time_s`` per joint.
@@ -122,6 +126,11 @@ class CellParameters:
         if self.interpolation_period_s < 0.001 - 1e-12 or abs(self.interpolation_period_s / 0.001 - round(self.interpolation_period_s / 0.001)) > 1e-6:
             raise ValidationError("CellParameters.interpolation_period_s must be a whole number of 1 ms engine steps, "
                                   f"got {self.interpolation_period_s}")
+        if self.servo_delay_s >= _MAX_SERVO_DELAY_S:
+            # the controller's reference runs only ~1 s past the plan's end: a longer delay cut
+            # the delayed motion short (the arm held a pose short of the endpoint, silently)
+            raise ValidationError(f"CellParameters.servo_delay_s must be < {_MAX_SERVO_DELAY_S:g} s (a servo's latency "
+                                  f"is milliseconds, in seconds: 8 ms is 0.008), got {self.servo_delay_s:g}")
         if self.link_period_s < self.interpolation_period_s:
             raise ValidationError(f"CellParameters.link_period_s ({self.link_period_s} s) must be >= the interpolation "
                                   f"period ({self.interpolation_period_s} s)")
