@@ -61,3 +61,15 @@ def test_a_servo_delay_beyond_the_reference_is_refused(delay_s):
     with pytest.raises(ValidationError, match=r"servo_delay_s must be < 1 s .*8 ms is 0.008"):
         CellParameters(servo_delay_s=delay_s)
     assert CellParameters(servo_delay_s=0.5).servo_delay_s == 0.5
+
+
+def test_a_larger_ball_lands_at_its_own_radius():
+    # the cell's flight took the landing height at the engine's 26 mm: a 30 mm ball's first
+    # contact was taken once it had sunk 4 mm into the floor (landing z = 0.026), and a 10 cm
+    # ball never came down to it ("the ball did not land within max_flight_s")
+    params = FIXED_TILT.with_(ball_radius_m=0.03).without_variation()
+    batch = simulate_cell_throws(*TYPICAL, params=params, camera=False, on_unreachable="nan")
+    assert batch.ok[0], batch.reason[0]
+    res = batch.results[0]
+    assert res.landing_position_m[2] == pytest.approx(0.03)
+    assert res.rest_position_m[2] == pytest.approx(0.03, abs=1e-3)

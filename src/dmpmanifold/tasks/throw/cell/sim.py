@@ -325,8 +325,10 @@ class CellThrow(EngineThrow):
                     raise EngineError("the ball did not leave the cup" if touched else "the ball never sat in the cup")
             self._check_sane()
             # the ball is free: the engine's flight, landing and rest (the arm finishes its motion)
+            # landing height at the cell's nominal radius, not the engine's 26 mm: a larger ball
+            # rested above that height and "did not land", a smaller one landed before touching
             fl = self._fly(k, ctrl_at, float(m.opt.timestep), n, record_step, settle_s=settle_s,
-                           max_flight_s=max_flight_s, t_release=cand["time"])
+                           max_flight_s=max_flight_s, t_release=cand["time"], ball_radius_m=self.params.ball_radius_m)
             self._check_sane()
             rest = fl["rest_position_m"]
             r_cam = a_cam = math.nan

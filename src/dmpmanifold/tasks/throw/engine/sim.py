@@ -606,14 +606,17 @@ class EngineThrow:
         settle_s: float,
         max_flight_s: float,
         t_release: float,
+        ball_radius_m: float = BALL_RADIUS_M,
     ) -> dict[str, Any]:
         """Step from grid index ``k`` (first step ``first_dt`` long) until the ball lands and rests.
 
         ``ctrl_at(k)`` gives the actuator controls of step k; ``record_step(k)`` is called for
-        grid points ``k <= n`` (the planned motion). Returns the landing and rest quantities.
+        grid points ``k <= n`` (the planned motion). ``ball_radius_m`` is the nominal radius the
+        landing height is taken at (the robot cell's ball may differ from the engine's).
+        Returns the landing and rest quantities.
         """
         mujoco, m, d = self._mj, self.model, self.data
-        bq, bd, rb = self._bq, self._bd, BALL_RADIUS_M
+        bq, bd, rb = self._bq, self._bd, float(ball_radius_m)
         dt = float(m.opt.timestep)
         t_land = math.nan
         land_p = land_v = None
