@@ -45,7 +45,8 @@ def test_a_ball_that_stays_in_the_cup_is_a_flagged_throw_not_a_hang():
     assert "did not leave the cup" in batch.reason[0]
 
 
-def test_an_unstable_simulation_is_named_not_an_attribute_error():
+def test_an_unstable_simulation_is_named_not_an_attribute_error(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT in the working folder
     # servo noise of 1 rad makes MuJoCo report a bad acceleration; reading the warning's
     # (non-existent) .time raised AttributeError out of the batch
     params = FIXED_TILT.with_(servo_noise_rad=1.0)
