@@ -419,7 +419,12 @@ class EngineThrow:
             raise EngineError(f"the simulation diverged at t = {d.time:.4f} s")
         bad = int(self._mj.mjtWarning.mjWARN_BADQACC)
         if d.warning[bad].number > 0:
-            raise EngineError(f"MuJoCo reported a bad acceleration (reset) at t = {d.warning[bad].time:.4f} s")
+            # MjWarningStat holds the count and the last DOF (lastinfo), no time: reading a .time
+            # raised AttributeError in place of this message; d.time is no help either, MuJoCo's
+            # reset set it back to 0
+            raise EngineError(f"MuJoCo reported a bad acceleration at DOF {int(d.warning[bad].lastinfo)} and reset "
+                              "the simulation: it is unstable (a parameter far from the model's, e.g. a heavy "
+                              "ball, large servo noise or stiff servo gains)")
 
     # ------------------------------------------------------------------ arm-only pass
 
@@ -601,14 +606,17 @@ class EngineThrow:
         settle_s: float,
         max_flight_s: float,
         t_release: float,
+        ball_radius_m: float = BALL_RADIUS_M,
     ) -> dict[str, Any]:
         """Step from grid index ``k`` (first step ``first_dt`` long) until the ball lands and rests.
 
         ``ctrl_at(k)`` gives the actuator controls of step k; ``record_step(k)`` is called for
-        grid points ``k <= n`` (the planned motion). Returns the landing and rest quantities.
+        grid points ``k <= n`` (the planned motion). ``ball_radius_m`` is the nominal radius the
+        landing height is taken at (the robot cell's ball may differ from the engine's).
+        Returns the landing and rest quantities.
         """
         mujoco, m, d = self._mj, self.model, self.data
-        bq, bd, rb = self._bq, self._bd, BALL_RADIUS_M
+        bq, bd, rb = self._bq, self._bd, float(ball_radius_m)
         dt = float(m.opt.timestep)
         t_land = math.nan
         land_p = land_v = None
