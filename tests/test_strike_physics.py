@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -325,16 +324,17 @@ def test_tau_helpers_are_inverse():
 
 
 # ----------------------------------------------------------------------------- batch and speed
-def test_batch_equals_one_by_one_and_is_fast():
+def test_batch_equals_one_by_one_and_takes_100000_strikes_at_once():
     p0, v = _random_strikes(200, seed=5)
     batch = strike_outcome(p0, v)
     for i in (0, 57, 199):
         one = strike_outcome(p0[i:i + 1], v[i:i + 1])
         np.testing.assert_array_equal(one.rest_point_m[0], batch.rest_point_m[i])
+    # not timed: a timed assertion is a flaky test on a shared machine (the strike's batch cost
+    # is not in benchmarks/ yet; ~10 ms for 100,000 when this bound was written)
     p0, v = _random_strikes(100_000, seed=6)
-    start = time.perf_counter()
     res = strike_outcome(p0, v)
-    assert time.perf_counter() - start < 2.0  # ~10 ms measured; a generous bound on a shared machine
+    assert np.all(np.isfinite(res.rest_point_m[res.on_table]))
     assert res.rest_point_m.shape == (100_000, 2) and res.on_table.shape == (100_000,)
 
 

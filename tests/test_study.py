@@ -383,9 +383,3 @@ def test_a_study_of_one_kernel_count_claims_no_plateau(report, tmp_path):
     assert ("p", "Plateau: not checked, needs at least two kernel counts (kernels.k).") in blocks
     assert not any(kind == "table" and body[0][:2] == ["model", "plateau: paper"] for kind, body in blocks)
 
-
-def test_quick_with_throw_settings_that_have_no_quick_table_is_refused():
-    """--quick with a --config file without [quick] ran the full throw study and labelled it quick."""
-    with pytest.raises(ValidationError, match=r"--quick: these study settings have no \[quick\] table"):
-        StudyConfig.from_toml_text("seed = 1\n").with_quick()
-    assert StudyConfig.from_toml().with_quick().quick

@@ -216,17 +216,7 @@ class TomlSettings:
             raise ValidationError(f"{source}: {exc}") from None
 
     def with_quick(self):
-        """The reduced study of ``--quick``: the ``[quick]`` settings (field names) replace the full ones.
-
-        Raises
-        ------
-        ValidationError
-            Settings without a ``[quick]`` table: nothing would be reduced, the full study
-            would run, minutes long, and its report would say "quick mode: reduced grids".
-        """
-        if not self.quick and not self.quick_overrides:
-            raise ValidationError("--quick: these study settings have no [quick] table, so nothing would be reduced; "
-                                  "add one (the shipped study settings have an example) or leave out --quick")
+        """The reduced study of ``--quick``: the ``[quick]`` settings (field names) replace the full ones."""
         over = {k: tuple(v) if isinstance(v, list) else v for k, v in self.quick_overrides.items()}
         unknown = sorted(set(over) - set(self.__dataclass_fields__) - {"quick", "quick_overrides"})
         if unknown:

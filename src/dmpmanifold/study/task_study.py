@@ -170,6 +170,23 @@ class TaskStudyConfig(TomlSettings):
                                   f"columns with complexity.lle_neighbors = {self.complexity_lle_neighbors}: it needs "
                                   f"at least {need}")
 
+    def with_quick(self) -> "TaskStudyConfig":
+        """The reduced study of ``--quick``; settings without a ``[quick]`` table are refused.
+
+        Without one nothing is reduced: the full study would run, minutes long, and its report
+        would say "quick mode: reduced grids". (The throw's study is not refused: its --quick
+        also shrinks the arm check and the library check, whatever the settings say.)
+
+        Raises
+        ------
+        ValidationError
+            No ``[quick]`` table, or one that gives invalid settings.
+        """
+        if not self.quick and not self.quick_overrides:
+            raise ValidationError("--quick: these study settings have no [quick] table, so nothing would be reduced; "
+                                  "add one (the task's shipped study.toml has an example) or leave out --quick")
+        return super().with_quick()
+
     @classmethod
     def from_toml(cls, path: str | os.PathLike) -> "TaskStudyConfig":
         """Read a study file."""
