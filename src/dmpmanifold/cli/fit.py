@@ -12,7 +12,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ..core.file_task import FileTask, load_task
+from ..core.file_task import FileTask, is_task_file, load_task
 from ..core.task import Task, available_tasks
 from ..errors import ValidationError
 from ..estimators.methods import METHOD_SUMMARIES, METHODS
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     check_estimator_seed(args.seed)  # before any work: NumPy's own error came after the analysis, naming no flag
     # a task file's data may have a column named 'member' of its own (in its ignore_columns):
     # it is no throw library, and was refused with "--task does not apply to a library fit"
-    if args.library or (_has_member_column(args.data) and not _names_task_file(args.task)):
+    if args.library or (_has_member_column(args.data) and not (args.task is not None and is_task_file(args.task))):
         return _fit_library(args)
     check_bundle_target(args.out)  # refuse a foreign target before fitting, not after
     if args.task is not None:
@@ -95,9 +95,7 @@ def resolve_task(spec: str) -> Task:
     ValidationError
         Neither: one line naming the spec and the known tasks.
     """
-    path = Path(spec)
-    # the test load_task makes: a .toml or an existing file is a task file, anything else a name
-    if path.suffix.lower() != ".toml" and not path.is_file() and spec not in available_tasks():
+    if not is_task_file(spec) and spec not in available_tasks():
         raise ValidationError(f"--task {spec!r} is neither a task file (.toml) nor a registered task; "
                               f"known tasks: {', '.join(available_tasks()) or 'none'}")
     return load_task(spec)
@@ -127,11 +125,6 @@ def _fit_task(args: argparse.Namespace) -> int:
     print(f"fitted {args.method} map of task {task.name!r} {','.join(model.inputs)} -> {','.join(model.outputs)} "
           f"on {len(table)} rows; wrote {path}")
     return 0
-
-
-def _names_task_file(spec: str | None) -> bool:
-    """Whether ``--task`` names a task file (the test :func:`load_task` makes), not a registered task."""
-    return spec is not None and (Path(spec).suffix.lower() == ".toml" or Path(spec).is_file())
 
 
 def _has_member_column(data: str) -> bool:

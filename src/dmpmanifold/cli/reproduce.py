@@ -14,7 +14,6 @@ import argparse
 import functools
 import importlib
 import inspect
-import os
 import pkgutil
 from dataclasses import replace
 from typing import Any, Callable
@@ -111,6 +110,7 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
     """``(task, simulator, config text, config source)`` of a studyable task; a ValidationError naming the choices otherwise."""
     from importlib import resources
 
+    from ..core.file_task import is_task_file
     from ..core.task import get_task
     from ..errors import ValidationError
     from ..study.task_study import executor_simulator
@@ -125,7 +125,7 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
         # a task file (docs/your_own_task.md) is a map to fit from measured data: it has no
         # simulator to draw the study's data sets from
         hint = (" (a task file has no forward model to simulate the study's data sets with; fit, evaluate and "
-                "adapt take it)" if name.lower().endswith(".toml") or os.path.isfile(name) else "")
+                "adapt take it)" if is_task_file(name) else "")
         raise ValidationError(f"--task: unknown task {name!r}; available: {choices}{hint}") from None
     if not task.has_forward:
         raise ValidationError(f"--task: task {name!r} has no forward model, so it cannot be studied; available: {choices}")

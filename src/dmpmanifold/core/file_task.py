@@ -44,10 +44,10 @@ from ..data.tables import csv_header, drop_unnamed_empty_columns, refuse_duplica
 from ..dmp.tdmp import TDMP
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
-from .spaces import ParameterSpace, unit_of
+from .spaces import UNITS, ParameterSpace, unit_of
 from .task import ORIENTATION_COLUMNS, Task, Typical, get_task
 
-__all__ = ["FileTask", "read_typical_csv", "TIME_COLUMN"]
+__all__ = ["FileTask", "read_typical_csv", "TIME_COLUMN", "load_task", "is_task_file"]
 
 TIME_COLUMN = "t_s"
 _KEYS = {"name", "description", "typical", "landmarks", "meta", "task", "dmp", "ignore_columns"}
@@ -295,7 +295,8 @@ def _missing_hint(missing: list[str], columns: Any) -> str:
         return f" (the header is one column: is the file separated by {sep!r}? a data CSV is comma-separated)"
     hints = []
     for name in missing:
-        base, unit = name[: -len(unit_of(name).suffix)], unit_of(name).suffix
+        unit = unit_of(name).suffix
+        base = name[: -len(unit)]
         for col in found:
             if col.strip() == name:
                 hints.append(f"{col!r} has spaces around its name")
@@ -304,9 +305,10 @@ def _missing_hint(missing: list[str], columns: Any) -> str:
     return f" ({'; '.join(hints)})" if hints else ""
 
 
-# a unit suffix, ours or one a measured file plausibly carries instead (R_mm, t_ms): a typo
-# such as phi_dge is not "phi in another unit"
-_UNIT_SUFFIX = re.compile(r"_(m|s|mps|rad|deg|nd|mm|cm|km|ms|us|min|h|in|ft|kmh)$")
+# a unit suffix, ours (UNITS) or one a measured file plausibly carries instead (R_mm, t_ms): a
+# typo such as phi_dge is not "phi in another unit"
+_UNIT_SUFFIX = re.compile("(" + "|".join(sorted(UNITS, key=len, reverse=True))
+                          + r"|_(mm|cm|km|ms|us|min|h|in|ft|kmh))$")
 
 
 def _inside_section(doc: Mapping[str, Any], key: str) -> str:
@@ -394,7 +396,12 @@ def load_task(spec: str | os.PathLike) -> Task:
         Neither a task file nor a registered task (the error names the known tasks).
     """
     text = os.fspath(spec)
-    path = Path(text)
-    if path.suffix.lower() == ".toml" or path.is_file():
-        return FileTask.from_toml(path)
+    if is_task_file(text):
+        return FileTask.from_toml(text)
     return get_task(text)
+
+
+def is_task_file(spec: str | os.PathLike) -> bool:
+    """Whether ``--task SPEC`` names a task file (``*.toml`` or any existing file), not a registered task."""
+    path = Path(spec)
+    return path.suffix.lower() == ".toml" or path.is_file()
