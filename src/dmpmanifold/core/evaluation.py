@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..errors import OutOfRangeError
 from .spaces import ParameterSpace
-from .task_map import TaskMap
+from .task_map import TaskMap, task_table_rows
 
 __all__ = ["parameter_errors", "evaluate_task_map"]
 
@@ -62,11 +62,7 @@ def evaluate_task_map(task_map: TaskMap, table: pd.DataFrame, source: str = "dat
     # as fit reads its training table: a test column the task does not declare (a file task
     # refuses it), or a value outside the declared bounds (a unit slip: millimetres in a _m
     # column), was scored silently, the map extrapolating into numbers that meant nothing
-    check = getattr(task, "check_data", None)
-    if check is not None:
-        check(table, source)
-    X = task.task_space.check(table, source, bounds=True)
-    Y = task.meta_space.check(table, source, bounds=True)
+    X, Y = task_table_rows(task, table, source)
     P = task_map.predict(X)
     report: dict[str, Any] = {"task": task.name, "n": int(len(X)),
                               "meta_errors": parameter_errors(task.meta_space, Y, P)}

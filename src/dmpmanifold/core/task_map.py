@@ -44,6 +44,24 @@ def is_task_model(path: str | os.PathLike) -> bool:
     return isinstance(record, dict) and record.get("kind") == KIND
 
 
+def task_table_rows(task: Task, table: Any, source: str = "data") -> tuple[np.ndarray, np.ndarray]:
+    """A data table of ``task`` as its rows ``(X, Y)``: task parameters (n, k) and meta
+    parameters (n, m), in table units, checked as :meth:`TaskMap.fit` and
+    :func:`~dmpmanifold.core.evaluation.evaluate_task_map` both read them.
+
+    Raises
+    ------
+    ValidationError
+        Not a DataFrame, the task's own check (:meth:`Task.check_data`: a missing column, and
+        for a file task an undeclared one), booleans, NaN, or a value outside its declared
+        bounds (a unit slip: millimetres in a ``_m`` column).
+    """
+    if not isinstance(table, pd.DataFrame):  # before the task's own check, which reads table.columns
+        raise ValidationError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
+    task.check_data(table, source)
+    return task.task_space.check(table, source, bounds=True), task.meta_space.check(table, source, bounds=True)
+
+
 class TaskMap:
     """Task -> meta map of a :class:`~dmpmanifold.core.task.Task` (scikit-learn style).
 
@@ -112,17 +130,11 @@ class TaskMap:
             one plane: :func:`~dmpmanifold.core.support.check_spans_region`), or an ``info``
             a model file cannot hold (the message names the entry).
         """
-        if not isinstance(table, pd.DataFrame):  # before the task's own check, which reads table.columns
-            raise ValidationError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
         if info is not None and not isinstance(info, Mapping):
             raise ValidationError(f"info must be a mapping or None, got {type(info).__name__}")
         # checked now rather than at save, where NaN would fail inside json with no key named
         info = json_record(dict(info or {}), "info")
-        check = getattr(self.task, "check_data", None)
-        if check is not None:
-            check(table, source)
-        X = self.task.task_space.check(table, source, bounds=True)
-        Y = self.task.meta_space.check(table, source, bounds=True)
+        X, Y = task_table_rows(self.task, table, source)
         if len(X) < 2 * (X.shape[1] + 1):
             raise ValidationError(f"{source}: {len(X)} rows are too few to learn a map of {X.shape[1]} inputs "
                                   f"(need at least {2 * (X.shape[1] + 1)})")
