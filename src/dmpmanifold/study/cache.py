@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from ..persistence import atomic_write_text, read_small_json
 
@@ -60,13 +60,19 @@ class StepCache:
     def path(self, name: str, key: str) -> Path:
         return self.folder / f"{name}-{key}.json"
 
-    def get(self, name: str, key: str) -> Any | None:
-        """The cached result, or None for a miss (counted as a hit when found)."""
+    def get(self, name: str, key: str, valid: Callable[[Any], bool] | None = None) -> Any | None:
+        """The cached result, or None for a miss (counted as a hit when found).
+
+        ``valid(value)``, when given, must hold for the result to be used: a result whose
+        files beside it no longer match (another run redrew them) is a miss, not a hit.
+        """
         p = self.path(name, key)
         if self.fresh:
             return None
         record = read_cache_record(p)  # None: a foreign or damaged file, recomputed
         if record is None or record["name"] != name or record["key"] != key:
+            return None
+        if valid is not None and not valid(record["value"]):
             return None
         self.hits += 1
         return record["value"]

@@ -496,10 +496,7 @@ def _complexity_step(out: Path, cfg: TaskStudyConfig, task: Task, simulator: Dat
                      cache: StepCache) -> dict[str, Any]:
     """The complexity unit through the cache, its figures in ``out/complexity/<task>`` those of its numbers."""
     key = units.key(("seed", "complexity_n", "complexity_lle_neighbors"), task.name)
-    rec = cache.get("task_complexity", key)
-    if rec is not None and not _complexity_files_match(out, rec):
-        cache.hits -= 1  # not reused after all: the unit is computed (and counted) again below
-        rec = None
+    rec = cache.get("task_complexity", key, valid=lambda cached: _complexity_files_match(out, cached))
     if rec is None:
         rec = unit_complexity(dict(cfg.to_dict(), quick_overrides={}), task, simulator, str(out / "complexity" / task.name))
         # figure paths relative to the report folder, so report.md's links resolve wherever it is opened
