@@ -333,7 +333,12 @@ def filter_goal(goal_filtered: np.ndarray, goal: np.ndarray, dt: float, tau: flo
 
 @lru_cache(maxsize=64)
 def _euler_unstable(dt: float, tau: float, K: float, D: float) -> bool:
-    """Whether a semi-implicit Euler step of ``dt`` amplifies the free motion (spectral radius > 1).
+    """Whether a semi-implicit Euler step of ``dt`` amplifies the free motion (spectral radius > 1)."""
+    return _spectral_radius(dt, tau, K, D) > 1.0
+
+
+def _spectral_radius(dt: float, tau: float, K: float, D: float) -> float:
+    """How much a semi-implicit Euler step of ``dt`` amplifies the free motion (inf on overflow).
 
     The step maps ``(x, xd)`` by ``[[1 - dt^2 k, dt (1 - dt c)], [-dt k, 1 - dt c]]`` with
     ``k = K / tau^2``, ``c = D / tau`` (the inputs only add a bounded forcing).
@@ -342,29 +347,23 @@ def _euler_unstable(dt: float, tau: float, K: float, D: float) -> bool:
     with np.errstate(over="ignore", invalid="ignore"):
         M = np.array([[1.0 - dt * dt * k, dt * (1.0 - dt * c)], [-dt * k, 1.0 - dt * c]])
     if not np.isfinite(M).all():
-        return True
-    return float(np.max(np.abs(np.linalg.eigvals(M)))) > 1.0
-
-
-def _spectral_radius(dt: float, tau: float, K: float, D: float) -> float:
-    k, c = K / tau**2, D / tau
-    M = np.array([[1.0 - dt * dt * k, dt * (1.0 - dt * c)], [-dt * k, 1.0 - dt * c]])
+        return math.inf
     return float(np.max(np.abs(np.linalg.eigvals(M))))
 
 
 @lru_cache(maxsize=64)
 def _unstable_euler_message(dt: float, tau: float, K: float, D: float) -> str:
     """What :class:`CoarseStepWarning` says of an unstable Euler step, with the longest stable period."""
-    stable, unstable = 0.0, dt  # bisection on the period: stable at 0, unstable at dt
+    # bisection on the period, stable at 0 and unstable at dt; uncached, so that its 40 periods
+    # do not push the control loop's own dt out of _euler_unstable's cache
+    stable, unstable = 0.0, dt
     for _ in range(40):
         mid = 0.5 * (stable + unstable)
-        stable, unstable = (stable, mid) if _euler_unstable(mid, tau, K, D) else (mid, unstable)
-    with np.errstate(over="ignore", invalid="ignore"):
-        growth = _spectral_radius(dt, tau, K, D) if np.isfinite(dt * dt * K / tau**2) else math.inf
+        stable, unstable = (stable, mid) if _spectral_radius(mid, tau, K, D) > 1.0 else (mid, unstable)
     return (f"dt = {dt:g} s makes the semi-implicit Euler step unstable for K = {K:g}, D = {D:g}, tau = {tau:g} s: "
-            f"it amplifies the free motion {growth:.3g}-fold a step, so the motion oscillates with a growing "
-            f"amplitude (refused only once it diverges far beyond the motion's reach); use integrator='exact' "
-            f"(stable for any dt) or dt < {stable:.3g} s")
+            f"it amplifies the free motion {_spectral_radius(dt, tau, K, D):.3g}-fold a step, so the motion "
+            "oscillates with a growing amplitude (refused only once it diverges far beyond the motion's reach); "
+            f"use integrator='exact' (stable for any dt) or dt < {stable:.3g} s")
 
 
 def _caller_level() -> int:
