@@ -17,6 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
+from dmpmanifold.study.task_study import SIZE_FINDINGS
 from dmpmanifold.tasks.throw.study.findings import PAPER
 
 
@@ -40,8 +41,9 @@ def main() -> None:
     pca = {fl: (r["pca"]["n_components_95"], r["pca"]["n_components_99"]) for fl, r in res["complexity"].items()}
     print(f"| PCA: components for > 95 % / > 99 % of the variance | {PAPER['pca']['n95']} / {PAPER['pca']['n99']} | "
           + ", ".join(f"{fl} {a} / {b}" for fl, (a, b) in pca.items()) + " |")
-    for key, why in f.get("not_checked", {}).items():  # a study of one data-set size
-        print(f"| {key.replace('_', ' ')} | yes | not checked: {why} |")
+    for key in SIZE_FINDINGS:  # a study of one data-set size (the plateau's own line is below)
+        if key in f.get("not_checked", {}):
+            print(f"| {key.replace('_', ' ')} | yes | not checked: {f['not_checked'][key]} |")
     if "kernel_better_on_small_data" in f:
         small = f["kernel_better_on_small_data"]
         cells = [f"{fl} r {pct(v['kernel'][0])} vs {pct(v['dnn'][0])}, alpha {deg(v['kernel'][1])} vs {deg(v['dnn'][1])}"
