@@ -33,6 +33,17 @@ pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptio
 
 
 @pytest.fixture
+def handlers_before():
+    """SIGINT's and SIGTERM's handlers as the test found them: what ``restore()`` must put back.
+
+    Not always Python's defaults: pytest started from a shell without job control (a
+    background job of a script) inherits SIGINT ignored, and the tests that asserted
+    ``default_int_handler`` failed there although the handler was restored.
+    """
+    return signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+
+
+@pytest.fixture
 def kills(monkeypatch):
     """The CLI's worker kill, recorded instead of done: in-process, a real kill would take this
     test process's own joblib pool with it; the tests at the end of this file and
@@ -54,7 +65,7 @@ class _SignalInDel:
 
 
 @pytest.mark.parametrize("sig,exc", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, _interrupt.Terminated)])
-def test_a_signal_swallowed_in_a_del_is_recorded_and_raised_again(sig, exc):
+def test_a_signal_swallowed_in_a_del_is_recorded_and_raised_again(sig, exc, handlers_before):
     restore = _interrupt.install()
     try:
         assert _interrupt.interrupted() is None
@@ -64,13 +75,13 @@ def test_a_signal_swallowed_in_a_del_is_recorded_and_raised_again(sig, exc):
             _interrupt.raise_if_interrupted()
     finally:
         restore()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is handlers_before[0]
     assert _interrupt.interrupted() is None  # forgotten: a later library call runs normally
     _interrupt.raise_if_interrupted()
 
 
 @pytest.mark.parametrize("sig,exc", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, _interrupt.Terminated)])
-def test_the_first_signal_ignores_the_next_ones_before_it_raises(sig, exc):
+def test_the_first_signal_ignores_the_next_ones_before_it_raises(sig, exc, handlers_before):
     # a second signal while the first one's exception unwinds would start a new one in a
     # finally block, an except clause or an exit handler: a traceback instead of 130 / 143
     restore = _interrupt.install()
@@ -86,8 +97,8 @@ def test_the_first_signal_ignores_the_next_ones_before_it_raises(sig, exc):
         assert _interrupt.interrupted() is exc
     finally:
         restore()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGINT) is handlers_before[0]
+    assert signal.getsignal(signal.SIGTERM) is handlers_before[1]
 
 
 @pytest.mark.skipif(not hasattr(signal, "pthread_kill"), reason="needs pthread_sigmask and pthread_kill")
@@ -118,7 +129,7 @@ def test_a_sigterm_just_after_the_ctrl_c_is_not_reported_as_a_race(monkeypatch):
     assert _interrupt.interrupted() is None
 
 
-def test_after_a_swallowed_interrupt_a_further_ctrl_c_raises_again():
+def test_after_a_swallowed_interrupt_a_further_ctrl_c_raises_again(handlers_before):
     # the swallowed one is not unwinding anything: the command goes on to the next unit, and
     # a Ctrl-C meanwhile must still stop it; raising the recorded one ignores the signals again
     restore = _interrupt.install()
@@ -140,12 +151,12 @@ def test_after_a_swallowed_interrupt_a_further_ctrl_c_raises_again():
         assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
     finally:
         restore()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGINT) is handlers_before[0]
+    assert signal.getsignal(signal.SIGTERM) is handlers_before[1]
 
 
 @pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
-def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, monkeypatch, capsys, kills, sig, status,
+def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, monkeypatch, capsys, kills, handlers_before, sig, status,
                                                                      word):
     calls = []
     real = steps.unit_kernels
@@ -164,8 +175,8 @@ def test_reproduce_stops_after_the_unit_whose_interrupt_was_swallowed(tmp_path, 
     assert len(calls) == 1, "the study went on after the interrupt"
     assert kills == [True]
     assert not (tmp_path / "r" / "index.html").exists()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGINT) is handlers_before[0]
+    assert signal.getsignal(signal.SIGTERM) is handlers_before[1]
     assert _interrupt.interrupted() is None
 
 
