@@ -1,6 +1,7 @@
 import errno
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -67,6 +68,14 @@ def dmpmanifold_command() -> list[str]:
     """The installed ``dmpmanifold`` console script of this interpreter (as a user runs it)."""
     exe = Path(sys.executable).with_name("dmpmanifold")
     return [str(exe)] if exe.is_file() else [sys.executable, "-m", "dmpmanifold"]
+
+
+def at_a_terminal() -> None:
+    """``preexec_fn`` for a command a test interrupts: SIGINT and SIGTERM at their defaults, as
+    for a command typed at a terminal. A suite started as a shell script's background job
+    inherits SIGINT ignored, and the command rightly keeps an inherited ignore."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _once_per_run(tmp_path_factory, name: str, make) -> Path:

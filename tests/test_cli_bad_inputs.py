@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dmpmanifold.tasks.throw.dataset as ds
-from conftest import _FullFile, copy_fitted_throw_folder, dmpmanifold_command
+from conftest import _FullFile, at_a_terminal, copy_fitted_throw_folder, dmpmanifold_command
 from dmpmanifold import persistence
 from dmpmanifold.cli import main
 from dmpmanifold.data.tables import validate_table, write_table
@@ -201,7 +201,7 @@ def _alive(pid):
 def test_interrupted_reproduce_exits_cleanly_and_leaves_no_workers(tmp_path, sig, status, word):
     proc = subprocess.Popen(
         dmpmanifold_command() + ["reproduce", "--quick", "--out", "r", "--jobs", "2", "--no-progress"],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=at_a_terminal,
     )
     try:
         deadline = time.monotonic() + 120

@@ -20,6 +20,7 @@ import threading
 import time
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 import dmpmanifold.cli as cli
@@ -27,19 +28,29 @@ import dmpmanifold.tasks.throw.study.steps as steps
 from dmpmanifold import _interrupt
 from dmpmanifold.cli import main
 
+from conftest import at_a_terminal
+
 # the swallowed exception is the point: should pytest report one (dmpmanifold._interrupt drops
 # its own from sys.unraisablehook while installed), that is expected
 pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 
 
+@pytest.fixture(autouse=True)
+def _signals_as_at_a_terminal():
+    """SIGINT and SIGTERM as a command typed at a terminal finds them, for each test, and put
+    back as found after it: pytest started from a shell without job control (a background job
+    of a script) inherits SIGINT ignored, which the handlers rightly keep."""
+    found = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    signal.signal(signal.SIGINT, found[0])
+    signal.signal(signal.SIGTERM, found[1])
+
+
 @pytest.fixture
 def handlers_before():
-    """SIGINT's and SIGTERM's handlers as the test found them: what ``restore()`` must put back.
-
-    Not always Python's defaults: pytest started from a shell without job control (a
-    background job of a script) inherits SIGINT ignored, and the tests that asserted
-    ``default_int_handler`` failed there although the handler was restored.
-    """
+    """SIGINT's and SIGTERM's handlers as the test found them: what ``restore()`` must put back."""
     return signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
 
 
@@ -263,7 +274,7 @@ def _interrupt_with_an_idle_pool(folder: Path, sig: int, prelude: str = ""):
     proc = subprocess.Popen(
         [sys.executable, "-c", prelude + _IDLE_POOL_THEN_COMMAND, "dataset", "--member", "single", "--flight", "mujoco",
          "--design", "factorial", "--q", "4", "--out", "d.csv", "--jobs", "1"],
-        cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=at_a_terminal,
     )
     try:
         assert proc.stdout.readline().strip() == "ready", proc.stderr.read()
@@ -363,7 +374,7 @@ def test_further_signals_while_the_command_leaves_change_nothing(tmp_path, sig, 
     proc = subprocess.Popen(
         [sys.executable, "-c", _SLOW_MESSAGE_AND_EXIT + _ANNOUNCED_COMMAND, "dataset", "--member", "single", "--flight",
          "mujoco", "--design", "factorial", "--q", "4", "--out", "d.csv", "--jobs", "1"],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=at_a_terminal,
     )
     try:
         assert proc.stdout.readline().strip() == "ready", proc.stderr.read()
@@ -417,9 +428,55 @@ def test_a_ctrl_c_swallowed_in_a_weakref_callback_prints_only_the_commands_line(
     proc = subprocess.run(
         [sys.executable, "-c", _CTRL_C_IN_A_WEAKREF_CALLBACK, "dataset", "--member", "single", "--flight", "mujoco",
          "--design", "factorial", "--q", "4", "--out", "d.csv", "--jobs", "1"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=120,
+        cwd=tmp_path, capture_output=True, text=True, timeout=120, preexec_fn=at_a_terminal,
     )
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr.strip() == "dmpmanifold dataset: interrupted", proc.stderr
     assert proc.stdout.split() == ["throw"], "the data set went on after the interrupt"
     assert not (tmp_path / "d.csv").exists()
+
+
+# ----------------------------------------------------------------------------- inherited ignore
+
+def test_a_signal_inherited_ignored_stays_ignored_and_the_other_is_handled(handlers_before):
+    # a shell script's background job (`dmpmanifold reproduce ... &`) starts with SIGINT
+    # ignored so that the script's Ctrl-C does not reach it; Python keeps that, and so must we
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    restore = _interrupt.install()
+    try:
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is _interrupt._on_sigterm
+        signal.raise_signal(signal.SIGINT)
+        assert _interrupt.interrupted() is None
+        # a swallowed SIGTERM re-arms the handlers: still not the ignored SIGINT's
+        _SignalInDel(signal.SIGTERM)
+        assert _interrupt.interrupted() is _interrupt.Terminated
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is _interrupt._on_sigterm
+    finally:
+        restore()
+    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    assert signal.getsignal(signal.SIGTERM) is handlers_before[1]
+
+
+def _keep_sigint_ignored() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def test_a_command_started_with_sigint_ignored_goes_on_after_a_ctrl_c(tmp_path):
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _ANNOUNCED_COMMAND, "dataset", "--member", "single", "--flight", "mujoco",
+         "--design", "factorial", "--q", "4", "--out", "d.csv", "--jobs", "1"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_keep_sigint_ignored,
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready", proc.stderr.read()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "interrupted" not in err
+    assert len(pd.read_csv(tmp_path / "d.csv")) > 0

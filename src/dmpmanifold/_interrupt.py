@@ -17,6 +17,10 @@ was swallowed (the interpreter hands it to :data:`sys.unraisablehook`) are the r
 handlers installed again, so that a further Ctrl-C still stops a command that went on; and
 the interpreter's "Exception ignored in: <function WeakKeyDictionary...>" report of it is not
 printed over the command's own one line (the recorded signal ends the command all the same).
+
+A signal the process inherited as ignored stays ignored, as Python leaves an ignored SIGINT
+alone at start-up: a shell script's background job (``dmpmanifold reproduce ... &``) is started
+with SIGINT ignored so that the Ctrl-C meant for the script's foreground does not stop it.
 """
 
 from __future__ import annotations
@@ -34,6 +38,9 @@ class Terminated(KeyboardInterrupt):
 _PENDING: list[type[KeyboardInterrupt]] = []
 """The signals received since :func:`install` (as the exception each raises)."""
 
+_HANDLED: dict[signal.Signals, Callable[[int, FrameType | None], None]] = {}
+"""The signals :func:`install` took over (not those it found ignored), with their handlers."""
+
 
 def ignore_signals() -> None:
     """Set SIGINT and SIGTERM to ignored (outside the main thread, where ``signal`` refuses,
@@ -48,10 +55,10 @@ def ignore_signals() -> None:
 
 def _arm() -> None:
     try:
-        signal.signal(signal.SIGINT, _on_sigint)
+        for sig, handler in _HANDLED.items():
+            signal.signal(sig, handler)
     except ValueError:  # not the main thread
         return
-    signal.signal(signal.SIGTERM, _on_sigterm)
 
 
 _OURS = "_dmpmanifold_signal"
@@ -100,15 +107,21 @@ def install() -> Callable[..., None]:
     keeps the hook, for a process that is leaving after an interrupt) and forgets the recorded
     signals.
 
-    Outside the main thread (``signal`` refuses there) nothing is installed and the returned
-    function does nothing.
+    A signal found ignored (``SIG_IGN``, inherited from the parent) is left ignored. Outside
+    the main thread (``signal`` refuses there) nothing is installed and the returned function
+    does nothing.
     """
     _PENDING.clear()
+    _HANDLED.clear()
+    old_handlers: dict[signal.Signals, Any] = {}
     try:
-        old_int = signal.signal(signal.SIGINT, _on_sigint)
+        for sig, handler in ((signal.SIGINT, _on_sigint), (signal.SIGTERM, _on_sigterm)):
+            old_handlers[sig] = signal.getsignal(sig)
+            if old_handlers[sig] != signal.SIG_IGN:
+                signal.signal(sig, handler)
+                _HANDLED[sig] = handler
     except ValueError:  # not the main thread
         return lambda ignore=False: None
-    old_term = signal.signal(signal.SIGTERM, _on_sigterm)
     old_hook = sys.unraisablehook
 
     def on_unraisable(unraisable: Any) -> None:
@@ -131,8 +144,8 @@ def install() -> Callable[..., None]:
             # "ignored due to race condition" on the way out
             ignore_signals()
         else:
-            signal.signal(signal.SIGINT, old_int)
-            signal.signal(signal.SIGTERM, old_term)
+            for sig, handler in old_handlers.items():
+                signal.signal(sig, handler)
             if sys.unraisablehook is on_unraisable:  # not if someone installed theirs since
                 sys.unraisablehook = old_hook
         # a later direct library call (not through the CLI) must not meet this command's signal
