@@ -98,6 +98,47 @@ def test_a_cluster_of_one_worker_thread_gets_the_work(in_process_cluster):
         assert list(units) == [True, True]
 
 
+def _n_workers(cluster) -> int:
+    return len(cluster.scheduler_info["workers"])
+
+
+def _wait_until(condition, timeout_s: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.05)
+
+
+def test_a_run_whose_workers_all_left_says_so_and_goes_on_when_one_joins(in_process_cluster, monkeypatch, caplog):
+    # the tasks wait at the scheduler for a worker that may come: that wait used to be silent, for ever
+    monkeypatch.setattr(_distributed, "NO_WORKER_WARNING_S", 0.5)
+    monkeypatch.setattr(_distributed, "_WATCH_PERIOD_S", 0.1)
+    address = in_process_cluster.scheduler_address
+    with caplog.at_level(logging.WARNING, logger="dmpmanifold.distributed"):
+        with use_scheduler(address, timeout_s=10):
+            in_process_cluster.scale(0)
+            _wait_until(lambda: _n_workers(in_process_cluster) == 0)
+            _wait_until(lambda: len(caplog.records) >= 1)
+            time.sleep(0.5)  # said once, not at every look
+            assert [r.getMessage() for r in caplog.records] == [
+                f"the Dask scheduler at {address} has had no worker for 0.5 s; the run waits for one: start "
+                f"`dask worker {address}`, or stop with Ctrl-C (reproduce resumes from its cache)"]
+            in_process_cluster.scale(1)
+            _wait_until(lambda: len(caplog.records) >= 2)
+            assert caplog.records[1].getMessage() == f"1 worker(s) joined the Dask scheduler at {address}; the run goes on"
+            assert Parallel(n_jobs=-1)(delayed(_on_a_worker)() for _ in range(2)) == [True, True]
+    assert not [t for t in threading.enumerate() if t.name == "dmpmanifold-worker-watch"]
+
+
+def test_a_run_with_its_workers_says_nothing(in_process_cluster, monkeypatch, caplog):
+    monkeypatch.setattr(_distributed, "NO_WORKER_WARNING_S", 0.2)
+    monkeypatch.setattr(_distributed, "_WATCH_PERIOD_S", 0.05)
+    with caplog.at_level(logging.WARNING, logger="dmpmanifold.distributed"):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            assert Parallel(n_jobs=-1)(delayed(_slow)(i) for i in range(2)) == [0, 1]
+    assert caplog.records == []
+
+
 def _slow(i: int) -> int:
     time.sleep(1.0)
     return i

@@ -17,6 +17,12 @@ What goes over the network
     referenced (arrays, task objects) to the workers *once per call* and passes a reference
     to each task; plain dicts and small values travel with their task.
 
+When the cluster has no worker
+    Tasks wait at the scheduler until a worker joins (Dask's design: workers may be restarted
+    or added at any time). A run whose cluster has had no worker for
+    :data:`NO_WORKER_WARNING_S` says so once, on the ``dmpmanifold.distributed`` logger (on
+    stderr unless logging is configured), and again when a worker joins.
+
 Needs the ``dask`` extra: ``pip install -e ".[dask]"`` (brings ``distributed``).
 """
 
@@ -25,13 +31,15 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+import threading
+import time
 from contextlib import contextmanager
 from typing import Any, Iterator
 
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
-           "CONNECT_TIMEOUT_S", "EXTRA", "REMOTE_SCHEMES"]
+           "CONNECT_TIMEOUT_S", "NO_WORKER_WARNING_S", "EXTRA", "REMOTE_SCHEMES"]
 
 EXTRA = "dask"
 """The optional extra that installs ``distributed``."""
@@ -44,6 +52,15 @@ TLS_SCHEMES: tuple[str, ...] = ("tls", "wss")
 
 CONNECT_TIMEOUT_S: float = 5.0
 """How long to wait for the scheduler before giving up [s]: a few seconds, before any work."""
+
+NO_WORKER_WARNING_S: float = 30.0
+"""How long a run's cluster may have no worker before the run says so [s]: a nanny restarts a
+killed worker within a few seconds, so this long means none is coming on its own."""
+
+_WATCH_PERIOD_S: float = 2.0
+"""How often the run asks the scheduler for its workers [s] (one small request)."""
+
+_LOG = logging.getLogger("dmpmanifold.distributed")
 
 # the client of the innermost use_scheduler() of this process (None outside)
 _ACTIVE: list[Any] = []
@@ -222,6 +239,7 @@ def use_scheduler(address: str | None, timeout_s: float | None = None) -> Iterat
 
     quiet = _NoConnectionTracebacks()
     logging.getLogger("distributed.client").addFilter(quiet)
+    watch = _WorkerWatch(client, address)
     try:
         wait = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
         with parallel_config(backend=_cluster_backend(client, wait)):
@@ -233,8 +251,50 @@ def use_scheduler(address: str | None, timeout_s: float | None = None) -> Iterat
             finally:
                 _ACTIVE.pop()
     finally:
+        watch.stop()
         client.close()
         logging.getLogger("distributed.client").removeFilter(quiet)
+
+
+class _WorkerWatch:
+    """Says when the cluster has had no worker for :data:`NO_WORKER_WARNING_S`, and when one joins again.
+
+    Without it a run whose workers had all died waited at the scheduler without a word, for ever:
+    the tasks are queued for a worker that may still come, which is right on an elastic cluster
+    but looks like a hang. A daemon thread asks the scheduler every :data:`_WATCH_PERIOD_S`; it
+    ends when the block does or when the scheduler cannot be asked (the run's error says why).
+    """
+
+    def __init__(self, client: Any, address: str) -> None:
+        self._client, self._address = client, address
+        self._stopped = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="dmpmanifold-worker-watch", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stopped.set()
+        self._thread.join(timeout=_WATCH_PERIOD_S + CONNECT_TIMEOUT_S)
+
+    def _watch(self) -> None:
+        none_since: float | None = None
+        warned = False
+        while not self._stopped.wait(_WATCH_PERIOD_S):
+            try:
+                n_workers = len(self._client.nthreads())
+            except Exception:  # noqa: BLE001 (the scheduler lost or the client closing: the run's own error says so)
+                return
+            if n_workers:
+                if warned:
+                    _LOG.warning("%d worker(s) joined the Dask scheduler at %s; the run goes on", n_workers,
+                                 self._address)
+                none_since, warned = None, False
+                continue
+            none_since = time.monotonic() if none_since is None else none_since
+            if not warned and time.monotonic() - none_since >= NO_WORKER_WARNING_S:
+                _LOG.warning("the Dask scheduler at %s has had no worker for %g s; the run waits for one: start "
+                             "`dask worker %s`, or stop with Ctrl-C (reproduce resumes from its cache)",
+                             self._address, NO_WORKER_WARNING_S, self._address)
+                warned = True
 
 
 class _NoConnectionTracebacks(logging.Filter):
