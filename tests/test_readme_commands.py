@@ -89,9 +89,26 @@ def test_link_checker_finds_broken_references(tmp_path):
     assert checker.main([str(tmp_path)]) == 1
 
 
-def test_damaged_cache_files_are_recomputed(quick_report, tmp_path, capsys):
+def _plant_an_earlier_runs_data_set(data: Path) -> None:
+    """A data set an earlier run into this folder used and this one does not (another --sizes),
+    and a CSV of the user's own (no data-set header), which must stay."""
+    first = sorted(data.glob("*.csv"))[0]
+    (data / "train_earlier_run_q99.csv").write_bytes(first.read_bytes())
+    (data / "my_notes.csv").write_text("a,b\n1,2\n")
+
+
+def _assert_only_this_runs_data_sets(report: Path) -> None:
+    res = json.loads((report / "results.json").read_text())
+    on_disk = sorted(p.name for p in (report / "data").glob("*.csv"))
+    assert on_disk == sorted(res["data_sets"] + ["my_notes.csv"])
+    assert "train_earlier_run_q99.csv" not in on_disk
+
+
+def test_a_reused_report_folder_recomputes_damaged_cache_and_keeps_only_this_runs_data_sets(quick_report, tmp_path,
+                                                                                            capsys):
     out = tmp_path / "report"
     shutil.copytree(quick_report, out)
+    _plant_an_earlier_runs_data_set(out / "data")
     kern = sorted((out / "cache").glob("kernels-*.json"))
     assert len(kern) >= 4
     damage = [b"\x00\xff\xfebinary junk", b"{}", b"[1, 2, 3]",
@@ -105,6 +122,8 @@ def test_damaged_cache_files_are_recomputed(quick_report, tmp_path, capsys):
     assert res["kernels"] == first["kernels"]  # recomputed to the same numbers (same seed)
     for p in kern[:4]:
         assert json.loads(p.read_text())["cache_format"] == 1
+    # the report says "data/ holds the N data sets this run used"
+    _assert_only_this_runs_data_sets(out)
 
 
 STUB_PY = """#!/usr/bin/env bash

@@ -115,15 +115,21 @@ def test_per_point_errors_agree_with_the_summaries_and_the_anova(quick_run):
     assert (mixed["method"]["DF"], mixed["method"]["DF_error"]) == (1, 2 * (n - 1))
 
 
-def test_rerun_hits_the_cache(quick_run):
+def test_rerun_hits_the_cache_and_keeps_only_this_runs_data_sets(quick_run):
     cwd, _ = quick_run
     before = json.loads((cwd / "report" / "results.json").read_text())
+    # an earlier run's data set (another --sizes) in the reused folder, and a CSV of the user's own
+    data = cwd / "report" / "data"
+    (data / "train_factorial_q99.csv").write_bytes((data / "test_uniform.csv").read_bytes())
+    (data / "my_notes.csv").write_text("a,b\n1,2\n")
     proc = _cli(cwd, "reproduce", "--task", "strike", "--quick", "--out", "report", "--no-progress", "--jobs", "1")
     assert proc.returncode == 0, proc.stderr
     res = json.loads((cwd / "report" / "results.json").read_text())
     assert res["cache"]["misses"] == 0 and res["cache"]["hits"] > 0
     assert "0 computed" in proc.stdout
     assert res["sizes"] == before["sizes"] and res["kernels"] == before["kernels"]
+    assert sorted(p.name for p in data.glob("*.csv")) == sorted(res["data_sets"] + ["my_notes.csv"])
+    (data / "my_notes.csv").unlink()
 
 
 def test_unknown_task_and_throw_only_flags_refused(tmp_path, monkeypatch, capsys):

@@ -13,11 +13,13 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from typing import Iterable
 
+from ..data.tables import CSV_MAGIC
 from ..persistence import atomic_write_text, check_output_folder, read_small_json
 from .cache import read_cache_record
 
-__all__ = ["REPORT_MARK", "check_report_folder", "is_report_folder", "mark_report_folder"]
+__all__ = ["REPORT_MARK", "check_report_folder", "is_report_folder", "mark_report_folder", "remove_stale_data_sets"]
 
 REPORT_MARK = ".dmpmanifold-report"
 """Name of the mark file in a report folder (JSON: ``{"format": "dmpmanifold-report", ...}``)."""
@@ -60,3 +62,25 @@ def mark_report_folder(folder: str | os.PathLike) -> Path:
     text = json.dumps({"format": _MARK_FORMAT, "format_version": _MARK_VERSION,
                        "written_by": "dmpmanifold reproduce"}) + "\n"
     return atomic_write_text(Path(folder) / REPORT_MARK, text)
+
+
+def remove_stale_data_sets(folder: str | os.PathLike, written: Iterable[str]) -> list[str]:
+    """Delete the data sets in ``folder`` (a report's ``data/``) that this run did not write.
+
+    A report folder is reused by the next run (it resumes from its cache), and that run may use
+    other data sets (another ``--sizes``, ``--quick`` after a full run): the earlier run's
+    files stayed beside the report that says "data/ holds the N data sets this run used".
+    Only the study's own CSV files (they start with the data-set header) are deleted; returns
+    their names.
+    """
+    folder, keep = Path(folder), set(written)
+    removed = []
+    for path in sorted(folder.glob("*.csv")):
+        if path.name in keep or not path.is_file():
+            continue
+        with open(path, "rb") as fh:
+            if not fh.read(len(CSV_MAGIC)).startswith(CSV_MAGIC.encode()):
+                continue
+        path.unlink()
+        removed.append(path.name)
+    return removed

@@ -57,7 +57,7 @@ from ..data.designs import make_meta_design
 from ..estimators.methods import estimator_for
 from ..persistence import atomic_write_text
 from .cache import StepCache
-from .report_folder import check_report_folder, mark_report_folder
+from .report_folder import check_report_folder, mark_report_folder, remove_stale_data_sets
 from .units import run_units
 from .render import results_json
 from .settings import Check, TomlSettings, boolean, int_in, ints_in, positive_floats, table
@@ -542,6 +542,7 @@ def _write_data_sets(cfg: TaskStudyConfig, task: Task, simulator: DataSimulator,
         put(training_set(cfg, task, simulator, "factorial", q), f"train_factorial_q{q}.csv", {"design": "factorial", "q": q})
     for q in sorted(cfg.sizes_q):
         put(training_set(cfg, task, simulator, "uniform", q), f"train_uniform_n{q ** m}.csv", {"design": "uniform", "n": q**m})
+    remove_stale_data_sets(folder, written)  # an earlier run's, in a reused report folder
     return written
 
 

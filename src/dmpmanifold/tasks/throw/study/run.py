@@ -12,7 +12,7 @@ from tqdm.auto import tqdm
 
 from ...._json import to_jsonable
 from ....study.cache import StepCache
-from ....study.report_folder import check_report_folder, mark_report_folder
+from ....study.report_folder import check_report_folder, mark_report_folder, remove_stale_data_sets
 from ....study.units import run_units
 from .config import StudyConfig
 from . import steps
@@ -216,4 +216,5 @@ def _write_data_sets(cfg: StudyConfig, folder: Path, table1_sets: dict[str, dict
     if robot_test is not None:  # one test set for all sources
         df, meta = steps.table_from_record(robot_test)
         put(df, "table1_test_robot.csv", {**meta, "purpose": "Table I test (robot)"})
+    remove_stale_data_sets(folder, written)  # an earlier run's, in a reused report folder
     return written
