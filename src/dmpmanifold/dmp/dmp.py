@@ -668,7 +668,8 @@ class DMP(PrimitiveGains):
             differentiate as they are, stored more coarsely than 1e-3 of their smallest step
             (float32 at 1000 s), warn: their rounding enters the weights.
         positions : array_like, shape (n_samples, n_dims)
-            Demo positions; ``n_samples >= n_basis``.
+            Demo positions; ``n_samples >= n_basis`` (and >= 3 for ``method="forcing"``
+            without both derivatives: the finite differences need three samples).
         velocities, accelerations : array_like, shape (n_samples, n_dims), optional
             Physical derivatives, used by ``method="forcing"`` only (validated, then ignored
             by ``"trajectory"``); computed by :func:`demo_derivatives` when omitted.
@@ -743,6 +744,12 @@ class DMP(PrimitiveGains):
             else:
                 weights = (L @ r.T).T  # (n_dims, n_basis)
         else:
+            if n < 3 and (vel is None or acc is None):
+                # np.gradient(edge_order=2) needs 3 samples; it used to fail with its own ValueError
+                raise ValidationError(
+                    f"positions has {n} samples: method='forcing' differentiates the demo (2nd-order finite "
+                    "differences) and needs at least 3, or give both velocities and accelerations"
+                )
             # t - t[0], or the uniform grid that absolute timestamps (or float32 times) round
             # from: their rounding would enter the finite differences below
             # given both derivatives, only the phase sees the times: their rounding is harmless

@@ -336,6 +336,12 @@ class TDMP:
         self.dmp = DMP(
             y.shape[1], n_basis, K, D, tau, eps, ridge, overlap=overlap, method=method, oversample=oversample
         )
+        if self.dmp.method == "forcing" and y.shape[0] < 3:
+            # TDMP takes no derivatives: its forcing refit differentiates the typical trajectory
+            raise ValidationError(
+                f"typical_positions has {y.shape[0]} samples: method='forcing' differentiates them "
+                "(2nd-order finite differences) and needs at least 3"
+            )
         try:
             # the times as given: their dtype sets the uniformity tolerance of the fit; a
             # TimePrecisionWarning names the line that called TDMP(...)
