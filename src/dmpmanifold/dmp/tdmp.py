@@ -74,6 +74,8 @@ _PARALLEL_TOL = 1e-12
 # transform divides by it, so a round-off residue (2e-16 m of a closed circle) would scale
 # the motion by ~1e15
 _CLOSED_RTOL = 1e-9
+#: typical roll-outs a TDMP keeps, one per (dt, tau, t_end) (the operators' caches keep 16 too)
+_TYPICAL_ROLLOUTS_MAX = 16
 
 
 def start_to_goal(y: np.ndarray, name: str) -> np.ndarray:
@@ -568,11 +570,16 @@ class TDMP:
             for arr in (r.position, r.velocity, r.acceleration, A_pos, A_der, A_all):
                 arr.setflags(write=False)
             entry = (r, A_pos, A_der, A_all)
+            if len(self._typical_rollouts) >= _TYPICAL_ROLLOUTS_MAX:
+                # a task whose tau is a meta parameter (the strike's tau_s) asks for a new tau
+                # every plan: unbounded, the cache grew by ~0.1 MB a plan (1 s at 2 ms) for good
+                del self._typical_rollouts[next(iter(self._typical_rollouts))]  # the oldest
             self._typical_rollouts[key] = entry
         return entry
 
     def typical_rollout(self, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None) -> Rollout:
-        """Roll-out of the typical weights from the typical start to the typical goal (cached, read-only)."""
+        """Roll-out of the typical weights from the typical start to the typical goal (read-only; cached,
+        the 16 most recent ``(dt, tau, t_end)``)."""
         return self._typical_entry(dt, tau, t_end)[0]
 
     def rollout_fast(
