@@ -68,3 +68,94 @@ def test_tdmp_memory_stays_bounded_when_every_plan_has_its_own_tau():
     # an evicted entry is rebuilt to the same numbers
     again = td.adapt(y[0], goal, dt=0.002, tau=float(taus[0]))[2].position
     np.testing.assert_array_equal(again, first)
+
+
+# ----------------------------------------------------------------------------- assigned weights_, start_, goal_
+
+
+@pytest.fixture(scope="module")
+def arc_dmp():
+    from dmpmanifold.dmp.demos import minimum_jerk_arc
+
+    t, y = minimum_jerk_arc(duration=1.0, dt=0.01)
+    return DMP(3, n_basis=10).fit(t, y)
+
+
+def _copy(d: DMP) -> DMP:
+    c = DMP(3, n_basis=10)
+    c.weights_, c.start_, c.goal_, c.demo_duration_ = d.weights_.copy(), d.start_.copy(), d.goal_.copy(), 1.0
+    return c
+
+
+@pytest.mark.parametrize(("attr", "value", "message"), [
+    # used to roll out 1 dimension's weights into all 3 (forcing) or fail inside numpy's broadcasting
+    ("weights_", np.zeros((1, 10)), r"weights_ must have shape \(3, 10\), got \(1, 10\)"),
+    ("weights_", np.zeros((10, 3)), r"weights_ must have last dimension 10, got shape \(10, 3\)"),
+    # used to return a silently batched roll-out of a (n_dims, n_basis) attribute
+    ("weights_", np.zeros((2, 3, 10)), r"weights_ must have 2 dimension\(s\), got shape \(2, 3, 10\)"),
+    # used to roll out NaN (fields=) or say "the roll-out overflows: ... too large"
+    ("weights_", np.full((3, 10), np.nan), r"weights_ contains 30 NaN or infinite value\(s\)"),
+    ("start_", np.array([np.nan, 0.0, 0.0]), r"start_ contains 1 NaN or infinite value\(s\)"),
+    ("goal_", np.zeros(2), r"goal_ must have last dimension 3, got shape \(2,\)"),
+])
+def test_an_assigned_learned_attribute_that_does_not_fit_is_refused_by_name(arc_dmp, attr, value, message):
+    d = _copy(arc_dmp)
+    setattr(d, attr, value)
+    with pytest.raises(ValidationError, match=message):
+        d.rollout()
+    with pytest.raises(ValidationError, match=message):
+        d.rollout(fields=("position",), dtype=np.float32)
+    if attr == "weights_":
+        with pytest.raises(ValidationError, match=message):
+            d.forcing(0.5)
+    # what is given explicitly does not need the attribute
+    if attr == "weights_":
+        np.testing.assert_array_equal(d.rollout(weights=arc_dmp.weights_).position, arc_dmp.rollout().position)
+    else:
+        given = {"start": arc_dmp.start_} if attr == "start_" else {"goal": arc_dmp.goal_}
+        np.testing.assert_array_equal(d.rollout(**given).position, arc_dmp.rollout().position)
+
+
+def test_assigned_learned_attributes_that_fit_give_the_fitted_numbers(arc_dmp):
+    ref = arc_dmp.rollout()
+    d = _copy(arc_dmp)
+    np.testing.assert_array_equal(d.rollout().position, ref.position)
+    # lists and float32 are taken as they were before (converted at each use)
+    d.weights_, d.start_ = arc_dmp.weights_.tolist(), arc_dmp.start_.tolist()
+    np.testing.assert_array_equal(d.rollout().position, ref.position)
+    np.testing.assert_array_equal(d.forcing([0.5, 0.1]), arc_dmp.forcing([0.5, 0.1]))
+    d.weights_ = arc_dmp.weights_.astype(np.float32)
+    np.testing.assert_allclose(d.rollout().position, ref.position, atol=1e-6)
+    # in-place edits of an assigned array count (a policy search perturbing the weights)
+    d.weights_ = arc_dmp.weights_.copy()
+    d.rollout()
+    d.weights_ *= 2.0
+    np.testing.assert_array_equal(d.rollout().position, arc_dmp.rollout(weights=2.0 * arc_dmp.weights_).position)
+    # a valid array after a refused one is taken
+    d.weights_ = np.full((3, 10), np.nan)
+    with pytest.raises(ValidationError):
+        d.rollout()
+    d.weights_ = arc_dmp.weights_
+    np.testing.assert_array_equal(d.rollout().position, ref.position)
+
+
+def test_an_assigned_orientation_attribute_that_does_not_fit_is_refused_by_name():
+    from dmpmanifold.dmp import OrientationDMP
+    from dmpmanifold.dmp.quaternion import from_rotation_vector
+
+    od = OrientationDMP(5, tau=1.0)
+    q0, qg = from_rotation_vector([0.1, 0.2, 0.3]), from_rotation_vector([1.0, 0.0, 0.0])
+    ref = od.rollout(q0, qg, dt=0.01)
+    od.weights_ = np.zeros((5, 3))  # used to fail inside np.broadcast_to
+    with pytest.raises(ValidationError, match=r"weights_ must have last dimension 5, got shape \(5, 3\)"):
+        od.rollout(q0, qg, dt=0.01)
+    od.weights_ = np.full((3, 5), np.nan)  # used to roll out NaN quaternions
+    with pytest.raises(ValidationError, match=r"weights_ contains 15 NaN"):
+        od.rollout(q0, qg, dt=0.01)
+    od.weights_ = [[0.0] * 5] * 3  # a list: used to raise AttributeError, now taken
+    np.testing.assert_array_equal(od.rollout(q0, qg, dt=0.01).orientation, ref.orientation)
+    od.start_, od.goal_ = 1.1 * q0, qg  # not a unit quaternion
+    with pytest.raises(ValidationError, match=r"start_ must be unit quaternions"):
+        od.rollout(dt=0.01)
+    od.start_ = -q0  # the same rotation: the motion of q0, with q[0] = the given start
+    np.testing.assert_array_equal(od.rollout(dt=0.01).orientation, -ref.orientation)

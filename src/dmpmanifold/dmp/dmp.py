@@ -382,6 +382,7 @@ def _basis(n_basis: int, eps: float, overlap: float) -> tuple[np.ndarray, np.nda
 _OPERATORS: dict[tuple, tuple[np.ndarray, np.ndarray, RolloutOperator]] = {}
 _OPERATORS_MAX = 16
 _FLOATS = (float, np.float64)
+_UNCHECKED = object()  # no learned attribute is this object
 
 
 def _clear_operator_caches() -> None:
@@ -462,6 +463,27 @@ class PrimitiveGains:
         self.start_: np.ndarray | None = None
         self.goal_: np.ndarray | None = None
         self.demo_duration_: float | None = None
+        # learned attribute name -> the object last found valid there (see _learned)
+        self._learned_ok: dict[str, Any] = {}
+
+    def _learned(self, value: Any, name: str) -> Any:
+        """The learned attribute ``name`` (``weights_``, ``start_``, ``goal_``) holding ``value``, checked.
+
+        They are public and assignable (weights from a map, a policy search's update): one of
+        the wrong shape, a list or NaN used to surface as numpy's broadcasting ValueError, an
+        AttributeError, a NaN roll-out or a misleading overflow message. Checked once per
+        object assigned (a roll-out then pays one identity test); an assignment that the check
+        must convert (a list, float32) is converted at every use, so later edits of it count.
+        """
+        if value is self._learned_ok.get(name, _UNCHECKED):
+            return value
+        checked = self._check_learned(value, name)
+        if checked is value:
+            self._learned_ok[name] = value
+        return checked
+
+    def _check_learned(self, value: Any, name: str) -> Any:  # pragma: no cover - each class has its own
+        raise NotImplementedError
 
     n_basis = property(lambda self: self._n_basis, doc="Basis functions per dimension.")
     K = property(lambda self: self._K, doc="Stiffness K.")
@@ -530,6 +552,8 @@ class DMP(PrimitiveGains):
         Shape parameters (zeros until :meth:`fit` or assignment).
     start_, goal_ : ndarray, shape (n_dims,) or None
         First and last demo sample (the default meta parameters x0, g of :meth:`rollout`).
+        These three are assignable; where :meth:`rollout` or :meth:`forcing` uses an
+        assigned value it is checked (shape, finite), a misfit raising ValidationError.
     demo_duration_ : float or None
         Duration of the fitted demo [s].
 
@@ -566,6 +590,7 @@ class DMP(PrimitiveGains):
         self._method = _check_method(method)
         self._oversample = positive_int(oversample, "oversample", maximum=MAX_OVERSAMPLE)
         self.weights_ = np.zeros((self._n_dims, self._n_basis))  # (n_dims, n_basis)
+        self._learned_ok["weights_"] = self.weights_
 
     # ---------------------------------------------------------------- configuration
 
@@ -614,7 +639,7 @@ class DMP(PrimitiveGains):
 
         ``s`` must be finite and in ``[0, MAX_PHASE]`` (the phase is positive; 1 at t = 0).
         """
-        w = self.weights_ if weights is None else self._check_weights(weights, batch=False)
+        w = self._learned(self.weights_, "weights_") if weights is None else self._check_weights(weights, batch=False)
         s = np.atleast_1d(as_float_array(s, "s", ndim=(0, 1)))
         if s.size and not (np.all(s >= 0.0) and np.all(s <= MAX_PHASE)):
             top, lo, hi = distinct_numbers(MAX_PHASE, s.min(), s.max())  # :g, or the digits that differ
@@ -771,6 +796,7 @@ class DMP(PrimitiveGains):
             )
         self.weights_ = np.ascontiguousarray(weights)
         self.start_, self.goal_, self.demo_duration_ = x0, g, duration
+        self._learned_ok.update(weights_=self.weights_, start_=x0, goal_=g)  # valid by construction
         return self
 
     def _demo_operator(self, t: np.ndarray, steps: np.ndarray | None = None) -> RolloutOperator:
@@ -874,7 +900,7 @@ class DMP(PrimitiveGains):
         """
         x0 = self._meta_point(start, self.start_, "start")
         g = self._meta_point(goal, self.goal_, "goal")
-        w = self.weights_ if weights is None else self._check_weights(weights, batch=True)
+        w = self._learned(self.weights_, "weights_") if weights is None else self._check_weights(weights, batch=True)
         if fields is not None or dtype is not None or out is not None:
             idx = (0, 1, 2) if fields is None else check_rollout_fields(fields)
             try:  # the parameters are never stacked on this path: only their batch shapes matter
@@ -904,8 +930,16 @@ class DMP(PrimitiveGains):
         if value is None:
             if default is None:
                 raise ValidationError(f"{name} is required: the DMP has not been fitted")
-            return default
+            return self._learned(default, name + "_")
         return as_float_array(value, name, ndim=(1, 2), last_dim=self._n_dims, max_abs=MAX_COORDINATE)
+
+    def _check_learned(self, value: Any, name: str) -> np.ndarray:
+        if name == "weights_":
+            w = as_float_array(value, name, ndim=2, last_dim=self._n_basis, max_abs=MAX_COORDINATE)
+            if w.shape[0] != self._n_dims:
+                raise ValidationError(f"{name} must have shape ({self._n_dims}, {self._n_basis}), got {w.shape}")
+            return w
+        return as_float_array(value, name, ndim=1, last_dim=self._n_dims, max_abs=MAX_COORDINATE)
 
     def _check_weights(self, weights: Any, *, batch: bool) -> np.ndarray:
         w = as_float_array(weights, "weights", ndim=(2, 3) if batch else 2, last_dim=self._n_basis,

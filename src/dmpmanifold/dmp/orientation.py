@@ -346,7 +346,9 @@ class OrientationDMP(PrimitiveGains):
     ----------
     weights_ : ndarray, shape (3, n_basis)
     start_, goal_ : ndarray, shape (4,) or None
-        First and last sample of the fitted (sign-continuous) demo.
+        First and last sample of the fitted (sign-continuous) demo. These and ``weights_``
+        are assignable; where :meth:`rollout` uses an assigned value it is checked (shape,
+        finite, unit quaternions), a misfit raising ValidationError.
     demo_duration_ : float or None
 
     Notes
@@ -371,6 +373,7 @@ class OrientationDMP(PrimitiveGains):
     ) -> None:
         self._init_gains(n_basis, K, D, tau, eps, ridge, overlap)
         self.weights_ = np.zeros((3, self._n_basis))  # (3, n_basis)
+        self._learned_ok["weights_"] = self.weights_
 
     def fit(self, times: Any, quaternions: Any) -> "OrientationDMP":
         """Learn the weights from one demonstrated orientation track.
@@ -459,6 +462,7 @@ class OrientationDMP(PrimitiveGains):
             raise ValidationError("the fitted weights are not finite: samples too close in time")
         self.weights_ = np.ascontiguousarray(weights)
         self.start_, self.goal_, self.demo_duration_ = q0, g, duration
+        self._learned_ok.update(weights_=self.weights_, start_=q0, goal_=g)  # valid by construction
         return self
 
     def rollout(
@@ -496,7 +500,7 @@ class OrientationDMP(PrimitiveGains):
         q0 = self._meta(start, self.start_, "start")
         g = self._meta(goal, self.goal_, "goal")
         if weights is None:
-            w = self.weights_
+            w = self._learned(self.weights_, "weights_")
         else:
             w = as_float_array(weights, "weights", ndim=(2, 3), last_dim=self._n_basis, max_abs=MAX_COORDINATE)
             if w.shape[-2] != 3:
@@ -527,6 +531,14 @@ class OrientationDMP(PrimitiveGains):
         if value is None:
             if default is None:
                 raise ValidationError(f"{name} is required: the OrientationDMP has not been fitted")
-            return default
+            return self._learned(default, name + "_")
         return check_quaternions(value, name, ndim=(1, 2))
+
+    def _check_learned(self, value: Any, name: str) -> np.ndarray:
+        if name == "weights_":
+            w = as_float_array(value, name, ndim=2, last_dim=self._n_basis, max_abs=MAX_COORDINATE)
+            if w.shape[0] != 3:
+                raise ValidationError(f"{name} must have shape (3, {self._n_basis}), got {w.shape}")
+            return w
+        return check_quaternions(value, name, ndim=1)
 
