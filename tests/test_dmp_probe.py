@@ -159,3 +159,33 @@ def test_an_assigned_orientation_attribute_that_does_not_fit_is_refused_by_name(
         od.rollout(dt=0.01)
     od.start_ = -q0  # the same rotation: the motion of q0, with q[0] = the given start
     np.testing.assert_array_equal(od.rollout(dt=0.01).orientation, -ref.orientation)
+
+
+# ----------------------------------------------------------------------------- orientation roll-out size
+
+
+def test_an_orientation_rollout_too_large_for_memory_is_refused_before_it_starts():
+    # OrientationDMP().rollout(t_end=4000.0) at dt = 1 ms holds the forcing term at 8e6 RK4
+    # half steps x 30 basis functions (with its temporaries ~11 GB; t_end = 400 s already
+    # took 1.1 GB and 13 s) where the position DMP refuses such a roll-out by name
+    import time
+
+    from dmpmanifold.dmp import OrientationDMP
+    from dmpmanifold.dmp.quaternion import from_rotation_vector
+
+    od = OrientationDMP(30, tau=5.0)
+    q0, qg = from_rotation_vector([0.1, 0.2, 0.3]), from_rotation_vector([1.0, 0.0, 0.0])
+    began = time.perf_counter()
+    with pytest.raises(ValidationError, match=r"orientation forcing values, 8,000,001 RK4 half steps x 30 basis "
+                                              r"functions \(MAX_OPERATOR_ENTRIES\)"):
+        od.rollout(q0, qg, dt=0.001, t_end=4000.0)
+    # a coarse output period does not hide the internal step (tau / 1000)
+    with pytest.raises(ValidationError, match="MAX_OPERATOR_ENTRIES"):
+        od.rollout(q0, qg, dt=0.5, tau=0.01, t_end=100.0)
+    with pytest.raises(ValidationError, match=r"10 x 400 members x 30,001 samples \(MAX_ROLLOUT_VALUES\)"):
+        od.rollout(np.tile(q0, (400, 1)), qg, dt=0.001, t_end=30.0)
+    assert time.perf_counter() - began < 5.0  # refused up front
+    # within the limits the roll-out is unchanged: 3 tau (the settling a user asks for)
+    r = od.rollout(q0, qg, dt=0.01, t_end=15.0)
+    assert r.orientation.shape == (1501, 4)
+    np.testing.assert_allclose(np.linalg.norm(r.orientation, axis=1), 1.0, atol=1e-15)

@@ -47,11 +47,11 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_float_array, positive_float
+from .._validation import as_float_array, check_size, positive_float
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
 from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
-from .operator import MAX_ROLLOUT_SAMPLES, time_grid
+from .operator import MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES, time_grid
 from .quaternion import (
     angular_velocity,
     check_quaternions,
@@ -198,6 +198,13 @@ def integrate_orientation(
     sub = max(1, math.ceil(dt * STEPS_PER_TAU / tau - 1e-9))
     h = dt / sub
     n_steps = (n_samples - 1) * sub
+    # the forcing term at every half step is held at once (with ~5 temporaries of its size):
+    # t_end = 4000 s at tau = 5 s asked for ~11 GB, where the position DMP refuses by name
+    check_size((2 * n_steps + 1) * centres.shape[0], MAX_OPERATOR_ENTRIES,
+               f"orientation forcing values, {2 * n_steps + 1:,} RK4 half steps x {centres.shape[0]} basis "
+               "functions (MAX_OPERATOR_ENTRIES)",
+               f"the internal step is at most tau / {STEPS_PER_TAU}: use a shorter t_end, a longer tau or fewer "
+               "basis functions")
     # phase and forcing at every half step: RK4 evaluates at t_k, t_k + h/2, t_k + h
     t_half = 0.5 * h * np.arange(2 * n_steps + 1)  # (2 n_steps + 1,)
     s_half = phase(t_half, tau, eps)
@@ -496,6 +503,13 @@ class OrientationDMP(PrimitiveGains):
         -------
         OrientationRollout
             Arrays (n_steps, ...) or (n_batch, n_steps, ...) when any input is batched.
+
+        Raises
+        ------
+        ValidationError
+            Bad quaternions, weights, dt, tau or t_end; batch sizes that differ; a roll-out
+            above the size limits (``MAX_OPERATOR_ENTRIES`` forcing values per member,
+            ``MAX_ROLLOUT_VALUES`` outputs), refused before anything is computed.
         """
         q0 = self._meta(start, self.start_, "start")
         g = self._meta(goal, self.goal_, "goal")
@@ -512,6 +526,9 @@ class OrientationDMP(PrimitiveGains):
         if len(sizes) > 1:
             raise ValidationError(f"batch sizes of start {q0.shape}, goal {g.shape} and weights {w.shape} do not match")
         n_batch = sizes.pop() if sizes else 1
+        check_size(10 * n_batch * t.shape[0], MAX_ROLLOUT_VALUES,
+                   f"orientation roll-out values, 10 x {n_batch:,} members x {t.shape[0]:,} samples (MAX_ROLLOUT_VALUES)",
+                   "roll out in smaller batches")
         q0b = np.broadcast_to(q0, (n_batch, 4))
         gb = np.broadcast_to(g, (n_batch, 4))
         wb = np.broadcast_to(w, (n_batch, 3, self._n_basis))
