@@ -189,3 +189,19 @@ def test_an_orientation_rollout_too_large_for_memory_is_refused_before_it_starts
     r = od.rollout(q0, qg, dt=0.01, t_end=15.0)
     assert r.orientation.shape == (1501, 4)
     np.testing.assert_allclose(np.linalg.norm(r.orientation, axis=1), 1.0, atol=1e-15)
+
+
+def test_an_orientation_demo_too_large_for_memory_is_refused_before_the_fit():
+    # OrientationDMP(30).fit of 2e6 samples took 24 s and 2.8 GB (1e7, within its sample
+    # limit: ~14 GB); DMP.fit refuses a design matrix above MAX_OPERATOR_ENTRIES by name
+    from dmpmanifold.dmp import OrientationDMP, PoseDMP
+    from dmpmanifold.dmp.quaternion import from_rotation_vector
+
+    n = 400_000  # 1.2e7 design entries with 30 basis functions
+    t = np.linspace(0.0, n / 1000.0, n)
+    q = from_rotation_vector(np.outer(np.linspace(0.0, 1.0, n), [0.3, 0.2, 0.1]))
+    with pytest.raises(ValidationError, match=r"fit design entries, 400,000 samples x 30 basis functions"):
+        OrientationDMP(30).fit(t, q)
+    with pytest.raises(ValidationError, match=r"fit design entries, 400,000 samples x 30 basis functions"):
+        PoseDMP(30).fit(t, np.zeros((n, 3)), q)  # its orientation part is fitted first
+    assert OrientationDMP(3).fit(t, q).is_fitted  # 1.2e6 entries: within the limit

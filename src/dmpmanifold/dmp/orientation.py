@@ -434,6 +434,10 @@ class OrientationDMP(PrimitiveGains):
         n = q.shape[0]
         if n > MAX_ROLLOUT_SAMPLES:
             raise ValidationError(f"quaternions has {n:,} samples, the limit is {MAX_ROLLOUT_SAMPLES:,}")
+        # the design matrix and its temporaries, as DMP.fit limits them (1e7 samples: ~12 GB)
+        check_size(n * self._n_basis, MAX_OPERATOR_ENTRIES,
+                   f"fit design entries, {n:,} samples x {self._n_basis} basis functions (MAX_OPERATOR_ENTRIES)",
+                   "resample the demo or use fewer basis functions")
         if n < max(self._n_basis, 3):
             raise ValidationError(
                 f"quaternions has {n} samples, fewer than max(n_basis={self._n_basis}, 3): "
