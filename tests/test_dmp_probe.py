@@ -205,3 +205,24 @@ def test_an_orientation_demo_too_large_for_memory_is_refused_before_the_fit():
     with pytest.raises(ValidationError, match=r"fit design entries, 400,000 samples x 30 basis functions"):
         PoseDMP(30).fit(t, np.zeros((n, 3)), q)  # its orientation part is fitted first
     assert OrientationDMP(3).fit(t, q).is_fitted  # 1.2e6 entries: within the limit
+
+
+# ----------------------------------------------------------------------------- OnlineDMP.run size
+
+
+def test_an_online_run_whose_record_is_too_large_is_refused_before_the_first_step():
+    # OnlineDMP.run allocated its (3, n_steps + 1, n_dims) record whatever its size (a
+    # 1000-dim DMP over 200,000 steps: 4.8 GB, then hours of steps), where DMP.rollout refuses
+    # more than MAX_ROLLOUT_VALUES values by name
+    from dmpmanifold.dmp import OnlineDMP
+
+    d = DMP(1000, n_basis=2)
+    online = OnlineDMP(d, np.zeros(1000), np.ones(1000))
+    with pytest.raises(ValidationError, match=r"roll-out values, 3 x 1,000 trajectories x 200,001 samples "
+                                              r"\(MAX_ROLLOUT_VALUES\)"):
+        online.run(0.001, n_steps=200_000)
+    with pytest.raises(ValidationError, match="MAX_ROLLOUT_VALUES"):
+        online.run(0.001, until=200.0)
+    assert online.state.t == 0.0  # no step taken
+    r = online.run(0.001, n_steps=3)
+    assert r.position.shape == (4, 1000)

@@ -71,7 +71,7 @@ import numpy as np
 from .._validation import _describe, as_float_array, positive_float, positive_int, real_float, refuse_bools
 from ..errors import CoarseStepWarning, ValidationError
 from .basis import forcing_features
-from .operator import MAX_ROLLOUT_SAMPLES, hermite_discretisation
+from .operator import MAX_ROLLOUT_SAMPLES, check_rollout_size, hermite_discretisation
 from .rollout import Rollout
 
 __all__ = [
@@ -663,6 +663,12 @@ class OnlineDMP:
         Rollout
             ``t`` (n_steps + 1,) from the current time; position, velocity, acceleration
             (n_steps + 1, n_dims).
+
+        Raises
+        ------
+        ValidationError
+            Bad ``dt``, ``n_steps``, ``until`` or ``goals``, or a record of more than
+            ``MAX_ROLLOUT_VALUES`` values (3 x (n_steps + 1) x n_dims), before any step.
         """
         dt = positive_float(dt, "dt")
         if (n_steps is None) == (until is None):
@@ -676,6 +682,8 @@ class OnlineDMP:
         n = positive_int(n_steps, "n_steps", minimum=0, maximum=MAX_ROLLOUT_SAMPLES)
         goals = self._check_goals(goals, n)
         d = self._params.n_dims
+        # the record is allocated up front, as DMP.rollout's: refuse it as DMP.rollout would
+        check_rollout_size(d, n + 1)
         t = np.empty(n + 1)  # (n_steps + 1,)
         out = np.empty((3, n + 1, d))  # position, velocity, acceleration
         st = self.state
