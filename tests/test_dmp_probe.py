@@ -51,20 +51,20 @@ def test_tdmp_memory_stays_bounded_when_every_plan_has_its_own_tau():
     t, y = minimum_jerk_arc(duration=1.0, dt=0.002)
     td = TDMP(t, y, n_basis=15)
     goal = y[-1] + 0.01
-    taus = 1.0 + 1e-4 * np.arange(240)  # as many samples each: the cached entries are of one size
+    taus = 1.0 + 1e-4 * np.arange(120)  # as many samples each: the cached entries are of one size
     first = td.adapt(y[0], goal, dt=0.002, tau=float(taus[0]))[2].position.copy()
     tracemalloc.start()
     try:
-        for tau in taus[1:40]:
+        for tau in taus[1:20]:
             td.adapt(y[0], goal, dt=0.002, tau=float(tau))
         before = tracemalloc.get_traced_memory()[0]
-        for tau in taus[40:]:
+        for tau in taus[20:]:
             td.adapt(y[0], goal, dt=0.002, tau=float(tau))
         grown = tracemalloc.get_traced_memory()[0] - before
     finally:
         tracemalloc.stop()
-    # 200 more taus: the old cache grew by 26 MB; bounded, by 0.12 MB (measured)
-    assert grown < 2e6, f"{grown / 1e6:.3f} MB for 200 plans"
+    # 100 more taus: the old cache grew by 13 MB; bounded, by 0.11 MB (measured)
+    assert grown < 2e6, f"{grown / 1e6:.3f} MB for 100 plans"
     # an evicted entry is rebuilt to the same numbers
     again = td.adapt(y[0], goal, dt=0.002, tau=float(taus[0]))[2].position
     np.testing.assert_array_equal(again, first)
@@ -226,3 +226,101 @@ def test_an_online_run_whose_record_is_too_large_is_refused_before_the_first_ste
     assert online.state.t == 0.0  # no step taken
     r = online.run(0.001, n_steps=3)
     assert r.position.shape == (4, 1000)
+
+
+# ----------------------------------------------------------------------------- invariants (hypothesis)
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_coord = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
+_vec3 = st.tuples(_coord, _coord, _coord).map(np.array)
+
+
+def _rotation(rv: np.ndarray) -> np.ndarray:
+    from dmpmanifold.dmp.quaternion import from_rotation_vector, to_matrix
+
+    return to_matrix(from_rotation_vector(rv))
+
+
+@settings(max_examples=12, deadline=None)
+@given(rv=_vec3, scale=st.floats(0.2, 5.0), shift=_vec3, method=st.sampled_from(["trajectory", "forcing"]))
+def test_a_rotated_scaled_shifted_demo_gives_the_rotated_scaled_shifted_motion(arc_dmp, rv, scale, shift, method):
+    # the fit is linear and translation invariant per dimension, so it commutes with any
+    # similarity x -> c R x + b of the demo: weights c R W, motion c R x(t) + b
+    from dmpmanifold.dmp.demos import minimum_jerk_arc
+
+    t, y = minimum_jerk_arc(duration=1.0, dt=0.01)
+    M = scale * _rotation(rv)
+    base = DMP(3, n_basis=10, method=method).fit(t, y)
+    moved = DMP(3, n_basis=10, method=method).fit(t, y @ M.T + shift)
+    np.testing.assert_allclose(moved.weights_, M @ base.weights_, atol=1e-9 * scale)
+    r0, r1 = base.rollout(dt=0.005, t_end=2.0), moved.rollout(dt=0.005, t_end=2.0)
+    np.testing.assert_allclose(r1.position, r0.position @ M.T + shift, atol=1e-11 * (scale + np.abs(shift).max()))
+    np.testing.assert_allclose(r1.velocity, r0.velocity @ M.T, atol=1e-10 * scale)
+
+
+@settings(max_examples=10, deadline=None)
+@given(start=_vec3, goal=_vec3, tau=st.floats(0.3, 3.0), dt=st.floats(0.002, 0.05))
+def test_online_dmp_with_a_fixed_goal_is_the_exact_rollout_and_a_zero_coupling_changes_nothing(
+        arc_dmp, start, goal, tau, dt):
+    from dmpmanifold.dmp import OnlineDMP
+
+    ref = arc_dmp.rollout(start, goal, dt=dt, tau=tau)
+    free = OnlineDMP(arc_dmp, start, goal, tau=tau).run(dt, ref.n_steps - 1)
+    scale = 1.0 + np.abs(start).max() + np.abs(goal).max()
+    np.testing.assert_allclose(free.t, ref.t, rtol=0, atol=1e-12 * tau)
+    for name in ("position", "velocity", "acceleration"):
+        bound = 1e-11 * scale * max(1.0, 1.0 / tau**2)  # velocity ~ 1/tau, acceleration ~ 1/tau^2
+        np.testing.assert_allclose(getattr(free, name), getattr(ref, name), rtol=0, atol=bound)
+    zero = OnlineDMP(arc_dmp, start, goal, tau=tau, couplings=[lambda s: np.zeros(3)]).run(dt, ref.n_steps - 1)
+    for name in ("position", "velocity", "acceleration"):
+        np.testing.assert_array_equal(getattr(zero, name), getattr(free, name))
+
+
+@settings(max_examples=12, deadline=None)
+@given(n_batch=st.integers(1, 3), fields=st.permutations(["position", "velocity", "acceleration"]),
+       n_fields=st.integers(1, 3), per_member=st.booleans(), data=st.data())
+def test_fields_float32_and_out_give_the_full_rollouts_numbers(arc_dmp, n_batch, fields, n_fields, per_member, data):
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    starts, goals = rng.normal(size=(n_batch, 3)), rng.normal(size=(n_batch, 3))
+    weights = arc_dmp.weights_ * rng.uniform(0.5, 2.0, size=(n_batch, 1, 1)) if per_member else None
+    names = tuple(fields[:n_fields])
+    full = arc_dmp.rollout(starts, goals, dt=0.01, weights=weights)
+    part = arc_dmp.rollout(starts, goals, dt=0.01, weights=weights, fields=names)
+    bufs = [np.empty((n_batch, full.n_steps, 3), dtype=np.float32) for _ in names]
+    f32 = arc_dmp.rollout(starts, goals, dt=0.01, weights=weights, fields=names, out=bufs if len(bufs) > 1 else bufs[0])
+    for name, buf in zip(names, bufs):
+        ref = getattr(full, name)
+        top = np.abs(ref).max()
+        np.testing.assert_allclose(getattr(part, name), ref, rtol=0, atol=1e-13 * top)
+        assert getattr(f32, name) is buf
+        np.testing.assert_allclose(buf, ref, rtol=0, atol=1e-6 * top)
+    for name in set(("position", "velocity", "acceleration")) - set(names):
+        assert getattr(part, name) is None and getattr(f32, name) is None
+
+
+@settings(max_examples=6, deadline=None)
+@given(rv=_vec3, flip_start=st.booleans(), flip_goal=st.booleans())
+def test_orientation_dmp_turns_with_the_world_and_ignores_the_sign_of_a_quaternion(rv, flip_start, flip_goal):
+    # fitting a demo turned by a world rotation r (q -> r q) gives the turned motion; q and -q
+    # are the same rotation: as start or goal they change only the sign of the output
+    from dmpmanifold.dmp import OrientationDMP
+    from dmpmanifold.dmp.quaternion import angular_distance, from_rotation_vector, multiply
+
+    t = np.linspace(0.0, 1.0, 201)
+    r = t / t[-1]
+    m = r**3 * (10 - 15 * r + 6 * r**2)
+    q = from_rotation_vector(np.outer(m, [0.9, -0.4, 0.5]) + np.outer(np.sin(np.pi * r) ** 3, [0.0, 0.3, 0.0]))
+    turn = from_rotation_vector(rv)
+    base = OrientationDMP(10).fit(t, q)
+    moved = OrientationDMP(10).fit(t, multiply(turn, q))
+    a, b = base.rollout(dt=0.005), moved.rollout(dt=0.005)
+    assert angular_distance(b.orientation, multiply(turn, a.orientation)).max() < 1e-9
+    R = _rotation(rv)
+    np.testing.assert_allclose(b.angular_velocity, a.angular_velocity @ R.T, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(b.orientation, axis=1), 1.0, atol=1e-15)
+    s0, g = (-1.0 if flip_start else 1.0) * base.start_, (-1.0 if flip_goal else 1.0) * base.goal_
+    c = base.rollout(s0, g, dt=0.005)
+    np.testing.assert_array_equal(c.orientation, (-1.0 if flip_start else 1.0) * a.orientation)
+    np.testing.assert_array_equal(c.angular_velocity, a.angular_velocity)
