@@ -47,11 +47,11 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_float_array, positive_float
+from .._validation import as_float_array, check_size, positive_float
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
 from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
-from .operator import MAX_ROLLOUT_SAMPLES, time_grid
+from .operator import MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES, time_grid
 from .quaternion import (
     angular_velocity,
     check_quaternions,
@@ -198,6 +198,13 @@ def integrate_orientation(
     sub = max(1, math.ceil(dt * STEPS_PER_TAU / tau - 1e-9))
     h = dt / sub
     n_steps = (n_samples - 1) * sub
+    # the forcing term at every half step is held at once (with ~5 temporaries of its size):
+    # t_end = 4000 s at tau = 5 s asked for ~11 GB, where the position DMP refuses by name
+    check_size((2 * n_steps + 1) * centres.shape[0], MAX_OPERATOR_ENTRIES,
+               f"orientation forcing values, {2 * n_steps + 1:,} RK4 half steps x {centres.shape[0]} basis "
+               "functions (MAX_OPERATOR_ENTRIES)",
+               f"the internal step is at most tau / {STEPS_PER_TAU}: use a shorter t_end, a longer tau or fewer "
+               "basis functions")
     # phase and forcing at every half step: RK4 evaluates at t_k, t_k + h/2, t_k + h
     t_half = 0.5 * h * np.arange(2 * n_steps + 1)  # (2 n_steps + 1,)
     s_half = phase(t_half, tau, eps)
@@ -346,7 +353,9 @@ class OrientationDMP(PrimitiveGains):
     ----------
     weights_ : ndarray, shape (3, n_basis)
     start_, goal_ : ndarray, shape (4,) or None
-        First and last sample of the fitted (sign-continuous) demo.
+        First and last sample of the fitted (sign-continuous) demo. These and ``weights_``
+        are assignable; where :meth:`rollout` uses an assigned value it is checked (shape,
+        finite, unit quaternions), a misfit raising ValidationError.
     demo_duration_ : float or None
 
     Notes
@@ -371,6 +380,7 @@ class OrientationDMP(PrimitiveGains):
     ) -> None:
         self._init_gains(n_basis, K, D, tau, eps, ridge, overlap)
         self.weights_ = np.zeros((3, self._n_basis))  # (3, n_basis)
+        self._learned_ok["weights_"] = self.weights_
 
     def fit(self, times: Any, quaternions: Any) -> "OrientationDMP":
         """Learn the weights from one demonstrated orientation track.
@@ -424,6 +434,10 @@ class OrientationDMP(PrimitiveGains):
         n = q.shape[0]
         if n > MAX_ROLLOUT_SAMPLES:
             raise ValidationError(f"quaternions has {n:,} samples, the limit is {MAX_ROLLOUT_SAMPLES:,}")
+        # the design matrix and its temporaries, as DMP.fit limits them (1e7 samples: ~12 GB)
+        check_size(n * self._n_basis, MAX_OPERATOR_ENTRIES,
+                   f"fit design entries, {n:,} samples x {self._n_basis} basis functions (MAX_OPERATOR_ENTRIES)",
+                   "resample the demo or use fewer basis functions")
         if n < max(self._n_basis, 3):
             raise ValidationError(
                 f"quaternions has {n} samples, fewer than max(n_basis={self._n_basis}, 3): "
@@ -459,6 +473,7 @@ class OrientationDMP(PrimitiveGains):
             raise ValidationError("the fitted weights are not finite: samples too close in time")
         self.weights_ = np.ascontiguousarray(weights)
         self.start_, self.goal_, self.demo_duration_ = q0, g, duration
+        self._learned_ok.update(weights_=self.weights_, start_=q0, goal_=g)  # valid by construction
         return self
 
     def rollout(
@@ -492,11 +507,18 @@ class OrientationDMP(PrimitiveGains):
         -------
         OrientationRollout
             Arrays (n_steps, ...) or (n_batch, n_steps, ...) when any input is batched.
+
+        Raises
+        ------
+        ValidationError
+            Bad quaternions, weights, dt, tau or t_end; batch sizes that differ; a roll-out
+            above the size limits (``MAX_OPERATOR_ENTRIES`` forcing values per member,
+            ``MAX_ROLLOUT_VALUES`` outputs), refused before anything is computed.
         """
         q0 = self._meta(start, self.start_, "start")
         g = self._meta(goal, self.goal_, "goal")
         if weights is None:
-            w = self.weights_
+            w = self._learned(self.weights_, "weights_")
         else:
             w = as_float_array(weights, "weights", ndim=(2, 3), last_dim=self._n_basis, max_abs=MAX_COORDINATE)
             if w.shape[-2] != 3:
@@ -508,6 +530,9 @@ class OrientationDMP(PrimitiveGains):
         if len(sizes) > 1:
             raise ValidationError(f"batch sizes of start {q0.shape}, goal {g.shape} and weights {w.shape} do not match")
         n_batch = sizes.pop() if sizes else 1
+        check_size(10 * n_batch * t.shape[0], MAX_ROLLOUT_VALUES,
+                   f"orientation roll-out values, 10 x {n_batch:,} members x {t.shape[0]:,} samples (MAX_ROLLOUT_VALUES)",
+                   "roll out in smaller batches")
         q0b = np.broadcast_to(q0, (n_batch, 4))
         gb = np.broadcast_to(g, (n_batch, 4))
         wb = np.broadcast_to(w, (n_batch, 3, self._n_basis))
@@ -527,6 +552,14 @@ class OrientationDMP(PrimitiveGains):
         if value is None:
             if default is None:
                 raise ValidationError(f"{name} is required: the OrientationDMP has not been fitted")
-            return default
+            return self._learned(default, name + "_")
         return check_quaternions(value, name, ndim=(1, 2))
+
+    def _check_learned(self, value: Any, name: str) -> np.ndarray:
+        if name == "weights_":
+            w = as_float_array(value, name, ndim=2, last_dim=self._n_basis, max_abs=MAX_COORDINATE)
+            if w.shape[0] != 3:
+                raise ValidationError(f"{name} must have shape (3, {self._n_basis}), got {w.shape}")
+            return w
+        return check_quaternions(value, name, ndim=1)
 
