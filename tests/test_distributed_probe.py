@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import shutil
 import socket
 import threading
 import time
+from pathlib import Path
 from types import SimpleNamespace
 
 import distributed
@@ -78,6 +80,28 @@ def test_a_worker_without_the_package_is_named_with_the_install_command(in_proce
                                              r'install the same version on every worker: pip install -e "\.\[dask\]"'):
         with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
             pass
+
+
+def test_a_worker_with_other_package_files_is_refused_before_any_work(in_process_cluster, monkeypatch):
+    # same version number, other code (an editable install with local changes): its results
+    # would not be this version's, and nothing said so
+    monkeypatch.setattr(_distributed, "package_fingerprint", lambda: "0" * 64)  # the client's side only
+    with pytest.raises(SchedulerError, match=r"a worker of the Dask scheduler at \S+ runs other dmpmanifold code "
+                                             r"than this process \(.*the worker's is 0\.1\.0 at .*dmpmanifold, with "
+                                             r"other files\); its results would not be this version's"):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            raise AssertionError("the run started")
+
+
+def test_the_fingerprint_follows_the_files(tmp_path, monkeypatch):
+    first = _distributed.package_fingerprint()
+    assert first == _distributed.package_fingerprint() and len(first) == 64
+    copy = tmp_path / "dmpmanifold"
+    shutil.copytree(Path(_distributed.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(_distributed, "__file__", str(copy / "_distributed.py"))
+    assert _distributed.package_fingerprint() == first  # where it lies does not matter
+    (copy / "_frozen.py").write_text((copy / "_frozen.py").read_text() + "\n# a local change\n")
+    assert _distributed.package_fingerprint() != first
 
 
 def _on_a_worker() -> bool:

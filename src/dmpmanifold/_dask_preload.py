@@ -1,4 +1,5 @@
-"""A Dask worker plugin that imports the library's heavy dependencies before any task.
+"""A Dask worker plugin that imports the library's heavy dependencies before any task, and checks
+that the worker holds the same package as the client.
 
 Imported only where ``distributed`` is installed (:func:`dmpmanifold._distributed.connect`).
 """
@@ -6,9 +7,13 @@ Imported only where ``distributed`` is installed (:func:`dmpmanifold._distribute
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 from typing import Any
 
 from distributed.diagnostics.plugin import WorkerPlugin
+
+from . import __version__
+from ._distributed import package_fingerprint
 
 PRELOAD_MODULES: tuple[str, ...] = ("torch",)
 """Imported once on every worker, before it runs (or unpickles) a task.
@@ -19,14 +24,24 @@ initialised module ("partially initialized module 'torch' has no attribute 'jit'
 died and its tasks were rerun elsewhere (seen in tests/test_distributed.py on 2026-12-24)."""
 
 
+OTHER_CODE = "the worker's dmpmanifold differs from the client's"
+"""The start of the error a worker holding other package files raises (told apart by the client)."""
+
+
 class PreloadModules(WorkerPlugin):
-    """Import ``modules`` when the worker starts, or at once on a running worker."""
+    """Import ``modules`` when the worker starts, or at once on a running worker; with
+    ``fingerprint`` (the client's :func:`~dmpmanifold._distributed.package_fingerprint`), refuse
+    a worker whose package files differ."""
 
     name = "dmpmanifold-preload-modules"
 
-    def __init__(self, modules: tuple[str, ...] = PRELOAD_MODULES) -> None:
+    def __init__(self, modules: tuple[str, ...] = PRELOAD_MODULES, fingerprint: str | None = None) -> None:
         self.modules = tuple(modules)
+        self.fingerprint = fingerprint
 
     def setup(self, worker: Any) -> None:
+        if self.fingerprint is not None and package_fingerprint() != self.fingerprint:
+            raise RuntimeError(f"{OTHER_CODE}: the worker's is {__version__} at {Path(__file__).resolve().parent}, "
+                               "with other files")
         for module in self.modules:
             importlib.import_module(module)

@@ -29,17 +29,19 @@ Needs the ``dask`` extra: ``pip install -e ".[dask]"`` (brings ``distributed``).
 from __future__ import annotations
 
 import asyncio
+import hashlib
 import logging
 import math
 import threading
 import time
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, Iterator
 
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
-           "CONNECT_TIMEOUT_S", "NO_WORKER_WARNING_S", "EXTRA", "REMOTE_SCHEMES"]
+           "package_fingerprint", "CONNECT_TIMEOUT_S", "NO_WORKER_WARNING_S", "EXTRA", "REMOTE_SCHEMES"]
 
 EXTRA = "dask"
 """The optional extra that installs ``distributed``."""
@@ -115,18 +117,37 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
             f"`dask worker {address}`"
         ) from None
     # PyTorch imported on every worker (and every one that joins later) before any task: two
-    # threads of a worker importing it at once killed the worker (dmpmanifold._dask_preload)
-    from ._dask_preload import PreloadModules
+    # threads of a worker importing it at once killed the worker (dmpmanifold._dask_preload);
+    # and the worker's package compared with this one's, whose results must be the same bytes
+    from ._dask_preload import OTHER_CODE, PreloadModules
 
     try:
-        client.register_plugin(PreloadModules())
+        client.register_plugin(PreloadModules(fingerprint=package_fingerprint()))
     except Exception as exc:  # noqa: BLE001 (the worker's error comes back as a bare Exception with its text)
-        # the plugin is the first thing a worker unpickles of this package: a worker without it fails here
         client.close()
+        if OTHER_CODE in str(exc):
+            raise SchedulerError(
+                f"a worker of the Dask scheduler at {address} runs other dmpmanifold code than this process "
+                f"({_first_line(exc)}); its results would not be this version's: install the same version on every "
+                "worker") from None
+        # the plugin is the first thing a worker unpickles of this package: a worker without it fails here
         raise SchedulerError(
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
             f"the same version on every worker: pip install -e \".[{EXTRA}]\"") from None
     return client
+
+
+def package_fingerprint() -> str:
+    """SHA-256 of this package's files (sources and data: each one's path in the package and its bytes).
+
+    The version number says nothing of an editable install's local changes; two installs give
+    the same numbers only if they hold the same files. Compiled caches (``__pycache__``) are left out.
+    """
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
 
 
 def _check_handshake(address: str, timeout_s: float) -> None:
