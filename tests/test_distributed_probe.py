@@ -93,6 +93,19 @@ def test_a_worker_with_other_package_files_is_refused_before_any_work(in_process
             raise AssertionError("the run started")
 
 
+def test_a_worker_with_other_package_files_joining_later_leaves_instead_of_working(in_process_cluster, monkeypatch):
+    # Dask only logs the setup error of a worker that joins after the plugin was registered,
+    # and gives it tasks: the plugin closes such a worker
+    with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+        monkeypatch.setattr(_dask_preload, "package_fingerprint", lambda: "0" * 64)  # the joiner's files differ
+        in_process_cluster.scale(2)
+        _wait_until(lambda: len(in_process_cluster.workers) == 2)
+        _wait_until(lambda: _n_workers(in_process_cluster) == 1 and len(in_process_cluster.scheduler.workers) == 1)
+        time.sleep(0.5)
+        assert _n_workers(in_process_cluster) == 1
+        assert Parallel(n_jobs=-1)(delayed(_on_a_worker)() for _ in range(4)) == [True] * 4
+
+
 def test_the_fingerprint_follows_the_files(tmp_path, monkeypatch):
     first = _distributed.package_fingerprint()
     assert first == _distributed.package_fingerprint() and len(first) == 64

@@ -6,6 +6,7 @@ Imported only where ``distributed`` is installed (:func:`dmpmanifold._distribute
 
 from __future__ import annotations
 
+import asyncio
 import importlib
 from pathlib import Path
 from typing import Any
@@ -41,7 +42,14 @@ class PreloadModules(WorkerPlugin):
 
     def setup(self, worker: Any) -> None:
         if self.fingerprint is not None and package_fingerprint() != self.fingerprint:
-            raise RuntimeError(f"{OTHER_CODE}: the worker's is {__version__} at {Path(__file__).resolve().parent}, "
-                               "with other files")
+            message = (f"{OTHER_CODE}: the worker's is {__version__} at {Path(__file__).resolve().parent}, "
+                       "with other files")
+            # a worker joining after the plugin was registered only logs a setup error and then
+            # runs tasks: it leaves instead (with its nanny, which would only start it again)
+            try:
+                self._closing = asyncio.get_running_loop().create_task(worker.close(nanny=True, reason=message))
+            except RuntimeError:  # not in the worker's event loop (where Dask calls it): the error alone
+                pass
+            raise RuntimeError(message)
         for module in self.modules:
             importlib.import_module(module)
