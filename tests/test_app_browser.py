@@ -160,10 +160,11 @@ def test_click_plans_the_target_shows_the_3d_throw_and_a_refusal_says_why(app, b
     h = {"h_m": model.default_target["h_m"]} if model.takes_height else {}
     grid = P.support_grid(model, h_m=h.get("h_m"))
     r, a = _grid_point(grid, True, model.default_target["r_m"] + 0.05, model.default_target["alpha_deg"] + 5)
-    expected = P.plan_target(model, {"r_m": round(r, 4), "alpha_deg": round(a, 3), **h})
+    expected = P.plan_target(model, {**P.floor_target(r, a), **h})
     assert isinstance(expected, P.PlanRecord)
     _click_floor(browser, r, a)
-    WebDriverWait(browser, WAIT_S).until(lambda d: _input_value(d, "target r [m]") == f"{round(r, 4):.3f}")
+    # the box shows the target planned, to its 0.1 mm (it showed 1 mm)
+    WebDriverWait(browser, WAIT_S).until(lambda d: _input_value(d, "target r [m]") == f"{round(r, 4):.4f}")
     plan = _wait(browser, ".st-key-plan", f"{expected.meta['R_m']:.4f}")
     assert f"{expected.meta['beta_deg']:.4f}" in plan.text
     assert f"{expected.predicted['r_m']:.4f}" in plan.text
@@ -171,7 +172,7 @@ def test_click_plans_the_target_shows_the_3d_throw_and_a_refusal_says_why(app, b
 
     # a click outside the shading is refused with the adapter's reason and a target to try
     r2, a2 = _grid_point(grid, False, 2.1, 0.0)
-    refused = P.plan_target(model, {"r_m": round(r2, 4), "alpha_deg": round(a2, 3), **h})
+    refused = P.plan_target(model, {**P.floor_target(r2, a2), **h})
     assert isinstance(refused, P.Refusal)
     _click_floor(browser, r2, a2)
     box = _wait(browser, ".st-key-refusal", refused.reason[:60])

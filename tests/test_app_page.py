@@ -257,3 +257,16 @@ def test_a_task_chosen_again_keeps_its_typed_target(models):
         assert shown["R_m"] == f"{rec.meta['R_m']:.4f}"
     else:
         assert at.error and rec.reason[:40] in at.error[0].value
+
+
+def test_the_boxes_show_the_suggested_target_as_it_is_planned(models):
+    # a suggestion (like a click) is a floor grid point to 0.1 mm and 0.001 deg; the boxes showed
+    # 1 mm and 0.01 deg, so the target on screen was not the one planned and downloaded
+    at = _run(0, models)
+    at.number_input[0].set_value(3.0).run()
+    at.button(key="nearest").click().run()
+    assert not at.error
+    boxes = {box.label: box for box in at.number_input}
+    for label in ("target r [m]", "target alpha [deg]"):
+        box = boxes[label]
+        assert float(box.proto.format % box.value) == box.value, (label, box.proto.format, box.value)

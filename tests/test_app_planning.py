@@ -117,7 +117,8 @@ def test_a_refused_target_gives_the_reason_and_a_nearest_target_that_plans(throw
 
 
 def test_every_refused_point_of_the_floor_gets_a_suggestion_that_plans(throw_model):
-    # the adapter suggests the nearest training target it accepts, so the page offers it as is
+    # the adapter suggests the nearest training target it accepts; the page offers it as its boxes
+    # show it (0.1 mm, 0.001 deg), or as is where that rounding no longer plans
     grid = P.support_grid(throw_model)
     rng = np.random.default_rng(1)
     picked = rng.choice(np.flatnonzero(~grid.supported), 12, replace=False)
@@ -126,7 +127,9 @@ def test_every_refused_point_of_the_floor_gets_a_suggestion_that_plans(throw_mod
         rec = P.plan_target(throw_model, {"r_m": float(grid.r_m[i]), "alpha_deg": float(grid.alpha_deg[i]), **h}, grid)
         assert isinstance(rec, P.Refusal) and rec.suggestion is not None
         assert isinstance(P.plan_target(throw_model, rec.suggestion), P.PlanRecord)
-        assert rec.suggestion == {n: float(rec.nearest[n]) for n in throw_model.target_names}
+        nearest = {n: float(rec.nearest[n]) for n in throw_model.target_names}
+        shown = P.shown_target(nearest)
+        assert rec.suggestion == (shown if isinstance(P.plan_target(throw_model, shown), P.PlanRecord) else nearest)
 
 
 def test_a_refused_nearest_falls_back_to_the_nearest_shaded_point_that_plans(throw_model):

@@ -65,6 +65,8 @@ _FORMATS = {"_m": ("%.3f", 0.01), "_deg": ("%.2f", 0.5)}
 
 def _number_input(index: int, name: str, container) -> float:
     fmt, step = next((v for suffix, v in _FORMATS.items() if name.endswith(suffix)), ("%.4g", 0.01))
+    if name in planning.FLOOR_DECIMALS:  # a click's target has these: the box shows what is planned
+        fmt = f"%.{planning.FLOOR_DECIMALS[name]}f"
     label = {"r_m": "target r [m]", "alpha_deg": "target alpha [deg]", "h_m": "endpoint height h [m]"}.get(name, name)
     return container.number_input(label, key=_key(index, name), step=step, format=fmt)
 
@@ -150,7 +152,7 @@ if clicked:
         g = _grid(index, st.session_state.get(h_key) if model.takes_height else None)
         i = int(clicked[-1]["point_index"])
         if 0 <= i < len(g.r_m):
-            _set_target(index, {"r_m": round(float(g.r_m[i]), 4), "alpha_deg": round(float(g.alpha_deg[i]), 3)})
+            _set_target(index, planning.floor_target(g.r_m[i], g.alpha_deg[i]))
 else:  # the selection was cleared (a second click on a point toggles it off): the next click counts again
     st.session_state[f"{chart_key}_done"] = None
 

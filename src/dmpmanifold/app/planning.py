@@ -567,6 +567,21 @@ def _plans(model: LoadedModel, x: dict[str, float]) -> bool:
 
 
 #: most grid points :func:`_suggest` tries, nearest first
+FLOOR_DECIMALS = {"r_m": 4, "alpha_deg": 3}
+"""Decimals of a floor point picked for the user (a click, a suggestion): the number boxes show
+as many, so that the target shown is the target planned (0.1 mm, 0.001 deg)."""
+
+
+def floor_target(r_m: float, alpha_deg: float) -> dict[str, float]:
+    """A floor grid point as a target, rounded to :data:`FLOOR_DECIMALS`."""
+    return shown_target({"r_m": r_m, "alpha_deg": alpha_deg})
+
+
+def shown_target(target: Mapping[str, Any]) -> dict[str, float]:
+    """``target`` with the names of :data:`FLOOR_DECIMALS` rounded to their decimals (others as given)."""
+    return {n: round(float(v), FLOOR_DECIMALS[n]) if n in FLOOR_DECIMALS else float(v) for n, v in target.items()}
+
+
 _MAX_SUGGESTION_TRIES = 25
 
 
@@ -574,8 +589,9 @@ def _suggest(model: LoadedModel, refusal: Refusal, grid: SupportGrid | None) -> 
     """:attr:`Refusal.suggestion`: the adapter's nearest if it plans, else the nearest grid point that does."""
     if refusal.nearest and set(refusal.nearest) >= set(model.target_names):
         near = {n: float(refusal.nearest[n]) for n in model.target_names}
-        if _plans(model, near):
-            return near
+        for cand in (shown_target(near), near):  # as the boxes show it, if that still plans
+            if _plans(model, cand):
+                return cand
     if not model.on_floor:
         return None
     h = refusal.target.get("h_m")
@@ -587,7 +603,7 @@ def _suggest(model: LoadedModel, refusal: Refusal, grid: SupportGrid | None) -> 
     tx, ty = refusal.target["r_m"] * np.cos(a), refusal.target["r_m"] * np.sin(a)
     order = idx[np.argsort(np.hypot(grid.x_m[idx] - tx, grid.y_m[idx] - ty), kind="stable")]
     for i in order[:_MAX_SUGGESTION_TRIES]:
-        cand = {"r_m": round(float(grid.r_m[i]), 4), "alpha_deg": round(float(grid.alpha_deg[i]), 3)}
+        cand = floor_target(grid.r_m[i], grid.alpha_deg[i])
         if h is not None:
             cand["h_m"] = h
         if _plans(model, cand):
