@@ -1,0 +1,128 @@
+"""The package as a user installs it: built into an sdist and a wheel (not the editable install
+every other test imports), then run from an empty folder.
+
+The build runs setuptools' own backend in a copy of the source tree, so the checkout is left as
+it was (no ``build/`` or ``*.egg-info`` appears beside the editable install's sources).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tarfile
+import zipfile
+from pathlib import Path
+
+import pytest
+
+import dmpmanifold
+
+pytest.importorskip("setuptools", minversion="77")  # the build backend pyproject.toml names (the test extra has it)
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = "dmpmanifold"
+
+_BUILD = """
+import json, sys, warnings
+from setuptools import build_meta
+from setuptools.warnings import SetuptoolsDeprecationWarning
+
+out = sys.argv[1]
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always", SetuptoolsDeprecationWarning)
+    sdist = build_meta.build_sdist(out)
+    wheel = build_meta.build_wheel(out)
+deprecated = sorted({str(w.message).strip().splitlines()[0] for w in caught
+                     if issubclass(w.category, SetuptoolsDeprecationWarning)})
+print(json.dumps({"sdist": sdist, "wheel": wheel, "deprecated": deprecated}))
+"""
+
+
+def _source_files() -> list[str]:
+    """The files a build sees: tracked and new ones of a git checkout, else (an unpacked sdist) all."""
+    try:
+        out = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                             capture_output=True, check=True, timeout=60).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return [str(p.relative_to(ROOT)) for p in ROOT.rglob("*")
+                if p.is_file() and "__pycache__" not in p.parts and ".venv" not in p.parts]
+    return [f for f in out.decode().split("\0") if f and (ROOT / f).is_file()]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """``(source copy, sdist member names, wheel member names, the build's report)``."""
+    base = tmp_path_factory.mktemp("packaging")
+    src, dist = base / "src", base / "dist"
+    for rel in _source_files():
+        (src / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / rel, src / rel)
+    dist.mkdir()
+    run = subprocess.run([sys.executable, "-c", _BUILD, str(dist)], cwd=src, capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    report = json.loads(run.stdout.strip().splitlines()[-1])
+    with tarfile.open(dist / report["sdist"]) as tf:
+        top = tf.getnames()[0].split("/")[0]
+        sdist = {n.removeprefix(top + "/") for n in tf.getnames()}
+    with zipfile.ZipFile(dist / report["wheel"]) as zf:
+        wheel = set(zf.namelist())
+    return src, sdist, wheel, report, dist / report["wheel"]
+
+
+def test_the_build_uses_no_configuration_setuptools_has_deprecated(built):
+    # setuptools stops building a deprecated configuration at a set date (the `license` table:
+    # 2027-02-18), and pip's isolated build takes the newest setuptools: the package would stop installing
+    *_, report, _ = built
+    assert report["deprecated"] == []
+
+
+def test_the_wheel_declares_its_license_version_and_command(built):
+    *_, wheel_path = built
+    with zipfile.ZipFile(wheel_path) as zf:
+        info = next(n for n in zf.namelist() if n.endswith(".dist-info/METADATA"))
+        metadata = zf.read(info).decode()
+        entry_points = zf.read(info.replace("METADATA", "entry_points.txt")).decode()
+    fields = [line.split(": ", 1) for line in metadata.split("\n\n", 1)[0].splitlines() if ": " in line]
+    assert ["License-Expression", "MIT"] in fields
+    # `dmpmanifold --version` prints __version__; pip and importlib.metadata read this one
+    assert ["Version", dmpmanifold.__version__] in fields
+    assert "dmpmanifold = dmpmanifold.cli:console_main" in entry_points
+
+
+def test_the_wheel_holds_every_data_file_of_the_package(built):
+    # the study configurations are read with importlib.resources; a missing strike study.toml
+    # would not even fail: `reproduce --task strike` would fall back to the generic one
+    src, _, wheel, *_ = built
+    data = sorted(str(p.relative_to(src / "src")) for p in (src / "src" / PKG).rglob("*")
+                  if p.is_file() and p.suffix not in (".py", ".pyc") and "__pycache__" not in p.parts)
+    assert {"dmpmanifold/tasks/strike/study.toml", "dmpmanifold/tasks/throw/study/default.toml",
+            "dmpmanifold/study/task_default.toml", "dmpmanifold/py.typed"} <= set(data)
+    assert [f for f in data if f not in wheel] == []
+    modules = sorted(str(p.relative_to(src / "src")) for p in (src / "src" / PKG).rglob("*.py"))
+    assert [m for m in modules if m not in wheel] == []
+
+
+def test_the_installed_wheel_runs_from_an_empty_folder(built, tmp_path):
+    *_, wheel_path = built
+    site, work = tmp_path / "site", tmp_path / "work"
+    work.mkdir()
+    with zipfile.ZipFile(wheel_path) as zf:
+        zf.extractall(site)  # what `pip install --target` lays out (without the console script)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")]))
+    code = ("import importlib.metadata as md, json, dmpmanifold\n"
+            "from dmpmanifold.tasks.throw.study.config import StudyConfig\n"
+            "from dmpmanifold.cli.reproduce import _resolve_task\n"
+            "StudyConfig.from_toml()\n"
+            "print(json.dumps({'file': dmpmanifold.__file__, 'version': md.version('dmpmanifold'),\n"
+            "                  'strike': _resolve_task('strike')[3]}))\n")
+    run = subprocess.run([sys.executable, "-c", code], cwd=work, env=env, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-3000:]
+    got = json.loads(run.stdout.strip().splitlines()[-1])
+    assert Path(got["file"]).is_relative_to(site)
+    assert got["version"] == dmpmanifold.__version__
+    assert got["strike"] == "strike/study.toml"
+    assert list(work.iterdir()) == []
