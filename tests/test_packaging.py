@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -126,3 +127,19 @@ def test_the_installed_wheel_runs_from_an_empty_folder(built, tmp_path):
     assert got["version"] == dmpmanifold.__version__
     assert got["strike"] == "strike/study.toml"
     assert list(work.iterdir()) == []
+
+
+def test_the_sdist_ships_every_docs_and_examples_path_the_readme_and_the_package_name(built):
+    # `fit --help` says "see docs/your_own_task.md", the study's report names docs/throw_library.md
+    # and docs/robot_cell.md, README.md (the sdist's and PyPI's description) points at
+    # examples/reach2d/, docs/figures/*.png and tools/check_report_links.py: the sdist is where
+    # a user without the clone finds them
+    src, sdist, *_ = built
+    texts = [(src / "README.md").read_text(encoding="utf-8")]
+    texts += [p.read_text(encoding="utf-8") for p in (src / "src" / PKG).rglob("*.py")]
+    named = {m for t in texts for m in re.findall(r"\b((?:docs|examples|tools|benchmarks)/[\w./-]*\w)", t)}
+    present = sorted(n for n in named if (src / n).exists())
+    assert {"docs/your_own_task.md", "docs/throw_library.md", "examples/reach2d"} <= set(present)
+    missing = [n for n in present if n not in sdist and not any(f.startswith(n + "/") for f in sdist)]
+    assert missing == []
+    assert not [f for f in sdist if "__pycache__" in f or f.endswith(".pyc")]
