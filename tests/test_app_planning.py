@@ -327,7 +327,7 @@ def test_dmpmanifold_app_without_the_app_extra_says_what_to_install(monkeypatch,
     monkeypatch.setitem(sys.modules, "streamlit", None)  # as if not installed: find_spec gives None
     assert main(["app", "--model", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "install the app extra: pip install -e '.[app]'" in err
+    assert err.count("\n") == 1 and "install the app extra: pip install 'dmpmanifold[app]'" in err
 
 
 def test_dmpmanifold_app_refuses_a_port_in_use(capsys):

@@ -211,6 +211,6 @@ def test_a_malformed_address_or_a_flight_without_work_to_send_is_refused(tmp_pat
 
 def test_without_distributed_the_error_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
-    with pytest.raises(SchedulerError, match=r'pip install -e "\.\[dask\]"'):
+    with pytest.raises(SchedulerError, match=r'pip install "dmpmanifold\[dask\]"'):
         with use_scheduler("tcp://127.0.0.1:9"):
             pass

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import re
 import socket
 import threading
 import time
@@ -18,7 +19,7 @@ import distributed
 import pytest
 from joblib import Parallel, delayed
 
-from dmpmanifold import _dask_preload, _distributed
+from dmpmanifold import __version__, _dask_preload, _distributed
 from dmpmanifold._distributed import SchedulerError, connect, use_scheduler
 from dmpmanifold.cli import main
 
@@ -75,7 +76,8 @@ def test_a_worker_without_the_package_is_named_with_the_install_command(in_proce
     # the worker unpickles the preload plugin first: where dmpmanifold is missing, that import fails
     monkeypatch.setattr(_dask_preload.PreloadModules, "__reduce__", lambda self: (_unimportable, ()))
     with pytest.raises(SchedulerError, match=r"cannot load dmpmanifold \(.*No module named 'dmpmanifold'.*\); "
-                                             r'install the same version on every worker: pip install -e "\.\[dask\]"'):
+                                             r'install the same version on every worker: pip install "dmpmanifold\[dask\]=='
+                                             + re.escape(__version__) + '"'):
         with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
             pass
 

@@ -7,6 +7,7 @@ it was (no ``build/`` or ``*.egg-info`` appears beside the editable install's so
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import re
@@ -143,3 +144,14 @@ def test_the_sdist_ships_every_docs_and_examples_path_the_readme_and_the_package
     missing = [n for n in present if n not in sdist and not any(f.startswith(n + "/") for f in sdist)]
     assert missing == []
     assert not [f for f in sdist if "__pycache__" in f or f.endswith(".pyc")]
+
+
+def test_no_message_of_the_package_tells_a_user_to_install_from_a_clone():
+    # `pip install -e '.[app]'` in a user's own folder fails ("does not appear to be a Python
+    # project"): a wheel's user has no clone. `pip install 'dmpmanifold[app]'` works for both
+    said = []
+    for path in sorted((ROOT / "src" / PKG).rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and "pip install -e" in node.value:
+                said.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.value.strip()[:80]}")
+    assert said == []

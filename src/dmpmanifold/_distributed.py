@@ -17,7 +17,7 @@ What goes over the network
     referenced (arrays, task objects) to the workers *once per call* and passes a reference
     to each task; plain dicts and small values travel with their task.
 
-Needs the ``dask`` extra: ``pip install -e ".[dask]"`` (brings ``distributed``).
+Needs the ``dask`` extra: ``pip install "dmpmanifold[dask]"`` (brings ``distributed``).
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ import math
 from contextlib import contextmanager
 from typing import Any, Iterator
 
+from . import __version__
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
@@ -58,7 +59,7 @@ def _import_distributed() -> Any:
         import distributed
     except ImportError:
         raise SchedulerError(
-            f"--scheduler needs the Dask extra: pip install -e \".[{EXTRA}]\" (or pip install distributed)"
+            f"--scheduler needs the Dask extra: pip install \"dmpmanifold[{EXTRA}]\" (or pip install distributed)"
         ) from None
     return distributed
 
@@ -108,7 +109,7 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
         client.close()
         raise SchedulerError(
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
-            f"the same version on every worker: pip install -e \".[{EXTRA}]\"") from None
+            f"the same version on every worker: pip install \"dmpmanifold[{EXTRA}]=={__version__}\"") from None
     return client
 
 

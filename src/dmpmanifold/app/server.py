@@ -20,7 +20,8 @@ from .planning import LoadedModel
 __all__ = ["INSTALL_HINT", "check_installed", "check_port_free", "models", "set_models", "serve", "PAGE",
            "page_url", "streamlit_flags", "ERROR_DETAILS"]
 
-INSTALL_HINT = "install the app extra: pip install -e '.[app]'"
+# not `pip install -e .[app]`: that needs the clone, and a wheel's user has none
+INSTALL_HINT = "install the app extra: pip install 'dmpmanifold[app]'"
 PAGE: Path = Path(__file__).with_name("page.py")
 #: a page run by ``streamlit run page.py`` (without the command) loads these folders (os.pathsep-separated)
 MODELS_ENV = "DMPMANIFOLD_APP_MODELS"
