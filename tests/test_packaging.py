@@ -155,3 +155,36 @@ def test_no_message_of_the_package_tells_a_user_to_install_from_a_clone():
             if isinstance(node, ast.Constant) and isinstance(node.value, str) and "pip install -e" in node.value:
                 said.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.value.strip()[:80]}")
     assert said == []
+
+
+class _Numpy1UInt64(int):
+    """A uint64 scalar as numpy < 2 promotes it: ``>>`` with a Python int goes through float64,
+    which ``right_shift`` refuses (NEP 50 made numpy 2 keep the uint64)."""
+
+    def __rshift__(self, other):
+        if type(other) is int:
+            raise TypeError("ufunc 'right_shift' not supported for the input types")
+        return int(self) >> other
+
+
+def test_the_network_fits_on_the_oldest_numpy_pyproject_allows(monkeypatch):
+    # pyproject.toml allows numpy>=1.26 (a ROS 2 Jazzy machine has 1.26): there `dmpmanifold fit
+    # --method dnn` and the study's network step stopped with that TypeError's traceback
+    import numpy as np
+
+    from dmpmanifold.estimators import dnn
+
+    assert "numpy>=1.26" in (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    real = np.random.SeedSequence
+
+    class Numpy1SeedSequence:
+        def __init__(self, entropy):
+            self._seq = real(entropy)
+
+        def generate_state(self, n_words, dtype):
+            return [_Numpy1UInt64(v) for v in self._seq.generate_state(n_words, dtype)]
+
+    expected = int(real([0, 2, 16]).generate_state(1, np.uint64)[0]) // 2
+    monkeypatch.setattr(np.random, "SeedSequence", Numpy1SeedSequence)
+    seed = dnn._member_seed(0, 2, 16)
+    assert type(seed) is int and seed == expected and 0 <= seed < 2**63

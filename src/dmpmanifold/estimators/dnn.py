@@ -110,8 +110,9 @@ _fused_adam = getattr(torch, "_fused_adam_", None)
 # ----------------------------------------------------------------------------------------------
 def _member_seed(base_seed: int, depth: int, width: int) -> int:
     """Seed of a member's initial weights: a function of the architecture, not of grid position."""
-    # SeedSequence only mixes the integers into a well-spread seed; the draws are torch's
-    return int(np.random.SeedSequence([base_seed, depth, width]).generate_state(1, np.uint64)[0] >> 1)
+    # SeedSequence only mixes the integers into a well-spread seed; the draws are torch's. The
+    # shift is on a Python int: numpy < 2 promotes uint64 >> int to float64 and refuses it
+    return int(np.random.SeedSequence([base_seed, depth, width]).generate_state(1, np.uint64)[0]) >> 1
 
 
 def _init_member(n_in: int, n_out: int, depth: int, width: int, seed: int) -> list[torch.Tensor]:
