@@ -188,3 +188,20 @@ def test_the_network_fits_on_the_oldest_numpy_pyproject_allows(monkeypatch):
     monkeypatch.setattr(np.random, "SeedSequence", Numpy1SeedSequence)
     seed = dnn._member_seed(0, 2, 16)
     assert type(seed) is int and seed == expected and 0 <= seed < 2**63
+
+
+def _floor(requirement: str) -> tuple[int, ...]:
+    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    found = re.search(rf'"{re.escape(requirement)}>=([0-9.]+)"', text)
+    assert found, f"pyproject.toml has no {requirement}>= floor"
+    return tuple(int(p) for p in found.group(1).split("."))
+
+
+def test_the_mujoco_floor_compiles_the_throws_model():
+    # the throw holds the ball with a weld between two sites, which MuJoCo added in 3.2.3
+    # (its changelog); with mujoco 3.2.0, which `mujoco>=3.2` allowed, every MuJoCo command
+    # stopped: "XML Error: Schema violation: unrecognized attribute: 'site1'; Element 'weld'"
+    from dmpmanifold.tasks.throw.engine.mjcf import hp6_mjcf
+
+    assert re.search(r"<weld [^>]*site1=", hp6_mjcf())
+    assert _floor("mujoco") >= (3, 2, 3)
