@@ -205,3 +205,13 @@ def test_the_mujoco_floor_compiles_the_throws_model():
 
     assert re.search(r"<weld [^>]*site1=", hp6_mjcf())
     assert _floor("mujoco") >= (3, 2, 3)
+
+
+def test_the_scikit_learn_floor_has_what_the_estimators_import():
+    # with scikit-learn 1.4 or 1.5, which `scikit-learn>=1.4` allowed, nearly every command
+    # (dataset, fit, evaluate, adapt, ranges, import dmpmanifold.core) stopped with a traceback:
+    # "ImportError: cannot import name 'validate_data' from 'sklearn.utils.validation'" (added in 1.6)
+    importers = [p.name for p in (ROOT / "src" / PKG / "estimators").rglob("*.py")
+                 if re.search(r"from sklearn\.utils\.validation import [^\n]*\bvalidate_data\b", p.read_text(encoding="utf-8"))]
+    assert importers
+    assert _floor("scikit-learn") >= (1, 6)
