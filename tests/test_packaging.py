@@ -215,3 +215,12 @@ def test_the_scikit_learn_floor_has_what_the_estimators_import():
                  if re.search(r"from sklearn\.utils\.validation import [^\n]*\bvalidate_data\b", p.read_text(encoding="utf-8"))]
     assert importers
     assert _floor("scikit-learn") >= (1, 6)
+
+
+def test_the_pingouin_floor_has_what_the_study_calls():
+    # with pingouin 0.5.0 or 0.5.1, which `pingouin>=0.5` allowed, `dmpmanifold reproduce` computed
+    # every step and then stopped with a traceback at the statistics: "AttributeError: module
+    # 'pingouin' has no attribute 'pairwise_tests'" (0.5.2 renamed pairwise_ttests)
+    source = (ROOT / "src" / PKG / "study" / "statistics.py").read_text(encoding="utf-8")
+    assert "pg.pairwise_tests(" in source
+    assert _floor("pingouin") >= (0, 5, 2)
