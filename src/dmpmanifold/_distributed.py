@@ -23,7 +23,7 @@ When the cluster has no worker
     :data:`NO_WORKER_WARNING_S` says so once, on the ``dmpmanifold.distributed`` logger (on
     stderr unless logging is configured), and again when a worker joins.
 
-Needs the ``dask`` extra: ``pip install -e ".[dask]"`` (brings ``distributed``).
+Needs the ``dask`` extra: ``pip install "dmpmanifold[dask]"`` (brings ``distributed``).
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
+from . import __version__
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
@@ -77,7 +78,7 @@ def _import_distributed() -> Any:
         import distributed
     except ImportError:
         raise SchedulerError(
-            f"--scheduler needs the Dask extra: pip install -e \".[{EXTRA}]\" (or pip install distributed)"
+            f"--scheduler needs the Dask extra: pip install \"dmpmanifold[{EXTRA}]\" (or pip install distributed)"
         ) from None
     return distributed
 
@@ -133,7 +134,7 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
         # the plugin is the first thing a worker unpickles of this package: a worker without it fails here
         raise SchedulerError(
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
-            f"the same version on every worker: pip install -e \".[{EXTRA}]\"") from None
+            f"the same version on every worker: pip install \"dmpmanifold[{EXTRA}]=={__version__}\"") from None
     return client
 
 
