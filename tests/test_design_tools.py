@@ -62,3 +62,22 @@ def test_check_arm_box_prints_the_measured_margins():
     assert "fastest: U at 90.6 %, throw R 0.70 m" in out
     assert "r - R >= 3.4 cm (at R 0.70 m, beta +0 deg, h 0.40 m)" in out
     assert "changes the speed factor by 14.8 %" in out
+
+
+@pytest.mark.parametrize("popsize,maxiter", [(3, 3), (15, 2)])
+def test_search_budget_counts_the_evaluations_differential_evolution_makes(search, popsize, maxiter):
+    """The printed budget was popsize * 8 * (maxiter + 1): 176 for --quick, which then made 208
+    (scipy's Sobol start rounds the population up to a power of two)."""
+    from scipy.optimize import differential_evolution
+
+    calls = []
+
+    def rough(x):  # never converges in a few generations: every generation runs in full
+        calls.append(1)
+        return float(np.sum(np.sin(37.0 * np.asarray(x))))
+
+    differential_evolution(rough, search.BOUNDS, seed=0, popsize=popsize, maxiter=maxiter, tol=1e-6,
+                           polish=False, init="sobol", updating="immediate")
+    assert search.evaluation_budget(popsize, maxiter, 0) == len(calls)
+    assert search.evaluation_budget(3, 3, 80) == 208
+    assert search.evaluation_budget(15, 100, 2000) == 14928

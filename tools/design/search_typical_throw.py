@@ -25,8 +25,8 @@ release (peak speed), without fitting a DMP. The winner is then verified on the 
 Usage::
 
     python tools/design/search_typical_throw.py --quick   # 3 generations + 80 Nelder-Mead steps, ~10 s
-    python tools/design/search_typical_throw.py           # the full search: <= 14,120 evaluations,
-                                                          # ~35 ms each here, so <= ~8 min
+    python tools/design/search_typical_throw.py           # the full search: <= 14,928 evaluations,
+                                                          # ~35-45 ms each here, so <= ~9-11 min
     python tools/design/search_typical_throw.py --score-shipped   # only score ThrowConfig()'s design
 
 It prints the shipped design's score beside the search's best, and the best as ThrowConfig
@@ -146,6 +146,17 @@ def show(label: str, scorer: Scorer, x: np.ndarray) -> None:
           f"clearance {d['clearance_m']:.3f} m, release {d['release_time_s']:.2f} s at {d['release_speed_mps']:.2f} m/s")
 
 
+def evaluation_budget(popsize: int, maxiter: int, nm_evals: int) -> int:
+    """Most objective evaluations of the search (DE may stop earlier at its tol).
+
+    scipy's ``init="sobol"`` rounds the population ``popsize * len(BOUNDS)`` up to a power of
+    two (8 parameters, popsize 15: 128 members, not 120), and every generation evaluates each
+    member once, after the initial population's own round.
+    """
+    members = 1 << (popsize * len(BOUNDS) - 1).bit_length()
+    return members * (maxiter + 1) + nm_evals
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 generations: checks the search runs (~10 s)")
@@ -158,17 +169,16 @@ def main() -> None:
     if args.score_shipped:
         return
     popsize, maxiter, nm_evals = (3, 3, 80) if args.quick else (15, 100, 2000)
-    # at most popsize * 8 * (maxiter + 1) + nm_evals evaluations (DE stops early at tol)
-    print(f"budget: at most {popsize * len(BOUNDS) * (maxiter + 1) + nm_evals} evaluations")
-    t0 = time.perf_counter()
+    print(f"budget: at most {evaluation_budget(popsize, maxiter, nm_evals)} evaluations")
+    t0, n0 = time.perf_counter(), scorer.n_evals  # the shipped design's score is not the search's
     de = differential_evolution(scorer, BOUNDS, seed=args.seed, popsize=popsize, maxiter=maxiter, tol=1e-6,
                                 polish=False, init="sobol", updating="immediate")
-    t_de, n_de = time.perf_counter() - t0, scorer.n_evals
+    t_de, n_de = time.perf_counter() - t0, scorer.n_evals - n0
     nm = minimize(scorer, de.x, method="Nelder-Mead", options={"maxfev": nm_evals, "xatol": 1e-4, "fatol": 1e-6})
     best = np.clip(nm.x, [b[0] for b in BOUNDS], [b[1] for b in BOUNDS])
     elapsed = time.perf_counter() - t0
     print(f"search ({'quick' if args.quick else 'full'}, seed {args.seed}): differential evolution {n_de} evaluations "
-          f"in {t_de:.1f} s ({1e3 * t_de / max(n_de, 1):.0f} ms each), Nelder-Mead {scorer.n_evals - n_de} more; "
+          f"in {t_de:.1f} s ({1e3 * t_de / max(n_de, 1):.0f} ms each), Nelder-Mead {scorer.n_evals - n0 - n_de} more; "
           f"{elapsed:.1f} s in all")
     show("search best", scorer, best)
     c = config_of(best)
