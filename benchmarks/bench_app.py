@@ -16,6 +16,7 @@ it depends on the client machine; the end-to-end test only waits for it.
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import subprocess
 import sys
@@ -47,6 +48,8 @@ def show(label: str, m: tuple[float, float, float], ref: float | None = None) ->
 
 
 def main() -> None:
+    # a typo or --help must not start a run of minutes: arguments are parsed, and refused
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     t = time.perf_counter()
     single, library = P.default_models()
     print(f"start-up: the built-in models trained in {time.perf_counter() - t:.2f} s")

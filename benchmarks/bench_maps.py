@@ -22,7 +22,7 @@ Run: python benchmarks/bench_maps.py [--dnn]   (--dnn adds the network's full gr
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 import warnings
 
@@ -86,6 +86,9 @@ def plan_one_by_one(model: TaskMetaMap, flight: str, targets) -> tuple[int, floa
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dnn", action="store_true", help="add the network's full grid search (minutes)")
+    args = parser.parse_args()  # a typo such as --dmn was ignored and the run went on without it
     warnings.simplefilter("ignore")  # GP noise at its bound on noise-free data
     methods = [("default map (task-validated)", "select", None),
                ("kernel, DEFAULT_MAP_PARAMS", "kernel", "default"),
@@ -95,7 +98,7 @@ def main() -> None:
                ("kernel k=5, Eq. 9", "kernel", {"n_kernels": 5}),
                ("gmr", "gmr", {}), ("gp", "gp", {}), ("kernel_ridge", "kernel_ridge", {}),
                ("knn", "knn", {}), ("linear", "linear", {})]
-    if "--dnn" in sys.argv:
+    if args.dnn:
         methods.append(("dnn (grid, r,alpha,h->R,beta)", "dnn", {}))
     summary = []
     for flight in ("ballistic", "attenuated"):

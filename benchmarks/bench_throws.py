@@ -12,6 +12,7 @@ and the change against 1 ms steps (``dt_s=1e-3``, the step of the previous fixed
 
 from __future__ import annotations
 
+import argparse
 import itertools
 import time
 
@@ -63,6 +64,8 @@ def release_states(task, R, beta, h):
 
 
 def main() -> None:
+    # a typo or --help must not start a run of minutes: arguments are parsed, and refused
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     t0 = time.perf_counter()
     task = default_task()
     _ = task.R_max_m  # builds the TDMP, its typical rollout and release: once per process

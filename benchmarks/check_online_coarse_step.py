@@ -12,6 +12,7 @@ Run: ``python benchmarks/check_online_coarse_step.py`` (a few seconds).
 
 from __future__ import annotations
 
+import argparse
 import warnings
 
 import numpy as np
@@ -37,6 +38,8 @@ def deviation_m(dmp: DMP, dt: float, integrator: str) -> tuple[float, bool]:
 
 
 def main() -> None:
+    # a typo or --help must not start a run of minutes: arguments are parsed, and refused
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     t, y = minimum_jerk_arc(duration=TAU, dt=0.001)
     print(f"arc demo, 5 s at 1 kHz, K = {K:g}, D = {D:g}, tau = {TAU:g} s; deviation from DMP.rollout at 1 kHz")
     for n_basis in (10, 30, 50):
