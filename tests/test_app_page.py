@@ -145,7 +145,7 @@ def test_two_folders_of_one_name_are_told_apart_and_each_plans_with_its_own_mode
 @pytest.fixture(scope="module")
 def centre_refused_folder(tmp_path_factory):
     """A map without the endpoint height whose centre target misses the landing tolerance
-    (fitted on the q = 4 factorial: its plan of the centre lands 2.7 % long)."""
+    (fitted on the q = 4 factorial: its plan of the centre lands 2.1 % long)."""
     from dmpmanifold.cli import main
 
     d = tmp_path_factory.mktemp("centre_refused")

@@ -21,7 +21,7 @@ bounded by (derivation in ``docs/online_dmp.md``)
 
     |Delta a| <= |Delta| (alpha_g / tau) max_t h(t),    h = impulse response of K / (tau^2 p^2 + D tau p + K)
 
-which for the paper's K = 150, D = 24.9 is ``max h = 4.455 / tau`` [1/s]. Default
+which for the paper's K = 150, D = 24.9 is ``max h = 4.456 / tau`` [1/s]. Default
 ``alpha_g = 10`` (about the slow pole of the transformation system, 10.2 in ``t / tau``: a
 faster filter adds acceleration, a slower one delays the arrival; ``g_f`` is within 1e-4 of
 the target ``0.92 tau`` after a change). ``alpha_g = inf`` disables the filter (the goal jumps).
