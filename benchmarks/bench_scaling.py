@@ -2,7 +2,8 @@
 
 Sweeps (one machine, this process; the MuJoCo sweep uses every core through joblib):
 
-- forward throws per flight model (``simulate_throws``): 10^1 .. 10^6 throws;
+- forward throws per flight model (``simulate_throws``): 10^1 .. 10^6 throws; the strike task's
+  forward model (``StrikeTask.outcomes``) over the same decades;
 - the throw Adapter's ``plan_many`` (kernel map on 125 factorial throws): 10^1 .. 10^5 targets;
 - the kernel map's fit (the study's ``make_map(cfg, "kernel", ...)``) on factorial sets
   q = 2, 3, 5, 10 (8 .. 1000 tuples, the study's sizes) and beyond, q = 22, 46 (~10^4, ~10^5);
@@ -100,7 +101,26 @@ def forward_sweeps(quick: bool, cap_s: float) -> list[dict]:
 
         out.append(sweep(f"forward throws, {flight} (simulate_throws)", [10**k for k in range(1, top + 1)], make,
                          cap_s, "throw"))
+    out.append(strike_sweep(top, cap_s))
     return out
+
+
+def strike_sweep(top: int, cap_s: float) -> dict:
+    """The strike task's forward model (``StrikeTask.outcomes``: the DMP's contact velocity, the
+    impact, the Coulomb slide), batched, on uniform (tau_s, psi_deg) meta points."""
+    from dmpmanifold.tasks.strike import StrikeTask
+
+    task = StrikeTask()
+    box = task.meta_space
+    lo, hi = box.to_si(box.low[None, :])[0], box.to_si(box.high[None, :])[0]  # (2,) each, SI
+    task.outcomes(lo[None, :])  # the task's set-up (typical motion, contact): once, not timed
+    rng = np.random.default_rng(0)
+
+    def make(n: int):
+        meta = lo + (hi - lo) * rng.random((n, len(lo)))  # (n, 2) SI
+        return lambda: task.outcomes(meta)
+
+    return sweep("forward strikes (StrikeTask.outcomes)", [10**k for k in range(1, top + 1)], make, cap_s, "strike")
 
 
 def plan_many_sweep(quick: bool, cap_s: float) -> dict:
