@@ -13,6 +13,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -559,3 +561,29 @@ def test_rendered_landing_is_found_by_the_vision_code_within_5mm() -> None:
     cal = vision.Calibration.from_points(px, floor, camera_position_m=cam.position_m)
     xy = cal.contact_point(det.pixel)
     assert np.linalg.norm(xy - res.rest_position_m[:2]) < 5e-3
+
+
+_RENDER_THEN_EXIT = """
+import numpy as np, mujoco
+class _Renderer:  # records close(); no __del__, so only an explicit close counts
+    def __init__(self, model, height, width):
+        self.shape = (height, width, 3)
+    def update_scene(self, data, camera):
+        pass
+    def render(self):
+        return np.zeros(self.shape, np.uint8)
+    def close(self):
+        print("closed", flush=True)
+mujoco.Renderer = _Renderer
+from dmpmanifold.tasks.throw.engine.sim import EngineThrow
+engine = EngineThrow()  # never closed by its user, alive until the interpreter exits
+engine.render()
+print("rendered", flush=True)
+"""
+
+
+def test_an_engine_left_open_frees_its_renderer_at_exit() -> None:
+    # left to Renderer.__del__ at interpreter shutdown, MuJoCo 3.2.3-3.3.0 printed EGL tracebacks
+    proc = subprocess.run([sys.executable, "-c", _RENDER_THEN_EXIT], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["rendered", "closed"]

@@ -65,6 +65,7 @@ import math
 import os
 import sys
 import time
+import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Literal, Sequence
@@ -747,6 +748,10 @@ class EngineThrow:
                     f"MuJoCo off-screen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: "
                     f"{type(exc).__name__}: {exc}"
                 ) from exc
+            # freed with this engine, or at exit while the GL library is still there: an engine a
+            # command never closed left it to Renderer.__del__ at interpreter shutdown, which in
+            # MuJoCo 3.2.3-3.3.0 printed "Exception ignored ... eglGetCurrentContext" tracebacks
+            weakref.finalize(self, self._renderer.close)
         mujoco.mj_forward(m, d)
         self._renderer.update_scene(d, camera=CAMERA_NAME)
         rgb = self._renderer.render()
