@@ -21,7 +21,7 @@ import distributed
 import pytest
 from joblib import Parallel, delayed
 
-from dmpmanifold import __version__, _dask_preload, _distributed
+from dmpmanifold import __version__, _dask_preload, _distributed, _fingerprint
 from dmpmanifold._distributed import SchedulerError, connect, use_scheduler
 from dmpmanifold.cli import main
 
@@ -109,14 +109,14 @@ def test_a_worker_with_other_package_files_joining_later_leaves_instead_of_worki
 
 
 def test_the_fingerprint_follows_the_files(tmp_path, monkeypatch):
-    first = _distributed.package_fingerprint()
-    assert first == _distributed.package_fingerprint() and len(first) == 64
+    first = _fingerprint.package_fingerprint()
+    assert first == _fingerprint.package_fingerprint() and len(first) == 64
     copy = tmp_path / "dmpmanifold"
-    shutil.copytree(Path(_distributed.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
-    monkeypatch.setattr(_distributed, "__file__", str(copy / "_distributed.py"))
-    assert _distributed.package_fingerprint() == first  # where it lies does not matter
+    shutil.copytree(Path(_fingerprint.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(_fingerprint, "__file__", str(copy / "_fingerprint.py"))
+    assert _fingerprint.package_fingerprint() == first  # where it lies does not matter
     (copy / "_frozen.py").write_text((copy / "_frozen.py").read_text() + "\n# a local change\n")
-    assert _distributed.package_fingerprint() != first
+    assert _fingerprint.package_fingerprint() != first
 
 
 def _on_a_worker() -> bool:

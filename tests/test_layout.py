@@ -25,7 +25,7 @@ PKG = SRC / "dmpmanifold"
 # (equal: inside the same part). robots/ knows only the foundation; tasks sit above all of
 # the generic parts and the command line above the tasks.
 FOUNDATION = ("errors", "_interrupt", "_json", "_yaml", "_blas", "_validation", "_limits", "_lazy", "_frozen", "persistence",
-              "_distributed", "_dask_preload")
+              "_distributed", "_dask_preload", "_fingerprint")
 RANK: dict[str, int] = {
     **{name: 0 for name in FOUNDATION},
     "dmp": 1,

@@ -14,7 +14,7 @@ from typing import Any
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from . import __version__
-from ._distributed import package_fingerprint
+from ._fingerprint import package_fingerprint
 
 PRELOAD_MODULES: tuple[str, ...] = ("torch",)
 """Imported once on every worker, before it runs (or unpickles) a task.
@@ -31,7 +31,7 @@ OTHER_CODE = "the worker's dmpmanifold differs from the client's"
 
 class PreloadModules(WorkerPlugin):
     """Import ``modules`` when the worker starts, or at once on a running worker; with
-    ``fingerprint`` (the client's :func:`~dmpmanifold._distributed.package_fingerprint`), refuse
+    ``fingerprint`` (the client's :func:`~dmpmanifold._fingerprint.package_fingerprint`), refuse
     a worker whose package files differ."""
 
     name = "dmpmanifold-preload-modules"

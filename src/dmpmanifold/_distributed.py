@@ -29,16 +29,15 @@ Needs the ``dask`` extra: ``pip install "dmpmanifold[dask]"`` (brings ``distribu
 from __future__ import annotations
 
 import asyncio
-import hashlib
 import logging
 import math
 import threading
 import time
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Any, Iterator
 
 from . import __version__
+from ._fingerprint import package_fingerprint
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
@@ -136,19 +135,6 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
             f"the same version on every worker: pip install \"dmpmanifold[{EXTRA}]=={__version__}\"") from None
     return client
-
-
-def package_fingerprint() -> str:
-    """SHA-256 of this package's files (sources and data: each one's path in the package and its bytes).
-
-    The version number says nothing of an editable install's local changes; two installs give
-    the same numbers only if they hold the same files. Compiled caches (``__pycache__``) are left out.
-    """
-    root = Path(__file__).resolve().parent
-    digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
-        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
 
 
 def _check_handshake(address: str, timeout_s: float) -> None:
