@@ -142,7 +142,10 @@ class _ScaledMap(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         self._record_support(X)
         self.x_mean_ = X.mean(axis=0)  # (F,)
         std = X.std(axis=0)
-        self.x_scale_ = np.where(std < _EPS_SCALE * np.maximum(1.0, np.abs(self.x_mean_)), 1.0, std)
+        # a column of one value has a std of round-off (125 rows of 1.1: 2.7e-15, above the
+        # threshold), which made a query 1e-7 off that value, inside the support, a far one
+        one_value = X.max(axis=0) == X.min(axis=0)
+        self.x_scale_ = np.where(one_value | (std < _EPS_SCALE * np.maximum(1.0, np.abs(self.x_mean_))), 1.0, std)
         self.y_1d_ = y.ndim == 1
         Y = y.reshape(len(y), -1)  # (n, m)
         self.n_outputs_ = Y.shape[1]

@@ -978,9 +978,11 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
 
         x_mean, x_scale = X.mean(axis=0), X.std(axis=0)
         y_mean, y_scale = Y.mean(axis=0), Y.std(axis=0)
-        # a constant column carries no information; scale 1 keeps it finite
-        x_scale = np.where(x_scale > 0, x_scale, 1.0)
-        y_scale = np.where(y_scale > 0, y_scale, 1.0)
+        # a constant column carries no information; scale 1 keeps it finite. Constant means
+        # one value, not std 0: 125 rows of 1.1 have std 2.7e-15 (round-off of the mean), and
+        # dividing by it made a query 1e-7 off that value, inside the support, a 4e7-sigma input
+        x_scale = np.where((x_scale > 0) & (X.max(axis=0) > X.min(axis=0)), x_scale, 1.0)
+        y_scale = np.where((y_scale > 0) & (Y.max(axis=0) > Y.min(axis=0)), y_scale, 1.0)
         Xs = (X - x_mean) / x_scale  # (n, n_in)
         Ys = (Y - y_mean) / y_scale  # (n, n_out)
 
