@@ -40,3 +40,18 @@ def test_a_column_of_one_value_is_not_scaled_by_its_round_off(method):
     assert est.in_support(q).all()
     np.testing.assert_allclose(est.predict(q), est.predict(X[:5]), atol=1e-4)
     assert est.x_scale_[2] == 1.0
+
+
+def test_gmr_on_two_rows_names_the_problem_or_fits():
+    # with several reg_covars, 2 rows left folds of 1 row and GaussianMixture's own
+    # "Found array with 1 sample(s) ... shape=(1, 5)" surfaced, about an array the user never gave
+    from dmpmanifold.errors import ValidationError
+
+    X = np.array([[0.0, 1.0, 2.0], [1.0, 0.0, 3.0]])
+    Y = np.array([[0.0, 1.0], [1.0, 2.0]])
+    with pytest.raises(ValidationError, match="2 rows are too few to cross-validate 3 reg_covars"):
+        estimator_for("gmr").fit(X, Y)
+    # one regulariser needs no cross-validation: two rows fit
+    est = estimator_for("gmr", reg_covars=(1e-3,)).fit(X, Y)
+    assert est.predict(X).shape == (2, 2)
+    assert estimator_for("gmr").fit(np.vstack([X, X[:1] + 0.5]), np.vstack([Y, Y[:1]])).predict(X).shape == (2, 2)

@@ -827,6 +827,10 @@ class GMRBaseline(_ScaledMap):
         D = np.hstack([Z, Ys])  # (n, F + m)
         seed = int(check_random_state(self.random_state).randint(2**31 - 1))
         regs = [float(r) for r in dict.fromkeys(_positive_seq(self.reg_covars, "reg_covars").tolist())]
+        if len(regs) > 1 and n < 3:
+            # two folds of one row each: a mixture cannot be fitted to one row
+            raise ValidationError(f"GMRBaseline: {n} rows are too few to cross-validate {len(regs)} reg_covars "
+                                  "(each fold would train on 1 row); give at least 3 rows or one reg_covars value")
         best = None
         for reg in regs:
             gm, bics = self._mixture(D, reg, seed)
