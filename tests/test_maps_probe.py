@@ -55,3 +55,71 @@ def test_gmr_on_two_rows_names_the_problem_or_fits():
     est = estimator_for("gmr", reg_covars=(1e-3,)).fit(X, Y)
     assert est.predict(X).shape == (2, 2)
     assert estimator_for("gmr").fit(np.vstack([X, X[:1] + 0.5]), np.vstack([Y, Y[:1]])).predict(X).shape == (2, 2)
+
+
+@pytest.fixture(scope="module")
+def kernel_folder(tmp_path_factory):
+    from dmpmanifold.estimators.kernel import KernelEstimator
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0.1, 1.0, (30, 2))
+    est = KernelEstimator(sigma=1.0).fit(X, np.column_stack([X[:, 0] + X[:, 1] ** 2, X[:, 0] * X[:, 1]]))
+    return est.save(tmp_path_factory.mktemp("maps") / "kernel")
+
+
+def _damaged_copy(src, dst, how):
+    import os
+    import shutil
+
+    shutil.copytree(src, dst)
+    j = dst / "model.json"
+    if how == "fifo":
+        j.unlink()
+        os.mkfifo(j)
+    elif how == "dev_zero":
+        j.unlink()
+        j.symlink_to("/dev/zero")
+    elif how == "binary":
+        j.write_bytes(b"\xff\xfe\x00model")
+    return dst
+
+
+def test_load_estimator_refuses_what_the_class_loader_refuses(kernel_folder, tmp_path):
+    # load_estimator peeked at model.json with read_text(): it hung on a FIFO, read /dev/zero
+    # until MemoryError and let UnicodeDecodeError out; KernelEstimator.load refused all three
+    import os
+    import subprocess
+    import sys
+
+    from dmpmanifold.errors import ModelFileError
+    from dmpmanifold.estimators._base import load_estimator
+
+    fifo = _damaged_copy(kernel_folder, tmp_path / "fifo", "fifo")
+    zero = _damaged_copy(kernel_folder, tmp_path / "zero", "dev_zero")
+    code = ("import resource, sys\n"
+            "resource.setrlimit(resource.RLIMIT_AS, (2**31, 2**31))\n"
+            "from dmpmanifold.estimators._base import load_estimator as L\n"
+            "for p in sys.argv[1:]:\n"
+            "    try:\n        L(p)\n    except Exception as e:\n        print(type(e).__name__, e, flush=True)")
+    # a child with a memory cap and a timeout: the old code hangs or eats memory here
+    run = subprocess.run([sys.executable, "-c", code, str(zero), str(fifo)], capture_output=True, text=True, timeout=30,
+                         env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    lines = run.stdout.splitlines()
+    assert len(lines) == 2, (run.stdout, run.stderr[-500:])
+    assert lines[0].startswith("ModelFileError") and "symbolic link out of the model folder" in lines[0]
+    assert lines[1].startswith("ModelFileError") and "not a regular file" in lines[1]
+    binary = _damaged_copy(kernel_folder, tmp_path / "binary", "binary")
+    with pytest.raises(ModelFileError, match="does not hold a known map kind"):
+        load_estimator(binary)
+
+
+def test_load_estimator_on_the_model_json_file_names_the_folder(kernel_folder):
+    from dmpmanifold.errors import ModelFileError
+    from dmpmanifold.estimators._base import load_estimator
+
+    with pytest.raises(ModelFileError, match="is not a dmpmanifold model folder"):
+        load_estimator(kernel_folder / "model.json")  # was NotADirectoryError
+    from dmpmanifold.estimators.kernel import KernelEstimator
+
+    q = np.array([[0.5, 0.5], [0.2, 0.9]])
+    np.testing.assert_array_equal(load_estimator(kernel_folder).predict(q), KernelEstimator.load(kernel_folder).predict(q))

@@ -194,14 +194,18 @@ def load_estimator(path: str | os.PathLike) -> MapEstimatorMixin:
 def _peek_version(path: str | os.PathLike) -> int:
     import json
 
-    from ..persistence import MODEL_JSON
+    from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, _bounded_file
 
+    folder = Path(path)
+    if not folder.is_dir():
+        raise ModelFileError(f"{path} is not a dmpmanifold model folder (expected a folder with {MODEL_JSON})")
+    # the same bounded read as load_bundle's: a plain read_text() hung on a FIFO, ran out of
+    # memory on a link to /dev/zero and let UnicodeDecodeError out on a binary file
+    raw = _bounded_file(folder, MODEL_JSON, MAX_MODEL_JSON_BYTES)
     try:
-        record = json.loads((Path(path) / MODEL_JSON).read_text())
+        record = json.loads(raw)
         kind = record["kind"]
         cls = estimator_class(kind)
-    except FileNotFoundError:
-        raise ModelFileError(f"{path} is not a dmpmanifold model folder") from None
-    except (json.JSONDecodeError, KeyError, TypeError, ModelFileError):
+    except (ValueError, RecursionError, KeyError, TypeError, ModelFileError):
         raise ModelFileError(f"{path} does not hold a known map kind (known: {sorted(_REGISTRY)})") from None
     return cls._format_version  # type: ignore[attr-defined]
