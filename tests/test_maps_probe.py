@@ -123,3 +123,23 @@ def test_load_estimator_on_the_model_json_file_names_the_folder(kernel_folder):
 
     q = np.array([[0.5, 0.5], [0.2, 0.9]])
     np.testing.assert_array_equal(load_estimator(kernel_folder).predict(q), KernelEstimator.load(kernel_folder).predict(q))
+
+
+def _analysis_table(n: int = 40) -> "pd.DataFrame":
+    import pandas as pd
+
+    rng = np.random.default_rng(1)
+    a = rng.uniform(0.0, 1.0, n)
+    return pd.DataFrame({"a_m": a, "b_m": a ** 2 + 0.1 * rng.uniform(size=n), "c_deg": rng.uniform(-30, 30, n)})
+
+
+def test_analyze_refuses_boolean_columns_instead_of_casting_them():
+    # analyze(DataFrame) analysed a boolean column as 0/1 (by default, too: pandas calls bool
+    # numeric), where read_data, fit and every map refuse booleans as numbers
+    from dmpmanifold.analysis.manifold import analyze
+    from dmpmanifold.errors import ValidationError
+
+    df = _analysis_table().assign(valid=lambda d: d.a_m > 0.5)
+    assert analyze(df).columns == ("a_m", "b_m", "c_deg")  # left out, as a text column is
+    with pytest.raises(ValidationError, match="column valid holds booleans"):
+        analyze(df, columns=["a_m", "b_m", "valid"])

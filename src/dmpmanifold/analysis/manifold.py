@@ -413,7 +413,9 @@ def read_data(path: str | os.PathLike, columns: Sequence[str] | None = None,
     millimetres in a ``_m`` column) is refused here as everywhere else.
     """
     df, meta = read_table(path, required=())
-    required = tuple(columns) if columns else tuple(str(c) for c in df.columns if _is_numeric(df[c]))
+    # booleans among them, so that validate_table refuses them naming the file
+    required = tuple(columns) if columns else tuple(
+        str(c) for c in df.columns if _is_numeric(df[c]) or pd.api.types.is_bool_dtype(df[c]))
     validate_table(df, required, source=str(path), positive=positive)
     return pd.DataFrame(df), dict(meta)
 
@@ -463,7 +465,9 @@ def _select_columns(df: pd.DataFrame, columns: Sequence[str] | None) -> list[str
 
 
 def _is_numeric(series: pd.Series) -> bool:
-    return bool(pd.api.types.is_numeric_dtype(series)) and not pd.api.types.is_complex_dtype(series)
+    # pandas counts booleans as numeric; True is no measurement (read_data refuses them too)
+    return (bool(pd.api.types.is_numeric_dtype(series)) and not pd.api.types.is_complex_dtype(series)
+            and not pd.api.types.is_bool_dtype(series))
 
 
 def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
@@ -471,6 +475,8 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
     out = np.empty((len(df), len(columns)))  # (n, D)
     for j, name in enumerate(columns):
         series = df[lookup[name]]
+        if pd.api.types.is_bool_dtype(series):
+            raise ValidationError(f"column {name} holds booleans ({series.iloc[0]} at row 0), not numbers")
         if not _is_numeric(series):
             # name the first offending value and its row (0-based among the data rows), as fit does
             bad = np.flatnonzero(pd.to_numeric(series, errors="coerce").isna().to_numpy() & series.notna().to_numpy())
