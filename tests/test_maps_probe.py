@@ -143,3 +143,23 @@ def test_analyze_refuses_boolean_columns_instead_of_casting_them():
     assert analyze(df).columns == ("a_m", "b_m", "c_deg")  # left out, as a text column is
     with pytest.raises(ValidationError, match="column valid holds booleans"):
         analyze(df, columns=["a_m", "b_m", "valid"])
+
+
+@pytest.mark.parametrize("method, where", [(m, w) for m in ("dnn", "gp", "kernel_ridge", "gmr") for w in "Xy"]
+                         + [("linear", "X")])
+def test_fit_refuses_columns_whose_spread_overflows(method, where):
+    # a column of ~1e200 has an infinite std: the baselines standardised it to all zeros
+    # (the input silently dropped: kernel ridge off by 0.4, the linear map all NaN) or
+    # predicted NaN for such an output; the network fitted inputs its predict then refused
+    from dmpmanifold.errors import ValidationError
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0.1, 1.0, (30, 3))
+    Y = np.column_stack([X[:, 0] + X[:, 1] ** 2, np.sin(X[:, 2])])
+    if where == "X":
+        X[:, 2] *= 1e200
+    else:
+        Y[:, 0] *= 1e200
+    match = "X holds" if (method, where) == ("dnn", "X") else f"{where}: column . is too large to standardise"
+    with pytest.raises(ValidationError, match=match):
+        _fast(method).fit(X, Y)

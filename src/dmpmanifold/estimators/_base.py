@@ -165,6 +165,32 @@ class MapEstimatorMixin:
         return est
 
 
+def refuse_overflowing_spread(A: np.ndarray, name: str, names: Any = None) -> np.ndarray:
+    """The column standard deviations of the finite training array ``A``, refusing overflow.
+
+    Values beyond ~1e154 square to infinity: the standard deviation overflows, and a map
+    that standardises by it silently dropped such an input (scale inf: every row at 0) or
+    predicted NaN for such an output (0 times inf).
+
+    Raises
+    ------
+    ValidationError
+        Naming the first such column of ``A`` (``names`` if given, else its index).
+    """
+    from ..errors import ValidationError
+
+    A2 = A.reshape(len(A), -1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        std = A2.std(axis=0)
+    bad = np.flatnonzero(~np.isfinite(std))
+    if bad.size:
+        j = int(bad[0])
+        col = f"column {names[j]!s}" if names is not None else f"column {j}"
+        raise ValidationError(f"{name}: {col} is too large to standardise (its standard deviation overflows "
+                              "float64, values beyond ~1e154); rescale it")
+    return std
+
+
 def _import_known_kinds() -> None:
     """Import the modules of every known map class, so that their classes register."""
     import importlib

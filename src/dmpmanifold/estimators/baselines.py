@@ -44,7 +44,7 @@ from threadpoolctl import threadpool_limits
 from .._validation import check_bool, refuse_casts
 from ..errors import ValidationError
 from . import _fields
-from ._base import MapEstimatorMixin
+from ._base import MapEstimatorMixin, refuse_overflowing_spread
 from .kernel import json_safe_params
 
 __all__ = [
@@ -139,9 +139,10 @@ class _ScaledMap(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, ensure_min_samples=2, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         self._check_params()
+        std = refuse_overflowing_spread(X, "X", getattr(self, "feature_names_in_", None))
+        refuse_overflowing_spread(y, "y")
         self._record_support(X)
         self.x_mean_ = X.mean(axis=0)  # (F,)
-        std = X.std(axis=0)
         # a column of one value has a std of round-off (125 rows of 1.1: 2.7e-15, above the
         # threshold), which made a query 1e-7 off that value, inside the support, a far one
         one_value = X.max(axis=0) == X.min(axis=0)

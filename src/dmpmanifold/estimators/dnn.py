@@ -73,7 +73,7 @@ from sklearn.utils.validation import validate_data
 from .._json import to_jsonable
 from .._validation import ModelFields, model_array, refuse_casts
 from ..errors import ModelFileError, ValidationError
-from ._base import MapEstimatorMixin
+from ._base import MapEstimatorMixin, refuse_overflowing_spread
 
 __all__ = ["DNNEstimator"]
 
@@ -976,8 +976,10 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         cfg = self._check_params(n_out)
         base_seed = self._base_seed()
 
-        x_mean, x_scale = X.mean(axis=0), X.std(axis=0)
-        y_mean, y_scale = Y.mean(axis=0), Y.std(axis=0)
+        if not (np.abs(X) <= MAX_INPUT_ABS).all():  # what predict refuses: not learned from either
+            raise ValidationError(f"X holds |value| > {MAX_INPUT_ABS:.0e}, which predict refuses; rescale the inputs")
+        x_mean, x_scale = X.mean(axis=0), refuse_overflowing_spread(X, "X", getattr(self, "feature_names_in_", None))
+        y_mean, y_scale = Y.mean(axis=0), refuse_overflowing_spread(Y, "y")
         # a constant column carries no information; scale 1 keeps it finite. Constant means
         # one value, not std 0: 125 rows of 1.1 have std 2.7e-15 (round-off of the mean), and
         # dividing by it made a query 1e-7 off that value, inside the support, a 4e7-sigma input
