@@ -163,3 +163,17 @@ def test_fit_refuses_columns_whose_spread_overflows(method, where):
     match = "X holds" if (method, where) == ("dnn", "X") else f"{where}: column . is too large to standardise"
     with pytest.raises(ValidationError, match=match):
         _fast(method).fit(X, Y)
+
+
+def test_analyze_names_a_column_too_large_to_standardise():
+    # a column of ~1e300 overflowed inside the standardisation and came out of PCA as
+    # "Input X contains NaN" (the CLI printed that about a file without a NaN)
+    from dmpmanifold.analysis.manifold import analyze
+    from dmpmanifold.errors import ValidationError
+
+    df = _analysis_table()
+    with pytest.raises(ValidationError, match="column a_m has |value| up to .*too large to standardise"):
+        analyze(df.assign(a_m=df.a_m * 1e300 + 1e299))
+    # up to 1e150 the analysis is the same as in the column's own units
+    big = analyze(df.assign(a_m=df.a_m * 1e149))
+    np.testing.assert_allclose(big.explained_variance, analyze(df).explained_variance, rtol=1e-9)

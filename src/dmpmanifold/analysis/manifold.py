@@ -72,6 +72,7 @@ VARIANCE_LEVELS: tuple[float, float] = (0.95, 0.99)
 LOCAL_VARIANCE_LEVEL = 0.95
 # numerical slack so that a cumulative ratio of 0.95 exactly (up to round-off) counts as 95 %
 _LEVEL_SLACK = 1e-10
+_MAX_ABS = 1e150  # largest |value| of an analysed column (see _column_matrix)
 _DENSE_LIMIT = 5000  # largest n for which an ARPACK failure is retried with the dense solver
 
 
@@ -492,6 +493,11 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
         out[:, j] = col
     for j, name in enumerate(columns):
         col = out[:, j]
+        # squares of the standardisation overflow beyond this (1e6 rows of 1e150 still sum
+        # below float64's 1.8e308); a column of 1e300 came out as "Input X contains NaN"
+        if np.max(np.abs(col)) > _MAX_ABS:
+            raise ValidationError(f"column {name} has |value| up to {np.max(np.abs(col)):g}, too large to standardise "
+                                  f"(above {_MAX_ABS:g}); rescale it")
         # a column that does not vary cannot be standardised and carries no information
         if np.ptp(col) <= 1e-12 * max(1.0, float(np.max(np.abs(col)))):
             raise ValidationError(f"column {name} is constant ({col[0]:g}); leave it out of the columns")
@@ -563,8 +569,8 @@ def analyze(
     Raises
     ------
     ValidationError
-        Unknown or duplicated columns, fewer than 2 columns, non-numeric, NaN/inf or constant
-        columns, fewer rows than :func:`minimum_rows`, or inconsistent settings.
+        Unknown or duplicated columns, fewer than 2 columns, non-numeric (booleans included),
+        NaN/inf, constant or too large (|value| > 1e150) columns, fewer rows than :func:`minimum_rows`, or inconsistent settings.
 
     Notes
     -----
