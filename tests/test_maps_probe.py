@@ -177,3 +177,30 @@ def test_analyze_names_a_column_too_large_to_standardise():
     # up to 1e150 the analysis is the same as in the column's own units
     big = analyze(df.assign(a_m=df.a_m * 1e149))
     np.testing.assert_allclose(big.explained_variance, analyze(df).explained_variance, rtol=1e-9)
+
+
+def test_network_on_a_device_this_torch_cannot_use_is_refused_up_front(tmp_path):
+    # DNNEstimator(device="cuda").fit on a CPU-only torch raised AssertionError ("Torch not
+    # compiled with CUDA enabled") from inside training; device="meta" NotImplementedError
+    import torch
+
+    from model_files import rewrite_bundle
+
+    from dmpmanifold.errors import ValidationError
+    from dmpmanifold.estimators.dnn import DNNEstimator
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(size=(20, 2))
+    Y = X ** 2
+    with pytest.raises(ValidationError, match="device 'meta' holds no data"):
+        DNNEstimator(**FAST["dnn"], device="meta").fit(X, Y)
+    if not torch.cuda.is_available():
+        with pytest.raises(ValidationError, match="device 'cuda' cannot be used by this torch build"):
+            DNNEstimator(**FAST["dnn"], device="cuda").fit(X, Y)
+    # a network trained on a GPU predicts in NumPy: its file loads on a machine without one
+    est = DNNEstimator(**FAST["dnn"]).fit(X, Y)
+    path = est.save(tmp_path / "net")
+    rewrite_bundle(path, lambda meta: meta["params"].update(device="cuda"))
+    loaded = DNNEstimator.load(path)
+    assert loaded.device == "cuda"
+    np.testing.assert_array_equal(loaded.predict(X), est.predict(X))

@@ -735,6 +735,21 @@ def _flush_denormal_is_on() -> bool:
     return bool(torch.tensor([1e-320], dtype=torch.float64)[0] == 0)
 
 
+def _check_device_usable(device: torch.device) -> None:
+    """Refuse a device this torch build cannot train on, before any work.
+
+    ``torch.device("cuda")`` is accepted by a CPU-only build; the first tensor put there
+    raised AssertionError ("Torch not compiled with CUDA enabled") from inside training, and
+    the "meta" device (shapes only) failed with NotImplementedError when weights were read.
+    """
+    if device.type == "meta":
+        raise ValidationError("device 'meta' holds no data and cannot train a network; use 'cpu' or a GPU")
+    try:
+        torch.zeros(1, device=device)
+    except (RuntimeError, AssertionError, TypeError, ValueError) as exc:
+        raise ValidationError(f"device {str(device)!r} cannot be used by this torch build ({exc})") from None
+
+
 @contextmanager
 def _torch_cpu_settings(n_threads: int | None) -> Iterator[None]:
     """Thread count and denormal flushing for a fit; the caller's settings come back after.
@@ -974,6 +989,7 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         n, n_in = X.shape
         n_out = Y.shape[1]
         cfg = self._check_params(n_out)
+        _check_device_usable(cfg["device"])  # in fit only: a map trained on a GPU loads and predicts anywhere
         base_seed = self._base_seed()
 
         if not (np.abs(X) <= MAX_INPUT_ABS).all():  # what predict refuses: not learned from either
