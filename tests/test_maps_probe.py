@@ -204,3 +204,27 @@ def test_network_on_a_device_this_torch_cannot_use_is_refused_up_front(tmp_path)
     loaded = DNNEstimator.load(path)
     assert loaded.device == "cuda"
     np.testing.assert_array_equal(loaded.predict(X), est.predict(X))
+
+
+@pytest.mark.parametrize("method, edit, match", [
+    ("knn", lambda a: a.update(X_fit=a["X_fit"] * 1e200), "X_fit"),
+    ("gmr", lambda a: a.update(means=a["means"] * 1e200), "means"),
+    ("gmr", lambda a: a.update(covariances=a["covariances"] * 1e-300), "covariances"),
+])
+def test_edited_baseline_files_that_predict_nan_are_refused(tmp_path, method, edit, match):
+    # an edited file (checksum recomputed) that fit cannot write loaded and predicted NaN
+    # for every row: standardised training rows of ~1e200 (squared distances overflow),
+    # covariances below the regulariser fit adds to each diagonal (densities underflow)
+    from model_files import rewrite_bundle
+
+    from dmpmanifold.errors import ModelFileError
+    from dmpmanifold.estimators._base import load_estimator
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0.1, 1.0, (40, 3))
+    est = _fast(method).fit(X, np.column_stack([X[:, 0] + X[:, 1] ** 2, np.sin(X[:, 2])]))
+    path = est.save(tmp_path / method)
+    np.testing.assert_array_equal(load_estimator(path).predict(X), est.predict(X))
+    rewrite_bundle(path, edit_arrays=edit)
+    with pytest.raises(ModelFileError, match=match):
+        load_estimator(path)

@@ -575,6 +575,9 @@ class KNNBaseline(_ScaledMap):
         m, F = self.n_outputs_, int(self.n_features_in_)
         n = _rows(arrays, "X_fit", F)
         self.X_fit_ = _fields.field_array(arrays, "X_fit", (n, F))
+        # standardised rows: beyond the query clip (_z) the squared distances overflow (NaN)
+        if not np.all(np.abs(self.X_fit_) <= _Z_CLIP):
+            raise ValueError(f"array 'X_fit' holds values beyond {_Z_CLIP:g} standard deviations, which fit cannot write")
         self.y_fit_ = _fields.field_array(arrays, "y_fit", (n, m))
         self.n_neighbors_ = _fields.field_int(meta, "n_neighbors_", 1, n)
         self._build()
@@ -890,7 +893,14 @@ class GMRBaseline(_ScaledMap):
         w = _fields.field_array(arrays, "weights", (c,), positive=True)
         if abs(float(w.sum()) - 1.0) > 1e-6:
             raise ValueError(f"weights sum to {float(w.sum())!r}, not 1")
+        regs = _positive_seq(self.reg_covars, "reg_covars")
+        if self.reg_covar_ not in regs.tolist():
+            raise ValueError(f"field 'reg_covar_' is {self.reg_covar_!r}, not one of params.reg_covars {regs.tolist()}")
+        # fit standardises the rows: means far beyond the query clip (_z) made every
+        # component's density underflow and the prediction 0/0 (NaN)
         means = _fields.field_array(arrays, "means", (c, D))
+        if not np.all(np.abs(means) <= _Z_CLIP):
+            raise ValueError(f"array 'means' holds values beyond {_Z_CLIP:g} standard deviations, which fit cannot write")
         cov = _fields.field_array(arrays, "covariances", (c, D, D))
         if not np.allclose(cov, np.swapaxes(cov, 1, 2), rtol=1e-10, atol=1e-12):
             raise ValueError("covariances are not symmetric")
@@ -898,6 +908,11 @@ class GMRBaseline(_ScaledMap):
             np.linalg.cholesky(cov)
         except np.linalg.LinAlgError:
             raise ValueError("covariances are not positive definite") from None
+        # fit adds reg_covar_ to every diagonal, so no variance is below it (NaN predictions
+        # followed from covariances scaled down to 1e-300)
+        if np.min(np.linalg.eigvalsh(cov)) < 0.5 * self.reg_covar_:
+            raise ValueError(f"array 'covariances' has a variance below reg_covar_ = {self.reg_covar_:g}, "
+                             "which fit adds to every diagonal")
         bic = np.asarray(arrays["bic"], dtype=np.float64)
         if bic.ndim != 1 or bic.size < 1:
             raise ValueError(f"bic has shape {bic.shape}, expected (n_tried,)")
