@@ -228,3 +228,20 @@ def test_edited_baseline_files_that_predict_nan_are_refused(tmp_path, method, ed
     rewrite_bundle(path, edit_arrays=edit)
     with pytest.raises(ModelFileError, match=match):
         load_estimator(path)
+
+
+@pytest.mark.parametrize("flag", ["--inputs", "--outputs"])
+@pytest.mark.parametrize("value", ["", ",,", " , "])
+def test_cli_fit_refuses_an_empty_column_list(tmp_path, capsys, flag, value):
+    # fit --inputs "$EMPTY" (or ",,") fitted the default columns without a word
+    import dmpmanifold as dm
+    from dmpmanifold.cli import main
+    from dmpmanifold.data.tables import write_table
+
+    table, meta = dm.simulate_dataset("factorial", "ballistic", q=3)
+    write_table(table, tmp_path / "train.csv", meta)
+    rc = main(["fit", "--method", "linear", "--data", str(tmp_path / "train.csv"), "--out", str(tmp_path / "m"),
+               flag, value])
+    err = capsys.readouterr().err
+    assert rc == 2 and f"{flag} {value!r} names no column" in err, err
+    assert not (tmp_path / "m").exists()

@@ -19,8 +19,13 @@ from ..estimators.methods import METHOD_SUMMARIES, METHODS
 from ._common import check_estimator_seed
 
 
-def _columns(text: str | None) -> tuple[str, ...] | None:
-    return tuple(c.strip() for c in text.split(",") if c.strip()) if text else None
+def _columns(text: str | None, flag: str = "--inputs") -> tuple[str, ...] | None:
+    if text is None:
+        return None
+    names = tuple(c.strip() for c in text.split(",") if c.strip())
+    if not names:  # "" or ",," (an empty shell variable) fitted the default columns, unsaid
+        raise ValidationError(f"{flag} {text!r} names no column; give comma-separated column names or leave {flag} out")
+    return names
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -64,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         return _fit_task(args)
 
     inputs = _columns(args.inputs) or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[0]
-    outputs = _columns(args.outputs) or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[1]
+    outputs = _columns(args.outputs, "--outputs") or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[1]
     table, meta = read_table(args.data, required=tuple(inputs) + tuple(outputs), positive=POSITIVE_COLUMNS)
     params = {"random_state": args.seed}
     if args.n_kernels is not None:
