@@ -245,3 +245,25 @@ def test_cli_fit_refuses_an_empty_column_list(tmp_path, capsys, flag, value):
     err = capsys.readouterr().err
     assert rc == 2 and f"{flag} {value!r} names no column" in err, err
     assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.parametrize("method", ["kernel", "knn"])
+def test_in_support_refuses_a_frame_with_the_columns_in_another_order(method):
+    # in_support compared the columns by position: (alpha_deg=30, r_m=1.0), inside the
+    # training box, was called outside (and a frame could as well be called inside when it is
+    # not), where predict() refuses the same frame
+    import pandas as pd
+
+    from dmpmanifold.errors import ValidationError
+
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame({"r_m": rng.uniform(0.5, 2.0, 30), "alpha_deg": rng.uniform(-40.0, 40.0, 30)})
+    est = _fast(method, **({"sigma": 1.0} if method == "kernel" else {})).fit(
+        df, np.column_stack([0.5 * df.r_m, 0.1 * df.alpha_deg]))
+    inside = pd.DataFrame({"r_m": [1.0], "alpha_deg": [30.0]})
+    assert est.in_support(inside).tolist() == [True]
+    with pytest.raises(ValidationError, match="the same names in the same order"):
+        est.in_support(inside[["alpha_deg", "r_m"]])
+    with pytest.raises(ValueError):
+        est.predict_with_flags(inside[["alpha_deg", "r_m"]])
+    assert est.in_support(inside.to_numpy()).tolist() == [True]  # plain arrays are positional

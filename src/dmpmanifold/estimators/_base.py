@@ -22,7 +22,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._json import to_jsonable
 from .._validation import ModelFields, as_float_array, model_array
-from ..errors import ModelFileError
+from ..errors import ModelFileError, ValidationError
 from ..persistence import load_bundle, save_bundle
 
 # kind name in the file -> class; filled by MapEstimatorMixin.__init_subclass__
@@ -71,10 +71,17 @@ class MapEstimatorMixin:
         sklearn.exceptions.NotFittedError
             The map is not fitted (there is no support yet).
         ValidationError
-            ``X`` is not a 2-D array of finite real numbers with ``n_features_in_`` columns.
+            ``X`` is not a 2-D array of finite real numbers with ``n_features_in_`` columns, or
+            is a DataFrame whose columns are not ``feature_names_in_`` in order.
         """
         # scikit-learn's error for an unfitted estimator, not an AttributeError on the range
         check_is_fitted(self, ("n_features_in_", "input_min_", "input_max_"))
+        names, cols = getattr(self, "feature_names_in_", None), getattr(X, "columns", None)
+        if names is not None and cols is not None and [str(c) for c in cols] != [str(c) for c in names]:
+            # the range is per position: columns in another order were compared with the
+            # wrong inputs' ranges (predict refuses such a frame, as scikit-learn does)
+            raise ValidationError(f"X has columns {[str(c) for c in cols]}, but the map was fitted on "
+                                  f"{[str(c) for c in names]}: the same names in the same order are needed")
         X = as_float_array(X, "X", ndim=2, last_dim=int(self.n_features_in_))
         span = self.input_max_ - self.input_min_
         slack = rel_tol * np.where(span > 0, span, 1.0)
@@ -177,8 +184,6 @@ def refuse_overflowing_spread(A: np.ndarray, name: str, names: Any = None) -> np
     ValidationError
         Naming the first such column of ``A`` (``names`` if given, else its index).
     """
-    from ..errors import ValidationError
-
     A2 = A.reshape(len(A), -1)
     with np.errstate(over="ignore", invalid="ignore"):
         std = A2.std(axis=0)
