@@ -267,3 +267,22 @@ def test_in_support_refuses_a_frame_with_the_columns_in_another_order(method):
     with pytest.raises(ValueError):
         est.predict_with_flags(inside[["alpha_deg", "r_m"]])
     assert est.in_support(inside.to_numpy()).tolist() == [True]  # plain arrays are positional
+
+
+@pytest.mark.parametrize("label", [r"$\frac{$", "cost $5 to $6"])
+def test_figures_show_a_label_with_dollars_as_text(tmp_path, label):
+    # matplotlib read text between two $ as math: analyze --label '$\frac{$' failed with a
+    # ParseSyntaxException and wrote no figure; 'cost $5 to $6' lost its dollars to italics
+    from dmpmanifold.analysis.manifold import analyze
+    from dmpmanifold.analysis.output import save_analysis
+
+    df = _analysis_table().rename(columns={"c_deg": "price$_deg"})
+    paths = save_analysis(analyze(df), tmp_path / "an", label=label)
+    assert all(p.stat().st_size > 0 for p in paths.values())
+    from dmpmanifold.analysis.figures import plot_explained_variance
+
+    fig = plot_explained_variance(analyze(df), label)
+    title = fig.axes[0].title
+    fig.canvas.draw()
+    assert title._preprocess_math(title.get_text()) == (f"Explained variance of the standardised parameters — {label}",
+                                                         False)

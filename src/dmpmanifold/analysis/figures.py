@@ -45,15 +45,22 @@ _DPI = 120
 
 
 def display_name(column: str) -> str:
-    """``"beta_deg"`` -> ``"β [deg]"``, ``"R_m"`` -> ``"R [m]"``; other names unchanged."""
+    """``"beta_deg"`` -> ``"β [deg]"``, ``"R_m"`` -> ``"R [m]"``; other names unchanged
+    (a ``$`` escaped, so that matplotlib shows it rather than reading math)."""
     base, _, unit = column.rpartition("_")
     if base and unit in _UNITS:
-        return f"{_GREEK.get(base, base)} [{_UNITS[unit]}]"
-    return _GREEK.get(column, column)
+        return _literal(f"{_GREEK.get(base, base)} [{_UNITS[unit]}]")
+    return _literal(_GREEK.get(column, column))
+
+
+def _literal(text: str) -> str:
+    # matplotlib renders text between two $ as math: a label "$\frac{$" failed the whole
+    # figure (ParseSyntaxException) and "cost $5 to $6" lost its dollars to italics
+    return text.replace("$", r"\$")
 
 
 def _title(text: str, label: str | None) -> str:
-    return f"{text} — {label}" if label else text
+    return f"{text} — {_literal(label)}" if label else text
 
 
 def _new_figure(width: float, height: float) -> Figure:
