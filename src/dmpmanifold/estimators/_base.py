@@ -23,7 +23,7 @@ from sklearn.utils.validation import check_is_fitted
 from .._json import to_jsonable
 from .._validation import ModelFields, as_float_array, model_array
 from ..errors import ModelFileError, ValidationError
-from ..persistence import load_bundle, save_bundle
+from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, _bounded_file, load_bundle, save_bundle
 
 # kind name in the file -> class; filled by MapEstimatorMixin.__init_subclass__
 _REGISTRY: dict[str, type] = {}
@@ -224,8 +224,6 @@ def load_estimator(path: str | os.PathLike) -> MapEstimatorMixin:
 
 def _peek_version(path: str | os.PathLike) -> int:
     import json
-
-    from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, _bounded_file
 
     folder = Path(path)
     if not folder.is_dir():
