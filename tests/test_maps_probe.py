@@ -286,3 +286,17 @@ def test_figures_show_a_label_with_dollars_as_text(tmp_path, label):
     fig.canvas.draw()
     assert title._preprocess_math(title.get_text()) == (f"Explained variance of the standardised parameters — {label}",
                                                          False)
+
+
+def test_network_memory_follows_the_epochs_run_not_max_epochs():
+    # the validation-curve table was allocated as (members, max_epochs) before training:
+    # max_epochs=10**7 with the default grid took 3.8 GB up front, 10**12 raised MemoryError,
+    # though early stopping ends such a fit after a few dozen epochs
+    from dmpmanifold.estimators.dnn import DNNEstimator
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(size=(20, 2))
+    est = DNNEstimator(hidden_layers=1, neurons=4, learning_rates=0.05, max_epochs=10**12, patience=3).fit(X, X ** 2)
+    n_run = int(est.cv_results_["n_epochs"].max())
+    assert n_run < 10**5 and est.validation_curves_.shape == (1, n_run)
+    assert np.isfinite(est.validation_curves_).all() and bool(est.cv_results_["stopped_early"][0])

@@ -592,7 +592,7 @@ class _GridResult:
     best_mae: np.ndarray  # (G, n_out) per-output validation MAE at that epoch (scaled units)
     best_epoch: np.ndarray  # (G,) 1-based epoch of best_loss
     n_epochs: np.ndarray  # (G,) epochs run
-    curves: np.ndarray  # (G, max_epochs) validation loss per epoch, NaN once stopped
+    curves: np.ndarray  # (G, epochs run) validation loss per epoch, NaN once stopped
     best_weights: dict[int, list[torch.Tensor]]  # member -> augmented matrices at best_epoch
 
 
@@ -646,9 +646,13 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
         best_mae=np.full((G, n_out), np.nan),
         best_epoch=np.zeros(G, dtype=np.int64),
         n_epochs=np.zeros(G, dtype=np.int64),
-        curves=np.full((G, max_epochs), np.nan),
+        curves=np.empty((G, 0)),
         best_weights={},
     )
+    # one row per epoch run, stacked at the end: a (G, max_epochs) table up front took
+    # 3.8 GB for max_epochs=10**7 (the default grid) before the first epoch, whatever
+    # early stopping would have ended
+    rows: list[np.ndarray] = []
 
     def keep_members(st: _Stack, rows: Sequence[int]) -> None:
         # the best weights of members that ever had a finite validation loss
@@ -658,13 +662,14 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
 
     for epoch in range(1, max_epochs + 1):
         grid.train_epoch(order.epoch().to(device))
+        rows.append(np.full(G, np.nan))
         # backwards, so that a stack dropped from the grid does not shift the ones still to come
         for i, mae in reversed(list(enumerate(grid.validation_mae()))):
             st = grid.stacks[i]
             idx = st.index
             loss = mae @ weights  # (n_members,)
             res.n_epochs[idx] = epoch
-            res.curves[idx, epoch - 1] = loss
+            rows[-1][idx] = loss
             finite = np.isfinite(loss)
             improved = finite & (loss < res.best_loss[idx] - tol)
             better = idx[improved]
@@ -680,6 +685,7 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
             break
     for st in grid.stacks:  # still running at max_epochs
         keep_members(st, range(st.n_members))
+    res.curves = np.stack(rows, axis=1)
     return res
 
 
