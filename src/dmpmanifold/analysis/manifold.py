@@ -72,6 +72,7 @@ VARIANCE_LEVELS: tuple[float, float] = (0.95, 0.99)
 LOCAL_VARIANCE_LEVEL = 0.95
 # numerical slack so that a cumulative ratio of 0.95 exactly (up to round-off) counts as 95 %
 _LEVEL_SLACK = 1e-10
+_MAX_ABS = 1e150  # largest |value| of an analysed column (see _column_matrix)
 _DENSE_LIMIT = 5000  # largest n for which an ARPACK failure is retried with the dense solver
 
 
@@ -413,7 +414,9 @@ def read_data(path: str | os.PathLike, columns: Sequence[str] | None = None,
     millimetres in a ``_m`` column) is refused here as everywhere else.
     """
     df, meta = read_table(path, required=())
-    required = tuple(columns) if columns else tuple(str(c) for c in df.columns if _is_numeric(df[c]))
+    # booleans among them, so that validate_table refuses them naming the file
+    required = tuple(columns) if columns else tuple(
+        str(c) for c in df.columns if _is_numeric(df[c]) or pd.api.types.is_bool_dtype(df[c]))
     validate_table(df, required, source=str(path), positive=positive)
     return pd.DataFrame(df), dict(meta)
 
@@ -463,7 +466,9 @@ def _select_columns(df: pd.DataFrame, columns: Sequence[str] | None) -> list[str
 
 
 def _is_numeric(series: pd.Series) -> bool:
-    return bool(pd.api.types.is_numeric_dtype(series)) and not pd.api.types.is_complex_dtype(series)
+    # pandas counts booleans as numeric; True is no measurement (read_data refuses them too)
+    return (bool(pd.api.types.is_numeric_dtype(series)) and not pd.api.types.is_complex_dtype(series)
+            and not pd.api.types.is_bool_dtype(series))
 
 
 def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
@@ -471,6 +476,8 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
     out = np.empty((len(df), len(columns)))  # (n, D)
     for j, name in enumerate(columns):
         series = df[lookup[name]]
+        if pd.api.types.is_bool_dtype(series):
+            raise ValidationError(f"column {name} holds booleans ({series.iloc[0]} at row 0), not numbers")
         if not _is_numeric(series):
             # name the first offending value and its row (0-based among the data rows), as fit does
             bad = np.flatnonzero(pd.to_numeric(series, errors="coerce").isna().to_numpy() & series.notna().to_numpy())
@@ -486,6 +493,11 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
         out[:, j] = col
     for j, name in enumerate(columns):
         col = out[:, j]
+        # squares of the standardisation overflow beyond this (1e6 rows of 1e150 still sum
+        # below float64's 1.8e308); a column of 1e300 came out as "Input X contains NaN"
+        if np.max(np.abs(col)) > _MAX_ABS:
+            raise ValidationError(f"column {name} has |value| up to {np.max(np.abs(col)):g}, too large to standardise "
+                                  f"(above {_MAX_ABS:g}); rescale it")
         # a column that does not vary cannot be standardised and carries no information
         if np.ptp(col) <= 1e-12 * max(1.0, float(np.max(np.abs(col)))):
             raise ValidationError(f"column {name} is constant ({col[0]:g}); leave it out of the columns")
@@ -557,8 +569,8 @@ def analyze(
     Raises
     ------
     ValidationError
-        Unknown or duplicated columns, fewer than 2 columns, non-numeric, NaN/inf or constant
-        columns, fewer rows than :func:`minimum_rows`, or inconsistent settings.
+        Unknown or duplicated columns, fewer than 2 columns, non-numeric (booleans included),
+        NaN/inf, constant or too large (|value| > 1e150) columns, fewer rows than :func:`minimum_rows`, or inconsistent settings.
 
     Notes
     -----

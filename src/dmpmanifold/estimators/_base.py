@@ -22,8 +22,8 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._json import to_jsonable
 from .._validation import ModelFields, as_float_array, model_array
-from ..errors import ModelFileError
-from ..persistence import load_bundle, save_bundle
+from ..errors import ModelFileError, ValidationError
+from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, _bounded_file, load_bundle, save_bundle
 
 # kind name in the file -> class; filled by MapEstimatorMixin.__init_subclass__
 _REGISTRY: dict[str, type] = {}
@@ -71,10 +71,17 @@ class MapEstimatorMixin:
         sklearn.exceptions.NotFittedError
             The map is not fitted (there is no support yet).
         ValidationError
-            ``X`` is not a 2-D array of finite real numbers with ``n_features_in_`` columns.
+            ``X`` is not a 2-D array of finite real numbers with ``n_features_in_`` columns, or
+            is a DataFrame whose columns are not ``feature_names_in_`` in order.
         """
         # scikit-learn's error for an unfitted estimator, not an AttributeError on the range
         check_is_fitted(self, ("n_features_in_", "input_min_", "input_max_"))
+        names, cols = getattr(self, "feature_names_in_", None), getattr(X, "columns", None)
+        if names is not None and cols is not None and [str(c) for c in cols] != [str(c) for c in names]:
+            # the range is per position: columns in another order were compared with the
+            # wrong inputs' ranges (predict refuses such a frame, as scikit-learn does)
+            raise ValidationError(f"X has columns {[str(c) for c in cols]}, but the map was fitted on "
+                                  f"{[str(c) for c in names]}: the same names in the same order are needed")
         X = as_float_array(X, "X", ndim=2, last_dim=int(self.n_features_in_))
         span = self.input_max_ - self.input_min_
         slack = rel_tol * np.where(span > 0, span, 1.0)
@@ -165,6 +172,30 @@ class MapEstimatorMixin:
         return est
 
 
+def refuse_overflowing_spread(A: np.ndarray, name: str, names: Any = None) -> np.ndarray:
+    """The column standard deviations of the finite training array ``A``, refusing overflow.
+
+    Values beyond ~1e154 square to infinity: the standard deviation overflows, and a map
+    that standardises by it silently dropped such an input (scale inf: every row at 0) or
+    predicted NaN for such an output (0 times inf).
+
+    Raises
+    ------
+    ValidationError
+        Naming the first such column of ``A`` (``names`` if given, else its index).
+    """
+    A2 = A.reshape(len(A), -1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        std = A2.std(axis=0)
+    bad = np.flatnonzero(~np.isfinite(std))
+    if bad.size:
+        j = int(bad[0])
+        col = f"column {names[j]!s}" if names is not None else f"column {j}"
+        raise ValidationError(f"{name}: {col} is too large to standardise (its standard deviation overflows "
+                              "float64, values beyond ~1e154); rescale it")
+    return std
+
+
 def _import_known_kinds() -> None:
     """Import the modules of every known map class, so that their classes register."""
     import importlib
@@ -194,14 +225,16 @@ def load_estimator(path: str | os.PathLike) -> MapEstimatorMixin:
 def _peek_version(path: str | os.PathLike) -> int:
     import json
 
-    from ..persistence import MODEL_JSON
-
+    folder = Path(path)
+    if not folder.is_dir():
+        raise ModelFileError(f"{path} is not a dmpmanifold model folder (expected a folder with {MODEL_JSON})")
+    # the same bounded read as load_bundle's: a plain read_text() hung on a FIFO, ran out of
+    # memory on a link to /dev/zero and let UnicodeDecodeError out on a binary file
+    raw = _bounded_file(folder, MODEL_JSON, MAX_MODEL_JSON_BYTES)
     try:
-        record = json.loads((Path(path) / MODEL_JSON).read_text())
+        record = json.loads(raw)
         kind = record["kind"]
         cls = estimator_class(kind)
-    except FileNotFoundError:
-        raise ModelFileError(f"{path} is not a dmpmanifold model folder") from None
-    except (json.JSONDecodeError, KeyError, TypeError, ModelFileError):
+    except (ValueError, RecursionError, KeyError, TypeError, ModelFileError):
         raise ModelFileError(f"{path} does not hold a known map kind (known: {sorted(_REGISTRY)})") from None
     return cls._format_version  # type: ignore[attr-defined]

@@ -44,7 +44,7 @@ from threadpoolctl import threadpool_limits
 from .._validation import check_bool, refuse_casts
 from ..errors import ValidationError
 from . import _fields
-from ._base import MapEstimatorMixin
+from ._base import MapEstimatorMixin, refuse_overflowing_spread
 from .kernel import json_safe_params
 
 __all__ = [
@@ -139,10 +139,14 @@ class _ScaledMap(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, ensure_min_samples=2, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         self._check_params()
+        std = refuse_overflowing_spread(X, "X", getattr(self, "feature_names_in_", None))
+        refuse_overflowing_spread(y, "y")
         self._record_support(X)
         self.x_mean_ = X.mean(axis=0)  # (F,)
-        std = X.std(axis=0)
-        self.x_scale_ = np.where(std < _EPS_SCALE * np.maximum(1.0, np.abs(self.x_mean_)), 1.0, std)
+        # a column of one value has a std of round-off (125 rows of 1.1: 2.7e-15, above the
+        # threshold), which made a query 1e-7 off that value, inside the support, a far one
+        one_value = X.max(axis=0) == X.min(axis=0)
+        self.x_scale_ = np.where(one_value | (std < _EPS_SCALE * np.maximum(1.0, np.abs(self.x_mean_))), 1.0, std)
         self.y_1d_ = y.ndim == 1
         Y = y.reshape(len(y), -1)  # (n, m)
         self.n_outputs_ = Y.shape[1]
@@ -571,6 +575,9 @@ class KNNBaseline(_ScaledMap):
         m, F = self.n_outputs_, int(self.n_features_in_)
         n = _rows(arrays, "X_fit", F)
         self.X_fit_ = _fields.field_array(arrays, "X_fit", (n, F))
+        # standardised rows: beyond the query clip (_z) the squared distances overflow (NaN)
+        if not np.all(np.abs(self.X_fit_) <= _Z_CLIP):
+            raise ValueError(f"array 'X_fit' holds values beyond {_Z_CLIP:g} standard deviations, which fit cannot write")
         self.y_fit_ = _fields.field_array(arrays, "y_fit", (n, m))
         self.n_neighbors_ = _fields.field_int(meta, "n_neighbors_", 1, n)
         self._build()
@@ -824,6 +831,10 @@ class GMRBaseline(_ScaledMap):
         D = np.hstack([Z, Ys])  # (n, F + m)
         seed = int(check_random_state(self.random_state).randint(2**31 - 1))
         regs = [float(r) for r in dict.fromkeys(_positive_seq(self.reg_covars, "reg_covars").tolist())]
+        if len(regs) > 1 and n < 3:
+            # two folds of one row each: a mixture cannot be fitted to one row
+            raise ValidationError(f"GMRBaseline: {n} rows are too few to cross-validate {len(regs)} reg_covars "
+                                  "(each fold would train on 1 row); give at least 3 rows or one reg_covars value")
         best = None
         for reg in regs:
             gm, bics = self._mixture(D, reg, seed)
@@ -882,7 +893,14 @@ class GMRBaseline(_ScaledMap):
         w = _fields.field_array(arrays, "weights", (c,), positive=True)
         if abs(float(w.sum()) - 1.0) > 1e-6:
             raise ValueError(f"weights sum to {float(w.sum())!r}, not 1")
+        regs = _positive_seq(self.reg_covars, "reg_covars")
+        if self.reg_covar_ not in regs.tolist():
+            raise ValueError(f"field 'reg_covar_' is {self.reg_covar_!r}, not one of params.reg_covars {regs.tolist()}")
+        # fit standardises the rows: means far beyond the query clip (_z) made every
+        # component's density underflow and the prediction 0/0 (NaN)
         means = _fields.field_array(arrays, "means", (c, D))
+        if not np.all(np.abs(means) <= _Z_CLIP):
+            raise ValueError(f"array 'means' holds values beyond {_Z_CLIP:g} standard deviations, which fit cannot write")
         cov = _fields.field_array(arrays, "covariances", (c, D, D))
         if not np.allclose(cov, np.swapaxes(cov, 1, 2), rtol=1e-10, atol=1e-12):
             raise ValueError("covariances are not symmetric")
@@ -890,6 +908,11 @@ class GMRBaseline(_ScaledMap):
             np.linalg.cholesky(cov)
         except np.linalg.LinAlgError:
             raise ValueError("covariances are not positive definite") from None
+        # fit adds reg_covar_ to every diagonal, so no variance is below it (NaN predictions
+        # followed from covariances scaled down to 1e-300)
+        if np.min(np.linalg.eigvalsh(cov)) < 0.5 * self.reg_covar_:
+            raise ValueError(f"array 'covariances' has a variance below reg_covar_ = {self.reg_covar_:g}, "
+                             "which fit adds to every diagonal")
         bic = np.asarray(arrays["bic"], dtype=np.float64)
         if bic.ndim != 1 or bic.size < 1:
             raise ValueError(f"bic has shape {bic.shape}, expected (n_tried,)")

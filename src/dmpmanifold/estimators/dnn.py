@@ -73,7 +73,7 @@ from sklearn.utils.validation import validate_data
 from .._json import to_jsonable
 from .._validation import ModelFields, model_array, refuse_casts
 from ..errors import ModelFileError, ValidationError
-from ._base import MapEstimatorMixin
+from ._base import MapEstimatorMixin, refuse_overflowing_spread
 
 __all__ = ["DNNEstimator"]
 
@@ -593,7 +593,7 @@ class _GridResult:
     best_mae: np.ndarray  # (G, n_out) per-output validation MAE at that epoch (scaled units)
     best_epoch: np.ndarray  # (G,) 1-based epoch of best_loss
     n_epochs: np.ndarray  # (G,) epochs run
-    curves: np.ndarray  # (G, max_epochs) validation loss per epoch, NaN once stopped
+    curves: np.ndarray  # (G, epochs run) validation loss per epoch, NaN once stopped
     best_weights: dict[int, list[torch.Tensor]]  # member -> augmented matrices at best_epoch
 
 
@@ -647,9 +647,13 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
         best_mae=np.full((G, n_out), np.nan),
         best_epoch=np.zeros(G, dtype=np.int64),
         n_epochs=np.zeros(G, dtype=np.int64),
-        curves=np.full((G, max_epochs), np.nan),
+        curves=np.empty((G, 0)),
         best_weights={},
     )
+    # one row per epoch run, stacked at the end: a (G, max_epochs) table up front took
+    # 3.8 GB for max_epochs=10**7 (the default grid) before the first epoch, whatever
+    # early stopping would have ended
+    rows: list[np.ndarray] = []
 
     def keep_members(st: _Stack, rows: Sequence[int]) -> None:
         # the best weights of members that ever had a finite validation loss
@@ -659,13 +663,14 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
 
     for epoch in range(1, max_epochs + 1):
         grid.train_epoch(order.epoch().to(device))
+        rows.append(np.full(G, np.nan))
         # backwards, so that a stack dropped from the grid does not shift the ones still to come
         for i, mae in reversed(list(enumerate(grid.validation_mae()))):
             st = grid.stacks[i]
             idx = st.index
             loss = mae @ weights  # (n_members,)
             res.n_epochs[idx] = epoch
-            res.curves[idx, epoch - 1] = loss
+            rows[-1][idx] = loss
             finite = np.isfinite(loss)
             improved = finite & (loss < res.best_loss[idx] - tol)
             better = idx[improved]
@@ -681,6 +686,7 @@ def _train_grid(Xs: np.ndarray, Ys: np.ndarray, order: _DataOrder, base_seed: in
             break
     for st in grid.stacks:  # still running at max_epochs
         keep_members(st, range(st.n_members))
+    res.curves = np.stack(rows, axis=1)
     return res
 
 
@@ -734,6 +740,21 @@ def _check_int(value: Any, name: str, minimum: int) -> int:
 def _flush_denormal_is_on() -> bool:
     # torch has a setter but no getter; with flushing on, a subnormal literal reads back as 0
     return bool(torch.tensor([1e-320], dtype=torch.float64)[0] == 0)
+
+
+def _check_device_usable(device: torch.device) -> None:
+    """Refuse a device this torch build cannot train on, before any work.
+
+    ``torch.device("cuda")`` is accepted by a CPU-only build; the first tensor put there
+    raised AssertionError ("Torch not compiled with CUDA enabled") from inside training, and
+    the "meta" device (shapes only) failed with NotImplementedError when weights were read.
+    """
+    if device.type == "meta":
+        raise ValidationError("device 'meta' holds no data and cannot train a network; use 'cpu' or a GPU")
+    try:
+        torch.zeros(1, device=device)
+    except (RuntimeError, AssertionError, TypeError, ValueError) as exc:
+        raise ValidationError(f"device {str(device)!r} cannot be used by this torch build ({exc})") from None
 
 
 @contextmanager
@@ -975,13 +996,18 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         n, n_in = X.shape
         n_out = Y.shape[1]
         cfg = self._check_params(n_out)
+        _check_device_usable(cfg["device"])  # in fit only: a map trained on a GPU loads and predicts anywhere
         base_seed = self._base_seed()
 
-        x_mean, x_scale = X.mean(axis=0), X.std(axis=0)
-        y_mean, y_scale = Y.mean(axis=0), Y.std(axis=0)
-        # a constant column carries no information; scale 1 keeps it finite
-        x_scale = np.where(x_scale > 0, x_scale, 1.0)
-        y_scale = np.where(y_scale > 0, y_scale, 1.0)
+        if not (np.abs(X) <= MAX_INPUT_ABS).all():  # what predict refuses: not learned from either
+            raise ValidationError(f"X holds |value| > {MAX_INPUT_ABS:.0e}, which predict refuses; rescale the inputs")
+        x_mean, x_scale = X.mean(axis=0), refuse_overflowing_spread(X, "X", getattr(self, "feature_names_in_", None))
+        y_mean, y_scale = Y.mean(axis=0), refuse_overflowing_spread(Y, "y")
+        # a constant column carries no information; scale 1 keeps it finite. Constant means
+        # one value, not std 0: 125 rows of 1.1 have std 2.7e-15 (round-off of the mean), and
+        # dividing by it made a query 1e-7 off that value, inside the support, a 4e7-sigma input
+        x_scale = np.where((x_scale > 0) & (X.max(axis=0) > X.min(axis=0)), x_scale, 1.0)
+        y_scale = np.where((y_scale > 0) & (Y.max(axis=0) > Y.min(axis=0)), y_scale, 1.0)
         Xs = (X - x_mean) / x_scale  # (n, n_in)
         Ys = (Y - y_mean) / y_scale  # (n, n_out)
 
