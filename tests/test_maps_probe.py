@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from dmpmanifold.estimators.methods import estimator_for
@@ -125,9 +126,7 @@ def test_load_estimator_on_the_model_json_file_names_the_folder(kernel_folder):
     np.testing.assert_array_equal(load_estimator(kernel_folder).predict(q), KernelEstimator.load(kernel_folder).predict(q))
 
 
-def _analysis_table(n: int = 40) -> "pd.DataFrame":
-    import pandas as pd
-
+def _analysis_table(n: int = 40) -> pd.DataFrame:
     rng = np.random.default_rng(1)
     a = rng.uniform(0.0, 1.0, n)
     return pd.DataFrame({"a_m": a, "b_m": a ** 2 + 0.1 * rng.uniform(size=n), "c_deg": rng.uniform(-30, 30, n)})
@@ -252,8 +251,6 @@ def test_in_support_refuses_a_frame_with_the_columns_in_another_order(method):
     # in_support compared the columns by position: (alpha_deg=30, r_m=1.0), inside the
     # training box, was called outside (and a frame could as well be called inside when it is
     # not), where predict() refuses the same frame
-    import pandas as pd
-
     from dmpmanifold.errors import ValidationError
 
     rng = np.random.default_rng(0)

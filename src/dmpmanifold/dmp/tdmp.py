@@ -579,7 +579,7 @@ class TDMP:
 
     def typical_rollout(self, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None) -> Rollout:
         """Roll-out of the typical weights from the typical start to the typical goal (read-only; cached,
-        the 16 most recent ``(dt, tau, t_end)``)."""
+        the 16 ``(dt, tau, t_end)`` made last: a 17th drops the oldest made, even if used since)."""
         return self._typical_entry(dt, tau, t_end)[0]
 
     def rollout_fast(
