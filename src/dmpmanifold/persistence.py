@@ -552,7 +552,15 @@ def _write_file(path: Path, data: bytes) -> None:
 # --------------------------------------------------------------------------------------------
 # loading a model folder
 # --------------------------------------------------------------------------------------------
-def _bounded_file(folder: Path, name: str, limit: int) -> bytes:
+def read_model_file(folder: Path, name: str, limit: int) -> bytes:
+    """The bytes of ``folder / name``, a model folder's file: a regular file of at most ``limit``
+    bytes, not a link out of the folder (a FIFO would block, a link to /dev/zero fill memory).
+
+    Raises
+    ------
+    ModelFileError
+        Naming the file and what is wrong with it.
+    """
     p = folder / name
     if not (p.exists() or p.is_symlink()):
         raise ModelFileError(f"{folder} is incomplete: {name} is missing")
@@ -645,8 +653,8 @@ def load_bundle(
         raise ModelFileError(f"model folder {folder} does not exist")
     if not folder.is_dir():
         raise ModelFileError(f"{folder} is not a dmpmanifold model folder (expected a folder with {MODEL_JSON})")
-    json_bytes = _bounded_file(folder, MODEL_JSON, MAX_MODEL_JSON_BYTES)
-    npz_bytes = _bounded_file(folder, ARRAYS_NPZ, MAX_ARRAYS_NPZ_BYTES)
+    json_bytes = read_model_file(folder, MODEL_JSON, MAX_MODEL_JSON_BYTES)
+    npz_bytes = read_model_file(folder, ARRAYS_NPZ, MAX_ARRAYS_NPZ_BYTES)
     try:
         record = json.loads(json_bytes.decode("utf-8"))
     except (ValueError, UnicodeDecodeError) as exc:

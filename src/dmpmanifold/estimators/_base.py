@@ -23,7 +23,7 @@ from sklearn.utils.validation import check_is_fitted
 from .._json import to_jsonable
 from .._validation import ModelFields, as_float_array, model_array
 from ..errors import ModelFileError, ValidationError
-from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, _bounded_file, load_bundle, save_bundle
+from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, load_bundle, read_model_file, save_bundle
 
 # kind name in the file -> class; filled by MapEstimatorMixin.__init_subclass__
 _REGISTRY: dict[str, type] = {}
@@ -230,7 +230,7 @@ def _peek_version(path: str | os.PathLike) -> int:
         raise ModelFileError(f"{path} is not a dmpmanifold model folder (expected a folder with {MODEL_JSON})")
     # the same bounded read as load_bundle's: a plain read_text() hung on a FIFO, ran out of
     # memory on a link to /dev/zero and let UnicodeDecodeError out on a binary file
-    raw = _bounded_file(folder, MODEL_JSON, MAX_MODEL_JSON_BYTES)
+    raw = read_model_file(folder, MODEL_JSON, MAX_MODEL_JSON_BYTES)
     try:
         record = json.loads(raw)
         kind = record["kind"]
