@@ -57,7 +57,10 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                                         lambda rec: f"task errors averaged over {', '.join(map(str, rec['sizes']))} tuples"),
         "similar_on_large_data": ("Similar errors on large data sets",
                                   lambda rec: f"{rec['size']} tuples, {rec['criterion']}"),
-        "attenuated_harder": ("Attenuated model harder than ballistic", lambda rec: "converged errors, per method"),
+        # judged at the run's largest size, which --quick or a short --sizes leaves short of the
+        # paper's converged sizes: name that size rather than claim convergence
+        "attenuated_harder": ("Attenuated model harder than ballistic",
+                              lambda rec: f"task errors at {rec['size']} tuples, per method"),
         "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
                                                      lambda rec: f"Table I, robot: {cfg.table1_robot_flight}"),
     }

@@ -1,0 +1,43 @@
+"""What the throw study's report says, against the results it was made from.
+
+The report is rebuilt from the session's quick report's ``results.json`` (the ``quick_report``
+fixture), so no study runs here beyond that shared one.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from dmpmanifold.study.render import render_markdown
+from dmpmanifold.tasks.throw.study.config import StudyConfig
+from dmpmanifold.tasks.throw.study.report import build_blocks
+
+
+@pytest.fixture(scope="module")
+def quick_results(quick_report):
+    return json.loads((quick_report / "results.json").read_text())
+
+
+def _markdown(results, cfg, out):
+    return render_markdown(build_blocks(results, cfg, out))
+
+
+def _findings_row(md: str, label: str) -> list[str]:
+    line = next(ln for ln in md.splitlines() if ln.startswith(f"| {label} |"))
+    return [c.strip() for c in line.strip("|").split("|")]
+
+
+def test_attenuated_harder_names_the_size_it_was_judged_at(quick_results, quick_report):
+    # the finding compares the errors at the run's largest size; the quick run's 125 tuples
+    # are short of the paper's converged sizes (500 for the network), so "converged" is not
+    # what the run measured
+    cfg = StudyConfig.from_toml().with_quick()
+    md = _markdown(quick_results, cfg, quick_report)
+    size = quick_results["findings"]["attenuated_harder"]["size"]
+    assert size == max(quick_results["config"]["sizes_q"]) ** 3
+    how = _findings_row(md, "Attenuated model harder than ballistic")[3]
+    assert "converged" not in how
+    assert f"{size} tuples" in how
+
