@@ -6,7 +6,9 @@ fixture), so no study runs here beyond that shared one.
 
 from __future__ import annotations
 
+import copy
 import json
+from dataclasses import replace
 
 import pytest
 
@@ -41,3 +43,19 @@ def test_attenuated_harder_names_the_size_it_was_judged_at(quick_results, quick_
     assert "converged" not in how
     assert f"{size} tuples" in how
 
+
+def test_table1_text_gives_the_set_sizes_the_run_trained_on(quick_results, quick_report):
+    # table1.sim_q = 4 trains the simulations' maps on 64 factorial tuples: the sentence must
+    # not keep the default's 125 (the table beside it already shows n_train)
+    results = copy.deepcopy(quick_results)
+    for source in ("ballistic", "attenuated"):
+        results["table1"][source]["n_train"] = 64
+    cfg = replace(StudyConfig.from_toml().with_quick(), table1_sim_q=4)
+    md = _markdown(results, cfg, quick_report)
+    para = next(ln for ln in md.splitlines() if "trains one map" in ln)
+    assert "125" not in para
+    assert "(64 and 64 factorial tuples)" in para
+    robot = results["table1"]["robot"]
+    assert f"robot's set ({robot['n_train']} tuples)" in para
+    assert f"its {robot['n_test']} test targets" in para
+    assert robot["n_test"] == len(robot["r_se"])

@@ -185,9 +185,12 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         robot_text += (f" Measured data replace the robot's simulated sets: training {cfg.table1_robot_train_csv or '(simulated)'}, "
                        f"test {cfg.table1_robot_test_csv or '(simulated)'}; plans are still re-thrown on "
                        f"{cfg.table1_robot_flight} to score them.")
-    b.append(("p", robot_text + " The robot's set trains one map, the ballistic and attenuated simulations "
-                   "(125 factorial tuples each) train the others; all are tested by throwing on the robot at its "
-                   "test targets."))
+    # the sizes as trained (table1.sim_q sets the simulations'), not the default's 125
+    t1_n = {s: rec["n_train"] for s, rec in results["table1"].items()}
+    t1_test_n = results["table1"]["robot"]["n_test"]
+    b.append(("p", robot_text + f" The robot's set ({t1_n['robot']} tuples) trains one map, the ballistic and "
+                   f"attenuated simulations ({t1_n['ballistic']} and {t1_n['attenuated']} factorial tuples) train "
+                   f"the others; all are tested by throwing on the robot at its {t1_test_n} test targets."))
     rows = []
     for source, rec in results["table1"].items():
         s, p = rec["summary"], PAPER["table1"][source]
