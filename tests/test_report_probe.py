@@ -59,3 +59,29 @@ def test_table1_text_gives_the_set_sizes_the_run_trained_on(quick_results, quick
     assert f"robot's set ({robot['n_train']} tuples)" in para
     assert f"its {robot['n_test']} test targets" in para
     assert robot["n_test"] == len(robot["r_se"])
+
+
+def _labelled_y_ticks(ax) -> list[str]:
+    lo, hi = sorted(ax.get_ylim())
+    ticks = [(t.get_loc(), t.label1.get_text()) for t in ax.yaxis.get_major_ticks() + ax.yaxis.get_minor_ticks()]
+    return [text for loc, text in ticks if lo <= loc <= hi and text]
+
+
+def test_fig7_log_axes_within_one_decade_still_carry_numbers(tmp_path, monkeypatch):
+    # the quick run's attenuated errors (MSAE 2.2-6.3 %, MAE 0.35-0.77 deg) lie within one
+    # decade: with the minor tick labels blanked those panels had no number on the y axis
+    from dmpmanifold.tasks.throw.study import figures
+
+    summary = lambda R, r, beta, alpha: {"summary": {"R_msae": R, "r_msae": r, "beta_mae_deg": beta, "alpha_mae_deg": alpha}}
+    kernels = {"attenuated": {"2": summary(0.0628, 0.0614, 0.772, 0.349), "3": summary(0.0287, 0.0593, 0.638, 0.535),
+                              "4": summary(0.0221, 0.0575, 0.467, 0.393)}}
+    drawn = []
+    save = figures._save
+    monkeypatch.setattr(figures, "_save", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
+    figures.plot_kernels(kernels, tmp_path / "fig7.png")
+    (fig,) = drawn
+    for ax in fig.axes:
+        assert len(_labelled_y_ticks(ax)) >= 2, (ax.get_title(), ax.get_ylim())
+        # the kernel counts are the x labels, and nothing overprints them
+        assert [t.get_text() for t in ax.get_xticklabels()] == ["8", "27", "64"]
+        assert not [t.label1.get_text() for t in ax.xaxis.get_minor_ticks() if t.label1.get_text()]

@@ -10,6 +10,7 @@ import numpy as np
 # display, and importing this module must not change the backend of a user's session.
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 METHOD_STYLE = {
     "kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
@@ -23,11 +24,27 @@ METHOD_STYLE = {
 
 def _plain_log_ticks(ax) -> None:
     """Log axes labelled 0.2, 1, 5 rather than 2x10^-1: read at a glance."""
+    import math
+
     from matplotlib.ticker import FuncFormatter
 
     fmt = FuncFormatter(lambda v, _: f"{v:g}")
     ax.yaxis.set_major_formatter(fmt)
-    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+    lo, hi = sorted(ax.get_ylim())
+    powers_in_view = math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) + 1
+    if powers_in_view >= 2:
+        ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+        return
+    # fewer than two powers of ten in view: with blank minor ticks such an axis shows one
+    # number or none (Fig. 7's attenuated panels had none), so label the minor ticks too,
+    # 2, 3, 5 of each decade unless the view is narrower than 0.4 decades (as matplotlib's own)
+    keep = set(range(1, 10)) if math.log10(hi / lo) < 0.4 else {2, 3, 5}
+
+    def minor(v: float, _pos: Any) -> str:
+        mantissa = round(v / 10 ** math.floor(math.log10(v) + 1e-9))
+        return f"{v:g}" if lo <= v <= hi and mantissa in keep else ""
+
+    ax.yaxis.set_minor_formatter(FuncFormatter(minor))
 
 
 def _subplots(nrows: int, ncols: int, figsize: tuple[float, float], squeeze: bool = True):
@@ -64,6 +81,8 @@ def plot_kernels(kernels: dict[str, Any], path: Path) -> Path:
         ax.set(xscale="log", yscale="log", xlabel="number of kernels (k^3)", ylabel="MAE [deg]", title=f"{flight}: angles")
         for ax in axes[row]:
             ax.set_xticks(n, [str(v) for v in n])
+            # the counts are labelled above; log minor labels (2x10^1, ...) overprinted them
+            ax.xaxis.set_minor_formatter(NullFormatter())
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=8)
     return _save(fig, path)
