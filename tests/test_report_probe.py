@@ -85,3 +85,10 @@ def test_fig7_log_axes_within_one_decade_still_carry_numbers(tmp_path, monkeypat
         # the kernel counts are the x labels, and nothing overprints them
         assert [t.get_text() for t in ax.get_xticklabels()] == ["8", "27", "64"]
         assert not [t.label1.get_text() for t in ax.xaxis.get_minor_ticks() if t.label1.get_text()]
+
+
+def test_table1_figure_caption_says_what_the_whiskers_are(quick_results, quick_report):
+    # plot_table1 draws mean bars with one-SD whiskers; the caption named neither
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    n_test = quick_results["table1"]["robot"]["n_test"]
+    assert f"*Table I as bars: each training set's mean error over the {n_test} robot test targets, whiskers one SD.*" in md

@@ -200,7 +200,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                      f"{100 * p['r_msae']:.3g} ({p['r_sd']:.2g})", f"{p['alpha_mae_deg']:.3g} ({p['alpha_sd']:.2g})"])
     b.append(("table", (["training set (size)", "ours MSAE r % (SD, %)", "ours MAE alpha deg (SD, deg)",
                          "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)"], rows)))
-    b.append(("figure", ("table1.png", "Table I as bars (robot test set).")))
+    # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
+    b.append(("figure", ("table1.png", f"Table I as bars: each training set's mean error over the {t1_test_n} robot "
+                                       "test targets, whiskers one SD.")))
 
     # -- the library of typical throws ------------------------------------------------------
     lib = results.get("library")
