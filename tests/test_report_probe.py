@@ -14,6 +14,7 @@ import pytest
 
 from dmpmanifold.study.render import render_markdown
 from dmpmanifold.tasks.throw.study.config import StudyConfig
+from dmpmanifold.tasks.throw.study.findings import PAPER
 from dmpmanifold.tasks.throw.study.report import build_blocks
 
 
@@ -92,3 +93,17 @@ def test_table1_figure_caption_says_what_the_whiskers_are(quick_results, quick_r
     md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
     n_test = quick_results["table1"]["robot"]["n_test"]
     assert f"*Table I as bars: each training set's mean error over the {n_test} robot test targets, whiskers one SD.*" in md
+
+
+def test_kernel_plateau_table_states_the_rule_that_picked_ours(quick_results, quick_report):
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    pl = quick_results["findings"]["kernel_plateau"]
+    assert pl["criterion"] == "fewest kernels within 10 % of the best MSAE_r"
+    assert f"| model | plateau: paper | plateau: ours ({pl['criterion']}) |" in md
+    # and each model's count follows from the kernel table by that rule
+    for flight, rec in pl["ours"].items():
+        by_k = quick_results["kernels"][flight]
+        errs = {int(k): v["summary"]["r_msae"] for k, v in by_k.items()}
+        first = min(k for k, e in errs.items() if e <= 1.1 * min(errs.values()) + 1e-12)
+        assert rec["kernels"] == first ** 3
+        assert f"| {flight} | {PAPER['kernel_plateau_kernels'][flight]} kernels | {first ** 3} kernels |" in md

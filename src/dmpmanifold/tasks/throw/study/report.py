@@ -142,7 +142,8 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("table", (["model", "kernels", "MSAE R", "MAE beta", "MSAE r", "MAE alpha"], rows)))
     if "kernel_plateau" in f:
         pl = f["kernel_plateau"]
-        b.append(("table", (["model", "plateau: paper", "plateau: ours"],
+        # the rule that picked ours (findings._kernel_plateau), which the table otherwise left unsaid
+        b.append(("table", (["model", "plateau: paper", f"plateau: ours ({pl['criterion']})"],
                             [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
     else:  # a study of one kernel count
         b.append(("p", f"Plateau: not checked, {not_checked['kernel_plateau']}."))
