@@ -107,3 +107,17 @@ def test_kernel_plateau_table_states_the_rule_that_picked_ours(quick_results, qu
         first = min(k for k, e in errs.items() if e <= 1.1 * min(errs.values()) + 1e-12)
         assert rec["kernels"] == first ** 3
         assert f"| {flight} | {PAPER['kernel_plateau_kernels'][flight]} kernels | {first ** 3} kernels |" in md
+
+
+def test_statistics_section_says_its_p_values_are_uncorrected(quick_results, quick_report):
+    # the throw's ANOVA lines use pingouin's uncorrected p (format_anova's default); the
+    # report did not say so, beside a task report that gives its kernel-count test corrected
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    assert "F tests and p values are uncorrected for sphericity" in md
+    st = quick_results["statistics"]["mixed_r_se"]
+    size = next(row for row in st["table"] if row["Source"] == "size")
+    assert size["eps"] < 1 and size["p-GG-corr"] > size["p-unc"]  # the correction would change p
+    # the printed line is the uncorrected test: df 2 and 2 x subjects, not scaled by eps
+    line = next(x for x in st["text"] if x.startswith("size:"))
+    assert line.startswith(f"size: F({size['DF']}, {size['DF_error']}) = ")
+    assert f"- {line}" in md

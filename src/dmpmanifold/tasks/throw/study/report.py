@@ -239,6 +239,13 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     # -- statistics -----------------------------------------------------------------------
     b.append(("h2", "5. Statistics (paper Section 4.6)"))
     st = results["statistics"]
+    # findings.study_statistics formats these without the sphericity correction; say so, since
+    # the task studies' report gives its kernel-count test corrected
+    b.append(("p", "The mixed ANOVAs take the per-point scaled r error and alpha error of the kernel map and the "
+                   "network (baselines not included); the repeated-measures ones, those of Table I's kernel maps at "
+                   "the robot's test targets. F tests and p values are uncorrected for sphericity; the "
+                   "Greenhouse–Geisser epsilon and corrected p of each within-subject row are in results.json "
+                   "(statistics, eps and p-GG-corr)."))
     for key, title in (("mixed_r_se", "Mixed ANOVA of the scaled r error: method × model between, size within"),
                        ("mixed_alpha_ae_deg", "Mixed ANOVA of the alpha error"),
                        ("rm_r_se", "Repeated-measures ANOVA of the scaled r error over the data source (Table I)"),
