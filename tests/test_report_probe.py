@@ -121,3 +121,31 @@ def test_statistics_section_says_its_p_values_are_uncorrected(quick_results, qui
     line = next(x for x in st["text"] if x.startswith("size:"))
     assert line.startswith(f"size: F({size['DF']}, {size['DF_error']}) = ")
     assert f"- {line}" in md
+
+
+def test_task_study_figures_label_x_with_the_counts_and_nothing_between(tmp_path, monkeypatch):
+    # the strike study's Fig. 8 printed log minor labels 3x10^1 and 4x10^1 over each other
+    # between its 25 and 64 rows; Fig. 7 printed 6x10^0 between its 4 and 9 kernels
+    from dmpmanifold.study import task_report
+
+    def err(rel, mae):
+        return {"mean_relative_error": rel, "mae": mae}
+
+    def rec(scale, **more):
+        return {"meta_errors": {"tau_s": err(0.07 * scale, 0.05 * scale)},
+                "task_errors": {"phi_deg": err(None, 0.3 * scale)}, **more}
+
+    results = {"task": {"meta": [["tau_s", 0.5, 1.1]], "meta_kinds": ["time"],
+                        "task": [["phi_deg", -17.0, 17.0]], "task_kinds": ["angle"]},
+               "kernels": {str(k): rec(1 / k, kernels=k * k) for k in (2, 3, 4)},
+               "sizes": {m: {str(q): rec(1 / q, n_train=q * q) for q in (3, 5, 8)} for m in ("kernel", "dnn")}}
+    drawn = []
+    save = task_report._save
+    monkeypatch.setattr(task_report, "_save", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
+    task_report.plot_task_kernels(results, tmp_path / "fig7.png")
+    task_report.plot_task_sizes(results, tmp_path / "fig8.png")
+    fig7, fig8 = drawn
+    for fig, labels in ((fig7, ["4", "9", "16"]), (fig8, ["9", "25", "64"])):
+        for ax in fig.axes:
+            assert [t.get_text() for t in ax.get_xticklabels()] == labels
+            assert not [t.label1.get_text() for t in ax.xaxis.get_minor_ticks() if t.label1.get_text()]

@@ -16,6 +16,7 @@ from typing import Any
 # user's backend on import.
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from ..persistence import atomic_write_text
 from .render import Block, render_html, render_markdown, results_json
@@ -82,6 +83,8 @@ def plot_task_kernels(results: dict[str, Any], path: Path) -> Path:
         ax.set(xscale="log", yscale="log", xlabel="number of kernels", ylabel=_label(results, space, name),
                title=f"{'meta' if space == 'meta' else 'task (re-simulated)'}: {name}")
         ax.set_xticks(n_kern, [str(v) for v in n_kern])
+        # the counts are labelled above; log minor labels (6x10^0, ...) printed between them
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
     return _save(fig, path)
 
@@ -98,6 +101,11 @@ def plot_task_sizes(results: dict[str, Any], path: Path) -> Path:
                     **_STYLE.get(method, {"label": method}))
         ax.set(xscale="log", yscale="log", xlabel="training rows", ylabel=_label(results, space, name),
                title=f"{'task (re-simulated)' if space == 'task' else 'meta'}: {name}")
+        # the sizes the run trained on as the x labels: log minor labels (3x10^1 and 4x10^1)
+        # overprinted each other
+        n_rows = sorted({rec["n_train"] for by_q in results["sizes"].values() for rec in by_q.values()})
+        ax.set_xticks(n_rows, [str(v) for v in n_rows])
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=7)
     return _save(fig, path)
