@@ -57,7 +57,10 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                                         lambda rec: f"task errors averaged over {', '.join(map(str, rec['sizes']))} tuples"),
         "similar_on_large_data": ("Similar errors on large data sets",
                                   lambda rec: f"{rec['size']} tuples, {rec['criterion']}"),
-        "attenuated_harder": ("Attenuated model harder than ballistic", lambda rec: "converged errors, per method"),
+        # judged at the run's largest size, which --quick or a short --sizes leaves short of the
+        # paper's converged sizes: name that size rather than claim convergence
+        "attenuated_harder": ("Attenuated model harder than ballistic",
+                              lambda rec: f"task errors at {rec['size']} tuples, per method"),
         "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
                                                      lambda rec: f"Table I, robot: {cfg.table1_robot_flight}"),
     }
@@ -139,7 +142,8 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("table", (["model", "kernels", "MSAE R", "MAE beta", "MSAE r", "MAE alpha"], rows)))
     if "kernel_plateau" in f:
         pl = f["kernel_plateau"]
-        b.append(("table", (["model", "plateau: paper", "plateau: ours"],
+        # the rule that picked ours (findings._kernel_plateau), which the table otherwise left unsaid
+        b.append(("table", (["model", "plateau: paper", f"plateau: ours ({pl['criterion']})"],
                             [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
     else:  # a study of one kernel count
         b.append(("p", f"Plateau: not checked, {not_checked['kernel_plateau']}."))
@@ -182,9 +186,12 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         robot_text += (f" Measured data replace the robot's simulated sets: training {cfg.table1_robot_train_csv or '(simulated)'}, "
                        f"test {cfg.table1_robot_test_csv or '(simulated)'}; plans are still re-thrown on "
                        f"{cfg.table1_robot_flight} to score them.")
-    b.append(("p", robot_text + " The robot's set trains one map, the ballistic and attenuated simulations "
-                   "(125 factorial tuples each) train the others; all are tested by throwing on the robot at its "
-                   "test targets."))
+    # the sizes as trained (table1.sim_q sets the simulations'), not the default's 125
+    t1_n = {s: rec["n_train"] for s, rec in results["table1"].items()}
+    t1_test_n = results["table1"]["robot"]["n_test"]
+    b.append(("p", robot_text + f" The robot's set ({t1_n['robot']} tuples) trains one map, the ballistic and "
+                   f"attenuated simulations ({t1_n['ballistic']} and {t1_n['attenuated']} factorial tuples) train "
+                   f"the others; all are tested by throwing on the robot at its {t1_test_n} test targets."))
     rows = []
     for source, rec in results["table1"].items():
         s, p = rec["summary"], PAPER["table1"][source]
@@ -194,7 +201,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                      f"{100 * p['r_msae']:.3g} ({p['r_sd']:.2g})", f"{p['alpha_mae_deg']:.3g} ({p['alpha_sd']:.2g})"])
     b.append(("table", (["training set (size)", "ours MSAE r % (SD, %)", "ours MAE alpha deg (SD, deg)",
                          "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)"], rows)))
-    b.append(("figure", ("table1.png", "Table I as bars (robot test set).")))
+    # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
+    b.append(("figure", ("table1.png", f"Table I as bars: each training set's mean error over the {t1_test_n} robot "
+                                       "test targets, whiskers one SD.")))
 
     # -- the library of typical throws ------------------------------------------------------
     lib = results.get("library")
@@ -230,6 +239,13 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     # -- statistics -----------------------------------------------------------------------
     b.append(("h2", "5. Statistics (paper Section 4.6)"))
     st = results["statistics"]
+    # findings.study_statistics formats these without the sphericity correction; say so, since
+    # the task studies' report gives its kernel-count test corrected
+    b.append(("p", "The mixed ANOVAs take the per-point scaled r error and alpha error of the kernel map and the "
+                   "network (baselines not included); the repeated-measures ones, those of Table I's kernel maps at "
+                   "the robot's test targets. F tests and p values are uncorrected for sphericity; the "
+                   "Greenhouse–Geisser epsilon and corrected p of each within-subject row are in results.json "
+                   "(statistics, eps and p-GG-corr)."))
     for key, title in (("mixed_r_se", "Mixed ANOVA of the scaled r error: method × model between, size within"),
                        ("mixed_alpha_ae_deg", "Mixed ANOVA of the alpha error"),
                        ("rm_r_se", "Repeated-measures ANOVA of the scaled r error over the data source (Table I)"),
