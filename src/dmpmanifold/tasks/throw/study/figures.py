@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -10,7 +11,7 @@ import numpy as np
 # display, and importing this module must not change the backend of a user's session.
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import NullFormatter
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 METHOD_STYLE = {
     "kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
@@ -24,10 +25,6 @@ METHOD_STYLE = {
 
 def _plain_log_ticks(ax) -> None:
     """Log axes labelled 0.2, 1, 5 rather than 2x10^-1: read at a glance."""
-    import math
-
-    from matplotlib.ticker import FuncFormatter
-
     fmt = FuncFormatter(lambda v, _: f"{v:g}")
     ax.yaxis.set_major_formatter(fmt)
     lo, hi = sorted(ax.get_ylim())
