@@ -566,7 +566,6 @@ def _plans(model: LoadedModel, x: dict[str, float]) -> bool:
     return True
 
 
-#: most grid points :func:`_suggest` tries, nearest first
 FLOOR_DECIMALS = {"r_m": 4, "alpha_deg": 3}
 """Decimals of a floor point picked for the user (a click, a suggestion): the number boxes show
 as many, so that the target shown is the target planned (0.1 mm, 0.001 deg)."""
@@ -582,6 +581,7 @@ def shown_target(target: Mapping[str, Any]) -> dict[str, float]:
     return {n: round(float(v), FLOOR_DECIMALS[n]) if n in FLOOR_DECIMALS else float(v) for n, v in target.items()}
 
 
+#: most grid points :func:`_suggest` tries, nearest first
 _MAX_SUGGESTION_TRIES = 25
 
 

@@ -44,8 +44,8 @@ def run(args: argparse.Namespace) -> int:
     report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
     if not args.no_rethrow:
         if model.endpoint_missing:  # before the flight: without the endpoint nothing is thrown
-            raise ValueError(f"{args.model}: the map gives no {', '.join(model.endpoint_missing)} (neither input nor "
-                             "output), so its plans cannot be re-thrown; pass --no-rethrow for its meta errors")
+            raise ValueError(f"{args.model}: {model.endpoint_missing_text()}, so its plans cannot be re-thrown; pass "
+                             "--no-rethrow for its meta errors")
         flight = args.flight or meta.get("flight")
         if flight not in FLIGHT_MODELS:
             raise ValueError("the test file names no known flight model; pass --flight or --no-rethrow")

@@ -87,8 +87,8 @@ def run(args: argparse.Namespace) -> int:
     path = model.save(args.out)
     print(f"fitted {args.method} map {','.join(inputs)} -> {','.join(outputs)} on {len(table)} rows; wrote {path}")
     if model.endpoint_missing:  # fitted as asked, but a user would expect to adapt with it
-        print(f"note: the map gives no {', '.join(model.endpoint_missing)} (neither input nor output), so it plans no "
-              "throw: adapt refuses it, and evaluate needs --no-rethrow")
+        print(f"note: {model.endpoint_missing_text()}, so it plans no throw: adapt refuses it, and evaluate needs "
+              "--no-rethrow")
     return 0
 
 

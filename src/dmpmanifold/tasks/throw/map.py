@@ -326,12 +326,15 @@ class TaskMetaMap:
         given = set(self.inputs) | set(self.outputs)
         return tuple(c for c in ENDPOINT_COLUMNS if c not in given)
 
+    def endpoint_missing_text(self) -> str:
+        """What a map without the whole endpoint lacks: the start of its own error and of fit's and evaluate's lines."""
+        return f"the map gives no {', '.join(self.endpoint_missing)} (neither input nor output)"
+
     def _check_endpoint(self) -> None:
         # endpoint_of's and endpoint_one's column lookups failed with KeyError: 'beta_deg'
         if self.endpoint_missing:
-            raise ValidationError(f"the map gives no {', '.join(self.endpoint_missing)} (neither input nor output): "
-                                  f"it predicts {', '.join(self.outputs)} only, not a throw's endpoint "
-                                  f"({', '.join(ENDPOINT_COLUMNS)})")
+            raise ValidationError(f"{self.endpoint_missing_text()}: it predicts {', '.join(self.outputs)} only, not a "
+                                  f"throw's endpoint ({', '.join(ENDPOINT_COLUMNS)})")
 
     def endpoint_of(self, X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The endpoint (R [m], beta [rad], h [m]) of each row from its inputs and predictions."""
