@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from dmpmanifold._blas import describe_blas
 from dmpmanifold.dmp.rollout import Rollout
 from dmpmanifold.tasks.throw.adaptation.adapter import Adapter, Plan
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
@@ -192,13 +193,19 @@ def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int =
 
     candidates = _product_candidates(adapter, r0, a0, h0)
     objects = _objects_alone(adapter, r0, a0, h0)
-    plans, limits, products, objs = [], [], {name: [] for name in candidates}, []
+    x = adapter.model.target_row(r0, a0, h0)  # the checked input row plan() hands the map
+
+    def endpoint() -> tuple[float, float, float]:
+        return adapter.model.endpoint_one(x)
+
+    plans, limits, products, objs, maps = [], [], {name: [] for name in candidates}, [], []
     for _ in range(runs):  # interleaved, so that all see the same machine load
         plans.append(median_time(lambda: adapter.plan(r0, a0, h0), 500))
         limits.append(median_time(alloc_write, 500))
         for name, fn in candidates.items():
             products[name].append(median_time(fn, 500))
         objs.append(median_time(objects, 500))
+        maps.append(median_time(endpoint, 500))
     plans_us, limits_us = 1e6 * np.array(plans), 1e6 * np.array(limits)
     prod_us = {name: 1e6 * np.array(v) for name, v in products.items()}
     floor_us = np.min(np.stack(list(prod_us.values())), axis=0)  # the best product of each run
@@ -224,12 +231,19 @@ def plan_vs_limit(adapter: Adapter, r0: float, a0: float, h0: float, runs: int =
           f"{objs_us.min():.1f} .. {objs_us.max():.1f} us = {obj_ratio.min():.2f} .. {obj_ratio.max():.2f} x alloc + write")
     print(f"  product floor + those objects: {both.min():.1f} .. {both.max():.1f} x alloc + write (median "
           f"{np.median(both):.1f}): what plan() costs with NumPy's product even if every other step were free")
+    maps_us = 1e6 * np.array(maps)
+    with_map = (floor_us + objs_us + maps_us) / limits_us
+    print(f"  the map's endpoint for the target alone ({type(adapter.model.estimator).__name__}, endpoint_one): "
+          f"{maps_us.min():.1f} .. {maps_us.max():.1f} us (median {np.median(maps_us):.1f})")
+    print(f"  product floor + objects + map: {with_map.min():.1f} .. {with_map.max():.1f} x alloc + write (median "
+          f"{np.median(with_map):.1f}), before any check, transform, release or landing")
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--limit-only", action="store_true", help="only plan() against its limits (issue 15)")
     args = parser.parse_args(argv)
+    print(describe_blas())
     train, meta = simulate_dataset("factorial", "ballistic", q=5)
     test, _ = simulate_dataset("uniform", "ballistic", n=125, seed=1)
     adapter = Adapter(TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}))

@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from dmpmanifold._blas import describe_blas
 from dmpmanifold.dmp import DMP, TDMP, minimum_jerk_arc
 from dmpmanifold.dmp import dmp as dmp_module
 from dmpmanifold.dmp import operator as dmp_operator
@@ -77,6 +78,7 @@ def main() -> None:
 
     t, y = minimum_jerk_arc(duration=TAU, dt=DT)
     print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores (shared: noisy timings)")
+    print(describe_blas())
     print(f"demo: {y.shape[0]} samples x {y.shape[1]} dims, {TAU} s at {1 / DT:.0f} Hz; n_basis={N_BASIS}, K={K}, D={D}")
 
     # ------------------------------------------------------------------ ours

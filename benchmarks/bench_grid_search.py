@@ -50,6 +50,7 @@ from sklearn.model_selection import train_test_split
 from sklearn.neural_network import MLPRegressor
 from threadpoolctl import threadpool_limits
 
+from dmpmanifold._blas import describe_blas
 from dmpmanifold.estimators import dnn
 from dmpmanifold.estimators.dnn import DNNEstimator
 
@@ -257,6 +258,8 @@ def main() -> None:
     X_test, Y_test = synthetic_throws(5000, args.seed + 1)
     print(f"grid: {n_members} networks {grid}; {args.n} synthetic tuples (a smooth stand-in map, not "
           f"simulated throws; see synthetic_throws); 1 thread each side")
+    print(f"{describe_blas()} (sklearn's side); torch {torch.__version__}, CPU capability "
+          f"{torch.backends.cpu.get_cpu_capability()} (ours)")
     x_mean, x_std = X.mean(axis=0), X.std(axis=0)
     y_mean, y_std = Y.mean(axis=0), Y.std(axis=0)
     Xs, Ys = (X - x_mean) / x_std, (Y - y_mean) / y_std  # the standardisation DNNEstimator applies

@@ -44,6 +44,8 @@ import sys
 
 import numpy as np
 
+from dmpmanifold._blas import describe_blas
+
 CHILD = r"""
 import json, sys, threading, time
 import numpy as np
@@ -145,6 +147,7 @@ def main() -> None:
     except OSError:  # not Linux
         cmdline = ""
     reporting = [w for w in cmdline.split() if w.startswith("page_reporting")]
+    print(describe_blas())
     print(f"kernel free page reporting: {' '.join(reporting) if reporting else 'not on the kernel command line'}")
     secs = {st: {m: [] for m in MODES} for st in states}
     rng = np.random.default_rng(0)

@@ -35,6 +35,8 @@ from typing import Callable
 
 import numpy as np
 
+from dmpmanifold._blas import describe_blas
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -266,6 +268,7 @@ def main() -> None:
     only = set(args.only or ("forward", "plan_many", "fits", "mujoco"))
     print(f"machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}; cap {cap:g} s a point"
           f"{'; QUICK' if args.quick else ''}")
+    print(describe_blas())
     series: list[dict] = []
     t0 = time.perf_counter()
     if "forward" in only:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from threadpoolctl import threadpool_limits
+from threadpoolctl import threadpool_info, threadpool_limits
 
 import dmpmanifold._blas as blas
 from dmpmanifold.dmp import DMP, minimum_jerk_arc
@@ -78,3 +78,20 @@ def test_fit_solver_is_the_same_whatever_the_blas_thread_count():
     with threadpool_limits(limits=1, user_api="blas"):
         one = least_squares_solver(design)
     assert np.array_equal(one, two)
+
+
+def test_describe_blas_names_the_library_and_a_forced_kernel(monkeypatch):
+    # benchmarks print this line: a product's speed depends on the kernel, and an
+    # OPENBLAS_CORETYPE in the environment replaces the one OpenBLAS detects
+    blas_libs = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+    for name in blas.OPENBLAS_OVERRIDES:
+        monkeypatch.delenv(name, raising=False)
+    line = blas.describe_blas()
+    assert line.startswith("BLAS: ") and "set in this environment" not in line
+    for info in blas_libs:
+        assert f"{info['internal_api']} {info['version']}" in line
+        if info.get("architecture"):
+            assert f"kernel {info['architecture']}" in line
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
+    forced = blas.describe_blas()
+    assert "OPENBLAS_CORETYPE=Haswell" in forced and "env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE" in forced

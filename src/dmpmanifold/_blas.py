@@ -14,6 +14,7 @@ rows only.
 
 from __future__ import annotations
 
+import os
 import threading
 from typing import Any
 
@@ -92,3 +93,34 @@ def matmul_rows_into(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
             t.join()
     if errors:
         raise errors[0]
+
+
+#: environment variables with which OpenBLAS takes a kernel or cache size other than the one
+#: it detects for the processor (some machines set them as a workaround for older OpenBLAS
+#: builds; they change the speed of every product, not its values' meaning)
+OPENBLAS_OVERRIDES: tuple[str, ...] = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+
+
+def describe_blas() -> str:
+    """One line naming the BLAS NumPy runs on: library, version, kernel, threads, overrides.
+
+    For benchmarks, whose products' speed depends on the kernel: OpenBLAS picks one for the
+    processor (``SkylakeX`` on an AVX-512 machine) unless ``OPENBLAS_CORETYPE`` forces another.
+    Measured on an AMD EPYC with AVX-512 (OpenBLAS 0.3.31): a plan's (3, 3) @ (3, 15003)
+    motion product took 27 us with the ``Haswell`` kernel that such an override forced and
+    12-13 us with the detected ``SkylakeX`` one (benchmarks/bench_adapter.py, both ways).
+    """
+    parts = []
+    for info in _blas().info():
+        if info.get("user_api") != "blas":
+            continue
+        kernel = info.get("architecture")
+        parts.append(f"{info.get('internal_api')} {info.get('version')}"
+                     + (f", kernel {kernel}" if kernel else "") + f", {info.get('num_threads')} thread(s)")
+    line = "BLAS: " + ("; ".join(parts) if parts else "none found by threadpoolctl")
+    forced = [f"{name}={os.environ[name]}" for name in OPENBLAS_OVERRIDES if name in os.environ]
+    if forced:
+        line += (f" [set in this environment: {', '.join(forced)}: OpenBLAS runs that kernel, not the one it "
+                 f"detects; unset both for this command (env -u {' -u '.join(OPENBLAS_OVERRIDES)} ...) to "
+                 f"measure what a machine without them runs]")
+    return line
