@@ -43,7 +43,6 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from .._blas import matmul_rows_into
 from .._limits import MAX_BASIS_FUNCTIONS, MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES
@@ -228,10 +227,14 @@ def _triangular_response(T: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> tuple
     -------
     y1, y2 : ndarray, shape (n, n_cols)
     """
-    y2 = scipy.signal.lfilter([1.0], [1.0, -T[1, 1]], q2, axis=0)
+    # imported here, by the first operator built: with SciPy 1.17 importing scipy.signal takes
+    # ~1 s (its array-API layer), which every command paid at start-up, `--help` included
+    from scipy.signal import lfilter
+
+    y2 = lfilter([1.0], [1.0, -T[1, 1]], q2, axis=0)
     r1 = q1.copy() if q1.dtype == y2.dtype else q1.astype(y2.dtype)
     r1[1:] += T[0, 1] * y2[:-1]
-    y1 = scipy.signal.lfilter([1.0], [1.0, -T[0, 0]], r1, axis=0)
+    y1 = lfilter([1.0], [1.0, -T[0, 0]], r1, axis=0)
     return y1, y2
 
 
