@@ -1,6 +1,6 @@
 """The planner page's server-side costs (issue 14): what a click waits for, against typing the command.
 
-Run: python benchmarks/bench_app.py
+Run: python benchmarks/bench_app.py [--counts]
 - start-up: the built-in models (the throw's default kernel map on 125 throws, the nine-member
   library on 9 x 343 throws), what ``dmpmanifold app`` without ``--model`` trains;
 - one click's planning (:func:`dmpmanifold.app.planning.plan_target`: the adapter's plan, the
@@ -12,11 +12,21 @@ Run: python benchmarks/bench_app.py
   model), and 100 ms, the delay a person stops perceiving as instant (the limit a click aims at).
 The browser's drawing (Plotly, WebGL in software under headless Chromium) is not timed here:
 it depends on the client machine; the end-to-end test only waits for it.
+
+``--counts`` prints, instead of the timings, the counts docs/app.md quotes (deterministic, ~1 min):
+the built-in library's floor points that some member's support holds and the shading leaves
+out (every holding member's plan misses the outcome tolerance); the default single map's
+refused floor points whose adapter's nearest supported target is refused itself, and its
+training targets the adapter refuses; and how far a map without the endpoint height
+(``fit --inputs r_m,alpha_deg --outputs R_m,beta_deg,h_m`` on the q = 4 factorial) lands the
+centre of its training range, the page's first opening target.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import statistics
 import subprocess
 import sys
@@ -47,9 +57,69 @@ def show(label: str, m: tuple[float, float, float], ref: float | None = None) ->
           f"  {med / INSTANT_S:5.2f} x the 100 ms limit{ratio}")
 
 
+def counts(single: P.LoadedModel, library: P.LoadedModel) -> None:
+    """The counts of docs/app.md (no timing): see the module docstring."""
+    import numpy as np
+
+    from dmpmanifold.cli import main as cli
+    from dmpmanifold.errors import RefusedTargetError
+
+    lib_grid = P.support_grid(library)
+    X = np.column_stack([lib_grid.r_m, lib_grid.alpha_deg])  # (n, 2) table units
+    held = np.zeros(len(X), dtype=bool)
+    for sup in library.adapter._supports.values():  # the union of the members' supports
+        held |= sup.support.in_range(X) & sup.support.in_hull(X)
+    left = held & ~lib_grid.supported
+    print(f"library: {len(X)} floor grid points, {held.sum()} in some member's support, of which {left.sum()} "
+          f"({100 * left.sum() / held.sum():.0f} %) not shaded (every holding member's plan misses the tolerance); "
+          f"{(lib_grid.supported & ~held).sum()} shaded outside every support")
+
+    grid = P.support_grid(single)
+    h = single.default_target["h_m"]
+    refused, nearest_refused, verdict = 0, 0, {}
+    for i in np.flatnonzero(~grid.supported):
+        x = {"r_m": float(grid.r_m[i]), "alpha_deg": float(grid.alpha_deg[i]), "h_m": h}
+        try:
+            P._adapter_plan(single, x)
+            continue  # the shading and a plan disagree: not counted as refused
+        except RefusedTargetError as exc:
+            near = {n: float(exc.nearest[n]) for n in single.target_names}
+        refused += 1
+        key = tuple(near.values())
+        if key not in verdict:  # the nearest is a training target: a few distinct ones
+            verdict[key] = P._plans(single, near)
+        nearest_refused += not verdict[key]
+    ok = single.adapter._accepted_training()
+    print(f"single map at h {h:.2f} m: {len(grid.x_m)} floor grid points, {grid.supported.sum()} shaded, "
+          f"{refused} refused by a plan; the adapter's nearest target refused itself for {nearest_refused} of them "
+          f"({len(verdict)} distinct nearest targets); training targets the adapter refuses: "
+          f"{int((~ok).sum())} of {len(ok)}")
+
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):  # the commands' chatter
+        d = Path(tmp)
+        assert cli(["dataset", "--flight", "ballistic", "--design", "factorial", "--q", "4", "--member", "single",
+                    "--out", str(d / "single.csv")]) == 0
+        assert cli(["fit", "--data", str(d / "single.csv"), "--inputs", "r_m,alpha_deg",
+                    "--outputs", "R_m,beta_deg,h_m", "--out", str(d / "map2d")]) == 0
+        model = P.load_model(d / "map2d")
+    s = model.adapter.support
+    centre = dict(zip(s.names, 0.5 * (s.low + s.high)))
+    batch = model.adapter.plan_many(np.array([centre["r_m"]]), np.deg2rad([centre["alpha_deg"]]), on_refusal="flag")
+    miss = 100 * (batch.predicted_r_m[0] / centre["r_m"] - 1)
+    print(f"map without h (q = 4 factorial): the centre r {centre['r_m']:.4f} m, alpha {centre['alpha_deg']:.3f} deg "
+          f"lands {miss:+.1f} % in r ({'refused' if batch.refused[0] else 'planned'}); the page opens on "
+          f"{model.default_target}")
+
+
 def main() -> None:
     # a typo or --help must not start a run of minutes: arguments are parsed, and refused
-    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--counts", action="store_true",
+                    help="print the counts docs/app.md quotes (deterministic, ~1 min) instead of the timings")
+    args = ap.parse_args()
+    if args.counts:
+        counts(*P.default_models())
+        return
     t = time.perf_counter()
     single, library = P.default_models()
     print(f"start-up: the built-in models trained in {time.perf_counter() - t:.2f} s")
