@@ -20,6 +20,11 @@ What differs is the numerics:
 
 Medians of repeats after warm-ups (time.perf_counter). The machine has 2 cores shared with
 other work: timings are noisy, compare ratios within one run.
+
+``--agreement``: no timing; the accuracy parts above, and our orientation roll-out against an
+independent ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-11, on ``q`` in R^4 with scipy's
+``Rotation`` for the error; the reference of tests/test_pose_dmp.py) at the tests' new start
+and goal, and for the tests' motion pushed past a half turn from its goal (deterministic, ~1 min).
 """
 
 from __future__ import annotations
@@ -32,8 +37,9 @@ from typing import Callable
 
 import numpy as np
 
-from dmpmanifold.dmp import PoseDMP, minimum_jerk_arc
+from dmpmanifold.dmp import OrientationDMP, PoseDMP, minimum_jerk_arc
 from dmpmanifold.dmp import quaternion as Q
+from dmpmanifold.dmp.basis import forcing_features
 
 K, D, TAU, N_BASIS, DT = 150.0, 24.9, 5.0, 30, 0.001
 
@@ -57,6 +63,64 @@ def orientation_demo(t: np.ndarray) -> np.ndarray:
     return Q.multiply(Q.from_rotation_vector(rv), Q.from_rotation_vector(np.array([0.1, 0.2, 0.3])))  # (T, 4)
 
 
+def independent_rollout(d: OrientationDMP, start: np.ndarray, goal: np.ndarray,
+                        t_eval: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """solve_ivp (DOP853) of tau eta' = K e - D eta - K e0 s + K f, q' = (eta/tau) ⊗ q / 2, on q in R^4.
+
+    The error e is scipy's rotation vector of g ⊗ q̄ (its ``Rotation``, scalar-last): nothing of
+    our quaternion module or chart is used. Returns the unit quaternions (T, 4) and omega (T, 3).
+    """
+    from scipy.integrate import solve_ivp
+    from scipy.spatial.transform import Rotation
+
+    def rot(q: np.ndarray) -> Rotation:  # w-first to scipy's scalar-last
+        return Rotation.from_quat(np.concatenate((q[..., 1:], q[..., :1]), axis=-1))
+
+    def err(qq: np.ndarray) -> np.ndarray:
+        return (rot(goal) * rot(qq).inv()).as_rotvec()
+
+    e0 = err(start)
+
+    def rhs(tt: float, y: np.ndarray) -> np.ndarray:
+        qq, eta = y[:4] / np.linalg.norm(y[:4]), y[4:]
+        s = np.exp(-d.eps * tt / d.tau)
+        f = (forcing_features(np.array([s]), d.centres, d.widths) @ d.weights_.T)[0]
+        deta = (d.K * err(qq) - d.D * eta - d.K * e0 * s + d.K * f) / d.tau
+        w = eta / d.tau
+        qw, qx, qy, qz = y[:4]
+        dq = 0.5 * np.array([-w @ y[1:4], w[0] * qw + w[1] * qz - w[2] * qy,
+                             w[1] * qw + w[2] * qx - w[0] * qz, w[2] * qw + w[0] * qy - w[1] * qx])
+        return np.concatenate((dq, deta))
+
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.concatenate((start, np.zeros(3))), method="DOP853",
+                    t_eval=t_eval, rtol=1e-11, atol=1e-12)
+    if not sol.success:
+        raise RuntimeError(f"solve_ivp failed: {sol.message}")
+    qi = sol.y[:4].T
+    return qi / np.linalg.norm(qi, axis=1, keepdims=True), sol.y[4:].T / d.tau
+
+
+def print_agreement(ours: PoseDMP) -> None:
+    """Our orientation roll-out against :func:`independent_rollout` (the two cases of the tests)."""
+    d = ours.orientation_dmp
+    start = Q.from_rotation_vector(np.array([0.3, -0.2, 0.1]))
+    goal = Q.from_rotation_vector(np.array([-0.5, 0.9, 0.4]))
+    # past a half turn: weights that push a start 2.8 rad from the goal on past pi
+    past = OrientationDMP(N_BASIS, K, D, TAU)
+    past.weights_ = np.zeros((3, N_BASIS))
+    past.weights_[2, :8] = 3.0
+    cases = (("the fitted demo at a new start and goal", d, start, goal),
+             ("a motion pushed past a half turn from its goal", past, Q.from_rotation_vector(np.array([0.0, 0.0, 2.8])),
+              np.array([1.0, 0.0, 0.0, 0.0])))
+    print("\n== agreement with scipy solve_ivp (DOP853, rtol 1e-11; ours: RK4 at 1 ms), max over the motion")
+    for name, dmp, s0, g in cases:
+        r = dmp.rollout(s0, g, dt=DT)
+        qi, wi = independent_rollout(dmp, s0, g, r.t)
+        far = np.degrees(Q.angular_distance(r.orientation, g).max())
+        print(f"{name} (farthest {far:.1f} deg from the goal): orientation {Q.angular_distance(qi, r.orientation).max():.1e} rad, "
+              f"angular velocity {np.abs(wi - r.angular_velocity).max():.1e} rad/s")
+
+
 def ms(seconds: float) -> str:
     return f"{seconds * 1e3:9.2f} ms"
 
@@ -64,8 +128,11 @@ def ms(seconds: float) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--agreement", action="store_true",
+                        help="no timing: the accuracy parts and the agreement with scipy's solve_ivp (~1 min)")
     args = parser.parse_args()
     R = args.repeats
+    timed = not args.agreement
 
     t, y = minimum_jerk_arc(duration=TAU, dt=DT)
     q = orientation_demo(t)
@@ -83,9 +150,12 @@ def main() -> None:
         return PoseDMP(n_basis=N_BASIS, K=K, D=D, tau=TAU).fit(t, y, q)
 
     ours = ours_fit()
-    fit_ours = median_time(ours_fit, R)
-    roll_ours = median_time(lambda: ours.rollout(start_p, start_q, goal_p, goal_q, dt=DT), R)
-    roll_ours_rot = median_time(lambda: ours.orientation_dmp.rollout(start_q, goal_q, dt=DT), R)
+    if timed:
+        fit_ours = median_time(ours_fit, R)
+        roll_ours = median_time(lambda: ours.rollout(start_p, start_q, goal_p, goal_q, dt=DT), R)
+        roll_ours_rot = median_time(lambda: ours.orientation_dmp.rollout(start_q, goal_q, dt=DT), R)
+    else:
+        print_agreement(ours)
     rep = ours.rollout(dt=DT)
     new = ours.rollout(start_p, start_q, goal_p, goal_q, dt=DT)
 
@@ -112,13 +182,13 @@ def main() -> None:
         return m
 
     peer = peer_fit()
-    fit_peer = median_time(peer_fit, R)
+    fit_peer = median_time(peer_fit, R) if timed else float("nan")
 
     def peer_roll(sp, sq, gp, gq):
         peer.configure(start_y=np.r_[sp, sq], goal_y=np.r_[gp, gq])
         return peer.open_loop()
 
-    roll_peer = median_time(lambda: peer_roll(start_p, start_q, goal_p, goal_q), R)
+    roll_peer = median_time(lambda: peer_roll(start_p, start_q, goal_p, goal_q), R) if timed else float("nan")
     _, P_rep = peer_roll(y[0], q[0], y[-1], q[-1])
     _, P_new = peer_roll(start_p, start_q, goal_p, goal_q)
     n = min(len(t), len(P_new))
@@ -151,6 +221,8 @@ def main() -> None:
     norm_dev_peer = float(np.max(np.abs(np.linalg.norm(P_new[:, 3:], axis=1) - 1.0)))
     print(f"max | |q| - 1 |: ours {norm_dev:.1e}, peer {norm_dev_peer:.1e}")
 
+    if not timed:
+        return
     print("\n== time (median of %d)                 ours          peer     peer/ours" % R)
     print(f"fit (position + orientation)   {ms(fit_ours)}  {ms(fit_peer)}   {fit_peer / fit_ours:7.1f}x")
     print(f"rollout (position + orient.)   {ms(roll_ours)}  {ms(roll_peer)}   {roll_peer / roll_ours:7.1f}x")
