@@ -375,7 +375,7 @@ def test_passing_a_half_turn_from_the_goal_agrees_with_an_independent_integratio
     assert dist.max() > np.pi - 1e-3  # it does reach the half turn (then goes the short way)
     assert np.all(np.sum(r.orientation[1:] * r.orientation[:-1], axis=1) > 0)
     qi, wi = independent_rollout(d, start, goal, r.t)
-    # measured 2.6e-9 rad, 8.5e-9 rad/s (bench_pose_dmp.py --agreement) (the crossing is located to 1e-13 in the step)
+    # measured 2.6e-9 rad, 8.5e-9 rad/s by bench_pose_dmp.py --agreement (the crossing is located to 1e-13 in the step)
     assert Q.angular_distance(qi, r.orientation).max() < 1e-7
     assert np.abs(wi - r.angular_velocity).max() < 1e-6
 

@@ -307,7 +307,8 @@ def _opening_target(model: LoadedModel, first: dict[str, float], inputs: np.ndar
     ``centre`` first, distances in units of the range's span ``scale``; at most
     :data:`_MAX_OPENING_TRIES` plans in all. The centre can be refused at a corner of the meta
     box or by the landing tolerance (``fit --inputs r_m,alpha_deg --outputs R_m,beta_deg,h_m``
-    on the q = 4 factorial lands its centre 2.1 % long (`benchmarks/bench_app.py --counts`)); the page would then open on a refusal. If nothing tried
+    on the q = 4 factorial lands its centre 2.1 % long: ``benchmarks/bench_app.py --counts``); the
+    page would then open on a refusal. If nothing tried
     plans, ``first``: the page shows its refusal, which is the truth about the model.
     """
     if _plans_quietly(model, first):
