@@ -22,6 +22,9 @@ Writing never destroys a user's files and never leaves half a model:
   old model aside, then the new one in (a crash between the two renames leaves the old
   model at the hidden aside name).
 - :func:`atomic_write_bytes` writes a temporary file and renames it over the target.
+- The new files are flushed to disk (``fsync``) before the rename, and the folder holding
+  the new name after it, so that after a power loss the name holds the old or the whole new
+  content, never an empty file.
 - :func:`check_output_folder` with ``ours`` lets a command write its files into an existing
   folder only if it is empty or carries the mark of its kind (an analysis's ``summary.json``,
   a study report's mark), never into a folder of the user's own files.
@@ -402,22 +405,38 @@ def _remove(path: Path) -> None:
         path.unlink()
 
 
+# what a file system that cannot flush a folder answers to fsync on one (e.g. some network
+# and FUSE file systems): nothing to flush there, so not a failure of the write
+_FSYNC_UNSUPPORTED = frozenset({errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP})
+
+
 def _fsync_path(path: Path, directory: bool = False) -> None:
-    # flush the folder's entries before the swap; best effort (not every OS opens folders)
+    # flush a folder's entries (the names of a rename) to disk; best effort: not every OS
+    # opens folders, nor can every file system flush one. Any other failure (EIO) is raised:
+    # the write may not survive a power loss, and the caller should hear of it
     try:
         fd = os.open(path, os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if directory else 0))
     except OSError:
         return
     try:
         os.fsync(fd)
-    except OSError:
-        pass
+    except OSError as exc:
+        if exc.errno not in _FSYNC_UNSUPPORTED:
+            raise
     finally:
         os.close(fd)
 
 
 def _replace(tmp: Path, target: Path) -> None:
-    """Put the finished folder ``tmp`` at ``target``; ``target`` holds old or new throughout."""
+    """Put the finished folder ``tmp`` at ``target``; ``target`` holds old or new throughout.
+
+    The parent folder is flushed afterwards, so that the new name survives a power loss.
+    """
+    _swap(tmp, target)
+    _fsync_path(target.parent, directory=True)
+
+
+def _swap(tmp: Path, target: Path) -> None:
     if not (target.exists() or target.is_symlink()):
         os.rename(tmp, target)
         return
@@ -700,7 +719,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     ValidationError
         ``path`` is a folder or its parent is a file.
     OSError
-        The file system refused the write.
+        The file system refused the write, or could not flush the folder after the rename
+        (an I/O error: the new file is then in place but may not survive a power loss).
     """
     target = Path(path)
     if target.is_dir():
@@ -718,7 +738,12 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         with os.fdopen(fd, "wb") as fh:
             os.fchmod(fh.fileno(), mode)
             fh.write(data)
+            fh.flush()
+            # the data on disk before the name points at it: a rename alone may reach the
+            # disk first, and a power loss then leaves an empty file under the user's name
+            os.fsync(fh.fileno())
         os.replace(tmp, target)
+        _fsync_path(target.parent, directory=True)
     except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)

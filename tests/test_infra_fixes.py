@@ -1,0 +1,93 @@
+"""Infrastructure mends: durable atomic writes, the Dask worker fingerprint, the LICENSE, the
+file task's single DMP build, the CSV header reading shared by the two readers."""
+
+from __future__ import annotations
+
+import errno
+import os
+import stat
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmpmanifold import persistence as P
+
+# ----------------------------------------------------------------------------- fsync
+
+
+@pytest.fixture()
+def disk_log(monkeypatch):
+    """Record every fsync (of a file or a folder, and the file's bytes then) and every rename, in order."""
+    log: list[tuple] = []
+    real_fsync, real_replace, real_rename = os.fsync, os.replace, os.rename
+
+    def fsync(fd):
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            log.append(("fsync-dir", os.readlink(f"/proc/self/fd/{fd}")))
+        else:
+            log.append(("fsync-file", Path(os.readlink(f"/proc/self/fd/{fd}")).read_bytes()))
+        return real_fsync(fd)
+
+    def replace(src, dst, *a, **k):
+        log.append(("replace", str(dst)))
+        return real_replace(src, dst, *a, **k)
+
+    def rename(src, dst, *a, **k):
+        log.append(("rename", str(dst)))
+        return real_rename(src, dst, *a, **k)
+
+    monkeypatch.setattr(P.os, "fsync", fsync)
+    monkeypatch.setattr(P.os, "replace", replace)
+    monkeypatch.setattr(P.os, "rename", rename)
+    return log
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/fd"), reason="names a descriptor's folder through /proc")
+@pytest.mark.parametrize("existing", [False, True], ids=["new", "replacing"])
+def test_atomic_write_flushes_the_file_before_the_rename_and_the_folder_after(tmp_path, disk_log, existing):
+    target = tmp_path / "out.csv"
+    if existing:
+        target.write_bytes(b"old")
+    P.atomic_write_bytes(target, b"new content")
+    assert disk_log == [("fsync-file", b"new content"), ("replace", str(target)), ("fsync-dir", str(tmp_path))]
+    assert target.read_bytes() == b"new content"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/fd"), reason="names a descriptor's folder through /proc")
+def test_a_saved_model_folder_is_flushed_and_so_is_its_parent_after_the_swap(tmp_path, disk_log):
+    target = tmp_path / "m"
+    P.save_bundle(target, "Test", 1, {"v": 1.0}, {"a": np.arange(3.0)})
+    kinds = [k for k, _ in disk_log]
+    assert kinds.count("fsync-file") == 2
+    swap = kinds.index("rename")
+    assert all(k == "fsync-file" or k == "fsync-dir" for k in kinds[:swap])
+    assert disk_log[swap + 1:] == [("fsync-dir", str(tmp_path))]
+
+
+@pytest.mark.parametrize("code", [errno.EINVAL, errno.ENOTSUP])
+def test_a_file_system_that_cannot_flush_a_folder_still_gets_the_file(tmp_path, monkeypatch, code):
+    real = os.fsync
+
+    def fsync(fd):
+        if stat.S_ISDIR(os.fstat(fd).st_mode):
+            raise OSError(code, os.strerror(code))
+        return real(fd)
+
+    monkeypatch.setattr(P.os, "fsync", fsync)
+    assert P.atomic_write_text(tmp_path / "a.txt", "x").read_text() == "x"
+    assert P.save_bundle(tmp_path / "m", "Test", 1, {}, {"a": np.zeros(2)}).is_dir()
+
+
+def test_a_file_that_cannot_be_flushed_leaves_the_old_one_and_no_temporary(tmp_path, monkeypatch):
+    target = tmp_path / "t.txt"
+    target.write_text("old")
+
+    def fsync(fd):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(P.os, "fsync", fsync)
+    with pytest.raises(OSError, match=r"Input/output error.*t\.txt"):
+        P.atomic_write_text(target, "new")
+    assert target.read_text() == "old" and os.listdir(tmp_path) == ["t.txt"]
