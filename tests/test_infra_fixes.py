@@ -91,3 +91,71 @@ def test_a_file_that_cannot_be_flushed_leaves_the_old_one_and_no_temporary(tmp_p
     with pytest.raises(OSError, match=r"Input/output error.*t\.txt"):
         P.atomic_write_text(target, "new")
     assert target.read_text() == "old" and os.listdir(tmp_path) == ["t.txt"]
+
+
+# ----------------------------------------------------------------------------- worker fingerprint
+
+
+def _versions_but(monkeypatch, name, version):
+    """``importlib.metadata.version`` with ``name`` at ``version`` (None: not installed)."""
+    from importlib import metadata
+
+    real = metadata.version
+
+    def fake(dist):
+        if dist == name:
+            if version is None:
+                raise metadata.PackageNotFoundError(dist)
+            return version
+        return real(dist)
+
+    monkeypatch.setattr(metadata, "version", fake)
+
+
+@pytest.mark.parametrize("name", ["numpy", "scipy", "mujoco", "torch", "scikit-learn", "pandas"])
+@pytest.mark.parametrize("version", ["0.0.1", None], ids=["other", "absent"])
+def test_the_fingerprint_follows_the_versions_of_the_numeric_libraries(monkeypatch, name, version):
+    from dmpmanifold import _fingerprint
+
+    here = _fingerprint.package_fingerprint()
+    _versions_but(monkeypatch, name, version)
+    other = _fingerprint.package_fingerprint()
+    assert len(other) == 64 and other != here
+    assert _fingerprint.library_versions()[name] == (version or "absent")
+    monkeypatch.undo()
+    assert _fingerprint.package_fingerprint() == here
+
+
+def test_a_worker_beside_another_numpy_refuses_the_clients_plugin(monkeypatch):
+    pytest.importorskip("distributed")
+    from types import SimpleNamespace
+
+    from dmpmanifold import _dask_preload, _fingerprint
+
+    _versions_but(monkeypatch, "numpy", "0.0.1")
+    client_fingerprint = _fingerprint.package_fingerprint()  # a client with the same files, another NumPy
+    monkeypatch.undo()
+    plugin = _dask_preload.PreloadModules(modules=(), fingerprint=client_fingerprint)
+    with pytest.raises(RuntimeError, match=_dask_preload.OTHER_CODE):
+        plugin.setup(SimpleNamespace())
+    _dask_preload.PreloadModules(modules=(), fingerprint=_fingerprint.package_fingerprint()).setup(SimpleNamespace())
+
+
+def test_the_refusal_names_this_sides_library_versions(monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    import re
+
+    from dmpmanifold import _distributed, _fingerprint
+    from dmpmanifold._distributed import SchedulerError, use_scheduler
+
+    versions = _fingerprint.library_versions()
+    monkeypatch.setattr(_distributed, "package_fingerprint", lambda: "0" * 64)  # the client's side only
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0") as c:
+        with pytest.raises(SchedulerError) as err:
+            with use_scheduler(c.scheduler_address, timeout_s=10):
+                raise AssertionError("the run started")
+    text = str(err.value)
+    assert "runs other dmpmanifold code than this process" in text
+    listed = ", ".join(f"{n} {v}" for n, v in versions.items())
+    assert re.search(r"install the same version on every worker, beside the same numpy, scipy, mujoco, torch, "
+                     r"scikit-learn, pandas as here \(" + re.escape(listed) + r"\)$", text), text
