@@ -95,6 +95,20 @@ def test_the_wheel_declares_its_license_version_and_command(built):
     assert "dmpmanifold = dmpmanifold.cli:console_main" in entry_points
 
 
+def test_the_license_text_is_in_the_sdist_and_the_wheel(built):
+    # pyproject.toml says `license = "MIT"`, whose text asks to be shipped with every copy
+    src, sdist, wheel, _, wheel_path = built
+    text = (src / "LICENSE").read_text(encoding="utf-8")
+    assert text.startswith("MIT License") and "Copyright (c) 2026 the dmpmanifold developers" in text
+    assert "LICENSE" in sdist
+    licenses = [n for n in wheel if re.fullmatch(r"[^/]+\.dist-info/licenses/LICENSE", n)]
+    assert len(licenses) == 1
+    with zipfile.ZipFile(wheel_path) as zf:
+        assert zf.read(licenses[0]).decode("utf-8") == text
+        info = next(n for n in zf.namelist() if n.endswith(".dist-info/METADATA"))
+        assert "License-File: LICENSE" in zf.read(info).decode().split("\n\n", 1)[0].splitlines()
+
+
 def test_the_wheel_holds_every_data_file_of_the_package(built):
     # the study configurations are read with importlib.resources; a missing strike study.toml
     # would not even fail: `reproduce --task strike` would fall back to the generic one
