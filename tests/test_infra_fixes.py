@@ -159,3 +159,42 @@ def test_the_refusal_names_this_sides_library_versions(monkeypatch):
     listed = ", ".join(f"{n} {v}" for n, v in versions.items())
     assert re.search(r"install the same version on every worker, beside the same numpy, scipy, mujoco, torch, "
                      r"scikit-learn, pandas as here \(" + re.escape(listed) + r"\)$", text), text
+
+
+# ----------------------------------------------------------------------------- CSV headers
+
+
+def test_both_csv_readers_check_the_header_through_one_helper(tmp_path, monkeypatch):
+    from dmpmanifold.core import file_task
+    from dmpmanifold.data import tables
+
+    seen = []
+    real = tables.read_csv_as_written
+
+    def spy(path, source, **kw):
+        seen.append((source, kw))
+        return real(path, source, **kw)
+
+    monkeypatch.setattr(tables, "read_csv_as_written", spy)
+    monkeypatch.setattr(file_task, "read_csv_as_written", spy)
+    data, typical = tmp_path / "d.csv", tmp_path / "t.csv"
+    data.write_text("d_m,phi_deg\n1.0,10\n")
+    typical.write_text("t_s,x_m\n0,0\n1,1\n")
+    tables.read_table(data, ["d_m"])
+    file_task.read_typical_csv(typical)
+    assert seen == [(str(data), {}), (f"typical trajectory {typical}", {"strip_names": True})]
+
+
+@pytest.mark.parametrize("strip, refused", [(False, False), (True, True)])
+def test_the_header_helper_compares_stripped_names_only_when_asked(tmp_path, strip, refused):
+    from dmpmanifold.data.tables import read_csv_as_written
+    from dmpmanifold.errors import ValidationError
+
+    f = tmp_path / "t.csv"
+    f.write_text("t_s,x_m, x_m,\n0,1,2,\n1,3,4,\n")
+    if refused:
+        with pytest.raises(ValidationError, match=r"^src: column x_m appears 2 times in the header \(positions 2 and 3\)"):
+            read_csv_as_written(f, "src", strip_names=strip)
+    else:
+        df = read_csv_as_written(f, "src", strip_names=strip)
+        assert list(df.columns) == ["t_s", "x_m", " x_m"]  # the trailing comma's empty column dropped

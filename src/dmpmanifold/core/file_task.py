@@ -40,7 +40,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from ..data.tables import csv_header, drop_unnamed_empty_columns, refuse_duplicate_columns
+from ..data.tables import read_csv_as_written
 from ..dmp.tdmp import TDMP
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
@@ -73,12 +73,8 @@ def read_typical_csv(path: str | os.PathLike) -> Typical:
     if not p.is_file():
         raise ValidationError(f"typical trajectory {p} {_not_a_file(p)}")
     try:
-        df = pd.read_csv(p, comment="#")
-        # pandas renames a repeated header name (x_m, x_m -> x_m, x_m.1): refuse it as written;
-        # and names an empty one (a trailing comma) 'Unnamed: k'
-        header = [str(c).strip() for c in csv_header(p, df.columns)]
-        refuse_duplicate_columns(header, f"typical trajectory {p}")
-        df = drop_unnamed_empty_columns(df, header, f"typical trajectory {p}")
+        # the names are stripped below, so ' x_m' beside 'x_m' is one name written twice
+        df = read_csv_as_written(p, f"typical trajectory {p}", strip_names=True)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
         raise ValidationError(f"typical trajectory {p} cannot be read as CSV: {exc}") from None
     cols = [str(c).strip() for c in df.columns]

@@ -122,12 +122,7 @@ def read_table(
                 first = fh.readline()
             if first.startswith(CSV_MAGIC):
                 meta = json.loads(first[len(CSV_MAGIC):])
-            df = pd.read_csv(source, comment="#")
-            # pandas renames a repeated header name (d_m, d_m -> d_m, d_m.1) and names an empty
-            # one 'Unnamed: k': the errors would then name columns the user never wrote
-            header = csv_header(source, df.columns)
-            refuse_duplicate_columns(header, str(source))
-            df = drop_unnamed_empty_columns(df, header, str(source))
+            df = read_csv_as_written(source, str(source))
         elif suffix in (".parquet", ".pq"):
             import pyarrow.parquet as pq
 
@@ -153,6 +148,47 @@ def read_table(
         )
     validate_table(df, required, source=str(source), positive=positive)
     return df, meta
+
+
+def read_csv_as_written(path: str | os.PathLike, source: str, *, strip_names: bool = False) -> pd.DataFrame:
+    """``pd.read_csv(path, comment="#")``, its header checked as the file writes it.
+
+    pandas renames a repeated header name (``d_m, d_m`` -> ``d_m, d_m.1``) and names an empty
+    one ``Unnamed: k``: the errors would then name columns the user never wrote. So the names
+    as written (:func:`csv_header`) are checked instead: a repeated one is refused
+    (:func:`refuse_duplicate_columns`), a column with neither name nor values (a trailing
+    comma) dropped (:func:`drop_unnamed_empty_columns`). The one reading of a CSV's header
+    for a data set (:func:`read_table`) and a typical trajectory
+    (:func:`dmpmanifold.core.file_task.read_typical_csv`).
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+    source : str
+        What the file is, leading the errors (``"typical trajectory t.csv"``).
+    strip_names : bool
+        Compare the names without surrounding spaces (``x_m`` and `` x_m`` are then one name
+        twice), for a reader that strips them.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table, its columns as pandas named them (unstripped).
+
+    Raises
+    ------
+    ValidationError
+        A name repeated in the header, or a column without a name that holds values.
+    pandas.errors.ParserError, pandas.errors.EmptyDataError, UnicodeDecodeError, OSError
+        The file cannot be read as CSV (left to the caller, which names the file its way).
+    """
+    df = pd.read_csv(path, comment="#")
+    header = csv_header(path, df.columns)
+    if strip_names:
+        header = [name.strip() for name in header]
+    refuse_duplicate_columns(header, source)
+    return drop_unnamed_empty_columns(df, header, source)
 
 
 # a name pandas made of a repeated header name: "d_m.1" for the second "d_m"
