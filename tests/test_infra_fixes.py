@@ -161,6 +161,34 @@ def test_the_refusal_names_this_sides_library_versions(monkeypatch):
                      r"scikit-learn, pandas as here \(" + re.escape(listed) + r"\)$", text), text
 
 
+# ----------------------------------------------------------------------------- file task loading
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.parametrize("example", ["reach2d", "pour3d"])
+def test_loading_a_task_file_builds_the_dmp_once(monkeypatch, example):
+    # the only build is the check that the adapter's DMP can be fitted to the typical trajectory
+    from dmpmanifold.core.file_task import load_task
+    from dmpmanifold.dmp import dmp, tdmp
+
+    builds = {"TDMP": 0, "DMP fit": 0}
+    real_init, real_fit = tdmp.TDMP.__init__, dmp.DMP._fit
+
+    def init(self, *a, **k):
+        builds["TDMP"] += 1
+        return real_init(self, *a, **k)
+
+    def fit(self, *a, **k):
+        builds["DMP fit"] += 1
+        return real_fit(self, *a, **k)
+
+    monkeypatch.setattr(tdmp.TDMP, "__init__", init)
+    monkeypatch.setattr(dmp.DMP, "_fit", fit)
+    load_task(EXAMPLES / example / "task.toml")
+    assert builds == {"TDMP": 1, "DMP fit": 1}
+
+
 # ----------------------------------------------------------------------------- CSV headers
 
 
