@@ -90,7 +90,8 @@ def test_a_worker_with_other_package_files_is_refused_before_any_work(in_process
     monkeypatch.setattr(_distributed, "package_fingerprint", lambda: "0" * 64)  # the client's side only
     with pytest.raises(SchedulerError, match=r"a worker of the Dask scheduler at \S+ runs other dmpmanifold code "
                                              r"than this process \(.*the worker's is 0\.1\.0 at .*dmpmanifold, with "
-                                             r"other files\); its results would not be this version's"):
+                                             r"other files, or beside other versions of the libraries: numpy \S+, "
+                                             r".*pandas [^)]+\); its results would not be this version's"):
         with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
             raise AssertionError("the run started")
 
