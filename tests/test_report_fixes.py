@@ -1,0 +1,83 @@
+"""How the study reports print p values, sphericity and the run time.
+
+The throw study's checks rebuild the statistics and the report from the session's quick
+report's ``results.json`` (the ``quick_report`` fixture of conftest.py), so no study runs here
+beyond that shared one; the task report's from a tiny toy-task study (seconds).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import pandas as pd
+import pytest
+
+from dmpmanifold.study.render import render_markdown
+from dmpmanifold.study.statistics import format_anova
+from dmpmanifold.tasks.throw.study.config import StudyConfig
+from dmpmanifold.tasks.throw.study.findings import study_statistics
+from dmpmanifold.tasks.throw.study.report import build_blocks
+
+
+@pytest.fixture(scope="module")
+def quick_results(quick_report):
+    return json.loads((quick_report / "results.json").read_text())
+
+
+def _line(p: float, **extra) -> str:
+    table = pd.DataFrame({"Source": ["x"], "DF": [2], "DF_error": [312], "F": [2.93], "p-unc": [p],
+                          **{k: [v] for k, v in extra.items()}})
+    return format_anova(table)[0]
+
+
+# --------------------------------------------------------------------------------------
+# p values: never rounded across 0.05
+# --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("p, text", [
+    (0.05473203456402003, "p = 0.0547"),  # the quick run's size * method row: was "p = 0.05"
+    (0.0496, "p = 0.0496"),
+    (0.049996, "p = 0.049996"),  # 3 digits would print 0.0500
+    (0.050004, "p = 0.0500"),  # 0.0500 is not below 0.05, and neither is this p
+    (0.05, "p = 0.0500"),
+    (0.0099, "p = 0.00990"),
+    (0.001, "p = 0.00100"),
+    (0.000999, "p < 0.001"),
+    (3.7e-6, "p < 0.001"),
+    (0.77156, "p = 0.772"),
+    (1.0, "p = 1.00"),
+])
+def test_p_is_printed_to_three_digits_and_never_across_005(p, text):
+    line = _line(p)
+    assert line == f"F(2, 312) = 2.93, {text}"
+    printed = line.split("p = ")[-1]
+    if "<" not in line:
+        assert (float(printed) < 0.05) == (p < 0.05)
+
+
+def test_quick_report_prints_the_borderline_p_it_computed(quick_results, quick_report):
+    # results.json's text fields are rebuilt from its numbers with this code, then the report
+    st = study_statistics(quick_results, StudyConfig.from_toml().with_quick())
+    for key, rec in st.items():
+        for row, line in zip(rec["table"], rec["text"], strict=True):
+            p = row["p-unc"]
+            first = re.search(r"p (=|<) ([0-9.]+)", line)
+            assert first, line
+            if first.group(1) == "<":
+                assert p < 0.001 and first.group(2) == "0.001", (key, line)
+            else:
+                printed = first.group(2)
+                assert float(printed) == pytest.approx(p, rel=5e-3), (key, line)
+                assert (float(printed) < 0.05) == (p < 0.05), (key, line)
+    row = next(r for r in st["mixed_r_se"]["table"] if r["Source"] == "size * method")
+    if 0.05 < row["p-unc"] < 0.055:  # the quick run of this task's evidence
+        assert "size * method: F(2, 312) = 2.93, p = 0.0547" in st["mixed_r_se"]["text"]
+    results = dict(quick_results, statistics=st)
+    md = render_markdown(build_blocks(results, StudyConfig.from_toml().with_quick(), quick_report))
+    for rec in st.values():
+        for line in rec["text"]:
+            assert f"- {line}" in md
+    assert not re.search(r"p = 0\.05(?![0-9])", md)
