@@ -81,3 +81,59 @@ def test_quick_report_prints_the_borderline_p_it_computed(quick_results, quick_r
         for line in rec["text"]:
             assert f"- {line}" in md
     assert not re.search(r"p = 0\.05(?![0-9])", md)
+
+
+# --------------------------------------------------------------------------------------
+# Mauchly's test rejects sphericity: the Greenhouse-Geisser p beside the uncorrected one
+# --------------------------------------------------------------------------------------
+
+
+def test_quick_report_gives_the_gg_p_where_mauchly_rejects_sphericity(quick_results, quick_report):
+    from dmpmanifold.study.statistics import _format_p
+
+    cfg = StudyConfig.from_toml().with_quick()
+    st = study_statistics(quick_results, cfg)
+    rejected = 0
+    for key in ("rm_r_se", "rm_alpha_ae_deg"):
+        (row,), (line,) = st[key]["table"], st[key]["text"]
+        assert 0 <= row["W-spher"] <= 1
+        if row["sphericity"] is False:
+            rejected += 1
+            uncorrected, beside = line.split("; Mauchly's test rejects sphericity ")
+            assert uncorrected.endswith(_format_p(row["p-unc"]))
+            assert beside == (f"(W = {row['W-spher']:.3g}, {_format_p(row['p-spher'])}): "
+                              f"Greenhouse–Geisser eps = {row['eps']:.2f}, {_format_p(row['p-GG-corr'])}")
+        else:
+            assert "Mauchly" not in line and "Greenhouse" not in line
+    # the quick run's Table I r error: Mauchly p 6e-8, eps 0.51 (the case reported)
+    assert rejected >= 1
+    md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
+    assert "where it rejects sphericity the line says so and gives the Greenhouse–Geisser epsilon" in md
+    assert "F tests and p values are uncorrected for sphericity" in md
+
+
+def test_pingouin_two_way_table_gets_the_gg_p_where_mauchly_rejects():
+    # the task study prints pingouin's own two-way table (names with underscores)
+    table = pd.DataFrame({
+        "Source": ["method", "size", "method * size"], "ddof1": [1, 2, 2], "ddof2": [39, 78, 78],
+        "F": [8.78, 26.1, 1.2], "p_unc": [0.00518, 2.1e-9, 0.31], "p_GG_corr": [0.00518, 4.8e-8, 0.30],
+        "eps": [1.0, 0.8126, 0.93], "sphericity": [True, False, True], "W_spher": [math.nan, 0.769, 0.9],
+        "p_spher": [1.0, 0.00688, 0.4]})
+    assert format_anova(table, label=True) == [
+        "method: F(1, 39) = 8.78, p = 0.00518",
+        "size: F(2, 78) = 26.1, p < 0.001; Mauchly's test rejects sphericity (W = 0.769, p = 0.00688): "
+        "Greenhouse–Geisser eps = 0.81, p < 0.001",
+        "method * size: F(2, 78) = 1.20, p = 0.310",
+    ]
+    # corrected lines are already the Greenhouse-Geisser test: nothing beside them
+    assert format_anova(table, corrected=True)[1] == "F(1.63, 63.38) = 26.1, p < 0.001"
+
+
+def test_task_report_says_where_the_gg_p_is_given(tmp_path, monkeypatch):
+    import dmpmanifold.study.task_report as task_report
+    from test_task_study_probe import TINY, _paragraphs, _run
+
+    monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})
+    res = _run(TINY, tmp_path / "r")
+    text = " ".join(_paragraphs(res, TINY))
+    assert "where the repeated-measures ANOVA's Mauchly's test rejects sphericity, the line says so" in text

@@ -707,6 +707,29 @@ def _format_df(value: float) -> str:
     return str(int(round(value))) if float(value).is_integer() else f"{value:.2f}"
 
 
+def _cell(table: pd.DataFrame, i: int, *names: str) -> float:
+    column = _pick(table, *names, default=None)
+    return math.nan if column is None else float(column.iloc[i])
+
+
+def _sphericity_verdict(value: Any) -> bool | None:
+    # NaN in a float column is "no verdict", not "sphericity holds"
+    return bool(value) if isinstance(value, (bool, np.bool_)) else None
+
+
+def _sphericity_text(
+    table: pd.DataFrame, i: int, value: Any, eps: float, p_corr: float, has_gg: bool
+) -> str:
+    """What an uncorrected line adds about sphericity: nothing while it holds, else the
+    Greenhouse-Geisser p."""
+    if _sphericity_verdict(value) is not False:
+        return ""
+    w, p_s = _cell(table, i, "W-spher", "W_spher"), _cell(table, i, "p-spher", "p_spher")
+    gg = f"Greenhouse–Geisser eps = {eps:.2f}, {_format_p(p_corr)}" if has_gg else ""
+    return (f"; Mauchly's test rejects sphericity (W = {w:.3g}, {_format_p(p_s)}): "
+            + (gg or "no Greenhouse–Geisser correction in the table"))
+
+
 def format_anova(
     table: pd.DataFrame,
     *,
@@ -722,7 +745,9 @@ def format_anova(
         ``DF1``/``DF2``/``ddof1``/``ddof2``/``p_unc`` are accepted too).
     corrected : bool, default False
         Use the Greenhouse-Geisser corrected p value and degrees of freedom
-        (``DF * eps``) on rows that have them; other rows stay uncorrected.
+        (``DF * eps``) on rows that have them; other rows stay uncorrected. Without it, a
+        row whose Mauchly's test (``sphericity``, ``W-spher``, ``p-spher``) rejects
+        sphericity gets the Greenhouse-Geisser eps and p after the uncorrected test.
     label : bool, default False
         Prefix each line with the row's ``Source`` (``"size: F(8, 3968) = ..."``).
 
@@ -746,18 +771,22 @@ def format_anova(
     eps_col = _pick(table, "eps", default=None)
     p_gg = _pick(table, "p-GG-corr", "p_GG_corr", default=None)
     sources = _pick(table, "Source", default=None)
+    spher = _pick(table, "sphericity", default=None)
     lines: list[str] = []
     for i in range(len(table)):
         d1, d2 = float(df1.iloc[i]), float(df2.iloc[i])
         p = float(p_col.iloc[i])
-        if corrected and eps_col is not None and p_gg is not None:
-            eps = float(eps_col.iloc[i])
-            if not math.isnan(eps) and not math.isnan(float(p_gg.iloc[i])):
-                d1, d2, p = d1 * eps, d2 * eps, float(p_gg.iloc[i])
+        eps = float(eps_col.iloc[i]) if eps_col is not None else math.nan
+        p_corr = float(p_gg.iloc[i]) if p_gg is not None else math.nan
+        has_gg = not math.isnan(eps) and not math.isnan(p_corr)
+        if corrected and has_gg:
+            d1, d2, p = d1 * eps, d2 * eps, p_corr
         text = (
             f"F({_format_df(d1)}, {_format_df(d2)}) = {_format_f(float(table['F'].iloc[i]))}, "
             f"{_format_p(p)}"
         )
+        if spher is not None and not corrected:
+            text += _sphericity_text(table, i, spher.iloc[i], eps, p_corr, has_gg)
         if label and sources is not None:
             text = f"{sources.iloc[i]}: {text}"
         lines.append(text)

@@ -240,11 +240,15 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("h2", "5. Statistics (paper Section 4.6)"))
     st = results["statistics"]
     # findings.study_statistics formats these without the sphericity correction; say so, since
-    # the task studies' report gives its kernel-count test corrected
+    # the task studies' report gives its kernel-count test corrected. format_anova adds the
+    # corrected p where Mauchly's test rejects sphericity; only rm_anova's tables carry that test
     b.append(("p", "The mixed ANOVAs take the per-point scaled r error and alpha error of the kernel map and the "
                    "network (baselines not included); the repeated-measures ones, those of Table I's kernel maps at "
-                   "the robot's test targets. F tests and p values are uncorrected for sphericity; the "
-                   "Greenhouse–Geisser epsilon and corrected p of each within-subject row are in results.json "
+                   "the robot's test targets. F tests and p values are uncorrected for sphericity. The "
+                   "repeated-measures ANOVAs come with Mauchly's test of sphericity: where it rejects sphericity "
+                   "the line says so and gives the Greenhouse–Geisser epsilon and corrected p after the "
+                   "uncorrected test. The mixed ANOVAs have no Mauchly's test here; the Greenhouse–Geisser "
+                   "epsilon and corrected p of each of their within-subject rows are in results.json "
                    "(statistics, eps and p-GG-corr)."))
     for key, title in (("mixed_r_se", "Mixed ANOVA of the scaled r error: method × model between, size within"),
                        ("mixed_alpha_ae_deg", "Mixed ANOVA of the alpha error"),
