@@ -11,6 +11,7 @@ import json
 import math
 import re
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -137,3 +138,94 @@ def test_task_report_says_where_the_gg_p_is_given(tmp_path, monkeypatch):
     res = _run(TINY, tmp_path / "r")
     text = " ".join(_paragraphs(res, TINY))
     assert "where the repeated-measures ANOVA's Mauchly's test rejects sphericity, the line says so" in text
+
+
+# --------------------------------------------------------------------------------------
+# an impossible Mauchly's test (pingouin < 0.7 gave W = 3795.5): null, with the reason
+# --------------------------------------------------------------------------------------
+
+
+def _with_mauchly(monkeypatch, **columns):
+    """pingouin.rm_anova as the statistics module calls it, its Mauchly columns replaced."""
+    import dmpmanifold.study.statistics as statistics
+
+    real = statistics.pg.rm_anova
+
+    def patched(*args, **kwargs):
+        table = real(*args, **kwargs)
+        for name, value in columns.items():
+            table.loc[0, name] = value
+        return table
+
+    monkeypatch.setattr(statistics.pg, "rm_anova", patched)
+
+
+def _three_sources(spherical: bool = False) -> pd.DataFrame:
+    rng = np.random.default_rng(3)
+    # spherical: a pattern whose Mauchly W pingouin 0.7 gives as 1 + 3.6e-15
+    noise = (0.01 * ((np.arange(12) * np.arange(2, 5)[:, None]) % 3) if spherical
+             else rng.normal(0.0, [[0.01], [0.05], [0.2]], (3, 12)))
+    rows = [{"source": s, "point": i, "err": 0.1 * (i % 5) + k * 0.03 + noise[k, i]}
+            for k, s in enumerate(("robot", "ballistic", "attenuated")) for i in range(12)]
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("columns, reason", [
+    ({"W-spher": 3795.5}, "pingouin gave Mauchly W = 3795.5, outside [0, 1]"),
+    ({"W-spher": -0.2}, "pingouin gave Mauchly W = -0.2, outside [0, 1]"),
+    ({"W-spher": float("inf")}, "pingouin gave a non-finite Mauchly W (inf)"),
+    ({"W-spher": float("nan")}, "pingouin gave a non-finite Mauchly W (nan)"),
+    ({"p-spher": 1.7}, "pingouin gave Mauchly p = 1.7, outside [0, 1]"),
+])
+def test_impossible_mauchly_w_is_recorded_null_with_a_reason(monkeypatch, columns, reason):
+    from dmpmanifold.study.statistics import anova_records, rm_anova
+
+    _with_mauchly(monkeypatch, sphericity=False, **columns)
+    table = rm_anova(_three_sources(), dv="err", within="source", subject="point")
+    (rec,) = anova_records(table)
+    assert rec["W-spher"] is None and rec["p-spher"] is None and rec["sphericity"] is None
+    assert rec["spher-note"] == reason
+    json.dumps(rec, allow_nan=False)
+    (line,) = format_anova(table)
+    assert "rejects" not in line and "holds" not in line
+    assert line.endswith(f" (no sphericity verdict: {reason}; "
+                         f"Greenhouse–Geisser eps = {rec['eps']:.2f}, "
+                         f"{line.rsplit(', ', 1)[-1]}")
+    # the same from the records as results.json holds them
+    assert format_anova(pd.DataFrame([rec])) == [line]
+
+
+def test_a_possible_mauchly_w_is_kept(monkeypatch):
+    from dmpmanifold.study.statistics import rm_anova
+
+    row = rm_anova(_three_sources(), dv="err", within="source", subject="point").iloc[0]
+    assert 0 < row["W-spher"] < 1 and row["sphericity"] in (True, False) and "spher-note" not in row.index
+    # pingouin's W for spherical data is 1 + 3.6e-15: rounding, not an impossible test
+    row = rm_anova(_three_sources(spherical=True), dv="err", within="source", subject="point").iloc[0]
+    assert row["W-spher"] == pytest.approx(1.0, abs=1e-12) and bool(row["sphericity"])
+    _with_mauchly(monkeypatch, **{"W-spher": 1.0, "p-spher": 0.0})  # the ends of the range
+    row = rm_anova(_three_sources(), dv="err", within="source", subject="point").iloc[0]
+    assert row["W-spher"] == 1.0 and row["p-spher"] == 0.0 and "spher-note" not in row.index
+
+
+def test_pingouin_table_with_impossible_w_prints_no_verdict():
+    # format_anova takes pingouin's own tables too: its verdict beside W = 3795.5 is not printed
+    table = pd.DataFrame({"Source": ["size"], "ddof1": [2], "ddof2": [78], "F": [26.1], "p_unc": [2.1e-9],
+                          "p_GG_corr": [4.8e-8], "eps": [0.81], "sphericity": [False], "W_spher": [3795.5],
+                          "p_spher": [0.0]})
+    assert format_anova(table) == ["F(2, 78) = 26.1, p < 0.001 (no sphericity verdict: pingouin gave "
+                                   "Mauchly W = 3795.5, outside [0, 1]; Greenhouse–Geisser eps = 0.81, p < 0.001)"]
+
+
+def test_throw_report_prints_no_verdict_from_an_impossible_w(monkeypatch, quick_results, quick_report):
+    _with_mauchly(monkeypatch, sphericity=False, **{"W-spher": 3795.5})
+    cfg = StudyConfig.from_toml().with_quick()
+    st = study_statistics(quick_results, cfg)
+    for key in ("rm_r_se", "rm_alpha_ae_deg"):
+        (rec,) = st[key]["table"]
+        assert rec["W-spher"] is None and rec["sphericity"] is None
+        (line,) = st[key]["text"]
+        assert "rejects sphericity" not in line and "Mauchly W = 3795.5, outside [0, 1]" in line
+    md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
+    assert "no sphericity verdict: pingouin gave Mauchly W = 3795.5, outside [0, 1]" in md
+    assert "Mauchly's test rejects sphericity (" not in md

@@ -547,7 +547,10 @@ def rm_anova(
         One row with the columns of :data:`ANOVA_COLUMNS` plus ``eps`` and ``p-GG-corr``
         (Greenhouse-Geisser), and ``sphericity``, ``W-spher``, ``p-spher`` (Mauchly's
         test). With two within levels sphericity holds trivially: ``eps`` is 1,
-        ``sphericity`` True and the Mauchly statistics NaN.
+        ``sphericity`` True and the Mauchly statistics NaN. A Mauchly's test that cannot
+        be right (W or p outside [0, 1] or non-finite) is dropped: ``sphericity`` None,
+        ``W-spher`` and ``p-spher`` NaN (null in :func:`anova_records`) and an extra
+        column ``spher-note`` gives the reason.
 
     Raises
     ------
@@ -574,7 +577,7 @@ def rm_anova(
     ss_err, df2 = float(error["SS"]), int(error["DF"])
     two_levels = len(levels) == 2
     p_unc = float(_pick(effect, "p-unc", "p_unc"))
-    row = {
+    row: dict[str, Any] = {
         "Source": within,
         "Stratum": "within",
         "SS": ss,
@@ -592,6 +595,10 @@ def rm_anova(
         "W-spher": float(_pick(effect, "W-spher", "W_spher")) if not two_levels else math.nan,
         "p-spher": float(_pick(effect, "p-spher", "p_spher")) if not two_levels else math.nan,
     }
+    problem = None if two_levels else _mauchly_problem(row["W-spher"], row["p-spher"])
+    if problem is not None:
+        row.update({"sphericity": None, "W-spher": math.nan, "p-spher": math.nan,
+                    "spher-note": problem})
     table = pd.DataFrame([row])
     table["DF"] = table["DF"].astype(int)
     table["DF_error"] = table["DF_error"].astype(int)
@@ -707,13 +714,34 @@ def _format_df(value: float) -> str:
     return str(int(round(value))) if float(value).is_integer() else f"{value:.2f}"
 
 
+#: How far outside [0, 1] a Mauchly W or p may lie and still be rounding: pingouin 0.7 gives
+#: W = 1 + 3.6e-15 for spherical data.
+_MAUCHLY_ROUNDING = 1e-9
+
+
+def _mauchly_problem(w: float, p: float) -> str | None:
+    """Why a Mauchly's test result is impossible (W and its p lie in [0, 1]), or None.
+
+    pingouin before 0.7 could return W far above 1 (3795.5 in one study's results.json); a
+    verdict from such a test would be noise printed as a finding.
+    """
+    for name, value in (("W", w), ("p", p)):
+        if not math.isfinite(value):
+            return f"pingouin gave a non-finite Mauchly {name} ({value!r})"
+        if not -_MAUCHLY_ROUNDING <= value <= 1.0 + _MAUCHLY_ROUNDING:
+            return f"pingouin gave Mauchly {name} = {value:g}, outside [0, 1]"
+    return None
+
+
 def _cell(table: pd.DataFrame, i: int, *names: str) -> float:
+    # a table rebuilt from anova_records (results.json) holds None where the number was NaN
     column = _pick(table, *names, default=None)
-    return math.nan if column is None else float(column.iloc[i])
+    value = None if column is None else column.iloc[i]
+    return math.nan if value is None or pd.isna(value) else float(value)
 
 
 def _sphericity_verdict(value: Any) -> bool | None:
-    # NaN in a float column is "no verdict", not "sphericity holds"
+    # None (or NaN in a float column) is "no verdict", not "sphericity holds"
     return bool(value) if isinstance(value, (bool, np.bool_)) else None
 
 
@@ -721,13 +749,21 @@ def _sphericity_text(
     table: pd.DataFrame, i: int, value: Any, eps: float, p_corr: float, has_gg: bool
 ) -> str:
     """What an uncorrected line adds about sphericity: nothing while it holds, else the
-    Greenhouse-Geisser p."""
-    if _sphericity_verdict(value) is not False:
-        return ""
+    Greenhouse-Geisser p (rejected) or why the test gave no verdict."""
+    verdict = _sphericity_verdict(value)
+    note = _pick(table, "spher-note", default=None)
+    problem = note.iloc[i] if note is not None and isinstance(note.iloc[i], str) else None
     w, p_s = _cell(table, i, "W-spher", "W_spher"), _cell(table, i, "p-spher", "p_spher")
+    if verdict is not None and problem is None and not (verdict and math.isnan(w)):
+        # a table straight from pingouin carries its verdict beside an impossible W
+        problem = _mauchly_problem(w, p_s)
     gg = f"Greenhouse–Geisser eps = {eps:.2f}, {_format_p(p_corr)}" if has_gg else ""
-    return (f"; Mauchly's test rejects sphericity (W = {w:.3g}, {_format_p(p_s)}): "
-            + (gg or "no Greenhouse–Geisser correction in the table"))
+    if problem is not None:
+        return f" (no sphericity verdict: {problem}" + (f"; {gg})" if gg else ")")
+    if verdict is False:
+        return (f"; Mauchly's test rejects sphericity (W = {w:.3g}, {_format_p(p_s)}): "
+                + (gg or "no Greenhouse–Geisser correction in the table"))
+    return ""
 
 
 def format_anova(
@@ -747,7 +783,9 @@ def format_anova(
         Use the Greenhouse-Geisser corrected p value and degrees of freedom
         (``DF * eps``) on rows that have them; other rows stay uncorrected. Without it, a
         row whose Mauchly's test (``sphericity``, ``W-spher``, ``p-spher``) rejects
-        sphericity gets the Greenhouse-Geisser eps and p after the uncorrected test.
+        sphericity gets the Greenhouse-Geisser eps and p after the uncorrected test, and a
+        row whose test is impossible (W or p outside [0, 1] or non-finite, in the table or
+        in :func:`rm_anova`'s ``spher-note``) gets no verdict but the reason.
     label : bool, default False
         Prefix each line with the row's ``Source`` (``"size: F(8, 3968) = ..."``).
 
@@ -768,16 +806,13 @@ def format_anova(
             "table needs columns DF, DF_error, F and p-unc (as returned by mixed_anova "
             f"or rm_anova); got {list(table.columns)}"
         )
-    eps_col = _pick(table, "eps", default=None)
-    p_gg = _pick(table, "p-GG-corr", "p_GG_corr", default=None)
     sources = _pick(table, "Source", default=None)
     spher = _pick(table, "sphericity", default=None)
     lines: list[str] = []
     for i in range(len(table)):
         d1, d2 = float(df1.iloc[i]), float(df2.iloc[i])
         p = float(p_col.iloc[i])
-        eps = float(eps_col.iloc[i]) if eps_col is not None else math.nan
-        p_corr = float(p_gg.iloc[i]) if p_gg is not None else math.nan
+        eps, p_corr = _cell(table, i, "eps"), _cell(table, i, "p-GG-corr", "p_GG_corr")
         has_gg = not math.isnan(eps) and not math.isnan(p_corr)
         if corrected and has_gg:
             d1, d2, p = d1 * eps, d2 * eps, p_corr
