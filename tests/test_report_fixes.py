@@ -229,3 +229,32 @@ def test_throw_report_prints_no_verdict_from_an_impossible_w(monkeypatch, quick_
     md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
     assert "no sphericity verdict: pingouin gave Mauchly W = 3795.5, outside [0, 1]" in md
     assert "Mauchly's test rejects sphericity (" not in md
+
+
+# --------------------------------------------------------------------------------------
+# the run time: the steps' time, labelled as such
+# --------------------------------------------------------------------------------------
+
+
+def test_throw_report_labels_its_time_as_the_steps_time(quick_results, quick_report):
+    # timings_s.total sums the steps (a quick run: 40 s of a 49.5 s command, 4 s of 11.9 s when
+    # resumed from its cache); "total 40 s" read as the command's time
+    md = render_markdown(build_blocks(quick_results, StudyConfig.from_toml().with_quick(), quick_report))
+    first = md.split("\n\n")[1]
+    t, c = quick_results["timings_s"]["total"], quick_results["cache"]
+    assert (f"; the study's steps took {t:.0f} s in this run (start-up and writing the report not counted; "
+            f"cache: {c['hits']} units reused, {c['misses']} computed).") in first
+    assert "total" not in first
+
+
+def test_task_report_labels_its_time_as_the_steps_time(tmp_path, monkeypatch):
+    import dmpmanifold.study.task_report as task_report
+    from test_task_study_probe import TINY, _paragraphs, _run
+
+    monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})
+    res = _run(TINY, tmp_path / "r")
+    first = _paragraphs(res, TINY)[0]
+    t, c = res["timings_s"]["total"], res["cache"]
+    assert (f"; the study's steps took {t:.1f} s in this run (start-up and writing the report not counted; "
+            f"cache: {c['hits']} units reused, {c['misses']} computed).") in first
+    assert "total" not in first

@@ -21,7 +21,7 @@ from matplotlib.ticker import NullFormatter
 from ..persistence import atomic_write_text
 from .render import Block, render_html, render_markdown, results_json
 
-__all__ = ["build_task_blocks", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
+__all__ = ["build_task_blocks", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
 
 _STYLE = {"kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
           "dnn": dict(color="tab:orange", marker="s", lw=2.2, label="network (NN)")}
@@ -120,6 +120,17 @@ def _plateau_text(findings: dict[str, Any]) -> str:
             + "; ".join(f"{n}: {v['kernels']} kernels (k = {v['k_per_axis']})" for n, v in pl["ours"].items()) + ".")
 
 
+def steps_time_text(results: dict[str, Any], spec: str) -> str:
+    """What ``timings_s.total`` is, for the report's first paragraph (``spec`` formats the seconds).
+
+    It is the sum of this invocation's steps (units reused from the cache take next to no
+    time), not the command's wall time: start-up, imports and writing the report are outside it.
+    """
+    return (f"the study's steps took {results['timings_s']['total']:{spec}} s in this run (start-up and writing "
+            f"the report not counted; cache: {results['cache']['hits']} units reused, "
+            f"{results['cache']['misses']} computed)")
+
+
 def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
     """The report as blocks (headings, paragraphs, tables, figures)."""
     from .. import __version__
@@ -131,9 +142,8 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
     b.append(("h1", f"dmpmanifold: the paper's method on the {name} task"))
     b.append(("p", f"The study of Cohen, Bar-Shira & Berman, Robotica 39 (2021) 1299–1315 (Sections 4–5), run on the "
                    f"task {name!r} with dmpmanifold {__version__}. Run {now}"
-                   f"{' (quick mode: reduced grids, not the full study)' if cfg.quick else ''}; seed {cfg.seed}; total "
-                   f"{results['timings_s']['total']:.1f} s (cache: {results['cache']['hits']} units reused, "
-                   f"{results['cache']['misses']} computed)."))
+                   f"{' (quick mode: reduced grids, not the full study)' if cfg.quick else ''}; seed {cfg.seed}; "
+                   f"{steps_time_text(results, '.1f')}."))
     rows = [["meta", n, f"{lo:g} – {hi:g}", k] for (n, lo, hi), k in zip(results["task"]["meta"], results["task"]["meta_kinds"])]
     rows += [["task", n, f"{lo:g} – {hi:g}", k] for (n, lo, hi), k in zip(results["task"]["task"], results["task"]["task_kinds"])]
     b.append(("table", (["space", "parameter", "bounds", "kind"], rows)))

@@ -16,6 +16,7 @@ from typing import Any
 from ...._json import to_jsonable
 from ....persistence import atomic_write_text
 from ....study.render import Block, render_html, render_markdown
+from ....study.task_report import steps_time_text
 from .config import StudyConfig
 from .findings import PAPER
 
@@ -44,8 +45,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("h1", "dmpmanifold: the paper's study, reproduced"))
     b.append(("p", f"Cohen, Bar-Shira & Berman, Robotica 39 (2021) 1299–1315, on dmpmanifold {__version__}'s built-in "
                    f"simulation. Run {now}{' (quick mode: reduced grids, not the full study)' if cfg.quick else ''}; "
-                   f"seed {cfg.seed}; total {results['timings_s']['total']:.0f} s "
-                   f"(cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed)."))
+                   f"seed {cfg.seed}; {steps_time_text(results, '.0f')}."))
 
     # -- findings --------------------------------------------------------------------
     f = results["findings"]
