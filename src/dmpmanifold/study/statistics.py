@@ -11,7 +11,7 @@ Two analyses are reported in the paper:
   the within-subjects factor, followed by paired comparisons -- :func:`rm_anova` and
   :func:`pairwise`.
 
-:func:`format_anova` writes a table in the paper's "F(1, 496) = 147.2, p < 0.0001" style and
+:func:`format_anova` writes a table in the paper's "F(1, 496) = 147.2, p < 0.001" style and
 :func:`anova_records` turns any of the tables into JSON-safe records.
 
 ``pingouin.mixed_anova`` accepts a single between-subjects factor only, so
@@ -547,7 +547,10 @@ def rm_anova(
         One row with the columns of :data:`ANOVA_COLUMNS` plus ``eps`` and ``p-GG-corr``
         (Greenhouse-Geisser), and ``sphericity``, ``W-spher``, ``p-spher`` (Mauchly's
         test). With two within levels sphericity holds trivially: ``eps`` is 1,
-        ``sphericity`` True and the Mauchly statistics NaN.
+        ``sphericity`` True and the Mauchly statistics NaN. A Mauchly's test that cannot
+        be right (W or p outside [0, 1] or non-finite) is dropped: ``sphericity`` None,
+        ``W-spher`` and ``p-spher`` NaN (null in :func:`anova_records`) and an extra
+        column ``spher-note`` gives the reason.
 
     Raises
     ------
@@ -574,7 +577,7 @@ def rm_anova(
     ss_err, df2 = float(error["SS"]), int(error["DF"])
     two_levels = len(levels) == 2
     p_unc = float(_pick(effect, "p-unc", "p_unc"))
-    row = {
+    row: dict[str, Any] = {
         "Source": within,
         "Stratum": "within",
         "SS": ss,
@@ -592,6 +595,10 @@ def rm_anova(
         "W-spher": float(_pick(effect, "W-spher", "W_spher")) if not two_levels else math.nan,
         "p-spher": float(_pick(effect, "p-spher", "p_spher")) if not two_levels else math.nan,
     }
+    problem = None if two_levels else _mauchly_problem(row["W-spher"], row["p-spher"])
+    if problem is not None:
+        row.update({"sphericity": None, "W-spher": math.nan, "p-spher": math.nan,
+                    "spher-note": problem})
     table = pd.DataFrame([row])
     table["DF"] = table["DF"].astype(int)
     table["DF_error"] = table["DF_error"].astype(int)
@@ -671,14 +678,27 @@ def pairwise(
 # --------------------------------------------------------------------------------------
 
 
+#: The significance level a reader compares a printed p with: :func:`_format_p` never rounds
+#: a p across it.
+_ALPHA = 0.05
+
+
 def _format_p(p: float) -> str:
-    # The paper's thresholds; values >= 0.05 are given to two decimals.
+    """``p < 0.001``, else p to 3 significant digits (more if 3 would round it across 0.05).
+
+    Two decimals printed p = 0.0547 as "p = 0.05" and a threshold ladder hid how close to
+    0.05 a p was; 3 digits alone would still print 0.049996 as "0.0500".
+    """
     if math.isnan(p):
         return "p = n/a"
-    for threshold in (0.0001, 0.001, 0.01, 0.05):
-        if p < threshold:
-            return f"p < {threshold:g}"
-    return f"p = {p:.2f}"
+    if p < 0.001:
+        return "p < 0.001"
+    for digits in range(3, 18):
+        # "#" keeps trailing zeros, so 0.0500 shows the digits it was rounded to
+        text = f"{p:#.{digits}g}"
+        if (float(text) < _ALPHA) == (p < _ALPHA):
+            return f"p = {text}"
+    return f"p = {p!r}"  # pragma: no cover - 17 digits round-trip every float
 
 
 def _format_f(f_val: float) -> str:
@@ -694,13 +714,65 @@ def _format_df(value: float) -> str:
     return str(int(round(value))) if float(value).is_integer() else f"{value:.2f}"
 
 
+#: How far outside [0, 1] a Mauchly W or p may lie and still be rounding: pingouin 0.7 gives
+#: W = 1 + 3.6e-15 for spherical data.
+_MAUCHLY_ROUNDING = 1e-9
+
+
+def _mauchly_problem(w: float, p: float) -> str | None:
+    """Why a Mauchly's test result is impossible (W and its p lie in [0, 1]), or None.
+
+    pingouin before 0.7 could return W far above 1 (3795.5 in one study's results.json); a
+    verdict from such a test would be noise printed as a finding.
+    """
+    for name, value in (("W", w), ("p", p)):
+        if not math.isfinite(value):
+            return f"pingouin gave a non-finite Mauchly {name} ({value!r})"
+        if not -_MAUCHLY_ROUNDING <= value <= 1.0 + _MAUCHLY_ROUNDING:
+            return f"pingouin gave Mauchly {name} = {value:g}, outside [0, 1]"
+    return None
+
+
+def _cell(table: pd.DataFrame, i: int, *names: str) -> float:
+    # a table rebuilt from anova_records (results.json) holds None where the number was NaN
+    column = _pick(table, *names, default=None)
+    value = None if column is None else column.iloc[i]
+    return math.nan if value is None or pd.isna(value) else float(value)
+
+
+def _sphericity_verdict(value: Any) -> bool | None:
+    # None (or NaN in a float column) is "no verdict", not "sphericity holds"
+    return bool(value) if isinstance(value, (bool, np.bool_)) else None
+
+
+def _sphericity_text(
+    table: pd.DataFrame, i: int, value: Any, eps: float, p_corr: float, has_gg: bool
+) -> str:
+    """What an uncorrected line adds about sphericity: nothing while it holds, else the
+    Greenhouse-Geisser p (rejected) or why the test gave no verdict."""
+    verdict = _sphericity_verdict(value)
+    note = _pick(table, "spher-note", default=None)
+    problem = note.iloc[i] if note is not None and isinstance(note.iloc[i], str) else None
+    w, p_s = _cell(table, i, "W-spher", "W_spher"), _cell(table, i, "p-spher", "p_spher")
+    if verdict is not None and problem is None and not (verdict and math.isnan(w)):
+        # a table straight from pingouin carries its verdict beside an impossible W
+        problem = _mauchly_problem(w, p_s)
+    gg = f"Greenhouse–Geisser eps = {eps:.2f}, {_format_p(p_corr)}" if has_gg else ""
+    if problem is not None:
+        return f" (no sphericity verdict: {problem}" + (f"; {gg})" if gg else ")")
+    if verdict is False:
+        return (f"; Mauchly's test rejects sphericity (W = {w:.3g}, {_format_p(p_s)}): "
+                + (gg or "no Greenhouse–Geisser correction in the table"))
+    return ""
+
+
 def format_anova(
     table: pd.DataFrame,
     *,
     corrected: bool = False,
     label: bool = False,
 ) -> list[str]:
-    """One line per row in the paper's style, e.g. ``"F(1, 496) = 147.2, p < 0.0001"``.
+    """One line per row in the paper's style, e.g. ``"F(1, 496) = 147.2, p < 0.001"``.
 
     Parameters
     ----------
@@ -709,7 +781,11 @@ def format_anova(
         ``DF1``/``DF2``/``ddof1``/``ddof2``/``p_unc`` are accepted too).
     corrected : bool, default False
         Use the Greenhouse-Geisser corrected p value and degrees of freedom
-        (``DF * eps``) on rows that have them; other rows stay uncorrected.
+        (``DF * eps``) on rows that have them; other rows stay uncorrected. Without it, a
+        row whose Mauchly's test (``sphericity``, ``W-spher``, ``p-spher``) rejects
+        sphericity gets the Greenhouse-Geisser eps and p after the uncorrected test, and a
+        row whose test is impossible (W or p outside [0, 1] or non-finite, in the table or
+        in :func:`rm_anova`'s ``spher-note``) gets no verdict but the reason.
     label : bool, default False
         Prefix each line with the row's ``Source`` (``"size: F(8, 3968) = ..."``).
 
@@ -717,7 +793,8 @@ def format_anova(
     -------
     list of str
         In row order. F has one decimal from 10 up and two below; p is written as
-        ``p < 0.0001``, ``< 0.001``, ``< 0.01``, ``< 0.05`` or else ``p = 0.23``.
+        ``p < 0.001`` or else to 3 significant digits (``p = 0.0547``, ``p = 0.230``), with
+        more digits where 3 would round it across 0.05 (``p = 0.049996``).
     """
     if not isinstance(table, pd.DataFrame):
         raise ValidationError(f"table must be a pandas DataFrame, got {type(table).__name__}")
@@ -729,21 +806,22 @@ def format_anova(
             "table needs columns DF, DF_error, F and p-unc (as returned by mixed_anova "
             f"or rm_anova); got {list(table.columns)}"
         )
-    eps_col = _pick(table, "eps", default=None)
-    p_gg = _pick(table, "p-GG-corr", "p_GG_corr", default=None)
     sources = _pick(table, "Source", default=None)
+    spher = _pick(table, "sphericity", default=None)
     lines: list[str] = []
     for i in range(len(table)):
         d1, d2 = float(df1.iloc[i]), float(df2.iloc[i])
         p = float(p_col.iloc[i])
-        if corrected and eps_col is not None and p_gg is not None:
-            eps = float(eps_col.iloc[i])
-            if not math.isnan(eps) and not math.isnan(float(p_gg.iloc[i])):
-                d1, d2, p = d1 * eps, d2 * eps, float(p_gg.iloc[i])
+        eps, p_corr = _cell(table, i, "eps"), _cell(table, i, "p-GG-corr", "p_GG_corr")
+        has_gg = not math.isnan(eps) and not math.isnan(p_corr)
+        if corrected and has_gg:
+            d1, d2, p = d1 * eps, d2 * eps, p_corr
         text = (
             f"F({_format_df(d1)}, {_format_df(d2)}) = {_format_f(float(table['F'].iloc[i]))}, "
             f"{_format_p(p)}"
         )
+        if spher is not None and not corrected:
+            text += _sphericity_text(table, i, spher.iloc[i], eps, p_corr, has_gg)
         if label and sources is not None:
             text = f"{sources.iloc[i]}: {text}"
         lines.append(text)
