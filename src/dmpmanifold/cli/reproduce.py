@@ -162,8 +162,9 @@ def _run_task(args: argparse.Namespace) -> int:
     with use_scheduler(getattr(args, "scheduler", None)):  # connects (or fails, exit 2) before any unit
         results = run_task_study(task, simulator, cfg, args.out, jobs=args.jobs, fresh=args.fresh,
                                  progress=not args.no_progress)
-    print(f"report written to {args.out}/index.html and {args.out}/report.md ({results['timings_s']['total']:.1f} s; "
-          f"cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed)")
+    print(f"report written to {args.out}/index.html and {args.out}/report.md (the study's steps took "
+          f"{results['timings_s']['total']:.1f} s; cache: {results['cache']['hits']} units reused, "
+          f"{results['cache']['misses']} computed)")
     for key, rec in results["findings"].items():
         if "holds" in rec:
             print(f"  {key.replace('_', ' ')}: paper yes, ours {'yes' if rec['ours'] else 'no'} ("
@@ -216,7 +217,9 @@ def _run_throw(args: argparse.Namespace) -> int:
     with use_scheduler(getattr(args, "scheduler", None)):  # connects (or fails, exit 2) before any unit
         results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
     f = results["findings"]
-    print(f"report written to {args.out}/index.html and {args.out}/report.md ({results['timings_s']['total']:.0f} s)")
+    print(f"report written to {args.out}/index.html and {args.out}/report.md (the study's steps took "
+          f"{results['timings_s']['total']:.0f} s; cache: {results['cache']['hits']} units reused, "
+          f"{results['cache']['misses']} computed)")
     from ..tasks.throw.study.findings import holds_text
 
     for key, rec in f.items():
