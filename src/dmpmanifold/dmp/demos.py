@@ -8,7 +8,7 @@ import numpy as np
 
 from .._validation import as_float_array, nonnegative_float, positive_float
 from ..errors import ValidationError
-from .operator import time_grid
+from .operator import check_dt, time_grid
 
 __all__ = ["minimum_jerk_arc", "DEMO_START", "DEMO_GOAL", "DEMO_ARC_HEIGHT"]
 
@@ -86,7 +86,7 @@ def minimum_jerk_arc(
         Only with ``return_derivatives=True``.
     """
     duration = positive_float(duration, "duration")
-    dt = positive_float(dt, "dt")
+    dt = check_dt(dt)
     if dt >= duration:
         raise ValidationError(f"dt ({dt!r} s) must be smaller than duration ({duration!r} s)")
     x0 = as_float_array(start, "start", ndim=1, last_dim=3)

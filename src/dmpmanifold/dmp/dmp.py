@@ -63,6 +63,7 @@ from .operator import (
     apply_operator,
     apply_operator_fields,
     apply_operator_shared_weights,
+    check_dt,
     check_rollout_fields,
     rollout_operator,
     stack_parameters,
@@ -819,6 +820,10 @@ class DMP(PrimitiveGains):
 
     def _memo_operator(self, dt: Any, tau: Any, t_end: Any) -> RolloutOperator:
         """The cached operator of this configuration, looked up by the basis arrays' identity."""
+        if type(dt) not in _FLOATS:
+            # np.float32(0.001) then finds the entry of 0.001 (check_dt), and a bad dt is
+            # refused here, before the key is hashed
+            dt = check_dt(dt)
         # only floats are looked up: True == 1.0 would otherwise find a float's entry and skip
         # the check that refuses booleans
         plain = type(dt) in _FLOATS and type(tau) in _FLOATS and (t_end is None or type(t_end) in _FLOATS)
@@ -868,7 +873,8 @@ class DMP(PrimitiveGains):
             Meta parameters x0 and g [m]; default the fitted ``start_``/``goal_``. A single
             one broadcasts against a batch of the other.
         dt : float
-            Sample period [s].
+            Sample period [s]; a float32 or float16 one is the decimal it prints as
+            (``np.float32(0.001)`` is 0.001 s, see :func:`~dmpmanifold.dmp.operator.check_dt`).
         tau : float, optional
             Time constant [s]; default :attr:`tau`.
         weights : array_like, shape (n_dims, n_basis) or (n_batch, n_dims, n_basis), optional

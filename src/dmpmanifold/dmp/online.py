@@ -71,7 +71,7 @@ import numpy as np
 from .._validation import _describe, as_float_array, positive_float, positive_int, real_float, refuse_bools
 from ..errors import CoarseStepWarning, ValidationError
 from .basis import forcing_features
-from .operator import MAX_ROLLOUT_SAMPLES, check_rollout_size, hermite_discretisation
+from .operator import MAX_ROLLOUT_SAMPLES, check_dt, check_rollout_size, hermite_discretisation
 from .rollout import Rollout
 
 __all__ = [
@@ -433,7 +433,7 @@ def online_step(
         above 1): the motion grows each step long before it diverges.
     """
     if not (type(dt) is float and 0.0 < dt < math.inf):  # fast path for the usual float
-        dt = positive_float(dt, "dt")
+        dt = check_dt(dt)
     tau, K = p.tau, p.K
     s0 = state.phase
     s1 = s0 * math.exp(-p.eps * dt / tau)
@@ -670,7 +670,7 @@ class OnlineDMP:
             Bad ``dt``, ``n_steps``, ``until`` or ``goals``, or a record of more than
             ``MAX_ROLLOUT_VALUES`` values (3 x (n_steps + 1) x n_dims), before any step.
         """
-        dt = positive_float(dt, "dt")
+        dt = check_dt(dt)
         if (n_steps is None) == (until is None):
             raise ValidationError("give exactly one of n_steps and until")
         if n_steps is None:

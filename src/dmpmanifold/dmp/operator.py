@@ -146,15 +146,38 @@ class RolloutOperator:
         return self.n_columns - 2
 
 
+def check_dt(value: Any, name: str = "dt") -> float:
+    """Return a time step ``value`` [s] as a finite float > 0, or raise naming ``name``.
+
+    A float32 or float16 step (``np.float32(0.001)``, a 0-d array of one) stands for the
+    decimal it prints as, 0.001, not for its binary value 0.0010000000474974513: that is
+    4.7e-8 off, which over 5 s drops the last sample of the grid (4.999 s, not 5 s) and puts
+    every later one off the ``k * 0.001`` grid. A float64 (or wider) step is kept as it is.
+
+    Returns
+    -------
+    float
+    """
+    if type(value) is float and 0.0 < value < math.inf:  # the usual case: one type test
+        return value
+    x = positive_float(value, name)
+    dtype = getattr(value, "dtype", None)
+    if dtype is not None and dtype.kind == "f" and dtype.itemsize < 8:
+        # the shortest decimal that round-trips in the value's own precision
+        x = float(np.format_float_positional(value[()] if isinstance(value, np.ndarray) else value))
+    return x
+
+
 def time_grid(dt: float, t_end: float) -> np.ndarray:
     """Sample times ``k dt`` for ``k = 0 .. floor(t_end / dt)`` (t_end included when it is a
-    multiple of dt up to 1e-9 relative).
+    multiple of dt up to 1e-9 relative; a float32 ``dt`` is the decimal it prints as, see
+    :func:`check_dt`).
 
     Returns
     -------
     ndarray, shape (n_steps,)
     """
-    dt = positive_float(dt, "dt")
+    dt = check_dt(dt)
     t_end = positive_float(t_end, "t_end")
     ratio = t_end / dt * (1.0 + 1e-12) + 1e-9
     if not ratio < MAX_ROLLOUT_SAMPLES:  # also catches an overflow to inf
@@ -271,7 +294,7 @@ def build_rollout_operator(
     -------
     RolloutOperator
     """
-    dt = positive_float(dt, "dt")
+    dt = check_dt(dt)
     tau = positive_float(tau, "tau")
     K = positive_float(K, "K")
     D = positive_float(D, "D")
@@ -404,7 +427,7 @@ def rollout_operator(
 
     The returned arrays are read-only and shared: copy before modifying.
     """
-    dt = positive_float(dt, "dt")
+    dt = check_dt(dt)
     tau = positive_float(tau, "tau")
     t_end = tau if t_end is None else positive_float(t_end, "t_end")
     return _cached(

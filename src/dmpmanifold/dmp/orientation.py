@@ -51,7 +51,7 @@ from .._validation import as_float_array, check_size, positive_float
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
 from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
-from .operator import MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES, time_grid
+from .operator import MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES, check_dt, time_grid
 from .quaternion import (
     angular_velocity,
     check_quaternions,
@@ -523,6 +523,7 @@ class OrientationDMP(PrimitiveGains):
             w = as_float_array(weights, "weights", ndim=(2, 3), last_dim=self._n_basis, max_abs=MAX_COORDINATE)
             if w.shape[-2] != 3:
                 raise ValidationError(f"weights must have shape (..., 3, {self._n_basis}), got {w.shape}")
+        dt = check_dt(dt)  # the grid's step and the integrator's: np.float32(0.001) is 0.001
         tau = self.tau if tau is None else positive_float(tau, "tau")
         t = time_grid(dt, tau if t_end is None else t_end)  # (n_steps,)
         batch = q0.ndim == 2 or g.ndim == 2 or w.ndim == 3
@@ -541,7 +542,7 @@ class OrientationDMP(PrimitiveGains):
         A = np.empty((n_batch, t.shape[0], 3))
         for b in range(n_batch):  # the integrator is sequential in time; members are independent
             Q[b], W[b], A[b] = integrate_orientation(
-                t.shape[0], float(dt), q0b[b], gb[b], wb[b], self._centres, self._widths,
+                t.shape[0], dt, q0b[b], gb[b], wb[b], self._centres, self._widths,
                 tau, self._K, self._D, self._eps,
             )
         if not batch:

@@ -54,6 +54,7 @@ from .operator import (
     DEFAULT_OVERSAMPLE,
     MAX_ROLLOUT_SAMPLES,
     apply_operator,
+    check_dt,
     check_rollout_fields,
     check_rollout_size,
     prepare_field_outputs,
@@ -549,7 +550,7 @@ class TDMP:
         """Cached typical roll-out, its fast-path operator rows and the three side by side."""
         # the checks of DMP.rollout before the cache is consulted: float() would take "1" or
         # True and raise a bare TypeError for None (a plain float costs one type test)
-        dt = positive_float_fast(dt, "dt")
+        dt = check_dt(dt)
         tau = self.tau if tau is None else positive_float_fast(tau, "tau")
         t_end = None if t_end is None else positive_float_fast(t_end, "t_end")
         key = (dt, tau, t_end)

@@ -1,0 +1,117 @@
+"""Regression tests of reported DMP defects, one section each."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dmpmanifold as dm
+from dmpmanifold.dmp import DMP, TDMP, minimum_jerk_arc
+from dmpmanifold.dmp import quaternion as Q
+from dmpmanifold.dmp.online import OnlineDMP, initial_state, online_parameters, online_step
+from dmpmanifold.dmp.operator import build_rollout_operator, check_dt, rollout_operator, time_grid
+from dmpmanifold.errors import ValidationError
+
+TAU = 1.0  # s: long enough to show a dropped last sample (any grid of more than one step does)
+
+
+@pytest.fixture(scope="module")
+def demo() -> tuple[np.ndarray, np.ndarray]:
+    return minimum_jerk_arc(duration=TAU, dt=0.001)
+
+
+@pytest.fixture(scope="module")
+def dmp(demo) -> DMP:
+    return DMP(3, 30).fit(*demo)
+
+
+@pytest.fixture(scope="module")
+def tdmp(demo) -> TDMP:
+    return TDMP(*demo)
+
+
+@pytest.fixture(scope="module")
+def pose(demo) -> dm.PoseDMP:
+    t, y = demo
+    r = t / TAU
+    rv = np.stack((0.8 * r, 0.3 * r**2, -0.6 * r), axis=1)  # (T, 3) rad
+    return dm.PoseDMP(n_basis=30, tau=TAU).fit(t, y, Q.from_rotation_vector(rv))
+
+
+# --------------------------------------------------------------------- 1. float32 time step
+
+LOW_PRECISION = [np.float32(0.001), np.float16(0.001), np.array(0.001, dtype=np.float32)]
+
+
+@pytest.mark.parametrize("dt", LOW_PRECISION, ids=["float32", "float16", "float32-0d-array"])
+def test_check_dt_reads_a_low_precision_step_as_the_decimal_it_prints(dt):
+    # np.float32(0.001) is 0.0010000000474974513: 4.7e-8 off, beyond the grid's 1e-9 tolerance
+    x = check_dt(dt)
+    assert type(x) is float and x == 0.001
+    assert check_dt(np.float32(1 / 3)) == float(str(np.float32(1 / 3))) == 0.33333334
+
+
+@pytest.mark.parametrize("value", [0.001, 0.1 + 0.2, 1 / 3, 2.0**-30, 1e300])
+def test_check_dt_keeps_a_float64_step_bit_for_bit(value):
+    for v in (value, np.float64(value), np.array(value), np.longdouble(value)):
+        x = check_dt(v)
+        assert type(x) is float and x.hex() == value.hex()
+
+
+@pytest.mark.parametrize("bad", [np.float32("nan"), np.float32("inf"), np.float32(-0.001),
+                                 np.float16(0.0), np.array([0.001], dtype=np.float32), True, "0.001"])
+def test_check_dt_refuses_what_it_refused_naming_dt(bad):
+    with pytest.raises(ValidationError, match="dt"):
+        check_dt(bad)
+
+
+def _same_rollout(a, b) -> None:
+    np.testing.assert_array_equal(a.t, b.t)
+    for name in ("position", "velocity", "acceleration", "orientation", "angular_velocity"):
+        if getattr(a, name, None) is not None:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+@pytest.mark.parametrize("dt32", [np.float32(0.001), np.float16(0.001)], ids=["float32", "float16"])
+def test_low_precision_dt_gives_the_float_dt_motion_everywhere(dmp, tdmp, pose, dt32):
+    # HEAD: 1000 samples ending at 0.999000024 s (float32) instead of 1001 ending at 1 s
+    n = round(TAU / 0.001) + 1
+    goal = np.array([0.5, -0.1, 0.4])
+    x0 = tdmp.typical_start
+    ref = dmp.rollout(dt=0.001)
+    assert ref.n_steps == n and ref.t[-1] == TAU
+    _same_rollout(dmp.rollout(dt=dt32), ref)
+    _same_rollout(dmp.rollout(dt=dt32, fields=("position",), dtype=np.float32),
+                  dmp.rollout(dt=0.001, fields=("position",), dtype=np.float32))
+    np.testing.assert_array_equal(time_grid(dt32, TAU), time_grid(0.001, TAU))
+    np.testing.assert_array_equal(dmp.rollout_operator(dt32).P_pos, dmp.rollout_operator(0.001).P_pos)
+    args = (TAU, 150.0, 24.9, 1.0, dmp.centres, dmp.widths)
+    np.testing.assert_array_equal(rollout_operator(dt32, *args).t, rollout_operator(0.001, *args).t)
+    np.testing.assert_array_equal(build_rollout_operator(dt32, *args).P_pos, build_rollout_operator(0.001, *args).P_pos)
+    # TDMP: every entry point
+    _same_rollout(tdmp.typical_rollout(dt32), tdmp.typical_rollout(0.001))
+    _same_rollout(tdmp.rollout(x0, goal, dt32), tdmp.rollout(x0, goal, 0.001))
+    _same_rollout(tdmp.rollout_fast(x0, goal, dt32), tdmp.rollout_fast(x0, goal, 0.001))
+    _same_rollout(tdmp.adapt(x0, goal, dt32)[2], tdmp.adapt(x0, goal, 0.001)[2])
+    # orientation and pose: the grid and the integrator's step
+    _same_rollout(pose.orientation_dmp.rollout(dt=dt32), pose.orientation_dmp.rollout(dt=0.001))
+    _same_rollout(pose.rollout(dt=dt32), pose.rollout(dt=0.001))
+    # online: run and step (HEAD's run ended at 1.0000000475 s, its step at 0.0010000000475 s)
+    run32, run = OnlineDMP(dmp).run(dt32, until=TAU), OnlineDMP(dmp).run(0.001, until=TAU)
+    _same_rollout(run32, run)
+    o = OnlineDMP(dmp)
+    assert o.step(dt32).t == 0.001
+    p = online_parameters(dmp)
+    s0 = initial_state(p, dmp.start_, dmp.goal_)
+    np.testing.assert_array_equal(online_step(p, s0, dt32).position, online_step(p, s0, 0.001).position)
+    # the demo generator takes a dt too
+    for a, b in zip(minimum_jerk_arc(duration=TAU, dt=dt32), minimum_jerk_arc(duration=TAU, dt=0.001)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_float64_dt_rollout_is_unchanged(dmp):
+    # a step that is not a short decimal: np.float64 and float give the same bits, as before
+    dt = 1 / 1024 + 1e-17
+    a, b = dmp.rollout(dt=dt), dmp.rollout(dt=np.float64(dt))
+    _same_rollout(a, b)
+    assert a.t[1] == dt
