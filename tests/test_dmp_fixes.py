@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import dmpmanifold as dm
 from dmpmanifold.dmp import DMP, TDMP, minimum_jerk_arc
 from dmpmanifold.dmp import quaternion as Q
-from dmpmanifold.dmp.online import OnlineDMP, initial_state, online_parameters, online_step
+from dmpmanifold.dmp.coupling import sphere_avoidance
+from dmpmanifold.dmp.online import OnlineDMP, OnlineState, initial_state, online_parameters, online_step
 from dmpmanifold.dmp.operator import build_rollout_operator, check_dt, rollout_operator, time_grid
 from dmpmanifold.errors import ValidationError
 
@@ -115,3 +118,63 @@ def test_float64_dt_rollout_is_unchanged(dmp):
     a, b = dmp.rollout(dt=dt), dmp.rollout(dt=np.float64(dt))
     _same_rollout(a, b)
     assert a.t[1] == dt
+
+
+# --------------------------------------------------------------------- 2. read-only online state
+
+ARRAYS = [f.name for f in dataclasses.fields(OnlineState) if f.name not in ("t", "phase")]
+
+
+def _assert_read_only(state: OnlineState) -> None:
+    for name in ARRAYS:
+        arr = getattr(state, name)
+        assert not arr.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = 1.0
+
+
+@pytest.mark.parametrize("integrator", ["exact", "euler"])
+@pytest.mark.parametrize("alpha_g", [10.0, np.inf])
+def test_online_states_are_read_only_and_writing_cannot_change_the_motion(dmp, integrator, alpha_g):
+    # HEAD: the returned state *is* the DMP's state; state.position[:] = 0 moved the next step
+    # 0.4 m, state.start[:] = 1 changed every later step
+    kw = dict(integrator=integrator, alpha_g=alpha_g)
+    touched, clean = OnlineDMP(dmp, **kw), OnlineDMP(dmp, **kw)
+    goal = dmp.goal_ + 0.05
+    for step in range(60):
+        if step == 20:
+            states = [touched.set_goal(goal)]
+            clean.set_goal(goal)
+        elif step == 40:
+            coupling = sphere_avoidance(np.array([[0.3, 0.0, 0.3]]), np.array([0.05]), 0.02)
+            states = [touched.set_couplings(coupling)]
+            clean.set_couplings(coupling)
+        else:
+            states = []
+        states += [touched.step(0.001), touched.state]
+        clean.step(0.001)
+        for st in states:
+            _assert_read_only(st)
+        np.testing.assert_array_equal(touched.state.position, clean.state.position)
+        np.testing.assert_array_equal(touched.state.velocity, clean.state.velocity)
+    _assert_read_only(touched.reset())
+
+
+def test_a_coupling_cannot_write_into_the_state_it_is_given(dmp):
+    def writes(state):
+        state.position[0] += 1.0  # a careless coupling term
+        return np.zeros(3)
+
+    with pytest.raises(ValueError, match="read-only"):
+        OnlineDMP(dmp, couplings=writes)
+
+
+def test_a_constructed_state_holds_read_only_views_of_the_callers_arrays():
+    arrays = [np.arange(3.0) + k for k in range(7)]
+    st = OnlineState(0.0, 1.0, *arrays)
+    _assert_read_only(st)
+    for name, mine in zip(ARRAYS, arrays):
+        assert np.shares_memory(getattr(st, name), mine)  # a view, not a copy
+        assert mine.flags.writeable  # the caller's array keeps its flags
+    # dataclasses.replace goes through the same constructor
+    _assert_read_only(dataclasses.replace(st, goal=np.ones(3)))
