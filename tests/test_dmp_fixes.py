@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 
 import numpy as np
@@ -13,6 +14,7 @@ from dmpmanifold.dmp import quaternion as Q
 from dmpmanifold.dmp.coupling import sphere_avoidance
 from dmpmanifold.dmp.online import OnlineDMP, OnlineState, initial_state, online_parameters, online_step
 from dmpmanifold.dmp.operator import build_rollout_operator, check_dt, rollout_operator, time_grid
+from dmpmanifold.dmp.tdmp import _TYPICAL_ROLLOUTS_MAX
 from dmpmanifold.errors import ValidationError
 
 TAU = 1.0  # s: long enough to show a dropped last sample (any grid of more than one step does)
@@ -178,3 +180,34 @@ def test_a_constructed_state_holds_read_only_views_of_the_callers_arrays():
         assert mine.flags.writeable  # the caller's array keeps its flags
     # dataclasses.replace goes through the same constructor
     _assert_read_only(dataclasses.replace(st, goal=np.ones(3)))
+
+
+# --------------------------------------------------------------------- 3. LRU typical roll-outs
+
+
+def test_typical_rollout_cache_keeps_a_hot_entry_among_16_others(demo, monkeypatch):
+    # HEAD dropped the oldest *made* entry: the hot key, made first, was rebuilt each round
+    model = TDMP(*demo)
+    built = collections.Counter()
+    real = model.dmp.rollout
+
+    def counting(*args, **kwargs):
+        built[args[3]] += 1  # tau
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(model.dmp, "rollout", counting)
+    others = [TAU + 0.01 * k for k in range(1, _TYPICAL_ROLLOUTS_MAX + 1)]  # 16 other taus
+    hot = model.typical_rollout(0.001, TAU)
+    for _ in range(3):
+        for tau in others:
+            assert model.typical_rollout(0.001, TAU) is hot
+            model.typical_rollout(0.001, tau)
+            assert len(model._typical_rollouts) <= _TYPICAL_ROLLOUTS_MAX
+    assert built[TAU] == 1
+    assert sum(built.values()) == 1 + 3 * len(others)  # the others cycle through the 15 free slots
+    # the bound still holds and the least recently used goes: after 16 new keys the hot one is out
+    for k in range(_TYPICAL_ROLLOUTS_MAX):
+        model.typical_rollout(0.002, TAU + 1.0 + k)
+    assert len(model._typical_rollouts) == _TYPICAL_ROLLOUTS_MAX
+    model.typical_rollout(0.001, TAU)
+    assert built[TAU] == 2

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any, Literal
 
@@ -75,7 +76,8 @@ _PARALLEL_TOL = 1e-12
 # transform divides by it, so a round-off residue (2e-16 m of a closed circle) would scale
 # the motion by ~1e15
 _CLOSED_RTOL = 1e-9
-#: typical roll-outs a TDMP keeps, one per (dt, tau, t_end) (the operators' caches keep 16 too)
+#: typical roll-outs a TDMP keeps, one per (dt, tau, t_end), the least recently used dropped
+#: first (the operators' caches keep 16 too)
 _TYPICAL_ROLLOUTS_MAX = 16
 
 
@@ -376,8 +378,8 @@ class TDMP:
         for arr in (self._times, self._typical, self._delta, self._centred_T):
             arr.setflags(write=False)
         self._prepare_regression()
-        self._typical_rollouts: dict[tuple[float, float, float | None],
-                                     tuple[Rollout, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._typical_rollouts: OrderedDict[tuple[float, float, float | None],
+                                            tuple[Rollout, np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
 
     def _prepare_regression(self) -> None:
         """Precompute the fixed linear map from a transformed trajectory to weights."""
@@ -555,7 +557,10 @@ class TDMP:
         t_end = None if t_end is None else positive_float_fast(t_end, "t_end")
         key = (dt, tau, t_end)
         entry = self._typical_rollouts.get(key)
-        if entry is None:
+        if entry is not None:
+            # a hit becomes the most recently used: a hot (dt, tau) among 16 others stays cached
+            self._typical_rollouts.move_to_end(key)
+        else:
             r = self.dmp.rollout(self._typical[0], self._typical[-1], dt, tau, t_end=t_end)
             r = Rollout(r.t, np.ascontiguousarray(r.position), np.ascontiguousarray(r.velocity),
                         np.ascontiguousarray(r.acceleration))
@@ -574,13 +579,13 @@ class TDMP:
             if len(self._typical_rollouts) >= _TYPICAL_ROLLOUTS_MAX:
                 # a task whose tau is a meta parameter (the strike's tau_s) asks for a new tau
                 # every plan: unbounded, the cache grew by ~0.1 MB a plan (1 s at 2 ms) for good
-                del self._typical_rollouts[next(iter(self._typical_rollouts))]  # the oldest
+                self._typical_rollouts.popitem(last=False)  # the least recently used
             self._typical_rollouts[key] = entry
         return entry
 
     def typical_rollout(self, dt: float = 0.001, tau: float | None = None, *, t_end: float | None = None) -> Rollout:
         """Roll-out of the typical weights from the typical start to the typical goal (read-only; cached,
-        the 16 ``(dt, tau, t_end)`` made last: a 17th drops the oldest made, even if used since)."""
+        the 16 ``(dt, tau, t_end)`` used last: a 17th drops the least recently used)."""
         return self._typical_entry(dt, tau, t_end)[0]
 
     def rollout_fast(
