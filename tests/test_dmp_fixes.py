@@ -122,6 +122,17 @@ def test_float64_dt_rollout_is_unchanged(dmp):
     assert a.t[1] == dt
 
 
+def test_a_low_precision_t_end_ends_the_grid_where_it_prints(dmp):
+    # np.float32(0.7) is 0.699999988: the 0.1 s grid lost its last sample (0.6 s, not 0.7 s)
+    t = time_grid(0.1, np.float32(0.7))
+    assert t.shape == (8,) and t[-1] == pytest.approx(0.7, abs=1e-15)
+    r = dmp.rollout(dt=0.001, t_end=np.float32(0.7))
+    assert r.t.shape == (701,) and r.t[-1] == pytest.approx(0.7, abs=1e-12)
+    np.testing.assert_array_equal(r.position, dmp.rollout(dt=0.001, t_end=0.7).position)
+    with pytest.raises(ValidationError, match="t_end"):
+        time_grid(0.1, np.float32(np.nan))
+
+
 # --------------------------------------------------------------------- 2. read-only online state
 
 ARRAYS = [f.name for f in dataclasses.fields(OnlineState) if f.name not in ("t", "phase")]

@@ -152,6 +152,8 @@ def check_dt(value: Any, name: str = "dt") -> float:
     decimal it prints as, 0.001, not for its binary value 0.0010000000474974513: that is
     4.7e-8 off, which over 5 s drops the last sample of the grid (4.999 s, not 5 s) and puts
     every later one off the ``k * 0.001`` grid. A float64 (or wider) step is kept as it is.
+    :func:`time_grid` reads its ``t_end`` the same way (``np.float32(0.7)`` is 0.69999999 and
+    would end a 0.1 s grid at 0.6 s).
 
     Returns
     -------
@@ -169,15 +171,15 @@ def check_dt(value: Any, name: str = "dt") -> float:
 
 def time_grid(dt: float, t_end: float) -> np.ndarray:
     """Sample times ``k dt`` for ``k = 0 .. floor(t_end / dt)`` (t_end included when it is a
-    multiple of dt up to 1e-9 relative; a float32 ``dt`` is the decimal it prints as, see
-    :func:`check_dt`).
+    multiple of dt up to 1e-9 relative; a float32 ``dt`` or ``t_end`` is the decimal it
+    prints as, see :func:`check_dt`).
 
     Returns
     -------
     ndarray, shape (n_steps,)
     """
     dt = check_dt(dt)
-    t_end = positive_float(t_end, "t_end")
+    t_end = check_dt(t_end, "t_end")
     ratio = t_end / dt * (1.0 + 1e-12) + 1e-9
     if not ratio < MAX_ROLLOUT_SAMPLES:  # also catches an overflow to inf
         raise ValidationError(
@@ -303,7 +305,7 @@ def build_rollout_operator(
     D = positive_float(D, "D")
     eps = positive_float(eps, "eps")
     oversample = positive_int(oversample, "oversample")
-    t_end = tau if t_end is None else positive_float(t_end, "t_end")
+    t_end = tau if t_end is None else check_dt(t_end, "t_end")
     centres = np.asarray(centres, dtype=np.float64)
     widths = np.asarray(widths, dtype=np.float64)
     check_size(centres.shape[0], MAX_BASIS_FUNCTIONS, "basis functions (MAX_BASIS_FUNCTIONS)")
@@ -432,7 +434,7 @@ def rollout_operator(
     """
     dt = check_dt(dt)
     tau = positive_float(tau, "tau")
-    t_end = tau if t_end is None else positive_float(t_end, "t_end")
+    t_end = tau if t_end is None else check_dt(t_end, "t_end")
     return _cached(
         dt,
         tau,

@@ -554,7 +554,7 @@ class TDMP:
         # True and raise a bare TypeError for None (a plain float costs one type test)
         dt = check_dt(dt)
         tau = self.tau if tau is None else positive_float_fast(tau, "tau")
-        t_end = None if t_end is None else positive_float_fast(t_end, "t_end")
+        t_end = None if t_end is None else check_dt(t_end, "t_end")
         key = (dt, tau, t_end)
         entry = self._typical_rollouts.get(key)
         if entry is not None:
