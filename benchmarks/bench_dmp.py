@@ -66,6 +66,34 @@ def ms(seconds: float) -> str:
     return f"{seconds * 1e3:9.3f} ms"
 
 
+def print_product_paths(op, solver: np.ndarray) -> None:
+    """The fit's and the roll-out's products both ways in this BLAS, and the way the library takes.
+
+    One fit + roll-out of 3 dimensions multiplies a few rows by large matrices: the roll-out's
+    (3, 32) @ (32, 5001) per quantity, the fit's (30, 5001) @ (5001, 3). As one GEMM, or as one
+    matrix-vector product per row (``matvec_rows``); which is faster depends on the kernel
+    (``dmpmanifold._blas.few_row_gemm_is_fast``).
+    """
+    rng = np.random.default_rng(0)
+    theta = rng.standard_normal((3, op.PT.shape[1]))  # (n_dims, 2 + n_basis)
+    resid = rng.standard_normal((3, solver.shape[1]))  # (n_dims, n_samples)
+
+    def fit_dots() -> None:
+        w = np.empty((3, solver.shape[0]))
+        for d in range(3):
+            np.dot(solver, resid[d], out=w[d])
+
+    times = {
+        "roll-out GEMM": median_time(lambda: np.matmul(theta[None], op.PT), 200),
+        "roll-out matrix-vector": median_time(lambda: dmp_operator.matvec_rows(theta, op.PT), 200),
+        "fit GEMM": median_time(lambda: solver @ resid.T, 200),
+        "fit matrix-vector": median_time(fit_dots, 200),
+    }
+    chosen = "matrix-vector" if dmp_operator.use_matvec(3) else "GEMM"
+    print("products of one 3-D fit + roll-out in this BLAS (median of 200): " +
+          ", ".join(f"{k} {v * 1e6:.0f} us" for k, v in times.items()) + f"; the library takes the {chosen} way")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
@@ -170,6 +198,7 @@ def main() -> None:
     print(f"memory floor: read operator {op.PT.nbytes / 1e6:.2f} MB + solver {solver.nbytes / 1e6:.2f} MB, write "
           f"{out_values * 8 / 1e3:.0f} KB: median {ms(np.median(floor_runs))}; ours / floor "
           f"{np.median(ours_runs) / np.median(floor_runs):.2f}x")
+    print_product_paths(op, solver)
     if peer_rows:
         peer_fastest = min(imi_min + run_min for _, imi_min, run_min in peer_fastest_rows)
         step = min(peer_fastest_rows, key=lambda r: r[1] + r[2])[0]

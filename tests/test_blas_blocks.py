@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -9,6 +11,7 @@ from hypothesis import strategies as st
 from threadpoolctl import threadpool_info, threadpool_limits
 
 import dmpmanifold._blas as blas
+import dmpmanifold.dmp.operator as operator_module
 from dmpmanifold.dmp import DMP, minimum_jerk_arc
 from dmpmanifold.dmp.dmp import least_squares_solver
 
@@ -95,3 +98,66 @@ def test_describe_blas_names_the_library_and_a_forced_kernel(monkeypatch):
     monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
     forced = blas.describe_blas()
     assert "OPENBLAS_CORETYPE=Haswell" in forced and "env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE" in forced
+
+
+#: where a NumPy wheel keeps its OpenBLAS (the folder beside the package)
+_NUMPY_LIB = str(Path(np.__file__).resolve().parent.parent / "numpy.libs" / "libscipy_openblas64_-0.so")
+
+
+class _Controller:
+    """threadpoolctl's controller as few_row_gemm_is_fast reads it: info() only."""
+
+    def __init__(self, *libs: dict):
+        self.libs = list(libs)
+
+    def info(self) -> list[dict]:
+        return self.libs
+
+
+@pytest.fixture
+def fresh_choice():
+    blas.few_row_gemm_is_fast.cache_clear()
+    yield
+    blas.few_row_gemm_is_fast.cache_clear()  # the real machine's answer again for later tests
+
+
+@pytest.mark.parametrize("libs, fast", [
+    ([{"user_api": "blas", "internal_api": "openblas", "architecture": "SkylakeX"}], True),
+    ([{"user_api": "blas", "internal_api": "openblas", "architecture": "SapphireRapids"},
+      {"user_api": "openmp", "internal_api": "openmp"}], True),
+    ([{"user_api": "blas", "internal_api": "openblas", "architecture": "Haswell"}], False),
+    # two OpenBLAS builds loaded, neither found in NumPy's folder: both must be fast
+    ([{"user_api": "blas", "internal_api": "openblas", "architecture": "SkylakeX"},
+      {"user_api": "blas", "internal_api": "openblas", "architecture": "Haswell"}], False),
+    # NumPy's own decides; another package's older OpenBLAS (OpenCV's 0.3.15) does not
+    ([{"user_api": "blas", "internal_api": "openblas", "architecture": "SkylakeX", "filepath": _NUMPY_LIB},
+      {"user_api": "blas", "internal_api": "openblas", "architecture": "Haswell", "filepath": "/elsewhere/libopenblas.so"}],
+     True),
+    ([{"user_api": "blas", "internal_api": "openblas", "architecture": "Haswell", "filepath": _NUMPY_LIB},
+      {"user_api": "blas", "internal_api": "openblas", "architecture": "SkylakeX", "filepath": "/elsewhere/libopenblas.so"}],
+     False),
+    ([{"user_api": "blas", "internal_api": "mkl", "architecture": None}], False),
+    ([], False),
+])
+def test_a_few_row_gemm_is_chosen_for_openblas_avx512_kernels_only(monkeypatch, fresh_choice, libs, fast):
+    monkeypatch.setattr(blas, "_blas", lambda: _Controller(*libs))
+    assert blas.few_row_gemm_is_fast() is fast
+
+
+@pytest.mark.parametrize("n_dims", [1, 3])
+def test_fit_and_rollout_agree_through_either_product(monkeypatch, n_dims):
+    # the matrix-vector products and the GEMM sum in other orders: the same motion to round-off
+    t, y = minimum_jerk_arc(duration=2.0, dt=0.002)
+    y = y[:, :n_dims]
+    out = {}
+    for fast in (False, True):
+        monkeypatch.setattr(operator_module, "few_row_gemm_is_fast", lambda fast=fast: fast)
+        assert operator_module.use_matvec(n_dims) is (not fast)
+        d = DMP(n_dims, 30).fit(t, y)
+        out[fast] = (d.weights_, d.rollout(dt=0.002), d.rollout(goal=y[-1] + 0.1, dt=0.002))
+    (w0, a0, b0), (w1, a1, b1) = out[False], out[True]
+    np.testing.assert_allclose(w1, w0, rtol=1e-10, atol=1e-9 * np.abs(w0).max())
+    for r0, r1 in ((a0, a1), (b0, b1)):
+        for f in ("position", "velocity", "acceleration"):
+            ref = getattr(r0, f)
+            np.testing.assert_allclose(getattr(r1, f), ref, rtol=0, atol=1e-12 * max(np.abs(ref).max(), 1.0))

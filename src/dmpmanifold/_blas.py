@@ -14,8 +14,10 @@ rows only.
 
 from __future__ import annotations
 
+import functools
 import os
 import threading
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -111,11 +113,13 @@ def describe_blas() -> str:
     12-13 us with the detected ``SkylakeX`` one (benchmarks/bench_adapter.py, both ways).
     """
     parts = []
-    for info in _blas().info():
+    infos = ThreadpoolController().info()  # afresh: a library loaded since the first scan counts too
+    numpy_own = _numpy_blas(infos)
+    for info in infos:
         if info.get("user_api") != "blas":
             continue
         kernel = info.get("architecture")
-        parts.append(f"{info.get('internal_api')} {info.get('version')}"
+        parts.append(f"{info.get('internal_api')} {info.get('version')}" + (" (NumPy's)" if info in numpy_own else "")
                      + (f", kernel {kernel}" if kernel else "") + f", {info.get('num_threads')} thread(s)")
     line = "BLAS: " + ("; ".join(parts) if parts else "none found by threadpoolctl")
     forced = [f"{name}={os.environ[name]}" for name in OPENBLAS_OVERRIDES if name in os.environ]
@@ -124,3 +128,49 @@ def describe_blas() -> str:
                  f"detects; unset both for this command (env -u {' -u '.join(OPENBLAS_OVERRIDES)} ...) to "
                  f"measure what a machine without them runs]")
     return line
+
+
+#: OpenBLAS kernels whose GEMM runs a product of a few rows near memory speed (AVX-512 micro-
+#: kernels); the others (Haswell's AVX2 among them) run such a product in slow edge kernels
+AVX512_KERNELS: frozenset[str] = frozenset({"SkylakeX", "Cooperlake", "SapphireRapids"})
+
+
+@functools.cache
+def few_row_gemm_is_fast() -> bool:
+    """Whether NumPy's BLAS runs a GEMM of a few rows faster than one matrix-vector product per row.
+
+    True only for NumPy's OpenBLAS on an AVX-512 kernel (:data:`AVX512_KERNELS`).
+    ``benchmarks/bench_dmp.py`` prints both ways; on an AMD EPYC with AVX-512 (OpenBLAS
+    0.3.31, 2026-12-25), a single 3-D roll-out's (3, 32) @ (32, 5001) for position, velocity
+    and acceleration took 85 us as one GEMM per quantity against 192 us as matrix-vector
+    products with the SkylakeX kernel OpenBLAS detects, and 331 us against 252 us with the
+    Haswell kernel an ``OPENBLAS_CORETYPE`` forced; the fit's (30, 5001) @ (5001, 3) 37 against
+    57 us, and 168 against 73 us. Any other BLAS (MKL, Accelerate) keeps the matrix-vector
+    products. Decided once per process (the kernel is fixed when OpenBLAS loads), so the same
+    inputs take the same path, and give the same bits, throughout a run; two machines with
+    other kernels differ at round-off, as their GEMMs already do.
+    """
+    libs = _numpy_blas(_blas().info())
+    return bool(libs) and all(lib.get("internal_api") == "openblas" and lib.get("architecture") in AVX512_KERNELS
+                              for lib in libs)
+
+
+def _numpy_blas(infos: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The BLAS libraries of ``infos`` (threadpoolctl's) that NumPy's products run on.
+
+    Another package may load a BLAS of its own (an older OpenBLAS that knows other kernels):
+    NumPy's is the one in its wheel's folder (``numpy.libs``, ``numpy/.dylibs``); where none
+    lies there (a conda NumPy on the environment's BLAS), every BLAS loaded counts.
+    """
+    blas_libs = [i for i in infos if i.get("user_api") == "blas"]
+    root = Path(np.__file__).resolve().parent
+    folders = (root, root.parent / "numpy.libs")
+    own = [i for i in blas_libs if any(_is_under(i.get("filepath"), f) for f in folders)]
+    return own or blas_libs
+
+
+def _is_under(path: str | None, folder: Path) -> bool:
+    try:
+        return path is not None and Path(path).resolve().is_relative_to(folder)
+    except OSError:
+        return False

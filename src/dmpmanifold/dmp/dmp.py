@@ -54,7 +54,6 @@ from .basis import (
     phase,
 )
 from .operator import (
-    _MATVEC_MAX_ROWS,
     DEFAULT_OVERSAMPLE,
     MAX_OPERATOR_ENTRIES,
     MAX_ROLLOUT_SAMPLES,
@@ -67,6 +66,7 @@ from .operator import (
     check_rollout_fields,
     rollout_operator,
     stack_parameters,
+    use_matvec,
 )
 from .rollout import Rollout
 
@@ -761,9 +761,10 @@ class DMP(PrimitiveGains):
             op = self._uniform_demo_operator(duration, n, step_min, step_max, _time_precision(times, t))
             L = self._cached_solver(op)
             r = _residual_rows(op, y, x0, g)  # (n_dims, n)
-            if self._n_dims <= _MATVEC_MAX_ROWS:
+            if use_matvec(self._n_dims):
                 # a matrix-vector product per dimension: ~2x faster than the skinny GEMM
                 # (30 x n) @ (n x 3), whose OpenBLAS edge kernels run far below memory speed
+                # (but for OpenBLAS's AVX-512 kernels, where the GEMM is the faster: use_matvec)
                 weights = np.empty((self._n_dims, self._n_basis))  # (n_dims, n_basis)
                 for d in range(self._n_dims):
                     np.dot(L, r[d], out=weights[d])

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from .._blas import matmul_rows_into
+from .._blas import few_row_gemm_is_fast, matmul_rows_into
 from .._limits import MAX_BASIS_FUNCTIONS, MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES
 from .._validation import check_size, positive_float, positive_int
 from ..errors import ValidationError
@@ -496,7 +496,7 @@ def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
     n_dims, n_cols = theta.shape[-2:]
     flat = theta.reshape(-1, n_cols)  # (n_batch * n_dims, n_cols)
     check_rollout_size(flat.shape[0], op.n_steps)
-    if flat.shape[0] <= _MATVEC_MAX_ROWS:
+    if use_matvec(flat.shape[0]):
         out = matvec_rows(flat, op.PT)  # (3, n_dims, n_steps)
     else:
         out = np.matmul(flat[None], op.PT)  # (3, n_batch * n_dims, n_steps), a GEMM per quantity
@@ -507,8 +507,16 @@ def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
 #: up to this many trajectories a roll-out is one matrix-vector product per trajectory and
 #: quantity rather than a GEMM per quantity (measured with OpenBLAS 0.3.31 on Haswell kernels,
 #: (3 x 32) @ (32 x 5001): 3 products 140 us, one GEMM 187 us; 4 rows: the GEMM is faster, but
-#: it goes multi-threaded there).
+#: it goes multi-threaded there), unless the BLAS runs such a GEMM fast (see use_matvec).
 _MATVEC_MAX_ROWS = 3
+
+
+def use_matvec(n_rows: int) -> bool:
+    """Whether a product of ``n_rows`` rows (trajectories, or a fit's dimensions) goes through
+    :func:`matvec_rows`: up to :data:`_MATVEC_MAX_ROWS` rows, unless the BLAS's GEMM is fast
+    for so few rows (:func:`dmpmanifold._blas.few_row_gemm_is_fast`: OpenBLAS's AVX-512
+    kernels, where the GEMM takes about half the time; ``benchmarks/bench_dmp.py`` prints both)."""
+    return n_rows <= _MATVEC_MAX_ROWS and not few_row_gemm_is_fast()
 
 
 def matvec_rows(rows: np.ndarray, stack: np.ndarray) -> np.ndarray:
