@@ -46,8 +46,10 @@ def _line(p: float, **extra) -> str:
     (0.05, "p = 0.0500"),
     (0.0099, "p = 0.00990"),
     (0.001, "p = 0.00100"),
-    (0.000999, "p < 0.001"),
-    (3.7e-6, "p < 0.001"),
+    (0.000999, "p = 0.000999"),
+    (0.0001, "p = 0.000100"),
+    (9.99e-5, "p < 0.0001"),  # the paper's finest threshold
+    (3.7e-6, "p < 0.0001"),
     (0.77156, "p = 0.772"),
     (1.0, "p = 1.00"),
 ])
@@ -68,7 +70,7 @@ def test_quick_report_prints_the_borderline_p_it_computed(quick_results, quick_r
             first = re.search(r"p (=|<) ([0-9.]+)", line)
             assert first, line
             if first.group(1) == "<":
-                assert p < 0.001 and first.group(2) == "0.001", (key, line)
+                assert p < 0.0001 and first.group(2) == "0.0001", (key, line)
             else:
                 printed = first.group(2)
                 assert float(printed) == pytest.approx(p, rel=5e-3), (key, line)
@@ -122,12 +124,12 @@ def test_pingouin_two_way_table_gets_the_gg_p_where_mauchly_rejects():
         "p_spher": [1.0, 0.00688, 0.4]})
     assert format_anova(table, label=True) == [
         "method: F(1, 39) = 8.78, p = 0.00518",
-        "size: F(2, 78) = 26.1, p < 0.001; Mauchly's test rejects sphericity (W = 0.769, p = 0.00688): "
-        "Greenhouse–Geisser eps = 0.81, p < 0.001",
+        "size: F(2, 78) = 26.1, p < 0.0001; Mauchly's test rejects sphericity (W = 0.769, p = 0.00688): "
+        "Greenhouse–Geisser eps = 0.81, p < 0.0001",
         "method * size: F(2, 78) = 1.20, p = 0.310",
     ]
     # corrected lines are already the Greenhouse-Geisser test: nothing beside them
-    assert format_anova(table, corrected=True)[1] == "F(1.63, 63.38) = 26.1, p < 0.001"
+    assert format_anova(table, corrected=True)[1] == "F(1.63, 63.38) = 26.1, p < 0.0001"
 
 
 def test_task_report_says_where_the_gg_p_is_given(tmp_path, monkeypatch):
@@ -213,8 +215,8 @@ def test_pingouin_table_with_impossible_w_prints_no_verdict():
     table = pd.DataFrame({"Source": ["size"], "ddof1": [2], "ddof2": [78], "F": [26.1], "p_unc": [2.1e-9],
                           "p_GG_corr": [4.8e-8], "eps": [0.81], "sphericity": [False], "W_spher": [3795.5],
                           "p_spher": [0.0]})
-    assert format_anova(table) == ["F(2, 78) = 26.1, p < 0.001 (no sphericity verdict: pingouin gave "
-                                   "Mauchly W = 3795.5, outside [0, 1]; Greenhouse–Geisser eps = 0.81, p < 0.001)"]
+    assert format_anova(table) == ["F(2, 78) = 26.1, p < 0.0001 (no sphericity verdict: pingouin gave "
+                                   "Mauchly W = 3795.5, outside [0, 1]; Greenhouse–Geisser eps = 0.81, p < 0.0001)"]
 
 
 def test_throw_report_prints_no_verdict_from_an_impossible_w(monkeypatch, quick_results, quick_report):

@@ -477,15 +477,15 @@ def fake_table() -> pd.DataFrame:
 
 def test_format_anova_paper_style():
     assert format_anova(fake_table()) == [
-        "F(1, 496) = 147.2, p < 0.001",
-        "F(1, 4340) = 578.0, p < 0.001",
+        "F(1, 496) = 147.2, p < 0.0001",
+        "F(1, 4340) = 578.0, p = 0.000500",
         "F(1, 4340) = 533.0, p = 0.00990",
         "F(8, 4340) = 2.90, p = 0.0300",
         "F(2, 20) = 10.7, p = 0.234",
         "F(3, 30) = 0.43, p = n/a",
     ]
     corrected = format_anova(fake_table(), corrected=True, label=True)
-    assert corrected[0] == "size: F(1, 496) = 147.2, p < 0.001"
+    assert corrected[0] == "size: F(1, 496) = 147.2, p < 0.0001"
     assert corrected[3] == "size * method * model: F(4, 2170) = 2.90, p = 0.0600"
     assert corrected[4] == "x: F(1, 10) = 10.7, p = 0.300"
 

@@ -11,7 +11,7 @@ Two analyses are reported in the paper:
   the within-subjects factor, followed by paired comparisons -- :func:`rm_anova` and
   :func:`pairwise`.
 
-:func:`format_anova` writes a table in the paper's "F(1, 496) = 147.2, p < 0.001" style and
+:func:`format_anova` writes a table in the paper's "F(1, 496) = 147.2, p < 0.0001" style and
 :func:`anova_records` turns any of the tables into JSON-safe records.
 
 ``pingouin.mixed_anova`` accepts a single between-subjects factor only, so
@@ -684,15 +684,16 @@ _ALPHA = 0.05
 
 
 def _format_p(p: float) -> str:
-    """``p < 0.001``, else p to 3 significant digits (more if 3 would round it across 0.05).
+    """``p < 0.0001`` (the paper's finest), else p to 3 significant digits (more if 3 would
+    round it across 0.05).
 
     Two decimals printed p = 0.0547 as "p = 0.05" and a threshold ladder hid how close to
     0.05 a p was; 3 digits alone would still print 0.049996 as "0.0500".
     """
     if math.isnan(p):
         return "p = n/a"
-    if p < 0.001:
-        return "p < 0.001"
+    if p < 0.0001:
+        return "p < 0.0001"
     for digits in range(3, 18):
         # "#" keeps trailing zeros, so 0.0500 shows the digits it was rounded to
         text = f"{p:#.{digits}g}"
@@ -772,7 +773,7 @@ def format_anova(
     corrected: bool = False,
     label: bool = False,
 ) -> list[str]:
-    """One line per row in the paper's style, e.g. ``"F(1, 496) = 147.2, p < 0.001"``.
+    """One line per row in the paper's style, e.g. ``"F(1, 496) = 147.2, p < 0.0001"``.
 
     Parameters
     ----------
@@ -793,7 +794,7 @@ def format_anova(
     -------
     list of str
         In row order. F has one decimal from 10 up and two below; p is written as
-        ``p < 0.001`` or else to 3 significant digits (``p = 0.0547``, ``p = 0.230``), with
+        ``p < 0.0001`` or else to 3 significant digits (``p = 0.0547``, ``p = 0.230``), with
         more digits where 3 would round it across 0.05 (``p = 0.049996``).
     """
     if not isinstance(table, pd.DataFrame):
