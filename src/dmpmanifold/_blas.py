@@ -104,13 +104,15 @@ OPENBLAS_OVERRIDES: tuple[str, ...] = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
 
 
 def describe_blas() -> str:
-    """One line naming the BLAS NumPy runs on: library, version, kernel, threads, overrides.
+    """One line naming the BLAS libraries loaded (NumPy's marked): library, version, kernel,
+    threads, and the environment variables that override OpenBLAS's choice.
 
     For benchmarks, whose products' speed depends on the kernel: OpenBLAS picks one for the
     processor (``SkylakeX`` on an AVX-512 machine) unless ``OPENBLAS_CORETYPE`` forces another.
-    Measured on an AMD EPYC with AVX-512 (OpenBLAS 0.3.31): a plan's (3, 3) @ (3, 15003)
-    motion product took 27 us with the ``Haswell`` kernel that such an override forced and
-    12-13 us with the detected ``SkylakeX`` one (benchmarks/bench_adapter.py, both ways).
+    Measured on an AMD EPYC with AVX-512 (OpenBLAS 0.3.31, 2026-12-25): a plan's
+    (3, 3) @ (3, 15003) motion product took 25.9-27.2 us with the ``Haswell`` kernel that such
+    an override forced and 10.0-13.1 us with the detected ``SkylakeX`` one
+    (``benchmarks/bench_adapter.py --limit-only``, both ways).
     """
     parts = []
     infos = ThreadpoolController().info()  # afresh: a library loaded since the first scan counts too
