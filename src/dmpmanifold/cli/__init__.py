@@ -29,6 +29,23 @@ from ..errors import DmpManifoldError
 # order = order in --help; each is dmpmanifold.cli.<name>
 SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "analyze", "fit", "evaluate", "adapt", "detect_landing", "app")
 
+#: each command's line in ``dmpmanifold --help``, the one its module registers (the tests
+#: compare them): the top-level help and a mistyped command are answered without importing
+#: any command's module, whose imports (scikit-learn, pandas, SciPy, PyTorch for some) took
+#: ~1.5 s of every start-up; a command imports its own module only.
+COMMAND_HELP: dict[str, str] = {
+    "reproduce": "run the paper's study end to end and write a report",
+    "simulate": "simulate one throw: endpoint (R, beta, h) -> landing (r, alpha)",
+    "dataset": "simulate a task/meta data set (factorial, uniform or robot design)",
+    "ranges": "print the landing ranges of the throw's library (or of the single throw per flight model) beside the paper's",
+    "analyze": "PCA/LLE analysis of a task/meta data set (complexity, regression groups, figures)",
+    "fit": "fit a task->meta map (kernel estimation, network, or a baseline)",
+    "evaluate": "meta-parameter errors (MAE, MSAE) and re-thrown task errors of a map",
+    "adapt": "plan a throw for a landing target with a learned map",
+    "detect-landing": "find the red ball in an overhead image of the mat; with a calibration, its landing (r, alpha)",
+    "app": "serve the interactive planner in the browser (needs the app extra)",
+}
+
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT
 EXIT_TERMINATED = 143  # 128 + SIGTERM
@@ -45,16 +62,39 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USER_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _command_name(module: str) -> str:
+    return module.replace("_", "-")  # detect_landing registers detect-landing
+
+
+def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentParser:
+    """The command line's parser.
+
+    Parameters
+    ----------
+    commands : collection of str, optional
+        The commands (``"fit"``, ``"detect-landing"``) whose modules are imported and whose
+        arguments are registered; the others get only their line of the top-level help
+        (:data:`COMMAND_HELP`). Default: all of them.
+    """
     parser = _Parser(
         prog="dmpmanifold",
         description="Learn the task/DMP meta-parameter manifold of a robot task (the throw, the strike, or your own from a task file) and adapt motions at run time.",
     )
     parser.add_argument("--version", action="version", version=f"dmpmanifold {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in SUBCOMMANDS:
-        importlib.import_module(f"{__name__}.{name}").register(sub)
+    for module in SUBCOMMANDS:
+        name = _command_name(module)
+        if commands is None or name in commands or name not in COMMAND_HELP:
+            importlib.import_module(f"{__name__}.{module}").register(sub)
+        else:  # never chosen: the command named on the line is registered in full
+            sub.add_parser(name, help=COMMAND_HELP[name], add_help=False)
     return parser
+
+
+def _command_of(argv: Sequence[str]) -> str | None:
+    """The command an argument list names: its first argument that is no option (the top
+    level takes no option with a value), or None."""
+    return next((a for a in argv if not a.startswith("-")), None)
 
 
 def os_error_text(exc: OSError) -> str:
@@ -182,7 +222,9 @@ def _run(argv: Sequence[str] | None) -> int:
     left ignored (the caller puts its handlers back or leaves)."""
     prog = "dmpmanifold"
     try:
-        parser = build_parser()
+        argv = list(sys.argv[1:] if argv is None else argv)
+        command = _command_of(argv)
+        parser = build_parser({command} if command is not None else ())
         try:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help, --version, or a usage error (already printed, one line)
