@@ -31,8 +31,8 @@ SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "a
 
 #: each command's line in ``dmpmanifold --help``, the one its module registers (the tests
 #: compare them): the top-level help and a mistyped command are answered without importing
-#: any command's module, whose imports (scikit-learn, pandas, SciPy, PyTorch for some) took
-#: ~1.5 s of every start-up; a command imports its own module only.
+#: any command's module, whose imports (scikit-learn, pandas, SciPy, PyTorch for some) made
+#: `--help` take 2.3 s; a command imports its own module only.
 COMMAND_HELP: dict[str, str] = {
     "reproduce": "run the paper's study end to end and write a report",
     "simulate": "simulate one throw: endpoint (R, beta, h) -> landing (r, alpha)",
