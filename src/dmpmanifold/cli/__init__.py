@@ -25,26 +25,10 @@ from typing import Callable, Collection, Sequence
 from .. import __version__
 from .._interrupt import Terminated, ignore_signals, install as install_signal_handlers, raise_if_interrupted
 from ..errors import DmpManifoldError
+from ._commands import COMMAND_HELP
 
 # order = order in --help; each is dmpmanifold.cli.<name>
 SUBCOMMANDS: tuple[str, ...] = ("reproduce", "simulate", "dataset", "ranges", "analyze", "fit", "evaluate", "adapt", "detect_landing", "app")
-
-#: each command's line in ``dmpmanifold --help``, the one its module registers (the tests
-#: compare them): the top-level help and a mistyped command are answered without importing
-#: any command's module, whose imports (scikit-learn, pandas, SciPy, PyTorch for some) made
-#: `--help` take 2.3 s; a command imports its own module only.
-COMMAND_HELP: dict[str, str] = {
-    "reproduce": "run the paper's study end to end and write a report",
-    "simulate": "simulate one throw: endpoint (R, beta, h) -> landing (r, alpha)",
-    "dataset": "simulate a task/meta data set (factorial, uniform or robot design)",
-    "ranges": "print the landing ranges of the throw's library (or of the single throw per flight model) beside the paper's",
-    "analyze": "PCA/LLE analysis of a task/meta data set (complexity, regression groups, figures)",
-    "fit": "fit a task->meta map (kernel estimation, network, or a baseline)",
-    "evaluate": "meta-parameter errors (MAE, MSAE) and re-thrown task errors of a map",
-    "adapt": "plan a throw for a landing target with a learned map",
-    "detect-landing": "find the red ball in an overhead image of the mat; with a calibration, its landing (r, alpha)",
-    "app": "serve the interactive planner in the browser (needs the app extra)",
-}
 
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT

@@ -8,12 +8,13 @@ import sys
 import numpy as np
 
 from ..errors import RefusedTargetError, ValidationError
+from ._commands import COMMAND_HELP
 from ._common import (StagedOutputs, check_distinct_outputs, check_file_output, check_finite_flags, check_int_range,
                       print_json)
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("adapt", help="plan a throw for a landing target with a learned map")
+    p = sub.add_parser("adapt", help=COMMAND_HELP["adapt"])
     p.add_argument("--model", required=True, help="map folder (from `fit`) or adapter bundle")
     p.add_argument("--r-m", type=float, help="target landing radius from the base axis [m] (throw models; required there)")
     p.add_argument("--alpha-deg", type=float, help="target landing azimuth [deg] (throw models; required there)")

@@ -10,6 +10,7 @@ from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data
 from ..analysis.output import check_analysis_folder, save_analysis
 from ..errors import ValidationError
 from ..tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS, POSITIVE_COLUMNS
+from ._commands import COMMAND_HELP
 from ._common import check_estimator_seed
 from .fit import resolve_task
 
@@ -18,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``analyze`` sub-command to ``subparsers``."""
     p = subparsers.add_parser(
         "analyze",
-        help="PCA/LLE analysis of a task/meta data set (complexity, regression groups, figures)",
+        help=COMMAND_HELP["analyze"],
         description=(
             "Standardise the parameters of a data set, run PCA and LLE, estimate the intrinsic "
             "dimension and the dispersion of the embeddings, suggest which inputs feed which "

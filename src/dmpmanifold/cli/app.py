@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._commands import COMMAND_HELP
 from ._common import check_int_range
 
 DEFAULT_PORT = 8501
@@ -18,7 +19,7 @@ DEFAULT_PORT = 8501
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("app", help="serve the interactive planner in the browser (needs the app extra)")
+    p = sub.add_parser("app", help=COMMAND_HELP["app"])
     p.add_argument("--model", action="append", metavar="PATH",
                    help="map folder (from `fit`), adapter bundle or library folder; repeat to list several in the "
                         "page's task selector (default: train the throw's kernel map and library on the built-in "

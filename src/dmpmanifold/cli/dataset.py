@@ -26,6 +26,7 @@ from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size, re
 from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import CELL_FLIGHT, THROW_MODELS as FLIGHT_MODELS
+from ._commands import COMMAND_HELP
 from ._common import check_file_output, check_jobs
 
 SINGLE = "single"
@@ -45,7 +46,7 @@ def default_member(flight: str, design: str) -> str:
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("dataset", help="simulate a task/meta data set (factorial, uniform or robot design)")
+    p = sub.add_parser("dataset", help=COMMAND_HELP["dataset"])
     p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model or executor (default: ballistic; mujoco: the simulated cell)")
     p.add_argument("--design", choices=DESIGNS, required=True, help="data-set design over the meta box")
     p.add_argument("--q", type=int, help="factorial: values per axis (q^3 tuples; per member with --member)")

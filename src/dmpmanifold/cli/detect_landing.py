@@ -11,13 +11,14 @@ from __future__ import annotations
 import argparse
 import math
 
+from ._commands import COMMAND_HELP
 from ._common import print_json
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "detect-landing",
-        help="find the red ball in an overhead image of the mat; with a calibration, its landing (r, alpha)",
+        help=COMMAND_HELP["detect-landing"],
         description=(
             "Find the red ball on the green mat by colour (band-pass of the green and red planes, "
             "elliptical dilation, connected components) and print its sub-pixel centroid; with "

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
+from ._commands import COMMAND_HELP
 from ._common import print_json
 
 if TYPE_CHECKING:
@@ -15,7 +16,7 @@ if TYPE_CHECKING:
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("evaluate", help="meta-parameter errors (MAE, MSAE) and re-thrown task errors of a map")
+    p = sub.add_parser("evaluate", help=COMMAND_HELP["evaluate"])
     p.add_argument("--model", required=True,
                    help="model folder written by `dmpmanifold fit`: one map (a library's member is "
                         "LIBRARY/members/NAME, scored on the test rows of that member)")

@@ -16,6 +16,7 @@ from ..core.file_task import FileTask, is_task_file, load_task
 from ..core.task import Task, available_tasks
 from ..errors import ValidationError
 from ..estimators.methods import METHOD_SUMMARIES, METHODS
+from ._commands import COMMAND_HELP
 from ._common import check_estimator_seed
 
 
@@ -29,7 +30,7 @@ def _columns(text: str | None, flag: str = "--inputs") -> tuple[str, ...] | None
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("fit", help="fit a task->meta map (kernel estimation, network, or a baseline)")
+    p = sub.add_parser("fit", help=COMMAND_HELP["fit"])
     p.add_argument("--method", choices=tuple(METHODS), default="kernel",
                    help="estimator (default: kernel): " + "; ".join(f"{m}: {d}" for m, d in METHOD_SUMMARIES.items()))
     p.add_argument("--task", help="a task file (TOML) or a registered task's name (throw, strike): learn its "

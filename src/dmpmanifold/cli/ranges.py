@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import ValidationError
+from ._commands import COMMAND_HELP
 from ._common import check_int_range, print_json
 
 MAX_RANGES_Q: int = 51
@@ -20,8 +21,7 @@ MAX_ARM_Q: int = 11
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("ranges", help="print the landing ranges of the throw's library (or of the single throw "
-                                      "per flight model) beside the paper's")
+    p = sub.add_parser("ranges", help=COMMAND_HELP["ranges"])
     p.add_argument("--q", type=int, default=11, help="values per axis of the factorial grid (default 11)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--member", choices=("all", "single"), default="all",

@@ -19,6 +19,7 @@ from dataclasses import replace
 from typing import Any, Callable
 
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
+from ._commands import COMMAND_HELP
 from ._common import check_jobs
 
 
@@ -43,7 +44,7 @@ def _flights(text: str) -> tuple[str, ...]:
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("reproduce", help="run the paper's study end to end and write a report")
+    p = sub.add_parser("reproduce", help=COMMAND_HELP["reproduce"])
     p.add_argument("--task", help="the task to study: throw (the default) or a built-in task such as strike")
     p.add_argument("--out", default="report", help="report folder: new, empty or one reproduce wrote, which it "
                    "resumes in (default: report)")

@@ -31,12 +31,13 @@ from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import CELL_FLIGHT
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
+from ._commands import COMMAND_HELP
 from ._common import check_finite_flags, print_json
 from .dataset import SINGLE  # one spelling of the single throw's --member value for both commands
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("simulate", help="simulate one throw: endpoint (R, beta, h) -> landing (r, alpha)")
+    p = sub.add_parser("simulate", help=COMMAND_HELP["simulate"])
     p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model or executor (default: ballistic; mujoco: the simulated cell)")
     p.add_argument("--R-m", type=float, required=True, help="endpoint radius from the base axis [m]")
     p.add_argument("--beta-deg", type=float, required=True, help="endpoint azimuth [deg], 0 = straight ahead")
