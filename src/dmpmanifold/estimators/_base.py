@@ -196,6 +196,23 @@ def refuse_overflowing_spread(A: np.ndarray, name: str, names: Any = None) -> np
     return std
 
 
+def column_scale(A: np.ndarray, name: str, names: Any = None, *, floor: float = 0.0) -> np.ndarray:
+    """The per-column scale a map standardises the finite training array ``A`` by: its
+    standard deviation, or 1 where the column has no spread to scale by.
+
+    No spread: one value throughout (its standard deviation is then the mean's round-off, 125
+    rows of 1.1 give 2.7e-15, and dividing by it made a query 1e-7 off that value, inside the
+    support, a far one), a deviation of 0, or one below ``floor * max(1, |mean|)``. A
+    deviation that overflows is refused (:func:`refuse_overflowing_spread`).
+    """
+    A2 = A.reshape(len(A), -1)
+    std = refuse_overflowing_spread(A2, name, names)
+    flat = (A2.max(axis=0) == A2.min(axis=0)) | (std <= 0.0)
+    if floor:
+        flat |= std < floor * np.maximum(1.0, np.abs(A2.mean(axis=0)))
+    return np.where(flat, 1.0, std)
+
+
 def _import_known_kinds() -> None:
     """Import the modules of every known map class, so that their classes register."""
     import importlib

@@ -44,7 +44,7 @@ from threadpoolctl import threadpool_limits
 from .._validation import check_bool, refuse_casts
 from ..errors import ValidationError
 from . import _fields
-from ._base import MapEstimatorMixin, refuse_overflowing_spread
+from ._base import MapEstimatorMixin, column_scale, refuse_overflowing_spread
 from .kernel import json_safe_params
 
 __all__ = [
@@ -139,14 +139,11 @@ class _ScaledMap(MapEstimatorMixin, RegressorMixin, BaseEstimator):
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, ensure_min_samples=2, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         self._check_params()
-        std = refuse_overflowing_spread(X, "X", getattr(self, "feature_names_in_", None))
-        refuse_overflowing_spread(y, "y")
+        x_scale = column_scale(X, "X", getattr(self, "feature_names_in_", None), floor=_EPS_SCALE)
+        refuse_overflowing_spread(y, "y")  # each subclass scales its outputs its own way
         self._record_support(X)
         self.x_mean_ = X.mean(axis=0)  # (F,)
-        # a column of one value has a std of round-off (125 rows of 1.1: 2.7e-15, above the
-        # threshold), which made a query 1e-7 off that value, inside the support, a far one
-        one_value = X.max(axis=0) == X.min(axis=0)
-        self.x_scale_ = np.where(one_value | (std < _EPS_SCALE * np.maximum(1.0, np.abs(self.x_mean_))), 1.0, std)
+        self.x_scale_ = x_scale
         self.y_1d_ = y.ndim == 1
         Y = y.reshape(len(y), -1)  # (n, m)
         self.n_outputs_ = Y.shape[1]

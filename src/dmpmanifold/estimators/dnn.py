@@ -73,7 +73,7 @@ from sklearn.utils.validation import validate_data
 from .._json import to_jsonable
 from .._validation import ModelFields, model_array, refuse_casts
 from ..errors import ModelFileError, ValidationError
-from ._base import MapEstimatorMixin, refuse_overflowing_spread
+from ._base import MapEstimatorMixin, column_scale
 
 __all__ = ["DNNEstimator"]
 
@@ -1001,13 +1001,9 @@ class DNNEstimator(MapEstimatorMixin, RegressorMixin, BaseEstimator):
 
         if not (np.abs(X) <= MAX_INPUT_ABS).all():  # what predict refuses: not learned from either
             raise ValidationError(f"X holds |value| > {MAX_INPUT_ABS:.0e}, which predict refuses; rescale the inputs")
-        x_mean, x_scale = X.mean(axis=0), refuse_overflowing_spread(X, "X", getattr(self, "feature_names_in_", None))
-        y_mean, y_scale = Y.mean(axis=0), refuse_overflowing_spread(Y, "y")
-        # a constant column carries no information; scale 1 keeps it finite. Constant means
-        # one value, not std 0: 125 rows of 1.1 have std 2.7e-15 (round-off of the mean), and
-        # dividing by it made a query 1e-7 off that value, inside the support, a 4e7-sigma input
-        x_scale = np.where((x_scale > 0) & (X.max(axis=0) > X.min(axis=0)), x_scale, 1.0)
-        y_scale = np.where((y_scale > 0) & (Y.max(axis=0) > Y.min(axis=0)), y_scale, 1.0)
+        # a constant column carries no information; scale 1 keeps it finite
+        x_mean, x_scale = X.mean(axis=0), column_scale(X, "X", getattr(self, "feature_names_in_", None))
+        y_mean, y_scale = Y.mean(axis=0), column_scale(Y, "y")
         Xs = (X - x_mean) / x_scale  # (n, n_in)
         Ys = (Y - y_mean) / y_scale  # (n, n_out)
 
