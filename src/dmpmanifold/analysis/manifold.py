@@ -495,11 +495,12 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
         col = out[:, j]
         # squares of the standardisation overflow beyond this (1e6 rows of 1e150 still sum
         # below float64's 1.8e308); a column of 1e300 came out as "Input X contains NaN"
-        if np.max(np.abs(col)) > _MAX_ABS:
-            raise ValidationError(f"column {name} has |value| up to {np.max(np.abs(col)):g}, too large to standardise "
+        peak = float(np.max(np.abs(col)))
+        if peak > _MAX_ABS:
+            raise ValidationError(f"column {name} has |value| up to {peak:g}, too large to standardise "
                                   f"(above {_MAX_ABS:g}); rescale it")
         # a column that does not vary cannot be standardised and carries no information
-        if np.ptp(col) <= 1e-12 * max(1.0, float(np.max(np.abs(col)))):
+        if np.ptp(col) <= 1e-12 * max(1.0, peak):
             raise ValidationError(f"column {name} is constant ({col[0]:g}); leave it out of the columns")
     return out
 

@@ -140,6 +140,13 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
     return task, simulator, generic.read_text(encoding="utf-8"), "task_default.toml"
 
 
+def _written_line(out: Any, results: dict[str, Any], spec: str) -> str:
+    """The command's closing line: where the report is, and the study's steps' time (``spec``)."""
+    return (f"report written to {out}/index.html and {out}/report.md (the study's steps took "
+            f"{results['timings_s']['total']:{spec}} s; cache: {results['cache']['hits']} units reused, "
+            f"{results['cache']['misses']} computed)")
+
+
 def _run_task(args: argparse.Namespace) -> int:
     from ..errors import ValidationError
     from ..study.report_folder import check_report_folder
@@ -163,9 +170,7 @@ def _run_task(args: argparse.Namespace) -> int:
     with use_scheduler(getattr(args, "scheduler", None)):  # connects (or fails, exit 2) before any unit
         results = run_task_study(task, simulator, cfg, args.out, jobs=args.jobs, fresh=args.fresh,
                                  progress=not args.no_progress)
-    print(f"report written to {args.out}/index.html and {args.out}/report.md (the study's steps took "
-          f"{results['timings_s']['total']:.1f} s; cache: {results['cache']['hits']} units reused, "
-          f"{results['cache']['misses']} computed)")
+    print(_written_line(args.out, results, ".1f"))
     for key, rec in results["findings"].items():
         if "holds" in rec:
             print(f"  {key.replace('_', ' ')}: paper yes, ours {'yes' if rec['ours'] else 'no'} ("
@@ -218,9 +223,7 @@ def _run_throw(args: argparse.Namespace) -> int:
     with use_scheduler(getattr(args, "scheduler", None)):  # connects (or fails, exit 2) before any unit
         results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
     f = results["findings"]
-    print(f"report written to {args.out}/index.html and {args.out}/report.md (the study's steps took "
-          f"{results['timings_s']['total']:.0f} s; cache: {results['cache']['hits']} units reused, "
-          f"{results['cache']['misses']} computed)")
+    print(_written_line(args.out, results, ".0f"))
     from ..tasks.throw.study.findings import holds_text
 
     for key, rec in f.items():
