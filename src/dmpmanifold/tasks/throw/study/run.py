@@ -17,6 +17,8 @@ from ....study.units import run_units
 from .config import StudyConfig
 from . import steps
 
+# The paper's Table I sources: its two simulation models, whatever the study's `flights` list
+# (default.toml says so); a study of other flights still compares the robot with these two.
 TABLE1_SOURCES: tuple[str, ...] = ("robot", "ballistic", "attenuated")
 
 
