@@ -17,7 +17,13 @@ It prints per strike and in summary the differences of ``d_m`` (relative, %) and
 (deg), the servo's tracking error and tool-speed error at the contact, the effective mass, the
 number of striker-puck contacts and the wall time per strike.
 
-Run: ``python benchmarks/check_strike_cell.py [--q 5] [--json]`` (~5 s for 25 strikes on 2 cores).
+``--details`` adds what docs/strike_task.md derives from these runs (the slide shortening the
+puck / tool speed ratio alone implies, the free-mass gain at the measured M, the slide the servo's
+speed error adds, the wrist's inertia at a contact) and the restitution probe the calibration uses:
+``e`` over the box's puck speeds, the contact's duration, and ``e``'s scatter over the phase at
+which the contact starts, at the cell's 1e-5 s impact steps and at 2e-4 s.
+
+Run: ``python benchmarks/check_strike_cell.py [--q 5] [--json] [--details]`` (~5 s for 25 strikes on 2 cores).
 """
 
 from __future__ import annotations
@@ -47,10 +53,115 @@ def measured_analytic(task: StrikeTask, run) -> tuple[float, float]:
     return float(d[0]), float(phi[0])
 
 
+PROBE_SPEEDS_MPS = (0.75, 1.0, 1.5, 2.0, 2.25)  # the box's puck speeds at 1 + e = 1.5
+PHASE_TIMESTEPS_S = (1e-5, 2e-4)
+N_PHASES = 12
+
+
+def probe(dampratio: float, speed_mps: float, timestep_s: float, phase: float = 0.0) -> tuple[float, float]:
+    """(e, contact time [s]) of the cell's calibration probe (the puck floating into a fixed striker).
+
+    ``phase`` in [0, 1) shifts the puck's start by that fraction of one step's travel, so the
+    contact begins at another overlap (what ``measure_restitution``'s fixed start does not vary).
+    """
+    import mujoco
+
+    from dmpmanifold.tasks.strike.cell import _impact_probe_xml
+
+    p = StrikeParams()
+    model = mujoco.MjModel.from_xml_string(_impact_probe_xml(dampratio, timestep_s, p.puck_radius_m, p.puck_mass_kg))
+    data = mujoco.MjData(model)
+    data.qpos[0] += phase * speed_mps * timestep_s
+    data.qvel[0] = -speed_mps
+    steps_in_contact = 0
+    for _ in range(int(1.0 / timestep_s)):
+        mujoco.mj_step(model, data)
+        if data.ncon:
+            steps_in_contact += 1
+        elif steps_in_contact:
+            return float(data.qvel[0] / speed_mps), steps_in_contact * timestep_s
+    raise RuntimeError("the probe did not separate")
+
+
+def wrist_at_contact(task: StrikeTask, engine, meta_si: np.ndarray) -> dict[str, float]:
+    """B's armature, its joint-space inertia (armature included) and its axis's distance from the tool
+    point, at the planned contact of one strike: the light wrist the effective mass reflects."""
+    import mujoco
+
+    from dmpmanifold.robots.hp6 import check_trajectory
+
+    motion = task.rollout(meta_si)
+    rep = check_trajectory(motion.t, motion.position, task.orientation, arm=task.arm,
+                           max_speed_ratio=task.max_speed_ratio, keep_trajectory=True)
+    gap = np.hypot(motion.position[:, 0] - task.puck_m[0], motion.position[:, 1] - task.puck_m[1]) - task.contact_distance_m
+    i = int(np.flatnonzero(gap <= 0)[0])
+    m, d = engine.model, mujoco.MjData(engine.model)
+    d.qpos[:6] = rep.trajectory.q[i]
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, full, d.qM) if hasattr(d, "qM") else mujoco.mj_fullM(m, d, full)  # the cell's call: the API changed
+    b = 4  # S L U R B T
+    jid = int(m.dof_jntid[b])
+    return {"tau_s": float(meta_si[0]), "psi_deg": float(np.degrees(meta_si[1])), "B_armature_kgm2": float(m.dof_armature[b]),
+            "B_inertia_kgm2": float(full[b, b]),
+            "B_axis_to_tool_m": float(np.linalg.norm(d.site_xpos[engine.tool] - d.xanchor[jid]))}
+
+
+def details(task: StrikeTask, engine, rows: list[dict]) -> dict:
+    """What docs/strike_task.md derives from the runs, and the restitution probe behind the calibration."""
+    e, m = task.params.restitution, task.params.puck_mass_kg
+    ok = [r for r in rows if r["ok"]]
+    single = [r for r in ok if r["n_contacts"] == 1]
+    span = lambda v: [float(np.min(v)), float(np.max(v))]  # noqa: E731
+    gain = np.array([r["puck_gain"] for r in ok])
+    M = np.array([r["effective_mass_kg"] for r in ok])
+    dv = np.array([r["tool_speed_error_pct"] for r in ok]) / 100.0
+    zeta = engine.dampratio
+    at_speed = [probe(zeta, v, PHASE_TIMESTEPS_S[0]) for v in PROBE_SPEEDS_MPS]
+    rng = np.random.default_rng(0)
+    phases = rng.uniform(0.0, 1.0, N_PHASES)
+    scatter = {}
+    for dt in PHASE_TIMESTEPS_S:
+        es = np.array([probe(zeta, 1.0, dt, ph)[0] for ph in phases])
+        scatter[f"{dt:g}"] = {"mean": float(es.mean()), "max_rel_dev": float(np.max(np.abs(es / es.mean() - 1)))}
+    return {
+        "d_rel_pct_single_contact": span([r["d_rel_pct"] for r in single]),
+        "slide_shortened_by_gain_pct": span(100 * (1 - (gain / (1 + e)) ** 2)),
+        "free_mass_gain": span((1 + e) * M / (M + m)),
+        "slide_added_by_servo_pct": span(100 * ((1 + dv) ** 2 - 1)),
+        "probe": {"dampratio": zeta, "speeds_mps": list(PROBE_SPEEDS_MPS), "e": [a for a, _ in at_speed],
+                  "contact_s": [c for _, c in at_speed], "phase_scatter": scatter, "n_phases": N_PHASES},
+        "wrist": wrist_at_contact(task, engine, np.array([float(task.meta_space.low[0]), 0.0])),
+    }
+
+
+def print_details(x: dict, restitution: float) -> None:
+    pr = x["probe"]
+    print("details (--details):")
+    print(f"  single-contact strikes: d {x['d_rel_pct_single_contact'][0]:+.2f} .. {x['d_rel_pct_single_contact'][1]:+.2f} % "
+          f"of forward; the puck / tool speed alone shortens the slide by {x['slide_shortened_by_gain_pct'][0]:.1f} .. "
+          f"{x['slide_shortened_by_gain_pct'][1]:.1f} % (1 - (v/V / (1 + e))^2)")
+    print(f"  free-mass gain (1 + e) M / (M + m) at the measured M: {x['free_mass_gain'][0]:.3f} .. {x['free_mass_gain'][1]:.3f}; "
+          f"the servo's tool-speed error adds {x['slide_added_by_servo_pct'][0]:+.2f} .. {x['slide_added_by_servo_pct'][1]:+.2f} % "
+          f"to the slide ((1 + dV)^2 - 1)")
+    print(f"  restitution probe at dampratio {pr['dampratio']:.4f}, 1e-5 s steps: e "
+          + ", ".join(f"{e:.4f} at {v:g}" for v, e in zip(pr["speeds_mps"], pr["e"]))
+          + f" m/s (target {restitution:g}); contact {1e3 * min(pr['contact_s']):.2f} .. {1e3 * max(pr['contact_s']):.2f} ms")
+    print(f"  the contact's start phase, {pr['n_phases']} random phases at 1 m/s: e scatters by "
+          + ", ".join(f"+-{100 * s['max_rel_dev']:.2f} % at {dt} s steps" for dt, s in pr["phase_scatter"].items()))
+    w = x["wrist"]
+    print(f"  wrist at the planned contact (tau {w['tau_s']:g} s, psi {w['psi_deg']:+.0f} deg): B's armature "
+          f"{w['B_armature_kgm2']:.3f} kg m^2, its joint-space inertia {w['B_inertia_kgm2']:.3f} kg m^2 (armature included), "
+          f"its axis {w['B_axis_to_tool_m']:.3f} m from the tool point")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--q", type=int, default=5, help="values per meta axis (default 5: 25 strikes)")
     ap.add_argument("--json", action="store_true", help="print one JSON record instead of text")
+    ap.add_argument("--details", action="store_true",
+                    help="also print what docs/strike_task.md derives from the runs (slide shortening, free-mass gain, "
+                         "the wrist's inertia) and the restitution probe (e over speed and contact phase; ~5 s more)")
     args = ap.parse_args()
     task = StrikeTask()
     cell = MujocoStrikeCell()
@@ -99,6 +210,8 @@ def main() -> None:
                                      "max_tilt_deg", "wall_s", "steps")}
     record = {"q": args.q, "n": len(rows), "n_ok": len(ok), "n_second_contact": sum(r["n_contacts"] > 1 for r in ok),
               "impact_dampratio": engine.dampratio, "build_s": t_build, "runs_s": t_runs, "summary": summary, "rows": rows}
+    if args.details:
+        record["details"] = details(task, engine, rows)
     if args.json:
         print(json.dumps(record, indent=1, default=float))
         return
@@ -136,6 +249,8 @@ def main() -> None:
           f"{1 + task.params.restitution:.3f}); puck tilt <= {s['max_tilt_deg']['max']:.1f} deg")
     print(f"  wall time per strike {s['wall_s']['mean']:.3f} s mean, {s['wall_s']['max']:.3f} s max "
           f"({s['steps']['mean']:.0f} MuJoCo steps mean); {t_runs:.1f} s for all")
+    if args.details:
+        print_details(record["details"], task.params.restitution)
 
 
 if __name__ == "__main__":
