@@ -1,6 +1,6 @@
 """The planner page's server-side costs (issue 14): what a click waits for, against typing the command.
 
-Run: python benchmarks/bench_app.py [--counts]
+Run: python benchmarks/bench_app.py [--counts | --yaml]
 - start-up: the built-in models (the throw's default kernel map on 125 throws, the nine-member
   library on 9 x 343 throws), what ``dmpmanifold app`` without ``--model`` trains;
 - one click's planning (:func:`dmpmanifold.app.planning.plan_target`: the adapter's plan, the
@@ -20,6 +20,11 @@ refused floor points whose adapter's nearest supported target is refused itself,
 training targets the adapter refuses; and how far a map without the endpoint height
 (``fit --inputs r_m,alpha_deg --outputs R_m,beta_deg,h_m`` on the q = 4 factorial) lands the
 centre of its training range, the page's first opening target.
+
+``--yaml`` prints, instead of the timings above, the time to emit one JointTrajectory YAML (the
+default single map's plan at its opening target, what the YAML download writes) with libyaml's
+emitter, which ``dmpmanifold._yaml`` uses, and with PyYAML's pure-Python one (``yaml.safe_dump``
+before 2026-12-23), and whether the two texts are equal (~30 s).
 """
 
 from __future__ import annotations
@@ -111,14 +116,38 @@ def counts(single: P.LoadedModel, library: P.LoadedModel) -> None:
           f"{model.default_target}")
 
 
+def yaml_emitters(single: P.LoadedModel) -> None:
+    """The YAML download's emitter, libyaml's against PyYAML's pure-Python one, on the same message."""
+    import yaml
+
+    from dmpmanifold._yaml import SAFE_DUMPER
+    from dmpmanifold.tasks.throw.adaptation.export import plan_joint_message
+
+    message = plan_joint_message(P.plan_target(single, single.default_target).plan)
+    texts = {}
+    for label, dumper in (("libyaml's emitter (yaml.CSafeDumper)", SAFE_DUMPER),
+                          ("PyYAML's pure-Python emitter (yaml.SafeDumper)", yaml.SafeDumper)):
+        texts[label] = yaml.dump(message, Dumper=dumper, sort_keys=False)
+        show(f"JointTrajectory YAML, {label}",
+             median_s(lambda d=dumper: yaml.dump(message, Dumper=d, sort_keys=False), 3, warmups=0))
+    a, b = texts.values()
+    print(f"the same text: {a == b} ({len(a) / 1e6:.1f} MB, {len(message['points'])} points)")
+
+
 def main() -> None:
     # a typo or --help must not start a run of minutes: arguments are parsed, and refused
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--counts", action="store_true",
                     help="print the counts docs/app.md quotes (deterministic, ~1 min) instead of the timings")
+    ap.add_argument("--yaml", action="store_true",
+                    help="print the JointTrajectory YAML's emit time, libyaml's emitter against PyYAML's pure-Python "
+                         "one (~30 s), instead of the timings")
     args = ap.parse_args()
     if args.counts:
         counts(*P.default_models())
+        return
+    if args.yaml:
+        yaml_emitters(P.default_models()[0])
         return
     t = time.perf_counter()
     single, library = P.default_models()
