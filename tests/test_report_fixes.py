@@ -77,7 +77,9 @@ def test_quick_report_prints_the_borderline_p_it_computed(quick_results, quick_r
                 assert (float(printed) < 0.05) == (p < 0.05), (key, line)
     row = next(r for r in st["mixed_r_se"]["table"] if r["Source"] == "size * method")
     if 0.05 < row["p-unc"] < 0.055:  # the quick run of this task's evidence
-        assert "size * method: F(2, 312) = 2.93, p = 0.0547" in st["mixed_r_se"]["text"]
+        # the uncorrected test first; Mauchly's verdict may follow it
+        assert any(line.startswith("size * method: F(2, 312) = 2.93, p = 0.0547")
+                   for line in st["mixed_r_se"]["text"])
     results = dict(quick_results, statistics=st)
     md = render_markdown(build_blocks(results, StudyConfig.from_toml().with_quick(), quick_report))
     for rec in st.values():
@@ -113,6 +115,38 @@ def test_quick_report_gives_the_gg_p_where_mauchly_rejects_sphericity(quick_resu
     md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
     assert "where it rejects sphericity the line says so and gives the Greenhouse–Geisser epsilon" in md
     assert "F tests and p values are uncorrected for sphericity" in md
+    assert "The mixed ANOVAs have no Mauchly's test" not in md
+
+
+def test_quick_report_mixed_anovas_give_the_gg_p_where_mauchly_rejects(quick_results, quick_report):
+    from dmpmanifold.study.statistics import _format_p
+
+    cfg = StudyConfig.from_toml().with_quick()
+    st = study_statistics(quick_results, cfg)
+    rejected = 0
+    for key in ("mixed_r_se", "mixed_alpha_ae_deg"):
+        for row, line in zip(st[key]["table"], st[key]["text"], strict=True):
+            if row["Stratum"] == "between":
+                assert row["sphericity"] is None and "Mauchly" not in line
+                continue
+            assert 0 <= row["W-spher"] <= 1 and 0 <= row["p-spher"] <= 1
+            if row["sphericity"] is False:
+                rejected += 1
+                uncorrected, beside = line.split("; Mauchly's test rejects sphericity ")
+                assert uncorrected.endswith(_format_p(row["p-unc"]))
+                assert beside == (f"(W = {row['W-spher']:.3g}, {_format_p(row['p-spher'])}): "
+                                  f"Greenhouse–Geisser eps = {row['eps']:.2f}, {_format_p(row['p-GG-corr'])}")
+            else:
+                assert "Mauchly" not in line and "Greenhouse" not in line
+    row = next(r for r in st["mixed_r_se"]["table"] if r["Source"] == "size * method")
+    if 0.05 < row["p-unc"] < 0.055:  # the quick run of this task's evidence: GG p 0.0626, eps 0.86
+        assert ("size * method: F(2, 312) = 2.93, p = 0.0547; Mauchly's test rejects sphericity "
+                "(W = 0.844, p < 0.0001): Greenhouse–Geisser eps = 0.86, p = 0.0626") in st["mixed_r_se"]["text"]
+    assert rejected >= 1
+    md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
+    for rec in st.values():
+        for line in rec["text"]:
+            assert f"- {line}" in md
 
 
 def test_pingouin_two_way_table_gets_the_gg_p_where_mauchly_rejects():
@@ -139,7 +173,30 @@ def test_task_report_says_where_the_gg_p_is_given(tmp_path, monkeypatch):
     monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})
     res = _run(TINY, tmp_path / "r")
     text = " ".join(_paragraphs(res, TINY))
-    assert "where the repeated-measures ANOVA's Mauchly's test rejects sphericity, the line says so" in text
+    assert ("where a Mauchly's test (the repeated-measures ANOVA's, and the mixed ANOVA's of the size on the "
+            "covariance pooled within the methods) rejects sphericity, the line says so") in text
+    assert "The mixed ANOVA has no Mauchly's test" not in text
+
+
+def test_task_study_mixed_anova_with_two_sizes_is_spherical_and_says_nothing_new(tmp_path, monkeypatch):
+    # TINY has two sizes: sphericity holds without a test, and the lines are the uncorrected ones
+    import dmpmanifold.study.task_report as task_report
+    from test_task_study_probe import TINY, _run
+
+    monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})
+    res = _run(TINY, tmp_path / "r")
+    checked = 0
+    for rec in res["statistics"].values():
+        mixed = rec.get("mixed_method_between")
+        if mixed is None:
+            continue
+        for row, line in zip(mixed["table"], mixed["text"], strict=True):
+            within = row["Stratum"] == "within"
+            assert row["sphericity"] is (True if within else None)
+            assert row["W-spher"] is None and row["p-spher"] is None and row["eps"] == (1.0 if within else None)
+            assert "Mauchly" not in line and "Greenhouse" not in line and "(" not in line.split("=", 1)[1]
+            checked += within
+    assert checked
 
 
 # --------------------------------------------------------------------------------------
@@ -230,7 +287,8 @@ def test_throw_report_prints_no_verdict_from_an_impossible_w(monkeypatch, quick_
         assert "rejects sphericity" not in line and "Mauchly W = 3795.5, outside [0, 1]" in line
     md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
     assert "no sphericity verdict: pingouin gave Mauchly W = 3795.5, outside [0, 1]" in md
-    assert "Mauchly's test rejects sphericity (" not in md
+    for key in ("rm_r_se", "rm_alpha_ae_deg"):  # the mixed ANOVAs' own tests may reject, rightly
+        assert f"- {st[key]['text'][0]}" in md
 
 
 # --------------------------------------------------------------------------------------

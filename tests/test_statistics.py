@@ -267,7 +267,8 @@ def test_planted_interactions_detected():
 def test_output_columns_and_types():
     table = mixed_anova(paper_like(1), dv="err", within="size", between=["method", "model"],
                         subject="tp")
-    assert tuple(table.columns) == (*ANOVA_COLUMNS, "eps", "p-GG-corr")
+    assert tuple(table.columns) == (*ANOVA_COLUMNS, "eps", "p-GG-corr", "sphericity", "W-spher",
+                                    "p-spher")
     assert table["DF"].dtype.kind == "i" and table["DF_error"].dtype.kind == "i"
     assert table.loc[table["Stratum"] == "between", "eps"].isna().all()
     no_corr = mixed_anova(paper_like(1), dv="err", within="size", between=["method", "model"],

@@ -335,6 +335,43 @@ def _partial_eta2(ss: float, ss_err: float) -> float:
     return ss / total if total > 0 else math.nan
 
 
+def _orthonormal_contrasts(w: int) -> np.ndarray:
+    """(w, w - 1) Helmert contrasts scaled to unit length: orthonormal, each summing to 0."""
+    c = np.zeros((w, w - 1))
+    for j in range(1, w):
+        c[:j, j - 1] = 1.0
+        c[j, j - 1] = -float(j)
+        c[:, j - 1] /= math.sqrt(j * (j + 1))
+    return c
+
+
+def _pooled_mauchly(resid: np.ndarray, df_resid: int) -> tuple[float, float]:
+    """Mauchly's W and its p from residuals (subjects x within levels) with ``df_resid`` df.
+
+    The chi-square approximation and its second-order term are R's ``mauchly.test`` (as in
+    pingouin 0.7). Computed here rather than by ``pingouin.sphericity``: that takes a wide
+    frame of subjects and counts ``n - 1`` degrees of freedom, where the covariance pooled
+    within the between cells has ``a (n - 1)``.
+    """
+    w = resid.shape[1]
+    c = _orthonormal_contrasts(w)
+    m = c.T @ (resid.T @ resid / df_resid) @ c
+    d = w - 1
+    trace = float(np.trace(m))
+    if not trace > 0:  # no within variance at all: W is 0/0
+        return math.nan, math.nan
+    sign, logdet = np.linalg.slogdet(m)
+    # a singular covariance (sign 0) has W = 0, and p = 0
+    log_w = (logdet if sign > 0 else -math.inf) - d * math.log(trace / d)
+    rho = 1 - (2 * d**2 + d + 2) / (6 * d * df_resid)
+    w2 = ((d + 2) * (d - 1) * (d - 2) * (2 * d**3 + 6 * d**2 + 3 * w + 2)
+          / (288 * (df_resid * d * rho) ** 2))
+    chi_sq = -df_resid * rho * log_w
+    f = d * (d + 1) / 2 - 1
+    p1, p2 = stats.chi2.sf(chi_sq, f), stats.chi2.sf(chi_sq, f + 4)
+    return float(math.exp(log_w)), float(p1 + w2 * (p2 - p1))
+
+
 def mixed_anova(
     df: pd.DataFrame,
     dv: str,
@@ -376,6 +413,8 @@ def mixed_anova(
         covariance of the within levels pooled within the between cells, so the
         differences between cells do not count as departures from sphericity (as in
         pingouin, SPSS and R's car/afex). The same epsilon applies to every within row.
+        Mauchly's test is run on the same pooled covariance, with its ``a (n - 1)``
+        degrees of freedom (R's ``mauchly.test`` approximation).
 
     Returns
     -------
@@ -387,7 +426,13 @@ def mixed_anova(
         ``Source``, ``Stratum`` (``"between"``/``"within"``), ``SS``, ``DF``, ``DF_error``,
         ``MS``, ``MS_error``, ``F``, ``p-unc``, ``np2`` (partial eta squared,
         SS / (SS + SS_error)) and, with ``correction``, ``eps`` and ``p-GG-corr``
-        (NaN on between rows).
+        (NaN on between rows) and Mauchly's test of the within factor, ``sphericity``,
+        ``W-spher``, ``p-spher`` (the same on every within row; None/NaN on between rows;
+        with two within levels True and NaN, no test). Impossible results are dropped as
+        in :func:`rm_anova`: a Mauchly W or p outside [0, 1] or non-finite gives
+        ``sphericity`` None, NaN statistics and the reason in ``spher-note``; an eps
+        outside [1/(w - 1), 1] or non-finite gives NaN ``eps`` and ``p-GG-corr`` and the
+        reason in ``eps-note`` (these columns only when it happens).
 
     Raises
     ------
@@ -431,11 +476,29 @@ def mixed_anova(
     df_err_within = (w - 1) * df_err_between
 
     eps = math.nan
+    # Mauchly's test of the within factor, the same on every within row (the interactions
+    # are corrected with the within factor's eps); two levels are spherical: no test.
+    sphericity: dict[str, Any] = {"sphericity": True, "W-spher": math.nan, "p-spher": math.nan}
+    eps_note = None
     if correction:
         # Subject-by-level residuals from the cell x within means: their covariance is the
-        # pooled within-cell covariance (GG epsilon does not depend on its scaling).
+        # pooled within-cell covariance (GG epsilon and Mauchly's W do not depend on its
+        # scaling; Mauchly's chi-square takes its a (n - 1) degrees of freedom).
         pooled = (y - cell_within_means).reshape(n_cells * n_per_cell, w)
         eps = 1.0 if w == 2 else float(pg.epsilon(pd.DataFrame(pooled), correction="gg"))
+        if w > 2:
+            source = "the pooled within-cell covariance gave"
+            eps_note = _eps_problem(eps, 1.0 / (w - 1), source)
+            if eps_note is not None:
+                eps = math.nan
+            w_spher, p_spher = _pooled_mauchly(pooled, df_err_between)
+            spher_note = _mauchly_problem(w_spher, p_spher, source)
+            sphericity = (
+                {"sphericity": bool(p_spher > _ALPHA), "W-spher": w_spher, "p-spher": p_spher}
+                if spher_note is None
+                else {"sphericity": None, "W-spher": math.nan, "p-spher": math.nan,
+                      "spher-note": spher_note}
+            )
 
     rows: list[dict[str, Any]] = []
     between_terms = _nonempty_subsets(between_axes)
@@ -471,12 +534,15 @@ def mixed_anova(
                 row["eps"] = eps
                 row["p-GG-corr"] = (
                     float(stats.f.sf(f_val, df1 * eps, df2 * eps))
-                    if not math.isnan(f_val)
+                    if not math.isnan(f_val) and not math.isnan(eps)
                     else math.nan
                 )
+                row.update(sphericity)
+                if eps_note is not None:
+                    row["eps-note"] = eps_note
             else:
-                row["eps"] = math.nan
-                row["p-GG-corr"] = math.nan
+                row.update({"eps": math.nan, "p-GG-corr": math.nan, "sphericity": None,
+                            "W-spher": math.nan, "p-spher": math.nan})
         rows.append(row)
 
     table = pd.DataFrame(rows)
@@ -550,7 +616,9 @@ def rm_anova(
         ``sphericity`` True and the Mauchly statistics NaN. A Mauchly's test that cannot
         be right (W or p outside [0, 1] or non-finite) is dropped: ``sphericity`` None,
         ``W-spher`` and ``p-spher`` NaN (null in :func:`anova_records`) and an extra
-        column ``spher-note`` gives the reason.
+        column ``spher-note`` gives the reason. Likewise an impossible Greenhouse-Geisser
+        eps (outside [1/(k - 1), 1] for k levels, or non-finite): ``eps`` and ``p-GG-corr``
+        NaN and the reason in ``eps-note``.
 
     Raises
     ------
@@ -599,6 +667,9 @@ def rm_anova(
     if problem is not None:
         row.update({"sphericity": None, "W-spher": math.nan, "p-spher": math.nan,
                     "spher-note": problem})
+    eps_problem = None if two_levels else _eps_problem(row["eps"], 1.0 / (len(levels) - 1))
+    if eps_problem is not None:
+        row.update({"eps": math.nan, "p-GG-corr": math.nan, "eps-note": eps_problem})
     table = pd.DataFrame([row])
     table["DF"] = table["DF"].astype(int)
     table["DF_error"] = table["DF_error"].astype(int)
@@ -720,17 +791,35 @@ def _format_df(value: float) -> str:
 _MAUCHLY_ROUNDING = 1e-9
 
 
-def _mauchly_problem(w: float, p: float) -> str | None:
+def _mauchly_problem(w: float, p: float, source: str = "pingouin gave") -> str | None:
     """Why a Mauchly's test result is impossible (W and its p lie in [0, 1]), or None.
 
     pingouin before 0.7 could return W far above 1 (3795.5 in one study's results.json); a
-    verdict from such a test would be noise printed as a finding.
+    verdict from such a test would be noise printed as a finding. ``source`` starts the
+    reason (who gave the numbers).
     """
     for name, value in (("W", w), ("p", p)):
         if not math.isfinite(value):
-            return f"pingouin gave a non-finite Mauchly {name} ({value!r})"
+            return f"{source} a non-finite Mauchly {name} ({value!r})"
         if not -_MAUCHLY_ROUNDING <= value <= 1.0 + _MAUCHLY_ROUNDING:
-            return f"pingouin gave Mauchly {name} = {value:g}, outside [0, 1]"
+            return f"{source} Mauchly {name} = {value:g}, outside [0, 1]"
+    return None
+
+
+def _eps_problem(eps: float, lowest: float, source: str = "pingouin gave") -> str | None:
+    """Why a Greenhouse-Geisser epsilon is impossible, or None.
+
+    Any covariance of ``k`` within levels has eps in [1/(k - 1), 1] (``lowest`` is 1/(k - 1),
+    or 1/DF of the row where k is not known: DF >= k - 1 on every within row). An eps
+    outside is a broken computation, so it is refused, as an impossible Mauchly W is, rather
+    than clipped: clipping 1.3 to 1 would print "spherical" and 0.2 to 1/(k - 1) the
+    lower-bound correction, neither of which the data said. Rounding (the tolerance of W)
+    is kept as it is.
+    """
+    if not math.isfinite(eps):
+        return f"{source} a non-finite Greenhouse–Geisser eps ({eps!r})"
+    if not lowest - _MAUCHLY_ROUNDING <= eps <= 1.0 + _MAUCHLY_ROUNDING:
+        return f"{source} Greenhouse–Geisser eps = {eps:g}, outside [{lowest:.3g}, 1]"
     return None
 
 
@@ -746,19 +835,36 @@ def _sphericity_verdict(value: Any) -> bool | None:
     return bool(value) if isinstance(value, (bool, np.bool_)) else None
 
 
+def _note(table: pd.DataFrame, i: int, name: str) -> str | None:
+    column = _pick(table, name, default=None)
+    return column.iloc[i] if column is not None and isinstance(column.iloc[i], str) else None
+
+
+def _eps_refused(table: pd.DataFrame, i: int, eps: float, df1: float) -> str | None:
+    """Why row ``i``'s eps gives no correction: the table's ``eps-note``, or for a table
+    straight from pingouin (or an older results.json) an eps outside [1/DF, 1]."""
+    note = _note(table, i, "eps-note")
+    if note is None and not math.isnan(eps) and df1 > 0:
+        note = _eps_problem(eps, 1.0 / df1)
+    return note
+
+
 def _sphericity_text(
-    table: pd.DataFrame, i: int, value: Any, eps: float, p_corr: float, has_gg: bool
+    table: pd.DataFrame, i: int, value: Any, eps: float, p_corr: float, has_gg: bool,
+    eps_note: str | None = None,
 ) -> str:
     """What an uncorrected line adds about sphericity: nothing while it holds, else the
-    Greenhouse-Geisser p (rejected) or why the test gave no verdict."""
+    Greenhouse-Geisser p (rejected) or why the test gave no verdict; ``eps_note`` is why
+    there is no Greenhouse-Geisser p, if there is a reason."""
     verdict = _sphericity_verdict(value)
-    note = _pick(table, "spher-note", default=None)
-    problem = note.iloc[i] if note is not None and isinstance(note.iloc[i], str) else None
+    problem = _note(table, i, "spher-note")
     w, p_s = _cell(table, i, "W-spher", "W_spher"), _cell(table, i, "p-spher", "p_spher")
     if verdict is not None and problem is None and not (verdict and math.isnan(w)):
         # a table straight from pingouin carries its verdict beside an impossible W
         problem = _mauchly_problem(w, p_s)
     gg = f"Greenhouse–Geisser eps = {eps:.2f}, {_format_p(p_corr)}" if has_gg else ""
+    if eps_note is not None:
+        gg = f"no Greenhouse–Geisser correction ({eps_note})"
     if problem is not None:
         return f" (no sphericity verdict: {problem}" + (f"; {gg})" if gg else ")")
     if verdict is False:
@@ -786,7 +892,10 @@ def format_anova(
         row whose Mauchly's test (``sphericity``, ``W-spher``, ``p-spher``) rejects
         sphericity gets the Greenhouse-Geisser eps and p after the uncorrected test, and a
         row whose test is impossible (W or p outside [0, 1] or non-finite, in the table or
-        in :func:`rm_anova`'s ``spher-note``) gets no verdict but the reason.
+        in the ``spher-note`` of :func:`rm_anova` and :func:`mixed_anova`) gets no verdict
+        but the reason. An impossible eps (``eps-note``, or outside [1/DF, 1] in a table
+        without one) gives no correction: a corrected line stays uncorrected and says why,
+        an uncorrected one names the reason where it would give the corrected p.
     label : bool, default False
         Prefix each line with the row's ``Source`` (``"size: F(8, 3968) = ..."``).
 
@@ -814,15 +923,18 @@ def format_anova(
         d1, d2 = float(df1.iloc[i]), float(df2.iloc[i])
         p = float(p_col.iloc[i])
         eps, p_corr = _cell(table, i, "eps"), _cell(table, i, "p-GG-corr", "p_GG_corr")
-        has_gg = not math.isnan(eps) and not math.isnan(p_corr)
+        eps_note = _eps_refused(table, i, eps, d1)
+        has_gg = not math.isnan(eps) and not math.isnan(p_corr) and eps_note is None
         if corrected and has_gg:
             d1, d2, p = d1 * eps, d2 * eps, p_corr
         text = (
             f"F({_format_df(d1)}, {_format_df(d2)}) = {_format_f(float(table['F'].iloc[i]))}, "
             f"{_format_p(p)}"
         )
+        if corrected and eps_note is not None:
+            text += f" (not corrected: {eps_note})"
         if spher is not None and not corrected:
-            text += _sphericity_text(table, i, spher.iloc[i], eps, p_corr, has_gg)
+            text += _sphericity_text(table, i, spher.iloc[i], eps, p_corr, has_gg, eps_note)
         if label and sources is not None:
             text = f"{sources.iloc[i]}: {text}"
         lines.append(text)

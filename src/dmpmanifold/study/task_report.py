@@ -218,10 +218,11 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
                    "Beside it, the paper's layout: a mixed ANOVA with method between subjects (each method's points "
                    "counted as different subjects) and size within, which ignores the pairing. The number-of-kernels "
                    "step: a one-way repeated-measures ANOVA over the kernel count (Greenhouse–Geisser corrected). "
-                   "The other F tests and p values are uncorrected for sphericity; where the repeated-measures "
-                   "ANOVA's Mauchly's test rejects sphericity, the line says so and gives the Greenhouse–Geisser "
-                   "epsilon and corrected p after the uncorrected test. The mixed ANOVA has no Mauchly's test; its "
-                   "Greenhouse–Geisser epsilon and corrected p are in results.json (statistics, eps and p-GG-corr)."))
+                   "The other F tests and p values are uncorrected for sphericity; where a Mauchly's test (the "
+                   "repeated-measures ANOVA's, and the mixed ANOVA's of the size on the covariance pooled within "
+                   "the methods) rejects sphericity, the line says so and gives the Greenhouse–Geisser epsilon and "
+                   "corrected p after the uncorrected test; in the mixed ANOVA the size's epsilon corrects size "
+                   "and size × method alike."))
     st = results["statistics"]
     for n in task:
         rec = st.get(f"sizes_{n}", {})

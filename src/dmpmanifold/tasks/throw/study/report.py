@@ -241,15 +241,14 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     st = results["statistics"]
     # findings.study_statistics formats these without the sphericity correction; say so, since
     # the task studies' report gives its kernel-count test corrected. format_anova adds the
-    # corrected p where Mauchly's test rejects sphericity; only rm_anova's tables carry that test
+    # corrected p where Mauchly's test (rm_anova's and mixed_anova's tables) rejects sphericity
     b.append(("p", "The mixed ANOVAs take the per-point scaled r error and alpha error of the kernel map and the "
                    "network (baselines not included); the repeated-measures ones, those of Table I's kernel maps at "
-                   "the robot's test targets. F tests and p values are uncorrected for sphericity. The "
-                   "repeated-measures ANOVAs come with Mauchly's test of sphericity: where it rejects sphericity "
-                   "the line says so and gives the Greenhouse–Geisser epsilon and corrected p after the "
-                   "uncorrected test. The mixed ANOVAs have no Mauchly's test here; the Greenhouse–Geisser "
-                   "epsilon and corrected p of each of their within-subject rows are in results.json "
-                   "(statistics, eps and p-GG-corr)."))
+                   "the robot's test targets. F tests and p values are uncorrected for sphericity. Both come with "
+                   "Mauchly's test of sphericity (in the mixed ANOVAs, of the size, on the covariance pooled within "
+                   "the method × model cells): where it rejects sphericity the line says so and gives the "
+                   "Greenhouse–Geisser epsilon and corrected p after the uncorrected test. In the mixed ANOVAs the "
+                   "size's epsilon corrects the size row and each interaction with size alike."))
     for key, title in (("mixed_r_se", "Mixed ANOVA of the scaled r error: method × model between, size within"),
                        ("mixed_alpha_ae_deg", "Mixed ANOVA of the alpha error"),
                        ("rm_r_se", "Repeated-measures ANOVA of the scaled r error over the data source (Table I)"),
