@@ -126,19 +126,25 @@ PUCK_DRAG_COEFFICIENT = 1.0
 DRAG_SPEEDS_MPS = (1.0, 2.0, 2.5)
 
 
-def _random_strikes(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """As tests/test_strike_physics.py draws them: impact points and tool velocities 0.2-1.6 m/s, +-40 deg."""
+def random_strikes(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Impact points on the default table's near half and tool velocities 0.2-1.6 m/s, +-40 deg
+    (the draws of tests/test_strike_physics.py, which takes them from here)."""
     rng = np.random.default_rng(seed)
     p0 = np.column_stack([rng.uniform(0.5, 1.2, n), rng.uniform(-0.3, 0.3, n)])  # (n, 2)
-    speed = rng.uniform(0.2, 1.6, n)
-    ang = rng.uniform(-0.7, 0.7, n)
+    speed = rng.uniform(0.2, 1.6, n)  # (n,)
+    ang = rng.uniform(-0.7, 0.7, n)  # (n,)
     v = np.column_stack([speed * np.cos(ang), speed * np.sin(ang), rng.uniform(-0.1, 0.1, n)])  # (n, 3)
     return p0, v
 
 
-def _integrate_slide(p0, v0, a: float, table=None):
-    """dp/dt = v, dv/dt = -a v/|v| (solve_ivp DOP853, rtol 1e-12) until |v| = 1e-9 m/s or an edge."""
+def integrate_slide(p0, v0, deceleration_mps2: float, table=None) -> tuple[np.ndarray, float, bool]:
+    """The slide integrated: dp/dt = v, dv/dt = -a v/|v| (solve_ivp DOP853, rtol 1e-12) until
+    |v| = 1e-9 m/s (the remaining slide is (1e-9)^2 / (2a) ~ 1e-19 m) or an edge of ``table``
+    ((x0, x1), (y0, y1)) is crossed. Returns the end point, the end time and whether the puck
+    left the table. The reference of tests/test_strike_physics.py."""
     from scipy.integrate import solve_ivp
+
+    a = deceleration_mps2
 
     def rhs(_t, s):
         speed = math.hypot(s[2], s[3])
@@ -156,14 +162,22 @@ def _integrate_slide(p0, v0, a: float, table=None):
             events.append(f)
     sol = solve_ivp(rhs, (0.0, 2.0 * math.hypot(*v0) / a + 1.0), [p0[0], p0[1], v0[0], v0[1]], method="DOP853",
                     rtol=1e-12, atol=1e-14, events=events)
+    if sol.status != 1:  # no event: the slide did not end within the span
+        raise RuntimeError(f"the slide's integration ended without an event: {sol.message}")
     return sol.y[:2, -1], float(sol.t[-1]), any(len(te) for te in sol.t_events[1:])
 
 
-def _integrate_contact(V: float, M: float, m: float, e: float) -> tuple[float, float]:
-    """Puck and striker speeds after a linear spring-dashpot contact (k 1e5 N/m) of restitution e."""
+def integrate_contact(V: float, M: float, m: float, e: float) -> tuple[float, float]:
+    """Puck and striker speeds after a linear spring-dashpot contact of restitution e.
+
+    Striker (mass M, or driven at constant V if M is inf) and puck (m, at rest) touch at
+    t = 0; the overlap delta = x_s - x_p feels F = k delta + c ddelta/dt (k 1e5 N/m: the
+    contact lasts pi sqrt(mu/k) ~ 4 ms) until delta returns to 0. For this contact
+    e = exp(-zeta pi / sqrt(1 - zeta^2)). The reference of tests/test_strike_physics.py.
+    """
     from scipy.integrate import solve_ivp
 
-    mu = m if math.isinf(M) else M * m / (M + m)
+    mu = m if math.isinf(M) else M * m / (M + m)  # reduced mass
     k = 1e5
     zeta = -math.log(e) / math.sqrt(math.pi**2 + math.log(e) ** 2) if e < 1 else 0.0
     c = 2.0 * zeta * math.sqrt(k * mu)
@@ -178,6 +192,8 @@ def _integrate_contact(V: float, M: float, m: float, e: float) -> tuple[float, f
     apart.terminal, apart.direction = True, -1
     sol = solve_ivp(rhs, (0.0, 1.0), [0.0, V, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14,
                     events=[apart], first_step=1e-7)
+    if sol.status != 1:
+        raise RuntimeError(f"the contact's integration ended without separation: {sol.message}")
     return float(sol.y[3, -1]), float(sol.y[1, -1])
 
 
@@ -204,12 +220,12 @@ def physics(repeats: int = 30) -> dict[str, Any]:
     out: dict[str, Any] = {}
     # the slide against the integrated friction ODE (the test's 100 strikes, seed 3, no table)
     p = StrikeParams(table_x_m=None, table_y_m=None)
-    p0, v = _random_strikes(100, seed=3)
+    p0, v = random_strikes(100, seed=3)
     res = strike_outcome(p0, v, p)
     errs, terrs = [], []
     for i in range(len(p0)):
         v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        rest, t_stop, _ = _integrate_slide(p0[i], v0, p.deceleration_mps2)
+        rest, t_stop, _ = integrate_slide(p0[i], v0, p.deceleration_mps2)
         errs.append(float(np.linalg.norm(rest - res.rest_point_m[i])))
         terrs.append(abs(t_stop - float(res.slide_time_s[i])))
     out["slide"] = {"n": len(p0), "slide_m": [float(res.slide_distance_m.min()), float(res.slide_distance_m.max())],
@@ -224,14 +240,14 @@ def physics(repeats: int = 30) -> dict[str, Any]:
     same = 0
     for i in range(40):
         v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        same += _integrate_slide(p0[i], v0, p.deceleration_mps2, (p.table_x_m, p.table_y_m))[2] == (not res.on_table[i])
+        same += integrate_slide(p0[i], v0, p.deceleration_mps2, (p.table_x_m, p.table_y_m))[2] == (not res.on_table[i])
     out["table_edge"] = {"n": 40, "n_off_table": int((~res.on_table).sum()), "n_same_flag": int(same)}
     # the impact against a spring-dashpot contact
     cases, worst = [], 0.0
     for e in (0.3, 0.5, 0.8, 1.0):
         for M in (0.5, 5.0, math.inf):
             puck, striker = impact_velocities([1.2], StrikeParams(restitution=e, striker_mass_kg=M))
-            ref_p, ref_s = _integrate_contact(1.2, M, C.PUCK_MASS_KG, e)
+            ref_p, ref_s = integrate_contact(1.2, M, C.PUCK_MASS_KG, e)
             rel = max(abs(puck[0] / ref_p - 1), abs(striker[0] / ref_s - 1) if ref_s else abs(striker[0]))
             worst = max(worst, rel)
             cases.append({"e": e, "M_kg": M, "puck_mps": float(puck[0]), "puck_ref_mps": ref_p,
@@ -269,7 +285,7 @@ def physics(repeats: int = 30) -> dict[str, Any]:
                    "rows": [{"speed_mps": s, "shortened": 1.0 - _drag_slide(s, a, k) / (s * s / (2 * a))}
                             for s in DRAG_SPEEDS_MPS]}
     # speed: one batch of 100,000 strikes (the test's draw, seed 6)
-    p0, v = _random_strikes(100_000, seed=6)
+    p0, v = random_strikes(100_000, seed=6)
     strike_outcome(p0, v)
     times = []
     for _ in range(repeats):

@@ -12,13 +12,14 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
 
 from dmpmanifold.dmp import DMP, minimum_jerk_arc
 from dmpmanifold.errors import ValidationError
@@ -39,52 +40,29 @@ from dmpmanifold.tasks.strike import constants as C
 UNBOUNDED = StrikeParams(table_x_m=None, table_y_m=None)
 
 
-def _random_strikes(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Impact points on the default table's near half and tool velocities 0.2-1.6 m/s, +-40 deg."""
-    rng = np.random.default_rng(seed)
-    p0 = np.column_stack([rng.uniform(0.5, 1.2, n), rng.uniform(-0.3, 0.3, n)])  # (n, 2)
-    speed = rng.uniform(0.2, 1.6, n)  # (n,)
-    ang = rng.uniform(-0.7, 0.7, n)  # (n,)
-    v = np.column_stack([speed * np.cos(ang), speed * np.sin(ang), rng.uniform(-0.1, 0.1, n)])  # (n, 3)
-    return p0, v
+def _bench_strike():
+    # the references (integrations and draws) live in the benchmark that prints what these
+    # tests bound (``bench_strike.py --physics``), so both compute the same thing
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_strike.py"
+    spec = importlib.util.spec_from_file_location("bench_strike", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_REF = _bench_strike()
+random_strikes, integrate_slide, integrate_contact = _REF.random_strikes, _REF.integrate_slide, _REF.integrate_contact
 
 
 # ----------------------------------------------------------------------------- the slide
-def _integrate_slide(p0: np.ndarray, v0: np.ndarray, mu_k: float, g: float,
-                     table: tuple[tuple[float, float], tuple[float, float]] | None = None):
-    """Integrate dp/dt = v, dv/dt = -mu_k g v/|v| until |v| ~ 0 (or an edge is crossed)."""
-    a = mu_k * g
-
-    def rhs(_t, s):
-        speed = math.hypot(s[2], s[3])
-        return [s[2], s[3], -a * s[2] / speed, -a * s[3] / speed]
-
-    def stopped(_t, s):
-        return math.hypot(s[2], s[3]) - 1e-9  # the remaining slide is (1e-9)^2/(2a) ~ 1e-19 m
-
-    stopped.terminal, stopped.direction = True, -1
-    events = [stopped]
-    if table is not None:
-        (x0, x1), (y0, y1) = table
-        for f in (lambda t, s: s[0] - x0, lambda t, s: x1 - s[0], lambda t, s: s[1] - y0, lambda t, s: y1 - s[1]):
-            f.terminal, f.direction = True, -1
-            events.append(f)
-    t_max = 2.0 * math.hypot(*v0) / a + 1.0
-    sol = solve_ivp(rhs, (0.0, t_max), [p0[0], p0[1], v0[0], v0[1]], method="DOP853",
-                    rtol=1e-12, atol=1e-14, events=events)
-    assert sol.status == 1, sol.message
-    left = any(len(te) for te in sol.t_events[1:])
-    return sol.y[:2, -1], sol.t[-1], left
-
-
 def test_rest_points_match_numerical_integration():
     p = UNBOUNDED  # every slide to its end (the table test below checks the edges)
-    p0, v = _random_strikes(100, seed=3)
+    p0, v = random_strikes(100, seed=3)
     res = strike_outcome(p0, v, p)
     errs, terrs = [], []
     for i in range(len(p0)):
         v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        rest, t_stop, left = _integrate_slide(p0[i], v0, p.mu_k, p.gravity_mps2)
+        rest, t_stop, left = integrate_slide(p0[i], v0, p.deceleration_mps2)
         errs.append(np.linalg.norm(rest - res.rest_point_m[i]))
         terrs.append(abs(t_stop - res.slide_time_s[i]))
     assert max(errs) < 1e-6, max(errs)
@@ -93,7 +71,7 @@ def test_rest_points_match_numerical_integration():
 
 def test_slide_function_matches_integration_and_zero_speed_stays():
     rest, d, t = slide([[0.2, -0.1], [1.0, 1.0]], [[0.6, -0.8], [0.0, 0.0]], UNBOUNDED)
-    ref, t_ref, _ = _integrate_slide(np.array([0.2, -0.1]), np.array([0.6, -0.8]), UNBOUNDED.mu_k, UNBOUNDED.gravity_mps2)
+    ref, t_ref, _ = integrate_slide(np.array([0.2, -0.1]), np.array([0.6, -0.8]), UNBOUNDED.deceleration_mps2)
     assert np.linalg.norm(rest[0] - ref) < 1e-6 and abs(t[0] - t_ref) < 1e-6
     assert d[0] == pytest.approx(1.0 / (2 * UNBOUNDED.deceleration_mps2), rel=1e-12)
     np.testing.assert_array_equal(rest[1], [1.0, 1.0])
@@ -111,7 +89,7 @@ def test_table_edge_flag_matches_integration_with_edge_events():
     assert 5 < int((~res.on_table).sum()) < n - 5  # the draw exercises both outcomes
     for i in range(n):
         v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        _, _, left = _integrate_slide(p0[i], v0, p.mu_k, p.gravity_mps2, (p.table_x_m, p.table_y_m))
+        _, _, left = integrate_slide(p0[i], v0, p.deceleration_mps2, (p.table_x_m, p.table_y_m))
         assert left == (not res.on_table[i]), i
     assert np.isnan(res.rest_point_m[~res.on_table]).all()
     assert np.isfinite(res.rest_point_m[res.on_table]).all()
@@ -130,39 +108,13 @@ def test_closed_form_values():
 
 
 # ----------------------------------------------------------------------------- the impact
-def _integrate_contact(V: float, M: float, m: float, e: float) -> tuple[float, float]:
-    """A linear spring-dashpot contact whose restitution is e = exp(-zeta pi / sqrt(1 - zeta^2)).
-
-    Striker (mass M, or driven at constant V if M is inf) and puck (m, at rest) touch at
-    t = 0; the overlap delta = x_s - x_p feels F = k delta + c ddelta/dt until delta returns to 0.
-    """
-    mu = m if math.isinf(M) else M * m / (M + m)  # reduced mass
-    k = 1e5  # N/m: the contact lasts pi sqrt(mu/k) ~ 4 ms
-    zeta = -math.log(e) / math.sqrt(math.pi**2 + math.log(e) ** 2) if e < 1 else 0.0
-    c = 2.0 * zeta * math.sqrt(k * mu)
-
-    def rhs(_t, s):  # s = x_s, v_s, x_p, v_p
-        F = k * (s[0] - s[2]) + c * (s[1] - s[3])
-        a_s = 0.0 if math.isinf(M) else -F / M
-        return [s[1], a_s, s[3], F / m]
-
-    def apart(_t, s):
-        return s[0] - s[2]
-
-    apart.terminal, apart.direction = True, -1
-    sol = solve_ivp(rhs, (0.0, 1.0), [0.0, V, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14,
-                    events=[apart], first_step=1e-7)
-    assert sol.status == 1
-    return sol.y[3, -1], sol.y[1, -1]
-
-
 @pytest.mark.parametrize("e", [0.3, 0.5, 0.8, 1.0])
 @pytest.mark.parametrize("M", [0.5, 5.0, math.inf])
 def test_impact_matches_spring_dashpot_contact(e, M):
     p = StrikeParams(restitution=e, striker_mass_kg=M)
     V = 1.2
     puck, striker = impact_velocities([V], p)
-    puck_ref, striker_ref = _integrate_contact(V, M, p.puck_mass_kg, e)
+    puck_ref, striker_ref = integrate_contact(V, M, p.puck_mass_kg, e)
     assert puck[0] == pytest.approx(puck_ref, rel=1e-6)
     assert striker[0] == pytest.approx(striker_ref, rel=1e-6)
 
@@ -325,14 +277,14 @@ def test_tau_helpers_are_inverse():
 
 # ----------------------------------------------------------------------------- batch and speed
 def test_batch_equals_one_by_one_and_takes_100000_strikes_at_once():
-    p0, v = _random_strikes(200, seed=5)
+    p0, v = random_strikes(200, seed=5)
     batch = strike_outcome(p0, v)
     for i in (0, 57, 199):
         one = strike_outcome(p0[i:i + 1], v[i:i + 1])
         np.testing.assert_array_equal(one.rest_point_m[0], batch.rest_point_m[i])
     # not timed: a timed assertion is a flaky test on a shared machine (the strike's batch cost
     # is not in benchmarks/ yet; ~10 ms for 100,000 when this bound was written)
-    p0, v = _random_strikes(100_000, seed=6)
+    p0, v = random_strikes(100_000, seed=6)
     res = strike_outcome(p0, v)
     assert np.all(np.isfinite(res.rest_point_m[res.on_table]))
     assert res.rest_point_m.shape == (100_000, 2) and res.on_table.shape == (100_000,)
