@@ -93,23 +93,29 @@ def test_quick_report_prints_the_borderline_p_it_computed(quick_results, quick_r
 # --------------------------------------------------------------------------------------
 
 
-def test_quick_report_gives_the_gg_p_where_mauchly_rejects_sphericity(quick_results, quick_report):
+def _check_sphericity_line(row: dict, line: str) -> bool:
+    """The line of an ANOVA row gives the Greenhouse-Geisser p after the uncorrected test where
+    its Mauchly's test rejects sphericity, and says nothing of either otherwise; True if rejected."""
     from dmpmanifold.study.statistics import _format_p
 
+    if row["sphericity"] is not False:
+        assert "Mauchly" not in line and "Greenhouse" not in line
+        return False
+    uncorrected, beside = line.split("; Mauchly's test rejects sphericity ")
+    assert uncorrected.endswith(_format_p(row["p-unc"]))
+    assert beside == (f"(W = {row['W-spher']:.3g}, {_format_p(row['p-spher'])}): "
+                      f"Greenhouse–Geisser eps = {row['eps']:.2f}, {_format_p(row['p-GG-corr'])}")
+    return True
+
+
+def test_quick_report_gives_the_gg_p_where_mauchly_rejects_sphericity(quick_results, quick_report):
     cfg = StudyConfig.from_toml().with_quick()
     st = study_statistics(quick_results, cfg)
     rejected = 0
     for key in ("rm_r_se", "rm_alpha_ae_deg"):
         (row,), (line,) = st[key]["table"], st[key]["text"]
         assert 0 <= row["W-spher"] <= 1
-        if row["sphericity"] is False:
-            rejected += 1
-            uncorrected, beside = line.split("; Mauchly's test rejects sphericity ")
-            assert uncorrected.endswith(_format_p(row["p-unc"]))
-            assert beside == (f"(W = {row['W-spher']:.3g}, {_format_p(row['p-spher'])}): "
-                              f"Greenhouse–Geisser eps = {row['eps']:.2f}, {_format_p(row['p-GG-corr'])}")
-        else:
-            assert "Mauchly" not in line and "Greenhouse" not in line
+        rejected += _check_sphericity_line(row, line)
     # the quick run's Table I r error: Mauchly p 6e-8, eps 0.51 (the case reported)
     assert rejected >= 1
     md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
@@ -119,8 +125,6 @@ def test_quick_report_gives_the_gg_p_where_mauchly_rejects_sphericity(quick_resu
 
 
 def test_quick_report_mixed_anovas_give_the_gg_p_where_mauchly_rejects(quick_results, quick_report):
-    from dmpmanifold.study.statistics import _format_p
-
     cfg = StudyConfig.from_toml().with_quick()
     st = study_statistics(quick_results, cfg)
     rejected = 0
@@ -130,14 +134,7 @@ def test_quick_report_mixed_anovas_give_the_gg_p_where_mauchly_rejects(quick_res
                 assert row["sphericity"] is None and "Mauchly" not in line
                 continue
             assert 0 <= row["W-spher"] <= 1 and 0 <= row["p-spher"] <= 1
-            if row["sphericity"] is False:
-                rejected += 1
-                uncorrected, beside = line.split("; Mauchly's test rejects sphericity ")
-                assert uncorrected.endswith(_format_p(row["p-unc"]))
-                assert beside == (f"(W = {row['W-spher']:.3g}, {_format_p(row['p-spher'])}): "
-                                  f"Greenhouse–Geisser eps = {row['eps']:.2f}, {_format_p(row['p-GG-corr'])}")
-            else:
-                assert "Mauchly" not in line and "Greenhouse" not in line
+            rejected += _check_sphericity_line(row, line)
     row = next(r for r in st["mixed_r_se"]["table"] if r["Source"] == "size * method")
     if 0.05 < row["p-unc"] < 0.055:  # the quick run of this task's evidence: GG p 0.0626, eps 0.86
         assert ("size * method: F(2, 312) = 2.93, p = 0.0547; Mauchly's test rejects sphericity "
