@@ -169,13 +169,15 @@ class CellThrow(EngineThrow):
     task : ThrowingTask, optional
         Sets the mounting tilt when ``params.mount_tilt_deg`` is None (:func:`~.release.mount_tilt_for`).
     image_size_px : (int, int)
-        (width, height) of the rendered image, two integers >= 1.
+        (width, height) of the rendered image, two integers MuJoCo can render
+        (:func:`~dmpmanifold.tasks.throw.vision.camera.check_render_size`: sides 16 .. 16384 px, within 8:1).
 
     Raises
     ------
     ValidationError
         ``params`` not :class:`~.parameters.CellParameters`, ``task`` not a ThrowingTask or
-        None, ``image_size_px`` not two integers >= 1, before MuJoCo is loaded.
+        None, ``image_size_px`` not two integers >= 1 or not a size MuJoCo can render,
+        before MuJoCo is loaded.
     """
 
     def __init__(self, params: CellParameters = DEFAULT_PARAMETERS, arm: HP6 | None = None, *,

@@ -74,14 +74,14 @@ import numpy as np
 
 from ...._interrupt import raise_if_interrupted
 from ...._distributed import cluster_threads, task_chunks
-from ...._validation import as_float_array, check_bool, nonnegative_float, positive_float, positive_int
+from ...._validation import as_float_array, check_bool, nonnegative_float, positive_float
 from ....data.designs import check_seed
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_arm, check_trajectory, forward_kinematics, joint_limit_margin
 from ..constants import BALL_RADIUS_M
 from ..flight import ENGINE_FLIGHT
 from ..holder import HOLDER_ORIENTATION
-from ..vision.camera import OVERHEAD_SIZE_PX, RenderingUnavailableError, camera_from_mujoco
+from ..vision.camera import OVERHEAD_SIZE_PX, RenderingUnavailableError, camera_from_mujoco, check_render_size
 from ..results import ThrowResult
 from ..throw import ThrowingTask, check_meta, check_task, peak_speed_state
 from .mjcf import (
@@ -128,13 +128,16 @@ class EngineError(DmpManifoldError, RuntimeError):
 
 
 def check_image_size(image_size_px: Any) -> tuple[int, int]:
-    """``image_size_px`` as (width, height), two integers >= 1, or a ValidationError naming it.
+    """``image_size_px`` as (width, height), two integers MuJoCo can render, or a ValidationError naming it.
 
-    ``int()`` took 640.7 as 640 and "640" as 640, and three sizes failed in an unpacking.
+    ``int()`` took 640.7 as 640 and "640" as 640, and three sizes failed in an unpacking. The
+    size must also be one the renderer and the pipeline can use
+    (:func:`~dmpmanifold.tasks.throw.vision.camera.check_render_size`): a 20000 x 20 image
+    failed only in MuJoCo's renderer, reported as the OpenGL backend's failure.
     """
     if isinstance(image_size_px, (str, bytes)) or not hasattr(image_size_px, "__len__") or len(image_size_px) != 2:
         raise ValidationError(f"image_size_px must be (width, height) in pixels, got {image_size_px!r}")
-    return positive_int(image_size_px[0], "image_size_px[0]"), positive_int(image_size_px[1], "image_size_px[1]")
+    return check_render_size(image_size_px[0], image_size_px[1], "image_size_px")
 
 
 def _import_mujoco() -> Any:
@@ -341,9 +344,10 @@ class EngineThrow:
         contact: BallContact = BALL_CONTACT,
         image_size_px: tuple[int, int] = OVERHEAD_SIZE_PX,
     ) -> None:
+        w, h = check_image_size(image_size_px)  # before MuJoCo: a size it cannot render failed in its renderer
         mujoco = self._mj = _import_mujoco()
         self.arm = arm or DEFAULT_HP6
-        w, h = self.image_size_px = check_image_size(image_size_px)
+        self.image_size_px = (w, h)
         self.xml = hp6_mjcf(
             self.arm, gains=gains, timestep_s=timestep_s, contact=contact,
             offscreen_size_px=(max(w, 1280), max(h, 960)),

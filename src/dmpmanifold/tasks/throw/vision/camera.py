@@ -33,6 +33,7 @@ __all__ = [
     "PinholeCamera",
     "RenderingUnavailableError",
     "camera_from_mujoco",
+    "check_render_size",
 ]
 
 OVERHEAD_HEIGHT_M: float = 3.0
@@ -43,6 +44,61 @@ OVERHEAD_FOVY_DEG: float = 40.0
 
 OVERHEAD_SIZE_PX: tuple[int, int] = (800, 600)
 """Its image size, (width, height) [px]."""
+
+
+MAX_RENDER_SIDE_PX: int = 16384
+"""Largest side of a rendered image [px]: the engine's and the test scene's MJCF set the model's
+off-screen buffer (``<global offwidth offheight>``) to the image size (at least 1280 x 960), so
+the limit is OpenGL's ``GL_MAX_RENDERBUFFER_SIZE``, 16384 on Mesa's EGL and OSMesa (here: a
+16384 x 20 render worked, 16385 x 20 failed with "Offscreen framebuffer is not complete")."""
+
+MIN_RENDER_SIDE_PX: int = 16
+"""Smallest side of a rendered image [px]: below it the 52 mm ball seen from 3 m is a fraction
+of a pixel (about 0.4 px on a 16 px high image) and the mat's fiducials merge."""
+
+MAX_ASPECT_RATIO: float = 8.0
+"""Widest (and tallest) image, width:height (height:width) [-]. MuJoCo's field of view is the
+vertical one, so a wide image widens the view: the overhead camera's 40 deg span 142 deg across
+at 8:1, beyond what a pinhole lens without distortion images; real sensors are 1:1 to ~4:1."""
+
+
+def check_render_size(width_px: Any, height_px: Any, name: str = "image_size_px") -> tuple[int, int]:
+    """``(width_px, height_px)`` as ints, if MuJoCo can render and the pipeline read such an image.
+
+    Parameters
+    ----------
+    width_px, height_px : int
+        Image size [px], integers >= 1.
+    name : str
+        What the message calls the size.
+
+    Returns
+    -------
+    (int, int)
+
+    Raises
+    ------
+    ValidationError
+        Not integers >= 1 (named ``name[0]``, ``name[1]``), a side outside
+        :data:`MIN_RENDER_SIDE_PX` .. :data:`MAX_RENDER_SIDE_PX` or an aspect ratio beyond
+        :data:`MAX_ASPECT_RATIO`: refused here, before a model is compiled or a renderer made
+        (a 20000 x 20 image failed in MuJoCo's renderer and was blamed on the OpenGL backend).
+    """
+    w, h = positive_int(width_px, f"{name}[0]"), positive_int(height_px, f"{name}[1]")
+    size = f"{name} = ({w}, {h}) px"
+    for side, v in (("width", w), ("height", h)):
+        if v > MAX_RENDER_SIDE_PX:
+            raise ValidationError(f"{size}: the {side} {v} px is above {MAX_RENDER_SIDE_PX} px, the largest off-screen "
+                                  "framebuffer side OpenGL gives MuJoCo (GL_MAX_RENDERBUFFER_SIZE on Mesa's EGL/OSMesa; "
+                                  "the model's offwidth/offheight follow the image size)")
+        if v < MIN_RENDER_SIDE_PX:
+            raise ValidationError(f"{size}: the {side} {v} px is below {MIN_RENDER_SIDE_PX} px, too small to find "
+                                  "the ball or the mat's fiducials in")
+    ratio = max(w / h, h / w)
+    if ratio > MAX_ASPECT_RATIO:
+        raise ValidationError(f"{size}: the aspect ratio {ratio:.4g}:1 is beyond {MAX_ASPECT_RATIO:g}:1 (MuJoCo's "
+                              "field of view is the vertical one: a 40 deg camera spans 142 deg across at 8:1)")
+    return w, h
 
 
 class RenderingUnavailableError(DmpManifoldError, RuntimeError):

@@ -426,8 +426,10 @@ def render_overhead(model: Any, data: Any, camera_name: str, width: int, height:
     frames; otherwise one is created and closed per call. The model's ``<visual><global
     offwidth offheight>`` must be at least the requested size.
     """
-    mujoco = _import_mujoco()
     own = renderer is None
+    if own:
+        width, height = _camera.check_render_size(width, height, "(width, height)")  # before MuJoCo's renderer
+    mujoco = _import_mujoco()
     if own:
         renderer = _make_renderer(mujoco, model, width, height)
     try:
@@ -575,6 +577,8 @@ class MujocoTestScene:
         self.mat = mat or MatLayout()
         self.ball_radius_m = positive_float(ball_radius_m, "ball_radius_m")
         self.width_px, self.height_px = positive_int(width_px, "width_px"), positive_int(height_px, "height_px")
+        # a size MuJoCo cannot render (20000 x 20) failed in its renderer, blamed on the GL backend
+        _camera.check_render_size(self.width_px, self.height_px, "(width_px, height_px)")
         xml = mujoco_scene_xml(
             self.mat, camera_height_m=camera_height_m, fovy_rad=fovy_rad,
             width_px=self.width_px, height_px=self.height_px, ball_radius_m=self.ball_radius_m,
