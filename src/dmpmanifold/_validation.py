@@ -1,12 +1,15 @@
 """Input checks shared by every public function: one place, one wording of the errors.
 
-Two families:
+Three families:
 
 * argument checks (:func:`as_float_array`, :func:`positive_float`, :func:`positive_int`, ...)
   raise :class:`~dmpmanifold.errors.ValidationError` naming the argument. They refuse what
   ``float()`` or ``np.asarray(x, float)`` would silently cast: strings (``"1.0"``), complex
   numbers, booleans (also one among numbers, ``[True, 0.5]``, which NumPy makes
   ``[1.0, 0.5]``) and objects that are not real numbers;
+* plausible ranges (:class:`PlausibleRange`, :func:`plausible_float`): a physical value
+  outside the range it can have, with the one wording of a unit slip (ms typed for s, mm for
+  m, degrees for rad, percent for a fraction: what the value is in the right unit);
 * model-file checks (:class:`ModelFields`, :func:`model_array`) raise
   :class:`~dmpmanifold.errors.ModelFileError` naming the field of ``model.json`` or the array
   of ``arrays.npz``: the checksum of a model folder guards against damage, not intent, so a
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import dataclass
 from itertools import chain
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -349,6 +353,91 @@ def check_bool(value: Any, name: str, *, allow_none: bool = False) -> bool | Non
         return None
     raise ValidationError(f"{name} must be True{', False or None' if allow_none else ' or False'}, "
                           f"got {_describe(value)}")
+
+
+#: The units a value may have been typed in by mistake, by the ``hint`` name
+#: :class:`PlausibleRange` takes: (the question, that unit, its value in the range's unit).
+UNIT_SLIPS: dict[str, tuple[str, str, float]] = {
+    "ms": ("is it in ms?", "ms", 1e-3),
+    "mm": ("is it in mm?", "mm", 1e-3),
+    "g": ("is it in g?", "g", 1e-3),
+    "deg": ("is it in degrees?", "deg", math.pi / 180.0),
+    "rad": ("is it in radians?", "rad", 180.0 / math.pi),
+    "%": ("is it a percentage?", "%", 1e-2),
+    "N mm": ("is it in N mm?", "N mm", 1e-3),
+    "N mm s/rad": ("is it in N mm s/rad?", "N mm s/rad", 1e-3),
+}
+
+
+@dataclass(frozen=True)
+class PlausibleRange:
+    """The range a physical value plausibly lies in, its unit and the unit it may be typed in by mistake.
+
+    Attributes
+    ----------
+    low, high : float
+        The bounds, in ``unit``.
+    unit : str
+        The value's unit ("" for a dimensionless value).
+    low_open, high_open : bool
+        The bound itself is outside the range.
+    hint : str or None
+        A key of :data:`UNIT_SLIPS`: the unit a value outside the range may be in (ms for s, ...).
+    """
+
+    low: float
+    high: float
+    unit: str = ""
+    low_open: bool = False
+    high_open: bool = False
+    hint: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.hint is not None and self.hint not in UNIT_SLIPS:  # a coding error
+            raise ValueError(f"unknown unit hint {self.hint!r}; known: {', '.join(UNIT_SLIPS)}")
+
+    def contains(self, x: float) -> bool:
+        """Whether ``x`` lies in the range."""
+        above = x > self.low if self.low_open else x >= self.low
+        below = x < self.high if self.high_open else x <= self.high
+        return above and below
+
+    def text(self) -> str:
+        """The range as written in messages and docs: ``[0.001, 0.5] s``, ``(0, 60] s``, ``[0, 1)``."""
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}{')' if self.high_open else ']'}{unit}"
+
+
+def plausible_float(value: Any, name: str, plausible: PlausibleRange) -> float:
+    """``value`` as a float if it lies in its plausible range, or a ValidationError saying what it may be.
+
+    The one wording of a unit slip (mm typed for m, ms for s, degrees for rad, percent for a
+    fraction): the parameter, the value and its unit, the range and, when the value read in
+    the hint's unit lies in the range, what it is in the right unit, e.g. ``link_period_s =
+    25 s is outside its plausible range [0.001, 0.5] s; is it in ms? 25 ms is 0.025 s``.
+
+    Parameters
+    ----------
+    value : float
+        A finite real number (checked here again: a string or bool is refused, named).
+    name : str
+        What the message calls the value.
+    plausible : PlausibleRange
+
+    Returns
+    -------
+    float
+    """
+    x = real_float(value, name)
+    if plausible.contains(x):
+        return x
+    unit = f" {plausible.unit}" if plausible.unit else ""
+    message = f"{name} = {x:g}{unit} is outside its plausible range {plausible.text()}"
+    if plausible.hint is not None:
+        question, slip_unit, factor = UNIT_SLIPS[plausible.hint]
+        if plausible.contains(x * factor):
+            message += f"; {question} {x:g} {slip_unit} is {x * factor:.4g}{unit}"
+    raise ValidationError(message)
 
 
 def check_size(n: int, limit: int, what: str, hint: str = "") -> None:

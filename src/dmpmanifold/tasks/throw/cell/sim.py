@@ -56,7 +56,15 @@ from ..engine.mjcf import (
     MJCF_JOINT_NAMES,
     TOOL_SITE,
 )
-from ..engine.sim import EngineError, EngineThrow, _import_mujoco, check_engine_options, check_image_size
+from ..engine.sim import (
+    EngineError,
+    EngineThrow,
+    _import_mujoco,
+    check_engine_options,
+    check_image_size,
+    check_max_flight_s,
+    check_settle_s,
+)
 from ..flight import CELL_FLIGHT
 from ..holder import HOLDER_ORIENTATION
 from ..results import ThrowResult
@@ -264,8 +272,8 @@ class CellThrow(EngineThrow):
         """Execute a planned joint trajectory (times (n,), q (n, 6)); the engine part of :class:`CellResult`."""
         # checked here as EngineThrow.run checks them: unchecked, settle_s=nan ran the throw and
         # failed in the flight's int() ("cannot convert float NaN to integer"), camera="no" was truthy
-        settle_s = positive_float(settle_s, "settle_s")
-        max_flight_s = positive_float(max_flight_s, "max_flight_s")
+        settle_s = check_settle_s(settle_s)
+        max_flight_s = check_max_flight_s(max_flight_s)
         camera = bool(check_bool(camera, "camera"))
         mujoco, m, d = self._mj, self.model, self.data
         wall0 = time.perf_counter()
@@ -526,10 +534,11 @@ def _check_throw_options(params: Any, camera: Any, settle_s: Any) -> tuple[bool,
 
     ``settle_s`` reaches the engine's step count only after the holder's calibration and the
     plan: unchecked, NaN ran ~1 s and failed in ``int()`` ("cannot convert float NaN to
-    integer"), and -1 was taken as no settling at all. ``camera="no"`` would be truthy.
+    integer"), and -1 was taken as no settling at all; 1000 (ms typed as s) ran. ``camera="no"``
+    would be truthy.
     """
     check_cell_params(params)
-    return bool(check_bool(camera, "camera")), positive_float(settle_s, "settle_s")
+    return bool(check_bool(camera, "camera")), check_settle_s(settle_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -633,7 +642,8 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
     arm : HP6, optional
         The arm (default: :data:`~dmpmanifold.robots.hp6.DEFAULT_HP6`).
     settle_s : float
-        Time the ball may take to come to rest after landing [s], > 0 (as in the engine).
+        Time the ball may take to come to rest after landing [s], > 0 and in the engine's
+        :data:`~..engine.sim.SETTLE_RANGE_S` (0 .. 60 s; as in the engine).
     enforce_box : bool
         Refuse endpoints outside the task's box (default).
     on_unreachable : {"raise", "nan"}
@@ -649,7 +659,7 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
     ValidationError
         A malformed argument, named, before any throw: ``on_unreachable`` not "raise" or
         "nan", ``n_jobs`` not a non-zero integer, a negative or non-integer ``seed``,
-        ``settle_s`` not a finite number > 0, ``camera`` or ``enforce_box`` not a bool,
+        ``settle_s`` not a finite number > 0 or outside its plausible range, ``camera`` or ``enforce_box`` not a bool,
         ``params`` not :class:`~.parameters.CellParameters`, ``task`` not a ThrowingTask or
         None, bad meta parameters.
     UnreachableError

@@ -74,7 +74,7 @@ import numpy as np
 
 from ...._interrupt import raise_if_interrupted
 from ...._distributed import cluster_threads, task_chunks
-from ...._validation import as_float_array, check_bool, nonnegative_float, positive_float
+from ...._validation import PlausibleRange, as_float_array, check_bool, nonnegative_float, plausible_float, positive_float
 from ....data.designs import check_seed
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_arm, check_trajectory, forward_kinematics, joint_limit_margin
@@ -106,7 +106,15 @@ __all__ = [
     "EngineResult",
     "EngineThrow",
     "EngineTrajectory",
+    "MAX_FLIGHT_RANGE_S",
+    "RELEASE_JITTER_RANGE_S",
     "RELEASE_MODES",
+    "SETTLE_RANGE_S",
+    "TIMESTEP_RANGE_S",
+    "check_max_flight_s",
+    "check_release_jitter_s",
+    "check_settle_s",
+    "check_timestep_s",
     "simulate_engine_throw",
     "simulate_engine_throws",
 ]
@@ -117,6 +125,42 @@ peak of the simulated tool speed."""
 
 DEFAULT_TIMESTEP_S: float = 0.001
 """The engine step of :func:`simulate_engine_throw` and :func:`simulate_engine_throws` [s]."""
+
+# The plausible ranges of the throw settings: a value outside is a unit slip (ms typed as s)
+# or a mistake. Unchecked, timestep_s=1 was refused in the contact's words ("contact.solref
+# time constant must be >= 2 timestep_s = 2 s") and settle_s=1000 or release_jitter_s=5 ran.
+TIMESTEP_RANGE_S = PlausibleRange(1e-5, 0.01, "s", hint="ms")
+"""Engine step [s]: MuJoCo needs two steps per contact time constant (the ball's is 5 ms, the
+holder's 2 ms), so a step above 10 ms leaves no contact, and below 10 us a throw's few seconds
+are 100 000s of steps."""
+SETTLE_RANGE_S = PlausibleRange(0.0, 60.0, "s", low_open=True, hint="ms")
+"""Longest time after the first contact [s]: the clay ball rests within about a second."""
+MAX_FLIGHT_RANGE_S = PlausibleRange(0.0, 60.0, "s", low_open=True, hint="ms")
+"""Longest flight [s]: the arm's throws fly about a second (a 60 s flight rises 4.4 km)."""
+RELEASE_JITTER_RANGE_S = PlausibleRange(0.0, 0.1, "s", hint="ms")
+"""Standard deviation of the release instant's error [s]: a controller's is milliseconds, and
+100 ms is a tenth of the whole motion."""
+
+
+def check_timestep_s(timestep_s: Any) -> float:
+    """``timestep_s`` as a float > 0 in :data:`TIMESTEP_RANGE_S`, or a ValidationError naming it."""
+    return plausible_float(positive_float(timestep_s, "timestep_s"), "timestep_s", TIMESTEP_RANGE_S)
+
+
+def check_settle_s(settle_s: Any) -> float:
+    """``settle_s`` as a float > 0 in :data:`SETTLE_RANGE_S`, or a ValidationError naming it."""
+    return plausible_float(positive_float(settle_s, "settle_s"), "settle_s", SETTLE_RANGE_S)
+
+
+def check_max_flight_s(max_flight_s: Any) -> float:
+    """``max_flight_s`` as a float > 0 in :data:`MAX_FLIGHT_RANGE_S`, or a ValidationError naming it."""
+    return plausible_float(positive_float(max_flight_s, "max_flight_s"), "max_flight_s", MAX_FLIGHT_RANGE_S)
+
+
+def check_release_jitter_s(release_jitter_s: Any) -> float:
+    """``release_jitter_s`` as a float >= 0 in :data:`RELEASE_JITTER_RANGE_S`, or a ValidationError naming it."""
+    return plausible_float(nonnegative_float(release_jitter_s, "release_jitter_s"), "release_jitter_s",
+                           RELEASE_JITTER_RANGE_S)
 
 _REST_SPEED_MPS = 1e-3  # "at rest": linear speed and surface speed of the spin below this
 _REST_HOLD_S = 0.02  # ... for this long
@@ -322,7 +366,7 @@ class EngineThrow:
     gains : ServoGains, optional
         Servo gains (default :data:`~dmpmanifold.tasks.throw.engine.mjcf.DEFAULT_GAINS`).
     timestep_s : float
-        Engine step [s].
+        Engine step [s], in :data:`TIMESTEP_RANGE_S` (1e-5 .. 0.01 s).
     contact : BallContact
         Ball contact parameters.
     image_size_px : (int, int)
@@ -345,6 +389,7 @@ class EngineThrow:
         image_size_px: tuple[int, int] = OVERHEAD_SIZE_PX,
     ) -> None:
         w, h = check_image_size(image_size_px)  # before MuJoCo: a size it cannot render failed in its renderer
+        timestep_s = check_timestep_s(timestep_s)
         mujoco = self._mj = _import_mujoco()
         self.arm = arm or DEFAULT_HP6
         self.image_size_px = (w, h)
@@ -495,9 +540,9 @@ class EngineThrow:
         release_time_s : float
             Release instant [s], inside ``[times[0], times[-1]]``.
         settle_s : float
-            Longest simulated time after the first contact [s].
+            Longest simulated time after the first contact [s], in :data:`SETTLE_RANGE_S`.
         max_flight_s : float
-            Longest flight before :class:`EngineError` [s].
+            Longest flight before :class:`EngineError` [s], in :data:`MAX_FLIGHT_RANGE_S`.
         render, record : bool
             Render the overhead camera after settling; keep the arm's trajectory.
 
@@ -513,8 +558,8 @@ class EngineThrow:
         t_rel = float(release_time_s)
         if not t[0] <= t_rel <= t[-1]:
             raise ValidationError(f"release_time_s = {t_rel} s must lie within the motion [{t[0]}, {t[-1]}] s")
-        settle_s = positive_float(settle_s, "settle_s")
-        max_flight_s = positive_float(max_flight_s, "max_flight_s")
+        settle_s = check_settle_s(settle_s)
+        max_flight_s = check_max_flight_s(max_flight_s)
         dt = float(m.opt.timestep)
         n = len(t) - 1  # motion steps
         ctrl = np.concatenate([qd, vd], axis=1)  # (n + 1, 12): angle targets, velocity feed-forward
@@ -728,8 +773,8 @@ class EngineThrow:
         mujoco.mj_forward(m, d)
         hold = np.concatenate([qa, np.zeros(6)])
         out = self._fly(0, lambda k: hold, float(m.opt.timestep), 0, lambda k: None,
-                        settle_s=positive_float(settle_s, "settle_s"),
-                        max_flight_s=positive_float(max_flight_s, "max_flight_s"), t_release=0.0)
+                        settle_s=check_settle_s(settle_s), max_flight_s=check_max_flight_s(max_flight_s),
+                        t_release=0.0)
         self._check_sane()
         return out
 
@@ -901,11 +946,11 @@ def simulate_engine_throw(
     gains : ServoGains, optional
         Servo gains (default: 12 Hz critically damped, see :mod:`.mjcf`).
     timestep_s : float
-        Engine step [s].
+        Engine step [s], in :data:`TIMESTEP_RANGE_S` (1e-5 .. 0.01 s).
     contact : BallContact
         Ball contact parameters.
     settle_s : float
-        Longest simulated time after the first contact [s].
+        Longest simulated time after the first contact [s], in :data:`SETTLE_RANGE_S` (0 .. 60 s).
     render : bool
         Render the overhead camera after the ball settled (needs an off-screen GL context).
     image_size_px : (int, int)
@@ -913,7 +958,8 @@ def simulate_engine_throw(
     record : bool
         Keep the arm's simulated trajectory in the result.
     release_jitter_s : float
-        Standard deviation of a random error of the release instant [s] (0: none).
+        Standard deviation of a random error of the release instant [s] (0: none), in
+        :data:`RELEASE_JITTER_RANGE_S` (0 .. 0.1 s).
     seed : int, optional
         Seed of that random error, a non-negative integer (None: 0).
     enforce_box : bool
@@ -927,7 +973,9 @@ def simulate_engine_throw(
     ------
     ValidationError
         A malformed argument, named, before the engine is built: ``timestep_s`` or
-        ``settle_s`` not a finite number > 0, ``release_jitter_s`` not one >= 0,
+        ``settle_s`` not a finite number > 0, ``release_jitter_s`` not one >= 0, one of
+        them outside its plausible range (:data:`TIMESTEP_RANGE_S`, :data:`SETTLE_RANGE_S`,
+        :data:`RELEASE_JITTER_RANGE_S`; a value in ms is named as such),
         ``image_size_px`` not two integers >= 1, a negative or non-integer ``seed``,
         ``render``, ``record`` or ``enforce_box`` not a bool, ``release`` not a release mode,
         ``gains`` not a ServoGains or None, ``contact`` not a BallContact or its ``solref``
@@ -957,10 +1005,10 @@ _OPTION_CHECKS: dict[str, Any] = {
     "n_jobs": check_n_jobs,
     "release": _check_release,
     "on_unreachable": check_on_unreachable,
-    "timestep_s": lambda v: positive_float(v, "timestep_s"),
-    "settle_s": lambda v: positive_float(v, "settle_s"),
+    "timestep_s": check_timestep_s,
+    "settle_s": check_settle_s,
     "image_size_px": check_image_size,
-    "release_jitter_s": lambda v: nonnegative_float(v, "release_jitter_s"),
+    "release_jitter_s": check_release_jitter_s,
     "seed": check_seed,
     "render": lambda v: bool(check_bool(v, "render")),
     "gains": check_gains,
