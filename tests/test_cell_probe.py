@@ -59,8 +59,11 @@ def test_an_unstable_simulation_is_named_not_an_attribute_error(tmp_path, monkey
 @pytest.mark.parametrize("delay_s", [1.0, 8.0])  # 8: milliseconds typed as seconds
 def test_a_servo_delay_beyond_the_reference_is_refused(delay_s):
     # the reference runs ~1 s past the plan's end; a longer delay cut the delayed motion short
-    with pytest.raises(ValidationError, match=r"servo_delay_s must be < 1 s .*8 ms is 0.008"):
+    # in the wording of every cell parameter's plausible range (tests/test_cell_units.py)
+    with pytest.raises(ValidationError) as exc:
         CellParameters(servo_delay_s=delay_s)
+    assert str(exc.value) == (f"CellParameters.servo_delay_s = {delay_s:g} s is outside its plausible range [0, 1) s; "
+                              f"is it in ms? {delay_s:g} ms is {delay_s / 1000:g} s")
     assert CellParameters(servo_delay_s=0.5).servo_delay_s == 0.5
 
 

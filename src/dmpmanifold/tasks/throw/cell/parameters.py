@@ -5,6 +5,10 @@ field where the value comes from (``source``: a manual, a datasheet, the paper, 
 own documented constants) or that it is an ``assumption`` and over which range it could
 plausibly lie (``low`` .. ``high``, the range the sensitivity benchmark sweeps).
 :func:`parameter_table_markdown` prints it (docs/robot_cell.md carries that print-out).
+:data:`PLAUSIBLE_RANGES` holds the wider range each field is accepted in: a value outside is
+refused when the parameters are built, named, with what it would be if it was typed in a
+smaller or other unit (ms for s, mm for m, g for kg, degrees for rad, percent for a fraction);
+:func:`plausible_ranges_markdown` prints those (docs/robot_cell.md carries that too).
 
 Nothing here is fitted to the paper's Table I. The one derived value, the holder's mounting
 tilt, is set by the paper's own procedure (the ball goes at the typical throw's peak speed),
@@ -13,27 +17,96 @@ computed from the plan's kinematics (:func:`~.release.mount_tilt_for`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
 
-from ...._validation import as_float_array, nonnegative_float, positive_float, real_float
+from ...._validation import (
+    UNIT_SLIPS,
+    PlausibleRange,
+    as_float_array,
+    nonnegative_float,
+    plausible_float,
+    positive_float,
+    real_float,
+)
 from ....errors import ValidationError
 from ..constants import BALL_MASS_KG, BALL_RADIUS_M
 
 __all__ = [
     "DEFAULT_PARAMETERS",
     "PARAMETER_TABLE",
+    "PLAUSIBLE_RANGES",
     "CellParameters",
     "ParameterInfo",
     "assumed_parameters",
     "parameter_table_markdown",
+    "plausible_ranges_markdown",
 ]
 
 
 _MAX_SERVO_DELAY_S = 1.0
 """Upper bound of ``servo_delay_s`` [s]: the controller's reference extends 1 s (plus its filter) past the plan."""
+
+_RADIUS_TOLERANCE_FRACTION = 0.25
+"""``ball_radius_tolerance_m`` stays below this fraction of ``ball_radius_m``."""
+
+# Unchecked, a value in the wrong unit ran: ball_radius_m=26 and servo_noise_rad=1e9 failed
+# in the throw as "the ball never sat in the cup", link_period_s=25 and smoothing_s=50 threw
+# "ok" with a meaningless motion. The ranges are wide (what a cell of this kind could have,
+# not what this one has: PARAMETER_TABLE's sweep ranges lie well inside), so a value outside
+# is a slip; each says in which unit it may have been typed.
+PLAUSIBLE_RANGES: dict[str, PlausibleRange] = {
+    "link_period_s": PlausibleRange(0.001, 0.5, "s", hint="ms"),
+    "interpolation_period_s": PlausibleRange(0.001, 0.1, "s", hint="ms"),
+    "smoothing_s": PlausibleRange(0.0, 0.5, "s", hint="ms"),
+    # a delay >= 1 s cut the delayed motion short (the arm held a pose short of the endpoint, silently)
+    "servo_delay_s": PlausibleRange(0.0, _MAX_SERVO_DELAY_S, "s", high_open=True, hint="ms"),
+    "accel_time_s": PlausibleRange(0.01, 2.0, "s", hint="ms"),
+    "speed_scale": PlausibleRange(1e-4, 2.0, hint="%"),
+    "servo_frequency_hz": PlausibleRange(1.0, 100.0, "Hz"),
+    "joint_friction_nm": PlausibleRange(0.0, 1000.0, "N m", hint="N mm"),
+    "joint_damping_nms": PlausibleRange(0.0, 1000.0, "N m s/rad", hint="N mm s/rad"),
+    "rim_angle_deg": PlausibleRange(5.0, 80.0, "deg", hint="rad"),
+    "mount_tilt_deg": PlausibleRange(-360.0, 360.0, "deg"),
+    "holder_friction": PlausibleRange(0.0, 3.0, hint="%"),
+    "holder_restitution": PlausibleRange(0.0, 1.0, high_open=True),
+    "ball_mass_kg": PlausibleRange(0.001, 6.0, "kg", hint="g"),
+    "ball_radius_m": PlausibleRange(0.005, 0.2, "m", hint="mm"),
+    "ball_mass_tolerance": PlausibleRange(0.0, 0.5, high_open=True, hint="%"),
+    # its upper bound is a fraction of the ball's radius: here that of the default ball
+    "ball_radius_tolerance_m": PlausibleRange(0.0, _RADIUS_TOLERANCE_FRACTION * BALL_RADIUS_M, "m", high_open=True,
+                                              hint="mm"),
+    "holder_friction_sd": PlausibleRange(0.0, 1.0, hint="%"),
+    "servo_noise_rad": PlausibleRange(0.0, math.pi, "rad", hint="deg"),
+}
+"""The range each :class:`CellParameters` field is accepted in (each joint, for the two
+vectors; ``mount_tilt_deg`` None is always accepted; ``ball_radius_tolerance_m`` below a
+quarter of ``ball_radius_m``, the entry's bound being that of the default 26 mm ball)."""
+
+_RANGE_REASONS: dict[str, str] = {
+    "link_period_s": "host links stream at 1 ms (a fast fieldbus) to a few hundred ms",
+    "interpolation_period_s": "a whole number of the engine's 1 ms steps; controllers interpolate at ms",
+    "smoothing_s": "a controller's filter is tens of ms; half a second would smear the whole throw",
+    "servo_delay_s": "the controller's reference runs only ~1 s past the plan's end",
+    "accel_time_s": "an industrial joint reaches its rated speed in tens to hundreds of ms",
+    "speed_scale": "a fraction of the rated speeds; twice them is beyond any drive",
+    "servo_frequency_hz": "position-loop bandwidths of industrial servos",
+    "joint_friction_nm": "each joint; 1 kN m of friction is beyond a 6 kg-payload arm's drives",
+    "joint_damping_nms": "each joint; as the friction",
+    "rim_angle_deg": "below 5 deg the holder is a flat plate, above 80 deg a tube",
+    "mount_tilt_deg": "an angle beyond a full turn is a slip",
+    "holder_friction": "dry friction coefficients lie below ~1.5 (sticky rubber up to ~3)",
+    "holder_restitution": "1 is a perfectly elastic bounce",
+    "ball_mass_kg": "a gram up to the HP6's 6 kg payload",
+    "ball_radius_m": "a ball of 1 cm to 40 cm diameter",
+    "ball_mass_tolerance": "a fraction of the mass: 0.5 is +- 50 %",
+    "ball_radius_tolerance_m": "below a quarter of `ball_radius_m`",
+    "holder_friction_sd": "a spread as large as the coefficient itself",
+    "servo_noise_rad": "an encoder's step is ~5e-5 rad; half a turn is no servo's noise",
+}
 
 
 @dataclass(frozen=True)
@@ -80,6 +153,14 @@ class CellParameters:
         Throw-to-throw standard deviation of the holder friction [-].
     servo_noise_rad : float
         Standard deviation of white noise on each joint's interpolated reference [rad].
+
+    Raises
+    ------
+    ValidationError
+        A field not a finite real number (a bool, a string), or outside its
+        :data:`PLAUSIBLE_RANGES` entry: one line naming it, its value, unit and range and, for
+        a value that reads as one in ms, mm, g, degrees/radians or percent, what that is in
+        the right unit. Checked when built, so :meth:`with_` checks too.
     """
 
     link_period_s: float = 0.025
@@ -119,23 +200,27 @@ class CellParameters:
             object.__setattr__(self, name, tuple(float(x) for x in v))  # a tuple: the parameters stay hashable
         if self.mount_tilt_deg is not None:  # None: set by the paper's procedure
             object.__setattr__(self, "mount_tilt_deg", real_float(self.mount_tilt_deg, "CellParameters.mount_tilt_deg"))
-        if not 5.0 <= self.rim_angle_deg <= 80.0:
-            raise ValidationError(f"CellParameters.rim_angle_deg must lie in 5 .. 80 deg, got {self.rim_angle_deg}")
-        if self.holder_restitution >= 1.0:
-            raise ValidationError(f"CellParameters.holder_restitution must be < 1, got {self.holder_restitution}")
+        self._check_plausible()
         if self.interpolation_period_s < 0.001 - 1e-12 or abs(self.interpolation_period_s / 0.001 - round(self.interpolation_period_s / 0.001)) > 1e-6:
             raise ValidationError("CellParameters.interpolation_period_s must be a whole number of 1 ms engine steps, "
                                   f"got {self.interpolation_period_s}")
-        if self.servo_delay_s >= _MAX_SERVO_DELAY_S:
-            # the controller's reference runs only ~1 s past the plan's end: a longer delay cut
-            # the delayed motion short (the arm held a pose short of the endpoint, silently)
-            raise ValidationError(f"CellParameters.servo_delay_s must be < {_MAX_SERVO_DELAY_S:g} s (a servo's latency "
-                                  f"is milliseconds, in seconds: 8 ms is 0.008), got {self.servo_delay_s:g}")
         if self.link_period_s < self.interpolation_period_s:
             raise ValidationError(f"CellParameters.link_period_s ({self.link_period_s} s) must be >= the interpolation "
                                   f"period ({self.interpolation_period_s} s)")
-        if self.ball_mass_tolerance >= 0.5 or self.ball_radius_tolerance_m >= 0.25 * self.ball_radius_m:
-            raise ValidationError("ball tolerances must stay below 50 % of the mass and 25 % of the radius")
+
+    def _check_plausible(self) -> None:
+        """Each field in :data:`PLAUSIBLE_RANGES`, in field order (the types already checked)."""
+        for f in fields(self):
+            value, plausible = getattr(self, f.name), PLAUSIBLE_RANGES[f.name]
+            if value is None:  # mount_tilt_deg: set by the paper's procedure
+                continue
+            if f.name == "ball_radius_tolerance_m":  # this bound follows the ball
+                plausible = replace(plausible, high=_RADIUS_TOLERANCE_FRACTION * self.ball_radius_m)
+            if isinstance(value, tuple):
+                for i, x in enumerate(value):
+                    plausible_float(x, f"CellParameters.{f.name}[{i}]", plausible)
+            else:
+                plausible_float(value, f"CellParameters.{f.name}", plausible)
 
     def with_(self, **changes: Any) -> CellParameters:
         """A copy with some fields changed (checked again)."""
@@ -240,5 +325,19 @@ def parameter_table_markdown(params: CellParameters = DEFAULT_PARAMETERS) -> str
     return "\n".join(rows)
 
 
+def plausible_ranges_markdown() -> str:
+    """:data:`PLAUSIBLE_RANGES` as Markdown: name, accepted range, the unit a value outside may be in, why."""
+    rows = ["| parameter | accepted range | a value outside: is it in | why this range |", "|---|---|---|---|"]
+    for name, plausible in PLAUSIBLE_RANGES.items():
+        text = plausible.text()
+        if name == "ball_radius_tolerance_m":
+            text = f"[0, {_RADIUS_TOLERANCE_FRACTION:g} `ball_radius_m`) m ({text} for the 26 mm ball)"
+        slip = "" if plausible.hint is None else UNIT_SLIPS[plausible.hint][1]
+        rows.append(f"| `{name}` | {text} | {slip} | {_RANGE_REASONS[name]} |")
+    return "\n".join(rows)
+
+
 if {f.name for f in fields(CellParameters)} != {p.name for p in PARAMETER_TABLE}:  # pragma: no cover - a coding error
     raise RuntimeError("PARAMETER_TABLE must describe every CellParameters field")
+if not {f.name for f in fields(CellParameters)} == set(PLAUSIBLE_RANGES) == set(_RANGE_REASONS):  # pragma: no cover
+    raise RuntimeError("PLAUSIBLE_RANGES must give a range (and its reason) for every CellParameters field")
