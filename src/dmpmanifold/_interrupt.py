@@ -18,6 +18,10 @@ handlers installed again, so that a further Ctrl-C still stops a command that we
 the interpreter's "Exception ignored in: <function WeakKeyDictionary...>" report of it is not
 printed over the command's own one line (the recorded signal ends the command all the same).
 
+Once the command's work is done, :func:`hold` has the handlers only record: a signal while
+the process leaves (joblib's pool shutdown in the exit handlers) must not cut that clean-up
+short, yet still gives the command's exit status.
+
 A signal the process inherited as ignored stays ignored, as Python leaves an ignored SIGINT
 alone at start-up: a shell script's background job (``dmpmanifold reproduce ... &``) is started
 with SIGINT ignored so that the Ctrl-C meant for the script's foreground does not stop it.
@@ -98,6 +102,24 @@ def _on_sigint(signum: int, frame: FrameType | None) -> None:
 
 def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     _leave(Terminated)
+
+
+def _on_held(signum: int, frame: FrameType | None) -> None:
+    _PENDING.append(Terminated if signum == signal.SIGTERM else KeyboardInterrupt)
+
+
+def hold() -> None:
+    """From here on record SIGINT and SIGTERM without raising (those :func:`install` took
+    over; outside the main thread nothing): for a command whose work is done and which is
+    leaving. An exception there would only cut the exit handlers' clean-up short (loky's
+    pool shutdown) or end in a traceback; the recorded signal still sets the exit status
+    (:func:`interrupted`). The handlers stay installed, so that a signal pending while they
+    are swapped is handled, not reported as "ignored due to race condition"."""
+    try:
+        for sig in _HANDLED:
+            signal.signal(sig, _on_held)
+    except ValueError:  # not the main thread
+        return
 
 
 def install() -> Callable[..., None]:

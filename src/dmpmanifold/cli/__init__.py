@@ -7,14 +7,18 @@ Exit statuses: 0 done; 2 an error the user can act on, printed as one line
 (:class:`~dmpmanifold.errors.DmpManifoldError`, ``ValueError``, an ``OSError`` naming the
 path and the system's reason, ``MemoryError``), or no command given (the help, then that
 line, on stderr); 130 interrupted (Ctrl-C, SIGINT); 141 the output pipe was closed (``... |
-head -1``: nothing printed, as a command killed by SIGPIPE); 143 terminated (SIGTERM). On an
-interrupt the joblib worker processes are killed, not left to time out; further Ctrl-Cs or a
-SIGTERM after it change nothing (the first signal's one line and status).
+head -1``: nothing printed, as a command killed by SIGPIPE); 143 terminated (SIGTERM). 130
+and 143 also for a signal after the work, while the process leaves (its exit handlers still
+finish: :func:`console_main`). On an interrupt the joblib worker processes are killed, not
+left to time out; further Ctrl-Cs or a SIGTERM after it change nothing (the first signal's
+one line and status).
 """
 
 from __future__ import annotations
 
 import argparse
+import atexit
+import contextlib
 import importlib
 import os
 import signal
@@ -23,7 +27,8 @@ import threading
 from typing import Callable, Collection, Sequence
 
 from .. import __version__
-from .._interrupt import Terminated, ignore_signals, install as install_signal_handlers, raise_if_interrupted
+from .._interrupt import (Terminated, hold as hold_signals, ignore_signals, install as install_signal_handlers, interrupted,
+                          raise_if_interrupted)
 from ..errors import DmpManifoldError
 from ._commands import COMMAND_HELP
 
@@ -196,14 +201,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     # is swallowed by the interpreter, and the recorded one still ends the command (130 / 143)
     restore_signal_handlers = install_signal_handlers()
     try:
-        return _run(argv)
+        return _late_interrupt(*_run(argv))
     finally:
         restore_signal_handlers()
 
 
-def _run(argv: Sequence[str] | None) -> int:
-    """:func:`main` inside the handlers it installs. After an interrupt SIGINT and SIGTERM are
-    left ignored (the caller puts its handlers back or leaves)."""
+def _leave_interrupted(exc: type[KeyboardInterrupt], prog: str) -> int:
+    """The way out after an interrupt: the workers killed, the one line, the status."""
+    ignore_signals()  # no second one in the clean-up or the exit handlers (already so when our handler raised)
+    _kill_workers()
+    return _interrupt_line(exc, prog)
+
+
+def _interrupt_line(exc: type[KeyboardInterrupt], prog: str) -> int:
+    """Write the one line of interrupt ``exc``; returns its status."""
+    terminated = issubclass(exc, Terminated)
+    print(f"{prog}: {'terminated' if terminated else 'interrupted'}", file=sys.stderr)
+    return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
+
+
+def _late_interrupt(status: int, prog: str) -> int:
+    """``status``, or the interrupted one when a signal came after the command's last check
+    (held since, see :func:`_run`): a run that says 0 had no signal."""
+    exc = interrupted()
+    return _leave_interrupted(exc, prog) if status == 0 and exc is not None else status
+
+
+def _run(argv: Sequence[str] | None) -> tuple[int, str]:
+    """:func:`main` inside the handlers it installs; returns the status and the command's name
+    for its messages. After an interrupt SIGINT and SIGTERM are left ignored; after a command
+    that returned they are held (recorded, not raised: :func:`dmpmanifold._interrupt.hold`).
+    The caller puts its handlers back or leaves."""
     prog = "dmpmanifold"
     try:
         argv = list(sys.argv[1:] if argv is None else argv)
@@ -212,39 +240,34 @@ def _run(argv: Sequence[str] | None) -> int:
         try:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help, --version, or a usage error (already printed, one line)
-            return exc.code if isinstance(exc.code, int) else EXIT_USER_ERROR
+            return (exc.code if isinstance(exc.code, int) else EXIT_USER_ERROR), prog
         if not getattr(args, "func", None):  # a usage error: the help (what there is to run), then one line
             parser.print_help(sys.stderr)
             print(f"{prog}: error: a command is required (see {prog} --help)", file=sys.stderr)
-            return EXIT_USER_ERROR
+            return EXIT_USER_ERROR, prog
         prog = f"dmpmanifold {args.command}"
         status = int(args.func(args) or 0)
-        raise_if_interrupted()  # one swallowed on the way (a __del__, a GC callback) ends it here
         sys.stdout.flush()  # a closed pipe shows here (below), not in the interpreter's last flush
-        return status
+        # the work is done: a signal from here on is recorded, not raised. Raised after this
+        # try it escaped as a traceback (status 1 for a SIGTERM); raised in the exit handlers
+        # Python printed it and exited 0; swallowed in a __del__ it was forgotten (status 0)
+        hold_signals()
+        raise_if_interrupted()  # one swallowed on the way (a __del__, a GC callback) ends it here
+        return status, prog
     except BrokenPipeError:  # the reader went away (`| head -1`): no message, see EXIT_BROKEN_PIPE
         _stdout_to_devnull()
-        return EXIT_BROKEN_PIPE
+        return EXIT_BROKEN_PIPE, prog
     except (DmpManifoldError, ValueError) as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_USER_ERROR
+        return EXIT_USER_ERROR, prog
     except OSError as exc:
         print(f"{prog}: error: {_one_line(os_error_text(exc))}", file=sys.stderr)
-        return EXIT_USER_ERROR
+        return EXIT_USER_ERROR, prog
     except MemoryError:
         print(f"{prog}: error: out of memory; ask for a smaller size", file=sys.stderr)
-        return EXIT_USER_ERROR
-    except Terminated:
-        # already ignored when our handler raised it; not when a library raised it itself
-        ignore_signals()
-        _kill_workers()
-        print(f"{prog}: terminated", file=sys.stderr)
-        return EXIT_TERMINATED
-    except KeyboardInterrupt:
-        ignore_signals()  # as above: no second one in the clean-up or the exit handlers
-        _kill_workers()
-        print(f"{prog}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return EXIT_USER_ERROR, prog
+    except KeyboardInterrupt as exc:  # Terminated too; a library may have raised it itself
+        return _leave_interrupted(type(exc), prog), prog
 
 
 def console_main() -> None:
@@ -255,14 +278,45 @@ def console_main() -> None:
     the interrupt's pool shutdown missed its deadline (:func:`_kill_workers`) does the process
     end with ``os._exit``, as those handlers would wait on that pool; the trackers then remove
     what is left. Called in-process, :func:`main` returns normally.
+
+    After a command that returned 0 the signals stay held (recorded, not raised) through the
+    exit handlers, which take up to a second with a joblib pool to shut down: a signal there
+    lets them finish, then ends the process with its status and one line (``os._exit`` from
+    the last exit handler, which this registers first: the console script has registered none
+    before). Only in the interpreter's teardown after that does a signal change nothing.
     """
     restore_signal_handlers = install_signal_handlers()
-    status = _run(None)
-    # after an interrupt SIGINT and SIGTERM stay ignored (since the first signal): leaving
-    # already, a repeated Ctrl-C would only break the exit handlers' clean-up. main() would
-    # put the old handlers back first, and a Ctrl-C between that and ignoring them again
-    # ended in a traceback (a SIGTERM there killed the process before its exit handlers)
-    restore_signal_handlers(ignore=status in (EXIT_INTERRUPTED, EXIT_TERMINATED))
+    leaving: list[str] = []  # the command's name once it returned 0
+
+    def interrupted_while_exiting() -> None:
+        exc = interrupted()
+        if leaving and exc is not None:
+            # the pool is gone (its exit handler ran): only the line and the status are left,
+            # which a closed stdout (the reader gone) must not keep from being given
+            with contextlib.suppress(OSError, ValueError):
+                sys.stdout.flush()
+            status = _interrupt_line(exc, leaving[0])
+            with contextlib.suppress(OSError, ValueError):
+                sys.stderr.flush()
+            os._exit(status)
+
+    # registered before the command imports anything: atexit runs its handlers last in, first
+    # out, so this one runs after all the others (multiprocessing's, which unlinks the pool's
+    # semaphores; loky's pool shutdown runs even before them, in threading's exit hook)
+    atexit.register(interrupted_while_exiting)
+    status, prog = _run(None)
+    status = _late_interrupt(status, prog)
+    if status in (EXIT_INTERRUPTED, EXIT_TERMINATED):
+        # SIGINT and SIGTERM stay ignored (since the first signal): leaving already, a repeated
+        # Ctrl-C would only break the exit handlers' clean-up. main() would put the old
+        # handlers back first, and a Ctrl-C between that and ignoring them again ended in a
+        # traceback (a SIGTERM there killed the process before its exit handlers)
+        restore_signal_handlers(ignore=True)
+    elif status == 0:
+        hold_signals()  # already, unless it was --help or --version
+        leaving.append(prog)  # held until the process is gone: see above
+    else:
+        restore_signal_handlers()
     if _POOL_STUCK:
         sys.stdout.flush()
         sys.stderr.flush()
