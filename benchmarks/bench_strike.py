@@ -167,6 +167,19 @@ def integrate_slide(p0, v0, deceleration_mps2: float, table=None) -> tuple[np.nd
     return sol.y[:2, -1], float(sol.t[-1]), any(len(te) for te in sol.t_events[1:])
 
 
+def slide_differences(p0, res, params) -> tuple[list[float], list[float]]:
+    """Per strike, how far the closed-form rest point ``res`` (a ``strike_outcome`` of ``p0``
+    without a table) lies from :func:`integrate_slide`'s [m], and its stop time from the
+    integration's [s]."""
+    errs, terrs = [], []
+    for i in range(len(p0)):
+        v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
+        rest, t_stop, _ = integrate_slide(p0[i], v0, params.deceleration_mps2)
+        errs.append(float(np.linalg.norm(rest - res.rest_point_m[i])))
+        terrs.append(abs(t_stop - float(res.slide_time_s[i])))
+    return errs, terrs
+
+
 def integrate_contact(V: float, M: float, m: float, e: float) -> tuple[float, float]:
     """Puck and striker speeds after a linear spring-dashpot contact of restitution e.
 
@@ -222,12 +235,7 @@ def physics(repeats: int = 30) -> dict[str, Any]:
     p = StrikeParams(table_x_m=None, table_y_m=None)
     p0, v = random_strikes(100, seed=3)
     res = strike_outcome(p0, v, p)
-    errs, terrs = [], []
-    for i in range(len(p0)):
-        v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        rest, t_stop, _ = integrate_slide(p0[i], v0, p.deceleration_mps2)
-        errs.append(float(np.linalg.norm(rest - res.rest_point_m[i])))
-        terrs.append(abs(t_stop - float(res.slide_time_s[i])))
+    errs, terrs = slide_differences(p0, res, p)
     out["slide"] = {"n": len(p0), "slide_m": [float(res.slide_distance_m.min()), float(res.slide_distance_m.max())],
                     "rest_diff_max_m": max(errs), "rest_diff_median_m": float(np.median(errs)), "time_diff_max_s": max(terrs)}
     # the table-edge flag against the integration with edge events (the test's 40 strikes, seed 11)

@@ -13,6 +13,7 @@ from filelock import FileLock
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from dmpmanifold import cli, persistence  # noqa: E402 - after MUJOCO_GL is chosen
+from dmpmanifold.errors import ValidationError  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -68,6 +69,14 @@ def dmpmanifold_command() -> list[str]:
     """The installed ``dmpmanifold`` console script of this interpreter (as a user runs it)."""
     exe = Path(sys.executable).with_name("dmpmanifold")
     return [str(exe)] if exe.is_file() else [sys.executable, "-m", "dmpmanifold"]
+
+
+def assert_refused(make, message: str) -> None:
+    """``make()`` raises a ValidationError whose text is exactly ``message``, on one line."""
+    with pytest.raises(ValidationError) as exc:
+        make()
+    assert str(exc.value) == message
+    assert "\n" not in str(exc.value)
 
 
 def at_a_terminal() -> None:

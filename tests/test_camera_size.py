@@ -14,14 +14,7 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from dmpmanifold.errors import ValidationError
-
-
-def _refused(make, message: str) -> None:
-    with pytest.raises(ValidationError) as exc:
-        make()
-    assert str(exc.value) == message
-    assert "\n" not in str(exc.value)  # one line
+from conftest import assert_refused
 
 
 # ----------------------------------------------------------------------------- the camera
@@ -49,10 +42,10 @@ def test_an_image_mujoco_cannot_render_is_refused_before_mujoco_is_loaded(monkey
 
     monkeypatch.setattr(sim, "_import_mujoco", no_mujoco)
     monkeypatch.setattr(cell_sim, "_import_mujoco", no_mujoco)
-    _refused(lambda: sim.EngineThrow(image_size_px=size), message)
-    _refused(lambda: cell_sim.CellThrow(image_size_px=size), message)
+    assert_refused(lambda: sim.EngineThrow(image_size_px=size), message)
+    assert_refused(lambda: cell_sim.CellThrow(image_size_px=size), message)
     monkeypatch.setattr(sim, "_engine", no_mujoco)
-    _refused(lambda: sim.simulate_engine_throws([0.6], [0.0], [0.9], render=True, image_size_px=size), message)
+    assert_refused(lambda: sim.simulate_engine_throws([0.6], [0.0], [0.9], render=True, image_size_px=size), message)
 
 
 def test_the_test_scene_refuses_such_an_image_before_rendering(monkeypatch):
@@ -63,9 +56,9 @@ def test_the_test_scene_refuses_such_an_image_before_rendering(monkeypatch):
         raise AssertionError("a renderer was made before the image size was checked")
 
     monkeypatch.setattr(synthetic, "_make_renderer", no_renderer)
-    _refused(lambda: synthetic.MujocoTestScene(width_px=20000, height_px=20),
+    assert_refused(lambda: synthetic.MujocoTestScene(width_px=20000, height_px=20),
              f"(width_px, height_px) = (20000, 20) px: the width 20000 px is above 16384 px, {_GL}")
-    _refused(lambda: synthetic.render_overhead(None, None, "overhead", 20000, 20),
+    assert_refused(lambda: synthetic.render_overhead(None, None, "overhead", 20000, 20),
              f"(width, height) = (20000, 20) px: the width 20000 px is above 16384 px, {_GL}")
 
 

@@ -16,17 +16,10 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from dmpmanifold.errors import ValidationError
+from conftest import assert_refused
 from dmpmanifold.tasks.throw.cell.parameters import DEFAULT_PARAMETERS, CellParameters, assumed_parameters
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "robot_cell.md"
-
-
-def _refused(make, message: str) -> None:
-    with pytest.raises(ValidationError) as exc:
-        make()
-    assert str(exc.value) == message
-    assert "\n" not in str(exc.value)  # one line
 
 
 # ----------------------------------------------------------------------------- the cell's parameters
@@ -45,7 +38,7 @@ def _refused(make, message: str) -> None:
 ], ids=["link-ms", "interpolation-ms", "smoothing-ms", "accel-ms", "accel-too-short", "link-too-long"])
 def test_a_time_in_ms_is_refused_with_the_hint(kwargs, message):
     # link_period_s=25 and smoothing_s=50 threw "ok" with a meaningless motion
-    _refused(lambda: CellParameters(**kwargs), message)
+    assert_refused(lambda: CellParameters(**kwargs), message)
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -60,7 +53,7 @@ def test_a_time_in_ms_is_refused_with_the_hint(kwargs, message):
 ], ids=["radius-mm", "mass-g", "radius-tolerance-mm", "radius-too-small"])
 def test_a_length_in_mm_or_a_mass_in_g_is_refused_with_the_hint(kwargs, message):
     # ball_radius_m=26 failed in the throw as "the ball never sat in the cup"
-    _refused(lambda: CellParameters(**kwargs), message)
+    assert_refused(lambda: CellParameters(**kwargs), message)
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -76,7 +69,7 @@ def test_a_length_in_mm_or_a_mass_in_g_is_refused_with_the_hint(kwargs, message)
 ], ids=["noise-deg", "noise-absurd", "rim-rad", "rim-too-wide", "tilt"])
 def test_an_angle_in_the_other_unit_is_refused_with_the_hint(kwargs, message):
     # servo_noise_rad=1e9 failed in the throw as "the ball never sat in the cup"
-    _refused(lambda: CellParameters(**kwargs), message)
+    assert_refused(lambda: CellParameters(**kwargs), message)
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -91,8 +84,8 @@ def test_an_angle_in_the_other_unit_is_refused_with_the_hint(kwargs, message):
     (dict(servo_frequency_hz=1000), "CellParameters.servo_frequency_hz = 1000 Hz is outside its plausible range "
                                     "[1, 100] Hz"),
 ], ids=["speed-percent", "mass-tolerance-percent", "friction-percent", "friction-sd", "restitution", "servo-hz"])
-def test_a_fraction_in_percent_or_an_absurd_coefficient_is_refused(kwargs, message):
-    _refused(lambda: CellParameters(**kwargs), message)
+def test_a_fraction_in_percent_or_an_absurd_coefficient_isassert_refused(kwargs, message):
+    assert_refused(lambda: CellParameters(**kwargs), message)
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -104,11 +97,11 @@ def test_a_fraction_in_percent_or_an_absurd_coefficient_is_refused(kwargs, messa
      "is it in N mm s/rad? 5000 N mm s/rad is 5 N m s/rad"),
 ], ids=["friction-nmm", "damping-nmm"])
 def test_a_joint_vector_names_the_joint_out_of_range(kwargs, message):
-    _refused(lambda: CellParameters(**kwargs), message)
+    assert_refused(lambda: CellParameters(**kwargs), message)
 
 
 def test_with_checks_the_ranges_too():
-    _refused(lambda: DEFAULT_PARAMETERS.with_(ball_radius_m=26),
+    assert_refused(lambda: DEFAULT_PARAMETERS.with_(ball_radius_m=26),
              "CellParameters.ball_radius_m = 26 m is outside its plausible range [0.005, 0.2] m; "
              "is it in mm? 26 mm is 0.026 m")
 

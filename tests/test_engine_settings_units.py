@@ -12,14 +12,7 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from dmpmanifold.errors import ValidationError
-
-
-def _refused(make, message: str) -> None:
-    with pytest.raises(ValidationError) as exc:
-        make()
-    assert str(exc.value) == message
-    assert "\n" not in str(exc.value)  # one line
+from conftest import assert_refused
 
 
 # ----------------------------------------------------------------------------- the engine's settings
@@ -40,11 +33,11 @@ def test_engine_settings_in_ms_are_refused_before_any_throw(monkeypatch, kwargs,
 
     monkeypatch.setattr(sim, "_engine", no_engine)
     monkeypatch.setattr(sim, "_run_chunk", no_engine)
-    _refused(lambda: sim.simulate_engine_throw(0.6, 0.0, 0.9, **kwargs), message)
-    _refused(lambda: sim.simulate_engine_throws([0.6], [0.0], [0.9], **kwargs), message)
+    assert_refused(lambda: sim.simulate_engine_throw(0.6, 0.0, 0.9, **kwargs), message)
+    assert_refused(lambda: sim.simulate_engine_throws([0.6], [0.0], [0.9], **kwargs), message)
     if "timestep_s" in kwargs:
         monkeypatch.setattr(sim, "_import_mujoco", no_engine)
-        _refused(lambda: sim.EngineThrow(**kwargs), message)
+        assert_refused(lambda: sim.EngineThrow(**kwargs), message)
 
 
 def test_the_cell_checks_settle_s_and_max_flight_s_as_the_engine(monkeypatch):
@@ -56,9 +49,9 @@ def test_the_cell_checks_settle_s_and_max_flight_s_as_the_engine(monkeypatch):
     monkeypatch.setattr(sim, "_run_chunk", no_throw)
     monkeypatch.setattr(sim, "_execute", no_throw)
     message = "settle_s = 1000 s is outside its plausible range (0, 60] s; is it in ms? 1000 ms is 1 s"
-    _refused(lambda: sim.simulate_cell_throws([0.6], [0.0], [0.9], settle_s=1000), message)
-    _refused(lambda: sim.simulate_cell_throw(0.6, 0.0, 0.9, settle_s=1000), message)
+    assert_refused(lambda: sim.simulate_cell_throws([0.6], [0.0], [0.9], settle_s=1000), message)
+    assert_refused(lambda: sim.simulate_cell_throw(0.6, 0.0, 0.9, settle_s=1000), message)
     from dmpmanifold.tasks.throw.engine.sim import check_max_flight_s
 
-    _refused(lambda: check_max_flight_s(3000),
+    assert_refused(lambda: check_max_flight_s(3000),
              "max_flight_s = 3000 s is outside its plausible range (0, 60] s; is it in ms? 3000 ms is 3 s")

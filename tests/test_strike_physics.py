@@ -59,12 +59,8 @@ def test_rest_points_match_numerical_integration():
     p = UNBOUNDED  # every slide to its end (the table test below checks the edges)
     p0, v = random_strikes(100, seed=3)
     res = strike_outcome(p0, v, p)
-    errs, terrs = [], []
-    for i in range(len(p0)):
-        v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        rest, t_stop, left = integrate_slide(p0[i], v0, p.deceleration_mps2)
-        errs.append(np.linalg.norm(rest - res.rest_point_m[i]))
-        terrs.append(abs(t_stop - res.slide_time_s[i]))
+    errs, terrs = _REF.slide_differences(p0, res, p)
+    assert len(errs) == len(terrs) == 100
     assert max(errs) < 1e-6, max(errs)
     assert max(terrs) < 1e-6, max(terrs)
 
