@@ -133,6 +133,30 @@ def test_a_low_precision_t_end_ends_the_grid_where_it_prints(dmp):
         time_grid(0.1, np.float32(np.nan))
 
 
+@pytest.mark.parametrize("tau32", [np.float32(0.7), np.float16(0.7), np.array(0.7, dtype=np.float32)],
+                         ids=["float32", "float16", "0-d float32"])
+def test_a_low_precision_tau_gives_the_float_tau_motion_everywhere(demo, dmp, tdmp, pose, tau32):
+    # np.float32(0.7) is 0.699999988: the roll-out ended at 0.699 s, 700 samples, not 701
+    ref = dmp.rollout(dt=0.001, tau=0.7)
+    assert ref.n_steps == 701 and ref.t[-1] == pytest.approx(0.7, abs=1e-12)
+    _same_rollout(dmp.rollout(dt=0.001, tau=tau32), ref)
+    np.testing.assert_array_equal(dmp.rollout_operator(0.001, tau32).P_pos, dmp.rollout_operator(0.001, 0.7).P_pos)
+    np.testing.assert_array_equal(dmp.phase(ref.t, tau32), dmp.phase(ref.t, 0.7))
+    args = (150.0, 24.9, 1.0, dmp.centres, dmp.widths)
+    np.testing.assert_array_equal(rollout_operator(0.001, tau32, *args).t, rollout_operator(0.001, 0.7, *args).t)
+    # a DMP built or set with such a tau
+    built = DMP(3, 30, tau=tau32).fit(*demo)
+    assert built.tau == 0.7
+    _same_rollout(built.rollout(dt=0.001), DMP(3, 30, tau=0.7).fit(*demo).rollout(dt=0.001))
+    # TDMP, orientation and pose
+    _same_rollout(tdmp.typical_rollout(0.001, tau32), tdmp.typical_rollout(0.001, 0.7))
+    _same_rollout(pose.orientation_dmp.rollout(dt=0.001, tau=tau32), pose.orientation_dmp.rollout(dt=0.001, tau=0.7))
+    _same_rollout(pose.rollout(dt=0.001, tau=tau32), pose.rollout(dt=0.001, tau=0.7))
+    # online: the parameters hold the decimal
+    assert online_parameters(dmp, tau=tau32).tau == 0.7
+    _same_rollout(OnlineDMP(dmp, tau=tau32).run(0.001, until=0.7), OnlineDMP(dmp, tau=0.7).run(0.001, until=0.7))
+
+
 # --------------------------------------------------------------------- 2. read-only online state
 
 ARRAYS = [f.name for f in dataclasses.fields(OnlineState) if f.name not in ("t", "phase")]

@@ -454,7 +454,7 @@ class PrimitiveGains:
         self._n_basis = positive_int(n_basis, "n_basis", maximum=MAX_BASIS_FUNCTIONS)
         self._K = positive_float_fast(K, "K")
         self._D = positive_float_fast(D, "D")
-        self._tau = None if tau is None else positive_float_fast(tau, "tau")
+        self._tau = None if tau is None else check_dt(tau, "tau")
         self._eps = DEFAULT_EPS if eps is None else positive_float_fast(eps, "eps")
         self._ridge = ridge if type(ridge) is float and 0.0 <= ridge < math.inf else nonnegative_float(ridge, "ridge")
         self._overlap = _check_overlap(positive_float_fast(overlap, "overlap"), "overlap")
@@ -505,7 +505,7 @@ class PrimitiveGains:
 
     @tau.setter
     def tau(self, value: float | None) -> None:
-        self._tau = None if value is None else positive_float(value, "tau")
+        self._tau = None if value is None else check_dt(value, "tau")
 
     @property
     def is_fitted(self) -> bool:
@@ -633,7 +633,7 @@ class DMP(PrimitiveGains):
             ``t`` is not finite real numbers (NaN used to come back as NaN), or the phase
             would overflow.
         """
-        return phase(t, self.tau if tau is None else positive_float(tau, "tau"), self._eps)
+        return phase(t, self.tau if tau is None else check_dt(tau, "tau"), self._eps)
 
     def forcing(self, s: np.ndarray | float, weights: np.ndarray | None = None) -> np.ndarray:
         """Forcing term ``f(s) = phi(s) @ w`` (Eq. 2), shape (n, n_dims).
@@ -825,6 +825,8 @@ class DMP(PrimitiveGains):
             # np.float32(0.001) then finds the entry of 0.001 (check_dt), and a bad dt is
             # refused here, before the key is hashed
             dt = check_dt(dt)
+        if type(tau) not in _FLOATS:  # the same for tau (np.float32(0.7) is 0.7, not 0.69999999)
+            tau = check_dt(tau, "tau")
         # only floats are looked up: True == 1.0 would otherwise find a float's entry and skip
         # the check that refuses booleans
         plain = type(dt) in _FLOATS and type(tau) in _FLOATS and (t_end is None or type(t_end) in _FLOATS)
@@ -834,7 +836,7 @@ class DMP(PrimitiveGains):
             if hit is not None and hit[0] is self._centres and hit[1] is self._widths:
                 return hit[2]
         op = rollout_operator(
-            dt, positive_float(tau, "tau"), self._K, self._D, self._eps, self._centres, self._widths,
+            dt, check_dt(tau, "tau"), self._K, self._D, self._eps, self._centres, self._widths,
             t_end=t_end, oversample=self._oversample,
         )
         if plain:

@@ -253,7 +253,7 @@ def online_parameters(
     w.setflags(write=False)
     return OnlineParameters(
         K=float(dmp.K), D=float(dmp.D), eps=float(dmp.eps),
-        tau=float(dmp.tau) if tau is None else positive_float(tau, "tau"),
+        tau=float(dmp.tau) if tau is None else check_dt(tau, "tau"),
         centres=np.asarray(dmp.centres), widths=np.asarray(dmp.widths), weights=w,
         alpha_g=a_g, integrator=str(integrator),
     )
@@ -555,7 +555,7 @@ def goal_filter_acceleration_bound(delta: float, tau: float, K: float, D: float,
     ValidationError
         Under-damped gains (``D < 2 sqrt(K)``: ``h`` changes sign and the argument fails).
     """
-    tau = positive_float(tau, "tau")
+    tau = check_dt(tau, "tau")
     K, D = positive_float(K, "K"), positive_float(D, "D")
     alpha_g = positive_float(alpha_g, "alpha_g")
     disc = D * D - 4.0 * K

@@ -146,14 +146,16 @@ class RolloutOperator:
 
 
 def check_dt(value: Any, name: str = "dt") -> float:
-    """Return a time step ``value`` [s] as a finite float > 0, or raise naming ``name``.
+    """Return a time step ``value`` [s] (or another time: ``t_end``, the time constant
+    ``tau``) as a finite float > 0, or raise naming ``name``.
 
     A float32 or float16 step (``np.float32(0.001)``, a 0-d array of one) stands for the
     decimal it prints as, 0.001, not for its binary value 0.0010000000474974513: that is
     4.7e-8 off, which over 5 s drops the last sample of the grid (4.999 s, not 5 s) and puts
     every later one off the ``k * 0.001`` grid. A float64 (or wider) step is kept as it is.
     :func:`time_grid` reads its ``t_end`` the same way (``np.float32(0.7)`` is 0.69999999 and
-    would end a 0.1 s grid at 0.6 s).
+    would end a 0.1 s grid at 0.6 s), and every DMP its ``tau`` (a float32 tau of 0.7 s ended
+    the roll-out at 0.699 s, its default ``t_end``).
 
     Returns
     -------
@@ -300,7 +302,7 @@ def build_rollout_operator(
     RolloutOperator
     """
     dt = check_dt(dt)
-    tau = positive_float(tau, "tau")
+    tau = check_dt(tau, "tau")
     K = positive_float(K, "K")
     D = positive_float(D, "D")
     eps = positive_float(eps, "eps")
@@ -433,7 +435,7 @@ def rollout_operator(
     The returned arrays are read-only and shared: copy before modifying.
     """
     dt = check_dt(dt)
-    tau = positive_float(tau, "tau")
+    tau = check_dt(tau, "tau")
     t_end = tau if t_end is None else check_dt(t_end, "t_end")
     return _cached(
         dt,

@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_float_array, check_size, positive_float
+from .._validation import as_float_array, check_size
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
 from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
@@ -524,7 +524,7 @@ class OrientationDMP(PrimitiveGains):
             if w.shape[-2] != 3:
                 raise ValidationError(f"weights must have shape (..., 3, {self._n_basis}), got {w.shape}")
         dt = check_dt(dt)  # the grid's step and the integrator's: np.float32(0.001) is 0.001
-        tau = self.tau if tau is None else positive_float(tau, "tau")
+        tau = self.tau if tau is None else check_dt(tau, "tau")
         t = time_grid(dt, tau if t_end is None else t_end)  # (n_steps,)
         batch = q0.ndim == 2 or g.ndim == 2 or w.ndim == 3
         sizes = {a.shape[0] for a in (q0, g) if a.ndim == 2} | ({w.shape[0]} if w.ndim == 3 else set())

@@ -34,7 +34,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .._validation import ModelFields, as_float_array, model_array, positive_float_fast
+from .._validation import ModelFields, as_float_array, model_array
 from ..errors import ModelFileError, ValidationError
 from ..persistence import load_bundle, save_bundle
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
@@ -553,7 +553,7 @@ class TDMP:
         # the checks of DMP.rollout before the cache is consulted: float() would take "1" or
         # True and raise a bare TypeError for None (a plain float costs one type test)
         dt = check_dt(dt)
-        tau = self.tau if tau is None else positive_float_fast(tau, "tau")
+        tau = self.tau if tau is None else check_dt(tau, "tau")
         t_end = None if t_end is None else check_dt(t_end, "t_end")
         key = (dt, tau, t_end)
         entry = self._typical_rollouts.get(key)
