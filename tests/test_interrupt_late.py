@@ -18,6 +18,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 import types
 
 import pytest
@@ -29,7 +30,7 @@ from test_interrupt import _LINUX_SHM, _assert_nothing_outlives, _descendants, _
 # the fake command, registered as the real ones are (a module of dmpmanifold.cli that is not
 # in COMMAND_HELP is always imported), run by the console script's entry point
 _LATE_COMMAND = """
-import atexit, os, signal, sys, threading, types
+import atexit, os, signal, sys, threading, time, types
 import dmpmanifold.cli as cli
 
 POINT, SIG = sys.argv.pop(1), getattr(signal, sys.argv.pop(1))
@@ -79,6 +80,13 @@ def run(args):
         threading._register_atexit(send)
     elif POINT == "exit-handler":
         atexit.register(send)  # the first exit handler to run, before multiprocessing's
+    elif POINT == "hung-exit-handler":
+        def hang():  # an exit handler that does not return; the user presses Ctrl-C twice
+            send()
+            send()
+            time.sleep(60)
+
+        atexit.register(hang)
     return 0
 
 
@@ -125,6 +133,38 @@ def test_a_signal_after_the_work_is_done_ends_the_command_interrupted(tmp_path, 
     assert err.strip() == f"dmpmanifold late: {word}", err
     assert out == "exit handlers done\n", out
     _assert_nothing_outlives(proc.pid, children, before)
+
+
+@_LINUX_SHM
+@pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+                         ids=["SIGINT", "SIGTERM"])
+def test_a_second_signal_ends_a_hung_exit_at_once(tmp_path, sig, status, word):
+    # held signals are only recorded while the process leaves; with an exit handler that
+    # hangs, a second one must still end it (before, the first raised in the hung handler)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _LATE_COMMAND, "hung-exit-handler", signal.Signals(sig).name, "late"],
+        cwd=tmp_path, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=at_a_terminal,
+    )
+    try:
+        assert proc.stdout.readline().strip() == "done", proc.stderr.read()
+        children = _descendants(proc.pid)
+        start = time.monotonic()
+        out, err = proc.communicate("go\n", timeout=40)  # the handler sleeps 60 s
+        took = time.monotonic() - start
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for pid in _descendants(proc.pid) | children:  # the forced exit skips the clean-up
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+    assert proc.returncode == status, err
+    assert took < 30, took
+    # the line once; the resource tracker may report what the skipped clean-up left
+    lines = err.splitlines()
+    assert lines[0] == f"dmpmanifold late: {word}", err
+    assert lines.count(f"dmpmanifold late: {word}") == 1, err
+    assert out == "", out
 
 
 @pytest.fixture

@@ -104,17 +104,29 @@ def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     _leave(Terminated)
 
 
+_FORCE: list[Callable[[type[KeyboardInterrupt]], None]] = []
+"""What a second signal while held calls (:func:`hold`'s ``force``), if anything."""
+
+
 def _on_held(signum: int, frame: FrameType | None) -> None:
     _PENDING.append(Terminated if signum == signal.SIGTERM else KeyboardInterrupt)
+    if len(_PENDING) > 1 and _FORCE:
+        _FORCE[0](_PENDING[0])
 
 
-def hold() -> None:
+def hold(force: Callable[[type[KeyboardInterrupt]], None] | None = None) -> None:
     """From here on record SIGINT and SIGTERM without raising (those :func:`install` took
     over; outside the main thread nothing): for a command whose work is done and which is
     leaving. An exception there would only cut the exit handlers' clean-up short (loky's
     pool shutdown) or end in a traceback; the recorded signal still sets the exit status
     (:func:`interrupted`). The handlers stay installed, so that a signal pending while they
-    are swapped is handled, not reported as "ignored due to race condition"."""
+    are swapped is handled, not reported as "ignored due to race condition".
+
+    With ``force``, a second signal while held calls it with the first signal's exception: it
+    is to end the process at once, as an exit handler that hangs (a pool that does not shut
+    down) could otherwise not be interrupted at all. Without, the call clears an earlier
+    ``force``."""
+    _FORCE[:] = [] if force is None else [force]
     try:
         for sig in _HANDLED:
             signal.signal(sig, _on_held)

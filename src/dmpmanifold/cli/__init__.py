@@ -24,6 +24,7 @@ import os
 import signal
 import sys
 import threading
+from functools import partial
 from typing import Callable, Collection, Sequence
 
 from .. import __version__
@@ -270,6 +271,17 @@ def _run(argv: Sequence[str] | None) -> tuple[int, str]:
         return _leave_interrupted(type(exc), prog), prog
 
 
+def _forced_exit(prog: str, exc: type[KeyboardInterrupt]) -> None:
+    """End the process now, with the first signal's line and status: a second signal while
+    it was leaving (an exit handler hangs, or the user will not wait for it). Written with
+    ``os.write``, as a signal handler may run inside a write to ``sys.stderr``."""
+    ignore_signals()
+    terminated = issubclass(exc, Terminated)
+    with contextlib.suppress(OSError):
+        os.write(2, f"{prog}: {'terminated' if terminated else 'interrupted'}\n".encode())
+    os._exit(EXIT_TERMINATED if terminated else EXIT_INTERRUPTED)
+
+
 def console_main() -> None:
     """The ``dmpmanifold`` console script: :func:`main`, then exit with its status.
 
@@ -283,7 +295,9 @@ def console_main() -> None:
     exit handlers, which take up to a second with a joblib pool to shut down: a signal there
     lets them finish, then ends the process with its status and one line (``os._exit`` from
     the last exit handler, which this registers first: the console script has registered none
-    before). Only in the interpreter's teardown after that does a signal change nothing.
+    before). Only in the interpreter's teardown after that does a signal change nothing. A
+    second signal while held ends the process at once with the first one's line and status
+    (:func:`_forced_exit`): an exit handler that hangs could otherwise not be interrupted.
     """
     restore_signal_handlers = install_signal_handlers()
     leaving: list[str] = []  # the command's name once it returned 0
@@ -291,6 +305,7 @@ def console_main() -> None:
     def interrupted_while_exiting() -> None:
         exc = interrupted()
         if leaving and exc is not None:
+            ignore_signals()  # a second one now would write the line twice (see forced_exit)
             # the pool is gone (its exit handler ran): only the line and the status are left,
             # which a closed stdout (the reader gone) must not keep from being given
             with contextlib.suppress(OSError, ValueError):
@@ -313,8 +328,10 @@ def console_main() -> None:
         # traceback (a SIGTERM there killed the process before its exit handlers)
         restore_signal_handlers(ignore=True)
     elif status == 0:
-        hold_signals()  # already, unless it was --help or --version
-        leaving.append(prog)  # held until the process is gone: see above
+        # held (already, unless it was --help or --version) until the process is gone, see
+        # above; a second signal meanwhile ends it at once
+        hold_signals(force=partial(_forced_exit, prog))
+        leaving.append(prog)
     else:
         restore_signal_handlers()
     if _POOL_STUCK:
