@@ -15,6 +15,7 @@ seen the pool, and arranges for the signal at that point.
 
 import contextlib
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -25,7 +26,7 @@ import pytest
 
 import dmpmanifold.cli as cli
 from conftest import at_a_terminal
-from test_interrupt import _LINUX_SHM, _assert_nothing_outlives, _descendants, _pool_entries
+from test_interrupt import _LINUX_SHM, _alive, _assert_nothing_outlives, _descendants, _pool_entries
 
 # the fake command, registered as the real ones are (a module of dmpmanifold.cli that is not
 # in COMMAND_HELP is always imported), run by the console script's entry point
@@ -155,9 +156,21 @@ def test_a_second_signal_ends_a_hung_exit_at_once(tmp_path, sig, status, word):
     finally:
         if proc.poll() is None:
             proc.kill()
-        for pid in _descendants(proc.pid) | children:  # the forced exit skips the clean-up
+        # the forced exit skips the clean-up: the resource tracker (one of the children) does
+        # it once the command is gone; only what outlives that is killed and removed, not to
+        # fill /dev/shm run after run
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(_alive(p) for p in children):
+            time.sleep(0.2)
+        for pid in children:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
+        for entry in _pool_entries(proc.pid):
+            if os.path.isdir(entry):
+                shutil.rmtree(entry, ignore_errors=True)
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(entry)
     assert proc.returncode == status, err
     assert took < 30, took
     # the line once; the resource tracker may report what the skipped clean-up left
