@@ -55,3 +55,20 @@ def test_the_cell_checks_settle_s_and_max_flight_s_as_the_engine(monkeypatch):
 
     assert_refused(lambda: check_max_flight_s(3000),
              "max_flight_s = 3000 s is outside its plausible range (0, 60] s; is it in ms? 3000 ms is 3 s")
+
+
+@pytest.mark.parametrize("make", ["hp6_mjcf", "hp6_cell_mjcf", "strike_cell_mjcf", "MujocoStrikeCell"])
+def test_every_cell_builder_names_a_timestep_in_ms(make):
+    # the throw's engine checked it since 14b8354; its MJCF builders, the shared cell builder
+    # and the strike cell only required > 0 (and <= 0.01 s: "timestep_s must be <= 0.01")
+    from dmpmanifold.robots import hp6_mjcf
+    from dmpmanifold.tasks.strike import cell as strike_cell
+    from dmpmanifold.tasks.throw.engine import mjcf
+
+    build = {
+        "hp6_mjcf": lambda: mjcf.hp6_mjcf(timestep_s=2),
+        "hp6_cell_mjcf": lambda: hp6_mjcf.hp6_cell_mjcf(timestep_s=2),
+        "strike_cell_mjcf": lambda: strike_cell.strike_cell_mjcf(timestep_s=2),
+        "MujocoStrikeCell": lambda: strike_cell.MujocoStrikeCell(timestep_s=2),
+    }[make]
+    assert_refused(build, "timestep_s = 2 s is outside its plausible range [1e-05, 0.01] s; is it in ms? 2 ms is 0.002 s")

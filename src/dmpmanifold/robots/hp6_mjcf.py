@@ -54,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_float_array, positive_float
+from .._validation import PlausibleRange, as_float_array, plausible_float, positive_float
 from ..errors import ValidationError
 from .hp6 import DEFAULT_HP6, HP6, check_arm
 
@@ -72,9 +72,11 @@ __all__ = [
     "SERVO_FREQUENCY_HZ",
     "STANDARD_GRAVITY_MPS2",
     "ServoGains",
+    "TIMESTEP_RANGE_S",
     "TOOL_SITE",
     "arm_chain_xml",
     "check_gains",
+    "check_timestep_s",
     "fmt_float",
     "fmt_vec",
     "hp6_cell_mjcf",
@@ -84,6 +86,20 @@ __all__ = [
     "rotation_to_quat",
     "tool_sites_xml",
 ]
+
+TIMESTEP_RANGE_S = PlausibleRange(1e-5, 0.01, "s", hint="ms")
+"""MuJoCo step of a cell [s]: a contact needs two steps per time constant (the throw's ball
+5 ms, its holder 2 ms; the strike's table 4 ms), so a step above 10 ms leaves none, and below
+10 us a motion of a few seconds is 100 000s of steps. A value outside is a unit slip (ms typed
+as s) or a mistake: ``timestep_s=1`` was refused in a contact's words ("contact.solref time
+constant must be >= 2 timestep_s = 2 s")."""
+
+
+def check_timestep_s(timestep_s: Any, name: str = "timestep_s") -> float:
+    """``timestep_s`` as a float > 0 in :data:`TIMESTEP_RANGE_S`, or a ValidationError naming it
+    (with what it is in s if it reads as ms)."""
+    return plausible_float(positive_float(timestep_s, name), name, TIMESTEP_RANGE_S)
+
 
 # Names a simulator looks up in the compiled model.
 MJCF_JOINT_NAMES: tuple[str, ...] = ("joint_s", "joint_l", "joint_u", "joint_r", "joint_b", "joint_t")
@@ -472,7 +488,7 @@ def hp6_cell_mjcf(
         raise ValidationError(f"scene must be an MjcfScene, got {type(scene).__name__}")
     check_gains(gains)
     scene = scene or MjcfScene()
-    dt = positive_float(timestep_s, "timestep_s")
+    dt = check_timestep_s(timestep_s)
     g = positive_float(gravity_mps2, "gravity_mps2")
     bodies, actuators = arm_chain_xml(arm, gains, tool)
     world_xml = "\n    ".join([*scene.floor_xml, pedestal_xml(arm), *scene.world_xml])

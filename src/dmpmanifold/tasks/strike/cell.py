@@ -132,6 +132,7 @@ from ...robots.hp6_mjcf import (
     FlangeTool,
     MjcfScene,
     ServoGains,
+    check_timestep_s,
     fmt_float,
     fmt_vec,
     hp6_cell_mjcf,
@@ -262,7 +263,7 @@ def strike_cell_mjcf(
     puck = np.asarray(PUCK_START_M if puck_start_m is None else puck_start_m, dtype=float).reshape(2)
     if not np.all(np.isfinite(puck)):
         raise ValidationError("puck_start_m must be finite")
-    dt = positive_float(timestep_s, "timestep_s", maximum=0.01)
+    dt = check_timestep_s(timestep_s)  # ms typed as s is named as such
     zeta = positive_float(impact_dampratio_value, "impact_dampratio_value", maximum=10.0)
     h = positive_float(table_height_m, "table_height_m", maximum=10.0)
     for tc, what in ((IMPACT_TIMECONST_S, "impact"), (TABLE_SOLREF[0], "table")):
@@ -648,7 +649,7 @@ class MujocoStrikeCell(Executor):
         if gains is not None and not isinstance(gains, ServoGains):
             raise ValidationError(f"gains must be a ServoGains, got {type(gains).__name__}")
         self.gains = gains
-        self.timestep_s = positive_float(timestep_s, "timestep_s", maximum=TABLE_SOLREF[0] / 2)
+        self.timestep_s = positive_float(check_timestep_s(timestep_s), "timestep_s", maximum=TABLE_SOLREF[0] / 2)
         self.impact_timestep_s = positive_float(impact_timestep_s, "impact_timestep_s", maximum=self.timestep_s)
         self.rest_speed_mps = positive_float(rest_speed_mps, "rest_speed_mps", maximum=1.0)
         self.rest_hold_s = real_float(rest_hold_s, "rest_hold_s", minimum=0.0, maximum=10.0)

@@ -92,6 +92,7 @@ from ....robots.hp6_mjcf import (
     _SERVO_INERTIA,  # noqa: F401 (re-exported: older code reads the design inertias from here)
     arm_chain_xml,
     check_gains,
+    check_timestep_s,
     fmt_float,
     fmt_vec,
     hp6_cell_mjcf,
@@ -372,7 +373,7 @@ def hp6_mjcf(
     arm = check_arm(arm)
     # None, not any falsy value, means the default gains (0 or "" was taken for them)
     gains = DEFAULT_GAINS if check_gains(gains) is None else gains
-    dt = positive_float(timestep_s, "timestep_s")
+    dt = check_timestep_s(timestep_s)
     hz = positive_float(camera_height_m, "camera_height_m")
     fovy = positive_float(camera_fovy_deg, "camera_fovy_deg")
     if fovy >= 180.0:

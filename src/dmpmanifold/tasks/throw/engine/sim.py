@@ -78,6 +78,7 @@ from ...._validation import PlausibleRange, as_float_array, check_bool, nonnegat
 from ....data.designs import check_seed
 from ....errors import DmpManifoldError, UnreachableError, ValidationError
 from ....robots.hp6 import DEFAULT_HP6, HP6, JointTrajectory, check_arm, check_trajectory, forward_kinematics, joint_limit_margin
+from ....robots.hp6_mjcf import TIMESTEP_RANGE_S, check_timestep_s
 from ..constants import BALL_RADIUS_M
 from ..flight import ENGINE_FLIGHT
 from ..holder import HOLDER_ORIENTATION
@@ -127,12 +128,8 @@ DEFAULT_TIMESTEP_S: float = 0.001
 """The engine step of :func:`simulate_engine_throw` and :func:`simulate_engine_throws` [s]."""
 
 # The plausible ranges of the throw settings: a value outside is a unit slip (ms typed as s)
-# or a mistake. Unchecked, timestep_s=1 was refused in the contact's words ("contact.solref
-# time constant must be >= 2 timestep_s = 2 s") and settle_s=1000 or release_jitter_s=5 ran.
-TIMESTEP_RANGE_S = PlausibleRange(1e-5, 0.01, "s", hint="ms")
-"""Engine step [s]: MuJoCo needs two steps per contact time constant (the ball's is 5 ms, the
-holder's 2 ms), so a step above 10 ms leaves no contact, and below 10 us a throw's few seconds
-are 100 000s of steps."""
+# or a mistake. Unchecked, settle_s=1000 or release_jitter_s=5 ran. The step's range is the
+# cell's (robots.hp6_mjcf.TIMESTEP_RANGE_S, check_timestep_s), re-exported here.
 SETTLE_RANGE_S = PlausibleRange(0.0, 60.0, "s", low_open=True, hint="ms")
 """Longest time after the first contact [s]: the clay ball rests within about a second."""
 MAX_FLIGHT_RANGE_S = PlausibleRange(0.0, 60.0, "s", low_open=True, hint="ms")
@@ -140,11 +137,6 @@ MAX_FLIGHT_RANGE_S = PlausibleRange(0.0, 60.0, "s", low_open=True, hint="ms")
 RELEASE_JITTER_RANGE_S = PlausibleRange(0.0, 0.1, "s", hint="ms")
 """Standard deviation of the release instant's error [s]: a controller's is milliseconds, and
 100 ms is a tenth of the whole motion."""
-
-
-def check_timestep_s(timestep_s: Any) -> float:
-    """``timestep_s`` as a float > 0 in :data:`TIMESTEP_RANGE_S`, or a ValidationError naming it."""
-    return plausible_float(positive_float(timestep_s, "timestep_s"), "timestep_s", TIMESTEP_RANGE_S)
 
 
 def check_settle_s(settle_s: Any) -> float:
