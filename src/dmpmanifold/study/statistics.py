@@ -348,8 +348,11 @@ def _orthonormal_contrasts(w: int) -> np.ndarray:
 def _pooled_mauchly(resid: np.ndarray, df_resid: int) -> tuple[float, float]:
     """Mauchly's W and its p from residuals (subjects x within levels) with ``df_resid`` df.
 
-    The chi-square approximation and its second-order term are R's ``mauchly.test`` (as in
-    pingouin 0.7). Computed here rather than by ``pingouin.sphericity``: that takes a wide
+    With ``M`` the (d, d) covariance of the residuals' ``d = w - 1`` orthonormal contrasts,
+    ``W = det(M) / (tr(M) / d)^d``; ``-df rho ln W``, ``rho = 1 - (2 d^2 + d + 2) / (6 d df)``,
+    is chi-square with ``d (d + 1) / 2 - 1`` df, plus the second-order term ``w2`` (R uses
+    the number of levels ``w``, not ``d``, in it). That approximation is R's
+    ``mauchly.test`` (as in pingouin 0.7). Computed here rather than by ``pingouin.sphericity``: that takes a wide
     frame of subjects and counts ``n - 1`` degrees of freedom, where the covariance pooled
     within the between cells has ``a (n - 1)``.
     """
