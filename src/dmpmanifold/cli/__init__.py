@@ -214,11 +214,18 @@ def _leave_interrupted(exc: type[KeyboardInterrupt], prog: str) -> int:
     return _interrupt_line(exc, prog)
 
 
+def _interrupt_outcome(exc: type[KeyboardInterrupt], prog: str) -> tuple[str, int]:
+    """The one line (without its newline) and the exit status of interrupt ``exc``."""
+    if issubclass(exc, Terminated):
+        return f"{prog}: terminated", EXIT_TERMINATED
+    return f"{prog}: interrupted", EXIT_INTERRUPTED
+
+
 def _interrupt_line(exc: type[KeyboardInterrupt], prog: str) -> int:
     """Write the one line of interrupt ``exc``; returns its status."""
-    terminated = issubclass(exc, Terminated)
-    print(f"{prog}: {'terminated' if terminated else 'interrupted'}", file=sys.stderr)
-    return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
+    line, status = _interrupt_outcome(exc, prog)
+    print(line, file=sys.stderr)
+    return status
 
 
 def _late_interrupt(status: int, prog: str) -> int:
@@ -276,10 +283,10 @@ def _forced_exit(prog: str, exc: type[KeyboardInterrupt]) -> None:
     it was leaving (an exit handler hangs, or the user will not wait for it). Written with
     ``os.write``, as a signal handler may run inside a write to ``sys.stderr``."""
     ignore_signals()
-    terminated = issubclass(exc, Terminated)
+    line, status = _interrupt_outcome(exc, prog)
     with contextlib.suppress(OSError):
-        os.write(2, f"{prog}: {'terminated' if terminated else 'interrupted'}\n".encode())
-    os._exit(EXIT_TERMINATED if terminated else EXIT_INTERRUPTED)
+        os.write(2, f"{line}\n".encode())
+    os._exit(status)
 
 
 def console_main() -> None:
