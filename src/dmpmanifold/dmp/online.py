@@ -101,8 +101,6 @@ _MAX_COUPLING = 1e100
 #: the motion's reach (weights plus goal distance) has diverged: it grows geometrically, and
 #: would otherwise run on to 1e200 before the non-finite check saw it.
 _MAX_GROWTH = 1e6
-#: the array fields of OnlineState, made read-only on construction.
-_STATE_ARRAYS: tuple[str, ...] = ("position", "velocity", "acceleration", "start", "goal", "goal_filtered", "coupling")
 #: what online_parameters reads of a DMP.
 _DMP_ATTRIBUTES: tuple[str, ...] = ("n_dims", "K", "D", "eps", "tau", "centres", "widths", "weights_")
 
@@ -190,6 +188,10 @@ class OnlineState:
     @property
     def n_dims(self) -> int:
         return int(self.position.shape[0])
+
+
+#: the array fields of OnlineState (all but the scalars t and phase), made read-only on construction.
+_STATE_ARRAYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(OnlineState) if f.name not in ("t", "phase"))
 
 
 def _state(t: float, phase: float, position: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray,
