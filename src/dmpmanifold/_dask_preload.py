@@ -14,7 +14,7 @@ from typing import Any
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from . import __version__
-from ._fingerprint import library_versions, package_fingerprint
+from ._fingerprint import library_versions_text, package_fingerprint
 
 PRELOAD_MODULES: tuple[str, ...] = ("torch",)
 """Imported once on every worker, before it runs (or unpickles) a task.
@@ -42,9 +42,8 @@ class PreloadModules(WorkerPlugin):
 
     def setup(self, worker: Any) -> None:
         if self.fingerprint is not None and package_fingerprint() != self.fingerprint:
-            versions = ", ".join(f"{n} {v}" for n, v in library_versions().items())
             message = (f"{OTHER_CODE}: the worker's is {__version__} at {Path(__file__).resolve().parent}, "
-                       f"with other files, or beside other versions of the libraries: {versions}")
+                       f"with other files, or beside other versions of the libraries: {library_versions_text()}")
             # a worker joining after the plugin was registered only logs a setup error and then
             # runs tasks: it leaves instead (with its nanny, which would only start it again)
             try:

@@ -37,7 +37,7 @@ from contextlib import contextmanager
 from typing import Any, Iterator
 
 from . import __version__
-from ._fingerprint import library_versions, package_fingerprint
+from ._fingerprint import NUMERIC_LIBRARIES, library_versions_text, package_fingerprint
 from .errors import DmpManifoldError
 
 __all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
@@ -128,12 +128,10 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
         if OTHER_CODE in str(exc):
             # the fingerprint covers the libraries that decide the numbers too: the worker may
             # hold the same files beside another NumPy, so this side's versions are named
-            versions = library_versions()
             raise SchedulerError(
                 f"a worker of the Dask scheduler at {address} runs other dmpmanifold code than this process "
                 f"({_first_line(exc)}); its results would not be this version's: install the same version on every "
-                f"worker, beside the same {', '.join(versions)} as here "
-                f"({', '.join(f'{n} {v}' for n, v in versions.items())})") from None
+                f"worker, beside the same {', '.join(NUMERIC_LIBRARIES)} as here ({library_versions_text()})") from None
         # the plugin is the first thing a worker unpickles of this package: a worker without it fails here
         raise SchedulerError(
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "

@@ -6,7 +6,7 @@ import hashlib
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["package_fingerprint", "library_versions", "NUMERIC_LIBRARIES"]
+__all__ = ["package_fingerprint", "library_versions", "library_versions_text", "NUMERIC_LIBRARIES"]
 
 NUMERIC_LIBRARIES: tuple[str, ...] = ("numpy", "scipy", "mujoco", "torch", "scikit-learn", "pandas")
 """The distributions whose versions decide the numbers a run gives (linear algebra, the
@@ -30,6 +30,11 @@ def library_versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             versions[name] = ABSENT
     return versions
+
+
+def library_versions_text() -> str:
+    """:func:`library_versions` as the refusals name them: ``numpy 2.4.6, scipy 1.17.0, ...``."""
+    return ", ".join(f"{name} {version}" for name, version in library_versions().items())
 
 
 def package_fingerprint() -> str:
