@@ -142,9 +142,10 @@ def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
 
 def _written_line(out: Any, results: dict[str, Any], spec: str) -> str:
     """The command's closing line: where the report is, and the study's steps' time (``spec``)."""
+    from ..study.task_report import cache_text  # the study has imported it (its report) by now
+
     return (f"report written to {out}/index.html and {out}/report.md (the study's steps took "
-            f"{results['timings_s']['total']:{spec}} s; cache: {results['cache']['hits']} units reused, "
-            f"{results['cache']['misses']} computed)")
+            f"{results['timings_s']['total']:{spec}} s; {cache_text(results)})")
 
 
 def _run_task(args: argparse.Namespace) -> int:

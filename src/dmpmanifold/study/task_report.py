@@ -21,7 +21,7 @@ from matplotlib.ticker import NullFormatter
 from ..persistence import atomic_write_text
 from .render import Block, render_html, render_markdown, results_json
 
-__all__ = ["build_task_blocks", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
+__all__ = ["build_task_blocks", "cache_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
 
 _STYLE = {"kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
           "dnn": dict(color="tab:orange", marker="s", lw=2.2, label="network (NN)")}
@@ -120,6 +120,11 @@ def _plateau_text(findings: dict[str, Any]) -> str:
             + "; ".join(f"{n}: {v['kernels']} kernels (k = {v['k_per_axis']})" for n, v in pl["ours"].items()) + ".")
 
 
+def cache_text(results: dict[str, Any]) -> str:
+    """``cache: N units reused, M computed``, the study's cache use in this run."""
+    return f"cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed"
+
+
 def steps_time_text(results: dict[str, Any], spec: str) -> str:
     """What ``timings_s.total`` is, for the report's first paragraph (``spec`` formats the seconds).
 
@@ -127,8 +132,7 @@ def steps_time_text(results: dict[str, Any], spec: str) -> str:
     time), not the command's wall time: start-up, imports and writing the report are outside it.
     """
     return (f"the study's steps took {results['timings_s']['total']:{spec}} s in this run (start-up and writing "
-            f"the report not counted; cache: {results['cache']['hits']} units reused, "
-            f"{results['cache']['misses']} computed)")
+            f"the report not counted; {cache_text(results)})")
 
 
 def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
