@@ -352,9 +352,10 @@ def _pooled_mauchly(resid: np.ndarray, df_resid: int) -> tuple[float, float]:
     ``W = det(M) / (tr(M) / d)^d``; ``-df rho ln W``, ``rho = 1 - (2 d^2 + d + 2) / (6 d df)``,
     is chi-square with ``d (d + 1) / 2 - 1`` df, plus the second-order term ``w2`` (R uses
     the number of levels ``w``, not ``d``, in it). That approximation is R's
-    ``mauchly.test`` (as in pingouin 0.7). Computed here rather than by ``pingouin.sphericity``: that takes a wide
-    frame of subjects and counts ``n - 1`` degrees of freedom, where the covariance pooled
-    within the between cells has ``a (n - 1)``.
+    ``mauchly.test`` (as in pingouin 0.7). Computed here rather than by
+    ``pingouin.sphericity``: that takes a wide frame of subjects and counts ``n - 1``
+    degrees of freedom, where the covariance pooled within the between cells has
+    ``a (n - 1)``.
     """
     w = resid.shape[1]
     c = _orthonormal_contrasts(w)
