@@ -89,6 +89,7 @@ def wrist_at_contact(task: StrikeTask, engine, meta_si: np.ndarray) -> dict[str,
     import mujoco
 
     from dmpmanifold.robots.hp6 import check_trajectory
+    from dmpmanifold.tasks.strike.cell import joint_space_inertia
 
     motion = task.rollout(meta_si)
     rep = check_trajectory(motion.t, motion.position, task.orientation, arm=task.arm,
@@ -98,8 +99,7 @@ def wrist_at_contact(task: StrikeTask, engine, meta_si: np.ndarray) -> dict[str,
     m, d = engine.model, mujoco.MjData(engine.model)
     d.qpos[:6] = rep.trajectory.q[i]
     mujoco.mj_forward(m, d)
-    full = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, full, d.qM) if hasattr(d, "qM") else mujoco.mj_fullM(m, d, full)  # the cell's call: the API changed
+    full = joint_space_inertia(mujoco, m, d)
     b = 4  # S L U R B T
     jid = int(m.dof_jntid[b])
     return {"tau_s": float(meta_si[0]), "psi_deg": float(np.degrees(meta_si[1])), "B_armature_kgm2": float(m.dof_armature[b]),

@@ -462,6 +462,21 @@ class StrikeRun:
     wall_time_s: float = math.nan
 
 
+def joint_space_inertia(mujoco: Any, model: Any, data: Any) -> np.ndarray:
+    """The (nv, nv) joint-space inertia matrix of ``data``'s state (armature included).
+
+    Older MuJoCo releases take ``mj_fullM(model, dst, data.qM)``; newer ones (4.2 here), whose
+    ``MjData`` holds no ``qM``, take ``mj_fullM(model, data, dst)``: this calls the one the
+    installed MuJoCo has.
+    """
+    full = np.zeros((model.nv, model.nv))
+    if hasattr(data, "qM"):
+        mujoco.mj_fullM(model, full, data.qM)
+    else:
+        mujoco.mj_fullM(model, data, full)
+    return full
+
+
 class _StrikeEngine:
     """A compiled strike cell for one (arm, physics, puck start): the MuJoCo model and its indices."""
 
@@ -501,8 +516,7 @@ class _StrikeEngine:
         mujoco, m, d = self._mj, self.model, self.data
         jac = np.zeros((3, m.nv))
         mujoco.mj_jacSite(m, d, jac, None, self.tool)
-        full = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, full, d.qM) if hasattr(d, "qM") else mujoco.mj_fullM(m, d, full)
+        full = joint_space_inertia(mujoco, m, d)
         ja = jac[:, :6]  # (3, 6)
         lam_inv = ja @ np.linalg.solve(full[:6, :6], ja.T)  # (3, 3)
         return float(1.0 / (u @ lam_inv @ u))
