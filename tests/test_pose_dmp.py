@@ -5,16 +5,17 @@ scipy's Rotation (scalar-last quaternions) and solve_ivp are the independent ref
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
 import dmpmanifold as dm
 from dmpmanifold.dmp import quaternion as Q
-from dmpmanifold.dmp.basis import forcing_features
 from dmpmanifold.dmp.demos import minimum_jerk_arc
 from dmpmanifold.dmp.orientation import OrientationDMP, inverse_left_jacobian
 from dmpmanifold.dmp.pose import PoseDMP, landmark_rotation, transform_pose
@@ -169,36 +170,17 @@ def test_demo_more_than_a_half_turn_from_its_goal_is_refused():
         OrientationDMP(30).fit(t, track)
 
 
-def independent_rollout(d: OrientationDMP, start, goal, t_eval):
-    """solve_ivp (DOP853) of tau eta' = K e - D eta - K e0 s + K f, q' = ½ (eta/tau) ⊗ q, on q in R^4."""
-    tau, K_, D_ = d.tau, d.K, d.D
+def _load_bench_pose_dmp():
+    # the independent reference (solve_ivp on q in R^4, scipy's Rotation for the error) lives
+    # in the benchmark that prints what these tests bound (bench_pose_dmp.py --agreement)
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_pose_dmp.py"
+    spec = importlib.util.spec_from_file_location("bench_pose_dmp", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
-    def err(qq):
-        return (scipy_rot(goal) * scipy_rot(qq).inv()).as_rotvec()
 
-    e0 = err(start)
-
-    def rhs(tt, y):
-        qq = y[:4] / np.linalg.norm(y[:4])
-        eta = y[4:]
-        s = np.exp(-d.eps * tt / tau)
-        f = (forcing_features(np.array([s]), d.centres, d.widths) @ d.weights_.T)[0]
-        deta = (K_ * err(qq) - D_ * eta - K_ * e0 * s + K_ * f) / tau
-        w = eta / tau
-        qw, qx, qy, qz = y[:4]
-        dq = 0.5 * np.array([
-            -w @ y[1:4],
-            w[0] * qw + w[1] * qz - w[2] * qy,
-            w[1] * qw + w[2] * qx - w[0] * qz,
-            w[2] * qw + w[0] * qy - w[1] * qx,
-        ])
-        return np.concatenate((dq, deta))
-
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.concatenate((start, np.zeros(3))), method="DOP853",
-                    t_eval=t_eval, rtol=1e-11, atol=1e-12)
-    assert sol.success
-    qi = sol.y[:4].T
-    return qi / np.linalg.norm(qi, axis=1, keepdims=True), sol.y[4:].T / tau
+independent_rollout = _load_bench_pose_dmp().independent_rollout
 
 
 def test_agrees_with_an_independent_integration(pose):
