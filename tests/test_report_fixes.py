@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from dmpmanifold.study.render import render_markdown
-from dmpmanifold.study.statistics import format_anova
+from dmpmanifold.study.statistics import _format_p, format_anova
 from dmpmanifold.tasks.throw.study.config import StudyConfig
 from dmpmanifold.tasks.throw.study.findings import study_statistics
 from dmpmanifold.tasks.throw.study.report import build_blocks
@@ -75,11 +75,7 @@ def test_quick_report_prints_the_borderline_p_it_computed(quick_results, quick_r
                 printed = first.group(2)
                 assert float(printed) == pytest.approx(p, rel=5e-3), (key, line)
                 assert (float(printed) < 0.05) == (p < 0.05), (key, line)
-    row = next(r for r in st["mixed_r_se"]["table"] if r["Source"] == "size * method")
-    if 0.05 < row["p-unc"] < 0.055:  # the quick run of this task's evidence
-        # the uncorrected test first; Mauchly's verdict may follow it
-        assert any(line.startswith("size * method: F(2, 312) = 2.93, p = 0.0547")
-                   for line in st["mixed_r_se"]["text"])
+    # the borderline line itself (p = 0.0547, not "0.05"): test_quick_report_mixed_anovas_...
     results = dict(quick_results, statistics=st)
     md = render_markdown(build_blocks(results, StudyConfig.from_toml().with_quick(), quick_report))
     for rec in st.values():
@@ -96,8 +92,6 @@ def test_quick_report_prints_the_borderline_p_it_computed(quick_results, quick_r
 def _check_sphericity_line(row: dict, line: str) -> bool:
     """The line of an ANOVA row gives the Greenhouse-Geisser p after the uncorrected test where
     its Mauchly's test rejects sphericity, and says nothing of either otherwise; True if rejected."""
-    from dmpmanifold.study.statistics import _format_p
-
     if row["sphericity"] is not False:
         assert "Mauchly" not in line and "Greenhouse" not in line
         return False
@@ -124,7 +118,8 @@ def test_quick_report_gives_the_gg_p_where_mauchly_rejects_sphericity(quick_resu
     assert "The mixed ANOVAs have no Mauchly's test" not in md
 
 
-def test_quick_report_mixed_anovas_give_the_gg_p_where_mauchly_rejects(quick_results, quick_report):
+def test_quick_report_mixed_anovas_give_the_gg_p_where_mauchly_rejects(quick_results):
+    # that the report prints every one of these lines: test_quick_report_prints_the_borderline_p_it_computed
     cfg = StudyConfig.from_toml().with_quick()
     st = study_statistics(quick_results, cfg)
     rejected = 0
@@ -135,15 +130,15 @@ def test_quick_report_mixed_anovas_give_the_gg_p_where_mauchly_rejects(quick_res
                 continue
             assert 0 <= row["W-spher"] <= 1 and 0 <= row["p-spher"] <= 1
             rejected += _check_sphericity_line(row, line)
-    row = next(r for r in st["mixed_r_se"]["table"] if r["Source"] == "size * method")
-    if 0.05 < row["p-unc"] < 0.055:  # the quick run of this task's evidence: GG p 0.0626, eps 0.86
-        assert ("size * method: F(2, 312) = 2.93, p = 0.0547; Mauchly's test rejects sphericity "
-                "(W = 0.844, p < 0.0001): Greenhouse–Geisser eps = 0.86, p = 0.0626") in st["mixed_r_se"]["text"]
     assert rejected >= 1
-    md = render_markdown(build_blocks(dict(quick_results, statistics=st), cfg, quick_report))
-    for rec in st.values():
-        for line in rec["text"]:
-            assert f"- {line}" in md
+    # the borderline case, to its digits: the network errors (float32) may differ on another
+    # machine's kernels, so elsewhere it is said to be skipped rather than silently passed
+    row = next(r for r in st["mixed_r_se"]["table"] if r["Source"] == "size * method")
+    if not 0.05 < row["p-unc"] < 0.055:
+        pytest.skip(f"this machine's quick run gives size * method p = {row['p-unc']:.4g}, not the borderline "
+                    "0.0547 the exact line below is written for")
+    assert ("size * method: F(2, 312) = 2.93, p = 0.0547; Mauchly's test rejects sphericity "
+            "(W = 0.844, p < 0.0001): Greenhouse–Geisser eps = 0.86, p = 0.0626") in st["mixed_r_se"]["text"]
 
 
 def test_pingouin_two_way_table_gets_the_gg_p_where_mauchly_rejects():
@@ -246,7 +241,7 @@ def test_impossible_mauchly_w_is_recorded_null_with_a_reason(monkeypatch, column
     assert "rejects" not in line and "holds" not in line
     assert line.endswith(f" (no sphericity verdict: {reason}; "
                          f"Greenhouse–Geisser eps = {rec['eps']:.2f}, "
-                         f"{line.rsplit(', ', 1)[-1]}")
+                         f"{_format_p(float(table['p-GG-corr'].iloc[0]))})")
     # the same from the records as results.json holds them
     assert format_anova(pd.DataFrame([rec])) == [line]
 
