@@ -174,7 +174,7 @@ def slide_differences(p0, res, params) -> tuple[list[float], list[float]]:
     errs, terrs = [], []
     for i in range(len(p0)):
         v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        rest, t_stop, _ = integrate_slide(p0[i], v0, params.deceleration_mps2)
+        rest, t_stop, _ = integrate_slide(p0[i], v0, params.mu_k * params.gravity_mps2)
         errs.append(float(np.linalg.norm(rest - res.rest_point_m[i])))
         terrs.append(abs(t_stop - float(res.slide_time_s[i])))
     return errs, terrs
@@ -248,7 +248,7 @@ def physics(repeats: int = 30) -> dict[str, Any]:
     same = 0
     for i in range(40):
         v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        same += integrate_slide(p0[i], v0, p.deceleration_mps2, (p.table_x_m, p.table_y_m))[2] == (not res.on_table[i])
+        same += integrate_slide(p0[i], v0, p.mu_k * p.gravity_mps2, (p.table_x_m, p.table_y_m))[2] == (not res.on_table[i])
     out["table_edge"] = {"n": 40, "n_off_table": int((~res.on_table).sum()), "n_same_flag": int(same)}
     # the impact against a spring-dashpot contact
     cases, worst = [], 0.0

@@ -67,7 +67,7 @@ def test_rest_points_match_numerical_integration():
 
 def test_slide_function_matches_integration_and_zero_speed_stays():
     rest, d, t = slide([[0.2, -0.1], [1.0, 1.0]], [[0.6, -0.8], [0.0, 0.0]], UNBOUNDED)
-    ref, t_ref, _ = integrate_slide(np.array([0.2, -0.1]), np.array([0.6, -0.8]), UNBOUNDED.deceleration_mps2)
+    ref, t_ref, _ = integrate_slide(np.array([0.2, -0.1]), np.array([0.6, -0.8]), UNBOUNDED.mu_k * UNBOUNDED.gravity_mps2)
     assert np.linalg.norm(rest[0] - ref) < 1e-6 and abs(t[0] - t_ref) < 1e-6
     assert d[0] == pytest.approx(1.0 / (2 * UNBOUNDED.deceleration_mps2), rel=1e-12)
     np.testing.assert_array_equal(rest[1], [1.0, 1.0])
@@ -85,7 +85,7 @@ def test_table_edge_flag_matches_integration_with_edge_events():
     assert 5 < int((~res.on_table).sum()) < n - 5  # the draw exercises both outcomes
     for i in range(n):
         v0 = res.puck_speed_mps[i] * np.array([math.cos(res.direction_rad[i]), math.sin(res.direction_rad[i])])
-        _, _, left = integrate_slide(p0[i], v0, p.deceleration_mps2, (p.table_x_m, p.table_y_m))
+        _, _, left = integrate_slide(p0[i], v0, p.mu_k * p.gravity_mps2, (p.table_x_m, p.table_y_m))
         assert left == (not res.on_table[i]), i
     assert np.isnan(res.rest_point_m[~res.on_table]).all()
     assert np.isfinite(res.rest_point_m[res.on_table]).all()
