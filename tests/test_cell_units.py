@@ -114,9 +114,7 @@ def test_every_value_the_repository_uses_still_passes():
         for end in (info.low, info.high):
             v0 = getattr(DEFAULT_PARAMETERS, info.name)
             value = tuple(end * x for x in v0) if isinstance(v0, tuple) else end
-            params = DEFAULT_PARAMETERS.with_(**{info.name: value})
-            if info.name == "interpolation_period_s":
-                params.with_(interpolation_period_s=round(end, 3))
+            DEFAULT_PARAMETERS.with_(**{info.name: value})
     for kwargs in (dict(speed_scale=1e-3), dict(servo_noise_rad=1.0), dict(ball_radius_m=0.03),
                    dict(servo_delay_s=0.5), dict(speed_scale=0.3, accel_time_s=0.5, servo_noise_rad=0.0),
                    dict(servo_noise_rad=5e-5), dict(mount_tilt_deg=142.40748057481323), dict(smoothing_s=0)):

@@ -178,6 +178,7 @@ def test_online_states_are_read_only_and_writing_cannot_change_the_motion(dmp, i
     kw = dict(integrator=integrator, alpha_g=alpha_g)
     touched, clean = OnlineDMP(dmp, **kw), OnlineDMP(dmp, **kw)
     goal = dmp.goal_ + 0.05
+    kept = []  # every state returned, with copies of its arrays when it was returned
     for step in range(60):
         if step == 20:
             states = [touched.set_goal(goal)]
@@ -192,8 +193,14 @@ def test_online_states_are_read_only_and_writing_cannot_change_the_motion(dmp, i
         clean.step(0.001)
         for st in states:
             _assert_read_only(st)
+            kept.append((st, {name: getattr(st, name).copy() for name in ARRAYS}))
         np.testing.assert_array_equal(touched.state.position, clean.state.position)
         np.testing.assert_array_equal(touched.state.velocity, clean.state.velocity)
+    # and no later step changed a state it had returned (a flag alone does not show that:
+    # the stepper could write through an array of its own that the state shares)
+    for st, copies in kept:
+        for name, value in copies.items():
+            np.testing.assert_array_equal(getattr(st, name), value, err_msg=name)
     _assert_read_only(touched.reset())
 
 
