@@ -71,6 +71,18 @@ def dmpmanifold_command() -> list[str]:
     return [str(exe)] if exe.is_file() else [sys.executable, "-m", "dmpmanifold"]
 
 
+def load_benchmark(name: str):
+    """The module of ``benchmarks/<name>.py``: tests take their independent references from the
+    benchmarks that print what the tests bound, so both compute the same thing."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def assert_refused(make, message: str) -> None:
     """``make()`` raises a ValidationError whose text is exactly ``message``, on one line."""
     with pytest.raises(ValidationError) as exc:

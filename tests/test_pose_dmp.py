@@ -5,9 +5,6 @@ scipy's Rotation (scalar-last quaternions) and solve_ivp are the independent ref
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -20,6 +17,7 @@ from dmpmanifold.dmp.demos import minimum_jerk_arc
 from dmpmanifold.dmp.orientation import OrientationDMP, inverse_left_jacobian
 from dmpmanifold.dmp.pose import PoseDMP, landmark_rotation, transform_pose
 from dmpmanifold.dmp.tdmp import similarity_transforms
+from conftest import load_benchmark
 from dmpmanifold.errors import ValidationError
 
 TAU, K, D = 5.0, 150.0, 24.9
@@ -170,17 +168,8 @@ def test_demo_more_than_a_half_turn_from_its_goal_is_refused():
         OrientationDMP(30).fit(t, track)
 
 
-def _load_bench_pose_dmp():
-    # the independent reference (solve_ivp on q in R^4, scipy's Rotation for the error) lives
-    # in the benchmark that prints what these tests bound (bench_pose_dmp.py --agreement)
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_pose_dmp.py"
-    spec = importlib.util.spec_from_file_location("bench_pose_dmp", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-independent_rollout = _load_bench_pose_dmp().independent_rollout
+# the independent reference (solve_ivp on q in R^4, scipy's Rotation for the error)
+independent_rollout = load_benchmark("bench_pose_dmp").independent_rollout
 
 
 def test_agrees_with_an_independent_integration(pose):

@@ -12,15 +12,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from conftest import load_benchmark
 from dmpmanifold.dmp import DMP, minimum_jerk_arc
 from dmpmanifold.errors import ValidationError
 from dmpmanifold.tasks.strike import (
@@ -40,17 +39,9 @@ from dmpmanifold.tasks.strike import constants as C
 UNBOUNDED = StrikeParams(table_x_m=None, table_y_m=None)
 
 
-def _bench_strike():
-    # the references (integrations and draws) live in the benchmark that prints what these
-    # tests bound (``bench_strike.py --physics``), so both compute the same thing
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_strike.py"
-    spec = importlib.util.spec_from_file_location("bench_strike", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-_REF = _bench_strike()
+# the references (integrations and draws) live in the benchmark that prints what these
+# tests bound (``bench_strike.py --physics``)
+_REF = load_benchmark("bench_strike")
 random_strikes, integrate_slide, integrate_contact = _REF.random_strikes, _REF.integrate_slide, _REF.integrate_contact
 
 
