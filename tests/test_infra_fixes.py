@@ -192,25 +192,37 @@ def test_loading_a_task_file_builds_the_dmp_once(monkeypatch, example):
 # ----------------------------------------------------------------------------- CSV headers
 
 
-def test_both_csv_readers_check_the_header_through_one_helper(tmp_path, monkeypatch):
+@pytest.mark.parametrize("header, row, wording", [
+    ("t_s,x_m,x_m", "1,3,4", "column x_m appears 2 times in the header (positions 2 and 3); name each column once"),
+    ("t_s,x_m,", "1,3,5", "column 3 has values but no name in the header; name it (with its unit, as the other columns)"),
+])
+def test_both_csv_readers_refuse_a_header_flaw_in_the_same_words(tmp_path, header, row, wording):
+    # a data set and a typical trajectory are the user's two kinds of CSV: the same flaw in
+    # either gets the same sentence, led by what the file is
+    from dmpmanifold.core import file_task
+    from dmpmanifold.data import tables
+    from dmpmanifold.errors import ValidationError
+
+    f = tmp_path / "t.csv"
+    f.write_text(f"{header}\n0,1,2\n{row}\n")
+    with pytest.raises(ValidationError) as data_error:
+        tables.read_table(f, ["x_m"])
+    with pytest.raises(ValidationError) as typical_error:
+        file_task.read_typical_csv(f)
+    assert str(data_error.value) == f"{f}: {wording}"
+    assert str(typical_error.value) == f"typical trajectory {f}: {wording}"
+
+
+def test_both_csv_readers_drop_a_trailing_comma_column(tmp_path):
     from dmpmanifold.core import file_task
     from dmpmanifold.data import tables
 
-    seen = []
-    real = tables.read_csv_as_written
-
-    def spy(path, source, **kw):
-        seen.append((source, kw))
-        return real(path, source, **kw)
-
-    monkeypatch.setattr(tables, "read_csv_as_written", spy)
-    monkeypatch.setattr(file_task, "read_csv_as_written", spy)
-    data, typical = tmp_path / "d.csv", tmp_path / "t.csv"
-    data.write_text("d_m,phi_deg\n1.0,10\n")
-    typical.write_text("t_s,x_m\n0,0\n1,1\n")
-    tables.read_table(data, ["d_m"])
-    file_task.read_typical_csv(typical)
-    assert seen == [(str(data), {}), (f"typical trajectory {typical}", {"strip_names": True})]
+    f = tmp_path / "t.csv"
+    f.write_text("t_s,x_m,\n0,1,\n1,3,\n")
+    data, _ = tables.read_table(f, ["x_m"])
+    assert list(data.columns) == ["t_s", "x_m"]
+    typical = file_task.read_typical_csv(f)
+    assert typical.axes == ("x_m",) and typical.positions[:, 0].tolist() == [1.0, 3.0]
 
 
 @pytest.mark.parametrize("strip, refused", [(False, False), (True, True)])
