@@ -398,11 +398,21 @@ class Task(ABC):
     def _forward_rows(self, meta_si: np.ndarray) -> np.ndarray:
         """:meth:`outcomes` of a checked (n, m) float64 SI array, without the checks (one loop
         for the public method and the library's own callers, :func:`checked_outcomes`)."""
-        out = np.full((meta_si.shape[0], len(self.task_space)), np.nan)  # (n, k) SI
+        k = len(self.task_space)
+        out = np.full((meta_si.shape[0], k), np.nan)  # (n, k) SI
         for i, row in enumerate(meta_si):
             reached = self.forward(row)
             if reached is not None:
-                out[i] = np.asarray(reached, dtype=np.float64).reshape(len(self.task_space))
+                # a forward model of the wrong length failed in numpy's words ("cannot reshape
+                # array of size 1 into shape (2,)"), naming neither the task nor forward()
+                try:
+                    y = np.asarray(reached, dtype=np.float64).reshape(-1)  # (k,) if well formed
+                except (TypeError, ValueError):
+                    y = None
+                if y is None or y.shape != (k,):
+                    raise ValidationError(f"task {self.name!r}: forward() returned {reached!r} for meta_si row {i}, "
+                                          f"expected {k} numbers ({', '.join(self.task_space.si_names)}) or None")
+                out[i] = y
         return out
 
     @property

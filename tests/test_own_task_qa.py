@@ -1,0 +1,61 @@
+"""A user bringing their own task (docs/your_own_task.md): mistakes a new user makes, and what
+they are told."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dmpmanifold.core import TaskAdapter, TaskMap, execute_table
+from dmpmanifold.data.designs import factorial_design
+from dmpmanifold.errors import ValidationError
+
+from toy_tasks import WarpedReach
+
+
+class _ShortForward(WarpedReach):
+    """A forward model that returns one number for a task of two (a user's slip in one branch)."""
+
+    name = "toy_short_forward"
+
+    def forward(self, meta_si):
+        return np.array([0.5]) if meta_si[0] > 0.25 else super().forward(meta_si)
+
+
+def _design(task):
+    return factorial_design(task.meta_space.low, task.meta_space.high, 4)
+
+
+def test_a_forward_model_of_the_wrong_length_is_named_in_execute_table():
+    task = _ShortForward()
+    with pytest.raises(ValidationError, match=r"task 'toy_short_forward': forward\(\) returned array\(\[0\.5\]\) "
+                                              r"for meta_si row \d+, expected 2 numbers \(x_m, y_m\) or None"):
+        execute_table(task, _design(task))
+
+
+def test_a_forward_model_of_the_wrong_length_is_named_in_outcomes_and_refine():
+    task = _ShortForward()
+    with pytest.raises(ValidationError, match=r"forward\(\) returned .* for meta_si row 1, expected 2 numbers"):
+        task.outcomes(np.array([[0.1, 0.2], [0.3, 0.4]]))
+    good = WarpedReach()
+    table = execute_table(good, _design(good))
+    adapter = TaskAdapter(TaskMap(task).fit(table))
+    with pytest.raises(ValidationError, match=r"task 'toy_short_forward': forward\(\) returned"):
+        adapter.plan(x_m=0.5, y_m=0.5, refine=1)
+
+
+def test_a_forward_model_returning_text_is_named():
+    class Text(WarpedReach):
+        name = "toy_text_forward"
+
+        def forward(self, meta_si):
+            return "far"
+
+    with pytest.raises(ValidationError, match=r"task 'toy_text_forward': forward\(\) returned 'far' for meta_si row 0"):
+        Text().outcomes(np.array([[0.1, 0.2]]))
+
+
+def test_a_well_formed_forward_model_still_gives_its_outcomes():
+    task = WarpedReach()
+    out = task.outcomes(np.array([[0.2, 0.4], [1.0, 0.0]]))
+    np.testing.assert_allclose(out, [[0.2 + 0.05 * 0.16, 0.4 + 0.01], [1.0, 0.05]], rtol=0, atol=1e-15)
