@@ -3,9 +3,12 @@ they are told."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from dmpmanifold.cli import main
 from dmpmanifold.core import TaskAdapter, TaskMap, execute_table
 from dmpmanifold.data.designs import factorial_design
 from dmpmanifold.errors import ValidationError
@@ -59,3 +62,25 @@ def test_a_well_formed_forward_model_still_gives_its_outcomes():
     task = WarpedReach()
     out = task.outcomes(np.array([[0.2, 0.4], [1.0, 0.0]]))
     np.testing.assert_allclose(out, [[0.2 + 0.05 * 0.16, 0.4 + 0.01], [1.0, 0.05]], rtol=0, atol=1e-15)
+
+
+# ------------------------------------------------------------------ the command line
+REACH2D = Path(__file__).resolve().parent.parent / "examples" / "reach2d"
+
+
+@pytest.fixture(scope="module")
+def reach2d_model(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("reach2d_model")
+    assert main(["fit", "--task", str(REACH2D / "task.toml"), "--data", str(REACH2D / "measured.csv"),
+                 "--out", str(folder / "model")]) == 0
+    return folder / "model"
+
+
+@pytest.mark.parametrize("flags", [["--r-m", "1.3", "--alpha-deg", "25"], ["--r-m", "1.3"], ["--alpha-deg", "25"]])
+def test_adapt_a_task_model_with_the_throws_flags_names_the_task_targets(reach2d_model, flags, capsys):
+    # was "model holds a 'TaskMap', expected 'Adapter' or 'TaskMetaMap'" (or "--alpha-deg is
+    # required for a throw model"): the user is told what this model takes instead
+    assert main(["adapt", "--model", str(reach2d_model), *flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"dmpmanifold adapt: error: {flags[0]} applies to throw models only; a task model takes "
+                   "--target NAME=VALUE (task 'reach2d': --target d_m=VALUE --target phi_deg=VALUE)")

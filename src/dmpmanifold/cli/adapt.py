@@ -41,6 +41,7 @@ PLOT_SUFFIXES: tuple[str, ...] = (".png", ".pdf", ".svg")
 
 def run(args: argparse.Namespace) -> int:
     from ..core.library import is_task_library
+    from ..core.task_map import is_task_model
     from ..tasks.throw.adaptation.adapter import Adapter
 
     if args.stride is not None and args.joint_trajectory is None:  # else it would be ignored without a word
@@ -48,7 +49,9 @@ def run(args: argparse.Namespace) -> int:
     args.stride = 1 if args.stride is None else args.stride
     if is_task_library(args.model):
         return _run_library(args)
-    if args.target is not None or (args.r_m is None and args.alpha_deg is None):
+    # a task model given throw flags is told so by _run_task (which names its parameters), not
+    # "model holds a 'TaskMap', expected 'Adapter' or 'TaskMetaMap'" by the throw's loader
+    if args.target is not None or (args.r_m is None and args.alpha_deg is None) or is_task_model(args.model):
         return _run_task(args)
     missing = [flag for flag, v in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg)) if v is None]
     if missing:
@@ -127,7 +130,8 @@ def _run_task(args: argparse.Namespace) -> int:
 
     for flag, value in (("--r-m", args.r_m), ("--alpha-deg", args.alpha_deg), ("--h-m", args.h_m)):
         if value is not None:
-            raise ValidationError(f"{flag} applies to throw models only; a task model takes --target NAME=VALUE")
+            raise ValidationError(f"{flag} applies to throw models only; a task model takes --target NAME=VALUE"
+                                  + _task_targets_hint(args.model))
     for flag, value in (("--joint-trajectory", args.joint_trajectory), ("--plot", args.plot)):
         if value is not None:  # both are of the HP6's throw; a task's motion is --trajectory
             raise ValidationError(f"{flag} applies to throw models only (the HP6's throw); a task model writes its "
@@ -157,6 +161,19 @@ def _run_task(args: argparse.Namespace) -> int:
         print("goal orientation: " + ", ".join(f"{k} = {v:.6g}" for k, v in rec["goal_orientation"].items())
               + f" (turned {rec['landmark_rotation_deg']:.3f} deg from the typical)")
     return 0
+
+
+def _task_targets_hint(model: str) -> str:
+    """`` (task 'reach2d': --target d_m=VALUE --target phi_deg=VALUE)`` for a task model that
+    loads, "" otherwise (a model that does not load is named by the loader when it is used)."""
+    from ..core.task_map import TaskMap
+    from ..errors import ModelFileError
+
+    try:
+        task = TaskMap.load(model).task
+    except (ModelFileError, ValidationError, OSError):
+        return ""
+    return f" (task {task.name!r}: " + " ".join(f"--target {n}=VALUE" for n in task.task_space.names) + ")"
 
 
 def _run_library(args: argparse.Namespace) -> int:
