@@ -3,6 +3,7 @@ they are told."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -84,3 +85,27 @@ def test_adapt_a_task_model_with_the_throws_flags_names_the_task_targets(reach2d
     err = capsys.readouterr().err.strip()
     assert err == (f"dmpmanifold adapt: error: {flags[0]} applies to throw models only; a task model takes "
                    "--target NAME=VALUE (task 'reach2d': --target d_m=VALUE --target phi_deg=VALUE)")
+
+
+def test_execute_table_drops_an_infinite_outcome_without_an_overflow_warning():
+    class Infinite(WarpedReach):
+        name = "toy_infinite_forward"
+
+        def __init__(self):
+            super().__init__()
+            from dmpmanifold.core import ParameterSpace
+
+            # degrees: the conversion from SI divides, where 1.8e308 (nan_to_num's infinity) overflowed
+            self.task_space = ParameterSpace({"x_m": (0.0, 1.1), "phi_deg": (0.0, 90.0)})
+
+        def forward(self, meta_si):
+            return np.array([meta_si[0], np.inf]) if meta_si[0] > 0.5 else np.array([meta_si[0], 0.25])
+
+    task = Infinite()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        table = execute_table(task, _design(task))
+    assert table.attrs["n_failed"] == 8 and len(table) == 8  # gx 2/3 and 1 of 4 levels: 2 x 4 failed
+    np.testing.assert_allclose(table["phi_deg"], np.full(8, np.rad2deg(0.25)), rtol=1e-15)
+    kept = execute_table(task, _design(task), drop_failed=False)
+    assert kept["phi_deg"].isna().sum() == 8 and kept["x_m"].isna().sum() == 8

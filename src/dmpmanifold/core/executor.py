@@ -109,7 +109,10 @@ def execute_table(task: Task, meta: Any, executor: Executor | None = None, *, se
         raise ValidationError(f"executor {executor.name!r} returned shape {reached.shape}, "
                               f"expected ({meta_si.shape[0]}, {len(ts)})")
     ok = np.all(np.isfinite(reached), axis=1)
-    df = pd.DataFrame(np.column_stack([ms.from_si(meta_si), np.where(ok[:, None], ts.from_si(np.nan_to_num(reached)), np.nan)]),
+    # a failed run's infinity must not reach from_si: nan_to_num made it 1.8e308, whose
+    # conversion to degrees warned "overflow encountered in divide" for a run already dropped
+    task_values = np.where(ok[:, None], ts.from_si(np.where(ok[:, None], reached, 0.0)), np.nan)  # (n, k)
+    df = pd.DataFrame(np.column_stack([ms.from_si(meta_si), task_values]),
                       columns=[*ms.names, *ts.names])
     if drop_failed:
         df = df[ok].reset_index(drop=True)
