@@ -109,3 +109,12 @@ def test_execute_table_drops_an_infinite_outcome_without_an_overflow_warning():
     np.testing.assert_allclose(table["phi_deg"], np.full(8, np.rad2deg(0.25)), rtol=1e-15)
     kept = execute_table(task, _design(task), drop_failed=False)
     assert kept["phi_deg"].isna().sum() == 8 and kept["x_m"].isna().sum() == 8
+
+
+def test_fit_a_task_with_n_kernels_gives_that_flags_reason(tmp_path, capsys):
+    assert main(["fit", "--task", str(REACH2D / "task.toml"), "--data", str(REACH2D / "measured.csv"),
+                 "--n-kernels", "4", "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err
+    assert "--n-kernels 4 does not apply with --task: a task's kernel map has the default map's 3 kernels" in err
+    assert "names the inputs and outputs" not in err
+    assert not (tmp_path / "m").exists()

@@ -116,9 +116,13 @@ def _fit_task(args: argparse.Namespace) -> int:
     from ..core.task_map import TaskMap
     from ..data.tables import read_table
 
-    for flag, value in (("--inputs", args.inputs), ("--outputs", args.outputs), ("--n-kernels", args.n_kernels)):
+    for flag, value in (("--inputs", args.inputs), ("--outputs", args.outputs)):
         if value is not None:
             raise ValidationError(f"{flag} does not apply with --task: the task names the inputs and outputs")
+    if args.n_kernels is not None:  # the reason above ("the task names the inputs") is not this flag's
+        raise ValidationError(f"--n-kernels {args.n_kernels} does not apply with --task: a task's kernel map has the "
+                              "default map's 3 kernels per input axis (in Python, TaskMap(task, "
+                              "KernelEstimator(n_kernels=...)) sets them)")
     if args.input_groups != "auto":
         raise ValidationError("--input-groups does not apply with --task (the kernel map chooses its groups by validation)")
     task = resolve_task(args.task)
