@@ -50,7 +50,7 @@ import numpy as np
 from .._validation import as_float_array, check_size
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
-from .dmp import MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
+from .dmp import _UNCHECKED, MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
 from .operator import MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES, check_dt, time_grid
 from .quaternion import (
     angular_velocity,
@@ -555,6 +555,19 @@ class OrientationDMP(PrimitiveGains):
                 raise ValidationError(f"{name} is required: the OrientationDMP has not been fitted")
             return self._learned(default, name + "_")
         return check_quaternions(value, name, ndim=(1, 2))
+
+    def _learned(self, value: Any, name: str) -> Any:
+        """The learned attribute ``name`` holding ``value``, checked at every use.
+
+        Not once per object assigned, as :meth:`PrimitiveGains._learned` does for the position
+        DMP, whose roll-out is a ~0.1 ms product: an in-place edit of a checked array
+        (``weights_ += update`` with a NaN in it, ``goal_`` scaled off the unit sphere) then
+        rolled out NaN or non-unit quaternions silently. The check costs ~20 us against the
+        ~100 ms RK4 loop. An array found valid before is used as it is (not renormalised
+        again: that moves its components by an ulp), as the memo would use it.
+        """
+        checked = self._check_learned(value, name)
+        return value if value is self._learned_ok.get(name, _UNCHECKED) else checked
 
     def _check_learned(self, value: Any, name: str) -> np.ndarray:
         if name == "weights_":
