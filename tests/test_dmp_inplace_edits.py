@@ -61,3 +61,38 @@ def test_pose_orientation_weights_edited_in_place_to_nan_are_refused(orientation
     pose.orientation_dmp.weights_[1, 2] = np.inf
     with pytest.raises(ValidationError, match=r"weights_ contains 1 NaN or infinite value\(s\)"):
         pose.rollout(dt=0.01)
+
+
+@pytest.fixture(scope="module")
+def arc_dmp():
+    t, y = dm.dmp.minimum_jerk_arc(duration=1.0, dt=0.01)
+    return dm.DMP(3, n_basis=10).fit(t, y)
+
+
+@pytest.mark.parametrize("attr", ["weights_", "start_", "goal_"])
+@pytest.mark.parametrize("kwargs", [
+    {},                                                  # the matrix-vector path
+    {"fields": ("position",)},                           # used to return NaN without a word
+    {"dtype": np.float32},                               # likewise
+    {"goal": np.array([[0.7, 0.2, 0.6], [0.6, 0.1, 0.5]])},  # shared weights, a batch of goals
+    {"weights": None, "start": np.zeros((5, 3))},        # a GEMM over a batch
+])
+def test_position_attribute_edited_in_place_to_nan_is_refused_by_name(arc_dmp, attr, kwargs):
+    if attr == "goal_" and "goal" in kwargs or attr == "start_" and "start" in kwargs:
+        pytest.skip("the attribute is not used when the argument is given")
+    d = dm.DMP(3, n_basis=10)
+    d.weights_, d.start_, d.goal_, d.demo_duration_ = (arc_dmp.weights_.copy(), arc_dmp.start_.copy(),
+                                                       arc_dmp.goal_.copy(), 1.0)
+    ref = d.rollout(**kwargs)  # checks (and memoises) the three arrays
+    name = attr[:-1]
+    getattr(d, attr).flat[1] = np.nan
+    # used to say "the roll-out overflows: ... too large" (default path) or return NaN (fields=, dtype=)
+    with pytest.raises(ValidationError, match=rf"the roll-out would not be finite: {name} hold\(s\) NaN"):
+        d.rollout(**kwargs)
+    getattr(d, attr).flat[1] = getattr(arc_dmp, attr).flat[1]
+    again = d.rollout(**kwargs)
+    for field in ("position", "velocity", "acceleration"):
+        a, b = getattr(again, field), getattr(ref, field)
+        assert (a is None) == (b is None)
+        if a is not None:
+            np.testing.assert_array_equal(a, b)

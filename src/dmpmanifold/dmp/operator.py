@@ -502,7 +502,7 @@ def apply_operator(op: RolloutOperator, theta: np.ndarray) -> Rollout:
         out = matvec_rows(flat, op.PT)  # (3, n_dims, n_steps)
     else:
         out = np.matmul(flat[None], op.PT)  # (3, n_batch * n_dims, n_steps), a GEMM per quantity
-    _check_finite(out, float(np.abs(flat).sum(axis=1).max(initial=0.0)) * op.max_abs)
+    _check_finite(out, float(np.abs(flat).sum(axis=1).max(initial=0.0)) * op.max_abs, flat)
     return _split(op, out.reshape((3,) + lead + (n_dims, op.n_steps)))
 
 
@@ -714,7 +714,9 @@ def apply_operator_fields(
             np.matmul(P[None], theta, out=arr.reshape(n_batch, n_steps, n_dims))
     # float32 overflows at 3.4e38: the same bound argument, scaled to the type
     safe = _SAFE_BOUND if dt == np.float64 else 1e36
-    if float(theta_bound) * op.max_abs >= safe:
+    # "not <": a NaN bound (NaN among the parameters) must not pass as small
+    if not float(theta_bound) * op.max_abs < safe:
+        _refuse_nonfinite_parameters(start, goal, weights)
         for arr in arrays:
             if not np.isfinite(arr).all():
                 raise ValidationError("the roll-out overflows: start, goal or weights are too large for this operator"
@@ -775,11 +777,28 @@ def write_member_products(coeff: np.ndarray, rows: np.ndarray, out: np.ndarray) 
 _SAFE_BOUND = 1e300
 
 
-def _check_finite(out: np.ndarray, bound: float) -> None:
+def _refuse_nonfinite_parameters(start: np.ndarray, goal: np.ndarray, weights: np.ndarray) -> None:
+    """Raise, naming them, if any of ``start``, ``goal``, ``weights`` hold NaN or infinity.
+
+    Called only once the output bound is not below the safe limit. The callers check what
+    they are given, but a DMP checks its learned ``weights_``/``start_``/``goal_`` once per
+    object assigned: an in-place edit (``weights_ += update`` with a NaN in it) reaches the
+    product unchecked, and used to come back as NaN (``fields=``) or as "too large".
+    """
+    bad = [name for name, a in (("start", start), ("goal", goal), ("weights", weights)) if not np.isfinite(a).all()]
+    if bad:
+        raise ValidationError(
+            f"the roll-out would not be finite: {' and '.join(bad)} hold(s) NaN or infinite values (an array "
+            "changed in place after it was checked, e.g. weights_ += an update holding NaN?)")
+
+
+def _check_finite(out: np.ndarray, bound: float, theta: np.ndarray | None = None) -> None:
     # |out| <= (row sums of |theta|) * max|PT| = bound: scanning the output (as large as the
     # roll-out itself, and memory-bound) is needed only when that bound cannot rule overflow out
     if bound < _SAFE_BOUND:
         return
+    if theta is not None and not math.isfinite(bound):  # NaN or inf among the parameters
+        _refuse_nonfinite_parameters(theta[..., 0], theta[..., 1], theta[..., 2:])
     if not np.isfinite(out).all():
         raise ValidationError("the roll-out overflows: start, goal or weights are too large for this operator")
 
@@ -827,5 +846,8 @@ def apply_operator_shared_weights(
     out = np.matmul(M.reshape(n_batch * n_dims, 2 + n_dims)[None], A)  # (3, n_batch * n_dims, n_steps)
     # |out| <= (|x0| + |g| + sum |w_d|) * max|PT|, per row
     theta_bound = (np.abs(x0) + np.abs(g)).max(initial=0.0) + np.abs(weights).sum(axis=1).max(initial=0.0)
-    _check_finite(out, float(theta_bound) * op.max_abs)
+    bound = float(theta_bound) * op.max_abs
+    if not math.isfinite(bound):
+        _refuse_nonfinite_parameters(start, goal, weights)
+    _check_finite(out, bound)
     return _split(op, out.reshape(3, n_batch, n_dims, op.n_steps))
