@@ -683,3 +683,65 @@ def test_an_image_declaring_too_many_pixels_is_refused_before_decoding(tmp_path,
     monkeypatch.setattr(detect.cv2, "imdecode", lambda *a: pytest.fail("decoded anyway"))
     with pytest.raises(detect.ImageFileError, match=r"declares 400 x 300 = 120,000 pixels"):
         detect.load_image(tmp_path / "f.jpg")
+
+
+def test_cli_refuses_an_image_of_another_size_than_the_calibration(tmp_path, capsys, cli_main,
+                                                                    camera: PinholeCamera, marks_csv) -> None:
+    # the same camera at another resolution: a homography of 800 x 600 px put a ball at
+    # (1.0, 0.2) m of a 1600 x 1200 frame at (-0.33, -1.04) m, behind the robot, with exit 0
+    x, y, z = camera.position_m
+    cam = ["--camera-position-m", str(x), str(y), str(z)]
+    p = (1.0, 0.2)
+    same = _png(tmp_path, "same.png", render_synthetic(p, camera).image)
+    big = _png(tmp_path, "big.png", render_synthetic(p, PinholeCamera.overhead(width_px=1600, height_px=1200)).image)
+    small = _png(tmp_path, "small.png", render_synthetic(p, PinholeCamera.overhead(width_px=400, height_px=300)).image)
+    sized = tmp_path / "sized.json"
+    assert cli_main(["detect-landing", "--calibrate", str(marks_csv), *cam, "--image-size-px", "800", "600",
+                     "--out", str(sized)]) == 0
+    assert "images of 800 x 600 px" in capsys.readouterr().out
+    assert Calibration.load(sized).image_size_px == (800, 600)
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(big), "--calibration", str(sized)],
+                   "is 1600 x 1200 px but the calibration was made on 800 x 600 px images")
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(small), "--calibration", str(sized)],
+                   "is 400 x 300 px but the calibration was made on 800 x 600 px images")
+    assert cli_main(["detect-landing", str(same), "--calibration", str(sized), "--json"]) == 0
+    landing = json.loads(capsys.readouterr().out)["landing"]
+    assert 1000 * math.hypot(landing["x_m"] - p[0], landing["y_m"] - p[1]) < 5.0
+    # a calibration without the size (an older file): an image the marks do not fit in is refused
+    unsized = tmp_path / "unsized.json"
+    assert cli_main(["detect-landing", "--calibrate", str(marks_csv), *cam, "--out", str(unsized)]) == 0
+    assert "image size unknown" in capsys.readouterr().out
+    record = json.loads(unsized.read_text())
+    del record["image_size_px"]
+    unsized.write_text(json.dumps(record))
+    assert Calibration.load(unsized).image_size_px is None
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(small), "--calibration", str(unsized)],
+                   "is 400 x 300 px but the calibration's marks reach pixel (u, v)")
+    assert cli_main(["detect-landing", str(same), "--calibration", str(unsized)]) == 0
+    capsys.readouterr()
+    # --calibrate with an IMAGE stores that image's size; a disagreeing --image-size-px is refused
+    from_image = tmp_path / "from_image.json"
+    assert cli_main(["detect-landing", str(same), "--calibrate", str(marks_csv), *cam, "--out", str(from_image)]) == 0
+    assert Calibration.load(from_image).image_size_px == (800, 600)
+    capsys.readouterr()
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(big), "--calibrate", str(marks_csv), *cam,
+                                      "--image-size-px", "800", "600", "--out", str(tmp_path / "c.json")],
+                   "is 1600 x 1200 px but the calibration was made on 800 x 600 px images")
+    assert not (tmp_path / "c.json").exists()
+    _assert_exit_2(cli_main, capsys, ["detect-landing", "--calibrate", str(marks_csv), *cam,
+                                      "--image-size-px", "0", "600", "--out", str(tmp_path / "c.json")],
+                   "--image-size-px must be two positive integers W H, got 0 600")
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(same), "--image-size-px", "800", "600"],
+                   "--image-size-px is only used with --calibrate")
+
+
+def test_calibration_image_size_in_python(tmp_path, camera: PinholeCamera) -> None:
+    px, fl = mat_marker_pixels(camera)
+    cal = Calibration.from_points(px, fl, image_size_px=(800, 600))
+    assert Calibration.load(cal.save(tmp_path / "cal.json")).image_size_px == (800, 600)
+    cal.check_image(800, 600)
+    with pytest.raises(CalibrationError, match="is 801 x 600 px but the calibration was made on 800 x 600"):
+        cal.check_image(801, 600)
+    for bad in ((800,), (0, 600), (800.5, 600), (True, 600), "800x600"):
+        with pytest.raises(CalibrationError, match="image_size_px must be"):
+            Calibration.from_points(px, fl, image_size_px=bad)

@@ -2,13 +2,14 @@
 
 Examples::
 
-    dmpmanifold detect-landing --calibrate marks.csv --camera-position-m 1.25 0 3 --out cal.json
+    dmpmanifold detect-landing --calibrate marks.csv --camera-position-m 1.25 0 3 --image-size-px 800 600 --out cal.json
     dmpmanifold detect-landing frame.png --calibration cal.json --json
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 
 from ._commands import COMMAND_HELP
@@ -48,6 +49,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                      help="camera centre [m], stored for the parallax correction")
     cal.add_argument("--camera-matrix-px", type=float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
                      help="intrinsics [px]: recover the camera centre from the homography instead")
+    cal.add_argument("--image-size-px", type=int, nargs=2, metavar=("W", "H"),
+                     help="width and height of the images the marks were clicked in [px], stored so that an image "
+                          "of another size is refused (default: the IMAGE's size when one is given)")
     p.set_defaults(func=run)
     return p
 
@@ -64,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.calibrate is None and args.image is None:
         raise ValidationError("give an IMAGE, or --calibrate POINTS.csv --out CAL.json")
-    for flag in ("out", "camera_position_m", "camera_matrix_px"):
+    for flag in ("out", "camera_position_m", "camera_matrix_px", "image_size_px"):
         if getattr(args, flag) is not None and args.calibrate is None:
             raise ValidationError(f"--{flag.replace('_', '-')} is only used with --calibrate")
     if args.calibrate is not None and args.calibration is not None:
@@ -88,13 +92,21 @@ def run(args: argparse.Namespace) -> int:
             fx, fy, cx, cy = args.camera_matrix_px
             K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
         # fitted here, written only once everything asked of this command has worked (below)
-        calibration = Calibration.from_csv(args.calibrate, camera_position_m=args.camera_position_m, camera_matrix=K)
+        try:
+            calibration = Calibration.from_csv(args.calibrate, camera_position_m=args.camera_position_m,
+                                               camera_matrix=K, image_size_px=args.image_size_px)
+        except ValidationError as exc:
+            if args.image_size_px is None or "image_size_px" not in str(exc):
+                raise
+            raise ValidationError(f"--image-size-px must be two positive integers W H, got "
+                                  f"{' '.join(map(str, args.image_size_px))}") from None
         summary = {
             "calibration": str(args.out),
             "points": len(calibration.points_px),
             "reprojection_rms_px": calibration.reprojection_rms_px,
             "floor_rms_m": calibration.floor_rms_m,
             "camera_position_m": calibration.camera_position_m,
+            "image_size_px": calibration.image_size_px,
         }
         if args.image is None:
             calibration.save(args.out)
@@ -105,9 +117,13 @@ def run(args: argparse.Namespace) -> int:
                 where = (f"camera position {np.round(cam, 4).tolist()} m" if cam is not None else
                          "camera position unknown (no --camera-position-m or --camera-matrix-px given): "
                          "detect with --no-parallax")
+                size = summary["image_size_px"]
+                size_note = (f"images of {size[0]} x {size[1]} px" if size is not None else
+                             "image size unknown (no --image-size-px given): only images smaller than the marks "
+                             "are refused")
                 print(f"wrote {args.out}: {summary['points']} points, reprojection RMS "
                       f"{summary['reprojection_rms_px']:.3f} px ({1000 * summary['floor_rms_m']:.2f} mm on the floor), "
-                      f"{where}")
+                      f"{where}; {size_note}")
             return 0
     elif args.calibration is not None:
         calibration = Calibration.load(args.calibration)
@@ -124,6 +140,15 @@ def run(args: argparse.Namespace) -> int:
             "camera 3 m up)")
 
     image = load_image(args.image)
+    if calibration is not None:
+        height, width = image.shape[:2]
+        if summary is not None and calibration.image_size_px is None:
+            # the marks of --calibrate were clicked in images like this one
+            calibration = dataclasses.replace(calibration, image_size_px=(width, height))
+            summary["image_size_px"] = calibration.image_size_px
+        what = (f"IMAGE {args.image}" if summary is not None else
+                f"IMAGE {args.image} (--calibration {args.calibration})")
+        calibration.check_image(width, height, what)
     det = detect_ball(
         image, green_band=tuple(args.green_band), red_band=tuple(args.red_band), dilate_px=args.dilate_px,
         min_area_px=args.min_area_px, max_area_px=args.max_area_px,

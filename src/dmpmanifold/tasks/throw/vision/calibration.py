@@ -30,7 +30,14 @@ File format (JSON, written atomically)::
      "homography": [[...], [...], [...]],            # pixel -> floor [m]
      "points": [{"u_px": ..., "v_px": ..., "x_m": ..., "y_m": ...}, ...],
      "reprojection_rms_px": ..., "floor_rms_m": ...,
-     "camera_position_m": [x, y, z] | null}
+     "camera_position_m": [x, y, z] | null,
+     "image_size_px": [width, height] | null}
+
+``image_size_px`` is the size of the images the marks were clicked in (absent in files of
+older versions, which read as null). A homography holds only for that size: the same
+camera at another resolution puts the ball at other pixels, so :meth:`Calibration.check_image`
+refuses an image of another size (and, when the size is unknown, an image the marks do not
+fit in).
 """
 
 from __future__ import annotations
@@ -91,6 +98,20 @@ def _spans_plane(pts: np.ndarray) -> bool:
 def _as_points(value: Any, name: str) -> tuple[np.ndarray, bool]:
     arr = as_float_array(value, name, ndim=(1, 2), last_dim=2)
     return arr.reshape(-1, 2), arr.ndim == 1
+
+
+def _image_size(value: Any, name: str) -> tuple[int, int]:
+    """``(width, height)`` [px]: two positive integers (an integral float is taken, a bool never)."""
+    try:
+        pair = tuple(value)
+    except TypeError:
+        pair = ()
+    ok = len(pair) == 2 and all(
+        not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, float, np.integer, np.floating))
+        and math.isfinite(x) and float(x).is_integer() and x >= 1 for x in pair)
+    if not ok:
+        raise CalibrationError(f"{name} must be (width, height) in px, two positive integers, got {value!r}")
+    return int(pair[0]), int(pair[1])
 
 
 def camera_position_from_homography(
@@ -156,6 +177,8 @@ class Calibration:
         RMS distance between the marks' floor points and their pixels mapped to the floor [m].
     camera_position_m : ndarray, shape (3,), or None
         Camera centre [m], for the parallax correction; ``None`` if unknown.
+    image_size_px : (int, int) or None
+        ``(width, height)`` [px] of the images the marks were clicked in; ``None`` if unknown.
     """
 
     homography: np.ndarray
@@ -164,6 +187,7 @@ class Calibration:
     reprojection_rms_px: float
     floor_rms_m: float
     camera_position_m: np.ndarray | None = None
+    image_size_px: tuple[int, int] | None = None
 
     # -- fitting --------------------------------------------------------------------------------
     @classmethod
@@ -174,6 +198,7 @@ class Calibration:
         *,
         camera_position_m: Any = None,
         camera_matrix: Any = None,
+        image_size_px: Any = None,
     ) -> "Calibration":
         """Fit the homography to >= 4 marks (least squares over all of them).
 
@@ -188,6 +213,9 @@ class Calibration:
         camera_matrix : array_like, shape (3, 3), optional
             Intrinsics [px]; if given (and ``camera_position_m`` is not), the camera centre is
             recovered from the homography (:func:`camera_position_from_homography`).
+        image_size_px : (int, int), optional
+            ``(width, height)`` of the images the marks were clicked in [px], checked by
+            :meth:`check_image` against every image the calibration is used on.
 
         Raises
         ------
@@ -217,10 +245,12 @@ class Calibration:
             cam = as_float_array(camera_position_m, "camera_position_m", ndim=1, last_dim=3)
         elif camera_matrix is not None:
             cam = camera_position_from_homography(H, camera_matrix, fl.mean(axis=0))
-        return cls._build(H, px, fl, cam)
+        size = None if image_size_px is None else _image_size(image_size_px, "image_size_px")
+        return cls._build(H, px, fl, cam, size)
 
     @classmethod
-    def _build(cls, H: np.ndarray, px: np.ndarray, fl: np.ndarray, cam: np.ndarray | None) -> "Calibration":
+    def _build(cls, H: np.ndarray, px: np.ndarray, fl: np.ndarray, cam: np.ndarray | None,
+               size: tuple[int, int] | None = None) -> "Calibration":
         if cam is not None and not cam[2] > 0:
             raise CalibrationError(f"camera_position_m must be above the floor (z > 0), got {cam.tolist()}")
         try:
@@ -230,13 +260,40 @@ class Calibration:
         back_px = _apply_h(Hinv, fl)
         rms_px = float(np.sqrt(np.mean(np.sum((back_px - px) ** 2, axis=1))))
         rms_m = float(np.sqrt(np.mean(np.sum((_apply_h(H, px) - fl) ** 2, axis=1))))
-        return cls(H.copy(), px.copy(), fl.copy(), rms_px, rms_m, None if cam is None else cam.copy())
+        return cls(H.copy(), px.copy(), fl.copy(), rms_px, rms_m, None if cam is None else cam.copy(), size)
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike, **kwargs: Any) -> "Calibration":
         """:meth:`from_points` on a CSV with columns ``u_px, v_px, x_m, y_m`` (:func:`read_points_csv`)."""
         px, fl = read_points_csv(path)
         return cls.from_points(px, fl, **kwargs)
+
+    def check_image(self, width_px: int, height_px: int, what: str = "the image") -> None:
+        """Refuse an image this calibration cannot map: another size than it was made for.
+
+        With ``image_size_px`` known, any other size is refused. Without it (a file of an older
+        version, or a calibration made without the size), an image that the marks' pixels do not
+        fit in is refused: the marks were clicked in a larger image.
+
+        Raises
+        ------
+        CalibrationError
+            The message names both sizes; ``what`` names the image in it.
+        """
+        w, h = int(width_px), int(height_px)
+        if self.image_size_px is not None:
+            cw, ch = self.image_size_px
+            if (cw, ch) != (w, h):
+                raise CalibrationError(
+                    f"{what} is {w} x {h} px but the calibration was made on {cw} x {ch} px images: a homography "
+                    "holds only at its own resolution; recalibrate on an image of this size")
+            return
+        # half a pixel beyond the edge is still on it (pixel centres are integers)
+        u_max, v_max = self.points_px.max(axis=0)
+        if u_max > w - 0.5 or v_max > h - 0.5:
+            raise CalibrationError(
+                f"{what} is {w} x {h} px but the calibration's marks reach pixel (u, v) = ({u_max:.1f}, {v_max:.1f}), "
+                "outside it: the calibration was made on larger images; recalibrate on an image of this size")
 
     # -- mapping --------------------------------------------------------------------------------
     def pixel_to_floor(self, uv: Any) -> np.ndarray:
@@ -317,6 +374,7 @@ class Calibration:
             "reprojection_rms_px": self.reprojection_rms_px,
             "floor_rms_m": self.floor_rms_m,
             "camera_position_m": None if self.camera_position_m is None else self.camera_position_m.tolist(),
+            "image_size_px": None if self.image_size_px is None else list(self.image_size_px),
         }
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -357,9 +415,12 @@ class Calibration:
             cam = record.get("camera_position_m")
             if cam is not None:
                 cam = as_float_array(cam, "camera_position_m", ndim=1, last_dim=3)
+            size = record.get("image_size_px")
+            if size is not None:
+                size = _image_size(size, "image_size_px")
             if abs(H[2, 2]) < 1e-12 or not np.isfinite(np.linalg.cond(H)) or np.linalg.cond(H) > 1e12:
                 raise ValidationError("homography is singular or not normalised (H[2][2] must be non-zero)")
-            calib = cls._build(H / H[2, 2], arr[:, :2], arr[:, 2:], cam)
+            calib = cls._build(H / H[2, 2], arr[:, :2], arr[:, 2:], cam, size)
         except ValidationError as exc:
             raise CalibrationFileError(f"{source} is malformed: {exc}") from None
         return calib
