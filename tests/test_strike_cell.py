@@ -108,6 +108,18 @@ def test_same_seed_same_numbers(task) -> None:
     np.testing.assert_array_equal(plain.execute(task, meta[:1], seed=1), plain.execute(task, meta[:1], seed=2))
 
 
+@pytest.mark.parametrize("seed", [1.5, 1.0, -1, True, "1"])
+def test_a_seed_that_is_not_a_non_negative_integer_is_refused(task, seed) -> None:
+    # int() and abs() made each of these the seed 1: another seed, silently the same strikes
+    cell = MujocoStrikeCell(puck_placement_sd_m=0.003)
+    meta = task.meta_space.to_si(np.array([[0.8, 10.0]]))
+    with pytest.raises(ValidationError, match=f"seed must be a non-negative integer, got {seed!r}"):
+        cell.execute(task, meta, seed=seed)
+    with pytest.raises(ValidationError, match="seed must be a non-negative integer"):
+        execute_table(task, [[0.8, 10.0]], cell, seed=seed)
+    assert cell.runs(task, meta, seed=np.int64(1))[0].ok  # a NumPy integer is an integer
+
+
 def test_bad_input_is_refused(task, cell) -> None:
     with pytest.raises(ValidationError, match="NaN"):
         cell.execute(task, np.array([[math.nan, 0.0]]))

@@ -124,6 +124,7 @@ import numpy as np
 from ..._validation import positive_float, real_float
 from ...core.executor import Executor, meta_matrix
 from ...core.task import Task
+from ...data.designs import check_seed
 from ...errors import ValidationError
 from ...robots.hp6 import HP6, check_trajectory
 from ...robots.hp6_mjcf import (
@@ -704,12 +705,16 @@ class MujocoStrikeCell(Executor):
                        max_tilt_deg=self.max_tilt_deg)
 
     def runs(self, task: Task, meta_si: Any, *, seed: int = 0) -> list[StrikeRun]:
-        """:meth:`strike` of every row of ``meta_si`` ((n, 2), SI); row ``i`` draws from ``default_rng([seed, i])``."""
+        """:meth:`strike` of every row of ``meta_si`` ((n, 2), SI); row ``i`` draws from ``default_rng([seed, i])``.
+
+        ``seed`` is a non-negative integer (a float, a bool or a string raises ``ValidationError``).
+        """
         if not isinstance(task, StrikeTask):
             raise ValidationError(f"task must be a StrikeTask, got {type(task).__name__}")
         meta = meta_matrix(task, meta_si)  # refuses NaN / infinity and wrong shapes
-        seed = int(seed)
-        return [self.strike(task, row, rng=np.random.default_rng([abs(seed), i])) for i, row in enumerate(meta)]
+        # int() made 1.5, True and "1" the seed 1, and abs() made -1 the seed 1: other seeds, the same strikes
+        seed = check_seed(seed)
+        return [self.strike(task, row, rng=np.random.default_rng([seed, i])) for i, row in enumerate(meta)]
 
     def execute(self, task: Task, meta_si: np.ndarray, *, seed: int = 0) -> np.ndarray:
         """``(d_m, phi_rad)`` (SI) of each row of ``meta_si`` ((n, 2), SI): (n, 2), NaN rows without an outcome."""
