@@ -745,3 +745,24 @@ def test_calibration_image_size_in_python(tmp_path, camera: PinholeCamera) -> No
     for bad in ((800,), (0, 600), (800.5, 600), (True, 600), "800x600"):
         with pytest.raises(CalibrationError, match="image_size_px must be"):
             Calibration.from_points(px, fl, image_size_px=bad)
+
+
+def test_a_camera_position_in_millimetres_is_refused(tmp_path, capsys, cli_main, camera: PinholeCamera,
+                                                     marks_csv) -> None:
+    # (1250, 0, 3000) "m" was taken: the parallax correction shrank to rb / 3000 and a ball at
+    # (1.0, 0.2) m read 9 mm out, with exit 0
+    px, fl = mat_marker_pixels(camera)
+    with pytest.raises(CalibrationError, match=r"camera_position_m = \[1250.0, 0.0, 3000.0\] m is 3000 m out, "
+                                               r"implausible in m \(millimetres\? 3000 mm is 3 m\)"):
+        Calibration.from_points(px, fl, camera_position_m=(1250.0, 0.0, 3000.0))
+    cal = tmp_path / "cal.json"
+    _assert_exit_2(cli_main, capsys, ["detect-landing", "--calibrate", str(marks_csv), "--camera-position-m",
+                                      "1250", "0", "3000", "--out", str(cal)], "implausible in m (millimetres?")
+    assert not cal.exists()
+    record = Calibration.from_points(px, fl, camera_position_m=camera.position_m).to_dict()
+    record["camera_position_m"] = [1250.0, 0.0, 3000.0]
+    cal.write_text(json.dumps(record))
+    with pytest.raises(CalibrationFileError, match="is malformed: camera_position_m .* implausible in m"):
+        Calibration.load(cal)
+    # metres within the plausible range still work
+    assert Calibration.from_points(px, fl, camera_position_m=(1.25, 0.0, 30.0)).camera_position_m[2] == 30.0

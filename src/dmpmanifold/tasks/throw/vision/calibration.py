@@ -253,6 +253,13 @@ class Calibration:
                size: tuple[int, int] | None = None) -> "Calibration":
         if cam is not None and not cam[2] > 0:
             raise CalibrationError(f"camera_position_m must be above the floor (z > 0), got {cam.tolist()}")
+        if cam is not None and np.max(np.abs(cam)) > PLAUSIBLE_MAX["_m"]:
+            # a camera over the mat is metres up: 3000 "m" is 3000 mm, and the parallax correction
+            # (rb / cz of the distance from the nadir) would then vanish without a word
+            far = float(np.max(np.abs(cam)))
+            raise CalibrationError(
+                f"camera_position_m = {cam.tolist()} m is {far:g} m out, implausible in m (millimetres? "
+                f"{far:g} mm is {far / 1000:g} m); give the camera centre in metres, within {PLAUSIBLE_MAX['_m']:g} m")
         try:
             Hinv = np.linalg.inv(H)
         except np.linalg.LinAlgError:
