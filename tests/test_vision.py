@@ -766,3 +766,25 @@ def test_a_camera_position_in_millimetres_is_refused(tmp_path, capsys, cli_main,
         Calibration.load(cal)
     # metres within the plausible range still work
     assert Calibration.from_points(px, fl, camera_position_m=(1.25, 0.0, 30.0)).camera_position_m[2] == 30.0
+
+
+@pytest.mark.parametrize("radius, needle", [
+    ("26", "--ball-radius-m = 26 m is outside its plausible range [0.005, 0.2] m; is it in mm? 26 mm is 0.026 m"),
+    ("2.6", "--ball-radius-m = 2.6 m is outside its plausible range [0.005, 0.2] m"),
+    ("0", "--ball-radius-m = 0 m is outside its plausible range"),
+    ("nan", "--ball-radius-m must be a finite number"),
+])
+def test_cli_refuses_an_implausible_ball_radius_by_its_flag(tmp_path, capsys, cli_main, camera: PinholeCamera,
+                                                            marks_csv, radius, needle) -> None:
+    # 2.6 (cm) ran: the parallax correction for a 2.6 m ball put a ball at (1.0, 0.2) m at (1.22, 0.03) m
+    x, y, z = camera.position_m
+    cal = tmp_path / "cal.json"
+    assert cli_main(["detect-landing", "--calibrate", str(marks_csv), "--camera-position-m", str(x), str(y), str(z),
+                     "--out", str(cal)]) == 0
+    capsys.readouterr()
+    one = _png(tmp_path, "one.png", render_synthetic((1.0, 0.2), camera).image)
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(one), "--calibration", str(cal), "--ball-radius-m", radius],
+                   needle)
+    assert cli_main(["detect-landing", str(one), "--calibration", str(cal), "--ball-radius-m", "0.026", "--json"]) == 0
+    landing = json.loads(capsys.readouterr().out)["landing"]
+    assert 1000 * math.hypot(landing["x_m"] - 1.0, landing["y_m"] - 0.2) < 5.0

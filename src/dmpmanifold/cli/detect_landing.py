@@ -33,7 +33,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--no-parallax", action="store_true",
                    help="skip the ball-height parallax correction (needed if the calibration has no camera position)")
-    p.add_argument("--ball-radius-m", type=float, default=None, help="ball radius [m] (default 0.026)")
+    p.add_argument("--ball-radius-m", type=float, default=None,
+                   help="ball radius [m], within 0.005 .. 0.2 (default 0.026)")
     det = p.add_argument_group("detector")
     det.add_argument("--green-band", type=int, nargs=2, metavar=("LO", "HI"), default=(2, 100),
                      help="green values kept, inclusive, within 0 .. 255 (default 2 100)")
@@ -60,7 +61,9 @@ def run(args: argparse.Namespace) -> int:
     # imported here so that building the parser (every dmpmanifold call) does not load OpenCV
     import numpy as np
 
+    from .._validation import plausible_float
     from ..errors import ValidationError
+    from ..tasks.throw.cell.parameters import PLAUSIBLE_RANGES
     from ..tasks.throw.constants import BALL_RADIUS_M
     from ..tasks.throw.vision.calibration import Calibration
     from ..persistence import check_output_file
@@ -73,7 +76,10 @@ def run(args: argparse.Namespace) -> int:
             raise ValidationError(f"--{flag.replace('_', '-')} is only used with --calibrate")
     if args.calibrate is not None and args.calibration is not None:
         raise ValidationError("use either --calibrate (make a calibration) or --calibration (use one), not both")
-    ball_radius = BALL_RADIUS_M if args.ball_radius_m is None else args.ball_radius_m
+    ball_radius = BALL_RADIUS_M
+    if args.ball_radius_m is not None:
+        # the cell's range for a ball's radius: 2.6 (cm) ran and put the landing 0.2 m out
+        ball_radius = plausible_float(args.ball_radius_m, "--ball-radius-m", PLAUSIBLE_RANGES["ball_radius_m"])
 
     if args.dilate_px > MAX_DILATE_PX or args.dilate_px < 0:
         raise ValidationError(f"--dilate-px must be in 0 .. {MAX_DILATE_PX}, got {args.dilate_px}")
