@@ -315,6 +315,23 @@ def test_bad_params(kwargs, name):
         StrikeParams(**kwargs)
 
 
+@pytest.mark.parametrize("kwargs, message", [
+    ({"mu_k": 25}, "mu_k = 25 is outside its plausible range (0, 3]; is it a percentage? 25 % is 0.25"),
+    ({"puck_mass_kg": 163}, "puck_mass_kg = 163 kg is outside its plausible range [0.001, 10] kg; is it in g? "
+                            "163 g is 0.163 kg"),
+    ({"puck_radius_m": 38.1}, "puck_radius_m = 38.1 m is outside its plausible range [0.005, 0.2] m; is it in mm? "
+                              "38.1 mm is 0.0381 m"),
+    ({"gravity_mps2": 981}, "gravity_mps2 = 981 m/s^2 is outside its plausible range [1, 30] m/s^2"),
+    ({"table_x_m": (300, 3040)}, "table_x_m[0] = 300 m is outside its plausible range [-50, 50] m; is it in mm? "
+                                 "300 mm is 0.3 m"),
+])
+def test_a_value_in_another_unit_is_refused_with_its_unit(kwargs, message):
+    # each ran: mu_k 25 slid the puck 1 % as far, 163 "kg" made the puck heavier than most strikers
+    with pytest.raises(ValidationError) as info:
+        StrikeParams(**kwargs)
+    assert str(info.value) == message
+
+
 @pytest.mark.parametrize("args, kwargs, name", [
     (([[np.nan, 0.0]], [[1.0, 0.0]]), {}, "impact_point_m"),
     (([[0.8, 0.0]], [[1.0, np.inf]]), {}, "tool_velocity_mps"),

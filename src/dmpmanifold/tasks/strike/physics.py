@@ -46,7 +46,8 @@ from typing import Any
 
 import numpy as np
 
-from ..._validation import as_float_array, positive_float, real_float
+from ..._validation import PlausibleRange, as_float_array, plausible_float, positive_float, real_float
+from ...data.tables import PLAUSIBLE_MAX
 from ...errors import ValidationError
 from .constants import (
     GRAVITY_MPS2,
@@ -79,6 +80,23 @@ __all__ = [
 #: heaviest finite effective striker mass accepted [kg]; beyond it pass math.inf.
 MAX_STRIKER_MASS_KG: float = 1e9
 
+# Unchecked beyond > 0, a value in another unit ran: mu_k=25 (percent) slid the puck 1 % as
+# far, puck_mass_kg=163 (g) made the impact the infinite striker's, puck_radius_m=38.1 (mm)
+# moved the contact metres away, a table in mm put every rest point on it. The ranges are
+# wide (any puck, table and planet of this kind); a value outside is a slip, and the message
+# says in which unit it may have been typed.
+PLAUSIBLE_STRIKE_RANGES: dict[str, PlausibleRange] = {
+    "puck_mass_kg": PlausibleRange(0.001, 10.0, "kg", hint="g"),
+    "puck_radius_m": PlausibleRange(0.005, 0.2, "m", hint="mm"),
+    "mu_k": PlausibleRange(0.0, 3.0, low_open=True, hint="%"),
+    "gravity_mps2": PlausibleRange(1.0, 30.0, "m/s^2"),
+    "table_m": PlausibleRange(-PLAUSIBLE_MAX["_m"], PLAUSIBLE_MAX["_m"], "m", hint="mm"),
+}
+"""Accepted range of each :class:`StrikeParams` value (``table_m``: each bound of ``table_x_m``
+and ``table_y_m``): a puck of 1 g to 10 kg and 5 mm to 0.2 m radius, dry friction below 3 (sticky
+rubber), the gravity of a body between the Moon (1.6) and Jupiter (24.8), a table within 50 m of
+the base."""
+
 
 def _interval(value: Any, name: str) -> tuple[float, float] | None:
     """A (low, high) pair of finite floats with low < high, or None."""
@@ -86,8 +104,8 @@ def _interval(value: Any, name: str) -> tuple[float, float] | None:
         return None
     if not isinstance(value, (tuple, list, np.ndarray)) or len(value) != 2:
         raise ValidationError(f"{name} must be a pair (low, high) [m] or None, got {value!r}")
-    lo = real_float(value[0], f"{name}[0]", minimum=-MAX_STRIKE_MAGNITUDE, maximum=MAX_STRIKE_MAGNITUDE)
-    hi = real_float(value[1], f"{name}[1]", minimum=-MAX_STRIKE_MAGNITUDE, maximum=MAX_STRIKE_MAGNITUDE)
+    lo = plausible_float(value[0], f"{name}[0]", PLAUSIBLE_STRIKE_RANGES["table_m"])
+    hi = plausible_float(value[1], f"{name}[1]", PLAUSIBLE_STRIKE_RANGES["table_m"])
     if not lo < hi:
         raise ValidationError(f"{name} must have low < high, got ({lo:g}, {hi:g})")
     return (lo, hi)
@@ -100,21 +118,25 @@ class StrikeParams:
     Attributes
     ----------
     puck_mass_kg : float
-        Puck mass ``m`` [kg], > 0 (regulation ice-hockey puck, 0.163 kg).
+        Puck mass ``m`` [kg], in [0.001, 10] (regulation ice-hockey puck, 0.163 kg).
     puck_radius_m : float
-        Puck radius [m], > 0 (only places the striker at the impact).
+        Puck radius [m], in [0.005, 0.2] (only places the striker at the impact).
     restitution : float
         Coefficient of restitution ``e`` of the striker-puck impact, in [0, 1].
     mu_k : float
-        Coefficient of kinetic friction puck-table, > 0.
+        Coefficient of kinetic friction puck-table, in (0, 3].
     striker_mass_kg : float
         Effective mass ``M`` of the striker along the line of centres [kg], > 0; ``math.inf``
         (default) for a position-controlled arm whose speed the impact does not change.
     gravity_mps2 : float
-        Gravity [m/s^2], > 0.
+        Gravity [m/s^2], in [1, 30].
     table_x_m, table_y_m : (float, float) or None
-        Extent of the table top in the table frame [m]; None for an unbounded table (both must
-        be given or both None).
+        Extent of the table top in the table frame [m], each bound within +-50 m; None for an
+        unbounded table (both must be given or both None).
+
+    A value outside its range (:data:`PLAUSIBLE_STRIKE_RANGES`) raises ``ValidationError``
+    naming it, its unit, the range and, when it fits, the unit it was likely typed in
+    (``puck_mass_kg = 163 kg ...; is it in g? 163 g is 0.163 kg``).
     """
 
     puck_mass_kg: float = PUCK_MASS_KG
@@ -129,11 +151,9 @@ class StrikeParams:
     def __post_init__(self) -> None:
         # Checked here so that parameters read from a file get the same checks as code.
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
-        put("puck_mass_kg", positive_float(self.puck_mass_kg, "puck_mass_kg", maximum=MAX_STRIKE_MAGNITUDE))
-        put("puck_radius_m", positive_float(self.puck_radius_m, "puck_radius_m", maximum=MAX_STRIKE_MAGNITUDE))
+        for name in ("puck_mass_kg", "puck_radius_m", "mu_k", "gravity_mps2"):
+            put(name, plausible_float(getattr(self, name), name, PLAUSIBLE_STRIKE_RANGES[name]))
         put("restitution", real_float(self.restitution, "restitution", minimum=0.0, maximum=1.0))
-        put("mu_k", positive_float(self.mu_k, "mu_k", maximum=MAX_STRIKE_MAGNITUDE))
-        put("gravity_mps2", positive_float(self.gravity_mps2, "gravity_mps2", maximum=MAX_STRIKE_MAGNITUDE))
         m_eff = self.striker_mass_kg
         # inf is the physical default (rigid, position-controlled arm); real_float refuses
         # non-finite values, so accept +inf explicitly and check the rest as usual.
