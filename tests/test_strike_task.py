@@ -173,6 +173,23 @@ def test_task_box_is_computed_from_the_forward_model(task):
         StrikeTask(tau_range_s=(0.2, 0.4))
 
 
+@pytest.mark.parametrize("kwargs, message", [
+    ({"tau_range_s": (500, 1100)}, "tau_range_s[0] = 500 s is outside its plausible range [0.01, 30] s; is it in ms? "
+                                   "500 ms is 0.5 s"),
+    ({"tau_range_s": (0.5, 1100)}, "tau_range_s[1] = 1100 s is outside its plausible range [0.01, 30] s; is it in "
+                                   "ms? 1100 ms is 1.1 s"),
+    ({"max_speed_ratio": 90}, "max_speed_ratio = 90 is outside its plausible range (0, 2]; is it a percentage? "
+                              "90 % is 0.9"),
+    ({"max_speed_ratio": 0}, "max_speed_ratio = 0 is outside its plausible range (0, 2]"),
+])
+def test_a_meta_box_or_speed_ratio_in_another_unit_is_refused(kwargs, message):
+    # tau_range_s in ms built a task whose whole box slid the puck under a micrometre
+    # (d_m [0.8, 0.800001]); max_speed_ratio 90 let the HP6 run at 90 times its speeds
+    with pytest.raises(ValidationError) as info:
+        StrikeTask(**kwargs)
+    assert str(info.value) == message
+
+
 # ------------------------------------------------------------------------------- feasibility
 def test_feasibility_refuses_too_fast_and_too_slow_strikes(task):
     ok, reason = task.feasible(task.rollout(np.array([0.3, 0.0])))  # 2.5 m/s at the contact

@@ -66,7 +66,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._validation import as_float_array, positive_float, positive_int, real_float
+from ..._validation import PlausibleRange, as_float_array, plausible_float, positive_float, positive_int, real_float
 from ...core.spaces import ParameterSpace
 from ...core.task import Landmarks, Task, Typical, meta_rows
 from ...dmp import TDMP
@@ -109,6 +109,15 @@ DEFAULT_PSI_RANGE_DEG: tuple[float, float] = (-30.0, 30.0)
 STRIKER_LENGTH_M: float = 0.10
 """Distance from the flange to the striker tip's centre along the flange axis [m] (ours): the
 flange stays 0.10 m above the puck's mid-height, 0.11 m above the table top."""
+
+# Unchecked beyond > 0, tau_range_s=(500, 1100) (ms) built a task whose whole box slid the puck
+# under a micrometre (d_m [0.8, 0.800001]), and max_speed_ratio=90 (percent) let the HP6 run at
+# 90 times its rated speeds; a value outside is a unit slip, and the message says which.
+PLAUSIBLE_TAU_S = PlausibleRange(0.01, 30.0, "s", hint="ms")
+"""Accepted bounds of ``tau_range_s``: a strike of 10 ms to 30 s."""
+
+PLAUSIBLE_SPEED_RATIO = PlausibleRange(0.0, 2.0, low_open=True, hint="%")
+"""Accepted ``max_speed_ratio``: a fraction of the HP6's rated joint speeds; twice them is beyond any drive."""
 
 #: fine sample period [s] for locating the contact on the typical roll-out (the velocity is
 #: at its peak there, flat to second order, so linear interpolation is exact to ~1e-9 m/s)
@@ -197,12 +206,12 @@ class StrikeTask(Task):
     puck_start_m : array_like, shape (2,)
         The puck's centre before the strike [m], base frame.
     tau_range_s, psi_range_deg : (float, float)
-        The meta box [s], [deg].
+        The meta box [s], [deg]: tau within [0.01, 30] s, psi inside (-90, 90) deg.
     arm : HP6, optional
         Robot model for :meth:`feasible`; default the package's HP6 with the striker as tool
         (``tool_offset = STRIKER_LENGTH_M``).
     max_speed_ratio : float
-        Allowed ``|qdot| / limit`` in :meth:`feasible` (1: the full speed).
+        Allowed ``|qdot| / limit`` in :meth:`feasible` (1: the full speed), in (0, 2].
 
     Attributes
     ----------
@@ -229,10 +238,10 @@ class StrikeTask(Task):
         if arm is not None and not isinstance(arm, HP6):
             raise ValidationError(f"arm must be an HP6, got {type(arm).__name__}")
         self.arm = arm or HP6(tool_offset=STRIKER_LENGTH_M)
-        self.max_speed_ratio = positive_float(max_speed_ratio, "max_speed_ratio", maximum=1e3)
+        self.max_speed_ratio = plausible_float(max_speed_ratio, "max_speed_ratio", PLAUSIBLE_SPEED_RATIO)
         self.meta_space = ParameterSpace({"tau_s": tau_range_s, "psi_deg": psi_range_deg})
-        if not self.meta_space["tau_s"].low > 0:
-            raise ValidationError(f"tau_range_s must be > 0 s, got {tau_range_s!r}")
+        plausible_float(self.meta_space["tau_s"].low, "tau_range_s[0]", PLAUSIBLE_TAU_S)
+        plausible_float(self.meta_space["tau_s"].high, "tau_range_s[1]", PLAUSIBLE_TAU_S)
         if not (-90.0 < self.meta_space["psi_deg"].low and self.meta_space["psi_deg"].high < 90.0):
             raise ValidationError(f"psi_range_deg must lie inside (-90, 90) deg (a strike away from the base), got {psi_range_deg!r}")
         self.contact_distance_m = self.params.puck_radius_m + STRIKER_RADIUS_M
