@@ -788,3 +788,18 @@ def test_cli_refuses_an_implausible_ball_radius_by_its_flag(tmp_path, capsys, cl
     assert cli_main(["detect-landing", str(one), "--calibration", str(cal), "--ball-radius-m", "0.026", "--json"]) == 0
     landing = json.loads(capsys.readouterr().out)["landing"]
     assert 1000 * math.hypot(landing["x_m"] - 1.0, landing["y_m"] - 0.2) < 5.0
+
+
+@pytest.mark.parametrize("flags, shown", [
+    (["--min-area-px", "-5"], "got -5 and 5000"),
+    (["--min-area-px", "500", "--max-area-px", "100"], "got 500 and 100"),
+    (["--max-area-px", "nan"], "got 20 and nan"),
+    (["--min-area-px", "0", "--max-area-px", "0"], "got 0 and 0"),
+])
+def test_cli_refuses_bad_area_bounds_by_their_flags(tmp_path, capsys, cli_main, camera: PinholeCamera, flags,
+                                                    shown) -> None:
+    # the message named detect_ball's arguments (min_area_px, max_area_px), not the flags typed
+    one = _png(tmp_path, "one.png", render_synthetic((1.2, 0.1), camera).image)
+    _assert_exit_2(cli_main, capsys, ["detect-landing", str(one), *flags],
+                   "--min-area-px and --max-area-px must be finite with 0 <= --min-area-px <= --max-area-px and "
+                   f"--max-area-px > 0 [px], {shown}")

@@ -87,6 +87,11 @@ def run(args: argparse.Namespace) -> int:
     # detect-landing reads 8-bit images (load_image), so a band lies within 0 .. 255
     for flag, band in (("--green-band", args.green_band), ("--red-band", args.red_band)):
         check_band(band, flag, np.uint8)
+    # by the flags, before any work: detect_ball's own message names its Python arguments
+    lo_area, hi_area = args.min_area_px, args.max_area_px
+    if not (math.isfinite(lo_area) and math.isfinite(hi_area) and 0 <= lo_area <= hi_area and hi_area > 0):
+        raise ValidationError(f"--min-area-px and --max-area-px must be finite with 0 <= --min-area-px <= "
+                              f"--max-area-px and --max-area-px > 0 [px], got {lo_area:g} and {hi_area:g}")
     calibration = None
     summary = None
     if args.calibrate is not None:
