@@ -200,6 +200,13 @@ def _run_throw(args: argparse.Namespace) -> int:
     check_report_folder(args.out, "--out")  # before any work: new, empty or a report folder
     cfg = StudyConfig.from_toml(args.config)
     if args.quick:
+        if args.config and not cfg.quick_overrides:
+            # without a [quick] table a file's --quick reduced nothing: the settings it leaves out
+            # (the full study's defaults) ran in full, minutes long, in a report saying "quick
+            # mode"; the shipped [quick] reduces those, the file's own settings stay as written
+            given = StudyConfig.written_fields(args.config)
+            shipped = StudyConfig.from_toml().quick_overrides
+            cfg = replace(cfg, quick_overrides={k: v for k, v in shipped.items() if k not in given})
         cfg = cfg.with_quick()
     over = {}
     if args.flight is not None:

@@ -191,8 +191,14 @@ class TomlSettings:
         return cls.from_toml_text(text, str(p))
 
     @classmethod
-    def from_dict(cls, raw: dict[str, Any], source: str = "config"):
-        """Settings from a parsed TOML document (sections flattened into field names)."""
+    def written_fields(cls, path: str | os.PathLike) -> set[str]:
+        """The fields a study file sets itself (``[quick]`` not counted); read it with :meth:`read_toml` first."""
+        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        return set(cls._flatten(raw)) - {"quick_overrides"}
+
+    @classmethod
+    def _flatten(cls, raw: dict[str, Any]) -> dict[str, Any]:
+        """A parsed TOML document's settings by field name (sections and aliases resolved)."""
         flat: dict[str, Any] = {}
         for key, value in raw.items():
             if key == "quick" and isinstance(value, dict):
@@ -206,6 +212,12 @@ class TomlSettings:
             written = toml.replace(".", "_")
             if written in flat:
                 flat[name] = flat.pop(written)
+        return flat
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any], source: str = "config"):
+        """Settings from a parsed TOML document (sections flattened into field names)."""
+        flat = cls._flatten(raw)
         unknown = sorted(set(flat) - set(cls.__dataclass_fields__))
         if unknown:
             raise ValidationError(f"{source}: unknown setting(s) {unknown}")

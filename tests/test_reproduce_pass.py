@@ -1,0 +1,62 @@
+"""A user's pass over `dmpmanifold reproduce`: its options as typed, without running a whole study.
+
+``run_study`` is replaced by a stand-in that records the settings it was given, so each
+check takes milliseconds; what the study does with them is tested in test_study.py.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from dmpmanifold.cli import main
+from dmpmanifold.tasks.throw.study import run as study_run
+from dmpmanifold.tasks.throw.study.config import StudyConfig
+
+
+class _Stop(Exception):
+    """Raised by the stand-in study once it has the settings."""
+
+
+@pytest.fixture
+def settings_given(monkeypatch):
+    seen = []
+
+    def fake_run_study(cfg, out, **kwargs):
+        seen.append(cfg)
+        raise _Stop
+
+    monkeypatch.setattr(study_run, "run_study", fake_run_study)
+    return seen
+
+
+def _reproduce(seen, *args):
+    with pytest.raises(_Stop):
+        main(["reproduce", "--no-progress", *args])
+    return seen[-1]
+
+
+def test_quick_with_a_config_without_a_quick_table_reduces_what_the_file_leaves_out(settings_given, tmp_path,
+                                                                                   monkeypatch):
+    """`--config my.toml --quick` with a file of a few settings and no [quick] table reduced
+    nothing: the full study's grids (108 size units, ten minutes and more) ran, in a report
+    saying "quick mode: reduced grids". The shipped [quick] now reduces what the file leaves out;
+    what it sets stays as written."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "my.toml").write_text("seed = 3\ntest_n = 30\n[sizes]\nq = [2, 4]\n")
+    cfg = _reproduce(settings_given, "--config", "my.toml", "--quick", "--out", "report")
+    quick = StudyConfig.from_toml().with_quick()
+    assert cfg.quick
+    assert (cfg.seed, cfg.test_n, cfg.sizes_q) == (3, 30, (2, 4))  # the file's own settings
+    for field in ("complexity_n", "kernels_k", "baselines", "dnn_hidden_layers", "dnn_neurons",
+                  "dnn_learning_rates", "dnn_max_epochs"):
+        assert getattr(cfg, field) == getattr(quick, field), field
+
+    # a file with its own [quick] table keeps it, and nothing else is reduced
+    (tmp_path / "own.toml").write_text("[quick]\ntest_n = 20\n")
+    cfg = _reproduce(settings_given, "--config", "own.toml", "--quick", "--out", "report")
+    full = StudyConfig.from_toml()
+    assert cfg.test_n == 20 and cfg.sizes_q == full.sizes_q and cfg.dnn_neurons == full.dnn_neurons
+
+    # without --quick a file's settings are the full study's
+    cfg = _reproduce(settings_given, "--config", "my.toml", "--out", "report")
+    assert not cfg.quick and cfg.kernels_k == full.kernels_k and cfg.test_n == 30
