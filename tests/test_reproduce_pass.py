@@ -60,3 +60,22 @@ def test_quick_with_a_config_without_a_quick_table_reduces_what_the_file_leaves_
     # without --quick a file's settings are the full study's
     cfg = _reproduce(settings_given, "--config", "my.toml", "--out", "report")
     assert not cfg.quick and cfg.kernels_k == full.kernels_k and cfg.test_n == 30
+
+
+def test_an_unknown_setting_is_named_as_written_in_the_file(tmp_path, monkeypatch, capsys):
+    """A misspelt key in a section was named by its internal field name
+    (`complexity_lle_neighbours`), which is not what the file says; a whole unknown section
+    was named like a key. Both are now named as written: `complexity.lle_neighbours`, `[table2]`."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "typo.toml").write_text("[complexity]\nlle_neighbours = 3\n[table2]\nn_kernels = 3\n")
+    assert main(["reproduce", "--config", "typo.toml", "--out", "report"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown setting(s) ['[table2]', 'complexity.lle_neighbours']" in err, err
+    assert not (tmp_path / "report").exists()
+    # the strike's settings have no [table1] and no sizes.baselines: a throw file is refused by those names
+    from importlib import resources
+    text = resources.files("dmpmanifold.tasks.throw.study").joinpath("default.toml").read_text()
+    (tmp_path / "throw.toml").write_text(text)
+    assert main(["reproduce", "--task", "strike", "--config", "throw.toml", "--out", "report"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown setting(s) ['[table1]', 'flights', 'sizes.baselines']" in err, err

@@ -233,7 +233,7 @@ def test_rerun_resumes_from_the_cache_and_gives_the_same_numbers(report):
 def test_config_file_errors_name_the_setting(tmp_path):
     bad = tmp_path / "study.toml"
     bad.write_text('seed = 1\n[kernels]\nk = [2, 3]\nwidth = 3\n')
-    with pytest.raises(ValidationError, match="kernels_width"):
+    with pytest.raises(ValidationError, match=r"kernels\.width"):
         StudyConfig.from_toml(bad)
     bad.write_text("seed = [")
     with pytest.raises(ValidationError, match="not valid TOML"):

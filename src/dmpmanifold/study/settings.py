@@ -194,31 +194,37 @@ class TomlSettings:
     def written_fields(cls, path: str | os.PathLike) -> set[str]:
         """The fields a study file sets itself (``[quick]`` not counted); read it with :meth:`read_toml` first."""
         raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        return set(cls._flatten(raw)) - {"quick_overrides"}
+        return set(cls._flatten(raw)[0]) - {"quick_overrides"}
 
     @classmethod
-    def _flatten(cls, raw: dict[str, Any]) -> dict[str, Any]:
-        """A parsed TOML document's settings by field name (sections and aliases resolved)."""
+    def _flatten(cls, raw: dict[str, Any]) -> tuple[dict[str, Any], dict[str, str]]:
+        """A parsed TOML document's settings by field name (sections and aliases resolved), and
+        each one's name as written in the file (``sizes.baselines``, ``[table1]``)."""
         flat: dict[str, Any] = {}
+        written_as: dict[str, str] = {}
         for key, value in raw.items():
             if key == "quick" and isinstance(value, dict):
                 flat["quick_overrides"] = dict(value)
             elif key in cls._SECTIONS and isinstance(value, dict):
                 for sub, v in value.items():
                     flat[f"{key}_{sub}"] = v
+                    written_as[f"{key}_{sub}"] = f"{key}.{sub}"
             else:
                 flat[key] = value
+                written_as[key] = f"[{key}]" if isinstance(value, dict) else key
         for name, toml in cls._ALIASES.items():
             written = toml.replace(".", "_")
             if written in flat:
                 flat[name] = flat.pop(written)
-        return flat
+                written_as[name] = written_as.pop(written, toml)
+        return flat, written_as
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any], source: str = "config"):
         """Settings from a parsed TOML document (sections flattened into field names)."""
-        flat = cls._flatten(raw)
-        unknown = sorted(set(flat) - set(cls.__dataclass_fields__))
+        flat, written_as = cls._flatten(raw)
+        # named as written in the file: a flattened field name (sizes_baselines) is no key of it
+        unknown = sorted(written_as.get(k, k) for k in set(flat) - set(cls.__dataclass_fields__))
         if unknown:
             raise ValidationError(f"{source}: unknown setting(s) {unknown}")
         flat = {k: tuple(v) if isinstance(v, list) else v for k, v in flat.items()}
