@@ -6,6 +6,8 @@ check takes milliseconds; what the study does with them is tested in test_study.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from dmpmanifold.cli import main
@@ -79,3 +81,28 @@ def test_an_unknown_setting_is_named_as_written_in_the_file(tmp_path, monkeypatc
     assert main(["reproduce", "--task", "strike", "--config", "throw.toml", "--out", "report"]) == 2
     err = capsys.readouterr().err
     assert "unknown setting(s) ['[table1]', 'flights', 'sizes.baselines']" in err, err
+
+
+def test_a_study_without_the_attenuated_model_says_its_finding_is_not_checked(quick_report, tmp_path):
+    """`reproduce --flight ballistic` dropped "Attenuated model harder than ballistic" from the
+    findings table and the command's lines without a word, where one size or one kernel count
+    report their findings as not checked. It is now not checked, with the reason."""
+    import json
+
+    from dmpmanifold.tasks.throw.study.findings import NEEDS_BOTH_FLIGHTS, study_findings
+    from dmpmanifold.tasks.throw.study.report import build_blocks
+
+    res = json.loads((quick_report / "results.json").read_text())
+    assert "attenuated_harder" in res["findings"] and "not_checked" not in res["findings"]  # both models
+    one = json.loads(json.dumps(res))
+    for step in ("sizes", "kernels", "complexity"):
+        one[step] = {"ballistic": one[step]["ballistic"]}
+    cfg = replace(StudyConfig.from_toml().with_quick(), flights=("ballistic",))
+    f = study_findings(one, cfg)
+    assert "attenuated_harder" not in f
+    assert f["not_checked"] == {"attenuated_harder": NEEDS_BOTH_FLIGHTS}
+    assert f["similar_on_large_data"]["holds"] == {"ballistic": res["findings"]["similar_on_large_data"]["holds"]["ballistic"]}
+    one["findings"] = f
+    table = next(body for kind, body in build_blocks(one, cfg, tmp_path) if kind == "table" and body[0][0] == "finding")
+    rows = {row[0]: row[1:] for row in table[1]}
+    assert rows["Attenuated model harder than ballistic"] == ["yes", "not checked", NEEDS_BOTH_FLIGHTS]

@@ -10,6 +10,9 @@ import pandas as pd
 from .config import StudyConfig
 from ....study.task_study import NEEDS_TWO_KERNEL_COUNTS, NEEDS_TWO_SIZES, SIZE_FINDINGS
 
+NEEDS_BOTH_FLIGHTS = "needs both the ballistic and the attenuated flight model (flights)"
+"""Why the attenuated-versus-ballistic finding is not checked in a study without both."""
+
 # The paper's results (Sections 5.1-5.4 and Table I; docs/constants.md), quoted for the side-by-side tables.
 PAPER = {
     "pca": {"n95": 3, "n99": 4},
@@ -124,6 +127,8 @@ def _flight_and_table1_findings(f: dict[str, Any], results: dict[str, Any], larg
             for m in ("kernel", "dnn")
         }
         f["attenuated_harder"] = {"paper": True, "ours": _all(holds), "holds": holds, "size": large**3}
+    else:  # a study of other flights (--flight ballistic): say so rather than drop the finding unsaid
+        f.setdefault("not_checked", {})["attenuated_harder"] = NEEDS_BOTH_FLIGHTS
 
     t1 = results["table1"]
     holds = {s: {"r": t1[s]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"]} for s in ("ballistic", "attenuated")}
