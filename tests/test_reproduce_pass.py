@@ -106,3 +106,23 @@ def test_a_study_without_the_attenuated_model_says_its_finding_is_not_checked(qu
     table = next(body for kind, body in build_blocks(one, cfg, tmp_path) if kind == "table" and body[0][0] == "finding")
     rows = {row[0]: row[1:] for row in table[1]}
     assert rows["Attenuated model harder than ballistic"] == ["yes", "not checked", NEEDS_BOTH_FLIGHTS]
+
+
+def test_the_library_row_does_not_pass_the_region_off_as_the_librarys_extent(quick_report, tmp_path):
+    """The library table's second row, "library (union of supports) | 0.5 .. 1.8 | -72 .. +72",
+    read as the library's own ranges; those cells are the paper's region the coverage is
+    measured on (results.json's library.paper_region), and the library's extent is not measured.
+    The row now says the share is of that region."""
+    import json
+
+    from dmpmanifold.tasks.throw.study.report import build_blocks
+
+    res = json.loads((quick_report / "results.json").read_text())
+    cfg = StudyConfig.from_toml().with_quick()
+    table = next(body for kind, body in build_blocks(res, cfg, tmp_path)
+                 if kind == "table" and body[0] == ["", "r [m]", "alpha [deg]", "covered"])
+    region = res["library"]["paper_region"]
+    label, r, alpha, covered = table[1][1]
+    assert label == "library (union of supports) within the region"
+    assert r == f"{region['r_m'][0]:g} .. {region['r_m'][1]:g}"
+    assert covered == f"{100 * res['library']['coverage']['fraction']:.3g} %"

@@ -221,7 +221,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         b.append(("table", (["", "r [m]", "alpha [deg]", "covered"],
                             [["paper's ranges (ballistic)", f"{paper['r_m'][0]:g} .. {paper['r_m'][1]:g}",
                               f"{paper['alpha_deg'][0]:+g} .. {paper['alpha_deg'][1]:+g}", ""],
-                             ["library (union of supports)", f"{reg['r_m'][0]:g} .. {reg['r_m'][1]:g}",
+                             # the coverage is measured on the region only (members.library_coverage):
+                             # the library's own extent is not, so its row must not read as one
+                             ["library (union of supports) within the region", f"{reg['r_m'][0]:g} .. {reg['r_m'][1]:g}",
                               f"{reg['alpha_deg'][0]:+g} .. {reg['alpha_deg'][1]:+g}", _pct(cov["fraction"])]])))
         b.append(("p", f"Map errors per member: each member's own uniform test set, planned by its map "
                        f"({lib['refine']} Gauss-Newton step(s) through its forward model) and re-thrown."))
