@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ValidationError
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
@@ -115,10 +115,10 @@ def _run_task(args: argparse.Namespace) -> int:
     from ..core.task_map import TaskMap
     from ..data.tables import read_table
 
-    if args.flight is not None:
-        raise ValueError("--flight applies to throw models only")
     model = TaskMap.load(args.model)
-    table, _ = read_table(args.data, required=())
+    table, data_meta = read_table(args.data, required=())
+    fitted_flight = model.task.options().get("flight")
+    flight = _task_flight(args, model, data_meta)
     member = model.info_.get("member")  # a library member's map (`fit` on library data)
     # a file task is never a library member: a column of its data named 'member' is its own
     # (in its ignore_columns, else refused by its check_data), not a library's
@@ -136,11 +136,13 @@ def _run_task(args: argparse.Namespace) -> int:
                                   f"names {found})")
         table = table.loc[rows].drop(columns=MEMBER_COLUMN).reset_index(drop=True)
     report = {"model": str(args.model), **({"member": member} if member else {}),
-              **evaluate_task_map(model, table, source=str(args.data))}
+              **({"flight": flight} if flight else {}), **evaluate_task_map(model, table, source=str(args.data))}
     if args.json:
         print_json(report)
         return 0
-    print(f"task {report['task']!r} map" + (f" of member {member!r}" if member else "") + f" on {report['n']} test rows")
+    print(f"task {report['task']!r} map" + (f" of member {member!r}" if member else "") + f" on {report['n']} test rows"
+          + (f", re-thrown with {flight} flight" if flight and model.task.has_forward else "")
+          + (f" (the map was fitted on {fitted_flight} throws)" if flight and flight != fitted_flight else ""))
     for section in ("meta_errors", "task_errors"):
         for col, errs in report.get(section, {}).items():
             rel = errs.get("mean_relative_error")
@@ -151,3 +153,31 @@ def _run_task(args: argparse.Namespace) -> int:
         print(f"  {len(missing)} of {report['n']} rows have no outcome and are not in the task errors (the map's "
               f"meta parameters for them are outside the task's domain, or its forward model gives none): rows {shown}")
     return 0
+
+
+def _task_flight(args: argparse.Namespace, model: Any, data_meta: dict[str, Any]) -> str | None:
+    """The flight a throw task model (a library member, ``fit --task throw``) re-throws with.
+
+    As for a throw map: ``--flight``, else the test file's, else the one it was fitted on; the
+    model's task is rebuilt with it. The task's saved flight used to be taken whatever the test
+    file said, so attenuated test targets were scored by ballistic re-throws without a word,
+    and ``--flight`` was refused as if the model were no throw model. None for a task without
+    a flight (``--flight`` refused).
+    """
+    from ..core.task import get_task
+    from ..tasks.throw.task import TASK_FLIGHTS
+
+    options = model.task.options()
+    if "flight" not in options:
+        if args.flight is not None:
+            raise ValueError(f"--flight applies to throw models only; task {model.task.name!r} has no flight model")
+        return None
+    data_flight = data_meta.get("flight") if isinstance(data_meta, dict) else None
+    flight = args.flight or data_flight or options["flight"]
+    if flight not in TASK_FLIGHTS:
+        source = f"--flight {flight}" if args.flight else f"{args.data}: flight {flight!r} of the test data"
+        raise ValidationError(f"{source} is not an analytic flight model ({', '.join(TASK_FLIGHTS)}), which a "
+                              f"{model.task.name} model re-throws with; pass --flight with one of them")
+    if flight != options["flight"]:
+        model.task = get_task(model.task.name, **{**options, "flight": flight})
+    return flight

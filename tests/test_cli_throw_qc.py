@@ -1,0 +1,62 @@
+"""A new user's pass over the throw's data and map commands (dataset, fit, evaluate): what
+they tripped on, each one a command run in-process from a temporary folder."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from dmpmanifold.cli import main
+from dmpmanifold.core.task_map import TaskMap
+from dmpmanifold.data.tables import write_table
+from dmpmanifold.tasks.throw.members import ThrowMember, library_dataset
+
+
+@pytest.fixture(scope="module")
+def lib_folder(tmp_path_factory):
+    """A far_c0 library member fitted on ballistic throws, and test sets of two flights."""
+    d = tmp_path_factory.mktemp("throw_qc")
+    train, meta = library_dataset(("far_c0",), "ballistic", "factorial", q=4)
+    write_table(train, d / "lib.csv", meta)
+    for flight in ("ballistic", "attenuated"):
+        test, meta = library_dataset(("far_c0",), flight, "uniform", n=40, seed=3)
+        write_table(test, d / f"test_{flight}.csv", meta)
+    return d
+
+
+def _evaluate(capsys, *args):
+    assert main(["evaluate", *args, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_a_member_map_re_throws_with_the_test_files_flight_or_flight(lib_folder, capsys, monkeypatch):
+    monkeypatch.chdir(lib_folder)
+    assert main(["fit", "--data", "lib.csv", "--out", "lib_model"]) == 0
+    capsys.readouterr()
+    member = "lib_model/members/far_c0"
+    test, _ = library_dataset(("far_c0",), "attenuated", "uniform", n=40, seed=3)
+    own = _evaluate(capsys, "--model", member, "--data", "test_ballistic.csv")
+    assert own["flight"] == "ballistic"
+    # attenuated targets are re-thrown with attenuated flight, as a throw map's are (the
+    # test file's); they were re-thrown ballistic, scoring the map against another world
+    rec = _evaluate(capsys, "--model", member, "--data", "test_attenuated.csv")
+    assert rec["flight"] == "attenuated" and rec["n"] == 40
+    model = TaskMap.load(member)
+    X = test[["r_m", "alpha_deg"]].to_numpy()
+    P = model.predict(X)
+    task = ThrowMember("far_c0", flight="attenuated")
+    reached = np.array([task.forward([p[0], np.deg2rad(p[1]), p[2]]) for p in P])
+    mae_r = np.mean(np.abs(reached[:, 0] - X[:, 0]))
+    assert rec["task_errors"]["r_m"]["mae"] == pytest.approx(mae_r, rel=1e-9)
+    # --flight chooses the re-throw (it was refused: "applies to throw models only")
+    forced = _evaluate(capsys, "--model", member, "--data", "test_ballistic.csv", "--flight", "attenuated")
+    assert forced["flight"] == "attenuated" and forced["meta_errors"] == own["meta_errors"]
+    assert forced["task_errors"]["r_m"]["mae"] > 2 * own["task_errors"]["r_m"]["mae"]
+    assert main(["evaluate", "--model", member, "--data", "test_attenuated.csv"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.endswith("re-thrown with attenuated flight (the map was fitted on ballistic throws)"), first
+    assert main(["evaluate", "--model", member, "--data", "test_ballistic.csv", "--flight", "mujoco"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--flight mujoco is not an analytic flight model" in err, err
