@@ -60,3 +60,20 @@ def test_a_member_map_re_throws_with_the_test_files_flight_or_flight(lib_folder,
     assert main(["evaluate", "--model", member, "--data", "test_ballistic.csv", "--flight", "mujoco"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "--flight mujoco is not an analytic flight model" in err, err
+
+
+def test_fit_task_throw_takes_the_flight_of_its_data(tmp_path, capsys, monkeypatch):
+    import dmpmanifold as dm
+
+    monkeypatch.chdir(tmp_path)
+    train, meta = dm.simulate_dataset("factorial", "attenuated", q=4)
+    write_table(train, "att.csv", meta)
+    # the task was built ballistic: its bounds refused the attenuated landings (r 1.89 m)
+    assert main(["fit", "--task", "throw", "--data", "att.csv", "--out", "m"]) == 0, capsys.readouterr().err
+    model = TaskMap.load("m")
+    assert model.task.flight == "attenuated" and model.info_["data_metadata"]["flight"] == "attenuated"
+    write_table(train, "cell.csv", {**meta, "flight": "mujoco"})
+    capsys.readouterr()
+    assert main(["fit", "--task", "throw", "--data", "cell.csv", "--out", "m2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "cell.csv: flight 'mujoco' of the data is not an analytic model" in err, err

@@ -124,6 +124,8 @@ def _fit_task(args: argparse.Namespace) -> int:
     task = resolve_task(args.task)
     table, meta = read_table(args.data, required=())
     is_file = isinstance(task, FileTask)
+    if not is_file:
+        task = _task_of_data_flight(task, meta, args.data)
     info = {"data": str(args.data), ("task_file" if is_file else "task"): str(args.task), "data_metadata": meta}
     model = TaskMap(task, args.method, random_state=args.seed)
     model.fit(table, info=info, source=str(args.data))
@@ -131,6 +133,27 @@ def _fit_task(args: argparse.Namespace) -> int:
     print(f"fitted {args.method} map of task {task.name!r} {','.join(model.inputs)} -> {','.join(model.outputs)} "
           f"on {len(table)} rows; wrote {path}")
     return 0
+
+
+def _task_of_data_flight(task: Task, meta: dict, data: str) -> Task:
+    """A registered task with a flight model (``--task throw``), built with the data's flight.
+
+    It was built with its default (ballistic) whatever the data file said: attenuated throws
+    were refused as outside the ballistic bounds, and drag throws fitted under a ballistic
+    forward model. Data without a recorded flight keep the task's default.
+    """
+    from ..core.task import get_task
+    from ..tasks.throw.task import TASK_FLIGHTS
+
+    options = task.options()
+    flight = meta.get("flight") if isinstance(meta, dict) else None
+    if "flight" not in options or flight is None or flight == options["flight"]:
+        return task
+    if flight not in TASK_FLIGHTS:
+        raise ValidationError(f"{data}: flight {flight!r} of the data is not an analytic model "
+                              f"({', '.join(TASK_FLIGHTS)}); task {task.name!r}'s forward model needs one "
+                              "(fit without --task fits a throw map of these data)")
+    return get_task(task.name, **{**options, "flight": flight})
 
 
 def _has_member_column(data: str) -> bool:
