@@ -77,3 +77,23 @@ def test_fit_task_throw_takes_the_flight_of_its_data(tmp_path, capsys, monkeypat
     assert main(["fit", "--task", "throw", "--data", "cell.csv", "--out", "m2"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "cell.csv: flight 'mujoco' of the data is not an analytic model" in err, err
+
+
+def test_a_member_map_refuses_single_throw_data_by_what_they_are(lib_folder, capsys, monkeypatch):
+    import dmpmanifold as dm
+
+    monkeypatch.chdir(lib_folder)
+    if not (lib_folder / "lib_model").exists():
+        assert main(["fit", "--data", "lib.csv", "--out", "lib_model"]) == 0
+    single, meta = dm.simulate_dataset("uniform", "ballistic", n=60, seed=1)
+    # rows the member's bounds hold: they were scored as if they were its throws
+    single = single[(single["r_m"] > 0.75) & (single["r_m"] < 1.8)].reset_index(drop=True)
+    write_table(single, "single.csv", meta)
+    capsys.readouterr()
+    assert main(["evaluate", "--model", "lib_model/members/far_c0", "--data", "single.csv"]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert captured.out == "" and "\n" not in err, err
+    assert ("--data single.csv holds throws of another task (not of library member 'far_c0': no 'member' column)"
+            in err), err
+    assert "dataset --member far_c0" in err

@@ -123,6 +123,13 @@ def _run_task(args: argparse.Namespace) -> int:
     # a file task is never a library member: a column of its data named 'member' is its own
     # (in its ignore_columns, else refused by its check_data), not a library's
     if MEMBER_COLUMN not in table.columns or isinstance(model.task, FileTask):
+        data_task = data_meta.get("task") if isinstance(data_meta, dict) else None
+        if isinstance(member, str) and data_task is not None and data_task != model.task.name:
+            # the single throw's rows (dataset --member single) are another typical throw:
+            # they were scored, or refused as outside the member's bounds, naming a value
+            raise ValidationError(f"--data {args.data} holds throws of another task (not of library member "
+                                  f"{member!r}: no {MEMBER_COLUMN!r} column); evaluate --model {args.model} on "
+                                  f"library data (dmpmanifold dataset --member {member} or all)")
         member = None
     elif not isinstance(member, str):
         own = ("single-throw data (dmpmanifold dataset --member single)" if model.task.name == "throw"
