@@ -97,3 +97,24 @@ def test_a_member_map_refuses_single_throw_data_by_what_they_are(lib_folder, cap
     assert ("--data single.csv holds throws of another task (not of library member 'far_c0': no 'member' column)"
             in err), err
     assert "dataset --member far_c0" in err
+
+
+def test_analyze_of_library_data_says_it_pools_members_and_analyses_one(lib_folder, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    both, meta = library_dataset(("far_c0", "near_l36"), "ballistic", "factorial", q=3)
+    write_table(both, "two.csv", meta)
+    assert main(["analyze", "--data", "two.csv", "--out", "pooled"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last == ("note: two.csv holds the throws of 2 library members (column 'member'), each a typical throw "
+                    "of its own: analysed together; --member NAME analyses one (far_c0, near_l36)"), last
+    assert main(["analyze", "--data", "two.csv", "--out", "one", "--member", "near_l36", "--json"]) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary["n_samples"] == 27 and "note:" not in captured.err
+    own = both[both["member"] == "near_l36"].drop(columns="member")
+    write_table(own, "own.csv", meta)
+    assert main(["analyze", "--data", "own.csv", "--out", "own", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["pca"]["explained_variance_ratio"] == summary["pca"]["explained_variance_ratio"]
+    assert main(["analyze", "--data", "two.csv", "--out", "x", "--member", "far_l57"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--member 'far_l57': two.csv has no rows of it" in err, err

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..analysis.manifold import DEFAULT_LLE_NEIGHBORS, analyze, read_data
 from ..analysis.output import check_analysis_folder, save_analysis
+from ..core.file_task import FileTask
 from ..errors import ValidationError
 from ..tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS, POSITIVE_COLUMNS
 from ._commands import COMMAND_HELP
@@ -39,6 +40,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random state of the LLE eigen-solver (default 0)")
     p.add_argument("--label", help="name shown in figure titles, e.g. ballistic (default: the file's 'flight' metadata)")
     p.add_argument("--color-by", help="column colouring the Fig. 6 scatter (default R_m if analysed)")
+    p.add_argument("--member", help="library data (a 'member' column, dmpmanifold dataset): analyse the rows of "
+                   "this member only (default: all rows together, said in a note)")
     p.add_argument("--json", action="store_true", help="print summary.json's content instead of the text report")
     p.set_defaults(func=run)
     return p
@@ -59,6 +62,12 @@ def run(args: argparse.Namespace) -> int:
     if args.color_by is not None and columns is not None and args.color_by not in columns:
         raise ValidationError(f"--color-by {args.color_by!r} is not one of the analysed columns {columns}")
     table, meta = read_data(args.data, columns, positive=POSITIVE_COLUMNS if task is None else ())
+    if isinstance(task, FileTask):  # a column of its data named 'member' is its own (ignore_columns)
+        if args.member is not None:
+            raise ValidationError(f"--member applies to the throw's library data, not to task {task.name!r}")
+        note = None
+    else:
+        table, note = _member_rows(table, args)
     if task is None:
         # no task named: a throwing table is read with the paper's roles (Eq. 9), any other
         # table by all its numeric columns
@@ -90,4 +99,34 @@ def run(args: argparse.Namespace) -> int:
         print(result.describe(label))
         print()
         print("wrote " + ", ".join(str(p) for p in paths.values()))
+    if note:
+        print(note, file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+def _member_rows(table, args: argparse.Namespace):
+    """``(table, note)``: the rows of ``--member`` of library data, or all with a note.
+
+    Each member of the throw's library is a typical throw of its own, turned to its aim: its
+    rows lie on a manifold of their own. Pooled, the nine were analysed as one data set
+    (4 components for 95 % instead of a member's 3) without a word that they were nine.
+    """
+    from ..core.library import MEMBER_COLUMN
+
+    if MEMBER_COLUMN not in table.columns:
+        if args.member is not None:
+            raise ValidationError(f"--member {args.member} needs library data (a {MEMBER_COLUMN!r} column, "
+                                  f"dmpmanifold dataset); {args.data} has none")
+        return table, None
+    names = list(dict.fromkeys(table[MEMBER_COLUMN].astype(str)))
+    if args.member is not None:
+        rows = table[MEMBER_COLUMN].astype(str) == args.member
+        if not rows.any():
+            raise ValidationError(f"--member {args.member!r}: {args.data} has no rows of it (column "
+                                  f"{MEMBER_COLUMN!r} names {', '.join(names)})")
+        return table.loc[rows].drop(columns=MEMBER_COLUMN).reset_index(drop=True), None
+    if len(names) < 2:
+        return table, None
+    return table, (f"note: {args.data} holds the throws of {len(names)} library members (column {MEMBER_COLUMN!r}), "
+                   f"each a typical throw of its own: analysed together; --member NAME analyses one "
+                   f"({', '.join(names)})")
