@@ -118,3 +118,20 @@ def test_analyze_of_library_data_says_it_pools_members_and_analyses_one(lib_fold
     assert main(["analyze", "--data", "two.csv", "--out", "x", "--member", "far_l57"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "--member 'far_l57': two.csv has no rows of it" in err, err
+
+
+def test_evaluate_names_a_folder_that_is_no_model_as_such(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "analysis").mkdir()
+    (tmp_path / "analysis" / "summary.json").write_text("{}")
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "half").mkdir()
+    (tmp_path / "half" / "arrays.npz").write_bytes(b"")
+    for folder, says in (("analysis", "--model analysis is not a model folder (it holds summary.json; a model is "
+                                      "the folder `dmpmanifold fit` writes, with model.json)"),
+                         ("empty", "--model empty is not a model folder (it holds nothing;"),
+                         ("half", "half is incomplete: model.json is missing")):
+        # the first two were "is incomplete: model.json is missing", as if a model had been damaged
+        assert main(["evaluate", "--model", folder, "--data", "test.csv"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and says in err, err

@@ -74,6 +74,7 @@ def _check_model_folder(model: str) -> None:
     (:func:`_run_task` selects them by the data's member column).
     """
     from ..core.library import MEMBERS_FOLDER, TaskLibrary, is_task_library
+    from ..persistence import ARRAYS_NPZ, MODEL_JSON
 
     p = Path(model)
     if not p.exists():
@@ -85,6 +86,12 @@ def _check_model_folder(model: str) -> None:
         raise ValidationError(f"{model} is a library model ({len(names)} members); evaluate takes one map: "
                               f"--model {p / MEMBERS_FOLDER / 'NAME'} (NAME one of {', '.join(names)}; "
                               "it is scored on the rows of that member)")
+    if not any((p / name).exists() or (p / name).is_symlink() for name in (MODEL_JSON, ARRAYS_NPZ)):
+        # an analysis folder or a library's members/ was called an incomplete model
+        held = sorted(c.name for c in p.iterdir())
+        shown = ", ".join(held[:8]) + (", ..." if len(held) > 8 else "") if held else "nothing"
+        raise ValidationError(f"--model {model} is not a model folder (it holds {shown}; a model is the folder "
+                              "`dmpmanifold fit` writes, with model.json)")
 
 
 def _refuse_library_data(args: argparse.Namespace, table: pd.DataFrame, own_data: str) -> None:
