@@ -135,3 +135,30 @@ def test_evaluate_names_a_folder_that_is_no_model_as_such(tmp_path, capsys, monk
         assert main(["evaluate", "--model", folder, "--data", "test.csv"]) == 2
         err = capsys.readouterr().err.strip()
         assert "\n" not in err and says in err, err
+
+
+def test_fit_names_a_model_of_the_other_kind_at_out_as_such(lib_folder, tmp_path, capsys, monkeypatch):
+    import dmpmanifold as dm
+
+    monkeypatch.chdir(tmp_path)
+    lib, meta = library_dataset(("far_c0",), "ballistic", "factorial", q=3)
+    write_table(lib, "lib.csv", meta)
+    single, meta = dm.simulate_dataset("factorial", "ballistic", q=3)
+    write_table(single, "single.csv", meta)
+    assert main(["fit", "--data", "lib.csv", "--out", "lib_model"]) == 0
+    assert main(["fit", "--method", "linear", "--data", "single.csv", "--out", "map_model"]) == 0
+    capsys.readouterr()
+    for argv, says in (
+        (["--data", "single.csv", "--out", "lib_model"],
+         "--out lib_model is a library model (fit of data with a 'member' column wrote it); a single map does not "
+         "replace a library"),  # was: "lib_model exists and is not a dmpmanifold model folder"
+        (["--data", "lib.csv", "--out", "map_model"],
+         "--out map_model is a single map's model folder; a library (data with a 'member' column) does not "
+         "replace it"),  # was: "--out map_model exists and is not a task library"
+    ):
+        assert main(["fit", "--method", "linear", *argv]) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and says in err, err
+    # each still replaces its own kind
+    assert main(["fit", "--data", "lib.csv", "--out", "lib_model"]) == 0
+    assert main(["fit", "--method", "linear", "--data", "single.csv", "--out", "map_model"]) == 0

@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     # it is no throw library, and was refused with "--task does not apply to a library fit"
     if args.library or (_has_member_column(args.data) and not (args.task is not None and is_task_file(args.task))):
         return _fit_library(args)
+    _refuse_other_kind_of_model(args.out, library=False)
     check_bundle_target(args.out)  # refuse a foreign target before fitting, not after
     if args.task is not None:
         return _fit_task(args)
@@ -188,6 +189,7 @@ def _fit_library(args: argparse.Namespace) -> int:
     if args.input_groups != "auto":
         raise ValidationError("--input-groups does not apply to a library fit")
     out = Path(args.out)
+    _refuse_other_kind_of_model(out, library=True)
     if out.exists() and not (out.is_dir() and (is_task_library(out) or not any(out.iterdir()))):
         raise ValidationError(f"--out {args.out} exists and is not a task library; choose another path or remove it")
     table, meta = read_table(args.data, required=())  # the member column is text: checked here
@@ -210,6 +212,26 @@ def _fit_library(args: argparse.Namespace) -> int:
     print(f"fitted {args.method} library of {len(names)} member(s) ({', '.join(names)}) on {len(table)} rows; "
           f"wrote {path}")
     return 0
+
+
+def _refuse_other_kind_of_model(out: str | Path, library: bool) -> None:
+    """A library folder is not replaced by one map, nor a map's folder by a library.
+
+    Both were refused, but a library as "not a dmpmanifold model folder" and a map's folder as
+    "not a task library": a model ``fit`` wrote, named as if it were a stranger's folder.
+    """
+    from ..core.library import is_task_library
+    from ..persistence import is_model_folder
+
+    p = Path(out)
+    if not p.is_dir() or p.is_symlink():
+        return
+    if not library and is_task_library(p):
+        raise ValidationError(f"--out {out} is a library model (fit of data with a 'member' column wrote it); "
+                              "a single map does not replace a library: choose another path or remove it")
+    if library and not is_task_library(p) and any(p.iterdir()) and is_model_folder(p)[0]:
+        raise ValidationError(f"--out {out} is a single map's model folder; a library (data with a 'member' "
+                              "column) does not replace it: choose another path or remove it")
 
 
 def _refuse_data_as_out(data: str, out: str) -> None:
