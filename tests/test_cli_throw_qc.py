@@ -162,3 +162,15 @@ def test_fit_names_a_model_of_the_other_kind_at_out_as_such(lib_folder, tmp_path
     # each still replaces its own kind
     assert main(["fit", "--data", "lib.csv", "--out", "lib_model"]) == 0
     assert main(["fit", "--method", "linear", "--data", "single.csv", "--out", "map_model"]) == 0
+
+
+@pytest.mark.parametrize("flag, value, says", [
+    ("--beta-deg", "10", "--beta-deg 10 deg is outside the box of member far_l57 [12, 102] deg"),
+    ("--R-m", "0.8", "--R-m 0.8 m is outside the box of member far_l57 [0.5, 0.7] m"),
+])
+def test_simulate_member_box_refusal_names_the_unit(capsys, flag, value, says):
+    args = {"--R-m": "0.6", "--beta-deg": "60", "--h-m": "0.9", flag: value}
+    # it was "--beta-deg 10 is outside member 'far_l57''s box 12 .. 102": no unit, a doubled quote
+    assert main(["simulate", "--member", "far_l57", *[x for kv in args.items() for x in kv]]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"dmpmanifold simulate: error: {says}", err

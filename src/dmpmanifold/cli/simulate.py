@@ -175,7 +175,8 @@ def _run_member(args: argparse.Namespace) -> int:
         lo, hi = box[key]
         if not np.isfinite(v) or not lo - 1e-9 <= v <= hi + 1e-9:
             shown, lo_t, hi_t = distinct_numbers(v, lo, hi)  # :g, or the digits that differ
-            raise ValidationError(f"{flag} {shown} is outside member {name!r}'s box {lo_t} .. {hi_t}")
+            unit = key.rsplit("_", 1)[1]
+            raise ValidationError(f"{flag} {shown} {unit} is outside the box of member {name} [{lo_t}, {hi_t}] {unit}")
     motion = task.motion([args.R_m], [meta_si[1]], [args.h_m])  # checks the box, as adapt's plans
     shot = task.throw(meta_si)
     rel, landing = shot["release"], shot["landing"]
