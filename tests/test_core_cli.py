@@ -75,7 +75,9 @@ def test_task_file_end_to_end(work, capsys):
     refused = json.loads(captured.out)
     assert refused["refused"] and "d_m" in refused["reason"]
     nearest = refused["nearest_supported"]
-    assert ((measured.d_m == nearest["d_m"]) & (measured.phi_deg == nearest["phi_deg"])).any()
+    # a measured target, in the fewest digits (from 6) that still plan when typed back
+    assert (np.isclose(measured.d_m, nearest["d_m"], rtol=5e-6, atol=0)
+            & np.isclose(measured.phi_deg, nearest["phi_deg"], rtol=5e-6, atol=0)).any()
     assert len(captured.err.strip().splitlines()) == 1
 
     assert main(["evaluate", "--model", "model", "--data", "test.csv", "--json"]) == 0

@@ -58,7 +58,7 @@ from .spaces import ParameterSpace, unit_of
 from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance, checked_outcomes
 from .task_map import TaskMap
 
-__all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine", "named_values"]
+__all__ = ["TaskAdapter", "TaskPlan", "target_values", "check_refine", "named_values", "suggested_values"]
 
 _MAX_REFINE = 50
 #: the step of a refine step's central differences, in meta box widths
@@ -69,6 +69,9 @@ _H = 1e-6
 #: the first that meets can be the 45th nearest (a lob's corner, unrefined), so the bound is
 #: about the data set's size, not a handful
 _NEAREST_TRIES = 2000
+#: significant digits a refusal's suggestion is rounded to, fewest first: the first whose
+#: rounded values plan is named (17 is the training target itself)
+_SUGGESTION_DIGITS = range(6, 18)
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,6 +190,15 @@ def named_values(values: Mapping[str, float]) -> str:
     """``{name: value}`` as ``"name=value, ..."`` (6 significant digits): the targets and meta
     parameters a refusal names (this module's and the library's)."""
     return ", ".join(f"{k}={v:.6g}" for k, v in values.items())
+
+
+def suggested_values(values: Mapping[str, float]) -> str:
+    """``{name: value}`` as ``"name=value, ..."`` with each value's shortest text that reads back
+    as the same float: a refusal's nearest supported target, whose values
+    (:meth:`TaskAdapter._suggestion`) are rounded to the fewest digits that still plan, so the
+    text a user types back is the target that was checked (``:.6g`` of a training target on
+    the support's edge read back outside it)."""
+    return ", ".join(f"{k}={float(v)!r}" for k, v in values.items())
 
 
 def _quaternion_record(q: np.ndarray) -> dict[str, float]:
@@ -389,8 +401,8 @@ class TaskAdapter:
 
     def _refuse_outside(self, x: np.ndarray, refine: int = 0) -> None:
         """Refuse ``x`` ((k,), table units) outside the learned support, naming the nearest
-        supported target (for a task with an outcome tolerance, one whose plan with ``refine``
-        steps meets it)."""
+        supported target (:meth:`_nearest_supported`: one whose plan with ``refine`` steps
+        meets the task's outcome tolerance, printed in digits that plan when typed back)."""
         if self.support.surely_inside(x.tolist()):  # the common case, in scalar arithmetic
             return
         X = x[None, :]
@@ -408,15 +420,41 @@ class TaskAdapter:
             # suggest one that plans, as the single throw's Adapter does
             nearest = self._nearest_supported(x, refine)
             target = space.as_dict(x)
-            near = named_values(nearest)
+            near = suggested_values(nearest)
             raise OutOfManifoldError(f"target outside the learned support: {reason}; nearest supported target: {near}",
                                      target=target, nearest=nearest, reason=reason)
 
     def _nearest_supported(self, x: np.ndarray, refine: int) -> dict[str, float]:
-        """The nearest target to ``x`` ((k,), table units) a refusal suggests: for a task with
-        an outcome tolerance the nearest training target whose plan with ``refine`` steps meets
-        it (:meth:`_nearest_meeting`), else the nearest training target."""
-        row = self._nearest_meeting(x, refine)[0] if self._tolerance else self.support.nearest(x[None, :])[0]
+        """The nearest target to ``x`` ((k,), table units) a refusal suggests
+        (:meth:`_nearest_candidate`), in the digits it is printed with (:meth:`_suggestion`)."""
+        return self._suggestion(*self._nearest_candidate(x, refine), refine)
+
+    def _nearest_candidate(self, x: np.ndarray, refine: int) -> tuple[np.ndarray, bool]:
+        """The training target ((k,), table units) a refusal of ``x`` suggests, and whether its
+        plan with ``refine`` steps is known to give an outcome (within the tolerance, for a
+        task with one): for a task with a forward model the nearest whose plan does
+        (:meth:`_nearest_meeting`; without a tolerance, the nearest with an outcome), else the
+        nearest training target."""
+        if self.task.has_forward:
+            return self._nearest_meeting(x, refine)
+        return self.support.nearest(x[None, :])[0], True
+
+    def _suggestion(self, row: np.ndarray, refine: int, meets: bool = True) -> dict[str, float]:
+        """A training target ``row`` ((k,), table units) as a refusal names it: rounded to the
+        fewest significant digits (6 to 17) whose values plan -- inside the support by half its
+        slack, and, when ``meets`` (the row's own plan meets the task's tolerance), a plan with
+        ``refine`` steps that meets it too. A training target lies on the support's edge and
+        6 digits can land outside (d_m 1.83122 above the range's 1.831216), so the user who
+        types back what was printed was refused again; :func:`suggested_values` prints these
+        values exactly. The row itself (17 digits) if no rounding plans."""
+        margin = 0.5 * self.support.slack
+        for digits in _SUGGESTION_DIGITS:
+            x = np.array([float(f"{v:.{digits}g}") for v in row.tolist()])
+            if not self.support.holds(x.tolist(), margin):
+                continue
+            if meets and self.task.has_forward and not self._meets_tolerance(x, refine):
+                continue
+            return self.task.task_space.as_dict(x)
         return self.task.task_space.as_dict(row)
 
     def _refuse_no_outcome(self, x: np.ndarray, meta_si: np.ndarray, refine: int,
@@ -433,7 +471,7 @@ class TaskAdapter:
         else:
             reason = f"the task's forward model gives no outcome for {where}"
         nearest = self._nearest_supported(x, refine)
-        near = named_values(nearest)
+        near = suggested_values(nearest)
         return OutOfManifoldError(f"target not supported: {reason}; nearest supported target: {near}",
                                   target=self.task.task_space.as_dict(x), nearest=nearest, reason=reason)
 
@@ -469,9 +507,10 @@ class TaskAdapter:
 
     def _nearest_meeting(self, x: np.ndarray, refine: int) -> tuple[np.ndarray, bool]:
         """The training target nearest to ``x`` (standardised distance) whose own plan meets the
-        tolerance -- a suggestion the user can plan -- and True; or the nearest training target
-        and False when none of the :data:`_NEAREST_TRIES` nearest does. At the edge of the data
-        the nearest training target can itself miss."""
+        tolerance (a task without one: whose plan has an outcome) -- a suggestion the user can
+        plan -- and True; or the nearest training target and False when none of the
+        :data:`_NEAREST_TRIES` nearest does. At the edge of the data the nearest training target
+        can itself miss."""
         sup = self.support
         d2 = sup.distances2(x[None, :])[0]  # (n_train,), TrainingSupport.nearest's distance
         order = np.argsort(d2, kind="stable")  # ties: the first, as np.argmin
@@ -676,8 +715,8 @@ class TaskAdapter:
                     reason += " (planned with refine=0: refine steps through the forward model may close the miss)"
                 if not allow_miss:
                     row, meets = self._nearest_meeting(x, int(refine))
-                    nearest = ts.as_dict(row)
-                    near = named_values(nearest)
+                    nearest = self._suggestion(row, int(refine), meets)
+                    near = suggested_values(nearest)
                     exc = OutOfManifoldError(f"target not supported: {reason}; nearest supported target: {near}",
                                              target=ts.as_dict(x), nearest=nearest, reason=reason)
                     exc.predicted = predicted  # type: ignore[attr-defined]

@@ -61,7 +61,7 @@ from ..persistence import (
     make_temp_folder,
     remove_created,
 )
-from .adapter import TaskAdapter, TaskPlan, check_refine, named_values, target_values
+from .adapter import TaskAdapter, TaskPlan, check_refine, suggested_values, target_values
 from .support import TrainingSupport
 from .task import Task
 from .task_map import TaskMap
@@ -688,7 +688,9 @@ class LibraryAdapter:
         with an outcome tolerance, the nearest whose plan with ``refine`` steps meets it;
         None: :attr:`default_refine`, as :meth:`plan`); the proposals are compared in the
         library's common scale, ties going to the library's order, and one that plans beats
-        any that does not.
+        any that does not. The winner is returned in the fewest digits that still plan it
+        (:meth:`TaskAdapter._suggestion <dmpmanifold.core.adapter.TaskAdapter._suggestion>`),
+        as a refusal prints it.
 
         Raises
         ------
@@ -705,17 +707,14 @@ class LibraryAdapter:
         refine = self._refine_steps(refine)
         best, best_key, best_name = None, (True, np.inf), ""
         xc = np.clip(x, self._near_low, self._near_high)  # (k,): finite distances for any finite x
-        for name, sup in self._supports.items():
-            adapter = self.adapters[name]
-            if adapter._tolerance:
-                p, meets = adapter._nearest_meeting(x, refine)  # (k,), bool
-            else:
-                p, meets = sup.support.nearest(x[None, :])[0], True
+        for name in self._supports:
+            p, meets = self.adapters[name]._nearest_candidate(x, refine)  # (k,), bool
             d = float(np.sum(((p - xc) / self._common_scale) ** 2))
             key = (not meets, d)
             if key[0] < best_key[0] or (key[0] == best_key[0] and d < best_key[1] - _TIE):
                 best, best_key, best_name = p, key, name
-        return best_name, self.space.as_dict(best)
+        # in the digits the refusal prints, that plan when typed back (TaskAdapter._suggestion)
+        return best_name, self.adapters[best_name]._suggestion(best, refine, not best_key[0])
 
     def supports(self, X: np.ndarray, refine: int | None = None) -> np.ndarray:
         """(n,) bool: whether some member both holds each target ((n, k), table units) in its
@@ -788,7 +787,7 @@ class LibraryAdapter:
         ranked = self._ranked(x)
         if not ranked:
             member, nearest = self.nearest(x, refine)
-            near = named_values(nearest)
+            near = suggested_values(nearest)
             reason = "no member's learned support (range and convex hull of its training targets) holds the target"
             exc = OutOfManifoldError(f"target outside the library's support: {reason}; nearest supported target: "
                                      f"{near} (member {member!r})", target=self.space.as_dict(x), nearest=nearest,
@@ -834,7 +833,7 @@ class LibraryAdapter:
         dist = [float(np.sum(((self.space.values_from_mapping(e.nearest) - xc) / self._common_scale) ** 2))
                 for _, e in missed]
         member, best = missed[int(np.argmin(dist))]
-        near = named_values(best.nearest)
+        near = suggested_values(best.nearest)  # a member's suggestion, exactly as it plans
         if len(refusals) == 1:
             reason = f"the only member whose support holds the target, {member!r}, refuses it: {best.reason}"
         else:

@@ -121,6 +121,27 @@ class TrainingSupport:
                 return False
         return self.hull_excess(x) < -margin
 
+    def holds(self, x: list[float], margin: float) -> bool:
+        """True when one query lies inside what :meth:`in_range` and :meth:`in_hull` accept by
+        at least ``margin`` (standardised units: fractions of each input's training range), so
+        that every path that tests it -- these, :meth:`surely_inside`, a library's stacked test,
+        each equal to the others only to round-off -- accepts it.
+
+        A training input passes with any ``margin`` up to the slack (``range_slack``): the
+        acceptance reaches that far beyond the training extremes and the hull's facets.
+
+        Parameters
+        ----------
+        x : list of float, length n_in
+            One finite query (table units).
+        margin : float
+            How far inside the accepted region, standardised units.
+        """
+        for v, (lo, s) in zip(x, self._range_floats):
+            if not margin - self.slack <= (v - lo) / s <= 1.0 + self.slack - margin:
+                return False
+        return self.hull_excess(x) <= -margin
+
     @property
     def facets(self) -> np.ndarray | None:
         """The hull's half-spaces ``a . z + b <= 0`` in standardised coordinates, (n_facets, n_in + 1),
