@@ -45,6 +45,30 @@ def default_member(flight: str, design: str) -> str:
     return "all" if flight in TASK_FLIGHTS and design in MEMBER_DESIGNS else SINGLE
 
 
+def require_design_args(design: str, *, q: int | None, n: int | None, seed: int | None,
+                        per_member: bool = False) -> None:
+    """Refuse a missing argument the design draws with, by the flag the user types.
+
+    ``factorial`` needs ``--q``, ``uniform`` ``--n`` and ``--seed``; ``robot`` takes nothing and
+    ``robot_test``'s ``--seed`` has a default. Checked before any throw (the single throw's
+    :func:`~dmpmanifold.tasks.throw.designs.make_design` would name its own arguments, and
+    both of uniform's, however many were given).
+
+    Raises
+    ------
+    ValidationError
+        ``--design <name> needs --<flag> (<what it is>)[ and --<flag> (...)]``, only the missing.
+    """
+    each = " per member" if per_member else ""
+    what = {"q": f"values per axis{each}", "n": f"number of throws{each}",
+            "seed": "the random draw of each member's throws" if per_member else "the random draw of the throws"}
+    given = {"q": q, "n": n, "seed": seed}
+    needs = {"factorial": ("q",), "uniform": ("n", "seed")}.get(design, ())
+    missing = [k for k in needs if given[k] is None]
+    if missing:
+        raise ValidationError(f"--design {design} needs " + " and ".join(f"--{k} ({what[k]})" for k in missing))
+
+
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("dataset", help=COMMAND_HELP["dataset"])
     p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model or executor (default: ballistic; mujoco: the simulated cell)")
@@ -97,6 +121,8 @@ def run(args: argparse.Namespace) -> int:
                               "(and the single throw, not --member/--library)")
     if member != SINGLE:
         return _run_members(args, member)
+    refuse_unused_design_args(args.design, q=args.q, n=args.n, seed=args.seed)
+    require_design_args(args.design, q=args.q, n=args.n, seed=args.seed)
     check_file_output(args.out, "--out", "data table", suffixes=TABLE_SUFFIXES)
 
     from .._distributed import use_scheduler
@@ -131,12 +157,7 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
     # as make_design refuses them for the single throw: an ignored --seed (or --n, --q) would be
     # recorded as if it had drawn the data
     refuse_unused_design_args(args.design, q=args.q, n=args.n, seed=args.seed)
-    if args.design == "factorial" and args.q is None:
-        raise ValidationError("--design factorial needs --q (values per axis)")
-    if args.design == "uniform" and args.n is None:
-        raise ValidationError("--design uniform needs --n (throws per member)")
-    if args.design == "uniform" and args.seed is None:
-        raise ValidationError("--design uniform needs --seed (the random draw of each member's throws)")
+    require_design_args(args.design, q=args.q, n=args.n, seed=args.seed, per_member=True)
     if args.seed is not None:
         check_seed(args.seed, "--seed")
     check_file_output(args.out, "--out", "data table", suffixes=TABLE_SUFFIXES)
