@@ -113,7 +113,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from .._limits import MAX_PHYSICAL_MAGNITUDE
-from .._validation import as_float_array
+from .._validation import PlausibleRange, as_float_array, plausible_float
 from ..errors import ValidationError
 
 __all__ = [
@@ -148,6 +148,16 @@ MAX_MAGNITUDE: float = MAX_PHYSICAL_MAGNITUDE
 """Largest |position| [m] or |time| [s] the kinematics accept (``_limits.MAX_PHYSICAL_MAGNITUDE``)."""
 
 _TWO_PI = 2.0 * np.pi
+# Unchecked, a tool offset typed in mm (100 for the 0.10 m striker) was accepted and every IK
+# sample then failed as out of reach, far from the cause.
+PLAUSIBLE_TOOL_OFFSET_M = PlausibleRange(
+    # 0: the tool point on the flange itself (a bare flange); below, it would lie inside the wrist
+    0.0,
+    # half a metre is a third of the 1.37 m wrist-centre reach: a pole, not a tool of a 6 kg-payload
+    # arm (this package's are the 0.06 m ball holder and the 0.10 m striker)
+    0.5,
+    "m", hint="mm")
+"""The range ``HP6.tool_offset`` is accepted in [m]; a value outside is a slip (mm for m)."""
 # Below this |sin q5| the split between q4 and q6 is numerically meaningless: keep q4 at the
 # reference and give the whole rotation to q6.
 _WRIST_SINGULAR = 1e-9
@@ -173,9 +183,10 @@ class HP6:
     base_height : float
         Height of the L axis (DH frame 0) above the floor [m].
     tool_offset : float
-        Distance of the tool point from the flange along the flange z axis [m]; default the
-        throwing cell's ball holder (the ball centre 0.06 m out), a task with another tool
-        sets its own (the strike task's striker: 0.10 m).
+        Distance of the tool point from the flange along the flange z axis [m], in
+        :data:`PLAUSIBLE_TOOL_OFFSET_M` ([0, 0.5] m); default the throwing cell's ball holder
+        (the ball centre 0.06 m out), a task with another tool sets its own (the strike
+        task's striker: 0.10 m).
     lower_limits_deg, upper_limits_deg : tuple of 6 float
         Joint ranges in the controller convention [deg].
     speed_limits_deg_s : tuple of 6 float
@@ -206,9 +217,10 @@ class HP6:
         for name in ("a2", "base_height"):
             if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
                 raise ValidationError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
-        for name in ("a1", "a3", "d4", "d6", "tool_offset"):
+        for name in ("a1", "a3", "d4", "d6"):
             if not np.isfinite(getattr(self, name)):
                 raise ValidationError(f"{name} must be finite, got {getattr(self, name)!r}")
+        plausible_float(self.tool_offset, "tool_offset", PLAUSIBLE_TOOL_OFFSET_M)
         lo = np.asarray(self.lower_limits_deg, dtype=float)
         hi = np.asarray(self.upper_limits_deg, dtype=float)
         sp = np.asarray(self.speed_limits_deg_s, dtype=float)
