@@ -121,7 +121,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._validation import positive_float, real_float
+from ..._validation import PlausibleRange, plausible_float, positive_float, real_float
 from ...core.executor import Executor, meta_matrix
 from ...core.task import Task
 from ...data.designs import check_seed
@@ -167,6 +167,17 @@ PUCK_BODY = "puck"
 PUCK_GEOM = "puck"
 PUCK_JOINT = "puck_free"
 TABLE_GEOM = "table_top"
+
+# Its old upper bound was 1 m: a spread typed in mm (0.9 for 0.9 mm) ran, the puck placed
+# anywhere on (or off) the table.
+PLAUSIBLE_PUCK_PLACEMENT_SD_M = PlausibleRange(
+    # 0: the puck exactly at its start (the default, no draw)
+    0.0,
+    # 0.1 m is ~twice the striker-puck contact distance (0.058 m for the default puck): most
+    # strikes would miss; and the near table edge is only 5 such SDs from the puck's start
+    0.1,
+    "m", hint="mm")
+"""The range ``MujocoStrikeCell(puck_placement_sd_m=...)`` is accepted in [m]; outside is a slip."""
 
 DEFAULT_TIMESTEP_S: float = 1e-3
 """Integration step outside the impact [s] (servo, slide, rest), as the throw's cell."""
@@ -648,7 +659,8 @@ class MujocoStrikeCell(Executor):
     max_tilt_deg : float
         A puck whose axis tilts further from the vertical has tipped over (no outcome).
     puck_placement_sd_m : float
-        Standard deviation of the puck's placement error per axis [m] (default 0: none).
+        Standard deviation of the puck's placement error per axis [m] (default 0: none), in
+        :data:`PLAUSIBLE_PUCK_PLACEMENT_SD_M` ([0, 0.1] m).
 
     Examples
     --------
@@ -670,7 +682,8 @@ class MujocoStrikeCell(Executor):
         self.rest_hold_s = real_float(rest_hold_s, "rest_hold_s", minimum=0.0, maximum=10.0)
         self.max_time_s = positive_float(max_time_s, "max_time_s", maximum=600.0)
         self.max_tilt_deg = positive_float(max_tilt_deg, "max_tilt_deg", maximum=90.0)
-        self.puck_placement_sd_m = real_float(puck_placement_sd_m, "puck_placement_sd_m", minimum=0.0, maximum=1.0)
+        self.puck_placement_sd_m = plausible_float(puck_placement_sd_m, "puck_placement_sd_m",
+                                                   PLAUSIBLE_PUCK_PLACEMENT_SD_M)
         self._engines: dict[tuple, _StrikeEngine] = {}
 
     def engine(self, task: StrikeTask) -> _StrikeEngine:
