@@ -75,6 +75,11 @@ def test_a_typed_target_outside_is_refused_and_the_suggestion_plans(models):
     at.number_input[0].set_value(3.0).run()  # r 3 m: outside the training range
     assert at.error and "outside the training range" in at.error[0].value
     expected = P.plan_target(model, {**model.default_target, "r_m": 3.0})
+    # the caption's nearest target, read back from its text as a user types it, is the
+    # adapter's own (not cut to a few digits)
+    caption = next(c.value for c in at.caption if c.value.startswith("nearest supported target"))
+    typed = dict(kv.split(" = ") for kv in caption.split(": ", 1)[1].split(" (member")[0].split(", "))
+    assert {k: float(v) for k, v in typed.items()} == {k: float(v) for k, v in expected.nearest.items()}
     button = at.button(key="nearest")
     assert button.label.startswith("plan the nearest target that plans")
     button.click().run()

@@ -189,7 +189,9 @@ with right:
         with st.container(key="refusal"):
             st.error(f"refused ({record.error}): {record.reason}")
             if record.nearest:
-                near = ", ".join(f"{k} = {v:.4g}" for k, v in record.nearest.items())
+                # as adapt prints it (shortest text reading back as the float): a value cut to
+                # 4 digits from a target on the data's edge typed back was refused again
+                near = ", ".join(f"{k} = {float(v)!r}" for k, v in record.nearest.items())
                 st.caption(f"nearest supported target (as `dmpmanifold adapt` names it): {near}"
                            + (f" (member {record.member})" if record.member else ""))
             if record.suggestion:
