@@ -214,3 +214,56 @@ def test_without_distributed_the_error_names_the_extra(monkeypatch):
     with pytest.raises(SchedulerError, match=r'pip install "dmpmanifold\[dask\]"'):
         with use_scheduler("tcp://127.0.0.1:9"):
             pass
+
+
+def _cwd() -> str:
+    import os
+
+    return os.getcwd()
+
+
+def test_a_measured_set_the_workers_would_read_as_another_file_is_refused_before_any_work(cluster, tmp_path, capsys,
+                                                                                         monkeypatch):
+    # Table I's units read --robot-test on the workers, at the path as given: a relative one in
+    # the worker's folder. A worker there found another file of that name and its numbers
+    # filled the report (and the cache, under this file's digest), or found none.
+    import os
+
+    from dmpmanifold.tasks.throw.study import run as study_run
+
+    here, there = tmp_path / "here", tmp_path / "there"
+    here.mkdir()
+    there.mkdir()
+    for folder, seed in ((here, "3"), (there, "4")):
+        assert main(["dataset", "--flight", "ballistic", "--design", "uniform", "--n", "12", "--seed", seed,
+                     "--member", "single", "--out", str(folder / "robot_test.csv")]) == 0
+    capsys.readouterr()
+
+    def started(*args, **kwargs):
+        raise AssertionError("the study started")
+
+    monkeypatch.setattr(study_run, "run_study", started)
+    monkeypatch.chdir(here)
+    address = cluster.scheduler_address
+    with distributed.Client(address) as client:
+        before = set(client.run(_cwd).values())
+        client.run(os.chdir, str(there))
+        try:
+            command = [*STUDY, "--out", "r", "--robot-test", "robot_test.csv", "--scheduler", address]
+            assert main(command) == 2
+            err = capsys.readouterr().err.strip()
+            assert len(err.splitlines()) == 1
+            assert ("--robot-test robot_test.csv: the study reads it on the workers, and worker tcp://" in err
+                    and f"of the Dask scheduler at {address} holds another file there, a relative path being read in "
+                    "the worker's folder; give a path where every worker sees this same file" in err), err
+            (there / "robot_test.csv").unlink()
+            assert main(command) == 2
+            assert "has no such file" in capsys.readouterr().err
+            assert not (here / "r" / "cache").exists()
+            # the same file at its absolute path: nothing to refuse
+            with use_scheduler(address) as checked:
+                _distributed.check_files_on_workers(checked, address, {"--robot-test": str(here / "robot_test.csv"),
+                                                                       "--robot-train": None})
+        finally:
+            for cwd in before:
+                client.run(os.chdir, cwd)

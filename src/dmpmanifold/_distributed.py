@@ -34,13 +34,14 @@ import math
 import threading
 import time
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, Iterator
 
 from . import __version__
 from ._fingerprint import NUMERIC_LIBRARIES, library_versions_text, package_fingerprint
 from .errors import DmpManifoldError
 
-__all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
+__all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks", "check_files_on_workers",
            "package_fingerprint", "CONNECT_TIMEOUT_S", "NO_WORKER_WARNING_S", "EXTRA", "REMOTE_SCHEMES"]
 
 EXTRA = "dask"
@@ -355,6 +356,55 @@ def _cluster_backend(client: Any, wait_s: float) -> Any:
             return max(2, int(super().effective_n_jobs(n_jobs)))
 
     return ClusterBackend(client=client, wait_for_workers_timeout=wait_s)
+
+
+def _file_digest(path: str) -> str | None:
+    """SHA-256 of the bytes of ``path`` as this process (a worker, on :meth:`Client.run`) reads it; None without one."""
+    import hashlib
+
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:  # no such file there, a folder, no permission: the worker would not read this one
+        return None
+
+
+def check_files_on_workers(client: Any, address: str, files: dict[str, str | None]) -> None:
+    """Refuse, before any work, a data file that the cluster's workers would read as other bytes than this process.
+
+    A unit that reads a file named in the settings (the study's measured robot sets) reads it
+    on the worker that runs it, at the path as given: a relative path is read in the worker's
+    folder. There it found no file (an error naming a file the user has), or another file of
+    that name, whose numbers then filled the report and the cache under this file's digest.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The client of :func:`use_scheduler`.
+    address : str
+        The scheduler's address, for the message.
+    files : dict
+        The option (e.g. ``--robot-test``) and the path it names; None entries are skipped.
+
+    Raises
+    ------
+    SchedulerError
+        A worker has no file at a path, or other bytes there.
+    """
+    for flag, path in files.items():
+        if path is None:
+            continue
+        here = _file_digest(str(path))
+        seen = client.run(_file_digest, str(path))
+        bad = sorted(w for w, digest in seen.items() if digest != here)
+        if not bad:
+            continue
+        has = "has no such file" if seen[bad[0]] is None else "holds another file there"
+        others = f" (and {len(bad) - 1} more worker(s))" if len(bad) > 1 else ""
+        where = "" if Path(path).is_absolute() else ", a relative path being read in the worker's folder"
+        raise SchedulerError(
+            f"{flag} {path}: the study reads it on the workers, and worker {bad[0]}{others} of the Dask scheduler "
+            f"at {address} {has}{where}; give a path where every worker sees this same file (a shared file "
+            "system), or run without --scheduler")
 
 
 def cluster_threads() -> int:

@@ -221,7 +221,14 @@ def _run_throw(args: argparse.Namespace) -> int:
         cfg = replace(cfg, **over)
     from .._distributed import use_scheduler
 
-    with use_scheduler(getattr(args, "scheduler", None)):  # connects (or fails, exit 2) before any unit
+    with use_scheduler(getattr(args, "scheduler", None)) as client:  # connects (or fails, exit 2) before any unit
+        if client is not None:
+            # Table I's units read the measured sets on the workers: the same bytes there, or no run
+            from .._distributed import check_files_on_workers
+
+            check_files_on_workers(client, args.scheduler, {
+                "--robot-train" if args.robot_train else "[table1] robot_train_csv": cfg.table1_robot_train_csv,
+                "--robot-test" if args.robot_test else "[table1] robot_test_csv": cfg.table1_robot_test_csv})
         results = run_study(cfg, args.out, jobs=args.jobs, fresh=args.fresh, progress=not args.no_progress)
     f = results["findings"]
     print(_written_line(args.out, results, ".0f"))
