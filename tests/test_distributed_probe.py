@@ -273,3 +273,23 @@ def test_a_server_of_another_protocol_is_named_not_out_of_memory(not_a_scheduler
     # its first bytes, read as a Dask frame's length, asked for exabytes: a MemoryError
     err = _connect_within(not_a_scheduler(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n"), 15.0)
     assert isinstance(err, SchedulerError) and "is no Dask scheduler" in str(err), err
+
+
+def test_a_worker_started_before_the_package_changed_is_refused_though_its_files_now_match(in_process_cluster,
+                                                                                           tmp_path, monkeypatch):
+    # a running worker keeps the code it imported: after an upgrade (or an edit of an editable
+    # install) its files on disk were the client's again, the check passed, and it ran the old
+    # code. Here this process (the worker) loaded the package, and then its files change.
+    copy = tmp_path / "dmpmanifold"
+    shutil.copytree(Path(_fingerprint.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    (copy / "_frozen.py").write_text((copy / "_frozen.py").read_text() + "\n# the new version\n")
+    monkeypatch.setattr(_fingerprint, "__file__", str(copy / "_fingerprint.py"))  # the files on disk, both sides
+    with pytest.raises(SchedulerError, match=r"a worker of the Dask scheduler at \S+ runs other dmpmanifold code "
+                                             r"than this process \(the worker's dmpmanifold differs from the client's: "
+                                             r"the worker's is \S+ at \S+, loaded before its files changed: restart "
+                                             r"the worker\)"):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            raise AssertionError("the run started")
+    monkeypatch.undo()  # the files it loaded: the same worker would be taken
+    assert _dask_preload.PreloadModules(modules=(), fingerprint=_fingerprint.package_fingerprint()).setup(
+        SimpleNamespace()) is None

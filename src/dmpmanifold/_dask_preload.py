@@ -28,6 +28,12 @@ died and its tasks were rerun elsewhere (seen in tests/test_distributed.py on 20
 OTHER_CODE = "the worker's dmpmanifold differs from the client's"
 """The start of the error a worker holding other package files raises (told apart by the client)."""
 
+LOADED_FINGERPRINT: str = package_fingerprint()
+"""The package's fingerprint when this process loaded this module: on a worker, when the first
+client's plugin reached it. A running worker keeps the code it imported; comparing only the
+files on disk let one started before an upgrade (or an edit of an editable install) pass the
+check beside the new files and run its old code."""
+
 
 class PreloadModules(WorkerPlugin):
     """Import ``modules`` when the worker starts, or at once on a running worker; with
@@ -41,9 +47,13 @@ class PreloadModules(WorkerPlugin):
         self.fingerprint = fingerprint
 
     def setup(self, worker: Any) -> None:
-        if self.fingerprint is not None and package_fingerprint() != self.fingerprint:
-            message = (f"{OTHER_CODE}: the worker's is {__version__} at {Path(__file__).resolve().parent}, "
-                       f"with other files, or beside other versions of the libraries: {library_versions_text()}")
+        on_disk = package_fingerprint() if self.fingerprint is not None else None
+        if self.fingerprint is not None and (on_disk != self.fingerprint or LOADED_FINGERPRINT != self.fingerprint):
+            where = f"{OTHER_CODE}: the worker's is {__version__} at {Path(__file__).resolve().parent}"
+            if on_disk == self.fingerprint:  # the files are the client's now; the code running is not
+                message = f"{where}, loaded before its files changed: restart the worker"
+            else:
+                message = f"{where}, with other files, or beside other versions of the libraries: {library_versions_text()}"
             # a worker joining after the plugin was registered only logs a setup error and then
             # runs tasks: it leaves instead (with its nanny, which would only start it again)
             try:
