@@ -293,3 +293,16 @@ def test_a_worker_started_before_the_package_changed_is_refused_though_its_files
     monkeypatch.undo()  # the files it loaded: the same worker would be taken
     assert _dask_preload.PreloadModules(modules=(), fingerprint=_fingerprint.package_fingerprint()).setup(
         SimpleNamespace()) is None
+
+
+def test_workers_restarted_after_an_upgrade_are_not_sent_away_by_the_last_versions_plugin():
+    # the scheduler keeps the last client's plugin and gives it to every worker that joins: after
+    # an upgrade, the workers restarted as told left again at once (the old version's fingerprint),
+    # and the command said "no worker after 5 s; start one"
+    with distributed.LocalCluster(n_workers=0, threads_per_worker=1, processes=False, dashboard_address=":0") as c:
+        with distributed.Client(c.scheduler_address) as old_client:  # the earlier version's run
+            old_client.register_plugin(_dask_preload.PreloadModules(modules=(), fingerprint="0" * 64))
+        threading.Timer(1.0, c.scale, args=(1,)).start()  # the restarted worker
+        with use_scheduler(c.scheduler_address, timeout_s=15) as client:
+            assert client.submit(_on_a_worker, pure=False).result(timeout=20) is True
+            assert _n_workers(c) == 1

@@ -109,6 +109,10 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     except Exception as exc:  # noqa: BLE001 (a comm backend's own failure, e.g. ucx's TypeError, is named too)
         raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
                              f"({_first_line(exc)})") from None
+    # the scheduler keeps the plugin of the last client and gives it to every worker that joins:
+    # an earlier version's made workers of this version leave as they joined (after an
+    # upgrade, restarting the workers as told left "no worker"); this one replaces it first
+    _register_plugin(client, address)
     try:
         client.wait_for_workers(1, timeout=timeout_s)
     except (TimeoutError, OSError):
@@ -117,6 +121,13 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
             f"the Dask scheduler at {address} has no worker after {timeout_s:g} s; start one with "
             f"`dask worker {address}`"
         ) from None
+    _register_plugin(client, address)  # again, for the refusal of a worker that is here now, by name
+    return client
+
+
+def _register_plugin(client: Any, address: str) -> None:
+    """Register :class:`~dmpmanifold._dask_preload.PreloadModules` with this package's fingerprint;
+    a worker that refuses it (other code) or cannot load it stops the command, by name."""
     # PyTorch imported on every worker (and every one that joins later) before any task: two
     # threads of a worker importing it at once killed the worker (dmpmanifold._dask_preload);
     # and the worker's package compared with this one's, whose results must be the same bytes
@@ -137,7 +148,6 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
         raise SchedulerError(
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
             f"the same version on every worker: pip install \"dmpmanifold[{EXTRA}]=={__version__}\"") from None
-    return client
 
 
 def _check_handshake(address: str, timeout_s: float) -> None:
