@@ -273,3 +273,36 @@ def test_a_server_of_another_protocol_is_named_not_out_of_memory(not_a_scheduler
     # its first bytes, read as a Dask frame's length, asked for exabytes: a MemoryError
     err = _connect_within(not_a_scheduler(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n"), 15.0)
     assert isinstance(err, SchedulerError) and "is no Dask scheduler" in str(err), err
+
+
+def test_a_worker_started_before_the_package_changed_is_refused_though_its_files_now_match(in_process_cluster,
+                                                                                           tmp_path, monkeypatch):
+    # a running worker keeps the code it imported: after an upgrade (or an edit of an editable
+    # install) its files on disk were the client's again, the check passed, and it ran the old
+    # code. Here this process (the worker) loaded the package, and then its files change.
+    copy = tmp_path / "dmpmanifold"
+    shutil.copytree(Path(_fingerprint.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    (copy / "_frozen.py").write_text((copy / "_frozen.py").read_text() + "\n# the new version\n")
+    monkeypatch.setattr(_fingerprint, "__file__", str(copy / "_fingerprint.py"))  # the files on disk, both sides
+    with pytest.raises(SchedulerError, match=r"a worker of the Dask scheduler at \S+ runs other dmpmanifold code "
+                                             r"than this process \(the worker's dmpmanifold differs from the client's: "
+                                             r"the worker's is \S+ at \S+, loaded before its files changed: restart "
+                                             r"the worker\)"):
+        with use_scheduler(in_process_cluster.scheduler_address, timeout_s=10):
+            raise AssertionError("the run started")
+    monkeypatch.undo()  # the files it loaded: the same worker would be taken
+    assert _dask_preload.PreloadModules(modules=(), fingerprint=_fingerprint.package_fingerprint()).setup(
+        SimpleNamespace()) is None
+
+
+def test_workers_restarted_after_an_upgrade_are_not_sent_away_by_the_last_versions_plugin():
+    # the scheduler keeps the last client's plugin and gives it to every worker that joins: after
+    # an upgrade, the workers restarted as told left again at once (the old version's fingerprint),
+    # and the command said "no worker after 5 s; start one"
+    with distributed.LocalCluster(n_workers=0, threads_per_worker=1, processes=False, dashboard_address=":0") as c:
+        with distributed.Client(c.scheduler_address) as old_client:  # the earlier version's run
+            old_client.register_plugin(_dask_preload.PreloadModules(modules=(), fingerprint="0" * 64))
+        threading.Timer(1.0, c.scale, args=(1,)).start()  # the restarted worker
+        with use_scheduler(c.scheduler_address, timeout_s=15) as client:
+            assert client.submit(_on_a_worker, pure=False).result(timeout=20) is True
+            assert _n_workers(c) == 1

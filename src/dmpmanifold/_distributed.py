@@ -34,13 +34,14 @@ import math
 import threading
 import time
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, Iterator
 
 from . import __version__
 from ._fingerprint import NUMERIC_LIBRARIES, library_versions_text, package_fingerprint
 from .errors import DmpManifoldError
 
-__all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks",
+__all__ = ["SchedulerError", "connect", "use_scheduler", "cluster_threads", "task_chunks", "check_files_on_workers",
            "package_fingerprint", "CONNECT_TIMEOUT_S", "NO_WORKER_WARNING_S", "EXTRA", "REMOTE_SCHEMES"]
 
 EXTRA = "dask"
@@ -108,6 +109,10 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     except Exception as exc:  # noqa: BLE001 (a comm backend's own failure, e.g. ucx's TypeError, is named too)
         raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
                              f"({_first_line(exc)})") from None
+    # the scheduler keeps the plugin of the last client and gives it to every worker that joins:
+    # an earlier version's made workers of this version leave as they joined (after an
+    # upgrade, restarting the workers as told left "no worker"); this one replaces it first
+    _register_plugin(client, address)
     try:
         client.wait_for_workers(1, timeout=timeout_s)
     except (TimeoutError, OSError):
@@ -116,6 +121,13 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
             f"the Dask scheduler at {address} has no worker after {timeout_s:g} s; start one with "
             f"`dask worker {address}`"
         ) from None
+    _register_plugin(client, address)  # again, for the refusal of a worker that is here now, by name
+    return client
+
+
+def _register_plugin(client: Any, address: str) -> None:
+    """Register :class:`~dmpmanifold._dask_preload.PreloadModules` with this package's fingerprint;
+    a worker that refuses it (other code) or cannot load it stops the command, by name."""
     # PyTorch imported on every worker (and every one that joins later) before any task: two
     # threads of a worker importing it at once killed the worker (dmpmanifold._dask_preload);
     # and the worker's package compared with this one's, whose results must be the same bytes
@@ -136,7 +148,6 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
         raise SchedulerError(
             f"a worker of the Dask scheduler at {address} cannot load dmpmanifold ({_first_line(exc)}); install "
             f"the same version on every worker: pip install \"dmpmanifold[{EXTRA}]=={__version__}\"") from None
-    return client
 
 
 def _check_handshake(address: str, timeout_s: float) -> None:
@@ -355,6 +366,55 @@ def _cluster_backend(client: Any, wait_s: float) -> Any:
             return max(2, int(super().effective_n_jobs(n_jobs)))
 
     return ClusterBackend(client=client, wait_for_workers_timeout=wait_s)
+
+
+def _file_digest(path: str) -> str | None:
+    """SHA-256 of the bytes of ``path`` as this process (a worker, on :meth:`Client.run`) reads it; None without one."""
+    import hashlib
+
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:  # no such file there, a folder, no permission: the worker would not read this one
+        return None
+
+
+def check_files_on_workers(client: Any, address: str, files: dict[str, str | None]) -> None:
+    """Refuse, before any work, a data file that the cluster's workers would read as other bytes than this process.
+
+    A unit that reads a file named in the settings (the study's measured robot sets) reads it
+    on the worker that runs it, at the path as given: a relative path is read in the worker's
+    folder. There it found no file (an error naming a file the user has), or another file of
+    that name, whose numbers then filled the report and the cache under this file's digest.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The client of :func:`use_scheduler`.
+    address : str
+        The scheduler's address, for the message.
+    files : dict
+        The option (e.g. ``--robot-test``) and the path it names; None entries are skipped.
+
+    Raises
+    ------
+    SchedulerError
+        A worker has no file at a path, or other bytes there.
+    """
+    for flag, path in files.items():
+        if path is None:
+            continue
+        here = _file_digest(str(path))
+        seen = client.run(_file_digest, str(path))
+        bad = sorted(w for w, digest in seen.items() if digest != here)
+        if not bad:
+            continue
+        has = "has no such file" if seen[bad[0]] is None else "holds another file there"
+        others = f" (and {len(bad) - 1} more worker(s))" if len(bad) > 1 else ""
+        where = "" if Path(path).is_absolute() else ", a relative path being read in the worker's folder"
+        raise SchedulerError(
+            f"{flag} {path}: the study reads it on the workers, and worker {bad[0]}{others} of the Dask scheduler "
+            f"at {address} {has}{where}; give a path where every worker sees this same file (a shared file "
+            "system), or run without --scheduler")
 
 
 def cluster_threads() -> int:
