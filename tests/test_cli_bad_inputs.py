@@ -264,7 +264,7 @@ BAD_CONFIGS = {
     "[sizes]\nn_kernels = { ballistic = 0 }\n": "sizes.n_kernels",
     "[quick]\nsizes_q = 5\n": "[quick]",
     "[complexity]\nn = 5\n": "complexity.n",
-    "[kernels]\nwidth = 3\n": "kernels_width",
+    "[kernels]\nwidth = 3\n": "unknown setting(s) ['kernels.width']",
     "seed = [\n": "not valid TOML",
 }
 
