@@ -17,6 +17,10 @@ A "step" is one control cycle from a given state to the next:
 Reported: median per-step cost over whole 5 s roll-outs (5,000 steps, wall time / steps), and
 each roll-out's max position deviation from our exact operator roll-out. The machine has 2
 shared cores: timings are noisy, compare within one run.
+
+``--goal-change`` prints instead, without timing, docs/online_dmp.md's goal-change tables: the
+goal moved by (0.10, -0.15, 0.05) m mid-motion, with the goal filter (``alpha_g = 10``) and
+without (``alpha_g = inf``), stepped at 1 kHz to 15 s (3 tau), against the run whose goal stays.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ import numpy as np
 
 from dmpmanifold.dmp import DMP, minimum_jerk_arc
 from dmpmanifold.dmp.coupling import point_obstacle_avoidance, sphere_avoidance
-from dmpmanifold.dmp.online import OnlineDMP
+from dmpmanifold.dmp.online import OnlineDMP, goal_filter_acceleration_bound
 
 K, D, TAU, N_BASIS, DT = 150.0, 24.9, 5.0, 30, 0.001
 N_STEPS = int(round(TAU / DT))
@@ -46,12 +50,50 @@ def per_step_us(run, repeats: int) -> tuple[float, np.ndarray]:
     return float(np.median(times)) / N_STEPS * 1e6, out
 
 
+DELTA_M = np.array([0.10, -0.15, 0.05])  # the goal change of docs/online_dmp.md
+ALPHA_G = 10.0
+
+
+def goal_change(dmp: DMP) -> None:
+    """The goal-change tables of docs/online_dmp.md (no timing)."""
+    until = 3 * TAU
+    nominal = OnlineDMP(dmp).run(DT, until=until)
+    delta = float(np.linalg.norm(DELTA_M))
+    bound = goal_filter_acceleration_bound(delta, TAU, K, D, ALPHA_G)
+    print(f"goal change by {DELTA_M.tolist()} m (|delta| {delta:.3f} m), 1 kHz to {until:g} s\n")
+    print("change at | added, alpha_g = 10 (max |a - a_nominal|) | bound | unfiltered jump (predicted K(1-s)|delta|/tau^2)")
+    runs = {}
+    for at_s in (1.0, 2.0, 4.0):
+        k = int(round(at_s / DT))
+        new_goal = dmp.goal_ + DELTA_M
+        filt, jump = (OnlineDMP(dmp, alpha_g=a).run(DT, until=until, goals={k: new_goal}) for a in (ALPHA_G, np.inf))
+        runs[at_s] = new_goal, filt, jump
+        added = np.linalg.norm(filt.acceleration - nominal.acceleration, axis=1).max()
+        step = np.linalg.norm(np.diff(jump.acceleration, axis=0), axis=1).max()
+        predicted = K * (1.0 - np.exp(-dmp.eps * at_s / TAU)) * delta / TAU**2
+        print(f"{at_s:g} s | {added:.3f} m/s^2 | {bound:.4f} | {step:.3f} ({predicted:.3f})")
+    new_goal, filt, jump = runs[2.0]
+    print("\nthe change at 2 s:            filtered     unfiltered   (no change)")
+    for label, f in (("largest component |a_i|", lambda r: np.abs(r.acceleration).max()),
+                     ("largest norm |a|", lambda r: np.linalg.norm(r.acceleration, axis=1).max())):
+        print(f"  {label:26s} {f(filt):8.3f}     {f(jump):8.3f}     {f(nominal):8.3f}  m/s^2")
+    steps = [np.linalg.norm(np.diff(r.acceleration, axis=0), axis=1).max() for r in (filt, jump)]
+    print(f"  {'largest change of a per cycle':26s} {steps[0]:8.1e}     {steps[1]:8.2f}  m/s^2 (norm)")
+    for label, r in (("filtered", filt), ("unfiltered", jump)):
+        print(f"  {label} at {until:g} s: |x - new goal| {np.linalg.norm(r.position[-1] - new_goal):.1e} m, "
+              f"|v| {np.linalg.norm(r.velocity[-1]):.1e} m/s")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--goal-change", action="store_true", help="print the goal-change tables (no timing)")
     args = parser.parse_args()
     t, y = minimum_jerk_arc(duration=TAU, dt=DT)
     dmp = DMP(3, N_BASIS, K, D, tau=TAU).fit(t, y)
+    if args.goal_change:
+        goal_change(dmp)
+        return
     exact = dmp.rollout(dt=DT).position  # (5001, 3)
     obstacle = exact[2500] + np.array([0.0, 0.0, 0.01])
     print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores (shared: noisy timings)")

@@ -108,7 +108,7 @@ def test_mid_motion_goal_change_ends_at_new_goal_with_bounded_acceleration(arc_d
     assert np.linalg.norm(filt.velocity[-1]) < 1e-5
     assert np.linalg.norm(jump.position[-1] - new_goal) < 1e-5
     # acceleration the change adds, against the derived bound |Delta| alpha_g / tau max h
-    bound = goal_filter_acceleration_bound(delta, TAU, arc_dmp.K, arc_dmp.D, 10.0)  # 0.334 m/s^2
+    bound = goal_filter_acceleration_bound(delta, TAU, arc_dmp.K, arc_dmp.D, 10.0)  # 0.3335 m/s^2
     added = np.linalg.norm(filt.acceleration - nominal.acceleration, axis=1)
     assert added.max() <= bound  # measured 0.198
     # unfiltered: the acceleration jumps by K (1 - s) |Delta| / tau^2 in one cycle
