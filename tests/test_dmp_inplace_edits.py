@@ -69,17 +69,19 @@ def arc_dmp():
     return dm.DMP(3, n_basis=10).fit(t, y)
 
 
-@pytest.mark.parametrize("attr", ["weights_", "start_", "goal_"])
-@pytest.mark.parametrize("kwargs", [
+_PATHS = [
     {},                                                  # the matrix-vector path
     {"fields": ("position",)},                           # used to return NaN without a word
     {"dtype": np.float32},                               # likewise
     {"goal": np.array([[0.7, 0.2, 0.6], [0.6, 0.1, 0.5]])},  # shared weights, a batch of goals
     {"weights": None, "start": np.zeros((5, 3))},        # a GEMM over a batch
-])
+]
+
+
+# an attribute the call's own argument replaces is not used on that path: not a case
+@pytest.mark.parametrize("attr, kwargs", [(attr, kw) for attr in ("weights_", "start_", "goal_") for kw in _PATHS
+                                          if kw.get(attr[:-1]) is None])
 def test_position_attribute_edited_in_place_to_nan_is_refused_by_name(arc_dmp, attr, kwargs):
-    if attr == "goal_" and "goal" in kwargs or attr == "start_" and "start" in kwargs:
-        pytest.skip("the attribute is not used when the argument is given")
     d = dm.DMP(3, n_basis=10)
     d.weights_, d.start_, d.goal_, d.demo_duration_ = (arc_dmp.weights_.copy(), arc_dmp.start_.copy(),
                                                        arc_dmp.goal_.copy(), 1.0)
