@@ -12,6 +12,7 @@ from dmpmanifold.tasks.throw.adaptation.adapter import Adapter
 from dmpmanifold.tasks.throw.adaptation.export import plan_joint_message
 from dmpmanifold.tasks.throw.engine.robot import ROS_JOINT_NAMES
 from dmpmanifold.cli import main
+from dmpmanifold.core.support import range_texts
 from dmpmanifold.tasks.throw.dataset import simulate_dataset
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError, ValidationError
 from dmpmanifold.tasks.throw.map import TaskMetaMap
@@ -194,13 +195,16 @@ def test_a_target_just_outside_the_range_reads_apart_from_the_bound(adapter):
     value, bounds = shown.split(" outside ")
     low_text, high_text = bounds.strip("[]").split(", ")
     assert value != low_text  # the bug: "r_m 0.6163 outside [0.6163, 1.601]"
-    # the fewest digits that differ (>= 4): close to the numbers, and ordered as they are
-    assert float(value) == pytest.approx(r, rel=1e-5) and float(low_text) == pytest.approx(lo, rel=1e-5)
-    assert float(value) < float(low_text) <= lo  # as printed, the value is visibly below the bound
-    assert len(value.replace(".", "").lstrip("0")) > 4  # it took more than the usual 4 digits
+    # 4 digits: the bound 0.616303... reads 0.6163 to nearest, below itself, so it is printed
+    # rounded up (a bound read back lies inside the range) and the value reads below it
+    assert (value, low_text) == ("0.6163", "0.6164")
+    assert float(value) == pytest.approx(r, rel=1e-3) and float(low_text) == pytest.approx(lo, rel=1e-3)
+    assert float(value) < float(low_text) and lo <= float(low_text) <= float(high_text) <= float(sup.high[0])
     with pytest.raises(OutOfManifoldError) as info:
         adapter.plan(3.0, alpha, h)
-    assert f"r_m 3 outside [{lo:.4g}, {float(sup.high[0]):.4g}]" in info.value.reason  # far off: 4 digits, as before
+    _, lo_t, hi_t = range_texts(3.0, lo, float(sup.high[0]), digits=4)
+    assert lo_t == "0.6164" and float(hi_t) <= float(sup.high[0])
+    assert f"r_m 3 outside [{lo_t}, {hi_t}]" in info.value.reason  # far off: 4 digits, as before
 
 
 def test_the_nearest_supported_target_of_a_refusal_plans(adapter):

@@ -29,6 +29,7 @@ from dmpmanifold.core import (
     register_task,
 )
 from dmpmanifold._validation import distinct_numbers
+from dmpmanifold.core.support import range_texts
 from dmpmanifold.core.executor import execute_table
 from dmpmanifold.core import task as task_module
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
@@ -194,9 +195,10 @@ def test_a_target_just_outside_the_learned_range_reads_apart_from_the_bound(flic
     assert f"{d:g}" == f"{hi:g}"
     with pytest.raises(OutOfManifoldError) as info:
         adapter.plan(d_m=d, phi_deg=float(sup.low[1] + sup.high[1]) / 2)
-    v, lo_t, hi_t = distinct_numbers(d, sup.low[0], hi)
+    v, lo_t, hi_t = range_texts(d, sup.low[0], hi)
     assert info.value.reason == f"d_m = {v} is outside the learned range [{lo_t}, {hi_t}]"
     assert v != hi_t and float(v) > float(hi_t)
+    assert float(sup.low[0]) <= float(lo_t) <= float(hi_t) <= hi  # each printed bound lies in the range
 
 
 def test_distinct_numbers_adds_digits_only_where_values_would_read_alike():

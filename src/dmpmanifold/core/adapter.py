@@ -47,7 +47,7 @@ from typing import Any, Callable, Mapping, NamedTuple
 import numpy as np
 
 from .._validation import check_bool, distinct_numbers
-from .support import TrainingSupport
+from .support import TrainingSupport, range_texts
 from ..dmp import TDMP
 from ..dmp.orientation import OrientationDMP
 from ..dmp.pose import PoseRollout, landmark_rotation
@@ -411,7 +411,8 @@ class TaskAdapter:
         if not self.support.in_range(X)[0]:
             z = (x - self.support.low) / self.support.scale
             j = int(np.argmax(np.maximum(-z, z - 1)))
-            v, lo, hi = distinct_numbers(x[j], self.support.low[j], self.support.high[j])  # :g, or the digits that differ
+            # :g, or the digits that differ; each bound reads back inside the range (typed back, it plans)
+            v, lo, hi = range_texts(x[j], self.support.low[j], self.support.high[j])
             reason = f"{space.names[j]} = {v} is outside the learned range [{lo}, {hi}]"
         elif not self.support.in_hull(X)[0]:
             reason = "the target is outside the convex hull of the training targets"

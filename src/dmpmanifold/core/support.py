@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 from typing import Sequence
 
 import numpy as np
@@ -16,6 +17,48 @@ _HULL_ROUNDOFF = 1e-9
 #: least spread (RMS, in units of each input's training range) of training inputs across their
 #: thinnest direction: thinner, their hull is flat to within the range test's slack (1e-6)
 MIN_REGION_THICKNESS: float = 1e-6
+
+
+def _bound_text(x: float, digits: int, low: bool) -> str:
+    """``x`` to ``digits`` significant digits (``%g``) as text that reads back inside the range
+    it bounds: to nearest when that does, else rounded up (``low``) or down (a high bound)."""
+    text = f"{x:.{digits}g}"
+    if not math.isfinite(x) or (float(text) >= x if low else float(text) <= x):
+        return text
+    q = Decimal(x)  # exact: directed rounding of the double itself, not of its shortest text
+    step = Decimal(1).scaleb(q.adjusted() - digits + 1)
+    return f"{float(q.quantize(step, rounding=ROUND_CEILING if low else ROUND_FLOOR)):.{digits}g}"
+
+
+def range_texts(value: float, low: float, high: float, digits: int = 6) -> tuple[str, str, str]:
+    """``value`` and the range ``[low, high]`` it lies outside, as text for a refusal's
+    ``value outside [low, high]``, in the fewest significant digits from ``digits`` up to 17
+    at which both printed bounds read back inside ``[low, high]`` and numbers that differ read
+    differently.
+
+    A bound printed to nearest can read back outside its own range (the strike's learned
+    ``d_m`` range ``[0.990502, 1.83122]``: its top is 1.831216..., so the printed 1.83122 was
+    refused when typed back); such a bound is rounded towards the range's inside instead (the
+    high bound down: 1.83121). The value keeps nearest rounding (as
+    :func:`~dmpmanifold._validation.distinct_numbers`) and, reading apart from the bounds,
+    reads outside them.
+
+    Examples
+    --------
+    >>> range_texts(3.0, 0.99050162, 1.83121646)
+    ('3', '0.990502', '1.83121')
+    >>> range_texts(1.5, 0.0, 1.0)
+    ('1.5', '0', '1')
+    """
+    xs = (float(value), float(low), float(high))
+    for d in range(max(1, int(digits)), 18):
+        texts = (f"{xs[0]:.{d}g}", _bound_text(xs[1], d, True), _bound_text(xs[2], d, False))
+        shown = [float(t) for t in texts]
+        if not xs[1] <= shown[1] <= shown[2] <= xs[2]:
+            continue
+        if all(texts[i] != texts[j] for i, j in ((0, 1), (0, 2), (1, 2)) if xs[i] != xs[j]):
+            return texts
+    return tuple(f"{x:.17g}" for x in xs)  # type: ignore[return-value]  # 17 digits read back exactly
 
 
 def _hyperplane(d: int) -> str:

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ...._validation import ModelFields, check_bool, distinct_numbers, positive_float, positive_int
+from ...._validation import ModelFields, check_bool, positive_float, positive_int
 from ....dmp.operator import check_rollout_size
 from ....dmp.rollout import Rollout
 from ....errors import ModelFileError, OutOfManifoldError, RefusedTargetError, UnreachableError, ValidationError
@@ -44,7 +44,7 @@ from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MOD
                       land_one, release_velocity)
 from ..holder import HOLDER_ORIENTATION
 from ..throw import ThrowConfig, ThrowingTask, check_task, default_task, endpoint_position
-from ....core.support import TrainingSupport
+from ....core.support import TrainingSupport, range_texts
 
 FORMAT_VERSION = 1
 # DEFAULT_LANDING_TOL (imported above, and importable from here as before): the landing
@@ -425,8 +425,9 @@ class Adapter:
         bad = []
         for j, n in enumerate(sup.names):
             if not (sup.low[j] - 1e-9 <= x[j] <= sup.high[j] + 1e-9):
-                # 4 digits, more where the value would read like its bound (r_m 0.6163 outside [0.6163, ...])
-                v, lo, hi = distinct_numbers(x[j], sup.low[j], sup.high[j], digits=4)
+                # 4 digits, more where the value would read like its bound (r_m 0.6163 outside
+                # [0.6163, ...]); each bound reads back inside the range, so typed back it is not refused
+                v, lo, hi = range_texts(x[j], sup.low[j], sup.high[j], digits=4)
                 bad.append(f"{n} {v} outside [{lo}, {hi}]")
         limit = f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} training spans)" if far else ""
         return "outside the training range: " + "; ".join(bad) + limit
