@@ -288,7 +288,7 @@ def test_default_columns_and_numeric_fallback():
         (lambda d: d.assign(r_m=d.r_m.replace(d.r_m.iloc[3], np.inf)), {}, "r_m has 1 NaN or infinite"),
         (lambda d: d.assign(beta_deg=d.beta_deg.astype(str)), {"columns": list(PARAMETER_COLUMNS)}, "beta_deg is not numeric"),
         (lambda d: d.assign(r_m=d.r_m.astype(object).where(d.index != 4, "abc")), {"columns": list(PARAMETER_COLUMNS)},
-         r"r_m is not numeric \(dtype object\): 'abc' at row 4"),
+         r"r_m is not numeric \(dtype object\): 'abc' at data row 5 \(the 5th after the header\)"),
         (lambda d: d, {"columns": ["R_m", "zeta"]}, "unknown column"),
         (lambda d: d, {"columns": ["R_m", "R_m"]}, "more than once"),
         (lambda d: d, {"columns": ["R_m"]}, "at least 2"),

@@ -319,7 +319,7 @@ def test_sizes_jobs_and_noise_are_refused_up_front(cwd, capsys, argv, match):
 TABLES = {
     "negative_R": "R_m must be > 0",
     "zero_h": "h_m must be > 0",
-    "negative_r": "r_m must be > 0 (a length), got -1 at row 7",
+    "negative_r": "r_m must be > 0 (a length), got -1 at data row 8 (the 8th after the header)",
     "mm_in_R": "implausible in m",
     "bool_h": "boolean",
     "meta_list": "must be a JSON object",

@@ -81,11 +81,11 @@ def test_space_check_and_contains():
     assert space.check(ok).shape == (2, 2)
     with pytest.raises(ValidationError, match=r"missing column\(s\) \['phi_deg'\]"):
         space.check(ok[["d_m"]])
-    with pytest.raises(ValidationError, match="phi_deg.*row 1"):
+    with pytest.raises(ValidationError, match=r"phi_deg .* at data row 2 \(the 2nd after the header\)"):
         space.check(pd.DataFrame({"d_m": [1.0, 1.0], "phi_deg": [20.0, np.nan]}))
     with pytest.raises(ValidationError, match="booleans"):
         space.check(pd.DataFrame({"d_m": [True, False], "phi_deg": [20.0, 20.0]}))
-    with pytest.raises(ValidationError, match=r"d_m = 2 at row 1 is outside its bounds \[0.9, 1.8\]"):
+    with pytest.raises(ValidationError, match=r"d_m = 2 at data row 2 \(the 2nd after the header\) is outside its bounds \[0.9, 1.8\]"):
         space.check(ok, bounds=True)
     with pytest.raises(ValidationError, match="unknown parameter"):
         space.values_from_mapping({"d_m": 1, "phi_deg": 2, "z_m": 3})
@@ -221,7 +221,8 @@ def test_space_check_shows_a_value_just_outside_its_bounds_apart_from_them():
     table = pd.DataFrame({"d_m": [1.0, 1.8 + 1e-7], "phi_deg": [20.0, 20.0]})
     with pytest.raises(ValidationError) as info:
         space.check(table, "t.csv", bounds=True)
-    assert str(info.value) == "t.csv: column d_m = 1.8000001 at row 1 is outside its bounds [0.9, 1.8]"
+    assert str(info.value) == ("t.csv: column d_m = 1.8000001 at data row 2 (the 2nd after the header) is outside its bounds "
+                               "[0.9, 1.8]")
 
 
 def test_toy_task_infeasible_motion_is_refused():

@@ -200,9 +200,9 @@ def test_measured_data_naming_a_column_twice_is_refused_as_written(work, capsys,
 
 @pytest.mark.parametrize("typical, match", [
     ("x_m,y_m\n0,0\n1,1\n", "no time column 't_s'"),
-    ("t_s,x_m,y_m\n0,0,0\n1,1,1\n0.5,2,2\n", "must increase strictly (it does not at row 2)"),
+    ("t_s,x_m,y_m\n0,0,0\n1,1,1\n0.5,2,2\n", "must increase strictly; it does not at data row 3 (the 3rd after the header)"),
     ("t_s,x,y_m\n0,0,0\n1,1,1\n", "'x' has no unit suffix"),
-    ("t_s,x_m,y_m\n0,0,0\n1,,1\n", "column x_m has a missing or non-numeric value at row 1"),
+    ("t_s,x_m,y_m\n0,0,0\n1,,1\n", "column x_m has a missing or non-numeric value at data row 2 (the 2nd after the header)"),
     ("t_s\n0\n1\n", "no axis columns"),
     ("t_s,x_m,y_m\n0,1,1\n1,1,1\n", "must end away from where it starts"),
 ])
@@ -215,7 +215,7 @@ def test_wrong_typical_csv_is_one_line_exit_2(work, capsys, typical, match):
 
 @pytest.mark.parametrize("change, match", [
     (lambda df: df.assign(phi_deg=df.phi_deg.where(df.index != 3, np.nan)), "phi_deg has a missing"),
-    (lambda df: df.assign(d_m=df.d_m.where(df.index != 4, 2.5)), "d_m = 2.5 at row 4 is outside its bounds [0.9, 1.8]"),
+    (lambda df: df.assign(d_m=df.d_m.where(df.index != 4, 2.5)), "d_m = 2.5 at data row 5 (the 5th after the header) is outside its bounds [0.9, 1.8]"),
     (lambda df: df.drop(columns="goal_y_m"), "missing column(s) ['goal_y_m']"),
     (lambda df: df.head(4), "too few"),
 ])

@@ -96,7 +96,7 @@ def test_nan_is_refused_with_its_row(tmp_path):
     df = _table()
     df.loc[3, "r_m"] = np.nan
     path = write_table(df, tmp_path / "d.csv")
-    with pytest.raises(ValidationError, match="r_m .* row 3"):
+    with pytest.raises(ValidationError, match=r"r_m .* at data row 4 \(the 4th after the header\)"):
         read_table(path, PARAMETER_COLUMNS, POSITIVE_COLUMNS)
 
 

@@ -44,7 +44,7 @@ def test_a_typical_sampled_unevenly_is_refused_by_fit_naming_the_file_and_row(wo
     err = _one_line_error(capsys)
     assert err.startswith("dmpmanifold fit: error: task file task.toml: typical trajectory typical.csv: the DMP "
                           "cannot be fitted to it: t_s is not uniformly sampled"), err
-    assert "the step from row 13 to row 14 (0.433 -> 0.467 s) is 0.034 s" in err and "forcing" not in err, err
+    assert "the step from data row 14 (the 14th after the header) to the next (0.433 -> 0.467 s) is 0.034 s" in err and "forcing" not in err, err
     assert not (work / "model").exists()
 
 
@@ -97,8 +97,8 @@ def linear_model(work):
 
 @pytest.mark.parametrize("change, match", [
     # millimetres in a metre column: scored silently, the map extrapolating 0.1 m off
-    (lambda df: df.assign(d_m=df.d_m.where(df.index != 2, 1300.0)), "column d_m = 1300 at row 2 is outside its bounds"),
-    (lambda df: df.assign(goal_x_m=df.goal_x_m.where(df.index != 5, 5.0)), "column goal_x_m = 5 at row 5 is outside"),
+    (lambda df: df.assign(d_m=df.d_m.where(df.index != 2, 1300.0)), "column d_m = 1300 at data row 3 (the 3rd after the header) is outside its bounds"),
+    (lambda df: df.assign(goal_x_m=df.goal_x_m.where(df.index != 5, 5.0)), "column goal_x_m = 5 at data row 6 (the 6th after the header) is outside"),
     # a column the task does not declare: fit refuses it, evaluate scored the file anyway
     (lambda df: df.assign(phi_rad=np.deg2rad(df.phi_deg)), "column(s) ['phi_rad'] are in neither [meta] nor [task]"),
 ])

@@ -111,9 +111,9 @@ def test_task_map_predict_numbers_unchanged(task_map):
 
 # ------------------------------------------------------------------ 2. predict_table's columns
 @pytest.mark.parametrize("change, match", [
-    (dict(r_m=np.nan), "column r_m has a missing or non-numeric value at row 0"),
-    (dict(r_m="a"), "column r_m has a missing or non-numeric value at row 0"),
-    (dict(h_m=np.inf), "column h_m has an infinite value at row 0"),
+    (dict(r_m=np.nan), r"column r_m has a missing or non-numeric value at data row 1 \(the 1st after the header\)"),
+    (dict(r_m="a"), r"column r_m has a missing or non-numeric value at data row 1 \(the 1st after the header\)"),
+    (dict(h_m=np.inf), r"column h_m has an infinite value at data row 1 \(the 1st after the header\)"),
     (dict(alpha_deg=True), "column alpha_deg holds booleans"),
     (dict(r_m=800.0), "column r_m has .value. up to 800, implausible in m"),
     (dict(r_m=-1.0), "column r_m must be > 0"),
@@ -126,7 +126,7 @@ def test_predict_table_checks_columns_as_fit_does(model, data, change, match):
 def test_predict_table_names_row_and_missing_column(model, data):
     bad = data[0].copy()
     bad.loc[bad.index[4], "alpha_deg"] = np.nan
-    with pytest.raises(ValidationError, match="column alpha_deg has a missing or non-numeric value at row 4"):
+    with pytest.raises(ValidationError, match=r"column alpha_deg has a missing or non-numeric value at data row 5 \(the 5th after the header\)"):
         model.predict_table(bad)
     with pytest.raises(ValidationError, match=r"lacks column\(s\) \['h_m'\]"):
         model.predict_table(data[0].drop(columns=["h_m"]))
@@ -286,7 +286,7 @@ def test_fit_refuses_endpoints_outside_the_verified_meta_box():
     train, _ = dm.simulate_dataset("factorial", "ballistic", q=3)
     bad = train.copy()
     bad.loc[5, "beta_deg"] = 100.0
-    with pytest.raises(ValidationError, match=r"column beta_deg = 100 at row 5 is outside its bounds \[-45, 45\], the meta box"):
+    with pytest.raises(ValidationError, match=r"column beta_deg = 100 at data row 6 \(the 6th after the header\) is outside its bounds \[-45, 45\], the meta box"):
         dm.TaskMetaMap("kernel").fit(bad)
     dm.TaskMetaMap("kernel").fit(train)  # the box's own edges are inside
 

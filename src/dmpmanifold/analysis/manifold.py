@@ -37,7 +37,7 @@ from sklearn.preprocessing import StandardScaler
 
 from .._json import to_jsonable
 from .._validation import positive_int
-from ..data.tables import read_table, validate_table
+from ..data.tables import data_row, read_table, validate_table
 from ..errors import ValidationError
 
 __all__ = [
@@ -477,18 +477,18 @@ def _column_matrix(df: pd.DataFrame, columns: Sequence[str]) -> np.ndarray:
     for j, name in enumerate(columns):
         series = df[lookup[name]]
         if pd.api.types.is_bool_dtype(series):
-            raise ValidationError(f"column {name} holds booleans ({series.iloc[0]} at row 0), not numbers")
+            raise ValidationError(f"column {name} holds booleans ({series.iloc[0]} at {data_row(0)}), not numbers")
         if not _is_numeric(series):
-            # name the first offending value and its row (0-based among the data rows), as fit does
+            # name the first offending value and its row (from 1 after the header), as fit does
             bad = np.flatnonzero(pd.to_numeric(series, errors="coerce").isna().to_numpy() & series.notna().to_numpy())
-            where = f": {series.iloc[int(bad[0])]!r} at row {int(bad[0])}" if len(bad) else ""
+            where = f": {series.iloc[int(bad[0])]!r} at {data_row(int(bad[0]))}" if len(bad) else ""
             raise ValidationError(f"column {name} is not numeric (dtype {series.dtype}){where}")
         col = series.to_numpy(dtype=np.float64)
         bad = ~np.isfinite(col)
         if bad.any():
             rows = np.flatnonzero(bad)
             raise ValidationError(
-                f"column {name} has {rows.size} NaN or infinite value(s), first at row {int(rows[0])}"
+                f"column {name} has {rows.size} NaN or infinite value(s), first at {data_row(int(rows[0]))}"
             )
         out[:, j] = col
     for j, name in enumerate(columns):

@@ -40,7 +40,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from ..data.tables import read_csv_as_written
+from ..data.tables import data_row, read_csv_as_written
 from ..dmp.tdmp import TDMP
 from ..errors import ModelFileError, ValidationError
 from .landmarks import LandmarkRule, make_rule
@@ -97,12 +97,12 @@ def read_typical_csv(path: str | os.PathLike) -> Typical:
         v = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
         if pd.api.types.is_bool_dtype(df[c]) or not np.all(np.isfinite(v)):
             row = int(np.flatnonzero(~np.isfinite(v))[0]) if not np.all(np.isfinite(v)) else 0
-            raise ValidationError(f"typical trajectory {p}: column {c} has a missing or non-numeric value at row {row}")
+            raise ValidationError(f"typical trajectory {p}: column {c} has a missing or non-numeric value at {data_row(row)}")
         values[c] = v
     t = values[TIME_COLUMN]
     if len(t) >= 2 and not np.all(np.diff(t) > 0):
         row = int(np.flatnonzero(~(np.diff(t) > 0))[0]) + 1
-        raise ValidationError(f"typical trajectory {p}: time {TIME_COLUMN} must increase strictly (it does not at row {row})")
+        raise ValidationError(f"typical trajectory {p}: time {TIME_COLUMN} must increase strictly; it does not at {data_row(row)}")
     pos = np.column_stack([values[a] * u.to_si_factor for a, u in zip(axes, units)])
     quat = np.column_stack([values[c] for c in ORIENTATION_COLUMNS]) if has_q else None  # (T, 4) or None
     try:
@@ -365,8 +365,8 @@ def _uneven_step(t: np.ndarray) -> str:
     i = int(np.argmax(np.abs(steps - dt)))
     if abs(steps[i] - dt) <= 1e-6 * dt:
         return ""
-    return (f"{TIME_COLUMN} is not uniformly sampled (a constant step, which the fit needs): the step from row "
-            f"{i} to row {i + 1} ({t[i]:.9g} -> {t[i + 1]:.9g} s) is {steps[i]:.6g} s, the mean step {dt:.6g} s; "
+    return (f"{TIME_COLUMN} is not uniformly sampled (a constant step, which the fit needs): the step from "
+            f"{data_row(i)} to the next ({t[i]:.9g} -> {t[i + 1]:.9g} s) is {steps[i]:.6g} s, the mean step {dt:.6g} s; "
             "resample the trajectory onto a uniform time grid")
 
 

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from .._validation import as_float_array, distinct_numbers
+from ..data.tables import data_row
 from ..errors import ValidationError
 
 __all__ = ["UNITS", "Unit", "unit_of", "Parameter", "ParameterSpace"]
@@ -352,13 +353,13 @@ class ParameterSpace:
             bad = ~np.isfinite(v)
             if bad.any():
                 row = int(np.flatnonzero(bad)[0])
-                raise ValidationError(f"{source}: column {p.name} has a missing, non-numeric or infinite value at row {row}")
+                raise ValidationError(f"{source}: column {p.name} has a missing, non-numeric or infinite value at {data_row(row)}")
             if bounds:
                 out_of = ~p.contains(v)
                 if out_of.any():
                     row = int(np.flatnonzero(out_of)[0])
                     shown, lo, hi = distinct_numbers(v[row], p.low, p.high)  # :g, or the digits that differ
-                    raise ValidationError(f"{source}: column {p.name} = {shown} at row {row} is outside its bounds [{lo}, {hi}]")
+                    raise ValidationError(f"{source}: column {p.name} = {shown} at {data_row(row)} is outside its bounds [{lo}, {hi}]")
             out[:, j] = v
         return out
 

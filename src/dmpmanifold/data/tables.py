@@ -273,6 +273,25 @@ def refuse_duplicate_columns(names: Iterable[Any], source: str) -> None:
                                   f"{positions}); name each column once")
 
 
+def _ordinal(n: int) -> str:
+    """``n`` as an English ordinal: 1st, 2nd, 3rd, 4th, 11th, 12th, 13th, 21st."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
+def data_row(i: int) -> str:
+    """A table's row at 0-based position ``i`` as an error names it to a user: ``"data row 4
+    (the 4th after the header)"`` for ``i`` 3.
+
+    Rows count from 1, the first after the header, as a user opening the file counts them
+    (a 0-based "row 3" read as the third; it was the fourth). Not a line number: the readers
+    skip comment lines (``comment="#"``: the metadata line above the header) and blank
+    lines, and a Parquet file has no lines.
+    """
+    n = int(i) + 1
+    return f"data row {n} (the {_ordinal(n)} after the header)"
+
+
 def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str = "table",
                    positive: Iterable[str] = ()) -> None:
     """Check the columns and values of a task/meta table; raise :class:`ValidationError`.
@@ -281,7 +300,8 @@ def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str =
     in memory alike: every ``required`` column present, numeric and not boolean, finite,
     within :data:`PLAUSIBLE_MAX` for its unit suffix, and > 0 if named in ``positive`` (a task's
     lengths that are positive by construction, such as the throw's radii).
-    The error names the column and the first offending row.
+    The error names the column and the first offending row (:func:`data_row`: from 1, after
+    the header).
     """
     if not isinstance(df, pd.DataFrame):
         raise ValidationError(f"{source}: expected a pandas DataFrame, got {type(df).__name__}")
@@ -303,22 +323,22 @@ def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str =
         raw = df[col]
         # pd.to_numeric turns True into 1 (metre): a boolean is never a measurement
         if pd.api.types.is_bool_dtype(raw):
-            raise ValidationError(f"{source}: column {col} holds booleans ({raw.iloc[0]} at row 0), not numbers")
+            raise ValidationError(f"{source}: column {col} holds booleans ({raw.iloc[0]} at {data_row(0)}), not numbers")
         if raw.dtype == object:
             is_bool = raw.map(lambda v: isinstance(v, (bool, np.bool_))).to_numpy(dtype=bool)
             if is_bool.any():
                 row = int(np.flatnonzero(is_bool)[0])
-                raise ValidationError(f"{source}: column {col} holds a boolean ({raw.iloc[row]}) at row {row}, not a number")
+                raise ValidationError(f"{source}: column {col} holds a boolean ({raw.iloc[row]}) at {data_row(row)}, not a number")
         if pd.api.types.is_complex_dtype(raw):
             raise ValidationError(f"{source}: column {col} holds complex numbers")
         values = pd.to_numeric(raw, errors="coerce")
         if values.isna().any():
             row = int(np.flatnonzero(values.isna().to_numpy())[0])
-            raise ValidationError(f"{source}: column {col} has a missing or non-numeric value at row {row}")
+            raise ValidationError(f"{source}: column {col} has a missing or non-numeric value at {data_row(row)}")
         arr = values.to_numpy(dtype=float)
         if not np.all(np.isfinite(arr)):
             row = int(np.flatnonzero(~np.isfinite(arr))[0])
-            raise ValidationError(f"{source}: column {col} has an infinite value at row {row}")
+            raise ValidationError(f"{source}: column {col} has an infinite value at {data_row(row)}")
         for suffix, limit in PLAUSIBLE_MAX.items():
             if col.endswith(suffix) and np.max(np.abs(arr)) > limit:
                 raise ValidationError(
@@ -327,7 +347,7 @@ def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str =
                 )
         if col in positive and np.any(arr <= 0):
             row = int(np.flatnonzero(arr <= 0)[0])
-            raise ValidationError(f"{source}: column {col} must be > 0 (a length), got {arr[row]:g} at row {row}")
+            raise ValidationError(f"{source}: column {col} must be > 0 (a length), got {arr[row]:g} at {data_row(row)}")
 
 
 def _misnamed_hint(wanted: str, columns: Iterable[str]) -> str:
