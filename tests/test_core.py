@@ -29,6 +29,7 @@ from dmpmanifold.core import (
     register_task,
 )
 from dmpmanifold._validation import distinct_numbers
+from dmpmanifold.core.support import range_texts
 from dmpmanifold.core.executor import execute_table
 from dmpmanifold.core import task as task_module
 from dmpmanifold.errors import ModelFileError, OutOfManifoldError, UnreachableError, ValidationError
@@ -80,11 +81,11 @@ def test_space_check_and_contains():
     assert space.check(ok).shape == (2, 2)
     with pytest.raises(ValidationError, match=r"missing column\(s\) \['phi_deg'\]"):
         space.check(ok[["d_m"]])
-    with pytest.raises(ValidationError, match="phi_deg.*row 1"):
+    with pytest.raises(ValidationError, match=r"phi_deg .* at data row 2 \(the 2nd after the header\)"):
         space.check(pd.DataFrame({"d_m": [1.0, 1.0], "phi_deg": [20.0, np.nan]}))
     with pytest.raises(ValidationError, match="booleans"):
         space.check(pd.DataFrame({"d_m": [True, False], "phi_deg": [20.0, 20.0]}))
-    with pytest.raises(ValidationError, match=r"d_m = 2 at row 1 is outside its bounds \[0.9, 1.8\]"):
+    with pytest.raises(ValidationError, match=r"d_m = 2 at data row 2 \(the 2nd after the header\) is outside its bounds \[0.9, 1.8\]"):
         space.check(ok, bounds=True)
     with pytest.raises(ValidationError, match="unknown parameter"):
         space.values_from_mapping({"d_m": 1, "phi_deg": 2, "z_m": 3})
@@ -194,9 +195,10 @@ def test_a_target_just_outside_the_learned_range_reads_apart_from_the_bound(flic
     assert f"{d:g}" == f"{hi:g}"
     with pytest.raises(OutOfManifoldError) as info:
         adapter.plan(d_m=d, phi_deg=float(sup.low[1] + sup.high[1]) / 2)
-    v, lo_t, hi_t = distinct_numbers(d, sup.low[0], hi)
+    v, lo_t, hi_t = range_texts(d, sup.low[0], hi)
     assert info.value.reason == f"d_m = {v} is outside the learned range [{lo_t}, {hi_t}]"
     assert v != hi_t and float(v) > float(hi_t)
+    assert float(sup.low[0]) <= float(lo_t) <= float(hi_t) <= hi  # each printed bound lies in the range
 
 
 def test_distinct_numbers_adds_digits_only_where_values_would_read_alike():
@@ -219,7 +221,8 @@ def test_space_check_shows_a_value_just_outside_its_bounds_apart_from_them():
     table = pd.DataFrame({"d_m": [1.0, 1.8 + 1e-7], "phi_deg": [20.0, 20.0]})
     with pytest.raises(ValidationError) as info:
         space.check(table, "t.csv", bounds=True)
-    assert str(info.value) == "t.csv: column d_m = 1.8000001 at row 1 is outside its bounds [0.9, 1.8]"
+    assert str(info.value) == ("t.csv: column d_m = 1.8000001 at data row 2 (the 2nd after the header) is outside its bounds "
+                               "[0.9, 1.8]")
 
 
 def test_toy_task_infeasible_motion_is_refused():
