@@ -48,6 +48,10 @@ def no_client(monkeypatch):
     ("inproc://x", "no scheduler of this process"),
     ("inproc://192.0.2.2/1/1", "no scheduler of this process"),
     ("tls://127.0.0.1:8786", "TLS certificates"),
+    # a URL pasted with its trailing slash: Dask's comms take no path (their int() of '8786/' was the message)
+    ("tcp://127.0.0.1:8786/", "with nothing after the port: got 'tcp://127.0.0.1:8786/' (give tcp://127.0.0.1:8786)"),
+    ("tcp://[::1]:8786/status", "(give tcp://[::1]:8786)"),
+    ("tcp://127.0.0.1:abc", "the port 'abc' is no whole number in 'tcp://127.0.0.1:abc'"),
 ])
 def test_a_malformed_address_is_refused_by_name_before_any_client(no_client, address, named):
     with pytest.raises(SchedulerError, match="tcp://HOST:8786|TLS certificates") as err:
@@ -60,6 +64,19 @@ def test_the_command_refuses_an_http_address_in_one_line_with_exit_2(no_client, 
     assert main([*DATASET, "--out", str(out), "--scheduler", "http://127.0.0.1:8786"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "unknown scheme 'http'" in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command, out_name", [(DATASET, "d.csv"),
+                                               (["reproduce", "--quick", "--flight", "ballistic", "--no-progress"], "r")])
+def test_a_pasted_url_with_a_trailing_slash_is_one_line_naming_the_option_and_the_form(no_client, tmp_path, capsys,
+                                                                                       command, out_name):
+    out = tmp_path / out_name
+    assert main([*command, "--out", str(out), "--scheduler", "tcp://127.0.0.1:18786/"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "--scheduler" in err and "'tcp://127.0.0.1:18786/'" in err and "tcp://HOST:8786" in err, err
+    assert "give tcp://127.0.0.1:18786" in err and "invalid literal" not in err, err
     assert not out.exists()
 
 

@@ -212,10 +212,23 @@ def _check_address(address: Any) -> None:
             # an in-process cluster's address: only the process that started it can reach it
             raise SchedulerError(f"--scheduler must be {example}: {address!r} is no scheduler of this process")
         return
+    if "/" in location:
+        # a URL pasted with its trailing slash (or a path): Dask's comms take none, and their
+        # int() of "8786/" was the whole message
+        bare = location.split("/", 1)[0]
+        try:
+            parse_host_port(bare)
+            give = f" (give {scheme}://{bare})"
+        except ValueError:
+            give = ""
+        raise SchedulerError(f"--scheduler must be {example}, with nothing after the port: got {address!r}{give}")
     try:
         host, port = parse_host_port(location)
     except ValueError as exc:
-        raise SchedulerError(f"--scheduler must be {example}: {_first_line(exc)} in {address!r}") from None
+        port_text = location.rpartition(":")[2]
+        why = (f"the port {port_text!r} is no whole number" if "invalid literal for int()" in str(exc)
+               else _first_line(exc))
+        raise SchedulerError(f"--scheduler must be {example}: {why} in {address!r}") from None
     if not host or not 0 < int(port) < 65536:
         raise SchedulerError(f"--scheduler must be {example}: {address!r} has no host or a port outside 1-65535")
     if scheme in TLS_SCHEMES and _client_tls_context() is None:
