@@ -323,3 +323,45 @@ def test_workers_restarted_after_an_upgrade_are_not_sent_away_by_the_last_versio
         with use_scheduler(c.scheduler_address, timeout_s=15) as client:
             assert client.submit(_on_a_worker, pure=False).result(timeout=20) is True
             assert _n_workers(c) == 1
+
+
+def _free_port() -> int:
+    """A port of this machine that nothing listens on (bound, then closed)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_port_nothing_listens_on_is_named_as_refused(tmp_path, capsys):
+    # Dask retried the refused connection until its timeout and then said only "Timed out trying to connect"
+    port = _free_port()
+    err = _connect_within(f"tcp://127.0.0.1:{port}", 15.0)
+    assert isinstance(err, SchedulerError), err
+    assert str(err) == (f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port} within 1 s: connection refused: "
+                        f"nothing listens on port {port} of 127.0.0.1; is the scheduler started, and is {port} its "
+                        "port (dask scheduler prints it; 8786 by default)?")
+    out = tmp_path / "d.csv"
+    assert main([*DATASET, "--out", str(out), "--scheduler", f"tcp://localhost:{port}"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert len(line.splitlines()) == 1 and f"connection refused: nothing listens on port {port} of localhost" in line
+    assert not out.exists()
+
+
+def test_a_host_name_that_does_not_resolve_is_named_before_any_client(no_client):
+    # the .invalid top-level domain never resolves (RFC 6761); Dask said "Timed out", as for a wrong port
+    with pytest.raises(SchedulerError) as err:
+        connect("tcp://no-such-host.invalid:8786", timeout_s=1.0)
+    assert str(err.value).startswith("cannot reach the Dask scheduler at tcp://no-such-host.invalid:8786: the host "
+                                     "name 'no-such-host.invalid' does not resolve (")
+    assert "Timed out" not in str(err.value)
+    # the same words when Dask's connect is what failed first (the name stopped resolving in between)
+    assert _distributed._unreachable_cause("tcp://no-such-host.invalid:8786", 1.0).startswith(
+        "the host name 'no-such-host.invalid' does not resolve (")
+
+
+def test_a_port_where_something_listens_adds_no_guess():
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        assert _distributed._unreachable_cause(f"tcp://127.0.0.1:{server.getsockname()[1]}", 1.0) is None
+    assert _distributed._unreachable_cause("inproc://192.0.2.2/1/1", 1.0) is None  # no TCP underneath

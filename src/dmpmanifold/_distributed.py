@@ -103,6 +103,7 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     distributed = _import_distributed()
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
     _check_address(address)
+    _check_resolves(address, timeout_s)
     _check_handshake(address, timeout_s)
     try:
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
@@ -175,11 +176,101 @@ def _check_handshake(address: str, timeout_s: float) -> None:
                                  f"{timeout_s + 1.0:g} s (is it the dashboard's port? give the scheduler's "
                                  "address as `dask scheduler` prints it, port 8786 by default)") from None
         except OSError as exc:  # nothing listens there, or the connection failed
-            raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
-                                 f"({_first_line(exc)})") from None
+            cause = _unreachable_cause(address, timeout_s)
+            raise SchedulerError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s"
+                                 + (f": {cause}" if cause else f" ({_first_line(exc)})")) from None
         except Exception as exc:  # noqa: BLE001 (what another protocol's bytes, read as Dask's, raise)
             raise SchedulerError(f"the server at {address} is no Dask scheduler: its answer is no Dask message "
                                  f"({type(exc).__name__}: {_first_line(exc)})") from None
+
+
+def _host_port(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of a checked address of :data:`REMOTE_SCHEMES` (TCP underneath); None for another scheme."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    scheme, location = parse_address(address, strict=True)
+    if scheme not in REMOTE_SCHEMES:
+        return None
+    host, port = parse_host_port(location)
+    return host, int(port)
+
+
+def _resolve(host: str, port: int, timeout_s: float) -> list[tuple] | OSError | None:
+    """``socket.getaddrinfo`` of ``host``: its addresses, its error, or None if it has not answered in ``timeout_s``.
+
+    In a daemon thread: a resolver that hangs must neither hold the command past its timeout nor its exit.
+    """
+    import socket
+
+    found: list[Any] = []
+
+    def lookup() -> None:
+        try:
+            found.append(socket.getaddrinfo(host, port, type=socket.SOCK_STREAM))
+        except OSError as exc:  # socket.gaierror: the name does not resolve
+            found.append(exc)
+
+    thread = threading.Thread(target=lookup, name="dmpmanifold-resolve", daemon=True)
+    thread.start()
+    thread.join(timeout_s)
+    return found[0] if found else None
+
+
+def _check_resolves(address: str, timeout_s: float) -> None:
+    """Refuse at once a scheduler host name that does not resolve.
+
+    Dask retried it until its timeout and then said only "Timed out trying to connect", as for a
+    wrong port. Asking the resolver, as Dask's connect does next anyway, sends nothing to the scheduler.
+    """
+    target = _host_port(address)
+    if target is None:
+        return
+    found = _resolve(*target, timeout_s)
+    if isinstance(found, OSError):
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address}: {_not_resolving(target[0], found)}")
+
+
+def _not_resolving(host: str, exc: OSError) -> str:
+    return f"the host name {host!r} does not resolve ({exc.strerror or _first_line(exc)}); check its spelling"
+
+
+def _unreachable_cause(address: str, timeout_s: float) -> str | None:
+    """Why Dask could not connect to ``address``, found with the standard library; None when that finds nothing.
+
+    Dask retries a refused connection until its timeout and then gives no cause. A plain TCP
+    connect says it at once: refused (nothing listens there), or no answer, or the network's
+    own error. Asked only once Dask has failed: on a scheduler a connection closed before Dask's
+    handshake is a line in its log.
+    """
+    import socket
+
+    target = _host_port(address)
+    if target is None:
+        return None
+    host, port = target
+    found = _resolve(host, port, timeout_s)
+    if found is None:
+        return f"the host name {host!r} does not resolve within {timeout_s:g} s"
+    if isinstance(found, OSError):
+        return _not_resolving(host, found)
+    errors: list[OSError] = []
+    for family, kind, proto, _, sockaddr in found:
+        with socket.socket(family, kind, proto) as sock:
+            sock.settimeout(min(timeout_s, 2.0))
+            try:
+                sock.connect(sockaddr)
+            except OSError as exc:
+                errors.append(exc)
+            else:
+                return None  # something listens: Dask's own words say the rest
+    if errors and all(isinstance(e, ConnectionRefusedError) for e in errors):
+        return (f"connection refused: nothing listens on port {port} of {host}; is the scheduler started, and is "
+                f"{port} its port (dask scheduler prints it; 8786 by default)?")
+    if any(isinstance(e, socket.timeout) for e in errors):
+        return (f"{host} accepts no connection on port {port} within {min(timeout_s, 2.0):g} s (is the machine "
+                "up, and does a firewall let the port through?)")
+    other = next((e for e in errors if not isinstance(e, ConnectionRefusedError)), None)
+    return f"{host} port {port}: {other.strerror or _first_line(other)}" if other is not None else None
 
 
 def _first_line(exc: BaseException) -> str:
