@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import Any, Callable, Mapping
 
+import joblib
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
@@ -34,6 +35,13 @@ def _indexed(k: int, call: Callable[..., Any], *args: Any) -> tuple[int, Any]:
     return k, call(*args)
 
 
+def _pool_size(jobs: int) -> int:
+    """The workers ``n_jobs=jobs`` means to joblib on this machine (its meaning of a negative count); 0 stays 0,
+    for joblib to refuse by its own words."""
+    jobs = int(jobs)
+    return max(joblib.cpu_count() + 1 + jobs, 1) if jobs < 0 else jobs
+
+
 def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Callable[..., Any], leading: tuple,
               jobs: int, desc: str, progress: bool, *, pool_for_one: bool = True) -> dict[tuple, Any]:
     """``call(*leading, *item)`` for every item of ``keys`` not in ``cache`` yet; all results by item.
@@ -48,11 +56,13 @@ def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Call
     call, leading
         What a unit runs: ``call(*leading, *item)`` (picklable, for the workers).
     jobs : int
-        joblib workers (-1: every core).
+        joblib workers at most (-1: every core, -2: all but one, as joblib counts); never more
+        than the units not cached yet, and one of them runs in this process.
     desc, progress
         The progress bar's label, and whether it is shown.
     pool_for_one : bool
-        False runs a single missing unit in this process rather than in a worker.
+        Kept for callers: a single missing unit now runs in this process either way (it
+        used to start ``jobs`` workers for it when True).
     """
     results: dict[tuple, Any] = {}
     todo = []
@@ -64,7 +74,12 @@ def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Call
             todo.append((item, key))
     bar = tqdm(total=len(keys), initial=len(keys) - len(todo), desc=desc, disable=not progress, leave=True)
     if todo:
-        n_jobs = jobs if pool_for_one or len(todo) > 1 else 1
+        # a worker per missing unit at most, as the throw pools do (tasks/throw/engine/sim.py): a
+        # rerun with one unit left and --jobs 4 started four worker processes of ~860 modules each.
+        # joblib runs n_jobs=1 in this process, which gives a unit's numbers as a worker does
+        # (one BLAS and one torch thread wherever it runs: --jobs 1 relies on that already); on a
+        # cluster n_jobs changes nothing (Dask's backend counts the cluster's threads)
+        n_jobs = min(len(todo), _pool_size(jobs))
         runner = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         for k, out in runner(delayed(_indexed)(k, call, *leading, *item) for k, (item, _) in enumerate(todo)):
             item, key = todo[k]
