@@ -48,6 +48,10 @@ def no_client(monkeypatch):
     ("inproc://x", "no scheduler of this process"),
     ("inproc://192.0.2.2/1/1", "no scheduler of this process"),
     ("tls://127.0.0.1:8786", "TLS certificates"),
+    # a URL pasted with its trailing slash: Dask's comms take no path (their int() of '8786/' was the message)
+    ("tcp://127.0.0.1:8786/", "with nothing after the port: got 'tcp://127.0.0.1:8786/' (give tcp://127.0.0.1:8786)"),
+    ("tcp://[::1]:8786/status", "(give tcp://[::1]:8786)"),
+    ("tcp://127.0.0.1:abc", "the port 'abc' is no whole number in 'tcp://127.0.0.1:abc'"),
 ])
 def test_a_malformed_address_is_refused_by_name_before_any_client(no_client, address, named):
     with pytest.raises(SchedulerError, match="tcp://HOST:8786|TLS certificates") as err:
@@ -60,6 +64,19 @@ def test_the_command_refuses_an_http_address_in_one_line_with_exit_2(no_client, 
     assert main([*DATASET, "--out", str(out), "--scheduler", "http://127.0.0.1:8786"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "unknown scheme 'http'" in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command, out_name", [(DATASET, "d.csv"),
+                                               (["reproduce", "--quick", "--flight", "ballistic", "--no-progress"], "r")])
+def test_a_pasted_url_with_a_trailing_slash_is_one_line_naming_the_option_and_the_form(no_client, tmp_path, capsys,
+                                                                                       command, out_name):
+    out = tmp_path / out_name
+    assert main([*command, "--out", str(out), "--scheduler", "tcp://127.0.0.1:18786/"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "--scheduler" in err and "'tcp://127.0.0.1:18786/'" in err and "tcp://HOST:8786" in err, err
+    assert "give tcp://127.0.0.1:18786" in err and "invalid literal" not in err, err
     assert not out.exists()
 
 
@@ -306,3 +323,45 @@ def test_workers_restarted_after_an_upgrade_are_not_sent_away_by_the_last_versio
         with use_scheduler(c.scheduler_address, timeout_s=15) as client:
             assert client.submit(_on_a_worker, pure=False).result(timeout=20) is True
             assert _n_workers(c) == 1
+
+
+def _free_port() -> int:
+    """A port of this machine that nothing listens on (bound, then closed)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_port_nothing_listens_on_is_named_as_refused(tmp_path, capsys):
+    # Dask retried the refused connection until its timeout and then said only "Timed out trying to connect"
+    port = _free_port()
+    err = _connect_within(f"tcp://127.0.0.1:{port}", 15.0)
+    assert isinstance(err, SchedulerError), err
+    assert str(err) == (f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port} within 1 s: connection refused: "
+                        f"nothing listens on port {port} of 127.0.0.1; is the scheduler started, and is {port} its "
+                        "port (dask scheduler prints it; 8786 by default)?")
+    out = tmp_path / "d.csv"
+    assert main([*DATASET, "--out", str(out), "--scheduler", f"tcp://localhost:{port}"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert len(line.splitlines()) == 1 and f"connection refused: nothing listens on port {port} of localhost" in line
+    assert not out.exists()
+
+
+def test_a_host_name_that_does_not_resolve_is_named_before_any_client(no_client):
+    # the .invalid top-level domain never resolves (RFC 6761); Dask said "Timed out", as for a wrong port
+    with pytest.raises(SchedulerError) as err:
+        connect("tcp://no-such-host.invalid:8786", timeout_s=1.0)
+    assert str(err.value).startswith("cannot reach the Dask scheduler at tcp://no-such-host.invalid:8786: the host "
+                                     "name 'no-such-host.invalid' does not resolve (")
+    assert "Timed out" not in str(err.value)
+    # the same words when Dask's connect is what failed first (the name stopped resolving in between)
+    assert _distributed._unreachable_cause("tcp://no-such-host.invalid:8786", 1.0).startswith(
+        "the host name 'no-such-host.invalid' does not resolve (")
+
+
+def test_a_port_where_something_listens_adds_no_guess():
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        assert _distributed._unreachable_cause(f"tcp://127.0.0.1:{server.getsockname()[1]}", 1.0) is None
+    assert _distributed._unreachable_cause("inproc://192.0.2.2/1/1", 1.0) is None  # no TCP underneath
