@@ -174,3 +174,45 @@ def test_simulate_member_box_refusal_names_the_unit(capsys, flag, value, says):
     assert main(["simulate", "--member", "far_l57", *[x for kv in args.items() for x in kv]]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"dmpmanifold simulate: error: {says}", err
+
+
+@pytest.fixture(scope="module")
+def single_folder(tmp_path_factory):
+    """A single-throw map fitted on ballistic throws, and test sets of two flights."""
+    d = tmp_path_factory.mktemp("throw_qc_single")
+    run = lambda *a: main(list(a))  # noqa: E731
+    assert run("dataset", "--member", "single", "--design", "factorial", "--q", "4", "--out", str(d / "train.csv")) == 0
+    for flight in ("ballistic", "attenuated"):
+        assert run("dataset", "--member", "single", "--flight", flight, "--design", "uniform", "--n", "20",
+                   "--seed", "3", "--out", str(d / f"test_{flight}.csv")) == 0
+    assert run("fit", "--data", str(d / "train.csv"), "--out", str(d / "model")) == 0
+    return d
+
+
+def test_a_single_throw_map_says_it_was_fitted_on_another_flight(single_folder, capsys, monkeypatch):
+    # a map fitted on ballistic throws scored on attenuated ones (80 % R error) said only
+    # "kernel map on 20 test rows", as if the map were bad rather than the world another
+    monkeypatch.chdir(single_folder)
+    capsys.readouterr()
+    assert main(["evaluate", "--model", "model", "--data", "test_attenuated.csv"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == ("kernel map on 20 test rows, re-thrown with attenuated flight "
+                     "(the map was fitted on ballistic throws)"), first
+    rec = _evaluate(capsys, "--model", "model", "--data", "test_attenuated.csv")
+    assert rec["flight"] == "attenuated" and rec["fitted_flight"] == "ballistic"
+    assert rec["task_errors"]["flight"] == "attenuated"
+    assert main(["evaluate", "--model", "model", "--data", "test_ballistic.csv", "--flight", "drag"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.endswith(", re-thrown with drag flight (the map was fitted on ballistic throws)"), first
+    # its own flight: said, with nothing about another
+    assert main(["evaluate", "--model", "model", "--data", "test_ballistic.csv"]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == "kernel map on 20 test rows, re-thrown with ballistic flight"
+    own = _evaluate(capsys, "--model", "model", "--data", "test_ballistic.csv")
+    assert own["flight"] == own["fitted_flight"] == "ballistic"
+    # without a re-throw the meta errors still compare against another flight's throws
+    assert main(["evaluate", "--model", "model", "--data", "test_attenuated.csv", "--no-rethrow"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == ("kernel map on 20 test rows (the test data are attenuated throws; "
+                     "the map was fitted on ballistic throws)"), first
+    meta_only = _evaluate(capsys, "--model", "model", "--data", "test_attenuated.csv", "--no-rethrow")
+    assert "flight" not in meta_only and meta_only["fitted_flight"] == "ballistic" and "task_errors" not in meta_only

@@ -43,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
     table, meta = read_table(args.data, required=tuple(model.inputs) + tuple(model.outputs), positive=POSITIVE_COLUMNS)
     _refuse_library_data(args, table, "single-throw data (dmpmanifold dataset --member single)")
     report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
+    flight, fitted_flight = None, _fitted_flight(model)
     if not args.no_rethrow:
         if model.endpoint_missing:  # before the flight: without the endpoint nothing is thrown
             raise ValueError(f"{args.model}: {model.endpoint_missing_text()}, so its plans cannot be re-thrown; pass "
@@ -51,10 +52,21 @@ def run(args: argparse.Namespace) -> int:
         if flight not in FLIGHT_MODELS:
             raise ValueError("the test file names no known flight model; pass --flight or --no-rethrow")
         report["task_errors"] = task_errors(model, table, flight)
+    # said as for a library member's map: a ballistic map scored on attenuated throws is off by
+    # 80 % in R, which without a word reads as a bad map rather than as another flight
+    data_flight = meta.get("flight") if isinstance(meta, dict) else None
+    other = flight or data_flight  # the flight the rows are scored against
+    report = {"model": report["model"], **({"flight": flight} if flight else {}),
+              **({"fitted_flight": fitted_flight} if fitted_flight else {}),
+              **{k: v for k, v in report.items() if k != "model"}}
     if args.json:
         print_json(report)
         return 0
-    print(f"{model.method} map on {len(table)} test rows")
+    what = f"the map was fitted on {fitted_flight} throws"
+    print(f"{model.method} map on {len(table)} test rows"
+          + (f", re-thrown with {flight} flight" if flight else "")
+          + ("" if not (fitted_flight and other and other != fitted_flight) else
+             f" ({what})" if flight else f" (the test data are {other} throws; {what})"))
     for col, errs in report["meta_errors"].items():
         # MSAE is relative (a fraction in the JSON, printed in %), MAE in the column's unit, as
         # the re-thrown line below
@@ -65,6 +77,18 @@ def run(args: argparse.Namespace) -> int:
         te = report["task_errors"]
         print(f"  re-thrown ({te['flight']}): MSAE_r {100 * te['r_m']['msae']:.4f} %  MAE_alpha {te['alpha_deg']['mae']:.4f} deg")
     return 0
+
+
+def _fitted_flight(model: Any) -> str | None:
+    """The flight model of a throw map's training data, as ``fit`` recorded it (None if unknown).
+
+    The data file's metadata (``dataset`` writes its ``flight``) as ``fit`` saved it, else a
+    ``flight`` entry of the training info; measured data name none.
+    """
+    info = model.training_info if isinstance(model.training_info, dict) else {}
+    data_meta = info.get("data_metadata")
+    flight = (data_meta.get("flight") if isinstance(data_meta, dict) else None) or info.get("flight")
+    return flight if isinstance(flight, str) else None
 
 
 def _check_model_folder(model: str) -> None:
