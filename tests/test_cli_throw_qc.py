@@ -216,3 +216,16 @@ def test_a_single_throw_map_says_it_was_fitted_on_another_flight(single_folder, 
                      "the map was fitted on ballistic throws)"), first
     meta_only = _evaluate(capsys, "--model", "model", "--data", "test_attenuated.csv", "--no-rethrow")
     assert "flight" not in meta_only and meta_only["fitted_flight"] == "ballistic" and "task_errors" not in meta_only
+
+
+@pytest.mark.parametrize("extra, flags", [
+    (["--flight", "drag"], "--flight only applies"),
+    (["--flight", "drag", "--robot-test", "t.csv"], "--flight and --robot-test only apply"),
+])
+def test_reproduce_names_the_throw_only_flags_of_another_task_grammatically(tmp_path, capsys, monkeypatch, extra, flags):
+    # "--flight only apply to the throw's study"
+    monkeypatch.chdir(tmp_path)
+    assert main(["reproduce", "--task", "strike", "--quick", "--out", "r", *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"dmpmanifold reproduce: error: {flags} to the throw's study, not to --task strike", err
+    assert not (tmp_path / "r").exists()

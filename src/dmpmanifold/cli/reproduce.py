@@ -155,7 +155,8 @@ def _run_task(args: argparse.Namespace) -> int:
 
     given = [flag for attr, flag in _THROW_ONLY if getattr(args, attr) is not None]
     if given:
-        raise ValidationError(f"{', '.join(given)} only apply to the throw's study, not to --task {args.task}")
+        verb = "applies" if len(given) == 1 else "apply"
+        raise ValidationError(f"{' and '.join(given)} only {verb} to the throw's study, not to --task {args.task}")
     check_jobs(args.jobs)
     check_report_folder(args.out, "--out")  # before any work: new, empty or a report folder
     task, simulator, text, source = _resolve_task(args.task)
