@@ -601,9 +601,9 @@ def test_fit_refuses_training_rows_that_span_no_region(cwd, capsys):
 
 @pytest.mark.parametrize("member", ["single", "far_c0", "all"])
 @pytest.mark.parametrize("args, unused", [
-    (["--design", "factorial", "--q", "2", "--seed", "7"], "design 'factorial' does not use seed: it takes q"),
-    (["--design", "factorial", "--q", "2", "--n", "5"], "design 'factorial' does not use n: it takes q"),
-    (["--design", "uniform", "--n", "5", "--seed", "1", "--q", "3"], "design 'uniform' does not use q: it takes n, seed"),
+    (["--design", "factorial", "--q", "2", "--seed", "7"], "--design factorial does not use --seed: it takes --q"),
+    (["--design", "factorial", "--q", "2", "--n", "5"], "--design factorial does not use --n: it takes --q"),
+    (["--design", "uniform", "--n", "5", "--seed", "1", "--q", "3"], "--design uniform does not use --q: it takes --n, --seed"),
 ], ids=["factorial-seed", "factorial-n", "uniform-q"])
 def test_dataset_refuses_an_argument_the_design_does_not_use(cwd, capsys, member, args, unused):
     # the library's designs (--member) as the single throw's: a seed the factorial ignores would be

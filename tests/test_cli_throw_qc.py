@@ -229,3 +229,24 @@ def test_reproduce_names_the_throw_only_flags_of_another_task_grammatically(tmp_
     err = capsys.readouterr().err.strip()
     assert err == f"dmpmanifold reproduce: error: {flags} to the throw's study, not to --task strike", err
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("member, args", [
+    ("single", ["--design", "uniform", "--n", "5"]), ("single", ["--design", "robot_test"]),
+    ("far_c0", ["--design", "uniform", "--n", "5"]), ("all", ["--design", "uniform", "--n", "5"]),
+], ids=["single-uniform", "single-robot_test", "member-uniform", "all-uniform"])
+def test_dataset_names_a_negative_seed_by_its_flag_on_every_path(tmp_path, capsys, monkeypatch, member, args):
+    # the single throw said "seed must be a non-negative integer, got -1", the library "--seed"
+    monkeypatch.chdir(tmp_path)
+    assert main(["dataset", "--member", member, *args, "--seed", "-1", "--out", "x.csv"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "dmpmanifold dataset: error: --seed must be a non-negative integer, got -1", err
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_dataset_names_a_seed_the_robot_design_does_not_use_by_its_flag(tmp_path, capsys, monkeypatch):
+    # "design 'robot' does not use seed": the flag typed is --seed
+    monkeypatch.chdir(tmp_path)
+    assert main(["dataset", "--member", "single", "--design", "robot", "--seed", "1", "--out", "x.csv"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "dmpmanifold dataset: error: --design robot does not use --seed: it takes nothing (it is fixed)", err
