@@ -4,6 +4,7 @@ they tripped on, each one a command run in-process from a temporary folder."""
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -250,3 +251,51 @@ def test_dataset_names_a_seed_the_robot_design_does_not_use_by_its_flag(tmp_path
     assert main(["dataset", "--member", "single", "--design", "robot", "--seed", "1", "--out", "x.csv"]) == 2
     err = capsys.readouterr().err.strip()
     assert err == "dmpmanifold dataset: error: --design robot does not use --seed: it takes nothing (it is fixed)", err
+
+
+def _out_commands(single_folder, lib_folder):
+    train, lib = str(single_folder / "train.csv"), str(lib_folder / "lib.csv")
+    return {"reproduce": (["reproduce", "--quick", "--no-progress"], "folder"),
+            "reproduce-task": (["reproduce", "--task", "strike", "--quick", "--no-progress"], "folder"),
+            "fit": (["fit", "--data", train], "folder"),
+            "fit-task": (["fit", "--task", "throw", "--data", train], "folder"),
+            "fit-library": (["fit", "--data", lib], "folder"),
+            "analyze": (["analyze", "--data", train], "folder"),
+            "dataset": (["dataset", "--member", "single", "--design", "factorial", "--q", "2"], "file"),
+            "dataset-library": (["dataset", "--design", "factorial", "--q", "2"], "file")}
+
+
+OUT_COMMANDS = ["reproduce", "reproduce-task", "fit", "fit-task", "fit-library", "analyze", "dataset",
+                "dataset-library"]
+
+
+@pytest.mark.skipif(not (os.path.isdir("/proc/self") and os.path.isdir("/sys/kernel")), reason="Linux's /proc and /sys")
+@pytest.mark.parametrize("command", OUT_COMMANDS)
+@pytest.mark.parametrize("root", ["/proc", "/sys"])
+def test_an_out_where_nothing_can_be_created_is_named_by_its_flag(single_folder, lib_folder, tmp_path, capsys,
+                                                                  monkeypatch, command, root):
+    # "/proc/x: No such file or directory", "/sys/x: Operation not permitted" (fit and analyze
+    # after their work): the permission bits let root write there, the file system does not
+    monkeypatch.chdir(tmp_path)
+    argv, kind = _out_commands(single_folder, lib_folder)[command]
+    for out in (f"{root}/dmpmanifold-x", f"{root}/dmpmanifold-x/y"):
+        out += ".csv" if kind == "file" else ""
+        capsys.readouterr()
+        assert main([*argv, "--out", out]) == 2
+        captured = capsys.readouterr()
+        assert captured.err.startswith(f"dmpmanifold {argv[0]}: error: --out {out}: "), captured.err
+        assert "\n" not in captured.err.strip() and f"folder {root}" in captured.err, captured.err
+        assert "candidate input groups" not in captured.out and "analysed" not in captured.err  # before any work
+
+
+@pytest.mark.parametrize("command", OUT_COMMANDS)
+def test_an_empty_out_is_refused_as_empty(single_folder, lib_folder, tmp_path, capsys, monkeypatch, command):
+    # it was the working folder: "--out . is not a report folder ... holds other files", fit's
+    # "--out  is the training data", dataset's "--out .: must end in .csv"
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.txt").write_text("a file of the user's\n")
+    argv, kind = _out_commands(single_folder, lib_folder)[command]
+    assert main([*argv, "--out", ""]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"dmpmanifold {argv[0]}: error: --out is empty; give a {kind} path", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt"]

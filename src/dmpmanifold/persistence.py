@@ -210,6 +210,7 @@ def check_output_file(path: str | os.PathLike, what: str = "output", suffixes: I
     ValidationError
         Naming the path and why it cannot be written.
     """
+    _refuse_empty(path, what, "file")
     target = Path(path)
     if suffixes is not None:
         allowed = tuple(s.lower() for s in suffixes)
@@ -217,9 +218,9 @@ def check_output_file(path: str | os.PathLike, what: str = "output", suffixes: I
             raise ValidationError(
                 f"{what} {target}: must end in {' or '.join(allowed)}, got {target.suffix or 'no extension'!r}"
             )
-    if str(path) in ("", ".", "..") or target.is_dir():
+    if str(path) in (".", "..") or target.is_dir():
         raise ValidationError(f"{what} {target} is a folder; give a file name")
-    _check_parent(target, what)
+    _check_parent(target, what, path)
     if target.exists() and not target.is_file():
         raise ValidationError(f"{what} {target} exists and is not a regular file")
     return target
@@ -255,10 +256,11 @@ def check_output_folder(
         Naming the folder, what it is not, its first entries (the files in the way) and
         what to do.
     """
+    _refuse_empty(path, what, "folder")
     target = Path(path)
     if target.exists() and not target.is_dir():
         raise ValidationError(f"{what} {target} exists and is not a folder")
-    _check_parent(target, what)
+    _check_parent(target, what, path)
     if target.is_dir() and not os.access(target, os.W_OK):
         raise ValidationError(f"{what} {target} is not writable")
     if ours is not None and target.is_dir():
@@ -290,7 +292,14 @@ def read_small_json(path: str | os.PathLike, limit: int = 2**20) -> Any:
         return None
 
 
-def _check_parent(target: Path, what: str) -> None:
+def _refuse_empty(path: str | os.PathLike, what: str, kind: str) -> None:
+    # Path("") is "." (the working folder): an empty value (--out "", an unset variable) was
+    # taken for it and named "--out ." in the message
+    if isinstance(path, str) and path == "":
+        raise ValidationError(f"{what} is empty; give a {kind} path")
+
+
+def _check_parent(target: Path, what: str, given: str | os.PathLike | None = None) -> None:
     parent = target.absolute().parent
     probe = parent
     # the first existing ancestor must be a writable folder, everything below it is created
@@ -302,6 +311,15 @@ def _check_parent(target: Path, what: str) -> None:
         raise ValidationError(f"{what} {target}: {probe} is a file, not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ValidationError(f"{what} {target}: folder {probe} is not writable")
+    # os.access answers by the permission bits, which a pseudo file system (/proc, /sys) or a
+    # read-only mount does not honour: the write failed after the work as a bare OSError
+    # ("/proc/x: No such file or directory") naming neither the flag nor the value
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".dmpmanifold-probe-", dir=probe))
+    except OSError as exc:
+        shown = os.fspath(given) if given is not None else str(target)
+        raise ValidationError(f"{what} {shown}: nothing can be created in folder {probe} "
+                              f"({exc.strerror or exc})") from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -341,16 +359,17 @@ def is_model_folder(path: str | os.PathLike) -> tuple[bool, str]:
     return True, ""
 
 
-def check_bundle_target(path: str | os.PathLike, *, force: bool = False) -> Path:
+def check_bundle_target(path: str | os.PathLike, *, force: bool = False, what: str = "model folder") -> Path:
     """Refuse a model path that :func:`save_bundle` would refuse, before any work is done.
 
     Returns the path if it does not exist, is an empty folder, or is a model folder (or
     anything, with ``force``); raises :class:`ValidationError` naming it and why otherwise.
+    ``what`` names the path in a message about its folder (a command's flag, ``--out``).
     """
     target = Path(path)
     if str(path) in ("", ".", ".."):
         raise ValidationError(f"model path {str(path)!r} is the working folder; give a new folder name")
-    _check_parent(target, "model folder")
+    _check_parent(target, what, path)
     if target.exists() or target.is_symlink():
         if force:
             return target

@@ -30,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--task", help="a task file (TOML) or a registered task's name (throw, strike): analyse its "
                    "meta and task parameters (outputs = meta, inputs = task; see docs/your_own_task.md)")
     p.add_argument("--data", required=True, type=Path, help="CSV (# comments allowed) or Parquet file")
-    p.add_argument("--out", required=True, type=Path, help="folder for summary.json, embedding.csv and figures: new, empty or "
+    p.add_argument("--out", required=True, help="folder for summary.json, embedding.csv and figures: new, empty or "
                    "one analyze wrote")
     p.add_argument("--columns", help="comma-separated columns (default: R_m,beta_deg,h_m,r_m,alpha_deg present, else all numeric)")
     p.add_argument("--outputs", help="comma-separated outputs of the regressions (default: R_m,beta_deg present)")

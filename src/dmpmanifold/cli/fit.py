@@ -59,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
     from ..tasks.throw.columns import POSITIVE_COLUMNS
     from ..persistence import check_bundle_target
 
+    if args.out == "":  # Path("") is the working folder, which holds the training data
+        raise ValidationError("--out is empty; give a folder path")
     _refuse_data_as_out(args.data, args.out)
     check_estimator_seed(args.seed)  # before any work: NumPy's own error came after the analysis, naming no flag
     # a task file's data may have a column named 'member' of its own (in its ignore_columns):
@@ -66,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     if args.library or (_has_member_column(args.data) and not (args.task is not None and is_task_file(args.task))):
         return _fit_library(args)
     _refuse_other_kind_of_model(args.out, library=False)
-    check_bundle_target(args.out)  # refuse a foreign target before fitting, not after
+    check_bundle_target(args.out, what="--out")  # refuse a foreign target before fitting, not after
     if args.task is not None:
         return _fit_task(args)
 
@@ -182,6 +184,7 @@ def _fit_library(args: argparse.Namespace) -> int:
     """
     from ..core.library import MEMBER_COLUMN, TaskLibrary, is_task_library
     from ..data.tables import read_table
+    from ..persistence import check_output_folder
     from ..tasks.throw.members import MEMBERS, ThrowMember
     from ..tasks.throw.task import DEFAULT_FLIGHT, TASK_FLIGHTS
 
@@ -196,6 +199,7 @@ def _fit_library(args: argparse.Namespace) -> int:
     _refuse_other_kind_of_model(out, library=True)
     if out.exists() and not (out.is_dir() and (is_task_library(out) or not any(out.iterdir()))):
         raise ValidationError(f"--out {args.out} exists and is not a task library; choose another path or remove it")
+    check_output_folder(args.out, "--out")  # a folder that cannot be made (/proc/x) failed after the fit
     table, meta = read_table(args.data, required=())  # the member column is text: checked here
     if MEMBER_COLUMN not in table.columns:
         raise ValidationError(f"--library needs a {MEMBER_COLUMN!r} column naming each row's member "
