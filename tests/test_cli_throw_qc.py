@@ -4,6 +4,7 @@ they tripped on, each one a command run in-process from a temporary folder."""
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -174,3 +175,127 @@ def test_simulate_member_box_refusal_names_the_unit(capsys, flag, value, says):
     assert main(["simulate", "--member", "far_l57", *[x for kv in args.items() for x in kv]]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"dmpmanifold simulate: error: {says}", err
+
+
+@pytest.fixture(scope="module")
+def single_folder(tmp_path_factory):
+    """A single-throw map fitted on ballistic throws, and test sets of two flights."""
+    d = tmp_path_factory.mktemp("throw_qc_single")
+    run = lambda *a: main(list(a))  # noqa: E731
+    assert run("dataset", "--member", "single", "--design", "factorial", "--q", "4", "--out", str(d / "train.csv")) == 0
+    for flight in ("ballistic", "attenuated"):
+        assert run("dataset", "--member", "single", "--flight", flight, "--design", "uniform", "--n", "20",
+                   "--seed", "3", "--out", str(d / f"test_{flight}.csv")) == 0
+    assert run("fit", "--data", str(d / "train.csv"), "--out", str(d / "model")) == 0
+    return d
+
+
+def test_a_single_throw_map_says_it_was_fitted_on_another_flight(single_folder, capsys, monkeypatch):
+    # a map fitted on ballistic throws scored on attenuated ones (80 % R error) said only
+    # "kernel map on 20 test rows", as if the map were bad rather than the world another
+    monkeypatch.chdir(single_folder)
+    capsys.readouterr()
+    assert main(["evaluate", "--model", "model", "--data", "test_attenuated.csv"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == ("kernel map on 20 test rows, re-thrown with attenuated flight "
+                     "(the map was fitted on ballistic throws)"), first
+    rec = _evaluate(capsys, "--model", "model", "--data", "test_attenuated.csv")
+    assert rec["flight"] == "attenuated" and rec["fitted_flight"] == "ballistic"
+    assert rec["task_errors"]["flight"] == "attenuated"
+    assert main(["evaluate", "--model", "model", "--data", "test_ballistic.csv", "--flight", "drag"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.endswith(", re-thrown with drag flight (the map was fitted on ballistic throws)"), first
+    # its own flight: said, with nothing about another
+    assert main(["evaluate", "--model", "model", "--data", "test_ballistic.csv"]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == "kernel map on 20 test rows, re-thrown with ballistic flight"
+    own = _evaluate(capsys, "--model", "model", "--data", "test_ballistic.csv")
+    assert own["flight"] == own["fitted_flight"] == "ballistic"
+    # without a re-throw the meta errors still compare against another flight's throws
+    assert main(["evaluate", "--model", "model", "--data", "test_attenuated.csv", "--no-rethrow"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == ("kernel map on 20 test rows (the test data are attenuated throws; "
+                     "the map was fitted on ballistic throws)"), first
+    meta_only = _evaluate(capsys, "--model", "model", "--data", "test_attenuated.csv", "--no-rethrow")
+    assert "flight" not in meta_only and meta_only["fitted_flight"] == "ballistic" and "task_errors" not in meta_only
+
+
+@pytest.mark.parametrize("extra, flags", [
+    (["--flight", "drag"], "--flight only applies"),
+    (["--flight", "drag", "--robot-test", "t.csv"], "--flight and --robot-test only apply"),
+])
+def test_reproduce_names_the_throw_only_flags_of_another_task_grammatically(tmp_path, capsys, monkeypatch, extra, flags):
+    # "--flight only apply to the throw's study"
+    monkeypatch.chdir(tmp_path)
+    assert main(["reproduce", "--task", "strike", "--quick", "--out", "r", *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"dmpmanifold reproduce: error: {flags} to the throw's study, not to --task strike", err
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("member, args", [
+    ("single", ["--design", "uniform", "--n", "5"]), ("single", ["--design", "robot_test"]),
+    ("far_c0", ["--design", "uniform", "--n", "5"]), ("all", ["--design", "uniform", "--n", "5"]),
+], ids=["single-uniform", "single-robot_test", "member-uniform", "all-uniform"])
+def test_dataset_names_a_negative_seed_by_its_flag_on_every_path(tmp_path, capsys, monkeypatch, member, args):
+    # the single throw said "seed must be a non-negative integer, got -1", the library "--seed"
+    monkeypatch.chdir(tmp_path)
+    assert main(["dataset", "--member", member, *args, "--seed", "-1", "--out", "x.csv"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "dmpmanifold dataset: error: --seed must be a non-negative integer, got -1", err
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_dataset_names_a_seed_the_robot_design_does_not_use_by_its_flag(tmp_path, capsys, monkeypatch):
+    # "design 'robot' does not use seed": the flag typed is --seed
+    monkeypatch.chdir(tmp_path)
+    assert main(["dataset", "--member", "single", "--design", "robot", "--seed", "1", "--out", "x.csv"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "dmpmanifold dataset: error: --design robot does not use --seed: it takes nothing (it is fixed)", err
+
+
+def _out_commands(single_folder, lib_folder):
+    train, lib = str(single_folder / "train.csv"), str(lib_folder / "lib.csv")
+    return {"reproduce": (["reproduce", "--quick", "--no-progress"], "folder"),
+            "reproduce-task": (["reproduce", "--task", "strike", "--quick", "--no-progress"], "folder"),
+            "fit": (["fit", "--data", train], "folder"),
+            "fit-task": (["fit", "--task", "throw", "--data", train], "folder"),
+            "fit-library": (["fit", "--data", lib], "folder"),
+            "analyze": (["analyze", "--data", train], "folder"),
+            "dataset": (["dataset", "--member", "single", "--design", "factorial", "--q", "2"], "file"),
+            "dataset-library": (["dataset", "--design", "factorial", "--q", "2"], "file")}
+
+
+OUT_COMMANDS = ["reproduce", "reproduce-task", "fit", "fit-task", "fit-library", "analyze", "dataset",
+                "dataset-library"]
+
+
+@pytest.mark.skipif(not (os.path.isdir("/proc/self") and os.path.isdir("/sys/kernel")), reason="Linux's /proc and /sys")
+@pytest.mark.parametrize("command", OUT_COMMANDS)
+@pytest.mark.parametrize("root", ["/proc", "/sys"])
+def test_an_out_where_nothing_can_be_created_is_named_by_its_flag(single_folder, lib_folder, tmp_path, capsys,
+                                                                  monkeypatch, command, root):
+    # "/proc/x: No such file or directory", "/sys/x: Operation not permitted" (fit and analyze
+    # after their work): the permission bits let root write there, the file system does not
+    monkeypatch.chdir(tmp_path)
+    argv, kind = _out_commands(single_folder, lib_folder)[command]
+    for out in (f"{root}/dmpmanifold-x", f"{root}/dmpmanifold-x/y"):
+        out += ".csv" if kind == "file" else ""
+        capsys.readouterr()
+        assert main([*argv, "--out", out]) == 2
+        captured = capsys.readouterr()
+        assert captured.err.startswith(f"dmpmanifold {argv[0]}: error: --out {out}: "), captured.err
+        assert "\n" not in captured.err.strip() and f"folder {root}" in captured.err, captured.err
+        assert "candidate input groups" not in captured.out and "analysed" not in captured.err  # before any work
+
+
+@pytest.mark.parametrize("command", OUT_COMMANDS)
+def test_an_empty_out_is_refused_as_empty(single_folder, lib_folder, tmp_path, capsys, monkeypatch, command):
+    # it was the working folder: "--out . is not a report folder ... holds other files", fit's
+    # "--out  is the training data", dataset's "--out .: must end in .csv"
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.txt").write_text("a file of the user's\n")
+    argv, kind = _out_commands(single_folder, lib_folder)[command]
+    assert main([*argv, "--out", ""]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"dmpmanifold {argv[0]}: error: --out is empty; give a {kind} path", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt"]
