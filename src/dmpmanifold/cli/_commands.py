@@ -17,7 +17,7 @@ COMMAND_HELP: dict[str, str] = {
     "analyze": "PCA/LLE analysis of a task/meta data set (complexity, regression groups, figures)",
     "fit": "fit a task->meta map (kernel estimation, network, or a baseline)",
     "evaluate": "meta-parameter errors (MAE, MSAE) and re-thrown task errors of a map",
-    "adapt": "plan a throw for a landing target with a learned map",
+    "adapt": "plan a motion for a task target with a learned map (a throw's landing, or your task's --target)",
     "detect-landing": "find the red ball in an overhead image of the mat; with a calibration, its landing (r, alpha)",
     "app": "serve the interactive planner in the browser (needs the app extra)",
 }

@@ -109,7 +109,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--library", action="store_true", help="the whole library: the same as --member all")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run the --flight mujoco throws on this running Dask scheduler's workers (needs the "
-                        "dask extra; same bytes as a local run); --jobs is then the cluster's")
+                        "dask extra; same bytes as a local run); --jobs is then ignored: the cluster's worker "
+                        "threads set how many throws run at once")
     p.set_defaults(func=run)
     return p
 
