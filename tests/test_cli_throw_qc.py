@@ -44,6 +44,7 @@ def test_a_member_map_re_throws_with_the_test_files_flight_or_flight(lib_folder,
     # test file's); they were re-thrown ballistic, scoring the map against another world
     rec = _evaluate(capsys, "--model", member, "--data", "test_attenuated.csv")
     assert rec["flight"] == "attenuated" and rec["n"] == 40
+    assert own["fitted_flight"] == rec["fitted_flight"] == "ballistic"  # the JSON says what the map was fitted on
     model = TaskMap.load(member)
     X = test[["r_m", "alpha_deg"]].to_numpy()
     P = model.predict(X)

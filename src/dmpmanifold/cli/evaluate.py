@@ -174,7 +174,8 @@ def _run_task(args: argparse.Namespace) -> int:
                                   f"names {found})")
         table = table.loc[rows].drop(columns=MEMBER_COLUMN).reset_index(drop=True)
     report = {"model": str(args.model), **({"member": member} if member else {}),
-              **({"flight": flight} if flight else {}), **evaluate_task_map(model, table, source=str(args.data))}
+              **({"flight": flight} if flight else {}), **({"fitted_flight": fitted_flight} if fitted_flight else {}),
+              **evaluate_task_map(model, table, source=str(args.data))}
     if args.json:
         print_json(report)
         return 0
