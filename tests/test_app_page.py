@@ -275,3 +275,17 @@ def test_the_boxes_show_the_suggested_target_as_it_is_planned(models):
     for label in ("target r [m]", "target alpha [deg]"):
         box = boxes[label]
         assert float(box.proto.format % box.value) == box.value, (label, box.proto.format, box.value)
+
+
+def test_a_suggestion_that_is_the_nearest_rounded_is_not_called_a_grid_point(models):
+    # r 3 m: the adapter's nearest (a training target) plans, and the button plans it as the
+    # boxes show it (r to 0.1 mm); the page said that nearest was refused at the edge of the
+    # data and that the button planned a shaded grid point instead
+    for index, r_m in ((0, 3.0), (1, 3.0)):
+        at = _run(index, models)
+        at.number_input[0].set_value(r_m).run()
+        expected = P.plan_target(models[index], {**models[index].default_target, "r_m": r_m})
+        assert isinstance(expected, P.Refusal) and expected.suggestion
+        assert isinstance(P.plan_target(models[index], expected.nearest), P.PlanRecord)
+        assert at.button(key="nearest")
+        assert not [c.value for c in at.caption if "itself refused" in c.value]

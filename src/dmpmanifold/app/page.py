@@ -198,7 +198,9 @@ with right:
                 text = ", ".join(f"{k} = {v:.4g}" for k, v in record.suggestion.items())
                 st.button(f"plan the nearest target that plans: {text}", key="nearest",
                           on_click=_set_target, args=(index, record.suggestion))
-                if record.nearest and record.suggestion != {k: float(record.nearest[k]) for k in record.suggestion}:
+                # the suggestion is the nearest rounded to the boxes' decimals when that plans:
+                # only a grid point found in its stead means the nearest was refused
+                if record.nearest and not record.suggests_nearest:
                     st.caption("(the adapter's nearest is its nearest training target, itself refused at the edge "
                                "of the data; the button plans the nearest shaded point that plans)")
             else:

@@ -158,6 +158,15 @@ class Refusal:
     error: str = "OutOfManifoldError"
     suggestion: dict[str, float] | None = None
 
+    @property
+    def suggests_nearest(self) -> bool:
+        """Whether :attr:`suggestion` is the adapter's :attr:`nearest` (exactly, or as the
+        number boxes show it, :func:`shown_target`), not a grid point found in its stead."""
+        if not self.suggestion or not self.nearest or not set(self.suggestion) <= set(self.nearest):
+            return False
+        near = {k: float(self.nearest[k]) for k in self.suggestion}
+        return self.suggestion in (near, shown_target(near))
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe record, keyed as ``dmpmanifold adapt --json`` keys a refusal (plus ``suggestion``)."""
         return {"refused": True, "error": self.error, "reason": self.reason, "target": dict(self.target),
