@@ -513,3 +513,13 @@ def test_suggests_nearest_tells_the_rounded_nearest_from_a_grid_point():
     assert not P.Refusal(**base, suggestion={"r_m": 1.14, "alpha_deg": 1.5, "h_m": 0.9}).suggests_nearest
     assert not P.Refusal(**base, suggestion=None).suggests_nearest
     assert not P.Refusal(**{**base, "nearest": {}}, suggestion={"r_m": 1.14, "alpha_deg": 1.5}).suggests_nearest
+
+
+def test_a_target_name_the_model_does_not_take_is_refused_not_dropped(library_model):
+    # the library's members give h themselves: adapt refuses --h-m, and plan_target planned
+    # without the 0.9 m asked for and said nothing
+    with pytest.raises(ValidationError, match=r"target: unknown parameter\(s\) \['h_m'\]; expected r_m, alpha_deg"):
+        P.plan_target(library_model, {"r_m": 1.2, "alpha_deg": 0.0, "h_m": 0.9})
+    with pytest.raises(ValidationError, match=r"unknown parameter\(s\) \['alpha'\]"):
+        P.plan_target(library_model, {"r_m": 1.2, "alpha_deg": 0.0, "alpha": 10.0})
+    assert isinstance(P.plan_target(library_model, {"r_m": 1.2, "alpha_deg": 0.0}), P.PlanRecord)

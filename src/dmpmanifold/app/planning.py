@@ -494,6 +494,11 @@ def _plan_throw(adapter: Adapter, target: Mapping[str, float]) -> Plan:
 
 
 def _check_target(model: LoadedModel, target: Mapping[str, Any]) -> dict[str, float]:
+    # a name the model does not take (h_m for a library, a misspelt name) would be dropped and
+    # the plan made without it; adapt refuses it in the same words
+    unknown = [n for n in target if n not in model.target_names]
+    if unknown:
+        raise ValidationError(f"target: unknown parameter(s) {unknown}; expected {', '.join(model.target_names)}")
     missing = [n for n in model.target_names if n not in target or target[n] is None]
     if missing:
         raise ValidationError(f"the target needs {', '.join(missing)}")
@@ -531,7 +536,7 @@ def plan_target(model: LoadedModel, target: Mapping[str, Any], grid: SupportGrid
     Raises
     ------
     ValidationError
-        A target parameter is missing, not a number or not finite.
+        A target parameter is missing, unknown to the model, not a number or not finite.
     """
     x = _check_target(model, target)
     try:
