@@ -289,3 +289,17 @@ def test_a_suggestion_that_is_the_nearest_rounded_is_not_called_a_grid_point(mod
         assert isinstance(P.plan_target(models[index], expected.nearest), P.PlanRecord)
         assert at.button(key="nearest")
         assert not [c.value for c in at.caption if "itself refused" in c.value]
+
+
+@pytest.mark.parametrize("index", [0, 1, 2])
+def test_the_opening_boxes_show_the_target_planned(models, index):
+    # the opening target (the centre of the training range, e.g. d 1.306878 m) was planned at
+    # full precision while the boxes showed it to their decimals (1.307): `adapt` given the
+    # numbers shown planned other meta parameters than the page showed (4th decimal)
+    at = _run(index, models)
+    shown = {name: float(box.proto.format % box.value) for name, box in zip(models[index].target_names, at.number_input)}
+    assert shown == {name: box.value for name, box in zip(models[index].target_names, at.number_input)}
+    again = P.plan_target(models[index], shown)  # what adapt plans for the numbers read off the page
+    metrics = _metrics(at)
+    for k, v in again.meta.items():
+        assert metrics[k] == f"{v:.4f}"

@@ -509,7 +509,7 @@ def test_suggests_nearest_tells_the_rounded_nearest_from_a_grid_point():
     near = {"r_m": 1.1285727570336475, "alpha_deg": 0.0, "h_m": 0.8999999999999999}
     base = dict(target={"r_m": 3.0, "alpha_deg": 0.0, "h_m": 0.9}, reason="r", message="m", nearest=near)
     assert P.Refusal(**base, suggestion=dict(near)).suggests_nearest
-    assert P.Refusal(**base, suggestion={"r_m": 1.1286, "alpha_deg": 0.0, "h_m": 0.8999999999999999}).suggests_nearest
+    assert P.Refusal(**base, suggestion=P.shown_target(near)).suggests_nearest
     assert not P.Refusal(**base, suggestion={"r_m": 1.14, "alpha_deg": 1.5, "h_m": 0.9}).suggests_nearest
     assert not P.Refusal(**base, suggestion=None).suggests_nearest
     assert not P.Refusal(**{**base, "nearest": {}}, suggestion={"r_m": 1.14, "alpha_deg": 1.5}).suggests_nearest

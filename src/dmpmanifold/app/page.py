@@ -60,13 +60,14 @@ def _set_target(index: int, target: dict) -> None:
             st.session_state[_key(index, name)] = float(value)
 
 
-_FORMATS = {"_m": ("%.3f", 0.01), "_deg": ("%.2f", 0.5)}
+_STEPS = {"_m": 0.01, "_deg": 0.5}
 
 
 def _number_input(index: int, name: str, container) -> float:
-    fmt, step = next((v for suffix, v in _FORMATS.items() if name.endswith(suffix)), ("%.4g", 0.01))
-    if name in planning.FLOOR_DECIMALS:  # a click's target has these: the box shows what is planned
-        fmt = f"%.{planning.FLOOR_DECIMALS[name]}f"
+    step = next((v for suffix, v in _STEPS.items() if name.endswith(suffix)), 0.01)
+    # the decimals the opening target, a click and a suggestion are rounded to: the box shows what is planned
+    decimals = planning.box_decimals(name)
+    fmt = "%.4g" if decimals is None else f"%.{decimals}f"
     label = {"r_m": "target r [m]", "alpha_deg": "target alpha [deg]", "h_m": "endpoint height h [m]"}.get(name, name)
     return container.number_input(label, key=_key(index, name), step=step, format=fmt)
 

@@ -349,8 +349,8 @@ def model_from_adapter(adapter: Adapter, label: str, source: str) -> LoadedModel
     names = tuple(adapter.model.inputs)
     s = adapter.support
     model = LoadedModel(label, "throw", source, adapter, names, _centre_target(s, names), refine=0, on_floor=True)
-    model.default_target = _opening_target(model, model.default_target, s.inputs, 0.5 * (s.low + s.high),
-                                           _support_scale(s))
+    model.default_target = _shown_if_plans(model, _opening_target(model, model.default_target, s.inputs,
+                                                                  0.5 * (s.low + s.high), _support_scale(s)))
     return model
 
 
@@ -372,7 +372,8 @@ def model_from_library(library: TaskLibrary, label: str, source: str) -> LoadedM
                         on_floor=on_floor)
     inputs = np.concatenate([np.asarray(library[n].train_inputs_, float) for n in library.names])
     lo, hi = np.array([box[n][0] for n in names]), np.array([box[n][1] for n in names])
-    model.default_target = _opening_target(model, target, inputs, 0.5 * (lo + hi), np.where(hi > lo, hi - lo, 1.0))
+    model.default_target = _shown_if_plans(model, _opening_target(model, target, inputs, 0.5 * (lo + hi),
+                                                                  np.where(hi > lo, hi - lo, 1.0)))
     return model
 
 
@@ -382,8 +383,8 @@ def model_from_task_map(task_map: TaskMap, label: str, source: str) -> LoadedMod
     names = tuple(task_map.inputs)
     s = adapter.support
     model = LoadedModel(label, "task", source, adapter, names, _centre_target(s, names), refine=0, on_floor=False)
-    model.default_target = _opening_target(model, model.default_target, s.inputs, 0.5 * (s.low + s.high),
-                                           _support_scale(s))
+    model.default_target = _shown_if_plans(model, _opening_target(model, model.default_target, s.inputs,
+                                                                  0.5 * (s.low + s.high), _support_scale(s)))
     return model
 
 
@@ -591,9 +592,27 @@ def floor_target(r_m: float, alpha_deg: float) -> dict[str, float]:
     return shown_target({"r_m": r_m, "alpha_deg": alpha_deg})
 
 
+#: decimals of the page's number box of a parameter not in :data:`FLOOR_DECIMALS`, by the end of its name
+BOX_DECIMALS_BY_SUFFIX = {"_m": 3, "_deg": 2}
+
+
+def box_decimals(name: str) -> int | None:
+    """Decimals the page's number box of ``name`` shows (None: 4 significant digits, ``%.4g``)."""
+    if name in FLOOR_DECIMALS:
+        return FLOOR_DECIMALS[name]
+    return next((d for suffix, d in BOX_DECIMALS_BY_SUFFIX.items() if name.endswith(suffix)), None)
+
+
 def shown_target(target: Mapping[str, Any]) -> dict[str, float]:
-    """``target`` with the names of :data:`FLOOR_DECIMALS` rounded to their decimals (others as given)."""
-    return {n: round(float(v), FLOOR_DECIMALS[n]) if n in FLOOR_DECIMALS else float(v) for n, v in target.items()}
+    """``target`` rounded to the decimals its number boxes show (:func:`box_decimals`; others as given)."""
+    return {n: float(v) if box_decimals(n) is None else round(float(v), box_decimals(n)) for n, v in target.items()}
+
+
+def _shown_if_plans(model: LoadedModel, target: dict[str, float]) -> dict[str, float]:
+    """``target`` as the boxes show it if that plans too, else ``target``: the page opens on the
+    numbers it shows, so that ``adapt`` given those numbers plans what the page shows."""
+    shown = shown_target(target)
+    return shown if shown == target or _plans_quietly(model, shown) else target
 
 
 #: most grid points :func:`_suggest` tries, nearest first
