@@ -303,3 +303,13 @@ def test_the_opening_boxes_show_the_target_planned(models, index):
     metrics = _metrics(at)
     for k, v in again.meta.items():
         assert metrics[k] == f"{v:.4f}"
+
+
+def test_the_suggestion_button_names_the_numbers_it_plans(models):
+    # the label read 'r_m = 1.129, ..., h_m = 0.9' (4 significant digits) for a button planning r 1.1286 m
+    at = _run(0, models)
+    at.number_input[0].set_value(3.0).run()
+    expected = P.plan_target(models[0], {**models[0].default_target, "r_m": 3.0})
+    label = at.button(key="nearest").label.split(": ", 1)[1]
+    named = {k: float(v) for k, v in (kv.split(" = ") for kv in label.split(", "))}
+    assert named == expected.suggestion

@@ -196,7 +196,9 @@ with right:
                 st.caption(f"nearest supported target (as `dmpmanifold adapt` names it): {near}"
                            + (f" (member {record.member})" if record.member else ""))
             if record.suggestion:
-                text = ", ".join(f"{k} = {v:.4g}" for k, v in record.suggestion.items())
+                # to the boxes' decimals: 4 significant digits read r 1.1286 (what it plans) as 1.129
+                text = ", ".join(f"{k} = {v:.4g}" if planning.box_decimals(k) is None
+                                 else f"{k} = {v:.{planning.box_decimals(k)}f}" for k, v in record.suggestion.items())
                 st.button(f"plan the nearest target that plans: {text}", key="nearest",
                           on_click=_set_target, args=(index, record.suggestion))
                 # the suggestion is the nearest rounded to the boxes' decimals when that plans:
