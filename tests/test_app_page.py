@@ -275,3 +275,41 @@ def test_the_boxes_show_the_suggested_target_as_it_is_planned(models):
     for label in ("target r [m]", "target alpha [deg]"):
         box = boxes[label]
         assert float(box.proto.format % box.value) == box.value, (label, box.proto.format, box.value)
+
+
+def test_a_suggestion_that_is_the_nearest_rounded_is_not_called_a_grid_point(models):
+    # r 3 m: the adapter's nearest (a training target) plans, and the button plans it as the
+    # boxes show it (r to 0.1 mm); the page said that nearest was refused at the edge of the
+    # data and that the button planned a shaded grid point instead
+    for index, r_m in ((0, 3.0), (1, 3.0)):
+        at = _run(index, models)
+        at.number_input[0].set_value(r_m).run()
+        expected = P.plan_target(models[index], {**models[index].default_target, "r_m": r_m})
+        assert isinstance(expected, P.Refusal) and expected.suggestion
+        assert isinstance(P.plan_target(models[index], expected.nearest), P.PlanRecord)
+        assert at.button(key="nearest")
+        assert not [c.value for c in at.caption if "itself refused" in c.value]
+
+
+@pytest.mark.parametrize("index", [0, 1, 2])
+def test_the_opening_boxes_show_the_target_planned(models, index):
+    # the opening target (the centre of the training range, e.g. d 1.306878 m) was planned at
+    # full precision while the boxes showed it to their decimals (1.307): `adapt` given the
+    # numbers shown planned other meta parameters than the page showed (4th decimal)
+    at = _run(index, models)
+    shown = {name: float(box.proto.format % box.value) for name, box in zip(models[index].target_names, at.number_input)}
+    assert shown == {name: box.value for name, box in zip(models[index].target_names, at.number_input)}
+    again = P.plan_target(models[index], shown)  # what adapt plans for the numbers read off the page
+    metrics = _metrics(at)
+    for k, v in again.meta.items():
+        assert metrics[k] == f"{v:.4f}"
+
+
+def test_the_suggestion_button_names_the_numbers_it_plans(models):
+    # the label read 'r_m = 1.129, ..., h_m = 0.9' (4 significant digits) for a button planning r 1.1286 m
+    at = _run(0, models)
+    at.number_input[0].set_value(3.0).run()
+    expected = P.plan_target(models[0], {**models[0].default_target, "r_m": 3.0})
+    label = at.button(key="nearest").label.split(": ", 1)[1]
+    named = {k: float(v) for k, v in (kv.split(" = ") for kv in label.split(", "))}
+    assert named == expected.suggestion

@@ -503,3 +503,23 @@ def test_the_server_shows_no_traceback_in_the_browser():
     finally:
         config.set_option("client.showErrorDetails", old)
     assert not proto.stack_trace and "/srv/secret" not in proto.message
+
+
+def test_suggests_nearest_tells_the_rounded_nearest_from_a_grid_point():
+    near = {"r_m": 1.1285727570336475, "alpha_deg": 0.0, "h_m": 0.8999999999999999}
+    base = dict(target={"r_m": 3.0, "alpha_deg": 0.0, "h_m": 0.9}, reason="r", message="m", nearest=near)
+    assert P.Refusal(**base, suggestion=dict(near)).suggests_nearest
+    assert P.Refusal(**base, suggestion=P.shown_target(near)).suggests_nearest
+    assert not P.Refusal(**base, suggestion={"r_m": 1.14, "alpha_deg": 1.5, "h_m": 0.9}).suggests_nearest
+    assert not P.Refusal(**base, suggestion=None).suggests_nearest
+    assert not P.Refusal(**{**base, "nearest": {}}, suggestion={"r_m": 1.14, "alpha_deg": 1.5}).suggests_nearest
+
+
+def test_a_target_name_the_model_does_not_take_is_refused_not_dropped(library_model):
+    # the library's members give h themselves: adapt refuses --h-m, and plan_target planned
+    # without the 0.9 m asked for and said nothing
+    with pytest.raises(ValidationError, match=r"target: unknown parameter\(s\) \['h_m'\]; expected r_m, alpha_deg"):
+        P.plan_target(library_model, {"r_m": 1.2, "alpha_deg": 0.0, "h_m": 0.9})
+    with pytest.raises(ValidationError, match=r"unknown parameter\(s\) \['alpha'\]"):
+        P.plan_target(library_model, {"r_m": 1.2, "alpha_deg": 0.0, "alpha": 10.0})
+    assert isinstance(P.plan_target(library_model, {"r_m": 1.2, "alpha_deg": 0.0}), P.PlanRecord)

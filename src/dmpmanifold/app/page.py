@@ -60,13 +60,14 @@ def _set_target(index: int, target: dict) -> None:
             st.session_state[_key(index, name)] = float(value)
 
 
-_FORMATS = {"_m": ("%.3f", 0.01), "_deg": ("%.2f", 0.5)}
+_STEPS = {"_m": 0.01, "_deg": 0.5}
 
 
 def _number_input(index: int, name: str, container) -> float:
-    fmt, step = next((v for suffix, v in _FORMATS.items() if name.endswith(suffix)), ("%.4g", 0.01))
-    if name in planning.FLOOR_DECIMALS:  # a click's target has these: the box shows what is planned
-        fmt = f"%.{planning.FLOOR_DECIMALS[name]}f"
+    step = next((v for suffix, v in _STEPS.items() if name.endswith(suffix)), 0.01)
+    # the decimals the opening target, a click and a suggestion are rounded to: the box shows what is planned
+    decimals = planning.box_decimals(name)
+    fmt = "%.4g" if decimals is None else f"%.{decimals}f"
     label = {"r_m": "target r [m]", "alpha_deg": "target alpha [deg]", "h_m": "endpoint height h [m]"}.get(name, name)
     return container.number_input(label, key=_key(index, name), step=step, format=fmt)
 
@@ -195,10 +196,14 @@ with right:
                 st.caption(f"nearest supported target (as `dmpmanifold adapt` names it): {near}"
                            + (f" (member {record.member})" if record.member else ""))
             if record.suggestion:
-                text = ", ".join(f"{k} = {v:.4g}" for k, v in record.suggestion.items())
+                # to the boxes' decimals: 4 significant digits read r 1.1286 (what it plans) as 1.129
+                text = ", ".join(f"{k} = {v:.4g}" if planning.box_decimals(k) is None
+                                 else f"{k} = {v:.{planning.box_decimals(k)}f}" for k, v in record.suggestion.items())
                 st.button(f"plan the nearest target that plans: {text}", key="nearest",
                           on_click=_set_target, args=(index, record.suggestion))
-                if record.nearest and record.suggestion != {k: float(record.nearest[k]) for k in record.suggestion}:
+                # the suggestion is the nearest rounded to the boxes' decimals when that plans:
+                # only a grid point found in its stead means the nearest was refused
+                if record.nearest and not record.suggests_nearest:
                     st.caption("(the adapter's nearest is its nearest training target, itself refused at the edge "
                                "of the data; the button plans the nearest shaded point that plans)")
             else:
