@@ -241,7 +241,7 @@ def test_a_malformed_typed_target_is_said_and_the_floor_stays_to_click(models):
     at = _run(0, models)
     at.number_input[0].set_value(0.0).run()  # r 0: the adapter's ValidationError, not a refusal
     assert not at.exception
-    assert [e.value for e in at.error] == ["r_m must be > 0"]
+    assert [e.value for e in at.error] == ["r_m must be > 0 m (a landing radius from the base axis): got 0 m"]
     # the floor is still drawn (before, the page stopped above it: no click could set a target)
     assert any(c.value.startswith("shaded: supported targets") for c in at.caption)
     assert not at.metric  # and no plan

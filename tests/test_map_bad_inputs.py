@@ -321,3 +321,20 @@ def test_task_map_fit_refuses_task_parameters_that_span_no_region(task_map):
     lib = dm.core.TaskLibrary({"a": _Line(), "b": _Line()}, estimator="linear")
     with pytest.raises(ValidationError, match="^member 'b': input column d_m has the same value"):
         lib.fit({"a": table, "b": same})
+
+
+@pytest.mark.parametrize("r_m, words", [
+    (0.0, "r_m must be > 0 m (a landing radius from the base axis): got 0 m"),
+    (-1.5, "r_m must be > 0 m (a landing radius from the base axis): got -1.5 m"),
+    ([1.0, -2.0, 0.0], "r_m must be > 0 m (a landing radius from the base axis): 2 of 3 targets are not, the first -2 m"),
+])
+def test_a_landing_radius_not_above_zero_is_refused_with_its_value_and_unit(r_m, words):
+    # it said only "r_m must be > 0", the value and unit missing (the app shows it as typed)
+    train, meta = dm.simulate_dataset("factorial", "ballistic", q=3)
+    adapter = dm.Adapter(dm.TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}))
+    with pytest.raises(ValidationError) as info:
+        if np.ndim(r_m):
+            adapter.plan_many(np.asarray(r_m), 0.1, 0.9)
+        else:
+            adapter.plan(r_m, 0.1, 0.9)
+    assert str(info.value) == words

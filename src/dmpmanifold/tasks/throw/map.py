@@ -269,7 +269,10 @@ class TaskMetaMap:
                          if v is not None and np.size(v) == 0)
             raise ValidationError(f"no targets: {empty} is empty")
         if np.any(r <= 0):
-            raise ValidationError("r_m must be > 0")
+            bad = r[r <= 0]
+            got = (f"got {float(bad[0]):g} m" if r.size == 1
+                   else f"{bad.size} of {r.size} targets are not, the first {float(bad[0]):g} m")
+            raise ValidationError(f"r_m must be > 0 m (a landing radius from the base axis): {got}")
         h = hh[0] if hh else None
         cols = {"r_m": r, "alpha_deg": np.rad2deg(a), "h_m": h}
         missing = [c for c in self.inputs if c not in cols]
