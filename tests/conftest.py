@@ -16,6 +16,27 @@ from dmpmanifold import cli, persistence  # noqa: E402 - after MUJOCO_GL is chos
 from dmpmanifold.errors import ValidationError  # noqa: E402
 
 
+import numpy as np  # noqa: E402
+
+from dmpmanifold.core import ParameterSpace, Task, Typical  # noqa: E402
+
+
+class Reach1D(Task):
+    """One task parameter (a reach's distance) from one meta parameter: the smallest task."""
+
+    name = "reach-1d-test"
+    meta_space = ParameterSpace({"goal_x_m": [0.2, 1.0]})
+    task_space = ParameterSpace({"d_m": [0.2, 2.5]})
+    typical = Typical(np.linspace(0.0, 1.0, 101), np.column_stack([np.linspace(0, 0.6, 101), np.zeros(101)]),
+                      ("x_m", "y_m"))
+
+    def landmarks(self, meta_si):
+        return self.typical.start, np.array([meta_si[0], 0.0])
+
+    def forward(self, meta_si):
+        return np.array([2.0 * meta_si[0] + 0.1 * meta_si[0] ** 2])
+
+
 @pytest.fixture(autouse=True)
 def _no_worker_kill_in_process(monkeypatch):
     """An interrupted command run in-process (``main([...])``) must not do the console

@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import Reach1D
 from dmpmanifold.core import (
     UNITS,
     CylindricalRule,
@@ -334,25 +335,11 @@ def test_a_nearly_closed_typical_trajectory_is_refused():
     Typical(t, loop + np.column_stack([0.01 * t, 0 * t]), ("x_m", "y_m"))  # 1 cm open is fine
 
 
-class _Reach1D(Task):
-    """One task parameter (a reach's distance) from one meta parameter: the smallest task."""
-
-    name = "reach-1d-test"
-    meta_space = ParameterSpace({"goal_x_m": [0.2, 1.0]})
-    task_space = ParameterSpace({"d_m": [0.2, 2.5]})
-    typical = Typical(np.linspace(0.0, 1.0, 101), np.column_stack([np.linspace(0, 0.6, 101), np.zeros(101)]),
-                      ("x_m", "y_m"))
-
-    def landmarks(self, meta_si):
-        return self.typical.start, np.array([meta_si[0], 0.0])
-
-    def forward(self, meta_si):
-        return np.array([2.0 * meta_si[0] + 0.1 * meta_si[0] ** 2])
 
 
 def test_a_task_with_one_task_parameter_plans_and_refuses_outside_its_range():
     # the support's hull is its range in 1-D; Qhull refused such data ("Need at least 2-D data")
-    task = _Reach1D()
+    task = Reach1D()
     table = execute_table(task, pd.DataFrame({"goal_x_m": np.linspace(0.2, 1.0, 9)}))
     adapter = TaskAdapter(TaskMap(task).fit(table))
     exact = (-2.0 + math.sqrt(4.0 + 0.4)) / 0.2  # 2 x + 0.1 x^2 = 1 m

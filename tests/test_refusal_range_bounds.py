@@ -16,7 +16,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dmpmanifold.core import ParameterSpace, Task, TaskAdapter, TaskMap, Typical
+from conftest import Reach1D
+from dmpmanifold.core import TaskAdapter, TaskMap
 from dmpmanifold.core.executor import execute_table
 from dmpmanifold.core.support import range_texts
 from dmpmanifold.errors import OutOfManifoldError
@@ -28,20 +29,6 @@ from dmpmanifold.tasks.throw.map import TaskMetaMap
 NUMBER = r"[-+]?[0-9.]+(?:e[-+]?[0-9]+)?"
 
 
-class _Reach1D(Task):
-    """One task parameter from one meta parameter: random goals give bounds with long digits."""
-
-    name = "reach-1d-range-test"
-    meta_space = ParameterSpace({"goal_x_m": [0.2, 1.0]})
-    task_space = ParameterSpace({"d_m": [0.2, 2.5]})
-    typical = Typical(np.linspace(0.0, 1.0, 101), np.column_stack([np.linspace(0, 0.6, 101), np.zeros(101)]),
-                      ("x_m", "y_m"))
-
-    def landmarks(self, meta_si):
-        return self.typical.start, np.array([meta_si[0], 0.0])
-
-    def forward(self, meta_si):
-        return np.array([2.0 * meta_si[0] + 0.1 * meta_si[0] ** 2])
 
 
 def _offsets(sup, j: int, far: float = 2.0) -> list[float]:
@@ -60,8 +47,8 @@ def _core_adapters():
     rng = np.random.default_rng(3)
     for k in range(4):
         goals = np.concatenate([[0.2 + 0.1 * rng.random(), 0.9 + 0.1 * rng.random()], rng.uniform(0.2, 1.0, 7)])
-        table = execute_table(_Reach1D(), pd.DataFrame({"goal_x_m": goals}))
-        out[f"reach 1-D {k}"] = TaskAdapter(TaskMap(_Reach1D()).fit(table))
+        table = execute_table(Reach1D(), pd.DataFrame({"goal_x_m": goals}))
+        out[f"reach 1-D {k}"] = TaskAdapter(TaskMap(Reach1D()).fit(table))
     return out
 
 
