@@ -42,11 +42,10 @@ def _run(cache, items, jobs, **kwargs):
     return units.run_units(cache, "sq", keys, _square, (3,), jobs, "squares", False, **kwargs)
 
 
-@pytest.mark.parametrize("pool_for_one", [True, False])
 @pytest.mark.parametrize("n_units, jobs, expected", [(2, 4, 2), (2, -1, 2), (3, 2, 2), (5, 100, 5), (20, -1, 16),
                                                      (20, -2, 15), (1, 4, 1), (1, -1, 1), (3, 1, 1)])
-def test_the_pool_has_at_most_one_worker_per_pending_unit(tmp_path, pools, n_units, jobs, expected, pool_for_one):
-    out = _run(StepCache(tmp_path), range(n_units), jobs, pool_for_one=pool_for_one)
+def test_the_pool_has_at_most_one_worker_per_pending_unit(tmp_path, pools, n_units, jobs, expected):
+    out = _run(StepCache(tmp_path), range(n_units), jobs)
     assert pools == [{"n_jobs": expected, "units": n_units}]
     assert out == {(x,): {"value": 3 * x * x} for x in range(n_units)}
 

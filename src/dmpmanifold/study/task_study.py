@@ -401,10 +401,10 @@ class _Units:
             jobs: int, desc: str) -> dict[tuple, dict[str, Any]]:
         cfg_dict = dict(self.cfg.to_dict(), quick_overrides={})
         keys = {item: self.key(fields, *item) for item in items}
-        # a worker pool only pays off for the long units (the network grids); a lone kernel
-        # unit takes milliseconds and would spend more on sending the task to a process
+        # a lone missing unit runs in this process (run_units): a kernel unit takes milliseconds
+        # and would spend more on sending the task to a process
         return run_units(self.cache, name, keys, fn, (cfg_dict, self.task, self.simulator), jobs, desc,
-                         self.progress, pool_for_one=False)
+                         self.progress)
 
 
 def run_task_study(task: Task, simulator: DataSimulator, cfg: TaskStudyConfig, out: str | os.PathLike, *,

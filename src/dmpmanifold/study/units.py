@@ -43,7 +43,7 @@ def _pool_size(jobs: int) -> int:
 
 
 def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Callable[..., Any], leading: tuple,
-              jobs: int, desc: str, progress: bool, *, pool_for_one: bool = True) -> dict[tuple, Any]:
+              jobs: int, desc: str, progress: bool) -> dict[tuple, Any]:
     """``call(*leading, *item)`` for every item of ``keys`` not in ``cache`` yet; all results by item.
 
     Parameters
@@ -60,9 +60,6 @@ def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Call
         than the units not cached yet, and one of them runs in this process.
     desc, progress
         The progress bar's label, and whether it is shown.
-    pool_for_one : bool
-        Kept for callers: a single missing unit now runs in this process either way (it
-        used to start ``jobs`` workers for it when True).
     """
     results: dict[tuple, Any] = {}
     todo = []
