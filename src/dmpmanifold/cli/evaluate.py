@@ -42,7 +42,6 @@ def run(args: argparse.Namespace) -> int:
     model = TaskMetaMap.load(args.model)
     table, meta = read_table(args.data, required=tuple(model.inputs) + tuple(model.outputs), positive=POSITIVE_COLUMNS)
     _refuse_library_data(args, table, "single-throw data (dmpmanifold dataset --member single)")
-    report = {"model": str(args.model), "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
     flight, fitted_flight = None, _fitted_flight(model)
     if not args.no_rethrow:
         if model.endpoint_missing:  # before the flight: without the endpoint nothing is thrown
@@ -51,22 +50,16 @@ def run(args: argparse.Namespace) -> int:
         flight = args.flight or meta.get("flight")
         if flight not in FLIGHT_MODELS:
             raise ValueError("the test file names no known flight model; pass --flight or --no-rethrow")
-        report["task_errors"] = task_errors(model, table, flight)
-    # said as for a library member's map: a ballistic map scored on attenuated throws is off by
-    # 80 % in R, which without a word reads as a bad map rather than as another flight
-    data_flight = meta.get("flight") if isinstance(meta, dict) else None
-    other = flight or data_flight  # the flight the rows are scored against
-    report = {"model": report["model"], **({"flight": flight} if flight else {}),
+    report = {"model": str(args.model), **({"flight": flight} if flight else {}),
               **({"fitted_flight": fitted_flight} if fitted_flight else {}),
-              **{k: v for k, v in report.items() if k != "model"}}
+              "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
+    if flight:
+        report["task_errors"] = task_errors(model, table, flight)
     if args.json:
         print_json(report)
         return 0
-    what = f"the map was fitted on {fitted_flight} throws"
-    print(f"{model.method} map on {len(table)} test rows"
-          + (f", re-thrown with {flight} flight" if flight else "")
-          + ("" if not (fitted_flight and other and other != fitted_flight) else
-             f" ({what})" if flight else f" (the test data are {other} throws; {what})"))
+    data_flight = meta.get("flight") if isinstance(meta, dict) else None
+    print(f"{model.method} map on {len(table)} test rows" + _flight_words(flight, fitted_flight, flight or data_flight))
     for col, errs in report["meta_errors"].items():
         # MSAE is relative (a fraction in the JSON, printed in %), MAE in the column's unit, as
         # the re-thrown line below
@@ -77,6 +70,20 @@ def run(args: argparse.Namespace) -> int:
         te = report["task_errors"]
         print(f"  re-thrown ({te['flight']}): MSAE_r {100 * te['r_m']['msae']:.4f} %  MAE_alpha {te['alpha_deg']['mae']:.4f} deg")
     return 0
+
+
+def _flight_words(rethrown: str | None, fitted: str | None, scored: str | None) -> str:
+    """The first output line's flight words: ``, re-thrown with X flight`` and, when the rows
+    are of another flight than the map was fitted on, ``(the map was fitted on Y throws)``.
+
+    Said for every map: a ballistic map scored on attenuated throws is off by 80 % in R, which
+    without a word reads as a bad map rather than as another flight.
+    """
+    text = f", re-thrown with {rethrown} flight" if rethrown else ""
+    if fitted and scored and scored != fitted:
+        what = f"the map was fitted on {fitted} throws"
+        text += f" ({what})" if rethrown else f" (the test data are {scored} throws; {what})"
+    return text
 
 
 def _fitted_flight(model: Any) -> str | None:
@@ -180,8 +187,7 @@ def _run_task(args: argparse.Namespace) -> int:
         print_json(report)
         return 0
     print(f"task {report['task']!r} map" + (f" of member {member!r}" if member else "") + f" on {report['n']} test rows"
-          + (f", re-thrown with {flight} flight" if flight and model.task.has_forward else "")
-          + (f" (the map was fitted on {fitted_flight} throws)" if flight and flight != fitted_flight else ""))
+          + _flight_words(flight if model.task.has_forward else None, fitted_flight, flight))
     for section in ("meta_errors", "task_errors"):
         for col, errs in report.get(section, {}).items():
             rel = errs.get("mean_relative_error")
