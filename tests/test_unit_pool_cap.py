@@ -29,7 +29,8 @@ def pools(monkeypatch):
                 yield f(*args, **kwargs)
 
     monkeypatch.setattr(units, "Parallel", Recorder)
-    monkeypatch.setattr(joblib, "cpu_count", lambda *a, **k: 16)  # jobs=-1: more cores than units, on any machine
+    # jobs=-1: more cores than units, on any machine (the count joblib's loky backend reads)
+    monkeypatch.setattr(joblib._parallel_backends, "cpu_count", lambda *a, **k: 16)
     return started
 
 

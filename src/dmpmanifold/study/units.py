@@ -35,13 +35,6 @@ def _indexed(k: int, call: Callable[..., Any], *args: Any) -> tuple[int, Any]:
     return k, call(*args)
 
 
-def _pool_size(jobs: int) -> int:
-    """The workers ``n_jobs=jobs`` means to joblib on this machine (its meaning of a negative count); 0 stays 0,
-    for joblib to refuse by its own words."""
-    jobs = int(jobs)
-    return max(joblib.cpu_count() + 1 + jobs, 1) if jobs < 0 else jobs
-
-
 def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Callable[..., Any], leading: tuple,
               jobs: int, desc: str, progress: bool) -> dict[tuple, Any]:
     """``call(*leading, *item)`` for every item of ``keys`` not in ``cache`` yet; all results by item.
@@ -76,7 +69,7 @@ def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Call
         # joblib runs n_jobs=1 in this process, which gives a unit's numbers as a worker does
         # (one BLAS and one torch thread wherever it runs: --jobs 1 relies on that already); on a
         # cluster n_jobs changes nothing (Dask's backend counts the cluster's threads)
-        n_jobs = min(len(todo), _pool_size(jobs))
+        n_jobs = min(len(todo), joblib.effective_n_jobs(int(jobs)))  # joblib's count (-1: every core; 0 refused)
         runner = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         for k, out in runner(delayed(_indexed)(k, call, *leading, *item) for k, (item, _) in enumerate(todo)):
             item, key = todo[k]
