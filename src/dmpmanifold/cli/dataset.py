@@ -16,6 +16,15 @@ paper's single typical throw, the data of the paper's original study (one map, c
 over factorial or uniform designs; an executor (``--flight mujoco``) and the paper's robot
 designs (``robot``, ``robot_test``) throw the single typical throw, the one the paper's robot
 threw, and the output line says so.
+
+``--task NAME`` simulates another task's data instead: a built-in task (``strike``) or one
+registered by name (:func:`~dmpmanifold.core.task.register_task`, the entry-point group
+``dmpmanifold.tasks``) with a forward model, over a ``factorial`` (``--q``) or ``uniform``
+(``--n``, ``--seed``) design of its meta box, by the simulator ``reproduce --task`` draws its
+data sets with (:mod:`._tasks`): the file holds the very table of the Python call
+(``simulate_strike_dataset("factorial", q=8)``). ``--task throw`` is the throw, as without
+``--task``. The throw's own flags are refused with another task, and so is a task file or a
+task without a forward model: their data are measured on the robot.
 """
 
 from __future__ import annotations
@@ -27,7 +36,8 @@ from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import CELL_FLIGHT, THROW_MODELS as FLIGHT_MODELS
 from ._commands import COMMAND_HELP
-from ._common import check_file_output, check_jobs
+from ._common import check_file_output, check_int_range, check_jobs
+from ._tasks import THROW
 
 SINGLE = "single"
 """``--member`` value of the paper's single typical throw."""
@@ -46,13 +56,14 @@ def default_member(flight: str, design: str) -> str:
 
 
 def require_design_args(design: str, *, q: int | None, n: int | None, seed: int | None,
-                        per_member: bool = False) -> None:
+                        per_member: bool = False, runs: str = "throws") -> None:
     """Refuse a missing argument the design draws with, by the flag the user types.
 
     ``factorial`` needs ``--q``, ``uniform`` ``--n`` and ``--seed``; ``robot`` takes nothing and
     ``robot_test``'s ``--seed`` has a default. Checked before any throw (the single throw's
     :func:`~dmpmanifold.tasks.throw.designs.make_design` would name its own arguments, and
-    both of uniform's, however many were given).
+    both of uniform's, however many were given). ``runs`` names what the rows are (another
+    task's are no throws).
 
     Raises
     ------
@@ -60,8 +71,8 @@ def require_design_args(design: str, *, q: int | None, n: int | None, seed: int 
         ``--design <name> needs --<flag> (<what it is>)[ and --<flag> (...)]``, only the missing.
     """
     each = " per member" if per_member else ""
-    what = {"q": f"values per axis{each}", "n": f"number of throws{each}",
-            "seed": "the random draw of each member's throws" if per_member else "the random draw of the throws"}
+    what = {"q": f"values per axis{each}", "n": f"number of {runs}{each}",
+            "seed": f"the random draw of each member's {runs}" if per_member else f"the random draw of the {runs}"}
     given = {"q": q, "n": n, "seed": seed}
     needs = {"factorial": ("q",), "uniform": ("n", "seed")}.get(design, ())
     missing = [k for k in needs if given[k] is None]
@@ -90,13 +101,22 @@ def refuse_unused_design_flags(design: str, *, q: int | None, n: int | None, see
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("dataset", help=COMMAND_HELP["dataset"])
-    p.add_argument("--flight", choices=FLIGHT_MODELS, default="ballistic", help="flight model or executor (default: ballistic; mujoco: the simulated cell)")
-    p.add_argument("--design", choices=DESIGNS, required=True, help="data-set design over the meta box")
-    p.add_argument("--q", type=int, help="factorial: values per axis (q^3 tuples; per member with --member)")
+    p.add_argument("--task", metavar="NAME",
+                   help="the task to simulate: throw (the default) or a built-in or registered task with a forward "
+                        "model, e.g. strike (--design factorial --q Q, or uniform --n N --seed S; the throw's --flight, "
+                        "--member, --library, --cell-seed, --scheduler and --jobs are refused with it); a task file's "
+                        "data are measured on the robot, not simulated")
+    # None, not the default, when not typed: with another --task a throw flag is refused, not ignored
+    p.add_argument("--flight", choices=FLIGHT_MODELS, default=None, help="the throw's flight model or executor "
+                   "(default: ballistic; mujoco: the simulated cell)")
+    p.add_argument("--design", choices=DESIGNS, required=True, help="data-set design over the meta box (robot, "
+                   "robot_test: the throw only)")
+    p.add_argument("--q", type=int, help="factorial: values per axis (q^3 throws, q^m runs of a --task with m meta "
+                   "parameters; per member with --member)")
     p.add_argument("--n", type=int, help="uniform: number of tuples (per member with --member)")
     p.add_argument("--seed", type=int, help="uniform/robot_test: random seed")
     p.add_argument("--out", required=True, help="output file, .csv or .parquet")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes for --flight mujoco or cell (default 1; "
+    p.add_argument("--jobs", type=int, default=None, help="worker processes for --flight mujoco or cell (default 1; "
                    "results do not depend on it)")
     p.add_argument("--cell-seed", type=int, default=None, metavar="N",
                    help="--flight cell: seed of the cell's throw-to-throw variation, a non-negative integer (default "
@@ -116,8 +136,20 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    task = getattr(args, "task", None)
+    if task is not None and task != THROW:
+        return _run_task(args)
+    return _run_throw(args)
+
+
+def _run_throw(args: argparse.Namespace) -> int:
+    """The throw's data set (no ``--task``, or ``--task throw``)."""
     from ..data.tables import TABLE_SUFFIXES, write_table
 
+    if args.flight is None:
+        args.flight = "ballistic"
+    if args.jobs is None:
+        args.jobs = 1
     check_jobs(args.jobs)
     cell_seed = getattr(args, "cell_seed", None)
     if cell_seed is not None:
@@ -186,4 +218,69 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
     df, meta = library_dataset(names, args.flight, args.design, q=args.q or 2, n=args.n, seed=args.seed or 0)
     path = write_table(df, args.out, meta)
     print(f"wrote {len(df)} throws of {len(names)} member(s) ({args.design}, {args.flight}) to {path}")
+    return 0
+
+
+# the throw's flags, by attribute: given with another --task they would be ignored (or recorded
+# as if they had made the data), so they are refused by the flag typed
+_THROW_ONLY = (("flight", "--flight"), ("member", "--member"), ("library", "--library"),
+               ("cell_seed", "--cell-seed"), ("scheduler", "--scheduler"), ("jobs", "--jobs"))
+
+
+def _max_factorial_q(m: int) -> int:
+    """The largest ``q`` with ``q**m`` at most :data:`~dmpmanifold.data.designs.MAX_DESIGN_ROWS`."""
+    from ..data.designs import MAX_DESIGN_ROWS
+
+    q = int(round(MAX_DESIGN_ROWS ** (1.0 / m)))
+    while q ** m > MAX_DESIGN_ROWS:  # integers: the float root may be one off either way
+        q -= 1
+    while (q + 1) ** m <= MAX_DESIGN_ROWS:
+        q += 1
+    return q
+
+
+def _run_task(args: argparse.Namespace) -> int:
+    """``--task NAME``: a data set of a built-in or registered task, by its data simulator."""
+    from .. import __version__
+    from ..data.designs import MAX_DESIGN_ROWS
+    from ..data.tables import TABLE_SUFFIXES, write_table
+    from ._tasks import resolve_simulated_task
+
+    given = [flag for attr, flag in _THROW_ONLY if getattr(args, attr, None) not in (None, False)]
+    if args.design not in MEMBER_DESIGNS:
+        given.append(f"--design {args.design}")
+    if given:
+        verb = "applies" if len(given) == 1 else "apply"
+        flags = given[0] if len(given) == 1 else f"{', '.join(given[:-1])} and {given[-1]}"
+        raise ValidationError(f"{flags} only {verb} to the throw, not to --task {args.task} (its data "
+                              "take --design factorial --q Q, or --design uniform --n N --seed S)")
+    refuse_unused_design_flags(args.design, q=args.q, n=args.n, seed=args.seed)
+    require_design_args(args.design, q=args.q, n=args.n, seed=args.seed, runs="runs")
+    task, simulator, _ = resolve_simulated_task(
+        args.task, no_forward="so its data cannot be simulated: they are measured on the robot (docs/your_own_task.md)",
+        task_file="--task {name} is a task file: it has no forward model to simulate data with; its data are "
+                  "measured on the robot, a table that fit, analyze and evaluate take by --data (docs/your_own_task.md)")
+    # by the flag typed and with the task's own limit (q^m rows), before any run: the
+    # simulator's check names its own argument (q), not the flag
+    m = len(task.meta_space.names)
+    check_int_range(args.q, "--q", 2, _max_factorial_q(m),
+                    f"values per axis: task {task.name!r} has {m} meta parameters, q^{m} runs, at most {MAX_DESIGN_ROWS:,}")
+    check_int_range(args.n, "--n", 1, MAX_DESIGN_ROWS, "number of runs")
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
+    check_file_output(args.out, "--out", "data table", suffixes=TABLE_SUFFIXES)
+
+    size = {"q": args.q} if args.design == "factorial" else {"n": args.n}
+    # the simulator's own default seed (0) for a factorial design, which draws nothing: the
+    # same table as the Python call without a seed
+    df = simulator(args.design, **size, seed=0 if args.seed is None else args.seed)
+    n_failed = int(df.attrs.get("n_failed", 0) or 0)
+    meta = {"task": task.name, "task_options": task.options(), "design": args.design, "q": args.q,
+            "n": int(len(df)), "seed": args.seed, "package_version": __version__}
+    if n_failed:  # as the throw's: only then, so complete data sets record what they always did
+        meta["n_failed"] = n_failed
+    path = write_table(df, args.out, meta)
+    failed = f", {n_failed} failed run(s) dropped" if n_failed else ""
+    drawn = f"q {args.q}" if args.design == "factorial" else f"n {args.n}, seed {args.seed}"
+    print(f"wrote {len(df)} runs of task {task.name!r} ({args.design}, {drawn}{failed}) to {path}")
     return 0

@@ -2,25 +2,23 @@
 
 Without ``--task`` (or with ``--task throw``) it is the throw's study (:mod:`dmpmanifold.tasks.throw.study.run`).
 ``--task NAME`` runs the generic task study (:mod:`dmpmanifold.study.task_study`) on a built-in
-task: a package ``dmpmanifold.tasks.NAME`` that registers the task, has a forward model, and
-exposes its data simulator as ``simulate_NAME_dataset`` (or the task object has a
-``simulate_dataset`` method); its settings are the package's ``study.toml`` (else the generic
-``study/task_default.toml``) unless ``--config`` names a file.
+or registered task with a forward model, whose data simulator :mod:`dmpmanifold.cli._tasks`
+finds (as for ``dataset --task``): the task object's ``simulate_dataset`` method, a built-in
+package's ``simulate_NAME_dataset``, else a design run by the forward model; its settings are
+the package's ``study.toml`` (else the generic ``study/task_default.toml``) unless ``--config``
+names a file.
 """
 
 from __future__ import annotations
 
 import argparse
-import functools
-import importlib
-import inspect
-import pkgutil
 from dataclasses import replace
 from typing import Any, Callable
 
 from ..tasks.throw.flight import THROW_MODELS as FLIGHT_MODELS
 from ._commands import COMMAND_HELP
 from ._common import check_jobs
+from ._tasks import THROW, resolve_simulated_task
 
 
 def _ints(text: str) -> tuple[int, ...]:
@@ -68,71 +66,17 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-THROW = "throw"
 _THROW_ONLY = (("flight", "--flight"), ("robot_train", "--robot-train"), ("robot_test", "--robot-test"))
-
-
-def _builtin_task_packages() -> list[str]:
-    """Names of the packages under ``dmpmanifold.tasks`` (each one built-in task)."""
-    from .. import tasks
-
-    return sorted(m.name for m in pkgutil.iter_modules(tasks.__path__) if m.ispkg)
-
-
-def _simulator_of(name: str, module: Any, task: Any) -> Callable[..., Any] | None:
-    """The task's data simulator: its ``simulate_dataset`` method, else the package's ``simulate_<name>_dataset``.
-
-    A simulator with a ``task`` parameter is bound to ``task``, so the data come from the very
-    task object the study scores (and fingerprints).
-    """
-    fn = getattr(task, "simulate_dataset", None)
-    if not callable(fn):
-        fn = getattr(module, f"simulate_{name}_dataset", None) if module is not None else None
-        if not callable(fn):
-            return None
-        if "task" in inspect.signature(fn).parameters:
-            fn = functools.partial(fn, task=task)
-    return fn
-
-
-def studyable_tasks() -> list[str]:
-    """What ``--task`` accepts: the throw (the paper's study), the built-in tasks and every registered one.
-
-    A registered task is studied if it has a forward model (checked when it is chosen).
-    """
-    from ..core.task import available_tasks
-
-    for name in _builtin_task_packages():
-        importlib.import_module(f"..tasks.{name}", __package__)  # registers the built-in tasks
-    return [THROW, *sorted(set(available_tasks()) - {THROW})]
 
 
 def _resolve_task(name: str) -> tuple[Any, Callable[..., Any], str, str]:
     """``(task, simulator, config text, config source)`` of a studyable task; a ValidationError naming the choices otherwise."""
     from importlib import resources
 
-    from ..core.file_task import is_task_file
-    from ..core.task import get_task
-    from ..errors import ValidationError
-    from ..study.task_study import executor_simulator
-
-    choices = ", ".join(studyable_tasks())
-    module = None
-    if name in _builtin_task_packages():
-        module = importlib.import_module(f"..tasks.{name}", __package__)  # registers the task
-    try:
-        task = get_task(name)
-    except ValidationError:
-        # a task file (docs/your_own_task.md) is a map to fit from measured data: it has no
-        # simulator to draw the study's data sets from
-        hint = (" (a task file has no forward model to simulate the study's data sets with; fit, evaluate and "
-                "adapt take it)" if is_task_file(name) else "")
-        raise ValidationError(f"--task: unknown task {name!r}; available: {choices}{hint}") from None
-    if not task.has_forward:
-        raise ValidationError(f"--task: task {name!r} has no forward model, so it cannot be studied; available: {choices}")
-    # a task package's own (batched) simulator, else a design over the meta box run by the
-    # task's forward model: any registered task with a forward model can be studied
-    simulator = _simulator_of(name, module, task) or executor_simulator(task)
+    task, simulator, module = resolve_simulated_task(
+        name, no_forward="so it cannot be studied",
+        task_file="--task: unknown task {name!r}; available: {choices} (a task file has no forward model to simulate "
+                  "the study's data sets with; fit, evaluate and adapt take it)")
     own = resources.files(module.__name__).joinpath("study.toml") if module is not None else None
     if own is not None and own.is_file():
         return task, simulator, own.read_text(encoding="utf-8"), f"{name}/study.toml"

@@ -1,0 +1,110 @@
+"""A ``--task NAME``'s data simulator, for the commands that simulate a task's data.
+
+``reproduce --task`` (the task study) and ``dataset --task`` (one data set) find a task and
+its simulator here, the same way, so that a data set the user makes is the one the study
+would draw with the same design, size and seed.
+
+A built-in task is a package ``dmpmanifold.tasks.NAME`` that registers the task; its
+simulator is the task object's ``simulate_dataset`` method, else the package's
+``simulate_NAME_dataset``, else (as for any registered task with a forward model) a design
+over the meta box run by the task's forward model
+(:func:`~dmpmanifold.study.task_study.executor_simulator`).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import inspect
+import pkgutil
+from typing import Any, Callable, NamedTuple
+
+THROW = "throw"
+"""``--task`` name of the paper's throw, whose commands keep their own (throw) path."""
+
+
+def builtin_task_packages() -> list[str]:
+    """Names of the packages under ``dmpmanifold.tasks`` (each one built-in task)."""
+    from .. import tasks
+
+    return sorted(m.name for m in pkgutil.iter_modules(tasks.__path__) if m.ispkg)
+
+
+def simulator_of(name: str, module: Any, task: Any) -> Callable[..., Any] | None:
+    """The task's data simulator: its ``simulate_dataset`` method, else the package's ``simulate_<name>_dataset``.
+
+    A simulator with a ``task`` parameter is bound to ``task``, so the data come from the very
+    task object the caller scores (and fingerprints).
+    """
+    fn = getattr(task, "simulate_dataset", None)
+    if not callable(fn):
+        fn = getattr(module, f"simulate_{name}_dataset", None) if module is not None else None
+        if not callable(fn):
+            return None
+        if "task" in inspect.signature(fn).parameters:
+            fn = functools.partial(fn, task=task)
+    return fn
+
+
+def simulated_tasks() -> list[str]:
+    """What a simulating ``--task`` accepts: the throw, the built-in tasks and every registered one.
+
+    A registered task is simulated if it has a forward model (checked when it is chosen).
+    """
+    from ..core.task import available_tasks
+
+    for name in builtin_task_packages():
+        importlib.import_module(f"..tasks.{name}", __package__)  # registers the built-in tasks
+    return [THROW, *sorted(set(available_tasks()) - {THROW})]
+
+
+class SimulatedTask(NamedTuple):
+    """A task with its data simulator ``simulator(design, *, q=, n=, seed=) -> DataFrame``."""
+
+    task: Any
+    simulator: Callable[..., Any]
+    module: Any
+    """The built-in task's package (its ``study.toml``), or None for another registered task."""
+
+
+def resolve_simulated_task(name: str, *, no_forward: str, task_file: str) -> SimulatedTask:
+    """The task named ``name`` and its data simulator; a one-line ValidationError naming the choices otherwise.
+
+    Parameters
+    ----------
+    name : str
+        ``--task`` as typed (not the throw: its commands have their own path).
+    no_forward : str
+        The refusal of a task without a forward model, after "task NAME has no forward model, "
+        (``"so it cannot be studied"``).
+    task_file : str
+        The refusal of a task file (not a registered name), a :meth:`str.format` template with
+        the fields ``name`` (as typed) and ``choices`` (the tasks it could have been).
+
+    Raises
+    ------
+    ValidationError
+        An unknown task, a task file, or a task without a forward model.
+    """
+    from ..core.file_task import is_task_file
+    from ..core.task import get_task
+    from ..errors import ValidationError
+    from ..study.task_study import executor_simulator
+
+    choices = ", ".join(simulated_tasks())
+    module = None
+    if name in builtin_task_packages():
+        module = importlib.import_module(f"..tasks.{name}", __package__)  # registers the task
+    try:
+        task = get_task(name)
+    except ValidationError:
+        # a task file (docs/your_own_task.md) is a map to fit from measured data: it has no
+        # forward model to simulate data with
+        if is_task_file(name):
+            raise ValidationError(task_file.format(name=name, choices=choices)) from None
+        raise ValidationError(f"--task: unknown task {name!r}; available: {choices}") from None
+    if not task.has_forward:
+        raise ValidationError(f"--task: task {name!r} has no forward model, {no_forward}; available: {choices}")
+    # a task package's own (batched) simulator, else a design over the meta box run by the
+    # task's forward model: any registered task with a forward model is simulated
+    return SimulatedTask(task, simulator_of(name, module, task) or executor_simulator(task), module)
