@@ -12,7 +12,7 @@ __all__ = ["COMMAND_HELP"]
 COMMAND_HELP: dict[str, str] = {
     "reproduce": "run the paper's study end to end and write a report",
     "simulate": "simulate one throw: endpoint (R, beta, h) -> landing (r, alpha)",
-    "dataset": "simulate a task/meta data set (factorial, uniform or robot design)",
+    "dataset": "simulate a task/meta data set: the throw's (factorial, uniform or robot design) or another task's (--task NAME)",
     "ranges": "print the landing ranges of the throw's library (or of the single throw per flight model) beside the paper's",
     "analyze": "PCA/LLE analysis of a task/meta data set (complexity, regression groups, figures)",
     "fit": "fit a task->meta map (kernel estimation, network, or a baseline)",
