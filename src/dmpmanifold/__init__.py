@@ -47,7 +47,7 @@ _EXPORTS: dict[str, str] = {
     # analysis
     "analyze": "dmpmanifold.analysis.manifold",
     "ManifoldAnalysis": "dmpmanifold.analysis.manifold",
-    "save_analysis": "dmpmanifold.analysis.manifold",
+    "save_analysis": "dmpmanifold.analysis.output",
     # maps
     "KernelEstimator": "dmpmanifold.estimators.kernel",
     "DNNEstimator": "dmpmanifold.estimators.dnn",
