@@ -297,6 +297,25 @@ def _gauss_newton(outcomes: Callable[[np.ndarray], np.ndarray], last: Callable[[
     return best, taken, best_y
 
 
+def feasibility(task: Any, motion: Any) -> tuple[bool, str]:
+    """``task.feasible(motion)``, checked to be the pair ``(ok, reason)`` it must return.
+
+    A bare ``True`` / ``False`` (or None) failed in the unpacking, as "cannot unpack
+    non-iterable bool object", naming neither the task nor ``feasible()``; and ``ok`` was cast
+    with ``bool()``, so ``("no", reason)`` or a non-empty list passed as feasible.
+
+    Raises
+    ------
+    ValidationError
+        The answer is not a pair whose first item is a bool (``numpy.bool_`` too).
+    """
+    answer = task.feasible(motion)
+    if not (isinstance(answer, (tuple, list)) and len(answer) == 2 and isinstance(answer[0], (bool, np.bool_))):
+        raise ValidationError(f"task {task.name!r}: feasible() must return a pair (ok, reason), ok a bool and "
+                              f"reason a string, got {answer!r}")
+    return bool(answer[0]), str(answer[1])
+
+
 def check_refine(refine: Any) -> int:
     """``refine`` as an int in 0 .. 50 (Gauss-Newton steps of :meth:`TaskAdapter.plan`).
 
@@ -748,8 +767,7 @@ class TaskAdapter:
         if self.task.has_feasible and self.task.box_verified and in_box:
             feasible, reason = True, "inside the meta box the task checked ahead of time"
         elif self.task.has_feasible:
-            feasible, reason = self.task.feasible(motion)
-            feasible = bool(feasible)
+            feasible, reason = feasibility(self.task, motion)
             if not feasible:
                 raise UnreachableError(f"the planned motion is not feasible: {reason}", target=target_d,
                                        nearest={}, reason=str(reason))
