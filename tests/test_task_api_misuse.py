@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dmpmanifold.core import TaskAdapter, TaskMap, execute_table
+from dmpmanifold.core import Task, TaskAdapter, TaskMap, execute_table
 from dmpmanifold.data.designs import factorial_design
 from dmpmanifold.errors import UnreachableError, ValidationError
 
@@ -44,3 +44,45 @@ def test_a_feasible_pair_plans(ok):
 def test_an_infeasible_pair_is_refused_with_its_reason():
     with pytest.raises(UnreachableError, match="^the planned motion is not feasible: too fast$"):
         _adapter(_with_feasible([np.bool_(False), "too fast"])).plan(d_m=1.2)
+
+
+def _reach_with(**attributes):
+    task = Reach1D()
+    for name, value in attributes.items():
+        setattr(task, name, value)
+    return task
+
+
+@pytest.mark.parametrize("attributes, message", [
+    ({"meta_space": {"goal_x_m": [0.2, 1.0]}},
+     r"task 'reach-1d-test': meta_space must be a ParameterSpace of the DMP's meta parameters, got dict"),
+    ({"task_space": {"d_m": [0.2, 2.5]}},
+     r"task 'reach-1d-test': task_space must be a ParameterSpace of the task parameters, got dict"),
+    ({"typical": (np.linspace(0, 1, 11), np.zeros((11, 2)))},
+     r"task 'reach-1d-test': typical must be a Typical trajectory, got tuple"),
+    ({"name": 3}, r"task Reach1D: name must be a non-empty string \(set it in the class\), got 3"),
+    ({"dmp_params": [("n_basis", 10)]},
+     r"task 'reach-1d-test': dmp_params must be a mapping of TDMP keyword arguments, got list"),
+    ({"dmp_params": {"nbasis": 10}},
+     r"task 'reach-1d-test': dmp_params has unknown TDMP argument\(s\) \['nbasis'\]; known: transform, n_basis, "),
+], ids=["meta-dict", "task-dict", "typical-tuple", "name-int", "params-list", "params-typo"])
+def test_a_task_attribute_of_the_wrong_type_is_refused_by_taskmap(attributes, message):
+    # these failed at fit or plan as AttributeError ("'dict' object has no attribute 'names'",
+    # "'tuple' object has no attribute 'times'") or TDMP's TypeError, or (an int name) not at all
+    with pytest.raises(ValidationError, match="^" + message):
+        TaskMap(_reach_with(**attributes))
+
+
+def test_a_task_without_meta_space_is_refused_by_name():
+    class NoMeta(Task):
+        name = "no-meta"
+        task_space = Reach1D.task_space
+        typical = Reach1D.typical
+
+        def landmarks(self, meta_si):
+            return self.typical.start, np.array([meta_si[0], 0.0])
+
+    with pytest.raises(ValidationError, match=r"^task 'no-meta': meta_space is not set; a Task sets meta_space to "
+                                              r"a ParameterSpace of the DMP's meta parameters \(in the class or "
+                                              r"in __init__\)$"):
+        TaskMap(NoMeta())

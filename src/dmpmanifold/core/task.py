@@ -19,6 +19,7 @@ subclass or any callable returning a ``Task``)::
 from __future__ import annotations
 
 import importlib.metadata
+import inspect
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -33,7 +34,7 @@ from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
 
 __all__ = ["Typical", "Landmarks", "OutcomeTolerance", "Task", "ENTRY_POINT_GROUP", "ORIENTATION_COLUMNS",
-           "register_task", "get_task", "available_tasks"]
+           "register_task", "get_task", "available_tasks", "check_task"]
 
 ENTRY_POINT_GROUP = "dmpmanifold.tasks"
 
@@ -477,6 +478,46 @@ class Task(ABC):
                 isinstance(k, str) and isinstance(v, (str, int, float, bool)) for k, v in options.items()):
             raise ValidationError(f"task {self.name!r}: options() must map names to JSON scalars, got {options!r}")
         return {"source": "registered", "name": self.name, "options": dict(options)}, {}
+
+
+def check_task(task: Task) -> None:
+    """Refuse a task whose declared attributes are missing or of the wrong type, naming each.
+
+    A subclass that forgot one (``meta_space``), or set a plain dict or tuple where a
+    :class:`ParameterSpace` or :class:`Typical` is needed, failed later, deep in the library,
+    as ``AttributeError: 'dict' object has no attribute 'names'``; a ``dmp_params`` key that
+    :class:`~dmpmanifold.dmp.TDMP` does not take failed as a TypeError of ``TDMP.__init__``.
+
+    Raises
+    ------
+    ValidationError
+        The first attribute missing or of the wrong type.
+    """
+    from ..dmp.tdmp import TDMP
+
+    cls = type(task).__name__
+    wanted = (("meta_space", ParameterSpace, "a ParameterSpace of the DMP's meta parameters"),
+              ("task_space", ParameterSpace, "a ParameterSpace of the task parameters"),
+              ("typical", Typical, "a Typical trajectory"))
+    name = getattr(task, "name", None)
+    if not isinstance(name, str) or not name:
+        raise ValidationError(f"task {cls}: name must be a non-empty string (set it in the class), got {name!r}")
+    for attr, kind, what in wanted:
+        if not hasattr(task, attr):
+            raise ValidationError(f"task {name!r}: {attr} is not set; a Task sets {attr} to {what} "
+                                  "(in the class or in __init__)")
+        value = getattr(task, attr)
+        if not isinstance(value, kind):
+            raise ValidationError(f"task {name!r}: {attr} must be {what}, got {type(value).__name__}")
+    params = task.dmp_params
+    if not isinstance(params, Mapping):
+        raise ValidationError(f"task {name!r}: dmp_params must be a mapping of TDMP keyword arguments, "
+                              f"got {type(params).__name__}")
+    known = [p for p in inspect.signature(TDMP).parameters if p not in ("times", "typical_positions")]
+    unknown = [k for k in params if k not in known]
+    if unknown:
+        raise ValidationError(f"task {name!r}: dmp_params has unknown TDMP argument(s) {unknown}; "
+                              f"known: {', '.join(known)}")
 
 
 _FACTORIES: dict[str, Callable[[], Task]] = {}

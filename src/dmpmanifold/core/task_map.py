@@ -24,7 +24,7 @@ from ..estimators.methods import METHODS, estimator_for
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, json_record, load_bundle, save_bundle
 from .file_task import FileTask
 from .support import check_spans_region
-from .task import Task, get_task
+from .task import Task, check_task, get_task
 
 __all__ = ["TaskMap", "KIND", "is_task_model"]
 
@@ -87,6 +87,7 @@ class TaskMap:
     def __init__(self, task: Task, estimator: Any = "kernel", random_state: int = 0) -> None:
         if not isinstance(task, Task):
             raise ValidationError(f"task must be a Task, got {type(task).__name__}")
+        check_task(task)
         self.task = task
         self.estimator = estimator
         self.random_state = random_state
