@@ -86,3 +86,23 @@ def test_a_task_without_meta_space_is_refused_by_name():
                                               r"a ParameterSpace of the DMP's meta parameters \(in the class or "
                                               r"in __init__\)$"):
         TaskMap(NoMeta())
+
+
+def test_a_float32_table_holds_its_bounds_as_their_rounding():
+    # 1.2 in float32 is 1.20000005: a table kept in float32 was refused at its design's corner
+    # rows ("column goal_x_m = 1.20000005 ... is outside its bounds [0.6, 1.2]")
+    import pandas as pd
+
+    from dmpmanifold.core import ParameterSpace
+
+    space = ParameterSpace({"goal_x_m": [0.6, 1.2], "goal_y_m": [-0.3, 0.7]})
+    table = pd.DataFrame({"goal_x_m": np.array([0.6, 0.9, 1.2], dtype=np.float32),
+                          "goal_y_m": np.array([0.7, -0.3, 0.1], dtype=np.float32)})
+    out = space.check(table, "data", bounds=True)
+    assert out[:, 0].tolist() == [0.6, float(np.float32(0.9)), 1.2]
+    assert out[:, 1].tolist() == [0.7, -0.3, float(np.float32(0.1))]
+    # a value beyond a bound in float32 too is refused as before
+    beyond = table.assign(goal_x_m=np.array([0.6, 0.9, np.nextafter(np.float32(1.2), np.float32(2))], dtype=np.float32))
+    with pytest.raises(ValidationError, match=r"^data: column goal_x_m = 1\.20000\d+ at data row 3 .* is outside "
+                                              r"its bounds \[0\.6, 1\.2\]$"):
+        space.check(beyond, "data", bounds=True)

@@ -350,6 +350,12 @@ class ParameterSpace:
             if pd.api.types.is_complex_dtype(raw):
                 raise ValidationError(f"{source}: column {p.name} holds complex numbers")
             v = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+            if isinstance(raw.dtype, np.dtype) and raw.dtype.kind == "f" and raw.dtype.itemsize < 8:
+                # a float32 (float16) column holds a bound as its rounding, 1.2 as 1.20000005:
+                # that value is the bound, not a value beyond it (a factorial design's corner rows
+                # of a table kept in float32 were refused as out of bounds)
+                narrow, stored = raw.dtype.type, raw.to_numpy()
+                v = np.where(stored == narrow(p.low), p.low, np.where(stored == narrow(p.high), p.high, v))
             bad = ~np.isfinite(v)
             if bad.any():
                 row = int(np.flatnonzero(bad)[0])
