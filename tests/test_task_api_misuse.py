@@ -106,3 +106,27 @@ def test_a_float32_table_holds_its_bounds_as_their_rounding():
     with pytest.raises(ValidationError, match=r"^data: column goal_x_m = 1\.20000\d+ at data row 3 .* is outside "
                                               r"its bounds \[0\.6, 1\.2\]$"):
         space.check(beyond, "data", bounds=True)
+
+
+@pytest.mark.parametrize("answer", [np.array([True]), [True], ["1.3"], np.array(["1.3"])],
+                         ids=["bool-array", "bool-list", "string-list", "string-array"])
+def test_a_forward_that_returns_booleans_or_strings_is_refused_not_cast(answer):
+    # np.asarray(answer, float) made True the outcome 1.0 and "1.3" the outcome 1.3
+    class Odd(Reach1D):
+        def forward(self, meta_si):
+            return answer
+
+    with pytest.raises(ValidationError, match=r"^task 'reach-1d-test': forward\(\) returned .* for meta_si row 0, "
+                                              r"expected 1 numbers \(d_m\) or None$"):
+        Odd().outcomes(np.array([[0.5]]))
+
+
+@pytest.mark.parametrize("answer", [[1.3], (1.3,), np.array([1.3], dtype=np.float32), np.array([1]), 1.3],
+                         ids=["list", "tuple", "float32", "int-array", "scalar"])
+def test_a_forward_of_real_numbers_gives_them(answer):
+    class Plain(Reach1D):
+        def forward(self, meta_si):
+            return answer
+
+    out = Plain().outcomes(np.array([[0.5], [0.7]]))
+    assert out.shape == (2, 1) and out[0, 0] == float(np.asarray(answer).reshape(-1)[0]) == out[1, 0]

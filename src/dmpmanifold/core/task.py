@@ -406,10 +406,15 @@ class Task(ABC):
             if reached is not None:
                 # a forward model of the wrong length failed in numpy's words ("cannot reshape
                 # array of size 1 into shape (2,)"), naming neither the task nor forward()
-                try:
-                    y = np.asarray(reached, dtype=np.float64).reshape(-1)  # (k,) if well formed
-                except (TypeError, ValueError):
-                    y = None
+                # ... and np.asarray(reached, float) cast booleans ([True, False] as 1, 0) and
+                # numeric strings: as_float_array refuses them, as everywhere in the library
+                if type(reached) is np.ndarray and reached.dtype == np.float64:
+                    y = reached.reshape(-1)  # (k,) if well formed
+                else:
+                    try:
+                        y = as_float_array(reached, "forward()", allow_nonfinite=True).reshape(-1)
+                    except ValidationError:
+                        y = None
                 if y is None or y.shape != (k,):
                     raise ValidationError(f"task {self.name!r}: forward() returned {reached!r} for meta_si row {i}, "
                                           f"expected {k} numbers ({', '.join(self.task_space.si_names)}) or None")
