@@ -46,7 +46,7 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
     -------
     dict of ndarray, shape (n,)
         ``R_se`` |R^ - R| / R, ``beta_ae_deg``, ``r_se`` |r^ - r| / r, ``alpha_ae_deg``,
-        ``outside_box`` (plan outside the meta box: it is clipped to the box to re-throw it,
+        ``outside_box`` (plan outside the meta box beyond round-off: it is clipped to the box to re-throw it,
         because the arm is verified on the box only and Eq. 6 holds for R <= R_max, its
         exponential explodes past it), ``outside_support`` (target outside the training inputs).
     """
@@ -61,11 +61,15 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
     h_in = table["h_m"].to_numpy(float) if "h_m" in model.inputs else None
     R, beta, h, inside = model.predict_meta(r, alpha, h_in)
     box = task.config.box
-    outside = (
-        (R < box["R_m"][0]) | (R > box["R_m"][1])
-        | (np.rad2deg(beta) < box["beta_deg"][0]) | (np.rad2deg(beta) > box["beta_deg"][1])
-        | (h < box["h_m"][0]) | (h > box["h_m"][1])
-    )
+
+    def beyond(v: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        # a value within round-off of a bound is on it: a k-NN mean of training endpoints on the
+        # box's edge comes out an ulp beyond it, clipping it changes nothing, and counting it made
+        # the count depend on how the machine's BLAS rounds (5 or 6 of 125 plans, 4 or 12)
+        tol = 8 * np.finfo(float).eps * max(abs(lo), abs(hi), hi - lo)
+        return (v < lo - tol) | (v > hi + tol)
+
+    outside = beyond(R, *box["R_m"]) | beyond(np.rad2deg(beta), *box["beta_deg"]) | beyond(h, *box["h_m"])
     res = simulate_throws(np.clip(R, *box["R_m"]), np.clip(beta, *np.deg2rad(box["beta_deg"])), np.clip(h, *box["h_m"]),
                           flight=flight, task=task)
     out = {
