@@ -46,10 +46,31 @@ EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (the usage block is what ``--help`` is for)."""
+    """argparse with one-line errors (the usage block is what ``--help`` is for), and no
+    abbreviated options: argparse took ``--alpha 0.05`` for ``--alpha-deg 0.05``, so a value
+    meant in radians was planned in degrees without a word; the unit is part of the name."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[override]
+        self._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str):  # type: ignore[override]
-        self.exit(EXIT_USER_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(EXIT_USER_ERROR, f"{self.prog}: error: {message}{self._full_names(message)} (see {self.prog} --help)\n")
+
+    def _full_names(self, message: str) -> str:
+        """``; did you mean --alpha-deg? ...`` for an unrecognised option that begins known ones."""
+        if not message.startswith("unrecognized arguments:"):
+            return ""
+        subs = [a for a in self._actions if isinstance(a, argparse._SubParsersAction)]
+        chosen = subs[0].choices.get(_command_of(getattr(self, "_argv", []))) if subs else None
+        known = (chosen or self)._option_string_actions
+        full = sorted(o for tok in message.split(":", 1)[1].split() if tok.startswith("--")
+                      for o in known if o.startswith(tok) and o != tok)
+        return f"; did you mean {' or '.join(full)}? (options are not abbreviated, so the unit is always named)" if full else ""
 
 
 def _command_name(module: str) -> str:
