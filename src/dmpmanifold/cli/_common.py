@@ -19,7 +19,13 @@ MAX_JOBS: int = 4 * (os.cpu_count() or 1)
 
 
 def print_json(obj: Any) -> None:
-    print(json.dumps(to_jsonable(obj), indent=2, allow_nan=False))
+    """``obj`` as JSON on stdout, NaN and infinity as ``null`` (JSON has neither).
+
+    A throw without an outcome (the robot cell's ball that never lands, at h 0.4 m) is NaN;
+    written strictly it stopped ``simulate --json`` with "Out of range float values are not
+    JSON compliant: nan" and printed nothing.
+    """
+    print(json.dumps(to_jsonable(obj, nonfinite_to_none=True), indent=2, allow_nan=False))
 
 
 def check_jobs(n: int, flag: str = "--jobs") -> int:
