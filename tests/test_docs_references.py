@@ -65,7 +65,7 @@ def unknown_flags(root: Path) -> tuple[list[str], int]:
     flags = _command_flags()
     names = "|".join(sorted(flags, key=len, reverse=True))
     command = re.compile(rf"\s*(dmpmanifold\s+)?((?:{names})(?:\\?\|(?:{names}))*)(\s.*)?$")
-    script = re.compile(r"((?:benchmarks|tools)/[\w/]+\.py|\b\w+\.py)((?:\s+(?:--?[\w-]+|[\w.,/-]+))*)")
+    script = re.compile(r"((?:benchmarks|tools)/[\w/]+\.py|\b\w+\.py)((?:\s+[\w.,/|\[\]-]+)*)")  # [--quick] too
     bad, n = [], 0
     for doc in _docs(root):
         prose, code = _split(doc.read_text(encoding="utf-8"))
@@ -118,7 +118,7 @@ def fake_repo(tmp_path):
 def test_the_checks_find_a_broken_link_a_missing_path_and_a_renamed_flag(fake_repo):
     (fake_repo / "README.md").write_text(
         "![ok](docs/figures/a.png) ![gone](docs/figures/b.png) [web](https://example.org)\n"
-        "see `docs/missing.md` and `benchmarks/bench_x.py --rounds 3 --quick`\n"
+        "see `docs/missing.md` and `benchmarks/bench_x.py --rounds 3 [--quick]`\n"
         "```sh\ndmpmanifold fit --data d.csv \\\n    --methd kernel   # a typo\n```\n"
         "`adapt --h-m 0.9`, `adapt --height 0.9`, `dmpmanifold analyze\\|fit --task t.toml`\n",
         encoding="utf-8",
