@@ -132,6 +132,8 @@ def test_a_file_tasks_own_member_column_is_not_a_throw_library(work, capsys):
     (lambda text: text.replace("phi_deg", "phi_rad", 1), "(phi_rad is phi in another unit: convert it to deg and "
                                                          "name it phi_deg)"),
     (lambda text: text.replace(",d_m", ", d_m", 1), "(' d_m' has spaces around its name)"),
+    # a name without a unit was "phi is phi in another unit": it has none
+    (lambda text: text.replace("phi_deg", "phi", 1), "(phi carries no unit: if it is in deg, name it phi_deg)"),
 ])
 def test_a_data_header_that_misses_a_parameter_says_why(work, capsys, rewrite, hint):
     # the error listed what was found and left the user to spot the cause

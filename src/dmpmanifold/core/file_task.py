@@ -296,6 +296,8 @@ def _missing_hint(missing: list[str], columns: Any) -> str:
         for col in found:
             if col.strip() == name:
                 hints.append(f"{col!r} has spaces around its name")
+            elif col == base:
+                hints.append(f"{col} carries no unit: if it is in {unit[1:]}, name it {name}")
             elif _UNIT_SUFFIX.sub("", col) == base and col != name:
                 hints.append(f"{col} is {base} in another unit: convert it to {unit[1:]} and name it {name}")
     return f" ({'; '.join(hints)})" if hints else ""
