@@ -186,3 +186,17 @@ def test_a_trailing_comma_on_every_line_is_read_and_an_unnamed_column_with_value
     assert err.endswith("measured.csv: column 5 has values but no name in the header; name it (with its unit, "
                         "as the other columns)"), err
     assert "Unnamed" not in err and not (work / "model2").exists()
+
+
+def test_another_tasks_data_fitted_without_task_points_to_task(work, capsys):
+    # the error listed the throw's missing columns beside the file's and said no more
+    assert main(["fit", "--data", "measured.csv", "--out", "model"]) == 2
+    err = _one_line_error(capsys)
+    assert "missing column(s) ['r_m'" in err
+    assert err.endswith("the file holds none of the throw map's columns: for another task's data, name the task "
+                        "(fit --task task.toml or --task NAME)")
+    # throw data with one column misnamed keep the plain message: they are the throw's
+    pd.DataFrame({"R_m": [0.6], "beta_deg": [1.0], "h_m": [0.9], "r_m": [1.0], "alpha_rad": [0.1]}).to_csv(
+        "throw.csv", index=False)
+    assert main(["fit", "--data", "throw.csv", "--out", "model"]) == 2
+    assert "--task" not in _one_line_error(capsys)

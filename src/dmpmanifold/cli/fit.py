@@ -74,7 +74,10 @@ def run(args: argparse.Namespace) -> int:
 
     inputs = _columns(args.inputs) or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[0]
     outputs = _columns(args.outputs, "--outputs") or DEFAULT_COLUMNS.get(args.method, FALLBACK_COLUMNS)[1]
-    table, meta = read_table(args.data, required=tuple(inputs) + tuple(outputs), positive=POSITIVE_COLUMNS)
+    try:
+        table, meta = read_table(args.data, required=tuple(inputs) + tuple(outputs), positive=POSITIVE_COLUMNS)
+    except ValidationError as exc:
+        raise ValidationError(f"{exc}{_another_task_hint(args.data, (*inputs, *outputs))}") from None
     params = {"random_state": args.seed}
     if args.n_kernels is not None:
         if args.method != "kernel":
@@ -240,6 +243,21 @@ def _refuse_other_kind_of_model(out: str | Path, library: bool) -> None:
     if library and not is_task_library(p) and any(p.iterdir()) and is_model_folder(p)[0]:
         raise ValidationError(f"--out {out} is a single map's model folder; a library (data with a 'member' "
                               "column) does not replace it: choose another path or remove it")
+
+
+def _another_task_hint(data: str, wanted: tuple[str, ...]) -> str:
+    """For a throw fit refused on its data: a pointer to ``--task`` when the file holds none of the
+    throw map's columns (another task's data, fitted without naming the task), else ""."""
+    from ..data.tables import read_table
+
+    try:
+        columns = set(read_table(data)[0].columns)
+    except (ValidationError, OSError):
+        return ""
+    if columns.isdisjoint(wanted):
+        return ("; the file holds none of the throw map's columns: for another task's data, name the task "
+                "(fit --task task.toml or --task NAME)")
+    return ""
 
 
 def _refuse_data_as_out(data: str, out: str) -> None:
