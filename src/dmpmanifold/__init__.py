@@ -24,6 +24,7 @@ _EXPORTS: dict[str, str] = {
     "ModelFileError": "dmpmanifold.errors",
     "TimePrecisionWarning": "dmpmanifold.errors",
     "CoarseStepWarning": "dmpmanifold.errors",
+    "UnitSlipWarning": "dmpmanifold.errors",
     # motion core
     "DMP": "dmpmanifold.dmp.dmp",
     "Rollout": "dmpmanifold.dmp.rollout",

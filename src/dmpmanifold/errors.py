@@ -13,6 +13,7 @@ __all__ = [
     "OutOfManifoldError",
     "OutOfRangeError",
     "TimePrecisionWarning",
+    "UnitSlipWarning",
     "UnreachableError",
     "ValidationError",
 ]
@@ -42,6 +43,17 @@ class CoarseStepWarning(UserWarning):
     (:func:`~dmpmanifold.dmp.online.online_step`): the step is computed, but the motion
     oscillates with a growing amplitude; the message gives the longest stable period. Turn
     it into an error with ``warnings.simplefilter("error", CoarseStepWarning)``.
+    """
+
+
+class UnitSlipWarning(UserWarning):
+    """A data column's values look like another unit than its name says (radians in ``beta_deg``).
+
+    A warning, not an error: the signal (every value within +-pi, filling the declared range
+    only when converted to degrees) is strong, but a legitimate data set can in principle
+    look like it (all angles within a fraction of a degree of a wide declared range). The
+    message names the column, the likely unit and what the values are converted; turn it
+    into an error with ``warnings.simplefilter("error", UnitSlipWarning)``.
     """
 
 

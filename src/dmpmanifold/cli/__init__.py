@@ -24,13 +24,14 @@ import os
 import signal
 import sys
 import threading
+import warnings
 from functools import partial
 from typing import Callable, Collection, Sequence
 
 from .. import __version__
 from .._interrupt import (Terminated, hold as hold_signals, ignore_signals, install as install_signal_handlers, interrupted,
                           raise_if_interrupted)
-from ..errors import DmpManifoldError
+from ..errors import DmpManifoldError, UnitSlipWarning
 from ._commands import COMMAND_HELP
 
 # order = order in --help; each is dmpmanifold.cli.<name>
@@ -254,7 +255,9 @@ def _run(argv: Sequence[str] | None) -> tuple[int, str]:
             print(f"{prog}: error: a command is required (see {prog} --help)", file=sys.stderr)
             return EXIT_USER_ERROR, prog
         prog = f"dmpmanifold {args.command}"
-        status = int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.showwarning = _warning_line(prog, warnings.showwarning)
+            status = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe shows here (below), not in the interpreter's last flush
         # the work is done: a signal from here on is recorded, not raised. Raised after this
         # try it escaped as a traceback (status 1 for a SIGTERM); raised in the exit handlers
@@ -276,6 +279,28 @@ def _run(argv: Sequence[str] | None) -> tuple[int, str]:
         return EXIT_USER_ERROR, prog
     except KeyboardInterrupt as exc:  # Terminated too; a library may have raised it itself
         return _leave_interrupted(type(exc), prog), prog
+
+
+def _warning_line(prog: str, other: Callable[..., None]) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that writes a :class:`~dmpmanifold.errors.UnitSlipWarning`
+    as one line, ``dmpmanifold fit: warning: ...``, once per text; other warnings as ``other``.
+
+    Python's own format named a line of the library's source and printed it below; and the
+    estimators' ``catch_warnings`` blocks reset the registry that shows a warning once, so the
+    same warning came twice from one ``fit``.
+    """
+    shown: set[str] = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if not issubclass(category, UnitSlipWarning):
+            return other(message, category, filename, lineno, file, line)
+        text = _one_line(message)
+        if text not in shown:
+            shown.add(text)
+            print(f"{prog}: warning: {text}", file=sys.stderr)
+        return None
+
+    return show
 
 
 def _forced_exit(prog: str, exc: type[KeyboardInterrupt]) -> None:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -28,9 +29,9 @@ import pandas as pd
 
 from .._validation import as_float_array, distinct_numbers
 from ..data.tables import data_row
-from ..errors import ValidationError
+from ..errors import UnitSlipWarning, ValidationError
 
-__all__ = ["UNITS", "Unit", "unit_of", "Parameter", "ParameterSpace"]
+__all__ = ["UNITS", "Unit", "unit_of", "Parameter", "ParameterSpace", "unit_slip"]
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,70 @@ def unit_of(name: str, what: str = "parameter") -> Unit:
         f"{what} {name!r} has no unit suffix; end its name in one of {', '.join(UNITS)} "
         "(_nd for a unitless value)"
     )
+
+
+#: The units a column is plausibly written in instead of its name's, per suffix: (that unit,
+#: the factor from it to the name's unit). Degrees <-> radians and the metric prefixes a
+#: measured file carries (mm, cm, ms).
+COLUMN_SLIPS: dict[str, tuple[tuple[str, float], ...]] = {
+    "_deg": (("radians", 180.0 / math.pi),),
+    "_rad": (("degrees", math.pi / 180.0),),
+    "_m": (("mm", 1e-3), ("cm", 1e-2)),
+    "_s": (("ms", 1e-3),),
+}
+# a slip is named only when the converted values lie in the declared range (this share of its
+# span beyond either bound allowed: rounding, a range declared a little tight) and fill at
+# least SLIP_FILL of it. Converted by x57.3 and filling a quarter of the range, the values as
+# written span 0.4-2 % of it: a data set that small is a unit slip far more often than a
+# study of a fraction of a degree, and both are told apart by the user, not here (a warning)
+_SLIP_MARGIN = 0.05
+_SLIP_FILL = 0.25
+
+
+def unit_slip(name: str, values: Any, low: float, high: float) -> tuple[str, float, float] | None:
+    """The unit ``values`` (a column named ``name``, declared in ``[low, high]``) are likely in, if not the name's.
+
+    A clear signal only: converted from that unit (:data:`COLUMN_SLIPS`) the values lie in
+    the declared range (within 5 % of its span) and fill at least a quarter of it; radians
+    are named only for values all within +-2 pi. Values that fill the range as written are
+    never a slip.
+
+    Parameters
+    ----------
+    name : str
+        The column, with its unit suffix.
+    values : array_like
+        Its finite values, in the unit the name says.
+    low, high : float
+        The declared range, in that unit.
+
+    Returns
+    -------
+    (unit, converted_low, converted_high) or None
+        The likely unit and the values' range converted to the name's unit.
+    """
+    v = np.asarray(values, dtype=float).reshape(-1)
+    if v.size == 0 or not np.all(np.isfinite(v)) or not high > low:
+        return None
+    span = high - low
+    margin = _SLIP_MARGIN * span
+    for suffix, slips in COLUMN_SLIPS.items():
+        if not name.endswith(suffix) or name.endswith("_mps"):
+            continue
+        for unit, factor in slips:
+            if unit == "radians" and np.max(np.abs(v)) > 2 * math.pi:
+                continue
+            c_lo, c_hi = float(np.min(v)) * factor, float(np.max(v)) * factor
+            if c_lo >= low - margin and c_hi <= high + margin and c_hi - c_lo >= _SLIP_FILL * span:
+                return unit, c_lo, c_hi
+    return None
+
+
+def unit_slip_text(name: str, unit: str, c_lo: float, c_hi: float, suffix: str) -> str:
+    """What a refusal or warning says of a column likely in ``unit``: ``"is it in radians?
+    In degrees its values would span -45 .. 45"``."""
+    shown = {"_deg": "degrees", "_rad": "radians"}.get(suffix, suffix[1:])
+    return f"is {name} in {unit}? In {shown} its values would span {c_lo:.4g} .. {c_hi:.4g}"
 
 
 @dataclass(frozen=True)
@@ -356,10 +421,20 @@ class ParameterSpace:
                 raise ValidationError(f"{source}: column {p.name} has a missing, non-numeric or infinite value at {data_row(row)}")
             if bounds:
                 out_of = ~p.contains(v)
+                slip = unit_slip(p.name, v, p.low, p.high)
                 if out_of.any():
                     row = int(np.flatnonzero(out_of)[0])
                     shown, lo, hi = distinct_numbers(v[row], p.low, p.high)  # :g, or the digits that differ
-                    raise ValidationError(f"{source}: column {p.name} = {shown} at {data_row(row)} is outside its bounds [{lo}, {hi}]")
+                    hint = f"; {unit_slip_text(p.name, *slip, p.unit.suffix)}, inside them" if slip else ""
+                    raise ValidationError(f"{source}: column {p.name} = {shown} at {data_row(row)} is outside its bounds "
+                                          f"[{lo}, {hi}]{hint}")
+                if slip:
+                    # inside the bounds as written, so nothing refused it: radians in a _deg column
+                    # fitted a map whose every angle was 57 times too small
+                    warnings.warn(f"{source}: column {p.name} spans only {np.min(v):.4g} .. {np.max(v):.4g} of its "
+                                  f"range [{p.low:g}, {p.high:g}]; {unit_slip_text(p.name, *slip, p.unit.suffix)}. "
+                                  "If so, convert the column; if the values are right, ignore this",
+                                  UnitSlipWarning, stacklevel=2)
             out[:, j] = v
         return out
 
