@@ -124,3 +124,22 @@ def test_the_cli_prints_the_warning_once_as_one_line(tmp_path):
     assert lines == ["dmpmanifold fit: warning: table: column beta_deg spans only -0.7854 .. 0.7854 of its range "
                      "[-45, 45]; is beta_deg in radians? In degrees its values would span -45 .. 45. If so, convert "
                      "the column; if the values are right, ignore this"]
+
+
+def test_throw_data_with_only_the_azimuth_in_radians_warn():
+    # an azimuth from atan2 left in radians beside endpoints in degrees: the endpoint box
+    # check never reads alpha_deg
+    table, _ = simulate_dataset("factorial", "ballistic", q=3)
+    table["alpha_deg"] = np.radians(table["alpha_deg"])
+    with pytest.warns(UnitSlipWarning) as record:
+        TaskMetaMap("linear").fit(table)
+    assert [str(w.message) for w in record] == [
+        "table: column alpha_deg spans only -0.4613 .. 0.4613 of the paper's landing region [-72, 72]; is alpha_deg "
+        "in radians? In degrees its values would span -26.43 .. 26.43. If so, convert the column; if the values are "
+        "right, ignore this"]
+
+
+@pytest.mark.parametrize("flight", ["ballistic", "attenuated"])
+def test_throw_data_of_each_flight_in_degrees_fit_without_a_warning(flight):
+    table, _ = simulate_dataset("uniform", flight, n=40, seed=1)
+    _quiet(lambda: TaskMetaMap("linear").fit(table))

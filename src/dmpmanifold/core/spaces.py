@@ -31,7 +31,7 @@ from .._validation import as_float_array, distinct_numbers
 from ..data.tables import data_row
 from ..errors import UnitSlipWarning, ValidationError
 
-__all__ = ["UNITS", "Unit", "unit_of", "Parameter", "ParameterSpace", "unit_slip"]
+__all__ = ["UNITS", "Unit", "unit_of", "Parameter", "ParameterSpace", "unit_slip", "warn_unit_slip"]
 
 
 @dataclass(frozen=True)
@@ -145,6 +145,23 @@ def unit_slip_text(name: str, unit: str, c_lo: float, c_hi: float, suffix: str) 
     In degrees its values would span -45 .. 45"``."""
     shown = {"_deg": "degrees", "_rad": "radians"}.get(suffix, suffix[1:])
     return f"is {name} in {unit}? In {shown} its values would span {c_lo:.4g} .. {c_hi:.4g}"
+
+
+def warn_unit_slip(name: str, values: Any, low: float, high: float, source: str, range_text: str = "its range",
+                   slip: tuple[str, float, float] | None = None) -> None:
+    """Warn (:class:`~dmpmanifold.errors.UnitSlipWarning`) when column ``name`` of ``source`` is
+    likely in another unit (:func:`unit_slip` against ``[low, high]``, or the ``slip`` it found).
+
+    ``range_text`` says what the range is (``"the paper's region"``) when it is no declared bound.
+    """
+    found = slip if slip is not None else unit_slip(name, values, low, high)
+    if found is None:
+        return
+    v = np.asarray(values, dtype=float)
+    warnings.warn(f"{source}: column {name} spans only {np.min(v):.4g} .. {np.max(v):.4g} of {range_text} "
+                  f"[{low:g}, {high:g}]; {unit_slip_text(name, *found, unit_of(name).suffix)}. "
+                  "If so, convert the column; if the values are right, ignore this",
+                  UnitSlipWarning, stacklevel=3)
 
 
 @dataclass(frozen=True)
@@ -428,13 +445,9 @@ class ParameterSpace:
                     hint = f"; {unit_slip_text(p.name, *slip, p.unit.suffix)}, inside them" if slip else ""
                     raise ValidationError(f"{source}: column {p.name} = {shown} at {data_row(row)} is outside its bounds "
                                           f"[{lo}, {hi}]{hint}")
-                if slip:
-                    # inside the bounds as written, so nothing refused it: radians in a _deg column
-                    # fitted a map whose every angle was 57 times too small
-                    warnings.warn(f"{source}: column {p.name} spans only {np.min(v):.4g} .. {np.max(v):.4g} of its "
-                                  f"range [{p.low:g}, {p.high:g}]; {unit_slip_text(p.name, *slip, p.unit.suffix)}. "
-                                  "If so, convert the column; if the values are right, ignore this",
-                                  UnitSlipWarning, stacklevel=2)
+                # inside the bounds as written, so nothing refused it: radians in a _deg column
+                # fitted a map whose every angle was 57 times too small
+                warn_unit_slip(p.name, v, p.low, p.high, source, slip=slip)
             out[:, j] = v
         return out
 

@@ -23,7 +23,7 @@ import pandas as pd
 from sklearn.exceptions import NotFittedError
 
 from ..._validation import ModelFields, model_array, refuse_bools
-from ...core.spaces import ParameterSpace
+from ...core.spaces import ParameterSpace, warn_unit_slip
 from ...core.support import check_spans_region
 from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
@@ -112,6 +112,20 @@ def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
         raise ValidationError(f"{exc}, the meta box the arm was verified over{hint}") from None
 
 
+#: the landing azimuths of the paper's region (Section 4.2, ranges.PAPER_RANGES), against which
+#: a training table's alpha_deg is read for radians: it has no declared bound (data of another
+#: cell or flight may go beyond), so this only warns
+_PAPER_ALPHA_DEG: tuple[float, float] = (-72.0, 72.0)
+
+
+def _warn_alpha_slip(table: pd.DataFrame, columns: Sequence[str]) -> None:
+    """Warn when the training table's ``alpha_deg`` looks like radians (the META_BOX check reads
+    only the endpoint: an azimuth computed with atan2 and left in radians passed without a word)."""
+    if "alpha_deg" in columns:
+        warn_unit_slip("alpha_deg", table["alpha_deg"].to_numpy(float), *_PAPER_ALPHA_DEG, "table",
+                       "the paper's landing region")
+
+
 class TaskMetaMap:
     """An estimator bound to input/output columns of task/meta tables.
 
@@ -181,6 +195,7 @@ class TaskMetaMap:
         self._check_columns(table, self.inputs + self.outputs)
         validate_table(table, self.inputs + self.outputs, source="table", positive=POSITIVE_COLUMNS)
         _check_in_meta_box(table, self.inputs + self.outputs)
+        _warn_alpha_slip(table, self.inputs + self.outputs)
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
         check_spans_region(X, self.inputs)  # the support adapt plans in must be a region
