@@ -143,3 +143,20 @@ def test_throw_data_with_only_the_azimuth_in_radians_warn():
 def test_throw_data_of_each_flight_in_degrees_fit_without_a_warning(flight):
     table, _ = simulate_dataset("uniform", flight, n=40, seed=1)
     _quiet(lambda: TaskMetaMap("linear").fit(table))
+
+
+def test_a_test_table_in_radians_warns_where_it_scored_better_than_its_own_data():
+    from dmpmanifold.tasks.throw.evaluation import map_meta_errors
+
+    train, _ = simulate_dataset("factorial", "ballistic", q=3)
+    model = TaskMetaMap("linear").fit(train)
+    test, _ = simulate_dataset("uniform", "ballistic", n=30, seed=3)
+    _quiet(lambda: map_meta_errors(model, test))
+    test["alpha_deg"] = np.radians(test["alpha_deg"])
+    test["beta_deg"] = np.radians(test["beta_deg"])
+    with pytest.warns(UnitSlipWarning) as record:
+        map_meta_errors(model, test)
+    texts = [str(w.message) for w in record]
+    assert len(texts) == 2
+    assert "column alpha_deg spans only" in texts[0] and "is alpha_deg in radians?" in texts[0]
+    assert "column beta_deg spans only" in texts[1] and "of the meta box [-45, 45]; is beta_deg in radians?" in texts[1]

@@ -16,7 +16,7 @@ from ...data.tables import validate_table
 from ...errors import ValidationError
 from ...estimators.metrics import meta_errors
 from .columns import POSITIVE_COLUMNS
-from .map import TaskMetaMap
+from .map import TaskMetaMap, warn_unit_slips
 
 
 def _check(model: Any, table: Any, columns: Any) -> None:
@@ -26,6 +26,7 @@ def _check(model: Any, table: Any, columns: Any) -> None:
     if not isinstance(table, pd.DataFrame):
         raise ValidationError(f"table must be a pandas DataFrame, got {type(table).__name__}")
     validate_table(table, list(dict.fromkeys(columns)), source="table", positive=POSITIVE_COLUMNS)
+    warn_unit_slips(table, columns)
 
 
 def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, float]]:

@@ -118,12 +118,22 @@ def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
 _PAPER_ALPHA_DEG: tuple[float, float] = (-72.0, 72.0)
 
 
-def _warn_alpha_slip(table: pd.DataFrame, columns: Sequence[str]) -> None:
-    """Warn when the training table's ``alpha_deg`` looks like radians (the META_BOX check reads
-    only the endpoint: an azimuth computed with atan2 and left in radians passed without a word)."""
-    if "alpha_deg" in columns:
-        warn_unit_slip("alpha_deg", table["alpha_deg"].to_numpy(float), *_PAPER_ALPHA_DEG, "table",
-                       "the paper's landing region")
+def warn_unit_slips(table: pd.DataFrame, columns: Sequence[str], *, meta_box: bool = True) -> None:
+    """Warn (:class:`~dmpmanifold.errors.UnitSlipWarning`) for each of ``columns`` of a throw table
+    that looks like another unit: ``alpha_deg`` against the paper's landing region, and (with
+    ``meta_box``) the endpoint columns against :data:`META_BOX`.
+
+    A fit's META_BOX check warns for the endpoint itself (so it passes ``meta_box=False``); a
+    test table is not refused outside the box, so evaluation asks for both: a test file in
+    radians scored a map in degrees as better than its own data (beta MAE 0.0065 "deg").
+    """
+    ranges = {"alpha_deg": (_PAPER_ALPHA_DEG, "the paper's landing region")}
+    if meta_box:
+        ranges.update({name: (META_BOX[name], "the meta box") for name in META_BOX})
+    for name in dict.fromkeys(columns):
+        if name in ranges and name in table:
+            (low, high), what = ranges[name]
+            warn_unit_slip(name, table[name].to_numpy(float), low, high, "table", what)
 
 
 class TaskMetaMap:
@@ -195,7 +205,7 @@ class TaskMetaMap:
         self._check_columns(table, self.inputs + self.outputs)
         validate_table(table, self.inputs + self.outputs, source="table", positive=POSITIVE_COLUMNS)
         _check_in_meta_box(table, self.inputs + self.outputs)
-        _warn_alpha_slip(table, self.inputs + self.outputs)
+        warn_unit_slips(table, self.inputs + self.outputs, meta_box=False)
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
         check_spans_region(X, self.inputs)  # the support adapt plans in must be a region
