@@ -54,7 +54,7 @@ from ..dmp.pose import PoseRollout, landmark_rotation
 from ..dmp.quaternion import rotate_track
 from ..dmp.rollout import Rollout
 from ..errors import OutOfManifoldError, OutOfRangeError, UnreachableError, ValidationError
-from .spaces import ParameterSpace, unit_of
+from .spaces import ParameterSpace, target_slip_hint, unit_of
 from .task import ORIENTATION_COLUMNS, Landmarks, OutcomeTolerance, checked_outcomes
 from .task_map import TaskMap
 
@@ -413,7 +413,8 @@ class TaskAdapter:
             j = int(np.argmax(np.maximum(-z, z - 1)))
             # :g, or the digits that differ; each bound reads back inside the range (typed back, it plans)
             v, lo, hi = range_texts(x[j], self.support.low[j], self.support.high[j])
-            reason = f"{space.names[j]} = {v} is outside the learned range [{lo}, {hi}]"
+            reason = (f"{space.names[j]} = {v} is outside the learned range [{lo}, {hi}]"
+                      + target_slip_hint(space.names[j], x[j], self.support.low[j], self.support.high[j]))
         elif not self.support.in_hull(X)[0]:
             reason = "the target is outside the convex hull of the training targets"
         if reason:

@@ -147,6 +147,35 @@ def unit_slip_text(name: str, unit: str, c_lo: float, c_hi: float, suffix: str) 
     return f"is {name} in {unit}? In {shown} its values would span {c_lo:.4g} .. {c_hi:.4g}"
 
 
+_UNIT_WORD = {"radians": "rad", "degrees": "deg"}
+
+
+def target_slip_hint(name: str, value: float, low: float, high: float, *, radians_asked: bool = False) -> str:
+    """What a target refused outside ``[low, high]`` is in another unit when it then lies inside
+    (``""`` if in none): ``"; is r_m in mm? 1000 mm is 1 m, inside the range"``.
+
+    The units of :data:`COLUMN_SLIPS`; with ``radians_asked`` (an API that takes the angle in
+    radians, as ``Adapter.plan(alpha_rad=...)``) also degrees given for radians, for a
+    ``_deg`` target: ``alpha_rad=20`` is 1146 deg, 20 deg is inside.
+    """
+    try:
+        suffix = unit_of(name).suffix
+    except ValidationError:
+        return ""
+    x = float(value)
+    unit_word = _UNIT_WORD.get({"_deg": "degrees", "_rad": "radians"}.get(suffix, ""), suffix[1:])
+    for unit, factor in COLUMN_SLIPS.get(suffix, ()):
+        if low <= x * factor <= high:
+            return (f"; is {name} in {unit}? {x:g} {_UNIT_WORD.get(unit, unit)} is {x * factor:.4g} {unit_word}, "
+                    "inside the range")
+    if radians_asked and suffix == "_deg" and low <= x * math.pi / 180.0 <= high:
+        typed = x * math.pi / 180.0
+        rad_name = name[: -len(suffix)] + "_rad"
+        return (f"; were degrees given for {rad_name}? {rad_name} = {typed:.4g} is {x:.4g} deg; {typed:.4g} deg is "
+                "inside the range")
+    return ""
+
+
 def warn_unit_slip(name: str, values: Any, low: float, high: float, source: str, range_text: str = "its range",
                    slip: tuple[str, float, float] | None = None) -> None:
     """Warn (:class:`~dmpmanifold.errors.UnitSlipWarning`) when column ``name`` of ``source`` is

@@ -44,6 +44,7 @@ from ..flight import (ATTENUATED_FLIGHTS, CELL_FLIGHT, ENGINE_FLIGHT, FLIGHT_MOD
                       land_one, release_velocity)
 from ..holder import HOLDER_ORIENTATION
 from ..throw import ThrowConfig, ThrowingTask, check_task, default_task, endpoint_position
+from ....core.spaces import target_slip_hint
 from ....core.support import TrainingSupport, range_texts
 
 FORMAT_VERSION = 1
@@ -422,15 +423,17 @@ class Adapter:
     def _range_reason(self, x: np.ndarray, far: bool = False) -> str:
         """Why ``x`` is outside the training range; ``far``: beyond the extrapolation limit too."""
         sup = self.support
-        bad = []
+        bad, hints = [], []
         for j, n in enumerate(sup.names):
             if not (sup.low[j] - 1e-9 <= x[j] <= sup.high[j] + 1e-9):
                 # 4 digits, more where the value would read like its bound (r_m 0.6163 outside
                 # [0.6163, ...]); each bound reads back inside the range, so typed back it is not refused
                 v, lo, hi = range_texts(x[j], sup.low[j], sup.high[j], digits=4)
                 bad.append(f"{n} {v} outside [{lo}, {hi}]")
+                # a value in another unit (mm for m; degrees for plan()'s alpha_rad) said as such
+                hints.append(target_slip_hint(n, x[j], sup.low[j], sup.high[j], radians_asked=True))
         limit = f" (beyond the extrapolation limit of {MAX_EXTRAPOLATION:g} training spans)" if far else ""
-        return "outside the training range: " + "; ".join(bad) + limit
+        return "outside the training range: " + "; ".join(bad) + limit + "".join(hints)
 
     def _nearest(self, X: np.ndarray) -> dict[str, float]:
         """The nearest training target this adapter accepts (same height preferred).
