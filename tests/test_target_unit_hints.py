@@ -60,3 +60,25 @@ def test_a_file_task_target_in_radians_is_refused_with_the_unit():
         adapter.plan(d_m=1.3, phi_deg=0.4)
     assert re.search(r"phi_deg = 0\.4 is outside the learned range \[[0-9.]+, [0-9.]+\]; is phi_deg in radians\? "
                      r"0\.4 rad is 22\.92 deg, inside the range; nearest supported target", str(info.value))
+
+
+@pytest.mark.parametrize("R, beta, h, box, words", [
+    (0.6, 10.0, 0.9, True, "beta_deg = 572.958 deg (throw 0) is outside the meta-parameter box [-45, 45] deg; "
+                           "were degrees given for beta_rad? beta_rad = 10 is 573 deg; 10 deg is inside the box"),
+    (600.0, 0.1, 0.9, True, "R_m = 600 m (throw 0) is outside the meta-parameter box [0.5, 0.7] m; "
+                            "is R_m in mm? 600 mm is 0.6 m, inside the box"),
+    (0.6, 0.1, 90.0, True, "h_m = 90 m (throw 0) is outside the meta-parameter box [0.4, 1.4] m; "
+                           "is h_m in cm? 90 cm is 0.9 m, inside the box"),
+    (0.6, 0.1, 2.0, True, "h_m = 2 m (throw 0) is outside the meta-parameter box [0.4, 1.4] m"),
+    # outside the box the one message named no value ("R_m and h_m must be > 0 and |beta| < 90 deg")
+    (0.6, 10.0, 0.9, False, "beta_deg = 572.958 deg (throw 0) must be within (-90, 90) deg; were degrees given "
+                            "for beta_rad? beta_rad = 10 is 573 deg; 10 deg is inside the range"),
+    (0.6, 0.1, -1.0, False, "h_m = -1 m (throw 0) must be > 0"),
+])
+def test_simulate_throws_says_which_value_and_which_unit(R, beta, h, box, words):
+    from dmpmanifold.errors import OutOfRangeError
+    from dmpmanifold.tasks.throw.simulate import simulate_throws
+
+    with pytest.raises(OutOfRangeError) as info:
+        simulate_throws([R], [beta], [h], enforce_box=box)
+    assert str(info.value) == words

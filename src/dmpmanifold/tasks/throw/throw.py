@@ -49,6 +49,7 @@ from ..._frozen import FrozenMapping
 from ..._validation import as_float_array, check_size, distinct_numbers, positive_float, positive_int, real_float
 from .columns import META_BOX
 from ..._limits import MAX_BASIS_FUNCTIONS, MAX_OPERATOR_ENTRIES
+from ...core.spaces import target_slip_hint
 from ...errors import OutOfRangeError, ValidationError
 from .constants import MAX_TASK_MAGNITUDE
 
@@ -217,7 +218,16 @@ def check_meta(
         ) from None
     if box is None:
         if np.any(R <= 0) or np.any(h <= 0) or np.any(np.abs(beta) >= np.pi / 2):
-            raise OutOfRangeError("R_m and h_m must be > 0 and |beta| < 90 deg", name="R_m/h_m/beta_deg")
+            # which value, as the box's refusal says it: "R_m and h_m must be > 0 and |beta| < 90
+            # deg" left beta_rad=10 (degrees given for radians) to be found by the user
+            for name, shown, unit, bad in (("R_m", R, "m", R <= 0), ("h_m", h, "m", h <= 0),
+                                           ("beta_deg", np.rad2deg(beta), "deg", np.abs(beta) >= np.pi / 2)):
+                if bad.any():
+                    i = int(np.argmax(bad))
+                    need = "> 0" if unit == "m" else "within (-90, 90) deg"
+                    hint = target_slip_hint(name, shown[i], -90.0, 90.0, radians_asked=True) if unit == "deg" else ""
+                    raise OutOfRangeError(f"{name} = {shown[i]:g} {unit} (throw {i}) must be {need}{hint}",
+                                          name="R_m/h_m/beta_deg")
         if np.any(R > MAX_TASK_MAGNITUDE) or np.any(h > MAX_TASK_MAGNITUDE):
             raise OutOfRangeError(f"R_m and h_m must be <= {MAX_TASK_MAGNITUDE:g} m even outside the box",
                                   name="R_m/h_m", allowed=(0.0, MAX_TASK_MAGNITUDE))
@@ -230,8 +240,10 @@ def check_meta(
         if bad.any():
             i = int(np.argmax(bad))
             v, lo_t, hi_t = distinct_numbers(shown[i], lo, hi)  # 6 digits, or the digits that differ
+            # the unit that puts the value inside, if one does: beta_rad=10 (degrees), R_m=600 (mm)
+            hint = target_slip_hint(name, shown[i], lo, hi, radians_asked=True).replace("inside the range", "inside the box")
             raise OutOfRangeError(
-                f"{name} = {v} {unit} (throw {i}) is outside the meta-parameter box [{lo_t}, {hi_t}] {unit}",
+                f"{name} = {v} {unit} (throw {i}) is outside the meta-parameter box [{lo_t}, {hi_t}] {unit}{hint}",
                 name=name,
                 allowed=(lo, hi),
             )
