@@ -512,6 +512,17 @@ class PrimitiveGains:
         return self.start_ is not None
 
 
+def _tau_in_ms_hint(tau: Any, fitted: float | None) -> str:
+    """``"tau = 5000 s is 5000 times the demonstration's 1 s: is it in ms? 5000 ms is 5 s"``
+    when ``tau`` read as ms lies within 10x of the fitted ``tau`` (``""`` otherwise, or without one)."""
+    if fitted is None or isinstance(tau, (bool, np.bool_)) or not isinstance(tau, (int, float, np.integer, np.floating)):
+        return ""
+    x = float(tau)
+    if not (math.isfinite(x) and x >= 100.0 * fitted and 0.1 * fitted <= x * 1e-3 <= 10.0 * fitted):
+        return ""
+    return f"tau = {x:g} s is {x / fitted:.4g} times the demonstration's {fitted:g} s: is it in ms? {x:g} ms is {x * 1e-3:g} s"
+
+
 class DMP(PrimitiveGains):
     """A discrete DMP in the Hoffmann 2009 form (paper Eq. 1-2).
 
@@ -663,10 +674,18 @@ class DMP(PrimitiveGains):
         t_end : float, optional
             Last sample time [s]; default tau.
         """
-        tau = self.tau if tau is None else tau
+        given, tau = tau, self.tau if tau is None else tau
         # A memo in front of the module cache: the module cache's key hashes the whole basis,
         # which costs more than a warm roll-out's bookkeeping should.
-        return self._memo_operator(dt, tau, t_end)
+        try:
+            return self._memo_operator(dt, tau, t_end)
+        except ValidationError as exc:
+            # rollout(tau=5000) meaning 5 s was refused for its size with "use a coarser dt",
+            # which would have run a 5000 s motion
+            hint = _tau_in_ms_hint(given, self.tau)
+            if hint:
+                raise ValidationError(f"{exc}; {hint}") from None
+            raise
 
     def fit(
         self,
