@@ -160,3 +160,29 @@ def test_a_test_table_in_radians_warns_where_it_scored_better_than_its_own_data(
     assert len(texts) == 2
     assert "column alpha_deg spans only" in texts[0] and "is alpha_deg in radians?" in texts[0]
     assert "column beta_deg spans only" in texts[1] and "of the meta box [-45, 45]; is beta_deg in radians?" in texts[1]
+
+
+def _task_copy(tmp_path, scale_positions):
+    import shutil
+
+    shutil.copytree(REACH2D, tmp_path / "r")
+    typical = pd.read_csv(tmp_path / "r" / "typical.csv")
+    typical[["x_m", "y_m"]] *= scale_positions
+    typical.to_csv(tmp_path / "r" / "typical.csv", index=False)
+    return tmp_path / "r" / "task.toml"
+
+
+def test_a_typical_trajectory_in_mm_beside_goal_bounds_in_m_warns(tmp_path):
+    # it planned a reach from (200, 100) m to a goal near (1, 0.5) m, without a word
+    with pytest.warns(UnitSlipWarning) as record:
+        FileTask.from_toml(_task_copy(tmp_path, 1000.0))
+    texts = [str(w.message) for w in record]
+    assert texts[0].endswith("typical.csv: its goal x_m = 1000 lies far outside the bounds [0.8, 1.2] of goal_x_m; "
+                             "is x_m in mm? 1000 mm is 1 m, near those bounds. If so, convert the typical "
+                             "trajectory's columns")
+    assert len(texts) == 2 and "its goal y_m = 500" in texts[1]
+
+
+@pytest.mark.parametrize("example", ["reach2d", "pour3d"])
+def test_the_shipped_task_files_load_without_a_warning(example):
+    _quiet(lambda: FileTask.from_toml(REACH2D.parent / example / "task.toml"))

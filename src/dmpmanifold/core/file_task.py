@@ -34,6 +34,7 @@ from __future__ import annotations
 import os
 import re
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -42,9 +43,9 @@ import pandas as pd
 
 from ..data.tables import data_row, read_csv_as_written
 from ..dmp.tdmp import TDMP
-from ..errors import ModelFileError, ValidationError
+from ..errors import ModelFileError, UnitSlipWarning, ValidationError
 from .landmarks import LandmarkRule, make_rule
-from .spaces import UNITS, ParameterSpace, unit_of
+from .spaces import UNITS, ParameterSpace, target_slip_hint, unit_of
 from .task import ORIENTATION_COLUMNS, Task, Typical, get_task
 
 __all__ = ["FileTask", "read_typical_csv", "TIME_COLUMN", "load_task", "is_task_file"]
@@ -223,6 +224,7 @@ class FileTask(Task):
                                   "file are relative to the task file)")
         typical = read_typical_csv(where)
         _check_dmp_fits(typical, doc.get("dmp", {}), where)
+        _warn_typical_goal_units(typical, meta, where)
         ignore = doc.get("ignore_columns", [])
         if not isinstance(ignore, list) or not all(isinstance(c, str) for c in ignore):
             raise ValidationError("ignore_columns must be a list of column names")
@@ -356,6 +358,26 @@ def _check_dmp_fits(typical: Typical, dmp: dict[str, Any], where: Path) -> None:
         uneven = _uneven_step(typical.times) if str(exc).startswith("times must be uniformly sampled") else ""
         reason = uneven or str(exc).replace(", or use method='forcing')", ")")
         raise ValidationError(f"typical trajectory {where}: the DMP cannot be fitted to it: {reason}") from None
+
+
+def _warn_typical_goal_units(typical: Typical, meta: ParameterSpace, where: Path) -> None:
+    """Warn (UnitSlipWarning) when the typical's goal lies far outside a ``goal_<axis>`` bound
+    and inside it in another unit: a typical CSV in mm beside goal bounds in m planned a reach
+    from (200, 100) m to (1.0, 0.47) m, without a word (the typical's axes have no bounds)."""
+    for p in meta:
+        axis = p.name[len("goal_"):] if p.name.startswith("goal_") else ""
+        if axis not in typical.axes:
+            continue
+        factor = unit_of(axis).to_si_factor / p.unit.to_si_factor
+        x = float(typical.goal[typical.axes.index(axis)]) / unit_of(axis).to_si_factor  # in the axis's unit
+        span = p.high - p.low
+        if p.low - span <= x * factor <= p.high + span:
+            continue  # near the bounds as written: no slip
+        hint = target_slip_hint(p.name, x * factor, p.low - span, p.high + span)
+        if hint:
+            warnings.warn(f"typical trajectory {where}: its goal {axis} = {x:g} lies far outside the bounds "
+                          f"[{p.low:g}, {p.high:g}] of {p.name}{hint.replace(f'is {p.name} in', f'is {axis} in').replace('inside the range', 'near those bounds')}. "
+                          "If so, convert the typical trajectory's columns", UnitSlipWarning, stacklevel=4)
 
 
 def _uneven_step(t: np.ndarray) -> str:
