@@ -23,7 +23,7 @@ import pandas as pd
 from sklearn.exceptions import NotFittedError
 
 from ..._validation import ModelFields, model_array, refuse_bools
-from ...core.spaces import ParameterSpace
+from ...core.spaces import ParameterSpace, warn_unit_slip
 from ...core.support import check_spans_region
 from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
@@ -112,6 +112,30 @@ def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
         raise ValidationError(f"{exc}, the meta box the arm was verified over{hint}") from None
 
 
+#: the landing azimuths of the paper's region (Section 4.2, ranges.PAPER_RANGES), against which
+#: a training table's alpha_deg is read for radians: it has no declared bound (data of another
+#: cell or flight may go beyond), so this only warns
+_PAPER_ALPHA_DEG: tuple[float, float] = (-72.0, 72.0)
+
+
+def warn_unit_slips(table: pd.DataFrame, columns: Sequence[str], *, meta_box: bool = True) -> None:
+    """Warn (:class:`~dmpmanifold.errors.UnitSlipWarning`) for each of ``columns`` of a throw table
+    that looks like another unit: ``alpha_deg`` against the paper's landing region, and (with
+    ``meta_box``) the endpoint columns against :data:`META_BOX`.
+
+    A fit's META_BOX check warns for the endpoint itself (so it passes ``meta_box=False``); a
+    test table is not refused outside the box, so evaluation asks for both: a test file in
+    radians scored a map in degrees as better than its own data (beta MAE 0.0065 "deg").
+    """
+    ranges = {"alpha_deg": (_PAPER_ALPHA_DEG, "the paper's landing region")}
+    if meta_box:
+        ranges.update({name: (META_BOX[name], "the meta box") for name in META_BOX})
+    for name in dict.fromkeys(columns):
+        if name in ranges and name in table:
+            (low, high), what = ranges[name]
+            warn_unit_slip(name, table[name].to_numpy(float), low, high, "table", what)
+
+
 class TaskMetaMap:
     """An estimator bound to input/output columns of task/meta tables.
 
@@ -181,6 +205,7 @@ class TaskMetaMap:
         self._check_columns(table, self.inputs + self.outputs)
         validate_table(table, self.inputs + self.outputs, source="table", positive=POSITIVE_COLUMNS)
         _check_in_meta_box(table, self.inputs + self.outputs)
+        warn_unit_slips(table, self.inputs + self.outputs, meta_box=False)
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
         check_spans_region(X, self.inputs)  # the support adapt plans in must be a region
