@@ -8,6 +8,7 @@ computed here: every number comes from the results record.
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import json
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
-from ..persistence import atomic_write_text
+from ..persistence import atomic_write_bytes, atomic_write_text
 from .render import Block, render_html, render_markdown, results_json
 
 __all__ = ["build_task_blocks", "cache_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
@@ -65,9 +66,10 @@ def _figure(n_panels: int) -> tuple[Figure, list[Any]]:
 
 def _save(fig: Figure, path: Path) -> Path:
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    return path
+    # in memory, then through a temporary file: no truncated PNG after a Ctrl-C or a full disk
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 def plot_task_kernels(results: dict[str, Any], path: Path) -> Path:

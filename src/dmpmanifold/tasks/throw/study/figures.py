@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -12,6 +13,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, NullFormatter
+
+from ....persistence import atomic_write_bytes
 
 METHOD_STYLE = {
     "kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
@@ -56,8 +59,11 @@ def _save(fig, path: Path) -> Path:
         if ax.get_yscale() == "log":
             _plain_log_ticks(ax)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    return path
+    # rendered in memory, then written through a temporary file: savefig into the report
+    # folder left a truncated PNG on Ctrl-C, and a full disk's error named no file
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 def plot_kernels(kernels: dict[str, Any], path: Path) -> Path:
