@@ -76,3 +76,36 @@ def test_a_full_disk_while_drawing_names_the_figure(tmp_path, monkeypatch):
     assert info.value.filename is not None and Path(info.value.filename).name == "typical_throw.png"
     assert os.listdir(tmp_path) == []
 
+
+def test_a_reused_report_folder_keeps_no_other_runs_figures_or_analyses(tmp_path):
+    """A task study in a folder a throw study (or another task's) wrote: that run's Table I and
+    typical-throw figures and its complexity/<flight> analyses went stale beside the new report."""
+    import shutil
+
+    out = tmp_path / "r"
+    res = _run(TINY, out)
+    mine = out / res["complexity"]["files"]["summary"]
+    own = mine.parent.name
+    for stale in ("ballistic", "attenuated"):  # an earlier throw study's analyses
+        shutil.copytree(mine.parent, out / "complexity" / stale)
+    for fig in ("table1.png", "typical_throw.png"):
+        shutil.copy(out / "fig7_kernels.png", out / fig)
+    (out / "complexity" / "notes").mkdir()  # not an analysis: the user's, kept
+    (out / "complexity" / "notes" / "n.txt").write_text("mine")
+    (out / "sketch.png").write_bytes(b"\x89PNG not a study figure")
+    res = _run(TINY, out)
+    assert sorted(p.name for p in (out / "complexity").iterdir()) == sorted([own, "notes"])
+    assert not (out / "table1.png").exists() and not (out / "typical_throw.png").exists()
+    assert (out / "fig7_kernels.png").is_file() and (out / "fig8_sizes.png").is_file()
+    assert (out / "sketch.png").is_file() and (out / "complexity" / "notes" / "n.txt").read_text() == "mine"
+    assert (out / res["complexity"]["files"]["summary"]).is_file()
+
+
+def test_stale_outputs_are_only_the_studys_own(tmp_path):
+    from dmpmanifold.study.report_folder import remove_stale_outputs
+
+    (tmp_path / "table1.png").write_text("my own table, not a PNG")  # a study figure's name, not one
+    (tmp_path / "fig7_kernels.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    (tmp_path / "fig8_sizes.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    assert remove_stale_outputs(tmp_path, ["fig7_kernels.png"], ["ballistic"]) == ["fig8_sizes.png"]
+    assert sorted(os.listdir(tmp_path)) == ["fig7_kernels.png", "table1.png"]

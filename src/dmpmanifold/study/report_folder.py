@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from pathlib import Path
 from typing import Iterable
 
@@ -19,11 +20,16 @@ from ..data.tables import CSV_MAGIC
 from ..persistence import atomic_write_text, check_output_folder, read_small_json
 from .cache import read_cache_record
 
-__all__ = ["REPORT_MARK", "check_report_folder", "is_report_folder", "mark_report_folder", "remove_stale_data_sets"]
+__all__ = ["REPORT_MARK", "STUDY_FIGURES", "check_report_folder", "is_report_folder", "mark_report_folder",
+           "remove_stale_data_sets", "remove_stale_outputs"]
 
 REPORT_MARK = ".dmpmanifold-report"
 """Name of the mark file in a report folder (JSON: ``{"format": "dmpmanifold-report", ...}``)."""
 
+STUDY_FIGURES: tuple[str, ...] = ("typical_throw.png", "fig7_kernels.png", "fig8_sizes.png", "table1.png")
+"""The figures a study (the throw's or a task's) draws at the top of its report folder."""
+
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 _MARK_FORMAT = "dmpmanifold-report"
 _MARK_VERSION = 1
 # a report from before the mark is recognised by its cache: one good record among the first
@@ -83,4 +89,37 @@ def remove_stale_data_sets(folder: str | os.PathLike, written: Iterable[str]) ->
                 continue
         path.unlink()
         removed.append(path.name)
+    return removed
+
+
+def remove_stale_outputs(folder: str | os.PathLike, figures: Iterable[str], analyses: Iterable[str]) -> list[str]:
+    """Delete the figures and complexity analyses in report ``folder`` that this run did not write.
+
+    As :func:`remove_stale_data_sets` for ``data/``: a report folder reused by a run of other
+    flights or of another task kept the earlier run's ``complexity/<name>/`` analyses and its
+    figures (``table1.png`` of a throw study beside a task study's report). Only the study's
+    own outputs are deleted: the :data:`STUDY_FIGURES` that are PNG files, and the folders in
+    ``complexity/`` that hold an analysis's ``summary.json``. Returns their paths relative to
+    ``folder``.
+    """
+    from ..analysis.output import is_analysis_folder  # loads the analysis: only when a report is written
+
+    folder = Path(folder)
+    keep_figures, keep_analyses = set(figures), set(analyses)
+    removed = []
+    for name in STUDY_FIGURES:
+        path = folder / name
+        if name in keep_figures or not path.is_file():
+            continue
+        with open(path, "rb") as fh:
+            if fh.read(len(_PNG_MAGIC)) != _PNG_MAGIC:
+                continue
+        path.unlink()
+        removed.append(name)
+    complexity = folder / "complexity"
+    for path in sorted(complexity.iterdir()) if complexity.is_dir() else []:
+        if path.name in keep_analyses or not path.is_dir() or path.is_symlink() or not is_analysis_folder(path):
+            continue
+        shutil.rmtree(path)
+        removed.append(f"complexity/{path.name}")
     return removed

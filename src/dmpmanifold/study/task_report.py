@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from ..persistence import atomic_write_bytes, atomic_write_text
+from .report_folder import remove_stale_outputs
 from .render import Block, render_html, render_markdown, results_json
 
 __all__ = ["build_task_blocks", "cache_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
@@ -260,8 +261,11 @@ def write_task_report(results: dict[str, Any], cfg: Any, out: Path) -> dict[str,
     blocks = build_task_blocks(results, cfg)
     html = render_html(blocks, out).replace("<title>dmpmanifold study report</title>",
                                            f"<title>dmpmanifold study report: {results['task']['name']}</title>")
-    return {
+    paths = {
         "results": atomic_write_text(out / "results.json", results_json(results)),
         "markdown": atomic_write_text(out / "report.md", render_markdown(blocks)),
         "html": atomic_write_text(out / "index.html", html),
     }
+    # a reused report folder: a throw study's (or another task's) figures and analyses left there
+    remove_stale_outputs(out, ("fig7_kernels.png", "fig8_sizes.png"), (results["task"]["name"],))
+    return paths

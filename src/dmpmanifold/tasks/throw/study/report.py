@@ -15,6 +15,7 @@ from typing import Any
 
 from ...._json import to_jsonable
 from ....persistence import atomic_write_text
+from ....study.report_folder import remove_stale_outputs
 from ....study.render import Block, render_html, render_markdown
 from ....study.task_report import steps_time_text
 from .config import StudyConfig
@@ -281,6 +282,7 @@ def write_report(results: dict[str, Any], cfg: StudyConfig, out: Path, *, typica
     figures.plot_kernels(results["kernels"], out / "fig7_kernels.png")
     figures.plot_sizes(results["sizes"], out / "fig8_sizes.png")
     figures.plot_table1(results["table1"], out / "table1.png")
+    drawn = ["fig7_kernels.png", "fig8_sizes.png", "table1.png"] + (["typical_throw.png"] if typical_throw is not None else [])
 
     blocks = build_blocks(results, cfg, out)
     if typical_throw is None:  # no data for the figure: do not link one
@@ -290,4 +292,6 @@ def write_report(results: dict[str, Any], cfg: StudyConfig, out: Path, *, typica
         "markdown": atomic_write_text(out / "report.md", render_markdown(blocks)),
         "html": atomic_write_text(out / "index.html", render_html(blocks, out)),
     }
+    # a reused report folder: an earlier run's other flights (or another task) left theirs
+    remove_stale_outputs(out, drawn, results["complexity"])
     return paths
