@@ -62,20 +62,21 @@ def run_units(cache: StepCache, name: str, keys: Mapping[tuple, str], call: Call
             results[item] = hit
         else:
             todo.append((item, key))
-    bar = tqdm(total=len(keys), initial=len(keys) - len(todo), desc=desc, disable=not progress, leave=True)
-    if todo:
-        # a worker per missing unit at most, as the throw pools do (tasks/throw/engine/sim.py): a
-        # rerun with one unit left and --jobs 4 started four worker processes of ~860 modules each.
-        # joblib runs n_jobs=1 in this process, which gives a unit's numbers as a worker does
-        # (one BLAS and one torch thread wherever it runs: --jobs 1 relies on that already); on a
-        # cluster n_jobs changes nothing (Dask's backend counts the cluster's threads)
-        n_jobs = min(len(todo), joblib.effective_n_jobs(int(jobs)))  # joblib's count (-1: every core; 0 refused)
-        runner = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
-        for k, out in runner(delayed(_indexed)(k, call, *leading, *item) for k, (item, _) in enumerate(todo)):
-            item, key = todo[k]
-            cache.put(name, key, out)
-            results[item] = out
-            bar.update(1)
-            raise_if_interrupted()  # a Ctrl-C swallowed in a __del__ stops here (dmpmanifold._interrupt)
-    bar.close()
+    # closed on the way out too: an interrupt otherwise left the bar mid-line, the command's
+    # 'interrupted' written after it on that line and the bar drawn again below it
+    with tqdm(total=len(keys), initial=len(keys) - len(todo), desc=desc, disable=not progress, leave=True) as bar:
+        if todo:
+            # a worker per missing unit at most, as the throw pools do (tasks/throw/engine/sim.py): a
+            # rerun with one unit left and --jobs 4 started four worker processes of ~860 modules each.
+            # joblib runs n_jobs=1 in this process, which gives a unit's numbers as a worker does
+            # (one BLAS and one torch thread wherever it runs: --jobs 1 relies on that already); on a
+            # cluster n_jobs changes nothing (Dask's backend counts the cluster's threads)
+            n_jobs = min(len(todo), joblib.effective_n_jobs(int(jobs)))  # joblib's count (-1: every core; 0 refused)
+            runner = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
+            for k, out in runner(delayed(_indexed)(k, call, *leading, *item) for k, (item, _) in enumerate(todo)):
+                item, key = todo[k]
+                cache.put(name, key, out)
+                results[item] = out
+                bar.update(1)
+                raise_if_interrupted()  # a Ctrl-C swallowed in a __del__ stops here (dmpmanifold._interrupt)
     return results

@@ -112,10 +112,8 @@ def _run_study(cfg: StudyConfig, out: str | Path, *, jobs: int, fresh: bool, pro
 
     t = time.perf_counter()
     # cheap (seconds) and it writes figures: always run, never cached
-    results["complexity"] = {
-        f: steps.unit_complexity(cfg.worker_dict(), f, str(out / "complexity" / f))
-        for f in tqdm(cfg.flights, desc="1/4 PCA and LLE", disable=not progress)
-    }
+    with tqdm(cfg.flights, desc="1/4 PCA and LLE", disable=not progress) as flights:  # closed if interrupted too
+        results["complexity"] = {f: steps.unit_complexity(cfg.worker_dict(), f, str(out / "complexity" / f)) for f in flights}
     # figure paths relative to the report folder, so report.md links resolve wherever it is opened
     for rec in results["complexity"].values():
         rec["files"] = {k: Path(os.path.relpath(Path(p).absolute(), out.absolute())).as_posix() for k, p in rec["files"].items()}
