@@ -254,6 +254,17 @@ class TaskMap:
             raise ModelFileError(f"{path}: training arrays do not match the task's {k} task and {m} meta parameters")
         if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Y))):
             raise ModelFileError(f"{path}: training arrays hold NaN or infinity")
+        if X.shape[0] < 1:
+            raise ModelFileError(f"{path}: array 'train_inputs' has no rows")
+        # the adapter's support is the hull of train_inputs, and fit gave the estimator the same
+        # rows: their ranges agree, so an edit cannot widen the support alone (a target far
+        # outside the training data was planned, with meta parameters outside the task's box)
+        span = est.input_max_ - est.input_min_
+        slack = 1e-9 * np.where(span > 0, span, 1.0)
+        if not (np.all(np.abs(X.min(axis=0) - est.input_min_) <= slack)
+                and np.all(np.abs(X.max(axis=0) - est.input_max_) <= slack)):
+            raise ModelFileError(f"{path}: array 'train_inputs' and the estimator's input_min/input_max disagree "
+                                 "(the training range was edited)")
         rs = meta.get("random_state")
         obj = cls(task, type(est).__name__, rs if isinstance(rs, int) else 0)
         obj.estimator_, obj.train_inputs_, obj.train_outputs_ = est, X, Y
