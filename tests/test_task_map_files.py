@@ -67,3 +67,16 @@ def test_train_inputs_without_rows_are_refused(reach_model, tmp_path):
 def test_the_unedited_model_still_loads_and_plans(reach_model):
     plan = TaskAdapter(TaskMap.load(reach_model)).plan(d_m=1.3, phi_deg=25.0)
     assert np.all(np.isfinite(list(plan.meta.values())))
+
+
+@pytest.mark.parametrize("key", ["train_inputs", "train_outputs", "task__typical_times", "task__typical_positions"])
+@pytest.mark.parametrize("kind, convert", [
+    ("complex", lambda a: a.astype(np.complex128)),  # the imaginary part was dropped with a warning
+    ("strings", lambda a: a.astype(str)),  # "1.3" read as 1.3
+    ("booleans", lambda a: a != 0),
+])
+def test_arrays_that_are_not_real_numbers_are_refused(reach_model, tmp_path, key, kind, convert):
+    work = _edited(reach_model, tmp_path, lambda a: a.update({key: convert(a[key])}))
+    with pytest.raises(ModelFileError, match=rf"array '{key}' has dtype \S+, expected real numbers") as err:
+        TaskMap.load(work)
+    assert str(work) in str(err.value)

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
+from .._validation import model_array
 from ..errors import ModelFileError, ValidationError
 from ..estimators._base import MapEstimatorMixin, estimator_class
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
@@ -221,6 +222,10 @@ class TaskMap:
             raise ModelFileError(f"{path} is not a task model (written by `dmpmanifold fit --task`); "
                                  "a throw model takes --r-m/--alpha-deg")
         meta, arrays, _ = load_bundle(path, KIND, _FORMAT_VERSION)
+        # np.asarray(..., float) below would cast what fit never writes: "1.0" strings, booleans,
+        # complex numbers (their imaginary part dropped with only a ComplexWarning)
+        for key in ("train_inputs", "train_outputs", *sorted(k for k in arrays if k.startswith("task__"))):
+            model_array(arrays, key, path)
         try:
             task_rec = meta["task"]
             task_arrays = {k[len("task__"):]: v for k, v in arrays.items() if k.startswith("task__")}
