@@ -80,3 +80,29 @@ def test_arrays_that_are_not_real_numbers_are_refused(reach_model, tmp_path, key
     with pytest.raises(ModelFileError, match=rf"array '{key}' has dtype \S+, expected real numbers") as err:
         TaskMap.load(work)
     assert str(work) in str(err.value)
+
+
+@pytest.fixture(scope="module")
+def member_model(tmp_path_factory) -> Path:
+    from dmpmanifold.core.task import get_task
+    from dmpmanifold.tasks.throw.members import simulate_member_dataset
+
+    task = get_task("throw_member", member="far_c0")
+    folder = tmp_path_factory.mktemp("member") / "far_c0"
+    TaskMap(task, "linear").fit(simulate_member_dataset(task, q=3)).save(folder)
+    return folder
+
+
+@pytest.mark.parametrize("option", ["member", "flight", "max_speed_ratio"])
+def test_a_task_option_left_out_is_refused_not_defaulted(member_model, tmp_path, option):
+    """Without its 'member' option, far_c0's map came back on near_l36's typical throw (the
+    factory's default), and planned (or refused) with the wrong motion."""
+    assert TaskMap.load(member_model).task.options()["member"] == "far_c0"
+    work = tmp_path / "model"
+    shutil.copytree(member_model, work)
+    rewrite_bundle(work, lambda meta: meta["task"]["options"].pop(option))
+    with pytest.raises(ModelFileError, match=rf"field 'task.options' lacks '{option}', which a saved "
+                                             r"'throw_member' model records; refusing to rebuild the task "
+                                             rf"with the default \({option}=") as err:
+        TaskMap.load(work)
+    assert str(work) in str(err.value)

@@ -242,6 +242,15 @@ class TaskMap:
                     raise ModelFileError(f"{path}: task {task_rec['name']!r} cannot be rebuilt with {options} ({exc})") from None
                 except ValidationError as exc:
                     raise ModelFileError(f"{path}: {exc}") from None
+                # save records every option (Task.to_record): one left out came back as its
+                # default, e.g. a library member's map rebuilt on another member's typical throw
+                rebuilt = task.options()
+                missing = sorted(set(rebuilt) - set(options)) if isinstance(rebuilt, dict) else []
+                if missing:
+                    defaults = ", ".join(f"{k}={rebuilt[k]!r}" for k in missing)
+                    raise ModelFileError(f"{path}: field 'task.options' lacks {', '.join(map(repr, missing))}, which a "
+                                         f"saved {task_rec['name']!r} model records; refusing to rebuild the task "
+                                         f"with the default ({defaults})")
             else:
                 raise ModelFileError(f"{path}: unknown task source {task_rec.get('source')!r}")
             est_cls = estimator_class(meta["estimator_kind"])
