@@ -118,7 +118,10 @@ def read_table(
     meta: dict[str, Any] = {}
     try:
         if suffix == ".csv":
-            with source.open("r", encoding="utf-8") as fh:
+            # utf-8-sig: an editor that saves with a byte-order mark (Excel, Notepad) put it
+            # before the metadata line, which was then not recognised and silently dropped
+            # (a map of attenuated throws was then checked with the ballistic flight)
+            with source.open("r", encoding="utf-8-sig") as fh:
                 first = fh.readline()
             if first.startswith(CSV_MAGIC):
                 meta = json.loads(first[len(CSV_MAGIC):])
