@@ -6,9 +6,13 @@ from __future__ import annotations
 import json
 
 import pandas as pd
+import pytest
 
+from dmpmanifold import Adapter
 from dmpmanifold.cli import main
-from dmpmanifold.data.tables import read_table, write_table
+from dmpmanifold.data.tables import CSV_MAGIC, read_table, write_table
+from dmpmanifold.errors import ValidationError
+from dmpmanifold.tasks.throw.map import TaskMetaMap
 
 
 def test_a_byte_order_mark_keeps_the_dataset_metadata(tmp_path):
@@ -33,3 +37,28 @@ def test_fit_on_a_data_set_saved_with_a_byte_order_mark_keeps_its_flight(tmp_pat
     capsys.readouterr()
     record = json.loads((tmp_path / "model" / "model.json").read_text())
     assert record["meta"]["training_info"]["data_metadata"]["flight"] == "attenuated"
+
+
+@pytest.mark.parametrize("flight", ["atenuated", 5])
+def test_a_data_set_naming_an_unknown_flight_is_not_adapted_as_ballistic(tmp_path, capsys, flight):
+    """The flight the metadata line names is the one adapt checks throws with; an unknown one
+    (a typo, another tool's name) was taken for 'none' and the map planned with the ballistic
+    check, saying nothing. evaluate already refused such a file."""
+    data = tmp_path / "att.csv"
+    assert main(["dataset", "--member", "single", "--flight", "attenuated", "--design", "factorial", "--q", "3",
+                 "--out", str(data)]) == 0
+    first, rest = data.read_text().split("\n", 1)
+    meta = json.loads(first[len(CSV_MAGIC):])
+    edited = tmp_path / "edited.csv"
+    edited.write_text(CSV_MAGIC + json.dumps({**meta, "flight": flight}) + "\n" + rest)
+    model = tmp_path / "model"
+    assert main(["fit", "--data", str(edited), "--method", "linear", "--out", str(model)]) == 0
+    capsys.readouterr()
+    with pytest.raises(ValidationError, match=rf"the map's training data name the flight model {flight!r}, which is "
+                                              r"not one of ballistic, attenuated, .*; refit on data naming a known "
+                                              r"one, or pass flight="):
+        Adapter(TaskMetaMap.load(model))
+    assert Adapter(TaskMetaMap.load(model), flight="attenuated").flight == "attenuated"
+    assert main(["adapt", "--model", str(model), "--r-m", "1.0", "--alpha-deg", "3", "--h-m", "0.9"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and str(model) in err and "Traceback" not in err and err.count("\n") == 1

@@ -275,6 +275,13 @@ class Adapter:
         data_meta = info.get("data_metadata")
         info_flight = (data_meta.get("flight") if isinstance(data_meta, dict) else None) or info.get("flight")
         if flight is None:
+            known = (*FLIGHT_MODELS, ENGINE_FLIGHT, CELL_FLIGHT)
+            if info_flight is not None and info_flight not in known:
+                # such a name (a typo, another tool's, an edited file) was taken for "none
+                # recorded": the map then planned with the ballistic check, saying nothing
+                raise ValidationError(
+                    f"the map's training data name the flight model {info_flight!r}, which is not one of "
+                    f"{', '.join(known)}; refit on data naming a known one, or pass flight=")
             # a map learned from a simulated cell's throws (the ideal engine, the cell that errs)
             # predicts with air drag, the fast model closest to their physics
             physical = info_flight in (ENGINE_FLIGHT, CELL_FLIGHT)
