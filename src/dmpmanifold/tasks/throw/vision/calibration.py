@@ -53,7 +53,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ...._validation import as_float_array, positive_float
+from ...._validation import as_float_array, positive_float, real_float
 from ....data.tables import PLAUSIBLE_MAX
 from ....errors import ModelFileError, ValidationError
 from ....persistence import atomic_write_text
@@ -428,6 +428,15 @@ class Calibration:
             if abs(H[2, 2]) < 1e-12 or not np.isfinite(np.linalg.cond(H)) or np.linalg.cond(H) > 1e12:
                 raise ValidationError("homography is singular or not normalised (H[2][2] must be non-zero)")
             calib = cls._build(H / H[2, 2], arr[:, :2], arr[:, 2:], cam, size)
+            # save records how well the homography maps the marks; recomputed from an edited
+            # homography (or mark) it differs, and the landings were silently off (r 1707 m)
+            recorded = record.get("floor_rms_m")
+            if recorded is not None:
+                recorded = real_float(recorded, "floor_rms_m", minimum=0.0)
+                if not abs(calib.floor_rms_m - recorded) <= 1e-9 + 1e-6 * recorded:
+                    raise ValidationError(
+                        f"homography and points disagree: the homography maps the points with a floor rms of "
+                        f"{calib.floor_rms_m:.6g} m, the file records floor_rms_m {recorded:.6g} m (one was edited)")
         except ValidationError as exc:
             raise CalibrationFileError(f"{source} is malformed: {exc}") from None
         return calib
