@@ -62,3 +62,21 @@ def test_detect_landing_refuses_an_edited_calibration(saved, tmp_path, capsys):
     assert main(["detect-landing", str(image), "--calibration", str(path), "--json"]) == 2
     out, err = capsys.readouterr()
     assert out == "" and "homography and points disagree" in err and err.count("\n") == 1
+
+
+
+def test_deeply_nested_json_is_refused_not_a_traceback(tmp_path, capsys):
+    import cv2
+
+    from dmpmanifold.tasks.throw.vision import render_synthetic
+
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(CalibrationFileError, match="is nested too deeply to be a calibration record") as err:
+        Calibration.load(path)
+    assert str(path) in str(err.value)
+    image = tmp_path / "ball.png"
+    cv2.imwrite(str(image), render_synthetic((1.1, 0.2), PinholeCamera.overhead()).image)
+    assert main(["detect-landing", str(image), "--calibration", str(path)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "nested too deeply" in err and "Traceback" not in err and err.count("\n") == 1

@@ -457,6 +457,8 @@ class Calibration:
             record = json.loads(p.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise CalibrationFileError(f"{str(p)!r} is not valid JSON ({exc}); the file is truncated or edited") from None
+        except RecursionError:  # "[[[[..." deeper than the decoder's recursion limit: a traceback
+            raise CalibrationFileError(f"{str(p)!r} is nested too deeply to be a calibration record") from None
         return cls.from_dict(record, source=repr(str(p)))
 
 
