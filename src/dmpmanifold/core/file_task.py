@@ -196,6 +196,8 @@ class FileTask(Task):
             doc = tomllib.loads(p.read_text(encoding="utf-8-sig"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ValidationError(f"task file {p} is not valid TOML: {exc}") from None
+        except RecursionError:  # arrays nested past the parser's recursion limit: a traceback
+            raise ValidationError(f"task file {p} is nested too deeply to be a task file") from None
         try:
             return cls._from_doc(doc, p.parent)
         except ValidationError as exc:

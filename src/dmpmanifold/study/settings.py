@@ -176,6 +176,8 @@ class TomlSettings:
             raw = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValidationError(f"{source}: not valid TOML: {exc}") from None
+        except RecursionError:  # arrays nested past the parser's recursion limit: a traceback
+            raise ValidationError(f"{source}: nested too deeply to be a study config") from None
         return cls.from_dict(raw, source)
 
     @classmethod
