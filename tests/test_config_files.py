@@ -40,3 +40,13 @@ def test_a_deeply_nested_task_file_is_refused(tmp_path, capsys):
     out, errs = capsys.readouterr()
     assert "nested too deeply" in errs and "Traceback" not in errs and errs.count("\n") == 1
     assert not out_dir.exists()
+
+
+def test_a_study_config_saved_with_a_byte_order_mark_reads_as_without(tmp_path):
+    plain = tmp_path / "plain.toml"
+    plain.write_text("seed = 3\n[sizes]\nq = [3, 4]\n")
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert StudyConfig.read_toml(bom) == StudyConfig.read_toml(plain)
+    assert StudyConfig.read_toml(bom).seed == 3
+    assert StudyConfig.written_fields(bom) == StudyConfig.written_fields(plain) == {"seed", "sizes_q"}

@@ -187,7 +187,9 @@ class TomlSettings:
         if not p.is_file():
             raise FileNotFoundError(f"study config {p} does not exist")
         try:
-            text = p.read_text(encoding="utf-8")
+            # utf-8-sig: Notepad saves UTF-8 with a byte-order mark, which tomllib refused as an
+            # "Invalid statement (at line 1, column 1)" (the task file reader strips it too)
+            text = p.read_text(encoding="utf-8-sig")
         except UnicodeDecodeError:
             raise ValidationError(f"{p}: not a text (TOML) file") from None
         return cls.from_toml_text(text, str(p))
@@ -195,7 +197,7 @@ class TomlSettings:
     @classmethod
     def written_fields(cls, path: str | os.PathLike) -> set[str]:
         """The fields a study file sets itself (``[quick]`` not counted); read it with :meth:`read_toml` first."""
-        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        raw = tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))
         return set(cls._flatten(raw)[0]) - {"quick_overrides"}
 
     @classmethod
