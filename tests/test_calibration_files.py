@@ -80,3 +80,13 @@ def test_deeply_nested_json_is_refused_not_a_traceback(tmp_path, capsys):
     assert main(["detect-landing", str(image), "--calibration", str(path)]) == 2
     out, err = capsys.readouterr()
     assert out == "" and "nested too deeply" in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_a_folder_or_device_given_as_calibration_is_named_as_such(tmp_path):
+    (tmp_path / "cal").mkdir()
+    with pytest.raises(CalibrationFileError, match=r"'.*cal' is a folder, not a calibration file"):
+        Calibration.load(tmp_path / "cal")
+    with pytest.raises(CalibrationFileError, match=r"calibration file '/dev/null' is not a regular file"):
+        Calibration.load("/dev/null")
+    with pytest.raises(CalibrationFileError, match=r"'.*missing.json' does not exist"):
+        Calibration.load(tmp_path / "missing.json")

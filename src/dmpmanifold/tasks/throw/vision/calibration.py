@@ -452,7 +452,10 @@ class Calibration:
         """
         p = Path(path)
         if not p.is_file():
-            raise CalibrationFileError(f"calibration file {str(p)!r} does not exist")
+            # a folder or a device (--calibration cal/, /dev/zero) was said not to exist
+            what = ("is a folder, not a calibration file" if p.is_dir() else
+                    "is not a regular file" if p.exists() else "does not exist")
+            raise CalibrationFileError(f"calibration file {str(p)!r} {what}")
         try:
             record = json.loads(p.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
