@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 
+from .._validation import model_array
 from ..errors import ModelFileError, ValidationError
 from ..estimators._base import MapEstimatorMixin, estimator_class
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
@@ -222,6 +223,10 @@ class TaskMap:
             raise ModelFileError(f"{path} is not a task model (written by `dmpmanifold fit --task`); "
                                  "a throw model takes --r-m/--alpha-deg")
         meta, arrays, _ = load_bundle(path, KIND, _FORMAT_VERSION)
+        # np.asarray(..., float) below would cast what fit never writes: "1.0" strings, booleans,
+        # complex numbers (their imaginary part dropped with only a ComplexWarning)
+        for key in ("train_inputs", "train_outputs", *sorted(k for k in arrays if k.startswith("task__"))):
+            model_array(arrays, key, path)
         try:
             task_rec = meta["task"]
             task_arrays = {k[len("task__"):]: v for k, v in arrays.items() if k.startswith("task__")}
@@ -238,6 +243,15 @@ class TaskMap:
                     raise ModelFileError(f"{path}: task {task_rec['name']!r} cannot be rebuilt with {options} ({exc})") from None
                 except ValidationError as exc:
                     raise ModelFileError(f"{path}: {exc}") from None
+                # save records every option (Task.to_record): one left out came back as its
+                # default, e.g. a library member's map rebuilt on another member's typical throw
+                rebuilt = task.options()
+                missing = sorted(set(rebuilt) - set(options)) if isinstance(rebuilt, dict) else []
+                if missing:
+                    defaults = ", ".join(f"{k}={rebuilt[k]!r}" for k in missing)
+                    raise ModelFileError(f"{path}: field 'task.options' lacks {', '.join(map(repr, missing))}, which a "
+                                         f"saved {task_rec['name']!r} model records; refusing to rebuild the task "
+                                         f"with the default ({defaults})")
             else:
                 raise ModelFileError(f"{path}: unknown task source {task_rec.get('source')!r}")
             est_cls = estimator_class(meta["estimator_kind"])
@@ -255,6 +269,17 @@ class TaskMap:
             raise ModelFileError(f"{path}: training arrays do not match the task's {k} task and {m} meta parameters")
         if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Y))):
             raise ModelFileError(f"{path}: training arrays hold NaN or infinity")
+        if X.shape[0] < 1:
+            raise ModelFileError(f"{path}: array 'train_inputs' has no rows")
+        # the adapter's support is the hull of train_inputs, and fit gave the estimator the same
+        # rows: their ranges agree, so an edit cannot widen the support alone (a target far
+        # outside the training data was planned, with meta parameters outside the task's box)
+        span = est.input_max_ - est.input_min_
+        slack = 1e-9 * np.where(span > 0, span, 1.0)
+        if not (np.all(np.abs(X.min(axis=0) - est.input_min_) <= slack)
+                and np.all(np.abs(X.max(axis=0) - est.input_max_) <= slack)):
+            raise ModelFileError(f"{path}: array 'train_inputs' and the estimator's input_min/input_max disagree "
+                                 "(the training range was edited)")
         rs = meta.get("random_state")
         obj = cls(task, type(est).__name__, rs if isinstance(rs, int) else 0)
         obj.estimator_, obj.train_inputs_, obj.train_outputs_ = est, X, Y

@@ -176,6 +176,8 @@ class TomlSettings:
             raw = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValidationError(f"{source}: not valid TOML: {exc}") from None
+        except RecursionError:  # arrays nested past the parser's recursion limit: a traceback
+            raise ValidationError(f"{source}: nested too deeply to be a study config") from None
         return cls.from_dict(raw, source)
 
     @classmethod
@@ -185,7 +187,9 @@ class TomlSettings:
         if not p.is_file():
             raise FileNotFoundError(f"study config {p} does not exist")
         try:
-            text = p.read_text(encoding="utf-8")
+            # utf-8-sig: Notepad saves UTF-8 with a byte-order mark, which tomllib refused as an
+            # "Invalid statement (at line 1, column 1)" (the task file reader strips it too)
+            text = p.read_text(encoding="utf-8-sig")
         except UnicodeDecodeError:
             raise ValidationError(f"{p}: not a text (TOML) file") from None
         return cls.from_toml_text(text, str(p))
@@ -193,7 +197,7 @@ class TomlSettings:
     @classmethod
     def written_fields(cls, path: str | os.PathLike) -> set[str]:
         """The fields a study file sets itself (``[quick]`` not counted); read it with :meth:`read_toml` first."""
-        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        raw = tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))
         return set(cls._flatten(raw)[0]) - {"quick_overrides"}
 
     @classmethod
