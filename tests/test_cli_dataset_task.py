@@ -132,7 +132,9 @@ def test_a_registered_task_without_a_forward_model_is_refused(folder, monkeypatc
 
 def test_an_unknown_task_names_the_choices(folder, capsys):
     err = _refused(["--task", "juggle", "--design", "factorial", "--q", "3", "--out", "d.csv"], folder, capsys)
-    assert err.startswith("--task: unknown task 'juggle'; available: throw, strike"), err
+    # other tests of the same process may have registered tasks of their own: the list holds them too
+    assert err.startswith("--task: unknown task 'juggle'; available: throw, "), err
+    assert "strike" in err.split("available: ", 1)[1].split(", "), err
 
 
 THROW_ONLY = {
