@@ -149,3 +149,29 @@ def test_task_study_figures_label_x_with_the_counts_and_nothing_between(tmp_path
         for ax in fig.axes:
             assert [t.get_text() for t in ax.get_xticklabels()] == labels
             assert not [t.label1.get_text() for t in ax.xaxis.get_minor_ticks() if t.label1.get_text()]
+
+
+def test_kernel_plateau_at_the_most_kernels_tested_reads_as_not_reached(quick_results, quick_report):
+    # a model whose MSAE_r still falls by more than 10 % to the last count: the rule's pick is
+    # that last count, which is where the run stopped looking, not a plateau it saw
+    from dmpmanifold.tasks.throw.study.findings import _kernel_plateau
+
+    res = copy.deepcopy(quick_results)
+    by_k = res["kernels"]["attenuated"]
+    ks = sorted(by_k, key=int)
+    for i, k in enumerate(ks):
+        by_k[k]["summary"]["r_msae"] = 0.10 / 2**i
+    f = {k: v for k, v in res["findings"].items() if k != "kernel_plateau"}
+    _kernel_plateau(f, res["kernels"])
+    res["findings"] = f
+    last = int(ks[-1]) ** 3
+    assert f["kernel_plateau"]["ours"]["attenuated"] == {"k_per_axis": int(ks[-1]), "kernels": last, "reached": False}
+    md = _markdown(res, StudyConfig.from_toml().with_quick(), quick_report)
+    assert (f"| attenuated | {PAPER['kernel_plateau_kernels']['attenuated']} kernels | not reached: still falling by "
+            f"more than 10 % to the most tested, {last} kernels |") in md
+    # the quick run's own ballistic rows are untouched: a plateau before the last count reads as it did
+    ball = f["kernel_plateau"]["ours"]["ballistic"]
+    assert ball["reached"] == (ball["k_per_axis"] < max(int(k) for k in res["kernels"]["ballistic"]))
+    if ball["reached"]:
+        assert f"| ballistic | {PAPER['kernel_plateau_kernels']['ballistic']} kernels | {ball['kernels']} kernels |" in md
+

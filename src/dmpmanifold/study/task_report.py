@@ -116,8 +116,15 @@ def _plateau_text(findings: dict[str, Any]) -> str:
     if "kernel_plateau" not in findings:
         return f"Plateau: not checked, {findings.get('not_checked', {}).get('kernel_plateau', 'not in the results')}."
     pl = findings["kernel_plateau"]
-    return ("Plateau (" + pl["criterion"] + "): "
-            + "; ".join(f"{n}: {v['kernels']} kernels (k = {v['k_per_axis']})" for n, v in pl["ours"].items()) + ".")
+
+    def one(n: str, v: dict[str, Any]) -> str:
+        if v.get("reached", True):
+            return f"{n}: {v['kernels']} kernels (k = {v['k_per_axis']})"
+        # the rule's pick is the last count: the error still fell there, no plateau was seen
+        return (f"{n}: not reached, the error still fell by more than 10 % to the most kernels tested, "
+                f"{v['kernels']} (k = {v['k_per_axis']})")
+
+    return "Plateau (" + pl["criterion"] + "): " + "; ".join(one(n, v) for n, v in pl["ours"].items()) + "."
 
 
 def cache_text(results: dict[str, Any]) -> str:

@@ -647,12 +647,16 @@ def task_findings(results: dict[str, Any], task: Task) -> dict[str, Any]:
 
 
 def _kernel_plateau(task: Task, kernels: dict[str, Any], ks: list[int]) -> dict[str, dict[str, int]]:
-    """Per task parameter, the fewest kernels per axis within 10 % of the best task error."""
+    """Per task parameter, the fewest kernels per axis within 10 % of the best task error.
+
+    ``reached`` is False where that is the most kernels tested: every smaller count was more
+    than 10 % worse, so the error was still falling there and no plateau was seen.
+    """
     plateau = {}
     for n in task.task_space.names:
         err = [_mean_task_error(task, kernels[str(k)])[n] for k in ks]
         first = next(k for k, e in zip(ks, err) if e <= 1.1 * min(err) + 1e-12)
-        plateau[n] = {"k_per_axis": first, "kernels": first ** len(task.task_space)}
+        plateau[n] = {"k_per_axis": first, "kernels": first ** len(task.task_space), "reached": first < ks[-1]}
     return plateau
 
 

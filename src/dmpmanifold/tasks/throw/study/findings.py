@@ -138,7 +138,11 @@ def _flight_and_table1_findings(f: dict[str, Any], results: dict[str, Any], larg
 
 
 def _kernel_plateau(f: dict[str, Any], kernels: dict[str, Any]) -> None:
-    """Per flight model, the fewest kernels within 10 % of the best MSAE_r (not checked for one count)."""
+    """Per flight model, the fewest kernels within 10 % of the best MSAE_r (not checked for one count).
+
+    ``reached`` is False where that is the most kernels tested: every smaller count was more
+    than 10 % worse, so the error was still falling there and no plateau was seen.
+    """
     if any(len(by_k) < 2 for by_k in kernels.values()):  # one count is its own best: no measurement
         f.setdefault("not_checked", {})["kernel_plateau"] = NEEDS_TWO_KERNEL_COUNTS
         return
@@ -148,6 +152,6 @@ def _kernel_plateau(f: dict[str, Any], kernels: dict[str, Any]) -> None:
         r_err = np.array([by_k[str(k)]["summary"]["r_msae"] for k in ks])
         best = r_err.min()
         first = next(k for k, e in zip(ks, r_err) if e <= 1.1 * best + 1e-12)
-        plateau[flight] = {"k_per_axis": first, "kernels": first**3}
+        plateau[flight] = {"k_per_axis": first, "kernels": first**3, "reached": first < ks[-1]}
     f["kernel_plateau"] = {"paper": PAPER["kernel_plateau_kernels"], "ours": plateau,
                            "criterion": "fewest kernels within 10 % of the best MSAE_r"}

@@ -142,9 +142,16 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("table", (["model", "kernels", "MSAE R", "MAE beta", "MSAE r", "MAE alpha"], rows)))
     if "kernel_plateau" in f:
         pl = f["kernel_plateau"]
+
+        def ours(rec: dict[str, Any]) -> str:
+            if rec.get("reached", True):
+                return f"{rec['kernels']} kernels"
+            # the rule's pick is the last count: the error still fell there, no plateau was seen
+            return f"not reached: still falling by more than 10 % to the most tested, {rec['kernels']} kernels"
+
         # the rule that picked ours (findings._kernel_plateau), which the table otherwise left unsaid
         b.append(("table", (["model", "plateau: paper", f"plateau: ours ({pl['criterion']})"],
-                            [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
+                            [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", ours(pl["ours"][m])] for m in pl["ours"]])))
     else:  # a study of one kernel count
         b.append(("p", f"Plateau: not checked, {not_checked['kernel_plateau']}."))
     b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
