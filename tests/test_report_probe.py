@@ -175,3 +175,15 @@ def test_kernel_plateau_at_the_most_kernels_tested_reads_as_not_reached(quick_re
     if ball["reached"]:
         assert f"| ballistic | {PAPER['kernel_plateau_kernels']['ballistic']} kernels | {ball['kernels']} kernels |" in md
 
+
+def test_table1_quotes_the_papers_numbers_as_printed(quick_results, quick_report):
+    # the paper's Table I: Physical (45) 32 (0.07) / 4.00 (2.72); Ballistic (125) 3 (0.00) /
+    # 0.09 (.05); Attenuated (125) 2 (0.01) / 2.41 (0.46). Significant digits had made them
+    # "4 (2.7)" and "3 (0)", numbers the paper does not print (README quotes 4.00 (2.72))
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    printed = {"robot": ("32 (0.07)", "4.00 (2.72)"), "ballistic": ("3 (0.00)", "0.09 (0.05)"),
+               "attenuated": ("2 (0.01)", "2.41 (0.46)")}
+    for source, (r, alpha) in printed.items():
+        row = _findings_row(md, f"{source} ({quick_results['table1'][source]['n_train']})")
+        assert row[3:] == [r, alpha]
+

@@ -203,9 +203,10 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     for source, rec in results["table1"].items():
         s, p = rec["summary"], PAPER["table1"][source]
         # ours: mean and SD both in % (r_msae_sd is a fraction like r_msae); the paper's SD is
-        # quoted as printed there (its "32 (0.07)" reads as a % mean with a fractional SD)
+        # quoted as printed there (its "32 (0.07)" reads as a % mean with a fractional SD), and
+        # at its decimals: significant digits made its "4.00 (2.72)" read "4 (2.7)"
         rows.append([f"{source} ({rec['n_train']})", f"{100 * s['r_msae']:.3g} ({100 * s['r_msae_sd']:.2g})", f"{s['alpha_mae_deg']:.3g} ({s['alpha_mae_deg_sd']:.2g})",
-                     f"{100 * p['r_msae']:.3g} ({p['r_sd']:.2g})", f"{p['alpha_mae_deg']:.3g} ({p['alpha_sd']:.2g})"])
+                     f"{100 * p['r_msae']:.0f} ({p['r_sd']:.2f})", f"{p['alpha_mae_deg']:.2f} ({p['alpha_sd']:.2f})"])
     b.append(("table", (["training set (size)", "ours MSAE r % (SD, %)", "ours MAE alpha deg (SD, deg)",
                          "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)"], rows)))
     # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
