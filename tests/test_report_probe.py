@@ -187,3 +187,16 @@ def test_table1_quotes_the_papers_numbers_as_printed(quick_results, quick_report
         row = _findings_row(md, f"{source} ({quick_results['table1'][source]['n_train']})")
         assert row[3:] == [r, alpha]
 
+
+def test_sizes_text_gives_the_network_grid_the_run_searched(quick_results, quick_report):
+    # --quick searches 1 depth x 2 widths x 1 rate (2 networks, 150 epochs): "full grid search"
+    # read as the paper's 48-network grid
+    quick = StudyConfig.from_toml().with_quick()
+    md = _markdown(quick_results, quick, quick_report)
+    assert "full grid search" not in md
+    assert (f"the network (grid of {len(quick.dnn_hidden_layers)} depths × {len(quick.dnn_neurons)} widths × "
+            f"{len(quick.dnn_learning_rates)} learning rates, at most {quick.dnn_max_epochs} epochs, searched per size)") in md
+    assert quick_results["config"]["dnn_neurons"] == list(quick.dnn_neurons)  # the grid the results came from
+    full = StudyConfig.from_toml()
+    assert "the network (grid of 4 depths × 4 widths × 3 learning rates, at most 1000 epochs, searched per size)" in \
+        _markdown(quick_results, full, quick_report)

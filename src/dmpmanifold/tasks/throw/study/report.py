@@ -158,7 +158,10 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
 
     # -- sizes --------------------------------------------------------------------------
     b.append(("h2", "3. Data-set size (paper Section 5.3, Fig. 8)"))
-    b.append(("p", "Kernel map and baselines on factorial sets, the network (full grid search per size) on uniform sets "
+    # the grid as run: --quick searches 2 of the paper's 48 networks, not its "full grid"
+    b.append(("p", "Kernel map and baselines on factorial sets, the network (grid of "
+                   f"{len(cfg.dnn_hidden_layers)} depths × {len(cfg.dnn_neurons)} widths × {len(cfg.dnn_learning_rates)} "
+                   f"learning rates, at most {cfg.dnn_max_epochs} epochs, searched per size) on uniform sets "
                    f"of the same size; {cfg.test_n}-throw uniform test set per model."))
     sizes = results["sizes"]
     largest = max(int(q) for q in next(iter(sizes.values()))["kernel"])
