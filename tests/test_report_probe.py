@@ -185,7 +185,7 @@ def test_table1_quotes_the_papers_numbers_as_printed(quick_results, quick_report
                "attenuated": ("2 (0.01)", "2.41 (0.46)")}
     for source, (r, alpha) in printed.items():
         row = _findings_row(md, f"{source} ({quick_results['table1'][source]['n_train']})")
-        assert row[3:] == [r, alpha]
+        assert row[3:5] == [r, alpha]
 
 
 def test_sizes_text_gives_the_network_grid_the_run_searched(quick_results, quick_report):
@@ -200,3 +200,23 @@ def test_sizes_text_gives_the_network_grid_the_run_searched(quick_results, quick
     full = StudyConfig.from_toml()
     assert "the network (grid of 4 depths × 4 widths × 3 learning rates, at most 1000 epochs, searched per size)" in \
         _markdown(quick_results, full, quick_report)
+
+
+def test_tables_count_the_plans_clipped_to_the_box(quick_results, quick_report):
+    # the quick run's attenuated map plans 11 of the 12 robot targets outside the meta box;
+    # each is clipped before the throw, which the errors beside it did not say
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    assert "| training set (size) |" in md and "ours: plans outside the box (clipped) |" in md
+    for source, rec in quick_results["table1"].items():
+        row = _findings_row(md, f"{source} ({rec['n_train']})")
+        assert row[5] == f"{rec['summary']['n_outside_box']}/{rec['n_test']}"
+    assert sum(rec["summary"]["n_outside_box"] for rec in quick_results["table1"].values()) > 0  # not all 0/12
+    largest = str(max(quick_results["config"]["sizes_q"]))
+    lines = md.splitlines()
+    for flight, by_m in quick_results["sizes"].items():
+        for method, by_q in by_m.items():
+            rec = by_q[largest]
+            row = next(ln for ln in lines if ln.startswith(f"| {flight} | {method} | "))
+            assert row.endswith(f"| {rec['summary']['n_outside_box']}/{len(rec['r_se'])} |")
+            assert len(rec["r_se"]) == quick_results["config"]["test_n"] == 40
+    assert "clipped to the box before it is re-thrown" in md

@@ -162,18 +162,25 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("p", "Kernel map and baselines on factorial sets, the network (grid of "
                    f"{len(cfg.dnn_hidden_layers)} depths × {len(cfg.dnn_neurons)} widths × {len(cfg.dnn_learning_rates)} "
                    f"learning rates, at most {cfg.dnn_max_epochs} epochs, searched per size) on uniform sets "
-                   f"of the same size; {cfg.test_n}-throw uniform test set per model."))
+                   f"of the same size; {cfg.test_n}-throw uniform test set per model. A plan outside the meta box is "
+                   "clipped to the box before it is re-thrown (the arm is checked on the box only): the last column "
+                   "counts them."))
     sizes = results["sizes"]
     largest = max(int(q) for q in next(iter(sizes.values()))["kernel"])
     rows = []
     for flight, by_m in sizes.items():
         for method, by_q in by_m.items():
-            s = by_q[str(largest)]["summary"]
-            rows.append([flight, method, _pct(s["r_msae"]), _deg(s["alpha_mae_deg"]), _pct(s["R_msae"]), _deg(s["beta_mae_deg"])])
+            rec = by_q[str(largest)]
+            s = rec["summary"]
+            rows.append([flight, method, _pct(s["r_msae"]), _deg(s["alpha_mae_deg"]), _pct(s["R_msae"]), _deg(s["beta_mae_deg"]),
+                         f"{s['n_outside_box']}/{len(rec['r_se'])}"])
         conv = PAPER["converged"].get(flight)
         if conv:
-            rows.append([flight, "paper (converged)", _pct(conv["r_msae"]), _deg(conv["alpha_mae_deg"]), "–", "–"])
-    b.append(("table", (["model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta"], rows)))
+            rows.append([flight, "paper (converged)", _pct(conv["r_msae"]), _deg(conv["alpha_mae_deg"]), "–", "–", "–"])
+    # a plan outside the box is clipped to it before the re-throw (evaluation.pointwise_errors),
+    # so its r and alpha errors are those of another throw: how many, beside the errors
+    b.append(("table", (["model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta",
+                         "plans outside the box (clipped)"], rows)))
     b.append(("figure", ("fig8_sizes.png", "Errors vs data-set size; kernel map and network bold, baselines dashed.")))
     dnn_rows = [[fl, str(int(q) ** 3), json.dumps(rec.get("best_params", {}))] for fl, by_m in sizes.items() for q, rec in sorted(by_m["dnn"].items(), key=lambda kv: int(kv[0]))]
     b.append(("table", (["model", "tuples", "network chosen by the grid search"], dnn_rows)))
@@ -209,9 +216,12 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         # quoted as printed there (its "32 (0.07)" reads as a % mean with a fractional SD), and
         # at its decimals: significant digits made its "4.00 (2.72)" read "4 (2.7)"
         rows.append([f"{source} ({rec['n_train']})", f"{100 * s['r_msae']:.3g} ({100 * s['r_msae_sd']:.2g})", f"{s['alpha_mae_deg']:.3g} ({s['alpha_mae_deg_sd']:.2g})",
-                     f"{100 * p['r_msae']:.0f} ({p['r_sd']:.2f})", f"{p['alpha_mae_deg']:.2f} ({p['alpha_sd']:.2f})"])
+                     f"{100 * p['r_msae']:.0f} ({p['r_sd']:.2f})", f"{p['alpha_mae_deg']:.2f} ({p['alpha_sd']:.2f})",
+                     f"{s['n_outside_box']}/{rec['n_test']}"])
     b.append(("table", (["training set (size)", "ours MSAE r % (SD, %)", "ours MAE alpha deg (SD, deg)",
-                         "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)"], rows)))
+                         "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)", "ours: plans outside the box (clipped)"], rows)))
+    b.append(("p", "The last column counts the plans outside the meta box: each is clipped to the box before it is "
+                   "thrown, so its errors are those of the clipped throw."))
     # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
     b.append(("figure", ("table1.png", f"Table I as bars: each training set's mean error over the {t1_test_n} robot "
                                        "test targets, whiskers one SD.")))
