@@ -220,3 +220,15 @@ def test_tables_count_the_plans_clipped_to_the_box(quick_results, quick_report):
             assert row.endswith(f"| {rec['summary']['n_outside_box']}/{len(rec['r_se'])} |")
             assert len(rec["r_se"]) == quick_results["config"]["test_n"] == 40
     assert "clipped to the box before it is re-thrown" in md
+
+
+def test_robot_finding_says_it_compares_the_means(quick_results, quick_report):
+    # the paper finds the simulation maps' errors "significantly lower"; the run compares the
+    # Table I means (findings: r_msae < the robot's), which "Table I, robot: mujoco" left unsaid
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    row = _findings_row(md, "Maps from simulation beat the small robot set (radius)")
+    assert row[3] == "Table I: mean MSAE r below the robot map's (means compared, no test; robot: mujoco)"
+    t1 = quick_results["table1"]
+    holds = quick_results["findings"]["simulation_maps_beat_robot_map_on_radius"]["holds"]
+    for source in ("ballistic", "attenuated"):
+        assert holds[source]["r"] == (t1[source]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"])

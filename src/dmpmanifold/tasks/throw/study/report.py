@@ -62,7 +62,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         "attenuated_harder": ("Attenuated model harder than ballistic",
                               lambda rec: f"task errors at {rec['size']} tuples, per method"),
         "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
-                                                     lambda rec: f"Table I, robot: {cfg.table1_robot_flight}"),
+                                                     # the paper's "significantly lower" is a test; this is the means
+                                                     lambda rec: f"Table I: mean MSAE r below the robot map's (means "
+                                                                 f"compared, no test; robot: {cfg.table1_robot_flight})"),
     }
     not_checked = f.get("not_checked", {})
     rows = [[label, _yes(f[key]["paper"]), ("yes" if f[key]["ours"] else "no") + " (" + holds_text(f[key]["holds"]) + ")",
