@@ -93,3 +93,20 @@ def test_quick_with_settings_that_have_no_quick_table_is_refused(tmp_path, monke
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "[quick]" in err
     assert not (tmp_path / "r").exists()  # refused before any work
+
+
+def test_sizes_table_counts_clipped_predictions_out_of_the_test_points(tmp_path, monkeypatch):
+    """The column of predictions clipped to the meta box gave a bare count ('10'), not of how
+    many test points: it now reads n/N, N the test set the errors are over."""
+    import dmpmanifold.study.task_report as task_report
+
+    monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})
+    res = _run(TINY, tmp_path / "r")
+    table = next(body for kind, body in build_task_blocks(res, TINY)
+                 if kind == "table" and body[0][:3] == ["method", "rows", "design"])
+    header, rows = table
+    assert header[-1] == "test points with the prediction clipped to the box"
+    cells = [row[-1] for row in rows]
+    expected = [f"{res['sizes'][m][q]['n_clipped_to_meta_box']}/{TINY.test_n}"
+                for m in res["sizes"] for q in sorted(res["sizes"][m], key=int)]
+    assert cells == expected and all(c.endswith("/12") for c in cells)

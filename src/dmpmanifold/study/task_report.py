@@ -215,9 +215,11 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
         for q in sorted(by_q, key=int):
             rec = by_q[q]
             rows.append([method, str(rec["n_train"]), rec["design"]] + [_fmt(results, "task", n, rec["task_errors"][n]) for n in task]
-                        + [_fmt(results, "meta", n, rec["meta_errors"][n]) for n in meta] + [str(rec["n_clipped_to_meta_box"])])
+                        + [_fmt(results, "meta", n, rec["meta_errors"][n]) for n in meta]
+                        # out of the test points: a bare "10" did not say of how many
+                        + [f"{rec['n_clipped_to_meta_box']}/{len(next(iter(rec['task_point_errors'].values())))}"])
     b.append(("table", (["method", "rows", "design"] + [f"task {n}" for n in task] + [f"meta {n}" for n in meta]
-                        + ["predictions clipped to the box"], rows)))
+                        + ["test points with the prediction clipped to the box"], rows)))
     b.append(("figure", ("fig8_sizes.png", "Errors vs training-set size: kernel map and network.")))
     rows = [[str(rec["n_train"]), json.dumps(rec.get("best_params", {}))] for q, rec in sorted(results["sizes"]["dnn"].items(), key=lambda kv: int(kv[0]))]
     b.append(("table", (["rows", "network chosen by the grid search"], rows)))
