@@ -232,3 +232,19 @@ def test_robot_finding_says_it_compares_the_means(quick_results, quick_report):
     holds = quick_results["findings"]["simulation_maps_beat_robot_map_on_radius"]["holds"]
     for source in ("ballistic", "attenuated"):
         assert holds[source]["r"] == (t1[source]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"])
+
+
+def test_similar_on_large_data_says_when_its_largest_set_is_short_of_the_papers(quick_results, quick_report):
+    # the paper's network error levelled off at ~500 tuples (Section 5.3); --quick's largest set
+    # is 125, so its verdict on "large data sets" is not at the paper's large sizes
+    cfg = StudyConfig.from_toml().with_quick()
+    md = _markdown(quick_results, cfg, quick_report)
+    rec = quick_results["findings"]["similar_on_large_data"]
+    assert rec["size"] == 125 < PAPER["data_plateau_tuples"]["dnn"]["ballistic"] == 500
+    how = _findings_row(md, "Similar errors on large data sets")[3]
+    assert how == ("125 tuples, errors within a factor of 2; fewer than the ~500 at which the paper's network "
+                   "levelled off")
+    full = copy.deepcopy(quick_results)
+    full["findings"]["similar_on_large_data"]["size"] = 1000  # the full study's largest set
+    how = _findings_row(_markdown(full, cfg, quick_report), "Similar errors on large data sets")[3]
+    assert how == "1000 tuples, errors within a factor of 2"

@@ -52,11 +52,16 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("h2", "The paper's findings, checked"))
     from .findings import holds_text
 
+    dnn_plateau = max(PAPER["data_plateau_tuples"]["dnn"].values())
     labels = {
         "kernel_better_on_small_data": ("Kernel map better than the network on small data sets",
                                         lambda rec: f"task errors averaged over {', '.join(map(str, rec['sizes']))} tuples"),
+        # the paper's network levelled off at ~500 tuples: a largest set short of that (--quick's
+        # 125) is not the paper's "large", so the cell says so beside the verdict
         "similar_on_large_data": ("Similar errors on large data sets",
-                                  lambda rec: f"{rec['size']} tuples, {rec['criterion']}"),
+                                  lambda rec: f"{rec['size']} tuples, {rec['criterion']}" + (
+                                      f"; fewer than the ~{dnn_plateau} at which the paper's network levelled off"
+                                      if rec["size"] < dnn_plateau else "")),
         # judged at the run's largest size, which --quick or a short --sizes leaves short of the
         # paper's converged sizes: name that size rather than claim convergence
         "attenuated_harder": ("Attenuated model harder than ballistic",
