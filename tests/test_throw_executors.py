@@ -267,7 +267,8 @@ def test_an_executor_record_that_would_overwrite_the_data_sets_is_refused_before
     with pytest.raises(ValidationError) as exc:
         simulate_dataset("factorial", q=2, executor=Clashing())
     assert str(exc.value) == ("Clashing.dataset_metadata() must return a dict whose keys are not the data set's own "
-                              "(flight, design, q, n, seed, package_version, task, n_failed), got " + repr(record))
+                              "(flight, design, q, n, seed, package_version, task, n_failed, failed_reasons), "
+                              "got " + repr(record))
     assert not thrown
 
 

@@ -189,10 +189,19 @@ def _run_throw(args: argparse.Namespace) -> int:
     with use_scheduler(scheduler):  # connects (or fails, exit 2) before any throw
         df, meta = simulate_dataset(args.design, q=args.q, n=args.n, seed=args.seed, executor=executor)
     path = write_table(df, args.out, meta)
-    failed = f", {meta['n_failed']} failed throw(s) dropped" if meta.get("n_failed") else ""
+    failures = df.attrs.get("failures") or {}
+    failed = ""
+    if meta.get("n_failed"):
+        by_class = ", ".join(f"{f['count']} {cls}" for cls, f in failures.items())
+        failed = f", {meta['n_failed']} failed throw(s) dropped" + (f": {by_class}" if by_class else "")
     noise = f" seed {meta['cell_seed']}" if "cell_seed" in meta else ""
     print(f"wrote {len(df)} throws of the paper's single typical throw ({args.design}, {executor.name}{noise}{failed}) "
           f"to {path}")
+    for cls, f in failures.items():
+        # the class says what went wrong; the first throw's own words say how (blob sizes, times)
+        shown = " ".join(str(f["first_reason"]).split()) or "(no reason given)"
+        print(f"  {cls}: {f['count']} throw(s); the first, throw {f['first_throw']} of the design (R = "
+              f"{f['first_R_m']:.3f} m, beta = {f['first_beta_deg']:.2f} deg, h = {f['first_h_m']:.3f} m): {shown}")
     return 0
 
 

@@ -57,7 +57,11 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def throw_record(res, i: int = 0) -> dict:
-    """The JSON record of throw ``i`` of a :class:`~dmpmanifold.tasks.throw.simulate.ThrowResult`."""
+    """The JSON record of throw ``i`` of a :class:`~dmpmanifold.tasks.throw.simulate.ThrowResult`.
+
+    ``reason`` is why the throw has no outcome (the executor's words), None where it has one.
+    """
+    failed = not bool(res.ok[i])
     return {
         "flight": res.flight,
         "meta": {"R_m": res.R[i], "beta_deg": float(np.rad2deg(res.beta[i])), "h_m": res.h[i]},
@@ -73,12 +77,20 @@ def throw_record(res, i: int = 0) -> dict:
             "position_m": res.landing_position[i],
             "flight_time_s": res.flight_time[i],
         },
+        "reason": (res.reason[i] or "no reason given") if failed else None,
     }
+
+
+def _release_text(rel: dict) -> str:
+    if not np.isfinite(rel["time_s"]):
+        return "none (the throw has no release state)"
+    return f"t = {rel['time_s']:.4f} s at {np.round(rel['position_m'], 4).tolist()} m, speed {rel['speed_mps']:.4f} m/s"
 
 
 def run(args: argparse.Namespace) -> int:
     # imported here, not at the top: the parser must come up without loading the task code
     from ..tasks.throw.executors import executor_for
+    from ..tasks.throw.results import reason_class
     from ..tasks.throw.simulate import simulate_throws
 
     # named as typed, before --beta-deg becomes radians (the library would name beta_rad)
@@ -120,10 +132,12 @@ def run(args: argparse.Namespace) -> int:
         rel, landing = rec["release"], rec["landing"]
         print(f"flight model: {res.flight}")
         print(f"endpoint:     R = {args.R_m:.4f} m, beta = {args.beta_deg:.3f} deg, h = {args.h_m:.4f} m")
-        print(f"release:      t = {rel['time_s']:.4f} s at {np.round(rel['position_m'], 4).tolist()} m, "
-              f"speed {rel['speed_mps']:.4f} m/s")
-        print(f"landing:      r = {landing['r_m']:.4f} m, alpha = {landing['alpha_deg']:.3f} deg "
-              f"after {landing['flight_time_s']:.4f} s of flight")
+        print(f"release:      {_release_text(rel)}")
+        if rec["reason"] is None:
+            print(f"landing:      r = {landing['r_m']:.4f} m, alpha = {landing['alpha_deg']:.3f} deg "
+                  f"after {landing['flight_time_s']:.4f} s of flight")
+        else:
+            print(f"landing:      none, {reason_class(rec['reason'])} ({rec['reason']})")
     return 0
 
 
@@ -141,7 +155,7 @@ def _run_trials(args: argparse.Namespace) -> int:
     trials = []
     for i in range(n):
         rec = throw_record(res, i)
-        trials.append({"trial": i, "release": rec["release"], "landing": rec["landing"]})
+        trials.append({"trial": i, "release": rec["release"], "landing": rec["landing"], "reason": rec["reason"]})
     out = {"flight": res.flight, "seed": int(args.seed), "meta": plan["meta"],
            "plan": {"release": plan["release"], "landing": plan["landing"], "flight": "ballistic"}, "trials": trials}
     if args.json:
@@ -154,7 +168,9 @@ def _run_trials(args: argparse.Namespace) -> int:
     print(f"{'plan':>6} {p_rel['time_s']:10.4f} {p_rel['speed_mps']:12.4f} {p_land['r_m']:8.4f} {p_land['alpha_deg']:12.3f}")
     for t in trials:
         rel, land = t["release"], t["landing"]
-        print(f"{t['trial']:>6} {rel['time_s']:10.4f} {rel['speed_mps']:12.4f} {land['r_m']:8.4f} {land['alpha_deg']:12.3f}")
+        why = "" if t["reason"] is None else f"  no landing: {t['reason']}"
+        print(f"{t['trial']:>6} {rel['time_s']:10.4f} {rel['speed_mps']:12.4f} {land['r_m']:8.4f} {land['alpha_deg']:12.3f}"
+              f"{why}")
     return 0
 
 

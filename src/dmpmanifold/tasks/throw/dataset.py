@@ -17,13 +17,15 @@ from ...data.designs import check_seed
 from ...errors import ValidationError
 from .designs import ROBOT_TEST_SEED, make_design
 from .executors import ThrowExecutor, resolve_executor
+from .results import failure_counts
 from .simulate import simulate_throws
 from .throw import ThrowingTask, check_task
 
 __all__ = ["simulate_dataset"]
 
 # the metadata fields simulate_dataset writes itself (an executor's own record may not reuse them)
-_OWN_METADATA: tuple[str, ...] = ("flight", "design", "q", "n", "seed", "package_version", "task", "n_failed")
+_OWN_METADATA: tuple[str, ...] = ("flight", "design", "q", "n", "seed", "package_version", "task", "n_failed",
+                                  "failed_reasons")
 
 
 def simulate_dataset(
@@ -59,12 +61,16 @@ def simulate_dataset(
     -------
     table : DataFrame
         One row per throw with an outcome (:data:`~.columns.ALL_COLUMNS`); throws without
-        one (NaN landing) are dropped and counted in ``table.attrs["n_failed"]``.
+        one (NaN landing) are dropped and counted in ``table.attrs["n_failed"]``;
+        ``table.attrs["failures"]`` holds them by reason class (:func:`~.results.reason_class`):
+        ``{class: {"count", "first_throw" (its index in the design), "first_R_m",
+        "first_beta_deg", "first_h_m", "first_reason" (its full reason)}}``, absent when none failed.
     metadata : dict
         ``flight`` (the executor's name), the design and its size, ``n`` (rows of the table),
         the package version and the task; the executor's own record
         (:meth:`~.executors.ThrowExecutor.dataset_metadata`: ``cell_seed`` for the robot
-        cell); ``n_failed`` when some throws had no outcome.
+        cell); when some throws had no outcome, ``n_failed`` and ``failed_reasons``
+        (``{reason class: count}``, e.g. ``{"the camera found no ball": 9}``).
 
     Raises
     ------
@@ -103,8 +109,16 @@ def simulate_dataset(
     }
     meta.update(extra)  # what else made these throws (the robot cell's noise seed)
     if n_failed:
-        # only then: the metadata of complete data sets stays as it always was
+        # only then: the metadata of complete data sets stays as it always was (and their
+        # attrs, which pyarrow writes into a Parquet file's schema)
+        failures = failure_counts(res.failures())
         meta["n_failed"] = n_failed
+        meta["failed_reasons"] = {cls: count for cls, (count, _, _) in failures.items()}
+        df.attrs["failures"] = {
+            cls: {"count": count, "first_throw": first, "first_R_m": float(R[first]),
+                  "first_beta_deg": float(np.rad2deg(beta[first])), "first_h_m": float(h[first]), "first_reason": why}
+            for cls, (count, first, why) in failures.items()
+        }
     df.attrs["n_failed"] = n_failed
     df.attrs["executor"] = executor.name
     return df, meta

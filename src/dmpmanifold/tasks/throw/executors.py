@@ -30,6 +30,7 @@ Importing this module does not load MuJoCo (the engine imports it when it first 
 from __future__ import annotations
 
 from abc import abstractmethod
+from dataclasses import replace
 from typing import Any, Literal
 
 import numpy as np
@@ -77,6 +78,9 @@ class ThrowExecutor(Executor):
     def throw_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
                     enforce_box: bool, seed: int | None) -> ThrowResult:
         """Throw checked meta parameters; the full outcome, NaN in a throw that has none.
+
+        A throw without an outcome should say why in the result's ``reason`` (one string per
+        throw, ``""`` where it has one): data sets count their dropped throws by it.
 
         Parameters
         ----------
@@ -276,13 +280,13 @@ class MujocoThrowCell(ThrowExecutor):
 
     def throw_batch(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, *, task: ThrowingTask,
                     enforce_box: bool = True, seed: int | None = None) -> ThrowResult:
-        return self.engine_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed).to_throw_result()
+        return _engine_throw_result(self.engine_batch(R, beta, h, task=task, enforce_box=enforce_box, seed=seed))
 
     def _throws_to_execute(self, R: np.ndarray, beta: np.ndarray, h: np.ndarray, task: ThrowingTask,
                            seed: int) -> ThrowResult:
         # the executor contract: a throw the arm cannot follow is a NaN row, not an exception
         R, beta, h = check_meta(R, beta, h, task.config.box)
-        return self.engine_batch(R, beta, h, task=task, seed=seed, on_unreachable="nan").to_throw_result()
+        return _engine_throw_result(self.engine_batch(R, beta, h, task=task, seed=seed, on_unreachable="nan"))
 
     def __repr__(self) -> str:
         opts = {"n_jobs": self.n_jobs, "release": self.release, "release_jitter_s": self.release_jitter_s,
@@ -344,6 +348,14 @@ class RobotCellExecutor(ThrowExecutor):
     def __repr__(self) -> str:
         return (f"RobotCellExecutor(n_jobs={self.n_jobs!r}, seed={self.seed!r}, camera={self.camera!r}, "
                 f"on_unreachable={self.on_unreachable!r})")
+
+
+def _engine_throw_result(batch: EngineBatchResult) -> ThrowResult:
+    """The engine's batch as a ThrowResult with the engine's reason for each throw it did not simulate."""
+    res = batch.to_throw_result()
+    # the engine's reason of a simulated throw is the arm check's finding, not why it failed
+    reason = tuple("" if ok or done else str(why) for ok, done, why in zip(res.ok, batch.ok, batch.reason))
+    return replace(res, reason=reason)
 
 
 def executor_for(flight: str, *, n_jobs: int = 1, **options: Any) -> ThrowExecutor:

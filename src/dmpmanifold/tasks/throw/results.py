@@ -7,22 +7,45 @@ can build one without importing the others.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
+from ...errors import ValidationError
 from .columns import ALL_COLUMNS
 
-__all__ = ["ThrowResult"]
+__all__ = ["NO_REASON", "ThrowResult", "failure_counts", "reason_class"]
+
+NO_REASON: str = "no reason given"
+"""The class of a failed throw whose executor said nothing of why (:func:`reason_class`)."""
+
+# (what a reason holds, its short class), first match wins: the words of the package's executors
+# (the robot cell's camera and contact release, the engine's flight, the IK's plan)
+_REASON_CLASSES: tuple[tuple[str, str], ...] = (
+    ("NoBallError", "the camera found no ball"),
+    ("MultipleBallsError", "the camera found several balls"),
+    ("DetectionError", "the camera could not read the landing"),
+    ("RenderingUnavailableError", "the camera could not render"),
+    ("did not leave the cup", "the ball did not leave the cup"),
+    ("never sat in the cup", "the ball never sat in the cup"),
+    ("did not land", "the ball did not land"),
+    ("ended before the ball landed", "the ball did not land"),
+    ("the arm cannot follow", "the arm cannot follow the throw"),
+    ("diverged", "the simulation diverged"),
+    ("bad acceleration", "the simulation diverged"),
+)
 
 
 @dataclass(frozen=True)
 class ThrowResult:
     """Per-throw outcome of a throw executor (:func:`~.simulate.simulate_throws`), SI units, radians.
 
-    A throw with no outcome (unreachable for the engine, or a user executor's failed run) holds
-    NaN in its task parameters and landing state.
+    A throw with no outcome (unreachable for the engine, a robot-cell ball that did not leave
+    the cup or that the camera did not find, a user executor's failed run) holds NaN in its task
+    parameters and landing state, and says why in ``reason``. Its release state is NaN too,
+    unless the ball was released (the robot cell's camera missed a ball that had landed).
 
     Attributes
     ----------
@@ -40,6 +63,9 @@ class ThrowResult:
         Time from release to landing [s].
     flight : str
         The flight model used (the executor's name).
+    reason : tuple of str, length n
+        Why each throw has no outcome, in the executor's words; ``""`` where it has one (and
+        where an executor gave no reason). Omitted (None): ``""`` for every throw.
     """
 
     R: np.ndarray
@@ -53,6 +79,23 @@ class ThrowResult:
     landing_position: np.ndarray
     flight_time: np.ndarray
     flight: str
+    reason: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self)
+        if self.reason is None:
+            # frozen: the executors that know no reason (the flight models) leave it out
+            object.__setattr__(self, "reason", ("",) * n)
+            return
+        if isinstance(self.reason, str) or not isinstance(self.reason, Sequence) or len(self.reason) != n \
+                or not all(isinstance(x, str) for x in self.reason):
+            raise ValidationError(f"ThrowResult reason must be {n} string(s), one per throw (\"\" where it has an "
+                                  f"outcome), got {self.reason!r}")
+        object.__setattr__(self, "reason", tuple(self.reason))
+
+    def failures(self) -> list[tuple[int, str]]:
+        """``(index, reason)`` of each throw without an outcome, in order (reason ``""`` if none was given)."""
+        return [(int(i), self.reason[i]) for i in np.flatnonzero(~self.ok)]  # type: ignore[index]
 
     def __len__(self) -> int:
         return int(self.r.shape[0])
@@ -71,3 +114,31 @@ class ThrowResult:
             q[:, 0], q[:, 1], q[:, 2],
         ]
         return pd.DataFrame(dict(zip(ALL_COLUMNS, cols)))
+
+
+def reason_class(reason: str) -> str:
+    """The short class of a failed throw's reason (``"the camera found no ball"``), to count failures by.
+
+    The package's executors' reasons map to a fixed phrase each; another reason (a user
+    executor's) is its own class, up to its first ``": "``; an empty one is :data:`NO_REASON`.
+    """
+    text = str(reason).strip()
+    if not text:
+        return NO_REASON
+    for key, cls in _REASON_CLASSES:
+        if key in text:
+            return cls
+    return text.split(": ", 1)[0]
+
+
+def failure_counts(failures: Sequence[tuple[int, str]]) -> dict[str, tuple[int, int, str]]:
+    """Failed throws by :func:`reason_class`: ``{class: (count, first index, first full reason)}``.
+
+    Classes in the order of their first throw, so a report reads as the batch ran.
+    """
+    out: dict[str, tuple[int, int, str]] = {}
+    for i, reason in failures:
+        cls = reason_class(reason)
+        n, first, text = out.get(cls, (0, i, reason))
+        out[cls] = (n + 1, first, text)
+    return out

@@ -550,6 +550,7 @@ class CellBatchResult:
     R, beta, h : ndarray, shape (n,)
     ok : ndarray of bool, shape (n,)
     reason : tuple of str
+        "ok", or why the throw has no outcome (``"NoBallError: no ball found: ..."``).
     results : tuple of (CellResult or None)
     """
 
@@ -582,6 +583,7 @@ class CellBatchResult:
             release_time=self.column("release_time_s"), release_position=self.column("release_position_m", 3),
             release_velocity=self.column("release_velocity_mps", 3), landing_position=land,
             flight_time=self.column("flight_time_s"), flight=CELL_FLIGHT,
+            reason=tuple("" if ok else why for ok, why in zip(self.ok, self.reason)),
         )
 
 
