@@ -79,6 +79,17 @@ def test_the_cell_says_why_a_ball_the_camera_missed_has_no_landing(missed):
     assert np.isnan(missed.r[0]) and np.isnan(missed.alpha[0])
 
 
+def test_the_cell_keeps_the_release_of_a_ball_the_camera_missed(missed):
+    # released (the cell saw the ball leave the cup): the release state is the cell's own
+    assert np.isfinite(missed.release_time[0]) and 2.0 < missed.release_time[0] < 5.0
+    assert np.all(np.isfinite(missed.release_position[0])) and np.all(np.isfinite(missed.release_velocity[0]))
+    # the landing is the camera's: none
+    assert np.isnan(missed.r[0]) and np.isnan(missed.alpha[0]) and np.isnan(missed.flight_time[0])
+    assert np.all(np.isnan(missed.landing_position[0]))
+    # and a data set still drops it
+    assert len(missed.to_frame().dropna()) == 0
+
+
 def test_the_engine_says_why_a_throw_was_not_simulated():
     res = MujocoThrowCell(on_unreachable="nan").throws([0.6, 1.6], [0.0, 0.0], [0.9, 0.9], enforce_box=False)
     assert res.reason[0] == ""
@@ -110,13 +121,14 @@ def test_cli_dataset_prints_and_records_why_throws_were_dropped(tmp_path, monkey
     assert meta["n_failed"] == 9 and meta["failed_reasons"] == {"the camera found no ball": 9}
 
 
-def test_cli_simulate_json_gives_the_reason_of_a_missed_throw(capsys):
+def test_cli_simulate_json_gives_the_reason_and_the_release_of_a_missed_throw(capsys):
     args = ["simulate", "--flight", "cell", "--R-m", str(MISSED["R_m"]), "--beta-deg", str(MISSED["beta_deg"]),
             "--h-m", str(MISSED["h_m"]), "--seed", str(MISSED["seed"])]
     assert main([*args, "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
     assert rec["reason"].startswith(NO_BALL)
     assert rec["landing"]["r_m"] is None
+    assert rec["release"]["time_s"] is not None and rec["release"]["speed_mps"] > 0  # the ball was released
 
 
 def test_cli_simulate_text_says_why_there_is_no_landing(monkeypatch, capsys):
@@ -124,7 +136,7 @@ def test_cli_simulate_text_says_why_there_is_no_landing(monkeypatch, capsys):
     assert main(["simulate", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.5"]) == 0
     out = capsys.readouterr().out
     assert f"landing:      none, the camera found no ball ({NO_BALL}: area 0 px)" in out
-    assert "nan" not in out.splitlines()[2]  # the release of this throw is known (the stand-in's)
+    assert "nan" not in out.splitlines()[2]  # the release of this throw is known
     # a throw that landed prints as it always did, and its JSON reason is null
     monkeypatch.setattr(executors, "executor_for", executor_for)
     assert main(["simulate", "--R-m", "0.6", "--beta-deg", "0", "--h-m", "0.9", "--json"]) == 0

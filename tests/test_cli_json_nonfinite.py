@@ -25,5 +25,7 @@ def test_a_cell_throw_that_does_not_land_is_null_in_the_json(capsys):
     assert "nan" in capsys.readouterr().out  # the text rows: this throw has no landing
     assert main(argv + ["--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["trials"][0]["landing"]["r_m"] is None and out["trials"][0]["release"]["time_s"] is None
+    assert out["trials"][0]["landing"]["r_m"] is None
+    # the camera missed a ball that was released and landed: the release is the cell's, the reason says so
+    assert out["trials"][0]["release"]["time_s"] > 0 and out["trials"][0]["reason"].startswith("NoBallError: ")
     assert out["plan"]["landing"]["r_m"] > 0.5  # the plan's own landing is a number

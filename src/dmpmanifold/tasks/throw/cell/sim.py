@@ -268,8 +268,15 @@ class CellThrow(EngineThrow):
     # ------------------------------------------------------------------ the throw
 
     def throw(self, times: np.ndarray, q: np.ndarray, variation: ThrowVariation, rng: np.random.Generator | None, *,
-              settle_s: float = 1.0, max_flight_s: float = 3.0, camera: bool = True) -> dict[str, Any]:
-        """Execute a planned joint trajectory (times (n,), q (n, 6)); the engine part of :class:`CellResult`."""
+              settle_s: float = 1.0, max_flight_s: float = 3.0, camera: bool = True,
+              keep_camera_miss: bool = False) -> dict[str, Any]:
+        """Execute a planned joint trajectory (times (n,), q (n, 6)); the engine part of :class:`CellResult`.
+
+        A ball the camera does not find raises the detector's error, unless ``keep_camera_miss``:
+        then the throw's record is returned with NaN camera reading and ``camera_miss`` (the
+        error, ``"NoBallError: ..."``; None when the camera found the ball), since the ball
+        was released, flew and rests, and only its reading is missing.
+        """
         # checked here as EngineThrow.run checks them: unchecked, settle_s=nan ran the throw and
         # failed in the flight's int() ("cannot convert float NaN to integer"), camera="no" was truthy
         settle_s = check_settle_s(settle_s)
@@ -342,12 +349,19 @@ class CellThrow(EngineThrow):
             self._check_sane()
             rest = fl["rest_position_m"]
             r_cam = a_cam = math.nan
+            camera_miss: str | None = None
             if camera:
-                from ..vision.detect import detect_ball
+                from ..vision.detect import DetectionError, detect_ball
 
                 image, _ = self.render()
-                uv = detect_ball(image).pixel
-                r_cam, a_cam = self.calibration().landing_from_pixel(uv, ball_radius_m=self.params.ball_radius_m)
+                try:
+                    uv = detect_ball(image).pixel
+                except DetectionError as exc:
+                    if not keep_camera_miss:
+                        raise
+                    camera_miss = f"{type(exc).__name__}: {exc}"
+                else:
+                    r_cam, a_cam = self.calibration().landing_from_pixel(uv, ball_radius_m=self.params.ball_radius_m)
         finally:
             self._restore()
         tool_actual = forward_kinematics(q_hist, arm=self.arm)[:, :3, 3]  # (n + 1, 3)
@@ -359,7 +373,7 @@ class CellThrow(EngineThrow):
             holder_velocity_mps=cand["holder"],
             landing_position_m=fl["landing_position_m"], flight_time_s=fl["landing_time_s"] - cand["time"],
             rest_position_m=rest, r_true_m=float(np.hypot(rest[0], rest[1])), alpha_true_rad=float(np.arctan2(rest[1], rest[0])),
-            r_cam=r_cam, a_cam=a_cam,
+            r_cam=r_cam, a_cam=a_cam, camera_miss=camera_miss,
             tracking_error_max_m=float(err.max()),
             tracking_error_at_release_m=float(np.interp(cand["time"], ref.times, err)),
             limited_fraction=ref.limited_fraction, compute_time_s=time.perf_counter() - wall0,
@@ -480,22 +494,26 @@ def _cell(params: CellParameters, arm: HP6, image_size_px: tuple[int, int]) -> C
     return CellThrow(params, arm, image_size_px=image_size_px)
 
 
-def _execute(plan: _Plan, cell: CellThrow, rng: np.random.Generator, *, camera: bool, settle_s: float) -> CellResult:
+def _execute(plan: _Plan, cell: CellThrow, rng: np.random.Generator, *, camera: bool, settle_s: float,
+             keep_camera_miss: bool = False) -> CellResult | tuple[str, CellResult]:
+    """The throw of ``plan``: its :class:`CellResult`, or with ``keep_camera_miss`` and a ball the camera
+    did not find, ``(reason, result)`` whose camera reading is NaN (its release and rest are known)."""
     if not plan.ik_ok:
         raise UnreachableError(
             f"the arm cannot follow the throw to R = {plan.R:.3f} m, beta = {math.degrees(plan.beta):.2f} deg, "
             f"h = {plan.h:.3f} m: {plan.reason}",
             target={"R_m": plan.R, "beta_deg": math.degrees(plan.beta), "h_m": plan.h}, reason=plan.reason)
     var = draw_variation(cell.params, rng)
-    raw = cell.throw(plan.times, plan.q, var, rng, camera=camera, settle_s=settle_s)
-    r_cam, a_cam = raw.pop("r_cam"), raw.pop("a_cam")
-    return CellResult(
+    raw = cell.throw(plan.times, plan.q, var, rng, camera=camera, settle_s=settle_s, keep_camera_miss=keep_camera_miss)
+    r_cam, a_cam, miss = raw.pop("r_cam"), raw.pop("a_cam"), raw.pop("camera_miss")
+    res = CellResult(
         R_m=plan.R, beta_rad=plan.beta, h_m=plan.h, variation=var, planned_release_time_s=plan.release_time,
         quasi_static_release_time_s=plan.quasi_static, planned_release_position_m=plan.release_position,
         planned_release_velocity_mps=plan.release_velocity,
         r_m=r_cam if camera else raw["r_true_m"], alpha_rad=a_cam if camera else raw["alpha_true_rad"],
-        camera_read=bool(camera), **raw,
+        camera_read=bool(camera) and miss is None, **raw,
     )
+    return res if miss is None else (miss, res)
 
 
 def simulate_cell_throw(R: float, beta: float, h: float, task: ThrowingTask | None = None, *,
@@ -552,6 +570,10 @@ class CellBatchResult:
     reason : tuple of str
         "ok", or why the throw has no outcome (``"NoBallError: no ball found: ..."``).
     results : tuple of (CellResult or None)
+        None where the throw failed.
+    released : tuple of (CellResult or None)
+        Where the throw failed only in the camera (the ball was released and rests, the camera
+        did not find it): its record, camera reading NaN; else None. Empty: none kept.
     """
 
     R: np.ndarray
@@ -560,6 +582,7 @@ class CellBatchResult:
     ok: np.ndarray
     reason: tuple[str, ...]
     results: tuple[CellResult | None, ...]
+    released: tuple[CellResult | None, ...] = ()
 
     def __len__(self) -> int:
         return int(self.R.shape[0])
@@ -578,17 +601,27 @@ class CellBatchResult:
         r, alpha = self.column("r_m"), self.column("alpha_rad")
         land = np.column_stack([r * np.cos(alpha), r * np.sin(alpha), np.full(len(r), np.nan)])
         land[:, 2] = np.where(np.isfinite(r), self.column("rest_position_m", 3)[:, 2], np.nan)
+        # a ball the camera missed was still released: its release state is the cell's, its
+        # landing (the camera's reading) and flight time stay NaN as for any throw without one
+        rel = self._released_or_ok()
         return ThrowResult(
             R=self.R, beta=self.beta, h=self.h, r=r, alpha=alpha,
-            release_time=self.column("release_time_s"), release_position=self.column("release_position_m", 3),
-            release_velocity=self.column("release_velocity_mps", 3), landing_position=land,
+            release_time=rel.column("release_time_s"), release_position=rel.column("release_position_m", 3),
+            release_velocity=rel.column("release_velocity_mps", 3), landing_position=land,
             flight_time=self.column("flight_time_s"), flight=CELL_FLIGHT,
             reason=tuple("" if ok else why for ok, why in zip(self.ok, self.reason)),
         )
 
+    def _released_or_ok(self) -> CellBatchResult:
+        """This batch with the camera-missed throws' records in ``results`` (for their release state)."""
+        if not any(x is not None for x in self.released):
+            return self
+        merged = tuple(x if x is not None else y for x, y in zip(self.results, self.released))
+        return CellBatchResult(R=self.R, beta=self.beta, h=self.h, ok=self.ok, reason=self.reason, results=merged)
+
 
 def _run_chunk(task: ThrowingTask, R: np.ndarray, beta: np.ndarray, h: np.ndarray, index: np.ndarray,
-               options: dict[str, Any]) -> list[CellResult | str]:
+               options: dict[str, Any]) -> list[CellResult | str | tuple[str, CellResult]]:
     # BLAS on one thread and one throw planned at a time (as the engine): a batch's plan differs
     # from its throws' plans in the last bits, so this keeps every throw independent of n_jobs
     from threadpoolctl import threadpool_limits
@@ -598,16 +631,16 @@ def _run_chunk(task: ThrowingTask, R: np.ndarray, beta: np.ndarray, h: np.ndarra
 
 
 def _run_chunk_1thread(task: ThrowingTask, R: np.ndarray, beta: np.ndarray, h: np.ndarray, index: np.ndarray,
-                       options: dict[str, Any]) -> list[CellResult | str]:
+                       options: dict[str, Any]) -> list[CellResult | str | tuple[str, CellResult]]:
     cell = _cell(options["params"], options["arm"], OVERHEAD_SIZE_PX)
     rim = math.radians(options["params"].rim_angle_deg)
-    out: list[CellResult | str] = []
+    out: list[CellResult | str | tuple[str, CellResult]] = []
     for lo in range(len(R)):
         sl = slice(lo, lo + 1)
         for i, plan in zip(index[sl], _plan(task, R[sl], beta[sl], h[sl], cell.arm, cell.mount_tilt_rad, rim)):
             try:
                 out.append(_execute(plan, cell, throw_rng(options["seed"], int(i)), camera=options["camera"],
-                                    settle_s=options["settle_s"]))
+                                    settle_s=options["settle_s"], keep_camera_miss=True))
             except UnreachableError as exc:
                 if options["on_unreachable"] == "raise":
                     raise
@@ -693,9 +726,12 @@ def simulate_cell_throws(R: Any, beta: Any, h: Any, task: ThrowingTask | None = 
     return _collect(R_, b_, h_, flat)
 
 
-def _collect(R: np.ndarray, beta: np.ndarray, h: np.ndarray, flat: Sequence[CellResult | str]) -> CellBatchResult:
+def _collect(R: np.ndarray, beta: np.ndarray, h: np.ndarray,
+             flat: Sequence[CellResult | str | tuple[str, CellResult]]) -> CellBatchResult:
     ok = np.array([isinstance(x, CellResult) for x in flat], dtype=bool)
     return CellBatchResult(R=R, beta=beta, h=h, ok=ok,
-                           reason=tuple("ok" if isinstance(x, CellResult) else x for x in flat),
-                           results=tuple(x if isinstance(x, CellResult) else None for x in flat))
+                           reason=tuple("ok" if isinstance(x, CellResult) else x[0] if isinstance(x, tuple) else x
+                                        for x in flat),
+                           results=tuple(x if isinstance(x, CellResult) else None for x in flat),
+                           released=tuple(x[1] if isinstance(x, tuple) else None for x in flat))
 
