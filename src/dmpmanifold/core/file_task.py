@@ -41,7 +41,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from ..data.tables import data_row, read_csv_as_written
+from ..data.tables import data_row, header_hints, read_csv_as_written
 from ..dmp.tdmp import TDMP
 from ..errors import ModelFileError, UnitSlipWarning, ValidationError
 from .landmarks import LandmarkRule, make_rule
@@ -291,16 +291,14 @@ def _missing_hint(missing: list[str], columns: Any) -> str:
     data's does not) or a parameter in another unit (phi_rad for phi_deg).
     """
     found = [str(c) for c in columns]
-    if len(found) == 1 and (sep := next((c for c in ";\t|" if c in found[0]), None)):
-        return f" (the header is one column: is the file separated by {sep!r}? a data CSV is comma-separated)"
-    hints = []
+    hints = header_hints(missing, found)
     for name in missing:
         unit = unit_of(name).suffix
         base = name[: -len(unit)]
         for col in found:
             if col.strip() == name:
-                hints.append(f"{col!r} has spaces around its name")
-            elif col == base:
+                continue  # header_hints named it
+            if col == base:
                 hints.append(f"{col} carries no unit: if it is in {unit[1:]}, name it {name}")
             elif _UNIT_SUFFIX.sub("", col) == base and col != name:
                 hints.append(f"{col} is {base} in another unit: convert it to {unit[1:]} and name it {name}")

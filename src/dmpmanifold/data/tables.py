@@ -312,7 +312,7 @@ def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str =
     positive = frozenset(positive)
     missing = [c for c in required if c not in df.columns]
     if missing:
-        hints = [_misnamed_hint(c, df.columns) for c in missing]
+        hints = header_hints(missing, df.columns) + [_misnamed_hint(c, df.columns) for c in missing]
         detail = "; ".join(h for h in hints if h)
         raise ValidationError(
             f"{source}: missing column(s) {missing}" + (f" ({detail})" if detail else "")
@@ -351,6 +351,35 @@ def validate_table(df: pd.DataFrame, required: Iterable[str] = (), source: str =
         if col in positive and np.any(arr <= 0):
             row = int(np.flatnonzero(arr <= 0)[0])
             raise ValidationError(f"{source}: column {col} must be > 0 (a length), got {arr[row]:g} at {data_row(row)}")
+
+
+def header_hints(missing: Iterable[str], columns: Iterable[Any]) -> list[str]:
+    """Why a header hides columns it seems to hold: another separator, or spaces around names.
+
+    The one reading of these two causes for a throw table (:func:`validate_table`) and a file
+    task's data (:meth:`dmpmanifold.core.file_task.FileTask.check_data`): the plain "missing
+    column(s) [...]; found [...]" left the user to spot the single column ``'R_m;beta_deg;...'``
+    that a ';'-separated file (a spreadsheet in a comma-decimal locale) reads as, or the
+    ``'r_m '`` that a space after a comma makes.
+
+    Parameters
+    ----------
+    missing : iterable of str
+        The required names not among ``columns``.
+    columns : iterable
+        The table's columns as read.
+
+    Returns
+    -------
+    list of str
+        The hints, [] if neither cause is seen; the separator's alone when the header is one
+        column (every name is then inside it).
+    """
+    found = [str(c) for c in columns]
+    if len(found) == 1 and (sep := next((c for c in ";\t|" if c in found[0]), None)):
+        return [f"the header is one column: is the file separated by {sep!r}? a data CSV is comma-separated"]
+    return [f"{col!r} has spaces around its name" for name in missing for col in found
+            if col != name and col.strip() == name]
 
 
 def _misnamed_hint(wanted: str, columns: Iterable[str]) -> str:
