@@ -121,7 +121,7 @@ def test_the_cli_prints_the_warning_once_as_one_line(tmp_path):
                           "--out", "m"], cwd=tmp_path, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(SRC)})
     assert run.returncode == 0, run.stderr
     lines = [ln for ln in run.stderr.splitlines() if "beta_deg" in ln]
-    assert lines == ["dmpmanifold fit: warning: table: column beta_deg spans only -0.7854 .. 0.7854 of its range "
+    assert lines == ["dmpmanifold fit: warning: rad.csv: column beta_deg spans only -0.7854 .. 0.7854 of its range "
                      "[-45, 45]; is beta_deg in radians? In degrees its values would span -45 .. 45. If so, convert "
                      "the column; if the values are right, ignore this"]
 

@@ -4,9 +4,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from dmpmanifold.cli import main
 from dmpmanifold.data.tables import header_hints, read_table
-from dmpmanifold.errors import ValidationError
+from dmpmanifold.errors import UnitSlipWarning, ValidationError
 from dmpmanifold.tasks.throw.columns import PARAMETER_COLUMNS, POSITIVE_COLUMNS
+from dmpmanifold.tasks.throw.evaluation import map_meta_errors, task_errors
+from dmpmanifold.tasks.throw.map import TaskMetaMap
 
 
 def _table(n=27):
@@ -51,3 +54,69 @@ def test_header_hints_is_empty_for_a_plain_miss():
     assert header_hints(["h_m"], ["R_m", "beta_deg"]) == []
     assert header_hints(["h_m"], ["R_m\th_m"]) == ["the header is one column: is the file separated by '\\t'? "
                                                    "a data CSV is comma-separated"]
+
+
+# ---------------------------------------------------------------- 2. the file, not "table"
+@pytest.fixture(scope="module")
+def data_file(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("throws")
+    assert main(["dataset", "--design", "factorial", "--q", "3", "--member", "single",
+                 "--out", str(folder / "d.csv")]) == 0
+    return folder / "d.csv"
+
+
+def _edited(data_file, tmp_path, name, edit):
+    lines = data_file.read_text().splitlines()
+    df = pd.read_csv(data_file, comment="#")
+    edit(df)
+    path = tmp_path / name
+    path.write_text(lines[0] + "\n" + df.to_csv(index=False))
+    return path
+
+
+def _stderr_lines(capsys):
+    return [line for line in capsys.readouterr().err.splitlines() if line]
+
+
+@pytest.mark.parametrize("method", ["linear", "kernel"])
+def test_a_fit_outside_the_meta_box_names_the_file_and_its_row(data_file, tmp_path, capsys, method):
+    # was "table: column h_m = 4 at data row 12 ...": the default (kernel) fit checked a
+    # cross-validation fold first, so the row was one of the fold's
+    path = _edited(data_file, tmp_path, "h4.csv", lambda df: df.__setitem__("h_m", df["h_m"].where(df.index != 20, 4.0)))
+    assert main(["fit", "--data", str(path), "--method", method, "--out", str(tmp_path / "m")]) == 2
+    err = _stderr_lines(capsys)
+    assert err[-1].startswith(f"dmpmanifold fit: error: {path}: column h_m = 4 at data row 21 (the 21st after the "
+                              "header) is outside its bounds [0.4, 1.4]"), err
+
+
+def test_a_fits_unit_slip_warning_names_the_file_once(data_file, tmp_path, capsys):
+    path = _edited(data_file, tmp_path, "rad.csv", lambda df: df.__setitem__("beta_deg", np.deg2rad(df["beta_deg"])))
+    assert main(["fit", "--data", str(path), "--out", str(tmp_path / "m")]) == 0
+    warned = [line for line in _stderr_lines(capsys) if "warning" in line]
+    assert len(warned) == 1 and warned[0].startswith(f"dmpmanifold fit: warning: {path}: column beta_deg spans "
+                                                     "only -0.7854 .. 0.7854"), warned
+
+
+def test_evaluates_unit_slip_warning_names_the_test_file(data_file, tmp_path, capsys):
+    assert main(["fit", "--data", str(data_file), "--method", "linear", "--out", str(tmp_path / "m")]) == 0
+    path = _edited(data_file, tmp_path, "arad.csv", lambda df: df.__setitem__("alpha_deg", np.deg2rad(df["alpha_deg"])))
+    capsys.readouterr()
+    assert main(["evaluate", "--model", str(tmp_path / "m"), "--data", str(path)]) == 0
+    warned = [line for line in _stderr_lines(capsys) if "warning" in line]
+    assert warned and all(line.startswith(f"dmpmanifold evaluate: warning: {path}: column alpha_deg") for line in warned), warned
+
+
+def test_the_python_api_still_says_table_and_takes_a_source(data_file):
+    table = pd.read_csv(data_file, comment="#")
+    table.loc[20, "h_m"] = 4.0
+    with pytest.raises(ValidationError, match=r"^table: column h_m = 4 at data row 21"):
+        TaskMetaMap("linear").fit(table)
+    with pytest.raises(ValidationError, match=r"^mine\.csv: column h_m = 4 at data row 21"):
+        TaskMetaMap("linear").fit(table, source="mine.csv")
+    good = pd.read_csv(data_file, comment="#")
+    model = TaskMetaMap("linear").fit(good)
+    slipped = good.assign(alpha_deg=np.deg2rad(good["alpha_deg"]))
+    with pytest.warns(UnitSlipWarning, match=r"^test\.csv: column alpha_deg"):
+        map_meta_errors(model, slipped, "test.csv")
+    with pytest.warns(UnitSlipWarning, match=r"^test\.csv: column alpha_deg"):
+        task_errors(model, slipped, "ballistic", source="test.csv")

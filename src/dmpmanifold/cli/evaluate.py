@@ -52,9 +52,9 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError("the test file names no known flight model; pass --flight or --no-rethrow")
     report = {"model": str(args.model), **({"flight": flight} if flight else {}),
               **({"fitted_flight": fitted_flight} if fitted_flight else {}),
-              "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table)}
+              "method": model.method, "n": len(table), "meta_errors": map_meta_errors(model, table, str(args.data))}
     if flight:
-        report["task_errors"] = task_errors(model, table, flight)
+        report["task_errors"] = task_errors(model, table, flight, source=str(args.data))
     if args.json:
         print_json(report)
         return 0

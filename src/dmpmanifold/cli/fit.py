@@ -85,12 +85,12 @@ def run(args: argparse.Namespace) -> int:
         params["n_kernels"] = args.n_kernels
     info = {"data": str(args.data), "data_metadata": meta}
     if args.method == "kernel" and args.input_groups == "auto" and args.n_kernels is None:
-        model = _default_map(table, meta, inputs, outputs, info, args.seed)
+        model = _default_map(table, meta, inputs, outputs, info, args.seed, str(args.data))
     else:
         if args.method == "kernel" and args.input_groups == "analysis":
             params["input_groups"], info["equations"] = _analysis_groups(table, inputs, outputs, required=True)
         model = TaskMetaMap(estimator_for(args.method, **params), inputs, outputs)
-        model.fit(table, info=info)
+        model.fit(table, info=info, source=str(args.data))
     path = model.save(args.out)
     print(f"fitted {args.method} map {','.join(inputs)} -> {','.join(outputs)} on {len(table)} rows; wrote {path}")
     if model.endpoint_missing:  # fitted as asked, but a user would expect to adapt with it
@@ -271,13 +271,14 @@ def _refuse_data_as_out(data: str, out: str) -> None:
         raise ValidationError(f"--out {out} is the training data (--data {data}); write the model elsewhere")
 
 
-def _default_map(table, meta, inputs, outputs, info, seed):
+def _default_map(table, meta, inputs, outputs, info, seed, source):
     """:func:`~dmpmanifold.tasks.throw.selection.fit_default_map`, saying what it chose."""
     from ..tasks.throw.selection import fit_default_map
 
     groups, info["equations"] = _analysis_groups(table, inputs, outputs, label="candidate input groups")
     flight = meta.get("flight") if isinstance(meta, dict) else None
-    model, report = fit_default_map(table, inputs, outputs, flight=flight, groups=groups, random_state=seed, info=info)
+    model, report = fit_default_map(table, inputs, outputs, flight=flight, groups=groups, random_state=seed, info=info,
+                                    source=source)
     if report is not None:
         print(f"default map: {report['chosen']} (cross-validated re-thrown landing error, {report['fold_kind']} folds)")
     return model

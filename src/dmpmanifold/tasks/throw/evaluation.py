@@ -19,29 +19,35 @@ from .columns import POSITIVE_COLUMNS
 from .map import TaskMetaMap, warn_unit_slips
 
 
-def _check(model: Any, table: Any, columns: Any) -> None:
-    """The same checks a data file gets, for a table handed over in Python."""
+def _check(model: Any, table: Any, columns: Any, source: str = "table") -> None:
+    """The same checks a data file gets, for a table handed over in Python; ``source`` (the
+    data file, or ``"table"``) leads the errors and warnings."""
     if not isinstance(model, TaskMetaMap):
         raise ValidationError(f"model must be a TaskMetaMap, got {type(model).__name__}")
     if not isinstance(table, pd.DataFrame):
         raise ValidationError(f"table must be a pandas DataFrame, got {type(table).__name__}")
-    validate_table(table, list(dict.fromkeys(columns)), source="table", positive=POSITIVE_COLUMNS)
-    warn_unit_slips(table, columns)
+    validate_table(table, list(dict.fromkeys(columns)), source=source, positive=POSITIVE_COLUMNS)
+    warn_unit_slips(table, columns, source=source)
 
 
-def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame) -> dict[str, dict[str, float]]:
+def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame, source: str = "table") -> dict[str, dict[str, float]]:
     """Per-output errors of the predicted meta parameters against the table's true ones.
 
     MAE (Eq. 7) for every output, MSAE (Eq. 8) too for lengths, by :func:`metrics.meta_errors`.
+    ``source`` leads the table's errors and warnings: the test file (``dmpmanifold evaluate``
+    passes it), or ``"table"``.
     """
-    _check(model, table, list(getattr(model, "inputs", ())) + list(getattr(model, "outputs", ())))
+    _check(model, table, list(getattr(model, "inputs", ())) + list(getattr(model, "outputs", ())), source)
     pred = model.predict_table(table)
     cols = list(model.outputs)
     return meta_errors(table[cols].to_numpy(float), pred[cols].to_numpy(float), cols)
 
 
-def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, np.ndarray]:
+def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None,
+                     source: str = "table") -> dict[str, np.ndarray]:
     """Per test point: scaled/absolute errors of the meta parameters and of the re-thrown landing.
+
+    ``source`` leads the table's errors and warnings: the test file, or ``"table"``.
 
     Returns
     -------
@@ -55,7 +61,7 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
     from .throw import check_task
 
     _check(model, table, ["r_m", "alpha_deg", "R_m", "beta_deg"] + list(getattr(model, "inputs", ()))
-           + list(getattr(model, "outputs", ())))
+           + list(getattr(model, "outputs", ())), source)
     task = check_task(task)
     r = table["r_m"].to_numpy(float)
     alpha = np.deg2rad(table["alpha_deg"].to_numpy(float))
@@ -99,9 +105,11 @@ def summarize(points: dict[str, np.ndarray]) -> dict[str, float]:
     return out
 
 
-def task_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None) -> dict[str, Any]:
-    """Re-throw the map's plans for the table's targets and compare the landings with them."""
-    pts = pointwise_errors(model, table, flight, task)
+def task_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None,
+                source: str = "table") -> dict[str, Any]:
+    """Re-throw the map's plans for the table's targets and compare the landings with them
+    (``source`` as for :func:`pointwise_errors`)."""
+    pts = pointwise_errors(model, table, flight, task, source)
     r = table["r_m"].to_numpy(float)
     return {
         "r_m": {"msae": float(pts["r_se"].mean()), "mae": float(np.mean(pts["r_se"] * r))},  # |r^ - r|

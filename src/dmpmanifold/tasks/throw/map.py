@@ -93,7 +93,7 @@ def _target_float(value: Any, max_abs: float = math.inf) -> float | None:
     return v if abs(v) < max_abs else None  # False for NaN
 
 
-def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
+def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str], source: str = "table") -> None:
     """Refuse training endpoints outside :data:`META_BOX`, the box the arm was verified over.
 
     No throw the arm can make has them, so such rows are not this throw's data: most often a
@@ -105,7 +105,7 @@ def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
     if not box:
         return
     try:
-        ParameterSpace(box).check(table, "table", bounds=True)
+        ParameterSpace(box).check(table, source, bounds=True)
     except ValidationError as exc:
         hint = ("; if these are library data, keep their member column (each member is fitted in its own box)"
                 if "member" not in table else "")
@@ -118,7 +118,8 @@ def _check_in_meta_box(table: pd.DataFrame, columns: Sequence[str]) -> None:
 _PAPER_ALPHA_DEG: tuple[float, float] = (-72.0, 72.0)
 
 
-def warn_unit_slips(table: pd.DataFrame, columns: Sequence[str], *, meta_box: bool = True) -> None:
+def warn_unit_slips(table: pd.DataFrame, columns: Sequence[str], *, meta_box: bool = True,
+                    source: str = "table") -> None:
     """Warn (:class:`~dmpmanifold.errors.UnitSlipWarning`) for each of ``columns`` of a throw table
     that looks like another unit: ``alpha_deg`` against the paper's landing region, and (with
     ``meta_box``) the endpoint columns against :data:`META_BOX`.
@@ -126,6 +127,7 @@ def warn_unit_slips(table: pd.DataFrame, columns: Sequence[str], *, meta_box: bo
     A fit's META_BOX check warns for the endpoint itself (so it passes ``meta_box=False``); a
     test table is not refused outside the box, so evaluation asks for both: a test file in
     radians scored a map in degrees as better than its own data (beta MAE 0.0065 "deg").
+    ``source`` leads the warning: the data file, or ``"table"`` for one handed over in Python.
     """
     ranges = {"alpha_deg": (_PAPER_ALPHA_DEG, "the paper's landing region")}
     if meta_box:
@@ -133,7 +135,7 @@ def warn_unit_slips(table: pd.DataFrame, columns: Sequence[str], *, meta_box: bo
     for name in dict.fromkeys(columns):
         if name in ranges and name in table:
             (low, high), what = ranges[name]
-            warn_unit_slip(name, table[name].to_numpy(float), low, high, "table", what)
+            warn_unit_slip(name, table[name].to_numpy(float), low, high, source, what)
 
 
 class TaskMetaMap:
@@ -167,7 +169,7 @@ class TaskMetaMap:
         self.training_inputs: np.ndarray | None = None
 
     # -- fitting and prediction on tables ---------------------------------------------
-    def fit(self, table: pd.DataFrame, info: dict[str, Any] | None = None) -> "TaskMetaMap":
+    def fit(self, table: pd.DataFrame, info: dict[str, Any] | None = None, source: str = "table") -> "TaskMetaMap":
         """Fit on a data-set table (must hold the input and output columns).
 
         The table gets the checks ``dmpmanifold fit`` gives a data file (numeric, finite,
@@ -181,6 +183,9 @@ class TaskMetaMap:
             Recorded with the model (``data_metadata``: the data set's metadata record). It
             must be what a model file can hold: dicts with string keys, lists, strings,
             booleans, None and finite numbers (NumPy scalars are stored as Python numbers).
+        source : str, default="table"
+            What the table is, leading the errors and warnings: the data file it was read
+            from (``dmpmanifold fit`` passes it), so that they name the file.
 
         Raises
         ------
@@ -202,10 +207,8 @@ class TaskMetaMap:
         # checked here, not at save: a model that fits must also save, and the error should
         # name the entry of info rather than come out of json.dumps later
         info = json_record(info, "info")
-        self._check_columns(table, self.inputs + self.outputs)
-        validate_table(table, self.inputs + self.outputs, source="table", positive=POSITIVE_COLUMNS)
-        _check_in_meta_box(table, self.inputs + self.outputs)
-        warn_unit_slips(table, self.inputs + self.outputs, meta_box=False)
+        self.check_training_table(table, source)
+        warn_unit_slips(table, self.inputs + self.outputs, meta_box=False, source=source)
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
         check_spans_region(X, self.inputs)  # the support adapt plans in must be a region
@@ -215,6 +218,23 @@ class TaskMetaMap:
         self.training_inputs = X.copy()  # (n, n_in)
         self.training_info = dict(info or {}, n_rows=int(len(table)))
         return self
+
+    def check_training_table(self, table: pd.DataFrame, source: str = "table") -> None:
+        """The checks :meth:`fit` makes of its table, without fitting.
+
+        For a caller that fits on parts of a table (cross-validation folds): checked whole
+        first, an error names the file and the row as the user counts it, not a row of a fold.
+        An endpoint column that looks like another unit warns (:class:`UnitSlipWarning`), as
+        in :meth:`fit`; the landing azimuth's warning is :meth:`fit`'s own.
+
+        Raises
+        ------
+        ValidationError
+            A missing or malformed column, or an endpoint outside :data:`META_BOX`.
+        """
+        self._check_columns(table, self.inputs + self.outputs)
+        validate_table(table, self.inputs + self.outputs, source=source, positive=POSITIVE_COLUMNS)
+        _check_in_meta_box(table, self.inputs + self.outputs, source)
 
     def predict_table(self, table: pd.DataFrame) -> pd.DataFrame:
         """Predicted outputs for each row of ``table``, with a boolean ``in_support`` column.

@@ -34,6 +34,7 @@ landing radius grows).
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -42,7 +43,7 @@ from sklearn.model_selection import KFold
 from sklearn.utils import check_random_state
 
 from ...analysis import analyze
-from ...errors import ValidationError
+from ...errors import UnitSlipWarning, ValidationError
 from .flight import FLIGHT_MODELS, check_flight
 from .simulate import simulate_throws
 from .throw import check_task
@@ -110,7 +111,7 @@ def task_cv_errors(make: Callable[[], Any], table: pd.DataFrame, flight: str, in
 def select_map(table: pd.DataFrame, flight: str, candidates: Sequence[tuple[str, Callable[[], Any]]] | None = None,
                inputs: Sequence[str] = ("r_m", "alpha_deg", "h_m"), outputs: Sequence[str] = ("R_m", "beta_deg"),
                n_folds: int = 5, random_state: int = 0, task: Any = None, cv: str = "auto",
-               info: dict[str, Any] | None = None) -> tuple[TaskMetaMap, dict[str, Any]]:
+               info: dict[str, Any] | None = None, source: str = "table") -> tuple[TaskMetaMap, dict[str, Any]]:
     """Fit the candidate with the least cross-validated task error on all rows of ``table``.
 
     Parameters
@@ -129,6 +130,8 @@ def select_map(table: pd.DataFrame, flight: str, candidates: Sequence[tuple[str,
     cv : {"auto", "kfold", "levels"}, default="auto"
         The folds (module docstring): held-out output levels when the outputs sit on levels
         (``"auto"``), or always ``KFold`` / always levels.
+    source : str, default="table"
+        What the table is (the data file), leading its errors and warnings.
 
     Returns
     -------
@@ -146,6 +149,8 @@ def select_map(table: pd.DataFrame, flight: str, candidates: Sequence[tuple[str,
             raise ValidationError(f"the training table needs column {col!r} (the landing targets) to re-throw")
     if len(table) < 2 * n_folds:
         raise ValidationError(f"{len(table)} rows are too few for {n_folds}-fold task validation (need {2 * n_folds})")
+    # whole, before any fold is fitted: a fold's error named "table" and a row of the fold
+    TaskMetaMap("linear", inputs, outputs).check_training_table(table, source)
     candidates = list(candidates) if candidates is not None else default_candidates(outputs, random_state=random_state)
     if not candidates:
         raise ValidationError("select_map needs at least one candidate")
@@ -158,9 +163,13 @@ def select_map(table: pd.DataFrame, flight: str, candidates: Sequence[tuple[str,
         seed = check_random_state(random_state).randint(2**31 - 1)
         folds = list(KFold(n_folds, shuffle=True, random_state=seed).split(np.zeros((len(table), 1))))
     rows = []
-    for label, make in candidates:
-        r, a = task_cv_errors(make, table, flight, inputs, outputs, folds, task)
-        rows.append({"label": label, "r_msae": r, "alpha_mae_deg": a})
+    with warnings.catch_warnings():
+        # the whole table's check above and the final fit below warn naming the file; each
+        # fold's fit warned again as "table", with the span of the fold
+        warnings.simplefilter("ignore", UnitSlipWarning)
+        for label, make in candidates:
+            r, a = task_cv_errors(make, table, flight, inputs, outputs, folds, task)
+            rows.append({"label": label, "r_msae": r, "alpha_mae_deg": a})
     r0 = max(rows[0]["r_msae"], 1e-300)
     a0 = max(rows[0]["alpha_mae_deg"], 1e-300)
     for row in rows:
@@ -172,7 +181,7 @@ def select_map(table: pd.DataFrame, flight: str, candidates: Sequence[tuple[str,
     report = {"chosen": rows[best]["label"], "folds": len(folds), "fold_kind": "levels" if cv != "kfold" and level_folds(table, outputs) else "kfold",
               "flight": flight, "candidates": rows}
     model = TaskMetaMap(candidates[best][1](), inputs, outputs)
-    model.fit(table, info=dict(info or {}, selection=report))
+    model.fit(table, info=dict(info or {}, selection=report), source=source)
     return model, report
 
 
@@ -193,7 +202,7 @@ def analysis_groups(table: pd.DataFrame, inputs: Sequence[str] = ("r_m", "alpha_
 def fit_default_map(table: pd.DataFrame, inputs: Sequence[str] = ("r_m", "alpha_deg", "h_m"),
                     outputs: Sequence[str] = ("R_m", "beta_deg"), flight: str | None = None,
                     groups: Sequence[Sequence[int]] | None = None, random_state: int = 0,
-                    info: dict[str, Any] | None = None) -> tuple[TaskMetaMap, dict[str, Any] | None]:
+                    info: dict[str, Any] | None = None, source: str = "table") -> tuple[TaskMetaMap, dict[str, Any] | None]:
     """The default map of ``dmpmanifold fit --method kernel``, chosen on the training data only.
 
     The kernel map with ``DEFAULT_MAP_PARAMS`` (its input groups among Eq. 9 and ``groups``,
@@ -202,6 +211,8 @@ def fit_default_map(table: pd.DataFrame, inputs: Sequence[str] = ("r_m", "alpha_
     re-thrown landing error of held-out throws; measured data (no ``flight``, nothing to
     re-throw with), and a map that does not give the whole endpoint (``outputs=("R_m",)``:
     nothing to re-throw either), keep the kernel map's own validation.
+
+    ``source`` (the data file, or ``"table"``) leads the table's errors and warnings.
 
     Returns
     -------
@@ -214,7 +225,7 @@ def fit_default_map(table: pd.DataFrame, inputs: Sequence[str] = ("r_m", "alpha_
     whole_endpoint = set(ENDPOINT_COLUMNS) <= set(inputs) | set(outputs)
     if flight in FLIGHT_MODELS and {"r_m", "alpha_deg"} <= set(table.columns) and len(table) >= 10 and whole_endpoint:
         return select_map(table, flight, default_candidates(outputs, candidates, random_state=random_state),
-                          inputs=inputs, outputs=outputs, random_state=random_state, info=info)
+                          inputs=inputs, outputs=outputs, random_state=random_state, info=info, source=source)
     model = TaskMetaMap(KernelEstimator(**DEFAULT_MAP_PARAMS, group_candidates=candidates, random_state=random_state),
                         inputs, outputs)
-    return model.fit(table, info=info), None
+    return model.fit(table, info=info, source=source), None
