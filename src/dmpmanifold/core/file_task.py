@@ -132,7 +132,9 @@ class FileTask(Task):
     landmarks : str or mapping
         The landmark rule (``"goal"``, ``"cylindrical"`` or a table with ``rule``).
     dmp_params : mapping, optional
-    ignore_columns : sequence of str, optional
+    ignore_columns : list or tuple of str, optional
+        Data columns that are neither meta nor task parameters (a string is refused: it is
+        no list of names).
     description : str, optional
     """
 
@@ -148,8 +150,8 @@ class FileTask(Task):
         self.meta_space = meta_space
         self.task_space = task_space
         self.typical = typical
-        self.description = str(description)
-        self.ignore_columns = tuple(str(c) for c in ignore_columns)
+        self.description = _check_description(description)
+        self.ignore_columns = _check_ignore_columns(ignore_columns)
         self.dmp_params = _check_dmp(dict(dmp_params or {}))
         if typical.has_orientation and self.dmp_params.get("transform", "similarity") != "similarity":
             raise ValidationError("[dmp] transform = 'per_axis' cannot carry the typical orientation track "
@@ -227,14 +229,11 @@ class FileTask(Task):
         typical = read_typical_csv(where)
         _check_dmp_fits(typical, doc.get("dmp", {}), where)
         _warn_typical_goal_units(typical, meta, where)
-        ignore = doc.get("ignore_columns", [])
-        if not isinstance(ignore, list) or not all(isinstance(c, str) for c in ignore):
-            raise ValidationError("ignore_columns must be a list of column names")
         dmp = doc.get("dmp", {})
         if not isinstance(dmp, Mapping):
             raise ValidationError("[dmp] must be a table")
-        return cls(doc["name"], meta, task, typical, doc.get("landmarks", "goal"), dmp, tuple(ignore),
-                   doc.get("description", ""))
+        return cls(doc["name"], meta, task, typical, doc.get("landmarks", "goal"), dmp,
+                   doc.get("ignore_columns", []), doc.get("description", ""))
 
     def to_record(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         """The whole definition (JSON) and the typical trajectory (arrays) for a model bundle."""
@@ -277,10 +276,41 @@ class FileTask(Task):
             typical = Typical(np.asarray(arrays["typical_times"], float), np.asarray(arrays["typical_positions"], float),
                               tuple(record["axes"]), quat)
             return cls(record["name"], ParameterSpace.from_record(record["meta"]), ParameterSpace.from_record(record["task"]), typical,
-                       landmarks, record.get("dmp", {}), tuple(record.get("ignore_columns", ())),
+                       landmarks, record.get("dmp", {}), record.get("ignore_columns", []),
                        record.get("description", ""))
         except (KeyError, TypeError, ValueError, ValidationError) as exc:
             raise ModelFileError(f"{where}: the embedded task is malformed ({exc})") from None
+
+
+def _what(value: Any) -> str:
+    """``value`` for an error: its repr and, for a mistaken type, what it is (``'trial_nd' (a string)``)."""
+    kind = {str: "a string", bool: "a boolean", int: "an integer", float: "a number", dict: "a table"}
+    for t, word in kind.items():
+        if type(value) is t:
+            return f"{value!r} ({word})"
+    return f"{value!r} (a {type(value).__name__})"
+
+
+def _check_ignore_columns(value: Any) -> tuple[str, ...]:
+    """``ignore_columns`` as a tuple of names; a string is refused, not read as its characters.
+
+    ``tuple("trial_nd")`` is the eight one-letter names t, r, i, ...: the column meant went on
+    being refused as undeclared, and an edited model bundle carried the letters silently.
+    """
+    must = 'ignore_columns must be a list of column names, e.g. ["trial_nd"]'
+    if not isinstance(value, (list, tuple)):
+        raise ValidationError(f"{must}; got {_what(value)}")
+    bad = next((c for c in value if not isinstance(c, str)), None)
+    if bad is not None:
+        raise ValidationError(f"{must}; got {list(value)!r}, whose {_what(bad)} is no name")
+    return tuple(value)
+
+
+def _check_description(value: Any) -> str:
+    """``description`` as given; anything but text is refused (``description = 5`` was kept as ``'5'``)."""
+    if not isinstance(value, str):
+        raise ValidationError(f"description must be text (a string in quotes), got {_what(value)}")
+    return value
 
 
 def _missing_hint(missing: list[str], columns: Any) -> str:
