@@ -228,6 +228,17 @@ class PlanBatch:
         return self._adapter._motions(self.transforms[index])
 
 
+
+def _box_text(value: float, low: float, high: float, decimals: int) -> str:
+    """An endpoint component for a refusal, ``decimals`` after the point, or with the digits
+    that show it outside ``[low, high]`` when that text would read inside (a GP's plan 3.5e-9 m
+    below R 0.5 read "R 0.5000 m ... lies outside the meta-parameter box")."""
+    text = f"{value:.{decimals}f}"
+    if low <= value <= high or not low <= float(text) <= high:
+        return text
+    return range_texts(value, low, high)[0]
+
+
 class Adapter:
     """Plans throws for landing targets from a learned task->meta map.
 
@@ -410,8 +421,9 @@ class Adapter:
             elif not in_hull[i]:
                 why.append("outside the convex hull of the training targets")
             if not in_box[i]:
-                why.append(f"the map's endpoint (R {R[i]:.4f} m, beta {np.rad2deg(beta[i]):.3f} deg, h {h[i]:.4f} m) "
-                           "lies outside the meta-parameter box")
+                why.append(f"the map's endpoint (R {_box_text(R[i], R0, R1, 4)} m, beta "
+                           f"{_box_text(np.rad2deg(beta[i]), np.rad2deg(b0), np.rad2deg(b1), 3)} deg, h "
+                           f"{_box_text(h[i], h0, h1, 4)} m) lies outside the meta-parameter box")
             if no_flight[i]:
                 why.append("the planned release point lies below the floor" if below_floor[i] else
                            "the planned throw does not land (a release speed beyond what the flight models take, "
