@@ -73,6 +73,10 @@ CALIBRATION_FORMAT = "dmpmanifold-calibration"
 CALIBRATION_FORMAT_VERSION = 1
 POINT_COLUMNS = ("u_px", "v_px", "x_m", "y_m")
 
+MAX_CALIBRATION_BYTES: int = 10 * 2**20
+"""Largest calibration file read (10 MiB). A calibration of a hundred marks is about 15 kB, so
+a larger file is another file (an image, a video): it was read whole into memory first."""
+
 
 class CalibrationError(ValidationError):
     """The calibration points cannot define a homography (too few, collinear, non-finite)."""
@@ -437,6 +441,23 @@ class Calibration:
                     raise ValidationError(
                         f"homography and points disagree: the homography maps the points with a floor rms of "
                         f"{calib.floor_rms_m:.6g} m, the file records floor_rms_m {recorded:.6g} m (one was edited)")
+            # recomputed as floor_rms_m is, and was replaced without a look: a negative, NaN or
+            # absurd value in the file went unnoticed
+            recorded = record.get("reprojection_rms_px")
+            if recorded is not None:
+                try:  # an integer beyond the floats (10**400) overflows: not finite either
+                    number = float(recorded) if isinstance(recorded, (int, float)) and not isinstance(recorded, bool) \
+                        else math.nan
+                except OverflowError:
+                    number = math.inf
+                if not 0 <= number < math.inf:
+                    raise ValidationError(f"reprojection_rms_px must be a finite distance >= 0 px, got {recorded!r}")
+                recorded = number
+                if not abs(calib.reprojection_rms_px - recorded) <= 1e-9 + 1e-6 * recorded:
+                    raise ValidationError(
+                        f"homography and points disagree: the homography maps the points with a reprojection rms "
+                        f"of {calib.reprojection_rms_px:.6g} px, the file records reprojection_rms_px "
+                        f"{recorded:.6g} px (one was edited)")
         except ValidationError as exc:
             raise CalibrationFileError(f"{source} is malformed: {exc}") from None
         return calib
@@ -448,7 +469,8 @@ class Calibration:
         Raises
         ------
         CalibrationFileError
-            Missing file, invalid JSON, another format/version, or malformed fields.
+            Missing file, larger than :data:`MAX_CALIBRATION_BYTES`, invalid JSON, another
+            format/version, or malformed fields.
         """
         p = Path(path)
         if not p.is_file():
@@ -456,6 +478,11 @@ class Calibration:
             what = ("is a folder, not a calibration file" if p.is_dir() else
                     "is not a regular file" if p.exists() else "does not exist")
             raise CalibrationFileError(f"calibration file {str(p)!r} {what}")
+        size = p.stat().st_size
+        if size > MAX_CALIBRATION_BYTES:
+            raise CalibrationFileError(
+                f"calibration file {str(p)!r} is {size / 2**20:.1f} MiB, more than any calibration (limit "
+                f"{MAX_CALIBRATION_BYTES // 2**20} MiB; one of a hundred marks is about 15 kB): is it the right file?")
         try:
             record = json.loads(p.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
