@@ -120,3 +120,17 @@ def test_the_python_api_still_says_table_and_takes_a_source(data_file):
         map_meta_errors(model, slipped, "test.csv")
     with pytest.warns(UnitSlipWarning, match=r"^test\.csv: column alpha_deg"):
         task_errors(model, slipped, "ballistic", source="test.csv")
+
+
+def test_a_semicolon_separated_throw_file_is_not_called_another_tasks_data(data_file, tmp_path, capsys):
+    # the separator hint was followed by "the file holds none of the throw map's columns: for
+    # another task's data, name the task", which sent the user the wrong way
+    path = tmp_path / "semi.csv"
+    path.write_text(pd.read_csv(data_file, comment="#").to_csv(index=False, sep=";"))
+    assert main(["fit", "--data", str(path), "--method", "linear", "--out", str(tmp_path / "m")]) == 2
+    err = _stderr_lines(capsys)[-1]
+    assert "is the file separated by ';'?" in err and "another task" not in err, err
+    other = tmp_path / "other.csv"  # another task's data keep the pointer to --task
+    pd.DataFrame({"goal_x_m": [0.9, 1.0], "d_m": [1.0, 1.2]}).to_csv(other, index=False)
+    assert main(["fit", "--data", str(other), "--method", "linear", "--out", str(tmp_path / "m")]) == 2
+    assert "for another task's data, name the task" in _stderr_lines(capsys)[-1]

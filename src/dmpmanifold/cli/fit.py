@@ -248,13 +248,14 @@ def _refuse_other_kind_of_model(out: str | Path, library: bool) -> None:
 def _another_task_hint(data: str, wanted: tuple[str, ...]) -> str:
     """For a throw fit refused on its data: a pointer to ``--task`` when the file holds none of the
     throw map's columns (another task's data, fitted without naming the task), else ""."""
-    from ..data.tables import read_table
+    from ..data.tables import header_hints, read_table
 
     try:
         columns = set(read_table(data)[0].columns)
     except (ValidationError, OSError):
         return ""
-    if columns.isdisjoint(wanted):
+    # a ';'-separated file or spaced names hold the throw's columns, the error already says so
+    if columns.isdisjoint(wanted) and not header_hints(wanted, columns):
         return ("; the file holds none of the throw map's columns: for another task's data, name the task "
                 "(fit --task task.toml or --task NAME)")
     return ""
