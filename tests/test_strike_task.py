@@ -173,14 +173,18 @@ def test_task_box_is_computed_from_the_forward_model(task):
         StrikeTask(tau_range_s=(0.2, 0.4))
 
 
+# the throw's and the strike's shared check (robots.hp6.check_speed_ratio) says why the range
+_WHY_SPEED = " (a fraction of the HP6's rated joint speeds, 1 the full speed; twice them is beyond any drive)"
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"tau_range_s": (500, 1100)}, "tau_range_s[0] = 500 s is outside its plausible range [0.01, 30] s; is it in ms? "
                                    "500 ms is 0.5 s"),
     ({"tau_range_s": (0.5, 1100)}, "tau_range_s[1] = 1100 s is outside its plausible range [0.01, 30] s; is it in "
                                    "ms? 1100 ms is 1.1 s"),
     ({"max_speed_ratio": 90}, "max_speed_ratio = 90 is outside its plausible range (0, 2]; is it a percentage? "
-                              "90 % is 0.9"),
-    ({"max_speed_ratio": 0}, "max_speed_ratio = 0 is outside its plausible range (0, 2]"),
+                              "90 % is 0.9" + _WHY_SPEED),
+    ({"max_speed_ratio": 0}, "max_speed_ratio = 0 is outside its plausible range (0, 2]" + _WHY_SPEED),
 ])
 def test_a_meta_box_or_speed_ratio_in_another_unit_is_refused(kwargs, message):
     # tau_range_s in ms built a task whose whole box slid the puck under a micrometre

@@ -113,11 +113,13 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from .._limits import MAX_PHYSICAL_MAGNITUDE
-from .._validation import PlausibleRange, as_float_array, plausible_float
+from .._validation import PlausibleRange, as_float_array, plausible_float, real_float
 from ..errors import ValidationError
 
 __all__ = [
     "HP6",
+    "PLAUSIBLE_SPEED_RATIO",
+    "check_speed_ratio",
     "DEFAULT_HP6",
     "check_arm",
     "JOINT_NAMES",
@@ -158,6 +160,23 @@ PLAUSIBLE_TOOL_OFFSET_M = PlausibleRange(
     0.5,
     "m", hint="mm")
 """The range ``HP6.tool_offset`` is accepted in [m]; a value outside is a slip (mm for m)."""
+
+# Unchecked beyond > 0, a task's max_speed_ratio=90 (percent) ran the HP6 at 90 times its rated
+# speeds, and up to 1000 (the throw's old cap) let a tampered member file loosen the per-plan
+# joint-speed check a thousandfold.
+PLAUSIBLE_SPEED_RATIO = PlausibleRange(0.0, 2.0, low_open=True, hint="%")
+"""Accepted ``max_speed_ratio`` of a task's plans: a fraction of the HP6's rated joint speeds
+(``HP6.speed_limits_deg_s``); twice them is beyond any drive."""
+
+
+def check_speed_ratio(value: Any, name: str = "max_speed_ratio") -> float:
+    """``value`` as a float in :data:`PLAUSIBLE_SPEED_RATIO`, else a ValidationError saying why."""
+    x = real_float(value, name)  # not a number: refused as such, without the range
+    try:
+        return plausible_float(x, name, PLAUSIBLE_SPEED_RATIO)
+    except ValidationError as exc:
+        raise ValidationError(f"{exc} (a fraction of the HP6's rated joint speeds, 1 the full speed; twice them is "
+                              "beyond any drive)") from None
 # Below this |sin q5| the split between q4 and q6 is numerically meaningless: keep q4 at the
 # reference and give the whole rotation to q6.
 _WRIST_SINGULAR = 1e-9

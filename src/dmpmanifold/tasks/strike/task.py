@@ -72,7 +72,7 @@ from ...core.task import Landmarks, Task, Typical, meta_rows
 from ...dmp import TDMP
 from ...dmp.rollout import Rollout
 from ...errors import ValidationError
-from ...robots.hp6 import HP6, FixedOrientation, check_trajectory, mastering_flange_rotation, rot_z
+from ...robots.hp6 import HP6, FixedOrientation, check_speed_ratio, check_trajectory, mastering_flange_rotation, rot_z
 from .constants import PUCK_START_M, PUCK_THICKNESS_M, STRIKER_RADIUS_M, TABLE_HEIGHT_M
 from .physics import StrikeParams, strike_outcome, task_parameters
 
@@ -111,13 +111,11 @@ STRIKER_LENGTH_M: float = 0.10
 flange stays 0.10 m above the puck's mid-height, 0.11 m above the table top."""
 
 # Unchecked beyond > 0, tau_range_s=(500, 1100) (ms) built a task whose whole box slid the puck
-# under a micrometre (d_m [0.8, 0.800001]), and max_speed_ratio=90 (percent) let the HP6 run at
-# 90 times its rated speeds; a value outside is a unit slip, and the message says which.
+# under a micrometre (d_m [0.8, 0.800001]); a value outside is a unit slip, and the message says
+# which (max_speed_ratio: robots.hp6.check_speed_ratio).
 PLAUSIBLE_TAU_S = PlausibleRange(0.01, 30.0, "s", hint="ms")
 """Accepted bounds of ``tau_range_s``: a strike of 10 ms to 30 s."""
 
-PLAUSIBLE_SPEED_RATIO = PlausibleRange(0.0, 2.0, low_open=True, hint="%")
-"""Accepted ``max_speed_ratio``: a fraction of the HP6's rated joint speeds; twice them is beyond any drive."""
 
 #: fine sample period [s] for locating the contact on the typical roll-out (the velocity is
 #: at its peak there, flat to second order, so linear interpolation is exact to ~1e-9 m/s)
@@ -238,7 +236,7 @@ class StrikeTask(Task):
         if arm is not None and not isinstance(arm, HP6):
             raise ValidationError(f"arm must be an HP6, got {type(arm).__name__}")
         self.arm = arm or HP6(tool_offset=STRIKER_LENGTH_M)
-        self.max_speed_ratio = plausible_float(max_speed_ratio, "max_speed_ratio", PLAUSIBLE_SPEED_RATIO)
+        self.max_speed_ratio = check_speed_ratio(max_speed_ratio)
         self.meta_space = ParameterSpace({"tau_s": tau_range_s, "psi_deg": psi_range_deg})
         plausible_float(self.meta_space["tau_s"].low, "tau_range_s[0]", PLAUSIBLE_TAU_S)
         plausible_float(self.meta_space["tau_s"].high, "tau_range_s[1]", PLAUSIBLE_TAU_S)

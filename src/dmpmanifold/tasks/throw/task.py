@@ -64,14 +64,14 @@ from typing import Any, Literal
 import numpy as np
 import pandas as pd
 
-from ..._validation import PlausibleRange, plausible_float, positive_float, positive_int, real_float
+from ..._validation import positive_float, positive_int
 from ...core.landmarks import CylindricalRule
 from ...core.spaces import ParameterSpace
 from ...core.task import Landmarks, OutcomeTolerance, Task, Typical, meta_rows
 from ...dmp.rollout import Rollout
 from ...data.designs import check_seed
 from ...errors import ValidationError
-from ...robots.hp6 import HP6, check_trajectory
+from ...robots.hp6 import HP6, check_speed_ratio, check_trajectory
 from .columns import META_COLUMNS, TASK_COLUMNS
 from .constants import DEFAULT_LANDING_TOL, LANDING_HEIGHT_M, MAX_TASK_MAGNITUDE
 from .designs import MAX_DESIGN_TUPLES, uniform
@@ -91,21 +91,6 @@ __all__ = [
     "simulate_throw_task_dataset",
 ]
 
-# as the strike's (tasks.strike.task.PLAUSIBLE_SPEED_RATIO): up to 1000 was accepted, so a
-# tampered member file (task.options) loosened the per-plan joint-speed check a thousandfold,
-# and a percentage (90) ran the HP6 at 90 times its rated speeds
-PLAUSIBLE_SPEED_RATIO = PlausibleRange(0.0, 2.0, low_open=True, hint="%")
-"""Accepted ``max_speed_ratio``: a fraction of the HP6's rated joint speeds; twice them is beyond any drive."""
-
-
-def _speed_ratio(value: Any) -> float:
-    """``max_speed_ratio`` checked against :data:`PLAUSIBLE_SPEED_RATIO`, the refusal saying why."""
-    x = real_float(value, "max_speed_ratio")  # not a number: refused as such, without the range
-    try:
-        return plausible_float(x, "max_speed_ratio", PLAUSIBLE_SPEED_RATIO)
-    except ValidationError as exc:
-        raise ValidationError(f"{exc} (a fraction of the HP6's rated joint speeds, 1 the full speed; twice them is "
-                              "beyond any drive)") from None
 
 
 DEFAULT_FLIGHT: str = "ballistic"
@@ -154,7 +139,7 @@ class ThrowTask(Task):
         Robot model of :meth:`feasible`; default the package's HP6.
     max_speed_ratio : float
         Allowed ``|qdot| / limit`` in :meth:`feasible` (1: the full speed), in
-        :data:`PLAUSIBLE_SPEED_RATIO` (0, 2].
+        :data:`~dmpmanifold.robots.hp6.PLAUSIBLE_SPEED_RATIO` (0, 2].
 
     Attributes
     ----------
@@ -182,7 +167,7 @@ class ThrowTask(Task):
         if arm is not None and not isinstance(arm, HP6):
             raise ValidationError(f"arm must be an HP6, got {type(arm).__name__}")
         self.arm = arm
-        self.max_speed_ratio = _speed_ratio(max_speed_ratio)
+        self.max_speed_ratio = check_speed_ratio(max_speed_ratio)
         # fixed from here on, and asked on every plan (box_verified): compare the configuration once
         self._shipped = self.config == ThrowConfig() and self.arm is None and self.max_speed_ratio == 1.0
         c = self.config
