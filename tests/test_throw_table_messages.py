@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 
 from dmpmanifold.cli import main
+from dmpmanifold.core import get_task
 from dmpmanifold.data.tables import header_hints, read_table
 from dmpmanifold.errors import UnitSlipWarning, ValidationError
 from dmpmanifold.tasks.throw.columns import PARAMETER_COLUMNS, POSITIVE_COLUMNS
@@ -134,3 +135,12 @@ def test_a_semicolon_separated_throw_file_is_not_called_another_tasks_data(data_
     pd.DataFrame({"goal_x_m": [0.9, 1.0], "d_m": [1.0, 1.2]}).to_csv(other, index=False)
     assert main(["fit", "--data", str(other), "--method", "linear", "--out", str(tmp_path / "m")]) == 2
     assert "for another task's data, name the task" in _stderr_lines(capsys)[-1]
+
+
+def test_a_library_members_data_with_a_spaced_name_say_so():
+    # a library fit checks through Task.check_data, which gave the bare "missing column(s)" only
+    table = _table().rename(columns={"r_m": "r_m "})
+    with pytest.raises(ValidationError) as info:
+        get_task("throw_member", member="far_c0").check_data(table, "lib.csv")
+    assert str(info.value).startswith("lib.csv: missing column(s) ['r_m'] that the task 'throw_member' declares")
+    assert str(info.value).endswith("('r_m ' has spaces around its name)")

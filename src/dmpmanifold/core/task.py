@@ -29,6 +29,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from .._validation import as_float_array
+from ..data.tables import header_hints
 from ..dmp.tdmp import start_to_goal
 from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
@@ -460,8 +461,10 @@ class Task(ABC):
         names = (*self.meta_space.names, *self.task_space.names)
         missing = [n for n in names if n not in table.columns]
         if missing:
+            # a ';'-separated file or 'r_m ' with a space: said as the throw's and a file task's readers say it
+            hints = header_hints(missing, table.columns)
             raise ValidationError(f"{source}: missing column(s) {missing} that the task {self.name!r} declares; "
-                                  f"found {[str(c) for c in table.columns]}")
+                                  f"found {[str(c) for c in table.columns]}" + (f" ({'; '.join(hints)})" if hints else ""))
 
     def options(self) -> dict[str, Any]:
         """The keyword arguments that rebuild this task: ``get_task(self.name, **self.options())``.
