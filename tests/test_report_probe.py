@@ -149,3 +149,102 @@ def test_task_study_figures_label_x_with_the_counts_and_nothing_between(tmp_path
         for ax in fig.axes:
             assert [t.get_text() for t in ax.get_xticklabels()] == labels
             assert not [t.label1.get_text() for t in ax.xaxis.get_minor_ticks() if t.label1.get_text()]
+
+
+def test_kernel_plateau_at_the_most_kernels_tested_reads_as_not_reached(quick_results, quick_report):
+    # a model whose MSAE_r still falls by more than 10 % to the last count: the rule's pick is
+    # that last count, which is where the run stopped looking, not a plateau it saw
+    from dmpmanifold.tasks.throw.study.findings import _kernel_plateau
+
+    res = copy.deepcopy(quick_results)
+    by_k = res["kernels"]["attenuated"]
+    ks = sorted(by_k, key=int)
+    for i, k in enumerate(ks):
+        by_k[k]["summary"]["r_msae"] = 0.10 / 2**i
+    f = {k: v for k, v in res["findings"].items() if k != "kernel_plateau"}
+    _kernel_plateau(f, res["kernels"])
+    res["findings"] = f
+    last = int(ks[-1]) ** 3
+    assert f["kernel_plateau"]["ours"]["attenuated"] == {"k_per_axis": int(ks[-1]), "kernels": last, "reached": False}
+    md = _markdown(res, StudyConfig.from_toml().with_quick(), quick_report)
+    assert (f"| attenuated | {PAPER['kernel_plateau_kernels']['attenuated']} kernels | not reached: still falling by "
+            f"more than 10 % to the most tested, {last} kernels |") in md
+    # the quick run's own ballistic rows are untouched: a plateau before the last count reads as it did
+    ball = f["kernel_plateau"]["ours"]["ballistic"]
+    assert ball["reached"] == (ball["k_per_axis"] < max(int(k) for k in res["kernels"]["ballistic"]))
+    if ball["reached"]:
+        assert f"| ballistic | {PAPER['kernel_plateau_kernels']['ballistic']} kernels | {ball['kernels']} kernels |" in md
+
+
+def test_table1_quotes_the_papers_numbers_as_printed(quick_results, quick_report):
+    # the paper's Table I: Physical (45) 32 (0.07) / 4.00 (2.72); Ballistic (125) 3 (0.00) /
+    # 0.09 (.05); Attenuated (125) 2 (0.01) / 2.41 (0.46). Significant digits had made them
+    # "4 (2.7)" and "3 (0)", numbers the paper does not print (README quotes 4.00 (2.72))
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    printed = {"robot": ("32 (0.07)", "4.00 (2.72)"), "ballistic": ("3 (0.00)", "0.09 (0.05)"),
+               "attenuated": ("2 (0.01)", "2.41 (0.46)")}
+    for source, (r, alpha) in printed.items():
+        row = _findings_row(md, f"{source} ({quick_results['table1'][source]['n_train']})")
+        assert row[3:5] == [r, alpha]
+
+
+def test_sizes_text_gives_the_network_grid_the_run_searched(quick_results, quick_report):
+    # --quick searches 1 depth x 2 widths x 1 rate (2 networks, 150 epochs): "full grid search"
+    # read as the paper's 48-network grid
+    quick = StudyConfig.from_toml().with_quick()
+    md = _markdown(quick_results, quick, quick_report)
+    assert "full grid search" not in md
+    assert (f"the network (grid of {len(quick.dnn_hidden_layers)} depths × {len(quick.dnn_neurons)} widths × "
+            f"{len(quick.dnn_learning_rates)} learning rates, at most {quick.dnn_max_epochs} epochs, searched per size)") in md
+    assert quick_results["config"]["dnn_neurons"] == list(quick.dnn_neurons)  # the grid the results came from
+    full = StudyConfig.from_toml()
+    assert "the network (grid of 4 depths × 4 widths × 3 learning rates, at most 1000 epochs, searched per size)" in \
+        _markdown(quick_results, full, quick_report)
+
+
+def test_tables_count_the_plans_clipped_to_the_box(quick_results, quick_report):
+    # the quick run's attenuated map plans 11 of the 12 robot targets outside the meta box;
+    # each is clipped before the throw, which the errors beside it did not say
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    assert "| training set (size) |" in md and "ours: plans outside the box (clipped) |" in md
+    for source, rec in quick_results["table1"].items():
+        row = _findings_row(md, f"{source} ({rec['n_train']})")
+        assert row[5] == f"{rec['summary']['n_outside_box']}/{rec['n_test']}"
+    assert sum(rec["summary"]["n_outside_box"] for rec in quick_results["table1"].values()) > 0  # not all 0/12
+    largest = str(max(quick_results["config"]["sizes_q"]))
+    lines = md.splitlines()
+    for flight, by_m in quick_results["sizes"].items():
+        for method, by_q in by_m.items():
+            rec = by_q[largest]
+            row = next(ln for ln in lines if ln.startswith(f"| {flight} | {method} | "))
+            assert row.endswith(f"| {rec['summary']['n_outside_box']}/{len(rec['r_se'])} |")
+            assert len(rec["r_se"]) == quick_results["config"]["test_n"] == 40
+    assert "clipped to the box before it is re-thrown" in md
+
+
+def test_robot_finding_says_it_compares_the_means(quick_results, quick_report):
+    # the paper finds the simulation maps' errors "significantly lower"; the run compares the
+    # Table I means (findings: r_msae < the robot's), which "Table I, robot: mujoco" left unsaid
+    md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
+    row = _findings_row(md, "Maps from simulation beat the small robot set (radius)")
+    assert row[3] == "Table I: mean MSAE r below the robot map's (means compared, no test; robot: mujoco)"
+    t1 = quick_results["table1"]
+    holds = quick_results["findings"]["simulation_maps_beat_robot_map_on_radius"]["holds"]
+    for source in ("ballistic", "attenuated"):
+        assert holds[source]["r"] == (t1[source]["summary"]["r_msae"] < t1["robot"]["summary"]["r_msae"])
+
+
+def test_similar_on_large_data_says_when_its_largest_set_is_short_of_the_papers(quick_results, quick_report):
+    # the paper's network error levelled off at ~500 tuples (Section 5.3); --quick's largest set
+    # is 125, so its verdict on "large data sets" is not at the paper's large sizes
+    cfg = StudyConfig.from_toml().with_quick()
+    md = _markdown(quick_results, cfg, quick_report)
+    rec = quick_results["findings"]["similar_on_large_data"]
+    assert rec["size"] == 125 < PAPER["data_plateau_tuples"]["dnn"]["ballistic"] == 500
+    how = _findings_row(md, "Similar errors on large data sets")[3]
+    assert how == ("125 tuples, errors within a factor of 2; fewer than the ~500 at which the paper's network "
+                   "levelled off")
+    full = copy.deepcopy(quick_results)
+    full["findings"]["similar_on_large_data"]["size"] = 1000  # the full study's largest set
+    how = _findings_row(_markdown(full, cfg, quick_report), "Similar errors on large data sets")[3]
+    assert how == "1000 tuples, errors within a factor of 2"

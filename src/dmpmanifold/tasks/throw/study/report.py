@@ -53,17 +53,24 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("h2", "The paper's findings, checked"))
     from .findings import holds_text
 
+    dnn_plateau = max(PAPER["data_plateau_tuples"]["dnn"].values())
     labels = {
         "kernel_better_on_small_data": ("Kernel map better than the network on small data sets",
                                         lambda rec: f"task errors averaged over {', '.join(map(str, rec['sizes']))} tuples"),
+        # the paper's network levelled off at ~500 tuples: a largest set short of that (--quick's
+        # 125) is not the paper's "large", so the cell says so beside the verdict
         "similar_on_large_data": ("Similar errors on large data sets",
-                                  lambda rec: f"{rec['size']} tuples, {rec['criterion']}"),
+                                  lambda rec: f"{rec['size']} tuples, {rec['criterion']}" + (
+                                      f"; fewer than the ~{dnn_plateau} at which the paper's network levelled off"
+                                      if rec["size"] < dnn_plateau else "")),
         # judged at the run's largest size, which --quick or a short --sizes leaves short of the
         # paper's converged sizes: name that size rather than claim convergence
         "attenuated_harder": ("Attenuated model harder than ballistic",
                               lambda rec: f"task errors at {rec['size']} tuples, per method"),
         "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
-                                                     lambda rec: f"Table I, robot: {cfg.table1_robot_flight}"),
+                                                     # the paper's "significantly lower" is a test; this is the means
+                                                     lambda rec: f"Table I: mean MSAE r below the robot map's (means "
+                                                                 f"compared, no test; robot: {cfg.table1_robot_flight})"),
     }
     not_checked = f.get("not_checked", {})
     rows = [[label, _yes(f[key]["paper"]), ("yes" if f[key]["ours"] else "no") + " (" + holds_text(f[key]["holds"]) + ")",
@@ -143,28 +150,45 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("table", (["model", "kernels", "MSAE R", "MAE beta", "MSAE r", "MAE alpha"], rows)))
     if "kernel_plateau" in f:
         pl = f["kernel_plateau"]
+
+        def ours(rec: dict[str, Any]) -> str:
+            if rec.get("reached", True):
+                return f"{rec['kernels']} kernels"
+            # the rule's pick is the last count: the error still fell there, no plateau was seen
+            return f"not reached: still falling by more than 10 % to the most tested, {rec['kernels']} kernels"
+
         # the rule that picked ours (findings._kernel_plateau), which the table otherwise left unsaid
         b.append(("table", (["model", "plateau: paper", f"plateau: ours ({pl['criterion']})"],
-                            [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", f"{pl['ours'][m]['kernels']} kernels"] for m in pl["ours"]])))
+                            [[m, f"{PAPER['kernel_plateau_kernels'].get(m, '–')} kernels", ours(pl["ours"][m])] for m in pl["ours"]])))
     else:  # a study of one kernel count
         b.append(("p", f"Plateau: not checked, {not_checked['kernel_plateau']}."))
     b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
 
     # -- sizes --------------------------------------------------------------------------
     b.append(("h2", "3. Data-set size (paper Section 5.3, Fig. 8)"))
-    b.append(("p", "Kernel map and baselines on factorial sets, the network (full grid search per size) on uniform sets "
-                   f"of the same size; {cfg.test_n}-throw uniform test set per model."))
+    # the grid as run: --quick searches 2 of the paper's 48 networks, not its "full grid"
+    b.append(("p", "Kernel map and baselines on factorial sets, the network (grid of "
+                   f"{len(cfg.dnn_hidden_layers)} depths × {len(cfg.dnn_neurons)} widths × {len(cfg.dnn_learning_rates)} "
+                   f"learning rates, at most {cfg.dnn_max_epochs} epochs, searched per size) on uniform sets "
+                   f"of the same size; {cfg.test_n}-throw uniform test set per model. A plan outside the meta box is "
+                   "clipped to the box before it is re-thrown (the arm is checked on the box only): the last column "
+                   "counts them."))
     sizes = results["sizes"]
     largest = max(int(q) for q in next(iter(sizes.values()))["kernel"])
     rows = []
     for flight, by_m in sizes.items():
         for method, by_q in by_m.items():
-            s = by_q[str(largest)]["summary"]
-            rows.append([flight, method, _pct(s["r_msae"]), _deg(s["alpha_mae_deg"]), _pct(s["R_msae"]), _deg(s["beta_mae_deg"])])
+            rec = by_q[str(largest)]
+            s = rec["summary"]
+            rows.append([flight, method, _pct(s["r_msae"]), _deg(s["alpha_mae_deg"]), _pct(s["R_msae"]), _deg(s["beta_mae_deg"]),
+                         f"{s['n_outside_box']}/{len(rec['r_se'])}"])
         conv = PAPER["converged"].get(flight)
         if conv:
-            rows.append([flight, "paper (converged)", _pct(conv["r_msae"]), _deg(conv["alpha_mae_deg"]), "–", "–"])
-    b.append(("table", (["model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta"], rows)))
+            rows.append([flight, "paper (converged)", _pct(conv["r_msae"]), _deg(conv["alpha_mae_deg"]), "–", "–", "–"])
+    # a plan outside the box is clipped to it before the re-throw (evaluation.pointwise_errors),
+    # so its r and alpha errors are those of another throw: how many, beside the errors
+    b.append(("table", (["model", "method", f"MSAE r ({largest ** 3} tuples)", "MAE alpha", "MSAE R", "MAE beta",
+                         "plans outside the box (clipped)"], rows)))
     b.append(("figure", ("fig8_sizes.png", "Errors vs data-set size; kernel map and network bold, baselines dashed.")))
     dnn_rows = [[fl, str(int(q) ** 3), json.dumps(rec.get("best_params", {}))] for fl, by_m in sizes.items() for q, rec in sorted(by_m["dnn"].items(), key=lambda kv: int(kv[0]))]
     b.append(("table", (["model", "tuples", "network chosen by the grid search"], dnn_rows)))
@@ -197,11 +221,15 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     for source, rec in results["table1"].items():
         s, p = rec["summary"], PAPER["table1"][source]
         # ours: mean and SD both in % (r_msae_sd is a fraction like r_msae); the paper's SD is
-        # quoted as printed there (its "32 (0.07)" reads as a % mean with a fractional SD)
+        # quoted as printed there (its "32 (0.07)" reads as a % mean with a fractional SD), and
+        # at its decimals: significant digits made its "4.00 (2.72)" read "4 (2.7)"
         rows.append([f"{source} ({rec['n_train']})", f"{100 * s['r_msae']:.3g} ({100 * s['r_msae_sd']:.2g})", f"{s['alpha_mae_deg']:.3g} ({s['alpha_mae_deg_sd']:.2g})",
-                     f"{100 * p['r_msae']:.3g} ({p['r_sd']:.2g})", f"{p['alpha_mae_deg']:.3g} ({p['alpha_sd']:.2g})"])
+                     f"{100 * p['r_msae']:.0f} ({p['r_sd']:.2f})", f"{p['alpha_mae_deg']:.2f} ({p['alpha_sd']:.2f})",
+                     f"{s['n_outside_box']}/{rec['n_test']}"])
     b.append(("table", (["training set (size)", "ours MSAE r % (SD, %)", "ours MAE alpha deg (SD, deg)",
-                         "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)"], rows)))
+                         "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)", "ours: plans outside the box (clipped)"], rows)))
+    b.append(("p", "The last column counts the plans outside the meta box: each is clipped to the box before it is "
+                   "thrown, so its errors are those of the clipped throw."))
     # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
     b.append(("figure", ("table1.png", f"Table I as bars: each training set's mean error over the {t1_test_n} robot "
                                        "test targets, whiskers one SD.")))
