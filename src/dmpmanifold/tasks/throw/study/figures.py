@@ -104,6 +104,11 @@ def plot_sizes(sizes: dict[str, Any], path: Path) -> Path:
                 qs = sorted(int(q) for q in by_q)
                 ax.plot([q**3 for q in qs], [scale * by_q[str(q)]["summary"][key] for q in qs], **METHOD_STYLE.get(method, {"label": method}))
             ax.set(xscale="log", yscale="log", xlabel="training tuples", ylabel=label, title=f"{flight}")
+            # the sizes trained as the x labels, as Fig. 7 labels its counts: decade ticks
+            # (10^1, 10^2) named none of the 8, 27, 125 tuples a quick run trains on
+            n = sorted({int(q) ** 3 for by_q in sizes[flight].values() for q in by_q})
+            ax.set_xticks(n, [str(v) for v in n])
+            ax.xaxis.set_minor_formatter(NullFormatter())
             ax.grid(True, which="both", alpha=0.3)
         axes[row, 0].legend(fontsize=7)
     return _save(fig, path)
