@@ -3,6 +3,7 @@ titles, counts and notation (a QA pass of the quick throw and strike reports).""
 
 from __future__ import annotations
 
+import re
 
 
 def _summary(scale: float) -> dict:
@@ -36,3 +37,37 @@ def test_throw_fig8_labels_x_with_the_sizes_trained(tmp_path, monkeypatch):
     assert len(fig.axes) == 8
     for ax in fig.axes:
         assert _visible_labels(ax.xaxis) == ["8", "27", "125"], ax.get_title()
+
+
+def _task_results() -> dict:
+    """A task study's results as the report reads them: the strike's parameters, errors of
+    the quick run's order (d_m 0.4-6 %, tau_s 0.5-7 %: within one or two decades)."""
+    def err(rel, mae):
+        return {"mean_relative_error": rel, "mae": mae}
+
+    def rec(scale, **more):
+        return {"meta_errors": {"tau_s": err(0.07 * scale, 0.05 * scale), "psi_deg": err(None, 9.0 * scale)},
+                "task_errors": {"d_m": err(0.06 * scale, 0.01 * scale), "phi_deg": err(None, 3.0 * scale)}, **more}
+
+    return {"task": {"name": "strike", "meta": [["tau_s", 0.5, 1.1], ["psi_deg", -20.0, 20.0]],
+                     "meta_kinds": ["time", "angle"], "task": [["d_m", 0.3, 1.0], ["phi_deg", -17.0, 17.0]],
+                     "task_kinds": ["length", "angle"]},
+            "kernels": {str(k): rec(1 / k ** 2, kernels=k * k) for k in (2, 3, 4)},
+            "sizes": {m: {str(q): rec(1 / q ** 2, n_train=q * q) for q in (3, 5, 8)} for m in ("kernel", "dnn")}}
+
+
+def test_task_report_figures_label_log_y_axes_with_plain_numbers(tmp_path, monkeypatch):
+    # the strike report's y axes read 6x10^0, 4x10^-1 (matplotlib's log labels), where the
+    # throw's read 6, 0.4
+    from dmpmanifold.study import task_report
+
+    drawn = _captured(task_report, monkeypatch)
+    task_report.plot_task_kernels(_task_results(), tmp_path / "fig7.png")
+    task_report.plot_task_sizes(_task_results(), tmp_path / "fig8.png")
+    assert len(drawn) == 2
+    for fig in drawn:
+        for ax in fig.axes:
+            labels = _visible_labels(ax.yaxis)
+            assert len(labels) >= 2, (ax.get_title(), ax.get_ylim())
+            for text in labels:
+                assert re.fullmatch(r"\d+(\.\d+)?", text), (ax.get_title(), text)

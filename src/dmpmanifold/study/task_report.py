@@ -10,6 +10,7 @@ from __future__ import annotations
 import datetime as _dt
 import io
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -17,13 +18,14 @@ from typing import Any
 # user's backend on import.
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import NullFormatter
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from ..persistence import atomic_write_bytes, atomic_write_text
 from .report_folder import remove_stale_outputs
 from .render import Block, render_html, render_markdown, results_json
 
-__all__ = ["build_task_blocks", "cache_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
+__all__ = ["build_task_blocks", "cache_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes",
+           "plain_log_ticks"]
 
 _STYLE = {"kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
           "dnn": dict(color="tab:orange", marker="s", lw=2.2, label="network (NN)")}
@@ -65,7 +67,40 @@ def _figure(n_panels: int) -> tuple[Figure, list[Any]]:
     return fig, list(axes)
 
 
+def plain_log_ticks(ax: Any) -> None:
+    """Label a log y axis 0.2, 1, 5 rather than 2x10^-1, which reads at a glance.
+
+    Shared by the throw study's figures and the task studies'.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        An axes with a log y scale, its data already plotted (the view decides the labels).
+    """
+    fmt = FuncFormatter(lambda v, _: f"{v:g}")
+    ax.yaxis.set_major_formatter(fmt)
+    lo, hi = sorted(ax.get_ylim())
+    powers_in_view = math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) + 1
+    if powers_in_view >= 2:
+        ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+        return
+    # fewer than two powers of ten in view: with blank minor ticks such an axis shows one
+    # number or none (Fig. 7's attenuated panels had none), so label the minor ticks too,
+    # 2, 3, 5 of each decade unless the view is narrower than 0.4 decades (as matplotlib's own)
+    keep = set(range(1, 10)) if math.log10(hi / lo) < 0.4 else {2, 3, 5}
+
+    def minor(v: float, _pos: Any) -> str:
+        mantissa = round(v / 10 ** math.floor(math.log10(v) + 1e-9))
+        return f"{v:g}" if lo <= v <= hi and mantissa in keep else ""
+
+    ax.yaxis.set_minor_formatter(FuncFormatter(minor))
+
+
 def _save(fig: Figure, path: Path) -> Path:
+    # the throw's figures label their log y axes so; these printed 6x10^0 and 4x10^-1
+    for ax in fig.axes:
+        if ax.get_yscale() == "log":
+            plain_log_ticks(ax)
     fig.tight_layout()
     # in memory, then through a temporary file: no truncated PNG after a Ctrl-C or a full disk
     buf = io.BytesIO()

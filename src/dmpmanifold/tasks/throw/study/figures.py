@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import io
-import math
 from pathlib import Path
 from typing import Any
 
@@ -12,9 +11,10 @@ import numpy as np
 # display, and importing this module must not change the backend of a user's session.
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, NullFormatter
+from matplotlib.ticker import NullFormatter
 
 from ....persistence import atomic_write_bytes
+from ....study.task_report import plain_log_ticks
 
 METHOD_STYLE = {
     "kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
@@ -24,27 +24,6 @@ METHOD_STYLE = {
     "knn": dict(color="tab:brown", marker="x", lw=1.2, ls="--", label="k nearest neighbours"),
     "linear": dict(color="tab:gray", marker="d", lw=1.2, ls=":", label="linear extrapolation"),
 }
-
-
-def _plain_log_ticks(ax) -> None:
-    """Log axes labelled 0.2, 1, 5 rather than 2x10^-1: read at a glance."""
-    fmt = FuncFormatter(lambda v, _: f"{v:g}")
-    ax.yaxis.set_major_formatter(fmt)
-    lo, hi = sorted(ax.get_ylim())
-    powers_in_view = math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) + 1
-    if powers_in_view >= 2:
-        ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
-        return
-    # fewer than two powers of ten in view: with blank minor ticks such an axis shows one
-    # number or none (Fig. 7's attenuated panels had none), so label the minor ticks too,
-    # 2, 3, 5 of each decade unless the view is narrower than 0.4 decades (as matplotlib's own)
-    keep = set(range(1, 10)) if math.log10(hi / lo) < 0.4 else {2, 3, 5}
-
-    def minor(v: float, _pos: Any) -> str:
-        mantissa = round(v / 10 ** math.floor(math.log10(v) + 1e-9))
-        return f"{v:g}" if lo <= v <= hi and mantissa in keep else ""
-
-    ax.yaxis.set_minor_formatter(FuncFormatter(minor))
 
 
 def _subplots(nrows: int, ncols: int, figsize: tuple[float, float], squeeze: bool = True):
@@ -57,7 +36,7 @@ def _subplots(nrows: int, ncols: int, figsize: tuple[float, float], squeeze: boo
 def _save(fig, path: Path) -> Path:
     for ax in fig.axes:
         if ax.get_yscale() == "log":
-            _plain_log_ticks(ax)
+            plain_log_ticks(ax)
     fig.tight_layout()
     # rendered in memory, then written through a temporary file: savefig into the report
     # folder left a truncated PNG on Ctrl-C, and a full disk's error named no file
