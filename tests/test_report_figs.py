@@ -71,3 +71,69 @@ def test_task_report_figures_label_log_y_axes_with_plain_numbers(tmp_path, monke
             assert len(labels) >= 2, (ax.get_title(), ax.get_ylim())
             for text in labels:
                 assert re.fullmatch(r"\d+(\.\d+)?", text), (ax.get_title(), text)
+
+
+def _check_readable(fig) -> None:
+    """Every panel has axis labels (the y label with its unit in brackets) and a title; a
+    figure with several series in a panel has a legend."""
+    several = False
+    for ax in fig.axes:
+        where = ax.get_title() or repr(ax)
+        assert ax.get_xlabel(), where
+        assert re.search(r"\[.+\]", ax.get_ylabel()), where
+        assert ax.get_title(), ax.get_ylabel()
+        several |= len([h for h in ax.get_legend_handles_labels()[1] if not h.startswith("_")]) > 1
+    if several:
+        assert any(ax.get_legend() is not None for ax in fig.axes)
+
+
+def _table1() -> dict:
+    def rec(n_train, r, alpha):
+        return {"n_train": n_train, "n_test": 12, "summary": {"r_msae": r, "r_msae_sd": r / 3,
+                                                              "alpha_mae_deg": alpha, "alpha_mae_deg_sd": alpha / 2}}
+
+    return {"robot": rec(45, 0.0129, 0.22), "ballistic": rec(125, 0.0009, 0.0086), "attenuated": rec(64, 0.062, 0.86)}
+
+
+def test_throw_table1_bars_name_the_sets_and_the_test_they_were_scored_on(tmp_path, monkeypatch):
+    # the bars had no x-axis label, bare source names and the title "robot test set"
+    from dmpmanifold.tasks.throw.study import figures
+
+    drawn = _captured(figures, monkeypatch)
+    figures.plot_table1(_table1(), tmp_path / "table1.png")
+    (fig,) = drawn
+    _check_readable(fig)
+    for ax in fig.axes:
+        assert ax.get_xlabel() == "training set (tuples trained on)"
+        assert [t.get_text() for t in ax.get_xticklabels()] == ["robot (45)", "ballistic (125)", "attenuated (64)"]
+    assert fig.get_suptitle() == "Table I: errors on the robot's 12 test targets (mean, whiskers one SD)"
+
+
+def test_throw_study_figures_say_what_each_panel_shows(tmp_path, monkeypatch):
+    # Fig. 8's four panels per row were all titled only "ballistic" (or "attenuated");
+    # Fig. 7 wrote the kernel count as k^3 where the report writes 3³
+    from dmpmanifold.tasks.throw.study import figures
+
+    kernels = {flight: {str(k): _summary(1 / k) for k in (2, 3, 4)} for flight in ("ballistic", "attenuated")}
+    sizes = {flight: {m: {str(q): _summary(1 / q) for q in (2, 3, 5)} for m in ("kernel", "dnn")}
+             for flight in ("ballistic", "attenuated")}
+    drawn = _captured(figures, monkeypatch)
+    figures.plot_kernels(kernels, tmp_path / "fig7.png")
+    figures.plot_sizes(sizes, tmp_path / "fig8.png")
+    fig7, fig8 = drawn
+    for fig in drawn:
+        _check_readable(fig)
+    assert {ax.get_xlabel() for ax in fig7.axes} == {"number of kernels (k³)"}
+    titles = [ax.get_title() for ax in fig8.axes]
+    assert titles == [f"{flight}: {what}" for flight in ("ballistic", "attenuated")
+                      for what in ["task (landing, re-thrown)"] * 2 + ["meta (endpoint)"] * 2]
+
+
+def test_task_study_figures_say_what_each_panel_shows(tmp_path, monkeypatch):
+    from dmpmanifold.study import task_report
+
+    drawn = _captured(task_report, monkeypatch)
+    task_report.plot_task_kernels(_task_results(), tmp_path / "fig7.png")
+    task_report.plot_task_sizes(_task_results(), tmp_path / "fig8.png")
+    for fig in drawn:
+        _check_readable(fig)

@@ -56,11 +56,11 @@ def plot_kernels(kernels: dict[str, Any], path: Path) -> Path:
         ax = axes[row, 0]
         ax.plot(n, [100 * x["R_msae"] for x in s], "o-", label="R (endpoint)")
         ax.plot(n, [100 * x["r_msae"] for x in s], "s-", label="r (landing, re-thrown)")
-        ax.set(xscale="log", yscale="log", xlabel="number of kernels (k^3)", ylabel="MSAE [%]", title=f"{flight}: radii")
+        ax.set(xscale="log", yscale="log", xlabel="number of kernels (k³)", ylabel="MSAE [%]", title=f"{flight}: radii")
         ax = axes[row, 1]
         ax.plot(n, [x["beta_mae_deg"] for x in s], "o-", label="beta (endpoint)")
         ax.plot(n, [x["alpha_mae_deg"] for x in s], "s-", label="alpha (landing, re-thrown)")
-        ax.set(xscale="log", yscale="log", xlabel="number of kernels (k^3)", ylabel="MAE [deg]", title=f"{flight}: angles")
+        ax.set(xscale="log", yscale="log", xlabel="number of kernels (k³)", ylabel="MAE [deg]", title=f"{flight}: angles")
         for ax in axes[row]:
             ax.set_xticks(n, [str(v) for v in n])
             # the counts are labelled above; log minor labels (2x10^1, ...) overprinted them
@@ -74,15 +74,18 @@ def plot_sizes(sizes: dict[str, Any], path: Path) -> Path:
     """Fig. 8 analogue: task errors (r %, alpha deg) and meta errors (R %, beta deg) vs data-set size."""
     flights = list(sizes)
     fig, axes = _subplots(len(flights), 4, (17, 3.7 * len(flights)), squeeze=False)
-    panels = [("r_msae", 100, "landing r: MSAE [%]"), ("alpha_mae_deg", 1, "landing alpha: MAE [deg]"),
-              ("R_msae", 100, "endpoint R: MSAE [%]"), ("beta_mae_deg", 1, "endpoint beta: MAE [deg]")]
+    # the titles say which error a panel shows: all four read only "ballistic"
+    panels = [("r_msae", 100, "landing r: MSAE [%]", "task (landing, re-thrown)"),
+              ("alpha_mae_deg", 1, "landing alpha: MAE [deg]", "task (landing, re-thrown)"),
+              ("R_msae", 100, "endpoint R: MSAE [%]", "meta (endpoint)"),
+              ("beta_mae_deg", 1, "endpoint beta: MAE [deg]", "meta (endpoint)")]
     for row, flight in enumerate(flights):
-        for col, (key, scale, label) in enumerate(panels):
+        for col, (key, scale, label, what) in enumerate(panels):
             ax = axes[row, col]
             for method, by_q in sizes[flight].items():
                 qs = sorted(int(q) for q in by_q)
                 ax.plot([q**3 for q in qs], [scale * by_q[str(q)]["summary"][key] for q in qs], **METHOD_STYLE.get(method, {"label": method}))
-            ax.set(xscale="log", yscale="log", xlabel="training tuples", ylabel=label, title=f"{flight}")
+            ax.set(xscale="log", yscale="log", xlabel="training tuples", ylabel=label, title=f"{flight}: {what}")
             # the sizes trained as the x labels, as Fig. 7 labels its counts: decade ticks
             # (10^1, 10^2) named none of the 8, 27, 125 tuples a quick run trains on
             n = sorted({int(q) ** 3 for by_q in sizes[flight].values() for q in by_q})
@@ -96,13 +99,18 @@ def plot_sizes(sizes: dict[str, Any], path: Path) -> Path:
 def plot_table1(table1: dict[str, Any], path: Path) -> Path:
     """Table I as bars: MSAE_r and MAE_alpha per training source, with SDs."""
     sources = list(table1)
-    fig, axes = _subplots(1, 2, (9, 3.4))
-    for ax, key, scale, label in ((axes[0], "r_msae", 100, "MSAE r [%]"), (axes[1], "alpha_mae_deg", 1, "MAE alpha [deg]")):
+    # the bars are named as Table I's rows, with the size trained on; the axis had no label
+    names = [f"{s} ({table1[s]['n_train']})" for s in sources]
+    n_test = table1[sources[0]]["n_test"]
+    fig, axes = _subplots(1, 2, (9, 3.6))
+    for ax, key, scale, label, what in ((axes[0], "r_msae", 100, "MSAE r [%]", "landing radius r"),
+                                        (axes[1], "alpha_mae_deg", 1, "MAE alpha [deg]", "landing angle alpha")):
         vals = [scale * table1[s]["summary"][key] for s in sources]
         sds = [scale * table1[s]["summary"][key + "_sd"] for s in sources]
-        ax.bar(sources, vals, yerr=sds, color=["tab:red", "tab:blue", "tab:green"][: len(sources)], capsize=4)
-        ax.set(ylabel=label, title="robot test set")
+        ax.bar(names, vals, yerr=sds, color=["tab:red", "tab:blue", "tab:green"][: len(sources)], capsize=4)
+        ax.set(xlabel="training set (tuples trained on)", ylabel=label, title=what)
         ax.grid(True, axis="y", alpha=0.3)
+    fig.suptitle(f"Table I: errors on the robot's {n_test} test targets (mean, whiskers one SD)")
     return _save(fig, path)
 
 
