@@ -3,7 +3,10 @@ titles, counts and notation (a QA pass of the quick throw and strike reports).""
 
 from __future__ import annotations
 
+import json
 import re
+
+import pytest
 
 
 def _summary(scale: float) -> dict:
@@ -137,3 +140,60 @@ def test_task_study_figures_say_what_each_panel_shows(tmp_path, monkeypatch):
     task_report.plot_task_sizes(_task_results(), tmp_path / "fig8.png")
     for fig in drawn:
         _check_readable(fig)
+
+
+# --------------------------------------------------------------------------------------
+# wording: counts and grid notation
+# --------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def quick_results(quick_report):
+    return json.loads((quick_report / "results.json").read_text())
+
+
+def _throw_markdown(results, out) -> str:
+    from dmpmanifold.study.render import render_markdown
+    from dmpmanifold.tasks.throw.study.config import StudyConfig
+    from dmpmanifold.tasks.throw.study.report import build_blocks
+
+    return render_markdown(build_blocks(results, StudyConfig.from_toml().with_quick(), out))
+
+
+def test_counts_take_the_number_of_their_noun():
+    from dmpmanifold.study.task_report import cache_text, count_text
+
+    assert [count_text(n, "depth") for n in (0, 1, 4)] == ["0 depths", "1 depth", "4 depths"]
+    assert count_text(1, "learning rate") == "1 learning rate"
+    assert count_text(2, "axis", "axes") == "2 axes"
+    assert cache_text({"cache": {"hits": 1, "misses": 9}}) == "cache: 1 unit reused, 9 computed"
+
+
+def test_throw_report_counts_and_grids_read_in_one_notation(quick_results, quick_report):
+    # the quick report read "grid of 1 depths × 2 widths × 1 learning rates", "1 Gauss-Newton
+    # step(s)", "a 11³ grid" and, in the library's paragraph, "a 5^3 factorial"
+    md = _throw_markdown(quick_results, quick_report)
+    assert "grid of 1 depth × 2 widths × 1 learning rate, at most 150 epochs, searched per size" in md
+    assert not re.search(r"\b1 (depths|widths|learning rates|Gauss-Newton steps|units)\b", md)
+    assert "(s)" not in md
+    assert not re.search(r"\^\d", md)  # one notation for powers: 11³
+    assert not re.search(r"\ba (8|11|18)\d*\b", md)  # "a 11³ grid"
+    q = quick_results["ranges"]["ballistic"]["q"]
+    assert f"Over a grid of {q}³ points over the box, measured in this run" in md
+    arm = quick_results["arm_check"]
+    assert f"on a factorial grid of {arm['q']}³ points over the meta box ({arm['n']} throws," in md
+    lib = quick_results["library"]
+    assert f"each fitted on a factorial set of {lib['q_train']}³ tuples over its own box" in md
+    assert f"({lib['refine']} Gauss-Newton step{'' if lib['refine'] == 1 else 's'} through its forward model)" in md
+
+
+def test_task_report_network_grid_counts_read_singular_for_one(tmp_path, monkeypatch):
+    import dmpmanifold.study.task_report as task_report
+    from test_task_study_probe import TINY, _paragraphs, _run
+
+    monkeypatch.setattr(task_report, "write_task_report", lambda *a, **k: {})
+    res = _run(TINY, tmp_path / "r")
+    text = " ".join(_paragraphs(res, TINY))
+    assert (f"Kernel map ({TINY.sizes_n_kernels} kernels per axis) on factorial sets, the network (grid of 1 depth × "
+            "1 width × 1 learning rate, at most 5 epochs) on uniform sets") in text
+    assert not re.search(r"\b1 (depths|widths|learning rates)\b", text)

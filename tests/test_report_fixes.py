@@ -295,7 +295,7 @@ def test_throw_report_labels_its_time_as_the_steps_time(quick_results, quick_rep
     first = md.split("\n\n")[1]
     t, c = quick_results["timings_s"]["total"], quick_results["cache"]
     assert (f"; the study's steps took {t:.0f} s in this run (start-up and writing the report not counted; "
-            f"cache: {c['hits']} units reused, {c['misses']} computed).") in first
+            f"cache: {c['hits']} unit{'' if c['hits'] == 1 else 's'} reused, {c['misses']} computed).") in first
     assert "total" not in first
 
 
@@ -308,5 +308,5 @@ def test_task_report_labels_its_time_as_the_steps_time(tmp_path, monkeypatch):
     first = _paragraphs(res, TINY)[0]
     t, c = res["timings_s"]["total"], res["cache"]
     assert (f"; the study's steps took {t:.1f} s in this run (start-up and writing the report not counted; "
-            f"cache: {c['hits']} units reused, {c['misses']} computed).") in first
+            f"cache: {c['hits']} unit{'' if c['hits'] == 1 else 's'} reused, {c['misses']} computed).") in first
     assert "total" not in first

@@ -194,8 +194,9 @@ def test_sizes_text_gives_the_network_grid_the_run_searched(quick_results, quick
     quick = StudyConfig.from_toml().with_quick()
     md = _markdown(quick_results, quick, quick_report)
     assert "full grid search" not in md
-    assert (f"the network (grid of {len(quick.dnn_hidden_layers)} depths × {len(quick.dnn_neurons)} widths × "
-            f"{len(quick.dnn_learning_rates)} learning rates, at most {quick.dnn_max_epochs} epochs, searched per size)") in md
+    assert (len(quick.dnn_hidden_layers), len(quick.dnn_neurons), len(quick.dnn_learning_rates)) == (1, 2, 1)
+    assert (f"the network (grid of 1 depth × 2 widths × 1 learning rate, at most {quick.dnn_max_epochs} epochs, "
+            "searched per size)") in md
     assert quick_results["config"]["dnn_neurons"] == list(quick.dnn_neurons)  # the grid the results came from
     full = StudyConfig.from_toml()
     assert "the network (grid of 4 depths × 4 widths × 3 learning rates, at most 1000 epochs, searched per size)" in \

@@ -24,7 +24,7 @@ from ..persistence import atomic_write_bytes, atomic_write_text
 from .report_folder import remove_stale_outputs
 from .render import Block, render_html, render_markdown, results_json
 
-__all__ = ["build_task_blocks", "cache_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes",
+__all__ = ["build_task_blocks", "cache_text", "count_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes",
            "plain_log_ticks"]
 
 _STYLE = {"kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
@@ -165,9 +165,34 @@ def _plateau_text(findings: dict[str, Any]) -> str:
     return "Plateau (" + pl["criterion"] + "): " + "; ".join(one(n, v) for n, v in pl["ours"].items()) + "."
 
 
+def count_text(n: int, singular: str, plural: str | None = None) -> str:
+    """``"1 depth"``, ``"4 depths"``: a count with its noun in the number the count needs.
+
+    Parameters
+    ----------
+    n : int
+        The count.
+    singular : str
+        The noun for one (``"depth"``, ``"learning rate"``).
+    plural : str, optional
+        The noun for any other count; default ``singular + "s"``.
+    """
+    return f"{n} {singular if n == 1 else (plural or singular + 's')}"
+
+
+def network_grid_text(cfg: Any) -> str:
+    """``"1 depth × 2 widths × 1 learning rate"``: the network grid a study searches.
+
+    The quick runs search one depth and one learning rate, which read "1 depths" and
+    "1 learning rates".
+    """
+    return (f"{count_text(len(cfg.dnn_hidden_layers), 'depth')} × {count_text(len(cfg.dnn_neurons), 'width')} × "
+            f"{count_text(len(cfg.dnn_learning_rates), 'learning rate')}")
+
+
 def cache_text(results: dict[str, Any]) -> str:
     """``cache: N units reused, M computed``, the study's cache use in this run."""
-    return f"cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed"
+    return f"cache: {count_text(results['cache']['hits'], 'unit')} reused, {results['cache']['misses']} computed"
 
 
 def steps_time_text(results: dict[str, Any], spec: str) -> str:
@@ -245,9 +270,9 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
     b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
 
     b.append(("h2", "3. Data-set size: kernel map vs network (paper Section 5.3, Fig. 8)"))
-    b.append(("p", f"Kernel map ({cfg.sizes_n_kernels} kernels per axis) on factorial sets, the network (grid of "
-                   f"{len(cfg.dnn_hidden_layers)} depths × {len(cfg.dnn_neurons)} widths × {len(cfg.dnn_learning_rates)} "
-                   f"learning rates, at most {cfg.dnn_max_epochs} epochs) on uniform sets of the same size; the same test set."))
+    b.append(("p", f"Kernel map ({count_text(cfg.sizes_n_kernels, 'kernel')} per axis) on factorial sets, the network "
+                   f"(grid of {network_grid_text(cfg)}, at most {count_text(cfg.dnn_max_epochs, 'epoch')}) on uniform "
+                   "sets of the same size; the same test set."))
     rows = []
     for method, by_q in results["sizes"].items():
         for q in sorted(by_q, key=int):

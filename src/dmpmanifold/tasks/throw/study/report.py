@@ -17,7 +17,7 @@ from ...._json import to_jsonable
 from ....persistence import atomic_write_text
 from ....study.report_folder import remove_stale_outputs
 from ....study.render import Block, render_html, render_markdown
-from ....study.task_report import steps_time_text
+from ....study.task_report import count_text, network_grid_text, steps_time_text
 from .config import StudyConfig
 from .findings import PAPER
 
@@ -90,7 +90,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("figure", ("typical_throw.png", "The typical throw: side view and speed profile with the release.")))
     arm = results.get("arm_check")
     if arm:
-        grid = f"a {arm['q']}³ factorial grid of the meta box ({arm['n']} throws, every sample of the 5 s motion checked by inverse kinematics)"
+        # "a grid of 11³ points", never "a 11³ grid": the article of a number is its spoken first sound
+        grid = (f"a factorial grid of {arm['q']}³ points over the meta box ({arm['n']} throws, every sample of the "
+                "5 s motion checked by inverse kinematics)")
         if arm["all_ok"]:
             verdict = f"Checked in this run on {grid}: the HP6 can follow all {arm['n']} within its joint limits and speeds."
         else:
@@ -114,7 +116,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
             else:
                 sentences.append(f"{flight}: some balls land short of their endpoint, by up to {-100 * lo:.1f} cm (at {where})")
         q = next(iter(ranges.values()))["q"]
-        b.append(("p", f"Over a {q}³ grid of the box, measured in this run: " + "; ".join(sentences) + "."))
+        b.append(("p", f"Over a grid of {q}³ points over the box, measured in this run: " + "; ".join(sentences) + "."))
         rows = []
         for flight, rec in ranges.items():
             for key, label in (("speed_mps", "release speed [m/s]"), ("r_m", "landing radius r [m]"), ("alpha_deg", "landing angle alpha [deg]")):
@@ -167,9 +169,8 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     # -- sizes --------------------------------------------------------------------------
     b.append(("h2", "3. Data-set size (paper Section 5.3, Fig. 8)"))
     # the grid as run: --quick searches 2 of the paper's 48 networks, not its "full grid"
-    b.append(("p", "Kernel map and baselines on factorial sets, the network (grid of "
-                   f"{len(cfg.dnn_hidden_layers)} depths × {len(cfg.dnn_neurons)} widths × {len(cfg.dnn_learning_rates)} "
-                   f"learning rates, at most {cfg.dnn_max_epochs} epochs, searched per size) on uniform sets "
+    b.append(("p", f"Kernel map and baselines on factorial sets, the network (grid of {network_grid_text(cfg)}, "
+                   f"at most {count_text(cfg.dnn_max_epochs, 'epoch')}, searched per size) on uniform sets "
                    f"of the same size; {cfg.test_n}-throw uniform test set per model. A plan outside the meta box is "
                    "clipped to the box before it is re-thrown (the arm is checked on the box only): the last column "
                    "counts them."))
@@ -242,7 +243,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         b.append(("h2", "The library of typical throws (paper Section 3)"))
         b.append(("p", f"One typical throw lands within a part of the paper's ballistic region; the library's "
                        f"{len(lib['members'])} members (the throw turned to several aims, a lob and a far throw; "
-                       f"docs/throw_library.md) are each fitted on a {lib['q_train']}^3 factorial of their own box. "
+                       f"docs/throw_library.md) are each fitted on a factorial set of {lib['q_train']}³ tuples over its own box. "
                        f"Their learned supports together hold {_pct(cov['fraction'])} of the paper's region "
                        f"r {reg['r_m'][0]:g}–{reg['r_m'][1]:g} m × alpha {reg['alpha_deg'][0]:+g}..{reg['alpha_deg'][1]:+g}° "
                        f"({cov['grid'][0]}×{cov['grid'][1]} grid, ballistic flight)."))
@@ -255,7 +256,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                              ["library (union of supports) within the region", f"{reg['r_m'][0]:g} .. {reg['r_m'][1]:g}",
                               f"{reg['alpha_deg'][0]:+g} .. {reg['alpha_deg'][1]:+g}", _pct(cov["fraction"])]])))
         b.append(("p", f"Map errors per member: each member's own uniform test set, planned by its map "
-                       f"({lib['refine']} Gauss-Newton step(s) through its forward model) and re-thrown."))
+                       f"({count_text(lib['refine'], 'Gauss-Newton step')} through its forward model) and re-thrown."))
         rows = []
         for name, m in lib["members"].items():
             if m["n_scored"]:
