@@ -197,3 +197,17 @@ def test_task_report_network_grid_counts_read_singular_for_one(tmp_path, monkeyp
     assert (f"Kernel map ({TINY.sizes_n_kernels} kernels per axis) on factorial sets, the network (grid of 1 depth × "
             "1 width × 1 learning rate, at most 5 epochs) on uniform sets") in text
     assert not re.search(r"\b1 (depths|widths|learning rates)\b", text)
+
+
+def test_library_table_names_its_r_error_the_scaled_error_it_is(quick_results, quick_report):
+    # the column "MAE r" printed r_mae_frac, the mean of |r - r_target| / r_target
+    # (steps.unit_library), in %: a scaled error (the paper's MSAE), not a mean absolute one
+    md = _throw_markdown(quick_results, quick_report)
+    assert ("| member | aim [deg] | scored | MSAE r | max scaled r error | MAE alpha | max alpha error | "
+            "share of the region |") in md
+    assert "MAE r |" not in md
+    assert "r errors scaled by the target's r (|Δr|/r, as MSAE, Eq. 8), alpha errors absolute." in md
+    for name, m in quick_results["library"]["members"].items():
+        if m["n_scored"]:
+            row = next(ln for ln in md.splitlines() if ln.startswith(f"| {name} |"))
+            assert f"| {100 * m['r_mae_frac']:.3g} % |" in row

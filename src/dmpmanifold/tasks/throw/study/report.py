@@ -256,7 +256,8 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                              ["library (union of supports) within the region", f"{reg['r_m'][0]:g} .. {reg['r_m'][1]:g}",
                               f"{reg['alpha_deg'][0]:+g} .. {reg['alpha_deg'][1]:+g}", _pct(cov["fraction"])]])))
         b.append(("p", f"Map errors per member: each member's own uniform test set, planned by its map "
-                       f"({count_text(lib['refine'], 'Gauss-Newton step')} through its forward model) and re-thrown."))
+                       f"({count_text(lib['refine'], 'Gauss-Newton step')} through its forward model) and re-thrown; "
+                       "r errors scaled by the target's r (|Δr|/r, as MSAE, Eq. 8), alpha errors absolute."))
         rows = []
         for name, m in lib["members"].items():
             if m["n_scored"]:
@@ -265,7 +266,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                              _pct(cov["per_member"][name])])
             else:
                 rows.append([name, f"{m['aim_deg']:+g}", f"0/{m['n_test']}", "-", "-", "-", "-", _pct(cov["per_member"][name])])
-        b.append(("table", (["member", "aim [deg]", "scored", "MAE r", "max r", "MAE alpha", "max alpha",
+        # r_mae_frac is the mean of |r - r_target| / r_target (steps.unit_library): a scaled
+        # error, the paper's MSAE, which "MAE r" beside a % read as an absolute error
+        b.append(("table", (["member", "aim [deg]", "scored", "MSAE r", "max scaled r error", "MAE alpha", "max alpha error",
                              "share of the region"], rows)))
 
     # -- statistics -----------------------------------------------------------------------

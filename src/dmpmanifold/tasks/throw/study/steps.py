@@ -230,7 +230,8 @@ def unit_library(cfg_dict: dict[str, Any], q_train: int, n_test: int, refine: in
     53 x 97 grid some member's support holds. A member's map errors: its own uniform test set
     (``n_test`` throws over its box, seed derived from the study's), each landing planned by
     the member's own adapter (``refine`` Gauss-Newton steps) and re-thrown through its forward
-    model; absolute errors in r [m and fraction of r] and alpha [deg]. Plans whose predicted
+    model; errors in r scaled by the target's r (|dr|/r, a fraction: ``r_mae_frac`` is the
+    MSAE of Eq. 8) and absolute in alpha [deg]. Plans whose predicted
     landing misses the throw's outcome tolerance are scored, not refused (``allow_miss``): the
     errors are the map's over every supported test target.
     """
