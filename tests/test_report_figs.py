@@ -211,3 +211,49 @@ def test_library_table_names_its_r_error_the_scaled_error_it_is(quick_results, q
         if m["n_scored"]:
             row = next(ln for ln in md.splitlines() if ln.startswith(f"| {name} |"))
             assert f"| {100 * m['r_mae_frac']:.3g} % |" in row
+
+
+# --------------------------------------------------------------------------------------
+# Table I's pairwise comparisons
+# --------------------------------------------------------------------------------------
+
+
+def test_table1_section_prints_the_pairwise_tests_results_json_holds(quick_results, quick_report):
+    # findings.study_statistics records paired t tests between the training sets (pairwise,
+    # Bonferroni) beside the repeated-measures ANOVA; the report printed only the ANOVA
+    from dmpmanifold.study.statistics import _format_p
+
+    md = _throw_markdown(quick_results, quick_report)
+    section = md[md.index("## 4. Training-data source"):md.index("## The library of typical throws")]
+    n_test = quick_results["table1"]["robot"]["n_test"]
+    assert (f"paired two-sided t tests, each pair's errors at the same {n_test} robot test targets, p corrected "
+            "for the 3 pairs of each error (Bonferroni)") in section
+    assert ("| error | pair (A − B) | mean A | mean B | t (df) | p uncorrected | p (Bonferroni) | Hedges' g |"
+            in section)
+    st = quick_results["statistics"]
+    n_rows = 0
+    for key, name, scale, unit in (("rm_r_se", "scaled r error", 100, " %"), ("rm_alpha_ae_deg", "alpha error", 1, "°")):
+        for pw in st[key]["pairwise"]:
+            assert pw["p-adjust"] == "bonf" and pw["alternative"] == "two-sided"
+            assert pw["dof"] == n_test - 1  # paired: one difference per test target
+            cells = [name, f"{pw['A']} − {pw['B']}", f"{scale * pw['mean(A)']:.3g}{unit}",
+                     f"{scale * pw['mean(B)']:.3g}{unit}", f"t({pw['dof']:g}) = {pw['T']:.2f}",
+                     _format_p(pw["p-unc"]).removeprefix("p = ").removeprefix("p "),
+                     _format_p(pw["p-corr"]).removeprefix("p = ").removeprefix("p "), f"{pw['hedges']:.2f}"]
+            assert "| " + " | ".join(cells) + " |" in section
+            n_rows += 1
+    assert n_rows == 6
+    # the means are Table I's: the same errors at the same targets
+    t1 = quick_results["table1"]
+    first = st["rm_r_se"]["pairwise"][0]
+    assert first["mean(A)"] == pytest.approx(t1[first["A"]]["summary"]["r_msae"])
+
+
+def test_table1_section_without_recorded_pairwise_tests_prints_none(quick_results, quick_report):
+    import copy
+
+    results = copy.deepcopy(quick_results)
+    for key in ("rm_r_se", "rm_alpha_ae_deg"):
+        del results["statistics"][key]["pairwise"]
+    md = _throw_markdown(results, quick_report)
+    assert "Pairwise comparisons" not in md and "pair (A − B)" not in md

@@ -38,6 +38,53 @@ def _yes(b: bool) -> str:
     return "yes" if b else "no"
 
 
+#: pingouin's names of the multiple-comparison corrections (statistics.pairwise's padjust)
+_CORRECTIONS = {"bonf": "Bonferroni", "holm": "Holm", "sidak": "Šidák", "fdr_bh": "Benjamini–Hochberg (FDR)",
+                "fdr_by": "Benjamini–Yekutieli (FDR)", "none": "none"}
+
+
+def _p_cell(p: float | None) -> str:
+    from ....study.statistics import _format_p
+
+    return "n/a" if p is None else _format_p(p).removeprefix("p = ").removeprefix("p ")
+
+
+def _pairwise_blocks(statistics: dict[str, Any], n_test: int) -> list[Block]:
+    """Table I's pairwise comparisons as findings.study_statistics recorded them (``rm_*.pairwise``).
+
+    The paper reports Table I's differences pairwise; the run computed the paired t tests but
+    the report printed only the omnibus repeated-measures ANOVA. Nothing is computed here.
+    """
+    measures = (("rm_r_se", "scaled r error", 100.0, " %"), ("rm_alpha_ae_deg", "alpha error", 1.0, "°"))
+    recs = [(statistics[key]["pairwise"], name, scale, unit) for key, name, scale, unit in measures
+            if statistics.get(key, {}).get("pairwise")]
+    if not recs:  # a results.json from before the pairwise tests were recorded
+        return []
+    rows, corrections, sides = [], set(), set()
+    for pairs, name, scale, unit in recs:
+        for pw in pairs:
+            corrections.add(_CORRECTIONS.get(pw.get("p-adjust"), str(pw.get("p-adjust"))))
+            sides.add(pw.get("alternative", "two-sided"))
+
+            def mean(v: float | None) -> str:
+                return "n/a" if v is None else f"{scale * v:.3g}{unit}"
+
+            t = "n/a" if pw.get("T") is None or pw.get("dof") is None else f"t({pw['dof']:g}) = {pw['T']:.2f}"
+            g = pw.get("hedges")
+            rows.append([name, f"{pw['A']} − {pw['B']}", mean(pw.get("mean(A)")), mean(pw.get("mean(B)")), t,
+                         _p_cell(pw.get("p-unc")), _p_cell(pw.get("p-corr")), "n/a" if g is None else f"{g:.2f}"])
+    correction = ", ".join(sorted(corrections))
+    n_pairs = len(recs[0][0])
+    b: list[Block] = [("p", f"Pairwise comparisons of the training sets (the paper reports Table I's differences "
+                            f"pairwise): paired {' and '.join(sorted(sides))} t tests, each pair's errors at the same "
+                            f"{n_test} robot test targets, p corrected for the {n_pairs} pairs of each error "
+                            f"({correction}); Hedges' g is the effect size. From results.json, statistics.rm_r_se and "
+                            "rm_alpha_ae_deg, pairwise."),
+                      ("table", (["error", "pair (A − B)", "mean A", "mean B", "t (df)", "p uncorrected",
+                                  f"p ({correction})", "Hedges' g"], rows))]
+    return b
+
+
 def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[Block]:
     from .... import __version__
 
@@ -234,6 +281,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
     b.append(("figure", ("table1.png", f"Table I as bars: each training set's mean error over the {t1_test_n} robot "
                                        "test targets, whiskers one SD.")))
+    b.extend(_pairwise_blocks(results.get("statistics", {}), t1_test_n))
 
     # -- the library of typical throws ------------------------------------------------------
     lib = results.get("library")
