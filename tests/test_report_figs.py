@@ -179,7 +179,7 @@ def test_throw_report_counts_and_grids_read_in_one_notation(quick_results, quick
     assert not re.search(r"\^\d", md)  # one notation for powers: 11³
     assert not re.search(r"\ba (8|11|18)\d*\b", md)  # "a 11³ grid"
     q = quick_results["ranges"]["ballistic"]["q"]
-    assert f"Over a grid of {q}³ points over the box, measured in this run" in md
+    assert f"On a grid of {q}³ points over the box, measured in this run" in md
     arm = quick_results["arm_check"]
     assert f"on a factorial grid of {arm['q']}³ points over the meta box ({arm['n']} throws," in md
     lib = quick_results["library"]

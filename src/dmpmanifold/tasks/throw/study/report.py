@@ -163,7 +163,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
             else:
                 sentences.append(f"{flight}: some balls land short of their endpoint, by up to {-100 * lo:.1f} cm (at {where})")
         q = next(iter(ranges.values()))["q"]
-        b.append(("p", f"Over a grid of {q}³ points over the box, measured in this run: " + "; ".join(sentences) + "."))
+        b.append(("p", f"On a grid of {q}³ points over the box, measured in this run: " + "; ".join(sentences) + "."))
         rows = []
         for flight, rec in ranges.items():
             for key, label in (("speed_mps", "release speed [m/s]"), ("r_m", "landing radius r [m]"), ("alpha_deg", "landing angle alpha [deg]")):
