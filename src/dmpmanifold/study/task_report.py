@@ -10,6 +10,7 @@ from __future__ import annotations
 import datetime as _dt
 import io
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -17,13 +18,14 @@ from typing import Any
 # user's backend on import.
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import NullFormatter
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from ..persistence import atomic_write_bytes, atomic_write_text
 from .report_folder import remove_stale_outputs
 from .render import Block, render_html, render_markdown, results_json
 
-__all__ = ["build_task_blocks", "cache_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes"]
+__all__ = ["build_task_blocks", "cache_text", "count_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes",
+           "plain_log_ticks"]
 
 _STYLE = {"kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
           "dnn": dict(color="tab:orange", marker="s", lw=2.2, label="network (NN)")}
@@ -65,7 +67,40 @@ def _figure(n_panels: int) -> tuple[Figure, list[Any]]:
     return fig, list(axes)
 
 
+def plain_log_ticks(ax: Any) -> None:
+    """Label a log y axis 0.2, 1, 5 rather than 2x10^-1, which reads at a glance.
+
+    Shared by the throw study's figures and the task studies'.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        An axes with a log y scale, its data already plotted (the view decides the labels).
+    """
+    fmt = FuncFormatter(lambda v, _: f"{v:g}")
+    ax.yaxis.set_major_formatter(fmt)
+    lo, hi = sorted(ax.get_ylim())
+    powers_in_view = math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) + 1
+    if powers_in_view >= 2:
+        ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+        return
+    # fewer than two powers of ten in view: with blank minor ticks such an axis shows one
+    # number or none (Fig. 7's attenuated panels had none), so label the minor ticks too,
+    # 2, 3, 5 of each decade unless the view is narrower than 0.4 decades (as matplotlib's own)
+    keep = set(range(1, 10)) if math.log10(hi / lo) < 0.4 else {2, 3, 5}
+
+    def minor(v: float, _pos: Any) -> str:
+        mantissa = round(v / 10 ** math.floor(math.log10(v) + 1e-9))
+        return f"{v:g}" if lo <= v <= hi and mantissa in keep else ""
+
+    ax.yaxis.set_minor_formatter(FuncFormatter(minor))
+
+
 def _save(fig: Figure, path: Path) -> Path:
+    # the throw's figures label their log y axes so; these printed 6x10^0 and 4x10^-1
+    for ax in fig.axes:
+        if ax.get_yscale() == "log":
+            plain_log_ticks(ax)
     fig.tight_layout()
     # in memory, then through a temporary file: no truncated PNG after a Ctrl-C or a full disk
     buf = io.BytesIO()
@@ -130,9 +165,34 @@ def _plateau_text(findings: dict[str, Any]) -> str:
     return "Plateau (" + pl["criterion"] + "): " + "; ".join(one(n, v) for n, v in pl["ours"].items()) + "."
 
 
+def count_text(n: int, singular: str, plural: str | None = None) -> str:
+    """``"1 depth"``, ``"4 depths"``: a count with its noun in the number the count needs.
+
+    Parameters
+    ----------
+    n : int
+        The count.
+    singular : str
+        The noun for one (``"depth"``, ``"learning rate"``).
+    plural : str, optional
+        The noun for any other count; default ``singular + "s"``.
+    """
+    return f"{n} {singular if n == 1 else (plural or singular + 's')}"
+
+
+def network_grid_text(cfg: Any) -> str:
+    """``"1 depth × 2 widths × 1 learning rate"``: the network grid a study searches.
+
+    The quick runs search one depth and one learning rate, which read "1 depths" and
+    "1 learning rates".
+    """
+    return (f"{count_text(len(cfg.dnn_hidden_layers), 'depth')} × {count_text(len(cfg.dnn_neurons), 'width')} × "
+            f"{count_text(len(cfg.dnn_learning_rates), 'learning rate')}")
+
+
 def cache_text(results: dict[str, Any]) -> str:
     """``cache: N units reused, M computed``, the study's cache use in this run."""
-    return f"cache: {results['cache']['hits']} units reused, {results['cache']['misses']} computed"
+    return f"cache: {count_text(results['cache']['hits'], 'unit')} reused, {results['cache']['misses']} computed"
 
 
 def steps_time_text(results: dict[str, Any], spec: str) -> str:
@@ -210,9 +270,9 @@ def build_task_blocks(results: dict[str, Any], cfg: Any) -> list[Block]:
     b.append(("figure", ("fig7_kernels.png", "Errors vs the number of kernels.")))
 
     b.append(("h2", "3. Data-set size: kernel map vs network (paper Section 5.3, Fig. 8)"))
-    b.append(("p", f"Kernel map ({cfg.sizes_n_kernels} kernels per axis) on factorial sets, the network (grid of "
-                   f"{len(cfg.dnn_hidden_layers)} depths × {len(cfg.dnn_neurons)} widths × {len(cfg.dnn_learning_rates)} "
-                   f"learning rates, at most {cfg.dnn_max_epochs} epochs) on uniform sets of the same size; the same test set."))
+    b.append(("p", f"Kernel map ({count_text(cfg.sizes_n_kernels, 'kernel')} per axis) on factorial sets, the network "
+                   f"(grid of {network_grid_text(cfg)}, at most {count_text(cfg.dnn_max_epochs, 'epoch')}) on uniform "
+                   "sets of the same size; the same test set."))
     rows = []
     for method, by_q in results["sizes"].items():
         for q in sorted(by_q, key=int):

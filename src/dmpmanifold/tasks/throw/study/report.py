@@ -17,7 +17,7 @@ from ...._json import to_jsonable
 from ....persistence import atomic_write_text
 from ....study.report_folder import remove_stale_outputs
 from ....study.render import Block, render_html, render_markdown
-from ....study.task_report import steps_time_text
+from ....study.task_report import count_text, network_grid_text, steps_time_text
 from .config import StudyConfig
 from .findings import PAPER
 
@@ -36,6 +36,53 @@ def _deg(x: float) -> str:
 
 def _yes(b: bool) -> str:
     return "yes" if b else "no"
+
+
+#: pingouin's names of the multiple-comparison corrections (statistics.pairwise's padjust)
+_CORRECTIONS = {"bonf": "Bonferroni", "holm": "Holm", "sidak": "Šidák", "fdr_bh": "Benjamini–Hochberg (FDR)",
+                "fdr_by": "Benjamini–Yekutieli (FDR)", "none": "none"}
+
+
+def _p_cell(p: float | None) -> str:
+    from ....study.statistics import _format_p
+
+    return "n/a" if p is None else _format_p(p).removeprefix("p = ").removeprefix("p ")
+
+
+def _pairwise_blocks(statistics: dict[str, Any], n_test: int) -> list[Block]:
+    """Table I's pairwise comparisons as findings.study_statistics recorded them (``rm_*.pairwise``).
+
+    The paper reports Table I's differences pairwise; the run computed the paired t tests but
+    the report printed only the omnibus repeated-measures ANOVA. Nothing is computed here.
+    """
+    measures = (("rm_r_se", "scaled r error", 100.0, " %"), ("rm_alpha_ae_deg", "alpha error", 1.0, "°"))
+    recs = [(statistics[key]["pairwise"], name, scale, unit) for key, name, scale, unit in measures
+            if statistics.get(key, {}).get("pairwise")]
+    if not recs:  # a results.json from before the pairwise tests were recorded
+        return []
+    rows, corrections, sides = [], set(), set()
+    for pairs, name, scale, unit in recs:
+        for pw in pairs:
+            corrections.add(_CORRECTIONS.get(pw.get("p-adjust"), str(pw.get("p-adjust"))))
+            sides.add(pw.get("alternative", "two-sided"))
+
+            def mean(v: float | None) -> str:
+                return "n/a" if v is None else f"{scale * v:.3g}{unit}"
+
+            t = "n/a" if pw.get("T") is None or pw.get("dof") is None else f"t({pw['dof']:g}) = {pw['T']:.2f}"
+            g = pw.get("hedges")
+            rows.append([name, f"{pw['A']} − {pw['B']}", mean(pw.get("mean(A)")), mean(pw.get("mean(B)")), t,
+                         _p_cell(pw.get("p-unc")), _p_cell(pw.get("p-corr")), "n/a" if g is None else f"{g:.2f}"])
+    correction = ", ".join(sorted(corrections))
+    n_pairs = len(recs[0][0])
+    b: list[Block] = [("p", f"Pairwise comparisons of the training sets (the paper reports Table I's differences "
+                            f"pairwise): paired {' and '.join(sorted(sides))} t tests, each pair's errors at the same "
+                            f"{n_test} robot test targets, p corrected for the {n_pairs} pairs of each error "
+                            f"({correction}); Hedges' g is the effect size. From results.json, statistics.rm_r_se and "
+                            "rm_alpha_ae_deg, pairwise."),
+                      ("table", (["error", "pair (A − B)", "mean A", "mean B", "t (df)", "p uncorrected",
+                                  f"p ({correction})", "Hedges' g"], rows))]
+    return b
 
 
 def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[Block]:
@@ -90,7 +137,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     b.append(("figure", ("typical_throw.png", "The typical throw: side view and speed profile with the release.")))
     arm = results.get("arm_check")
     if arm:
-        grid = f"a {arm['q']}³ factorial grid of the meta box ({arm['n']} throws, every sample of the 5 s motion checked by inverse kinematics)"
+        # "a grid of 11³ points", never "a 11³ grid": the article of a number is its spoken first sound
+        grid = (f"a factorial grid of {arm['q']}³ points over the meta box ({arm['n']} throws, every sample of the "
+                "5 s motion checked by inverse kinematics)")
         if arm["all_ok"]:
             verdict = f"Checked in this run on {grid}: the HP6 can follow all {arm['n']} within its joint limits and speeds."
         else:
@@ -114,7 +163,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
             else:
                 sentences.append(f"{flight}: some balls land short of their endpoint, by up to {-100 * lo:.1f} cm (at {where})")
         q = next(iter(ranges.values()))["q"]
-        b.append(("p", f"Over a {q}³ grid of the box, measured in this run: " + "; ".join(sentences) + "."))
+        b.append(("p", f"On a grid of {q}³ points over the box, measured in this run: " + "; ".join(sentences) + "."))
         rows = []
         for flight, rec in ranges.items():
             for key, label in (("speed_mps", "release speed [m/s]"), ("r_m", "landing radius r [m]"), ("alpha_deg", "landing angle alpha [deg]")):
@@ -167,9 +216,8 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     # -- sizes --------------------------------------------------------------------------
     b.append(("h2", "3. Data-set size (paper Section 5.3, Fig. 8)"))
     # the grid as run: --quick searches 2 of the paper's 48 networks, not its "full grid"
-    b.append(("p", "Kernel map and baselines on factorial sets, the network (grid of "
-                   f"{len(cfg.dnn_hidden_layers)} depths × {len(cfg.dnn_neurons)} widths × {len(cfg.dnn_learning_rates)} "
-                   f"learning rates, at most {cfg.dnn_max_epochs} epochs, searched per size) on uniform sets "
+    b.append(("p", f"Kernel map and baselines on factorial sets, the network (grid of {network_grid_text(cfg)}, "
+                   f"at most {count_text(cfg.dnn_max_epochs, 'epoch')}, searched per size) on uniform sets "
                    f"of the same size; {cfg.test_n}-throw uniform test set per model. A plan outside the meta box is "
                    "clipped to the box before it is re-thrown (the arm is checked on the box only): the last column "
                    "counts them."))
@@ -233,6 +281,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
     b.append(("figure", ("table1.png", f"Table I as bars: each training set's mean error over the {t1_test_n} robot "
                                        "test targets, whiskers one SD.")))
+    b.extend(_pairwise_blocks(results.get("statistics", {}), t1_test_n))
 
     # -- the library of typical throws ------------------------------------------------------
     lib = results.get("library")
@@ -242,7 +291,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         b.append(("h2", "The library of typical throws (paper Section 3)"))
         b.append(("p", f"One typical throw lands within a part of the paper's ballistic region; the library's "
                        f"{len(lib['members'])} members (the throw turned to several aims, a lob and a far throw; "
-                       f"docs/throw_library.md) are each fitted on a {lib['q_train']}^3 factorial of their own box. "
+                       f"docs/throw_library.md) are each fitted on a factorial set of {lib['q_train']}³ tuples over its own box. "
                        f"Their learned supports together hold {_pct(cov['fraction'])} of the paper's region "
                        f"r {reg['r_m'][0]:g}–{reg['r_m'][1]:g} m × alpha {reg['alpha_deg'][0]:+g}..{reg['alpha_deg'][1]:+g}° "
                        f"({cov['grid'][0]}×{cov['grid'][1]} grid, ballistic flight)."))
@@ -255,7 +304,8 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                              ["library (union of supports) within the region", f"{reg['r_m'][0]:g} .. {reg['r_m'][1]:g}",
                               f"{reg['alpha_deg'][0]:+g} .. {reg['alpha_deg'][1]:+g}", _pct(cov["fraction"])]])))
         b.append(("p", f"Map errors per member: each member's own uniform test set, planned by its map "
-                       f"({lib['refine']} Gauss-Newton step(s) through its forward model) and re-thrown."))
+                       f"({count_text(lib['refine'], 'Gauss-Newton step')} through its forward model) and re-thrown; "
+                       "r errors scaled by the target's r (|Δr|/r, as MSAE, Eq. 8), alpha errors absolute."))
         rows = []
         for name, m in lib["members"].items():
             if m["n_scored"]:
@@ -264,7 +314,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                              _pct(cov["per_member"][name])])
             else:
                 rows.append([name, f"{m['aim_deg']:+g}", f"0/{m['n_test']}", "-", "-", "-", "-", _pct(cov["per_member"][name])])
-        b.append(("table", (["member", "aim [deg]", "scored", "MAE r", "max r", "MAE alpha", "max alpha",
+        # r_mae_frac is the mean of |r - r_target| / r_target (steps.unit_library): a scaled
+        # error, the paper's MSAE, which "MAE r" beside a % read as an absolute error
+        b.append(("table", (["member", "aim [deg]", "scored", "MSAE r", "max scaled r error", "MAE alpha", "max alpha error",
                              "share of the region"], rows)))
 
     # -- statistics -----------------------------------------------------------------------
