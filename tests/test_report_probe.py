@@ -228,6 +228,13 @@ def test_robot_finding_says_it_compares_the_means(quick_results, quick_report):
     # Table I means (findings: r_msae < the robot's), which "Table I, robot: mujoco" left unsaid
     md = _markdown(quick_results, StudyConfig.from_toml().with_quick(), quick_report)
     row = _findings_row(md, "Maps from simulation beat the small robot set (radius)")
+    assert row[3] == ("Table I: mean MSAE r below the robot map's (means compared, no test; robot: mujoco; "
+                      "the paired tests of the same sets: section 4)")
+    # a results.json without the pairwise tests has no section 4 table to point to
+    bare = {**quick_results, "statistics": {k: {kk: vv for kk, vv in v.items() if kk != "pairwise"}
+                                            for k, v in quick_results["statistics"].items()}}
+    row = _findings_row(_markdown(bare, StudyConfig.from_toml().with_quick(), quick_report),
+                        "Maps from simulation beat the small robot set (radius)")
     assert row[3] == "Table I: mean MSAE r below the robot map's (means compared, no test; robot: mujoco)"
     t1 = quick_results["table1"]
     holds = quick_results["findings"]["simulation_maps_beat_robot_map_on_radius"]["holds"]

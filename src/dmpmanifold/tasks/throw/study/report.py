@@ -101,6 +101,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     from .findings import holds_text
 
     dnn_plateau = max(PAPER["data_plateau_tuples"]["dnn"].values())
+    paired_tests = bool(_pairwise_blocks(results.get("statistics", {}), 0))  # printed in section 4
     labels = {
         "kernel_better_on_small_data": ("Kernel map better than the network on small data sets",
                                         lambda rec: f"task errors averaged over {', '.join(map(str, rec['sizes']))} tuples"),
@@ -117,7 +118,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
         "simulation_maps_beat_robot_map_on_radius": ("Maps from simulation beat the small robot set (radius)",
                                                      # the paper's "significantly lower" is a test; this is the means
                                                      lambda rec: f"Table I: mean MSAE r below the robot map's (means "
-                                                                 f"compared, no test; robot: {cfg.table1_robot_flight})"),
+                                                                 f"compared, no test; robot: {cfg.table1_robot_flight}"
+                                                                 + ("; the paired tests of the same sets: section 4"
+                                                                    if paired_tests else "") + ")"),
     }
     not_checked = f.get("not_checked", {})
     rows = [[label, _yes(f[key]["paper"]), ("yes" if f[key]["ours"] else "no") + " (" + holds_text(f[key]["holds"]) + ")",
