@@ -13,7 +13,7 @@ import pytest
 from packaging.version import Version
 from scipy import stats
 
-from dmpmanifold.study.statistics import _format_f, _format_p, anova_records, format_anova, mixed_anova, rm_anova
+from dmpmanifold.study.statistics import _format_f, format_p, anova_records, format_anova, mixed_anova, rm_anova
 from test_statistics import split_plot, table_one, with_unique_ids
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning:pingouin")
@@ -97,9 +97,9 @@ def test_mixed_lines_give_the_gg_p_where_mauchly_rejects():
             assert "Mauchly" not in line and "Greenhouse" not in line
             continue
         head, tail = line.split("; Mauchly's test rejects sphericity ")
-        assert head == f"{r['Source']}: F(3, 132) = {_format_f(r['F'])}, {_format_p(r['p-unc'])}"
-        assert tail == (f"(W = {r['W-spher']:.3g}, {_format_p(r['p-spher'])}): "
-                        f"Greenhouse–Geisser eps = {r['eps']:.2f}, {_format_p(r['p-GG-corr'])}")
+        assert head == f"{r['Source']}: F(3, 132) = {_format_f(r['F'])}, {format_p(r['p-unc'])}"
+        assert tail == (f"(W = {r['W-spher']:.3g}, {format_p(r['p-spher'])}): "
+                        f"Greenhouse–Geisser eps = {r['eps']:.2f}, {format_p(r['p-GG-corr'])}")
     # the same lines from the records as results.json holds them
     records = json.loads(json.dumps(anova_records(table), allow_nan=False))
     assert format_anova(pd.DataFrame(records), label=True) == lines

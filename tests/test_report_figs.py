@@ -221,7 +221,7 @@ def test_library_table_names_its_r_error_the_scaled_error_it_is(quick_results, q
 def test_table1_section_prints_the_pairwise_tests_results_json_holds(quick_results, quick_report):
     # findings.study_statistics records paired t tests between the training sets (pairwise,
     # Bonferroni) beside the repeated-measures ANOVA; the report printed only the ANOVA
-    from dmpmanifold.study.statistics import _format_p
+    from dmpmanifold.study.statistics import format_p
 
     md = _throw_markdown(quick_results, quick_report)
     section = md[md.index("## 4. Training-data source"):md.index("## The library of typical throws")]
@@ -238,8 +238,8 @@ def test_table1_section_prints_the_pairwise_tests_results_json_holds(quick_resul
             assert pw["dof"] == n_test - 1  # paired: one difference per test target
             cells = [name, f"{pw['A']} − {pw['B']}", f"{scale * pw['mean(A)']:.3g}{unit}",
                      f"{scale * pw['mean(B)']:.3g}{unit}", f"t({pw['dof']:g}) = {pw['T']:.2f}",
-                     _format_p(pw["p-unc"]).removeprefix("p = ").removeprefix("p "),
-                     _format_p(pw["p-corr"]).removeprefix("p = ").removeprefix("p "), f"{pw['hedges']:.2f}"]
+                     format_p(pw["p-unc"]).removeprefix("p = ").removeprefix("p "),
+                     format_p(pw["p-corr"]).removeprefix("p = ").removeprefix("p "), f"{pw['hedges']:.2f}"]
             assert "| " + " | ".join(cells) + " |" in section
             n_rows += 1
     assert n_rows == 6

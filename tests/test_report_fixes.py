@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from dmpmanifold.study.render import render_markdown
-from dmpmanifold.study.statistics import _format_p, format_anova
+from dmpmanifold.study.statistics import format_p, format_anova
 from dmpmanifold.tasks.throw.study.config import StudyConfig
 from dmpmanifold.tasks.throw.study.findings import study_statistics
 from dmpmanifold.tasks.throw.study.report import build_blocks
@@ -96,9 +96,9 @@ def _check_sphericity_line(row: dict, line: str) -> bool:
         assert "Mauchly" not in line and "Greenhouse" not in line
         return False
     uncorrected, beside = line.split("; Mauchly's test rejects sphericity ")
-    assert uncorrected.endswith(_format_p(row["p-unc"]))
-    assert beside == (f"(W = {row['W-spher']:.3g}, {_format_p(row['p-spher'])}): "
-                      f"Greenhouse–Geisser eps = {row['eps']:.2f}, {_format_p(row['p-GG-corr'])}")
+    assert uncorrected.endswith(format_p(row["p-unc"]))
+    assert beside == (f"(W = {row['W-spher']:.3g}, {format_p(row['p-spher'])}): "
+                      f"Greenhouse–Geisser eps = {row['eps']:.2f}, {format_p(row['p-GG-corr'])}")
     return True
 
 
@@ -241,7 +241,7 @@ def test_impossible_mauchly_w_is_recorded_null_with_a_reason(monkeypatch, column
     assert "rejects" not in line and "holds" not in line
     assert line.endswith(f" (no sphericity verdict: {reason}; "
                          f"Greenhouse–Geisser eps = {rec['eps']:.2f}, "
-                         f"{_format_p(float(table['p-GG-corr'].iloc[0]))})")
+                         f"{format_p(float(table['p-GG-corr'].iloc[0]))})")
     # the same from the records as results.json holds them
     assert format_anova(pd.DataFrame([rec])) == [line]
 

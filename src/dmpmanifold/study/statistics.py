@@ -40,6 +40,7 @@ __all__ = [
     "ANOVA_COLUMNS",
     "anova_records",
     "format_anova",
+    "format_p",
     "mixed_anova",
     "pairwise",
     "rm_anova",
@@ -753,12 +754,12 @@ def pairwise(
 # --------------------------------------------------------------------------------------
 
 
-#: The significance level a reader compares a printed p with: :func:`_format_p` never rounds
+#: The significance level a reader compares a printed p with: :func:`format_p` never rounds
 #: a p across it.
 _ALPHA = 0.05
 
 
-def _format_p(p: float) -> str:
+def format_p(p: float) -> str:
     """``p < 0.0001`` (the paper's finest), else p to 3 significant digits (more if 3 would
     round it across 0.05).
 
@@ -866,13 +867,13 @@ def _sphericity_text(
     if verdict is not None and problem is None and not (verdict and math.isnan(w)):
         # a table straight from pingouin carries its verdict beside an impossible W
         problem = _mauchly_problem(w, p_s)
-    gg = f"Greenhouse–Geisser eps = {eps:.2f}, {_format_p(p_corr)}" if has_gg else ""
+    gg = f"Greenhouse–Geisser eps = {eps:.2f}, {format_p(p_corr)}" if has_gg else ""
     if eps_note is not None:
         gg = f"no Greenhouse–Geisser correction ({eps_note})"
     if problem is not None:
         return f" (no sphericity verdict: {problem}" + (f"; {gg})" if gg else ")")
     if verdict is False:
-        return (f"; Mauchly's test rejects sphericity (W = {w:.3g}, {_format_p(p_s)}): "
+        return (f"; Mauchly's test rejects sphericity (W = {w:.3g}, {format_p(p_s)}): "
                 + (gg or "no Greenhouse–Geisser correction in the table"))
     return ""
 
@@ -933,7 +934,7 @@ def format_anova(
             d1, d2, p = d1 * eps, d2 * eps, p_corr
         text = (
             f"F({_format_df(d1)}, {_format_df(d2)}) = {_format_f(float(table['F'].iloc[i]))}, "
-            f"{_format_p(p)}"
+            f"{format_p(p)}"
         )
         if corrected and eps_note is not None:
             text += f" (not corrected: {eps_note})"

@@ -44,9 +44,9 @@ _CORRECTIONS = {"bonf": "Bonferroni", "holm": "Holm", "sidak": "Šidák", "fdr_b
 
 
 def _p_cell(p: float | None) -> str:
-    from ....study.statistics import _format_p
+    from ....study.statistics import format_p  # here, not at the top: statistics loads pingouin (~0.65 s beside pandas and scipy)
 
-    return "n/a" if p is None else _format_p(p).removeprefix("p = ").removeprefix("p ")
+    return "n/a" if p is None else format_p(p).removeprefix("p = ").removeprefix("p ")
 
 
 def _pairwise_blocks(statistics: dict[str, Any], n_test: int) -> list[Block]:
