@@ -18,9 +18,14 @@ from .._json import to_jsonable
 Block = tuple[str, Any]
 
 
+def _md_cell(value: object) -> str:
+    # a '|' in a cell (|dr|/r) split it into two columns and a newline ended the row
+    return str(value).replace("|", r"\|").replace("\n", " ")
+
+
 def _md_table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    lines = ["| " + " | ".join(map(_md_cell, header)) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(map(_md_cell, r)) + " |" for r in rows]
     return "\n".join(lines)
 
 
