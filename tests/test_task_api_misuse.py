@@ -130,3 +130,39 @@ def test_a_forward_of_real_numbers_gives_them(answer):
 
     out = Plain().outcomes(np.array([[0.5], [0.7]]))
     assert out.shape == (2, 1) and out[0, 0] == float(np.asarray(answer).reshape(-1)[0]) == out[1, 0]
+
+
+@pytest.mark.parametrize("marks, said", [
+    (lambda m: (np.zeros(1), np.array([m[0]])), "start must have"),       # 1-D landmarks for a 2-D typical
+    (lambda m: (np.zeros(2), np.array([m[0], np.nan])), "NaN"),           # a NaN coordinate
+])
+def test_landmarks_that_the_tdmp_refuses_are_named_as_the_tasks(marks, said):
+    # the TDMP's "start must have last dimension 2" / "goal contains 1 NaN" named neither the
+    # task nor its landmarks(), where the user's mistake is
+    class Wrong(Reach1D):
+        name = "wrong-landmarks-test"
+
+        def landmarks(self, meta_si):
+            return marks(meta_si)
+
+    table = execute_table(Reach1D(), factorial_design(Reach1D.meta_space.low, Reach1D.meta_space.high, 9))
+    adapter = TaskAdapter(TaskMap(Wrong()).fit(table))
+    with pytest.raises(ValidationError) as info:
+        adapter.plan(d_m=1.0)
+    msg = str(info.value)
+    assert msg.startswith("task 'wrong-landmarks-test': landmarks() gave start [0.0") and said in msg, msg
+    assert "for meta [" in msg and "(SI)" in msg
+
+
+def test_landmarks_of_two_shapes_are_named_as_the_tasks():
+    # Landmarks' own "landmarks: start (2,) and goal (1,) must have the same shape" named no task
+    class Uneven(Reach1D):
+        name = "uneven-landmarks-test"
+
+        def landmarks(self, meta_si):
+            return self.typical.start, np.array([meta_si[0]])
+
+    table = execute_table(Reach1D(), factorial_design(Reach1D.meta_space.low, Reach1D.meta_space.high, 9))
+    with pytest.raises(ValidationError, match=r"^task 'uneven-landmarks-test': landmarks: start \(2,\) and goal \(1,\) "
+                                              r"must have the same shape$"):
+        TaskAdapter(TaskMap(Uneven()).fit(table)).plan(d_m=1.0)

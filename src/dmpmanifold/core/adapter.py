@@ -757,7 +757,13 @@ class TaskAdapter:
         # tested), for one 3x3 product instead of a regression over the typical samples; the
         # motion start + S (typical roll-out - start): equal to refitting and rolling out (the
         # TDMP is linear; tests compare the two to 1e-9); one S for both and the pose
-        S, weights, motion = self.tdmp.adapt(start, goal, dt=self.dt, tau=tau)  # (D, D), (D, n_basis), Rollout
+        try:
+            S, weights, motion = self.tdmp.adapt(start, goal, dt=self.dt, tau=tau)  # (D, D), (D, n_basis), Rollout
+        except ValidationError as exc:
+            # the TDMP's "start must have last dimension 2" or "goal contains NaN" named neither
+            # the task nor its landmarks(), which is where a user's mistake lies
+            raise ValidationError(f"task {self.task.name!r}: landmarks() gave start {start.tolist()}, goal "
+                                  f"{goal.tolist()} for meta {meta_si.tolist()} (SI): {exc}") from None
         pose_fields: tuple[Any, ...] = ()
         if self._typical_q is not None:
             motion, odmp, q_R = self._pose(motion, S, tau)

@@ -214,7 +214,10 @@ class Landmarks:
         if isinstance(value, Landmarks):
             return value
         if isinstance(value, tuple) and len(value) == 2:
-            return cls(value[0], value[1])
+            try:
+                return cls(value[0], value[1])
+            except ValidationError as exc:  # "landmarks: start (2,) and goal (1,) ..." named no task
+                raise ValidationError(f"task {task!r}: {exc}") from None
         raise ValidationError(f"task {task!r}: landmarks() must return Landmarks or (start, goal), "
                               f"got {type(value).__name__}")
 
