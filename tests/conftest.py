@@ -192,3 +192,17 @@ def example_work_folder(example: Path, tmp_path: Path, monkeypatch) -> Path:
         shutil.copy(example / name, tmp_path / name)
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+@pytest.fixture(scope="module")
+def saved_calibration(tmp_path_factory):
+    """A detect-landing calibration from noisy clicks (a floor rms well above round-off), saved
+    as a file: what the calibration-file tests edit."""
+    from dmpmanifold.tasks.throw.vision import Calibration, PinholeCamera, mat_marker_pixels
+
+    cam = PinholeCamera.overhead()
+    px, fl = mat_marker_pixels(cam)
+    px = px + np.random.default_rng(0).normal(0.0, 0.5, px.shape)
+    path = tmp_path_factory.mktemp("cal") / "cal.json"
+    Calibration.from_points(px, fl, camera_matrix=cam.camera_matrix).save(path)
+    return path

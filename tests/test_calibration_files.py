@@ -5,43 +5,31 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from dmpmanifold.cli import main
-from dmpmanifold.tasks.throw.vision import Calibration, CalibrationFileError, PinholeCamera, mat_marker_pixels
+from dmpmanifold.tasks.throw.vision import Calibration, CalibrationFileError, PinholeCamera
 
 
-@pytest.fixture(scope="module")
-def saved(tmp_path_factory):
-    """A calibration from noisy clicks (a floor rms well above round-off), saved."""
-    cam = PinholeCamera.overhead()
-    px, fl = mat_marker_pixels(cam)
-    px = px + np.random.default_rng(0).normal(0.0, 0.5, px.shape)
-    path = tmp_path_factory.mktemp("cal") / "cal.json"
-    Calibration.from_points(px, fl, camera_matrix=cam.camera_matrix).save(path)
-    return path
-
-
-def _edited(saved, tmp_path, edit):
-    record = json.loads(saved.read_text())
+def _edited(saved_calibration, tmp_path, edit):
+    record = json.loads(saved_calibration.read_text())
     edit(record)
     path = tmp_path / "edited.json"
     path.write_text(json.dumps(record))
     return path
 
 
-def test_the_saved_file_loads_as_it_was(saved):
-    cal = Calibration.load(saved)
-    assert cal.floor_rms_m == json.loads(saved.read_text())["floor_rms_m"] > 1e-4
+def test_the_saved_file_loads_as_it_was(saved_calibration):
+    cal = Calibration.load(saved_calibration)
+    assert cal.floor_rms_m == json.loads(saved_calibration.read_text())["floor_rms_m"] > 1e-4
 
 
 @pytest.mark.parametrize("what, edit", [
     ("homography", lambda r: r["homography"][0].__setitem__(0, 5.0)),  # landings 1707 m out
     ("a mark", lambda r: r["points"][0].__setitem__("x_m", 1000 * r["points"][0]["x_m"])),  # typed in mm
 ])
-def test_a_homography_that_does_not_map_its_points_is_refused(saved, tmp_path, what, edit):
-    path = _edited(saved, tmp_path, edit)
+def test_a_homography_that_does_not_map_its_points_is_refused(saved_calibration, tmp_path, what, edit):
+    path = _edited(saved_calibration, tmp_path, edit)
     with pytest.raises(CalibrationFileError, match=r"is malformed: homography and points disagree: the homography "
                                                    r"maps the points with a floor rms of [0-9.e+-]+ m, the file "
                                                    r"records floor_rms_m [0-9.e+-]+ m \(one was edited\)") as err:
@@ -49,16 +37,16 @@ def test_a_homography_that_does_not_map_its_points_is_refused(saved, tmp_path, w
     assert str(path) in str(err.value)
 
 
-def test_detect_landing_refuses_an_edited_calibration(saved, tmp_path, capsys):
+def test_detect_landing_refuses_an_edited_calibration(saved_calibration, tmp_path, capsys):
     import cv2
 
     from dmpmanifold.tasks.throw.vision import render_synthetic
 
     image = tmp_path / "ball.png"
     cv2.imwrite(str(image), render_synthetic((1.1, 0.2), PinholeCamera.overhead()).image)
-    assert main(["detect-landing", str(image), "--calibration", str(saved), "--json"]) == 0
+    assert main(["detect-landing", str(image), "--calibration", str(saved_calibration), "--json"]) == 0
     assert abs(json.loads(capsys.readouterr().out)["landing"]["r_m"] - 1.118) < 0.01
-    path = _edited(saved, tmp_path, lambda r: r["homography"][0].__setitem__(0, 5.0))
+    path = _edited(saved_calibration, tmp_path, lambda r: r["homography"][0].__setitem__(0, 5.0))
     assert main(["detect-landing", str(image), "--calibration", str(path), "--json"]) == 2
     out, err = capsys.readouterr()
     assert out == "" and "homography and points disagree" in err and err.count("\n") == 1
