@@ -3,6 +3,7 @@ accepted and fail far from the cause, or to run as a meaningless set-up)."""
 
 import re
 
+import numpy as np
 import pytest
 
 from dmpmanifold.errors import ValidationError
@@ -51,3 +52,27 @@ def test_the_default_and_the_tested_placement_sds_are_accepted():
     assert MujocoStrikeCell().puck_placement_sd_m == 0.0
     for value in (0.003, 0.1):  # the cell tests' 3 mm, the bound
         assert MujocoStrikeCell(puck_placement_sd_m=value).puck_placement_sd_m == value
+
+
+@pytest.mark.parametrize("name, value, words", [
+    # the HP6's DH table in mm built an arm 1000 times its size, every plan then out of reach
+    ("a2", 570, "a2 = 570 m is outside its plausible range (0, 3] m; is it in mm? 570 mm is 0.57 m"),
+    ("d4", -635, "d4 = -635 m is outside its plausible range [-3, 3] m; is it in mm? -635 mm is -0.635 m"),
+    ("base_height", 450, "base_height = 450 m is outside its plausible range (0, 3] m; is it in mm? 450 mm is 0.45 m"),
+    ("base_height", 0.0, "base_height = 0 m is outside its plausible range (0, 3] m"),
+])
+def test_the_arms_lengths_in_mm_are_refused_with_the_hint(name, value, words):
+    with pytest.raises(ValidationError) as info:
+        HP6(**{name: value})
+    assert str(info.value) == words
+
+
+def test_joint_ranges_in_radians_are_refused_and_a_narrow_arm_in_degrees_is_not():
+    lo, hi = DEFAULT_HP6.lower_limits_deg, DEFAULT_HP6.upper_limits_deg
+    # typed in radians: every joint within 12.6 "deg", every plan then failed its joint limits
+    with pytest.raises(ValidationError, match=r"give every joint a range of at most 12.6 deg; are they in radians\? "
+                                              r"In degrees they would be \[-170.0, -90.0, "):
+        HP6(lower_limits_deg=tuple(np.radians(lo)), upper_limits_deg=tuple(np.radians(hi)))
+    # a cautious arm in degrees (every joint +-10 deg) and the real one build
+    assert HP6(lower_limits_deg=(-10.0,) * 6, upper_limits_deg=(10.0,) * 6).upper_limits_deg == (10.0,) * 6
+    assert HP6(a1=0.16, a2=0.6, a3=0.14, d4=-0.6, d6=-0.1, base_height=0.5).a2 == 0.6

@@ -161,6 +161,15 @@ PLAUSIBLE_TOOL_OFFSET_M = PlausibleRange(
     "m", hint="mm")
 """The range ``HP6.tool_offset`` is accepted in [m]; a value outside is a slip (mm for m)."""
 
+# Unchecked beyond finite (> 0 for a2 and the base), a DH table typed in mm (a2 = 570) built an
+# arm 1000 times the HP6's, whose every plan then failed as out of reach, far from the cause.
+# The largest industrial arms reach ~3.2 m with links under 2 m (the HP6's: 0.095-0.635 m, its
+# base 0.45 m): a link or a pedestal beyond 3 m is a slip.
+PLAUSIBLE_LINK_M = PlausibleRange(-3.0, 3.0, "m", hint="mm")
+"""The range the signed DH lengths ``a1, a3, d4, d6`` are accepted in [m]."""
+PLAUSIBLE_POSITIVE_LINK_M = PlausibleRange(0.0, 3.0, "m", low_open=True, hint="mm")
+"""The range ``a2`` and ``base_height`` are accepted in [m]."""
+
 # Unchecked beyond > 0, a task's max_speed_ratio=90 (percent) ran the HP6 at 90 times its rated
 # speeds, and up to 1000 (the throw's old cap) let a tampered member file loosen the per-plan
 # joint-speed check a thousandfold.
@@ -177,6 +186,8 @@ def check_speed_ratio(value: Any, name: str = "max_speed_ratio") -> float:
     except ValidationError as exc:
         raise ValidationError(f"{exc} (a fraction of the HP6's rated joint speeds, 1 the full speed; twice them is "
                               "beyond any drive)") from None
+
+
 # Below this |sin q5| the split between q4 and q6 is numerically meaningless: keep q4 at the
 # reference and give the whole rotation to q6.
 _WRIST_SINGULAR = 1e-9
@@ -196,18 +207,20 @@ class HP6:
     Attributes
     ----------
     a1, a2, a3 : float
-        DH link lengths of joints S, L, U [m].
+        DH link lengths of joints S, L, U [m]; a1, a3 in :data:`PLAUSIBLE_LINK_M` ([-3, 3] m),
+        a2 in :data:`PLAUSIBLE_POSITIVE_LINK_M` ((0, 3] m).
     d4, d6 : float
-        DH offsets of joints R and T [m] (negative in Corke's table).
+        DH offsets of joints R and T [m] (negative in Corke's table), in [-3, 3] m.
     base_height : float
-        Height of the L axis (DH frame 0) above the floor [m].
+        Height of the L axis (DH frame 0) above the floor [m], in (0, 3] m.
     tool_offset : float
         Distance of the tool point from the flange along the flange z axis [m], in
         :data:`PLAUSIBLE_TOOL_OFFSET_M` ([0, 0.5] m); default the throwing cell's ball holder
         (the ball centre 0.06 m out), a task with another tool sets its own (the strike
         task's striker: 0.10 m).
     lower_limits_deg, upper_limits_deg : tuple of 6 float
-        Joint ranges in the controller convention [deg].
+        Joint ranges in the controller convention [deg]; every joint's within 4 pi (12.6 deg,
+        ranges typed in radians) is refused.
     speed_limits_deg_s : tuple of 6 float
         Maximum joint speeds [deg/s].
     joint_signs : tuple of 6 int
@@ -234,11 +247,9 @@ class HP6:
 
     def __post_init__(self) -> None:
         for name in ("a2", "base_height"):
-            if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
-                raise ValidationError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
+            plausible_float(getattr(self, name), name, PLAUSIBLE_POSITIVE_LINK_M)
         for name in ("a1", "a3", "d4", "d6"):
-            if not np.isfinite(getattr(self, name)):
-                raise ValidationError(f"{name} must be finite, got {getattr(self, name)!r}")
+            plausible_float(getattr(self, name), name, PLAUSIBLE_LINK_M)
         plausible_float(self.tool_offset, "tool_offset", PLAUSIBLE_TOOL_OFFSET_M)
         lo = np.asarray(self.lower_limits_deg, dtype=float)
         hi = np.asarray(self.upper_limits_deg, dtype=float)
@@ -248,6 +259,14 @@ class HP6:
                 raise ValidationError(f"{name} must hold 6 finite numbers, got {arr.tolist()}")
         if not np.all(lo < hi):
             raise ValidationError("lower_limits_deg must be below upper_limits_deg for every joint")
+        if np.all(hi - lo <= 2.0 * _TWO_PI + 1e-9):
+            # every joint within 12.6 deg is an arm that can hardly move: ranges typed in radians
+            # (a joint turns at most +-2 pi, the HP6's T axis) read so, and every plan then
+            # failed its joint-limit check far from the cause
+            raise ValidationError(
+                f"lower_limits_deg {lo.tolist()} and upper_limits_deg {hi.tolist()} give every joint a range of at "
+                f"most {2.0 * _TWO_PI:.3g} deg; are they in radians? In degrees they would be "
+                f"{np.round(np.degrees(lo), 1).tolist()} .. {np.round(np.degrees(hi), 1).tolist()}")
         if not np.all(sp > 0):
             raise ValidationError("speed_limits_deg_s must be > 0 for every joint")
         if len(self.joint_signs) != 6 or any(s not in (1, -1) for s in self.joint_signs):
