@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..tasks.throw.designs import DESIGN_ARGS, DESIGNS, MAX_DESIGN_TUPLES, factorial_size
+from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size, refuse_unused_design_args
 from ..data.designs import check_seed
 from ..errors import ValidationError
 from ..tasks.throw.flight import CELL_FLIGHT, THROW_MODELS as FLIGHT_MODELS
@@ -78,25 +78,6 @@ def require_design_args(design: str, *, q: int | None, n: int | None, seed: int 
     missing = [k for k in needs if given[k] is None]
     if missing:
         raise ValidationError(f"--design {design} needs " + " and ".join(f"--{k} ({what[k]})" for k in missing))
-
-
-def refuse_unused_design_flags(design: str, *, q: int | None, n: int | None, seed: int | None) -> None:
-    """Refuse a flag (given, not None) that ``--design`` does not draw with, by the flags typed.
-
-    As :func:`~dmpmanifold.tasks.throw.designs.refuse_unused_design_args` (an ignored seed
-    would be recorded as if it had drawn the data), whose message names the library's
-    arguments (``design 'robot' does not use seed``), not the flags the user typed.
-
-    Raises
-    ------
-    ValidationError
-        ``--design <name> does not use --<flag>: it takes --<flag>[, --<flag>]``.
-    """
-    takes = DESIGN_ARGS.get(design, ("q", "n", "seed"))
-    unused = [k for k, v in (("q", q), ("n", n), ("seed", seed)) if v is not None and k not in takes]
-    if unused:
-        uses = ", ".join(f"--{k}" for k in takes) or "nothing (it is fixed)"
-        raise ValidationError(f"--design {design} does not use {', '.join(f'--{k}' for k in unused)}: it takes {uses}")
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -173,7 +154,7 @@ def _run_throw(args: argparse.Namespace) -> int:
                               "(and the single throw, not --member/--library)")
     if member != SINGLE:
         return _run_members(args, member)
-    refuse_unused_design_flags(args.design, q=args.q, n=args.n, seed=args.seed)
+    refuse_unused_design_args(args.design, q=args.q, n=args.n, seed=args.seed, as_flags=True)
     require_design_args(args.design, q=args.q, n=args.n, seed=args.seed)
     if args.seed is not None:  # named as typed: the design's own check would say "seed"
         check_seed(args.seed, "--seed")
@@ -219,7 +200,7 @@ def _run_members(args: argparse.Namespace, member: str) -> int:
         raise ValidationError(f"--member takes --design {' or '.join(MEMBER_DESIGNS)}, not {args.design}")
     # as make_design refuses them for the single throw: an ignored --seed (or --n, --q) would be
     # recorded as if it had drawn the data
-    refuse_unused_design_flags(args.design, q=args.q, n=args.n, seed=args.seed)
+    refuse_unused_design_args(args.design, q=args.q, n=args.n, seed=args.seed, as_flags=True)
     require_design_args(args.design, q=args.q, n=args.n, seed=args.seed, per_member=True)
     if args.seed is not None:
         check_seed(args.seed, "--seed")
@@ -263,7 +244,7 @@ def _run_task(args: argparse.Namespace) -> int:
         flags = given[0] if len(given) == 1 else f"{', '.join(given[:-1])} and {given[-1]}"
         raise ValidationError(f"{flags} only {verb} to the throw, not to --task {args.task} (its data "
                               "take --design factorial --q Q, or --design uniform --n N --seed S)")
-    refuse_unused_design_flags(args.design, q=args.q, n=args.n, seed=args.seed)
+    refuse_unused_design_args(args.design, q=args.q, n=args.n, seed=args.seed, as_flags=True)
     require_design_args(args.design, q=args.q, n=args.n, seed=args.seed, runs="runs")
     task, simulator, _ = resolve_simulated_task(
         args.task, no_forward="so its data cannot be simulated: they are measured on the robot (docs/your_own_task.md)",

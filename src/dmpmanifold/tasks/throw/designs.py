@@ -109,13 +109,14 @@ DESIGN_ARGS: dict[str, tuple[str, ...]] = {"factorial": ("q",), "uniform": ("n",
 
 
 def refuse_unused_design_args(design: str, *, q: int | None = None, n: int | None = None,
-                              seed: int | None = None) -> None:
+                              seed: int | None = None, as_flags: bool = False) -> None:
     """Refuse an argument (not None) that ``design`` does not use: ignored, it would be recorded
     in the data file's metadata as if it had drawn the data (a seed that drew nothing).
 
-    The one check of the single throw's :func:`make_design` and of ``dataset --member`` (the
-    library's designs: their functions default ``q`` and ``seed``, so only the command line
-    knows what was given). An unknown design passes: its dispatch names it.
+    The one check of the single throw's :func:`make_design` and of ``dataset`` (the library's
+    designs: their functions default ``q`` and ``seed``, so only the command line knows what
+    was given). ``as_flags`` names the arguments as the command line's flags (``--design robot
+    does not use --seed``). An unknown design passes: its dispatch names it.
 
     Raises
     ------
@@ -125,8 +126,10 @@ def refuse_unused_design_args(design: str, *, q: int | None = None, n: int | Non
     takes = DESIGN_ARGS.get(design, ("q", "n", "seed"))
     unused = [k for k, v in (("q", q), ("n", n), ("seed", seed)) if v is not None and k not in takes]
     if unused:
-        uses = ", ".join(takes) or "nothing (it is fixed)"
-        raise ValidationError(f"design {design!r} does not use {', '.join(unused)}: it takes {uses}")
+        spell = (lambda k: f"--{k}") if as_flags else (lambda k: k)
+        uses = ", ".join(map(spell, takes)) or "nothing (it is fixed)"
+        what = f"--design {design}" if as_flags else f"design {design!r}"
+        raise ValidationError(f"{what} does not use {', '.join(map(spell, unused))}: it takes {uses}")
 
 
 def make_design(
