@@ -140,14 +140,15 @@ def unit_slip(name: str, values: Any, low: float, high: float) -> tuple[str, flo
     return None
 
 
-def unit_slip_text(name: str, unit: str, c_lo: float, c_hi: float, suffix: str) -> str:
+def unit_slip_text(name: str, unit: str, c_lo: float, c_hi: float) -> str:
     """What a refusal or warning says of a column likely in ``unit``: ``"is it in radians?
     In degrees its values would span -45 .. 45"``."""
+    suffix = unit_of(name).suffix
     shown = {"_deg": "degrees", "_rad": "radians"}.get(suffix, suffix[1:])
     return f"is {name} in {unit}? In {shown} its values would span {c_lo:.4g} .. {c_hi:.4g}"
 
 
-_UNIT_WORD = {"radians": "rad", "degrees": "deg"}
+_UNIT_WORD = {"radians": "rad", "degrees": "deg"}  # COLUMN_SLIPS' unit names as a value's unit
 
 
 def target_slip_hint(name: str, value: float, low: float, high: float, *, radians_asked: bool = False) -> str:
@@ -163,10 +164,9 @@ def target_slip_hint(name: str, value: float, low: float, high: float, *, radian
     except ValidationError:
         return ""
     x = float(value)
-    unit_word = _UNIT_WORD.get({"_deg": "degrees", "_rad": "radians"}.get(suffix, ""), suffix[1:])
     for unit, factor in COLUMN_SLIPS.get(suffix, ()):
         if low <= x * factor <= high:
-            return (f"; is {name} in {unit}? {x:g} {_UNIT_WORD.get(unit, unit)} is {x * factor:.4g} {unit_word}, "
+            return (f"; is {name} in {unit}? {x:g} {_UNIT_WORD.get(unit, unit)} is {x * factor:.4g} {suffix[1:]}, "
                     "inside the range")
     if radians_asked and suffix == "_deg" and low <= x * math.pi / 180.0 <= high:
         typed = x * math.pi / 180.0
@@ -188,7 +188,7 @@ def warn_unit_slip(name: str, values: Any, low: float, high: float, source: str,
         return
     v = np.asarray(values, dtype=float)
     warnings.warn(f"{source}: column {name} spans only {np.min(v):.4g} .. {np.max(v):.4g} of {range_text} "
-                  f"[{low:g}, {high:g}]; {unit_slip_text(name, *found, unit_of(name).suffix)}. "
+                  f"[{low:g}, {high:g}]; {unit_slip_text(name, *found)}. "
                   "If so, convert the column; if the values are right, ignore this",
                   UnitSlipWarning, stacklevel=3)
 
@@ -477,7 +477,7 @@ class ParameterSpace:
                 if out_of.any():
                     row = int(np.flatnonzero(out_of)[0])
                     shown, lo, hi = distinct_numbers(v[row], p.low, p.high)  # :g, or the digits that differ
-                    hint = f"; {unit_slip_text(p.name, *slip, p.unit.suffix)}, inside them" if slip else ""
+                    hint = f"; {unit_slip_text(p.name, *slip)}, inside them" if slip else ""
                     raise ValidationError(f"{source}: column {p.name} = {shown} at {data_row(row)} is outside its bounds "
                                           f"[{lo}, {hi}]{hint}")
                 # inside the bounds as written, so nothing refused it: radians in a _deg column
