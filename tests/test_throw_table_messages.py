@@ -1,5 +1,7 @@
 """The throw's data-table messages: the hints a task file's data get, and the file they name."""
 
+import warnings
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -11,6 +13,7 @@ from dmpmanifold.errors import UnitSlipWarning, ValidationError
 from dmpmanifold.tasks.throw.columns import PARAMETER_COLUMNS, POSITIVE_COLUMNS
 from dmpmanifold.tasks.throw.evaluation import map_meta_errors, task_errors
 from dmpmanifold.tasks.throw.map import TaskMetaMap
+from dmpmanifold.tasks.throw.selection import select_map
 
 
 def _table(n=27):
@@ -144,3 +147,14 @@ def test_a_library_members_data_with_a_spaced_name_say_so():
         get_task("throw_member", member="far_c0").check_data(table, "lib.csv")
     assert str(info.value).startswith("lib.csv: missing column(s) ['r_m'] that the task 'throw_member' declares")
     assert str(info.value).endswith("('r_m ' has spaces around its name)")
+
+
+def test_the_default_selection_warns_once_for_a_column_in_radians():
+    # select_map checked the whole table before its folds and the final fit checked it again:
+    # the Python caller got the same UnitSlipWarning twice
+    table = _table(40).assign(beta_deg=lambda d: np.deg2rad(d.beta_deg))
+    with pytest.warns(UnitSlipWarning) as caught:
+        warnings.simplefilter("always")
+        select_map(table, "ballistic", source="t.csv")
+    slips = [str(w.message) for w in caught if issubclass(w.category, UnitSlipWarning)]
+    assert len(slips) == 1 and slips[0].startswith("t.csv: column beta_deg spans only"), slips

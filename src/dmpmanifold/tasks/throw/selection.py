@@ -149,8 +149,11 @@ def select_map(table: pd.DataFrame, flight: str, candidates: Sequence[tuple[str,
             raise ValidationError(f"the training table needs column {col!r} (the landing targets) to re-throw")
     if len(table) < 2 * n_folds:
         raise ValidationError(f"{len(table)} rows are too few for {n_folds}-fold task validation (need {2 * n_folds})")
-    # whole, before any fold is fitted: a fold's error named "table" and a row of the fold
-    TaskMetaMap("linear", inputs, outputs).check_training_table(table, source)
+    # whole, before any fold is fitted: a fold's error named "table" and a row of the fold.
+    # Its unit-slip warnings are the final fit's (below), which checks the same table again
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnitSlipWarning)
+        TaskMetaMap("linear", inputs, outputs).check_training_table(table, source)
     candidates = list(candidates) if candidates is not None else default_candidates(outputs, random_state=random_state)
     if not candidates:
         raise ValidationError("select_map needs at least one candidate")
@@ -164,8 +167,8 @@ def select_map(table: pd.DataFrame, flight: str, candidates: Sequence[tuple[str,
         folds = list(KFold(n_folds, shuffle=True, random_state=seed).split(np.zeros((len(table), 1))))
     rows = []
     with warnings.catch_warnings():
-        # the whole table's check above and the final fit below warn naming the file; each
-        # fold's fit warned again as "table", with the span of the fold
+        # the final fit below warns naming the file; each fold's fit warned again as
+        # "table", with the span of the fold
         warnings.simplefilter("ignore", UnitSlipWarning)
         for label, make in candidates:
             r, a = task_cv_errors(make, table, flight, inputs, outputs, folds, task)
