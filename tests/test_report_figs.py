@@ -17,8 +17,8 @@ def _summary(scale: float) -> dict:
 def _captured(module, monkeypatch) -> list:
     """The figures ``module`` saves, as matplotlib objects (after they are drawn)."""
     drawn = []
-    save = module._save
-    monkeypatch.setattr(module, "_save", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
+    save = module.save_study_figure
+    monkeypatch.setattr(module, "save_study_figure", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
     return drawn
 
 

@@ -25,7 +25,7 @@ from .report_folder import remove_stale_outputs
 from .render import Block, render_html, render_markdown, results_json
 
 __all__ = ["build_task_blocks", "cache_text", "count_text", "steps_time_text", "write_task_report", "plot_task_kernels", "plot_task_sizes",
-           "plain_log_ticks"]
+           "plain_log_ticks", "save_study_figure"]
 
 _STYLE = {"kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
           "dnn": dict(color="tab:orange", marker="s", lw=2.2, label="network (NN)")}
@@ -96,13 +96,18 @@ def plain_log_ticks(ax: Any) -> None:
     ax.yaxis.set_minor_formatter(FuncFormatter(minor))
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    # the throw's figures label their log y axes so; these printed 6x10^0 and 4x10^-1
+def save_study_figure(fig: Figure, path: Path) -> Path:
+    """Write a study figure to ``path`` as PNG: log y axes in plain numbers (:func:`plain_log_ticks`),
+    laid out tight, rendered in memory and written atomically. The one writer of the throw
+    study's figures and the task studies'.
+
+    Savefig into the report folder left a truncated PNG on Ctrl-C, and a full disk's error
+    named no file; log axes read 6x10^0 and 4x10^-1.
+    """
     for ax in fig.axes:
         if ax.get_yscale() == "log":
             plain_log_ticks(ax)
     fig.tight_layout()
-    # in memory, then through a temporary file: no truncated PNG after a Ctrl-C or a full disk
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return atomic_write_bytes(path, buf.getvalue())
@@ -124,7 +129,7 @@ def plot_task_kernels(results: dict[str, Any], path: Path) -> Path:
         # the counts are labelled above; log minor labels (6x10^0, ...) printed between them
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return save_study_figure(fig, path)
 
 
 def plot_task_sizes(results: dict[str, Any], path: Path) -> Path:
@@ -146,7 +151,7 @@ def plot_task_sizes(results: dict[str, Any], path: Path) -> Path:
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=7)
-    return _save(fig, path)
+    return save_study_figure(fig, path)
 
 
 def _plateau_text(findings: dict[str, Any]) -> str:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 from typing import Any
 
@@ -13,8 +12,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
-from ....persistence import atomic_write_bytes
-from ....study.task_report import plain_log_ticks
+from ....study.task_report import save_study_figure
 
 METHOD_STYLE = {
     "kernel": dict(color="tab:blue", marker="o", lw=2.2, label="kernel estimation (KR)"),
@@ -31,18 +29,6 @@ def _subplots(nrows: int, ncols: int, figsize: tuple[float, float], squeeze: boo
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
     return fig, fig.subplots(nrows, ncols, squeeze=squeeze)
-
-
-def _save(fig, path: Path) -> Path:
-    for ax in fig.axes:
-        if ax.get_yscale() == "log":
-            plain_log_ticks(ax)
-    fig.tight_layout()
-    # rendered in memory, then written through a temporary file: savefig into the report
-    # folder left a truncated PNG on Ctrl-C, and a full disk's error named no file
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return atomic_write_bytes(path, buf.getvalue())
 
 
 def plot_kernels(kernels: dict[str, Any], path: Path) -> Path:
@@ -67,7 +53,7 @@ def plot_kernels(kernels: dict[str, Any], path: Path) -> Path:
             ax.xaxis.set_minor_formatter(NullFormatter())
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_study_figure(fig, path)
 
 
 def plot_sizes(sizes: dict[str, Any], path: Path) -> Path:
@@ -93,7 +79,7 @@ def plot_sizes(sizes: dict[str, Any], path: Path) -> Path:
             ax.xaxis.set_minor_formatter(NullFormatter())
             ax.grid(True, which="both", alpha=0.3)
         axes[row, 0].legend(fontsize=7)
-    return _save(fig, path)
+    return save_study_figure(fig, path)
 
 
 def plot_table1(table1: dict[str, Any], path: Path) -> Path:
@@ -111,7 +97,7 @@ def plot_table1(table1: dict[str, Any], path: Path) -> Path:
         ax.set(xlabel="training set (tuples trained on)", ylabel=label, title=what)
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle(f"Table I: errors on the robot's {n_test} test targets (mean, whiskers one SD)")
-    return _save(fig, path)
+    return save_study_figure(fig, path)
 
 
 def plot_typical_throw(data: dict[str, Any], path: Path) -> Path:
@@ -149,4 +135,4 @@ def plot_typical_throw(data: dict[str, Any], path: Path) -> Path:
     ax.set(xlabel="time [s]", ylabel="end-effector speed [m/s]", title=f"speed profile (tau = {t[-1] - t[0]:g} s)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_study_figure(fig, path)
