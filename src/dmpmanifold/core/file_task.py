@@ -405,10 +405,10 @@ def _warn_typical_goal_units(typical: Typical, meta: ParameterSpace, where: Path
         span = p.high - p.low
         if p.low - span <= x * factor <= p.high + span:
             continue  # near the bounds as written: no slip
-        hint = target_slip_hint(p.name, x * factor, p.low - span, p.high + span)
+        hint = target_slip_hint(p.name, x * factor, p.low - span, p.high + span, shown=axis, inside="near those bounds")
         if hint:
             warnings.warn(f"typical trajectory {where}: its goal {axis} = {x:g} lies far outside the bounds "
-                          f"[{p.low:g}, {p.high:g}] of {p.name}{hint.replace(f'is {p.name} in', f'is {axis} in').replace('inside the range', 'near those bounds')}. "
+                          f"[{p.low:g}, {p.high:g}] of {p.name}{hint}. "
                           "If so, convert the typical trajectory's columns", UnitSlipWarning, stacklevel=4)
 
 

@@ -151,13 +151,16 @@ def unit_slip_text(name: str, unit: str, c_lo: float, c_hi: float) -> str:
 _UNIT_WORD = {"radians": "rad", "degrees": "deg"}  # COLUMN_SLIPS' unit names as a value's unit
 
 
-def target_slip_hint(name: str, value: float, low: float, high: float, *, radians_asked: bool = False) -> str:
+def target_slip_hint(name: str, value: float, low: float, high: float, *, radians_asked: bool = False,
+                     shown: str | None = None, inside: str = "inside the range") -> str:
     """What a target refused outside ``[low, high]`` is in another unit when it then lies inside
     (``""`` if in none): ``"; is r_m in mm? 1000 mm is 1 m, inside the range"``.
 
     The units of :data:`COLUMN_SLIPS`; with ``radians_asked`` (an API that takes the angle in
     radians, as ``Adapter.plan(alpha_rad=...)``) also degrees given for radians, for a
-    ``_deg`` target: ``alpha_rad=20`` is 1146 deg, 20 deg is inside.
+    ``_deg`` target: ``alpha_rad=20`` is 1146 deg, 20 deg is inside. ``shown`` is what the
+    question calls the value (default ``name``), ``inside`` where the converted value lies
+    (``"inside the box"``).
     """
     try:
         suffix = unit_of(name).suffix
@@ -166,13 +169,13 @@ def target_slip_hint(name: str, value: float, low: float, high: float, *, radian
     x = float(value)
     for unit, factor in COLUMN_SLIPS.get(suffix, ()):
         if low <= x * factor <= high:
-            return (f"; is {name} in {unit}? {x:g} {_UNIT_WORD.get(unit, unit)} is {x * factor:.4g} {suffix[1:]}, "
-                    "inside the range")
+            return (f"; is {shown or name} in {unit}? {x:g} {_UNIT_WORD.get(unit, unit)} is {x * factor:.4g} "
+                    f"{suffix[1:]}, {inside}")
     if radians_asked and suffix == "_deg" and low <= x * math.pi / 180.0 <= high:
         typed = x * math.pi / 180.0
         rad_name = name[: -len(suffix)] + "_rad"
         return (f"; were degrees given for {rad_name}? {rad_name} = {typed:.4g} is {x:.4g} deg; {typed:.4g} deg is "
-                "inside the range")
+                f"{inside}")
     return ""
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from .._validation import as_float_array
 from ..data.tables import header_hints
-from ..dmp.tdmp import start_to_goal
+from ..dmp.tdmp import TDMP, start_to_goal
 from ..errors import ValidationError
 from .spaces import ParameterSpace, unit_of
 
@@ -504,8 +504,6 @@ def check_task(task: Task) -> None:
     ValidationError
         The first attribute missing or of the wrong type.
     """
-    from ..dmp.tdmp import TDMP
-
     cls = type(task).__name__
     wanted = (("meta_space", ParameterSpace, "a ParameterSpace of the DMP's meta parameters"),
               ("task_space", ParameterSpace, "a ParameterSpace of the task parameters"),

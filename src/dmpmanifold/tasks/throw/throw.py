@@ -241,7 +241,7 @@ def check_meta(
             i = int(np.argmax(bad))
             v, lo_t, hi_t = distinct_numbers(shown[i], lo, hi)  # 6 digits, or the digits that differ
             # the unit that puts the value inside, if one does: beta_rad=10 (degrees), R_m=600 (mm)
-            hint = target_slip_hint(name, shown[i], lo, hi, radians_asked=True).replace("inside the range", "inside the box")
+            hint = target_slip_hint(name, shown[i], lo, hi, radians_asked=True, inside="inside the box")
             raise OutOfRangeError(
                 f"{name} = {v} {unit} (throw {i}) is outside the meta-parameter box [{lo_t}, {hi_t}] {unit}{hint}",
                 name=name,
