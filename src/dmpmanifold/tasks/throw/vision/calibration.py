@@ -434,30 +434,22 @@ class Calibration:
             calib = cls._build(H / H[2, 2], arr[:, :2], arr[:, 2:], cam, size)
             # save records how well the homography maps the marks; recomputed from an edited
             # homography (or mark) it differs, and the landings were silently off (r 1707 m)
-            recorded = record.get("floor_rms_m")
-            if recorded is not None:
-                recorded = real_float(recorded, "floor_rms_m", minimum=0.0)
-                if not abs(calib.floor_rms_m - recorded) <= 1e-9 + 1e-6 * recorded:
-                    raise ValidationError(
-                        f"homography and points disagree: the homography maps the points with a floor rms of "
-                        f"{calib.floor_rms_m:.6g} m, the file records floor_rms_m {recorded:.6g} m (one was edited)")
-            # recomputed as floor_rms_m is, and was replaced without a look: a negative, NaN or
+            # reprojection_rms_px too, which was replaced without a look: a negative, NaN or
             # absurd value in the file went unnoticed
-            recorded = record.get("reprojection_rms_px")
-            if recorded is not None:
-                try:  # an integer beyond the floats (10**400) overflows: not finite either
-                    number = float(recorded) if isinstance(recorded, (int, float)) and not isinstance(recorded, bool) \
-                        else math.nan
-                except OverflowError:
-                    number = math.inf
-                if not 0 <= number < math.inf:
-                    raise ValidationError(f"reprojection_rms_px must be a finite distance >= 0 px, got {recorded!r}")
-                recorded = number
-                if not abs(calib.reprojection_rms_px - recorded) <= 1e-9 + 1e-6 * recorded:
+            for key, computed, unit, what in (("floor_rms_m", calib.floor_rms_m, "m", "floor rms"),
+                                              ("reprojection_rms_px", calib.reprojection_rms_px, "px",
+                                               "reprojection rms")):
+                recorded = record.get(key)
+                if recorded is None:
+                    continue
+                try:
+                    recorded = real_float(recorded, key, minimum=0.0)
+                except ValidationError:
+                    raise ValidationError(f"{key} must be a finite distance >= 0 {unit}, got {recorded!r}") from None
+                if not abs(computed - recorded) <= 1e-9 + 1e-6 * recorded:
                     raise ValidationError(
-                        f"homography and points disagree: the homography maps the points with a reprojection rms "
-                        f"of {calib.reprojection_rms_px:.6g} px, the file records reprojection_rms_px "
-                        f"{recorded:.6g} px (one was edited)")
+                        f"homography and points disagree: the homography maps the points with a {what} of "
+                        f"{computed:.6g} {unit}, the file records {key} {recorded:.6g} {unit} (one was edited)")
         except ValidationError as exc:
             raise CalibrationFileError(f"{source} is malformed: {exc}") from None
         return calib
