@@ -77,8 +77,8 @@ def test_fig7_log_axes_within_one_decade_still_carry_numbers(tmp_path, monkeypat
     kernels = {"attenuated": {"2": summary(0.0628, 0.0614, 0.772, 0.349), "3": summary(0.0287, 0.0593, 0.638, 0.535),
                               "4": summary(0.0221, 0.0575, 0.467, 0.393)}}
     drawn = []
-    save = figures._save
-    monkeypatch.setattr(figures, "_save", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
+    save = figures.save_study_figure
+    monkeypatch.setattr(figures, "save_study_figure", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
     figures.plot_kernels(kernels, tmp_path / "fig7.png")
     (fig,) = drawn
     for ax in fig.axes:
@@ -140,8 +140,8 @@ def test_task_study_figures_label_x_with_the_counts_and_nothing_between(tmp_path
                "kernels": {str(k): rec(1 / k, kernels=k * k) for k in (2, 3, 4)},
                "sizes": {m: {str(q): rec(1 / q, n_train=q * q) for q in (3, 5, 8)} for m in ("kernel", "dnn")}}
     drawn = []
-    save = task_report._save
-    monkeypatch.setattr(task_report, "_save", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
+    save = task_report.save_study_figure
+    monkeypatch.setattr(task_report, "save_study_figure", lambda fig, path: (drawn.append(fig), save(fig, path))[1])
     task_report.plot_task_kernels(results, tmp_path / "fig7.png")
     task_report.plot_task_sizes(results, tmp_path / "fig8.png")
     fig7, fig8 = drawn
