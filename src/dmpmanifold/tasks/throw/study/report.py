@@ -49,15 +49,20 @@ def _p_cell(p: float | None) -> str:
     return "n/a" if p is None else format_p(p).removeprefix("p = ").removeprefix("p ")
 
 
+def _pairwise_records(statistics: dict[str, Any]) -> list[tuple[list[dict[str, Any]], str, float, str]]:
+    """``(pairwise tests, error name, scale, unit)`` of each Table I error whose tests results.json holds."""
+    measures = (("rm_r_se", "scaled r error", 100.0, " %"), ("rm_alpha_ae_deg", "alpha error", 1.0, "°"))
+    return [(statistics[key]["pairwise"], name, scale, unit) for key, name, scale, unit in measures
+            if statistics.get(key, {}).get("pairwise")]
+
+
 def _pairwise_blocks(statistics: dict[str, Any], n_test: int) -> list[Block]:
     """Table I's pairwise comparisons as findings.study_statistics recorded them (``rm_*.pairwise``).
 
     The paper reports Table I's differences pairwise; the run computed the paired t tests but
     the report printed only the omnibus repeated-measures ANOVA. Nothing is computed here.
     """
-    measures = (("rm_r_se", "scaled r error", 100.0, " %"), ("rm_alpha_ae_deg", "alpha error", 1.0, "°"))
-    recs = [(statistics[key]["pairwise"], name, scale, unit) for key, name, scale, unit in measures
-            if statistics.get(key, {}).get("pairwise")]
+    recs = _pairwise_records(statistics)
     if not recs:  # a results.json from before the pairwise tests were recorded
         return []
     rows, corrections, sides = [], set(), set()
@@ -101,7 +106,7 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
     from .findings import holds_text
 
     dnn_plateau = max(PAPER["data_plateau_tuples"]["dnn"].values())
-    paired_tests = bool(_pairwise_blocks(results.get("statistics", {}), 0))  # printed in section 4
+    paired_tests = bool(_pairwise_records(results.get("statistics", {})))  # printed in section 4
     labels = {
         "kernel_better_on_small_data": ("Kernel map better than the network on small data sets",
                                         lambda rec: f"task errors averaged over {', '.join(map(str, rec['sizes']))} tuples"),
