@@ -43,6 +43,18 @@ def map_meta_errors(model: TaskMetaMap, table: pd.DataFrame, source: str = "tabl
     return meta_errors(table[cols].to_numpy(float), pred[cols].to_numpy(float), cols)
 
 
+def beyond_bounds(v: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(below, above)``: where ``v`` lies beyond ``[lo, hi]`` by more than round-off.
+
+    A value within round-off of a bound is on it: a k-NN mean of training endpoints on the
+    box's edge comes out an ulp beyond it, clipping it changes nothing, and counting it made the
+    count depend on how the machine's BLAS rounds (5 or 6 of 125 plans, 4 or 12). NaN is neither.
+    """
+    tol = 8 * np.finfo(float).eps * max(abs(lo), abs(hi), hi - lo)
+    v = np.asarray(v, dtype=float)
+    return v < lo - tol, v > hi + tol
+
+
 def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task: Any = None,
                      source: str = "table") -> dict[str, np.ndarray]:
     """Per test point: scaled/absolute errors of the meta parameters and of the re-thrown landing.
@@ -68,15 +80,10 @@ def pointwise_errors(model: TaskMetaMap, table: pd.DataFrame, flight: str, task:
     h_in = table["h_m"].to_numpy(float) if "h_m" in model.inputs else None
     R, beta, h, inside = model.predict_meta(r, alpha, h_in)
     box = task.config.box
-
-    def beyond(v: np.ndarray, lo: float, hi: float) -> np.ndarray:
-        # a value within round-off of a bound is on it: a k-NN mean of training endpoints on the
-        # box's edge comes out an ulp beyond it, clipping it changes nothing, and counting it made
-        # the count depend on how the machine's BLAS rounds (5 or 6 of 125 plans, 4 or 12)
-        tol = 8 * np.finfo(float).eps * max(abs(lo), abs(hi), hi - lo)
-        return (v < lo - tol) | (v > hi + tol)
-
-    outside = beyond(R, *box["R_m"]) | beyond(np.rad2deg(beta), *box["beta_deg"]) | beyond(h, *box["h_m"])
+    outside = np.zeros(len(R), bool)
+    for v, col in ((R, "R_m"), (np.rad2deg(beta), "beta_deg"), (h, "h_m")):
+        below, above = beyond_bounds(v, *box[col])
+        outside |= below | above
     res = simulate_throws(np.clip(R, *box["R_m"]), np.clip(beta, *np.deg2rad(box["beta_deg"])), np.clip(h, *box["h_m"]),
                           flight=flight, task=task)
     out = {

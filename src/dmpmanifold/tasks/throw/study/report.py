@@ -12,12 +12,17 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 
 from ...._json import to_jsonable
+from ...._validation import distinct_numbers
 from ....persistence import atomic_write_text
 from ....study.report_folder import remove_stale_outputs
 from ....study.render import Block, render_html, render_markdown
 from ....study.task_report import count_text, network_grid_text, steps_time_text
+from ..evaluation import beyond_bounds
+from ..throw import check_task
 from .config import StudyConfig
 from .findings import PAPER
 
@@ -47,6 +52,66 @@ def _p_cell(p: float | None) -> str:
     from ....study.statistics import format_p  # here, not at the top: statistics loads pingouin (~0.65 s beside pandas and scipy)
 
     return "n/a" if p is None else format_p(p).removeprefix("p = ").removeprefix("p ")
+
+
+def _ratio_phrase(ratios: list[float | None] | None, what: str) -> str | None:
+    """``"at 1.99–3.16x the robot's speed"``, or ``"within 0.3 % of ..."`` for ratios near 1."""
+    vals = [v for v in (ratios or ()) if v is not None]
+    if not vals:
+        return None
+    worst = max(abs(v - 1.0) for v in vals)
+    if worst < 0.05:
+        return f"within {100 * worst:.2g} % of the robot's {what}"
+    return f"at {min(vals):.2f}–{max(vals):.2f}× the robot's {what}"
+
+
+def _plans_outside_text(source: str, plans: dict[str, list[float | None]], n: int) -> str | None:
+    """Which bounds of the meta box a source's plans pass, how often and how far."""
+    box = check_task(None).config.box
+    names = {"R_m": ("R", " m"), "beta_deg": ("beta", "°"), "h_m": ("h", " m")}
+    parts = []
+    for col, (name, unit) in names.items():
+        if col not in plans:
+            continue
+        v = np.array([np.nan if x is None else x for x in plans[col]], float)
+        lo, hi = box[col]
+        below, above = beyond_bounds(v, lo, hi)
+        if below.any():
+            # the digits that tell the plan from the bound: 0.49999 is not "0.5 below 0.5"
+            bound, low = distinct_numbers(lo, v[below].min(), digits=3)
+            parts.append(f"{name} below the box's {bound}{unit} in {int(below.sum())} of {n} plans (lowest {low}{unit})")
+        if above.any():
+            bound, high = distinct_numbers(hi, v[above].max(), digits=3)
+            parts.append(f"{name} above the box's {bound}{unit} in {int(above.sum())} of {n} plans (highest {high}{unit})")
+    return f"the {source} map has {', '.join(parts)}" if parts else None
+
+
+def _model_vs_robot_text(table1: dict[str, Any], n_test: int) -> str | None:
+    """Each simulation model against the robot at the robot's test endpoints, and where the plans
+    outside the box lie: what explains a map from simulation that misses the robot's landings."""
+    models = []
+    for source, rec in table1.items():
+        vs = rec.get("vs_robot")
+        if not vs:
+            continue
+        speed, radius = _ratio_phrase(vs.get("release_speed_ratio"), "speed"), _ratio_phrase(vs.get("r_ratio"), "radius")
+        said = [f"releases the ball {speed}" if speed else "", f"lands {'it' if speed else 'the ball'} {radius}" if radius else ""]
+        if any(said):
+            models.append(f"the {source} model {' and '.join(x for x in said if x)}")
+    outside = [t for source, rec in table1.items() if rec["summary"].get("n_outside_box") and rec.get("plans")
+               for t in [_plans_outside_text(source, rec["plans"], rec["n_test"])] if t]
+    if not models and not outside:
+        return None
+    text = ""
+    if models:
+        text = (f"Each simulation model against the robot, at the robot's {n_test} test endpoints (each thrown by the "
+                f"model as the robot threw it): {'; '.join(models)}. A model whose ratios are near 1 throws as this "
+                "robot does, and its map asks the robot for the throws it makes; the paper built its attenuated model "
+                "(Eq. 6) for its physical robot, which released the ball faster than the DMP's profile prescribes "
+                "(paper Section 4.3).")
+    if outside:
+        text += (" " if text else "") + f"The plans outside the box: {'; '.join(outside)}."
+    return text
 
 
 def _pairwise_records(statistics: dict[str, Any]) -> list[tuple[list[dict[str, Any]], str, float, str]]:
@@ -286,6 +351,9 @@ def build_blocks(results: dict[str, Any], cfg: StudyConfig, out: Path) -> list[B
                          "paper MSAE r % (SD as printed)", "paper MAE alpha deg (SD)", "ours: plans outside the box (clipped)"], rows)))
     b.append(("p", "The last column counts the plans outside the meta box: each is clipped to the box before it is "
                    "thrown, so its errors are those of the clipped throw."))
+    vs_text = _model_vs_robot_text(results["table1"], t1_test_n)
+    if vs_text:
+        b.append(("p", vs_text))
     # the whiskers are figures.plot_table1's yerr, the SD the table gives in brackets
     b.append(("figure", ("table1.png", f"Table I as bars: each training set's mean error over the {t1_test_n} robot "
                                        "test targets, whiskers one SD.")))

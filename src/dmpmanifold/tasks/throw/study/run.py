@@ -138,8 +138,9 @@ def _run_study(cfg: StudyConfig, out: str | Path, *, jobs: int, fresh: bool, pro
     timed("sizes", t)
 
     t = time.perf_counter()
-    # "+sets": the Table I units return their data sets (older cached records lack them)
-    digest = _files_digest(cfg.table1_robot_train_csv, cfg.table1_robot_test_csv) + "+sets"
+    # "+sets+plans": the Table I units return their data sets, their plans and their model
+    # against the robot (older cached records lack them)
+    digest = _files_digest(cfg.table1_robot_train_csv, cfg.table1_robot_test_csv) + "+sets+plans"
     t1 = _run_units(cache, "table1", ("seed", "table1_robot_flight", "table1_n_kernels", "table1_sim_q", "table1_robot_test_seed",
                                       "table1_robot_train_csv", "table1_robot_test_csv"),
                     cfg, steps.unit_table1, [(s, digest) for s in TABLE1_SOURCES], jobs, "4/4 training-data source", progress)

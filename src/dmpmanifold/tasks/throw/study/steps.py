@@ -15,6 +15,9 @@ import pandas as pd
 from ..columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS, POSITIVE_COLUMNS
 from ..dataset import simulate_dataset
 from ..evaluation import pointwise_errors, summarize
+from ..flight import FLIGHT_MODELS
+from ..simulate import simulate_throws
+from ..throw import check_task
 from ....estimators.methods import estimator_for
 from ..map import TaskMetaMap
 from .config import StudyConfig
@@ -143,10 +146,50 @@ def unit_table1(cfg_dict: dict[str, Any], source: str, data_digest: str = "") ->
     rec["n_test"] = int(len(test))
     rec["measured_data"] = bool(cfg.table1_robot_test_csv or (source == "robot" and cfg.table1_robot_train_csv))
     rec["robot_flight"] = robot_flight
+    rec["plans"] = _plans_record(model, test)
+    if source in FLIGHT_MODELS:
+        rec["vs_robot"] = model_vs_robot(test, source)
     # the sets themselves, so the run writes the data it used (the engine's robot sets take
     # seconds to simulate and are not re-made for writing); the run moves them out of the record
     rec["data_sets"] = {"train": table_record(train, train_meta), "test": table_record(test, test_meta)}
     return rec
+
+
+def _finite_or_none(values: np.ndarray) -> list[float | None]:
+    return [float(v) if np.isfinite(v) else None for v in values]
+
+
+def _plans_record(model: TaskMetaMap, test: pd.DataFrame) -> dict[str, list[float | None]]:
+    """The map's endpoints for the test targets before any clipping, in table units: what a
+    count of plans outside the box cannot say (which bound, how far)."""
+    h_in = test["h_m"].to_numpy(float) if "h_m" in model.inputs else None
+    R, beta, h, _ = model.predict_meta(test["r_m"].to_numpy(float), np.deg2rad(test["alpha_deg"].to_numpy(float)), h_in)
+    return {"R_m": _finite_or_none(R), "beta_deg": _finite_or_none(np.rad2deg(beta)), "h_m": _finite_or_none(h)}
+
+
+def model_vs_robot(test: pd.DataFrame, flight: str) -> dict[str, list[float | None] | None]:
+    """A flight model against the robot at the robot's own test endpoints.
+
+    Each test endpoint (R, beta, h) is thrown by ``flight``; the ratios are the model's release
+    speed to the robot's (``release_speed_mps``, None for a test file without that column) and
+    its landing radius to the robot's ``r_m``. A model that describes the robot gives ratios
+    of 1: Table I's map from that model then asks for the throws the robot makes. A measured
+    test endpoint outside the meta box (where the models are not checked, and Eq. 6's
+    exponential explodes past R_max) gets None.
+    """
+    R, beta_deg, h = (test[c].to_numpy(float) for c in ("R_m", "beta_deg", "h_m"))  # (n,) each
+    box = check_task(None).config.box
+    inside = np.ones(len(test), bool)
+    for v, c in ((R, "R_m"), (beta_deg, "beta_deg"), (h, "h_m")):
+        inside &= (box[c][0] <= v) & (v <= box[c][1])
+    speed, r = np.full(len(test), np.nan), np.full(len(test), np.nan)
+    if inside.any():
+        res = simulate_throws(R[inside], np.deg2rad(beta_deg[inside]), h[inside], flight=flight)
+        speed[inside], r[inside] = np.linalg.norm(res.release_velocity, axis=-1), res.r
+    speed_ratio = None
+    if "release_speed_mps" in test.columns:
+        speed_ratio = _finite_or_none(speed / test["release_speed_mps"].to_numpy(float))
+    return {"release_speed_ratio": speed_ratio, "r_ratio": _finite_or_none(r / test["r_m"].to_numpy(float))}
 
 
 def table_record(df: pd.DataFrame, metadata: dict[str, Any] | None) -> dict[str, Any]:
