@@ -37,6 +37,7 @@ zero weights stays there), up to round-off.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -557,28 +558,36 @@ def check_rollout_size(n_rows: int, n_steps: int) -> None:
                "roll out in smaller batches")
 
 
-def check_rollout_fields(fields: Any) -> tuple[int, ...]:
-    """Indices into :data:`ROLLOUT_FIELDS` of the requested ``fields`` (names, in the order given).
+def check_rollout_fields(fields: Any, known: tuple[str, ...] = ROLLOUT_FIELDS) -> tuple[int, ...]:
+    """Indices into ``known`` of the requested ``fields`` (names, in the order given).
+
+    Parameters
+    ----------
+    fields : str or sequence of str
+    known : tuple of str
+        The primitive's quantities: :data:`ROLLOUT_FIELDS` for a position DMP (the pose and
+        orientation DMPs pass their own).
 
     Raises
     ------
     ValidationError
-        Not a non-empty sequence of distinct names from :data:`ROLLOUT_FIELDS`.
+        Not a non-empty sequence of distinct names from ``known``.
     """
     if isinstance(fields, str):
         fields = (fields,)
     try:
         names = tuple(fields)
     except TypeError:
-        raise ValidationError(f"fields must be a tuple of names from {ROLLOUT_FIELDS}, got {fields!r}") from None
+        raise ValidationError(f"fields must be a tuple of names from {known}, got {fields!r}") from None
     if not names:
-        raise ValidationError(f"fields must name at least one of {ROLLOUT_FIELDS}")
-    unknown = [n for n in names if n not in ROLLOUT_FIELDS]
+        raise ValidationError(f"fields must name at least one of {known}")
+    # "in" on a tuple of str compares with ==: an unhashable or odd name is unknown, not a crash
+    unknown = [n for n in names if not (isinstance(n, str) and n in known)]
     if unknown:
-        raise ValidationError(f"fields: unknown name(s) {unknown}; known: {ROLLOUT_FIELDS}")
+        raise ValidationError(f"fields: unknown name(s) {unknown}; known: {known}")
     if len(set(names)) != len(names):
         raise ValidationError(f"fields names a quantity twice: {names}")
-    return tuple(ROLLOUT_FIELDS.index(n) for n in names)
+    return tuple(known.index(n) for n in names)
 
 
 def _check_dtype(dtype: Any) -> np.dtype:
@@ -597,15 +606,22 @@ def _check_dtype(dtype: Any) -> np.dtype:
 _OUT_TYPES: tuple[type, ...] = (np.ndarray, np.memmap, np.matrix)
 
 
-def _check_out(out: Any, fields: tuple[int, ...], shape: tuple[int, ...], dtype: Any) -> tuple[list[np.ndarray], np.dtype]:
-    """The caller's ``out`` buffers (one per field) after the checks, and the dtype they fix."""
-    names = [ROLLOUT_FIELDS[k] for k in fields]
+def _check_out(out: Any, fields: tuple[int, ...], shape: tuple[int, ...], dtype: Any,
+               known: tuple[str, ...] = ROLLOUT_FIELDS,
+               shapes: Sequence[tuple[int, ...]] | None = None) -> tuple[list[np.ndarray], np.dtype]:
+    """The caller's ``out`` buffers (one per field) after the checks, and the dtype they fix.
+
+    ``shapes``: one shape per field where they differ (a quaternion has 4 components, an
+    angular velocity 3); otherwise every field has ``shape``.
+    """
+    names = [known[k] for k in fields]
+    shapes = [shape] * len(fields) if shapes is None else list(shapes)
     bufs = list(out) if isinstance(out, (tuple, list)) else [out]
     if len(bufs) != len(fields):
         raise ValidationError(
             f"out must hold one array per requested field ({len(fields)}: {names}), got {len(bufs)}")
     want = None if dtype is None else _check_dtype(dtype)
-    for name, b in zip(names, bufs):
+    for name, b, shape in zip(names, bufs, shapes):
         if not isinstance(b, np.ndarray):
             raise ValidationError(f"out for {name!r} must be a numpy array, got {type(b).__name__}")
         if type(b) not in _OUT_TYPES:
@@ -725,7 +741,8 @@ def apply_operator_fields(
 
 
 def prepare_field_outputs(out: Any, fields: tuple[int, ...], shape: tuple[int, ...], dtype: Any,
-                          n_trajectories: int, n_steps: int) -> tuple[list[np.ndarray], np.dtype]:
+                          n_trajectories: int, n_steps: int, *, known: tuple[str, ...] = ROLLOUT_FIELDS,
+                          shapes: Sequence[tuple[int, ...]] | None = None) -> tuple[list[np.ndarray], np.dtype]:
     """The arrays a fields-only roll-out writes: the caller's ``out`` (checked) or new ones.
 
     Parameters
@@ -733,23 +750,35 @@ def prepare_field_outputs(out: Any, fields: tuple[int, ...], shape: tuple[int, .
     shape : tuple
         The result's shape per field, ``(..., n_steps, n_dims)``.
     n_trajectories, n_steps : int
-        Batch x dims, and samples: for the allocation limit.
+        Batch x dims, and samples: for the allocation limit (ignored with ``shapes``).
+    known : tuple of str
+        The names ``fields`` indexes (:func:`check_rollout_fields`), used in the messages.
+    shapes : sequence of tuple, optional
+        One shape per field, where they differ (orientation: quaternions of 4 components,
+        angular velocities of 3); the allocation limit then counts their values.
 
     Returns
     -------
     arrays : list of ndarray
-        One C-contiguous array of ``shape`` per field.
+        One C-contiguous array of ``shape`` (or its ``shapes`` entry) per field.
     dtype : numpy.dtype
     """
     if out is not None:
-        return _check_out(out, fields, shape, dtype)
+        return _check_out(out, fields, shape, dtype, known, shapes)
     dt = _check_dtype(np.float64 if dtype is None else dtype)
     # the limit is on what is allocated: MAX_ROLLOUT_VALUES float64 values' worth of bytes
-    check_size(len(fields) * n_trajectories * n_steps * dt.itemsize // 8, MAX_ROLLOUT_VALUES,
-               f"roll-out values ({len(fields)} field(s) x {n_trajectories:,} trajectories x {n_steps:,} "
-               f"samples, in {dt.itemsize}-byte units of 8) (MAX_ROLLOUT_VALUES)",
+    if shapes is None:
+        check_size(len(fields) * n_trajectories * n_steps * dt.itemsize // 8, MAX_ROLLOUT_VALUES,
+                   f"roll-out values ({len(fields)} field(s) x {n_trajectories:,} trajectories x {n_steps:,} "
+                   f"samples, in {dt.itemsize}-byte units of 8) (MAX_ROLLOUT_VALUES)",
+                   "roll out in smaller batches, fewer fields, float32, or into out= buffers")
+        return [np.empty(shape, dtype=dt) for _ in fields], dt
+    n_values = sum(math.prod(s) for s in shapes)
+    listed = ", ".join(f"{known[k]} {tuple(s)}" for k, s in zip(fields, shapes))
+    check_size(n_values * dt.itemsize // 8, MAX_ROLLOUT_VALUES,
+               f"roll-out values ({listed}, in {dt.itemsize}-byte units of 8) (MAX_ROLLOUT_VALUES)",
                "roll out in smaller batches, fewer fields, float32, or into out= buffers")
-    return [np.empty(shape, dtype=dt) for _ in fields], dt
+    return [np.empty(s, dtype=dt) for s in shapes], dt
 
 
 def write_member_products(coeff: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:

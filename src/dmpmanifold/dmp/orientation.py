@@ -51,7 +51,15 @@ from .._validation import as_float_array, check_size
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP, forcing_features, phase
 from .dmp import _UNCHECKED, MAX_COORDINATE, PrimitiveGains, check_times, demo_times_from_zero, least_squares_solver
-from .operator import MAX_OPERATOR_ENTRIES, MAX_ROLLOUT_SAMPLES, MAX_ROLLOUT_VALUES, check_dt, time_grid
+from .operator import (
+    MAX_OPERATOR_ENTRIES,
+    MAX_ROLLOUT_SAMPLES,
+    MAX_ROLLOUT_VALUES,
+    check_dt,
+    check_rollout_fields,
+    prepare_field_outputs,
+    time_grid,
+)
 from .quaternion import (
     angular_velocity,
     check_quaternions,
@@ -64,6 +72,7 @@ from .quaternion import (
 __all__ = [
     "OrientationDMP",
     "OrientationRollout",
+    "ORIENTATION_FIELDS",
     "STEPS_PER_TAU",
     "orientation_forcing_targets",
     "integrate_orientation",
@@ -76,10 +85,19 @@ STEPS_PER_TAU: int = 1000
 _TWO_PI = 2.0 * math.pi
 _PI2 = math.pi * math.pi
 
+#: the quantities an orientation roll-out can return (``fields=``), as
+#: :class:`OrientationRollout` names them.
+ORIENTATION_FIELDS: tuple[str, ...] = ("orientation", "angular_velocity", "angular_acceleration")
+#: components per sample of each of :data:`ORIENTATION_FIELDS` (a quaternion, two 3-vectors).
+_FIELD_WIDTHS: tuple[int, ...] = (4, 3, 3)
+
 
 @dataclass(frozen=True, eq=False)
 class OrientationRollout:
     """A sampled orientation motion, single or batched (physical units).
+
+    A roll-out asked for some ``fields`` only (``OrientationDMP.rollout(...,
+    fields=("orientation",))``) holds None for the others.
 
     Attributes
     ----------
@@ -91,16 +109,21 @@ class OrientationRollout:
         World-frame ``omega = eta / tau`` [rad/s].
     angular_acceleration : ndarray, same shape as ``angular_velocity``
         ``d omega / dt = (d eta / dt) / tau`` [rad/s^2] from the ODE at the samples.
+        Each may be None when the roll-out was asked for other fields only.
     """
 
     t: np.ndarray
-    orientation: np.ndarray
-    angular_velocity: np.ndarray
-    angular_acceleration: np.ndarray
+    orientation: np.ndarray | None
+    angular_velocity: np.ndarray | None
+    angular_acceleration: np.ndarray | None
 
     @property
     def is_batch(self) -> bool:
-        return self.orientation.ndim == 3
+        """True when the arrays carry a leading batch axis."""
+        for a in (self.orientation, self.angular_velocity, self.angular_acceleration):
+            if a is not None:
+                return a.ndim == 3
+        raise ValueError("an OrientationRollout needs at least one of its three quantities")
 
     @property
     def n_steps(self) -> int:
@@ -194,6 +217,51 @@ def integrate_orientation(
         Orientation, sign-continuous, ``q[0] = start``.
     omega, domega : ndarray, shape (n_samples, 3)
         Angular velocity [rad/s] and acceleration [rad/s^2] (world frame).
+    """
+    U, E, S, Gs = _integrate_chart(n_samples, dt, start, goal, weights, centres, widths, tau, K, D, eps)
+    return _chart_orientation(U, S, start, goal), E / tau, _chart_angular_acceleration(U, E, Gs, tau, K, D)
+
+
+def _chart_orientation(U: np.ndarray, S: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Quaternions ``sigma exp(u / 2) ⊗ g`` of the integrated chart, shape (n_samples, 4).
+
+    One vectorised pass; ``sigma0`` makes ``q[0]`` the given ``start`` (not ``-start``).
+    """
+    q = multiply(exp(0.5 * U), goal[None, :])  # (n_samples, 4)
+    sigma0 = 1.0 if float(np.dot(q[0], start)) >= 0.0 else -1.0
+    q *= (sigma0 * S)[:, None]
+    return q
+
+
+def _chart_angular_acceleration(U: np.ndarray, E: np.ndarray, Gs: np.ndarray, tau: float, K: float,
+                               D: float) -> np.ndarray:
+    """``d omega / dt = (G - K u - D eta) / tau^2`` at the samples [rad/s^2], shape (n_samples, 3)."""
+    return (Gs - K * U - D * E) / tau**2
+
+
+def _integrate_chart(
+    n_samples: int,
+    dt: float,
+    start: np.ndarray,
+    goal: np.ndarray,
+    weights: np.ndarray,
+    centres: np.ndarray,
+    widths: np.ndarray,
+    tau: float,
+    K: float,
+    D: float,
+    eps: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The RK4 integration of :func:`integrate_orientation`, in the goal-centred chart.
+
+    Returns
+    -------
+    U, E : ndarray, shape (n_samples, 3)
+        ``u`` and ``eta`` at the samples.
+    S : ndarray, shape (n_samples,)
+        The chart sign ``sigma`` at the samples.
+    Gs : ndarray, shape (n_samples, 3)
+        ``G = K (u0 s + f)`` at the samples.
     """
     sub = max(1, math.ceil(dt * STEPS_PER_TAU / tau - 1e-9))
     h = dt / sub
@@ -317,14 +385,8 @@ def integrate_orientation(
             E[out] = x[3:]
             S[out] = sigma
             out += 1
-    # back to quaternions in one vectorised pass; sigma0 makes q[0] the given start (not -start)
-    q = multiply(exp(0.5 * U), goal[None, :])  # (n_samples, 4)
-    sigma0 = 1.0 if float(np.dot(q[0], start)) >= 0.0 else -1.0
-    q *= (sigma0 * S)[:, None]
-    Gs = G[:: 2 * sub]  # (n_samples, 3): G at the output samples
-    omega = E / tau
-    domega = (Gs - K * U - D * E) / tau**2
-    return q, omega, domega
+    # G at the output samples, copied: a view would keep every half step's G alive with the result
+    return U, E, S, G[:: 2 * sub].copy()
 
 
 # --------------------------------------------------------------------------- the class
@@ -485,8 +547,22 @@ class OrientationDMP(PrimitiveGains):
         weights: Any = None,
         *,
         t_end: float | None = None,
+        fields: Any = None,
+        dtype: Any = None,
+        out: Any = None,
     ) -> OrientationRollout:
         """Roll out from rest at ``start`` towards ``goal`` (see :func:`integrate_orientation`).
+
+        ``fields``, ``dtype`` and ``out`` are those of
+        :meth:`DMP.rollout <dmpmanifold.dmp.dmp.DMP.rollout>`, for the quantities of
+        :data:`ORIENTATION_FIELDS`. The orientation ODE is nonlinear and integrated step by
+        step (RK4 on the goal-centred chart), and every quantity comes out of the same
+        integration: naming fewer ``fields`` does not shorten it (the cost of a roll-out),
+        it skips only the unused quantities' conversion (the quaternion exponential, the
+        acceleration) and memory. ``dtype=np.float32`` integrates in float64 and casts once,
+        member by member, into the result (the float64 roll-out rounded to float32, exactly);
+        ``out=`` receives each member as it is integrated, with no temporary of the whole
+        batch's size.
 
         Parameters
         ----------
@@ -502,18 +578,31 @@ class OrientationDMP(PrimitiveGains):
             Default ``weights_``.
         t_end : float, optional
             Last sample time [s]; default tau.
+        fields : sequence of str, optional
+            Subset of ``("orientation", "angular_velocity", "angular_acceleration")`` to
+            return; the others are None in the result. Default: all three.
+        dtype : numpy.float64 or numpy.float32, optional
+            Type the roll-out is returned in; default float64 (or that of ``out``).
+        out : ndarray or sequence of ndarray, optional
+            One array per field (in the order of ``fields``; a bare array when one field is
+            asked for): shape of the result (4 components for ``orientation``, 3 for the
+            others), ``dtype``, C-contiguous and writeable. Written in place; the result
+            holds these very arrays.
 
         Returns
         -------
         OrientationRollout
-            Arrays (n_steps, ...) or (n_batch, n_steps, ...) when any input is batched.
+            Arrays (n_steps, ...) or (n_batch, n_steps, ...) when any input is batched
+            (C-contiguous).
 
         Raises
         ------
         ValidationError
-            Bad quaternions, weights, dt, tau or t_end; batch sizes that differ; a roll-out
-            above the size limits (``MAX_OPERATOR_ENTRIES`` forcing values per member,
-            ``MAX_ROLLOUT_VALUES`` outputs), refused before anything is computed.
+            Bad quaternions, weights, dt, tau or t_end; batch sizes that differ; unknown
+            ``fields``; a ``dtype`` other than float64/float32; an ``out`` of the wrong number,
+            shape, dtype or layout; a roll-out above the size limits
+            (``MAX_OPERATOR_ENTRIES`` forcing values per member, ``MAX_ROLLOUT_VALUES``
+            outputs), refused before anything is computed.
         """
         q0 = self._meta(start, self.start_, "start")
         g = self._meta(goal, self.goal_, "goal")
@@ -523,31 +612,50 @@ class OrientationDMP(PrimitiveGains):
             w = as_float_array(weights, "weights", ndim=(2, 3), last_dim=self._n_basis, max_abs=MAX_COORDINATE)
             if w.shape[-2] != 3:
                 raise ValidationError(f"weights must have shape (..., 3, {self._n_basis}), got {w.shape}")
+        options = fields is not None or dtype is not None or out is not None
+        idx = (0, 1, 2) if fields is None else check_rollout_fields(fields, ORIENTATION_FIELDS)
         dt = check_dt(dt)  # the grid's step and the integrator's: np.float32(0.001) is 0.001
         tau = self.tau if tau is None else check_dt(tau, "tau")
         t = time_grid(dt, tau if t_end is None else t_end)  # (n_steps,)
+        n_steps = t.shape[0]
         batch = q0.ndim == 2 or g.ndim == 2 or w.ndim == 3
         sizes = {a.shape[0] for a in (q0, g) if a.ndim == 2} | ({w.shape[0]} if w.ndim == 3 else set())
         if len(sizes) > 1:
             raise ValidationError(f"batch sizes of start {q0.shape}, goal {g.shape} and weights {w.shape} do not match")
         n_batch = sizes.pop() if sizes else 1
-        check_size(10 * n_batch * t.shape[0], MAX_ROLLOUT_VALUES,
-                   f"orientation roll-out values, 10 x {n_batch:,} members x {t.shape[0]:,} samples (MAX_ROLLOUT_VALUES)",
-                   "roll out in smaller batches")
+        if options:
+            lead = (n_batch,) if batch else ()
+            shapes = [lead + (n_steps, _FIELD_WIDTHS[k]) for k in idx]
+            arrays, _ = prepare_field_outputs(out, idx, shapes[0], dtype, n_batch, n_steps,
+                                              known=ORIENTATION_FIELDS, shapes=shapes)
+        else:
+            check_size(10 * n_batch * n_steps, MAX_ROLLOUT_VALUES,
+                       f"orientation roll-out values, 10 x {n_batch:,} members x {n_steps:,} samples "
+                       "(MAX_ROLLOUT_VALUES)", "roll out in smaller batches")
+            arrays = [np.empty((n_batch, n_steps, _FIELD_WIDTHS[k])) for k in idx]
         q0b = np.broadcast_to(q0, (n_batch, 4))
         gb = np.broadcast_to(g, (n_batch, 4))
         wb = np.broadcast_to(w, (n_batch, 3, self._n_basis))
-        Q = np.empty((n_batch, t.shape[0], 4))
-        W = np.empty((n_batch, t.shape[0], 3))
-        A = np.empty((n_batch, t.shape[0], 3))
         for b in range(n_batch):  # the integrator is sequential in time; members are independent
-            Q[b], W[b], A[b] = integrate_orientation(
-                t.shape[0], dt, q0b[b], gb[b], wb[b], self._centres, self._widths,
-                tau, self._K, self._D, self._eps,
-            )
-        if not batch:
-            return OrientationRollout(t, Q[0], W[0], A[0])
-        return OrientationRollout(t, Q, W, A)
+            U, E, S, Gs = _integrate_chart(n_steps, dt, q0b[b], gb[b], wb[b], self._centres, self._widths,
+                                           tau, self._K, self._D, self._eps)
+            for k, arr in zip(idx, arrays):
+                if k == 0:
+                    value = _chart_orientation(U, S, q0b[b], gb[b])
+                elif k == 1:
+                    value = E / tau
+                else:
+                    value = _chart_angular_acceleration(U, E, Gs, tau, self._K, self._D)
+                # one member's float64 values, cast once on assignment (float32: the float64
+                # roll-out rounded); a single roll-out's out may be 2-D only (np.matrix)
+                if options and not batch:
+                    arr[...] = value
+                else:
+                    arr[b] = value
+        quantities: list[np.ndarray | None] = [None, None, None]
+        for k, arr in zip(idx, arrays):
+            quantities[k] = arr if options or batch else arr[0]
+        return OrientationRollout(t, *quantities)
 
     def _meta(self, value: Any, default: np.ndarray | None, name: str) -> np.ndarray:
         if value is None:

@@ -25,14 +25,27 @@ import numpy as np
 from .._validation import as_float_array
 from ..errors import ValidationError
 from .basis import DEFAULT_OVERLAP
-from .dmp import DMP, MAX_COORDINATE, FitMethod
-from .operator import DEFAULT_OVERSAMPLE
-from .orientation import OrientationDMP, OrientationRollout
+from .dmp import DMP, MAX_COORDINATE, FitMethod, _tau_in_ms_hint
+from .operator import (
+    DEFAULT_OVERSAMPLE,
+    ROLLOUT_FIELDS,
+    check_dt,
+    check_rollout_fields,
+    prepare_field_outputs,
+    time_grid,
+)
+from .orientation import ORIENTATION_FIELDS, OrientationDMP, OrientationRollout
 from .quaternion import check_quaternions, from_matrix, rotate_track
 from .rollout import Rollout
 from .tdmp import start_to_goal, similarity_transforms
 
-__all__ = ["PoseDMP", "PoseRollout", "transform_pose", "landmark_rotation"]
+__all__ = ["PoseDMP", "PoseRollout", "POSE_FIELDS", "transform_pose", "landmark_rotation"]
+
+#: the quantities a pose roll-out can return (``fields=``), as :class:`PoseRollout` names them:
+#: the position part's, then the orientation part's.
+POSE_FIELDS: tuple[str, ...] = ROLLOUT_FIELDS + ORIENTATION_FIELDS
+#: components per sample of each of :data:`POSE_FIELDS`.
+_FIELD_WIDTHS: tuple[int, ...] = (3, 3, 3, 4, 3, 3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,18 +62,30 @@ class PoseRollout(Rollout):
         Unit quaternions ``w, x, y, z`` (sign-continuous).
     angular_velocity, angular_acceleration : ndarray, shape (n_steps, 3) or (n_batch, n_steps, 3)
         [rad/s], [rad/s^2].
+
+    Any of the six may be None when the roll-out was asked for other ``fields`` only
+    (``PoseDMP.rollout(..., fields=("position", "orientation"))``).
     """
 
-    orientation: np.ndarray
-    angular_velocity: np.ndarray
-    angular_acceleration: np.ndarray
+    orientation: np.ndarray | None
+    angular_velocity: np.ndarray | None
+    angular_acceleration: np.ndarray | None
+
+    def _arrays(self) -> tuple[np.ndarray | None, ...]:
+        return (self.position, self.velocity, self.acceleration,
+                self.orientation, self.angular_velocity, self.angular_acceleration)
+
+    def _first(self) -> np.ndarray:
+        for a in self._arrays():
+            if a is not None:
+                return a
+        raise ValueError("a PoseRollout needs at least one of its six quantities")
 
     def __getitem__(self, index: int | slice) -> "PoseRollout":
         """Select batch member(s), orientation included (see :meth:`Rollout.__getitem__`)."""
         if not self.is_batch:
             raise TypeError("only a batched PoseRollout can be indexed")
-        return PoseRollout(self.t, self.position[index], self.velocity[index], self.acceleration[index],
-                           self.orientation[index], self.angular_velocity[index], self.angular_acceleration[index])
+        return PoseRollout(self.t, *(None if a is None else a[index] for a in self._arrays()))
 
 
 def landmark_rotation(S: np.ndarray) -> np.ndarray:
@@ -256,8 +281,21 @@ class PoseDMP:
         tau: float | None = None,
         *,
         t_end: float | None = None,
+        fields: Any = None,
+        dtype: Any = None,
+        out: Any = None,
     ) -> PoseRollout:
         """Roll both parts out on one time grid, from rest.
+
+        ``fields``, ``dtype`` and ``out`` are those of
+        :meth:`DMP.rollout <dmpmanifold.dmp.dmp.DMP.rollout>`, over the six quantities of
+        :data:`POSE_FIELDS`. A part none of whose quantities is named is not rolled out at
+        all: ``fields=("position",)`` skips the orientation's step-by-step integration (the
+        bulk of a pose roll-out's cost). Naming some of the orientation's quantities still
+        integrates it in full (see :meth:`OrientationDMP.rollout
+        <dmpmanifold.dmp.orientation.OrientationDMP.rollout>`). With ``dtype=np.float32`` the
+        position part is computed in float32 (its operator rounded: ~1e-7 relative) and the
+        orientation part in float64, cast once.
 
         Parameters
         ----------
@@ -271,12 +309,36 @@ class PoseDMP:
             Time constant [s]; default :attr:`tau`.
         t_end : float, optional
             Last sample time [s]; default tau.
+        fields : sequence of str, optional
+            Subset of ``("position", "velocity", "acceleration", "orientation",
+            "angular_velocity", "angular_acceleration")`` to compute; the others are None in
+            the result. Default: all six.
+        dtype : numpy.float64 or numpy.float32, optional
+            Type the roll-out is returned in; default float64 (or that of ``out``).
+        out : ndarray or sequence of ndarray, optional
+            One array per field (in the order of ``fields``; a bare array when one field is
+            asked for): shape of the result (4 components for ``orientation``, 3 for the
+            others), ``dtype``, C-contiguous and writeable. Written in place; the result
+            holds these very arrays.
 
         Returns
         -------
         PoseRollout
-            Batched (leading n_batch axis) when any input is.
+            Batched (leading n_batch axis) when any input is. Without ``fields``, ``dtype``
+            or ``out``, a part whose inputs are all single is a read-only broadcast view of
+            its one motion in a batched result; with any of them every array is
+            C-contiguous and writeable (that part's motion copied into every member).
+
+        Raises
+        ------
+        ValidationError
+            Bad meta parameters, dt, tau or t_end; batch sizes that differ; unknown
+            ``fields``; a ``dtype`` other than float64/float32; an ``out`` of the wrong
+            number, shape, dtype or layout (all refused before either part is rolled out).
         """
+        if fields is not None or dtype is not None or out is not None:
+            return self._rollout_fields(start_position, start_quaternion, goal_position, goal_quaternion,
+                                        dt, tau, t_end, fields, dtype, out)
         pos = self.position_dmp.rollout(start_position, goal_position, dt, tau, t_end=t_end)
         tau_used = self.tau if tau is None else tau
         rot: OrientationRollout = self.orientation_dmp.rollout(start_quaternion, goal_quaternion, dt, tau_used, t_end=t_end)
@@ -288,11 +350,72 @@ class PoseDMP:
             n_p = p.shape[0] if p.ndim == 3 else None
             n_o = o.shape[0] if o.ndim == 3 else None
             if n_p is not None and n_o is not None and n_p != n_o:
-                raise ValidationError(
-                    f"batch sizes of the positions ({n_p}) and the quaternions ({n_o}) do not match"
-                )
+                raise ValidationError(_batch_mismatch(n_p, n_o))
             n = n_p if n_p is not None else n_o
             # a single part against a batched one: read-only broadcast views, no copies
             p, v, a = (np.broadcast_to(x, (n,) + x.shape[-2:]) for x in (p, v, a))
             o, w, dw = (np.broadcast_to(x, (n,) + x.shape[-2:]) for x in (o, w, dw))
         return PoseRollout(pos.t, p, v, a, o, w, dw)
+
+    def _rollout_fields(self, start_position: Any, start_quaternion: Any, goal_position: Any, goal_quaternion: Any,
+                        dt: Any, tau: Any, t_end: Any, fields: Any, dtype: Any, out: Any) -> PoseRollout:
+        """:meth:`rollout` with ``fields``, ``dtype`` or ``out``: every refusal first, then the parts."""
+        pd, od = self.position_dmp, self.orientation_dmp
+        # checked here for their batch shapes only: the parts get the caller's values, as
+        # without the options (a quaternion renormalised twice moves by an ulp)
+        x0 = pd._meta_point(start_position, pd.start_, "start")
+        gp = pd._meta_point(goal_position, pd.goal_, "goal")
+        q0 = od._meta(start_quaternion, od.start_, "start")
+        gq = od._meta(goal_quaternion, od.goal_, "goal")
+        idx = tuple(range(len(POSE_FIELDS))) if fields is None else check_rollout_fields(fields, POSE_FIELDS)
+        tau_used = self.tau if tau is None else check_dt(tau, "tau")
+        try:
+            n_steps = time_grid(dt, tau_used if t_end is None else t_end).shape[0]
+        except ValidationError as exc:
+            hint = _tau_in_ms_hint(tau, self.tau)  # as the position part words it
+            if hint:
+                raise ValidationError(f"{exc}; {hint}") from None
+            raise
+        try:
+            batch_p = np.broadcast_shapes(x0.shape[:-1], gp.shape[:-1])
+        except ValueError:
+            raise ValidationError(f"batch sizes of start {x0.shape}, goal {gp.shape} and weights "
+                                  f"{np.shape(pd.weights_)} do not broadcast") from None  # the part's words
+        sizes_o = {a.shape[0] for a in (q0, gq) if a.ndim == 2}
+        if len(sizes_o) > 1:
+            raise ValidationError(f"batch sizes of start {q0.shape}, goal {gq.shape} and weights "
+                                  f"{np.shape(od.weights_)} do not match")
+        n_p = batch_p[0] if batch_p else None
+        n_o = sizes_o.pop() if sizes_o else None
+        if n_p is not None and n_o is not None and n_p != n_o:
+            raise ValidationError(_batch_mismatch(n_p, n_o))
+        n = n_p if n_p is not None else n_o
+        lead = () if n is None else (n,)
+        shapes = [lead + (n_steps, _FIELD_WIDTHS[k]) for k in idx]
+        arrays, _ = prepare_field_outputs(out, idx, shapes[0], dtype, 0, n_steps, known=POSE_FIELDS, shapes=shapes)
+        quantities: list[np.ndarray | None] = [None] * len(POSE_FIELDS)
+        t = None
+        for part, first, single in ((0, 0, n_p is None), (1, 3, n_o is None)):
+            mine = [(k, arr) for k, arr in zip(idx, arrays) if first <= k < first + 3]
+            if not mine:
+                continue  # none of this part's quantities named: it is not rolled out
+            names = tuple(POSE_FIELDS[k] for k, _ in mine)
+            # a single part in a batched pose: rolled out once into the first member, then
+            # copied into the others (no temporary of the batch's size)
+            targets = [arr[0] if single and n is not None else arr for _, arr in mine]
+            if part == 0:
+                r = pd.rollout(start_position, goal_position, dt, tau, t_end=t_end, fields=names, out=targets)
+            else:
+                r = od.rollout(start_quaternion, goal_quaternion, dt, tau_used, t_end=t_end, fields=names, out=targets)
+            if t is not None and not np.array_equal(t, r.t):  # pragma: no cover - same time_grid
+                raise ValidationError("position and orientation time grids differ")
+            t = r.t
+            for k, arr in mine:
+                if single and n is not None:
+                    arr[1:] = arr[0]
+                quantities[k] = arr
+        return PoseRollout(t, *quantities)
+
+
+def _batch_mismatch(n_p: int, n_o: int) -> str:
+    return f"batch sizes of the positions ({n_p}) and the quaternions ({n_o}) do not match"
