@@ -329,3 +329,15 @@ def test_pose_float32_equals_float64_cast_for_random_goals(pose, rv, shift):
     # the float32 quaternions are unit to float32 round-off
     assert float(np.abs(np.linalg.norm(r.orientation.astype(np.float64), axis=-1) - 1.0).max()) < 1e-6
 
+
+# ----------------------------------------------------------------------------- repr
+
+
+def test_reprs_show_the_hyper_parameters_and_whether_fitted(pose):
+    fresh = PoseDMP(n_basis=12, K=100.0, D=20.0, tau=2.0, ridge=0.5, method="forcing")
+    assert repr(fresh) == ("PoseDMP(n_basis=12, K=100.0, D=20.0, tau=2.0, eps=4.60517, ridge=0.5, "
+                           "method='forcing', fitted=False)")
+    assert repr(OrientationDMP(n_basis=7, eps=3.0)) == (
+        "OrientationDMP(n_basis=7, K=150.0, D=24.9, tau=None, eps=3, ridge=0.0, fitted=False)")
+    assert repr(pose).startswith("PoseDMP(n_basis=20, K=150.0, D=24.9, tau=5.0,") and repr(pose).endswith("fitted=True)")
+    assert repr(pose.orientation_dmp).endswith("fitted=True)")

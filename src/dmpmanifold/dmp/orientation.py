@@ -538,6 +538,12 @@ class OrientationDMP(PrimitiveGains):
         self._learned_ok.update(weights_=self.weights_, start_=q0, goal_=g)  # valid by construction
         return self
 
+    def __repr__(self) -> str:
+        return (
+            f"OrientationDMP(n_basis={self._n_basis}, K={self._K}, D={self._D}, tau={self._tau}, "
+            f"eps={self._eps:.6g}, ridge={self._ridge}, fitted={self.is_fitted})"
+        )
+
     def rollout(
         self,
         start: Any = None,

@@ -211,6 +211,13 @@ class PoseDMP:
     def is_fitted(self) -> bool:
         return self.position_dmp.is_fitted and self.orientation_dmp.is_fitted
 
+    def __repr__(self) -> str:
+        p = self.position_dmp
+        return (
+            f"PoseDMP(n_basis={p.n_basis}, K={p.K}, D={p.D}, tau={p._tau}, eps={p.eps:.6g}, "
+            f"ridge={p.ridge}, method={p.method!r}, fitted={self.is_fitted})"
+        )
+
     def fit(self, t: Any, positions: Any, quaternions: Any) -> "PoseDMP":
         """Fit both parts to one pose demonstration.
 
