@@ -348,14 +348,21 @@ def console_main() -> None:
     exit handlers, which take up to a second with a joblib pool to shut down: a signal there
     lets them finish, then ends the process with its status and one line (``os._exit`` from
     the last exit handler, which this registers first: the console script has registered none
-    before). Only in the interpreter's teardown after that does a signal change nothing. A
-    second signal while held ends the process at once with the first one's line and status
-    (:func:`_forced_exit`): an exit handler that hangs could otherwise not be interrupted.
+    before). A command that failed (status 2, 141) is held the same way, keeping its status.
+    In the interpreter's teardown after that last exit handler a signal changes nothing: the
+    handler ignores SIGINT and SIGTERM. A second signal while held ends the process at once
+    with the first one's line and status (:func:`_forced_exit`): an exit handler that hangs
+    could otherwise not be interrupted.
     """
     restore_signal_handlers = install_signal_handlers()
     leaving: list[str] = []  # the command's name once it returned 0
 
     def interrupted_while_exiting() -> None:
+        # the last Python code before the teardown, where the interpreter puts back the default
+        # action of a signal with a Python handler: a Ctrl-C there killed the process, after
+        # its work was done and written, with no line and the shell's status 130. Ignored, it
+        # changes nothing. A signal pending now is handled (recorded) before the ignore
+        ignore_signals()
         exc = interrupted()
         if leaving and exc is not None:
             ignore_signals()  # a second one now would write the line twice (see forced_exit)
@@ -380,13 +387,14 @@ def console_main() -> None:
         # handlers back first, and a Ctrl-C between that and ignoring them again ended in a
         # traceback (a SIGTERM there killed the process before its exit handlers)
         restore_signal_handlers(ignore=True)
-    elif status == 0:
-        # held (already, unless it was --help or --version) until the process is gone, see
-        # above; a second signal meanwhile ends it at once
-        hold_signals(force=partial(_forced_exit, prog))
-        leaving.append(prog)
     else:
-        restore_signal_handlers()
+        # held (already after a command that returned, not after --help, --version or an
+        # error) until the last exit handler, see above; a second signal meanwhile ends the
+        # process at once. After an error the old handlers raised in the exit handlers (a
+        # traceback) and left the default action to the teardown (killed, no line)
+        hold_signals(force=partial(_forced_exit, prog))
+        if status == 0:
+            leaving.append(prog)
     if _POOL_STUCK:
         sys.stdout.flush()
         sys.stderr.flush()
