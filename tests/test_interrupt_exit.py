@@ -86,3 +86,43 @@ def test_a_signal_in_the_interpreters_teardown_keeps_the_commands_status(tmp_pat
     assert err.strip() == line, err
     assert out == ""
     assert (tmp_path / "out.txt").read_text() == "all of it\n"
+
+
+# a fake command whose registration (the import of a command's module, before the arguments are
+# parsed) waits for the test's signal
+_SLOW_IMPORT_COMMAND = """
+import os, sys, types
+import dmpmanifold.cli as cli
+
+
+def register(sub):
+    os.write(1, b"importing\\n")
+    os.read(0, 3)  # the test has sent its signal
+    raise AssertionError("not interrupted")
+
+
+sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
+cli.SUBCOMMANDS += ("late",)
+sys.argv = ["dmpmanifold", *sys.argv[1:]]
+cli.console_main()
+"""
+
+
+@pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+                         ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_commands_module_is_imported_names_the_command(tmp_path, sig, status, word):
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _SLOW_IMPORT_COMMAND, "late", "--json"],
+        cwd=tmp_path, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=at_a_terminal,
+    )
+    try:
+        assert proc.stdout.readline() == "importing\n", proc.stderr.read()
+        proc.send_signal(sig)
+        out, err = proc.communicate("go\n", timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == status, err
+    assert err.strip() == f"dmpmanifold late: {word}", err  # was "dmpmanifold: interrupted"
+    assert out == ""

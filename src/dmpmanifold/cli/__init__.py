@@ -266,6 +266,10 @@ def _run(argv: Sequence[str] | None) -> tuple[int, str]:
     try:
         argv = list(sys.argv[1:] if argv is None else argv)
         command = _command_of(argv)
+        if command in {_command_name(m) for m in SUBCOMMANDS}:
+            # named before its module is imported (seconds for reproduce): a Ctrl-C there is the
+            # usual early one, and said "dmpmanifold: interrupted" where later ones name it
+            prog = f"dmpmanifold {command}"
         parser = build_parser({command} if command is not None else ())
         try:
             args = parser.parse_args(argv)
