@@ -126,3 +126,59 @@ def test_a_signal_while_the_commands_module_is_imported_names_the_command(tmp_pa
     assert proc.returncode == status, err
     assert err.strip() == f"dmpmanifold late: {word}", err  # was "dmpmanifold: interrupted"
     assert out == ""
+
+
+# a fake command writing two outputs all-or-nothing (as adapt does), stopped between them
+_STAGED_COMMAND = """
+import os, sys, types
+import dmpmanifold.cli as cli
+from dmpmanifold.cli._common import StagedOutputs
+
+
+def run(args):
+    with StagedOutputs() as out:
+        out.stage("plan/a.csv").write_text("x_m\\n1.0\\n")
+        with open(out.stage("plan/b.csv"), "w") as fh:
+            fh.write("x_m\\n")
+            fh.flush()
+            os.write(1, b"writing\\n")
+            os.read(0, 3)  # the test has sent its signal
+            fh.write("2.0\\n")
+    return 0
+
+
+def register(sub):
+    parser = sub.add_parser("late")
+    parser.set_defaults(func=run)
+    return parser
+
+
+sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
+cli.SUBCOMMANDS += ("late",)
+sys.argv = ["dmpmanifold", *sys.argv[1:]]
+cli.console_main()
+"""
+
+
+@pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+                         ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_outputs_are_written_leaves_none_of_them(tmp_path, sig, status, word):
+    # what a cluster scheduler or `timeout` sends is handled as a Ctrl-C: the staged files and
+    # the folder made for them are removed, and one line says so
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _STAGED_COMMAND, "late"],
+        cwd=tmp_path, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=at_a_terminal,
+    )
+    try:
+        assert proc.stdout.readline() == "writing\n", proc.stderr.read()
+        assert any((tmp_path / "plan").iterdir())  # being written
+        proc.send_signal(sig)
+        out, err = proc.communicate("go\n", timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == status, err
+    assert err.strip() == f"dmpmanifold late: {word}", err
+    assert out == ""
+    assert list(tmp_path.iterdir()) == []
