@@ -46,16 +46,50 @@ def simulator_of(name: str, module: Any, task: Any) -> Callable[..., Any] | None
     return fn
 
 
-def simulated_tasks() -> list[str]:
-    """What a simulating ``--task`` accepts: the throw, the built-in tasks and every registered one.
-
-    A registered task is simulated if it has a forward model (checked when it is chosen).
-    """
+def _registered_tasks() -> list[str]:
+    """The registered tasks' names (the built-in ones registered first), the throw's excepted."""
     from ..core.task import available_tasks
 
     for name in builtin_task_packages():
         importlib.import_module(f"..tasks.{name}", __package__)  # registers the built-in tasks
-    return [THROW, *sorted(set(available_tasks()) - {THROW})]
+    return sorted(set(available_tasks()) - {THROW})
+
+
+def _has_forward(name: str) -> bool | None:
+    """Whether the registered task ``name`` has a forward model; None if it cannot be built."""
+    from ..core.task import get_task
+
+    try:
+        return bool(get_task(name).has_forward)
+    except Exception:  # a broken plug-in (any error of its own factory) must not hide the refusal
+        return None
+
+
+def simulated_tasks() -> list[str]:
+    """What a simulating ``--task`` accepts: the throw, then every registered task with a forward model.
+
+    Only these: a refusal that listed a task without one sent the user to a second refusal.
+    Each task is built to be asked (the error path only: :func:`resolve_simulated_task` builds
+    the one chosen).
+    """
+    return [THROW, *(name for name in _registered_tasks() if _has_forward(name))]
+
+
+def measured_tasks() -> list[str]:
+    """The registered tasks without a forward model: known, but their data are measured, not simulated."""
+    return [name for name in _registered_tasks() if _has_forward(name) is False]
+
+
+def _choices_text() -> str:
+    """``"available: throw, strike"``, then the tasks that exist but cannot be simulated, if any.
+
+    Built only on a refusal: listing asks each registered task whether it has a forward model.
+    """
+    forward = {name: _has_forward(name) for name in _registered_tasks()}  # each task built once
+    simulated = [THROW, *(name for name, has in forward.items() if has)]
+    measured = [name for name, has in forward.items() if has is False]
+    note = f"; registered without a forward model (their data are measured): {', '.join(measured)}" if measured else ""
+    return f"available: {', '.join(simulated)}{note}"
 
 
 class SimulatedTask(NamedTuple):
@@ -91,7 +125,6 @@ def resolve_simulated_task(name: str, *, no_forward: str, task_file: str) -> Sim
     from ..errors import ValidationError
     from ..study.task_study import executor_simulator
 
-    choices = ", ".join(simulated_tasks())
     module = None
     if name in builtin_task_packages():
         module = importlib.import_module(f"..tasks.{name}", __package__)  # registers the task
@@ -101,10 +134,10 @@ def resolve_simulated_task(name: str, *, no_forward: str, task_file: str) -> Sim
         # a task file (docs/your_own_task.md) is a map to fit from measured data: it has no
         # forward model to simulate data with
         if is_task_file(name):
-            raise ValidationError(task_file.format(name=name, choices=choices)) from None
-        raise ValidationError(f"--task: unknown task {name!r}; available: {choices}") from None
+            raise ValidationError(task_file.format(name=name, choices=", ".join(simulated_tasks()))) from None
+        raise ValidationError(f"--task: unknown task {name!r}; {_choices_text()}") from None
     if not task.has_forward:
-        raise ValidationError(f"--task: task {name!r} has no forward model, {no_forward}; available: {choices}")
+        raise ValidationError(f"--task: task {name!r} has no forward model, {no_forward}; {_choices_text()}")
     # a task package's own (batched) simulator, else a design over the meta box run by the
     # task's forward model: any registered task with a forward model is simulated
     return SimulatedTask(task, simulator_of(name, module, task) or executor_simulator(task), module)
