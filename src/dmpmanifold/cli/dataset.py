@@ -22,7 +22,8 @@ registered by name (:func:`~dmpmanifold.core.task.register_task`, the entry-poin
 ``dmpmanifold.tasks``) with a forward model, over a ``factorial`` (``--q``) or ``uniform``
 (``--n``, ``--seed``) design of its meta box, by the simulator ``reproduce --task`` draws its
 data sets with (:mod:`._tasks`): the file holds the very table of the Python call
-(``simulate_strike_dataset("factorial", q=8)``). ``--task throw`` is the throw, as without
+(``simulate_strike_dataset("factorial", q=8)``); ``--q`` is one value for every meta axis or one
+per axis in the task's order (``--q 25 5`` is ``q=(25, 5)``). ``--task throw`` is the throw, as without
 ``--task``. The throw's own flags are refused with another task, and so is a task file or a
 task without a forward model: their data are measured on the robot.
 """
@@ -30,6 +31,7 @@ task without a forward model: their data are measured on the robot.
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size, refuse_unused_design_args
 from ..data.designs import check_seed
@@ -92,8 +94,12 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    "(default: ballistic; mujoco: the simulated cell)")
     p.add_argument("--design", choices=DESIGNS, required=True, help="data-set design over the meta box (robot, "
                    "robot_test: the throw only)")
-    p.add_argument("--q", type=int, help="factorial: values per axis (q^3 throws, q^m runs of a --task with m meta "
-                   "parameters; per member with --member)")
+    # space-separated, as the Python call's tuple q=(25, 5): commas are reproduce --sizes' list of
+    # several sizes, another meaning
+    p.add_argument("--q", type=int, nargs="+", metavar="Q",
+                   help="factorial: values per axis (q^3 throws, per member with --member); a --task with m meta "
+                        "parameters takes one Q for every axis (q^m runs) or one per axis in the task's order "
+                        "(--task strike --q 25 5: 25 tau_s x 5 psi_deg, as q=(25, 5) in Python)")
     p.add_argument("--n", type=int, help="uniform: number of tuples (per member with --member)")
     p.add_argument("--seed", type=int, help="uniform/robot_test: random seed")
     p.add_argument("--out", required=True, help="output file, .csv or .parquet")
@@ -116,10 +122,22 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
+def _one_q(q: int | list[int] | tuple[int, ...] | None) -> int | tuple[int, ...] | None:
+    """``--q`` as the Python API takes it: one value an int, several a tuple (one per meta axis)."""
+    if q is None or isinstance(q, int):
+        return q
+    return int(q[0]) if len(q) == 1 else tuple(int(v) for v in q)
+
+
 def run(args: argparse.Namespace) -> int:
+    args.q = _one_q(args.q)
     task = getattr(args, "task", None)
     if task is not None and task != THROW:
         return _run_task(args)
+    if isinstance(args.q, tuple):
+        # the throw's designs take one q for its three axes (R, beta, h)
+        raise ValidationError(f"--q takes one value for the throw (q^3 throws), got {len(args.q)} "
+                              f"({' '.join(map(str, args.q))}); one value per meta axis is for --task NAME")
     return _run_throw(args)
 
 
@@ -229,6 +247,42 @@ def _max_factorial_q(m: int) -> int:
     return q
 
 
+def _q_text(q: int | tuple[int, ...]) -> str:
+    """``--q`` as typed: ``8``, ``25 5``."""
+    return " ".join(map(str, q)) if isinstance(q, tuple) else str(q)
+
+
+def _check_q_per_axis(q: tuple[int, ...], task: Any) -> None:
+    """Refuse ``--q`` values per axis that are not one per meta axis, below 2, or too many runs together.
+
+    Raises
+    ------
+    ValidationError
+        Named by the flag, with the task's axes (``tau_s, psi_deg``) and the accepted range.
+    """
+    from ..data.designs import MAX_DESIGN_ROWS
+    from ..study.task_study import MAX_Q
+
+    axes = tuple(task.meta_space.names)
+    m = len(axes)
+    if len(q) != m:
+        raise ValidationError(f"--q takes one value for every meta axis or one per axis, {m} for task {task.name!r} "
+                              f"({', '.join(axes)}); got {len(q)} ({_q_text(q)})")
+    # the task study's limit of values along an axis (the strike's simulator has it too, and
+    # named the value q[1]): a data set the study could draw. Two or more axes, so one q
+    # (q^m runs) never takes more than this either
+    most = min(MAX_Q, MAX_DESIGN_ROWS // 2 ** (m - 1))
+    for axis, v in zip(axes, q):
+        if not 2 <= v <= most:
+            raise ValidationError(f"--q {_q_text(q)}: values along {axis} must be in 2 .. {most:,}, got {v}")
+    runs = 1
+    for v in q:
+        runs *= v  # Python ints: no overflow
+    if runs > MAX_DESIGN_ROWS:
+        raise ValidationError(f"--q {_q_text(q)} makes {' x '.join(map(str, q))} = {runs:,} runs of task "
+                              f"{task.name!r}, above the limit of {MAX_DESIGN_ROWS:,}")
+
+
 def _run_task(args: argparse.Namespace) -> int:
     """``--task NAME``: a data set of a built-in or registered task, by its data simulator."""
     from .. import __version__
@@ -253,24 +307,29 @@ def _run_task(args: argparse.Namespace) -> int:
     # by the flag typed and with the task's own limit (q^m rows), before any run: the
     # simulator's check names its own argument (q), not the flag
     m = len(task.meta_space.names)
-    check_int_range(args.q, "--q", 2, _max_factorial_q(m),
-                    f"values per axis: task {task.name!r} has {m} meta parameters, q^{m} runs, at most {MAX_DESIGN_ROWS:,}")
+    if isinstance(args.q, tuple):
+        _check_q_per_axis(args.q, task)
+    else:
+        check_int_range(args.q, "--q", 2, _max_factorial_q(m),
+                        f"values per axis: task {task.name!r} has {m} meta parameters, q^{m} runs, at most "
+                        f"{MAX_DESIGN_ROWS:,}")
     check_int_range(args.n, "--n", 1, MAX_DESIGN_ROWS, "number of runs")
     if args.seed is not None:
         check_seed(args.seed, "--seed")
     check_file_output(args.out, "--out", "data table", suffixes=TABLE_SUFFIXES)
 
-    size = {"q": args.q} if args.design == "factorial" else {"n": args.n}
+    size = {"q": args.q} if args.design == "factorial" else {"n": args.n}  # q: an int or (q_1, ..., q_m)
     # the simulator's own default seed (0) for a factorial design, which draws nothing: the
     # same table as the Python call without a seed
     df = simulator(args.design, **size, seed=0 if args.seed is None else args.seed)
     n_failed = int(df.attrs.get("n_failed", 0) or 0)
-    meta = {"task": task.name, "task_options": task.options(), "design": args.design, "q": args.q,
+    q = list(args.q) if isinstance(args.q, tuple) else args.q  # JSON's list: read back as such
+    meta = {"task": task.name, "task_options": task.options(), "design": args.design, "q": q,
             "n": int(len(df)), "seed": args.seed, "package_version": __version__}
     if n_failed:  # as the throw's: only then, so complete data sets record what they always did
         meta["n_failed"] = n_failed
     path = write_table(df, args.out, meta)
     failed = f", {n_failed} failed run(s) dropped" if n_failed else ""
-    drawn = f"q {args.q}" if args.design == "factorial" else f"n {args.n}, seed {args.seed}"
+    drawn = f"q {_q_text(args.q)}" if args.design == "factorial" else f"n {args.n}, seed {args.seed}"
     print(f"wrote {len(df)} runs of task {task.name!r} ({args.design}, {drawn}{failed}) to {path}")
     return 0
