@@ -9,6 +9,13 @@ simulator is the task object's ``simulate_dataset`` method, else the package's
 ``simulate_NAME_dataset``, else (as for any registered task with a forward model) a design
 over the meta box run by the task's forward model
 (:func:`~dmpmanifold.study.task_study.executor_simulator`).
+
+What runs the runs is, by default, the task's forward model (``forward``: the simulator just
+named, as it runs today); a task package may offer other executors by name (a simulated cell, a
+robot's driver) in a mapping ``EXECUTORS = {name: factory}`` of factories of
+:class:`~dmpmanifold.core.executor.Executor` taking no arguments, beside the task's class (its
+module, else that module's package: ``dmpmanifold.tasks.strike`` declares ``"cell"``). The
+command line finds them there (:func:`task_executors`) and never names a task's executor itself.
 """
 
 from __future__ import annotations
@@ -17,10 +24,15 @@ import functools
 import importlib
 import inspect
 import pkgutil
+import sys
+from collections.abc import Mapping
 from typing import Any, Callable, NamedTuple
 
 THROW = "throw"
 """``--task`` name of the paper's throw, whose commands keep their own (throw) path."""
+
+FORWARD = "forward"
+"""``--executor`` name of the task's forward model: the task's data simulator as it is, the default."""
 
 
 def builtin_task_packages() -> list[str]:
@@ -141,3 +153,77 @@ def resolve_simulated_task(name: str, *, no_forward: str, task_file: str) -> Sim
     # a task package's own (batched) simulator, else a design over the meta box run by the
     # task's forward model: any registered task with a forward model is simulated
     return SimulatedTask(task, simulator_of(name, module, task) or executor_simulator(task), module)
+
+
+def task_executors(task: Any) -> dict[str, Callable[[], Any]]:
+    """The executors ``task``'s package declares by name (``EXECUTORS``); ``{}`` where it declares none.
+
+    Looked up beside the task's class: its module, else that module's package (for
+    :class:`~dmpmanifold.tasks.strike.StrikeTask`, ``dmpmanifold.tasks.strike.task``, then
+    ``dmpmanifold.tasks.strike``), so a task installed by entry point offers its own the same way.
+
+    Raises
+    ------
+    ValidationError
+        ``EXECUTORS`` is not a mapping of names to callables, or it names :data:`FORWARD`
+        (the forward model's, every task's default).
+    """
+    from ..errors import ValidationError
+
+    module = type(task).__module__
+    # a module's parent packages are imported before it: sys.modules has them
+    for where in (module, module.rpartition(".")[0]):
+        found = getattr(sys.modules.get(where), "EXECUTORS", None) if where else None
+        if found is None:
+            continue
+        if not isinstance(found, Mapping) or not all(isinstance(k, str) and callable(v) for k, v in found.items()):
+            raise ValidationError(f"{where}.EXECUTORS must map executor names (str) to factories of an Executor, "
+                                  f"got {found!r}")
+        if FORWARD in found:
+            raise ValidationError(f"{where}.EXECUTORS must not name {FORWARD!r}: it is the task's forward model, "
+                                  "every task's default")
+        return dict(found)
+    return {}
+
+
+def executor_names(task: Any) -> list[str]:
+    """What ``--executor`` takes for ``task``: :data:`FORWARD` (the default), then its package's, sorted."""
+    return [FORWARD, *sorted(task_executors(task))]
+
+
+def executor_simulator_of(simulated: SimulatedTask, name: str) -> tuple[Callable[..., Any], Any]:
+    """``(simulator, executor)`` of ``--executor name``: the task's simulator run by that executor.
+
+    :data:`FORWARD` is the simulator as it is (executor None): the same table as without
+    ``--executor``. Another name builds its executor and hands it to the simulator's
+    ``executor`` parameter (``simulate_strike_dataset(..., executor=MujocoStrikeCell())``),
+    else runs the generic design over the meta box by it.
+
+    Raises
+    ------
+    ValidationError
+        A name the task does not offer (listing the ones it does), or a factory that does not
+        make an Executor.
+    """
+    from ..core.executor import Executor
+    from ..errors import ValidationError
+    from ..study.task_study import executor_simulator
+
+    task, simulator = simulated.task, simulated.simulator
+    if name == FORWARD:
+        return simulator, None
+    offered = task_executors(task)
+    if name not in offered:
+        listed = ", ".join(f"{n} (its forward model, the default)" if n == FORWARD else n for n in executor_names(task))
+        raise ValidationError(f"--executor {name}: task {task.name!r} has no executor of that name; it has: {listed}")
+    executor = offered[name]()
+    if not isinstance(executor, Executor):
+        raise ValidationError(f"executor {name!r} of task {task.name!r} made a {type(executor).__name__}, "
+                              "not an Executor")
+    try:
+        takes = "executor" in inspect.signature(simulator).parameters
+    except (TypeError, ValueError):  # a callable without a signature Python can read
+        takes = False
+    if takes:
+        return functools.partial(simulator, executor=executor), executor
+    return executor_simulator(task, executor), executor

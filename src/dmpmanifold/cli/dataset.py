@@ -25,7 +25,10 @@ data sets with (:mod:`._tasks`): the file holds the very table of the Python cal
 (``simulate_strike_dataset("factorial", q=8)``); ``--q`` is one value for every meta axis or one
 per axis in the task's order (``--q 25 5`` is ``q=(25, 5)``). ``--task throw`` is the throw, as without
 ``--task``. The throw's own flags are refused with another task, and so is a task file or a
-task without a forward model: their data are measured on the robot.
+task without a forward model: their data are measured on the robot. ``--executor NAME`` runs
+the task's runs by an executor its package declares (``EXECUTORS``, found through the task:
+:func:`._tasks.task_executors`; ``--task strike --executor cell`` is its MuJoCo cell), default
+``forward``, the forward model; the throw's executor is ``--flight``.
 """
 
 from __future__ import annotations
@@ -103,6 +106,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--n", type=int, help="uniform: number of tuples (per member with --member)")
     p.add_argument("--seed", type=int, help="uniform/robot_test: random seed")
     p.add_argument("--out", required=True, help="output file, .csv or .parquet")
+    p.add_argument("--executor", metavar="NAME", default=None,
+                   help="--task NAME: what runs the task's runs, by a name its package offers (--task strike: cell, "
+                        "the MuJoCo cell); default forward, the task's forward model. The throw's is --flight")
     p.add_argument("--jobs", type=int, default=None, help="worker processes for --flight mujoco or cell (default 1; "
                    "results do not depend on it)")
     p.add_argument("--cell-seed", type=int, default=None, metavar="N",
@@ -134,6 +140,10 @@ def run(args: argparse.Namespace) -> int:
     task = getattr(args, "task", None)
     if task is not None and task != THROW:
         return _run_task(args)
+    if getattr(args, "executor", None) is not None:
+        # the throw's executors are its flights: one flag for them, not two
+        raise ValidationError(f"--executor {args.executor} chooses what runs a --task NAME's data; the throw's is "
+                              f"--flight ({', '.join(FLIGHT_MODELS)})")
     if isinstance(args.q, tuple):
         # the throw's designs take one q for its three axes (R, beta, h)
         raise ValidationError(f"--q takes one value for the throw (q^3 throws), got {len(args.q)} "
@@ -288,7 +298,7 @@ def _run_task(args: argparse.Namespace) -> int:
     from .. import __version__
     from ..data.designs import MAX_DESIGN_ROWS
     from ..data.tables import TABLE_SUFFIXES, write_table
-    from ._tasks import resolve_simulated_task
+    from ._tasks import FORWARD, executor_simulator_of, resolve_simulated_task
 
     given = [flag for attr, flag in _THROW_ONLY if getattr(args, attr, None) not in (None, False)]
     if args.design not in MEMBER_DESIGNS:
@@ -300,10 +310,14 @@ def _run_task(args: argparse.Namespace) -> int:
                               "take --design factorial --q Q, or --design uniform --n N --seed S)")
     refuse_unused_design_args(args.design, q=args.q, n=args.n, seed=args.seed, as_flags=True)
     require_design_args(args.design, q=args.q, n=args.n, seed=args.seed, runs="runs")
-    task, simulator, _ = resolve_simulated_task(
+    simulated = resolve_simulated_task(
         args.task, no_forward="so its data cannot be simulated: they are measured on the robot (docs/your_own_task.md)",
         task_file="--task {name} is a task file: it has no forward model to simulate data with; its data are "
                   "measured on the robot, a table that fit, analyze and evaluate take by --data (docs/your_own_task.md)")
+    task = simulated.task
+    # by name from the task's package (EXECUTORS), refused with the names it has before any run
+    executor_name = FORWARD if args.executor is None else args.executor
+    simulator, executor = executor_simulator_of(simulated, executor_name)
     # by the flag typed and with the task's own limit (q^m rows), before any run: the
     # simulator's check names its own argument (q), not the flag
     m = len(task.meta_space.names)
@@ -326,10 +340,13 @@ def _run_task(args: argparse.Namespace) -> int:
     q = list(args.q) if isinstance(args.q, tuple) else args.q  # JSON's list: read back as such
     meta = {"task": task.name, "task_options": task.options(), "design": args.design, "q": q,
             "n": int(len(df)), "seed": args.seed, "package_version": __version__}
+    if executor is not None:  # as n_failed: the forward model's data sets record what they always did
+        meta["executor"] = executor_name
     if n_failed:  # as the throw's: only then, so complete data sets record what they always did
         meta["n_failed"] = n_failed
     path = write_table(df, args.out, meta)
     failed = f", {n_failed} failed run(s) dropped" if n_failed else ""
     drawn = f"q {_q_text(args.q)}" if args.design == "factorial" else f"n {args.n}, seed {args.seed}"
-    print(f"wrote {len(df)} runs of task {task.name!r} ({args.design}, {drawn}{failed}) to {path}")
+    by = f", executor {executor_name}" if executor is not None else ""
+    print(f"wrote {len(df)} runs of task {task.name!r} ({args.design}, {drawn}{by}{failed}) to {path}")
     return 0

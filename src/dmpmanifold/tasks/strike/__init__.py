@@ -9,12 +9,16 @@ the DMP, dmpmanifold's errors and validation, and the HP6 robot model of
 throwing package, study or vision. :mod:`.cell` is the engine version (MuJoCo:
 :class:`~dmpmanifold.tasks.strike.cell.MujocoStrikeCell`, an executor); its names are
 imported lazily, so ``import dmpmanifold.tasks.strike`` does not load MuJoCo.
-See docs/strike_task.md.
+:data:`EXECUTORS` names the executors a data set can be run by beside the analytic model
+(``dmpmanifold dataset --task strike --executor cell``). See docs/strike_task.md.
 """
 
 from __future__ import annotations
 
+from typing import Callable
+
 from ..._lazy import lazy_exports
+from ...core.executor import Executor
 from ...core.task import register_task
 from ...errors import ValidationError
 from .data import simulate_strike_dataset, strike_design
@@ -46,7 +50,22 @@ _LAZY: dict[str, str] = {
 }
 __getattr__, __dir__ = lazy_exports(__name__, _LAZY)
 
+
+def _mujoco_cell() -> Executor:
+    """The MuJoCo cell with its defaults (:class:`~.cell.MujocoStrikeCell`), imported when chosen."""
+    from .cell import MujocoStrikeCell
+
+    return MujocoStrikeCell()
+
+
+EXECUTORS: dict[str, Callable[[], Executor]] = {"cell": _mujoco_cell}
+"""The strike's executors by name, beside its forward model (the analytic physics, the default):
+name -> a factory of an :class:`~dmpmanifold.core.executor.Executor` taking no arguments. The
+command line finds this mapping through the task's package (``dataset --task strike --executor
+cell`` is ``simulate_strike_dataset(..., executor=MujocoStrikeCell())``)."""
+
 __all__ = [
+    "EXECUTORS",
     "MujocoStrikeCell",
     "StrikeRun",
     "strike_cell_mjcf",
