@@ -16,6 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 from sklearn.base import clone
+from sklearn.utils import get_tags
 
 from .._validation import model_array
 from ..errors import ModelFileError, ValidationError
@@ -63,6 +64,26 @@ def task_table_rows(task: Task, table: Any, source: str = "data") -> tuple[np.nd
     return task.task_space.check(table, source, bounds=True), task.meta_space.check(table, source, bounds=True)
 
 
+def _estimator_name(est: Any) -> str:
+    """``est`` as an error names it: a Pipeline by its steps, ``Pipeline(StandardScaler, Ridge)``."""
+    if isinstance(est, type):
+        return est.__name__
+    steps = getattr(est, "steps", None)
+    if isinstance(steps, list) and all(isinstance(s, tuple) and len(s) == 2 for s in steps):
+        return f"{type(est).__name__}({', '.join(_estimator_name(s[1]) for s in steps)})"
+    return type(est).__name__
+
+
+def _tags(est: Any) -> dict[str, Any]:
+    """What scikit-learn's tags say of ``est``: ``estimator_type`` and ``multi_output``; empty
+    for an estimator whose tags cannot be read (one not derived from BaseEstimator)."""
+    try:
+        tags = get_tags(est)
+    except (AttributeError, TypeError, ValueError):
+        return {}
+    return {"estimator_type": tags.estimator_type, "multi_output": bool(tags.target_tags.multi_output)}
+
+
 class TaskMap:
     """Task -> meta map of a :class:`~dmpmanifold.core.task.Task` (scikit-learn style).
 
@@ -73,7 +94,12 @@ class TaskMap:
         ``"kernel"``: :class:`~dmpmanifold.estimators.kernel.KernelEstimator` with the
         default map's settings (input groups, sigmas and warps by 5-fold validation on the
         training rows); another name of ``dmpmanifold fit --method``; or an unfitted
-        estimator instance (a map estimator of :mod:`dmpmanifold.estimators`).
+        estimator instance: a map estimator of :mod:`dmpmanifold.estimators`, or any
+        scikit-learn regressor (``fit``/``predict``, clonable by :func:`sklearn.base.clone`),
+        a :class:`~sklearn.pipeline.Pipeline` included. It is fitted on the task parameters
+        (n, k) against all m meta parameters at once (table units); a single-output regressor
+        goes in :class:`~sklearn.multioutput.MultiOutputRegressor`. Only the maps of
+        :mod:`dmpmanifold.estimators` can be saved (:meth:`save`).
     random_state : int, default=0
 
     Attributes
@@ -108,9 +134,54 @@ class TaskMap:
             if self.estimator not in METHODS:
                 raise ValidationError(f"estimator must be one of {', '.join(METHODS)} or an estimator, got {self.estimator!r}")
             return estimator_for(self.estimator, random_state=self.random_state)
-        if not isinstance(self.estimator, MapEstimatorMixin):
-            raise ValidationError(f"estimator must be a map estimator of dmpmanifold.estimators, got {type(self.estimator).__name__}")
-        return clone(self.estimator)
+        est = self.estimator
+        if isinstance(est, MapEstimatorMixin):
+            return clone(est)
+        name = _estimator_name(est)
+        if isinstance(est, type):
+            raise ValidationError(f"estimator must be an estimator instance, got the class {name}; "
+                                  f"pass {name}() (with its settings)")
+        if not (callable(getattr(est, "fit", None)) and callable(getattr(est, "predict", None))):
+            raise ValidationError(f"estimator must be a method name ({', '.join(METHODS)}) or a scikit-learn "
+                                  f"regressor with fit and predict, got {name}")
+        try:
+            # scikit-learn's convention: the instance passed holds settings only, and a refit
+            # (cross-validation, a library's members) never shares fitted state with it
+            fresh = clone(est)
+        except (TypeError, RuntimeError) as exc:
+            raise ValidationError(f"estimator {name} cannot be cloned by sklearn.base.clone ({exc}); a map "
+                                  "estimator needs get_params/set_params (derive it from sklearn.base.BaseEstimator)") from None
+        kind = _tags(fresh).get("estimator_type")
+        if kind in ("classifier", "clusterer"):
+            raise ValidationError(f"estimator {name} is a {kind}; the map predicts continuous meta parameters "
+                                  "and needs a regressor")
+        return fresh
+
+    def _fit_estimator(self, est: Any, X: np.ndarray, Y: np.ndarray, source: str) -> None:
+        """``est.fit(X, Y)``, and for an estimator from outside :mod:`dmpmanifold.estimators` a
+        check that it predicts one finite row of the m meta parameters per input row."""
+        if isinstance(est, MapEstimatorMixin):
+            est.fit(X, Y)
+            return
+        name = _estimator_name(est)
+        m = Y.shape[1]
+        try:
+            est.fit(X, Y)
+        except (ValueError, TypeError) as exc:
+            if m > 1 and not _tags(est).get("multi_output", False):
+                # SVR's "y should be a 1d array, got an array of shape (30, 2)" names no remedy
+                raise ValidationError(f"estimator {name} could not be fitted on the {m} meta parameters "
+                                      f"{list(self.outputs)} ({exc}); a single-output regressor goes in "
+                                      "sklearn.multioutput.MultiOutputRegressor") from exc
+            raise
+        # plan() takes predict's numbers as the meta parameters: a wrong shape (a
+        # transformer's columns, a single output) would be misread later with no name on it
+        Yhat = np.asarray(est.predict(X), dtype=np.float64)
+        if Yhat.shape not in ((len(X), m),) + (((len(X),),) if m == 1 else ()):
+            raise ValidationError(f"estimator {name} predicts an array of shape {Yhat.shape} for {len(X)} rows; "
+                                  f"the map needs ({len(X)}, {m}), one column per meta parameter {list(self.outputs)}")
+        if not np.all(np.isfinite(Yhat)):
+            raise ValidationError(f"{source}: estimator {name} predicts NaN or infinity on its own training rows")
 
     def fit(self, table: pd.DataFrame, info: Mapping[str, Any] | None = None, source: str = "data") -> "TaskMap":
         """Fit on a table holding every meta and task parameter (table units, within their bounds).
@@ -144,7 +215,7 @@ class TaskMap:
         # plans in must be a region
         check_spans_region(X, self.task.task_space.names, source)
         est = self._make_estimator()
-        est.fit(X, Y)
+        self._fit_estimator(est, X, Y, source)
         self.estimator_ = est
         self.train_inputs_ = X
         self.train_outputs_ = Y
@@ -198,8 +269,21 @@ class TaskMap:
 
     # ------------------------------------------------------------------ files
     def save(self, path: str | os.PathLike) -> Path:
-        """Write a model folder (JSON + npz, no pickle) holding the task and the map."""
+        """Write a model folder (JSON + npz, no pickle) holding the task and the map.
+
+        Raises
+        ------
+        ValidationError
+            Not fitted, or the estimator is not a map of :mod:`dmpmanifold.estimators` (a
+            scikit-learn Pipeline, say): its fitted state has no file form but a pickle, which
+            model files never are. Nothing is written.
+        """
         self._check_fitted()
+        if not isinstance(self.estimator_, MapEstimatorMixin):
+            raise ValidationError(f"cannot save this TaskMap: its estimator {_estimator_name(self.estimator_)} "
+                                  "has no file form but a pickle, and model files are JSON + npz only; the maps "
+                                  f"of dmpmanifold.estimators can be saved (estimator={', '.join(map(repr, METHODS))} "
+                                  "or an instance of their classes)")
         task_rec, task_arrays = self.task.to_record()
         est_meta, est_arrays = self.estimator_._bundle_parts()
         meta = {
