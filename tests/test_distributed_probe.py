@@ -249,10 +249,11 @@ def not_a_scheduler():
 
         def serve() -> None:
             with contextlib.suppress(OSError):
-                conn, _ = server.accept()
-                servers.append(conn)
-                if reply is not None:
-                    conn.sendall(reply)
+                while True:  # every connection, as a real server: connect() probes the port before Dask's
+                    conn, _ = server.accept()
+                    servers.append(conn)
+                    if reply is not None:
+                        conn.sendall(reply)
 
         threading.Thread(target=serve, daemon=True).start()
         return f"tcp://127.0.0.1:{server.getsockname()[1]}"
@@ -337,13 +338,13 @@ def test_a_port_nothing_listens_on_is_named_as_refused(tmp_path, capsys):
     port = _free_port()
     err = _connect_within(f"tcp://127.0.0.1:{port}", 15.0)
     assert isinstance(err, SchedulerError), err
-    assert str(err) == (f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port} within 1 s: connection refused: "
-                        f"nothing listens on port {port} of 127.0.0.1; is the scheduler started, and is {port} its "
-                        "port (dask scheduler prints it; 8786 by default)?")
+    assert str(err) == (f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port}: connection refused, nothing "
+                        f"listens on port {port} of 127.0.0.1; start one with `dask scheduler` (it prints its "
+                        "address, tcp://HOST:8786), or give the port it printed")
     out = tmp_path / "d.csv"
     assert main([*DATASET, "--out", str(out), "--scheduler", f"tcp://localhost:{port}"]) == 2
     line = capsys.readouterr().err.strip()
-    assert len(line.splitlines()) == 1 and f"connection refused: nothing listens on port {port} of localhost" in line
+    assert len(line.splitlines()) == 1 and f"connection refused, nothing listens on port {port} of localhost" in line
     assert not out.exists()
 
 

@@ -56,6 +56,13 @@ TLS_SCHEMES: tuple[str, ...] = ("tls", "wss")
 CONNECT_TIMEOUT_S: float = 5.0
 """How long to wait for the scheduler before giving up [s]: a few seconds, before any work."""
 
+PROBE_TIMEOUT_S: float = 1.0
+"""How long the plain TCP connect before Dask's may take per address [s]: a refusal comes back in
+milliseconds; a host that is slow to accept is left to Dask's own :data:`CONNECT_TIMEOUT_S`."""
+
+START_SCHEDULER = "start one with `dask scheduler` (it prints its address, tcp://HOST:8786)"
+"""How to start a scheduler, in the README's words, for a message that found none."""
+
 NO_WORKER_WARNING_S: float = 30.0
 """How long a run's cluster may have no worker before the run says so [s]: a nanny restarts a
 killed worker within a few seconds, so this long means none is coming on its own."""
@@ -103,7 +110,7 @@ def connect(address: str, timeout_s: float | None = None) -> Any:
     distributed = _import_distributed()
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else float(timeout_s)
     _check_address(address)
-    _check_resolves(address, timeout_s)
+    _check_reachable(address, timeout_s)
     _check_handshake(address, timeout_s)
     try:
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
@@ -216,18 +223,56 @@ def _resolve(host: str, port: int, timeout_s: float) -> list[tuple] | OSError | 
     return found[0] if found else None
 
 
-def _check_resolves(address: str, timeout_s: float) -> None:
-    """Refuse at once a scheduler host name that does not resolve.
+def _check_reachable(address: str, timeout_s: float) -> None:
+    """Refuse at once a scheduler host name that does not resolve, or a port nothing listens on.
 
-    Dask retried it until its timeout and then said only "Timed out trying to connect", as for a
-    wrong port. Asking the resolver, as Dask's connect does next anyway, sends nothing to the scheduler.
+    Dask retried both until its timeout (5 s by default) and then said only "Timed out trying
+    to connect". Asking the resolver sends nothing to the scheduler; a plain TCP connect
+    (:func:`_refused`, :data:`PROBE_TIMEOUT_S` at most per address) tells a refusal in
+    milliseconds. A host that is slow to accept, or another network error, is left to Dask's
+    connect with its whole timeout, as before. The price: a scheduler's log shows one line at
+    INFO level for the probe ("Connection from ... closed before handshake completed").
     """
     target = _host_port(address)
     if target is None:
         return
-    found = _resolve(*target, timeout_s)
+    host, port = target
+    found = _resolve(host, port, timeout_s)
     if isinstance(found, OSError):
-        raise SchedulerError(f"cannot reach the Dask scheduler at {address}: {_not_resolving(target[0], found)}")
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address}: {_not_resolving(host, found)}")
+    if found and _refused(found, min(timeout_s, PROBE_TIMEOUT_S)):
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address}: {_refusal(host, port)}")
+
+
+def _refusal(host: str, port: int) -> str:
+    """The cause of a refused connection, and what to do, for one line."""
+    return f"connection refused, nothing listens on port {port} of {host}; {START_SCHEDULER}, or give the port it printed"
+
+
+def _tcp_connect(family: int, kind: int, proto: int, sockaddr: Any, timeout_s: float) -> OSError | None:
+    """One plain TCP connect to ``sockaddr``, closed at once: None if it was accepted, else its error."""
+    import socket
+
+    with socket.socket(family, kind, proto) as sock:
+        sock.settimeout(timeout_s)
+        try:
+            sock.connect(sockaddr)
+        except OSError as exc:  # socket.timeout (an OSError) included
+            return exc
+    return None
+
+
+def _refused(found: list[tuple], timeout_s: float) -> bool:
+    """Whether every address of ``found`` (``getaddrinfo``'s rows) refuses a TCP connection.
+
+    False as soon as one accepts (``localhost`` as ``::1`` refused and ``127.0.0.1`` listening is
+    a scheduler), and when one does not answer within ``timeout_s`` or fails otherwise: those
+    are Dask's to retry within its own timeout.
+    """
+    for family, kind, proto, _, sockaddr in found:
+        if not isinstance(_tcp_connect(family, kind, proto, sockaddr, timeout_s), ConnectionRefusedError):
+            return False
+    return True
 
 
 def _not_resolving(host: str, exc: OSError) -> str:
@@ -237,10 +282,9 @@ def _not_resolving(host: str, exc: OSError) -> str:
 def _unreachable_cause(address: str, timeout_s: float) -> str | None:
     """Why Dask could not connect to ``address``, found with the standard library; None when that finds nothing.
 
-    Dask retries a refused connection until its timeout and then gives no cause. A plain TCP
-    connect says it at once: refused (nothing listens there), or no answer, or the network's
-    own error. Asked only once Dask has failed: on a scheduler a connection closed before Dask's
-    handshake is a line in its log.
+    Dask retries a failed connection until its timeout and then gives no cause. A plain TCP
+    connect says it at once: refused (nothing listens there, now; :func:`_check_reachable`
+    refuses that before Dask tries), or no answer, or the network's own error.
     """
     import socket
 
@@ -255,17 +299,12 @@ def _unreachable_cause(address: str, timeout_s: float) -> str | None:
         return _not_resolving(host, found)
     errors: list[OSError] = []
     for family, kind, proto, _, sockaddr in found:
-        with socket.socket(family, kind, proto) as sock:
-            sock.settimeout(min(timeout_s, 2.0))
-            try:
-                sock.connect(sockaddr)
-            except OSError as exc:
-                errors.append(exc)
-            else:
-                return None  # something listens: Dask's own words say the rest
+        exc = _tcp_connect(family, kind, proto, sockaddr, min(timeout_s, 2.0))
+        if exc is None:
+            return None  # something listens: Dask's own words say the rest
+        errors.append(exc)
     if errors and all(isinstance(e, ConnectionRefusedError) for e in errors):
-        return (f"connection refused: nothing listens on port {port} of {host}; is the scheduler started, and is "
-                f"{port} its port (dask scheduler prints it; 8786 by default)?")
+        return _refusal(host, port)
     if any(isinstance(e, socket.timeout) for e in errors):
         return (f"{host} accepts no connection on port {port} within {min(timeout_s, 2.0):g} s (is the machine "
                 "up, and does a firewall let the port through?)")
