@@ -6,6 +6,10 @@ with :func:`dmpmanifold.dmp.coupling.sphere_avoidance` (Park et al. 2008 dynamic
 barrier at radius + clearance). Left: 3-D view; right: the side view in the plane of the
 detour, with the sphere and the clearance shell drawn; below, the clearance along the path.
 Built with an Agg canvas, no pyplot.
+
+``--table`` draws nothing and prints docs/online_dmp.md's clearance table instead: the sphere's
+centre on the path, 15 mm above it and 30 mm below it, the closest distance to its surface
+with and without coupling (the README's "21-26 mm measured", "34-60 mm into the sphere").
 """
 
 from __future__ import annotations
@@ -26,15 +30,48 @@ from dmpmanifold.dmp.online import OnlineDMP
 
 TAU, DT, T_END = 5.0, 0.001, 15.0
 RADIUS, CLEARANCE, OFFSET = 0.06, 0.02, 0.015  # [m]; the centre sits OFFSET above the path
+TABLE_OFFSETS_M = (0.0, 0.015, -0.03)  # the sphere centres of docs/online_dmp.md's clearance table
+
+
+def straight_reach() -> DMP:
+    """The figure's motion: a straight 0.58 m, 5 s minimum-jerk reach fitted with 30 basis functions."""
+    t, y = minimum_jerk_arc(duration=TAU, dt=DT, arc_height=0.0)
+    return DMP(3, 30).fit(t, y)
+
+
+def clearance_table(dmp: DMP, offsets_m=TABLE_OFFSETS_M) -> list[dict[str, float]]:
+    """Closest distance to the sphere's surface [m] without and with coupling, per centre offset.
+
+    The centre sits ``offset`` above the free path's sample at 1.5 s, as in the figure.
+    """
+    free = OnlineDMP(dmp).run(DT, until=T_END)
+    rows = []
+    for offset in offsets_m:
+        centre = free.position[1500] + np.array([0.0, 0.0, offset])
+        coupled = OnlineDMP(dmp, couplings=[sphere_avoidance(centre, RADIUS, CLEARANCE)]).run(DT, until=T_END)
+        rows.append({"offset_m": float(offset),
+                     "free_min_m": float(sphere_clearance(free.position, centre, RADIUS).min()),
+                     "coupled_min_m": float(sphere_clearance(coupled.position, centre, RADIUS).min()),
+                     "end_error_m": float(np.linalg.norm(coupled.position[-1] - dmp.goal_))})
+    return rows
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs/figures/obstacle_avoidance.png")
+    parser.add_argument("--table", action="store_true",
+                        help="print the clearance table of docs/online_dmp.md (three sphere centres) and draw nothing")
     args = parser.parse_args()
 
-    t, y = minimum_jerk_arc(duration=TAU, dt=DT, arc_height=0.0)
-    dmp = DMP(3, 30).fit(t, y)
+    dmp = straight_reach()
+    if args.table:
+        print(f"sphere radius {RADIUS * 1e3:.0f} mm, clearance asked {CLEARANCE * 1e3:.0f} mm, 1 kHz to {T_END:g} s")
+        print("sphere centre | closest distance to the surface: with coupling | without | |x(15 s) - g|")
+        for row in clearance_table(dmp):
+            where = "on the path" if row["offset_m"] == 0 else (
+                f"{abs(row['offset_m']) * 1e3:.0f} mm {'above' if row['offset_m'] > 0 else 'below'} the path")
+            print(f"{where} | {row['coupled_min_m'] * 1e3:.1f} mm | {row['free_min_m'] * 1e3:+.1f} mm | {row['end_error_m']:.1e} m")
+        return
     free = OnlineDMP(dmp).run(DT, until=T_END)
     centre = free.position[1500] + np.array([0.0, 0.0, OFFSET])
     coupled = OnlineDMP(dmp, couplings=[sphere_avoidance(centre, RADIUS, CLEARANCE)]).run(DT, until=T_END)

@@ -95,3 +95,21 @@ def test_ranges_command_the_readme_names_prints_the_spread(readme, throw_ranges,
     for model in ("ballistic", "attenuated", "drag"):
         lo, hi = throw_ranges[model]["r_m"]
         assert re.search(rf"^{model}\s+r_m\s+{lo:.3f} \.\. {hi:.3f}", out, re.M), (model, out)
+
+
+# ---------------------------------------------------------------- plot_obstacle_avoidance.py --table
+
+
+def test_sphere_clearance_table(readme):
+    plot = _script("benchmarks/plot_obstacle_avoidance.py")
+    rows = plot["clearance_table"](plot["straight_reach"]())
+    doc = _text("docs/online_dmp.md")
+    names = {0.0: "on the path", 0.015: "15 mm above the path", -0.03: "30 mm below the path"}
+    for row in rows:
+        assert row["coupled_min_m"] >= 0.02  # the clearance asked for
+        assert (f"| {names[row['offset_m']]} | {row['coupled_min_m'] * 1e3:.1f} mm | "
+                f"{row['free_min_m'] * 1e3:.1f} mm |") in doc, row
+    coupled = [r["coupled_min_m"] * 1e3 for r in rows]
+    depth = [-r["free_min_m"] * 1e3 for r in rows]
+    assert (f"keeps a 20 mm clearance ({min(coupled):.0f}–{max(coupled):.0f} mm measured) where the uncoupled "
+            f"path goes {min(depth):.0f}–{max(depth):.0f} mm into the sphere") in readme
