@@ -14,6 +14,7 @@ import re
 import runpy
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dmpmanifold.cli import main as cli_main
@@ -97,6 +98,36 @@ def test_ranges_command_the_readme_names_prints_the_spread(readme, throw_ranges,
         assert re.search(rf"^{model}\s+r_m\s+{lo:.3f} \.\. {hi:.3f}", out, re.M), (model, out)
 
 
+# ---------------------------------------------------------------- bench_online_dmp.py --goal-change
+
+
+def test_goal_change_tables(readme):
+    """docs/online_dmp.md's goal-change table and the README's sentence, from the script's output."""
+    import contextlib
+    import io
+
+    bench = _script("benchmarks/bench_online_dmp.py")
+    from dmpmanifold.dmp import DMP, minimum_jerk_arc
+
+    t, y = minimum_jerk_arc(duration=bench["TAU"], dt=bench["DT"])
+    dmp = DMP(3, bench["N_BASIS"], bench["K"], bench["D"], tau=bench["TAU"]).fit(t, y)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        bench["goal_change"](dmp)
+    printed = {float(m[0]): m[1:] for m in re.findall(
+        r"^([\d.]+) s \| ([\d.]+) m/s\^2 \| ([\d.]+) \| ([\d.]+) \(([\d.]+)\)$", out.getvalue(), re.M)}
+    assert sorted(printed) == [1.0, 2.0, 4.0]
+
+    doc = _text("docs/online_dmp.md")
+    for at_s, (added, bound, step, predicted) in printed.items():
+        assert f"| {at_s:g} s | {added} m/s² | {bound} | {step} ({predicted}) |" in doc, at_s
+    delta = float(np.linalg.norm(bench["DELTA_M"]))
+    assert f"|Δ| = {delta:.3f} m" in doc
+    added, bound, step, _ = printed[2.0]
+    assert (f"the added acceleration stays under a derived bound ({added} m/s² measured for a {delta:.3f} m jump, "
+            f"bound {bound} m/s²; unfiltered, {float(step):.2f} m/s² in one cycle") in readme
+
+
 # ---------------------------------------------------------------- plot_obstacle_avoidance.py --table
 
 
@@ -113,3 +144,69 @@ def test_sphere_clearance_table(readme):
     depth = [-r["free_min_m"] * 1e3 for r in rows]
     assert (f"keeps a 20 mm clearance ({min(coupled):.0f}–{max(coupled):.0f} mm measured) where the uncoupled "
             f"path goes {min(depth):.0f}–{max(depth):.0f} mm into the sphere") in readme
+
+
+# ---------------------------------------------------------------- dmpmanifold analyze (README, Section 5.1)
+
+
+def _same_at_printed_precision(printed: str, value: float) -> bool:
+    """``printed`` is ``value`` rounded to the decimals the doc shows."""
+    decimals = len(printed.split(".")[1]) if "." in printed else 0
+    return f"{value:.{decimals}f}" == printed
+
+
+@pytest.fixture(scope="module")
+def manifold_analyses() -> dict:
+    """``dmpmanifold dataset --member single --flight MODEL --design uniform --n 1000 --seed 0``, analysed."""
+    from dmpmanifold.analysis.manifold import analyze
+    from dmpmanifold.tasks.throw.columns import MAP_INPUTS, MAP_OUTPUTS, PARAMETER_COLUMNS
+    from dmpmanifold.tasks.throw.dataset import simulate_dataset
+
+    out = {}
+    for model in ("ballistic", "attenuated", "drag"):
+        table, _ = simulate_dataset("uniform", model, n=1000, seed=0)
+        out[model] = analyze(table, columns=list(PARAMETER_COLUMNS), outputs=list(MAP_OUTPUTS), inputs=list(MAP_INPUTS))
+    return out
+
+
+def test_pca_table_in_readme(readme, manifold_analyses):
+    short = {"R_m": "R", "beta_deg": "beta", "h_m": "h", "r_m": "r", "alpha_deg": "alpha"}
+    for model, res in manifold_analyses.items():
+        row = _find(rf"\| {model} \| ([\d., ]+) \| (\d) \| (\d) \| ([^|]+) \|", readme, f"{model} PCA row")
+        cumulative = [s.strip() for s in row.group(1).split(",")]
+        assert len(cumulative) == len(res.cumulative_variance_ratio) == 5
+        for printed, value in zip(cumulative, 100 * res.cumulative_variance_ratio):
+            assert _same_at_printed_precision(printed, value), (model, printed, value)
+        assert (int(row.group(2)), int(row.group(3))) == (res.n_components_95, res.n_components_99), model
+        equations = "; ".join(f"{short[out]} ← {', '.join(short[i] for i in ins)}" for out, ins in res.equations.items()
+                              if out in ("R_m", "beta_deg"))
+        assert row.group(4).strip() == equations, model
+    lle = {m: f"{manifold_analyses[m].lle_dispersion.mean_uniformity:.2f}" for m in ("attenuated", "ballistic")}
+    assert f"(mean uniformity {lle['attenuated']} vs {lle['ballistic']})" in readme
+
+
+# ---------------------------------------------------------------- check_strike_box.py, bench_strike.py --physics
+
+
+def test_strike_constants_sensitivity_in_strike_doc():
+    from dmpmanifold.tasks.strike import StrikeTask
+
+    cases = _script("benchmarks/check_strike_box.py")["proposed_box"](StrikeTask())
+    doc = _text("docs/strike_task.md")
+    for p in cases:  # the script's own lines, quoted in the doc's code block
+        assert (f"mu_k {p['mu_k']:g}, e {p['restitution']:g}: longest slide {p['slide_m'][1]:.3f} m; "
+                f"{p['n_off_table']} of {p['n']} strikes leave the table") in doc, p
+    default, stiff, slippery = cases
+    assert (f"the longest slide is {default['slide_m'][1]:.2f} m with the defaults. It becomes "
+            f"{stiff['slide_m'][1]:.2f} m at (mu_k {stiff['mu_k']:g}, e {stiff['restitution']:g}) and "
+            f"{slippery['slide_m'][1]:.2f} m at (mu_k {slippery['mu_k']:g}, e {slippery['restitution']:g}), where "
+            f"{slippery['n_off_table']} of {slippery['n']} grid strikes leave the table") in doc
+
+
+def test_strike_air_drag_table_in_strike_doc():
+    """The table under 'printed by `python benchmarks/bench_strike.py --physics` (its "air drag" line)'."""
+    rows = _script("benchmarks/bench_strike.py")["physics"](repeats=1)["drag"]["rows"]
+    doc = _text("docs/strike_task.md")
+    assert len(rows) == 3
+    for row in rows:
+        assert f"| {row['speed_mps']:g} m/s | {100 * row['shortened']:.2f} % |" in doc, row
