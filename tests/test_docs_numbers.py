@@ -210,3 +210,22 @@ def test_strike_air_drag_table_in_strike_doc():
     assert len(rows) == 3
     for row in rows:
         assert f"| {row['speed_mps']:g} m/s | {100 * row['shortened']:.2f} % |" in doc, row
+
+
+# ---------------------------------------------------------------- bench_engine.py (its 'air' column)
+
+
+def test_drag_shortening_in_readme(readme):
+    """'drag shortens the range by ≤ X mm (< Y %)': drag minus ballistic over bench_engine.py's seven endpoints."""
+    from dmpmanifold import simulate_throws
+    from dmpmanifold.tasks.throw.throw import default_task
+
+    endpoints = np.array(_script("benchmarks/bench_engine.py")["ENDPOINTS"])  # (R [m], beta [deg], h [m])
+    R, beta, h = endpoints[:, 0], np.radians(endpoints[:, 1]), endpoints[:, 2]
+    ball = simulate_throws(R, beta, h, flight="ballistic", task=default_task())
+    drag = simulate_throws(R, beta, h, flight="drag", task=default_task())
+    shortened = ball.r - drag.r
+    assert np.all(shortened >= 0)
+    m = _find(r"drag shortens the range by ≤ ([\d.]+) mm \(< ([\d.]+) %\)", readme, "drag sentence")
+    assert m.group(1) == f"{shortened.max() * 1e3:.2f}"
+    assert (shortened / ball.r).max() < float(m.group(2)) / 100
