@@ -229,3 +229,31 @@ def test_drag_shortening_in_readme(readme):
     m = _find(r"drag shortens the range by ≤ ([\d.]+) mm \(< ([\d.]+) %\)", readme, "drag sentence")
     assert m.group(1) == f"{shortened.max() * 1e3:.2f}"
     assert (shortened / ball.r).max() < float(m.group(2)) / 100
+
+
+# ---------------------------------------------------------------- bench_adapter.py (its closed-loop lines)
+
+
+def test_adapter_closed_loop_row_in_readme(readme):
+    """The README's bench_adapter.py row 'closed loop, 125-tuple factorial ballistic set ...' and 'with refine=3'."""
+    import dmpmanifold as dm
+
+    train, meta = dm.simulate_dataset("factorial", "ballistic", q=5)
+    test, _ = dm.simulate_dataset("uniform", "ballistic", n=125, seed=1)
+    adapter = dm.Adapter(dm.TaskMetaMap("kernel").fit(train, info={"data_metadata": meta}))
+    r, a, h = test.r_m.to_numpy(), np.deg2rad(test.alpha_deg.to_numpy()), test.h_m.to_numpy()
+    batch = adapter.plan_many(r, a, h, on_refusal="flag")
+    ok = ~batch.refused
+    again = dm.simulate_throws(batch.R_m[ok], batch.beta_rad[ok], batch.h_m[ok], flight="ballistic")
+    e_r = np.abs(again.r - r[ok]) / r[ok]
+    e_a = np.rad2deg(np.abs(again.alpha - a[ok]))
+    assert (f"| {int(ok.sum())} planned, {int((~ok).sum())} refused (outside the map's support); over the {int(ok.sum())}: "
+            f"r {100 * e_r.mean():.3f} % mean ({100 * e_r.max():.2f} % max), alpha {e_a.mean():.3f}° mean "
+            f"({e_a.max():.2f}° max); goal 0.2 % / 0.1°: met |") in readme
+    refined = adapter.plan_many(r[ok], a[ok], h[ok], refine=3)
+    again = dm.simulate_throws(refined.R_m, refined.beta_rad, refined.h_m, flight="ballistic")
+    m = _find(r"\| with `refine=3` \| r ([\de.-]+) % / alpha ([\de.-]+)° max \(round-off\) \|", readme, "refine=3 row")
+    # round-off: the doc's one digit is the run's order of magnitude, not a digit the BLAS kernel keeps
+    for printed, value in ((m.group(1), 100 * np.max(np.abs(again.r - r[ok]) / r[ok])),
+                           (m.group(2), np.rad2deg(np.max(np.abs(again.alpha - a[ok]))))):
+        assert value < 1e-12 and float(printed) / 10 < max(value, 1e-16) < float(printed) * 10, (printed, value)
