@@ -22,6 +22,10 @@ Once the command's work is done, :func:`hold` has the handlers only record: a si
 the process leaves (joblib's pool shutdown in the exit handlers) must not cut that clean-up
 short, yet still gives the command's exit status.
 
+A step that must not be cut in two (renaming a command's outputs into place, one by one)
+runs under :func:`deferred`: a signal then is handled as soon as the step is complete, by
+whichever handler was in place before.
+
 A signal the process inherited as ignored stays ignored, as Python leaves an ignored SIGINT
 alone at start-up: a shell script's background job (``dmpmanifold reproduce ... &``) is started
 with SIGINT ignored so that the Ctrl-C meant for the script's foreground does not stop it.
@@ -29,10 +33,12 @@ with SIGINT ignored so that the Ctrl-C meant for the script's foreground does no
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
 import sys
 from types import FrameType
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 
 class Terminated(KeyboardInterrupt):
@@ -132,6 +138,63 @@ def hold(force: Callable[[type[KeyboardInterrupt]], None] | None = None) -> None
             signal.signal(sig, _on_held)
     except ValueError:  # not the main thread
         return
+
+
+WRITTEN = "_dmpmanifold_outputs_written"
+"""Attribute of an interrupt raised by :func:`deferred`'s handler once a command's outputs were
+all in place: the paths written (the command line's line then says so)."""
+
+
+def _deliver(signum: int, handler: Any, frame: FrameType | None = None) -> None:
+    """What ``handler`` (as :func:`signal.getsignal` gave it) does with signal ``signum`` now."""
+    if callable(handler):
+        handler(signum, frame)
+    elif handler == signal.SIG_DFL:
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)  # the default action (SIGTERM: the process ends), as if it came now
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM for the ``with`` block, then hand them to the handlers that were
+    in place before (the raising ones of :func:`install`, those of :func:`hold`, Python's
+    default): for a short step that must not be cut in two, as the renaming of several
+    outputs into place, which an interrupt between two renames left half done.
+
+    A signal found ignored (or with a handler not set from Python) is left alone; outside the
+    main thread nothing is held (Python runs the handlers in the main thread only). A signal
+    during the block is handled after it as if it came then: with :func:`install`'s handlers
+    its exception is raised from the ``with`` statement, after the block's own exception if
+    it had one.
+    """
+    caught: list[int] = []
+    saved: dict[int, Any] = {}
+    holding = [True]
+
+    def record(signum: int, frame: FrameType | None) -> None:
+        if holding[0]:
+            caught.append(signum)
+        else:  # came while the old handlers are being put back: theirs already
+            _deliver(signum, saved[signum], frame)
+
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            handler = signal.getsignal(sig)
+            if handler == signal.SIG_IGN or handler is None:
+                continue
+            saved[sig] = handler  # before the swap: a signal right after it finds its handler
+            try:
+                signal.signal(sig, record)
+            except ValueError:  # not the main thread
+                del saved[sig]
+                break
+        yield
+    finally:
+        holding[0] = False
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+        for signum in caught:  # the first one that raises ends it (as for two signals in a row)
+            _deliver(signum, saved[signum])
 
 
 def install() -> Callable[..., None]:

@@ -9,9 +9,11 @@ path and the system's reason, ``MemoryError``), or no command given (the help, t
 line, on stderr); 130 interrupted (Ctrl-C, SIGINT); 141 the output pipe was closed (``... |
 head -1``: nothing printed, as a command killed by SIGPIPE); 143 terminated (SIGTERM). 130
 and 143 also for a signal after the work, while the process leaves (its exit handlers still
-finish: :func:`console_main`). On an interrupt the joblib worker processes are killed, not
-left to time out; further Ctrl-Cs or a SIGTERM after it change nothing (the first signal's
-one line and status).
+finish: :func:`console_main`), and for one while a command's outputs are moved into place:
+that is finished first, and the line says they were written (``dmpmanifold adapt: interrupted;
+its outputs were written (t.csv, plot.pdf)``). On an interrupt the joblib worker processes
+are killed, not left to time out; further Ctrl-Cs or a SIGTERM after it change nothing (the
+first signal's one line and status).
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ from functools import partial
 from typing import Callable, Collection, Sequence
 
 from .. import __version__
-from .._interrupt import (Terminated, hold as hold_signals, ignore_signals, install as install_signal_handlers, interrupted,
-                          raise_if_interrupted)
+from .._interrupt import (WRITTEN, Terminated, hold as hold_signals, ignore_signals, install as install_signal_handlers,
+                          interrupted, raise_if_interrupted)
 from ..errors import DmpManifoldError, UnitSlipWarning
 from ._commands import COMMAND_HELP
 
@@ -229,11 +231,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         restore_signal_handlers()
 
 
-def _leave_interrupted(exc: type[KeyboardInterrupt], prog: str) -> int:
-    """The way out after an interrupt: the workers killed, the one line, the status."""
+def _leave_interrupted(exc: type[KeyboardInterrupt], prog: str, after: str = "") -> int:
+    """The way out after an interrupt: the workers killed, the one line (``after`` appended to
+    it), the status."""
     ignore_signals()  # no second one in the clean-up or the exit handlers (already so when our handler raised)
     _kill_workers()
-    return _interrupt_line(exc, prog)
+    return _interrupt_line(exc, prog, after)
 
 
 def _interrupt_outcome(exc: type[KeyboardInterrupt], prog: str) -> tuple[str, int]:
@@ -243,10 +246,10 @@ def _interrupt_outcome(exc: type[KeyboardInterrupt], prog: str) -> tuple[str, in
     return f"{prog}: interrupted", EXIT_INTERRUPTED
 
 
-def _interrupt_line(exc: type[KeyboardInterrupt], prog: str) -> int:
-    """Write the one line of interrupt ``exc``; returns its status."""
+def _interrupt_line(exc: type[KeyboardInterrupt], prog: str, after: str = "") -> int:
+    """Write the one line of interrupt ``exc`` (``after`` appended to it); returns its status."""
     line, status = _interrupt_outcome(exc, prog)
-    print(line, file=sys.stderr)
+    print(line + after, file=sys.stderr)
     return status
 
 
@@ -303,7 +306,10 @@ def _run(argv: Sequence[str] | None) -> tuple[int, str]:
         print(f"{prog}: error: out of memory; ask for a smaller size", file=sys.stderr)
         return EXIT_USER_ERROR, prog
     except KeyboardInterrupt as exc:  # Terminated too; a library may have raised it itself
-        return _leave_interrupted(type(exc), prog), prog
+        # once a command's outputs were all in place (StagedOutputs), the line says so
+        written = getattr(exc, WRITTEN, ())
+        after = f"; its outputs were written ({', '.join(written)})" if written else ""
+        return _leave_interrupted(type(exc), prog, after), prog
 
 
 def _warning_line(prog: str, other: Callable[..., None]) -> Callable[..., None]:

@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
+from .._interrupt import WRITTEN, deferred as deferred_signals
 from .._json import to_jsonable
 from ..errors import ValidationError
 from ..data.designs import check_seed
@@ -79,6 +80,12 @@ class StagedOutputs:
     Use as a context manager; :meth:`stage` gives the temporary path to write (same folder,
     same extension, so format-by-extension writers work), and leaving the block without an
     error moves every staged file to its target.
+
+    A Ctrl-C or SIGTERM while the files are moved is held until all of them are in place
+    (:func:`dmpmanifold._interrupt.deferred`), then handled: with the command line's handlers
+    its interrupt is raised from the ``with`` statement carrying the paths written (attribute
+    :data:`dmpmanifold._interrupt.WRITTEN`), and the command ends there, 130 / 143, its line
+    saying the outputs were written. Whole files, and either all of them or none.
     """
 
     def __init__(self) -> None:
@@ -97,9 +104,18 @@ class StagedOutputs:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is None:
+            renamed = 0
             try:
-                for tmp, target in self._staged:
-                    os.replace(tmp, target)
+                # a signal between two renames left the first outputs in place and the others
+                # not (an incomplete set, the command "interrupted"): held until all are moved
+                with deferred_signals():
+                    for tmp, target in self._staged:
+                        os.replace(tmp, target)
+                        renamed += 1
+            except KeyboardInterrupt as interrupt:  # Terminated too
+                if renamed == len(self._staged):  # the held signal: the set is complete
+                    setattr(interrupt, WRITTEN, tuple(str(target) for _, target in self._staged))
+                raise
             finally:
                 self._cleanup()
         else:

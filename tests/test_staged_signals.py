@@ -1,0 +1,182 @@
+"""A signal in a step that must not be cut in two has a defined outcome, and never a traceback.
+
+- Between two renames of a command's outputs into place (:class:`StagedOutputs`): the first
+  ones were left in place and the others not, while the command said "interrupted". The set
+  is now completed first; then the interrupt ends the command (130 / 143), its line saying
+  the outputs were written.
+
+The signals are real ones: sent by the test to the subprocess when it has printed a marker and
+waits for the test to go on (no fixed delays), or sent by the process to itself.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import dmpmanifold
+from dmpmanifold import _interrupt
+from dmpmanifold.cli._common import StagedOutputs
+
+from conftest import at_a_terminal
+
+# the code under test, absolute: the subprocesses run in tmp_path
+_SRC = str(Path(dmpmanifold.__file__).resolve().parents[1])
+
+_SIGNALS = [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]
+
+
+def _start(tmp_path, args, *, pythonpath=(), preexec_fn=at_a_terminal):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([*map(str, pythonpath), _SRC]))
+    return subprocess.Popen([sys.executable, *args], cwd=tmp_path, env=env, stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
+
+
+def _line(err: str) -> str:
+    """The process's one line on stderr (no traceback)."""
+    assert "Traceback" not in err, err
+    return err.strip()
+
+
+def _signal_at(proc, marker, sig):
+    """Wait for ``marker`` on the process's stdout, send ``sig``, let it go on; (stdout, stderr)."""
+    try:
+        assert proc.stdout.readline() == marker, proc.stderr.read()
+        proc.send_signal(sig)
+        return proc.communicate("go\n", timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+# a fake command (a module of dmpmanifold.cli not in COMMAND_HELP is always imported) writing two
+# outputs all-or-nothing, as adapt does; the test's signal comes after the first rename
+_RENAMES_COMMAND = """
+import os, sys, types
+import dmpmanifold.cli as cli
+from dmpmanifold.cli._common import StagedOutputs
+
+_replace = os.replace
+renamed = []
+
+
+def replace(src, dst):
+    _replace(src, dst)
+    renamed.append(dst)
+    if len(renamed) == 1:
+        os.write(1, b"renamed\\n")
+        os.read(0, 3)  # the test has sent its signal
+
+
+os.replace = replace
+
+
+def run(args):
+    with StagedOutputs() as out:
+        out.stage("plan/a.csv").write_text("x_m\\n1.0\\n")
+        out.stage("plan/b.csv").write_text("x_m\\n2.0\\n")
+    print("after the outputs")
+    return 0
+
+
+def register(sub):
+    parser = sub.add_parser("late")
+    parser.set_defaults(func=run)
+    return parser
+
+
+sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
+cli.SUBCOMMANDS += ("late",)
+sys.argv = ["dmpmanifold", *sys.argv[1:]]
+cli.console_main()
+"""
+
+
+@pytest.mark.parametrize("sig,status,word", _SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_signal_between_two_renames_leaves_the_whole_new_set(tmp_path, sig, status, word):
+    plan = tmp_path / "plan"
+    plan.mkdir()
+    for name in ("a.csv", "b.csv"):  # an earlier run's: before, a.csv was new and b.csv this one
+        (plan / name).write_text("x_m\n0.0\n")
+    proc = _start(tmp_path, ["-c", _RENAMES_COMMAND, "late"])
+    out, err = _signal_at(proc, "renamed\n", sig)
+    assert (plan / "a.csv").read_text() == "x_m\n1.0\n"
+    assert (plan / "b.csv").read_text() == "x_m\n2.0\n", err
+    assert sorted(p.name for p in plan.iterdir()) == ["a.csv", "b.csv"]  # no temporary left
+    # the command ends there (its status says it did not finish), and says what it left
+    assert proc.returncode == status, err
+    assert _line(err) == f"dmpmanifold late: {word}; its outputs were written (plan/a.csv, plan/b.csv)"
+    assert out == ""
+
+
+@pytest.fixture
+def _default_handlers():
+    """Python's own SIGINT handler (and SIGTERM's default) for the test, the old ones after it."""
+    old = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
+def _signalling_replace(monkeypatch, sig):
+    """``os.replace`` that sends ``sig`` to this process after its first rename."""
+    real = os.replace
+    renamed = []
+
+    def replace(src, dst):
+        real(src, dst)
+        renamed.append(Path(dst).name)
+        if len(renamed) == 1:
+            os.kill(os.getpid(), sig)  # its Python handler runs before the next rename
+
+    monkeypatch.setattr(os, "replace", replace)
+    return renamed
+
+
+def _write_two(folder: Path) -> None:
+    with StagedOutputs() as out:
+        out.stage(folder / "a.csv").write_text("a\n")
+        out.stage(folder / "b.csv").write_text("b\n")
+
+
+def test_without_the_command_lines_handlers_the_interrupt_comes_after_the_whole_set(tmp_path, monkeypatch,
+                                                                                   _default_handlers):
+    renamed = _signalling_replace(monkeypatch, signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt) as info:
+        _write_two(tmp_path)
+    assert renamed == ["a.csv", "b.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv"]
+    assert getattr(info.value, _interrupt.WRITTEN) == (str(tmp_path / "a.csv"), str(tmp_path / "b.csv"))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+
+
+def test_with_the_command_lines_handlers_the_signal_is_recorded_and_raised_after_the_set(tmp_path, monkeypatch,
+                                                                                       _default_handlers):
+    restore = _interrupt.install()
+    try:
+        renamed = _signalling_replace(monkeypatch, signal.SIGTERM)
+        with pytest.raises(_interrupt.Terminated):
+            _write_two(tmp_path)
+        assert renamed == ["a.csv", "b.csv"]
+        assert _interrupt.interrupted() is _interrupt.Terminated
+        # raised as by the handler itself: no second signal in the clean-up
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    finally:
+        restore()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv"]
+
+
+def test_an_ignored_signal_stays_ignored_while_deferred(_default_handlers):
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with _interrupt.deferred():
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+        os.kill(os.getpid(), signal.SIGINT)
+    assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
