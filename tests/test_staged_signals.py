@@ -4,6 +4,8 @@
   ones were left in place and the others not, while the command said "interrupted". The set
   is now completed first; then the interrupt ends the command (130 / 143), its line saying
   the outputs were written.
+- While the command line writes an error's one line: the Ctrl-C escaped the other ``except``
+  clauses as a traceback (status -2). The error's status stands now.
 
 The signals are real ones: sent by the test to the subprocess when it has printed a marker and
 waits for the test to go on (no fixed delays), or sent by the process to itself.
@@ -180,3 +182,79 @@ def test_an_ignored_signal_stays_ignored_while_deferred(_default_handlers):
         os.kill(os.getpid(), signal.SIGINT)
     assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+# a fake command failing with an error the user can act on, whose one line waits for the test's
+# signal while it is written; HOLD=1: the signal comes as the error block begins, before its hold
+_ERROR_COMMAND = """
+import os, sys, types
+import dmpmanifold.cli as cli
+from dmpmanifold.errors import ValidationError
+
+KIND = sys.argv.pop(1)
+
+
+class _WaitsWhileWritten:
+    def __init__(self, stream):
+        self.stream, self.waited = stream, False
+
+    def write(self, text):
+        if not self.waited:
+            self.waited = True
+            os.write(1, b"writing\\n")
+            os.read(0, 3)  # the test has sent its signal
+        return self.stream.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self.stream, name)
+
+
+def run(args):
+    if KIND == "before-hold":
+        hold = cli.hold_signals
+
+        def late_hold(*a, **k):
+            os.write(1, b"writing\\n")
+            os.read(0, 3)
+            return hold(*a, **k)
+
+        cli.hold_signals = late_hold
+    else:
+        sys.stderr = _WaitsWhileWritten(sys.stderr)
+    if KIND == "oserror":
+        raise FileNotFoundError(2, "No such file or directory", "in.csv")
+    raise ValidationError("--x = 1 m is outside [2, 3] m")
+
+
+def register(sub):
+    parser = sub.add_parser("late")
+    parser.set_defaults(func=run)
+    return parser
+
+
+sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
+cli.SUBCOMMANDS += ("late",)
+sys.argv = ["dmpmanifold", *sys.argv[1:]]
+cli.console_main()
+"""
+
+
+@pytest.mark.parametrize("kind,line", [("validation", "dmpmanifold late: error: --x = 1 m is outside [2, 3] m"),
+                                       ("oserror", "dmpmanifold late: error: in.csv: No such file or directory")])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_error_line_is_written_keeps_the_errors_status(tmp_path, sig, kind, line):
+    proc = _start(tmp_path, ["-c", _ERROR_COMMAND, kind, "late"])
+    out, err = _signal_at(proc, "writing\n", sig)
+    # before: a traceback, status -2 (killed by SIGINT, as Python leaves on an uncaught Ctrl-C)
+    assert proc.returncode == 2, err
+    assert _line(err) == line
+    assert out == ""
+
+
+@pytest.mark.parametrize("sig,status,word", _SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_signal_as_an_error_block_begins_is_the_interrupt_line(tmp_path, sig, status, word):
+    proc = _start(tmp_path, ["-c", _ERROR_COMMAND, "before-hold", "late"])
+    out, err = _signal_at(proc, "writing\n", sig)
+    assert proc.returncode == status, err
+    assert _line(err) == f"dmpmanifold late: {word}"
+    assert out == ""

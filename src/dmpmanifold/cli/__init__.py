@@ -11,9 +11,10 @@ head -1``: nothing printed, as a command killed by SIGPIPE); 143 terminated (SIG
 and 143 also for a signal after the work, while the process leaves (its exit handlers still
 finish: :func:`console_main`), and for one while a command's outputs are moved into place:
 that is finished first, and the line says they were written (``dmpmanifold adapt: interrupted;
-its outputs were written (t.csv, plot.pdf)``). On an interrupt the joblib worker processes
-are killed, not left to time out; further Ctrl-Cs or a SIGTERM after it change nothing (the
-first signal's one line and status).
+its outputs were written (t.csv, plot.pdf)``). A signal while an error's line is written
+keeps the error's status. On an interrupt the joblib worker processes are killed, not left
+to time out; further Ctrl-Cs or a SIGTERM after it change nothing (the first signal's one
+line and status).
 """
 
 from __future__ import annotations
@@ -267,45 +268,55 @@ def _run(argv: Sequence[str] | None) -> tuple[int, str]:
     The caller puts its handlers back or leaves."""
     prog = "dmpmanifold"
     try:
-        argv = list(sys.argv[1:] if argv is None else argv)
-        command = _command_of(argv)
-        if command in {_command_name(m) for m in SUBCOMMANDS}:
-            # named before its module is imported (seconds for reproduce): a Ctrl-C there is the
-            # usual early one, and said "dmpmanifold: interrupted" where later ones name it
-            prog = f"dmpmanifold {command}"
-        parser = build_parser({command} if command is not None else ())
         try:
-            args = parser.parse_args(argv)
-        except SystemExit as exc:  # --help, --version, or a usage error (already printed, one line)
-            return (exc.code if isinstance(exc.code, int) else EXIT_USER_ERROR), prog
-        if not getattr(args, "func", None):  # a usage error: the help (what there is to run), then one line
-            parser.print_help(sys.stderr)
-            print(f"{prog}: error: a command is required (see {prog} --help)", file=sys.stderr)
+            argv = list(sys.argv[1:] if argv is None else argv)
+            command = _command_of(argv)
+            if command in {_command_name(m) for m in SUBCOMMANDS}:
+                # named before its module is imported (seconds for reproduce): a Ctrl-C there is the
+                # usual early one, and said "dmpmanifold: interrupted" where later ones name it
+                prog = f"dmpmanifold {command}"
+            parser = build_parser({command} if command is not None else ())
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help, --version, or a usage error (already printed, one line)
+                return (exc.code if isinstance(exc.code, int) else EXIT_USER_ERROR), prog
+            if not getattr(args, "func", None):  # a usage error: the help (what there is to run), then one line
+                parser.print_help(sys.stderr)
+                print(f"{prog}: error: a command is required (see {prog} --help)", file=sys.stderr)
+                return EXIT_USER_ERROR, prog
+            prog = f"dmpmanifold {args.command}"
+            with warnings.catch_warnings():
+                warnings.showwarning = _warning_line(prog, warnings.showwarning)
+                status = int(args.func(args) or 0)
+            sys.stdout.flush()  # a closed pipe shows here (below), not in the interpreter's last flush
+            # the work is done: a signal from here on is recorded, not raised. Raised after this
+            # try it escaped as a traceback (status 1 for a SIGTERM); raised in the exit handlers
+            # Python printed it and exited 0; swallowed in a __del__ it was forgotten (status 0)
+            hold_signals()
+            raise_if_interrupted()  # one swallowed on the way (a __del__, a GC callback) ends it here
+            return status, prog
+        # the error blocks hold the signals (recorded, not raised) while they write their one
+        # line: a Ctrl-C there escaped the other except clauses as a traceback (status -2).
+        # The error's status stands, as for a signal after a command that failed
+        except BrokenPipeError:  # the reader went away (`| head -1`): no message, see EXIT_BROKEN_PIPE
+            hold_signals()
+            _stdout_to_devnull()
+            return EXIT_BROKEN_PIPE, prog
+        except (DmpManifoldError, ValueError) as exc:
+            hold_signals()
+            print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
             return EXIT_USER_ERROR, prog
-        prog = f"dmpmanifold {args.command}"
-        with warnings.catch_warnings():
-            warnings.showwarning = _warning_line(prog, warnings.showwarning)
-            status = int(args.func(args) or 0)
-        sys.stdout.flush()  # a closed pipe shows here (below), not in the interpreter's last flush
-        # the work is done: a signal from here on is recorded, not raised. Raised after this
-        # try it escaped as a traceback (status 1 for a SIGTERM); raised in the exit handlers
-        # Python printed it and exited 0; swallowed in a __del__ it was forgotten (status 0)
-        hold_signals()
-        raise_if_interrupted()  # one swallowed on the way (a __del__, a GC callback) ends it here
-        return status, prog
-    except BrokenPipeError:  # the reader went away (`| head -1`): no message, see EXIT_BROKEN_PIPE
-        _stdout_to_devnull()
-        return EXIT_BROKEN_PIPE, prog
-    except (DmpManifoldError, ValueError) as exc:
-        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_USER_ERROR, prog
-    except OSError as exc:
-        print(f"{prog}: error: {_one_line(os_error_text(exc))}", file=sys.stderr)
-        return EXIT_USER_ERROR, prog
-    except MemoryError:
-        print(f"{prog}: error: out of memory; ask for a smaller size", file=sys.stderr)
-        return EXIT_USER_ERROR, prog
-    except KeyboardInterrupt as exc:  # Terminated too; a library may have raised it itself
+        except OSError as exc:
+            hold_signals()
+            print(f"{prog}: error: {_one_line(os_error_text(exc))}", file=sys.stderr)
+            return EXIT_USER_ERROR, prog
+        except MemoryError:
+            hold_signals()
+            print(f"{prog}: error: out of memory; ask for a smaller size", file=sys.stderr)
+            return EXIT_USER_ERROR, prog
+    # Terminated too; a library may have raised it itself. Outside the inner try, so that one
+    # raised in an error block before its hold (a signal as it begins) is this one line too
+    except KeyboardInterrupt as exc:
         # once a command's outputs were all in place (StagedOutputs), the line says so
         written = getattr(exc, WRITTEN, ())
         after = f"; its outputs were written ({', '.join(written)})" if written else ""
