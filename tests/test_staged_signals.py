@@ -6,6 +6,9 @@
   the outputs were written.
 - While the command line writes an error's one line: the Ctrl-C escaped the other ``except``
   clauses as a traceback (status -2). The error's status stands now.
+- In the first milliseconds of ``python -m dmpmanifold``, while the command line is imported:
+  a traceback (a SIGTERM killed the process without a line). Now ``dmpmanifold: interrupted``
+  and 130 (``terminated``, 143).
 
 The signals are real ones: sent by the test to the subprocess when it has printed a marker and
 waits for the test to go on (no fixed delays), or sent by the process to itself.
@@ -257,4 +260,64 @@ def test_a_signal_as_an_error_block_begins_is_the_interrupt_line(tmp_path, sig, 
     out, err = _signal_at(proc, "writing\n", sig)
     assert proc.returncode == status, err
     assert _line(err) == f"dmpmanifold late: {word}"
+    assert out == ""
+
+
+# imported first at start-up (site): the import of WAIT_FOR waits for the test's signal
+_SITECUSTOMIZE = """
+import os, sys
+
+
+class _WaitAtImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == os.environ["WAIT_FOR"]:
+            sys.meta_path.remove(self)
+            os.write(1, b"importing\\n")
+            os.read(0, 3)  # the test has sent its signal
+        return None
+
+
+sys.meta_path.insert(0, _WaitAtImport())
+"""
+
+
+def _start_module(tmp_path, wait_for, args, **kwargs):
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(_SITECUSTOMIZE)
+    os.environ["WAIT_FOR"] = wait_for
+    try:
+        return _start(tmp_path, ["-m", "dmpmanifold", *args], pythonpath=[hook], **kwargs)
+    finally:
+        del os.environ["WAIT_FOR"]
+
+
+@pytest.mark.parametrize("sig,status,word", _SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_python_m_imports_the_command_line(tmp_path, sig, status, word):
+    proc = _start_module(tmp_path, "dmpmanifold.cli", ["ranges", "--help"])
+    out, err = _signal_at(proc, "importing\n", sig)
+    # before: a traceback and -2 (SIGINT); killed, -15 and no line (SIGTERM)
+    assert proc.returncode == status, err
+    assert _line(err) == f"dmpmanifold: {word}"  # the command is not known yet
+    assert out == ""
+
+
+def test_python_m_leaves_an_inherited_ignored_sigint_ignored(tmp_path):
+    def background_job():  # as a shell script's `dmpmanifold ... &`
+        at_a_terminal()
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    proc = _start_module(tmp_path, "dmpmanifold.cli", ["--version"], preexec_fn=background_job)
+    out, err = _signal_at(proc, "importing\n", signal.SIGINT)
+    assert proc.returncode == 0, err
+    assert out.strip() == f"dmpmanifold {dmpmanifold.__version__}"
+
+
+def test_python_m_hands_over_to_the_command_lines_handlers(tmp_path):
+    # the command's module is imported after console_main installed its handlers: the line names
+    # the command (the early handler would say "dmpmanifold: interrupted")
+    proc = _start_module(tmp_path, "dmpmanifold.cli.ranges", ["ranges", "--help"])
+    out, err = _signal_at(proc, "importing\n", signal.SIGINT)
+    assert proc.returncode == 130, err
+    assert _line(err) == "dmpmanifold ranges: interrupted"
     assert out == ""
