@@ -8,7 +8,7 @@ paper's" sentences say, re-made from the code:
    IK at every sample): how many throws are reachable and within the joint limits and
    speeds, the smallest distance of each joint to its limits over the grid, the highest
    joint speed as a fraction of its limit, and the throw where the fastest joint peaks;
-2. the landing ranges on an 11^3 grid per flight model (``dmpmanifold ranges`` prints the
+2. the landing ranges on an 11^3 grid per flight model (``dmpmanifold ranges --member single`` prints the
    same spread), and how far beyond its endpoint each ball lands (``r - R``), smallest where;
 3. how much a 1 % error in R near R_max changes Eq. 6's speed factor.
 
