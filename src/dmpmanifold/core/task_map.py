@@ -16,11 +16,11 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 from sklearn.base import clone
-from sklearn.utils import get_tags
 
 from .._validation import model_array
 from ..errors import ModelFileError, ValidationError
-from ..estimators._base import MapEstimatorMixin, estimator_class
+from ..estimators._base import (MapEstimatorMixin, clone_regressor, estimator_class, fit_regressor,
+                               unsavable_text)
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
 from ..estimators.methods import METHODS, estimator_for
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, json_record, load_bundle, save_bundle
@@ -62,26 +62,6 @@ def task_table_rows(task: Task, table: Any, source: str = "data") -> tuple[np.nd
         raise ValidationError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
     task.check_data(table, source)
     return task.task_space.check(table, source, bounds=True), task.meta_space.check(table, source, bounds=True)
-
-
-def _estimator_name(est: Any) -> str:
-    """``est`` as an error names it: a Pipeline by its steps, ``Pipeline(StandardScaler, Ridge)``."""
-    if isinstance(est, type):
-        return est.__name__
-    steps = getattr(est, "steps", None)
-    if isinstance(steps, list) and all(isinstance(s, tuple) and len(s) == 2 for s in steps):
-        return f"{type(est).__name__}({', '.join(_estimator_name(s[1]) for s in steps)})"
-    return type(est).__name__
-
-
-def _tags(est: Any) -> dict[str, Any]:
-    """What scikit-learn's tags say of ``est``: ``estimator_type`` and ``multi_output``; empty
-    for an estimator whose tags cannot be read (one not derived from BaseEstimator)."""
-    try:
-        tags = get_tags(est)
-    except (AttributeError, TypeError, ValueError):
-        return {}
-    return {"estimator_type": tags.estimator_type, "multi_output": bool(tags.target_tags.multi_output)}
 
 
 class TaskMap:
@@ -134,54 +114,17 @@ class TaskMap:
             if self.estimator not in METHODS:
                 raise ValidationError(f"estimator must be one of {', '.join(METHODS)} or an estimator, got {self.estimator!r}")
             return estimator_for(self.estimator, random_state=self.random_state)
-        est = self.estimator
-        if isinstance(est, MapEstimatorMixin):
-            return clone(est)
-        name = _estimator_name(est)
-        if isinstance(est, type):
-            raise ValidationError(f"estimator must be an estimator instance, got the class {name}; "
-                                  f"pass {name}() (with its settings)")
-        if not (callable(getattr(est, "fit", None)) and callable(getattr(est, "predict", None))):
-            raise ValidationError(f"estimator must be a method name ({', '.join(METHODS)}) or a scikit-learn "
-                                  f"regressor with fit and predict, got {name}")
-        try:
-            # scikit-learn's convention: the instance passed holds settings only, and a refit
-            # (cross-validation, a library's members) never shares fitted state with it
-            fresh = clone(est)
-        except (TypeError, RuntimeError) as exc:
-            raise ValidationError(f"estimator {name} cannot be cloned by sklearn.base.clone ({exc}); a map "
-                                  "estimator needs get_params/set_params (derive it from sklearn.base.BaseEstimator)") from None
-        kind = _tags(fresh).get("estimator_type")
-        if kind in ("classifier", "clusterer"):
-            raise ValidationError(f"estimator {name} is a {kind}; the map predicts continuous meta parameters "
-                                  "and needs a regressor")
-        return fresh
+        if isinstance(self.estimator, MapEstimatorMixin):
+            return clone(self.estimator)
+        return clone_regressor(self.estimator)
 
     def _fit_estimator(self, est: Any, X: np.ndarray, Y: np.ndarray, source: str) -> None:
         """``est.fit(X, Y)``, and for an estimator from outside :mod:`dmpmanifold.estimators` a
         check that it predicts one finite row of the m meta parameters per input row."""
         if isinstance(est, MapEstimatorMixin):
             est.fit(X, Y)
-            return
-        name = _estimator_name(est)
-        m = Y.shape[1]
-        try:
-            est.fit(X, Y)
-        except (ValueError, TypeError) as exc:
-            if m > 1 and not _tags(est).get("multi_output", False):
-                # SVR's "y should be a 1d array, got an array of shape (30, 2)" names no remedy
-                raise ValidationError(f"estimator {name} could not be fitted on the {m} meta parameters "
-                                      f"{list(self.outputs)} ({exc}); a single-output regressor goes in "
-                                      "sklearn.multioutput.MultiOutputRegressor") from exc
-            raise
-        # plan() takes predict's numbers as the meta parameters: a wrong shape (a
-        # transformer's columns, a single output) would be misread later with no name on it
-        Yhat = np.asarray(est.predict(X), dtype=np.float64)
-        if Yhat.shape not in ((len(X), m),) + (((len(X),),) if m == 1 else ()):
-            raise ValidationError(f"estimator {name} predicts an array of shape {Yhat.shape} for {len(X)} rows; "
-                                  f"the map needs ({len(X)}, {m}), one column per meta parameter {list(self.outputs)}")
-        if not np.all(np.isfinite(Yhat)):
-            raise ValidationError(f"{source}: estimator {name} predicts NaN or infinity on its own training rows")
+        else:
+            fit_regressor(est, X, Y, self.outputs, source)
 
     def fit(self, table: pd.DataFrame, info: Mapping[str, Any] | None = None, source: str = "data") -> "TaskMap":
         """Fit on a table holding every meta and task parameter (table units, within their bounds).
@@ -280,10 +223,7 @@ class TaskMap:
         """
         self._check_fitted()
         if not isinstance(self.estimator_, MapEstimatorMixin):
-            raise ValidationError(f"cannot save this TaskMap: its estimator {_estimator_name(self.estimator_)} "
-                                  "has no file form but a pickle, and model files are JSON + npz only; the maps "
-                                  f"of dmpmanifold.estimators can be saved (estimator={', '.join(map(repr, METHODS))} "
-                                  "or an instance of their classes)")
+            raise ValidationError(unsavable_text("TaskMap", self.estimator_))
         task_rec, task_arrays = self.task.to_record()
         est_meta, est_arrays = self.estimator_._bundle_parts()
         meta = {

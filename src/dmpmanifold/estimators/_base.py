@@ -17,13 +17,16 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
+from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
+from sklearn.utils import get_tags
 from sklearn.utils.validation import check_is_fitted
 
 from .._json import to_jsonable
 from .._validation import ModelFields, as_float_array, model_array
 from ..errors import ModelFileError, ValidationError
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, load_bundle, read_model_file, save_bundle
+from .methods import METHODS
 
 # kind name in the file -> class; filled by MapEstimatorMixin.__init_subclass__
 _REGISTRY: dict[str, type] = {}
@@ -172,6 +175,99 @@ class MapEstimatorMixin:
         return est
 
 
+# -- any scikit-learn regressor as a map -------------------------------------------------------
+# The task map of any task (core.task_map.TaskMap) and the throw's map (TaskMetaMap) take the
+# same regressors with the same checks and words: these functions are both their checks.
+
+def estimator_name(est: Any) -> str:
+    """``est`` as an error names it: a Pipeline by its steps, ``Pipeline(StandardScaler, Ridge)``."""
+    if isinstance(est, type):
+        return est.__name__
+    steps = getattr(est, "steps", None)
+    if isinstance(steps, list) and all(isinstance(s, tuple) and len(s) == 2 for s in steps):
+        return f"{type(est).__name__}({', '.join(estimator_name(s[1]) for s in steps)})"
+    return type(est).__name__
+
+
+def regressor_tags(est: Any) -> dict[str, Any]:
+    """What scikit-learn's tags say of ``est``: ``estimator_type`` and ``multi_output``; empty
+    for an estimator whose tags cannot be read (one not derived from BaseEstimator)."""
+    try:
+        tags = get_tags(est)
+    except (AttributeError, TypeError, ValueError):
+        return {}
+    return {"estimator_type": tags.estimator_type, "multi_output": bool(tags.target_tags.multi_output)}
+
+
+def clone_regressor(est: Any) -> Any:
+    """An unfitted copy (:func:`sklearn.base.clone`) of ``est``, a scikit-learn regressor that is
+    not a map of :mod:`dmpmanifold.estimators` (a Pipeline, say).
+
+    Raises
+    ------
+    ValidationError
+        ``est`` is a class, has no ``fit``/``predict``, cannot be cloned (no
+        ``get_params``/``set_params``), or is a classifier or clusterer; the message names it.
+    """
+    name = estimator_name(est)
+    if isinstance(est, type):
+        raise ValidationError(f"estimator must be an estimator instance, got the class {name}; "
+                              f"pass {name}() (with its settings)")
+    if not (callable(getattr(est, "fit", None)) and callable(getattr(est, "predict", None))):
+        raise ValidationError(f"estimator must be a method name ({', '.join(METHODS)}) or a scikit-learn "
+                              f"regressor with fit and predict, got {name}")
+    try:
+        # scikit-learn's convention: the instance passed holds settings only, and a refit
+        # (cross-validation, a library's members) never shares fitted state with it
+        fresh = clone(est)
+    except (TypeError, RuntimeError) as exc:
+        raise ValidationError(f"estimator {name} cannot be cloned by sklearn.base.clone ({exc}); a map "
+                              "estimator needs get_params/set_params (derive it from sklearn.base.BaseEstimator)") from None
+    kind = regressor_tags(fresh).get("estimator_type")
+    if kind in ("classifier", "clusterer"):
+        raise ValidationError(f"estimator {name} is a {kind}; the map predicts continuous meta parameters "
+                              "and needs a regressor")
+    return fresh
+
+
+def fit_regressor(est: Any, X: np.ndarray, Y: np.ndarray, outputs: Any, source: str) -> None:
+    """``est.fit(X, Y)`` for a regressor from outside :mod:`dmpmanifold.estimators`, checked to
+    predict one finite row of the m meta parameters (``outputs``, named in errors) per input row.
+
+    Raises
+    ------
+    ValidationError
+        A single-output regressor on several meta parameters (naming MultiOutputRegressor), a
+        prediction of another shape, or NaN/infinity predicted on the training rows.
+    """
+    name = estimator_name(est)
+    m = Y.shape[1]
+    try:
+        est.fit(X, Y)
+    except (ValueError, TypeError) as exc:
+        if m > 1 and not regressor_tags(est).get("multi_output", False):
+            # SVR's "y should be a 1d array, got an array of shape (30, 2)" names no remedy
+            raise ValidationError(f"estimator {name} could not be fitted on the {m} meta parameters "
+                                  f"{list(outputs)} ({exc}); a single-output regressor goes in "
+                                  "sklearn.multioutput.MultiOutputRegressor") from exc
+        raise
+    # predict's numbers are taken as the meta parameters: a wrong shape (a transformer's
+    # columns, a single output) would be misread later with no name on it
+    Yhat = np.asarray(est.predict(X), dtype=np.float64)
+    if Yhat.shape not in ((len(X), m),) + (((len(X),),) if m == 1 else ()):
+        raise ValidationError(f"estimator {name} predicts an array of shape {Yhat.shape} for {len(X)} rows; "
+                              f"the map needs ({len(X)}, {m}), one column per meta parameter {list(outputs)}")
+    if not np.all(np.isfinite(Yhat)):
+        raise ValidationError(f"{source}: estimator {name} predicts NaN or infinity on its own training rows")
+
+
+def unsavable_text(owner: str, est: Any) -> str:
+    """Why a map of ``owner`` (its class name) holding the foreign estimator ``est`` cannot be saved."""
+    return (f"cannot save this {owner}: its estimator {estimator_name(est)} has no file form but a pickle, "
+            "and model files are JSON + npz only; the maps of dmpmanifold.estimators can be saved "
+            f"(estimator={', '.join(map(repr, METHODS))} or an instance of their classes)")
+
+
 def refuse_overflowing_spread(A: np.ndarray, name: str, names: Any = None) -> np.ndarray:
     """The column standard deviations of the finite training array ``A``, refusing overflow.
 
@@ -216,8 +312,6 @@ def column_scale(A: np.ndarray, name: str, names: Any = None, *, floor: float = 
 def _import_known_kinds() -> None:
     """Import the modules of every known map class, so that their classes register."""
     import importlib
-
-    from .methods import METHODS
 
     for module, _ in set(METHODS.values()):
         importlib.import_module(module)

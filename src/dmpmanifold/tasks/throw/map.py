@@ -28,7 +28,8 @@ from ...core.support import check_spans_region
 from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
 from ...persistence import json_record, load_bundle, save_bundle
-from ...estimators._base import MapEstimatorMixin, estimator_class
+from ...estimators._base import (MapEstimatorMixin, clone_regressor, estimator_class, estimator_name,
+                                fit_regressor, unsavable_text)
 from ...estimators.methods import METHODS, estimator_for, method_of
 from .columns import META_BOX, POSITIVE_COLUMNS
 
@@ -143,22 +144,40 @@ class TaskMetaMap:
 
     Parameters
     ----------
-    estimator : regressor
-        A :class:`~dmpmanifold.estimators._base.MapEstimatorMixin` regressor, or a method name.
+    estimator : str or regressor, default="kernel"
+        A method name (``dmpmanifold fit --method``), a map of :mod:`dmpmanifold.estimators`
+        (a :class:`~dmpmanifold.estimators._base.MapEstimatorMixin`, fitted in place), or any
+        scikit-learn regressor (``fit``/``predict``, clonable by :func:`sklearn.base.clone`),
+        a :class:`~sklearn.pipeline.Pipeline` included: it holds the settings only, and
+        :meth:`fit` fits a clone of it on all outputs at once (table units); a single-output
+        regressor goes in :class:`~sklearn.multioutput.MultiOutputRegressor`. The checks and
+        words are :class:`~dmpmanifold.core.task_map.TaskMap`'s. Only the maps of
+        :mod:`dmpmanifold.estimators` can be saved (:meth:`save`).
     inputs, outputs : sequence of str, optional
-        Column names (with units). Defaults depend on the method (see module docstring).
+        Column names (with units). Defaults depend on the method (see module docstring); a
+        scikit-learn regressor gets ``r_m, alpha_deg, h_m -> R_m, beta_deg``.
+
+    Attributes
+    ----------
+    estimator_ : regressor
+        The fitted map: ``estimator`` itself for a map of :mod:`dmpmanifold.estimators`, a
+        fitted clone of any other regressor. Set by :meth:`fit` and :meth:`load`.
+    method : str
+        The method name (``"kernel"``); a scikit-learn regressor's name, e.g.
+        ``"Pipeline(StandardScaler, KNeighborsRegressor)"``.
+    training_inputs : ndarray of shape (n, n_in) or None
+        The training rows' inputs (the support the adapter plans in).
     """
 
     def __init__(self, estimator: Any = "kernel", inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None):
         if isinstance(estimator, str):
             estimator = estimator_for(estimator)
-        if not isinstance(estimator, MapEstimatorMixin):
-            raise ValidationError(
-                f"estimator must be a method name ({', '.join(METHODS)}) or a dmpmanifold map estimator, "
-                f"got {type(estimator).__name__}"
-            )
+        if isinstance(estimator, MapEstimatorMixin):
+            self.method = method_of(estimator)
+        else:
+            clone_regressor(estimator)  # refused here, by name, rather than at fit
+            self.method = estimator_name(estimator)
         self.estimator = estimator
-        self.method = method_of(estimator)
         default_in, default_out = DEFAULT_COLUMNS.get(self.method, FALLBACK_COLUMNS)
         self.inputs = _column_names(default_in if inputs is None else inputs, "inputs")
         self.outputs = _column_names(default_out if outputs is None else outputs, "outputs")
@@ -212,7 +231,13 @@ class TaskMetaMap:
         X = table[list(self.inputs)].to_numpy(float)  # (n, n_in)
         y = table[list(self.outputs)].to_numpy(float)  # (n, n_out)
         check_spans_region(X, self.inputs)  # the support adapt plans in must be a region
-        self.estimator.fit(X, y)
+        if isinstance(self.estimator, MapEstimatorMixin):
+            self.estimator.fit(X, y)
+            self.estimator_ = self.estimator
+        else:
+            est = clone_regressor(self.estimator)
+            fit_regressor(est, X, y, self.outputs, source)
+            self.estimator_ = est
         # kept so that a run-time adapter can tell a target inside the data's hull from one
         # inside its bounding box only
         self.training_inputs = X.copy()  # (n, n_in)
@@ -264,7 +289,10 @@ class TaskMetaMap:
             raise ValidationError("no targets: table is empty (0 rows)")
         validate_table(table, self.inputs, source="table", positive=POSITIVE_COLUMNS)
         X = table[list(self.inputs)].to_numpy(float)
-        y, inside = self.estimator.predict_with_flags(X)
+        if isinstance(self.estimator, MapEstimatorMixin):
+            y, inside = self.estimator.predict_with_flags(X)
+        else:
+            y, inside = self.predict_array(X)
         out = pd.DataFrame(np.asarray(y).reshape(len(X), -1), columns=list(self.outputs), index=table.index)
         out["in_support"] = inside
         return out
@@ -355,7 +383,7 @@ class TaskMetaMap:
         table units) as Python floats: the run-time path of one target, equal to
         :meth:`endpoint_of` of :meth:`predict_array` to round-off (tests compare)."""
         est = self.estimator
-        if hasattr(est, "predict_floats"):  # the kernel map: no NumPy call at all
+        if isinstance(est, MapEstimatorMixin) and hasattr(est, "predict_floats"):  # the kernel map: no NumPy call
             y = est.predict_floats(x)
         else:
             y = self.predict_array(np.array([x], dtype=np.float64), flags=False)[0][0].tolist()
@@ -403,19 +431,38 @@ class TaskMetaMap:
         est = self.estimator
         if len(X) == 0:
             raise ValidationError("no targets: X has 0 rows")
+        if isinstance(est, MapEstimatorMixin):
+            lo = hi = None
+        else:
+            # a scikit-learn regressor is fitted as a clone, and knows no training range: the
+            # range is that of the training rows fit kept (the same as the own maps' input_min_)
+            est, lo, hi = self._fitted_regressor()
         if len(X) == 1 and hasattr(est, "predict_one"):
             y = np.asarray(est.predict_one(X[0]), float).reshape(1, -1)
         else:
             y = np.asarray(est.predict(X), float).reshape(len(X), -1)
         if not flags:  # the caller has checked the range itself (the run-time adapter)
             return y, None
-        span = est.input_max_ - est.input_min_
+        if lo is None:
+            lo, hi = est.input_min_, est.input_max_
+        span = hi - lo
         slack = 1e-6 * np.where(span > 0, span, 1.0)
-        inside = np.all((X >= est.input_min_ - slack) & (X <= est.input_max_ + slack), axis=1)
+        inside = np.all((X >= lo - slack) & (X <= hi + slack), axis=1)
         return y, inside
+
+    def _fitted_regressor(self) -> tuple[Any, np.ndarray, np.ndarray]:
+        """The fitted clone of a scikit-learn regressor and the training range (min, max) of its inputs."""
+        est = getattr(self, "estimator_", None)
+        if est is None or est is self.estimator or self.training_inputs is None:
+            raise NotFittedError("this TaskMetaMap is not fitted; call fit first")
+        return est, self.training_inputs.min(axis=0), self.training_inputs.max(axis=0)
 
     # -- files ------------------------------------------------------------------------
     def _parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        if not isinstance(self.estimator, MapEstimatorMixin):
+            # the refusal comes before anything is written (save, and an Adapter's save)
+            self._fitted_regressor()
+            raise ValidationError(unsavable_text("TaskMetaMap", self.estimator_))
         if not hasattr(self.estimator, "n_features_in_"):
             # NotFittedError, as the estimator itself raises (a ValueError too, as before)
             raise NotFittedError("this TaskMetaMap is not fitted; call fit before save")
@@ -441,6 +488,10 @@ class TaskMetaMap:
         ------
         sklearn.exceptions.NotFittedError
             The map is not fitted (nothing is written).
+        ValidationError
+            The estimator is not a map of :mod:`dmpmanifold.estimators` (a scikit-learn
+            Pipeline, say): its fitted state has no file form but a pickle, which model files
+            never are. Nothing is written.
         """
         meta, arrays = self._parts()
         return save_bundle(path, "TaskMetaMap", FORMAT_VERSION, meta, arrays)
@@ -508,6 +559,7 @@ class TaskMetaMap:
                     f"{path}: array 'support/inputs' and the estimator's input_min/input_max disagree "
                     "(the training range was edited)")
         m.training_inputs = support
+        m.estimator_ = est
         return m
 
     @classmethod
