@@ -99,6 +99,53 @@ class TaskMap:
         self.estimator = estimator
         self.random_state = random_state
 
+    # ------------------------------------------------------------------ settings
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The settings (scikit-learn's ``get_params``): ``task``, ``estimator``, ``random_state``,
+        and with ``deep`` the estimator's own as ``estimator__<name>`` (for an instance)."""
+        out = {"task": self.task, "estimator": self.estimator, "random_state": self.random_state}
+        if deep and hasattr(self.estimator, "get_params") and not isinstance(self.estimator, type):
+            out.update((f"estimator__{k}", v) for k, v in self.estimator.get_params(deep=True).items())
+        return out
+
+    def set_params(self, **params: Any) -> "TaskMap":
+        """Set settings by :meth:`get_params`'s names (``estimator__<name>`` for the estimator's own);
+        the map is refitted by the next :meth:`fit`.
+
+        Raises
+        ------
+        ValidationError
+            A name that is no setting, a task that is not a Task, or ``estimator__<name>`` on an
+            estimator given by method name.
+        """
+        nested: dict[str, Any] = {}
+        for key, value in params.items():
+            head, sep, sub = key.partition("__")
+            if head not in ("task", "estimator", "random_state") or (sep and head != "estimator"):
+                raise ValidationError(f"TaskMap has no setting {key!r}; it has task, estimator, random_state "
+                                      "and estimator__<name> for an estimator instance")
+            if sep:
+                nested[sub] = value
+            elif head == "task":
+                if not isinstance(value, Task):
+                    raise ValidationError(f"task must be a Task, got {type(value).__name__}")
+                check_task(value)
+                self.task = value
+            else:
+                setattr(self, head, value)
+        if nested:
+            if not hasattr(self.estimator, "set_params") or isinstance(self.estimator, type):
+                raise ValidationError(f"estimator {self.estimator!r} has no settings of its own to set "
+                                      f"({', '.join(sorted(nested))}); pass an estimator instance")
+            self.estimator.set_params(**nested)
+        return self
+
+    def __sklearn_clone__(self) -> "TaskMap":
+        """An unfitted map with the same settings (what :func:`sklearn.base.clone` returns): the
+        estimator cloned, the task shared (it holds settings, never fitted state)."""
+        est = self.estimator
+        return type(self)(self.task, est if isinstance(est, str) else clone(est, safe=False), self.random_state)
+
     @property
     def inputs(self) -> tuple[str, ...]:
         return self.task.task_space.names
@@ -242,7 +289,11 @@ class TaskMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "TaskMap":
-        """Load a folder written by :meth:`save`; anything else is a ModelFileError naming it."""
+        """Load a folder written by :meth:`save`; anything else is a ModelFileError naming it.
+
+        The loaded map's ``estimator`` is the saved estimator's settings, unfitted: :meth:`fit`
+        refits with the saved hyper-parameters, and :func:`sklearn.base.clone` gives an unfitted
+        map with them."""
         if not is_task_model(path) and (Path(path) / MODEL_JSON).is_file():
             raise ModelFileError(f"{path} is not a task model (written by `dmpmanifold fit --task`); "
                                  "a throw model takes --r-m/--alpha-deg")
@@ -305,7 +356,9 @@ class TaskMap:
             raise ModelFileError(f"{path}: array 'train_inputs' and the estimator's input_min/input_max disagree "
                                  "(the training range was edited)")
         rs = meta.get("random_state")
-        obj = cls(task, type(est).__name__, rs if isinstance(rs, int) else 0)
+        # the estimator is the saved one's settings, unfitted (scikit-learn's convention: a loaded
+        # estimator keeps its hyper-parameters), so that fit and clone refit with them
+        obj = cls(task, clone(est), rs if isinstance(rs, int) else 0)
         obj.estimator_, obj.train_inputs_, obj.train_outputs_ = est, X, Y
         obj.info_ = dict(meta.get("info") or {})
         return obj

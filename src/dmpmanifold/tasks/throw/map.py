@@ -20,6 +20,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import pandas as pd
+from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 
 from ..._validation import ModelFields, model_array, refuse_bools
@@ -170,14 +171,7 @@ class TaskMetaMap:
     """
 
     def __init__(self, estimator: Any = "kernel", inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None):
-        if isinstance(estimator, str):
-            estimator = estimator_for(estimator)
-        if isinstance(estimator, MapEstimatorMixin):
-            self.method = method_of(estimator)
-        else:
-            clone_regressor(estimator)  # refused here, by name, rather than at fit
-            self.method = estimator_name(estimator)
-        self.estimator = estimator
+        self._set_estimator(estimator)
         default_in, default_out = DEFAULT_COLUMNS.get(self.method, FALLBACK_COLUMNS)
         self.inputs = _column_names(default_in if inputs is None else inputs, "inputs")
         self.outputs = _column_names(default_out if outputs is None else outputs, "outputs")
@@ -186,6 +180,59 @@ class TaskMetaMap:
             raise ValidationError(f"columns {sorted(overlap)} cannot be both inputs and outputs")
         self.training_info: dict[str, Any] = {}
         self.training_inputs: np.ndarray | None = None
+
+    def _set_estimator(self, estimator: Any) -> None:
+        if isinstance(estimator, str):
+            estimator = estimator_for(estimator)
+        if isinstance(estimator, MapEstimatorMixin):
+            self.method = method_of(estimator)
+        else:
+            clone_regressor(estimator)  # refused here, by name, rather than at fit
+            self.method = estimator_name(estimator)
+        self.estimator = estimator
+
+    # -- settings (scikit-learn's) ------------------------------------------------------
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The settings: ``estimator``, ``inputs``, ``outputs``, and with ``deep`` the estimator's
+        own as ``estimator__<name>``."""
+        out = {"estimator": self.estimator, "inputs": self.inputs, "outputs": self.outputs}
+        if deep:
+            out.update((f"estimator__{k}", v) for k, v in self.estimator.get_params(deep=True).items())
+        return out
+
+    def set_params(self, **params: Any) -> "TaskMetaMap":
+        """Set settings by :meth:`get_params`'s names (``estimator__<name>`` for the estimator's
+        own), checked as the constructor checks them; the next :meth:`fit` refits with them.
+
+        Raises
+        ------
+        ValidationError
+            A name that is no setting, or a value the constructor refuses.
+        """
+        nested: dict[str, Any] = {}
+        for key, value in params.items():
+            head, sep, sub = key.partition("__")
+            if head not in ("estimator", "inputs", "outputs") or (sep and head != "estimator"):
+                raise ValidationError(f"TaskMetaMap has no setting {key!r}; it has estimator, inputs, outputs "
+                                      "and estimator__<name>")
+            if sep:
+                nested[sub] = value
+        # every column checked before any is set: a refused call leaves the map as it was
+        columns = {k: _column_names(params[k], k) if k in params else getattr(self, k) for k in ("inputs", "outputs")}
+        overlap = set(columns["inputs"]) & set(columns["outputs"])
+        if overlap:
+            raise ValidationError(f"columns {sorted(overlap)} cannot be both inputs and outputs")
+        if "estimator" in params:
+            self._set_estimator(params["estimator"])
+        self.inputs, self.outputs = columns["inputs"], columns["outputs"]
+        if nested:
+            self.estimator.set_params(**nested)
+        return self
+
+    def __sklearn_clone__(self) -> "TaskMetaMap":
+        """An unfitted map with the same settings (what :func:`sklearn.base.clone` returns); for a
+        map loaded from disk, the saved estimator's hyper-parameters."""
+        return type(self)(clone(self.estimator), self.inputs, self.outputs)
 
     # -- fitting and prediction on tables ---------------------------------------------
     def fit(self, table: pd.DataFrame, info: dict[str, Any] | None = None, source: str = "table") -> "TaskMetaMap":
@@ -564,7 +611,10 @@ class TaskMetaMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "TaskMetaMap":
-        """Load a map saved by :meth:`save`."""
+        """Load a map saved by :meth:`save`.
+
+        Its ``estimator`` is the saved map, fitted; :meth:`fit` refits it with the saved
+        hyper-parameters, and :func:`sklearn.base.clone` gives an unfitted map with them."""
         meta, arrays, _ = load_bundle(path, "TaskMetaMap", FORMAT_VERSION)
         return cls._from_parts(meta, arrays, path)
 
