@@ -16,11 +16,11 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 from sklearn.base import clone
-from sklearn.utils import get_tags
 
 from .._validation import model_array
 from ..errors import ModelFileError, ValidationError
-from ..estimators._base import MapEstimatorMixin, estimator_class
+from ..estimators._base import (MapEstimatorMixin, clone_regressor, estimator_class, fit_regressor,
+                               unsavable_text)
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
 from ..estimators.methods import METHODS, estimator_for
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, json_record, load_bundle, save_bundle
@@ -64,26 +64,6 @@ def task_table_rows(task: Task, table: Any, source: str = "data") -> tuple[np.nd
     return task.task_space.check(table, source, bounds=True), task.meta_space.check(table, source, bounds=True)
 
 
-def _estimator_name(est: Any) -> str:
-    """``est`` as an error names it: a Pipeline by its steps, ``Pipeline(StandardScaler, Ridge)``."""
-    if isinstance(est, type):
-        return est.__name__
-    steps = getattr(est, "steps", None)
-    if isinstance(steps, list) and all(isinstance(s, tuple) and len(s) == 2 for s in steps):
-        return f"{type(est).__name__}({', '.join(_estimator_name(s[1]) for s in steps)})"
-    return type(est).__name__
-
-
-def _tags(est: Any) -> dict[str, Any]:
-    """What scikit-learn's tags say of ``est``: ``estimator_type`` and ``multi_output``; empty
-    for an estimator whose tags cannot be read (one not derived from BaseEstimator)."""
-    try:
-        tags = get_tags(est)
-    except (AttributeError, TypeError, ValueError):
-        return {}
-    return {"estimator_type": tags.estimator_type, "multi_output": bool(tags.target_tags.multi_output)}
-
-
 class TaskMap:
     """Task -> meta map of a :class:`~dmpmanifold.core.task.Task` (scikit-learn style).
 
@@ -119,6 +99,53 @@ class TaskMap:
         self.estimator = estimator
         self.random_state = random_state
 
+    # ------------------------------------------------------------------ settings
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The settings (scikit-learn's ``get_params``): ``task``, ``estimator``, ``random_state``,
+        and with ``deep`` the estimator's own as ``estimator__<name>`` (for an instance)."""
+        out = {"task": self.task, "estimator": self.estimator, "random_state": self.random_state}
+        if deep and hasattr(self.estimator, "get_params") and not isinstance(self.estimator, type):
+            out.update((f"estimator__{k}", v) for k, v in self.estimator.get_params(deep=True).items())
+        return out
+
+    def set_params(self, **params: Any) -> "TaskMap":
+        """Set settings by :meth:`get_params`'s names (``estimator__<name>`` for the estimator's own);
+        the map is refitted by the next :meth:`fit`.
+
+        Raises
+        ------
+        ValidationError
+            A name that is no setting, a task that is not a Task, or ``estimator__<name>`` on an
+            estimator given by method name.
+        """
+        nested: dict[str, Any] = {}
+        for key, value in params.items():
+            head, sep, sub = key.partition("__")
+            if head not in ("task", "estimator", "random_state") or (sep and head != "estimator"):
+                raise ValidationError(f"TaskMap has no setting {key!r}; it has task, estimator, random_state "
+                                      "and estimator__<name> for an estimator instance")
+            if sep:
+                nested[sub] = value
+            elif head == "task":
+                if not isinstance(value, Task):
+                    raise ValidationError(f"task must be a Task, got {type(value).__name__}")
+                check_task(value)
+                self.task = value
+            else:
+                setattr(self, head, value)
+        if nested:
+            if not hasattr(self.estimator, "set_params") or isinstance(self.estimator, type):
+                raise ValidationError(f"estimator {self.estimator!r} has no settings of its own to set "
+                                      f"({', '.join(sorted(nested))}); pass an estimator instance")
+            self.estimator.set_params(**nested)
+        return self
+
+    def __sklearn_clone__(self) -> "TaskMap":
+        """An unfitted map with the same settings (what :func:`sklearn.base.clone` returns): the
+        estimator cloned, the task shared (it holds settings, never fitted state)."""
+        est = self.estimator
+        return type(self)(self.task, est if isinstance(est, str) else clone(est, safe=False), self.random_state)
+
     @property
     def inputs(self) -> tuple[str, ...]:
         return self.task.task_space.names
@@ -134,54 +161,17 @@ class TaskMap:
             if self.estimator not in METHODS:
                 raise ValidationError(f"estimator must be one of {', '.join(METHODS)} or an estimator, got {self.estimator!r}")
             return estimator_for(self.estimator, random_state=self.random_state)
-        est = self.estimator
-        if isinstance(est, MapEstimatorMixin):
-            return clone(est)
-        name = _estimator_name(est)
-        if isinstance(est, type):
-            raise ValidationError(f"estimator must be an estimator instance, got the class {name}; "
-                                  f"pass {name}() (with its settings)")
-        if not (callable(getattr(est, "fit", None)) and callable(getattr(est, "predict", None))):
-            raise ValidationError(f"estimator must be a method name ({', '.join(METHODS)}) or a scikit-learn "
-                                  f"regressor with fit and predict, got {name}")
-        try:
-            # scikit-learn's convention: the instance passed holds settings only, and a refit
-            # (cross-validation, a library's members) never shares fitted state with it
-            fresh = clone(est)
-        except (TypeError, RuntimeError) as exc:
-            raise ValidationError(f"estimator {name} cannot be cloned by sklearn.base.clone ({exc}); a map "
-                                  "estimator needs get_params/set_params (derive it from sklearn.base.BaseEstimator)") from None
-        kind = _tags(fresh).get("estimator_type")
-        if kind in ("classifier", "clusterer"):
-            raise ValidationError(f"estimator {name} is a {kind}; the map predicts continuous meta parameters "
-                                  "and needs a regressor")
-        return fresh
+        if isinstance(self.estimator, MapEstimatorMixin):
+            return clone(self.estimator)
+        return clone_regressor(self.estimator)
 
     def _fit_estimator(self, est: Any, X: np.ndarray, Y: np.ndarray, source: str) -> None:
         """``est.fit(X, Y)``, and for an estimator from outside :mod:`dmpmanifold.estimators` a
         check that it predicts one finite row of the m meta parameters per input row."""
         if isinstance(est, MapEstimatorMixin):
             est.fit(X, Y)
-            return
-        name = _estimator_name(est)
-        m = Y.shape[1]
-        try:
-            est.fit(X, Y)
-        except (ValueError, TypeError) as exc:
-            if m > 1 and not _tags(est).get("multi_output", False):
-                # SVR's "y should be a 1d array, got an array of shape (30, 2)" names no remedy
-                raise ValidationError(f"estimator {name} could not be fitted on the {m} meta parameters "
-                                      f"{list(self.outputs)} ({exc}); a single-output regressor goes in "
-                                      "sklearn.multioutput.MultiOutputRegressor") from exc
-            raise
-        # plan() takes predict's numbers as the meta parameters: a wrong shape (a
-        # transformer's columns, a single output) would be misread later with no name on it
-        Yhat = np.asarray(est.predict(X), dtype=np.float64)
-        if Yhat.shape not in ((len(X), m),) + (((len(X),),) if m == 1 else ()):
-            raise ValidationError(f"estimator {name} predicts an array of shape {Yhat.shape} for {len(X)} rows; "
-                                  f"the map needs ({len(X)}, {m}), one column per meta parameter {list(self.outputs)}")
-        if not np.all(np.isfinite(Yhat)):
-            raise ValidationError(f"{source}: estimator {name} predicts NaN or infinity on its own training rows")
+        else:
+            fit_regressor(est, X, Y, self.outputs, source)
 
     def fit(self, table: pd.DataFrame, info: Mapping[str, Any] | None = None, source: str = "data") -> "TaskMap":
         """Fit on a table holding every meta and task parameter (table units, within their bounds).
@@ -280,10 +270,7 @@ class TaskMap:
         """
         self._check_fitted()
         if not isinstance(self.estimator_, MapEstimatorMixin):
-            raise ValidationError(f"cannot save this TaskMap: its estimator {_estimator_name(self.estimator_)} "
-                                  "has no file form but a pickle, and model files are JSON + npz only; the maps "
-                                  f"of dmpmanifold.estimators can be saved (estimator={', '.join(map(repr, METHODS))} "
-                                  "or an instance of their classes)")
+            raise ValidationError(unsavable_text("TaskMap", self.estimator_))
         task_rec, task_arrays = self.task.to_record()
         est_meta, est_arrays = self.estimator_._bundle_parts()
         meta = {
@@ -302,7 +289,11 @@ class TaskMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "TaskMap":
-        """Load a folder written by :meth:`save`; anything else is a ModelFileError naming it."""
+        """Load a folder written by :meth:`save`; anything else is a ModelFileError naming it.
+
+        The loaded map's ``estimator`` is the saved estimator's settings, unfitted: :meth:`fit`
+        refits with the saved hyper-parameters, and :func:`sklearn.base.clone` gives an unfitted
+        map with them."""
         if not is_task_model(path) and (Path(path) / MODEL_JSON).is_file():
             raise ModelFileError(f"{path} is not a task model (written by `dmpmanifold fit --task`); "
                                  "a throw model takes --r-m/--alpha-deg")
@@ -365,7 +356,9 @@ class TaskMap:
             raise ModelFileError(f"{path}: array 'train_inputs' and the estimator's input_min/input_max disagree "
                                  "(the training range was edited)")
         rs = meta.get("random_state")
-        obj = cls(task, type(est).__name__, rs if isinstance(rs, int) else 0)
+        # the estimator is the saved one's settings, unfitted (scikit-learn's convention: a loaded
+        # estimator keeps its hyper-parameters), so that fit and clone refit with them
+        obj = cls(task, clone(est), rs if isinstance(rs, int) else 0)
         obj.estimator_, obj.train_inputs_, obj.train_outputs_ = est, X, Y
         obj.info_ = dict(meta.get("info") or {})
         return obj
