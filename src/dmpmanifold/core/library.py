@@ -195,9 +195,11 @@ class TaskLibrary:
     tasks : mapping of str to Task
         ``{member name: task}``; the order is the library's order (it breaks ties at run time).
         Names are folder names (letters, digits, ``_``, ``-``; at most 64 characters).
-    estimator : str or estimator, default="kernel"
-        Each member's map estimator (:class:`TaskMap`'s ``estimator``).
-    random_state : int, default=0
+    estimator : str, estimator or mapping of str to either, default="kernel"
+        Each member's map estimator (:class:`TaskMap`'s ``estimator``), or one per member
+        ``{member name: estimator}`` (every member named).
+    random_state : int or mapping of str to int, default=0
+        Each member map's seed, or one per member (as ``estimator``).
 
     Attributes
     ----------
@@ -226,9 +228,23 @@ class TaskLibrary:
             if not isinstance(m, TaskMap) or not hasattr(m, "estimator_"):
                 got = "an unfitted TaskMap" if isinstance(m, TaskMap) else type(m).__name__
                 raise ValidationError(f"member {name!r}: expected a fitted TaskMap, got {got}")
-        obj = cls({name: m.task for name, m in maps.items()})
+        # each member's own settings: a library loaded from disk (or built from maps of several
+        # estimators) refits every member as it was fitted, not with the default kernel map
+        obj = cls({name: m.task for name, m in maps.items()}, estimator={name: m.estimator for name, m in maps.items()},
+                  random_state={name: m.random_state for name, m in maps.items()})
         obj.maps_ = dict(maps)
         return obj
+
+    def _member_setting(self, setting: str, name: str) -> Any:
+        """``estimator`` or ``random_state`` of member ``name``: the one value, or its entry of a mapping."""
+        value = getattr(self, setting)
+        if not isinstance(value, Mapping):
+            return value
+        if set(value) != set(self.tasks):
+            raise ValidationError(f"{setting} as a mapping must name exactly the members {list(self.tasks)}; "
+                                  f"missing {[n for n in self.tasks if n not in value]}, "
+                                  f"unknown {sorted(set(value) - set(self.tasks))}")
+        return value[name]
 
     def fit(self, tables: "Mapping[str, pd.DataFrame] | pd.DataFrame",
             info: Mapping[str, Any] | None = None) -> "TaskLibrary":
@@ -273,7 +289,7 @@ class TaskLibrary:
             table = tables[name]
             if not isinstance(table, pd.DataFrame):
                 raise ValidationError(f"member {name!r}: table must be a DataFrame, got {type(table).__name__}")
-            tm = TaskMap(task, self.estimator, self.random_state)
+            tm = TaskMap(task, self._member_setting("estimator", name), self._member_setting("random_state", name))
             tm.fit(table, info={**dict(info or {}), "member": name}, source=f"member {name!r}")
             maps[name] = tm
         self.maps_ = maps
