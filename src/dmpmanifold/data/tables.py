@@ -17,6 +17,7 @@ physics demands it (:data:`POSITIVE_COLUMNS`). The metadata record must be a JSO
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 import os
@@ -75,7 +76,11 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping[str
         raise ValidationError(f"metadata cannot be written as JSON: {exc}") from None
     suffix = target.suffix.lower()
     if suffix == ".csv":
-        text = CSV_MAGIC + meta_text + "\n" + df.to_csv(index=False, float_format="%.17g")
+        # the reader drops everything after a '#' (comment="#", for the metadata line and a
+        # user's notes) unless it is quoted: a text cell or name holding one lost the rest of
+        # its row. Quoted numbers still read as numbers
+        quoting = csv.QUOTE_NONNUMERIC if _holds_hash(df) else csv.QUOTE_MINIMAL
+        text = CSV_MAGIC + meta_text + "\n" + df.to_csv(index=False, float_format="%.17g", quoting=quoting)
         return atomic_write_text(target, text)
     if suffix in (".parquet", ".pq"):
         import pyarrow as pa
@@ -89,6 +94,18 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping[str
         pq.write_table(table, buf)
         return atomic_write_bytes(target, buf.getvalue())
     raise ValidationError(f"{target}: data files must end in .csv or .parquet, got {suffix or 'no extension'!r}")
+
+
+def _holds_hash(df: pd.DataFrame) -> bool:
+    """Whether a column name or a text cell of ``df`` holds '#' (which the CSV reader takes for a comment)."""
+    if any("#" in str(c) for c in df.columns):
+        return True
+    for col in range(df.shape[1]):
+        raw = df.iloc[:, col]
+        if not (pd.api.types.is_numeric_dtype(raw) or pd.api.types.is_bool_dtype(raw)):
+            if raw.map(lambda v: isinstance(v, str) and "#" in v).any():
+                return True
+    return False
 
 
 def read_table(
