@@ -520,9 +520,7 @@ def save_bundle(
     for key, arr in arrays.items():
         if np.asarray(arr).dtype.hasobject:
             raise ValidationError(f"array {key!r} has dtype object, which cannot be saved without pickle")
-    buf = io.BytesIO()
-    np.savez(buf, **{k: np.asarray(v) for k, v in arrays.items()})
-    npz_bytes = buf.getvalue()
+    npz_bytes = _npz_bytes(arrays)
     meta_text = _canonical(meta)
     record = {
         "format": "dmpmanifold",
@@ -548,6 +546,20 @@ def save_bundle(
             raise _named(exc, target) from None
         raise
     return target
+
+
+def _npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
+    """The arrays as an uncompressed .npz, written as :func:`numpy.savez` writes one.
+
+    Not through ``np.savez(buf, **arrays)``: it takes the names as keywords, so an array named
+    ``file`` or ``allow_pickle`` collided with its own arguments (a TypeError at save).
+    """
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, mode="w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for key, arr in arrays.items():
+            with zf.open(f"{key}.npy", "w", force_zip64=True) as fh:  # force_zip64: numpy's gh-10776
+                np.lib.format.write_array(fh, np.asarray(arr), allow_pickle=False)
+    return buf.getvalue()
 
 
 def _named(exc: OSError, target: Path) -> OSError:
