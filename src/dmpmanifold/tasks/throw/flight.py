@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._validation import as_float_array, positive_float, real_float
+from ..._validation import as_float_array, nonnegative_float, positive_float, real_float
 from ...errors import ValidationError
 from .constants import (
     AIR_DENSITY_KGPM3,
@@ -299,7 +299,8 @@ def drag_landing(
     position_m, velocity_mps : ndarray, shape (n, 3)
         Release states.
     k_per_kg : float, optional
-        ``k/m`` [1/m]; default the ball's, :func:`drag_constant_per_kg`.
+        ``k/m`` [1/m], finite and >= 0 (0: no air, the ballistic flight); default the
+        ball's, :func:`drag_constant_per_kg`.
     dt_s : float, optional
         Largest step [s]; default :data:`DRAG_MAX_STEP_S`.
     max_time_s : float
@@ -317,7 +318,9 @@ def drag_landing(
     if in_air not in ("raise", "nan"):
         raise ValidationError(f"in_air must be 'raise' or 'nan', got {in_air!r}")
     p, v = _release_arrays(position_m, velocity_mps, z_land_m)
-    k = drag_constant_per_kg() if k_per_kg is None else float(k_per_kg)
+    # checked: a NaN made every throw fly on to max_time_s in steps of down to 1e-6 s (minutes),
+    # a negative one (thrust) was refused as a throw that did not land
+    k = drag_constant_per_kg() if k_per_kg is None else nonnegative_float(k_per_kg, "k_per_kg [1/m]")
     g = positive_float(gravity_mps2, "gravity_mps2")
     h_max = DRAG_MAX_STEP_S if dt_s is None else positive_float(dt_s, "dt_s")
     max_time_s = positive_float(max_time_s, "max_time_s")
