@@ -241,13 +241,35 @@ class Parameter:
         return _reals(value, self.name) * self.unit.to_si_factor
 
     def from_si(self, value: Any) -> np.ndarray:
-        """SI / radians -> values in the name's unit (real numbers, as :meth:`to_si`)."""
-        return _reals(value, self.name) / self.unit.to_si_factor
+        """SI / radians -> values in the name's unit (real numbers, as :meth:`to_si`); a value
+        inside the bounds in SI (``low`` and ``high`` times the SI factor) is inside them here,
+        the bounds' own SI values giving the bounds exactly."""
+        factor = self.unit.to_si_factor
+        v = _reals(value, self.name)
+        return v / factor if factor == 1.0 else _from_si(v, factor, self.low, self.high)
 
     def contains(self, value: Any) -> np.ndarray:
         """Whether each value (name's unit) lies in ``[low, high]`` (real numbers, as :meth:`to_si`)."""
         v = _reals(value, self.name)
         return (v >= self.low) & (v <= self.high)
+
+
+def _from_si(arr: np.ndarray, factor: Any, low: Any, high: Any) -> np.ndarray:
+    """``arr / factor`` with the SI box kept: a value lies in ``[low, high]`` exactly when it lies
+    in ``[low * factor, high * factor]`` (what :meth:`ParameterSpace.to_si` makes of the
+    bounds), and ``low * factor`` is ``low`` exactly (the same for ``high``).
+
+    Dividing rounds: 29 deg came back from radians as 29.000000000000004, beyond a bound of 29,
+    and -30 as -29.999999999999996, so a design's corner row run and written back in degrees
+    was refused by the bounds check of its own space. A value moves by at most an ulp.
+    """
+    out = arr / factor
+    lo_si, hi_si = low * factor, high * factor
+    below, above = arr < lo_si, arr > hi_si
+    out = np.where(~below & ((out < low) | (arr == lo_si)), low, out)
+    out = np.where(~above & ((out > high) | (arr == hi_si)), high, out)
+    out = np.where(below & (out >= low), np.nextafter(low, -np.inf), out)
+    return np.where(above & (out <= high), np.nextafter(high, np.inf), out)
 
 
 def _reals(values: Any, name: str) -> np.ndarray:
@@ -292,6 +314,7 @@ class ParameterSpace:
         self._low = np.array([p.low for p in self.parameters])
         self._high = np.array([p.high for p in self.parameters])
         self._factors = np.array([p.unit.to_si_factor for p in self.parameters])
+        self._scaled = bool(np.any(self._factors != 1.0))
 
     # ----------------------------------------------------------------- description
     @property
@@ -386,11 +409,16 @@ class ParameterSpace:
         return self._matrix(values, "values") * self._factors
 
     def from_si(self, values_si: Any) -> np.ndarray:
-        """SI array (n, d) or (d,) -> the names' units, same shape (real numbers, as :meth:`to_si`)."""
+        """SI array (n, d) or (d,) -> the names' units, same shape (real numbers, as :meth:`to_si`).
+
+        A value inside the box in SI (the bounds times :attr:`factors`, as :meth:`to_si` maps
+        them) is inside it in the names' units, a bound's SI value giving the bound exactly.
+        """
         arr = _reals(values_si, "SI values")
         if arr.shape[-1:] != (len(self),):
             raise ValidationError(f"SI values must end in {len(self)} columns, got shape {arr.shape}")
-        return arr / self._factors
+        # a space all in SI units (most) divides by ones: nothing rounds, nothing to keep
+        return _from_si(arr, self._factors, self._low, self._high) if self._scaled else arr / self._factors
 
     def contains(self, values: Any) -> np.ndarray:
         """(n,) bool: each row (table units) inside the box."""
