@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dmpmanifold.core import ParameterSpace
+from dmpmanifold.core import ParameterSpace, Task, Typical
 from dmpmanifold.core.executor import execute_table
 
 # a fixed order of examples: the same run on every machine
@@ -71,8 +71,6 @@ def test_a_degree_bound_comes_back_from_radians_as_itself(bound):
 
 
 def test_a_design_on_the_degree_bounds_runs_to_a_table_its_space_accepts():
-    from dmpmanifold.core import Task, Typical
-
     class EdgeTask(Task):
         name = "degree-edge-test"
         meta_space = ParameterSpace({"phi_deg": [-30.0, 29.0]})
@@ -90,3 +88,32 @@ def test_a_design_on_the_degree_bounds_runs_to_a_table_its_space_accepts():
     df = execute_table(task, np.array([[-30.0], [29.0], [0.0]]))
     assert df["phi_deg"].tolist() == [-30.0, 29.0, 0.0]
     task.meta_space.check(df, "table", bounds=True)  # refused: 29.000000000000004 outside [-30, 29]
+
+
+
+class _DesignTask(Task):
+    name = "degree-design-test"
+    meta_space = ParameterSpace({"phi_deg": [-180.0, 180.0], "d_m": [0.0, 1.0]})
+    task_space = ParameterSpace({"y_m": [-5.0, 5.0]})
+    typical = Typical(np.linspace(0.0, 1.0, 11), np.column_stack([np.linspace(0, 0.6, 11), np.zeros(11)]),
+                      ("x_m", "y_m"))
+
+    def landmarks(self, meta_si):
+        return self.typical.start, np.array([0.6, meta_si[0]])
+
+    def forward(self, meta_si):
+        return np.array([meta_si[0] + meta_si[1]])
+
+
+@settings(**_SETTINGS)
+@given(rows=st.lists(st.tuples(_degrees.filter(lambda v: -180 <= v <= 180), st.floats(0.0, 1.0)),
+                     min_size=1, max_size=5))
+def test_execute_table_writes_the_designs_own_values(rows):
+    df = execute_table(_DesignTask(), np.array(rows))
+    assert df[["phi_deg", "d_m"]].to_numpy().tolist() == [list(r) for r in rows]
+
+
+def test_execute_table_keeps_15_degrees():
+    # the meta columns came back from SI: 15 deg was written as 14.999999999999998
+    df = execute_table(_DesignTask(), np.array([[15.0, 0.5], [120.0, 0.5]]))
+    assert df["phi_deg"].tolist() == [15.0, 120.0]
