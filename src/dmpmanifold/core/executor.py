@@ -81,6 +81,9 @@ def execute_table(task: Task, meta: Any, executor: Executor | None = None, *, se
                   drop_failed: bool = True) -> pd.DataFrame:
     """A data table from running a design: meta columns, then task columns, in table units.
 
+    The meta columns hold the design's values as given (as floats); only the run sees them
+    converted to SI. The task columns are the executor's SI outcomes in the names' units.
+
     Parameters
     ----------
     task : Task
@@ -103,7 +106,8 @@ def execute_table(task: Task, meta: Any, executor: Executor | None = None, *, se
             # a column of bools or of numeric strings, which to_numpy(dtype=float) would cast: named
             for c in ms.names:
                 as_float_array(meta[c].to_numpy(), f"meta column {c!r}", allow_nonfinite=True)
-    meta_si = ms.to_si(meta_matrix(task, values, "meta", si=False))  # (n, m) SI
+    meta_table = meta_matrix(task, values, "meta", si=False)  # (n, m) table units
+    meta_si = ms.to_si(meta_table)  # (n, m) SI
     reached = np.asarray(executor.execute(task, meta_si, seed=seed), dtype=np.float64)  # (n, k) SI
     if reached.shape != (meta_si.shape[0], len(ts)):
         raise ValidationError(f"executor {executor.name!r} returned shape {reached.shape}, "
@@ -112,7 +116,9 @@ def execute_table(task: Task, meta: Any, executor: Executor | None = None, *, se
     # a failed run's infinity must not reach from_si: nan_to_num made it 1.8e308, whose
     # conversion to degrees warned "overflow encountered in divide" for a run already dropped
     task_values = np.where(ok[:, None], ts.from_si(np.where(ok[:, None], reached, 0.0)), np.nan)  # (n, k)
-    df = pd.DataFrame(np.column_stack([ms.from_si(meta_si), task_values]),
+    # the design's own numbers, not from_si(meta_si): degrees through radians and back came out
+    # 1 ulp off (psi_deg -29.999999999999996 for -30), so a filter or a join on the design missed
+    df = pd.DataFrame(np.column_stack([meta_table, task_values]),
                       columns=[*ms.names, *ts.names])
     if drop_failed:
         df = df[ok].reset_index(drop=True)
