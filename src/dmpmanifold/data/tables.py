@@ -13,6 +13,7 @@ present (a column with the right quantity in another unit, such as ``beta_rad`` 
 named in the error), numeric (not booleans), finite, plausible for its unit (a radius of 600
 "metres" is refused as likely millimetres: see :data:`PLAUSIBLE_MAX`), and positive where the
 physics demands it (:data:`POSITIVE_COLUMNS`). The metadata record must be a JSON object.
+Columns named with a unit read back as float64 from CSV and Parquet alike (:func:`read_table`).
 """
 
 from __future__ import annotations
@@ -96,7 +97,10 @@ def read_table(
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Read and validate a data-set file; returns ``(table, metadata)``.
 
-    ``required`` and ``positive`` are checked by :func:`validate_table`.
+    ``required`` and ``positive`` are checked by :func:`validate_table`. A column named with a
+    unit suffix (:data:`dmpmanifold.core.spaces.UNITS`: every parameter of a task's spaces)
+    reads back as float64 from either format, also when a CSV holds only whole numbers in it
+    (pandas parsed those as int64, where Parquet keeps the float64 the table was written with).
 
     Raises
     ------
@@ -149,8 +153,29 @@ def read_table(
         raise ValidationError(
             f"{source}: the dataset metadata must be a JSON object ({{...}}), got {type(meta).__name__}"
         )
+    df = _unit_columns_as_float(df)
     validate_table(df, required, source=str(source), positive=positive)
     return df, meta
+
+
+def _unit_columns_as_float(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with its integer columns named with a unit suffix (``psi_deg``, ``count_nd``) as float64.
+
+    A CSV keeps no type: a column of whole numbers (``--q 25 5`` gives psi_deg -30, -15, 0,
+    15, 30) parsed as int64 where the Parquet file of the same table kept float64, so the two
+    files of one data set read back as different tables. A quantity is a real number
+    (:mod:`dmpmanifold.core.spaces`), whatever its text looks like; other columns (a member's
+    name, a user's run counter without a unit) are left as read.
+    """
+    from ..core.spaces import UNITS  # here: core.spaces imports this module
+
+    suffixes = tuple(UNITS)
+    whole = [c for c in df.columns
+             if isinstance(c, str) and isinstance(df[c], pd.Series) and isinstance(df[c].dtype, np.dtype)
+             and df[c].dtype.kind in "iu" and any(c.endswith(u) and len(c) > len(u) for u in suffixes)]
+    if not whole:
+        return df
+    return df.astype({c: np.float64 for c in whole})
 
 
 def read_csv_as_written(path: str | os.PathLike, source: str, *, strip_names: bool = False) -> pd.DataFrame:
