@@ -28,7 +28,10 @@ per axis in the task's order (``--q 25 5`` is ``q=(25, 5)``). ``--task throw`` i
 task without a forward model: their data are measured on the robot. ``--executor NAME`` runs
 the task's runs by an executor its package declares (``EXECUTORS``, found through the task:
 :func:`._tasks.task_executors`; ``--task strike --executor cell`` is its MuJoCo cell), default
-``forward``, the forward model; the throw's executor is ``--flight``.
+``forward``, the forward model; the throw's executor is ``--flight``. Runs without an outcome
+are dropped and counted by reason, as the throw's: in the output line (one more line per reason,
+with its first run) and as ``n_failed`` and ``failed_reasons`` (``{reason class: count}``, from
+:func:`~dmpmanifold.core.executor.execute_table`'s ``failures``) in the file's metadata.
 """
 
 from __future__ import annotations
@@ -342,11 +345,25 @@ def _run_task(args: argparse.Namespace) -> int:
             "n": int(len(df)), "seed": args.seed, "package_version": __version__}
     if executor is not None:  # as n_failed: the forward model's data sets record what they always did
         meta["executor"] = executor_name
+    # by reason class (execute_table's attrs; a task's own simulator may give none)
+    failures = (df.attrs.get("failures") or {}) if n_failed else {}
     if n_failed:  # as the throw's: only then, so complete data sets record what they always did
         meta["n_failed"] = n_failed
+        if failures:
+            meta["failed_reasons"] = {cls: int(f["count"]) for cls, f in failures.items()}
     path = write_table(df, args.out, meta)
-    failed = f", {n_failed} failed run(s) dropped" if n_failed else ""
+    failed = ""
+    if n_failed:
+        by_class = ", ".join(f"{f['count']} {cls}" for cls, f in failures.items())
+        failed = f", {n_failed} failed run(s) dropped" + (f": {by_class}" if by_class else "")
     drawn = f"q {_q_text(args.q)}" if args.design == "factorial" else f"n {args.n}, seed {args.seed}"
     by = f", executor {executor_name}" if executor is not None else ""
     print(f"wrote {len(df)} runs of task {task.name!r} ({args.design}, {drawn}{by}{failed}) to {path}")
+    for cls, f in failures.items():
+        # the class says what went wrong; the first run's own words say how (the joint, the time)
+        shown = " ".join(str(f.get("first_reason", "")).split()) or "(no reason given)"
+        at = ", ".join(f"{name} = {f[f'first_{name}']:.6g}" for name in task.meta_space.names
+                       if f"first_{name}" in f)
+        print(f"  {cls}: {f['count']} run(s); the first, run {f.get('first_run')} of the design"
+              + (f" ({at})" if at else "") + f": {shown}")
     return 0

@@ -731,5 +731,32 @@ class MujocoStrikeCell(Executor):
 
     def execute(self, task: Task, meta_si: np.ndarray, *, seed: int = 0) -> np.ndarray:
         """``(d_m, phi_rad)`` (SI) of each row of ``meta_si`` ((n, 2), SI): (n, 2), NaN rows without an outcome."""
+        return self.execute_with_reasons(task, meta_si, seed=seed)[0]
+
+    def execute_with_reasons(self, task: Task, meta_si: np.ndarray, *,
+                             seed: int = 0) -> tuple[np.ndarray, list[str]]:
+        """:meth:`execute` and each strike's :attr:`StrikeRun.reason` (``""`` where it has an outcome)."""
         runs = self.runs(task, meta_si, seed=seed)
-        return np.array([[r.d_m, r.phi_rad] for r in runs], dtype=np.float64).reshape(len(runs), 2)  # (n, 2)
+        out = np.array([[r.d_m, r.phi_rad] for r in runs], dtype=np.float64).reshape(len(runs), 2)  # (n, 2)
+        return out, ["" if r.ok else r.reason for r in runs]
+
+    def reason_class(self, reason: str) -> str:
+        """A strike's reason as its class (``"the puck tipped over"``), without the run's numbers
+        (the tilt, the HP6's joint and time); another reason as :meth:`Executor.reason_class`."""
+        text = str(reason)
+        for key, cls in _REASON_CLASSES:
+            if text.startswith(key):
+                return cls
+        return super().reason_class(text)
+
+
+# (how a StrikeRun.reason starts, its class), first match wins: the reasons MujocoStrikeCell.strike
+# and _StrikeEngine.run give
+_REASON_CLASSES: tuple[tuple[str, str], ...] = (
+    ("HP6: ", "the arm cannot follow the strike"),
+    ("the simulation diverged", "the simulation diverged"),
+    ("the puck tipped over", "the puck tipped over"),
+    ("the puck left the table", "the puck left the table"),
+    ("the striker never touched the puck", "the striker never touched the puck"),
+    ("the puck did not come to rest", "the puck did not come to rest"),
+)
