@@ -50,3 +50,12 @@ def test_booleans_in_a_unit_column_are_still_refused(tmp_path):
     path = write_table(pd.DataFrame({"x_m": [True, False]}), tmp_path / "b.csv")
     with pytest.raises(ValidationError, match="booleans"):
         read_table(path, required=("x_m",))
+
+
+def test_the_tables_unit_suffixes_are_the_spaces_units():
+    # data.tables spells the suffixes itself (core imports it): a unit added to core.spaces
+    # must be added there too, or its integer columns would read back as integers from a CSV
+    from dmpmanifold.core.spaces import UNITS
+    from dmpmanifold.data.tables import UNIT_SUFFIXES
+
+    assert set(UNIT_SUFFIXES) == set(UNITS)

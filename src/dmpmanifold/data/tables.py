@@ -175,6 +175,12 @@ def read_table(
     return df, meta
 
 
+UNIT_SUFFIXES: tuple[str, ...] = ("_m", "_s", "_mps", "_rad", "_deg", "_nd")
+"""The unit suffixes of quantity columns: the keys of :data:`dmpmanifold.core.spaces.UNITS`,
+which gives their meaning. Spelled here because core imports this module, not the other way
+(tests/test_table_float_columns.py checks the two agree)."""
+
+
 def _unit_columns_as_float(df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with its integer columns named with a unit suffix (``psi_deg``, ``count_nd``) as float64.
 
@@ -184,12 +190,9 @@ def _unit_columns_as_float(df: pd.DataFrame) -> pd.DataFrame:
     (:mod:`dmpmanifold.core.spaces`), whatever its text looks like; other columns (a member's
     name, a user's run counter without a unit) are left as read.
     """
-    from ..core.spaces import UNITS  # here: core.spaces imports this module
-
-    suffixes = tuple(UNITS)
     whole = [c for c in df.columns
              if isinstance(c, str) and isinstance(df[c], pd.Series) and isinstance(df[c].dtype, np.dtype)
-             and df[c].dtype.kind in "iu" and any(c.endswith(u) and len(c) > len(u) for u in suffixes)]
+             and df[c].dtype.kind in "iu" and any(c.endswith(u) and len(c) > len(u) for u in UNIT_SUFFIXES)]
     if not whole:
         return df
     return df.astype({c: np.float64 for c in whole})
