@@ -116,3 +116,16 @@ def test_settings_are_read_and_set_as_scikit_learn_names_them(table):
     with pytest.raises(ValidationError, match=r"columns \['R_m'\] cannot be both inputs and outputs"):
         m.set_params(inputs=["r_m", "R_m"])
     assert m.inputs == ("r_m", "alpha_deg", "h_m")  # a refused call changes nothing
+
+
+def test_a_refused_set_params_leaves_the_task_map_as_it_was():
+    task = get_task("throw")
+    tm = TaskMap(task)
+    # the nested setting is refused (an estimator given by name has none): the seed set in the
+    # same call must not stay set (it did, set before the nested one was looked at)
+    with pytest.raises(ValidationError, match=r"has no settings of its own"):
+        tm.set_params(random_state=5, estimator__ridge=1e-6)
+    assert (tm.random_state, tm.estimator) == (0, "kernel")
+    with pytest.raises(ValidationError, match=r"task must be a Task"):
+        tm.set_params(random_state=7, task="throw")
+    assert tm.random_state == 0 and tm.task is task

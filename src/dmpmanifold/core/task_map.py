@@ -20,7 +20,7 @@ from sklearn.base import clone
 from .._validation import model_array
 from ..errors import ModelFileError, ValidationError
 from ..estimators._base import (MapEstimatorMixin, clone_regressor, estimator_class, fit_regressor,
-                               unsavable_text)
+                               split_settings, unsavable_text)
 from ..estimators.kernel import DEFAULT_MAP_PARAMS, KernelEstimator
 from ..estimators.methods import METHODS, estimator_for
 from ..persistence import MAX_MODEL_JSON_BYTES, MODEL_JSON, json_record, load_bundle, save_bundle
@@ -118,25 +118,19 @@ class TaskMap:
             A name that is no setting, a task that is not a Task, or ``estimator__<name>`` on an
             estimator given by method name.
         """
-        nested: dict[str, Any] = {}
-        for key, value in params.items():
-            head, sep, sub = key.partition("__")
-            if head not in ("task", "estimator", "random_state") or (sep and head != "estimator"):
-                raise ValidationError(f"TaskMap has no setting {key!r}; it has task, estimator, random_state "
-                                      "and estimator__<name> for an estimator instance")
-            if sep:
-                nested[sub] = value
-            elif head == "task":
-                if not isinstance(value, Task):
-                    raise ValidationError(f"task must be a Task, got {type(value).__name__}")
-                check_task(value)
-                self.task = value
-            else:
-                setattr(self, head, value)
+        own, nested = split_settings(params, ("task", "estimator", "random_state"), "TaskMap")
+        # every check before anything is set: a refused call leaves the map as it was
+        if "task" in own:
+            if not isinstance(own["task"], Task):
+                raise ValidationError(f"task must be a Task, got {type(own['task']).__name__}")
+            check_task(own["task"])
+        estimator = own.get("estimator", self.estimator)
+        if nested and (not hasattr(estimator, "set_params") or isinstance(estimator, type)):
+            raise ValidationError(f"estimator {estimator!r} has no settings of its own to set "
+                                  f"({', '.join(sorted(nested))}); pass an estimator instance")
+        for name, value in own.items():
+            setattr(self, name, value)
         if nested:
-            if not hasattr(self.estimator, "set_params") or isinstance(self.estimator, type):
-                raise ValidationError(f"estimator {self.estimator!r} has no settings of its own to set "
-                                      f"({', '.join(sorted(nested))}); pass an estimator instance")
             self.estimator.set_params(**nested)
         return self
 

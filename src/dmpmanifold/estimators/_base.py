@@ -261,6 +261,28 @@ def fit_regressor(est: Any, X: np.ndarray, Y: np.ndarray, outputs: Any, source: 
         raise ValidationError(f"{source}: estimator {name} predicts NaN or infinity on its own training rows")
 
 
+def split_settings(params: dict[str, Any], names: tuple[str, ...], owner: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``set_params``' keywords as ``(own, nested)``: a map's own settings ``names`` and its
+    estimator's, given as ``estimator__<name>`` (scikit-learn's spelling), the prefix removed.
+
+    Raises
+    ------
+    ValidationError
+        A keyword that is neither (named, with what ``owner`` has), before anything is set.
+    """
+    own: dict[str, Any] = {}
+    nested: dict[str, Any] = {}
+    for key, value in params.items():
+        head, sep, sub = key.partition("__")
+        if head not in names or (sep and head != "estimator"):
+            raise ValidationError(f"{owner} has no setting {key!r}; it has {', '.join(names)} and estimator__<name>")
+        if sep:
+            nested[sub] = value
+        else:
+            own[head] = value
+    return own, nested
+
+
 def unsavable_text(owner: str, est: Any) -> str:
     """Why a map of ``owner`` (its class name) holding the foreign estimator ``est`` cannot be saved."""
     return (f"cannot save this {owner}: its estimator {estimator_name(est)} has no file form but a pickle, "

@@ -30,7 +30,7 @@ from ...data.tables import validate_table
 from ...errors import ModelFileError, ValidationError
 from ...persistence import json_record, load_bundle, save_bundle
 from ...estimators._base import (MapEstimatorMixin, clone_regressor, estimator_class, estimator_name,
-                                fit_regressor, unsavable_text)
+                                fit_regressor, split_settings, unsavable_text)
 from ...estimators.methods import METHODS, estimator_for, method_of
 from .columns import META_BOX, POSITIVE_COLUMNS
 
@@ -209,14 +209,7 @@ class TaskMetaMap:
         ValidationError
             A name that is no setting, or a value the constructor refuses.
         """
-        nested: dict[str, Any] = {}
-        for key, value in params.items():
-            head, sep, sub = key.partition("__")
-            if head not in ("estimator", "inputs", "outputs") or (sep and head != "estimator"):
-                raise ValidationError(f"TaskMetaMap has no setting {key!r}; it has estimator, inputs, outputs "
-                                      "and estimator__<name>")
-            if sep:
-                nested[sub] = value
+        _, nested = split_settings(params, ("estimator", "inputs", "outputs"), "TaskMetaMap")
         # every column checked before any is set: a refused call leaves the map as it was
         columns = {k: _column_names(params[k], k) if k in params else getattr(self, k) for k in ("inputs", "outputs")}
         overlap = set(columns["inputs"]) & set(columns["outputs"])
