@@ -21,6 +21,12 @@ shared cores: timings are noisy, compare within one run.
 ``--goal-change`` prints instead, without timing, docs/online_dmp.md's goal-change tables: the
 goal moved by (0.10, -0.15, 0.05) m mid-motion, with the goal filter (``alpha_g = 10``) and
 without (``alpha_g = inf``), stepped at 1 kHz to 15 s (3 tau), against the run whose goal stays.
+
+``--fixed-goal`` prints instead, without timing, docs/online_dmp.md's fixed-goal table: the
+online roll-out (``"exact"`` and ``"euler"``, 1, 2 and 4 ms) against ``DMP.rollout`` at the same
+dt and against the 1 kHz operator roll-out, and the exact stepper's velocity and acceleration
+against ``DMP.rollout``. ``--first-use`` prints the numbers of the doc's "First use" example:
+how close the free arc passes to its sphere, and the coupled path's clearance.
 """
 
 from __future__ import annotations
@@ -84,15 +90,72 @@ def goal_change(dmp: DMP) -> None:
               f"|v| {np.linalg.norm(r.velocity[-1]):.1e} m/s")
 
 
+FIXED_GOAL_DT_S = (0.001, 0.002, 0.004)
+
+
+def fixed_goal(dmp: DMP) -> list[dict]:
+    """The fixed-goal table of docs/online_dmp.md (no timing), printed and returned.
+
+    Each row: integrator, dt [s], max |x - x(DMP.rollout at the same dt)| [m], max |x - x(DMP.rollout
+    at 1 kHz)| at the online samples [m], and the same-dt velocity and acceleration deviations.
+    """
+    reference = dmp.rollout(dt=DT)
+    rows = []
+    print(f"fixed goal, 0 .. {TAU:g} s: integrator | dt | max |x - x(rollout, same dt)| | max |x - x(rollout, 1 kHz)| "
+          "| max |v - v(same dt)| | max |a - a(same dt)|")
+    for integrator in ("exact", "euler"):
+        for dt in FIXED_GOAL_DT_S:
+            online = OnlineDMP(dmp, integrator=integrator).run(dt, until=TAU)
+            same = dmp.rollout(dt=dt)
+            thinned = reference.position[:: int(round(dt / DT))]
+            row = {"integrator": integrator, "dt_s": dt,
+                   "same_dt_m": float(np.abs(online.position - same.position).max()),
+                   "vs_1khz_m": float(np.abs(online.position - thinned).max()),
+                   "velocity_mps": float(np.abs(online.velocity - same.velocity).max()),
+                   "acceleration_mps2": float(np.abs(online.acceleration - same.acceleration).max())}
+            rows.append(row)
+            print(f"{integrator} | {dt * 1e3:g} ms | {row['same_dt_m']:.2e} m | {row['vs_1khz_m']:.2e} m | "
+                  f"{row['velocity_mps']:.2e} m/s | {row['acceleration_mps2']:.2e} m/s^2")
+    return rows
+
+
+FIRST_USE_SPHERE = {"centres": [0.45, -0.12, 0.36], "radii": 0.06, "clearance": 0.02}  # the doc's example
+
+
+def first_use() -> dict:
+    """The numbers of docs/online_dmp.md's "First use" example (its own DMP: ``DMP(3, n_basis=30)``
+    on the arc demo, stepped at 1 kHz to 15 s), printed and returned: the closest distance [m] of
+    the free and of the coupled path to the sphere's surface."""
+    t, y = minimum_jerk_arc(duration=5.0, dt=0.001)
+    dmp = DMP(3, n_basis=30).fit(t, y)
+    centre, radius = np.asarray(FIRST_USE_SPHERE["centres"]), FIRST_USE_SPHERE["radii"]
+    free = OnlineDMP(dmp).run(0.001, until=15.0)
+    coupled = OnlineDMP(dmp, couplings=[sphere_avoidance(**FIRST_USE_SPHERE)]).run(0.001, until=15.0)
+    out = {name: float(np.linalg.norm(r.position - centre, axis=1).min() - radius)
+           for name, r in (("free_m", free), ("coupled_m", coupled))}
+    print(f"first use: sphere at {FIRST_USE_SPHERE['centres']} m, radius {radius * 1e3:g} mm, clearance "
+          f"{FIRST_USE_SPHERE['clearance'] * 1e3:g} mm asked: closest to its surface {out['free_m'] * 1e3:.1f} mm "
+          f"free, {out['coupled_m'] * 1e3:.1f} mm coupled")
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--goal-change", action="store_true", help="print the goal-change tables (no timing)")
+    parser.add_argument("--fixed-goal", action="store_true", help="print the fixed-goal accuracy table (no timing)")
+    parser.add_argument("--first-use", action="store_true", help="print the First use example's distances (no timing)")
     args = parser.parse_args()
+    if args.first_use:
+        first_use()
+        return
     t, y = minimum_jerk_arc(duration=TAU, dt=DT)
     dmp = DMP(3, N_BASIS, K, D, tau=TAU).fit(t, y)
     if args.goal_change:
         goal_change(dmp)
+        return
+    if args.fixed_goal:
+        fixed_goal(dmp)
         return
     exact = dmp.rollout(dt=DT).position  # (5001, 3)
     obstacle = exact[2500] + np.array([0.0, 0.0, 0.01])

@@ -257,3 +257,57 @@ def test_adapter_closed_loop_row_in_readme(readme):
     for printed, value in ((m.group(1), 100 * np.max(np.abs(again.r - r[ok]) / r[ok])),
                            (m.group(2), np.rad2deg(np.max(np.abs(again.alpha - a[ok]))))):
         assert value < 1e-12 and float(printed) / 10 < max(value, 1e-16) < float(printed) * 10, (printed, value)
+
+
+# ---------------------------------------------------------------- bench_online_dmp.py --fixed-goal, --first-use
+
+
+def _round_off_matches(printed: str, value: float) -> bool:
+    """A round-off figure: the doc's is the run's order of magnitude (its digits move with the BLAS kernel)."""
+    return value < 1e-11 and float(printed) / 10 < max(value, 1e-17) < float(printed) * 10
+
+
+def test_fixed_goal_table_in_online_doc():
+    """docs/online_dmp.md's fixed-goal table and its '(at most ... m/s and ... m/s²)' line, from ``--fixed-goal``."""
+    import contextlib
+    import io
+
+    bench = _script("benchmarks/bench_online_dmp.py")
+    from dmpmanifold.dmp import DMP, minimum_jerk_arc
+
+    t, y = minimum_jerk_arc(duration=bench["TAU"], dt=bench["DT"])
+    dmp = DMP(3, bench["N_BASIS"], bench["K"], bench["D"], tau=bench["TAU"]).fit(t, y)
+    with contextlib.redirect_stdout(io.StringIO()):
+        rows = {(r["integrator"], r["dt_s"]): r for r in bench["fixed_goal"](dmp)}
+    doc = _text("docs/online_dmp.md")
+    _find(r"`python benchmarks/bench_online_dmp.py --fixed-goal` prints these", doc, "fixed-goal command")
+    for (integrator, dt), row in rows.items():
+        ms = f"{dt * 1e3:g} ms"
+        if integrator == "euler":  # first order: its digits are the method's, not round-off
+            assert f'| `"euler"` | {ms} | {row["vs_1khz_m"]:.2e} m |' in doc, row
+            continue
+        for label, key in (("against `DMP.rollout` at the same dt", "same_dt_m"), ("against the 1 kHz operator", "vs_1khz_m")):
+            if key == "vs_1khz_m" and dt == 0.001:
+                continue  # the same row as the same-dt one
+            printed = _find(rf'\| `"exact"`, {re.escape(label)} \| {ms} \| ([\d.e+-]+) m \|', doc, f"{label} {ms}").group(1)
+            assert _round_off_matches(printed, row[key]), (label, ms, printed, row[key])
+    m = _find(r"at most ([\d.e-]+) m/s and ([\d.e-]+) m/s² over the three dt", doc, "velocity/acceleration line")
+    exact = [r for r in rows.values() if r["integrator"] == "exact"]
+    for printed, value in ((m.group(1), max(r["velocity_mps"] for r in exact)),
+                           (m.group(2), max(r["acceleration_mps2"] for r in exact))):
+        assert _round_off_matches(printed, value), (printed, value)
+
+
+def test_first_use_example_distances_in_online_doc():
+    import contextlib
+    import io
+
+    bench = _script("benchmarks/bench_online_dmp.py")
+    with contextlib.redirect_stdout(io.StringIO()):
+        d = bench["first_use"]()
+    doc = (ROOT / "docs/online_dmp.md").read_text(encoding="utf-8")
+    sphere = bench["FIRST_USE_SPHERE"]
+    assert (f"avoid = sphere_avoidance(centres={sphere['centres']}, radii={sphere['radii']}, "
+            f"clearance={sphere['clearance']})") in doc  # the script's sphere is the example's
+    assert (f"# a 6 cm sphere the free path grazes ({d['free_m'] * 1e3:.1f} mm): the coupled path keeps 2 cm "
+            f"({d['coupled_m'] * 1e3:.1f} mm measured;\n# python benchmarks/bench_online_dmp.py --first-use prints both)") in doc
