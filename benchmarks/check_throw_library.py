@@ -102,6 +102,7 @@ def tolerance_audit(adapter: LibraryAdapter, n: int = 300, refine: int = 1, seed
     rng = np.random.default_rng(seed)
     (r0, r1), (a0, a1) = adapter.library.support_box().values()
     missed, moved, refused, worst_r, worst_a = 0, 0, 0, 0.0, 0.0
+    refused_targets = []
     n_done = 0
     while n_done < n:
         r, a = float(rng.uniform(r0, r1)), float(rng.uniform(a0, a1))
@@ -116,10 +117,29 @@ def tolerance_audit(adapter: LibraryAdapter, n: int = 300, refine: int = 1, seed
             missed += 1
             if _checked_member(adapter, r, a, refine) is None:
                 refused += 1
+                refused_targets.append((r, a))
             else:
                 moved += 1
     return {"n": n, "refine": refine, "seed": seed, "missed": missed, "moved": moved, "refused": refused,
-            "worst_first_candidate_err_r_pct": worst_r, "worst_first_candidate_err_alpha_deg": worst_a}
+            "worst_first_candidate_err_r_pct": worst_r, "worst_first_candidate_err_alpha_deg": worst_a,
+            "refused_targets": refused_targets}
+
+
+WIDE_LOB_DEG = 90.0  # |alpha| beyond it: a lob landing behind the base's side
+DATA_EDGE_R_M = (0.6, 1.8)  # r outside it: the near or the far edge of the members' data
+MORE_REFINE_STEPS = (3, 10)
+
+
+def refused_breakdown(adapter: LibraryAdapter, refused_targets: list, refines=MORE_REFINE_STEPS) -> dict:
+    """The refused targets of a tolerance audit: how many are wide lobs (``|alpha| > WIDE_LOB_DEG``),
+    how many of the rest lie at the data's edges (r outside ``DATA_EDGE_R_M``), and how many
+    ``plan()`` plans with more refine steps."""
+    lobs = [t for t in refused_targets if abs(t[1]) > WIDE_LOB_DEG]
+    rest = [t for t in refused_targets if abs(t[1]) <= WIDE_LOB_DEG]
+    edges = [t for t in rest if not DATA_EDGE_R_M[0] <= t[0] <= DATA_EDGE_R_M[1]]
+    planned = {k: sum(_checked_member(adapter, r, a, k) is not None for r, a in refused_targets) for k in refines}
+    return {"n_refused": len(refused_targets), "wide_lobs": len(lobs), "edges": len(edges),
+            "other": len(rest) - len(edges), "planned_with_refine": planned}
 
 
 def throw_adapter_cost() -> float:
@@ -193,8 +213,20 @@ def main() -> None:
     ap.add_argument("--arm-q", type=int, default=6, help="grid values per axis of the arm check (default 6, as today)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--no-figure", action="store_true")
+    ap.add_argument("--refused", action="store_true",
+                    help="print only the outcome-tolerance audit and its refused targets' breakdown (no timing, no figure)")
     args = ap.parse_args()
     out: dict = {"q": args.q, "arm_q": args.arm_q}
+    if args.refused:
+        margin = LibraryAdapter(throw_library("ballistic", q=args.q), rule="margin")
+        audit = tolerance_audit(margin, refine=1)
+        out["tolerance_audit"] = [audit]
+        out["refused_breakdown"] = refused_breakdown(margin, audit["refused_targets"])
+        if args.json:
+            print(json.dumps(out, indent=1, default=float))
+            return
+        _print_audit(out)
+        return
 
     t0 = time.perf_counter()
     lib = throw_library("ballistic", q=args.q)
@@ -240,6 +272,7 @@ def main() -> None:
                 "interior": [closed_loop(ad, r, a, refine) for r, a in INTERIOR]}
     out["closed_loop"] = loops
     out["tolerance_audit"] = [tolerance_audit(margin, refine=k) for k in (0, 1)]
+    out["refused_breakdown"] = refused_breakdown(margin, out["tolerance_audit"][1]["refused_targets"])
     single_task = ThrowTask()
     single = TaskAdapter(TaskMap(single_task).fit(simulate_throw_task_dataset(q=args.q, task=single_task)))
     srows = []
@@ -268,6 +301,19 @@ def _time(fn) -> float:
     t0 = time.perf_counter()
     fn()
     return time.perf_counter() - t0
+
+
+def _print_audit(out: dict) -> None:
+    for t in out["tolerance_audit"]:
+        print(f"outcome tolerance (2 %, 1 deg), {t['n']} supported targets, refine {t['refine']}: the first candidate "
+              f"misses for {t['missed']} (worst {t['worst_first_candidate_err_r_pct']:.2f} % / "
+              f"{t['worst_first_candidate_err_alpha_deg']:.2f} deg); {t['moved']} planned by another member, "
+              f"{t['refused']} refused")
+    b = out["refused_breakdown"]
+    print(f"  the {b['n_refused']} refused with refine 1: {b['wide_lobs']} wide lobs (|alpha| > {WIDE_LOB_DEG:g} deg), "
+          f"{b['edges']} at the data's edges (r < {DATA_EDGE_R_M[0]:g} m or r > {DATA_EDGE_R_M[1]:g} m), {b['other']} other; "
+          "planned with more refine steps: "
+          + ", ".join(f"{n} of {b['n_refused']} with refine {k}" for k, n in b["planned_with_refine"].items()))
 
 
 def _print(out: dict) -> None:
@@ -301,11 +347,7 @@ def _print(out: dict) -> None:
                                              f"{x['err_alpha_deg']:+.2f}" + _checked_words(x) for x in rows))
             print(f"    max |err r| {max(abs(x['err_r_pct']) for x in rows):.2f} %, max |err alpha| "
                   f"{max(abs(x['err_alpha_deg']) for x in rows):.2f} deg")
-    for t in out["tolerance_audit"]:
-        print(f"outcome tolerance (2 %, 1 deg), {t['n']} supported targets, refine {t['refine']}: the first candidate "
-              f"misses for {t['missed']} (worst {t['worst_first_candidate_err_r_pct']:.2f} % / "
-              f"{t['worst_first_candidate_err_alpha_deg']:.2f} deg); {t['moved']} planned by another member, "
-              f"{t['refused']} refused")
+    _print_audit(out)
     s = out["single_today_interior"]
     print("today's single throw map (same q), interior targets: " + "; ".join(
         f"({x['r_m']}, {x['alpha_deg']:+.0f}) {x['err_r_pct']:+.2f} % {x['err_alpha_deg']:+.2f}" for x in s))

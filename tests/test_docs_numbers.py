@@ -311,3 +311,28 @@ def test_first_use_example_distances_in_online_doc():
             f"clearance={sphere['clearance']})") in doc  # the script's sphere is the example's
     assert (f"# a 6 cm sphere the free path grazes ({d['free_m'] * 1e3:.1f} mm): the coupled path keeps 2 cm "
             f"({d['coupled_m'] * 1e3:.1f} mm measured;\n# python benchmarks/bench_online_dmp.py --first-use prints both)") in doc
+
+
+# ---------------------------------------------------------------- check_throw_library.py --refused
+
+
+def test_library_refused_targets_in_library_doc():
+    """docs/throw_library.md's '23 are refused', '15 of the 23 are wide lobs' and '`--refine 3`: 5 of the 23, 10 steps: 9'."""
+    from dmpmanifold.core.library import LibraryAdapter
+    from dmpmanifold.tasks.throw.members import throw_library
+
+    check = _script("benchmarks/check_throw_library.py")
+    margin = LibraryAdapter(throw_library("ballistic", q=7), rule="margin")
+    audit = check["tolerance_audit"](margin, refine=1)
+    b = check["refused_breakdown"](margin, audit["refused_targets"])
+    assert b["n_refused"] == audit["refused"] == len(audit["refused_targets"])
+    doc = _text("docs/throw_library.md")
+    assert (f"Outcome tolerance over {audit['n']} supported targets" in doc
+            and f"with refine 1 the first candidate's plan misses for {audit['missed']} " in doc
+            and f"{audit['moved']} of them another member plans within the tolerance, {audit['refused']} are refused" in doc)
+    assert b["other"] == 0  # the doc says every refused target is a wide lob or at the data's edges
+    assert (f"{b['wide_lobs']} of the {b['n_refused']} are wide lobs (|alpha| > {check['WIDE_LOB_DEG']:g} deg), the rest at "
+            f"the edges of the data (r < {check['DATA_EDGE_R_M'][0]:g} m or r > {check['DATA_EDGE_R_M'][1]:g} m)") in doc
+    planned = b["planned_with_refine"]
+    assert (f"(`--refine 3`: {planned[3]} of the {b['n_refused']}, 10 steps: {planned[10]}); the default stays one step. "
+            "`python benchmarks/check_throw_library.py --refused` prints these counts") in doc
