@@ -7,6 +7,12 @@ h 0.4-1.4), outputs ``y1 = r (1 + 0.3 h^2) + 0.1 sin(alpha)`` and
 the test MAE per output, fit time and predict time (125 rows; one row through
 ``predict_one`` for the kernel map). Medians of repeats with time.perf_counter; the machine
 has 2 cores shared with other work: compare ratios within one run only.
+
+``--query-cost`` prints instead the cost of one query of the README's Maps section: the kernel
+map's ``predict_one`` (the default map's estimator, ``DEFAULT_MAP_PARAMS``, on the q = 5
+factorial) and the network's ``predict`` of one row (one ``DNNEstimator`` of the paper's grid's
+largest net, 8 layers x 64 neurons, trained for ``--dnn-epochs`` epochs: the query's cost does
+not depend on how well it was trained). ``--q 2 --dnn-epochs 2`` checks it runs.
 """
 
 from __future__ import annotations
@@ -66,12 +72,34 @@ MAKERS: dict[str, tuple[Callable[[], Any], int]] = {
 }
 
 
+def query_cost(q: int = 5, epochs: int = 50) -> None:
+    """One query's cost, kernel map and network (the README's Maps section quotes both)."""
+    from dmpmanifold.estimators.dnn import DNNEstimator
+
+    X = factorial(q)
+    Y = smooth(X)
+    x = (LO + HI) / 2
+    kernel = KernelEstimator(**DEFAULT_MAP_PARAMS).fit(X, Y)
+    print(f"KernelEstimator(**DEFAULT_MAP_PARAMS) on the q = {q} factorial ({len(X)} rows): "
+          f"predict_one {median_time(lambda: kernel.predict_one(x), 2000) * 1e6:.1f} us (median of 2000)")
+    net = DNNEstimator(hidden_layers=8, neurons=64, learning_rates=0.001, max_epochs=epochs).fit(X, Y)
+    row = x[None]
+    print(f"DNNEstimator 8 x 64 ({epochs} epochs max): predict of 1 row "
+          f"{median_time(lambda: net.predict(row), 2000) * 1e6:.1f} us (median of 2000)")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--q", default="2,3,4,5,6,8,10", help="comma-separated values per axis")
     p.add_argument("--only", default="", help="comma-separated map names (default: all)")
+    p.add_argument("--query-cost", action="store_true",
+                   help="print only the cost of one query: kernel predict_one and the network's predict (1 row)")
+    p.add_argument("--dnn-epochs", type=int, default=50, help="with --query-cost: the network's training epochs")
     args = p.parse_args()
     qs = [int(v) for v in args.q.split(",")]
+    if args.query_cost:
+        query_cost(q=qs[0] if args.q != p.get_default("q") else 5, epochs=args.dnn_epochs)
+        return
     only = {s.strip() for s in args.only.split(",") if s.strip()}
     rng = np.random.default_rng(1)
     X_test = LO + (HI - LO) * rng.random((125, 3))

@@ -25,6 +25,11 @@ other work: timings are noisy, compare ratios within one run.
 independent ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-11, on ``q`` in R^4 with scipy's
 ``Rotation`` for the error; the reference of tests/test_pose_dmp.py) at the tests' new start
 and goal, and for the tests' motion pushed past a half turn from its goal (deterministic, ~1 min).
+
+``--pour3d``: instead, the cost of one plan of ``examples/pour3d`` (``TaskAdapter.plan`` of the
+example's task map, fitted on its measured.csv) against the same task with its typical's
+positions alone (the orientation columns left out of typical.csv), at the centre of the task
+box; docs/your_own_task.md quotes both. ``--pour3d --repeats 1`` checks it runs.
 """
 
 from __future__ import annotations
@@ -125,12 +130,52 @@ def ms(seconds: float) -> str:
     return f"{seconds * 1e3:9.2f} ms"
 
 
+def pour3d_plan_cost(repeats: int) -> None:
+    """Median wall time of one ``TaskAdapter.plan`` of examples/pour3d, with and without orientation."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    import pandas as pd
+
+    from dmpmanifold.core.adapter import TaskAdapter
+    from dmpmanifold.core.file_task import FileTask
+    from dmpmanifold.core.task_map import TaskMap
+
+    example = Path(__file__).resolve().parent.parent / "examples" / "pour3d"
+    target = {"r_m": 0.5, "alpha_deg": 0.0}  # the centre of its task.toml's [task] box
+    measured = pd.read_csv(example / "measured.csv")
+    with tempfile.TemporaryDirectory() as tmp:
+        positions_only = Path(tmp) / "pour3d"
+        shutil.copytree(example, positions_only)
+        typical = pd.read_csv(example / "typical.csv")
+        typical[["t_s", "x_m", "y_m", "z_m"]].to_csv(positions_only / "typical.csv", index=False)
+        tasks = {"with orientation": FileTask.from_toml(example / "task.toml"),
+                 "positions alone": FileTask.from_toml(positions_only / "task.toml")}
+        print(f"examples/pour3d: {len(typical)} samples; one TaskAdapter.plan at the task box's centre, "
+              f"median of {max(repeats, 1) * 20}")
+        for label, task in tasks.items():
+            adapter = TaskAdapter(TaskMap(task).fit(measured))
+            adapter.plan(**target)  # warm-up (operator caches)
+            times = []
+            for _ in range(max(repeats, 1) * 20):
+                t0 = time.perf_counter()
+                adapter.plan(**target)
+                times.append(time.perf_counter() - t0)
+            print(f"  {label:17s} {np.median(times) * 1e3:8.2f} ms")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--agreement", action="store_true",
                         help="no timing: the accuracy parts and the agreement with scipy's solve_ivp (~1 min)")
+    parser.add_argument("--pour3d", action="store_true",
+                        help="instead: one plan of examples/pour3d with and without its orientation")
     args = parser.parse_args()
+    if args.pour3d:
+        pour3d_plan_cost(args.repeats)
+        return
     R = args.repeats
     timed = not args.agreement
 

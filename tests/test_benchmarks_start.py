@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -63,3 +64,17 @@ def test_an_unknown_argument_is_refused_before_any_work():
     assert proc.returncode == 2
     assert "unrecognized arguments: --dmn" in proc.stderr
     assert proc.stdout == ""
+
+
+def test_the_timing_flags_the_docs_name_print_their_lines():
+    """The ⟨TIMING: ...⟩ commands added for docs/your_own_task.md and the README's Maps section
+    run at their smallest setting and print the lines the docs will quote (no timing asserted)."""
+    pour = _run(str(ROOT / "benchmarks/bench_pose_dmp.py"), "--pour3d", "--repeats", "1")
+    assert pour.returncode == 0, pour.stderr[-2000:]
+    assert re.search(r"^  with orientation +[\d.]+ ms$", pour.stdout, re.M), pour.stdout
+    assert re.search(r"^  positions alone +[\d.]+ ms$", pour.stdout, re.M), pour.stdout
+    query = _run(str(ROOT / "benchmarks/bench_maps_synthetic.py"), "--query-cost", "--q", "2", "--dnn-epochs", "2")
+    assert query.returncode == 0, query.stderr[-2000:]
+    assert re.search(r"^KernelEstimator\(\*\*DEFAULT_MAP_PARAMS\) on the q = 2 factorial \(8 rows\): predict_one [\d.]+ us",
+                     query.stdout, re.M), query.stdout
+    assert re.search(r"^DNNEstimator 8 x 64 \(2 epochs max\): predict of 1 row [\d.]+ us", query.stdout, re.M), query.stdout
