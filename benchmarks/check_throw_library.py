@@ -207,6 +207,23 @@ def figure(library, path: Path) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
+def _plan_costs(margin: LibraryAdapter, error: LibraryAdapter, target: dict) -> dict:
+    """plan() cost at ``target``: the library (both rules; refine 0 and 1) against the member it
+    picks planned directly, and today's throw Adapter; medians [us]."""
+    chosen = margin.plan(**target).member
+    return {"target": target, "member": chosen,
+            "single_member_TaskAdapter": plan_cost(margin.adapters[chosen], target),
+            # unrefined, like the member's own TaskAdapter.plan above (the library's default
+            # takes one refine step, timed on the next line)
+            "LibraryAdapter_margin": plan_cost(margin, {**target, "refine": 0}),
+            "LibraryAdapter_margin_refine1": plan_cost(margin, {**target, "refine": 1}),
+            "throw_Adapter": throw_adapter_cost(),
+            "LibraryAdapter_error": plan_cost(error, {**target, "refine": 0}),
+            "choice_only_margin": float(1e6 * np.median([_time(lambda: margin.candidates(**target))
+                                                         for _ in range(200)])),
+            "n_members": len(margin.library)}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--q", type=int, default=7, help="factorial levels per meta axis of each member's data (default 7)")
@@ -251,18 +268,10 @@ def main() -> None:
 
     # plan() cost: the library vs the member it picks, planned directly
     target = {"r_m": 1.2, "alpha_deg": 20.0}
-    chosen = margin.plan(**target).member
-    out["plan_us"] = {"target": target, "member": chosen,
-                      "single_member_TaskAdapter": plan_cost(margin.adapters[chosen], target),
-                      # unrefined, like the member's own TaskAdapter.plan above (the library's
-                      # default takes one refine step, timed on the next line)
-                      "LibraryAdapter_margin": plan_cost(margin, {**target, "refine": 0}),
-                      "LibraryAdapter_margin_refine1": plan_cost(margin, {**target, "refine": 1}),
-                      "throw_Adapter": throw_adapter_cost(),
-                      "LibraryAdapter_error": plan_cost(error, {**target, "refine": 0}),
-                      "choice_only_margin": float(1e6 * np.median([_time(lambda: margin.candidates(**target))
-                                                                   for _ in range(200)])),
-                      "n_members": len(lib)}
+    try:
+        out["plan_us"] = _plan_costs(margin, error, target)
+    except RefusedTargetError as exc:  # a coarse --q whose maps miss it unrefined: no cost to time there
+        out["plan_us"] = {"target": target, "refused": str(exc)}
 
     loops = {}
     for rule, ad in (("margin", margin), ("error", error)):
@@ -277,7 +286,7 @@ def main() -> None:
     single = TaskAdapter(TaskMap(single_task).fit(simulate_throw_task_dataset(q=args.q, task=single_task)))
     srows = []
     for r, a in SINGLE_INTERIOR:
-        y = single_task.forward(single.plan(r_m=r, alpha_deg=a).meta_si)
+        y = single_task.forward(single.plan(r_m=r, alpha_deg=a, allow_miss=True).meta_si)
         srows.append({"r_m": r, "alpha_deg": a, "err_r_pct": float(100 * (y[0] - r) / r),
                       "err_alpha_deg": float(np.rad2deg(y[1]) - a)})
     out["single_today_interior"] = srows
@@ -333,12 +342,16 @@ def _print(out: dict) -> None:
           + f"; planned within the outcome tolerance: {100 * c['fraction_planned']['refine1']:.2f} % with refine 1, "
           f"{100 * c['fraction_planned']['refine0']:.2f} % unrefined")
     p = out["plan_us"]
-    print(f"plan() cost at r {p['target']['r_m']} m, alpha {p['target']['alpha_deg']} deg (member {p['member']}), median: "
-          f"TaskAdapter {p['single_member_TaskAdapter']:.0f} us, LibraryAdapter(margin) unrefined {p['LibraryAdapter_margin']:.0f} us "
-          f"({p['LibraryAdapter_margin_refine1']:.0f} us with refine 1, the library's default), "
-          f"LibraryAdapter(error) unrefined {p['LibraryAdapter_error']:.0f} us; the choice alone {p['choice_only_margin']:.0f} us "
-          f"over {p['n_members']} members; today's throw Adapter.plan {p['throw_Adapter']:.0f} us "
-          f"(ratio library/throw {p['LibraryAdapter_margin'] / p['throw_Adapter']:.1f}x)")
+    if "refused" in p:
+        print(f"plan() cost at r {p['target']['r_m']} m, alpha {p['target']['alpha_deg']} deg: not timed, refused at "
+              f"this --q ({p['refused']})")
+    else:
+        print(f"plan() cost at r {p['target']['r_m']} m, alpha {p['target']['alpha_deg']} deg (member {p['member']}), median: "
+              f"TaskAdapter {p['single_member_TaskAdapter']:.0f} us, LibraryAdapter(margin) unrefined {p['LibraryAdapter_margin']:.0f} us "
+              f"({p['LibraryAdapter_margin_refine1']:.0f} us with refine 1, the library's default), "
+              f"LibraryAdapter(error) unrefined {p['LibraryAdapter_error']:.0f} us; the choice alone {p['choice_only_margin']:.0f} us "
+              f"over {p['n_members']} members; today's throw Adapter.plan {p['throw_Adapter']:.0f} us "
+              f"(ratio library/throw {p['LibraryAdapter_margin'] / p['throw_Adapter']:.1f}x)")
     for key, rec in out["closed_loop"].items():
         print(f"closed loop ({key}): target -> member, landing error r [%], alpha [deg]")
         for group in ("required", "interior"):
