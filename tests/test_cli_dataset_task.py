@@ -47,7 +47,7 @@ def test_the_strike_file_holds_the_python_simulators_table(folder, capsys):
     assert main(["dataset", "--task", "strike", "--design", "factorial", "--q", "8", "--out", "strike.csv"]) == 0
     assert capsys.readouterr().out.strip() == "wrote 64 runs of task 'strike' (factorial, q 8) to strike.csv"
     want = simulate_strike_dataset("factorial", q=8)  # the README's Python call
-    assert _data_text(folder / "strike.csv") == want.to_csv(index=False, float_format="%.17g")
+    assert _data_text(folder / "strike.csv") == want.to_csv(index=False)  # each float's shortest exact repr
     got, meta = read_table(folder / "strike.csv")
     pd.testing.assert_frame_equal(got, want, check_exact=True)
     assert meta == {"task": "strike", "task_options": {}, "design": "factorial", "q": 8, "n": 64, "seed": None,

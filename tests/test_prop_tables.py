@@ -3,9 +3,9 @@
 Properties over random tables (CSV and Parquet): every float value exactly (whole numbers,
 huge and tiny magnitudes, subnormals), text columns as written (a '#' in a cell or a name
 included: the CSV reader takes '#' for a comment), and the metadata record equal to the one
-written. Parquet keeps every bit and the dtype; the CSV ("%.17g", pinned by
-tests/test_cli_dataset_task.py) writes -0.0 as "-0", read back as +0.0, and a float column of
-whole numbers as integers, read back as int64: for it the values are compared, not the bits.
+written. Both formats keep every bit and the float64 dtype: the CSV writes each float as its
+shortest repr that reads back exactly (-0.0 as "-0.0", a whole 3.0 as "3.0"). Text cells that
+pandas reads as missing by default ("", "NA", "nan", ...) come back as written.
 """
 
 import json
@@ -28,11 +28,11 @@ _floats = st.one_of(
     st.integers(-50, 50).map(float),
 )
 _names = st.from_regex(r"[a-z][a-z0-9]{0,5}_(m|deg|s|nd)", fullmatch=True)
-# text without what pandas reads as missing ("", "NA", "nan", ...) or as numbers: those are
-# no text round trip by design of read_csv
+# text without what reads as a number ("1", "inf"): a CSV keeps no type, so that is a number
 _text = st.text(st.characters(codec="utf-8", exclude_categories=("Cs", "Cc")), min_size=1, max_size=6).filter(
-    lambda s: s.strip() == s and s.lower() not in {"na", "nan", "n/a", "null", "none", "<na>", "-nan", "#n/a"}
-    and not _is_number(s))
+    lambda s: s.strip() == s and not _is_number(s))
+# what pandas reads as missing by default, and an empty cell
+_missing_words = st.sampled_from(["", "NA", "nan", "NaN", "N/A", "null", "None", "<NA>", "-nan", "#N/A"])
 _meta_values = st.recursive(
     st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=False, allow_infinity=False)
     | st.text(max_size=6),
@@ -55,7 +55,11 @@ def _tables(draw):
     n = draw(st.integers(1, 6))
     df = pd.DataFrame({name: draw(st.lists(_floats, min_size=n, max_size=n)) for name in names}, dtype=np.float64)
     if draw(st.booleans()):
-        df["note"] = draw(st.lists(_text | st.sampled_from(["a # b", "#", "x#"]), min_size=n, max_size=n))
+        # at least one real text cell: a column of empty cells only is a column of nothing
+        notes = draw(st.lists(_text | _missing_words | st.sampled_from(["a # b", "#", "x#"]), min_size=n, max_size=n))
+        if not any(notes):
+            notes[0] = "x"
+        df["note"] = notes
     return df
 
 
@@ -76,11 +80,9 @@ def test_write_then_read_gives_the_table_and_its_metadata(tmp_path, df, meta, su
     for col in df.columns:
         if col == "note":
             assert got[col].tolist() == df[col].tolist()
-        elif suffix == ".parquet":
+        else:
             assert got[col].dtype == np.float64, col
             assert _same_floats(got[col], df[col]), (col, got[col].tolist(), df[col].tolist())
-        else:
-            assert got[col].to_numpy(dtype=np.float64).tolist() == df[col].tolist(), col
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])

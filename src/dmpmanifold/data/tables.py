@@ -81,7 +81,15 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping[str
         # user's notes) unless it is quoted: a text cell or name holding one lost the rest of
         # its row. Quoted numbers still read as numbers
         quoting = csv.QUOTE_NONNUMERIC if _holds_hash(df) else csv.QUOTE_MINIMAL
-        text = CSV_MAGIC + meta_text + "\n" + df.to_csv(index=False, float_format="%.17g", quoting=quoting)
+        # no float_format: pandas then writes each float64 as its shortest repr that reads back
+        # to the same bits ("-0.0", "3.0", "0.1"), where "%.17g" wrote -0.0 and 3.0 as "-0" and
+        # "3", which read back as integers (a column of whole numbers as int64, -0.0 as +0.0).
+        # A narrower float is widened first: its own shortest repr ("0.1" for float32 0.1)
+        # would read back as another float64
+        narrow = {c: np.float64 for c, t in df.dtypes.items()
+                  if isinstance(t, np.dtype) and t.kind == "f" and t.itemsize < 8}
+        body = (df.astype(narrow) if narrow else df).to_csv(index=False, quoting=quoting)
+        text = CSV_MAGIC + meta_text + "\n" + body
         return atomic_write_text(target, text)
     if suffix in (".parquet", ".pq"):
         import pyarrow as pa
@@ -118,6 +126,9 @@ def read_table(
     unit suffix (:data:`dmpmanifold.core.spaces.UNITS`: every parameter of a task's spaces)
     reads back as float64 from either format, also when a CSV holds only whole numbers in it
     (pandas parsed those as int64, where Parquet keeps the float64 the table was written with).
+    A CSV written by :func:`write_table` reads back bit for bit (-0.0 included), and its text
+    cells as written: ``"NA"``, ``"nan"`` or an empty cell in a text column stay strings
+    (:func:`_text_as_written`); in a numeric column they are NaN, refused where required.
 
     Raises
     ------
@@ -146,7 +157,7 @@ def read_table(
                 first = fh.readline()
             if first.startswith(CSV_MAGIC):
                 meta = json.loads(first[len(CSV_MAGIC):])
-            df = read_csv_as_written(source, str(source))
+            df = read_csv_as_written(source, str(source), text_as_written=True)
         elif suffix in (".parquet", ".pq"):
             import pyarrow.parquet as pq
 
@@ -191,14 +202,15 @@ def _unit_columns_as_float(df: pd.DataFrame) -> pd.DataFrame:
     name, a user's run counter without a unit) are left as read.
     """
     whole = [c for c in df.columns
-             if isinstance(c, str) and isinstance(df[c], pd.Series) and isinstance(df[c].dtype, np.dtype)
-             and df[c].dtype.kind in "iu" and any(c.endswith(u) and len(c) > len(u) for u in UNIT_SUFFIXES)]
+             if _is_unit_column(c) and isinstance(df[c], pd.Series) and isinstance(df[c].dtype, np.dtype)
+             and df[c].dtype.kind in "iu"]
     if not whole:
         return df
     return df.astype({c: np.float64 for c in whole})
 
 
-def read_csv_as_written(path: str | os.PathLike, source: str, *, strip_names: bool = False) -> pd.DataFrame:
+def read_csv_as_written(path: str | os.PathLike, source: str, *, strip_names: bool = False,
+                        text_as_written: bool = False) -> pd.DataFrame:
     """``pd.read_csv(path, comment="#")``, its header checked as the file writes it.
 
     pandas renames a repeated header name (``d_m, d_m`` -> ``d_m, d_m.1``) and names an empty
@@ -218,6 +230,9 @@ def read_csv_as_written(path: str | os.PathLike, source: str, *, strip_names: bo
     strip_names : bool
         Compare the names without surrounding spaces (``x_m`` and `` x_m`` are then one name
         twice), for a reader that strips them.
+    text_as_written : bool
+        Give a text column's cells as written (:func:`_text_as_written`): ``"NA"``, ``"nan"``
+        or an empty cell beside other text stay strings, where pandas reads them as missing.
 
     Returns
     -------
@@ -232,11 +247,46 @@ def read_csv_as_written(path: str | os.PathLike, source: str, *, strip_names: bo
         The file cannot be read as CSV (left to the caller, which names the file its way).
     """
     df = pd.read_csv(path, comment="#")
+    if text_as_written:
+        df = _text_as_written(path, df)
     header = csv_header(path, df.columns)
     if strip_names:
         header = [name.strip() for name in header]
     refuse_duplicate_columns(header, source)
     return drop_unnamed_empty_columns(df, header, source)
+
+
+def _is_unit_column(name: Any) -> bool:
+    return isinstance(name, str) and any(name.endswith(u) and len(name) > len(u) for u in UNIT_SUFFIXES)
+
+
+def _text_as_written(path: str | os.PathLike, df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` (``pd.read_csv(path, comment="#")``) with its text columns' cells as the file holds them.
+
+    pandas reads ``""``, ``"NA"``, ``"nan"``, ``"None"``, ... as missing in every column, so a
+    member named ``"NA"`` or an empty note beside others came back as NaN. Numbers keep
+    pandas' reading (a missing or ``nan`` cell in a numeric column is NaN, which
+    :func:`validate_table` then names). A column is text when pandas read it as strings, or
+    read it as all missing although a cell holds text (``"NA"``) and its name has no unit
+    suffix (a quantity's column of ``"nan"`` stays NaN). A column of empty cells only stays
+    missing: nothing was written in it. Text that reads as a number (``"1"``) is a number, as
+    before.
+    """
+    candidates = [i for i in range(df.shape[1])
+                  if pd.api.types.is_string_dtype(df.iloc[:, i]) or
+                  (not _is_unit_column(df.columns[i]) and df.iloc[:, i].isna().all())]
+    if not candidates:
+        return df  # an all-numeric file (the usual data set) is read once
+    # the same parser and comment handling, every cell kept as its text: the same shape
+    raw = pd.read_csv(path, comment="#", dtype=str, keep_default_na=False, na_filter=False)
+    if raw.shape != df.shape:
+        return df
+    out = df.copy()
+    for i in candidates:
+        cells = raw.iloc[:, i]
+        if (cells != "").any():
+            out.isetitem(i, cells)
+    return out
 
 
 # a name pandas made of a repeated header name: "d_m.1" for the second "d_m"
