@@ -158,6 +158,28 @@ def json_record(value: Any, name: str, *, max_depth: int = MAX_RECORD_DEPTH) -> 
     return conv(value, name, 0)
 
 
+def _nonfinite_entry(value: Any, where: str, _open: frozenset[int] = frozenset()) -> tuple[str, float] | None:
+    """The first NaN or infinity in a record as ``(path, value)``, the path as
+    :func:`json_record` names it (``meta['task']['box'][1]``); None if there is none.
+    A container inside itself (which json refuses as circular) is not entered again."""
+    if isinstance(value, (float, np.floating)):
+        return None if math.isfinite(float(value)) else (where, float(value))
+    if isinstance(value, Mapping):
+        items: Iterable[tuple[Any, Any]] = value.items()
+    elif isinstance(value, (list, tuple)):
+        items = enumerate(value)
+    else:
+        return None
+    if id(value) in _open:
+        return None
+    inside = _open | {id(value)}
+    for key, item in items:
+        found = _nonfinite_entry(item, f"{where}[{key!r}]", inside)
+        if found is not None:
+            return found
+    return None
+
+
 def _canonical(meta: Mapping[str, Any]) -> str:
     return json.dumps(meta, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
@@ -521,7 +543,17 @@ def save_bundle(
         if np.asarray(arr).dtype.hasobject:
             raise ValidationError(f"array {key!r} has dtype object, which cannot be saved without pickle")
     npz_bytes = _npz_bytes(arrays)
-    meta_text = _canonical(meta)
+    try:
+        meta_text = _canonical(meta)
+    except ValueError:
+        # json's "Out of range float values are not JSON compliant: nan" named neither the
+        # entry nor the model; refused here, before the folder is touched
+        where = _nonfinite_entry(meta, "meta")
+        if where is None:
+            raise  # a circular reference: json's own message says so
+        path_text, value = where
+        raise ValidationError(f"{path_text} must be a finite number (JSON has no NaN or infinity), got {value!r}; "
+                              "the model was not saved") from None
     record = {
         "format": "dmpmanifold",
         "kind": kind,
