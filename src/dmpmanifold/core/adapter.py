@@ -770,7 +770,11 @@ class TaskAdapter:
             pose_fields = (odmp.start_, odmp.goal_, odmp.weights_, q_R)
         feasible, reason = None, ""
         target_d = ts.as_dict(x)
-        in_box = bool(np.all((meta_si >= self._meta_low_si) & (meta_si <= self._meta_high_si)))
+        # in the units the box is declared in: converted to SI, about 1 in 15 values an ulp
+        # beyond a degree bound rounds onto the bound's SI value, and such a point was taken
+        # for inside the verified box. Refined meta exist in SI only: from_si keeps the SI box
+        meta_table = meta if not refine else ms.from_si(meta_si[None, :])[0]
+        in_box = bool(ms.contains(meta_table[None, :])[0])
         if self.task.has_feasible and self.task.box_verified and in_box:
             feasible, reason = True, "inside the meta box the task checked ahead of time"
         elif self.task.has_feasible:
