@@ -8,7 +8,13 @@ from __future__ import annotations
 
 import importlib
 import sys
-from typing import Any, Callable, Mapping
+
+# `typing` (with `collections`) took ~13 ms of `python -m dmpmanifold` before its early signal
+# handlers were installed, for names the annotations (strings here) need only when checked.
+# Not typing.TYPE_CHECKING: that is the import avoided; type checkers know this constant
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from typing import Any, Callable, Mapping
 
 
 def lazy_exports(package: str, exports: Mapping[str, str]) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
