@@ -45,6 +45,7 @@ from dmpmanifold.tasks.throw.selection import analysis_groups, fit_default_map
 from dmpmanifold.errors import OutOfManifoldError
 from dmpmanifold.tasks.strike import StrikeTask, simulate_strike_dataset, strike_outcome
 from dmpmanifold.tasks.strike.ranges import strike_ranges
+from dmpmanifold.tasks.strike.task import TASK_BOX_MARGIN_ND
 
 
 
@@ -359,7 +360,7 @@ def main() -> None:
         return
     r = res["ranges"]
     print("meta box: " + ", ".join(f"{n} [{lo:g}, {hi:g}]" for n, lo, hi in res["meta_box"])
-          + "; task box (computed, +-0.5 %): " + ", ".join(f"{n} [{lo:.4f}, {hi:.4f}]" for n, lo, hi in res["task_box"]))
+          + f"; task box (computed, +-{100 * TASK_BOX_MARGIN_ND:g} %): " + ", ".join(f"{n} [{lo:.4f}, {hi:.4f}]" for n, lo, hi in res["task_box"]))
     print(f"ranges, 41 x 41 grid: d {r['d_m'][0]:.4f}-{r['d_m'][1]:.4f} m, phi {r['phi_deg'][0]:+.3f}..{r['phi_deg'][1]:+.3f} deg, "
           f"tool {r['tool_speed_mps'][0]:.3f}-{r['tool_speed_mps'][1]:.3f} m/s, puck {r['puck_speed_mps'][0]:.3f}-"
           f"{r['puck_speed_mps'][1]:.3f} m/s, slide {r['slide_m'][0]:.3f}-{r['slide_m'][1]:.3f} m")

@@ -160,7 +160,7 @@ def test_task_box_is_computed_from_the_forward_model(task):
     grid = simulate_strike_dataset("factorial", q=41, task=task)  # corners and edges included
     for j, name in enumerate(("d_m", "phi_deg")):
         v = grid[name]
-        pad = 0.005 * (v.max() - v.min())  # the box: the grid's extremes widened by 0.5 % a side
+        pad = 0.05 * (v.max() - v.min())  # the box: the grid's extremes widened by 5 % a side
         assert task.task_space.low[j] == pytest.approx(v.min() - pad, abs=1e-12)
         assert task.task_space.high[j] == pytest.approx(v.max() + pad, abs=1e-12)
     # d is largest straight ahead at the fastest strike and smallest at the slowest, widest angle

@@ -81,6 +81,7 @@ __all__ = [
     "typical_strike",
     "contact_state",
     "task_box",
+    "TASK_BOX_MARGIN_ND",
     "STROKE_LENGTH_M",
     "TAU_TYPICAL_S",
     "DEFAULT_TAU_RANGE_S",
@@ -122,6 +123,15 @@ PLAUSIBLE_TAU_S = PlausibleRange(0.01, 30.0, "s", hint="ms")
 _CONTACT_DT_S = 1e-4
 #: grid per meta axis for the task box (odd, so psi = 0 of a symmetric box is on it)
 _BOX_GRID = 41
+
+TASK_BOX_MARGIN_ND: float = 0.05
+"""How far the task box reaches past the forward model's outcomes, as a fraction of each span
+(both sides). The box is the range a data table is checked against, and other executors than
+the forward model reach other places: at 0.5 % the MuJoCo cell's own slow strikes (1.1 % short
+of the forward model, d_m 0.9794 m against the box's 0.9863 m) were refused by ``fit``,
+``analyze`` and ``evaluate --task strike``. 5 % (d 42 mm, phi 1.7 deg) holds the cell's
+documented differences (d -5.9 .. -1.1 %, phi within 0.74 deg) with room; the map's support is
+still the hull of its data."""
 
 
 def typical_strike(contact_point_m: Any = None, height_m: float | None = None, length_m: float = STROKE_LENGTH_M,
@@ -377,7 +387,8 @@ def task_box(task: StrikeTask) -> dict[str, tuple[float, float]]:
     A 41 x 41 grid of ``(tau, psi)`` (box corners and edges included); d and |phi| are
     monotone in tau and |psi| (``d^2 = |p0|^2 + D^2 + 2 |p0| D cos psi`` for the slide ``D``
     of a puck at ``p0`` on the x axis), so their extremes lie on the grid. Each range is widened
-    by 0.5 % of its span on both sides so that round-off and off-axis pucks stay inside.
+    by :data:`TASK_BOX_MARGIN_ND` (5 %) of its span on both sides, so that the outcomes of
+    another executor (the MuJoCo cell's, a robot's) stay inside.
     Cached per (meta box, puck, physics): building a task costs one grid evaluation (~1 ms).
 
     Raises
@@ -411,7 +422,7 @@ def _task_box(key: tuple, task: StrikeTask) -> tuple:
     d, phi = out[:, 0], np.rad2deg(out[:, 1])
     box = []
     for name, v in (("d_m", d), ("phi_deg", phi)):
-        pad = 0.005 * (v.max() - v.min())
+        pad = TASK_BOX_MARGIN_ND * (v.max() - v.min())
         box.append((name, (float(v.min() - pad), float(v.max() + pad))))
     result = tuple(box)
     if len(_BOX_CACHE) >= 8:
