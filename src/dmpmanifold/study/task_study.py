@@ -575,6 +575,21 @@ def _rm_two_way(long: pd.DataFrame, dv: str) -> pd.DataFrame:
     return tab
 
 
+def _too_few_points(n_points: int, n_levels: int, levels: str) -> str:
+    """Why a repeated-measures ANOVA over ``n_levels`` levels cannot be run on ``n_points``
+    subjects ("" when it can).
+
+    Mauchly's test estimates the (levels - 1)-square covariance of the contrasts from the
+    subjects: with fewer subjects than levels it is singular, and at 2 subjects and 3 levels
+    pingouin divides by zero (``test_n = 2`` stopped a study with a traceback after every unit
+    had run).
+    """
+    if n_points >= n_levels:
+        return ""
+    return (f"needs at least as many test points as {levels} for a repeated-measures ANOVA, "
+            f"got {n_points} test points (test_n) and {n_levels} {levels}")
+
+
 def task_statistics(results: dict[str, Any], task: Task) -> dict[str, Any]:
     """The ANOVAs of the per-test-point task errors (module docstring: design and why)."""
     from .statistics import anova_records, format_anova, mixed_anova, rm_anova
@@ -585,6 +600,8 @@ def task_statistics(results: dict[str, Any], task: Task) -> dict[str, Any]:
         rec: dict[str, Any] = {"dv": name, "measure": _measure(task, name)}
         if long["size"].nunique() < 2:
             rec["skipped"] = "needs two data-set sizes"
+        elif (few := _too_few_points(long["point"].nunique(), long["size"].nunique(), "data-set sizes")):
+            rec["skipped"] = few
         elif long[name].groupby([long["method"], long["size"]]).var().max() == 0:
             rec["skipped"] = "no variance in some cell"
         else:
@@ -604,6 +621,8 @@ def task_statistics(results: dict[str, Any], task: Task) -> dict[str, Any]:
         rec = {"dv": name, "measure": _measure(task, name)}
         if kl["kernels"].nunique() < 2:
             rec["skipped"] = "needs two kernel counts"
+        elif (few := _too_few_points(kl["point"].nunique(), kl["kernels"].nunique(), "kernel counts")):
+            rec["skipped"] = few
         else:
             tab = rm_anova(kl, dv=name, within="kernels", subject="point")
             rec.update(table=anova_records(tab), text=format_anova(tab, label=True, corrected=True))
