@@ -24,9 +24,9 @@ release (peak speed), without fitting a DMP. The winner is then verified on the 
 
 Usage::
 
-    python tools/design/search_typical_throw.py --quick   # 3 generations + 80 Nelder-Mead steps, ~10 s
+    python tools/design/search_typical_throw.py --quick   # 3 generations + 80 Nelder-Mead steps, ~7 s
     python tools/design/search_typical_throw.py           # the full search: <= 14,928 evaluations,
-                                                          # ~35-45 ms each here, so <= ~9-11 min
+                                                          # ~35 ms each here (2026-12-25), so <= ~9 min
     python tools/design/search_typical_throw.py --score-shipped   # only score ThrowConfig()'s design
 
 It prints the shipped design's score beside the search's best, and the best as ThrowConfig

@@ -55,8 +55,8 @@ executor that wraps :func:`simulate_engine_throws` for the code that needs throw
 The engine depends only on the throw's task model and its result record
 (:class:`~dmpmanifold.tasks.throw.results.ThrowResult`), never on the code that uses it.
 
-Cost: ~0.12-0.15 s of MuJoCo per throw (5 s of motion + ~0.7 s of flight and settling at
-1 ms; ~20 us per step), +0.13 s for an 800 x 600 render (CPU OpenGL).
+Cost: ~0.09-0.15 s of MuJoCo per throw (5 s of motion + ~0.7 s of flight and settling at
+1 ms; ~20 us per step; benchmarks/bench_engine.py: 86 ms in MuJoCo, 100 ms with the planning, 2026-12-25), +0.13 s for an 800 x 600 render (CPU OpenGL).
 """
 
 from __future__ import annotations
@@ -1121,7 +1121,7 @@ class EngineBatchResult:
 
 
 ENGINE_TASK_THROWS: int = 32
-"""Most throws in one cluster task: ~4 s of MuJoCo at ~0.13 s a throw (seconds, not milliseconds)."""
+"""Most throws in one cluster task: ~3 s of MuJoCo at ~0.10 s a throw (seconds, not milliseconds)."""
 
 
 def _run_chunk(
