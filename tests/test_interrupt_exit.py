@@ -22,6 +22,7 @@ import sys
 import pytest
 
 from conftest import at_a_terminal
+from late_command import RUN_AS_LATE_COMMAND
 
 # a fake command (a module of dmpmanifold.cli not in COMMAND_HELP is always imported), whose
 # output is written before it returns; an object it leaves in a module global is collected in
@@ -50,18 +51,7 @@ def run(args):
         raise ValidationError("--x = 1 m is outside [2, 3] m")
     return STATUS
 
-
-def register(sub):
-    parser = sub.add_parser("late")
-    parser.set_defaults(func=run)
-    return parser
-
-
-sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
-cli.SUBCOMMANDS += ("late",)
-sys.argv = ["dmpmanifold", *sys.argv[1:]]
-cli.console_main()
-"""
+""" + RUN_AS_LATE_COMMAND
 
 
 @pytest.mark.parametrize("command_status,line", [(0, ""), (2, "dmpmanifold late: error: --x = 1 m is outside [2, 3] m")],
@@ -146,18 +136,7 @@ def run(args):
             fh.write("2.0\\n")
     return 0
 
-
-def register(sub):
-    parser = sub.add_parser("late")
-    parser.set_defaults(func=run)
-    return parser
-
-
-sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
-cli.SUBCOMMANDS += ("late",)
-sys.argv = ["dmpmanifold", *sys.argv[1:]]
-cli.console_main()
-"""
+""" + RUN_AS_LATE_COMMAND
 
 
 @pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],

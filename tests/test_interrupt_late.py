@@ -26,6 +26,7 @@ import pytest
 
 import dmpmanifold.cli as cli
 from conftest import at_a_terminal
+from late_command import RUN_AS_LATE_COMMAND
 from test_interrupt import _LINUX_SHM, _alive, _assert_nothing_outlives, _descendants, _pool_entries
 
 # the fake command, registered as the real ones are (a module of dmpmanifold.cli that is not
@@ -90,18 +91,7 @@ def run(args):
         atexit.register(hang)
     return 0
 
-
-def register(sub):
-    parser = sub.add_parser("late")
-    parser.set_defaults(func=run)
-    return parser
-
-
-sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
-cli.SUBCOMMANDS += ("late",)
-sys.argv = ["dmpmanifold", *sys.argv[1:]]
-cli.console_main()
-"""
+""" + RUN_AS_LATE_COMMAND
 
 
 @_LINUX_SHM

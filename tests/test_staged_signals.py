@@ -27,6 +27,7 @@ from dmpmanifold import _interrupt
 from dmpmanifold.cli._common import StagedOutputs
 
 from conftest import at_a_terminal
+from late_command import RUN_AS_LATE_COMMAND
 
 # the code under test, absolute: the subprocesses run in tmp_path
 _SRC = str(Path(dmpmanifold.__file__).resolve().parents[1])
@@ -86,18 +87,7 @@ def run(args):
     print("after the outputs")
     return 0
 
-
-def register(sub):
-    parser = sub.add_parser("late")
-    parser.set_defaults(func=run)
-    return parser
-
-
-sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
-cli.SUBCOMMANDS += ("late",)
-sys.argv = ["dmpmanifold", *sys.argv[1:]]
-cli.console_main()
-"""
+""" + RUN_AS_LATE_COMMAND
 
 
 @pytest.mark.parametrize("sig,status,word", _SIGNALS, ids=["SIGINT", "SIGTERM"])
@@ -228,18 +218,7 @@ def run(args):
         raise FileNotFoundError(2, "No such file or directory", "in.csv")
     raise ValidationError("--x = 1 m is outside [2, 3] m")
 
-
-def register(sub):
-    parser = sub.add_parser("late")
-    parser.set_defaults(func=run)
-    return parser
-
-
-sys.modules["dmpmanifold.cli.late"] = types.SimpleNamespace(register=register)
-cli.SUBCOMMANDS += ("late",)
-sys.argv = ["dmpmanifold", *sys.argv[1:]]
-cli.console_main()
-"""
+""" + RUN_AS_LATE_COMMAND
 
 
 @pytest.mark.parametrize("kind,line", [("validation", "dmpmanifold late: error: --x = 1 m is outside [2, 3] m"),
