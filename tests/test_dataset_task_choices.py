@@ -43,16 +43,18 @@ def test_an_unknown_task_lists_only_the_tasks_the_command_accepts(measured, caps
     err = _error(argv, capsys)
     assert "unknown task 'nosuch'" in err
     accepted, apart = _lists(err)
-    assert accepted[:2] == ["throw", "strike"], err
+    # the throw first, then the registered ones sorted: which others are registered depends on
+    # what the tests before this one in the same process registered (bend, flick, ...)
+    assert accepted[0] == "throw" and "strike" in accepted and accepted[1:] == sorted(accepted[1:]), err
     assert measured not in accepted, err
-    assert apart == [measured], err
+    assert measured in apart, err
 
 
 def test_the_measured_task_itself_is_refused_and_not_offered_back(measured, capsys):
     err = _error(["dataset", "--task", measured, "--design", "factorial", "--q", "3", "--out", "d.csv"], capsys)
     assert err.startswith(f"dmpmanifold dataset: error: --task: task {measured!r} has no forward model"), err
     accepted, apart = _lists(err)
-    assert measured not in accepted and apart == [measured], err
+    assert measured not in accepted and measured in apart, err
 
 
 def test_every_task_the_list_offers_is_taken(measured, capsys, tmp_path):
