@@ -604,11 +604,18 @@ class TaskMetaMap:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "TaskMetaMap":
-        """Load a map saved by :meth:`save`.
+        """Load a map saved by :meth:`save`, or the map inside an adapter bundle
+        (:meth:`~dmpmanifold.tasks.throw.adaptation.adapter.Adapter.save`).
 
         Its ``estimator`` is the saved map, fitted; :meth:`fit` refits it with the saved
         hyper-parameters, and :func:`sklearn.base.clone` gives an unfitted map with them."""
-        meta, arrays, _ = load_bundle(path, "TaskMetaMap", FORMAT_VERSION)
+        meta, arrays, kind = load_bundle(path, ("TaskMetaMap", "Adapter"), FORMAT_VERSION)
+        if kind == "Adapter":
+            # an adapter bundle holds its map under "map" (what Adapter.load reads): evaluate
+            # --model on the quickstart's adapter folder said only "holds a 'Adapter', expected
+            # 'TaskMetaMap'", not what to pass instead
+            return cls._from_parts(ModelFields(meta, path).get("map"),
+                                   {k[4:]: v for k, v in arrays.items() if k.startswith("map/")}, path, prefix="map.")
         return cls._from_parts(meta, arrays, path)
 
     def _check_columns(self, table: pd.DataFrame, cols: Sequence[str]) -> None:
