@@ -186,6 +186,14 @@ def copy_fitted_throw_folder(src: Path, dst: Path) -> Path:
     return dst
 
 
+@pytest.fixture
+def folder(tmp_path, monkeypatch):
+    """A temporary working folder: a command's relative --out lands here, as a user types it
+    (a test module may define its own ``folder``, which then wins)."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
 def example_work_folder(example: Path, tmp_path: Path, monkeypatch) -> Path:
     """``tmp_path`` holding an example task's files (``examples/<name>``), made the working folder."""
     for name in ("task.toml", "typical.csv", "measured.csv", "test.csv"):

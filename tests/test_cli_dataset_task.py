@@ -23,13 +23,6 @@ REACH = "reach-1d-test"
 
 
 @pytest.fixture
-def folder(tmp_path, monkeypatch):
-    """A temporary working folder: the command's relative --out lands here, as a user types it."""
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
-@pytest.fixture
 def reach(monkeypatch):
     """The toy one-parameter task of conftest, registered by name for this test only."""
     monkeypatch.setitem(core_task._FACTORIES, REACH, Reach1D)

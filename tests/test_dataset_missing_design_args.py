@@ -8,12 +8,6 @@ import dmpmanifold.tasks.throw.dataset as ds
 from dmpmanifold.cli import main
 
 
-@pytest.fixture
-def folder(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def _refused(argv, folder, capsys):
     rc = main(["dataset", *argv, "--out", "d.csv"])
     err = capsys.readouterr().err.strip()

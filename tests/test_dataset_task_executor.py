@@ -35,12 +35,6 @@ class ReachWithExecutors(Reach1D):
 
 
 @pytest.fixture
-def folder(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
-@pytest.fixture
 def reach(monkeypatch):
     monkeypatch.setitem(core_task._FACTORIES, ReachWithExecutors.name, ReachWithExecutors)
     monkeypatch.setitem(core_task._FACTORIES, "reach-1d-test", Reach1D)

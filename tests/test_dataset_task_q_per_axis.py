@@ -11,12 +11,6 @@ from dmpmanifold.data.tables import read_table, write_table
 from dmpmanifold.tasks.strike import simulate_strike_dataset
 
 
-@pytest.fixture
-def folder(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def test_values_per_axis_make_the_python_calls_table_byte_for_byte(folder, capsys):
     assert main(["dataset", "--task", "strike", "--design", "factorial", "--q", "25", "5", "--out", "s.csv"]) == 0
     assert capsys.readouterr().out.strip() == "wrote 125 runs of task 'strike' (factorial, q 25 5) to s.csv"
