@@ -37,6 +37,7 @@ with its first run) and as ``n_failed`` and ``failed_reasons`` (``{reason class:
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from ..tasks.throw.designs import DESIGNS, MAX_DESIGN_TUPLES, factorial_size, refuse_unused_design_args
@@ -288,9 +289,7 @@ def _check_q_per_axis(q: tuple[int, ...], task: Any) -> None:
     for axis, v in zip(axes, q):
         if not 2 <= v <= most:
             raise ValidationError(f"--q {_q_text(q)}: values along {axis} must be in 2 .. {most:,}, got {v}")
-    runs = 1
-    for v in q:
-        runs *= v  # Python ints: no overflow
+    runs = math.prod(q)  # Python ints: no overflow
     if runs > MAX_DESIGN_ROWS:
         raise ValidationError(f"--q {_q_text(q)} makes {' x '.join(map(str, q))} = {runs:,} runs of task "
                               f"{task.name!r}, above the limit of {MAX_DESIGN_ROWS:,}")
